@@ -1,0 +1,555 @@
+//! The command line: raw arguments become a validated configuration, then a command runs.
+
+use std::fmt::Write as _;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::{Args, Parser, Subcommand};
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+
+use crate::model::mechanism::{PRESETS, preset_names};
+use crate::model::{
+    AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics,
+};
+use crate::output::write_atomically;
+use crate::sweep::{self, Axis};
+use crate::trajectory::{self, Trajectory};
+
+/// prsviz: kinematics, dynamics and inertia coupling of the 3-PRS parallel mechanism.
+///
+/// Angles are radians; a `deg` suffix gives degrees (`-10deg`). Lengths are metres.
+#[derive(Parser, Debug)]
+#[command(name = "prsviz", version, about, long_about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Everything at one pose: parasitic motion, slider heights, J, det J, M, M_g, ICI, M_i.
+    Pose(PoseArgs),
+    /// Sample a trajectory into CSV: positions, slider motion, forces, coupling.
+    Export(ExportArgs),
+    /// Analyse a grid of poses into CSV, in parallel.
+    ///
+    /// Everything but the slider heights is independent of z (the rails are vertical), so each
+    /// (α, β) cell is analysed once and reused for every z of the grid.
+    Sweep(SweepArgs),
+    /// List the shipped mechanism presets.
+    Presets,
+    /// List the built-in trajectories.
+    Trajectories,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct MechanismArgs {
+    /// A shipped mechanism (see `prsviz presets`); default `paper`.
+    #[arg(long, value_name = "NAME", conflicts_with = "mechanism")]
+    pub preset: Option<String>,
+    /// A mechanism TOML file (format: README, "Mechanism files").
+    #[arg(long, value_name = "FILE")]
+    pub mechanism: Option<PathBuf>,
+}
+
+impl MechanismArgs {
+    pub fn load(&self) -> Result<Mechanism> {
+        Ok(match (&self.preset, &self.mechanism) {
+            (_, Some(path)) => Mechanism::from_file(path)?,
+            (Some(name), None) => Mechanism::preset(name)?,
+            (None, None) => Mechanism::paper(),
+        })
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct PoseArgs {
+    /// Tilt α about X (rad, or with `deg`).
+    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse_angle)]
+    pub alpha: f64,
+    /// Tilt β about Y (rad, or with `deg`).
+    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse_angle)]
+    pub beta: f64,
+    /// Platform height z (m); default the mechanism's home height.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_length)]
+    pub z: Option<f64>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// A built-in trajectory (see `prsviz trajectories`).
+    #[arg(long, value_name = "NAME")]
+    pub trajectory: String,
+    /// Number of rows over [0, duration], both ends included.
+    #[arg(long, default_value = "301", value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
+    pub samples: u64,
+    /// Output CSV file; written whole or not at all.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// α: a value or START:STOP:COUNT, both ends included (rad, or with `deg`).
+    #[arg(long, default_value = "0", allow_hyphen_values = true)]
+    pub alpha: String,
+    /// β: a value or START:STOP:COUNT.
+    #[arg(long, default_value = "0", allow_hyphen_values = true)]
+    pub beta: String,
+    /// z (m): a value or START:STOP:COUNT; default the home height.
+    #[arg(long, allow_hyphen_values = true)]
+    pub z: Option<String>,
+    /// Output CSV file; written whole or not at all.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+/// Parses an angle: radians, or degrees with a `deg` suffix.
+pub fn parse_angle(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (number, degrees) = match t.strip_suffix("deg") {
+        Some(n) => (n.trim(), true),
+        None => (t.strip_suffix("rad").unwrap_or(t).trim(), false),
+    };
+    let v: f64 = number
+        .parse()
+        .map_err(|_| format!("`{s}` is not an angle (radians, or degrees as `10deg`)"))?;
+    if !v.is_finite() {
+        return Err(format!("`{s}` is not a finite angle"));
+    }
+    Ok(if degrees { v.to_radians() } else { v })
+}
+
+/// Parses a length in metres.
+pub fn parse_length(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let v: f64 = t
+        .strip_suffix('m')
+        .unwrap_or(t)
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a length in metres"))?;
+    if !v.is_finite() {
+        return Err(format!("`{s}` is not a finite length"));
+    }
+    Ok(v)
+}
+
+/// Parses a sweep axis `VALUE` or `START:STOP:COUNT`.
+pub fn parse_axis(
+    name: &str,
+    spec: &str,
+    value: fn(&str) -> Result<f64, String>,
+) -> Result<Axis> {
+    let parts: Vec<&str> = spec.split(':').collect();
+    let bad = |why: String| anyhow!("--{name} `{spec}`: {why}");
+    match parts.as_slice() {
+        [v] => Ok(Axis::single(value(v).map_err(bad)?)),
+        [a, b, n] => {
+            let count: usize = n
+                .trim()
+                .parse()
+                .map_err(|_| bad(format!("COUNT `{n}` is not a whole number")))?;
+            if count == 0 {
+                return Err(bad("COUNT must be at least 1".into()));
+            }
+            let start = value(a).map_err(bad)?;
+            let stop = value(b).map_err(bad)?;
+            if count == 1 && start != stop {
+                return Err(bad("COUNT 1 needs START = STOP".into()));
+            }
+            Ok(Axis { start, stop, count })
+        }
+        _ => Err(bad("expected a value or START:STOP:COUNT".into())),
+    }
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        None => {
+            let mut help = <Cli as clap::CommandFactory>::command();
+            help.print_help()?;
+            println!(
+                "\n\nThe interactive visualiser is not built yet; the commands above work headless."
+            );
+            Ok(())
+        }
+        Some(Command::Pose(args)) => pose(&args),
+        Some(Command::Export(args)) => export(&args),
+        Some(Command::Sweep(args)) => run_sweep(&args),
+        Some(Command::Presets) => {
+            for (name, text) in PRESETS {
+                let m = Mechanism::from_toml_str(text, name)?;
+                println!("{name:<24} {}", m.description);
+            }
+            Ok(())
+        }
+        Some(Command::Trajectories) => {
+            for t in trajectory::BUILTINS {
+                println!("{:<16} {}", t.name, t.description);
+            }
+            Ok(())
+        }
+    }
+}
+
+fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+}
+
+fn arr(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Everything `pose` reports, for JSON.
+#[derive(Serialize)]
+struct PoseReport {
+    mechanism: String,
+    alpha_rad: f64,
+    beta_rad: f64,
+    z_m: f64,
+    x_m: f64,
+    y_m: f64,
+    gamma_rad: f64,
+    slider_heights_m: [f64; 3],
+    link_angles_rad: [f64; 3],
+    platform_points_m: [[f64; 3]; 3],
+    sliders_m: [[f64; 3]; 3],
+    jacobian: [[f64; 3]; 3],
+    det_j: f64,
+    mass_matrix: [[f64; 3]; 3],
+    joint_mass_matrix: [[f64; 3]; 3],
+    gravity: [f64; 3],
+    static_forces_n: [f64; 3],
+    delta: [f64; 3],
+    ici: [f64; 3],
+    dominance_kg: [f64; 3],
+    near_singular: bool,
+    dominance_fails: [bool; 3],
+    ici_valid: bool,
+}
+
+impl PoseReport {
+    fn new(mech: &Mechanism, a: &StaticAnalysis) -> Self {
+        let k = &a.kinematics;
+        let c = &a.coupling;
+        Self {
+            mechanism: mech.name.clone(),
+            alpha_rad: k.pose.alpha_rad,
+            beta_rad: k.pose.beta_rad,
+            z_m: k.pose.z_m,
+            x_m: k.platform.x_m,
+            y_m: k.platform.y_m,
+            gamma_rad: k.platform.gamma_rad,
+            slider_heights_m: arr(&k.slider_heights_m()),
+            link_angles_rad: k.legs.map(|l| l.link_angle_rad),
+            platform_points_m: k.legs.map(|l| arr(&l.platform_point_m)),
+            sliders_m: k.legs.map(|l| arr(&l.slider_m)),
+            jacobian: rows(&k.jacobian),
+            det_j: c.det_j,
+            mass_matrix: rows(&a.mass_matrix),
+            joint_mass_matrix: rows(&a.joint_mass),
+            gravity: arr(&a.gravity),
+            static_forces_n: arr(&a.joint_gravity),
+            delta: c.delta,
+            ici: c.ici,
+            dominance_kg: c.dominance_kg,
+            near_singular: c.near_singular,
+            dominance_fails: std::array::from_fn(|i| c.dominance_fails(i)),
+            ici_valid: c.is_valid(),
+        }
+    }
+}
+
+fn pose(args: &PoseArgs) -> Result<()> {
+    let mech = args.mechanism.load()?;
+    let pose = Pose::new(args.alpha, args.beta, args.z.unwrap_or(mech.geometry.home_z_m));
+    let analysis = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).with_context(
+        || {
+            format!(
+                "pose α = {} rad ({:.4}°), β = {} rad ({:.4}°), z = {} m is not usable",
+                pose.alpha_rad,
+                pose.alpha_rad.to_degrees(),
+                pose.beta_rad,
+                pose.beta_rad.to_degrees(),
+                pose.z_m
+            )
+        },
+    )?;
+    let report = PoseReport::new(&mech, &analysis);
+    let text = if args.json {
+        serde_json::to_string_pretty(&report)? + "\n"
+    } else {
+        pose_table(&mech, &report)
+    };
+    std::io::stdout().write_all(text.as_bytes())?;
+    Ok(())
+}
+
+fn matrix_lines(out: &mut String, title: &str, m: &[[f64; 3]; 3]) {
+    let _ = writeln!(out, "{title}");
+    for row in m {
+        let _ = writeln!(out, "  [{:>14.6e} {:>14.6e} {:>14.6e} ]", row[0], row[1], row[2]);
+    }
+}
+
+fn pose_table(mech: &Mechanism, r: &PoseReport) -> String {
+    let mut s = String::new();
+    let deg = f64::to_degrees;
+    let _ = writeln!(s, "mechanism  {}", mech.name);
+    let _ = writeln!(
+        s,
+        "pose       α = {:.9} rad ({:.4}°)   β = {:.9} rad ({:.4}°)   z = {:.9} m",
+        r.alpha_rad,
+        deg(r.alpha_rad),
+        r.beta_rad,
+        deg(r.beta_rad),
+        r.z_m
+    );
+    let _ = writeln!(
+        s,
+        "parasitic  x = {:.6e} m   y = {:.6e} m   γ = {:.6e} rad ({:.4}°)",
+        r.x_m,
+        r.y_m,
+        r.gamma_rad,
+        deg(r.gamma_rad)
+    );
+    let _ = writeln!(s, "\n{:<22}{:>16}{:>16}{:>16}", "leg", 1, 2, 3);
+    let row = |s: &mut String, name: &str, v: [f64; 3]| {
+        let _ = writeln!(s, "{name:<22}{:>16.9}{:>16.9}{:>16.9}", v[0], v[1], v[2]);
+    };
+    row(&mut s, "slider h (m)", r.slider_heights_m);
+    row(&mut s, "link angle (°)", r.link_angles_rad.map(deg));
+    row(&mut s, "static force τ (N)", r.static_forces_n);
+    row(&mut s, "δ", r.delta);
+    row(&mut s, "ICI", r.ici);
+    row(&mut s, "M_i (kg)", r.dominance_kg);
+    s.push('\n');
+    matrix_lines(&mut s, "J = ∂h/∂(α, β, z)  (m/rad, m/rad, 1)", &r.jacobian);
+    let _ = writeln!(
+        s,
+        "det J = {:.9e} m²   (home value (3√3/2) r² = {:.9e})\n",
+        r.det_j,
+        mech.home_det_j()
+    );
+    matrix_lines(&mut s, "M  (generalised mass matrix, q0 = α, β, z)", &r.mass_matrix);
+    s.push('\n');
+    matrix_lines(&mut s, "M_g = J⁻ᵀ M J⁻¹  (joint space, kg)", &r.joint_mass_matrix);
+    s.push('\n');
+    if r.ici_valid {
+        let _ = writeln!(s, "status     ICI valid: J regular and M_i > 0 for every leg");
+    } else {
+        if r.near_singular {
+            let _ = writeln!(s, "WARNING    J is near-singular: the ICI is not meaningful here");
+        }
+        for (i, fails) in r.dominance_fails.iter().enumerate() {
+            if *fails {
+                let _ = writeln!(
+                    s,
+                    "WARNING    leg {}: M_{} = {:.6e} ≤ 0, M_g is not diagonally dominant",
+                    i + 1,
+                    i + 1,
+                    r.dominance_kg[i]
+                );
+            }
+        }
+    }
+    s
+}
+
+/// A row of the export CSV.
+#[derive(Serialize)]
+struct ExportRecord {
+    t: f64,
+    alpha: f64,
+    beta: f64,
+    z: f64,
+    x: f64,
+    y: f64,
+    gamma: f64,
+    h1: f64,
+    h2: f64,
+    h3: f64,
+    hd1: f64,
+    hd2: f64,
+    hd3: f64,
+    hdd1: f64,
+    hdd2: f64,
+    hdd3: f64,
+    tau1: f64,
+    tau2: f64,
+    tau3: f64,
+    ici1: f64,
+    ici2: f64,
+    ici3: f64,
+    m1: f64,
+    m2: f64,
+    m3: f64,
+    #[serde(rename = "detJ")]
+    det_j: f64,
+}
+
+/// The export CSV's first columns, exactly as documented.
+pub const EXPORT_COLUMNS: &str = "t,alpha,beta,z,x,y,gamma,h1,h2,h3,hd1,hd2,hd3,hdd1,hdd2,hdd3,\
+tau1,tau2,tau3,ici1,ici2,ici3,m1,m2,m3,detJ";
+
+fn export_record(mech: &Mechanism, traj: &dyn Trajectory, t: f64) -> Result<ExportRecord> {
+    let s = traj.sample(t);
+    let d = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, None)
+        .map_err(|e| anyhow!("t = {t} s: {e}"))?;
+    let a = StaticAnalysis::from_kinematics(mech, d.kinematics, &AnalysisOptions::default())
+        .map_err(|e| anyhow!("t = {t} s: {e}"))?;
+    let k = &d.kinematics;
+    let h = k.slider_heights_m();
+    let hd = d.motion.slider_velocities_mps();
+    let hdd = d.motion.slider_accelerations_mps2();
+    let c = &a.coupling;
+    Ok(ExportRecord {
+        t,
+        alpha: s.pose.alpha_rad,
+        beta: s.pose.beta_rad,
+        z: s.pose.z_m,
+        x: k.platform.x_m,
+        y: k.platform.y_m,
+        gamma: k.platform.gamma_rad,
+        h1: h.x,
+        h2: h.y,
+        h3: h.z,
+        hd1: hd.x,
+        hd2: hd.y,
+        hd3: hd.z,
+        hdd1: hdd.x,
+        hdd2: hdd.y,
+        hdd3: hdd.z,
+        tau1: d.forces_n.x,
+        tau2: d.forces_n.y,
+        tau3: d.forces_n.z,
+        ici1: c.ici[0],
+        ici2: c.ici[1],
+        ici3: c.ici[2],
+        m1: c.dominance_kg[0],
+        m2: c.dominance_kg[1],
+        m3: c.dominance_kg[2],
+        det_j: c.det_j,
+    })
+}
+
+fn export(args: &ExportArgs) -> Result<()> {
+    use rayon::prelude::*;
+    let mech = args.mechanism.load()?;
+    let traj = resolve_trajectory(&args.trajectory)?;
+    let times = traj.sample_times(args.samples as usize);
+    // Every sample is computed before anything is written, so a bad one leaves no file.
+    let records: Vec<Result<ExportRecord>> = times
+        .par_iter()
+        .map(|&t| export_record(&mech, traj, t))
+        .collect();
+    let mut good = Vec::with_capacity(records.len());
+    for r in records {
+        good.push(r.with_context(|| {
+            format!(
+                "trajectory `{}` leaves the workspace; nothing was written",
+                traj.name()
+            )
+        })?);
+    }
+    write_atomically(&args.out, |out| {
+        let mut w = csv::Writer::from_writer(out);
+        for r in &good {
+            w.serialize(r)?;
+        }
+        w.flush()?;
+        Ok(())
+    })?;
+    eprintln!(
+        "wrote {} rows of `{}` to {}",
+        good.len(),
+        traj.name(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// A trajectory by built-in name, or an explanation of what exists.
+fn resolve_trajectory(name: &str) -> Result<&'static dyn Trajectory> {
+    if Path::new(name).extension().is_some_and(|e| e == "toml") {
+        bail!(
+            "trajectory files are not supported yet (`{name}`); built-in trajectories: {}",
+            trajectory::builtin_names()
+        );
+    }
+    Ok(trajectory::builtin(name)?)
+}
+
+fn run_sweep(args: &SweepArgs) -> Result<()> {
+    let mech = args.mechanism.load()?;
+    let alpha = parse_axis("alpha", &args.alpha, parse_angle)?;
+    let beta = parse_axis("beta", &args.beta, parse_angle)?;
+    let z = match &args.z {
+        Some(spec) => parse_axis("z", spec, parse_length)?,
+        None => Axis::single(mech.geometry.home_z_m),
+    };
+    let total = (alpha.count as u64)
+        .checked_mul(beta.count as u64)
+        .and_then(|n| n.checked_mul(z.count as u64))
+        .filter(|&n| n <= 2_000_000_000)
+        .ok_or_else(|| anyhow!("the grid has too many poses (at most 2e9)"))?;
+    let bar = if std::io::stderr().is_terminal() && total >= 100_000 {
+        let bar = indicatif::ProgressBar::new(total);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} poses  {per_sec}  eta {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(bar)
+    } else {
+        None
+    };
+    let started = std::time::Instant::now();
+    let mut summary = sweep::SweepSummary::default();
+    write_atomically(&args.out, |out| {
+        summary = sweep::write_sweep(
+            &mech,
+            &alpha,
+            &beta,
+            &z,
+            &AnalysisOptions::default(),
+            out,
+            &|done| {
+                if let Some(b) = &bar {
+                    b.set_position(done);
+                }
+            },
+        )?;
+        Ok(())
+    })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    eprintln!(
+        "wrote {} poses ({} reachable) to {} in {:.2} s",
+        summary.poses,
+        summary.reachable,
+        args.out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// The names of the shipped presets, for messages.
+pub fn known_presets() -> String {
+    preset_names()
+}

@@ -1,0 +1,166 @@
+//! Joint-space dynamics (the paper's eqs. 30–33) and the inertia coupling index (eqs. 34–35).
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::dynamics::{self, DynamicsError, InverseDynamics};
+use super::kinematics::{Kinematics, PoseError};
+use super::mechanism::Mechanism;
+use super::{Pose, invert_jacobian};
+
+/// Settings of the static analysis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalysisOptions {
+    /// J counts as near-singular when |det J| < `min_det_ratio` · (3√3/2) r², the home value.
+    /// Default 1e-3: det J has then fallen a thousandfold, and M_g = J⁻ᵀ M J⁻¹ is dominated
+    /// by the inverse.
+    pub min_det_ratio: f64,
+}
+
+impl Default for AnalysisOptions {
+    fn default() -> Self {
+        Self {
+            min_det_ratio: 1e-3,
+        }
+    }
+}
+
+/// δ_i, ICI_i and M_i of one joint-space mass matrix, with the paper's validity conditions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coupling {
+    /// δ_i = Σ_{j≠i} |M_g(i,j)| / |M_g(i,i)|.
+    pub delta: [f64; 3],
+    /// ICI_i = 1 − exp(−δ_i).
+    pub ici: [f64; 3],
+    /// M_i = |M_g(i,i)| − Σ_{j≠i} |M_g(i,j)| (kg); the paper requires M_i > 0 (eq. 35).
+    pub dominance_kg: [f64; 3],
+    pub det_j: f64,
+    /// |det J| below the threshold of [`AnalysisOptions::min_det_ratio`].
+    pub near_singular: bool,
+}
+
+impl Coupling {
+    pub fn from_joint_mass(
+        mg: &Matrix3<f64>,
+        det_j: f64,
+        mech: &Mechanism,
+        options: &AnalysisOptions,
+    ) -> Self {
+        let mut delta = [0.0; 3];
+        let mut ici = [0.0; 3];
+        let mut dominance_kg = [0.0; 3];
+        for i in 0..3 {
+            let diag = mg[(i, i)].abs();
+            let off = mg[(i, (i + 1) % 3)].abs() + mg[(i, (i + 2) % 3)].abs();
+            delta[i] = off / diag;
+            ici[i] = -(-delta[i]).exp_m1();
+            dominance_kg[i] = diag - off;
+        }
+        Self {
+            delta,
+            ici,
+            dominance_kg,
+            det_j,
+            near_singular: det_j.abs() < options.min_det_ratio * mech.home_det_j(),
+        }
+    }
+
+    /// Whether leg i (0-based) fails diagonal dominance, M_i ≤ 0.
+    pub fn dominance_fails(&self, leg: usize) -> bool {
+        self.dominance_kg[leg] <= 0.0
+    }
+
+    /// Whether the index is meaningful here: J well away from singular and M_i > 0 for all legs.
+    pub fn is_valid(&self) -> bool {
+        !self.near_singular && (0..3).all(|i| !self.dominance_fails(i))
+    }
+
+    /// The largest ICI_i.
+    pub fn max_ici(&self) -> f64 {
+        self.ici[0].max(self.ici[1]).max(self.ici[2])
+    }
+}
+
+/// Why a pose cannot be analysed.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum AnalysisError {
+    #[error(transparent)]
+    Pose(#[from] PoseError),
+    #[error("J is singular (det J = {det_j:e}): M_g = J⁻ᵀ M J⁻¹ does not exist")]
+    SingularJacobian { det_j: f64 },
+}
+
+impl From<DynamicsError> for AnalysisError {
+    fn from(e: DynamicsError) -> Self {
+        match e {
+            DynamicsError::Pose(p) => AnalysisError::Pose(p),
+            DynamicsError::SingularJacobian { det_j } => AnalysisError::SingularJacobian { det_j },
+        }
+    }
+}
+
+/// The static analysis of one pose: kinematics, M, G, the joint-space M_g and G_g, and coupling.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StaticAnalysis {
+    pub kinematics: Kinematics,
+    pub mass_matrix: Matrix3<f64>,
+    pub gravity: Vector3<f64>,
+    pub jacobian_inverse: Matrix3<f64>,
+    /// M_g = J⁻ᵀ M J⁻¹ (eq. 31).
+    pub joint_mass: Matrix3<f64>,
+    /// G_g = J⁻ᵀ G; at rest this is the force each actuator holds.
+    pub joint_gravity: Vector3<f64>,
+    pub coupling: Coupling,
+}
+
+impl StaticAnalysis {
+    pub fn at(mech: &Mechanism, pose: Pose, options: &AnalysisOptions) -> Result<Self, AnalysisError> {
+        Self::from_kinematics(mech, Kinematics::at(mech, pose)?, options)
+    }
+
+    pub fn from_kinematics(
+        mech: &Mechanism,
+        kinematics: Kinematics,
+        options: &AnalysisOptions,
+    ) -> Result<Self, AnalysisError> {
+        let det_j = kinematics.det_j();
+        let jacobian_inverse = invert_jacobian(&kinematics.jacobian)
+            .ok_or(AnalysisError::SingularJacobian { det_j })?;
+        let mass_matrix = dynamics::mass_matrix(mech, &kinematics);
+        let gravity = dynamics::gravity_vector(mech, &kinematics);
+        let joint_mass = jacobian_inverse.tr_mul(&(mass_matrix * jacobian_inverse));
+        Ok(Self {
+            coupling: Coupling::from_joint_mass(&joint_mass, det_j, mech, options),
+            joint_gravity: jacobian_inverse.tr_mul(&gravity),
+            kinematics,
+            mass_matrix,
+            gravity,
+            jacobian_inverse,
+            joint_mass,
+        })
+    }
+}
+
+/// The joint-space dynamics of eq. 33: M_g ḧ + C_g ḣ + G_g = τ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointSpaceDynamics {
+    pub joint_mass: Matrix3<f64>,
+    /// C_g = J⁻ᵀ (C − M J⁻¹ J̇) J⁻¹, where J̇ q̇0 = q̇0ᵀ H q̇0 (eq. 32).
+    pub joint_coriolis: Matrix3<f64>,
+    pub joint_gravity: Vector3<f64>,
+}
+
+impl JointSpaceDynamics {
+    pub fn from_inverse_dynamics(d: &InverseDynamics) -> Result<Self, AnalysisError> {
+        let j = &d.kinematics.jacobian;
+        let j_inv = invert_jacobian(j).ok_or(AnalysisError::SingularJacobian {
+            det_j: j.determinant(),
+        })?;
+        let j_dot = d.jacobian_rates.jacobian_dot();
+        let m = &d.mass_matrix;
+        Ok(Self {
+            joint_mass: j_inv.tr_mul(&(m * j_inv)),
+            joint_coriolis: j_inv.tr_mul(&((d.coriolis_matrix - m * j_inv * j_dot) * j_inv)),
+            joint_gravity: j_inv.tr_mul(&d.gravity),
+        })
+    }
+}

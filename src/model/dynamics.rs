@@ -1,0 +1,170 @@
+//! Inverse dynamics by virtual work (the paper's eqs. 24–28): M q̈0 + C q̇0 + G = Jᵀ τ + Q_e.
+//!
+//! Every body contributes through its Jacobians: a body with centre-of-mass Jacobian J_v and
+//! angular Jacobian J_ω adds J_vᵀ m (a − g) + J_ωᵀ (I ε + ω × I ω) to Jᵀ τ. With a = J_v q̈0 +
+//! J̇_v q̇0 this splits into M = Σ m J_vᵀ J_v + J_ωᵀ I J_ω, C = Σ m J_vᵀ J̇_v + J_ωᵀ (I J̇_ω +
+//! [ω]× I J_ω) and G = −Σ m J_vᵀ g. The platform's inertia is taken in its own frame; a link turns
+//! about its revolute axis t_i alone, so only its moment about that axis enters, with no
+//! gyroscopic term; sliders are point masses on their rails.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::kinematics::{JacobianRates, Kinematics, Motion, PoseError, SecondOrder};
+use super::mechanism::Mechanism;
+use super::{Pose, invert_jacobian};
+
+/// An external force and moment on the platform, at its centre, in the base frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Wrench {
+    pub force_n: Vector3<f64>,
+    pub moment_nm: Vector3<f64>,
+}
+
+/// The mass matrix M(q0) of eq. 28.
+pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
+    let jv = &kin.platform_linear_jacobian;
+    let jw_body = kin.platform.world_from_platform.tr_mul(&kin.platform_angular_jacobian);
+    let mut m = jv.tr_mul(jv) * mech.platform.mass_kg
+        + jw_body.tr_mul(&(mech.platform.inertia_kgm2 * jw_body));
+    let (ml, il, mb) = (
+        mech.link.mass_kg,
+        mech.link_inertia_about_revolute_axis_kgm2(),
+        mech.slider_mass_kg,
+    );
+    for (i, leg) in kin.legs.iter().enumerate() {
+        let jc = &leg.link_com_jacobian;
+        let w = &leg.link_angular_jacobian;
+        let j_row = kin.jacobian.row(i);
+        m += jc.tr_mul(jc) * ml + w.tr_mul(w) * il + j_row.tr_mul(&j_row) * mb;
+    }
+    m
+}
+
+/// The gravity term G(q0) of eq. 28 (generalised force of −m g on every body).
+pub fn gravity_vector(mech: &Mechanism, kin: &Kinematics) -> Vector3<f64> {
+    let g = &mech.gravity_mps2;
+    let mut link_com_sum = Vector3::zeros();
+    let mut slider_sum = Vector3::zeros();
+    for (i, leg) in kin.legs.iter().enumerate() {
+        link_com_sum += leg.link_com_jacobian.tr_mul(g);
+        slider_sum += kin.jacobian.row(i).transpose() * g.z;
+    }
+    -(kin.platform_linear_jacobian.tr_mul(g) * mech.platform.mass_kg
+        + link_com_sum * mech.link.mass_kg
+        + slider_sum * mech.slider_mass_kg)
+}
+
+/// The velocity-product matrix C(q0, q̇0) of eq. 28, with C q̇0 the centripetal and Coriolis force.
+pub fn coriolis_matrix(
+    mech: &Mechanism,
+    kin: &Kinematics,
+    rates: &JacobianRates,
+    q_dot: &Vector3<f64>,
+) -> Matrix3<f64> {
+    let t = &kin.platform.world_from_platform;
+    let ip = &mech.platform.inertia_kgm2;
+    let jw_body = t.tr_mul(&kin.platform_angular_jacobian);
+    let jw_body_dot = t.tr_mul(&rates.platform_angular);
+    let omega_body = jw_body * q_dot;
+    let mut c = kin.platform_linear_jacobian.tr_mul(&rates.platform_linear) * mech.platform.mass_kg
+        + jw_body.tr_mul(&(ip * jw_body_dot + omega_body.cross_matrix() * ip * jw_body));
+    let (ml, il, mb) = (
+        mech.link.mass_kg,
+        mech.link_inertia_about_revolute_axis_kgm2(),
+        mech.slider_mass_kg,
+    );
+    for (i, (leg, r)) in kin.legs.iter().zip(rates.legs.iter()).enumerate() {
+        let j_row = kin.jacobian.row(i).transpose();
+        c += leg.link_com_jacobian.tr_mul(&r.link_com) * ml
+            + leg.link_angular_jacobian.tr_mul(&r.link_angular) * il
+            + j_row * r.slider.transpose() * mb;
+    }
+    c
+}
+
+/// The generalised force Q_e = J_vᵀ f_e + J_ωᵀ n_e of an external wrench on the platform.
+pub fn external_force(kin: &Kinematics, wrench: &Wrench) -> Vector3<f64> {
+    kin.platform_linear_jacobian.tr_mul(&wrench.force_n)
+        + kin.platform_angular_jacobian.tr_mul(&wrench.moment_nm)
+}
+
+/// Kinetic energy ½ q̇0ᵀ M q̇0.
+pub fn kinetic_energy_j(mass_matrix: &Matrix3<f64>, q_dot: &Vector3<f64>) -> f64 {
+    0.5 * q_dot.dot(&(mass_matrix * q_dot))
+}
+
+/// Potential energy −Σ m g·c of every body's centre of mass c (zero at the base origin).
+pub fn potential_energy_j(mech: &Mechanism, kin: &Kinematics) -> f64 {
+    let g = &mech.gravity_mps2;
+    let mut link = 0.0;
+    let mut slider = 0.0;
+    for leg in &kin.legs {
+        link += g.dot(&((leg.platform_point_m + leg.slider_m) * 0.5));
+        slider += g.dot(&leg.slider_m);
+    }
+    -(mech.platform.mass_kg * g.dot(&kin.platform.position_m)
+        + mech.link.mass_kg * link
+        + mech.slider_mass_kg * slider)
+}
+
+/// Everything the inverse dynamics computes at one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InverseDynamics {
+    pub kinematics: Kinematics,
+    pub second_order: SecondOrder,
+    pub jacobian_rates: JacobianRates,
+    pub motion: Motion,
+    pub q_dot: Vector3<f64>,
+    pub q_ddot: Vector3<f64>,
+    pub mass_matrix: Matrix3<f64>,
+    pub coriolis_matrix: Matrix3<f64>,
+    pub gravity: Vector3<f64>,
+    pub external: Vector3<f64>,
+    /// Actuator forces τ along the rails (eq. 28 solved for τ).
+    pub forces_n: Vector3<f64>,
+}
+
+/// Why the inverse dynamics has no answer.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    #[error(transparent)]
+    Pose(#[from] PoseError),
+    #[error("J is singular (det J = {det_j:e}): the actuator forces are undetermined")]
+    SingularJacobian { det_j: f64 },
+}
+
+/// τ for a motion (q0, q̇0, q̈0) and an optional external wrench on the platform.
+pub fn inverse_dynamics(
+    mech: &Mechanism,
+    pose: Pose,
+    q_dot: &Vector3<f64>,
+    q_ddot: &Vector3<f64>,
+    wrench: Option<&Wrench>,
+) -> Result<InverseDynamics, DynamicsError> {
+    let kinematics = Kinematics::at(mech, pose)?;
+    let second_order = kinematics.second_order(mech);
+    let jacobian_rates = kinematics.jacobian_rates(&second_order, q_dot);
+    let motion = kinematics.motion(&jacobian_rates, q_dot, q_ddot);
+    let mass_matrix = mass_matrix(mech, &kinematics);
+    let coriolis_matrix = coriolis_matrix(mech, &kinematics, &jacobian_rates, q_dot);
+    let gravity = gravity_vector(mech, &kinematics);
+    let external = wrench.map_or_else(Vector3::zeros, |w| external_force(&kinematics, w));
+    let generalised = mass_matrix * q_ddot + coriolis_matrix * q_dot + gravity - external;
+    let j_inv = invert_jacobian(&kinematics.jacobian)
+        .ok_or(DynamicsError::SingularJacobian {
+            det_j: kinematics.det_j(),
+        })?;
+    Ok(InverseDynamics {
+        forces_n: j_inv.tr_mul(&generalised),
+        kinematics,
+        second_order,
+        jacobian_rates,
+        motion,
+        q_dot: *q_dot,
+        q_ddot: *q_ddot,
+        mass_matrix,
+        coriolis_matrix,
+        gravity,
+        external,
+    })
+}

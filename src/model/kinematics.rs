@@ -1,0 +1,686 @@
+//! Kinematics of the 3-PRS at q0 = (α, β, z): the closed-form parasitic motion, inverse
+//! kinematics, the Jacobian J = ∂h/∂q0 and its second-order counterpart H, and the velocities and
+//! accelerations of every body (the paper's eqs. 2–22, corrected as MODEL.md says).
+//!
+//! Every derivative is analytic. The tilt-dependent parts are written through the platform's
+//! angular-velocity columns Ω_j = ∂ω/∂q̇_j: a platform-fixed vector v moves as ∂v/∂q_j = Ω_j × v,
+//! and ∂²v/∂q_j∂q_k = (∂Ω_j/∂q_k) × v + Ω_j × (Ω_k × v). With T = Rz(γ)Ry(β)Rx(α) the true
+//! angular velocity (MODEL.md, correction 2) gives Ω_α = γ_α e_z + T e_x, Ω_β = γ_β e_z + Rz(γ) e_y.
+
+use std::fmt;
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::mechanism::Mechanism;
+
+/// The generalised coordinates q0 = (α, β, z): tilts about X and Y, and the platform height.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    pub alpha_rad: f64,
+    pub beta_rad: f64,
+    pub z_m: f64,
+}
+
+impl Pose {
+    pub const fn new(alpha_rad: f64, beta_rad: f64, z_m: f64) -> Self {
+        Self {
+            alpha_rad,
+            beta_rad,
+            z_m,
+        }
+    }
+
+    /// (α, β, z) as a vector, the order used by every Jacobian column.
+    pub fn to_vector(self) -> Vector3<f64> {
+        Vector3::new(self.alpha_rad, self.beta_rad, self.z_m)
+    }
+
+    pub fn from_vector(q: &Vector3<f64>) -> Self {
+        Self::new(q.x, q.y, q.z)
+    }
+}
+
+/// Sines and cosines of the two tilts; sweeps share them along grid rows and columns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TiltTrig {
+    pub sin_alpha: f64,
+    pub cos_alpha: f64,
+    pub sin_beta: f64,
+    pub cos_beta: f64,
+}
+
+impl TiltTrig {
+    pub fn new(alpha_rad: f64, beta_rad: f64) -> Self {
+        let (sin_alpha, cos_alpha) = alpha_rad.sin_cos();
+        let (sin_beta, cos_beta) = beta_rad.sin_cos();
+        Self {
+            sin_alpha,
+            cos_alpha,
+            sin_beta,
+            cos_beta,
+        }
+    }
+}
+
+/// The platform's full pose: parasitic motion x, y, γ (eq. 3) and the rotation T (eq. 2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Platform {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub gamma_rad: f64,
+    /// p = (x, y, z), the platform centre (and centre of mass) in the base frame.
+    pub position_m: Vector3<f64>,
+    /// T = Rz(γ)·Ry(β)·Rx(α).
+    pub world_from_platform: Matrix3<f64>,
+}
+
+/// Why one leg cannot reach a pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LegLimit {
+    /// The spherical joint P_i is farther from its rail than the link is long (eq. 4's radicand
+    /// is negative), or exactly at that distance, where the link lies flat and J is unbounded.
+    OutOfReach {
+        horizontal_m: f64,
+        link_length_m: f64,
+    },
+    /// The slider would have to go below the rail's lower end.
+    BelowRail { height_m: f64, rail_min_m: f64 },
+    /// The slider would have to go above the rail's upper end.
+    AboveRail { height_m: f64, rail_max_m: f64 },
+}
+
+impl fmt::Display for LegLimit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            LegLimit::OutOfReach {
+                horizontal_m,
+                link_length_m,
+            } => write!(
+                f,
+                "its spherical joint is {horizontal_m:.6} m from the rail but the link is \
+                 {link_length_m} m long"
+            ),
+            LegLimit::BelowRail {
+                height_m,
+                rail_min_m,
+            } => write!(
+                f,
+                "the slider would sit at h = {height_m:.6} m, below the rail's end at {rail_min_m} m"
+            ),
+            LegLimit::AboveRail {
+                height_m,
+                rail_max_m,
+            } => write!(
+                f,
+                "the slider would sit at h = {height_m:.6} m, above the rail's end at {rail_max_m} m"
+            ),
+        }
+    }
+}
+
+/// Why a pose has no kinematic solution.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum PoseError {
+    #[error("the pose has a non-finite coordinate (α = {alpha_rad}, β = {beta_rad}, z = {z_m})")]
+    NonFinite {
+        alpha_rad: f64,
+        beta_rad: f64,
+        z_m: f64,
+    },
+    /// cos α + cos β ≤ 0: the closed-form parasitic rotation γ of eq. 3 does not apply.
+    #[error(
+        "α = {alpha_rad} rad, β = {beta_rad} rad is outside the tilt domain \
+         (cos α + cos β must be positive)"
+    )]
+    OutsideTiltDomain { alpha_rad: f64, beta_rad: f64 },
+    /// One or more legs cannot reach; `legs[i]` is `Some` for each failing leg i (0-based).
+    #[error("{}", Unreachable(legs))]
+    Unreachable { legs: [Option<LegLimit>; 3] },
+}
+
+impl PoseError {
+    /// The first failing leg (1-based) and why, for unreachable poses.
+    pub fn first_leg(&self) -> Option<(usize, LegLimit)> {
+        match self {
+            PoseError::Unreachable { legs } => legs
+                .iter()
+                .enumerate()
+                .find_map(|(i, l)| l.map(|l| (i + 1, l))),
+            _ => None,
+        }
+    }
+}
+
+struct Unreachable<'a>(&'a [Option<LegLimit>; 3]);
+
+impl fmt::Display for Unreachable<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut first = true;
+        for (i, limit) in self.0.iter().enumerate() {
+            if let Some(limit) = limit {
+                let sep = if first { "" } else { "; " };
+                write!(f, "{sep}leg {} cannot reach: {limit}", i + 1)?;
+                first = false;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One leg at a pose: positions and first-order Jacobians (columns α, β, z).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Leg {
+    /// h_i (eq. 4).
+    pub slider_height_m: f64,
+    /// B_i = R u_i + h_i e_z, the revolute joint on the slider.
+    pub slider_m: Vector3<f64>,
+    /// P_i = p + T (r u_i), the spherical joint.
+    pub platform_point_m: Vector3<f64>,
+    /// ρ_i = P_i − p, from the platform centre to P_i.
+    pub platform_offset_m: Vector3<f64>,
+    /// l_i = P_i − B_i.
+    pub link_m: Vector3<f64>,
+    /// Angle between the rail and the link, positive when P_i lies outward of its rail.
+    pub link_angle_rad: f64,
+    /// ∂P_i/∂q0.
+    pub point_jacobian: Matrix3<f64>,
+    /// ω_li = W_i q̇0 (eq. 19); every column is parallel to the revolute axis t_i.
+    pub link_angular_jacobian: Matrix3<f64>,
+    /// Velocity of the link's centre of mass = (v_Pi + ḣ_i e) / 2 (eq. 20) per unit q̇0.
+    pub link_com_jacobian: Matrix3<f64>,
+}
+
+/// Positions and first-order kinematics at one pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kinematics {
+    pub pose: Pose,
+    pub platform: Platform,
+    pub legs: [Leg; 3],
+    /// J = ∂h/∂q0 (eq. 12): rows are legs, columns α, β, z; ḣ = J q̇0.
+    pub jacobian: Matrix3<f64>,
+    /// ∂p/∂q0 (J_u1 of eq. 9).
+    pub platform_linear_jacobian: Matrix3<f64>,
+    /// ω = J_ω q̇0 with the true angular velocity (eq. 10, corrected); the z column is zero.
+    pub platform_angular_jacobian: Matrix3<f64>,
+    trig: TiltTrig,
+    gamma_gradient: [f64; 2],
+}
+
+/// The orientation and parasitic translation at a tilt, shared by every kinematic path.
+struct Tilt {
+    t: Matrix3<f64>,
+    gamma: f64,
+    sin_gamma: f64,
+    cos_gamma: f64,
+    gamma_gradient: [f64; 2],
+    x: f64,
+    y: f64,
+}
+
+fn tilt(trig: &TiltTrig, alpha_rad: f64, beta_rad: f64, r: f64) -> Result<Tilt, PoseError> {
+    let TiltTrig {
+        sin_alpha: sa,
+        cos_alpha: ca,
+        sin_beta: sb,
+        cos_beta: cb,
+    } = *trig;
+    let n = sa * sb;
+    let d = ca + cb;
+    if d.is_nan() || d <= 0.0 {
+        return Err(PoseError::OutsideTiltDomain {
+            alpha_rad,
+            beta_rad,
+        });
+    }
+    let q2 = n * n + d * d;
+    let q = q2.sqrt();
+    let (sg, cg) = (n / q, d / q);
+    // γ = atan(sα sβ / (cα + cβ)); ∂γ/∂α = sβ (1 + cα cβ) / Q², ∂γ/∂β = sα (1 + cα cβ) / Q².
+    let k = (1.0 + ca * cb) / q2;
+    #[rustfmt::skip]
+    let t = Matrix3::new(
+        cb * cg, cg * sb * sa - ca * sg, sa * sg + ca * cg * sb,
+        cb * sg, ca * cg + sa * sb * sg, ca * sb * sg - cg * sa,
+        -sb,     cb * sa,                cb * ca,
+    );
+    Ok(Tilt {
+        x: -r * t[(0, 1)],
+        y: 0.5 * r * (t[(1, 1)] - t[(0, 0)]),
+        gamma: n.atan2(d),
+        sin_gamma: sg,
+        cos_gamma: cg,
+        gamma_gradient: [sb * k, sa * k],
+        t,
+    })
+}
+
+impl Tilt {
+    /// Ω_α and Ω_β: the platform's angular velocity per unit α̇ and β̇.
+    fn omegas(&self) -> [Vector3<f64>; 2] {
+        let c0 = self.t.column(0);
+        [
+            Vector3::new(c0.x, c0.y, c0.z + self.gamma_gradient[0]),
+            Vector3::new(-self.sin_gamma, self.cos_gamma, self.gamma_gradient[1]),
+        ]
+    }
+}
+
+/// The platform offset ρ_i = T (r u_i) = r (u_x T e_x + u_y T e_y).
+#[inline]
+fn offset(t: &Matrix3<f64>, u: &Vector3<f64>, r: f64) -> Vector3<f64> {
+    (t.column(0) * u.x + t.column(1) * u.y) * r
+}
+
+/// The check of one leg: its slider height and link vector, or why it cannot reach.
+#[inline]
+fn solve_leg(
+    mech: &Mechanism,
+    leg: usize,
+    point: &Vector3<f64>,
+) -> Result<(f64, f64, f64), LegLimit> {
+    let g = &mech.geometry;
+    let u = &mech.legs()[leg].radial;
+    // P_i has no tangential component (loop closure), so its horizontal offset from the rail is
+    // along u_i alone.
+    let radial = u.dot(point) - g.base_radius_m;
+    let l = g.link_length_m;
+    let s2 = l * l - radial * radial;
+    if s2.is_nan() || s2 <= 0.0 {
+        return Err(LegLimit::OutOfReach {
+            horizontal_m: radial.abs(),
+            link_length_m: l,
+        });
+    }
+    let s = s2.sqrt();
+    let h = point.z - s;
+    if let Some(lo) = g.rail_min_m
+        && h < lo
+    {
+        return Err(LegLimit::BelowRail {
+            height_m: h,
+            rail_min_m: lo,
+        });
+    }
+    if let Some(hi) = g.rail_max_m
+        && h > hi
+    {
+        return Err(LegLimit::AboveRail {
+            height_m: h,
+            rail_max_m: hi,
+        });
+    }
+    Ok((h, radial, s))
+}
+
+/// Whether every leg reaches the tilt of `pose` (rail limits ignored).
+pub(crate) fn leg_reaches(mech: &Mechanism, pose: Pose) -> bool {
+    let trig = TiltTrig::new(pose.alpha_rad, pose.beta_rad);
+    let r = mech.geometry.platform_radius_m;
+    let Ok(tilt) = tilt(&trig, pose.alpha_rad, pose.beta_rad, r) else {
+        return false;
+    };
+    let l = mech.geometry.link_length_m;
+    (0..3).all(|i| {
+        let u = &mech.legs()[i].radial;
+        let p = Vector3::new(tilt.x, tilt.y, pose.z_m) + offset(&tilt.t, u, r);
+        let radial = u.dot(&p) - mech.geometry.base_radius_m;
+        l * l - radial * radial > 0.0
+    })
+}
+
+/// Slider heights by eq. 4 without reach checks (NaN where a leg cannot reach).
+pub(crate) fn slider_heights_unchecked(mech: &Mechanism, pose: Pose) -> [f64; 3] {
+    let trig = TiltTrig::new(pose.alpha_rad, pose.beta_rad);
+    let r = mech.geometry.platform_radius_m;
+    let Ok(tilt) = tilt(&trig, pose.alpha_rad, pose.beta_rad, r) else {
+        return [f64::NAN; 3];
+    };
+    let g = &mech.geometry;
+    std::array::from_fn(|i| {
+        let u = &mech.legs()[i].radial;
+        let p = Vector3::new(tilt.x, tilt.y, pose.z_m) + offset(&tilt.t, u, r);
+        let radial = u.dot(&p) - g.base_radius_m;
+        p.z - (g.link_length_m.powi(2) - radial * radial).sqrt()
+    })
+}
+
+impl Kinematics {
+    /// Kinematics at a pose, or why the pose is unreachable.
+    pub fn at(mech: &Mechanism, pose: Pose) -> Result<Self, PoseError> {
+        if !(pose.alpha_rad.is_finite() && pose.beta_rad.is_finite() && pose.z_m.is_finite()) {
+            return Err(PoseError::NonFinite {
+                alpha_rad: pose.alpha_rad,
+                beta_rad: pose.beta_rad,
+                z_m: pose.z_m,
+            });
+        }
+        Self::with_trig(mech, pose, &TiltTrig::new(pose.alpha_rad, pose.beta_rad))
+    }
+
+    /// As [`Kinematics::at`] with the tilt's sines and cosines given (they must match `pose`).
+    pub fn with_trig(mech: &Mechanism, pose: Pose, trig: &TiltTrig) -> Result<Self, PoseError> {
+        let g = &mech.geometry;
+        let r = g.platform_radius_m;
+        let tilt = tilt(trig, pose.alpha_rad, pose.beta_rad, r)?;
+        let t = &tilt.t;
+        let [om_a, om_b] = tilt.omegas();
+        let (c0, c1) = (t.column(0).into_owned(), t.column(1).into_owned());
+        // x = −r T[0,1], y = (r/2)(T[1,1] − T[0,0]); ∂(T e_k)/∂q_j = Ω_j × T e_k.
+        let dp = |om: &Vector3<f64>| {
+            let d0 = om.cross(&c0);
+            let d1 = om.cross(&c1);
+            Vector3::new(-r * d1.x, 0.5 * r * (d1.y - d0.x), 0.0)
+        };
+        let (dp_a, dp_b) = (dp(&om_a), dp(&om_b));
+        let ez = Vector3::z();
+        let position = Vector3::new(tilt.x, tilt.y, pose.z_m);
+        let jv = Matrix3::from_columns(&[dp_a, dp_b, ez]);
+        let jw = Matrix3::from_columns(&[om_a, om_b, Vector3::zeros()]);
+        let l2 = g.link_length_m * g.link_length_m;
+
+        let mut failures = [None; 3];
+        let mut legs = [None; 3];
+        let mut jacobian = Matrix3::zeros();
+        for (i, axes) in mech.legs().iter().enumerate() {
+            let rho = offset(t, &axes.radial, r);
+            let point = position + rho;
+            let (h, radial, s) = match solve_leg(mech, i, &point) {
+                Ok(v) => v,
+                Err(limit) => {
+                    failures[i] = Some(limit);
+                    continue;
+                }
+            };
+            let slider = axes.radial * g.base_radius_m + ez * h;
+            let link = point - slider;
+            let dpoint = Matrix3::from_columns(&[dp_a + om_a.cross(&rho), dp_b + om_b.cross(&rho), ez]);
+            // Eq. 7 (corrected): J_bi = [l_iᵀ, (ρ_i × l_i)ᵀ] / (l_iᵀ e), then J_i = J_bi J_u.
+            let j_row = (jv.tr_mul(&link) + jw.tr_mul(&rho.cross(&link))) / link.z;
+            jacobian.set_row(i, &j_row.transpose());
+            // Eq. 19: ω_li = l_i × (v_Pi − ḣ_i e) / l².
+            let mut dlink = dpoint;
+            let mut com = dpoint;
+            for c in 0..3 {
+                dlink[(2, c)] -= j_row[c];
+                com[(2, c)] += j_row[c];
+            }
+            legs[i] = Some(Leg {
+                slider_height_m: h,
+                slider_m: slider,
+                platform_point_m: point,
+                platform_offset_m: rho,
+                link_m: link,
+                link_angle_rad: radial.atan2(s),
+                point_jacobian: dpoint,
+                link_angular_jacobian: link.cross_matrix() * dlink / l2,
+                link_com_jacobian: com * 0.5,
+            });
+        }
+        let [Some(l0), Some(l1), Some(l2)] = legs else {
+            return Err(PoseError::Unreachable { legs: failures });
+        };
+        let legs = [l0, l1, l2];
+        Ok(Self {
+            pose,
+            platform: Platform {
+                x_m: tilt.x,
+                y_m: tilt.y,
+                gamma_rad: tilt.gamma,
+                position_m: position,
+                world_from_platform: tilt.t,
+            },
+            legs,
+            jacobian,
+            platform_linear_jacobian: jv,
+            platform_angular_jacobian: jw,
+            trig: *trig,
+            gamma_gradient: tilt.gamma_gradient,
+        })
+    }
+
+    /// Slider heights h = (h_1, h_2, h_3).
+    pub fn slider_heights_m(&self) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| self.legs[i].slider_height_m)
+    }
+
+    /// det J.
+    pub fn det_j(&self) -> f64 {
+        self.jacobian.determinant()
+    }
+
+    /// Second-order kinematics: the Hessians that carry q̇0 into accelerations.
+    pub fn second_order(&self, mech: &Mechanism) -> SecondOrder {
+        let TiltTrig {
+            sin_alpha: sa,
+            cos_alpha: ca,
+            sin_beta: sb,
+            cos_beta: cb,
+        } = self.trig;
+        let r = mech.geometry.platform_radius_m;
+        // γ = atan2(N, D), N = sα sβ, D = cα + cβ: its Hessian.
+        let (n, d) = (sa * sb, ca + cb);
+        let q2 = n * n + d * d;
+        let dn = [ca * sb, sa * cb];
+        let dd = [-sa, -sb];
+        let ddn = [[-sa * sb, ca * cb], [ca * cb, -sa * sb]];
+        let ddd = [[-ca, 0.0], [0.0, -cb]];
+        let gg = self.gamma_gradient;
+        let gamma_hessian: [[f64; 2]; 2] = std::array::from_fn(|j| {
+            std::array::from_fn(|k| {
+                (dd[k] * dn[j] + d * ddn[j][k] - dn[k] * dd[j] - n * ddd[j][k]) / q2
+                    - gg[j] * 2.0 * (n * dn[k] + d * dd[k]) / q2
+            })
+        });
+        let t = &self.platform.world_from_platform;
+        let c0 = t.column(0).into_owned();
+        let ez = Vector3::z();
+        let om = self.omegas();
+        // Rz(γ) e_y is Ω_β without its e_z part.
+        let e_g = Vector3::new(om[1].x, om[1].y, 0.0);
+        let z_c0 = ez.cross(&c0);
+        let z_eg = ez.cross(&e_g);
+        // domega[j][k] = ∂Ω_j/∂q_k.
+        let domega = [
+            [
+                ez * gamma_hessian[0][0] + z_c0 * gg[0],
+                ez * gamma_hessian[0][1] + z_c0 * gg[1] + e_g.cross(&c0),
+            ],
+            [
+                ez * gamma_hessian[1][0] + z_eg * gg[0],
+                ez * gamma_hessian[1][1] + z_eg * gg[1],
+            ],
+        ];
+        let second = |v: &Vector3<f64>, j: usize, k: usize| {
+            domega[j][k].cross(v) + om[j].cross(&om[k].cross(v))
+        };
+        let c1 = t.column(1).into_owned();
+        let platform_hessian: [[Vector3<f64>; 2]; 2] = std::array::from_fn(|j| {
+            std::array::from_fn(|k| {
+                let d0 = second(&c0, j, k);
+                let d1 = second(&c1, j, k);
+                Vector3::new(-r * d1.x, 0.5 * r * (d1.y - d0.x), 0.0)
+            })
+        });
+        let l2 = mech.geometry.link_length_m.powi(2);
+        let slider_hessians = std::array::from_fn(|i| {
+            let leg = &self.legs[i];
+            let w = &leg.link_angular_jacobian;
+            // Eq. 13 with ω_li ⊥ l_i: ḧ_i = (l_i·a_Pi + l² |ω_li|²) / l_iz.
+            let mut h = w.tr_mul(w) * l2;
+            for j in 0..2 {
+                for k in 0..2 {
+                    let ddp = platform_hessian[j][k] + second(&leg.platform_offset_m, j, k);
+                    h[(j, k)] += leg.link_m.dot(&ddp);
+                }
+            }
+            h / leg.link_m.z
+        });
+        SecondOrder {
+            slider_hessians,
+            platform_hessian,
+            omega_partials: domega,
+        }
+    }
+
+    fn omegas(&self) -> [Vector3<f64>; 2] {
+        let jw = &self.platform_angular_jacobian;
+        [jw.column(0).into_owned(), jw.column(1).into_owned()]
+    }
+
+    /// Time derivatives of every Jacobian along q̇0 (so that a = J q̈0 + J̇ q̇0 for each body).
+    pub fn jacobian_rates(&self, second: &SecondOrder, rates: &Vector3<f64>) -> JacobianRates {
+        let q = rates;
+        let mut jv_dot = Matrix3::zeros();
+        let mut jw_dot = Matrix3::zeros();
+        for j in 0..2 {
+            let col_v = second.platform_hessian[j][0] * q.x + second.platform_hessian[j][1] * q.y;
+            let col_w = second.omega_partials[j][0] * q.x + second.omega_partials[j][1] * q.y;
+            jv_dot.set_column(j, &col_v);
+            jw_dot.set_column(j, &col_w);
+        }
+        let omega = self.platform_angular_jacobian * q;
+        let om = self.omegas();
+        let ez = Vector3::z();
+        let l2 = self.legs[0].link_m.norm_squared();
+        let legs = std::array::from_fn(|i| {
+            let leg = &self.legs[i];
+            let rho = &leg.platform_offset_m;
+            let w_rho = omega.cross(rho);
+            let mut point = Matrix3::zeros();
+            for j in 0..2 {
+                let col = jv_dot.column(j) + jw_dot.column(j).cross(rho) + om[j].cross(&w_rho);
+                point.set_column(j, &col);
+            }
+            let slider = second.slider_hessians[i] * q;
+            let j_row = self.jacobian.row(i).transpose();
+            let v_point = leg.point_jacobian * q;
+            let link_rate = v_point - ez * j_row.dot(q);
+            let mut dlink = leg.point_jacobian;
+            let mut dlink_dot = point;
+            let mut com_dot = point;
+            for c in 0..3 {
+                dlink[(2, c)] -= j_row[c];
+                dlink_dot[(2, c)] -= slider[c];
+                com_dot[(2, c)] += slider[c];
+            }
+            let link_angular =
+                (link_rate.cross_matrix() * dlink + leg.link_m.cross_matrix() * dlink_dot) / l2;
+            LegJacobianRates {
+                point,
+                slider,
+                link_angular,
+                link_com: com_dot * 0.5,
+            }
+        });
+        JacobianRates {
+            platform_linear: jv_dot,
+            platform_angular: jw_dot,
+            legs,
+        }
+    }
+
+    /// Velocities and accelerations of every body for rates q̇0 and accelerations q̈0.
+    pub fn motion(
+        &self,
+        rates: &JacobianRates,
+        q_dot: &Vector3<f64>,
+        q_ddot: &Vector3<f64>,
+    ) -> Motion {
+        let legs = std::array::from_fn(|i| {
+            let leg = &self.legs[i];
+            let r = &rates.legs[i];
+            let j_row = self.jacobian.row(i).transpose();
+            LegMotion {
+                slider_velocity_mps: j_row.dot(q_dot),
+                slider_acceleration_mps2: j_row.dot(q_ddot) + r.slider.dot(q_dot),
+                platform_point_velocity_mps: leg.point_jacobian * q_dot,
+                platform_point_acceleration_mps2: leg.point_jacobian * q_ddot + r.point * q_dot,
+                link_angular_velocity_radps: leg.link_angular_jacobian * q_dot,
+                link_angular_acceleration_radps2: leg.link_angular_jacobian * q_ddot
+                    + r.link_angular * q_dot,
+                link_com_velocity_mps: leg.link_com_jacobian * q_dot,
+                link_com_acceleration_mps2: leg.link_com_jacobian * q_ddot + r.link_com * q_dot,
+            }
+        });
+        Motion {
+            platform_velocity_mps: self.platform_linear_jacobian * q_dot,
+            platform_angular_velocity_radps: self.platform_angular_jacobian * q_dot,
+            platform_acceleration_mps2: self.platform_linear_jacobian * q_ddot
+                + rates.platform_linear * q_dot,
+            platform_angular_acceleration_radps2: self.platform_angular_jacobian * q_ddot
+                + rates.platform_angular * q_dot,
+            legs,
+        }
+    }
+}
+
+/// Second-order kinematics at a pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SecondOrder {
+    /// H_i = ∂²h_i/∂q0² (symmetric; its z row and column vanish): ḧ_i = J_i q̈0 + q̇0ᵀ H_i q̇0.
+    pub slider_hessians: [Matrix3<f64>; 3],
+    /// ∂²p/∂q_j∂q_k for j, k ∈ {α, β} (the paper's H_u1).
+    pub platform_hessian: [[Vector3<f64>; 2]; 2],
+    /// ∂Ω_j/∂q_k for j, k ∈ {α, β} (the paper's H_u2, with the true angular velocity).
+    pub omega_partials: [[Vector3<f64>; 2]; 2],
+}
+
+/// J̇ = dJ/dt along q̇0 for one leg's Jacobians.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegJacobianRates {
+    pub point: Matrix3<f64>,
+    /// d/dt of row i of J, as a column: (H_i q̇0).
+    pub slider: Vector3<f64>,
+    pub link_angular: Matrix3<f64>,
+    pub link_com: Matrix3<f64>,
+}
+
+/// J̇ for every body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JacobianRates {
+    pub platform_linear: Matrix3<f64>,
+    pub platform_angular: Matrix3<f64>,
+    pub legs: [LegJacobianRates; 3],
+}
+
+impl JacobianRates {
+    /// J̇ of the slider Jacobian J (rows are legs).
+    pub fn jacobian_dot(&self) -> Matrix3<f64> {
+        Matrix3::from_fn(|i, c| self.legs[i].slider[c])
+    }
+}
+
+/// One leg's velocities and accelerations (eqs. 12, 18–22).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegMotion {
+    pub slider_velocity_mps: f64,
+    pub slider_acceleration_mps2: f64,
+    pub platform_point_velocity_mps: Vector3<f64>,
+    pub platform_point_acceleration_mps2: Vector3<f64>,
+    pub link_angular_velocity_radps: Vector3<f64>,
+    pub link_angular_acceleration_radps2: Vector3<f64>,
+    pub link_com_velocity_mps: Vector3<f64>,
+    pub link_com_acceleration_mps2: Vector3<f64>,
+}
+
+/// Velocities and accelerations of the whole mechanism.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Motion {
+    pub platform_velocity_mps: Vector3<f64>,
+    pub platform_angular_velocity_radps: Vector3<f64>,
+    pub platform_acceleration_mps2: Vector3<f64>,
+    pub platform_angular_acceleration_radps2: Vector3<f64>,
+    pub legs: [LegMotion; 3],
+}
+
+impl Motion {
+    /// ḣ.
+    pub fn slider_velocities_mps(&self) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| self.legs[i].slider_velocity_mps)
+    }
+
+    /// ḧ.
+    pub fn slider_accelerations_mps2(&self) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| self.legs[i].slider_acceleration_mps2)
+    }
+}

@@ -1,0 +1,484 @@
+//! The mechanism description: geometry, masses, inertias and gravity, loaded from TOML and
+//! validated with errors that name the file, line and field.
+
+use std::fmt;
+use std::ops::Range;
+use std::path::Path;
+
+use nalgebra::{Matrix3, Vector3};
+use serde::Deserialize;
+use toml::Spanned;
+
+/// Presets shipped in `assets/mechanisms/` and embedded in the binary: `(name, TOML text)`.
+/// The first one is the default.
+pub const PRESETS: &[(&str, &str)] = &[
+    (
+        "paper",
+        include_str!("../../assets/mechanisms/paper.toml"),
+    ),
+    (
+        "paper-swapped-inertia",
+        include_str!("../../assets/mechanisms/paper-swapped-inertia.toml"),
+    ),
+];
+
+/// Name of the default preset.
+pub const DEFAULT_PRESET: &str = "paper";
+
+/// Angle of leg `i` (0-based) from +Y, counter-clockwise: a_i = 2π i / 3.
+pub fn leg_angle_rad(leg: usize) -> f64 {
+    2.0 * std::f64::consts::PI * leg as f64 / 3.0
+}
+
+/// The fixed directions of one leg in the base frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegAxes {
+    /// Radial unit vector u_i = (−sin a_i, cos a_i, 0): from the base centre towards rail i.
+    pub radial: Vector3<f64>,
+    /// Tangential unit vector t_i = (cos a_i, sin a_i, 0): the revolute joint's axis.
+    pub tangential: Vector3<f64>,
+}
+
+impl LegAxes {
+    fn new(leg: usize) -> Self {
+        let (s, c) = leg_angle_rad(leg).sin_cos();
+        Self {
+            radial: Vector3::new(-s, c, 0.0),
+            tangential: Vector3::new(c, s, 0.0),
+        }
+    }
+}
+
+/// Dimensions of the mechanism.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Geometry {
+    /// R: distance from the base centre to each rail.
+    pub base_radius_m: f64,
+    /// r: distance from the platform centre to each spherical joint.
+    pub platform_radius_m: f64,
+    /// l: length of each link, revolute joint to spherical joint.
+    pub link_length_m: f64,
+    /// z0: the platform height of the home pose (α = β = 0).
+    pub home_z_m: f64,
+    /// Optional lower end of the rails (slider height h); `None` for unbounded rails.
+    pub rail_min_m: Option<f64>,
+    /// Optional upper end of the rails; `None` for unbounded rails.
+    pub rail_max_m: Option<f64>,
+}
+
+/// A rigid body's mass and its inertia tensor about its centre of mass, in its own frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    pub mass_kg: f64,
+    pub inertia_kgm2: Matrix3<f64>,
+}
+
+/// A complete, validated 3-PRS mechanism.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mechanism {
+    pub name: String,
+    pub description: String,
+    pub geometry: Geometry,
+    /// The moving platform; its centre of mass is at p.
+    pub platform: Body,
+    /// Each of the three identical links; centre of mass at the link's midpoint. Its frame has z
+    /// along the link and x along the revolute axis t_i; only the moment about x enters the
+    /// dynamics, because the revolute joint lets the link turn about t_i alone.
+    pub link: Body,
+    /// Each slider is a point mass moving along its vertical rail.
+    pub slider_mass_kg: f64,
+    pub gravity_mps2: Vector3<f64>,
+    legs: [LegAxes; 3],
+}
+
+impl Mechanism {
+    /// Builds a mechanism from its parts without validation (tests use this for special cases
+    /// such as massless links). Loading from TOML always validates.
+    pub fn new(
+        name: impl Into<String>,
+        geometry: Geometry,
+        platform: Body,
+        link: Body,
+        slider_mass_kg: f64,
+        gravity_mps2: Vector3<f64>,
+    ) -> Self {
+        Self {
+            name: name.into(),
+            description: String::new(),
+            geometry,
+            platform,
+            link,
+            slider_mass_kg,
+            gravity_mps2,
+            legs: [LegAxes::new(0), LegAxes::new(1), LegAxes::new(2)],
+        }
+    }
+
+    /// The fixed axes of the three legs.
+    #[inline]
+    pub fn legs(&self) -> &[LegAxes; 3] {
+        &self.legs
+    }
+
+    /// Total moving mass m_p + 3 m_l + 3 m_b.
+    pub fn total_mass_kg(&self) -> f64 {
+        self.platform.mass_kg + 3.0 * (self.link.mass_kg + self.slider_mass_kg)
+    }
+
+    /// The link's moment of inertia about its revolute axis (link-frame x).
+    #[inline]
+    pub fn link_inertia_about_revolute_axis_kgm2(&self) -> f64 {
+        self.link.inertia_kgm2[(0, 0)]
+    }
+
+    /// det J at the home tilt, (3√3/2)·r² (MODEL.md); the scale for the singularity threshold.
+    pub fn home_det_j(&self) -> f64 {
+        1.5 * 3f64.sqrt() * self.geometry.platform_radius_m.powi(2)
+    }
+
+    /// A shipped preset by name.
+    pub fn preset(name: &str) -> Result<Self, MechanismError> {
+        let text = PRESETS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, text)| *text)
+            .ok_or_else(|| MechanismError::UnknownPreset {
+                name: name.to_owned(),
+                known: preset_names(),
+            })?;
+        Self::from_toml_str(text, &format!("preset `{name}`"))
+    }
+
+    /// The default preset (`paper`).
+    pub fn paper() -> Self {
+        // The embedded preset is validated by the tests; failing here would be a build defect.
+        #[allow(clippy::expect_used)]
+        Self::preset(DEFAULT_PRESET).expect("the embedded `paper` preset is valid")
+    }
+
+    /// Loads and validates a mechanism file.
+    pub fn from_file(path: &Path) -> Result<Self, MechanismError> {
+        let text = std::fs::read_to_string(path).map_err(|source| MechanismError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates TOML text; `origin` names the text in errors (a path or preset).
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, MechanismError> {
+        let raw: RawMechanism = toml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| line_column(text, s.start))
+                .unwrap_or((0, 0));
+            MechanismError::Parse {
+                origin: origin.to_owned(),
+                line,
+                column,
+                message: e.message().trim().to_owned(),
+            }
+        })?;
+        let v = Validator { text, origin };
+        let geometry = Geometry {
+            base_radius_m: v.positive("geometry.base_radius_m", &raw.geometry.base_radius_m)?,
+            platform_radius_m: v.positive(
+                "geometry.platform_radius_m",
+                &raw.geometry.platform_radius_m,
+            )?,
+            link_length_m: v.positive("geometry.link_length_m", &raw.geometry.link_length_m)?,
+            home_z_m: 0.0,
+            rail_min_m: raw
+                .geometry
+                .rail_min_m
+                .as_ref()
+                .map(|x| v.finite("geometry.rail_min_m", x))
+                .transpose()?,
+            rail_max_m: raw
+                .geometry
+                .rail_max_m
+                .as_ref()
+                .map(|x| v.finite("geometry.rail_max_m", x))
+                .transpose()?,
+        };
+        if let (Some(lo), Some(hi), Some(span)) = (
+            geometry.rail_min_m,
+            geometry.rail_max_m,
+            raw.geometry.rail_max_m.as_ref(),
+        ) && hi <= lo
+        {
+            return Err(v.invalid(
+                "geometry.rail_max_m",
+                span.span(),
+                format!("must be above geometry.rail_min_m = {lo}, got {hi}"),
+            ));
+        }
+        let platform = v.body("platform", &raw.platform.mass_kg, &raw.platform.inertia_kgm2)?;
+        let link = v.body("link", &raw.link.mass_kg, &raw.link.inertia_kgm2)?;
+        let slider_mass_kg = v.positive("slider.mass_kg", &raw.slider.mass_kg)?;
+        let gravity_mps2 = match &raw.gravity_mps2 {
+            Some(g) => {
+                let [x, y, z] = *g.get_ref();
+                if ![x, y, z].iter().all(|c| c.is_finite()) {
+                    return Err(v.invalid(
+                        "gravity_mps2",
+                        g.span(),
+                        "every component must be finite".into(),
+                    ));
+                }
+                Vector3::new(x, y, z)
+            }
+            None => Vector3::new(0.0, 0.0, -9.81),
+        };
+        let mut mechanism = Self::new(
+            raw.name.unwrap_or_else(|| origin.to_owned()),
+            geometry,
+            platform,
+            link,
+            slider_mass_kg,
+            gravity_mps2,
+        );
+        mechanism.description = raw.description.unwrap_or_default();
+
+        // A geometry with no reachable tilt cannot be used at all.
+        let tilt = mechanism.find_reachable_tilt().ok_or_else(|| {
+            let g = &mechanism.geometry;
+            MechanismError::NoReachablePose {
+                origin: origin.to_owned(),
+                reason: format!(
+                    "with R = {} m, r = {} m and l = {} m no tilt within ±80° lets every link \
+                     reach its rail (at α = β = 0 each link would have to span |R − r| = {} m)",
+                    g.base_radius_m,
+                    g.platform_radius_m,
+                    g.link_length_m,
+                    (g.base_radius_m - g.platform_radius_m).abs()
+                ),
+            }
+        })?;
+        mechanism.geometry.home_z_m = match &raw.geometry.home_z_m {
+            Some(z) => v.finite("geometry.home_z_m", z)?,
+            None => mechanism.default_home_z(tilt),
+        };
+        let home = crate::model::Pose::new(tilt.0, tilt.1, mechanism.geometry.home_z_m);
+        if let Err(e) = crate::model::Kinematics::at(&mechanism, home) {
+            let span = raw
+                .geometry
+                .home_z_m
+                .as_ref()
+                .map(|z| z.span())
+                .unwrap_or(0..0);
+            return Err(v.invalid(
+                "geometry.home_z_m",
+                span,
+                format!("the home pose is not reachable: {e}"),
+            ));
+        }
+        Ok(mechanism)
+    }
+
+    /// The first tilt (α, β) on a coarse grid, starting from (0, 0), at which every leg reaches
+    /// its rail (rail limits aside, which a suitable z always satisfies when they are wide enough).
+    fn find_reachable_tilt(&self) -> Option<(f64, f64)> {
+        let g = &self.geometry;
+        let ok = |a: f64, b: f64| {
+            let pose = crate::model::Pose::new(a, b, 0.0);
+            crate::model::kinematics::leg_reaches(self, pose)
+        };
+        if (g.base_radius_m - g.platform_radius_m).abs() < g.link_length_m {
+            return Some((0.0, 0.0));
+        }
+        let steps = 33;
+        let limit = 80f64.to_radians();
+        (0..steps * steps)
+            .map(|k| {
+                let a = -limit + 2.0 * limit * (k / steps) as f64 / (steps - 1) as f64;
+                let b = -limit + 2.0 * limit * (k % steps) as f64 / (steps - 1) as f64;
+                (a, b)
+            })
+            .find(|&(a, b)| ok(a, b))
+    }
+
+    /// Without `home_z_m`, the home pose puts the sliders at mid-rail, or at h = l when the rails
+    /// are unbounded.
+    fn default_home_z(&self, tilt: (f64, f64)) -> f64 {
+        let g = &self.geometry;
+        let target_h = match (g.rail_min_m, g.rail_max_m) {
+            (Some(lo), Some(hi)) => 0.5 * (lo + hi),
+            (Some(lo), None) => lo + g.link_length_m,
+            (None, Some(hi)) => hi - g.link_length_m,
+            (None, None) => g.link_length_m,
+        };
+        let probe = crate::model::Pose::new(tilt.0, tilt.1, 0.0);
+        let heights = crate::model::kinematics::slider_heights_unchecked(self, probe);
+        target_h - heights.iter().sum::<f64>() / 3.0
+    }
+}
+
+/// The shipped preset names, comma-separated.
+pub fn preset_names() -> String {
+    PRESETS
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Why a mechanism could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum MechanismError {
+    #[error("cannot read mechanism file {path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{origin}:{line}:{column}: {message}")]
+    Parse {
+        origin: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    #[error("{origin}:{line}: field `{field}`: {message}")]
+    Invalid {
+        origin: String,
+        line: usize,
+        field: String,
+        message: String,
+    },
+    #[error("unknown preset `{name}`; known presets: {known}")]
+    UnknownPreset { name: String, known: String },
+    #[error("{origin}: the geometry has no reachable pose: {reason}")]
+    NoReachablePose { origin: String, reason: String },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMechanism {
+    name: Option<String>,
+    description: Option<String>,
+    gravity_mps2: Option<Spanned<[f64; 3]>>,
+    geometry: RawGeometry,
+    platform: RawBody,
+    link: RawBody,
+    slider: RawSlider,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGeometry {
+    base_radius_m: Spanned<f64>,
+    platform_radius_m: Spanned<f64>,
+    link_length_m: Spanned<f64>,
+    home_z_m: Option<Spanned<f64>>,
+    rail_min_m: Option<Spanned<f64>>,
+    rail_max_m: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBody {
+    mass_kg: Spanned<f64>,
+    inertia_kgm2: Spanned<RawInertia>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSlider {
+    mass_kg: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawInertia {
+    Diagonal([f64; 3]),
+    Full([[f64; 3]; 3]),
+}
+
+struct Validator<'a> {
+    text: &'a str,
+    origin: &'a str,
+}
+
+impl Validator<'_> {
+    fn invalid(&self, field: &str, span: Range<usize>, message: String) -> MechanismError {
+        MechanismError::Invalid {
+            origin: self.origin.to_owned(),
+            line: line_column(self.text, span.start).0,
+            field: field.to_owned(),
+            message,
+        }
+    }
+
+    fn finite(&self, field: &str, value: &Spanned<f64>) -> Result<f64, MechanismError> {
+        let x = *value.get_ref();
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.invalid(field, value.span(), format!("must be finite, got {x}")))
+        }
+    }
+
+    fn positive(&self, field: &str, value: &Spanned<f64>) -> Result<f64, MechanismError> {
+        let x = self.finite(field, value)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.invalid(field, value.span(), format!("must be positive, got {x}")))
+        }
+    }
+
+    fn body(
+        &self,
+        section: &str,
+        mass: &Spanned<f64>,
+        inertia: &Spanned<RawInertia>,
+    ) -> Result<Body, MechanismError> {
+        let mass_kg = self.positive(&format!("{section}.mass_kg"), mass)?;
+        let field = format!("{section}.inertia_kgm2");
+        let m = match inertia.get_ref() {
+            RawInertia::Diagonal([a, b, c]) => Matrix3::from_diagonal(&Vector3::new(*a, *b, *c)),
+            RawInertia::Full(rows) => Matrix3::from_fn(|i, j| rows[i][j]),
+        };
+        let fail = |message: String| self.invalid(&field, inertia.span(), message);
+        if !m.iter().all(|x| x.is_finite()) {
+            return Err(fail("every entry must be finite".into()));
+        }
+        let scale = m.abs().max();
+        if (m - m.transpose()).abs().max() > 1e-12 * scale {
+            return Err(fail(format!("must be symmetric, got {}", Inertia(&m))));
+        }
+        if scale == 0.0 || m.cholesky().is_none() {
+            return Err(fail(format!(
+                "must be positive definite, got {}",
+                Inertia(&m)
+            )));
+        }
+        Ok(Body {
+            mass_kg,
+            inertia_kgm2: m,
+        })
+    }
+}
+
+struct Inertia<'a>(&'a Matrix3<f64>);
+
+impl fmt::Display for Inertia<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let m = self.0;
+        write!(f, "[")?;
+        for i in 0..3 {
+            let sep = if i == 0 { "" } else { ", " };
+            write!(f, "{sep}[{}, {}, {}]", m[(i, 0)], m[(i, 1)], m[(i, 2)])?;
+        }
+        write!(f, "]")
+    }
+}
+
+/// 1-based line and column of a byte offset.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
+}
