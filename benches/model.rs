@@ -1,1 +1,74 @@
-fn main(){}
+//! Criterion benchmarks of the model core and the sweep. `cargo bench --bench model`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use nalgebra::Vector3;
+use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
+use prsviz::sweep::{self, Axis};
+
+/// 1024 poses spread over ±10° tilt and ±24 mm heave, each with its own z, so nothing is reused
+/// between calls (the per-pose figures must not exploit z-invariance).
+fn poses(mech: &Mechanism) -> Vec<(Pose, Vector3<f64>, Vector3<f64>)> {
+    (0..1024)
+        .map(|k| {
+            let u = k as f64 / 1024.0;
+            let a = (10.0 * (u * 37.0).sin()).to_radians();
+            let b = (10.0 * (u * 53.0).cos()).to_radians();
+            let z = mech.geometry.home_z_m + 0.024 * (u * 71.0).sin();
+            let qd = Vector3::new(0.3 * (u * 5.0).cos(), -0.2 * u, 0.05);
+            let qdd = Vector3::new(-0.5 * u, 0.4, 0.03 * (u * 3.0).sin());
+            (Pose::new(a, b, z), qd, qdd)
+        })
+        .collect()
+}
+
+fn per_pose(c: &mut Criterion) {
+    let mech = Mechanism::paper();
+    let set = poses(&mech);
+    let opts = AnalysisOptions::default();
+    let mut g = c.benchmark_group("per_pose");
+    g.throughput(Throughput::Elements(set.len() as u64));
+    g.bench_function("static_analysis", |b| {
+        b.iter(|| {
+            for (pose, _, _) in &set {
+                black_box(StaticAnalysis::at(&mech, black_box(*pose), &opts).ok());
+            }
+        })
+    });
+    g.bench_function("inverse_dynamics", |b| {
+        b.iter(|| {
+            for (pose, qd, qdd) in &set {
+                black_box(inverse_dynamics(&mech, black_box(*pose), qd, qdd, None).ok());
+            }
+        })
+    });
+    g.finish();
+}
+
+fn sweep_grid(c: &mut Criterion) {
+    let mech = Mechanism::paper();
+    let opts = AnalysisOptions::default();
+    let axis = Axis {
+        start: (-10f64).to_radians(),
+        stop: 10f64.to_radians(),
+        count: 1001,
+    };
+    let z = Axis::single(mech.geometry.home_z_m);
+    let mut g = c.benchmark_group("sweep_1001x1001");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(1001 * 1001));
+    g.bench_function("analyse", |b| {
+        b.iter(|| black_box(sweep::analyse_tilts(&mech, &axis, &axis, &opts).len()))
+    });
+    g.bench_function("analyse_and_write_csv", |b| {
+        b.iter(|| {
+            let mut sink = std::io::sink();
+            black_box(sweep::write_sweep(&mech, &axis, &axis, &z, &opts, &mut sink, &|_| {}).ok())
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, per_pose, sweep_grid);
+criterion_main!(benches);

@@ -10,9 +10,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
 use crate::model::mechanism::{PRESETS, preset_names};
-use crate::model::{
-    AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics,
-};
+use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
 use crate::output::write_atomically;
 use crate::sweep::{self, Axis};
 use crate::trajectory::{self, Trajectory};
@@ -147,11 +145,7 @@ pub fn parse_length(s: &str) -> Result<f64, String> {
 }
 
 /// Parses a sweep axis `VALUE` or `START:STOP:COUNT`.
-pub fn parse_axis(
-    name: &str,
-    spec: &str,
-    value: fn(&str) -> Result<f64, String>,
-) -> Result<Axis> {
+pub fn parse_axis(name: &str, spec: &str, value: fn(&str) -> Result<f64, String>) -> Result<Axis> {
     let parts: Vec<&str> = spec.split(':').collect();
     let bad = |why: String| anyhow!("--{name} `{spec}`: {why}");
     match parts.as_slice() {
@@ -250,11 +244,12 @@ impl PoseReport {
             alpha_rad: k.pose.alpha_rad,
             beta_rad: k.pose.beta_rad,
             z_m: k.pose.z_m,
-            x_m: k.platform.x_m,
-            y_m: k.platform.y_m,
-            gamma_rad: k.platform.gamma_rad,
+            // `+ 0.0` turns the −0 of the home pose into 0.
+            x_m: k.platform.x_m + 0.0,
+            y_m: k.platform.y_m + 0.0,
+            gamma_rad: k.platform.gamma_rad + 0.0,
             slider_heights_m: arr(&k.slider_heights_m()),
-            link_angles_rad: k.legs.map(|l| l.link_angle_rad),
+            link_angles_rad: std::array::from_fn(|i| k.legs[i].link_angle_rad(&mech.legs()[i])),
             platform_points_m: k.legs.map(|l| arr(&l.platform_point_m)),
             sliders_m: k.legs.map(|l| arr(&l.slider_m)),
             jacobian: rows(&k.jacobian),
@@ -275,9 +270,13 @@ impl PoseReport {
 
 fn pose(args: &PoseArgs) -> Result<()> {
     let mech = args.mechanism.load()?;
-    let pose = Pose::new(args.alpha, args.beta, args.z.unwrap_or(mech.geometry.home_z_m));
-    let analysis = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).with_context(
-        || {
+    let pose = Pose::new(
+        args.alpha,
+        args.beta,
+        args.z.unwrap_or(mech.geometry.home_z_m),
+    );
+    let analysis =
+        StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).with_context(|| {
             format!(
                 "pose α = {} rad ({:.4}°), β = {} rad ({:.4}°), z = {} m is not usable",
                 pose.alpha_rad,
@@ -286,8 +285,7 @@ fn pose(args: &PoseArgs) -> Result<()> {
                 pose.beta_rad.to_degrees(),
                 pose.z_m
             )
-        },
-    )?;
+        })?;
     let report = PoseReport::new(&mech, &analysis);
     let text = if args.json {
         serde_json::to_string_pretty(&report)? + "\n"
@@ -301,7 +299,11 @@ fn pose(args: &PoseArgs) -> Result<()> {
 fn matrix_lines(out: &mut String, title: &str, m: &[[f64; 3]; 3]) {
     let _ = writeln!(out, "{title}");
     for row in m {
-        let _ = writeln!(out, "  [{:>14.6e} {:>14.6e} {:>14.6e} ]", row[0], row[1], row[2]);
+        let _ = writeln!(
+            out,
+            "  [{:>14.6e} {:>14.6e} {:>14.6e} ]",
+            row[0], row[1], row[2]
+        );
     }
 }
 
@@ -344,15 +346,29 @@ fn pose_table(mech: &Mechanism, r: &PoseReport) -> String {
         r.det_j,
         mech.home_det_j()
     );
-    matrix_lines(&mut s, "M  (generalised mass matrix, q0 = α, β, z)", &r.mass_matrix);
+    matrix_lines(
+        &mut s,
+        "M  (generalised mass matrix, q0 = α, β, z)",
+        &r.mass_matrix,
+    );
     s.push('\n');
-    matrix_lines(&mut s, "M_g = J⁻ᵀ M J⁻¹  (joint space, kg)", &r.joint_mass_matrix);
+    matrix_lines(
+        &mut s,
+        "M_g = J⁻ᵀ M J⁻¹  (joint space, kg)",
+        &r.joint_mass_matrix,
+    );
     s.push('\n');
     if r.ici_valid {
-        let _ = writeln!(s, "status     ICI valid: J regular and M_i > 0 for every leg");
+        let _ = writeln!(
+            s,
+            "status     ICI valid: J regular and M_i > 0 for every leg"
+        );
     } else {
         if r.near_singular {
-            let _ = writeln!(s, "WARNING    J is near-singular: the ICI is not meaningful here");
+            let _ = writeln!(
+                s,
+                "WARNING    J is near-singular: the ICI is not meaningful here"
+            );
         }
         for (i, fails) in r.dominance_fails.iter().enumerate() {
             if *fails {

@@ -3,8 +3,25 @@
 //!
 //! [`model`] is the pure mathematics; [`trajectory`] the motions it is driven along; [`cli`] the
 //! command line built on both.
+//!
+//! ```
+//! use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
+//!
+//! let mech = Mechanism::paper();
+//! let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+//! let a = StaticAnalysis::at(&mech, home, &AnalysisOptions::default())?;
+//! // det J at home is (3√3/2) r² (MODEL.md); Table 1 as printed gives ICI ≈ 0.316 there.
+//! assert!((a.coupling.det_j - 1.5 * 3f64.sqrt() * 0.03536f64.powi(2)).abs() < 1e-15);
+//! assert!((a.coupling.ici[0] - 0.315580).abs() < 1e-6);
+//! # Ok::<(), prsviz::model::AnalysisError>(())
+//! ```
 
-#![deny(clippy::unwrap_used, clippy::expect_used, clippy::todo, clippy::unimplemented)]
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::todo,
+    clippy::unimplemented
+)]
 
 pub mod cli;
 pub mod model;

@@ -10,7 +10,8 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::model::{AnalysisOptions, Kinematics, Mechanism, Pose, StaticAnalysis, TiltTrig};
+use crate::model::coupling::JointMass;
+use crate::model::{AnalysisOptions, Kinematics, Mechanism, Pose, TiltTrig};
 
 /// One axis of a grid: `count` values from `start` to `stop`, both included.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,9 +81,7 @@ pub fn analyse_tilt(
             cell.parasitic = Some((p.x_m, p.y_m, p.gamma_rad));
             cell.height_offsets_m = kin.slider_heights_m().add_scalar(-z_ref);
             cell.reachable = true;
-            cell.coupling = StaticAnalysis::from_kinematics(free, kin, options)
-                .ok()
-                .map(|a| a.coupling);
+            cell.coupling = JointMass::of(free, &kin, options).ok().map(|a| a.coupling);
         }
         Err(crate::model::PoseError::Unreachable { .. }) => {
             // The parasitic motion is still defined; report it for the unreachable cell.

@@ -8,8 +8,8 @@ use proptest::prelude::*;
 use prsviz::model::dynamics::{self, Wrench};
 use prsviz::model::mechanism::Body;
 use prsviz::model::{
-    Motion, AnalysisError, AnalysisOptions, ForwardOptions, JointSpaceDynamics, Kinematics, LegLimit,
-    Mechanism, Pose, PoseError, StaticAnalysis, forward_kinematics, inverse_dynamics,
+    AnalysisError, AnalysisOptions, ForwardOptions, JointSpaceDynamics, Kinematics, LegLimit,
+    Mechanism, Motion, Pose, PoseError, StaticAnalysis, forward_kinematics, inverse_dynamics,
 };
 
 fn paper() -> Mechanism {
@@ -135,7 +135,13 @@ fn det_j_at_home_is_three_root_three_over_two_r_squared() {
 #[test]
 fn parasitic_motion_matches_newton_on_the_loop_closure() {
     let mech = paper();
-    for &(a, b) in &[(0.1, 0.0), (0.0, 0.1), (0.17, -0.17), (-0.3, 0.25), (0.4, 0.4)] {
+    for &(a, b) in &[
+        (0.1, 0.0),
+        (0.0, 0.1),
+        (0.17, -0.17),
+        (-0.3, 0.25),
+        (0.4, 0.4),
+    ] {
         let k = Kinematics::at(&mech, Pose::new(a, b, z0())).unwrap();
         let ind = common::bodies(&mech, &Vector3::new(a, b, z0()));
         assert!((k.platform.x_m - ind.platform_position.x).abs() < 1e-15);
@@ -161,7 +167,11 @@ fn pure_heave_forces_are_a_third_of_the_total_weight() {
         let qdd = Vector3::new(0.0, 0.0, 0.03 * t);
         let d = inverse_dynamics(&mech, q, &qd, &qdd, None).unwrap();
         for i in 0..3 {
-            assert_relative_eq!(d.forces_n[i], m_tot * (qdd.z + g) / 3.0, max_relative = 1e-13);
+            assert_relative_eq!(
+                d.forces_n[i],
+                m_tot * (qdd.z + g) / 3.0,
+                max_relative = 1e-13
+            );
         }
     }
 }
@@ -180,8 +190,12 @@ fn virtual_work_matches_lagrange_on_an_independent_model() {
         let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
         let lagrange = common::lagrange_forces(&mech, &traj, t);
         let diff = (d.forces_n - lagrange).amax();
-        assert!(diff < 1e-8, "t = {t}: virtual work {} vs Lagrange {} (diff {diff:e})",
-            d.forces_n, lagrange);
+        assert!(
+            diff < 1e-8,
+            "t = {t}: virtual work {} vs Lagrange {} (diff {diff:e})",
+            d.forces_n,
+            lagrange
+        );
     }
 }
 
@@ -222,13 +236,18 @@ fn power_balance_holds_along_a_trajectory() {
         let hd = d.motion.slider_velocities_mps();
         let power = d.forces_n.dot(&hd)
             + wrench.force_n.dot(&d.motion.platform_velocity_mps)
-            + wrench.moment_nm.dot(&d.motion.platform_angular_velocity_radps);
+            + wrench
+                .moment_nm
+                .dot(&d.motion.platform_angular_velocity_radps);
         // Fourth-order central difference, step 1e-3 s: error ~1e-12 × the fifth derivative.
         let dt = 1e-3;
         let de = (-energy(t + 2.0 * dt) + 8.0 * energy(t + dt) - 8.0 * energy(t - dt)
             + energy(t - 2.0 * dt))
             / (12.0 * dt);
-        assert!((power - de).abs() < 1e-10, "t = {t}: power {power:e} vs dE/dt {de:e}");
+        assert!(
+            (power - de).abs() < 1e-10,
+            "t = {t}: power {power:e} vs dE/dt {de:e}"
+        );
     }
 }
 
@@ -242,7 +261,9 @@ fn body_velocities_and_accelerations_match_differences_of_positions() {
     };
     let motion_at = |t: f64| {
         let (q, qd, qdd) = common::wobble(t, z0());
-        inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap().motion
+        inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None)
+            .unwrap()
+            .motion
     };
     let dt = 1e-4;
     for k in 0..5 {
@@ -256,9 +277,8 @@ fn body_velocities_and_accelerations_match_differences_of_positions() {
         let (vm, vp) = (at(t - dtv), at(t + dtv));
         let (km, k0, kp) = (at(t - dt), at(t), at(t + dt));
         let vel = |f: &dyn Fn(&Kinematics) -> Vector3<f64>| (f(&vp) - f(&vm)) / (2.0 * dtv);
-        let acc = |f: &dyn Fn(&Kinematics) -> Vector3<f64>| {
-            (f(&kp) - f(&k0) * 2.0 + f(&km)) / (dt * dt)
-        };
+        let acc =
+            |f: &dyn Fn(&Kinematics) -> Vector3<f64>| (f(&kp) - f(&k0) * 2.0 + f(&km)) / (dt * dt);
         let rate = |f: &dyn Fn(&Motion) -> Vector3<f64>| {
             (f(&motion_at(t + dtv)) - f(&motion_at(t - dtv))) / (2.0 * dtv)
         };
@@ -267,7 +287,8 @@ fn body_velocities_and_accelerations_match_differences_of_positions() {
         assert!((m.platform_velocity_mps - vel(&pos)).amax() < 1e-9);
         assert!((m.platform_acceleration_mps2 - acc(&pos)).amax() < 1e-6);
         // ω from Ṫ Tᵀ = [ω]×.
-        let tdot = (vp.platform.world_from_platform - vm.platform.world_from_platform) / (2.0 * dtv);
+        let tdot =
+            (vp.platform.world_from_platform - vm.platform.world_from_platform) / (2.0 * dtv);
         let skew = tdot * k0.platform.world_from_platform.transpose();
         let w = Vector3::new(skew[(2, 1)], skew[(0, 2)], skew[(1, 0)]);
         assert!((m.platform_angular_velocity_radps - w).amax() < 1e-9);
@@ -331,8 +352,12 @@ fn platform_only_joint_mass_at_home_has_the_closed_form() {
             0.0,
             paper.gravity_mps2,
         );
-        let a = StaticAnalysis::at(&mech, Pose::new(0.0, 0.0, z0()), &AnalysisOptions::default())
-            .unwrap();
+        let a = StaticAnalysis::at(
+            &mech,
+            Pose::new(0.0, 0.0, z0()),
+            &AnalysisOptions::default(),
+        )
+        .unwrap();
         let (mp, r) = (mech.platform.mass_kg, mech.geometry.platform_radius_m);
         let diag = mp / 9.0 + 4.0 * i_tilt / (9.0 * r * r);
         let off = mp / 9.0 - 2.0 * i_tilt / (9.0 * r * r);
@@ -355,7 +380,11 @@ fn home_coupling_for_both_presets() {
     for i in 0..3 {
         assert!((a.coupling.ici[i] - 0.32).abs() < 0.01, "{:?}", a.coupling);
         assert!((a.coupling.dominance_kg[i] - 0.014).abs() < 0.001);
-        assert_relative_eq!(a.coupling.ici[i], 1.0 - (-a.coupling.delta[i]).exp(), max_relative = 1e-15);
+        assert_relative_eq!(
+            a.coupling.ici[i],
+            1.0 - (-a.coupling.delta[i]).exp(),
+            max_relative = 1e-15
+        );
     }
     let swapped = Mechanism::preset("paper-swapped-inertia").unwrap();
     let b = StaticAnalysis::at(&swapped, home, &opts).unwrap();
@@ -398,8 +427,12 @@ fn unreachable_poses_are_reported_with_the_leg_and_reason() {
     assert!(matches!(e, PoseError::OutsideTiltDomain { .. }), "{e}");
     let e = Kinematics::at(&mech, Pose::new(f64::NAN, 0.0, z0())).unwrap_err();
     assert!(matches!(e, PoseError::NonFinite { .. }));
-    let e = StaticAnalysis::at(&mech, Pose::new(80f64.to_radians(), 0.0, z0()), &Default::default())
-        .unwrap_err();
+    let e = StaticAnalysis::at(
+        &mech,
+        Pose::new(80f64.to_radians(), 0.0, z0()),
+        &Default::default(),
+    )
+    .unwrap_err();
     assert!(matches!(e, AnalysisError::Pose(_)));
 }
 
@@ -409,9 +442,15 @@ fn rail_limits_are_enforced() {
     mech.geometry.rail_min_m = Some(0.02);
     mech.geometry.rail_max_m = Some(0.08);
     let e = Kinematics::at(&mech, Pose::new(0.0, 0.0, 0.2)).unwrap_err();
-    assert!(matches!(e.first_leg(), Some((1, LegLimit::AboveRail { .. }))), "{e}");
+    assert!(
+        matches!(e.first_leg(), Some((1, LegLimit::AboveRail { .. }))),
+        "{e}"
+    );
     let e = Kinematics::at(&mech, Pose::new(0.0, 0.0, 0.04)).unwrap_err();
-    assert!(matches!(e.first_leg(), Some((1, LegLimit::BelowRail { .. }))), "{e}");
+    assert!(
+        matches!(e.first_leg(), Some((1, LegLimit::BelowRail { .. }))),
+        "{e}"
+    );
     assert!(Kinematics::at(&mech, Pose::new(0.0, 0.0, z0())).is_ok());
 }
 
@@ -432,7 +471,10 @@ fn near_singular_and_dominance_flags() {
                 last = Some(s);
             }
             Err(e) => {
-                assert!(matches!(e, AnalysisError::Pose(PoseError::Unreachable { .. })), "{e}");
+                assert!(
+                    matches!(e, AnalysisError::Pose(PoseError::Unreachable { .. })),
+                    "{e}"
+                );
                 break;
             }
         }
@@ -441,7 +483,9 @@ fn near_singular_and_dominance_flags() {
     // At the edge leg 1's link is nearly horizontal: J blows up and M_g's leg-1 terms with it.
     assert!(edge.kinematics.legs[0].link_m.z < 2e-3);
     // A threshold above det J flags the pose as near-singular.
-    let strict = AnalysisOptions { min_det_ratio: 10.0 };
+    let strict = AnalysisOptions {
+        min_det_ratio: 10.0,
+    };
     let s = StaticAnalysis::at(&mech, Pose::new(0.0, 0.0, z0()), &strict).unwrap();
     assert!(s.coupling.near_singular && !s.coupling.is_valid());
     let s = StaticAnalysis::at(&mech, Pose::new(0.0, 0.0, z0()), &opts).unwrap();
@@ -452,8 +496,12 @@ fn near_singular_and_dominance_flags() {
 fn forward_kinematics_reports_failure_instead_of_nan() {
     let mech = paper();
     // Sliders 0.2 m apart cannot hold a platform with links of 0.04 m.
-    let e = forward_kinematics(&mech, &Vector3::new(0.0, 0.2, 0.0), &ForwardOptions::default())
-        .unwrap_err();
+    let e = forward_kinematics(
+        &mech,
+        &Vector3::new(0.0, 0.2, 0.0),
+        &ForwardOptions::default(),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("no convergence"), "{e}");
     let e = forward_kinematics(
         &mech,

@@ -39,6 +39,7 @@ pub struct Coupling {
 }
 
 impl Coupling {
+    #[inline]
     pub fn from_joint_mass(
         mg: &Matrix3<f64>,
         det_j: f64,
@@ -113,27 +114,64 @@ pub struct StaticAnalysis {
 }
 
 impl StaticAnalysis {
-    pub fn at(mech: &Mechanism, pose: Pose, options: &AnalysisOptions) -> Result<Self, AnalysisError> {
+    #[inline]
+    pub fn at(
+        mech: &Mechanism,
+        pose: Pose,
+        options: &AnalysisOptions,
+    ) -> Result<Self, AnalysisError> {
         Self::from_kinematics(mech, Kinematics::at(mech, pose)?, options)
     }
 
+    #[inline]
     pub fn from_kinematics(
         mech: &Mechanism,
         kinematics: Kinematics,
         options: &AnalysisOptions,
     ) -> Result<Self, AnalysisError> {
-        let det_j = kinematics.det_j();
-        let jacobian_inverse = invert_jacobian(&kinematics.jacobian)
-            .ok_or(AnalysisError::SingularJacobian { det_j })?;
-        let mass_matrix = dynamics::mass_matrix(mech, &kinematics);
+        let JointMass {
+            mass_matrix,
+            jacobian_inverse,
+            joint_mass,
+            coupling,
+        } = JointMass::of(mech, &kinematics, options)?;
         let gravity = dynamics::gravity_vector(mech, &kinematics);
-        let joint_mass = jacobian_inverse.tr_mul(&(mass_matrix * jacobian_inverse));
         Ok(Self {
-            coupling: Coupling::from_joint_mass(&joint_mass, det_j, mech, options),
+            coupling,
             joint_gravity: jacobian_inverse.tr_mul(&gravity),
             kinematics,
             mass_matrix,
             gravity,
+            jacobian_inverse,
+            joint_mass,
+        })
+    }
+}
+
+/// M, J⁻¹, M_g and the coupling: the part of the static analysis a sweep needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointMass {
+    pub mass_matrix: Matrix3<f64>,
+    pub jacobian_inverse: Matrix3<f64>,
+    pub joint_mass: Matrix3<f64>,
+    pub coupling: Coupling,
+}
+
+impl JointMass {
+    #[inline]
+    pub fn of(
+        mech: &Mechanism,
+        kinematics: &Kinematics,
+        options: &AnalysisOptions,
+    ) -> Result<Self, AnalysisError> {
+        let det_j = kinematics.det_j();
+        let jacobian_inverse = invert_jacobian(&kinematics.jacobian)
+            .ok_or(AnalysisError::SingularJacobian { det_j })?;
+        let mass_matrix = dynamics::mass_matrix(mech, kinematics);
+        let joint_mass = jacobian_inverse.tr_mul(&(mass_matrix * jacobian_inverse));
+        Ok(Self {
+            coupling: Coupling::from_joint_mass(&joint_mass, det_j, mech, options),
+            mass_matrix,
             jacobian_inverse,
             joint_mass,
         })

@@ -21,9 +21,13 @@ pub struct Wrench {
 }
 
 /// The mass matrix M(q0) of eq. 28.
+#[inline]
 pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
     let jv = &kin.platform_linear_jacobian;
-    let jw_body = kin.platform.world_from_platform.tr_mul(&kin.platform_angular_jacobian);
+    let jw_body = kin
+        .platform
+        .world_from_platform
+        .tr_mul(&kin.platform_angular_jacobian);
     let mut m = jv.tr_mul(jv) * mech.platform.mass_kg
         + jw_body.tr_mul(&(mech.platform.inertia_kgm2 * jw_body));
     let (ml, il, mb) = (
@@ -32,7 +36,7 @@ pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
         mech.slider_mass_kg,
     );
     for (i, leg) in kin.legs.iter().enumerate() {
-        let jc = &leg.link_com_jacobian;
+        let jc = &leg.link_com_jacobian();
         let w = &leg.link_angular_jacobian;
         let j_row = kin.jacobian.row(i);
         m += jc.tr_mul(jc) * ml + w.tr_mul(w) * il + j_row.tr_mul(&j_row) * mb;
@@ -41,12 +45,13 @@ pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
 }
 
 /// The gravity term G(q0) of eq. 28 (generalised force of −m g on every body).
+#[inline]
 pub fn gravity_vector(mech: &Mechanism, kin: &Kinematics) -> Vector3<f64> {
     let g = &mech.gravity_mps2;
     let mut link_com_sum = Vector3::zeros();
     let mut slider_sum = Vector3::zeros();
     for (i, leg) in kin.legs.iter().enumerate() {
-        link_com_sum += leg.link_com_jacobian.tr_mul(g);
+        link_com_sum += leg.link_com_jacobian().tr_mul(g);
         slider_sum += kin.jacobian.row(i).transpose() * g.z;
     }
     -(kin.platform_linear_jacobian.tr_mul(g) * mech.platform.mass_kg
@@ -75,7 +80,7 @@ pub fn coriolis_matrix(
     );
     for (i, (leg, r)) in kin.legs.iter().zip(rates.legs.iter()).enumerate() {
         let j_row = kin.jacobian.row(i).transpose();
-        c += leg.link_com_jacobian.tr_mul(&r.link_com) * ml
+        c += leg.link_com_jacobian().tr_mul(&r.link_com) * ml
             + leg.link_angular_jacobian.tr_mul(&r.link_angular) * il
             + j_row * r.slider.transpose() * mb;
     }
@@ -150,10 +155,9 @@ pub fn inverse_dynamics(
     let gravity = gravity_vector(mech, &kinematics);
     let external = wrench.map_or_else(Vector3::zeros, |w| external_force(&kinematics, w));
     let generalised = mass_matrix * q_ddot + coriolis_matrix * q_dot + gravity - external;
-    let j_inv = invert_jacobian(&kinematics.jacobian)
-        .ok_or(DynamicsError::SingularJacobian {
-            det_j: kinematics.det_j(),
-        })?;
+    let j_inv = invert_jacobian(&kinematics.jacobian).ok_or(DynamicsError::SingularJacobian {
+        det_j: kinematics.det_j(),
+    })?;
     Ok(InverseDynamics {
         forces_n: j_inv.tr_mul(&generalised),
         kinematics,

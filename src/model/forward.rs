@@ -2,9 +2,9 @@
 
 use nalgebra::Vector3;
 
+use super::invert_jacobian;
 use super::kinematics::{Kinematics, Pose};
 use super::mechanism::Mechanism;
-use super::invert_jacobian;
 
 /// Settings of the Newton solver.
 #[derive(Clone, Copy, Debug, PartialEq)]

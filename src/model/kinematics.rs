@@ -180,14 +180,30 @@ pub struct Leg {
     pub platform_offset_m: Vector3<f64>,
     /// l_i = P_i − B_i.
     pub link_m: Vector3<f64>,
-    /// Angle between the rail and the link, positive when P_i lies outward of its rail.
-    pub link_angle_rad: f64,
     /// ∂P_i/∂q0.
     pub point_jacobian: Matrix3<f64>,
     /// ω_li = W_i q̇0 (eq. 19); every column is parallel to the revolute axis t_i.
     pub link_angular_jacobian: Matrix3<f64>,
-    /// Velocity of the link's centre of mass = (v_Pi + ḣ_i e) / 2 (eq. 20) per unit q̇0.
-    pub link_com_jacobian: Matrix3<f64>,
+    /// Row i of J as a column: ḣ_i = J_i · q̇0.
+    pub slider_jacobian: Vector3<f64>,
+}
+
+impl Leg {
+    /// Velocity of the link's centre of mass per unit q̇0: (∂P_i/∂q0 + e J_i) / 2 (eq. 20).
+    #[inline]
+    pub fn link_com_jacobian(&self) -> Matrix3<f64> {
+        let mut com = self.point_jacobian;
+        for c in 0..3 {
+            com[(2, c)] += self.slider_jacobian[c];
+        }
+        com * 0.5
+    }
+
+    /// Angle between the rail and the link, positive when P_i lies outward of its rail
+    /// (the paper's θ_i, signed).
+    pub fn link_angle_rad(&self, axes: &super::mechanism::LegAxes) -> f64 {
+        axes.radial.dot(&self.link_m).atan2(self.link_m.z)
+    }
 }
 
 /// Positions and first-order kinematics at one pose.
@@ -273,11 +289,7 @@ fn offset(t: &Matrix3<f64>, u: &Vector3<f64>, r: f64) -> Vector3<f64> {
 
 /// The check of one leg: its slider height and link vector, or why it cannot reach.
 #[inline]
-fn solve_leg(
-    mech: &Mechanism,
-    leg: usize,
-    point: &Vector3<f64>,
-) -> Result<(f64, f64, f64), LegLimit> {
+fn solve_leg(mech: &Mechanism, leg: usize, point: &Vector3<f64>) -> Result<f64, LegLimit> {
     let g = &mech.geometry;
     let u = &mech.legs()[leg].radial;
     // P_i has no tangential component (loop closure), so its horizontal offset from the rail is
@@ -309,7 +321,7 @@ fn solve_leg(
             rail_max_m: hi,
         });
     }
-    Ok((h, radial, s))
+    Ok(h)
 }
 
 /// Whether every leg reaches the tilt of `pose` (rail limits ignored).
@@ -346,6 +358,7 @@ pub(crate) fn slider_heights_unchecked(mech: &Mechanism, pose: Pose) -> [f64; 3]
 
 impl Kinematics {
     /// Kinematics at a pose, or why the pose is unreachable.
+    #[inline]
     pub fn at(mech: &Mechanism, pose: Pose) -> Result<Self, PoseError> {
         if !(pose.alpha_rad.is_finite() && pose.beta_rad.is_finite() && pose.z_m.is_finite()) {
             return Err(PoseError::NonFinite {
@@ -358,6 +371,7 @@ impl Kinematics {
     }
 
     /// As [`Kinematics::at`] with the tilt's sines and cosines given (they must match `pose`).
+    #[inline]
     pub fn with_trig(mech: &Mechanism, pose: Pose, trig: &TiltTrig) -> Result<Self, PoseError> {
         let g = &mech.geometry;
         let r = g.platform_radius_m;
@@ -384,7 +398,7 @@ impl Kinematics {
         for (i, axes) in mech.legs().iter().enumerate() {
             let rho = offset(t, &axes.radial, r);
             let point = position + rho;
-            let (h, radial, s) = match solve_leg(mech, i, &point) {
+            let h = match solve_leg(mech, i, &point) {
                 Ok(v) => v,
                 Err(limit) => {
                     failures[i] = Some(limit);
@@ -393,27 +407,31 @@ impl Kinematics {
             };
             let slider = axes.radial * g.base_radius_m + ez * h;
             let link = point - slider;
-            let dpoint = Matrix3::from_columns(&[dp_a + om_a.cross(&rho), dp_b + om_b.cross(&rho), ez]);
+            let dpoint =
+                Matrix3::from_columns(&[dp_a + om_a.cross(&rho), dp_b + om_b.cross(&rho), ez]);
             // Eq. 7 (corrected): J_bi = [l_iᵀ, (ρ_i × l_i)ᵀ] / (l_iᵀ e), then J_i = J_bi J_u.
             let j_row = (jv.tr_mul(&link) + jw.tr_mul(&rho.cross(&link))) / link.z;
             jacobian.set_row(i, &j_row.transpose());
             // Eq. 19: ω_li = l_i × (v_Pi − ḣ_i e) / l².
             let mut dlink = dpoint;
-            let mut com = dpoint;
             for c in 0..3 {
                 dlink[(2, c)] -= j_row[c];
-                com[(2, c)] += j_row[c];
             }
+            // Eq. 19, column by column; the z column vanishes because J_iz = 1 exactly.
+            let link_angular_jacobian = Matrix3::from_columns(&[
+                link.cross(&dlink.column(0)),
+                link.cross(&dlink.column(1)),
+                Vector3::zeros(),
+            ]) / l2;
             legs[i] = Some(Leg {
                 slider_height_m: h,
                 slider_m: slider,
                 platform_point_m: point,
                 platform_offset_m: rho,
                 link_m: link,
-                link_angle_rad: radial.atan2(s),
                 point_jacobian: dpoint,
-                link_angular_jacobian: link.cross_matrix() * dlink / l2,
-                link_com_jacobian: com * 0.5,
+                link_angular_jacobian,
+                slider_jacobian: j_row,
             });
         }
         let [Some(l0), Some(l1), Some(l2)] = legs else {
@@ -547,8 +565,8 @@ impl Kinematics {
             let rho = &leg.platform_offset_m;
             let w_rho = omega.cross(rho);
             let mut point = Matrix3::zeros();
-            for j in 0..2 {
-                let col = jv_dot.column(j) + jw_dot.column(j).cross(rho) + om[j].cross(&w_rho);
+            for (j, om_j) in om.iter().enumerate() {
+                let col = jv_dot.column(j) + jw_dot.column(j).cross(rho) + om_j.cross(&w_rho);
                 point.set_column(j, &col);
             }
             let slider = second.slider_hessians[i] * q;
@@ -598,8 +616,8 @@ impl Kinematics {
                 link_angular_velocity_radps: leg.link_angular_jacobian * q_dot,
                 link_angular_acceleration_radps2: leg.link_angular_jacobian * q_ddot
                     + r.link_angular * q_dot,
-                link_com_velocity_mps: leg.link_com_jacobian * q_dot,
-                link_com_acceleration_mps2: leg.link_com_jacobian * q_ddot + r.link_com * q_dot,
+                link_com_velocity_mps: leg.link_com_jacobian() * q_dot,
+                link_com_acceleration_mps2: leg.link_com_jacobian() * q_ddot + r.link_com * q_dot,
             }
         });
         Motion {

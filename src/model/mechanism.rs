@@ -12,10 +12,7 @@ use toml::Spanned;
 /// Presets shipped in `assets/mechanisms/` and embedded in the binary: `(name, TOML text)`.
 /// The first one is the default.
 pub const PRESETS: &[(&str, &str)] = &[
-    (
-        "paper",
-        include_str!("../../assets/mechanisms/paper.toml"),
-    ),
+    ("paper", include_str!("../../assets/mechanisms/paper.toml")),
     (
         "paper-swapped-inertia",
         include_str!("../../assets/mechanisms/paper-swapped-inertia.toml"),
@@ -213,7 +210,11 @@ impl Mechanism {
                 format!("must be above geometry.rail_min_m = {lo}, got {hi}"),
             ));
         }
-        let platform = v.body("platform", &raw.platform.mass_kg, &raw.platform.inertia_kgm2)?;
+        let platform = v.body(
+            "platform",
+            &raw.platform.mass_kg,
+            &raw.platform.inertia_kgm2,
+        )?;
         let link = v.body("link", &raw.link.mass_kg, &raw.link.inertia_kgm2)?;
         let slider_mass_kg = v.positive("slider.mass_kg", &raw.slider.mass_kg)?;
         let gravity_mps2 = match &raw.gravity_mps2 {

@@ -19,5 +19,6 @@ use nalgebra::Matrix3;
 
 /// J⁻¹, or `None` when J is singular or its inverse is not finite.
 pub fn invert_jacobian(j: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-    j.try_inverse().filter(|inv| inv.iter().all(|x| x.is_finite()))
+    j.try_inverse()
+        .filter(|inv| inv.iter().all(|x| x.is_finite()))
 }

@@ -102,7 +102,11 @@ pub const BUILTINS: &[Builtin] = &[
 
 /// Names of the built-in trajectories, comma-separated.
 pub fn builtin_names() -> String {
-    BUILTINS.iter().map(|b| b.name).collect::<Vec<_>>().join(", ")
+    BUILTINS
+        .iter()
+        .map(|b| b.name)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Why a trajectory could not be found.

@@ -1,0 +1,260 @@
+//! The built binary, driven as a user would.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
+
+fn prsviz(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args(args)
+        .output()
+        .expect("run prsviz")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = prsviz(args);
+    assert!(
+        out.status.success(),
+        "prsviz {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn fails(args: &[&str]) -> String {
+    let out = prsviz(args);
+    assert!(!out.status.success(), "prsviz {args:?} should fail");
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let header = r.headers().unwrap().iter().map(str::to_owned).collect();
+    let rows = r
+        .records()
+        .map(|rec| rec.unwrap().iter().map(str::to_owned).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn every_command_has_help() {
+    for cmd in ["pose", "export", "sweep", "presets", "trajectories"] {
+        let out = ok(&[cmd, "--help"]);
+        assert!(out.contains("Usage: prsviz"), "{out}");
+    }
+}
+
+#[test]
+fn pose_json_matches_the_library() {
+    let out = ok(&[
+        "pose",
+        "--alpha",
+        "5deg",
+        "--beta=-0.1",
+        "--z",
+        "0.09",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let mech = Mechanism::paper();
+    let a = StaticAnalysis::at(
+        &mech,
+        Pose::new(5f64.to_radians(), -0.1, 0.09),
+        &AnalysisOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(v["alpha_rad"].as_f64().unwrap(), 5f64.to_radians());
+    for i in 0..3 {
+        assert_eq!(v["ici"][i].as_f64().unwrap(), a.coupling.ici[i]);
+        assert_eq!(
+            v["dominance_kg"][i].as_f64().unwrap(),
+            a.coupling.dominance_kg[i]
+        );
+        assert_eq!(
+            v["slider_heights_m"][i].as_f64().unwrap(),
+            a.kinematics.legs[i].slider_height_m
+        );
+        for j in 0..3 {
+            assert_eq!(
+                v["joint_mass_matrix"][i][j].as_f64().unwrap(),
+                a.joint_mass[(i, j)]
+            );
+        }
+    }
+    assert_eq!(v["det_j"].as_f64().unwrap(), a.coupling.det_j);
+    assert_eq!(v["ici_valid"], true);
+}
+
+#[test]
+fn pose_table_reads_well() {
+    let out = ok(&["pose"]);
+    for needle in [
+        "det J = 3.248451590e-3",
+        "ICI",
+        "M_g = J⁻ᵀ M J⁻¹",
+        "ICI valid",
+    ] {
+        assert!(out.contains(needle), "missing {needle}: {out}");
+    }
+    let out = ok(&["pose", "--preset", "paper-swapped-inertia"]);
+    assert!(out.contains("mechanism  paper-swapped-inertia"));
+}
+
+#[test]
+fn unreachable_pose_names_the_leg_and_fails() {
+    let err = fails(&["pose", "--alpha", "80deg"]);
+    assert!(err.contains("leg 1 cannot reach"), "{err}");
+    assert!(err.starts_with("error: "), "{err}");
+    let err = fails(&["pose", "--alpha", "ten"]);
+    assert!(err.contains("`ten` is not an angle"), "{err}");
+    let err = fails(&["pose", "--preset", "nope"]);
+    assert!(
+        err.contains("known presets: paper, paper-swapped-inertia"),
+        "{err}"
+    );
+}
+
+#[test]
+fn export_writes_the_documented_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eq29.csv");
+    ok(&[
+        "export",
+        "--trajectory",
+        "paper-eq29",
+        "--samples",
+        "31",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (header, rows) = read_csv(&out);
+    assert_eq!(header.join(","), prsviz::cli::EXPORT_COLUMNS);
+    assert_eq!(rows.len(), 31);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let mech = Mechanism::paper();
+    for row in &rows {
+        let t: f64 = row[col("t")].parse().unwrap();
+        let tau: f64 = row[col("tau2")].parse().unwrap();
+        let expected = mech.total_mass_kg() * (0.03 * t + 9.81) / 3.0;
+        assert!(
+            (tau - expected).abs() < 1e-13,
+            "t = {t}: {tau} vs {expected}"
+        );
+    }
+    assert_eq!(rows[0][col("t")], "0.0");
+    assert_eq!(rows[30][col("t")], "3.0");
+    // Full precision: the z column parses back to the exact trajectory value.
+    let z_last: f64 = rows[30][col("z")].parse().unwrap();
+    assert_eq!(z_last, 0.084846 + 0.005 * 27.0);
+}
+
+#[test]
+fn export_leaving_the_workspace_fails_with_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mech = dir.path().join("rails.toml");
+    let text = prsviz::model::mechanism::PRESETS[0].1.replace(
+        "home_z_m = 0.084846",
+        "home_z_m = 0.084846\nrail_max_m = 0.1",
+    );
+    std::fs::write(&mech, text).unwrap();
+    let out = dir.path().join("bad.csv");
+    let err = fails(&[
+        "export",
+        "--trajectory",
+        "paper-eq29",
+        "--samples",
+        "301",
+        "--mechanism",
+        mech.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // z = 0.084846 + 0.005 t³ lifts the sliders past 0.1 m at t = (0.05/0.005)^(1/3) ≈ 2.154 s;
+    // the first sample beyond is t = 2.16.
+    assert!(err.contains("t = 2.16 s: leg 1 cannot reach"), "{err}");
+    assert!(err.contains("above the rail's end"), "{err}");
+    assert!(!out.exists());
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "stray files left"
+    );
+    let err = fails(&["export", "--trajectory", "nope", "--out", "x.csv"]);
+    assert!(
+        err.contains("built-in trajectories: paper-eq23, paper-eq29"),
+        "{err}"
+    );
+}
+
+#[test]
+fn sweep_writes_the_grid_with_reachability() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid.csv");
+    ok(&[
+        "sweep",
+        "--alpha=-10deg:10deg:5",
+        "--beta",
+        "0:80deg:3",
+        "--z",
+        "0.08:0.09:2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (header, rows) = read_csv(&out);
+    assert_eq!(header.join(","), prsviz::sweep::SWEEP_COLUMNS);
+    assert_eq!(rows.len(), 5 * 3 * 2);
+    let mech = Mechanism::paper();
+    let opts = AnalysisOptions::default();
+    let mut unreachable = 0;
+    for row in &rows {
+        let v = |k: usize| row[k].parse::<f64>().unwrap();
+        let pose = Pose::new(v(0), v(1), v(2));
+        match StaticAnalysis::at(&mech, pose, &opts) {
+            Ok(a) => {
+                assert_eq!(row[13], "true");
+                // The sweep analyses each tilt once at z = 0 and reuses it for every z; the
+                // rounding of h at another z moves the last digits only.
+                let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * y.abs().max(1e-3);
+                for i in 0..3 {
+                    assert!(close(v(6 + i), a.coupling.ici[i]));
+                    assert!(close(v(9 + i), a.coupling.dominance_kg[i]));
+                }
+                assert!(close(v(12), a.coupling.det_j));
+            }
+            Err(_) => {
+                unreachable += 1;
+                assert_eq!(row[13], "false");
+                assert_eq!(row[6], "");
+                assert_eq!(row[12], "");
+            }
+        }
+    }
+    // β = 80° is beyond reach for every α of the grid.
+    assert_eq!(unreachable, 5 * 2);
+}
+
+#[test]
+fn sweep_specs_are_validated() {
+    let err = fails(&["sweep", "--alpha", "0:1", "--out", "x.csv"]);
+    assert!(
+        err.contains("--alpha `0:1`: expected a value or START:STOP:COUNT"),
+        "{err}"
+    );
+    let err = fails(&["sweep", "--beta", "0:1:zero", "--out", "x.csv"]);
+    assert!(err.contains("COUNT `zero` is not a whole number"), "{err}");
+    let err = fails(&["sweep", "--z", "0:1:0", "--out", "x.csv"]);
+    assert!(err.contains("COUNT must be at least 1"), "{err}");
+    assert!(!Path::new("x.csv").exists());
+}
+
+#[test]
+fn listings_show_presets_and_trajectories() {
+    let out = ok(&["presets"]);
+    assert!(out.contains("paper ") && out.contains("paper-swapped-inertia"));
+    let out = ok(&["trajectories"]);
+    assert!(out.contains("paper-eq23") && out.contains("paper-eq29"));
+}

@@ -1,0 +1,160 @@
+//! Loading and validating mechanism files.
+
+use prsviz::model::Mechanism;
+use prsviz::model::mechanism::{MechanismError, PRESETS};
+
+fn paper_text() -> String {
+    PRESETS[0].1.to_owned()
+}
+
+fn load_err(text: &str) -> String {
+    Mechanism::from_toml_str(text, "test.toml")
+        .unwrap_err()
+        .to_string()
+}
+
+/// The 1-based line of the first line containing `needle`.
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+#[test]
+fn presets_load_with_table_1_values() {
+    let p = Mechanism::preset("paper").unwrap();
+    assert_eq!(p.geometry.base_radius_m, 0.055);
+    assert_eq!(p.geometry.platform_radius_m, 0.03536);
+    assert_eq!(p.geometry.link_length_m, 0.040);
+    assert_eq!(p.geometry.home_z_m, 0.084846);
+    assert_eq!(p.platform.mass_kg, 0.08500249);
+    assert_eq!(p.platform.inertia_kgm2[(0, 0)], 2.838e-5);
+    assert_eq!(p.platform.inertia_kgm2[(2, 2)], 5.314e-5);
+    assert_eq!(p.link.mass_kg, 0.002705);
+    assert_eq!(p.link.inertia_kgm2[(0, 0)], 1.145e-6);
+    assert_eq!(p.slider_mass_kg, 0.0009738);
+    let s = Mechanism::preset("paper-swapped-inertia").unwrap();
+    assert_eq!(s.platform.inertia_kgm2[(0, 0)], 5.314e-5);
+    assert_eq!(s.platform.inertia_kgm2[(1, 1)], 5.314e-5);
+    assert_eq!(s.platform.mass_kg, p.platform.mass_kg);
+    assert_eq!(Mechanism::paper(), p);
+    assert_eq!(PRESETS.len(), 2);
+}
+
+#[test]
+fn unknown_preset_lists_the_known_ones() {
+    let e = Mechanism::preset("nope").unwrap_err().to_string();
+    assert!(
+        e.contains("`nope`") && e.contains("paper, paper-swapped-inertia"),
+        "{e}"
+    );
+}
+
+#[test]
+fn non_positive_values_name_line_and_field() {
+    let text = paper_text().replace("mass_kg = 0.002705", "mass_kg = -0.002705");
+    let e = load_err(&text);
+    let line = line_of(&text, "mass_kg = -0.002705");
+    assert!(
+        e.contains(&format!(
+            "test.toml:{line}: field `link.mass_kg`: must be positive"
+        )),
+        "{e}"
+    );
+    let text = paper_text().replace("link_length_m = 0.040", "link_length_m = 0");
+    let e = load_err(&text);
+    assert!(
+        e.contains("field `geometry.link_length_m`: must be positive, got 0"),
+        "{e}"
+    );
+}
+
+#[test]
+fn inertia_must_be_symmetric_positive_definite() {
+    let text = paper_text().replace(
+        "inertia_kgm2 = [2.838e-5, 2.838e-5, 5.314e-5]",
+        "inertia_kgm2 = [2.838e-5, -2.838e-5, 5.314e-5]",
+    );
+    let e = load_err(&text);
+    let line = line_of(&text, "-2.838e-5");
+    assert!(
+        e.contains(&format!(
+            "test.toml:{line}: field `platform.inertia_kgm2`: must be positive definite"
+        )),
+        "{e}"
+    );
+    let text = paper_text().replace(
+        "inertia_kgm2 = [1.145e-6, 1.145e-6, 1e-8]",
+        "inertia_kgm2 = [[1.145e-6, 1e-7, 0], [0, 1.145e-6, 0], [0, 0, 1e-8]]",
+    );
+    assert!(load_err(&text).contains("`link.inertia_kgm2`: must be symmetric"));
+    let text = paper_text().replace(
+        "inertia_kgm2 = [1.145e-6, 1.145e-6, 1e-8]",
+        "inertia_kgm2 = [[1.145e-6, 1e-7, 0], [1e-7, 1.145e-6, 0], [0, 0, 1e-8]]",
+    );
+    let m = Mechanism::from_toml_str(&text, "full.toml").unwrap();
+    assert_eq!(m.link.inertia_kgm2[(0, 1)], 1e-7);
+}
+
+#[test]
+fn malformed_toml_names_file_and_line() {
+    let text = paper_text().replace("mass_kg = 0.0009738", "mass_kg = = 0.0009738");
+    let e = Mechanism::from_toml_str(&text, "bad.toml").unwrap_err();
+    let line = line_of(&text, "= = 0.0009738");
+    assert!(
+        matches!(e, MechanismError::Parse { line: l, .. } if l == line),
+        "{e}"
+    );
+    assert!(
+        e.to_string().starts_with(&format!("bad.toml:{line}:")),
+        "{e}"
+    );
+}
+
+#[test]
+fn unknown_and_missing_fields_are_named() {
+    let text = paper_text().replace("mass_kg = 0.0009738", "mass_kg = 0.0009738\ncolour = 3");
+    let e = load_err(&text);
+    assert!(e.contains("colour"), "{e}");
+    let text = paper_text().replace("link_length_m = 0.040", "");
+    let e = load_err(&text);
+    assert!(e.contains("link_length_m"), "{e}");
+}
+
+#[test]
+fn rails_must_be_ordered_and_hold_the_home_pose() {
+    let text = paper_text().replace(
+        "home_z_m = 0.084846",
+        "home_z_m = 0.084846\nrail_min_m = 0.06\nrail_max_m = 0.02",
+    );
+    assert!(load_err(&text).contains("`geometry.rail_max_m`: must be above"));
+    let text = paper_text().replace(
+        "home_z_m = 0.084846",
+        "home_z_m = 0.084846\nrail_min_m = 0.06\nrail_max_m = 0.09",
+    );
+    let e = load_err(&text);
+    assert!(
+        e.contains("`geometry.home_z_m`: the home pose is not reachable: leg 1"),
+        "{e}"
+    );
+    // Without home_z_m the home pose sits at mid-rail.
+    let text = paper_text().replace(
+        "home_z_m = 0.084846",
+        "rail_min_m = 0.06\nrail_max_m = 0.09",
+    );
+    let m = Mechanism::from_toml_str(&text, "rails.toml").unwrap();
+    let k =
+        prsviz::model::Kinematics::at(&m, prsviz::model::Pose::new(0.0, 0.0, m.geometry.home_z_m))
+            .unwrap();
+    assert!((k.legs[0].slider_height_m - 0.075).abs() < 1e-15);
+}
+
+#[test]
+fn files_are_read_and_missing_files_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.toml");
+    std::fs::write(&path, paper_text()).unwrap();
+    assert_eq!(Mechanism::from_file(&path).unwrap().name, "paper");
+    let e = Mechanism::from_file(&dir.path().join("missing.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing.toml"), "{e}");
+}
