@@ -43,6 +43,18 @@ fn per_pose(c: &mut Criterion) {
             }
         })
     });
+    // The same samples spread over every core, as `export` runs them.
+    g.bench_function("inverse_dynamics_parallel", |b| {
+        use rayon::prelude::*;
+        b.iter(|| {
+            set.par_iter()
+                .with_min_len(64)
+                .map(|(pose, qd, qdd)| {
+                    inverse_dynamics(&mech, *pose, qd, qdd, None).map_or(0.0, |d| d.forces_n.x)
+                })
+                .sum::<f64>()
+        })
+    });
     g.finish();
 }
 

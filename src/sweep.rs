@@ -58,6 +58,17 @@ pub struct TiltCell {
     pub reachable: bool,
 }
 
+impl TiltCell {
+    const EMPTY: Self = Self {
+        alpha_rad: 0.0,
+        beta_rad: 0.0,
+        parasitic: None,
+        height_offsets_m: Vector3::new(0.0, 0.0, 0.0),
+        coupling: None,
+        reachable: false,
+    };
+}
+
 /// Analyses one tilt with the rail limits of `free` removed.
 pub fn analyse_tilt(
     free: &Mechanism,
@@ -69,10 +80,7 @@ pub fn analyse_tilt(
     let mut cell = TiltCell {
         alpha_rad,
         beta_rad,
-        parasitic: None,
-        height_offsets_m: Vector3::zeros(),
-        coupling: None,
-        reachable: false,
+        ..TiltCell::EMPTY
     };
     let z_ref = 0.0;
     match Kinematics::with_trig(free, Pose::new(alpha_rad, beta_rad, z_ref), trig) {
@@ -157,10 +165,22 @@ pub fn analyse_tilts(
 ) -> Vec<TiltCell> {
     let free = without_rails(mech);
     let betas = beta_trig(beta);
-    (0..alpha.count)
-        .into_par_iter()
-        .flat_map_iter(|ka| analyse_row(&free, alpha.value(ka), &betas, options))
-        .collect()
+    let mut cells = vec![TiltCell::EMPTY; alpha.count * beta.count];
+    if beta.count == 0 {
+        return cells;
+    }
+    cells
+        .par_chunks_mut(beta.count)
+        .enumerate()
+        .for_each(|(ka, row)| {
+            for (slot, cell) in row
+                .iter_mut()
+                .zip(analyse_row(&free, alpha.value(ka), &betas, options))
+            {
+                *slot = cell;
+            }
+        });
+    cells
 }
 
 /// A row of the sweep CSV.

@@ -20,26 +20,55 @@ pub struct Wrench {
     pub moment_nm: Vector3<f64>,
 }
 
-/// The mass matrix M(q0) of eq. 28.
+/// Σ m JᵀJ for a body that moves with ż one to one: J = [a, b, e_z] (its z column is e_z).
+#[inline]
+fn translating_gram(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
+    let ab = a.dot(b);
+    #[rustfmt::skip]
+    let m = Matrix3::new(
+        a.norm_squared(), ab,               a.z,
+        ab,               b.norm_squared(), b.z,
+        a.z,              b.z,              1.0,
+    );
+    m
+}
+
+/// The mass matrix M(q0) of eq. 28: Σ over bodies of m J_vᵀ J_v + J_ωᵀ I J_ω.
+///
+/// Every Jacobian here has a known z column (e_z for the platform, link centres and sliders,
+/// zero for the angular ones: ż moves everything rigidly upwards), so only the α and β columns
+/// are multiplied out.
 #[inline]
 pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
+    let col = |m: &Matrix3<f64>, c: usize| m.column(c).into_owned();
     let jv = &kin.platform_linear_jacobian;
-    let jw_body = kin
-        .platform
-        .world_from_platform
-        .tr_mul(&kin.platform_angular_jacobian);
-    let mut m = jv.tr_mul(jv) * mech.platform.mass_kg
-        + jw_body.tr_mul(&(mech.platform.inertia_kgm2 * jw_body));
+    let t = &kin.platform.world_from_platform;
+    let ip = &mech.platform.inertia_kgm2;
+    let wa = t.tr_mul(&col(&kin.platform_angular_jacobian, 0));
+    let wb = t.tr_mul(&col(&kin.platform_angular_jacobian, 1));
+    let (iwa, iwb) = (ip * wa, ip * wb);
+    let wab = wa.dot(&iwb);
+    #[rustfmt::skip]
+    let rotation = Matrix3::new(
+        wa.dot(&iwa), wab,          0.0,
+        wab,          wb.dot(&iwb), 0.0,
+        0.0,          0.0,          0.0,
+    );
+    let mut m =
+        translating_gram(&col(jv, 0), &col(jv, 1)) * mech.platform.mass_kg + rotation;
     let (ml, il, mb) = (
         mech.link.mass_kg,
         mech.link_inertia_about_revolute_axis_kgm2(),
         mech.slider_mass_kg,
     );
-    for (i, leg) in kin.legs.iter().enumerate() {
-        let jc = &leg.link_com_jacobian();
-        let w = &leg.link_angular_jacobian;
-        let j_row = kin.jacobian.row(i);
-        m += jc.tr_mul(jc) * ml + w.tr_mul(w) * il + j_row.tr_mul(&j_row) * mb;
+    for (leg, axes) in kin.legs.iter().zip(mech.legs()) {
+        let jc = leg.link_com_jacobian();
+        // Every column of W_i is parallel to t_i, so W_iᵀ W_i = w wᵀ with w = W_iᵀ t_i.
+        let w = leg.link_angular_jacobian.tr_mul(&axes.tangential);
+        let j = &leg.slider_jacobian;
+        m += translating_gram(&col(&jc, 0), &col(&jc, 1)) * ml
+            + (w * w.transpose()) * il
+            + (j * j.transpose()) * mb;
     }
     m
 }

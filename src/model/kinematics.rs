@@ -390,7 +390,7 @@ impl Kinematics {
         let position = Vector3::new(tilt.x, tilt.y, pose.z_m);
         let jv = Matrix3::from_columns(&[dp_a, dp_b, ez]);
         let jw = Matrix3::from_columns(&[om_a, om_b, Vector3::zeros()]);
-        let l2 = g.link_length_m * g.link_length_m;
+        let inv_l2 = (g.link_length_m * g.link_length_m).recip();
 
         let mut failures = [None; 3];
         let mut legs = [None; 3];
@@ -410,7 +410,7 @@ impl Kinematics {
             let dpoint =
                 Matrix3::from_columns(&[dp_a + om_a.cross(&rho), dp_b + om_b.cross(&rho), ez]);
             // Eq. 7 (corrected): J_bi = [l_iᵀ, (ρ_i × l_i)ᵀ] / (l_iᵀ e), then J_i = J_bi J_u.
-            let j_row = (jv.tr_mul(&link) + jw.tr_mul(&rho.cross(&link))) / link.z;
+            let j_row = (jv.tr_mul(&link) + jw.tr_mul(&rho.cross(&link))) * link.z.recip();
             jacobian.set_row(i, &j_row.transpose());
             // Eq. 19: ω_li = l_i × (v_Pi − ḣ_i e) / l².
             let mut dlink = dpoint;
@@ -422,7 +422,7 @@ impl Kinematics {
                 link.cross(&dlink.column(0)),
                 link.cross(&dlink.column(1)),
                 Vector3::zeros(),
-            ]) / l2;
+            ]) * inv_l2;
             legs[i] = Some(Leg {
                 slider_height_m: h,
                 slider_m: slider,
@@ -531,7 +531,7 @@ impl Kinematics {
                     h[(j, k)] += leg.link_m.dot(&ddp);
                 }
             }
-            h / leg.link_m.z
+            h * leg.link_m.z.recip()
         });
         SecondOrder {
             slider_hessians,
