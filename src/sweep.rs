@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::model::coupling::JointMass;
+use crate::model::kinematics::parasitic_motion;
 use crate::model::{AnalysisOptions, Kinematics, Mechanism, Pose, TiltTrig};
 
 /// One axis of a grid: `count` values from `start` to `stop`, both included.
@@ -93,29 +94,11 @@ pub fn analyse_tilt(
         }
         Err(crate::model::PoseError::Unreachable { .. }) => {
             // The parasitic motion is still defined; report it for the unreachable cell.
-            if let Some(k) = parasitic_only(free, alpha_rad, beta_rad) {
-                cell.parasitic = Some(k);
-            }
+            cell.parasitic = parasitic_motion(free, alpha_rad, beta_rad).ok();
         }
         Err(_) => {}
     }
     cell
-}
-
-fn parasitic_only(mech: &Mechanism, alpha: f64, beta: f64) -> Option<(f64, f64, f64)> {
-    let (sa, ca) = alpha.sin_cos();
-    let (sb, cb) = beta.sin_cos();
-    let d = ca + cb;
-    if d.is_nan() || d <= 0.0 {
-        return None;
-    }
-    let gamma = (sa * sb).atan2(d);
-    let (sg, cg) = gamma.sin_cos();
-    let r = mech.geometry.platform_radius_m;
-    let t01 = cg * sb * sa - ca * sg;
-    let t11 = ca * cg + sa * sb * sg;
-    let t00 = cb * cg;
-    Some((-r * t01, 0.5 * r * (t11 - t00), gamma))
 }
 
 /// The mechanism with unbounded rails, for the z-independent part of a sweep.
@@ -173,9 +156,9 @@ pub fn analyse_tilts(
         .par_chunks_mut(beta.count)
         .enumerate()
         .for_each(|(ka, row)| {
-            for (slot, cell) in row
-                .iter_mut()
-                .zip(analyse_row(&free, alpha.value(ka), &betas, options))
+            for (slot, cell) in
+                row.iter_mut()
+                    .zip(analyse_row(&free, alpha.value(ka), &betas, options))
             {
                 *slot = cell;
             }

@@ -54,8 +54,7 @@ pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
         wab,          wb.dot(&iwb), 0.0,
         0.0,          0.0,          0.0,
     );
-    let mut m =
-        translating_gram(&col(jv, 0), &col(jv, 1)) * mech.platform.mass_kg + rotation;
+    let mut m = translating_gram(&col(jv, 0), &col(jv, 1)) * mech.platform.mass_kg + rotation;
     let (ml, il, mb) = (
         mech.link.mass_kg,
         mech.link_inertia_about_revolute_axis_kgm2(),
@@ -89,6 +88,7 @@ pub fn gravity_vector(mech: &Mechanism, kin: &Kinematics) -> Vector3<f64> {
 }
 
 /// The velocity-product matrix C(q0, q̇0) of eq. 28, with C q̇0 the centripetal and Coriolis force.
+#[inline]
 pub fn coriolis_matrix(
     mech: &Mechanism,
     kin: &Kinematics,
@@ -117,6 +117,7 @@ pub fn coriolis_matrix(
 }
 
 /// The generalised force Q_e = J_vᵀ f_e + J_ωᵀ n_e of an external wrench on the platform.
+#[inline]
 pub fn external_force(kin: &Kinematics, wrench: &Wrench) -> Vector3<f64> {
     kin.platform_linear_jacobian.tr_mul(&wrench.force_n)
         + kin.platform_angular_jacobian.tr_mul(&wrench.moment_nm)
@@ -168,6 +169,7 @@ pub enum DynamicsError {
 }
 
 /// τ for a motion (q0, q̇0, q̈0) and an optional external wrench on the platform.
+#[inline]
 pub fn inverse_dynamics(
     mech: &Mechanism,
     pose: Pose,

@@ -81,7 +81,9 @@ pub fn forward_kinematics(
     let mut kin = Kinematics::at(mech, start).map_err(ForwardError::UnreachableStart)?;
     let residual = |k: &Kinematics| (k.slider_heights_m() - heights_m).amax();
     let mut r = residual(&kin);
+    let mut iterations = 0;
     for iteration in 0..=options.max_iterations {
+        iterations = iteration;
         if r <= options.tolerance_m {
             return Ok(ForwardSolution {
                 pose: kin.pose,
@@ -115,11 +117,12 @@ pub fn forward_kinematics(
                 kin = k;
                 r = rk;
             }
+            // No step along the Newton direction lowers the residual: stuck.
             None => break,
         }
     }
     Err(ForwardError::NoConvergence {
-        iterations: options.max_iterations,
+        iterations,
         residual_m: r,
         tolerance_m: options.tolerance_m,
     })

@@ -281,6 +281,19 @@ impl Tilt {
     }
 }
 
+/// `[f(0), f(1), f(2)]`, written out so that the three values are built in place
+/// (`std::array::from_fn` moves each large element through a closure call).
+#[inline(always)]
+fn per_leg<T>(mut f: impl FnMut(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
+
+/// `[f(0), f(1)]` over the two tilt coordinates α, β.
+#[inline(always)]
+fn per_tilt<T>(mut f: impl FnMut(usize) -> T) -> [T; 2] {
+    [f(0), f(1)]
+}
+
 /// The platform offset ρ_i = T (r u_i) = r (u_x T e_x + u_y T e_y).
 #[inline]
 fn offset(t: &Matrix3<f64>, u: &Vector3<f64>, r: f64) -> Vector3<f64> {
@@ -324,6 +337,17 @@ fn solve_leg(mech: &Mechanism, leg: usize, point: &Vector3<f64>) -> Result<f64, 
     Ok(h)
 }
 
+/// The parasitic motion (x, y, γ) of eq. 3 at a tilt, whether or not the legs reach it.
+pub fn parasitic_motion(
+    mech: &Mechanism,
+    alpha_rad: f64,
+    beta_rad: f64,
+) -> Result<(f64, f64, f64), PoseError> {
+    let trig = TiltTrig::new(alpha_rad, beta_rad);
+    let t = tilt(&trig, alpha_rad, beta_rad, mech.geometry.platform_radius_m)?;
+    Ok((t.x, t.y, t.gamma))
+}
+
 /// Whether every leg reaches the tilt of `pose` (rail limits ignored).
 pub(crate) fn leg_reaches(mech: &Mechanism, pose: Pose) -> bool {
     let trig = TiltTrig::new(pose.alpha_rad, pose.beta_rad);
@@ -348,7 +372,7 @@ pub(crate) fn slider_heights_unchecked(mech: &Mechanism, pose: Pose) -> [f64; 3]
         return [f64::NAN; 3];
     };
     let g = &mech.geometry;
-    std::array::from_fn(|i| {
+    per_leg(|i| {
         let u = &mech.legs()[i].radial;
         let p = Vector3::new(tilt.x, tilt.y, pose.z_m) + offset(&tilt.t, u, r);
         let radial = u.dot(&p) - g.base_radius_m;
@@ -392,38 +416,41 @@ impl Kinematics {
         let jw = Matrix3::from_columns(&[om_a, om_b, Vector3::zeros()]);
         let inv_l2 = (g.link_length_m * g.link_length_m).recip();
 
-        let mut failures = [None; 3];
-        let mut legs = [None; 3];
-        let mut jacobian = Matrix3::zeros();
-        for (i, axes) in mech.legs().iter().enumerate() {
-            let rho = offset(t, &axes.radial, r);
+        // Reach first: the offsets, points and heights are small; only then build the legs.
+        let offsets = per_leg(|i| offset(t, &mech.legs()[i].radial, r));
+        let solved = per_leg(|i| solve_leg(mech, i, &(position + offsets[i])));
+        let (h0, h1, h2) = match solved {
+            [Ok(a), Ok(b), Ok(c)] => (a, b, c),
+            _ => {
+                return Err(PoseError::Unreachable {
+                    legs: solved.map(Result::err),
+                });
+            }
+        };
+        let heights = [h0, h1, h2];
+        let legs = per_leg(|i| {
+            let axes = &mech.legs()[i];
+            let rho = offsets[i];
             let point = position + rho;
-            let h = match solve_leg(mech, i, &point) {
-                Ok(v) => v,
-                Err(limit) => {
-                    failures[i] = Some(limit);
-                    continue;
-                }
-            };
+            let h = heights[i];
             let slider = axes.radial * g.base_radius_m + ez * h;
             let link = point - slider;
             let dpoint =
                 Matrix3::from_columns(&[dp_a + om_a.cross(&rho), dp_b + om_b.cross(&rho), ez]);
             // Eq. 7 (corrected): J_bi = [l_iᵀ, (ρ_i × l_i)ᵀ] / (l_iᵀ e), then J_i = J_bi J_u.
             let j_row = (jv.tr_mul(&link) + jw.tr_mul(&rho.cross(&link))) * link.z.recip();
-            jacobian.set_row(i, &j_row.transpose());
-            // Eq. 19: ω_li = l_i × (v_Pi − ḣ_i e) / l².
+            // Eq. 19: ω_li = l_i × (v_Pi − ḣ_i e) / l², column by column; the z column
+            // vanishes because J_iz = 1 exactly.
             let mut dlink = dpoint;
             for c in 0..3 {
                 dlink[(2, c)] -= j_row[c];
             }
-            // Eq. 19, column by column; the z column vanishes because J_iz = 1 exactly.
             let link_angular_jacobian = Matrix3::from_columns(&[
                 link.cross(&dlink.column(0)),
                 link.cross(&dlink.column(1)),
                 Vector3::zeros(),
             ]) * inv_l2;
-            legs[i] = Some(Leg {
+            Leg {
                 slider_height_m: h,
                 slider_m: slider,
                 platform_point_m: point,
@@ -432,12 +459,13 @@ impl Kinematics {
                 point_jacobian: dpoint,
                 link_angular_jacobian,
                 slider_jacobian: j_row,
-            });
-        }
-        let [Some(l0), Some(l1), Some(l2)] = legs else {
-            return Err(PoseError::Unreachable { legs: failures });
-        };
-        let legs = [l0, l1, l2];
+            }
+        });
+        let jacobian = Matrix3::from_rows(&[
+            legs[0].slider_jacobian.transpose(),
+            legs[1].slider_jacobian.transpose(),
+            legs[2].slider_jacobian.transpose(),
+        ]);
         Ok(Self {
             pose,
             platform: Platform {
@@ -467,6 +495,7 @@ impl Kinematics {
     }
 
     /// Second-order kinematics: the Hessians that carry q̇0 into accelerations.
+    #[inline]
     pub fn second_order(&self, mech: &Mechanism) -> SecondOrder {
         let TiltTrig {
             sin_alpha: sa,
@@ -483,8 +512,8 @@ impl Kinematics {
         let ddn = [[-sa * sb, ca * cb], [ca * cb, -sa * sb]];
         let ddd = [[-ca, 0.0], [0.0, -cb]];
         let gg = self.gamma_gradient;
-        let gamma_hessian: [[f64; 2]; 2] = std::array::from_fn(|j| {
-            std::array::from_fn(|k| {
+        let gamma_hessian: [[f64; 2]; 2] = per_tilt(|j| {
+            per_tilt(|k| {
                 (dd[k] * dn[j] + d * ddn[j][k] - dn[k] * dd[j] - n * ddd[j][k]) / q2
                     - gg[j] * 2.0 * (n * dn[k] + d * dd[k]) / q2
             })
@@ -512,15 +541,15 @@ impl Kinematics {
             domega[j][k].cross(v) + om[j].cross(&om[k].cross(v))
         };
         let c1 = t.column(1).into_owned();
-        let platform_hessian: [[Vector3<f64>; 2]; 2] = std::array::from_fn(|j| {
-            std::array::from_fn(|k| {
+        let platform_hessian: [[Vector3<f64>; 2]; 2] = per_tilt(|j| {
+            per_tilt(|k| {
                 let d0 = second(&c0, j, k);
                 let d1 = second(&c1, j, k);
                 Vector3::new(-r * d1.x, 0.5 * r * (d1.y - d0.x), 0.0)
             })
         });
         let l2 = mech.geometry.link_length_m.powi(2);
-        let slider_hessians = std::array::from_fn(|i| {
+        let slider_hessians = per_leg(|i| {
             let leg = &self.legs[i];
             let w = &leg.link_angular_jacobian;
             // Eq. 13 with ω_li ⊥ l_i: ḧ_i = (l_i·a_Pi + l² |ω_li|²) / l_iz.
@@ -546,6 +575,7 @@ impl Kinematics {
     }
 
     /// Time derivatives of every Jacobian along q̇0 (so that a = J q̈0 + J̇ q̇0 for each body).
+    #[inline]
     pub fn jacobian_rates(&self, second: &SecondOrder, rates: &Vector3<f64>) -> JacobianRates {
         let q = rates;
         let mut jv_dot = Matrix3::zeros();
@@ -560,7 +590,7 @@ impl Kinematics {
         let om = self.omegas();
         let ez = Vector3::z();
         let l2 = self.legs[0].link_m.norm_squared();
-        let legs = std::array::from_fn(|i| {
+        let legs = per_leg(|i| {
             let leg = &self.legs[i];
             let rho = &leg.platform_offset_m;
             let w_rho = omega.cross(rho);
@@ -598,13 +628,14 @@ impl Kinematics {
     }
 
     /// Velocities and accelerations of every body for rates q̇0 and accelerations q̈0.
+    #[inline]
     pub fn motion(
         &self,
         rates: &JacobianRates,
         q_dot: &Vector3<f64>,
         q_ddot: &Vector3<f64>,
     ) -> Motion {
-        let legs = std::array::from_fn(|i| {
+        let legs = per_leg(|i| {
             let leg = &self.legs[i];
             let r = &rates.legs[i];
             let j_row = self.jacobian.row(i).transpose();
