@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand};
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
-use crate::model::mechanism::{PRESETS, preset_names};
+use crate::model::mechanism::PRESETS;
 use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
 use crate::output::write_atomically;
 use crate::sweep::{self, Axis};
@@ -563,9 +563,4 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
-}
-
-/// The names of the shipped presets, for messages.
-pub fn known_presets() -> String {
-    preset_names()
 }
