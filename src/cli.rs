@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, Parser, Subcommand};
@@ -13,7 +13,8 @@ use crate::model::mechanism::PRESETS;
 use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
 use crate::output::write_atomically;
 use crate::sweep::{self, Axis};
-use crate::trajectory::{self, Trajectory};
+use crate::trajectory::check::CheckOptions;
+use crate::trajectory::{self, Trajectory, TrajectoryFile};
 
 /// prsviz: kinematics, dynamics and inertia coupling of the 3-PRS parallel mechanism.
 ///
@@ -38,8 +39,25 @@ pub enum Command {
     Sweep(SweepArgs),
     /// List the shipped mechanism presets.
     Presets,
-    /// List the built-in trajectories.
+    /// List the built-in trajectories with their descriptions.
     Trajectories,
+    /// Validate a trajectory: sample it densely and report every interval of t where it is not
+    /// finite, a leg cannot reach, J is (near-)singular or M_i ≤ 0.
+    ///
+    /// Exits 1 when the trajectory is unusable (not finite, unreachable, J singular); near-singular
+    /// J and M_i ≤ 0 are warnings, since the motion is fine but the ICI means nothing there.
+    Check(CheckArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    /// A trajectory file (or a built-in name).
+    pub trajectory: String,
+    /// Samples over [0, duration], both ends included.
+    #[arg(long, default_value = "2001", value_parser = clap::value_parser!(u64).range(2..=100_000_000))]
+    pub samples: u64,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -82,12 +100,12 @@ pub struct PoseArgs {
 
 #[derive(Args, Debug)]
 pub struct ExportArgs {
-    /// A built-in trajectory (see `prsviz trajectories`).
-    #[arg(long, value_name = "NAME")]
+    /// A built-in trajectory (see `prsviz trajectories`) or a trajectory file.
+    #[arg(long, value_name = "NAME|FILE")]
     pub trajectory: String,
-    /// Number of rows over [0, duration], both ends included.
-    #[arg(long, default_value = "301", value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
-    pub samples: u64,
+    /// Number of rows over [0, duration], both ends included; default the file's `samples`, or 301.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
+    pub samples: Option<u64>,
     /// Output CSV file; written whole or not at all.
     #[arg(long)]
     pub out: PathBuf,
@@ -191,11 +209,12 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Trajectories) => {
-            for t in trajectory::BUILTINS {
+            for t in trajectory::builtins() {
                 println!("{:<16} {}", t.name, t.description);
             }
             Ok(())
         }
+        Some(Command::Check(args)) => check(&args),
     }
 }
 
@@ -421,7 +440,7 @@ struct ExportRecord {
 pub const EXPORT_COLUMNS: &str = "t,alpha,beta,z,x,y,gamma,h1,h2,h3,hd1,hd2,hd3,hdd1,hdd2,hdd3,\
 tau1,tau2,tau3,ici1,ici2,ici3,m1,m2,m3,detJ";
 
-fn export_record(mech: &Mechanism, traj: &dyn Trajectory, t: f64) -> Result<ExportRecord> {
+fn export_record(mech: &Mechanism, traj: &TrajectoryFile, t: f64) -> Result<ExportRecord> {
     let s = traj.sample(t);
     let d = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, None)
         .map_err(|e| anyhow!("t = {t} s: {e}"))?;
@@ -437,9 +456,10 @@ fn export_record(mech: &Mechanism, traj: &dyn Trajectory, t: f64) -> Result<Expo
         alpha: s.pose.alpha_rad,
         beta: s.pose.beta_rad,
         z: s.pose.z_m,
-        x: k.platform.x_m,
-        y: k.platform.y_m,
-        gamma: k.platform.gamma_rad,
+        // `+ 0.0` turns a −0 into 0.
+        x: k.platform.x_m + 0.0,
+        y: k.platform.y_m + 0.0,
+        gamma: k.platform.gamma_rad + 0.0,
         h1: h.x,
         h2: h.y,
         h3: h.z,
@@ -465,12 +485,14 @@ fn export_record(mech: &Mechanism, traj: &dyn Trajectory, t: f64) -> Result<Expo
 fn export(args: &ExportArgs) -> Result<()> {
     use rayon::prelude::*;
     let mech = args.mechanism.load()?;
-    let traj = resolve_trajectory(&args.trajectory)?;
-    let times = traj.sample_times(args.samples as usize);
+    let traj = trajectory::resolve(&args.trajectory)?;
+    let samples = args.samples.or(traj.samples_hint()).unwrap_or(301) as usize;
+    validate(&mech, &traj, samples)?;
+    let times = traj.sample_times(samples);
     // Every sample is computed before anything is written, so a bad one leaves no file.
     let records: Vec<Result<ExportRecord>> = times
         .par_iter()
-        .map(|&t| export_record(&mech, traj, t))
+        .map(|&t| export_record(&mech, &traj, t))
         .collect();
     let mut good = Vec::with_capacity(records.len());
     for r in records {
@@ -498,15 +520,52 @@ fn export(args: &ExportArgs) -> Result<()> {
     Ok(())
 }
 
-/// A trajectory by built-in name, or an explanation of what exists.
-fn resolve_trajectory(name: &str) -> Result<&'static dyn Trajectory> {
-    if Path::new(name).extension().is_some_and(|e| e == "toml") {
-        bail!(
-            "trajectory files are not supported yet (`{name}`); built-in trajectories: {}",
-            trajectory::builtin_names()
+/// Validates a trajectory before use, densely (at least 2001 samples, or every exported one):
+/// errors stop the command with every bad interval listed; warnings are printed and it goes on.
+fn validate(mech: &Mechanism, traj: &TrajectoryFile, samples: usize) -> Result<()> {
+    let options = CheckOptions {
+        samples: samples.max(CheckOptions::default().samples),
+        ..CheckOptions::default()
+    };
+    let report = trajectory::check::check(mech, traj, &options);
+    if !report.is_usable() {
+        let mut msg = format!(
+            "trajectory `{}` cannot be used with mechanism `{}`; nothing was written",
+            traj.name(),
+            mech.name
         );
+        for i in report.errors() {
+            let _ = write!(msg, "\n  {i}");
+        }
+        bail!(msg);
     }
-    Ok(trajectory::builtin(name)?)
+    for w in report.warnings() {
+        eprintln!("warning: trajectory `{}`: {w}", traj.name());
+    }
+    Ok(())
+}
+
+fn check(args: &CheckArgs) -> Result<()> {
+    let mech = args.mechanism.load()?;
+    let traj = trajectory::resolve(&args.trajectory)?;
+    let report = trajectory::check::check(
+        &mech,
+        &traj,
+        &CheckOptions {
+            samples: args.samples as usize,
+            ..CheckOptions::default()
+        },
+    );
+    print!("{report}");
+    if report.is_usable() {
+        Ok(())
+    } else {
+        bail!(
+            "trajectory `{}` is not usable with mechanism `{}`",
+            traj.name(),
+            mech.name
+        )
+    }
 }
 
 fn run_sweep(args: &SweepArgs) -> Result<()> {

@@ -27,4 +27,5 @@ pub mod cli;
 pub mod model;
 pub mod output;
 pub mod sweep;
+pub mod toml_source;
 pub mod trajectory;

@@ -42,7 +42,14 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
 
 #[test]
 fn every_command_has_help() {
-    for cmd in ["pose", "export", "sweep", "presets", "trajectories"] {
+    for cmd in [
+        "pose",
+        "export",
+        "sweep",
+        "presets",
+        "trajectories",
+        "check",
+    ] {
         let out = ok(&[cmd, "--help"]);
         assert!(out.contains("Usage: prsviz"), "{out}");
     }
@@ -173,9 +180,14 @@ fn export_leaving_the_workspace_fails_with_no_file() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    // z = 0.084846 + 0.005 t³ lifts the sliders past 0.1 m at t = (0.05/0.005)^(1/3) ≈ 2.154 s;
-    // the first sample beyond is t = 2.16.
-    assert!(err.contains("t = 2.16 s: leg 1 cannot reach"), "{err}");
+    // z = 0.084846 + 0.005 t³ lifts the sliders past 0.1 m at t = (0.05/0.005)^(1/3) ≈ 2.1544 s;
+    // validation samples 2001 times over [0, 3] s, so the first bad sample is t = 2.1555 s.
+    assert!(err.contains("nothing was written"), "{err}");
+    assert!(
+        err.contains("leg 1 unreachable for t ∈ [2.1555, 3] s")
+            && err.contains("first at t = 2.1555 s: leg 1 cannot reach"),
+        "{err}"
+    );
     assert!(err.contains("above the rail's end"), "{err}");
     assert!(!out.exists());
     assert_eq!(
@@ -256,5 +268,72 @@ fn listings_show_presets_and_trajectories() {
     let out = ok(&["presets"]);
     assert!(out.contains("paper ") && out.contains("paper-swapped-inertia"));
     let out = ok(&["trajectories"]);
-    assert!(out.contains("paper-eq23") && out.contains("paper-eq29"));
+    for name in [
+        "paper-eq23",
+        "paper-eq29",
+        "tilt-circle",
+        "heave-and-tilt",
+        "edge-sweep",
+        "figure-eight",
+    ] {
+        assert!(out.contains(name), "{name} missing: {out}");
+    }
+}
+
+#[test]
+fn trajectory_files_export_and_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("wave.toml");
+    std::fs::write(
+        &path,
+        "name = \"wave\"\nduration = 2.0\nsamples = 21\nalpha = \"deg(5)*sin(pi*t)\"\nbeta = 0\n\
+         [z]\ninterpolation = \"cubic\"\nkeyframes = [[0, 0.08], [1, 0.09], [2, 0.08]]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("wave.csv");
+    ok(&[
+        "export",
+        "--trajectory",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (_, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 21, "the file's samples hint sets the row count");
+    let report = ok(&["check", path.to_str().unwrap()]);
+    assert!(report.contains("ok: every sample is reachable"), "{report}");
+    // edge-sweep only warns: exit 0, warnings listed.
+    let report = ok(&["check", "edge-sweep"]);
+    assert!(report.contains("warning: M_2 ≤ 0"), "{report}");
+    // An unreachable motion fails with its interval and leg.
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        "duration = 3\nalpha = \"-deg(8*t^2)\"\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let out = prsviz(&["check", bad.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        stdout.contains("error:   leg 1 unreachable for t ∈ ["),
+        "{stdout}"
+    );
+    // A broken expression points at its column.
+    std::fs::write(
+        &bad,
+        "duration = 3\nalpha = \"0.12*sine(t)\"\nbeta = 0\nz = 0.08\n",
+    )
+    .unwrap();
+    let err = fails(&["check", bad.to_str().unwrap()]);
+    assert!(
+        err.contains("bad.toml:2: field `alpha`: expression error at column 6"),
+        "{err}"
+    );
+    assert!(err.contains("  0.12*sine(t)\n       ^"), "{err}");
+    let err = fails(&["export", "--trajectory", "missing.toml", "--out", "x.csv"]);
+    assert!(
+        err.contains("cannot read trajectory file missing.toml"),
+        "{err}"
+    );
 }

@@ -9,6 +9,8 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::toml_source::line_column;
+
 /// Presets shipped in `assets/mechanisms/` and embedded in the binary: `(name, TOML text)`.
 /// The first one is the default.
 pub const PRESETS: &[(&str, &str)] = &[
@@ -164,18 +166,7 @@ impl Mechanism {
 
     /// Parses and validates TOML text; `origin` names the text in errors (a path or preset).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, MechanismError> {
-        let raw: RawMechanism = toml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map(|s| line_column(text, s.start))
-                .unwrap_or((0, 0));
-            MechanismError::Parse {
-                origin: origin.to_owned(),
-                line,
-                column,
-                message: e.message().trim().to_owned(),
-            }
-        })?;
+        let raw: RawMechanism = crate::toml_source::parse(text, origin)?;
         let v = Validator { text, origin };
         let geometry = Geometry {
             base_radius_m: v.positive("geometry.base_radius_m", &raw.geometry.base_radius_m)?,
@@ -333,13 +324,8 @@ pub enum MechanismError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{origin}:{line}:{column}: {message}")]
-    Parse {
-        origin: String,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    #[error(transparent)]
+    Parse(#[from] crate::toml_source::TomlError),
     #[error("{origin}:{line}: field `{field}`: {message}")]
     Invalid {
         origin: String,
@@ -474,12 +460,4 @@ impl fmt::Display for Inertia<'_> {
         }
         write!(f, "]")
     }
-}
-
-/// 1-based line and column of a byte offset.
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-    (line, column)
 }

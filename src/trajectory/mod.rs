@@ -1,6 +1,18 @@
-//! Motions q0(t) with their exact first and second time derivatives.
+//! Motions q0(t) with their exact first and second time derivatives: trajectory files
+//! (expressions in t or keyframes), the built-in set embedded from `assets/trajectories/`, and
+//! the validation that samples a trajectory densely before it is used.
+
+pub mod check;
+pub mod expr;
+pub mod file;
+pub mod keyframes;
+
+use std::path::Path;
+use std::sync::OnceLock;
 
 use nalgebra::Vector3;
+
+pub use file::{TrajectoryFile, TrajectoryFileError};
 
 use crate::model::Pose;
 
@@ -13,6 +25,15 @@ pub struct TrajectorySample {
     pub q_ddot: Vector3<f64>,
 }
 
+impl TrajectorySample {
+    /// Whether every coordinate and derivative is finite.
+    pub fn is_finite(&self) -> bool {
+        self.pose.to_vector().iter().all(|x| x.is_finite())
+            && self.q_dot.iter().all(|x| x.is_finite())
+            && self.q_ddot.iter().all(|x| x.is_finite())
+    }
+}
+
 /// A motion of the platform over [0, duration].
 pub trait Trajectory: Send + Sync {
     fn name(&self) -> &str;
@@ -20,6 +41,10 @@ pub trait Trajectory: Send + Sync {
     fn duration_secs(&self) -> f64;
     /// q0, q̇0 and q̈0 at `t_secs`, exactly (no finite differences).
     fn sample(&self, t_secs: f64) -> TrajectorySample;
+    /// A suggested number of samples for export, if the trajectory has one.
+    fn samples_hint(&self) -> Option<u64> {
+        None
+    }
 
     /// `count` sample times over [0, duration], both ends included.
     fn sample_times(&self, count: usize) -> Vec<f64> {
@@ -32,97 +57,88 @@ pub trait Trajectory: Send + Sync {
     }
 }
 
-/// A coordinate as a function of t returning (value, first, second derivative).
-type Coordinate = fn(f64) -> (f64, f64, f64);
-
-/// A trajectory written in Rust, one closed form per coordinate.
-pub struct Builtin {
-    pub name: &'static str,
-    pub description: &'static str,
-    pub duration_secs: f64,
-    alpha: Coordinate,
-    beta: Coordinate,
-    z: Coordinate,
-}
-
-impl Trajectory for Builtin {
-    fn name(&self) -> &str {
-        self.name
-    }
-    fn description(&self) -> &str {
-        self.description
-    }
-    fn duration_secs(&self) -> f64 {
-        self.duration_secs
-    }
-    fn sample(&self, t: f64) -> TrajectorySample {
-        let (a, ad, add) = (self.alpha)(t);
-        let (b, bd, bdd) = (self.beta)(t);
-        let (z, zd, zdd) = (self.z)(t);
-        TrajectorySample {
-            t_secs: t,
-            pose: Pose::new(a, b, z),
-            q_dot: Vector3::new(ad, bd, zd),
-            q_ddot: Vector3::new(add, bdd, zdd),
-        }
-    }
-}
-
-/// The paper's heave law z = 0.084846 + 0.005 t³ (eqs. 23 and 29).
-fn paper_heave(t: f64) -> (f64, f64, f64) {
-    (0.084846 + 0.005 * t.powi(3), 0.015 * t * t, 0.03 * t)
-}
-
-fn zero(_: f64) -> (f64, f64, f64) {
-    (0.0, 0.0, 0.0)
-}
-
-/// The built-in trajectories.
-pub const BUILTINS: &[Builtin] = &[
-    Builtin {
-        name: "paper-eq23",
-        description: "The paper's eq. 23: α = πt/90, β = 0, z = 0.084846 + 0.005t³, t ∈ [0, 3] s",
-        duration_secs: 3.0,
-        alpha: |t| {
-            let k = std::f64::consts::PI / 90.0;
-            (k * t, k, 0.0)
-        },
-        beta: zero,
-        z: paper_heave,
-    },
-    Builtin {
-        name: "paper-eq29",
-        description: "The paper's eq. 29: α = β = 0, z = 0.084846 + 0.005t³, t ∈ [0, 3] s",
-        duration_secs: 3.0,
-        alpha: zero,
-        beta: zero,
-        z: paper_heave,
-    },
+/// The built-in trajectory files, `(name, TOML)`, embedded so the binary works from any folder.
+pub const BUILTIN_FILES: &[(&str, &str)] = &[
+    (
+        "paper-eq23",
+        include_str!("../../assets/trajectories/paper-eq23.toml"),
+    ),
+    (
+        "paper-eq29",
+        include_str!("../../assets/trajectories/paper-eq29.toml"),
+    ),
+    (
+        "tilt-circle",
+        include_str!("../../assets/trajectories/tilt-circle.toml"),
+    ),
+    (
+        "heave-and-tilt",
+        include_str!("../../assets/trajectories/heave-and-tilt.toml"),
+    ),
+    (
+        "edge-sweep",
+        include_str!("../../assets/trajectories/edge-sweep.toml"),
+    ),
+    (
+        "figure-eight",
+        include_str!("../../assets/trajectories/figure-eight.toml"),
+    ),
 ];
+
+/// The built-in trajectories, parsed once.
+pub fn builtins() -> &'static [TrajectoryFile] {
+    static PARSED: OnceLock<Vec<TrajectoryFile>> = OnceLock::new();
+    PARSED.get_or_init(|| {
+        BUILTIN_FILES
+            .iter()
+            .filter_map(|(name, text)| {
+                TrajectoryFile::from_toml_str(text, &format!("built-in `{name}`")).ok()
+            })
+            .collect()
+    })
+}
 
 /// Names of the built-in trajectories, comma-separated.
 pub fn builtin_names() -> String {
-    BUILTINS
+    BUILTIN_FILES
         .iter()
-        .map(|b| b.name)
+        .map(|(n, _)| *n)
         .collect::<Vec<_>>()
         .join(", ")
 }
 
-/// Why a trajectory could not be found.
+/// Why a trajectory could not be found or loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum TrajectoryError {
-    #[error("unknown trajectory `{name}`; built-in trajectories: {known}")]
+    #[error("unknown trajectory `{name}`; built-in trajectories: {known} (or give a .toml file)")]
     Unknown { name: String, known: String },
+    #[error(transparent)]
+    File(#[from] TrajectoryFileError),
 }
 
 /// A built-in trajectory by name.
-pub fn builtin(name: &str) -> Result<&'static Builtin, TrajectoryError> {
-    BUILTINS
+pub fn builtin(name: &str) -> Result<&'static TrajectoryFile, TrajectoryError> {
+    builtins()
         .iter()
         .find(|b| b.name == name)
         .ok_or_else(|| TrajectoryError::Unknown {
             name: name.to_owned(),
             known: builtin_names(),
         })
+}
+
+/// A trajectory by built-in name or file path: a name that is a built-in wins; anything that
+/// looks like a path (has a `/` or ends in `.toml`) or exists as a file is loaded.
+pub fn resolve(name_or_path: &str) -> Result<TrajectoryFile, TrajectoryError> {
+    if let Ok(b) = builtin(name_or_path) {
+        return Ok(b.clone());
+    }
+    let path = Path::new(name_or_path);
+    if name_or_path.contains('/') || name_or_path.ends_with(".toml") || path.is_file() {
+        return Ok(TrajectoryFile::from_file(path)?);
+    }
+    Err(TrajectoryError::Unknown {
+        name: name_or_path.to_owned(),
+        known: builtin_names(),
+    })
 }
