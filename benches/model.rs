@@ -9,10 +9,10 @@ use prsviz::sweep::{self, Axis};
 
 /// 1024 poses spread over ±10° tilt and ±24 mm heave, each with its own z, so nothing is reused
 /// between calls (the per-pose figures must not exploit z-invariance).
-fn poses(mech: &Mechanism) -> Vec<(Pose, Vector3<f64>, Vector3<f64>)> {
-    (0..1024)
+fn poses(mech: &Mechanism, count: usize) -> Vec<(Pose, Vector3<f64>, Vector3<f64>)> {
+    (0..count)
         .map(|k| {
-            let u = k as f64 / 1024.0;
+            let u = k as f64 / count as f64;
             let a = (10.0 * (u * 37.0).sin()).to_radians();
             let b = (10.0 * (u * 53.0).cos()).to_radians();
             let z = mech.geometry.home_z_m + 0.024 * (u * 71.0).sin();
@@ -25,7 +25,7 @@ fn poses(mech: &Mechanism) -> Vec<(Pose, Vector3<f64>, Vector3<f64>)> {
 
 fn per_pose(c: &mut Criterion) {
     let mech = Mechanism::paper();
-    let set = poses(&mech);
+    let set = poses(&mech, 1024);
     let opts = AnalysisOptions::default();
     let mut g = c.benchmark_group("per_pose");
     g.throughput(Throughput::Elements(set.len() as u64));
@@ -39,15 +39,22 @@ fn per_pose(c: &mut Criterion) {
     g.bench_function("inverse_dynamics", |b| {
         b.iter(|| {
             for (pose, qd, qdd) in &set {
-                black_box(inverse_dynamics(&mech, black_box(*pose), qd, qdd, None).ok());
+                black_box(
+                    inverse_dynamics(&mech, black_box(*pose), qd, qdd, None)
+                        .map(|d| d.forces_n)
+                        .ok(),
+                );
             }
         })
     });
-    // The same samples spread over every core, as `export` runs them.
+    // 8192 samples spread over every core, as `export` runs a long trajectory (a batch of 1024
+    // spends a visible share of its time in rayon's fork and join).
+    let big = poses(&mech, 8192);
+    g.throughput(Throughput::Elements(big.len() as u64));
     g.bench_function("inverse_dynamics_parallel", |b| {
         use rayon::prelude::*;
         b.iter(|| {
-            set.par_iter()
+            big.par_iter()
                 .with_min_len(64)
                 .map(|(pose, qd, qdd)| {
                     inverse_dynamics(&mech, *pose, qd, qdd, None).map_or(0.0, |d| d.forces_n.x)
@@ -70,8 +77,13 @@ fn sweep_grid(c: &mut Criterion) {
     let mut g = c.benchmark_group("sweep_1001x1001");
     g.sample_size(10);
     g.throughput(Throughput::Elements(1001 * 1001));
+    // The cells land in one buffer reused between iterations, as a UI that re-sweeps would.
+    let mut cells = Vec::new();
     g.bench_function("analyse", |b| {
-        b.iter(|| black_box(sweep::analyse_tilts(&mech, &axis, &axis, &opts).len()))
+        b.iter(|| {
+            sweep::analyse_tilts_into(&mech, &axis, &axis, &opts, &mut cells);
+            black_box(cells.len())
+        })
     });
     g.bench_function("analyse_and_write_csv", |b| {
         b.iter(|| {

@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # Installs what the test suite needs and is missing, then runs all of it:
-# formatting, clippy with -D warnings, and every test (unit, integration, CLI).
+# formatting, clippy with -D warnings, and every test (unit, integration, CLI, rendering).
 # Usage: scripts/test.sh            (from anywhere; CI calls it through .ci/run)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 have() { command -v "$1" >/dev/null 2>&1; }
 
+APT_UPDATED=""
 apt_install() {
     local sudo=""
     [ "$(id -u)" -eq 0 ] || sudo="sudo"
-    if [ -z "${APT_UPDATED:-}" ]; then
+    if [ -z "$APT_UPDATED" ]; then
         $sudo apt-get update -qq
         APT_UPDATED=1
     fi
@@ -22,6 +23,21 @@ have cc || apt_install build-essential
 have cargo || apt_install cargo
 if ! cargo fmt --version >/dev/null 2>&1 && have rustup; then rustup component add rustfmt; fi
 if ! cargo clippy --version >/dev/null 2>&1 && have rustup; then rustup component add clippy; fi
+
+# Rendering without a GPU: Mesa's lavapipe (Vulkan on the CPU) and the Vulkan loader. The
+# renderer tests pin the Vulkan backend so every machine rasterises the same way.
+missing=()
+for pkg in mesa-vulkan-drivers libvulkan1; do
+    dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+done
+[ ${#missing[@]} -eq 0 ] || apt_install "${missing[@]}"
+export WGPU_BACKEND=vulkan
+# lavapipe wants a private runtime directory.
+if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "$XDG_RUNTIME_DIR" ]; then
+    XDG_RUNTIME_DIR="$(mktemp -d)"
+    chmod 700 "$XDG_RUNTIME_DIR"
+    export XDG_RUNTIME_DIR
+fi
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check

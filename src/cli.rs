@@ -41,12 +41,110 @@ pub enum Command {
     Presets,
     /// List the built-in trajectories with their descriptions.
     Trajectories,
+    /// Render the mechanism to PNG: one still of a pose, or the frames of a trajectory.
+    ///
+    /// With --trajectory, writes DIR/frame_00000.png, … (each atomically; PNG encoding runs on
+    /// worker threads beside the rendering) and optionally an animated GIF. Without it, renders
+    /// the pose --alpha/--beta/--z to the file --out. Links and sliders are coloured by their
+    /// leg's live ICI (viridis, with a colour bar). Needs a GPU or Mesa's lavapipe.
+    Render(RenderArgs),
     /// Validate a trajectory: sample it densely and report every interval of t where it is not
     /// finite, a leg cannot reach, J is (near-)singular or M_i ≤ 0.
     ///
     /// Exits 1 when the trajectory is unusable (not finite, unreachable, J singular); near-singular
     /// J and M_i ≤ 0 are warnings, since the motion is fine but the ICI means nothing there.
     Check(CheckArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// A built-in trajectory or a trajectory file; without it, one still of a pose.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub trajectory: Option<String>,
+    /// Frames over [0, duration], both ends included; default duration × the file's fps.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub frames: Option<u64>,
+    /// Tilt α of the still (rad, or with `deg`).
+    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse_angle)]
+    pub alpha: f64,
+    /// Tilt β of the still.
+    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse_angle)]
+    pub beta: f64,
+    /// Height z of the still (m); default the home height.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_length)]
+    pub z: Option<f64>,
+    /// Frame size in pixels.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// The still's PNG file, or the folder of a trajectory's frames.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write an animated GIF of the trajectory.
+    #[arg(long, value_name = "FILE")]
+    pub gif: Option<PathBuf>,
+    /// Width of the GIF in pixels (its height follows the frame's aspect).
+    #[arg(long, default_value = "640")]
+    pub gif_width: u32,
+    /// Camera azimuth about +Z from +X, degrees.
+    #[arg(long, default_value = "75", allow_hyphen_values = true)]
+    pub azimuth: f32,
+    /// Camera elevation above the base plane, degrees.
+    #[arg(long, default_value = "24", allow_hyphen_values = true)]
+    pub elevation: f32,
+    /// Camera distance from the target (m); default frames the mechanism.
+    #[arg(long)]
+    pub distance: Option<f32>,
+    /// The point looked at, `X,Y,Z` in metres; default the mechanism's middle.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    pub target: Option<[f32; 3]>,
+    /// Orthographic projection instead of perspective.
+    #[arg(long)]
+    pub ortho: bool,
+    /// The ICI range of the colour map, `MIN:MAX`.
+    #[arg(long, default_value = "0:0.6", value_parser = parse_range)]
+    pub ici_range: (f64, f64),
+    /// Leave out the text (t, α, β, z, per-leg values); the colour bar stays.
+    #[arg(long)]
+    pub no_text: bool,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+/// Parses `WxH`.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("`{s}` is not a size WIDTHxHEIGHT such as 1280x720");
+    let (w, h) = s.split_once(['x', 'X', '×']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(16..=8192).contains(&w) || !(16..=8192).contains(&h) {
+        return Err(format!("`{s}`: each side must be 16 to 8192 pixels"));
+    }
+    Ok((w, h))
+}
+
+/// Parses `X,Y,Z`.
+pub fn parse_point(s: &str) -> Result<[f32; 3], String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("`{s}` is not a point X,Y,Z"))?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
+        _ => Err(format!("`{s}` is not a point X,Y,Z")),
+    }
+}
+
+/// Parses `MIN:MAX` with MIN < MAX.
+pub fn parse_range(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("`{s}` is not a range MIN:MAX");
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let a: f64 = a.trim().parse().map_err(|_| bad())?;
+    let b: f64 = b.trim().parse().map_err(|_| bad())?;
+    if !(a.is_finite() && b.is_finite() && a < b) {
+        return Err(format!("`{s}`: MIN must be below MAX"));
+    }
+    Ok((a, b))
 }
 
 #[derive(Args, Debug)]
@@ -215,6 +313,7 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Check(args)) => check(&args),
+        Some(Command::Render(args)) => render(&args),
     }
 }
 
@@ -581,15 +680,8 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
         .and_then(|n| n.checked_mul(z.count as u64))
         .filter(|&n| n <= 2_000_000_000)
         .ok_or_else(|| anyhow!("the grid has too many poses (at most 2e9)"))?;
-    let bar = if std::io::stderr().is_terminal() && total >= 100_000 {
-        let bar = indicatif::ProgressBar::new(total);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} poses  {per_sec}  eta {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        Some(bar)
+    let bar = if total >= 100_000 {
+        progress_bar(total, "poses")
     } else {
         None
     };
@@ -622,4 +714,119 @@ fn run_sweep(args: &SweepArgs) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+fn render(args: &RenderArgs) -> Result<()> {
+    use crate::render::frames::{self, FrameStyle, GifWriter};
+    let mech = args.mechanism.load()?;
+    let style = FrameStyle {
+        width: args.size.0,
+        height: args.size.1,
+        camera: crate::render::Camera {
+            azimuth_deg: args.azimuth,
+            elevation_deg: args.elevation,
+            distance_m: args.distance,
+            target_m: args.target.map(glam::Vec3::from),
+            orthographic: args.ortho,
+            ..Default::default()
+        },
+        colormap: crate::render::IciColormap {
+            min: args.ici_range.0,
+            max: args.ici_range.1,
+        },
+        text: !args.no_text,
+        ..Default::default()
+    };
+    // Validate the trajectory before asking for a GPU, so bad input fails fast and clearly.
+    let traj = match &args.trajectory {
+        Some(name) => {
+            let t = trajectory::resolve(name)?;
+            validate(&mech, &t, 0)?;
+            Some(t)
+        }
+        None => None,
+    };
+    let mut headless = crate::render::Headless::new()?;
+    match traj {
+        None => {
+            let pose = Pose::new(
+                args.alpha,
+                args.beta,
+                args.z.unwrap_or(mech.geometry.home_z_m),
+            );
+            let frame = frames::render_pose(&mut headless, &mech, pose, None, &style)?;
+            frames::write_png(&frame, &args.out)?;
+            eprintln!(
+                "wrote {} ({})",
+                args.out.display(),
+                headless.adapter_description()
+            );
+        }
+        Some(traj) => {
+            let fps = traj.fps.unwrap_or(30.0);
+            let count = args
+                .frames
+                .map(|f| f as usize)
+                .unwrap_or_else(|| (traj.duration_secs() * fps).round() as usize + 1);
+            let bar = progress_bar(count as u64, "frames");
+            let mut gif = args.gif.as_ref().map(|_| {
+                let gif_fps = if count > 1 {
+                    (count - 1) as f64 / traj.duration_secs()
+                } else {
+                    fps
+                };
+                GifWriter::new(args.gif_width, gif_fps)
+            });
+            let workers = std::thread::available_parallelism().map_or(2, |n| n.get());
+            let stats = frames::render_sequence(
+                &mut headless,
+                &mech,
+                &traj,
+                count,
+                &style,
+                &args.out,
+                workers,
+                gif.as_mut(),
+                &|n| {
+                    if let Some(b) = &bar {
+                        b.set_position(n as u64);
+                    }
+                },
+            )?;
+            if let Some(b) = bar {
+                b.finish_and_clear();
+            }
+            if let (Some(g), Some(path)) = (gif, &args.gif) {
+                g.finish(path)?;
+                eprintln!("wrote {}", path.display());
+            }
+            eprintln!(
+                "wrote {} frames of `{}` to {} in {:.2} s ({:.1} frames/s end to end, {:.1} \
+                 render-only) on {}",
+                stats.frames,
+                traj.name(),
+                args.out.display(),
+                stats.total_secs,
+                stats.frames as f64 / stats.total_secs,
+                stats.frames as f64 / stats.render_secs.max(1e-9),
+                headless.adapter_description()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A progress bar on a terminal, for long jobs.
+fn progress_bar(total: u64, unit: &str) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {unit}  {{per_sec}}  eta {{eta}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    Some(bar)
 }

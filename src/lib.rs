@@ -26,6 +26,7 @@
 pub mod cli;
 pub mod model;
 pub mod output;
+pub mod render;
 pub mod sweep;
 pub mod toml_source;
 pub mod trajectory;

@@ -6,13 +6,11 @@
 
 use std::io::Write;
 
-use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::model::coupling::JointMass;
-use crate::model::kinematics::parasitic_motion;
-use crate::model::{AnalysisOptions, Kinematics, Mechanism, Pose, TiltTrig};
+use crate::model::batch::{BatchConstants, LANES, TiltResult, analyse_block};
+use crate::model::{AnalysisOptions, Mechanism};
 
 /// One axis of a grid: `count` values from `start` to `stop`, both included.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,94 +47,71 @@ impl Axis {
 pub struct TiltCell {
     pub alpha_rad: f64,
     pub beta_rad: f64,
-    /// `None` where the parasitic motion is undefined (cos α + cos β ≤ 0).
-    pub parasitic: Option<(f64, f64, f64)>,
-    /// f_i = h_i − z, to check rail limits per z.
-    pub height_offsets_m: Vector3<f64>,
-    /// `None` where a leg cannot reach or J is exactly singular.
-    pub coupling: Option<crate::model::Coupling>,
-    /// Whether every leg reaches (rail limits aside).
-    pub reachable: bool,
+    pub result: TiltResult,
 }
 
 impl TiltCell {
     const EMPTY: Self = Self {
         alpha_rad: 0.0,
         beta_rad: 0.0,
-        parasitic: None,
-        height_offsets_m: Vector3::new(0.0, 0.0, 0.0),
-        coupling: None,
-        reachable: false,
+        result: TiltResult {
+            in_domain: false,
+            reachable: false,
+            x_m: 0.0,
+            y_m: 0.0,
+            gamma_rad: 0.0,
+            height_offsets_m: [0.0; 3],
+            det_j: 0.0,
+            ici: [0.0; 3],
+            dominance_kg: [0.0; 3],
+            near_singular: false,
+            regular: false,
+        },
     };
-}
-
-/// Analyses one tilt with the rail limits of `free` removed.
-pub fn analyse_tilt(
-    free: &Mechanism,
-    alpha_rad: f64,
-    beta_rad: f64,
-    trig: &TiltTrig,
-    options: &AnalysisOptions,
-) -> TiltCell {
-    let mut cell = TiltCell {
-        alpha_rad,
-        beta_rad,
-        ..TiltCell::EMPTY
-    };
-    let z_ref = 0.0;
-    match Kinematics::with_trig(free, Pose::new(alpha_rad, beta_rad, z_ref), trig) {
-        Ok(kin) => {
-            let p = &kin.platform;
-            cell.parasitic = Some((p.x_m, p.y_m, p.gamma_rad));
-            cell.height_offsets_m = kin.slider_heights_m().add_scalar(-z_ref);
-            cell.reachable = true;
-            cell.coupling = JointMass::of(free, &kin, options).ok().map(|a| a.coupling);
-        }
-        Err(crate::model::PoseError::Unreachable { .. }) => {
-            // The parasitic motion is still defined; report it for the unreachable cell.
-            cell.parasitic = parasitic_motion(free, alpha_rad, beta_rad).ok();
-        }
-        Err(_) => {}
-    }
-    cell
-}
-
-/// The mechanism with unbounded rails, for the z-independent part of a sweep.
-pub fn without_rails(mech: &Mechanism) -> Mechanism {
-    let mut free = mech.clone();
-    free.geometry.rail_min_m = None;
-    free.geometry.rail_max_m = None;
-    free
 }
 
 /// β values with their sines and cosines, shared by every α row.
-fn beta_trig(beta: &Axis) -> Vec<(f64, f64, f64)> {
-    beta.values()
-        .into_iter()
-        .map(|b| {
-            let (s, c) = b.sin_cos();
-            (b, s, c)
-        })
-        .collect()
+struct Betas {
+    values: Vec<f64>,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
 }
 
-/// The cells of one α row.
-fn analyse_row<'a>(
-    free: &'a Mechanism,
-    alpha_rad: f64,
-    betas: &'a [(f64, f64, f64)],
-    options: &'a AnalysisOptions,
-) -> impl Iterator<Item = TiltCell> + 'a {
-    let (sin_alpha, cos_alpha) = alpha_rad.sin_cos();
-    betas.iter().map(move |&(b, sin_beta, cos_beta)| {
-        let trig = TiltTrig {
-            sin_alpha,
-            cos_alpha,
-            sin_beta,
-            cos_beta,
-        };
-        analyse_tilt(free, alpha_rad, b, &trig, options)
-    })
+impl Betas {
+    fn new(beta: &Axis) -> Self {
+        let values = beta.values();
+        let (sin, cos) = values.iter().map(|b| b.sin_cos()).unzip();
+        Self { values, sin, cos }
+    }
+}
+
+/// Fills one α row of cells, [`LANES`] β values at a time.
+fn analyse_row(k: &BatchConstants, alpha_rad: f64, betas: &Betas, row: &mut [TiltCell]) {
+    let (sa, ca) = alpha_rad.sin_cos();
+    let mut results = [TiltCell::EMPTY.result; LANES];
+    for (start, cells) in (0..).step_by(LANES).zip(row.chunks_mut(LANES)) {
+        let end = start + cells.len();
+        let out = &mut results[..cells.len()];
+        analyse_block(
+            k,
+            sa,
+            ca,
+            &betas.sin[start..end],
+            &betas.cos[start..end],
+            out,
+        );
+        for ((cell, result), &b) in cells
+            .iter_mut()
+            .zip(out.iter())
+            .zip(&betas.values[start..end])
+        {
+            *cell = TiltCell {
+                alpha_rad,
+                beta_rad: b,
+                result: *result,
+            };
+        }
+    }
 }
 
 /// Analyses a whole (α, β) grid, rows of α in parallel; cells in row-major order (α outer).
@@ -146,24 +121,30 @@ pub fn analyse_tilts(
     beta: &Axis,
     options: &AnalysisOptions,
 ) -> Vec<TiltCell> {
-    let free = without_rails(mech);
-    let betas = beta_trig(beta);
-    let mut cells = vec![TiltCell::EMPTY; alpha.count * beta.count];
+    let mut cells = Vec::new();
+    analyse_tilts_into(mech, alpha, beta, options, &mut cells);
+    cells
+}
+
+/// As [`analyse_tilts`], into a buffer that is reused (resized, not reallocated when large
+/// enough): a UI that re-sweeps as the user moves, or a benchmark, allocates once.
+pub fn analyse_tilts_into(
+    mech: &Mechanism,
+    alpha: &Axis,
+    beta: &Axis,
+    options: &AnalysisOptions,
+    cells: &mut Vec<TiltCell>,
+) {
+    let k = BatchConstants::new(mech, options);
+    let betas = Betas::new(beta);
+    cells.resize(alpha.count * beta.count, TiltCell::EMPTY);
     if beta.count == 0 {
-        return cells;
+        return;
     }
     cells
         .par_chunks_mut(beta.count)
         .enumerate()
-        .for_each(|(ka, row)| {
-            for (slot, cell) in
-                row.iter_mut()
-                    .zip(analyse_row(&free, alpha.value(ka), &betas, options))
-            {
-                *slot = cell;
-            }
-        });
-    cells
+        .for_each(|(ka, row)| analyse_row(&k, alpha.value(ka), &betas, row));
 }
 
 /// A row of the sweep CSV.
@@ -194,15 +175,21 @@ impl SweepRecord {
     /// leave the coupling fields empty.
     pub fn new(mech: &Mechanism, cell: &TiltCell, z_m: f64) -> Self {
         let g = &mech.geometry;
-        let on_rails = cell.height_offsets_m.iter().all(|f| {
+        let on_rails = cell.result.height_offsets_m.iter().all(|f| {
             let h = z_m + f;
             g.rail_min_m.is_none_or(|lo| h >= lo) && g.rail_max_m.is_none_or(|hi| h <= hi)
         });
-        let reachable = cell.reachable && on_rails;
-        let c = cell.coupling.filter(|_| reachable);
-        let (x, y, gamma) = match cell.parasitic {
-            Some((x, y, g)) => (Some(x), Some(y), Some(g)),
-            None => (None, None, None),
+        let r = &cell.result;
+        let reachable = r.reachable && on_rails;
+        let c = Some(r).filter(|r| reachable && r.regular);
+        let (x, y, gamma) = if r.in_domain {
+            (
+                Some(r.x_m + 0.0),
+                Some(r.y_m + 0.0),
+                Some(r.gamma_rad + 0.0),
+            )
+        } else {
+            (None, None, None)
         };
         Self {
             alpha: cell.alpha_rad,
@@ -243,8 +230,8 @@ pub fn write_sweep(
     progress: &(dyn Fn(u64) + Sync),
 ) -> anyhow::Result<SweepSummary> {
     writeln!(out, "{SWEEP_COLUMNS}")?;
-    let free = without_rails(mech);
-    let betas = beta_trig(beta);
+    let k = BatchConstants::new(mech, options);
+    let betas = Betas::new(beta);
     let zs = z.values();
     let per_alpha = (beta.count * z.count) as u64;
     let block = (rayon::current_num_threads() * 8).max(1);
@@ -254,14 +241,16 @@ pub fn write_sweep(
         let end = (ka + block).min(alpha.count);
         let chunks: Vec<anyhow::Result<(Vec<u8>, u64)>> = (ka..end)
             .into_par_iter()
-            .map(|k| {
+            .map(|ka| {
                 let mut w = csv::WriterBuilder::new()
                     .has_headers(false)
-                    .from_writer(Vec::with_capacity(betas.len() * zs.len() * 200));
+                    .from_writer(Vec::with_capacity(beta.count * zs.len() * 200));
                 let mut reachable = 0;
-                for cell in analyse_row(&free, alpha.value(k), &betas, options) {
+                let mut cells = vec![TiltCell::EMPTY; beta.count];
+                analyse_row(&k, alpha.value(ka), &betas, &mut cells);
+                for cell in &cells {
                     for &z_m in &zs {
-                        let rec = SweepRecord::new(mech, &cell, z_m);
+                        let rec = SweepRecord::new(mech, cell, z_m);
                         reachable += u64::from(rec.reachable);
                         w.serialize(rec)?;
                     }

@@ -337,3 +337,82 @@ fn trajectory_files_export_and_check() {
         "{err}"
     );
 }
+
+/// The render command on a machine with an adapter (lavapipe in CI): a still, and a sequence
+/// with numbered frames, a GIF, and no temporary files left behind.
+#[test]
+fn render_writes_stills_sequences_and_gifs() {
+    if std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+        eprintln!("skipped (PRSVIZ_SKIP_GPU_TESTS=1)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let still = dir.path().join("still.png");
+    ok(&[
+        "render",
+        "--alpha",
+        "5deg",
+        "--size",
+        "320x200",
+        "--out",
+        still.to_str().unwrap(),
+    ]);
+    let img = image::open(&still).unwrap();
+    assert_eq!((img.width(), img.height()), (320, 200));
+    let frames = dir.path().join("frames");
+    let gif = dir.path().join("anim.gif");
+    ok(&[
+        "render",
+        "--trajectory",
+        "paper-eq29",
+        "--frames",
+        "4",
+        "--size",
+        "160x90",
+        "--gif",
+        gif.to_str().unwrap(),
+        "--gif-width",
+        "80",
+        "--out",
+        frames.to_str().unwrap(),
+    ]);
+    let mut names: Vec<String> = std::fs::read_dir(&frames)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "frame_00000.png",
+            "frame_00001.png",
+            "frame_00002.png",
+            "frame_00003.png"
+        ]
+    );
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(&gif).unwrap(),
+    ))
+    .unwrap();
+    use image::AnimationDecoder;
+    assert_eq!(decoder.into_frames().count(), 4);
+    // A trajectory that leaves the workspace fails before any frame is written.
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        "duration = 3\nalpha = \"-deg(8*t^2)\"\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let out = dir.path().join("bad-frames");
+    let err = fails(&[
+        "render",
+        "--trajectory",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(err.contains("leg 1 unreachable"), "{err}");
+    assert!(!out.exists());
+    let err = fails(&["render", "--size", "10x10", "--out", "x.png"]);
+    assert!(err.contains("16 to 8192"), "{err}");
+}

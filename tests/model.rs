@@ -323,7 +323,7 @@ fn joint_space_dynamics_reproduce_the_forces() {
     for k in 0..5 {
         let (q, qd, qdd) = common::wobble(0.4 + 0.9 * k as f64, z0());
         let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
-        let js = JointSpaceDynamics::from_inverse_dynamics(&d).unwrap();
+        let js = JointSpaceDynamics::from_inverse_dynamics(&mech, &d).unwrap();
         let hd = d.motion.slider_velocities_mps();
         let hdd = d.motion.slider_accelerations_mps2();
         let tau = js.joint_mass * hdd + js.joint_coriolis * hd + js.joint_gravity;
@@ -532,4 +532,33 @@ fn geometry_without_reachable_pose_is_rejected() {
     text = text.replace("link_length_m = 0.040", "link_length_m = 0.010");
     let e = Mechanism::from_toml_str(&text, "short.toml").unwrap_err();
     assert!(e.to_string().contains("no reachable pose"), "{e}");
+}
+
+/// The two routes to the velocity-product accelerations agree: straight from the Hessians
+/// (what the dynamics uses) and through the J̇ matrices (what the Coriolis matrix uses), and
+/// C q̇0 matches the matrix C times q̇0.
+#[test]
+fn biases_and_coriolis_agree_between_routes() {
+    let mech = paper();
+    for k in 0..6 {
+        let (q, qd, qdd) = common::wobble(0.3 + 0.7 * k as f64, z0());
+        let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
+        let via_rates = d.jacobian_rates().biases(&qd);
+        let b = &d.biases;
+        assert!((b.platform_linear - via_rates.platform_linear).amax() < 1e-15);
+        assert!((b.platform_angular - via_rates.platform_angular).amax() < 1e-14);
+        for i in 0..3 {
+            let (x, y) = (&b.legs[i], &via_rates.legs[i]);
+            assert!((x.point - y.point).amax() < 1e-15);
+            assert!((x.slider - y.slider).abs() < 1e-15);
+            assert!((x.link_angular - y.link_angular).amax() < 1e-12);
+            assert!((x.link_com - y.link_com).amax() < 1e-15);
+        }
+        let cq = d.coriolis_matrix(&mech) * qd;
+        assert!(
+            (cq - d.coriolis_force).amax() < 1e-17,
+            "{cq} vs {}",
+            d.coriolis_force
+        );
+    }
 }

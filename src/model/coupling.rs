@@ -188,16 +188,19 @@ pub struct JointSpaceDynamics {
 }
 
 impl JointSpaceDynamics {
-    pub fn from_inverse_dynamics(d: &InverseDynamics) -> Result<Self, AnalysisError> {
+    pub fn from_inverse_dynamics(
+        mech: &Mechanism,
+        d: &InverseDynamics,
+    ) -> Result<Self, AnalysisError> {
         let j = &d.kinematics.jacobian;
         let j_inv = invert_jacobian(j).ok_or(AnalysisError::SingularJacobian {
             det_j: j.determinant(),
         })?;
-        let j_dot = d.jacobian_rates.jacobian_dot();
+        let j_dot = d.jacobian_rates().jacobian_dot();
         let m = &d.mass_matrix;
         Ok(Self {
             joint_mass: j_inv.tr_mul(&(m * j_inv)),
-            joint_coriolis: j_inv.tr_mul(&((d.coriolis_matrix - m * j_inv * j_dot) * j_inv)),
+            joint_coriolis: j_inv.tr_mul(&((d.coriolis_matrix(mech) - m * j_inv * j_dot) * j_inv)),
             joint_gravity: j_inv.tr_mul(&d.gravity),
         })
     }

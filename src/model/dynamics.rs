@@ -9,7 +9,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::kinematics::{JacobianRates, Kinematics, Motion, PoseError, SecondOrder};
+use super::kinematics::{Biases, JacobianRates, Kinematics, Motion, PoseError, SecondOrder};
 use super::mechanism::Mechanism;
 use super::{Pose, invert_jacobian};
 
@@ -116,6 +116,38 @@ pub fn coriolis_matrix(
     c
 }
 
+/// C(q0, q̇0) q̇0, the centripetal and Coriolis force, from the bodies' velocity-product
+/// accelerations: Σ m J_vᵀ a_bias + J_ωᵀ (I ε_bias + ω × I ω). Equal to
+/// `coriolis_matrix(..) * q̇0` without forming any J̇.
+#[inline]
+pub fn coriolis_force(
+    mech: &Mechanism,
+    kin: &Kinematics,
+    biases: &Biases,
+    q_dot: &Vector3<f64>,
+) -> Vector3<f64> {
+    let t = &kin.platform.world_from_platform;
+    let ip = &mech.platform.inertia_kgm2;
+    let jw_body = t.tr_mul(&kin.platform_angular_jacobian);
+    let omega_body = jw_body * q_dot;
+    let torque_body =
+        ip * t.tr_mul(&biases.platform_angular) + omega_body.cross(&(ip * omega_body));
+    let mut c = kin.platform_linear_jacobian.tr_mul(&biases.platform_linear)
+        * mech.platform.mass_kg
+        + jw_body.tr_mul(&torque_body);
+    let (ml, il, mb) = (
+        mech.link.mass_kg,
+        mech.link_inertia_about_revolute_axis_kgm2(),
+        mech.slider_mass_kg,
+    );
+    for (leg, b) in kin.legs.iter().zip(biases.legs.iter()) {
+        c += leg.link_com_jacobian().tr_mul(&b.link_com) * ml
+            + leg.link_angular_jacobian.tr_mul(&b.link_angular) * il
+            + leg.slider_jacobian * (b.slider * mb);
+    }
+    c
+}
+
 /// The generalised force Q_e = J_vᵀ f_e + J_ωᵀ n_e of an external wrench on the platform.
 #[inline]
 pub fn external_force(kin: &Kinematics, wrench: &Wrench) -> Vector3<f64> {
@@ -147,16 +179,31 @@ pub fn potential_energy_j(mech: &Mechanism, kin: &Kinematics) -> f64 {
 pub struct InverseDynamics {
     pub kinematics: Kinematics,
     pub second_order: SecondOrder,
-    pub jacobian_rates: JacobianRates,
+    /// J̇ q̇0 of every body.
+    pub biases: Biases,
     pub motion: Motion,
     pub q_dot: Vector3<f64>,
     pub q_ddot: Vector3<f64>,
     pub mass_matrix: Matrix3<f64>,
-    pub coriolis_matrix: Matrix3<f64>,
+    /// C q̇0 (the matrix C itself: [`InverseDynamics::coriolis_matrix`]).
+    pub coriolis_force: Vector3<f64>,
     pub gravity: Vector3<f64>,
     pub external: Vector3<f64>,
     /// Actuator forces τ along the rails (eq. 28 solved for τ).
     pub forces_n: Vector3<f64>,
+}
+
+impl InverseDynamics {
+    /// J̇ of every body along q̇0.
+    pub fn jacobian_rates(&self) -> JacobianRates {
+        self.kinematics
+            .jacobian_rates(&self.second_order, &self.q_dot)
+    }
+
+    /// The matrix C of eq. 28 at this motion (C q̇0 = [`InverseDynamics::coriolis_force`]).
+    pub fn coriolis_matrix(&self, mech: &Mechanism) -> Matrix3<f64> {
+        coriolis_matrix(mech, &self.kinematics, &self.jacobian_rates(), &self.q_dot)
+    }
 }
 
 /// Why the inverse dynamics has no answer.
@@ -179,13 +226,13 @@ pub fn inverse_dynamics(
 ) -> Result<InverseDynamics, DynamicsError> {
     let kinematics = Kinematics::at(mech, pose)?;
     let second_order = kinematics.second_order(mech);
-    let jacobian_rates = kinematics.jacobian_rates(&second_order, q_dot);
-    let motion = kinematics.motion(&jacobian_rates, q_dot, q_ddot);
+    let biases = kinematics.biases(&second_order, q_dot);
+    let motion = kinematics.motion(&biases, q_dot, q_ddot);
     let mass_matrix = mass_matrix(mech, &kinematics);
-    let coriolis_matrix = coriolis_matrix(mech, &kinematics, &jacobian_rates, q_dot);
+    let coriolis_force = coriolis_force(mech, &kinematics, &biases, q_dot);
     let gravity = gravity_vector(mech, &kinematics);
     let external = wrench.map_or_else(Vector3::zeros, |w| external_force(&kinematics, w));
-    let generalised = mass_matrix * q_ddot + coriolis_matrix * q_dot + gravity - external;
+    let generalised = mass_matrix * q_ddot + coriolis_force + gravity - external;
     let j_inv = invert_jacobian(&kinematics.jacobian).ok_or(DynamicsError::SingularJacobian {
         det_j: kinematics.det_j(),
     })?;
@@ -193,12 +240,12 @@ pub fn inverse_dynamics(
         forces_n: j_inv.tr_mul(&generalised),
         kinematics,
         second_order,
-        jacobian_rates,
+        biases,
         motion,
         q_dot: *q_dot,
         q_ddot: *q_ddot,
         mass_matrix,
-        coriolis_matrix,
+        coriolis_force,
         gravity,
         external,
     })

@@ -541,23 +541,28 @@ impl Kinematics {
             domega[j][k].cross(v) + om[j].cross(&om[k].cross(v))
         };
         let c1 = t.column(1).into_owned();
-        let platform_hessian: [[Vector3<f64>; 2]; 2] = per_tilt(|j| {
-            per_tilt(|k| {
-                let d0 = second(&c0, j, k);
-                let d1 = second(&c1, j, k);
-                Vector3::new(-r * d1.x, 0.5 * r * (d1.y - d0.x), 0.0)
-            })
-        });
+        // Hessians are symmetric: the (α, β) entry serves (β, α) too.
+        const PAIRS: [(usize, usize); 3] = [(0, 0), (0, 1), (1, 1)];
+        let hessian_of_p = |j: usize, k: usize| {
+            let d0 = second(&c0, j, k);
+            let d1 = second(&c1, j, k);
+            Vector3::new(-r * d1.x, 0.5 * r * (d1.y - d0.x), 0.0)
+        };
+        let (p00, p01, p11) = (hessian_of_p(0, 0), hessian_of_p(0, 1), hessian_of_p(1, 1));
+        let platform_hessian = [[p00, p01], [p01, p11]];
         let l2 = mech.geometry.link_length_m.powi(2);
         let slider_hessians = per_leg(|i| {
             let leg = &self.legs[i];
-            let w = &leg.link_angular_jacobian;
-            // Eq. 13 with ω_li ⊥ l_i: ḧ_i = (l_i·a_Pi + l² |ω_li|²) / l_iz.
-            let mut h = w.tr_mul(w) * l2;
-            for j in 0..2 {
-                for k in 0..2 {
-                    let ddp = platform_hessian[j][k] + second(&leg.platform_offset_m, j, k);
-                    h[(j, k)] += leg.link_m.dot(&ddp);
+            // Eq. 13 with ω_li ⊥ l_i: ḧ_i = (l_i·a_Pi + l² |ω_li|²) / l_iz; ω_li = t_i (wᵀ q̇)
+            // with w = W_iᵀ t_i, so |ω_li|² = q̇ᵀ w wᵀ q̇.
+            let w = leg.link_angular_jacobian.tr_mul(&mech.legs()[i].tangential);
+            let mut h = w * w.transpose() * l2;
+            for (j, k) in PAIRS {
+                let ddp = platform_hessian[j][k] + second(&leg.platform_offset_m, j, k);
+                let v = leg.link_m.dot(&ddp);
+                h[(j, k)] += v;
+                if j != k {
+                    h[(k, j)] += v;
                 }
             }
             h * leg.link_m.z.recip()
@@ -611,8 +616,14 @@ impl Kinematics {
                 dlink_dot[(2, c)] -= slider[c];
                 com_dot[(2, c)] += slider[c];
             }
-            let link_angular =
-                (link_rate.cross_matrix() * dlink + leg.link_m.cross_matrix() * dlink_dot) / l2;
+            // Ẇ = (l̇ × (∂P − e J) + l × (∂P − e J)˙) / l², column by column; the z columns of
+            // both factors vanish exactly (J_iz = 1 and H has no z row or column).
+            let inv_l2 = l2.recip();
+            let w_dot = |c: usize| {
+                (link_rate.cross(&dlink.column(c)) + leg.link_m.cross(&dlink_dot.column(c)))
+                    * inv_l2
+            };
+            let link_angular = Matrix3::from_columns(&[w_dot(0), w_dot(1), Vector3::zeros()]);
             LegJacobianRates {
                 point,
                 slider,
@@ -627,37 +638,70 @@ impl Kinematics {
         }
     }
 
-    /// Velocities and accelerations of every body for rates q̇0 and accelerations q̈0.
+    /// The velocity-product accelerations J̇ q̇0 of every body, straight from the Hessians
+    /// (cheaper than forming every J̇, which only the Coriolis matrix needs).
     #[inline]
-    pub fn motion(
-        &self,
-        rates: &JacobianRates,
-        q_dot: &Vector3<f64>,
-        q_ddot: &Vector3<f64>,
-    ) -> Motion {
+    pub fn biases(&self, second: &SecondOrder, q_dot: &Vector3<f64>) -> Biases {
+        let (qa, qb) = (q_dot.x, q_dot.y);
+        let quad = |h: &[[Vector3<f64>; 2]; 2]| {
+            h[0][0] * (qa * qa) + h[0][1] * (2.0 * qa * qb) + h[1][1] * (qb * qb)
+        };
+        let platform_linear = quad(&second.platform_hessian);
+        // Σ ∂Ω_j/∂q_k q̇_j q̇_k (∂Ω_α/∂β and ∂Ω_β/∂α differ, so all four terms count).
+        let d = &second.omega_partials;
+        let platform_angular =
+            d[0][0] * (qa * qa) + (d[0][1] + d[1][0]) * (qa * qb) + d[1][1] * (qb * qb);
+        let omega = self.platform_angular_jacobian * q_dot;
+        let inv_l2 = self.legs[0].link_m.norm_squared().recip();
         let legs = per_leg(|i| {
             let leg = &self.legs[i];
-            let r = &rates.legs[i];
-            let j_row = self.jacobian.row(i).transpose();
+            let rho = &leg.platform_offset_m;
+            // P_i = p + ρ_i with ρ_i fixed in the platform.
+            let point =
+                platform_linear + platform_angular.cross(rho) + omega.cross(&omega.cross(rho));
+            let slider = q_dot.dot(&(second.slider_hessians[i] * q_dot));
+            let link_accel = point - Vector3::z() * slider;
+            LegBiases {
+                point,
+                slider,
+                // ε_li = l_i × l̈_i / l² (ω_li ⊥ l_i).
+                link_angular: leg.link_m.cross(&link_accel) * inv_l2,
+                link_com: (point + Vector3::z() * slider) * 0.5,
+            }
+        });
+        Biases {
+            platform_linear,
+            platform_angular,
+            legs,
+        }
+    }
+
+    /// Velocities and accelerations of every body for rates q̇0 and accelerations q̈0.
+    #[inline]
+    pub fn motion(&self, biases: &Biases, q_dot: &Vector3<f64>, q_ddot: &Vector3<f64>) -> Motion {
+        let legs = per_leg(|i| {
+            let leg = &self.legs[i];
+            let b = &biases.legs[i];
+            let j_row = &leg.slider_jacobian;
             LegMotion {
                 slider_velocity_mps: j_row.dot(q_dot),
-                slider_acceleration_mps2: j_row.dot(q_ddot) + r.slider.dot(q_dot),
+                slider_acceleration_mps2: j_row.dot(q_ddot) + b.slider,
                 platform_point_velocity_mps: leg.point_jacobian * q_dot,
-                platform_point_acceleration_mps2: leg.point_jacobian * q_ddot + r.point * q_dot,
+                platform_point_acceleration_mps2: leg.point_jacobian * q_ddot + b.point,
                 link_angular_velocity_radps: leg.link_angular_jacobian * q_dot,
                 link_angular_acceleration_radps2: leg.link_angular_jacobian * q_ddot
-                    + r.link_angular * q_dot,
+                    + b.link_angular,
                 link_com_velocity_mps: leg.link_com_jacobian() * q_dot,
-                link_com_acceleration_mps2: leg.link_com_jacobian() * q_ddot + r.link_com * q_dot,
+                link_com_acceleration_mps2: leg.link_com_jacobian() * q_ddot + b.link_com,
             }
         });
         Motion {
             platform_velocity_mps: self.platform_linear_jacobian * q_dot,
             platform_angular_velocity_radps: self.platform_angular_jacobian * q_dot,
             platform_acceleration_mps2: self.platform_linear_jacobian * q_ddot
-                + rates.platform_linear * q_dot,
+                + biases.platform_linear,
             platform_angular_acceleration_radps2: self.platform_angular_jacobian * q_ddot
-                + rates.platform_angular * q_dot,
+                + biases.platform_angular,
             legs,
         }
     }
@@ -692,7 +736,42 @@ pub struct JacobianRates {
     pub legs: [LegJacobianRates; 3],
 }
 
+/// J̇ q̇0 of one leg's bodies.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegBiases {
+    pub point: Vector3<f64>,
+    /// q̇0ᵀ H_i q̇0.
+    pub slider: f64,
+    pub link_angular: Vector3<f64>,
+    pub link_com: Vector3<f64>,
+}
+
+/// The velocity-product accelerations J̇ q̇0 of every body: a = J q̈0 + bias.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Biases {
+    pub platform_linear: Vector3<f64>,
+    pub platform_angular: Vector3<f64>,
+    pub legs: [LegBiases; 3],
+}
+
 impl JacobianRates {
+    /// J̇ q̇0 of every body, from the J̇ matrices (the route [`Kinematics::biases`] shortcuts).
+    pub fn biases(&self, q_dot: &Vector3<f64>) -> Biases {
+        Biases {
+            platform_linear: self.platform_linear * q_dot,
+            platform_angular: self.platform_angular * q_dot,
+            legs: per_leg(|i| {
+                let r = &self.legs[i];
+                LegBiases {
+                    point: r.point * q_dot,
+                    slider: r.slider.dot(q_dot),
+                    link_angular: r.link_angular * q_dot,
+                    link_com: r.link_com * q_dot,
+                }
+            }),
+        }
+    }
+
     /// J̇ of the slider Jacobian J (rows are legs).
     pub fn jacobian_dot(&self) -> Matrix3<f64> {
         Matrix3::from_fn(|i, c| self.legs[i].slider[c])

@@ -3,6 +3,7 @@
 //! Conventions and the paper's corrections are those of `docs/corrections.md` (from MODEL.md).
 //! Units are SI throughout; angles in radians.
 
+pub mod batch;
 pub mod coupling;
 pub mod dynamics;
 pub mod forward;

@@ -1,0 +1,119 @@
+// The mechanism: unit meshes (cylinder, sphere, cube) placed per instance, lit by a key, a fill
+// and a rim light over a hemisphere ambient, and a floor with a grid and a soft contact shadow.
+// The target is Rgba8Unorm: colours are computed in linear light and encoded to sRGB here.
+
+struct Frame {
+    clip_from_world: mat4x4<f32>,
+    camera_position: vec4<f32>,
+    // x: floor height, y: base radius (grid spacing and shadow size), z: 1 for albedo-only
+    // shading (tests), w: distance at which the floor fades into the background.
+    floor: vec4<f32>,
+    background: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+struct Instance {
+    @location(2) world_from_part_0: vec4<f32>,
+    @location(3) world_from_part_1: vec4<f32>,
+    @location(4) world_from_part_2: vec4<f32>,
+    @location(5) world_from_part_3: vec4<f32>,
+    @location(6) normal_0: vec3<f32>,
+    @location(7) normal_1: vec3<f32>,
+    @location(8) normal_2: vec3<f32>,
+    // rgb: linear albedo; a: material (0 lit, 1 floor).
+    @location(9) colour: vec4<f32>,
+};
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) colour: vec4<f32>,
+};
+
+@vertex
+fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, inst: Instance) -> VertexOut {
+    let world_from_part = mat4x4<f32>(
+        inst.world_from_part_0, inst.world_from_part_1, inst.world_from_part_2, inst.world_from_part_3
+    );
+    let normal_from_part = mat3x3<f32>(inst.normal_0, inst.normal_1, inst.normal_2);
+    let world = world_from_part * vec4<f32>(position, 1.0);
+    var out: VertexOut;
+    out.clip = frame.clip_from_world * world;
+    out.world = world.xyz;
+    out.normal = normal_from_part * normal;
+    out.colour = inst.colour;
+    return out;
+}
+
+fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
+    let lo = c * 12.92;
+    let hi = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(hi, lo, c <= vec3<f32>(0.0031308));
+}
+
+// A gentle filmic curve: keeps mid-tones, rolls highlights off instead of clipping them.
+fn tone_map(c: vec3<f32>) -> vec3<f32> {
+    let a = 2.51;
+    let b = 0.03;
+    let cc = 2.43;
+    let d = 0.59;
+    let e = 0.14;
+    return clamp((c * (a * c + b)) / (c * (cc * c + d) + e), vec3<f32>(0.0), vec3<f32>(1.0));
+}
+
+const KEY_DIR: vec3<f32> = vec3<f32>(-0.35, 0.75, 0.75);
+const FILL_DIR: vec3<f32> = vec3<f32>(0.90, 0.10, 0.35);
+const RIM_DIR: vec3<f32> = vec3<f32>(-0.26, -0.97, 0.45);
+
+fn shade(albedo: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let key = normalize(KEY_DIR);
+    let fill = normalize(FILL_DIR);
+    let rim = normalize(RIM_DIR);
+    let sky = vec3<f32>(0.55, 0.60, 0.68);
+    let ground = vec3<f32>(0.30, 0.28, 0.26);
+    let ambient = mix(ground, sky, 0.5 + 0.5 * n.z) * 0.35;
+    let diffuse = vec3<f32>(1.0, 0.96, 0.90) * 1.35 * max(dot(n, key), 0.0)
+        + vec3<f32>(0.80, 0.88, 1.0) * 0.45 * max(dot(n, fill), 0.0)
+        + vec3<f32>(1.0) * 0.30 * max(dot(n, rim), 0.0);
+    let h_key = normalize(key + v);
+    let h_fill = normalize(fill + v);
+    let specular = 0.35 * pow(max(dot(n, h_key), 0.0), 64.0) + 0.12 * pow(max(dot(n, h_fill), 0.0), 32.0);
+    return albedo * (ambient + diffuse) + vec3<f32>(specular);
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    let albedo = in.colour.rgb;
+    if (frame.floor.z > 0.5) {
+        return vec4<f32>(linear_to_srgb(albedo), 1.0);
+    }
+    let v = normalize(frame.camera_position.xyz - in.world);
+    var colour: vec3<f32>;
+    if (in.colour.a > 0.5) {
+        // Floor: a fine and a coarse grid, antialiased by the screen-space derivative, and a
+        // soft contact shadow around the base plate.
+        let spacing = frame.floor.y * 0.5;
+        let p = in.world.xy / spacing;
+        let fine = abs(fract(p - 0.5) - 0.5) / fwidth(p);
+        let coarse_p = p / 4.0;
+        let coarse = abs(fract(coarse_p - 0.5) - 0.5) / fwidth(coarse_p);
+        let line = 1.0 - min(min(fine.x, fine.y), 1.0);
+        let coarse_line = 1.0 - min(min(coarse.x, coarse.y), 1.0);
+        let r = length(in.world.xy) / frame.floor.y;
+        let shadow = 1.0 - 0.45 * exp(-pow(max(r - 0.55, 0.0) / 0.55, 2.0));
+        var base = albedo * (0.92 - 0.10 * line - 0.16 * coarse_line) * shadow;
+        colour = base * 1.05;
+        // Fade into the background with distance, so the horizon disappears.
+        let fade = smoothstep(0.35, 1.0, length(in.world.xy) / frame.floor.w);
+        colour = mix(colour, frame.background.rgb, fade);
+        return vec4<f32>(linear_to_srgb(colour), 1.0);
+    }
+    var n = normalize(in.normal);
+    if (dot(n, v) < 0.0) {
+        n = -n;
+    }
+    colour = tone_map(shade(albedo, n, v));
+    return vec4<f32>(linear_to_srgb(colour), 1.0);
+}

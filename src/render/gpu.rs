@@ -1,0 +1,553 @@
+//! The wgpu renderer. [`Renderer::render`] draws a [`Scene`] into any `Rgba8Unorm` texture view;
+//! the window and the headless frames both go through it. [`Headless`] owns a device, renders
+//! offscreen and reads the pixels back (rows padded to 256 bytes).
+
+use bytemuck::{Pod, Zeroable};
+use eframe::egui_wgpu::wgpu;
+use glam::{Mat3, Vec3};
+use wgpu::util::DeviceExt;
+
+use super::camera::Camera;
+use super::mesh::{Mesh, Vertex};
+use super::scene::{Material, Scene, Shape};
+
+/// The colour format of every target: linear bytes, with sRGB encoding done in the shader (an
+/// `Rgba8UnormSrgb` target would look too dark inside egui, and GL lacks `view_formats`).
+pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// 4× multisampling.
+pub const SAMPLES: u32 = 4;
+
+/// The WGSL source of the mechanism shader.
+pub const MECHANISM_WGSL: &str = include_str!("../../shaders/mechanism.wgsl");
+
+/// How a frame is shaded.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Shading {
+    /// Key, fill and rim lights; the look of every real frame.
+    #[default]
+    Lit,
+    /// Albedo only, no lighting: for tests that read colours back.
+    Albedo,
+}
+
+/// The background (linear light): a neutral light grey.
+pub const BACKGROUND: Vec3 = Vec3::new(0.80, 0.81, 0.83);
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct FrameUniform {
+    clip_from_world: [[f32; 4]; 4],
+    camera_position: [f32; 4],
+    floor: [f32; 4],
+    background: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct InstanceRaw {
+    world_from_part: [[f32; 4]; 4],
+    normal_from_part: [[f32; 3]; 3],
+    colour: [f32; 4],
+}
+
+struct GpuMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+struct Targets {
+    size: (u32, u32),
+    msaa: wgpu::TextureView,
+    depth: wgpu::TextureView,
+}
+
+/// Where a frame goes: an `Rgba8Unorm` texture view of a size.
+pub struct FrameTarget<'a> {
+    pub view: &'a wgpu::TextureView,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Draws scenes. Holds the pipeline, the meshes and per-size multisample targets.
+pub struct Renderer {
+    pipeline: wgpu::RenderPipeline,
+    frame_buffer: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    meshes: [GpuMesh; 3],
+    instances: wgpu::Buffer,
+    instance_capacity: usize,
+    targets: Option<Targets>,
+}
+
+fn shape_index(shape: Shape) -> usize {
+    match shape {
+        Shape::Cylinder => 0,
+        Shape::Sphere => 1,
+        Shape::Cube => 2,
+    }
+}
+
+impl Renderer {
+    pub fn new(device: &wgpu::Device) -> Self {
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("mechanism.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(MECHANISM_WGSL.into()),
+        });
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame uniform"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame bind group"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame_buffer.as_entire_binding(),
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("mechanism layout"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let instance_attributes = wgpu::vertex_attr_array![
+            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
+            6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x4
+        ];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("mechanism pipeline"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[
+                    Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &vertex_attributes,
+                    }),
+                    Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<InstanceRaw>() as u64,
+                        step_mode: wgpu::VertexStepMode::Instance,
+                        attributes: &instance_attributes,
+                    }),
+                ],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                cull_mode: Some(wgpu::Face::Back),
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: SAMPLES,
+                mask: !0,
+                alpha_to_coverage_enabled: false,
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: TARGET_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let meshes = [Shape::Cylinder, Shape::Sphere, Shape::Cube].map(|shape| {
+            let mesh = Mesh::of(shape);
+            GpuMesh {
+                vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("vertices"),
+                    contents: bytemuck::cast_slice(&mesh.vertices),
+                    usage: wgpu::BufferUsages::VERTEX,
+                }),
+                indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("indices"),
+                    contents: bytemuck::cast_slice(&mesh.indices),
+                    usage: wgpu::BufferUsages::INDEX,
+                }),
+                index_count: mesh.indices.len() as u32,
+            }
+        });
+        let instance_capacity = 64;
+        Self {
+            pipeline,
+            frame_buffer,
+            bind_group,
+            meshes,
+            instances: Self::instance_buffer(device, instance_capacity),
+            instance_capacity,
+            targets: None,
+        }
+    }
+
+    fn instance_buffer(device: &wgpu::Device, capacity: usize) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("instances"),
+            size: (capacity * std::mem::size_of::<InstanceRaw>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    fn targets(&mut self, device: &wgpu::Device, size: (u32, u32)) -> &Targets {
+        if self.targets.as_ref().is_none_or(|t| t.size != size) {
+            let make = |format, label| {
+                device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some(label),
+                        size: wgpu::Extent3d {
+                            width: size.0,
+                            height: size.1,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: 1,
+                        sample_count: SAMPLES,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            };
+            self.targets = Some(Targets {
+                size,
+                msaa: make(TARGET_FORMAT, "msaa colour"),
+                depth: make(DEPTH_FORMAT, "msaa depth"),
+            });
+        }
+        // Just set above when missing.
+        #[allow(clippy::unwrap_used)]
+        self.targets.as_ref().unwrap()
+    }
+
+    /// Draws `scene` seen by `camera` into `target`, resolving the 4× multisampled image into
+    /// it.
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: &FrameTarget<'_>,
+        scene: &Scene,
+        camera: &Camera,
+        shading: Shading,
+    ) {
+        let size = (target.width, target.height);
+        let aspect = size.0 as f32 / size.1.max(1) as f32;
+        let (clip_from_world, eye) = camera.clip_from_world(scene, aspect);
+        let uniform = FrameUniform {
+            clip_from_world: clip_from_world.to_cols_array_2d(),
+            camera_position: eye.extend(1.0).to_array(),
+            floor: [
+                scene.floor_z_m,
+                scene.base_radius_m,
+                if shading == Shading::Albedo { 1.0 } else { 0.0 },
+                8.0 * scene.base_radius_m,
+            ],
+            background: BACKGROUND.extend(1.0).to_array(),
+        };
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
+        // Instances grouped by mesh, so each mesh is one instanced draw.
+        let mut raw = Vec::with_capacity(scene.parts.len());
+        let mut ranges = [(0u32, 0u32); 3];
+        for (mesh, range) in ranges.iter_mut().enumerate() {
+            let start = raw.len() as u32;
+            for part in scene.parts.iter().filter(|p| shape_index(p.shape) == mesh) {
+                let normal = Mat3::from_mat4(part.world_from_part).inverse().transpose();
+                raw.push(InstanceRaw {
+                    world_from_part: part.world_from_part.to_cols_array_2d(),
+                    normal_from_part: normal.to_cols_array_2d(),
+                    colour: part
+                        .colour
+                        .extend(if part.material == Material::Floor {
+                            1.0
+                        } else {
+                            0.0
+                        })
+                        .to_array(),
+                });
+            }
+            *range = (start, raw.len() as u32);
+        }
+        if raw.len() > self.instance_capacity {
+            self.instance_capacity = raw.len().next_power_of_two();
+            self.instances = Self::instance_buffer(device, self.instance_capacity);
+        }
+        queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&raw));
+        let bg = super::scene::linear_to_srgb(BACKGROUND);
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let targets = self.targets(device, size);
+            let (msaa, depth) = (targets.msaa.clone(), targets.depth.clone());
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("mechanism pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &msaa,
+                    depth_slice: None,
+                    resolve_target: Some(target.view),
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: bg.x as f64,
+                            g: bg.y as f64,
+                            b: bg.z as f64,
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Discard,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_vertex_buffer(1, self.instances.slice(..));
+            for (mesh, &(start, end)) in self.meshes.iter().zip(ranges.iter()) {
+                if start == end {
+                    continue;
+                }
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..mesh.index_count, 0, start..end);
+            }
+        }
+        queue.submit([encoder.finish()]);
+    }
+}
+
+/// Why no GPU device could be had.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(
+        "no graphics adapter found ({0}). prsviz renders with wgpu, which needs Vulkan, GL or a \
+         GPU driver; on a machine without a GPU install Mesa's software rasterisers: \
+         `apt-get install mesa-vulkan-drivers libvulkan1` (lavapipe), or `libegl1 libgl1-mesa-dri` \
+         (llvmpipe through EGL). The commands that need no GPU (pose, export, sweep, check) keep \
+         working"
+    )]
+    NoAdapter(String),
+    #[error("the graphics adapter `{adapter}` refused a device: {reason}")]
+    NoDevice { adapter: String, reason: String },
+    #[error("reading the frame back failed: {0}")]
+    Readback(String),
+    #[error("the frame size {width}×{height} is not supported (1 to {max} pixels a side)")]
+    BadSize { width: u32, height: u32, max: u32 },
+}
+
+/// An offscreen renderer with its own device: frames to RGBA bytes, no window.
+pub struct Headless {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub adapter_info: wgpu::AdapterInfo,
+    renderer: Renderer,
+    target: Option<(u32, u32, wgpu::Texture, wgpu::Buffer)>,
+}
+
+/// Bytes per row of a readback, padded to wgpu's 256-byte alignment.
+pub fn padded_bytes_per_row(width: u32) -> u32 {
+    let unpadded = width * 4;
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    unpadded.div_ceil(align) * align
+}
+
+impl Headless {
+    /// Finds an adapter (honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`) and opens a device.
+    pub fn new() -> Result<Self, RenderError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
+            &instance, None,
+        ))
+        .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let adapter_info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("prsviz headless"),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::NoDevice {
+            adapter: adapter_info.name.clone(),
+            reason: e.to_string(),
+        })?;
+        let renderer = Renderer::new(&device);
+        Ok(Self {
+            device,
+            queue,
+            adapter_info,
+            renderer,
+            target: None,
+        })
+    }
+
+    /// A one-line description of the adapter, e.g. `llvmpipe (LLVM 19.1.7, 256 bits) (Vulkan)`.
+    pub fn adapter_description(&self) -> String {
+        format!(
+            "{} ({:?})",
+            self.adapter_info.name, self.adapter_info.backend
+        )
+    }
+
+    /// Renders one frame and returns its pixels, RGBA, rows top to bottom, sRGB encoded.
+    pub fn render_rgba(
+        &mut self,
+        scene: &Scene,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        shading: Shading,
+    ) -> Result<Vec<u8>, RenderError> {
+        let max = self.device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::BadSize { width, height, max });
+        }
+        if self
+            .target
+            .as_ref()
+            .is_none_or(|(w, h, _, _)| (*w, *h) != (width, height))
+        {
+            let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("headless target"),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: TARGET_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size: (padded_bytes_per_row(width) * height) as u64,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            self.target = Some((width, height, texture, buffer));
+        }
+        let Some((_, _, texture, buffer)) = &self.target else {
+            return Err(RenderError::Readback("no target".into()));
+        };
+        let view = texture.create_view(&Default::default());
+        self.renderer.render(
+            &self.device,
+            &self.queue,
+            &FrameTarget {
+                view: &view,
+                width,
+                height,
+            },
+            scene,
+            camera,
+            shading,
+        );
+        let padded = padded_bytes_per_row(width);
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.queue.submit([encoder.finish()]);
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let mut pixels = Vec::with_capacity((width * height * 4) as usize);
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            for row in data.chunks(padded as usize).take(height as usize) {
+                pixels.extend_from_slice(&row[..(width * 4) as usize]);
+            }
+        }
+        buffer.unmap();
+        Ok(pixels)
+    }
+}
+
+/// Projects a world point to pixel coordinates (x right, y down) for `camera` at `size`.
+pub fn project(
+    scene: &Scene,
+    camera: &Camera,
+    size: (u32, u32),
+    world: Vec3,
+) -> Option<(f32, f32)> {
+    let (clip_from_world, _) = camera.clip_from_world(scene, size.0 as f32 / size.1 as f32);
+    let clip = clip_from_world * world.extend(1.0);
+    if clip.w <= 0.0 {
+        return None;
+    }
+    let ndc = clip.truncate() / clip.w;
+    Some((
+        (ndc.x * 0.5 + 0.5) * size.0 as f32,
+        (0.5 - ndc.y * 0.5) * size.1 as f32,
+    ))
+}

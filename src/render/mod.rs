@@ -1,0 +1,13 @@
+//! The wgpu renderer of the mechanism. It knows the model (to build a scene from a pose) and
+//! wgpu; it knows nothing of the window or egui. Shaders live in `shaders/`.
+
+pub mod camera;
+pub mod frames;
+pub mod gpu;
+pub mod mesh;
+pub mod overlay;
+pub mod scene;
+
+pub use camera::Camera;
+pub use gpu::{Headless, RenderError, Renderer, Shading};
+pub use scene::{IciColormap, Palette, Scene, build_scene};

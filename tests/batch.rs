@@ -1,0 +1,100 @@
+//! The vectorised sweep kernel against the reference static analysis.
+
+use nalgebra::Matrix3;
+use proptest::prelude::*;
+use prsviz::model::batch::{BatchConstants, LANES, TiltResult, analyse_block};
+use prsviz::model::{AnalysisError, AnalysisOptions, Mechanism, Pose, PoseError, StaticAnalysis};
+
+/// Same quantity, two operation orders: they agree to a few ulps of the larger terms. Near a
+/// singularity M_g's entries grow like 1/det J and so does their rounding, hence relative.
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-11 * b.abs().max(1e-3)
+}
+
+fn compare(mech: &Mechanism, alpha: f64, betas: &[f64]) {
+    let opts = AnalysisOptions::default();
+    let k = BatchConstants::new(mech, &opts);
+    let (sa, ca) = alpha.sin_cos();
+    let sb: Vec<f64> = betas.iter().map(|b| b.sin()).collect();
+    let cb: Vec<f64> = betas.iter().map(|b| b.cos()).collect();
+    let empty = TiltResult {
+        in_domain: false,
+        reachable: false,
+        x_m: 0.0,
+        y_m: 0.0,
+        gamma_rad: 0.0,
+        height_offsets_m: [0.0; 3],
+        det_j: 0.0,
+        ici: [0.0; 3],
+        dominance_kg: [0.0; 3],
+        near_singular: false,
+        regular: false,
+    };
+    let mut out = vec![empty; betas.len()];
+    analyse_block(&k, sa, ca, &sb, &cb, &mut out);
+    for (b, r) in betas.iter().zip(&out) {
+        let pose = Pose::new(alpha, *b, 0.0);
+        match StaticAnalysis::at(mech, pose, &opts) {
+            Ok(a) => {
+                assert!(r.reachable && r.in_domain && r.regular, "α {alpha} β {b}");
+                let p = &a.kinematics.platform;
+                assert!(close(r.x_m, p.x_m) && close(r.y_m, p.y_m));
+                assert!(close(r.gamma_rad, p.gamma_rad));
+                for i in 0..3 {
+                    assert!(close(
+                        r.height_offsets_m[i],
+                        a.kinematics.legs[i].slider_height_m
+                    ));
+                    assert!(
+                        close(r.ici[i], a.coupling.ici[i]),
+                        "ICI {} vs {}",
+                        r.ici[i],
+                        a.coupling.ici[i]
+                    );
+                    let scale = a.joint_mass.abs().max();
+                    assert!(
+                        (r.dominance_kg[i] - a.coupling.dominance_kg[i]).abs() <= 1e-12 * scale
+                    );
+                }
+                assert!(close(r.det_j, a.coupling.det_j));
+                assert_eq!(r.near_singular, a.coupling.near_singular);
+            }
+            Err(AnalysisError::Pose(PoseError::Unreachable { .. })) => {
+                assert!(r.in_domain && !r.reachable, "α {alpha} β {b}");
+            }
+            Err(AnalysisError::Pose(PoseError::OutsideTiltDomain { .. })) => {
+                assert!(!r.in_domain && !r.reachable);
+            }
+            Err(e) => panic!("unexpected {e}"),
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn batch_matches_static_analysis(
+        alpha in -1.7..1.7f64,
+        betas in prop::collection::vec(-1.7..1.7f64, 1..=LANES),
+    ) {
+        compare(&Mechanism::paper(), alpha, &betas);
+    }
+}
+
+#[test]
+fn batch_matches_with_a_full_platform_inertia_and_other_presets() {
+    let mut mech = Mechanism::paper();
+    mech.platform.inertia_kgm2 = Matrix3::new(
+        3.0e-5, 2.0e-6, -1.0e-6, 2.0e-6, 2.5e-5, 3.0e-6, -1.0e-6, 3.0e-6, 5.0e-5,
+    );
+    let betas: Vec<f64> = (0..LANES).map(|k| -0.3 + 0.08 * k as f64).collect();
+    for a in [-0.4, -0.1, 0.0, 0.2, 0.5] {
+        compare(&mech, a, &betas);
+        compare(
+            &Mechanism::preset("paper-swapped-inertia").unwrap(),
+            a,
+            &betas,
+        );
+    }
+}

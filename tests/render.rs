@@ -1,0 +1,221 @@
+//! The renderer: shaders validated by naga (no GPU), golden images, colours that follow ICI.
+//!
+//! The GPU tests need an adapter; `scripts/test.sh` installs Mesa's lavapipe and pins
+//! `WGPU_BACKEND=vulkan`, so every machine renders the same way. Without any adapter they fail,
+//! unless `PRSVIZ_SKIP_GPU_TESTS=1` says to skip them (they then print that they were skipped).
+
+use std::path::{Path, PathBuf};
+
+use eframe::egui_wgpu::wgpu::naga;
+use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
+use prsviz::render::frames::{self, FrameStyle};
+use prsviz::render::gpu::project;
+use prsviz::render::scene::Role;
+use prsviz::render::{Camera, Headless, IciColormap, Shading};
+use prsviz::trajectory::{self, Trajectory};
+
+#[test]
+fn every_shader_validates_with_naga() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "wgsl") {
+            continue;
+        }
+        let source = std::fs::read_to_string(&path).unwrap();
+        let module = naga::front::wgsl::parse_str(&source)
+            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
+        count += 1;
+    }
+    assert!(count >= 1, "no shaders found in {}", dir.display());
+}
+
+fn headless() -> Option<Headless> {
+    match Headless::new() {
+        Ok(h) => Some(h),
+        Err(e) if std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") => {
+            eprintln!("skipped (PRSVIZ_SKIP_GPU_TESTS=1): {e}");
+            None
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+/// Compares a frame with its stored image, or stores it when `UPDATE_GOLDEN=1`.
+///
+/// Tolerance: the images were made with lavapipe (Mesa's Vulkan rasteriser). Another Mesa
+/// version or CPU moves antialiased edges and text by a pixel and shaded colours by a level or
+/// two; the geometry, colours and layout cannot change without moving far more. So: at most 2 %
+/// of pixels may differ by more than 24 levels in any channel, and the mean difference over all
+/// channels must stay under 1.5 levels.
+fn check_golden(name: &str, frame: &frames::Frame) {
+    let path = golden_dir().join(format!("{name}.png"));
+    if std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1") {
+        std::fs::create_dir_all(golden_dir()).unwrap();
+        frames::write_png(frame, &path).unwrap();
+        return;
+    }
+    let golden = image::open(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (UPDATE_GOLDEN=1 makes it)", path.display()))
+        .to_rgba8();
+    assert_eq!(
+        (golden.width(), golden.height()),
+        (frame.width, frame.height)
+    );
+    let mut far = 0usize;
+    let mut sum = 0u64;
+    for (a, b) in golden.as_raw().chunks(4).zip(frame.rgba.chunks(4)) {
+        let d: Vec<u32> = (0..3)
+            .map(|c| (a[c] as i32 - b[c] as i32).unsigned_abs())
+            .collect();
+        sum += d.iter().map(|&x| x as u64).sum::<u64>();
+        if d.iter().any(|&x| x > 24) {
+            far += 1;
+        }
+    }
+    let pixels = (frame.width * frame.height) as usize;
+    let mean = sum as f64 / (3 * pixels) as f64;
+    let share = far as f64 / pixels as f64;
+    if share > 0.02 || mean > 1.5 {
+        let out = std::env::temp_dir().join(format!("prsviz-{name}-actual.png"));
+        let _ = frames::write_png(frame, &out);
+        panic!(
+            "{name}: {:.2} % of pixels far off, mean difference {mean:.2} levels (actual: {})",
+            100.0 * share,
+            out.display()
+        );
+    }
+}
+
+fn small_style() -> FrameStyle {
+    FrameStyle {
+        width: 480,
+        height: 270,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn golden_images_of_home_tilt_and_paper_eq23() {
+    let Some(mut gpu) = headless() else { return };
+    let mech = Mechanism::paper();
+    let style = small_style();
+    let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let frame = frames::render_pose(&mut gpu, &mech, home, None, &style).unwrap();
+    check_golden("home", &frame);
+    let tilted = Pose::new(12f64.to_radians(), -8f64.to_radians(), 0.095);
+    let frame = frames::render_pose(&mut gpu, &mech, tilted, None, &style).unwrap();
+    check_golden("tilted", &frame);
+    let eq23 = trajectory::builtin("paper-eq23").unwrap();
+    let s = eq23.sample(2.0);
+    let frame = frames::render_pose(&mut gpu, &mech, s.pose, Some(2.0), &style).unwrap();
+    check_golden("paper-eq23-t2", &frame);
+}
+
+/// The inverse of the colour map: the ICI whose colour is nearest to `rgb`.
+fn ici_of(colormap: &IciColormap, rgb: [u8; 3]) -> f64 {
+    let steps = 2000;
+    (0..=steps)
+        .map(|k| colormap.min + (colormap.max - colormap.min) * k as f64 / steps as f64)
+        .min_by_key(|&ici| {
+            let c = colormap.srgb8(ici);
+            (0..3)
+                .map(|i| (c[i] as i32 - rgb[i] as i32).pow(2))
+                .sum::<i32>()
+        })
+        .unwrap()
+}
+
+/// Pixels at the middle of each link, rendered without lighting, map back through the colour
+/// map to that leg's ICI. Tolerance 0.005: viridis changes by at least about one 8-bit level per
+/// 1/256 of its range, so byte rounding (±1 level) moves the recovered value by at most about
+/// 0.6/256 ≈ 0.0024 over the default range [0, 0.6]; 0.005 doubles that.
+#[test]
+fn link_colours_follow_ici() {
+    let Some(mut gpu) = headless() else { return };
+    let mech = Mechanism::paper();
+    let style = FrameStyle {
+        width: 640,
+        height: 640,
+        shading: Shading::Albedo,
+        text: false,
+        camera: Camera {
+            azimuth_deg: -90.0,
+            elevation_deg: 89.0,
+            orthographic: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let poses = [
+        Pose::new(0.0, 0.0, mech.geometry.home_z_m),
+        Pose::new(-20f64.to_radians(), 14f64.to_radians(), 0.09),
+    ];
+    let mut seen = Vec::new();
+    for pose in poses {
+        let a = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).unwrap();
+        let (scene, _) = frames::compose(&mech, pose, None, &style).unwrap();
+        let frame = frames::render_pose(&mut gpu, &mech, pose, None, &style).unwrap();
+        for i in 0..3 {
+            let link = scene
+                .parts
+                .iter()
+                .find(|p| p.role == Role::Link(i))
+                .unwrap();
+            // The unit cylinder's axis runs along z from 0 to 1: its middle is (0, 0, 0.5).
+            let mid = link
+                .world_from_part
+                .transform_point3(glam::Vec3::new(0.0, 0.0, 0.5));
+            let (x, y) = project(&scene, &style.camera, (style.width, style.height), mid).unwrap();
+            let k = ((y.round() as u32 * style.width + x.round() as u32) * 4) as usize;
+            let rgb = [frame.rgba[k], frame.rgba[k + 1], frame.rgba[k + 2]];
+            let got = ici_of(&style.colormap, rgb);
+            let want = a.coupling.ici[i].clamp(style.colormap.min, style.colormap.max);
+            assert!(
+                (got - want).abs() < 0.005,
+                "pose {pose:?} leg {}: pixel {rgb:?} reads ICI {got:.4}, model says {want:.4}",
+                i + 1
+            );
+            seen.push(want);
+        }
+    }
+    // The two poses really differ in ICI, so the test tells colours apart.
+    assert!((seen[0] - seen[3]).abs() > 0.05, "{seen:?}");
+}
+
+#[test]
+fn readback_rows_are_padded_to_256_bytes() {
+    use prsviz::render::gpu::padded_bytes_per_row;
+    assert_eq!(padded_bytes_per_row(64), 256);
+    assert_eq!(padded_bytes_per_row(65), 512);
+    assert_eq!(padded_bytes_per_row(1280), 5120);
+    // An odd width renders and reads back whole rows.
+    let Some(mut gpu) = headless() else { return };
+    let mech = Mechanism::paper();
+    let style = FrameStyle {
+        width: 333,
+        height: 101,
+        ..Default::default()
+    };
+    let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let frame = frames::render_pose(&mut gpu, &mech, home, None, &style).unwrap();
+    assert_eq!(frame.rgba.len(), 333 * 101 * 4);
+    // Not blank: the frame holds the dark base plate and the light background.
+    let lum: Vec<u32> = frame
+        .rgba
+        .chunks(4)
+        .map(|p| p[0] as u32 + p[1] as u32 + p[2] as u32)
+        .collect();
+    assert!(lum.iter().any(|&l| l < 200) && lum.iter().any(|&l| l > 600));
+}
