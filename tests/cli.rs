@@ -416,3 +416,31 @@ fn render_writes_stills_sequences_and_gifs() {
     let err = fails(&["render", "--size", "10x10", "--out", "x.png"]);
     assert!(err.contains("16 to 8192"), "{err}");
 }
+
+/// With no adapter at all (here: asking for a backend Linux lacks), `render` says what to
+/// install and fails; the commands that need no GPU keep working.
+#[test]
+fn render_without_an_adapter_says_what_to_install() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let run = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args(["render", "--out", out.to_str().unwrap()])
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8(run.stderr).unwrap();
+    assert!(err.contains("no graphics adapter found"), "{err}");
+    assert!(
+        err.contains("apt-get install mesa-vulkan-drivers libvulkan1"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.exists());
+    let pose = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args(["pose", "--json"])
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .unwrap();
+    assert!(pose.status.success());
+}
