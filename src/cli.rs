@@ -9,8 +9,9 @@ use clap::{Args, Parser, Subcommand};
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
+use crate::export::ExportRecord;
 use crate::model::mechanism::PRESETS;
-use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
+use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
 use crate::output::write_atomically;
 use crate::sweep::{self, Axis};
 use crate::trajectory::check::CheckOptions;
@@ -503,84 +504,6 @@ fn pose_table(mech: &Mechanism, r: &PoseReport) -> String {
     s
 }
 
-/// A row of the export CSV.
-#[derive(Serialize)]
-struct ExportRecord {
-    t: f64,
-    alpha: f64,
-    beta: f64,
-    z: f64,
-    x: f64,
-    y: f64,
-    gamma: f64,
-    h1: f64,
-    h2: f64,
-    h3: f64,
-    hd1: f64,
-    hd2: f64,
-    hd3: f64,
-    hdd1: f64,
-    hdd2: f64,
-    hdd3: f64,
-    tau1: f64,
-    tau2: f64,
-    tau3: f64,
-    ici1: f64,
-    ici2: f64,
-    ici3: f64,
-    m1: f64,
-    m2: f64,
-    m3: f64,
-    #[serde(rename = "detJ")]
-    det_j: f64,
-}
-
-/// The export CSV's first columns, exactly as documented.
-pub const EXPORT_COLUMNS: &str = "t,alpha,beta,z,x,y,gamma,h1,h2,h3,hd1,hd2,hd3,hdd1,hdd2,hdd3,\
-tau1,tau2,tau3,ici1,ici2,ici3,m1,m2,m3,detJ";
-
-fn export_record(mech: &Mechanism, traj: &TrajectoryFile, t: f64) -> Result<ExportRecord> {
-    let s = traj.sample(t);
-    let d = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, None)
-        .map_err(|e| anyhow!("t = {t} s: {e}"))?;
-    let a = StaticAnalysis::from_kinematics(mech, d.kinematics, &AnalysisOptions::default())
-        .map_err(|e| anyhow!("t = {t} s: {e}"))?;
-    let k = &d.kinematics;
-    let h = k.slider_heights_m();
-    let hd = d.motion.slider_velocities_mps();
-    let hdd = d.motion.slider_accelerations_mps2();
-    let c = &a.coupling;
-    Ok(ExportRecord {
-        t,
-        alpha: s.pose.alpha_rad,
-        beta: s.pose.beta_rad,
-        z: s.pose.z_m,
-        // `+ 0.0` turns a −0 into 0.
-        x: k.platform.x_m + 0.0,
-        y: k.platform.y_m + 0.0,
-        gamma: k.platform.gamma_rad + 0.0,
-        h1: h.x,
-        h2: h.y,
-        h3: h.z,
-        hd1: hd.x,
-        hd2: hd.y,
-        hd3: hd.z,
-        hdd1: hdd.x,
-        hdd2: hdd.y,
-        hdd3: hdd.z,
-        tau1: d.forces_n.x,
-        tau2: d.forces_n.y,
-        tau3: d.forces_n.z,
-        ici1: c.ici[0],
-        ici2: c.ici[1],
-        ici3: c.ici[2],
-        m1: c.dominance_kg[0],
-        m2: c.dominance_kg[1],
-        m3: c.dominance_kg[2],
-        det_j: c.det_j,
-    })
-}
-
 fn export(args: &ExportArgs) -> Result<()> {
     use rayon::prelude::*;
     let mech = args.mechanism.load()?;
@@ -591,7 +514,7 @@ fn export(args: &ExportArgs) -> Result<()> {
     // Every sample is computed before anything is written, so a bad one leaves no file.
     let records: Vec<Result<ExportRecord>> = times
         .par_iter()
-        .map(|&t| export_record(&mech, &traj, t))
+        .map(|&t| ExportRecord::at(&mech, &traj, t))
         .collect();
     let mut good = Vec::with_capacity(records.len());
     for r in records {

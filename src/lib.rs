@@ -24,6 +24,7 @@
 )]
 
 pub mod cli;
+pub mod export;
 pub mod model;
 pub mod output;
 pub mod render;

@@ -139,7 +139,7 @@ fn export_writes_the_documented_columns() {
         out.to_str().unwrap(),
     ]);
     let (header, rows) = read_csv(&out);
-    assert_eq!(header.join(","), prsviz::cli::EXPORT_COLUMNS);
+    assert_eq!(header.join(","), prsviz::export::EXPORT_COLUMNS);
     assert_eq!(rows.len(), 31);
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let mech = Mechanism::paper();
