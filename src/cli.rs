@@ -49,6 +49,11 @@ pub enum Command {
     /// the pose --alpha/--beta/--z to the file --out. Links and sliders are coloured by their
     /// leg's live ICI (viridis, with a colour bar). Needs a GPU or Mesa's lavapipe.
     Render(RenderArgs),
+    /// Plot the paper's figures and workspace maps to PNG or SVG, with the data beside as CSV.
+    Plot(PlotArgs),
+    /// Regenerate every figure of the paper with the corrected model, plus workspace maps, and
+    /// a REPORT.md that sets the paper's numbers beside ours for both presets.
+    Reproduce(ReproduceArgs),
     /// Validate a trajectory: sample it densely and report every interval of t where it is not
     /// finite, a leg cannot reach, J is (near-)singular or M_i ≤ 0.
     ///
@@ -146,6 +151,46 @@ pub fn parse_range(s: &str) -> Result<(f64, f64), String> {
         return Err(format!("`{s}`: MIN must be below MAX"));
     }
     Ok((a, b))
+}
+
+#[derive(Args, Debug)]
+pub struct PlotArgs {
+    /// What to plot.
+    #[arg(value_enum)]
+    pub kind: crate::plot::PlotKind,
+    /// The figure: `.png` or `.svg`; its data goes beside it as `.csv`.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// For `sliders` and `forces`: a built-in trajectory or a file.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub trajectory: Option<String>,
+    /// Trajectory samples (default: the file's `samples`, else 301).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..=1_000_000))]
+    pub samples: Option<u64>,
+    /// α: a value or START:STOP:COUNT (rad, or with `deg`); default per kind (README).
+    #[arg(long, allow_hyphen_values = true)]
+    pub alpha: Option<String>,
+    /// β: a value or START:STOP:COUNT.
+    #[arg(long, allow_hyphen_values = true)]
+    pub beta: Option<String>,
+    /// z (m): a value or START:STOP:COUNT.
+    #[arg(long, allow_hyphen_values = true)]
+    pub z: Option<String>,
+    /// `ici-map` of one leg (1–3) instead of the largest ICI.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]
+    pub leg: Option<u8>,
+    /// Figure size in pixels (SVG too: its user units).
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub size: (u32, u32),
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// The folder for the figures, their CSVs and REPORT.md.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(Args, Debug)]
@@ -315,6 +360,12 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Some(Command::Check(args)) => check(&args),
         Some(Command::Render(args)) => render(&args),
+        Some(Command::Plot(args)) => plot(&args),
+        Some(Command::Reproduce(args)) => {
+            let written = crate::reproduce::reproduce(&args.out)?;
+            eprintln!("wrote {} files to {}", written, args.out.display());
+            Ok(())
+        }
     }
 }
 
@@ -752,4 +803,60 @@ fn progress_bar(total: u64, unit: &str) -> Option<indicatif::ProgressBar> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     Some(bar)
+}
+
+fn plot(args: &PlotArgs) -> Result<()> {
+    use crate::plot::{PlotSpec, default_axes};
+    let mech = args.mechanism.load()?;
+    let (alpha, beta, z) = default_axes(args.kind, &mech);
+    let alpha = match &args.alpha {
+        Some(spec) => parse_axis("alpha", spec, parse_angle)?,
+        None => alpha,
+    };
+    let beta = match &args.beta {
+        Some(spec) => parse_axis("beta", spec, parse_angle)?,
+        None => beta,
+    };
+    let z = match &args.z {
+        Some(spec) => parse_axis("z", spec, parse_length)?,
+        None => z,
+    };
+    let trajectory = match (&args.trajectory, args.kind.needs_trajectory()) {
+        (Some(name), true) => {
+            let t = trajectory::resolve(name)?;
+            validate(&mech, &t, 0)?;
+            Some(t)
+        }
+        (None, true) => bail!(
+            "plot `{}` needs --trajectory (built-in trajectories: {})",
+            args.kind.name(),
+            trajectory::builtin_names()
+        ),
+        (Some(_), false) => bail!("plot `{}` takes no --trajectory", args.kind.name()),
+        (None, false) => None,
+    };
+    let samples = args
+        .samples
+        .or(trajectory.as_ref().and_then(|t| t.samples_hint()))
+        .unwrap_or(301) as usize;
+    let spec = PlotSpec {
+        kind: args.kind,
+        width: args.size.0,
+        height: args.size.1,
+        trajectory,
+        samples,
+        alpha,
+        beta,
+        z,
+        leg: args.leg.map(|l| l as usize - 1),
+        subtitle: format!("mechanism `{}`", mech.name),
+        home_det_j: mech.home_det_j(),
+    };
+    crate::plot::plot(&mech, &spec, &args.out)?;
+    eprintln!(
+        "wrote {} and {}",
+        args.out.display(),
+        crate::plot::data_path(&args.out).display()
+    );
+    Ok(())
 }

@@ -1,0 +1,219 @@
+//! Headless plots (plotters): the paper's figures made with the corrected model, and workspace
+//! maps over (α, β). Every plot writes its data beside it as CSV, with the columns of `export`
+//! (trajectory plots) or `sweep` (sweeps and maps).
+
+mod draw;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use rayon::prelude::*;
+
+use crate::export::ExportRecord;
+use crate::model::{AnalysisOptions, Mechanism};
+use crate::output::write_atomically;
+use crate::sweep::{self, Axis, SweepRecord};
+use crate::trajectory::{Trajectory, TrajectoryFile};
+
+pub use draw::{LEG_COLOURS, register_fonts};
+
+/// What to plot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlotKind {
+    /// h, ḣ, ḧ of the three sliders along a trajectory (the paper's Fig. 2).
+    Sliders,
+    /// Actuator forces τ_i along a trajectory (Fig. 4).
+    Forces,
+    /// ICI_i and M_i against z at fixed α, β (Fig. 5: flat, see correction 4).
+    IciZ,
+    /// ICI_i and M_i against α at fixed β, z (Fig. 6).
+    IciAlpha,
+    /// ICI_i and M_i against β at fixed α, z (Fig. 7).
+    IciBeta,
+    /// A heatmap over (α, β) of the largest ICI_i, or of one leg's.
+    IciMap,
+    /// det J over (α, β).
+    DetjMap,
+    /// min_i M_i over (α, β) with its zero contour.
+    DominanceMap,
+    /// The parasitic motion x, y, γ over (α, β).
+    Parasitic,
+}
+
+impl PlotKind {
+    pub fn needs_trajectory(self) -> bool {
+        matches!(self, PlotKind::Sliders | PlotKind::Forces)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            PlotKind::Sliders => "sliders",
+            PlotKind::Forces => "forces",
+            PlotKind::IciZ => "ici-z",
+            PlotKind::IciAlpha => "ici-alpha",
+            PlotKind::IciBeta => "ici-beta",
+            PlotKind::IciMap => "ici-map",
+            PlotKind::DetjMap => "detj-map",
+            PlotKind::DominanceMap => "dominance-map",
+            PlotKind::Parasitic => "parasitic",
+        }
+    }
+}
+
+/// The output format, from the file's extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Svg,
+}
+
+impl Format {
+    pub fn of(path: &Path) -> Result<Self> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("png") => Ok(Format::Png),
+            Some("svg") => Ok(Format::Svg),
+            _ => bail!("{}: the plot file must end in .png or .svg", path.display()),
+        }
+    }
+}
+
+/// Everything a plot needs.
+#[derive(Clone, Debug)]
+pub struct PlotSpec {
+    pub kind: PlotKind,
+    pub width: u32,
+    pub height: u32,
+    /// For `sliders` and `forces`.
+    pub trajectory: Option<TrajectoryFile>,
+    /// Trajectory samples.
+    pub samples: usize,
+    /// The swept or mapped coordinates (angles in radians); unused ones hold a single value.
+    pub alpha: Axis,
+    pub beta: Axis,
+    pub z: Axis,
+    /// `ici-map` of one leg (0-based) instead of the largest.
+    pub leg: Option<usize>,
+    /// A line in the title naming the mechanism.
+    pub subtitle: String,
+    /// det J at home, (3√3/2) r², the scale of the near-singular outline.
+    pub home_det_j: f64,
+}
+
+/// The default sweep of each kind: the paper's ranges (±10°, ±24 mm about the home pose) for the
+/// line plots, ±45° for the maps so they reach where coupling and dominance fail.
+pub fn default_axes(kind: PlotKind, mech: &Mechanism) -> (Axis, Axis, Axis) {
+    let z0 = mech.geometry.home_z_m;
+    let ten = 10f64.to_radians();
+    let wide = 45f64.to_radians();
+    let span = |a: f64, count| Axis {
+        start: -a,
+        stop: a,
+        count,
+    };
+    match kind {
+        PlotKind::IciZ => (
+            Axis::single(0.0),
+            Axis::single(0.0),
+            Axis {
+                start: z0 - 0.024,
+                stop: z0 + 0.024,
+                count: 97,
+            },
+        ),
+        PlotKind::IciAlpha => (span(ten, 201), Axis::single(0.0), Axis::single(z0)),
+        PlotKind::IciBeta => (Axis::single(0.0), span(ten, 201), Axis::single(z0)),
+        _ => (span(wide, 121), span(wide, 121), Axis::single(z0)),
+    }
+}
+
+/// The trajectory rows of a plot, computed in parallel; a bad sample fails naming its t.
+pub fn trajectory_rows(
+    mech: &Mechanism,
+    traj: &TrajectoryFile,
+    samples: usize,
+) -> Result<Vec<ExportRecord>> {
+    traj.sample_times(samples)
+        .par_iter()
+        .map(|&t| ExportRecord::at(mech, traj, t))
+        .collect()
+}
+
+/// The sweep rows of a plot: (α, β) cells once, then every z (z-invariance).
+pub fn sweep_rows(mech: &Mechanism, alpha: &Axis, beta: &Axis, z: &Axis) -> Vec<SweepRecord> {
+    let cells = sweep::analyse_tilts(mech, alpha, beta, &AnalysisOptions::default());
+    let zs = z.values();
+    cells
+        .iter()
+        .flat_map(|c| zs.iter().map(move |&z| SweepRecord::new(mech, c, z)))
+        .collect()
+}
+
+/// The CSV written beside `plot`: same folder and stem, `.csv`.
+pub fn data_path(plot: &Path) -> PathBuf {
+    plot.with_extension("csv")
+}
+
+fn write_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+    write_atomically(path, |out| {
+        let mut w = csv::Writer::from_writer(out);
+        for r in rows {
+            w.serialize(r)?;
+        }
+        w.flush()?;
+        Ok(())
+    })
+}
+
+/// Makes one plot: computes its data, writes the CSV beside `out`, draws the figure.
+pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
+    let format = Format::of(out)?;
+    if !(64..=8192).contains(&spec.width) || !(64..=8192).contains(&spec.height) {
+        bail!(
+            "plot size {}x{}: each side must be 64 to 8192 pixels",
+            spec.width,
+            spec.height
+        );
+    }
+    register_fonts();
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("cannot create {}", parent.display()))?;
+    }
+    let figure = if spec.kind.needs_trajectory() {
+        let Some(traj) = &spec.trajectory else {
+            bail!("plot `{}` needs --trajectory", spec.kind.name());
+        };
+        let rows = trajectory_rows(mech, traj, spec.samples)
+            .with_context(|| format!("trajectory `{}` leaves the workspace", traj.name()))?;
+        write_csv(&data_path(out), &rows)?;
+        draw::trajectory_figure(spec, traj, &rows)
+    } else {
+        let rows = sweep_rows(mech, &spec.alpha, &spec.beta, &spec.z);
+        write_csv(&data_path(out), &rows)?;
+        draw::sweep_figure(spec, &rows)?
+    };
+    match format {
+        Format::Png => {
+            let rgb = draw::render_png(&figure, spec.width, spec.height)?;
+            write_atomically(out, |w| {
+                use image::ImageEncoder;
+                image::codecs::png::PngEncoder::new(w).write_image(
+                    &rgb,
+                    spec.width,
+                    spec.height,
+                    image::ExtendedColorType::Rgb8,
+                )?;
+                Ok(())
+            })
+        }
+        Format::Svg => {
+            let svg = draw::render_svg(&figure, spec.width, spec.height)?;
+            write_atomically(out, |w| Ok(w.write_all(svg.as_bytes())?))
+        }
+    }
+}

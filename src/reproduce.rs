@@ -1,0 +1,294 @@
+//! `prsviz reproduce`: every figure of the paper (Figs. 2, 4, 5, 6, 7) made with the corrected
+//! model for both presets, the workspace maps, and REPORT.md setting the paper's stated numbers
+//! beside ours.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+
+use crate::model::Mechanism;
+use crate::output::write_atomically;
+use crate::plot::{self, PlotKind, PlotSpec, default_axes};
+use crate::sweep::{Axis, SweepRecord};
+use crate::trajectory;
+
+/// Ranges over a sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ranges {
+    pub ici: (f64, f64),
+    pub m: (f64, f64),
+    pub det_j: (f64, f64),
+    /// Where the smallest ICI lies on the swept coordinate.
+    pub ici_min_at: f64,
+}
+
+fn ranges(rows: &[SweepRecord], coordinate: impl Fn(&SweepRecord) -> f64) -> Ranges {
+    let mut r = Ranges {
+        ici: (f64::INFINITY, f64::NEG_INFINITY),
+        m: (f64::INFINITY, f64::NEG_INFINITY),
+        det_j: (f64::INFINITY, f64::NEG_INFINITY),
+        ici_min_at: f64::NAN,
+    };
+    for row in rows {
+        for (ici, m) in [(row.ici1, row.m1), (row.ici2, row.m2), (row.ici3, row.m3)] {
+            if let (Some(ici), Some(m)) = (ici, m) {
+                if ici < r.ici.0 {
+                    r.ici.0 = ici;
+                    r.ici_min_at = coordinate(row);
+                }
+                r.ici.1 = r.ici.1.max(ici);
+                r.m = (r.m.0.min(m), r.m.1.max(m));
+            }
+        }
+        if let Some(d) = row.det_j {
+            r.det_j = (r.det_j.0.min(d), r.det_j.1.max(d));
+        }
+    }
+    r
+}
+
+/// The numbers of one preset.
+struct Numbers {
+    det_home: f64,
+    over_z: Ranges,
+    over_alpha: Ranges,
+    over_beta: Ranges,
+}
+
+fn numbers(mech: &Mechanism) -> Numbers {
+    let sweep_of = |kind| {
+        let (a, b, z) = default_axes(kind, mech);
+        plot::sweep_rows(mech, &a, &b, &z)
+    };
+    let z0 = mech.geometry.home_z_m;
+    let home = plot::sweep_rows(
+        mech,
+        &Axis::single(0.0),
+        &Axis::single(0.0),
+        &Axis::single(z0),
+    );
+    Numbers {
+        det_home: home.first().and_then(|r| r.det_j).unwrap_or(f64::NAN),
+        over_z: ranges(&sweep_of(PlotKind::IciZ), |r| r.z - z0),
+        over_alpha: ranges(&sweep_of(PlotKind::IciAlpha), |r| r.alpha),
+        over_beta: ranges(&sweep_of(PlotKind::IciBeta), |r| r.beta),
+    }
+}
+
+/// Writes the figures, their CSVs and REPORT.md into `dir`; returns how many files it wrote.
+pub fn reproduce(dir: &Path) -> Result<usize> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let presets = ["paper", "paper-swapped-inertia"];
+    let mut files = 0;
+    let mut figures: Vec<(String, String)> = Vec::new();
+    for preset in presets {
+        let mech = Mechanism::preset(preset)?;
+        let jobs: &[(PlotKind, Option<&str>, &str, &str)] = &[
+            (
+                PlotKind::Sliders,
+                Some("paper-eq23"),
+                "fig2-sliders",
+                "Fig. 2: slider h, ḣ, ḧ along eq. 23",
+            ),
+            (
+                PlotKind::Forces,
+                Some("paper-eq29"),
+                "fig4-forces",
+                "Fig. 4: actuator forces along eq. 29",
+            ),
+            (
+                PlotKind::IciZ,
+                None,
+                "fig5-ici-z",
+                "Fig. 5: ICI and M_i against z (α = β = 0)",
+            ),
+            (
+                PlotKind::IciAlpha,
+                None,
+                "fig6-ici-alpha",
+                "Fig. 6: ICI and M_i against α (β = 0)",
+            ),
+            (
+                PlotKind::IciBeta,
+                None,
+                "fig7-ici-beta",
+                "Fig. 7: ICI and M_i against β (α = 0)",
+            ),
+            (PlotKind::IciMap, None, "map-ici", "Largest ICI over (α, β)"),
+            (
+                PlotKind::DominanceMap,
+                None,
+                "map-dominance",
+                "min M_i over (α, β)",
+            ),
+            (PlotKind::DetjMap, None, "map-detj", "det J over (α, β)"),
+            (
+                PlotKind::Parasitic,
+                None,
+                "map-parasitic",
+                "Parasitic x, y, γ over (α, β)",
+            ),
+        ];
+        for &(kind, traj, stem, caption) in jobs {
+            // Kinematic figures do not depend on the masses: once, with the first preset.
+            let kinematic = matches!(
+                kind,
+                PlotKind::Sliders | PlotKind::DetjMap | PlotKind::Parasitic
+            );
+            if kinematic && preset != presets[0] {
+                continue;
+            }
+            let (alpha, beta, z) = default_axes(kind, &mech);
+            let trajectory = traj.map(trajectory::builtin).transpose()?.cloned();
+            let spec = PlotSpec {
+                kind,
+                width: 1280,
+                height: 720,
+                samples: 301,
+                trajectory,
+                alpha,
+                beta,
+                z,
+                leg: None,
+                subtitle: format!("mechanism `{preset}`"),
+                home_det_j: mech.home_det_j(),
+            };
+            let name = format!("{stem}-{preset}.png");
+            plot::plot(&mech, &spec, &dir.join(&name))?;
+            files += 2;
+            figures.push((name, format!("{caption}, `{preset}`")));
+        }
+    }
+    let paper = numbers(&Mechanism::preset("paper")?);
+    let swapped = numbers(&Mechanism::preset("paper-swapped-inertia")?);
+    let report = report(&paper, &swapped, &figures);
+    write_atomically(&dir.join("REPORT.md"), |out| {
+        Ok(out.write_all(report.as_bytes())?)
+    })?;
+    Ok(files + 1)
+}
+
+fn number(v: f64, digits: usize) -> String {
+    if v != 0.0 && v.abs() < 10f64.powi(-(digits as i32) + 1) {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.digits$}")
+    }
+}
+
+fn range_text(r: (f64, f64), digits: usize) -> String {
+    format!("{} … {}", number(r.0, digits), number(r.1, digits))
+}
+
+/// Whether [lo, hi] lies inside the paper's band.
+fn inside(r: (f64, f64), band: (f64, f64)) -> &'static str {
+    if r.0 >= band.0 && r.1 <= band.1 {
+        "inside the paper's band"
+    } else {
+        "not inside the paper's band"
+    }
+}
+
+fn report(p: &Numbers, s: &Numbers, figures: &[(String, String)]) -> String {
+    let mut o = String::new();
+    let deg = f64::to_degrees;
+    let _ = writeln!(
+        o,
+        "# Reproducing Ni & Tian (2021) with the corrected model\n\n\
+         Made by `prsviz reproduce`; every number and figure below comes from the model in this \
+         repository, for the two presets: `paper` (Table 1 as printed) and `paper-swapped-inertia` \
+         (platform tilt inertia = I_zz = m_p r²/2). The corrections behind the differences are \
+         in [corrections.md](../corrections.md) (MODEL.md).\n"
+    );
+    let _ = writeln!(o, "## The paper's numbers beside ours\n");
+    let _ = writeln!(
+        o,
+        "| quantity | paper | `paper` | `paper-swapped-inertia` | why they differ |"
+    );
+    let _ = writeln!(o, "| --- | --- | --- | --- | --- |");
+    let _ = writeln!(
+        o,
+        "| \\|J\\| at home | 0.00324 | {:.7} | {:.7} | reproduced: (3√3/2) r² = 0.0032485; kinematics only, the same for both |",
+        p.det_home, s.det_home
+    );
+    let _ = writeln!(
+        o,
+        "| M_i over z ∈ ±24 mm (α = β = 0) | 0.025 < M_i < 0.033 | {} | {} | with Table 1 as printed M_i ≈ 0.014; the swapped tilt inertia lands in the paper's band. M_i does not change with z at all (correction 4) |",
+        range_text(p.over_z.m, 5),
+        range_text(s.over_z.m, 5)
+    );
+    let _ = writeln!(
+        o,
+        "| ICI over z | minimum ≈ 1e-3 at z = −7.2 mm, rising towards the ends | {} (flat) | {} (flat) | the rails are vertical, so nothing but h depends on z: Fig. 5 cannot come from this mechanism |",
+        range_text(p.over_z.ici, 6),
+        range_text(s.over_z.ici, 8)
+    );
+    let _ = writeln!(
+        o,
+        "| M_i over α ∈ ±10° (β = 0) | 0.031 < M_i < 0.033 | {} | {} | `paper` {}, `paper-swapped-inertia` {}: the printed tilt inertia couples the legs through the platform; the swapped one brackets the paper's band but spreads wider |",
+        range_text(p.over_alpha.m, 5),
+        range_text(s.over_alpha.m, 5),
+        inside(p.over_alpha.m, (0.031, 0.033)),
+        inside(s.over_alpha.m, (0.031, 0.033))
+    );
+    let _ = writeln!(
+        o,
+        "| \\|J\\| over α ∈ ±10° | 0.0032 < \\|J\\| < 0.0034 | {} | {} | kinematics only, the same for both presets; {}: det J falls with the tilt to {:.5} at the ends and never exceeds its home value |",
+        range_text(p.over_alpha.det_j, 5),
+        range_text(s.over_alpha.det_j, 5),
+        inside(p.over_alpha.det_j, (0.0032, 0.0034)),
+        p.over_alpha.det_j.0
+    );
+    let _ = writeln!(
+        o,
+        "| ICI over α ∈ ±10° | legs 2, 3 alike, leg 1 varies most | {} | {} | the pattern of the legs is reproduced (legs 2 and 3 coincide, leg 1 varies most); the levels follow the inertia reading, and neither reading gives the paper's curves exactly |",
+        range_text(p.over_alpha.ici, 4),
+        range_text(s.over_alpha.ici, 4)
+    );
+    let _ = writeln!(
+        o,
+        "| M_i over β ∈ ±10° (α = 0) | 0.031 < M_i < 0.033 | {} | {} | as for α |",
+        range_text(p.over_beta.m, 5),
+        range_text(s.over_beta.m, 5)
+    );
+    let _ = writeln!(
+        o,
+        "| \\|J\\| over β ∈ ±10° | 0.0032 < \\|J\\| < 0.0034 | {} | {} | as over α, {}: det J falls to {:.5} at ±10° |",
+        range_text(p.over_beta.det_j, 5),
+        range_text(s.over_beta.det_j, 5),
+        inside(p.over_beta.det_j, (0.0032, 0.0034)),
+        p.over_beta.det_j.0
+    );
+    let _ = writeln!(
+        o,
+        "| ICI over β ∈ ±10° | legs 2, 3 mirror each other | {} (min at β = {:.1}°) | {} | reproduced: legs 2 and 3 are mirror images in β |",
+        range_text(p.over_beta.ici, 4),
+        deg(p.over_beta.ici_min_at),
+        range_text(s.over_beta.ici, 4)
+    );
+    let _ = writeln!(
+        o,
+        "\n## What each difference means\n\n\
+         - **det J** agrees: the kinematics, with eq. 7's J_b corrected (ρ_i from the platform \
+         centre), matches the paper.\n\
+         - **M_i and the ICI levels** do not follow from Table 1 as printed. With the tilt inertia \
+         2.838e-5 kg·m², the platform adds m_p/9 − 2 I_tilt/(9 r²) = 0.0044 kg to every \
+         off-diagonal entry of M_g, and the ICI is about 0.32 at home. If the tilt inertia is \
+         I_zz = 5.314e-5 = m_p r²/2, that term vanishes, M_i rises into the paper's 0.025–0.033 kg \
+         band and the ICI at home falls to the 1e-5–1e-3 scale of the paper's figures (it grows \
+         to about 0.16 at 10° of tilt, where the links' share of M_g dominates). prsviz ships \
+         both and tunes nothing to the figures.\n\
+         - **Fig. 5** (ICI against z) is flat here for both presets: h_i = z + f_i(α, β), so J, M, \
+         M_g and the ICI do not depend on z. The paper's curve, with its minimum at −7.2 mm, \
+         cannot come from the mechanism it describes.\n\
+         - **Euler rates**: the paper takes (α̇, β̇, γ̇) for the angular velocity, exact only at \
+         β = γ = 0, where all its test trajectories lie; prsviz uses the true angular velocity, \
+         which matters off β = 0 (the maps).\n"
+    );
+    let _ = writeln!(o, "## Figures\n");
+    for (file, caption) in figures {
+        let _ = writeln!(o, "### {caption}\n\n![{caption}]({file})\n");
+    }
+    o
+}

@@ -1,0 +1,286 @@
+//! Plots: every kind renders, SVG is real XML, the CSV beside each plot is the model's data, a
+//! snapshot, and bad arguments.
+
+use std::path::Path;
+use std::process::Command;
+
+use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
+
+fn prsviz(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args(args)
+        .output()
+        .expect("run prsviz")
+}
+
+fn ok(args: &[&str]) {
+    let out = prsviz(args);
+    assert!(
+        out.status.success(),
+        "prsviz {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn fails(args: &[&str]) -> String {
+    let out = prsviz(args);
+    assert!(!out.status.success(), "prsviz {args:?} should fail");
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+/// The args of each kind, on small grids so the test is quick.
+fn kinds() -> Vec<(&'static str, Vec<&'static str>)> {
+    let map = vec!["--alpha=-40deg:40deg:25", "--beta=-40deg:40deg:25"];
+    vec![
+        (
+            "sliders",
+            vec!["--trajectory", "paper-eq23", "--samples", "61"],
+        ),
+        (
+            "forces",
+            vec!["--trajectory", "paper-eq29", "--samples", "61"],
+        ),
+        ("ici-z", vec!["--z", "0.07:0.1:13"]),
+        ("ici-alpha", vec!["--alpha=-10deg:10deg:41"]),
+        ("ici-beta", vec!["--beta=-10deg:10deg:41"]),
+        ("ici-map", map.clone()),
+        ("detj-map", map.clone()),
+        ("dominance-map", map.clone()),
+        ("parasitic", map),
+    ]
+}
+
+#[test]
+fn every_kind_renders_png_of_the_size_and_svg_that_parses() {
+    let dir = tempfile::tempdir().unwrap();
+    for (kind, extra) in kinds() {
+        let png = dir.path().join(format!("{kind}.png"));
+        let mut args = vec![
+            "plot",
+            kind,
+            "--size",
+            "640x400",
+            "--out",
+            png.to_str().unwrap(),
+        ];
+        args.extend(extra.iter());
+        ok(&args);
+        let img = image::open(&png).unwrap().to_rgb8();
+        assert_eq!((img.width(), img.height()), (640, 400), "{kind}");
+        // Not blank: plenty of non-white pixels, in more than a handful of colours.
+        let inked = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+        assert!(inked > 640 * 400 / 50, "{kind}: only {inked} inked pixels");
+        let colours: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+        assert!(colours.len() > 20, "{kind}: {} colours", colours.len());
+        assert!(
+            dir.path().join(format!("{kind}.csv")).exists(),
+            "{kind}: no CSV"
+        );
+
+        let svg = dir.path().join(format!("{kind}.svg"));
+        let mut args = vec![
+            "plot",
+            kind,
+            "--size",
+            "640x400",
+            "--out",
+            svg.to_str().unwrap(),
+        ];
+        args.extend(extra.iter());
+        ok(&args);
+        let text = std::fs::read_to_string(&svg).unwrap();
+        let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{kind}: {e}"));
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        // True vector output: text stays text, shapes stay shapes.
+        assert!(
+            doc.descendants().any(|n| n.has_tag_name("text")),
+            "{kind}: no text"
+        );
+        assert!(
+            doc.descendants()
+                .any(|n| n.has_tag_name("polyline") || n.has_tag_name("rect")),
+            "{kind}: no shapes"
+        );
+        assert!(
+            !doc.descendants().any(|n| n.has_tag_name("image")),
+            "{kind}: a raster inside"
+        );
+    }
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<csv::StringRecord>) {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let h = r.headers().unwrap().iter().map(str::to_owned).collect();
+    (h, r.records().map(Result::unwrap).collect())
+}
+
+#[test]
+fn plot_data_is_the_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let mech = Mechanism::paper();
+    let out = dir.path().join("a.png");
+    ok(&[
+        "plot",
+        "ici-alpha",
+        "--alpha=-10deg:10deg:21",
+        "--size",
+        "320x200",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (h, rows) = read_csv(&dir.path().join("a.csv"));
+    assert_eq!(h.join(","), prsviz::sweep::SWEEP_COLUMNS);
+    assert_eq!(rows.len(), 21);
+    for row in rows.iter().step_by(5) {
+        let v = |k: usize| row[k].parse::<f64>().unwrap();
+        let a = StaticAnalysis::at(
+            &mech,
+            Pose::new(v(0), v(1), v(2)),
+            &AnalysisOptions::default(),
+        )
+        .unwrap();
+        for i in 0..3 {
+            assert!((v(6 + i) - a.coupling.ici[i]).abs() < 1e-12);
+            assert!((v(9 + i) - a.coupling.dominance_kg[i]).abs() < 1e-14);
+        }
+    }
+    let out = dir.path().join("f.svg");
+    ok(&[
+        "plot",
+        "forces",
+        "--trajectory",
+        "paper-eq23",
+        "--samples",
+        "31",
+        "--size",
+        "320x200",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (h, rows) = read_csv(&dir.path().join("f.csv"));
+    assert_eq!(h.join(","), prsviz::export::EXPORT_COLUMNS);
+    assert_eq!(rows.len(), 31);
+    let eq23 = prsviz::trajectory::builtin("paper-eq23").unwrap();
+    use prsviz::trajectory::Trajectory;
+    for row in rows.iter().step_by(6) {
+        let t: f64 = row[0].parse().unwrap();
+        let s = eq23.sample(t);
+        let d = inverse_dynamics(&mech, s.pose, &s.q_dot, &s.q_ddot, None).unwrap();
+        for i in 0..3 {
+            let tau: f64 = row[16 + i].parse().unwrap();
+            assert!((tau - d.forces_n[i]).abs() < 1e-12, "t = {t}");
+        }
+    }
+}
+
+/// A plot against a stored image. plotters rasterises on the CPU with the embedded font, so the
+/// image depends on this code alone; the tolerance (0.5 % of pixels more than 24 levels off,
+/// mean under 0.5 levels) only absorbs rounding in line rasterisation across CPUs and libm
+/// versions. `UPDATE_GOLDEN=1` renews it.
+#[test]
+fn snapshot_of_ici_beta() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ici-beta.png");
+    ok(&[
+        "plot",
+        "ici-beta",
+        "--size",
+        "640x360",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/plot-ici-beta.png");
+    if std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1") {
+        std::fs::copy(&out, &golden).unwrap();
+        return;
+    }
+    let a = image::open(&golden).unwrap().to_rgb8();
+    let b = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(a.dimensions(), b.dimensions());
+    let (mut far, mut sum) = (0usize, 0u64);
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        let d: Vec<u32> = (0..3)
+            .map(|c| (p[c] as i32 - q[c] as i32).unsigned_abs())
+            .collect();
+        sum += d.iter().map(|&x| x as u64).sum::<u64>();
+        far += usize::from(d.iter().any(|&x| x > 24));
+    }
+    let n = (a.width() * a.height()) as f64;
+    assert!(
+        far as f64 / n < 0.005 && sum as f64 / (3.0 * n) < 0.5,
+        "{far} pixels far off"
+    );
+}
+
+#[test]
+fn bad_plot_arguments_get_clear_errors() {
+    let err = fails(&["plot", "pie", "--out", "x.png"]);
+    assert!(
+        err.contains("invalid value 'pie'") && err.contains("ici-map"),
+        "{err}"
+    );
+    let err = fails(&["plot", "sliders", "--out", "x.png"]);
+    assert!(err.contains("needs --trajectory"), "{err}");
+    let err = fails(&["plot", "ici-map", "--out", "x.jpg"]);
+    assert!(err.contains("must end in .png or .svg"), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        "duration = 3\nalpha = \"-deg(8*t^2)\"\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let out = dir.path().join("f.png");
+    let err = fails(&[
+        "plot",
+        "forces",
+        "--trajectory",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(err.contains("leg 1 unreachable"), "{err}");
+    assert!(!out.exists() && !dir.path().join("f.csv").exists());
+}
+
+#[test]
+fn reproduce_writes_every_figure_and_an_honest_report() {
+    let dir = tempfile::tempdir().unwrap();
+    ok(&["reproduce", "--out", dir.path().to_str().unwrap()]);
+    let report = std::fs::read_to_string(dir.path().join("REPORT.md")).unwrap();
+    for needle in [
+        "| \\|J\\| at home | 0.00324 | 0.0032485 | 0.0032485 |",
+        "0.315580 … 0.315580 (flat)",
+        "Fig. 5 cannot come from this mechanism",
+        "0.025 < M_i < 0.033",
+        "tunes nothing to the figures",
+    ] {
+        assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
+    }
+    // Every figure the report shows exists, with its data beside it.
+    let figures: Vec<&str> = report
+        .lines()
+        .filter_map(|l| l.strip_prefix("![").and_then(|l| l.split("](").nth(1)))
+        .map(|l| l.trim_end_matches(')'))
+        .collect();
+    // Nine for `paper`, six for the swapped preset (the kinematic ones are shared).
+    assert_eq!(figures.len(), 15, "{figures:?}");
+    for f in figures {
+        assert!(dir.path().join(f).exists(), "{f}");
+        assert!(
+            dir.path().join(f).with_extension("csv").exists(),
+            "{f} has no CSV"
+        );
+    }
+    for fig in [
+        "fig2-sliders-paper.png",
+        "fig4-forces-paper.png",
+        "fig5-ici-z-paper.png",
+        "fig6-ici-alpha-paper.png",
+        "fig7-ici-beta-paper.png",
+    ] {
+        assert!(dir.path().join(fig).exists(), "{fig}");
+    }
+}
