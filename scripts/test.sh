@@ -26,8 +26,9 @@ if ! cargo clippy --version >/dev/null 2>&1 && have rustup; then rustup componen
 
 # Rendering without a GPU: Mesa's lavapipe (Vulkan on the CPU) and the Vulkan loader. The
 # renderer tests pin the Vulkan backend so every machine rasterises the same way.
+# A real window under Xvfb (xwd takes its picture, ImageMagick measures it).
 missing=()
-for pkg in mesa-vulkan-drivers libvulkan1; do
+for pkg in mesa-vulkan-drivers libvulkan1 xvfb xauth x11-apps imagemagick; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 [ ${#missing[@]} -eq 0 ] || apt_install "${missing[@]}"
@@ -43,5 +44,9 @@ echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy -D warnings"
 cargo clippy --all-targets --locked -- -D warnings
+echo "== a real window under Xvfb"
+cargo build --locked
+xvfb-run -a -s "-screen 0 1280x800x24" bash scripts/window-check.sh target/debug/prsviz
+
 echo "== cargo test"
 cargo test --locked

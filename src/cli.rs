@@ -29,6 +29,8 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Open the interactive visualiser (also what `prsviz` alone does).
+    View(ViewArgs),
     /// Everything at one pose: parasitic motion, slider heights, J, det J, M, M_g, ICI, M_i.
     Pose(PoseArgs),
     /// Sample a trajectory into CSV: positions, slider motion, forces, coupling.
@@ -193,6 +195,21 @@ pub struct ReproduceArgs {
     pub out: PathBuf,
 }
 
+#[derive(Args, Debug, Default)]
+pub struct ViewArgs {
+    /// Start with this trajectory loaded (a built-in name or a file).
+    #[arg(long, value_name = "NAME|FILE")]
+    pub trajectory: Option<String>,
+    /// Start playing the trajectory at once.
+    #[arg(long)]
+    pub play: bool,
+    /// Close after SECS seconds and print the frame rate (measurements, tests).
+    #[arg(long, value_name = "SECS")]
+    pub exit_after: Option<f64>,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
 #[derive(Args, Debug)]
 pub struct CheckArgs {
     /// A trajectory file (or a built-in name).
@@ -204,7 +221,7 @@ pub struct CheckArgs {
     pub mechanism: MechanismArgs,
 }
 
-#[derive(Args, Debug, Clone)]
+#[derive(Args, Debug, Clone, Default)]
 pub struct MechanismArgs {
     /// A shipped mechanism (see `prsviz presets`); default `paper`.
     #[arg(long, value_name = "NAME", conflicts_with = "mechanism")]
@@ -334,14 +351,8 @@ pub fn parse_axis(name: &str, spec: &str, value: fn(&str) -> Result<f64, String>
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        None => {
-            let mut help = <Cli as clap::CommandFactory>::command();
-            help.print_help()?;
-            println!(
-                "\n\nThe interactive visualiser is not built yet; the commands above work headless."
-            );
-            Ok(())
-        }
+        None => view(&ViewArgs::default()),
+        Some(Command::View(args)) => view(&args),
         Some(Command::Pose(args)) => pose(&args),
         Some(Command::Export(args)) => export(&args),
         Some(Command::Sweep(args)) => run_sweep(&args),
@@ -859,4 +870,19 @@ fn plot(args: &PlotArgs) -> Result<()> {
         crate::plot::data_path(&args.out).display()
     );
     Ok(())
+}
+
+fn view(args: &ViewArgs) -> Result<()> {
+    let mechanism = args.mechanism.load()?;
+    let trajectory = args
+        .trajectory
+        .as_deref()
+        .map(trajectory::resolve)
+        .transpose()?;
+    crate::ui::run(crate::ui::ViewOptions {
+        mechanism,
+        trajectory,
+        play: args.play,
+        exit_after_secs: args.exit_after,
+    })
 }

@@ -33,3 +33,4 @@ pub mod reproduce;
 pub mod sweep;
 pub mod toml_source;
 pub mod trajectory;
+pub mod ui;

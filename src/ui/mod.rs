@@ -1,0 +1,44 @@
+//! The interactive visualiser: an eframe window with the live 3D view (the same wgpu renderer as
+//! the headless frames), the α/β/z panel, trajectory playback, live plots and a workspace map.
+
+mod app;
+
+use anyhow::{Result, anyhow};
+
+pub use app::{PrsvizApp, ViewOptions, install_fonts};
+
+/// Opens the window. Without a display, or without a graphics adapter, says so and points to
+/// the headless commands instead of failing obscurely.
+pub fn run(options: ViewOptions) -> Result<()> {
+    let has_display = std::env::var_os("DISPLAY").is_some_and(|v| !v.is_empty())
+        || std::env::var_os("WAYLAND_DISPLAY").is_some_and(|v| !v.is_empty());
+    if !has_display {
+        return Err(anyhow!(
+            "no display to open a window on (neither DISPLAY nor WAYLAND_DISPLAY is set). \
+             The headless commands work without one: `prsviz render` (PNG frames and GIFs), \
+             `prsviz plot` and `prsviz reproduce` (figures), `prsviz pose`, `export`, `sweep`, \
+             `check`. To see the window on a machine without a screen, run it under Xvfb \
+             (`xvfb-run prsviz`)"
+        ));
+    }
+    let native = eframe::NativeOptions {
+        viewport: eframe::egui::ViewportBuilder::default()
+            .with_title("prsviz — 3-PRS inertia coupling")
+            .with_inner_size([1280.0, 800.0]),
+        renderer: eframe::Renderer::Wgpu,
+        persist_window: true,
+        ..Default::default()
+    };
+    eframe::run_native(
+        "prsviz",
+        native,
+        Box::new(move |cc| Ok(Box::new(PrsvizApp::new(cc, options)?))),
+    )
+    .map_err(|e| {
+        anyhow!(
+            "the window could not start: {e}. Without a GPU install Mesa's lavapipe \
+             (`apt-get install mesa-vulkan-drivers libvulkan1`); the headless commands \
+             (`prsviz render`, `plot`, `pose`, …) need no window"
+        )
+    })
+}
