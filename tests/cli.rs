@@ -444,3 +444,21 @@ fn render_without_an_adapter_says_what_to_install() {
         .unwrap();
     assert!(pose.status.success());
 }
+
+/// Without a display the visualiser says so, points to the headless commands and fails cleanly.
+#[test]
+fn visualiser_without_a_display_points_to_the_headless_commands() {
+    let run = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8(run.stderr).unwrap();
+    assert!(err.contains("no display"), "{err}");
+    assert!(
+        err.contains("prsviz render") && err.contains("prsviz plot"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}

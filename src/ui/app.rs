@@ -567,11 +567,7 @@ impl PrsvizApp {
         };
         ui.horizontal(|ui| {
             if ui
-                .button(if self.playing {
-                    "pause"
-                } else {
-                    "▶ play"
-                })
+                .button(if self.playing { "pause" } else { "▶ play" })
                 .clicked()
             {
                 self.playing = !self.playing;
