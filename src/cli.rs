@@ -72,15 +72,9 @@ pub struct RenderArgs {
     /// Frames over [0, duration], both ends included; default duration × the file's fps.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     pub frames: Option<u64>,
-    /// Tilt α of the still (rad, or with `deg`).
-    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse_angle)]
-    pub alpha: f64,
-    /// Tilt β of the still.
-    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse_angle)]
-    pub beta: f64,
-    /// Height z of the still (m); default the home height.
-    #[arg(long, allow_hyphen_values = true, value_parser = parse_length)]
-    pub z: Option<f64>,
+    /// The pose of the still.
+    #[command(flatten)]
+    pub pose: PoseCoords,
     /// Frame size in pixels.
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -241,8 +235,9 @@ impl MechanismArgs {
     }
 }
 
-#[derive(Args, Debug)]
-pub struct PoseArgs {
+/// α, β and z on the command line.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct PoseCoords {
     /// Tilt α about X (rad, or with `deg`).
     #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse_angle)]
     pub alpha: f64,
@@ -252,6 +247,22 @@ pub struct PoseArgs {
     /// Platform height z (m); default the mechanism's home height.
     #[arg(long, allow_hyphen_values = true, value_parser = parse_length)]
     pub z: Option<f64>,
+}
+
+impl PoseCoords {
+    pub fn pose(&self, mech: &Mechanism) -> Pose {
+        Pose::new(
+            self.alpha,
+            self.beta,
+            self.z.unwrap_or(mech.geometry.home_z_m),
+        )
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct PoseArgs {
+    #[command(flatten)]
+    pub pose: PoseCoords,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -451,11 +462,7 @@ impl PoseReport {
 
 fn pose(args: &PoseArgs) -> Result<()> {
     let mech = args.mechanism.load()?;
-    let pose = Pose::new(
-        args.alpha,
-        args.beta,
-        args.z.unwrap_or(mech.geometry.home_z_m),
-    );
+    let pose = args.pose.pose(&mech);
     let analysis =
         StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).with_context(|| {
             format!(
@@ -734,11 +741,7 @@ fn render(args: &RenderArgs) -> Result<()> {
     let mut headless = crate::render::Headless::new()?;
     match traj {
         None => {
-            let pose = Pose::new(
-                args.alpha,
-                args.beta,
-                args.z.unwrap_or(mech.geometry.home_z_m),
-            );
+            let pose = args.pose.pose(&mech);
             let frame = frames::render_pose(&mut headless, &mech, pose, None, &style)?;
             frames::write_png(&frame, &args.out)?;
             eprintln!(

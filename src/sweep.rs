@@ -54,19 +54,7 @@ impl TiltCell {
     const EMPTY: Self = Self {
         alpha_rad: 0.0,
         beta_rad: 0.0,
-        result: TiltResult {
-            in_domain: false,
-            reachable: false,
-            x_m: 0.0,
-            y_m: 0.0,
-            gamma_rad: 0.0,
-            height_offsets_m: [0.0; 3],
-            det_j: 0.0,
-            ici: [0.0; 3],
-            dominance_kg: [0.0; 3],
-            near_singular: false,
-            regular: false,
-        },
+        result: TiltResult::EMPTY,
     };
 }
 
@@ -88,7 +76,7 @@ impl Betas {
 /// Fills one α row of cells, [`LANES`] β values at a time.
 fn analyse_row(k: &BatchConstants, alpha_rad: f64, betas: &Betas, row: &mut [TiltCell]) {
     let (sa, ca) = alpha_rad.sin_cos();
-    let mut results = [TiltCell::EMPTY.result; LANES];
+    let mut results = [TiltResult::EMPTY; LANES];
     for (start, cells) in (0..).step_by(LANES).zip(row.chunks_mut(LANES)) {
         let end = start + cells.len();
         let out = &mut results[..cells.len()];

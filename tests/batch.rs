@@ -17,20 +17,7 @@ fn compare(mech: &Mechanism, alpha: f64, betas: &[f64]) {
     let (sa, ca) = alpha.sin_cos();
     let sb: Vec<f64> = betas.iter().map(|b| b.sin()).collect();
     let cb: Vec<f64> = betas.iter().map(|b| b.cos()).collect();
-    let empty = TiltResult {
-        in_domain: false,
-        reachable: false,
-        x_m: 0.0,
-        y_m: 0.0,
-        gamma_rad: 0.0,
-        height_offsets_m: [0.0; 3],
-        det_j: 0.0,
-        ici: [0.0; 3],
-        dominance_kg: [0.0; 3],
-        near_singular: false,
-        regular: false,
-    };
-    let mut out = vec![empty; betas.len()];
+    let mut out = vec![TiltResult::EMPTY; betas.len()];
     analyse_block(&k, sa, ca, &sb, &cb, &mut out);
     for (b, r) in betas.iter().zip(&out) {
         let pose = Pose::new(alpha, *b, 0.0);

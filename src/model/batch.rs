@@ -40,6 +40,23 @@ pub struct TiltResult {
     pub regular: bool,
 }
 
+impl TiltResult {
+    /// An unreachable, empty result: the starting value of output buffers.
+    pub const EMPTY: Self = Self {
+        in_domain: false,
+        reachable: false,
+        x_m: 0.0,
+        y_m: 0.0,
+        gamma_rad: 0.0,
+        height_offsets_m: [0.0; 3],
+        det_j: 0.0,
+        ici: [0.0; 3],
+        dominance_kg: [0.0; 3],
+        near_singular: false,
+        regular: false,
+    };
+}
+
 /// The mechanism's constants in the form the lanes use.
 #[derive(Clone, Copy, Debug)]
 pub struct BatchConstants {

@@ -643,7 +643,15 @@ impl PrsvizApp {
             ui.label("Pick a trajectory to see ICI, forces and slider heights over time.");
             return;
         }
-        let rows = &self.traj_rows;
+        // At most ~240 points a line: the curves are smooth, and every segment is triangles that
+        // a software rasteriser (lavapipe) pays for each frame.
+        let stride = self.traj_rows.len().div_ceil(240).max(1);
+        let rows: Vec<&ExportRecord> = self
+            .traj_rows
+            .iter()
+            .step_by(stride)
+            .chain(self.traj_rows.last())
+            .collect();
         let width = (ui.available_width() / 3.0 - 8.0).max(100.0);
         let height = ui.available_height().max(80.0);
         let mut jump = None;
