@@ -446,6 +446,25 @@ impl PrsvizApp {
         if let Some(l) = &self.limit {
             ui.colored_label(Color32::from_rgb(0xc0, 0x2b, 0x1e), l);
         }
+        ui.horizontal(|ui| {
+            ui.label("view");
+            // (azimuth, elevation): the default three-quarter view, leg 1 in front, from the
+            // side, from above.
+            for (name, az, el) in [
+                ("reset (R)", 75.0, 24.0),
+                ("front", 90.0, 8.0),
+                ("side", 0.0, 8.0),
+                ("top", 90.0, 89.0),
+            ] {
+                if ui.button(name).clicked() {
+                    self.camera = Camera {
+                        azimuth_deg: az,
+                        elevation_deg: el,
+                        ..Camera::default()
+                    };
+                }
+            }
+        });
         ui.separator();
         self.readouts(ui);
         ui.separator();
@@ -776,8 +795,24 @@ impl PrsvizApp {
             egui::Image::new(egui::load::SizedTexture::new(view.id, size))
                 .sense(Sense::click_and_drag()),
         );
-        // Orbit with the left button, zoom with the wheel or the right button.
-        if response.dragged_by(egui::PointerButton::Primary) {
+        // Orbit with the left button; pan with the middle button or shift + left; zoom with the
+        // wheel or the right button.
+        let shift = ui.input(|i| i.modifiers.shift);
+        let panning = response.dragged_by(egui::PointerButton::Middle)
+            || (shift && response.dragged_by(egui::PointerButton::Primary));
+        if panning {
+            let d = response.drag_delta();
+            let distance = self.camera.distance(&scene);
+            let az = self.camera.azimuth_deg.to_radians();
+            let el = self.camera.elevation_deg.to_radians();
+            // Screen right and up in the world, at the target.
+            let right = glam::Vec3::new(-az.sin(), az.cos(), 0.0);
+            let up = glam::Vec3::new(-el.sin() * az.cos(), -el.sin() * az.sin(), el.cos());
+            let per_px = distance * (0.5 * self.camera.fov_y_deg.to_radians()).tan() * 2.0
+                / response.rect.height().max(1.0);
+            let target = self.camera.target_m.unwrap_or(scene.focus);
+            self.camera.target_m = Some(target - right * d.x * per_px + up * d.y * per_px);
+        } else if response.dragged_by(egui::PointerButton::Primary) {
             let d = response.drag_delta();
             self.camera.azimuth_deg -= d.x * 0.4;
             self.camera.elevation_deg = (self.camera.elevation_deg + d.y * 0.3).clamp(-5.0, 89.0);
