@@ -49,6 +49,8 @@ const MAP_CELLS: usize = 121;
 
 struct ViewTexture {
     size: (u32, u32),
+    /// What the texture shows now; it is drawn again only when this changes.
+    shows: Option<(Pose, Camera, u64)>,
     /// Kept alive while egui shows its view.
     _texture: wgpu::Texture,
     view: wgpu::TextureView,
@@ -78,6 +80,8 @@ pub struct PrsvizApp {
     status: String,
     colormap: IciColormap,
     exit_after_secs: Option<f64>,
+    /// Counts mechanism changes, so the 3D view knows to redraw.
+    mech_version: u64,
     started: std::time::Instant,
     frames: u64,
 }
@@ -128,6 +132,7 @@ impl PrsvizApp {
             status: String::new(),
             colormap: IciColormap::default(),
             exit_after_secs: options.exit_after_secs,
+            mech_version: 0,
             started: std::time::Instant::now(),
             frames: 0,
         };
@@ -177,6 +182,7 @@ impl PrsvizApp {
     fn set_mechanism(&mut self, mech: Mechanism) {
         let z = mech.geometry.home_z_m;
         self.mech = mech;
+        self.mech_version += 1;
         self.pose = Pose::new(0.0, 0.0, z);
         self.limit = None;
         if let Some(t) = self.traj.take() {
@@ -717,7 +723,15 @@ impl PrsvizApp {
 
     fn view_3d(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let size = ui.available_size();
-        let ppp = ui.ctx().pixels_per_point();
+        // While a trajectory plays, the view renders at half resolution (a quarter of the
+        // pixels; egui scales it up): a software rasteriser keeps up, and the still frame is
+        // sharp again the moment playback stops.
+        let scale = if self.playing && self.traj.is_some() {
+            0.5
+        } else {
+            1.0
+        };
+        let ppp = ui.ctx().pixels_per_point() * scale;
         let px = (
             (size.x * ppp).max(16.0) as u32,
             (size.y * ppp).max(16.0) as u32,
@@ -762,12 +776,13 @@ impl PrsvizApp {
             };
             self.view = Some(ViewTexture {
                 size: px,
+                shows: None,
                 _texture: texture,
                 view,
                 id,
             });
         }
-        let Some(view) = &self.view else { return };
+        let Some(view) = &mut self.view else { return };
         let style = FrameStyle {
             width: px.0,
             height: px.1,
@@ -779,18 +794,22 @@ impl PrsvizApp {
             ui.label("the pose is unreachable");
             return;
         };
-        renderer.render(
-            &rs.device,
-            &rs.queue,
-            &FrameTarget {
-                view: &view.view,
-                width: px.0,
-                height: px.1,
-            },
-            &scene,
-            &self.camera,
-            Shading::Lit,
-        );
+        let shows = Some((self.pose, self.camera, self.mech_version));
+        if view.shows != shows {
+            renderer.render(
+                &rs.device,
+                &rs.queue,
+                &FrameTarget {
+                    view: &view.view,
+                    width: px.0,
+                    height: px.1,
+                },
+                &scene,
+                &self.camera,
+                Shading::Lit,
+            );
+            view.shows = shows;
+        }
         let response = ui.add(
             egui::Image::new(egui::load::SizedTexture::new(view.id, size))
                 .sense(Sense::click_and_drag()),
