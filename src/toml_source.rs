@@ -1,4 +1,5 @@
-//! TOML parsing with errors that name the source, line and column.
+//! TOML files read, parsed and validated with errors that name the file, line and field; shared
+//! by mechanism and trajectory files.
 
 use serde::de::DeserializeOwned;
 
@@ -34,4 +35,58 @@ pub fn parse<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, TomlErr
             message: e.message().trim().to_owned(),
         }
     })
+}
+
+/// Why a TOML source was refused: unreadable, malformed, or a field with a bad value.
+#[derive(Debug, thiserror::Error)]
+pub enum SourceError {
+    #[error("cannot read {what} {path}: {source}")]
+    Io {
+        what: &'static str,
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Parse(#[from] TomlError),
+    #[error("{origin}:{line}: field `{field}`: {message}")]
+    Invalid {
+        origin: String,
+        line: usize,
+        field: String,
+        message: String,
+    },
+}
+
+/// Reads a file as text; `what` names its kind in the error ("mechanism file").
+pub fn read(path: &std::path::Path, what: &'static str) -> Result<String, SourceError> {
+    std::fs::read_to_string(path).map_err(|source| SourceError::Io {
+        what,
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// A text and its name, for errors that point into it.
+#[derive(Clone, Copy)]
+pub struct Source<'a> {
+    pub text: &'a str,
+    pub origin: &'a str,
+}
+
+impl Source<'_> {
+    /// A bad value of `field`, at the line where `span` starts.
+    pub fn invalid(
+        &self,
+        field: &str,
+        span: std::ops::Range<usize>,
+        message: String,
+    ) -> SourceError {
+        SourceError::Invalid {
+            origin: self.origin.to_owned(),
+            line: line_column(self.text, span.start).0,
+            field: field.to_owned(),
+            message,
+        }
+    }
 }

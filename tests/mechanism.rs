@@ -100,7 +100,7 @@ fn malformed_toml_names_file_and_line() {
     let e = Mechanism::from_toml_str(&text, "bad.toml").unwrap_err();
     let line = line_of(&text, "= = 0.0009738");
     assert!(
-        matches!(&e, MechanismError::Parse(p) if p.line == line),
+        matches!(&e, MechanismError::Source(prsviz::toml_source::SourceError::Parse(p)) if p.line == line),
         "{e}"
     );
     assert!(

@@ -9,7 +9,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::toml_source::line_column;
+use crate::toml_source::{Source, SourceError};
 
 /// Presets shipped in `assets/mechanisms/` and embedded in the binary: `(name, TOML text)`.
 /// The first one is the default.
@@ -157,17 +157,15 @@ impl Mechanism {
 
     /// Loads and validates a mechanism file.
     pub fn from_file(path: &Path) -> Result<Self, MechanismError> {
-        let text = std::fs::read_to_string(path).map_err(|source| MechanismError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let text = crate::toml_source::read(path, "mechanism file")?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
     /// Parses and validates TOML text; `origin` names the text in errors (a path or preset).
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, MechanismError> {
-        let raw: RawMechanism = crate::toml_source::parse(text, origin)?;
-        let v = Validator { text, origin };
+        let raw: RawMechanism =
+            crate::toml_source::parse(text, origin).map_err(SourceError::from)?;
+        let v = Validator(Source { text, origin });
         let geometry = Geometry {
             base_radius_m: v.positive("geometry.base_radius_m", &raw.geometry.base_radius_m)?,
             platform_radius_m: v.positive(
@@ -318,21 +316,8 @@ pub fn preset_names() -> String {
 /// Why a mechanism could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum MechanismError {
-    #[error("cannot read mechanism file {path}: {source}")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
     #[error(transparent)]
-    Parse(#[from] crate::toml_source::TomlError),
-    #[error("{origin}:{line}: field `{field}`: {message}")]
-    Invalid {
-        origin: String,
-        line: usize,
-        field: String,
-        message: String,
-    },
+    Source(#[from] SourceError),
     #[error("unknown preset `{name}`; known presets: {known}")]
     UnknownPreset { name: String, known: String },
     #[error("{origin}: the geometry has no reachable pose: {reason}")]
@@ -382,19 +367,11 @@ enum RawInertia {
     Full([[f64; 3]; 3]),
 }
 
-struct Validator<'a> {
-    text: &'a str,
-    origin: &'a str,
-}
+struct Validator<'a>(Source<'a>);
 
 impl Validator<'_> {
     fn invalid(&self, field: &str, span: Range<usize>, message: String) -> MechanismError {
-        MechanismError::Invalid {
-            origin: self.origin.to_owned(),
-            line: line_column(self.text, span.start).0,
-            field: field.to_owned(),
-            message,
-        }
+        self.0.invalid(field, span, message).into()
     }
 
     fn finite(&self, field: &str, value: &Spanned<f64>) -> Result<f64, MechanismError> {

@@ -10,7 +10,7 @@ use super::expr::{Expr, Jet};
 use super::keyframes::{Interpolation, Keyframes};
 use super::{Trajectory, TrajectorySample};
 use crate::model::Pose;
-use crate::toml_source::line_column;
+use crate::toml_source::{Source, SourceError};
 
 /// One coordinate of a trajectory file.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,24 +74,7 @@ impl Trajectory for TrajectoryFile {
 }
 
 /// Why a trajectory file was refused.
-#[derive(Debug, thiserror::Error)]
-pub enum TrajectoryFileError {
-    #[error("cannot read trajectory file {path}: {source}")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error(transparent)]
-    Parse(#[from] crate::toml_source::TomlError),
-    #[error("{origin}:{line}: field `{field}`: {message}")]
-    Invalid {
-        origin: String,
-        line: usize,
-        field: String,
-        message: String,
-    },
-}
+pub type TrajectoryFileError = SourceError;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -118,23 +101,16 @@ struct RawKeyframes {
 
 impl TrajectoryFile {
     pub fn from_file(path: &Path) -> Result<Self, TrajectoryFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| TrajectoryFileError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let text = crate::toml_source::read(path, "trajectory file")?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
     /// Parses and validates TOML text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, TrajectoryFileError> {
         let raw: RawFile = crate::toml_source::parse(text, origin)?;
+        let source = Source { text, origin };
         let invalid = |field: &str, span: std::ops::Range<usize>, message: String| {
-            TrajectoryFileError::Invalid {
-                origin: origin.to_owned(),
-                line: line_column(text, span.start).0,
-                field: field.to_owned(),
-                message,
-            }
+            source.invalid(field, span, message)
         };
         let duration = *raw.duration.get_ref();
         if !(duration.is_finite() && duration > 0.0) {
