@@ -1,34 +1,12 @@
 //! The built binary, driven as a user would.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
+
+mod binary;
+use binary::{fails, ok, prsviz, unreachable_trajectory};
 
 use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
-
-fn prsviz(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_prsviz"))
-        .args(args)
-        .output()
-        .expect("run prsviz")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = prsviz(args);
-    assert!(
-        out.status.success(),
-        "prsviz {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = prsviz(args);
-    assert!(!out.status.success(), "prsviz {args:?} should fail");
-    let err = String::from_utf8(out.stderr).unwrap();
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(path).unwrap();
@@ -306,12 +284,7 @@ fn trajectory_files_export_and_check() {
     let report = ok(&["check", "edge-sweep"]);
     assert!(report.contains("warning: M_2 ≤ 0"), "{report}");
     // An unreachable motion fails with its interval and leg.
-    let bad = dir.path().join("bad.toml");
-    std::fs::write(
-        &bad,
-        "duration = 3\nalpha = \"-deg(8*t^2)\"\nbeta = 0\nz = 0.084846\n",
-    )
-    .unwrap();
+    let bad = unreachable_trajectory(dir.path());
     let out = prsviz(&["check", bad.to_str().unwrap()]);
     assert!(!out.status.success());
     let stdout = String::from_utf8(out.stdout).unwrap();
@@ -397,12 +370,7 @@ fn render_writes_stills_sequences_and_gifs() {
     use image::AnimationDecoder;
     assert_eq!(decoder.into_frames().count(), 4);
     // A trajectory that leaves the workspace fails before any frame is written.
-    let bad = dir.path().join("bad.toml");
-    std::fs::write(
-        &bad,
-        "duration = 3\nalpha = \"-deg(8*t^2)\"\nbeta = 0\nz = 0.084846\n",
-    )
-    .unwrap();
+    let bad = unreachable_trajectory(dir.path());
     let out = dir.path().join("bad-frames");
     let err = fails(&[
         "render",

@@ -2,33 +2,11 @@
 //! snapshot, and bad arguments.
 
 use std::path::Path;
-use std::process::Command;
+
+mod binary;
+use binary::{fails, ok, unreachable_trajectory};
 
 use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
-
-fn prsviz(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_prsviz"))
-        .args(args)
-        .output()
-        .expect("run prsviz")
-}
-
-fn ok(args: &[&str]) {
-    let out = prsviz(args);
-    assert!(
-        out.status.success(),
-        "prsviz {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = prsviz(args);
-    assert!(!out.status.success(), "prsviz {args:?} should fail");
-    let err = String::from_utf8(out.stderr).unwrap();
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
 
 /// The args of each kind, on small grids so the test is quick.
 fn kinds() -> Vec<(&'static str, Vec<&'static str>)> {
@@ -226,12 +204,7 @@ fn bad_plot_arguments_get_clear_errors() {
     let err = fails(&["plot", "ici-map", "--out", "x.jpg"]);
     assert!(err.contains("must end in .png or .svg"), "{err}");
     let dir = tempfile::tempdir().unwrap();
-    let bad = dir.path().join("bad.toml");
-    std::fs::write(
-        &bad,
-        "duration = 3\nalpha = \"-deg(8*t^2)\"\nbeta = 0\nz = 0.084846\n",
-    )
-    .unwrap();
+    let bad = unreachable_trajectory(dir.path());
     let out = dir.path().join("f.png");
     let err = fails(&[
         "plot",
