@@ -68,25 +68,11 @@ fn panel_snapshot() {
         return;
     }
     let app = PrsvizApp::detached(options());
-    for _ in 0..600 {
-        if app.map_ready() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
     let mut panel = Harness::builder()
         .with_size([380.0, 900.0])
         .wgpu()
         .with_context_setup(prsviz::ui::install_fonts)
         .build_ui_state(|ui, app: &mut PrsvizApp| app.panel(ui), app);
-    // The first frames load the map's texture.
-    for _ in 0..600 {
-        panel.step();
-        if panel.state().map_ready() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
     panel.run_steps(3);
     panel.snapshot_options("panel", &tolerant());
 }

@@ -475,8 +475,6 @@ impl PrsvizApp {
         self.readouts(ui);
         ui.separator();
         self.trajectory_controls(ui);
-        ui.separator();
-        self.map_ui(ui);
         if !self.status.is_empty() {
             ui.separator();
             ui.label(&self.status);
@@ -624,18 +622,21 @@ impl PrsvizApp {
     fn map_ui(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.poll_map(&ctx);
-        ui.label(format!(
-            "workspace map: largest ICI over α, β ∈ ±{MAP_HALF_DEG}° (click to go)"
-        ));
+        ui.label(format!("largest ICI, α, β ∈ ±{MAP_HALF_DEG}°"));
         let Some(tex) = &self.map else {
             ui.label("computing…");
             return;
         };
-        let side = ui.available_width().min(240.0);
-        let response = ui.add(
-            egui::Image::new(egui::load::SizedTexture::new(tex.id(), Vec2::splat(side)))
-                .sense(Sense::click()),
-        );
+        let side = ui
+            .available_height()
+            .min(ui.available_width())
+            .clamp(80.0, 240.0);
+        let response = ui
+            .add(
+                egui::Image::new(egui::load::SizedTexture::new(tex.id(), Vec2::splat(side)))
+                    .sense(Sense::click()),
+            )
+            .on_hover_text("Click to move the platform to that tilt");
         let rect = response.rect;
         let to_screen = |a: f64, b: f64| {
             egui::pos2(
@@ -979,10 +980,21 @@ impl eframe::App for PrsvizApp {
                 egui::ScrollArea::vertical().show(ui, |ui| self.panel(ui));
             });
         egui::Panel::bottom("plots")
-            .default_size(200.0)
-            .min_size(170.0)
+            .default_size(240.0)
+            .min_size(200.0)
             .resizable(true)
-            .show(ui, |ui| self.plots(ui));
+            .show(ui, |ui| {
+                // The map takes a square at the left; the plots share the rest.
+                let h = ui.available_height();
+                ui.horizontal_top(|ui| {
+                    ui.allocate_ui(egui::vec2(h - 20.0, h), |ui| {
+                        ui.vertical(|ui| self.map_ui(ui));
+                    });
+                    ui.separator();
+                    let w = ui.available_width();
+                    ui.allocate_ui(egui::vec2(w, h), |ui| self.plots(ui));
+                });
+            });
         egui::CentralPanel::no_frame().show(ui, |ui| self.view_3d(ui, frame));
     }
 
