@@ -3,7 +3,8 @@
 use anyhow::{Result, anyhow};
 use serde::{Deserialize, Serialize};
 
-use crate::model::{AnalysisOptions, Mechanism, StaticAnalysis, inverse_dynamics};
+use crate::model::coupling::JointMass;
+use crate::model::{AnalysisOptions, Mechanism, inverse_dynamics};
 use crate::trajectory::{Trajectory, TrajectoryFile};
 
 /// A row of the export CSV.
@@ -48,8 +49,14 @@ impl ExportRecord {
         let s = traj.sample(t);
         let d = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, None)
             .map_err(|e| anyhow!("t = {t} s: {e}"))?;
-        let a = StaticAnalysis::from_kinematics(mech, d.kinematics, &AnalysisOptions::default())
-            .map_err(|e| anyhow!("t = {t} s: {e}"))?;
+        // The inverse dynamics has M already; only M_g and the coupling remain.
+        let a = JointMass::with_mass_matrix(
+            mech,
+            &d.kinematics,
+            d.mass_matrix,
+            &AnalysisOptions::default(),
+        )
+        .map_err(|e| anyhow!("t = {t} s: {e}"))?;
         let k = &d.kinematics;
         let h = k.slider_heights_m();
         let hd = d.motion.slider_velocities_mps();

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::dynamics::{self, DynamicsError, InverseDynamics};
+use super::dynamics::{self, InverseDynamics};
 use super::kinematics::{Kinematics, PoseError};
 use super::mechanism::Mechanism;
 use super::{Pose, invert_jacobian};
@@ -74,11 +74,6 @@ impl Coupling {
     pub fn is_valid(&self) -> bool {
         !self.near_singular && (0..3).all(|i| !self.dominance_fails(i))
     }
-
-    /// The largest ICI_i.
-    pub fn max_ici(&self) -> f64 {
-        self.ici[0].max(self.ici[1]).max(self.ici[2])
-    }
 }
 
 /// Why a pose cannot be analysed.
@@ -88,15 +83,6 @@ pub enum AnalysisError {
     Pose(#[from] PoseError),
     #[error("J is singular (det J = {det_j:e}): M_g = J⁻ᵀ M J⁻¹ does not exist")]
     SingularJacobian { det_j: f64 },
-}
-
-impl From<DynamicsError> for AnalysisError {
-    fn from(e: DynamicsError) -> Self {
-        match e {
-            DynamicsError::Pose(p) => AnalysisError::Pose(p),
-            DynamicsError::SingularJacobian { det_j } => AnalysisError::SingularJacobian { det_j },
-        }
-    }
 }
 
 /// The static analysis of one pose: kinematics, M, G, the joint-space M_g and G_g, and coupling.
@@ -164,10 +150,25 @@ impl JointMass {
         kinematics: &Kinematics,
         options: &AnalysisOptions,
     ) -> Result<Self, AnalysisError> {
+        Self::with_mass_matrix(
+            mech,
+            kinematics,
+            dynamics::mass_matrix(mech, kinematics),
+            options,
+        )
+    }
+
+    /// As [`JointMass::of`] with M already computed (the inverse dynamics has it).
+    #[inline]
+    pub fn with_mass_matrix(
+        mech: &Mechanism,
+        kinematics: &Kinematics,
+        mass_matrix: Matrix3<f64>,
+        options: &AnalysisOptions,
+    ) -> Result<Self, AnalysisError> {
         let det_j = kinematics.det_j();
         let jacobian_inverse = invert_jacobian(&kinematics.jacobian)
             .ok_or(AnalysisError::SingularJacobian { det_j })?;
-        let mass_matrix = dynamics::mass_matrix(mech, kinematics);
         let joint_mass = jacobian_inverse.tr_mul(&(mass_matrix * jacobian_inverse));
         Ok(Self {
             coupling: Coupling::from_joint_mass(&joint_mass, det_j, mech, options),

@@ -337,47 +337,29 @@ fn solve_leg(mech: &Mechanism, leg: usize, point: &Vector3<f64>) -> Result<f64, 
     Ok(h)
 }
 
-/// The parasitic motion (x, y, γ) of eq. 3 at a tilt, whether or not the legs reach it.
-pub fn parasitic_motion(
-    mech: &Mechanism,
-    alpha_rad: f64,
-    beta_rad: f64,
-) -> Result<(f64, f64, f64), PoseError> {
-    let trig = TiltTrig::new(alpha_rad, beta_rad);
-    let t = tilt(&trig, alpha_rad, beta_rad, mech.geometry.platform_radius_m)?;
-    Ok((t.x, t.y, t.gamma))
+/// For each leg, eq. 4's radicand l² − ρ_i² and the height of P_i, without any reach check;
+/// `None` outside the tilt domain. (Mechanism validation probes poses this way.)
+fn legs_unchecked(mech: &Mechanism, pose: Pose) -> Option<[(f64, f64); 3]> {
+    let trig = TiltTrig::new(pose.alpha_rad, pose.beta_rad);
+    let g = &mech.geometry;
+    let r = g.platform_radius_m;
+    let tilt = tilt(&trig, pose.alpha_rad, pose.beta_rad, r).ok()?;
+    Some(per_leg(|i| {
+        let u = &mech.legs()[i].radial;
+        let p = Vector3::new(tilt.x, tilt.y, pose.z_m) + offset(&tilt.t, u, r);
+        let radial = u.dot(&p) - g.base_radius_m;
+        (g.link_length_m.powi(2) - radial * radial, p.z)
+    }))
 }
 
 /// Whether every leg reaches the tilt of `pose` (rail limits ignored).
 pub(crate) fn leg_reaches(mech: &Mechanism, pose: Pose) -> bool {
-    let trig = TiltTrig::new(pose.alpha_rad, pose.beta_rad);
-    let r = mech.geometry.platform_radius_m;
-    let Ok(tilt) = tilt(&trig, pose.alpha_rad, pose.beta_rad, r) else {
-        return false;
-    };
-    let l = mech.geometry.link_length_m;
-    (0..3).all(|i| {
-        let u = &mech.legs()[i].radial;
-        let p = Vector3::new(tilt.x, tilt.y, pose.z_m) + offset(&tilt.t, u, r);
-        let radial = u.dot(&p) - mech.geometry.base_radius_m;
-        l * l - radial * radial > 0.0
-    })
+    legs_unchecked(mech, pose).is_some_and(|legs| legs.iter().all(|&(s2, _)| s2 > 0.0))
 }
 
 /// Slider heights by eq. 4 without reach checks (NaN where a leg cannot reach).
 pub(crate) fn slider_heights_unchecked(mech: &Mechanism, pose: Pose) -> [f64; 3] {
-    let trig = TiltTrig::new(pose.alpha_rad, pose.beta_rad);
-    let r = mech.geometry.platform_radius_m;
-    let Ok(tilt) = tilt(&trig, pose.alpha_rad, pose.beta_rad, r) else {
-        return [f64::NAN; 3];
-    };
-    let g = &mech.geometry;
-    per_leg(|i| {
-        let u = &mech.legs()[i].radial;
-        let p = Vector3::new(tilt.x, tilt.y, pose.z_m) + offset(&tilt.t, u, r);
-        let radial = u.dot(&p) - g.base_radius_m;
-        p.z - (g.link_length_m.powi(2) - radial * radial).sqrt()
-    })
+    legs_unchecked(mech, pose).map_or([f64::NAN; 3], |legs| legs.map(|(s2, pz)| pz - s2.sqrt()))
 }
 
 impl Kinematics {

@@ -912,7 +912,7 @@ impl PrsvizApp {
             .request_repaint_after(std::time::Duration::from_millis(250));
     }
 
-    /// The ICI readout of leg `i` at the current pose (for tests).
+    /// The ICI readouts of the three legs at the current pose (for tests).
     pub fn ici(&self) -> Option<[f64; 3]> {
         analysis(&self.mech, self.pose).map(|a| a.coupling.ici)
     }
