@@ -533,6 +533,11 @@ where
     let (aw, ah) = area.dim_in_pixel();
     let bar_w = px(150.0) as u32;
     let map_w = (ah + px(40.0) as u32).min(aw.saturating_sub(bar_w));
+    // Where the width is what limits (several maps side by side), shorten the height to match:
+    // the x labels and caption take about 20 px more than the y labels.
+    let map_h = ah.min(map_w + px(20.0) as u32);
+    let (_, area) = area.split_vertically((ah - map_h) / 2);
+    let (area, _) = area.split_vertically(map_h);
     let margin = (aw.saturating_sub(map_w + bar_w)) / 2;
     let (_, rest) = area.split_horizontally(margin);
     let (map_area, rest) = rest.split_horizontally(map_w);
