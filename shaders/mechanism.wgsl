@@ -5,8 +5,8 @@
 struct Frame {
     clip_from_world: mat4x4<f32>,
     camera_position: vec4<f32>,
-    // x: floor height, y: base radius (grid spacing and shadow size), z: 1 for albedo-only
-    // shading (tests), w: distance at which the floor fades into the background.
+    // x: floor height, y: base radius (grid spacing and shadow size), z: unused, w: distance at which the floor fades
+    // into the background.
     floor: vec4<f32>,
     background: vec4<f32>,
 };
@@ -21,7 +21,7 @@ struct Instance {
     @location(6) normal_0: vec3<f32>,
     @location(7) normal_1: vec3<f32>,
     @location(8) normal_2: vec3<f32>,
-    // rgb: linear albedo; a: material (0 lit, 1 floor).
+    // rgb: linear albedo; a: material (0 lit, 1 floor), which picks the pipeline on the CPU.
     @location(9) colour: vec4<f32>,
 };
 
@@ -83,37 +83,44 @@ fn shade(albedo: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     return albedo * (ambient + diffuse) + vec3<f32>(specular);
 }
 
+// Three entry points, one pipeline each, rather than branches in one: a software rasteriser
+// (lavapipe) runs both sides of a branch for every 4×4 block of pixels, so one shader holding
+// the floor, the lit parts and the albedo mode paid for all three at every pixel.
+
+// Albedo only, no lighting (the tests that read colours back).
 @fragment
-fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+fn fs_albedo(in: VertexOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(linear_to_srgb(in.colour.rgb), 1.0);
+}
+
+// The floor: a fine and a coarse grid, antialiased by the screen-space derivative, and a soft
+// contact shadow around the base plate.
+@fragment
+fn fs_floor(in: VertexOut) -> @location(0) vec4<f32> {
     let albedo = in.colour.rgb;
-    if (frame.floor.z > 0.5) {
-        return vec4<f32>(linear_to_srgb(albedo), 1.0);
-    }
+    let spacing = frame.floor.y * 0.5;
+    let p = in.world.xy / spacing;
+    let fine = abs(fract(p - 0.5) - 0.5) / fwidth(p);
+    let coarse_p = p / 4.0;
+    let coarse = abs(fract(coarse_p - 0.5) - 0.5) / fwidth(coarse_p);
+    let line = 1.0 - min(min(fine.x, fine.y), 1.0);
+    let coarse_line = 1.0 - min(min(coarse.x, coarse.y), 1.0);
+    let r = length(in.world.xy) / frame.floor.y;
+    let shadow = 1.0 - 0.45 * exp(-pow(max(r - 0.55, 0.0) / 0.55, 2.0));
+    let base = albedo * (0.92 - 0.10 * line - 0.16 * coarse_line) * shadow;
+    var colour = base * 1.05;
+    // Fade into the background with distance, so the horizon disappears.
+    let fade = smoothstep(0.35, 1.0, length(in.world.xy) / frame.floor.w);
+    colour = mix(colour, frame.background.rgb, fade);
+    return vec4<f32>(linear_to_srgb(colour), 1.0);
+}
+
+// The mechanism's parts, lit; two-sided, so open ends and cut surfaces still shade.
+@fragment
+fn fs_lit(in: VertexOut) -> @location(0) vec4<f32> {
     let v = normalize(frame.camera_position.xyz - in.world);
-    var colour: vec3<f32>;
-    if (in.colour.a > 0.5) {
-        // Floor: a fine and a coarse grid, antialiased by the screen-space derivative, and a
-        // soft contact shadow around the base plate.
-        let spacing = frame.floor.y * 0.5;
-        let p = in.world.xy / spacing;
-        let fine = abs(fract(p - 0.5) - 0.5) / fwidth(p);
-        let coarse_p = p / 4.0;
-        let coarse = abs(fract(coarse_p - 0.5) - 0.5) / fwidth(coarse_p);
-        let line = 1.0 - min(min(fine.x, fine.y), 1.0);
-        let coarse_line = 1.0 - min(min(coarse.x, coarse.y), 1.0);
-        let r = length(in.world.xy) / frame.floor.y;
-        let shadow = 1.0 - 0.45 * exp(-pow(max(r - 0.55, 0.0) / 0.55, 2.0));
-        var base = albedo * (0.92 - 0.10 * line - 0.16 * coarse_line) * shadow;
-        colour = base * 1.05;
-        // Fade into the background with distance, so the horizon disappears.
-        let fade = smoothstep(0.35, 1.0, length(in.world.xy) / frame.floor.w);
-        colour = mix(colour, frame.background.rgb, fade);
-        return vec4<f32>(linear_to_srgb(colour), 1.0);
-    }
     var n = normalize(in.normal);
-    if (dot(n, v) < 0.0) {
-        n = -n;
-    }
-    colour = tone_map(shade(albedo, n, v));
+    n = select(n, -n, dot(n, v) < 0.0);
+    let colour = tone_map(shade(in.colour.rgb, n, v));
     return vec4<f32>(linear_to_srgb(colour), 1.0);
 }

@@ -122,3 +122,71 @@ fn dragging_the_alpha_slider_changes_readouts_and_link_colours() {
     let text = format!("{:.4}", after_ici[0]);
     assert!(h.query_by_label(&text).is_some(), "no readout {text}");
 }
+
+/// The panel backgrounds and the 3D view are drawn by paint callbacks with the project's own
+/// pipelines (`shaders/window.wgsl`), not by egui: check that both land where they should.
+#[test]
+fn panels_and_view_are_painted_by_the_window_pipelines() {
+    if skip() {
+        return;
+    }
+    let mut h = app_harness(1280.0, 800.0);
+    let image = h.render().expect("render");
+    let panel_fill = h.ctx.global_style().visuals.panel_fill;
+    let at = |x: u32, y: u32| image.get_pixel(x, y).0;
+    // Empty corners of the control panel (left) and of the plot strip (bottom right, between
+    // the last plot and the window's edge is padding only).
+    for (x, y) in [(350, 790), (350, 740)] {
+        let [r, g, b, a] = at(x, y);
+        let want = panel_fill.to_array();
+        assert!(
+            a == 255
+                && r.abs_diff(want[0]) <= 1
+                && g.abs_diff(want[1]) <= 1
+                && b.abs_diff(want[2]) <= 1,
+            "panel at ({x}, {y}) is {:?}, want {:?}",
+            [r, g, b, a],
+            want
+        );
+    }
+    // The view's top band is the renderer's light background, well away from the panel colour.
+    let [r, g, b, a] = at(800, 20);
+    assert!(
+        a == 255 && r > 200 && g > 200 && b > 200,
+        "view background {r} {g} {b} {a}"
+    );
+    // The view shows the mechanism: its centre column holds darker and coloured pixels.
+    let column: Vec<[u8; 4]> = (60..560).map(|y| at(830, y)).collect();
+    assert!(
+        column
+            .iter()
+            .any(|p| p[0] < 120 && p[1] < 120 && p[2] < 120),
+        "no mechanism in the view's centre column"
+    );
+}
+
+#[test]
+fn frame_times_leave_out_the_first_second() {
+    use prsviz::ui::FrameTimes;
+    use std::time::{Duration, Instant};
+    let start = Instant::now();
+    // Ten slow frames (start-up), then 200 frames 20 ms apart, with every tenth taking 40 ms.
+    let mut starts: Vec<Instant> = (0..10)
+        .map(|k| start + Duration::from_millis(100 * k))
+        .collect();
+    let mut t = Duration::from_millis(1000);
+    for k in 0..200 {
+        starts.push(start + t);
+        t += Duration::from_millis(if k % 10 == 9 { 40 } else { 20 });
+    }
+    let times = FrameTimes::of(&starts);
+    assert_eq!(times.frames, 199);
+    assert!((times.median_ms - 20.0).abs() < 1e-6, "{times:?}");
+    assert!((times.p90_ms - 20.0).abs() < 1e-6 || (times.p90_ms - 40.0).abs() < 1e-6);
+    // 199 gaps, 19 of them 40 ms: the span is 180 × 20 + 19 × 40 ms.
+    let want_fps = 199.0 / (180.0 * 0.020 + 19.0 * 0.040);
+    assert!((times.mean_fps - want_fps).abs() < 1e-6, "{times:?}");
+    assert!(times.to_string().contains("frames/s"));
+    let none = FrameTimes::of(&[]);
+    assert_eq!(none.frames, 0);
+}

@@ -70,15 +70,32 @@ pub struct FrameTarget<'a> {
     pub height: u32,
 }
 
-/// Draws scenes. Holds the pipeline, the meshes and per-size multisample targets.
+/// Draws scenes. Holds the pipelines, the meshes and per-size multisample targets.
 pub struct Renderer {
-    pipeline: wgpu::RenderPipeline,
+    pipelines: Pipelines,
     frame_buffer: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     meshes: [GpuMesh; 3],
     instances: wgpu::Buffer,
     instance_capacity: usize,
     targets: Option<Targets>,
+}
+
+/// One pipeline per fragment entry point of `mechanism.wgsl`.
+struct Pipelines {
+    lit: wgpu::RenderPipeline,
+    floor: wgpu::RenderPipeline,
+    albedo: wgpu::RenderPipeline,
+}
+
+impl Pipelines {
+    fn of(&self, material: Material, shading: Shading) -> &wgpu::RenderPipeline {
+        match (shading, material) {
+            (Shading::Albedo, _) => &self.albedo,
+            (Shading::Lit, Material::Lit) => &self.lit,
+            (Shading::Lit, Material::Floor) => &self.floor,
+        }
+    }
 }
 
 fn shape_index(shape: Shape) -> usize {
@@ -88,6 +105,9 @@ fn shape_index(shape: Shape) -> usize {
         Shape::Cube => 2,
     }
 }
+
+const SHAPES: [Shape; 3] = [Shape::Cylinder, Shape::Sphere, Shape::Cube];
+const MATERIALS: [Material; 2] = [Material::Lit, Material::Floor];
 
 impl Renderer {
     pub fn new(device: &wgpu::Device) -> Self {
@@ -132,58 +152,65 @@ impl Renderer {
             2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
             6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x4
         ];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("mechanism pipeline"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<Vertex>() as u64,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &vertex_attributes,
-                    }),
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: std::mem::size_of::<InstanceRaw>() as u64,
-                        step_mode: wgpu::VertexStepMode::Instance,
-                        attributes: &instance_attributes,
-                    }),
-                ],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: Some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: SAMPLES,
-                mask: !0,
-                alpha_to_coverage_enabled: false,
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: TARGET_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let meshes = [Shape::Cylinder, Shape::Sphere, Shape::Cube].map(|shape| {
+        let pipeline = |entry_point: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(entry_point),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<Vertex>() as u64,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &vertex_attributes,
+                        }),
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<InstanceRaw>() as u64,
+                            step_mode: wgpu::VertexStepMode::Instance,
+                            attributes: &instance_attributes,
+                        }),
+                    ],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: Some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: SAMPLES,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(entry_point),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: TARGET_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let pipelines = Pipelines {
+            lit: pipeline("fs_lit"),
+            floor: pipeline("fs_floor"),
+            albedo: pipeline("fs_albedo"),
+        };
+        let meshes = SHAPES.map(|shape| {
             let mesh = Mesh::of(shape);
             GpuMesh {
                 vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -201,7 +228,7 @@ impl Renderer {
         });
         let instance_capacity = 64;
         Self {
-            pipeline,
+            pipelines,
             frame_buffer,
             bind_group,
             meshes,
@@ -271,18 +298,25 @@ impl Renderer {
             floor: [
                 scene.floor_z_m,
                 scene.base_radius_m,
-                if shading == Shading::Albedo { 1.0 } else { 0.0 },
+                0.0,
                 8.0 * scene.base_radius_m,
             ],
             background: BACKGROUND.extend(1.0).to_array(),
         };
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
-        // Instances grouped by mesh, so each mesh is one instanced draw.
+        // Instances grouped by mesh and material, so each pair is one instanced draw.
         let mut raw = Vec::with_capacity(scene.parts.len());
-        let mut ranges = [(0u32, 0u32); 3];
-        for (mesh, range) in ranges.iter_mut().enumerate() {
+        let mut groups = Vec::with_capacity(SHAPES.len() * MATERIALS.len());
+        for (shape, material) in SHAPES
+            .iter()
+            .flat_map(|s| MATERIALS.iter().map(move |m| (*s, *m)))
+        {
             let start = raw.len() as u32;
-            for part in scene.parts.iter().filter(|p| shape_index(p.shape) == mesh) {
+            for part in scene
+                .parts
+                .iter()
+                .filter(|p| p.shape == shape && p.material == material)
+            {
                 let normal = Mat3::from_mat4(part.world_from_part).inverse().transpose();
                 raw.push(InstanceRaw {
                     world_from_part: part.world_from_part.to_cols_array_2d(),
@@ -297,7 +331,9 @@ impl Renderer {
                         .to_array(),
                 });
             }
-            *range = (start, raw.len() as u32);
+            if raw.len() as u32 > start {
+                groups.push((shape, material, start..raw.len() as u32));
+            }
         }
         if raw.len() > self.instance_capacity {
             self.instance_capacity = raw.len().next_power_of_two();
@@ -337,16 +373,14 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, &self.bind_group, &[]);
             pass.set_vertex_buffer(1, self.instances.slice(..));
-            for (mesh, &(start, end)) in self.meshes.iter().zip(ranges.iter()) {
-                if start == end {
-                    continue;
-                }
+            for (shape, material, instances) in groups {
+                let mesh = &self.meshes[shape_index(shape)];
+                pass.set_pipeline(self.pipelines.of(material, shading));
                 pass.set_vertex_buffer(0, mesh.vertices.slice(..));
                 pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..mesh.index_count, 0, start..end);
+                pass.draw_indexed(0..mesh.index_count, 0, instances);
             }
         }
         queue.submit([encoder.finish()]);

@@ -29,8 +29,8 @@ impl Mesh {
     /// The mesh of a shape.
     pub fn of(shape: Shape) -> Self {
         match shape {
-            Shape::Cylinder => cylinder(48),
-            Shape::Sphere => sphere(40, 20),
+            Shape::Cylinder => cylinder(32),
+            Shape::Sphere => sphere(24, 12),
             Shape::Cube => cube(),
         }
     }

@@ -19,6 +19,8 @@ use crate::render::{Camera, Headless, IciColormap, Shading};
 use crate::sweep::{self, Axis, TiltCell};
 use crate::trajectory::{self, Trajectory, TrajectoryFile};
 
+use super::paint::{self, WindowPipelines};
+
 /// What the window opens with.
 pub struct ViewOptions {
     pub mechanism: Mechanism,
@@ -51,10 +53,11 @@ struct ViewTexture {
     size: (u32, u32),
     /// What the texture shows now; it is drawn again only when this changes.
     shows: Option<(Pose, Camera, u64)>,
-    /// Kept alive while egui shows its view.
+    /// Kept alive while the window shows its view.
     _texture: wgpu::Texture,
     view: wgpu::TextureView,
-    id: egui::TextureId,
+    /// Binds the texture for [`paint::show_view`].
+    bind_group: wgpu::BindGroup,
 }
 
 /// The interactive visualiser.
@@ -83,7 +86,8 @@ pub struct PrsvizApp {
     /// Counts mechanism changes, so the 3D view knows to redraw.
     mech_version: u64,
     started: std::time::Instant,
-    frames: u64,
+    /// When each frame began, for the `--exit-after` report.
+    frame_starts: Vec<std::time::Instant>,
 }
 
 fn analysis(mech: &Mechanism, pose: Pose) -> Option<StaticAnalysis> {
@@ -92,10 +96,10 @@ fn analysis(mech: &Mechanism, pose: Pose) -> Option<StaticAnalysis> {
 
 impl PrsvizApp {
     pub fn new(cc: &eframe::CreationContext<'_>, options: ViewOptions) -> anyhow::Result<Self> {
-        let renderer = cc
-            .wgpu_render_state
-            .as_ref()
-            .map(|rs| Renderer::new(&rs.device));
+        let renderer = cc.wgpu_render_state.as_ref().map(|rs| {
+            WindowPipelines::install(rs);
+            Renderer::new(&rs.device)
+        });
         install_fonts(&cc.egui_ctx);
         Ok(Self::build(options, renderer, cc.storage))
     }
@@ -134,7 +138,7 @@ impl PrsvizApp {
             exit_after_secs: options.exit_after_secs,
             mech_version: 0,
             started: std::time::Instant::now(),
-            frames: 0,
+            frame_starts: Vec::new(),
         };
         if let Some(p) = storage.and_then(|s| eframe::get_value::<Persisted>(s, eframe::APP_KEY)) {
             app.camera.azimuth_deg = p.azimuth_deg;
@@ -696,6 +700,7 @@ impl PrsvizApp {
                     .allow_drag(false)
                     .allow_zoom(false)
                     .allow_scroll(false)
+                    .show_background(false)
                     .show(ui, |p| {
                         for i in 0..3 {
                             let pts: PlotPoints<'_> = rows.iter().map(|r| [r.t, f(r)[i]]).collect();
@@ -705,7 +710,7 @@ impl PrsvizApp {
                                     .width(2.0),
                             );
                         }
-                        p.vline(VLine::new("t", self.t_secs).color(Color32::from_gray(60)));
+                        p.vline(VLine::new("t", self.t_secs).color(Color32::from_gray(190)));
                         p.pointer_coordinate()
                     });
                 if response.response.clicked()
@@ -758,29 +763,21 @@ impl PrsvizApp {
                 view_formats: &[],
             });
             let view = texture.create_view(&Default::default());
-            let mut egui_renderer = rs.renderer.write();
-            let id = match &self.view {
-                Some(old) => {
-                    egui_renderer.update_egui_texture_from_wgpu_texture(
-                        &rs.device,
-                        &view,
-                        wgpu::FilterMode::Linear,
-                        old.id,
-                    );
-                    old.id
-                }
-                None => egui_renderer.register_native_texture(
-                    &rs.device,
-                    &view,
-                    wgpu::FilterMode::Linear,
-                ),
+            let bind_group = {
+                let egui_renderer = rs.renderer.read();
+                let Some(pipelines) = egui_renderer.callback_resources.get::<WindowPipelines>()
+                else {
+                    ui.label("The window's pipelines are missing.");
+                    return;
+                };
+                pipelines.bind_view(&rs.device, &view)
             };
             self.view = Some(ViewTexture {
                 size: px,
                 shows: None,
                 _texture: texture,
                 view,
-                id,
+                bind_group,
             });
         }
         let Some(view) = &mut self.view else { return };
@@ -811,10 +808,9 @@ impl PrsvizApp {
             );
             view.shows = shows;
         }
-        let response = ui.add(
-            egui::Image::new(egui::load::SizedTexture::new(view.id, size))
-                .sense(Sense::click_and_drag()),
-        );
+        let (rect, response) = ui.allocate_exact_size(size, Sense::click_and_drag());
+        ui.painter()
+            .add(paint::show_view(rect, view.bind_group.clone()));
         // Orbit with the left button; pan with the middle button or shift + left; zoom with the
         // wheel or the right button.
         let shift = ui.input(|i| i.modifiers.shift);
@@ -942,6 +938,79 @@ pub fn install_fonts(ctx: &egui::Context) {
     ctx.set_fonts(fonts);
 }
 
+/// Frame times from the instants at which frames began, leaving out the first second (start-up,
+/// shader compilation and the first uploads).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameTimes {
+    /// Frames in the measured part.
+    pub frames: usize,
+    /// Median time between frames.
+    pub median_ms: f64,
+    /// 90th-percentile time between frames.
+    pub p90_ms: f64,
+    /// Mean rate over the measured part.
+    pub mean_fps: f64,
+}
+
+impl FrameTimes {
+    const WARM_UP_SECS: f64 = 1.0;
+
+    pub fn of(starts: &[std::time::Instant]) -> Self {
+        let Some(first) = starts.first() else {
+            return Self {
+                frames: 0,
+                median_ms: f64::NAN,
+                p90_ms: f64::NAN,
+                mean_fps: 0.0,
+            };
+        };
+        let measured: Vec<_> = starts
+            .iter()
+            .filter(|t| t.duration_since(*first).as_secs_f64() >= Self::WARM_UP_SECS)
+            .collect();
+        let mut gaps_ms: Vec<f64> = measured
+            .windows(2)
+            .map(|w| w[1].duration_since(*w[0]).as_secs_f64() * 1e3)
+            .collect();
+        gaps_ms.sort_by(f64::total_cmp);
+        let at = |q: f64| {
+            gaps_ms
+                .get(((gaps_ms.len() as f64 - 1.0) * q).round() as usize)
+                .copied()
+                .unwrap_or(f64::NAN)
+        };
+        let span_secs = match (measured.first(), measured.last()) {
+            (Some(a), Some(b)) => b.duration_since(**a).as_secs_f64(),
+            _ => 0.0,
+        };
+        Self {
+            frames: gaps_ms.len(),
+            median_ms: at(0.5),
+            p90_ms: at(0.9),
+            mean_fps: if span_secs > 0.0 {
+                gaps_ms.len() as f64 / span_secs
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+impl std::fmt::Display for FrameTimes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} frames after the first second: {:.1} frames/s, median frame {:.1} ms \
+             ({:.1} frames/s), 90th percentile {:.1} ms",
+            self.frames,
+            self.mean_fps,
+            self.median_ms,
+            1e3 / self.median_ms,
+            self.p90_ms
+        )
+    }
+}
+
 /// One value per leg from a trajectory row.
 type LegValues = fn(&ExportRecord) -> [f64; 3];
 
@@ -953,14 +1022,13 @@ fn leg_colour(i: usize) -> Color32 {
 impl eframe::App for PrsvizApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
-        self.frames += 1;
         if let Some(limit) = self.exit_after_secs {
+            self.frame_starts.push(std::time::Instant::now());
             let elapsed = self.started.elapsed().as_secs_f64();
             if elapsed >= limit {
                 eprintln!(
-                    "{} frames in {elapsed:.2} s: {:.1} frames/s ({})",
-                    self.frames,
-                    self.frames as f64 / elapsed,
+                    "{} ({})",
+                    FrameTimes::of(&self.frame_starts),
                     if self.playing { "playing" } else { "idle" }
                 );
                 self.exit_after_secs = None;
@@ -973,13 +1041,23 @@ impl eframe::App for PrsvizApp {
         if self.map_job.is_some() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
-        egui::Panel::left("controls")
+        // The panels' backgrounds are painted by `paint::fill` (fast on a software rasteriser)
+        // into slots taken before each panel draws, once its rectangle is known.
+        let panel_fill = ui.visuals().panel_fill;
+        let frame_without_fill = egui::Frame::side_top_panel(ui.style()).fill(Color32::TRANSPARENT);
+        let slot = ui.painter().add(egui::Shape::Noop);
+        let controls = egui::Panel::left("controls")
             .default_size(360.0)
             .resizable(true)
+            .frame(frame_without_fill)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.panel(ui));
             });
-        egui::Panel::bottom("plots")
+        ui.painter()
+            .set(slot, paint::fill(controls.response.rect, panel_fill));
+        let slot = ui.painter().add(egui::Shape::Noop);
+        let plots = egui::Panel::bottom("plots")
+            .frame(frame_without_fill)
             .default_size(240.0)
             .min_size(200.0)
             .resizable(true)
@@ -995,6 +1073,8 @@ impl eframe::App for PrsvizApp {
                     ui.allocate_ui(egui::vec2(w, h), |ui| self.plots(ui));
                 });
             });
+        ui.painter()
+            .set(slot, paint::fill(plots.response.rect, panel_fill));
         egui::CentralPanel::no_frame().show(ui, |ui| self.view_3d(ui, frame));
     }
 

@@ -2,10 +2,11 @@
 //! the headless frames), the α/β/z panel, trajectory playback, live plots and a workspace map.
 
 mod app;
+mod paint;
 
 use anyhow::{Result, anyhow};
 
-pub use app::{PrsvizApp, ViewOptions, install_fonts};
+pub use app::{FrameTimes, PrsvizApp, ViewOptions, install_fonts};
 
 /// Opens the window. Without a display, or without a graphics adapter, says so and points to
 /// the headless commands instead of failing obscurely.
@@ -26,6 +27,9 @@ pub fn run(options: ViewOptions) -> Result<()> {
             .with_title("prsviz — 3-PRS inertia coupling")
             .with_inner_size([1280.0, 800.0]),
         renderer: eframe::Renderer::Wgpu,
+        // The paint callbacks (`paint.rs`) draw into egui's pass: single-sampled, no depth.
+        multisampling: 0,
+        depth_buffer: 0,
         persist_window: true,
         ..Default::default()
     };
