@@ -11,7 +11,7 @@ use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
 use prsviz::render::frames::{self, FrameStyle};
 use prsviz::render::gpu::project;
 use prsviz::render::scene::Role;
-use prsviz::render::{Camera, Headless, IciColormap, Shading};
+use prsviz::render::{Antialiasing, Camera, Headless, IciColormap, Shading};
 use prsviz::trajectory::{self, Trajectory};
 
 #[test]
@@ -163,7 +163,15 @@ fn link_colours_follow_ici() {
         Pose::new(-20f64.to_radians(), 14f64.to_radians(), 0.09),
     ];
     let mut seen = Vec::new();
-    for pose in poses {
+    // Both ways of sampling: the window plays single-sampled on a software rasteriser.
+    for (pose, antialiasing) in poses
+        .iter()
+        .flat_map(|p| [Antialiasing::Msaa4, Antialiasing::Off].map(|a| (*p, a)))
+    {
+        let style = FrameStyle {
+            antialiasing,
+            ..style.clone()
+        };
         let a = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).unwrap();
         let (scene, _) = frames::compose(&mech, pose, None, &style).unwrap();
         let frame = frames::render_pose(&mut gpu, &mech, pose, None, &style).unwrap();
@@ -184,14 +192,46 @@ fn link_colours_follow_ici() {
             let want = a.coupling.ici[i].clamp(style.colormap.min, style.colormap.max);
             assert!(
                 (got - want).abs() < 0.005,
-                "pose {pose:?} leg {}: pixel {rgb:?} reads ICI {got:.4}, model says {want:.4}",
+                "pose {pose:?} ({antialiasing:?}) leg {}: pixel {rgb:?} reads ICI {got:.4}, \
+                 model says {want:.4}",
                 i + 1
             );
             seen.push(want);
         }
     }
     // The two poses really differ in ICI, so the test tells colours apart.
-    assert!((seen[0] - seen[3]).abs() > 0.05, "{seen:?}");
+    assert!((seen[0] - seen[6]).abs() > 0.05, "{seen:?}");
+}
+
+/// One sample a pixel draws the same picture as 4× multisampling except along edges: the two
+/// differ, so multisampling really is on, but in few pixels. Bound: in the 480×270 tilted frame
+/// 1.1 % of the pixels differ by more than 8 levels (lavapipe, Mesa 22.3); 4 % leaves room for
+/// other drivers, while a wrong pose, camera or colour (which moves far more) still fails.
+#[test]
+fn single_sampled_frames_differ_only_at_edges() {
+    let Some(mut gpu) = headless() else { return };
+    let mech = Mechanism::paper();
+    let tilted = Pose::new(12f64.to_radians(), -8f64.to_radians(), 0.095);
+    let render = |gpu: &mut Headless, antialiasing| {
+        let style = FrameStyle {
+            antialiasing,
+            text: false,
+            ..small_style()
+        };
+        frames::render_pose(gpu, &mech, tilted, None, &style).unwrap()
+    };
+    let msaa = render(&mut gpu, Antialiasing::Msaa4);
+    let single = render(&mut gpu, Antialiasing::Off);
+    let pixels = msaa.rgba.len() / 4;
+    let differing = msaa
+        .rgba
+        .chunks(4)
+        .zip(single.rgba.chunks(4))
+        .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.abs_diff(*y) > 8))
+        .count();
+    let share = differing as f64 / pixels as f64;
+    assert!(differing > 0, "multisampling changed nothing");
+    assert!(share < 0.04, "{:.2} % of the pixels differ", 100.0 * share);
 }
 
 #[test]

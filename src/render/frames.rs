@@ -8,7 +8,7 @@ use std::sync::mpsc;
 use anyhow::{Context, Result, anyhow};
 
 use super::camera::Camera;
-use super::gpu::{Headless, Shading, project};
+use super::gpu::{Antialiasing, Headless, Shading, project};
 use super::overlay::{self, Canvas, OverlayInfo};
 use super::scene::{IciColormap, Palette, Role, Scene, build_scene};
 use crate::model::coupling::JointMass;
@@ -27,6 +27,7 @@ pub struct FrameStyle {
     /// Draw t, α, β, z and the per-leg values as text (the colour bar is always drawn).
     pub text: bool,
     pub shading: Shading,
+    pub antialiasing: Antialiasing,
     /// The highest slider over the whole motion shown, so the rails stay the same length in
     /// every frame of a sequence (set by [`render_sequence`]).
     pub highest_slider_m: Option<f64>,
@@ -42,6 +43,7 @@ impl Default for FrameStyle {
             palette: Palette::default(),
             text: true,
             shading: Shading::Lit,
+            antialiasing: Antialiasing::Msaa4,
             highest_slider_m: None,
         }
     }
@@ -137,6 +139,7 @@ pub fn render_pose(
         style.width,
         style.height,
         style.shading,
+        style.antialiasing,
     )?;
     if style.shading == Shading::Lit {
         let mut canvas = Canvas {

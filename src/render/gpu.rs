@@ -15,7 +15,7 @@ use super::scene::{Material, Scene, Shape};
 /// `Rgba8UnormSrgb` target would look too dark inside egui, and GL lacks `view_formats`).
 pub const TARGET_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// 4× multisampling.
+/// Samples a pixel under [`Antialiasing::Msaa4`].
 pub const SAMPLES: u32 = 4;
 
 /// The WGSL source of the mechanism shader.
@@ -29,6 +29,27 @@ pub enum Shading {
     Lit,
     /// Albedo only, no lighting: for tests that read colours back.
     Albedo,
+}
+
+/// How a frame is sampled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Antialiasing {
+    /// 4× multisampling, resolved into the target: every still and sequence, and the window at
+    /// rest.
+    #[default]
+    Msaa4,
+    /// One sample a pixel, straight into the target. About twice as fast on a software
+    /// rasteriser; the window uses it while a trajectory plays.
+    Off,
+}
+
+impl Antialiasing {
+    fn samples(self) -> u32 {
+        match self {
+            Self::Msaa4 => SAMPLES,
+            Self::Off => 1,
+        }
+    }
 }
 
 /// The background (linear light): a neutral light grey.
@@ -57,22 +78,31 @@ struct GpuMesh {
     index_count: u32,
 }
 
+/// The intermediate targets of one size and sample count.
 struct Targets {
     size: (u32, u32),
-    msaa: wgpu::TextureView,
+    antialiasing: Antialiasing,
+    /// The multisampled colour, resolved into the frame's target; none with one sample.
+    msaa: Option<wgpu::TextureView>,
     depth: wgpu::TextureView,
 }
 
-/// Where a frame goes: an `Rgba8Unorm` texture view of a size.
+/// Where a frame goes: an `Rgba8Unorm` texture view of a size, and how it is sampled.
 pub struct FrameTarget<'a> {
     pub view: &'a wgpu::TextureView,
     pub width: u32,
     pub height: u32,
+    pub antialiasing: Antialiasing,
 }
 
 /// Draws scenes. Holds the pipelines, the meshes and per-size multisample targets.
 pub struct Renderer {
+    /// For 4× multisampling; made with the renderer.
     pipelines: Pipelines,
+    /// For one sample a pixel; made on first use.
+    single_sample: Option<Pipelines>,
+    shader: wgpu::ShaderModule,
+    pipeline_layout: wgpu::PipelineLayout,
     frame_buffer: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     meshes: [GpuMesh; 3],
@@ -89,6 +119,77 @@ struct Pipelines {
 }
 
 impl Pipelines {
+    fn new(
+        device: &wgpu::Device,
+        shader: &wgpu::ShaderModule,
+        pipeline_layout: &wgpu::PipelineLayout,
+        samples: u32,
+    ) -> Self {
+        let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let instance_attributes = wgpu::vertex_attr_array![
+            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
+            6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x4
+        ];
+        let pipeline = |entry_point: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(entry_point),
+                layout: Some(pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: shader,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<Vertex>() as u64,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &vertex_attributes,
+                        }),
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: std::mem::size_of::<InstanceRaw>() as u64,
+                            step_mode: wgpu::VertexStepMode::Instance,
+                            attributes: &instance_attributes,
+                        }),
+                    ],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: Some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: shader,
+                    entry_point: Some(entry_point),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: TARGET_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        Self {
+            lit: pipeline("fs_lit"),
+            floor: pipeline("fs_floor"),
+            albedo: pipeline("fs_albedo"),
+        }
+    }
+
     fn of(&self, material: Material, shading: Shading) -> &wgpu::RenderPipeline {
         match (shading, material) {
             (Shading::Albedo, _) => &self.albedo,
@@ -147,69 +248,7 @@ impl Renderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-        let instance_attributes = wgpu::vertex_attr_array![
-            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
-            6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x4
-        ];
-        let pipeline = |entry_point: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(entry_point),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: std::mem::size_of::<Vertex>() as u64,
-                            step_mode: wgpu::VertexStepMode::Vertex,
-                            attributes: &vertex_attributes,
-                        }),
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: std::mem::size_of::<InstanceRaw>() as u64,
-                            step_mode: wgpu::VertexStepMode::Instance,
-                            attributes: &instance_attributes,
-                        }),
-                    ],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    front_face: wgpu::FrontFace::Ccw,
-                    cull_mode: Some(wgpu::Face::Back),
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: SAMPLES,
-                    mask: !0,
-                    alpha_to_coverage_enabled: false,
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some(entry_point),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: TARGET_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        let pipelines = Pipelines {
-            lit: pipeline("fs_lit"),
-            floor: pipeline("fs_floor"),
-            albedo: pipeline("fs_albedo"),
-        };
+        let pipelines = Pipelines::new(device, &shader, &pipeline_layout, SAMPLES);
         let meshes = SHAPES.map(|shape| {
             let mesh = Mesh::of(shape);
             GpuMesh {
@@ -229,6 +268,9 @@ impl Renderer {
         let instance_capacity = 64;
         Self {
             pipelines,
+            single_sample: None,
+            shader,
+            pipeline_layout,
             frame_buffer,
             bind_group,
             meshes,
@@ -247,8 +289,17 @@ impl Renderer {
         })
     }
 
-    fn targets(&mut self, device: &wgpu::Device, size: (u32, u32)) -> &Targets {
-        if self.targets.as_ref().is_none_or(|t| t.size != size) {
+    fn targets(
+        &mut self,
+        device: &wgpu::Device,
+        size: (u32, u32),
+        antialiasing: Antialiasing,
+    ) -> &Targets {
+        if self
+            .targets
+            .as_ref()
+            .is_none_or(|t| t.size != size || t.antialiasing != antialiasing)
+        {
             let make = |format, label| {
                 device
                     .create_texture(&wgpu::TextureDescriptor {
@@ -259,7 +310,7 @@ impl Renderer {
                             depth_or_array_layers: 1,
                         },
                         mip_level_count: 1,
-                        sample_count: SAMPLES,
+                        sample_count: antialiasing.samples(),
                         dimension: wgpu::TextureDimension::D2,
                         format,
                         usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
@@ -269,8 +320,10 @@ impl Renderer {
             };
             self.targets = Some(Targets {
                 size,
-                msaa: make(TARGET_FORMAT, "msaa colour"),
-                depth: make(DEPTH_FORMAT, "msaa depth"),
+                antialiasing,
+                msaa: (antialiasing == Antialiasing::Msaa4)
+                    .then(|| make(TARGET_FORMAT, "msaa colour")),
+                depth: make(DEPTH_FORMAT, "depth"),
             });
         }
         // Just set above when missing.
@@ -343,14 +396,30 @@ impl Renderer {
         let bg = super::scene::linear_to_srgb(BACKGROUND);
         let mut encoder = device.create_command_encoder(&Default::default());
         {
-            let targets = self.targets(device, size);
+            let targets = self.targets(device, size, target.antialiasing);
             let (msaa, depth) = (targets.msaa.clone(), targets.depth.clone());
+            let (view, resolve_target, store) = match &msaa {
+                Some(msaa) => (msaa, Some(target.view), wgpu::StoreOp::Discard),
+                None => (target.view, None, wgpu::StoreOp::Store),
+            };
+            if target.antialiasing == Antialiasing::Off && self.single_sample.is_none() {
+                self.single_sample = Some(Pipelines::new(
+                    device,
+                    &self.shader,
+                    &self.pipeline_layout,
+                    1,
+                ));
+            }
+            let pipelines = match (target.antialiasing, &self.single_sample) {
+                (Antialiasing::Off, Some(single)) => single,
+                _ => &self.pipelines,
+            };
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("mechanism pass"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &msaa,
+                    view,
                     depth_slice: None,
-                    resolve_target: Some(target.view),
+                    resolve_target,
                     ops: wgpu::Operations {
                         load: wgpu::LoadOp::Clear(wgpu::Color {
                             r: bg.x as f64,
@@ -358,7 +427,7 @@ impl Renderer {
                             b: bg.z as f64,
                             a: 1.0,
                         }),
-                        store: wgpu::StoreOp::Discard,
+                        store,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
@@ -377,7 +446,7 @@ impl Renderer {
             pass.set_vertex_buffer(1, self.instances.slice(..));
             for (shape, material, instances) in groups {
                 let mesh = &self.meshes[shape_index(shape)];
-                pass.set_pipeline(self.pipelines.of(material, shading));
+                pass.set_pipeline(pipelines.of(material, shading));
                 pass.set_vertex_buffer(0, mesh.vertices.slice(..));
                 pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..mesh.index_count, 0, instances);
@@ -467,6 +536,7 @@ impl Headless {
         width: u32,
         height: u32,
         shading: Shading,
+        antialiasing: Antialiasing,
     ) -> Result<Vec<u8>, RenderError> {
         let max = self.device.limits().max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
@@ -510,6 +580,7 @@ impl Headless {
                 view: &view,
                 width,
                 height,
+                antialiasing,
             },
             scene,
             camera,

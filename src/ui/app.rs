@@ -14,7 +14,7 @@ use crate::model::{
 };
 use crate::plot::LEG_COLOURS;
 use crate::render::frames::{self, FrameStyle};
-use crate::render::gpu::{FrameTarget, Renderer, TARGET_FORMAT};
+use crate::render::gpu::{Antialiasing, FrameTarget, Renderer, TARGET_FORMAT};
 use crate::render::{Camera, Headless, IciColormap, Shading};
 use crate::sweep::{self, Axis, TiltCell};
 use crate::trajectory::{self, Trajectory, TrajectoryFile};
@@ -76,6 +76,8 @@ pub struct PrsvizApp {
     speed: f64,
     t_secs: f64,
     renderer: Option<Renderer>,
+    /// The adapter is a CPU (lavapipe, llvmpipe): the view is drawn cheaper while playing.
+    software_rasteriser: bool,
     view: Option<ViewTexture>,
     map: Option<egui::TextureHandle>,
     map_job: Option<mpsc::Receiver<Vec<TiltCell>>>,
@@ -101,7 +103,12 @@ impl PrsvizApp {
             Renderer::new(&rs.device)
         });
         install_fonts(&cc.egui_ctx);
-        Ok(Self::build(options, renderer, cc.storage))
+        let mut app = Self::build(options, renderer, cc.storage);
+        app.software_rasteriser = cc
+            .wgpu_render_state
+            .as_ref()
+            .is_some_and(|rs| rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu);
+        Ok(app)
     }
 
     /// The app without a window or renderer: its panel and state, for tests.
@@ -129,6 +136,7 @@ impl PrsvizApp {
             speed: 1.0,
             t_secs: 0.0,
             renderer,
+            software_rasteriser: false,
             view: None,
             map: None,
             map_job: None,
@@ -729,14 +737,16 @@ impl PrsvizApp {
 
     fn view_3d(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let size = ui.available_size();
-        // While a trajectory plays, the view renders at half resolution (a quarter of the
-        // pixels; egui scales it up): a software rasteriser keeps up, and the still frame is
-        // sharp again the moment playback stops.
-        let scale = if self.playing && self.traj.is_some() {
-            0.5
-        } else {
-            1.0
-        };
+        // On a software rasteriser, while a trajectory plays, the view renders at half
+        // resolution (a quarter of the pixels; the blit scales it up) without multisampling, so
+        // the frame rate keeps up. The still frame is sharp and antialiased again the moment
+        // playback stops. A GPU draws every frame whole.
+        let (scale, antialiasing) =
+            if self.software_rasteriser && self.playing && self.traj.is_some() {
+                (0.5, Antialiasing::Off)
+            } else {
+                (1.0, Antialiasing::Msaa4)
+            };
         let ppp = ui.ctx().pixels_per_point() * scale;
         let px = (
             (size.x * ppp).max(16.0) as u32,
@@ -801,6 +811,7 @@ impl PrsvizApp {
                     view: &view.view,
                     width: px.0,
                     height: px.1,
+                    antialiasing,
                 },
                 &scene,
                 &self.camera,
