@@ -17,3 +17,14 @@ frames="$(mktemp -d)"
 "$bin" render --trajectory tilt-circle --frames 81 --size 960x540 --out "$frames" \
     --gif screenshots/tilt-circle.gif --gif-width 480
 rm -rf "$frames"
+# The window, paused on tilt-circle at t = 0, under Xvfb (a fresh settings folder, so nothing
+# persisted from earlier runs shows). Needs xvfb-run, xwd and ImageMagick (scripts/test.sh
+# installs them).
+settings="$(mktemp -d)"
+XDG_DATA_HOME="$settings" xvfb-run -a -s "-screen 0 1280x800x24" bash -c '
+    "$1" view --trajectory tilt-circle --exit-after 8 >/dev/null 2>&1 &
+    sleep 6
+    xwd -root -silent >"$2/screen.xwd"
+    wait' _ "$bin" "$settings"
+convert "xwd:$settings/screen.xwd" screenshots/window.png
+rm -rf "$settings"

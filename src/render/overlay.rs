@@ -237,8 +237,8 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
             &font,
             &format!(
                 "α = {:+.2}°   β = {:+.2}°   z = {:.1} mm",
-                info.alpha_rad.to_degrees(),
-                info.beta_rad.to_degrees(),
+                shown_degrees(info.alpha_rad),
+                shown_degrees(info.beta_rad),
                 info.z_m * 1e3
             ),
             x,
@@ -282,6 +282,12 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
     }
 }
 
+/// An angle in degrees as the overlay shows it, to 0.01°: rounded first, then `+ 0.0` turns
+/// −0.0 into +0.0, so a tilt of −1e−15 rad reads "+0.00°", not "-0.00°".
+fn shown_degrees(rad: f64) -> f64 {
+    (rad.to_degrees() * 100.0).round() / 100.0 + 0.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -304,5 +310,19 @@ mod tests {
             .map(|t| format!("{t:.2}"))
             .collect();
         assert_eq!(g, ["0.15", "0.20", "0.25", "0.30", "0.35", "0.40", "0.45"]);
+    }
+
+    #[test]
+    fn tiny_negative_tilts_show_as_plus_zero() {
+        assert_eq!(format!("{:+.2}", shown_degrees(-1e-15)), "+0.00");
+        assert_eq!(format!("{:+.2}", shown_degrees(-0.0)), "+0.00");
+        assert_eq!(
+            format!("{:+.2}", shown_degrees(-10f64.to_radians())),
+            "-10.00"
+        );
+        assert_eq!(
+            format!("{:+.2}", shown_degrees(0.123f64.to_radians())),
+            "+0.12"
+        );
     }
 }
