@@ -4,8 +4,9 @@
 // Why not egui's own shader: its fragment stage holds a branch on a uniform (its
 // "predictable texture filtering" option) whose other side does four texel loads and integer
 // modulo wrapping. A software rasteriser (Mesa lavapipe) runs both sides of a branch for every
-// block of pixels, which made each pixel egui fills cost about 50 ns: about 55 ms for one layer
-// over a 1280×800 window. These entry points have no branches.
+// block of pixels, which made each pixel egui fills cost about 53 ns: 55 ms for one layer over
+// a 1280×800 window (stock egui-wgpu; `vendor/` patches it). These entry points have no
+// branches.
 //
 // The viewport is the callback's rectangle, so one triangle over the whole clip space covers it.
 

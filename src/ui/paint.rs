@@ -2,9 +2,11 @@
 //! inside egui's render pass with `shaders/window.wgsl` rather than as egui meshes.
 //!
 //! On a GPU either way is cheap. On Mesa's lavapipe, the software rasteriser this project's CI
-//! and headless machines use, egui's fragment shader costs about 50 ns a pixel (see the shader's
-//! header), so one layer over a 1280×800 window took 55 ms; these pipelines fill the same
-//! pixels several times faster. egui still draws the text, widgets and plots.
+//! and headless machines use, each pixel egui fills is costly (about 53 ns on this 2-core
+//! machine with stock egui-wgpu, see `shaders/window.wgsl`; with the patched copy in `vendor/`
+//! still about four times what these pipelines pay). Drawing the view and the panel
+//! backgrounds here took the idle window from 11 to 36 frames/s before the patch; the view's copy
+//! costs about 2 ms a frame. egui still draws the text, widgets, plots and the map.
 //!
 //! The pipelines assume egui's pass is single-sampled with no depth buffer: eframe's defaults,
 //! which `ui::run` sets explicitly, and what egui_kittest renders into.
