@@ -34,17 +34,20 @@ fn kinds() -> Vec<(&'static str, Vec<&'static str>)> {
 fn every_kind_renders_png_of_the_size_and_svg_that_parses() {
     let dir = tempfile::tempdir().unwrap();
     for (kind, extra) in kinds() {
+        let plot_to = |out: &std::path::Path| {
+            let mut args = vec![
+                "plot",
+                kind,
+                "--size",
+                "640x400",
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            args.extend(extra.iter());
+            ok(&args);
+        };
         let png = dir.path().join(format!("{kind}.png"));
-        let mut args = vec![
-            "plot",
-            kind,
-            "--size",
-            "640x400",
-            "--out",
-            png.to_str().unwrap(),
-        ];
-        args.extend(extra.iter());
-        ok(&args);
+        plot_to(&png);
         let img = image::open(&png).unwrap().to_rgb8();
         assert_eq!((img.width(), img.height()), (640, 400), "{kind}");
         // Not blank: plenty of non-white pixels, in more than a handful of colours.
@@ -58,16 +61,7 @@ fn every_kind_renders_png_of_the_size_and_svg_that_parses() {
         );
 
         let svg = dir.path().join(format!("{kind}.svg"));
-        let mut args = vec![
-            "plot",
-            kind,
-            "--size",
-            "640x400",
-            "--out",
-            svg.to_str().unwrap(),
-        ];
-        args.extend(extra.iter());
-        ok(&args);
+        plot_to(&svg);
         let text = std::fs::read_to_string(&svg).unwrap();
         let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{kind}: {e}"));
         assert_eq!(doc.root_element().tag_name().name(), "svg");

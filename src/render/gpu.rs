@@ -402,17 +402,11 @@ impl Renderer {
                 Some(msaa) => (msaa, Some(target.view), wgpu::StoreOp::Discard),
                 None => (target.view, None, wgpu::StoreOp::Store),
             };
-            if target.antialiasing == Antialiasing::Off && self.single_sample.is_none() {
-                self.single_sample = Some(Pipelines::new(
-                    device,
-                    &self.shader,
-                    &self.pipeline_layout,
-                    1,
-                ));
-            }
-            let pipelines = match (target.antialiasing, &self.single_sample) {
-                (Antialiasing::Off, Some(single)) => single,
-                _ => &self.pipelines,
+            let pipelines = match target.antialiasing {
+                Antialiasing::Msaa4 => &self.pipelines,
+                Antialiasing::Off => &*self.single_sample.get_or_insert_with(|| {
+                    Pipelines::new(device, &self.shader, &self.pipeline_layout, 1)
+                }),
             };
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("mechanism pass"),

@@ -145,62 +145,54 @@ impl WindowPipelines {
     }
 }
 
-/// Shows the 3D view's texture, stretched over the callback's rectangle.
-struct ShowView {
-    bind_group: wgpu::BindGroup,
+/// What a callback draws over its rectangle.
+enum WindowCallback {
+    /// The 3D view's texture, stretched.
+    View(wgpu::BindGroup),
+    /// One opaque colour.
+    Fill(egui::Color32),
 }
 
-impl egui_wgpu::CallbackTrait for ShowView {
+impl egui_wgpu::CallbackTrait for WindowCallback {
     fn paint(
         &self,
         _info: egui::PaintCallbackInfo,
         pass: &mut wgpu::RenderPass<'static>,
         resources: &egui_wgpu::CallbackResources,
     ) {
-        if let Some(p) = resources.get::<WindowPipelines>() {
-            pass.set_pipeline(&p.view);
-            pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.draw(0..3, 0..1);
+        let Some(p) = resources.get::<WindowPipelines>() else {
+            return;
+        };
+        match self {
+            Self::View(bind_group) => {
+                pass.set_pipeline(&p.view);
+                pass.set_bind_group(0, bind_group, &[]);
+            }
+            Self::Fill(colour) => {
+                let [r, g, b, a] = if p.srgb_target {
+                    egui::Rgba::from(*colour).to_array()
+                } else {
+                    colour.to_normalized_gamma_f32()
+                };
+                pass.set_pipeline(&p.fill);
+                pass.set_blend_constant(wgpu::Color {
+                    r: r as f64,
+                    g: g as f64,
+                    b: b as f64,
+                    a: a as f64,
+                });
+            }
         }
-    }
-}
-
-/// Fills the callback's rectangle with one colour.
-struct Fill {
-    colour: egui::Color32,
-}
-
-impl egui_wgpu::CallbackTrait for Fill {
-    fn paint(
-        &self,
-        _info: egui::PaintCallbackInfo,
-        pass: &mut wgpu::RenderPass<'static>,
-        resources: &egui_wgpu::CallbackResources,
-    ) {
-        if let Some(p) = resources.get::<WindowPipelines>() {
-            let [r, g, b, a] = if p.srgb_target {
-                egui::Rgba::from(self.colour).to_array()
-            } else {
-                self.colour.to_normalized_gamma_f32()
-            };
-            pass.set_pipeline(&p.fill);
-            pass.set_blend_constant(wgpu::Color {
-                r: r as f64,
-                g: g as f64,
-                b: b as f64,
-                a: a as f64,
-            });
-            pass.draw(0..3, 0..1);
-        }
+        pass.draw(0..3, 0..1);
     }
 }
 
 /// A shape that shows the 3D view's texture (bound by [`WindowPipelines::bind_view`]) in `rect`.
 pub fn show_view(rect: egui::Rect, bind_group: wgpu::BindGroup) -> egui::Shape {
-    egui_wgpu::Callback::new_paint_callback(rect, ShowView { bind_group }).into()
+    egui_wgpu::Callback::new_paint_callback(rect, WindowCallback::View(bind_group)).into()
 }
 
 /// A shape that fills `rect` with an opaque `colour`.
 pub fn fill(rect: egui::Rect, colour: egui::Color32) -> egui::Shape {
-    egui_wgpu::Callback::new_paint_callback(rect, Fill { colour }).into()
+    egui_wgpu::Callback::new_paint_callback(rect, WindowCallback::Fill(colour)).into()
 }
