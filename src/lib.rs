@@ -10,7 +10,7 @@
 //! let mech = Mechanism::paper();
 //! let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
 //! let a = StaticAnalysis::at(&mech, home, &AnalysisOptions::default())?;
-//! // det J at home is (3√3/2) r² (MODEL.md); Table 1 as printed gives ICI ≈ 0.316 there.
+//! // det J at home is (3√3/2) r² (docs/corrections.md); Table 1 as printed gives ICI ≈ 0.316 there.
 //! assert!((a.coupling.det_j - 1.5 * 3f64.sqrt() * 0.03536f64.powi(2)).abs() < 1e-15);
 //! assert!((a.coupling.ici[0] - 0.315580).abs() < 1e-6);
 //! # Ok::<(), prsviz::model::AnalysisError>(())
@@ -25,11 +25,15 @@
 
 pub mod cli;
 pub mod export;
+pub mod human;
+pub mod interrupt;
+pub mod limits;
 pub mod model;
 pub mod output;
 pub mod plot;
 pub mod render;
 pub mod reproduce;
+pub mod runtime_dir;
 pub mod sweep;
 pub mod toml_source;
 pub mod trajectory;

@@ -162,11 +162,30 @@ pub fn reproduce(dir: &Path) -> Result<usize> {
     }
     let paper = numbers(&Mechanism::preset("paper")?);
     let swapped = numbers(&Mechanism::preset("paper-swapped-inertia")?);
-    let report = report(&paper, &swapped, &figures);
+    let (corrections, copied) = corrections_link(dir)?;
+    let report = report(&paper, &swapped, &figures, &corrections);
     write_atomically(&dir.join("REPORT.md"), |out| {
         Ok(out.write_all(report.as_bytes())?)
     })?;
-    Ok(files + 1)
+    Ok(files + 1 + usize::from(copied))
+}
+
+/// The corrections page, as the binary carries it.
+pub const CORRECTIONS: &str = include_str!("../docs/corrections.md");
+
+/// Where REPORT.md links for the corrections: `../corrections.md` when the report is written
+/// into the repository's `docs/reproduction/` (the same page sits one folder up), otherwise a
+/// copy written beside the report, so the link holds wherever the report goes. Returns the link
+/// and whether a copy was written.
+fn corrections_link(dir: &Path) -> Result<(String, bool)> {
+    let above = dir.join("..").join("corrections.md");
+    if std::fs::read_to_string(&above).is_ok_and(|text| text == CORRECTIONS) {
+        return Ok(("../corrections.md".into(), false));
+    }
+    write_atomically(&dir.join("corrections.md"), |out| {
+        Ok(out.write_all(CORRECTIONS.as_bytes())?)
+    })?;
+    Ok(("corrections.md".into(), true))
 }
 
 fn number(v: f64, digits: usize) -> String {
@@ -190,7 +209,7 @@ fn inside(r: (f64, f64), band: (f64, f64)) -> &'static str {
     }
 }
 
-fn report(p: &Numbers, s: &Numbers, figures: &[(String, String)]) -> String {
+fn report(p: &Numbers, s: &Numbers, figures: &[(String, String)], corrections: &str) -> String {
     let mut o = String::new();
     let deg = f64::to_degrees;
     let _ = writeln!(
@@ -199,7 +218,7 @@ fn report(p: &Numbers, s: &Numbers, figures: &[(String, String)]) -> String {
          Made by `prsviz reproduce`; every number and figure below comes from the model in this \
          repository, for the two presets: `paper` (Table 1 as printed) and `paper-swapped-inertia` \
          (platform tilt inertia = I_zz = m_p r²/2). The corrections behind the differences are \
-         in [corrections.md](../corrections.md) (MODEL.md).\n"
+         in [corrections.md]({corrections}).\n"
     );
     let _ = writeln!(o, "## The paper's numbers beside ours\n");
     let _ = writeln!(

@@ -1,7 +1,7 @@
 //! Grid sweeps of the static analysis over (α, β, z), in parallel.
 //!
 //! Because the rails are vertical, h_i = z + f_i(α, β) and J, M, M_g, the coupling and det J do
-//! not depend on z (MODEL.md, correction 3). A sweep therefore analyses each (α, β) cell once and
+//! not depend on z (docs/corrections.md, correction 4). A sweep therefore analyses each (α, β) cell once and
 //! reuses it for every z; only the rail limits, if the mechanism has any, are checked per z.
 
 use std::io::Write;

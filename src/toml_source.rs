@@ -47,6 +47,12 @@ pub enum SourceError {
         #[source]
         source: std::io::Error,
     },
+    #[error("{what} {path} is larger than {limit} bytes; it is refused unread")]
+    TooLarge {
+        what: &'static str,
+        path: String,
+        limit: u64,
+    },
     #[error(transparent)]
     Parse(#[from] TomlError),
     #[error("{origin}:{line}: field `{field}`: {message}")]
@@ -58,13 +64,29 @@ pub enum SourceError {
     },
 }
 
-/// Reads a file as text; `what` names its kind in the error ("mechanism file").
+/// Reads a file as text; `what` names its kind in the error ("mechanism file"). Files over
+/// [`crate::limits::MAX_SOURCE_BYTES`] are refused before they are read.
 pub fn read(path: &std::path::Path, what: &'static str) -> Result<String, SourceError> {
-    std::fs::read_to_string(path).map_err(|source| SourceError::Io {
+    use std::io::Read;
+    let io = |source| SourceError::Io {
         what,
         path: path.display().to_string(),
         source,
-    })
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let limit = crate::limits::MAX_SOURCE_BYTES;
+    let mut text = String::new();
+    // Read one byte past the limit to tell a file of exactly the limit from a longer one (the
+    // size in the metadata is not trusted: pipes and /proc files have none).
+    file.take(limit + 1).read_to_string(&mut text).map_err(io)?;
+    if text.len() as u64 > limit {
+        return Err(SourceError::TooLarge {
+            what,
+            path: path.display().to_string(),
+            limit,
+        });
+    }
+    Ok(text)
 }
 
 /// A text and its name, for errors that point into it.

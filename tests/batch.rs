@@ -12,6 +12,12 @@ fn close(a: f64, b: f64) -> bool {
 }
 
 fn compare(mech: &Mechanism, alpha: f64, betas: &[f64]) {
+    // The kernel analyses a tilt once for every z (at z = 0) and leaves the rail ends to the
+    // sweep, which checks them per z; the reference at z = 0 must ignore them too.
+    let mut mech = mech.clone();
+    mech.geometry.rail_min_m = None;
+    mech.geometry.rail_max_m = None;
+    let mech = &mech;
     let opts = AnalysisOptions::default();
     let k = BatchConstants::new(mech, &opts);
     let (sa, ca) = alpha.sin_cos();

@@ -141,10 +141,9 @@ fn export_writes_the_documented_columns() {
 fn export_leaving_the_workspace_fails_with_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let mech = dir.path().join("rails.toml");
-    let text = prsviz::model::mechanism::PRESETS[0].1.replace(
-        "home_z_m = 0.084846",
-        "home_z_m = 0.084846\nrail_max_m = 0.1",
-    );
+    let text = prsviz::model::mechanism::PRESETS[0]
+        .1
+        .replace("rail_max_m = 0.2", "rail_max_m = 0.1");
     std::fs::write(&mech, text).unwrap();
     let out = dir.path().join("bad.csv");
     let err = fails(&[
@@ -166,7 +165,7 @@ fn export_leaving_the_workspace_fails_with_no_file() {
             && err.contains("first at t = 2.1555 s: leg 1 cannot reach"),
         "{err}"
     );
-    assert!(err.contains("above the rail's end"), "{err}");
+    assert!(err.contains("above the rail's upper end at 0.1 m"), "{err}");
     assert!(!out.exists());
     assert_eq!(
         std::fs::read_dir(dir.path()).unwrap().count(),
@@ -231,7 +230,7 @@ fn sweep_writes_the_grid_with_reachability() {
 fn sweep_specs_are_validated() {
     let err = fails(&["sweep", "--alpha", "0:1", "--out", "x.csv"]);
     assert!(
-        err.contains("--alpha `0:1`: expected a value or START:STOP:COUNT"),
+        err.contains("'--alpha <ALPHA>': `0:1`: expected a value or START:STOP:COUNT"),
         "{err}"
     );
     let err = fails(&["sweep", "--beta", "0:1:zero", "--out", "x.csv"]);

@@ -3,8 +3,13 @@
 use prsviz::model::Mechanism;
 use prsviz::model::mechanism::{MechanismError, PRESETS};
 
+/// The `paper` preset's text without its rail ends, for tests that set their own.
 fn paper_text() -> String {
-    PRESETS[0].1.to_owned()
+    let text = PRESETS[0]
+        .1
+        .replace("rail_min_m = 0.012\nrail_max_m = 0.2\n", "");
+    assert!(!text.contains("rail_m"), "the preset's rail ends moved");
+    text
 }
 
 fn load_err(text: &str) -> String {

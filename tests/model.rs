@@ -1,4 +1,4 @@
-//! The checks of MODEL.md, each computing the same thing two ways.
+//! The checks of docs/corrections.md ("How the implementation is checked"), each computing the same thing two ways.
 
 mod common;
 
@@ -12,8 +12,14 @@ use prsviz::model::{
     Mechanism, Motion, Pose, PoseError, StaticAnalysis, forward_kinematics, inverse_dynamics,
 };
 
+/// The paper's mechanism without its rail ends: these checks range over poses beyond them
+/// (±25° tilt, ±50 mm heave), where the mathematics holds all the same. The rail ends have their
+/// own tests (`tests/mechanism.rs`, `tests/cli.rs`).
 fn paper() -> Mechanism {
-    Mechanism::paper()
+    let mut m = Mechanism::paper();
+    m.geometry.rail_min_m = None;
+    m.geometry.rail_max_m = None;
+    m
 }
 
 fn z0() -> f64 {
@@ -331,7 +337,7 @@ fn joint_space_dynamics_reproduce_the_forces() {
     }
 }
 
-/// With massless links and sliders, M_g at home has the closed form of MODEL.md:
+/// With massless links and sliders, M_g at home has the closed form of docs/corrections.md:
 /// diagonal m_p/9 + 4 I_tilt/(9 r²), off-diagonal m_p/9 − 2 I_tilt/(9 r²).
 #[test]
 fn platform_only_joint_mass_at_home_has_the_closed_form() {
@@ -370,7 +376,7 @@ fn platform_only_joint_mass_at_home_has_the_closed_form() {
     }
 }
 
-/// MODEL.md, correction 4: Table 1 as printed gives ICI ≈ 0.32 and M_i ≈ 0.014 at home; the
+/// docs/corrections.md, correction 5: Table 1 as printed gives ICI ≈ 0.32 and M_i ≈ 0.014 at home; the
 /// swapped-inertia reading makes the platform's off-diagonal vanish.
 #[test]
 fn home_coupling_for_both_presets() {

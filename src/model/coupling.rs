@@ -74,6 +74,59 @@ impl Coupling {
     pub fn is_valid(&self) -> bool {
         !self.near_singular && (0..3).all(|i| !self.dominance_fails(i))
     }
+
+    /// Why the index is not meaningful here, if it is not: near-singular J first, then each leg
+    /// whose M_i ≤ 0. Every caller (the pose table, frames, the window, `check`) shows these.
+    pub fn warnings(&self) -> impl Iterator<Item = Warning> + '_ {
+        let singular = self
+            .near_singular
+            .then_some(Warning::NearSingular { det_j: self.det_j });
+        singular.into_iter().chain((0..3).filter_map(|i| {
+            self.dominance_fails(i).then_some(Warning::DominanceFails {
+                leg: i + 1,
+                dominance_kg: self.dominance_kg[i],
+            })
+        }))
+    }
+}
+
+/// Why the coupling index is not meaningful at a pose: the one phrasing of the paper's validity
+/// conditions (docs/corrections.md, "Quantities").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Warning {
+    /// |det J| below [`AnalysisOptions::min_det_ratio`] of its home value.
+    NearSingular { det_j: f64 },
+    /// M_leg ≤ 0 (leg 1-based): M_g is not diagonally dominant in that row.
+    DominanceFails { leg: usize, dominance_kg: f64 },
+}
+
+impl Warning {
+    /// The value behind the warning alone (`M_2 = -1.7988e-4 kg`), for reports that name the
+    /// condition already.
+    pub fn detail(&self) -> String {
+        match *self {
+            Warning::NearSingular { det_j } => format!("det J = {det_j:.3e} m²"),
+            Warning::DominanceFails { leg, dominance_kg } => {
+                format!("M_{leg} = {dominance_kg:.4e} kg")
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Warning::NearSingular { det_j } => write!(
+                f,
+                "J is near-singular (det J = {det_j:.3e} m²): the ICI is not meaningful"
+            ),
+            Warning::DominanceFails { leg, dominance_kg } => write!(
+                f,
+                "leg {leg}: M_{leg} = {dominance_kg:.4e} kg ≤ 0, M_g is not diagonally dominant: \
+                 ICI_{leg} is not meaningful"
+            ),
+        }
+    }
 }
 
 /// Why a pose cannot be analysed.

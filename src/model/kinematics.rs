@@ -1,13 +1,15 @@
 //! Kinematics of the 3-PRS at q0 = (α, β, z): the closed-form parasitic motion, inverse
 //! kinematics, the Jacobian J = ∂h/∂q0 and its second-order counterpart H, and the velocities and
-//! accelerations of every body (the paper's eqs. 2–22, corrected as MODEL.md says).
+//! accelerations of every body (the paper's eqs. 2–22, corrected as docs/corrections.md says).
 //!
 //! Every derivative is analytic. The tilt-dependent parts are written through the platform's
 //! angular-velocity columns Ω_j = ∂ω/∂q̇_j: a platform-fixed vector v moves as ∂v/∂q_j = Ω_j × v,
 //! and ∂²v/∂q_j∂q_k = (∂Ω_j/∂q_k) × v + Ω_j × (Ω_k × v). With T = Rz(γ)Ry(β)Rx(α) the true
-//! angular velocity (MODEL.md, correction 2) gives Ω_α = γ_α e_z + T e_x, Ω_β = γ_β e_z + Rz(γ) e_y.
+//! angular velocity (docs/corrections.md, correction 3) gives Ω_α = γ_α e_z + T e_x, Ω_β = γ_β e_z + Rz(γ) e_y.
 
 use std::fmt;
+
+use crate::human::Num;
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -97,22 +99,27 @@ impl fmt::Display for LegLimit {
                 link_length_m,
             } => write!(
                 f,
-                "its spherical joint is {horizontal_m:.6} m from the rail but the link is \
-                 {link_length_m} m long"
+                "its spherical joint is {} m from the rail but the link is {} m long",
+                Num(horizontal_m),
+                Num(link_length_m)
             ),
             LegLimit::BelowRail {
                 height_m,
                 rail_min_m,
             } => write!(
                 f,
-                "the slider would sit at h = {height_m:.6} m, below the rail's end at {rail_min_m} m"
+                "the slider would sit at h = {} m, below the rail's lower end at {} m",
+                Num(height_m),
+                Num(rail_min_m)
             ),
             LegLimit::AboveRail {
                 height_m,
                 rail_max_m,
             } => write!(
                 f,
-                "the slider would sit at h = {height_m:.6} m, above the rail's end at {rail_max_m} m"
+                "the slider would sit at h = {} m, above the rail's upper end at {} m",
+                Num(height_m),
+                Num(rail_max_m)
             ),
         }
     }
@@ -121,7 +128,12 @@ impl fmt::Display for LegLimit {
 /// Why a pose has no kinematic solution.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum PoseError {
-    #[error("the pose has a non-finite coordinate (α = {alpha_rad}, β = {beta_rad}, z = {z_m})")]
+    #[error(
+        "the pose has a non-finite coordinate (α = {}, β = {}, z = {})",
+        Num(*alpha_rad),
+        Num(*beta_rad),
+        Num(*z_m)
+    )]
     NonFinite {
         alpha_rad: f64,
         beta_rad: f64,
@@ -129,8 +141,9 @@ pub enum PoseError {
     },
     /// cos α + cos β ≤ 0: the closed-form parasitic rotation γ of eq. 3 does not apply.
     #[error(
-        "α = {alpha_rad} rad, β = {beta_rad} rad is outside the tilt domain \
-         (cos α + cos β must be positive)"
+        "α = {} rad, β = {} rad is outside the tilt domain (cos α + cos β must be positive)",
+        Num(*alpha_rad),
+        Num(*beta_rad)
     )]
     OutsideTiltDomain { alpha_rad: f64, beta_rad: f64 },
     /// One or more legs cannot reach; `legs[i]` is `Some` for each failing leg i (0-based).

@@ -9,6 +9,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::human::Num;
 use crate::toml_source::{Source, SourceError};
 
 /// Presets shipped in `assets/mechanisms/` and embedded in the binary: `(name, TOML text)`.
@@ -130,7 +131,7 @@ impl Mechanism {
         self.link.inertia_kgm2[(0, 0)]
     }
 
-    /// det J at the home tilt, (3√3/2)·r² (MODEL.md); the scale for the singularity threshold.
+    /// det J at the home tilt, (3√3/2)·r² (docs/corrections.md); the scale for the singularity threshold.
     pub fn home_det_j(&self) -> f64 {
         1.5 * 3f64.sqrt() * self.geometry.platform_radius_m.powi(2)
     }
@@ -196,7 +197,11 @@ impl Mechanism {
             return Err(v.invalid(
                 "geometry.rail_max_m",
                 span.span(),
-                format!("must be above geometry.rail_min_m = {lo}, got {hi}"),
+                format!(
+                    "must be above geometry.rail_min_m = {}, got {}",
+                    Num(lo),
+                    Num(hi)
+                ),
             ));
         }
         let platform = v.body(
@@ -238,10 +243,10 @@ impl Mechanism {
                 reason: format!(
                     "with R = {} m, r = {} m and l = {} m no tilt within ±80° lets every link \
                      reach its rail (at α = β = 0 each link would have to span |R − r| = {} m)",
-                    g.base_radius_m,
-                    g.platform_radius_m,
-                    g.link_length_m,
-                    (g.base_radius_m - g.platform_radius_m).abs()
+                    Num(g.base_radius_m),
+                    Num(g.platform_radius_m),
+                    Num(g.link_length_m),
+                    Num((g.base_radius_m - g.platform_radius_m).abs())
                 ),
             }
         })?;
@@ -379,7 +384,11 @@ impl Validator<'_> {
         if x.is_finite() {
             Ok(x)
         } else {
-            Err(self.invalid(field, value.span(), format!("must be finite, got {x}")))
+            Err(self.invalid(
+                field,
+                value.span(),
+                format!("must be finite, got {}", Num(x)),
+            ))
         }
     }
 
@@ -388,7 +397,11 @@ impl Validator<'_> {
         if x > 0.0 {
             Ok(x)
         } else {
-            Err(self.invalid(field, value.span(), format!("must be positive, got {x}")))
+            Err(self.invalid(
+                field,
+                value.span(),
+                format!("must be positive, got {}", Num(x)),
+            ))
         }
     }
 

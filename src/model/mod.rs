@@ -1,6 +1,6 @@
 //! The pure mathematics of the 3-PRS: no rendering, no I/O beyond reading mechanism files.
 //!
-//! Conventions and the paper's corrections are those of `docs/corrections.md` (from MODEL.md).
+//! Conventions and the paper's corrections are those of `docs/corrections.md`.
 //! Units are SI throughout; angles in radians.
 
 pub mod batch;
@@ -10,7 +10,9 @@ pub mod forward;
 pub mod kinematics;
 pub mod mechanism;
 
-pub use coupling::{AnalysisError, AnalysisOptions, Coupling, JointSpaceDynamics, StaticAnalysis};
+pub use coupling::{
+    AnalysisError, AnalysisOptions, Coupling, JointSpaceDynamics, StaticAnalysis, Warning,
+};
 pub use dynamics::{DynamicsError, InverseDynamics, Wrench, inverse_dynamics};
 pub use forward::{ForwardError, ForwardOptions, ForwardSolution, forward_kinematics};
 pub use kinematics::{Kinematics, LegLimit, Motion, Pose, PoseError, SecondOrder, TiltTrig};

@@ -13,7 +13,7 @@ use super::overlay::{self, Canvas, OverlayInfo};
 use super::scene::{IciColormap, Palette, Role, Scene, build_scene};
 use crate::model::coupling::JointMass;
 use crate::model::{AnalysisOptions, Kinematics, Mechanism, Pose};
-use crate::output::write_atomically;
+use crate::output::{write_atomically, write_whole};
 use crate::trajectory::Trajectory;
 
 /// How frames look.
@@ -173,9 +173,9 @@ pub fn encode_png(frame: &Frame, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
-/// Writes one frame as a PNG, atomically.
+/// Writes one frame as a PNG, atomically (a signal lets it finish: frames are small).
 pub fn write_png(frame: &Frame, path: &Path) -> Result<()> {
-    write_atomically(path, |out| encode_png(frame, out))
+    write_whole(path, |out| encode_png(frame, out))
 }
 
 /// Where frame k of a sequence goes.
@@ -186,14 +186,19 @@ pub fn frame_path(dir: &Path, k: usize) -> PathBuf {
 /// Timings of a sequence.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SequenceStats {
+    /// Frames written whole (all of them, unless interrupted).
     pub frames: usize,
     pub render_secs: f64,
     pub total_secs: f64,
+    /// A signal stopped the sequence early (see `crate::interrupt`); the frames written are
+    /// `frame_00000.png` up to `frames − 1`.
+    pub interrupted: bool,
 }
 
 /// Renders `frames` frames of `traj` over [0, duration] into `dir` as `frame_00000.png`, …; the
 /// PNGs are encoded and written by `workers` threads while the next frames render. Each frame is
 /// written atomically. `gif` also receives every frame (downscaled to `gif_width`) when given.
+/// A signal (SIGINT, SIGTERM) stops it after the frames already rendered are written.
 #[allow(clippy::too_many_arguments)]
 pub fn render_sequence(
     headless: &mut Headless,
@@ -219,11 +224,12 @@ pub fn render_sequence(
     };
     let started = std::time::Instant::now();
     let mut render_secs = 0.0;
+    let mut interrupted = false;
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
     std::thread::scope(|scope| -> Result<()> {
         let (tx, rx) = mpsc::sync_channel::<(usize, Frame)>(workers * 2);
         let rx = std::sync::Arc::new(std::sync::Mutex::new(rx));
         let (err_tx, err_rx) = mpsc::channel::<anyhow::Error>();
-        let done = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
         let handles: Vec<_> = (0..workers.max(1))
             .map(|_| {
                 let rx = rx.clone();
@@ -251,6 +257,10 @@ pub fn render_sequence(
             if let Ok(e) = err_rx.try_recv() {
                 return Err(e);
             }
+            if crate::interrupt::requested() {
+                interrupted = true;
+                break;
+            }
             let s = traj.sample(t);
             let t0 = std::time::Instant::now();
             let frame = render_pose(headless, mech, s.pose, Some(t), style)
@@ -273,9 +283,10 @@ pub fn render_sequence(
         Ok(())
     })?;
     Ok(SequenceStats {
-        frames: times.len(),
+        frames: done.load(std::sync::atomic::Ordering::Relaxed),
         render_secs,
         total_secs: started.elapsed().as_secs_f64(),
+        interrupted,
     })
 }
 

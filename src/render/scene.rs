@@ -35,6 +35,8 @@ pub enum Role {
     Base,
     Floor,
     Rail(usize),
+    /// The end stops of rail i, where its slider's block touches at the rail ends.
+    RailStop(usize),
     Slider(usize),
     Revolute(usize),
     Link(usize),
@@ -152,6 +154,9 @@ pub struct Proportions {
     pub base_radius_m: f32,
     pub rail_radius_m: f32,
     pub rail_top_m: f32,
+    /// Where the slider's block touches its end stops (the centre height h at the rail ends,
+    /// less and plus the block's half-height), when the mechanism has rail ends.
+    pub rail_stops_m: [Option<f32>; 2],
     pub slider_half_m: Vec3,
     pub link_radius_m: f32,
     pub joint_radius_m: f32,
@@ -167,18 +172,28 @@ impl Proportions {
         let big_r = g.base_radius_m as f32;
         let r = g.platform_radius_m as f32;
         let l = g.link_length_m as f32;
-        // The rails reach a little above the highest slider of the home pose plus the link.
-        let slider_top = highest_slider_m.map_or(0.0, |h| h as f32 + 0.2 * big_r + 0.15 * l);
-        let rail_top = g
-            .rail_max_m
-            .map_or((g.home_z_m as f32) + 0.35 * l, |h| h as f32 + 0.1 * l)
-            .max(slider_top);
+        let slider_half_m = Vec3::new(0.13 * big_r, 0.1 * big_r, 0.2 * big_r);
+        // With an upper rail end the rail is drawn exactly to it: the block at h = rail_max
+        // touches its stop at the rail's top. Unbounded rails reach a little above the highest
+        // slider shown.
+        let rail_top = match g.rail_max_m {
+            Some(hi) => hi as f32 + slider_half_m.z,
+            None => {
+                let slider_top =
+                    highest_slider_m.map_or(0.0, |h| h as f32 + 0.2 * big_r + 0.15 * l);
+                ((g.home_z_m as f32) + 0.35 * l).max(slider_top)
+            }
+        };
         Self {
             base_thickness_m: 0.09 * big_r,
             base_radius_m: 1.3 * big_r,
             rail_radius_m: 0.055 * big_r,
             rail_top_m: rail_top,
-            slider_half_m: Vec3::new(0.13 * big_r, 0.1 * big_r, 0.2 * big_r),
+            rail_stops_m: [
+                g.rail_min_m.map(|lo| lo as f32 - slider_half_m.z),
+                g.rail_max_m.map(|hi| hi as f32 + slider_half_m.z),
+            ],
+            slider_half_m,
             link_radius_m: 0.055 * big_r,
             joint_radius_m: 0.1 * big_r,
             revolute_half_length_m: 0.19 * big_r,
@@ -257,6 +272,22 @@ pub fn build_scene(
             world_from_part: cylinder_between(foot, foot + Vec3::Z * p.rail_top_m, p.rail_radius_m),
             colour: palette.rail,
         });
+        // End stops: short collars on the rail where the block touches at each rail end.
+        for stop in p.rail_stops_m.iter().flatten() {
+            let at = foot + Vec3::Z * *stop;
+            let half = 0.04 * p.slider_half_m.z;
+            parts.push(Part {
+                role: Role::RailStop(i),
+                shape: Shape::Cylinder,
+                material: Material::Lit,
+                world_from_part: cylinder_between(
+                    at - Vec3::Z * half,
+                    at + Vec3::Z * half,
+                    2.0 * p.rail_radius_m,
+                ),
+                colour: palette.joint,
+            });
+        }
         let b = v3(&leg.slider_m);
         // The slider block sits on the rail, its long side vertical, facing the centre.
         let frame = Mat3::from_cols(tangential, radial, Vec3::Z);

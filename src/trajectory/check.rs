@@ -7,8 +7,9 @@ use std::fmt;
 use rayon::prelude::*;
 
 use super::Trajectory;
+use crate::human::Num;
 use crate::model::coupling::JointMass;
-use crate::model::{AnalysisError, AnalysisOptions, Kinematics, Mechanism, PoseError};
+use crate::model::{AnalysisError, AnalysisOptions, Kinematics, Mechanism, PoseError, Warning};
 
 /// Settings of [`check`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,11 +87,11 @@ impl fmt::Display for Interval {
             f,
             "{} for t ∈ [{}, {}] s ({} sample{}); first at t = {} s: {}",
             self.kind,
-            self.t_start_secs,
-            self.t_end_secs,
+            Num(self.t_start_secs),
+            Num(self.t_end_secs),
             self.samples,
             if self.samples == 1 { "" } else { "s" },
-            self.t_start_secs,
+            Num(self.t_start_secs),
             self.first
         )
     }
@@ -131,7 +132,9 @@ impl fmt::Display for CheckReport {
         writeln!(
             f,
             "trajectory `{}`: {} samples over [0, {}] s",
-            self.trajectory, self.samples, self.duration_secs
+            self.trajectory,
+            self.samples,
+            Num(self.duration_secs)
         )?;
         if self.intervals.is_empty() {
             return writeln!(
@@ -164,7 +167,10 @@ fn problems_at(
             .map(|c| {
                 format!(
                     "{} = {}, d/dt = {}, d²/dt² = {}",
-                    names[c], q[c], s.q_dot[c], s.q_ddot[c]
+                    names[c],
+                    Num(q[c]),
+                    Num(s.q_dot[c]),
+                    Num(s.q_ddot[c])
                 )
             })
             .collect();
@@ -198,28 +204,17 @@ fn problems_at(
             vec![(ProblemKind::SingularJacobian, e.to_string())]
         }
         Err(e) => vec![(ProblemKind::NonFinite, e.to_string())],
-        Ok(jm) => {
-            let c = &jm.coupling;
-            let mut out = Vec::new();
-            if c.near_singular {
-                out.push((
-                    ProblemKind::NearSingular,
-                    format!(
-                        "det J = {:e}, below {} of its home value",
-                        c.det_j, options.min_det_ratio
-                    ),
-                ));
-            }
-            for i in 0..3 {
-                if c.dominance_fails(i) {
-                    out.push((
-                        ProblemKind::DominanceFails { leg: i + 1 },
-                        format!("M_{} = {:e} kg", i + 1, c.dominance_kg[i]),
-                    ));
-                }
-            }
-            out
-        }
+        Ok(jm) => jm
+            .coupling
+            .warnings()
+            .map(|w| {
+                let kind = match w {
+                    Warning::NearSingular { .. } => ProblemKind::NearSingular,
+                    Warning::DominanceFails { leg, .. } => ProblemKind::DominanceFails { leg },
+                };
+                (kind, w.detail())
+            })
+            .collect(),
     }
 }
 

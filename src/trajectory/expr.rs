@@ -1,5 +1,10 @@
 //! Expressions in t, with exact first and second derivatives by forward-mode automatic
-//! differentiation: every node evaluates to a [`Jet`] (value, d/dt, d²/dt²).
+//! differentiation: every value is a [`Jet`] (value, d/dt, d²/dt²).
+//!
+//! An expression is compiled once into a flat postfix program that a loop runs on a stack of
+//! jets: no recursion when it is evaluated or dropped, whatever its length, and faster for dense
+//! sampling than walking a tree. Parsing recurses only into nesting, which is bounded
+//! ([`MAX_NESTING`]); the text's length is bounded too ([`MAX_EXPR_CHARS`]).
 //!
 //! Grammar (precedence low to high; `^` is right-associative and binds tighter than unary minus,
 //! so `-t^2` is −(t²) and `2^-t` is 2^(−t)):
@@ -204,94 +209,150 @@ impl Function {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum BinOp {
+/// One instruction of a compiled expression: a stack machine over jets, in postfix order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Op {
+    /// Push a constant.
+    Const(f64),
+    /// Push t.
+    T,
+    Neg,
     Add,
     Sub,
     Mul,
     Div,
+    /// x^c for a constant exponent c (folded at compile time).
+    PowConst(f64),
+    /// x^y for an exponent that varies with t: exp(y·ln x).
     Pow,
+    Call(Function),
 }
 
-#[derive(Clone, Debug, PartialEq)]
-enum Node {
-    Number(f64),
-    T,
-    Neg(Box<Node>),
-    Binary(BinOp, Box<Node>, Box<Node>),
-    Call(Function, Box<Node>),
-}
+/// Limits on what [`Expr::parse`] accepts. Within them every expression evaluates in a loop over
+/// its compiled program, with a value stack no deeper than the nesting allows; beyond them the
+/// parser refuses with an error that names the limit.
+pub const MAX_EXPR_CHARS: usize = 4_000_000;
+/// Parentheses, unary signs, function calls and `^` nested deeper than this are refused.
+pub const MAX_NESTING: usize = 200;
 
-impl Node {
-    fn depends_on_t(&self) -> bool {
-        match self {
-            Node::Number(_) => false,
-            Node::T => true,
-            Node::Neg(a) | Node::Call(_, a) => a.depends_on_t(),
-            Node::Binary(_, a, b) => a.depends_on_t() || b.depends_on_t(),
-        }
-    }
-
-    fn eval(&self, t: f64) -> Jet {
-        match self {
-            Node::Number(x) => Jet::constant(*x),
-            Node::T => Jet::variable(t),
-            Node::Neg(a) => a.eval(t).neg(),
-            Node::Call(f, a) => a.eval(t).apply(*f),
-            Node::Binary(op, a, b) => {
-                let x = a.eval(t);
-                match op {
-                    BinOp::Add => x.add(b.eval(t)),
-                    BinOp::Sub => x.sub(b.eval(t)),
-                    BinOp::Mul => x.mul(b.eval(t)),
-                    BinOp::Div => x.mul(b.eval(t).recip()),
-                    BinOp::Pow if !b.depends_on_t() => x.powf_const(b.eval(t).value),
-                    // a^b = exp(b ln a) when the exponent varies.
-                    BinOp::Pow => x.apply(Function::Ln).mul(b.eval(t)).apply(Function::Exp),
-                }
-            }
-        }
-    }
-}
-
-/// A parsed expression in t.
+/// A parsed expression in t, compiled once into a flat postfix program (no tree, no recursion
+/// when it is evaluated or dropped). Sub-expressions that do not depend on t are folded into
+/// constants as they are parsed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expr {
-    root: Node,
-    source: String,
+    program: Vec<Op>,
+    /// The deepest the value stack gets while the program runs.
+    max_stack: usize,
 }
 
+/// Jets on the machine stack before a heap buffer is used.
+const INLINE_STACK: usize = 32;
+
 impl Expr {
-    /// Parses `text`; an error names the character position (1-based) and what is wrong.
+    /// Parses and compiles `text`; an error names the character position (1-based) and what is
+    /// wrong. Texts over [`MAX_EXPR_CHARS`] characters or nested deeper than [`MAX_NESTING`]
+    /// are refused.
     pub fn parse(text: &str) -> Result<Self, ExprError> {
-        let tokens = lex(text)?;
+        let chars = text.chars().count();
+        if chars > MAX_EXPR_CHARS {
+            return Err(ExprError::new(
+                MAX_EXPR_CHARS + 1,
+                format!(
+                    "the expression has {chars} characters; at most {MAX_EXPR_CHARS} are accepted"
+                ),
+            ));
+        }
         let mut p = Parser {
-            tokens: &tokens,
-            pos: 0,
-            text_len: text.chars().count(),
+            lexer: Lexer {
+                chars: text.chars().collect(),
+                pos: 0,
+            },
+            current: None,
             depth: 0,
+            program: Vec::new(),
         };
-        let root = p.expr()?;
-        if let Some(tok) = p.peek() {
+        p.bump()?;
+        p.expr()?;
+        if let Some(tok) = &p.current {
             return Err(ExprError::new(
                 tok.column,
                 format!("unexpected {}", tok.kind),
             ));
         }
+        let max_stack = stack_depth(&p.program);
         Ok(Self {
-            root,
-            source: text.to_owned(),
+            program: p.program,
+            max_stack,
         })
     }
 
     /// Value and exact first and second derivatives at t (non-finite where the expression is
     /// undefined; callers report that with its t).
     pub fn eval(&self, t: f64) -> Jet {
-        self.root.eval(t)
+        if self.max_stack <= INLINE_STACK {
+            let mut stack = [Jet::constant(0.0); INLINE_STACK];
+            run(&self.program, t, &mut stack)
+        } else {
+            let mut stack = vec![Jet::constant(0.0); self.max_stack];
+            run(&self.program, t, &mut stack)
+        }
     }
 
-    pub fn source(&self) -> &str {
-        &self.source
+    /// Instructions in the compiled program (constant parts folded).
+    pub fn program_len(&self) -> usize {
+        self.program.len()
+    }
+}
+
+/// The deepest the stack gets running `program`.
+fn stack_depth(program: &[Op]) -> usize {
+    let (mut depth, mut max) = (0usize, 0usize);
+    for op in program {
+        match op {
+            Op::Const(_) | Op::T => depth += 1,
+            Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Pow => depth = depth.saturating_sub(1),
+            Op::Neg | Op::PowConst(_) | Op::Call(_) => {}
+        }
+        max = max.max(depth);
+    }
+    max
+}
+
+/// Runs a program whose stack fits `stack`. Programs come only from the parser, which emits
+/// every operator after its operands, so the stack never underflows.
+fn run(program: &[Op], t: f64, stack: &mut [Jet]) -> Jet {
+    let mut sp = 0usize;
+    for op in program {
+        match *op {
+            Op::Const(x) => {
+                stack[sp] = Jet::constant(x);
+                sp += 1;
+            }
+            Op::T => {
+                stack[sp] = Jet::variable(t);
+                sp += 1;
+            }
+            Op::Neg => stack[sp - 1] = stack[sp - 1].neg(),
+            Op::PowConst(c) => stack[sp - 1] = stack[sp - 1].powf_const(c),
+            Op::Call(f) => stack[sp - 1] = stack[sp - 1].apply(f),
+            Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Pow => {
+                sp -= 1;
+                let (x, y) = (stack[sp - 1], stack[sp]);
+                stack[sp - 1] = binary(*op, x, y);
+            }
+        }
+    }
+    stack[0]
+}
+
+fn binary(op: Op, x: Jet, y: Jet) -> Jet {
+    match op {
+        Op::Add => x.add(y),
+        Op::Sub => x.sub(y),
+        Op::Mul => x.mul(y),
+        Op::Div => x.mul(y.recip()),
+        // a^b = exp(b ln a) when the exponent varies.
+        _ => x.apply(Function::Ln).mul(y).apply(Function::Exp),
     }
 }
 
@@ -308,9 +369,19 @@ impl ExprError {
         Self { column, message }
     }
 
-    /// The expression with a caret under the error's column.
+    /// The expression with a caret under the error's column (the part of a long expression
+    /// around the column only).
     pub fn pointer(&self, text: &str) -> String {
-        format!("  {text}\n  {}^", " ".repeat(self.column.saturating_sub(1)))
+        const WIDTH: usize = 60;
+        let col = self.column.saturating_sub(1);
+        let first = col.saturating_sub(WIDTH / 2);
+        let shown: String = text.chars().skip(first).take(WIDTH).collect();
+        let ellipsis = if first > 0 { "…" } else { "" };
+        format!(
+            "  {ellipsis}{shown}\n  {}{}^",
+            " ".repeat(ellipsis.chars().count()),
+            " ".repeat(col - first)
+        )
     }
 }
 
@@ -341,16 +412,29 @@ struct Token {
     column: usize,
 }
 
-fn lex(text: &str) -> Result<Vec<Token>, ExprError> {
-    let chars: Vec<char> = text.chars().collect();
-    let mut tokens = Vec::new();
-    let mut i = 0;
-    while i < chars.len() {
-        let c = chars[i];
-        let column = i + 1;
-        if c.is_whitespace() {
+/// Tokens one at a time, so a long expression never holds more than one.
+struct Lexer {
+    chars: Vec<char>,
+    pos: usize,
+}
+
+impl Lexer {
+    fn end_column(&self) -> usize {
+        self.chars.len() + 1
+    }
+
+    fn next_token(&mut self) -> Result<Option<Token>, ExprError> {
+        let chars = &self.chars;
+        let mut i = self.pos;
+        while i < chars.len() && chars[i].is_whitespace() {
             i += 1;
-        } else if c.is_ascii_digit() || c == '.' {
+        }
+        let Some(&c) = chars.get(i) else {
+            self.pos = i;
+            return Ok(None);
+        };
+        let column = i + 1;
+        let kind = if c.is_ascii_digit() || c == '.' {
             let start = i;
             while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
                 i += 1;
@@ -372,21 +456,16 @@ fn lex(text: &str) -> Result<Vec<Token>, ExprError> {
             let x: f64 = s
                 .parse()
                 .map_err(|_| ExprError::new(column, format!("`{s}` is not a number")))?;
-            tokens.push(Token {
-                kind: TokenKind::Number(x),
-                column,
-            });
+            TokenKind::Number(x)
         } else if c.is_alphabetic() || c == '_' {
             let start = i;
             while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_') {
                 i += 1;
             }
-            tokens.push(Token {
-                kind: TokenKind::Ident(chars[start..i].iter().collect()),
-                column,
-            });
+            TokenKind::Ident(chars[start..i].iter().collect())
         } else {
-            let kind = match c {
+            i += 1;
+            match c {
                 '+' | '-' | '*' | '/' | '^' => TokenKind::Op(c),
                 '(' => TokenKind::Open,
                 ')' => TokenKind::Close,
@@ -396,35 +475,37 @@ fn lex(text: &str) -> Result<Vec<Token>, ExprError> {
                         format!("unexpected character `{c}`"),
                     ));
                 }
-            };
-            tokens.push(Token { kind, column });
-            i += 1;
-        }
+            }
+        };
+        self.pos = i;
+        Ok(Some(Token { kind, column }))
     }
-    Ok(tokens)
 }
 
-/// Nesting deeper than this is refused rather than risking the stack.
-const MAX_DEPTH: usize = 200;
-
-struct Parser<'a> {
-    tokens: &'a [Token],
-    pos: usize,
-    text_len: usize,
+/// Recursive descent over the grammar above, emitting postfix instructions as it goes. Only
+/// nesting recurses (bounded by [`MAX_NESTING`]); sequences of terms and factors are loops.
+struct Parser {
+    lexer: Lexer,
+    /// The next token, not yet consumed.
+    current: Option<Token>,
     depth: usize,
+    program: Vec<Op>,
 }
 
-impl Parser<'_> {
-    fn peek(&self) -> Option<&Token> {
-        self.tokens.get(self.pos)
+impl Parser {
+    fn bump(&mut self) -> Result<(), ExprError> {
+        self.current = self.lexer.next_token()?;
+        Ok(())
     }
 
-    fn end_column(&self) -> usize {
-        self.text_len + 1
+    fn current_column(&self) -> usize {
+        self.current
+            .as_ref()
+            .map_or(self.lexer.end_column(), |t| t.column)
     }
 
     fn next_is_op(&self, ops: &[char]) -> Option<char> {
-        match self.peek() {
+        match &self.current {
             Some(Token {
                 kind: TokenKind::Op(c),
                 ..
@@ -433,79 +514,122 @@ impl Parser<'_> {
         }
     }
 
+    fn next_is(&self, kind: &TokenKind) -> bool {
+        self.current.as_ref().is_some_and(|t| &t.kind == kind)
+    }
+
     fn enter(&mut self) -> Result<(), ExprError> {
         self.depth += 1;
-        if self.depth > MAX_DEPTH {
-            let column = self.peek().map_or(self.end_column(), |t| t.column);
+        if self.depth > MAX_NESTING {
             return Err(ExprError::new(
-                column,
-                format!("nested more than {MAX_DEPTH} deep"),
+                self.current_column(),
+                format!("nested more than {MAX_NESTING} deep"),
             ));
         }
         Ok(())
     }
 
-    fn expr(&mut self) -> Result<Node, ExprError> {
+    /// The constant on top of the program, if the last operand emitted is one.
+    fn top_const(&self, from_top: usize) -> Option<f64> {
+        let n = self.program.len();
+        match n.checked_sub(from_top + 1).map(|i| self.program[i]) {
+            Some(Op::Const(x)) => Some(x),
+            _ => None,
+        }
+    }
+
+    /// Emits a one-operand instruction, folding it into a constant operand.
+    fn emit_unary(&mut self, op: Op) {
+        if let Some(x) = self.top_const(0) {
+            let x = Jet::constant(x);
+            let folded = match op {
+                Op::Neg => x.neg(),
+                Op::PowConst(c) => x.powf_const(c),
+                Op::Call(f) => x.apply(f),
+                _ => x,
+            };
+            let n = self.program.len();
+            self.program[n - 1] = Op::Const(folded.value);
+        } else {
+            self.program.push(op);
+        }
+    }
+
+    /// Emits a two-operand instruction, folding it when both operands are constants. A
+    /// constant sub-expression always compiles to one `Const`, so the two instructions on top
+    /// are exactly the operands when both are constants.
+    fn emit_binary(&mut self, op: Op) {
+        match (self.top_const(1), self.top_const(0)) {
+            (_, Some(c)) if op == Op::Pow => {
+                // A constant exponent: x^c by powf (exact for whole powers), folded when x is
+                // constant too.
+                self.program.pop();
+                self.emit_unary(Op::PowConst(c));
+            }
+            (Some(x), Some(y)) => {
+                let v = binary(op, Jet::constant(x), Jet::constant(y)).value;
+                let n = self.program.len();
+                self.program.truncate(n - 1);
+                self.program[n - 2] = Op::Const(v);
+            }
+            _ => self.program.push(op),
+        }
+    }
+
+    fn expr(&mut self) -> Result<(), ExprError> {
         self.enter()?;
-        let mut left = self.term()?;
+        self.term()?;
         while let Some(op) = self.next_is_op(&['+', '-']) {
-            self.pos += 1;
-            let right = self.term()?;
-            let op = if op == '+' { BinOp::Add } else { BinOp::Sub };
-            left = Node::Binary(op, Box::new(left), Box::new(right));
+            self.bump()?;
+            self.term()?;
+            self.emit_binary(if op == '+' { Op::Add } else { Op::Sub });
         }
         self.depth -= 1;
-        Ok(left)
+        Ok(())
     }
 
-    fn term(&mut self) -> Result<Node, ExprError> {
-        let mut left = self.unary()?;
+    fn term(&mut self) -> Result<(), ExprError> {
+        self.unary()?;
         while let Some(op) = self.next_is_op(&['*', '/']) {
-            self.pos += 1;
-            let right = self.unary()?;
-            let op = if op == '*' { BinOp::Mul } else { BinOp::Div };
-            left = Node::Binary(op, Box::new(left), Box::new(right));
+            self.bump()?;
+            self.unary()?;
+            self.emit_binary(if op == '*' { Op::Mul } else { Op::Div });
         }
-        Ok(left)
+        Ok(())
     }
 
-    fn unary(&mut self) -> Result<Node, ExprError> {
+    fn unary(&mut self) -> Result<(), ExprError> {
         self.enter()?;
-        let node = match self.next_is_op(&['+', '-']) {
+        match self.next_is_op(&['+', '-']) {
             Some(op) => {
-                self.pos += 1;
-                let inner = self.unary()?;
+                self.bump()?;
+                self.unary()?;
                 if op == '-' {
-                    Node::Neg(Box::new(inner))
-                } else {
-                    inner
+                    self.emit_unary(Op::Neg);
                 }
             }
             None => self.power()?,
-        };
+        }
         self.depth -= 1;
-        Ok(node)
+        Ok(())
     }
 
-    fn power(&mut self) -> Result<Node, ExprError> {
-        let base = self.atom()?;
+    fn power(&mut self) -> Result<(), ExprError> {
+        self.atom()?;
         if self.next_is_op(&['^']).is_some() {
-            self.pos += 1;
-            let exponent = self.unary()?;
-            return Ok(Node::Binary(BinOp::Pow, Box::new(base), Box::new(exponent)));
+            self.bump()?;
+            self.unary()?;
+            self.emit_binary(Op::Pow);
         }
-        Ok(base)
+        Ok(())
     }
 
     fn expect_close(&mut self, open_column: usize) -> Result<(), ExprError> {
-        match self.peek() {
+        match &self.current {
             Some(Token {
                 kind: TokenKind::Close,
                 ..
-            }) => {
-                self.pos += 1;
-                Ok(())
-            }
+            }) => self.bump(),
             Some(tok) => Err(ExprError::new(
                 tok.column,
                 format!(
@@ -514,39 +638,32 @@ impl Parser<'_> {
                 ),
             )),
             None => Err(ExprError::new(
-                self.end_column(),
+                self.lexer.end_column(),
                 format!("missing `)` to close the `(` at column {open_column}"),
             )),
         }
     }
 
-    fn atom(&mut self) -> Result<Node, ExprError> {
-        let Some(tok) = self.peek().cloned() else {
+    fn atom(&mut self) -> Result<(), ExprError> {
+        let Some(tok) = self.current.take() else {
             return Err(ExprError::new(
-                self.end_column(),
+                self.lexer.end_column(),
                 "expected a number, `t`, `pi`, a function or `(`, found the end".into(),
             ));
         };
-        self.pos += 1;
+        self.bump()?;
         match tok.kind {
-            TokenKind::Number(x) => Ok(Node::Number(x)),
+            TokenKind::Number(x) => self.program.push(Op::Const(x)),
             TokenKind::Open => {
-                let inner = self.expr()?;
+                self.expr()?;
                 self.expect_close(tok.column)?;
-                Ok(inner)
             }
             TokenKind::Ident(name) => match name.as_str() {
-                "t" => Ok(Node::T),
-                "pi" => Ok(Node::Number(std::f64::consts::PI)),
+                "t" => self.program.push(Op::T),
+                "pi" => self.program.push(Op::Const(std::f64::consts::PI)),
                 _ => {
+                    let followed_by_paren = self.next_is(&TokenKind::Open);
                     let Some(f) = Function::by_name(&name) else {
-                        let followed_by_paren = matches!(
-                            self.peek(),
-                            Some(Token {
-                                kind: TokenKind::Open,
-                                ..
-                            })
-                        );
                         let message = if followed_by_paren {
                             format!("unknown function `{name}` (known: {})", Function::names())
                         } else {
@@ -556,28 +673,28 @@ impl Parser<'_> {
                         };
                         return Err(ExprError::new(tok.column, message));
                     };
-                    match self.peek() {
-                        Some(Token {
-                            kind: TokenKind::Open,
-                            column,
-                        }) => {
-                            let open = *column;
-                            self.pos += 1;
-                            let arg = self.expr()?;
-                            self.expect_close(open)?;
-                            Ok(Node::Call(f, Box::new(arg)))
-                        }
-                        _ => Err(ExprError::new(
+                    if !followed_by_paren {
+                        return Err(ExprError::new(
                             tok.column,
                             format!("function `{name}` needs its argument in parentheses"),
-                        )),
+                        ));
                     }
+                    let open = self.current_column();
+                    self.bump()?;
+                    self.enter()?;
+                    self.expr()?;
+                    self.expect_close(open)?;
+                    self.depth -= 1;
+                    self.emit_unary(Op::Call(f));
                 }
             },
-            kind => Err(ExprError::new(
-                tok.column,
-                format!("expected a number, `t`, `pi`, a function or `(`, found {kind}"),
-            )),
+            kind => {
+                return Err(ExprError::new(
+                    tok.column,
+                    format!("expected a number, `t`, `pi`, a function or `(`, found {kind}"),
+                ));
+            }
         }
+        Ok(())
     }
 }

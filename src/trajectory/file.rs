@@ -9,6 +9,7 @@ use toml::Spanned;
 use super::expr::{Expr, Jet};
 use super::keyframes::{Interpolation, Keyframes};
 use super::{Trajectory, TrajectorySample};
+use crate::human::Num;
 use crate::model::Pose;
 use crate::toml_source::{Source, SourceError};
 
@@ -73,6 +74,9 @@ impl Trajectory for TrajectoryFile {
     }
 }
 
+/// The highest `fps` a file may ask for.
+pub const MAX_FPS: f64 = 1000.0;
+
 /// Why a trajectory file was refused.
 pub type TrajectoryFileError = SourceError;
 
@@ -117,26 +121,36 @@ impl TrajectoryFile {
             return Err(invalid(
                 "duration",
                 raw.duration.span(),
-                format!("must be a positive number of seconds, got {duration}"),
+                format!(
+                    "must be a positive number of seconds, got {}",
+                    Num(duration)
+                ),
             ));
         }
         let samples = match &raw.samples {
-            Some(s) if *s.get_ref() < 1 => {
+            Some(s) if !(1..=crate::limits::MAX_EXPORT_ROWS as i64).contains(s.get_ref()) => {
                 return Err(invalid(
                     "samples",
                     s.span(),
-                    format!("must be at least 1, got {}", s.get_ref()),
+                    format!(
+                        "must be 1 to {}, got {}",
+                        crate::limits::MAX_EXPORT_ROWS,
+                        s.get_ref()
+                    ),
                 ));
             }
             Some(s) => Some(*s.get_ref() as u64),
             None => None,
         };
         let fps = match &raw.fps {
-            Some(f) if !(f.get_ref().is_finite() && *f.get_ref() > 0.0) => {
+            Some(f) if !(*f.get_ref() > 0.0 && *f.get_ref() <= MAX_FPS) => {
                 return Err(invalid(
                     "fps",
                     f.span(),
-                    format!("must be positive, got {}", f.get_ref()),
+                    format!(
+                        "must be positive and at most {MAX_FPS}, got {}",
+                        Num(*f.get_ref())
+                    ),
                 ));
             }
             Some(f) => Some(*f.get_ref()),
@@ -147,7 +161,7 @@ impl TrajectoryFile {
             match raw.get_ref() {
                 toml::Value::Integer(i) => Ok(Coordinate::Constant(*i as f64)),
                 toml::Value::Float(v) if v.is_finite() => Ok(Coordinate::Constant(*v)),
-                toml::Value::Float(v) => Err(fail(format!("must be finite, got {v}"))),
+                toml::Value::Float(v) => Err(fail(format!("must be finite, got {}", Num(*v)))),
                 toml::Value::String(s) => Expr::parse(s)
                     .map(Coordinate::Expression)
                     .map_err(|e| fail(format!("expression error {e}\n{}", e.pointer(s)))),

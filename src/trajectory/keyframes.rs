@@ -2,6 +2,7 @@
 //! smooth-step segments, with analytic first and second derivatives.
 
 use super::expr::Jet;
+use crate::human::Num;
 
 /// How keyframes are joined.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
@@ -17,7 +18,8 @@ pub enum Interpolation {
     Smoothstep,
 }
 
-/// A validated keyframe curve. Before the first keyframe and after the last the value holds.
+/// A validated keyframe curve. Strictly before the first keyframe and after the last the value
+/// holds.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Keyframes {
     times: Vec<f64>,
@@ -35,7 +37,10 @@ pub enum KeyframeError {
     #[error("keyframe {index} has a non-finite time or value")]
     NonFinite { index: usize },
     #[error(
-        "keyframe {index} at t = {t} s is not after keyframe {prev_index} at t = {prev_t} s (times must increase strictly)"
+        "keyframe {index} at t = {} s is not after keyframe {prev_index} at t = {} s (times must \
+         increase strictly)",
+        Num(*t),
+        Num(*prev_t)
     )]
     NotIncreasing {
         index: usize,
@@ -78,21 +83,20 @@ impl Keyframes {
         })
     }
 
-    pub fn interpolation(&self) -> Interpolation {
-        self.interpolation
-    }
-
-    /// Value, velocity and acceleration at t.
+    /// Value, velocity and acceleration at t. On [first, last] the curve's own derivatives are
+    /// used, one-sided at the ends (at the first keyframe those of the first segment, at the
+    /// last those of the last); only strictly before the first keyframe or after the last does
+    /// the value hold with zero derivatives.
     pub fn eval(&self, t: f64) -> Jet {
         let n = self.times.len();
-        if n == 1 || t <= self.times[0] {
+        if n == 1 || t < self.times[0] {
             return Jet::constant(self.values[0]);
         }
-        if t >= self.times[n - 1] {
+        if t > self.times[n - 1] {
             return Jet::constant(self.values[n - 1]);
         }
-        // The segment [t_k, t_k+1) containing t.
-        let k = self.times.partition_point(|&x| x <= t) - 1;
+        // The segment [t_k, t_k+1) containing t; the last segment for t = t_last.
+        let k = (self.times.partition_point(|&x| x <= t) - 1).min(n - 2);
         let (t0, t1) = (self.times[k], self.times[k + 1]);
         let (y0, y1) = (self.values[k], self.values[k + 1]);
         let h = t1 - t0;

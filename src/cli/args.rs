@@ -1,0 +1,252 @@
+//! The command line's definitions (clap). Every argument is turned into a checked value by a
+//! value parser from [`super::parse`]; nothing here is interpreted further.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+use super::parse;
+use crate::limits;
+use crate::sweep::Axis;
+
+/// prsviz: kinematics, dynamics and inertia coupling of the 3-PRS parallel mechanism.
+///
+/// Angles are radians; a `deg` suffix gives degrees (`-10deg`). Lengths are metres. Every
+/// command that writes one file takes `-` for standard output.
+#[derive(Parser, Debug)]
+#[command(name = "prsviz", version, about, long_about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Open the interactive visualiser (also what `prsviz` alone does).
+    View(ViewArgs),
+    /// Everything at one pose: parasitic motion, slider heights, J, det J, M, M_g, ICI, M_i.
+    Pose(PoseArgs),
+    /// Sample a trajectory into CSV: positions, slider motion, forces, coupling.
+    Export(ExportArgs),
+    /// Analyse a grid of poses into CSV, in parallel.
+    ///
+    /// Everything but the slider heights is independent of z (the rails are vertical), so each
+    /// (α, β) cell is analysed once and reused for every z of the grid.
+    Sweep(SweepArgs),
+    /// List the shipped mechanism presets.
+    Presets,
+    /// List the built-in trajectories with their descriptions.
+    Trajectories,
+    /// Render the mechanism to PNG: one still of a pose, or the frames of a trajectory.
+    ///
+    /// With --trajectory, writes DIR/frame_00000.png, … (each atomically; PNG encoding runs on
+    /// worker threads beside the rendering) and optionally an animated GIF. Without it, renders
+    /// the pose --alpha/--beta/--z to the file --out. Links and sliders are coloured by their
+    /// leg's live ICI (viridis, with a colour bar). Needs a GPU or Mesa's lavapipe.
+    Render(RenderArgs),
+    /// Plot the paper's figures and workspace maps to PNG or SVG, with the data beside as CSV.
+    Plot(PlotArgs),
+    /// Regenerate every figure of the paper with the corrected model, plus workspace maps, and
+    /// a REPORT.md that sets the paper's numbers beside ours for both presets.
+    Reproduce(ReproduceArgs),
+    /// Validate a trajectory: sample it densely and report every interval of t where it is not
+    /// finite, a leg cannot reach, J is (near-)singular or M_i ≤ 0.
+    ///
+    /// Exits 1 when the trajectory is unusable (not finite, unreachable, J singular); near-singular
+    /// J and M_i ≤ 0 are warnings, since the motion is fine but the ICI means nothing there.
+    Check(CheckArgs),
+}
+
+impl Command {
+    /// Whether the command starts a GPU (and so wants a runtime folder for Mesa).
+    pub fn uses_gpu(command: Option<&Self>) -> bool {
+        matches!(command, None | Some(Command::View(_) | Command::Render(_)))
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// A built-in trajectory or a trajectory file; without it, one still of a pose.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub trajectory: Option<String>,
+    /// Frames over [0, duration], both ends included; default duration × the file's fps
+    /// (at most 100000).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=limits::MAX_FRAMES))]
+    pub frames: Option<u64>,
+    /// The pose of the still.
+    #[command(flatten)]
+    pub pose: PoseCoords,
+    /// Frame size in pixels.
+    #[arg(long, default_value = "1280x720", value_parser = parse::size)]
+    pub size: (u32, u32),
+    /// The still's PNG file (`-` for standard output), or the folder of a trajectory's frames.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace the frames already in the --out folder (they are removed first).
+    #[arg(long)]
+    pub overwrite: bool,
+    /// Also write an animated GIF of the trajectory.
+    #[arg(long, value_name = "FILE")]
+    pub gif: Option<PathBuf>,
+    /// Width of the GIF in pixels (its height follows the frame's aspect).
+    #[arg(long, default_value = "640", value_parser = parse::width)]
+    pub gif_width: u32,
+    /// Camera azimuth about +Z from +X, degrees.
+    #[arg(long, default_value = "75", allow_hyphen_values = true, value_parser = parse::azimuth_deg)]
+    pub azimuth: f32,
+    /// Camera elevation above the base plane, degrees (−89 to 89).
+    #[arg(long, default_value = "24", allow_hyphen_values = true, value_parser = parse::elevation_deg)]
+    pub elevation: f32,
+    /// Camera distance from the target (m, positive); default frames the mechanism.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse::distance_m)]
+    pub distance: Option<f32>,
+    /// The point looked at, `X,Y,Z` in metres; default the mechanism's middle.
+    #[arg(long, value_parser = parse::point, allow_hyphen_values = true)]
+    pub target: Option<[f32; 3]>,
+    /// Orthographic projection instead of perspective.
+    #[arg(long)]
+    pub ortho: bool,
+    /// The ICI range of the colour map, `MIN:MAX`.
+    #[arg(long, default_value = "0:0.6", value_parser = parse::range, allow_hyphen_values = true)]
+    pub ici_range: (f64, f64),
+    /// Leave out the text (t, α, β, z, per-leg values); the colour bar stays.
+    #[arg(long)]
+    pub no_text: bool,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct PlotArgs {
+    /// What to plot.
+    #[arg(value_enum)]
+    pub kind: crate::plot::PlotKind,
+    /// The figure: `.png` or `.svg`; its data goes beside it as `.csv`.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// For `sliders` and `forces`: a built-in trajectory or a file.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub trajectory: Option<String>,
+    /// Trajectory samples (default: the file's `samples`, else 301).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..=limits::MAX_PLOT_SAMPLES))]
+    pub samples: Option<u64>,
+    /// α: a value or START:STOP:COUNT (rad, or with `deg`); default per kind (README).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse::angle_axis)]
+    pub alpha: Option<Axis>,
+    /// β: a value or START:STOP:COUNT.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse::angle_axis)]
+    pub beta: Option<Axis>,
+    /// z (m): a value or START:STOP:COUNT.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse::length_axis)]
+    pub z: Option<Axis>,
+    /// `ici-map` of one leg (1–3) instead of the largest ICI.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]
+    pub leg: Option<u8>,
+    /// Figure size in pixels (SVG too: its user units).
+    #[arg(long, default_value = "1280x720", value_parser = parse::size)]
+    pub size: (u32, u32),
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// The folder for the figures, their CSVs and REPORT.md.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug, Default)]
+pub struct ViewArgs {
+    /// Start with this trajectory loaded (a built-in name or a file).
+    #[arg(long, value_name = "NAME|FILE")]
+    pub trajectory: Option<String>,
+    /// Start playing the trajectory at once.
+    #[arg(long)]
+    pub play: bool,
+    /// Close after SECS seconds and print the frame rate (measurements, tests).
+    #[arg(long, value_name = "SECS", value_parser = parse::seconds)]
+    pub exit_after: Option<f64>,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    /// A trajectory file (or a built-in name).
+    pub trajectory: String,
+    /// Samples over [0, duration], both ends included (at most 10000000).
+    #[arg(long, default_value = "2001", value_parser = clap::value_parser!(u64).range(2..=limits::MAX_CHECK_SAMPLES))]
+    pub samples: u64,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug, Clone, Default)]
+pub struct MechanismArgs {
+    /// A shipped mechanism (see `prsviz presets`); default `paper`.
+    #[arg(long, value_name = "NAME", conflicts_with = "mechanism")]
+    pub preset: Option<String>,
+    /// A mechanism TOML file (format: README, "Mechanism files").
+    #[arg(long, value_name = "FILE")]
+    pub mechanism: Option<PathBuf>,
+}
+
+/// α, β and z on the command line.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct PoseCoords {
+    /// Tilt α about X (rad, or with `deg`).
+    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse::angle)]
+    pub alpha: f64,
+    /// Tilt β about Y (rad, or with `deg`).
+    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse::angle)]
+    pub beta: f64,
+    /// Platform height z (m); default the mechanism's home height.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse::length)]
+    pub z: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+pub struct PoseArgs {
+    #[command(flatten)]
+    pub pose: PoseCoords,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// A built-in trajectory (see `prsviz trajectories`) or a trajectory file.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub trajectory: String,
+    /// Number of rows over [0, duration], both ends included; default the file's `samples`, or
+    /// 301 (at most 1000000).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=limits::MAX_EXPORT_ROWS))]
+    pub samples: Option<u64>,
+    /// Output CSV file (`-` for standard output); written whole or not at all.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// α: a value or START:STOP:COUNT, both ends included (rad, or with `deg`).
+    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse::angle_axis)]
+    pub alpha: Axis,
+    /// β: a value or START:STOP:COUNT.
+    #[arg(long, default_value = "0", allow_hyphen_values = true, value_parser = parse::angle_axis)]
+    pub beta: Axis,
+    /// z (m): a value or START:STOP:COUNT; default the home height.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse::length_axis)]
+    pub z: Option<Axis>,
+    /// Output CSV file (`-` for standard output); written whole or not at all.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}

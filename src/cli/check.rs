@@ -1,0 +1,47 @@
+//! `prsviz check`: a trajectory validated alone.
+
+use anyhow::{Result, bail};
+
+use super::args::CheckArgs;
+use crate::model::Mechanism;
+use crate::trajectory::check::CheckOptions;
+use crate::trajectory::{self, TrajectoryFile};
+
+/// `check`, resolved.
+pub struct CheckConfig {
+    mech: Mechanism,
+    traj: TrajectoryFile,
+    samples: usize,
+}
+
+impl CheckConfig {
+    pub fn resolve(args: &CheckArgs) -> Result<Self> {
+        Ok(Self {
+            mech: args.mechanism.load()?,
+            traj: trajectory::resolve(&args.trajectory)?,
+            // Bounded by the argument's parser.
+            samples: args.samples as usize,
+        })
+    }
+
+    pub fn run(self) -> Result<()> {
+        let report = trajectory::check::check(
+            &self.mech,
+            &self.traj,
+            &CheckOptions {
+                samples: self.samples,
+                ..CheckOptions::default()
+            },
+        );
+        print!("{report}");
+        if report.is_usable() {
+            Ok(())
+        } else {
+            bail!(
+                "trajectory `{}` is not usable with mechanism `{}`",
+                self.traj.name,
+                self.mech.name
+            )
+        }
+    }
+}

@@ -1,0 +1,222 @@
+//! Value parsers: every number on the command line is parsed and checked here (finite, in
+//! range), so a command never starts with an argument it cannot use. Each returns a message that
+//! quotes the value and says what was expected; clap adds the argument's name.
+
+use crate::limits;
+use crate::sweep::Axis;
+
+/// An angle: radians, or degrees with a `deg` suffix; finite.
+pub fn angle(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let (number, degrees) = match t.strip_suffix("deg") {
+        Some(n) => (n.trim(), true),
+        None => (t.strip_suffix("rad").unwrap_or(t).trim(), false),
+    };
+    let v: f64 = number
+        .parse()
+        .map_err(|_| format!("`{s}` is not an angle (radians, or degrees as `10deg`)"))?;
+    if !v.is_finite() {
+        return Err(format!("`{s}` is not a finite angle"));
+    }
+    Ok(if degrees { v.to_radians() } else { v })
+}
+
+/// A length in metres (an optional `m` suffix); finite.
+pub fn length(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let v: f64 = t
+        .strip_suffix('m')
+        .unwrap_or(t)
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a length in metres"))?;
+    if !v.is_finite() {
+        return Err(format!("`{s}` is not a finite length"));
+    }
+    Ok(v)
+}
+
+fn finite_f32(s: &str, what: &str) -> Result<f32, String> {
+    let v: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not {what}"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("`{s}` is not a finite number"))
+    }
+}
+
+/// A camera azimuth in degrees: any finite number.
+pub fn azimuth_deg(s: &str) -> Result<f32, String> {
+    finite_f32(s, "an angle in degrees")
+}
+
+/// A camera elevation in degrees, −89 to 89 (straight up or down has no horizon to orient by).
+pub fn elevation_deg(s: &str) -> Result<f32, String> {
+    let v = finite_f32(s, "an angle in degrees")?;
+    if (-89.0..=89.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "`{s}`: the elevation must be between -89 and 89 degrees"
+        ))
+    }
+}
+
+/// A camera distance in metres: positive, at most 1000.
+pub fn distance_m(s: &str) -> Result<f32, String> {
+    let v = finite_f32(s, "a distance in metres")?;
+    if v > 0.0 && v <= 1000.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "`{s}`: the distance must be positive and at most 1000 m"
+        ))
+    }
+}
+
+/// Seconds: positive and finite.
+pub fn seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("`{s}`: must be a positive number of seconds"))
+    }
+}
+
+fn side(s: &str, text: &str) -> Result<u32, String> {
+    let v: u32 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a size in pixels"))?;
+    let (lo, hi) = (limits::MIN_IMAGE_SIDE, limits::MAX_IMAGE_SIDE);
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("`{s}`: each side must be {lo} to {hi} pixels"))
+    }
+}
+
+/// `WxH` in pixels, each side 16 to 8192.
+pub fn size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X', '×'])
+        .ok_or_else(|| format!("`{s}` is not a size WIDTHxHEIGHT such as 1280x720"))?;
+    Ok((side(s, w)?, side(s, h)?))
+}
+
+/// A width in pixels, 16 to 8192.
+pub fn width(s: &str) -> Result<u32, String> {
+    side(s, s)
+}
+
+/// `X,Y,Z` in metres, each finite.
+pub fn point(s: &str) -> Result<[f32; 3], String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("`{s}` is not a point X,Y,Z"))?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
+        [_, _, _] => Err(format!("`{s}`: every coordinate must be finite")),
+        _ => Err(format!("`{s}` is not a point X,Y,Z")),
+    }
+}
+
+/// `MIN:MAX` with finite MIN < MAX.
+pub fn range(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("`{s}` is not a range MIN:MAX");
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let a: f64 = a.trim().parse().map_err(|_| bad())?;
+    let b: f64 = b.trim().parse().map_err(|_| bad())?;
+    if !(a.is_finite() && b.is_finite()) {
+        return Err(format!("`{s}`: MIN and MAX must be finite"));
+    }
+    if a >= b {
+        return Err(format!("`{s}`: MIN must be below MAX"));
+    }
+    Ok((a, b))
+}
+
+/// A grid axis `VALUE` or `START:STOP:COUNT` (both ends included), each value parsed by `value`;
+/// COUNT at most [`limits::MAX_AXIS_COUNT`].
+pub fn axis(spec: &str, value: fn(&str) -> Result<f64, String>) -> Result<Axis, String> {
+    let parts: Vec<&str> = spec.split(':').collect();
+    let bad = |why: String| format!("`{spec}`: {why}");
+    match parts.as_slice() {
+        [v] => Ok(Axis::single(value(v).map_err(bad)?)),
+        [a, b, n] => {
+            let count: u64 = n
+                .trim()
+                .parse()
+                .map_err(|_| bad(format!("COUNT `{n}` is not a whole number")))?;
+            if count == 0 {
+                return Err(bad("COUNT must be at least 1".into()));
+            }
+            limits::check("COUNT", count, limits::MAX_AXIS_COUNT)
+                .map_err(|e| bad(e.to_string()))?;
+            let start = value(a).map_err(bad)?;
+            let stop = value(b).map_err(bad)?;
+            if count == 1 && start != stop {
+                return Err(bad("COUNT 1 needs START = STOP".into()));
+            }
+            Ok(Axis {
+                start,
+                stop,
+                count: count as usize,
+            })
+        }
+        _ => Err(bad("expected a value or START:STOP:COUNT".into())),
+    }
+}
+
+/// An α or β axis.
+pub fn angle_axis(spec: &str) -> Result<Axis, String> {
+    axis(spec, angle)
+}
+
+/// A z axis.
+pub fn length_axis(spec: &str) -> Result<Axis, String> {
+    axis(spec, length)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_number_is_finite_and_in_range() {
+        assert!(distance_m("0").is_err());
+        assert!(distance_m("-1").is_err());
+        assert!(distance_m("nan").is_err());
+        assert!(distance_m("inf").is_err());
+        assert_eq!(distance_m("0.5"), Ok(0.5));
+        assert!(elevation_deg("nan").is_err());
+        assert!(elevation_deg("90").is_err());
+        assert_eq!(elevation_deg("-30"), Ok(-30.0));
+        assert!(azimuth_deg("inf").is_err());
+        assert!(point("0,nan,0").is_err());
+        assert!(point("0,0").is_err());
+        assert!(width("0").is_err());
+        assert!(width("8193").is_err());
+        assert_eq!(width("640"), Ok(640));
+        assert!(size("0x10").is_err());
+        assert!(range("0:nan").is_err());
+        assert!(range("1:0").is_err());
+        assert!(seconds("0").is_err());
+        assert!(seconds("nan").is_err());
+        assert!(angle("nan").is_err());
+        assert!(length("inf").is_err());
+        assert!(angle_axis("0:1:0").is_err());
+        assert!(angle_axis("0:1:1000001").is_err());
+        assert!(angle_axis("0:nan:3").is_err());
+        assert_eq!(angle_axis("-10deg:10deg:3").map(|a| a.count), Ok(3));
+    }
+}

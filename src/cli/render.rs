@@ -1,0 +1,282 @@
+//! `prsviz render`: a still of one pose, or the frames (and a GIF) of a trajectory.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+
+use super::args::RenderArgs;
+use crate::human::Num;
+use crate::interrupt::Interrupted;
+use crate::limits;
+use crate::model::{Mechanism, Pose};
+use crate::render::frames::{self, FrameStyle, GifWriter};
+use crate::trajectory::{Trajectory, TrajectoryFile};
+
+/// What one render run makes.
+enum Job {
+    Still {
+        pose: Pose,
+        out: PathBuf,
+    },
+    Sequence {
+        traj: Box<TrajectoryFile>,
+        frames: usize,
+        dir: PathBuf,
+        gif: Option<(PathBuf, u32)>,
+    },
+}
+
+/// `render`, resolved: the style, and a still or a bounded sequence into a folder that holds no
+/// stale frames.
+pub struct RenderConfig {
+    mech: Mechanism,
+    style: FrameStyle,
+    job: Job,
+}
+
+impl RenderConfig {
+    pub fn resolve(args: &RenderArgs) -> Result<Self> {
+        let mech = args.mechanism.load()?;
+        let style = FrameStyle {
+            width: args.size.0,
+            height: args.size.1,
+            camera: crate::render::Camera {
+                azimuth_deg: args.azimuth,
+                elevation_deg: args.elevation,
+                distance_m: args.distance,
+                target_m: args.target.map(glam::Vec3::from),
+                orthographic: args.ortho,
+                ..Default::default()
+            },
+            colormap: crate::render::IciColormap {
+                min: args.ici_range.0,
+                max: args.ici_range.1,
+            },
+            text: !args.no_text,
+            ..Default::default()
+        };
+        let job = match &args.trajectory {
+            None => {
+                for (given, name) in [
+                    (args.frames.is_some(), "--frames"),
+                    (args.gif.is_some(), "--gif"),
+                    (args.overwrite, "--overwrite"),
+                ] {
+                    if given {
+                        bail!("{name} applies to a trajectory's frames: give --trajectory too");
+                    }
+                }
+                let pose = args.pose.pose(&mech);
+                // A pose that cannot be drawn fails here, before a GPU is asked for.
+                crate::model::Kinematics::at(&mech, pose).map_err(|e| {
+                    anyhow::anyhow!(
+                        "pose α = {} rad, β = {} rad, z = {} m cannot be drawn: {e}",
+                        Num(pose.alpha_rad),
+                        Num(pose.beta_rad),
+                        Num(pose.z_m)
+                    )
+                })?;
+                Job::Still {
+                    pose,
+                    out: args.out.clone(),
+                }
+            }
+            Some(name) => {
+                let traj = crate::trajectory::resolve(name)?;
+                let frames = frame_count(&traj, args.frames)?;
+                if let Some(gif) = &args.gif {
+                    let gif_height = (args.gif_width as f64 * args.size.1 as f64
+                        / args.size.0 as f64)
+                        .round()
+                        .max(1.0) as u64;
+                    limits::check(
+                        format!(
+                            "the GIF {} would hold {frames} frames of {}×{gif_height} pixels: \
+                             its pixels",
+                            gif.display(),
+                            args.gif_width
+                        ),
+                        frames as u64 * args.gif_width as u64 * gif_height,
+                        limits::MAX_GIF_PIXELS,
+                    )
+                    .context("give fewer --frames or a smaller --gif-width")?;
+                }
+                // Validate before asking for a GPU, so bad input fails fast and clearly.
+                super::validate(&mech, &traj, 0)?;
+                prepare_frames_dir(&args.out, args.overwrite)?;
+                Job::Sequence {
+                    traj: Box::new(traj),
+                    frames,
+                    dir: args.out.clone(),
+                    gif: args.gif.clone().map(|g| (g, args.gif_width)),
+                }
+            }
+        };
+        Ok(Self { mech, style, job })
+    }
+
+    pub fn run(self) -> Result<()> {
+        let Self { mech, style, job } = self;
+        let mut headless = crate::render::Headless::new()?;
+        match job {
+            Job::Still { pose, out } => {
+                let frame = frames::render_pose(&mut headless, &mech, pose, None, &style)?;
+                frames::write_png(&frame, &out)?;
+                eprintln!(
+                    "wrote {} ({})",
+                    out.display(),
+                    headless.adapter_description()
+                );
+            }
+            Job::Sequence {
+                traj,
+                frames: count,
+                dir,
+                gif,
+            } => {
+                let bar = super::progress_bar(count as u64, "frames");
+                let mut gif_writer = gif.as_ref().map(|(_, width)| {
+                    let gif_fps = if count > 1 {
+                        (count - 1) as f64 / traj.duration_secs()
+                    } else {
+                        traj.fps.unwrap_or(30.0)
+                    };
+                    GifWriter::new(*width, gif_fps)
+                });
+                let workers = std::thread::available_parallelism().map_or(2, |n| n.get());
+                let stats = frames::render_sequence(
+                    &mut headless,
+                    &mech,
+                    traj.as_ref(),
+                    count,
+                    &style,
+                    &dir,
+                    workers,
+                    gif_writer.as_mut(),
+                    &|n| {
+                        if let Some(b) = &bar {
+                            b.set_position(n as u64);
+                        }
+                    },
+                )?;
+                if let Some(b) = bar {
+                    b.finish_and_clear();
+                }
+                if stats.interrupted {
+                    return Err(Interrupted::new(format!(
+                        "{} whole frame{} of {count} written to {}{}",
+                        stats.frames,
+                        if stats.frames == 1 { "" } else { "s" },
+                        dir.display(),
+                        if gif.is_some() {
+                            "; no GIF was written"
+                        } else {
+                            ""
+                        }
+                    ))
+                    .into());
+                }
+                if let (Some(g), Some((path, _))) = (gif_writer, &gif) {
+                    g.finish(path)?;
+                    eprintln!("wrote {}", path.display());
+                }
+                eprintln!(
+                    "wrote {} frames of `{}` to {} in {:.2} s ({:.1} frames/s end to end, {:.1} \
+                     render-only) on {}",
+                    stats.frames,
+                    traj.name(),
+                    dir.display(),
+                    stats.total_secs,
+                    stats.frames as f64 / stats.total_secs,
+                    stats.frames as f64 / stats.render_secs.max(1e-9),
+                    headless.adapter_description()
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `--frames`, or duration × the file's fps (30 by default) + 1, within [`limits::MAX_FRAMES`].
+fn frame_count(traj: &TrajectoryFile, frames: Option<u64>) -> Result<usize> {
+    if let Some(n) = frames {
+        return Ok(n as usize);
+    }
+    let fps = traj.fps.unwrap_or(30.0);
+    let wanted = (traj.duration_secs() * fps).round() + 1.0;
+    if wanted > limits::MAX_FRAMES as f64 {
+        bail!(
+            "trajectory `{}` lasts {} s at {} frames/s: {} frames, more than the limit of {}; \
+             give --frames N",
+            traj.name(),
+            Num(traj.duration_secs()),
+            Num(fps),
+            Num(wanted),
+            limits::MAX_FRAMES
+        );
+    }
+    Ok(wanted as usize)
+}
+
+/// Whether a file name is one a frame sequence writes (`frame_00000.png`) or leaves while
+/// writing (`.prsviz-….tmp`).
+fn is_frame_file(name: &str) -> bool {
+    let frame = name
+        .strip_prefix("frame_")
+        .and_then(|n| n.strip_suffix(".png"))
+        .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()));
+    frame || (name.starts_with(".prsviz-") && name.ends_with(".tmp"))
+}
+
+/// A frames folder must be new or empty; with `overwrite`, the frames already in it are removed
+/// first (other files stay).
+fn prepare_frames_dir(dir: &Path, overwrite: bool) -> Result<()> {
+    if crate::output::is_stdout(dir) {
+        bail!("a trajectory's frames go to a folder: --out needs a folder, not `-`");
+    }
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) if dir.exists() && !dir.is_dir() => {
+            return Err(e).with_context(|| {
+                format!("--out {} is a file; frames go to a folder", dir.display())
+            });
+        }
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", dir.display())),
+    };
+    let names: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    if names.is_empty() {
+        return Ok(());
+    }
+    if !overwrite {
+        let frames = names.iter().filter(|n| is_frame_file(n)).count();
+        bail!(
+            "{} is not empty ({} files, {frames} of them frames of an earlier run): give \
+             --overwrite to replace its frames, or choose a new folder",
+            dir.display(),
+            names.len()
+        );
+    }
+    for name in names.iter().filter(|n| is_frame_file(n)) {
+        let path = dir.join(name);
+        std::fs::remove_file(&path)
+            .with_context(|| format!("cannot remove the old frame {}", path.display()))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn frame_files_are_recognised() {
+        assert!(super::is_frame_file("frame_00000.png"));
+        assert!(super::is_frame_file("frame_123456.png"));
+        assert!(super::is_frame_file(".prsviz-abc.tmp"));
+        assert!(!super::is_frame_file("frame_.png"));
+        assert!(!super::is_frame_file("frame_0001.jpg"));
+        assert!(!super::is_frame_file("notes.txt"));
+    }
+}

@@ -1,0 +1,100 @@
+//! SIGINT and SIGTERM: a long command stops at the next whole unit of work (a frame, a block of
+//! sweep rows, a buffer of output), removes its temporary files and exits 130.
+//!
+//! The handler (ctrlc, with its `termination` feature for SIGTERM) only raises a flag that the
+//! work loops poll. If the command has not ended [`GRACE`] after the signal (a computation that
+//! does not poll), the handler removes every temporary file still registered and exits 130 itself.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// How long a command has to stop by itself after a signal.
+pub const GRACE: Duration = Duration::from_secs(2);
+
+/// The exit status of a command stopped by a signal (128 + SIGINT, as shells report it).
+pub const EXIT_CODE: u8 = 130;
+
+static REQUESTED: AtomicBool = AtomicBool::new(false);
+static TEMPORARY: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The error a command returns when it stopped on a signal; `main` turns it into exit 130.
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted{detail}")]
+pub struct Interrupted {
+    /// What was done before it stopped, beginning with `: ` (or empty).
+    pub detail: String,
+}
+
+impl Interrupted {
+    pub fn new(done: impl AsRef<str>) -> Self {
+        let done = done.as_ref();
+        Self {
+            detail: if done.is_empty() {
+                String::new()
+            } else {
+                format!(": {done}")
+            },
+        }
+    }
+}
+
+/// Installs the handler for SIGINT and SIGTERM (once per process).
+pub fn install() -> anyhow::Result<()> {
+    ctrlc::set_handler(|| {
+        if REQUESTED.swap(true, Ordering::SeqCst) {
+            return;
+        }
+        std::thread::sleep(GRACE);
+        remove_temporary_files();
+        eprintln!("error: interrupted; no partial file was left behind");
+        std::process::exit(i32::from(EXIT_CODE));
+    })?;
+    Ok(())
+}
+
+/// Whether a signal asked the command to stop.
+pub fn requested() -> bool {
+    REQUESTED.load(Ordering::Relaxed)
+}
+
+/// `Err(Interrupted)` once a signal has asked to stop.
+pub fn check(done: impl FnOnce() -> String) -> Result<(), Interrupted> {
+    if requested() {
+        Err(Interrupted::new(done()))
+    } else {
+        Ok(())
+    }
+}
+
+/// A temporary file to remove if the process is stopped before it is renamed into place;
+/// dropping the guard unregisters it.
+pub struct TemporaryFile(PathBuf);
+
+impl TemporaryFile {
+    pub fn register(path: &Path) -> Self {
+        if let Ok(mut list) = TEMPORARY.lock() {
+            list.push(path.to_owned());
+        }
+        Self(path.to_owned())
+    }
+}
+
+impl Drop for TemporaryFile {
+    fn drop(&mut self) {
+        if let Ok(mut list) = TEMPORARY.lock()
+            && let Some(i) = list.iter().position(|p| *p == self.0)
+        {
+            list.swap_remove(i);
+        }
+    }
+}
+
+fn remove_temporary_files() {
+    if let Ok(list) = TEMPORARY.lock() {
+        for path in list.iter() {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
