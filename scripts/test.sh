@@ -21,6 +21,7 @@ apt_install() {
 # A C toolchain links the Rust binaries; cargo itself comes with the machine image (or Debian).
 have cc || apt_install build-essential
 have cargo || apt_install cargo
+have patch || apt_install patch
 if ! cargo fmt --version >/dev/null 2>&1 && have rustup; then rustup component add rustfmt; fi
 if ! cargo clippy --version >/dev/null 2>&1 && have rustup; then rustup component add clippy; fi
 
@@ -42,6 +43,8 @@ fi
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
+echo "== vendor/egui-wgpu is the release plus its patch"
+bash scripts/check-vendor.sh
 echo "== cargo clippy -D warnings"
 cargo clippy --all-targets --locked -- -D warnings
 echo "== a real window under Xvfb"

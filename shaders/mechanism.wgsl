@@ -21,15 +21,15 @@ struct Instance {
     @location(6) normal_0: vec3<f32>,
     @location(7) normal_1: vec3<f32>,
     @location(8) normal_2: vec3<f32>,
-    // rgb: linear albedo; a: material (0 lit, 1 floor), which picks the pipeline on the CPU.
-    @location(9) colour: vec4<f32>,
+    // Linear albedo. The material (lit or floor) picks the pipeline on the CPU.
+    @location(9) colour: vec3<f32>,
 };
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
-    @location(2) colour: vec4<f32>,
+    @location(2) colour: vec3<f32>,
 };
 
 @vertex
@@ -90,14 +90,14 @@ fn shade(albedo: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
 // Albedo only, no lighting (the tests that read colours back).
 @fragment
 fn fs_albedo(in: VertexOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(linear_to_srgb(in.colour.rgb), 1.0);
+    return vec4<f32>(linear_to_srgb(in.colour), 1.0);
 }
 
 // The floor: a fine and a coarse grid, antialiased by the screen-space derivative, and a soft
 // contact shadow around the base plate.
 @fragment
 fn fs_floor(in: VertexOut) -> @location(0) vec4<f32> {
-    let albedo = in.colour.rgb;
+    let albedo = in.colour;
     let spacing = frame.floor.y * 0.5;
     let p = in.world.xy / spacing;
     let fine = abs(fract(p - 0.5) - 0.5) / fwidth(p);
@@ -121,6 +121,6 @@ fn fs_lit(in: VertexOut) -> @location(0) vec4<f32> {
     let v = normalize(frame.camera_position.xyz - in.world);
     var n = normalize(in.normal);
     n = select(n, -n, dot(n, v) < 0.0);
-    let colour = tone_map(shade(in.colour.rgb, n, v));
+    let colour = tone_map(shade(in.colour, n, v));
     return vec4<f32>(linear_to_srgb(colour), 1.0);
 }

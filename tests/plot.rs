@@ -226,6 +226,17 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
     ] {
         assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
     }
+    // Written outside the repository, the report links to a copy of the corrections page beside
+    // it; every relative link in it resolves.
+    assert!(report.contains("[corrections.md](corrections.md)"), "{report}");
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("corrections.md")).unwrap(),
+        prsviz::reproduce::CORRECTIONS
+    );
+    for link in report.split("](").skip(1) {
+        let target = link.split(')').next().unwrap();
+        assert!(dir.path().join(target).exists(), "broken link {target}");
+    }
     // Every figure the report shows exists, with its data beside it.
     let figures: Vec<&str> = report
         .lines()

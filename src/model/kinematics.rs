@@ -42,17 +42,17 @@ impl Pose {
     }
 }
 
-/// Sines and cosines of the two tilts; sweeps share them along grid rows and columns.
+/// Sines and cosines of the two tilts.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TiltTrig {
-    pub sin_alpha: f64,
-    pub cos_alpha: f64,
-    pub sin_beta: f64,
-    pub cos_beta: f64,
+struct TiltTrig {
+    sin_alpha: f64,
+    cos_alpha: f64,
+    sin_beta: f64,
+    cos_beta: f64,
 }
 
 impl TiltTrig {
-    pub fn new(alpha_rad: f64, beta_rad: f64) -> Self {
+    fn new(alpha_rad: f64, beta_rad: f64) -> Self {
         let (sin_alpha, cos_alpha) = alpha_rad.sin_cos();
         let (sin_beta, cos_beta) = beta_rad.sin_cos();
         Self {
@@ -391,7 +391,7 @@ impl Kinematics {
 
     /// As [`Kinematics::at`] with the tilt's sines and cosines given (they must match `pose`).
     #[inline]
-    pub fn with_trig(mech: &Mechanism, pose: Pose, trig: &TiltTrig) -> Result<Self, PoseError> {
+    fn with_trig(mech: &Mechanism, pose: Pose, trig: &TiltTrig) -> Result<Self, PoseError> {
         let g = &mech.geometry;
         let r = g.platform_radius_m;
         let tilt = tilt(trig, pose.alpha_rad, pose.beta_rad, r)?;

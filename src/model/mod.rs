@@ -15,7 +15,7 @@ pub use coupling::{
 };
 pub use dynamics::{DynamicsError, InverseDynamics, Wrench, inverse_dynamics};
 pub use forward::{ForwardError, ForwardOptions, ForwardSolution, forward_kinematics};
-pub use kinematics::{Kinematics, LegLimit, Motion, Pose, PoseError, SecondOrder, TiltTrig};
+pub use kinematics::{Kinematics, LegLimit, Motion, Pose, PoseError, SecondOrder};
 pub use mechanism::{Mechanism, MechanismError};
 
 use nalgebra::Matrix3;

@@ -74,28 +74,10 @@ pub fn compose(
         &style.palette,
         style.highest_slider_m,
     );
-    let mut warnings = Vec::new();
-    match &coupling {
-        Some(c) => {
-            if c.near_singular {
-                warnings.push(format!(
-                    "J is near-singular (det J = {:.2e} m²): the ICI is not meaningful",
-                    c.det_j
-                ));
-            }
-            for i in 0..3 {
-                if c.dominance_fails(i) {
-                    warnings.push(format!(
-                        "M{} = {:.4} kg ≤ 0: M_g is not diagonally dominant, ICI{} is not meaningful",
-                        i + 1,
-                        c.dominance_kg[i],
-                        i + 1
-                    ));
-                }
-            }
-        }
-        None => warnings.push("J is singular: no coupling index".into()),
-    }
+    let warnings = match &coupling {
+        Some(c) => c.warnings().map(|w| w.to_string()).collect(),
+        None => vec!["J is singular: no coupling index".into()],
+    };
     let size = (style.width, style.height);
     let leg_labels = std::array::from_fn(|i| {
         scene

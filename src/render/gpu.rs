@@ -55,6 +55,7 @@ impl Antialiasing {
 /// The background (linear light): a neutral light grey.
 pub const BACKGROUND: Vec3 = Vec3::new(0.80, 0.81, 0.83);
 
+/// `Frame` in `shaders/mechanism.wgsl`: keep in sync.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct FrameUniform {
@@ -64,12 +65,14 @@ struct FrameUniform {
     background: [f32; 4],
 }
 
+/// `Instance` in `shaders/mechanism.wgsl` (locations 2–9): keep in sync.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct InstanceRaw {
     world_from_part: [[f32; 4]; 4],
     normal_from_part: [[f32; 3]; 3],
-    colour: [f32; 4],
+    /// Linear albedo.
+    colour: [f32; 3],
 }
 
 struct GpuMesh {
@@ -128,7 +131,7 @@ impl Pipelines {
         let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
         let instance_attributes = wgpu::vertex_attr_array![
             2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
-            6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x4
+            6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x3
         ];
         let pipeline = |entry_point: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -374,14 +377,7 @@ impl Renderer {
                 raw.push(InstanceRaw {
                     world_from_part: part.world_from_part.to_cols_array_2d(),
                     normal_from_part: normal.to_cols_array_2d(),
-                    colour: part
-                        .colour
-                        .extend(if part.material == Material::Floor {
-                            1.0
-                        } else {
-                            0.0
-                        })
-                        .to_array(),
+                    colour: part.colour.to_array(),
                 });
             }
             if raw.len() as u32 > start {

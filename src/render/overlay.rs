@@ -249,8 +249,7 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
         y += line;
         if let Some((ici, m)) = info.coupling {
             for i in 0..3 {
-                let end = canvas.text(&font, &format!("leg {}", i + 1), x, y, small, MUTED);
-                let _ = end;
+                canvas.text(&font, &format!("leg {}", i + 1), x, y, small, MUTED);
                 canvas.text(
                     &font,
                     &format!("ICI {:.3}    M{} = {:.4} kg", ici[i], i + 1, m[i]),

@@ -232,7 +232,8 @@ enum Op {
 /// its compiled program, with a value stack no deeper than the nesting allows; beyond them the
 /// parser refuses with an error that names the limit.
 pub const MAX_EXPR_CHARS: usize = 4_000_000;
-/// Parentheses, unary signs, function calls and `^` nested deeper than this are refused.
+/// Levels of nesting refused beyond this: each parenthesis, function argument, unary sign and
+/// `^` is one level (the whole expression is the first), so 199 nested parentheses are fine.
 pub const MAX_NESTING: usize = 200;
 
 /// A parsed expression in t, compiled once into a flat postfix program (no tree, no recursion
@@ -483,7 +484,8 @@ impl Lexer {
 }
 
 /// Recursive descent over the grammar above, emitting postfix instructions as it goes. Only
-/// nesting recurses (bounded by [`MAX_NESTING`]); sequences of terms and factors are loops.
+/// nesting recurses, and every recursion passes through [`Parser::enter`] (bounded by
+/// [`MAX_NESTING`]); sequences of terms and factors are loops.
 struct Parser {
     lexer: Lexer,
     /// The next token, not yet consumed.
@@ -599,27 +601,29 @@ impl Parser {
     }
 
     fn unary(&mut self) -> Result<(), ExprError> {
-        self.enter()?;
         match self.next_is_op(&['+', '-']) {
             Some(op) => {
+                self.enter()?;
                 self.bump()?;
                 self.unary()?;
                 if op == '-' {
                     self.emit_unary(Op::Neg);
                 }
+                self.depth -= 1;
+                Ok(())
             }
-            None => self.power()?,
+            None => self.power(),
         }
-        self.depth -= 1;
-        Ok(())
     }
 
     fn power(&mut self) -> Result<(), ExprError> {
         self.atom()?;
         if self.next_is_op(&['^']).is_some() {
+            self.enter()?;
             self.bump()?;
             self.unary()?;
             self.emit_binary(Op::Pow);
+            self.depth -= 1;
         }
         Ok(())
     }
@@ -681,10 +685,8 @@ impl Parser {
                     }
                     let open = self.current_column();
                     self.bump()?;
-                    self.enter()?;
                     self.expr()?;
                     self.expect_close(open)?;
-                    self.depth -= 1;
                     self.emit_unary(Op::Call(f));
                 }
             },

@@ -1,0 +1,494 @@
+//! Bad input and faults, one test per class: every one gets a clear error (or correct output),
+//! a non-zero exit, no panic and no partial output.
+
+mod binary;
+
+use std::path::Path;
+use std::process::Command;
+
+use binary::{fails, ok, prsviz};
+use prsviz::model::Mechanism;
+use prsviz::trajectory::expr::{Expr, MAX_EXPR_CHARS, MAX_NESTING};
+use prsviz::trajectory::keyframes::{Interpolation, Keyframes};
+use prsviz::trajectory::{Trajectory, TrajectoryFile};
+
+fn gpu_tests_skipped() -> bool {
+    std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1")
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+// 1. Long and deeply built expressions.
+
+#[test]
+fn long_expressions_evaluate_in_a_loop() {
+    // 200 000 terms: a tree of this depth overflowed the stack when evaluated or dropped.
+    let n = 200_000;
+    let text = vec!["0.0001*t"; n].join("+");
+    let e = Expr::parse(&text).unwrap();
+    let j = e.eval(2.0);
+    // Σ 0.0001·t = 20 t: value 40, d/dt 20, d²/dt² 0 (to the rounding of 2e5 additions).
+    assert!((j.value - 40.0).abs() < 1e-9, "{}", j.value);
+    assert!((j.d1 - 20.0).abs() < 1e-9, "{}", j.d1);
+    assert_eq!(j.d2, 0.0);
+    // A long constant part folds to one instruction.
+    let constant = vec!["1"; n].join("+") + "+t";
+    let e = Expr::parse(&constant).unwrap();
+    assert_eq!(e.program_len(), 3);
+    assert_eq!(e.eval(0.5).value, n as f64 + 0.5);
+    // The same expression through a trajectory file and the binary.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("long.toml");
+    std::fs::write(
+        &path,
+        format!("duration = 1\nalpha = \"{}\"\nbeta = 0\nz = 0.084846\n", {
+            vec!["0.000001*t"; n].join("+")
+        }),
+    )
+    .unwrap();
+    let out = ok(&["check", path.to_str().unwrap(), "--samples", "11"]);
+    assert!(out.contains("ok: every sample is reachable"), "{out}");
+}
+
+#[test]
+fn nesting_and_length_have_documented_limits() {
+    let deep = |n: usize| format!("{}t{}", "(".repeat(n), ")".repeat(n));
+    // Within the limit it parses; one deeper is refused with the limit named.
+    assert!(Expr::parse(&deep(MAX_NESTING - 1)).is_ok());
+    let e = Expr::parse(&deep(100_000)).unwrap_err();
+    assert!(
+        e.message.contains(&format!("nested more than {MAX_NESTING} deep")),
+        "{e}"
+    );
+    for text in [
+        "-".repeat(100_000) + "t",
+        "sin(".repeat(100_000) + "t" + &")".repeat(100_000),
+        "2^".repeat(100_000) + "t",
+    ] {
+        let e = Expr::parse(&text).unwrap_err();
+        assert!(e.message.contains("nested more than"), "{e}");
+        // The pointer shows the part around the column, not 100 000 characters.
+        assert!(e.pointer(&text).len() < 400);
+    }
+    let e = Expr::parse(&"t".repeat(MAX_EXPR_CHARS + 1)).unwrap_err();
+    assert!(e.message.contains(&format!("at most {MAX_EXPR_CHARS}")), "{e}");
+}
+
+#[test]
+fn compiled_expressions_keep_exact_derivatives() {
+    // Constant sub-expressions fold; what varies keeps its exact jets.
+    let e = Expr::parse("(2*3)^2*t^(1+1) + sin(pi/2)*t + 2^3^2").unwrap();
+    let j = e.eval(3.0);
+    assert_eq!(j.value, 36.0 * 9.0 + 3.0 + 512.0);
+    assert_eq!(j.d1, 36.0 * 6.0 + 1.0);
+    assert_eq!(j.d2, 72.0);
+    // A varying exponent goes through exp(y ln x): d/dt t^t = t^t (ln t + 1).
+    let j = Expr::parse("t^(t)").unwrap().eval(2.0);
+    assert!((j.d1 - 4.0 * (2f64.ln() + 1.0)).abs() < 1e-12);
+}
+
+// 2. Counts that size memory.
+
+#[test]
+fn absurd_counts_are_refused_before_allocating() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = dir.path().join("long.toml");
+    std::fs::write(
+        &long,
+        "duration = 1e10\nfps = 100\nalpha = 0\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let frames = dir.path().join("frames");
+    let err = fails(&[
+        "render",
+        "--trajectory",
+        long.to_str().unwrap(),
+        "--out",
+        frames.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("frames, more than the limit of 100000") && err.contains("--frames"),
+        "{err}"
+    );
+    assert!(!frames.exists());
+    // The GIF's pixels are bounded too.
+    let err = fails(&[
+        "render",
+        "--trajectory",
+        "tilt-circle",
+        "--frames",
+        "100000",
+        "--gif",
+        dir.path().join("a.gif").to_str().unwrap(),
+        "--gif-width",
+        "4096",
+        "--out",
+        frames.to_str().unwrap(),
+    ]);
+    assert!(err.contains("more than the limit of 268435456"), "{err}");
+    let err = fails(&["render", "--trajectory", "tilt-circle", "--frames", "100001", "--out", "x"]);
+    assert!(err.contains("100001 is not in 1..=100000"), "{err}");
+    let err = fails(&["export", "--trajectory", "tilt-circle", "--samples", "1000001", "--out", "x.csv"]);
+    assert!(err.contains("1000001 is not in 1..=1000000"), "{err}");
+    let err = fails(&["check", "tilt-circle", "--samples", "100000000"]);
+    assert!(err.contains("is not in 2..=10000000"), "{err}");
+    let err = fails(&["sweep", "--alpha", "0:1:1000001", "--out", "x.csv"]);
+    assert!(err.contains("COUNT: 1000001 is more than the limit of 1000000"), "{err}");
+    let err = fails(&[
+        "sweep", "--alpha", "0:0.1:100000", "--beta", "0:0.1:100000", "--out", "x.csv",
+    ]);
+    assert!(err.contains("more than the limit of 1000000"), "{err}");
+    let err = fails(&[
+        "plot", "ici-map", "--alpha", "0:0.1:10000", "--beta", "0:0.1:10000", "--out", "x.png",
+    ]);
+    assert!(err.contains("the plot's cells"), "{err}");
+    let err = fails(&["render", "--size", "100000x10", "--out", "x.png"]);
+    assert!(err.contains("each side must be 16 to 8192 pixels"), "{err}");
+    // A trajectory file's own counts.
+    let hint = dir.path().join("hint.toml");
+    std::fs::write(
+        &hint,
+        "duration = 1\nsamples = 1000000000000\nalpha = 0\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let err = fails(&["export", "--trajectory", hint.to_str().unwrap(), "--out", "x.csv"]);
+    assert!(err.contains("hint.toml:2: field `samples`: must be 1 to 1000000"), "{err}");
+    // A file larger than the source limit is refused unread.
+    let huge = dir.path().join("huge.toml");
+    let f = std::fs::File::create(&huge).unwrap();
+    f.set_len(prsviz::limits::MAX_SOURCE_BYTES + 1).unwrap();
+    let err = fails(&["check", huge.to_str().unwrap()]);
+    assert!(err.contains("is larger than 16777216 bytes"), "{err}");
+    assert!(!Path::new("x.csv").exists() && !Path::new("x.png").exists());
+    assert_eq!(files_in(dir.path()), ["hint.toml", "huge.toml", "long.toml"]);
+}
+
+// 3. Numbers on the command line.
+
+#[test]
+fn every_numeric_argument_is_checked_where_it_is_parsed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let out = out.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--distance", "0"], "the distance must be positive"),
+        (vec!["--distance", "-1"], "the distance must be positive"),
+        (vec!["--distance", "nan"], "not a finite number"),
+        (vec!["--elevation", "nan"], "not a finite number"),
+        (vec!["--elevation", "95"], "between -89 and 89"),
+        (vec!["--azimuth", "inf"], "not a finite number"),
+        (vec!["--target", "0,nan,0"], "every coordinate must be finite"),
+        (vec!["--gif-width", "0"], "each side must be 16 to 8192 pixels"),
+        (vec!["--ici-range", "0:nan"], "MIN and MAX must be finite"),
+        (vec!["--alpha", "nan"], "not a finite angle"),
+        (vec!["--z", "inf"], "not a finite length"),
+    ] {
+        let mut all = vec!["render", "--out", out];
+        all.extend(args.iter());
+        let o = prsviz(&all);
+        assert_eq!(o.status.code(), Some(2), "{all:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{all:?}: {err}");
+    }
+    let err = fails(&["view", "--exit-after", "nan"]);
+    assert!(err.contains("positive number of seconds"), "{err}");
+    let err = fails(&["render", "--gif", "a.gif", "--out", out]);
+    assert!(err.contains("--gif applies to a trajectory's frames"), "{err}");
+    assert!(files_in(dir.path()).is_empty());
+}
+
+// 4. Rail ends.
+
+#[test]
+fn poses_beyond_the_rail_ends_are_unreachable() {
+    let err = fails(&["pose", "--z", "-1"]);
+    assert!(
+        err.contains("leg 1 cannot reach: the slider would sit at h = -1.03485 m, below the rail's lower end at 0.012 m"),
+        "{err}"
+    );
+    let err = fails(&["pose", "--z", "1e9"]);
+    assert!(err.contains("above the rail's upper end at 0.2 m"), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let low = dir.path().join("low.toml");
+    std::fs::write(&low, "duration = 1\nalpha = 0\nbeta = 0\nz = 0.01\n").unwrap();
+    let o = prsviz(&["check", low.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        report.contains("error:   leg 1 unreachable") && report.contains("below the rail's lower end"),
+        "{report}"
+    );
+    // Every preset has rail ends, and the renderer draws the rails to exactly them.
+    for (name, _) in prsviz::model::mechanism::PRESETS {
+        let m = Mechanism::preset(name).unwrap();
+        let (lo, hi) = (m.geometry.rail_min_m.unwrap(), m.geometry.rail_max_m.unwrap());
+        let p = prsviz::render::scene::Proportions::of(&m, Some(10.0));
+        let half = p.slider_half_m.z;
+        assert_eq!(p.rail_top_m, hi as f32 + half, "{name}");
+        assert_eq!(p.rail_stops_m, [Some(lo as f32 - half), Some(hi as f32 + half)]);
+        // The lower stop stands on the base plate (z = 0), not below it.
+        assert!(p.rail_stops_m[0].unwrap() >= 0.0);
+    }
+}
+
+// 5. Keyframe ends.
+
+/// Second-order one-sided differences at an end: f'(a) ≈ (−3f(a) + 4f(a+h) − f(a+2h)) / 2h.
+fn one_sided(f: impl Fn(f64) -> f64, a: f64, h: f64) -> f64 {
+    (-3.0 * f(a) + 4.0 * f(a + h) - f(a + 2.0 * h)) / (2.0 * h)
+}
+
+#[test]
+fn keyframe_ends_take_the_curves_one_sided_derivatives() {
+    let points = [(0.0, 0.0), (1.0, 0.2), (2.5, -0.1), (3.0, 0.05)];
+    for interp in [Interpolation::Linear, Interpolation::Cubic, Interpolation::Smoothstep] {
+        let k = Keyframes::new(&points, interp).unwrap();
+        let h = 1e-5;
+        let start = k.eval(0.0);
+        let end = k.eval(3.0);
+        let fd_start = one_sided(|t| k.eval(t).value, 0.0, h);
+        let fd_end = -one_sided(|t| k.eval(3.0 - t).value, 0.0, h);
+        assert!((start.d1 - fd_start).abs() < 1e-6, "{interp:?}: {} vs {fd_start}", start.d1);
+        assert!((end.d1 - fd_end).abs() < 1e-6, "{interp:?}: {} vs {fd_end}", end.d1);
+        // Just inside the ends the curve agrees with its end values (continuity from inside).
+        let inside = k.eval(1e-9);
+        assert!((inside.d1 - start.d1).abs() < 1e-6 && (inside.d2 - start.d2).abs() < 1e-5);
+        let inside = k.eval(3.0 - 1e-9);
+        assert!((inside.d1 - end.d1).abs() < 1e-6 && (inside.d2 - end.d2).abs() < 1e-5);
+        // Beyond the ends the value holds.
+        assert_eq!(k.eval(-1.0).d1, 0.0);
+        assert_eq!(k.eval(4.0).d1, 0.0);
+    }
+    // The linear and cubic ends move: zero there was the defect.
+    let k = Keyframes::new(&points, Interpolation::Linear).unwrap();
+    assert_eq!(k.eval(0.0).d1, 0.2);
+    assert!((k.eval(3.0).d1 - 0.3).abs() < 1e-12);
+}
+
+#[test]
+fn export_end_rows_follow_the_curve() {
+    let text = "duration = 3\nalpha = { interpolation = \"cubic\", unit = \"deg\", keyframes = \
+                [[0, 0], [1, 6], [2.5, -4], [3, 2]] }\nbeta = 0\nz = 0.084846\n";
+    let traj = TrajectoryFile::from_toml_str(text, "ends.toml").unwrap();
+    let mech = Mechanism::paper();
+    let row = |t: f64| prsviz::export::ExportRecord::at(&mech, &traj, t).unwrap();
+    for (end, inward) in [(0.0, 1.0), (3.0, -1.0)] {
+        let r = row(end);
+        let s = traj.sample(end);
+        assert!(s.q_dot.x.abs() > 0.01, "α̇ at t = {end} is {}", s.q_dot.x);
+        // ḣ = J q̇ from the curve's analytic derivative ...
+        let k = prsviz::model::Kinematics::at(&mech, s.pose).unwrap();
+        let hd = k.jacobian * s.q_dot;
+        assert!((r.hd1 - hd.x).abs() < 1e-15 && (r.hd2 - hd.y).abs() < 1e-15);
+        // ... and against differences of the heights at interior samples.
+        let h = 1e-5;
+        let fd = inward * one_sided(|d| row(end + inward * d).h1, 0.0, h);
+        assert!((r.hd1 - fd).abs() < 1e-7, "t = {end}: ḣ1 {} vs {fd}", r.hd1);
+        // The force is continuous into the interior (it jumped before).
+        let next = row(end + inward * 1e-7);
+        assert!((r.tau1 - next.tau1).abs() < 1e-5, "{} vs {}", r.tau1, next.tau1);
+    }
+}
+
+// 6. No `error:` noise from Mesa.
+
+#[test]
+fn a_successful_render_without_a_runtime_folder_prints_no_error() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("still.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args(["render", "--size", "64x48", "--out", out.to_str().unwrap()])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.to_lowercase().contains("error"), "{err}");
+    assert!(out.exists());
+}
+
+// 7. Stale and mixed output; numbers for people.
+
+#[test]
+fn a_frames_folder_with_old_frames_needs_overwrite() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let frames = dir.path().join("frames");
+    std::fs::create_dir(&frames).unwrap();
+    for k in 0..5 {
+        std::fs::write(frames.join(format!("frame_{k:05}.png")), b"old").unwrap();
+    }
+    std::fs::write(frames.join("notes.txt"), b"mine").unwrap();
+    let base = [
+        "render", "--trajectory", "tilt-circle", "--frames", "3", "--size", "64x48", "--out",
+    ];
+    let mut args = base.to_vec();
+    args.push(frames.to_str().unwrap());
+    let err = fails(&args);
+    assert!(
+        err.contains("is not empty (6 files, 5 of them frames of an earlier run)")
+            && err.contains("--overwrite"),
+        "{err}"
+    );
+    args.push("--overwrite");
+    ok(&args);
+    assert_eq!(
+        files_in(&frames),
+        ["frame_00000.png", "frame_00001.png", "frame_00002.png", "notes.txt"]
+    );
+    assert_ne!(std::fs::read(frames.join("frame_00000.png")).unwrap(), b"old");
+}
+
+#[test]
+fn numbers_in_messages_are_printed_for_people() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("far.toml");
+    let text = prsviz::model::mechanism::PRESETS[0]
+        .1
+        .replace("link_length_m = 0.040", "link_length_m = 0.001");
+    std::fs::write(&bad, text).unwrap();
+    let err = fails(&["pose", "--mechanism", bad.to_str().unwrap()]);
+    assert!(err.contains("|R − r| = 0.01964 m"), "{err}");
+    assert!(!err.contains("0.0196399"), "{err}");
+}
+
+// 8. Interrupted runs.
+
+fn wait_for(mut done: impl FnMut() -> bool, secs: f64) -> bool {
+    let start = std::time::Instant::now();
+    while start.elapsed().as_secs_f64() < secs {
+        if done() {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    false
+}
+
+fn signal(child: &std::process::Child, name: &str) {
+    let status = Command::new("kill")
+        .args([&format!("-{name}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+#[test]
+fn a_signal_during_render_leaves_whole_frames_and_exit_130() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    for name in ["INT", "TERM"] {
+        let dir = tempfile::tempdir().unwrap();
+        let frames = dir.path().join("frames");
+        let child = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+            .args(["render", "--trajectory", "tilt-circle", "--frames", "2000", "--size", "320x180"])
+            .arg("--out")
+            .arg(&frames)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        assert!(
+            wait_for(|| frames.join("frame_00002.png").exists(), 60.0),
+            "no frames appeared"
+        );
+        signal(&child, name);
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(130), "SIG{name}: {err}");
+        let names = files_in(&frames);
+        assert!(names.iter().all(|n| n.starts_with("frame_") && n.ends_with(".png")), "{names:?}");
+        let n = names.len();
+        assert!(n >= 3 && n < 2000, "{n}");
+        assert!(
+            err.contains(&format!("interrupted: {n} whole frames of 2000 written to")),
+            "SIG{name}, {n} frames: {err}"
+        );
+        // The frames written are the first n, each a whole PNG.
+        for k in 0..n {
+            let img = image::open(frames.join(format!("frame_{k:05}.png"))).unwrap();
+            assert_eq!((img.width(), img.height()), (320, 180));
+        }
+    }
+}
+
+#[test]
+fn a_signal_during_a_sweep_leaves_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.csv");
+    let child = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args(["sweep", "--alpha=-0.5:0.5:1000", "--beta=-0.5:0.5:1000", "--z", "0.07:0.1:100"])
+        .arg("--out")
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the temporary file is being written.
+    assert!(wait_for(|| !files_in(dir.path()).is_empty(), 30.0));
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    signal(&child, "TERM");
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
+}
+
+// 9. Outputs that are not regular files.
+
+#[test]
+fn outputs_that_are_not_regular_files_are_written_through() {
+    let dir = tempfile::tempdir().unwrap();
+    // `-` is standard output.
+    let csv = ok(&["sweep", "--alpha", "0:0.1:3", "--out", "-"]);
+    assert!(csv.starts_with("alpha,beta,z,") && csv.lines().count() == 4, "{csv}");
+    let csv = ok(&["export", "--trajectory", "paper-eq23", "--samples", "5", "--out", "-"]);
+    assert_eq!(csv.lines().count(), 6);
+    // A symbolic link is followed; the link stays and its target is written.
+    let target = dir.path().join("target.csv");
+    let link = dir.path().join("link.csv");
+    std::os::unix::fs::symlink("target.csv", &link).unwrap();
+    ok(&["sweep", "--out", link.to_str().unwrap()]);
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert!(std::fs::read_to_string(&target).unwrap().starts_with("alpha,"));
+    // A named pipe: its reader gets the CSV, and it stays a pipe.
+    let fifo = dir.path().join("pipe");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    ok(&["sweep", "--alpha", "0:0.1:3", "--out", fifo.to_str().unwrap()]);
+    assert_eq!(reader.join().unwrap().lines().count(), 4);
+    use std::os::unix::fs::FileTypeExt;
+    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+    // A full device: the error is reported, and the device node stays (a copy of /dev/full,
+    // made where mknod is allowed, else /dev/full itself, which is never replaced).
+    let full = dir.path().join("full");
+    let made = Command::new("mknod")
+        .args([full.to_str().unwrap(), "c", "1", "7"])
+        .status()
+        .is_ok_and(|s| s.success());
+    let full = if made { full } else { "/dev/full".into() };
+    let err = fails(&["sweep", "--out", full.to_str().unwrap()]);
+    assert!(err.contains("No space left on device"), "{err}");
+    assert!(std::fs::symlink_metadata(&full).unwrap().file_type().is_char_device());
+    // A folder is not a file.
+    let err = fails(&["sweep", "--out", dir.path().to_str().unwrap()]);
+    assert!(err.contains("is a folder, not a file"), "{err}");
+}
