@@ -28,14 +28,14 @@ fn render(c: &mut Criterion) {
             k += 1;
             let pose = Pose::new(0.1 * (k as f64 * 0.1).sin(), 0.05, mech.geometry.home_z_m);
             black_box(
-                frames::render_pose(&mut gpu, &mech, pose, None, &style)
+                frames::render_pose(&mut gpu.gpu(), &mech, pose, None, &style)
                     .map(|f| f.rgba.len())
                     .ok(),
             )
         })
     });
     let frame = frames::render_pose(
-        &mut gpu,
+        &mut gpu.gpu(),
         &mech,
         Pose::new(0.0, 0.0, mech.geometry.home_z_m),
         None,

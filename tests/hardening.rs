@@ -67,7 +67,8 @@ fn nesting_and_length_have_documented_limits() {
     assert!(Expr::parse(&deep(MAX_NESTING - 1)).is_ok());
     let e = Expr::parse(&deep(100_000)).unwrap_err();
     assert!(
-        e.message.contains(&format!("nested more than {MAX_NESTING} deep")),
+        e.message
+            .contains(&format!("nested more than {MAX_NESTING} deep")),
         "{e}"
     );
     for text in [
@@ -81,7 +82,10 @@ fn nesting_and_length_have_documented_limits() {
         assert!(e.pointer(&text).len() < 400);
     }
     let e = Expr::parse(&"t".repeat(MAX_EXPR_CHARS + 1)).unwrap_err();
-    assert!(e.message.contains(&format!("at most {MAX_EXPR_CHARS}")), "{e}");
+    assert!(
+        e.message.contains(&format!("at most {MAX_EXPR_CHARS}")),
+        "{e}"
+    );
 }
 
 #[test]
@@ -136,20 +140,52 @@ fn absurd_counts_are_refused_before_allocating() {
         frames.to_str().unwrap(),
     ]);
     assert!(err.contains("more than the limit of 268435456"), "{err}");
-    let err = fails(&["render", "--trajectory", "tilt-circle", "--frames", "100001", "--out", "x"]);
+    let err = fails(&[
+        "render",
+        "--trajectory",
+        "tilt-circle",
+        "--frames",
+        "100001",
+        "--out",
+        "x",
+    ]);
     assert!(err.contains("100001 is not in 1..=100000"), "{err}");
-    let err = fails(&["export", "--trajectory", "tilt-circle", "--samples", "1000001", "--out", "x.csv"]);
+    let err = fails(&[
+        "export",
+        "--trajectory",
+        "tilt-circle",
+        "--samples",
+        "1000001",
+        "--out",
+        "x.csv",
+    ]);
     assert!(err.contains("1000001 is not in 1..=1000000"), "{err}");
     let err = fails(&["check", "tilt-circle", "--samples", "100000000"]);
     assert!(err.contains("is not in 2..=10000000"), "{err}");
     let err = fails(&["sweep", "--alpha", "0:1:1000001", "--out", "x.csv"]);
-    assert!(err.contains("COUNT: 1000001 is more than the limit of 1000000"), "{err}");
+    assert!(
+        err.contains("COUNT: 1000001 is more than the limit of 1000000"),
+        "{err}"
+    );
     let err = fails(&[
-        "sweep", "--alpha", "0:0.1:100000", "--beta", "0:0.1:100000", "--out", "x.csv",
+        "sweep",
+        "--alpha",
+        "0:0.1:100000",
+        "--beta",
+        "0:0.1:100000",
+        "--out",
+        "x.csv",
     ]);
     assert!(err.contains("more than the limit of 1000000"), "{err}");
     let err = fails(&[
-        "plot", "ici-map", "--alpha", "0:0.1:10000", "--beta", "0:0.1:10000", "--out", "x.png",
+        "plot",
+        "ici-map",
+        "--alpha",
+        "0:0.1:10000",
+        "--beta",
+        "0:0.1:10000",
+        "--out",
+        "x.png",
     ]);
     assert!(err.contains("the plot's cells"), "{err}");
     let err = fails(&["render", "--size", "100000x10", "--out", "x.png"]);
@@ -161,8 +197,17 @@ fn absurd_counts_are_refused_before_allocating() {
         "duration = 1\nsamples = 1000000000000\nalpha = 0\nbeta = 0\nz = 0.084846\n",
     )
     .unwrap();
-    let err = fails(&["export", "--trajectory", hint.to_str().unwrap(), "--out", "x.csv"]);
-    assert!(err.contains("hint.toml:2: field `samples`: must be 1 to 1000000"), "{err}");
+    let err = fails(&[
+        "export",
+        "--trajectory",
+        hint.to_str().unwrap(),
+        "--out",
+        "x.csv",
+    ]);
+    assert!(
+        err.contains("hint.toml:2: field `samples`: must be 1 to 1000000"),
+        "{err}"
+    );
     // A file larger than the source limit is refused unread.
     let huge = dir.path().join("huge.toml");
     let f = std::fs::File::create(&huge).unwrap();
@@ -170,7 +215,10 @@ fn absurd_counts_are_refused_before_allocating() {
     let err = fails(&["check", huge.to_str().unwrap()]);
     assert!(err.contains("is larger than 16777216 bytes"), "{err}");
     assert!(!Path::new("x.csv").exists() && !Path::new("x.png").exists());
-    assert_eq!(files_in(dir.path()), ["hint.toml", "huge.toml", "long.toml"]);
+    assert_eq!(
+        files_in(dir.path()),
+        ["hint.toml", "huge.toml", "long.toml"]
+    );
 }
 
 // 3. Numbers on the command line.
@@ -187,8 +235,14 @@ fn every_numeric_argument_is_checked_where_it_is_parsed() {
         (vec!["--elevation", "nan"], "not a finite number"),
         (vec!["--elevation", "95"], "between -89 and 89"),
         (vec!["--azimuth", "inf"], "not a finite number"),
-        (vec!["--target", "0,nan,0"], "every coordinate must be finite"),
-        (vec!["--gif-width", "0"], "each side must be 16 to 8192 pixels"),
+        (
+            vec!["--target", "0,nan,0"],
+            "every coordinate must be finite",
+        ),
+        (
+            vec!["--gif-width", "0"],
+            "each side must be 16 to 8192 pixels",
+        ),
         (vec!["--ici-range", "0:nan"], "MIN and MAX must be finite"),
         (vec!["--alpha", "nan"], "not a finite angle"),
         (vec!["--z", "inf"], "not a finite length"),
@@ -203,7 +257,10 @@ fn every_numeric_argument_is_checked_where_it_is_parsed() {
     let err = fails(&["view", "--exit-after", "nan"]);
     assert!(err.contains("positive number of seconds"), "{err}");
     let err = fails(&["render", "--gif", "a.gif", "--out", out]);
-    assert!(err.contains("--gif applies to a trajectory's frames"), "{err}");
+    assert!(
+        err.contains("--gif applies to a trajectory's frames"),
+        "{err}"
+    );
     assert!(files_in(dir.path()).is_empty());
 }
 
@@ -225,17 +282,24 @@ fn poses_beyond_the_rail_ends_are_unreachable() {
     assert!(!o.status.success());
     let report = String::from_utf8_lossy(&o.stdout);
     assert!(
-        report.contains("error:   leg 1 unreachable") && report.contains("below the rail's lower end"),
+        report.contains("error:   leg 1 unreachable")
+            && report.contains("below the rail's lower end"),
         "{report}"
     );
     // Every preset has rail ends, and the renderer draws the rails to exactly them.
     for (name, _) in prsviz::model::mechanism::PRESETS {
         let m = Mechanism::preset(name).unwrap();
-        let (lo, hi) = (m.geometry.rail_min_m.unwrap(), m.geometry.rail_max_m.unwrap());
+        let (lo, hi) = (
+            m.geometry.rail_min_m.unwrap(),
+            m.geometry.rail_max_m.unwrap(),
+        );
         let p = prsviz::render::scene::Proportions::of(&m, Some(10.0));
         let half = p.slider_half_m.z;
         assert_eq!(p.rail_top_m, hi as f32 + half, "{name}");
-        assert_eq!(p.rail_stops_m, [Some(lo as f32 - half), Some(hi as f32 + half)]);
+        assert_eq!(
+            p.rail_stops_m,
+            [Some(lo as f32 - half), Some(hi as f32 + half)]
+        );
         // The lower stop stands on the base plate (z = 0), not below it.
         assert!(p.rail_stops_m[0].unwrap() >= 0.0);
     }
@@ -251,15 +315,27 @@ fn one_sided(f: impl Fn(f64) -> f64, a: f64, h: f64) -> f64 {
 #[test]
 fn keyframe_ends_take_the_curves_one_sided_derivatives() {
     let points = [(0.0, 0.0), (1.0, 0.2), (2.5, -0.1), (3.0, 0.05)];
-    for interp in [Interpolation::Linear, Interpolation::Cubic, Interpolation::Smoothstep] {
+    for interp in [
+        Interpolation::Linear,
+        Interpolation::Cubic,
+        Interpolation::Smoothstep,
+    ] {
         let k = Keyframes::new(&points, interp).unwrap();
         let h = 1e-5;
         let start = k.eval(0.0);
         let end = k.eval(3.0);
         let fd_start = one_sided(|t| k.eval(t).value, 0.0, h);
         let fd_end = -one_sided(|t| k.eval(3.0 - t).value, 0.0, h);
-        assert!((start.d1 - fd_start).abs() < 1e-6, "{interp:?}: {} vs {fd_start}", start.d1);
-        assert!((end.d1 - fd_end).abs() < 1e-6, "{interp:?}: {} vs {fd_end}", end.d1);
+        assert!(
+            (start.d1 - fd_start).abs() < 1e-6,
+            "{interp:?}: {} vs {fd_start}",
+            start.d1
+        );
+        assert!(
+            (end.d1 - fd_end).abs() < 1e-6,
+            "{interp:?}: {} vs {fd_end}",
+            end.d1
+        );
         // Just inside the ends the curve agrees with its end values (continuity from inside).
         let inside = k.eval(1e-9);
         assert!((inside.d1 - start.d1).abs() < 1e-6 && (inside.d2 - start.d2).abs() < 1e-5);
@@ -296,7 +372,12 @@ fn export_end_rows_follow_the_curve() {
         assert!((r.hd1 - fd).abs() < 1e-7, "t = {end}: ḣ1 {} vs {fd}", r.hd1);
         // The force is continuous into the interior (it jumped before).
         let next = row(end + inward * 1e-7);
-        assert!((r.tau1 - next.tau1).abs() < 1e-5, "{} vs {}", r.tau1, next.tau1);
+        assert!(
+            (r.tau1 - next.tau1).abs() < 1e-5,
+            "{} vs {}",
+            r.tau1,
+            next.tau1
+        );
     }
 }
 
@@ -335,7 +416,14 @@ fn a_frames_folder_with_old_frames_needs_overwrite() {
     }
     std::fs::write(frames.join("notes.txt"), b"mine").unwrap();
     let base = [
-        "render", "--trajectory", "tilt-circle", "--frames", "3", "--size", "64x48", "--out",
+        "render",
+        "--trajectory",
+        "tilt-circle",
+        "--frames",
+        "3",
+        "--size",
+        "64x48",
+        "--out",
     ];
     let mut args = base.to_vec();
     args.push(frames.to_str().unwrap());
@@ -349,9 +437,17 @@ fn a_frames_folder_with_old_frames_needs_overwrite() {
     ok(&args);
     assert_eq!(
         files_in(&frames),
-        ["frame_00000.png", "frame_00001.png", "frame_00002.png", "notes.txt"]
+        [
+            "frame_00000.png",
+            "frame_00001.png",
+            "frame_00002.png",
+            "notes.txt"
+        ]
     );
-    assert_ne!(std::fs::read(frames.join("frame_00000.png")).unwrap(), b"old");
+    assert_ne!(
+        std::fs::read(frames.join("frame_00000.png")).unwrap(),
+        b"old"
+    );
 }
 
 #[test]
@@ -397,7 +493,15 @@ fn a_signal_during_render_leaves_whole_frames_and_exit_130() {
         let dir = tempfile::tempdir().unwrap();
         let frames = dir.path().join("frames");
         let child = Command::new(env!("CARGO_BIN_EXE_prsviz"))
-            .args(["render", "--trajectory", "tilt-circle", "--frames", "2000", "--size", "320x180"])
+            .args([
+                "render",
+                "--trajectory",
+                "tilt-circle",
+                "--frames",
+                "2000",
+                "--size",
+                "320x180",
+            ])
             .arg("--out")
             .arg(&frames)
             .stderr(std::process::Stdio::piped())
@@ -412,9 +516,14 @@ fn a_signal_during_render_leaves_whole_frames_and_exit_130() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(130), "SIG{name}: {err}");
         let names = files_in(&frames);
-        assert!(names.iter().all(|n| n.starts_with("frame_") && n.ends_with(".png")), "{names:?}");
+        assert!(
+            names
+                .iter()
+                .all(|n| n.starts_with("frame_") && n.ends_with(".png")),
+            "{names:?}"
+        );
         let n = names.len();
-        assert!(n >= 3 && n < 2000, "{n}");
+        assert!((3..2000).contains(&n), "{n}");
         assert!(
             err.contains(&format!("interrupted: {n} whole frames of 2000 written to")),
             "SIG{name}, {n} frames: {err}"
@@ -432,7 +541,13 @@ fn a_signal_during_a_sweep_leaves_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("big.csv");
     let child = Command::new(env!("CARGO_BIN_EXE_prsviz"))
-        .args(["sweep", "--alpha=-0.5:0.5:1000", "--beta=-0.5:0.5:1000", "--z", "0.07:0.1:100"])
+        .args([
+            "sweep",
+            "--alpha=-0.5:0.5:1000",
+            "--beta=-0.5:0.5:1000",
+            "--z",
+            "0.07:0.1:100",
+        ])
         .arg("--out")
         .arg(&out)
         .stderr(std::process::Stdio::piped())
@@ -446,7 +561,11 @@ fn a_signal_during_a_sweep_leaves_no_file() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted"), "{err}");
-    assert!(files_in(dir.path()).is_empty(), "{:?}", files_in(dir.path()));
+    assert!(
+        files_in(dir.path()).is_empty(),
+        "{:?}",
+        files_in(dir.path())
+    );
 }
 
 // 9. Outputs that are not regular files.
@@ -456,27 +575,64 @@ fn outputs_that_are_not_regular_files_are_written_through() {
     let dir = tempfile::tempdir().unwrap();
     // `-` is standard output.
     let csv = ok(&["sweep", "--alpha", "0:0.1:3", "--out", "-"]);
-    assert!(csv.starts_with("alpha,beta,z,") && csv.lines().count() == 4, "{csv}");
-    let csv = ok(&["export", "--trajectory", "paper-eq23", "--samples", "5", "--out", "-"]);
+    assert!(
+        csv.starts_with("alpha,beta,z,") && csv.lines().count() == 4,
+        "{csv}"
+    );
+    let csv = ok(&[
+        "export",
+        "--trajectory",
+        "paper-eq23",
+        "--samples",
+        "5",
+        "--out",
+        "-",
+    ]);
     assert_eq!(csv.lines().count(), 6);
     // A symbolic link is followed; the link stays and its target is written.
     let target = dir.path().join("target.csv");
     let link = dir.path().join("link.csv");
     std::os::unix::fs::symlink("target.csv", &link).unwrap();
     ok(&["sweep", "--out", link.to_str().unwrap()]);
-    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
-    assert!(std::fs::read_to_string(&target).unwrap().starts_with("alpha,"));
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(
+        std::fs::read_to_string(&target)
+            .unwrap()
+            .starts_with("alpha,")
+    );
     // A named pipe: its reader gets the CSV, and it stays a pipe.
     let fifo = dir.path().join("pipe");
-    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
     let reader = {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
     };
-    ok(&["sweep", "--alpha", "0:0.1:3", "--out", fifo.to_str().unwrap()]);
+    ok(&[
+        "sweep",
+        "--alpha",
+        "0:0.1:3",
+        "--out",
+        fifo.to_str().unwrap(),
+    ]);
     assert_eq!(reader.join().unwrap().lines().count(), 4);
     use std::os::unix::fs::FileTypeExt;
-    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+    assert!(
+        std::fs::symlink_metadata(&fifo)
+            .unwrap()
+            .file_type()
+            .is_fifo()
+    );
     // A full device: the error is reported, and the device node stays (a copy of /dev/full,
     // made where mknod is allowed, else /dev/full itself, which is never replaced).
     let full = dir.path().join("full");
@@ -487,7 +643,12 @@ fn outputs_that_are_not_regular_files_are_written_through() {
     let full = if made { full } else { "/dev/full".into() };
     let err = fails(&["sweep", "--out", full.to_str().unwrap()]);
     assert!(err.contains("No space left on device"), "{err}");
-    assert!(std::fs::symlink_metadata(&full).unwrap().file_type().is_char_device());
+    assert!(
+        std::fs::symlink_metadata(&full)
+            .unwrap()
+            .file_type()
+            .is_char_device()
+    );
     // A folder is not a file.
     let err = fails(&["sweep", "--out", dir.path().to_str().unwrap()]);
     assert!(err.contains("is a folder, not a file"), "{err}");

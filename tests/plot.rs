@@ -228,7 +228,10 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
     }
     // Written outside the repository, the report links to a copy of the corrections page beside
     // it; every relative link in it resolves.
-    assert!(report.contains("[corrections.md](corrections.md)"), "{report}");
+    assert!(
+        report.contains("[corrections.md](corrections.md)"),
+        "{report}"
+    );
     assert_eq!(
         std::fs::read_to_string(dir.path().join("corrections.md")).unwrap(),
         prsviz::reproduce::CORRECTIONS

@@ -112,14 +112,14 @@ fn golden_images_of_home_tilt_and_paper_eq23() {
     let mech = Mechanism::paper();
     let style = small_style();
     let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
-    let frame = frames::render_pose(&mut gpu, &mech, home, None, &style).unwrap();
+    let frame = frames::render_pose(&mut gpu.gpu(), &mech, home, None, &style).unwrap();
     check_golden("home", &frame);
     let tilted = Pose::new(12f64.to_radians(), -8f64.to_radians(), 0.095);
-    let frame = frames::render_pose(&mut gpu, &mech, tilted, None, &style).unwrap();
+    let frame = frames::render_pose(&mut gpu.gpu(), &mech, tilted, None, &style).unwrap();
     check_golden("tilted", &frame);
     let eq23 = trajectory::builtin("paper-eq23").unwrap();
     let s = eq23.sample(2.0);
-    let frame = frames::render_pose(&mut gpu, &mech, s.pose, Some(2.0), &style).unwrap();
+    let frame = frames::render_pose(&mut gpu.gpu(), &mech, s.pose, Some(2.0), &style).unwrap();
     check_golden("paper-eq23-t2", &frame);
 }
 
@@ -174,7 +174,7 @@ fn link_colours_follow_ici() {
         };
         let a = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).unwrap();
         let (scene, _) = frames::compose(&mech, pose, None, &style).unwrap();
-        let frame = frames::render_pose(&mut gpu, &mech, pose, None, &style).unwrap();
+        let frame = frames::render_pose(&mut gpu.gpu(), &mech, pose, None, &style).unwrap();
         for i in 0..3 {
             let link = scene
                 .parts
@@ -218,7 +218,7 @@ fn single_sampled_frames_differ_only_at_edges() {
             text: false,
             ..small_style()
         };
-        frames::render_pose(gpu, &mech, tilted, None, &style).unwrap()
+        frames::render_pose(&mut gpu.gpu(), &mech, tilted, None, &style).unwrap()
     };
     let msaa = render(&mut gpu, Antialiasing::Msaa4);
     let single = render(&mut gpu, Antialiasing::Off);
@@ -249,7 +249,7 @@ fn readback_rows_are_padded_to_256_bytes() {
         ..Default::default()
     };
     let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
-    let frame = frames::render_pose(&mut gpu, &mech, home, None, &style).unwrap();
+    let frame = frames::render_pose(&mut gpu.gpu(), &mech, home, None, &style).unwrap();
     assert_eq!(frame.rgba.len(), 333 * 101 * 4);
     // Not blank: the frame holds the dark base plate and the light background.
     let lum: Vec<u32> = frame

@@ -120,7 +120,7 @@ impl RenderConfig {
         let mut headless = crate::render::Headless::new()?;
         match job {
             Job::Still { pose, out } => {
-                let frame = frames::render_pose(&mut headless, &mech, pose, None, &style)?;
+                let frame = frames::render_pose(&mut headless.gpu(), &mech, pose, None, &style)?;
                 frames::write_png(&frame, &out)?;
                 eprintln!(
                     "wrote {} ({})",

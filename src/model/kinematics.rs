@@ -16,7 +16,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::mechanism::Mechanism;
 
 /// The generalised coordinates q0 = (α, β, z): tilts about X and Y, and the platform height.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pose {
     pub alpha_rad: f64,
     pub beta_rad: f64,

@@ -6,7 +6,8 @@ use glam::{Mat4, Vec3};
 use super::scene::Scene;
 
 /// Where the camera is.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct Camera {
     /// Angle about +Z from +X, degrees.
     pub azimuth_deg: f32,

@@ -8,11 +8,11 @@ use std::sync::mpsc;
 use anyhow::{Context, Result, anyhow};
 
 use super::camera::Camera;
-use super::gpu::{Antialiasing, Headless, Shading, project};
+use super::gpu::{Antialiasing, Gpu, Headless, Shading, project};
 use super::overlay::{self, Canvas, OverlayInfo};
 use super::scene::{IciColormap, Palette, Role, Scene, build_scene};
 use crate::model::coupling::JointMass;
-use crate::model::{AnalysisOptions, Kinematics, Mechanism, Pose};
+use crate::model::{AnalysisOptions, Coupling, Kinematics, Mechanism, Pose};
 use crate::output::{write_atomically, write_whole};
 use crate::trajectory::Trajectory;
 
@@ -64,11 +64,25 @@ pub fn compose(
     style: &FrameStyle,
 ) -> Result<(Scene, OverlayInfo)> {
     let kin = Kinematics::at(mech, pose).map_err(|e| anyhow!("{e}"))?;
-    let joint = JointMass::of(mech, &kin, &AnalysisOptions::default()).ok();
-    let coupling = joint.map(|j| j.coupling);
+    let coupling = JointMass::of(mech, &kin, &AnalysisOptions::default())
+        .ok()
+        .map(|j| j.coupling);
+    Ok(compose_analysed(mech, &kin, coupling, time_secs, style))
+}
+
+/// The scene and overlay of a pose already analysed (`coupling` is `None` where J is
+/// singular): the window builds its view from its per-pose view model this way.
+pub fn compose_analysed(
+    mech: &Mechanism,
+    kin: &Kinematics,
+    coupling: Option<Coupling>,
+    time_secs: Option<f64>,
+    style: &FrameStyle,
+) -> (Scene, OverlayInfo) {
+    let pose = kin.pose;
     let scene = build_scene(
         mech,
-        &kin,
+        kin,
         coupling.as_ref(),
         &style.colormap,
         &style.palette,
@@ -103,20 +117,30 @@ pub fn compose(
         leg_labels,
         show_text: style.text,
     };
-    Ok((scene, info))
+    (scene, info)
 }
 
-/// Renders one pose.
+/// Renders one pose, on the headless device or the window's.
 pub fn render_pose(
-    headless: &mut Headless,
+    gpu: &mut Gpu<'_>,
     mech: &Mechanism,
     pose: Pose,
     time_secs: Option<f64>,
     style: &FrameStyle,
 ) -> Result<Frame> {
     let (scene, info) = compose(mech, pose, time_secs, style)?;
-    let mut rgba = headless.render_rgba(
-        &scene,
+    Ok(render_composed(gpu, &scene, &info, style)?)
+}
+
+/// Renders a scene with its overlay.
+pub fn render_composed(
+    gpu: &mut Gpu<'_>,
+    scene: &Scene,
+    info: &OverlayInfo,
+    style: &FrameStyle,
+) -> Result<Frame, super::RenderError> {
+    let mut rgba = gpu.render_rgba(
+        scene,
         &style.camera,
         style.width,
         style.height,
@@ -129,7 +153,7 @@ pub fn render_pose(
             width: style.width,
             height: style.height,
         };
-        overlay::draw(&mut canvas, &style.colormap, &info);
+        overlay::draw(&mut canvas, &style.colormap, info);
     }
     Ok(Frame {
         width: style.width,
@@ -245,7 +269,7 @@ pub fn render_sequence(
             }
             let s = traj.sample(t);
             let t0 = std::time::Instant::now();
-            let frame = render_pose(headless, mech, s.pose, Some(t), style)
+            let frame = render_pose(&mut headless.gpu(), mech, s.pose, Some(t), style)
                 .with_context(|| format!("frame {k} (t = {t} s)"))?;
             render_secs += t0.elapsed().as_secs_f64();
             if let Some(g) = gif.as_deref_mut() {

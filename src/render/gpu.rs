@@ -465,13 +465,184 @@ pub enum RenderError {
     BadSize { width: u32, height: u32, max: u32 },
 }
 
+/// A texture a frame is drawn into, with its view: `Rgba8Unorm`, one sample a pixel, and a
+/// readback buffer. The window samples it (`TEXTURE_BINDING`) to show its 3D view; headless
+/// rendering and the window's screenshots read it back to RGBA bytes with [`ViewTarget::read_rgba`].
+pub struct ViewTarget {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    width: u32,
+    height: u32,
+}
+
+impl ViewTarget {
+    /// A target of `width` × `height` pixels, each side at least 1 and at most the device's
+    /// limit.
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<Self, RenderError> {
+        let max = device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::BadSize { width, height, max });
+        }
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("view target"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: TARGET_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("view target readback"),
+            size: (padded_bytes_per_row(width) * height) as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let view = texture.create_view(&Default::default());
+        Ok(Self {
+            texture,
+            view,
+            readback,
+            width,
+            height,
+        })
+    }
+
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// The texture's view, to sample it.
+    pub fn view(&self) -> &wgpu::TextureView {
+        &self.view
+    }
+
+    /// Where [`Renderer::render`] draws.
+    pub fn frame(&self, antialiasing: Antialiasing) -> FrameTarget<'_> {
+        FrameTarget {
+            view: &self.view,
+            width: self.width,
+            height: self.height,
+            antialiasing,
+        }
+    }
+
+    /// The pixels, RGBA, rows top to bottom, sRGB encoded (waits for the GPU).
+    pub fn read_rgba(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<Vec<u8>, RenderError> {
+        let (width, height) = (self.width, self.height);
+        let padded = padded_bytes_per_row(width);
+        let mut encoder = device.create_command_encoder(&Default::default());
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+        queue.submit([encoder.finish()]);
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let mut pixels = Vec::with_capacity((width * height * 4) as usize);
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            for row in data.chunks(padded as usize).take(height as usize) {
+                pixels.extend_from_slice(&row[..(width * 4) as usize]);
+            }
+        }
+        self.readback.unmap();
+        Ok(pixels)
+    }
+}
+
+/// A device and a renderer on it: the headless one's, or the window's.
+pub struct Gpu<'a> {
+    pub device: &'a wgpu::Device,
+    pub queue: &'a wgpu::Queue,
+    pub renderer: &'a mut Renderer,
+    /// The readback target, reused while the size stays.
+    pub target: &'a mut Option<ViewTarget>,
+}
+
+impl Gpu<'_> {
+    /// Renders one frame and returns its pixels, RGBA, rows top to bottom, sRGB encoded.
+    pub fn render_rgba(
+        &mut self,
+        scene: &Scene,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        shading: Shading,
+        antialiasing: Antialiasing,
+    ) -> Result<Vec<u8>, RenderError> {
+        if self
+            .target
+            .as_ref()
+            .is_none_or(|t| t.size() != (width, height))
+        {
+            *self.target = Some(ViewTarget::new(self.device, width, height)?);
+        }
+        let Some(target) = self.target.as_ref() else {
+            return Err(RenderError::Readback("no target".into()));
+        };
+        self.renderer.render(
+            self.device,
+            self.queue,
+            &target.frame(antialiasing),
+            scene,
+            camera,
+            shading,
+        );
+        target.read_rgba(self.device, self.queue)
+    }
+}
+
 /// An offscreen renderer with its own device: frames to RGBA bytes, no window.
 pub struct Headless {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub adapter_info: wgpu::AdapterInfo,
     renderer: Renderer,
-    target: Option<(u32, u32, wgpu::Texture, wgpu::Buffer)>,
+    target: Option<ViewTarget>,
 }
 
 /// Bytes per row of a readback, padded to wgpu's 256-byte alignment.
@@ -518,6 +689,16 @@ impl Headless {
         )
     }
 
+    /// The device and renderer, to draw with.
+    pub fn gpu(&mut self) -> Gpu<'_> {
+        Gpu {
+            device: &self.device,
+            queue: &self.queue,
+            renderer: &mut self.renderer,
+            target: &mut self.target,
+        }
+    }
+
     /// Renders one frame and returns its pixels, RGBA, rows top to bottom, sRGB encoded.
     pub fn render_rgba(
         &mut self,
@@ -528,103 +709,8 @@ impl Headless {
         shading: Shading,
         antialiasing: Antialiasing,
     ) -> Result<Vec<u8>, RenderError> {
-        let max = self.device.limits().max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(RenderError::BadSize { width, height, max });
-        }
-        if self
-            .target
-            .as_ref()
-            .is_none_or(|(w, h, _, _)| (*w, *h) != (width, height))
-        {
-            let texture = self.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("headless target"),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: TARGET_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            });
-            let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("readback"),
-                size: (padded_bytes_per_row(width) * height) as u64,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            });
-            self.target = Some((width, height, texture, buffer));
-        }
-        let Some((_, _, texture, buffer)) = &self.target else {
-            return Err(RenderError::Readback("no target".into()));
-        };
-        let view = texture.create_view(&Default::default());
-        self.renderer.render(
-            &self.device,
-            &self.queue,
-            &FrameTarget {
-                view: &view,
-                width,
-                height,
-                antialiasing,
-            },
-            scene,
-            camera,
-            shading,
-        );
-        let padded = padded_bytes_per_row(width);
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded),
-                    rows_per_image: Some(height),
-                },
-            },
-            wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-        );
-        self.queue.submit([encoder.finish()]);
-        let slice = buffer.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: None,
-            })
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        let mut pixels = Vec::with_capacity((width * height * 4) as usize);
-        {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
-            for row in data.chunks(padded as usize).take(height as usize) {
-                pixels.extend_from_slice(&row[..(width * 4) as usize]);
-            }
-        }
-        buffer.unmap();
-        Ok(pixels)
+        self.gpu()
+            .render_rgba(scene, camera, width, height, shading, antialiasing)
     }
 }
 

@@ -9,5 +9,5 @@ pub mod overlay;
 pub mod scene;
 
 pub use camera::Camera;
-pub use gpu::{Antialiasing, Headless, RenderError, Renderer, Shading};
+pub use gpu::{Antialiasing, Gpu, Headless, RenderError, Renderer, Shading, ViewTarget};
 pub use scene::{IciColormap, Palette, Scene, build_scene};

@@ -126,6 +126,20 @@ pub fn ticks(min: f64, max: f64) -> Vec<f64> {
     (first..=last).map(|k| k as f64 * step).collect()
 }
 
+/// [`ticks`] with their labels, all with the decimals the step needs (the window's colour bar
+/// and the headless one label alike).
+pub fn tick_labels(min: f64, max: f64) -> Vec<(f64, String)> {
+    let marks = ticks(min, max);
+    let decimals = match marks.as_slice() {
+        [a, b, ..] => (-(b - a).log10().floor()).max(0.0) as usize,
+        _ => 1,
+    };
+    marks
+        .into_iter()
+        .map(|t| (t, format!("{:.decimals$}", t + 0.0)))
+        .collect()
+}
+
 /// Draws the colour bar with its ticks and leg markers, the leg labels, and (optionally) the text.
 pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo) {
     let Ok(font) = FontRef::try_from_slice(FONT_TTF) else {
@@ -159,12 +173,7 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
     canvas.fill_rect(bar_x - 1, bar_y, 1, bar_h, MUTED, 0.8);
     canvas.fill_rect(bar_x + bar_w, bar_y, 1, bar_h, MUTED, 0.8);
     let y_of = |ici: f64| bar_y as f32 + (1.0 - colormap.unit(ici) as f32) * (bar_h - 1) as f32;
-    let marks = ticks(colormap.min, colormap.max);
-    let decimals = match marks.as_slice() {
-        [a, b, ..] => (-(b - a).log10().floor()).max(0.0) as usize,
-        _ => 1,
-    };
-    for t in marks {
+    for (t, label) in tick_labels(colormap.min, colormap.max) {
         let y = y_of(t);
         canvas.fill_rect(
             bar_x + bar_w,
@@ -176,7 +185,7 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
         );
         canvas.text(
             &font,
-            &format!("{t:.decimals$}"),
+            &label,
             bar_x as f32 + bar_w as f32 + 9.0 * s,
             y + 0.35 * small,
             small,

@@ -1,12 +1,25 @@
 //! The interactive visualiser: an eframe window with the live 3D view (the same wgpu renderer as
 //! the headless frames), the α/β/z panel, trajectory playback, live plots and a workspace map.
 
+//!
+//! Layout (after egui's demo app): [`state`] is the one value remembered between runs;
+//! [`session`] the live model the panels share, with the per-pose [`view_model`]; one file per
+//! panel under [`panels`]; [`app`] lays them out and handles keys; [`frame_history`] measures.
+
 mod app;
+mod fonts;
+mod frame_history;
 mod paint;
+pub mod panels;
+pub mod session;
+pub mod state;
+pub mod view_model;
 
 use anyhow::{Result, anyhow};
 
-pub use app::{FrameTimes, PrsvizApp, ViewOptions, install_fonts};
+pub use app::{PrsvizApp, ViewOptions};
+pub use fonts::install_fonts;
+pub use frame_history::FrameTimes;
 
 /// Opens the window. Without a display, or without a graphics adapter, says so and points to
 /// the headless commands instead of failing obscurely.

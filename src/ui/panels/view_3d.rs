@@ -1,0 +1,318 @@
+//! The 3D view: the renderer's frame of the current pose in a texture the window shows, with
+//! orbit, pan and zoom, the colour bar and the warnings over it. Screenshots render with the
+//! window's own device.
+
+use eframe::egui::{self, Color32, Sense};
+use eframe::egui_wgpu::{self, wgpu};
+
+use super::leg_colour;
+use crate::model::Pose;
+use crate::render::frames::{self, Frame, FrameStyle};
+use crate::render::overlay::{OverlayInfo, tick_labels};
+use crate::render::scene::Scene;
+use crate::render::{Antialiasing, Camera, Gpu, IciColormap, Renderer, Shading, ViewTarget};
+use crate::ui::paint::{self, WindowPipelines};
+use crate::ui::session::Session;
+
+/// What a drawn view shows; it is drawn again only when this changes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Shows {
+    generation: u64,
+    mechanism: u64,
+    camera: Camera,
+    size: (u32, u32),
+    antialiasing: Antialiasing,
+}
+
+/// The view's target and the bind group that shows it.
+struct Shown {
+    target: ViewTarget,
+    bind_group: wgpu::BindGroup,
+    shows: Option<Shows>,
+    scene: Scene,
+    info: OverlayInfo,
+}
+
+/// The 3D view's GPU state (none in a detached app without a renderer).
+pub struct View3d {
+    renderer: Option<Renderer>,
+    /// The adapter is a CPU (lavapipe, llvmpipe): the view is drawn cheaper while playing.
+    software_rasteriser: bool,
+    shown: Option<Shown>,
+    /// The readback target of screenshots.
+    screenshot_target: Option<ViewTarget>,
+}
+
+impl View3d {
+    pub fn new(render_state: Option<&egui_wgpu::RenderState>) -> Self {
+        Self {
+            renderer: render_state.map(|rs| {
+                WindowPipelines::install(rs);
+                Renderer::new(&rs.device)
+            }),
+            software_rasteriser: render_state
+                .is_some_and(|rs| rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu),
+            shown: None,
+            screenshot_target: None,
+        }
+    }
+
+    pub fn detached() -> Self {
+        Self {
+            renderer: None,
+            software_rasteriser: false,
+            shown: None,
+            screenshot_target: None,
+        }
+    }
+
+    /// The frame size and sampling: on a software rasteriser, while a trajectory plays, half
+    /// resolution (a quarter of the pixels; the blit scales it up) and one sample a pixel, so
+    /// the frame rate keeps up; the still frame is sharp and antialiased again the moment
+    /// playback stops. A GPU draws every frame whole.
+    fn resolution(&self, ui: &egui::Ui, playing: bool) -> ((u32, u32), Antialiasing) {
+        let (scale, antialiasing) = if self.software_rasteriser && playing {
+            (0.5, Antialiasing::Off)
+        } else {
+            (1.0, Antialiasing::Msaa4)
+        };
+        let size = ui.available_size();
+        let ppp = ui.ctx().pixels_per_point() * scale;
+        let px = (
+            (size.x * ppp).max(16.0) as u32,
+            (size.y * ppp).max(16.0) as u32,
+        );
+        (px, antialiasing)
+    }
+
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        frame: &eframe::Frame,
+        session: &mut Session,
+        colormap: &IciColormap,
+    ) {
+        let (px, antialiasing) = self.resolution(ui, session.is_playing());
+        let (Some(rs), Some(renderer)) = (frame.wgpu_render_state(), self.renderer.as_mut()) else {
+            ui.label("No wgpu render state: the 3D view needs the wgpu renderer.");
+            return;
+        };
+        let Ok(kin) = &session.view().kinematics else {
+            ui.label("the pose is unreachable");
+            return;
+        };
+        let shows = Shows {
+            generation: session.view().generation,
+            mechanism: session.mechanism_version(),
+            camera: session.state.camera,
+            size: px,
+            antialiasing,
+        };
+        let style = FrameStyle {
+            width: px.0,
+            height: px.1,
+            camera: shows.camera,
+            colormap: *colormap,
+            ..Default::default()
+        };
+        let compose = || {
+            let coupling = session.view().analysis.map(|a| a.coupling);
+            frames::compose_analysed(session.mechanism(), kin, coupling, None, &style)
+        };
+        if self.shown.as_ref().is_none_or(|s| s.target.size() != px) {
+            let Ok(target) = ViewTarget::new(&rs.device, px.0, px.1) else {
+                ui.label("The view is larger than the GPU allows.");
+                return;
+            };
+            let bind_group = {
+                let egui_renderer = rs.renderer.read();
+                let Some(pipelines) = egui_renderer.callback_resources.get::<WindowPipelines>()
+                else {
+                    ui.label("The window's pipelines are missing.");
+                    return;
+                };
+                pipelines.bind_view(&rs.device, target.view())
+            };
+            let (scene, info) = compose();
+            self.shown = Some(Shown {
+                target,
+                bind_group,
+                shows: None,
+                scene,
+                info,
+            });
+        }
+        let Some(shown) = &mut self.shown else { return };
+        if shown.shows != Some(shows) {
+            (shown.scene, shown.info) = compose();
+            renderer.render(
+                &rs.device,
+                &rs.queue,
+                &shown.target.frame(antialiasing),
+                &shown.scene,
+                &shows.camera,
+                Shading::Lit,
+            );
+            shown.shows = Some(shows);
+        }
+        let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+        ui.painter()
+            .add(paint::show_view(rect, shown.bind_group.clone()));
+        steer(ui, &response, &mut session.state.camera, &shown.scene);
+        let painter = ui.painter_at(response.rect);
+        colour_bar(&painter, response.rect, colormap, &shown.info);
+        warnings(&painter, response.rect, &session.view().warnings);
+        ui.ctx()
+            .request_repaint_after(std::time::Duration::from_millis(250));
+    }
+
+    /// The headless still of the current pose with the window's camera, rendered on the
+    /// window's device (no second GPU device is opened).
+    pub fn screenshot(
+        &mut self,
+        frame: &eframe::Frame,
+        session: &Session,
+        colormap: &IciColormap,
+    ) -> anyhow::Result<Frame> {
+        let (Some(rs), Some(renderer)) = (frame.wgpu_render_state(), self.renderer.as_mut()) else {
+            anyhow::bail!("the window has no wgpu renderer");
+        };
+        let style = FrameStyle {
+            camera: session.state.camera,
+            colormap: *colormap,
+            ..Default::default()
+        };
+        let view = session.view();
+        let kin = view
+            .kinematics
+            .as_ref()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let coupling = view.analysis.map(|a| a.coupling);
+        let (scene, info) =
+            frames::compose_analysed(session.mechanism(), kin, coupling, view.time_secs, &style);
+        let mut gpu = Gpu {
+            device: &rs.device,
+            queue: &rs.queue,
+            renderer,
+            target: &mut self.screenshot_target,
+        };
+        Ok(frames::render_composed(&mut gpu, &scene, &info, &style)?)
+    }
+
+    /// The pose the view shows now (for tests).
+    pub fn shows_pose(session: &Session) -> Pose {
+        session.view().pose
+    }
+}
+
+/// Orbit with the left button; pan with the middle button or shift + left; zoom with the wheel
+/// or the right button.
+fn steer(ui: &egui::Ui, response: &egui::Response, camera: &mut Camera, scene: &Scene) {
+    let shift = ui.input(|i| i.modifiers.shift);
+    let panning = response.dragged_by(egui::PointerButton::Middle)
+        || (shift && response.dragged_by(egui::PointerButton::Primary));
+    if panning {
+        let d = response.drag_delta();
+        let distance = camera.distance(scene);
+        let az = camera.azimuth_deg.to_radians();
+        let el = camera.elevation_deg.to_radians();
+        // Screen right and up in the world, at the target.
+        let right = glam::Vec3::new(-az.sin(), az.cos(), 0.0);
+        let up = glam::Vec3::new(-el.sin() * az.cos(), -el.sin() * az.sin(), el.cos());
+        let per_px = distance * (0.5 * camera.fov_y_deg.to_radians()).tan() * 2.0
+            / response.rect.height().max(1.0);
+        let target = camera.target_m.unwrap_or(scene.focus);
+        camera.target_m = Some(target - right * d.x * per_px + up * d.y * per_px);
+    } else if response.dragged_by(egui::PointerButton::Primary) {
+        let d = response.drag_delta();
+        camera.azimuth_deg -= d.x * 0.4;
+        camera.elevation_deg = (camera.elevation_deg + d.y * 0.3).clamp(-5.0, 89.0);
+    }
+    let scroll = ui.input(|i| i.smooth_scroll_delta.y)
+        + if response.dragged_by(egui::PointerButton::Secondary) {
+            -response.drag_delta().y
+        } else {
+            0.0
+        };
+    if response.hovered() && scroll != 0.0 {
+        let d = camera.distance(scene) * (-scroll * 0.002).exp();
+        camera.distance_m = Some(d.clamp(0.05, 5.0));
+    }
+}
+
+/// The ICI colour bar at the view's right, with ticks over the colour map's range and a mark for
+/// each leg's value.
+fn colour_bar(
+    painter: &egui::Painter,
+    rect: egui::Rect,
+    colormap: &IciColormap,
+    info: &OverlayInfo,
+) {
+    let bar = egui::Rect::from_min_size(
+        rect.right_top() + egui::vec2(-56.0, 40.0),
+        egui::vec2(16.0, (rect.height() * 0.5).max(60.0)),
+    );
+    let steps = 64;
+    for k in 0..steps {
+        let u = 1.0 - k as f64 / (steps - 1) as f64;
+        let ici = colormap.min + u * (colormap.max - colormap.min);
+        let [r, g, b] = colormap.srgb8(ici);
+        let y0 = bar.top() + bar.height() * k as f32 / steps as f32;
+        painter.rect_filled(
+            egui::Rect::from_min_max(
+                egui::pos2(bar.left(), y0),
+                egui::pos2(bar.right(), y0 + bar.height() / steps as f32 + 0.5),
+            ),
+            0.0,
+            Color32::from_rgb(r, g, b),
+        );
+    }
+    painter.text(
+        bar.center_top() - egui::vec2(0.0, 6.0),
+        egui::Align2::CENTER_BOTTOM,
+        "ICI",
+        egui::FontId::proportional(14.0),
+        Color32::from_gray(40),
+    );
+    // Every other tick of the headless bar: the window's bar is shorter.
+    for (v, label) in tick_labels(colormap.min, colormap.max)
+        .into_iter()
+        .step_by(2)
+    {
+        let y = bar.bottom() - (colormap.unit(v) as f32) * bar.height();
+        painter.text(
+            egui::pos2(bar.right() + 4.0, y),
+            egui::Align2::LEFT_CENTER,
+            label,
+            egui::FontId::proportional(12.0),
+            Color32::from_gray(60),
+        );
+    }
+    if let Some((ici, _)) = info.coupling {
+        for (i, v) in ici.iter().enumerate() {
+            let y = bar.bottom() - (colormap.unit(*v) as f32) * bar.height();
+            painter.text(
+                egui::pos2(bar.left() - 4.0, y),
+                egui::Align2::RIGHT_CENTER,
+                format!("{} ▶", i + 1),
+                egui::FontId::proportional(12.0),
+                leg_colour(i),
+            );
+        }
+    }
+}
+
+/// The warnings at the view's bottom left, the newest lowest.
+fn warnings(painter: &egui::Painter, rect: egui::Rect, warnings: &[String]) {
+    let mut y = rect.bottom() - 12.0;
+    for w in warnings.iter().rev() {
+        painter.text(
+            egui::pos2(rect.left() + 12.0, y),
+            egui::Align2::LEFT_BOTTOM,
+            format!("⚠ {w}"),
+            egui::FontId::proportional(15.0),
+            super::WARNING,
+        );
+        y -= 20.0;
+    }
+}

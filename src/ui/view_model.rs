@@ -1,0 +1,70 @@
+//! The per-pose view model: everything the window shows about the current pose, computed once
+//! when the pose, the mechanism or the trajectory time changes. The readouts, the 3D view, its
+//! overlay and the screenshot all read it; nothing else analyses the pose.
+
+use nalgebra::Vector3;
+
+use crate::model::{
+    AnalysisError, AnalysisOptions, Kinematics, Mechanism, Pose, PoseError, StaticAnalysis,
+    inverse_dynamics,
+};
+use crate::trajectory::{Trajectory, TrajectoryFile};
+
+/// What is known about one pose.
+pub struct PoseView {
+    pub pose: Pose,
+    /// The kinematics; an error where the pose cannot be reached.
+    pub kinematics: Result<Kinematics, PoseError>,
+    /// The static analysis; `None` where the pose is unreachable or J singular.
+    pub analysis: Option<StaticAnalysis>,
+    /// The forces along the trajectory at this time (its q̇0, q̈0), when one drives the pose.
+    pub dynamic_forces_n: Option<Vector3<f64>>,
+    /// Why the ICI is not meaningful here, phrased once for every reader.
+    pub warnings: Vec<String>,
+    /// The trajectory's time, when one drives the pose.
+    pub time_secs: Option<f64>,
+    /// Counts recomputations: a reader that caches (the 3D view) redraws when it changes.
+    pub generation: u64,
+}
+
+impl PoseView {
+    /// Analyses `pose`; with a trajectory and its time, also the dynamic forces there.
+    pub fn of(
+        mech: &Mechanism,
+        pose: Pose,
+        trajectory: Option<(&TrajectoryFile, f64)>,
+        generation: u64,
+    ) -> Self {
+        let options = AnalysisOptions::default();
+        let kinematics = Kinematics::at(mech, pose);
+        let analysis = kinematics
+            .as_ref()
+            .ok()
+            .and_then(|k| StaticAnalysis::from_kinematics(mech, *k, &options).ok());
+        let warnings = match (&kinematics, &analysis) {
+            (Err(e), _) => vec![format!("the pose is unreachable: {e}")],
+            (Ok(_), None) => vec![
+                AnalysisError::SingularJacobian {
+                    det_j: kinematics.as_ref().map_or(0.0, |k| k.det_j()),
+                }
+                .to_string(),
+            ],
+            (Ok(_), Some(a)) => a.coupling.warnings().map(|w| w.to_string()).collect(),
+        };
+        let dynamic_forces_n = trajectory.and_then(|(t, time)| {
+            let s = t.sample(time);
+            inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, None)
+                .ok()
+                .map(|d| d.forces_n)
+        });
+        Self {
+            pose,
+            kinematics,
+            analysis,
+            dynamic_forces_n,
+            warnings,
+            time_secs: trajectory.map(|(_, t)| t),
+            generation,
+        }
+    }
+}
