@@ -22,6 +22,15 @@ pub fn is_stdout(path: &Path) -> bool {
     path.as_os_str() == "-"
 }
 
+/// An output path as messages name it: `standard output` for `-`.
+pub fn describe(path: &Path) -> String {
+    if is_stdout(path) {
+        "standard output".into()
+    } else {
+        path.display().to_string()
+    }
+}
+
 /// How an output path is written.
 enum Target {
     Stdout,

@@ -153,10 +153,13 @@ pub struct SweepRecord {
     #[serde(rename = "detJ")]
     pub det_j: Option<f64>,
     pub reachable: bool,
+    /// det J has the opposite sign to home's (empty where unreachable).
+    pub beyond_singularity: Option<bool>,
 }
 
 /// The sweep CSV's column names.
-pub const SWEEP_COLUMNS: &str = "alpha,beta,z,x,y,gamma,ici1,ici2,ici3,m1,m2,m3,detJ,reachable";
+pub const SWEEP_COLUMNS: &str =
+    "alpha,beta,z,x,y,gamma,ici1,ici2,ici3,m1,m2,m3,detJ,reachable,beyond_singularity";
 
 impl SweepRecord {
     /// The record of `cell` at height `z_m`; unreachable cells keep x, y, γ where defined and
@@ -194,6 +197,8 @@ impl SweepRecord {
             m3: c.map(|c| c.dominance_kg[2]),
             det_j: c.map(|c| c.det_j),
             reachable,
+            beyond_singularity: c
+                .map(|c| crate::model::coupling::is_beyond_singularity(c.det_j, mech)),
         }
     }
 }

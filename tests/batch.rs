@@ -44,9 +44,21 @@ fn compare(mech: &Mechanism, alpha: f64, betas: &[f64]) {
                         r.ici[i],
                         a.coupling.ici[i]
                     );
+                    // M_g = J⁻ᵀ M J⁻¹: its rounding, relative to its largest entry, grows like
+                    // ε·cond(J), and cond(J) ∝ 1/|det J| near the singular curve. Measured: at
+                    // det J = 3e-5 of home (M_g ≈ 8e7 kg) the two orders of operations part by
+                    // 3.2e-4 kg, 4e-12 relative, half of ε·cond. Bound: 1e-12 relative, or
+                    // 16 ε·cond where that is larger.
                     let scale = a.joint_mass.abs().max();
+                    let cond = (mech.home_det_j() / a.coupling.det_j.abs()).max(1.0);
+                    let relative = 1e-12f64.max(16.0 * f64::EPSILON * cond);
+                    let diff = (r.dominance_kg[i] - a.coupling.dominance_kg[i]).abs();
                     assert!(
-                        (r.dominance_kg[i] - a.coupling.dominance_kg[i]).abs() <= 1e-12 * scale
+                        diff <= relative * scale,
+                        "M_{i}: {} vs {} ({diff:e}; det J = {:e})",
+                        r.dominance_kg[i],
+                        a.coupling.dominance_kg[i],
+                        a.coupling.det_j
                     );
                 }
                 assert!(close(r.det_j, a.coupling.det_j));

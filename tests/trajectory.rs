@@ -258,10 +258,17 @@ fn check_reports_intervals_legs_and_nan_with_t() {
         .filter(|i| matches!(i.kind, ProblemKind::Unreachable { .. }))
         .collect();
     assert!(!unreachable.is_empty(), "{r}");
-    // It passes −51° (the reach at β = 0) at t ≈ 2.52 s and stays beyond.
+    // It passes det J = 0 (α ≈ −38.7° at β = 0) at t ≈ 2.20 s, the first error, and −51° (the
+    // reach) at t ≈ 2.52 s, staying beyond both.
     let first = r.first_error().unwrap();
-    assert!(first.t_start_secs > 2.45 && first.t_start_secs < 2.6, "{r}");
-    assert_eq!(first.t_end_secs, 3.0);
+    assert_eq!(first.kind, ProblemKind::BeyondSingularity, "{r}");
+    assert!(
+        first.t_start_secs > 2.15 && first.t_start_secs < 2.25,
+        "{r}"
+    );
+    let reach = unreachable[0];
+    assert!(reach.t_start_secs > 2.45 && reach.t_start_secs < 2.6, "{r}");
+    assert_eq!(reach.t_end_secs, 3.0);
     assert!(r.to_string().contains("leg 1 unreachable for t ∈ ["), "{r}");
     // Dominance fails before the leg goes out of reach: a warning interval with its legs.
     assert!(

@@ -20,6 +20,7 @@ fn skip() -> bool {
 fn options() -> ViewOptions {
     ViewOptions {
         mechanism: Mechanism::paper(),
+        mechanism_source: None,
         trajectory: None,
         play: false,
         exit_after_secs: None,
@@ -189,4 +190,263 @@ fn frame_times_leave_out_the_first_second() {
     assert!(times.to_string().contains("frames/s"));
     let none = FrameTimes::of(&[]);
     assert_eq!(none.frames, 0);
+}
+
+/// An in-memory eframe storage, for tests of what the window remembers.
+#[derive(Default)]
+struct Memory(std::collections::HashMap<String, String>);
+
+impl eframe::Storage for Memory {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_owned(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+fn with_trajectory(name: &str) -> ViewOptions {
+    ViewOptions {
+        trajectory: Some(prsviz::trajectory::resolve(name).unwrap()),
+        ..options()
+    }
+}
+
+fn app_harness_with(options: ViewOptions, width: f32, height: f32) -> Harness<'static, PrsvizApp> {
+    let mut h = Harness::builder()
+        .with_size([width, height])
+        .wgpu()
+        .build_eframe(move |cc| PrsvizApp::new(cc, options).expect("app"));
+    for _ in 0..600 {
+        h.step();
+        if h.state().map_ready() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    h.run_steps(3);
+    h
+}
+
+/// The rectangles of the controls a user clicks while a trajectory plays.
+fn control_rects(h: &Harness<'_, PrsvizApp>) -> Vec<eframe::egui::Rect> {
+    let play = h
+        .query_by_label("▶ play")
+        .or_else(|| h.query_by_label("‖ pause"))
+        .expect("play/pause button")
+        .rect();
+    let mut rects = vec![play];
+    for label in ["loop", "home pose", "load", "reload"] {
+        rects.extend(h.get_all_by_label(label).map(|n| n.rect()));
+    }
+    rects
+}
+
+#[test]
+fn controls_stay_put_while_a_trajectory_plays() {
+    if skip() {
+        return;
+    }
+    // edge-sweep crosses M_i ≤ 0: warnings come and go while it plays.
+    let mut h = app_harness_with(with_trajectory("edge-sweep"), 1024.0, 640.0);
+    let before = control_rects(&h);
+    // Play/pause is above the fold of a 1024 × 640 screen.
+    assert!(before[0].bottom() < 640.0, "{:?}", before[0]);
+    h.get_by_label("▶ play").click();
+    h.run_steps(2);
+    assert!(h.state().session().is_playing());
+    for t in [0.5, 3.0, 4.0, 7.5] {
+        h.state_mut().session_mut().seek(t);
+        h.state_mut().session_mut().set_playing(true);
+        h.run_steps(2);
+        assert_eq!(control_rects(&h), before, "controls moved at t = {t} s");
+    }
+    // The dynamic forces stay when paused on the trajectory.
+    h.state_mut().session_mut().set_playing(false);
+    h.run_steps(2);
+    assert!(h.state().session().view().dynamic_forces_n.is_some());
+}
+
+#[test]
+fn trajectory_files_load_by_path_reload_and_persist() {
+    if skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("motion.toml");
+    std::fs::write(
+        &path,
+        "name = \"mine\"\nduration = 2\nalpha = \"0.1*sin(t)\"\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let mut h = app_harness_with(options(), 1280.0, 800.0);
+    // The trajectory's file field: the first text field of the panel.
+    fn field<'h>(h: &'h Harness<'_, PrsvizApp>) -> egui_kittest::Node<'h> {
+        h.get_all_by_role(eframe::egui::accesskit::Role::TextInput)
+            .next()
+            .expect("a text field")
+    }
+    field(&h).click();
+    h.run_steps(1);
+    field(&h).type_text(path.to_str().unwrap());
+    h.key_press(eframe::egui::Key::Enter);
+    h.run_steps(3);
+    let s = h.state().session();
+    assert_eq!(
+        s.trajectory().map(|t| t.file.name.clone()),
+        Some("mine".into())
+    );
+    assert_eq!(s.state.trajectory.as_deref(), path.to_str());
+    // Edit the file and reload: the new duration is taken.
+    std::fs::write(
+        &path,
+        "name = \"mine\"\nduration = 5\nalpha = \"0.1*sin(t)\"\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    h.get_all_by_label("reload").next().unwrap().click();
+    h.run_steps(3);
+    assert_eq!(
+        h.state().session().trajectory().unwrap().file.duration_secs,
+        5.0
+    );
+    // A broken edit is refused beside the field, and the last good trajectory stays.
+    std::fs::write(&path, "duration = -1\nalpha = 0\nbeta = 0\nz = 0.08\n").unwrap();
+    h.get_all_by_label("reload").next().unwrap().click();
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("nothing was loaded").is_some());
+    assert_eq!(
+        h.state().session().trajectory().unwrap().file.duration_secs,
+        5.0
+    );
+    // What the window remembers loads the file again by its path, with the mechanism file.
+    let mech = dir.path().join("mech.toml");
+    std::fs::write(&mech, prsviz::model::mechanism::PRESETS[1].1).unwrap();
+    let source = prsviz::ui::state::MechanismSource::File(mech.to_str().unwrap().into());
+    h.state_mut()
+        .session_mut()
+        .load_mechanism(source.clone())
+        .unwrap();
+    let mut storage = Memory::default();
+    eframe::App::save(h.state_mut(), &mut storage);
+    std::fs::write(
+        &path,
+        "name = \"mine\"\nduration = 5\nalpha = \"0.1*sin(t)\"\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let again = PrsvizApp::detached_from(options(), &storage);
+    let s = again.session();
+    assert_eq!(
+        s.trajectory().map(|t| t.file.name.clone()),
+        Some("mine".into())
+    );
+    assert_eq!(s.mechanism().name, "paper-swapped-inertia");
+    assert_eq!(s.state.mechanism, Some(source));
+    assert!(
+        s.state
+            .mechanism_files
+            .contains(&mech.to_str().unwrap().to_owned())
+    );
+}
+
+#[test]
+fn the_edge_message_stays_after_release_and_after_typing() {
+    if skip() {
+        return;
+    }
+    let mut h = app_harness_with(options(), 1280.0, 800.0);
+    let slider = h
+        .get_all_by_label("α (°)")
+        .map(|n| n.rect())
+        .max_by(|a, b| a.width().total_cmp(&b.width()))
+        .unwrap();
+    // Drag α to the slider's right end (60°, beyond the reach at 51.97°) and let go.
+    let start = slider.center();
+    let end = eframe::egui::pos2(slider.right() - 1.0, start.y);
+    h.hover_at(start);
+    h.step();
+    h.drag_at(start);
+    h.step();
+    for k in 1..=10 {
+        h.hover_at(start + (end - start) * (k as f32 / 10.0));
+        h.step();
+    }
+    h.drop_at(end);
+    h.run_steps(5);
+    let s = h.state().session();
+    assert!(
+        (s.pose().alpha_rad.to_degrees() - 51.965).abs() < 0.01,
+        "{:?}",
+        s.pose()
+    );
+    let limit = s
+        .limit()
+        .expect("the edge message after release")
+        .to_owned();
+    assert!(limit.contains("leg 1 limits it"), "{limit}");
+    assert!(h.query_by_label(&limit).is_some());
+    // Home, then a typed value beyond the edge: the same stop, the same message, kept.
+    h.get_by_label("home pose").click();
+    h.run_steps(2);
+    assert!(h.state().session().limit().is_none());
+    h.state_mut()
+        .session_mut()
+        .move_to(prsviz::model::Pose::new(70f64.to_radians(), 0.0, 0.084846));
+    h.run_steps(5);
+    assert!(
+        h.state()
+            .session()
+            .limit()
+            .is_some_and(|l| l.contains("leg 1"))
+    );
+}
+
+#[test]
+fn the_pose_stops_at_the_singularity_of_j() {
+    let mut s = prsviz::ui::session::Session::new(Mechanism::paper(), Default::default());
+    s.move_to(prsviz::model::Pose::new(
+        (-45f64).to_radians(),
+        0.0,
+        0.084846,
+    ));
+    let a = s.pose().alpha_rad.to_degrees();
+    // det J changes sign at α ≈ −38.7° (β = 0): the pose stops there, on home's side.
+    assert!((a + 38.7).abs() < 0.1, "{a}");
+    assert!(s.view().analysis.unwrap().coupling.det_j > 0.0);
+    assert!(s.limit().is_some_and(|l| l.contains("singularity")));
+}
+
+#[test]
+fn the_map_reads_out_on_hover_and_moves_the_pose_on_drag() {
+    if skip() {
+        return;
+    }
+    let mut h = app_harness_with(options(), 1280.0, 800.0);
+    let square = h.state().map_square().expect("the map is shown");
+    // Its centre is home's tilt, α = β = 0.
+    h.hover_at(square.center());
+    // Tooltips wait for the pointer to rest.
+    h.run_steps(60);
+    assert!(
+        h.query_all_by_label_contains("α = 0.0°, β = 0.0°\nICI 0.316 / 0.316 / 0.316")
+            .next()
+            .is_some(),
+        "no readout at home"
+    );
+    // Drag from the centre up and right: α and β both grow.
+    let from = square.center();
+    let to = from + eframe::egui::vec2(30.0, -30.0);
+    h.drag_at(from);
+    h.step();
+    for k in 1..=5 {
+        h.hover_at(from + (to - from) * (k as f32 / 5.0));
+        h.step();
+    }
+    h.drop_at(to);
+    h.run_steps(2);
+    let p = h.state().session().pose();
+    assert!(p.alpha_rad > 0.1 && p.beta_rad > 0.1, "{p:?}");
 }

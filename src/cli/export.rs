@@ -72,7 +72,7 @@ impl ExportConfig {
             "wrote {} rows of `{}` to {}",
             good.len(),
             traj.name(),
-            out.display()
+            crate::output::describe(&out)
         );
         Ok(())
     }

@@ -126,8 +126,16 @@ fn view(args: &args::ViewArgs) -> Result<()> {
         .as_deref()
         .map(trajectory::resolve)
         .transpose()?;
+    let mechanism_source = match (&args.mechanism.preset, &args.mechanism.mechanism) {
+        (_, Some(path)) => Some(crate::ui::state::MechanismSource::File(
+            path.display().to_string(),
+        )),
+        (Some(name), None) => Some(crate::ui::state::MechanismSource::Preset(name.clone())),
+        (None, None) => None,
+    };
     crate::ui::run(crate::ui::ViewOptions {
         mechanism,
+        mechanism_source,
         trajectory,
         play: args.play,
         exit_after_secs: args.exit_after,

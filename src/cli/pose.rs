@@ -43,6 +43,7 @@ struct PoseReport {
     ici: [f64; 3],
     dominance_kg: [f64; 3],
     near_singular: bool,
+    beyond_singularity: bool,
     dominance_fails: [bool; 3],
     ici_valid: bool,
 }
@@ -74,6 +75,7 @@ impl PoseReport {
             ici: c.ici,
             dominance_kg: c.dominance_kg,
             near_singular: c.near_singular,
+            beyond_singularity: c.beyond_singularity,
             dominance_fails: std::array::from_fn(|i| c.dominance_fails(i)),
             ici_valid: c.is_valid(),
         }

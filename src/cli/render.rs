@@ -124,7 +124,7 @@ impl RenderConfig {
                 frames::write_png(&frame, &out)?;
                 eprintln!(
                     "wrote {} ({})",
-                    out.display(),
+                    crate::output::describe(&out),
                     headless.adapter_description()
                 );
             }

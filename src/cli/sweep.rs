@@ -78,7 +78,7 @@ impl SweepConfig {
             "wrote {} poses ({} reachable) to {} in {:.2} s",
             summary.poses,
             summary.reachable,
-            self.out.display(),
+            crate::output::describe(&self.out),
             started.elapsed().as_secs_f64()
         );
         Ok(())

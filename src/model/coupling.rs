@@ -36,6 +36,10 @@ pub struct Coupling {
     pub det_j: f64,
     /// |det J| below the threshold of [`AnalysisOptions::min_det_ratio`].
     pub near_singular: bool,
+    /// det J has the opposite sign to its value at home: the pose lies beyond a singularity of
+    /// J, which the mechanism cannot cross under control (at det J = 0 the platform moves with
+    /// the actuators locked).
+    pub beyond_singularity: bool,
 }
 
 impl Coupling {
@@ -62,6 +66,7 @@ impl Coupling {
             dominance_kg,
             det_j,
             near_singular: det_j.abs() < options.min_det_ratio * mech.home_det_j(),
+            beyond_singularity: is_beyond_singularity(det_j, mech),
         }
     }
 
@@ -70,23 +75,30 @@ impl Coupling {
         self.dominance_kg[leg] <= 0.0
     }
 
-    /// Whether the index is meaningful here: J well away from singular and M_i > 0 for all legs.
+    /// Whether the index is meaningful here: J well away from singular, on home's side of its
+    /// singularity, and M_i > 0 for all legs.
     pub fn is_valid(&self) -> bool {
-        !self.near_singular && (0..3).all(|i| !self.dominance_fails(i))
+        !self.near_singular && !self.beyond_singularity && (0..3).all(|i| !self.dominance_fails(i))
     }
 
     /// Why the index is not meaningful here, if it is not: near-singular J first, then each leg
     /// whose M_i ≤ 0. Every caller (the pose table, frames, the window, `check`) shows these.
     pub fn warnings(&self) -> impl Iterator<Item = Warning> + '_ {
+        let beyond = self
+            .beyond_singularity
+            .then_some(Warning::BeyondSingularity { det_j: self.det_j });
         let singular = self
             .near_singular
             .then_some(Warning::NearSingular { det_j: self.det_j });
-        singular.into_iter().chain((0..3).filter_map(|i| {
-            self.dominance_fails(i).then_some(Warning::DominanceFails {
-                leg: i + 1,
-                dominance_kg: self.dominance_kg[i],
-            })
-        }))
+        beyond
+            .into_iter()
+            .chain(singular)
+            .chain((0..3).filter_map(|i| {
+                self.dominance_fails(i).then_some(Warning::DominanceFails {
+                    leg: i + 1,
+                    dominance_kg: self.dominance_kg[i],
+                })
+            }))
     }
 }
 
@@ -94,6 +106,8 @@ impl Coupling {
 /// conditions (docs/corrections.md, "Quantities").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Warning {
+    /// det J has the opposite sign to home's: a singularity of J lies between.
+    BeyondSingularity { det_j: f64 },
     /// |det J| below [`AnalysisOptions::min_det_ratio`] of its home value.
     NearSingular { det_j: f64 },
     /// M_leg ≤ 0 (leg 1-based): M_g is not diagonally dominant in that row.
@@ -105,7 +119,9 @@ impl Warning {
     /// condition already.
     pub fn detail(&self) -> String {
         match *self {
-            Warning::NearSingular { det_j } => format!("det J = {det_j:.3e} m²"),
+            Warning::NearSingular { det_j } | Warning::BeyondSingularity { det_j } => {
+                format!("det J = {det_j:.3e} m²")
+            }
             Warning::DominanceFails { leg, dominance_kg } => {
                 format!("M_{leg} = {dominance_kg:.4e} kg")
             }
@@ -116,6 +132,11 @@ impl Warning {
 impl std::fmt::Display for Warning {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
+            Warning::BeyondSingularity { det_j } => write!(
+                f,
+                "beyond a singularity of J (det J = {det_j:.3e} m² has the opposite sign to \
+                 home's): the mechanism cannot get here from home under control"
+            ),
             Warning::NearSingular { det_j } => write!(
                 f,
                 "J is near-singular (det J = {det_j:.3e} m²): the ICI is not meaningful"
@@ -127,6 +148,13 @@ impl std::fmt::Display for Warning {
             ),
         }
     }
+}
+
+/// Whether det J lies on the other side of a singularity from home: its sign differs from that
+/// at the home pose, (3√3/2) r² > 0 with vertical rails (docs/corrections.md).
+#[inline]
+pub fn is_beyond_singularity(det_j: f64, mech: &Mechanism) -> bool {
+    det_j * mech.home_det_j() < 0.0
 }
 
 /// Why a pose cannot be analysed.

@@ -1,6 +1,6 @@
 //! Validation of a trajectory before use: sample it densely and report every interval of t where
-//! it is not finite, leaves the workspace, makes J singular or near-singular, or breaks diagonal
-//! dominance (M_i ≤ 0).
+//! it is not finite, leaves the workspace, makes J singular or near-singular, crosses to the far
+//! side of a singularity of J, or breaks diagonal dominance (M_i ≤ 0).
 
 use std::fmt;
 
@@ -39,6 +39,8 @@ pub enum ProblemKind {
     Unreachable { leg: usize },
     /// det J = 0.
     SingularJacobian,
+    /// det J has the opposite sign to home's: the motion passes through a singularity of J.
+    BeyondSingularity,
     /// |det J| below the near-singular threshold.
     NearSingular,
     /// M_i ≤ 0 for leg i (1-based).
@@ -62,6 +64,7 @@ impl fmt::Display for ProblemKind {
             ProblemKind::OutsideTiltDomain => write!(f, "outside the tilt domain"),
             ProblemKind::Unreachable { leg } => write!(f, "leg {leg} unreachable"),
             ProblemKind::SingularJacobian => write!(f, "J singular"),
+            ProblemKind::BeyondSingularity => write!(f, "beyond a singularity of J"),
             ProblemKind::NearSingular => write!(f, "J near-singular"),
             ProblemKind::DominanceFails { leg } => {
                 write!(f, "M_{leg} ≤ 0 (not diagonally dominant)")
@@ -209,6 +212,7 @@ fn problems_at(
             .warnings()
             .map(|w| {
                 let kind = match w {
+                    Warning::BeyondSingularity { .. } => ProblemKind::BeyondSingularity,
                     Warning::NearSingular { .. } => ProblemKind::NearSingular,
                     Warning::DominanceFails { leg, .. } => ProblemKind::DominanceFails { leg },
                 };

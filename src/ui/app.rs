@@ -12,15 +12,22 @@ use super::frame_history::FrameTimes;
 use super::paint;
 use super::panels::map::WorkspaceMap;
 use super::panels::mechanism::MechanismPanel;
-use super::panels::playback::{PlaybackAction, PlaybackPanel};
+use super::panels::playback::PlaybackPanel;
+use super::panels::view::ViewAction;
 use super::panels::view_3d::View3d;
-use super::panels::{plots, pose, readouts};
+use super::panels::{help, plots, pose, readouts, view};
 use super::session::Session;
-use super::state::State;
+use super::state::{MechanismSource, State, Theme};
+
+/// The control panel's width: fixed, so nothing in it moves when values change.
+pub const PANEL_WIDTH: f32 = 344.0;
 
 /// What the window opens with.
 pub struct ViewOptions {
     pub mechanism: Mechanism,
+    /// Where `mechanism` came from when the command line named one (`--preset`,
+    /// `--mechanism`); `None` opens the one remembered from the last run, or the default.
+    pub mechanism_source: Option<MechanismSource>,
     pub trajectory: Option<TrajectoryFile>,
     /// Start playing the trajectory.
     pub play: bool,
@@ -40,6 +47,12 @@ pub struct PrsvizApp {
     started: std::time::Instant,
     /// When each frame began, for the `--exit-after` report.
     frame_starts: Vec<std::time::Instant>,
+    help_open: bool,
+    /// Messages from the threads that write window pictures.
+    saved: (
+        std::sync::mpsc::Sender<String>,
+        std::sync::mpsc::Receiver<String>,
+    ),
 }
 
 impl PrsvizApp {
@@ -54,11 +67,33 @@ impl PrsvizApp {
         Self::build(options, View3d::detached(), None)
     }
 
+    /// As [`PrsvizApp::detached`], starting from what `storage` remembers (tests of
+    /// persistence).
+    pub fn detached_from(options: ViewOptions, storage: &dyn eframe::Storage) -> Self {
+        Self::build(options, View3d::detached(), Some(storage))
+    }
+
+    /// Where the workspace map's square is on screen (for tests).
+    pub fn map_square(&self) -> Option<egui::Rect> {
+        self.map.square()
+    }
+
+    /// The live model (for tests).
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
+    /// The live model, to act on (for tests).
+    pub fn session_mut(&mut self) -> &mut Session {
+        &mut self.session
+    }
+
     fn build(options: ViewOptions, view_3d: View3d, storage: Option<&dyn eframe::Storage>) -> Self {
         let state: State = storage
             .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
             .unwrap_or_default();
         let remembered = state.trajectory.clone();
+        let remembered_mechanism = state.mechanism.clone();
         let mut app = Self {
             session: Session::new(options.mechanism, state),
             colormap: IciColormap::default(),
@@ -69,15 +104,38 @@ impl PrsvizApp {
             exit_after_secs: options.exit_after_secs,
             started: std::time::Instant::now(),
             frame_starts: Vec::new(),
+            help_open: false,
+            saved: std::sync::mpsc::channel(),
         };
+        // The command line's mechanism wins; else the one of the last run, by its path.
+        match (options.mechanism_source, remembered_mechanism) {
+            (Some(source), _) => {
+                if let MechanismSource::File(path) = &source {
+                    app.mechanism_panel.show_path(path);
+                }
+                let mech = app.session.mechanism().clone();
+                app.session.set_mechanism(mech, Some(source));
+            }
+            (None, Some(source)) => {
+                if let MechanismSource::File(path) = &source {
+                    app.mechanism_panel.show_path(path);
+                }
+                let outcome = app.session.load_mechanism(source);
+                app.mechanism_panel.loaded(
+                    outcome.map_err(|e| format!("the mechanism of the last run did not load: {e}")),
+                );
+            }
+            (None, None) => {}
+        }
         match (options.trajectory, remembered) {
             (Some(t), _) => {
                 let name = t.name.clone();
-                app.session.set_trajectory(t, Some(name));
+                let outcome = app.session.set_trajectory(t, Some(name.clone()));
+                app.playback.loaded(&name, outcome);
             }
             (None, Some(source)) => {
-                app.session.load_trajectory(&source);
-                app.playback.show_source(&source);
+                let outcome = app.session.load_trajectory(&source);
+                app.playback.loaded(&source, outcome);
             }
             (None, None) => {}
         }
@@ -128,70 +186,135 @@ impl PrsvizApp {
     }
 
     fn panel_with(&mut self, ui: &mut egui::Ui, frame: Option<&eframe::Frame>) {
-        ui.heading("prsviz");
-        ui.label("3-PRS kinematics, dynamics and inertia coupling (Ni & Tian 2021, corrected)");
-        ui.separator();
-        self.mechanism_panel.ui(ui, &mut self.session);
-        ui.separator();
-        pose::ui(ui, &mut self.session);
-        ui.separator();
-        readouts::ui(ui, &self.session, &self.colormap);
-        ui.separator();
-        let action = self.playback.ui(ui, &mut self.session);
-        if action == Some(PlaybackAction::Screenshot) {
-            self.screenshot(frame);
+        ui.horizontal(|ui| {
+            ui.heading("prsviz");
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                if ui
+                    .button(" ? ")
+                    .on_hover_text("Help: shortcuts and terms (? or F1)")
+                    .clicked()
+                {
+                    self.help_open = !self.help_open;
+                }
+            });
+        });
+        ui.label("3-PRS inertia coupling (Ni & Tian 2021, corrected)");
+        section(ui, "Trajectory", true, |ui| {
+            self.playback.ui(ui, &mut self.session)
+        });
+        section(ui, "Pose", true, |ui| pose::ui(ui, &mut self.session));
+        section(ui, "Readouts", true, |ui| readouts::ui(ui, &self.session));
+        section(ui, "M_g = J⁻ᵀ M J⁻¹ (kg)", false, |ui| {
+            readouts::joint_mass(ui, &self.session)
+        });
+        section(ui, "Mechanism", true, |ui| {
+            self.mechanism_panel.ui(ui, &mut self.session)
+        });
+        let mut action = None;
+        section(ui, "View", true, |ui| {
+            action = view::ui(ui, &mut self.session)
+        });
+        match (action, frame) {
+            (Some(ViewAction::WindowShot), _) => self.save_window(ui.ctx()),
+            (Some(ViewAction::RenderStill), Some(frame)) => self.render_still(frame),
+            (Some(ViewAction::RenderStill), None) => {
+                self.session.status = "render this view: no window".into();
+            }
+            (None, _) => {}
         }
         if !self.session.status.is_empty() {
             ui.separator();
-            ui.label(&self.session.status);
+            ui.add(egui::Label::new(&self.session.status).wrap());
         }
     }
 
-    /// Writes the headless still of what the view shows, rendered on the window's device.
-    fn screenshot(&mut self, frame: Option<&eframe::Frame>) {
-        let Some(frame) = frame else {
-            self.session.status = "screenshot failed: no window".into();
-            return;
-        };
-        let stamp = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs());
-        let path = std::path::PathBuf::from(format!("prsviz-screenshot-{stamp}.png"));
+    /// Saves the whole window as it is on screen, on a worker thread.
+    fn save_window(&mut self, ctx: &egui::Context) {
+        let path = std::path::PathBuf::from(format!("prsviz-window-{}.png", stamp()));
+        let tx = self.saved.0.clone();
+        self.session.status = format!("saving {}…", path.display());
+        ctx.request_screenshot(move |image| {
+            std::thread::spawn(move || {
+                let [w, h] = image.size;
+                let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+                let frame = frames::Frame {
+                    width: w as u32,
+                    height: h as u32,
+                    rgba,
+                };
+                let _ = tx.send(match frames::write_png(&frame, &path) {
+                    Ok(()) => format!("window saved to {}", path.display()),
+                    Err(e) => format!("the window picture failed: {e:#}"),
+                });
+            });
+        });
+    }
+
+    /// Writes the headless still of this view (rendered on the window's device) and prints the
+    /// `prsviz render` command that makes it again.
+    fn render_still(&mut self, frame: &eframe::Frame) {
+        let path = std::path::PathBuf::from(format!("prsviz-still-{}.png", stamp()));
         self.session.status = match self
             .view_3d
             .screenshot(frame, &self.session, &self.colormap)
             .and_then(|f| frames::write_png(&f, &path))
         {
-            Ok(()) => format!("screenshot written to {}", path.display()),
-            Err(e) => format!("screenshot failed: {e:#}"),
+            Ok(()) => {
+                let command = render_command(&self.session, &path);
+                println!("{command}");
+                format!(
+                    "wrote {}; the same from the command line:\n{command}",
+                    path.display()
+                )
+            }
+            Err(e) => format!("render this view failed: {e:#}"),
         };
     }
 
-    fn keys(&mut self, ctx: &egui::Context, frame: &eframe::Frame) {
-        if ctx.egui_wants_keyboard_input() {
+    fn keys(&mut self, ctx: &egui::Context) {
+        // Escape leaves a text field (and closes the help).
+        if ctx.input(|i| i.key_pressed(Key::Escape))
+            && let Some(id) = ctx.memory(|m| m.focused())
+        {
+            ctx.memory_mut(|m| m.surrender_focus(id));
+        }
+        // Shortcuts work unless a text field has the keyboard.
+        if ctx.text_edit_focused() {
             return;
         }
-        let (space, left, right, r, s) = ctx.input(|i| {
-            (
-                i.key_pressed(Key::Space),
-                i.key_pressed(Key::ArrowLeft),
-                i.key_pressed(Key::ArrowRight),
-                i.key_pressed(Key::R),
-                i.key_pressed(Key::S),
-            )
-        });
-        if space {
+        let pressed = |key| ctx.input(|i| i.key_pressed(key));
+        if pressed(Key::Space) {
             let playing = self.session.is_playing();
             self.session.set_playing(!playing);
         }
-        if left || right {
-            self.session.step(if right { 1.0 } else { -1.0 });
+        if pressed(Key::ArrowLeft) || pressed(Key::ArrowRight) {
+            self.session
+                .step(if pressed(Key::ArrowRight) { 1.0 } else { -1.0 });
         }
-        if r {
-            self.session.state.camera = crate::render::Camera::default();
+        if pressed(Key::R) {
+            let orthographic = self.session.state.camera.orthographic;
+            self.session.state.camera = crate::render::Camera {
+                orthographic,
+                ..Default::default()
+            };
         }
-        if s {
-            self.screenshot(Some(frame));
+        if pressed(Key::O) {
+            let camera = &mut self.session.state.camera;
+            camera.orthographic = !camera.orthographic;
+        }
+        if pressed(Key::S) {
+            self.save_window(ctx);
+        }
+        let question = ctx.input(|i| {
+            i.events
+                .iter()
+                .any(|e| matches!(e, egui::Event::Text(t) if t == "?"))
+        });
+        if pressed(Key::F1) || question {
+            self.help_open = !self.help_open;
+        }
+        if ctx.input(|i| i.modifiers.command && i.key_pressed(Key::Q)) {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
     }
 
@@ -222,7 +345,14 @@ impl eframe::App for PrsvizApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.measure(&ctx);
-        self.keys(&ctx, frame);
+        ctx.set_visuals(match self.session.state.theme {
+            Theme::Dark => egui::Visuals::dark(),
+            Theme::Light => egui::Visuals::light(),
+        });
+        self.keys(&ctx);
+        while let Ok(message) = self.saved.1.try_recv() {
+            self.session.status = message;
+        }
         let dt = ctx.input(|i| i.stable_dt).min(0.1) as f64;
         if self.session.advance(dt) {
             ctx.request_repaint();
@@ -236,8 +366,8 @@ impl eframe::App for PrsvizApp {
         let frame_without_fill = egui::Frame::side_top_panel(ui.style()).fill(Color32::TRANSPARENT);
         let slot = ui.painter().add(egui::Shape::Noop);
         let controls = egui::Panel::left("controls")
-            .default_size(360.0)
-            .resizable(true)
+            .exact_size(PANEL_WIDTH)
+            .resizable(false)
             .frame(frame_without_fill)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.panel_with(ui, Some(frame)));
@@ -247,14 +377,16 @@ impl eframe::App for PrsvizApp {
         let slot = ui.painter().add(egui::Shape::Noop);
         let plots = egui::Panel::bottom("plots")
             .frame(frame_without_fill)
-            .default_size(240.0)
-            .min_size(200.0)
+            .default_size((0.32 * ui.available_height()).clamp(200.0, 300.0))
+            .min_size(180.0)
             .resizable(true)
             .show(ui, |ui| {
                 // The map takes a square at the left; the plots share the rest.
                 let h = ui.available_height();
                 ui.horizontal_top(|ui| {
-                    ui.allocate_ui(egui::vec2(h - 20.0, h), |ui| {
+                    // The map's square, its axes and its legend; the plots get at least half.
+                    let map_w = (h + 130.0).min(0.5 * ui.available_width());
+                    ui.allocate_ui(egui::vec2(map_w, h), |ui| {
                         ui.vertical(|ui| self.map.ui(ui, &mut self.session, &self.colormap));
                     });
                     ui.separator();
@@ -268,9 +400,61 @@ impl eframe::App for PrsvizApp {
             self.view_3d
                 .ui(ui, frame, &mut self.session, &self.colormap)
         });
+        help::ui(&ctx, &mut self.help_open);
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         eframe::set_value(storage, eframe::APP_KEY, &self.session.state);
+    }
+}
+
+/// A collapsible section of the control panel.
+fn section(ui: &mut egui::Ui, title: &str, open: bool, body: impl FnOnce(&mut egui::Ui)) {
+    egui::CollapsingHeader::new(egui::RichText::new(title).strong())
+        .default_open(open)
+        .show(ui, body);
+}
+
+/// Milliseconds since the epoch, for file names that do not collide.
+fn stamp() -> u128 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis())
+}
+
+/// The `prsviz render` command that draws the session's pose with its camera.
+pub fn render_command(session: &Session, out: &std::path::Path) -> String {
+    let pose = session.pose();
+    let c = &session.state.camera;
+    let mut cmd = format!(
+        "prsviz render --alpha={} --beta={} --z={} --azimuth={} --elevation={}",
+        pose.alpha_rad, pose.beta_rad, pose.z_m, c.azimuth_deg, c.elevation_deg
+    );
+    if let Some(d) = c.distance_m {
+        cmd += &format!(" --distance={d}");
+    }
+    if let Some(t) = c.target_m {
+        cmd += &format!(" --target={},{},{}", t.x, t.y, t.z);
+    }
+    if c.orthographic {
+        cmd += " --ortho";
+    }
+    match &session.state.mechanism {
+        Some(MechanismSource::File(path)) => cmd += &format!(" --mechanism {}", shell_word(path)),
+        Some(MechanismSource::Preset(name)) => cmd += &format!(" --preset {name}"),
+        None => {}
+    }
+    cmd + &format!(" --out {}", shell_word(&out.display().to_string()))
+}
+
+/// A word for a POSIX shell: as it is when it is safe, else in single quotes.
+fn shell_word(s: &str) -> String {
+    let safe = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./,:=+@%".contains(c));
+    if safe {
+        s.to_owned()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
     }
 }

@@ -3,10 +3,11 @@
 //! method here, which keeps the view model in step with the pose.
 
 use crate::export::ExportRecord;
+use crate::model::coupling::is_beyond_singularity;
 use crate::model::{Kinematics, Mechanism, Pose};
 use crate::trajectory::{self, Trajectory, TrajectoryFile};
 
-use super::state::State;
+use super::state::{MechanismSource, State};
 use super::view_model::PoseView;
 
 /// A trajectory in the window, with its rows for the live plots.
@@ -14,6 +15,39 @@ pub struct LoadedTrajectory {
     pub file: TrajectoryFile,
     /// Samples over [0, duration] for the plots (the file's `samples`, within 2 to 4001).
     pub rows: Vec<ExportRecord>,
+    /// The runs of samples where the ICI is not meaningful (M_i ≤ 0, J near-singular or beyond
+    /// its singularity), as [t_start, t_end] in seconds.
+    pub invalid_intervals: Vec<(f64, f64)>,
+}
+
+/// The runs of `rows` where the ICI is not meaningful.
+fn invalid_intervals(mech: &Mechanism, rows: &[ExportRecord]) -> Vec<(f64, f64)> {
+    let threshold = crate::model::AnalysisOptions::default().min_det_ratio * mech.home_det_j();
+    let invalid = |r: &ExportRecord| {
+        r.m1 <= 0.0
+            || r.m2 <= 0.0
+            || r.m3 <= 0.0
+            || r.det_j.abs() < threshold
+            || is_beyond_singularity(r.det_j, mech)
+    };
+    let mut runs: Vec<(f64, f64)> = Vec::new();
+    let mut open: Option<f64> = None;
+    let mut last_t = 0.0;
+    for r in rows {
+        match (invalid(r), open) {
+            (true, None) => open = Some(r.t),
+            (false, Some(start)) => {
+                runs.push((start, last_t));
+                open = None;
+            }
+            _ => {}
+        }
+        last_t = r.t;
+    }
+    if let Some(start) = open {
+        runs.push((start, last_t));
+    }
+    runs
 }
 
 /// The window's live model.
@@ -98,48 +132,77 @@ impl Session {
         }
     }
 
-    /// Takes a new mechanism at its home pose; the trajectory, if any, is checked again.
-    pub fn set_mechanism(&mut self, mech: Mechanism) {
+    /// Takes a new mechanism at its home pose; the trajectory, if any, is checked again (and
+    /// dropped, with the reason in the status line, if it no longer fits).
+    pub fn set_mechanism(&mut self, mech: Mechanism, source: Option<MechanismSource>) {
         self.pose = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
         self.mech = mech;
         self.mech_version += 1;
         self.limit = None;
+        if let Some(MechanismSource::File(path)) = &source
+            && !self.state.mechanism_files.contains(path)
+        {
+            self.state.mechanism_files.push(path.clone());
+        }
+        self.state.mechanism = source;
         if let Some(t) = self.traj.take() {
-            self.set_trajectory(t.file, self.state.trajectory.clone());
+            let source = self.state.trajectory.clone();
+            if let Err(e) = self.set_trajectory(t.file, source) {
+                self.state.trajectory = None;
+                self.status = format!("the trajectory was dropped: {e}");
+            }
         }
         self.refresh_view();
     }
 
-    /// Loads a built-in trajectory or a file; an error goes to the status line.
-    pub fn load_trajectory(&mut self, name_or_path: &str) {
-        match trajectory::resolve(name_or_path) {
-            Ok(t) => self.set_trajectory(t, Some(name_or_path.to_owned())),
-            Err(e) => self.status = format!("{e}"),
-        }
+    /// Loads a mechanism by its source; on an error nothing changes.
+    pub fn load_mechanism(&mut self, source: MechanismSource) -> Result<(), String> {
+        let mech = source.load()?;
+        self.set_mechanism(mech, Some(source));
+        Ok(())
+    }
+
+    /// Loads a built-in trajectory or a file. On an error nothing changes, and the error says
+    /// why; on success, the warnings of its check (M_i ≤ 0, near-singular intervals).
+    pub fn load_trajectory(&mut self, name_or_path: &str) -> Result<Vec<String>, String> {
+        let t = trajectory::resolve(name_or_path.trim()).map_err(|e| e.to_string())?;
+        self.set_trajectory(t, Some(name_or_path.trim().to_owned()))
     }
 
     /// Takes a trajectory after validating it against the mechanism; `source` is what loads it
-    /// again (its name or path), remembered between runs.
-    pub fn set_trajectory(&mut self, traj: TrajectoryFile, source: Option<String>) {
+    /// again (its name or path), remembered between runs. Returns the check's warnings, or the
+    /// error that kept it out.
+    pub fn set_trajectory(
+        &mut self,
+        traj: TrajectoryFile,
+        source: Option<String>,
+    ) -> Result<Vec<String>, String> {
         let report = trajectory::check::check(&self.mech, &traj, &Default::default());
         if !report.is_usable() {
-            self.status = report.first_error().map_or_else(
+            return Err(report.first_error().map_or_else(
                 || "trajectory not usable".into(),
                 |i| format!("`{}`: {i}", traj.name()),
-            );
-            return;
+            ));
         }
+        let warnings = report.warnings().map(|w| w.to_string()).collect();
         let samples = traj.samples_hint().unwrap_or(301).clamp(2, 4001) as usize;
-        let rows = traj
+        let rows: Vec<ExportRecord> = traj
             .sample_times(samples)
             .iter()
             .filter_map(|&t| ExportRecord::at(&self.mech, &traj, t).ok())
             .collect();
+        let invalid_intervals = invalid_intervals(&self.mech, &rows);
         self.status = format!("trajectory `{}`: {}", traj.name(), traj.description());
         self.state.trajectory = source;
         self.t_secs = 0.0;
-        self.traj = Some(LoadedTrajectory { file: traj, rows });
+        self.traj = Some(LoadedTrajectory {
+            file: traj,
+            rows,
+            invalid_intervals,
+        });
+        self.playing = false;
         self.apply_time();
+        Ok(warnings)
     }
 
     /// Drops the trajectory; the pose stays where it was.
@@ -175,8 +238,17 @@ impl Session {
         }
     }
 
+    /// Plays or pauses. Play at the end of a run that does not loop starts again from 0.
     pub fn set_playing(&mut self, playing: bool) {
-        self.playing = playing && self.traj.is_some();
+        let Some(t) = &self.traj else {
+            self.playing = false;
+            return;
+        };
+        if playing && !self.playing && self.t_secs >= t.file.duration_secs() {
+            self.t_secs = 0.0;
+            self.apply_time();
+        }
+        self.playing = playing;
     }
 
     /// Advances playback by `dt_secs` of wall time; whether it moved.
@@ -199,29 +271,52 @@ impl Session {
         true
     }
 
-    /// Moves to `target`; where it is unreachable, stops at the edge (bisection between the
-    /// last good pose and the asked one) and says which leg limits it.
+    /// Why the pose cannot be moved to: a leg cannot reach, or det J has changed sign from
+    /// home (the pose lies beyond a singularity of J). `None` where it can.
+    fn obstacle(&self, pose: Pose) -> Option<String> {
+        match Kinematics::at(&self.mech, pose) {
+            Err(e) => Some(match e.first_leg() {
+                Some((leg, why)) => format!("stopped at the edge: leg {leg} limits it ({why})"),
+                None => format!("stopped at the edge: {e}"),
+            }),
+            Ok(k) if is_beyond_singularity(k.det_j(), &self.mech) => Some(
+                "stopped at a singularity of J: det J = 0 here and changes sign beyond, where \
+                 the platform would move with the actuators locked"
+                    .into(),
+            ),
+            Ok(_) => None,
+        }
+    }
+
+    /// Moves to `target`; where it is unreachable or beyond a singularity of J, stops at the
+    /// edge (bisection between the current pose and the asked one) and says why. The message
+    /// stays until the pose changes again, however it was set (slider, typed value, map).
     pub fn move_to(&mut self, target: Pose) {
-        match Kinematics::at(&self.mech, target) {
-            Ok(_) => {
+        let unchanged = (target.to_vector() - self.pose.to_vector()).amax() < 1e-12;
+        if unchanged {
+            return;
+        }
+        match self.obstacle(target) {
+            None => {
                 self.pose = target;
                 self.limit = None;
             }
-            Err(e) => {
+            Some(why) => {
                 let (mut good, mut bad) = (self.pose.to_vector(), target.to_vector());
-                for _ in 0..40 {
+                for _ in 0..48 {
                     let mid = (good + bad) * 0.5;
-                    if Kinematics::at(&self.mech, Pose::from_vector(&mid)).is_ok() {
+                    if self.obstacle(Pose::from_vector(&mid)).is_none() {
                         good = mid;
                     } else {
                         bad = mid;
                     }
                 }
+                let moved = (good - self.pose.to_vector()).amax() >= 1e-12;
                 self.pose = Pose::from_vector(&good);
-                self.limit = Some(match e.first_leg() {
-                    Some((leg, why)) => format!("stopped at the edge: leg {leg} limits it ({why})"),
-                    None => format!("stopped at the edge: {e}"),
-                });
+                // Pressing on at the edge keeps the message; moving to a new edge renews it.
+                if moved || self.limit.is_none() {
+                    self.limit = Some(why);
+                }
             }
         }
         self.refresh_view();

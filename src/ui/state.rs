@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::Pose;
+use crate::model::{Mechanism, Pose};
 use crate::render::Camera;
 
 /// The remembered state. A missing or malformed field takes its default.
@@ -20,6 +20,49 @@ pub struct State {
     pub looping: bool,
     /// The trajectory shown: a built-in name or a file's path.
     pub trajectory: Option<String>,
+    /// The mechanism shown; `None` is the default preset.
+    pub mechanism: Option<MechanismSource>,
+    /// Mechanism files loaded before: they stay in the selector.
+    pub mechanism_files: Vec<String>,
+    pub theme: Theme,
+    /// The live plot shown when there is room for one only (0 ICI, 1 τ, 2 h).
+    pub plot_tab: usize,
+}
+
+/// Where a mechanism comes from, so that it loads again by the same route.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MechanismSource {
+    Preset(String),
+    File(String),
+}
+
+impl MechanismSource {
+    /// Loads it; the error says why, in one line.
+    pub fn load(&self) -> Result<Mechanism, String> {
+        match self {
+            MechanismSource::Preset(name) => Mechanism::preset(name),
+            MechanismSource::File(path) => Mechanism::from_file(std::path::Path::new(path)),
+        }
+        .map_err(|e| e.to_string())
+    }
+
+    /// How the selector names it.
+    pub fn label(&self) -> String {
+        match self {
+            MechanismSource::Preset(name) => name.clone(),
+            MechanismSource::File(path) => std::path::Path::new(path)
+                .file_name()
+                .map_or_else(|| path.clone(), |f| f.to_string_lossy().into_owned()),
+        }
+    }
+}
+
+/// The window's colours.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Theme {
+    #[default]
+    Dark,
+    Light,
 }
 
 impl Default for State {
@@ -30,6 +73,10 @@ impl Default for State {
             speed: 1.0,
             looping: true,
             trajectory: None,
+            mechanism: None,
+            mechanism_files: Vec::new(),
+            theme: Theme::Dark,
+            plot_tab: 0,
         }
     }
 }

@@ -1,27 +1,85 @@
-//! The workspace map: the largest ICI over (α, β), computed on a worker thread whenever the
-//! mechanism changes (it does not depend on z); a click moves the platform to that tilt.
+//! The workspace map: the largest ICI over (α, β) on the 3D view's colour scale, computed on a
+//! worker thread whenever the mechanism changes (it does not depend on z). Failures have their
+//! own colours, the dominance and singular curves are drawn, the trajectory's path is on it, a
+//! hover reads a cell out, and a click or drag moves the platform there.
 
 use std::sync::mpsc;
 
-use eframe::egui::{self, Color32, Sense, Vec2};
+use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
 
+use super::readouts::unsigned_zero;
 use crate::model::{AnalysisOptions, Mechanism, Pose};
 use crate::render::IciColormap;
+use crate::render::overlay::tick_labels;
 use crate::sweep::{self, Axis, TiltCell};
 use crate::ui::session::Session;
 
-/// The map's range: ±45° in α and β.
-pub const MAP_HALF_DEG: f64 = 45.0;
-/// Cells on each side.
+/// The map's range: ±60° in α and β, the range of the pose sliders.
+pub const MAP_HALF_DEG: f64 = 60.0;
+/// Cells on each side: one a degree.
 pub const MAP_CELLS: usize = 121;
 
-/// The map's texture and the job computing the next one.
+/// A leg cannot reach.
+pub const UNREACHABLE: Color32 = Color32::from_rgb(0x9a, 0x9e, 0xa6);
+/// J near-singular.
+pub const SINGULAR: Color32 = Color32::from_rgb(0xd6, 0x27, 0x28);
+/// Beyond the singularity of J (det J of the other sign from home).
+pub const BEYOND: Color32 = Color32::from_rgb(0x6b, 0x2a, 0x2a);
+/// M_i ≤ 0 for some leg: not diagonally dominant.
+pub const NOT_DOMINANT: Color32 = Color32::from_rgb(0xc9, 0xb3, 0xe6);
+
+/// What one cell of the map is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CellClass {
+    Unreachable,
+    Beyond,
+    NearSingular,
+    NotDominant,
+    /// The ICI is meaningful: the largest of the three.
+    Valid(f64),
+}
+
+/// Classifies a cell: the failures first, in the order they matter.
+pub fn classify(cell: &TiltCell, mech: &Mechanism) -> CellClass {
+    let r = &cell.result;
+    if !(r.reachable && r.regular) {
+        CellClass::Unreachable
+    } else if crate::model::coupling::is_beyond_singularity(r.det_j, mech) {
+        CellClass::Beyond
+    } else if r.near_singular {
+        CellClass::NearSingular
+    } else if r.dominance_kg.iter().any(|m| *m <= 0.0) {
+        CellClass::NotDominant
+    } else {
+        CellClass::Valid(r.ici[0].max(r.ici[1]).max(r.ici[2]))
+    }
+}
+
+fn colour(class: CellClass, colormap: &IciColormap) -> Color32 {
+    match class {
+        CellClass::Unreachable => UNREACHABLE,
+        CellClass::Beyond => BEYOND,
+        CellClass::NearSingular => SINGULAR,
+        CellClass::NotDominant => NOT_DOMINANT,
+        CellClass::Valid(ici) => {
+            let [r, g, b] = colormap.srgb8(ici);
+            Color32::from_rgb(r, g, b)
+        }
+    }
+}
+
+/// The map's cells and texture, and the job computing the next ones.
 #[derive(Default)]
 pub struct WorkspaceMap {
     texture: Option<egui::TextureHandle>,
+    /// α outer, β inner, as [`sweep::analyse_tilts`] makes them.
+    cells: Vec<TiltCell>,
+    classes: Vec<CellClass>,
     job: Option<mpsc::Receiver<Vec<TiltCell>>>,
     /// The mechanism version the texture (or the job) is of.
     of_version: Option<u64>,
+    /// Where the map's square was drawn last (for tests).
+    square: Option<Rect>,
 }
 
 impl WorkspaceMap {
@@ -30,12 +88,18 @@ impl WorkspaceMap {
         self.texture.is_some()
     }
 
+    /// Where the map's square was drawn last: α from −60° at its left, β from −60° at its bottom.
+    pub fn square(&self) -> Option<Rect> {
+        self.square
+    }
+
     /// Whether a worker is computing it (the window keeps repainting to pick it up).
     pub fn computing(&self) -> bool {
         self.job.is_some()
     }
 
-    /// Starts the computation for the session's mechanism, if it is not the one shown.
+    /// Starts the computation for the session's mechanism, if it is not the one shown. A job
+    /// for an older mechanism is dropped (its thread finishes into a closed channel).
     pub fn follow(&mut self, session: &Session) {
         let version = session.mechanism_version();
         if self.of_version == Some(version) {
@@ -46,74 +110,302 @@ impl WorkspaceMap {
         self.job = Some(start(session.mechanism().clone()));
     }
 
-    fn poll(&mut self, ctx: &egui::Context, colormap: &IciColormap) {
+    fn poll(&mut self, ctx: &egui::Context, mech: &Mechanism, colormap: &IciColormap) {
         let Some(rx) = &self.job else { return };
         let Ok(cells) = rx.try_recv() else { return };
         self.job = None;
-        // Image rows run top to bottom: β from +45° down; columns α from −45°.
-        let mut rgba = Vec::with_capacity(MAP_CELLS * MAP_CELLS * 4);
+        self.classes = cells.iter().map(|c| classify(c, mech)).collect();
+        self.cells = cells;
+        // Image rows run top to bottom: β from +60° down; columns α from −60°.
+        let mut pixels = Vec::with_capacity(MAP_CELLS * MAP_CELLS);
         for row in 0..MAP_CELLS {
             let j = MAP_CELLS - 1 - row;
             for i in 0..MAP_CELLS {
-                let r = &cells[i * MAP_CELLS + j].result;
-                let c = if r.reachable && r.regular {
-                    colormap.srgb8(r.ici[0].max(r.ici[1]).max(r.ici[2]))
-                } else {
-                    [0xd5, 0xd7, 0xdb]
-                };
-                rgba.extend_from_slice(&[c[0], c[1], c[2], 255]);
+                pixels.push(colour(self.classes[i * MAP_CELLS + j], colormap));
             }
         }
-        let image = egui::ColorImage::from_rgba_unmultiplied([MAP_CELLS, MAP_CELLS], &rgba);
+        let image = egui::ColorImage::new([MAP_CELLS, MAP_CELLS], pixels);
         self.texture =
             Some(ctx.load_texture("workspace-map", image, egui::TextureOptions::NEAREST));
     }
 
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session, colormap: &IciColormap) {
         self.follow(session);
-        self.poll(ui.ctx(), colormap);
-        ui.label(format!("largest ICI, α, β ∈ ±{MAP_HALF_DEG}°"));
-        let Some(tex) = &self.texture else {
+        self.poll(ui.ctx(), session.mechanism(), colormap);
+        ui.label(format!("largest ICI over α, β ∈ ±{MAP_HALF_DEG}° (any z)"));
+        let Some(tex) = self.texture.clone() else {
             ui.label("computing…");
             return;
         };
-        let side = ui
-            .available_height()
-            .min(ui.available_width())
-            .clamp(80.0, 240.0);
-        let response = ui
-            .add(
-                egui::Image::new(egui::load::SizedTexture::new(tex.id(), Vec2::splat(side)))
-                    .sense(Sense::click()),
-            )
-            .on_hover_text("Click to move the platform to that tilt");
-        let rect = response.rect;
-        let to_screen = |a: f64, b: f64| {
+        let avail = ui.available_size();
+        let side = (avail.y - 22.0).min(avail.x - 150.0).clamp(80.0, 400.0);
+        let (outer, response) = ui.allocate_exact_size(
+            egui::vec2(side + 150.0, side + 22.0),
+            Sense::click_and_drag(),
+        );
+        let rect = Rect::from_min_size(outer.min + egui::vec2(30.0, 7.0), Vec2::splat(side - 7.0));
+        self.square = Some(rect);
+        let painter = ui.painter_at(outer);
+        painter.image(
+            tex.id(),
+            rect,
+            Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+            Color32::WHITE,
+        );
+        let to_screen = |a_deg: f64, b_deg: f64| {
             egui::pos2(
-                rect.left() + ((a + MAP_HALF_DEG) / (2.0 * MAP_HALF_DEG)) as f32 * rect.width(),
-                rect.bottom() - ((b + MAP_HALF_DEG) / (2.0 * MAP_HALF_DEG)) as f32 * rect.height(),
+                rect.left() + ((a_deg + MAP_HALF_DEG) / (2.0 * MAP_HALF_DEG)) as f32 * rect.width(),
+                rect.bottom()
+                    - ((b_deg + MAP_HALF_DEG) / (2.0 * MAP_HALF_DEG)) as f32 * rect.height(),
             )
         };
+        let to_degrees = |p: Pos2| {
+            (
+                -MAP_HALF_DEG
+                    + (p.x - rect.left()) as f64 / rect.width() as f64 * 2.0 * MAP_HALF_DEG,
+                -MAP_HALF_DEG
+                    + (rect.bottom() - p.y) as f64 / rect.height() as f64 * 2.0 * MAP_HALF_DEG,
+            )
+        };
+        self.contours(&painter, rect);
+        axes(&painter, rect, ui.visuals().text_color());
+        legend(&painter, rect, colormap, ui.visuals().text_color());
+        // The trajectory's path, and the current pose.
+        if let Some(t) = session.trajectory() {
+            let path: Vec<Pos2> = t
+                .rows
+                .iter()
+                .map(|r| to_screen(r.alpha.to_degrees(), r.beta.to_degrees()))
+                .collect();
+            painter.add(egui::Shape::line(
+                path.clone(),
+                Stroke::new(3.0, Color32::BLACK),
+            ));
+            painter.add(egui::Shape::line(path, Stroke::new(1.5, Color32::WHITE)));
+        }
         let pose = session.pose();
         let here = to_screen(pose.alpha_rad.to_degrees(), pose.beta_rad.to_degrees());
-        ui.painter()
-            .circle_stroke(here, 5.0, egui::Stroke::new(2.0, Color32::WHITE));
-        ui.painter()
-            .circle_stroke(here, 7.0, egui::Stroke::new(1.5, Color32::BLACK));
-        if response.clicked()
+        painter.circle_stroke(here, 5.0, Stroke::new(2.0, Color32::WHITE));
+        painter.circle_stroke(here, 7.0, Stroke::new(1.5, Color32::BLACK));
+        let over_map = |p: Pos2| rect.contains(p);
+        if let Some(p) = response.hover_pos().filter(|p| over_map(*p)) {
+            let (a, b) = to_degrees(p);
+            let text = self.readout(a, b);
+            response.clone().on_hover_text_at_pointer(text);
+        }
+        if (response.clicked() || response.dragged())
             && let Some(p) = response.interact_pointer_pos()
             && !session.is_playing()
         {
-            let a = -MAP_HALF_DEG
-                + (p.x - rect.left()) as f64 / rect.width() as f64 * 2.0 * MAP_HALF_DEG;
-            let b = -MAP_HALF_DEG
-                + (rect.bottom() - p.y) as f64 / rect.height() as f64 * 2.0 * MAP_HALF_DEG;
+            let p = rect.clamp(p);
+            let (a, b) = to_degrees(p);
             session.move_to(Pose::new(a.to_radians(), b.to_radians(), pose.z_m));
+        }
+    }
+
+    /// The cell nearest to (α, β) in degrees.
+    fn cell_at(&self, a_deg: f64, b_deg: f64) -> Option<(usize, usize)> {
+        let index = |v: f64| {
+            let k = ((v + MAP_HALF_DEG) / (2.0 * MAP_HALF_DEG) * (MAP_CELLS - 1) as f64).round();
+            (0.0..MAP_CELLS as f64).contains(&k).then_some(k as usize)
+        };
+        Some((index(a_deg)?, index(b_deg)?))
+    }
+
+    /// What the hover shows at (α, β): the cell's values, or why there are none.
+    fn readout(&self, a_deg: f64, b_deg: f64) -> String {
+        let head = format!(
+            "α = {}°, β = {}°",
+            unsigned_zero(a_deg, 1),
+            unsigned_zero(b_deg, 1)
+        );
+        let Some((i, j)) = self.cell_at(a_deg, b_deg) else {
+            return head;
+        };
+        let k = i * MAP_CELLS + j;
+        let (Some(cell), Some(class)) = (self.cells.get(k), self.classes.get(k)) else {
+            return head;
+        };
+        let r = &cell.result;
+        let values = || {
+            format!(
+                "ICI {:.3} / {:.3} / {:.3}\nM_i {:.4} / {:.4} / {:.4} kg",
+                r.ici[0],
+                r.ici[1],
+                r.ici[2],
+                r.dominance_kg[0],
+                r.dominance_kg[1],
+                r.dominance_kg[2]
+            )
+        };
+        match class {
+            CellClass::Unreachable => format!("{head}\na leg cannot reach"),
+            CellClass::Beyond => format!("{head}\nbeyond the singularity of J (det J < 0)"),
+            CellClass::NearSingular => format!("{head}\nJ near-singular\n{}", values()),
+            CellClass::NotDominant => {
+                format!("{head}\nM_i ≤ 0: not diagonally dominant\n{}", values())
+            }
+            CellClass::Valid(_) => format!("{head}\n{}", values()),
+        }
+    }
+
+    /// The dominance curve (min M_i = 0, white) and the singular curve (det J = 0, red), along
+    /// the cell edges where the sign changes.
+    fn contours(&self, painter: &egui::Painter, rect: Rect) {
+        if self.cells.len() != MAP_CELLS * MAP_CELLS {
+            return;
+        }
+        let cell = rect.width() / MAP_CELLS as f32;
+        let min_m = |k: usize| {
+            let r = &self.cells[k].result;
+            (r.reachable && r.regular)
+                .then(|| r.dominance_kg.iter().copied().fold(f64::MAX, f64::min))
+        };
+        let det = |k: usize| {
+            let r = &self.cells[k].result;
+            (r.reachable && r.regular).then_some(r.det_j)
+        };
+        // Cell (i, j) covers column i (α) and row MAP_CELLS − 1 − j (β) of the image.
+        let corner = |i: usize, j: usize| {
+            egui::pos2(
+                rect.left() + i as f32 * cell,
+                rect.top() + (MAP_CELLS - 1 - j) as f32 * cell,
+            )
+        };
+        let changes = |f: &dyn Fn(usize) -> Option<f64>, a: usize, b: usize| matches!((f(a), f(b)), (Some(x), Some(y)) if (x > 0.0) != (y > 0.0));
+        for (f, stroke) in [
+            (
+                &min_m as &dyn Fn(usize) -> Option<f64>,
+                Stroke::new(1.5, Color32::WHITE),
+            ),
+            (&det, Stroke::new(2.0, SINGULAR)),
+        ] {
+            for i in 0..MAP_CELLS {
+                for j in 0..MAP_CELLS {
+                    let k = i * MAP_CELLS + j;
+                    if i + 1 < MAP_CELLS && changes(f, k, k + MAP_CELLS) {
+                        // The edge between columns i and i + 1.
+                        let top = corner(i + 1, j);
+                        painter.line_segment([top, top + egui::vec2(0.0, cell)], stroke);
+                    }
+                    if j + 1 < MAP_CELLS && changes(f, k, k + 1) {
+                        // The edge between rows j and j + 1 (j + 1 is above).
+                        let left = corner(i, j);
+                        painter.line_segment([left, left + egui::vec2(cell, 0.0)], stroke);
+                    }
+                }
+            }
         }
     }
 }
 
-/// The sweep over ±45° on a worker thread.
+/// α ticks below the map, β ticks to its left, every 30°.
+fn axes(painter: &egui::Painter, rect: Rect, ink: Color32) {
+    let font = egui::FontId::proportional(11.0);
+    for v in [-60, -30, 0, 30, 60] {
+        let u = (v as f64 + MAP_HALF_DEG) / (2.0 * MAP_HALF_DEG);
+        let x = rect.left() + u as f32 * rect.width();
+        painter.line_segment(
+            [
+                egui::pos2(x, rect.bottom()),
+                egui::pos2(x, rect.bottom() + 3.0),
+            ],
+            Stroke::new(1.0, ink),
+        );
+        painter.text(
+            egui::pos2(x, rect.bottom() + 4.0),
+            egui::Align2::CENTER_TOP,
+            v.to_string(),
+            font.clone(),
+            ink,
+        );
+        let y = rect.bottom() - u as f32 * rect.height();
+        painter.line_segment(
+            [egui::pos2(rect.left() - 3.0, y), egui::pos2(rect.left(), y)],
+            Stroke::new(1.0, ink),
+        );
+        painter.text(
+            egui::pos2(rect.left() - 5.0, y),
+            egui::Align2::RIGHT_CENTER,
+            v.to_string(),
+            font.clone(),
+            ink,
+        );
+    }
+    painter.text(
+        egui::pos2(rect.right() + 14.0, rect.bottom() + 4.0),
+        egui::Align2::LEFT_TOP,
+        "α (°)",
+        font.clone(),
+        ink,
+    );
+    painter.text(
+        egui::pos2(rect.left() - 5.0, rect.top() + 0.125 * rect.height()),
+        egui::Align2::RIGHT_CENTER,
+        "β (°)",
+        font,
+        ink,
+    );
+}
+
+/// The colour scale (the 3D view's) and the failure colours, right of the map.
+fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap, ink: Color32) {
+    let font = egui::FontId::proportional(11.0);
+    let bar = Rect::from_min_size(
+        rect.right_top() + egui::vec2(14.0, 0.0),
+        egui::vec2(10.0, 0.55 * rect.height()),
+    );
+    let steps = 48;
+    for k in 0..steps {
+        let u = 1.0 - k as f64 / (steps - 1) as f64;
+        let [r, g, b] = colormap.srgb8(colormap.min + u * (colormap.max - colormap.min));
+        let y0 = bar.top() + bar.height() * k as f32 / steps as f32;
+        painter.rect_filled(
+            Rect::from_min_max(
+                egui::pos2(bar.left(), y0),
+                egui::pos2(bar.right(), y0 + bar.height() / steps as f32 + 0.5),
+            ),
+            0.0,
+            Color32::from_rgb(r, g, b),
+        );
+    }
+    for (v, label) in tick_labels(colormap.min, colormap.max)
+        .into_iter()
+        .step_by(2)
+    {
+        let y = bar.bottom() - colormap.unit(v) as f32 * bar.height();
+        painter.text(
+            egui::pos2(bar.right() + 3.0, y),
+            egui::Align2::LEFT_CENTER,
+            label,
+            font.clone(),
+            ink,
+        );
+    }
+    let mut y = bar.bottom() + 8.0;
+    for (c, text) in [
+        (NOT_DOMINANT, "M_i ≤ 0"),
+        (SINGULAR, "J near-singular"),
+        (BEYOND, "beyond det J = 0"),
+        (UNREACHABLE, "unreachable"),
+    ] {
+        painter.rect_filled(
+            Rect::from_min_size(egui::pos2(bar.left(), y), egui::vec2(10.0, 9.0)),
+            1.0,
+            c,
+        );
+        painter.text(
+            egui::pos2(bar.right() + 3.0, y + 4.5),
+            egui::Align2::LEFT_CENTER,
+            text,
+            font.clone(),
+            ink,
+        );
+        y += 13.0;
+    }
+}
+
+/// The sweep over ±60° on a worker thread.
 fn start(mech: Mechanism) -> mpsc::Receiver<Vec<TiltCell>> {
     let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {

@@ -1,45 +1,90 @@
-//! The mechanism: a preset, or a file.
+//! The mechanism: a preset or a file, chosen in one selector; files load by path, reload after
+//! an edit, join the selector and are remembered.
 
 use eframe::egui;
 
-use crate::model::Mechanism;
+use super::{WARNING, file_field};
 use crate::model::mechanism::PRESETS;
 use crate::ui::session::Session;
+use crate::ui::state::MechanismSource;
 
-/// The mechanism selector and file field.
+/// The mechanism selector and file field, with the last load's error beside them.
 #[derive(Default)]
 pub struct MechanismPanel {
     path: String,
+    error: Option<String>,
 }
 
 impl MechanismPanel {
+    /// Shows `path` in the file field (the file the window opened with).
+    pub fn show_path(&mut self, path: &str) {
+        self.path = path.to_owned();
+    }
+
+    /// Records the outcome of a load the window made (at start-up).
+    pub fn loaded(&mut self, outcome: Result<(), String>) {
+        self.error = outcome.err();
+    }
+
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
-        ui.horizontal(|ui| {
-            let mut chosen = None;
-            let current = session.mechanism().name.clone();
-            egui::ComboBox::from_label("mechanism")
-                .selected_text(current.clone())
-                .show_ui(ui, |ui| {
-                    for (name, _) in PRESETS {
-                        if ui.selectable_label(current == *name, *name).clicked() {
-                            chosen = Some(*name);
-                        }
+        let current = session
+            .state
+            .mechanism
+            .clone()
+            .unwrap_or_else(|| MechanismSource::Preset(PRESETS[0].0.into()));
+        let mut chosen = None;
+        egui::ComboBox::from_label("mechanism")
+            .selected_text(match &current {
+                MechanismSource::Preset(name) => name.clone(),
+                file => format!("{} — {}", file.label(), session.mechanism().name),
+            })
+            .width(ui.available_width() - 86.0)
+            .show_ui(ui, |ui| {
+                for (name, text) in PRESETS {
+                    let source = MechanismSource::Preset((*name).into());
+                    let description = crate::model::Mechanism::from_toml_str(text, name)
+                        .map(|m| m.description)
+                        .unwrap_or_default();
+                    if ui
+                        .selectable_label(current == source, *name)
+                        .on_hover_text(description)
+                        .clicked()
+                    {
+                        chosen = Some(source);
                     }
-                });
-            if let Some(name) = chosen
-                && let Ok(m) = Mechanism::preset(name)
-            {
-                session.set_mechanism(m);
-            }
-        });
-        ui.horizontal(|ui| {
-            ui.add(egui::TextEdit::singleline(&mut self.path).hint_text("mechanism.toml"));
-            if ui.button("load").clicked() {
-                match Mechanism::from_file(std::path::Path::new(&self.path)) {
-                    Ok(m) => session.set_mechanism(m),
-                    Err(e) => session.status = e.to_string(),
                 }
+                for path in &session.state.mechanism_files {
+                    let source = MechanismSource::File(path.clone());
+                    if ui
+                        .selectable_label(current == source, source.label())
+                        .on_hover_text(path)
+                        .clicked()
+                    {
+                        chosen = Some(source);
+                    }
+                }
+            });
+        let field = file_field(ui, &mut self.path, "mechanism.toml", "mechanism file");
+        if field.load {
+            chosen = Some(MechanismSource::File(self.path.trim().to_owned()));
+        }
+        if field.reload {
+            match &session.state.mechanism {
+                Some(source @ MechanismSource::File(_)) => chosen = Some(source.clone()),
+                _ => self.error = Some("no mechanism file is loaded: nothing to reload".into()),
             }
-        });
+        }
+        if let Some(source) = chosen {
+            if let MechanismSource::File(path) = &source {
+                self.path = path.clone();
+            }
+            self.error = session
+                .load_mechanism(source)
+                .err()
+                .map(|e| format!("{e}; nothing was loaded"));
+        }
+        if let Some(e) = &self.error {
+            ui.colored_label(WARNING, e);
+        }
     }
 }

@@ -1,15 +1,17 @@
 //! One type (or function) per panel, each with its own `ui` and file, all working on the
 //! shared [`super::session::Session`].
 
+pub mod help;
 pub mod map;
 pub mod mechanism;
 pub mod playback;
 pub mod plots;
 pub mod pose;
 pub mod readouts;
+pub mod view;
 pub mod view_3d;
 
-use eframe::egui::Color32;
+use eframe::egui::{self, Color32};
 
 use crate::plot::LEG_COLOURS;
 
@@ -21,3 +23,39 @@ pub fn leg_colour(i: usize) -> Color32 {
 
 /// The colour of warnings and errors.
 pub const WARNING: Color32 = Color32::from_rgb(0xc0, 0x2b, 0x1e);
+
+/// What a file field asked for this frame.
+pub struct FileField {
+    /// Load what the field names (the button, or Enter in the field).
+    pub load: bool,
+    /// Load the current file again (after an edit).
+    pub reload: bool,
+}
+
+/// A path field with `load` and `reload` buttons; Enter in the field loads.
+pub fn file_field(ui: &mut egui::Ui, path: &mut String, hint: &str, what: &str) -> FileField {
+    ui.horizontal(|ui| {
+        let buttons = 2.0 * 62.0;
+        let edit = ui.add(
+            egui::TextEdit::singleline(path)
+                .hint_text(hint)
+                .desired_width((ui.available_width() - buttons).max(60.0)),
+        );
+        let entered = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        let load = ui
+            .button("load")
+            .on_hover_text(format!(
+                "Load the {what} named in the field (or press Enter)"
+            ))
+            .clicked();
+        let reload = ui
+            .button("reload")
+            .on_hover_text(format!("Load the current {what} again, after editing it"))
+            .clicked();
+        FileField {
+            load: load || entered,
+            reload,
+        }
+    })
+    .inner
+}

@@ -1,88 +1,149 @@
-//! The trajectory: a built-in or a file, with play, pause, loop, speed and the time slider.
+//! The trajectory: none, a built-in or a file (loaded by path, reloaded after an edit), with
+//! play, pause, loop, speed and the time slider. A load runs `check`: an unusable trajectory is
+//! refused with the reason beside the field, and a usable one's warnings are listed.
 
 use eframe::egui;
 
+use super::{WARNING, file_field};
 use crate::trajectory::{self, Trajectory};
 use crate::ui::session::Session;
-
-/// What the playback panel asks the window to do beyond the session.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PlaybackAction {
-    Screenshot,
-}
 
 /// The trajectory selector, its file field and the playback controls.
 #[derive(Default)]
 pub struct PlaybackPanel {
     input: String,
+    /// Why the last load failed (nothing was loaded).
+    error: Option<String>,
+    /// The loaded trajectory's warnings from `check`: a short form and the whole.
+    warnings: Vec<(String, String)>,
 }
 
 impl PlaybackPanel {
-    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) -> Option<PlaybackAction> {
-        ui.horizontal(|ui| {
-            let current = session
-                .trajectory()
-                .map_or("none".to_owned(), |t| t.file.name().to_owned());
-            let mut chosen = None;
-            egui::ComboBox::from_label("trajectory")
-                .selected_text(current)
-                .show_ui(ui, |ui| {
-                    for b in trajectory::builtins() {
-                        if ui
-                            .selectable_label(false, &b.name)
-                            .on_hover_text(&b.description)
-                            .clicked()
-                        {
-                            chosen = Some(b.name.clone());
-                        }
-                    }
-                });
-            if let Some(name) = chosen {
-                session.load_trajectory(&name);
-                self.input = name;
-            }
-        });
-        ui.horizontal(|ui| {
-            ui.add(egui::TextEdit::singleline(&mut self.input).hint_text("trajectory.toml"));
-            if ui.button("load").clicked() {
-                session.load_trajectory(&self.input.clone());
-            }
-        });
-        let d = session.trajectory()?.file.duration_secs();
-        ui.horizontal(|ui| {
-            let playing = session.is_playing();
-            if ui
-                .button(if playing { "pause" } else { "▶ play" })
-                .clicked()
-            {
-                session.set_playing(!playing);
-            }
-            ui.checkbox(&mut session.state.looping, "loop");
-            ui.add(
-                egui::Slider::new(&mut session.state.speed, 0.1..=4.0)
-                    .text("speed")
-                    .logarithmic(true),
-            );
-        });
-        let mut t = session.time_secs();
-        if ui
-            .add(egui::Slider::new(&mut t, 0.0..=d).text("t (s)"))
-            .changed()
-        {
-            session.seek(t);
+    /// Shows `source` in the file field and records the outcome of loading it (at start-up).
+    pub fn loaded(&mut self, source: &str, outcome: Result<Vec<String>, String>) {
+        if !trajectory::BUILTIN_FILES.iter().any(|(n, _)| *n == source) {
+            self.input = source.to_owned();
         }
-        let mut action = None;
-        ui.horizontal(|ui| {
-            if ui.button("screenshot (S)").clicked() {
-                action = Some(PlaybackAction::Screenshot);
-            }
-            ui.label("space: play/pause · ←/→: scrub · R: reset view");
-        });
-        action
+        self.record(outcome);
     }
 
-    /// Shows `source` in the file field (the trajectory the window opened with).
-    pub fn show_source(&mut self, source: &str) {
-        self.input = source.to_owned();
+    fn record(&mut self, outcome: Result<Vec<String>, String>) {
+        match outcome {
+            Ok(w) => {
+                self.error = None;
+                self.warnings = w
+                    .into_iter()
+                    .map(|long| {
+                        let short = long.split("; first at").next().unwrap_or(&long).to_owned();
+                        (short, long)
+                    })
+                    .collect();
+            }
+            Err(e) => self.error = Some(format!("{e}; nothing was loaded")),
+        }
+    }
+
+    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+        let current = session
+            .trajectory()
+            .map_or("none".to_owned(), |t| t.file.name().to_owned());
+        let mut chosen: Option<Option<String>> = None;
+        egui::ComboBox::from_label("trajectory")
+            .selected_text(current.clone())
+            .width(ui.available_width() - 86.0)
+            .show_ui(ui, |ui| {
+                if ui
+                    .selectable_label(session.trajectory().is_none(), "none")
+                    .on_hover_text("No trajectory: the pose is set by hand")
+                    .clicked()
+                {
+                    chosen = Some(None);
+                }
+                for b in trajectory::builtins() {
+                    if ui
+                        .selectable_label(current == b.name, &b.name)
+                        .on_hover_text(&b.description)
+                        .clicked()
+                    {
+                        chosen = Some(Some(b.name.clone()));
+                    }
+                }
+            });
+        let field = file_field(ui, &mut self.input, "trajectory.toml", "trajectory file");
+        if field.load {
+            chosen = Some(Some(self.input.clone()));
+        }
+        if field.reload {
+            match session.state.trajectory.clone() {
+                Some(source) => chosen = Some(Some(source)),
+                None => self.error = Some("no trajectory is loaded: nothing to reload".into()),
+            }
+        }
+        match chosen {
+            Some(None) => {
+                session.clear_trajectory();
+                self.error = None;
+                self.warnings.clear();
+            }
+            Some(Some(source)) => {
+                let outcome = session.load_trajectory(&source);
+                self.record(outcome);
+            }
+            None => {}
+        }
+        if let Some(e) = &self.error {
+            ui.colored_label(WARNING, e);
+        }
+        let duration = session.trajectory().map(|t| t.file.duration_secs());
+        ui.add_enabled_ui(duration.is_some(), |ui| {
+            ui.horizontal(|ui| {
+                let playing = session.is_playing();
+                if ui
+                    .add_sized(
+                        [72.0, 20.0],
+                        egui::Button::new(if playing { "‖ pause" } else { "▶ play" }),
+                    )
+                    .on_hover_text("Play or pause (space)")
+                    .clicked()
+                {
+                    session.set_playing(!playing);
+                }
+                ui.checkbox(&mut session.state.looping, "loop");
+                ui.spacing_mut().slider_width = 70.0;
+                ui.add(
+                    egui::Slider::new(&mut session.state.speed, 0.1..=4.0)
+                        .clamping(egui::SliderClamping::Edits)
+                        .text("speed")
+                        .logarithmic(true)
+                        .max_decimals(2),
+                );
+            });
+            let d = duration.unwrap_or(1.0);
+            ui.spacing_mut().slider_width = 200.0;
+            let mut t = session.time_secs();
+            if ui
+                .add(
+                    egui::Slider::new(&mut t, 0.0..=d)
+                        .clamping(egui::SliderClamping::Edits)
+                        .text("t (s)")
+                        .max_decimals(3),
+                )
+                .on_hover_text("Scrub (← and → step by a hundredth)")
+                .changed()
+            {
+                session.seek(t);
+            }
+        });
+        // The check's warnings come last, one line each (the whole on hover).
+        for (short, long) in &self.warnings {
+            ui.add(
+                egui::Label::new(egui::RichText::new(format!("⚠ {short}")).color(WARNING))
+                    .truncate(),
+            )
+            .on_hover_text(format!(
+                "{long}\n\nFrom `prsviz check`: the motion is usable, but the ICI means nothing \
+                 over this interval"
+            ));
+        }
     }
 }

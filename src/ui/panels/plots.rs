@@ -1,17 +1,81 @@
-//! Live plots of the trajectory: ICI, forces and slider heights over time, with a cursor at the
-//! current time; a click jumps there.
+//! Live plots of the trajectory: ICI, forces and slider heights over time, each with ticks on
+//! both axes, a legend, a cursor at the current time, a hover readout of t and each leg's value,
+//! and shading where the ICI is not meaningful (M_i ≤ 0, J near-singular or beyond its
+//! singularity). A click jumps to that time.
 
 use eframe::egui::{self, Color32};
-use egui_plot::{Line, Plot, PlotPoints, VLine};
+use egui_plot::{AxisHints, GridInput, GridMark, Line, Plot, PlotPoints, Span, VLine};
 
-use super::leg_colour;
+use super::{WARNING, leg_colour};
 use crate::export::ExportRecord;
 use crate::ui::session::Session;
 
 /// One value per leg from a trajectory row.
 type LegValues = fn(&ExportRecord) -> [f64; 3];
 
+/// The smallest step of 1, 2 or 5 × 10^k that is at least `x`.
+pub fn nice_step(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 1.0;
+    }
+    let mag = 10f64.powf(x.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= x * (1.0 - 1e-9))
+        .unwrap_or(10.0 * mag)
+}
+
+/// Grid marks in steps of 1, 2 or 5 × 10^k: a labelled step at least `labelled` of egui_plot's
+/// smallest grid steps (8 points) apart, where the axis shows labels (x from 36 points here, y
+/// from 20), and a finer unlabelled one. egui_plot's default steps by powers of ten, which on a
+/// short axis (t over 0 to 8 s in 200 points) leaves only the label `0`.
+pub fn nice_marks(input: GridInput, labelled: f64) -> Vec<GridMark> {
+    let major = nice_step(labelled * input.base_step_size);
+    let minor = nice_step(input.base_step_size).min(major / 2.0);
+    let (lo, hi) = input.bounds;
+    let mut marks = Vec::new();
+    for step in [minor, major] {
+        if step.is_nan() || step <= 0.0 || (hi - lo) / step > 10_000.0 {
+            continue;
+        }
+        let mut k = (lo / step).ceil();
+        while k * step <= hi {
+            let value = k * step;
+            // The major marks replace the minor ones at the same place.
+            marks.retain(|m: &GridMark| (m.value - value).abs() > 0.1 * minor);
+            marks.push(GridMark {
+                value,
+                step_size: step,
+            });
+            k += 1.0;
+        }
+    }
+    marks
+}
+
+/// A tick's label with the decimals its step needs (egui_plot's own rounds 0.5 steps to no
+/// decimals), and never `-0`.
+pub fn tick_label(mark: GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
+    let decimals = (-mark.step_size.log10()).ceil().max(0.0) as usize;
+    super::pose::field_number(mark.value, decimals)
+}
+
+/// Index of the row nearest to `t` (rows are sorted by t).
+fn nearest(rows: &[ExportRecord], t: f64) -> Option<&ExportRecord> {
+    let i = rows.partition_point(|r| r.t < t);
+    [i.checked_sub(1), Some(i)]
+        .into_iter()
+        .flatten()
+        .filter_map(|i| rows.get(i))
+        .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+}
+
 pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
+    ui.vertical(|ui| plots(ui, session));
+}
+
+fn plots(ui: &mut egui::Ui, session: &mut Session) {
     let Some(traj) = session.trajectory() else {
         ui.label("Pick a trajectory to see ICI, forces and slider heights over time.");
         return;
@@ -26,26 +90,83 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
         .chain(traj.rows.last())
         .collect();
     let now = session.time_secs();
-    let width = (ui.available_width() / 3.0 - 8.0).max(100.0);
+    // Three plots side by side where each gets 190 points; else one at a time, by tab.
+    let tabbed = ui.available_width() < 3.0 * 190.0;
+    let mut tab = session.state.plot_tab.min(2);
+    let width = if tabbed {
+        ui.available_width() - 8.0
+    } else {
+        ui.available_width() / 3.0 - 8.0
+    }
+    .max(100.0);
     let height = ui.available_height().max(80.0);
     let mut jump = None;
+    let shade = Color32::from_rgba_unmultiplied(WARNING.r(), WARNING.g(), WARNING.b(), 40);
+    // One legend for the three plots, above them.
     ui.horizontal(|ui| {
-        let series: [(&str, LegValues); 3] = [
-            ("ICI", |r| [r.ici1, r.ici2, r.ici3]),
-            ("τ (N)", |r| [r.tau1, r.tau2, r.tau3]),
-            ("h (mm)", |r| [r.h1 * 1e3, r.h2 * 1e3, r.h3 * 1e3]),
+        if tabbed {
+            for (k, name) in ["ICI", "τ", "h"].into_iter().enumerate() {
+                ui.selectable_value(&mut tab, k, name);
+            }
+            ui.separator();
+        }
+        for i in 0..3 {
+            ui.colored_label(leg_colour(i), format!("━ leg {}", i + 1));
+        }
+        if !traj.invalid_intervals.is_empty() {
+            ui.colored_label(WARNING, "▮ ICI not meaningful (M_i ≤ 0 or J near-singular)");
+        }
+        ui.weak("· hover: values · click: jump");
+    });
+    let height = (height - 22.0).max(60.0);
+    ui.horizontal(|ui| {
+        let series: [(&str, &str, LegValues, usize); 3] = [
+            ("ICI", "ICI", |r| [r.ici1, r.ici2, r.ici3], 4),
+            ("τ (N)", "N", |r| [r.tau1, r.tau2, r.tau3], 4),
+            ("h (mm)", "mm", |r| [r.h1 * 1e3, r.h2 * 1e3, r.h3 * 1e3], 3),
         ];
-        for (label, f) in series {
+        for (k, (label, unit, f, digits)) in series.into_iter().enumerate() {
+            if tabbed && k != tab {
+                continue;
+            }
+            let all = &traj.rows;
+            let readout = move |hover: &egui_plot::HoverPosition<'_>| {
+                let x = match hover {
+                    egui_plot::HoverPosition::NearDataPoint { position, .. }
+                    | egui_plot::HoverPosition::Elsewhere { position } => position.x,
+                };
+                let r = nearest(all, x)?;
+                let v = f(r);
+                let unit = if unit == "ICI" { String::new() } else { format!(" {unit}") };
+                Some(format!(
+                    "t = {:.3} s\nleg 1: {:.digits$}{unit}\nleg 2: {:.digits$}{unit}\nleg 3: {:.digits$}{unit}",
+                    r.t, v[0], v[1], v[2]
+                ))
+            };
             let response = Plot::new(label)
                 .width(width)
                 .height(height)
-                .y_axis_label(label)
-                .x_axis_label("t (s)")
+                // Tick labels from 36 points apart on x (egui_plot's own 60 leaves a narrow
+                // plot with `0` alone), 20 on y.
+                .custom_x_axes(vec![
+                    AxisHints::new_x()
+                        .label("t (s)")
+                        .formatter(tick_label)
+                        .label_spacing(36.0..=44.0),
+                ])
+                .custom_y_axes(vec![AxisHints::new_y().label(label).formatter(tick_label)])
+                .x_grid_spacer(|i| nice_marks(i, 5.5))
+                .y_grid_spacer(|i| nice_marks(i, 3.75))
+                .label_formatter(readout)
                 .allow_drag(false)
                 .allow_zoom(false)
                 .allow_scroll(false)
+                .allow_double_click_reset(false)
                 .show_background(false)
                 .show(ui, |p| {
+                    for &(a, b) in &traj.invalid_intervals {
+                        p.add(Span::new("", a..=b).fill(shade).border_width(0.0));
+                    }
                     for i in 0..3 {
                         let pts: PlotPoints<'_> = rows.iter().map(|r| [r.t, f(r)[i]]).collect();
                         p.line(
@@ -54,7 +175,7 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
                                 .width(2.0),
                         );
                     }
-                    p.vline(VLine::new("t", now).color(Color32::from_gray(190)));
+                    p.vline(VLine::new("", now).color(Color32::from_gray(150)));
                     p.pointer_coordinate()
                 });
             if response.response.clicked()
@@ -64,7 +185,41 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
             }
         }
     });
+    session.state.plot_tab = tab;
     if let Some(t) = jump {
         session.seek(t);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_are_one_two_five() {
+        assert_eq!(nice_step(0.3), 0.5);
+        assert_eq!(nice_step(1.0), 1.0);
+        assert_eq!(nice_step(1.2), 2.0);
+        assert_eq!(nice_step(7.0), 10.0);
+        assert_eq!(nice_step(0.0012), 0.002);
+    }
+
+    #[test]
+    fn an_eight_second_axis_gets_labelled_marks() {
+        // 8 s over 200 points: egui_plot's smallest step, 8 points, is 0.32 s.
+        let marks = nice_marks(
+            GridInput {
+                bounds: (0.0, 8.0),
+                base_step_size: 0.32,
+            },
+            5.5,
+        );
+        let labelled: Vec<f64> = marks
+            .iter()
+            .filter(|m| m.step_size == 2.0)
+            .map(|m| m.value)
+            .collect();
+        assert_eq!(labelled, [0.0, 2.0, 4.0, 6.0, 8.0]);
+        assert!(marks.iter().any(|m| m.step_size == 0.5));
     }
 }

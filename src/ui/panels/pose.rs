@@ -1,19 +1,21 @@
-//! The pose: α, β and z sliders that stop at the workspace edge, and the camera's preset views.
+//! The pose: α, β and z sliders that stop at the workspace edge and at the singularity of J,
+//! with the reason kept in view until the pose changes.
 
 use eframe::egui;
 
 use crate::model::Pose;
-use crate::render::Camera;
 use crate::ui::session::Session;
 
-/// (label, azimuth, elevation): the default three-quarter view, leg 1 in front, from the side,
-/// from above.
-pub const VIEWS: [(&str, f32, f32); 4] = [
-    ("reset (R)", 75.0, 24.0),
-    ("front", 90.0, 8.0),
-    ("side", 0.0, 8.0),
-    ("top", 90.0, 89.0),
-];
+/// A number for a field: at most `decimals` decimals, no trailing zeros, and never `-0`.
+pub fn field_number(x: f64, decimals: usize) -> String {
+    let s = format!("{x:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s
+    };
+    if s == "-0" { "0".into() } else { s }
+}
 
 /// The α/β/z sliders (degrees and millimetres on screen, radians and metres inside).
 pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
@@ -24,42 +26,60 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
         let mut b = pose.beta_rad.to_degrees();
         let mut z = pose.z_m * 1e3;
         let z0 = session.mechanism().geometry.home_z_m * 1e3;
-        let ra = ui.add(
-            egui::Slider::new(&mut a, -60.0..=60.0)
-                .text("α (°)")
-                .max_decimals(3),
-        );
-        let rb = ui.add(
-            egui::Slider::new(&mut b, -60.0..=60.0)
-                .text("β (°)")
-                .max_decimals(3),
-        );
-        let rz = ui.add(
-            egui::Slider::new(&mut z, (z0 - 40.0)..=(z0 + 40.0))
-                .text("z (mm)")
-                .max_decimals(3),
-        );
+        fn slider<'a>(
+            value: &'a mut f64,
+            range: std::ops::RangeInclusive<f64>,
+            text: &str,
+        ) -> egui::Slider<'a> {
+            egui::Slider::new(value, range)
+                // Existing values stay as they are: clamping or rounding them would report a
+                // change (and move the pose, or pause playback) without any input.
+                .clamping(egui::SliderClamping::Edits)
+                .text(text)
+                .max_decimals(3)
+                .custom_formatter(|v, _| field_number(v, 3))
+        }
+        let ra = ui
+            .add(slider(&mut a, -60.0..=60.0, "α (°)"))
+            .on_hover_text("Tilt about X");
+        let rb = ui
+            .add(slider(&mut b, -60.0..=60.0, "β (°)"))
+            .on_hover_text("Tilt about Y");
+        let rz = ui
+            .add(slider(&mut z, (z0 - 40.0)..=(z0 + 40.0), "z (mm)"))
+            .on_hover_text("Platform height");
         if ra.changed() || rb.changed() || rz.changed() {
             session.move_to(Pose::new(a.to_radians(), b.to_radians(), z * 1e-3));
         }
-        if ui.button("home pose").clicked() {
+        if ui
+            .button("home pose")
+            .on_hover_text("α = β = 0 at the mechanism's home height")
+            .clicked()
+        {
             let home = session.home();
             session.move_to(home);
         }
     });
-    if let Some(l) = session.limit() {
-        ui.colored_label(super::WARNING, l);
-    }
-    ui.horizontal(|ui| {
-        ui.label("view");
-        for (name, az, el) in VIEWS {
-            if ui.button(name).clicked() {
-                session.state.camera = Camera {
-                    azimuth_deg: az,
-                    elevation_deg: el,
-                    ..Camera::default()
-                };
-            }
+    // Three small lines are kept for the reason a move stopped, shown or not, so nothing below
+    // moves.
+    let height = 3.0 * ui.text_style_height(&egui::TextStyle::Small) + 6.0;
+    let width = ui.available_width();
+    ui.allocate_ui(egui::vec2(width, height), |ui| {
+        ui.set_min_size(egui::vec2(width, height));
+        if let Some(l) = session.limit() {
+            ui.add(egui::Label::new(egui::RichText::new(l).small().color(super::WARNING)).wrap());
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn fields_never_show_minus_zero() {
+        assert_eq!(super::field_number(-1e-17, 3), "0");
+        assert_eq!(super::field_number(-0.0004, 3), "0");
+        assert_eq!(super::field_number(51.9650001, 3), "51.965");
+        assert_eq!(super::field_number(-12.5, 3), "-12.5");
+        assert_eq!(super::field_number(84.846, 3), "84.846");
+    }
 }

@@ -160,6 +160,8 @@ impl View3d {
             .add(paint::show_view(rect, shown.bind_group.clone()));
         steer(ui, &response, &mut session.state.camera, &shown.scene);
         let painter = ui.painter_at(response.rect);
+        leg_numbers(&painter, response.rect, px, &shown.info);
+        axis_triad(&painter, response.rect, &session.state.camera);
         colour_bar(&painter, response.rect, colormap, &shown.info);
         warnings(&painter, response.rect, &session.view().warnings);
         ui.ctx()
@@ -289,16 +291,104 @@ fn colour_bar(
         );
     }
     if let Some((ici, _)) = info.coupling {
-        for (i, v) in ici.iter().enumerate() {
-            let y = bar.bottom() - (colormap.unit(*v) as f32) * bar.height();
+        // Legs whose marks would overlap share one label ("2 3 ▶"), in the first one's colour.
+        let y_of = |v: f64| bar.bottom() - (colormap.unit(v) as f32) * bar.height();
+        let mut order: Vec<usize> = (0..3).collect();
+        order.sort_by(|a, b| y_of(ici[*a]).total_cmp(&y_of(ici[*b])));
+        let mut groups: Vec<(f32, Vec<usize>)> = Vec::new();
+        for i in order {
+            let y = y_of(ici[i]);
+            match groups.last_mut() {
+                Some((y0, legs)) if (y - *y0).abs() < 11.0 => legs.push(i),
+                _ => groups.push((y, vec![i])),
+            }
+        }
+        for (y, legs) in groups {
+            let mut job = egui::text::LayoutJob::default();
+            for (k, &i) in legs.iter().enumerate() {
+                let sep = if k == 0 { "" } else { " " };
+                job.append(
+                    &format!("{sep}{}", i + 1),
+                    0.0,
+                    egui::TextFormat::simple(egui::FontId::proportional(12.0), leg_colour(i)),
+                );
+            }
+            job.append(
+                " ▶",
+                0.0,
+                egui::TextFormat::simple(egui::FontId::proportional(12.0), leg_colour(legs[0])),
+            );
+            let galley = painter.layout_job(job);
+            let at = egui::pos2(
+                bar.left() - 4.0 - galley.size().x,
+                y - 0.5 * galley.size().y,
+            );
+            painter.galley(at, galley, Color32::PLACEHOLDER);
+        }
+    }
+}
+
+/// Each leg's number beside its slider, where the renderer projected it (in the target's
+/// pixels, scaled to the view's rectangle), as the headless frames have them.
+fn leg_numbers(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: &OverlayInfo) {
+    for (i, at) in info.leg_labels.iter().enumerate() {
+        let Some((x, y)) = at else { continue };
+        let p = rect.min
+            + egui::vec2(
+                x / px.0 as f32 * rect.width(),
+                y / px.1 as f32 * rect.height(),
+            )
+            + egui::vec2(14.0, 0.0);
+        let text = (i + 1).to_string();
+        let font = egui::FontId::proportional(16.0);
+        for d in [
+            egui::vec2(1.0, 1.0),
+            egui::vec2(-1.0, -1.0),
+            egui::vec2(1.0, -1.0),
+            egui::vec2(-1.0, 1.0),
+        ] {
             painter.text(
-                egui::pos2(bar.left() - 4.0, y),
-                egui::Align2::RIGHT_CENTER,
-                format!("{} ▶", i + 1),
-                egui::FontId::proportional(12.0),
-                leg_colour(i),
+                p + d,
+                egui::Align2::LEFT_CENTER,
+                &text,
+                font.clone(),
+                Color32::WHITE,
             );
         }
+        painter.text(
+            p,
+            egui::Align2::LEFT_CENTER,
+            &text,
+            font,
+            Color32::from_gray(30),
+        );
+    }
+}
+
+/// The world axes X (red), Y (green), Z (blue) as the camera sees them, at the view's bottom
+/// left.
+fn axis_triad(painter: &egui::Painter, rect: egui::Rect, camera: &Camera) {
+    let az = camera.azimuth_deg.to_radians();
+    let el = camera.elevation_deg.to_radians();
+    // Screen right and up in world coordinates (the orbit camera looks at its target).
+    let right = glam::Vec3::new(-az.sin(), az.cos(), 0.0);
+    let up = glam::Vec3::new(-el.sin() * az.cos(), -el.sin() * az.sin(), el.cos());
+    let origin = egui::pos2(rect.left() + 44.0, rect.bottom() - 44.0);
+    let length = 28.0;
+    for (axis, name, colour) in [
+        (glam::Vec3::X, "X", Color32::from_rgb(0xd6, 0x27, 0x28)),
+        (glam::Vec3::Y, "Y", Color32::from_rgb(0x2c, 0xa0, 0x2c)),
+        (glam::Vec3::Z, "Z", Color32::from_rgb(0x1f, 0x5f, 0xd0)),
+    ] {
+        let d = egui::vec2(axis.dot(right), -axis.dot(up)) * length;
+        painter.line_segment([origin, origin + d], egui::Stroke::new(2.0, colour));
+        painter.text(
+            origin + d * 1.3,
+            egui::Align2::CENTER_CENTER,
+            name,
+            egui::FontId::proportional(12.0),
+            colour,
+        );
     }
 }
 
@@ -307,7 +397,7 @@ fn warnings(painter: &egui::Painter, rect: egui::Rect, warnings: &[String]) {
     let mut y = rect.bottom() - 12.0;
     for w in warnings.iter().rev() {
         painter.text(
-            egui::pos2(rect.left() + 12.0, y),
+            egui::pos2(rect.left() + 96.0, y),
             egui::Align2::LEFT_BOTTOM,
             format!("⚠ {w}"),
             egui::FontId::proportional(15.0),
