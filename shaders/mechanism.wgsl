@@ -1,17 +1,26 @@
 // The mechanism: unit meshes (cylinder, sphere, cube) placed per instance, lit by a key, a fill
-// and a rim light over a hemisphere ambient, and a floor with a grid and a soft contact shadow.
+// and a rim light over a hemisphere ambient, and a floor with a grid. The key light casts real
+// shadows: a depth pass from the light (`vs_shadow`) fills a shadow map that the lit parts and
+// the floor sample with four-tap percentage-closer filtering.
 // The target is Rgba8Unorm: colours are computed in linear light and encoded to sRGB here.
 
+// `FrameUniform` in src/render/gpu.rs: keep in sync.
 struct Frame {
     clip_from_world: mat4x4<f32>,
+    // The key light's orthographic clip space (depth 0..1), for the shadow map.
+    light_from_world: mat4x4<f32>,
     camera_position: vec4<f32>,
     // x: floor height, y: base radius (grid spacing and shadow size), z: unused, w: distance at which the floor fades
     // into the background.
     floor: vec4<f32>,
     background: vec4<f32>,
+    // x: normal offset (m), y: depth bias, z: one shadow-map texel in uv, w: unused.
+    shadow: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var shadow_map: texture_depth_2d;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
 
 struct Instance {
     @location(2) world_from_part_0: vec4<f32>,
@@ -47,6 +56,42 @@ fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, ins
     return out;
 }
 
+// The shadow pass: depth only, from the key light.
+@vertex
+fn vs_shadow(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, inst: Instance) -> @builtin(position) vec4<f32> {
+    let world_from_part = mat4x4<f32>(
+        inst.world_from_part_0, inst.world_from_part_1, inst.world_from_part_2, inst.world_from_part_3
+    );
+    return frame.light_from_world * (world_from_part * vec4<f32>(position, 1.0));
+}
+
+// How much of the key light reaches a point (1 lit, 0 in shadow): four comparison taps, each
+// filtered over 2×2 texels by the sampler. Outside the shadow map everything is lit. No
+// branches: `select` picks, so a software rasteriser does not run two paths.
+fn key_light(world: vec3<f32>, n: vec3<f32>) -> f32 {
+    let p = frame.light_from_world * vec4<f32>(world + n * frame.shadow.x, 1.0);
+    let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
+    let depth = p.z - frame.shadow.y;
+    let d = frame.shadow.z * 1.2;
+    let lit = 0.25 * (textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-d, -d), depth)
+        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(d, -d), depth)
+        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-d, d), depth)
+        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(d, d), depth));
+    let inside = all(uv > vec2<f32>(0.0)) && all(uv < vec2<f32>(1.0)) && p.z < 1.0;
+    return select(1.0, lit, inside);
+}
+
+// The floor's shadow: one comparison tap (still filtered over 2×2 texels by the sampler). The
+// floor fills most of a frame, and on a software rasteriser four taps there cost a quarter of
+// the frame time; its shadows are large and soft anyway.
+fn key_light_one_tap(world: vec3<f32>) -> f32 {
+    let p = frame.light_from_world * vec4<f32>(world + vec3<f32>(0.0, 0.0, frame.shadow.x), 1.0);
+    let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
+    let lit = textureSampleCompareLevel(shadow_map, shadow_sampler, uv, p.z - frame.shadow.y);
+    let inside = all(uv > vec2<f32>(0.0)) && all(uv < vec2<f32>(1.0)) && p.z < 1.0;
+    return select(1.0, lit, inside);
+}
+
 fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
     let lo = c * 12.92;
     let hi = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
@@ -67,19 +112,19 @@ const KEY_DIR: vec3<f32> = vec3<f32>(-0.35, 0.75, 0.75);
 const FILL_DIR: vec3<f32> = vec3<f32>(0.90, 0.10, 0.35);
 const RIM_DIR: vec3<f32> = vec3<f32>(-0.26, -0.97, 0.45);
 
-fn shade(albedo: vec3<f32>, n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+fn shade(albedo: vec3<f32>, n: vec3<f32>, v: vec3<f32>, key_lit: f32) -> vec3<f32> {
     let key = normalize(KEY_DIR);
     let fill = normalize(FILL_DIR);
     let rim = normalize(RIM_DIR);
     let sky = vec3<f32>(0.55, 0.60, 0.68);
     let ground = vec3<f32>(0.30, 0.28, 0.26);
     let ambient = mix(ground, sky, 0.5 + 0.5 * n.z) * 0.35;
-    let diffuse = vec3<f32>(1.0, 0.96, 0.90) * 1.35 * max(dot(n, key), 0.0)
+    let diffuse = vec3<f32>(1.0, 0.96, 0.90) * 1.35 * key_lit * max(dot(n, key), 0.0)
         + vec3<f32>(0.80, 0.88, 1.0) * 0.45 * max(dot(n, fill), 0.0)
         + vec3<f32>(1.0) * 0.30 * max(dot(n, rim), 0.0);
     let h_key = normalize(key + v);
     let h_fill = normalize(fill + v);
-    let specular = 0.35 * pow(max(dot(n, h_key), 0.0), 64.0) + 0.12 * pow(max(dot(n, h_fill), 0.0), 32.0);
+    let specular = 0.35 * key_lit * pow(max(dot(n, h_key), 0.0), 64.0) + 0.12 * pow(max(dot(n, h_fill), 0.0), 32.0);
     return albedo * (ambient + diffuse) + vec3<f32>(specular);
 }
 
@@ -93,8 +138,8 @@ fn fs_albedo(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(linear_to_srgb(in.colour), 1.0);
 }
 
-// The floor: a fine and a coarse grid, antialiased by the screen-space derivative, and a soft
-// contact shadow around the base plate.
+// The floor: a fine and a coarse grid, antialiased by the screen-space derivative, the key
+// light's shadows, and a faint contact shadow (ambient occlusion) around the base plate.
 @fragment
 fn fs_floor(in: VertexOut) -> @location(0) vec4<f32> {
     let albedo = in.colour;
@@ -106,8 +151,9 @@ fn fs_floor(in: VertexOut) -> @location(0) vec4<f32> {
     let line = 1.0 - min(min(fine.x, fine.y), 1.0);
     let coarse_line = 1.0 - min(min(coarse.x, coarse.y), 1.0);
     let r = length(in.world.xy) / frame.floor.y;
-    let shadow = 1.0 - 0.45 * exp(-pow(max(r - 0.55, 0.0) / 0.55, 2.0));
-    let base = albedo * (0.92 - 0.10 * line - 0.16 * coarse_line) * shadow;
+    let occlusion = 1.0 - 0.25 * exp(-pow(max(r - 0.55, 0.0) / 0.45, 2.0));
+    let shadow = mix(0.58, 1.0, key_light_one_tap(in.world));
+    let base = albedo * (0.92 - 0.10 * line - 0.16 * coarse_line) * occlusion * shadow;
     var colour = base * 1.05;
     // Fade into the background with distance, so the horizon disappears.
     let fade = smoothstep(0.35, 1.0, length(in.world.xy) / frame.floor.w);
@@ -121,6 +167,6 @@ fn fs_lit(in: VertexOut) -> @location(0) vec4<f32> {
     let v = normalize(frame.camera_position.xyz - in.world);
     var n = normalize(in.normal);
     n = select(n, -n, dot(n, v) < 0.0);
-    let colour = tone_map(shade(in.colour, n, v));
+    let colour = tone_map(shade(in.colour, n, v, key_light(in.world, n)));
     return vec4<f32>(linear_to_srgb(colour), 1.0);
 }

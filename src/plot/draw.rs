@@ -62,7 +62,16 @@ pub struct MapPanel {
     pub outline: Vec<bool>,
     /// Draw the boundary between values > 0 and ≤ 0, and centre the colours on zero.
     pub zero_contour: bool,
+    /// The colour scale's range; `None` fits it to the values. ICI maps use the 3D view's and
+    /// the window map's scale (`IciColormap::default()`), so one colour means one ICI everywhere.
+    pub fixed_range: Option<(f64, f64)>,
+    /// Cells where some M_i ≤ 0, drawn in their own colour (ICI maps only: the index means
+    /// nothing there, and its value would otherwise read as strong coupling).
+    pub not_dominant: Vec<bool>,
 }
+
+/// The colour of cells where M_i ≤ 0 on ICI maps: the window's map uses the same.
+pub const NOT_DOMINANT: RGBColor = RGBColor(0xc9, 0xb3, 0xe6);
 
 pub enum Figure {
     Lines {
@@ -247,9 +256,26 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                 det_positive: det_positive.clone(),
                 outline: outline.clone(),
                 zero_contour: zero,
+                fixed_range: None,
+                not_dominant: Vec::new(),
+            };
+            let ici_map = |panel: MapPanel| {
+                let colormap = crate::render::IciColormap::default();
+                MapPanel {
+                    fixed_range: Some((colormap.min, colormap.max)),
+                    not_dominant: at_z
+                        .iter()
+                        .map(|r| {
+                            [r.m1, r.m2, r.m3]
+                                .iter()
+                                .any(|m| m.is_some_and(|m| m <= 0.0))
+                        })
+                        .collect(),
+                    ..panel
+                }
             };
             let maps = match spec.kind {
-                PlotKind::IciMap => vec![match spec.leg {
+                PlotKind::IciMap => vec![ici_map(match spec.leg {
                     Some(i) => map(
                         format!("ICI of leg {}", i + 1),
                         "ICI",
@@ -262,7 +288,7 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                         &|r| Some(r.ici1?.max(r.ici2?).max(r.ici3?)),
                         false,
                     ),
-                }],
+                })],
                 PlotKind::DetjMap => vec![map(
                     "det J".into(),
                     "det J (mm²)",
@@ -309,9 +335,15 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                     spec.subtitle
                 ),
                 maps,
-                note: "grey: a leg cannot reach · red: J singular (det J = 0) or near-singular · \
+                note: if spec.kind == PlotKind::IciMap {
+                    "grey: a leg cannot reach · lavender: M_i ≤ 0 (ICI not meaningful) · red: J \
+                     singular (det J = 0) or near-singular · the 3D view's colour scale"
+                        .into()
+                } else {
+                    "grey: a leg cannot reach · red: J singular (det J = 0) or near-singular · \
                        values beyond the colour bar saturate"
-                    .into(),
+                        .into()
+                },
             })
         }
     }
@@ -575,15 +607,20 @@ where
         .axis_desc_style((FONT, px(15.0) as f64).into_font().color(&INK))
         .draw()
         .map_err(err)?;
-    let (lo, hi) = map_range(&m.values, m.zero_contour);
+    let (lo, hi) = m
+        .fixed_range
+        .unwrap_or_else(|| map_range(&m.values, m.zero_contour));
     let cell = |i: usize, j: usize| m.values[i * ny + j];
+    let not_dominant =
+        |i: usize, j: usize| m.not_dominant.get(i * ny + j).copied().unwrap_or(false);
     chart
         .draw_series(
             (0..nx)
                 .flat_map(|i| (0..ny).map(move |j| (i, j)))
                 .map(|(i, j)| {
                     let colour = match cell(i, j) {
-                        Some(v) if v.is_finite() => viridis((v - lo) / (hi - lo)),
+                        Some(_) if not_dominant(i, j) => NOT_DOMINANT,
+                        Some(v) if v.is_finite() => viridis(((v - lo) / (hi - lo)).clamp(0.0, 1.0)),
                         _ => MASK,
                     };
                     Rectangle::new(

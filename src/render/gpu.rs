@@ -60,9 +60,38 @@ pub const BACKGROUND: Vec3 = Vec3::new(0.80, 0.81, 0.83);
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct FrameUniform {
     clip_from_world: [[f32; 4]; 4],
+    light_from_world: [[f32; 4]; 4],
     camera_position: [f32; 4],
     floor: [f32; 4],
     background: [f32; 4],
+    shadow: [f32; 4],
+}
+
+/// Towards the key light, the one that casts shadows: `KEY_DIR` in `shaders/mechanism.wgsl`,
+/// keep in sync.
+pub const KEY_LIGHT_DIR: Vec3 = Vec3::new(-0.35, 0.75, 0.75);
+
+/// Texels on each side of the shadow map.
+pub const SHADOW_MAP_SIZE: u32 = 512;
+
+/// The key light's view of the scene: an orthographic box around the mechanism, looking along
+/// the light, depth 0..1 (directx convention, as wgpu wants). Returns light_from_world and the
+/// size of one shadow-map texel in metres.
+pub fn light_from_world(scene: &Scene) -> (glam::Mat4, f32) {
+    let radius = 1.2 * scene.extent_m;
+    let centre = scene.focus;
+    let dir = KEY_LIGHT_DIR.normalize();
+    let eye = centre + dir * 2.0 * radius;
+    let view = glam::camera::rh::view::look_at_mat4(eye, centre, Vec3::Z);
+    let proj = glam::camera::rh::proj::directx::orthographic(
+        -radius,
+        radius,
+        -radius,
+        radius,
+        0.0,
+        4.0 * radius,
+    );
+    (proj * view, 2.0 * radius / SHADOW_MAP_SIZE as f32)
 }
 
 /// `Instance` in `shaders/mechanism.wgsl` (locations 2–9): keep in sync.
@@ -108,6 +137,10 @@ pub struct Renderer {
     pipeline_layout: wgpu::PipelineLayout,
     frame_buffer: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+    /// The shadow pass: depth only, from the key light, into `shadow_map`.
+    shadow_pipeline: wgpu::RenderPipeline,
+    shadow_bind_group: wgpu::BindGroup,
+    shadow_map: wgpu::TextureView,
     meshes: [GpuMesh; 3],
     instances: wgpu::Buffer,
     instance_capacity: usize,
@@ -202,6 +235,67 @@ impl Pipelines {
     }
 }
 
+/// The depth-only pipeline of the shadow pass (`vs_shadow`, no fragment stage). Both faces
+/// are drawn (open cylinder ends still cast), with a slope-scaled bias against acne.
+fn shadow_pipeline(
+    device: &wgpu::Device,
+    shader: &wgpu::ShaderModule,
+    layout: &wgpu::BindGroupLayout,
+) -> wgpu::RenderPipeline {
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("shadow pipeline layout"),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    let instance_attributes = wgpu::vertex_attr_array![
+        2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
+        6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x3
+    ];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("shadow"),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_shadow"),
+            compilation_options: Default::default(),
+            buffers: &[
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &vertex_attributes,
+                }),
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<InstanceRaw>() as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &instance_attributes,
+                }),
+            ],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: wgpu::DepthBiasState {
+                constant: 2,
+                slope_scale: 2.0,
+                clamp: 0.0,
+            },
+        }),
+        multisample: Default::default(),
+        fragment: None,
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 fn shape_index(shape: Shape) -> usize {
     match shape {
         Shape::Cylinder => 0,
@@ -225,27 +319,96 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let uniform_entry = wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
+            entries: &[
+                uniform_entry,
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
                 },
-                count: None,
-            }],
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+            ],
+        });
+        let shadow_map = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("shadow map"),
+                size: wgpu::Extent3d {
+                    width: SHADOW_MAP_SIZE,
+                    height: SHADOW_MAP_SIZE,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: DEPTH_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&Default::default());
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow sampler"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame bind group"),
             layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: frame_buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&shadow_map),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&shadow_sampler),
+                },
+            ],
+        });
+        // The shadow pass binds the uniform alone: the shadow map is its depth attachment.
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadow layout"),
+            entries: &[uniform_entry],
+        });
+        let shadow_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow bind group"),
+            layout: &shadow_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: frame_buffer.as_entire_binding(),
             }],
         });
+        let shadow_pipeline = shadow_pipeline(device, &shader, &shadow_layout);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("mechanism layout"),
             bind_group_layouts: &[Some(&layout)],
@@ -276,6 +439,9 @@ impl Renderer {
             pipeline_layout,
             frame_buffer,
             bind_group,
+            shadow_pipeline,
+            shadow_bind_group,
+            shadow_map,
             meshes,
             instances: Self::instance_buffer(device, instance_capacity),
             instance_capacity,
@@ -348,8 +514,10 @@ impl Renderer {
         let size = (target.width, target.height);
         let aspect = size.0 as f32 / size.1.max(1) as f32;
         let (clip_from_world, eye) = camera.clip_from_world(scene, aspect);
+        let (light, texel_m) = light_from_world(scene);
         let uniform = FrameUniform {
             clip_from_world: clip_from_world.to_cols_array_2d(),
+            light_from_world: light.to_cols_array_2d(),
             camera_position: eye.extend(1.0).to_array(),
             floor: [
                 scene.floor_z_m,
@@ -358,6 +526,15 @@ impl Renderer {
                 8.0 * scene.base_radius_m,
             ],
             background: BACKGROUND.extend(1.0).to_array(),
+            // A lookup one and a half texels out along the normal, and a depth bias of two
+            // texels along the light (depth runs 0..1 over four radii): no self-shadowing
+            // acne on the curved parts, and contact shadows that still touch.
+            shadow: [
+                1.5 * texel_m,
+                2.0 * texel_m / (4.0 * 1.2 * scene.extent_m),
+                1.0 / SHADOW_MAP_SIZE as f32,
+                0.0,
+            ],
         };
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
         // Instances grouped by mesh and material, so each pair is one instanced draw.
@@ -391,6 +568,37 @@ impl Renderer {
         queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&raw));
         let bg = super::scene::linear_to_srgb(BACKGROUND);
         let mut encoder = device.create_command_encoder(&Default::default());
+        if shading == Shading::Lit {
+            // Every part but the floor casts: platform, links, sliders and joints shadow the
+            // base and the floor, and one another.
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("shadow pass"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.shadow_map,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.shadow_pipeline);
+            pass.set_bind_group(0, &self.shadow_bind_group, &[]);
+            pass.set_vertex_buffer(1, self.instances.slice(..));
+            for (shape, material, instances) in &groups {
+                if *material == Material::Floor {
+                    continue;
+                }
+                let mesh = &self.meshes[shape_index(*shape)];
+                pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+                pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..mesh.index_count, 0, instances.clone());
+            }
+        }
         {
             let targets = self.targets(device, size, target.antialiasing);
             let (msaa, depth) = (targets.msaa.clone(), targets.depth.clone());
