@@ -1,7 +1,7 @@
 // The mechanism: unit meshes (cylinder, sphere, cube) placed per instance, lit by a key, a fill
 // and a rim light over a hemisphere ambient, and a floor with a grid. The key light casts real
 // shadows: a depth pass from the light (`vs_shadow`) fills a shadow map that the lit parts and
-// the floor sample with four-tap percentage-closer filtering.
+// the floor sample with percentage-closer filtering.
 // The target is Rgba8Unorm: colours are computed in linear light and encoded to sRGB here.
 
 // `FrameUniform` in src/render/gpu.rs: keep in sync.
@@ -65,27 +65,13 @@ fn vs_shadow(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, i
     return frame.light_from_world * (world_from_part * vec4<f32>(position, 1.0));
 }
 
-// How much of the key light reaches a point (1 lit, 0 in shadow): four comparison taps, each
-// filtered over 2×2 texels by the sampler. Outside the shadow map everything is lit. No
-// branches: `select` picks, so a software rasteriser does not run two paths.
+// How much of the key light reaches a point (1 lit, 0 in shadow): one comparison tap, which the
+// linear comparison sampler filters over 2×2 texels (percentage-closer filtering), looked up a
+// little out along the normal against acne. Outside the shadow map everything is lit. No
+// branches: `select` picks, so a software rasteriser does not run two paths. (Four taps looked
+// a little softer and cost a tenth of the frame on lavapipe.)
 fn key_light(world: vec3<f32>, n: vec3<f32>) -> f32 {
     let p = frame.light_from_world * vec4<f32>(world + n * frame.shadow.x, 1.0);
-    let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
-    let depth = p.z - frame.shadow.y;
-    let d = frame.shadow.z * 1.2;
-    let lit = 0.25 * (textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-d, -d), depth)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(d, -d), depth)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(-d, d), depth)
-        + textureSampleCompareLevel(shadow_map, shadow_sampler, uv + vec2<f32>(d, d), depth));
-    let inside = all(uv > vec2<f32>(0.0)) && all(uv < vec2<f32>(1.0)) && p.z < 1.0;
-    return select(1.0, lit, inside);
-}
-
-// The floor's shadow: one comparison tap (still filtered over 2×2 texels by the sampler). The
-// floor fills most of a frame, and on a software rasteriser four taps there cost a quarter of
-// the frame time; its shadows are large and soft anyway.
-fn key_light_one_tap(world: vec3<f32>) -> f32 {
-    let p = frame.light_from_world * vec4<f32>(world + vec3<f32>(0.0, 0.0, frame.shadow.x), 1.0);
     let uv = vec2<f32>(p.x * 0.5 + 0.5, 0.5 - p.y * 0.5);
     let lit = textureSampleCompareLevel(shadow_map, shadow_sampler, uv, p.z - frame.shadow.y);
     let inside = all(uv > vec2<f32>(0.0)) && all(uv < vec2<f32>(1.0)) && p.z < 1.0;
@@ -152,7 +138,7 @@ fn fs_floor(in: VertexOut) -> @location(0) vec4<f32> {
     let coarse_line = 1.0 - min(min(coarse.x, coarse.y), 1.0);
     let r = length(in.world.xy) / frame.floor.y;
     let occlusion = 1.0 - 0.25 * exp(-pow(max(r - 0.55, 0.0) / 0.45, 2.0));
-    let shadow = mix(0.58, 1.0, key_light_one_tap(in.world));
+    let shadow = mix(0.58, 1.0, key_light(in.world, vec3<f32>(0.0, 0.0, 1.0)));
     let base = albedo * (0.92 - 0.10 * line - 0.16 * coarse_line) * occlusion * shadow;
     var colour = base * 1.05;
     // Fade into the background with distance, so the horizon disappears.

@@ -28,21 +28,7 @@ fn options() -> ViewOptions {
 }
 
 fn app_harness(width: f32, height: f32) -> Harness<'static, PrsvizApp> {
-    let mut h = Harness::builder()
-        .with_size([width, height])
-        .wgpu()
-        .build_eframe(|cc| PrsvizApp::new(cc, options()).expect("app"));
-    // The workspace map is computed on a worker thread: wait for it, so snapshots are stable.
-    for _ in 0..600 {
-        h.step();
-        if h.state().map_ready() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
-    assert!(h.state().map_ready(), "the workspace map never arrived");
-    h.run_steps(3);
-    h
+    app_harness_with(options(), width, height)
 }
 
 /// Tolerance: the same lavapipe renders the same pixels; a different Mesa or CPU moves
@@ -221,6 +207,7 @@ fn app_harness_with(options: ViewOptions, width: f32, height: f32) -> Harness<'s
         .with_size([width, height])
         .wgpu()
         .build_eframe(move |cc| PrsvizApp::new(cc, options).expect("app"));
+    // The workspace map is computed on a worker thread: wait for it, so snapshots are stable.
     for _ in 0..600 {
         h.step();
         if h.state().map_ready() {
@@ -228,6 +215,7 @@ fn app_harness_with(options: ViewOptions, width: f32, height: f32) -> Harness<'s
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
+    assert!(h.state().map_ready(), "the workspace map never arrived");
     h.run_steps(3);
     h
 }
@@ -392,15 +380,39 @@ fn the_edge_message_stays_after_release_and_after_typing() {
     h.get_by_label("home pose").click();
     h.run_steps(2);
     assert!(h.state().session().limit().is_none());
-    h.state_mut()
-        .session_mut()
-        .move_to(prsviz::model::Pose::new(70f64.to_radians(), 0.0, 0.084846));
+    // Type 70 into α's number field (the third number field: the trajectory section's speed and
+    // t come first) and press Enter.
+    let at = h
+        .get_all_by_role(eframe::egui::accesskit::Role::SpinButton)
+        .nth(2)
+        .expect("α's number field")
+        .rect()
+        .center();
+    h.get_all_by_role(eframe::egui::accesskit::Role::SpinButton)
+        .nth(2)
+        .expect("α's number field")
+        .focus();
+    h.run_steps(2);
+    // Focused, the field edits its text: typing replaces the selected "0" (or follows it).
+    let field = h
+        .get_all_by_role(eframe::egui::accesskit::Role::SpinButton)
+        .chain(h.get_all_by_role(eframe::egui::accesskit::Role::TextInput))
+        .find(|n| n.rect().contains(at))
+        .expect("α's field");
+    field.type_text("70");
+    h.run_steps(2);
+    h.key_press(eframe::egui::Key::Enter);
     h.run_steps(5);
+    let s = h.state().session();
     assert!(
-        h.state()
-            .session()
-            .limit()
-            .is_some_and(|l| l.contains("leg 1"))
+        (s.pose().alpha_rad.to_degrees() - 51.965).abs() < 0.01,
+        "{:?}",
+        s.pose()
+    );
+    assert!(
+        s.limit().is_some_and(|l| l.contains("leg 1")),
+        "{:?}",
+        s.limit()
     );
 }
 

@@ -161,11 +161,6 @@ impl Pipelines {
         pipeline_layout: &wgpu::PipelineLayout,
         samples: u32,
     ) -> Self {
-        let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-        let instance_attributes = wgpu::vertex_attr_array![
-            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
-            6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x3
-        ];
         let pipeline = |entry_point: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(entry_point),
@@ -174,18 +169,7 @@ impl Pipelines {
                     module: shader,
                     entry_point: Some("vs_main"),
                     compilation_options: Default::default(),
-                    buffers: &[
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: std::mem::size_of::<Vertex>() as u64,
-                            step_mode: wgpu::VertexStepMode::Vertex,
-                            attributes: &vertex_attributes,
-                        }),
-                        Some(wgpu::VertexBufferLayout {
-                            array_stride: std::mem::size_of::<InstanceRaw>() as u64,
-                            step_mode: wgpu::VertexStepMode::Instance,
-                            attributes: &instance_attributes,
-                        }),
-                    ],
+                    buffers: &VERTEX_BUFFERS,
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
@@ -235,8 +219,27 @@ impl Pipelines {
     }
 }
 
-/// The depth-only pipeline of the shadow pass (`vs_shadow`, no fragment stage). Both faces
-/// are drawn (open cylinder ends still cast), with a slope-scaled bias against acne.
+/// The mesh vertex (position, normal) and the instance (`InstanceRaw`, locations 2–9), as
+/// every pipeline of `mechanism.wgsl` reads them.
+const VERTEX_BUFFERS: [Option<wgpu::VertexBufferLayout<'static>>; 2] = [
+    Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+    }),
+    Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<InstanceRaw>() as u64,
+        step_mode: wgpu::VertexStepMode::Instance,
+        attributes: &wgpu::vertex_attr_array![
+            2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
+            6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x3
+        ],
+    }),
+];
+
+/// The depth-only pipeline of the shadow pass (`vs_shadow`, no fragment stage). Only the faces
+/// turned away from the light are drawn: half the triangles, and the depth stored is that of
+/// the far side, which keeps lit surfaces clear of acne; a slope-scaled bias does the rest.
 fn shadow_pipeline(
     device: &wgpu::Device,
     shader: &wgpu::ShaderModule,
@@ -247,11 +250,6 @@ fn shadow_pipeline(
         bind_group_layouts: &[Some(layout)],
         immediate_size: 0,
     });
-    let vertex_attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-    let instance_attributes = wgpu::vertex_attr_array![
-        2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
-        6 => Float32x3, 7 => Float32x3, 8 => Float32x3, 9 => Float32x3
-    ];
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("shadow"),
         layout: Some(&pipeline_layout),
@@ -259,23 +257,12 @@ fn shadow_pipeline(
             module: shader,
             entry_point: Some("vs_shadow"),
             compilation_options: Default::default(),
-            buffers: &[
-                Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &vertex_attributes,
-                }),
-                Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<InstanceRaw>() as u64,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &instance_attributes,
-                }),
-            ],
+            buffers: &VERTEX_BUFFERS,
         },
         primitive: wgpu::PrimitiveState {
             topology: wgpu::PrimitiveTopology::TriangleList,
             front_face: wgpu::FrontFace::Ccw,
-            cull_mode: None,
+            cull_mode: Some(wgpu::Face::Front),
             ..Default::default()
         },
         depth_stencil: Some(wgpu::DepthStencilState {

@@ -75,6 +75,8 @@ pub struct WorkspaceMap {
     /// α outer, β inner, as [`sweep::analyse_tilts`] makes them.
     cells: Vec<TiltCell>,
     classes: Vec<CellClass>,
+    /// The curves' cell edges, found when the cells arrive.
+    edges: Vec<(Curve, (usize, usize), (usize, usize))>,
     job: Option<mpsc::Receiver<Vec<TiltCell>>>,
     /// The mechanism version the texture (or the job) is of.
     of_version: Option<u64>,
@@ -115,6 +117,7 @@ impl WorkspaceMap {
         let Ok(cells) = rx.try_recv() else { return };
         self.job = None;
         self.classes = cells.iter().map(|c| classify(c, mech)).collect();
+        self.edges = edges(&cells);
         self.cells = cells;
         // Image rows run top to bottom: β from +60° down; columns α from −60°.
         let mut pixels = Vec::with_capacity(MAP_CELLS * MAP_CELLS);
@@ -250,53 +253,66 @@ impl WorkspaceMap {
     }
 
     /// The dominance curve (min M_i = 0, white) and the singular curve (det J = 0, red), along
-    /// the cell edges where the sign changes.
+    /// the cell edges where the sign changes: found once per map (`edges`), drawn each frame.
     fn contours(&self, painter: &egui::Painter, rect: Rect) {
-        if self.cells.len() != MAP_CELLS * MAP_CELLS {
-            return;
-        }
         let cell = rect.width() / MAP_CELLS as f32;
-        let min_m = |k: usize| {
-            let r = &self.cells[k].result;
-            (r.reachable && r.regular)
-                .then(|| r.dominance_kg.iter().copied().fold(f64::MAX, f64::min))
-        };
-        let det = |k: usize| {
-            let r = &self.cells[k].result;
-            (r.reachable && r.regular).then_some(r.det_j)
-        };
-        // Cell (i, j) covers column i (α) and row MAP_CELLS − 1 − j (β) of the image.
-        let corner = |i: usize, j: usize| {
+        let at = |(i, j): (usize, usize)| {
+            // Corner (i, j): column i from the left, row j from the bottom.
             egui::pos2(
                 rect.left() + i as f32 * cell,
-                rect.top() + (MAP_CELLS - 1 - j) as f32 * cell,
+                rect.top() + (MAP_CELLS - j) as f32 * cell,
             )
         };
-        let changes = |f: &dyn Fn(usize) -> Option<f64>, a: usize, b: usize| matches!((f(a), f(b)), (Some(x), Some(y)) if (x > 0.0) != (y > 0.0));
-        for (f, stroke) in [
-            (
-                &min_m as &dyn Fn(usize) -> Option<f64>,
-                Stroke::new(1.5, Color32::WHITE),
-            ),
-            (&det, Stroke::new(2.0, SINGULAR)),
-        ] {
-            for i in 0..MAP_CELLS {
-                for j in 0..MAP_CELLS {
-                    let k = i * MAP_CELLS + j;
-                    if i + 1 < MAP_CELLS && changes(f, k, k + MAP_CELLS) {
-                        // The edge between columns i and i + 1.
-                        let top = corner(i + 1, j);
-                        painter.line_segment([top, top + egui::vec2(0.0, cell)], stroke);
-                    }
-                    if j + 1 < MAP_CELLS && changes(f, k, k + 1) {
-                        // The edge between rows j and j + 1 (j + 1 is above).
-                        let left = corner(i, j);
-                        painter.line_segment([left, left + egui::vec2(cell, 0.0)], stroke);
-                    }
+        for (kind, a, b) in &self.edges {
+            let stroke = match kind {
+                Curve::Dominance => Stroke::new(1.5, Color32::WHITE),
+                Curve::Singular => Stroke::new(2.0, SINGULAR),
+            };
+            painter.line_segment([at(*a), at(*b)], stroke);
+        }
+    }
+}
+
+/// The two curves drawn on the map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Curve {
+    /// min M_i = 0.
+    Dominance,
+    /// det J = 0.
+    Singular,
+}
+
+/// The cell edges where min M_i or det J changes sign, as pairs of cell corners (column, row
+/// from the bottom).
+fn edges(cells: &[TiltCell]) -> Vec<(Curve, (usize, usize), (usize, usize))> {
+    let value = |curve: Curve, k: usize| {
+        let r = &cells[k].result;
+        (r.reachable && r.regular).then(|| match curve {
+            Curve::Dominance => r.dominance_kg.iter().copied().fold(f64::MAX, f64::min),
+            Curve::Singular => r.det_j,
+        })
+    };
+    let changes = |curve, a, b| matches!((value(curve, a), value(curve, b)), (Some(x), Some(y)) if (x > 0.0) != (y > 0.0));
+    let mut out = Vec::new();
+    if cells.len() != MAP_CELLS * MAP_CELLS {
+        return out;
+    }
+    for curve in [Curve::Dominance, Curve::Singular] {
+        for i in 0..MAP_CELLS {
+            for j in 0..MAP_CELLS {
+                let k = i * MAP_CELLS + j;
+                if i + 1 < MAP_CELLS && changes(curve, k, k + MAP_CELLS) {
+                    // The edge between columns i and i + 1, along row j.
+                    out.push((curve, (i + 1, j), (i + 1, j + 1)));
+                }
+                if j + 1 < MAP_CELLS && changes(curve, k, k + 1) {
+                    // The edge between rows j and j + 1, along column i.
+                    out.push((curve, (i, j + 1), (i + 1, j + 1)));
                 }
             }
         }
     }
+    out
 }
 
 /// α ticks below the map, β ticks to its left, every 30°.

@@ -48,9 +48,29 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
         let rz = ui
             .add(slider(&mut z, (z0 - 40.0)..=(z0 + 40.0), "z (mm)"))
             .on_hover_text("Platform height");
-        if ra.changed() || rb.changed() || rz.changed() {
-            session.move_to(Pose::new(a.to_radians(), b.to_radians(), z * 1e-3));
-        }
+        // A field hands back its shown value (three decimals) when it loses focus: only a value
+        // that differs from what was shown moves the pose, so rounding never does (it would
+        // also clear the edge message).
+        let shown = |x: f64| (x * 1e3).round();
+        let moved = |changed: bool, new: f64, old: f64| changed && shown(new) != shown(old);
+        let target = Pose::new(
+            if moved(ra.changed(), a, pose.alpha_rad.to_degrees()) {
+                a.to_radians()
+            } else {
+                pose.alpha_rad
+            },
+            if moved(rb.changed(), b, pose.beta_rad.to_degrees()) {
+                b.to_radians()
+            } else {
+                pose.beta_rad
+            },
+            if moved(rz.changed(), z, pose.z_m * 1e3) {
+                z * 1e-3
+            } else {
+                pose.z_m
+            },
+        );
+        session.move_to(target);
         if ui
             .button("home pose")
             .on_hover_text("α = β = 0 at the mechanism's home height")
