@@ -76,7 +76,7 @@ pub struct WorkspaceMap {
     cells: Vec<TiltCell>,
     classes: Vec<CellClass>,
     /// The curves' cell edges, found when the cells arrive.
-    edges: Vec<(Curve, (usize, usize), (usize, usize))>,
+    edges: Vec<Edge>,
     job: Option<mpsc::Receiver<Vec<TiltCell>>>,
     /// The mechanism version the texture (or the job) is of.
     of_version: Option<u64>,
@@ -273,6 +273,12 @@ impl WorkspaceMap {
     }
 }
 
+/// A cell corner: column from the left, row from the bottom.
+type Corner = (usize, usize);
+
+/// One cell edge of a curve.
+type Edge = (Curve, Corner, Corner);
+
 /// The two curves drawn on the map.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Curve {
@@ -284,7 +290,7 @@ enum Curve {
 
 /// The cell edges where min M_i or det J changes sign, as pairs of cell corners (column, row
 /// from the bottom).
-fn edges(cells: &[TiltCell]) -> Vec<(Curve, (usize, usize), (usize, usize))> {
+fn edges(cells: &[TiltCell]) -> Vec<Edge> {
     let value = |curve: Curve, k: usize| {
         let r = &cells[k].result;
         (r.reachable && r.regular).then(|| match curve {
