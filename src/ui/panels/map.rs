@@ -141,9 +141,14 @@ impl WorkspaceMap {
             return;
         };
         let avail = ui.available_size();
-        let side = (avail.y - 22.0).min(avail.x - 150.0).clamp(80.0, 400.0);
+        let side = (avail.y - 22.0)
+            .min(avail.x - 150.0)
+            .clamp(80.0, 400.0)
+            .floor();
+        // The whole height there is, whatever the square's side: a panel sized by its content
+        // would otherwise shrink to the map, which then shrinks with it, frame after frame.
         let (outer, response) = ui.allocate_exact_size(
-            egui::vec2(side + 150.0, side + 22.0),
+            egui::vec2(side + 150.0, avail.y.max(side + 22.0)),
             Sense::click_and_drag(),
         );
         let rect = Rect::from_min_size(outer.min + egui::vec2(30.0, 7.0), Vec2::splat(side - 7.0));

@@ -99,7 +99,6 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
         ui.available_width() / 3.0 - 8.0
     }
     .max(100.0);
-    let height = ui.available_height().max(80.0);
     let mut jump = None;
     let shade = Color32::from_rgba_unmultiplied(WARNING.r(), WARNING.g(), WARNING.b(), 40);
     // One legend for the three plots, above them.
@@ -118,7 +117,9 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
         }
         ui.weak("· hover: values · click: jump");
     });
-    let height = (height - 22.0).max(60.0);
+    // What is left below the legend, exactly: a panel sized by its content would otherwise
+    // grow by the difference every frame.
+    let height = (ui.available_height() - ui.spacing().item_spacing.y).max(60.0);
     ui.horizontal(|ui| {
         let series: [(&str, &str, LegValues, usize); 3] = [
             ("ICI", "ICI", |r| [r.ici1, r.ici2, r.ici3], 4),

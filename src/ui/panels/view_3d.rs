@@ -92,7 +92,15 @@ impl View3d {
         session: &mut Session,
         colormap: &IciColormap,
     ) {
-        let (px, antialiasing) = self.resolution(ui, session.is_playing());
+        let (mut px, antialiasing) = self.resolution(ui, session.is_playing());
+        // A layout that breathes by a pixel (a panel edge rounding one way, then the other)
+        // keeps the target it has: re-making it would redraw the view every frame.
+        if let Some(shown) = &self.shown {
+            let (w, h) = shown.target.size();
+            if w.abs_diff(px.0) <= 2 && h.abs_diff(px.1) <= 2 {
+                px = (w, h);
+            }
+        }
         let (Some(rs), Some(renderer)) = (frame.wgpu_render_state(), self.renderer.as_mut()) else {
             ui.label("No wgpu render state: the 3D view needs the wgpu renderer.");
             return;
