@@ -18,6 +18,8 @@ use crate::ui::session::Session;
 pub const MAP_HALF_DEG: f64 = 60.0;
 /// Cells on each side: one a degree.
 pub const MAP_CELLS: usize = 121;
+/// Texels a cell in the map's texture (room for the curves on the cell edges).
+const TEXELS: usize = 3;
 
 /// A leg cannot reach.
 pub const UNREACHABLE: Color32 = Color32::from_rgb(0x9a, 0x9e, 0xa6);
@@ -119,17 +121,44 @@ impl WorkspaceMap {
         self.classes = cells.iter().map(|c| classify(c, mech)).collect();
         self.edges = edges(&cells);
         self.cells = cells;
+        // The cells and both curves go into one texture, TEXELS a cell: painting hundreds of
+        // curve segments every frame cost a fifth of the window's frame on lavapipe.
         // Image rows run top to bottom: β from +60° down; columns α from −60°.
-        let mut pixels = Vec::with_capacity(MAP_CELLS * MAP_CELLS);
+        let side = MAP_CELLS * TEXELS;
+        let mut pixels = vec![Color32::BLACK; side * side];
         for row in 0..MAP_CELLS {
             let j = MAP_CELLS - 1 - row;
             for i in 0..MAP_CELLS {
-                pixels.push(colour(self.classes[i * MAP_CELLS + j], colormap));
+                let c = colour(self.classes[i * MAP_CELLS + j], colormap);
+                for dy in 0..TEXELS {
+                    let start = (row * TEXELS + dy) * side + i * TEXELS;
+                    pixels[start..start + TEXELS].fill(c);
+                }
             }
         }
-        let image = egui::ColorImage::new([MAP_CELLS, MAP_CELLS], pixels);
-        self.texture =
-            Some(ctx.load_texture("workspace-map", image, egui::TextureOptions::NEAREST));
+        // The curves along the cell edges, two texels wide; the singular one over the other.
+        for curve in [Curve::Dominance, Curve::Singular] {
+            let c = match curve {
+                Curve::Dominance => Color32::WHITE,
+                Curve::Singular => SINGULAR,
+            };
+            for (_, a, b) in self.edges.iter().filter(|e| e.0 == curve) {
+                // Corner (i, j) is texel column i·TEXELS and row (MAP_CELLS − j)·TEXELS.
+                let (x0, y0) = (a.0 * TEXELS, (MAP_CELLS - a.1) * TEXELS);
+                let (x1, y1) = (b.0 * TEXELS, (MAP_CELLS - b.1) * TEXELS);
+                for x in x0.min(x1).saturating_sub(1)..=x0.max(x1).min(side - 1) {
+                    for y in y0.min(y1).saturating_sub(1)..=y0.max(y1).min(side - 1) {
+                        let on_line = (x0 == x1 && (x + 1 == x0 || x == x0))
+                            || (y0 == y1 && (y + 1 == y0 || y == y0));
+                        if on_line {
+                            pixels[y * side + x] = c;
+                        }
+                    }
+                }
+            }
+        }
+        let image = egui::ColorImage::new([side, side], pixels);
+        self.texture = Some(ctx.load_texture("workspace-map", image, egui::TextureOptions::LINEAR));
     }
 
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session, colormap: &IciColormap) {
@@ -175,7 +204,6 @@ impl WorkspaceMap {
                     + (rect.bottom() - p.y) as f64 / rect.height() as f64 * 2.0 * MAP_HALF_DEG,
             )
         };
-        self.contours(&painter, rect);
         axes(&painter, rect, ui.visuals().text_color());
         legend(&painter, rect, colormap, ui.visuals().text_color());
         // The trajectory's path, and the current pose.
@@ -254,26 +282,6 @@ impl WorkspaceMap {
                 format!("{head}\nM_i ≤ 0: not diagonally dominant\n{}", values())
             }
             CellClass::Valid(_) => format!("{head}\n{}", values()),
-        }
-    }
-
-    /// The dominance curve (min M_i = 0, white) and the singular curve (det J = 0, red), along
-    /// the cell edges where the sign changes: found once per map (`edges`), drawn each frame.
-    fn contours(&self, painter: &egui::Painter, rect: Rect) {
-        let cell = rect.width() / MAP_CELLS as f32;
-        let at = |(i, j): (usize, usize)| {
-            // Corner (i, j): column i from the left, row j from the bottom.
-            egui::pos2(
-                rect.left() + i as f32 * cell,
-                rect.top() + (MAP_CELLS - j) as f32 * cell,
-            )
-        };
-        for (kind, a, b) in &self.edges {
-            let stroke = match kind {
-                Curve::Dominance => Stroke::new(1.5, Color32::WHITE),
-                Curve::Singular => Stroke::new(2.0, SINGULAR),
-            };
-            painter.line_segment([at(*a), at(*b)], stroke);
         }
     }
 }
