@@ -31,6 +31,24 @@ fn app_harness(width: f32, height: f32) -> Harness<'static, PrsvizApp> {
     app_harness_with(options(), width, height)
 }
 
+/// A press at `from`, `steps` moves to `to`, a release there: a user's drag.
+fn drag(
+    h: &mut Harness<'_, PrsvizApp>,
+    from: eframe::egui::Pos2,
+    to: eframe::egui::Pos2,
+    steps: usize,
+) {
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    for k in 1..=steps {
+        h.hover_at(from + (to - from) * (k as f32 / steps as f32));
+        h.step();
+    }
+    h.drop_at(to);
+}
+
 /// Tolerance: the same lavapipe renders the same pixels; a different Mesa or CPU moves
 /// antialiased edges and glyph coverage a little. 0.6 (of 255, per channel, kittest's metric)
 /// on at most 0.5 % of the pixels absorbs that and nothing a layout or colour change would do.
@@ -82,15 +100,7 @@ fn dragging_the_alpha_slider_changes_readouts_and_link_colours() {
         .unwrap();
     let start = slider.center();
     let end = eframe::egui::pos2(slider.left() + 0.85 * slider.width(), start.y);
-    h.hover_at(start);
-    h.step();
-    h.drag_at(start);
-    h.step();
-    for k in 1..=10 {
-        h.hover_at(start + (end - start) * (k as f32 / 10.0));
-        h.step();
-    }
-    h.drop_at(end);
+    drag(&mut h, start, end, 10);
     h.run_steps(3);
     let after = h.state().pose();
     assert!(
@@ -354,15 +364,7 @@ fn the_edge_message_stays_after_release_and_after_typing() {
     // Drag α to the slider's right end (60°, beyond the reach at 51.97°) and let go.
     let start = slider.center();
     let end = eframe::egui::pos2(slider.right() - 1.0, start.y);
-    h.hover_at(start);
-    h.step();
-    h.drag_at(start);
-    h.step();
-    for k in 1..=10 {
-        h.hover_at(start + (end - start) * (k as f32 / 10.0));
-        h.step();
-    }
-    h.drop_at(end);
+    drag(&mut h, start, end, 10);
     h.run_steps(5);
     let s = h.state().session();
     assert!(
@@ -451,13 +453,7 @@ fn the_map_reads_out_on_hover_and_moves_the_pose_on_drag() {
     // Drag from the centre up and right: α and β both grow.
     let from = square.center();
     let to = from + eframe::egui::vec2(30.0, -30.0);
-    h.drag_at(from);
-    h.step();
-    for k in 1..=5 {
-        h.hover_at(from + (to - from) * (k as f32 / 5.0));
-        h.step();
-    }
-    h.drop_at(to);
+    drag(&mut h, from, to, 5);
     h.run_steps(2);
     let p = h.state().session().pose();
     assert!(p.alpha_rad > 0.1 && p.beta_rad > 0.1, "{p:?}");
