@@ -31,6 +31,14 @@ fn app_harness(width: f32, height: f32) -> Harness<'static, PrsvizApp> {
     app_harness_with(options(), width, height)
 }
 
+/// The α slider's rectangle: it and its number field share the label; the slider is wider.
+fn alpha_slider(h: &Harness<'_, PrsvizApp>) -> eframe::egui::Rect {
+    h.get_all_by_label("α (°)")
+        .map(|n| n.rect())
+        .max_by(|a, b| a.width().total_cmp(&b.width()))
+        .unwrap()
+}
+
 /// A press at `from`, `steps` moves to `to`, a release there: a user's drag.
 fn drag(
     h: &mut Harness<'_, PrsvizApp>,
@@ -92,12 +100,7 @@ fn dragging_the_alpha_slider_changes_readouts_and_link_colours() {
     let before_ici = h.state().ici().unwrap();
     let before_colours = h.state().link_colours().unwrap();
     // Drag the α slider's handle two thirds of the way to the right.
-    // The slider and its number field share the label; the slider is the wider.
-    let slider = h
-        .get_all_by_label("α (°)")
-        .map(|n| n.rect())
-        .max_by(|a, b| a.width().total_cmp(&b.width()))
-        .unwrap();
+    let slider = alpha_slider(&h);
     let start = slider.center();
     let end = eframe::egui::pos2(slider.left() + 0.85 * slider.width(), start.y);
     drag(&mut h, start, end, 10);
@@ -356,11 +359,7 @@ fn the_edge_message_stays_after_release_and_after_typing() {
         return;
     }
     let mut h = app_harness_with(options(), 1280.0, 800.0);
-    let slider = h
-        .get_all_by_label("α (°)")
-        .map(|n| n.rect())
-        .max_by(|a, b| a.width().total_cmp(&b.width()))
-        .unwrap();
+    let slider = alpha_slider(&h);
     // Drag α to the slider's right end (60°, beyond the reach at 51.97°) and let go.
     let start = slider.center();
     let end = eframe::egui::pos2(slider.right() - 1.0, start.y);

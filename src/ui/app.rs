@@ -48,6 +48,8 @@ pub struct PrsvizApp {
     /// When each frame began, for the `--exit-after` report.
     frame_starts: Vec<std::time::Instant>,
     help_open: bool,
+    /// The theme last given to egui.
+    applied_theme: Option<Theme>,
     /// Messages from the threads that write window pictures.
     saved: (
         std::sync::mpsc::Sender<String>,
@@ -64,13 +66,13 @@ impl PrsvizApp {
 
     /// The app without a window or renderer: its panel and state, for tests.
     pub fn detached(options: ViewOptions) -> Self {
-        Self::build(options, View3d::detached(), None)
+        Self::build(options, View3d::new(None), None)
     }
 
     /// As [`PrsvizApp::detached`], starting from what `storage` remembers (tests of
     /// persistence).
     pub fn detached_from(options: ViewOptions, storage: &dyn eframe::Storage) -> Self {
-        Self::build(options, View3d::detached(), Some(storage))
+        Self::build(options, View3d::new(None), Some(storage))
     }
 
     /// Where the workspace map's square is on screen (for tests).
@@ -105,6 +107,7 @@ impl PrsvizApp {
             started: std::time::Instant::now(),
             frame_starts: Vec::new(),
             help_open: false,
+            applied_theme: None,
             saved: std::sync::mpsc::channel(),
         };
         // The command line's mechanism wins; else the one of the last run, by its path.
@@ -345,10 +348,14 @@ impl eframe::App for PrsvizApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.measure(&ctx);
-        ctx.set_visuals(match self.session.state.theme {
-            Theme::Dark => egui::Visuals::dark(),
-            Theme::Light => egui::Visuals::light(),
-        });
+        // Only when the theme changes: setting the style invalidates egui's caches.
+        if self.applied_theme != Some(self.session.state.theme) {
+            ctx.set_visuals(match self.session.state.theme {
+                Theme::Dark => egui::Visuals::dark(),
+                Theme::Light => egui::Visuals::light(),
+            });
+            self.applied_theme = Some(self.session.state.theme);
+        }
         self.keys(&ctx);
         while let Ok(message) = self.saved.1.try_recv() {
             self.session.status = message;

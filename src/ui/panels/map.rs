@@ -77,8 +77,6 @@ pub struct WorkspaceMap {
     /// α outer, β inner, as [`sweep::analyse_tilts`] makes them.
     cells: Vec<TiltCell>,
     classes: Vec<CellClass>,
-    /// The curves' cell edges, found when the cells arrive.
-    edges: Vec<Edge>,
     job: Option<mpsc::Receiver<Vec<TiltCell>>>,
     /// The mechanism version the texture (or the job) is of.
     of_version: Option<u64>,
@@ -119,7 +117,7 @@ impl WorkspaceMap {
         let Ok(cells) = rx.try_recv() else { return };
         self.job = None;
         self.classes = cells.iter().map(|c| classify(c, mech)).collect();
-        self.edges = edges(&cells);
+        let edges = edges(&cells);
         self.cells = cells;
         // The cells and both curves go into one texture, TEXELS a cell: painting hundreds of
         // curve segments every frame cost a fifth of the window's frame on lavapipe.
@@ -142,7 +140,7 @@ impl WorkspaceMap {
                 Curve::Dominance => Color32::WHITE,
                 Curve::Singular => SINGULAR,
             };
-            for (_, a, b) in self.edges.iter().filter(|e| e.0 == curve) {
+            for (_, a, b) in edges.iter().filter(|e| e.0 == curve) {
                 // Corner (i, j) is texel column i·TEXELS and row (MAP_CELLS − j)·TEXELS.
                 let (x0, y0) = (a.0 * TEXELS, (MAP_CELLS - a.1) * TEXELS);
                 let (x1, y1) = (b.0 * TEXELS, (MAP_CELLS - b.1) * TEXELS);

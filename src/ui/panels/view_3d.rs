@@ -6,7 +6,6 @@ use eframe::egui::{self, Color32, Sense};
 use eframe::egui_wgpu::{self, wgpu};
 
 use super::leg_colour;
-use crate::model::Pose;
 use crate::render::frames::{self, Frame, FrameStyle};
 use crate::render::overlay::{OverlayInfo, tick_labels};
 use crate::render::scene::Scene;
@@ -44,6 +43,7 @@ pub struct View3d {
 }
 
 impl View3d {
+    /// The view on the window's render state; `None` (a detached app in tests) has no renderer.
     pub fn new(render_state: Option<&egui_wgpu::RenderState>) -> Self {
         Self {
             renderer: render_state.map(|rs| {
@@ -52,15 +52,6 @@ impl View3d {
             }),
             software_rasteriser: render_state
                 .is_some_and(|rs| rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu),
-            shown: None,
-            screenshot_target: None,
-        }
-    }
-
-    pub fn detached() -> Self {
-        Self {
-            renderer: None,
-            software_rasteriser: false,
             shown: None,
             screenshot_target: None,
         }
@@ -207,11 +198,6 @@ impl View3d {
             target: &mut self.screenshot_target,
         };
         Ok(frames::render_composed(&mut gpu, &scene, &info, &style)?)
-    }
-
-    /// The pose the view shows now (for tests).
-    pub fn shows_pose(session: &Session) -> Pose {
-        session.view().pose
     }
 }
 
