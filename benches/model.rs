@@ -81,7 +81,15 @@ fn sweep_grid(c: &mut Criterion) {
     let mut cells = Vec::new();
     g.bench_function("analyse", |b| {
         b.iter(|| {
-            sweep::analyse_tilts_into(&mech, &axis, &axis, &opts, &mut cells);
+            sweep::analyse_tilts_into(
+                &mech,
+                &axis,
+                &axis,
+                mech.geometry.home_z_m,
+                &opts,
+                &mut cells,
+                &Default::default(),
+            );
             black_box(cells.len())
         })
     });

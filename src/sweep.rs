@@ -1,10 +1,12 @@
 //! Grid sweeps of the static analysis over (α, β, z), in parallel.
 //!
-//! Because the rails are vertical, h_i = z + f_i(α, β) and J, M, M_g, the coupling and det J do
-//! not depend on z (docs/corrections.md, correction 4). A sweep therefore analyses each (α, β) cell once and
-//! reuses it for every z; only the rail limits, if the mechanism has any, are checked per z.
+//! With vertical rails h_i = z + f_i(α, β), and J, M, M_g, the coupling and det J do not depend on
+//! z (docs/corrections.md, correction 4). A sweep then analyses each (α, β) cell once and reuses
+//! it for every z; only the rail limits, if the mechanism has any, are checked per z. With
+//! inclined rails everything depends on z (docs/inclined-rails.md), and every pose is analysed.
 
 use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -42,7 +44,7 @@ impl Axis {
     }
 }
 
-/// A tilt cell analysed once for every z.
+/// A tilt cell analysed at one z (`result.z_m`); with vertical rails it serves every z.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TiltCell {
     pub alpha_rad: f64,
@@ -73,8 +75,8 @@ impl Betas {
     }
 }
 
-/// Fills one α row of cells, [`LANES`] β values at a time.
-fn analyse_row(k: &BatchConstants, alpha_rad: f64, betas: &Betas, row: &mut [TiltCell]) {
+/// Fills one α row of cells at height `z_m`, [`LANES`] β values at a time.
+fn analyse_row(k: &BatchConstants, alpha_rad: f64, z_m: f64, betas: &Betas, row: &mut [TiltCell]) {
     let (sa, ca) = alpha_rad.sin_cos();
     let mut results = [TiltResult::EMPTY; LANES];
     for (start, cells) in (0..).step_by(LANES).zip(row.chunks_mut(LANES)) {
@@ -82,6 +84,7 @@ fn analyse_row(k: &BatchConstants, alpha_rad: f64, betas: &Betas, row: &mut [Til
         let out = &mut results[..cells.len()];
         analyse_block(
             k,
+            z_m,
             sa,
             ca,
             &betas.sin[start..end],
@@ -102,37 +105,56 @@ fn analyse_row(k: &BatchConstants, alpha_rad: f64, betas: &Betas, row: &mut [Til
     }
 }
 
-/// Analyses a whole (α, β) grid, rows of α in parallel; cells in row-major order (α outer).
+/// Analyses a whole (α, β) grid at height `z_m`, rows of α in parallel; cells in row-major
+/// order (α outer).
 pub fn analyse_tilts(
     mech: &Mechanism,
     alpha: &Axis,
     beta: &Axis,
+    z_m: f64,
     options: &AnalysisOptions,
 ) -> Vec<TiltCell> {
     let mut cells = Vec::new();
-    analyse_tilts_into(mech, alpha, beta, options, &mut cells);
+    analyse_tilts_into(
+        mech,
+        alpha,
+        beta,
+        z_m,
+        options,
+        &mut cells,
+        &AtomicBool::new(false),
+    );
     cells
 }
 
 /// As [`analyse_tilts`], into a buffer that is reused (resized, not reallocated when large
-/// enough): a UI that re-sweeps as the user moves, or a benchmark, allocates once.
+/// enough): a UI that re-sweeps as the user moves, or a benchmark, allocates once. When `cancel`
+/// becomes true the remaining rows are skipped and `false` is returned (the cells are then
+/// incomplete); `true` when every row was analysed.
 pub fn analyse_tilts_into(
     mech: &Mechanism,
     alpha: &Axis,
     beta: &Axis,
+    z_m: f64,
     options: &AnalysisOptions,
     cells: &mut Vec<TiltCell>,
-) {
+    cancel: &AtomicBool,
+) -> bool {
     let k = BatchConstants::new(mech, options);
     let betas = Betas::new(beta);
     cells.resize(alpha.count * beta.count, TiltCell::EMPTY);
     if beta.count == 0 {
-        return;
+        return true;
     }
     cells
         .par_chunks_mut(beta.count)
         .enumerate()
-        .for_each(|(ka, row)| analyse_row(&k, alpha.value(ka), &betas, row));
+        .for_each(|(ka, row)| {
+            if !cancel.load(Ordering::Relaxed) {
+                analyse_row(&k, alpha.value(ka), z_m, &betas, row);
+            }
+        });
+    !cancel.load(Ordering::Relaxed)
 }
 
 /// A row of the sweep CSV.
@@ -163,11 +185,14 @@ pub const SWEEP_COLUMNS: &str =
 
 impl SweepRecord {
     /// The record of `cell` at height `z_m`; unreachable cells keep x, y, γ where defined and
-    /// leave the coupling fields empty.
+    /// leave the coupling fields empty. With vertical rails a cell analysed at any z serves
+    /// (h shifts with z); with inclined rails `z_m` must be the z the cell was analysed at.
     pub fn new(mech: &Mechanism, cell: &TiltCell, z_m: f64) -> Self {
         let g = &mech.geometry;
-        let on_rails = cell.result.height_offsets_m.iter().all(|f| {
-            let h = z_m + f;
+        debug_assert!(g.rails_vertical() || cell.result.z_m == z_m);
+        let shift = z_m - cell.result.z_m;
+        let on_rails = cell.result.slider_heights_m.iter().all(|h| {
+            let h = h + shift;
             g.rail_min_m.is_none_or(|lo| h >= lo) && g.rail_max_m.is_none_or(|hi| h <= hi)
         });
         let r = &cell.result;
@@ -227,6 +252,7 @@ pub fn write_sweep(
     let betas = Betas::new(beta);
     let zs = z.values();
     let per_alpha = (beta.count * z.count) as u64;
+    let vertical = k.rails_vertical();
     let block = (rayon::current_num_threads() * 8).max(1);
     let mut summary = SweepSummary::default();
     let mut ka = 0;
@@ -239,11 +265,18 @@ pub fn write_sweep(
                     .has_headers(false)
                     .from_writer(Vec::with_capacity(beta.count * zs.len() * 200));
                 let mut reachable = 0;
-                let mut cells = vec![TiltCell::EMPTY; beta.count];
-                analyse_row(&k, alpha.value(ka), &betas, &mut cells);
-                for cell in &cells {
-                    for &z_m in &zs {
-                        let rec = SweepRecord::new(mech, cell, z_m);
+                // Vertical rails: one analysis of the row serves every z. Inclined: one per z,
+                // held as [z][β] and written β outer, z inner.
+                let analyses = if vertical { 1 } else { zs.len() };
+                let mut cells = vec![TiltCell::EMPTY; beta.count * analyses];
+                for (kz, row) in cells.chunks_mut(beta.count).enumerate() {
+                    let z_m = if vertical { 0.0 } else { zs[kz] };
+                    analyse_row(&k, alpha.value(ka), z_m, &betas, row);
+                }
+                for kb in 0..beta.count {
+                    for (kz, &z_m) in zs.iter().enumerate() {
+                        let at = if vertical { 0 } else { kz * beta.count };
+                        let rec = SweepRecord::new(mech, &cells[at + kb], z_m);
                         reachable += u64::from(rec.reachable);
                         w.serialize(rec)?;
                     }

@@ -12,8 +12,15 @@ fn close(a: f64, b: f64) -> bool {
 }
 
 fn compare(mech: &Mechanism, alpha: f64, betas: &[f64]) {
-    // The kernel analyses a tilt once for every z (at z = 0) and leaves the rail ends to the
-    // sweep, which checks them per z; the reference at z = 0 must ignore them too.
+    compare_at(mech, alpha, betas, 0.0);
+}
+
+/// Compares the kernel with the reference at (α, β_k, z); returns how many poses were
+/// reachable (and so compared value by value).
+fn compare_at(mech: &Mechanism, alpha: f64, betas: &[f64], z: f64) -> usize {
+    let mut compared = 0;
+    // The kernel leaves the rail ends to the sweep, which checks them per z; the reference
+    // must ignore them too. (With vertical rails a sweep analyses each tilt once, at z = 0.)
     let mut mech = mech.clone();
     mech.geometry.rail_min_m = None;
     mech.geometry.rail_max_m = None;
@@ -24,18 +31,19 @@ fn compare(mech: &Mechanism, alpha: f64, betas: &[f64]) {
     let sb: Vec<f64> = betas.iter().map(|b| b.sin()).collect();
     let cb: Vec<f64> = betas.iter().map(|b| b.cos()).collect();
     let mut out = vec![TiltResult::EMPTY; betas.len()];
-    analyse_block(&k, sa, ca, &sb, &cb, &mut out);
+    analyse_block(&k, z, sa, ca, &sb, &cb, &mut out);
     for (b, r) in betas.iter().zip(&out) {
-        let pose = Pose::new(alpha, *b, 0.0);
+        let pose = Pose::new(alpha, *b, z);
         match StaticAnalysis::at(mech, pose, &opts) {
             Ok(a) => {
+                compared += 1;
                 assert!(r.reachable && r.in_domain && r.regular, "α {alpha} β {b}");
                 let p = &a.kinematics.platform;
                 assert!(close(r.x_m, p.x_m) && close(r.y_m, p.y_m));
                 assert!(close(r.gamma_rad, p.gamma_rad));
                 for i in 0..3 {
                     assert!(close(
-                        r.height_offsets_m[i],
+                        r.slider_heights_m[i],
                         a.kinematics.legs[i].slider_height_m
                     ));
                     assert!(
@@ -73,6 +81,7 @@ fn compare(mech: &Mechanism, alpha: f64, betas: &[f64]) {
             Err(e) => panic!("unexpected {e}"),
         }
     }
+    compared
 }
 
 proptest! {
@@ -84,6 +93,39 @@ proptest! {
         betas in prop::collection::vec(-1.7..1.7f64, 1..=LANES),
     ) {
         compare(&Mechanism::paper(), alpha, &betas);
+    }
+
+    /// Inclined rails, inward and outward, at heights around home: the kernel's second
+    /// compilation (the z column formed) against the reference.
+    #[test]
+    fn batch_matches_static_analysis_with_inclined_rails(
+        theta in 0.0..180.0f64,
+        dz in -0.03..0.03f64,
+        alpha in -1.2..1.2f64,
+        betas in prop::collection::vec(-1.2..1.2f64, 1..=LANES),
+    ) {
+        let mut mech = Mechanism::preset("paper-rails-75deg").unwrap();
+        mech.geometry.rail_inclination_deg = theta;
+        let z = mech.geometry.home_z_m + dz;
+        compare_at(&mech, alpha, &betas, z);
+    }
+}
+
+#[test]
+fn batch_compares_reachable_inclined_poses() {
+    let betas: Vec<f64> = (0..LANES).map(|k| -0.3 + 0.08 * k as f64).collect();
+    for theta in [65.0, 75.0, 85.0, 95.0, 100.0] {
+        let mut mech = Mechanism::preset("paper-rails-75deg").unwrap();
+        mech.geometry.rail_inclination_deg = theta;
+        let z = mech.geometry.home_z_m;
+        let compared: usize = [-0.3, 0.0, 0.25]
+            .iter()
+            .map(|&a| compare_at(&mech, a, &betas, z))
+            .sum();
+        assert!(
+            compared >= 12,
+            "θ {theta}: only {compared} reachable poses compared"
+        );
     }
 }
 

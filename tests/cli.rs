@@ -429,3 +429,120 @@ fn visualiser_without_a_display_points_to_the_headless_commands() {
     );
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// Two CSVs with the same header and rows, numbers equal to 1e-12 relative (of the larger, or
+/// 1e-12 absolute near zero) and every other field identical.
+fn assert_csv_close(a: &Path, b: &Path) {
+    let (ha, ra) = read_csv(a);
+    let (hb, rb) = read_csv(b);
+    assert_eq!(ha, hb, "{} vs {}", a.display(), b.display());
+    assert_eq!(ra.len(), rb.len());
+    for (k, (x, y)) in ra.iter().zip(&rb).enumerate() {
+        for (c, (u, v)) in x.iter().zip(y).enumerate() {
+            match (u.parse::<f64>(), v.parse::<f64>()) {
+                (Ok(p), Ok(q)) => assert!(
+                    (p - q).abs() <= 1e-12 * p.abs().max(q.abs()).max(1.0),
+                    "{}: row {k}, {}: {p} vs {q}",
+                    a.display(),
+                    ha[c]
+                ),
+                _ => assert_eq!(u, v, "{}: row {k}, {}", a.display(), ha[c]),
+            }
+        }
+    }
+}
+
+/// With vertical rails (θ = 90°, the default and written out) every output equals what the
+/// model gave before inclined rails existed: `tests/reference/` holds exports and a sweep made by
+/// the vertical-only model (commit "Reference outputs of the vertical-rail model").
+#[test]
+fn vertical_rails_reproduce_the_reference_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference");
+    let explicit = dir.path().join("paper-90.toml");
+    let text = prsviz::model::mechanism::PRESETS[0]
+        .1
+        .replace("[geometry]", "[geometry]\nrail_inclination_deg = 90.0");
+    std::fs::write(&explicit, text).unwrap();
+    for preset in ["paper", "paper-swapped-inertia"] {
+        for traj in ["paper-eq23", "figure-eight", "edge-sweep", "heave-and-tilt"] {
+            let out = dir.path().join(format!("{preset}-{traj}.csv"));
+            let s = out.to_str().unwrap();
+            ok(&[
+                "export",
+                "--trajectory",
+                traj,
+                "--samples",
+                "41",
+                "--preset",
+                preset,
+                "--out",
+                s,
+            ]);
+            assert_csv_close(&out, &reference.join(format!("{preset}-{traj}.csv")));
+        }
+    }
+    let out = dir.path().join("explicit.csv");
+    let s = out.to_str().unwrap();
+    let m = explicit.to_str().unwrap();
+    ok(&[
+        "export",
+        "--trajectory",
+        "figure-eight",
+        "--samples",
+        "41",
+        "--mechanism",
+        m,
+        "--out",
+        s,
+    ]);
+    assert_csv_close(&out, &reference.join("paper-figure-eight.csv"));
+    let out = dir.path().join("sweep.csv");
+    let s = out.to_str().unwrap();
+    let grid = [
+        "--alpha=-40deg:40deg:17",
+        "--beta=-40deg:40deg:17",
+        "--z",
+        "0.07:0.1:4",
+    ];
+    ok(&[&["sweep", "--out", s][..], &grid[..]].concat());
+    assert_csv_close(&out, &reference.join("paper-sweep.csv"));
+}
+
+/// An inclined sweep analyses every z: its rows equal the per-pose analysis at that z, and the
+/// ICI changes with z at fixed tilt.
+#[test]
+fn inclined_sweep_rows_follow_z() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep.csv");
+    let s = out.to_str().unwrap();
+    ok(&[
+        "sweep",
+        "--preset",
+        "paper-rails-75deg",
+        "--alpha=-6deg:6deg:3",
+        "--beta",
+        "4deg",
+        "--z",
+        "0.07:0.1:4",
+        "--out",
+        s,
+    ]);
+    let (header, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 12);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let mech = Mechanism::preset("paper-rails-75deg").unwrap();
+    let opts = AnalysisOptions::default();
+    let mut icis = Vec::new();
+    for row in &rows {
+        let f = |name: &str| row[col(name)].parse::<f64>().unwrap();
+        let pose = Pose::new(f("alpha"), f("beta"), f("z"));
+        let a = StaticAnalysis::at(&mech, pose, &opts).unwrap();
+        assert!((f("ici1") - a.coupling.ici[0]).abs() < 1e-12, "{row:?}");
+        assert!((f("m3") - a.coupling.dominance_kg[2]).abs() < 1e-12);
+        assert!((f("detJ") - a.coupling.det_j).abs() < 1e-15);
+        icis.push(f("ici1"));
+    }
+    // Rows run z fastest: the four z of the first tilt differ.
+    assert!((icis[0] - icis[3]).abs() > 1e-4, "{icis:?}");
+}

@@ -137,7 +137,16 @@ fn matrix_lines(out: &mut String, title: &str, m: &[[f64; 3]; 3]) {
 fn pose_table(mech: &Mechanism, r: &PoseReport, coupling: &Coupling) -> String {
     let mut s = String::new();
     let deg = f64::to_degrees;
-    let _ = writeln!(s, "mechanism  {}", mech.name);
+    let theta = mech.geometry.rail_inclination_deg;
+    if mech.geometry.rails_vertical() {
+        let _ = writeln!(s, "mechanism  {}", mech.name);
+    } else {
+        let _ = writeln!(
+            s,
+            "mechanism  {}   (rails at θ = {theta}° from the base; h is travel along the rail)",
+            mech.name
+        );
+    }
     let _ = writeln!(
         s,
         "pose       α = {:.9} rad ({:.4}°)   β = {:.9} rad ({:.4}°)   z = {:.9} m",
@@ -159,7 +168,12 @@ fn pose_table(mech: &Mechanism, r: &PoseReport, coupling: &Coupling) -> String {
     let row = |s: &mut String, name: &str, v: [f64; 3]| {
         let _ = writeln!(s, "{name:<22}{:>16.9}{:>16.9}{:>16.9}", v[0], v[1], v[2]);
     };
-    row(&mut s, "slider h (m)", r.slider_heights_m);
+    let travel = if mech.geometry.rails_vertical() {
+        "slider h (m)"
+    } else {
+        "slider travel h (m)"
+    };
+    row(&mut s, travel, r.slider_heights_m);
     row(&mut s, "link angle (°)", r.link_angles_rad.map(deg));
     row(&mut s, "static force τ (N)", r.static_forces_n);
     row(&mut s, "δ", r.delta);
@@ -167,9 +181,14 @@ fn pose_table(mech: &Mechanism, r: &PoseReport, coupling: &Coupling) -> String {
     row(&mut s, "M_i (kg)", r.dominance_kg);
     s.push('\n');
     matrix_lines(&mut s, "J = ∂h/∂(α, β, z)  (m/rad, m/rad, 1)", &r.jacobian);
+    let home = if mech.geometry.rails_vertical() {
+        "(3√3/2) r²"
+    } else {
+        "(3√3/2) r² (l_z / l·e)³"
+    };
     let _ = writeln!(
         s,
-        "det J = {:.9e} m²   (home value (3√3/2) r² = {:.9e})\n",
+        "det J = {:.9e} m²   (home value {home} = {:.9e})\n",
         r.det_j,
         mech.home_det_j()
     );

@@ -2,9 +2,12 @@
 //! share α, laid out lane by lane so that the compiler vectorises it. Sweeps use it.
 //!
 //! The mathematics is that of `kinematics.rs`, `dynamics::mass_matrix` and `coupling.rs`,
-//! specialised to what a sweep needs (x, y, γ, h − z, det J, ICI, M_i) and to the structure they
-//! share: every Jacobian's z column is known (ż lifts every body rigidly), so only the α and β
-//! columns are formed; J_i = l_i·∂P_i/∂q / l_iz; a link's angular Jacobian is t_i times a row w_i.
+//! specialised to what a sweep needs (x, y, γ, h, det J, ICI, M_i) and to the structure they
+//! share: J_i = l_i·∂P_i/∂q / (l_i·e_i), and l_i·e_i is the square root of the reach radicand; a
+//! link's angular Jacobian is t_i times a row w_i. With vertical rails every Jacobian's z column
+//! is known (ż lifts every body rigidly), so only the α and β columns are formed, and nothing but
+//! h depends on z; with inclined rails the z column is formed too (a second compilation of the
+//! same pass, chosen per mechanism).
 //! `tests/batch.rs` checks it against `StaticAnalysis` at random tilts to 1e-12 relative.
 //!
 //! Every lane operation is a plain loop over [`LANES`] values, which the compiler turns into
@@ -30,8 +33,10 @@ pub struct TiltResult {
     pub x_m: f64,
     pub y_m: f64,
     pub gamma_rad: f64,
-    /// h_i − z for each leg.
-    pub height_offsets_m: [f64; 3],
+    /// The z the tilt was analysed at.
+    pub z_m: f64,
+    /// h_i at `z_m` for each leg (travel along the rail).
+    pub slider_heights_m: [f64; 3],
     pub det_j: f64,
     pub ici: [f64; 3],
     pub dominance_kg: [f64; 3],
@@ -48,7 +53,8 @@ impl TiltResult {
         x_m: 0.0,
         y_m: 0.0,
         gamma_rad: 0.0,
-        height_offsets_m: [0.0; 3],
+        z_m: 0.0,
+        slider_heights_m: [0.0; 3],
         det_j: 0.0,
         ici: [0.0; 3],
         dominance_kg: [0.0; 3],
@@ -74,6 +80,10 @@ pub struct BatchConstants {
     il: f64,
     mb: f64,
     det_threshold: f64,
+    /// cos θ and sin θ of the rails' inclination.
+    cos_theta: f64,
+    sin_theta: f64,
+    vertical: bool,
 }
 
 impl BatchConstants {
@@ -95,8 +105,16 @@ impl BatchConstants {
             ml: mech.link.mass_kg,
             il: mech.link_inertia_about_revolute_axis_kgm2(),
             mb: mech.slider_mass_kg,
-            det_threshold: options.min_det_ratio * mech.home_det_j(),
+            det_threshold: options.min_det_ratio * mech.home_det_j().abs(),
+            cos_theta: g.rail_cos_sin().0,
+            sin_theta: g.rail_cos_sin().1,
+            vertical: g.rails_vertical(),
         }
+    }
+
+    /// Whether the rails are vertical, so that one analysis of a tilt serves every z.
+    pub fn rails_vertical(&self) -> bool {
+        self.vertical
     }
 }
 
@@ -212,7 +230,7 @@ struct Lanes {
     d: V,
     x: V,
     y: V,
-    offsets: [V; 3],
+    heights: [V; 3],
     reach: [[bool; LANES]; 3],
     det: V,
     diag: [V; 3],
@@ -222,7 +240,14 @@ struct Lanes {
 /// The vectorisable pass. `inline(always)` so that each caller compiles it for its own target
 /// features.
 #[inline(always)]
-fn lanes_body(k: &BatchConstants, sa: f64, ca: f64, sb: &[f64; LANES], cb: &[f64; LANES]) -> Lanes {
+fn lanes_body<const INCLINED: bool>(
+    k: &BatchConstants,
+    z: f64,
+    sa: f64,
+    ca: f64,
+    sb: &[f64; LANES],
+    cb: &[f64; LANES],
+) -> Lanes {
     let r = k.r;
     let (sb, cb) = (V(*sb), V(*cb));
     let n = sb * sa;
@@ -271,10 +296,13 @@ fn lanes_body(k: &BatchConstants, sa: f64, ca: f64, sb: &[f64; LANES], cb: &[f64
     let mut m_bb = (dp[1][0] * dp[1][0] + dp[1][1] * dp[1][1]) * k.mp + dot3(&wb[1], &iwb);
     let mut m_az = V::splat(0.0);
     let mut m_bz = V::splat(0.0);
-    let m_zz = V::splat(k.mp + 3.0 * (k.ml + k.mb));
-    let mut ja = [V::splat(0.0); 3];
-    let mut jb = [V::splat(0.0); 3];
-    let mut offsets = [V::splat(0.0); 3];
+    let mut m_zz = V::splat(k.mp + 3.0 * (k.ml + k.mb));
+    if INCLINED {
+        m_zz = V::splat(k.mp);
+    }
+    let (ct, st) = (k.cos_theta, k.sin_theta);
+    let mut rows = [[V::splat(0.0); 3]; 3];
+    let mut heights = [V::splat(0.0); 3];
     let mut reach = [[false; LANES]; 3];
     for i in 0..3 {
         let (ux, uy) = (k.ux[i], k.uy[i]);
@@ -283,13 +311,30 @@ fn lanes_body(k: &BatchConstants, sa: f64, ca: f64, sb: &[f64; LANES], cb: &[f64
             (t10 * ux + t11 * uy) * r,
             (t20 * ux + t21 * uy) * r,
         ];
-        let (px, py, pz) = (x + rho[0], y + rho[1], rho[2]);
+        let (px, py, pz) = (x + rho[0], y + rho[1], rho[2] + z);
         let radial = px * ux + py * uy - k.big_r;
-        let s2 = k.l2 - radial * radial;
+        // Along and across the rail e_i = −cos θ u_i + sin θ e_z (for vertical rails: pz and
+        // radial); l_i·e_i = s.
+        let (along, across) = if INCLINED {
+            (pz * st - radial * ct, radial * st + pz * ct)
+        } else {
+            (pz, radial)
+        };
+        let s2 = k.l2 - across * across;
         reach[i] = s2.positive();
         let s = s2.sqrt_or_one();
-        offsets[i] = pz - s;
-        let link = [px - k.big_r * ux, py - k.big_r * uy, s];
+        let h = along - s;
+        heights[i] = h;
+        let link = if INCLINED {
+            let hc = h * ct;
+            [
+                px - k.big_r * ux + hc * ux,
+                py - k.big_r * uy + hc * uy,
+                pz - h * st,
+            ]
+        } else {
+            [px - k.big_r * ux, py - k.big_r * uy, s]
+        };
         let inv_s = 1.0 / s;
         // t_i × l_i (t_i has no z component).
         let txl = [
@@ -297,6 +342,12 @@ fn lanes_body(k: &BatchConstants, sa: f64, ca: f64, sb: &[f64; LANES], cb: &[f64
             link[2] * -k.tx[i],
             link[1] * k.tx[i] - link[0] * k.ty[i],
         ];
+        // (t_i × l_i)·e_i, which is t_i × l_i's z component for vertical rails.
+        let txle = if INCLINED {
+            txl[2] * st - (txl[0] * ux + txl[1] * uy) * ct
+        } else {
+            txl[2]
+        };
         let mut jrow = [V::splat(0.0); 2];
         let mut w = [V::splat(0.0); 2];
         let mut com = [[V::splat(0.0); 3]; 2];
@@ -310,35 +361,71 @@ fn lanes_body(k: &BatchConstants, sa: f64, ca: f64, sb: &[f64; LANES], cb: &[f64
             ];
             let jij = dot3(&link, &dpi) * inv_s;
             jrow[j] = jij;
-            // ω_li = t_i (t_i × l_i)·(∂P_i − e J_i) / l² per unit q̇_j.
-            w[j] = (txl[0] * dpi[0] + txl[1] * dpi[1] + txl[2] * (dpi[2] - jij)) * k.inv_l2;
-            com[j] = [dpi[0] * 0.5, dpi[1] * 0.5, (dpi[2] + jij) * 0.5];
+            // ω_li = t_i (t_i × l_i)·(∂P_i − e_i J_i) / l² per unit q̇_j.
+            w[j] = (txl[0] * dpi[0] + txl[1] * dpi[1] + txl[2] * dpi[2] - jij * txle) * k.inv_l2;
+            // The link's centre: (∂P_i + e_i J_i) / 2.
+            com[j] = if INCLINED {
+                let jc = jij * ct;
+                [
+                    (dpi[0] - jc * ux) * 0.5,
+                    (dpi[1] - jc * uy) * 0.5,
+                    (dpi[2] + jij * st) * 0.5,
+                ]
+            } else {
+                [dpi[0] * 0.5, dpi[1] * 0.5, (dpi[2] + jij) * 0.5]
+            };
         }
-        ja[i] = jrow[0];
-        jb[i] = jrow[1];
         m_aa = m_aa + dot3(&com[0], &com[0]) * k.ml + w[0] * w[0] * k.il + jrow[0] * jrow[0] * k.mb;
         m_ab = m_ab + dot3(&com[0], &com[1]) * k.ml + w[0] * w[1] * k.il + jrow[0] * jrow[1] * k.mb;
         m_bb = m_bb + dot3(&com[1], &com[1]) * k.ml + w[1] * w[1] * k.il + jrow[1] * jrow[1] * k.mb;
-        m_az = m_az + com[0][2] * k.ml + jrow[0] * k.mb;
-        m_bz = m_bz + com[1][2] * k.ml + jrow[1] * k.mb;
+        if INCLINED {
+            // The z column: ∂P_i/∂z = e_z.
+            let jz = link[2] * inv_s;
+            let wz = (txl[2] - jz * txle) * k.inv_l2;
+            let jc = jz * ct;
+            let comz = [jc * (-0.5 * ux), jc * (-0.5 * uy), (jz * st + 1.0) * 0.5];
+            m_az = m_az + dot3(&com[0], &comz) * k.ml + w[0] * wz * k.il + jrow[0] * jz * k.mb;
+            m_bz = m_bz + dot3(&com[1], &comz) * k.ml + w[1] * wz * k.il + jrow[1] * jz * k.mb;
+            m_zz = m_zz + dot3(&comz, &comz) * k.ml + wz * wz * k.il + jz * jz * k.mb;
+            rows[i] = [jrow[0], jrow[1], jz];
+        } else {
+            m_az = m_az + com[0][2] * k.ml + jrow[0] * k.mb;
+            m_bz = m_bz + com[1][2] * k.ml + jrow[1] * k.mb;
+            rows[i] = [jrow[0], jrow[1], V::splat(1.0)];
+        }
     }
-    // J = [[ja_i, jb_i, 1]]; its inverse by cofactors.
-    let c00 = jb[1] - jb[2];
-    let c01 = ja[2] - ja[1];
-    let c02 = ja[1] * jb[2] - ja[2] * jb[1];
-    let c10 = jb[2] - jb[0];
-    let c11 = ja[0] - ja[2];
-    let c12 = ja[2] * jb[0] - ja[0] * jb[2];
-    let c20 = jb[0] - jb[1];
-    let c21 = ja[1] - ja[0];
-    let c22 = ja[0] * jb[1] - ja[1] * jb[0];
-    let det = ja[0] * c00 + jb[0] * c01 + c02;
+    // J's rows r_i = (J_iα, J_iβ, J_iz); J⁻¹'s column i is r_{i+1} × r_{i+2} / det J.
+    let cross = |a: &[V; 3], b: &[V; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let cols = [
+        cross(&rows[1], &rows[2]),
+        cross(&rows[2], &rows[0]),
+        cross(&rows[0], &rows[1]),
+    ];
+    let det = dot3(&rows[0], &cols[0]);
     let inv_det = 1.0 / det;
-    // J⁻¹ (rows q, columns legs): inv[q][i] = cofactor[i][q] / det.
+    // J⁻¹ (rows q, columns legs).
     let inv = [
-        [c00 * inv_det, c10 * inv_det, c20 * inv_det],
-        [c01 * inv_det, c11 * inv_det, c21 * inv_det],
-        [c02 * inv_det, c12 * inv_det, c22 * inv_det],
+        [
+            cols[0][0] * inv_det,
+            cols[1][0] * inv_det,
+            cols[2][0] * inv_det,
+        ],
+        [
+            cols[0][1] * inv_det,
+            cols[1][1] * inv_det,
+            cols[2][1] * inv_det,
+        ],
+        [
+            cols[0][2] * inv_det,
+            cols[1][2] * inv_det,
+            cols[2][2] * inv_det,
+        ],
     ];
     let m = [[m_aa, m_ab, m_az], [m_ab, m_bb, m_bz], [m_az, m_bz, m_zz]];
     // A = M J⁻¹, then M_g = J⁻ᵀ A.
@@ -360,7 +447,7 @@ fn lanes_body(k: &BatchConstants, sa: f64, ca: f64, sb: &[f64; LANES], cb: &[f64
         d,
         x,
         y,
-        offsets,
+        heights,
         reach,
         det,
         diag,
@@ -370,26 +457,56 @@ fn lanes_body(k: &BatchConstants, sa: f64, ca: f64, sb: &[f64; LANES], cb: &[f64
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn lanes_avx2(k: &BatchConstants, sa: f64, ca: f64, sb: &[f64; LANES], cb: &[f64; LANES]) -> Lanes {
-    lanes_body(k, sa, ca, sb, cb)
+fn lanes_avx2<const INCLINED: bool>(
+    k: &BatchConstants,
+    z: f64,
+    sa: f64,
+    ca: f64,
+    sb: &[f64; LANES],
+    cb: &[f64; LANES],
+) -> Lanes {
+    lanes_body::<INCLINED>(k, z, sa, ca, sb, cb)
 }
 
-fn lanes(k: &BatchConstants, sa: f64, ca: f64, sb: &[f64; LANES], cb: &[f64; LANES]) -> Lanes {
+fn lanes_for<const INCLINED: bool>(
+    k: &BatchConstants,
+    z: f64,
+    sa: f64,
+    ca: f64,
+    sb: &[f64; LANES],
+    cb: &[f64; LANES],
+) -> Lanes {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU has just been found to support AVX2 and FMA.
-            return unsafe { lanes_avx2(k, sa, ca, sb, cb) };
+            return unsafe { lanes_avx2::<INCLINED>(k, z, sa, ca, sb, cb) };
         }
     }
-    lanes_body(k, sa, ca, sb, cb)
+    lanes_body::<INCLINED>(k, z, sa, ca, sb, cb)
 }
 
-/// Analyses up to [`LANES`] tilts (α, β_l) sharing α: `sin_beta`, `cos_beta` and `out` have the
-/// same length, at most `LANES`.
+fn lanes(
+    k: &BatchConstants,
+    z: f64,
+    sa: f64,
+    ca: f64,
+    sb: &[f64; LANES],
+    cb: &[f64; LANES],
+) -> Lanes {
+    if k.vertical {
+        lanes_for::<false>(k, z, sa, ca, sb, cb)
+    } else {
+        lanes_for::<true>(k, z, sa, ca, sb, cb)
+    }
+}
+
+/// Analyses up to [`LANES`] poses (α, β_l, z) sharing α and z: `sin_beta`, `cos_beta` and `out`
+/// have the same length, at most `LANES`. Rail ends are not checked (a sweep checks them per z).
 pub fn analyse_block(
     k: &BatchConstants,
+    z_m: f64,
     sin_alpha: f64,
     cos_alpha: f64,
     sin_beta: &[f64],
@@ -403,7 +520,7 @@ pub fn analyse_block(
     // Pad a short block with its last tilt; the extra lanes are not read.
     let sb = std::array::from_fn(|l| sin_beta[l.min(count - 1)]);
     let cb = std::array::from_fn(|l| cos_beta[l.min(count - 1)]);
-    let v = lanes(k, sin_alpha, cos_alpha, &sb, &cb);
+    let v = lanes(k, z_m, sin_alpha, cos_alpha, &sb, &cb);
     for (l, o) in out.iter_mut().enumerate().take(count) {
         let in_domain = v.d.0[l] > 0.0;
         let reachable = in_domain && (0..3).all(|i| v.reach[i][l]);
@@ -422,7 +539,8 @@ pub fn analyse_block(
             x_m: v.x.0[l],
             y_m: v.y.0[l],
             gamma_rad: v.n.0[l].atan2(v.d.0[l]),
-            height_offsets_m: [v.offsets[0].0[l], v.offsets[1].0[l], v.offsets[2].0[l]],
+            z_m,
+            slider_heights_m: [v.heights[0].0[l], v.heights[1].0[l], v.heights[2].0[l]],
             det_j: det,
             ici,
             dominance_kg,

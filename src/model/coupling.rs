@@ -10,7 +10,8 @@ use super::{Pose, invert_jacobian};
 /// Settings of the static analysis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AnalysisOptions {
-    /// J counts as near-singular when |det J| < `min_det_ratio` · (3√3/2) r², the home value.
+    /// J counts as near-singular when |det J| < `min_det_ratio` · |det J at home|
+    /// ([`Mechanism::home_det_j`]; (3√3/2) r² for vertical rails).
     /// Default 1e-3: det J has then fallen a thousandfold, and M_g = J⁻ᵀ M J⁻¹ is dominated
     /// by the inverse.
     pub min_det_ratio: f64,
@@ -65,7 +66,7 @@ impl Coupling {
             ici,
             dominance_kg,
             det_j,
-            near_singular: det_j.abs() < options.min_det_ratio * mech.home_det_j(),
+            near_singular: det_j.abs() < options.min_det_ratio * mech.home_det_j().abs(),
             beyond_singularity: is_beyond_singularity(det_j, mech),
         }
     }
@@ -151,7 +152,8 @@ impl std::fmt::Display for Warning {
 }
 
 /// Whether det J lies on the other side of a singularity from home: its sign differs from that
-/// at the home pose, (3√3/2) r² > 0 with vertical rails (docs/corrections.md).
+/// at the home pose ([`Mechanism::home_det_j`]: (3√3/2) r² > 0 with vertical rails,
+/// docs/corrections.md; in closed form for inclined ones, docs/inclined-rails.md).
 #[inline]
 pub fn is_beyond_singularity(det_j: f64, mech: &Mechanism) -> bool {
     det_j * mech.home_det_j() < 0.0

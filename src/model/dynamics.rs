@@ -5,7 +5,8 @@
 //! J̇_v q̇0 this splits into M = Σ m J_vᵀ J_v + J_ωᵀ I J_ω, C = Σ m J_vᵀ J̇_v + J_ωᵀ (I J̇_ω +
 //! [ω]× I J_ω) and G = −Σ m J_vᵀ g. The platform's inertia is taken in its own frame; a link turns
 //! about its revolute axis t_i alone, so only its moment about that axis enters, with no
-//! gyroscopic term; sliders are point masses on their rails.
+//! gyroscopic term; sliders are point masses on their rails (moving along e_i, which leans
+//! when the rails do: docs/inclined-rails.md).
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -20,7 +21,7 @@ pub struct Wrench {
     pub moment_nm: Vector3<f64>,
 }
 
-/// Σ m JᵀJ for a body that moves with ż one to one: J = [a, b, e_z] (its z column is e_z).
+/// JᵀJ for a body that moves with ż one to one: J = [a, b, e_z] (its z column is e_z).
 #[inline]
 fn translating_gram(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
     let ab = a.dot(b);
@@ -35,9 +36,9 @@ fn translating_gram(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
 
 /// The mass matrix M(q0) of eq. 28: Σ over bodies of m J_vᵀ J_v + J_ωᵀ I J_ω.
 ///
-/// Every Jacobian here has a known z column (e_z for the platform, link centres and sliders,
-/// zero for the angular ones: ż moves everything rigidly upwards), so only the α and β columns
-/// are multiplied out.
+/// The platform's Jacobians have a known z column (e_z, and zero for the angular one), so only
+/// its α and β columns are multiplied out. With vertical rails the link centres move with ż one
+/// to one too; inclined rails turn the links as z changes, so their Gram is formed whole.
 #[inline]
 pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
     let col = |m: &Matrix3<f64>, c: usize| m.column(c).into_owned();
@@ -60,19 +61,24 @@ pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
         mech.link_inertia_about_revolute_axis_kgm2(),
         mech.slider_mass_kg,
     );
+    let vertical = mech.geometry.rails_vertical();
     for (leg, axes) in kin.legs.iter().zip(mech.legs()) {
         let jc = leg.link_com_jacobian();
         // Every column of W_i is parallel to t_i, so W_iᵀ W_i = w wᵀ with w = W_iᵀ t_i.
         let w = leg.link_angular_jacobian.tr_mul(&axes.tangential);
         let j = &leg.slider_jacobian;
-        m += translating_gram(&col(&jc, 0), &col(&jc, 1)) * ml
-            + (w * w.transpose()) * il
-            + (j * j.transpose()) * mb;
+        let link_gram = if vertical {
+            translating_gram(&col(&jc, 0), &col(&jc, 1))
+        } else {
+            jc.tr_mul(&jc)
+        };
+        m += link_gram * ml + (w * w.transpose()) * il + (j * j.transpose()) * mb;
     }
     m
 }
 
-/// The gravity term G(q0) of eq. 28 (generalised force of −m g on every body).
+/// The gravity term G(q0) of eq. 28 (generalised force of −m g on every body; a slider at
+/// A_i + h_i e_i feels g·e_i along its rail).
 #[inline]
 pub fn gravity_vector(mech: &Mechanism, kin: &Kinematics) -> Vector3<f64> {
     let g = &mech.gravity_mps2;
@@ -80,7 +86,7 @@ pub fn gravity_vector(mech: &Mechanism, kin: &Kinematics) -> Vector3<f64> {
     let mut slider_sum = Vector3::zeros();
     for (i, leg) in kin.legs.iter().enumerate() {
         link_com_sum += leg.link_com_jacobian().tr_mul(g);
-        slider_sum += kin.jacobian.row(i).transpose() * g.z;
+        slider_sum += kin.jacobian.row(i).transpose() * g.dot(&leg.rail_direction);
     }
     -(kin.platform_linear_jacobian.tr_mul(g) * mech.platform.mass_kg
         + link_com_sum * mech.link.mass_kg

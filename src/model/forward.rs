@@ -1,4 +1,4 @@
-//! Forward kinematics: slider heights h → q0 = (α, β, z) by Newton's method with the analytic J.
+//! Forward kinematics: slider travels h → q0 = (α, β, z) by Newton's method with the analytic J.
 
 use nalgebra::Vector3;
 
@@ -72,11 +72,14 @@ pub fn forward_kinematics(
         });
     }
     let start = options.initial_guess.unwrap_or_else(|| {
+        // At zero tilt with every slider at the mean travel h̄ (docs/inclined-rails.md):
+        // z = h̄ sin θ + sqrt(l² − (r − R + h̄ cos θ)²); h̄ + sqrt(l² − (R − r)²) for vertical rails.
         let g = &mech.geometry;
-        let s_home = (g.link_length_m.powi(2) - (g.base_radius_m - g.platform_radius_m).powi(2))
-            .max(0.0)
-            .sqrt();
-        Pose::new(0.0, 0.0, heights_m.mean() + s_home)
+        let (c, s) = g.rail_cos_sin();
+        let h = heights_m.mean();
+        let across = g.platform_radius_m - g.base_radius_m + h * c;
+        let rise = (g.link_length_m.powi(2) - across * across).max(0.0).sqrt();
+        Pose::new(0.0, 0.0, h * s + rise)
     });
     let mut kin = Kinematics::at(mech, start).map_err(ForwardError::UnreachableStart)?;
     let residual = |k: &Kinematics| (k.slider_heights_m() - heights_m).amax();

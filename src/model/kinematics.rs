@@ -13,7 +13,7 @@ use crate::human::Num;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::mechanism::Mechanism;
+use super::mechanism::{Geometry, Mechanism};
 
 /// The generalised coordinates q0 = (α, β, z): tilts about X and Y, and the platform height.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -80,7 +80,8 @@ pub struct Platform {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LegLimit {
     /// The spherical joint P_i is farther from its rail than the link is long (eq. 4's radicand
-    /// is negative), or exactly at that distance, where the link lies flat and J is unbounded.
+    /// is negative), or exactly at that distance, where the link is perpendicular to the rail
+    /// and J is unbounded. `horizontal_m` is P_i's distance from the rail's line.
     OutOfReach {
         horizontal_m: f64,
         link_length_m: f64,
@@ -183,9 +184,13 @@ impl fmt::Display for Unreachable<'_> {
 /// One leg at a pose: positions and first-order Jacobians (columns α, β, z).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Leg {
-    /// h_i (eq. 4).
+    /// h_i (eq. 4): the slider's travel along its rail from the foot R u_i (its height when the
+    /// rails are vertical).
     pub slider_height_m: f64,
-    /// B_i = R u_i + h_i e_z, the revolute joint on the slider.
+    /// e_i, the rail's unit direction (e_z for vertical rails); the slider moves and τ_i acts
+    /// along it.
+    pub rail_direction: Vector3<f64>,
+    /// B_i = R u_i + h_i e_i, the revolute joint on the slider.
     pub slider_m: Vector3<f64>,
     /// P_i = p + T (r u_i), the spherical joint.
     pub platform_point_m: Vector3<f64>,
@@ -202,20 +207,25 @@ pub struct Leg {
 }
 
 impl Leg {
-    /// Velocity of the link's centre of mass per unit q̇0: (∂P_i/∂q0 + e J_i) / 2 (eq. 20).
+    /// Velocity of the link's centre of mass per unit q̇0: (∂P_i/∂q0 + e_i J_i) / 2 (eq. 20).
     #[inline]
     pub fn link_com_jacobian(&self) -> Matrix3<f64> {
-        let mut com = self.point_jacobian;
-        for c in 0..3 {
-            com[(2, c)] += self.slider_jacobian[c];
-        }
-        com * 0.5
+        (self.point_jacobian + self.rail_direction * self.slider_jacobian.transpose()) * 0.5
+    }
+
+    /// ∂l_i/∂q0 = ∂P_i/∂q0 − e_i J_i, the link vector's Jacobian.
+    #[inline]
+    fn link_jacobian(&self) -> Matrix3<f64> {
+        self.point_jacobian - self.rail_direction * self.slider_jacobian.transpose()
     }
 
     /// Angle between the rail and the link, positive when P_i lies outward of its rail
     /// (the paper's θ_i, signed).
     pub fn link_angle_rad(&self, axes: &super::mechanism::LegAxes) -> f64 {
-        axes.radial.dot(&self.link_m).atan2(self.link_m.z)
+        let e = &self.rail_direction;
+        // The rail's in-plane normal, outward: e⊥ = sin θ u_i + cos θ e_z.
+        let normal = axes.radial * e.z - Vector3::z() * axes.radial.dot(e);
+        normal.dot(&self.link_m).atan2(e.dot(&self.link_m))
     }
 }
 
@@ -313,24 +323,32 @@ fn offset(t: &Matrix3<f64>, u: &Vector3<f64>, r: f64) -> Vector3<f64> {
     (t.column(0) * u.x + t.column(1) * u.y) * r
 }
 
-/// The check of one leg: its slider height and link vector, or why it cannot reach.
+/// The check of one leg: its slider travel h_i, or why it cannot reach. With d = P_i − A_i and
+/// the rail e_i, |d − h e_i| = l gives h_i = e_i·d − sqrt(l² − (e⊥·d)²), where e⊥ = sin θ u_i +
+/// cos θ e_z is the in-plane normal of the rail (eq. 4 when θ = 90°; docs/inclined-rails.md).
 #[inline]
-fn solve_leg(mech: &Mechanism, leg: usize, point: &Vector3<f64>) -> Result<f64, LegLimit> {
+fn solve_leg(
+    mech: &Mechanism,
+    leg: usize,
+    point: &Vector3<f64>,
+    cos_sin: (f64, f64),
+) -> Result<f64, LegLimit> {
     let g = &mech.geometry;
     let u = &mech.legs()[leg].radial;
-    // P_i has no tangential component (loop closure), so its horizontal offset from the rail is
-    // along u_i alone.
+    // P_i has no tangential component (loop closure), so d lies in the plane of u_i and e_z.
     let radial = u.dot(point) - g.base_radius_m;
+    let (c, s) = cos_sin;
+    let along = s * point.z - c * radial;
+    let across = s * radial + c * point.z;
     let l = g.link_length_m;
-    let s2 = l * l - radial * radial;
+    let s2 = l * l - across * across;
     if s2.is_nan() || s2 <= 0.0 {
         return Err(LegLimit::OutOfReach {
-            horizontal_m: radial.abs(),
+            horizontal_m: across.abs(),
             link_length_m: l,
         });
     }
-    let s = s2.sqrt();
-    let h = point.z - s;
+    let h = along - s2.sqrt();
     if let Some(lo) = g.rail_min_m
         && h < lo
     {
@@ -350,29 +368,27 @@ fn solve_leg(mech: &Mechanism, leg: usize, point: &Vector3<f64>) -> Result<f64, 
     Ok(h)
 }
 
-/// For each leg, eq. 4's radicand l² − ρ_i² and the height of P_i, without any reach check;
-/// `None` outside the tilt domain. (Mechanism validation probes poses this way.)
-fn legs_unchecked(mech: &Mechanism, pose: Pose) -> Option<[(f64, f64); 3]> {
+/// The spherical joints P_i at `pose` without any reach check; `None` outside the tilt domain.
+/// (Mechanism validation probes poses this way.)
+pub(crate) fn platform_points_unchecked(mech: &Mechanism, pose: Pose) -> Option<[Vector3<f64>; 3]> {
     let trig = TiltTrig::new(pose.alpha_rad, pose.beta_rad);
-    let g = &mech.geometry;
-    let r = g.platform_radius_m;
+    let r = mech.geometry.platform_radius_m;
     let tilt = tilt(&trig, pose.alpha_rad, pose.beta_rad, r).ok()?;
     Some(per_leg(|i| {
-        let u = &mech.legs()[i].radial;
-        let p = Vector3::new(tilt.x, tilt.y, pose.z_m) + offset(&tilt.t, u, r);
-        let radial = u.dot(&p) - g.base_radius_m;
-        (g.link_length_m.powi(2) - radial * radial, p.z)
+        Vector3::new(tilt.x, tilt.y, pose.z_m) + offset(&tilt.t, &mech.legs()[i].radial, r)
     }))
 }
 
-/// Whether every leg reaches the tilt of `pose` (rail limits ignored).
+/// Whether every leg reaches the tilt of `pose` with vertical rails, where reach does not depend
+/// on z (rail limits ignored).
 pub(crate) fn leg_reaches(mech: &Mechanism, pose: Pose) -> bool {
-    legs_unchecked(mech, pose).is_some_and(|legs| legs.iter().all(|&(s2, _)| s2 > 0.0))
-}
-
-/// Slider heights by eq. 4 without reach checks (NaN where a leg cannot reach).
-pub(crate) fn slider_heights_unchecked(mech: &Mechanism, pose: Pose) -> [f64; 3] {
-    legs_unchecked(mech, pose).map_or([f64::NAN; 3], |legs| legs.map(|(s2, pz)| pz - s2.sqrt()))
+    let g = &mech.geometry;
+    platform_points_unchecked(mech, pose).is_some_and(|points| {
+        points.iter().zip(mech.legs()).all(|(p, axes)| {
+            let radial = axes.radial.dot(p) - g.base_radius_m;
+            g.link_length_m.powi(2) - radial * radial > 0.0
+        })
+    })
 }
 
 impl Kinematics {
@@ -410,10 +426,11 @@ impl Kinematics {
         let jv = Matrix3::from_columns(&[dp_a, dp_b, ez]);
         let jw = Matrix3::from_columns(&[om_a, om_b, Vector3::zeros()]);
         let inv_l2 = (g.link_length_m * g.link_length_m).recip();
+        let cos_sin = g.rail_cos_sin();
 
         // Reach first: the offsets, points and heights are small; only then build the legs.
         let offsets = per_leg(|i| offset(t, &mech.legs()[i].radial, r));
-        let solved = per_leg(|i| solve_leg(mech, i, &(position + offsets[i])));
+        let solved = per_leg(|i| solve_leg(mech, i, &(position + offsets[i]), cos_sin));
         let (h0, h1, h2) = match solved {
             [Ok(a), Ok(b), Ok(c)] => (a, b, c),
             _ => {
@@ -428,25 +445,24 @@ impl Kinematics {
             let rho = offsets[i];
             let point = position + rho;
             let h = heights[i];
-            let slider = axes.radial * g.base_radius_m + ez * h;
+            let rail = Geometry::rail_direction(axes, cos_sin);
+            let slider = axes.radial * g.base_radius_m + rail * h;
             let link = point - slider;
             let dpoint =
                 Matrix3::from_columns(&[dp_a + om_a.cross(&rho), dp_b + om_b.cross(&rho), ez]);
-            // Eq. 7 (corrected): J_bi = [l_iᵀ, (ρ_i × l_i)ᵀ] / (l_iᵀ e), then J_i = J_bi J_u.
-            let j_row = (jv.tr_mul(&link) + jw.tr_mul(&rho.cross(&link))) * link.z.recip();
-            // Eq. 19: ω_li = l_i × (v_Pi − ḣ_i e) / l², column by column; the z column
-            // vanishes because J_iz = 1 exactly.
-            let mut dlink = dpoint;
-            for c in 0..3 {
-                dlink[(2, c)] -= j_row[c];
-            }
+            // Eq. 7 (corrected): J_bi = [l_iᵀ, (ρ_i × l_i)ᵀ] / (l_iᵀ e_i), then J_i = J_bi J_u.
+            let j_row = (jv.tr_mul(&link) + jw.tr_mul(&rho.cross(&link))) * link.dot(&rail).recip();
+            // Eq. 19: ω_li = l_i × (v_Pi − ḣ_i e_i) / l², column by column. With vertical rails
+            // the z column vanishes (J_iz = 1 exactly); inclined, it does not.
+            let dlink = dpoint - rail * j_row.transpose();
             let link_angular_jacobian = Matrix3::from_columns(&[
                 link.cross(&dlink.column(0)),
                 link.cross(&dlink.column(1)),
-                Vector3::zeros(),
+                link.cross(&dlink.column(2)),
             ]) * inv_l2;
             Leg {
                 slider_height_m: h,
+                rail_direction: rail,
                 slider_m: slider,
                 platform_point_m: point,
                 platform_offset_m: rho,
@@ -548,8 +564,9 @@ impl Kinematics {
         let l2 = mech.geometry.link_length_m.powi(2);
         let slider_hessians = per_leg(|i| {
             let leg = &self.legs[i];
-            // Eq. 13 with ω_li ⊥ l_i: ḧ_i = (l_i·a_Pi + l² |ω_li|²) / l_iz; ω_li = t_i (wᵀ q̇)
-            // with w = W_iᵀ t_i, so |ω_li|² = q̇ᵀ w wᵀ q̇.
+            // Eq. 13 with ω_li ⊥ l_i: ḧ_i = (l_i·a_Pi + l² |ω_li|²) / (l_i·e_i); ω_li = t_i (wᵀ q̇)
+            // with w = W_iᵀ t_i, so |ω_li|² = q̇ᵀ w wᵀ q̇. P_i is linear in z, so only the
+            // (α, β) block of its Hessian is non-zero; w has a z entry when the rails lean.
             let w = leg.link_angular_jacobian.tr_mul(&mech.legs()[i].tangential);
             let mut h = w * w.transpose() * l2;
             for (j, k) in PAIRS {
@@ -560,7 +577,7 @@ impl Kinematics {
                     h[(k, j)] += v;
                 }
             }
-            h * leg.link_m.z.recip()
+            h * leg.link_m.dot(&leg.rail_direction).recip()
         });
         SecondOrder {
             slider_hessians,
@@ -588,7 +605,6 @@ impl Kinematics {
         }
         let omega = self.platform_angular_jacobian * q;
         let om = self.omegas();
-        let ez = Vector3::z();
         let l2 = self.legs[0].link_m.norm_squared();
         let legs = per_leg(|i| {
             let leg = &self.legs[i];
@@ -602,23 +618,19 @@ impl Kinematics {
             let slider = second.slider_hessians[i] * q;
             let j_row = self.jacobian.row(i).transpose();
             let v_point = leg.point_jacobian * q;
-            let link_rate = v_point - ez * j_row.dot(q);
-            let mut dlink = leg.point_jacobian;
-            let mut dlink_dot = point;
-            let mut com_dot = point;
-            for c in 0..3 {
-                dlink[(2, c)] -= j_row[c];
-                dlink_dot[(2, c)] -= slider[c];
-                com_dot[(2, c)] += slider[c];
-            }
-            // Ẇ = (l̇ × (∂P − e J) + l × (∂P − e J)˙) / l², column by column; the z columns of
-            // both factors vanish exactly (J_iz = 1 and H has no z row or column).
+            let e = &leg.rail_direction;
+            let link_rate = v_point - e * j_row.dot(q);
+            let dlink = leg.link_jacobian();
+            let dlink_dot = point - e * slider.transpose();
+            let com_dot = point + e * slider.transpose();
+            // Ẇ = (l̇ × (∂P − e J) + l × (∂P − e J)˙) / l², column by column (with vertical
+            // rails the z columns of both factors vanish exactly: J_iz = 1, H_i has no z row).
             let inv_l2 = l2.recip();
             let w_dot = |c: usize| {
                 (link_rate.cross(&dlink.column(c)) + leg.link_m.cross(&dlink_dot.column(c)))
                     * inv_l2
             };
-            let link_angular = Matrix3::from_columns(&[w_dot(0), w_dot(1), Vector3::zeros()]);
+            let link_angular = Matrix3::from_columns(&[w_dot(0), w_dot(1), w_dot(2)]);
             LegJacobianRates {
                 point,
                 slider,
@@ -655,13 +667,14 @@ impl Kinematics {
             let point =
                 platform_linear + platform_angular.cross(rho) + omega.cross(&omega.cross(rho));
             let slider = q_dot.dot(&(second.slider_hessians[i] * q_dot));
-            let link_accel = point - Vector3::z() * slider;
+            let e = &leg.rail_direction;
+            let link_accel = point - e * slider;
             LegBiases {
                 point,
                 slider,
                 // ε_li = l_i × l̈_i / l² (ω_li ⊥ l_i).
                 link_angular: leg.link_m.cross(&link_accel) * inv_l2,
-                link_com: (point + Vector3::z() * slider) * 0.5,
+                link_com: (point + e * slider) * 0.5,
             }
         });
         Biases {
@@ -705,7 +718,8 @@ impl Kinematics {
 /// Second-order kinematics at a pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SecondOrder {
-    /// H_i = ∂²h_i/∂q0² (symmetric; its z row and column vanish): ḧ_i = J_i q̈0 + q̇0ᵀ H_i q̇0.
+    /// H_i = ∂²h_i/∂q0² (symmetric; its z row and column vanish for vertical rails only):
+    /// ḧ_i = J_i q̈0 + q̇0ᵀ H_i q̇0.
     pub slider_hessians: [Matrix3<f64>; 3],
     /// ∂²p/∂q_j∂q_k for j, k ∈ {α, β} (the paper's H_u1).
     pub platform_hessian: [[Vector3<f64>; 2]; 2],

@@ -20,6 +20,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "paper-swapped-inertia",
         include_str!("../../assets/mechanisms/paper-swapped-inertia.toml"),
     ),
+    (
+        "paper-rails-75deg",
+        include_str!("../../assets/mechanisms/paper-rails-75deg.toml"),
+    ),
 ];
 
 /// Name of the default preset.
@@ -64,6 +68,43 @@ pub struct Geometry {
     pub rail_min_m: Option<f64>,
     /// Optional upper end of the rails; `None` for unbounded rails.
     pub rail_max_m: Option<f64>,
+    /// θ: the rails' inclination from the base plane, in degrees, 0 to 180. 90 is vertical (the
+    /// paper's mechanism); below 90 the rails lean inward as they rise, above 90 outward, and at
+    /// 0 they lie in the base plane pointing inward. The slider coordinate h is the travel along
+    /// the rail from its foot R·u_i (docs/inclined-rails.md).
+    pub rail_inclination_deg: f64,
+}
+
+/// The largest accepted rail inclination, degrees (the smallest is 0).
+pub const MAX_RAIL_INCLINATION_DEG: f64 = 180.0;
+
+impl Geometry {
+    /// Whether the rails are vertical (θ = 90° exactly): then h_i = z + f_i(α, β) and nothing
+    /// but the slider heights depends on z.
+    #[inline]
+    pub fn rails_vertical(&self) -> bool {
+        self.rail_inclination_deg == 90.0
+    }
+
+    /// (cos θ, sin θ) of the rail inclination; exactly (0, 1) for vertical rails, so that θ = 90°
+    /// reproduces the vertical model to the last bit.
+    #[inline]
+    pub fn rail_cos_sin(&self) -> (f64, f64) {
+        if self.rails_vertical() {
+            (0.0, 1.0)
+        } else {
+            let (s, c) = self.rail_inclination_deg.to_radians().sin_cos();
+            (c, s)
+        }
+    }
+
+    /// The rail direction e_i = −cos θ·u_i + sin θ·e_z of leg `leg` (0-based); `cos_sin` from
+    /// [`Geometry::rail_cos_sin`].
+    #[inline]
+    pub fn rail_direction(axes: &LegAxes, cos_sin: (f64, f64)) -> Vector3<f64> {
+        let (c, s) = cos_sin;
+        Vector3::new(-c * axes.radial.x, -c * axes.radial.y, s)
+    }
 }
 
 /// A rigid body's mass and its inertia tensor about its centre of mass, in its own frame.
@@ -131,9 +172,30 @@ impl Mechanism {
         self.link.inertia_kgm2[(0, 0)]
     }
 
-    /// det J at the home tilt, (3√3/2)·r² (docs/corrections.md); the scale for the singularity threshold.
+    /// det J at α = β = 0 and the home height, in closed form: (3√3/2)·r²·(l_z / l·e)³, where l
+    /// is a link and e its rail (docs/inclined-rails.md); (3√3/2)·r² for vertical rails
+    /// (docs/corrections.md). Its sign tells which side of the singularity home lies on, and its
+    /// size scales the near-singular threshold. Where the home height is out of reach at zero
+    /// tilt, the vertical value.
     pub fn home_det_j(&self) -> f64 {
-        1.5 * 3f64.sqrt() * self.geometry.platform_radius_m.powi(2)
+        let g = &self.geometry;
+        let vertical = 1.5 * 3f64.sqrt() * g.platform_radius_m.powi(2);
+        if g.rails_vertical() {
+            return vertical;
+        }
+        // At zero tilt every leg sees d = P − A = (r − R) u + z e_z.
+        let (c, s) = g.rail_cos_sin();
+        let (du, dz) = (g.platform_radius_m - g.base_radius_m, g.home_z_m);
+        let along = -c * du + s * dz;
+        let across = s * du + c * dz;
+        let radicand = g.link_length_m.powi(2) - across * across;
+        if radicand.is_nan() || radicand <= 0.0 {
+            return vertical;
+        }
+        let l_dot_e = radicand.sqrt();
+        let h = along - l_dot_e;
+        let l_z = dz - h * s;
+        vertical * (l_z / l_dot_e).powi(3)
     }
 
     /// A shipped preset by name.
@@ -187,6 +249,10 @@ impl Mechanism {
                 .as_ref()
                 .map(|x| v.finite("geometry.rail_max_m", x))
                 .transpose()?,
+            rail_inclination_deg: match &raw.geometry.rail_inclination_deg {
+                Some(x) => v.inclination(x)?,
+                None => 90.0,
+            },
         };
         if let (Some(lo), Some(hi), Some(span)) = (
             geometry.rail_min_m,
@@ -255,6 +321,29 @@ impl Mechanism {
             None => mechanism.default_home_z(tilt),
         };
         let home = crate::model::Pose::new(tilt.0, tilt.1, mechanism.geometry.home_z_m);
+        if raw.geometry.home_z_m.is_none()
+            && let Err(e) = crate::model::Kinematics::at(&mechanism, home)
+        {
+            let g = &mechanism.geometry;
+            let e = if g.home_z_m.is_finite() {
+                e.to_string()
+            } else {
+                "no link reaches its slider".to_owned()
+            };
+            return Err(MechanismError::NoReachablePose {
+                origin: origin.to_owned(),
+                reason: format!(
+                    "with R = {} m, r = {} m, l = {} m and rails at θ = {}°, no height puts \
+                     the sliders at h = {} m, mid-rail (give geometry.home_z_m to choose \
+                     another home): {e}",
+                    Num(g.base_radius_m),
+                    Num(g.platform_radius_m),
+                    Num(g.link_length_m),
+                    Num(g.rail_inclination_deg),
+                    Num(mechanism.default_home_travel()),
+                ),
+            });
+        }
         if let Err(e) = crate::model::Kinematics::at(&mechanism, home) {
             let span = raw
                 .geometry
@@ -273,8 +362,13 @@ impl Mechanism {
 
     /// The first tilt (α, β) on a coarse grid, starting from (0, 0), at which every leg reaches
     /// its rail (rail limits aside, which a suitable z always satisfies when they are wide enough).
+    /// With inclined rails the reach depends on z, and at zero tilt some z always lets every leg
+    /// reach (the three legs are alike there), so the search is only for vertical rails.
     fn find_reachable_tilt(&self) -> Option<(f64, f64)> {
         let g = &self.geometry;
+        if !g.rails_vertical() {
+            return Some((0.0, 0.0));
+        }
         let ok = |a: f64, b: f64| {
             let pose = crate::model::Pose::new(a, b, 0.0);
             crate::model::kinematics::leg_reaches(self, pose)
@@ -293,19 +387,40 @@ impl Mechanism {
             .find(|&(a, b)| ok(a, b))
     }
 
-    /// Without `home_z_m`, the home pose puts the sliders at mid-rail, or at h = l when the rails
-    /// are unbounded.
-    fn default_home_z(&self, tilt: (f64, f64)) -> f64 {
+    /// The slider travel that the default home pose aims at: mid-rail, or h = l from the one
+    /// end there is, or h = l for unbounded rails.
+    fn default_home_travel(&self) -> f64 {
         let g = &self.geometry;
-        let target_h = match (g.rail_min_m, g.rail_max_m) {
+        match (g.rail_min_m, g.rail_max_m) {
             (Some(lo), Some(hi)) => 0.5 * (lo + hi),
             (Some(lo), None) => lo + g.link_length_m,
             (None, Some(hi)) => hi - g.link_length_m,
             (None, None) => g.link_length_m,
-        };
+        }
+    }
+
+    /// Without `home_z_m`, the home pose puts the sliders at [`Self::default_home_travel`]: for
+    /// each leg the z at which the link from B_i = A_i + h e_i reaches P_i, the upper root of
+    /// |P_i(z) − B_i| = l, averaged over the legs (they agree at zero tilt). NaN where no z does.
+    fn default_home_z(&self, tilt: (f64, f64)) -> f64 {
+        let g = &self.geometry;
+        let target_h = self.default_home_travel();
         let probe = crate::model::Pose::new(tilt.0, tilt.1, 0.0);
-        let heights = crate::model::kinematics::slider_heights_unchecked(self, probe);
-        target_h - heights.iter().sum::<f64>() / 3.0
+        let Some(points) = crate::model::kinematics::platform_points_unchecked(self, probe) else {
+            return f64::NAN;
+        };
+        let cs = g.rail_cos_sin();
+        let l2 = g.link_length_m.powi(2);
+        let mut sum = 0.0;
+        for (axes, point) in self.legs.iter().zip(points) {
+            let slider =
+                axes.radial * g.base_radius_m + Geometry::rail_direction(axes, cs) * target_h;
+            let q = point - slider;
+            // |q + z e_z|² = l²: z² + 2 q_z z + |q|² − l² = 0.
+            let radicand = q.z * q.z - q.norm_squared() + l2;
+            sum += -q.z + radicand.sqrt();
+        }
+        sum / 3.0
     }
 }
 
@@ -350,6 +465,7 @@ struct RawGeometry {
     home_z_m: Option<Spanned<f64>>,
     rail_min_m: Option<Spanned<f64>>,
     rail_max_m: Option<Spanned<f64>>,
+    rail_inclination_deg: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -388,6 +504,24 @@ impl Validator<'_> {
                 field,
                 value.span(),
                 format!("must be finite, got {}", Num(x)),
+            ))
+        }
+    }
+
+    fn inclination(&self, value: &Spanned<f64>) -> Result<f64, MechanismError> {
+        let field = "geometry.rail_inclination_deg";
+        let x = self.finite(field, value)?;
+        if (0.0..=MAX_RAIL_INCLINATION_DEG).contains(&x) {
+            Ok(x)
+        } else {
+            Err(self.invalid(
+                field,
+                value.span(),
+                format!(
+                    "must be 0 to {} degrees (90 is vertical), got {}",
+                    Num(MAX_RAIL_INCLINATION_DEG),
+                    Num(x)
+                ),
             ))
         }
     }

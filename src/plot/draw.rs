@@ -235,11 +235,12 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
         _ => {
             let x: Vec<f64> = spec.alpha.values().into_iter().map(deg).collect();
             let y: Vec<f64> = spec.beta.values().into_iter().map(deg).collect();
-            // Maps are drawn at one z: the first of the axis (they do not depend on z).
+            // Maps are drawn at one z: the first of the axis (with vertical rails they do not depend
+            // on z; with inclined ones that z is the map's, and the title says it).
             let nz = spec.z.count.max(1);
             let at_z: Vec<&SweepRecord> = rows.iter().step_by(nz).collect();
             let threshold =
-                crate::model::AnalysisOptions::default().min_det_ratio * spec.home_det_j;
+                crate::model::AnalysisOptions::default().min_det_ratio * spec.home_det_j.abs();
             let near_singular = |r: &SweepRecord| r.det_j.is_some_and(|d| d.abs() < threshold);
             let outline: Vec<bool> = at_z.iter().map(|r| near_singular(r)).collect();
             let det_positive: Vec<Option<bool>> =

@@ -143,13 +143,30 @@ pub fn trajectory_rows(
         .collect()
 }
 
-/// The sweep rows of a plot: (α, β) cells once, then every z (z-invariance).
+/// The sweep rows of a plot, α outer, then β, then z: with vertical rails the (α, β) cells are
+/// analysed once for every z (z-invariance), with inclined rails once per z.
 pub fn sweep_rows(mech: &Mechanism, alpha: &Axis, beta: &Axis, z: &Axis) -> Vec<SweepRecord> {
-    let cells = sweep::analyse_tilts(mech, alpha, beta, &AnalysisOptions::default());
+    let options = AnalysisOptions::default();
     let zs = z.values();
-    cells
+    if mech.geometry.rails_vertical() {
+        let cells = sweep::analyse_tilts(mech, alpha, beta, 0.0, &options);
+        return cells
+            .iter()
+            .flat_map(|c| zs.iter().map(move |&z| SweepRecord::new(mech, c, z)))
+            .collect();
+    }
+    let per_z: Vec<Vec<sweep::TiltCell>> = zs
         .iter()
-        .flat_map(|c| zs.iter().map(move |&z| SweepRecord::new(mech, c, z)))
+        .map(|&z| sweep::analyse_tilts(mech, alpha, beta, z, &options))
+        .collect();
+    let cells = alpha.count * beta.count;
+    (0..cells)
+        .flat_map(|c| {
+            let per_z = &per_z;
+            zs.iter()
+                .enumerate()
+                .map(move |(kz, &z)| SweepRecord::new(mech, &per_z[kz][c], z))
+        })
         .collect()
 }
 

@@ -153,9 +153,10 @@ pub struct Proportions {
     pub base_thickness_m: f32,
     pub base_radius_m: f32,
     pub rail_radius_m: f32,
+    /// The rail's length from its foot, along the rail (its top for vertical rails).
     pub rail_top_m: f32,
-    /// Where the slider's block touches its end stops (the centre height h at the rail ends,
-    /// less and plus the block's half-height), when the mechanism has rail ends.
+    /// Where the slider's block touches its end stops (the travel h at the rail ends, less and
+    /// plus the block's half-length, along the rail), when the mechanism has rail ends.
     pub rail_stops_m: [Option<f32>; 2],
     pub slider_half_m: Vec3,
     pub link_radius_m: f32,
@@ -263,34 +264,36 @@ pub fn build_scene(
     for (i, (leg, axes)) in kin.legs.iter().zip(mech.legs()).enumerate() {
         let ici_colour = coupling.map_or(Vec3::splat(0.35), |c| colormap.linear(c.ici[i]));
         let foot = v3(&(axes.radial * mech.geometry.base_radius_m));
-        let radial = v3(&axes.radial);
         let tangential = v3(&axes.tangential);
+        // The rail runs from its foot on the base along e_i (vertical, or leaning by θ).
+        let along = v3(&leg.rail_direction);
         parts.push(Part {
             role: Role::Rail(i),
             shape: Shape::Cylinder,
             material: Material::Lit,
-            world_from_part: cylinder_between(foot, foot + Vec3::Z * p.rail_top_m, p.rail_radius_m),
+            world_from_part: cylinder_between(foot, foot + along * p.rail_top_m, p.rail_radius_m),
             colour: palette.rail,
         });
         // End stops: short collars on the rail where the block touches at each rail end.
         for stop in p.rail_stops_m.iter().flatten() {
-            let at = foot + Vec3::Z * *stop;
+            let at = foot + along * *stop;
             let half = 0.04 * p.slider_half_m.z;
             parts.push(Part {
                 role: Role::RailStop(i),
                 shape: Shape::Cylinder,
                 material: Material::Lit,
                 world_from_part: cylinder_between(
-                    at - Vec3::Z * half,
-                    at + Vec3::Z * half,
+                    at - along * half,
+                    at + along * half,
                     2.0 * p.rail_radius_m,
                 ),
                 colour: palette.joint,
             });
         }
         let b = v3(&leg.slider_m);
-        // The slider block sits on the rail, its long side vertical, facing the centre.
-        let frame = Mat3::from_cols(tangential, radial, Vec3::Z);
+        // The slider block sits on the rail, its long side along it, its face towards the
+        // centre: (t_i, e_i × t_i, e_i), which is (t_i, u_i, e_z) for vertical rails.
+        let frame = Mat3::from_cols(tangential, along.cross(tangential), along);
         parts.push(Part {
             role: Role::Slider(i),
             shape: Shape::Cube,

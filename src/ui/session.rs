@@ -22,7 +22,8 @@ pub struct LoadedTrajectory {
 
 /// The runs of `rows` where the ICI is not meaningful.
 fn invalid_intervals(mech: &Mechanism, rows: &[ExportRecord]) -> Vec<(f64, f64)> {
-    let threshold = crate::model::AnalysisOptions::default().min_det_ratio * mech.home_det_j();
+    let threshold =
+        crate::model::AnalysisOptions::default().min_det_ratio * mech.home_det_j().abs();
     let invalid = |r: &ExportRecord| {
         r.m1 <= 0.0
             || r.m2 <= 0.0

@@ -2,8 +2,10 @@
 //!
 //! It shares no code with `prsviz::model`: the orientation comes from nalgebra's Euler angles,
 //! the parasitic motion from Newton's method on the loop closure t_i·P_i = 0 (not eq. 3), slider
-//! heights from eq. 4 written out again, velocities from central differences of positions, and
-//! the dynamics from Lagrange's equations on the kinetic and potential energy of every body.
+//! travels from the quadratic |P_i − B_i|² = l² with B_i = A_i + h e_i written out again (the rail
+//! e_i is e_z turned about t_i by 90° − θ, an axis-angle rotation, not the model's formula),
+//! velocities from central differences of positions, and the dynamics from Lagrange's equations
+//! on the kinetic and potential energy of every body (sliders included, from their positions).
 
 #![allow(dead_code)]
 
@@ -48,6 +50,8 @@ pub struct Bodies {
     pub gamma: f64,
     pub platform_points: [Vector3<f64>; 3],
     pub slider_heights: [f64; 3],
+    /// B_i, the slider (a point mass) on its rail.
+    pub sliders: [Vector3<f64>; 3],
     pub link_coms: [Vector3<f64>; 3],
     /// Link frame: x along the revolute axis, z along the link.
     pub link_rotations: [Matrix3<f64>; 3],
@@ -99,24 +103,36 @@ pub fn bodies(mech: &Mechanism, q: &Vector3<f64>) -> Bodies {
         gamma,
         platform_points: [Vector3::zeros(); 3],
         slider_heights: [0.0; 3],
+        sliders: [Vector3::zeros(); 3],
         link_coms: [Vector3::zeros(); 3],
         link_rotations: [Matrix3::zeros(); 3],
     };
+    let tilt_from_vertical = std::f64::consts::FRAC_PI_2 - g.rail_inclination_deg.to_radians();
     for i in 0..3 {
-        let a = 2.0 * std::f64::consts::PI * i as f64 / 3.0;
         let (radial, tangential) = leg_axes(i);
         let pi = p + rot * radial * g.platform_radius_m;
-        // Eq. 4.
-        let rad = g.link_length_m.powi(2)
-            - (pi.x + g.base_radius_m * a.sin()).powi(2)
-            - (pi.y - g.base_radius_m * a.cos()).powi(2);
-        assert!(rad > 0.0, "independent model: leg {} unreachable", i + 1);
-        let h = pi.z - rad.sqrt();
-        let b = radial * g.base_radius_m + Vector3::z() * h;
+        // The rail: e_z turned about t_i, inward for θ < 90°.
+        let rail = if g.rail_inclination_deg == 90.0 {
+            Vector3::z()
+        } else {
+            Rotation3::from_axis_angle(
+                &nalgebra::Unit::new_normalize(tangential),
+                tilt_from_vertical,
+            ) * Vector3::z()
+        };
+        let foot = radial * g.base_radius_m;
+        // |d − h e|² = l²: h² − 2 (d·e) h + |d|² − l² = 0, the smaller root (eq. 4 when e = e_z).
+        let d = pi - foot;
+        let half_b = d.dot(&rail);
+        let disc = half_b * half_b - d.norm_squared() + g.link_length_m.powi(2);
+        assert!(disc > 0.0, "independent model: leg {} unreachable", i + 1);
+        let h = half_b - disc.sqrt();
+        let b = foot + rail * h;
         let n = (pi - b).normalize();
         let ly = n.cross(&tangential);
         out.platform_points[i] = pi;
         out.slider_heights[i] = h;
+        out.sliders[i] = b;
         out.link_coms[i] = (pi + b) * 0.5;
         out.link_rotations[i] = Matrix3::from_columns(&[tangential, ly, n]);
     }
@@ -143,25 +159,54 @@ fn angular_velocity(minus: &Matrix3<f64>, plus: &Matrix3<f64>, dt: f64) -> Vecto
 
 const VELOCITY_STEP: f64 = 1e-5;
 
-/// Kinetic energy at q with rates qd, from central differences of every body's pose.
-pub fn kinetic_energy(mech: &Mechanism, q: &Vector3<f64>, qd: &Vector3<f64>) -> f64 {
-    let e = VELOCITY_STEP;
+/// Every body's velocity at q with rates qd, each in the frame its inertia is given in.
+struct Velocities {
+    platform: Vector3<f64>,
+    platform_angular_body: Vector3<f64>,
+    link_coms: [Vector3<f64>; 3],
+    link_angular_body: [Vector3<f64>; 3],
+    sliders: [Vector3<f64>; 3],
+}
+
+/// Central differences of every body's pose with `step`: error ~step² × the third derivative.
+fn velocities(mech: &Mechanism, q: &Vector3<f64>, qd: &Vector3<f64>, step: f64) -> Velocities {
+    let e = step;
     let bp = bodies(mech, &(q + qd * e));
     let bm = bodies(mech, &(q - qd * e));
-    let v = (bp.platform_position - bm.platform_position) / (2.0 * e);
-    let w = angular_velocity(&bm.platform_rotation, &bp.platform_rotation, e);
     let b0 = bodies(mech, q);
-    let w_b = b0.platform_rotation.transpose() * w;
+    let w = angular_velocity(&bm.platform_rotation, &bp.platform_rotation, e);
+    Velocities {
+        platform: (bp.platform_position - bm.platform_position) / (2.0 * e),
+        platform_angular_body: b0.platform_rotation.transpose() * w,
+        link_coms: std::array::from_fn(|i| (bp.link_coms[i] - bm.link_coms[i]) / (2.0 * e)),
+        link_angular_body: std::array::from_fn(|i| {
+            let wl = angular_velocity(&bm.link_rotations[i], &bp.link_rotations[i], e);
+            b0.link_rotations[i].transpose() * wl
+        }),
+        sliders: std::array::from_fn(|i| (bp.sliders[i] - bm.sliders[i]) / (2.0 * e)),
+    }
+}
+
+/// Kinetic energy at q with rates qd. Velocities by central differences at steps h and 2h,
+/// combined by Richardson extrapolation, (4 v_h − v_2h) / 3, which cancels the step² error:
+/// outward-leaning rails bend the motion enough that plain differences miss by ~1e-7.
+pub fn kinetic_energy(mech: &Mechanism, q: &Vector3<f64>, qd: &Vector3<f64>) -> f64 {
+    let (a, b) = (
+        velocities(mech, q, qd, VELOCITY_STEP),
+        velocities(mech, q, qd, 2.0 * VELOCITY_STEP),
+    );
+    let x = |fine: Vector3<f64>, coarse: Vector3<f64>| (fine * 4.0 - coarse) / 3.0;
+    let v = x(a.platform, b.platform);
+    let w_b = x(a.platform_angular_body, b.platform_angular_body);
     let mut ke = 0.5 * mech.platform.mass_kg * v.norm_squared()
         + 0.5 * w_b.dot(&(mech.platform.inertia_kgm2 * w_b));
     for i in 0..3 {
-        let vc = (bp.link_coms[i] - bm.link_coms[i]) / (2.0 * e);
-        let wl = angular_velocity(&bm.link_rotations[i], &bp.link_rotations[i], e);
-        let wl_b = b0.link_rotations[i].transpose() * wl;
-        let hd = (bp.slider_heights[i] - bm.slider_heights[i]) / (2.0 * e);
+        let vc = x(a.link_coms[i], b.link_coms[i]);
+        let wl_b = x(a.link_angular_body[i], b.link_angular_body[i]);
+        let vb = x(a.sliders[i], b.sliders[i]);
         ke += 0.5 * mech.link.mass_kg * vc.norm_squared()
             + 0.5 * wl_b.dot(&(mech.link.inertia_kgm2 * wl_b))
-            + 0.5 * mech.slider_mass_kg * hd * hd;
+            + 0.5 * mech.slider_mass_kg * vb.norm_squared();
     }
     ke
 }
@@ -172,7 +217,7 @@ pub fn potential_energy(mech: &Mechanism, q: &Vector3<f64>) -> f64 {
     let mut v = -mech.platform.mass_kg * g.dot(&b.platform_position);
     for i in 0..3 {
         v -= mech.link.mass_kg * g.dot(&b.link_coms[i]);
-        v -= mech.slider_mass_kg * g.z * b.slider_heights[i];
+        v -= mech.slider_mass_kg * g.dot(&b.sliders[i]);
     }
     v
 }
@@ -207,30 +252,37 @@ pub fn jacobian(mech: &Mechanism, q: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// τ by Lagrange's equations along the trajectory `traj` at time t:
-/// Jᵀτ = d/dt(M q̇) − ∂T/∂q + ∂V/∂q.
+/// Jᵀτ = d/dt(M q̇) − ∂T/∂q + ∂V/∂q. Each derivative is a central difference at steps h and 2h
+/// combined by Richardson extrapolation, (4 D_h − D_2h) / 3, cancelling the step² error.
 pub fn lagrange_forces(
     mech: &Mechanism,
     traj: &dyn Fn(f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>),
     t: f64,
 ) -> Vector3<f64> {
-    let dt = 1e-4;
+    let richardson = |d: &dyn Fn(f64) -> Vector3<f64>, h: f64| (d(h) * 4.0 - d(2.0 * h)) / 3.0;
     let momentum = |t: f64| {
         let (q, qd, _) = traj(t);
         mass_matrix(mech, &q) * qd
     };
-    let dpdt = (momentum(t + dt) - momentum(t - dt)) / (2.0 * dt);
+    let dpdt = richardson(
+        &|dt| (momentum(t + dt) - momentum(t - dt)) / (2.0 * dt),
+        1e-4,
+    );
     let (q, qd, _) = traj(t);
-    let dq = 1e-5;
-    let mut dtdq = Vector3::zeros();
-    let mut dvdq = Vector3::zeros();
-    for c in 0..3 {
-        let mut e = Vector3::zeros();
-        e[c] = dq;
-        dtdq[c] = (kinetic_energy(mech, &(q + e), &qd) - kinetic_energy(mech, &(q - e), &qd))
-            / (2.0 * dq);
-        dvdq[c] =
-            (potential_energy(mech, &(q + e)) - potential_energy(mech, &(q - e))) / (2.0 * dq);
-    }
+    let partial = |f: &dyn Fn(&Vector3<f64>) -> f64| {
+        richardson(
+            &|dq| {
+                Vector3::from_fn(|c, _| {
+                    let mut e = Vector3::zeros();
+                    e[c] = dq;
+                    (f(&(q + e)) - f(&(q - e))) / (2.0 * dq)
+                })
+            },
+            1e-5,
+        )
+    };
+    let dtdq = partial(&|q| kinetic_energy(mech, q, &qd));
+    let dvdq = partial(&|q| potential_energy(mech, q));
     let generalised = dpdt - dtdq + dvdq;
     jacobian(mech, &q)
         .transpose()

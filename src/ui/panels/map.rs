@@ -1,9 +1,13 @@
 //! The workspace map: the largest ICI over (α, β) on the 3D view's colour scale, computed on a
-//! worker thread whenever the mechanism changes (it does not depend on z). Failures have their
+//! worker thread whenever the mechanism changes (with vertical rails it does not depend on z;
+//! with inclined rails it is the map at the platform's z, and follows z too). A job whose
+//! mechanism or z is no longer the session's is cancelled; the last map stays on screen until
+//! the next one arrives, so the window never waits for it. Failures have their
 //! own colours, the dominance and singular curves are drawn, the trajectory's path is on it, a
 //! hover reads a cell out, and a click or drag moves the platform there.
 
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, mpsc};
 
 use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
 
@@ -41,10 +45,17 @@ pub enum CellClass {
     Valid(f64),
 }
 
-/// Classifies a cell: the failures first, in the order they matter.
+/// Classifies a cell: the failures first, in the order they matter. With inclined rails the
+/// cell is at one z, and a slider off its rail's ends makes it unreachable; with vertical rails
+/// the map holds for any z, rail ends aside.
 pub fn classify(cell: &TiltCell, mech: &Mechanism) -> CellClass {
     let r = &cell.result;
-    if !(r.reachable && r.regular) {
+    let g = &mech.geometry;
+    let on_rails = g.rails_vertical()
+        || r.slider_heights_m.iter().all(|&h| {
+            g.rail_min_m.is_none_or(|lo| h >= lo) && g.rail_max_m.is_none_or(|hi| h <= hi)
+        });
+    if !(r.reachable && r.regular && on_rails) {
         CellClass::Unreachable
     } else if crate::model::coupling::is_beyond_singularity(r.det_j, mech) {
         CellClass::Beyond
@@ -77,9 +88,9 @@ pub struct WorkspaceMap {
     /// α outer, β inner, as [`sweep::analyse_tilts`] makes them.
     cells: Vec<TiltCell>,
     classes: Vec<CellClass>,
-    job: Option<mpsc::Receiver<Vec<TiltCell>>>,
-    /// The mechanism version the texture (or the job) is of.
-    of_version: Option<u64>,
+    job: Option<Job>,
+    /// The mechanism version and z the texture (or the job) is of.
+    of_key: Option<MapKey>,
     /// Where the map's square was drawn last (for tests).
     square: Option<Rect>,
 }
@@ -100,21 +111,34 @@ impl WorkspaceMap {
         self.job.is_some()
     }
 
-    /// Starts the computation for the session's mechanism, if it is not the one shown. A job
-    /// for an older mechanism is dropped (its thread finishes into a closed channel).
+    /// Starts the computation for the session's mechanism (and, with inclined rails, its z), if
+    /// it is not the one shown. A job for an older key is cancelled: its worker stops at its
+    /// next row.
     pub fn follow(&mut self, session: &Session) {
-        let version = session.mechanism_version();
-        if self.of_version == Some(version) {
+        let mech = session.mechanism();
+        let key = MapKey {
+            version: session.mechanism_version(),
+            z_bits: (!mech.geometry.rails_vertical()).then(|| session.pose().z_m.to_bits()),
+        };
+        if self.of_key == Some(key) {
             return;
         }
-        self.of_version = Some(version);
-        self.texture = None;
-        self.job = Some(start(session.mechanism().clone()));
+        self.of_key = Some(key);
+        if let Some(old) = self.job.take() {
+            old.cancel.store(true, Ordering::Relaxed);
+        }
+        self.job = Some(start(mech.clone(), session.pose().z_m));
+    }
+
+    /// Whether the map shown is of another mechanism or z than the session's (a new one is on
+    /// its way).
+    pub fn stale(&self) -> bool {
+        self.job.is_some() && self.texture.is_some()
     }
 
     fn poll(&mut self, ctx: &egui::Context, mech: &Mechanism, colormap: &IciColormap) {
-        let Some(rx) = &self.job else { return };
-        let Ok(cells) = rx.try_recv() else { return };
+        let Some(job) = &self.job else { return };
+        let Ok(cells) = job.rx.try_recv() else { return };
         self.job = None;
         self.classes = cells.iter().map(|c| classify(c, mech)).collect();
         let edges = edges(&cells);
@@ -162,7 +186,15 @@ impl WorkspaceMap {
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session, colormap: &IciColormap) {
         self.follow(session);
         self.poll(ui.ctx(), session.mechanism(), colormap);
-        ui.label(format!("largest ICI over α, β ∈ ±{MAP_HALF_DEG}° (any z)"));
+        let title = if session.mechanism().geometry.rails_vertical() {
+            format!("largest ICI over α, β ∈ ±{MAP_HALF_DEG}° (any z)")
+        } else {
+            format!(
+                "largest ICI over α, β ∈ ±{MAP_HALF_DEG}° at z = {:.1} mm",
+                session.pose().z_m * 1e3
+            )
+        };
+        ui.label(title);
         let Some(tex) = self.texture.clone() else {
             ui.label("computing…");
             return;
@@ -438,21 +470,43 @@ fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap, ink: Colo
     }
 }
 
-/// The sweep over ±60° on a worker thread.
-fn start(mech: Mechanism) -> mpsc::Receiver<Vec<TiltCell>> {
+/// What a map is of: the mechanism's version and, with inclined rails, the z (as bits).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct MapKey {
+    version: u64,
+    z_bits: Option<u64>,
+}
+
+/// A map being computed: its result, and the flag that cancels it.
+struct Job {
+    rx: mpsc::Receiver<Vec<TiltCell>>,
+    cancel: Arc<AtomicBool>,
+}
+
+/// The sweep over ±60° at height `z_m` on a worker thread; it sends nothing if cancelled.
+fn start(mech: Mechanism, z_m: f64) -> Job {
     let (tx, rx) = mpsc::channel();
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&cancel);
     std::thread::spawn(move || {
         let axis = Axis {
             start: -MAP_HALF_DEG.to_radians(),
             stop: MAP_HALF_DEG.to_radians(),
             count: MAP_CELLS,
         };
-        let _ = tx.send(sweep::analyse_tilts(
+        let mut cells = Vec::new();
+        let done = sweep::analyse_tilts_into(
             &mech,
             &axis,
             &axis,
+            z_m,
             &AnalysisOptions::default(),
-        ));
+            &mut cells,
+            &flag,
+        );
+        if done {
+            let _ = tx.send(cells);
+        }
     });
-    rx
+    Job { rx, cancel }
 }

@@ -1,0 +1,404 @@
+//! Inclined rails (docs/inclined-rails.md): every check of `tests/model.rs` that the vertical
+//! model passes, at rails leaning by θ ≠ 90°, each computing the same thing two ways; and θ = 90°
+//! against the vertical model.
+
+mod common;
+
+use nalgebra::{Matrix3, Vector3};
+use proptest::prelude::*;
+use prsviz::model::dynamics;
+use prsviz::model::{
+    AnalysisOptions, ForwardOptions, Kinematics, Mechanism, Pose, StaticAnalysis,
+    forward_kinematics, inverse_dynamics,
+};
+
+/// Table 1's mechanism with rails at `theta_deg`, no rail ends, and the default home (every
+/// slider at h = l along its rail).
+fn inclined(theta_deg: f64) -> Mechanism {
+    let text = prsviz::model::mechanism::PRESETS[0].1;
+    let text: String = text
+        .lines()
+        .filter(|l| {
+            !(l.starts_with("home_z_m")
+                || l.starts_with("rail_min_m")
+                || l.starts_with("rail_max_m"))
+        })
+        .map(|l| {
+            if l.starts_with("[geometry]") {
+                format!("[geometry]\nrail_inclination_deg = {theta_deg:?}\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    Mechanism::from_toml_str(&text, &format!("θ = {theta_deg}°")).expect("valid inclined mechanism")
+}
+
+fn heights(mech: &Mechanism, q: &Vector3<f64>) -> Vector3<f64> {
+    Kinematics::at(mech, Pose::from_vector(q))
+        .expect("reachable")
+        .slider_heights_m()
+}
+
+/// Central differences, step 1e-6: truncation ~1e-12 × the third derivative, rounding
+/// ~1e-10 × |f| (as in tests/model.rs).
+fn fd_jacobian(f: impl Fn(&Vector3<f64>) -> Vector3<f64>, q: &Vector3<f64>) -> Matrix3<f64> {
+    let h = 1e-6;
+    let mut j = Matrix3::zeros();
+    for c in 0..3 {
+        let mut dq = Vector3::zeros();
+        dq[c] = h;
+        j.set_column(c, &((f(&(q + dq)) - f(&(q - dq))) / (2.0 * h)));
+    }
+    j
+}
+
+/// An inclination from 50° to 110° (inward and outward) and a pose around its home: ±15° tilt,
+/// ±15 mm heave.
+fn case() -> impl Strategy<Value = (f64, Vector3<f64>)> {
+    let lim = 15f64.to_radians();
+    (50.0..110.0f64, -lim..lim, -lim..lim, -0.015..0.015f64)
+        .prop_map(|(theta, a, b, dz)| (theta, Vector3::new(a, b, dz)))
+}
+
+/// The pose `offset` from the home of `mech`, if every leg reaches it.
+fn around_home(mech: &Mechanism, offset: &Vector3<f64>) -> Option<(Vector3<f64>, Kinematics)> {
+    let q = offset + Vector3::z() * mech.geometry.home_z_m;
+    let k = Kinematics::at(mech, Pose::from_vector(&q)).ok()?;
+    // Keep clear of the link standing perpendicular to its rail, where J is unbounded: l·e_i
+    // at least l/2.
+    let clear = k
+        .legs
+        .iter()
+        .all(|l| l.link_m.dot(&l.rail_direction) > 0.5 * 0.04);
+    clear.then_some((q, k))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(150))]
+
+    #[test]
+    fn sliders_stay_on_their_rails_and_links_keep_their_length((theta, off) in case()) {
+        let mech = inclined(theta);
+        let Some((_, k)) = around_home(&mech, &off) else { return Ok(()) };
+        for (leg, axes) in k.legs.iter().zip(mech.legs()) {
+            let foot = axes.radial * mech.geometry.base_radius_m;
+            let on_rail = foot + leg.rail_direction * leg.slider_height_m;
+            prop_assert!((leg.slider_m - on_rail).amax() < 1e-16);
+            prop_assert!(axes.tangential.dot(&leg.platform_point_m).abs() < 1e-16);
+            prop_assert!(axes.tangential.dot(&leg.rail_direction).abs() < 1e-16);
+            let len = (leg.platform_point_m - leg.slider_m).norm();
+            prop_assert!((len - mech.geometry.link_length_m).abs() < 1e-16);
+        }
+    }
+
+    #[test]
+    fn analytic_j_matches_finite_differences((theta, off) in case()) {
+        let mech = inclined(theta);
+        let Some((q, k)) = around_home(&mech, &off) else { return Ok(()) };
+        let fd = fd_jacobian(|q| heights(&mech, q), &q);
+        // |J| ≤ 0.1 m/rad and 2.5 (l·e ≥ l/2 here): FD error ~1e-10 of the largest entry
+        // (truncation scales with the third derivatives, which grow with J).
+        prop_assert!((k.jacobian - fd).amax() < 1e-8 * k.jacobian.amax().max(1.0), "θ {theta}: J {} vs FD {}", k.jacobian, fd);
+        // The z column is no longer (1, 1, 1) once the rails lean.
+        prop_assert!((k.jacobian.column(2) - Vector3::repeat(1.0)).amax() > 1e-6);
+    }
+
+    #[test]
+    fn analytic_h_matches_finite_differences_of_j((theta, off) in case()) {
+        let mech = inclined(theta);
+        let Some((q, k)) = around_home(&mech, &off) else { return Ok(()) };
+        let second = k.second_order(&mech);
+        for i in 0..3 {
+            let fd = fd_jacobian(
+                |q| Kinematics::at(&mech, Pose::from_vector(q)).unwrap().jacobian.row(i).transpose(),
+                &q,
+            );
+            let h = second.slider_hessians[i];
+            prop_assert!((h - h.transpose()).amax() < 1e-14);
+            // |H| from 0.005 m/rad² (tilt) to ~100 m⁻¹ (heave, l·e ≥ l/2); FD error ~1e-10
+            // of the largest entry (measured 6e-11 at H_zz = 70).
+            prop_assert!((h - fd).amax() < 1e-8 * h.amax().max(1.0), "θ {theta}, leg {}: H {} vs FD {}", i + 1, h, fd);
+        }
+    }
+
+    #[test]
+    fn forward_kinematics_inverts_inverse_kinematics((theta, off) in case()) {
+        let mech = inclined(theta);
+        let Some((q, _)) = around_home(&mech, &off) else { return Ok(()) };
+        let h = heights(&mech, &q);
+        let sol = forward_kinematics(&mech, &h, &ForwardOptions::default()).unwrap();
+        prop_assert!(sol.residual_m <= 1e-12);
+        prop_assert!((sol.pose.to_vector() - q).amax() < 1e-8, "{:?} vs {}", sol.pose, q);
+    }
+}
+
+/// The virtual-work τ against Lagrange's equations on the independent model (tests/common),
+/// inward and outward: the same 1e-8 N bound as the vertical check in tests/model.rs (nested
+/// central differences good to ~1e-9 N on forces of 0.3 N).
+#[test]
+fn virtual_work_matches_lagrange_on_an_independent_model() {
+    for theta in [75.0, 62.0, 104.0] {
+        let mech = inclined(theta);
+        let z0 = mech.geometry.home_z_m;
+        let traj = |t: f64| common::wobble(t, z0);
+        for k in 0..4 {
+            let t = 0.37 + 0.61 * k as f64;
+            let (q, qd, qdd) = traj(t);
+            let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
+            let lagrange = common::lagrange_forces(&mech, &traj, t);
+            let diff = (d.forces_n - lagrange).amax();
+            assert!(
+                diff < 1e-8,
+                "θ {theta}, t = {t}: virtual work {} vs Lagrange {} (diff {diff:e})",
+                d.forces_n,
+                lagrange
+            );
+        }
+    }
+}
+
+/// M against M by polarisation of the independent kinetic energy; the same 1e-12 kg·m² bound
+/// as tests/model.rs (velocity differences good to ~1e-10 relative on entries up to 0.1).
+#[test]
+fn mass_matrix_matches_independent_kinetic_energy() {
+    for theta in [75.0, 104.0] {
+        let mech = inclined(theta);
+        for k in 0..4 {
+            let (q, _, _) = common::wobble(0.5 + 0.8 * k as f64, mech.geometry.home_z_m);
+            let kin = Kinematics::at(&mech, Pose::from_vector(&q)).unwrap();
+            let m = dynamics::mass_matrix(&mech, &kin);
+            let ind = common::mass_matrix(&mech, &q);
+            assert!(
+                (m - ind).amax() < 1e-12,
+                "θ {theta}: M {m} vs {ind}, diff {:e}",
+                (m - ind).amax()
+            );
+        }
+    }
+}
+
+/// τ·ḣ = d(T + V)/dt along a smooth trajectory, inward and outward, with the 1e-10 W bound of
+/// the vertical check (a fourth-order difference of the energy with step 1e-3 s).
+#[test]
+fn power_balance_holds_along_a_trajectory() {
+    for theta in [75.0, 104.0] {
+        power_balance_at(theta);
+    }
+}
+
+fn power_balance_at(theta: f64) {
+    let mech = inclined(theta);
+    let z0 = mech.geometry.home_z_m;
+    let energy = |t: f64| {
+        let (q, qd, _) = common::wobble(t, z0);
+        let kin = Kinematics::at(&mech, Pose::from_vector(&q)).unwrap();
+        let m = dynamics::mass_matrix(&mech, &kin);
+        dynamics::kinetic_energy_j(&m, &qd) + dynamics::potential_energy_j(&mech, &kin)
+    };
+    for k in 0..8 {
+        let t = 0.2 + 0.45 * k as f64;
+        let (q, qd, qdd) = common::wobble(t, z0);
+        let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
+        let power = d.forces_n.dot(&d.motion.slider_velocities_mps());
+        let dt = 1e-3;
+        let de = (-energy(t + 2.0 * dt) + 8.0 * energy(t + dt) - 8.0 * energy(t - dt)
+            + energy(t - 2.0 * dt))
+            / (12.0 * dt);
+        assert!(
+            (power - de).abs() < 1e-10,
+            "θ {theta}, t = {t}: power {power:e} vs dE/dt {de:e}"
+        );
+        // The potential energy of the model against the independent one (sliders on the rail).
+        let v_ind = common::potential_energy(&mech, &q);
+        let v = dynamics::potential_energy_j(&mech, &d.kinematics);
+        assert!((v - v_ind).abs() < 1e-15, "V {v} vs {v_ind}");
+    }
+}
+
+/// Link and slider velocities and accelerations against differences of positions: with rails
+/// leaning, the links turn as z changes (the z column of W_i), which the vertical check cannot
+/// see. Bounds as in tests/model.rs.
+#[test]
+fn body_motion_matches_differences_of_positions() {
+    let mech = inclined(70.0);
+    let z0 = mech.geometry.home_z_m;
+    let at = |t: f64| {
+        let (q, _, _) = common::wobble(t, z0);
+        Kinematics::at(&mech, Pose::from_vector(&q)).unwrap()
+    };
+    let (dtv, dt) = (1e-5, 1e-4);
+    for k in 0..4 {
+        let t = 0.3 + 0.7 * k as f64;
+        let (q, qd, qdd) = common::wobble(t, z0);
+        let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
+        let (vm, vp) = (at(t - dtv), at(t + dtv));
+        let (km, k0, kp) = (at(t - dt), at(t), at(t + dt));
+        for i in 0..3 {
+            let lm = &d.motion.legs[i];
+            let hv = (vp.legs[i].slider_height_m - vm.legs[i].slider_height_m) / (2.0 * dtv);
+            assert!((lm.slider_velocity_mps - hv).abs() < 1e-10);
+            let ha = (kp.legs[i].slider_height_m - 2.0 * k0.legs[i].slider_height_m
+                + km.legs[i].slider_height_m)
+                / (dt * dt);
+            assert!((lm.slider_acceleration_mps2 - ha).abs() < 1e-6);
+            let com = |k: &Kinematics| (k.legs[i].platform_point_m + k.legs[i].slider_m) * 0.5;
+            assert!(
+                (lm.link_com_velocity_mps - (com(&vp) - com(&vm)) / (2.0 * dtv)).amax() < 1e-10
+            );
+            let ca = (com(&kp) - com(&k0) * 2.0 + com(&km)) / (dt * dt);
+            assert!((lm.link_com_acceleration_mps2 - ca).amax() < 1e-6);
+            let n = |k: &Kinematics| k.legs[i].link_m.normalize();
+            let wl = n(&k0).cross(&((n(&vp) - n(&vm)) / (2.0 * dtv)));
+            assert!((lm.link_angular_velocity_radps - wl).amax() < 1e-9);
+        }
+    }
+}
+
+/// The coupling depends on z once the rails lean, and only then: ∂ICI/∂z by central differences.
+#[test]
+fn ici_depends_on_z_only_for_inclined_rails() {
+    let opts = AnalysisOptions::default();
+    let dici_dz = |mech: &Mechanism, a: f64, b: f64| {
+        let z0 = mech.geometry.home_z_m;
+        let ici = |z: f64| {
+            StaticAnalysis::at(mech, Pose::new(a, b, z), &opts)
+                .unwrap()
+                .coupling
+                .ici
+        };
+        let (p, m) = (ici(z0 + 1e-4), ici(z0 - 1e-4));
+        [0, 1, 2].map(|i| (p[i] - m[i]) / 2e-4)
+    };
+    for (a, b) in [(0.0, 0.0), (0.12, -0.05), (-0.08, 0.1)] {
+        let vertical = dici_dz(&Mechanism::paper(), a, b);
+        // Exactly z-invariant: the differences are rounding (1e-16 / 2e-4).
+        assert!(
+            vertical.iter().all(|d| d.abs() < 1e-11),
+            "vertical ∂ICI/∂z {vertical:?}"
+        );
+        for theta in [75.0, 100.0] {
+            let d = dici_dz(&inclined(theta), a, b);
+            // Measured ~0.05 to 0.3 per metre for these designs; a tenth of that is far above
+            // the rounding of the difference.
+            assert!(d.iter().all(|d| d.abs() > 5e-3), "θ {theta}: ∂ICI/∂z {d:?}");
+        }
+    }
+}
+
+/// det J at home: the closed form of `Mechanism::home_det_j` against the Jacobian itself.
+#[test]
+fn home_det_j_closed_form_matches_the_jacobian() {
+    for theta in [40.0, 60.0, 75.0, 90.0, 100.0, 115.0] {
+        let mech = inclined(theta);
+        let k = Kinematics::at(&mech, Pose::new(0.0, 0.0, mech.geometry.home_z_m)).unwrap();
+        let rel = (k.det_j() - mech.home_det_j()).abs() / k.det_j().abs();
+        assert!(
+            rel < 1e-13,
+            "θ {theta}: det J {} vs closed form {}",
+            k.det_j(),
+            mech.home_det_j()
+        );
+    }
+}
+
+/// The `paper-rails-75deg` preset: Table 1 with θ = 75°, every slider at h = 0.05 m at home.
+#[test]
+fn rails_75deg_preset_puts_the_sliders_at_five_centimetres() {
+    let mech = Mechanism::preset("paper-rails-75deg").unwrap();
+    let paper = Mechanism::paper();
+    assert_eq!(mech.geometry.rail_inclination_deg, 75.0);
+    assert_eq!(mech.platform, paper.platform);
+    assert_eq!(mech.link, paper.link);
+    assert_eq!(mech.slider_mass_kg, paper.slider_mass_kg);
+    let k = Kinematics::at(&mech, Pose::new(0.0, 0.0, mech.geometry.home_z_m)).unwrap();
+    for leg in &k.legs {
+        assert!(
+            (leg.slider_height_m - 0.05).abs() < 1e-15,
+            "h {}",
+            leg.slider_height_m
+        );
+    }
+}
+
+/// θ = 90° written in a file is the vertical model to the last bit.
+#[test]
+fn ninety_degrees_is_the_vertical_model() {
+    let text = prsviz::model::mechanism::PRESETS[0]
+        .1
+        .replace("[geometry]", "[geometry]\nrail_inclination_deg = 90.0");
+    let explicit = Mechanism::from_toml_str(&text, "explicit").unwrap();
+    let paper = Mechanism::paper();
+    let opts = AnalysisOptions::default();
+    for k in 0..20 {
+        let (q, qd, qdd) = common::wobble(0.3 * k as f64, paper.geometry.home_z_m);
+        let pose = Pose::from_vector(&q);
+        let a = inverse_dynamics(&paper, pose, &qd, &qdd, None).unwrap();
+        let b = inverse_dynamics(&explicit, pose, &qd, &qdd, None).unwrap();
+        assert_eq!(a.forces_n, b.forces_n);
+        let (sa, sb) = (
+            StaticAnalysis::at(&paper, pose, &opts).unwrap(),
+            StaticAnalysis::at(&explicit, pose, &opts).unwrap(),
+        );
+        assert_eq!(sa.joint_mass, sb.joint_mass);
+        assert_eq!(sa.coupling.ici, sb.coupling.ici);
+        for leg in &sa.kinematics.legs {
+            assert_eq!(leg.rail_direction, Vector3::z());
+        }
+    }
+}
+
+#[test]
+fn inclination_outside_zero_to_180_is_refused_with_the_field() {
+    for bad in ["-1.0", "180.5", "nan", "inf"] {
+        let text = prsviz::model::mechanism::PRESETS[0].1.replace(
+            "[geometry]",
+            &format!("[geometry]\nrail_inclination_deg = {bad}"),
+        );
+        let e = Mechanism::from_toml_str(&text, "bad.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.toml") && e.contains("geometry.rail_inclination_deg"),
+            "{e}"
+        );
+        assert!(e.contains("bad.toml:"), "{e}");
+    }
+    // The ends themselves are accepted where the geometry reaches: 0° (rails in the base plane,
+    // pointing inward) with the sliders about their feet, and 180° (pointing outward) with them
+    // 30 to 50 mm inside the feet (h < 0), where the links slope up towards the platform.
+    for (theta, lo, hi) in [("0.0", "-0.01", "0.01"), ("180.0", "-0.05", "-0.03")] {
+        let text = prsviz::model::mechanism::PRESETS[0]
+            .1
+            .replace("home_z_m = 0.084846", "")
+            .replace("rail_min_m = 0.012", &format!("rail_min_m = {lo}"))
+            .replace("rail_max_m = 0.2", &format!("rail_max_m = {hi}"))
+            .replace(
+                "[geometry]",
+                &format!("[geometry]\nrail_inclination_deg = {theta}"),
+            );
+        let mech = Mechanism::from_toml_str(&text, "flat.toml").unwrap();
+        let k = Kinematics::at(&mech, Pose::new(0.0, 0.0, mech.geometry.home_z_m)).unwrap();
+        let mid = 0.5 * (lo.parse::<f64>().unwrap() + hi.parse::<f64>().unwrap());
+        assert!((k.legs[0].slider_height_m - mid).abs() < 1e-12, "θ {theta}");
+    }
+}
+
+#[test]
+fn inclined_geometry_without_reachable_pose_is_refused() {
+    // Rails in the base plane, sliders held 0.1 to 0.2 m in from the feet: the link (0.04 m)
+    // cannot span the gap to the platform's joints at any height.
+    let text = prsviz::model::mechanism::PRESETS[0]
+        .1
+        .replace("home_z_m = 0.084846", "")
+        .replace("rail_min_m = 0.012", "rail_min_m = 0.1")
+        .replace("[geometry]", "[geometry]\nrail_inclination_deg = 0.0");
+    let e = Mechanism::from_toml_str(&text, "flat.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("flat.toml") && e.contains("no reachable pose"),
+        "{e}"
+    );
+    assert!(e.contains("θ = 0°"), "{e}");
+}
