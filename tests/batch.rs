@@ -145,3 +145,43 @@ fn batch_matches_with_a_full_platform_inertia_and_other_presets() {
         );
     }
 }
+
+/// A sweep whose cancel flag is set analyses nothing more and says it did not finish; unset, it
+/// fills every cell.
+#[test]
+fn a_cancelled_sweep_stops_and_says_so() {
+    use prsviz::sweep::{self, Axis};
+    use std::sync::atomic::AtomicBool;
+    let mech = Mechanism::preset("paper-rails-75deg").unwrap();
+    let axis = Axis {
+        start: -0.5,
+        stop: 0.5,
+        count: 41,
+    };
+    let opts = AnalysisOptions::default();
+    let z = mech.geometry.home_z_m;
+    let mut cells = Vec::new();
+    let done = sweep::analyse_tilts_into(
+        &mech,
+        &axis,
+        &axis,
+        z,
+        &opts,
+        &mut cells,
+        &AtomicBool::new(true),
+    );
+    assert!(!done);
+    assert!(cells.iter().all(|c| c.result == TiltResult::EMPTY));
+    let done = sweep::analyse_tilts_into(
+        &mech,
+        &axis,
+        &axis,
+        z,
+        &opts,
+        &mut cells,
+        &AtomicBool::new(false),
+    );
+    assert!(done);
+    assert!(cells.iter().filter(|c| c.result.reachable).count() > 1000);
+    assert!(cells.iter().all(|c| c.result.z_m == z));
+}

@@ -41,7 +41,10 @@ fn presets_load_with_table_1_values() {
     assert_eq!(s.platform.inertia_kgm2[(1, 1)], 5.314e-5);
     assert_eq!(s.platform.mass_kg, p.platform.mass_kg);
     assert_eq!(Mechanism::paper(), p);
-    assert_eq!(PRESETS.len(), 2);
+    assert_eq!(PRESETS.len(), 3);
+    let i = Mechanism::preset("paper-rails-75deg").unwrap();
+    assert_eq!(i.geometry.rail_inclination_deg, 75.0);
+    assert_eq!(p.geometry.rail_inclination_deg, 90.0);
 }
 
 #[test]

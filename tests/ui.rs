@@ -457,3 +457,126 @@ fn the_map_reads_out_on_hover_and_moves_the_pose_on_drag() {
     let p = h.state().session().pose();
     assert!(p.alpha_rad > 0.1 && p.beta_rad > 0.1, "{p:?}");
 }
+
+/// The design panel's logic on a session: an edit applies and keeps the home travel, a bad one
+/// is refused with the reason and leaves the design, save writes a file that loads back to the
+/// same design, and reset returns to the preset.
+#[test]
+fn design_edits_apply_refuse_save_and_reset() {
+    use prsviz::ui::panels::design::{DesignPanel, Field, home_travel};
+    use prsviz::ui::state::MechanismSource;
+    let mut s = prsviz::ui::session::Session::new(
+        Mechanism::preset("paper-rails-75deg").unwrap(),
+        Default::default(),
+    );
+    s.set_mechanism(
+        Mechanism::preset("paper-rails-75deg").unwrap(),
+        Some(MechanismSource::Preset("paper-rails-75deg".into())),
+    );
+    let mut panel = DesignPanel::default();
+    let v0 = s.mechanism_version();
+    panel.edit(&mut s, Field::Inclination, 70.0);
+    assert!(panel.error().is_none(), "{:?}", panel.error());
+    assert_eq!(s.mechanism().geometry.rail_inclination_deg, 70.0);
+    assert!(s.mechanism_version() > v0);
+    assert!((home_travel(s.mechanism()).unwrap() - 0.05).abs() < 1e-12);
+    // The ICI at home follows the design (it differs from 75°'s 0.3161).
+    let ici = s.view().analysis.unwrap().coupling.ici[0];
+    assert!((ici - 0.3161).abs() > 1e-3, "{ici}");
+    // A negative radius is refused, naming the field; the design stays.
+    let before = s.mechanism().clone();
+    panel.edit(&mut s, Field::BaseRadius, -0.005);
+    let e = panel.error().expect("refused").to_owned();
+    assert!(
+        e.contains("R rails = -5 mm refused") && e.contains("geometry.base_radius_m"),
+        "{e}"
+    );
+    assert_eq!(s.mechanism(), &before);
+    // Rails too flat for the links to reach the sliders at h₀: refused with the reason.
+    panel.edit(&mut s, Field::Inclination, 10.0);
+    assert!(
+        panel.error().unwrap().contains("no platform height"),
+        "{:?}",
+        panel.error()
+    );
+    assert_eq!(s.mechanism(), &before);
+    // Masses and inertias apply too.
+    panel.edit(&mut s, Field::PlatformIxx, 5.314e-5);
+    assert_eq!(s.mechanism().platform.inertia_kgm2[(0, 0)], 5.314e-5);
+    // Save as… and load back: the same design.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("design.toml");
+    panel.save(&mut s, path.to_str().unwrap());
+    let loaded = Mechanism::from_file(&path).unwrap();
+    assert_eq!(&loaded, s.mechanism());
+    // The design persists as the window's state, and loads again by that route.
+    let source = s.state.mechanism.clone().unwrap();
+    assert!(matches!(source, MechanismSource::Design { .. }));
+    assert_eq!(&source.load().unwrap(), s.mechanism());
+    // Reset: the preset it was edited from.
+    panel.reset(&mut s);
+    assert_eq!(
+        s.mechanism(),
+        &Mechanism::preset("paper-rails-75deg").unwrap()
+    );
+}
+
+/// In the window: dragging θ's slider changes the design, the 3D view's readouts follow, and the
+/// workspace map is computed again on its worker while the old one stays up.
+#[test]
+fn dragging_a_design_slider_recomputes_the_map() {
+    if skip() {
+        return;
+    }
+    let mut o = options();
+    o.mechanism = Mechanism::preset("paper-rails-75deg").unwrap();
+    let mut h = app_harness_with(o, 1280.0, 1400.0);
+    h.get_by_label("Design").click();
+    h.run_steps(3);
+    for _ in 0..200 {
+        if h.state().map_status() == (false, true) {
+            break;
+        }
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert_eq!(h.state().map_status(), (false, true), "the first map");
+    let first_map = h.state().map_version();
+    let slider = h
+        .get_all_by_label("θ rails")
+        .map(|n| n.rect())
+        .max_by(|a, b| a.width().total_cmp(&b.width()))
+        .unwrap();
+    // The handle sits at 75° of 0°..180° along the rail (less the handle's radius each end).
+    let rail = slider.shrink2(eframe::egui::vec2(slider.height() / 2.0, 0.0));
+    let from = eframe::egui::pos2(rail.left() + rail.width() * 75.0 / 180.0, slider.center().y);
+    drag(&mut h, from, from - eframe::egui::vec2(6.0, 0.0), 3);
+    h.step();
+    let theta = h
+        .state()
+        .session()
+        .mechanism()
+        .geometry
+        .rail_inclination_deg;
+    assert!(theta < 75.0 && theta > 55.0, "θ {theta}");
+    let version = h.state().session().mechanism_version();
+    assert!(
+        first_map < Some(version),
+        "the design changed the mechanism"
+    );
+    // A map is up all the while: the last one stays until the next arrives.
+    assert!(h.state().map_status().1, "the last map stays up");
+    for _ in 0..400 {
+        if h.state().map_version() == Some(version) {
+            break;
+        }
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert_eq!(
+        h.state().map_version(),
+        Some(version),
+        "the new map arrived"
+    );
+    assert_eq!(h.state().map_status(), (false, true));
+}

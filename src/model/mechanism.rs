@@ -98,6 +98,22 @@ impl Geometry {
         }
     }
 
+    /// The platform height at zero tilt that puts every slider at travel `h_m`:
+    /// z = h sin θ + sqrt(l² − (r − R + h cos θ)²) (docs/inclined-rails.md); `None` where no link
+    /// reaches, or where the slider would sit beyond its joint (l·e ≤ 0, the other branch).
+    pub fn home_z_for_travel(&self, h_m: f64) -> Option<f64> {
+        let (c, s) = self.rail_cos_sin();
+        let across = self.platform_radius_m - self.base_radius_m + h_m * c;
+        let rise2 = self.link_length_m.powi(2) - across * across;
+        if rise2.is_nan() || rise2 <= 0.0 {
+            return None;
+        }
+        let z = h_m * s + rise2.sqrt();
+        // The link (across·u + rise·e_z) must point forward along the rail: l·e > 0.
+        let l_dot_e = -c * across + s * rise2.sqrt();
+        (l_dot_e > 0.0 && z.is_finite()).then_some(z)
+    }
+
     /// The rail direction e_i = −cos θ·u_i + sin θ·e_z of leg `leg` (0-based); `cos_sin` from
     /// [`Geometry::rail_cos_sin`].
     #[inline]
@@ -196,6 +212,62 @@ impl Mechanism {
         let h = along - l_dot_e;
         let l_z = dz - h * s;
         vertical * (l_z / l_dot_e).powi(3)
+    }
+
+    /// The mechanism as a mechanism file (`docs/inclined-rails.md` for θ; README, "Mechanism
+    /// files"): every number written so that it parses back to the same bits, so that
+    /// [`Mechanism::from_toml_str`] of the text is this mechanism again.
+    pub fn to_toml(&self) -> String {
+        use std::fmt::Write;
+        let g = &self.geometry;
+        let mut s = String::new();
+        let _ = writeln!(s, "# A 3-PRS mechanism written by prsviz. Units are SI.");
+        let _ = writeln!(s, "name = {}", toml_string(&self.name));
+        let _ = writeln!(s, "description = {}", toml_string(&self.description));
+        let gr = self.gravity_mps2;
+        let _ = writeln!(s, "gravity_mps2 = [{:?}, {:?}, {:?}]", gr.x, gr.y, gr.z);
+        let _ = writeln!(s, "\n[geometry]");
+        let _ = writeln!(s, "base_radius_m = {:?}", g.base_radius_m);
+        let _ = writeln!(s, "platform_radius_m = {:?}", g.platform_radius_m);
+        let _ = writeln!(s, "link_length_m = {:?}", g.link_length_m);
+        let _ = writeln!(
+            s,
+            "rail_inclination_deg = {:?} # from the base plane; 90 is vertical",
+            g.rail_inclination_deg
+        );
+        let _ = writeln!(s, "home_z_m = {:?}", g.home_z_m);
+        if let Some(lo) = g.rail_min_m {
+            let _ = writeln!(s, "rail_min_m = {lo:?}");
+        }
+        if let Some(hi) = g.rail_max_m {
+            let _ = writeln!(s, "rail_max_m = {hi:?}");
+        }
+        for (section, body) in [("platform", &self.platform), ("link", &self.link)] {
+            let _ = writeln!(s, "\n[{section}]");
+            let _ = writeln!(s, "mass_kg = {:?}", body.mass_kg);
+            let m = &body.inertia_kgm2;
+            if (0..3).all(|i| (0..3).all(|j| i == j || m[(i, j)] == 0.0)) {
+                let _ = writeln!(
+                    s,
+                    "inertia_kgm2 = [{:?}, {:?}, {:?}]",
+                    m[(0, 0)],
+                    m[(1, 1)],
+                    m[(2, 2)]
+                );
+            } else {
+                let row = |i: usize| format!("[{:?}, {:?}, {:?}]", m[(i, 0)], m[(i, 1)], m[(i, 2)]);
+                let _ = writeln!(s, "inertia_kgm2 = [{}, {}, {}]", row(0), row(1), row(2));
+            }
+        }
+        let _ = writeln!(s, "\n[slider]");
+        let _ = writeln!(s, "mass_kg = {:?}", self.slider_mass_kg);
+        s
+    }
+
+    /// This mechanism validated as a file would be: the same checks and the same messages,
+    /// `origin` naming it. The design panel refuses an edit this way.
+    pub fn validated(&self, origin: &str) -> Result<Self, MechanismError> {
+        Self::from_toml_str(&self.to_toml(), origin)
     }
 
     /// A shipped preset by name.
@@ -422,6 +494,21 @@ impl Mechanism {
         }
         sum / 3.0
     }
+}
+
+/// A TOML basic string.
+fn toml_string(text: &str) -> String {
+    let mut out = String::from("\"");
+    for c in text.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if c.is_control() => out.push_str(&format!("\\u{:04X}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
 }
 
 /// The shipped preset names, comma-separated.

@@ -10,6 +10,7 @@ use crate::trajectory::TrajectoryFile;
 
 use super::frame_history::FrameTimes;
 use super::paint;
+use super::panels::design::DesignPanel;
 use super::panels::map::WorkspaceMap;
 use super::panels::mechanism::MechanismPanel;
 use super::panels::playback::PlaybackPanel;
@@ -39,6 +40,7 @@ pub struct ViewOptions {
 pub struct PrsvizApp {
     session: Session,
     colormap: IciColormap,
+    design: DesignPanel,
     mechanism_panel: MechanismPanel,
     playback: PlaybackPanel,
     view_3d: View3d,
@@ -80,6 +82,16 @@ impl PrsvizApp {
         self.map.square()
     }
 
+    /// Whether the workspace map is being computed, and whether one is shown (for tests).
+    pub fn map_status(&self) -> (bool, bool) {
+        (self.map.computing(), self.map.ready())
+    }
+
+    /// The mechanism version of the map on screen (for tests).
+    pub fn map_version(&self) -> Option<u64> {
+        self.map.shown_version()
+    }
+
     /// The live model (for tests).
     pub fn session(&self) -> &Session {
         &self.session
@@ -100,6 +112,7 @@ impl PrsvizApp {
             session: Session::new(options.mechanism, state),
             colormap: IciColormap::default(),
             mechanism_panel: MechanismPanel::default(),
+            design: DesignPanel::default(),
             playback: PlaybackPanel::default(),
             view_3d,
             map: WorkspaceMap::default(),
@@ -213,6 +226,9 @@ impl PrsvizApp {
         section(ui, "Mechanism", true, |ui| {
             self.mechanism_panel.ui(ui, &mut self.session)
         });
+        section(ui, "Design", false, |ui| {
+            self.design.ui(ui, &mut self.session)
+        });
         let mut action = None;
         section(ui, "View", true, |ui| {
             action = view::ui(ui, &mut self.session)
@@ -257,13 +273,26 @@ impl PrsvizApp {
     /// `prsviz render` command that makes it again.
     fn render_still(&mut self, frame: &eframe::Frame) {
         let path = std::path::PathBuf::from(format!("prsviz-still-{}.png", stamp()));
-        self.session.status = match self
-            .view_3d
-            .screenshot(frame, &self.session, &self.colormap)
-            .and_then(|f| frames::write_png(&f, &path))
-        {
+        // An edited design goes beside the still, so that the command can name it.
+        let design = matches!(
+            self.session.state.mechanism,
+            Some(MechanismSource::Design { .. })
+        )
+        .then(|| path.with_extension("toml"));
+        let written = match &design {
+            Some(file) => crate::output::write_atomically(file, |out| {
+                out.write_all(self.session.mechanism().to_toml().as_bytes())?;
+                Ok(())
+            }),
+            None => Ok(()),
+        };
+        self.session.status = match written.and_then(|()| {
+            self.view_3d
+                .screenshot(frame, &self.session, &self.colormap)
+                .and_then(|f| frames::write_png(&f, &path))
+        }) {
             Ok(()) => {
-                let command = render_command(&self.session, &path);
+                let command = render_command(&self.session, &path, design.as_deref());
                 println!("{command}");
                 format!(
                     "wrote {}; the same from the command line:\n{command}",
@@ -429,8 +458,13 @@ fn stamp() -> u128 {
         .map_or(0, |d| d.as_millis())
 }
 
-/// The `prsviz render` command that draws the session's pose with its camera.
-pub fn render_command(session: &Session, out: &std::path::Path) -> String {
+/// The `prsviz render` command that draws the session's pose with its camera. An edited design
+/// is named by `design_file`, where the caller has written it.
+pub fn render_command(
+    session: &Session,
+    out: &std::path::Path,
+    design_file: Option<&std::path::Path>,
+) -> String {
     let pose = session.pose();
     let c = &session.state.camera;
     let mut cmd = format!(
@@ -449,6 +483,11 @@ pub fn render_command(session: &Session, out: &std::path::Path) -> String {
     match &session.state.mechanism {
         Some(MechanismSource::File(path)) => cmd += &format!(" --mechanism {}", shell_word(path)),
         Some(MechanismSource::Preset(name)) => cmd += &format!(" --preset {name}"),
+        Some(MechanismSource::Design { .. }) => {
+            if let Some(file) = design_file {
+                cmd += &format!(" --mechanism {}", shell_word(&file.display().to_string()));
+            }
+        }
         None => {}
     }
     cmd + &format!(" --out {}", shell_word(&out.display().to_string()))

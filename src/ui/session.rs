@@ -156,6 +156,30 @@ impl Session {
         self.refresh_view();
     }
 
+    /// Takes an edited design (already validated), keeping the pose where the new design can
+    /// still hold it (else going home), and the trajectory where it still fits. The source
+    /// becomes a design edited from the current preset or file.
+    pub fn set_design(&mut self, mech: Mechanism) {
+        let base = self
+            .state
+            .mechanism
+            .as_ref()
+            .map(|s| s.base().clone())
+            .unwrap_or_else(|| {
+                MechanismSource::Preset(crate::model::mechanism::DEFAULT_PRESET.into())
+            });
+        let source = MechanismSource::Design {
+            base: Box::new(base),
+            toml: mech.to_toml(),
+        };
+        let keep = self.pose;
+        self.set_mechanism(mech, Some(source));
+        if self.traj.is_none() && self.obstacle(keep).is_none() {
+            self.pose = keep;
+            self.refresh_view();
+        }
+    }
+
     /// Loads a mechanism by its source; on an error nothing changes.
     pub fn load_mechanism(&mut self, source: MechanismSource) -> Result<(), String> {
         let mech = source.load()?;

@@ -34,6 +34,12 @@ pub struct State {
 pub enum MechanismSource {
     Preset(String),
     File(String),
+    /// A design edited in the window: its mechanism file's text, and what it was edited from
+    /// (a preset or a file, what "reset" goes back to).
+    Design {
+        base: Box<MechanismSource>,
+        toml: String,
+    },
 }
 
 impl MechanismSource {
@@ -42,6 +48,7 @@ impl MechanismSource {
         match self {
             MechanismSource::Preset(name) => Mechanism::preset(name),
             MechanismSource::File(path) => Mechanism::from_file(std::path::Path::new(path)),
+            MechanismSource::Design { toml, .. } => Mechanism::from_toml_str(toml, "the design"),
         }
         .map_err(|e| e.to_string())
     }
@@ -53,6 +60,15 @@ impl MechanismSource {
             MechanismSource::File(path) => std::path::Path::new(path)
                 .file_name()
                 .map_or_else(|| path.clone(), |f| f.to_string_lossy().into_owned()),
+            MechanismSource::Design { base, .. } => format!("design from {}", base.label()),
+        }
+    }
+
+    /// The preset or file this one is (or was edited from).
+    pub fn base(&self) -> &MechanismSource {
+        match self {
+            MechanismSource::Design { base, .. } => base.base(),
+            other => other,
         }
     }
 }

@@ -89,8 +89,10 @@ pub struct WorkspaceMap {
     cells: Vec<TiltCell>,
     classes: Vec<CellClass>,
     job: Option<Job>,
-    /// The mechanism version and z the texture (or the job) is of.
+    /// The mechanism version and z the job (or, with none running, the texture) is of.
     of_key: Option<MapKey>,
+    /// The mechanism version the texture shows.
+    shown_version: Option<u64>,
     /// Where the map's square was drawn last (for tests).
     square: Option<Rect>,
 }
@@ -127,7 +129,12 @@ impl WorkspaceMap {
         if let Some(old) = self.job.take() {
             old.cancel.store(true, Ordering::Relaxed);
         }
-        self.job = Some(start(mech.clone(), session.pose().z_m));
+        self.job = Some(start(mech.clone(), session.pose().z_m, key.version));
+    }
+
+    /// The mechanism version of the map on screen (for tests: it catches up with the session's).
+    pub fn shown_version(&self) -> Option<u64> {
+        self.shown_version
     }
 
     /// Whether the map shown is of another mechanism or z than the session's (a new one is on
@@ -139,6 +146,7 @@ impl WorkspaceMap {
     fn poll(&mut self, ctx: &egui::Context, mech: &Mechanism, colormap: &IciColormap) {
         let Some(job) = &self.job else { return };
         let Ok(cells) = job.rx.try_recv() else { return };
+        self.shown_version = Some(job.version);
         self.job = None;
         self.classes = cells.iter().map(|c| classify(c, mech)).collect();
         let edges = edges(&cells);
@@ -481,10 +489,11 @@ struct MapKey {
 struct Job {
     rx: mpsc::Receiver<Vec<TiltCell>>,
     cancel: Arc<AtomicBool>,
+    version: u64,
 }
 
 /// The sweep over ±60° at height `z_m` on a worker thread; it sends nothing if cancelled.
-fn start(mech: Mechanism, z_m: f64) -> Job {
+fn start(mech: Mechanism, z_m: f64, version: u64) -> Job {
     let (tx, rx) = mpsc::channel();
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&cancel);
@@ -508,5 +517,9 @@ fn start(mech: Mechanism, z_m: f64) -> Job {
             let _ = tx.send(cells);
         }
     });
-    Job { rx, cancel }
+    Job {
+        rx,
+        cancel,
+        version,
+    }
 }

@@ -36,7 +36,8 @@ impl MechanismPanel {
         egui::ComboBox::from_label("mechanism")
             .selected_text(match &current {
                 MechanismSource::Preset(name) => name.clone(),
-                file => format!("{} — {}", file.label(), session.mechanism().name),
+                MechanismSource::Design { .. } => session.mechanism().name.clone(),
+                other => format!("{} — {}", other.label(), session.mechanism().name),
             })
             .width(ui.available_width() - 86.0)
             .show_ui(ui, |ui| {
