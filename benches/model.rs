@@ -99,6 +99,46 @@ fn sweep_grid(c: &mut Criterion) {
             black_box(sweep::write_sweep(&mech, &axis, &axis, &z, &opts, &mut sink, &|_| {}).ok())
         })
     });
+    // The same grid with the rails at 75°: the kernel's inclined pass (the z column formed).
+    let inclined = Mechanism::preset("paper-rails-75deg").expect("preset");
+    g.bench_function("analyse_inclined", |b| {
+        b.iter(|| {
+            sweep::analyse_tilts_into(
+                &inclined,
+                &axis,
+                &axis,
+                inclined.geometry.home_z_m,
+                &opts,
+                &mut cells,
+                &Default::default(),
+            );
+            black_box(cells.len())
+        })
+    });
+    g.finish();
+
+    // A grid over z as well: 201 × 201 tilts × 25 heights. Vertical rails analyse each tilt
+    // once for every z; inclined rails analyse every pose.
+    let small = Axis { count: 201, ..axis };
+    let heights = |m: &Mechanism| Axis {
+        start: m.geometry.home_z_m - 0.012,
+        stop: m.geometry.home_z_m + 0.012,
+        count: 25,
+    };
+    let mut g = c.benchmark_group("sweep_201x201x25_csv");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(201 * 201 * 25));
+    for (name, m) in [("vertical", &mech), ("inclined", &inclined)] {
+        let zs = heights(m);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut sink = std::io::sink();
+                black_box(
+                    sweep::write_sweep(m, &small, &small, &zs, &opts, &mut sink, &|_| {}).ok(),
+                )
+            })
+        });
+    }
     g.finish();
 }
 

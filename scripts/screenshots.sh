@@ -13,6 +13,11 @@ cargo build --release --locked
 bin=target/release/prsviz
 # A still of a tilted pose, and the tilt-circle demo as a GIF (10 frames/s over its 8 s).
 "$bin" render --alpha 10deg --beta=-6deg --z 0.09 --size 1280x720 --out screenshots/still.png
+# Inclined rails: a still of paper-rails-75deg, and its ICI against z (no longer flat).
+"$bin" render --preset paper-rails-75deg --alpha 8deg --beta 4deg --size 1280x720 \
+    --out screenshots/still-rails-75deg.png
+"$bin" plot ici-z --preset paper-rails-75deg --out screenshots/ici-z-rails-75deg.png
+rm -f screenshots/ici-z-rails-75deg.csv
 frames="$(mktemp -d)"
 "$bin" render --trajectory tilt-circle --frames 81 --size 960x540 --out "$frames" \
     --gif screenshots/tilt-circle.gif --gif-width 480

@@ -76,6 +76,128 @@ fn numbers(mech: &Mechanism) -> Numbers {
     }
 }
 
+/// The paper's Fig. 5: the smallest ICI, at z = −7.2 mm from home, of about 1e-3.
+const FIG5_MIN_AT_M: f64 = -0.0072;
+const FIG5_MIN_ICI: f64 = 1e-3;
+/// The search's home: every slider at this travel at α = β = 0, as the paper's home has h = 0.05.
+const FIG5_HOME_TRAVEL_M: f64 = 0.05;
+
+/// One inclination of the Fig. 5 search: the ICI over z ∈ z0 ± 24 mm at α = β = 0 (where the three
+/// legs' ICI are equal).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fig5Case {
+    pub preset: &'static str,
+    pub theta_deg: f64,
+    pub home_z_m: f64,
+    /// Where the smallest ICI lies, from home, and its value.
+    pub min_at_m: f64,
+    pub min_ici: f64,
+    /// The ICI at z0 − 24 mm and z0 + 24 mm.
+    pub ends: (f64, f64),
+    /// The minimum lies strictly inside the range and the ICI rises towards both ends.
+    pub interior: bool,
+    /// The ICI does not change over the range (to 1e-9 relative): it has no minimum anywhere.
+    pub flat: bool,
+}
+
+impl Fig5Case {
+    /// How far the curve is from the paper's: the minimum's place in units of the half-range
+    /// (two for a flat curve, which has no minimum: farther than any end), plus its level in
+    /// decades; a minimum at an end of the range counts a whole extra unit.
+    pub fn distance(&self) -> f64 {
+        let place = if self.flat {
+            2.0
+        } else {
+            (self.min_at_m - FIG5_MIN_AT_M).abs() / 0.024
+        };
+        place + (self.min_ici / FIG5_MIN_ICI).log10().abs() + if self.interior { 0.0 } else { 1.0 }
+    }
+
+    /// The mechanism of this case: the preset with rails at θ, no rail ends, home at h = 0.05.
+    pub fn mechanism(&self) -> Result<Mechanism> {
+        let mut m = Mechanism::preset(self.preset)?;
+        m.geometry.rail_inclination_deg = self.theta_deg;
+        m.geometry.rail_min_m = None;
+        m.geometry.rail_max_m = None;
+        m.geometry.home_z_m = self.home_z_m;
+        m.name = format!("{} with rails at {}°", self.preset, self.theta_deg);
+        Ok(m.validated("the Fig. 5 search")?)
+    }
+}
+
+/// The search over θ for a z-curve like the paper's Fig. 5, for both inertia readings: θ from 0°
+/// to 180° in 0.5° steps, home at h = 0.05 m, 97 heights over z0 ± 24 mm. A θ where some height
+/// of the range is unreachable, J near-singular or M_i ≤ 0 is left out (the paper's figure holds
+/// over the whole range). Returns the cases kept, and how many inclinations were tried.
+pub fn fig5_search() -> Result<(Vec<Fig5Case>, usize)> {
+    let mut cases = Vec::new();
+    let mut tried = 0;
+    for preset in ["paper", "paper-swapped-inertia"] {
+        let base = Mechanism::preset(preset)?;
+        for k in 0..=360 {
+            let theta_deg = 0.5 * k as f64;
+            tried += 1;
+            let mut m = base.clone();
+            m.geometry.rail_inclination_deg = theta_deg;
+            m.geometry.rail_min_m = None;
+            m.geometry.rail_max_m = None;
+            let Some(z0) = m.geometry.home_z_for_travel(FIG5_HOME_TRAVEL_M) else {
+                continue;
+            };
+            m.geometry.home_z_m = z0;
+            let rows = plot::sweep_rows(
+                &m,
+                &Axis::single(0.0),
+                &Axis::single(0.0),
+                &Axis {
+                    start: z0 - 0.024,
+                    stop: z0 + 0.024,
+                    count: 97,
+                },
+            );
+            let valid = |r: &SweepRecord| {
+                r.reachable
+                    && r.beyond_singularity == Some(false)
+                    && r.m1.is_some_and(|m| m > 0.0)
+                    && r.ici1.is_some()
+            };
+            let threshold =
+                crate::model::AnalysisOptions::default().min_det_ratio * m.home_det_j().abs();
+            if !rows
+                .iter()
+                .all(|r| valid(r) && r.det_j.is_some_and(|d| d.abs() >= threshold))
+            {
+                continue;
+            }
+            let ici: Vec<(f64, f64)> = rows
+                .iter()
+                .filter_map(|r| Some((r.z - z0, r.ici1?)))
+                .collect();
+            let (min_at_m, min_ici) = ici
+                .iter()
+                .copied()
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap_or((f64::NAN, f64::NAN));
+            let ends = (ici[0].1, ici[ici.len() - 1].1);
+            let max_ici = ici.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            let flat = max_ici - min_ici <= 1e-9 * max_ici;
+            let interior =
+                !flat && min_at_m.abs() < 0.024 - 1e-9 && ends.0 > min_ici && ends.1 > min_ici;
+            cases.push(Fig5Case {
+                preset,
+                theta_deg,
+                home_z_m: z0,
+                min_at_m,
+                min_ici,
+                ends,
+                interior,
+                flat,
+            });
+        }
+    }
+    Ok((cases, tried))
+}
+
 /// Writes the figures, their CSVs and REPORT.md into `dir`; returns how many files it wrote.
 pub fn reproduce(dir: &Path) -> Result<usize> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -160,10 +282,42 @@ pub fn reproduce(dir: &Path) -> Result<usize> {
             figures.push((name, format!("{caption}, `{preset}`")));
         }
     }
+    // Is Fig. 5 an inclined mechanism? The closest case of each reading, drawn.
+    let (cases, tried) = fig5_search()?;
+    let mut closest: Vec<(Fig5Case, String)> = Vec::new();
+    for preset in presets {
+        let Some(best) = cases
+            .iter()
+            .filter(|c| c.preset == preset)
+            .min_by(|a, b| a.distance().total_cmp(&b.distance()))
+        else {
+            continue;
+        };
+        let mech = best.mechanism()?;
+        let (alpha, beta, z) = default_axes(PlotKind::IciZ, &mech);
+        let spec = PlotSpec {
+            kind: PlotKind::IciZ,
+            width: 1280,
+            height: 720,
+            samples: 301,
+            trajectory: None,
+            alpha,
+            beta,
+            z,
+            leg: None,
+            subtitle: format!("`{preset}`, rails at θ = {}°", best.theta_deg),
+            home_det_j: mech.home_det_j(),
+        };
+        let name = format!("fig5-search-closest-{preset}.png");
+        plot::plot(&mech, &spec, &dir.join(&name))?;
+        files += 2;
+        closest.push((best.clone(), name));
+    }
     let paper = numbers(&Mechanism::preset("paper")?);
     let swapped = numbers(&Mechanism::preset("paper-swapped-inertia")?);
     let (corrections, copied) = corrections_link(dir)?;
-    let report = report(&paper, &swapped, &figures, &corrections);
+    let mut report = report(&paper, &swapped, &figures, &corrections);
+    report += &fig5_section(&cases, tried, &closest);
     write_atomically(&dir.join("REPORT.md"), |out| {
         Ok(out.write_all(report.as_bytes())?)
     })?;
@@ -309,5 +463,127 @@ fn report(p: &Numbers, s: &Numbers, figures: &[(String, String)], corrections: &
     for (file, caption) in figures {
         let _ = writeln!(o, "### {caption}\n\n![{caption}]({file})\n");
     }
+    o
+}
+
+/// REPORT.md's section on the Fig. 5 search: what was searched, the cases at every 10°, the
+/// closest case of each reading with its figure, and what that says, from the numbers.
+fn fig5_section(cases: &[Fig5Case], tried: usize, closest: &[(Fig5Case, String)]) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "\n## Is Fig. 5 an inclined mechanism?\n\n\
+         With vertical rails the ICI cannot depend on z, yet the paper's Fig. 5 has a minimum of \
+         ICI ≈ 1e-3 at z = −7.2 mm, rising towards both ends of ±24 mm. Rails that lean make the \
+         coupling depend on z (docs/inclined-rails.md), so prsviz searched the inclinations: θ \
+         from 0° to 180° in 0.5° steps, for both inertia readings ({tried} cases), each with its \
+         home at h = 0.05 m along the rails (as the paper's home), no rail ends, and the ICI at \
+         α = β = 0 over z0 ± 24 mm (97 heights; the three legs are alike there). An inclination \
+         is kept only where the whole range is reachable, J regular and every M_i > 0, as the \
+         paper's figure requires. A case's distance from Fig. 5 is the minimum's offset from \
+         −7.2 mm in half-ranges, plus its level's distance from 1e-3 in decades, plus 1 when the \
+         minimum sits at an end of the range (a flat curve, with no minimum, counts its place as 2).\n"
+    );
+    for preset in ["paper", "paper-swapped-inertia"] {
+        let kept: Vec<&Fig5Case> = cases.iter().filter(|c| c.preset == preset).collect();
+        let (Some(first), Some(last)) = (kept.first(), kept.last()) else {
+            let _ = writeln!(
+                o,
+                "`{preset}`: no inclination keeps the whole range valid.\n"
+            );
+            continue;
+        };
+        let interior = kept.iter().filter(|c| c.interior).count();
+        let lo = kept.iter().map(|c| c.min_ici).fold(f64::INFINITY, f64::min);
+        let hi = kept
+            .iter()
+            .map(|c| c.min_ici)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let _ = writeln!(
+            o,
+            "### `{preset}`\n\n{} inclinations keep the range valid, θ = {}° to {}°. Of them {} \
+             have the smallest ICI inside the range; the smallest ICI over the range lies \
+             between {} and {}.\n",
+            kept.len(),
+            first.theta_deg,
+            last.theta_deg,
+            interior,
+            number(lo, 4),
+            number(hi, 4)
+        );
+        let _ = writeln!(
+            o,
+            "| θ | smallest ICI | at z − z0 | ICI at −24 mm | ICI at +24 mm | shape |"
+        );
+        let _ = writeln!(o, "| --- | --- | --- | --- | --- | --- |");
+        let best = closest.iter().find(|(c, _)| c.preset == preset);
+        for c in kept.iter().filter(|c| {
+            c.theta_deg % 10.0 == 0.0 || best.is_some_and(|(b, _)| b.theta_deg == c.theta_deg)
+        }) {
+            let shape = if c.flat {
+                "flat"
+            } else if c.interior {
+                "minimum inside"
+            } else if c.ends.0 > c.ends.1 {
+                "falls with z"
+            } else {
+                "rises with z"
+            };
+            let mark = if best.is_some_and(|(b, _)| b.theta_deg == c.theta_deg) {
+                " (closest)"
+            } else {
+                ""
+            };
+            let at = if c.flat {
+                "anywhere".to_owned()
+            } else {
+                format!("{:+.1} mm", c.min_at_m * 1e3)
+            };
+            let _ = writeln!(
+                o,
+                "| {}°{mark} | {} | {at} | {} | {} | {shape} |",
+                c.theta_deg,
+                number(c.min_ici, 4),
+                number(c.ends.0, 4),
+                number(c.ends.1, 4)
+            );
+        }
+        if let Some((b, file)) = best {
+            let verdict = if b.interior && (b.min_ici / FIG5_MIN_ICI).log10().abs() < 0.3 {
+                "a curve of Fig. 5's shape and level"
+            } else if b.interior {
+                "a minimum inside the range, but not at Fig. 5's level"
+            } else {
+                "no minimum inside the range; the ICI is lowest at an end, and this case's \
+                 lowest value comes nearest to 1e-3"
+            };
+            let _ = writeln!(
+                o,
+                "\nClosest: θ = {}°, smallest ICI {} at z − z0 = {:+.1} mm (distance {:.2}): \
+                 {verdict}.\n\n![closest to Fig. 5, `{preset}`]({file})\n",
+                b.theta_deg,
+                number(b.min_ici, 4),
+                b.min_at_m * 1e3,
+                b.distance()
+            );
+        }
+    }
+    let any_like = closest
+        .iter()
+        .any(|(c, _)| c.interior && (c.min_ici / FIG5_MIN_ICI).log10().abs() < 0.3);
+    let _ = writeln!(
+        o,
+        "**What it finds.** {}\n",
+        if any_like {
+            "An inclination reproduces Fig. 5's shape and level (above); the paper does not say \
+             its rails lean, so this is a candidate reading, not a confirmation."
+        } else {
+            "No inclination, with either inertia reading, gives Fig. 5: with the rails leaning \
+             the ICI does change with z, but monotonically over z0 ± 24 mm (or with a minimum \
+             far from 1e-3), never with a minimum of about 1e-3 near −7.2 mm and rising to both \
+             ends. Inclined rails do not explain the figure; it remains unexplained by the \
+             mechanism the paper describes."
+        }
+    );
     o
 }

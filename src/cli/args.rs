@@ -30,8 +30,9 @@ pub enum Command {
     Export(ExportArgs),
     /// Analyse a grid of poses into CSV, in parallel.
     ///
-    /// Everything but the slider heights is independent of z (the rails are vertical), so each
-    /// (α, β) cell is analysed once and reused for every z of the grid.
+    /// With vertical rails everything but the slider heights is independent of z, so each (α, β)
+    /// cell is analysed once and reused for every z of the grid; with inclined rails
+    /// (`rail_inclination_deg`) every pose is analysed. h is travel along the rail.
     Sweep(SweepArgs),
     /// List the shipped mechanism presets.
     Presets,

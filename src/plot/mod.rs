@@ -24,7 +24,7 @@ pub enum PlotKind {
     Sliders,
     /// Actuator forces τ_i along a trajectory (Fig. 4).
     Forces,
-    /// ICI_i and M_i against z at fixed α, β (Fig. 5: flat, see correction 4).
+    /// ICI_i and M_i against z at fixed α, β (Fig. 5: flat for vertical rails, see correction 4).
     IciZ,
     /// ICI_i and M_i against α at fixed β, z (Fig. 6).
     IciAlpha,
