@@ -166,3 +166,34 @@ fn files_are_read_and_missing_files_named() {
         .to_string();
     assert!(e.contains("missing.toml"), "{e}");
 }
+
+/// A mechanism written as a file loads back to the same mechanism, bit for bit: every preset,
+/// a full platform inertia, odd characters in the name, an inclined design without rail ends.
+#[test]
+fn mechanisms_written_as_files_load_back_to_the_same() {
+    let mut cases: Vec<Mechanism> = PRESETS
+        .iter()
+        .map(|(name, _)| Mechanism::preset(name).unwrap())
+        .collect();
+    let mut odd = Mechanism::paper();
+    odd.name = "a \"quoted\" \\ name\twith a tab".into();
+    odd.description = "ünïcode — and a newline\nhere".into();
+    odd.platform.inertia_kgm2 = nalgebra::Matrix3::new(
+        3.0e-5, 2.0e-6, -1.0e-6, 2.0e-6, 2.5e-5, 3.0e-6, -1.0e-6, 3.0e-6, 5.0e-5,
+    );
+    odd.gravity_mps2 = nalgebra::Vector3::new(0.1, -0.2, -9.7);
+    cases.push(odd);
+    let mut open = Mechanism::preset("paper-rails-75deg").unwrap();
+    open.geometry.rail_min_m = None;
+    open.geometry.rail_max_m = None;
+    open.geometry.rail_inclination_deg = 81.25;
+    open.geometry.home_z_m = open.geometry.home_z_for_travel(0.05).unwrap();
+    cases.push(open);
+    for m in cases {
+        let text = m.to_toml();
+        let back =
+            Mechanism::from_toml_str(&text, "written").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(back, m, "{text}");
+        assert_eq!(m.validated("again").unwrap(), m);
+    }
+}

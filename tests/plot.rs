@@ -223,6 +223,9 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         "Fig. 5 cannot come from this mechanism",
         "0.025 < M_i < 0.033",
         "tunes nothing to the figures",
+        "## Is Fig. 5 an inclined mechanism?",
+        "722 cases",
+        "No inclination, with either inertia reading, gives Fig. 5",
     ] {
         assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
     }
@@ -246,8 +249,9 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         .filter_map(|l| l.strip_prefix("![").and_then(|l| l.split("](").nth(1)))
         .map(|l| l.trim_end_matches(')'))
         .collect();
-    // Nine for `paper`, six for the swapped preset (the kinematic ones are shared).
-    assert_eq!(figures.len(), 15, "{figures:?}");
+    // Nine for `paper`, six for the swapped preset (the kinematic ones are shared), and the
+    // closest case of the Fig. 5 search for each.
+    assert_eq!(figures.len(), 17, "{figures:?}");
     for f in figures {
         assert!(dir.path().join(f).exists(), "{f}");
         assert!(
@@ -264,4 +268,41 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
     ] {
         assert!(dir.path().join(fig).exists(), "{fig}");
     }
+}
+
+/// The Fig. 5 search: each case's numbers are those of the per-pose analysis of its mechanism,
+/// vertical rails give a flat curve, and no case is left in that fails over the range.
+#[test]
+fn the_fig5_search_reports_what_the_model_gives() {
+    use prsviz::model::{AnalysisOptions, Pose, StaticAnalysis};
+    let (cases, tried) = prsviz::reproduce::fig5_search().unwrap();
+    assert_eq!(tried, 722);
+    assert!(cases.len() > 100, "{}", cases.len());
+    let opts = AnalysisOptions::default();
+    for c in cases.iter().step_by(7) {
+        let mech = c.mechanism().unwrap();
+        let at = |dz: f64| {
+            StaticAnalysis::at(&mech, Pose::new(0.0, 0.0, c.home_z_m + dz), &opts)
+                .unwrap()
+                .coupling
+        };
+        let min = at(c.min_at_m);
+        assert!((min.ici[0] - c.min_ici).abs() < 1e-15, "θ {}", c.theta_deg);
+        assert!((at(-0.024).ici[0] - c.ends.0).abs() < 1e-15);
+        assert!((at(0.024).ici[0] - c.ends.1).abs() < 1e-15);
+        // Every height of the range is valid, as the search requires.
+        for k in 0..=8 {
+            let a = at(-0.024 + 0.006 * k as f64);
+            assert!(a.dominance_kg.iter().all(|m| *m > 0.0) && !a.near_singular);
+        }
+    }
+    let vertical: Vec<_> = cases.iter().filter(|c| c.theta_deg == 90.0).collect();
+    assert_eq!(vertical.len(), 2);
+    assert!(vertical.iter().all(|c| c.flat && !c.interior));
+    assert!(
+        cases
+            .iter()
+            .filter(|c| c.theta_deg != 90.0)
+            .all(|c| !c.flat)
+    );
 }
