@@ -580,3 +580,49 @@ fn dragging_a_design_slider_recomputes_the_map() {
     );
     assert_eq!(h.state().map_status(), (false, true));
 }
+
+/// Typing into a design field applies the value when the field is left, not at each keystroke
+/// (82 is not tried as 8 on the way, which the rails could not reach).
+#[test]
+fn a_typed_design_value_applies_on_enter() {
+    if skip() {
+        return;
+    }
+    let mut o = options();
+    o.mechanism = Mechanism::preset("paper-rails-75deg").unwrap();
+    let mut h = app_harness_with(o, 1280.0, 1400.0);
+    h.get_by_label("Design").click();
+    h.run_steps(3);
+    let field = h
+        .get_all_by_label("θ rails")
+        .min_by(|a, b| a.rect().width().total_cmp(&b.rect().width()))
+        .unwrap()
+        .rect()
+        .center();
+    h.get_all_by_label("θ rails")
+        .find(|n| n.rect().contains(field))
+        .unwrap()
+        .click();
+    h.run_steps(2);
+    let node = h
+        .get_all_by_role(eframe::egui::accesskit::Role::SpinButton)
+        .chain(h.get_all_by_role(eframe::egui::accesskit::Role::TextInput))
+        .find(|n| n.rect().contains(field))
+        .expect("θ's field");
+    node.type_text("82");
+    h.run_steps(2);
+    // Nothing applies while typing.
+    assert_eq!(
+        h.state()
+            .session()
+            .mechanism()
+            .geometry
+            .rail_inclination_deg,
+        75.0
+    );
+    h.key_press(eframe::egui::Key::Enter);
+    h.run_steps(3);
+    let s = h.state().session();
+    assert_eq!(s.mechanism().geometry.rail_inclination_deg, 82.0);
+    assert!(s.mechanism().name.ends_with("(edited)"));
+}

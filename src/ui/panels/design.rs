@@ -284,6 +284,9 @@ impl DesignPanel {
                 .text(label)
                 .logarithmic(log)
                 .clamping(SliderClamping::Never)
+                // A typed value applies when the field is left (Enter or focus), not at each
+                // keystroke: "120" must not be tried as 1 and 12 on the way.
+                .update_while_editing(false)
                 .max_decimals(4);
             let response = ui.add_enabled(!locked, slider).on_hover_text(field.help());
             if response.changed() && (shown / scale - si).abs() > 1e-15 * si.abs() {

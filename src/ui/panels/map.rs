@@ -125,6 +125,12 @@ impl WorkspaceMap {
         if self.of_key == Some(key) {
             return;
         }
+        // Only z moved (a trajectory heaving with inclined rails): let the running map finish,
+        // then the next frame starts the one for the z of then. One worker at a time, so a
+        // playing trajectory cannot queue a sweep a frame.
+        if self.job.as_ref().is_some_and(|j| j.version == key.version) {
+            return;
+        }
         self.of_key = Some(key);
         if let Some(old) = self.job.take() {
             old.cancel.store(true, Ordering::Relaxed);
