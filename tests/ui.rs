@@ -266,10 +266,15 @@ fn controls_stay_put_while_a_trajectory_plays() {
         h.run_steps(2);
         assert_eq!(control_rects(&h), before, "controls moved at t = {t} s");
     }
-    // The dynamic forces stay when paused on the trajectory.
+    // On a software rasteriser shapes lose their anti-aliasing fringe while playing (a GPU keeps
+    // it throughout).
+    let software = h.state().software_rasteriser();
+    assert_eq!(h.ctx.tessellation_options(|o| o.feathering), !software);
+    // The dynamic forces stay when paused on the trajectory, and the fringe comes back.
     h.state_mut().session_mut().set_playing(false);
     h.run_steps(2);
     assert!(h.state().session().view().dynamic_forces_n.is_some());
+    assert!(h.ctx.tessellation_options(|o| o.feathering));
 }
 
 #[test]

@@ -52,6 +52,8 @@ pub struct PrsvizApp {
     help_open: bool,
     /// The theme last given to egui.
     applied_theme: Option<Theme>,
+    /// Whether shapes are drawn with their anti-aliasing fringe (set only when it changes).
+    applied_feathering: Option<bool>,
     /// Messages from the threads that write window pictures.
     saved: (
         std::sync::mpsc::Sender<String>,
@@ -85,6 +87,11 @@ impl PrsvizApp {
     /// Whether the workspace map is being computed, and whether one is shown (for tests).
     pub fn map_status(&self) -> (bool, bool) {
         (self.map.computing(), self.map.ready())
+    }
+
+    /// Whether the window draws on a CPU adapter, where playback draws cheaper (for tests).
+    pub fn software_rasteriser(&self) -> bool {
+        self.view_3d.software_rasteriser()
     }
 
     /// The mechanism version of the map on screen (for tests).
@@ -121,6 +128,7 @@ impl PrsvizApp {
             frame_starts: Vec::new(),
             help_open: false,
             applied_theme: None,
+            applied_feathering: None,
             saved: std::sync::mpsc::channel(),
         };
         // The command line's mechanism wins; else the one of the last run, by its path.
@@ -384,6 +392,16 @@ impl eframe::App for PrsvizApp {
                 Theme::Light => egui::Visuals::light(),
             });
             self.applied_theme = Some(self.session.state.theme);
+        }
+        // On a software rasteriser, while a trajectory plays, shapes are drawn without their
+        // one-pixel anti-aliasing fringe: llvmpipe bins each of those long, thin triangles into
+        // every tile it crosses, and they cost a sixth of the frame (measured: 45–54 frames/s
+        // with the fringe, 55–70 without). Paused, everything is smooth again (as the 3D view
+        // is drawn whole again).
+        let feathering = !(self.view_3d.software_rasteriser() && self.session.is_playing());
+        if self.applied_feathering != Some(feathering) {
+            ctx.tessellation_options_mut(|o| o.feathering = feathering);
+            self.applied_feathering = Some(feathering);
         }
         self.keys(&ctx);
         while let Ok(message) = self.saved.1.try_recv() {

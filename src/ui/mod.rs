@@ -35,6 +35,7 @@ pub fn run(options: ViewOptions) -> Result<()> {
              (`xvfb-run prsviz`)"
         ));
     }
+    keep_freed_memory();
     let native = eframe::NativeOptions {
         viewport: eframe::egui::ViewportBuilder::default()
             .with_title("prsviz — 3-PRS inertia coupling")
@@ -58,4 +59,27 @@ pub fn run(options: ViewOptions) -> Result<()> {
              (`prsviz render`, `plot`, `pose`, …) need no window"
         )
     })
+}
+
+/// Asks glibc to keep freed memory rather than hand it back to the kernel at once, and to grow
+/// its heaps in large steps. Every frame allocates and frees buffers of hundreds of kilobytes
+/// (egui's meshes; on a software rasteriser, the rasteriser threads' bins and the image sent to
+/// the X server). With glibc's defaults (trim beyond 128 KiB, no padding) the threads' heaps
+/// shrink after each frame and fault their pages in again on the next (`perf`: page faults were
+/// the largest item of the main thread after the X socket). Measured under Xvfb on lavapipe,
+/// playing tilt-circle at 1280×800, three runs interleaved: median frame 19.1 to 19.4 ms with the
+/// defaults, 17.2 to 18.5 ms with this. The memory kept is bounded by the peak the window reached
+/// anyway, plus the padding.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        const KEEP_BYTES: libc::c_int = 256 << 20;
+        const PAD_BYTES: libc::c_int = 64 << 20;
+        // SAFETY: mallopt only sets tuning parameters of the allocator; it is called before the
+        // window's threads start.
+        unsafe {
+            libc::mallopt(libc::M_TRIM_THRESHOLD, KEEP_BYTES);
+            libc::mallopt(libc::M_TOP_PAD, PAD_BYTES);
+        }
+    }
 }

@@ -57,6 +57,11 @@ impl View3d {
         }
     }
 
+    /// Whether the window draws on a CPU adapter (lavapipe, llvmpipe).
+    pub fn software_rasteriser(&self) -> bool {
+        self.software_rasteriser
+    }
+
     /// The frame size and sampling: on a software rasteriser, while a trajectory plays, half
     /// resolution (a quarter of the pixels; the blit scales it up) and one sample a pixel, so
     /// the frame rate keeps up; the still frame is sharp and antialiased again the moment
