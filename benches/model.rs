@@ -142,5 +142,59 @@ fn sweep_grid(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, per_pose, sweep_grid);
+/// One design's global indices on a 101 × 101 grid, vertical and inclined; and a sweep of
+/// 10 000 designs on the default 21 × 21 grid.
+fn design_study(c: &mut Criterion) {
+    use prsviz::design::{self, DesignField, Region, Vary};
+    let ten = 10f64.to_radians();
+    let fine = Axis {
+        start: -ten,
+        stop: ten,
+        count: 101,
+    };
+    let region = Region {
+        alpha: fine,
+        beta: fine,
+        z: None,
+    };
+    let mut g = c.benchmark_group("design_evaluate_101x101");
+    g.throughput(Throughput::Elements(101 * 101));
+    for preset in ["paper", "paper-rails-75deg"] {
+        let mech = Mechanism::preset(preset).expect("preset");
+        g.bench_function(preset, |b| {
+            b.iter(|| black_box(design::evaluate(&mech, &region)))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("design_sweep_10000");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(10_000));
+    let base = Mechanism::preset("paper-rails-75deg").expect("preset");
+    let vary = [
+        Vary {
+            path: "geometry.rail_inclination_deg".into(),
+            field: DesignField::RailInclination,
+            values: Axis {
+                start: 60.0,
+                stop: 100.0,
+                count: 100,
+            },
+        },
+        Vary {
+            path: "platform.mass_kg".into(),
+            field: DesignField::PlatformMass,
+            values: Axis {
+                start: 0.05,
+                stop: 0.15,
+                count: 100,
+            },
+        },
+    ];
+    g.bench_function("inclined_21x21", |b| {
+        b.iter(|| black_box(design::sweep_designs(&base, &vary, &Region::default(), &|_| {}).len()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, per_pose, sweep_grid, design_study);
 criterion_main!(benches);

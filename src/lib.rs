@@ -24,6 +24,7 @@
 )]
 
 pub mod cli;
+pub mod design;
 pub mod export;
 pub mod human;
 pub mod interrupt;

@@ -28,6 +28,12 @@ pub const MAX_SWEEP_ROW: u64 = 1_000_000;
 pub const MAX_SWEEP_POSES: u64 = 1_000_000_000;
 /// Cells of a plotted map or line sweep (held in memory while the figure is drawn).
 pub const MAX_PLOT_CELLS: u64 = 4_000_000;
+/// Designs of a design sweep (a row each, held until written).
+pub const MAX_DESIGNS: u64 = 1_000_000;
+/// Cells of the region one design is judged over (α × β × z).
+pub const MAX_REGION_CELLS: u64 = 4_000_000;
+/// Cells evaluated by a whole design sweep (designs × region cells).
+pub const MAX_DESIGN_POSES: u64 = 10_000_000_000;
 
 /// A count over its limit.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]

@@ -70,6 +70,17 @@ fn compare_at(mech: &Mechanism, alpha: f64, betas: &[f64], z: f64) -> usize {
                     );
                 }
                 assert!(close(r.det_j, a.coupling.det_j));
+                // M_g itself, entry by entry (the design indices use it), to the bound above.
+                let scale = a.joint_mass.abs().max();
+                let cond = (mech.home_det_j().abs() / a.coupling.det_j.abs()).max(1.0);
+                let relative = 1e-12f64.max(16.0 * f64::EPSILON * cond);
+                for (k, (i, j)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let diff = (r.joint_mass_kg[k] - a.joint_mass[(i, j)]).abs();
+                    assert!(diff <= relative * scale, "M_g({i},{j}): {diff:e}");
+                }
                 assert_eq!(r.near_singular, a.coupling.near_singular);
             }
             Err(AnalysisError::Pose(PoseError::Unreachable { .. })) => {

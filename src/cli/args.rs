@@ -50,6 +50,9 @@ pub enum Command {
     /// Regenerate every figure of the paper with the corrected model, plus workspace maps, and
     /// a REPORT.md that sets the paper's numbers beside ours for both presets.
     Reproduce(ReproduceArgs),
+    /// Judge designs by their global coupling indices over a workspace region.
+    #[command(subcommand)]
+    Design(DesignCommand),
     /// Validate a trajectory: sample it densely and report every interval of t where it is not
     /// finite, a leg cannot reach, J is (near-)singular or M_i ≤ 0.
     ///
@@ -63,6 +66,61 @@ impl Command {
     pub fn uses_gpu(command: Option<&Self>) -> bool {
         matches!(command, None | Some(Command::View(_) | Command::Render(_)))
     }
+}
+
+/// `prsviz design …`.
+#[derive(Subcommand, Debug)]
+pub enum DesignCommand {
+    /// The global indices of one design over a region: ici_mean, ici_max, dominance_min_kg,
+    /// detj_min_m2, usable_fraction, rho_mean, cond_mean (README, "Design study").
+    Evaluate(DesignEvaluateArgs),
+    /// Every combination of the varied fields, each design's indices a row of CSV; invalid
+    /// designs are rows with the reason. In parallel.
+    Sweep(DesignSweepArgs),
+}
+
+/// The region a design is judged over.
+#[derive(Args, Debug)]
+pub struct RegionArgs {
+    /// α: a value or START:STOP:COUNT (rad, or with `deg`).
+    #[arg(long, default_value = "-10deg:10deg:21", allow_hyphen_values = true, value_parser = parse::angle_axis)]
+    pub alpha: Axis,
+    /// β: a value or START:STOP:COUNT.
+    #[arg(long, default_value = "-10deg:10deg:21", allow_hyphen_values = true, value_parser = parse::angle_axis)]
+    pub beta: Axis,
+    /// z (m): a value or START:STOP:COUNT; default each design's home height.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse::length_axis)]
+    pub z: Option<Axis>,
+}
+
+#[derive(Args, Debug)]
+pub struct DesignEvaluateArgs {
+    #[command(flatten)]
+    pub region: RegionArgs,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct DesignSweepArgs {
+    /// A field of the mechanism file by its TOML path and its values, NAME=START:STOP:COUNT
+    /// (`geometry.rail_inclination_deg=60:90:31`); repeat for more fields (the first varies
+    /// slowest). Fields: geometry.{base_radius_m, platform_radius_m, link_length_m,
+    /// rail_inclination_deg, home_z_m, rail_min_m, rail_max_m}, platform.mass_kg,
+    /// platform.inertia_kgm2[0..2], link.mass_kg, link.inertia_kgm2[0..2], slider.mass_kg,
+    /// gravity_mps2[0..2].
+    #[arg(long, required = true, value_parser = parse::vary)]
+    pub vary: Vec<crate::design::Vary>,
+    #[command(flatten)]
+    pub region: RegionArgs,
+    /// Output CSV file (`-` for standard output); written whole or not at all.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
 }
 
 #[derive(Args, Debug)]

@@ -5,6 +5,7 @@
 
 pub mod args;
 mod check;
+mod design;
 mod export;
 pub mod parse;
 mod plot;
@@ -46,6 +47,12 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Check(a)) => check::CheckConfig::resolve(&a)?.run(),
+        Some(Command::Design(args::DesignCommand::Evaluate(a))) => {
+            design::EvaluateConfig::resolve(&a)?.run()
+        }
+        Some(Command::Design(args::DesignCommand::Sweep(a))) => {
+            design::SweepConfig::resolve(&a)?.run()
+        }
         Some(Command::Render(a)) => render::RenderConfig::resolve(&a)?.run(),
         Some(Command::Plot(a)) => plot::PlotConfig::resolve(&a)?.run(),
         Some(Command::Reproduce(a)) => {

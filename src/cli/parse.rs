@@ -145,6 +145,33 @@ pub fn range(s: &str) -> Result<(f64, f64), String> {
     Ok((a, b))
 }
 
+/// `NAME=START:STOP:COUNT` (or `NAME=VALUE`): a field of a mechanism file by its TOML path and
+/// the values a design sweep gives it.
+pub fn vary(s: &str) -> Result<crate::design::Vary, String> {
+    let (name, spec) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}` is not NAME=START:STOP:COUNT"))?;
+    let name = name.trim();
+    let field = crate::design::DesignField::parse(name)?;
+    let values = axis(spec.trim(), |v| {
+        let x: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{v}` is not a number"))?;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(format!("`{v}` must be finite"))
+        }
+    })
+    .map_err(|e| format!("{name}: {e}"))?;
+    Ok(crate::design::Vary {
+        path: name.to_owned(),
+        field,
+        values,
+    })
+}
+
 /// A grid axis `VALUE` or `START:STOP:COUNT` (both ends included), each value parsed by `value`;
 /// COUNT at most [`limits::MAX_AXIS_COUNT`].
 pub fn axis(spec: &str, value: fn(&str) -> Result<f64, String>) -> Result<Axis, String> {

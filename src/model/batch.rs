@@ -43,6 +43,8 @@ pub struct TiltResult {
     pub near_singular: bool,
     /// J is invertible with a finite inverse (else the coupling fields are meaningless).
     pub regular: bool,
+    /// M_g = J⁻ᵀ M J⁻¹, its upper triangle: (0,0), (0,1), (0,2), (1,1), (1,2), (2,2), in kg.
+    pub joint_mass_kg: [f64; 6],
 }
 
 impl TiltResult {
@@ -60,6 +62,7 @@ impl TiltResult {
         dominance_kg: [0.0; 3],
         near_singular: false,
         regular: false,
+        joint_mass_kg: [0.0; 6],
     };
 }
 
@@ -235,6 +238,8 @@ struct Lanes {
     det: V,
     diag: [V; 3],
     off: [V; 3],
+    /// M_g's upper triangle: (0,0), (0,1), (0,2), (1,1), (1,2), (2,2).
+    joint_mass: [V; 6],
 }
 
 /// The vectorisable pass. `inline(always)` so that each caller compiles it for its own target
@@ -442,6 +447,7 @@ fn lanes_body<const INCLINED: bool>(
         mg(1, 2).abs() + mg(1, 0).abs(),
         mg(2, 0).abs() + mg(2, 1).abs(),
     ];
+    let joint_mass = [mg(0, 0), mg(0, 1), mg(0, 2), mg(1, 1), mg(1, 2), mg(2, 2)];
     Lanes {
         n,
         d,
@@ -452,6 +458,7 @@ fn lanes_body<const INCLINED: bool>(
         det,
         diag,
         off,
+        joint_mass,
     }
 }
 
@@ -546,6 +553,7 @@ pub fn analyse_block(
             dominance_kg,
             near_singular: det.abs() < k.det_threshold,
             regular: regular && ici.iter().all(|x| x.is_finite()),
+            joint_mass_kg: v.joint_mass.map(|m| m.0[l]),
         };
     }
 }

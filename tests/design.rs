@@ -1,0 +1,305 @@
+//! Global coupling indices and design sweeps (`prsviz::design`), each against a second route:
+//! the per-pose analysis with nalgebra's inverse and SVD.
+
+use nalgebra::{Matrix3, SymmetricEigen};
+use proptest::prelude::*;
+use prsviz::design::{
+    self, DesignField, GlobalIndices, Region, Vary, evaluate, inertia_ratios_and_condition,
+};
+use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
+use prsviz::sweep::Axis;
+
+mod binary;
+use binary::{fails, ok};
+
+fn upper(m: &Matrix3<f64>) -> [f64; 6] {
+    [
+        m[(0, 0)],
+        m[(0, 1)],
+        m[(0, 2)],
+        m[(1, 1)],
+        m[(1, 2)],
+        m[(2, 2)],
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// ρ_i = M(i,i)·(M⁻¹)(i,i) ≥ 1 for a symmetric positive definite M, and the closed-form
+    /// condition number equals λ_max/λ_min from nalgebra's eigen-decomposition.
+    #[test]
+    fn ratios_are_at_least_one_and_the_condition_number_matches(
+        a in prop::array::uniform9(-1.0..1.0f64),
+        shift in 0.05..2.0f64,
+    ) {
+        let b = Matrix3::from_row_slice(&a);
+        let m = b * b.transpose() + Matrix3::identity() * shift;
+        let (rho, cond) = inertia_ratios_and_condition(&upper(&m)).unwrap();
+        let inv = m.try_inverse().unwrap();
+        for i in 0..3 {
+            let reference = m[(i, i)] * inv[(i, i)];
+            prop_assert!((rho[i] - reference).abs() <= 1e-12 * reference);
+            prop_assert!(rho[i] >= 1.0 - 1e-12, "ρ {}", rho[i]);
+        }
+        let eig = SymmetricEigen::new(m).eigenvalues;
+        let reference = eig.max() / eig.min();
+        // The trigonometric eigenvalues lose a few ulps of the spread: 1e-9 relative covers
+        // conditions up to ~100 here.
+        prop_assert!((cond - reference).abs() <= 1e-9 * reference, "{cond} vs {reference}");
+    }
+}
+
+/// A decoupled M_g (diagonal) gives ρ = 1 exactly for every leg, and its condition number is the
+/// ratio of its extreme diagonal entries.
+#[test]
+fn a_decoupled_joint_mass_has_ratios_of_exactly_one() {
+    let (rho, cond) = inertia_ratios_and_condition(&[0.02, 0.0, 0.0, 0.05, 0.0, 0.01]).unwrap();
+    assert_eq!(rho, [1.0, 1.0, 1.0]);
+    assert!((cond - 5.0).abs() < 1e-15, "{cond}");
+    // One leg decoupled from the other two, which couple: ρ_1 = 1, ρ_2 = ρ_3 > 1.
+    let (rho, _) = inertia_ratios_and_condition(&[0.02, 0.0, 0.0, 0.05, 0.01, 0.05]).unwrap();
+    assert_eq!(rho[0], 1.0);
+    assert!(rho[1] > 1.0 && (rho[1] - rho[2]).abs() < 1e-15);
+    assert!(inertia_ratios_and_condition(&[1.0, 1.0, 0.0, 1.0, 0.0, 1.0]).is_none());
+}
+
+/// The indices by brute force: the per-pose analysis at every cell of the region.
+fn brute_force(mech: &Mechanism, region: &Region) -> GlobalIndices {
+    let opts = AnalysisOptions::default();
+    let zs = region.z_axis(mech).values();
+    let (mut n, mut cells) = (0usize, 0usize);
+    let (mut ici, mut ici_max, mut dom, mut detj, mut rho, mut cond) =
+        (0.0, f64::MIN, f64::MAX, f64::MAX, 0.0, 0.0);
+    for a in region.alpha.values() {
+        for b in region.beta.values() {
+            for &z in &zs {
+                cells += 1;
+                let Ok(s) = StaticAnalysis::at(mech, Pose::new(a, b, z), &opts) else {
+                    continue;
+                };
+                let c = &s.coupling;
+                if c.near_singular
+                    || c.beyond_singularity
+                    || c.dominance_kg.iter().any(|m| *m <= 0.0)
+                {
+                    continue;
+                }
+                n += 1;
+                let top = c.ici[0].max(c.ici[1]).max(c.ici[2]);
+                ici += top;
+                ici_max = f64::max(ici_max, top);
+                dom = c.dominance_kg.iter().copied().fold(dom, f64::min);
+                detj = f64::min(detj, c.det_j.abs());
+                let inv = s.joint_mass.try_inverse().unwrap();
+                rho += (0..3)
+                    .map(|i| s.joint_mass[(i, i)] * inv[(i, i)])
+                    .fold(f64::MIN, f64::max);
+                let sv = s.joint_mass.singular_values();
+                cond += sv.max() / sv.min();
+            }
+        }
+    }
+    let some = |x: f64| (n > 0).then_some(x);
+    GlobalIndices {
+        ici_mean: some(ici / n as f64),
+        ici_max: some(ici_max),
+        dominance_min_kg: some(dom),
+        detj_min_m2: some(detj),
+        usable_fraction: n as f64 / cells as f64,
+        rho_mean: some(rho / n as f64),
+        cond_mean: some(cond / n as f64),
+        cells,
+        usable_cells: n,
+    }
+}
+
+fn assert_close(a: &GlobalIndices, b: &GlobalIndices) {
+    assert_eq!(
+        (a.cells, a.usable_cells),
+        (b.cells, b.usable_cells),
+        "{a:?} vs {b:?}"
+    );
+    for name in design::INDEX_NAMES {
+        let (x, y) = (a.get(name), b.get(name));
+        match (x, y) {
+            (Some(x), Some(y)) => assert!(
+                (x - y).abs() <= 1e-10 * y.abs().max(1e-12),
+                "{name}: {x} vs {y}"
+            ),
+            (None, None) => {}
+            _ => panic!("{name}: {x:?} vs {y:?}"),
+        }
+    }
+}
+
+/// Over regions that reach the edge of the workspace (so that some cells fail), vertical and
+/// inclined, with a z axis, the kernel's indices equal the brute-force ones.
+#[test]
+fn indices_equal_the_per_pose_analysis() {
+    let wide = Axis {
+        start: (-40f64).to_radians(),
+        stop: 30f64.to_radians(),
+        count: 15,
+    };
+    for preset in ["paper", "paper-swapped-inertia", "paper-rails-75deg"] {
+        let mech = Mechanism::preset(preset).unwrap();
+        let z0 = mech.geometry.home_z_m;
+        for region in [
+            Region::default(),
+            Region {
+                alpha: wide,
+                beta: wide,
+                z: Some(Axis {
+                    start: z0 - 0.02,
+                    stop: z0 + 0.02,
+                    count: 3,
+                }),
+            },
+        ] {
+            let fast = evaluate(&mech, &region);
+            let slow = brute_force(&mech, &region);
+            assert_close(&fast, &slow);
+            assert!(fast.rho_mean.unwrap() >= 1.0);
+        }
+    }
+}
+
+#[test]
+fn the_paper_is_usable_over_the_default_region_and_a_region_out_of_reach_has_no_indices() {
+    let mech = Mechanism::paper();
+    let g = evaluate(&mech, &Region::default());
+    assert_eq!(
+        (g.cells, g.usable_cells, g.usable_fraction),
+        (441, 441, 1.0)
+    );
+    // Table 1 as printed: the ICI about 0.32 at home, a little more towards ±10°.
+    assert!(
+        g.ici_mean.unwrap() > 0.32 && g.ici_max.unwrap() < 0.4,
+        "{g:?}"
+    );
+    let far = Region {
+        alpha: Axis::single(80f64.to_radians()),
+        beta: Axis::single(0.0),
+        z: None,
+    };
+    let g = evaluate(&mech, &far);
+    assert_eq!(g.usable_fraction, 0.0);
+    assert!(g.ici_mean.is_none() && g.rho_mean.is_none() && g.cond_mean.is_none());
+}
+
+/// A design sweep's rows are the designs built field by field and evaluated alone; the home
+/// height follows a change of geometry so that the sliders keep their home travel.
+#[test]
+fn design_sweep_rows_are_the_designs_evaluated_alone() {
+    let base = Mechanism::preset("paper-rails-75deg").unwrap();
+    let vary = vec![
+        Vary {
+            path: "geometry.rail_inclination_deg".into(),
+            field: DesignField::RailInclination,
+            values: Axis {
+                start: 60.0,
+                stop: 90.0,
+                count: 4,
+            },
+        },
+        Vary {
+            path: "platform.mass_kg".into(),
+            field: DesignField::PlatformMass,
+            values: Axis {
+                start: 0.05,
+                stop: 0.1,
+                count: 3,
+            },
+        },
+    ];
+    let region = Region::default();
+    let rows = design::sweep_designs(&base, &vary, &region, &|_| {});
+    assert_eq!(rows.len(), 12);
+    // The first field varies slowest.
+    assert_eq!(rows[0].values, vec![60.0, 0.05]);
+    assert_eq!(rows[1].values, vec![60.0, vary[1].values.value(1)]);
+    assert_eq!(rows[11].values, vec![90.0, 0.1]);
+    for row in &rows {
+        let mut m = base.clone();
+        m.geometry.rail_inclination_deg = row.values[0];
+        m.platform.mass_kg = row.values[1];
+        m.geometry.home_z_m = m.geometry.home_z_for_travel(0.05).unwrap();
+        let alone = evaluate(&m, &region);
+        assert_eq!(row.result.as_ref().unwrap(), &alone);
+    }
+    // An invalid design is a row with the reason.
+    let bad = vec![Vary {
+        path: "link.mass_kg".into(),
+        field: DesignField::LinkMass,
+        values: Axis {
+            start: -0.001,
+            stop: 0.001,
+            count: 3,
+        },
+    }];
+    let rows = design::sweep_designs(&base, &bad, &region, &|_| {});
+    let e = rows[0].result.as_ref().unwrap_err().to_string();
+    assert!(
+        e.contains("link.mass_kg") && e.contains("must be positive"),
+        "{e}"
+    );
+    assert!(rows[1].result.is_err() && rows[2].result.is_ok());
+}
+
+#[test]
+fn design_commands_write_what_they_say() {
+    let out = ok(&["design", "evaluate", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in design::INDEX_NAMES {
+        assert!(v.get(key).is_some_and(|x| x.is_number()), "{key} in {out}");
+    }
+    let g = evaluate(&Mechanism::paper(), &Region::default());
+    assert_eq!(v["ici_mean"].as_f64(), g.ici_mean);
+    let table = ok(&["design", "evaluate", "--preset", "paper-rails-75deg"]);
+    assert!(table.contains("usable cells      441 of 441"), "{table}");
+    let dir = tempfile::tempdir().unwrap();
+    let csv_path = dir.path().join("d.csv");
+    let p = csv_path.to_str().unwrap();
+    ok(&[
+        "design",
+        "sweep",
+        "--vary",
+        "geometry.base_radius_m=0.045:0.065:3",
+        "--vary",
+        "link.mass_kg=-0.001:0.003:3",
+        "--out",
+        p,
+    ]);
+    let mut r = csv::Reader::from_path(&csv_path).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
+    assert_eq!(header[..2], ["geometry.base_radius_m", "link.mass_kg"]);
+    assert_eq!(header.last().unwrap(), "error");
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 9);
+    assert!(rows[0][header.len() - 1].contains("must be positive"));
+    assert!(rows[1][2].parse::<f64>().is_ok());
+    // Bad arguments: exit 2 with the field named; no file.
+    let bad = dir.path().join("bad.csv");
+    let e = fails(&[
+        "design",
+        "sweep",
+        "--vary",
+        "geometry.nope=1:2:3",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(e.contains("unknown field `geometry.nope`"), "{e}");
+    let e = fails(&[
+        "design",
+        "sweep",
+        "--vary",
+        "platform.mass_kg=1:2:1000",
+        "--vary",
+        "link.mass_kg=1:2:1001",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(e.contains("designs") && e.contains("1000000"), "{e}");
+    assert!(!bad.exists());
+}
