@@ -303,3 +303,171 @@ fn design_commands_write_what_they_say() {
     assert!(e.contains("designs") && e.contains("1000000"), "{e}");
     assert!(!bad.exists());
 }
+
+/// The optimiser against a dense brute-force sweep of the same box: no worse; its indices hold
+/// on a 4× finer grid (< 1 %); the same seed gives the same design.
+#[test]
+fn the_optimum_beats_a_dense_sweep_and_is_reproducible() {
+    use prsviz::design::optimise::{Bound, OptimiseOptions, Problem, Requirement, optimise};
+    let base = Mechanism::preset("paper-rails-75deg").unwrap();
+    let bounds = [
+        Bound {
+            path: "geometry.rail_inclination_deg".into(),
+            field: DesignField::RailInclination,
+            min: 50.0,
+            max: 110.0,
+        },
+        Bound {
+            path: "geometry.base_radius_m".into(),
+            field: DesignField::BaseRadius,
+            min: 0.045,
+            max: 0.065,
+        },
+    ];
+    let requirements = [Requirement {
+        index: "usable_fraction".into(),
+        at_least: true,
+        value: 1.0,
+    }];
+    let region = Region::default();
+    let problem = Problem {
+        base: &base,
+        bounds: &bounds,
+        region: &region,
+        index: "ici_mean",
+        maximise: false,
+        requirements: &requirements,
+    };
+    let options = OptimiseOptions::default();
+    let best = optimise(&problem, &options).unwrap();
+    assert!(best.feasible);
+    let found = best.indices.ici_mean.unwrap();
+    // The brute force: 121 × 81 designs over the same box.
+    let vary: Vec<Vary> = bounds
+        .iter()
+        .zip([121, 81])
+        .map(|(b, count)| Vary {
+            path: b.path.clone(),
+            field: b.field,
+            values: Axis {
+                start: b.min,
+                stop: b.max,
+                count,
+            },
+        })
+        .collect();
+    let rows = design::sweep_designs(&base, &vary, &region, &|_| {});
+    let brute = rows
+        .iter()
+        .filter_map(|r| r.result.as_ref().ok())
+        .filter(|g| g.usable_fraction >= 1.0)
+        .filter_map(|g| g.ici_mean)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        found <= brute + 1e-12,
+        "optimum {found} vs brute force {brute}"
+    );
+    // A 4× finer grid of the same region moves the indices by less than 1 %. Not cond_mean: at
+    // this optimum (θ ≈ 54°, R at the box's lower edge) the region's corners come near the links
+    // standing perpendicular to the rails, M_g's condition number rises steeply there, and the
+    // 21 × 21 mean misses the 81 × 81 one by 2.3 % (measured; an open point of issue 13).
+    let ten = 10f64.to_radians();
+    let finer = Region {
+        alpha: Axis {
+            start: -ten,
+            stop: ten,
+            count: 81,
+        },
+        beta: Axis {
+            start: -ten,
+            stop: ten,
+            count: 81,
+        },
+        z: None,
+    };
+    let fine = evaluate(&best.mechanism, &finer);
+    for name in [
+        "ici_mean",
+        "ici_max",
+        "dominance_min_kg",
+        "detj_min_m2",
+        "rho_mean",
+    ] {
+        let (a, b) = (best.indices.get(name).unwrap(), fine.get(name).unwrap());
+        assert!(
+            (a - b).abs() < 0.01 * b.abs(),
+            "{name}: {a} vs {b} on the finer grid"
+        );
+    }
+    // Deterministic for a seed.
+    let again = optimise(&problem, &options).unwrap();
+    assert_eq!(again.values, best.values);
+    assert_eq!(again.log.len(), best.log.len());
+    // The log's best cost never rises.
+    assert!(
+        best.log
+            .windows(2)
+            .all(|w| w[1].best_cost <= w[0].best_cost)
+    );
+}
+
+#[test]
+fn design_optimise_writes_a_loadable_design_and_its_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("best.toml");
+    let o = out.to_str().unwrap();
+    ok(&[
+        "design",
+        "optimise",
+        "--preset",
+        "paper-rails-75deg",
+        "--vary",
+        "geometry.rail_inclination_deg=60:100",
+        "--minimise",
+        "rho_mean",
+        "--require",
+        "usable_fraction>=1",
+        "--samples",
+        "32",
+        "--starts",
+        "2",
+        "--out",
+        o,
+    ]);
+    let m = Mechanism::from_file(&out).unwrap();
+    assert!(m.name.ends_with("(optimised)"));
+    let log = std::fs::read_to_string(dir.path().join("best.csv")).unwrap();
+    assert!(log.starts_with("evaluation,phase,geometry.rail_inclination_deg,cost,best_cost"));
+    assert!(log.lines().count() > 33);
+    let json = ok(&["design", "evaluate", "--mechanism", o, "--json"]);
+    assert!(json.contains("\"usable_fraction\": 1.0"), "{json}");
+    // A requirement nothing meets: exit 1, nothing written.
+    let none = dir.path().join("none.toml");
+    let e = fails(&[
+        "design",
+        "optimise",
+        "--vary",
+        "platform.mass_kg=0.05:0.1",
+        "--minimise",
+        "ici_mean",
+        "--require",
+        "ici_max<=0.01",
+        "--samples",
+        "8",
+        "--starts",
+        "1",
+        "--out",
+        none.to_str().unwrap(),
+    ]);
+    assert!(e.contains("meets every --require"), "{e}");
+    assert!(!none.exists() && !dir.path().join("none.csv").exists());
+    let e = fails(&[
+        "design",
+        "optimise",
+        "--vary",
+        "platform.mass_kg=0.05:0.1",
+        "--out",
+        o,
+    ]);
+    assert!(e.contains("--minimise") || e.contains("required"), "{e}");
+}

@@ -77,6 +77,47 @@ pub enum DesignCommand {
     /// Every combination of the varied fields, each design's indices a row of CSV; invalid
     /// designs are rows with the reason. In parallel.
     Sweep(DesignSweepArgs),
+    /// The design in a box of fields that minimises (or maximises) one index, with requirements
+    /// on others: seeded samples, then Nelder–Mead. Writes the design as a mechanism file and a
+    /// convergence log beside it.
+    Optimise(DesignOptimiseArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(group(clap::ArgGroup::new("goal").required(true).args(["minimise", "maximise"])))]
+pub struct DesignOptimiseArgs {
+    /// A field and its range, NAME=MIN:MAX (`geometry.rail_inclination_deg=50:110`); repeat for
+    /// more. Fields as for `design sweep`.
+    #[arg(long, required = true, value_parser = parse::bound)]
+    pub vary: Vec<crate::design::optimise::Bound>,
+    /// The index to minimise (`ici_mean`, `ici_max`, `rho_mean`, `cond_mean`, …).
+    #[arg(long, value_parser = parse::index)]
+    pub minimise: Option<String>,
+    /// The index to maximise (`dominance_min_kg`, `detj_min_m2`, `usable_fraction`, …).
+    #[arg(long, value_parser = parse::index)]
+    pub maximise: Option<String>,
+    /// A requirement, INDEX>=VALUE or INDEX<=VALUE (`usable_fraction>=1`); repeat for more.
+    #[arg(long, value_parser = parse::requirement)]
+    pub require: Vec<crate::design::optimise::Requirement>,
+    /// Seeds the samples: the same seed gives the same result.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Seeded samples of the box before the polish (at most 100000).
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u64).range(0..=100_000))]
+    pub samples: u64,
+    /// Nelder–Mead runs, from the best samples (1 to 64).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..=64))]
+    pub starts: u64,
+    #[command(flatten)]
+    pub region: RegionArgs,
+    /// The best design, as a mechanism file (`--mechanism` loads it).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The convergence log (CSV); default beside --out, `.csv`.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
 }
 
 /// The region a design is judged over.

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::args::{DesignEvaluateArgs, DesignSweepArgs, RegionArgs};
+use super::args::{DesignEvaluateArgs, DesignOptimiseArgs, DesignSweepArgs, RegionArgs};
 use crate::design::{self, GlobalIndices, INDEX_NAMES, Region, Vary};
 use crate::limits;
 use crate::model::Mechanism;
@@ -194,6 +194,148 @@ impl SweepConfig {
             crate::output::describe(&self.out),
             started.elapsed().as_secs_f64()
         );
+        Ok(())
+    }
+}
+
+/// `design optimise`, resolved.
+pub struct OptimiseConfig {
+    mech: Mechanism,
+    bounds: Vec<design::optimise::Bound>,
+    index: String,
+    maximise: bool,
+    requirements: Vec<design::optimise::Requirement>,
+    options: design::optimise::OptimiseOptions,
+    region: Region,
+    out: PathBuf,
+    log: PathBuf,
+}
+
+impl OptimiseConfig {
+    pub fn resolve(args: &DesignOptimiseArgs) -> Result<Self> {
+        let region = args.region.resolve()?;
+        for (i, b) in args.vary.iter().enumerate() {
+            if args.vary[..i].iter().any(|c| c.field == b.field) {
+                anyhow::bail!("--vary {}: the field is varied twice", b.path);
+            }
+        }
+        let (index, maximise) = match (&args.minimise, &args.maximise) {
+            (Some(i), None) => (i.clone(), false),
+            (None, Some(i)) => (i.clone(), true),
+            _ => anyhow::bail!("give one of --minimise INDEX or --maximise INDEX"),
+        };
+        let log = args
+            .log
+            .clone()
+            .unwrap_or_else(|| args.out.with_extension("csv"));
+        if log == args.out {
+            anyhow::bail!("--log and --out name the same file {}", args.out.display());
+        }
+        Ok(Self {
+            mech: args.mechanism.load()?,
+            bounds: args.vary.clone(),
+            index,
+            maximise,
+            requirements: args.require.clone(),
+            options: design::optimise::OptimiseOptions {
+                seed: args.seed,
+                samples: args.samples as usize,
+                starts: args.starts as usize,
+                ..Default::default()
+            },
+            region,
+            out: args.out.clone(),
+            log,
+        })
+    }
+
+    pub fn run(self) -> Result<()> {
+        let started = std::time::Instant::now();
+        let problem = design::optimise::Problem {
+            base: &self.mech,
+            bounds: &self.bounds,
+            region: &self.region,
+            index: &self.index,
+            maximise: self.maximise,
+            requirements: &self.requirements,
+        };
+        let best = design::optimise::optimise(&problem, &self.options)
+            .map_err(|e| anyhow::anyhow!("design optimise: {e}"))?;
+        crate::interrupt::check(|| "interrupted: nothing was written".to_owned())?;
+        if !best.feasible {
+            anyhow::bail!(
+                "no design in the box meets every --require (the closest: {}); nothing was \
+                 written",
+                self.bounds
+                    .iter()
+                    .zip(&best.values)
+                    .map(|(b, v)| format!("{} = {}", b.path, crate::human::Num(*v)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        let mut m = best.mechanism.clone();
+        let goal = if self.maximise {
+            "maximises"
+        } else {
+            "minimises"
+        };
+        m.name = format!("{} (optimised)", self.mech.name);
+        m.description = format!(
+            "{goal} {} = {} over the region; {}",
+            self.index,
+            crate::human::Num(best.indices.get(&self.index).unwrap_or(f64::NAN)),
+            self.bounds
+                .iter()
+                .zip(&best.values)
+                .map(|(b, v)| format!("{} = {}", b.path, crate::human::Num(*v)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        write_atomically(&self.out, |out| {
+            out.write_all(m.to_toml().as_bytes())?;
+            Ok(())
+        })?;
+        write_atomically(&self.log, |out| {
+            let mut w = csv::Writer::from_writer(out);
+            let mut header = vec!["evaluation".to_owned(), "phase".to_owned()];
+            header.extend(self.bounds.iter().map(|b| b.path.clone()));
+            header.extend(["cost".to_owned(), "best_cost".to_owned()]);
+            w.write_record(&header)?;
+            for row in &best.log {
+                let mut r = vec![row.evaluation.to_string(), row.phase.clone()];
+                r.extend(row.values.iter().map(|v| v.to_string()));
+                r.extend([row.cost.to_string(), row.best_cost.to_string()]);
+                w.write_record(&r)?;
+            }
+            w.flush()?;
+            Ok(())
+        })?;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "best design ({} evaluations, {:.2} s):",
+            best.log.len(),
+            started.elapsed().as_secs_f64(),
+        );
+        for (b, v) in self.bounds.iter().zip(&best.values) {
+            let _ = writeln!(s, "  {} = {}", b.path, crate::human::Num(*v));
+        }
+        for name in INDEX_NAMES {
+            let v = best.indices.get(name);
+            let _ = writeln!(
+                s,
+                "  {name:<17} {}",
+                v.map_or_else(|| "—".to_owned(), |x| format!("{x:.6e}"))
+            );
+        }
+        let _ = write!(
+            s,
+            "wrote {} and the convergence log {}",
+            crate::output::describe(&self.out),
+            crate::output::describe(&self.log)
+        );
+        eprintln!("{s}");
         Ok(())
     }
 }

@@ -53,6 +53,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Design(args::DesignCommand::Sweep(a))) => {
             design::SweepConfig::resolve(&a)?.run()
         }
+        Some(Command::Design(args::DesignCommand::Optimise(a))) => {
+            design::OptimiseConfig::resolve(&a)?.run()
+        }
         Some(Command::Render(a)) => render::RenderConfig::resolve(&a)?.run(),
         Some(Command::Plot(a)) => plot::PlotConfig::resolve(&a)?.run(),
         Some(Command::Reproduce(a)) => {

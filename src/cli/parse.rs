@@ -172,6 +172,51 @@ pub fn vary(s: &str) -> Result<crate::design::Vary, String> {
     })
 }
 
+/// `NAME=MIN:MAX`: a field of a mechanism file and the range the optimiser searches.
+pub fn bound(s: &str) -> Result<crate::design::optimise::Bound, String> {
+    let (name, spec) = s
+        .split_once('=')
+        .ok_or_else(|| format!("`{s}` is not NAME=MIN:MAX"))?;
+    let name = name.trim();
+    let field = crate::design::DesignField::parse(name)?;
+    let (min, max) = range(spec.trim()).map_err(|e| format!("{name}: {e}"))?;
+    Ok(crate::design::optimise::Bound {
+        path: name.to_owned(),
+        field,
+        min,
+        max,
+    })
+}
+
+/// A global index's name.
+pub fn index(s: &str) -> Result<String, String> {
+    crate::design::optimise::index_name(s.trim())
+}
+
+/// `INDEX>=VALUE` or `INDEX<=VALUE`.
+pub fn requirement(s: &str) -> Result<crate::design::optimise::Requirement, String> {
+    let (name, at_least, value) = if let Some((n, v)) = s.split_once(">=") {
+        (n, true, v)
+    } else if let Some((n, v)) = s.split_once("<=") {
+        (n, false, v)
+    } else {
+        return Err(format!("`{s}` is not INDEX>=VALUE or INDEX<=VALUE"));
+    };
+    let index = index(name)?;
+    let value: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}`: `{}` is not a number", value.trim()))?;
+    if !value.is_finite() {
+        return Err(format!("`{s}`: the value must be finite"));
+    }
+    Ok(crate::design::optimise::Requirement {
+        index,
+        at_least,
+        value,
+    })
+}
+
 /// A grid axis `VALUE` or `START:STOP:COUNT` (both ends included), each value parsed by `value`;
 /// COUNT at most [`limits::MAX_AXIS_COUNT`].
 pub fn axis(spec: &str, value: fn(&str) -> Result<f64, String>) -> Result<Axis, String> {

@@ -2,6 +2,8 @@
 //! (docs/design-study.md). Beside `sweep.rs`: it reuses the vectorised kernel through
 //! [`crate::sweep::analyse_tilts`] and knows nothing of the CLI or the window.
 
+pub mod optimise;
+
 use std::fmt;
 
 use rayon::prelude::*;
