@@ -212,6 +212,19 @@ impl Sums {
         self.cond += cond;
     }
 
+    fn merge(a: Self, b: Self) -> Self {
+        Self {
+            cells: a.cells + b.cells,
+            usable: a.usable + b.usable,
+            ici: a.ici + b.ici,
+            ici_max: a.ici_max.max(b.ici_max),
+            dominance_min: a.dominance_min.min(b.dominance_min),
+            detj_min: a.detj_min.min(b.detj_min),
+            rho: a.rho + b.rho,
+            cond: a.cond + b.cond,
+        }
+    }
+
     fn indices(&self) -> GlobalIndices {
         let n = self.usable as f64;
         let some = |x: f64| (self.usable > 0).then_some(x);
@@ -234,26 +247,39 @@ impl Sums {
 }
 
 /// The global indices of `mech` over `region`. With vertical rails each tilt is analysed once
-/// for every z; with inclined rails once per z.
+/// for every z; with inclined rails once per z. The cells are summed in parallel, in fixed
+/// chunks.
 pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
     let options = AnalysisOptions::default();
     let zs = region.z_axis(mech).values();
-    let mut sums = Sums::EMPTY;
-    if mech.geometry.rails_vertical() {
+    // Fixed chunks summed in parallel, then merged in order: the same sums, to the last bit,
+    // however the threads share the work (the optimiser's determinism depends on it).
+    let sum = |cells: &[TiltCell], zs: &[f64]| {
+        let parts: Vec<Sums> = cells
+            .par_chunks(512)
+            .map(|chunk| {
+                let mut s = Sums::EMPTY;
+                for cell in chunk {
+                    for &z in zs {
+                        s.add(mech, cell, z);
+                    }
+                }
+                s
+            })
+            .collect();
+        parts.into_iter().fold(Sums::EMPTY, Sums::merge)
+    };
+    let sums = if mech.geometry.rails_vertical() {
         let cells = sweep::analyse_tilts(mech, &region.alpha, &region.beta, 0.0, &options);
-        for cell in &cells {
-            for &z in &zs {
-                sums.add(mech, cell, z);
-            }
-        }
+        sum(&cells, &zs)
     } else {
-        for &z in &zs {
-            let cells = sweep::analyse_tilts(mech, &region.alpha, &region.beta, z, &options);
-            for cell in &cells {
-                sums.add(mech, cell, z);
-            }
-        }
-    }
+        zs.iter()
+            .map(|&z| {
+                let cells = sweep::analyse_tilts(mech, &region.alpha, &region.beta, z, &options);
+                sum(&cells, &[z])
+            })
+            .fold(Sums::EMPTY, Sums::merge)
+    };
     sums.indices()
 }
 
