@@ -471,3 +471,85 @@ fn design_optimise_writes_a_loadable_design_and_its_log() {
     ]);
     assert!(e.contains("--minimise") || e.contains("required"), "{e}");
 }
+
+/// The non-dominated designs by brute force: no other is at least as good on both and better on
+/// one; the plot's CSV marks them.
+#[test]
+fn pareto_marks_exactly_the_non_dominated_designs() {
+    use prsviz::plot::pareto::{lower_is_better, non_dominated};
+    let pts = [
+        (0.3, 0.01),
+        (0.2, 0.005),
+        (0.25, 0.012),
+        (0.2, 0.004),
+        (0.4, 0.012),
+        (0.1, 0.001),
+    ];
+    // x: ici_mean (lower better); y: dominance_min_kg (higher better).
+    assert!(lower_is_better("ici_mean") && !lower_is_better("dominance_min_kg"));
+    let front = non_dominated(&pts, true, false);
+    assert_eq!(front, [false, true, true, false, false, true]);
+    let dir = tempfile::tempdir().unwrap();
+    let designs = dir.path().join("designs.csv");
+    ok(&[
+        "design",
+        "sweep",
+        "--preset",
+        "paper-rails-75deg",
+        "--vary",
+        "geometry.rail_inclination_deg=60:100:9",
+        "--vary",
+        "platform.mass_kg=0.05:0.12:4",
+        "--out",
+        designs.to_str().unwrap(),
+    ]);
+    let out = dir.path().join("pareto.png");
+    ok(&[
+        "plot",
+        "pareto",
+        "--designs",
+        designs.to_str().unwrap(),
+        "--x",
+        "ici_mean",
+        "--y",
+        "dominance_min_kg",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(image::open(&out).unwrap().width() == 1280);
+    let mut r = csv::Reader::from_path(dir.path().join("pareto.csv")).unwrap();
+    let h: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
+    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
+    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r[col("ici_mean")].parse().unwrap(),
+                r[col("dominance_min_kg")].parse().unwrap(),
+            )
+        })
+        .collect();
+    for (i, row) in rows.iter().enumerate() {
+        let dominated = pts
+            .iter()
+            .any(|&(u, v)| u <= pts[i].0 && v >= pts[i].1 && (u < pts[i].0 || v > pts[i].1));
+        assert_eq!(
+            &row[col("pareto")],
+            if dominated { "false" } else { "true" }
+        );
+    }
+    let e = fails(&[
+        "plot",
+        "pareto",
+        "--designs",
+        designs.to_str().unwrap(),
+        "--x",
+        "nope",
+        "--y",
+        "ici_max",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(e.contains("unknown index `nope`"), "{e}");
+}

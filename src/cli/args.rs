@@ -242,6 +242,15 @@ pub struct PlotArgs {
     /// `ici-map` of one leg (1–3) instead of the largest ICI.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]
     pub leg: Option<u8>,
+    /// For `pareto`: the CSV of `prsviz design sweep`.
+    #[arg(long)]
+    pub designs: Option<PathBuf>,
+    /// For `pareto`: the index on the x axis.
+    #[arg(long, value_parser = parse::index)]
+    pub x: Option<String>,
+    /// For `pareto`: the index on the y axis.
+    #[arg(long, value_parser = parse::index)]
+    pub y: Option<String>,
     /// Figure size in pixels (SVG too: its user units).
     #[arg(long, default_value = "1280x720", value_parser = parse::size)]
     pub size: (u32, u32),

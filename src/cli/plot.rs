@@ -7,7 +7,7 @@ use anyhow::{Result, bail};
 use super::args::PlotArgs;
 use crate::limits;
 use crate::model::Mechanism;
-use crate::plot::{PlotSpec, default_axes};
+use crate::plot::{PlotKind, PlotSpec, default_axes};
 use crate::trajectory::{self, Trajectory};
 
 /// `plot`, resolved: the full specification of the figure.
@@ -15,6 +15,8 @@ pub struct PlotConfig {
     mech: Mechanism,
     spec: PlotSpec,
     out: PathBuf,
+    /// `pareto`: the designs CSV and the two indices.
+    pareto: Option<(PathBuf, String, String)>,
 }
 
 impl PlotConfig {
@@ -23,6 +25,24 @@ impl PlotConfig {
         if crate::output::is_stdout(&args.out) {
             bail!("plot writes a figure and its CSV beside it: --out needs a file name, not `-`");
         }
+        let pareto = match (args.kind, &args.designs, &args.x, &args.y) {
+            (PlotKind::Pareto, Some(d), Some(x), Some(y)) => {
+                if args.out.extension().is_none_or(|e| e != "png") {
+                    bail!(
+                        "plot pareto draws PNG: --out {} needs `.png`",
+                        args.out.display()
+                    );
+                }
+                Some((d.clone(), x.clone(), y.clone()))
+            }
+            (PlotKind::Pareto, ..) => {
+                bail!(
+                    "plot pareto needs --designs FILE.csv (of `design sweep`), --x INDEX and --y INDEX"
+                )
+            }
+            (_, None, None, None) => None,
+            _ => bail!("--designs, --x and --y are for `plot pareto`"),
+        };
         let (alpha, beta, z) = default_axes(args.kind, &mech);
         let alpha = args.alpha.unwrap_or(alpha);
         let beta = args.beta.unwrap_or(beta);
@@ -70,10 +90,26 @@ impl PlotConfig {
             mech,
             spec,
             out: args.out.clone(),
+            pareto,
         })
     }
 
     pub fn run(self) -> Result<()> {
+        if let Some((designs, x, y)) = &self.pareto {
+            let (n, front) = crate::plot::pareto::pareto(
+                designs,
+                x,
+                y,
+                &self.out,
+                (self.spec.width, self.spec.height),
+            )?;
+            eprintln!(
+                "wrote {} ({n} designs, {front} non-dominated) and {}",
+                self.out.display(),
+                crate::plot::data_path(&self.out).display()
+            );
+            return Ok(());
+        }
         crate::plot::plot(&self.mech, &self.spec, &self.out)?;
         eprintln!(
             "wrote {} and {}",

@@ -15,11 +15,11 @@ pub const LEG_COLOURS: [RGBColor; 3] = [
     RGBColor(0xE6, 0x9F, 0x00),
     RGBColor(0x00, 0x9E, 0x73),
 ];
-const INK: RGBColor = RGBColor(0x22, 0x26, 0x2c);
+pub(super) const INK: RGBColor = RGBColor(0x22, 0x26, 0x2c);
 const GRID: RGBColor = RGBColor(0xe4, 0xe6, 0xea);
 const MASK: RGBColor = RGBColor(0xd5, 0xd7, 0xdb);
 const OUTLINE: RGBColor = RGBColor(0xd6, 0x27, 0x28);
-const FONT: &str = "sans-serif";
+pub(super) const FONT: &str = "sans-serif";
 
 /// Registers the embedded DejaVu Sans as plotters' sans-serif (no system fonts needed).
 pub fn register_fonts() {

@@ -3,6 +3,7 @@
 //! (trajectory plots) or `sweep` (sweeps and maps).
 
 mod draw;
+pub mod pareto;
 
 use std::path::{Path, PathBuf};
 
@@ -38,6 +39,9 @@ pub enum PlotKind {
     DominanceMap,
     /// The parasitic motion x, y, γ over (α, β).
     Parasitic,
+    /// The designs of a `design sweep` CSV (--designs) on two indices (--x, --y), the
+    /// non-dominated ones marked.
+    Pareto,
 }
 
 impl PlotKind {
@@ -56,6 +60,7 @@ impl PlotKind {
             PlotKind::DetjMap => "detj-map",
             PlotKind::DominanceMap => "dominance-map",
             PlotKind::Parasitic => "parasitic",
+            PlotKind::Pareto => "pareto",
         }
     }
 }
