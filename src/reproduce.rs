@@ -318,6 +318,9 @@ pub fn reproduce(dir: &Path) -> Result<usize> {
     let (corrections, copied) = corrections_link(dir)?;
     let mut report = report(&paper, &swapped, &figures, &corrections);
     report += &fig5_section(&cases, tried, &closest);
+    let (section, written) = optimum_section(dir)?;
+    report += &section;
+    files += written;
     write_atomically(&dir.join("REPORT.md"), |out| {
         Ok(out.write_all(report.as_bytes())?)
     })?;
@@ -586,4 +589,162 @@ fn fig5_section(cases: &[Fig5Case], tried: usize, closest: &[(Fig5Case, String)]
         }
     );
     o
+}
+
+/// The box around the paper's design that the report's optimisation searches: (TOML path,
+/// field, min, max).
+pub const OPTIMUM_BOX: [(&str, crate::design::DesignField, f64, f64); 4] = [
+    (
+        "geometry.base_radius_m",
+        crate::design::DesignField::BaseRadius,
+        0.045,
+        0.065,
+    ),
+    (
+        "geometry.platform_radius_m",
+        crate::design::DesignField::PlatformRadius,
+        0.028,
+        0.042,
+    ),
+    (
+        "geometry.link_length_m",
+        crate::design::DesignField::LinkLength,
+        0.032,
+        0.048,
+    ),
+    (
+        "geometry.rail_inclination_deg",
+        crate::design::DesignField::RailInclination,
+        60.0,
+        100.0,
+    ),
+];
+
+/// The paper's design against the optimum of [`OPTIMUM_BOX`]: least `ici_mean` over α, β ∈ ±10°
+/// at the home height with every cell usable, seed 1. Writes the optimum as a mechanism file and
+/// its ICI map; returns the report's section and the files written.
+fn optimum_section(dir: &Path) -> Result<(String, usize)> {
+    use crate::design::optimise::{Bound, OptimiseOptions, Problem, Requirement, optimise};
+    use crate::design::{INDEX_NAMES, Region, evaluate};
+    let paper = Mechanism::preset("paper")?;
+    let bounds: Vec<Bound> = OPTIMUM_BOX
+        .iter()
+        .map(|&(path, field, min, max)| Bound {
+            path: path.into(),
+            field,
+            min,
+            max,
+        })
+        .collect();
+    let region = Region::default();
+    let requirements = [Requirement {
+        index: "usable_fraction".into(),
+        at_least: true,
+        value: 1.0,
+    }];
+    let problem = Problem {
+        base: &paper,
+        bounds: &bounds,
+        region: &region,
+        index: "ici_mean",
+        maximise: false,
+        requirements: &requirements,
+    };
+    let best = optimise(&problem, &OptimiseOptions::default())
+        .map_err(|e| anyhow::anyhow!("the report's optimisation: {e}"))?;
+    let mut optimum = best.mechanism.clone();
+    optimum.name = "paper (optimised in the report's box)".into();
+    optimum.description = "least ici_mean over α, β ∈ ±10° with every cell usable".into();
+    write_atomically(&dir.join("design-optimum.toml"), |out| {
+        Ok(out.write_all(optimum.to_toml().as_bytes())?)
+    })?;
+    let (alpha, beta, z) = default_axes(PlotKind::IciMap, &optimum);
+    let spec = PlotSpec {
+        kind: PlotKind::IciMap,
+        width: 1280,
+        height: 720,
+        samples: 301,
+        trajectory: None,
+        alpha,
+        beta,
+        z,
+        leg: None,
+        subtitle: "the optimum of the report's box".into(),
+        home_det_j: optimum.home_det_j(),
+    };
+    let map = "design-optimum-map-ici.png";
+    plot::plot(&optimum, &spec, &dir.join(map))?;
+    let g_paper = evaluate(&paper, &region);
+    let g_best = best.indices;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "\n## How far is the paper's design from the least coupled one?\n\n\
+         `prsviz design optimise` over a box around the paper's dimensions, with Table 1's \
+         masses and inertias as printed: minimise `ici_mean` (the mean over α, β ∈ ±10° at the \
+         home height, 21 × 21, of the largest ICI) with every cell usable, seed 1, the home \
+         height following the geometry so that the sliders stay at h = 0.05 m \
+         (docs/design-study.md). The optimum is written beside this report as \
+         `design-optimum.toml`.\n"
+    );
+    let _ = writeln!(o, "| field | box | paper | optimum |");
+    let _ = writeln!(o, "| --- | --- | --- | --- |");
+    let paper_value = |f: crate::design::DesignField| match f {
+        crate::design::DesignField::BaseRadius => paper.geometry.base_radius_m,
+        crate::design::DesignField::PlatformRadius => paper.geometry.platform_radius_m,
+        crate::design::DesignField::LinkLength => paper.geometry.link_length_m,
+        _ => paper.geometry.rail_inclination_deg,
+    };
+    for (b, v) in bounds.iter().zip(&best.values) {
+        let _ = writeln!(
+            o,
+            "| `{}` | {} … {} | {} | {} |",
+            b.path,
+            b.min,
+            b.max,
+            number(paper_value(b.field), 5),
+            number(*v, 5)
+        );
+    }
+    let _ = writeln!(o, "\n| index | paper | optimum | change |");
+    let _ = writeln!(o, "| --- | --- | --- | --- |");
+    for name in INDEX_NAMES {
+        let (a, b) = (g_paper.get(name), g_best.get(name));
+        let change = match (a, b) {
+            (Some(a), Some(b)) if a != 0.0 => format!("{:+.1} %", 100.0 * (b - a) / a.abs()),
+            _ => "—".into(),
+        };
+        let show = |x: Option<f64>| x.map_or_else(|| "—".into(), |x| number(x, 5));
+        let _ = writeln!(o, "| `{name}` | {} | {} | {change} |", show(a), show(b));
+    }
+    let at_edge: Vec<&str> = bounds
+        .iter()
+        .zip(&best.values)
+        .filter(|(b, v)| {
+            (**v - b.min).abs() <= 1e-2 * (b.max - b.min)
+                || (**v - b.max).abs() <= 1e-2 * (b.max - b.min)
+        })
+        .map(|(b, _)| b.path.as_str())
+        .collect();
+    if !at_edge.is_empty() {
+        let _ = writeln!(
+            o,
+            "\nThe optimum lies at (within 1 % of) the box's edge for {}: the box, not the \
+             mechanism, stops \
+             the search there, and a wider box would find less coupling still (whether such a \
+             design can be built is outside the model).",
+            at_edge
+                .iter()
+                .map(|p| format!("`{p}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\n{} evaluations. The paper's map is `map-ici-paper.png` above; the optimum's:\n\n\
+         ![Largest ICI over (α, β), the optimum of the report's box]({map})\n",
+        best.log.len()
+    );
+    Ok((o, 3))
 }

@@ -226,6 +226,8 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         "## Is Fig. 5 an inclined mechanism?",
         "722 cases",
         "No inclination, with either inertia reading, gives Fig. 5",
+        "## How far is the paper's design from the least coupled one?",
+        "| `ici_mean` | 0.34670 |",
     ] {
         assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
     }
@@ -249,9 +251,9 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         .filter_map(|l| l.strip_prefix("![").and_then(|l| l.split("](").nth(1)))
         .map(|l| l.trim_end_matches(')'))
         .collect();
-    // Nine for `paper`, six for the swapped preset (the kinematic ones are shared), and the
-    // closest case of the Fig. 5 search for each.
-    assert_eq!(figures.len(), 17, "{figures:?}");
+    // Nine for `paper`, six for the swapped preset (the kinematic ones are shared), the
+    // closest case of the Fig. 5 search for each, and the optimum's map.
+    assert_eq!(figures.len(), 18, "{figures:?}");
     for f in figures {
         assert!(dir.path().join(f).exists(), "{f}");
         assert!(
