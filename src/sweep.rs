@@ -157,6 +157,31 @@ pub fn analyse_tilts_into(
     !cancel.load(Ordering::Relaxed)
 }
 
+/// Analyses an (α, β) grid at height `z_m` row by row in parallel, handing each α row's cells to
+/// `per_row` as soon as they are made (no grid is held); returns the rows' results in α order.
+/// The design indices sum this way.
+pub fn map_tilt_rows<T: Send>(
+    mech: &Mechanism,
+    alpha: &Axis,
+    beta: &Axis,
+    z_m: f64,
+    options: &AnalysisOptions,
+    per_row: impl Fn(&[TiltCell]) -> T + Sync,
+) -> Vec<T> {
+    let k = BatchConstants::new(mech, options);
+    let betas = Betas::new(beta);
+    (0..alpha.count)
+        .into_par_iter()
+        .map_init(
+            || vec![TiltCell::EMPTY; beta.count],
+            |row, ka| {
+                analyse_row(&k, alpha.value(ka), z_m, &betas, row);
+                per_row(row)
+            },
+        )
+        .collect()
+}
+
 /// A row of the sweep CSV.
 #[derive(Serialize)]
 pub struct SweepRecord {

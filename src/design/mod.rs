@@ -247,37 +247,38 @@ impl Sums {
 }
 
 /// The global indices of `mech` over `region`. With vertical rails each tilt is analysed once
-/// for every z; with inclined rails once per z. The cells are summed in parallel, in fixed
-/// chunks.
+/// for every z; with inclined rails once per z. Rows are analysed and summed in parallel.
 pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
     let options = AnalysisOptions::default();
     let zs = region.z_axis(mech).values();
-    // Fixed chunks summed in parallel, then merged in order: the same sums, to the last bit,
-    // however the threads share the work (the optimiser's determinism depends on it).
-    let sum = |cells: &[TiltCell], zs: &[f64]| {
-        let parts: Vec<Sums> = cells
-            .par_chunks(512)
-            .map(|chunk| {
+    // Each α row is analysed and summed at once, rows in parallel, then merged in α order: the
+    // same sums, to the last bit, however the threads share the work (the optimiser's
+    // determinism depends on it).
+    let sum_at = |z_analysed: f64, zs: &[f64]| {
+        sweep::map_tilt_rows(
+            mech,
+            &region.alpha,
+            &region.beta,
+            z_analysed,
+            &options,
+            |row| {
                 let mut s = Sums::EMPTY;
-                for cell in chunk {
+                for cell in row {
                     for &z in zs {
                         s.add(mech, cell, z);
                     }
                 }
                 s
-            })
-            .collect();
-        parts.into_iter().fold(Sums::EMPTY, Sums::merge)
+            },
+        )
+        .into_iter()
+        .fold(Sums::EMPTY, Sums::merge)
     };
     let sums = if mech.geometry.rails_vertical() {
-        let cells = sweep::analyse_tilts(mech, &region.alpha, &region.beta, 0.0, &options);
-        sum(&cells, &zs)
+        sum_at(0.0, &zs)
     } else {
         zs.iter()
-            .map(|&z| {
-                let cells = sweep::analyse_tilts(mech, &region.alpha, &region.beta, z, &options);
-                sum(&cells, &[z])
-            })
+            .map(|&z| sum_at(z, &[z]))
             .fold(Sums::EMPTY, Sums::merge)
     };
     sums.indices()
