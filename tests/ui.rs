@@ -631,3 +631,34 @@ fn a_typed_design_value_applies_on_enter() {
     assert_eq!(s.mechanism().geometry.rail_inclination_deg, 82.0);
     assert!(s.mechanism().name.ends_with("(edited)"));
 }
+
+/// Pin as A, edit B: the comparison holds both designs' global indices, as `design::evaluate`
+/// gives them, and B − A relative to A.
+#[test]
+fn a_pinned_design_is_compared_with_the_edited_one() {
+    use prsviz::design::{Region, evaluate};
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    let mech = Mechanism::preset("paper-rails-75deg").unwrap();
+    let mut s = prsviz::ui::session::Session::new(mech.clone(), Default::default());
+    let mut panel = DesignPanel::default();
+    assert!(panel.comparison(&s).is_none());
+    panel.pin(&s);
+    panel.edit(&mut s, Field::Inclination, 60.0);
+    let rows = panel.comparison(&s).unwrap();
+    let (a, b) = (
+        evaluate(&mech, &Region::default()),
+        evaluate(s.mechanism(), &Region::default()),
+    );
+    assert_eq!(rows.len(), 7);
+    for (name, x, y, change) in rows {
+        assert_eq!(x, a.get(name), "{name}");
+        assert_eq!(y, b.get(name), "{name}");
+        if let (Some(x), Some(y)) = (x, y) {
+            assert_eq!(change, Some((y - x) / x.abs()));
+        }
+    }
+    // Leaning the rails further inward lowers the coupling here (0.313 → 0.28).
+    assert!(b.ici_mean.unwrap() < a.ici_mean.unwrap());
+    panel.unpin();
+    assert!(panel.comparison(&s).is_none());
+}

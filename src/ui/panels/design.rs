@@ -9,6 +9,7 @@
 use eframe::egui::{self, SliderClamping};
 
 use super::WARNING;
+use crate::design::{self, GlobalIndices, INDEX_NAMES, Region};
 use crate::model::mechanism::MechanismError;
 use crate::model::{Kinematics, Mechanism, Pose};
 use crate::toml_source::SourceError;
@@ -203,7 +204,14 @@ pub struct DesignPanel {
     error: Option<String>,
     save_path: String,
     saved: Option<String>,
+    /// A design pinned as A, with its global indices over the default region.
+    pinned: Option<(Mechanism, GlobalIndices)>,
+    /// The session's design (B): its indices, and the mechanism version they are of.
+    current: Option<(u64, GlobalIndices)>,
 }
+
+/// One row of the A/B comparison: the index, A's value, B's, and B − A relative to A.
+pub type Comparison = (&'static str, Option<f64>, Option<f64>, Option<f64>);
 
 impl DesignPanel {
     /// The reason the last edit was refused, if it was.
@@ -249,6 +257,51 @@ impl DesignPanel {
             Ok(()) => format!("saved to {path}"),
             Err(e) => format!("save as… failed: {e:#}"),
         });
+    }
+
+    /// Pins the session's design as A: later edits are B, compared with it.
+    pub fn pin(&mut self, session: &Session) {
+        let m = session.mechanism().clone();
+        let g = design::evaluate(&m, &Region::default());
+        self.pinned = Some((m, g));
+    }
+
+    /// Forgets A.
+    pub fn unpin(&mut self) {
+        self.pinned = None;
+    }
+
+    /// The pinned design A, if any.
+    pub fn pinned(&self) -> Option<&Mechanism> {
+        self.pinned.as_ref().map(|(m, _)| m)
+    }
+
+    /// A's and B's global indices over the default region (α, β ∈ ±10°, 21 × 21, at each one's
+    /// home height), row by row, with B − A relative to A; `None` with nothing pinned. B's are
+    /// computed once per design (a 21 × 21 evaluation takes a tenth of a millisecond).
+    pub fn comparison(&mut self, session: &Session) -> Option<Vec<Comparison>> {
+        let (_, a) = self.pinned.as_ref()?;
+        let version = session.mechanism_version();
+        if self.current.is_none_or(|(v, _)| v != version) {
+            self.current = Some((
+                version,
+                design::evaluate(session.mechanism(), &Region::default()),
+            ));
+        }
+        let (_, b) = self.current?;
+        Some(
+            INDEX_NAMES
+                .iter()
+                .map(|&name| {
+                    let (x, y) = (a.get(name), b.get(name));
+                    let change = match (x, y) {
+                        (Some(x), Some(y)) if x != 0.0 => Some((y - x) / x.abs()),
+                        _ => None,
+                    };
+                    (name, x, y, change)
+                })
+                .collect(),
+        )
     }
 
     /// Back to the preset or file the design was edited from.
@@ -333,5 +386,53 @@ impl DesignPanel {
         if let Some(s) = &self.saved {
             ui.label(s);
         }
+        self.compare_ui(ui, session);
+    }
+
+    /// Pin as A, and A against the current design B, index by index.
+    fn compare_ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+        ui.horizontal(|ui| {
+            if ui
+                .button("pin as A")
+                .on_hover_text(
+                    "Keep this design as A; edit on, and compare the global indices over \
+                     α, β ∈ ±10° (README, \"Design study\")",
+                )
+                .clicked()
+            {
+                self.pin(session);
+            }
+            if let Some(m) = self.pinned() {
+                let name = m.name.clone();
+                ui.label(format!("A: {name}"));
+                if ui.small_button("unpin").clicked() {
+                    self.unpin();
+                }
+            }
+        });
+        let Some(rows) = self.comparison(session) else {
+            return;
+        };
+        let show = |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |x| format!("{x:.4}"));
+        egui::Grid::new("a-b")
+            .striped(true)
+            .num_columns(4)
+            .min_col_width(52.0)
+            .spacing([10.0, 2.0])
+            .show(ui, |ui| {
+                for h in ["index", "A", "B", "B − A"] {
+                    ui.strong(h);
+                }
+                ui.end_row();
+                for (name, a, b, change) in rows {
+                    ui.label(name);
+                    ui.monospace(show(a));
+                    ui.monospace(show(b));
+                    ui.monospace(
+                        change.map_or_else(|| "—".to_owned(), |c| format!("{:+.1} %", 100.0 * c)),
+                    );
+                    ui.end_row();
+                }
+            });
     }
 }
