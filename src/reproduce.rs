@@ -198,6 +198,29 @@ pub fn fig5_search() -> Result<(Vec<Fig5Case>, usize)> {
     Ok((cases, tried))
 }
 
+/// A report figure of `kind` for `mech`: 1280 × 720, the kind's default axes.
+fn figure_spec(
+    kind: PlotKind,
+    mech: &Mechanism,
+    trajectory: Option<trajectory::TrajectoryFile>,
+    subtitle: String,
+) -> PlotSpec {
+    let (alpha, beta, z) = default_axes(kind, mech);
+    PlotSpec {
+        kind,
+        width: 1280,
+        height: 720,
+        samples: 301,
+        trajectory,
+        alpha,
+        beta,
+        z,
+        leg: None,
+        subtitle,
+        home_det_j: mech.home_det_j(),
+    }
+}
+
 /// Writes the figures, their CSVs and REPORT.md into `dir`; returns how many files it wrote.
 pub fn reproduce(dir: &Path) -> Result<usize> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -261,21 +284,8 @@ pub fn reproduce(dir: &Path) -> Result<usize> {
             if kinematic && preset != presets[0] {
                 continue;
             }
-            let (alpha, beta, z) = default_axes(kind, &mech);
             let trajectory = traj.map(trajectory::builtin).transpose()?.cloned();
-            let spec = PlotSpec {
-                kind,
-                width: 1280,
-                height: 720,
-                samples: 301,
-                trajectory,
-                alpha,
-                beta,
-                z,
-                leg: None,
-                subtitle: format!("mechanism `{preset}`"),
-                home_det_j: mech.home_det_j(),
-            };
+            let spec = figure_spec(kind, &mech, trajectory, format!("mechanism `{preset}`"));
             let name = format!("{stem}-{preset}.png");
             plot::plot(&mech, &spec, &dir.join(&name))?;
             files += 2;
@@ -294,20 +304,8 @@ pub fn reproduce(dir: &Path) -> Result<usize> {
             continue;
         };
         let mech = best.mechanism()?;
-        let (alpha, beta, z) = default_axes(PlotKind::IciZ, &mech);
-        let spec = PlotSpec {
-            kind: PlotKind::IciZ,
-            width: 1280,
-            height: 720,
-            samples: 301,
-            trajectory: None,
-            alpha,
-            beta,
-            z,
-            leg: None,
-            subtitle: format!("`{preset}`, rails at θ = {}°", best.theta_deg),
-            home_det_j: mech.home_det_j(),
-        };
+        let subtitle = format!("`{preset}`, rails at θ = {}°", best.theta_deg);
+        let spec = figure_spec(PlotKind::IciZ, &mech, None, subtitle);
         let name = format!("fig5-search-closest-{preset}.png");
         plot::plot(&mech, &spec, &dir.join(&name))?;
         files += 2;
@@ -658,20 +656,8 @@ fn optimum_section(dir: &Path) -> Result<(String, usize)> {
     write_atomically(&dir.join("design-optimum.toml"), |out| {
         Ok(out.write_all(optimum.to_toml().as_bytes())?)
     })?;
-    let (alpha, beta, z) = default_axes(PlotKind::IciMap, &optimum);
-    let spec = PlotSpec {
-        kind: PlotKind::IciMap,
-        width: 1280,
-        height: 720,
-        samples: 301,
-        trajectory: None,
-        alpha,
-        beta,
-        z,
-        leg: None,
-        subtitle: "the optimum of the report's box".into(),
-        home_det_j: optimum.home_det_j(),
-    };
+    let subtitle = "the optimum of the report's box".to_owned();
+    let spec = figure_spec(PlotKind::IciMap, &optimum, None, subtitle);
     let map = "design-optimum-map-ici.png";
     plot::plot(&optimum, &spec, &dir.join(map))?;
     let g_paper = evaluate(&paper, &region);
@@ -689,12 +675,6 @@ fn optimum_section(dir: &Path) -> Result<(String, usize)> {
     );
     let _ = writeln!(o, "| field | box | paper | optimum |");
     let _ = writeln!(o, "| --- | --- | --- | --- |");
-    let paper_value = |f: crate::design::DesignField| match f {
-        crate::design::DesignField::BaseRadius => paper.geometry.base_radius_m,
-        crate::design::DesignField::PlatformRadius => paper.geometry.platform_radius_m,
-        crate::design::DesignField::LinkLength => paper.geometry.link_length_m,
-        _ => paper.geometry.rail_inclination_deg,
-    };
     for (b, v) in bounds.iter().zip(&best.values) {
         let _ = writeln!(
             o,
@@ -702,7 +682,7 @@ fn optimum_section(dir: &Path) -> Result<(String, usize)> {
             b.path,
             b.min,
             b.max,
-            number(paper_value(b.field), 5),
+            number(b.field.get(&paper).unwrap_or(f64::NAN), 5),
             number(*v, 5)
         );
     }

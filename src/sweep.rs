@@ -53,6 +53,17 @@ pub struct TiltCell {
 }
 
 impl TiltCell {
+    /// Whether every slider lies within the rail ends at height `z_m`: with vertical rails h
+    /// shifts with z from the z the cell was analysed at; with inclined rails `z_m` is that z.
+    pub fn on_rails(&self, mech: &Mechanism, z_m: f64) -> bool {
+        let g = &mech.geometry;
+        let shift = z_m - self.result.z_m;
+        self.result.slider_heights_m.iter().all(|h| {
+            let h = h + shift;
+            g.rail_min_m.is_none_or(|lo| h >= lo) && g.rail_max_m.is_none_or(|hi| h <= hi)
+        })
+    }
+
     const EMPTY: Self = Self {
         alpha_rad: 0.0,
         beta_rad: 0.0,
@@ -215,13 +226,8 @@ impl SweepRecord {
     pub fn new(mech: &Mechanism, cell: &TiltCell, z_m: f64) -> Self {
         let g = &mech.geometry;
         debug_assert!(g.rails_vertical() || cell.result.z_m == z_m);
-        let shift = z_m - cell.result.z_m;
-        let on_rails = cell.result.slider_heights_m.iter().all(|h| {
-            let h = h + shift;
-            g.rail_min_m.is_none_or(|lo| h >= lo) && g.rail_max_m.is_none_or(|hi| h <= hi)
-        });
         let r = &cell.result;
-        let reachable = r.reachable && on_rails;
+        let reachable = r.reachable && cell.on_rails(mech, z_m);
         let c = Some(r).filter(|r| reachable && r.regular);
         let (x, y, gamma) = if r.in_domain {
             (

@@ -3,8 +3,9 @@
 //! against the vertical model.
 
 mod common;
+use common::{fd_jacobian, heights};
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use proptest::prelude::*;
 use prsviz::model::dynamics;
 use prsviz::model::{
@@ -32,25 +33,6 @@ fn inclined(theta_deg: f64) -> Mechanism {
         })
         .collect();
     Mechanism::from_toml_str(&text, &format!("θ = {theta_deg}°")).expect("valid inclined mechanism")
-}
-
-fn heights(mech: &Mechanism, q: &Vector3<f64>) -> Vector3<f64> {
-    Kinematics::at(mech, Pose::from_vector(q))
-        .expect("reachable")
-        .slider_heights_m()
-}
-
-/// Central differences, step 1e-6: truncation ~1e-12 × the third derivative, rounding
-/// ~1e-10 × |f| (as in tests/model.rs).
-fn fd_jacobian(f: impl Fn(&Vector3<f64>) -> Vector3<f64>, q: &Vector3<f64>) -> Matrix3<f64> {
-    let h = 1e-6;
-    let mut j = Matrix3::zeros();
-    for c in 0..3 {
-        let mut dq = Vector3::zeros();
-        dq[c] = h;
-        j.set_column(c, &((f(&(q + dq)) - f(&(q - dq))) / (2.0 * h)));
-    }
-    j
 }
 
 /// An inclination from 50° to 110° (inward and outward) and a pose around its home: ±15° tilt,

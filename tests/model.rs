@@ -1,6 +1,7 @@
 //! The checks of docs/corrections.md ("How the implementation is checked"), each computing the same thing two ways.
 
 mod common;
+use common::{fd_jacobian, heights};
 
 use approx::assert_relative_eq;
 use nalgebra::{Matrix3, Vector3};
@@ -24,25 +25,6 @@ fn paper() -> Mechanism {
 
 fn z0() -> f64 {
     paper().geometry.home_z_m
-}
-
-fn heights(mech: &Mechanism, q: &Vector3<f64>) -> Vector3<f64> {
-    Kinematics::at(mech, Pose::from_vector(q))
-        .expect("reachable")
-        .slider_heights_m()
-}
-
-/// Central-difference Jacobian of a vector function of q0. Step 1e-6 (rad or m): truncation
-/// ~1e-12 × third derivative, rounding ~1e-16 × |f| / 1e-6 = 1e-10 × |f|.
-fn fd_jacobian(f: impl Fn(&Vector3<f64>) -> Vector3<f64>, q: &Vector3<f64>) -> Matrix3<f64> {
-    let h = 1e-6;
-    let mut j = Matrix3::zeros();
-    for c in 0..3 {
-        let mut dq = Vector3::zeros();
-        dq[c] = h;
-        j.set_column(c, &((f(&(q + dq)) - f(&(q - dq))) / (2.0 * h)));
-    }
-    j
 }
 
 /// Poses well inside the paper's workspace and beyond it (±25° tilt, ±30 mm heave).

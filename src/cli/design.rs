@@ -266,12 +266,7 @@ impl OptimiseConfig {
             anyhow::bail!(
                 "no design in the box meets every --require (the closest: {}); nothing was \
                  written",
-                self.bounds
-                    .iter()
-                    .zip(&best.values)
-                    .map(|(b, v)| format!("{} = {}", b.path, crate::human::Num(*v)))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                assignments(&self.bounds, &best.values)
             );
         }
         let mut m = best.mechanism.clone();
@@ -285,12 +280,7 @@ impl OptimiseConfig {
             "{goal} {} = {} over the region; {}",
             self.index,
             crate::human::Num(best.indices.get(&self.index).unwrap_or(f64::NAN)),
-            self.bounds
-                .iter()
-                .zip(&best.values)
-                .map(|(b, v)| format!("{} = {}", b.path, crate::human::Num(*v)))
-                .collect::<Vec<_>>()
-                .join(", ")
+            assignments(&self.bounds, &best.values)
         );
         write_atomically(&self.out, |out| {
             out.write_all(m.to_toml().as_bytes())?;
@@ -338,4 +328,14 @@ impl OptimiseConfig {
         eprintln!("{s}");
         Ok(())
     }
+}
+
+/// `path = value, …` of the fields and the values found for them.
+fn assignments(bounds: &[design::optimise::Bound], values: &[f64]) -> String {
+    bounds
+        .iter()
+        .zip(values)
+        .map(|(b, v)| format!("{} = {}", b.path, crate::human::Num(*v)))
+        .collect::<Vec<_>>()
+        .join(", ")
 }

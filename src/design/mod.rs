@@ -152,14 +152,8 @@ fn symmetric_eigenvalues(m: &[f64; 6]) -> [f64; 3] {
 /// Whether a cell analysed at `z_m` is usable (see [`GlobalIndices`]).
 fn usable(mech: &Mechanism, cell: &TiltCell, z_m: f64) -> bool {
     let r = &cell.result;
-    let g = &mech.geometry;
-    let shift = z_m - r.z_m;
-    let on_rails = r.slider_heights_m.iter().all(|h| {
-        let h = h + shift;
-        g.rail_min_m.is_none_or(|lo| h >= lo) && g.rail_max_m.is_none_or(|hi| h <= hi)
-    });
     r.reachable
-        && on_rails
+        && cell.on_rails(mech, z_m)
         && r.regular
         && !r.near_singular
         && !crate::model::coupling::is_beyond_singularity(r.det_j, mech)
@@ -354,6 +348,26 @@ impl DesignField {
         )
     }
 
+    /// Its value in `m` (SI); `None` for a rail end the design does not have.
+    pub fn get(self, m: &Mechanism) -> Option<f64> {
+        let g = &m.geometry;
+        Some(match self {
+            DesignField::BaseRadius => g.base_radius_m,
+            DesignField::PlatformRadius => g.platform_radius_m,
+            DesignField::LinkLength => g.link_length_m,
+            DesignField::RailInclination => g.rail_inclination_deg,
+            DesignField::HomeZ => g.home_z_m,
+            DesignField::RailMin => g.rail_min_m?,
+            DesignField::RailMax => g.rail_max_m?,
+            DesignField::PlatformMass => m.platform.mass_kg,
+            DesignField::PlatformInertia(k) => m.platform.inertia_kgm2[(k, k)],
+            DesignField::LinkMass => m.link.mass_kg,
+            DesignField::LinkInertia(k) => m.link.inertia_kgm2[(k, k)],
+            DesignField::SliderMass => m.slider_mass_kg,
+            DesignField::Gravity(k) => m.gravity_mps2[k],
+        })
+    }
+
     fn set(self, m: &mut Mechanism, v: f64) {
         let g = &mut m.geometry;
         match self {
@@ -392,32 +406,76 @@ impl fmt::Display for Invalid {
     }
 }
 
+/// Every slider's travel at the home pose, if the home is at zero tilt and reachable.
+pub fn home_travel(mech: &Mechanism) -> Option<f64> {
+    let home = crate::model::Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let k = crate::model::Kinematics::at(mech, home).ok()?;
+    Some(k.legs[0].slider_height_m)
+}
+
+/// Moves the home height so that every slider stands at travel `h0_m` at zero tilt.
+pub fn set_home_travel(m: &mut Mechanism, h0_m: f64) -> Result<(), Invalid> {
+    let g = &mut m.geometry;
+    g.home_z_m = g.home_z_for_travel(h0_m).ok_or_else(|| {
+        Invalid(format!(
+            "no platform height puts the sliders at h₀ = {:.2} mm with R = {:.2} mm, \
+             r = {:.2} mm, l = {:.2} mm and θ = {}°: the links cannot reach",
+            h0_m * 1e3,
+            g.base_radius_m * 1e3,
+            g.platform_radius_m * 1e3,
+            g.link_length_m * 1e3,
+            g.rail_inclination_deg
+        ))
+    })?;
+    Ok(())
+}
+
+/// A validation error in one line, without the line number of the generated file.
+pub fn reason(e: &crate::model::MechanismError) -> String {
+    use crate::model::MechanismError;
+    use crate::toml_source::SourceError;
+    match e {
+        MechanismError::Source(SourceError::Invalid { field, message, .. }) => {
+            format!("{field} {message}")
+        }
+        MechanismError::NoReachablePose { reason, .. } => format!("no reachable pose: {reason}"),
+        other => other.to_string(),
+    }
+}
+
+/// `m` validated as a mechanism file would be, the error in one line.
+pub fn validated(m: &Mechanism) -> Result<Mechanism, Invalid> {
+    m.validated("the design").map_err(|e| Invalid(reason(&e)))
+}
+
 /// `base` with each field set to its value, validated as a mechanism file would be. While the
 /// geometry changes (R, r, l, θ) and `geometry.home_z_m` is not varied itself, the home height
-/// follows so that the sliders keep their home travel.
+/// follows so that the sliders keep their home travel; a length or angle that is itself
+/// invalid is left to the validation, which names the field. The window's design panel edits
+/// through this too.
 pub fn design(base: &Mechanism, values: &[(DesignField, f64)]) -> Result<Mechanism, Invalid> {
     let mut m = base.clone();
-    let home_travel = crate::model::Kinematics::at(
-        base,
-        crate::model::Pose::new(0.0, 0.0, base.geometry.home_z_m),
-    )
-    .ok()
-    .map(|k| k.legs[0].slider_height_m);
+    let h0 = home_travel(base);
     for &(field, v) in values {
         field.set(&mut m, v);
     }
+    let plausible = values.iter().all(|&(f, v)| {
+        v.is_finite()
+            && match f {
+                DesignField::RailInclination => (0.0..=180.0).contains(&v),
+                f if f.moves_home() => v > 0.0,
+                _ => true,
+            }
+    });
     let follow = values.iter().any(|(f, _)| f.moves_home())
         && !values.iter().any(|(f, _)| *f == DesignField::HomeZ);
-    if follow && let Some(h0) = home_travel {
-        m.geometry.home_z_m = m.geometry.home_z_for_travel(h0).ok_or_else(|| {
-            Invalid(format!(
-                "no platform height keeps the sliders at their home travel h = {} m",
-                crate::human::Num(h0)
-            ))
-        })?;
+    if follow
+        && plausible
+        && let Some(h0) = h0
+    {
+        set_home_travel(&mut m, h0)?;
     }
-    m.validated("the design")
-        .map_err(|e| Invalid(e.to_string()))
+    validated(&m)
 }
 
 /// One row of a design sweep: the varied values, then the indices or why there are none.

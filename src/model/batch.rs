@@ -94,6 +94,7 @@ impl BatchConstants {
         let g = &mech.geometry;
         let legs = mech.legs();
         let ip = &mech.platform.inertia_kgm2;
+        let (cos_theta, sin_theta) = g.rail_cos_sin();
         Self {
             r: g.platform_radius_m,
             big_r: g.base_radius_m,
@@ -109,8 +110,8 @@ impl BatchConstants {
             il: mech.link_inertia_about_revolute_axis_kgm2(),
             mb: mech.slider_mass_kg,
             det_threshold: options.min_det_ratio * mech.home_det_j().abs(),
-            cos_theta: g.rail_cos_sin().0,
-            sin_theta: g.rail_cos_sin().1,
+            cos_theta,
+            sin_theta,
             vertical: g.rails_vertical(),
         }
     }

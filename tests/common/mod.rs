@@ -10,7 +10,30 @@
 #![allow(dead_code)]
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use prsviz::model::Mechanism;
+use prsviz::model::{Kinematics, Mechanism, Pose};
+
+// Two helpers for the finite-difference checks of the model itself (not of the independent
+// model below, which shares no code with it).
+
+/// The model's slider travels at q0 (reachable, or the test fails here).
+pub fn heights(mech: &Mechanism, q: &Vector3<f64>) -> Vector3<f64> {
+    Kinematics::at(mech, Pose::from_vector(q))
+        .expect("reachable")
+        .slider_heights_m()
+}
+
+/// Central-difference Jacobian of a vector function of q0. Step 1e-6 (rad or m): truncation
+/// ~1e-12 × third derivative, rounding ~1e-16 × |f| / 1e-6 = 1e-10 × |f|.
+pub fn fd_jacobian(f: impl Fn(&Vector3<f64>) -> Vector3<f64>, q: &Vector3<f64>) -> Matrix3<f64> {
+    let h = 1e-6;
+    let mut j = Matrix3::zeros();
+    for c in 0..3 {
+        let mut dq = Vector3::zeros();
+        dq[c] = h;
+        j.set_column(c, &((f(&(q + dq)) - f(&(q - dq))) / (2.0 * h)));
+    }
+    j
+}
 
 /// A smooth test motion with every coordinate moving (β ≠ 0, so the paper's Euler-rate
 /// shortcut would be wrong here).

@@ -1,6 +1,6 @@
 //! The design: every dimension, the rail inclination θ, the rail ends, the masses and the
 //! inertias, as sliders with typed values. Each edit is validated as a mechanism file would be
-//! (`Mechanism::validated`); a refused edit leaves the last valid design in place and says why.
+//! (through `design::design`, as a design sweep does); a refused edit leaves the last valid design in place and says why.
 //! The 3D view, readouts and plots follow at once, and the workspace map is recomputed on its
 //! worker. While the geometry changes, the home pose keeps every slider at the same travel h₀.
 //! "Save as…" writes the design as a mechanism file that loads back to it; "reset" returns to
@@ -9,10 +9,9 @@
 use eframe::egui::{self, SliderClamping};
 
 use super::WARNING;
-use crate::design::{self, GlobalIndices, INDEX_NAMES, Region};
-use crate::model::mechanism::MechanismError;
-use crate::model::{Kinematics, Mechanism, Pose};
-use crate::toml_source::SourceError;
+pub use crate::design::home_travel;
+use crate::design::{self, DesignField, GlobalIndices, INDEX_NAMES, Region};
+use crate::model::Mechanism;
 use crate::ui::session::Session;
 
 /// One editable number of the design.
@@ -101,100 +100,47 @@ impl Field {
         }
     }
 
-    /// The value in SI units; `None` for a rail end the design does not have.
-    pub fn get(self, mech: &Mechanism) -> Option<f64> {
-        let g = &mech.geometry;
+    /// The mechanism-file field it edits; `None` for the home travel h₀, which moves the home
+    /// height rather than a field of its own.
+    fn design_field(self) -> Option<DesignField> {
         Some(match self {
-            Field::BaseRadius => g.base_radius_m,
-            Field::PlatformRadius => g.platform_radius_m,
-            Field::LinkLength => g.link_length_m,
-            Field::Inclination => g.rail_inclination_deg,
-            Field::HomeTravel => home_travel(mech)?,
-            Field::RailMin => g.rail_min_m?,
-            Field::RailMax => g.rail_max_m?,
-            Field::PlatformMass => mech.platform.mass_kg,
-            Field::PlatformIxx => mech.platform.inertia_kgm2[(0, 0)],
-            Field::PlatformIyy => mech.platform.inertia_kgm2[(1, 1)],
-            Field::PlatformIzz => mech.platform.inertia_kgm2[(2, 2)],
-            Field::LinkMass => mech.link.mass_kg,
-            Field::LinkIxx => mech.link.inertia_kgm2[(0, 0)],
-            Field::SliderMass => mech.slider_mass_kg,
+            Field::BaseRadius => DesignField::BaseRadius,
+            Field::PlatformRadius => DesignField::PlatformRadius,
+            Field::LinkLength => DesignField::LinkLength,
+            Field::Inclination => DesignField::RailInclination,
+            Field::HomeTravel => return None,
+            Field::RailMin => DesignField::RailMin,
+            Field::RailMax => DesignField::RailMax,
+            Field::PlatformMass => DesignField::PlatformMass,
+            Field::PlatformIxx => DesignField::PlatformInertia(0),
+            Field::PlatformIyy => DesignField::PlatformInertia(1),
+            Field::PlatformIzz => DesignField::PlatformInertia(2),
+            Field::LinkMass => DesignField::LinkMass,
+            Field::LinkIxx => DesignField::LinkInertia(0),
+            Field::SliderMass => DesignField::SliderMass,
         })
     }
 
-    /// The design with this field set to `value` (SI). A change of the geometry keeps the
-    /// sliders at the home travel h₀; `Err` says why no home does.
-    pub fn set(self, mech: &Mechanism, value: f64) -> Result<Mechanism, String> {
-        let mut m = mech.clone();
-        let h0 = home_travel(mech);
-        let g = &mut m.geometry;
-        let geometry = matches!(
-            self,
-            Field::BaseRadius | Field::PlatformRadius | Field::LinkLength | Field::Inclination
-        );
-        match self {
-            Field::BaseRadius => g.base_radius_m = value,
-            Field::PlatformRadius => g.platform_radius_m = value,
-            Field::LinkLength => g.link_length_m = value,
-            Field::Inclination => g.rail_inclination_deg = value,
-            Field::HomeTravel => set_home(&mut m, value)?,
-            Field::RailMin => g.rail_min_m = Some(value),
-            Field::RailMax => g.rail_max_m = Some(value),
-            Field::PlatformMass => m.platform.mass_kg = value,
-            Field::PlatformIxx => m.platform.inertia_kgm2[(0, 0)] = value,
-            Field::PlatformIyy => m.platform.inertia_kgm2[(1, 1)] = value,
-            Field::PlatformIzz => m.platform.inertia_kgm2[(2, 2)] = value,
-            Field::LinkMass => m.link.mass_kg = value,
-            Field::LinkIxx => m.link.inertia_kgm2[(0, 0)] = value,
-            Field::SliderMass => m.slider_mass_kg = value,
+    /// The value in SI units; `None` for a rail end the design does not have.
+    pub fn get(self, mech: &Mechanism) -> Option<f64> {
+        match self.design_field() {
+            Some(f) => f.get(mech),
+            None => home_travel(mech),
         }
-        // A length or angle that is itself invalid is left to the validation, which names
-        // the field; only a valid geometry gets its home recomputed.
-        let plausible = value.is_finite()
-            && match self {
-                Field::Inclination => (0.0..=180.0).contains(&value),
-                _ => value > 0.0,
-            };
-        if geometry
-            && plausible
-            && let Some(h0) = h0
-        {
-            set_home(&mut m, h0)?;
-        }
-        Ok(m)
     }
-}
 
-/// Every slider's travel at the home pose, if the home is at zero tilt and reachable.
-pub fn home_travel(mech: &Mechanism) -> Option<f64> {
-    let k = Kinematics::at(mech, Pose::new(0.0, 0.0, mech.geometry.home_z_m)).ok()?;
-    Some(k.legs[0].slider_height_m)
-}
-
-fn set_home(mech: &mut Mechanism, h0: f64) -> Result<(), String> {
-    let g = &mut mech.geometry;
-    g.home_z_m = g.home_z_for_travel(h0).ok_or_else(|| {
-        format!(
-            "no platform height puts the sliders at h₀ = {:.2} mm with R = {:.2} mm, r = {:.2} mm, \
-             l = {:.2} mm and θ = {}°: the links cannot reach",
-            h0 * 1e3,
-            g.base_radius_m * 1e3,
-            g.platform_radius_m * 1e3,
-            g.link_length_m * 1e3,
-            g.rail_inclination_deg
-        )
-    })?;
-    Ok(())
-}
-
-/// A validation error in one line, without the line number of the generated file.
-fn reason(e: &MechanismError) -> String {
-    match e {
-        MechanismError::Source(SourceError::Invalid { field, message, .. }) => {
-            format!("{field} {message}")
+    /// The design with this field set to `value` (SI), validated as a file would be, through
+    /// [`design::design`] as a design sweep does: a change of the geometry keeps the sliders at
+    /// the home travel h₀. `Err` says why in one line.
+    pub fn set(self, mech: &Mechanism, value: f64) -> Result<Mechanism, String> {
+        match self.design_field() {
+            Some(f) => design::design(mech, &[(f, value)]),
+            None => {
+                let mut m = mech.clone();
+                design::set_home_travel(&mut m, value).and_then(|()| design::validated(&m))
+            }
         }
-        MechanismError::NoReachablePose { reason, .. } => format!("no reachable pose: {reason}"),
-        other => other.to_string(),
+        .map_err(|e| e.0)
     }
 }
 
@@ -224,10 +170,7 @@ impl DesignPanel {
     pub fn edit(&mut self, session: &mut Session, field: Field, value: f64) {
         let (label, unit, scale, _, _) = field.spec();
         let shown = format!("{}{unit}", crate::human::Num(value * scale));
-        let candidate = field
-            .set(session.mechanism(), value)
-            .and_then(|m| m.validated("the design").map_err(|e| reason(&e)));
-        match candidate {
+        match field.set(session.mechanism(), value) {
             Ok(mut m) => {
                 if !m.name.ends_with("(edited)") {
                     m.name = format!("{} (edited)", m.name);

@@ -50,11 +50,7 @@ pub enum CellClass {
 /// the map holds for any z, rail ends aside.
 pub fn classify(cell: &TiltCell, mech: &Mechanism) -> CellClass {
     let r = &cell.result;
-    let g = &mech.geometry;
-    let on_rails = g.rails_vertical()
-        || r.slider_heights_m.iter().all(|&h| {
-            g.rail_min_m.is_none_or(|lo| h >= lo) && g.rail_max_m.is_none_or(|hi| h <= hi)
-        });
+    let on_rails = mech.geometry.rails_vertical() || cell.on_rails(mech, r.z_m);
     if !(r.reachable && r.regular && on_rails) {
         CellClass::Unreachable
     } else if crate::model::coupling::is_beyond_singularity(r.det_j, mech) {
