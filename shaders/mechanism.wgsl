@@ -156,3 +156,14 @@ fn fs_lit(in: VertexOut) -> @location(0) vec4<f32> {
     let colour = tone_map(shade(in.colour, n, v, key_light(in.world, n)));
     return vec4<f32>(linear_to_srgb(colour), 1.0);
 }
+
+// A ghost (a second design over the first): lit without shadows, half opaque, blended over
+// what is drawn. Its own pipeline, so the opaque shaders stay branch-free.
+@fragment
+fn fs_ghost(in: VertexOut) -> @location(0) vec4<f32> {
+    let v = normalize(frame.camera_position.xyz - in.world);
+    var n = normalize(in.normal);
+    n = select(n, -n, dot(n, v) < 0.0);
+    let colour = tone_map(shade(in.colour, n, v, 1.0));
+    return vec4<f32>(linear_to_srgb(colour), 0.5);
+}

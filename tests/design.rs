@@ -68,12 +68,23 @@ fn a_decoupled_joint_mass_has_ratios_of_exactly_one() {
 fn brute_force(mech: &Mechanism, region: &Region) -> GlobalIndices {
     let opts = AnalysisOptions::default();
     let zs = region.z_axis(mech).values();
-    let (mut n, mut cells) = (0usize, 0usize);
+    let (mut n, mut cells, mut weight) = (0usize, 0usize, 0.0);
     let (mut ici, mut ici_max, mut dom, mut detj, mut rho, mut cond) =
         (0.0, f64::MIN, f64::MAX, f64::MAX, 0.0, 0.0);
-    for a in region.alpha.values() {
-        for b in region.beta.values() {
-            for &z in &zs {
+    // The area weights, the trapezoidal rule's: half at either end of an axis of several values.
+    let weights = |v: Vec<f64>| -> Vec<(f64, f64)> {
+        let last = v.len() - 1;
+        let end = |k: usize| last > 0 && (k == 0 || k == last);
+        v.into_iter()
+            .enumerate()
+            .map(|(k, x)| (x, if end(k) { 0.5 } else { 1.0 }))
+            .collect()
+    };
+    let zs = weights(zs);
+    for (a, wa) in weights(region.alpha.values()) {
+        for (b, wb) in weights(region.beta.values()) {
+            for &(z, wz) in &zs {
+                let w = wa * wb * wz;
                 cells += 1;
                 let Ok(s) = StaticAnalysis::at(mech, Pose::new(a, b, z), &opts) else {
                     continue;
@@ -86,29 +97,31 @@ fn brute_force(mech: &Mechanism, region: &Region) -> GlobalIndices {
                     continue;
                 }
                 n += 1;
+                weight += w;
                 let top = c.ici[0].max(c.ici[1]).max(c.ici[2]);
-                ici += top;
+                ici += w * top;
                 ici_max = f64::max(ici_max, top);
                 dom = c.dominance_kg.iter().copied().fold(dom, f64::min);
                 detj = f64::min(detj, c.det_j.abs());
                 let inv = s.joint_mass.try_inverse().unwrap();
-                rho += (0..3)
-                    .map(|i| s.joint_mass[(i, i)] * inv[(i, i)])
-                    .fold(f64::MIN, f64::max);
+                rho += w
+                    * (0..3)
+                        .map(|i| s.joint_mass[(i, i)] * inv[(i, i)])
+                        .fold(f64::MIN, f64::max);
                 let sv = s.joint_mass.singular_values();
-                cond += sv.max() / sv.min();
+                cond += w * sv.max() / sv.min();
             }
         }
     }
     let some = |x: f64| (n > 0).then_some(x);
     GlobalIndices {
-        ici_mean: some(ici / n as f64),
+        ici_mean: some(ici / weight),
         ici_max: some(ici_max),
         dominance_min_kg: some(dom),
         detj_min_m2: some(detj),
         usable_fraction: n as f64 / cells as f64,
-        rho_mean: some(rho / n as f64),
-        cond_mean: some(cond / n as f64),
+        rho_mean: some(rho / weight),
+        cond_mean: some(cond / weight),
         cells,
         usable_cells: n,
     }
@@ -367,10 +380,8 @@ fn the_optimum_beats_a_dense_sweep_and_is_reproducible() {
         found <= brute + 1e-12,
         "optimum {found} vs brute force {brute}"
     );
-    // A 4× finer grid of the same region moves the indices by less than 1 %. Not cond_mean: at
-    // this optimum (θ ≈ 54°, R at the box's lower edge) the region's corners come near the links
-    // standing perpendicular to the rails, M_g's condition number rises steeply there, and the
-    // 21 × 21 mean misses the 81 × 81 one by 2.3 % (measured; an open point of issue 13).
+    // A 4× finer grid of the same region moves every index by less than 1 % (the means are
+    // area means, trapezoid-weighted: docs/design-study.md).
     let ten = 10f64.to_radians();
     let finer = Region {
         alpha: Axis {
@@ -392,6 +403,7 @@ fn the_optimum_beats_a_dense_sweep_and_is_reproducible() {
         "dominance_min_kg",
         "detj_min_m2",
         "rho_mean",
+        "cond_mean",
     ] {
         let (a, b) = (best.indices.get(name).unwrap(), fine.get(name).unwrap());
         assert!(

@@ -653,3 +653,22 @@ fn outputs_that_are_not_regular_files_are_written_through() {
     let err = fails(&["sweep", "--out", dir.path().to_str().unwrap()]);
     assert!(err.contains("is a folder, not a file"), "{err}");
 }
+
+/// `render --ghost`: a file that is missing or not a mechanism is named, nothing is written;
+/// a good one draws the ghost, captioned with its name.
+#[test]
+fn render_ghost_names_a_bad_file_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g.png");
+    let out_s = out.to_str().unwrap();
+    let err = fails(&["render", "--ghost", "no-such-design.toml", "--out", out_s]);
+    assert!(
+        err.contains("--ghost") && err.contains("no-such-design.toml"),
+        "{err}"
+    );
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[geometry]\nbase_radius_m = \"wide\"\n").unwrap();
+    let err = fails(&["render", "--ghost", bad.to_str().unwrap(), "--out", out_s]);
+    assert!(err.contains("bad.toml"), "{err}");
+    assert!(!out.exists(), "no partial output");
+}

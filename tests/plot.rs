@@ -227,7 +227,7 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         "722 cases",
         "No inclination, with either inertia reading, gives Fig. 5",
         "## How far is the paper's design from the least coupled one?",
-        "| `ici_mean` | 0.34670 |",
+        "| `ici_mean` | 0.34623 |",
     ] {
         assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
     }

@@ -259,3 +259,116 @@ fn readback_rows_are_padded_to_256_bytes() {
         .collect();
     assert!(lum.iter().any(|&l| l < 200) && lum.iter().any(|&l| l > 600));
 }
+
+/// A ghost (the window's design A, `render --ghost`): its parts are A's own at B's pose, so it
+/// moves with B along a trajectory; it is drawn translucent (between the frame without it and
+/// the same parts drawn opaque) and casts no shadow; where A cannot stand, the frame says so.
+#[test]
+fn a_ghost_is_the_other_design_at_the_same_pose_drawn_translucent() {
+    use prsviz::design::{DesignField, design};
+    use prsviz::render::scene::{Material, Role, build_scene};
+    use std::sync::Arc;
+    let b = Mechanism::preset("paper-rails-75deg").unwrap();
+    let a = design(&b, &[(DesignField::RailInclination, 62.0)]).unwrap();
+    let style = FrameStyle {
+        text: false,
+        ghost: Some(Arc::new(a.clone())),
+        ..small_style()
+    };
+    let poses = [
+        Pose::new(0.0, 0.0, b.geometry.home_z_m),
+        Pose::new(
+            6f64.to_radians(),
+            -4f64.to_radians(),
+            b.geometry.home_z_m + 0.004,
+        ),
+    ];
+    let mut first = None;
+    for pose in poses {
+        let (scene, info) = frames::compose(&b, pose, None, &style).unwrap();
+        assert!(info.warnings.is_empty(), "{:?}", info.warnings);
+        let ghost: Vec<_> = scene
+            .parts
+            .iter()
+            .filter(|p| p.role == Role::Ghost)
+            .collect();
+        let own = build_scene(
+            &a,
+            &prsviz::model::Kinematics::at(&a, pose).unwrap(),
+            None,
+            &style.colormap,
+            &style.palette,
+            None,
+        );
+        let moving: Vec<_> = own
+            .parts
+            .iter()
+            .filter(|p| !matches!(p.role, Role::Floor | Role::Base))
+            .collect();
+        assert_eq!(ghost.len(), moving.len());
+        for (g, p) in ghost.iter().zip(&moving) {
+            assert_eq!(g.material, Material::Ghost);
+            assert_eq!(g.world_from_part, p.world_from_part, "{:?}", p.role);
+        }
+        let placed: Vec<_> = ghost.iter().map(|g| g.world_from_part).collect();
+        if let Some(before) = &first {
+            assert_ne!(before, &placed, "the ghost follows the pose");
+        }
+        first = Some(placed);
+    }
+    // Where A cannot stand and B can (a tilt found along α), the frame says so and draws B
+    // alone.
+    let kin = prsviz::model::Kinematics::at;
+    let far = (0..90)
+        .map(|d| Pose::new((d as f64).to_radians(), 0.0, b.geometry.home_z_m))
+        .find(|p| kin(&b, *p).is_ok() && kin(&a, *p).is_err())
+        .expect("a tilt B reaches and A does not");
+    let (scene, info) = frames::compose(&b, far, None, &style).unwrap();
+    assert_eq!(
+        scene.parts.iter().filter(|p| p.role == Role::Ghost).count(),
+        0
+    );
+    assert!(
+        info.warnings
+            .iter()
+            .any(|w| w.starts_with("the ghost") && w.contains("cannot stand")),
+        "{:?}",
+        info.warnings
+    );
+    // Translucent: over the parts and the floor the ghost's pixels lie between the frame without
+    // it and the frame with its parts drawn opaque.
+    let Some(mut gpu) = headless() else { return };
+    let pose = poses[1];
+    let (with, info) = frames::compose(&b, pose, None, &style).unwrap();
+    let plain = FrameStyle {
+        ghost: None,
+        ..style.clone()
+    };
+    let (without, _) = frames::compose(&b, pose, None, &plain).unwrap();
+    let mut opaque = with.clone();
+    for p in &mut opaque.parts {
+        if p.material == Material::Ghost {
+            p.material = Material::Lit;
+        }
+    }
+    let mut render = |scene| {
+        frames::render_composed(&mut gpu.gpu(), scene, &info, &plain)
+            .unwrap()
+            .rgba
+    };
+    let (t, n, o) = (render(&with), render(&without), render(&opaque));
+    let far_from =
+        |x: &[u8], y: &[u8], by: u8| x.iter().zip(y).take(3).any(|(u, v)| u.abs_diff(*v) > by);
+    let (mut covered, mut between) = (0, 0);
+    for ((t, n), o) in t.chunks(4).zip(n.chunks(4)).zip(o.chunks(4)) {
+        if far_from(o, n, 40) {
+            covered += 1;
+            between += usize::from(far_from(t, n, 8) && far_from(t, o, 8));
+        }
+    }
+    assert!(covered > 500, "the ghost covers {covered} pixels");
+    assert!(
+        between * 10 >= covered * 8,
+        "{between} of {covered} ghost pixels are translucent"
+    );
+}

@@ -642,7 +642,7 @@ fn a_pinned_design_is_compared_with_the_edited_one() {
     let mut s = prsviz::ui::session::Session::new(mech.clone(), Default::default());
     let mut panel = DesignPanel::default();
     assert!(panel.comparison(&s).is_none());
-    panel.pin(&s);
+    panel.pin(&mut s);
     panel.edit(&mut s, Field::Inclination, 60.0);
     let rows = panel.comparison(&s).unwrap();
     let (a, b) = (
@@ -659,6 +659,187 @@ fn a_pinned_design_is_compared_with_the_edited_one() {
     }
     // Leaning the rails further inward lowers the coupling here (0.313 → 0.28).
     assert!(b.ici_mean.unwrap() < a.ici_mean.unwrap());
-    panel.unpin();
+    panel.unpin(&mut s);
     assert!(panel.comparison(&s).is_none());
+}
+
+/// Waits (stepping the harness) until `done` holds, or gives up after about four seconds.
+fn step_until(h: &mut Harness<'_, PrsvizApp>, done: impl Fn(&PrsvizApp) -> bool) -> bool {
+    for _ in 0..800 {
+        if done(h.state()) {
+            return true;
+        }
+        h.step();
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    done(h.state())
+}
+
+/// The A/B window: A pinned, B edited, both maps arrive on one colour scale that holds every
+/// valid cell of both, each cell is the largest ICI of an independent sweep of that design at
+/// the same z, and the difference map's colours say which design couples less.
+#[test]
+fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
+    use prsviz::model::AnalysisOptions;
+    use prsviz::sweep::{Axis, analyse_tilts};
+    use prsviz::ui::panels::compare::difference_colour;
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    use prsviz::ui::panels::map::{CellClass, MAP_CELLS, MAP_HALF_DEG, classify};
+    if skip() {
+        return;
+    }
+    let mut o = options();
+    o.mechanism = Mechanism::preset("paper-rails-75deg").unwrap();
+    let mut h = app_harness_with(o, 1400.0, 1000.0);
+    {
+        let (_, s) = h.state_mut().compare_mut();
+        let mut panel = DesignPanel::default();
+        panel.pin(s);
+        panel.edit(s, Field::Inclination, 62.0);
+        s.state.compare_open = true;
+    }
+    assert!(
+        step_until(&mut h, |app| app.compare().ready(app.session())),
+        "the A/B maps never arrived"
+    );
+    h.run_steps(3);
+    let app = h.state();
+    let s = app.session();
+    let (a, b) = (s.design_a().unwrap().clone(), s.mechanism().clone());
+    assert_eq!(b.geometry.rail_inclination_deg, 62.0);
+    let z = s.pose().z_m;
+    let axis = Axis {
+        start: -MAP_HALF_DEG.to_radians(),
+        stop: MAP_HALF_DEG.to_radians(),
+        count: MAP_CELLS,
+    };
+    let largest = |m: &Mechanism| -> Vec<Option<f64>> {
+        analyse_tilts(m, &axis, &axis, z, &AnalysisOptions::default())
+            .iter()
+            .map(|c| match classify(c, m) {
+                CellClass::Valid(v) => Some(v),
+                _ => None,
+            })
+            .collect()
+    };
+    let (va, vb) = (largest(&a), largest(&b));
+    let (scale, diff_max) = app.compare().scale().unwrap();
+    let (mut both, mut b_less, mut beyond) = (0, 0, 0);
+    for i in 0..MAP_CELLS {
+        for j in 0..MAP_CELLS {
+            let k = i * MAP_CELLS + j;
+            let (x, y) = app.compare().values_at(i, j);
+            assert_eq!((x, y), (va[k], vb[k]), "cell ({i}, {j})");
+            for v in [x, y].into_iter().flatten() {
+                assert!(scale.min <= v && v <= scale.max, "{v} off the shared scale");
+            }
+            if let (Some(x), Some(y)) = (x, y) {
+                both += 1;
+                beyond += usize::from((y - x).abs() > diff_max);
+                b_less += usize::from(y < x);
+                let c = difference_colour(y - x, diff_max);
+                if y < x - 0.2 * diff_max {
+                    assert!(c.b() > c.r(), "B couples less: blue, got {c:?}");
+                } else if y > x + 0.2 * diff_max {
+                    assert!(c.r() > c.b(), "B couples more: red, got {c:?}");
+                }
+            }
+        }
+    }
+    // The difference's scale is the 95th percentile of |B − A|: 5 % of the cells at most lie
+    // beyond it.
+    assert!(
+        diff_max > 0.0 && beyond * 20 <= both,
+        "{beyond} of {both} beyond {diff_max}"
+    );
+    // Leaning the rails further in (62° against 75°) lowers the coupling over most of the map.
+    assert!(both > 2000 && b_less > both / 2, "{b_less} of {both}");
+    let squares = app.compare().squares();
+    assert!(squares.iter().all(Option::is_some), "three squares drawn");
+    // The window at this state, for the eye.
+    h.snapshot_options("ab-window", &tolerant());
+}
+
+/// A designs CSV from `design sweep` loads as a Pareto plot in the A/B window; its
+/// non-dominated points are the library's, and clicking a point loads that design as B: A with
+/// the row's varied values, whose indices are the row's, bit for bit.
+#[test]
+fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
+    use prsviz::design::table::{DesignTable, lower_is_better, non_dominated};
+    use prsviz::design::{Region, design, evaluate};
+    if skip() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("prsviz-ui-pareto-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("designs.csv");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args([
+            "design",
+            "sweep",
+            "--preset",
+            "paper-rails-75deg",
+            "--vary",
+            "geometry.rail_inclination_deg=55:95:9",
+            "--vary",
+            "geometry.base_radius_m=0.045:0.065:3",
+            "--out",
+        ])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let mut o = options();
+    o.mechanism = Mechanism::preset("paper-rails-75deg").unwrap();
+    let base = o.mechanism.clone();
+    let mut h = app_harness_with(o, 1400.0, 1000.0);
+    {
+        let (panel, s) = h.state_mut().compare_mut();
+        s.state.compare_open = true;
+        panel.load_csv(s, csv.to_str().unwrap());
+    }
+    h.run_steps(4);
+    let table = DesignTable::read(&csv).unwrap();
+    let (rows, points) = table.points("ici_mean", "detj_min_m2").unwrap();
+    let app = h.state();
+    assert_eq!(app.compare().pareto_points(), points.as_slice());
+    assert_eq!(
+        app.compare().pareto_front(),
+        non_dominated(
+            &points,
+            lower_is_better("ici_mean"),
+            lower_is_better("detj_min_m2")
+        )
+        .as_slice()
+    );
+    assert!(app.compare().message().unwrap().contains("click one"));
+    // Click the design of least ici_mean (non-dominated).
+    let k = (0..points.len())
+        .min_by(|&x, &y| points[x].0.total_cmp(&points[y].0))
+        .unwrap();
+    assert!(app.compare().pareto_front()[k]);
+    let at = app.compare().point_positions()[k];
+    h.hover_at(at);
+    h.step();
+    h.drag_at(at);
+    h.step();
+    h.drop_at(at);
+    h.run_steps(3);
+    let s = h.state().session();
+    let want = design(&base, &table.assignments(rows[k]).unwrap()).unwrap();
+    assert_eq!(s.mechanism().geometry, want.geometry);
+    assert_eq!(
+        s.design_a().unwrap(),
+        &base,
+        "A is the design the sweep varied"
+    );
+    let g = evaluate(s.mechanism(), &Region::default());
+    let c = table.column("ici_mean").unwrap();
+    assert_eq!(g.ici_mean, table.value(rows[k], c).unwrap());
+    h.snapshot_options("ab-pareto", &tolerant());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -212,6 +212,10 @@ pub struct RenderArgs {
     /// Leave out the text (t, α, β, z, per-leg values); the colour bar stays.
     #[arg(long)]
     pub no_text: bool,
+    /// A second design (mechanism file) drawn as a translucent ghost at the same pose, as the
+    /// window shows design A beside B.
+    #[arg(long, value_name = "FILE")]
+    pub ghost: Option<PathBuf>,
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }

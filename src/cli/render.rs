@@ -53,6 +53,12 @@ impl RenderConfig {
                 max: args.ici_range.1,
             },
             text: !args.no_text,
+            ghost: match &args.ghost {
+                Some(path) => Some(std::sync::Arc::new(
+                    Mechanism::from_file(path).context("--ghost")?,
+                )),
+                None => None,
+            },
             ..Default::default()
         };
         let job = match &args.trajectory {

@@ -3,6 +3,7 @@
 //! [`crate::sweep::analyse_tilts`] and knows nothing of the CLI or the window.
 
 pub mod optimise;
+pub mod table;
 
 use std::fmt;
 
@@ -160,11 +161,35 @@ fn usable(mech: &Mechanism, cell: &TiltCell, z_m: f64) -> bool {
         && r.dominance_kg.iter().all(|m| *m > 0.0)
 }
 
-/// Running sums over the usable cells.
+/// The weight of node `k` of `count` in the area of the region: the trapezoidal rule's, half
+/// at each end of an axis (so a corner counts a quarter), 1 on an axis of one value. The means
+/// are then means over the region's area, not over its nodes: a node mean gives the region's
+/// edges a share that shrinks only as 1/count and so moves with the grid (at the README's
+/// optimum, cond_mean by 2.3 % from 21 × 21 to 81 × 81); the area mean converges as 1/count².
+pub fn trapezoid_weight(k: usize, count: usize) -> f64 {
+    if count > 1 && (k == 0 || k + 1 == count) {
+        0.5
+    } else {
+        1.0
+    }
+}
+
+/// The index of `v` on `axis` (the nearest node).
+fn node_of(axis: &Axis, v: f64) -> usize {
+    if axis.count < 2 || axis.stop == axis.start {
+        return 0;
+    }
+    let u = (v - axis.start) / (axis.stop - axis.start) * (axis.count - 1) as f64;
+    (u.round().max(0.0) as usize).min(axis.count - 1)
+}
+
+/// Running sums over the usable cells (the means weighted by [`trapezoid_weight`]).
 #[derive(Clone, Copy, Debug)]
 struct Sums {
     cells: usize,
     usable: usize,
+    /// The usable cells' weights, summed.
+    weight: f64,
     ici: f64,
     ici_max: f64,
     dominance_min: f64,
@@ -177,6 +202,7 @@ impl Sums {
     const EMPTY: Self = Self {
         cells: 0,
         usable: 0,
+        weight: 0.0,
         ici: 0.0,
         ici_max: f64::NEG_INFINITY,
         dominance_min: f64::INFINITY,
@@ -185,7 +211,7 @@ impl Sums {
         cond: 0.0,
     };
 
-    fn add(&mut self, mech: &Mechanism, cell: &TiltCell, z_m: f64) {
+    fn add(&mut self, mech: &Mechanism, cell: &TiltCell, z_m: f64, w: f64) {
         self.cells += 1;
         if !usable(mech, cell, z_m) {
             return;
@@ -195,21 +221,23 @@ impl Sums {
             return;
         };
         self.usable += 1;
+        self.weight += w;
         let ici = r.ici[0].max(r.ici[1]).max(r.ici[2]);
-        self.ici += ici;
+        self.ici += w * ici;
         self.ici_max = self.ici_max.max(ici);
         for m in r.dominance_kg {
             self.dominance_min = self.dominance_min.min(m);
         }
         self.detj_min = self.detj_min.min(r.det_j.abs());
-        self.rho += rho[0].max(rho[1]).max(rho[2]);
-        self.cond += cond;
+        self.rho += w * rho[0].max(rho[1]).max(rho[2]);
+        self.cond += w * cond;
     }
 
     fn merge(a: Self, b: Self) -> Self {
         Self {
             cells: a.cells + b.cells,
             usable: a.usable + b.usable,
+            weight: a.weight + b.weight,
             ici: a.ici + b.ici,
             ici_max: a.ici_max.max(b.ici_max),
             dominance_min: a.dominance_min.min(b.dominance_min),
@@ -220,7 +248,7 @@ impl Sums {
     }
 
     fn indices(&self) -> GlobalIndices {
-        let n = self.usable as f64;
+        let n = self.weight;
         let some = |x: f64| (self.usable > 0).then_some(x);
         GlobalIndices {
             ici_mean: some(self.ici / n),
@@ -244,11 +272,17 @@ impl Sums {
 /// for every z; with inclined rails once per z. Rows are analysed and summed in parallel.
 pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
     let options = AnalysisOptions::default();
-    let zs = region.z_axis(mech).values();
+    let z_axis = region.z_axis(mech);
+    let zs: Vec<(f64, f64)> = z_axis
+        .values()
+        .into_iter()
+        .enumerate()
+        .map(|(k, z)| (z, trapezoid_weight(k, z_axis.count)))
+        .collect();
     // Each α row is analysed and summed at once, rows in parallel, then merged in α order: the
     // same sums, to the last bit, however the threads share the work (the optimiser's
     // determinism depends on it).
-    let sum_at = |z_analysed: f64, zs: &[f64]| {
+    let sum_at = |z_analysed: f64, zs: &[(f64, f64)]| {
         sweep::map_tilt_rows(
             mech,
             &region.alpha,
@@ -257,9 +291,13 @@ pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
             &options,
             |row| {
                 let mut s = Sums::EMPTY;
-                for cell in row {
-                    for &z in zs {
-                        s.add(mech, cell, z);
+                let wa = row.first().map_or(1.0, |c| {
+                    trapezoid_weight(node_of(&region.alpha, c.alpha_rad), region.alpha.count)
+                });
+                for (j, cell) in row.iter().enumerate() {
+                    let wab = wa * trapezoid_weight(j, region.beta.count);
+                    for &(z, wz) in zs {
+                        s.add(mech, cell, z, wab * wz);
                     }
                 }
                 s
@@ -272,7 +310,7 @@ pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
         sum_at(0.0, &zs)
     } else {
         zs.iter()
-            .map(|&z| sum_at(z, &[z]))
+            .map(|&(z, w)| sum_at(z, &[(z, w)]))
             .fold(Sums::EMPTY, Sums::merge)
     };
     sums.indices()

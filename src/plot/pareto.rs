@@ -4,95 +4,14 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use plotters::prelude::*;
 
 use super::draw::{self, FONT, INK};
+use crate::design::table::DesignTable;
 use crate::output::write_atomically;
 
-/// Whether a lower value of the index is better.
-pub fn lower_is_better(index: &str) -> bool {
-    !matches!(
-        index,
-        "dominance_min_kg" | "detj_min_m2" | "usable_fraction"
-    )
-}
-
-/// For each point, whether no other point is at least as good on both and better on one.
-pub fn non_dominated(points: &[(f64, f64)], x_low: bool, y_low: bool) -> Vec<bool> {
-    let better = |a: f64, b: f64, low: bool| if low { a < b } else { a > b };
-    let no_worse = |a: f64, b: f64, low: bool| if low { a <= b } else { a >= b };
-    points
-        .iter()
-        .map(|&(x, y)| {
-            !points.iter().any(|&(u, v)| {
-                no_worse(u, x, x_low)
-                    && no_worse(v, y, y_low)
-                    && (better(u, x, x_low) || better(v, y, y_low))
-            })
-        })
-        .collect()
-}
-
-/// The rows of a designs CSV that have both indices; the others (invalid designs, no usable
-/// cell) are left out.
-struct Designs {
-    header: Vec<String>,
-    rows: Vec<Vec<String>>,
-    points: Vec<(f64, f64)>,
-}
-
-fn read(path: &Path, x: &str, y: &str) -> Result<Designs> {
-    let mut r = csv::Reader::from_path(path)
-        .with_context(|| format!("cannot read the designs CSV {}", path.display()))?;
-    let header: Vec<String> = r
-        .headers()
-        .with_context(|| format!("{}: no header", path.display()))?
-        .iter()
-        .map(str::to_owned)
-        .collect();
-    let column = |name: &str| {
-        header.iter().position(|h| h == name).with_context(|| {
-            format!(
-                "{}: no column `{name}` (its columns: {})",
-                path.display(),
-                header.join(", ")
-            )
-        })
-    };
-    let (cx, cy) = (column(x)?, column(y)?);
-    let mut rows = Vec::new();
-    let mut points = Vec::new();
-    for (k, rec) in r.records().enumerate() {
-        let line = k + 2;
-        let rec = rec.with_context(|| format!("{}:{line}: not a CSV row", path.display()))?;
-        let value = |c: usize, name: &str| -> Result<Option<f64>> {
-            let s = rec.get(c).unwrap_or("").trim();
-            if s.is_empty() {
-                return Ok(None);
-            }
-            let v: f64 = s.parse().with_context(|| {
-                format!(
-                    "{}:{line}: `{name}` = `{s}` is not a number",
-                    path.display()
-                )
-            })?;
-            Ok(v.is_finite().then_some(v))
-        };
-        if let (Some(vx), Some(vy)) = (value(cx, x)?, value(cy, y)?) {
-            points.push((vx, vy));
-            rows.push(rec.iter().map(str::to_owned).collect());
-        }
-    }
-    if points.is_empty() {
-        bail!("{}: no design has both `{x}` and `{y}`", path.display());
-    }
-    Ok(Designs {
-        header,
-        rows,
-        points,
-    })
-}
+pub use crate::design::table::{lower_is_better, non_dominated};
 
 /// Draws the Pareto plot of `designs` on indices `x` and `y` to `out` (PNG), and writes the
 /// designs plotted beside it as CSV with a `pareto` column; returns (designs, non-dominated).
@@ -103,15 +22,16 @@ pub fn pareto(
     out: &Path,
     size: (u32, u32),
 ) -> Result<(usize, usize)> {
-    let d = read(designs, x, y)?;
+    let table = DesignTable::read(designs)?;
+    let (kept, points) = table.points(x, y)?;
     let (x_low, y_low) = (lower_is_better(x), lower_is_better(y));
-    let front = non_dominated(&d.points, x_low, y_low);
+    let front = non_dominated(&points, x_low, y_low);
     draw::register_fonts();
     let (w, h) = size;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        draw_pareto(&root, &d.points, &front, x, y, x_low, y_low)?;
+        draw_pareto(&root, &points, &front, x, y, x_low, y_low)?;
         root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     }
     write_atomically(out, |wr| {
@@ -126,18 +46,18 @@ pub fn pareto(
     })?;
     write_atomically(&super::data_path(out), |wr| {
         let mut c = csv::Writer::from_writer(wr);
-        let mut header = d.header.clone();
+        let mut header = table.header.clone();
         header.push("pareto".into());
         c.write_record(&header)?;
-        for (row, on) in d.rows.iter().zip(&front) {
-            let mut r = row.clone();
+        for (&k, on) in kept.iter().zip(&front) {
+            let mut r = table.rows[k].raw.clone();
             r.push(on.to_string());
             c.write_record(&r)?;
         }
         c.flush()?;
         Ok(())
     })?;
-    Ok((d.points.len(), front.iter().filter(|f| **f).count()))
+    Ok((points.len(), front.iter().filter(|f| **f).count()))
 }
 
 fn draw_pareto<DB: DrawingBackend>(

@@ -31,6 +31,9 @@ pub struct FrameStyle {
     /// The highest slider over the whole motion shown, so the rails stay the same length in
     /// every frame of a sequence (set by [`render_sequence`]).
     pub highest_slider_m: Option<f64>,
+    /// A second design drawn as a translucent ghost at the same pose (the window's design A,
+    /// `render --ghost`); where it cannot stand there, the frame says so.
+    pub ghost: Option<std::sync::Arc<Mechanism>>,
 }
 
 impl Default for FrameStyle {
@@ -45,6 +48,7 @@ impl Default for FrameStyle {
             shading: Shading::Lit,
             antialiasing: Antialiasing::Msaa4,
             highest_slider_m: None,
+            ghost: None,
         }
     }
 }
@@ -80,7 +84,7 @@ pub fn compose_analysed(
     style: &FrameStyle,
 ) -> (Scene, OverlayInfo) {
     let pose = kin.pose;
-    let scene = build_scene(
+    let mut scene = build_scene(
         mech,
         kin,
         coupling.as_ref(),
@@ -88,10 +92,19 @@ pub fn compose_analysed(
         &style.palette,
         style.highest_slider_m,
     );
-    let warnings = match &coupling {
+    let mut warnings: Vec<String> = match &coupling {
         Some(c) => c.warnings().map(|w| w.to_string()).collect(),
         None => vec!["J is singular: no coupling index".into()],
     };
+    if let Some(other) = &style.ghost {
+        match Kinematics::at(other, pose) {
+            Ok(k) => {
+                let ghost = build_scene(other, &k, None, &style.colormap, &style.palette, None);
+                super::scene::add_ghost(&mut scene, &ghost);
+            }
+            Err(e) => warnings.push(format!("the ghost ({}) cannot stand here: {e}", other.name)),
+        }
+    }
     let size = (style.width, style.height);
     let leg_labels = std::array::from_fn(|i| {
         scene
@@ -116,6 +129,7 @@ pub fn compose_analysed(
         warnings,
         leg_labels,
         show_text: style.text,
+        ghost: style.ghost.as_ref().map(|g| g.name.clone()),
     };
     (scene, info)
 }

@@ -152,6 +152,8 @@ struct Pipelines {
     lit: wgpu::RenderPipeline,
     floor: wgpu::RenderPipeline,
     albedo: wgpu::RenderPipeline,
+    /// Alpha-blended over what is drawn, testing depth but not writing it.
+    ghost: wgpu::RenderPipeline,
 }
 
 impl Pipelines {
@@ -161,7 +163,7 @@ impl Pipelines {
         pipeline_layout: &wgpu::PipelineLayout,
         samples: u32,
     ) -> Self {
-        let pipeline = |entry_point: &str| {
+        let pipeline = |entry_point: &str, blend: Option<wgpu::BlendState>| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(entry_point),
                 layout: Some(pipeline_layout),
@@ -179,7 +181,7 @@ impl Pipelines {
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
+                    depth_write_enabled: Some(blend.is_none()),
                     depth_compare: Some(wgpu::CompareFunction::Less),
                     stencil: Default::default(),
                     bias: Default::default(),
@@ -195,7 +197,7 @@ impl Pipelines {
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format: TARGET_FORMAT,
-                        blend: None,
+                        blend,
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
                 }),
@@ -204,14 +206,16 @@ impl Pipelines {
             })
         };
         Self {
-            lit: pipeline("fs_lit"),
-            floor: pipeline("fs_floor"),
-            albedo: pipeline("fs_albedo"),
+            lit: pipeline("fs_lit", None),
+            floor: pipeline("fs_floor", None),
+            albedo: pipeline("fs_albedo", None),
+            ghost: pipeline("fs_ghost", Some(wgpu::BlendState::ALPHA_BLENDING)),
         }
     }
 
     fn of(&self, material: Material, shading: Shading) -> &wgpu::RenderPipeline {
         match (shading, material) {
+            (_, Material::Ghost) => &self.ghost,
             (Shading::Albedo, _) => &self.albedo,
             (Shading::Lit, Material::Lit) => &self.lit,
             (Shading::Lit, Material::Floor) => &self.floor,
@@ -292,7 +296,8 @@ fn shape_index(shape: Shape) -> usize {
 }
 
 const SHAPES: [Shape; 3] = [Shape::Cylinder, Shape::Sphere, Shape::Cube];
-const MATERIALS: [Material; 2] = [Material::Lit, Material::Floor];
+/// In drawing order: the translucent ghost last, over everything opaque.
+const MATERIALS: [Material; 3] = [Material::Lit, Material::Floor, Material::Ghost];
 
 impl Renderer {
     pub fn new(device: &wgpu::Device) -> Self {
@@ -524,13 +529,15 @@ impl Renderer {
             ],
         };
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
-        // Instances grouped by mesh and material, so each pair is one instanced draw.
+        // Instances grouped by mesh and material, so each pair is one instanced draw; the
+        // opaque materials by shape as before, then the ghost.
         let mut raw = Vec::with_capacity(scene.parts.len());
         let mut groups = Vec::with_capacity(SHAPES.len() * MATERIALS.len());
-        for (shape, material) in SHAPES
+        let opaque = SHAPES
             .iter()
-            .flat_map(|s| MATERIALS.iter().map(move |m| (*s, *m)))
-        {
+            .flat_map(|s| MATERIALS[..2].iter().map(move |m| (*s, *m)));
+        let ghost = SHAPES.iter().map(|s| (*s, Material::Ghost));
+        for (shape, material) in opaque.chain(ghost) {
             let start = raw.len() as u32;
             for part in scene
                 .parts
@@ -577,7 +584,7 @@ impl Renderer {
             pass.set_bind_group(0, &self.shadow_bind_group, &[]);
             pass.set_vertex_buffer(1, self.instances.slice(..));
             for (shape, material, instances) in &groups {
-                if *material == Material::Floor {
+                if matches!(material, Material::Floor | Material::Ghost) {
                     continue;
                 }
                 let mesh = &self.meshes[shape_index(*shape)];

@@ -105,11 +105,15 @@ pub struct OverlayInfo {
     pub leg_labels: [Option<(f32, f32)>; 3],
     /// Show the text block (t, α, β, z, per-leg values); the colour bar is always drawn.
     pub show_text: bool,
+    /// The name of the design drawn as a ghost, if one is (captioned under the colour bar).
+    pub ghost: Option<String>,
 }
 
 const INK: [u8; 3] = [0x22, 0x26, 0x2c];
 const MUTED: [u8; 3] = [0x5a, 0x61, 0x6b];
 const WARN: [u8; 3] = [0xc0, 0x2b, 0x1e];
+/// The ghost's colour ([`super::scene::GHOST_COLOUR`]) as the ghost shows it, half over white.
+pub const GHOST_SRGB: [u8; 3] = [0xf2, 0x8a, 0x30];
 
 /// Nice tick values over [min, max]: steps of 1, 2 or 5 × 10^k, about five of them.
 pub fn ticks(min: f64, max: f64) -> Vec<f64> {
@@ -270,6 +274,17 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
                 y += 0.9 * line;
             }
         }
+    }
+    // The ghost's caption under the colour bar: its swatch and its name.
+    if let Some(name) = &info.ghost {
+        let y = bar_y + bar_h + (34.0 * s) as i32;
+        let text = format!("ghost: {name}");
+        let width = canvas.text_width(&font, &text, small);
+        let right = canvas.width as f32 - 20.0 * s;
+        let x = right - width;
+        let sw = (12.0 * s) as i32;
+        canvas.fill_rect((x - 18.0 * s) as i32, y - sw, sw, sw, GHOST_SRGB, 0.8);
+        canvas.text(&font, &text, x, y as f32, small, INK);
     }
     // Warnings at the bottom left, on a pale backing so they read over any part.
     let line = 27.0 * s;

@@ -27,6 +27,9 @@ pub enum Material {
     Lit,
     /// The floor: a grid and a soft contact shadow under the mechanism.
     Floor,
+    /// Translucent, drawn after everything else and casting no shadow: a second design shown
+    /// beside the first (the window's ghost of design A).
+    Ghost,
 }
 
 /// What a part is, so tests and overlays can find it.
@@ -42,6 +45,8 @@ pub enum Role {
     Link(usize),
     Spherical(usize),
     Platform,
+    /// A part of a ghost (a second design drawn translucent over the first).
+    Ghost,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -375,4 +380,24 @@ impl WithTranslation for Mat4 {
         self.w_axis = t.extend(1.0);
         self
     }
+}
+
+/// The ghost's colour (linear light): an orange, apart from the ICI colours (viridis) and the greys of the palette.
+pub const GHOST_COLOUR: Vec3 = Vec3::new(0.95, 0.30, 0.05);
+
+/// Adds `other`'s moving parts (rails, sliders, links, joints, platform; not its floor or base
+/// plate) to `scene` as a translucent ghost.
+pub fn add_ghost(scene: &mut Scene, other: &Scene) {
+    scene.parts.extend(
+        other
+            .parts
+            .iter()
+            .filter(|p| !matches!(p.role, Role::Floor | Role::Base))
+            .map(|p| Part {
+                role: Role::Ghost,
+                material: Material::Ghost,
+                colour: GHOST_COLOUR,
+                ..*p
+            }),
+    );
 }

@@ -10,6 +10,7 @@ use crate::trajectory::TrajectoryFile;
 
 use super::frame_history::FrameTimes;
 use super::paint;
+use super::panels::compare::ComparePanel;
 use super::panels::design::DesignPanel;
 use super::panels::map::WorkspaceMap;
 use super::panels::mechanism::MechanismPanel;
@@ -41,6 +42,7 @@ pub struct PrsvizApp {
     session: Session,
     colormap: IciColormap,
     design: DesignPanel,
+    compare: ComparePanel,
     mechanism_panel: MechanismPanel,
     playback: PlaybackPanel,
     view_3d: View3d,
@@ -99,6 +101,16 @@ impl PrsvizApp {
         self.map.shown_version()
     }
 
+    /// The A/B window's state (for tests).
+    pub fn compare(&self) -> &ComparePanel {
+        &self.compare
+    }
+
+    /// The A/B window's state and the live model, to act on (for tests).
+    pub fn compare_mut(&mut self) -> (&mut ComparePanel, &mut Session) {
+        (&mut self.compare, &mut self.session)
+    }
+
     /// The live model (for tests).
     pub fn session(&self) -> &Session {
         &self.session
@@ -120,6 +132,7 @@ impl PrsvizApp {
             colormap: IciColormap::default(),
             mechanism_panel: MechanismPanel::default(),
             design: DesignPanel::default(),
+            compare: ComparePanel::default(),
             playback: PlaybackPanel::default(),
             view_3d,
             map: WorkspaceMap::default(),
@@ -287,20 +300,33 @@ impl PrsvizApp {
             Some(MechanismSource::Design { .. })
         )
         .then(|| path.with_extension("toml"));
-        let written = match &design {
-            Some(file) => crate::output::write_atomically(file, |out| {
-                out.write_all(self.session.mechanism().to_toml().as_bytes())?;
+        // So does the ghost's design (A), as `--ghost`.
+        let ghost = super::panels::view_3d::ghost(&self.session).map(|a| {
+            let stem = path
+                .file_stem()
+                .map_or_else(Default::default, |s| s.to_string_lossy());
+            (path.with_file_name(format!("{stem}-A.toml")), a)
+        });
+        let write = |file: &std::path::Path, m: &Mechanism| {
+            crate::output::write_atomically(file, |out| {
+                out.write_all(m.to_toml().as_bytes())?;
                 Ok(())
-            }),
-            None => Ok(()),
+            })
         };
+        let written = design
+            .as_ref()
+            .map_or(Ok(()), |file| write(file, self.session.mechanism()))
+            .and_then(|()| ghost.as_ref().map_or(Ok(()), |(file, a)| write(file, a)));
         self.session.status = match written.and_then(|()| {
             self.view_3d
                 .screenshot(frame, &self.session, &self.colormap)
                 .and_then(|f| frames::write_png(&f, &path))
         }) {
             Ok(()) => {
-                let command = render_command(&self.session, &path, design.as_deref());
+                let mut command = render_command(&self.session, &path, design.as_deref());
+                if let Some((file, _)) = &ghost {
+                    command += &format!(" --ghost {}", shell_word(&file.display().to_string()));
+                }
                 println!("{command}");
                 format!(
                     "wrote {}; the same from the command line:\n{command}",
@@ -411,7 +437,7 @@ impl eframe::App for PrsvizApp {
         if self.session.advance(dt) {
             ctx.request_repaint();
         }
-        if self.map.computing() {
+        if self.map.computing() || self.compare.computing() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }
         // The panels' backgrounds are painted by `paint::fill` (fast on a software rasteriser)
@@ -454,6 +480,22 @@ impl eframe::App for PrsvizApp {
             self.view_3d
                 .ui(ui, frame, &mut self.session, &self.colormap)
         });
+        let mut open = self.session.state.compare_open;
+        // Over the 3D view, right of the controls, never wider than the room there.
+        let room = ctx.content_rect();
+        egui::Window::new("Designs A and B")
+            .open(&mut open)
+            .default_pos(room.left_top() + egui::vec2(PANEL_WIDTH + 12.0, 12.0))
+            .default_size([
+                (room.width() - PANEL_WIDTH - 24.0).min(900.0),
+                (room.height() - 24.0).min(640.0),
+            ])
+            .max_width((room.width() - PANEL_WIDTH - 24.0).max(300.0))
+            .resizable(true)
+            .show(&ctx, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.compare.ui(ui, &mut self.session));
+            });
+        self.session.state.compare_open = open;
         help::ui(&ctx, &mut self.help_open);
     }
 

@@ -66,6 +66,9 @@ pub struct Session {
     /// The last message for the status line.
     pub status: String,
     view: PoseView,
+    /// The design pinned as A, and a count of its changes (for caches: its map, its indices).
+    design_a: Option<Mechanism>,
+    a_version: u64,
 }
 
 impl Session {
@@ -76,6 +79,11 @@ impl Session {
             .filter(|p| Kinematics::at(&mech, *p).is_ok())
             .unwrap_or(home);
         let view = PoseView::of(&mech, pose, None, 0);
+        // A remembered A that no longer loads is forgotten, not an error.
+        let design_a = state
+            .design_a
+            .as_deref()
+            .and_then(|t| Mechanism::from_toml_str(t, "the design pinned as A").ok());
         Self {
             state,
             mech,
@@ -87,7 +95,26 @@ impl Session {
             playing: false,
             status: String::new(),
             view,
+            design_a,
+            a_version: 0,
         }
+    }
+
+    /// The design pinned as A, if any.
+    pub fn design_a(&self) -> Option<&Mechanism> {
+        self.design_a.as_ref()
+    }
+
+    /// Changes whenever A is pinned or unpinned.
+    pub fn design_a_version(&self) -> u64 {
+        self.a_version
+    }
+
+    /// Pins `mech` as A (remembered between runs), or forgets A with `None`.
+    pub fn set_design_a(&mut self, mech: Option<Mechanism>) {
+        self.state.design_a = mech.as_ref().map(Mechanism::to_toml);
+        self.design_a = mech;
+        self.a_version += 1;
     }
 
     pub fn mechanism(&self) -> &Mechanism {

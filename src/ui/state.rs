@@ -27,6 +27,14 @@ pub struct State {
     pub theme: Theme,
     /// The live plot shown when there is room for one only (0 ICI, 1 τ, 2 h).
     pub plot_tab: usize,
+    /// The design pinned as A (its mechanism file's text), compared with the one shown (B).
+    pub design_a: Option<String>,
+    /// Whether the 3D view shows A as a translucent ghost beside B.
+    pub ghost: bool,
+    /// Whether the A/B window (maps side by side, the difference, the Pareto plot) is open.
+    pub compare_open: bool,
+    /// The designs CSV last shown in the A/B window's Pareto plot.
+    pub designs_csv: Option<String>,
 }
 
 /// Where a mechanism comes from, so that it loads again by the same route.
@@ -93,6 +101,10 @@ impl Default for State {
             mechanism_files: Vec::new(),
             theme: Theme::Dark,
             plot_tab: 0,
+            design_a: None,
+            ghost: true,
+            compare_open: false,
+            designs_csv: None,
         }
     }
 }

@@ -150,8 +150,9 @@ pub struct DesignPanel {
     error: Option<String>,
     save_path: String,
     saved: Option<String>,
-    /// A design pinned as A, with its global indices over the default region.
-    pinned: Option<(Mechanism, GlobalIndices)>,
+    /// The global indices of the design pinned as A over the default region, and the version
+    /// of A they are of.
+    pinned: Option<(u64, GlobalIndices)>,
     /// The session's design (B): its indices, and the mechanism version they are of.
     current: Option<(u64, GlobalIndices)>,
 }
@@ -202,28 +203,28 @@ impl DesignPanel {
         });
     }
 
-    /// Pins the session's design as A: later edits are B, compared with it.
-    pub fn pin(&mut self, session: &Session) {
+    /// Pins the session's design as A: later edits are B, compared with it (in this table,
+    /// in the A/B window's maps, and as a ghost in the 3D view).
+    pub fn pin(&mut self, session: &mut Session) {
         let m = session.mechanism().clone();
-        let g = design::evaluate(&m, &Region::default());
-        self.pinned = Some((m, g));
+        session.set_design_a(Some(m));
     }
 
     /// Forgets A.
-    pub fn unpin(&mut self) {
-        self.pinned = None;
-    }
-
-    /// The pinned design A, if any.
-    pub fn pinned(&self) -> Option<&Mechanism> {
-        self.pinned.as_ref().map(|(m, _)| m)
+    pub fn unpin(&mut self, session: &mut Session) {
+        session.set_design_a(None);
     }
 
     /// A's and B's global indices over the default region (α, β ∈ ±10°, 21 × 21, at each one's
     /// home height), row by row, with B − A relative to A; `None` with nothing pinned. B's are
     /// computed once per design (a 21 × 21 evaluation takes a tenth of a millisecond).
     pub fn comparison(&mut self, session: &Session) -> Option<Vec<Comparison>> {
-        let (_, a) = self.pinned.as_ref()?;
+        let a_mech = session.design_a()?;
+        let a_version = session.design_a_version();
+        if self.pinned.is_none_or(|(v, _)| v != a_version) {
+            self.pinned = Some((a_version, design::evaluate(a_mech, &Region::default())));
+        }
+        let (_, a) = self.pinned?;
         let version = session.mechanism_version();
         if self.current.is_none_or(|(v, _)| v != version) {
             self.current = Some((
@@ -345,12 +346,23 @@ impl DesignPanel {
             {
                 self.pin(session);
             }
-            if let Some(m) = self.pinned() {
+            if let Some(m) = session.design_a() {
                 let name = m.name.clone();
                 ui.label(format!("A: {name}"));
                 if ui.small_button("unpin").clicked() {
-                    self.unpin();
+                    self.unpin(session);
                 }
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.toggle_value(&mut session.state.compare_open, "A/B maps and Pareto…")
+                .on_hover_text(
+                    "A's and B's workspace maps side by side, their difference, and a designs \
+                     CSV as a Pareto plot whose points load as B",
+                );
+            if session.design_a().is_some() {
+                ui.checkbox(&mut session.state.ghost, "ghost A in 3D")
+                    .on_hover_text("Show A as a translucent ghost at B's pose in the 3D view");
             }
         });
         let Some(rows) = self.comparison(session) else {

@@ -64,7 +64,7 @@ pub fn classify(cell: &TiltCell, mech: &Mechanism) -> CellClass {
     }
 }
 
-fn colour(class: CellClass, colormap: &IciColormap) -> Color32 {
+pub fn colour(class: CellClass, colormap: &IciColormap) -> Color32 {
     match class {
         CellClass::Unreachable => UNREACHABLE,
         CellClass::Beyond => BEYOND,
@@ -375,7 +375,7 @@ fn edges(cells: &[TiltCell]) -> Vec<Edge> {
 }
 
 /// α ticks below the map, β ticks to its left, every 30°.
-fn axes(painter: &egui::Painter, rect: Rect, ink: Color32) {
+pub(super) fn axes(painter: &egui::Painter, rect: Rect, ink: Color32) {
     let font = egui::FontId::proportional(11.0);
     for v in [-60, -30, 0, 30, 60] {
         let u = (v as f64 + MAP_HALF_DEG) / (2.0 * MAP_HALF_DEG);
@@ -423,9 +423,13 @@ fn axes(painter: &egui::Painter, rect: Rect, ink: Color32) {
     );
 }
 
-/// The colour scale (the 3D view's) and the failure colours, right of the map.
-fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap, ink: Color32) {
-    let font = egui::FontId::proportional(11.0);
+/// A colour bar right of a map's square, `colour(u)` from u = 1 at its top to 0 at its bottom;
+/// returns where it is.
+pub(super) fn colour_bar(
+    painter: &egui::Painter,
+    rect: Rect,
+    colour: impl Fn(f64) -> Color32,
+) -> Rect {
     let bar = Rect::from_min_size(
         rect.right_top() + egui::vec2(14.0, 0.0),
         egui::vec2(10.0, 0.55 * rect.height()),
@@ -433,7 +437,6 @@ fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap, ink: Colo
     let steps = 48;
     for k in 0..steps {
         let u = 1.0 - k as f64 / (steps - 1) as f64;
-        let [r, g, b] = colormap.srgb8(colormap.min + u * (colormap.max - colormap.min));
         let y0 = bar.top() + bar.height() * k as f32 / steps as f32;
         painter.rect_filled(
             Rect::from_min_max(
@@ -441,9 +444,19 @@ fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap, ink: Colo
                 egui::pos2(bar.right(), y0 + bar.height() / steps as f32 + 0.5),
             ),
             0.0,
-            Color32::from_rgb(r, g, b),
+            colour(u),
         );
     }
+    bar
+}
+
+/// The colour scale (the 3D view's) and the failure colours, right of the map.
+pub(super) fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap, ink: Color32) {
+    let font = egui::FontId::proportional(11.0);
+    let bar = colour_bar(painter, rect, |u| {
+        let [r, g, b] = colormap.srgb8(colormap.min + u * (colormap.max - colormap.min));
+        Color32::from_rgb(r, g, b)
+    });
     for (v, label) in tick_labels(colormap.min, colormap.max)
         .into_iter()
         .step_by(2)
@@ -488,14 +501,26 @@ struct MapKey {
 }
 
 /// A map being computed: its result, and the flag that cancels it.
-struct Job {
+pub(super) struct Job {
     rx: mpsc::Receiver<Vec<TiltCell>>,
     cancel: Arc<AtomicBool>,
     version: u64,
 }
 
+impl Job {
+    /// The cells, once the worker has sent them.
+    pub(super) fn try_take(&self) -> Option<Vec<TiltCell>> {
+        self.rx.try_recv().ok()
+    }
+
+    /// Stops the worker at its next row; it then sends nothing.
+    pub(super) fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+}
+
 /// The sweep over ±60° at height `z_m` on a worker thread; it sends nothing if cancelled.
-fn start(mech: Mechanism, z_m: f64, version: u64) -> Job {
+pub(super) fn start(mech: Mechanism, z_m: f64, version: u64) -> Job {
     let (tx, rx) = mpsc::channel();
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&cancel);

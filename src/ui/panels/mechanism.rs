@@ -36,8 +36,8 @@ impl MechanismPanel {
         egui::ComboBox::from_label("mechanism")
             .selected_text(match &current {
                 MechanismSource::Preset(name) => name.clone(),
-                MechanismSource::Design { .. } => session.mechanism().name.clone(),
-                other => format!("{} — {}", other.label(), session.mechanism().name),
+                MechanismSource::Design { .. } => short(&session.mechanism().name),
+                other => short(&format!("{} — {}", other.label(), session.mechanism().name)),
             })
             .width(ui.available_width() - 86.0)
             .show_ui(ui, |ui| {
@@ -87,5 +87,15 @@ impl MechanismPanel {
         if let Some(e) = &self.error {
             ui.colored_label(WARNING, e);
         }
+    }
+}
+
+/// A selector's text cut to what its width holds, with "…".
+fn short(text: &str) -> String {
+    const MOST: usize = 30;
+    if text.chars().count() <= MOST {
+        text.to_owned()
+    } else {
+        text.chars().take(MOST - 1).chain(['…']).collect()
     }
 }

@@ -1,6 +1,7 @@
 //! One type (or function) per panel, each with its own `ui` and file, all working on the
 //! shared [`super::session::Session`].
 
+pub mod compare;
 pub mod design;
 pub mod help;
 pub mod map;

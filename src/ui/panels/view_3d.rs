@@ -18,6 +18,8 @@ use crate::ui::session::Session;
 struct Shows {
     generation: u64,
     mechanism: u64,
+    /// The version of the design drawn as a ghost, if one is.
+    ghost: Option<u64>,
     camera: Camera,
     size: (u32, u32),
     antialiasing: Antialiasing,
@@ -108,6 +110,7 @@ impl View3d {
         let shows = Shows {
             generation: session.view().generation,
             mechanism: session.mechanism_version(),
+            ghost: ghost(session).map(|_| session.design_a_version()),
             camera: session.state.camera,
             size: px,
             antialiasing,
@@ -117,6 +120,7 @@ impl View3d {
             height: px.1,
             camera: shows.camera,
             colormap: *colormap,
+            ghost: ghost(session),
             ..Default::default()
         };
         let compose = || {
@@ -186,6 +190,7 @@ impl View3d {
         let style = FrameStyle {
             camera: session.state.camera,
             colormap: *colormap,
+            ghost: ghost(session),
             ..Default::default()
         };
         let view = session.view();
@@ -204,6 +209,14 @@ impl View3d {
         };
         Ok(frames::render_composed(&mut gpu, &scene, &info, &style)?)
     }
+}
+
+/// The design drawn as a ghost: A, when one is pinned and the ghost is on.
+pub fn ghost(session: &Session) -> Option<std::sync::Arc<crate::model::Mechanism>> {
+    session
+        .design_a()
+        .filter(|_| session.state.ghost)
+        .map(|a| std::sync::Arc::new(a.clone()))
 }
 
 /// Orbit with the left button; pan with the middle button or shift + left; zoom with the wheel
@@ -267,6 +280,22 @@ fn colour_bar(
             0.0,
             Color32::from_rgb(r, g, b),
         );
+    }
+    if let Some(name) = &info.ghost {
+        let [r, g, b] = crate::render::overlay::GHOST_SRGB;
+        let y = bar.bottom() + 30.0;
+        let galley = painter.layout_no_wrap(
+            format!("ghost: A, {name}"),
+            egui::FontId::proportional(13.0),
+            Color32::from_gray(40),
+        );
+        let at = egui::pos2(rect.right() - 12.0 - galley.size().x, y);
+        painter.rect_filled(
+            egui::Rect::from_min_size(at - egui::vec2(16.0, -2.0), egui::vec2(11.0, 11.0)),
+            1.0,
+            Color32::from_rgb(r, g, b),
+        );
+        painter.galley(at, galley, Color32::from_gray(40));
     }
     painter.text(
         bar.center_top() - egui::vec2(0.0, 6.0),
