@@ -169,15 +169,15 @@ pub fn analyse_tilts_into(
 }
 
 /// Analyses an (α, β) grid at height `z_m` row by row in parallel, handing each α row's cells to
-/// `per_row` as soon as they are made (no grid is held); returns the rows' results in α order.
-/// The design indices sum this way.
+/// `per_row` (with the row's α index) as soon as they are made (no grid is held); returns the
+/// rows' results in α order. The design indices sum this way.
 pub fn map_tilt_rows<T: Send>(
     mech: &Mechanism,
     alpha: &Axis,
     beta: &Axis,
     z_m: f64,
     options: &AnalysisOptions,
-    per_row: impl Fn(&[TiltCell]) -> T + Sync,
+    per_row: impl Fn(usize, &[TiltCell]) -> T + Sync,
 ) -> Vec<T> {
     let k = BatchConstants::new(mech, options);
     let betas = Betas::new(beta);
@@ -187,7 +187,7 @@ pub fn map_tilt_rows<T: Send>(
             || vec![TiltCell::EMPTY; beta.count],
             |row, ka| {
                 analyse_row(&k, alpha.value(ka), z_m, &betas, row);
-                per_row(row)
+                per_row(ka, row)
             },
         )
         .collect()

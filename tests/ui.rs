@@ -840,6 +840,12 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     let g = evaluate(s.mechanism(), &Region::default());
     let c = table.column("ici_mean").unwrap();
     assert_eq!(g.ici_mean, table.value(rows[k], c).unwrap());
+    // Loading B pinned A: wait for both maps (worker threads), so the snapshot is of one state.
+    assert!(
+        step_until(&mut h, |app| app.compare().ready(app.session())),
+        "the A/B maps never arrived"
+    );
+    h.run_steps(3);
     h.snapshot_options("ab-pareto", &tolerant());
     let _ = std::fs::remove_dir_all(&dir);
 }

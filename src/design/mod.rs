@@ -174,15 +174,6 @@ pub fn trapezoid_weight(k: usize, count: usize) -> f64 {
     }
 }
 
-/// The index of `v` on `axis` (the nearest node).
-fn node_of(axis: &Axis, v: f64) -> usize {
-    if axis.count < 2 || axis.stop == axis.start {
-        return 0;
-    }
-    let u = (v - axis.start) / (axis.stop - axis.start) * (axis.count - 1) as f64;
-    (u.round().max(0.0) as usize).min(axis.count - 1)
-}
-
 /// Running sums over the usable cells (the means weighted by [`trapezoid_weight`]).
 #[derive(Clone, Copy, Debug)]
 struct Sums {
@@ -289,11 +280,9 @@ pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
             &region.beta,
             z_analysed,
             &options,
-            |row| {
+            |i, row| {
                 let mut s = Sums::EMPTY;
-                let wa = row.first().map_or(1.0, |c| {
-                    trapezoid_weight(node_of(&region.alpha, c.alpha_rad), region.alpha.count)
-                });
+                let wa = trapezoid_weight(i, region.alpha.count);
                 for (j, cell) in row.iter().enumerate() {
                     let wab = wa * trapezoid_weight(j, region.beta.count);
                     for &(z, wz) in zs {

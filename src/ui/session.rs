@@ -67,7 +67,8 @@ pub struct Session {
     pub status: String,
     view: PoseView,
     /// The design pinned as A, and a count of its changes (for caches: its map, its indices).
-    design_a: Option<Mechanism>,
+    /// Shared, so the 3D view hands it to each frame it composes without copying it.
+    design_a: Option<std::sync::Arc<Mechanism>>,
     a_version: u64,
 }
 
@@ -83,7 +84,8 @@ impl Session {
         let design_a = state
             .design_a
             .as_deref()
-            .and_then(|t| Mechanism::from_toml_str(t, "the design pinned as A").ok());
+            .and_then(|t| Mechanism::from_toml_str(t, "the design pinned as A").ok())
+            .map(std::sync::Arc::new);
         Self {
             state,
             mech,
@@ -102,7 +104,12 @@ impl Session {
 
     /// The design pinned as A, if any.
     pub fn design_a(&self) -> Option<&Mechanism> {
-        self.design_a.as_ref()
+        self.design_a.as_deref()
+    }
+
+    /// The design pinned as A, shared (what the 3D view draws as its ghost).
+    pub fn design_a_shared(&self) -> Option<std::sync::Arc<Mechanism>> {
+        self.design_a.clone()
     }
 
     /// Changes whenever A is pinned or unpinned.
@@ -113,7 +120,7 @@ impl Session {
     /// Pins `mech` as A (remembered between runs), or forgets A with `None`.
     pub fn set_design_a(&mut self, mech: Option<Mechanism>) {
         self.state.design_a = mech.as_ref().map(Mechanism::to_toml);
-        self.design_a = mech;
+        self.design_a = mech.map(std::sync::Arc::new);
         self.a_version += 1;
     }
 

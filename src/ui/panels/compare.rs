@@ -285,6 +285,7 @@ impl ComparePanel {
                     p.front.iter().filter(|f| **f).count()
                 ));
                 self.pareto = Some(p);
+                self.csv_path = path.to_owned();
                 session.state.designs_csv = Some(path.to_owned());
             }
             Err(e) => self.message = Some(format!("{e:#}")),

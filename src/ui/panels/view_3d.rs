@@ -213,10 +213,7 @@ impl View3d {
 
 /// The design drawn as a ghost: A, when one is pinned and the ghost is on.
 pub fn ghost(session: &Session) -> Option<std::sync::Arc<crate::model::Mechanism>> {
-    session
-        .design_a()
-        .filter(|_| session.state.ghost)
-        .map(|a| std::sync::Arc::new(a.clone()))
+    session.design_a_shared().filter(|_| session.state.ghost)
 }
 
 /// Orbit with the left button; pan with the middle button or shift + left; zoom with the wheel
