@@ -196,5 +196,96 @@ fn design_study(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, per_pose, sweep_grid, design_study);
+/// Simulated seconds per wall second: one simulated second of each run per iteration, sampled
+/// every millisecond (the `simulate` default), so each figure's reciprocal is the run's cost.
+fn simulation(c: &mut Criterion) {
+    use prsviz::simulate::{
+        Actuation, Control, Feedforward, PdGains, Reference, SetpointStep, SimulationOptions,
+        Simulator,
+    };
+    let mech = Mechanism::paper();
+    let traj = prsviz::trajectory::resolve("paper-eq23").unwrap();
+    let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let runs = [
+        (
+            "open_loop_paper_eq23",
+            Actuation {
+                reference: Reference::Trajectory(Box::new(traj.clone())),
+                control: Control::OpenLoop,
+            },
+        ),
+        (
+            "pd_tracking_paper_eq23",
+            Actuation {
+                reference: Reference::Trajectory(Box::new(traj)),
+                control: Control::Pd {
+                    gains: PdGains {
+                        kp_n_per_m: [2000.0; 3],
+                        kd_ns_per_m: [4.0; 3],
+                    },
+                    feedforward: Feedforward::Reference,
+                    steps: Vec::new(),
+                },
+            },
+        ),
+        (
+            "pd_step_at_home",
+            Actuation {
+                reference: Reference::Hold(home),
+                control: Control::Pd {
+                    gains: PdGains {
+                        kp_n_per_m: [2000.0; 3],
+                        kd_ns_per_m: [4.0; 3],
+                    },
+                    feedforward: Feedforward::Reference,
+                    steps: vec![SetpointStep {
+                        leg: 0,
+                        delta_m: 1e-3,
+                        at_secs: 0.01,
+                    }],
+                },
+            },
+        ),
+    ];
+    let mut g = c.benchmark_group("simulation_1s");
+    g.sample_size(10);
+    for (name, actuation) in runs {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut sim = Simulator::from_reference(
+                    mech.clone(),
+                    actuation.clone(),
+                    None,
+                    SimulationOptions::default(),
+                )
+                .unwrap();
+                let (samples, stop) = sim.run(1.0, 1001);
+                assert!(stop.is_none());
+                black_box(samples.len())
+            })
+        });
+    }
+    // The same open-loop second sampled every 10 ms: the integrator's own steps, not the
+    // output grid, then set the cost.
+    let traj = prsviz::trajectory::resolve("paper-eq23").unwrap();
+    g.bench_function("open_loop_paper_eq23_100_samples", |b| {
+        b.iter(|| {
+            let actuation = Actuation {
+                reference: Reference::Trajectory(Box::new(traj.clone())),
+                control: Control::OpenLoop,
+            };
+            let mut sim = Simulator::from_reference(
+                mech.clone(),
+                actuation,
+                None,
+                SimulationOptions::default(),
+            )
+            .unwrap();
+            black_box(sim.run(1.0, 101).0.len())
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, per_pose, sweep_grid, design_study, simulation);
 criterion_main!(benches);

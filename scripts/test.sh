@@ -53,3 +53,14 @@ xvfb-run -a -s "-screen 0 1280x800x24" bash scripts/window-check.sh target/debug
 
 echo "== cargo test"
 cargo test --locked
+
+# MuJoCo checks prsviz's dynamics as an independent engine (tests/mujoco): the Python package
+# from the registry, in a virtual environment under target/ (kept between runs, made once).
+echo "== MuJoCo cross-check (pytest)"
+have python3 || apt_install python3
+python3 -c 'import ensurepip, venv' >/dev/null 2>&1 || apt_install python3-venv
+VENV=target/venv
+[ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
+"$VENV/bin/python" -c 'import mujoco, numpy, pytest' >/dev/null 2>&1 \
+    || "$VENV/bin/pip" install -q "mujoco==4.0.1" numpy pytest
+PRSVIZ_BIN=target/debug/prsviz "$VENV/bin/python" -m pytest -q tests/mujoco

@@ -56,3 +56,6 @@ pub fn check(what: impl Into<String>, value: u64, limit: u64) -> Result<u64, Lim
         })
     }
 }
+
+/// The longest simulated time `simulate` and `plot crosstalk` accept (s).
+pub const MAX_SIMULATED_SECS: f64 = 3600.0;

@@ -218,6 +218,8 @@ fn figure_spec(
         leg: None,
         subtitle,
         home_det_j: mech.home_det_j(),
+        crosstalk: None,
+        stiffness: None,
     }
 }
 

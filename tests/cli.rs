@@ -4,6 +4,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod binary;
+mod common;
 use binary::{fails, ok, prsviz, unreachable_trajectory};
 
 use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
@@ -27,6 +28,8 @@ fn every_command_has_help() {
         "presets",
         "trajectories",
         "check",
+        "simulate",
+        "mjcf",
     ] {
         let out = ok(&[cmd, "--help"]);
         assert!(out.contains("Usage: prsviz"), "{out}");
@@ -545,4 +548,291 @@ fn inclined_sweep_rows_follow_z() {
     }
     // Rows run z fastest: the four z of the first tilt differ.
     assert!((icis[0] - icis[3]).abs() > 1e-4, "{icis:?}");
+}
+
+/// `simulate --trajectory` (open loop) writes the `export` columns of the simulated motion and
+/// the tracking error; over the first second of `paper-eq23` (before the open-loop instability,
+/// src/simulate/tests.rs) the simulated rows equal `export`'s to 1e-9 m, and τ is the export's.
+#[test]
+fn simulate_open_loop_csv_follows_the_trajectory() {
+    let dir = tempfile::tempdir().unwrap();
+    let traj = dir.path().join("eq23-1s.toml");
+    std::fs::write(
+        &traj,
+        "duration = 1.0\nalpha = \"pi*t/90\"\nbeta = 0.0\nz = \"0.084846 + 0.005*t^3\"\n",
+    )
+    .unwrap();
+    let (sim, exp) = (dir.path().join("sim.csv"), dir.path().join("exp.csv"));
+    let t = traj.to_str().unwrap();
+    ok(&[
+        "simulate",
+        "--trajectory",
+        t,
+        "--samples",
+        "51",
+        "--out",
+        sim.to_str().unwrap(),
+    ]);
+    ok(&[
+        "export",
+        "--trajectory",
+        t,
+        "--samples",
+        "51",
+        "--out",
+        exp.to_str().unwrap(),
+    ]);
+    let (header, rows) = read_csv(&sim);
+    assert_eq!(header.join(","), prsviz::export::SIMULATION_COLUMNS);
+    let (eh, erows) = read_csv(&exp);
+    assert_eq!(header[..eh.len()], eh[..]);
+    assert_eq!(rows.len(), 51);
+    let f = |s: &str| s.parse::<f64>().unwrap();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for (r, e) in rows.iter().zip(&erows) {
+        for name in ["h1", "h2", "h3"] {
+            assert!(
+                (f(&r[col(name)]) - f(&e[col(name)])).abs() < 1e-9,
+                "{name} at t = {}",
+                r[0]
+            );
+        }
+        for name in ["tau1", "tau2", "tau3"] {
+            assert!(
+                (f(&r[col(name)]) - f(&e[col(name)])).abs() < 1e-9,
+                "{name} at t = {}",
+                r[0]
+            );
+        }
+        for (i, err) in ["err1", "err2", "err3"].iter().enumerate() {
+            let h = f(&r[col(&format!("h{}", i + 1))]);
+            let href = f(&r[col(&format!("href{}", i + 1))]);
+            assert_eq!(f(&r[col(err)]), h - href);
+            assert!(f(&r[col(err)]).abs() < 1e-9);
+        }
+    }
+}
+
+/// τ = 0 with gravity off, from a trajectory's initial velocity: the energy column is conserved
+/// to 1e-8 over 10 s, and it is the kinetic energy of the independent model in tests/common
+/// (body velocities by differences of positions) to 1e-7.
+#[test]
+fn simulate_free_motion_conserves_the_independent_energy() {
+    let dir = tempfile::tempdir().unwrap();
+    let mech_path = dir.path().join("weightless.toml");
+    let text = std::fs::read_to_string("assets/mechanisms/paper.toml")
+        .unwrap()
+        .replace(
+            "gravity_mps2 = [0.0, 0.0, -9.81]",
+            "gravity_mps2 = [0.0, 0.0, 0.0]",
+        );
+    std::fs::write(&mech_path, text).unwrap();
+    let traj = dir.path().join("push.toml");
+    std::fs::write(
+        &traj,
+        "duration = 10.0\nalpha = \"0.012*t\"\nbeta = \"-0.009*t\"\nz = \"0.084846 + 0.0004*t\"\n",
+    )
+    .unwrap();
+    let out = dir.path().join("free.csv");
+    ok(&[
+        "simulate",
+        "--mechanism",
+        mech_path.to_str().unwrap(),
+        "--trajectory",
+        traj.to_str().unwrap(),
+        "--control",
+        "none",
+        "--samples",
+        "41",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (header, rows) = read_csv(&out);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let f = |r: &Vec<String>, name: &str| r[col(name)].parse::<f64>().unwrap();
+    let mech = Mechanism::from_file(&mech_path).unwrap();
+    let e0 = f(&rows[0], "energy_j");
+    for r in &rows {
+        let e = f(r, "energy_j");
+        assert!(((e - e0) / e0).abs() <= 1e-8, "t = {}: {e} vs {e0}", r[0]);
+        let q = nalgebra::Vector3::new(f(r, "alpha"), f(r, "beta"), f(r, "z"));
+        let hd = nalgebra::Vector3::new(f(r, "hd1"), f(r, "hd2"), f(r, "hd3"));
+        let qd = common::jacobian(&mech, &q).try_inverse().unwrap() * hd;
+        let independent = common::kinetic_energy(&mech, &q, &qd);
+        assert!(
+            ((independent - e) / e).abs() <= 1e-7,
+            "t = {}: {independent} vs {e}",
+            r[0]
+        );
+        // τ = 0 and no gravity: every applied force is zero.
+        assert_eq!(f(r, "tau1"), 0.0);
+    }
+    // It moved: 10 s at these rates tilts the platform by about 0.12 rad.
+    assert!(f(rows.last().unwrap(), "alpha").abs() > 0.05);
+}
+
+/// PD at a held pose with a set-point step: the stepped slider settles on the new set-point,
+/// the others are disturbed and come back (the crosstalk).
+#[test]
+fn simulate_pd_step_settles() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("step.csv");
+    ok(&[
+        "simulate",
+        "--control",
+        "pd",
+        "--kp",
+        "4000",
+        "--kd",
+        "40",
+        "--alpha",
+        "5deg",
+        "--step",
+        "2=1mm@0.05",
+        "--duration",
+        "0.6",
+        "--samples",
+        "121",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (header, rows) = read_csv(&out);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let f = |r: &Vec<String>, name: &str| r[col(name)].parse::<f64>().unwrap();
+    let first = &rows[0];
+    let last = rows.last().unwrap();
+    assert!((f(last, "h2") - f(first, "h2") - 1e-3).abs() < 1e-6);
+    assert!((f(last, "href2") - f(first, "href2") - 1e-3).abs() < 1e-15);
+    for leg in ["h1", "h3"] {
+        let peak = rows
+            .iter()
+            .map(|r| (f(r, leg) - f(first, leg)).abs())
+            .fold(0.0, f64::max);
+        // A thousandth of the step at least (5 µm for leg 1, 0.1 mm for leg 3 at this pose).
+        assert!(peak > 1e-6, "{leg} was not disturbed: {peak}");
+        assert!((f(last, leg) - f(first, leg)).abs() < 1e-6);
+    }
+    // Before the step nothing moves: the feedforward holds the pose exactly.
+    for r in rows.iter().filter(|r| f(r, "t") < 0.05) {
+        assert!(f(r, "err2").abs() < 1e-12, "{}", r[0]);
+    }
+}
+
+/// A run that leaves the workspace keeps what it computed: the rows up to the stop, and an exit
+/// status of 1 with the time, the leg and the reason.
+#[test]
+fn simulate_stops_at_the_rail_end_keeping_the_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fall.csv");
+    let err = fails(&[
+        "simulate",
+        "--control",
+        "none",
+        "--duration",
+        "0.2",
+        "--samples",
+        "201",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(err.contains("t = 0.0880"), "{err}");
+    assert!(
+        err.contains("leg 1 cannot reach") && err.contains("lower end"),
+        "{err}"
+    );
+    assert!(err.contains("wrote the 89 rows"), "{err}");
+    let (_, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 89);
+}
+
+/// `mjcf` writes a well-formed model with the parts the README lists.
+#[test]
+fn mjcf_has_the_documented_structure() {
+    let xml = ok(&["mjcf", "--preset", "paper-rails-75deg", "--out", "-"]);
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let count = |tag: &str| doc.descendants().filter(|n| n.has_tag_name(tag)).count();
+    assert_eq!(count("freejoint"), 1);
+    assert_eq!(count("connect"), 3);
+    assert_eq!(count("motor"), 3);
+    let joints: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("joint"))
+        .map(|n| (n.attribute("name").unwrap(), n.attribute("type").unwrap()))
+        .collect();
+    assert_eq!(
+        joints,
+        [
+            ("slide1", "slide"),
+            ("hinge1", "hinge"),
+            ("slide2", "slide"),
+            ("hinge2", "hinge"),
+            ("slide3", "slide"),
+            ("hinge3", "hinge")
+        ]
+    );
+    // The slide axes are the inclined rails' e_i (θ = 75°: e_z component sin 75°).
+    let mech = Mechanism::preset("paper-rails-75deg").unwrap();
+    let (_, s) = mech.geometry.rail_cos_sin();
+    for n in doc
+        .descendants()
+        .filter(|n| n.attribute("type") == Some("slide"))
+    {
+        let axis: Vec<f64> = n
+            .attribute("axis")
+            .unwrap()
+            .split(' ')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert!((axis[2] - s).abs() < 1e-15, "{axis:?}");
+    }
+    // Masses as the mechanism's.
+    let masses: f64 = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("inertial"))
+        .map(|n| n.attribute("mass").unwrap().parse::<f64>().unwrap())
+        .sum();
+    assert!((masses - mech.total_mass_kg()).abs() < 1e-15);
+}
+
+/// `pose --stiffness` adds the natural frequencies; the JSON's satisfy det(K − ω² M_g) = 0 with
+/// the JSON's own M_g, and the mechanism file's stiffness is the default.
+#[test]
+fn pose_reports_natural_frequencies() {
+    let out = ok(&[
+        "pose",
+        "--alpha",
+        "4deg",
+        "--stiffness",
+        "1e5,2e5,3e5",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let mg = nalgebra::Matrix3::from_fn(|i, j| v["joint_mass_matrix"][i][j].as_f64().unwrap());
+    let k = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1e5, 2e5, 3e5));
+    let modes = &v["natural_modes"];
+    for j in 0..3 {
+        let w = modes["omega_rad_s"][j].as_f64().unwrap();
+        let f = modes["frequencies_hz"][j].as_f64().unwrap();
+        assert!((w / std::f64::consts::TAU - f).abs() < 1e-12 * f);
+        let det = (k - mg * (w * w)).determinant();
+        assert!(det.abs() < 1e-9 * k.determinant(), "mode {j}: det {det:e}");
+    }
+    let table = ok(&["pose", "--stiffness", "2e5"]);
+    assert!(
+        table.contains("natural frequencies") && table.contains("f (Hz)"),
+        "{table}"
+    );
+    assert!(!table.contains("-0.000000"), "{table}");
+    let plain = ok(&["pose", "--json"]);
+    assert!(!plain.contains("natural_modes"));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("stiff.toml");
+    let text = std::fs::read_to_string("assets/mechanisms/paper.toml").unwrap()
+        + "stiffness_n_per_m = 2e5\n";
+    std::fs::write(&path, text).unwrap();
+    let from_file = ok(&["pose", "--mechanism", path.to_str().unwrap(), "--json"]);
+    let a: serde_json::Value = serde_json::from_str(&from_file).unwrap();
+    let b: serde_json::Value =
+        serde_json::from_str(&ok(&["pose", "--stiffness", "2e5", "--json"])).unwrap();
+    assert_eq!(a["natural_modes"], b["natural_modes"]);
 }

@@ -672,3 +672,197 @@ fn render_ghost_names_a_bad_file_and_writes_nothing() {
     assert!(err.contains("bad.toml"), "{err}");
     assert!(!out.exists(), "no partial output");
 }
+
+/// Every bad `simulate`, `mjcf` and crosstalk argument is refused before anything runs, naming
+/// the value.
+#[test]
+fn simulate_refuses_bad_arguments() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.csv");
+    let o = out.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["simulate", "--out", o], "needs --trajectory"),
+        (
+            &["simulate", "--control", "open-loop", "--out", o],
+            "needs --trajectory",
+        ),
+        (&["simulate", "--control", "pd", "--out", o], "needs --kp"),
+        (
+            &[
+                "simulate",
+                "--trajectory",
+                "paper-eq23",
+                "--kp",
+                "10",
+                "--out",
+                o,
+            ],
+            "for --control pd",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "pd",
+                "--kp",
+                "1",
+                "--kd",
+                "1",
+                "--step",
+                "4=1mm@0",
+                "--out",
+                o,
+            ],
+            "must be 1, 2 or 3",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "pd",
+                "--kp",
+                "1",
+                "--kd",
+                "1",
+                "--step",
+                "1=abc@0",
+                "--out",
+                o,
+            ],
+            "is not a length",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "pd",
+                "--kp",
+                "1",
+                "--kd",
+                "1",
+                "--step",
+                "1=1mm@9",
+                "--out",
+                o,
+            ],
+            "after the end",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "pd",
+                "--kp",
+                "-1",
+                "--kd",
+                "1",
+                "--out",
+                o,
+            ],
+            "not negative",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "pd",
+                "--kp",
+                "1,2",
+                "--kd",
+                "1",
+                "--out",
+                o,
+            ],
+            "three",
+        ),
+        (
+            &[
+                "simulate",
+                "--trajectory",
+                "paper-eq23",
+                "--duration",
+                "9",
+                "--out",
+                o,
+            ],
+            "longer than",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "none",
+                "--duration",
+                "1e9",
+                "--out",
+                o,
+            ],
+            "at most",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "none",
+                "--alpha",
+                "80deg",
+                "--out",
+                o,
+            ],
+            "not usable",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "none",
+                "--wrench",
+                "1,2,3",
+                "--out",
+                o,
+            ],
+            "six",
+        ),
+        (
+            &["simulate", "--trajectory", "nope", "--out", o],
+            "unknown trajectory",
+        ),
+        (&["pose", "--stiffness", "0"], "positive"),
+        (
+            &[
+                "plot",
+                "crosstalk",
+                "--alpha=-10deg:10deg:3",
+                "--out",
+                "/tmp/x.png",
+            ],
+            "one pose",
+        ),
+        (
+            &["plot", "ici-map", "--kp", "10", "--out", "/tmp/x.png"],
+            "for `plot crosstalk`",
+        ),
+        (
+            &["plot", "frequency-map", "--out", "/tmp/x.png"],
+            "needs --stiffness",
+        ),
+        (
+            &[
+                "plot",
+                "crosstalk",
+                "--step",
+                "1=1mm@2",
+                "--out",
+                "/tmp/x.png",
+            ],
+            "after the end",
+        ),
+        (&["mjcf", "--timestep", "0", "--out", o], "positive"),
+    ];
+    for (args, needle) in cases {
+        let err = fails(args);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    assert!(!Path::new("/tmp/x.png").exists());
+}

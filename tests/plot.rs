@@ -26,7 +26,16 @@ fn kinds() -> Vec<(&'static str, Vec<&'static str>)> {
         ("ici-map", map.clone()),
         ("detj-map", map.clone()),
         ("dominance-map", map.clone()),
-        ("parasitic", map),
+        ("parasitic", map.clone()),
+        (
+            "crosstalk",
+            vec!["--alpha", "5deg", "--duration", "0.05", "--samples", "101"],
+        ),
+        ("frequency-map", {
+            let mut m = map;
+            m.extend(["--stiffness", "2e5"]);
+            m
+        }),
     ]
 }
 
@@ -306,5 +315,41 @@ fn the_fig5_search_reports_what_the_model_gives() {
             .iter()
             .filter(|c| c.theta_deg != 90.0)
             .all(|c| !c.flat)
+    );
+}
+
+/// The README's crosstalk comparison: a step on slider 1 disturbs slider 2 far less where
+/// slider 2's ICI is small (α = 9°, β = −16°: ICI_2 = 0.004) than where it is large (α = β = 20°:
+/// ICI_2 = 0.60). The figures quoted there are these runs'.
+#[test]
+fn crosstalk_follows_the_ici_of_the_disturbed_leg() {
+    use prsviz::plot::crosstalk::{CrosstalkSpec, crosstalk};
+    let mech = Mechanism::paper();
+    let z = mech.geometry.home_z_m;
+    let run = |a: f64, b: f64| {
+        crosstalk(
+            &mech,
+            &CrosstalkSpec::default_at(Pose::new(a.to_radians(), b.to_radians(), z)),
+        )
+        .unwrap()
+    };
+    let (low, high) = (run(9.0, -16.0), run(20.0, 20.0));
+    assert!(low.analysis.coupling.ici[1] < 0.01 && high.analysis.coupling.ici[1] > 0.5);
+    let (pl, ph) = (low.peak_disturbance_m[1], high.peak_disturbance_m[1]);
+    assert!(
+        ph > 5.0 * pl,
+        "slider 2's peak: {pl:e} m at low ICI, {ph:e} m at high"
+    );
+    // The stepped slider reaches its new set-point at both poses.
+    for r in [&low, &high] {
+        let last = r.samples.last().unwrap();
+        assert!((last.heights_m[0] - r.held_heights_m[0] - 1e-3).abs() < 2e-5);
+    }
+    eprintln!(
+        "slider 2's peak disturbance: {:.1} µm (ICI_2 {:.3}) against {:.1} µm (ICI_2 {:.3})",
+        pl * 1e6,
+        low.analysis.coupling.ici[1],
+        ph * 1e6,
+        high.analysis.coupling.ici[1]
     );
 }

@@ -849,3 +849,72 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     h.snapshot_options("ab-pareto", &tolerant());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Simulate mode: start it, step slider 1's set-point with its button, and watch: the stepped
+/// slider settles 1 mm higher, the other two are disturbed on the way (the crosstalk) and come
+/// back, the tracking errors are shown, and the pose controls are locked until it stops.
+#[test]
+fn simulate_mode_steps_a_leg_and_the_others_react() {
+    use eframe::egui::accesskit::Role;
+    if skip() {
+        return;
+    }
+    let mut h = app_harness(1280.0, 900.0);
+    h.state_mut().session_mut().state.sim_speed = 1.0;
+    h.get_by_label("Simulation").click();
+    h.run();
+    let held = h
+        .state()
+        .session()
+        .view()
+        .kinematics
+        .as_ref()
+        .unwrap()
+        .slider_heights_m();
+    h.get_by_label("▶ simulate").click();
+    h.run();
+    assert!(h.state().simulate().running());
+    assert!(h.state().session().pose_locked());
+    assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
+    h.get_by_role_and_label(Role::Button, "leg 1").click();
+    h.run();
+    assert_eq!(h.state().simulate().offsets_m(), [1e-3, 0.0, 0.0]);
+    let stepped_at = h.state().simulate().latest().unwrap().t_secs;
+    let mut peak = [0.0f64; 3];
+    let done = step_until(&mut h, |app| {
+        app.simulate()
+            .latest()
+            .is_some_and(|s| s.t_secs > stepped_at + 0.25)
+    });
+    assert!(done, "the simulation did not advance");
+    for (_, e) in h.state().simulate().history() {
+        for leg in 0..3 {
+            peak[leg] = peak[leg].max(e[leg].abs());
+        }
+    }
+    let s = *h.state().simulate().latest().unwrap();
+    // Slider 1 stands 1 mm higher (within the few µm by which the static forces of the held
+    // pose miss the new one); the others are back within a few µm.
+    assert!(
+        (s.heights_m[0] - held[0] - 1e-3).abs() < 1e-5,
+        "{}",
+        s.heights_m[0] - held[0]
+    );
+    for leg in 1..3 {
+        assert!((s.heights_m[leg] - held[leg]).abs() < 1e-5);
+        // On the way they moved by tens of micrometres although their set-points stayed.
+        assert!(peak[leg] > 10.0, "leg {}: peak {} µm", leg + 1, peak[leg]);
+    }
+    // What the window shows is what the simulation computed.
+    let pose = h.state().session().pose();
+    assert_eq!(pose, s.pose);
+    h.get_by_label("■ stop").click();
+    h.run();
+    assert!(!h.state().simulate().running());
+    assert!(!h.state().session().pose_locked());
+    assert_eq!(
+        h.state().session().pose(),
+        pose,
+        "stopping leaves the pose where it was"
+    );
+}

@@ -53,6 +53,21 @@ pub enum Command {
     /// Judge designs by their global coupling indices over a workspace region.
     #[command(subcommand)]
     Design(DesignCommand),
+    /// Simulate the mechanism forward in time: open loop from a trajectory's inverse dynamics,
+    /// or slider PD control with set-point steps; CSV of the simulated motion.
+    ///
+    /// The state (α, β, z and their rates) is integrated by DOP853 (error-controlled, 8th
+    /// order) through M q̈0 = Jᵀτ + Q_e − C q̇0 − G. The CSV has the `export` columns of the
+    /// simulated motion (τ the forces applied) and href1..3, err1..3 = h − h_ref, energy_j. A run
+    /// that leaves the workspace or meets a singular J stops there: the rows computed so far are
+    /// written and the command exits 1 naming the time, the leg and the reason.
+    Simulate(SimulateArgs),
+    /// Write the mechanism as a MuJoCo model (MJCF): the platform on a free joint, a slide and a
+    /// hinge per leg, the spherical joints as `connect` equalities, force motors on the slides.
+    ///
+    /// The reference configuration (qpos0) is the home pose at rest; slide qpos is the travel
+    /// from home (h − h_home), hinge qpos the link's turn about t_i from home. README, "MuJoCo".
+    Mjcf(MjcfArgs),
     /// Validate a trajectory: sample it densely and report every interval of t where it is not
     /// finite, a leg cannot reach, J is (near-)singular or M_i ≤ 0.
     ///
@@ -255,6 +270,22 @@ pub struct PlotArgs {
     /// For `pareto`: the index on the y axis.
     #[arg(long, value_parser = parse::index)]
     pub y: Option<String>,
+    /// For `crosstalk`: the set-point step, LEG=DH@T (default `1=1mm@0.01`).
+    #[arg(long, value_parser = parse::setpoint_step, allow_hyphen_values = true)]
+    pub step: Option<crate::simulate::SetpointStep>,
+    /// For `crosstalk`: the PD gains K_p (N/m) and K_d (N·s/m), one value or three (default
+    /// 2000 and 4).
+    #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
+    pub kp: Option<[f64; 3]>,
+    #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
+    pub kd: Option<[f64; 3]>,
+    /// For `crosstalk`: the simulated time (s, default 0.12).
+    #[arg(long, value_parser = parse::seconds)]
+    pub duration: Option<f64>,
+    /// For `frequency-map`: the actuator stiffness (N/m), one value or three; default the
+    /// mechanism's `slider.stiffness_n_per_m`.
+    #[arg(long, value_parser = parse::stiffness, allow_hyphen_values = true)]
+    pub stiffness: Option<[f64; 3]>,
     /// Figure size in pixels (SVG too: its user units).
     #[arg(long, default_value = "1280x720", value_parser = parse::size)]
     pub size: (u32, u32),
@@ -319,10 +350,90 @@ pub struct PoseCoords {
     pub z: Option<f64>,
 }
 
+/// How `simulate` drives the sliders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControlKind {
+    /// τ(t) from the inverse dynamics of --trajectory, whatever the motion does.
+    OpenLoop,
+    /// A PD controller on each slider's travel: τ = τ_ff + K_p (h_ref − h) + K_d (ḣ_ref − ḣ).
+    Pd,
+    /// τ = 0.
+    None,
+}
+
+/// What a PD controller adds to its feedback.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FeedforwardKind {
+    /// The inverse-dynamics forces of the reference (the static forces at a held pose).
+    Reference,
+    /// Gravity compensation G_g at the measured pose.
+    Gravity,
+    /// None: gravity sags each slider by about G_g,i / K_p,i.
+    None,
+}
+
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// The reference motion: a built-in trajectory or a file. Without it the pose
+    /// --alpha/--beta/--z is held (with --control pd or none).
+    #[arg(long, value_name = "NAME|FILE")]
+    pub trajectory: Option<String>,
+    /// The held pose (without --trajectory).
+    #[command(flatten)]
+    pub pose: PoseCoords,
+    /// open-loop (the default with --trajectory), pd, or none.
+    #[arg(long, value_enum)]
+    pub control: Option<ControlKind>,
+    /// PD proportional gain K_p (N/m): one value or K1,K2,K3.
+    #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
+    pub kp: Option<[f64; 3]>,
+    /// PD derivative gain K_d (N·s/m): one value or K1,K2,K3.
+    #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
+    pub kd: Option<[f64; 3]>,
+    /// The PD controller's feedforward.
+    #[arg(long, value_enum, default_value = "reference")]
+    pub feedforward: FeedforwardKind,
+    /// A set-point step with --control pd, LEG=DH@T (`1=2mm@0.05`: slider 1's set-point 2 mm
+    /// higher from t = 0.05 s); repeat for more.
+    #[arg(long, value_parser = parse::setpoint_step, allow_hyphen_values = true)]
+    pub step: Vec<crate::simulate::SetpointStep>,
+    /// Simulated time (s); default the trajectory's duration, or 0.5 s at a held pose.
+    #[arg(long, value_parser = parse::seconds)]
+    pub duration: Option<f64>,
+    /// Rows over [0, duration], both ends included; default the trajectory's `samples`, or one
+    /// every millisecond (at most 1000000).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..=limits::MAX_EXPORT_ROWS))]
+    pub samples: Option<u64>,
+    /// A constant wrench on the platform, FX,FY,FZ,MX,MY,MZ (N, N·m, base frame, at its centre).
+    #[arg(long, value_parser = parse::wrench, allow_hyphen_values = true)]
+    pub wrench: Option<crate::model::Wrench>,
+    /// Output CSV file (`-` for standard output).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct MjcfArgs {
+    /// The MJCF file to write (`-` for standard output).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The integrator time step written into the model (s).
+    #[arg(long, default_value = "0.0001", value_parser = parse::seconds)]
+    pub timestep: f64,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
 #[derive(Args, Debug)]
 pub struct PoseArgs {
     #[command(flatten)]
     pub pose: PoseCoords,
+    /// Actuator stiffness (N/m), one value or K1,K2,K3: adds the natural frequencies and mode
+    /// shapes of det(K − ω² M_g) = 0. Default the mechanism's `slider.stiffness_n_per_m`.
+    #[arg(long, value_parser = parse::stiffness, allow_hyphen_values = true)]
+    pub stiffness: Option<[f64; 3]>,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,

@@ -7,10 +7,12 @@ pub mod args;
 mod check;
 mod design;
 mod export;
+mod mjcf;
 pub mod parse;
 mod plot;
 mod pose;
 mod render;
+mod simulate;
 mod sweep;
 
 use std::fmt::Write as _;
@@ -47,6 +49,8 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Check(a)) => check::CheckConfig::resolve(&a)?.run(),
+        Some(Command::Simulate(a)) => simulate::SimulateConfig::resolve(&a)?.run(),
+        Some(Command::Mjcf(a)) => mjcf::MjcfConfig::resolve(&a)?.run(),
         Some(Command::Design(args::DesignCommand::Evaluate(a))) => {
             design::EvaluateConfig::resolve(&a)?.run()
         }

@@ -259,6 +259,92 @@ pub fn length_axis(spec: &str) -> Result<Axis, String> {
     axis(spec, length)
 }
 
+fn non_negative(s: &str, what: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number ({what})"))?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("`{s}`: {what} must be finite and not negative"))
+    }
+}
+
+/// A per-slider gain: one value for all three, or `K1,K2,K3`; finite, not negative.
+pub fn per_leg(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    match parts.as_slice() {
+        [one] => Ok([non_negative(one, "a gain")?; 3]),
+        [a, b, c] => Ok([
+            non_negative(a, "a gain")?,
+            non_negative(b, "a gain")?,
+            non_negative(c, "a gain")?,
+        ]),
+        _ => Err(format!(
+            "`{s}`: give one value for every slider or three, `K1,K2,K3`"
+        )),
+    }
+}
+
+/// An actuator stiffness (N/m): one positive value or three, `K1,K2,K3`.
+pub fn stiffness(s: &str) -> Result<[f64; 3], String> {
+    let k = per_leg(s)?;
+    if k.iter().all(|k| *k > 0.0) {
+        Ok(k)
+    } else {
+        Err(format!("`{s}`: every stiffness must be positive (N/m)"))
+    }
+}
+
+/// A set-point step, `LEG=DH@T`: leg 1–3, the step in metres (finite, may be negative; `mm`
+/// suffix for millimetres), the time in seconds (finite, not negative).
+pub fn setpoint_step(s: &str) -> Result<crate::simulate::SetpointStep, String> {
+    let usage =
+        || format!("`{s}` is not a step: expected LEG=DH@T, e.g. `1=0.002@0.1` or `2=-1mm@0.05`");
+    let (leg, rest) = s.split_once('=').ok_or_else(usage)?;
+    let (dh, t) = rest.split_once('@').ok_or_else(usage)?;
+    let leg: usize = match leg.trim() {
+        "1" => 0,
+        "2" => 1,
+        "3" => 2,
+        other => return Err(format!("`{s}`: the leg must be 1, 2 or 3, got `{other}`")),
+    };
+    let dh = dh.trim();
+    let delta_m = match dh.strip_suffix("mm") {
+        Some(mm) => mm.trim().parse::<f64>().map(|v| v * 1e-3),
+        None => dh.strip_suffix('m').unwrap_or(dh).trim().parse::<f64>(),
+    }
+    .map_err(|_| format!("`{s}`: `{dh}` is not a length (metres, or with `mm`)"))?;
+    if !delta_m.is_finite() {
+        return Err(format!("`{s}`: the step must be finite"));
+    }
+    let at_secs = non_negative(t.trim().strip_suffix('s').unwrap_or(t.trim()), "the time")?;
+    Ok(crate::simulate::SetpointStep {
+        leg,
+        delta_m,
+        at_secs,
+    })
+}
+
+/// A wrench on the platform, `FX,FY,FZ,MX,MY,MZ` (N and N·m, base frame); finite.
+pub fn wrench(s: &str) -> Result<crate::model::Wrench, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("`{s}` is not a wrench: expected six numbers FX,FY,FZ,MX,MY,MZ"))?;
+    if v.len() != 6 || !v.iter().all(|x| x.is_finite()) {
+        return Err(format!(
+            "`{s}` is not a wrench: expected six finite numbers FX,FY,FZ,MX,MY,MZ"
+        ));
+    }
+    Ok(crate::model::Wrench {
+        force_n: nalgebra::Vector3::new(v[0], v[1], v[2]),
+        moment_nm: nalgebra::Vector3::new(v[3], v[4], v[5]),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -73,7 +73,59 @@ impl PlotConfig {
         if let Some(t) = &trajectory {
             super::validate(&mech, t, samples)?;
         }
+        let crosstalk_args = args.step.is_some()
+            || args.kp.is_some()
+            || args.kd.is_some()
+            || args.duration.is_some();
+        if crosstalk_args && args.kind != PlotKind::Crosstalk {
+            bail!("--step, --kp, --kd and --duration are for `plot crosstalk`");
+        }
+        if args.stiffness.is_some() && args.kind != PlotKind::FrequencyMap {
+            bail!("--stiffness is for `plot frequency-map`");
+        }
+        let crosstalk = if args.kind == PlotKind::Crosstalk {
+            if alpha.count != 1 || beta.count != 1 || z.count != 1 {
+                bail!("plot crosstalk is at one pose: give --alpha, --beta and --z single values");
+            }
+            let pose = crate::model::Pose::new(alpha.start, beta.start, z.start);
+            let mut c = crate::plot::crosstalk::CrosstalkSpec::default_at(pose);
+            if let Some(s) = args.step {
+                c.step = s;
+            }
+            if let Some(kp) = args.kp {
+                c.gains.kp_n_per_m = kp;
+            }
+            if let Some(kd) = args.kd {
+                c.gains.kd_ns_per_m = kd;
+            }
+            if let Some(d) = args.duration {
+                if d > limits::MAX_SIMULATED_SECS {
+                    bail!("--duration {d} s: at most {} s", limits::MAX_SIMULATED_SECS);
+                }
+                c.duration_secs = d;
+            }
+            c.samples = limits::check(
+                "plot samples",
+                args.samples.unwrap_or(c.samples as u64),
+                limits::MAX_PLOT_SAMPLES,
+            )? as usize;
+            if c.step.at_secs >= c.duration_secs {
+                bail!(
+                    "--step at t = {} s comes after the end of the run (--duration {} s)",
+                    c.step.at_secs,
+                    c.duration_secs
+                );
+            }
+            Some(c)
+        } else {
+            None
+        };
+        let stiffness = args
+            .stiffness
+            .or(mech.actuator_stiffness_n_per_m.map(|k| [k; 3]));
         let spec = PlotSpec {
+            crosstalk,
+            stiffness,
             kind: args.kind,
             width: args.size.0,
             height: args.size.1,

@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use super::args::PoseArgs;
 use crate::human::Num;
+use crate::model::vibration::{NaturalModes, natural_modes};
 use crate::model::{AnalysisOptions, Coupling, Mechanism, StaticAnalysis};
 
 fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
@@ -46,10 +47,24 @@ struct PoseReport {
     beyond_singularity: bool,
     dominance_fails: [bool; 3],
     ici_valid: bool,
+    /// With an actuator stiffness: det(K − ω² M_g) = 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    natural_modes: Option<ModesReport>,
+}
+
+/// The natural frequencies and mode shapes, for JSON.
+#[derive(Serialize)]
+struct ModesReport {
+    stiffness_n_per_m: [f64; 3],
+    /// Ascending.
+    frequencies_hz: [f64; 3],
+    omega_rad_s: [f64; 3],
+    /// `mode_shapes[k]` is mode k's slider travel (δh_1, δh_2, δh_3), largest component +1.
+    mode_shapes: [[f64; 3]; 3],
 }
 
 impl PoseReport {
-    fn new(mech: &Mechanism, a: &StaticAnalysis) -> Self {
+    fn new(mech: &Mechanism, a: &StaticAnalysis, modes: Option<([f64; 3], NaturalModes)>) -> Self {
         let k = &a.kinematics;
         let c = &a.coupling;
         Self {
@@ -78,6 +93,12 @@ impl PoseReport {
             beyond_singularity: c.beyond_singularity,
             dominance_fails: std::array::from_fn(|i| c.dominance_fails(i)),
             ici_valid: c.is_valid(),
+            natural_modes: modes.map(|(k, m)| ModesReport {
+                stiffness_n_per_m: k,
+                frequencies_hz: m.frequencies_hz(),
+                omega_rad_s: m.omega_rad_s,
+                mode_shapes: std::array::from_fn(|j| m.shape(j)),
+            }),
         }
     }
 }
@@ -86,6 +107,7 @@ impl PoseReport {
 pub struct PoseConfig {
     mech: Mechanism,
     analysis: StaticAnalysis,
+    modes: Option<([f64; 3], NaturalModes)>,
     json: bool,
 }
 
@@ -104,15 +126,26 @@ impl PoseConfig {
                     Num(pose.z_m)
                 )
             })?;
+        let stiffness = args
+            .stiffness
+            .or(mech.actuator_stiffness_n_per_m.map(|k| [k; 3]));
+        let modes = stiffness
+            .map(|k| {
+                natural_modes(&analysis.joint_mass, k)
+                    .map(|m| (k, m))
+                    .context("no natural frequencies at this pose")
+            })
+            .transpose()?;
         Ok(Self {
             mech,
             analysis,
+            modes,
             json: args.json,
         })
     }
 
     pub fn run(self) -> Result<()> {
-        let report = PoseReport::new(&self.mech, &self.analysis);
+        let report = PoseReport::new(&self.mech, &self.analysis, self.modes);
         let text = if self.json {
             serde_json::to_string_pretty(&report)? + "\n"
         } else {
@@ -204,6 +237,37 @@ fn pose_table(mech: &Mechanism, r: &PoseReport, coupling: &Coupling) -> String {
         &r.joint_mass_matrix,
     );
     s.push('\n');
+    if let Some(m) = &r.natural_modes {
+        let k = m.stiffness_n_per_m;
+        let _ = writeln!(
+            s,
+            "natural frequencies, det(K − ω² M_g) = 0 with K = diag({}, {}, {}) N/m",
+            Num(k[0]),
+            Num(k[1]),
+            Num(k[2])
+        );
+        let _ = writeln!(
+            s,
+            "  {:<8}{:>14}{:>14}   {:>10}{:>10}{:>10}",
+            "mode", "f (Hz)", "ω (rad/s)", "δh_1", "δh_2", "δh_3"
+        );
+        // Components at rounding level (the symmetric modes' zeros) print as 0, not −0.000000.
+        let clean = |x: f64| if x.abs() < 1e-12 { 0.0 } else { x };
+        for j in 0..3 {
+            let v = m.mode_shapes[j].map(clean);
+            let _ = writeln!(
+                s,
+                "  {:<8}{:>14.6}{:>14.6}   {:>10.6}{:>10.6}{:>10.6}",
+                j + 1,
+                m.frequencies_hz[j],
+                m.omega_rad_s[j],
+                v[0],
+                v[1],
+                v[2]
+            );
+        }
+        s.push('\n');
+    }
     if r.ici_valid {
         let _ = writeln!(
             s,

@@ -144,6 +144,9 @@ pub struct Mechanism {
     pub link: Body,
     /// Each slider is a point mass moving along its vertical rail.
     pub slider_mass_kg: f64,
+    /// The stiffness k of each actuator along its rail (N/m), when the file gives one
+    /// (`slider.stiffness_n_per_m`): the natural frequencies use it (`model::vibration`).
+    pub actuator_stiffness_n_per_m: Option<f64>,
     pub gravity_mps2: Vector3<f64>,
     legs: [LegAxes; 3],
 }
@@ -166,6 +169,7 @@ impl Mechanism {
             platform,
             link,
             slider_mass_kg,
+            actuator_stiffness_n_per_m: None,
             gravity_mps2,
             legs: [LegAxes::new(0), LegAxes::new(1), LegAxes::new(2)],
         }
@@ -261,6 +265,9 @@ impl Mechanism {
         }
         let _ = writeln!(s, "\n[slider]");
         let _ = writeln!(s, "mass_kg = {:?}", self.slider_mass_kg);
+        if let Some(k) = self.actuator_stiffness_n_per_m {
+            let _ = writeln!(s, "stiffness_n_per_m = {k:?}");
+        }
         s
     }
 
@@ -349,6 +356,12 @@ impl Mechanism {
         )?;
         let link = v.body("link", &raw.link.mass_kg, &raw.link.inertia_kgm2)?;
         let slider_mass_kg = v.positive("slider.mass_kg", &raw.slider.mass_kg)?;
+        let actuator_stiffness_n_per_m = raw
+            .slider
+            .stiffness_n_per_m
+            .as_ref()
+            .map(|k| v.positive("slider.stiffness_n_per_m", k))
+            .transpose()?;
         let gravity_mps2 = match &raw.gravity_mps2 {
             Some(g) => {
                 let [x, y, z] = *g.get_ref();
@@ -372,6 +385,7 @@ impl Mechanism {
             gravity_mps2,
         );
         mechanism.description = raw.description.unwrap_or_default();
+        mechanism.actuator_stiffness_n_per_m = actuator_stiffness_n_per_m;
 
         // A geometry with no reachable tilt cannot be used at all.
         let tilt = mechanism.find_reachable_tilt().ok_or_else(|| {
@@ -566,6 +580,7 @@ struct RawBody {
 #[serde(deny_unknown_fields)]
 struct RawSlider {
     mass_kg: Spanned<f64>,
+    stiffness_n_per_m: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]

@@ -9,6 +9,7 @@ pub mod dynamics;
 pub mod forward;
 pub mod kinematics;
 pub mod mechanism;
+pub mod vibration;
 
 pub use coupling::{
     AnalysisError, AnalysisOptions, Coupling, JointSpaceDynamics, StaticAnalysis, Warning,

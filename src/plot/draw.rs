@@ -36,6 +36,8 @@ pub fn register_fonts() {
 pub struct Series {
     pub colour: RGBColor,
     pub points: Vec<(f64, f64)>,
+    /// Dashed (leg 3, so that where legs 2 and 3 coincide by symmetry both show).
+    pub dashed: bool,
 }
 
 pub struct LinePanel {
@@ -123,6 +125,7 @@ pub fn trajectory_figure(spec: &PlotSpec, traj: &TrajectoryFile, rows: &[ExportR
         (0..3)
             .map(|i| Series {
                 colour: LEG_COLOURS[i],
+                dashed: i == 2,
                 points: t
                     .iter()
                     .zip(rows)
@@ -200,6 +203,7 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                 (0..3)
                     .map(|i| Series {
                         colour: LEG_COLOURS[i],
+                        dashed: i == 2,
                         points: rows
                             .iter()
                             .filter_map(|r| f(r)[i].map(|v| (x_of(r), v)))
@@ -347,6 +351,149 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                 },
             })
         }
+    }
+}
+
+/// The crosstalk figure: the stepped slider against its set-point above, the disturbance of the
+/// other two below, with the coupling at the pose in the titles.
+pub fn crosstalk_figure(c: &super::crosstalk::Crosstalk, subtitle: &str) -> Figure {
+    let i = c.step.leg;
+    let others: Vec<usize> = (0..3).filter(|&j| j != i).collect();
+    let t: Vec<f64> = c.samples.iter().map(|s| s.t_secs).collect();
+    let moved = |j: usize, scale: f64| -> Vec<(f64, f64)> {
+        t.iter()
+            .zip(&c.samples)
+            .map(|(&t, s)| (t, (s.heights_m[j] - c.held_heights_m[j]) * scale))
+            .collect()
+    };
+    let set_point: Vec<(f64, f64)> = t
+        .iter()
+        .zip(&c.samples)
+        .map(|(&t, s)| (t, (s.reference_heights_m[i] - c.held_heights_m[i]) * 1e3))
+        .collect();
+    let pose = &c.pose;
+    let ici = c.analysis.coupling.ici;
+    let peaks: Vec<String> = others
+        .iter()
+        .map(|&j| {
+            format!(
+                "leg {}: {:.1} µm ({:.1} %)",
+                j + 1,
+                c.peak_disturbance_m[j] * 1e6,
+                100.0 * c.peak_disturbance_m[j] / c.step.delta_m.abs()
+            )
+        })
+        .collect();
+    Figure::Lines {
+        title: format!(
+            "Crosstalk: {} mm step on slider {} at α = {:.1}°, β = {:.1}°, z = {:.1} mm, {subtitle}",
+            crate::human::Num(c.step.delta_m * 1e3),
+            i + 1,
+            pose.alpha_rad.to_degrees(),
+            pose.beta_rad.to_degrees(),
+            pose.z_m * 1e3
+        ),
+        panels: vec![
+            LinePanel {
+                title: format!(
+                    "slider {} (stepped), PD K_p = {} N/m, K_d = {} N·s/m: set-point (grey) \
+                     and travel",
+                    i + 1,
+                    crate::human::Num(c.gains.kp_n_per_m[i]),
+                    crate::human::Num(c.gains.kd_ns_per_m[i])
+                ),
+                x_label: "t (s)".into(),
+                y_label: "Δh (mm)".into(),
+                series: vec![
+                    Series {
+                        colour: RGBColor(0x99, 0x99, 0x99),
+                        points: set_point,
+                        dashed: true,
+                    },
+                    Series {
+                        colour: LEG_COLOURS[i],
+                        points: moved(i, 1e3),
+                        dashed: false,
+                    },
+                ],
+                zero_line: false,
+            },
+            LinePanel {
+                title: format!(
+                    "the other sliders, held: ICI here {:.3} / {:.3} / {:.3}; peak {}",
+                    ici[0],
+                    ici[1],
+                    ici[2],
+                    peaks.join(", ")
+                ),
+                x_label: "t (s)".into(),
+                y_label: "Δh (µm)".into(),
+                series: others
+                    .iter()
+                    .map(|&j| Series {
+                        colour: LEG_COLOURS[j],
+                        points: moved(j, 1e6),
+                        dashed: j == 2,
+                    })
+                    .collect(),
+                zero_line: true,
+            },
+        ],
+    }
+}
+
+/// The natural-frequency maps: one per mode, over (α, β).
+pub fn frequency_figure(
+    spec: &PlotSpec,
+    rows: &[super::FrequencyRecord],
+    stiffness: [f64; 3],
+) -> Figure {
+    let deg = f64::to_degrees;
+    let x: Vec<f64> = spec.alpha.values().into_iter().map(deg).collect();
+    let y: Vec<f64> = spec.beta.values().into_iter().map(deg).collect();
+    let threshold = crate::model::AnalysisOptions::default().min_det_ratio * spec.home_det_j.abs();
+    let det_positive: Vec<Option<bool>> = rows.iter().map(|r| r.det_j.map(|d| d > 0.0)).collect();
+    let outline: Vec<bool> = rows
+        .iter()
+        .map(|r| r.det_j.is_some_and(|d| d.abs() < threshold))
+        .collect();
+    let maps = (0..3)
+        .map(|k| MapPanel {
+            title: format!("mode {} (f{})", k + 1, k + 1),
+            colorbar_label: format!("f{} (Hz)", k + 1),
+            x: x.clone(),
+            y: y.clone(),
+            values: rows
+                .iter()
+                .map(|r| [r.f1_hz, r.f2_hz, r.f3_hz][k])
+                .collect(),
+            det_positive: det_positive.clone(),
+            outline: outline.clone(),
+            zero_contour: false,
+            fixed_range: None,
+            not_dominant: Vec::new(),
+        })
+        .collect();
+    let k = if stiffness[0] == stiffness[1] && stiffness[1] == stiffness[2] {
+        format!("k = {} N/m", crate::human::Num(stiffness[0]))
+    } else {
+        format!(
+            "k = {} / {} / {} N/m",
+            crate::human::Num(stiffness[0]),
+            crate::human::Num(stiffness[1]),
+            crate::human::Num(stiffness[2])
+        )
+    };
+    Figure::Maps {
+        title: format!(
+            "Natural frequencies, det(K − ω² M_g) = 0, {k}, over (α, β) at z = {:.1} mm — {}",
+            spec.z.start * 1e3,
+            spec.subtitle
+        ),
+        maps,
+        note: "grey: a leg cannot reach or J is singular · red: J singular (det J = 0) or \
+               near-singular · each map its own colour scale"
+            .into(),
     }
 }
 
@@ -501,9 +648,9 @@ where
     }
     // Leg 3 is dashed, so where legs 2 and 3 coincide (by symmetry) both show.
     let width = px(2.2).max(1) as u32;
-    for (i, se) in p.series.iter().enumerate() {
+    for se in &p.series {
         let style = se.colour.stroke_width(width);
-        if i == 2 {
+        if se.dashed {
             chart
                 .draw_series(DashedLineSeries::new(
                     se.points.iter().copied(),

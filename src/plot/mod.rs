@@ -2,6 +2,7 @@
 //! maps over (α, β). Every plot writes its data beside it as CSV, with the columns of `export`
 //! (trajectory plots) or `sweep` (sweeps and maps).
 
+pub mod crosstalk;
 mod draw;
 pub mod pareto;
 
@@ -42,6 +43,11 @@ pub enum PlotKind {
     /// The designs of a `design sweep` CSV (--designs) on two indices (--x, --y), the
     /// non-dominated ones marked.
     Pareto,
+    /// A set-point step on one slider under PD control (--step, --kp, --kd) at the pose
+    /// --alpha/--beta/--z: its response and the other two sliders' disturbance, with the ICI.
+    Crosstalk,
+    /// The three natural frequencies with actuator stiffness --stiffness over (α, β).
+    FrequencyMap,
 }
 
 impl PlotKind {
@@ -61,6 +67,8 @@ impl PlotKind {
             PlotKind::DominanceMap => "dominance-map",
             PlotKind::Parasitic => "parasitic",
             PlotKind::Pareto => "pareto",
+            PlotKind::Crosstalk => "crosstalk",
+            PlotKind::FrequencyMap => "frequency-map",
         }
     }
 }
@@ -107,6 +115,60 @@ pub struct PlotSpec {
     pub subtitle: String,
     /// det J at home, (3√3/2) r², the scale of the near-singular outline.
     pub home_det_j: f64,
+    /// For `crosstalk`.
+    pub crosstalk: Option<crosstalk::CrosstalkSpec>,
+    /// For `frequency-map`: k_i (N/m).
+    pub stiffness: Option<[f64; 3]>,
+}
+
+/// A cell of `frequency-map`'s CSV: the natural frequencies at a pose, empty where the pose
+/// cannot be reached or J is singular.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FrequencyRecord {
+    pub alpha: f64,
+    pub beta: f64,
+    pub z: f64,
+    pub f1_hz: Option<f64>,
+    pub f2_hz: Option<f64>,
+    pub f3_hz: Option<f64>,
+    #[serde(rename = "detJ")]
+    pub det_j: Option<f64>,
+}
+
+/// The natural frequencies over α × β at the axis's first z, in parallel (α outer).
+pub fn frequency_rows(
+    mech: &Mechanism,
+    alpha: &Axis,
+    beta: &Axis,
+    z: f64,
+    stiffness: [f64; 3],
+) -> Vec<FrequencyRecord> {
+    let betas = beta.values();
+    alpha
+        .values()
+        .par_iter()
+        .flat_map_iter(|&a| {
+            let betas = &betas;
+            betas.iter().map(move |&b| {
+                let pose = crate::model::Pose::new(a, b, z);
+                let analysis =
+                    crate::model::StaticAnalysis::at(mech, pose, &AnalysisOptions::default()).ok();
+                let modes = analysis.as_ref().and_then(|s| {
+                    crate::model::vibration::natural_modes(&s.joint_mass, stiffness).ok()
+                });
+                let f = modes.map(|m| m.frequencies_hz());
+                FrequencyRecord {
+                    alpha: a,
+                    beta: b,
+                    z,
+                    f1_hz: f.map(|f| f[0]),
+                    f2_hz: f.map(|f| f[1]),
+                    f3_hz: f.map(|f| f[2]),
+                    det_j: analysis.map(|s| s.coupling.det_j),
+                }
+            })
+        })
+        .collect()
 }
 
 /// The default sweep of each kind: the paper's ranges (±10°, ±24 mm about the home pose) for the
@@ -132,6 +194,7 @@ pub fn default_axes(kind: PlotKind, mech: &Mechanism) -> (Axis, Axis, Axis) {
         ),
         PlotKind::IciAlpha => (span(ten, 201), Axis::single(0.0), Axis::single(z0)),
         PlotKind::IciBeta => (Axis::single(0.0), span(ten, 201), Axis::single(z0)),
+        PlotKind::Crosstalk => (Axis::single(0.0), Axis::single(0.0), Axis::single(z0)),
         _ => (span(wide, 121), span(wide, 121), Axis::single(z0)),
     }
 }
@@ -206,7 +269,28 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("cannot create {}", parent.display()))?;
     }
-    let figure = if spec.kind.needs_trajectory() {
+    let figure = if spec.kind == PlotKind::Crosstalk {
+        let Some(c) = &spec.crosstalk else {
+            bail!("plot crosstalk needs its step and gains");
+        };
+        let run = crosstalk::crosstalk(mech, c)?;
+        let rows: Vec<crate::export::SimulationRecord> = run
+            .samples
+            .iter()
+            .map(|s| crate::export::SimulationRecord::of(mech, s))
+            .collect::<Result<_>>()?;
+        write_csv(&data_path(out), &rows)?;
+        draw::crosstalk_figure(&run, &spec.subtitle)
+    } else if spec.kind == PlotKind::FrequencyMap {
+        let Some(k) = spec.stiffness else {
+            bail!(
+                "plot frequency-map needs --stiffness K (N/m) or a mechanism with slider.stiffness_n_per_m"
+            );
+        };
+        let rows = frequency_rows(mech, &spec.alpha, &spec.beta, spec.z.start, k);
+        write_csv(&data_path(out), &rows)?;
+        draw::frequency_figure(spec, &rows, k)
+    } else if spec.kind.needs_trajectory() {
         let Some(traj) = &spec.trajectory else {
             bail!("plot `{}` needs --trajectory", spec.kind.name());
         };

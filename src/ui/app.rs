@@ -15,6 +15,7 @@ use super::panels::design::DesignPanel;
 use super::panels::map::WorkspaceMap;
 use super::panels::mechanism::MechanismPanel;
 use super::panels::playback::PlaybackPanel;
+use super::panels::simulate::SimulatePanel;
 use super::panels::view::ViewAction;
 use super::panels::view_3d::View3d;
 use super::panels::{help, plots, pose, readouts, view};
@@ -45,6 +46,7 @@ pub struct PrsvizApp {
     compare: ComparePanel,
     mechanism_panel: MechanismPanel,
     playback: PlaybackPanel,
+    simulate: SimulatePanel,
     view_3d: View3d,
     map: WorkspaceMap,
     exit_after_secs: Option<f64>,
@@ -117,6 +119,11 @@ impl PrsvizApp {
     }
 
     /// The live model, to act on (for tests).
+    /// The simulate panel (tests drive it).
+    pub fn simulate(&self) -> &SimulatePanel {
+        &self.simulate
+    }
+
     pub fn session_mut(&mut self) -> &mut Session {
         &mut self.session
     }
@@ -134,6 +141,7 @@ impl PrsvizApp {
             design: DesignPanel::default(),
             compare: ComparePanel::default(),
             playback: PlaybackPanel::default(),
+            simulate: SimulatePanel::default(),
             view_3d,
             map: WorkspaceMap::default(),
             exit_after_secs: options.exit_after_secs,
@@ -240,6 +248,9 @@ impl PrsvizApp {
             self.playback.ui(ui, &mut self.session)
         });
         section(ui, "Pose", true, |ui| pose::ui(ui, &mut self.session));
+        section(ui, "Simulation", false, |ui| {
+            self.simulate.ui(ui, &mut self.session)
+        });
         section(ui, "Readouts", true, |ui| readouts::ui(ui, &self.session));
         section(ui, "M_g = J⁻ᵀ M J⁻¹ (kg)", false, |ui| {
             readouts::joint_mass(ui, &self.session)
@@ -424,7 +435,7 @@ impl eframe::App for PrsvizApp {
         // every tile it crosses, and they cost a sixth of the frame (measured: 45–54 frames/s
         // with the fringe, 55–70 without). Paused, everything is smooth again (as the 3D view
         // is drawn whole again).
-        let feathering = !(self.view_3d.software_rasteriser() && self.session.is_playing());
+        let feathering = !(self.view_3d.software_rasteriser() && self.session.is_moving());
         if self.applied_feathering != Some(feathering) {
             ctx.tessellation_options_mut(|o| o.feathering = feathering);
             self.applied_feathering = Some(feathering);
@@ -437,6 +448,7 @@ impl eframe::App for PrsvizApp {
         if self.session.advance(dt) {
             ctx.request_repaint();
         }
+        self.simulate.poll(&mut self.session);
         if self.map.computing() || self.compare.computing() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }

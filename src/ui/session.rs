@@ -63,6 +63,12 @@ pub struct Session {
     traj: Option<LoadedTrajectory>,
     t_secs: f64,
     playing: bool,
+    /// Whether a simulation drives the pose (the simulate panel): the pose, playback and design
+    /// controls are locked meanwhile.
+    driven: bool,
+    /// Whether the last simulated pose moved visibly (the view keeps its full resolution while
+    /// a simulation rests).
+    driven_moving: bool,
     /// The last message for the status line.
     pub status: String,
     view: PoseView,
@@ -95,6 +101,8 @@ impl Session {
             traj: None,
             t_secs: 0.0,
             playing: false,
+            driven: false,
+            driven_moving: false,
             status: String::new(),
             view,
             design_a,
@@ -156,6 +164,44 @@ impl Session {
     /// Whether a trajectory is playing (the pose controls are locked then).
     pub fn is_playing(&self) -> bool {
         self.playing && self.traj.is_some()
+    }
+
+    /// Whether a simulation drives the pose.
+    pub fn is_driven(&self) -> bool {
+        self.driven
+    }
+
+    /// Whether the pose is animated (playback or a simulation): the view drops to its moving
+    /// resolution.
+    pub fn is_moving(&self) -> bool {
+        self.is_playing() || (self.driven && self.driven_moving)
+    }
+
+    /// Whether the user may not move the pose or edit the design now.
+    pub fn pose_locked(&self) -> bool {
+        self.is_playing() || self.driven
+    }
+
+    /// A simulation starts (true) or stops (false) driving the pose.
+    pub fn set_driven(&mut self, driven: bool) {
+        self.driven = driven;
+        self.driven_moving = false;
+        if driven {
+            self.playing = false;
+        }
+    }
+
+    /// Shows a pose the simulation computed (always reachable: the simulation stops before a
+    /// leg cannot reach or J is singular).
+    pub fn show_driven(&mut self, pose: Pose) {
+        let moved = (pose.to_vector() - self.pose.to_vector()).amax();
+        // A micrometre (or microradian): what a pixel of the view can show.
+        self.driven_moving = self.driven && moved > 1e-6;
+        if self.driven && moved > 0.0 {
+            self.pose = pose;
+            self.limit = None;
+            self.refresh_view();
+        }
     }
 
     fn refresh_view(&mut self) {
@@ -280,8 +326,12 @@ impl Session {
         self.refresh_view();
     }
 
-    /// Jumps to time t (clamped to the trajectory) and pauses.
+    /// Jumps to time t (clamped to the trajectory) and pauses (not while a simulation drives
+    /// the pose).
     pub fn seek(&mut self, t_secs: f64) {
+        if self.driven {
+            return;
+        }
         if let Some(t) = &self.traj {
             self.t_secs = t_secs.clamp(0.0, t.file.duration_secs());
             self.playing = false;
@@ -299,7 +349,7 @@ impl Session {
 
     /// Plays or pauses. Play at the end of a run that does not loop starts again from 0.
     pub fn set_playing(&mut self, playing: bool) {
-        let Some(t) = &self.traj else {
+        let Some(t) = self.traj.as_ref().filter(|_| !self.driven) else {
             self.playing = false;
             return;
         };

@@ -35,6 +35,12 @@ pub struct State {
     pub compare_open: bool,
     /// The designs CSV last shown in the A/B window's Pareto plot.
     pub designs_csv: Option<String>,
+    /// Simulate mode: the sliders' PD gains (N/m, N·s/m) and the set-point step (mm).
+    pub sim_kp_n_per_m: f64,
+    pub sim_kd_ns_per_m: f64,
+    pub sim_step_mm: f64,
+    /// Simulated seconds per wall second (slow motion below 1).
+    pub sim_speed: f64,
 }
 
 /// Where a mechanism comes from, so that it loads again by the same route.
@@ -105,6 +111,10 @@ impl Default for State {
             ghost: true,
             compare_open: false,
             designs_csv: None,
+            sim_kp_n_per_m: 2000.0,
+            sim_kd_ns_per_m: 4.0,
+            sim_step_mm: 1.0,
+            sim_speed: 0.05,
         }
     }
 }

@@ -263,7 +263,7 @@ impl DesignPanel {
     }
 
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
-        let locked = session.is_playing();
+        let locked = session.pose_locked();
         let mut edit = None;
         for field in Field::ALL {
             let (label, unit, scale, (lo, hi), log) = field.spec();

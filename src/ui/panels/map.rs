@@ -271,7 +271,7 @@ impl WorkspaceMap {
         }
         if (response.clicked() || response.dragged())
             && let Some(p) = response.interact_pointer_pos()
-            && !session.is_playing()
+            && !session.pose_locked()
         {
             let p = rect.clamp(p);
             let (a, b) = to_degrees(p);

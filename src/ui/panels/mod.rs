@@ -10,6 +10,7 @@ pub mod playback;
 pub mod plots;
 pub mod pose;
 pub mod readouts;
+pub mod simulate;
 pub mod view;
 pub mod view_3d;
 

@@ -95,7 +95,7 @@ impl PlaybackPanel {
             ui.colored_label(WARNING, e);
         }
         let duration = session.trajectory().map(|t| t.file.duration_secs());
-        ui.add_enabled_ui(duration.is_some(), |ui| {
+        ui.add_enabled_ui(duration.is_some() && !session.is_driven(), |ui| {
             ui.horizontal(|ui| {
                 let playing = session.is_playing();
                 if ui

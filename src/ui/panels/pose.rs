@@ -19,7 +19,7 @@ pub fn field_number(x: f64, decimals: usize) -> String {
 
 /// The α/β/z sliders (degrees and millimetres on screen, radians and metres inside).
 pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
-    let playing = session.is_playing();
+    let playing = session.pose_locked();
     ui.add_enabled_ui(!playing, |ui| {
         let pose = session.pose();
         let mut a = pose.alpha_rad.to_degrees();

@@ -90,7 +90,7 @@ impl View3d {
         session: &mut Session,
         colormap: &IciColormap,
     ) {
-        let (mut px, antialiasing) = self.resolution(ui, session.is_playing());
+        let (mut px, antialiasing) = self.resolution(ui, session.is_moving());
         // A layout that breathes by a pixel (a panel edge rounding one way, then the other)
         // keeps the target it has: re-making it would redraw the view every frame.
         if let Some(shown) = &self.shown {

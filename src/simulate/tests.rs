@@ -1,0 +1,441 @@
+//! The simulation checked against what it must reproduce: the reference it was driven by, the
+//! energy it must keep, closed forms, and the joint-space mass matrix.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::*;
+use crate::model::kinematics::LegLimit;
+use crate::model::mechanism::Body;
+use crate::model::vibration::natural_modes;
+use crate::model::{AnalysisOptions, StaticAnalysis};
+use crate::trajectory::{self, Trajectory};
+
+fn paper() -> Mechanism {
+    Mechanism::paper()
+}
+
+fn home(mech: &Mechanism) -> Pose {
+    Pose::new(0.0, 0.0, mech.geometry.home_z_m)
+}
+
+fn hold_pd(
+    mech: &Mechanism,
+    pose: Pose,
+    kp: f64,
+    kd: f64,
+    ff: Feedforward,
+    steps: Vec<SetpointStep>,
+) -> Simulator {
+    let actuation = Actuation {
+        reference: Reference::Hold(pose),
+        control: Control::Pd {
+            gains: PdGains {
+                kp_n_per_m: [kp; 3],
+                kd_ns_per_m: [kd; 3],
+            },
+            feedforward: ff,
+            steps,
+        },
+    };
+    Simulator::from_reference(mech.clone(), actuation, None, SimulationOptions::default()).unwrap()
+}
+
+fn open_loop(traj: &crate::trajectory::TrajectoryFile) -> Actuation {
+    Actuation {
+        reference: Reference::Trajectory(Box::new(traj.clone())),
+        control: Control::OpenLoop,
+    }
+}
+
+/// The round trip inverse → forward over the whole of `paper-eq23`, interval by interval: from
+/// the trajectory's state at every sample t_k (every 10 ms), τ(t) of the inverse dynamics
+/// integrated forward to t_(k+1) lands on the trajectory again. The bound is 1e-6 m; the
+/// integrator's 1e-10 tolerance gives the rounding of h (6e-17 m measured), so the test holds it
+/// to 1e-12 m. Every
+/// sample's applied force is also the inverse dynamics of the simulated motion.
+#[test]
+fn open_loop_round_trip_interval_by_interval() {
+    let mech = paper();
+    let traj = trajectory::resolve("paper-eq23").unwrap();
+    let times = traj.sample_times(301);
+    let mut worst = 0.0f64;
+    for w in times.windows(2) {
+        let r = traj.sample(w[0]);
+        let initial = State {
+            pose: r.pose,
+            q_dot: r.q_dot,
+        };
+        let mut sim = Simulator::new(
+            mech.clone(),
+            open_loop(&traj),
+            initial,
+            None,
+            Default::default(),
+        )
+        .unwrap()
+        .starting_at(w[0]);
+        sim.advance_to(w[1]).unwrap();
+        let s = sim.sample().unwrap();
+        worst = worst.max(s.tracking_error_m().amax());
+        let d = crate::model::inverse_dynamics(&mech, s.pose, &s.q_dot, &s.q_ddot, None).unwrap();
+        assert!(
+            (d.forces_n - s.forces_n).amax() <= 1e-10 * s.forces_n.amax(),
+            "t = {}",
+            w[1]
+        );
+    }
+    eprintln!("interval by interval: max |h − h_ref| = {worst:e} m");
+    assert!(worst <= 1e-12, "max |h − h_ref| = {worst:e} m");
+}
+
+/// The largest growth rate of the open-loop motion about the reference at t: the real part of
+/// the eigenvalues of the right-hand side's Jacobian (by central differences) at the reference
+/// state, with τ(t) held.
+fn open_loop_growth_rate(
+    mech: &Mechanism,
+    traj: &crate::trajectory::TrajectoryFile,
+    t: f64,
+) -> f64 {
+    let r = traj.sample(t);
+    let sim = Simulator::new(
+        mech.clone(),
+        open_loop(traj),
+        State {
+            pose: r.pose,
+            q_dot: r.q_dot,
+        },
+        None,
+        Default::default(),
+    )
+    .unwrap()
+    .starting_at(t);
+    let ctx = sim.context();
+    let f = |y: &[f64; 6]| -> [f64; 6] {
+        let s = State {
+            pose: Pose::new(y[0], y[1], y[2]),
+            q_dot: Vector3::new(y[3], y[4], y[5]),
+        };
+        let e = ctx.evaluate(t, &s).unwrap();
+        [y[3], y[4], y[5], e.q_ddot.x, e.q_ddot.y, e.q_ddot.z]
+    };
+    let y0 = [
+        r.pose.alpha_rad,
+        r.pose.beta_rad,
+        r.pose.z_m,
+        r.q_dot.x,
+        r.q_dot.y,
+        r.q_dot.z,
+    ];
+    let mut jac = nalgebra::Matrix6::<f64>::zeros();
+    for c in 0..6 {
+        let h = 1e-7;
+        let (mut up, mut down) = (y0, y0);
+        up[c] += h;
+        down[c] -= h;
+        let (fu, fd) = (f(&up), f(&down));
+        for row in 0..6 {
+            jac[(row, c)] = (fu[row] - fd[row]) / (2.0 * h);
+        }
+    }
+    jac.complex_eigenvalues()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::MIN, f64::max)
+}
+
+/// Integrated from its initial state alone, the open-loop motion of `paper-eq23` is unstable:
+/// with its forces held, the platform is a saddle (eigenvalues ±15.7/s at the start), so
+/// rounding at 1e-16 grows by e^(λt). The simulated motion stays within 1e-6 m of the trajectory
+/// until about 1.6 s, and its error grows at the rate the linearisation predicts: the departure
+/// is the mechanism's, not the integrator's.
+#[test]
+fn open_loop_from_the_start_departs_at_the_linearised_rate() {
+    let mech = paper();
+    let traj = trajectory::resolve("paper-eq23").unwrap();
+    let mut sim =
+        Simulator::from_reference(mech.clone(), open_loop(&traj), None, Default::default())
+            .unwrap();
+    let (samples, stop) = sim.run(3.0, 301);
+    // It ends at a singularity (or leaves the workspace) well before 3 s, keeping what came before.
+    let stop = stop.expect("the open-loop motion must leave the trajectory");
+    assert!(stop.t_secs().unwrap() > 1.8, "{stop}");
+    let error_at = |t: f64| {
+        samples
+            .iter()
+            .find(|s| (s.t_secs - t).abs() < 1e-9)
+            .unwrap()
+            .tracking_error_m()
+            .amax()
+    };
+    for s in samples.iter().filter(|s| s.t_secs <= 1.5) {
+        assert!(s.tracking_error_m().amax() <= 1e-6, "t = {}", s.t_secs);
+    }
+    let measured = (error_at(1.4) / error_at(0.6)).ln() / 0.8;
+    let predicted = open_loop_growth_rate(&mech, &traj, 1.0);
+    eprintln!(
+        "open loop: growth {measured}/s against {predicted}/s; start {}/s; stopped: {stop}",
+        open_loop_growth_rate(&mech, &traj, 0.0)
+    );
+    assert!(
+        (measured - predicted).abs() <= 0.05 * predicted,
+        "measured {measured}/s, linearised {predicted}/s"
+    );
+}
+
+/// τ = 0 and g = 0: T is conserved (no potential). Over 10 s the relative drift stays below 1e-8.
+#[test]
+fn free_motion_conserves_energy() {
+    let mut mech = paper();
+    mech.gravity_mps2 = Vector3::zeros();
+    let initial = State {
+        pose: home(&mech),
+        q_dot: Vector3::new(0.012, -0.009, 0.0004),
+    };
+    let actuation = Actuation {
+        reference: Reference::Hold(home(&mech)),
+        control: Control::Zero,
+    };
+    let mut sim =
+        Simulator::new(mech, actuation, initial, None, SimulationOptions::default()).unwrap();
+    let (samples, stop) = sim.run(10.0, 101);
+    assert!(stop.is_none(), "{stop:?}");
+    let e0 = samples[0].energy_j;
+    assert!(e0 > 0.0);
+    let drift = samples
+        .iter()
+        .map(|s| ((s.energy_j - e0) / e0).abs())
+        .fold(0.0, f64::max);
+    eprintln!("relative energy drift over 10 s: {drift:e}");
+    assert!(drift <= 1e-8, "relative energy drift {drift:e}");
+    // It did move: the tilt changed by far more than the tolerance.
+    let last = samples.last().unwrap();
+    assert!(last.pose.alpha_rad.abs() > 0.05, "{:?}", last.pose);
+}
+
+/// With τ = 0 under gravity at zero tilt the whole mechanism falls freely (vertical rails: every
+/// body moves with ż), so the sliders reach the rail's lower end at t = sqrt(2 Δh / g); the run
+/// stops there, names the leg and the reason, and keeps what came before.
+#[test]
+fn free_fall_stops_at_the_rail_end_naming_the_leg() {
+    let mech = paper();
+    let h0 = Kinematics::at(&mech, home(&mech))
+        .unwrap()
+        .slider_heights_m()
+        .x;
+    let drop = h0 - mech.geometry.rail_min_m.unwrap();
+    let expected = (2.0 * drop / 9.81).sqrt();
+    let actuation = Actuation {
+        reference: Reference::Hold(home(&mech)),
+        control: Control::Zero,
+    };
+    let mut sim =
+        Simulator::from_reference(mech, actuation, None, SimulationOptions::default()).unwrap();
+    let (samples, stop) = sim.run(0.2, 201);
+    let stop = stop.expect("the fall must stop at the rail's end");
+    let t = stop.t_secs().unwrap();
+    assert!(
+        (t - expected).abs() < 1e-6,
+        "stopped at {t}, expected {expected}"
+    );
+    match &stop {
+        SimulationError::LeftWorkspace { error, .. } => {
+            let (leg, limit) = error.first_leg().unwrap();
+            assert_eq!(leg, 1);
+            assert!(matches!(limit, LegLimit::BelowRail { .. }), "{limit:?}");
+        }
+        other => panic!("{other}"),
+    }
+    let msg = stop.to_string();
+    assert!(msg.contains("leg 1") && msg.contains("lower end"), "{msg}");
+    // Samples every millisecond up to the crossing.
+    assert_eq!(samples.len(), (expected / 0.001).floor() as usize + 1);
+    assert!((samples.last().unwrap().t_secs - 0.088).abs() < 1e-12);
+}
+
+/// PD with the reference's inverse dynamics as feedforward: the model is exact, so the feedback
+/// has nothing to correct and the error stays at the integrator's level.
+#[test]
+fn pd_with_reference_feedforward_tracks_exactly() {
+    let mech = paper();
+    let traj = trajectory::resolve("tilt-circle").unwrap();
+    let actuation = Actuation {
+        reference: Reference::Trajectory(Box::new(traj.clone())),
+        control: Control::Pd {
+            gains: PdGains {
+                kp_n_per_m: [2.0e3; 3],
+                kd_ns_per_m: [20.0; 3],
+            },
+            feedforward: Feedforward::Reference,
+            steps: Vec::new(),
+        },
+    };
+    let mut sim =
+        Simulator::from_reference(mech, actuation, None, SimulationOptions::default()).unwrap();
+    // A quarter of the circle (1 s of 8) keeps the debug-build test short.
+    let (samples, stop) = sim.run(1.0, 101);
+    assert!(stop.is_none(), "{stop:?}");
+    let worst = samples
+        .iter()
+        .map(|s| s.tracking_error_m().amax())
+        .fold(0.0, f64::max);
+    assert!(worst <= 1e-9, "{worst:e}");
+}
+
+/// A step on one slider's set-point: just after it, every slider accelerates as
+/// ḧ = M_g⁻¹ τ (velocities are zero, gravity is balanced by the feedforward), so the other legs'
+/// early response over the stepped leg's is (M_g⁻¹)_ji / (M_g⁻¹)_ii: the coupling seen in time.
+/// (Without damping, so that no velocity term enters.) With damping the stepped leg settles at its new set-point and the others come back.
+#[test]
+fn setpoint_step_disturbs_the_other_legs_as_m_g_says() {
+    let mech = paper();
+    let pose = Pose::new(
+        6f64.to_radians(),
+        -4f64.to_radians(),
+        mech.geometry.home_z_m,
+    );
+    let delta = 1e-3;
+    let step = SetpointStep {
+        leg: 0,
+        delta_m: delta,
+        at_secs: 0.01,
+    };
+    let mut sim = hold_pd(&mech, pose, 4.0e3, 0.0, Feedforward::Reference, vec![step]);
+    let a = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).unwrap();
+    let inv = a.joint_mass.try_inverse().unwrap();
+    // 20 µs after the step h moves as ½ ḧ t² to a part in a thousand.
+    sim.advance_to(0.01 + 2e-5).unwrap();
+    let s = sim.sample().unwrap();
+    let h0 = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default())
+        .unwrap()
+        .kinematics
+        .slider_heights_m();
+    let d = s.heights_m - h0;
+    for j in 1..3 {
+        let ratio = d[j] / d[0];
+        let expected = inv[(j, 0)] / inv[(0, 0)];
+        assert!(
+            (ratio - expected).abs() <= 2e-3 * expected.abs(),
+            "leg {}: {ratio} vs {expected}",
+            j + 1
+        );
+    }
+    let mut sim = hold_pd(&mech, pose, 4.0e3, 40.0, Feedforward::Reference, vec![step]);
+    sim.advance_to(1.0).unwrap();
+    let s = sim.sample().unwrap();
+    let d = s.heights_m - h0;
+    assert!((d[0] - delta).abs() < 1e-6 * delta.max(1.0), "{d}");
+    assert!(d[1].abs() < 1e-6 && d[2].abs() < 1e-6, "{d}");
+    assert!((s.reference_heights_m[0] - h0[0] - delta).abs() < 1e-15);
+}
+
+/// Springs on the sliders (PD with K_d = 0, no feedforward, g = 0): a small displacement along
+/// mode k oscillates at ω_k of det(K − ω² M_g) = 0, measured from the simulated zero crossings.
+#[test]
+fn springs_oscillate_at_the_natural_frequencies() {
+    let mut mech = paper();
+    mech.gravity_mps2 = Vector3::zeros();
+    let pose = Pose::new(5f64.to_radians(), 3f64.to_radians(), mech.geometry.home_z_m);
+    let k = 1.0e4;
+    let a = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).unwrap();
+    let modes = natural_modes(&a.joint_mass, [k; 3]).unwrap();
+    for mode in 0..3 {
+        let shape = modes.shapes.column(mode).into_owned();
+        // Displace the sliders by 1 µm along the mode: q0 = q0* + J⁻¹ δh to first order, then
+        // the exact pose from the forward kinematics.
+        let h = a.kinematics.slider_heights_m() + shape * 1e-6;
+        let start = crate::model::forward_kinematics(&mech, &h, &Default::default()).unwrap();
+        let actuation = Actuation {
+            reference: Reference::Hold(pose),
+            control: Control::Pd {
+                gains: PdGains {
+                    kp_n_per_m: [k; 3],
+                    kd_ns_per_m: [0.0; 3],
+                },
+                feedforward: Feedforward::None,
+                steps: Vec::new(),
+            },
+        };
+        let initial = State {
+            pose: start.pose,
+            q_dot: Vector3::zeros(),
+        };
+        let mut sim = Simulator::new(
+            mech.clone(),
+            actuation,
+            initial,
+            None,
+            SimulationOptions::default(),
+        )
+        .unwrap();
+        let period = std::f64::consts::TAU / modes.omega_rad_s[mode];
+        // 150 samples a period: linear interpolation of a zero crossing is then exact to
+        // about 1e-7 of the period (the curvature vanishes there).
+        let n = 451;
+        let (samples, stop) = sim.run(3.0 * period, n);
+        assert!(stop.is_none());
+        // Zero crossings of the projection on the mode, interpolated linearly.
+        let proj: Vec<(f64, f64)> = samples
+            .iter()
+            .map(|s| {
+                (
+                    s.t_secs,
+                    (s.heights_m - a.kinematics.slider_heights_m()).dot(&shape),
+                )
+            })
+            .collect();
+        let crossings: Vec<f64> = proj
+            .windows(2)
+            .filter(|w| w[0].1.signum() != w[1].1.signum())
+            .map(|w| w[0].0 + (w[1].0 - w[0].0) * w[0].1 / (w[0].1 - w[1].1))
+            .collect();
+        assert!(crossings.len() >= 5, "{}", crossings.len());
+        let half = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+        let measured = std::f64::consts::PI / half;
+        let w = modes.omega_rad_s[mode];
+        assert!(
+            (measured - w).abs() <= 1e-5 * w,
+            "mode {mode}: {measured} vs {w}"
+        );
+    }
+}
+
+/// A design whose only mass is on the sliders has M_g = m_b I, so ω_i = sqrt(k_i / m_b).
+#[test]
+fn diagonal_joint_mass_gives_the_closed_form_frequencies() {
+    let paper = paper();
+    let massless = Body {
+        mass_kg: 0.0,
+        inertia_kgm2: Matrix3::zeros(),
+    };
+    let mb = 0.25;
+    let mech = Mechanism::new(
+        "sliders only",
+        paper.geometry.clone(),
+        massless.clone(),
+        massless,
+        mb,
+        Vector3::zeros(),
+    );
+    let pose = Pose::new(0.1, -0.05, mech.geometry.home_z_m);
+    let a = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).unwrap();
+    let off = (0..3)
+        .flat_map(|i| (0..3).filter(move |&j| j != i).map(move |j| (i, j)))
+        .map(|(i, j)| a.joint_mass[(i, j)].abs())
+        .fold(0.0, f64::max);
+    assert!(off <= 1e-14, "M_g off-diagonal {off:e}");
+    let k = [1.0e4, 4.0e4, 9.0e4];
+    let modes = natural_modes(&a.joint_mass, k).unwrap();
+    for (i, w) in modes.omega_rad_s.iter().enumerate() {
+        let expected = (k[i] / mb).sqrt();
+        assert!(
+            (w - expected).abs() <= 1e-12 * expected,
+            "{w} vs {expected}"
+        );
+        // Mode i moves slider i alone.
+        let shape = modes.shape(i);
+        assert!(
+            (shape[i] - 1.0).abs() < 1e-12
+                && shape.iter().map(|x| x.abs()).sum::<f64>() < 1.0 + 1e-9
+        );
+    }
+}

@@ -1,0 +1,419 @@
+//! Simulate mode: the forward simulation under slider PD control, run on a worker thread in
+//! real time, driving the 3D view. It holds the pose shown (or follows the loaded trajectory
+//! from its start); a button per leg steps that slider's set-point, and the tracking error
+//! h − h_ref of every leg is shown live, as numbers and as a rolling plot, so the user watches
+//! the other two legs react (the crosstalk of `plot crosstalk`, README "Simulation").
+
+use std::collections::VecDeque;
+use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
+use std::time::{Duration, Instant};
+
+use eframe::egui;
+use egui_plot::{Legend, Line, Plot, PlotPoints};
+
+use super::{WARNING, leg_colour};
+use crate::model::Mechanism;
+use crate::simulate::{
+    Actuation, Control, Feedforward, PdGains, Reference, SimulationOptions, SimulationSample,
+    Simulator,
+};
+use crate::ui::session::Session;
+
+/// What the window asks of a running simulation.
+enum Command {
+    Step {
+        leg: usize,
+        delta_m: f64,
+    },
+    /// Simulated seconds per wall second.
+    Speed(f64),
+}
+
+/// What a running simulation reports.
+enum Report {
+    Sample(Box<SimulationSample>),
+    /// It ended: at the trajectory's end (`None`) or with the reason it stopped.
+    Ended(Option<String>),
+}
+
+/// The longest simulated time one turn of the worker integrates: if the machine falls behind
+/// real time, the simulation slows down instead of catching up in a burst.
+const MAX_TURN_SECS: f64 = 0.05;
+
+/// A simulation on its thread. Dropping it stops the thread (its channels close).
+struct Job {
+    commands: Sender<Command>,
+    reports: Receiver<Report>,
+    /// The mechanism version it simulates.
+    version: u64,
+}
+
+fn start(
+    mech: Mechanism,
+    actuation: Actuation,
+    speed: f64,
+    version: u64,
+    ctx: egui::Context,
+) -> Job {
+    let (commands, command_rx) = mpsc::channel::<Command>();
+    let (report_tx, reports) = mpsc::channel::<Report>();
+    let duration = actuation.reference.duration_secs();
+    std::thread::spawn(move || {
+        let mut sim =
+            match Simulator::from_reference(mech, actuation, None, SimulationOptions::default()) {
+                Ok(s) => s,
+                Err(e) => {
+                    let _ = report_tx.send(Report::Ended(Some(e.to_string())));
+                    ctx.request_repaint();
+                    return;
+                }
+            };
+        let mut last = Instant::now();
+        let mut speed = speed;
+        loop {
+            loop {
+                match command_rx.try_recv() {
+                    Ok(Command::Step { leg, delta_m }) => sim.step_now(leg, delta_m),
+                    Ok(Command::Speed(s)) => speed = s,
+                    Err(TryRecvError::Empty) => break,
+                    Err(TryRecvError::Disconnected) => return,
+                }
+            }
+            let now = Instant::now();
+            let wall = now.duration_since(last).as_secs_f64();
+            last = now;
+            let mut target = sim.t_secs() + (wall * speed).min(MAX_TURN_SECS);
+            let end = duration.is_some_and(|d| target >= d);
+            if let Some(d) = duration {
+                target = target.min(d);
+            }
+            let outcome = sim.advance_to(target).and_then(|()| sim.sample());
+            let sent = match outcome {
+                Ok(s) => report_tx.send(Report::Sample(Box::new(s))),
+                Err(e) => {
+                    let _ = report_tx.send(Report::Ended(Some(e.to_string())));
+                    ctx.request_repaint();
+                    return;
+                }
+            };
+            ctx.request_repaint();
+            if sent.is_err() {
+                return;
+            }
+            if end {
+                let _ = report_tx.send(Report::Ended(None));
+                ctx.request_repaint();
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(4));
+        }
+    });
+    Job {
+        commands,
+        reports,
+        version,
+    }
+}
+
+/// The simulate section.
+#[derive(Default)]
+pub struct SimulatePanel {
+    job: Option<Job>,
+    latest: Option<SimulationSample>,
+    /// (t, tracking error of each leg in µm) over the last [`HISTORY_WALL_SECS`] of wall time.
+    history: VecDeque<(f64, [f64; 3])>,
+    /// The set-point offsets sent so far (m).
+    offsets_m: [f64; 3],
+    /// Why the last run ended.
+    ended: Option<String>,
+}
+
+/// The rolling plot's span in wall-clock seconds (its simulated span is this times the speed).
+const HISTORY_WALL_SECS: f64 = 4.0;
+
+impl SimulatePanel {
+    /// Whether a simulation is running.
+    pub fn running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// The last sample shown.
+    pub fn latest(&self) -> Option<&SimulationSample> {
+        self.latest.as_ref()
+    }
+
+    /// The set-point offsets applied so far (m).
+    pub fn offsets_m(&self) -> [f64; 3] {
+        self.offsets_m
+    }
+
+    /// The tracking errors shown in the rolling plot: (t, µm per leg).
+    pub fn history(&self) -> impl Iterator<Item = &(f64, [f64; 3])> {
+        self.history.iter()
+    }
+
+    /// The rolling plot's y half-range (µm) and the leg left off it, when one leg's swing is
+    /// more than three times the largest of the others' (a stepped slider): then the others set
+    /// the scale, with 40 % room. `None` lets the plot fit everything.
+    pub fn plot_scale(&self) -> (Option<f64>, Option<usize>) {
+        let mut peak = [0.0f64; 3];
+        for (_, e) in &self.history {
+            for leg in 0..3 {
+                peak[leg] = peak[leg].max(e[leg].abs());
+            }
+        }
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| peak[b].total_cmp(&peak[a]));
+        let (top, second) = (peak[order[0]], peak[order[1]]);
+        if second > 0.0 && top > 3.0 * second {
+            (Some((1.4 * second).max(0.5)), Some(order[0]))
+        } else {
+            (None, None)
+        }
+    }
+
+    /// Why the last run ended, if it has.
+    pub fn ended(&self) -> Option<&str> {
+        self.ended.as_deref()
+    }
+
+    /// Starts a run at what the session shows: the pose held, or its trajectory from the start.
+    pub fn start(&mut self, session: &mut Session, ctx: &egui::Context) {
+        let reference = match session.trajectory() {
+            Some(t) => Reference::Trajectory(Box::new(t.file.clone())),
+            None => Reference::Hold(session.pose()),
+        };
+        let gains = PdGains {
+            kp_n_per_m: [session.state.sim_kp_n_per_m; 3],
+            kd_ns_per_m: [session.state.sim_kd_ns_per_m; 3],
+        };
+        let actuation = Actuation {
+            reference,
+            control: Control::Pd {
+                gains,
+                feedforward: Feedforward::Reference,
+                steps: Vec::new(),
+            },
+        };
+        session.set_playing(false);
+        session.set_driven(true);
+        self.history.clear();
+        self.latest = None;
+        self.offsets_m = [0.0; 3];
+        self.ended = None;
+        self.job = Some(start(
+            session.mechanism().clone(),
+            actuation,
+            session.state.sim_speed,
+            session.mechanism_version(),
+            ctx.clone(),
+        ));
+    }
+
+    /// Stops the run; the pose stays where the simulation left it.
+    pub fn stop(&mut self, session: &mut Session) {
+        self.job = None;
+        session.set_driven(false);
+    }
+
+    /// Steps one slider's set-point by the panel's step.
+    pub fn step(&mut self, leg: usize, delta_m: f64) {
+        if let Some(job) = &self.job
+            && job.commands.send(Command::Step { leg, delta_m }).is_ok()
+        {
+            self.offsets_m[leg] += delta_m;
+        }
+    }
+
+    /// Takes what the worker reported and shows its latest pose; call every frame.
+    pub fn poll(&mut self, session: &mut Session) {
+        let Some(job) = &self.job else { return };
+        if job.version != session.mechanism_version() {
+            self.ended = Some("stopped: the mechanism changed".into());
+            self.stop(session);
+            return;
+        }
+        let mut ended = None;
+        while let Ok(report) = job.reports.try_recv() {
+            match report {
+                Report::Sample(s) => {
+                    let e = s.tracking_error_m();
+                    self.history
+                        .push_back((s.t_secs, [e.x * 1e6, e.y * 1e6, e.z * 1e6]));
+                    self.latest = Some(*s);
+                }
+                Report::Ended(why) => {
+                    ended = Some(why.unwrap_or_else(|| "the trajectory ended".into()));
+                }
+            }
+        }
+        if let Some(t) = self.latest.as_ref().map(|s| s.t_secs) {
+            let span = HISTORY_WALL_SECS * session.state.sim_speed;
+            while self.history.front().is_some_and(|(t0, _)| *t0 < t - span) {
+                self.history.pop_front();
+            }
+        }
+        if let Some(s) = &self.latest {
+            session.show_driven(s.pose);
+        }
+        if let Some(why) = ended {
+            self.ended = Some(why);
+            self.stop(session);
+        }
+    }
+
+    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+        let running = self.running();
+        ui.label(match session.trajectory() {
+            Some(t) => format!(
+                "PD on every slider, following `{}` from its start.",
+                t.file.name
+            ),
+            None => "PD on every slider, holding the pose shown.".into(),
+        });
+        ui.add_enabled_ui(!running, |ui| {
+            egui::Grid::new("pd gains").num_columns(2).show(ui, |ui| {
+                ui.label("K_p (N/m)");
+                ui.add(
+                    egui::DragValue::new(&mut session.state.sim_kp_n_per_m)
+                        .range(1.0..=1e7)
+                        .speed(10.0),
+                )
+                .on_hover_text("Proportional gain of each slider's position loop");
+                ui.end_row();
+                ui.label("K_d (N·s/m)");
+                ui.add(
+                    egui::DragValue::new(&mut session.state.sim_kd_ns_per_m)
+                        .range(0.0..=1e5)
+                        .speed(0.1),
+                )
+                .on_hover_text("Derivative gain: damping of each slider's loop");
+                ui.end_row();
+            });
+        });
+        ui.horizontal(|ui| {
+            ui.label("speed");
+            let changed = ui
+                .add(
+                    egui::Slider::new(&mut session.state.sim_speed, 0.01..=1.0)
+                        .logarithmic(true)
+                        .suffix(" × real time"),
+                )
+                .on_hover_text(
+                    "Simulated seconds per second: a drive's transient lasts tens of \
+                     milliseconds, slow motion lets you watch it",
+                )
+                .changed();
+            if changed && let Some(job) = &self.job {
+                let _ = job.commands.send(Command::Speed(session.state.sim_speed));
+            }
+        });
+        ui.horizontal(|ui| {
+            if running {
+                if ui
+                    .button("■ stop")
+                    .on_hover_text("Stop the simulation; the pose stays where it is")
+                    .clicked()
+                {
+                    self.stop(session);
+                }
+            } else if ui
+                .button("▶ simulate")
+                .on_hover_text(
+                    "Simulate the mechanism forward in time under PD control (the pose \
+                     controls are locked while it runs)",
+                )
+                .clicked()
+            {
+                self.start(session, ui.ctx());
+            }
+            if let Some(s) = &self.latest {
+                ui.label(format!("t = {:.2} s", s.t_secs));
+            }
+        });
+        ui.add_enabled_ui(running, |ui| {
+            ui.horizontal(|ui| {
+                ui.label("step");
+                ui.add(
+                    egui::DragValue::new(&mut session.state.sim_step_mm)
+                        .range(-20.0..=20.0)
+                        .speed(0.05)
+                        .suffix(" mm"),
+                );
+                for leg in 0..3 {
+                    if ui
+                        .add(egui::Button::new(
+                            egui::RichText::new(format!("leg {}", leg + 1)).color(leg_colour(leg)),
+                        ))
+                        .on_hover_text(format!(
+                            "Step slider {}'s set-point by the step; watch the others react",
+                            leg + 1
+                        ))
+                        .clicked()
+                    {
+                        self.step(leg, session.state.sim_step_mm * 1e-3);
+                    }
+                }
+                if ui
+                    .button("reset")
+                    .on_hover_text("Every set-point back to the reference")
+                    .clicked()
+                {
+                    for leg in 0..3 {
+                        let back = -self.offsets_m[leg];
+                        if back != 0.0 {
+                            self.step(leg, back);
+                        }
+                    }
+                }
+            });
+        });
+        if let Some(s) = &self.latest {
+            let e = s.tracking_error_m();
+            ui.horizontal(|ui| {
+                ui.label("h − h_ref");
+                for leg in 0..3 {
+                    ui.colored_label(leg_colour(leg), format!("{:+.1} µm", e[leg] * 1e6));
+                }
+            });
+            let lines: Vec<Line> = (0..3)
+                .map(|leg| {
+                    let points: PlotPoints =
+                        self.history.iter().map(|(t, e)| [*t, e[leg]]).collect();
+                    Line::new(format!("leg {}", leg + 1), points).color(leg_colour(leg))
+                })
+                .collect();
+            // A stepped slider swings by the whole step, tens of times what the others do: its
+            // line then runs off the scale, which is set by the others' (the crosstalk).
+            let (scale, off_scale) = self.plot_scale();
+            if let Some(leg) = off_scale {
+                ui.label(
+                    egui::RichText::new(format!(
+                        "leg {}'s own step runs off the scale, set by the other two",
+                        leg + 1
+                    ))
+                    .small(),
+                );
+            }
+            Plot::new("simulate tracking error")
+                .height(120.0)
+                .legend(Legend::default())
+                .y_axis_label("h − h_ref (µm)")
+                .x_axis_label("t (s)")
+                .allow_drag(false)
+                .allow_zoom(false)
+                .allow_scroll(false)
+                .show(ui, |plot| {
+                    if let Some(s) = scale {
+                        plot.set_plot_bounds_y(-s..=s);
+                    }
+                    for line in lines {
+                        plot.line(line);
+                    }
+                });
+        }
+        if let Some(why) = &self.ended {
+            ui.colored_label(WARNING, why);
+        }
+    }
+}

@@ -1,0 +1,189 @@
+"""prsviz's dynamics checked against MuJoCo, an independent engine (README, "MuJoCo").
+
+The model is the one `prsviz mjcf` writes. prsviz's numbers come from its own command line
+(`pose --json`, `export`, `simulate`), so what is compared is what a user gets.
+
+Run by scripts/test.sh (which installs mujoco, numpy and pytest into target/venv);
+PRSVIZ_BIN names the binary (default target/debug/prsviz).
+"""
+
+import csv
+import json
+import math
+import os
+import subprocess
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = os.environ.get("PRSVIZ_BIN", str(ROOT / "target" / "debug" / "prsviz"))
+
+# The open-loop motion of paper-eq23 is unstable with its forces held: prsviz's linearisation
+# gives a growth rate of 15.7/s (src/simulate/tests.rs checks the simulated departure against
+# it). Any difference between two engines grows at this rate.
+OPEN_LOOP_GROWTH_PER_S = 15.7
+
+
+def prsviz(*args):
+    return subprocess.run([BIN, *args], check=True, capture_output=True, text=True).stdout
+
+
+def pose(preset, alpha, beta, z=None):
+    args = ["pose", "--json", "--preset", preset, "--alpha", repr(alpha), "--beta", repr(beta)]
+    if z is not None:
+        args += ["--z", repr(z)]
+    return json.loads(prsviz(*args))
+
+
+def model(tmp_path, preset):
+    path = tmp_path / f"{preset}.xml"
+    prsviz("mjcf", "--preset", preset, "--out", str(path))
+    return mujoco.MjModel.from_xml_path(str(path))
+
+
+def rotation(alpha, beta, gamma):
+    """T = Rz(γ) Ry(β) Rx(α) (docs/corrections.md)."""
+    ca, sa, cb, sb, cg, sg = (math.cos(alpha), math.sin(alpha), math.cos(beta),
+                              math.sin(beta), math.cos(gamma), math.sin(gamma))
+    rz = np.array([[cg, -sg, 0], [sg, cg, 0], [0, 0, 1]])
+    ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    return rz @ ry @ rx
+
+
+def qpos_of(m, p, home):
+    """MuJoCo's qpos for a prsviz pose: the mapping documented in src/mjcf.rs."""
+    q = np.zeros(m.nq)
+    q[0:3] = [p["x_m"], p["y_m"], p["z_m"]]
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, rotation(p["alpha_rad"], p["beta_rad"], p["gamma_rad"]).flatten())
+    q[3:7] = quat
+    for i in range(3):
+        q[m.jnt_qposadr[m.joint(f"slide{i + 1}").id]] = (
+            p["slider_heights_m"][i] - home["slider_heights_m"][i])
+        q[m.jnt_qposadr[m.joint(f"hinge{i + 1}").id]] = -(
+            p["link_angles_rad"][i] - home["link_angles_rad"][i])
+    return q
+
+
+def constraint_jacobian(m, d):
+    """d(link end − platform point)/dq of the three spherical joints (9 × nv)."""
+    jac = np.zeros((9, m.nv))
+    for i in range(3):
+        a = np.zeros((3, m.nv))
+        b = np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, a, None, m.site(f"link_end{i + 1}").id)
+        mujoco.mj_jacSite(m, d, b, None, m.site(f"spherical{i + 1}").id)
+        jac[3 * i:3 * i + 3] = a - b
+    return jac
+
+
+def slide_dofs(m):
+    return [m.jnt_dofadr[m.joint(f"slide{i + 1}").id] for i in range(3)]
+
+
+def null_space(m, d):
+    """q̇ = S ḣ: the velocities that keep every spherical joint closed, the slides as coordinates."""
+    jac = constraint_jacobian(m, d)
+    ind = slide_dofs(m)
+    dep = [i for i in range(m.nv) if i not in ind]
+    s = np.zeros((m.nv, 3))
+    s[ind, :] = np.eye(3)
+    s[dep, :] = -np.linalg.solve(jac[:, dep], jac[:, ind])
+    return s
+
+
+def violation(m, d):
+    """The largest gap of a spherical joint (m)."""
+    return max(
+        np.linalg.norm(d.site(f"link_end{i + 1}").xpos - d.site(f"spherical{i + 1}").xpos)
+        for i in range(3))
+
+
+@pytest.mark.parametrize("preset", ["paper", "paper-rails-75deg"])
+def test_joint_space_mass_matrix_matches_mujoco(tmp_path, preset):
+    """M_g = Sᵀ M S from MuJoCo's mass matrix and constraint Jacobian equals prsviz's
+    J⁻ᵀ M J⁻¹ to 1e-9 (relative to its largest entry) at random poses; at each pose the MJCF's
+    spherical joints close to rounding, so the pose mapping and the geometry agree too."""
+    m = model(tmp_path, preset)
+    d = mujoco.MjData(m)
+    home = pose(preset, 0.0, 0.0)
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(12):
+        alpha, beta = rng.uniform(-0.17, 0.17, size=2)
+        z = home["z_m"] + rng.uniform(-0.004, 0.004)
+        p = pose(preset, float(alpha), float(beta), float(z))
+        d.qpos[:] = qpos_of(m, p, home)
+        d.qvel[:] = 0
+        mujoco.mj_forward(m, d)
+        assert violation(m, d) < 1e-13, violation(m, d)
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, full)
+        s = null_space(m, d)
+        mg = s.T @ full @ s
+        ours = np.array(p["joint_mass_matrix"])
+        err = np.abs(mg - ours).max() / np.abs(ours).max()
+        worst = max(worst, err)
+    print(f"{preset}: largest relative difference of M_g {worst:.3e}")
+    assert worst <= 1e-9, worst
+
+
+def test_open_loop_paper_eq23_tracks_prsviz(tmp_path):
+    """MuJoCo driven by prsviz's open-loop forces along paper-eq23 follows prsviz's simulated
+    motion. The tolerance comes from what separates the two engines:
+
+    - MuJoCo's constraints are soft: under the actuator forces each spherical joint opens by a
+      steady gap v (about 1e-9 m with the model's solref 0.0005 s / solimp 0.9999), and the
+      sliders are off by about that much from the start;
+    - RK4 at 1e-4 s with the force held over each step (its mid-step value): O(dt²) in τ,
+      below 1e-12 m here;
+    - the open-loop motion is unstable (growth 15.7/s), so any difference grows by e^(λt).
+
+    So |Δh(t)| ≤ 2 v while e^(λt) is small (the first 0.2 s), and later the difference grows at
+    prsviz's rate λ (within 5 %). The run covers the first second (the unstable growth makes a
+    longer open-loop comparison meaningless: by 1 s it is already 6e6 times its seed)."""
+    m = model(tmp_path, "paper")
+    d = mujoco.MjData(m)
+    dt = m.opt.timestep
+    duration = 1.0
+    traj = tmp_path / "eq23-1s.toml"
+    traj.write_text(
+        'name = "paper-eq23, first second"\n'
+        "duration = 1.0\n"
+        'alpha = "pi*t/90"\nbeta = 0.0\nz = "0.084846 + 0.005*t^3"\n')
+    steps = round(duration / dt)
+    forces = tmp_path / "forces.csv"
+    prsviz("export", "--trajectory", str(traj), "--samples", str(steps + 1), "--out", str(forces))
+    rows = list(csv.DictReader(forces.open()))
+    tau = np.array([[float(r[f"tau{i}"]) for i in (1, 2, 3)] for r in rows])
+    simulated = tmp_path / "sim.csv"
+    prsviz("simulate", "--trajectory", str(traj), "--samples", "101", "--out", str(simulated))
+    ours = {round(float(r["t"]), 9): np.array([float(r[f"h{i}"]) for i in (1, 2, 3)])
+            for r in csv.DictReader(simulated.open())}
+    h_home = np.array([float(rows[0][f"h{i}"]) for i in (1, 2, 3)])
+    # At t = 0 the trajectory is at home: qpos0, with the trajectory's slider rates.
+    mujoco.mj_forward(m, d)
+    d.qvel[:] = null_space(m, d) @ np.array([float(rows[0][f"hd{i}"]) for i in (1, 2, 3)])
+    slides = [m.jnt_qposadr[m.joint(f"slide{i + 1}").id] for i in range(3)]
+    gap = 0.0
+    diff = {}
+    for k in range(steps):
+        d.ctrl[:] = 0.5 * (tau[k] + tau[k + 1])
+        mujoco.mj_step(m, d)
+        gap = max(gap, violation(m, d))
+        t = round((k + 1) * dt, 9)
+        if t in ours:
+            diff[t] = np.abs(d.qpos[slides] + h_home - ours[t]).max()
+    assert len(diff) == 100
+    assert gap < 1e-8, f"the spherical joints opened by {gap} m: the constraints are too soft"
+    for t, e in diff.items():
+        if t <= 0.2:
+            assert e <= 2 * gap, (t, e, gap)
+    growth = math.log(diff[1.0] / diff[0.5]) / 0.5
+    print(f"gap {gap:.3e} m; |dh| {diff[0.1]:.3e} m at 0.1 s, {diff[0.2]:.3e} at 0.2 s, "
+          f"{diff[1.0]:.3e} at 1 s; growth {growth:.3f}/s")
+    assert abs(growth - OPEN_LOOP_GROWTH_PER_S) <= 0.05 * OPEN_LOOP_GROWTH_PER_S, growth
