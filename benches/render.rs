@@ -60,8 +60,9 @@ fn render(c: &mut Criterion) {
                     traj,
                     frames_per_run,
                     &style,
-                    dir.path(),
+                    Some(dir.path()),
                     2,
+                    None,
                     None,
                     &|_| {},
                 )

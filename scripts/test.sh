@@ -27,9 +27,10 @@ if ! cargo clippy --version >/dev/null 2>&1 && have rustup; then rustup componen
 
 # Rendering without a GPU: Mesa's lavapipe (Vulkan on the CPU) and the Vulkan loader. The
 # renderer tests pin the Vulkan backend so every machine rasterises the same way.
-# A real window under Xvfb (xwd takes its picture, ImageMagick measures it).
+# A real window under Xvfb (xwd takes its picture, ImageMagick measures it). `render --video`
+# streams to ffmpeg (its tests decode with ffmpeg and ffprobe).
 missing=()
-for pkg in mesa-vulkan-drivers libvulkan1 xvfb xauth x11-apps imagemagick; do
+for pkg in mesa-vulkan-drivers libvulkan1 xvfb xauth x11-apps imagemagick ffmpeg; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 [ ${#missing[@]} -eq 0 ] || apt_install "${missing[@]}"

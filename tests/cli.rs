@@ -836,3 +836,121 @@ fn pose_reports_natural_frequencies() {
         serde_json::from_str(&ok(&["pose", "--stiffness", "2e5", "--json"])).unwrap();
     assert_eq!(a["natural_modes"], b["natural_modes"]);
 }
+
+fn ffprobe(path: &Path, entries: &str) -> String {
+    let out = Command::new("ffprobe")
+        .args(["-v", "error", "-select_streams", "v:0", "-count_frames"])
+        .args([
+            "-show_entries",
+            entries,
+            "-of",
+            "default=noprint_wrappers=1",
+        ])
+        .arg(path)
+        .output()
+        .expect("ffprobe (the test script installs ffmpeg)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// `render --video`: an H.264 (yuv420p) MP4 whose frame count and duration are the sequence's at
+/// its fps, and whose frames decode to the PNG frames of the same run. The bounds: libx264 at
+/// crf 18 misses a flat colour by a level or two (the mean: measured 1.7 to 2.2 of 255 over the
+/// three frames checked; bound 3), and 4:2:0 halves the colour resolution, which smears the
+/// colour edges of links and labels (the tail: 99 % of the channel values within 7 to 15 of
+/// 255 measured; bound 24).
+#[test]
+fn render_video_matches_the_frames() {
+    if std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let frames_dir = dir.path().join("frames");
+    let video = dir.path().join("eq23.mp4");
+    ok(&[
+        "render",
+        "--trajectory",
+        "paper-eq23",
+        "--size",
+        "320x180",
+        "--out",
+        frames_dir.to_str().unwrap(),
+        "--video",
+        video.to_str().unwrap(),
+    ]);
+    // paper-eq23: 3 s at 30 frames/s, both ends: 91 frames, 91/30 s.
+    let info = ffprobe(
+        &video,
+        "stream=codec_name,pix_fmt,width,height,r_frame_rate,nb_read_frames,duration",
+    );
+    for line in [
+        "codec_name=h264",
+        "pix_fmt=yuv420p",
+        "width=320",
+        "height=180",
+        "r_frame_rate=30/1",
+        "nb_read_frames=91",
+    ] {
+        assert!(info.lines().any(|l| l == line), "{line} in {info}");
+    }
+    let duration: f64 = info
+        .lines()
+        .find_map(|l| l.strip_prefix("duration="))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((duration - 91.0 / 30.0).abs() < 1e-3, "{duration}");
+    for k in [0usize, 45, 90] {
+        let decoded = dir.path().join(format!("decoded_{k}.png"));
+        let status = Command::new("ffmpeg")
+            .args(["-v", "error", "-y", "-i"])
+            .arg(&video)
+            .args(["-vf", &format!("select=eq(n\\,{k})"), "-frames:v", "1"])
+            .arg(&decoded)
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let a = image::open(frames_dir.join(format!("frame_{k:05}.png")))
+            .unwrap()
+            .to_rgb8();
+        let b = image::open(&decoded).unwrap().to_rgb8();
+        assert_eq!(a.dimensions(), b.dimensions());
+        let mut diffs: Vec<u8> = a
+            .as_raw()
+            .iter()
+            .zip(b.as_raw())
+            .map(|(x, y)| x.abs_diff(*y))
+            .collect();
+        let mean = diffs.iter().map(|&d| d as f64).sum::<f64>() / diffs.len() as f64;
+        diffs.sort_unstable();
+        let p99 = diffs[diffs.len() * 99 / 100];
+        eprintln!("frame {k}: mean difference {mean:.2}, 99th percentile {p99}");
+        assert!(mean <= 3.0, "frame {k}: mean difference {mean}");
+        assert!(p99 <= 24, "frame {k}: 99th percentile {p99}");
+    }
+}
+
+/// Without the `ffmpeg` program `--video` says which package to install, before anything is
+/// rendered, and writes nothing.
+#[test]
+fn render_video_without_ffmpeg_names_the_package() {
+    let dir = tempfile::tempdir().unwrap();
+    let video = dir.path().join("v.mp4");
+    let out = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .env("PATH", dir.path())
+        .args(["render", "--trajectory", "paper-eq23", "--video"])
+        .arg(&video)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("ffmpeg") && err.contains("apt-get install ffmpeg"),
+        "{err}"
+    );
+    assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
+}

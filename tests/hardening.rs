@@ -673,10 +673,10 @@ fn render_ghost_names_a_bad_file_and_writes_nothing() {
     assert!(!out.exists(), "no partial output");
 }
 
-/// Every bad `simulate`, `mjcf` and crosstalk argument is refused before anything runs, naming
+/// Every bad `simulate`, `mjcf`, crosstalk and `render --video` argument is refused before anything runs, naming
 /// the value.
 #[test]
-fn simulate_refuses_bad_arguments() {
+fn simulate_mjcf_and_video_refuse_bad_arguments() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.csv");
     let o = out.to_str().unwrap();
@@ -858,6 +858,16 @@ fn simulate_refuses_bad_arguments() {
             "after the end",
         ),
         (&["mjcf", "--timestep", "0", "--out", o], "positive"),
+        (&["render", "--trajectory", "paper-eq23"], "need --out DIR"),
+        (
+            &["render", "--video", "/tmp/x.png"],
+            "give --trajectory too",
+        ),
+        (&["render", "--alpha", "0"], "needs --out"),
+        (
+            &["render", "--trajectory", "paper-eq23", "--video", "-"],
+            "not `-`",
+        ),
     ];
     for (args, needle) in cases {
         let err = fails(args);

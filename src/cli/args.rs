@@ -194,15 +194,20 @@ pub struct RenderArgs {
     /// Frame size in pixels.
     #[arg(long, default_value = "1280x720", value_parser = parse::size)]
     pub size: (u32, u32),
-    /// The still's PNG file (`-` for standard output), or the folder of a trajectory's frames.
+    /// The still's PNG file (`-` for standard output), or the folder of a trajectory's frames
+    /// (optional with --video).
     #[arg(long)]
-    pub out: PathBuf,
+    pub out: Option<PathBuf>,
     /// Replace the frames already in the --out folder (they are removed first).
     #[arg(long)]
     pub overwrite: bool,
     /// Also write an animated GIF of the trajectory.
     #[arg(long, value_name = "FILE")]
     pub gif: Option<PathBuf>,
+    /// Also write an H.264 video (MP4, yuv420p) of the trajectory at its fps, streamed to the
+    /// `ffmpeg` program as the frames render.
+    #[arg(long, value_name = "FILE.mp4")]
+    pub video: Option<PathBuf>,
     /// Width of the GIF in pixels (its height follows the frame's aspect).
     #[arg(long, default_value = "640", value_parser = parse::width)]
     pub gif_width: u32,

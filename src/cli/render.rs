@@ -10,6 +10,7 @@ use crate::interrupt::Interrupted;
 use crate::limits;
 use crate::model::{Mechanism, Pose};
 use crate::render::frames::{self, FrameStyle, GifWriter};
+use crate::render::video::VideoWriter;
 use crate::trajectory::{Trajectory, TrajectoryFile};
 
 /// What one render run makes.
@@ -21,8 +22,9 @@ enum Job {
     Sequence {
         traj: Box<TrajectoryFile>,
         frames: usize,
-        dir: PathBuf,
+        dir: Option<PathBuf>,
         gif: Option<(PathBuf, u32)>,
+        video: Option<PathBuf>,
     },
 }
 
@@ -66,6 +68,7 @@ impl RenderConfig {
                 for (given, name) in [
                     (args.frames.is_some(), "--frames"),
                     (args.gif.is_some(), "--gif"),
+                    (args.video.is_some(), "--video"),
                     (args.overwrite, "--overwrite"),
                 ] {
                     if given {
@@ -82,10 +85,10 @@ impl RenderConfig {
                         Num(pose.z_m)
                     )
                 })?;
-                Job::Still {
-                    pose,
-                    out: args.out.clone(),
-                }
+                let Some(out) = args.out.clone() else {
+                    bail!("a still needs --out FILE.png (or `-`)");
+                };
+                Job::Still { pose, out }
             }
             Some(name) => {
                 let traj = crate::trajectory::resolve(name)?;
@@ -107,14 +110,30 @@ impl RenderConfig {
                     )
                     .context("give fewer --frames or a smaller --gif-width")?;
                 }
+                if args.out.is_none() && args.video.is_none() {
+                    bail!(
+                        "a trajectory's frames need --out DIR (PNG frames), --video FILE.mp4, or both"
+                    );
+                }
+                if let Some(v) = &args.video {
+                    if crate::output::is_stdout(v) {
+                        bail!("--video needs a file name, not `-`");
+                    }
+                    if let Some(why) = crate::render::video::ffmpeg_missing() {
+                        bail!(why);
+                    }
+                }
                 // Validate before asking for a GPU, so bad input fails fast and clearly.
                 super::validate(&mech, &traj, 0)?;
-                prepare_frames_dir(&args.out, args.overwrite)?;
+                if let Some(dir) = &args.out {
+                    prepare_frames_dir(dir, args.overwrite)?;
+                }
                 Job::Sequence {
                     traj: Box::new(traj),
                     frames,
                     dir: args.out.clone(),
                     gif: args.gif.clone().map(|g| (g, args.gif_width)),
+                    video: args.video.clone(),
                 }
             }
         };
@@ -139,16 +158,20 @@ impl RenderConfig {
                 frames: count,
                 dir,
                 gif,
+                video,
             } => {
                 let bar = super::progress_bar(count as u64, "frames");
-                let mut gif_writer = gif.as_ref().map(|(_, width)| {
-                    let gif_fps = if count > 1 {
-                        (count - 1) as f64 / traj.duration_secs()
-                    } else {
-                        traj.fps.unwrap_or(30.0)
-                    };
-                    GifWriter::new(*width, gif_fps)
-                });
+                // The sequence's own rate: the trajectory's fps with the default frame count.
+                let fps = if count > 1 {
+                    (count - 1) as f64 / traj.duration_secs()
+                } else {
+                    traj.fps.unwrap_or(30.0)
+                };
+                let mut gif_writer = gif.as_ref().map(|(_, width)| GifWriter::new(*width, fps));
+                let mut video_writer = video
+                    .as_ref()
+                    .map(|path| VideoWriter::start(path, style.width, style.height, fps))
+                    .transpose()?;
                 let workers = std::thread::available_parallelism().map_or(2, |n| n.get());
                 let stats = frames::render_sequence(
                     &mut headless,
@@ -156,9 +179,10 @@ impl RenderConfig {
                     traj.as_ref(),
                     count,
                     &style,
-                    &dir,
+                    dir.as_deref(),
                     workers,
                     gif_writer.as_mut(),
+                    video_writer.as_mut(),
                     &|n| {
                         if let Some(b) = &bar {
                             b.set_position(n as u64);
@@ -169,15 +193,23 @@ impl RenderConfig {
                     b.finish_and_clear();
                 }
                 if stats.interrupted {
+                    // Dropping the video writer stops ffmpeg and removes its partial file.
+                    drop(video_writer);
+                    let skipped: Vec<&str> = [(gif.is_some(), "GIF"), (video.is_some(), "video")]
+                        .into_iter()
+                        .filter_map(|(given, what)| given.then_some(what))
+                        .collect();
                     return Err(Interrupted::new(format!(
-                        "{} whole frame{} of {count} written to {}{}",
+                        "{} whole frame{} of {count} written{}{}",
                         stats.frames,
                         if stats.frames == 1 { "" } else { "s" },
-                        dir.display(),
-                        if gif.is_some() {
-                            "; no GIF was written"
+                        dir.as_ref()
+                            .map(|d| format!(" to {}", d.display()))
+                            .unwrap_or_default(),
+                        if skipped.is_empty() {
+                            String::new()
                         } else {
-                            ""
+                            format!("; no {} was written", skipped.join(" or "))
                         }
                     ))
                     .into());
@@ -186,12 +218,24 @@ impl RenderConfig {
                     g.finish(path)?;
                     eprintln!("wrote {}", path.display());
                 }
+                if let Some(v) = video_writer {
+                    let n = v.frames();
+                    let path = v.finish()?;
+                    eprintln!(
+                        "wrote {} (H.264, {n} frames at {} frames/s, {:.3} s)",
+                        path.display(),
+                        Num(fps),
+                        n as f64 / fps
+                    );
+                }
                 eprintln!(
-                    "wrote {} frames of `{}` to {} in {:.2} s ({:.1} frames/s end to end, {:.1} \
+                    "rendered {} frames of `{}`{} in {:.2} s ({:.1} frames/s end to end, {:.1} \
                      render-only) on {}",
                     stats.frames,
                     traj.name(),
-                    dir.display(),
+                    dir.as_ref()
+                        .map(|d| format!(" to {}", d.display()))
+                        .unwrap_or_default(),
                     stats.total_secs,
                     stats.frames as f64 / stats.total_secs,
                     stats.frames as f64 / stats.render_secs.max(1e-9),

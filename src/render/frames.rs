@@ -215,10 +215,11 @@ pub struct SequenceStats {
     pub interrupted: bool,
 }
 
-/// Renders `frames` frames of `traj` over [0, duration] into `dir` as `frame_00000.png`, …; the
-/// PNGs are encoded and written by `workers` threads while the next frames render. Each frame is
-/// written atomically. `gif` also receives every frame (downscaled to `gif_width`) when given.
-/// A signal (SIGINT, SIGTERM) stops it after the frames already rendered are written.
+/// Renders `frames` frames of `traj` over [0, duration]: into `dir` as `frame_00000.png`, …
+/// when given (the PNGs are encoded and written by `workers` threads while the next frames
+/// render; each is written atomically), into `gif` (downscaled) and into `video` (streamed to
+/// its encoder as it is rendered) when given. A signal (SIGINT, SIGTERM) stops it after the
+/// frames already rendered are written.
 #[allow(clippy::too_many_arguments)]
 pub fn render_sequence(
     headless: &mut Headless,
@@ -226,12 +227,15 @@ pub fn render_sequence(
     traj: &dyn Trajectory,
     frames: usize,
     style: &FrameStyle,
-    dir: &Path,
+    dir: Option<&Path>,
     workers: usize,
     mut gif: Option<&mut GifWriter>,
+    mut video: Option<&mut super::video::VideoWriter>,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SequenceStats> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    if let Some(dir) = dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
     let times = traj.sample_times(frames);
     let highest = times
         .iter()
@@ -250,6 +254,7 @@ pub fn render_sequence(
         let (tx, rx) = mpsc::sync_channel::<(usize, Frame)>(workers * 2);
         let rx = std::sync::Arc::new(std::sync::Mutex::new(rx));
         let (err_tx, err_rx) = mpsc::channel::<anyhow::Error>();
+        // Without a folder no PNG is written: the workers only count the frames.
         let handles: Vec<_> = (0..workers.max(1))
             .map(|_| {
                 let rx = rx.clone();
@@ -262,7 +267,9 @@ pub fn render_sequence(
                             Err(_) => return,
                         };
                         let Ok((k, frame)) = job else { return };
-                        if let Err(e) = write_png(&frame, &frame_path(dir, k)) {
+                        if let Some(dir) = dir
+                            && let Err(e) = write_png(&frame, &frame_path(dir, k))
+                        {
                             let _ = err_tx.send(e);
                             return;
                         }
@@ -288,6 +295,10 @@ pub fn render_sequence(
             render_secs += t0.elapsed().as_secs_f64();
             if let Some(g) = gif.as_deref_mut() {
                 g.push(&frame)?;
+            }
+            if let Some(v) = video.as_deref_mut() {
+                v.push(&frame)
+                    .with_context(|| format!("frame {k} (t = {t} s) into the video"))?;
             }
             if tx.send((k, frame)).is_err() {
                 break;

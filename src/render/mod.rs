@@ -7,6 +7,7 @@ pub mod gpu;
 pub mod mesh;
 pub mod overlay;
 pub mod scene;
+pub mod video;
 
 pub use camera::Camera;
 pub use gpu::{Antialiasing, Gpu, Headless, RenderError, Renderer, Shading, ViewTarget};
