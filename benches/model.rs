@@ -93,6 +93,15 @@ fn sweep_grid(c: &mut Criterion) {
             black_box(cells.len())
         })
     });
+    // What the Python package's `sweep` runs: the CSV's columns in memory, allocated per call.
+    let values = axis.values();
+    g.bench_function("columns", |b| {
+        b.iter(|| {
+            let cols =
+                sweep::sweep_columns(&mech, &values, &values, &[mech.geometry.home_z_m], &opts);
+            black_box(cols.floats.len())
+        })
+    });
     g.bench_function("analyse_and_write_csv", |b| {
         b.iter(|| {
             let mut sink = std::io::sink();

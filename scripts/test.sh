@@ -47,7 +47,9 @@ cargo fmt --all -- --check
 echo "== vendor/egui-wgpu is the release plus its patch"
 bash scripts/check-vendor.sh
 echo "== cargo clippy -D warnings"
-cargo clippy --all-targets --locked -- -D warnings
+# The Python bindings (python/) are checked too: pyo3's build script needs python3.
+have python3 || apt_install python3
+cargo clippy --workspace --all-targets --locked -- -D warnings
 echo "== a real window under Xvfb"
 cargo build --locked
 xvfb-run -a -s "-screen 0 1280x800x24" bash scripts/window-check.sh target/debug/prsviz
@@ -58,10 +60,17 @@ cargo test --locked
 # MuJoCo checks prsviz's dynamics as an independent engine (tests/mujoco): the Python package
 # from the registry, in a virtual environment under target/ (kept between runs, made once).
 echo "== MuJoCo cross-check (pytest)"
-have python3 || apt_install python3
 python3 -c 'import ensurepip, venv' >/dev/null 2>&1 || apt_install python3-venv
 VENV=target/venv
 [ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
 "$VENV/bin/python" -c 'import mujoco, numpy, pytest' >/dev/null 2>&1 \
     || "$VENV/bin/pip" install -q "mujoco==4.0.1" numpy pytest
 PRSVIZ_BIN=target/debug/prsviz "$VENV/bin/python" -m pytest -q tests/mujoco
+
+# The Python package, built by maturin (pip fetches it) as `pip install ./python` does, but in
+# the dev profile and this target folder, so it reuses what `cargo test` compiled (about 30 s
+# instead of a release build's minutes), then its tests against the CLI.
+echo "== the Python package (pip install ./python, pytest)"
+MATURIN_PEP517_ARGS="--profile dev" CARGO_TARGET_DIR="$PWD/target" \
+    "$VENV/bin/pip" install -q --force-reinstall --no-deps ./python
+PRSVIZ_BIN=target/debug/prsviz "$VENV/bin/python" -m pytest -q python/tests

@@ -59,3 +59,7 @@ pub fn check(what: impl Into<String>, value: u64, limit: u64) -> Result<u64, Lim
 
 /// The longest simulated time `simulate` and `plot crosstalk` accept (s).
 pub const MAX_SIMULATED_SECS: f64 = 3600.0;
+
+/// Poses of a sweep held in memory at once (the Python package's `sweep`: 15 columns of 8 bytes
+/// or less per pose, 6 GB at this bound).
+pub const MAX_IN_MEMORY_POSES: u64 = 50_000_000;

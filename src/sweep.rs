@@ -80,7 +80,10 @@ struct Betas {
 
 impl Betas {
     fn new(beta: &Axis) -> Self {
-        let values = beta.values();
+        Self::from_values(beta.values())
+    }
+
+    fn from_values(values: Vec<f64>) -> Self {
         let (sin, cos) = values.iter().map(|b| b.sin_cos()).unzip();
         Self { values, sin, cos }
     }
@@ -191,6 +194,107 @@ pub fn map_tilt_rows<T: Send>(
             },
         )
         .collect()
+}
+
+/// A sweep held in memory as columns (the CSV's, in its order: α outer, then β, then z),
+/// each a vector of one value per pose. Empty CSV fields are NaN in the float columns and
+/// `false` in `beyond_singularity`. What the Python package hands to numpy without a copy.
+pub struct SweepColumns {
+    /// `alpha, beta, z, x, y, gamma, ici1, ici2, ici3, m1, m2, m3, detJ`.
+    pub floats: Vec<(&'static str, Vec<f64>)>,
+    /// `reachable, beyond_singularity`.
+    pub flags: Vec<(&'static str, Vec<bool>)>,
+}
+
+/// One α row's stretch of every float column and every flag column.
+type RowColumns<'a> = (Vec<&'a mut [f64]>, Vec<&'a mut [bool]>);
+
+/// The float columns of [`SweepColumns`], in order.
+pub const SWEEP_FLOAT_COLUMNS: [&str; 13] = [
+    "alpha", "beta", "z", "x", "y", "gamma", "ici1", "ici2", "ici3", "m1", "m2", "m3", "detJ",
+];
+
+/// The sweep of every (α, β, z) in the product of the three value lists, computed exactly as
+/// `prsviz sweep` computes its rows (vertical rails: one analysis per (α, β) for every z;
+/// inclined: one per pose), α rows in parallel, into columns. The caller bounds the counts.
+pub fn sweep_columns(
+    mech: &Mechanism,
+    alphas: &[f64],
+    betas: &[f64],
+    zs: &[f64],
+    options: &AnalysisOptions,
+) -> SweepColumns {
+    let k = BatchConstants::new(mech, options);
+    let bs = Betas::from_values(betas.to_vec());
+    let vertical = k.rails_vertical();
+    let row_len = betas.len() * zs.len();
+    let n = alphas.len() * row_len;
+    let mut floats: Vec<Vec<f64>> = (0..SWEEP_FLOAT_COLUMNS.len())
+        .map(|_| vec![0.0; n])
+        .collect();
+    let mut flags: Vec<Vec<bool>> = (0..2).map(|_| vec![false; n]).collect();
+    if row_len > 0 {
+        // Each α row owns its stretch of every column.
+        let mut rows: Vec<RowColumns<'_>> = (0..alphas.len())
+            .map(|_| (Vec::with_capacity(13), Vec::with_capacity(2)))
+            .collect();
+        for col in floats.iter_mut() {
+            for (r, chunk) in col.chunks_mut(row_len).enumerate() {
+                rows[r].0.push(chunk);
+            }
+        }
+        for col in flags.iter_mut() {
+            for (r, chunk) in col.chunks_mut(row_len).enumerate() {
+                rows[r].1.push(chunk);
+            }
+        }
+        rows.into_par_iter()
+            .enumerate()
+            .for_each(|(ka, (mut f, mut b))| {
+                let analyses = if vertical { 1 } else { zs.len() };
+                let mut cells = vec![TiltCell::EMPTY; betas.len() * analyses];
+                for (kz, row) in cells.chunks_mut(betas.len()).enumerate() {
+                    let z_m = if vertical { 0.0 } else { zs[kz] };
+                    analyse_row(&k, alphas[ka], z_m, &bs, row);
+                }
+                let nan = f64::NAN;
+                let mut i = 0;
+                for kb in 0..betas.len() {
+                    for (kz, &z_m) in zs.iter().enumerate() {
+                        let at = if vertical { 0 } else { kz * betas.len() };
+                        let r = SweepRecord::new(mech, &cells[at + kb], z_m);
+                        let values = [
+                            r.alpha,
+                            r.beta,
+                            r.z,
+                            r.x.unwrap_or(nan),
+                            r.y.unwrap_or(nan),
+                            r.gamma.unwrap_or(nan),
+                            r.ici1.unwrap_or(nan),
+                            r.ici2.unwrap_or(nan),
+                            r.ici3.unwrap_or(nan),
+                            r.m1.unwrap_or(nan),
+                            r.m2.unwrap_or(nan),
+                            r.m3.unwrap_or(nan),
+                            r.det_j.unwrap_or(nan),
+                        ];
+                        for (col, v) in f.iter_mut().zip(values) {
+                            col[i] = v;
+                        }
+                        b[0][i] = r.reachable;
+                        b[1][i] = r.beyond_singularity.unwrap_or(false);
+                        i += 1;
+                    }
+                }
+            });
+    }
+    SweepColumns {
+        floats: SWEEP_FLOAT_COLUMNS.iter().copied().zip(floats).collect(),
+        flags: vec![
+            ("reachable", flags.remove(0)),
+            ("beyond_singularity", flags.remove(0)),
+        ],
+    }
 }
 
 /// A row of the sweep CSV.

@@ -40,12 +40,13 @@ pub fn parse<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, TomlErr
 /// Why a TOML source was refused: unreadable, malformed, or a field with a bad value.
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
-    #[error("cannot read {what} {path}: {source}")]
+    /// The I/O error is part of the message, not a separate cause: printed with its causes
+    /// (`{:#}`), it would say "No such file or directory" twice.
+    #[error("cannot read {what} {path}: {error}")]
     Io {
         what: &'static str,
         path: String,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("{what} {path} is larger than {limit} bytes; it is refused unread")]
     TooLarge {
@@ -71,7 +72,7 @@ pub fn read(path: &std::path::Path, what: &'static str) -> Result<String, Source
     let io = |source| SourceError::Io {
         what,
         path: path.display().to_string(),
-        source,
+        error: source,
     };
     let file = std::fs::File::open(path).map_err(io)?;
     let limit = crate::limits::MAX_SOURCE_BYTES;

@@ -12,6 +12,30 @@ use crate::model::Mechanism;
 use crate::output::write_atomically;
 use crate::trajectory::{Trajectory, TrajectoryFile};
 
+/// The rows of `export`: `samples` samples of a validated trajectory, computed in parallel.
+/// (The Python package's `export` is this.)
+pub fn records(
+    mech: &Mechanism,
+    traj: &TrajectoryFile,
+    samples: usize,
+) -> Result<Vec<ExportRecord>> {
+    let times = traj.sample_times(samples);
+    let records: Vec<Result<ExportRecord>> = times
+        .par_iter()
+        .map(|&t| ExportRecord::at(mech, traj, t))
+        .collect();
+    let mut good = Vec::with_capacity(records.len());
+    for r in records {
+        good.push(r.with_context(|| {
+            format!(
+                "trajectory `{}` leaves the workspace; nothing was written",
+                traj.name()
+            )
+        })?);
+    }
+    Ok(good)
+}
+
 /// `export`, resolved: a validated trajectory and a bounded row count.
 pub struct ExportConfig {
     mech: Mechanism,
@@ -45,21 +69,8 @@ impl ExportConfig {
             samples,
             out,
         } = self;
-        let times = traj.sample_times(samples);
         // Every sample is computed before anything is written, so a bad one leaves no file.
-        let records: Vec<Result<ExportRecord>> = times
-            .par_iter()
-            .map(|&t| ExportRecord::at(&mech, &traj, t))
-            .collect();
-        let mut good = Vec::with_capacity(records.len());
-        for r in records {
-            good.push(r.with_context(|| {
-                format!(
-                    "trajectory `{}` leaves the workspace; nothing was written",
-                    traj.name()
-                )
-            })?);
-        }
+        let good = records(&mech, &traj, samples)?;
         write_atomically(&out, |w| {
             let mut w = csv::Writer::from_writer(w);
             for r in &good {

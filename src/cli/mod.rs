@@ -6,11 +6,11 @@
 pub mod args;
 mod check;
 mod design;
-mod export;
+pub mod export;
 mod mjcf;
 pub mod parse;
 mod plot;
-mod pose;
+pub mod pose;
 mod render;
 mod simulate;
 mod sweep;
@@ -95,7 +95,7 @@ impl args::PoseCoords {
 /// Validates a trajectory for `mech` before use, densely (at least 2001 samples, or every one
 /// that will be used): errors stop the command with every bad interval listed; warnings are
 /// printed and it goes on.
-fn validate(mech: &Mechanism, traj: &TrajectoryFile, samples: usize) -> Result<()> {
+pub fn validate(mech: &Mechanism, traj: &TrajectoryFile, samples: usize) -> Result<()> {
     let options = CheckOptions {
         samples: samples.max(CheckOptions::default().samples),
         ..CheckOptions::default()

@@ -103,6 +103,18 @@ impl PoseReport {
     }
 }
 
+/// The JSON of `prsviz pose --json` for `pose` (with natural frequencies when `stiffness` is
+/// given, or the mechanism has one): what the Python package's `pose` returns.
+pub fn pose_json(
+    mech: &Mechanism,
+    pose: crate::model::Pose,
+    stiffness: Option<[f64; 3]>,
+) -> Result<String> {
+    let config = PoseConfig::of(mech.clone(), pose, stiffness, true)?;
+    let report = PoseReport::new(&config.mech, &config.analysis, config.modes);
+    Ok(serde_json::to_string_pretty(&report)? + "\n")
+}
+
 /// `pose`, resolved: the mechanism and the pose, analysed.
 pub struct PoseConfig {
     mech: Mechanism,
@@ -115,6 +127,15 @@ impl PoseConfig {
     pub fn resolve(args: &PoseArgs) -> Result<Self> {
         let mech = args.mechanism.load()?;
         let pose = args.pose.pose(&mech);
+        Self::of(mech, pose, args.stiffness, args.json)
+    }
+
+    fn of(
+        mech: Mechanism,
+        pose: crate::model::Pose,
+        stiffness: Option<[f64; 3]>,
+        json: bool,
+    ) -> Result<Self> {
         let analysis =
             StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).with_context(|| {
                 format!(
@@ -126,9 +147,7 @@ impl PoseConfig {
                     Num(pose.z_m)
                 )
             })?;
-        let stiffness = args
-            .stiffness
-            .or(mech.actuator_stiffness_n_per_m.map(|k| [k; 3]));
+        let stiffness = stiffness.or(mech.actuator_stiffness_n_per_m.map(|k| [k; 3]));
         let modes = stiffness
             .map(|k| {
                 natural_modes(&analysis.joint_mass, k)
@@ -140,7 +159,7 @@ impl PoseConfig {
             mech,
             analysis,
             modes,
-            json: args.json,
+            json,
         })
     }
 

@@ -1,0 +1,35 @@
+"""prsviz from Python: the 3-PRS parallel mechanism's kinematics, dynamics and inertia coupling
+index, computed by the same Rust code as the ``prsviz`` command line, to the bit.
+
+>>> import prsviz
+>>> mech = prsviz.Mechanism.preset("paper")
+>>> round(prsviz.pose(mech, 0.0, 0.0)["ici"][0], 6)
+0.31558
+
+Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`design_indices`.
+Errors: ``ValueError`` (bad input), ``FileNotFoundError`` (a missing file) and
+:class:`PoseError` (a ``ValueError``: a pose the mechanism cannot take), with the command line's
+messages. The GIL is released while Rust computes.
+"""
+
+from ._prsviz import (
+    Mechanism,
+    PoseError,
+    __version__,
+    design_indices,
+    export,
+    pose,
+    render,
+    sweep,
+)
+
+__all__ = [
+    "Mechanism",
+    "PoseError",
+    "__version__",
+    "design_indices",
+    "export",
+    "pose",
+    "render",
+    "sweep",
+]

@@ -1,0 +1,105 @@
+"""Type stubs of prsviz (the compiled module prsviz._prsviz)."""
+
+from os import PathLike
+from typing import Any, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+Floats = Union[float, Sequence[float], npt.NDArray[np.float64]]
+Axis = Union[float, Tuple[float, float, int]]
+
+class PoseError(ValueError):
+    """A pose (or a trajectory's pose) the mechanism cannot take: a leg cannot reach, a rail
+    ends, or J is singular."""
+
+class Mechanism:
+    """A 3-PRS mechanism: a preset, a mechanism file, or mechanism TOML text. SI units."""
+
+    @staticmethod
+    def preset(name: str) -> "Mechanism": ...
+    @staticmethod
+    def presets() -> list[str]: ...
+    @staticmethod
+    def from_toml(path: Union[str, "PathLike[str]"]) -> "Mechanism": ...
+    @staticmethod
+    def from_str(text: str) -> "Mechanism": ...
+    def to_toml(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def base_radius_m(self) -> float: ...
+    @property
+    def platform_radius_m(self) -> float: ...
+    @property
+    def link_length_m(self) -> float: ...
+    @property
+    def rail_inclination_deg(self) -> float: ...
+    @property
+    def home_z_m(self) -> float: ...
+    @property
+    def rail_min_m(self) -> Optional[float]: ...
+    @property
+    def rail_max_m(self) -> Optional[float]: ...
+    @property
+    def platform_mass_kg(self) -> float: ...
+    @property
+    def platform_inertia_kgm2(self) -> list[list[float]]: ...
+    @property
+    def link_mass_kg(self) -> float: ...
+    @property
+    def link_inertia_kgm2(self) -> list[list[float]]: ...
+    @property
+    def slider_mass_kg(self) -> float: ...
+    @property
+    def actuator_stiffness_n_per_m(self) -> Optional[float]: ...
+    @property
+    def gravity_mps2(self) -> list[float]: ...
+
+def pose(
+    mech: Mechanism,
+    alpha: float,
+    beta: float,
+    z: Optional[float] = None,
+    stiffness: Optional[Union[float, Sequence[float]]] = None,
+) -> dict[str, Any]:
+    """Everything ``prsviz pose --json`` reports at one pose (radians, metres)."""
+
+def export(
+    mech: Mechanism, trajectory: str, samples: Optional[int] = None
+) -> dict[str, npt.NDArray[np.float64]]:
+    """The ``export`` columns of a trajectory (a built-in name, a path, or TOML text)."""
+
+def sweep(
+    mech: Mechanism, alpha: Floats, beta: Floats, z: Optional[Floats] = None
+) -> dict[str, npt.NDArray[Any]]:
+    """The ``sweep`` columns over the grid alpha × beta × z (α outer, z inner); NaN where the
+    CSV is empty; ``reachable`` and ``beyond_singularity`` are bool arrays."""
+
+def render(
+    mech: Mechanism,
+    alpha: float,
+    beta: float,
+    z: Optional[float] = None,
+    size: Tuple[int, int] = (1280, 720),
+    azimuth: float = 75.0,
+    elevation: float = 24.0,
+    distance: Optional[float] = None,
+    target: Optional[Tuple[float, float, float]] = None,
+    orthographic: bool = False,
+    ici_range: Tuple[float, float] = (0.0, 0.6),
+    text: bool = True,
+) -> npt.NDArray[np.uint8]:
+    """A frame as ``prsviz render`` draws it: H × W × 4 uint8 (RGBA)."""
+
+def design_indices(
+    mech: Mechanism,
+    alpha: Optional[Axis] = None,
+    beta: Optional[Axis] = None,
+    z: Optional[Axis] = None,
+) -> dict[str, Optional[float]]:
+    """The global coupling indices over a region (default ±10°, 21 × 21, home height)."""

@@ -1,0 +1,565 @@
+//! `prsviz._prsviz`: the Python bindings, a thin layer over the prsviz library. Every function
+//! calls the very code the command line runs (`prsviz::cli::pose::pose_json`,
+//! `prsviz::cli::export::records`, `prsviz::sweep::sweep_columns`, `frames::render_pose`,
+//! `design::evaluate`), so results are those of the CLI to the bit; errors carry the CLI's
+//! messages. The GIL is released while Rust computes.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use prsviz::export::ExportRecord;
+use prsviz::model::{Kinematics, Mechanism, Pose};
+use prsviz::sweep::Axis;
+use prsviz::trajectory::{self, Trajectory, TrajectoryFile};
+
+pyo3::create_exception!(
+    prsviz,
+    PoseError,
+    PyValueError,
+    "A pose (or a trajectory's pose) the mechanism cannot take: a leg cannot reach, a rail \
+     ends, or J is singular. The message says which leg and why, as the command line does."
+);
+
+/// Formats an error with its causes, as `prsviz` prints it.
+fn message(e: &anyhow::Error) -> String {
+    format!("{e:#}")
+}
+
+fn value_error(e: impl Into<anyhow::Error>) -> PyErr {
+    PyValueError::new_err(message(&e.into()))
+}
+
+fn pose_error(e: impl Into<anyhow::Error>) -> PyErr {
+    PoseError::new_err(message(&e.into()))
+}
+
+/// ValueError, or FileNotFoundError when `path` does not exist.
+fn file_error(path: &Path, e: impl Into<anyhow::Error>) -> PyErr {
+    let text = message(&e.into());
+    if path.exists() {
+        PyValueError::new_err(text)
+    } else {
+        PyFileNotFoundError::new_err(text)
+    }
+}
+
+/// A 3-PRS mechanism: a preset, a mechanism file, or mechanism TOML text (README, "Mechanism
+/// files"). Its fields are read-only attributes, in SI units.
+#[pyclass(name = "Mechanism", module = "prsviz", frozen, from_py_object)]
+#[derive(Clone)]
+struct PyMechanism {
+    inner: Mechanism,
+}
+
+fn matrix(m: &nalgebra::Matrix3<f64>) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+}
+
+#[pymethods]
+impl PyMechanism {
+    /// A shipped preset by name (`presets()` lists them).
+    #[staticmethod]
+    fn preset(name: &str) -> PyResult<Self> {
+        Mechanism::preset(name)
+            .map(|inner| Self { inner })
+            .map_err(value_error)
+    }
+
+    /// The names of the shipped presets.
+    #[staticmethod]
+    fn presets() -> Vec<String> {
+        prsviz::model::mechanism::PRESETS
+            .iter()
+            .map(|(n, _)| (*n).to_owned())
+            .collect()
+    }
+
+    /// Loads and validates a mechanism file.
+    #[staticmethod]
+    fn from_toml(path: PathBuf) -> PyResult<Self> {
+        Mechanism::from_file(&path)
+            .map(|inner| Self { inner })
+            .map_err(|e| file_error(&path, e))
+    }
+
+    /// Parses and validates mechanism TOML text.
+    #[staticmethod]
+    #[pyo3(name = "from_str")]
+    fn from_text(text: &str) -> PyResult<Self> {
+        Mechanism::from_toml_str(text, "the mechanism text")
+            .map(|inner| Self { inner })
+            .map_err(value_error)
+    }
+
+    /// The mechanism as a mechanism file's text (it loads back to the same mechanism).
+    fn to_toml(&self) -> String {
+        self.inner.to_toml()
+    }
+
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name.clone()
+    }
+    #[getter]
+    fn description(&self) -> String {
+        self.inner.description.clone()
+    }
+    #[getter]
+    fn base_radius_m(&self) -> f64 {
+        self.inner.geometry.base_radius_m
+    }
+    #[getter]
+    fn platform_radius_m(&self) -> f64 {
+        self.inner.geometry.platform_radius_m
+    }
+    #[getter]
+    fn link_length_m(&self) -> f64 {
+        self.inner.geometry.link_length_m
+    }
+    #[getter]
+    fn rail_inclination_deg(&self) -> f64 {
+        self.inner.geometry.rail_inclination_deg
+    }
+    #[getter]
+    fn home_z_m(&self) -> f64 {
+        self.inner.geometry.home_z_m
+    }
+    #[getter]
+    fn rail_min_m(&self) -> Option<f64> {
+        self.inner.geometry.rail_min_m
+    }
+    #[getter]
+    fn rail_max_m(&self) -> Option<f64> {
+        self.inner.geometry.rail_max_m
+    }
+    #[getter]
+    fn platform_mass_kg(&self) -> f64 {
+        self.inner.platform.mass_kg
+    }
+    #[getter]
+    fn platform_inertia_kgm2(&self) -> [[f64; 3]; 3] {
+        matrix(&self.inner.platform.inertia_kgm2)
+    }
+    #[getter]
+    fn link_mass_kg(&self) -> f64 {
+        self.inner.link.mass_kg
+    }
+    #[getter]
+    fn link_inertia_kgm2(&self) -> [[f64; 3]; 3] {
+        matrix(&self.inner.link.inertia_kgm2)
+    }
+    #[getter]
+    fn slider_mass_kg(&self) -> f64 {
+        self.inner.slider_mass_kg
+    }
+    #[getter]
+    fn actuator_stiffness_n_per_m(&self) -> Option<f64> {
+        self.inner.actuator_stiffness_n_per_m
+    }
+    #[getter]
+    fn gravity_mps2(&self) -> [f64; 3] {
+        let g = self.inner.gravity_mps2;
+        [g.x, g.y, g.z]
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Mechanism(name={:?}, R={} m, r={} m, l={} m, rails at {}°)",
+            self.inner.name,
+            self.inner.geometry.base_radius_m,
+            self.inner.geometry.platform_radius_m,
+            self.inner.geometry.link_length_m,
+            self.inner.geometry.rail_inclination_deg
+        )
+    }
+}
+
+fn finite(name: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name} must be finite, got {v}"
+        )))
+    }
+}
+
+/// Everything `prsviz pose --json` reports at one pose, as a dict; z defaults to the home height.
+/// With `stiffness` (N/m, one value or three) the natural frequencies are added.
+#[pyfunction]
+#[pyo3(signature = (mech, alpha, beta, z=None, stiffness=None))]
+fn pose<'py>(
+    py: Python<'py>,
+    mech: &PyMechanism,
+    alpha: f64,
+    beta: f64,
+    z: Option<f64>,
+    stiffness: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let z = z.unwrap_or(mech.inner.geometry.home_z_m);
+    let p = Pose::new(
+        finite("alpha", alpha)?,
+        finite("beta", beta)?,
+        finite("z", z)?,
+    );
+    let stiffness = match stiffness {
+        None => None,
+        Some(k) => Some(per_leg(&k, "stiffness")?),
+    };
+    let m = &mech.inner;
+    let text = py
+        .detach(|| prsviz::cli::pose::pose_json(m, p, stiffness))
+        .map_err(pose_error)?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+fn per_leg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
+    let k: [f64; 3] = if let Ok(x) = v.extract::<f64>() {
+        [x; 3]
+    } else {
+        v.extract::<[f64; 3]>().map_err(|_| {
+            PyValueError::new_err(format!("{name} must be a number or three numbers"))
+        })?
+    };
+    if k.iter().all(|x| x.is_finite() && *x > 0.0) {
+        Ok(k)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name}: every value must be positive and finite, got {k:?}"
+        )))
+    }
+}
+
+/// A trajectory by built-in name, path, or TOML text (anything with a newline or `=`).
+fn resolve_trajectory(spec: &str) -> PyResult<TrajectoryFile> {
+    if spec.contains('\n') || spec.contains('=') {
+        return TrajectoryFile::from_toml_str(spec, "the trajectory text").map_err(value_error);
+    }
+    trajectory::resolve(spec).map_err(|e| {
+        let path = Path::new(spec);
+        if (spec.contains('/') || spec.ends_with(".toml")) && !path.exists() {
+            PyFileNotFoundError::new_err(message(&e.into()))
+        } else {
+            value_error(e)
+        }
+    })
+}
+
+/// The `export` columns of `samples` samples of a trajectory over [0, duration] (default: the
+/// file's `samples`, else 301), each a float64 array.
+#[pyfunction]
+#[pyo3(signature = (mech, trajectory, samples=None))]
+fn export<'py>(
+    py: Python<'py>,
+    mech: &PyMechanism,
+    trajectory: &str,
+    samples: Option<u64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let traj = resolve_trajectory(trajectory)?;
+    let samples = prsviz::limits::check(
+        "export rows",
+        samples.or(traj.samples_hint()).unwrap_or(301),
+        prsviz::limits::MAX_EXPORT_ROWS,
+    )
+    .map_err(value_error)? as usize;
+    if samples == 0 {
+        return Err(PyValueError::new_err("samples must be at least 1"));
+    }
+    let m = &mech.inner;
+    let rows: Vec<ExportRecord> = py
+        .detach(|| {
+            prsviz::cli::validate(m, &traj, samples)?;
+            prsviz::cli::export::records(m, &traj, samples)
+        })
+        .map_err(pose_error)?;
+    type Column = fn(&ExportRecord) -> f64;
+    let columns: [(&str, Column); 26] = [
+        ("t", |r| r.t),
+        ("alpha", |r| r.alpha),
+        ("beta", |r| r.beta),
+        ("z", |r| r.z),
+        ("x", |r| r.x),
+        ("y", |r| r.y),
+        ("gamma", |r| r.gamma),
+        ("h1", |r| r.h1),
+        ("h2", |r| r.h2),
+        ("h3", |r| r.h3),
+        ("hd1", |r| r.hd1),
+        ("hd2", |r| r.hd2),
+        ("hd3", |r| r.hd3),
+        ("hdd1", |r| r.hdd1),
+        ("hdd2", |r| r.hdd2),
+        ("hdd3", |r| r.hdd3),
+        ("tau1", |r| r.tau1),
+        ("tau2", |r| r.tau2),
+        ("tau3", |r| r.tau3),
+        ("ici1", |r| r.ici1),
+        ("ici2", |r| r.ici2),
+        ("ici3", |r| r.ici3),
+        ("m1", |r| r.m1),
+        ("m2", |r| r.m2),
+        ("m3", |r| r.m3),
+        ("detJ", |r| r.det_j),
+    ];
+    let out = PyDict::new(py);
+    for (name, f) in columns {
+        let v: Vec<f64> = rows.iter().map(f).collect();
+        out.set_item(name, PyArray1::from_vec(py, v))?;
+    }
+    Ok(out)
+}
+
+/// A float or a 1-D array of floats, as values.
+fn values(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let out = if let Ok(x) = v.extract::<f64>() {
+        vec![x]
+    } else if let Ok(a) = v.extract::<PyReadonlyArray1<'_, f64>>() {
+        a.as_slice()
+            .map(<[f64]>::to_vec)
+            .unwrap_or_else(|_| a.as_array().to_vec())
+    } else if let Ok(list) = v.extract::<Vec<f64>>() {
+        list
+    } else {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be a float or a 1-D array of floats"
+        )));
+    };
+    if let Some(bad) = out.iter().find(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "{name} must be finite, got {bad}"
+        )));
+    }
+    Ok(out)
+}
+
+/// The sweep of every pose in the grid alpha × beta × z (each a float or a 1-D array; z defaults
+/// to the home height), α outer, then β, then z: the columns of `prsviz sweep`, each an array
+/// (float64, NaN where the CSV field is empty; `reachable` and `beyond_singularity` bool).
+/// Computed in Rust in parallel.
+#[pyfunction]
+#[pyo3(signature = (mech, alpha, beta, z=None))]
+fn sweep<'py>(
+    py: Python<'py>,
+    mech: &PyMechanism,
+    alpha: Bound<'py, PyAny>,
+    beta: Bound<'py, PyAny>,
+    z: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let alphas = values(&alpha, "alpha")?;
+    let betas = values(&beta, "beta")?;
+    let zs = match z {
+        Some(z) => values(&z, "z")?,
+        None => vec![mech.inner.geometry.home_z_m],
+    };
+    let poses = alphas.len() as u64 * betas.len() as u64 * zs.len() as u64;
+    prsviz::limits::check(
+        "the grid's poses held in memory (alpha × beta × z)",
+        poses,
+        prsviz::limits::MAX_IN_MEMORY_POSES,
+    )
+    .map_err(value_error)?;
+    let m = &mech.inner;
+    let cols = py.detach(|| {
+        prsviz::sweep::sweep_columns(
+            m,
+            &alphas,
+            &betas,
+            &zs,
+            &prsviz::model::AnalysisOptions::default(),
+        )
+    });
+    let out = PyDict::new(py);
+    for (name, v) in cols.floats {
+        out.set_item(name, v.into_pyarray(py))?;
+    }
+    for (name, v) in cols.flags {
+        out.set_item(name, v.into_pyarray(py))?;
+    }
+    Ok(out)
+}
+
+/// The renderer, made once (asking for a GPU takes a while) and shared.
+static HEADLESS: Mutex<Option<prsviz::render::Headless>> = Mutex::new(None);
+
+/// A frame of the mechanism at one pose, as the CLI's `render` draws it: an H × W × 4 uint8
+/// array (RGBA, sRGB). Camera: azimuth and elevation in degrees, distance in m (default frames
+/// the mechanism), target (x, y, z) in m, orthographic; `ici_range` the colour map's range;
+/// `text` the overlay's text block.
+#[pyfunction]
+#[pyo3(signature = (mech, alpha, beta, z=None, size=(1280, 720), azimuth=75.0, elevation=24.0,
+    distance=None, target=None, orthographic=false, ici_range=(0.0, 0.6), text=true))]
+#[allow(clippy::too_many_arguments)]
+fn render<'py>(
+    py: Python<'py>,
+    mech: &PyMechanism,
+    alpha: f64,
+    beta: f64,
+    z: Option<f64>,
+    size: (u32, u32),
+    azimuth: f32,
+    elevation: f32,
+    distance: Option<f32>,
+    target: Option<[f32; 3]>,
+    orthographic: bool,
+    ici_range: (f64, f64),
+    text: bool,
+) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
+    let z = z.unwrap_or(mech.inner.geometry.home_z_m);
+    let pose = Pose::new(
+        finite("alpha", alpha)?,
+        finite("beta", beta)?,
+        finite("z", z)?,
+    );
+    let (lo, hi) = (
+        prsviz::limits::MIN_IMAGE_SIDE,
+        prsviz::limits::MAX_IMAGE_SIDE,
+    );
+    if !(lo..=hi).contains(&size.0) || !(lo..=hi).contains(&size.1) {
+        return Err(PyValueError::new_err(format!(
+            "size {}x{}: each side must be {lo} to {hi} pixels",
+            size.0, size.1
+        )));
+    }
+    if !(-89.0..=89.0).contains(&elevation) || !azimuth.is_finite() {
+        return Err(PyValueError::new_err(
+            "the elevation must be between -89 and 89 degrees and the azimuth finite",
+        ));
+    }
+    if distance.is_some_and(|d| !(d > 0.0 && d <= 1000.0)) {
+        return Err(PyValueError::new_err(
+            "the distance must be positive and at most 1000 m",
+        ));
+    }
+    Kinematics::at(&mech.inner, pose).map_err(|e| {
+        PoseError::new_err(format!(
+            "pose α = {alpha} rad, β = {beta} rad, z = {z} m cannot be drawn: {e}"
+        ))
+    })?;
+    let style = prsviz::render::frames::FrameStyle {
+        width: size.0,
+        height: size.1,
+        camera: prsviz::render::Camera {
+            azimuth_deg: azimuth,
+            elevation_deg: elevation,
+            distance_m: distance,
+            target_m: target.map(glam_vec),
+            orthographic,
+            ..Default::default()
+        },
+        colormap: prsviz::render::IciColormap {
+            min: ici_range.0,
+            max: ici_range.1,
+        },
+        text,
+        ..Default::default()
+    };
+    let m = &mech.inner;
+    let frame = py
+        .detach(|| -> anyhow::Result<prsviz::render::frames::Frame> {
+            prsviz::runtime_dir::ensure();
+            let mut guard = HEADLESS
+                .lock()
+                .map_err(|_| anyhow::anyhow!("the renderer failed earlier"))?;
+            if guard.is_none() {
+                *guard = Some(prsviz::render::Headless::new()?);
+            }
+            let headless = guard
+                .as_mut()
+                .ok_or_else(|| anyhow::anyhow!("no renderer"))?;
+            prsviz::render::frames::render_pose(&mut headless.gpu(), m, pose, None, &style)
+        })
+        .map_err(|e| PyRuntimeError::new_err(message(&e)))?;
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let array = Array3::from_shape_vec((h, w, 4), frame.rgba)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    Ok(array.into_pyarray(py))
+}
+
+fn glam_vec(v: [f32; 3]) -> glam::Vec3 {
+    glam::Vec3::from(v)
+}
+
+/// An axis from a float (one value) or (start, stop, count).
+fn axis(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Axis> {
+    if let Ok(x) = v.extract::<f64>() {
+        return Ok(Axis::single(finite(name, x)?));
+    }
+    let (start, stop, count) = v.extract::<(f64, f64, usize)>().map_err(|_| {
+        PyValueError::new_err(format!(
+            "{name} must be a float or (start, stop, count), in radians (z in m)"
+        ))
+    })?;
+    if count == 0 || count as u64 > prsviz::limits::MAX_AXIS_COUNT {
+        return Err(PyValueError::new_err(format!(
+            "{name}: the count must be 1 to {}",
+            prsviz::limits::MAX_AXIS_COUNT
+        )));
+    }
+    Ok(Axis {
+        start: finite(name, start)?,
+        stop: finite(name, stop)?,
+        count,
+    })
+}
+
+/// The global coupling indices of a design over a region (README, "Design study"): ici_mean,
+/// ici_max, dominance_min_kg, detj_min_m2, usable_fraction, rho_mean, cond_mean, cells. Each of
+/// alpha, beta, z is a float or (start, stop, count); the defaults are ±10° on 21 × 21 at the
+/// home height. An index with no usable cell is None.
+#[pyfunction]
+#[pyo3(signature = (mech, alpha=None, beta=None, z=None))]
+fn design_indices<'py>(
+    py: Python<'py>,
+    mech: &PyMechanism,
+    alpha: Option<Bound<'py, PyAny>>,
+    beta: Option<Bound<'py, PyAny>>,
+    z: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut region = prsviz::design::Region::default();
+    if let Some(a) = alpha {
+        region.alpha = axis(&a, "alpha")?;
+    }
+    if let Some(b) = beta {
+        region.beta = axis(&b, "beta")?;
+    }
+    if let Some(z) = z {
+        region.z = Some(axis(&z, "z")?);
+    }
+    prsviz::limits::check(
+        "the region's cells",
+        region.cells() as u64,
+        prsviz::limits::MAX_REGION_CELLS,
+    )
+    .map_err(value_error)?;
+    let m = &mech.inner;
+    let g = py.detach(|| prsviz::design::evaluate(m, &region));
+    let out = PyDict::new(py);
+    out.set_item("ici_mean", g.ici_mean)?;
+    out.set_item("ici_max", g.ici_max)?;
+    out.set_item("dominance_min_kg", g.dominance_min_kg)?;
+    out.set_item("detj_min_m2", g.detj_min_m2)?;
+    out.set_item("usable_fraction", g.usable_fraction)?;
+    out.set_item("rho_mean", g.rho_mean)?;
+    out.set_item("cond_mean", g.cond_mean)?;
+    out.set_item("cells", g.cells)?;
+    Ok(out)
+}
+
+#[pymodule]
+fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyMechanism>()?;
+    m.add("PoseError", m.py().get_type::<PoseError>())?;
+    m.add_function(wrap_pyfunction!(pose, m)?)?;
+    m.add_function(wrap_pyfunction!(export, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(render, m)?)?;
+    m.add_function(wrap_pyfunction!(design_indices, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,211 @@
+"""The Python package against the command line: the same numbers to the bit, the same errors.
+
+Run by scripts/test.sh after `pip install ./python`; PRSVIZ_BIN names the CLI binary
+(default target/debug/prsviz).
+"""
+
+import csv
+import json
+import math
+import os
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import prsviz
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = os.environ.get("PRSVIZ_BIN", str(ROOT / "target" / "debug" / "prsviz"))
+
+
+def cli(*args, check=True):
+    out = subprocess.run([BIN, *args], capture_output=True, text=True)
+    if check:
+        assert out.returncode == 0, out.stderr
+    return out
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], rows[1:]
+
+
+def bits(a):
+    """The exact bits of a float64 array (so 0.0 and -0.0, and NaNs, are told apart or matched)."""
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+
+
+def column(rows, k):
+    return np.array([float(r[k]) if r[k] != "" else math.nan for r in rows])
+
+
+def test_mechanism_fields_and_round_trip():
+    m = prsviz.Mechanism.preset("paper")
+    assert m.name == "paper"
+    assert m.base_radius_m == 0.055 and m.platform_radius_m == 0.03536 and m.link_length_m == 0.04
+    assert m.rail_inclination_deg == 90.0 and m.home_z_m == 0.084846
+    assert (m.rail_min_m, m.rail_max_m) == (0.012, 0.2)
+    assert m.platform_mass_kg == 0.08500249 and m.slider_mass_kg == 0.0009738
+    assert m.platform_inertia_kgm2[2][2] == 5.314e-5 and m.link_inertia_kgm2[0][0] == 1.145e-6
+    assert m.gravity_mps2 == [0.0, 0.0, -9.81] and m.actuator_stiffness_n_per_m is None
+    again = prsviz.Mechanism.from_str(m.to_toml())
+    assert again.to_toml() == m.to_toml()
+    path = ROOT / "assets" / "mechanisms" / "paper-rails-75deg.toml"
+    assert prsviz.Mechanism.from_toml(path).rail_inclination_deg == 75.0
+    assert "paper-rails-75deg" in prsviz.Mechanism.presets()
+
+
+def test_pose_is_the_cli_json():
+    m = prsviz.Mechanism.preset("paper-rails-75deg")
+    ours = prsviz.pose(m, 0.1, -0.05, 0.088, stiffness=2e5)
+    theirs = json.loads(cli("pose", "--preset", "paper-rails-75deg", "--alpha", "0.1",
+                            "--beta=-0.05", "--z", "0.088", "--stiffness", "2e5", "--json").stdout)
+    assert ours == theirs
+    assert len(ours["natural_modes"]["frequencies_hz"]) == 3
+
+
+@pytest.mark.parametrize("trajectory", ["paper-eq23", "tilt-circle"])
+def test_export_is_the_cli_csv_to_the_bit(tmp_path, trajectory):
+    m = prsviz.Mechanism.preset("paper")
+    ours = prsviz.export(m, trajectory, 201)
+    out = tmp_path / "e.csv"
+    cli("export", "--trajectory", trajectory, "--samples", "201", "--out", str(out))
+    header, rows = read_csv(out)
+    assert list(ours) == header
+    for k, name in enumerate(header):
+        assert np.array_equal(bits(ours[name]), bits(column(rows, k))), name
+
+
+def test_export_takes_a_path_and_toml_text(tmp_path):
+    m = prsviz.Mechanism.preset("paper")
+    text = 'duration = 1.0\nalpha = "0.1*t"\nbeta = 0.0\nz = 0.084846\n'
+    path = tmp_path / "t.toml"
+    path.write_text(text)
+    a = prsviz.export(m, text, 11)
+    b = prsviz.export(m, str(path), 11)
+    for name in a:
+        assert np.array_equal(bits(a[name]), bits(b[name])), name
+
+
+@pytest.mark.parametrize("preset,z", [("paper", "0.070:0.100:3"), ("paper-rails-75deg", "0.080:0.092:3")])
+def test_sweep_is_the_cli_csv_to_the_bit(tmp_path, preset, z):
+    out = tmp_path / "s.csv"
+    cli("sweep", "--preset", preset, "--alpha=-45deg:45deg:37", "--beta=-45deg:45deg:31",
+        "--z", z, "--out", str(out))
+    header, rows = read_csv(out)
+    alphas = list(dict.fromkeys(float(r[0]) for r in rows))
+    betas = list(dict.fromkeys(float(r[1]) for r in rows))
+    zs = list(dict.fromkeys(float(r[2]) for r in rows))
+    assert (len(alphas), len(betas), len(zs)) == (37, 31, 3)
+    m = prsviz.Mechanism.preset(preset)
+    ours = prsviz.sweep(m, np.array(alphas), np.array(betas), np.array(zs))
+    assert list(ours) == header
+    for k, name in enumerate(header):
+        if name in ("reachable", "beyond_singularity"):
+            theirs = np.array([r[k] == "true" for r in rows])
+            assert ours[name].dtype == np.bool_
+            assert np.array_equal(ours[name], theirs), name
+        else:
+            assert np.array_equal(bits(ours[name]), bits(column(rows, k))), name
+    # Some poses are unreachable at ±45°: the empty fields are NaN.
+    assert (~ours["reachable"]).any() and np.isnan(ours["ici1"][~ours["reachable"]]).all()
+
+
+def test_sweep_takes_floats_and_lists():
+    m = prsviz.Mechanism.preset("paper")
+    one = prsviz.sweep(m, 0.1, [0.0, 0.05])
+    assert one["ici1"].shape == (2,) and (one["z"] == m.home_z_m).all()
+
+
+def test_design_indices_are_the_cli_evaluate():
+    m = prsviz.Mechanism.preset("paper")
+    ours = prsviz.design_indices(m)
+    theirs = json.loads(cli("design", "evaluate", "--json").stdout)
+    for name in ["ici_mean", "ici_max", "dominance_min_kg", "detj_min_m2", "usable_fraction",
+                 "rho_mean", "cond_mean"]:
+        assert ours[name] == theirs[name], name
+    assert ours["cells"] == theirs["cells"]
+
+
+def cli_error(*args):
+    out = cli(*args, check=False)
+    assert out.returncode == 1, out
+    return out.stderr.strip().removeprefix("error: ")
+
+
+def test_errors_are_python_exceptions_with_the_cli_messages(tmp_path):
+    m = prsviz.Mechanism.preset("paper")
+    with pytest.raises(prsviz.PoseError) as e:
+        prsviz.pose(m, 1.4, 0.0)
+    assert str(e.value) == cli_error("pose", "--alpha", "1.4")
+    assert isinstance(e.value, ValueError)
+    with pytest.raises(FileNotFoundError) as e:
+        prsviz.Mechanism.from_toml(tmp_path / "missing.toml")
+    assert str(e.value) == cli_error("pose", "--mechanism", str(tmp_path / "missing.toml"))
+    bad = tmp_path / "bad.toml"
+    bad.write_text((ROOT / "assets" / "mechanisms" / "paper.toml").read_text()
+                   .replace("mass_kg = 0.002705", "mass_kg = -1"))
+    with pytest.raises(ValueError) as e:
+        prsviz.Mechanism.from_toml(bad)
+    assert str(e.value) == cli_error("pose", "--mechanism", str(bad))
+    assert "link.mass_kg" in str(e.value)
+    with pytest.raises(ValueError) as e:
+        prsviz.Mechanism.preset("nope")
+    assert str(e.value) == cli_error("pose", "--preset", "nope")
+    with pytest.raises(ValueError):
+        prsviz.export(m, "nope")
+    with pytest.raises(FileNotFoundError):
+        prsviz.export(m, str(tmp_path / "missing.toml"))
+    leaving = 'duration = 3\nalpha = "-deg(8*t^2)"\nbeta = 0\nz = 0.084846\n'
+    with pytest.raises(prsviz.PoseError) as e:
+        prsviz.export(m, leaving)
+    assert "cannot be used" in str(e.value)
+    with pytest.raises(ValueError):
+        prsviz.sweep(m, float("nan"), 0.0)
+    with pytest.raises(ValueError):
+        prsviz.sweep(m, np.zeros((2, 2)), 0.0)
+    with pytest.raises(ValueError):
+        prsviz.render(m, 0.0, 0.0, size=(4, 4))
+    with pytest.raises(prsviz.PoseError):
+        prsviz.render(m, 1.4, 0.0)
+
+
+@pytest.mark.skipif(os.environ.get("PRSVIZ_SKIP_GPU_TESTS") == "1", reason="no GPU adapter")
+def test_render_returns_an_image_that_is_not_blank():
+    m = prsviz.Mechanism.preset("paper")
+    img = prsviz.render(m, 0.15, -0.1, size=(320, 180), azimuth=60.0)
+    assert img.shape == (180, 320, 4) and img.dtype == np.uint8
+    assert (img[:, :, 3] == 255).all()
+    colours = np.unique(img[:, :, :3].reshape(-1, 3), axis=0)
+    assert len(colours) > 200, len(colours)
+    assert img[:, :, :3].std() > 10
+    # A different pose is a different picture.
+    other = prsviz.render(m, -0.15, 0.1, size=(320, 180), azimuth=60.0)
+    assert (other != img).any()
+
+
+def test_the_gil_is_released_while_rust_sweeps():
+    m = prsviz.Mechanism.preset("paper-rails-75deg")
+    grid = np.linspace(-0.6, 0.6, 301)
+    done = threading.Event()
+    ticks = 0
+
+    def work():
+        prsviz.sweep(m, grid, grid, np.linspace(0.08, 0.09, 4))
+        done.set()
+
+    t = threading.Thread(target=work)
+    started = time.perf_counter()
+    t.start()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    t.join()
+    elapsed = time.perf_counter() - started
+    # The main thread ran throughout: roughly one tick per millisecond of the sweep.
+    assert elapsed > 0.05 and ticks > 0.3 * elapsed / 0.001, (ticks, elapsed)
