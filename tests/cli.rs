@@ -954,3 +954,38 @@ fn render_video_without_ffmpeg_names_the_package() {
     );
     assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
 }
+
+/// A vertical load on the platform that the feedforward does not know (gravity compensation
+/// only): with vertical rails at home each slider carries a third of it, so each sags by
+/// F / (3 K_p) once the transient has died away, the closed form to 1e-9 m.
+#[test]
+fn simulate_a_load_sags_the_sliders_by_the_closed_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("load.csv");
+    ok(&[
+        "simulate",
+        "--control",
+        "pd",
+        "--kp",
+        "2000",
+        "--kd",
+        "4",
+        "--feedforward",
+        "gravity",
+        "--wrench",
+        "0,0,-0.5,0,0,0",
+        "--duration",
+        "0.5",
+        "--samples",
+        "51",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (header, rows) = read_csv(&out);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let last = rows.last().unwrap();
+    for e in ["err1", "err2", "err3"] {
+        let sag: f64 = last[col(e)].parse().unwrap();
+        assert!((sag + 0.5 / 3.0 / 2000.0).abs() < 1e-9, "{e}: {sag}");
+    }
+}

@@ -906,15 +906,20 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
         assert!(peak[leg] > 10.0, "leg {}: peak {} µm", leg + 1, peak[leg]);
     }
     // What the window shows is what the simulation computed.
-    let pose = h.state().session().pose();
-    assert_eq!(pose, s.pose);
+    assert_eq!(h.state().session().pose(), s.pose);
     h.get_by_label("■ stop").click();
     h.run();
     assert!(!h.state().simulate().running());
     assert!(!h.state().session().pose_locked());
+    // Stopping leaves the pose where the last sample shown put it (samples may arrive in the
+    // frame that takes the click), and nothing moves it afterwards.
+    let last = h.state().simulate().latest().unwrap().pose;
+    assert_eq!(h.state().session().pose(), last);
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    h.run();
     assert_eq!(
         h.state().session().pose(),
-        pose,
+        last,
         "stopping leaves the pose where it was"
     );
 }

@@ -462,7 +462,6 @@ fn render<'py>(
     let m = &mech.inner;
     let frame = py
         .detach(|| -> anyhow::Result<prsviz::render::frames::Frame> {
-            prsviz::runtime_dir::ensure();
             let mut guard = HEADLESS
                 .lock()
                 .map_err(|_| anyhow::anyhow!("the renderer failed earlier"))?;
@@ -553,6 +552,10 @@ fn design_indices<'py>(
 
 #[pymodule]
 fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // Mesa wants a runtime folder (it prints an error on every GPU start without one). Set at
+    // import, which is when a Python program is most likely single-threaded: changing the
+    // environment later, with threads reading it, would not be sound.
+    prsviz::runtime_dir::ensure();
     m.add_class::<PyMechanism>()?;
     m.add("PoseError", m.py().get_type::<PoseError>())?;
     m.add_function(wrap_pyfunction!(pose, m)?)?;

@@ -17,6 +17,22 @@
 //!
 //! A state where a leg cannot reach, or where J is singular, stops the run with a
 //! [`SimulationError`] that names the time and the reason; what was computed before is kept.
+//!
+//! ```
+//! use prsviz::model::Mechanism;
+//! use prsviz::simulate::{Actuation, Control, Reference, Simulator};
+//! let traj = prsviz::trajectory::resolve("paper-eq23")?;
+//! let actuation = Actuation {
+//!     reference: Reference::Trajectory(Box::new(traj)),
+//!     control: Control::OpenLoop,
+//! };
+//! let mut sim = Simulator::from_reference(Mechanism::paper(), actuation, None, Default::default())?;
+//! let (samples, stopped) = sim.run(1.0, 101);
+//! assert!(stopped.is_none() && samples.len() == 101);
+//! // In its first second the open-loop motion is still on the trajectory (docs/simulation.md).
+//! assert!(samples[100].tracking_error_m().amax() < 1e-9);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod actuation;
 
@@ -496,19 +512,21 @@ impl Simulator {
         }
     }
 
-    /// Runs over [0, duration] and returns `samples` equally spaced samples, both ends included,
-    /// with the error that stopped it early, if any (the samples then end before it).
+    /// Runs for `duration_secs` from where it stands (t = 0 unless [`Simulator::starting_at`]
+    /// moved the start) and returns `samples` equally spaced samples, both ends included, with
+    /// the error that stopped it early, if any (the samples then end before it).
     pub fn run(
         &mut self,
         duration_secs: f64,
         samples: usize,
     ) -> (Vec<SimulationSample>, Option<SimulationError>) {
         let mut out = Vec::with_capacity(samples);
+        let t0 = self.t_secs;
         let times: Vec<f64> = match samples {
             0 => Vec::new(),
-            1 => vec![0.0],
+            1 => vec![t0],
             n => (0..n)
-                .map(|k| duration_secs * k as f64 / (n - 1) as f64)
+                .map(|k| t0 + duration_secs * k as f64 / (n - 1) as f64)
                 .collect(),
         };
         for t in times {

@@ -3,6 +3,7 @@
 use eframe::egui;
 
 use super::readouts::{DET_J_HELP, DOMINANCE_HELP, ICI_HELP, WARNING_HELP};
+use super::simulate::SIMULATION_HELP;
 
 /// Every shortcut, as the overlay lists it (the README lists the same).
 pub const SHORTCUTS: &[(&str, &str)] = &[
@@ -48,6 +49,7 @@ pub fn ui(ctx: &egui::Context, open: &mut bool) {
                 ("M_i", DOMINANCE_HELP),
                 ("det J", DET_J_HELP),
                 ("warnings", WARNING_HELP),
+                ("simulation", SIMULATION_HELP),
             ] {
                 ui.horizontal_wrapped(|ui| {
                     ui.strong(name);

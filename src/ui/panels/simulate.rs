@@ -19,6 +19,12 @@ use crate::simulate::{
 };
 use crate::ui::session::Session;
 
+/// What the help overlay says of simulate mode.
+pub const SIMULATION_HELP: &str = "The Simulation section integrates the mechanism forward in \
+time under PD control of every slider (K_p, K_d), in slow motion by default. A leg's button \
+steps its set-point: the other two legs move although theirs stay, by about their ICI (the \
+crosstalk). The pose controls are locked while it runs.";
+
 /// What the window asks of a running simulation.
 enum Command {
     Step {
