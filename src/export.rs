@@ -46,6 +46,17 @@ pub const EXPORT_COLUMNS: &str = "t,alpha,beta,z,x,y,gamma,h1,h2,h3,hd1,hd2,hd3,
 tau1,tau2,tau3,ici1,ici2,ici3,m1,m2,m3,detJ";
 
 impl ExportRecord {
+    /// The row's values in the order of [`EXPORT_COLUMNS`] (the order of the fields, which the
+    /// CSV writes; the Python package's `export` builds its arrays from this).
+    pub fn values(&self) -> [f64; 26] {
+        [
+            self.t, self.alpha, self.beta, self.z, self.x, self.y, self.gamma, self.h1, self.h2,
+            self.h3, self.hd1, self.hd2, self.hd3, self.hdd1, self.hdd2, self.hdd3, self.tau1,
+            self.tau2, self.tau3, self.ici1, self.ici2, self.ici3, self.m1, self.m2, self.m3,
+            self.det_j,
+        ]
+    }
+
     /// The row of `traj` at time t: kinematics, slider motion, dynamic forces and coupling.
     pub fn at(mech: &Mechanism, traj: &TrajectoryFile, t: f64) -> Result<ExportRecord> {
         let s = traj.sample(t);
@@ -108,36 +119,18 @@ impl ExportRecord {
 }
 
 /// A row of the `simulate` CSV: the `export` columns of the simulated motion (τ the forces the
-/// actuators applied), the reference travel, the tracking error h − h_ref and the energy.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// actuators applied), then the reference travel, the tracking error h − h_ref and the energy.
+/// It serializes as the pair (`motion`, `tracking`), which the csv crate writes as one flat row
+/// (and one header).
+#[derive(Clone, Debug, PartialEq)]
 pub struct SimulationRecord {
-    pub t: f64,
-    pub alpha: f64,
-    pub beta: f64,
-    pub z: f64,
-    pub x: f64,
-    pub y: f64,
-    pub gamma: f64,
-    pub h1: f64,
-    pub h2: f64,
-    pub h3: f64,
-    pub hd1: f64,
-    pub hd2: f64,
-    pub hd3: f64,
-    pub hdd1: f64,
-    pub hdd2: f64,
-    pub hdd3: f64,
-    pub tau1: f64,
-    pub tau2: f64,
-    pub tau3: f64,
-    pub ici1: f64,
-    pub ici2: f64,
-    pub ici3: f64,
-    pub m1: f64,
-    pub m2: f64,
-    pub m3: f64,
-    #[serde(rename = "detJ")]
-    pub det_j: f64,
+    pub motion: ExportRecord,
+    pub tracking: TrackingRecord,
+}
+
+/// The columns `simulate` adds to `export`'s.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrackingRecord {
     pub href1: f64,
     pub href2: f64,
     pub href3: f64,
@@ -147,48 +140,60 @@ pub struct SimulationRecord {
     pub energy_j: f64,
 }
 
+impl Serialize for SimulationRecord {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        (&self.motion, &self.tracking).serialize(s)
+    }
+}
+
 /// The `simulate` CSV's columns.
 pub const SIMULATION_COLUMNS: &str = "t,alpha,beta,z,x,y,gamma,h1,h2,h3,hd1,hd2,hd3,hdd1,hdd2,hdd3,\
 tau1,tau2,tau3,ici1,ici2,ici3,m1,m2,m3,detJ,href1,href2,href3,err1,err2,err3,energy_j";
 
 impl SimulationRecord {
     pub fn of(mech: &Mechanism, s: &crate::simulate::SimulationSample) -> Result<Self> {
-        let r = ExportRecord::of_motion(mech, s.t_secs, s.pose, &s.q_dot, &s.q_ddot)?;
+        let mut motion = ExportRecord::of_motion(mech, s.t_secs, s.pose, &s.q_dot, &s.q_ddot)?;
+        // The forces applied, which the inverse dynamics of the motion reproduces to rounding
+        // (and which include what balanced an external wrench).
+        (motion.tau1, motion.tau2, motion.tau3) = (s.forces_n.x, s.forces_n.y, s.forces_n.z);
+        let r = &s.reference_heights_m;
         let e = s.tracking_error_m();
         Ok(Self {
-            t: r.t,
-            alpha: r.alpha,
-            beta: r.beta,
-            z: r.z,
-            x: r.x,
-            y: r.y,
-            gamma: r.gamma,
-            h1: r.h1,
-            h2: r.h2,
-            h3: r.h3,
-            hd1: r.hd1,
-            hd2: r.hd2,
-            hd3: r.hd3,
-            hdd1: r.hdd1,
-            hdd2: r.hdd2,
-            hdd3: r.hdd3,
-            tau1: s.forces_n.x,
-            tau2: s.forces_n.y,
-            tau3: s.forces_n.z,
-            ici1: r.ici1,
-            ici2: r.ici2,
-            ici3: r.ici3,
-            m1: r.m1,
-            m2: r.m2,
-            m3: r.m3,
-            det_j: r.det_j,
-            href1: s.reference_heights_m.x,
-            href2: s.reference_heights_m.y,
-            href3: s.reference_heights_m.z,
-            err1: e.x,
-            err2: e.y,
-            err3: e.z,
-            energy_j: s.energy_j,
+            motion,
+            tracking: TrackingRecord {
+                href1: r.x,
+                href2: r.y,
+                href3: r.z,
+                err1: e.x,
+                err2: e.y,
+                err3: e.z,
+                energy_j: s.energy_j,
+            },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `values()` is in the CSV's order: a row serialized by csv is the values, one by one.
+    #[test]
+    fn values_are_in_the_csv_order() {
+        let mech = Mechanism::paper();
+        let traj = crate::trajectory::resolve("tilt-circle").unwrap();
+        let r = ExportRecord::at(&mech, &traj, 0.7).unwrap();
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(&r).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some(EXPORT_COLUMNS));
+        let row: Vec<f64> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert_eq!(row, r.values());
     }
 }

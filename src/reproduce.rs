@@ -591,34 +591,16 @@ fn fig5_section(cases: &[Fig5Case], tried: usize, closest: &[(Fig5Case, String)]
     o
 }
 
-/// The box around the paper's design that the report's optimisation searches: (TOML path,
-/// field, min, max).
-pub const OPTIMUM_BOX: [(&str, crate::design::DesignField, f64, f64); 4] = [
-    (
-        "geometry.base_radius_m",
-        crate::design::DesignField::BaseRadius,
-        0.045,
-        0.065,
-    ),
-    (
-        "geometry.platform_radius_m",
-        crate::design::DesignField::PlatformRadius,
-        0.028,
-        0.042,
-    ),
-    (
-        "geometry.link_length_m",
-        crate::design::DesignField::LinkLength,
-        0.032,
-        0.048,
-    ),
-    (
-        "geometry.rail_inclination_deg",
-        crate::design::DesignField::RailInclination,
-        60.0,
-        100.0,
-    ),
-];
+/// The box around the paper's design that the report's optimisation searches: (field, min, max).
+pub const OPTIMUM_BOX: [(crate::design::DesignField, f64, f64); 4] = {
+    use crate::design::DesignField::*;
+    [
+        (BaseRadius, 0.045, 0.065),
+        (PlatformRadius, 0.028, 0.042),
+        (LinkLength, 0.032, 0.048),
+        (RailInclination, 60.0, 100.0),
+    ]
+};
 
 /// The paper's design against the optimum of [`OPTIMUM_BOX`]: least `ici_mean` over α, β ∈ ±10°
 /// at the home height with every cell usable, seed 1. Writes the optimum as a mechanism file and
@@ -629,8 +611,8 @@ fn optimum_section(dir: &Path) -> Result<(String, usize)> {
     let paper = Mechanism::preset("paper")?;
     let bounds: Vec<Bound> = OPTIMUM_BOX
         .iter()
-        .map(|&(path, field, min, max)| Bound {
-            path: path.into(),
+        .map(|&(field, min, max)| Bound {
+            path: field.path().into(),
             field,
             min,
             max,

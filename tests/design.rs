@@ -565,3 +565,13 @@ fn pareto_marks_exactly_the_non_dominated_designs() {
     ]);
     assert!(e.contains("unknown index `nope`"), "{e}");
 }
+
+/// Every field's TOML path parses back to the field (the report's box names its fields so).
+#[test]
+fn every_design_field_path_parses_back() {
+    use prsviz::design::{DESIGN_FIELDS, DesignField};
+    for (path, field) in DESIGN_FIELDS {
+        assert_eq!(field.path(), path);
+        assert_eq!(DesignField::parse(field.path()), Ok(field));
+    }
+}

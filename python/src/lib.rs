@@ -278,38 +278,14 @@ fn export<'py>(
             prsviz::cli::export::records(m, &traj, samples)
         })
         .map_err(pose_error)?;
-    type Column = fn(&ExportRecord) -> f64;
-    let columns: [(&str, Column); 26] = [
-        ("t", |r| r.t),
-        ("alpha", |r| r.alpha),
-        ("beta", |r| r.beta),
-        ("z", |r| r.z),
-        ("x", |r| r.x),
-        ("y", |r| r.y),
-        ("gamma", |r| r.gamma),
-        ("h1", |r| r.h1),
-        ("h2", |r| r.h2),
-        ("h3", |r| r.h3),
-        ("hd1", |r| r.hd1),
-        ("hd2", |r| r.hd2),
-        ("hd3", |r| r.hd3),
-        ("hdd1", |r| r.hdd1),
-        ("hdd2", |r| r.hdd2),
-        ("hdd3", |r| r.hdd3),
-        ("tau1", |r| r.tau1),
-        ("tau2", |r| r.tau2),
-        ("tau3", |r| r.tau3),
-        ("ici1", |r| r.ici1),
-        ("ici2", |r| r.ici2),
-        ("ici3", |r| r.ici3),
-        ("m1", |r| r.m1),
-        ("m2", |r| r.m2),
-        ("m3", |r| r.m3),
-        ("detJ", |r| r.det_j),
-    ];
+    let mut columns: Vec<Vec<f64>> = (0..26).map(|_| Vec::with_capacity(rows.len())).collect();
+    for r in &rows {
+        for (column, v) in columns.iter_mut().zip(r.values()) {
+            column.push(v);
+        }
+    }
     let out = PyDict::new(py);
-    for (name, f) in columns {
-        let v: Vec<f64> = rows.iter().map(f).collect();
+    for (name, v) in prsviz::export::EXPORT_COLUMNS.split(',').zip(columns) {
         out.set_item(name, PyArray1::from_vec(py, v))?;
     }
     Ok(out)

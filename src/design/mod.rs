@@ -363,6 +363,14 @@ impl DesignField {
             })
     }
 
+    /// Its TOML path (the name [`DesignField::parse`] takes).
+    pub fn path(self) -> &'static str {
+        DESIGN_FIELDS
+            .iter()
+            .find(|(_, f)| *f == self)
+            .map_or("", |(name, _)| name)
+    }
+
     /// Whether changing it moves the geometry the home pose stands on (the home height then
     /// follows, keeping the sliders' home travel).
     fn moves_home(self) -> bool {

@@ -126,24 +126,33 @@ impl Actuation {
     ) -> Result<Drive, SimulationError> {
         let s = self.reference.sample(t);
         let reference_error = |error| SimulationError::Reference { t_secs: t, error };
-        let ref_kin = Kinematics::at(mech, s.pose)
-            .map_err(|e| reference_error(crate::model::DynamicsError::Pose(e)))?;
+        // The reference's inverse dynamics where a force comes from it (it has the reference's
+        // kinematics too); its kinematics alone otherwise.
+        let feeds_forward = match &self.control {
+            Control::OpenLoop => true,
+            Control::Pd { feedforward, .. } => *feedforward == Feedforward::Reference,
+            Control::Zero => false,
+        };
+        let (ref_kin, reference_forces) = if feeds_forward {
+            let d = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, wrench)
+                .map_err(reference_error)?;
+            (d.kinematics, d.forces_n)
+        } else {
+            let k = Kinematics::at(mech, s.pose)
+                .map_err(|e| reference_error(crate::model::DynamicsError::Pose(e)))?;
+            (k, Vector3::zeros())
+        };
         let mut reference_heights_m = ref_kin.slider_heights_m();
         let reference_rates_mps = ref_kin.jacobian * s.q_dot;
-        let reference_forces = || {
-            inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, wrench)
-                .map(|d| d.forces_n)
-                .map_err(reference_error)
-        };
         let forces_n = match &self.control {
-            Control::OpenLoop => reference_forces()?,
+            Control::OpenLoop => reference_forces,
             Control::Zero => Vector3::zeros(),
             Control::Pd {
                 gains, feedforward, ..
             } => {
                 reference_heights_m += Vector3::from(*offsets_m);
                 let feed = match feedforward {
-                    Feedforward::Reference => reference_forces()?,
+                    Feedforward::Reference => reference_forces,
                     Feedforward::Gravity => invert_jacobian(&kin.jacobian)
                         .map(|j_inv| j_inv.tr_mul(gravity))
                         .unwrap_or_else(Vector3::zeros),

@@ -300,6 +300,8 @@ pub struct Simulator {
     last_step: f64,
     evaluations: u64,
     steps: u64,
+    /// The sample of the current state, made by the last interval's end check.
+    cached: Option<SimulationSample>,
 }
 
 impl Simulator {
@@ -326,6 +328,7 @@ impl Simulator {
             last_step: 0.0,
             evaluations: 0,
             steps: 0,
+            cached: None,
         };
         sim.sample()
             .map_err(|e| SimulationError::Initial(e.to_string()))?;
@@ -336,6 +339,7 @@ impl Simulator {
     /// on); steps before it are dropped.
     pub fn starting_at(mut self, t_secs: f64) -> Self {
         self.t_secs = t_secs;
+        self.cached = None;
         self.pending.retain(|s| s.at_secs >= t_secs);
         self
     }
@@ -355,14 +359,6 @@ impl Simulator {
         Self::new(mech, actuation, initial, wrench, options)
     }
 
-    pub fn mechanism(&self) -> &Mechanism {
-        &self.mech
-    }
-
-    pub fn actuation(&self) -> &Actuation {
-        &self.actuation
-    }
-
     pub fn t_secs(&self) -> f64 {
         self.t_secs
     }
@@ -376,15 +372,24 @@ impl Simulator {
         (self.evaluations, self.steps)
     }
 
-    /// The set-point offsets in force now.
-    pub fn offsets_m(&self) -> [f64; 3] {
-        self.offsets_m
-    }
-
     /// Adds `delta_m` to one slider's set-point from now on (the window's step buttons).
     pub fn step_now(&mut self, leg: usize, delta_m: f64) {
         if leg < 3 && delta_m.is_finite() {
             self.offsets_m[leg] += delta_m;
+            // The forces at this instant change with the set-point.
+            self.cached = None;
+        }
+    }
+
+    /// Applies every pending step due by now.
+    fn take_due_steps(&mut self) {
+        while self
+            .pending
+            .first()
+            .is_some_and(|s| s.at_secs <= self.t_secs)
+        {
+            let s = self.pending.remove(0);
+            self.step_now(s.leg, s.delta_m);
         }
     }
 
@@ -402,22 +407,29 @@ impl Simulator {
         }
     }
 
-    /// The output sample of the current state.
+    /// The output sample of the current state (the one the last interval's end check made,
+    /// unless a step changed the forces since).
     pub fn sample(&self) -> Result<SimulationSample, SimulationError> {
-        let ctx = self.context();
-        let e = ctx.evaluate(self.t_secs, &self.state)?;
+        match self.cached {
+            Some(s) => Ok(s),
+            None => self.sample_of(self.t_secs, &self.state),
+        }
+    }
+
+    fn sample_of(&self, t_secs: f64, state: &State) -> Result<SimulationSample, SimulationError> {
+        let e = self.context().evaluate(t_secs, state)?;
         let k = &e.kinematics;
         Ok(SimulationSample {
-            t_secs: self.t_secs,
-            pose: self.state.pose,
-            q_dot: self.state.q_dot,
+            t_secs,
+            pose: state.pose,
+            q_dot: state.q_dot,
             q_ddot: e.q_ddot,
             forces_n: e.forces_n,
             heights_m: k.slider_heights_m(),
-            rates_mps: k.jacobian * self.state.q_dot,
+            rates_mps: k.jacobian * state.q_dot,
             reference_heights_m: e.reference_heights_m,
             reference_rates_mps: e.reference_rates_mps,
-            energy_j: dynamics::kinetic_energy_j(&e.mass_matrix, &self.state.q_dot)
+            energy_j: dynamics::kinetic_energy_j(&e.mass_matrix, &state.q_dot)
                 + dynamics::potential_energy_j(&self.mech, k),
         })
     }
@@ -427,27 +439,15 @@ impl Simulator {
     /// the last good time before it.
     pub fn advance_to(&mut self, t_end_secs: f64) -> Result<(), SimulationError> {
         while self.t_secs < t_end_secs {
-            let next_step = self.pending.first().map(|s| s.at_secs);
-            let target = match next_step {
-                Some(ts) if ts <= self.t_secs => {
-                    let s = self.pending.remove(0);
-                    self.offsets_m[s.leg] += s.delta_m;
-                    continue;
-                }
-                Some(ts) if ts < t_end_secs => ts,
+            self.take_due_steps();
+            let target = match self.pending.first() {
+                Some(s) if s.at_secs < t_end_secs => s.at_secs,
                 _ => t_end_secs,
             };
             self.integrate(target)?;
         }
         // A step due exactly now takes effect before the sample at this time is read.
-        while self
-            .pending
-            .first()
-            .is_some_and(|s| s.at_secs <= self.t_secs)
-        {
-            let s = self.pending.remove(0);
-            self.offsets_m[s.leg] += s.delta_m;
-        }
+        self.take_due_steps();
         Ok(())
     }
 
@@ -496,8 +496,8 @@ impl Simulator {
                 self.steps += u64::from(stats.accepted_steps);
                 let state = to_state(&y_end);
                 // The end state must itself be usable (DOP853 evaluated it, but a failure there
-                // does not stop it).
-                self.context().evaluate(target, &state)?;
+                // does not stop it); its sample is kept for `sample`.
+                self.cached = Some(self.sample_of(target, &state)?);
                 self.state = state;
                 self.t_secs = target;
                 if last_step > 0.0 {

@@ -161,7 +161,7 @@ impl SimulatePanel {
     /// The rolling plot's y half-range (µm) and the leg left off it, when one leg's swing is
     /// more than three times the largest of the others' (a stepped slider): then the others set
     /// the scale, with 40 % room. `None` lets the plot fit everything.
-    pub fn plot_scale(&self) -> (Option<f64>, Option<usize>) {
+    fn plot_scale(&self) -> (Option<f64>, Option<usize>) {
         let mut peak = [0.0f64; 3];
         for (_, e) in &self.history {
             for leg in 0..3 {
