@@ -3,9 +3,8 @@
 use std::path::Path;
 use std::process::Command;
 
-mod binary;
-mod common;
-use binary::{fails, ok, prsviz, unreachable_trajectory};
+use crate::binary::{fails, ok, prsviz, unreachable_trajectory};
+use crate::common;
 
 use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
 
@@ -614,7 +613,7 @@ fn simulate_open_loop_csv_follows_the_trajectory() {
 }
 
 /// τ = 0 with gravity off, from a trajectory's initial velocity: the energy column is conserved
-/// to 1e-8 over 10 s, and it is the kinetic energy of the independent model in tests/common
+/// to 1e-8 over 10 s, and it is the kinetic energy of the independent model in tests/integration/common
 /// (body velocities by differences of positions) to 1e-7.
 #[test]
 fn simulate_free_motion_conserves_the_independent_energy() {

@@ -1,12 +1,10 @@
 //! Bad input and faults, one test per class: every one gets a clear error (or correct output),
 //! a non-zero exit, no panic and no partial output.
 
-mod binary;
-
 use std::path::Path;
 use std::process::Command;
 
-use binary::{fails, ok, prsviz};
+use crate::binary::{fails, ok, prsviz};
 use prsviz::model::Mechanism;
 use prsviz::trajectory::expr::{Expr, MAX_EXPR_CHARS, MAX_NESTING};
 use prsviz::trajectory::keyframes::{Interpolation, Keyframes};

@@ -3,8 +3,7 @@
 
 use std::path::Path;
 
-mod binary;
-use binary::{fails, ok, unreachable_trajectory};
+use crate::binary::{fails, ok, unreachable_trajectory};
 
 use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
 

@@ -1,7 +1,6 @@
 //! The checks of docs/corrections.md ("How the implementation is checked"), each computing the same thing two ways.
 
-mod common;
-use common::{fd_jacobian, heights};
+use crate::common::{self, fd_jacobian, heights};
 
 use approx::assert_relative_eq;
 use nalgebra::{Matrix3, Vector3};
@@ -15,7 +14,7 @@ use prsviz::model::{
 
 /// The paper's mechanism without its rail ends: these checks range over poses beyond them
 /// (±25° tilt, ±50 mm heave), where the mathematics holds all the same. The rail ends have their
-/// own tests (`tests/mechanism.rs`, `tests/cli.rs`).
+/// own tests (`tests/integration/mechanism.rs`, `tests/integration/cli.rs`).
 fn paper() -> Mechanism {
     let mut m = Mechanism::paper();
     m.geometry.rail_min_m = None;

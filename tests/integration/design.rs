@@ -9,8 +9,7 @@ use prsviz::design::{
 use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
 use prsviz::sweep::Axis;
 
-mod binary;
-use binary::{fails, ok};
+use crate::binary::{fails, ok};
 
 fn upper(m: &Matrix3<f64>) -> [f64; 6] {
     [

@@ -1,9 +1,8 @@
-//! Inclined rails (docs/inclined-rails.md): every check of `tests/model.rs` that the vertical
+//! Inclined rails (docs/inclined-rails.md): every check of `tests/integration/model.rs` that the vertical
 //! model passes, at rails leaning by θ ≠ 90°, each computing the same thing two ways; and θ = 90°
 //! against the vertical model.
 
-mod common;
-use common::{fd_jacobian, heights};
+use crate::common::{self, fd_jacobian, heights};
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -115,8 +114,8 @@ proptest! {
     }
 }
 
-/// The virtual-work τ against Lagrange's equations on the independent model (tests/common),
-/// inward and outward: the same 1e-8 N bound as the vertical check in tests/model.rs (nested
+/// The virtual-work τ against Lagrange's equations on the independent model (tests/integration/common),
+/// inward and outward: the same 1e-8 N bound as the vertical check in tests/integration/model.rs (nested
 /// central differences good to ~1e-9 N on forces of 0.3 N).
 #[test]
 fn virtual_work_matches_lagrange_on_an_independent_model() {
@@ -141,7 +140,7 @@ fn virtual_work_matches_lagrange_on_an_independent_model() {
 }
 
 /// M against M by polarisation of the independent kinetic energy; the same 1e-12 kg·m² bound
-/// as tests/model.rs (velocity differences good to ~1e-10 relative on entries up to 0.1).
+/// as tests/integration/model.rs (velocity differences good to ~1e-10 relative on entries up to 0.1).
 #[test]
 fn mass_matrix_matches_independent_kinetic_energy() {
     for theta in [75.0, 104.0] {
@@ -200,7 +199,7 @@ fn power_balance_at(theta: f64) {
 
 /// Link and slider velocities and accelerations against differences of positions: with rails
 /// leaning, the links turn as z changes (the z column of W_i), which the vertical check cannot
-/// see. Bounds as in tests/model.rs.
+/// see. Bounds as in tests/integration/model.rs.
 #[test]
 fn body_motion_matches_differences_of_positions() {
     let mech = inclined(70.0);
