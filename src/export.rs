@@ -151,6 +151,18 @@ pub const SIMULATION_COLUMNS: &str = "t,alpha,beta,z,x,y,gamma,h1,h2,h3,hd1,hd2,
 tau1,tau2,tau3,ici1,ici2,ici3,m1,m2,m3,detJ,href1,href2,href3,err1,err2,err3,energy_j";
 
 impl SimulationRecord {
+    /// The row's values in the order of [`SIMULATION_COLUMNS`] (the Python package's
+    /// `simulate` builds its arrays from this).
+    pub fn values(&self) -> [f64; 33] {
+        let t = &self.tracking;
+        let mut out = [0.0; 33];
+        out[..26].copy_from_slice(&self.motion.values());
+        out[26..].copy_from_slice(&[
+            t.href1, t.href2, t.href3, t.err1, t.err2, t.err3, t.energy_j,
+        ]);
+        out
+    }
+
     pub fn of(mech: &Mechanism, s: &crate::simulate::SimulationSample) -> Result<Self> {
         let mut motion = ExportRecord::of_motion(mech, s.t_secs, s.pose, &s.q_dot, &s.q_ddot)?;
         // The forces applied, which the inverse dynamics of the motion reproduces to rounding
@@ -188,6 +200,36 @@ mod tests {
         let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
         let mut lines = text.lines();
         assert_eq!(lines.next(), Some(EXPORT_COLUMNS));
+        let row: Vec<f64> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert_eq!(row, r.values());
+    }
+
+    /// The same for a simulation row, with every tracking column distinct.
+    #[test]
+    fn simulation_values_are_in_the_csv_order() {
+        let mech = Mechanism::paper();
+        let traj = crate::trajectory::resolve("tilt-circle").unwrap();
+        let motion = ExportRecord::at(&mech, &traj, 0.7).unwrap();
+        let tracking = TrackingRecord {
+            href1: 1.0,
+            href2: 2.0,
+            href3: 3.0,
+            err1: 4.0,
+            err2: 5.0,
+            err3: 6.0,
+            energy_j: 7.0,
+        };
+        let r = SimulationRecord { motion, tracking };
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(&r).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some(SIMULATION_COLUMNS));
         let row: Vec<f64> = lines
             .next()
             .unwrap()

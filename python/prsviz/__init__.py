@@ -6,30 +6,35 @@ index, computed by the same Rust code as the ``prsviz`` command line, to the bit
 >>> round(prsviz.pose(mech, 0.0, 0.0)["ici"][0], 6)
 0.31558
 
-Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`design_indices`.
-Errors: ``ValueError`` (bad input), ``FileNotFoundError`` (a missing file) and
-:class:`PoseError` (a ``ValueError``: a pose the mechanism cannot take), with the command line's
-messages. The GIL is released while Rust computes.
+Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`design_indices`,
+:func:`simulate`. Errors: ``ValueError`` (bad input), ``FileNotFoundError`` (a missing file),
+:class:`PoseError` (a ``ValueError``: a pose the mechanism cannot take) and
+:class:`SimulationStopped` (a ``PoseError``: a simulation that stopped early, with the rows before
+it), with the command line's messages. The GIL is released while Rust computes.
 """
 
 from ._prsviz import (
     Mechanism,
     PoseError,
+    SimulationStopped,
     __version__,
     design_indices,
     export,
     pose,
     render,
+    simulate,
     sweep,
 )
 
 __all__ = [
     "Mechanism",
     "PoseError",
+    "SimulationStopped",
     "__version__",
     "design_indices",
     "export",
     "pose",
     "render",
+    "simulate",
     "sweep",
 ]

@@ -1,7 +1,7 @@
 """Type stubs of prsviz (the compiled module prsviz._prsviz)."""
 
 from os import PathLike
-from typing import Any, Optional, Sequence, Tuple, Union
+from typing import Any, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -14,6 +14,13 @@ Axis = Union[float, Tuple[float, float, int]]
 class PoseError(ValueError):
     """A pose (or a trajectory's pose) the mechanism cannot take: a leg cannot reach, a rail
     ends, or J is singular."""
+
+class SimulationStopped(PoseError):
+    """A simulation that stopped before its end (a leg out of reach, a rail's end, a singular
+    J); the message names the time, the leg and the reason. ``columns`` holds the rows before
+    the stop, like :func:`simulate`'s result."""
+
+    columns: dict[str, npt.NDArray[np.float64]]
 
 class Mechanism:
     """A 3-PRS mechanism: a preset, a mechanism file, or mechanism TOML text. SI units."""
@@ -103,3 +110,26 @@ def design_indices(
     z: Optional[Axis] = None,
 ) -> dict[str, Optional[float]]:
     """The global coupling indices over a region (default ±10°, 21 × 21, home height)."""
+
+def simulate(
+    mech: Mechanism,
+    trajectory: Optional[str] = None,
+    *,
+    alpha: float = 0.0,
+    beta: float = 0.0,
+    z: Optional[float] = None,
+    control: Optional[Literal["open-loop", "pd", "none"]] = None,
+    kp: Optional[Union[float, Sequence[float]]] = None,
+    kd: Optional[Union[float, Sequence[float]]] = None,
+    feedforward: Literal["reference", "gravity", "none"] = "reference",
+    steps: Sequence[Union[str, Tuple[int, float, float]]] = (),
+    duration: Optional[float] = None,
+    samples: Optional[int] = None,
+    wrench: Optional[Tuple[float, float, float, float, float, float]] = None,
+) -> dict[str, npt.NDArray[np.float64]]:
+    """The forward simulation, as ``prsviz simulate`` runs it: the ``simulate`` CSV's columns
+    (``export``'s of the simulated motion, then href1..3, err1..3, energy_j). A trajectory is
+    tracked open loop (default) or with ``control="pd"`` (``kp`` N/m, ``kd`` N·s/m, per slider
+    or one value); without one the pose alpha, beta, z is held. ``steps``: set-point steps,
+    ``"1=2mm@0.05"`` or ``(leg, delta_m, at_s)``. Raises :class:`SimulationStopped` when the
+    run stops early."""

@@ -1,7 +1,7 @@
 //! `prsviz._prsviz`: the Python bindings, a thin layer over the prsviz library. Every function
 //! calls the very code the command line runs (`prsviz::cli::pose::pose_json`,
 //! `prsviz::cli::export::records`, `prsviz::sweep::sweep_columns`, `frames::render_pose`,
-//! `design::evaluate`), so results are those of the CLI to the bit; errors carry the CLI's
+//! `design::evaluate`, `cli::simulate::SimulationPlan`), so results are those of the CLI to the bit; errors carry the CLI's
 //! messages. The GIL is released while Rust computes.
 
 use std::path::{Path, PathBuf};
@@ -13,8 +13,12 @@ use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use prsviz::cli::UnusableTrajectory;
+use prsviz::cli::args::{ControlKind, FeedforwardKind};
+use prsviz::cli::simulate::{SimulateRequest, SimulationPlan};
 use prsviz::export::ExportRecord;
-use prsviz::model::{Kinematics, Mechanism, Pose};
+use prsviz::model::{AnalysisError, Kinematics, Mechanism, Pose, Wrench};
+use prsviz::simulate::SetpointStep;
 use prsviz::sweep::Axis;
 use prsviz::trajectory::{self, Trajectory, TrajectoryFile};
 
@@ -24,6 +28,15 @@ pyo3::create_exception!(
     PyValueError,
     "A pose (or a trajectory's pose) the mechanism cannot take: a leg cannot reach, a rail \
      ends, or J is singular. The message says which leg and why, as the command line does."
+);
+
+pyo3::create_exception!(
+    prsviz,
+    SimulationStopped,
+    PoseError,
+    "A simulation that stopped before its end: a leg left its reach or a rail, or J became \
+     singular. The message names the time, the leg and the reason, as the command line's; \
+     the rows computed before it are the exception's `columns` (a dict like `simulate`'s)."
 );
 
 /// Formats an error with its causes, as `prsviz` prints it.
@@ -219,14 +232,18 @@ fn pose<'py>(
     py.import("json")?.call_method1("loads", (text,))
 }
 
-fn per_leg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
-    let k: [f64; 3] = if let Ok(x) = v.extract::<f64>() {
-        [x; 3]
+/// One number for every slider, or three.
+fn three(v: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
+    if let Ok(x) = v.extract::<f64>() {
+        Ok([x; 3])
     } else {
-        v.extract::<[f64; 3]>().map_err(|_| {
-            PyValueError::new_err(format!("{name} must be a number or three numbers"))
-        })?
-    };
+        v.extract::<[f64; 3]>()
+            .map_err(|_| PyValueError::new_err(format!("{name} must be a number or three numbers")))
+    }
+}
+
+fn per_leg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
+    let k = three(v, name)?;
     if k.iter().all(|x| x.is_finite() && *x > 0.0) {
         Ok(k)
     } else {
@@ -289,6 +306,143 @@ fn export<'py>(
         out.set_item(name, PyArray1::from_vec(py, v))?;
     }
     Ok(out)
+}
+
+/// A set-point step: the command line's `LEG=DH@T` text (`"1=2mm@0.05"`), or a tuple
+/// `(leg, delta_m, at_s)` with the leg 1, 2 or 3.
+fn setpoint_step(v: &Bound<'_, PyAny>) -> PyResult<SetpointStep> {
+    if let Ok(text) = v.extract::<String>() {
+        return prsviz::cli::parse::setpoint_step(&text).map_err(PyValueError::new_err);
+    }
+    let (leg, delta_m, at_secs) = v.extract::<(i64, f64, f64)>().map_err(|_| {
+        PyValueError::new_err(
+            "a step is `LEG=DH@T` text such as \"1=2mm@0.05\", or (leg, delta_m, at_s)",
+        )
+    })?;
+    if !(1..=3).contains(&leg) {
+        return Err(PyValueError::new_err(format!(
+            "a step's leg must be 1, 2 or 3, got {leg}"
+        )));
+    }
+    // The remaining checks (finite, not negative, within the run) are the library's.
+    Ok(SetpointStep {
+        leg: (leg - 1) as usize,
+        delta_m,
+        at_secs,
+    })
+}
+
+/// The forward simulation, as `prsviz simulate` runs it: a trajectory tracked open loop (the
+/// default) or by PD control, or a held pose (without a trajectory, with `control="pd"` or
+/// `"none"`). Returns the `simulate` CSV's columns, each a float64 array; a run that stops early
+/// raises `SimulationStopped`, whose `columns` hold the rows before the stop.
+#[pyfunction]
+#[pyo3(signature = (mech, trajectory=None, *, alpha=0.0, beta=0.0, z=None, control=None,
+    kp=None, kd=None, feedforward="reference", steps=Vec::new(), duration=None, samples=None,
+    wrench=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    mech: &PyMechanism,
+    trajectory: Option<&str>,
+    alpha: f64,
+    beta: f64,
+    z: Option<f64>,
+    control: Option<&str>,
+    kp: Option<Bound<'py, PyAny>>,
+    kd: Option<Bound<'py, PyAny>>,
+    feedforward: &str,
+    steps: Vec<Bound<'py, PyAny>>,
+    duration: Option<f64>,
+    samples: Option<u64>,
+    wrench: Option<[f64; 6]>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = &mech.inner;
+    let trajectory = trajectory.map(resolve_trajectory).transpose()?;
+    let pose = Pose::new(
+        finite("alpha", alpha)?,
+        finite("beta", beta)?,
+        finite("z", z.unwrap_or(m.geometry.home_z_m))?,
+    );
+    let control = match control {
+        None => None,
+        Some("open-loop") => Some(ControlKind::OpenLoop),
+        Some("pd") => Some(ControlKind::Pd),
+        Some("none") => Some(ControlKind::None),
+        Some(other) => {
+            return Err(PyValueError::new_err(format!(
+                "control must be \"open-loop\", \"pd\" or \"none\", got {other:?}"
+            )));
+        }
+    };
+    let feedforward = match feedforward {
+        "reference" => FeedforwardKind::Reference,
+        "gravity" => FeedforwardKind::Gravity,
+        "none" => FeedforwardKind::None,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "feedforward must be \"reference\", \"gravity\" or \"none\", got {other:?}"
+            )));
+        }
+    };
+    let request = SimulateRequest {
+        trajectory,
+        pose,
+        control,
+        kp_n_per_m: kp.map(|k| three(&k, "kp")).transpose()?,
+        kd_ns_per_m: kd.map(|k| three(&k, "kd")).transpose()?,
+        feedforward,
+        steps: steps.iter().map(setpoint_step).collect::<PyResult<_>>()?,
+        duration_secs: duration,
+        samples,
+        wrench: wrench.map(|w| Wrench {
+            force_n: nalgebra::Vector3::new(w[0], w[1], w[2]),
+            moment_nm: nalgebra::Vector3::new(w[3], w[4], w[5]),
+        }),
+    };
+    // A held pose the mechanism cannot take, or a trajectory it cannot follow, is a PoseError;
+    // anything else a ValueError.
+    let plan = SimulationPlan::new(m.clone(), request).map_err(|e| {
+        if e.downcast_ref::<AnalysisError>().is_some()
+            || e.downcast_ref::<UnusableTrajectory>().is_some()
+        {
+            pose_error(e)
+        } else {
+            value_error(e)
+        }
+    })?;
+    let outcome = py.detach(|| plan.run()).map_err(pose_error)?;
+    let mut columns: Vec<Vec<f64>> = (0..33)
+        .map(|_| Vec::with_capacity(outcome.records.len()))
+        .collect();
+    for r in &outcome.records {
+        for (column, v) in columns.iter_mut().zip(r.values()) {
+            column.push(v);
+        }
+    }
+    let out = PyDict::new(py);
+    for (name, v) in prsviz::export::SIMULATION_COLUMNS.split(',').zip(columns) {
+        out.set_item(name, PyArray1::from_vec(py, v))?;
+    }
+    match &outcome.stop {
+        None => Ok(out),
+        Some(e) => {
+            let text = if outcome.records.is_empty() {
+                format!("the simulation stopped at once: {e}")
+            } else {
+                format!(
+                    "the simulation stopped: {e}; the {} rows before it (t = 0 to {} s) are this \
+                     exception's `columns`{}",
+                    outcome.records.len(),
+                    prsviz::human::Num(outcome.simulated_secs()),
+                    outcome.stop_explanation()
+                )
+            };
+            let err = SimulationStopped::new_err(text);
+            err.value(py).setattr("columns", out)?;
+            Err(err)
+        }
+    }
 }
 
 /// A float or a 1-D array of floats, as values.
@@ -534,11 +688,13 @@ fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     prsviz::runtime_dir::ensure();
     m.add_class::<PyMechanism>()?;
     m.add("PoseError", m.py().get_type::<PoseError>())?;
+    m.add("SimulationStopped", m.py().get_type::<SimulationStopped>())?;
     m.add_function(wrap_pyfunction!(pose, m)?)?;
     m.add_function(wrap_pyfunction!(export, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(design_indices, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

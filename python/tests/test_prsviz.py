@@ -209,3 +209,94 @@ def test_the_gil_is_released_while_rust_sweeps():
     elapsed = time.perf_counter() - started
     # The main thread ran throughout: roughly one tick per millisecond of the sweep.
     assert elapsed > 0.05 and ticks > 0.3 * elapsed / 0.001, (ticks, elapsed)
+
+
+SIMULATIONS = [
+    # Open loop over the first second of paper-eq23 (before rounding grows: docs/simulation.md).
+    (dict(trajectory="paper-eq23", duration=1.0, samples=101),
+     ["--trajectory", "paper-eq23", "--duration", "1", "--samples", "101"]),
+    # PD tracking with per-slider gains and gravity feedforward, on inclined rails.
+    (dict(trajectory="tilt-circle", control="pd", kp=[1e4, 2e4, 3e4], kd=40.0,
+          feedforward="gravity", duration=0.5, samples=51),
+     ["--trajectory", "tilt-circle", "--control", "pd", "--kp", "1e4,2e4,3e4", "--kd", "40",
+      "--feedforward", "gravity", "--duration", "0.5", "--samples", "51"]),
+    # A held pose, a set-point step given both ways, and a wrench.
+    (dict(alpha=0.1, beta=-0.05, control="pd", kp=2e4, kd=50.0,
+          steps=[(2, 0.001, 0.05), "3=-0.5mm@0.1"], wrench=(0.1, 0.0, -0.5, 0.0, 0.001, 0.0),
+          duration=0.2, samples=201),
+     ["--alpha", "0.1", "--beta=-0.05", "--control", "pd", "--kp", "2e4", "--kd", "50",
+      "--step", "2=1mm@0.05", "--step", "3=-0.5mm@0.1", "--wrench=0.1,0,-0.5,0,0.001,0",
+      "--duration", "0.2", "--samples", "201"]),
+]
+
+
+@pytest.mark.parametrize("kwargs,args", SIMULATIONS)
+def test_simulate_is_the_cli_csv_to_the_bit(tmp_path, kwargs, args):
+    preset = "paper-rails-75deg" if kwargs.get("trajectory") == "tilt-circle" else "paper"
+    m = prsviz.Mechanism.preset(preset)
+    ours = prsviz.simulate(m, **kwargs)
+    out = tmp_path / "s.csv"
+    cli("simulate", "--preset", preset, *args, "--out", str(out))
+    header, rows = read_csv(out)
+    assert list(ours) == header and len(rows) == kwargs["samples"]
+    for k, name in enumerate(header):
+        assert np.array_equal(bits(ours[name]), bits(column(rows, k))), name
+    assert ours["t"][-1] == kwargs["duration"]
+
+
+def test_a_stopped_simulation_raises_with_the_rows_before_it(tmp_path):
+    # Open loop over the whole of paper-eq23 departs and reaches a singular J (docs/simulation.md).
+    m = prsviz.Mechanism.preset("paper")
+    with pytest.raises(prsviz.SimulationStopped) as e:
+        prsviz.simulate(m, "paper-eq23", samples=301)
+    assert isinstance(e.value, prsviz.PoseError)
+    out = tmp_path / "s.csv"
+    theirs = cli_error("simulate", "--trajectory", "paper-eq23", "--samples", "301",
+                       "--out", str(out)).splitlines()[-1].removeprefix("error: ")
+    # The same cause (time, leg, reason), then each says where the rows are.
+    assert str(e.value).split("; ")[0] == theirs.split("; ")[0]
+    assert "singular" in str(e.value) and "columns" in str(e.value)
+    header, rows = read_csv(out)
+    columns = e.value.columns
+    assert list(columns) == header and 100 < len(rows) < 301
+    for k, name in enumerate(header):
+        assert np.array_equal(bits(columns[name]), bits(column(rows, k))), name
+
+
+def test_simulate_errors_are_the_cli_messages(tmp_path):
+    m = prsviz.Mechanism.preset("paper")
+    out = str(tmp_path / "x.csv")
+    cases = [
+        (dict(trajectory="paper-eq23", kp=1e4),
+         ["--trajectory", "paper-eq23", "--kp", "1e4"]),
+        (dict(control="pd", kp=1e4),
+         ["--control", "pd", "--kp", "1e4"]),
+        (dict(),
+         []),
+        (dict(control="pd", kp=1e4, kd=10.0, steps=["2=1mm@9"]),
+         ["--control", "pd", "--kp", "1e4", "--kd", "10", "--step", "2=1mm@9"]),
+        (dict(trajectory="paper-eq23", duration=5.0),
+         ["--trajectory", "paper-eq23", "--duration", "5"]),
+    ]
+    for kwargs, args in cases:
+        with pytest.raises(ValueError) as e:
+            prsviz.simulate(m, **kwargs)
+        assert str(e.value) == cli_error("simulate", *args, "--out", out), kwargs
+    # A held pose out of reach is a PoseError, with the CLI's message.
+    with pytest.raises(prsviz.PoseError) as e:
+        prsviz.simulate(m, alpha=1.4, control="none")
+    assert str(e.value) == cli_error("simulate", "--alpha", "1.4", "--control", "none",
+                                     "--out", out)
+    # What only Python can get wrong.
+    for kwargs in [dict(control="pid"), dict(control="pd", kp=1e4, kd=1.0, feedforward="all"),
+                   dict(control="pd", kp=-1.0, kd=1.0), dict(control="pd", kp=[1.0, 2.0], kd=1.0),
+                   dict(control="pd", kp=1.0, kd=1.0, steps=[(4, 0.001, 0.1)]),
+                   dict(control="pd", kp=1.0, kd=1.0, steps=["1=2xm@0.1"]),
+                   dict(control="pd", kp=1.0, kd=1.0, steps=[(1, float("nan"), 0.1)]),
+                   dict(control="none", samples=1), dict(control="none", duration=-1.0),
+                   dict(control="none", wrench=(0, 0, float("inf"), 0, 0, 0))]:
+        with pytest.raises(ValueError) as e:
+            prsviz.simulate(m, **kwargs)
+        assert not isinstance(e.value, prsviz.PoseError), kwargs
+        assert str(e.value), kwargs
+    assert not (tmp_path / "x.csv").exists()

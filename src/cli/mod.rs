@@ -12,13 +12,13 @@ pub mod parse;
 mod plot;
 pub mod pose;
 mod render;
-mod simulate;
+pub mod simulate;
 mod sweep;
 
 use std::fmt::Write as _;
 use std::io::IsTerminal;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 
 pub use args::{Cli, Command};
 
@@ -95,6 +95,12 @@ impl args::PoseCoords {
 /// Validates a trajectory for `mech` before use, densely (at least 2001 samples, or every one
 /// that will be used): errors stop the command with every bad interval listed; warnings are
 /// printed and it goes on.
+/// A trajectory that the mechanism cannot follow: its message lists every problem found (the
+/// Python package raises it as a `PoseError`).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UnusableTrajectory(String);
+
 pub fn validate(mech: &Mechanism, traj: &TrajectoryFile, samples: usize) -> Result<()> {
     let options = CheckOptions {
         samples: samples.max(CheckOptions::default().samples),
@@ -110,7 +116,7 @@ pub fn validate(mech: &Mechanism, traj: &TrajectoryFile, samples: usize) -> Resu
         for i in report.errors() {
             let _ = write!(msg, "\n  {i}");
         }
-        bail!(msg);
+        return Err(UnusableTrajectory(msg).into());
     }
     for w in report.warnings() {
         eprintln!("warning: trajectory `{}`: {w}", traj.name());

@@ -1,4 +1,8 @@
 //! `prsviz simulate`: the forward simulation of a trajectory or a held pose, into CSV.
+//!
+//! The command line and the Python package's `simulate` share everything but the parsing: each
+//! makes a [`SimulateRequest`], [`SimulationPlan::new`] checks it against the mechanism, and
+//! [`SimulationPlan::run`] gives the rows and, when the run stopped early, why.
 
 use std::path::PathBuf;
 
@@ -8,32 +12,115 @@ use super::args::{ControlKind, FeedforwardKind, SimulateArgs};
 use crate::export::SimulationRecord;
 use crate::human::Num;
 use crate::limits;
-use crate::model::{AnalysisOptions, Mechanism, StaticAnalysis, Wrench};
+use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, Wrench};
 use crate::output::write_atomically;
 use crate::simulate::{
-    Actuation, Control, Feedforward, PdGains, Reference, SimulationOptions, Simulator,
+    Actuation, Control, Feedforward, PdGains, Reference, SetpointStep, SimulationOptions, Simulator,
 };
-use crate::trajectory::{self, Trajectory};
+use crate::trajectory::{self, Trajectory, TrajectoryFile};
 
-/// `simulate`, resolved: the mechanism, what drives it, for how long, and where the rows go.
-pub struct SimulateConfig {
+/// What `simulate` is asked, each value as given (the command line's options, or the Python
+/// call's arguments); [`SimulationPlan::new`] checks them, alone and together.
+#[derive(Clone, Debug)]
+pub struct SimulateRequest {
+    /// The reference motion; without it `pose` is held.
+    pub trajectory: Option<TrajectoryFile>,
+    /// The held pose (used without a trajectory).
+    pub pose: Pose,
+    /// Default: open loop with a trajectory; without one it must be given.
+    pub control: Option<ControlKind>,
+    pub kp_n_per_m: Option<[f64; 3]>,
+    pub kd_ns_per_m: Option<[f64; 3]>,
+    pub feedforward: FeedforwardKind,
+    pub steps: Vec<SetpointStep>,
+    /// Default: the trajectory's duration, or 0.5 s at a held pose.
+    pub duration_secs: Option<f64>,
+    /// Rows over [0, duration], both ends included. Default: the trajectory's `samples` (when the
+    /// whole trajectory is simulated), else one row per millisecond.
+    pub samples: Option<u64>,
+    pub wrench: Option<Wrench>,
+}
+
+/// A checked simulation: the mechanism, what drives it, for how long and how many rows.
+pub struct SimulationPlan {
     mech: Mechanism,
     actuation: Actuation,
     wrench: Option<Wrench>,
     duration_secs: f64,
     samples: usize,
-    out: PathBuf,
 }
 
-impl SimulateConfig {
-    pub fn resolve(args: &SimulateArgs) -> Result<Self> {
-        let mech = args.mechanism.load()?;
-        let trajectory = args
-            .trajectory
-            .as_deref()
-            .map(trajectory::resolve)
-            .transpose()?;
-        let control = match (args.control, &trajectory) {
+/// What a run gave: its rows, and why it stopped when it stopped before the end.
+pub struct SimulationOutcome {
+    pub records: Vec<SimulationRecord>,
+    /// The cause of an early stop (a leg out of reach, a rail's end, a singular J), with the
+    /// time and the leg; `None` when the whole duration was simulated.
+    pub stop: Option<String>,
+    /// The open loop's stop message adds why open loop departs (it has no feedback).
+    pub open_loop: bool,
+    pub wall_secs: f64,
+    pub steps: u64,
+    pub evaluations: u64,
+}
+
+impl SimulationOutcome {
+    /// The time of the last row (s).
+    pub fn simulated_secs(&self) -> f64 {
+        self.records.last().map_or(0.0, |r| r.motion.t)
+    }
+
+    /// The largest |h − h_ref| over every row and slider (m).
+    pub fn largest_error_m(&self) -> f64 {
+        self.records
+            .iter()
+            .map(|r| {
+                let t = &r.tracking;
+                t.err1.abs().max(t.err2.abs()).max(t.err3.abs())
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Why the open loop departs, for the message of its stop.
+    pub fn stop_explanation(&self) -> &'static str {
+        if self.open_loop {
+            " (open loop has no feedback, and with its forces held the mechanism is unstable: \
+             rounding grows by e^(λt), λ ≈ 16/s for the paper's design; `--control pd` follows \
+             the trajectory, docs/simulation.md)"
+        } else {
+            ""
+        }
+    }
+}
+
+fn check_gains(name: &str, gains: Option<[f64; 3]>) -> Result<()> {
+    if let Some(k) = gains
+        && !k.iter().all(|k| k.is_finite() && *k >= 0.0)
+    {
+        bail!(
+            "{name} {}, {}, {}: every gain must be a finite number, not negative",
+            Num(k[0]),
+            Num(k[1]),
+            Num(k[2])
+        );
+    }
+    Ok(())
+}
+
+impl SimulationPlan {
+    pub fn new(mech: Mechanism, request: SimulateRequest) -> Result<Self> {
+        let SimulateRequest {
+            trajectory,
+            pose,
+            control,
+            kp_n_per_m,
+            kd_ns_per_m,
+            feedforward,
+            steps,
+            duration_secs,
+            samples,
+            wrench,
+        } = request;
+        let control = match (control, &trajectory) {
             (Some(c), _) => c,
             (None, Some(_)) => ControlKind::OpenLoop,
             (None, None) => bail!(
@@ -47,7 +134,6 @@ impl SimulateConfig {
                 bail!("--control open-loop needs --trajectory: its forces come from a motion")
             }
             None => {
-                let pose = args.pose.pose(&mech);
                 StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).with_context(
                     || {
                         format!(
@@ -61,7 +147,16 @@ impl SimulateConfig {
                 Reference::Hold(pose)
             }
         };
-        let duration_secs = match (args.duration, &trajectory) {
+        if let Some(d) = duration_secs
+            && !(d.is_finite() && d > 0.0)
+        {
+            bail!(
+                "--duration {} s: must be a positive number of seconds",
+                Num(d)
+            );
+        }
+        let whole = duration_secs;
+        let duration_secs = match (duration_secs, &trajectory) {
             (Some(d), Some(t)) if d > t.duration_secs() * (1.0 + 1e-12) => bail!(
                 "--duration {} s is longer than trajectory `{}` ({} s)",
                 Num(d),
@@ -81,22 +176,41 @@ impl SimulateConfig {
         }
         let samples = limits::check(
             "simulate rows",
-            args.samples
+            samples
                 .or(trajectory
                     .as_ref()
-                    .filter(|t| args.duration.is_none() || args.duration == Some(t.duration_secs()))
+                    .filter(|t| whole.is_none() || whole == Some(t.duration_secs()))
                     .and_then(|t| t.samples_hint()))
                 .unwrap_or_else(|| (duration_secs * 1000.0).round() as u64 + 1),
             limits::MAX_EXPORT_ROWS,
         )? as usize;
+        if samples < 2 {
+            bail!("simulate rows: {samples} asked, at least 2 (the start and the end)");
+        }
         if let Some(t) = &trajectory {
             super::validate(&mech, t, samples)?;
         }
+        if let Some(w) = &wrench
+            && !(w.force_n.iter().chain(w.moment_nm.iter())).all(|v| v.is_finite())
+        {
+            bail!("--wrench: every component must be finite");
+        }
         let pd = control == ControlKind::Pd;
-        if !pd && (args.kp.is_some() || args.kd.is_some() || !args.step.is_empty()) {
+        if !pd && (kp_n_per_m.is_some() || kd_ns_per_m.is_some() || !steps.is_empty()) {
             bail!("--kp, --kd and --step are for --control pd");
         }
-        for s in &args.step {
+        check_gains("--kp", kp_n_per_m)?;
+        check_gains("--kd", kd_ns_per_m)?;
+        for s in &steps {
+            if s.leg > 2 || !s.delta_m.is_finite() || !(s.at_secs.is_finite() && s.at_secs >= 0.0) {
+                bail!(
+                    "--step {}={} m@{} s: the leg must be 1, 2 or 3, the step finite and the \
+                     time finite and not negative",
+                    s.leg + 1,
+                    Num(s.delta_m),
+                    Num(s.at_secs)
+                );
+            }
             if s.at_secs > duration_secs {
                 bail!(
                     "--step {}={} m@{} s comes after the end of the run ({} s)",
@@ -111,7 +225,7 @@ impl SimulateConfig {
             ControlKind::OpenLoop => Control::OpenLoop,
             ControlKind::None => Control::Zero,
             ControlKind::Pd => {
-                let (Some(kp), Some(kd)) = (args.kp, args.kd) else {
+                let (Some(kp), Some(kd)) = (kp_n_per_m, kd_ns_per_m) else {
                     bail!("--control pd needs --kp K (N/m) and --kd D (N·s/m), one value or three");
                 };
                 Control::Pd {
@@ -119,33 +233,33 @@ impl SimulateConfig {
                         kp_n_per_m: kp,
                         kd_ns_per_m: kd,
                     },
-                    feedforward: match args.feedforward {
+                    feedforward: match feedforward {
                         FeedforwardKind::Reference => Feedforward::Reference,
                         FeedforwardKind::Gravity => Feedforward::Gravity,
                         FeedforwardKind::None => Feedforward::None,
                     },
-                    steps: args.step.clone(),
+                    steps,
                 }
             }
         };
         Ok(Self {
             mech,
             actuation: Actuation { reference, control },
-            wrench: args.wrench,
+            wrench,
             duration_secs,
             samples,
-            out: args.out.clone(),
         })
     }
 
-    pub fn run(self) -> Result<()> {
+    /// Simulates, and makes the rows. An early stop is not an error here: the rows before it
+    /// come back with its cause.
+    pub fn run(self) -> Result<SimulationOutcome> {
         let Self {
             mech,
             actuation,
             wrench,
             duration_secs,
             samples,
-            out,
         } = self;
         let open_loop = matches!(actuation.control, Control::OpenLoop);
         let started = std::time::Instant::now();
@@ -156,35 +270,79 @@ impl SimulateConfig {
             SimulationOptions::default(),
         )?;
         let (rows, stop) = sim.run(duration_secs, samples);
-        let wall = started.elapsed().as_secs_f64();
-        let records: Vec<SimulationRecord> = rows
+        let wall_secs = started.elapsed().as_secs_f64();
+        let records = rows
             .iter()
             .map(|s| SimulationRecord::of(&mech, s))
             .collect::<Result<_>>()?;
+        let (evaluations, steps) = sim.work();
+        Ok(SimulationOutcome {
+            records,
+            stop: stop.map(|e| e.to_string()),
+            open_loop,
+            wall_secs,
+            steps,
+            evaluations,
+        })
+    }
+}
+
+/// `simulate`, resolved: the plan, and where its rows go.
+pub struct SimulateConfig {
+    plan: SimulationPlan,
+    out: PathBuf,
+}
+
+impl SimulateConfig {
+    pub fn resolve(args: &SimulateArgs) -> Result<Self> {
+        let mech = args.mechanism.load()?;
+        let trajectory = args
+            .trajectory
+            .as_deref()
+            .map(trajectory::resolve)
+            .transpose()?;
+        let request = SimulateRequest {
+            trajectory,
+            pose: args.pose.pose(&mech),
+            control: args.control,
+            kp_n_per_m: args.kp,
+            kd_ns_per_m: args.kd,
+            feedforward: args.feedforward,
+            steps: args.step.clone(),
+            duration_secs: args.duration,
+            samples: args.samples,
+            wrench: args.wrench,
+        };
+        Ok(Self {
+            plan: SimulationPlan::new(mech, request)?,
+            out: args.out.clone(),
+        })
+    }
+
+    pub fn run(self) -> Result<()> {
+        let Self { plan, out } = self;
+        let outcome = plan.run()?;
+        let records = &outcome.records;
         if !records.is_empty() {
             write_atomically(&out, |w| {
                 let mut w = csv::Writer::from_writer(w);
-                for r in &records {
+                for r in records {
                     w.serialize(r)?;
                 }
                 w.flush()?;
                 Ok(())
             })?;
         }
-        let worst = rows
-            .iter()
-            .map(|s| s.tracking_error_m().amax())
-            .fold(0.0, f64::max);
-        let simulated = rows.last().map_or(0.0, |s| s.t_secs);
-        let (evaluations, steps) = sim.work();
         eprintln!(
-            "simulated {} s in {} s of computing ({steps} steps, {evaluations} evaluations); \
+            "simulated {} s in {} s of computing ({} steps, {} evaluations); \
              largest |h − h_ref| {} m",
-            Num(simulated),
-            Num(wall),
-            Num(worst)
+            Num(outcome.simulated_secs()),
+            Num(outcome.wall_secs),
+            outcome.steps,
+            outcome.evaluations,
+            Num(outcome.largest_error_m())
         );
-        match stop {
+        match &outcome.stop {
             None => {
                 eprintln!(
                     "wrote {} rows to {}",
@@ -197,15 +355,9 @@ impl SimulateConfig {
             Some(e) => bail!(
                 "the simulation stopped: {e}; wrote the {} rows before it (t = 0 to {} s) to {}{}",
                 records.len(),
-                Num(simulated),
+                Num(outcome.simulated_secs()),
                 crate::output::describe(&out),
-                if open_loop {
-                    " (open loop has no feedback, and with its forces held the mechanism is \
-                     unstable: rounding grows by e^(λt), λ ≈ 16/s for the paper's design; \
-                     `--control pd` follows the trajectory, docs/simulation.md)"
-                } else {
-                    ""
-                }
+                outcome.stop_explanation()
             ),
         }
     }

@@ -892,6 +892,13 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
             peak[leg] = peak[leg].max(e[leg].abs());
         }
     }
+    // The history is sampled every simulated millisecond, however slowly frames come (a loaded
+    // machine once drew the transient from samples 50 ms apart and missed its peak).
+    let times: Vec<f64> = h.state().simulate().history().map(|(t, _)| *t).collect();
+    assert!(times.len() > 250, "{} samples", times.len());
+    for w in times.windows(2) {
+        assert!((w[1] - w[0] - 1e-3).abs() < 1e-9, "{} → {}", w[0], w[1]);
+    }
     let s = *h.state().simulate().latest().unwrap();
     // Slider 1 stands 1 mm higher (within the few µm by which the static forces of the held
     // pose miss the new one); the others are back within a few µm.
@@ -921,5 +928,17 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
         h.state().session().pose(),
         last,
         "stopping leaves the pose where it was"
+    );
+    // In slow motion (the default speed, 0.05) a turn of the worker covers less than one sample
+    // interval: the simulation still advances.
+    h.state_mut().session_mut().state.sim_speed = 0.05;
+    h.get_by_label("▶ simulate").click();
+    h.step();
+    assert!(
+        step_until(&mut h, |app| app
+            .simulate()
+            .latest()
+            .is_some_and(|s| s.t_secs > 0.005)),
+        "slow motion does not advance"
     );
 }

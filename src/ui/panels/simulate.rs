@@ -37,7 +37,8 @@ enum Command {
 
 /// What a running simulation reports.
 enum Report {
-    Sample(Box<SimulationSample>),
+    /// The samples of one turn, [`SAMPLE_SECS`] of simulated time apart.
+    Samples(Vec<SimulationSample>),
     /// It ended: at the trajectory's end (`None`) or with the reason it stopped.
     Ended(Option<String>),
 }
@@ -45,6 +46,10 @@ enum Report {
 /// The longest simulated time one turn of the worker integrates: if the machine falls behind
 /// real time, the simulation slows down instead of catching up in a burst.
 const MAX_TURN_SECS: f64 = 0.05;
+
+/// The simulated time between two samples reported, whatever the frame rate: the tracking-error
+/// plot resolves the crosstalk's transient (tens of milliseconds) even when frames are slow.
+const SAMPLE_SECS: f64 = 1e-3;
 
 /// A simulation on its thread. Dropping it stops the thread (its channels close).
 struct Job {
@@ -76,6 +81,11 @@ fn start(
             };
         let mut last = Instant::now();
         let mut speed = speed;
+        let t0 = sim.t_secs();
+        // The simulated time reached so far by the wall clock (the simulation itself stops at
+        // the last sample before it); the next sample is number `k`, at t0 + k·SAMPLE_SECS.
+        let mut clock = t0;
+        let mut k: u64 = 0;
         loop {
             loop {
                 match command_rx.try_recv() {
@@ -88,20 +98,44 @@ fn start(
             let now = Instant::now();
             let wall = now.duration_since(last).as_secs_f64();
             last = now;
-            let mut target = sim.t_secs() + (wall * speed).min(MAX_TURN_SECS);
-            let end = duration.is_some_and(|d| target >= d);
+            clock += (wall * speed).min(MAX_TURN_SECS);
+            let end = duration.is_some_and(|d| clock >= d);
             if let Some(d) = duration {
-                target = target.min(d);
+                clock = clock.min(d);
             }
-            let outcome = sim.advance_to(target).and_then(|()| sim.sample());
-            let sent = match outcome {
-                Ok(s) => report_tx.send(Report::Sample(Box::new(s))),
-                Err(e) => {
-                    let _ = report_tx.send(Report::Ended(Some(e.to_string())));
-                    ctx.request_repaint();
-                    return;
+            let target = clock;
+            let mut batch = Vec::new();
+            let mut failed = None;
+            loop {
+                let t = t0 + k as f64 * SAMPLE_SECS;
+                // The trajectory's end is the last sample, wherever it falls.
+                let t = if end && t > target { target } else { t };
+                if t > target
+                    || batch
+                        .last()
+                        .is_some_and(|s: &SimulationSample| s.t_secs >= t)
+                {
+                    break;
                 }
+                match sim.advance_to(t).and_then(|()| sim.sample()) {
+                    Ok(s) => batch.push(s),
+                    Err(e) => {
+                        failed = Some(e);
+                        break;
+                    }
+                }
+                k += 1;
+            }
+            let sent = if batch.is_empty() {
+                Ok(())
+            } else {
+                report_tx.send(Report::Samples(batch))
             };
+            if let Some(e) = failed {
+                let _ = report_tx.send(Report::Ended(Some(e.to_string())));
+                ctx.request_repaint();
+                return;
+            }
             ctx.request_repaint();
             if sent.is_err() {
                 return;
@@ -242,11 +276,13 @@ impl SimulatePanel {
         let mut ended = None;
         while let Ok(report) = job.reports.try_recv() {
             match report {
-                Report::Sample(s) => {
-                    let e = s.tracking_error_m();
-                    self.history
-                        .push_back((s.t_secs, [e.x * 1e6, e.y * 1e6, e.z * 1e6]));
-                    self.latest = Some(*s);
+                Report::Samples(batch) => {
+                    for s in batch {
+                        let e = s.tracking_error_m();
+                        self.history
+                            .push_back((s.t_secs, [e.x * 1e6, e.y * 1e6, e.z * 1e6]));
+                        self.latest = Some(s);
+                    }
                 }
                 Report::Ended(why) => {
                     ended = Some(why.unwrap_or_else(|| "the trajectory ended".into()));
