@@ -198,7 +198,7 @@ pub fn fig5_search() -> Result<(Vec<Fig5Case>, usize)> {
     Ok((cases, tried))
 }
 
-/// A report figure of `kind` for `mech`: 1280 × 720, the kind's default axes.
+/// A report figure of `kind` for `mech`: the kind's default size and axes.
 fn figure_spec(
     kind: PlotKind,
     mech: &Mechanism,
@@ -206,10 +206,11 @@ fn figure_spec(
     subtitle: String,
 ) -> PlotSpec {
     let (alpha, beta, z) = default_axes(kind, mech);
+    let (width, height) = kind.default_size();
     PlotSpec {
         kind,
-        width: 1280,
-        height: 720,
+        width,
+        height,
         samples: 301,
         trajectory,
         alpha,

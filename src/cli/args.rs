@@ -291,9 +291,10 @@ pub struct PlotArgs {
     /// mechanism's `slider.stiffness_n_per_m`.
     #[arg(long, value_parser = parse::stiffness, allow_hyphen_values = true)]
     pub stiffness: Option<[f64; 3]>,
-    /// Figure size in pixels (SVG too: its user units).
-    #[arg(long, default_value = "1280x720", value_parser = parse::size)]
-    pub size: (u32, u32),
+    /// Figure size in pixels (SVG too: its user units); default 1280x720, or 1800x640 for the
+    /// three maps of `parasitic` and `frequency-map`.
+    #[arg(long, value_parser = parse::size)]
+    pub size: Option<(u32, u32)>,
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }

@@ -123,12 +123,13 @@ impl PlotConfig {
         let stiffness = args
             .stiffness
             .or(mech.actuator_stiffness_n_per_m.map(|k| [k; 3]));
+        let (width, height) = args.size.unwrap_or(args.kind.default_size());
         let spec = PlotSpec {
             crosstalk,
             stiffness,
             kind: args.kind,
-            width: args.size.0,
-            height: args.size.1,
+            width,
+            height,
             trajectory,
             samples,
             alpha,

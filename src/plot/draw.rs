@@ -709,9 +709,10 @@ where
     DB::ErrorType: 'static,
 {
     let px = |v: f64| (v * s).round() as i32;
-    // Square cells: the map takes a square (plus its label areas), the colour bar sits beside it.
+    // Square cells: the map takes a square (plus its label areas), the colour bar sits beside it
+    // with its labels on its right.
     let (aw, ah) = area.dim_in_pixel();
-    let bar_w = px(150.0) as u32;
+    let bar_w = px(112.0) as u32;
     let map_w = (ah + px(40.0) as u32).min(aw.saturating_sub(bar_w));
     // Where the width is what limits (several maps side by side), shorten the height to match:
     // the x labels and caption take about 20 px more than the y labels.
@@ -838,14 +839,18 @@ where
     let mut bar = ChartBuilder::on(&bar_area)
         .margin_top(px(44.0))
         .margin_bottom(px(60.0))
-        .margin_left(px(6.0))
-        .margin_right(px(30.0))
-        .y_label_area_size(px(84.0))
-        .caption(
-            &m.colorbar_label,
-            (FONT, px(14.0) as f64).into_font().color(&INK),
-        )
+        .margin_left(px(8.0))
+        .margin_right(px(4.0))
+        .right_y_label_area_size(px(72.0))
         .build_cartesian_2d(0.0..1.0, lo..hi)
+        .map_err(err)?;
+    // Its label above it, clear of the top value's label (a chart caption would touch it).
+    bar_area
+        .draw(&Text::new(
+            m.colorbar_label.clone(),
+            (px(8.0), px(14.0)),
+            (FONT, px(14.0) as f64).into_font().color(&INK),
+        ))
         .map_err(err)?;
     bar.configure_mesh()
         .disable_mesh()

@@ -55,6 +55,15 @@ impl PlotKind {
         matches!(self, PlotKind::Sliders | PlotKind::Forces)
     }
 
+    /// The figure size when none is asked for (pixels): three maps side by side take a wide,
+    /// short figure (at 1280 × 720 each map was a fifth of the figure, in a band of white).
+    pub fn default_size(self) -> (u32, u32) {
+        match self {
+            PlotKind::Parasitic | PlotKind::FrequencyMap => (1800, 640),
+            _ => (1280, 720),
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             PlotKind::Sliders => "sliders",

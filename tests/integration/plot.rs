@@ -90,6 +90,28 @@ fn every_kind_renders_png_of_the_size_and_svg_that_parses() {
     }
 }
 
+/// Without --size a figure takes its kind's size: three maps side by side a wide one, which they
+/// fill (at 1280 × 720 they took 13 % of it, in a band of white; now more than a third).
+#[test]
+fn three_map_figures_are_wide_and_filled() {
+    let dir = tempfile::tempdir().unwrap();
+    for (kind, size, extra) in [
+        ("parasitic", (1800, 640), vec![]),
+        ("frequency-map", (1800, 640), vec!["--stiffness", "2e5"]),
+        ("ici-map", (1280, 720), vec![]),
+    ] {
+        let png = dir.path().join(format!("{kind}.png"));
+        let mut args = vec!["plot", kind, "--out", png.to_str().unwrap()];
+        args.extend(extra);
+        ok(&args);
+        let img = image::open(&png).unwrap().to_rgb8();
+        assert_eq!((img.width(), img.height()), size, "{kind}");
+        let inked = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+        let fraction = inked as f64 / (size.0 * size.1) as f64;
+        assert!(fraction > 0.35, "{kind}: {:.0} % inked", 100.0 * fraction);
+    }
+}
+
 fn read_csv(path: &Path) -> (Vec<String>, Vec<csv::StringRecord>) {
     let mut r = csv::Reader::from_path(path).unwrap();
     let h = r.headers().unwrap().iter().map(str::to_owned).collect();
