@@ -189,32 +189,40 @@ impl SimulationRecord {
 mod tests {
     use super::*;
 
-    /// `values()` is in the CSV's order: a row serialized by csv is the values, one by one.
-    #[test]
-    fn values_are_in_the_csv_order() {
-        let mech = Mechanism::paper();
-        let traj = crate::trajectory::resolve("tilt-circle").unwrap();
-        let r = ExportRecord::at(&mech, &traj, 0.7).unwrap();
+    /// A record as the csv crate writes it: its header line and its values.
+    fn written(r: &impl Serialize) -> (String, Vec<f64>) {
         let mut w = csv::Writer::from_writer(Vec::new());
-        w.serialize(&r).unwrap();
+        w.serialize(r).unwrap();
         let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
         let mut lines = text.lines();
-        assert_eq!(lines.next(), Some(EXPORT_COLUMNS));
-        let row: Vec<f64> = lines
+        let header = lines.next().unwrap().to_owned();
+        let row = lines
             .next()
             .unwrap()
             .split(',')
             .map(|v| v.parse().unwrap())
             .collect();
-        assert_eq!(row, r.values());
+        (header, row)
+    }
+
+    fn motion() -> ExportRecord {
+        let traj = crate::trajectory::resolve("tilt-circle").unwrap();
+        ExportRecord::at(&Mechanism::paper(), &traj, 0.7).unwrap()
+    }
+
+    /// `values()` is in the CSV's order: a row serialized by csv is the values, one by one.
+    #[test]
+    fn values_are_in_the_csv_order() {
+        let r = motion();
+        assert_eq!(
+            written(&r),
+            (EXPORT_COLUMNS.to_owned(), r.values().to_vec())
+        );
     }
 
     /// The same for a simulation row, with every tracking column distinct.
     #[test]
     fn simulation_values_are_in_the_csv_order() {
-        let mech = Mechanism::paper();
-        let traj = crate::trajectory::resolve("tilt-circle").unwrap();
-        let motion = ExportRecord::at(&mech, &traj, 0.7).unwrap();
         let tracking = TrackingRecord {
             href1: 1.0,
             href2: 2.0,
@@ -224,18 +232,13 @@ mod tests {
             err3: 6.0,
             energy_j: 7.0,
         };
-        let r = SimulationRecord { motion, tracking };
-        let mut w = csv::Writer::from_writer(Vec::new());
-        w.serialize(&r).unwrap();
-        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
-        let mut lines = text.lines();
-        assert_eq!(lines.next(), Some(SIMULATION_COLUMNS));
-        let row: Vec<f64> = lines
-            .next()
-            .unwrap()
-            .split(',')
-            .map(|v| v.parse().unwrap())
-            .collect();
-        assert_eq!(row, r.values());
+        let r = SimulationRecord {
+            motion: motion(),
+            tracking,
+        };
+        assert_eq!(
+            written(&r),
+            (SIMULATION_COLUMNS.to_owned(), r.values().to_vec())
+        );
     }
 }

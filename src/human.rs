@@ -9,23 +9,41 @@ pub struct Num(pub f64);
 
 impl fmt::Display for Num {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let x = self.0;
-        if !x.is_finite() {
-            return write!(f, "{x}");
+        f.write_str(&significant(self.0, 6))
+    }
+}
+
+/// `x` with at most `digits` significant digits, as [`Num`] prints it.
+fn significant(x: f64, digits: i32) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    // `+ 0.0` prints the zero of −0 as 0.
+    let x = x + 0.0;
+    if x == 0.0 {
+        return "0".into();
+    }
+    let magnitude = x.abs().log10().floor() as i32;
+    if !(-4..6).contains(&magnitude) {
+        let s = format!("{x:.*e}", (digits - 1) as usize);
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        return format!("{}e{exponent}", trim(mantissa));
+    }
+    let decimals = (digits - 1 - magnitude).max(0) as usize;
+    trim(&format!("{x:.decimals$}")).to_owned()
+}
+
+/// Two numbers that a message compares (a value and the limit it passed), each with as many
+/// significant digits as tell them apart (six at least, 17 at most): never "h = 0.012 m, below
+/// the rail's lower end at 0.012 m".
+pub fn apart(a: f64, b: f64) -> (String, String) {
+    let mut digits = 6;
+    loop {
+        let (sa, sb) = (significant(a, digits), significant(b, digits));
+        if sa != sb || a == b || digits >= 17 {
+            return (sa, sb);
         }
-        // `+ 0.0` prints the zero of −0 as 0.
-        let x = x + 0.0;
-        if x == 0.0 {
-            return write!(f, "0");
-        }
-        let magnitude = x.abs().log10().floor() as i32;
-        if !(-4..6).contains(&magnitude) {
-            let s = format!("{x:.5e}");
-            let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
-            return write!(f, "{}e{exponent}", trim(mantissa));
-        }
-        let decimals = (5 - magnitude).max(0) as usize;
-        write!(f, "{}", trim(&format!("{x:.decimals$}")))
+        digits += 1;
     }
 }
 
@@ -39,7 +57,21 @@ fn trim(s: &str) -> &str {
 
 #[cfg(test)]
 mod tests {
-    use super::Num;
+    use super::{Num, apart};
+
+    #[test]
+    fn compared_numbers_are_told_apart() {
+        let pair = |a: &str, b: &str| (a.to_owned(), b.to_owned());
+        assert_eq!(apart(0.0119999999, 0.012), pair("0.0119999999", "0.012"));
+        assert_eq!(apart(0.2000004, 0.2), pair("0.2000004", "0.2"));
+        assert_eq!(apart(0.0305, 0.04), pair("0.0305", "0.04"));
+        assert_eq!(apart(0.04, 0.04), pair("0.04", "0.04"));
+        // The next float after 0.012 needs all 17 digits.
+        let next = f64::from_bits(0.012f64.to_bits() + 1);
+        let (a, b) = apart(next, 0.012);
+        assert_ne!(a, b);
+        assert_eq!(a.parse::<f64>().unwrap(), next);
+    }
 
     #[test]
     fn numbers_read_as_people_write_them() {

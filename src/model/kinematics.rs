@@ -98,30 +98,33 @@ impl fmt::Display for LegLimit {
             LegLimit::OutOfReach {
                 horizontal_m,
                 link_length_m,
-            } => write!(
-                f,
-                "its spherical joint is {} m from the rail but the link is {} m long",
-                Num(horizontal_m),
-                Num(link_length_m)
-            ),
+            } => {
+                let (d, l) = crate::human::apart(horizontal_m, link_length_m);
+                write!(
+                    f,
+                    "its spherical joint is {d} m from the rail but the link is {l} m long"
+                )
+            }
             LegLimit::BelowRail {
                 height_m,
                 rail_min_m,
-            } => write!(
-                f,
-                "the slider would sit at h = {} m, below the rail's lower end at {} m",
-                Num(height_m),
-                Num(rail_min_m)
-            ),
+            } => {
+                let (h, end) = crate::human::apart(height_m, rail_min_m);
+                write!(
+                    f,
+                    "the slider would sit at h = {h} m, below the rail's lower end at {end} m"
+                )
+            }
             LegLimit::AboveRail {
                 height_m,
                 rail_max_m,
-            } => write!(
-                f,
-                "the slider would sit at h = {} m, above the rail's upper end at {} m",
-                Num(height_m),
-                Num(rail_max_m)
-            ),
+            } => {
+                let (h, end) = crate::human::apart(height_m, rail_max_m);
+                write!(
+                    f,
+                    "the slider would sit at h = {h} m, above the rail's upper end at {end} m"
+                )
+            }
         }
     }
 }
