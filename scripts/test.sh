@@ -42,6 +42,13 @@ if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "$XDG_RUNTIME_DIR" ]; then
     export XDG_RUNTIME_DIR
 fi
 
+# A clean run writes about 4.4 GB under target/ (debug build, clippy, the venv and the Python
+# build). With less room the linker dies of SIGBUS mid-build; say so first.
+free_kb="$(df -Pk . | awk 'NR == 2 { print $4 }')"
+if [ -n "$free_kb" ] && [ "$free_kb" -lt $((6 * 1024 * 1024)) ]; then
+    echo "warning: $((free_kb / 1024)) MB free here; a clean test run needs about 4.4 GB in target/" >&2
+fi
+
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== vendor/egui-wgpu is the release plus its patch"

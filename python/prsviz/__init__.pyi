@@ -122,7 +122,7 @@ def simulate(
     kp: Optional[Union[float, Sequence[float]]] = None,
     kd: Optional[Union[float, Sequence[float]]] = None,
     feedforward: Literal["reference", "gravity", "none"] = "reference",
-    steps: Sequence[Union[str, Tuple[int, float, float]]] = (),
+    steps: Optional[Sequence[Union[str, Tuple[int, float, float]]]] = None,
     duration: Optional[float] = None,
     samples: Optional[int] = None,
     wrench: Optional[Tuple[float, float, float, float, float, float]] = None,

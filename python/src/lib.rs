@@ -338,7 +338,7 @@ fn setpoint_step(v: &Bound<'_, PyAny>) -> PyResult<SetpointStep> {
 /// raises `SimulationStopped`, whose `columns` hold the rows before the stop.
 #[pyfunction]
 #[pyo3(signature = (mech, trajectory=None, *, alpha=0.0, beta=0.0, z=None, control=None,
-    kp=None, kd=None, feedforward="reference", steps=Vec::new(), duration=None, samples=None,
+    kp=None, kd=None, feedforward="reference", steps=None, duration=None, samples=None,
     wrench=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
@@ -352,7 +352,7 @@ fn simulate<'py>(
     kp: Option<Bound<'py, PyAny>>,
     kd: Option<Bound<'py, PyAny>>,
     feedforward: &str,
-    steps: Vec<Bound<'py, PyAny>>,
+    steps: Option<Vec<Bound<'py, PyAny>>>,
     duration: Option<f64>,
     samples: Option<u64>,
     wrench: Option<[f64; 6]>,
@@ -392,7 +392,11 @@ fn simulate<'py>(
         kp_n_per_m: kp.map(|k| three(&k, "kp")).transpose()?,
         kd_ns_per_m: kd.map(|k| three(&k, "kd")).transpose()?,
         feedforward,
-        steps: steps.iter().map(setpoint_step).collect::<PyResult<_>>()?,
+        steps: steps
+            .unwrap_or_default()
+            .iter()
+            .map(setpoint_step)
+            .collect::<PyResult<_>>()?,
         duration_secs: duration,
         samples,
         wrench: wrench.map(|w| Wrench {
@@ -523,7 +527,10 @@ static HEADLESS: Mutex<Option<prsviz::render::Headless>> = Mutex::new(None);
 /// `text` the overlay's text block.
 #[pyfunction]
 #[pyo3(signature = (mech, alpha, beta, z=None, size=(1280, 720), azimuth=75.0, elevation=24.0,
-    distance=None, target=None, orthographic=false, ici_range=(0.0, 0.6), text=true))]
+    distance=None, target=None, orthographic=false, ici_range=(0.0, 0.6), text=true),
+    text_signature = "(mech, alpha, beta, z=None, size=(1280, 720), azimuth=75.0, \
+    elevation=24.0, distance=None, target=None, orthographic=False, ici_range=(0.0, 0.6), \
+    text=True)")]
 #[allow(clippy::too_many_arguments)]
 fn render<'py>(
     py: Python<'py>,

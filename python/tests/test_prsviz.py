@@ -69,6 +69,14 @@ def test_pose_is_the_cli_json():
     assert len(ours["natural_modes"]["frequencies_hz"]) == 3
 
 
+def test_signatures_show_their_defaults():
+    import inspect
+    for f in [prsviz.pose, prsviz.export, prsviz.sweep, prsviz.render, prsviz.design_indices,
+              prsviz.simulate]:
+        assert "Ellipsis" not in str(inspect.signature(f)), f.__name__
+    assert inspect.signature(prsviz.render).parameters["size"].default == (1280, 720)
+
+
 @pytest.mark.parametrize("trajectory", ["paper-eq23", "tilt-circle"])
 def test_export_is_the_cli_csv_to_the_bit(tmp_path, trajectory):
     m = prsviz.Mechanism.preset("paper")
