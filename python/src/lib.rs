@@ -110,6 +110,40 @@ impl PyMechanism {
             .map_err(value_error)
     }
 
+    /// The fields `with_fields` takes, by their TOML paths (as `design sweep --vary` names
+    /// them; an inertia's diagonal entry as `[k]`).
+    #[staticmethod]
+    fn design_fields() -> Vec<String> {
+        prsviz::design::DESIGN_FIELDS
+            .iter()
+            .map(|(n, _)| (*n).to_owned())
+            .collect()
+    }
+
+    /// This design with fields changed, by TOML path (`{"geometry.rail_inclination_deg": 75}`),
+    /// validated as a mechanism file is. While R, r, l or θ change and `geometry.home_z_m` is
+    /// not given, the home height follows so that the sliders keep their home travel, as in
+    /// `design sweep` and the window's design panel.
+    fn with_fields(&self, fields: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let values = fields
+            .iter()
+            .map(|(k, v)| {
+                let path: String = k
+                    .extract()
+                    .map_err(|_| PyValueError::new_err("a field's name is its TOML path, a str"))?;
+                let field =
+                    prsviz::design::DesignField::parse(&path).map_err(PyValueError::new_err)?;
+                let value: f64 = v.extract().map_err(|_| {
+                    PyValueError::new_err(format!("{path}: the value must be a number"))
+                })?;
+                Ok((field, value))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        prsviz::design::design(&self.inner, &values)
+            .map(|inner| Self { inner })
+            .map_err(|e| PyValueError::new_err(e.0))
+    }
+
     /// The mechanism as a mechanism file's text (it loads back to the same mechanism).
     fn to_toml(&self) -> String {
         self.inner.to_toml()

@@ -140,6 +140,34 @@ def test_design_indices_are_the_cli_evaluate():
     assert ours["cells"] == theirs["cells"]
 
 
+def test_with_fields_is_the_design_sweep(tmp_path):
+    # Each design of a CLI design sweep, made in Python by with_fields, has the sweep's indices.
+    out = tmp_path / "d.csv"
+    cli("design", "sweep", "--vary", "geometry.rail_inclination_deg=60:90:3",
+        "--vary", "link.mass_kg=0.002:0.004:2", "--out", str(out))
+    header, rows = read_csv(out)
+    base = prsviz.Mechanism.preset("paper")
+    assert "geometry.rail_inclination_deg" in prsviz.Mechanism.design_fields()
+    for r in rows:
+        m = base.with_fields({header[0]: float(r[0]), header[1]: float(r[1])})
+        assert (m.rail_inclination_deg, m.link_mass_kg) == (float(r[0]), float(r[1]))
+        ours = prsviz.design_indices(m)
+        for k, name in enumerate(header[2:-1], start=2):
+            assert ours[name] == float(r[k]), name
+    # The home height follows θ so the sliders keep their home travel: as the shipped preset.
+    tilted = base.with_fields({"geometry.rail_inclination_deg": 75.0})
+    assert tilted.home_z_m != base.home_z_m
+    h_home = prsviz.pose(tilted, 0.0, 0.0)["slider_heights_m"]
+    assert max(abs(h - prsviz.pose(base, 0.0, 0.0)["slider_heights_m"][0]) for h in h_home) < 1e-12
+    assert base.home_z_m == 0.084846  # unchanged: with_fields makes a new design
+    with pytest.raises(ValueError, match="unknown field `geometry.radius`"):
+        base.with_fields({"geometry.radius": 0.05})
+    with pytest.raises(ValueError, match="link_length_m"):
+        base.with_fields({"geometry.link_length_m": -0.04})
+    with pytest.raises(ValueError, match="must be a number"):
+        base.with_fields({"link.mass_kg": "heavy"})
+
+
 def cli_error(*args):
     out = cli(*args, check=False)
     assert out.returncode == 1, out
