@@ -158,6 +158,7 @@ struct Context<'a> {
     mech: &'a Mechanism,
     actuation: &'a Actuation,
     wrench: Option<Wrench>,
+    disturbance: Option<Wrench>,
     options: SimulationOptions,
     /// Set-point offsets in force now (PD steps already taken).
     offsets_m: [f64; 3],
@@ -190,10 +191,11 @@ impl Context<'_> {
         let m = dynamics::mass_matrix(mech, &kin);
         let c = dynamics::coriolis_force(mech, &kin, &biases, &state.q_dot);
         let g = dynamics::gravity_vector(mech, &kin);
-        let q_e = self
-            .wrench
-            .as_ref()
-            .map_or_else(Vector3::zeros, |w| dynamics::external_force(&kin, w));
+        let q_e = [self.wrench, self.disturbance]
+            .iter()
+            .flatten()
+            .map(|w| dynamics::external_force(&kin, w))
+            .sum::<Vector3<f64>>();
         let drive = self.actuation.forces(
             mech,
             t,
@@ -291,6 +293,8 @@ pub struct Simulator {
     mech: Mechanism,
     actuation: Actuation,
     wrench: Option<Wrench>,
+    /// A wrench the controller does not know of ([`Simulator::set_disturbance`]).
+    disturbance: Option<Wrench>,
     options: SimulationOptions,
     t_secs: f64,
     state: State,
@@ -320,6 +324,7 @@ impl Simulator {
             mech,
             actuation,
             wrench,
+            disturbance: None,
             options,
             t_secs: 0.0,
             state: initial,
@@ -381,6 +386,22 @@ impl Simulator {
         }
     }
 
+    /// A wrench on the platform from now on that the controller does not know of (the
+    /// window's load): unlike the wrench given at the start, which a reference feedforward
+    /// balances, it is left to the feedback. Non-finite components are refused (kept as was).
+    pub fn set_disturbance(&mut self, disturbance: Option<Wrench>) {
+        if disturbance.is_none_or(|w| {
+            w.force_n
+                .iter()
+                .chain(w.moment_nm.iter())
+                .all(|v| v.is_finite())
+        }) {
+            self.disturbance = disturbance;
+            // The accelerations at this instant change with the load.
+            self.cached = None;
+        }
+    }
+
     /// Applies every pending step due by now.
     fn take_due_steps(&mut self) {
         while self
@@ -398,6 +419,7 @@ impl Simulator {
             mech: &self.mech,
             actuation: &self.actuation,
             wrench: self.wrench,
+            disturbance: self.disturbance,
             options: self.options,
             offsets_m: self.offsets_m,
             failure: Cell::new(None),

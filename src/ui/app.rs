@@ -118,12 +118,17 @@ impl PrsvizApp {
         &self.session
     }
 
-    /// The live model, to act on (for tests).
-    /// The simulate panel (tests drive it).
+    /// The simulate panel (tests read it).
     pub fn simulate(&self) -> &SimulatePanel {
         &self.simulate
     }
 
+    /// The simulate panel, to act on as its controls do (for tests).
+    pub fn simulate_mut(&mut self) -> &mut SimulatePanel {
+        &mut self.simulate
+    }
+
+    /// The live model, to act on (for tests).
     pub fn session_mut(&mut self) -> &mut Session {
         &mut self.session
     }

@@ -41,6 +41,9 @@ pub struct State {
     pub sim_step_mm: f64,
     /// Simulated seconds per wall second (slow motion below 1).
     pub sim_speed: f64,
+    /// A load on the platform's centre in simulate mode (N, downward), which the feedforward
+    /// does not know of.
+    pub sim_load_n: f64,
 }
 
 /// Where a mechanism comes from, so that it loads again by the same route.
@@ -115,6 +118,7 @@ impl Default for State {
             sim_kd_ns_per_m: 4.0,
             sim_step_mm: 1.0,
             sim_speed: 0.05,
+            sim_load_n: 0.0,
         }
     }
 }

@@ -850,6 +850,50 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Simulate mode under a load set while it runs: at the paper's home (vertical rails) each
+/// slider carries a third of a downward force F that the feedforward does not know of, so each
+/// settles F/(3 K_p) below its set-point (1 N, K_p = 2000 N/m: 166.67 µm), and a load set
+/// before the start applies from t = 0.
+#[test]
+fn simulate_mode_load_sags_the_sliders_by_the_closed_form() {
+    if skip() {
+        return;
+    }
+    let mut h = app_harness(1280.0, 900.0);
+    h.state_mut().session_mut().state.sim_speed = 1.0;
+    h.get_by_label("Simulation").click();
+    h.run();
+    h.get_by_label("▶ simulate").click();
+    h.step();
+    assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
+    h.state_mut().session_mut().state.sim_load_n = 1.0;
+    h.state_mut().simulate_mut().set_load(1.0);
+    let loaded_at = h.state().simulate().latest().unwrap().t_secs;
+    assert!(step_until(&mut h, |app| app
+        .simulate()
+        .latest()
+        .is_some_and(|s| s.t_secs > loaded_at + 0.3)));
+    let sag = 1.0 / (3.0 * 2000.0);
+    let e = h.state().simulate().latest().unwrap().tracking_error_m();
+    for leg in 0..3 {
+        // Settled (ζ ≈ 0.4 at ~40 Hz: 0.3 s is many time constants) to within 0.1 µm.
+        assert!((e[leg] + sag).abs() < 1e-7, "leg {}: {} m", leg + 1, e[leg]);
+    }
+    // A new run starts with the session's load.
+    h.get_by_label("■ stop").click();
+    h.run();
+    h.get_by_label("▶ simulate").click();
+    h.step();
+    assert!(step_until(&mut h, |app| app
+        .simulate()
+        .latest()
+        .is_some_and(|s| s.t_secs > 0.3)));
+    let e = h.state().simulate().latest().unwrap().tracking_error_m();
+    assert!((e[0] + sag).abs() < 1e-7, "{} m", e[0]);
+    h.get_by_label("■ stop").click();
+    h.step();
+}
+
 /// Simulate mode: start it, step slider 1's set-point with its button, and watch: the stepped
 /// slider settles 1 mm higher, the other two are disturbed on the way (the crosstalk) and come
 /// back, the tracking errors are shown, and the pose controls are locked until it stops.

@@ -12,7 +12,7 @@ use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints};
 
 use super::{WARNING, leg_colour};
-use crate::model::Mechanism;
+use crate::model::{Mechanism, Wrench};
 use crate::simulate::{
     Actuation, Control, Feedforward, PdGains, Reference, SimulationOptions, SimulationSample,
     Simulator,
@@ -23,7 +23,8 @@ use crate::ui::session::Session;
 pub const SIMULATION_HELP: &str = "The Simulation section integrates the mechanism forward in \
 time under PD control of every slider (K_p, K_d), in slow motion by default. A leg's button \
 steps its set-point: the other two legs move although theirs stay, by about their ICI (the \
-crosstalk). The pose controls are locked while it runs.";
+crosstalk). A load on the platform, set at any time, makes the sliders sag until the loops \
+hold it. The pose controls are locked while it runs.";
 
 /// What the window asks of a running simulation.
 enum Command {
@@ -33,6 +34,16 @@ enum Command {
     },
     /// Simulated seconds per wall second.
     Speed(f64),
+    /// The load on the platform from now on (N, downward).
+    Load(f64),
+}
+
+/// A downward force of `load_n` on the platform's centre.
+fn load_wrench(load_n: f64) -> Option<Wrench> {
+    (load_n != 0.0).then(|| Wrench {
+        force_n: nalgebra::Vector3::new(0.0, 0.0, -load_n),
+        moment_nm: nalgebra::Vector3::zeros(),
+    })
 }
 
 /// What a running simulation reports.
@@ -63,6 +74,7 @@ fn start(
     mech: Mechanism,
     actuation: Actuation,
     speed: f64,
+    load_n: f64,
     version: u64,
     ctx: egui::Context,
 ) -> Job {
@@ -79,6 +91,7 @@ fn start(
                     return;
                 }
             };
+        sim.set_disturbance(load_wrench(load_n));
         let mut last = Instant::now();
         let mut speed = speed;
         let t0 = sim.t_secs();
@@ -91,6 +104,7 @@ fn start(
                 match command_rx.try_recv() {
                     Ok(Command::Step { leg, delta_m }) => sim.step_now(leg, delta_m),
                     Ok(Command::Speed(s)) => speed = s,
+                    Ok(Command::Load(n)) => sim.set_disturbance(load_wrench(n)),
                     Err(TryRecvError::Empty) => break,
                     Err(TryRecvError::Disconnected) => return,
                 }
@@ -192,10 +206,12 @@ impl SimulatePanel {
         self.history.iter()
     }
 
-    /// The rolling plot's y half-range (µm) and the leg left off it, when one leg's swing is
-    /// more than three times the largest of the others' (a stepped slider): then the others set
-    /// the scale, with 40 % room. `None` lets the plot fit everything.
-    fn plot_scale(&self) -> (Option<f64>, Option<usize>) {
+    /// The rolling plot's y half-range (µm), symmetric about zero, and the leg left off it,
+    /// when one leg's swing is more than three times the largest of the others' (a stepped
+    /// slider): then the others set the scale, with 40 % room; otherwise every leg fits with
+    /// 15 % room. (Left to fit itself, the plot hugged a settled sag of −166.67 µm so closely
+    /// that its one tick label read −166.66666667.)
+    fn plot_scale(&self) -> (f64, Option<usize>) {
         let mut peak = [0.0f64; 3];
         for (_, e) in &self.history {
             for leg in 0..3 {
@@ -206,9 +222,9 @@ impl SimulatePanel {
         order.sort_by(|&a, &b| peak[b].total_cmp(&peak[a]));
         let (top, second) = (peak[order[0]], peak[order[1]]);
         if second > 0.0 && top > 3.0 * second {
-            (Some((1.4 * second).max(0.5)), Some(order[0]))
+            ((1.4 * second).max(0.5), Some(order[0]))
         } else {
-            (None, None)
+            ((1.15 * top).max(0.5), None)
         }
     }
 
@@ -245,6 +261,7 @@ impl SimulatePanel {
             session.mechanism().clone(),
             actuation,
             session.state.sim_speed,
+            session.state.sim_load_n,
             session.mechanism_version(),
             ctx.clone(),
         ));
@@ -257,6 +274,13 @@ impl SimulatePanel {
     }
 
     /// Steps one slider's set-point by the panel's step.
+    /// Sets the load of a running simulation (the next run starts with the session's).
+    pub fn set_load(&mut self, load_n: f64) {
+        if let Some(job) = &self.job {
+            let _ = job.commands.send(Command::Load(load_n));
+        }
+    }
+
     pub fn step(&mut self, leg: usize, delta_m: f64) {
         if let Some(job) = &self.job
             && job.commands.send(Command::Step { leg, delta_m }).is_ok()
@@ -348,6 +372,25 @@ impl SimulatePanel {
                 .changed();
             if changed && let Some(job) = &self.job {
                 let _ = job.commands.send(Command::Speed(session.state.sim_speed));
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("load");
+            let changed = ui
+                .add(
+                    egui::DragValue::new(&mut session.state.sim_load_n)
+                        .range(-50.0..=50.0)
+                        .speed(0.01)
+                        .suffix(" N"),
+                )
+                .on_hover_text(
+                    "A downward force on the platform's centre (a payload), applied at once, \
+                     also while it runs; the feedforward does not know of it, so the sliders \
+                     sag until the PD loops hold it",
+                )
+                .changed();
+            if changed {
+                self.set_load(session.state.sim_load_n);
             }
         });
         ui.horizontal(|ui| {
@@ -446,9 +489,7 @@ impl SimulatePanel {
                 .allow_zoom(false)
                 .allow_scroll(false)
                 .show(ui, |plot| {
-                    if let Some(s) = scale {
-                        plot.set_plot_bounds_y(-s..=s);
-                    }
+                    plot.set_plot_bounds_y(-scale..=scale);
                     for line in lines {
                         plot.line(line);
                     }
