@@ -850,6 +850,15 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The window with its Simulation section open, simulating at real time.
+fn simulate_harness() -> Harness<'static, PrsvizApp> {
+    let mut h = app_harness(1280.0, 900.0);
+    h.state_mut().session_mut().state.sim_speed = 1.0;
+    h.get_by_label("Simulation").click();
+    h.run();
+    h
+}
+
 /// Simulate mode under a load set while it runs: at the paper's home (vertical rails) each
 /// slider carries a third of a downward force F that the feedforward does not know of, so each
 /// settles F/(3 K_p) below its set-point (1 N, K_p = 2000 N/m: 166.67 µm), and a load set
@@ -859,10 +868,7 @@ fn simulate_mode_load_sags_the_sliders_by_the_closed_form() {
     if skip() {
         return;
     }
-    let mut h = app_harness(1280.0, 900.0);
-    h.state_mut().session_mut().state.sim_speed = 1.0;
-    h.get_by_label("Simulation").click();
-    h.run();
+    let mut h = simulate_harness();
     h.get_by_label("▶ simulate").click();
     h.step();
     assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
@@ -903,10 +909,7 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
     if skip() {
         return;
     }
-    let mut h = app_harness(1280.0, 900.0);
-    h.state_mut().session_mut().state.sim_speed = 1.0;
-    h.get_by_label("Simulation").click();
-    h.run();
+    let mut h = simulate_harness();
     let held = h
         .state()
         .session()
