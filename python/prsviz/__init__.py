@@ -7,10 +7,10 @@ index, computed by the same Rust code as the ``prsviz`` command line, to the bit
 0.31558
 
 Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`design_indices`,
-:func:`simulate`. Errors: ``ValueError`` (bad input), ``FileNotFoundError`` (a missing file),
-:class:`PoseError` (a ``ValueError``: a pose the mechanism cannot take) and
-:class:`SimulationStopped` (a ``PoseError``: a simulation that stopped early, with the rows before
-it), with the command line's messages. The GIL is released while Rust computes.
+:func:`simulate`, :func:`mjcf`; designs: :meth:`Mechanism.with_fields`. Errors: ``ValueError``
+(bad input), ``FileNotFoundError`` (a missing file), :class:`PoseError` (a ``ValueError``: a pose
+the mechanism cannot take) and :class:`SimulationStopped` (a ``PoseError``: a simulation that
+stopped early, with the rows before it), with the command line's messages. The GIL is released while Rust computes.
 """
 
 from ._prsviz import (
@@ -20,6 +20,7 @@ from ._prsviz import (
     __version__,
     design_indices,
     export,
+    mjcf,
     pose,
     render,
     simulate,
@@ -33,6 +34,7 @@ __all__ = [
     "__version__",
     "design_indices",
     "export",
+    "mjcf",
     "pose",
     "render",
     "simulate",

@@ -138,3 +138,6 @@ def simulate(
     or one value); without one the pose alpha, beta, z is held. ``steps``: set-point steps,
     ``"1=2mm@0.05"`` or ``(leg, delta_m, at_s)``. Raises :class:`SimulationStopped` when the
     run stops early."""
+
+def mjcf(mech: Mechanism, timestep: float = 1e-4) -> str:
+    """The mechanism as a MuJoCo model (MJCF text), as ``prsviz mjcf`` writes it."""

@@ -483,6 +483,25 @@ fn simulate<'py>(
     }
 }
 
+/// The mechanism as a MuJoCo model (MJCF text), as `prsviz mjcf` writes it: load it with
+/// `mujoco.MjModel.from_xml_string`. `timestep` is the model's integrator step (s).
+#[pyfunction]
+#[pyo3(signature = (mech, timestep=1e-4))]
+fn mjcf(mech: &PyMechanism, timestep: f64) -> PyResult<String> {
+    if !(timestep.is_finite() && timestep > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "timestep must be a positive number of seconds, got {timestep}"
+        )));
+    }
+    let m = &mech.inner;
+    prsviz::mjcf::mjcf(m, timestep).map_err(|e| {
+        pose_error(anyhow::Error::new(e).context(format!(
+            "mechanism `{}`: the home pose is not reachable",
+            m.name
+        )))
+    })
+}
+
 /// A float or a 1-D array of floats, as values.
 fn values(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     let out = if let Ok(x) = v.extract::<f64>() {
@@ -736,6 +755,7 @@ fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(design_indices, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(mjcf, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -72,7 +72,7 @@ def test_pose_is_the_cli_json():
 def test_signatures_show_their_defaults():
     import inspect
     for f in [prsviz.pose, prsviz.export, prsviz.sweep, prsviz.render, prsviz.design_indices,
-              prsviz.simulate]:
+              prsviz.simulate, prsviz.mjcf]:
         assert "Ellipsis" not in str(inspect.signature(f)), f.__name__
     assert inspect.signature(prsviz.render).parameters["size"].default == (1280, 720)
 
@@ -166,6 +166,22 @@ def test_with_fields_is_the_design_sweep(tmp_path):
         base.with_fields({"geometry.link_length_m": -0.04})
     with pytest.raises(ValueError, match="must be a number"):
         base.with_fields({"link.mass_kg": "heavy"})
+
+
+def test_mjcf_is_the_cli_file_and_loads_in_mujoco(tmp_path):
+    m = prsviz.Mechanism.preset("paper-rails-75deg")
+    out = tmp_path / "m.xml"
+    cli("mjcf", "--preset", "paper-rails-75deg", "--timestep", "0.0002", "--out", str(out))
+    text = prsviz.mjcf(m, timestep=0.0002)
+    assert text == out.read_text()
+    assert prsviz.mjcf(m) == prsviz.mjcf(m, 1e-4)
+    with pytest.raises(ValueError, match="timestep"):
+        prsviz.mjcf(m, timestep=0.0)
+    mujoco = pytest.importorskip("mujoco")
+    model = mujoco.MjModel.from_xml_string(text)
+    # The platform's free joint (7) and per leg a slide and a hinge; three connect constraints.
+    assert (model.nq, model.nu, model.neq) == (13, 3, 3)
+    assert model.opt.timestep == 0.0002
 
 
 def cli_error(*args):
