@@ -72,6 +72,8 @@ pub struct Session {
     /// The last message for the status line.
     pub status: String,
     view: PoseView,
+    /// The pose when the view's generation last changed (what the 3D view last drew).
+    drawn_pose: Pose,
     /// The design pinned as A, and a count of its changes (for caches: its map, its indices).
     /// Shared, so the 3D view hands it to each frame it composes without copying it.
     design_a: Option<std::sync::Arc<Mechanism>>,
@@ -104,6 +106,7 @@ impl Session {
             driven: false,
             driven_moving: false,
             status: String::new(),
+            drawn_pose: view.pose,
             view,
             design_a,
             a_version: 0,
@@ -200,12 +203,26 @@ impl Session {
         if self.driven && moved > 0.0 {
             self.pose = pose;
             self.limit = None;
-            self.refresh_view();
+            // The readouts follow every sample, but the 3D view redraws (on a new generation)
+            // only once the pose is a micrometre from what it drew: at rest a simulation moves
+            // by rounding at every sample, and a full-quality redraw on a software rasteriser
+            // costs ~30 ms a frame.
+            let visible = (pose.to_vector() - self.drawn_pose.to_vector()).amax() > 1e-6;
+            self.refresh_view_as(visible);
         }
     }
 
     fn refresh_view(&mut self) {
-        let generation = self.view.generation + 1;
+        self.refresh_view_as(true);
+    }
+
+    /// Recomputes the view of the pose; `visible`: as a new generation (readers that cache
+    /// redraw), else under the same one.
+    fn refresh_view_as(&mut self, visible: bool) {
+        let generation = self.view.generation + u64::from(visible);
+        if visible {
+            self.drawn_pose = self.pose;
+        }
         let traj = self.traj.as_ref().map(|t| (&t.file, self.t_secs));
         self.view = PoseView::of(&self.mech, self.pose, traj, generation);
         if self.traj.is_none() {
@@ -434,5 +451,33 @@ impl Session {
     /// The mechanism's home pose.
     pub fn home(&self) -> Pose {
         Pose::new(0.0, 0.0, self.mech.geometry.home_z_m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A driven pose (simulate mode) updates the pose and readouts at every sample, but the view's
+    /// generation, on which the 3D view redraws, only once the pose is a micrometre from what
+    /// was drawn: drifts of rounding at rest do not redraw.
+    #[test]
+    fn a_driven_pose_redraws_only_when_it_moves_visibly() {
+        let mut s = Session::new(Mechanism::paper(), State::default());
+        s.set_driven(true);
+        let home = s.pose();
+        let g = s.view().generation;
+        let nudged = |dz: f64| Pose::new(home.alpha_rad, home.beta_rad, home.z_m + dz);
+        s.show_driven(nudged(4e-7));
+        assert_eq!(s.pose(), nudged(4e-7), "the pose follows the sample");
+        assert_eq!(s.view().pose, nudged(4e-7), "and so do the readouts");
+        assert_eq!(s.view().generation, g, "no redraw for 0.4 µm");
+        s.show_driven(nudged(8e-7));
+        assert_eq!(s.view().generation, g, "0.8 µm from the drawn pose");
+        // 1.2 µm from what was drawn (though 0.4 µm from the last sample): redrawn.
+        s.show_driven(nudged(1.2e-6));
+        assert_eq!(s.view().generation, g + 1);
+        s.show_driven(nudged(1.6e-6));
+        assert_eq!(s.view().generation, g + 1);
     }
 }
