@@ -481,7 +481,7 @@ impl SimulatePanel {
                 );
             }
             Plot::new("simulate tracking error")
-                .height(120.0)
+                .height(150.0)
                 .legend(Legend::default())
                 .y_axis_label("h − h_ref (µm)")
                 .x_axis_label("t (s)")
