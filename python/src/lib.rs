@@ -310,12 +310,14 @@ fn export<'py>(
     py: Python<'py>,
     mech: &PyMechanism,
     trajectory: &str,
-    samples: Option<u64>,
+    samples: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let traj = resolve_trajectory(trajectory)?;
     let samples = prsviz::limits::check(
         "export rows",
-        samples.or(traj.samples_hint()).unwrap_or(301),
+        count("samples", samples)?
+            .or(traj.samples_hint())
+            .unwrap_or(301),
         prsviz::limits::MAX_EXPORT_ROWS,
     )
     .map_err(value_error)? as usize;
@@ -388,7 +390,7 @@ fn simulate<'py>(
     feedforward: &str,
     steps: Option<Vec<Bound<'py, PyAny>>>,
     duration: Option<f64>,
-    samples: Option<u64>,
+    samples: Option<i64>,
     wrench: Option<[f64; 6]>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = &mech.inner;
@@ -432,7 +434,7 @@ fn simulate<'py>(
             .map(setpoint_step)
             .collect::<PyResult<_>>()?,
         duration_secs: duration,
-        samples,
+        samples: count("samples", samples)?,
         wrench: wrench.map(|w| Wrench {
             force_n: nalgebra::Vector3::new(w[0], w[1], w[2]),
             moment_nm: nalgebra::Vector3::new(w[3], w[4], w[5]),
@@ -500,6 +502,16 @@ fn mjcf(mech: &PyMechanism, timestep: f64) -> PyResult<String> {
             m.name
         )))
     })
+}
+
+/// A count given from Python (an int of any sign): a negative one is a ValueError that names
+/// it, not an OverflowError.
+fn count(name: &str, v: Option<i64>) -> PyResult<Option<u64>> {
+    v.map(|n| {
+        u64::try_from(n)
+            .map_err(|_| PyValueError::new_err(format!("{name} must not be negative, got {n}")))
+    })
+    .transpose()
 }
 
 /// A float or a 1-D array of floats, as values.

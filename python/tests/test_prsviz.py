@@ -217,6 +217,11 @@ def test_errors_are_python_exceptions_with_the_cli_messages(tmp_path):
     with pytest.raises(prsviz.PoseError) as e:
         prsviz.export(m, leaving)
     assert "cannot be used" in str(e.value)
+    for samples in [0, -5]:
+        with pytest.raises(ValueError, match="samples"):
+            prsviz.export(m, "paper-eq23", samples)
+    with pytest.raises(ValueError, match="export rows"):
+        prsviz.export(m, "paper-eq23", 10**12)
     with pytest.raises(ValueError):
         prsviz.sweep(m, float("nan"), 0.0)
     with pytest.raises(ValueError):
@@ -345,7 +350,8 @@ def test_simulate_errors_are_the_cli_messages(tmp_path):
                    dict(control="pd", kp=1.0, kd=1.0, steps=[(4, 0.001, 0.1)]),
                    dict(control="pd", kp=1.0, kd=1.0, steps=["1=2xm@0.1"]),
                    dict(control="pd", kp=1.0, kd=1.0, steps=[(1, float("nan"), 0.1)]),
-                   dict(control="none", samples=1), dict(control="none", duration=-1.0),
+                   dict(control="none", samples=1), dict(control="none", samples=-3),
+                   dict(control="none", samples=10**12), dict(control="none", duration=-1.0),
                    dict(control="none", wrench=(0, 0, float("inf"), 0, 0, 0))]:
         with pytest.raises(ValueError) as e:
             prsviz.simulate(m, **kwargs)
