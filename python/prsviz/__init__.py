@@ -10,7 +10,8 @@ Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`d
 :func:`simulate`, :func:`mjcf`; designs: :meth:`Mechanism.with_fields`. Errors: ``ValueError``
 (bad input), ``FileNotFoundError`` (a missing file), :class:`PoseError` (a ``ValueError``: a pose
 the mechanism cannot take) and :class:`SimulationStopped` (a ``PoseError``: a simulation that
-stopped early, with the rows before it), with the command line's messages. The GIL is released while Rust computes.
+stopped early, with the rows before it), with the command line's messages. The GIL is released
+while Rust computes.
 """
 
 from ._prsviz import (

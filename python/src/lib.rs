@@ -16,7 +16,7 @@ use pyo3::types::PyDict;
 use prsviz::cli::UnusableTrajectory;
 use prsviz::cli::args::{ControlKind, FeedforwardKind};
 use prsviz::cli::simulate::{SimulateRequest, SimulationPlan};
-use prsviz::export::ExportRecord;
+use prsviz::export::{ExportRecord, SimulationRecord};
 use prsviz::model::{AnalysisError, Kinematics, Mechanism, Pose, Wrench};
 use prsviz::simulate::SetpointStep;
 use prsviz::sweep::Axis;
@@ -331,14 +331,27 @@ fn export<'py>(
             prsviz::cli::export::records(m, &traj, samples)
         })
         .map_err(pose_error)?;
-    let mut columns: Vec<Vec<f64>> = (0..26).map(|_| Vec::with_capacity(rows.len())).collect();
-    for r in &rows {
-        for (column, v) in columns.iter_mut().zip(r.values()) {
+    columns(
+        py,
+        prsviz::export::EXPORT_COLUMNS,
+        rows.iter().map(ExportRecord::values),
+    )
+}
+
+/// Rows of N values as a dict of N float64 arrays, named by the CSV header `names`.
+fn columns<'py, const N: usize>(
+    py: Python<'py>,
+    names: &str,
+    rows: impl ExactSizeIterator<Item = [f64; N]>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut columns: Vec<Vec<f64>> = (0..N).map(|_| Vec::with_capacity(rows.len())).collect();
+    for row in rows {
+        for (column, v) in columns.iter_mut().zip(row) {
             column.push(v);
         }
     }
     let out = PyDict::new(py);
-    for (name, v) in prsviz::export::EXPORT_COLUMNS.split(',').zip(columns) {
+    for (name, v) in names.split(',').zip(columns) {
         out.set_item(name, PyArray1::from_vec(py, v))?;
     }
     Ok(out)
@@ -452,32 +465,14 @@ fn simulate<'py>(
         }
     })?;
     let outcome = py.detach(|| plan.run()).map_err(pose_error)?;
-    let mut columns: Vec<Vec<f64>> = (0..33)
-        .map(|_| Vec::with_capacity(outcome.records.len()))
-        .collect();
-    for r in &outcome.records {
-        for (column, v) in columns.iter_mut().zip(r.values()) {
-            column.push(v);
-        }
-    }
-    let out = PyDict::new(py);
-    for (name, v) in prsviz::export::SIMULATION_COLUMNS.split(',').zip(columns) {
-        out.set_item(name, PyArray1::from_vec(py, v))?;
-    }
-    match &outcome.stop {
+    let out = columns(
+        py,
+        prsviz::export::SIMULATION_COLUMNS,
+        outcome.records.iter().map(SimulationRecord::values),
+    )?;
+    match outcome.stop_message("are this exception's `columns`") {
         None => Ok(out),
-        Some(e) => {
-            let text = if outcome.records.is_empty() {
-                format!("the simulation stopped at once: {e}")
-            } else {
-                format!(
-                    "the simulation stopped: {e}; the {} rows before it (t = 0 to {} s) are this \
-                     exception's `columns`{}",
-                    outcome.records.len(),
-                    prsviz::human::Num(outcome.simulated_secs()),
-                    outcome.stop_explanation()
-                )
-            };
+        Some(text) => {
             let err = SimulationStopped::new_err(text);
             err.value(py).setattr("columns", out)?;
             Err(err)
@@ -495,13 +490,7 @@ fn mjcf(mech: &PyMechanism, timestep: f64) -> PyResult<String> {
             "timestep must be a positive number of seconds, got {timestep}"
         )));
     }
-    let m = &mech.inner;
-    prsviz::mjcf::mjcf(m, timestep).map_err(|e| {
-        pose_error(anyhow::Error::new(e).context(format!(
-            "mechanism `{}`: the home pose is not reachable",
-            m.name
-        )))
-    })
+    prsviz::cli::mjcf::model_text(&mech.inner, timestep).map_err(pose_error)
 }
 
 /// A count given from Python (an int of any sign): a negative one is a ValueError that names

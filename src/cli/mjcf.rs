@@ -8,6 +8,12 @@ use super::args::MjcfArgs;
 use crate::model::Mechanism;
 use crate::output::write_atomically;
 
+/// The MJCF text of `mech` (the command's and the Python package's), or why there is none.
+pub fn model_text(mech: &Mechanism, timestep_secs: f64) -> Result<String> {
+    crate::mjcf::mjcf(mech, timestep_secs)
+        .with_context(|| format!("mechanism `{}`: the home pose is not reachable", mech.name))
+}
+
 /// `mjcf`, resolved: the model's text, made before anything is written.
 pub struct MjcfConfig {
     mech: Mechanism,
@@ -18,9 +24,7 @@ pub struct MjcfConfig {
 impl MjcfConfig {
     pub fn resolve(args: &MjcfArgs) -> Result<Self> {
         let mech = args.mechanism.load()?;
-        let text = crate::mjcf::mjcf(&mech, args.timestep).with_context(|| {
-            format!("mechanism `{}`: the home pose is not reachable", mech.name)
-        })?;
+        let text = model_text(&mech, args.timestep)?;
         Ok(Self {
             mech,
             text,

@@ -7,7 +7,7 @@ pub mod args;
 mod check;
 mod design;
 pub mod export;
-mod mjcf;
+pub mod mjcf;
 pub mod parse;
 mod plot;
 pub mod pose;

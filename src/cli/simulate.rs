@@ -80,15 +80,26 @@ impl SimulationOutcome {
             .fold(0.0, f64::max)
     }
 
-    /// Why the open loop departs, for the message of its stop.
-    pub fn stop_explanation(&self) -> &'static str {
-        if self.open_loop {
+    /// The message of an early stop, `None` when the run went to its end: the cause, where
+    /// the rows before it are (`rows_are`, e.g. "are in out.csv"), and for the open loop why
+    /// it departs.
+    pub fn stop_message(&self, rows_are: &str) -> Option<String> {
+        let cause = self.stop.as_ref()?;
+        if self.records.is_empty() {
+            return Some(format!("the simulation stopped at once: {cause}"));
+        }
+        let why = if self.open_loop {
             " (open loop has no feedback, and with its forces held the mechanism is unstable: \
              rounding grows by e^(λt), λ ≈ 16/s for the paper's design; `--control pd` follows \
              the trajectory, docs/simulation.md)"
         } else {
             ""
-        }
+        };
+        Some(format!(
+            "the simulation stopped: {cause}; the {} rows before it (t = 0 to {} s) {rows_are}{why}",
+            self.records.len(),
+            Num(self.simulated_secs()),
+        ))
     }
 }
 
@@ -191,7 +202,7 @@ impl SimulationPlan {
             super::validate(&mech, t, samples)?;
         }
         if let Some(w) = &wrench
-            && !(w.force_n.iter().chain(w.moment_nm.iter())).all(|v| v.is_finite())
+            && !w.is_finite()
         {
             bail!("--wrench: every component must be finite");
         }
@@ -342,23 +353,13 @@ impl SimulateConfig {
             outcome.evaluations,
             Num(outcome.largest_error_m())
         );
-        match &outcome.stop {
+        let described = crate::output::describe(&out);
+        match outcome.stop_message(&format!("are written to {described}")) {
             None => {
-                eprintln!(
-                    "wrote {} rows to {}",
-                    records.len(),
-                    crate::output::describe(&out)
-                );
+                eprintln!("wrote {} rows to {described}", records.len());
                 Ok(())
             }
-            Some(e) if records.is_empty() => bail!("the simulation stopped at once: {e}"),
-            Some(e) => bail!(
-                "the simulation stopped: {e}; wrote the {} rows before it (t = 0 to {} s) to {}{}",
-                records.len(),
-                Num(outcome.simulated_secs()),
-                crate::output::describe(&out),
-                outcome.stop_explanation()
-            ),
+            Some(message) => bail!(message),
         }
     }
 }

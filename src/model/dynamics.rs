@@ -21,6 +21,16 @@ pub struct Wrench {
     pub moment_nm: Vector3<f64>,
 }
 
+impl Wrench {
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.force_n
+            .iter()
+            .chain(self.moment_nm.iter())
+            .all(|v| v.is_finite())
+    }
+}
+
 /// JᵀJ for a body that moves with ż one to one: J = [a, b, e_z] (its z column is e_z).
 #[inline]
 fn translating_gram(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {

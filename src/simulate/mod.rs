@@ -54,10 +54,10 @@ use crate::model::{DynamicsError, Mechanism, Pose};
 /// Settings of the integrator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimulationOptions {
-    /// DOP853's relative tolerance on every state component per step. Default 1e-10: the open-loop
-    /// round trip over `paper-eq23` (3 s) then stays within about 1e-9 m of the reference, a
-    /// thousandth of the 1e-6 m the tests require, at about 1–2 ms of computing per simulated
-    /// second (README, "Simulation").
+    /// DOP853's relative tolerance on every state component per step. Default 1e-10: the
+    /// open-loop round trip over `paper-eq23`, interval by interval, stays within 1e-16 m of the
+    /// reference (the tests' bound is 1e-12), at 1.6 ms of computing per simulated second
+    /// sampled every 10 ms (docs/simulation.md, "Speed").
     pub relative_tolerance: f64,
     /// The absolute tolerance (rad, m, rad/s, m/s alike). Default 1e-12.
     pub absolute_tolerance: f64,
@@ -390,12 +390,7 @@ impl Simulator {
     /// window's load): unlike the wrench given at the start, which a reference feedforward
     /// balances, it is left to the feedback. Non-finite components are refused (kept as was).
     pub fn set_disturbance(&mut self, disturbance: Option<Wrench>) {
-        if disturbance.is_none_or(|w| {
-            w.force_n
-                .iter()
-                .chain(w.moment_nm.iter())
-                .all(|v| v.is_finite())
-        }) {
+        if disturbance.is_none_or(|w| w.is_finite()) {
             self.disturbance = disturbance;
             // The accelerations at this instant change with the load.
             self.cached = None;

@@ -739,7 +739,10 @@ fn simulate_stops_at_the_rail_end_keeping_the_rows() {
         err.contains("leg 1 cannot reach") && err.contains("lower end"),
         "{err}"
     );
-    assert!(err.contains("wrote the 89 rows"), "{err}");
+    assert!(
+        err.contains("the 89 rows before it") && err.contains("are written to"),
+        "{err}"
+    );
     let (_, rows) = read_csv(&out);
     assert_eq!(rows.len(), 89);
 }

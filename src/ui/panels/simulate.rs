@@ -117,20 +117,18 @@ fn start(
             if let Some(d) = duration {
                 clock = clock.min(d);
             }
-            let target = clock;
-            let mut batch = Vec::new();
+            // The samples due by the clock, and at the trajectory's end the end itself.
+            let mut due = Vec::new();
+            while t0 + k as f64 * SAMPLE_SECS <= clock {
+                due.push(t0 + k as f64 * SAMPLE_SECS);
+                k += 1;
+            }
+            if end && due.last() != Some(&clock) {
+                due.push(clock);
+            }
+            let mut batch = Vec::with_capacity(due.len());
             let mut failed = None;
-            loop {
-                let t = t0 + k as f64 * SAMPLE_SECS;
-                // The trajectory's end is the last sample, wherever it falls.
-                let t = if end && t > target { target } else { t };
-                if t > target
-                    || batch
-                        .last()
-                        .is_some_and(|s: &SimulationSample| s.t_secs >= t)
-                {
-                    break;
-                }
+            for t in due {
                 match sim.advance_to(t).and_then(|()| sim.sample()) {
                     Ok(s) => batch.push(s),
                     Err(e) => {
@@ -138,7 +136,6 @@ fn start(
                         break;
                     }
                 }
-                k += 1;
             }
             let sent = if batch.is_empty() {
                 Ok(())
