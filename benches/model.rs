@@ -4,8 +4,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Vector3;
-use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
-use prsviz::sweep::{self, Axis};
+use prsviz_core::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
+use prsviz_core::sweep::{self, Axis};
 
 /// 1024 poses spread over ±10° tilt and ±24 mm heave, each with its own z, so nothing is reused
 /// between calls (the per-pose figures must not exploit z-invariance).
@@ -154,7 +154,7 @@ fn sweep_grid(c: &mut Criterion) {
 /// One design's global indices on a 101 × 101 grid, vertical and inclined; and a sweep of
 /// 10 000 designs on the default 21 × 21 grid.
 fn design_study(c: &mut Criterion) {
-    use prsviz::design::{self, DesignField, Region, Vary};
+    use prsviz_core::design::{self, DesignField, Region, Vary};
     let ten = 10f64.to_radians();
     let fine = Axis {
         start: -ten,
@@ -208,12 +208,12 @@ fn design_study(c: &mut Criterion) {
 /// Simulated seconds per wall second: one simulated second of each run per iteration, sampled
 /// every millisecond (the `simulate` default), so each figure's reciprocal is the run's cost.
 fn simulation(c: &mut Criterion) {
-    use prsviz::simulate::{
+    use prsviz_core::simulate::{
         Actuation, Control, Feedforward, PdGains, Reference, SetpointStep, SimulationOptions,
         Simulator,
     };
     let mech = Mechanism::paper();
-    let traj = prsviz::trajectory::resolve("paper-eq23").unwrap();
+    let traj = prsviz_core::trajectory::resolve("paper-eq23").unwrap();
     let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
     let runs = [
         (
@@ -276,7 +276,7 @@ fn simulation(c: &mut Criterion) {
     }
     // The same open-loop second sampled every 10 ms: the integrator's own steps, not the
     // output grid, then set the cost.
-    let traj = prsviz::trajectory::resolve("paper-eq23").unwrap();
+    let traj = prsviz_core::trajectory::resolve("paper-eq23").unwrap();
     g.bench_function("open_loop_paper_eq23_100_samples", |b| {
         b.iter(|| {
             let actuation = Actuation {

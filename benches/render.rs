@@ -5,10 +5,10 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use prsviz::model::{Mechanism, Pose};
-use prsviz::render::Headless;
-use prsviz::render::frames::{self, FrameStyle};
-use prsviz::trajectory;
+use prsviz_core::model::{Mechanism, Pose};
+use prsviz_core::trajectory;
+use prsviz_render::Headless;
+use prsviz_render::frames::{self, FrameStyle};
 
 fn render(c: &mut Criterion) {
     let Ok(mut gpu) = Headless::new() else {

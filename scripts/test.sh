@@ -51,18 +51,24 @@ fi
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
+echo "== the layers point one way (core has no GPU, GUI or CLI crate)"
+bash scripts/check-layers.sh
 echo "== vendor/egui-wgpu is the release plus its patch"
 bash scripts/check-vendor.sh
 echo "== cargo clippy -D warnings"
 # The Python bindings (python/) are checked too: pyo3's build script needs python3.
 have python3 || apt_install python3
 cargo clippy --workspace --all-targets --locked -- -D warnings
+echo "== cargo doc, warnings denied"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 echo "== a real window under Xvfb"
 cargo build --locked
 xvfb-run -a -s "-screen 0 1280x800x24" bash scripts/window-check.sh target/debug/prsviz
 
 echo "== cargo test"
-cargo test --locked
+# Every crate's unit tests and doctests, and the app's integration tests (tests/integration);
+# the Python layer is tested through Python below.
+cargo test --workspace --exclude prsviz-python --locked
 
 # MuJoCo checks prsviz's dynamics as an independent engine (tests/mujoco): the Python package
 # from the registry, in a virtual environment under target/ (kept between runs, made once).

@@ -4,24 +4,40 @@
 use std::process::ExitCode;
 
 use clap::Parser;
+use prsviz_core::interrupt;
+
+/// SIGINT and SIGTERM raise the library's stop flag, which the work loops poll; a command that
+/// has not stopped [`interrupt::GRACE`] later (one that does not poll) has its temporary files
+/// removed and exits 130 here.
+fn install_signal_handler() -> Result<(), ctrlc::Error> {
+    ctrlc::set_handler(|| {
+        if interrupt::request() {
+            return;
+        }
+        std::thread::sleep(interrupt::GRACE);
+        interrupt::remove_temporary_files();
+        eprintln!("error: interrupted; no partial file was left behind");
+        std::process::exit(i32::from(interrupt::EXIT_CODE));
+    })
+}
 
 fn main() -> ExitCode {
     let cli = prsviz::cli::Cli::parse();
     if prsviz::cli::Command::uses_gpu(cli.command.as_ref()) {
         // Before any thread starts: it sets an environment variable.
-        prsviz::runtime_dir::ensure();
+        prsviz_render::runtime_dir::ensure();
     }
     let is_window = matches!(cli.command, None | Some(prsviz::cli::Command::View(_)));
     // The window closes on a signal as any program does; the other commands stop cleanly.
-    if !is_window && let Err(e) = prsviz::interrupt::install() {
+    if !is_window && let Err(e) = install_signal_handler() {
         eprintln!("warning: cannot handle SIGINT and SIGTERM: {e}");
     }
     match prsviz::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if prsviz::output::is_interrupted(&e) {
-                ExitCode::from(prsviz::interrupt::EXIT_CODE)
+            if prsviz_core::output::is_interrupted(&e) {
+                ExitCode::from(interrupt::EXIT_CODE)
             } else {
                 ExitCode::FAILURE
             }

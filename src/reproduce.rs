@@ -7,11 +7,11 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use crate::model::Mechanism;
-use crate::output::write_atomically;
-use crate::plot::{self, PlotKind, PlotSpec, default_axes};
-use crate::sweep::{Axis, SweepRecord};
-use crate::trajectory;
+use prsviz_core::model::{AnalysisOptions, Mechanism};
+use prsviz_core::output::write_atomically;
+use prsviz_core::sweep::{Axis, SweepRecord};
+use prsviz_core::trajectory;
+use prsviz_plot::{self as plot, PlotKind, PlotSpec, default_axes};
 
 /// Ranges over a sweep.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -155,18 +155,7 @@ pub fn fig5_search() -> Result<(Vec<Fig5Case>, usize)> {
                     count: 97,
                 },
             );
-            let valid = |r: &SweepRecord| {
-                r.reachable
-                    && r.beyond_singularity == Some(false)
-                    && r.m1.is_some_and(|m| m > 0.0)
-                    && r.ici1.is_some()
-            };
-            let threshold =
-                crate::model::AnalysisOptions::default().min_det_ratio * m.home_det_j().abs();
-            if !rows
-                .iter()
-                .all(|r| valid(r) && r.det_j.is_some_and(|d| d.abs() >= threshold))
-            {
+            if !rows.iter().all(|r| r.class(&m).is_usable()) {
                 continue;
             }
             let ici: Vec<(f64, f64)> = rows
@@ -218,7 +207,7 @@ fn figure_spec(
         z,
         leg: None,
         subtitle,
-        home_det_j: mech.home_det_j(),
+        singular_threshold_m2: AnalysisOptions::default().singular_threshold_m2(mech),
         crosstalk: None,
         stiffness: None,
     }
@@ -593,8 +582,8 @@ fn fig5_section(cases: &[Fig5Case], tried: usize, closest: &[(Fig5Case, String)]
 }
 
 /// The box around the paper's design that the report's optimisation searches: (field, min, max).
-pub const OPTIMUM_BOX: [(crate::design::DesignField, f64, f64); 4] = {
-    use crate::design::DesignField::*;
+pub const OPTIMUM_BOX: [(prsviz_core::design::DesignField, f64, f64); 4] = {
+    use prsviz_core::design::DesignField::*;
     [
         (BaseRadius, 0.045, 0.065),
         (PlatformRadius, 0.028, 0.042),
@@ -607,8 +596,8 @@ pub const OPTIMUM_BOX: [(crate::design::DesignField, f64, f64); 4] = {
 /// at the home height with every cell usable, seed 1. Writes the optimum as a mechanism file and
 /// its ICI map; returns the report's section and the files written.
 fn optimum_section(dir: &Path) -> Result<(String, usize)> {
-    use crate::design::optimise::{Bound, OptimiseOptions, Problem, Requirement, optimise};
-    use crate::design::{INDEX_NAMES, Region, evaluate};
+    use prsviz_core::design::optimise::{Bound, OptimiseOptions, Problem, Requirement, optimise};
+    use prsviz_core::design::{INDEX_NAMES, Region, evaluate};
     let paper = Mechanism::preset("paper")?;
     let bounds: Vec<Bound> = OPTIMUM_BOX
         .iter()

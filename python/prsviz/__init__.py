@@ -10,14 +10,16 @@ Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`d
 :func:`simulate`, :func:`mjcf`; designs: :meth:`Mechanism.with_fields`. Errors: ``ValueError``
 (bad input), ``FileNotFoundError`` (a missing file), :class:`PoseError` (a ``ValueError``: a pose
 the mechanism cannot take) and :class:`SimulationStopped` (a ``PoseError``: a simulation that
-stopped early, with the rows before it), with the command line's messages. The GIL is released
-while Rust computes.
+stopped early, with the rows before it), with the command line's messages. A trajectory that is
+usable but passes near a singularity or where some M_i <= 0 gives a :class:`TrajectoryWarning`
+(a ``UserWarning``) per problem, through :mod:`warnings`. The GIL is released while Rust computes.
 """
 
 from ._prsviz import (
     Mechanism,
     PoseError,
     SimulationStopped,
+    TrajectoryWarning,
     __version__,
     design_indices,
     export,
@@ -32,6 +34,7 @@ __all__ = [
     "Mechanism",
     "PoseError",
     "SimulationStopped",
+    "TrajectoryWarning",
     "__version__",
     "design_indices",
     "export",

@@ -22,6 +22,10 @@ class SimulationStopped(PoseError):
 
     columns: dict[str, npt.NDArray[np.float64]]
 
+class TrajectoryWarning(UserWarning):
+    """A trajectory the mechanism can follow, but near a singularity or where some M_i <= 0
+    (the ICI is not valid there); issued by :func:`export` and :func:`simulate`."""
+
 class Mechanism:
     """A 3-PRS mechanism: a preset, a mechanism file, or mechanism TOML text. SI units."""
 

@@ -1,8 +1,10 @@
-//! `prsviz._prsviz`: the Python bindings, a thin layer over the prsviz library. Every function
-//! calls the very code the command line runs (`prsviz::cli::pose::pose_json`,
-//! `prsviz::cli::export::records`, `prsviz::sweep::sweep_columns`, `frames::render_pose`,
-//! `design::evaluate`, `cli::simulate::SimulationPlan`), so results are those of the CLI to the bit; errors carry the CLI's
-//! messages. The GIL is released while Rust computes.
+//! `prsviz._prsviz`: the Python bindings, a thin layer over the library crates `prsviz_core`
+//! and `prsviz_render` (never the app: no window, no command line). Every function calls the
+//! very code the command line runs (`export::pose::pose_json`, `export::records`,
+//! `sweep::sweep_columns`, `frames::render_pose`, `design::evaluate`,
+//! `simulate::plan::SimulationPlan`), so results are those of the CLI to the bit; errors carry
+//! the CLI's messages, and the library's warnings become Python warnings
+//! (`prsviz.TrajectoryWarning`). The GIL is released while Rust computes.
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -13,14 +15,22 @@ use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use prsviz::cli::UnusableTrajectory;
-use prsviz::cli::args::{ControlKind, FeedforwardKind};
-use prsviz::cli::simulate::{SimulateRequest, SimulationPlan};
-use prsviz::export::{ExportRecord, SimulationRecord};
-use prsviz::model::{AnalysisError, Kinematics, Mechanism, Pose, Wrench};
-use prsviz::simulate::SetpointStep;
-use prsviz::sweep::Axis;
-use prsviz::trajectory::{self, Trajectory, TrajectoryFile};
+use prsviz_core::choice::Choice;
+use prsviz_core::export::{ExportRecord, SimulationRecord};
+use prsviz_core::model::{AnalysisError, Kinematics, Mechanism, Pose, Wrench};
+use prsviz_core::simulate::SetpointStep;
+use prsviz_core::simulate::plan::{ControlKind, FeedforwardKind, SimulateRequest, SimulationPlan};
+use prsviz_core::sweep::Axis;
+use prsviz_core::trajectory::check::UnusableTrajectory;
+use prsviz_core::trajectory::{self, Trajectory, TrajectoryFile};
+
+pyo3::create_exception!(
+    prsviz,
+    TrajectoryWarning,
+    pyo3::exceptions::PyUserWarning,
+    "A trajectory the mechanism can follow, but near a singularity or where some M_i <= 0 \
+     (the ICI is not valid there): the command line's `warning:` lines."
+);
 
 pyo3::create_exception!(
     prsviz,
@@ -62,8 +72,8 @@ fn file_error(path: &Path, e: impl Into<anyhow::Error>) -> PyErr {
     }
 }
 
-/// A 3-PRS mechanism: a preset, a mechanism file, or mechanism TOML text (README, "Mechanism
-/// files"). Its fields are read-only attributes, in SI units.
+/// A 3-PRS mechanism: a preset, a mechanism file, or mechanism TOML text (format:
+/// docs/file-formats.md). Its fields are read-only attributes, in SI units.
 #[pyclass(name = "Mechanism", module = "prsviz", frozen, from_py_object)]
 #[derive(Clone)]
 struct PyMechanism {
@@ -87,7 +97,7 @@ impl PyMechanism {
     /// The names of the shipped presets.
     #[staticmethod]
     fn presets() -> Vec<String> {
-        prsviz::model::mechanism::PRESETS
+        prsviz_core::model::mechanism::PRESETS
             .iter()
             .map(|(n, _)| (*n).to_owned())
             .collect()
@@ -114,7 +124,7 @@ impl PyMechanism {
     /// them; an inertia's diagonal entry as `[k]`).
     #[staticmethod]
     fn design_fields() -> Vec<String> {
-        prsviz::design::DESIGN_FIELDS
+        prsviz_core::design::DESIGN_FIELDS
             .iter()
             .map(|(n, _)| (*n).to_owned())
             .collect()
@@ -131,15 +141,15 @@ impl PyMechanism {
                 let path: String = k
                     .extract()
                     .map_err(|_| PyValueError::new_err("a field's name is its TOML path, a str"))?;
-                let field =
-                    prsviz::design::DesignField::parse(&path).map_err(PyValueError::new_err)?;
+                let field = prsviz_core::design::DesignField::parse(&path)
+                    .map_err(PyValueError::new_err)?;
                 let value: f64 = v.extract().map_err(|_| {
                     PyValueError::new_err(format!("{path}: the value must be a number"))
                 })?;
                 Ok((field, value))
             })
             .collect::<PyResult<Vec<_>>>()?;
-        prsviz::design::design(&self.inner, &values)
+        prsviz_core::design::design(&self.inner, &values)
             .map(|inner| Self { inner })
             .map_err(|e| PyValueError::new_err(e.0))
     }
@@ -261,7 +271,7 @@ fn pose<'py>(
     };
     let m = &mech.inner;
     let text = py
-        .detach(|| prsviz::cli::pose::pose_json(m, p, stiffness))
+        .detach(|| prsviz_core::export::pose::pose_json(m, p, stiffness))
         .map_err(pose_error)?;
     py.import("json")?.call_method1("loads", (text,))
 }
@@ -313,27 +323,28 @@ fn export<'py>(
     samples: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let traj = resolve_trajectory(trajectory)?;
-    let samples = prsviz::limits::check(
+    let samples = prsviz_core::limits::check(
         "export rows",
         count("samples", samples)?
             .or(traj.samples_hint())
             .unwrap_or(301),
-        prsviz::limits::MAX_EXPORT_ROWS,
+        prsviz_core::limits::MAX_EXPORT_ROWS,
     )
     .map_err(value_error)? as usize;
     if samples == 0 {
         return Err(PyValueError::new_err("samples must be at least 1"));
     }
     let m = &mech.inner;
-    let rows: Vec<ExportRecord> = py
+    let (warnings, rows): (Vec<String>, Vec<ExportRecord>) = py
         .detach(|| {
-            prsviz::cli::validate(m, &traj, samples)?;
-            prsviz::cli::export::records(m, &traj, samples)
+            let warnings = trajectory::check::validate(m, &traj, samples)?;
+            anyhow::Ok((warnings, prsviz_core::export::records(m, &traj, samples)?))
         })
         .map_err(pose_error)?;
+    warn_all(py, &warnings)?;
     columns(
         py,
-        prsviz::export::EXPORT_COLUMNS,
+        prsviz_core::export::EXPORT_COLUMNS,
         rows.iter().map(ExportRecord::values),
     )
 }
@@ -361,7 +372,7 @@ fn columns<'py, const N: usize>(
 /// `(leg, delta_m, at_s)` with the leg 1, 2 or 3.
 fn setpoint_step(v: &Bound<'_, PyAny>) -> PyResult<SetpointStep> {
     if let Ok(text) = v.extract::<String>() {
-        return prsviz::cli::parse::setpoint_step(&text).map_err(PyValueError::new_err);
+        return text.parse().map_err(PyValueError::new_err);
     }
     let (leg, delta_m, at_secs) = v.extract::<(i64, f64, f64)>().map_err(|_| {
         PyValueError::new_err(
@@ -413,27 +424,10 @@ fn simulate<'py>(
         finite("beta", beta)?,
         finite("z", z.unwrap_or(m.geometry.home_z_m))?,
     );
-    let control = match control {
-        None => None,
-        Some("open-loop") => Some(ControlKind::OpenLoop),
-        Some("pd") => Some(ControlKind::Pd),
-        Some("none") => Some(ControlKind::None),
-        Some(other) => {
-            return Err(PyValueError::new_err(format!(
-                "control must be \"open-loop\", \"pd\" or \"none\", got {other:?}"
-            )));
-        }
-    };
-    let feedforward = match feedforward {
-        "reference" => FeedforwardKind::Reference,
-        "gravity" => FeedforwardKind::Gravity,
-        "none" => FeedforwardKind::None,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "feedforward must be \"reference\", \"gravity\" or \"none\", got {other:?}"
-            )));
-        }
-    };
+    let control = control
+        .map(|c| named::<ControlKind>("control", c))
+        .transpose()?;
+    let feedforward = named::<FeedforwardKind>("feedforward", feedforward)?;
     let request = SimulateRequest {
         trajectory,
         pose,
@@ -464,10 +458,11 @@ fn simulate<'py>(
             value_error(e)
         }
     })?;
+    warn_all(py, plan.warnings())?;
     let outcome = py.detach(|| plan.run()).map_err(pose_error)?;
     let out = columns(
         py,
-        prsviz::export::SIMULATION_COLUMNS,
+        prsviz_core::export::SIMULATION_COLUMNS,
         outcome.records.iter().map(SimulationRecord::values),
     )?;
     match outcome.stop_message("are this exception's `columns`") {
@@ -490,7 +485,31 @@ fn mjcf(mech: &PyMechanism, timestep: f64) -> PyResult<String> {
             "timestep must be a positive number of seconds, got {timestep}"
         )));
     }
-    prsviz::cli::mjcf::model_text(&mech.inner, timestep).map_err(pose_error)
+    prsviz_core::mjcf::model_text(&mech.inner, timestep).map_err(pose_error)
+}
+
+/// One of a closed set of names (`control`, `feedforward`): a ValueError lists the names.
+fn named<T: Choice>(parameter: &str, name: &str) -> PyResult<T> {
+    T::from_name(name).ok_or_else(|| {
+        let names: Vec<String> = T::ALL.iter().map(|c| format!("{:?}", c.name())).collect();
+        PyValueError::new_err(format!(
+            "{parameter} must be one of {}, got {name:?}",
+            names.join(", ")
+        ))
+    })
+}
+
+/// The library's warnings (a trajectory near a singularity, or where some M_i ≤ 0) as Python
+/// warnings of category `prsviz.TrajectoryWarning`, which `warnings.filterwarnings` can silence or
+/// turn into errors.
+fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
+    let category = py.get_type::<TrajectoryWarning>();
+    for w in warnings {
+        let text =
+            std::ffi::CString::new(w.as_str()).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        PyErr::warn(py, &category, &text, 1)?;
+    }
+    Ok(())
 }
 
 /// A count given from Python (an int of any sign): a negative one is a ValueError that names
@@ -546,20 +565,20 @@ fn sweep<'py>(
         None => vec![mech.inner.geometry.home_z_m],
     };
     let poses = alphas.len() as u64 * betas.len() as u64 * zs.len() as u64;
-    prsviz::limits::check(
+    prsviz_core::limits::check(
         "the grid's poses held in memory (alpha × beta × z)",
         poses,
-        prsviz::limits::MAX_IN_MEMORY_POSES,
+        prsviz_core::limits::MAX_IN_MEMORY_POSES,
     )
     .map_err(value_error)?;
     let m = &mech.inner;
     let cols = py.detach(|| {
-        prsviz::sweep::sweep_columns(
+        prsviz_core::sweep::sweep_columns(
             m,
             &alphas,
             &betas,
             &zs,
-            &prsviz::model::AnalysisOptions::default(),
+            &prsviz_core::model::AnalysisOptions::default(),
         )
     });
     let out = PyDict::new(py);
@@ -573,7 +592,7 @@ fn sweep<'py>(
 }
 
 /// The renderer, made once (asking for a GPU takes a while) and shared.
-static HEADLESS: Mutex<Option<prsviz::render::Headless>> = Mutex::new(None);
+static HEADLESS: Mutex<Option<prsviz_render::Headless>> = Mutex::new(None);
 
 /// A frame of the mechanism at one pose, as the CLI's `render` draws it: an H × W × 4 uint8
 /// array (RGBA, sRGB). Camera: azimuth and elevation in degrees, distance in m (default frames
@@ -608,8 +627,8 @@ fn render<'py>(
         finite("z", z)?,
     );
     let (lo, hi) = (
-        prsviz::limits::MIN_IMAGE_SIDE,
-        prsviz::limits::MAX_IMAGE_SIDE,
+        prsviz_core::limits::MIN_IMAGE_SIDE,
+        prsviz_core::limits::MAX_IMAGE_SIDE,
     );
     if !(lo..=hi).contains(&size.0) || !(lo..=hi).contains(&size.1) {
         return Err(PyValueError::new_err(format!(
@@ -632,10 +651,10 @@ fn render<'py>(
             "pose α = {alpha} rad, β = {beta} rad, z = {z} m cannot be drawn: {e}"
         ))
     })?;
-    let style = prsviz::render::frames::FrameStyle {
+    let style = prsviz_render::frames::FrameStyle {
         width: size.0,
         height: size.1,
-        camera: prsviz::render::Camera {
+        camera: prsviz_render::Camera {
             azimuth_deg: azimuth,
             elevation_deg: elevation,
             distance_m: distance,
@@ -643,7 +662,7 @@ fn render<'py>(
             orthographic,
             ..Default::default()
         },
-        colormap: prsviz::render::IciColormap {
+        colormap: prsviz_render::IciColormap {
             min: ici_range.0,
             max: ici_range.1,
         },
@@ -652,17 +671,17 @@ fn render<'py>(
     };
     let m = &mech.inner;
     let frame = py
-        .detach(|| -> anyhow::Result<prsviz::render::frames::Frame> {
+        .detach(|| -> anyhow::Result<prsviz_render::frames::Frame> {
             let mut guard = HEADLESS
                 .lock()
                 .map_err(|_| anyhow::anyhow!("the renderer failed earlier"))?;
             if guard.is_none() {
-                *guard = Some(prsviz::render::Headless::new()?);
+                *guard = Some(prsviz_render::Headless::new()?);
             }
             let headless = guard
                 .as_mut()
                 .ok_or_else(|| anyhow::anyhow!("no renderer"))?;
-            prsviz::render::frames::render_pose(&mut headless.gpu(), m, pose, None, &style)
+            prsviz_render::frames::render_pose(&mut headless.gpu(), m, pose, None, &style)
         })
         .map_err(|e| PyRuntimeError::new_err(message(&e)))?;
     let (w, h) = (frame.width as usize, frame.height as usize);
@@ -685,10 +704,10 @@ fn axis(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Axis> {
             "{name} must be a float or (start, stop, count), in radians (z in m)"
         ))
     })?;
-    if count == 0 || count as u64 > prsviz::limits::MAX_AXIS_COUNT {
+    if count == 0 || count as u64 > prsviz_core::limits::MAX_AXIS_COUNT {
         return Err(PyValueError::new_err(format!(
             "{name}: the count must be 1 to {}",
-            prsviz::limits::MAX_AXIS_COUNT
+            prsviz_core::limits::MAX_AXIS_COUNT
         )));
     }
     Ok(Axis {
@@ -698,7 +717,7 @@ fn axis(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Axis> {
     })
 }
 
-/// The global coupling indices of a design over a region (README, "Design study"): ici_mean,
+/// The global coupling indices of a design over a region (docs/design-study.md): ici_mean,
 /// ici_max, dominance_min_kg, detj_min_m2, usable_fraction, rho_mean, cond_mean, cells. Each of
 /// alpha, beta, z is a float or (start, stop, count); the defaults are ±10° on 21 × 21 at the
 /// home height. An index with no usable cell is None.
@@ -711,7 +730,7 @@ fn design_indices<'py>(
     beta: Option<Bound<'py, PyAny>>,
     z: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut region = prsviz::design::Region::default();
+    let mut region = prsviz_core::design::Region::default();
     if let Some(a) = alpha {
         region.alpha = axis(&a, "alpha")?;
     }
@@ -721,14 +740,14 @@ fn design_indices<'py>(
     if let Some(z) = z {
         region.z = Some(axis(&z, "z")?);
     }
-    prsviz::limits::check(
+    prsviz_core::limits::check(
         "the region's cells",
         region.cells() as u64,
-        prsviz::limits::MAX_REGION_CELLS,
+        prsviz_core::limits::MAX_REGION_CELLS,
     )
     .map_err(value_error)?;
     let m = &mech.inner;
-    let g = py.detach(|| prsviz::design::evaluate(m, &region));
+    let g = py.detach(|| prsviz_core::design::evaluate(m, &region));
     let out = PyDict::new(py);
     out.set_item("ici_mean", g.ici_mean)?;
     out.set_item("ici_max", g.ici_max)?;
@@ -746,10 +765,11 @@ fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // Mesa wants a runtime folder (it prints an error on every GPU start without one). Set at
     // import, which is when a Python program is most likely single-threaded: changing the
     // environment later, with threads reading it, would not be sound.
-    prsviz::runtime_dir::ensure();
+    prsviz_render::runtime_dir::ensure();
     m.add_class::<PyMechanism>()?;
     m.add("PoseError", m.py().get_type::<PoseError>())?;
     m.add("SimulationStopped", m.py().get_type::<SimulationStopped>())?;
+    m.add("TrajectoryWarning", m.py().get_type::<TrajectoryWarning>())?;
     m.add_function(wrap_pyfunction!(pose, m)?)?;
     m.add_function(wrap_pyfunction!(export, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;

@@ -11,6 +11,7 @@ import os
 import subprocess
 import threading
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -87,6 +88,39 @@ def test_export_is_the_cli_csv_to_the_bit(tmp_path, trajectory):
     assert list(ours) == header
     for k, name in enumerate(header):
         assert np.array_equal(bits(ours[name]), bits(column(rows, k))), name
+
+
+def test_trajectory_warnings_are_python_warnings_with_the_cli_text():
+    # edge-sweep passes where M_2 and M_3 <= 0: the CLI prints two `warning:` lines, Python
+    # issues the same two texts as TrajectoryWarning (a UserWarning), and the result comes back.
+    m = prsviz.Mechanism.preset("paper")
+    out = subprocess.run(
+        [BIN, "check", "edge-sweep"], capture_output=True, text=True, check=True
+    ).stdout
+    expected = [
+        "trajectory `edge-sweep`: " + line[len("warning: ") :]
+        for line in out.splitlines()
+        if line.startswith("warning: ")
+    ]
+    assert len(expected) == 2
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        columns = prsviz.export(m, "edge-sweep", 101)
+        prsviz.simulate(m, "edge-sweep", control="pd", kp=2000, kd=4, duration=0.01)
+    assert issubclass(prsviz.TrajectoryWarning, UserWarning)
+    got = [str(w.message) for w in caught if w.category is prsviz.TrajectoryWarning]
+    assert got == expected + expected
+    assert len(columns["t"]) == 101
+    # As errors, they stop the call before it computes anything.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", prsviz.TrajectoryWarning)
+        with pytest.raises(prsviz.TrajectoryWarning, match="M_2"):
+            prsviz.export(m, "edge-sweep", 101)
+    # A trajectory without problems warns of nothing.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        prsviz.export(m, "tilt-circle", 11)
+    assert [w for w in caught if w.category is prsviz.TrajectoryWarning] == []
 
 
 def test_export_takes_a_path_and_toml_text(tmp_path):

@@ -6,8 +6,10 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 
 use super::parse;
-use crate::limits;
-use crate::sweep::Axis;
+use prsviz_core::limits;
+use prsviz_core::simulate::plan::{ControlKind, FeedforwardKind};
+use prsviz_core::sweep::Axis;
+use prsviz_plot::PlotKind;
 
 /// prsviz: kinematics, dynamics and inertia coupling of the 3-PRS parallel mechanism.
 ///
@@ -66,7 +68,7 @@ pub enum Command {
     /// hinge per leg, the spherical joints as `connect` equalities, force motors on the slides.
     ///
     /// The reference configuration (qpos0) is the home pose at rest; slide qpos is the travel
-    /// from home (h − h_home), hinge qpos the link's turn about t_i from home. README, "MuJoCo".
+    /// from home (h − h_home), hinge qpos the link's turn about t_i from home. docs/simulation.md, "The MuJoCo model".
     Mjcf(MjcfArgs),
     /// Validate a trajectory: sample it densely and report every interval of t where it is not
     /// finite, a leg cannot reach, J is (near-)singular or M_i ≤ 0.
@@ -87,7 +89,7 @@ impl Command {
 #[derive(Subcommand, Debug)]
 pub enum DesignCommand {
     /// The global indices of one design over a region: ici_mean, ici_max, dominance_min_kg,
-    /// detj_min_m2, usable_fraction, rho_mean, cond_mean (README, "Design study").
+    /// detj_min_m2, usable_fraction, rho_mean, cond_mean (docs/design-study.md).
     Evaluate(DesignEvaluateArgs),
     /// Every combination of the varied fields, each design's indices a row of CSV; invalid
     /// designs are rows with the reason. In parallel.
@@ -104,7 +106,7 @@ pub struct DesignOptimiseArgs {
     /// A field and its range, NAME=MIN:MAX (`geometry.rail_inclination_deg=50:110`); repeat for
     /// more. Fields as for `design sweep`.
     #[arg(long, required = true, value_parser = parse::bound)]
-    pub vary: Vec<crate::design::optimise::Bound>,
+    pub vary: Vec<prsviz_core::design::optimise::Bound>,
     /// The index to minimise (`ici_mean`, `ici_max`, `rho_mean`, `cond_mean`, …).
     #[arg(long, value_parser = parse::index)]
     pub minimise: Option<String>,
@@ -113,7 +115,7 @@ pub struct DesignOptimiseArgs {
     pub maximise: Option<String>,
     /// A requirement, INDEX>=VALUE or INDEX<=VALUE (`usable_fraction>=1`); repeat for more.
     #[arg(long, value_parser = parse::requirement)]
-    pub require: Vec<crate::design::optimise::Requirement>,
+    pub require: Vec<prsviz_core::design::optimise::Requirement>,
     /// Seeds the samples: the same seed gives the same result.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -169,7 +171,7 @@ pub struct DesignSweepArgs {
     /// platform.inertia_kgm2[0..2], link.mass_kg, link.inertia_kgm2[0..2], slider.mass_kg,
     /// gravity_mps2[0..2].
     #[arg(long, required = true, value_parser = parse::vary)]
-    pub vary: Vec<crate::design::Vary>,
+    pub vary: Vec<prsviz_core::design::Vary>,
     #[command(flatten)]
     pub region: RegionArgs,
     /// Output CSV file (`-` for standard output); written whole or not at all.
@@ -243,8 +245,8 @@ pub struct RenderArgs {
 #[derive(Args, Debug)]
 pub struct PlotArgs {
     /// What to plot.
-    #[arg(value_enum)]
-    pub kind: crate::plot::PlotKind,
+    #[arg(value_parser = parse::choice::<PlotKind>())]
+    pub kind: PlotKind,
     /// The figure: `.png` or `.svg`; its data goes beside it as `.csv`.
     #[arg(long)]
     pub out: PathBuf,
@@ -254,7 +256,7 @@ pub struct PlotArgs {
     /// Trajectory samples (default: the file's `samples`, else 301).
     #[arg(long, value_parser = clap::value_parser!(u64).range(2..=limits::MAX_PLOT_SAMPLES))]
     pub samples: Option<u64>,
-    /// α: a value or START:STOP:COUNT (rad, or with `deg`); default per kind (README).
+    /// α: a value or START:STOP:COUNT (rad, or with `deg`); default per kind (docs/cli.md).
     #[arg(long, allow_hyphen_values = true, value_parser = parse::angle_axis)]
     pub alpha: Option<Axis>,
     /// β: a value or START:STOP:COUNT.
@@ -277,7 +279,7 @@ pub struct PlotArgs {
     pub y: Option<String>,
     /// For `crosstalk`: the set-point step, LEG=DH@T (default `1=1mm@0.01`).
     #[arg(long, value_parser = parse::setpoint_step, allow_hyphen_values = true)]
-    pub step: Option<crate::simulate::SetpointStep>,
+    pub step: Option<prsviz_core::simulate::SetpointStep>,
     /// For `crosstalk`: the PD gains K_p (N/m) and K_d (N·s/m), one value or three (default
     /// 2000 and 4).
     #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
@@ -337,7 +339,7 @@ pub struct MechanismArgs {
     /// A shipped mechanism (see `prsviz presets`); default `paper`.
     #[arg(long, value_name = "NAME", conflicts_with = "mechanism")]
     pub preset: Option<String>,
-    /// A mechanism TOML file (format: README, "Mechanism files").
+    /// A mechanism TOML file (format: docs/file-formats.md).
     #[arg(long, value_name = "FILE")]
     pub mechanism: Option<PathBuf>,
 }
@@ -356,28 +358,6 @@ pub struct PoseCoords {
     pub z: Option<f64>,
 }
 
-/// How `simulate` drives the sliders.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ControlKind {
-    /// τ(t) from the inverse dynamics of --trajectory, whatever the motion does.
-    OpenLoop,
-    /// A PD controller on each slider's travel: τ = τ_ff + K_p (h_ref − h) + K_d (ḣ_ref − ḣ).
-    Pd,
-    /// τ = 0.
-    None,
-}
-
-/// What a PD controller adds to its feedback.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum FeedforwardKind {
-    /// The inverse-dynamics forces of the reference (the static forces at a held pose).
-    Reference,
-    /// Gravity compensation G_g at the measured pose.
-    Gravity,
-    /// None: gravity sags each slider by about G_g,i / K_p,i.
-    None,
-}
-
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     /// The reference motion: a built-in trajectory or a file. Without it the pose
@@ -388,7 +368,7 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub pose: PoseCoords,
     /// open-loop (the default with --trajectory), pd, or none.
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = parse::choice::<ControlKind>())]
     pub control: Option<ControlKind>,
     /// PD proportional gain K_p (N/m): one value or K1,K2,K3.
     #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
@@ -397,12 +377,12 @@ pub struct SimulateArgs {
     #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
     pub kd: Option<[f64; 3]>,
     /// The PD controller's feedforward.
-    #[arg(long, value_enum, default_value = "reference")]
+    #[arg(long, value_parser = parse::choice::<FeedforwardKind>(), default_value = "reference")]
     pub feedforward: FeedforwardKind,
     /// A set-point step with --control pd, LEG=DH@T (`1=2mm@0.05`: slider 1's set-point 2 mm
     /// higher from t = 0.05 s); repeat for more.
     #[arg(long, value_parser = parse::setpoint_step, allow_hyphen_values = true)]
-    pub step: Vec<crate::simulate::SetpointStep>,
+    pub step: Vec<prsviz_core::simulate::SetpointStep>,
     /// Simulated time (s); default the trajectory's duration, or 0.5 s at a held pose.
     #[arg(long, value_parser = parse::seconds)]
     pub duration: Option<f64>,
@@ -412,7 +392,7 @@ pub struct SimulateArgs {
     pub samples: Option<u64>,
     /// A constant wrench on the platform, FX,FY,FZ,MX,MY,MZ (N, N·m, base frame, at its centre).
     #[arg(long, value_parser = parse::wrench, allow_hyphen_values = true)]
-    pub wrench: Option<crate::model::Wrench>,
+    pub wrench: Option<prsviz_core::model::Wrench>,
     /// Output CSV file (`-` for standard output).
     #[arg(long)]
     pub out: PathBuf,

@@ -3,9 +3,9 @@
 use anyhow::{Result, bail};
 
 use super::args::CheckArgs;
-use crate::model::Mechanism;
-use crate::trajectory::check::CheckOptions;
-use crate::trajectory::{self, TrajectoryFile};
+use prsviz_core::model::Mechanism;
+use prsviz_core::trajectory::check::CheckOptions;
+use prsviz_core::trajectory::{self, TrajectoryFile};
 
 /// `check`, resolved.
 pub struct CheckConfig {

@@ -7,10 +7,10 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::args::{DesignEvaluateArgs, DesignOptimiseArgs, DesignSweepArgs, RegionArgs};
-use crate::design::{self, GlobalIndices, INDEX_NAMES, Region, Vary};
-use crate::limits;
-use crate::model::Mechanism;
-use crate::output::write_atomically;
+use prsviz_core::design::{self, GlobalIndices, INDEX_NAMES, Region, Vary};
+use prsviz_core::limits;
+use prsviz_core::model::Mechanism;
+use prsviz_core::output::write_atomically;
 
 impl RegionArgs {
     /// The region, its cell count bounded.
@@ -155,10 +155,10 @@ impl SweepConfig {
         if let Some(b) = &bar {
             b.finish_and_clear();
         }
-        crate::interrupt::check(|| {
+        prsviz_core::interrupt::check(|| {
             format!(
                 "interrupted: nothing was written to {}",
-                crate::output::describe(&self.out)
+                prsviz_core::output::describe(&self.out)
             )
         })?;
         let valid = rows.iter().filter(|r| r.result.is_ok()).count();
@@ -191,7 +191,7 @@ impl SweepConfig {
             "wrote {} designs ({} valid) to {} in {:.2} s",
             rows.len(),
             valid,
-            crate::output::describe(&self.out),
+            prsviz_core::output::describe(&self.out),
             started.elapsed().as_secs_f64()
         );
         Ok(())
@@ -261,7 +261,7 @@ impl OptimiseConfig {
         };
         let best = design::optimise::optimise(&problem, &self.options)
             .map_err(|e| anyhow::anyhow!("design optimise: {e}"))?;
-        crate::interrupt::check(|| "interrupted: nothing was written".to_owned())?;
+        prsviz_core::interrupt::check(|| "interrupted: nothing was written".to_owned())?;
         if !best.feasible {
             anyhow::bail!(
                 "no design in the box meets every --require (the closest: {}); nothing was \
@@ -279,7 +279,7 @@ impl OptimiseConfig {
         m.description = format!(
             "{goal} {} = {} over the region; {}",
             self.index,
-            crate::human::Num(best.indices.get(&self.index).unwrap_or(f64::NAN)),
+            prsviz_core::human::Num(best.indices.get(&self.index).unwrap_or(f64::NAN)),
             assignments(&self.bounds, &best.values)
         );
         write_atomically(&self.out, |out| {
@@ -309,7 +309,7 @@ impl OptimiseConfig {
             started.elapsed().as_secs_f64(),
         );
         for (b, v) in self.bounds.iter().zip(&best.values) {
-            let _ = writeln!(s, "  {} = {}", b.path, crate::human::Num(*v));
+            let _ = writeln!(s, "  {} = {}", b.path, prsviz_core::human::Num(*v));
         }
         for name in INDEX_NAMES {
             let v = best.indices.get(name);
@@ -322,8 +322,8 @@ impl OptimiseConfig {
         let _ = write!(
             s,
             "wrote {} and the convergence log {}",
-            crate::output::describe(&self.out),
-            crate::output::describe(&self.log)
+            prsviz_core::output::describe(&self.out),
+            prsviz_core::output::describe(&self.log)
         );
         eprintln!("{s}");
         Ok(())
@@ -335,7 +335,7 @@ fn assignments(bounds: &[design::optimise::Bound], values: &[f64]) -> String {
     bounds
         .iter()
         .zip(values)
-        .map(|(b, v)| format!("{} = {}", b.path, crate::human::Num(*v)))
+        .map(|(b, v)| format!("{} = {}", b.path, prsviz_core::human::Num(*v)))
         .collect::<Vec<_>>()
         .join(", ")
 }

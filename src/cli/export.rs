@@ -2,39 +2,14 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
-use rayon::prelude::*;
+use anyhow::Result;
 
 use super::args::ExportArgs;
-use crate::export::ExportRecord;
-use crate::limits;
-use crate::model::Mechanism;
-use crate::output::write_atomically;
-use crate::trajectory::{Trajectory, TrajectoryFile};
-
-/// The rows of `export`: `samples` samples of a validated trajectory, computed in parallel.
-/// (The Python package's `export` is this.)
-pub fn records(
-    mech: &Mechanism,
-    traj: &TrajectoryFile,
-    samples: usize,
-) -> Result<Vec<ExportRecord>> {
-    let times = traj.sample_times(samples);
-    let records: Vec<Result<ExportRecord>> = times
-        .par_iter()
-        .map(|&t| ExportRecord::at(mech, traj, t))
-        .collect();
-    let mut good = Vec::with_capacity(records.len());
-    for r in records {
-        good.push(r.with_context(|| {
-            format!(
-                "trajectory `{}` leaves the workspace; nothing was written",
-                traj.name()
-            )
-        })?);
-    }
-    Ok(good)
-}
+use prsviz_core::export::records;
+use prsviz_core::limits;
+use prsviz_core::model::Mechanism;
+use prsviz_core::output::write_atomically;
+use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
 
 /// `export`, resolved: a validated trajectory and a bounded row count.
 pub struct ExportConfig {
@@ -47,7 +22,7 @@ pub struct ExportConfig {
 impl ExportConfig {
     pub fn resolve(args: &ExportArgs) -> Result<Self> {
         let mech = args.mechanism.load()?;
-        let traj = crate::trajectory::resolve(&args.trajectory)?;
+        let traj = prsviz_core::trajectory::resolve(&args.trajectory)?;
         let samples = limits::check(
             "export rows",
             args.samples.or(traj.samples_hint()).unwrap_or(301),
@@ -83,7 +58,7 @@ impl ExportConfig {
             "wrote {} rows of `{}` to {}",
             good.len(),
             traj.name(),
-            crate::output::describe(&out)
+            prsviz_core::output::describe(&out)
         );
         Ok(())
     }

@@ -2,17 +2,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 use super::args::MjcfArgs;
-use crate::model::Mechanism;
-use crate::output::write_atomically;
-
-/// The MJCF text of `mech` (the command's and the Python package's), or why there is none.
-pub fn model_text(mech: &Mechanism, timestep_secs: f64) -> Result<String> {
-    crate::mjcf::mjcf(mech, timestep_secs)
-        .with_context(|| format!("mechanism `{}`: the home pose is not reachable", mech.name))
-}
+use prsviz_core::mjcf::model_text;
+use prsviz_core::model::Mechanism;
+use prsviz_core::output::write_atomically;
 
 /// `mjcf`, resolved: the model's text, made before anything is written.
 pub struct MjcfConfig {
@@ -37,7 +32,7 @@ impl MjcfConfig {
         eprintln!(
             "wrote the MuJoCo model of `{}` to {}",
             self.mech.name,
-            crate::output::describe(&self.out)
+            prsviz_core::output::describe(&self.out)
         );
         Ok(())
     }

@@ -15,17 +15,15 @@ mod render;
 pub mod simulate;
 mod sweep;
 
-use std::fmt::Write as _;
 use std::io::IsTerminal;
 
 use anyhow::Result;
 
 pub use args::{Cli, Command};
 
-use crate::model::Mechanism;
-use crate::model::mechanism::PRESETS;
-use crate::trajectory::check::CheckOptions;
-use crate::trajectory::{self, Trajectory, TrajectoryFile};
+use prsviz_core::model::Mechanism;
+use prsviz_core::model::mechanism::PRESETS;
+use prsviz_core::trajectory::{self, TrajectoryFile};
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
@@ -83,8 +81,8 @@ impl args::MechanismArgs {
 
 impl args::PoseCoords {
     /// The pose, z defaulting to the mechanism's home height.
-    pub fn pose(&self, mech: &Mechanism) -> crate::model::Pose {
-        crate::model::Pose::new(
+    pub fn pose(&self, mech: &Mechanism) -> prsviz_core::model::Pose {
+        prsviz_core::model::Pose::new(
             self.alpha,
             self.beta,
             self.z.unwrap_or(mech.geometry.home_z_m),
@@ -92,36 +90,18 @@ impl args::PoseCoords {
     }
 }
 
-/// Validates a trajectory for `mech` before use, densely (at least 2001 samples, or every one
-/// that will be used): errors stop the command with every bad interval listed; warnings are
-/// printed and it goes on.
-/// A trajectory that the mechanism cannot follow: its message lists every problem found (the
-/// Python package raises it as a `PoseError`).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UnusableTrajectory(String);
-
-pub fn validate(mech: &Mechanism, traj: &TrajectoryFile, samples: usize) -> Result<()> {
-    let options = CheckOptions {
-        samples: samples.max(CheckOptions::default().samples),
-        ..CheckOptions::default()
-    };
-    let report = trajectory::check::check(mech, traj, &options);
-    if !report.is_usable() {
-        let mut msg = format!(
-            "trajectory `{}` cannot be used with mechanism `{}`; nothing was written",
-            traj.name(),
-            mech.name
-        );
-        for i in report.errors() {
-            let _ = write!(msg, "\n  {i}");
-        }
-        return Err(UnusableTrajectory(msg).into());
-    }
-    for w in report.warnings() {
-        eprintln!("warning: trajectory `{}`: {w}", traj.name());
-    }
+/// Validates a trajectory for `mech` (the library's `trajectory::check::validate`) and prints its
+/// warnings; an unusable one is the error.
+pub(crate) fn validate(mech: &Mechanism, traj: &TrajectoryFile, samples: usize) -> Result<()> {
+    print_warnings(&trajectory::check::validate(mech, traj, samples)?);
     Ok(())
+}
+
+/// Prints what the library warns of, a line each.
+pub(crate) fn print_warnings(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
 }
 
 /// A progress bar on a terminal, for long jobs.

@@ -2,8 +2,9 @@
 //! range), so a command never starts with an argument it cannot use. Each returns a message that
 //! quotes the value and says what was expected; clap adds the argument's name.
 
-use crate::limits;
-use crate::sweep::Axis;
+use prsviz_core::choice::Choice;
+use prsviz_core::limits;
+use prsviz_core::sweep::Axis;
 
 /// An angle: radians, or degrees with a `deg` suffix; finite.
 pub fn angle(s: &str) -> Result<f64, String> {
@@ -147,12 +148,12 @@ pub fn range(s: &str) -> Result<(f64, f64), String> {
 
 /// `NAME=START:STOP:COUNT` (or `NAME=VALUE`): a field of a mechanism file by its TOML path and
 /// the values a design sweep gives it.
-pub fn vary(s: &str) -> Result<crate::design::Vary, String> {
+pub fn vary(s: &str) -> Result<prsviz_core::design::Vary, String> {
     let (name, spec) = s
         .split_once('=')
         .ok_or_else(|| format!("`{s}` is not NAME=START:STOP:COUNT"))?;
     let name = name.trim();
-    let field = crate::design::DesignField::parse(name)?;
+    let field = prsviz_core::design::DesignField::parse(name)?;
     let values = axis(spec.trim(), |v| {
         let x: f64 = v
             .trim()
@@ -165,7 +166,7 @@ pub fn vary(s: &str) -> Result<crate::design::Vary, String> {
         }
     })
     .map_err(|e| format!("{name}: {e}"))?;
-    Ok(crate::design::Vary {
+    Ok(prsviz_core::design::Vary {
         path: name.to_owned(),
         field,
         values,
@@ -173,14 +174,14 @@ pub fn vary(s: &str) -> Result<crate::design::Vary, String> {
 }
 
 /// `NAME=MIN:MAX`: a field of a mechanism file and the range the optimiser searches.
-pub fn bound(s: &str) -> Result<crate::design::optimise::Bound, String> {
+pub fn bound(s: &str) -> Result<prsviz_core::design::optimise::Bound, String> {
     let (name, spec) = s
         .split_once('=')
         .ok_or_else(|| format!("`{s}` is not NAME=MIN:MAX"))?;
     let name = name.trim();
-    let field = crate::design::DesignField::parse(name)?;
+    let field = prsviz_core::design::DesignField::parse(name)?;
     let (min, max) = range(spec.trim()).map_err(|e| format!("{name}: {e}"))?;
-    Ok(crate::design::optimise::Bound {
+    Ok(prsviz_core::design::optimise::Bound {
         path: name.to_owned(),
         field,
         min,
@@ -190,11 +191,11 @@ pub fn bound(s: &str) -> Result<crate::design::optimise::Bound, String> {
 
 /// A global index's name.
 pub fn index(s: &str) -> Result<String, String> {
-    crate::design::optimise::index_name(s.trim())
+    prsviz_core::design::optimise::index_name(s.trim())
 }
 
 /// `INDEX>=VALUE` or `INDEX<=VALUE`.
-pub fn requirement(s: &str) -> Result<crate::design::optimise::Requirement, String> {
+pub fn requirement(s: &str) -> Result<prsviz_core::design::optimise::Requirement, String> {
     let (name, at_least, value) = if let Some((n, v)) = s.split_once(">=") {
         (n, true, v)
     } else if let Some((n, v)) = s.split_once("<=") {
@@ -210,7 +211,7 @@ pub fn requirement(s: &str) -> Result<crate::design::optimise::Requirement, Stri
     if !value.is_finite() {
         return Err(format!("`{s}`: the value must be finite"));
     }
-    Ok(crate::design::optimise::Requirement {
+    Ok(prsviz_core::design::optimise::Requirement {
         index,
         at_least,
         value,
@@ -297,38 +298,14 @@ pub fn stiffness(s: &str) -> Result<[f64; 3], String> {
     }
 }
 
-/// A set-point step, `LEG=DH@T`: leg 1–3, the step in metres (finite, may be negative; `mm`
-/// suffix for millimetres), the time in seconds (finite, not negative).
-pub fn setpoint_step(s: &str) -> Result<crate::simulate::SetpointStep, String> {
-    let usage =
-        || format!("`{s}` is not a step: expected LEG=DH@T, e.g. `1=0.002@0.1` or `2=-1mm@0.05`");
-    let (leg, rest) = s.split_once('=').ok_or_else(usage)?;
-    let (dh, t) = rest.split_once('@').ok_or_else(usage)?;
-    let leg: usize = match leg.trim() {
-        "1" => 0,
-        "2" => 1,
-        "3" => 2,
-        other => return Err(format!("`{s}`: the leg must be 1, 2 or 3, got `{other}`")),
-    };
-    let dh = dh.trim();
-    let delta_m = match dh.strip_suffix("mm") {
-        Some(mm) => mm.trim().parse::<f64>().map(|v| v * 1e-3),
-        None => dh.strip_suffix('m').unwrap_or(dh).trim().parse::<f64>(),
-    }
-    .map_err(|_| format!("`{s}`: `{dh}` is not a length (metres, or with `mm`)"))?;
-    if !delta_m.is_finite() {
-        return Err(format!("`{s}`: the step must be finite"));
-    }
-    let at_secs = non_negative(t.trim().strip_suffix('s').unwrap_or(t.trim()), "the time")?;
-    Ok(crate::simulate::SetpointStep {
-        leg,
-        delta_m,
-        at_secs,
-    })
+/// A set-point step, `LEG=DH@T` (e.g. `1=0.002@0.1`, `2=-1mm@0.05`): the library's
+/// [`prsviz_core::simulate::SetpointStep`]'s own syntax, which Python takes too.
+pub fn setpoint_step(s: &str) -> Result<prsviz_core::simulate::SetpointStep, String> {
+    s.parse()
 }
 
 /// A wrench on the platform, `FX,FY,FZ,MX,MY,MZ` (N and N·m, base frame); finite.
-pub fn wrench(s: &str) -> Result<crate::model::Wrench, String> {
+pub fn wrench(s: &str) -> Result<prsviz_core::model::Wrench, String> {
     let v: Vec<f64> = s
         .split(',')
         .map(|p| p.trim().parse::<f64>())
@@ -339,10 +316,22 @@ pub fn wrench(s: &str) -> Result<crate::model::Wrench, String> {
             "`{s}` is not a wrench: expected six finite numbers FX,FY,FZ,MX,MY,MZ"
         ));
     }
-    Ok(crate::model::Wrench {
+    Ok(prsviz_core::model::Wrench {
         force_n: nalgebra::Vector3::new(v[0], v[1], v[2]),
         moment_nm: nalgebra::Vector3::new(v[3], v[4], v[5]),
     })
+}
+
+/// A value of a closed set by its name, with each name's help in `--help` (the library's
+/// [`Choice`]: plot kinds, controllers, feedforwards).
+pub fn choice<T: Choice + Send + Sync>() -> impl clap::builder::TypedValueParser<Value = T> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser as _};
+    PossibleValuesParser::new(
+        T::ALL
+            .iter()
+            .map(|c| PossibleValue::new(c.name()).help(c.help())),
+    )
+    .try_map(|name: String| T::from_name(&name).ok_or(format!("no such name: {name}")))
 }
 
 #[cfg(test)]

@@ -5,10 +5,11 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 
 use super::args::PlotArgs;
-use crate::limits;
-use crate::model::Mechanism;
-use crate::plot::{PlotKind, PlotSpec, default_axes};
-use crate::trajectory::{self, Trajectory};
+use prsviz_core::choice::Choice as _;
+use prsviz_core::limits;
+use prsviz_core::model::{AnalysisOptions, Mechanism};
+use prsviz_core::trajectory::{self, Trajectory};
+use prsviz_plot::{PlotKind, PlotSpec, default_axes};
 
 /// `plot`, resolved: the full specification of the figure.
 pub struct PlotConfig {
@@ -22,7 +23,7 @@ pub struct PlotConfig {
 impl PlotConfig {
     pub fn resolve(args: &PlotArgs) -> Result<Self> {
         let mech = args.mechanism.load()?;
-        if crate::output::is_stdout(&args.out) {
+        if prsviz_core::output::is_stdout(&args.out) {
             bail!("plot writes a figure and its CSV beside it: --out needs a file name, not `-`");
         }
         let pareto = match (args.kind, &args.designs, &args.x, &args.y) {
@@ -87,8 +88,8 @@ impl PlotConfig {
             if alpha.count != 1 || beta.count != 1 || z.count != 1 {
                 bail!("plot crosstalk is at one pose: give --alpha, --beta and --z single values");
             }
-            let pose = crate::model::Pose::new(alpha.start, beta.start, z.start);
-            let mut c = crate::plot::crosstalk::CrosstalkSpec::default_at(pose);
+            let pose = prsviz_core::model::Pose::new(alpha.start, beta.start, z.start);
+            let mut c = prsviz_plot::crosstalk::CrosstalkSpec::default_at(pose);
             if let Some(s) = args.step {
                 c.step = s;
             }
@@ -137,7 +138,7 @@ impl PlotConfig {
             z,
             leg: args.leg.map(|l| l as usize - 1),
             subtitle: format!("mechanism `{}`", mech.name),
-            home_det_j: mech.home_det_j(),
+            singular_threshold_m2: AnalysisOptions::default().singular_threshold_m2(&mech),
         };
         Ok(Self {
             mech,
@@ -149,7 +150,7 @@ impl PlotConfig {
 
     pub fn run(self) -> Result<()> {
         if let Some((designs, x, y)) = &self.pareto {
-            let (n, front) = crate::plot::pareto::pareto(
+            let (n, front) = prsviz_plot::pareto::pareto(
                 designs,
                 x,
                 y,
@@ -159,15 +160,15 @@ impl PlotConfig {
             eprintln!(
                 "wrote {} ({n} designs, {front} non-dominated) and {}",
                 self.out.display(),
-                crate::plot::data_path(&self.out).display()
+                prsviz_plot::data_path(&self.out).display()
             );
             return Ok(());
         }
-        crate::plot::plot(&self.mech, &self.spec, &self.out)?;
+        prsviz_plot::plot(&self.mech, &self.spec, &self.out)?;
         eprintln!(
             "wrote {} and {}",
             self.out.display(),
-            crate::plot::data_path(&self.out).display()
+            prsviz_plot::data_path(&self.out).display()
         );
         Ok(())
     }

@@ -3,123 +3,17 @@
 use std::fmt::Write as _;
 use std::io::Write;
 
-use anyhow::{Context, Result};
-use nalgebra::{Matrix3, Vector3};
-use serde::Serialize;
+use anyhow::Result;
 
 use super::args::PoseArgs;
-use crate::human::Num;
-use crate::model::vibration::{NaturalModes, natural_modes};
-use crate::model::{AnalysisOptions, Coupling, Mechanism, StaticAnalysis};
-
-fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
-}
-
-fn arr(v: &Vector3<f64>) -> [f64; 3] {
-    [v.x, v.y, v.z]
-}
-
-/// Everything `pose` reports, for JSON.
-#[derive(Serialize)]
-struct PoseReport {
-    mechanism: String,
-    alpha_rad: f64,
-    beta_rad: f64,
-    z_m: f64,
-    x_m: f64,
-    y_m: f64,
-    gamma_rad: f64,
-    slider_heights_m: [f64; 3],
-    link_angles_rad: [f64; 3],
-    platform_points_m: [[f64; 3]; 3],
-    sliders_m: [[f64; 3]; 3],
-    jacobian: [[f64; 3]; 3],
-    det_j: f64,
-    mass_matrix: [[f64; 3]; 3],
-    joint_mass_matrix: [[f64; 3]; 3],
-    gravity: [f64; 3],
-    static_forces_n: [f64; 3],
-    delta: [f64; 3],
-    ici: [f64; 3],
-    dominance_kg: [f64; 3],
-    near_singular: bool,
-    beyond_singularity: bool,
-    dominance_fails: [bool; 3],
-    ici_valid: bool,
-    /// With an actuator stiffness: det(K − ω² M_g) = 0.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    natural_modes: Option<ModesReport>,
-}
-
-/// The natural frequencies and mode shapes, for JSON.
-#[derive(Serialize)]
-struct ModesReport {
-    stiffness_n_per_m: [f64; 3],
-    /// Ascending.
-    frequencies_hz: [f64; 3],
-    omega_rad_s: [f64; 3],
-    /// `mode_shapes[k]` is mode k's slider travel (δh_1, δh_2, δh_3), largest component +1.
-    mode_shapes: [[f64; 3]; 3],
-}
-
-impl PoseReport {
-    fn new(mech: &Mechanism, a: &StaticAnalysis, modes: Option<([f64; 3], NaturalModes)>) -> Self {
-        let k = &a.kinematics;
-        let c = &a.coupling;
-        Self {
-            mechanism: mech.name.clone(),
-            alpha_rad: k.pose.alpha_rad,
-            beta_rad: k.pose.beta_rad,
-            z_m: k.pose.z_m,
-            // `+ 0.0` turns the −0 of the home pose into 0.
-            x_m: k.platform.x_m + 0.0,
-            y_m: k.platform.y_m + 0.0,
-            gamma_rad: k.platform.gamma_rad + 0.0,
-            slider_heights_m: arr(&k.slider_heights_m()),
-            link_angles_rad: std::array::from_fn(|i| k.legs[i].link_angle_rad(&mech.legs()[i])),
-            platform_points_m: k.legs.map(|l| arr(&l.platform_point_m)),
-            sliders_m: k.legs.map(|l| arr(&l.slider_m)),
-            jacobian: rows(&k.jacobian),
-            det_j: c.det_j,
-            mass_matrix: rows(&a.mass_matrix),
-            joint_mass_matrix: rows(&a.joint_mass),
-            gravity: arr(&a.gravity),
-            static_forces_n: arr(&a.joint_gravity),
-            delta: c.delta,
-            ici: c.ici,
-            dominance_kg: c.dominance_kg,
-            near_singular: c.near_singular,
-            beyond_singularity: c.beyond_singularity,
-            dominance_fails: std::array::from_fn(|i| c.dominance_fails(i)),
-            ici_valid: c.is_valid(),
-            natural_modes: modes.map(|(k, m)| ModesReport {
-                stiffness_n_per_m: k,
-                frequencies_hz: m.frequencies_hz(),
-                omega_rad_s: m.omega_rad_s,
-                mode_shapes: std::array::from_fn(|j| m.shape(j)),
-            }),
-        }
-    }
-}
-
-/// The JSON of `prsviz pose --json` for `pose` (with natural frequencies when `stiffness` is
-/// given, or the mechanism has one): what the Python package's `pose` returns.
-pub fn pose_json(
-    mech: &Mechanism,
-    pose: crate::model::Pose,
-    stiffness: Option<[f64; 3]>,
-) -> Result<String> {
-    let config = PoseConfig::of(mech.clone(), pose, stiffness, true)?;
-    let report = PoseReport::new(&config.mech, &config.analysis, config.modes);
-    Ok(serde_json::to_string_pretty(&report)? + "\n")
-}
+use prsviz_core::export::pose::{PoseAnalysis, PoseReport};
+use prsviz_core::human::Num;
+use prsviz_core::model::{Coupling, Mechanism};
 
 /// `pose`, resolved: the mechanism and the pose, analysed.
 pub struct PoseConfig {
     mech: Mechanism,
-    analysis: StaticAnalysis,
-    modes: Option<([f64; 3], NaturalModes)>,
+    analysed: PoseAnalysis,
     json: bool,
 }
 
@@ -127,48 +21,20 @@ impl PoseConfig {
     pub fn resolve(args: &PoseArgs) -> Result<Self> {
         let mech = args.mechanism.load()?;
         let pose = args.pose.pose(&mech);
-        Self::of(mech, pose, args.stiffness, args.json)
-    }
-
-    fn of(
-        mech: Mechanism,
-        pose: crate::model::Pose,
-        stiffness: Option<[f64; 3]>,
-        json: bool,
-    ) -> Result<Self> {
-        let analysis =
-            StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).with_context(|| {
-                format!(
-                    "pose α = {} rad ({}°), β = {} rad ({}°), z = {} m is not usable",
-                    Num(pose.alpha_rad),
-                    Num(pose.alpha_rad.to_degrees()),
-                    Num(pose.beta_rad),
-                    Num(pose.beta_rad.to_degrees()),
-                    Num(pose.z_m)
-                )
-            })?;
-        let stiffness = stiffness.or(mech.actuator_stiffness_n_per_m.map(|k| [k; 3]));
-        let modes = stiffness
-            .map(|k| {
-                natural_modes(&analysis.joint_mass, k)
-                    .map(|m| (k, m))
-                    .context("no natural frequencies at this pose")
-            })
-            .transpose()?;
+        let analysed = PoseAnalysis::at(&mech, pose, args.stiffness)?;
         Ok(Self {
             mech,
-            analysis,
-            modes,
-            json,
+            analysed,
+            json: args.json,
         })
     }
 
     pub fn run(self) -> Result<()> {
-        let report = PoseReport::new(&self.mech, &self.analysis, self.modes);
+        let report = self.analysed.report(&self.mech);
         let text = if self.json {
             serde_json::to_string_pretty(&report)? + "\n"
         } else {
-            pose_table(&self.mech, &report, &self.analysis.coupling)
+            pose_table(&self.mech, &report, &self.analysed.analysis.coupling)
         };
         std::io::stdout().write_all(text.as_bytes())?;
         Ok(())

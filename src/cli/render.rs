@@ -5,13 +5,13 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 
 use super::args::RenderArgs;
-use crate::human::Num;
-use crate::interrupt::Interrupted;
-use crate::limits;
-use crate::model::{Mechanism, Pose};
-use crate::render::frames::{self, FrameStyle, GifWriter};
-use crate::render::video::VideoWriter;
-use crate::trajectory::{Trajectory, TrajectoryFile};
+use prsviz_core::human::Num;
+use prsviz_core::interrupt::Interrupted;
+use prsviz_core::limits;
+use prsviz_core::model::{Mechanism, Pose};
+use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
+use prsviz_render::frames::{self, FrameStyle, GifWriter};
+use prsviz_render::video::VideoWriter;
 
 /// What one render run makes.
 enum Job {
@@ -42,7 +42,7 @@ impl RenderConfig {
         let style = FrameStyle {
             width: args.size.0,
             height: args.size.1,
-            camera: crate::render::Camera {
+            camera: prsviz_render::Camera {
                 azimuth_deg: args.azimuth,
                 elevation_deg: args.elevation,
                 distance_m: args.distance,
@@ -50,7 +50,7 @@ impl RenderConfig {
                 orthographic: args.ortho,
                 ..Default::default()
             },
-            colormap: crate::render::IciColormap {
+            colormap: prsviz_render::IciColormap {
                 min: args.ici_range.0,
                 max: args.ici_range.1,
             },
@@ -77,7 +77,7 @@ impl RenderConfig {
                 }
                 let pose = args.pose.pose(&mech);
                 // A pose that cannot be drawn fails here, before a GPU is asked for.
-                crate::model::Kinematics::at(&mech, pose).map_err(|e| {
+                prsviz_core::model::Kinematics::at(&mech, pose).map_err(|e| {
                     anyhow::anyhow!(
                         "pose α = {} rad, β = {} rad, z = {} m cannot be drawn: {e}",
                         Num(pose.alpha_rad),
@@ -91,7 +91,7 @@ impl RenderConfig {
                 Job::Still { pose, out }
             }
             Some(name) => {
-                let traj = crate::trajectory::resolve(name)?;
+                let traj = prsviz_core::trajectory::resolve(name)?;
                 let frames = frame_count(&traj, args.frames)?;
                 if let Some(gif) = &args.gif {
                     let gif_height = (args.gif_width as f64 * args.size.1 as f64
@@ -116,10 +116,10 @@ impl RenderConfig {
                     );
                 }
                 if let Some(v) = &args.video {
-                    if crate::output::is_stdout(v) {
+                    if prsviz_core::output::is_stdout(v) {
                         bail!("--video needs a file name, not `-`");
                     }
-                    if let Some(why) = crate::render::video::ffmpeg_missing() {
+                    if let Some(why) = prsviz_render::video::ffmpeg_missing() {
                         bail!(why);
                     }
                 }
@@ -142,14 +142,14 @@ impl RenderConfig {
 
     pub fn run(self) -> Result<()> {
         let Self { mech, style, job } = self;
-        let mut headless = crate::render::Headless::new()?;
+        let mut headless = prsviz_render::Headless::new()?;
         match job {
             Job::Still { pose, out } => {
                 let frame = frames::render_pose(&mut headless.gpu(), &mech, pose, None, &style)?;
                 frames::write_png(&frame, &out)?;
                 eprintln!(
                     "wrote {} ({})",
-                    crate::output::describe(&out),
+                    prsviz_core::output::describe(&out),
                     headless.adapter_description()
                 );
             }
@@ -281,7 +281,7 @@ fn is_frame_file(name: &str) -> bool {
 /// A frames folder must be new or empty; with `overwrite`, the frames already in it are removed
 /// first (other files stay).
 fn prepare_frames_dir(dir: &Path, overwrite: bool) -> Result<()> {
-    if crate::output::is_stdout(dir) {
+    if prsviz_core::output::is_stdout(dir) {
         bail!("a trajectory's frames go to a folder: --out needs a folder, not `-`");
     }
     let entries = match std::fs::read_dir(dir) {

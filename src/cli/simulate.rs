@@ -1,302 +1,15 @@
-//! `prsviz simulate`: the forward simulation of a trajectory or a held pose, into CSV.
-//!
-//! The command line and the Python package's `simulate` share everything but the parsing: each
-//! makes a [`SimulateRequest`], [`SimulationPlan::new`] checks it against the mechanism, and
-//! [`SimulationPlan::run`] gives the rows and, when the run stopped early, why.
+//! `prsviz simulate`: the forward simulation of a trajectory or a held pose, into CSV. The
+//! library's [`SimulationPlan`] does the work; this module parses, writes and prints.
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 
-use super::args::{ControlKind, FeedforwardKind, SimulateArgs};
-use crate::export::SimulationRecord;
-use crate::human::Num;
-use crate::limits;
-use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, Wrench};
-use crate::output::write_atomically;
-use crate::simulate::{
-    Actuation, Control, Feedforward, PdGains, Reference, SetpointStep, SimulationOptions, Simulator,
-};
-use crate::trajectory::{self, Trajectory, TrajectoryFile};
-
-/// What `simulate` is asked, each value as given (the command line's options, or the Python
-/// call's arguments); [`SimulationPlan::new`] checks them, alone and together.
-#[derive(Clone, Debug)]
-pub struct SimulateRequest {
-    /// The reference motion; without it `pose` is held.
-    pub trajectory: Option<TrajectoryFile>,
-    /// The held pose (used without a trajectory).
-    pub pose: Pose,
-    /// Default: open loop with a trajectory; without one it must be given.
-    pub control: Option<ControlKind>,
-    pub kp_n_per_m: Option<[f64; 3]>,
-    pub kd_ns_per_m: Option<[f64; 3]>,
-    pub feedforward: FeedforwardKind,
-    pub steps: Vec<SetpointStep>,
-    /// Default: the trajectory's duration, or 0.5 s at a held pose.
-    pub duration_secs: Option<f64>,
-    /// Rows over [0, duration], both ends included. Default: the trajectory's `samples` (when the
-    /// whole trajectory is simulated), else one row per millisecond.
-    pub samples: Option<u64>,
-    pub wrench: Option<Wrench>,
-}
-
-/// A checked simulation: the mechanism, what drives it, for how long and how many rows.
-pub struct SimulationPlan {
-    mech: Mechanism,
-    actuation: Actuation,
-    wrench: Option<Wrench>,
-    duration_secs: f64,
-    samples: usize,
-}
-
-/// What a run gave: its rows, and why it stopped when it stopped before the end.
-pub struct SimulationOutcome {
-    pub records: Vec<SimulationRecord>,
-    /// The cause of an early stop (a leg out of reach, a rail's end, a singular J), with the
-    /// time and the leg; `None` when the whole duration was simulated.
-    pub stop: Option<String>,
-    /// The open loop's stop message adds why open loop departs (it has no feedback).
-    pub open_loop: bool,
-    pub wall_secs: f64,
-    pub steps: u64,
-    pub evaluations: u64,
-}
-
-impl SimulationOutcome {
-    /// The time of the last row (s).
-    pub fn simulated_secs(&self) -> f64 {
-        self.records.last().map_or(0.0, |r| r.motion.t)
-    }
-
-    /// The largest |h − h_ref| over every row and slider (m).
-    pub fn largest_error_m(&self) -> f64 {
-        self.records
-            .iter()
-            .map(|r| {
-                let t = &r.tracking;
-                t.err1.abs().max(t.err2.abs()).max(t.err3.abs())
-            })
-            .fold(0.0, f64::max)
-    }
-
-    /// The message of an early stop, `None` when the run went to its end: the cause, where
-    /// the rows before it are (`rows_are`, e.g. "are in out.csv"), and for the open loop why
-    /// it departs.
-    pub fn stop_message(&self, rows_are: &str) -> Option<String> {
-        let cause = self.stop.as_ref()?;
-        if self.records.is_empty() {
-            return Some(format!("the simulation stopped at once: {cause}"));
-        }
-        let why = if self.open_loop {
-            " (open loop has no feedback, and with its forces held the mechanism is unstable: \
-             rounding grows by e^(λt), λ ≈ 16/s for the paper's design; `--control pd` follows \
-             the trajectory, docs/simulation.md)"
-        } else {
-            ""
-        };
-        Some(format!(
-            "the simulation stopped: {cause}; the {} rows before it (t = 0 to {} s) {rows_are}{why}",
-            self.records.len(),
-            Num(self.simulated_secs()),
-        ))
-    }
-}
-
-fn check_gains(name: &str, gains: Option<[f64; 3]>) -> Result<()> {
-    if let Some(k) = gains
-        && !k.iter().all(|k| k.is_finite() && *k >= 0.0)
-    {
-        bail!(
-            "{name} {}, {}, {}: every gain must be a finite number, not negative",
-            Num(k[0]),
-            Num(k[1]),
-            Num(k[2])
-        );
-    }
-    Ok(())
-}
-
-impl SimulationPlan {
-    pub fn new(mech: Mechanism, request: SimulateRequest) -> Result<Self> {
-        let SimulateRequest {
-            trajectory,
-            pose,
-            control,
-            kp_n_per_m,
-            kd_ns_per_m,
-            feedforward,
-            steps,
-            duration_secs,
-            samples,
-            wrench,
-        } = request;
-        let control = match (control, &trajectory) {
-            (Some(c), _) => c,
-            (None, Some(_)) => ControlKind::OpenLoop,
-            (None, None) => bail!(
-                "simulate needs --trajectory (open loop or PD tracking), or --control pd/none to \
-                 hold the pose --alpha/--beta/--z"
-            ),
-        };
-        let reference = match &trajectory {
-            Some(t) => Reference::Trajectory(Box::new(t.clone())),
-            None if control == ControlKind::OpenLoop => {
-                bail!("--control open-loop needs --trajectory: its forces come from a motion")
-            }
-            None => {
-                StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).with_context(
-                    || {
-                        format!(
-                            "the held pose α = {} rad, β = {} rad, z = {} m is not usable",
-                            Num(pose.alpha_rad),
-                            Num(pose.beta_rad),
-                            Num(pose.z_m)
-                        )
-                    },
-                )?;
-                Reference::Hold(pose)
-            }
-        };
-        if let Some(d) = duration_secs
-            && !(d.is_finite() && d > 0.0)
-        {
-            bail!(
-                "--duration {} s: must be a positive number of seconds",
-                Num(d)
-            );
-        }
-        let whole = duration_secs;
-        let duration_secs = match (duration_secs, &trajectory) {
-            (Some(d), Some(t)) if d > t.duration_secs() * (1.0 + 1e-12) => bail!(
-                "--duration {} s is longer than trajectory `{}` ({} s)",
-                Num(d),
-                t.name(),
-                Num(t.duration_secs())
-            ),
-            (Some(d), _) => d,
-            (None, Some(t)) => t.duration_secs(),
-            (None, None) => 0.5,
-        };
-        if duration_secs > limits::MAX_SIMULATED_SECS {
-            bail!(
-                "--duration {} s: at most {} s can be simulated",
-                Num(duration_secs),
-                Num(limits::MAX_SIMULATED_SECS)
-            );
-        }
-        let samples = limits::check(
-            "simulate rows",
-            samples
-                .or(trajectory
-                    .as_ref()
-                    .filter(|t| whole.is_none() || whole == Some(t.duration_secs()))
-                    .and_then(|t| t.samples_hint()))
-                .unwrap_or_else(|| (duration_secs * 1000.0).round() as u64 + 1),
-            limits::MAX_EXPORT_ROWS,
-        )? as usize;
-        if samples < 2 {
-            bail!("simulate rows: {samples} asked, at least 2 (the start and the end)");
-        }
-        if let Some(t) = &trajectory {
-            super::validate(&mech, t, samples)?;
-        }
-        if let Some(w) = &wrench
-            && !w.is_finite()
-        {
-            bail!("--wrench: every component must be finite");
-        }
-        let pd = control == ControlKind::Pd;
-        if !pd && (kp_n_per_m.is_some() || kd_ns_per_m.is_some() || !steps.is_empty()) {
-            bail!("--kp, --kd and --step are for --control pd");
-        }
-        check_gains("--kp", kp_n_per_m)?;
-        check_gains("--kd", kd_ns_per_m)?;
-        for s in &steps {
-            if s.leg > 2 || !s.delta_m.is_finite() || !(s.at_secs.is_finite() && s.at_secs >= 0.0) {
-                bail!(
-                    "--step {}={} m@{} s: the leg must be 1, 2 or 3, the step finite and the \
-                     time finite and not negative",
-                    s.leg + 1,
-                    Num(s.delta_m),
-                    Num(s.at_secs)
-                );
-            }
-            if s.at_secs > duration_secs {
-                bail!(
-                    "--step {}={} m@{} s comes after the end of the run ({} s)",
-                    s.leg + 1,
-                    Num(s.delta_m),
-                    Num(s.at_secs),
-                    Num(duration_secs)
-                );
-            }
-        }
-        let control = match control {
-            ControlKind::OpenLoop => Control::OpenLoop,
-            ControlKind::None => Control::Zero,
-            ControlKind::Pd => {
-                let (Some(kp), Some(kd)) = (kp_n_per_m, kd_ns_per_m) else {
-                    bail!("--control pd needs --kp K (N/m) and --kd D (N·s/m), one value or three");
-                };
-                Control::Pd {
-                    gains: PdGains {
-                        kp_n_per_m: kp,
-                        kd_ns_per_m: kd,
-                    },
-                    feedforward: match feedforward {
-                        FeedforwardKind::Reference => Feedforward::Reference,
-                        FeedforwardKind::Gravity => Feedforward::Gravity,
-                        FeedforwardKind::None => Feedforward::None,
-                    },
-                    steps,
-                }
-            }
-        };
-        Ok(Self {
-            mech,
-            actuation: Actuation { reference, control },
-            wrench,
-            duration_secs,
-            samples,
-        })
-    }
-
-    /// Simulates, and makes the rows. An early stop is not an error here: the rows before it
-    /// come back with its cause.
-    pub fn run(self) -> Result<SimulationOutcome> {
-        let Self {
-            mech,
-            actuation,
-            wrench,
-            duration_secs,
-            samples,
-        } = self;
-        let open_loop = matches!(actuation.control, Control::OpenLoop);
-        let started = std::time::Instant::now();
-        let mut sim = Simulator::from_reference(
-            mech.clone(),
-            actuation,
-            wrench,
-            SimulationOptions::default(),
-        )?;
-        let (rows, stop) = sim.run(duration_secs, samples);
-        let wall_secs = started.elapsed().as_secs_f64();
-        let records = rows
-            .iter()
-            .map(|s| SimulationRecord::of(&mech, s))
-            .collect::<Result<_>>()?;
-        let (evaluations, steps) = sim.work();
-        Ok(SimulationOutcome {
-            records,
-            stop: stop.map(|e| e.to_string()),
-            open_loop,
-            wall_secs,
-            steps,
-            evaluations,
-        })
-    }
-}
+use super::args::SimulateArgs;
+use prsviz_core::human::Num;
+use prsviz_core::output::write_atomically;
+use prsviz_core::simulate::plan::{SimulateRequest, SimulationPlan};
+use prsviz_core::trajectory;
 
 /// `simulate`, resolved: the plan, and where its rows go.
 pub struct SimulateConfig {
@@ -324,8 +37,10 @@ impl SimulateConfig {
             samples: args.samples,
             wrench: args.wrench,
         };
+        let plan = SimulationPlan::new(mech, request)?;
+        super::print_warnings(plan.warnings());
         Ok(Self {
-            plan: SimulationPlan::new(mech, request)?,
+            plan,
             out: args.out.clone(),
         })
     }
@@ -353,7 +68,7 @@ impl SimulateConfig {
             outcome.evaluations,
             Num(outcome.largest_error_m())
         );
-        let described = crate::output::describe(&out);
+        let described = prsviz_core::output::describe(&out);
         match outcome.stop_message(&format!("are written to {described}")) {
             None => {
                 eprintln!("wrote {} rows to {described}", records.len());

@@ -5,10 +5,10 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::args::SweepArgs;
-use crate::limits;
-use crate::model::{AnalysisOptions, Mechanism};
-use crate::output::write_atomically;
-use crate::sweep::{self, Axis};
+use prsviz_core::limits;
+use prsviz_core::model::{AnalysisOptions, Mechanism};
+use prsviz_core::output::write_atomically;
+use prsviz_core::sweep::{self, Axis};
 
 /// `sweep`, resolved: three bounded axes.
 pub struct SweepConfig {
@@ -78,7 +78,7 @@ impl SweepConfig {
             "wrote {} poses ({} reachable) to {} in {:.2} s",
             summary.poses,
             summary.reachable,
-            crate::output::describe(&self.out),
+            prsviz_core::output::describe(&self.out),
             started.elapsed().as_secs_f64()
         );
         Ok(())

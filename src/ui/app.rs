@@ -3,10 +3,10 @@
 
 use eframe::egui::{self, Color32, Key};
 
-use crate::model::{Mechanism, Pose};
-use crate::render::IciColormap;
-use crate::render::frames::{self, FrameStyle};
-use crate::trajectory::TrajectoryFile;
+use prsviz_core::model::{Mechanism, Pose};
+use prsviz_core::trajectory::TrajectoryFile;
+use prsviz_render::IciColormap;
+use prsviz_render::frames::{self, FrameStyle};
 
 use super::frame_history::FrameTimes;
 use super::paint;
@@ -214,7 +214,7 @@ impl PrsvizApp {
             scene
                 .parts
                 .iter()
-                .find(|p| p.role == crate::render::scene::Role::Link(i))
+                .find(|p| p.role == prsviz_render::scene::Role::Link(i))
                 .map(|p| p.colour.to_array())
         };
         Some([colour(0)?, colour(1)?, colour(2)?])
@@ -324,7 +324,7 @@ impl PrsvizApp {
             (path.with_file_name(format!("{stem}-A.toml")), a)
         });
         let write = |file: &std::path::Path, m: &Mechanism| {
-            crate::output::write_atomically(file, |out| {
+            prsviz_core::output::write_atomically(file, |out| {
                 out.write_all(m.to_toml().as_bytes())?;
                 Ok(())
             })
@@ -375,7 +375,7 @@ impl PrsvizApp {
         }
         if pressed(Key::R) {
             let orthographic = self.session.state.camera.orthographic;
-            self.session.state.camera = crate::render::Camera {
+            self.session.state.camera = prsviz_render::Camera {
                 orthographic,
                 ..Default::default()
             };

@@ -8,7 +8,7 @@ pub fn install_fonts(ctx: &egui::Context) {
     fonts.font_data.insert(
         "dejavu".into(),
         std::sync::Arc::new(egui::FontData::from_static(
-            crate::render::overlay::FONT_TTF,
+            prsviz_render::overlay::FONT_TTF,
         )),
     );
     for family in [egui::FontFamily::Proportional, egui::FontFamily::Monospace] {

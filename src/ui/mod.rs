@@ -4,7 +4,7 @@
 //!
 //! Layout (after egui's demo app): [`state`] is the one value remembered between runs;
 //! [`session`] the live model the panels share, with the per-pose [`view_model`]; one file per
-//! panel under [`panels`]; [`app`] lays them out and handles keys; [`frame_history`] measures.
+//! panel under [`panels`]; `app` lays them out and handles keys; `frame_history` measures.
 
 mod app;
 mod fonts;

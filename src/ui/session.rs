@@ -2,10 +2,10 @@
 //! with the remembered [`State`] and the per-pose [`PoseView`]. Every change goes through a
 //! method here, which keeps the view model in step with the pose.
 
-use crate::export::ExportRecord;
-use crate::model::coupling::is_beyond_singularity;
-use crate::model::{Kinematics, Mechanism, Pose};
-use crate::trajectory::{self, Trajectory, TrajectoryFile};
+use prsviz_core::export::ExportRecord;
+use prsviz_core::model::coupling::is_beyond_singularity;
+use prsviz_core::model::{AnalysisOptions, Kinematics, Mechanism, Pose, PoseClass, RailEnds};
+use prsviz_core::trajectory::{self, Trajectory, TrajectoryFile};
 
 use super::state::{MechanismSource, State};
 use super::view_model::PoseView;
@@ -22,14 +22,18 @@ pub struct LoadedTrajectory {
 
 /// The runs of `rows` where the ICI is not meaningful.
 fn invalid_intervals(mech: &Mechanism, rows: &[ExportRecord]) -> Vec<(f64, f64)> {
-    let threshold =
-        crate::model::AnalysisOptions::default().min_det_ratio * mech.home_det_j().abs();
+    let options = AnalysisOptions::default();
+    // Every row is of a pose the legs reach (the rows of a checked trajectory).
     let invalid = |r: &ExportRecord| {
-        r.m1 <= 0.0
-            || r.m2 <= 0.0
-            || r.m3 <= 0.0
-            || r.det_j.abs() < threshold
-            || is_beyond_singularity(r.det_j, mech)
+        !PoseClass::of(
+            mech,
+            &options,
+            true,
+            RailEnds::Ignored,
+            r.det_j,
+            [r.m1, r.m2, r.m3],
+        )
+        .is_usable()
     };
     let mut runs: Vec<(f64, f64)> = Vec::new();
     let mut open: Option<f64> = None;
@@ -263,7 +267,7 @@ impl Session {
             .as_ref()
             .map(|s| s.base().clone())
             .unwrap_or_else(|| {
-                MechanismSource::Preset(crate::model::mechanism::DEFAULT_PRESET.into())
+                MechanismSource::Preset(prsviz_core::model::mechanism::DEFAULT_PRESET.into())
             });
         let source = MechanismSource::Design {
             base: Box::new(base),

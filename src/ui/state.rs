@@ -4,8 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::{Mechanism, Pose};
-use crate::render::Camera;
+use prsviz_core::model::{Mechanism, Pose};
+use prsviz_render::Camera;
 
 /// The remembered state. A missing or malformed field takes its default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -4,11 +4,11 @@
 
 use nalgebra::Vector3;
 
-use crate::model::{
+use prsviz_core::model::{
     AnalysisError, AnalysisOptions, Kinematics, Mechanism, Pose, PoseError, StaticAnalysis,
     inverse_dynamics,
 };
-use crate::trajectory::{Trajectory, TrajectoryFile};
+use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
 
 /// What is known about one pose.
 pub struct PoseView {

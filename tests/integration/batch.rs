@@ -2,8 +2,10 @@
 
 use nalgebra::Matrix3;
 use proptest::prelude::*;
-use prsviz::model::batch::{BatchConstants, LANES, TiltResult, analyse_block};
-use prsviz::model::{AnalysisError, AnalysisOptions, Mechanism, Pose, PoseError, StaticAnalysis};
+use prsviz_core::model::batch::{BatchConstants, LANES, TiltResult, analyse_block};
+use prsviz_core::model::{
+    AnalysisError, AnalysisOptions, Mechanism, Pose, PoseError, StaticAnalysis,
+};
 
 /// Same quantity, two operation orders: they agree to a few ulps of the larger terms. Near a
 /// singularity M_g's entries grow like 1/det J and so does their rounding, hence relative.
@@ -161,7 +163,7 @@ fn batch_matches_with_a_full_platform_inertia_and_other_presets() {
 /// fills every cell.
 #[test]
 fn a_cancelled_sweep_stops_and_says_so() {
-    use prsviz::sweep::{self, Axis};
+    use prsviz_core::sweep::{self, Axis};
     use std::sync::atomic::AtomicBool;
     let mech = Mechanism::preset("paper-rails-75deg").unwrap();
     let axis = Axis {

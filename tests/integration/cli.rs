@@ -6,7 +6,7 @@ use std::process::Command;
 use crate::binary::{fails, ok, prsviz, unreachable_trajectory};
 use crate::common;
 
-use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
+use prsviz_core::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(path).unwrap();
@@ -119,7 +119,7 @@ fn export_writes_the_documented_columns() {
         out.to_str().unwrap(),
     ]);
     let (header, rows) = read_csv(&out);
-    assert_eq!(header.join(","), prsviz::export::EXPORT_COLUMNS);
+    assert_eq!(header.join(","), prsviz_core::export::EXPORT_COLUMNS);
     assert_eq!(rows.len(), 31);
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let mech = Mechanism::paper();
@@ -143,7 +143,7 @@ fn export_writes_the_documented_columns() {
 fn export_leaving_the_workspace_fails_with_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let mech = dir.path().join("rails.toml");
-    let text = prsviz::model::mechanism::PRESETS[0]
+    let text = prsviz_core::model::mechanism::PRESETS[0]
         .1
         .replace("rail_max_m = 0.2", "rail_max_m = 0.1");
     std::fs::write(&mech, text).unwrap();
@@ -196,7 +196,7 @@ fn sweep_writes_the_grid_with_reachability() {
         out.to_str().unwrap(),
     ]);
     let (header, rows) = read_csv(&out);
-    assert_eq!(header.join(","), prsviz::sweep::SWEEP_COLUMNS);
+    assert_eq!(header.join(","), prsviz_core::sweep::SWEEP_COLUMNS);
     assert_eq!(rows.len(), 5 * 3 * 2);
     let mech = Mechanism::paper();
     let opts = AnalysisOptions::default();
@@ -462,7 +462,7 @@ fn vertical_rails_reproduce_the_reference_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference");
     let explicit = dir.path().join("paper-90.toml");
-    let text = prsviz::model::mechanism::PRESETS[0]
+    let text = prsviz_core::model::mechanism::PRESETS[0]
         .1
         .replace("[geometry]", "[geometry]\nrail_inclination_deg = 90.0");
     std::fs::write(&explicit, text).unwrap();
@@ -551,7 +551,7 @@ fn inclined_sweep_rows_follow_z() {
 
 /// `simulate --trajectory` (open loop) writes the `export` columns of the simulated motion and
 /// the tracking error; over the first second of `paper-eq23` (before the open-loop instability,
-/// src/simulate/tests.rs) the simulated rows equal `export`'s to 1e-9 m, and τ is the export's.
+/// crates/prsviz-core/src/simulate/tests.rs) the simulated rows equal `export`'s to 1e-9 m, and τ is the export's.
 #[test]
 fn simulate_open_loop_csv_follows_the_trajectory() {
     let dir = tempfile::tempdir().unwrap();
@@ -582,7 +582,7 @@ fn simulate_open_loop_csv_follows_the_trajectory() {
         exp.to_str().unwrap(),
     ]);
     let (header, rows) = read_csv(&sim);
-    assert_eq!(header.join(","), prsviz::export::SIMULATION_COLUMNS);
+    assert_eq!(header.join(","), prsviz_core::export::SIMULATION_COLUMNS);
     let (eh, erows) = read_csv(&exp);
     assert_eq!(header[..eh.len()], eh[..]);
     assert_eq!(rows.len(), 51);
@@ -747,7 +747,7 @@ fn simulate_stops_at_the_rail_end_keeping_the_rows() {
     assert_eq!(rows.len(), 89);
 }
 
-/// `mjcf` writes a well-formed model with the parts the README lists.
+/// `mjcf` writes a well-formed model with the parts docs/simulation.md lists.
 #[test]
 fn mjcf_has_the_documented_structure() {
     let xml = ok(&["mjcf", "--preset", "paper-rails-75deg", "--out", "-"]);

@@ -1,13 +1,13 @@
-//! Global coupling indices and design sweeps (`prsviz::design`), each against a second route:
+//! Global coupling indices and design sweeps (`prsviz_core::design`), each against a second route:
 //! the per-pose analysis with nalgebra's inverse and SVD.
 
 use nalgebra::{Matrix3, SymmetricEigen};
 use proptest::prelude::*;
-use prsviz::design::{
+use prsviz_core::design::{
     self, DesignField, GlobalIndices, Region, Vary, evaluate, inertia_ratios_and_condition,
 };
-use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
-use prsviz::sweep::Axis;
+use prsviz_core::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
+use prsviz_core::sweep::Axis;
 
 use crate::binary::{fails, ok};
 
@@ -320,7 +320,7 @@ fn design_commands_write_what_they_say() {
 /// on a 4× finer grid (< 1 %); the same seed gives the same design.
 #[test]
 fn the_optimum_beats_a_dense_sweep_and_is_reproducible() {
-    use prsviz::design::optimise::{Bound, OptimiseOptions, Problem, Requirement, optimise};
+    use prsviz_core::design::optimise::{Bound, OptimiseOptions, Problem, Requirement, optimise};
     let base = Mechanism::preset("paper-rails-75deg").unwrap();
     let bounds = [
         Bound {
@@ -487,7 +487,7 @@ fn design_optimise_writes_a_loadable_design_and_its_log() {
 /// one; the plot's CSV marks them.
 #[test]
 fn pareto_marks_exactly_the_non_dominated_designs() {
-    use prsviz::plot::pareto::{lower_is_better, non_dominated};
+    use prsviz_plot::pareto::{lower_is_better, non_dominated};
     let pts = [
         (0.3, 0.01),
         (0.2, 0.005),
@@ -568,7 +568,7 @@ fn pareto_marks_exactly_the_non_dominated_designs() {
 /// Every field's TOML path parses back to the field (the report's box names its fields so).
 #[test]
 fn every_design_field_path_parses_back() {
-    use prsviz::design::{DESIGN_FIELDS, DesignField};
+    use prsviz_core::design::{DESIGN_FIELDS, DesignField};
     for (path, field) in DESIGN_FIELDS {
         assert_eq!(field.path(), path);
         assert_eq!(DesignField::parse(field.path()), Ok(field));

@@ -5,10 +5,10 @@ use std::path::Path;
 use std::process::Command;
 
 use crate::binary::{fails, ok, prsviz};
-use prsviz::model::Mechanism;
-use prsviz::trajectory::expr::{Expr, MAX_EXPR_CHARS, MAX_NESTING};
-use prsviz::trajectory::keyframes::{Interpolation, Keyframes};
-use prsviz::trajectory::{Trajectory, TrajectoryFile};
+use prsviz_core::model::Mechanism;
+use prsviz_core::trajectory::expr::{Expr, MAX_EXPR_CHARS, MAX_NESTING};
+use prsviz_core::trajectory::keyframes::{Interpolation, Keyframes};
+use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
 
 fn gpu_tests_skipped() -> bool {
     std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1")
@@ -209,7 +209,8 @@ fn absurd_counts_are_refused_before_allocating() {
     // A file larger than the source limit is refused unread.
     let huge = dir.path().join("huge.toml");
     let f = std::fs::File::create(&huge).unwrap();
-    f.set_len(prsviz::limits::MAX_SOURCE_BYTES + 1).unwrap();
+    f.set_len(prsviz_core::limits::MAX_SOURCE_BYTES + 1)
+        .unwrap();
     let err = fails(&["check", huge.to_str().unwrap()]);
     assert!(err.contains("is larger than 16777216 bytes"), "{err}");
     assert!(!Path::new("x.csv").exists() && !Path::new("x.png").exists());
@@ -285,13 +286,13 @@ fn poses_beyond_the_rail_ends_are_unreachable() {
         "{report}"
     );
     // Every preset has rail ends, and the renderer draws the rails to exactly them.
-    for (name, _) in prsviz::model::mechanism::PRESETS {
+    for (name, _) in prsviz_core::model::mechanism::PRESETS {
         let m = Mechanism::preset(name).unwrap();
         let (lo, hi) = (
             m.geometry.rail_min_m.unwrap(),
             m.geometry.rail_max_m.unwrap(),
         );
-        let p = prsviz::render::scene::Proportions::of(&m, Some(10.0));
+        let p = prsviz_render::scene::Proportions::of(&m, Some(10.0));
         let half = p.slider_half_m.z;
         assert_eq!(p.rail_top_m, hi as f32 + half, "{name}");
         assert_eq!(
@@ -355,13 +356,13 @@ fn export_end_rows_follow_the_curve() {
                 [[0, 0], [1, 6], [2.5, -4], [3, 2]] }\nbeta = 0\nz = 0.084846\n";
     let traj = TrajectoryFile::from_toml_str(text, "ends.toml").unwrap();
     let mech = Mechanism::paper();
-    let row = |t: f64| prsviz::export::ExportRecord::at(&mech, &traj, t).unwrap();
+    let row = |t: f64| prsviz_core::export::ExportRecord::at(&mech, &traj, t).unwrap();
     for (end, inward) in [(0.0, 1.0), (3.0, -1.0)] {
         let r = row(end);
         let s = traj.sample(end);
         assert!(s.q_dot.x.abs() > 0.01, "α̇ at t = {end} is {}", s.q_dot.x);
         // ḣ = J q̇ from the curve's analytic derivative ...
-        let k = prsviz::model::Kinematics::at(&mech, s.pose).unwrap();
+        let k = prsviz_core::model::Kinematics::at(&mech, s.pose).unwrap();
         let hd = k.jacobian * s.q_dot;
         assert!((r.hd1 - hd.x).abs() < 1e-15 && (r.hd2 - hd.y).abs() < 1e-15);
         // ... and against differences of the heights at interior samples.
@@ -452,7 +453,7 @@ fn a_frames_folder_with_old_frames_needs_overwrite() {
 fn numbers_in_messages_are_printed_for_people() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("far.toml");
-    let text = prsviz::model::mechanism::PRESETS[0]
+    let text = prsviz_core::model::mechanism::PRESETS[0]
         .1
         .replace("link_length_m = 0.040", "link_length_m = 0.001");
     std::fs::write(&bad, text).unwrap();

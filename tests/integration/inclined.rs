@@ -6,8 +6,8 @@ use crate::common::{self, fd_jacobian, heights};
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use prsviz::model::dynamics;
-use prsviz::model::{
+use prsviz_core::model::dynamics;
+use prsviz_core::model::{
     AnalysisOptions, ForwardOptions, Kinematics, Mechanism, Pose, StaticAnalysis,
     forward_kinematics, inverse_dynamics,
 };
@@ -15,7 +15,7 @@ use prsviz::model::{
 /// Table 1's mechanism with rails at `theta_deg`, no rail ends, and the default home (every
 /// slider at h = l along its rail).
 fn inclined(theta_deg: f64) -> Mechanism {
-    let text = prsviz::model::mechanism::PRESETS[0].1;
+    let text = prsviz_core::model::mechanism::PRESETS[0].1;
     let text: String = text
         .lines()
         .filter(|l| {
@@ -305,7 +305,7 @@ fn rails_75deg_preset_puts_the_sliders_at_five_centimetres() {
 /// θ = 90° written in a file is the vertical model to the last bit.
 #[test]
 fn ninety_degrees_is_the_vertical_model() {
-    let text = prsviz::model::mechanism::PRESETS[0]
+    let text = prsviz_core::model::mechanism::PRESETS[0]
         .1
         .replace("[geometry]", "[geometry]\nrail_inclination_deg = 90.0");
     let explicit = Mechanism::from_toml_str(&text, "explicit").unwrap();
@@ -332,7 +332,7 @@ fn ninety_degrees_is_the_vertical_model() {
 #[test]
 fn inclination_outside_zero_to_180_is_refused_with_the_field() {
     for bad in ["-1.0", "180.5", "nan", "inf"] {
-        let text = prsviz::model::mechanism::PRESETS[0].1.replace(
+        let text = prsviz_core::model::mechanism::PRESETS[0].1.replace(
             "[geometry]",
             &format!("[geometry]\nrail_inclination_deg = {bad}"),
         );
@@ -349,7 +349,7 @@ fn inclination_outside_zero_to_180_is_refused_with_the_field() {
     // pointing inward) with the sliders about their feet, and 180° (pointing outward) with them
     // 30 to 50 mm inside the feet (h < 0), where the links slope up towards the platform.
     for (theta, lo, hi) in [("0.0", "-0.01", "0.01"), ("180.0", "-0.05", "-0.03")] {
-        let text = prsviz::model::mechanism::PRESETS[0]
+        let text = prsviz_core::model::mechanism::PRESETS[0]
             .1
             .replace("home_z_m = 0.084846", "")
             .replace("rail_min_m = 0.012", &format!("rail_min_m = {lo}"))
@@ -369,7 +369,7 @@ fn inclination_outside_zero_to_180_is_refused_with_the_field() {
 fn inclined_geometry_without_reachable_pose_is_refused() {
     // Rails in the base plane, sliders held 0.1 to 0.2 m in from the feet: the link (0.04 m)
     // cannot span the gap to the platform's joints at any height.
-    let text = prsviz::model::mechanism::PRESETS[0]
+    let text = prsviz_core::model::mechanism::PRESETS[0]
         .1
         .replace("home_z_m = 0.084846", "")
         .replace("rail_min_m = 0.012", "rail_min_m = 0.1")

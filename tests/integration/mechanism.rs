@@ -1,7 +1,7 @@
 //! Loading and validating mechanism files.
 
-use prsviz::model::Mechanism;
-use prsviz::model::mechanism::{MechanismError, PRESETS};
+use prsviz_core::model::Mechanism;
+use prsviz_core::model::mechanism::{MechanismError, PRESETS};
 
 /// The `paper` preset's text without its rail ends, for tests that set their own.
 fn paper_text() -> String {
@@ -108,7 +108,7 @@ fn malformed_toml_names_file_and_line() {
     let e = Mechanism::from_toml_str(&text, "bad.toml").unwrap_err();
     let line = line_of(&text, "= = 0.0009738");
     assert!(
-        matches!(&e, MechanismError::Source(prsviz::toml_source::SourceError::Parse(p)) if p.line == line),
+        matches!(&e, MechanismError::Source(prsviz_core::toml_source::SourceError::Parse(p)) if p.line == line),
         "{e}"
     );
     assert!(
@@ -149,9 +149,11 @@ fn rails_must_be_ordered_and_hold_the_home_pose() {
         "rail_min_m = 0.06\nrail_max_m = 0.09",
     );
     let m = Mechanism::from_toml_str(&text, "rails.toml").unwrap();
-    let k =
-        prsviz::model::Kinematics::at(&m, prsviz::model::Pose::new(0.0, 0.0, m.geometry.home_z_m))
-            .unwrap();
+    let k = prsviz_core::model::Kinematics::at(
+        &m,
+        prsviz_core::model::Pose::new(0.0, 0.0, m.geometry.home_z_m),
+    )
+    .unwrap();
     assert!((k.legs[0].slider_height_m - 0.075).abs() < 1e-15);
 }
 

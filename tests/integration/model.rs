@@ -5,9 +5,9 @@ use crate::common::{self, fd_jacobian, heights};
 use approx::assert_relative_eq;
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
-use prsviz::model::dynamics::{self, Wrench};
-use prsviz::model::mechanism::Body;
-use prsviz::model::{
+use prsviz_core::model::dynamics::{self, Wrench};
+use prsviz_core::model::mechanism::Body;
+use prsviz_core::model::{
     AnalysisError, AnalysisOptions, ForwardOptions, JointSpaceDynamics, Kinematics, LegLimit,
     Mechanism, Motion, Pose, PoseError, StaticAnalysis, forward_kinematics, inverse_dynamics,
 };
@@ -515,7 +515,7 @@ fn true_angular_velocity_differs_from_euler_rates_off_beta_zero() {
 
 #[test]
 fn geometry_without_reachable_pose_is_rejected() {
-    let mut text = prsviz::model::mechanism::PRESETS[0].1.to_owned();
+    let mut text = prsviz_core::model::mechanism::PRESETS[0].1.to_owned();
     text = text.replace("link_length_m = 0.040", "link_length_m = 0.010");
     let e = Mechanism::from_toml_str(&text, "short.toml").unwrap_err();
     assert!(e.to_string().contains("no reachable pose"), "{e}");

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use crate::binary::{fails, ok, unreachable_trajectory};
 
-use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
+use prsviz_core::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis, inverse_dynamics};
 
 /// The args of each kind, on small grids so the test is quick.
 fn kinds() -> Vec<(&'static str, Vec<&'static str>)> {
@@ -133,7 +133,7 @@ fn plot_data_is_the_model() {
         out.to_str().unwrap(),
     ]);
     let (h, rows) = read_csv(&dir.path().join("a.csv"));
-    assert_eq!(h.join(","), prsviz::sweep::SWEEP_COLUMNS);
+    assert_eq!(h.join(","), prsviz_core::sweep::SWEEP_COLUMNS);
     assert_eq!(rows.len(), 21);
     for row in rows.iter().step_by(5) {
         let v = |k: usize| row[k].parse::<f64>().unwrap();
@@ -162,10 +162,10 @@ fn plot_data_is_the_model() {
         out.to_str().unwrap(),
     ]);
     let (h, rows) = read_csv(&dir.path().join("f.csv"));
-    assert_eq!(h.join(","), prsviz::export::EXPORT_COLUMNS);
+    assert_eq!(h.join(","), prsviz_core::export::EXPORT_COLUMNS);
     assert_eq!(rows.len(), 31);
-    let eq23 = prsviz::trajectory::builtin("paper-eq23").unwrap();
-    use prsviz::trajectory::Trajectory;
+    let eq23 = prsviz_core::trajectory::builtin("paper-eq23").unwrap();
+    use prsviz_core::trajectory::Trajectory;
     for row in rows.iter().step_by(6) {
         let t: f64 = row[0].parse().unwrap();
         let s = eq23.sample(t);
@@ -306,7 +306,7 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
 /// vertical rails give a flat curve, and no case is left in that fails over the range.
 #[test]
 fn the_fig5_search_reports_what_the_model_gives() {
-    use prsviz::model::{AnalysisOptions, Pose, StaticAnalysis};
+    use prsviz_core::model::{AnalysisOptions, Pose, StaticAnalysis};
     let (cases, tried) = prsviz::reproduce::fig5_search().unwrap();
     assert_eq!(tried, 722);
     assert!(cases.len() > 100, "{}", cases.len());
@@ -339,12 +339,12 @@ fn the_fig5_search_reports_what_the_model_gives() {
     );
 }
 
-/// The README's crosstalk comparison: a step on slider 1 disturbs slider 2 far less where
+/// The crosstalk comparison of docs/simulation.md: a step on slider 1 disturbs slider 2 far less where
 /// slider 2's ICI is small (α = 9°, β = −16°: ICI_2 = 0.004) than where it is large (α = β = 20°:
 /// ICI_2 = 0.60). The figures quoted there are these runs'.
 #[test]
 fn crosstalk_follows_the_ici_of_the_disturbed_leg() {
-    use prsviz::plot::crosstalk::{CrosstalkSpec, crosstalk};
+    use prsviz_plot::crosstalk::{CrosstalkSpec, crosstalk};
     let mech = Mechanism::paper();
     let z = mech.geometry.home_z_m;
     let run = |a: f64, b: f64| {

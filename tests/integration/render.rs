@@ -7,12 +7,12 @@
 use std::path::{Path, PathBuf};
 
 use eframe::egui_wgpu::wgpu::naga;
-use prsviz::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
-use prsviz::render::frames::{self, FrameStyle};
-use prsviz::render::gpu::project;
-use prsviz::render::scene::Role;
-use prsviz::render::{Antialiasing, Camera, Headless, IciColormap, Shading};
-use prsviz::trajectory::{self, Trajectory};
+use prsviz_core::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
+use prsviz_core::trajectory::{self, Trajectory};
+use prsviz_render::frames::{self, FrameStyle};
+use prsviz_render::gpu::project;
+use prsviz_render::scene::Role;
+use prsviz_render::{Antialiasing, Camera, Headless, IciColormap, Shading};
 
 #[test]
 fn every_shader_validates_with_naga() {
@@ -236,7 +236,7 @@ fn single_sampled_frames_differ_only_at_edges() {
 
 #[test]
 fn readback_rows_are_padded_to_256_bytes() {
-    use prsviz::render::gpu::padded_bytes_per_row;
+    use prsviz_render::gpu::padded_bytes_per_row;
     assert_eq!(padded_bytes_per_row(64), 256);
     assert_eq!(padded_bytes_per_row(65), 512);
     assert_eq!(padded_bytes_per_row(1280), 5120);
@@ -265,8 +265,8 @@ fn readback_rows_are_padded_to_256_bytes() {
 /// the same parts drawn opaque) and casts no shadow; where A cannot stand, the frame says so.
 #[test]
 fn a_ghost_is_the_other_design_at_the_same_pose_drawn_translucent() {
-    use prsviz::design::{DesignField, design};
-    use prsviz::render::scene::{Material, Role, build_scene};
+    use prsviz_core::design::{DesignField, design};
+    use prsviz_render::scene::{Material, Role, build_scene};
     use std::sync::Arc;
     let b = Mechanism::preset("paper-rails-75deg").unwrap();
     let a = design(&b, &[(DesignField::RailInclination, 62.0)]).unwrap();
@@ -294,7 +294,7 @@ fn a_ghost_is_the_other_design_at_the_same_pose_drawn_translucent() {
             .collect();
         let own = build_scene(
             &a,
-            &prsviz::model::Kinematics::at(&a, pose).unwrap(),
+            &prsviz_core::model::Kinematics::at(&a, pose).unwrap(),
             None,
             &style.colormap,
             &style.palette,
@@ -318,7 +318,7 @@ fn a_ghost_is_the_other_design_at_the_same_pose_drawn_translucent() {
     }
     // Where A cannot stand and B can (a tilt found along α), the frame says so and draws B
     // alone.
-    let kin = prsviz::model::Kinematics::at;
+    let kin = prsviz_core::model::Kinematics::at;
     let far = (0..90)
         .map(|d| Pose::new((d as f64).to_radians(), 0.0, b.geometry.home_z_m))
         .find(|p| kin(&b, *p).is_ok() && kin(&a, *p).is_err())

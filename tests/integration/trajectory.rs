@@ -1,10 +1,10 @@
 //! Trajectory files: expressions and their exact derivatives, keyframes, validation, errors.
 
-use prsviz::model::Mechanism;
-use prsviz::trajectory::check::{CheckOptions, ProblemKind, check};
-use prsviz::trajectory::expr::Expr;
-use prsviz::trajectory::keyframes::{Interpolation, Keyframes};
-use prsviz::trajectory::{self, Trajectory, TrajectoryFile};
+use prsviz_core::model::Mechanism;
+use prsviz_core::trajectory::check::{CheckOptions, ProblemKind, check};
+use prsviz_core::trajectory::expr::Expr;
+use prsviz_core::trajectory::keyframes::{Interpolation, Keyframes};
+use prsviz_core::trajectory::{self, Trajectory, TrajectoryFile};
 
 /// Central differences of the value (step 1e-5: error ~1e-10 × third derivative, rounding
 /// ~1e-11) and second differences (step 1e-4: error ~1e-8 × fourth derivative, rounding ~1e-8).

@@ -6,8 +6,8 @@
 
 use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotOptions};
-use prsviz::model::Mechanism;
 use prsviz::ui::{PrsvizApp, ViewOptions};
+use prsviz_core::model::Mechanism;
 
 fn skip() -> bool {
     let skip = std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1");
@@ -210,7 +210,7 @@ impl eframe::Storage for Memory {
 
 fn with_trajectory(name: &str) -> ViewOptions {
     ViewOptions {
-        trajectory: Some(prsviz::trajectory::resolve(name).unwrap()),
+        trajectory: Some(prsviz_core::trajectory::resolve(name).unwrap()),
         ..options()
     }
 }
@@ -330,7 +330,7 @@ fn trajectory_files_load_by_path_reload_and_persist() {
     );
     // What the window remembers loads the file again by its path, with the mechanism file.
     let mech = dir.path().join("mech.toml");
-    std::fs::write(&mech, prsviz::model::mechanism::PRESETS[1].1).unwrap();
+    std::fs::write(&mech, prsviz_core::model::mechanism::PRESETS[1].1).unwrap();
     let source = prsviz::ui::state::MechanismSource::File(mech.to_str().unwrap().into());
     h.state_mut()
         .session_mut()
@@ -425,7 +425,7 @@ fn the_edge_message_stays_after_release_and_after_typing() {
 #[test]
 fn the_pose_stops_at_the_singularity_of_j() {
     let mut s = prsviz::ui::session::Session::new(Mechanism::paper(), Default::default());
-    s.move_to(prsviz::model::Pose::new(
+    s.move_to(prsviz_core::model::Pose::new(
         (-45f64).to_radians(),
         0.0,
         0.084846,
@@ -636,8 +636,8 @@ fn a_typed_design_value_applies_on_enter() {
 /// gives them, and B − A relative to A.
 #[test]
 fn a_pinned_design_is_compared_with_the_edited_one() {
-    use prsviz::design::{Region, evaluate};
     use prsviz::ui::panels::design::{DesignPanel, Field};
+    use prsviz_core::design::{Region, evaluate};
     let mech = Mechanism::preset("paper-rails-75deg").unwrap();
     let mut s = prsviz::ui::session::Session::new(mech.clone(), Default::default());
     let mut panel = DesignPanel::default();
@@ -680,11 +680,11 @@ fn step_until(h: &mut Harness<'_, PrsvizApp>, done: impl Fn(&PrsvizApp) -> bool)
 /// the same z, and the difference map's colours say which design couples less.
 #[test]
 fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
-    use prsviz::model::AnalysisOptions;
-    use prsviz::sweep::{Axis, analyse_tilts};
     use prsviz::ui::panels::compare::difference_colour;
     use prsviz::ui::panels::design::{DesignPanel, Field};
     use prsviz::ui::panels::map::{CellClass, MAP_CELLS, MAP_HALF_DEG, classify};
+    use prsviz_core::model::AnalysisOptions;
+    use prsviz_core::sweep::{Axis, analyse_tilts};
     if skip() {
         return;
     }
@@ -765,8 +765,8 @@ fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
 /// the row's varied values, whose indices are the row's, bit for bit.
 #[test]
 fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
-    use prsviz::design::table::{DesignTable, lower_is_better, non_dominated};
-    use prsviz::design::{Region, design, evaluate};
+    use prsviz_core::design::table::{DesignTable, lower_is_better, non_dominated};
+    use prsviz_core::design::{Region, design, evaluate};
     if skip() {
         return;
     }

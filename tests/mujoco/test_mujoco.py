@@ -1,4 +1,4 @@
-"""prsviz's dynamics checked against MuJoCo, an independent engine (README, "MuJoCo").
+"""prsviz's dynamics checked against MuJoCo, an independent engine (docs/simulation.md, "The MuJoCo model and the cross-check").
 
 The model is the one `prsviz mjcf` writes. prsviz's numbers come from its own command line
 (`pose --json`, `export`, `simulate`), so what is compared is what a user gets.
@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 BIN = os.environ.get("PRSVIZ_BIN", str(ROOT / "target" / "debug" / "prsviz"))
 
 # The open-loop motion of paper-eq23 is unstable with its forces held: prsviz's linearisation
-# gives a growth rate of 15.7/s (src/simulate/tests.rs checks the simulated departure against
+# gives a growth rate of 15.7/s (crates/prsviz-core/src/simulate/tests.rs checks the simulated departure against
 # it). Any difference between two engines grows at this rate.
 OPEN_LOOP_GROWTH_PER_S = 15.7
 
@@ -55,7 +55,7 @@ def rotation(alpha, beta, gamma):
 
 
 def qpos_of(m, p, home):
-    """MuJoCo's qpos for a prsviz pose: the mapping documented in src/mjcf.rs."""
+    """MuJoCo's qpos for a prsviz pose: the mapping documented in crates/prsviz-core/src/mjcf.rs."""
     q = np.zeros(m.nq)
     q[0:3] = [p["x_m"], p["y_m"], p["z_m"]]
     quat = np.zeros(4)

@@ -7,11 +7,11 @@ use eframe::egui::{self, Color32, Rect, Sense, Vec2};
 
 use super::map::{self, CellClass, Job, MAP_CELLS, MAP_HALF_DEG};
 use super::{FileField, WARNING, file_field};
-use crate::design::table::{DesignTable, lower_is_better, non_dominated};
-use crate::design::{self, INDEX_NAMES};
-use crate::model::Mechanism;
-use crate::render::IciColormap;
 use crate::ui::session::Session;
+use prsviz_core::design::table::{DesignTable, lower_is_better, non_dominated};
+use prsviz_core::design::{self, INDEX_NAMES};
+use prsviz_core::model::Mechanism;
+use prsviz_render::IciColormap;
 
 /// What one side's map is of: the design's version and, where either design has inclined
 /// rails, the z (as bits) both maps are taken at.

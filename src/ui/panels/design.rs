@@ -9,10 +9,10 @@
 use eframe::egui::{self, SliderClamping};
 
 use super::WARNING;
-pub use crate::design::home_travel;
-use crate::design::{self, DesignField, GlobalIndices, INDEX_NAMES, Region};
-use crate::model::Mechanism;
 use crate::ui::session::Session;
+pub use prsviz_core::design::home_travel;
+use prsviz_core::design::{self, DesignField, GlobalIndices, INDEX_NAMES, Region};
+use prsviz_core::model::Mechanism;
 
 /// One editable number of the design.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -170,7 +170,7 @@ impl DesignPanel {
     /// last valid design. (The window calls this for every edit; tests call it directly.)
     pub fn edit(&mut self, session: &mut Session, field: Field, value: f64) {
         let (label, unit, scale, _, _) = field.spec();
-        let shown = format!("{}{unit}", crate::human::Num(value * scale));
+        let shown = format!("{}{unit}", prsviz_core::human::Num(value * scale));
         match field.set(session.mechanism(), value) {
             Ok(mut m) => {
                 if !m.name.ends_with("(edited)") {
@@ -193,7 +193,7 @@ impl DesignPanel {
             return;
         }
         let text = session.mechanism().to_toml();
-        let result = crate::output::write_atomically(std::path::Path::new(path), |out| {
+        let result = prsviz_core::output::write_atomically(std::path::Path::new(path), |out| {
             out.write_all(text.as_bytes())?;
             Ok(())
         });
@@ -340,7 +340,7 @@ impl DesignPanel {
                 .button("pin as A")
                 .on_hover_text(
                     "Keep this design as A; edit on, and compare the global indices over \
-                     α, β ∈ ±10° (README, \"Design study\")",
+                     α, β ∈ ±10° (docs/design-study.md)",
                 )
                 .clicked()
             {

@@ -5,7 +5,7 @@ use eframe::egui;
 use super::readouts::{DET_J_HELP, DOMINANCE_HELP, ICI_HELP, WARNING_HELP};
 use super::simulate::SIMULATION_HELP;
 
-/// Every shortcut, as the overlay lists it (the README lists the same).
+/// Every shortcut, as the overlay lists it (docs/visualiser.md lists the same).
 pub const SHORTCUTS: &[(&str, &str)] = &[
     ("space", "play or pause the trajectory"),
     ("← / →", "step the trajectory by a hundredth"),

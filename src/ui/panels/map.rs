@@ -12,11 +12,11 @@ use std::sync::{Arc, mpsc};
 use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
 
 use super::readouts::unsigned_zero;
-use crate::model::{AnalysisOptions, Mechanism, Pose};
-use crate::render::IciColormap;
-use crate::render::overlay::tick_labels;
-use crate::sweep::{self, Axis, TiltCell};
 use crate::ui::session::Session;
+use prsviz_core::model::{AnalysisOptions, Mechanism, Pose, PoseClass, RailEnds};
+use prsviz_core::sweep::{self, Axis, TiltCell};
+use prsviz_render::IciColormap;
+use prsviz_render::overlay::tick_labels;
 
 /// The map's range: ±60° in α and β, the range of the pose sliders.
 pub const MAP_HALF_DEG: f64 = 60.0;
@@ -45,22 +45,26 @@ pub enum CellClass {
     Valid(f64),
 }
 
-/// Classifies a cell: the failures first, in the order they matter. With inclined rails the
-/// cell is at one z, and a slider off its rail's ends makes it unreachable; with vertical rails
-/// the map holds for any z, rail ends aside.
+/// Classifies a cell by the model's one rule ([`PoseClass`]). With inclined rails the cell is
+/// at one z and a slider off its rail's ends makes it unreachable; with vertical rails the map
+/// holds for any z, so rail ends do not apply ([`RailEnds::Ignored`]).
 pub fn classify(cell: &TiltCell, mech: &Mechanism) -> CellClass {
-    let r = &cell.result;
-    let on_rails = mech.geometry.rails_vertical() || cell.on_rails(mech, r.z_m);
-    if !(r.reachable && r.regular && on_rails) {
-        CellClass::Unreachable
-    } else if crate::model::coupling::is_beyond_singularity(r.det_j, mech) {
-        CellClass::Beyond
-    } else if r.near_singular {
-        CellClass::NearSingular
-    } else if r.dominance_kg.iter().any(|m| *m <= 0.0) {
-        CellClass::NotDominant
+    let rails = if mech.geometry.rails_vertical() {
+        RailEnds::Ignored
     } else {
-        CellClass::Valid(r.ici[0].max(r.ici[1]).max(r.ici[2]))
+        RailEnds::Checked {
+            on_rails: cell.on_rails(mech, cell.result.z_m),
+        }
+    };
+    match cell.class(mech, rails) {
+        PoseClass::Unreachable | PoseClass::OffRails => CellClass::Unreachable,
+        PoseClass::BeyondSingularity => CellClass::Beyond,
+        PoseClass::NearSingular => CellClass::NearSingular,
+        PoseClass::NotDominant => CellClass::NotDominant,
+        PoseClass::Usable => {
+            let ici = cell.result.ici;
+            CellClass::Valid(ici[0].max(ici[1]).max(ici[2]))
+        }
     }
 }
 

@@ -4,9 +4,9 @@
 use eframe::egui;
 
 use super::{WARNING, file_field};
-use crate::model::mechanism::PRESETS;
 use crate::ui::session::Session;
 use crate::ui::state::MechanismSource;
+use prsviz_core::model::mechanism::PRESETS;
 
 /// The mechanism selector and file field, with the last load's error beside them.
 #[derive(Default)]
@@ -43,7 +43,7 @@ impl MechanismPanel {
             .show_ui(ui, |ui| {
                 for (name, text) in PRESETS {
                     let source = MechanismSource::Preset((*name).into());
-                    let description = crate::model::Mechanism::from_toml_str(text, name)
+                    let description = prsviz_core::model::Mechanism::from_toml_str(text, name)
                         .map(|m| m.description)
                         .unwrap_or_default();
                     if ui

@@ -16,7 +16,7 @@ pub mod view_3d;
 
 use eframe::egui::{self, Color32};
 
-use crate::plot::LEG_COLOURS;
+use prsviz_plot::LEG_COLOURS;
 
 /// Leg i's colour (0-based): the same in every plot, readout and mark.
 pub fn leg_colour(i: usize) -> Color32 {

@@ -5,8 +5,8 @@
 use eframe::egui;
 
 use super::{WARNING, file_field};
-use crate::trajectory::{self, Trajectory};
 use crate::ui::session::Session;
+use prsviz_core::trajectory::{self, Trajectory};
 
 /// The trajectory selector, its file field and the playback controls.
 #[derive(Default)]

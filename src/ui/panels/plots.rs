@@ -7,8 +7,8 @@ use eframe::egui::{self, Color32};
 use egui_plot::{AxisHints, GridInput, GridMark, Line, Plot, PlotPoints, Span, VLine};
 
 use super::{WARNING, leg_colour};
-use crate::export::ExportRecord;
 use crate::ui::session::Session;
+use prsviz_core::export::ExportRecord;
 
 /// One value per leg from a trajectory row.
 type LegValues = fn(&ExportRecord) -> [f64; 3];

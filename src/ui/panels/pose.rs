@@ -3,8 +3,8 @@
 
 use eframe::egui;
 
-use crate::model::Pose;
 use crate::ui::session::Session;
+use prsviz_core::model::Pose;
 
 /// A number for a field: at most `decimals` decimals, no trailing zeros, and never `-0`.
 pub fn field_number(x: f64, decimals: usize) -> String {

@@ -2,7 +2,7 @@
 //! real time, driving the 3D view. It holds the pose shown (or follows the loaded trajectory
 //! from its start); a button per leg steps that slider's set-point, and the tracking error
 //! h − h_ref of every leg is shown live, as numbers and as a rolling plot, so the user watches
-//! the other two legs react (the crosstalk of `plot crosstalk`, README "Simulation").
+//! the other two legs react (the crosstalk of `plot crosstalk`, docs/simulation.md).
 
 use std::collections::VecDeque;
 use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
@@ -12,12 +12,12 @@ use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints};
 
 use super::{WARNING, leg_colour};
-use crate::model::{Mechanism, Wrench};
-use crate::simulate::{
+use crate::ui::session::Session;
+use prsviz_core::model::{Mechanism, Wrench};
+use prsviz_core::simulate::{
     Actuation, Control, Feedforward, PdGains, Reference, SimulationOptions, SimulationSample,
     Simulator,
 };
-use crate::ui::session::Session;
 
 /// What the help overlay says of simulate mode.
 pub const SIMULATION_HELP: &str = "The Simulation section integrates the mechanism forward in \

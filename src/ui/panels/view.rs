@@ -3,9 +3,9 @@
 
 use eframe::egui;
 
-use crate::render::Camera;
 use crate::ui::session::Session;
 use crate::ui::state::Theme;
+use prsviz_render::Camera;
 
 /// (label, azimuth, elevation): the default three-quarter view, leg 1 in front, from the side,
 /// from above.

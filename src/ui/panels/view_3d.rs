@@ -6,12 +6,12 @@ use eframe::egui::{self, Color32, Sense};
 use eframe::egui_wgpu::{self, wgpu};
 
 use super::leg_colour;
-use crate::render::frames::{self, Frame, FrameStyle};
-use crate::render::overlay::{OverlayInfo, tick_labels};
-use crate::render::scene::Scene;
-use crate::render::{Antialiasing, Camera, Gpu, IciColormap, Renderer, Shading, ViewTarget};
 use crate::ui::paint::{self, WindowPipelines};
 use crate::ui::session::Session;
+use prsviz_render::frames::{self, Frame, FrameStyle};
+use prsviz_render::overlay::{OverlayInfo, tick_labels};
+use prsviz_render::scene::Scene;
+use prsviz_render::{Antialiasing, Camera, Gpu, IciColormap, Renderer, Shading, ViewTarget};
 
 /// What a drawn view shows; it is drawn again only when this changes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -212,7 +212,7 @@ impl View3d {
 }
 
 /// The design drawn as a ghost: A, when one is pinned and the ghost is on.
-pub fn ghost(session: &Session) -> Option<std::sync::Arc<crate::model::Mechanism>> {
+pub fn ghost(session: &Session) -> Option<std::sync::Arc<prsviz_core::model::Mechanism>> {
     session.design_a_shared().filter(|_| session.state.ghost)
 }
 
@@ -279,7 +279,7 @@ fn colour_bar(
         );
     }
     if let Some(name) = &info.ghost {
-        let [r, g, b] = crate::render::overlay::GHOST_SRGB;
+        let [r, g, b] = prsviz_render::overlay::GHOST_SRGB;
         let y = bar.bottom() + 30.0;
         let galley = painter.layout_no_wrap(
             format!("ghost: A, {name}"),

@@ -1,6 +1,6 @@
 //! An independent second model of the 3-PRS, written for the tests from the geometry alone.
 //!
-//! It shares no code with `prsviz::model`: the orientation comes from nalgebra's Euler angles,
+//! It shares no code with `prsviz_core::model`: the orientation comes from nalgebra's Euler angles,
 //! the parasitic motion from Newton's method on the loop closure t_i·P_i = 0 (not eq. 3), slider
 //! travels from the quadratic |P_i − B_i|² = l² with B_i = A_i + h e_i written out again (the rail
 //! e_i is e_z turned about t_i by 90° − θ, an axis-angle rotation, not the model's formula),
@@ -10,7 +10,7 @@
 #![allow(dead_code)]
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use prsviz::model::{Kinematics, Mechanism, Pose};
+use prsviz_core::model::{Kinematics, Mechanism, Pose};
 
 // Two helpers for the finite-difference checks of the model itself (not of the independent
 // model below, which shares no code with it).

@@ -1,0 +1,556 @@
+//! Global coupling indices of a design over a workspace region, and sweeps over designs
+//! (docs/design-study.md). Beside `sweep.rs`: it reuses the vectorised kernel through
+//! [`crate::sweep::analyse_tilts`] and knows nothing of the CLI or the window.
+
+pub mod optimise;
+pub mod table;
+
+use std::fmt;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::model::{AnalysisOptions, Mechanism};
+use crate::sweep::{self, Axis, TiltCell};
+
+/// The workspace a design is judged over: a grid of α, β and z.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Region {
+    pub alpha: Axis,
+    pub beta: Axis,
+    /// `None`: the design's own home height (one z).
+    pub z: Option<Axis>,
+}
+
+impl Default for Region {
+    /// α, β ∈ ±10° on a 21 × 21 grid at the home height.
+    fn default() -> Self {
+        let ten = 10f64.to_radians();
+        let axis = Axis {
+            start: -ten,
+            stop: ten,
+            count: 21,
+        };
+        Self {
+            alpha: axis,
+            beta: axis,
+            z: None,
+        }
+    }
+}
+
+impl Region {
+    /// The z axis for `mech`: the region's, or its home height.
+    pub fn z_axis(&self, mech: &Mechanism) -> Axis {
+        self.z.unwrap_or(Axis::single(mech.geometry.home_z_m))
+    }
+
+    /// Cells in the region.
+    pub fn cells(&self) -> usize {
+        self.alpha.count * self.beta.count * self.z.map_or(1, |z| z.count)
+    }
+}
+
+/// A design's global coupling indices over a region. Over the *usable* cells (every leg
+/// reaches, rail ends included; J is regular: not near-singular and on home's side of the
+/// singularity; every M_i > 0); `None` where no cell is usable.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct GlobalIndices {
+    /// The mean over cells of max_i ICI_i.
+    pub ici_mean: Option<f64>,
+    /// The max over cells of max_i ICI_i.
+    pub ici_max: Option<f64>,
+    /// The min over cells and legs of M_i (kg).
+    pub dominance_min_kg: Option<f64>,
+    /// The min over cells of |det J| (m²).
+    pub detj_min_m2: Option<f64>,
+    /// Usable cells / all cells.
+    pub usable_fraction: f64,
+    /// The mean over cells of max_i ρ_i, ρ_i = M_g(i,i)·(M_g⁻¹)(i,i): the ratio of leg i's
+    /// inertia with the other legs locked to that with them free; ≥ 1, and 1 exactly when leg i
+    /// is decoupled.
+    pub rho_mean: Option<f64>,
+    /// The mean over cells of the 2-norm condition number of M_g.
+    pub cond_mean: Option<f64>,
+    pub cells: usize,
+    pub usable_cells: usize,
+}
+
+/// The index names, in the order of the CSV columns and JSON keys.
+pub const INDEX_NAMES: [&str; 7] = [
+    "ici_mean",
+    "ici_max",
+    "dominance_min_kg",
+    "detj_min_m2",
+    "usable_fraction",
+    "rho_mean",
+    "cond_mean",
+];
+
+impl GlobalIndices {
+    /// An index by its name (as in [`INDEX_NAMES`]).
+    pub fn get(&self, name: &str) -> Option<f64> {
+        match name {
+            "ici_mean" => self.ici_mean,
+            "ici_max" => self.ici_max,
+            "dominance_min_kg" => self.dominance_min_kg,
+            "detj_min_m2" => self.detj_min_m2,
+            "usable_fraction" => Some(self.usable_fraction),
+            "rho_mean" => self.rho_mean,
+            "cond_mean" => self.cond_mean,
+            _ => None,
+        }
+    }
+}
+
+/// ρ_i = M_g(i,i)·(M_g⁻¹)(i,i) for each leg, and the 2-norm condition number of M_g, from its
+/// upper triangle (00, 01, 02, 11, 12, 22). M_g is symmetric positive definite where J is
+/// regular, so its eigenvalues are real and positive: the condition number is λ_max / λ_min,
+/// from the closed form of a symmetric 3 × 3 matrix's eigenvalues. `None` if M_g is singular.
+pub fn inertia_ratios_and_condition(m: &[f64; 6]) -> Option<([f64; 3], f64)> {
+    let [a, b, c, d, e, f] = *m;
+    // Cofactors of [[a, b, c], [b, d, e], [c, e, f]].
+    let c00 = d * f - e * e;
+    let c11 = a * f - c * c;
+    let c22 = a * d - b * b;
+    let c01 = c * e - b * f;
+    let c02 = b * e - c * d;
+    let det = a * c00 + b * c01 + c * c02;
+    if !(det.is_finite() && det != 0.0) {
+        return None;
+    }
+    let rho = [a * c00 / det, d * c11 / det, f * c22 / det];
+    let eig = symmetric_eigenvalues(m).map(f64::abs);
+    let hi = eig[0].max(eig[1]).max(eig[2]);
+    let lo = eig[0].min(eig[1]).min(eig[2]);
+    Some((rho, hi / lo))
+}
+
+/// The eigenvalues of the symmetric matrix [[a, b, c], [b, d, e], [c, e, f]], ascending, by the
+/// trigonometric closed form (Smith 1961).
+fn symmetric_eigenvalues(m: &[f64; 6]) -> [f64; 3] {
+    let [a, b, c, d, e, f] = *m;
+    let p1 = b * b + c * c + e * e;
+    let q = (a + d + f) / 3.0;
+    if p1 == 0.0 {
+        let mut v = [a, d, f];
+        v.sort_by(f64::total_cmp);
+        return v;
+    }
+    let (aa, dd, ff) = (a - q, d - q, f - q);
+    let p2 = aa * aa + dd * dd + ff * ff + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    // B = (A − qI)/p; r = det(B)/2, clamped to [−1, 1] against rounding.
+    let det_b = (aa * (dd * ff - e * e) - b * (b * ff - e * c) + c * (b * e - dd * c)) / p.powi(3);
+    let r = (det_b / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let hi = q + 2.0 * p * phi.cos();
+    let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    let mid = 3.0 * q - hi - lo;
+    [lo, mid, hi]
+}
+
+/// Whether a cell analysed at `z_m` is usable (see [`GlobalIndices`]): the one rule,
+/// [`crate::model::PoseClass`], rail ends checked at `z_m`.
+fn usable(mech: &Mechanism, cell: &TiltCell, z_m: f64) -> bool {
+    cell.class_at(mech, z_m).is_usable()
+}
+
+/// The weight of node `k` of `count` in the area of the region: the trapezoidal rule's, half
+/// at each end of an axis (so a corner counts a quarter), 1 on an axis of one value. The means
+/// are then means over the region's area, not over its nodes: a node mean gives the region's
+/// edges a share that shrinks only as 1/count and so moves with the grid (at the optimum of
+/// docs/cli.md, cond_mean by 2.3 % from 21 × 21 to 81 × 81); the area mean converges as 1/count².
+pub fn trapezoid_weight(k: usize, count: usize) -> f64 {
+    if count > 1 && (k == 0 || k + 1 == count) {
+        0.5
+    } else {
+        1.0
+    }
+}
+
+/// Running sums over the usable cells (the means weighted by [`trapezoid_weight`]).
+#[derive(Clone, Copy, Debug)]
+struct Sums {
+    cells: usize,
+    usable: usize,
+    /// The usable cells' weights, summed.
+    weight: f64,
+    ici: f64,
+    ici_max: f64,
+    dominance_min: f64,
+    detj_min: f64,
+    rho: f64,
+    cond: f64,
+}
+
+impl Sums {
+    const EMPTY: Self = Self {
+        cells: 0,
+        usable: 0,
+        weight: 0.0,
+        ici: 0.0,
+        ici_max: f64::NEG_INFINITY,
+        dominance_min: f64::INFINITY,
+        detj_min: f64::INFINITY,
+        rho: 0.0,
+        cond: 0.0,
+    };
+
+    fn add(&mut self, mech: &Mechanism, cell: &TiltCell, z_m: f64, w: f64) {
+        self.cells += 1;
+        if !usable(mech, cell, z_m) {
+            return;
+        }
+        let r = &cell.result;
+        let Some((rho, cond)) = inertia_ratios_and_condition(&r.joint_mass_kg) else {
+            return;
+        };
+        self.usable += 1;
+        self.weight += w;
+        let ici = r.ici[0].max(r.ici[1]).max(r.ici[2]);
+        self.ici += w * ici;
+        self.ici_max = self.ici_max.max(ici);
+        for m in r.dominance_kg {
+            self.dominance_min = self.dominance_min.min(m);
+        }
+        self.detj_min = self.detj_min.min(r.det_j.abs());
+        self.rho += w * rho[0].max(rho[1]).max(rho[2]);
+        self.cond += w * cond;
+    }
+
+    fn merge(a: Self, b: Self) -> Self {
+        Self {
+            cells: a.cells + b.cells,
+            usable: a.usable + b.usable,
+            weight: a.weight + b.weight,
+            ici: a.ici + b.ici,
+            ici_max: a.ici_max.max(b.ici_max),
+            dominance_min: a.dominance_min.min(b.dominance_min),
+            detj_min: a.detj_min.min(b.detj_min),
+            rho: a.rho + b.rho,
+            cond: a.cond + b.cond,
+        }
+    }
+
+    fn indices(&self) -> GlobalIndices {
+        let n = self.weight;
+        let some = |x: f64| (self.usable > 0).then_some(x);
+        GlobalIndices {
+            ici_mean: some(self.ici / n),
+            ici_max: some(self.ici_max),
+            dominance_min_kg: some(self.dominance_min),
+            detj_min_m2: some(self.detj_min),
+            usable_fraction: if self.cells == 0 {
+                0.0
+            } else {
+                self.usable as f64 / self.cells as f64
+            },
+            rho_mean: some(self.rho / n),
+            cond_mean: some(self.cond / n),
+            cells: self.cells,
+            usable_cells: self.usable,
+        }
+    }
+}
+
+/// The global indices of `mech` over `region`. With vertical rails each tilt is analysed once
+/// for every z; with inclined rails once per z. Rows are analysed and summed in parallel.
+pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
+    let options = AnalysisOptions::default();
+    let z_axis = region.z_axis(mech);
+    let zs: Vec<(f64, f64)> = z_axis
+        .values()
+        .into_iter()
+        .enumerate()
+        .map(|(k, z)| (z, trapezoid_weight(k, z_axis.count)))
+        .collect();
+    // Each α row is analysed and summed at once, rows in parallel, then merged in α order: the
+    // same sums, to the last bit, however the threads share the work (the optimiser's
+    // determinism depends on it).
+    let sum_at = |z_analysed: f64, zs: &[(f64, f64)]| {
+        sweep::map_tilt_rows(
+            mech,
+            &region.alpha,
+            &region.beta,
+            z_analysed,
+            &options,
+            |i, row| {
+                let mut s = Sums::EMPTY;
+                let wa = trapezoid_weight(i, region.alpha.count);
+                for (j, cell) in row.iter().enumerate() {
+                    let wab = wa * trapezoid_weight(j, region.beta.count);
+                    for &(z, wz) in zs {
+                        s.add(mech, cell, z, wab * wz);
+                    }
+                }
+                s
+            },
+        )
+        .into_iter()
+        .fold(Sums::EMPTY, Sums::merge)
+    };
+    let sums = if mech.geometry.rails_vertical() {
+        sum_at(0.0, &zs)
+    } else {
+        zs.iter()
+            .map(|&(z, w)| sum_at(z, &[(z, w)]))
+            .fold(Sums::EMPTY, Sums::merge)
+    };
+    sums.indices()
+}
+
+/// A numeric field of a mechanism file, by its TOML path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DesignField {
+    BaseRadius,
+    PlatformRadius,
+    LinkLength,
+    RailInclination,
+    HomeZ,
+    RailMin,
+    RailMax,
+    PlatformMass,
+    PlatformInertia(usize),
+    LinkMass,
+    LinkInertia(usize),
+    SliderMass,
+    Gravity(usize),
+}
+
+/// Every field a design sweep can vary, by its TOML path (an inertia's diagonal entry as
+/// `[k]`: the three numbers of a diagonal inertia).
+pub const DESIGN_FIELDS: [(&str, DesignField); 19] = [
+    ("geometry.base_radius_m", DesignField::BaseRadius),
+    ("geometry.platform_radius_m", DesignField::PlatformRadius),
+    ("geometry.link_length_m", DesignField::LinkLength),
+    (
+        "geometry.rail_inclination_deg",
+        DesignField::RailInclination,
+    ),
+    ("geometry.home_z_m", DesignField::HomeZ),
+    ("geometry.rail_min_m", DesignField::RailMin),
+    ("geometry.rail_max_m", DesignField::RailMax),
+    ("platform.mass_kg", DesignField::PlatformMass),
+    ("platform.inertia_kgm2[0]", DesignField::PlatformInertia(0)),
+    ("platform.inertia_kgm2[1]", DesignField::PlatformInertia(1)),
+    ("platform.inertia_kgm2[2]", DesignField::PlatformInertia(2)),
+    ("link.mass_kg", DesignField::LinkMass),
+    ("link.inertia_kgm2[0]", DesignField::LinkInertia(0)),
+    ("link.inertia_kgm2[1]", DesignField::LinkInertia(1)),
+    ("link.inertia_kgm2[2]", DesignField::LinkInertia(2)),
+    ("slider.mass_kg", DesignField::SliderMass),
+    ("gravity_mps2[0]", DesignField::Gravity(0)),
+    ("gravity_mps2[1]", DesignField::Gravity(1)),
+    ("gravity_mps2[2]", DesignField::Gravity(2)),
+];
+
+impl DesignField {
+    /// The field of a TOML path, or an error listing the known ones.
+    pub fn parse(path: &str) -> Result<Self, String> {
+        DESIGN_FIELDS
+            .iter()
+            .find(|(name, _)| *name == path)
+            .map(|(_, f)| *f)
+            .ok_or_else(|| {
+                let known: Vec<&str> = DESIGN_FIELDS.iter().map(|(n, _)| *n).collect();
+                format!("unknown field `{path}`; known: {}", known.join(", "))
+            })
+    }
+
+    /// Its TOML path (the name [`DesignField::parse`] takes).
+    pub fn path(self) -> &'static str {
+        DESIGN_FIELDS
+            .iter()
+            .find(|(_, f)| *f == self)
+            .map_or("", |(name, _)| name)
+    }
+
+    /// Whether changing it moves the geometry the home pose stands on (the home height then
+    /// follows, keeping the sliders' home travel).
+    fn moves_home(self) -> bool {
+        matches!(
+            self,
+            DesignField::BaseRadius
+                | DesignField::PlatformRadius
+                | DesignField::LinkLength
+                | DesignField::RailInclination
+        )
+    }
+
+    /// Its value in `m` (SI); `None` for a rail end the design does not have.
+    pub fn get(self, m: &Mechanism) -> Option<f64> {
+        let g = &m.geometry;
+        Some(match self {
+            DesignField::BaseRadius => g.base_radius_m,
+            DesignField::PlatformRadius => g.platform_radius_m,
+            DesignField::LinkLength => g.link_length_m,
+            DesignField::RailInclination => g.rail_inclination_deg,
+            DesignField::HomeZ => g.home_z_m,
+            DesignField::RailMin => g.rail_min_m?,
+            DesignField::RailMax => g.rail_max_m?,
+            DesignField::PlatformMass => m.platform.mass_kg,
+            DesignField::PlatformInertia(k) => m.platform.inertia_kgm2[(k, k)],
+            DesignField::LinkMass => m.link.mass_kg,
+            DesignField::LinkInertia(k) => m.link.inertia_kgm2[(k, k)],
+            DesignField::SliderMass => m.slider_mass_kg,
+            DesignField::Gravity(k) => m.gravity_mps2[k],
+        })
+    }
+
+    fn set(self, m: &mut Mechanism, v: f64) {
+        let g = &mut m.geometry;
+        match self {
+            DesignField::BaseRadius => g.base_radius_m = v,
+            DesignField::PlatformRadius => g.platform_radius_m = v,
+            DesignField::LinkLength => g.link_length_m = v,
+            DesignField::RailInclination => g.rail_inclination_deg = v,
+            DesignField::HomeZ => g.home_z_m = v,
+            DesignField::RailMin => g.rail_min_m = Some(v),
+            DesignField::RailMax => g.rail_max_m = Some(v),
+            DesignField::PlatformMass => m.platform.mass_kg = v,
+            DesignField::PlatformInertia(k) => m.platform.inertia_kgm2[(k, k)] = v,
+            DesignField::LinkMass => m.link.mass_kg = v,
+            DesignField::LinkInertia(k) => m.link.inertia_kgm2[(k, k)] = v,
+            DesignField::SliderMass => m.slider_mass_kg = v,
+            DesignField::Gravity(k) => m.gravity_mps2[k] = v,
+        }
+    }
+}
+
+/// One varied field and its values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vary {
+    pub path: String,
+    pub field: DesignField,
+    pub values: Axis,
+}
+
+/// Why a design of a sweep has no indices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Invalid(pub String);
+
+impl fmt::Display for Invalid {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Every slider's travel at the home pose, if the home is at zero tilt and reachable.
+pub fn home_travel(mech: &Mechanism) -> Option<f64> {
+    let home = crate::model::Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let k = crate::model::Kinematics::at(mech, home).ok()?;
+    Some(k.legs[0].slider_height_m)
+}
+
+/// Moves the home height so that every slider stands at travel `h0_m` at zero tilt.
+pub fn set_home_travel(m: &mut Mechanism, h0_m: f64) -> Result<(), Invalid> {
+    let g = &mut m.geometry;
+    g.home_z_m = g.home_z_for_travel(h0_m).ok_or_else(|| {
+        Invalid(format!(
+            "no platform height puts the sliders at h₀ = {:.2} mm with R = {:.2} mm, \
+             r = {:.2} mm, l = {:.2} mm and θ = {}°: the links cannot reach",
+            h0_m * 1e3,
+            g.base_radius_m * 1e3,
+            g.platform_radius_m * 1e3,
+            g.link_length_m * 1e3,
+            g.rail_inclination_deg
+        ))
+    })?;
+    Ok(())
+}
+
+/// A validation error in one line, without the line number of the generated file.
+pub fn reason(e: &crate::model::MechanismError) -> String {
+    use crate::model::MechanismError;
+    use crate::toml_source::SourceError;
+    match e {
+        MechanismError::Source(SourceError::Invalid { field, message, .. }) => {
+            format!("{field} {message}")
+        }
+        MechanismError::NoReachablePose { reason, .. } => format!("no reachable pose: {reason}"),
+        other => other.to_string(),
+    }
+}
+
+/// `m` validated as a mechanism file would be, the error in one line.
+pub fn validated(m: &Mechanism) -> Result<Mechanism, Invalid> {
+    m.validated("the design").map_err(|e| Invalid(reason(&e)))
+}
+
+/// `base` with each field set to its value, validated as a mechanism file would be. While the
+/// geometry changes (R, r, l, θ) and `geometry.home_z_m` is not varied itself, the home height
+/// follows so that the sliders keep their home travel; a length or angle that is itself
+/// invalid is left to the validation, which names the field. The window's design panel edits
+/// through this too.
+pub fn design(base: &Mechanism, values: &[(DesignField, f64)]) -> Result<Mechanism, Invalid> {
+    let mut m = base.clone();
+    let h0 = home_travel(base);
+    for &(field, v) in values {
+        field.set(&mut m, v);
+    }
+    let plausible = values.iter().all(|&(f, v)| {
+        v.is_finite()
+            && match f {
+                DesignField::RailInclination => (0.0..=180.0).contains(&v),
+                f if f.moves_home() => v > 0.0,
+                _ => true,
+            }
+    });
+    let follow = values.iter().any(|(f, _)| f.moves_home())
+        && !values.iter().any(|(f, _)| *f == DesignField::HomeZ);
+    if follow
+        && plausible
+        && let Some(h0) = h0
+    {
+        set_home_travel(&mut m, h0)?;
+    }
+    validated(&m)
+}
+
+/// One row of a design sweep: the varied values, then the indices or why there are none.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesignRow {
+    pub values: Vec<f64>,
+    pub result: Result<GlobalIndices, Invalid>,
+}
+
+/// Every combination of the varied values (the first varies slowest), evaluated in parallel.
+/// `progress` receives the number of designs finished so far.
+pub fn sweep_designs(
+    base: &Mechanism,
+    vary: &[Vary],
+    region: &Region,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Vec<DesignRow> {
+    let total: usize = vary.iter().map(|v| v.values.count).product();
+    let done = std::sync::atomic::AtomicU64::new(0);
+    (0..total)
+        .into_par_iter()
+        .map(|k| {
+            // Mixed radix, the last field fastest.
+            let mut rest = k;
+            let mut values = vec![0.0; vary.len()];
+            for (i, v) in vary.iter().enumerate().rev() {
+                values[i] = v.values.value(rest % v.values.count);
+                rest /= v.values.count;
+            }
+            let set: Vec<(DesignField, f64)> = vary
+                .iter()
+                .zip(&values)
+                .map(|(v, x)| (v.field, *x))
+                .collect();
+            // A signal stops the sweep: the rest are skipped (the caller then writes nothing).
+            let result = if crate::interrupt::requested() {
+                Err(Invalid("interrupted".into()))
+            } else {
+                design(base, &set).map(|m| evaluate(&m, region))
+            };
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if n.is_multiple_of(64) || n as usize == total {
+                progress(n);
+            }
+            DesignRow { values, result }
+        })
+        .collect()
+}

@@ -1,0 +1,95 @@
+//! SIGINT and SIGTERM: a long command stops at the next whole unit of work (a frame, a block of
+//! sweep rows, a buffer of output), removes its temporary files and exits 130.
+//!
+//! This module is the library's half: a flag that the work loops poll ([`requested`], [`check`])
+//! and the list of temporary files to remove. The front end owns the signal: the `prsviz`
+//! binary installs a handler (ctrlc) that calls [`request`], and if the command has not ended
+//! [`GRACE`] after the signal (a computation that does not poll) removes every temporary file
+//! still registered ([`remove_temporary_files`]) and exits 130 itself. The library never
+//! installs a handler and never prints.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// How long a command has to stop by itself after a signal.
+pub const GRACE: Duration = Duration::from_secs(2);
+
+/// The exit status of a command stopped by a signal (128 + SIGINT, as shells report it).
+pub const EXIT_CODE: u8 = 130;
+
+static REQUESTED: AtomicBool = AtomicBool::new(false);
+static TEMPORARY: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The error a command returns when it stopped on a signal; `main` turns it into exit 130.
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted{detail}")]
+pub struct Interrupted {
+    /// What was done before it stopped, beginning with `: ` (or empty).
+    pub detail: String,
+}
+
+impl Interrupted {
+    pub fn new(done: impl AsRef<str>) -> Self {
+        let done = done.as_ref();
+        Self {
+            detail: if done.is_empty() {
+                String::new()
+            } else {
+                format!(": {done}")
+            },
+        }
+    }
+}
+
+/// Asks every polling loop to stop; returns whether a stop had been asked already.
+pub fn request() -> bool {
+    REQUESTED.swap(true, Ordering::SeqCst)
+}
+
+/// Whether a signal asked the command to stop.
+pub fn requested() -> bool {
+    REQUESTED.load(Ordering::Relaxed)
+}
+
+/// `Err(Interrupted)` once a signal has asked to stop.
+pub fn check(done: impl FnOnce() -> String) -> Result<(), Interrupted> {
+    if requested() {
+        Err(Interrupted::new(done()))
+    } else {
+        Ok(())
+    }
+}
+
+/// A temporary file to remove if the process is stopped before it is renamed into place;
+/// dropping the guard unregisters it.
+pub struct TemporaryFile(PathBuf);
+
+impl TemporaryFile {
+    pub fn register(path: &Path) -> Self {
+        if let Ok(mut list) = TEMPORARY.lock() {
+            list.push(path.to_owned());
+        }
+        Self(path.to_owned())
+    }
+}
+
+impl Drop for TemporaryFile {
+    fn drop(&mut self) {
+        if let Ok(mut list) = TEMPORARY.lock()
+            && let Some(i) = list.iter().position(|p| *p == self.0)
+        {
+            list.swap_remove(i);
+        }
+    }
+}
+
+/// Removes every temporary file still registered (a signal handler's last act).
+pub fn remove_temporary_files() {
+    if let Ok(list) = TEMPORARY.lock() {
+        for path in list.iter() {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}

@@ -1,0 +1,200 @@
+//! The mechanism as a MuJoCo model (MJCF XML), for control work in MuJoCo and for checking
+//! prsviz's dynamics against an independent engine (`docs/simulation.md`, "The MuJoCo model and the cross-check").
+//!
+//! The model is a tree with loops closed by constraints: the platform on a free joint; per leg
+//! a slider body on a slide joint along its rail e_i and a link body on a hinge about t_i; each
+//! spherical joint is a `connect` equality between the link's end and the platform. Motors act
+//! on the slides, control = force in N (gear 1). Every body is placed at the home pose
+//! (α = β = 0, z = home_z_m), so MuJoCo's reference configuration qpos0 is home at rest:
+//!
+//! - free joint: the platform's position p and orientation T (identity at home);
+//! - `slide{i}`: h_i − h_i(home), travel along e_i;
+//! - `hinge{i}`: the link's turn about t_i from home (positive turns the link from e_z towards
+//!   −u_i, inward, by the right-hand rule; it is −(φ_i − φ_i(home)) for the signed link angle φ_i
+//!   of `pose --json`, which is positive outward).
+//!
+//! Inertias are the mechanism's: the platform's in its frame (x, y in its plane, y towards P_1,
+//! z its normal), each link's in a frame with x along t_i and z along the link, centred at its
+//! midpoint; sliders are point masses (MuJoCo needs a positive rotational inertia on every
+//! moving body: 1e-12 kg·m², which a slider that only translates never feels). Contacts are off
+//! (every geom is visual). The `connect` constraints are made stiff (solref 0.0005 s, solimp
+//! 0.9999): MuJoCo's constraints are soft, and this is as hard as a 1e-4 s time step allows.
+
+use std::fmt::Write as _;
+
+use anyhow::Context;
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::model::{Kinematics, Mechanism, Pose, PoseError};
+
+/// The MJCF time step written by default (s).
+pub const DEFAULT_TIMESTEP_SECS: f64 = 1e-4;
+
+fn v3(v: &Vector3<f64>) -> String {
+    format!("{:?} {:?} {:?}", v.x, v.y, v.z)
+}
+
+/// `fullinertia` order: Ixx Iyy Izz Ixy Ixz Iyz.
+fn full_inertia(m: &Matrix3<f64>) -> String {
+    format!(
+        "{:?} {:?} {:?} {:?} {:?} {:?}",
+        m[(0, 0)],
+        m[(1, 1)],
+        m[(2, 2)],
+        m[(0, 1)],
+        m[(0, 2)],
+        m[(1, 2)]
+    )
+}
+
+fn xml_text(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The MJCF text of `mech` (the command's and the Python package's), or why there is none.
+pub fn model_text(mech: &Mechanism, timestep_secs: f64) -> anyhow::Result<String> {
+    mjcf(mech, timestep_secs)
+        .with_context(|| format!("mechanism `{}`: the home pose is not reachable", mech.name))
+}
+
+/// The MJCF text of `mech`, with `timestep_secs` as the model's integrator step.
+pub fn mjcf(mech: &Mechanism, timestep_secs: f64) -> Result<String, PoseError> {
+    let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let kin = Kinematics::at(mech, home)?;
+    let g = &mech.gravity_mps2;
+    let p = kin.platform.position_m;
+    let r = mech.geometry.platform_radius_m;
+    let l = mech.geometry.link_length_m;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "<!-- The 3-PRS mechanism `{}` written by prsviz {}: see docs/simulation.md, \
+         \"The MuJoCo model and the cross-check\". Units SI. qpos0 is the home pose (alpha = beta = 0, z = {:?} m) at rest. -->",
+        xml_text(&mech.name),
+        env!("CARGO_PKG_VERSION"),
+        mech.geometry.home_z_m
+    );
+    let _ = writeln!(s, "<mujoco model=\"{}\">", xml_text(&mech.name));
+    let _ = writeln!(
+        s,
+        "  <compiler angle=\"radian\" inertiafromgeom=\"false\" autolimits=\"true\"/>"
+    );
+    let _ = writeln!(
+        s,
+        "  <option timestep=\"{timestep_secs:?}\" gravity=\"{}\" integrator=\"RK4\" \
+         jacobian=\"dense\"/>",
+        v3(g)
+    );
+    let _ = writeln!(s, "  <default>");
+    let _ = writeln!(
+        s,
+        "    <geom contype=\"0\" conaffinity=\"0\" group=\"1\"/>\n    \
+         <equality solref=\"0.0005 1\" solimp=\"0.9999 0.9999 0.0001 0.5 2\"/>"
+    );
+    let _ = writeln!(s, "  </default>");
+    let _ = writeln!(s, "  <worldbody>");
+    let _ = writeln!(
+        s,
+        "    <light pos=\"0 0 1\" dir=\"0 0 -1\"/>\n    <geom name=\"base\" type=\"cylinder\" \
+         size=\"{:?} 0.002\" pos=\"0 0 -0.002\" rgba=\"0.6 0.6 0.6 1\"/>",
+        mech.geometry.base_radius_m * 1.3
+    );
+    // The platform: its frame is the world's at home (T = I, p on the axis).
+    let _ = writeln!(s, "    <body name=\"platform\" pos=\"{}\">", v3(&p));
+    let _ = writeln!(s, "      <freejoint name=\"platform\"/>");
+    let _ = writeln!(
+        s,
+        "      <inertial pos=\"0 0 0\" mass=\"{:?}\" fullinertia=\"{}\"/>",
+        mech.platform.mass_kg,
+        full_inertia(&mech.platform.inertia_kgm2)
+    );
+    let _ = writeln!(
+        s,
+        "      <geom type=\"cylinder\" size=\"{:?} 0.002\" rgba=\"0.3 0.5 0.8 1\"/>",
+        r
+    );
+    for (i, leg) in kin.legs.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "      <site name=\"spherical{}\" pos=\"{}\" size=\"0.002\"/>",
+            i + 1,
+            v3(&leg.platform_offset_m)
+        );
+    }
+    let _ = writeln!(s, "    </body>");
+    for (i, (leg, axes)) in kin.legs.iter().zip(mech.legs()).enumerate() {
+        let n = i + 1;
+        let along = leg.link_m / leg.link_m.norm();
+        let t = axes.tangential;
+        let y = along.cross(&t);
+        let _ = writeln!(
+            s,
+            "    <body name=\"slider{n}\" pos=\"{}\">",
+            v3(&leg.slider_m)
+        );
+        let _ = writeln!(
+            s,
+            "      <joint name=\"slide{n}\" type=\"slide\" axis=\"{}\"/>",
+            v3(&leg.rail_direction)
+        );
+        let _ = writeln!(
+            s,
+            "      <inertial pos=\"0 0 0\" mass=\"{:?}\" diaginertia=\"1e-12 1e-12 1e-12\"/>",
+            mech.slider_mass_kg
+        );
+        let _ = writeln!(
+            s,
+            "      <geom type=\"box\" size=\"0.004 0.004 0.004\" rgba=\"0.8 0.4 0.2 1\"/>"
+        );
+        let _ = writeln!(
+            s,
+            "      <body name=\"link{n}\" xyaxes=\"{} {}\">",
+            v3(&t),
+            v3(&y)
+        );
+        let _ = writeln!(
+            s,
+            "        <joint name=\"hinge{n}\" type=\"hinge\" axis=\"1 0 0\"/>"
+        );
+        let _ = writeln!(
+            s,
+            "        <inertial pos=\"0 0 {:?}\" mass=\"{:?}\" fullinertia=\"{}\"/>",
+            l / 2.0,
+            mech.link.mass_kg,
+            full_inertia(&mech.link.inertia_kgm2)
+        );
+        let _ = writeln!(
+            s,
+            "        <geom type=\"capsule\" fromto=\"0 0 0 0 0 {l:?}\" size=\"0.0015\" rgba=\"0.2 0.7 0.4 1\"/>"
+        );
+        let _ = writeln!(
+            s,
+            "        <site name=\"link_end{n}\" pos=\"0 0 {l:?}\" size=\"0.002\"/>"
+        );
+        let _ = writeln!(s, "      </body>\n    </body>");
+    }
+    let _ = writeln!(s, "  </worldbody>");
+    let _ = writeln!(s, "  <equality>");
+    for n in 1..=3 {
+        // The anchor is in the link's frame; MuJoCo finds the platform's point at qpos0.
+        let _ = writeln!(
+            s,
+            "    <connect name=\"spherical{n}\" body1=\"link{n}\" body2=\"platform\" anchor=\"0 0 {l:?}\"/>"
+        );
+    }
+    let _ = writeln!(s, "  </equality>");
+    let _ = writeln!(s, "  <actuator>");
+    for n in 1..=3 {
+        let _ = writeln!(
+            s,
+            "    <motor name=\"tau{n}\" joint=\"slide{n}\" gear=\"1\"/>"
+        );
+    }
+    let _ = writeln!(s, "  </actuator>");
+    let _ = writeln!(s, "</mujoco>");
+    Ok(s)
+}

@@ -1,0 +1,564 @@
+//! Forward dynamics: the mechanism's motion under given actuator forces, integrated in time.
+//!
+//! The state is (q0, q̇0) with q0 = (α, β, z), the independent coordinates of the virtual-work
+//! model (`model::dynamics`), so every state is on the constraint manifold by construction: the
+//! parasitic x, y, γ, the sliders and the links follow from q0 in closed form. The equation is
+//! eq. 28 solved for q̈0:
+//!
+//! ```text
+//! M(q0) q̈0 = Jᵀ τ + Q_e − C(q0, q̇0) q̇0 − G(q0)
+//! ```
+//!
+//! integrated by `ode_solvers`' DOP853 (Hairer's explicit Runge–Kutta pair of order 8(5,3) with
+//! step-size control): the right-hand side is smooth and non-stiff at the sizes of this
+//! mechanism, and tolerances near rounding (1e-10 relative) are met in few steps. The forces τ
+//! come from an [`Actuation`]: open loop from the inverse dynamics of a reference trajectory, a
+//! PD controller on the slider travels (with steps on its set-points), or none.
+//!
+//! A state where a leg cannot reach, or where J is singular, stops the run with a
+//! [`SimulationError`] that names the time and the reason; what was computed before is kept.
+//!
+//! ```
+//! use prsviz_core::model::Mechanism;
+//! use prsviz_core::simulate::{Actuation, Control, Reference, Simulator};
+//! let traj = prsviz_core::trajectory::resolve("paper-eq23")?;
+//! let actuation = Actuation {
+//!     reference: Reference::Trajectory(Box::new(traj)),
+//!     control: Control::OpenLoop,
+//! };
+//! let mut sim = Simulator::from_reference(Mechanism::paper(), actuation, None, Default::default())?;
+//! let (samples, stopped) = sim.run(1.0, 101);
+//! assert!(stopped.is_none() && samples.len() == 101);
+//! // In its first second the open-loop motion is still on the trajectory (docs/simulation.md).
+//! assert!(samples[100].tracking_error_m().amax() < 1e-9);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod actuation;
+pub mod plan;
+
+use std::cell::Cell;
+
+use nalgebra::{Matrix3, Vector3};
+use ode_solvers::{Dop853, OutputType, SVector, System};
+
+/// The integrator's state: q0, q̇0 and the time itself (see [`Rhs`]).
+type Vector7 = SVector<f64, 7>;
+
+pub use actuation::{Actuation, Control, Feedforward, PdGains, Reference, SetpointStep};
+
+use crate::model::coupling::is_beyond_singularity;
+use crate::model::dynamics::{self, Wrench};
+use crate::model::kinematics::{Kinematics, PoseError};
+use crate::model::{DynamicsError, Mechanism, Pose};
+
+/// Settings of the integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimulationOptions {
+    /// DOP853's relative tolerance on every state component per step. Default 1e-10: the
+    /// open-loop round trip over `paper-eq23`, interval by interval, stays within 1e-16 m of the
+    /// reference (the tests' bound is 1e-12), at 1.6 ms of computing per simulated second
+    /// sampled every 10 ms (docs/simulation.md, "Speed").
+    pub relative_tolerance: f64,
+    /// The absolute tolerance (rad, m, rad/s, m/s alike). Default 1e-12.
+    pub absolute_tolerance: f64,
+    /// The run stops when |det J| falls below this fraction of |det J at home| (or changes sign):
+    /// the actuators lose control of a direction there and M_g = J⁻ᵀ M J⁻¹ diverges. Default 1e-6.
+    pub singular_det_ratio: f64,
+    /// Steps allowed between two output samples before the run gives up. Default 100 000.
+    pub max_steps_per_sample: u32,
+}
+
+impl Default for SimulationOptions {
+    fn default() -> Self {
+        Self {
+            relative_tolerance: 1e-10,
+            absolute_tolerance: 1e-12,
+            singular_det_ratio: 1e-6,
+            max_steps_per_sample: 100_000,
+        }
+    }
+}
+
+/// Why a simulation stopped early.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimulationError {
+    #[error("at t = {t_secs:.6} s the mechanism leaves its workspace: {error}")]
+    LeftWorkspace { t_secs: f64, error: PoseError },
+    #[error(
+        "at t = {t_secs:.6} s J becomes singular (det J = {det_j:.3e} m², {ratio:.1e} of its home \
+         value): the actuators lose control of the platform there"
+    )]
+    Singular { t_secs: f64, det_j: f64, ratio: f64 },
+    #[error("at t = {t_secs:.6} s the reference motion has no actuator forces: {error}")]
+    Reference { t_secs: f64, error: DynamicsError },
+    #[error("at t = {t_secs:.6} s the integrator gave up: {message}")]
+    Integrator { t_secs: f64, message: String },
+    #[error("the initial state is not usable: {0}")]
+    Initial(String),
+}
+
+impl SimulationError {
+    /// When the run stopped.
+    pub fn t_secs(&self) -> Option<f64> {
+        match self {
+            Self::LeftWorkspace { t_secs, .. }
+            | Self::Singular { t_secs, .. }
+            | Self::Reference { t_secs, .. }
+            | Self::Integrator { t_secs, .. } => Some(*t_secs),
+            Self::Initial(_) => None,
+        }
+    }
+}
+
+/// The state of the mechanism: q0 and q̇0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    pub pose: Pose,
+    pub q_dot: Vector3<f64>,
+}
+
+/// One output sample of a simulation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimulationSample {
+    pub t_secs: f64,
+    pub pose: Pose,
+    pub q_dot: Vector3<f64>,
+    pub q_ddot: Vector3<f64>,
+    /// The actuator forces applied (N along each rail).
+    pub forces_n: Vector3<f64>,
+    /// Slider travel h and its rate.
+    pub heights_m: Vector3<f64>,
+    pub rates_mps: Vector3<f64>,
+    /// The reference travel (set-points for PD, the trajectory's h otherwise) and its rate.
+    pub reference_heights_m: Vector3<f64>,
+    pub reference_rates_mps: Vector3<f64>,
+    /// Kinetic plus potential energy T + V (J).
+    pub energy_j: f64,
+}
+
+impl SimulationSample {
+    /// h − h_ref of each slider (m).
+    pub fn tracking_error_m(&self) -> Vector3<f64> {
+        self.heights_m - self.reference_heights_m
+    }
+}
+
+/// Everything the right-hand side computes at one state.
+struct Evaluation {
+    q_ddot: Vector3<f64>,
+    forces_n: Vector3<f64>,
+    kinematics: Kinematics,
+    mass_matrix: Matrix3<f64>,
+    reference_heights_m: Vector3<f64>,
+    reference_rates_mps: Vector3<f64>,
+}
+
+/// What the integrator's callbacks share: the model and a record of the last failure.
+struct Context<'a> {
+    mech: &'a Mechanism,
+    actuation: &'a Actuation,
+    wrench: Option<Wrench>,
+    disturbance: Option<Wrench>,
+    options: SimulationOptions,
+    /// Set-point offsets in force now (PD steps already taken).
+    offsets_m: [f64; 3],
+    /// The last failure met by an evaluation of a finite state.
+    failure: Cell<Option<SimulationError>>,
+    /// The last accepted step's size, to start the next interval with.
+    last_step: Cell<f64>,
+    last_x: Cell<f64>,
+    evaluations: Cell<u64>,
+}
+
+impl Context<'_> {
+    fn evaluate(&self, t: f64, state: &State) -> Result<Evaluation, SimulationError> {
+        self.evaluations.set(self.evaluations.get() + 1);
+        let mech = self.mech;
+        let kin = Kinematics::at(mech, state.pose)
+            .map_err(|error| SimulationError::LeftWorkspace { t_secs: t, error })?;
+        let det_j = kin.det_j();
+        let home = mech.home_det_j();
+        let ratio = (det_j / home).abs();
+        if is_beyond_singularity(det_j, mech) || ratio < self.options.singular_det_ratio {
+            return Err(SimulationError::Singular {
+                t_secs: t,
+                det_j,
+                ratio,
+            });
+        }
+        let second = kin.second_order(mech);
+        let biases = kin.biases(&second, &state.q_dot);
+        let m = dynamics::mass_matrix(mech, &kin);
+        let c = dynamics::coriolis_force(mech, &kin, &biases, &state.q_dot);
+        let g = dynamics::gravity_vector(mech, &kin);
+        let q_e = [self.wrench, self.disturbance]
+            .iter()
+            .flatten()
+            .map(|w| dynamics::external_force(&kin, w))
+            .sum::<Vector3<f64>>();
+        let drive = self.actuation.forces(
+            mech,
+            t,
+            &kin,
+            &state.q_dot,
+            &g,
+            self.wrench.as_ref(),
+            &self.offsets_m,
+        )?;
+        let rhs = kin.jacobian.tr_mul(&drive.forces_n) + q_e - c - g;
+        // M is symmetric positive definite wherever the mechanism has mass.
+        let q_ddot = m
+            .cholesky()
+            .map(|ch| ch.solve(&rhs))
+            .or_else(|| m.lu().solve(&rhs))
+            .ok_or_else(|| SimulationError::Integrator {
+                t_secs: t,
+                message: "the mass matrix M is singular (a massless design?)".into(),
+            })?;
+        Ok(Evaluation {
+            q_ddot,
+            forces_n: drive.forces_n,
+            kinematics: kin,
+            mass_matrix: m,
+            reference_heights_m: drive.reference_heights_m,
+            reference_rates_mps: drive.reference_rates_mps,
+        })
+    }
+}
+
+fn to_state(y: &Vector7) -> State {
+    State {
+        pose: Pose::new(y[0], y[1], y[2]),
+        q_dot: Vector3::new(y[3], y[4], y[5]),
+    }
+}
+
+fn from_state(s: &State, t_secs: f64) -> Vector7 {
+    Vector7::from([
+        s.pose.alpha_rad,
+        s.pose.beta_rad,
+        s.pose.z_m,
+        s.q_dot.x,
+        s.q_dot.y,
+        s.q_dot.z,
+        t_secs,
+    ])
+}
+
+/// The integrator's view of the model. A state that cannot be evaluated gets NaN derivatives:
+/// DOP853 then rejects the step and shrinks it, so a run that truly leaves the workspace ends
+/// in a step-size underflow at the crossing, and the failure recorded there is reported.
+///
+/// Time is carried as a seventh state component (ṫ = 1) and read from the state, not from the
+/// integrator's stage time, which makes the system autonomous: ode_solvers 0.6.2's DOP853
+/// tableau has c₁₂ = 0 where Hairer's method evaluates stage 12 at x + h, so a right-hand side
+/// that reads the stage time (open-loop τ(t), a moving reference) loses the method's order and
+/// the step size collapses (about 5 µs instead of milliseconds over `paper-eq23`). With t in the
+/// state every stage sees the time consistent with its state, and the order is restored.
+struct Rhs<'c, 'a>(&'c Context<'a>);
+
+impl System<f64, Vector7> for Rhs<'_, '_> {
+    fn system(&self, _stage_t: f64, y: &Vector7, dy: &mut Vector7) {
+        let s = to_state(y);
+        let t = y[6];
+        match self.0.evaluate(t, &s) {
+            Ok(e) => {
+                *dy = Vector7::from([
+                    s.q_dot.x, s.q_dot.y, s.q_dot.z, e.q_ddot.x, e.q_ddot.y, e.q_ddot.z, 1.0,
+                ]);
+            }
+            Err(err) => {
+                // A state already poisoned by NaN says nothing new; keep the real cause.
+                if y.iter().all(|v| v.is_finite()) {
+                    self.0.failure.set(Some(err));
+                }
+                *dy = Vector7::repeat(f64::NAN);
+            }
+        }
+    }
+
+    fn solout(&mut self, x: f64, _y: &Vector7, _dy: &Vector7) -> bool {
+        let step = x - self.0.last_x.get();
+        if step > 0.0 {
+            self.0.last_step.set(step);
+        }
+        self.0.last_x.set(x);
+        false
+    }
+}
+
+/// A simulation that advances in time: the command line runs it to the end, the window a
+/// frame's worth at a time.
+pub struct Simulator {
+    mech: Mechanism,
+    actuation: Actuation,
+    wrench: Option<Wrench>,
+    /// A wrench the controller does not know of ([`Simulator::set_disturbance`]).
+    disturbance: Option<Wrench>,
+    options: SimulationOptions,
+    t_secs: f64,
+    state: State,
+    offsets_m: [f64; 3],
+    /// Steps not yet reached, in time order.
+    pending: Vec<SetpointStep>,
+    last_step: f64,
+    evaluations: u64,
+    steps: u64,
+    /// The sample of the current state, made by the last interval's end check.
+    cached: Option<SimulationSample>,
+}
+
+impl Simulator {
+    /// A simulation from `initial` at t = 0 (the reference's initial state by default:
+    /// [`Simulator::from_reference`]).
+    pub fn new(
+        mech: Mechanism,
+        actuation: Actuation,
+        initial: State,
+        wrench: Option<Wrench>,
+        options: SimulationOptions,
+    ) -> Result<Self, SimulationError> {
+        let mut pending = actuation.steps().to_vec();
+        pending.sort_by(|a, b| a.at_secs.total_cmp(&b.at_secs));
+        let sim = Self {
+            mech,
+            actuation,
+            wrench,
+            disturbance: None,
+            options,
+            t_secs: 0.0,
+            state: initial,
+            offsets_m: [0.0; 3],
+            pending,
+            last_step: 0.0,
+            evaluations: 0,
+            steps: 0,
+            cached: None,
+        };
+        sim.sample()
+            .map_err(|e| SimulationError::Initial(e.to_string()))?;
+        Ok(sim)
+    }
+
+    /// The same simulation started at `t_secs` instead of 0 (the reference is read at that time
+    /// on); steps before it are dropped.
+    pub fn starting_at(mut self, t_secs: f64) -> Self {
+        self.t_secs = t_secs;
+        self.cached = None;
+        self.pending.retain(|s| s.at_secs >= t_secs);
+        self
+    }
+
+    /// Starts where the actuation's reference starts, at its velocity.
+    pub fn from_reference(
+        mech: Mechanism,
+        actuation: Actuation,
+        wrench: Option<Wrench>,
+        options: SimulationOptions,
+    ) -> Result<Self, SimulationError> {
+        let s = actuation.reference().sample(0.0);
+        let initial = State {
+            pose: s.pose,
+            q_dot: s.q_dot,
+        };
+        Self::new(mech, actuation, initial, wrench, options)
+    }
+
+    pub fn t_secs(&self) -> f64 {
+        self.t_secs
+    }
+
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// Right-hand-side evaluations and accepted steps so far.
+    pub fn work(&self) -> (u64, u64) {
+        (self.evaluations, self.steps)
+    }
+
+    /// Adds `delta_m` to one slider's set-point from now on (the window's step buttons).
+    pub fn step_now(&mut self, leg: usize, delta_m: f64) {
+        if leg < 3 && delta_m.is_finite() {
+            self.offsets_m[leg] += delta_m;
+            // The forces at this instant change with the set-point.
+            self.cached = None;
+        }
+    }
+
+    /// A wrench on the platform from now on that the controller does not know of (the
+    /// window's load): unlike the wrench given at the start, which a reference feedforward
+    /// balances, it is left to the feedback. Non-finite components are refused (kept as was).
+    pub fn set_disturbance(&mut self, disturbance: Option<Wrench>) {
+        if disturbance.is_none_or(|w| w.is_finite()) {
+            self.disturbance = disturbance;
+            // The accelerations at this instant change with the load.
+            self.cached = None;
+        }
+    }
+
+    /// Applies every pending step due by now.
+    fn take_due_steps(&mut self) {
+        while self
+            .pending
+            .first()
+            .is_some_and(|s| s.at_secs <= self.t_secs)
+        {
+            let s = self.pending.remove(0);
+            self.step_now(s.leg, s.delta_m);
+        }
+    }
+
+    fn context(&self) -> Context<'_> {
+        Context {
+            mech: &self.mech,
+            actuation: &self.actuation,
+            wrench: self.wrench,
+            disturbance: self.disturbance,
+            options: self.options,
+            offsets_m: self.offsets_m,
+            failure: Cell::new(None),
+            last_step: Cell::new(self.last_step),
+            last_x: Cell::new(self.t_secs),
+            evaluations: Cell::new(0),
+        }
+    }
+
+    /// The output sample of the current state (the one the last interval's end check made,
+    /// unless a step changed the forces since).
+    pub fn sample(&self) -> Result<SimulationSample, SimulationError> {
+        match self.cached {
+            Some(s) => Ok(s),
+            None => self.sample_of(self.t_secs, &self.state),
+        }
+    }
+
+    fn sample_of(&self, t_secs: f64, state: &State) -> Result<SimulationSample, SimulationError> {
+        let e = self.context().evaluate(t_secs, state)?;
+        let k = &e.kinematics;
+        Ok(SimulationSample {
+            t_secs,
+            pose: state.pose,
+            q_dot: state.q_dot,
+            q_ddot: e.q_ddot,
+            forces_n: e.forces_n,
+            heights_m: k.slider_heights_m(),
+            rates_mps: k.jacobian * state.q_dot,
+            reference_heights_m: e.reference_heights_m,
+            reference_rates_mps: e.reference_rates_mps,
+            energy_j: dynamics::kinetic_energy_j(&e.mass_matrix, &state.q_dot)
+                + dynamics::potential_energy_j(&self.mech, k),
+        })
+    }
+
+    /// Integrates to `t_end_secs`, stopping at every set-point step on the way (a force jump is
+    /// a new initial-value problem, not something to step across). On failure the state stays at
+    /// the last good time before it.
+    pub fn advance_to(&mut self, t_end_secs: f64) -> Result<(), SimulationError> {
+        while self.t_secs < t_end_secs {
+            self.take_due_steps();
+            let target = match self.pending.first() {
+                Some(s) if s.at_secs < t_end_secs => s.at_secs,
+                _ => t_end_secs,
+            };
+            self.integrate(target)?;
+        }
+        // A step due exactly now takes effect before the sample at this time is read.
+        self.take_due_steps();
+        Ok(())
+    }
+
+    fn integrate(&mut self, target: f64) -> Result<(), SimulationError> {
+        let span = target - self.t_secs;
+        let y0 = from_state(&self.state, self.t_secs);
+        let h0 = if self.last_step > 0.0 {
+            self.last_step.min(span)
+        } else {
+            0.0
+        };
+        let (result, y_end, evaluations, failure, last_step, last_x) = {
+            let ctx = self.context();
+            let mut solver = Dop853::from_param(
+                Rhs(&ctx),
+                self.t_secs,
+                target,
+                span,
+                y0,
+                self.options.relative_tolerance,
+                self.options.absolute_tolerance,
+                0.9,
+                0.0,
+                0.333,
+                6.0,
+                span,
+                h0,
+                self.options.max_steps_per_sample,
+                1000,
+                OutputType::Sparse,
+            );
+            let result = solver.integrate();
+            let y_end = solver.y_out().last().copied().unwrap_or(y0);
+            (
+                result,
+                y_end,
+                ctx.evaluations.get(),
+                ctx.failure.take(),
+                ctx.last_step.get(),
+                ctx.last_x.get(),
+            )
+        };
+        self.evaluations += evaluations;
+        match result {
+            Ok(stats) => {
+                self.steps += u64::from(stats.accepted_steps);
+                let state = to_state(&y_end);
+                // The end state must itself be usable (DOP853 evaluated it, but a failure there
+                // does not stop it); its sample is kept for `sample`.
+                self.cached = Some(self.sample_of(target, &state)?);
+                self.state = state;
+                self.t_secs = target;
+                if last_step > 0.0 {
+                    self.last_step = last_step;
+                }
+                Ok(())
+            }
+            Err(e) => Err(failure.unwrap_or(SimulationError::Integrator {
+                t_secs: last_x,
+                message: e.to_string(),
+            })),
+        }
+    }
+
+    /// Runs for `duration_secs` from where it stands (t = 0 unless [`Simulator::starting_at`]
+    /// moved the start) and returns `samples` equally spaced samples, both ends included, with
+    /// the error that stopped it early, if any (the samples then end before it).
+    pub fn run(
+        &mut self,
+        duration_secs: f64,
+        samples: usize,
+    ) -> (Vec<SimulationSample>, Option<SimulationError>) {
+        let mut out = Vec::with_capacity(samples);
+        let t0 = self.t_secs;
+        let times: Vec<f64> = match samples {
+            0 => Vec::new(),
+            1 => vec![t0],
+            n => (0..n)
+                .map(|k| t0 + duration_secs * k as f64 / (n - 1) as f64)
+                .collect(),
+        };
+        for t in times {
+            if let Err(e) = self.advance_to(t) {
+                return (out, Some(e));
+            }
+            match self.sample() {
+                Ok(s) => out.push(s),
+                Err(e) => return (out, Some(e)),
+            }
+        }
+        (out, None)
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,374 @@
+//! Headless plots (plotters): the paper's figures made with the corrected model, and workspace
+//! maps over (α, β). Every plot writes its data beside it as CSV, with the columns of `export`
+//! (trajectory plots) or `sweep` (sweeps and maps).
+
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::todo,
+    clippy::unimplemented
+)]
+
+pub mod crosstalk;
+mod draw;
+pub mod pareto;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use rayon::prelude::*;
+
+use prsviz_core::choice::Choice;
+use prsviz_core::export::ExportRecord;
+use prsviz_core::model::{AnalysisOptions, Mechanism};
+use prsviz_core::output::write_atomically;
+use prsviz_core::sweep::{self, Axis, SweepRecord};
+use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
+
+pub use draw::{LEG_COLOURS, register_fonts};
+
+/// What to plot; [`Choice::help`] says what each kind draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlotKind {
+    Sliders,
+    Forces,
+    IciZ,
+    IciAlpha,
+    IciBeta,
+    IciMap,
+    DetjMap,
+    DominanceMap,
+    Parasitic,
+    Pareto,
+    Crosstalk,
+    FrequencyMap,
+}
+
+impl PlotKind {
+    pub fn needs_trajectory(self) -> bool {
+        matches!(self, PlotKind::Sliders | PlotKind::Forces)
+    }
+
+    /// The figure size when none is asked for (pixels): three maps side by side take a wide,
+    /// short figure (at 1280 × 720 each map was a fifth of the figure, in a band of white).
+    pub fn default_size(self) -> (u32, u32) {
+        match self {
+            PlotKind::Parasitic | PlotKind::FrequencyMap => (1800, 640),
+            _ => (1280, 720),
+        }
+    }
+}
+
+impl Choice for PlotKind {
+    const ALL: &'static [PlotKind] = &[
+        PlotKind::Sliders,
+        PlotKind::Forces,
+        PlotKind::IciZ,
+        PlotKind::IciAlpha,
+        PlotKind::IciBeta,
+        PlotKind::IciMap,
+        PlotKind::DetjMap,
+        PlotKind::DominanceMap,
+        PlotKind::Parasitic,
+        PlotKind::Pareto,
+        PlotKind::Crosstalk,
+        PlotKind::FrequencyMap,
+    ];
+
+    fn help(self) -> &'static str {
+        match self {
+            PlotKind::Sliders => {
+                "h, ḣ, ḧ of the three sliders along a trajectory (the paper's Fig. 2)"
+            }
+            PlotKind::Forces => "Actuator forces τ_i along a trajectory (Fig. 4)",
+            PlotKind::IciZ => {
+                "ICI_i and M_i against z at fixed α, β (Fig. 5: flat for vertical rails, see correction 4)"
+            }
+            PlotKind::IciAlpha => "ICI_i and M_i against α at fixed β, z (Fig. 6)",
+            PlotKind::IciBeta => "ICI_i and M_i against β at fixed α, z (Fig. 7)",
+            PlotKind::IciMap => "A heatmap over (α, β) of the largest ICI_i, or of one leg's",
+            PlotKind::DetjMap => "det J over (α, β)",
+            PlotKind::DominanceMap => "min_i M_i over (α, β) with its zero contour",
+            PlotKind::Parasitic => "The parasitic motion x, y, γ over (α, β)",
+            PlotKind::Pareto => {
+                "The designs of a `design sweep` CSV (--designs) on two indices (--x, --y), the non-dominated ones marked"
+            }
+            PlotKind::Crosstalk => {
+                "A set-point step on one slider under PD control (--step, --kp, --kd) at the pose --alpha/--beta/--z: its response and the other two sliders' disturbance, with the ICI"
+            }
+            PlotKind::FrequencyMap => {
+                "The three natural frequencies with actuator stiffness --stiffness over (α, β)"
+            }
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            PlotKind::Sliders => "sliders",
+            PlotKind::Forces => "forces",
+            PlotKind::IciZ => "ici-z",
+            PlotKind::IciAlpha => "ici-alpha",
+            PlotKind::IciBeta => "ici-beta",
+            PlotKind::IciMap => "ici-map",
+            PlotKind::DetjMap => "detj-map",
+            PlotKind::DominanceMap => "dominance-map",
+            PlotKind::Parasitic => "parasitic",
+            PlotKind::Pareto => "pareto",
+            PlotKind::Crosstalk => "crosstalk",
+            PlotKind::FrequencyMap => "frequency-map",
+        }
+    }
+}
+
+/// The output format, from the file's extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Svg,
+}
+
+impl Format {
+    pub fn of(path: &Path) -> Result<Self> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("png") => Ok(Format::Png),
+            Some("svg") => Ok(Format::Svg),
+            _ => bail!("{}: the plot file must end in .png or .svg", path.display()),
+        }
+    }
+}
+
+/// Everything a plot needs.
+#[derive(Clone, Debug)]
+pub struct PlotSpec {
+    pub kind: PlotKind,
+    pub width: u32,
+    pub height: u32,
+    /// For `sliders` and `forces`.
+    pub trajectory: Option<TrajectoryFile>,
+    /// Trajectory samples.
+    pub samples: usize,
+    /// The swept or mapped coordinates (angles in radians); unused ones hold a single value.
+    pub alpha: Axis,
+    pub beta: Axis,
+    pub z: Axis,
+    /// `ici-map` of one leg (0-based) instead of the largest.
+    pub leg: Option<usize>,
+    /// A line in the title naming the mechanism.
+    pub subtitle: String,
+    /// The |det J| below which the maps outline a cell as near-singular (m²): the mechanism's
+    /// own threshold, `AnalysisOptions::singular_threshold_m2`.
+    pub singular_threshold_m2: f64,
+    /// For `crosstalk`.
+    pub crosstalk: Option<crosstalk::CrosstalkSpec>,
+    /// For `frequency-map`: k_i (N/m).
+    pub stiffness: Option<[f64; 3]>,
+}
+
+/// A cell of `frequency-map`'s CSV: the natural frequencies at a pose, empty where the pose
+/// cannot be reached or J is singular.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FrequencyRecord {
+    pub alpha: f64,
+    pub beta: f64,
+    pub z: f64,
+    pub f1_hz: Option<f64>,
+    pub f2_hz: Option<f64>,
+    pub f3_hz: Option<f64>,
+    #[serde(rename = "detJ")]
+    pub det_j: Option<f64>,
+}
+
+/// The natural frequencies over α × β at the axis's first z, in parallel (α outer).
+pub fn frequency_rows(
+    mech: &Mechanism,
+    alpha: &Axis,
+    beta: &Axis,
+    z: f64,
+    stiffness: [f64; 3],
+) -> Vec<FrequencyRecord> {
+    let betas = beta.values();
+    alpha
+        .values()
+        .par_iter()
+        .flat_map_iter(|&a| {
+            let betas = &betas;
+            betas.iter().map(move |&b| {
+                let pose = prsviz_core::model::Pose::new(a, b, z);
+                let analysis =
+                    prsviz_core::model::StaticAnalysis::at(mech, pose, &AnalysisOptions::default())
+                        .ok();
+                let modes = analysis.as_ref().and_then(|s| {
+                    prsviz_core::model::vibration::natural_modes(&s.joint_mass, stiffness).ok()
+                });
+                let f = modes.map(|m| m.frequencies_hz());
+                FrequencyRecord {
+                    alpha: a,
+                    beta: b,
+                    z,
+                    f1_hz: f.map(|f| f[0]),
+                    f2_hz: f.map(|f| f[1]),
+                    f3_hz: f.map(|f| f[2]),
+                    det_j: analysis.map(|s| s.coupling.det_j),
+                }
+            })
+        })
+        .collect()
+}
+
+/// The default sweep of each kind: the paper's ranges (±10°, ±24 mm about the home pose) for the
+/// line plots, ±45° for the maps so they reach where coupling and dominance fail.
+pub fn default_axes(kind: PlotKind, mech: &Mechanism) -> (Axis, Axis, Axis) {
+    let z0 = mech.geometry.home_z_m;
+    let ten = 10f64.to_radians();
+    let wide = 45f64.to_radians();
+    let span = |a: f64, count| Axis {
+        start: -a,
+        stop: a,
+        count,
+    };
+    match kind {
+        PlotKind::IciZ => (
+            Axis::single(0.0),
+            Axis::single(0.0),
+            Axis {
+                start: z0 - 0.024,
+                stop: z0 + 0.024,
+                count: 97,
+            },
+        ),
+        PlotKind::IciAlpha => (span(ten, 201), Axis::single(0.0), Axis::single(z0)),
+        PlotKind::IciBeta => (Axis::single(0.0), span(ten, 201), Axis::single(z0)),
+        PlotKind::Crosstalk => (Axis::single(0.0), Axis::single(0.0), Axis::single(z0)),
+        _ => (span(wide, 121), span(wide, 121), Axis::single(z0)),
+    }
+}
+
+/// The trajectory rows of a plot, computed in parallel; a bad sample fails naming its t.
+pub fn trajectory_rows(
+    mech: &Mechanism,
+    traj: &TrajectoryFile,
+    samples: usize,
+) -> Result<Vec<ExportRecord>> {
+    traj.sample_times(samples)
+        .par_iter()
+        .map(|&t| ExportRecord::at(mech, traj, t))
+        .collect()
+}
+
+/// The sweep rows of a plot, α outer, then β, then z: with vertical rails the (α, β) cells are
+/// analysed once for every z (z-invariance), with inclined rails once per z.
+pub fn sweep_rows(mech: &Mechanism, alpha: &Axis, beta: &Axis, z: &Axis) -> Vec<SweepRecord> {
+    let options = AnalysisOptions::default();
+    let zs = z.values();
+    if mech.geometry.rails_vertical() {
+        let cells = sweep::analyse_tilts(mech, alpha, beta, 0.0, &options);
+        return cells
+            .iter()
+            .flat_map(|c| zs.iter().map(move |&z| SweepRecord::new(mech, c, z)))
+            .collect();
+    }
+    let per_z: Vec<Vec<sweep::TiltCell>> = zs
+        .iter()
+        .map(|&z| sweep::analyse_tilts(mech, alpha, beta, z, &options))
+        .collect();
+    let cells = alpha.count * beta.count;
+    (0..cells)
+        .flat_map(|c| {
+            let per_z = &per_z;
+            zs.iter()
+                .enumerate()
+                .map(move |(kz, &z)| SweepRecord::new(mech, &per_z[kz][c], z))
+        })
+        .collect()
+}
+
+/// The CSV written beside `plot`: same folder and stem, `.csv`.
+pub fn data_path(plot: &Path) -> PathBuf {
+    plot.with_extension("csv")
+}
+
+fn write_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+    write_atomically(path, |out| {
+        let mut w = csv::Writer::from_writer(out);
+        for r in rows {
+            w.serialize(r)?;
+        }
+        w.flush()?;
+        Ok(())
+    })
+}
+
+/// Makes one plot: computes its data, writes the CSV beside `out`, draws the figure.
+pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
+    let format = Format::of(out)?;
+    if !(64..=8192).contains(&spec.width) || !(64..=8192).contains(&spec.height) {
+        bail!(
+            "plot size {}x{}: each side must be 64 to 8192 pixels",
+            spec.width,
+            spec.height
+        );
+    }
+    register_fonts();
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("cannot create {}", parent.display()))?;
+    }
+    let figure = if spec.kind == PlotKind::Crosstalk {
+        let Some(c) = &spec.crosstalk else {
+            bail!("plot crosstalk needs its step and gains");
+        };
+        let run = crosstalk::crosstalk(mech, c)?;
+        let rows: Vec<prsviz_core::export::SimulationRecord> = run
+            .samples
+            .iter()
+            .map(|s| prsviz_core::export::SimulationRecord::of(mech, s))
+            .collect::<Result<_>>()?;
+        write_csv(&data_path(out), &rows)?;
+        draw::crosstalk_figure(&run, &spec.subtitle)
+    } else if spec.kind == PlotKind::FrequencyMap {
+        let Some(k) = spec.stiffness else {
+            bail!(
+                "plot frequency-map needs --stiffness K (N/m) or a mechanism with slider.stiffness_n_per_m"
+            );
+        };
+        let rows = frequency_rows(mech, &spec.alpha, &spec.beta, spec.z.start, k);
+        write_csv(&data_path(out), &rows)?;
+        draw::frequency_figure(spec, &rows, k)
+    } else if spec.kind.needs_trajectory() {
+        let Some(traj) = &spec.trajectory else {
+            bail!("plot `{}` needs --trajectory", spec.kind.name());
+        };
+        let rows = trajectory_rows(mech, traj, spec.samples)
+            .with_context(|| format!("trajectory `{}` leaves the workspace", traj.name()))?;
+        write_csv(&data_path(out), &rows)?;
+        draw::trajectory_figure(spec, traj, &rows)
+    } else {
+        let rows = sweep_rows(mech, &spec.alpha, &spec.beta, &spec.z);
+        write_csv(&data_path(out), &rows)?;
+        draw::sweep_figure(spec, &rows)?
+    };
+    match format {
+        Format::Png => {
+            let rgb = draw::render_png(&figure, spec.width, spec.height)?;
+            write_atomically(out, |w| {
+                use image::ImageEncoder;
+                image::codecs::png::PngEncoder::new(w).write_image(
+                    &rgb,
+                    spec.width,
+                    spec.height,
+                    image::ExtendedColorType::Rgb8,
+                )?;
+                Ok(())
+            })
+        }
+        Format::Svg => {
+            let svg = draw::render_svg(&figure, spec.width, spec.height)?;
+            write_atomically(out, |w| Ok(w.write_all(svg.as_bytes())?))
+        }
+    }
+}

@@ -1,0 +1,368 @@
+//! Headless frames: one pose to a PNG, or a trajectory to numbered PNGs (and a GIF), with PNG
+//! encoding on a worker pool beside the rendering.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+
+use anyhow::{Context, Result, anyhow};
+
+use super::camera::Camera;
+use super::gpu::{Antialiasing, Gpu, Headless, Shading, project};
+use super::overlay::{self, Canvas, OverlayInfo};
+use super::scene::{IciColormap, Palette, Role, Scene, build_scene};
+use prsviz_core::model::coupling::JointMass;
+use prsviz_core::model::{AnalysisOptions, Coupling, Kinematics, Mechanism, Pose};
+use prsviz_core::output::{write_atomically, write_whole};
+use prsviz_core::trajectory::Trajectory;
+
+/// How frames look.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameStyle {
+    pub width: u32,
+    pub height: u32,
+    pub camera: Camera,
+    pub colormap: IciColormap,
+    pub palette: Palette,
+    /// Draw t, α, β, z and the per-leg values as text (the colour bar is always drawn).
+    pub text: bool,
+    pub shading: Shading,
+    pub antialiasing: Antialiasing,
+    /// The highest slider over the whole motion shown, so the rails stay the same length in
+    /// every frame of a sequence (set by [`render_sequence`]).
+    pub highest_slider_m: Option<f64>,
+    /// A second design drawn as a translucent ghost at the same pose (the window's design A,
+    /// `render --ghost`); where it cannot stand there, the frame says so.
+    pub ghost: Option<std::sync::Arc<Mechanism>>,
+}
+
+impl Default for FrameStyle {
+    fn default() -> Self {
+        Self {
+            width: 1280,
+            height: 720,
+            camera: Camera::default(),
+            colormap: IciColormap::default(),
+            palette: Palette::default(),
+            text: true,
+            shading: Shading::Lit,
+            antialiasing: Antialiasing::Msaa4,
+            highest_slider_m: None,
+            ghost: None,
+        }
+    }
+}
+
+/// A rendered frame: RGBA rows, top to bottom.
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<u8>,
+}
+
+/// The scene and overlay of one pose.
+pub fn compose(
+    mech: &Mechanism,
+    pose: Pose,
+    time_secs: Option<f64>,
+    style: &FrameStyle,
+) -> Result<(Scene, OverlayInfo)> {
+    let kin = Kinematics::at(mech, pose).map_err(|e| anyhow!("{e}"))?;
+    let coupling = JointMass::of(mech, &kin, &AnalysisOptions::default())
+        .ok()
+        .map(|j| j.coupling);
+    Ok(compose_analysed(mech, &kin, coupling, time_secs, style))
+}
+
+/// The scene and overlay of a pose already analysed (`coupling` is `None` where J is
+/// singular): the window builds its view from its per-pose view model this way.
+pub fn compose_analysed(
+    mech: &Mechanism,
+    kin: &Kinematics,
+    coupling: Option<Coupling>,
+    time_secs: Option<f64>,
+    style: &FrameStyle,
+) -> (Scene, OverlayInfo) {
+    let pose = kin.pose;
+    let mut scene = build_scene(
+        mech,
+        kin,
+        coupling.as_ref(),
+        &style.colormap,
+        &style.palette,
+        style.highest_slider_m,
+    );
+    let mut warnings: Vec<String> = match &coupling {
+        Some(c) => c.warnings().map(|w| w.to_string()).collect(),
+        None => vec!["J is singular: no coupling index".into()],
+    };
+    if let Some(other) = &style.ghost {
+        match Kinematics::at(other, pose) {
+            Ok(k) => {
+                let ghost = build_scene(other, &k, None, &style.colormap, &style.palette, None);
+                super::scene::add_ghost(&mut scene, &ghost);
+            }
+            Err(e) => warnings.push(format!("the ghost ({}) cannot stand here: {e}", other.name)),
+        }
+    }
+    let size = (style.width, style.height);
+    let leg_labels = std::array::from_fn(|i| {
+        scene
+            .parts
+            .iter()
+            .find(|p| p.role == Role::Slider(i))
+            .and_then(|p| {
+                project(
+                    &scene,
+                    &style.camera,
+                    size,
+                    p.world_from_part.w_axis.truncate(),
+                )
+            })
+    });
+    let info = OverlayInfo {
+        time_secs,
+        alpha_rad: pose.alpha_rad,
+        beta_rad: pose.beta_rad,
+        z_m: pose.z_m,
+        coupling: coupling.map(|c| (c.ici, c.dominance_kg)),
+        warnings,
+        leg_labels,
+        show_text: style.text,
+        ghost: style.ghost.as_ref().map(|g| g.name.clone()),
+    };
+    (scene, info)
+}
+
+/// Renders one pose, on the headless device or the window's.
+pub fn render_pose(
+    gpu: &mut Gpu<'_>,
+    mech: &Mechanism,
+    pose: Pose,
+    time_secs: Option<f64>,
+    style: &FrameStyle,
+) -> Result<Frame> {
+    let (scene, info) = compose(mech, pose, time_secs, style)?;
+    Ok(render_composed(gpu, &scene, &info, style)?)
+}
+
+/// Renders a scene with its overlay.
+pub fn render_composed(
+    gpu: &mut Gpu<'_>,
+    scene: &Scene,
+    info: &OverlayInfo,
+    style: &FrameStyle,
+) -> Result<Frame, super::RenderError> {
+    let mut rgba = gpu.render_rgba(
+        scene,
+        &style.camera,
+        style.width,
+        style.height,
+        style.shading,
+        style.antialiasing,
+    )?;
+    if style.shading == Shading::Lit {
+        let mut canvas = Canvas {
+            pixels: &mut rgba,
+            width: style.width,
+            height: style.height,
+        };
+        overlay::draw(&mut canvas, &style.colormap, info);
+    }
+    Ok(Frame {
+        width: style.width,
+        height: style.height,
+        rgba,
+    })
+}
+
+/// PNG bytes of a frame. Fast compression: a 1280×720 frame encodes in a few milliseconds.
+pub fn encode_png(frame: &Frame, out: &mut dyn Write) -> Result<()> {
+    use image::ImageEncoder;
+    let encoder = image::codecs::png::PngEncoder::new_with_quality(
+        out,
+        image::codecs::png::CompressionType::Fast,
+        image::codecs::png::FilterType::Adaptive,
+    );
+    encoder.write_image(
+        &frame.rgba,
+        frame.width,
+        frame.height,
+        image::ExtendedColorType::Rgba8,
+    )?;
+    Ok(())
+}
+
+/// Writes one frame as a PNG, atomically (a signal lets it finish: frames are small).
+pub fn write_png(frame: &Frame, path: &Path) -> Result<()> {
+    write_whole(path, |out| encode_png(frame, out))
+}
+
+/// Where frame k of a sequence goes.
+pub fn frame_path(dir: &Path, k: usize) -> PathBuf {
+    dir.join(format!("frame_{k:05}.png"))
+}
+
+/// Timings of a sequence.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SequenceStats {
+    /// Frames written whole (all of them, unless interrupted).
+    pub frames: usize,
+    pub render_secs: f64,
+    pub total_secs: f64,
+    /// A signal stopped the sequence early (see `prsviz_core::interrupt`); the frames written are
+    /// `frame_00000.png` up to `frames − 1`.
+    pub interrupted: bool,
+}
+
+/// Renders `frames` frames of `traj` over [0, duration]: into `dir` as `frame_00000.png`, …
+/// when given (the PNGs are encoded and written by `workers` threads while the next frames
+/// render; each is written atomically), into `gif` (downscaled) and into `video` (streamed to
+/// its encoder as it is rendered) when given. A signal (SIGINT, SIGTERM) stops it after the
+/// frames already rendered are written.
+#[allow(clippy::too_many_arguments)]
+pub fn render_sequence(
+    headless: &mut Headless,
+    mech: &Mechanism,
+    traj: &dyn Trajectory,
+    frames: usize,
+    style: &FrameStyle,
+    dir: Option<&Path>,
+    workers: usize,
+    mut gif: Option<&mut GifWriter>,
+    mut video: Option<&mut super::video::VideoWriter>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<SequenceStats> {
+    if let Some(dir) = dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    let times = traj.sample_times(frames);
+    let highest = times
+        .iter()
+        .filter_map(|&t| Kinematics::at(mech, traj.sample(t).pose).ok())
+        .flat_map(|k| k.legs.map(|l| l.slider_height_m))
+        .fold(f64::MIN, f64::max);
+    let style = &FrameStyle {
+        highest_slider_m: Some(highest),
+        ..style.clone()
+    };
+    let started = std::time::Instant::now();
+    let mut render_secs = 0.0;
+    let mut interrupted = false;
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    std::thread::scope(|scope| -> Result<()> {
+        let (tx, rx) = mpsc::sync_channel::<(usize, Frame)>(workers * 2);
+        let rx = std::sync::Arc::new(std::sync::Mutex::new(rx));
+        let (err_tx, err_rx) = mpsc::channel::<anyhow::Error>();
+        // Without a folder no PNG is written: the workers only count the frames.
+        let handles: Vec<_> = (0..workers.max(1))
+            .map(|_| {
+                let rx = rx.clone();
+                let err_tx = err_tx.clone();
+                let done = done.clone();
+                scope.spawn(move || {
+                    loop {
+                        let job = match rx.lock() {
+                            Ok(guard) => guard.recv(),
+                            Err(_) => return,
+                        };
+                        let Ok((k, frame)) = job else { return };
+                        if let Some(dir) = dir
+                            && let Err(e) = write_png(&frame, &frame_path(dir, k))
+                        {
+                            let _ = err_tx.send(e);
+                            return;
+                        }
+                        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                        progress(n);
+                    }
+                })
+            })
+            .collect();
+        drop(err_tx);
+        for (k, &t) in times.iter().enumerate() {
+            if let Ok(e) = err_rx.try_recv() {
+                return Err(e);
+            }
+            if prsviz_core::interrupt::requested() {
+                interrupted = true;
+                break;
+            }
+            let s = traj.sample(t);
+            let t0 = std::time::Instant::now();
+            let frame = render_pose(&mut headless.gpu(), mech, s.pose, Some(t), style)
+                .with_context(|| format!("frame {k} (t = {t} s)"))?;
+            render_secs += t0.elapsed().as_secs_f64();
+            if let Some(g) = gif.as_deref_mut() {
+                g.push(&frame)?;
+            }
+            if let Some(v) = video.as_deref_mut() {
+                v.push(&frame)
+                    .with_context(|| format!("frame {k} (t = {t} s) into the video"))?;
+            }
+            if tx.send((k, frame)).is_err() {
+                break;
+            }
+        }
+        drop(tx);
+        for h in handles {
+            let _ = h.join();
+        }
+        if let Ok(e) = err_rx.try_recv() {
+            return Err(e);
+        }
+        Ok(())
+    })?;
+    Ok(SequenceStats {
+        frames: done.load(std::sync::atomic::Ordering::Relaxed),
+        render_secs,
+        total_secs: started.elapsed().as_secs_f64(),
+        interrupted,
+    })
+}
+
+/// Collects frames into an animated GIF, downscaled to a width.
+pub struct GifWriter {
+    frames: Vec<image::Frame>,
+    width: u32,
+    delay_ms: u32,
+}
+
+impl GifWriter {
+    pub fn new(width: u32, fps: f64) -> Self {
+        Self {
+            frames: Vec::new(),
+            width,
+            delay_ms: (1000.0 / fps.max(1.0)).round() as u32,
+        }
+    }
+
+    pub fn push(&mut self, frame: &Frame) -> Result<()> {
+        let img = image::RgbaImage::from_raw(frame.width, frame.height, frame.rgba.clone())
+            .ok_or_else(|| anyhow!("frame buffer has the wrong size"))?;
+        let h = (self.width as f64 * frame.height as f64 / frame.width as f64).round() as u32;
+        let small = image::imageops::resize(
+            &img,
+            self.width,
+            h.max(1),
+            image::imageops::FilterType::Triangle,
+        );
+        self.frames.push(image::Frame::from_parts(
+            small,
+            0,
+            0,
+            image::Delay::from_numer_denom_ms(self.delay_ms, 1),
+        ));
+        Ok(())
+    }
+
+    /// Encodes the collected frames into `path`, atomically, looping forever.
+    pub fn finish(self, path: &Path) -> Result<()> {
+        write_atomically(path, |out| {
+            let mut enc = image::codecs::gif::GifEncoder::new_with_speed(out, 10);
+            enc.set_repeat(image::codecs::gif::Repeat::Infinite)?;
+            enc.encode_frames(self.frames)?;
+            Ok(())
+        })
+    }
+}

@@ -1,0 +1,351 @@
+//! Text and the colour bar, composited onto a rendered frame on the CPU (headless frames; the
+//! window draws the same information with egui).
+
+use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
+
+use super::scene::IciColormap;
+
+/// The embedded UI font (DejaVu Sans, see `assets/fonts/LICENSE-DejaVu.txt`).
+pub const FONT_TTF: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+
+/// An RGBA frame, rows top to bottom.
+pub struct Canvas<'a> {
+    pub pixels: &'a mut [u8],
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Canvas<'_> {
+    fn blend(&mut self, x: i32, y: i32, rgb: [u8; 3], alpha: f32) {
+        if x < 0 || y < 0 || x >= self.width as i32 || y >= self.height as i32 || alpha <= 0.0 {
+            return;
+        }
+        let i = ((y as u32 * self.width + x as u32) * 4) as usize;
+        let a = alpha.min(1.0);
+        for (px, &target) in self.pixels[i..i + 3].iter_mut().zip(&rgb) {
+            let old = *px as f32;
+            *px = (old + (target as f32 - old) * a).round() as u8;
+        }
+    }
+
+    pub fn fill_rect(&mut self, x0: i32, y0: i32, w: i32, h: i32, rgb: [u8; 3], alpha: f32) {
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
+                self.blend(x, y, rgb, alpha);
+            }
+        }
+    }
+
+    /// The width of `text` at `size_px`.
+    pub fn text_width(&self, font: &FontRef<'_>, text: &str, size_px: f32) -> f32 {
+        let f = font.as_scaled(PxScale::from(size_px));
+        let mut w = 0.0;
+        let mut prev = None;
+        for c in text.chars() {
+            let id = f.glyph_id(c);
+            if let Some(p) = prev {
+                w += f.kern(p, id);
+            }
+            w += f.h_advance(id);
+            prev = Some(id);
+        }
+        w
+    }
+
+    /// Draws `text` with its baseline at y, starting at x; returns the end x.
+    pub fn text(
+        &mut self,
+        font: &FontRef<'_>,
+        text: &str,
+        x: f32,
+        baseline: f32,
+        size_px: f32,
+        rgb: [u8; 3],
+    ) -> f32 {
+        let scale = PxScale::from(size_px);
+        let f = font.as_scaled(scale);
+        let mut caret = x;
+        let mut prev = None;
+        for c in text.chars() {
+            let id = f.glyph_id(c);
+            if let Some(p) = prev {
+                caret += f.kern(p, id);
+            }
+            let glyph = id.with_scale_and_position(scale, point(caret, baseline));
+            if let Some(outline) = font.outline_glyph(glyph) {
+                let bounds = outline.px_bounds();
+                outline.draw(|gx, gy, coverage| {
+                    self.blend(
+                        bounds.min.x as i32 + gx as i32,
+                        bounds.min.y as i32 + gy as i32,
+                        rgb,
+                        coverage,
+                    );
+                });
+            }
+            caret += f.h_advance(id);
+            prev = Some(id);
+        }
+        caret
+    }
+}
+
+/// What the overlay shows.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OverlayInfo {
+    pub time_secs: Option<f64>,
+    pub alpha_rad: f64,
+    pub beta_rad: f64,
+    pub z_m: f64,
+    /// ICI_i and M_i per leg, when the coupling is known.
+    pub coupling: Option<([f64; 3], [f64; 3])>,
+    /// Warnings shown in red (M_i ≤ 0, J near-singular).
+    pub warnings: Vec<String>,
+    /// Pixel positions of the leg labels (the sliders), if visible.
+    pub leg_labels: [Option<(f32, f32)>; 3],
+    /// Show the text block (t, α, β, z, per-leg values); the colour bar is always drawn.
+    pub show_text: bool,
+    /// The name of the design drawn as a ghost, if one is (captioned under the colour bar).
+    pub ghost: Option<String>,
+}
+
+const INK: [u8; 3] = [0x22, 0x26, 0x2c];
+const MUTED: [u8; 3] = [0x5a, 0x61, 0x6b];
+const WARN: [u8; 3] = [0xc0, 0x2b, 0x1e];
+/// The ghost's colour ([`super::scene::GHOST_COLOUR`]) as the ghost shows it, half over white.
+pub const GHOST_SRGB: [u8; 3] = [0xf2, 0x8a, 0x30];
+
+/// Nice tick values over [min, max]: steps of 1, 2 or 5 × 10^k, about five of them.
+pub fn ticks(min: f64, max: f64) -> Vec<f64> {
+    let span = (max - min).abs().max(f64::MIN_POSITIVE);
+    let raw = span / 5.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| span / s <= 6.0 + 1e-9)
+        .unwrap_or(10.0 * mag);
+    let first = (min / step).ceil() as i64;
+    let last = (max / step + 1e-9).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
+}
+
+/// [`ticks`] with their labels, all with the decimals the step needs (the window's colour bar
+/// and the headless one label alike).
+pub fn tick_labels(min: f64, max: f64) -> Vec<(f64, String)> {
+    let marks = ticks(min, max);
+    let decimals = match marks.as_slice() {
+        [a, b, ..] => (-(b - a).log10().floor()).max(0.0) as usize,
+        _ => 1,
+    };
+    marks
+        .into_iter()
+        .map(|t| (t, format!("{:.decimals$}", t + 0.0)))
+        .collect()
+}
+
+/// Draws the colour bar with its ticks and leg markers, the leg labels, and (optionally) the text.
+pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo) {
+    let Ok(font) = FontRef::try_from_slice(FONT_TTF) else {
+        return;
+    };
+    let s = canvas.height as f32 / 720.0;
+    let size = 19.0 * s;
+    let small = 16.0 * s;
+    // The colour bar: right edge, 60 % of the height.
+    let bar_w = (18.0 * s).round() as i32;
+    let bar_h = (0.56 * canvas.height as f32).round() as i32;
+    let label_w = canvas.text_width(&font, "0.00", small);
+    let bar_x = canvas.width as i32 - (30.0 * s + label_w + 16.0 * s) as i32 - bar_w;
+    let bar_y = (0.20 * canvas.height as f32).round() as i32;
+    canvas.text(
+        &font,
+        "ICI",
+        bar_x as f32 + 0.5 * bar_w as f32 - 0.5 * canvas.text_width(&font, "ICI", size),
+        bar_y as f32 - 14.0 * s,
+        size,
+        INK,
+    );
+    for row in 0..bar_h {
+        let u = 1.0 - row as f64 / (bar_h - 1).max(1) as f64;
+        let ici = colormap.min + u * (colormap.max - colormap.min);
+        canvas.fill_rect(bar_x, bar_y + row, bar_w, 1, colormap.srgb8(ici), 1.0);
+    }
+    // A hairline frame around the bar.
+    canvas.fill_rect(bar_x - 1, bar_y - 1, bar_w + 2, 1, MUTED, 0.8);
+    canvas.fill_rect(bar_x - 1, bar_y + bar_h, bar_w + 2, 1, MUTED, 0.8);
+    canvas.fill_rect(bar_x - 1, bar_y, 1, bar_h, MUTED, 0.8);
+    canvas.fill_rect(bar_x + bar_w, bar_y, 1, bar_h, MUTED, 0.8);
+    let y_of = |ici: f64| bar_y as f32 + (1.0 - colormap.unit(ici) as f32) * (bar_h - 1) as f32;
+    for (t, label) in tick_labels(colormap.min, colormap.max) {
+        let y = y_of(t);
+        canvas.fill_rect(
+            bar_x + bar_w,
+            y.round() as i32,
+            (5.0 * s) as i32,
+            1,
+            MUTED,
+            1.0,
+        );
+        canvas.text(
+            &font,
+            &label,
+            bar_x as f32 + bar_w as f32 + 9.0 * s,
+            y + 0.35 * small,
+            small,
+            MUTED,
+        );
+    }
+    // Each leg's ICI as a numbered notch left of the bar; labels that would overlap are set
+    // side by side.
+    if let Some((ici, _)) = info.coupling {
+        let mut order: Vec<usize> = (0..3).collect();
+        order.sort_by(|&a, &b| ici[a].total_cmp(&ici[b]));
+        let mut placed: Vec<(f32, f32)> = Vec::new();
+        for &i in &order {
+            let y = y_of(ici[i]).round();
+            let x = bar_x - (6.0 * s) as i32;
+            canvas.fill_rect(
+                x,
+                y as i32 - (1.0 * s) as i32,
+                (5.0 * s) as i32,
+                (3.0 * s).max(2.0) as i32,
+                INK,
+                1.0,
+            );
+            let label = format!("{}", i + 1);
+            let w = canvas.text_width(&font, &label, small);
+            let mut lx = x as f32 - w - 3.0 * s;
+            while placed
+                .iter()
+                .any(|(px, py)| (py - y).abs() < small && (px - lx).abs() < w + 4.0 * s)
+            {
+                lx -= w + 4.0 * s;
+            }
+            placed.push((lx, y));
+            canvas.text(&font, &label, lx, y + 0.35 * small, small, INK);
+        }
+    }
+    for (i, pos) in info.leg_labels.iter().enumerate() {
+        if let Some((x, y)) = pos {
+            canvas.text(
+                &font,
+                &format!("{}", i + 1),
+                *x + 14.0 * s,
+                *y + 6.0 * s,
+                size,
+                INK,
+            );
+        }
+    }
+    if info.show_text {
+        let x = 24.0 * s;
+        let mut y = 36.0 * s;
+        let line = 27.0 * s;
+        if let Some(t) = info.time_secs {
+            canvas.text(&font, &format!("t = {t:.2} s"), x, y, size, INK);
+            y += line;
+        }
+        canvas.text(
+            &font,
+            &format!(
+                "α = {:+.2}°   β = {:+.2}°   z = {:.1} mm",
+                shown_degrees(info.alpha_rad),
+                shown_degrees(info.beta_rad),
+                info.z_m * 1e3
+            ),
+            x,
+            y,
+            size,
+            INK,
+        );
+        y += line;
+        if let Some((ici, m)) = info.coupling {
+            for i in 0..3 {
+                canvas.text(&font, &format!("leg {}", i + 1), x, y, small, MUTED);
+                canvas.text(
+                    &font,
+                    &format!("ICI {:.3}    M{} = {:.4} kg", ici[i], i + 1, m[i]),
+                    x + 52.0 * s,
+                    y,
+                    small,
+                    INK,
+                );
+                y += 0.9 * line;
+            }
+        }
+    }
+    // The ghost's caption under the colour bar: its swatch and its name.
+    if let Some(name) = &info.ghost {
+        let y = bar_y + bar_h + (34.0 * s) as i32;
+        let text = format!("ghost: {name}");
+        let width = canvas.text_width(&font, &text, small);
+        let right = canvas.width as f32 - 20.0 * s;
+        let x = right - width;
+        let sw = (12.0 * s) as i32;
+        canvas.fill_rect((x - 18.0 * s) as i32, y - sw, sw, sw, GHOST_SRGB, 0.8);
+        canvas.text(&font, &text, x, y as f32, small, INK);
+    }
+    // Warnings at the bottom left, on a pale backing so they read over any part.
+    let line = 27.0 * s;
+    let mut y = canvas.height as f32 - 24.0 * s;
+    for w in info.warnings.iter().rev() {
+        let text = format!("⚠ {w}");
+        let width = canvas.text_width(&font, &text, size);
+        canvas.fill_rect(
+            (16.0 * s) as i32,
+            (y - 0.95 * size) as i32,
+            (width + 16.0 * s) as i32,
+            (1.3 * size) as i32,
+            [0xff, 0xff, 0xff],
+            0.75,
+        );
+        canvas.text(&font, &text, 24.0 * s, y, size, WARN);
+        y -= line;
+    }
+}
+
+/// An angle in degrees as the overlay shows it, to 0.01°: rounded first, then `+ 0.0` turns
+/// −0.0 into +0.0, so a tilt of −1e−15 rad reads "+0.00°", not "-0.00°".
+fn shown_degrees(rad: f64) -> f64 {
+    (rad.to_degrees() * 100.0).round() / 100.0 + 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_and_inside() {
+        let f = |a: f64, b: f64| {
+            ticks(a, b)
+                .iter()
+                .map(|t| format!("{t:.1}"))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(
+            f(0.0, 0.6),
+            ["0.0", "0.1", "0.2", "0.3", "0.4", "0.5", "0.6"]
+        );
+        assert_eq!(f(0.0, 1.0), ["0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
+        let g: Vec<String> = ticks(0.15, 0.45)
+            .iter()
+            .map(|t| format!("{t:.2}"))
+            .collect();
+        assert_eq!(g, ["0.15", "0.20", "0.25", "0.30", "0.35", "0.40", "0.45"]);
+    }
+
+    #[test]
+    fn tiny_negative_tilts_show_as_plus_zero() {
+        assert_eq!(format!("{:+.2}", shown_degrees(-1e-15)), "+0.00");
+        assert_eq!(format!("{:+.2}", shown_degrees(-0.0)), "+0.00");
+        assert_eq!(
+            format!("{:+.2}", shown_degrees(-10f64.to_radians())),
+            "-10.00"
+        );
+        assert_eq!(
+            format!("{:+.2}", shown_degrees(0.123f64.to_radians())),
+            "+0.12"
+        );
+    }
+}
