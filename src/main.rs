@@ -7,14 +7,20 @@ use clap::Parser;
 use prsviz_core::interrupt;
 
 /// SIGINT and SIGTERM raise the library's stop flag, which the work loops poll; a command that
-/// has not stopped [`interrupt::GRACE`] later (one that does not poll) has its temporary files
-/// removed and exits 130 here.
+/// has not stopped [`interrupt::GRACE`] later (one that does not poll, or is blocked writing to
+/// ffmpeg) has its child processes killed and its temporary files removed, and exits 130 here.
 fn install_signal_handler() -> Result<(), ctrlc::Error> {
     ctrlc::set_handler(|| {
         if interrupt::request() {
             return;
         }
         std::thread::sleep(interrupt::GRACE);
+        for pid in interrupt::child_processes() {
+            if let Ok(pid) = libc::pid_t::try_from(pid) {
+                // SAFETY: kill(2) with a process id and a signal number has no memory effects.
+                unsafe { libc::kill(pid, libc::SIGKILL) };
+            }
+        }
         interrupt::remove_temporary_files();
         eprintln!("error: interrupted; no partial file was left behind");
         std::process::exit(i32::from(interrupt::EXIT_CODE));

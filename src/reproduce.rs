@@ -200,7 +200,7 @@ fn figure_spec(
         kind,
         width,
         height,
-        samples: 301,
+        samples: trajectory::DEFAULT_SAMPLES as usize,
         trajectory,
         alpha,
         beta,

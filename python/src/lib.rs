@@ -325,9 +325,7 @@ fn export<'py>(
     let traj = resolve_trajectory(trajectory)?;
     let samples = prsviz_core::limits::check(
         "export rows",
-        count("samples", samples)?
-            .or(traj.samples_hint())
-            .unwrap_or(301),
+        count("samples", samples)?.unwrap_or(traj.samples_or_default()),
         prsviz_core::limits::MAX_EXPORT_ROWS,
     )
     .map_err(value_error)? as usize;
@@ -480,11 +478,9 @@ fn simulate<'py>(
 #[pyfunction]
 #[pyo3(signature = (mech, timestep=1e-4))]
 fn mjcf(mech: &PyMechanism, timestep: f64) -> PyResult<String> {
-    if !(timestep.is_finite() && timestep > 0.0) {
-        return Err(PyValueError::new_err(format!(
-            "timestep must be a positive number of seconds, got {timestep}"
-        )));
-    }
+    let (lo, hi) = prsviz_core::limits::physical::TIMESTEP_RANGE_S;
+    prsviz_core::limits::within("timestep", timestep, lo, hi, "s")
+        .map_err(PyValueError::new_err)?;
     prsviz_core::mjcf::model_text(&mech.inner, timestep).map_err(pose_error)
 }
 
@@ -662,10 +658,8 @@ fn render<'py>(
             orthographic,
             ..Default::default()
         },
-        colormap: prsviz_render::IciColormap {
-            min: ici_range.0,
-            max: ici_range.1,
-        },
+        colormap: prsviz_render::IciColormap::checked(ici_range.0, ici_range.1)
+            .map_err(|e| PyValueError::new_err(format!("ici_range: {e}")))?,
         text,
         ..Default::default()
     };

@@ -229,7 +229,7 @@ pub struct RenderArgs {
     #[arg(long)]
     pub ortho: bool,
     /// The ICI range of the colour map, `MIN:MAX`.
-    #[arg(long, default_value = "0:0.6", value_parser = parse::range, allow_hyphen_values = true)]
+    #[arg(long, default_value = "0:0.6", value_parser = parse::ici_range, allow_hyphen_values = true)]
     pub ici_range: (f64, f64),
     /// Leave out the text (t, α, β, z, per-leg values); the colour bar stays.
     #[arg(long)]
@@ -280,10 +280,10 @@ pub struct PlotArgs {
     /// For `crosstalk`: the set-point step, LEG=DH@T (default `1=1mm@0.01`).
     #[arg(long, value_parser = parse::setpoint_step, allow_hyphen_values = true)]
     pub step: Option<prsviz_core::simulate::SetpointStep>,
-    /// For `crosstalk`: the PD gains K_p (N/m) and K_d (N·s/m), one value or three (default
-    /// 2000 and 4).
+    /// For `crosstalk`: the PD proportional gain K_p (N/m), one value or three (default 2000).
     #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
     pub kp: Option<[f64; 3]>,
+    /// For `crosstalk`: the PD derivative gain K_d (N·s/m), one value or three (default 4).
     #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
     pub kd: Option<[f64; 3]>,
     /// For `crosstalk`: the simulated time (s, default 0.12).
@@ -317,7 +317,7 @@ pub struct ViewArgs {
     #[arg(long)]
     pub play: bool,
     /// Close after SECS seconds and print the frame rate (measurements, tests).
-    #[arg(long, value_name = "SECS", value_parser = parse::seconds)]
+    #[arg(long, value_name = "SECS", value_parser = parse::wall_seconds)]
     pub exit_after: Option<f64>,
     #[command(flatten)]
     pub mechanism: MechanismArgs,
@@ -406,7 +406,7 @@ pub struct MjcfArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// The integrator time step written into the model (s).
-    #[arg(long, default_value = "0.0001", value_parser = parse::seconds)]
+    #[arg(long, default_value = "0.0001", value_parser = parse::timestep)]
     pub timestep: f64,
     #[command(flatten)]
     pub mechanism: MechanismArgs,

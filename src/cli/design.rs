@@ -10,7 +10,7 @@ use super::args::{DesignEvaluateArgs, DesignOptimiseArgs, DesignSweepArgs, Regio
 use prsviz_core::design::{self, GlobalIndices, INDEX_NAMES, Region, Vary};
 use prsviz_core::limits;
 use prsviz_core::model::Mechanism;
-use prsviz_core::output::write_atomically;
+use prsviz_core::output::{Outputs, write_atomically};
 
 impl RegionArgs {
     /// The region, its cell count bounded.
@@ -111,6 +111,10 @@ pub struct SweepConfig {
 
 impl SweepConfig {
     pub fn resolve(args: &DesignSweepArgs) -> Result<Self> {
+        prsviz_core::output::check_distinct(
+            &super::inputs(&args.mechanism, None),
+            &[("--out", &args.out)],
+        )?;
         let region = args.region.resolve()?;
         let mut designs: u64 = 1;
         for v in &args.vary {
@@ -157,7 +161,7 @@ impl SweepConfig {
         }
         prsviz_core::interrupt::check(|| {
             format!(
-                "interrupted: nothing was written to {}",
+                "nothing was written to {}",
                 prsviz_core::output::describe(&self.out)
             )
         })?;
@@ -224,13 +228,18 @@ impl OptimiseConfig {
             (None, Some(i)) => (i.clone(), true),
             _ => anyhow::bail!("give one of --minimise INDEX or --maximise INDEX"),
         };
-        let log = args
-            .log
-            .clone()
-            .unwrap_or_else(|| args.out.with_extension("csv"));
-        if log == args.out {
-            anyhow::bail!("--log and --out name the same file {}", args.out.display());
-        }
+        let log = match &args.log {
+            Some(log) => log.clone(),
+            None if prsviz_core::output::is_stdout(&args.out) => anyhow::bail!(
+                "--out - writes the design to standard output: give its convergence log a file \
+                 with --log FILE"
+            ),
+            None => args.out.with_extension("csv"),
+        };
+        prsviz_core::output::check_distinct(
+            &super::inputs(&args.mechanism, None),
+            &[("--out", &args.out), ("--log", &log)],
+        )?;
         Ok(Self {
             mech: args.mechanism.load()?,
             bounds: args.vary.clone(),
@@ -259,9 +268,10 @@ impl OptimiseConfig {
             maximise: self.maximise,
             requirements: &self.requirements,
         };
-        let best = design::optimise::optimise(&problem, &self.options)
-            .map_err(|e| anyhow::anyhow!("design optimise: {e}"))?;
-        prsviz_core::interrupt::check(|| "interrupted: nothing was written".to_owned())?;
+        let best = design::optimise::optimise(&problem, &self.options);
+        // A signal ends the optimiser at its next evaluation: nothing is written.
+        prsviz_core::interrupt::check(|| "nothing was written".to_owned())?;
+        let best = best.map_err(|e| anyhow::anyhow!("design optimise: {e}"))?;
         if !best.feasible {
             anyhow::bail!(
                 "no design in the box meets every --require (the closest: {}); nothing was \
@@ -282,11 +292,13 @@ impl OptimiseConfig {
             prsviz_core::human::Num(best.indices.get(&self.index).unwrap_or(f64::NAN)),
             assignments(&self.bounds, &best.values)
         );
-        write_atomically(&self.out, |out| {
+        // The design and its log are written together, or neither is.
+        let mut outputs = Outputs::new();
+        outputs.add(&self.out, |out| {
             out.write_all(m.to_toml().as_bytes())?;
             Ok(())
-        })?;
-        write_atomically(&self.log, |out| {
+        });
+        outputs.add(&self.log, |out| {
             let mut w = csv::Writer::from_writer(out);
             let mut header = vec!["evaluation".to_owned(), "phase".to_owned()];
             header.extend(self.bounds.iter().map(|b| b.path.clone()));
@@ -300,7 +312,8 @@ impl OptimiseConfig {
             }
             w.flush()?;
             Ok(())
-        })?;
+        });
+        outputs.write()?;
         let mut s = String::new();
         let _ = writeln!(
             s,

@@ -21,11 +21,15 @@ pub struct ExportConfig {
 
 impl ExportConfig {
     pub fn resolve(args: &ExportArgs) -> Result<Self> {
+        prsviz_core::output::check_distinct(
+            &super::inputs(&args.mechanism, Some(&args.trajectory)),
+            &[("--out", &args.out)],
+        )?;
         let mech = args.mechanism.load()?;
         let traj = prsviz_core::trajectory::resolve(&args.trajectory)?;
         let samples = limits::check(
             "export rows",
-            args.samples.or(traj.samples_hint()).unwrap_or(301),
+            args.samples.unwrap_or(traj.samples_or_default()),
             limits::MAX_EXPORT_ROWS,
         )? as usize;
         super::validate(&mech, &traj, samples)?;

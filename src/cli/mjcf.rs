@@ -18,6 +18,10 @@ pub struct MjcfConfig {
 
 impl MjcfConfig {
     pub fn resolve(args: &MjcfArgs) -> Result<Self> {
+        prsviz_core::output::check_distinct(
+            &super::inputs(&args.mechanism, None),
+            &[("--out", &args.out)],
+        )?;
         let mech = args.mechanism.load()?;
         let text = model_text(&mech, args.timestep)?;
         Ok(Self {

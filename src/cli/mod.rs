@@ -41,7 +41,7 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Trajectories) => {
-            for t in trajectory::builtins() {
+            for t in trajectory::builtins()? {
                 println!("{:<16} {}", t.name, t.description);
             }
             Ok(())
@@ -102,6 +102,24 @@ pub(crate) fn print_warnings(warnings: &[String]) {
     for w in warnings {
         eprintln!("warning: {w}");
     }
+}
+
+/// The files a command reads, named by their options, for `output::check_distinct`: the
+/// mechanism file, and the trajectory when it is a file rather than a built-in's name.
+pub(crate) fn inputs<'a>(
+    mechanism: &'a args::MechanismArgs,
+    trajectory: Option<&'a str>,
+) -> Vec<(&'static str, &'a std::path::Path)> {
+    let mut files = Vec::new();
+    if let Some(m) = &mechanism.mechanism {
+        files.push(("--mechanism", m.as_path()));
+    }
+    if let Some(t) = trajectory
+        && trajectory::builtin(t).is_err()
+    {
+        files.push(("--trajectory", std::path::Path::new(t)));
+    }
+    files
 }
 
 /// A progress bar on a terminal, for long jobs.

@@ -3,7 +3,7 @@
 //! quotes the value and says what was expected; clap adds the argument's name.
 
 use prsviz_core::choice::Choice;
-use prsviz_core::limits;
+use prsviz_core::limits::{self, physical};
 use prsviz_core::sweep::Axis;
 
 /// An angle: radians, or degrees with a `deg` suffix; finite.
@@ -19,7 +19,13 @@ pub fn angle(s: &str) -> Result<f64, String> {
     if !v.is_finite() {
         return Err(format!("`{s}` is not a finite angle"));
     }
-    Ok(if degrees { v.to_radians() } else { v })
+    let rad = if degrees { v.to_radians() } else { v };
+    if rad.abs() > physical::MAX_ANGLE_RAD {
+        return Err(format!(
+            "`{s}`: an angle must be within one turn, ±360° (±2π rad)"
+        ));
+    }
+    Ok(rad)
 }
 
 /// A length in metres (an optional `m` suffix); finite.
@@ -33,6 +39,12 @@ pub fn length(s: &str) -> Result<f64, String> {
         .map_err(|_| format!("`{s}` is not a length in metres"))?;
     if !v.is_finite() {
         return Err(format!("`{s}` is not a finite length"));
+    }
+    if v.abs() > physical::MAX_LENGTH_M {
+        return Err(format!(
+            "`{s}`: a length must be within ±{} m",
+            physical::MAX_LENGTH_M
+        ));
     }
     Ok(v)
 }
@@ -76,6 +88,20 @@ pub fn distance_m(s: &str) -> Result<f32, String> {
             "`{s}`: the distance must be positive and at most 1000 m"
         ))
     }
+}
+
+/// How long the window stays open (s): positive, at most [`physical::MAX_WALL_SECS`].
+pub fn wall_seconds(s: &str) -> Result<f64, String> {
+    let v = seconds(s)?;
+    limits::within("the time", v, 0.0, physical::MAX_WALL_SECS, "s")
+        .map_err(|e| format!("`{s}`: {e}"))
+}
+
+/// An integrator time step (s), within [`physical::TIMESTEP_RANGE_S`].
+pub fn timestep(s: &str) -> Result<f64, String> {
+    let v = seconds(s)?;
+    let (lo, hi) = physical::TIMESTEP_RANGE_S;
+    limits::within("the time step", v, lo, hi, "s").map_err(|e| format!("`{s}`: {e}"))
 }
 
 /// Seconds: positive and finite.
@@ -143,6 +169,17 @@ pub fn range(s: &str) -> Result<(f64, f64), String> {
     if a >= b {
         return Err(format!("`{s}`: MIN must be below MAX"));
     }
+    if !(b - a).is_finite() {
+        return Err(format!("`{s}`: MAX − MIN overflows"));
+    }
+    Ok((a, b))
+}
+
+/// The ICI values a colour map spans, `MIN:MAX` within the index's own range 0 to 1
+/// (ICI = 1 − e^(−δ)).
+pub fn ici_range(s: &str) -> Result<(f64, f64), String> {
+    let (a, b) = range(s)?;
+    prsviz_render::IciColormap::checked(a, b).map_err(|e| format!("`{s}`: {e}"))?;
     Ok((a, b))
 }
 
@@ -237,6 +274,11 @@ pub fn axis(spec: &str, value: fn(&str) -> Result<f64, String>) -> Result<Axis, 
                 .map_err(|e| bad(e.to_string()))?;
             let start = value(a).map_err(bad)?;
             let stop = value(b).map_err(bad)?;
+            if !(stop - start).is_finite() {
+                return Err(bad(
+                    "STOP − START overflows: the grid's values would not be finite".into(),
+                ));
+            }
             if count == 1 && start != stop {
                 return Err(bad("COUNT 1 needs START = STOP".into()));
             }
@@ -272,7 +314,8 @@ fn non_negative(s: &str, what: &str) -> Result<f64, String> {
     }
 }
 
-/// A per-slider gain: one value for all three, or `K1,K2,K3`; finite, not negative.
+/// A per-slider gain: one value for all three, or `K1,K2,K3`; finite, not negative (its upper
+/// bound is the library's, [`prsviz_core::simulate::plan::check_gains`]).
 pub fn per_leg(s: &str) -> Result<[f64; 3], String> {
     let parts: Vec<&str> = s.split(',').collect();
     match parts.as_slice() {
@@ -291,10 +334,15 @@ pub fn per_leg(s: &str) -> Result<[f64; 3], String> {
 /// An actuator stiffness (N/m): one positive value or three, `K1,K2,K3`.
 pub fn stiffness(s: &str) -> Result<[f64; 3], String> {
     let k = per_leg(s)?;
-    if k.iter().all(|k| *k > 0.0) {
+    if k.iter()
+        .all(|k| *k > 0.0 && *k <= physical::MAX_STIFFNESS_N_PER_M)
+    {
         Ok(k)
     } else {
-        Err(format!("`{s}`: every stiffness must be positive (N/m)"))
+        Err(format!(
+            "`{s}`: every stiffness must be positive and at most {:e} N/m",
+            physical::MAX_STIFFNESS_N_PER_M
+        ))
     }
 }
 
@@ -314,6 +362,12 @@ pub fn wrench(s: &str) -> Result<prsviz_core::model::Wrench, String> {
     if v.len() != 6 || !v.iter().all(|x| x.is_finite()) {
         return Err(format!(
             "`{s}` is not a wrench: expected six finite numbers FX,FY,FZ,MX,MY,MZ"
+        ));
+    }
+    if !v.iter().all(|x| x.abs() <= physical::MAX_FORCE_N) {
+        return Err(format!(
+            "`{s}`: every force and moment must be within ±{:e} N (N·m)",
+            physical::MAX_FORCE_N
         ));
     }
     Ok(prsviz_core::model::Wrench {

@@ -26,6 +26,15 @@ impl PlotConfig {
         if prsviz_core::output::is_stdout(&args.out) {
             bail!("plot writes a figure and its CSV beside it: --out needs a file name, not `-`");
         }
+        let mut inputs = super::inputs(&args.mechanism, args.trajectory.as_deref());
+        if let Some(d) = &args.designs {
+            inputs.push(("--designs", d.as_path()));
+        }
+        let data = prsviz_plot::data_path(&args.out);
+        prsviz_core::output::check_distinct(
+            &inputs,
+            &[("--out", &args.out), ("its data CSV", &data)],
+        )?;
         let pareto = match (args.kind, &args.designs, &args.x, &args.y) {
             (PlotKind::Pareto, Some(d), Some(x), Some(y)) => {
                 if args.out.extension().is_none_or(|e| e != "png") {
@@ -68,7 +77,7 @@ impl PlotConfig {
             "plot samples",
             args.samples
                 .or(trajectory.as_ref().and_then(|t| t.samples_hint()))
-                .unwrap_or(301),
+                .unwrap_or(trajectory::DEFAULT_SAMPLES),
             limits::MAX_PLOT_SAMPLES,
         )? as usize;
         if let Some(t) = &trajectory {
@@ -93,6 +102,10 @@ impl PlotConfig {
             if let Some(s) = args.step {
                 c.step = s;
             }
+            use prsviz_core::limits::physical;
+            use prsviz_core::simulate::plan::check_gains;
+            check_gains("--kp", args.kp, physical::MAX_STIFFNESS_N_PER_M)?;
+            check_gains("--kd", args.kd, physical::MAX_DAMPING_NS_PER_M)?;
             if let Some(kp) = args.kp {
                 c.gains.kp_n_per_m = kp;
             }

@@ -38,6 +38,19 @@ pub struct RenderConfig {
 
 impl RenderConfig {
     pub fn resolve(args: &RenderArgs) -> Result<Self> {
+        let mut inputs = super::inputs(&args.mechanism, args.trajectory.as_deref());
+        if let Some(g) = &args.ghost {
+            inputs.push(("--ghost", g.as_path()));
+        }
+        let outputs: Vec<(&str, &std::path::Path)> = [
+            ("--out", args.out.as_deref()),
+            ("--gif", args.gif.as_deref()),
+            ("--video", args.video.as_deref()),
+        ]
+        .into_iter()
+        .filter_map(|(what, p)| p.map(|p| (what, p)))
+        .collect();
+        prsviz_core::output::check_distinct(&inputs, &outputs)?;
         let mech = args.mechanism.load()?;
         let style = FrameStyle {
             width: args.size.0,

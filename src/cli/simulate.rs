@@ -19,6 +19,10 @@ pub struct SimulateConfig {
 
 impl SimulateConfig {
     pub fn resolve(args: &SimulateArgs) -> Result<Self> {
+        prsviz_core::output::check_distinct(
+            &super::inputs(&args.mechanism, args.trajectory.as_deref()),
+            &[("--out", &args.out)],
+        )?;
         let mech = args.mechanism.load()?;
         let trajectory = args
             .trajectory
@@ -48,6 +52,13 @@ impl SimulateConfig {
     pub fn run(self) -> Result<()> {
         let Self { plan, out } = self;
         let outcome = plan.run()?;
+        // A signal stopped the run: nothing is written.
+        prsviz_core::interrupt::check(|| {
+            format!(
+                "the simulation stopped at t = {} s; nothing was written",
+                Num(outcome.simulated_secs())
+            )
+        })?;
         let records = &outcome.records;
         if !records.is_empty() {
             write_atomically(&out, |w| {

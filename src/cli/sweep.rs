@@ -21,6 +21,10 @@ pub struct SweepConfig {
 
 impl SweepConfig {
     pub fn resolve(args: &SweepArgs) -> Result<Self> {
+        prsviz_core::output::check_distinct(
+            &super::inputs(&args.mechanism, None),
+            &[("--out", &args.out)],
+        )?;
         let mech = args.mechanism.load()?;
         let z = args
             .z

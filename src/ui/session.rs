@@ -311,7 +311,7 @@ impl Session {
             ));
         }
         let warnings = report.warnings().map(|w| w.to_string()).collect();
-        let samples = traj.samples_hint().unwrap_or(301).clamp(2, 4001) as usize;
+        let samples = traj.samples_or_default().clamp(2, 4001) as usize;
         let rows: Vec<ExportRecord> = traj
             .sample_times(samples)
             .iter()

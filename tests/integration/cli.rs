@@ -18,9 +18,53 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
+/// Every command and subcommand, found from the parser itself (so a new one cannot be missed),
+/// says what it does, and every option of it says what it is; `--help` prints that text.
 #[test]
 fn every_command_has_help() {
-    for cmd in [
+    use clap::CommandFactory;
+    fn walk(cmd: &clap::Command, path: &mut Vec<String>, seen: &mut Vec<String>) {
+        for sub in cmd.get_subcommands() {
+            path.push(sub.get_name().to_owned());
+            let about = sub.get_about().map(|a| a.to_string()).unwrap_or_default();
+            assert!(
+                !about.trim().is_empty(),
+                "`prsviz {}` has no about text",
+                path.join(" ")
+            );
+            for arg in sub.get_arguments() {
+                let id = arg.get_id().as_str();
+                if id == "help" || id == "version" {
+                    continue;
+                }
+                let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
+                assert!(
+                    !help.trim().is_empty(),
+                    "`prsviz {}`: argument `{id}` has no help",
+                    path.join(" ")
+                );
+            }
+            let mut args: Vec<&str> = path.iter().map(String::as_str).collect();
+            args.push("--help");
+            let out = ok(&args);
+            // clap prints the about text as its first paragraph.
+            let first_line = about.lines().next().unwrap_or_default();
+            assert!(
+                out.contains(first_line),
+                "`prsviz {}` --help does not show its about text:\n{out}",
+                path.join(" ")
+            );
+            seen.push(path.join(" "));
+            walk(sub, path, seen);
+            path.pop();
+        }
+    }
+    let mut seen = Vec::new();
+    walk(&prsviz::cli::Cli::command(), &mut Vec::new(), &mut seen);
+    // The walk really went through the command tree: the top-level commands and the design
+    // subcommands are all there.
+    for expected in [
+        "view",
         "pose",
         "export",
         "sweep",
@@ -29,9 +73,17 @@ fn every_command_has_help() {
         "check",
         "simulate",
         "mjcf",
+        "design evaluate",
+        "design sweep",
+        "design optimise",
+        "render",
+        "plot",
+        "reproduce",
     ] {
-        let out = ok(&[cmd, "--help"]);
-        assert!(out.contains("Usage: prsviz"), "{out}");
+        assert!(
+            seen.iter().any(|s| s == expected),
+            "{expected} not walked: {seen:?}"
+        );
     }
 }
 
@@ -239,7 +291,6 @@ fn sweep_specs_are_validated() {
     assert!(err.contains("COUNT `zero` is not a whole number"), "{err}");
     let err = fails(&["sweep", "--z", "0:1:0", "--out", "x.csv"]);
     assert!(err.contains("COUNT must be at least 1"), "{err}");
-    assert!(!Path::new("x.csv").exists());
 }
 
 #[test]
@@ -316,8 +367,7 @@ fn trajectory_files_export_and_check() {
 /// with numbered frames, a GIF, and no temporary files left behind.
 #[test]
 fn render_writes_stills_sequences_and_gifs() {
-    if std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
-        eprintln!("skipped (PRSVIZ_SKIP_GPU_TESTS=1)");
+    if crate::binary::gpu_tests_skipped() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
@@ -867,7 +917,7 @@ fn ffprobe(path: &Path, entries: &str) -> String {
 /// 255 measured; bound 24).
 #[test]
 fn render_video_matches_the_frames() {
-    if std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+    if crate::binary::gpu_tests_skipped() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

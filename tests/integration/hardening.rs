@@ -6,13 +6,12 @@ use std::process::Command;
 
 use crate::binary::{fails, ok, prsviz};
 use prsviz_core::model::Mechanism;
+use prsviz_core::sweep::Axis;
 use prsviz_core::trajectory::expr::{Expr, MAX_EXPR_CHARS, MAX_NESTING};
 use prsviz_core::trajectory::keyframes::{Interpolation, Keyframes};
 use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
 
-fn gpu_tests_skipped() -> bool {
-    std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1")
-}
+use crate::binary::gpu_tests_skipped;
 
 fn files_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
@@ -213,7 +212,6 @@ fn absurd_counts_are_refused_before_allocating() {
         .unwrap();
     let err = fails(&["check", huge.to_str().unwrap()]);
     assert!(err.contains("is larger than 16777216 bytes"), "{err}");
-    assert!(!Path::new("x.csv").exists() && !Path::new("x.png").exists());
     assert_eq!(
         files_in(dir.path()),
         ["hint.toml", "huge.toml", "long.toml"]
@@ -272,7 +270,7 @@ fn poses_beyond_the_rail_ends_are_unreachable() {
         err.contains("leg 1 cannot reach: the slider would sit at h = -1.03485 m, below the rail's lower end at 0.012 m"),
         "{err}"
     );
-    let err = fails(&["pose", "--z", "1e9"]);
+    let err = fails(&["pose", "--z", "100"]);
     assert!(err.contains("above the rail's upper end at 0.2 m"), "{err}");
     let dir = tempfile::tempdir().unwrap();
     let low = dir.path().join("low.toml");
@@ -679,6 +677,8 @@ fn simulate_mjcf_and_video_refuse_bad_arguments() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.csv");
     let o = out.to_str().unwrap();
+    let png = dir.path().join("x.png");
+    let p = png.to_str().unwrap();
     let cases: &[(&[&str], &str)] = &[
         (&["simulate", "--out", o], "needs --trajectory"),
         (
@@ -828,40 +828,21 @@ fn simulate_mjcf_and_video_refuse_bad_arguments() {
         ),
         (&["pose", "--stiffness", "0"], "positive"),
         (
-            &[
-                "plot",
-                "crosstalk",
-                "--alpha=-10deg:10deg:3",
-                "--out",
-                "/tmp/x.png",
-            ],
+            &["plot", "crosstalk", "--alpha=-10deg:10deg:3", "--out", p],
             "one pose",
         ),
         (
-            &["plot", "ici-map", "--kp", "10", "--out", "/tmp/x.png"],
+            &["plot", "ici-map", "--kp", "10", "--out", p],
             "for `plot crosstalk`",
         ),
+        (&["plot", "frequency-map", "--out", p], "needs --stiffness"),
         (
-            &["plot", "frequency-map", "--out", "/tmp/x.png"],
-            "needs --stiffness",
-        ),
-        (
-            &[
-                "plot",
-                "crosstalk",
-                "--step",
-                "1=1mm@2",
-                "--out",
-                "/tmp/x.png",
-            ],
+            &["plot", "crosstalk", "--step", "1=1mm@2", "--out", p],
             "after the end",
         ),
         (&["mjcf", "--timestep", "0", "--out", o], "positive"),
         (&["render", "--trajectory", "paper-eq23"], "need --out DIR"),
-        (
-            &["render", "--video", "/tmp/x.png"],
-            "give --trajectory too",
-        ),
+        (&["render", "--video", p], "give --trajectory too"),
         (&["render", "--alpha", "0"], "needs --out"),
         (
             &["render", "--trajectory", "paper-eq23", "--video", "-"],
@@ -873,5 +854,731 @@ fn simulate_mjcf_and_video_refuse_bad_arguments() {
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
-    assert!(!Path::new("/tmp/x.png").exists());
+    assert!(!png.exists());
+}
+
+// 10. Bad input, the third class: overflowing grids and out-of-range numbers, outputs that
+// alias, several outputs, child processes, signals, arrays of the wrong length, duplicate
+// headers, names written into other formats.
+
+/// The bytes of every file in `dir`, to show that a refused command damaged none of them.
+fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    files_in(dir)
+        .into_iter()
+        .map(|n| {
+            let bytes = std::fs::read(dir.join(&n)).unwrap_or_default();
+            (n, bytes)
+        })
+        .collect()
+}
+
+#[test]
+fn numbers_outside_their_physical_range_are_refused_naming_the_argument() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.csv");
+    let o = out.to_str().unwrap();
+    let cases: &[(&[&str], &str, &str)] = &[
+        // Grids whose ends overflow, or whose step does.
+        (
+            &["sweep", "--alpha=-1e308:1e308:3", "--out", o],
+            "--alpha",
+            "within one turn",
+        ),
+        (
+            &[
+                "design",
+                "sweep",
+                "--vary",
+                "geometry.base_radius_m=-1.7e308:1.7e308:3",
+                "--out",
+                o,
+            ],
+            "--vary",
+            "STOP − START overflows",
+        ),
+        (
+            &["sweep", "--z", "-1e300:1e300:5", "--out", o],
+            "--z",
+            "within ±1000 m",
+        ),
+        (&["pose", "--alpha", "400deg"], "--alpha", "within one turn"),
+        (&["pose", "--beta", "7"], "--beta", "within one turn"),
+        (&["pose", "--z", "2000"], "--z", "within ±1000 m"),
+        (
+            &["mjcf", "--timestep", "1e300", "--out", o],
+            "--timestep",
+            "from 1e-7 to 0.1 s",
+        ),
+        (
+            &["mjcf", "--timestep", "1e-9", "--out", o],
+            "--timestep",
+            "from 1e-7 to 0.1 s",
+        ),
+        (
+            &["pose", "--stiffness", "1.7e308"],
+            "--stiffness",
+            "at most 1e12 N/m",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "pd",
+                "--kp",
+                "1e13",
+                "--kd",
+                "4",
+                "--out",
+                o,
+            ],
+            "--kp",
+            "at most 1e12",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "pd",
+                "--kp",
+                "2000",
+                "--kd",
+                "1e10",
+                "--out",
+                o,
+            ],
+            "--kd",
+            "at most 1e9",
+        ),
+        (
+            &[
+                "simulate",
+                "--control",
+                "none",
+                "--wrench",
+                "0,0,-1e7,0,0,0",
+                "--out",
+                o,
+            ],
+            "--wrench",
+            "within ±1e6 N",
+        ),
+        (
+            &["render", "--ici-range", "0:1e308", "--out", o],
+            "--ici-range",
+            "the ICI lies in 0 to 1",
+        ),
+        (
+            &["render", "--ici-range=-1:0.5", "--out", o],
+            "--ici-range",
+            "the ICI lies in 0 to 1",
+        ),
+        (
+            &["view", "--exit-after", "1e300"],
+            "--exit-after",
+            "from 0 to 1e6 s",
+        ),
+    ];
+    for (args, names, needle) in cases {
+        let err = fails(args);
+        assert!(
+            err.contains(names) && err.contains(needle),
+            "{args:?}: {err}"
+        );
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    // Where a grid is allowed, every value it gives is finite and inside the bounds given.
+    let a = Axis {
+        start: -0.3,
+        stop: 0.7,
+        count: 7,
+    };
+    let v = a.values();
+    assert!(v.iter().all(|x| x.is_finite() && (-0.3..=0.7).contains(x)));
+    assert_eq!((v[0], v[6]), (-0.3, 0.7));
+}
+
+#[test]
+fn mechanism_fields_outside_their_physical_range_are_refused_with_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mechanisms/paper.toml"),
+    )
+    .unwrap();
+    let cases = [
+        (
+            "base_radius_m = ",
+            "base_radius_m = 5000.0 #",
+            "geometry.base_radius_m",
+            "at most 1000 m",
+        ),
+        (
+            "gravity_mps2 = ",
+            "gravity_mps2 = [0.0, 0.0, -1e5] #",
+            "gravity_mps2",
+            "within ±1000 m/s²",
+        ),
+        ("mass_kg = ", "mass_kg = 1e9 #", "mass_kg", "at most 1e6 kg"),
+        (
+            "home_z_m = ",
+            "home_z_m = 1e300 #",
+            "geometry.home_z_m",
+            "within ±1000 m",
+        ),
+        // Arrays of the wrong length: serde alone would take the first three numbers.
+        (
+            "gravity_mps2 = ",
+            "gravity_mps2 = [0.0, 0.0, -9.81, 5.0] #",
+            "12",
+            "invalid length 4, expected an array of 3 numbers",
+        ),
+        (
+            "inertia_kgm2 = ",
+            "inertia_kgm2 = [1e-5, 1e-5, 1e-5, 1e-5] #",
+            "inertia_kgm2",
+            "got 4 numbers",
+        ),
+        (
+            "inertia_kgm2 = ",
+            "inertia_kgm2 = [[1e-5, 0, 0], [0, 1e-5, 0]] #",
+            "inertia_kgm2",
+            "got rows of 3, 3",
+        ),
+        (
+            "inertia_kgm2 = ",
+            "inertia_kgm2 = [1e-5, 1e-5, 1e7] #",
+            "inertia_kgm2",
+            "within ±1e6 kg·m²",
+        ),
+    ];
+    for (k, (key, replacement, field, needle)) in cases.iter().enumerate() {
+        let line = paper
+            .lines()
+            .position(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("no `{key}` line"));
+        let text: String = paper
+            .lines()
+            .enumerate()
+            .map(|(i, l)| {
+                if i == line {
+                    format!("{replacement}\n")
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect();
+        let path = dir.path().join(format!("m{k}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let err = fails(&["pose", "--mechanism", path.to_str().unwrap()]);
+        let at = format!("m{k}.toml:{}", line + 1);
+        assert!(
+            err.contains(&at) && err.contains(field) && err.contains(needle),
+            "{replacement}: expected {at}, {field}, {needle}: {err}"
+        );
+    }
+    // A keyframe of three numbers in a trajectory file.
+    let traj = dir.path().join("k.toml");
+    std::fs::write(
+        &traj,
+        "duration = 2\nalpha = 0\nbeta = 0\n[z]\ninterpolation = \"linear\"\n\
+         keyframes = [[0, 0.08, 1], [2, 0.09]]\n",
+    )
+    .unwrap();
+    let err = fails(&["check", traj.to_str().unwrap()]);
+    assert!(
+        err.contains("k.toml:4") && err.contains("expected an array of 2 numbers"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_output_that_is_an_input_or_another_output_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = |name: &str| d.join(name).to_str().unwrap().to_owned();
+    std::fs::write(
+        d.join("t.toml"),
+        "duration = 1\nalpha = 0\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mechanisms/paper.toml"),
+        d.join("m.toml"),
+    )
+    .unwrap();
+    std::os::unix::fs::symlink("t.toml", d.join("link.toml")).unwrap();
+    std::fs::hard_link(d.join("t.toml"), d.join("hard.toml")).unwrap();
+    std::fs::create_dir(d.join("sub")).unwrap();
+    ok(&[
+        "design",
+        "sweep",
+        "--vary",
+        "geometry.base_radius_m=0.06:0.08:2",
+        "--out",
+        &p("designs.csv"),
+    ]);
+    let before = contents(d);
+    let traj = p("t.toml");
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        // The trajectory read, by a link, a hard link and another spelling of its path.
+        (
+            vec![
+                "simulate",
+                "--trajectory",
+                &traj,
+                "--control",
+                "pd",
+                "--kp",
+                "100",
+                "--kd",
+                "1",
+                "--out",
+                &p("link.toml"),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "is the same file as --trajectory",
+        ),
+        (
+            vec![
+                "simulate",
+                "--trajectory",
+                &traj,
+                "--control",
+                "pd",
+                "--kp",
+                "100",
+                "--kd",
+                "1",
+                "--out",
+                &p("hard.toml"),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "is the same file as --trajectory",
+        ),
+        (
+            vec![
+                "export".to_owned(),
+                "--trajectory".to_owned(),
+                traj.clone(),
+                "--out".to_owned(),
+                format!("{}/sub/../t.toml", d.display()),
+            ],
+            "is the same file as --trajectory",
+        ),
+        // The mechanism read.
+        (
+            vec![
+                "mjcf".to_owned(),
+                "--mechanism".to_owned(),
+                p("m.toml"),
+                "--out".to_owned(),
+                p("m.toml"),
+            ],
+            "is the same file as --mechanism",
+        ),
+        (
+            vec![
+                "design",
+                "sweep",
+                "--vary",
+                "geometry.base_radius_m=0.06:0.08:2",
+                "--mechanism",
+                &p("m.toml"),
+                "--out",
+                &p("m.toml"),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "is the same file as --mechanism",
+        ),
+        // A plot's data CSV over its own input.
+        (
+            vec![
+                "plot",
+                "pareto",
+                "--designs",
+                &p("designs.csv"),
+                "--x",
+                "ici_mean",
+                "--y",
+                "detj_min_m2",
+                "--out",
+                &p("designs.png"),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "its data CSV",
+        ),
+        // Two outputs of one command.
+        (
+            vec![
+                "render",
+                "--trajectory",
+                "paper-eq23",
+                "--gif",
+                &p("a.gif"),
+                "--video",
+                &format!("{}/./a.gif", d.display()),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "--video",
+        ),
+        (
+            vec![
+                "render",
+                "--trajectory",
+                "paper-eq23",
+                "--out",
+                &p("frames"),
+                "--video",
+                &p("frames"),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "--video",
+        ),
+        (
+            vec![
+                "design",
+                "optimise",
+                "--vary",
+                "geometry.base_radius_m=0.06:0.08",
+                "--minimise",
+                "ici_mean",
+                "--out",
+                &p("o.toml"),
+                "--log",
+                &format!("{}/sub/../o.toml", d.display()),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "--log",
+        ),
+    ];
+    for (args, needle) in &cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let err = fails(&args);
+        assert!(
+            err.contains(needle) && err.contains("nothing was written"),
+            "{args:?}: {err}"
+        );
+        assert_eq!(contents(d), before, "{args:?} changed a file");
+    }
+}
+
+#[test]
+fn a_command_with_several_outputs_writes_all_or_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // design optimise: the design, then its log in a folder that does not exist.
+    let design = d.join("o.toml");
+    let err = fails(&[
+        "design",
+        "optimise",
+        "--vary",
+        "geometry.base_radius_m=0.06:0.08",
+        "--minimise",
+        "ici_mean",
+        "--samples",
+        "4",
+        "--starts",
+        "1",
+        "--out",
+        design.to_str().unwrap(),
+        "--log",
+        d.join("missing/log.csv").to_str().unwrap(),
+    ]);
+    assert!(err.contains("cannot create a file in"), "{err}");
+    assert!(files_in(d).is_empty(), "{:?}", files_in(d));
+    // A plot whose data CSV cannot be written (a folder stands where it would go): no figure.
+    std::fs::create_dir(d.join("fig.csv")).unwrap();
+    let err = fails(&[
+        "plot",
+        "ici-beta",
+        "--out",
+        d.join("fig.png").to_str().unwrap(),
+    ]);
+    assert!(err.contains("fig.csv"), "{err}");
+    assert_eq!(files_in(d), vec!["fig.csv".to_owned()]);
+    // `--out -` never makes a companion file named `-…`.
+    let err = fails(&[
+        "design",
+        "optimise",
+        "--vary",
+        "geometry.base_radius_m=0.06:0.08",
+        "--minimise",
+        "ici_mean",
+        "--out",
+        "-",
+    ]);
+    assert!(
+        err.contains("give its convergence log a file with --log"),
+        "{err}"
+    );
+    let err = fails(&["plot", "ici-beta", "--out", "-"]);
+    assert!(err.contains("not `-`"), "{err}");
+}
+
+/// A stand-in for ffmpeg, first on PATH: `script` is its body (the real ffprobe stays).
+fn fake_ffmpeg(dir: &Path, script: &str) -> String {
+    use std::os::unix::fs::PermissionsExt;
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let path = bin.join("ffmpeg");
+    std::fs::write(&path, format!("#!/bin/sh\n{script}\n")).unwrap();
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    )
+}
+
+#[test]
+fn a_video_that_ffmpeg_truncated_is_not_reported_as_written() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // Reads every frame, writes a file that holds none, and says it succeeded (as ffmpeg does
+    // on a full disk).
+    let path = fake_ffmpeg(
+        dir.path(),
+        "[ \"$1\" = -version ] && exit 0\nfor a; do out=\"$a\"; done\ncat >/dev/null\n\
+         printf 'not an mp4' > \"$out\"\nexit 0",
+    );
+    let video = dir.path().join("v.mp4");
+    let o = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args([
+            "render",
+            "--trajectory",
+            "paper-eq23",
+            "--size",
+            "64x64",
+            "--video",
+        ])
+        .arg(&video)
+        .env("PATH", path)
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("the video holds 0 of the 91 frames sent")
+            && err.contains("nothing was written"),
+        "{err}"
+    );
+    assert_eq!(files_in(dir.path()), vec!["bin".to_owned()]);
+}
+
+#[test]
+fn ffmpeg_ends_with_prsviz_when_it_is_stopped() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // Takes no frames and never ends: prsviz blocks writing to it, so only the signal's
+    // backstop can stop the command, and it must take ffmpeg with it.
+    let pid_file = dir.path().join("ffmpeg.pid");
+    let path = fake_ffmpeg(
+        dir.path(),
+        &format!(
+            "[ \"$1\" = -version ] && exit 0\necho $$ > {}\nexec sleep 600",
+            pid_file.display()
+        ),
+    );
+    let child = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args([
+            "render",
+            "--trajectory",
+            "tilt-circle",
+            "--size",
+            "640x360",
+            "--video",
+        ])
+        .arg(dir.path().join("v.mp4"))
+        .env("PATH", path)
+        .current_dir(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    assert!(wait_for(|| pid_file.exists(), 60.0), "ffmpeg never started");
+    // Let the pipe fill, so that prsviz is blocked in a write.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    signal(&child, "TERM");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let pid = std::fs::read_to_string(&pid_file).unwrap();
+    let alive = || Path::new(&format!("/proc/{}", pid.trim())).exists();
+    assert!(
+        wait_for(|| !alive(), 5.0),
+        "ffmpeg (pid {pid}) outlived prsviz"
+    );
+    assert_eq!(
+        files_in(dir.path()),
+        vec!["bin".to_owned(), "ffmpeg.pid".to_owned()],
+        "a partial video was left"
+    );
+}
+
+#[test]
+fn a_signal_stops_simulate_and_design_optimise_at_their_next_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("long.csv");
+    let long_simulation: Vec<String> = [
+        "simulate",
+        "--control",
+        "pd",
+        "--kp",
+        "2000",
+        "--kd",
+        "4",
+        "--duration",
+        "3600",
+        "--samples",
+        "2",
+        "--out",
+    ]
+    .into_iter()
+    .map(String::from)
+    .chain([out.to_str().unwrap().to_owned()])
+    .collect();
+    let design = dir.path().join("o.toml");
+    let long_optimisation: Vec<String> = [
+        "design",
+        "optimise",
+        "--vary",
+        "geometry.base_radius_m=0.05:0.09",
+        "--vary",
+        "geometry.link_length_m=0.05:0.09",
+        "--alpha=-10deg:10deg:301",
+        "--beta=-10deg:10deg:301",
+        "--minimise",
+        "ici_mean",
+        "--samples",
+        "400",
+        "--out",
+    ]
+    .into_iter()
+    .map(String::from)
+    .chain([design.to_str().unwrap().to_owned()])
+    .collect();
+    for (args, own_message) in [
+        (long_simulation, "the simulation stopped at t = "),
+        (long_optimisation, "interrupted: nothing was written"),
+    ] {
+        for name in ["INT", "TERM"] {
+            let child = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+                .args(&args)
+                .current_dir(dir.path())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(700));
+            signal(&child, name);
+            let o = child.wait_with_output().unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(130), "{args:?} SIG{name}: {err}");
+            // The command's own message, not the backstop's: it stopped at its next step.
+            assert!(
+                err.contains(own_message) && !err.contains("no partial file was left behind"),
+                "{args:?} SIG{name}: {err}"
+            );
+            assert!(
+                files_in(dir.path()).is_empty(),
+                "{:?}",
+                files_in(dir.path())
+            );
+        }
+    }
+}
+
+#[test]
+fn a_designs_csv_with_a_column_twice_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("d.csv");
+    std::fs::write(
+        &csv,
+        "geometry.base_radius_m,ici_mean,ici_mean,detj_min_m2\n0.07,0.3,0.3,0.001\n",
+    )
+    .unwrap();
+    let err = fails(&[
+        "plot",
+        "pareto",
+        "--designs",
+        csv.to_str().unwrap(),
+        "--x",
+        "ici_mean",
+        "--y",
+        "detj_min_m2",
+        "--out",
+        dir.path().join("p.png").to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("d.csv:1: the column `ici_mean` appears twice (columns 2 and 3)"),
+        "{err}"
+    );
+    assert_eq!(files_in(dir.path()), vec!["d.csv".to_owned()]);
+}
+
+#[test]
+fn names_are_escaped_for_the_formats_they_are_written_into() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/mechanisms/paper.toml"),
+    )
+    .unwrap();
+    // (as written in TOML, as the name reads)
+    for (k, (toml, name)) in [
+        ("a--b", "a--b"),
+        ("--", "--"),
+        ("x<y>&\\\"z\\\"", "x<y>&\"z\""),
+        ("and--->", "and--->"),
+        ("bell\\u0007", "bell\u{7}"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let text: String = paper
+            .lines()
+            .map(|l| {
+                if l.starts_with("name = ") {
+                    format!("name = \"{toml}\"\n")
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect();
+        let m = dir.path().join(format!("m{k}.toml"));
+        std::fs::write(&m, text).unwrap();
+        let xml = dir.path().join(format!("m{k}.xml"));
+        ok(&[
+            "mjcf",
+            "--mechanism",
+            m.to_str().unwrap(),
+            "--out",
+            xml.to_str().unwrap(),
+        ]);
+        let text = std::fs::read_to_string(&xml).unwrap();
+        let doc = roxmltree::Document::parse(&text)
+            .unwrap_or_else(|e| panic!("name {name:?}: ill-formed MJCF: {e}"));
+        let model = doc.root_element().attribute("model").unwrap();
+        let expected = name.replace('\u{7}', "\u{fffd}");
+        assert_eq!(model, expected, "the model's name");
+    }
 }

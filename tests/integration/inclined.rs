@@ -6,7 +6,6 @@ use crate::common::{self, fd_jacobian, heights};
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use prsviz_core::model::dynamics;
 use prsviz_core::model::{
     AnalysisOptions, ForwardOptions, Kinematics, Mechanism, Pose, StaticAnalysis,
     forward_kinematics, inverse_dynamics,
@@ -14,7 +13,7 @@ use prsviz_core::model::{
 
 /// Table 1's mechanism with rails at `theta_deg`, no rail ends, and the default home (every
 /// slider at h = l along its rail).
-fn inclined(theta_deg: f64) -> Mechanism {
+pub(crate) fn inclined(theta_deg: f64) -> Mechanism {
     let text = prsviz_core::model::mechanism::PRESETS[0].1;
     let text: String = text
         .lines()
@@ -114,88 +113,8 @@ proptest! {
     }
 }
 
-/// The virtual-work τ against Lagrange's equations on the independent model (tests/integration/common),
-/// inward and outward: the same 1e-8 N bound as the vertical check in tests/integration/model.rs (nested
-/// central differences good to ~1e-9 N on forces of 0.3 N).
-#[test]
-fn virtual_work_matches_lagrange_on_an_independent_model() {
-    for theta in [75.0, 62.0, 104.0] {
-        let mech = inclined(theta);
-        let z0 = mech.geometry.home_z_m;
-        let traj = |t: f64| common::wobble(t, z0);
-        for k in 0..4 {
-            let t = 0.37 + 0.61 * k as f64;
-            let (q, qd, qdd) = traj(t);
-            let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
-            let lagrange = common::lagrange_forces(&mech, &traj, t);
-            let diff = (d.forces_n - lagrange).amax();
-            assert!(
-                diff < 1e-8,
-                "θ {theta}, t = {t}: virtual work {} vs Lagrange {} (diff {diff:e})",
-                d.forces_n,
-                lagrange
-            );
-        }
-    }
-}
-
-/// M against M by polarisation of the independent kinetic energy; the same 1e-12 kg·m² bound
-/// as tests/integration/model.rs (velocity differences good to ~1e-10 relative on entries up to 0.1).
-#[test]
-fn mass_matrix_matches_independent_kinetic_energy() {
-    for theta in [75.0, 104.0] {
-        let mech = inclined(theta);
-        for k in 0..4 {
-            let (q, _, _) = common::wobble(0.5 + 0.8 * k as f64, mech.geometry.home_z_m);
-            let kin = Kinematics::at(&mech, Pose::from_vector(&q)).unwrap();
-            let m = dynamics::mass_matrix(&mech, &kin);
-            let ind = common::mass_matrix(&mech, &q);
-            assert!(
-                (m - ind).amax() < 1e-12,
-                "θ {theta}: M {m} vs {ind}, diff {:e}",
-                (m - ind).amax()
-            );
-        }
-    }
-}
-
-/// τ·ḣ = d(T + V)/dt along a smooth trajectory, inward and outward, with the 1e-10 W bound of
-/// the vertical check (a fourth-order difference of the energy with step 1e-3 s).
-#[test]
-fn power_balance_holds_along_a_trajectory() {
-    for theta in [75.0, 104.0] {
-        power_balance_at(theta);
-    }
-}
-
-fn power_balance_at(theta: f64) {
-    let mech = inclined(theta);
-    let z0 = mech.geometry.home_z_m;
-    let energy = |t: f64| {
-        let (q, qd, _) = common::wobble(t, z0);
-        let kin = Kinematics::at(&mech, Pose::from_vector(&q)).unwrap();
-        let m = dynamics::mass_matrix(&mech, &kin);
-        dynamics::kinetic_energy_j(&m, &qd) + dynamics::potential_energy_j(&mech, &kin)
-    };
-    for k in 0..8 {
-        let t = 0.2 + 0.45 * k as f64;
-        let (q, qd, qdd) = common::wobble(t, z0);
-        let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
-        let power = d.forces_n.dot(&d.motion.slider_velocities_mps());
-        let dt = 1e-3;
-        let de = (-energy(t + 2.0 * dt) + 8.0 * energy(t + dt) - 8.0 * energy(t - dt)
-            + energy(t - 2.0 * dt))
-            / (12.0 * dt);
-        assert!(
-            (power - de).abs() < 1e-10,
-            "θ {theta}, t = {t}: power {power:e} vs dE/dt {de:e}"
-        );
-        // The potential energy of the model against the independent one (sliders on the rail).
-        let v_ind = common::potential_energy(&mech, &q);
-        let v = dynamics::potential_energy_j(&mech, &d.kinematics);
-        assert!((v - v_ind).abs() < 1e-15, "V {v} vs {v_ind}");
-    }
-}
+// The dynamics checks (virtual work against Lagrange, M against the kinetic energy, the power
+// balance) run over vertical and inclined rails alike in tests/integration/model.rs.
 
 /// Link and slider velocities and accelerations against differences of positions: with rails
 /// leaning, the links turn as z changes (the z column of W_i), which the vertical check cannot

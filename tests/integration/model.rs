@@ -163,78 +163,99 @@ fn pure_heave_forces_are_a_third_of_the_total_weight() {
     }
 }
 
+/// The designs every dynamics check below runs on: the paper's vertical rails (without its rail
+/// ends), and rails leaning inward (75°, 62°) and outward (104°) (docs/inclined-rails.md).
+fn designs() -> Vec<(f64, Mechanism)> {
+    let mut all = vec![(90.0, paper())];
+    all.extend([75.0, 62.0, 104.0].map(|theta| (theta, crate::inclined::inclined(theta))));
+    all
+}
+
 /// The virtual-work τ against Lagrange's equations on the independent model. The Lagrangian route
 /// nests central differences (velocities with step 1e-5, then d/dt with 1e-4 and ∂/∂q with
 /// 1e-5); measured, it agrees to better than 1e-9 N on forces of 0.3 N, so 1e-8 N bounds it
 /// with a tenfold margin.
 #[test]
 fn virtual_work_matches_lagrange_on_an_independent_model() {
-    let mech = paper();
-    let traj = |t: f64| common::wobble(t, z0());
-    for k in 0..6 {
-        let t = 0.37 + 0.61 * k as f64;
-        let (q, qd, qdd) = traj(t);
-        let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
-        let lagrange = common::lagrange_forces(&mech, &traj, t);
-        let diff = (d.forces_n - lagrange).amax();
-        assert!(
-            diff < 1e-8,
-            "t = {t}: virtual work {} vs Lagrange {} (diff {diff:e})",
-            d.forces_n,
-            lagrange
-        );
+    for (theta, mech) in designs() {
+        let z0 = mech.geometry.home_z_m;
+        let traj = |t: f64| common::wobble(t, z0);
+        for k in 0..5 {
+            let t = 0.37 + 0.61 * k as f64;
+            let (q, qd, qdd) = traj(t);
+            let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, None).unwrap();
+            let lagrange = common::lagrange_forces(&mech, &traj, t);
+            let diff = (d.forces_n - lagrange).amax();
+            assert!(
+                diff < 1e-8,
+                "θ {theta}, t = {t}: virtual work {} vs Lagrange {} (diff {diff:e})",
+                d.forces_n,
+                lagrange
+            );
+        }
     }
 }
 
-/// M from the model against M by polarisation of the independent kinetic energy.
+/// M from the model against M by polarisation of the independent kinetic energy. Entries run
+/// from ~1e-6 (tilt-heave) to 0.1 (heave); the independent M comes from velocity differences
+/// good to ~1e-10 relative, so 1e-12 kg·m² absolute bounds it.
 #[test]
 fn mass_matrix_matches_independent_kinetic_energy() {
-    let mech = paper();
-    for k in 0..5 {
-        let (q, _, _) = common::wobble(0.5 + 0.8 * k as f64, z0());
-        let kin = Kinematics::at(&mech, Pose::from_vector(&q)).unwrap();
-        let m = dynamics::mass_matrix(&mech, &kin);
-        let ind = common::mass_matrix(&mech, &q);
-        // Entries ~4e-5 (tilt) to 0.1 (heave); velocity differences are good to ~1e-10.
-        // Entries run from ~1e-6 (tilt-heave) to 0.1 (heave); the independent M comes from
-        // velocity differences good to ~1e-10 relative, so 1e-12 kg·m² absolute bounds it.
-        assert!((m - ind).amax() < 1e-12, "M {m} vs {ind}");
+    for (theta, mech) in designs() {
+        for k in 0..5 {
+            let (q, _, _) = common::wobble(0.5 + 0.8 * k as f64, mech.geometry.home_z_m);
+            let kin = Kinematics::at(&mech, Pose::from_vector(&q)).unwrap();
+            let m = dynamics::mass_matrix(&mech, &kin);
+            let ind = common::mass_matrix(&mech, &q);
+            assert!(
+                (m - ind).amax() < 1e-12,
+                "θ {theta}: M {m} vs {ind}, diff {:e}",
+                (m - ind).amax()
+            );
+        }
     }
 }
 
-/// τ·ḣ + f_e·v + n_e·ω = d(T + V)/dt along a smooth trajectory, with an external wrench.
+/// τ·ḣ + f_e·v + n_e·ω = d(T + V)/dt along a smooth trajectory, with an external wrench; and
+/// the potential energy against the independent model's (sliders on their rails).
 #[test]
 fn power_balance_holds_along_a_trajectory() {
-    let mech = paper();
     let wrench = Wrench {
         force_n: Vector3::new(0.3, -0.2, 0.5),
         moment_nm: Vector3::new(0.004, 0.002, -0.003),
     };
-    let energy = |t: f64| {
-        let (q, qd, _) = common::wobble(t, z0());
-        let kin = Kinematics::at(&mech, Pose::from_vector(&q)).unwrap();
-        let m = dynamics::mass_matrix(&mech, &kin);
-        dynamics::kinetic_energy_j(&m, &qd) + dynamics::potential_energy_j(&mech, &kin)
-    };
-    for k in 0..8 {
-        let t = 0.2 + 0.45 * k as f64;
-        let (q, qd, qdd) = common::wobble(t, z0());
-        let d = inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, Some(&wrench)).unwrap();
-        let hd = d.motion.slider_velocities_mps();
-        let power = d.forces_n.dot(&hd)
-            + wrench.force_n.dot(&d.motion.platform_velocity_mps)
-            + wrench
-                .moment_nm
-                .dot(&d.motion.platform_angular_velocity_radps);
-        // Fourth-order central difference, step 1e-3 s: error ~1e-12 × the fifth derivative.
-        let dt = 1e-3;
-        let de = (-energy(t + 2.0 * dt) + 8.0 * energy(t + dt) - 8.0 * energy(t - dt)
-            + energy(t - 2.0 * dt))
-            / (12.0 * dt);
-        assert!(
-            (power - de).abs() < 1e-10,
-            "t = {t}: power {power:e} vs dE/dt {de:e}"
-        );
+    for (theta, mech) in designs() {
+        let z0 = mech.geometry.home_z_m;
+        let energy = |t: f64| {
+            let (q, qd, _) = common::wobble(t, z0);
+            let kin = Kinematics::at(&mech, Pose::from_vector(&q)).unwrap();
+            let m = dynamics::mass_matrix(&mech, &kin);
+            dynamics::kinetic_energy_j(&m, &qd) + dynamics::potential_energy_j(&mech, &kin)
+        };
+        for k in 0..8 {
+            let t = 0.2 + 0.45 * k as f64;
+            let (q, qd, qdd) = common::wobble(t, z0);
+            let d =
+                inverse_dynamics(&mech, Pose::from_vector(&q), &qd, &qdd, Some(&wrench)).unwrap();
+            let hd = d.motion.slider_velocities_mps();
+            let power = d.forces_n.dot(&hd)
+                + wrench.force_n.dot(&d.motion.platform_velocity_mps)
+                + wrench
+                    .moment_nm
+                    .dot(&d.motion.platform_angular_velocity_radps);
+            // Fourth-order central difference, step 1e-3 s: error ~1e-12 × the fifth derivative.
+            let dt = 1e-3;
+            let de = (-energy(t + 2.0 * dt) + 8.0 * energy(t + dt) - 8.0 * energy(t - dt)
+                + energy(t - 2.0 * dt))
+                / (12.0 * dt);
+            assert!(
+                (power - de).abs() < 1e-10,
+                "θ {theta}, t = {t}: power {power:e} vs dE/dt {de:e}"
+            );
+            let v_ind = common::potential_energy(&mech, &q);
+            let v = dynamics::potential_energy_j(&mech, &d.kinematics);
+            assert!((v - v_ind).abs() < 1e-15, "θ {theta}: V {v} vs {v_ind}");
+        }
     }
 }
 

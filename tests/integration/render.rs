@@ -38,14 +38,10 @@ fn every_shader_validates_with_naga() {
 }
 
 fn headless() -> Option<Headless> {
-    match Headless::new() {
-        Ok(h) => Some(h),
-        Err(e) if std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") => {
-            eprintln!("skipped (PRSVIZ_SKIP_GPU_TESTS=1): {e}");
-            None
-        }
-        Err(e) => panic!("{e}"),
+    if crate::binary::gpu_tests_skipped() {
+        return None;
     }
+    Some(Headless::new().unwrap_or_else(|e| panic!("{e}")))
 }
 
 fn golden_dir() -> PathBuf {

@@ -300,11 +300,9 @@ fn check_reports_intervals_legs_and_nan_with_t() {
 #[test]
 fn builtins_load_and_are_usable() {
     let mech = Mechanism::paper();
-    assert_eq!(
-        trajectory::builtins().len(),
-        trajectory::BUILTIN_FILES.len()
-    );
-    for b in trajectory::builtins() {
+    let builtins = trajectory::builtins().unwrap();
+    assert_eq!(builtins.len(), trajectory::BUILTIN_FILES.len());
+    for b in builtins {
         assert!(!b.description.is_empty());
         let r = check(&mech, b, &CheckOptions::default());
         assert!(r.is_usable(), "{r}");

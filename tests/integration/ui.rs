@@ -9,13 +9,7 @@ use egui_kittest::{Harness, SnapshotOptions};
 use prsviz::ui::{PrsvizApp, ViewOptions};
 use prsviz_core::model::Mechanism;
 
-fn skip() -> bool {
-    let skip = std::env::var("PRSVIZ_SKIP_GPU_TESTS").is_ok_and(|v| v == "1");
-    if skip {
-        eprintln!("skipped (PRSVIZ_SKIP_GPU_TESTS=1)");
-    }
-    skip
-}
+use crate::binary::gpu_tests_skipped as skip;
 
 fn options() -> ViewOptions {
     ViewOptions {
@@ -182,11 +176,24 @@ fn frame_times_leave_out_the_first_second() {
     let times = FrameTimes::of(&starts);
     assert_eq!(times.frames, 199);
     assert!((times.median_ms - 20.0).abs() < 1e-6, "{times:?}");
-    assert!((times.p90_ms - 20.0).abs() < 1e-6 || (times.p90_ms - 40.0).abs() < 1e-6);
+    // 19 of 199 gaps are 40 ms, fewer than a tenth: the 90th percentile is still 20 ms.
+    assert!((times.p90_ms - 20.0).abs() < 1e-6, "{times:?}");
     // 199 gaps, 19 of them 40 ms: the span is 180 × 20 + 19 × 40 ms.
     let want_fps = 199.0 / (180.0 * 0.020 + 19.0 * 0.040);
     assert!((times.mean_fps - want_fps).abs() < 1e-6, "{times:?}");
     assert!(times.to_string().contains("frames/s"));
+    // With every fifth frame slow (39 of 199 gaps, more than a tenth) it is 40 ms, while the
+    // median stays 20 ms.
+    let mut starts: Vec<Instant> = vec![start];
+    let mut t = Duration::from_millis(1000);
+    for k in 0..200 {
+        starts.push(start + t);
+        t += Duration::from_millis(if k % 5 == 4 { 40 } else { 20 });
+    }
+    let slow = FrameTimes::of(&starts);
+    assert_eq!(slow.frames, 199);
+    assert!((slow.median_ms - 20.0).abs() < 1e-6, "{slow:?}");
+    assert!((slow.p90_ms - 40.0).abs() < 1e-6, "{slow:?}");
     let none = FrameTimes::of(&[]);
     assert_eq!(none.frames, 0);
 }

@@ -21,6 +21,7 @@ pub const EXIT_CODE: u8 = 130;
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
 static TEMPORARY: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+static CHILDREN: Mutex<Vec<u32>> = Mutex::new(Vec::new());
 
 /// The error a command returns when it stopped on a signal; `main` turns it into exit 130.
 #[derive(Debug, thiserror::Error)]
@@ -83,6 +84,34 @@ impl Drop for TemporaryFile {
             list.swap_remove(i);
         }
     }
+}
+
+/// A child process (ffmpeg) to end if the process is stopped before it has waited for it;
+/// dropping the guard unregisters it.
+pub struct ChildProcess(u32);
+
+impl ChildProcess {
+    pub fn register(pid: u32) -> Self {
+        if let Ok(mut list) = CHILDREN.lock() {
+            list.push(pid);
+        }
+        Self(pid)
+    }
+}
+
+impl Drop for ChildProcess {
+    fn drop(&mut self) {
+        if let Ok(mut list) = CHILDREN.lock()
+            && let Some(i) = list.iter().position(|p| *p == self.0)
+        {
+            list.swap_remove(i);
+        }
+    }
+}
+
+/// The child processes still registered, for a signal handler to end before it exits.
+pub fn child_processes() -> Vec<u32> {
+    CHILDREN.lock().map(|l| l.clone()).unwrap_or_default()
 }
 
 /// Removes every temporary file still registered (a signal handler's last act).

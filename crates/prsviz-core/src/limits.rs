@@ -63,3 +63,45 @@ pub const MAX_SIMULATED_SECS: f64 = 3600.0;
 /// Poses of a sweep held in memory at once (the Python package's `sweep`: 15 columns of 8 bytes
 /// or less per pose, 6 GB at this bound).
 pub const MAX_IN_MEMORY_POSES: u64 = 50_000_000;
+
+/// The physical range of every number a user gives: far wider than any 3-PRS on a bench (the
+/// paper's is 35 mm across, 0.3 kg, driven by forces under 1 N), and far narrower than the
+/// numbers whose arithmetic overflows or whose messages would mislead (a stiffness of 1e308 N/m,
+/// a time step of 1e300 s). A value outside is refused with its name, value and range.
+pub mod physical {
+    /// An angle (α, β, a grid's ends): within one turn either way (rad).
+    pub const MAX_ANGLE_RAD: f64 = std::f64::consts::TAU;
+    /// A length or a height (m): the size of a building.
+    pub const MAX_LENGTH_M: f64 = 1000.0;
+    /// A mass (kg).
+    pub const MAX_MASS_KG: f64 = 1.0e6;
+    /// An entry of an inertia tensor (kg·m²).
+    pub const MAX_INERTIA_KGM2: f64 = 1.0e6;
+    /// A gravity component (m/s²): a hundred g.
+    pub const MAX_GRAVITY_MPS2: f64 = 1000.0;
+    /// An actuator stiffness or a PD gain K_p (N/m).
+    pub const MAX_STIFFNESS_N_PER_M: f64 = 1.0e12;
+    /// A PD damping gain K_d (N·s/m).
+    pub const MAX_DAMPING_NS_PER_M: f64 = 1.0e9;
+    /// A force (N) or a moment (N·m) on the platform.
+    pub const MAX_FORCE_N: f64 = 1.0e6;
+    /// The integrator time step of an MJCF model (s): MuJoCo's own default is 2e-3.
+    pub const TIMESTEP_RANGE_S: (f64, f64) = (1.0e-7, 0.1);
+    /// A duration the window runs for before it closes (`view --exit-after`, s).
+    pub const MAX_WALL_SECS: f64 = 1.0e6;
+}
+
+/// `value` if it lies in [`lo`, `hi`], else a message that names `what` with both ends and the
+/// value's unit.
+pub fn within(what: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(format!(
+            "{what} {} {unit}: must be from {} to {} {unit}",
+            crate::human::Num(value),
+            crate::human::Num(lo),
+            crate::human::Num(hi)
+        ))
+    }
+}

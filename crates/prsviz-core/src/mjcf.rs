@@ -48,15 +48,41 @@ fn full_inertia(m: &Matrix3<f64>) -> String {
     )
 }
 
+/// `s` as XML character data or an attribute value: markup escaped, and characters XML 1.0
+/// cannot hold (control characters other than tab, newline and return) replaced by U+FFFD.
 fn xml_text(s: &str) -> String {
-    s.replace('&', "&amp;")
+    xml_chars(s)
+        .replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
 }
 
+fn xml_chars(s: &str) -> String {
+    s.chars()
+        .map(|c| match c {
+            '\t' | '\n' | '\r' => c,
+            c if c.is_control() => '\u{fffd}',
+            c => c,
+        })
+        .collect()
+}
+
+/// `s` inside an XML comment (between backquotes, so never at its end), which may not hold
+/// `--`: each is broken by a space, so the name's text is kept and the comment well-formed.
+fn comment_text(s: &str) -> String {
+    let mut out = xml_chars(s);
+    while out.contains("--") {
+        out = out.replace("--", "- -");
+    }
+    out
+}
+
 /// The MJCF text of `mech` (the command's and the Python package's), or why there is none.
 pub fn model_text(mech: &Mechanism, timestep_secs: f64) -> anyhow::Result<String> {
+    let (lo, hi) = crate::limits::physical::TIMESTEP_RANGE_S;
+    crate::limits::within("the time step", timestep_secs, lo, hi, "s")
+        .map_err(anyhow::Error::msg)?;
     mjcf(mech, timestep_secs)
         .with_context(|| format!("mechanism `{}`: the home pose is not reachable", mech.name))
 }
@@ -74,7 +100,7 @@ pub fn mjcf(mech: &Mechanism, timestep_secs: f64) -> Result<String, PoseError> {
         s,
         "<!-- The 3-PRS mechanism `{}` written by prsviz {}: see docs/simulation.md, \
          \"The MuJoCo model and the cross-check\". Units SI. qpos0 is the home pose (alpha = beta = 0, z = {:?} m) at rest. -->",
-        xml_text(&mech.name),
+        comment_text(&mech.name),
         env!("CARGO_PKG_VERSION"),
         mech.geometry.home_z_m
     );

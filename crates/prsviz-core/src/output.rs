@@ -138,6 +138,17 @@ fn replace(
     interruptible: bool,
     write: impl FnOnce(&mut dyn Write) -> Result<()>,
 ) -> Result<()> {
+    let (tmp, _registered) = stage(path, interruptible, write)?;
+    persist(tmp, path)
+}
+
+/// Writes what will become `path` into a temporary file beside it (registered for removal on
+/// a signal while the guard lives).
+fn stage(
+    path: &Path,
+    interruptible: bool,
+    write: impl FnOnce(&mut dyn Write) -> Result<()>,
+) -> Result<(tempfile::NamedTempFile, interrupt::TemporaryFile)> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -153,7 +164,7 @@ fn replace(
     let tmp = builder
         .tempfile_in(dir)
         .with_context(|| format!("cannot create a file in {}", dir.display()))?;
-    let _registered = interrupt::TemporaryFile::register(tmp.path());
+    let registered = interrupt::TemporaryFile::register(tmp.path());
     let mut out = Interruptible {
         inner: BufWriter::with_capacity(1 << 20, tmp),
         interruptible,
@@ -167,10 +178,127 @@ fn replace(
     if interruptible {
         interrupt::check(String::new)?;
     }
+    Ok((tmp, registered))
+}
+
+/// Moves a staged file into place.
+fn persist(tmp: tempfile::NamedTempFile, path: &Path) -> Result<()> {
     tmp.persist(path)
         .map_err(|e| e.error)
         .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
+}
+
+/// What one output of a command writes.
+type Writer<'a> = Box<dyn FnOnce(&mut dyn Write) -> Result<()> + 'a>;
+
+/// The outputs of a command that writes several files, written together whole or not at all:
+/// each is written in full first (a regular file to its temporary file beside it; standard
+/// output or a device into memory), and only when every one is written are they moved into
+/// place, in the order added. An error, a full disk or a signal while any is written leaves
+/// none of them, and every old file intact.
+#[derive(Default)]
+pub struct Outputs<'a> {
+    files: Vec<(PathBuf, Writer<'a>)>,
+}
+
+impl<'a> Outputs<'a> {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds an output: `write` produces its bytes.
+    pub fn add(
+        &mut self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> Result<()> + 'a,
+    ) -> &mut Self {
+        self.files.push((path.to_path_buf(), Box::new(write)));
+        self
+    }
+
+    /// Writes every output, or none.
+    pub fn write(self) -> Result<()> {
+        enum Staged {
+            File(tempfile::NamedTempFile, interrupt::TemporaryFile, PathBuf),
+            Bytes(Vec<u8>, PathBuf),
+        }
+        let mut staged = Vec::with_capacity(self.files.len());
+        for (path, write) in self.files {
+            let shown = path.display().to_string();
+            match resolve(&path)? {
+                Target::Regular(target) => {
+                    let (tmp, guard) = stage(&target, true, write)
+                        .with_context(|| format!("nothing was written to {shown}"))?;
+                    staged.push(Staged::File(tmp, guard, target));
+                }
+                Target::Stdout | Target::Special(_) => {
+                    let mut bytes = Vec::new();
+                    write(&mut bytes).with_context(|| format!("while writing {shown}"))?;
+                    staged.push(Staged::Bytes(bytes, path));
+                }
+            }
+        }
+        interrupt::check(String::new)?;
+        for s in staged {
+            match s {
+                Staged::File(tmp, _guard, target) => persist(tmp, &target)?,
+                Staged::Bytes(bytes, path) => {
+                    write_whole(&path, |w| Ok(w.write_all(&bytes)?))?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Refuses a command whose outputs alias: an output that is the same file as one of its
+/// inputs, or as another of its outputs, compared by the file's identity (links followed, hard
+/// links seen through), not by the path's spelling. Each pair is `(what, path)`, `what` the
+/// option that names it (`--out`, `--log`, `the trajectory`); standard output (`-`) aliases
+/// nothing. Called before anything is written.
+pub fn check_distinct(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
+    for (k, (what, out)) in outputs.iter().enumerate() {
+        if is_stdout(out) {
+            continue;
+        }
+        for (other_what, other) in inputs.iter().chain(&outputs[..k]) {
+            if !is_stdout(other) && same_file(out, other) {
+                anyhow::bail!(
+                    "{what} {} is the same file as {other_what} {}: nothing was written",
+                    out.display(),
+                    other.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether two paths name one file: by identity where both exist, else by where writing them
+/// would land (the final target of any links, in its folder's canonical path).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match same_file::is_same_file(a, b) {
+        Ok(same) => same,
+        Err(_) => match (landing(a), landing(b)) {
+            (Some(x), Some(y)) => x == y,
+            _ => false,
+        },
+    }
+}
+
+/// Where a write to `path` lands: links followed, the folder made canonical.
+fn landing(path: &Path) -> Option<PathBuf> {
+    if let Ok(p) = std::fs::canonicalize(path) {
+        return Some(p);
+    }
+    let target = dangling_target(path).ok()?;
+    let name = target.file_name()?;
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    Some(std::fs::canonicalize(dir).ok()?.join(name))
 }
 
 /// A writer that, when `interruptible`, fails once a signal has asked the command to stop, so a

@@ -31,11 +31,14 @@ impl Axis {
         }
     }
 
+    /// The `k`-th value, never outside [start, stop] (rounding of the step could put the last
+    /// value an ulp beyond STOP).
     pub fn value(&self, k: usize) -> f64 {
         if self.count <= 1 {
             self.start
         } else {
-            self.start + (self.stop - self.start) * k as f64 / (self.count - 1) as f64
+            let v = self.start + (self.stop - self.start) * k as f64 / (self.count - 1) as f64;
+            v.clamp(self.start.min(self.stop), self.start.max(self.stop))
         }
     }
 

@@ -2,6 +2,23 @@
 //! by mechanism and trajectory files.
 
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Deserializer};
+
+/// A TOML array of exactly `N` values. serde's `[T; N]` reads the first `N` of a longer array
+/// and drops the rest without a word (a four-number `gravity_mps2` was taken as its first
+/// three); this refuses any other length, and the error names the line and the field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exactly<T, const N: usize>(pub [T; N]);
+
+impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Exactly<T, N> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let values = Vec::<T>::deserialize(d)?;
+        let len = values.len();
+        <[T; N]>::try_from(values).map(Exactly).map_err(|_| {
+            serde::de::Error::invalid_length(len, &format!("an array of {N} numbers").as_str())
+        })
+    }
+}
 
 /// A TOML syntax or schema error at a place in a named source.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

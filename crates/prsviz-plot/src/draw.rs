@@ -3,22 +3,30 @@
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use prsviz_render::palette;
 
 use super::{PlotKind, PlotSpec};
 use prsviz_core::export::ExportRecord;
 use prsviz_core::sweep::SweepRecord;
 use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
 
-/// One colour per leg in every plot (Okabe–Ito: distinct for colour-blind readers too).
+/// One colour per leg in every plot ([`palette::LEGS`]).
 pub const LEG_COLOURS: [RGBColor; 3] = [
-    RGBColor(0x00, 0x72, 0xB2),
-    RGBColor(0xE6, 0x9F, 0x00),
-    RGBColor(0x00, 0x9E, 0x73),
+    rgb(palette::LEGS[0]),
+    rgb(palette::LEGS[1]),
+    rgb(palette::LEGS[2]),
 ];
-pub(super) const INK: RGBColor = RGBColor(0x22, 0x26, 0x2c);
+pub(super) const INK: RGBColor = rgb(palette::INK);
 const GRID: RGBColor = RGBColor(0xe4, 0xe6, 0xea);
-const MASK: RGBColor = RGBColor(0xd5, 0xd7, 0xdb);
-const OUTLINE: RGBColor = RGBColor(0xd6, 0x27, 0x28);
+/// Cells no leg reaches.
+const MASK: RGBColor = rgb(palette::UNREACHABLE);
+/// The near-singular outline.
+const OUTLINE: RGBColor = rgb(palette::NEAR_SINGULAR);
+
+/// A palette colour for plotters.
+const fn rgb(c: palette::Srgb8) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
 pub(super) const FONT: &str = "sans-serif";
 
 /// Registers the embedded DejaVu Sans as plotters' sans-serif (no system fonts needed).
@@ -73,7 +81,7 @@ pub struct MapPanel {
 }
 
 /// The colour of cells where M_i ≤ 0 on ICI maps: the window's map uses the same.
-pub const NOT_DOMINANT: RGBColor = RGBColor(0xc9, 0xb3, 0xe6);
+pub const NOT_DOMINANT: RGBColor = rgb(palette::NOT_DOMINANT);
 
 pub enum Figure {
     Lines {

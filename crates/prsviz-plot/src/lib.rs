@@ -21,7 +21,7 @@ use rayon::prelude::*;
 use prsviz_core::choice::Choice;
 use prsviz_core::export::ExportRecord;
 use prsviz_core::model::{AnalysisOptions, Mechanism};
-use prsviz_core::output::write_atomically;
+use prsviz_core::output::Outputs;
 use prsviz_core::sweep::{self, Axis, SweepRecord};
 use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
 
@@ -292,16 +292,20 @@ pub fn data_path(plot: &Path) -> PathBuf {
     plot.with_extension("csv")
 }
 
-fn write_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<()> {
-    write_atomically(path, |out| {
+/// What writes `rows` as CSV (the data beside a figure), owning them until it runs.
+fn csv_of<T: serde::Serialize + 'static>(rows: Vec<T>) -> Writer {
+    Box::new(move |out: &mut dyn std::io::Write| {
         let mut w = csv::Writer::from_writer(out);
-        for r in rows {
+        for r in &rows {
             w.serialize(r)?;
         }
         w.flush()?;
         Ok(())
     })
 }
+
+/// What writes one output.
+type Writer = Box<dyn FnOnce(&mut dyn std::io::Write) -> Result<()>>;
 
 /// Makes one plot: computes its data, writes the CSV beside `out`, draws the figure.
 pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
@@ -318,7 +322,7 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("cannot create {}", parent.display()))?;
     }
-    let figure = if spec.kind == PlotKind::Crosstalk {
+    let (figure, csv) = if spec.kind == PlotKind::Crosstalk {
         let Some(c) = &spec.crosstalk else {
             bail!("plot crosstalk needs its step and gains");
         };
@@ -328,8 +332,7 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
             .iter()
             .map(|s| prsviz_core::export::SimulationRecord::of(mech, s))
             .collect::<Result<_>>()?;
-        write_csv(&data_path(out), &rows)?;
-        draw::crosstalk_figure(&run, &spec.subtitle)
+        (draw::crosstalk_figure(&run, &spec.subtitle), csv_of(rows))
     } else if spec.kind == PlotKind::FrequencyMap {
         let Some(k) = spec.stiffness else {
             bail!(
@@ -337,38 +340,43 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
             );
         };
         let rows = frequency_rows(mech, &spec.alpha, &spec.beta, spec.z.start, k);
-        write_csv(&data_path(out), &rows)?;
-        draw::frequency_figure(spec, &rows, k)
+        let figure = draw::frequency_figure(spec, &rows, k);
+        (figure, csv_of(rows))
     } else if spec.kind.needs_trajectory() {
         let Some(traj) = &spec.trajectory else {
             bail!("plot `{}` needs --trajectory", spec.kind.name());
         };
         let rows = trajectory_rows(mech, traj, spec.samples)
             .with_context(|| format!("trajectory `{}` leaves the workspace", traj.name()))?;
-        write_csv(&data_path(out), &rows)?;
-        draw::trajectory_figure(spec, traj, &rows)
+        let figure = draw::trajectory_figure(spec, traj, &rows);
+        (figure, csv_of(rows))
     } else {
         let rows = sweep_rows(mech, &spec.alpha, &spec.beta, &spec.z);
-        write_csv(&data_path(out), &rows)?;
-        draw::sweep_figure(spec, &rows)?
+        let figure = draw::sweep_figure(spec, &rows)?;
+        (figure, csv_of(rows))
     };
-    match format {
+    let (width, height) = (spec.width, spec.height);
+    let picture: Writer = match format {
         Format::Png => {
-            let rgb = draw::render_png(&figure, spec.width, spec.height)?;
-            write_atomically(out, |w| {
+            let rgb = draw::render_png(&figure, width, height)?;
+            Box::new(move |w: &mut dyn std::io::Write| {
                 use image::ImageEncoder;
                 image::codecs::png::PngEncoder::new(w).write_image(
                     &rgb,
-                    spec.width,
-                    spec.height,
+                    width,
+                    height,
                     image::ExtendedColorType::Rgb8,
                 )?;
                 Ok(())
             })
         }
         Format::Svg => {
-            let svg = draw::render_svg(&figure, spec.width, spec.height)?;
-            write_atomically(out, |w| Ok(w.write_all(svg.as_bytes())?))
+            let svg = draw::render_svg(&figure, width, height)?;
+            Box::new(move |w: &mut dyn std::io::Write| Ok(w.write_all(svg.as_bytes())?))
         }
-    }
+    };
+    // The data and the figure are written together, or neither is.
+    let mut outputs = Outputs::new();
+    outputs.add(&data_path(out), csv).add(out, picture);
+    outputs.write()
 }

@@ -9,7 +9,7 @@ use plotters::prelude::*;
 
 use super::draw::{self, FONT, INK};
 use prsviz_core::design::table::DesignTable;
-use prsviz_core::output::write_atomically;
+use prsviz_core::output::Outputs;
 
 pub use prsviz_core::design::table::{lower_is_better, non_dominated};
 
@@ -34,7 +34,9 @@ pub fn pareto(
         draw_pareto(&root, &points, &front, x, y, x_low, y_low)?;
         root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     }
-    write_atomically(out, |wr| {
+    // The figure and its data are written together, or neither is.
+    let mut outputs = Outputs::new();
+    outputs.add(out, |wr| {
         use image::ImageEncoder;
         image::codecs::png::PngEncoder::new(wr).write_image(
             &rgb,
@@ -43,8 +45,8 @@ pub fn pareto(
             image::ExtendedColorType::Rgb8,
         )?;
         Ok(())
-    })?;
-    write_atomically(&super::data_path(out), |wr| {
+    });
+    outputs.add(&super::data_path(out), |wr| {
         let mut c = csv::Writer::from_writer(wr);
         let mut header = table.header.clone();
         header.push("pareto".into());
@@ -56,7 +58,8 @@ pub fn pareto(
         }
         c.flush()?;
         Ok(())
-    })?;
+    });
+    outputs.write()?;
     Ok((points.len(), front.iter().filter(|f| **f).count()))
 }
 

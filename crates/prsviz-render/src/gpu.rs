@@ -815,16 +815,12 @@ impl Gpu<'_> {
         shading: Shading,
         antialiasing: Antialiasing,
     ) -> Result<Vec<u8>, RenderError> {
-        if self
-            .target
-            .as_ref()
-            .is_none_or(|t| t.size() != (width, height))
-        {
-            *self.target = Some(ViewTarget::new(self.device, width, height)?);
-        }
-        let Some(target) = self.target.as_ref() else {
-            return Err(RenderError::Readback("no target".into()));
+        // The target of the last frame serves again at the same size.
+        let target = match self.target.take() {
+            Some(t) if t.size() == (width, height) => t,
+            _ => ViewTarget::new(self.device, width, height)?,
         };
+        let target = &*self.target.insert(target);
         self.renderer.render(
             self.device,
             self.queue,

@@ -13,6 +13,7 @@ pub mod frames;
 pub mod gpu;
 pub mod mesh;
 pub mod overlay;
+pub mod palette;
 pub mod runtime_dir;
 pub mod scene;
 pub mod video;

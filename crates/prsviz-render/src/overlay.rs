@@ -109,11 +109,7 @@ pub struct OverlayInfo {
     pub ghost: Option<String>,
 }
 
-const INK: [u8; 3] = [0x22, 0x26, 0x2c];
-const MUTED: [u8; 3] = [0x5a, 0x61, 0x6b];
-const WARN: [u8; 3] = [0xc0, 0x2b, 0x1e];
-/// The ghost's colour ([`super::scene::GHOST_COLOUR`]) as the ghost shows it, half over white.
-pub const GHOST_SRGB: [u8; 3] = [0xf2, 0x8a, 0x30];
+use crate::palette::{GHOST, INK, MUTED, WARNING};
 
 /// Nice tick values over [min, max]: steps of 1, 2 or 5 × 10^k, about five of them.
 pub fn ticks(min: f64, max: f64) -> Vec<f64> {
@@ -144,6 +140,75 @@ pub fn tick_labels(min: f64, max: f64) -> Vec<(f64, String)> {
         .collect()
 }
 
+/// Where the ICI colour bar and its parts go in a view `width` × `height` (pixels, or the
+/// window's points) at text scale `scale` (1 at 720 px high): the headless frames and the
+/// window's 3D view both place the bar, its ticks and the legs' marks with this, so the two
+/// agree. The bar stands at the right edge, from 20 % of the height down over 56 % of it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ColourBarLayout {
+    pub scale: f32,
+    /// The bar's left, top, width and height.
+    pub x: f32,
+    pub y: f32,
+    pub w: f32,
+    pub h: f32,
+    /// The size of the title ("ICI") and of the tick and leg labels.
+    pub title_size: f32,
+    pub label_size: f32,
+}
+
+impl ColourBarLayout {
+    /// The layout for a view of `width` × `height`, whose widest tick label at `scale` is
+    /// `label_w` wide (measured by the caller's font).
+    pub fn new(width: f32, height: f32, scale: f32, label_w: f32) -> Self {
+        let w = (18.0 * scale).round();
+        Self {
+            scale,
+            x: width - (30.0 * scale + label_w + 16.0 * scale).trunc() - w,
+            y: (0.20 * height).round(),
+            w,
+            h: (0.56 * height).round(),
+            title_size: 19.0 * scale,
+            label_size: 16.0 * scale,
+        }
+    }
+
+    /// The scale of a view `height` high: 1 at 720, never below `min` (the window keeps its
+    /// text legible in a small view).
+    pub fn scale_for(height: f32, min: f32) -> f32 {
+        (height / 720.0).max(min)
+    }
+
+    /// The height of `ici` on the bar (its centre line; the top row is the map's maximum).
+    pub fn y_of(&self, colormap: &IciColormap, ici: f64) -> f32 {
+        self.y + (1.0 - colormap.unit(ici) as f32) * (self.h - 1.0)
+    }
+
+    /// Each tick's height and label.
+    pub fn ticks(&self, colormap: &IciColormap) -> Vec<(f32, String)> {
+        tick_labels(colormap.min, colormap.max)
+            .into_iter()
+            .map(|(t, label)| (self.y_of(colormap, t), label))
+            .collect()
+    }
+
+    /// The legs' marks, lowest ICI first, grouped where their labels would overlap (within a
+    /// label's height of the group's first): each group's height and its legs (0-based).
+    pub fn leg_groups(&self, colormap: &IciColormap, ici: [f64; 3]) -> Vec<(f32, Vec<usize>)> {
+        let mut order: Vec<usize> = (0..3).collect();
+        order.sort_by(|&a, &b| ici[a].total_cmp(&ici[b]));
+        let mut groups: Vec<(f32, Vec<usize>)> = Vec::new();
+        for i in order {
+            let y = self.y_of(colormap, ici[i]).round();
+            match groups.last_mut() {
+                Some((y0, legs)) if (y - *y0).abs() < self.label_size => legs.push(i),
+                _ => groups.push((y, vec![i])),
+            }
+        }
+        groups
+    }
+}
+
 /// Draws the colour bar with its ticks and leg markers, the leg labels, and (optionally) the text.
 pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo) {
     let Ok(font) = FontRef::try_from_slice(FONT_TTF) else {
@@ -152,18 +217,19 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
     let s = canvas.height as f32 / 720.0;
     let size = 19.0 * s;
     let small = 16.0 * s;
-    // The colour bar: right edge, 60 % of the height.
-    let bar_w = (18.0 * s).round() as i32;
-    let bar_h = (0.56 * canvas.height as f32).round() as i32;
-    let label_w = canvas.text_width(&font, "0.00", small);
-    let bar_x = canvas.width as i32 - (30.0 * s + label_w + 16.0 * s) as i32 - bar_w;
-    let bar_y = (0.20 * canvas.height as f32).round() as i32;
+    let bar = ColourBarLayout::new(
+        canvas.width as f32,
+        canvas.height as f32,
+        s,
+        canvas.text_width(&font, "0.00", small),
+    );
+    let (bar_x, bar_y, bar_w, bar_h) = (bar.x as i32, bar.y as i32, bar.w as i32, bar.h as i32);
     canvas.text(
         &font,
         "ICI",
-        bar_x as f32 + 0.5 * bar_w as f32 - 0.5 * canvas.text_width(&font, "ICI", size),
-        bar_y as f32 - 14.0 * s,
-        size,
+        bar.x + 0.5 * bar.w - 0.5 * canvas.text_width(&font, "ICI", bar.title_size),
+        bar.y - 14.0 * s,
+        bar.title_size,
         INK,
     );
     for row in 0..bar_h {
@@ -176,9 +242,7 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
     canvas.fill_rect(bar_x - 1, bar_y + bar_h, bar_w + 2, 1, MUTED, 0.8);
     canvas.fill_rect(bar_x - 1, bar_y, 1, bar_h, MUTED, 0.8);
     canvas.fill_rect(bar_x + bar_w, bar_y, 1, bar_h, MUTED, 0.8);
-    let y_of = |ici: f64| bar_y as f32 + (1.0 - colormap.unit(ici) as f32) * (bar_h - 1) as f32;
-    for (t, label) in tick_labels(colormap.min, colormap.max) {
-        let y = y_of(t);
+    for (y, label) in bar.ticks(colormap) {
         canvas.fill_rect(
             bar_x + bar_w,
             y.round() as i32,
@@ -190,40 +254,37 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
         canvas.text(
             &font,
             &label,
-            bar_x as f32 + bar_w as f32 + 9.0 * s,
+            bar.x + bar.w + 9.0 * s,
             y + 0.35 * small,
             small,
             MUTED,
         );
     }
-    // Each leg's ICI as a numbered notch left of the bar; labels that would overlap are set
-    // side by side.
+    // Each leg's ICI as a numbered notch left of the bar; the labels of a group whose marks
+    // would overlap are set side by side.
     if let Some((ici, _)) = info.coupling {
-        let mut order: Vec<usize> = (0..3).collect();
-        order.sort_by(|&a, &b| ici[a].total_cmp(&ici[b]));
-        let mut placed: Vec<(f32, f32)> = Vec::new();
-        for &i in &order {
-            let y = y_of(ici[i]).round();
+        for (y, legs) in bar.leg_groups(colormap, ici) {
             let x = bar_x - (6.0 * s) as i32;
-            canvas.fill_rect(
-                x,
-                y as i32 - (1.0 * s) as i32,
-                (5.0 * s) as i32,
-                (3.0 * s).max(2.0) as i32,
-                INK,
-                1.0,
-            );
-            let label = format!("{}", i + 1);
-            let w = canvas.text_width(&font, &label, small);
-            let mut lx = x as f32 - w - 3.0 * s;
-            while placed
-                .iter()
-                .any(|(px, py)| (py - y).abs() < small && (px - lx).abs() < w + 4.0 * s)
-            {
-                lx -= w + 4.0 * s;
+            let mut lx = x as f32 - 3.0 * s;
+            for (k, &i) in legs.iter().enumerate() {
+                let y = if k == 0 {
+                    y
+                } else {
+                    bar.y_of(colormap, ici[i]).round()
+                };
+                canvas.fill_rect(
+                    x,
+                    y as i32 - (1.0 * s) as i32,
+                    (5.0 * s) as i32,
+                    (3.0 * s).max(2.0) as i32,
+                    INK,
+                    1.0,
+                );
+                let label = format!("{}", i + 1);
+                let w = canvas.text_width(&font, &label, small);
+                lx -= w + if k == 0 { 0.0 } else { 4.0 * s };
+                canvas.text(&font, &label, lx, y + 0.35 * small, small, INK);
             }
-            placed.push((lx, y));
-            canvas.text(&font, &label, lx, y + 0.35 * small, small, INK);
         }
     }
     for (i, pos) in info.leg_labels.iter().enumerate() {
@@ -283,7 +344,7 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
         let right = canvas.width as f32 - 20.0 * s;
         let x = right - width;
         let sw = (12.0 * s) as i32;
-        canvas.fill_rect((x - 18.0 * s) as i32, y - sw, sw, sw, GHOST_SRGB, 0.8);
+        canvas.fill_rect((x - 18.0 * s) as i32, y - sw, sw, sw, GHOST, 0.8);
         canvas.text(&font, &text, x, y as f32, small, INK);
     }
     // Warnings at the bottom left, on a pale backing so they read over any part.
@@ -300,7 +361,7 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
             [0xff, 0xff, 0xff],
             0.75,
         );
-        canvas.text(&font, &text, 24.0 * s, y, size, WARN);
+        canvas.text(&font, &text, 24.0 * s, y, size, WARNING);
         y -= line;
     }
 }

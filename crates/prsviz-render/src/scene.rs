@@ -122,6 +122,22 @@ impl Default for IciColormap {
 }
 
 impl IciColormap {
+    /// A range given by a user: within the index's own range, 0 ≤ `min` < `max` ≤ 1
+    /// (ICI = 1 − e^(−δ)); the message says so otherwise.
+    pub fn checked(min: f64, max: f64) -> Result<Self, String> {
+        if !(min.is_finite() && max.is_finite() && min < max) {
+            return Err(format!(
+                "the ICI range {min}:{max} needs finite MIN below MAX"
+            ));
+        }
+        if min < 0.0 || max > 1.0 {
+            return Err(format!(
+                "the ICI range {min}:{max}: the ICI lies in 0 to 1, so must MIN and MAX"
+            ));
+        }
+        Ok(Self { min, max })
+    }
+
     /// The position of `ici` in the range, clamped to [0, 1].
     pub fn unit(&self, ici: f64) -> f64 {
         ((ici - self.min) / (self.max - self.min)).clamp(0.0, 1.0)

@@ -23,26 +23,34 @@ use super::frames::Frame;
 /// The program run.
 pub const FFMPEG: &str = "ffmpeg";
 
-/// Why ffmpeg cannot be used, or `None` when `ffmpeg -version` runs.
+/// Why ffmpeg (which encodes) or ffprobe (which checks the result) cannot be used, or `None`
+/// when `-version` of both runs.
 pub fn ffmpeg_missing() -> Option<String> {
-    match Command::new(FFMPEG)
-        .arg("-version")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-    {
-        Ok(s) if s.success() => None,
-        Ok(s) => Some(format!("`{FFMPEG} -version` failed ({s})")),
-        Err(e) => Some(format!(
-            "--video needs the `{FFMPEG}` program, which could not be run ({e}): install the \
-             `ffmpeg` package (Debian and Ubuntu: apt-get install ffmpeg)"
-        )),
-    }
+    [FFMPEG, FFPROBE].into_iter().find_map(|program| {
+        match Command::new(program)
+            .arg("-version")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+        {
+            Ok(s) if s.success() => None,
+            Ok(s) => Some(format!("`{program} -version` failed ({s})")),
+            Err(e) => Some(format!(
+                "--video needs the `{program}` program, which could not be run ({e}): install \
+                 the `ffmpeg` package (Debian and Ubuntu: apt-get install ffmpeg)"
+            )),
+        }
+    })
 }
 
 /// An H.264 encoder running in ffmpeg, fed frame by frame.
 pub struct VideoWriter {
     child: Child,
+    /// The registrations that let a signal's backstop end ffmpeg and remove the partial file.
+    _registered: (
+        prsviz_core::interrupt::ChildProcess,
+        prsviz_core::interrupt::TemporaryFile,
+    ),
     stdin: Option<ChildStdin>,
     width: u32,
     height: u32,
@@ -91,8 +99,13 @@ impl VideoWriter {
             .spawn()
             .with_context(|| format!("cannot start {FFMPEG}"))?;
         let stdin = child.stdin.take();
+        let registered = (
+            prsviz_core::interrupt::ChildProcess::register(child.id()),
+            prsviz_core::interrupt::TemporaryFile::register(&temp),
+        );
         Ok(Self {
             child,
+            _registered: registered,
             stdin,
             width,
             height,
@@ -159,6 +172,27 @@ impl VideoWriter {
             let _ = std::fs::remove_file(&self.temp);
             bail!("{FFMPEG} failed ({status}): {}", err.trim());
         }
+        // ffmpeg can exit 0 having written less than it was given (a full disk): the video
+        // counts as written only when it holds every frame sent.
+        match video_frames(&self.temp) {
+            Ok(n) if n == self.frames as u64 => {}
+            Ok(n) => {
+                let _ = std::fs::remove_file(&self.temp);
+                bail!(
+                    "the video holds {n} of the {} frames sent ({FFMPEG} exited 0: a full disk?); \
+                     nothing was written to {}",
+                    self.frames,
+                    self.out.display()
+                );
+            }
+            Err(e) => {
+                let _ = std::fs::remove_file(&self.temp);
+                return Err(e.context(format!(
+                    "the video could not be checked; nothing was written to {}",
+                    self.out.display()
+                )));
+            }
+        }
         std::fs::rename(&self.temp, &self.out).with_context(|| {
             format!("cannot move the video into place at {}", self.out.display())
         })?;
@@ -178,6 +212,29 @@ impl Drop for VideoWriter {
             let _ = std::fs::remove_file(&self.temp);
         }
     }
+}
+
+/// The program that counts a video's frames.
+pub const FFPROBE: &str = "ffprobe";
+
+/// The number of video frames (packets) in the file at `path`, as ffprobe counts them.
+fn video_frames(path: &Path) -> Result<u64> {
+    let out = Command::new(FFPROBE)
+        .args(["-v", "error", "-select_streams", "v:0", "-count_packets"])
+        .args(["-show_entries", "stream=nb_read_packets", "-of", "csv=p=0"])
+        .arg(path)
+        .stdin(Stdio::null())
+        .output()
+        .with_context(|| {
+            format!("cannot run `{FFPROBE}` (it comes with ffmpeg: apt-get install ffmpeg)")
+        })?;
+    // A file ffprobe cannot read holds no frames.
+    let text = String::from_utf8_lossy(&out.stdout);
+    Ok(if out.status.success() {
+        text.trim().parse().unwrap_or(0)
+    } else {
+        0
+    })
 }
 
 /// fps as ffmpeg's rational `N/D` with D a power of ten up to 1000.

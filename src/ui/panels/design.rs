@@ -11,7 +11,7 @@ use eframe::egui::{self, SliderClamping};
 use super::WARNING;
 use crate::ui::session::Session;
 pub use prsviz_core::design::home_travel;
-use prsviz_core::design::{self, DesignField, GlobalIndices, INDEX_NAMES, Region};
+use prsviz_core::design::{self, DesignField, GlobalIndices, INDEX_NAMES, Region, Xyz};
 use prsviz_core::model::Mechanism;
 
 /// One editable number of the design.
@@ -112,11 +112,11 @@ impl Field {
             Field::RailMin => DesignField::RailMin,
             Field::RailMax => DesignField::RailMax,
             Field::PlatformMass => DesignField::PlatformMass,
-            Field::PlatformIxx => DesignField::PlatformInertia(0),
-            Field::PlatformIyy => DesignField::PlatformInertia(1),
-            Field::PlatformIzz => DesignField::PlatformInertia(2),
+            Field::PlatformIxx => DesignField::PlatformInertia(Xyz::X),
+            Field::PlatformIyy => DesignField::PlatformInertia(Xyz::Y),
+            Field::PlatformIzz => DesignField::PlatformInertia(Xyz::Z),
             Field::LinkMass => DesignField::LinkMass,
-            Field::LinkIxx => DesignField::LinkInertia(0),
+            Field::LinkIxx => DesignField::LinkInertia(Xyz::X),
             Field::SliderMass => DesignField::SliderMass,
         })
     }
@@ -314,11 +314,10 @@ impl DesignPanel {
                 let path = self.save_path.clone();
                 self.save(session, &path);
             }
-            let base = session
-                .state
-                .mechanism
-                .as_ref()
-                .map_or_else(|| "paper".to_owned(), |s| s.base().label());
+            let base = session.state.mechanism.as_ref().map_or_else(
+                || prsviz_core::model::mechanism::DEFAULT_PRESET.to_owned(),
+                |s| s.base().label(),
+            );
             if ui
                 .button("reset")
                 .on_hover_text(format!("Back to {base}, as it was loaded"))

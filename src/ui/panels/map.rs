@@ -15,8 +15,8 @@ use super::readouts::unsigned_zero;
 use crate::ui::session::Session;
 use prsviz_core::model::{AnalysisOptions, Mechanism, Pose, PoseClass, RailEnds};
 use prsviz_core::sweep::{self, Axis, TiltCell};
-use prsviz_render::IciColormap;
 use prsviz_render::overlay::tick_labels;
+use prsviz_render::{IciColormap, palette};
 
 /// The map's range: ±60° in α and β, the range of the pose sliders.
 pub const MAP_HALF_DEG: f64 = 60.0;
@@ -25,14 +25,11 @@ pub const MAP_CELLS: usize = 121;
 /// Texels a cell in the map's texture (room for the curves on the cell edges).
 const TEXELS: usize = 3;
 
-/// A leg cannot reach.
-pub const UNREACHABLE: Color32 = Color32::from_rgb(0x9a, 0x9e, 0xa6);
-/// J near-singular.
-pub const SINGULAR: Color32 = Color32::from_rgb(0xd6, 0x27, 0x28);
-/// Beyond the singularity of J (det J of the other sign from home).
-pub const BEYOND: Color32 = Color32::from_rgb(0x6b, 0x2a, 0x2a);
-/// M_i ≤ 0 for some leg: not diagonally dominant.
-pub const NOT_DOMINANT: Color32 = Color32::from_rgb(0xc9, 0xb3, 0xe6);
+/// The classes' colours (the palette's, as the figures draw them).
+pub const UNREACHABLE: Color32 = super::srgb(palette::UNREACHABLE);
+pub const SINGULAR: Color32 = super::srgb(palette::NEAR_SINGULAR);
+pub const BEYOND: Color32 = super::srgb(palette::BEYOND);
+pub const NOT_DOMINANT: Color32 = super::srgb(palette::NOT_DOMINANT);
 
 /// What one cell of the map is.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -16,16 +16,18 @@ pub mod view_3d;
 
 use eframe::egui::{self, Color32};
 
-use prsviz_plot::LEG_COLOURS;
-
 /// Leg i's colour (0-based): the same in every plot, readout and mark.
 pub fn leg_colour(i: usize) -> Color32 {
-    let c = LEG_COLOURS[i];
-    Color32::from_rgb(c.0, c.1, c.2)
+    srgb(prsviz_render::palette::LEGS[i])
+}
+
+/// A palette colour for egui.
+pub const fn srgb(c: prsviz_render::palette::Srgb8) -> Color32 {
+    Color32::from_rgb(c[0], c[1], c[2])
 }
 
 /// The colour of warnings and errors.
-pub const WARNING: Color32 = Color32::from_rgb(0xc0, 0x2b, 0x1e);
+pub const WARNING: Color32 = srgb(prsviz_render::palette::WARNING);
 
 /// What a file field asked for this frame.
 pub struct FileField {

@@ -59,7 +59,12 @@ impl PlaybackPanel {
                 {
                     chosen = Some(None);
                 }
-                for b in trajectory::builtins() {
+                // A broken built-in (a build defect) lists none and says why.
+                let builtins = trajectory::builtins().unwrap_or_else(|e| {
+                    ui.colored_label(super::WARNING, e.to_string());
+                    &[]
+                });
+                for b in builtins {
                     if ui
                         .selectable_label(current == b.name, &b.name)
                         .on_hover_text(&b.description)

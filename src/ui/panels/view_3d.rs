@@ -9,9 +9,11 @@ use super::leg_colour;
 use crate::ui::paint::{self, WindowPipelines};
 use crate::ui::session::Session;
 use prsviz_render::frames::{self, Frame, FrameStyle};
-use prsviz_render::overlay::{OverlayInfo, tick_labels};
+use prsviz_render::overlay::{ColourBarLayout, OverlayInfo};
 use prsviz_render::scene::Scene;
-use prsviz_render::{Antialiasing, Camera, Gpu, IciColormap, Renderer, Shading, ViewTarget};
+use prsviz_render::{
+    Antialiasing, Camera, Gpu, IciColormap, Renderer, Shading, ViewTarget, palette,
+};
 
 /// What a drawn view shows; it is drawn again only when this changes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -251,17 +253,25 @@ fn steer(ui: &egui::Ui, response: &egui::Response, camera: &mut Camera, scene: &
     }
 }
 
-/// The ICI colour bar at the view's right, with ticks over the colour map's range and a mark for
-/// each leg's value.
+/// The ICI colour bar at the view's right, laid out as the headless frames lay it out
+/// ([`ColourBarLayout`]), with ticks over the colour map's range and a mark for each leg's
+/// value; its text is never smaller than 12 points.
 fn colour_bar(
     painter: &egui::Painter,
     rect: egui::Rect,
     colormap: &IciColormap,
     info: &OverlayInfo,
 ) {
+    let scale = ColourBarLayout::scale_for(rect.height(), 0.75);
+    let label_font = egui::FontId::proportional(16.0 * scale);
+    let label_w = painter
+        .layout_no_wrap("0.00".into(), label_font.clone(), Color32::PLACEHOLDER)
+        .size()
+        .x;
+    let layout = ColourBarLayout::new(rect.width(), rect.height(), scale, label_w);
     let bar = egui::Rect::from_min_size(
-        rect.right_top() + egui::vec2(-56.0, 40.0),
-        egui::vec2(16.0, (rect.height() * 0.5).max(60.0)),
+        rect.min + egui::vec2(layout.x, layout.y),
+        egui::vec2(layout.w, layout.h),
     );
     let steps = 64;
     for k in 0..steps {
@@ -278,70 +288,64 @@ fn colour_bar(
             Color32::from_rgb(r, g, b),
         );
     }
+    let ink = super::srgb(palette::INK);
+    let muted = super::srgb(palette::MUTED);
     if let Some(name) = &info.ghost {
-        let [r, g, b] = prsviz_render::overlay::GHOST_SRGB;
-        let y = bar.bottom() + 30.0;
+        let y = bar.bottom() + 30.0 * scale;
         let galley = painter.layout_no_wrap(
             format!("ghost: A, {name}"),
-            egui::FontId::proportional(13.0),
-            Color32::from_gray(40),
+            egui::FontId::proportional(13.0_f32.max(16.0 * scale)),
+            ink,
         );
         let at = egui::pos2(rect.right() - 12.0 - galley.size().x, y);
         painter.rect_filled(
             egui::Rect::from_min_size(at - egui::vec2(16.0, -2.0), egui::vec2(11.0, 11.0)),
             1.0,
-            Color32::from_rgb(r, g, b),
+            super::srgb(palette::GHOST),
         );
-        painter.galley(at, galley, Color32::from_gray(40));
+        painter.galley(at, galley, ink);
     }
     painter.text(
-        bar.center_top() - egui::vec2(0.0, 6.0),
+        bar.center_top() - egui::vec2(0.0, 6.0 * scale),
         egui::Align2::CENTER_BOTTOM,
         "ICI",
-        egui::FontId::proportional(14.0),
-        Color32::from_gray(40),
+        egui::FontId::proportional(layout.title_size),
+        ink,
     );
-    // Every other tick of the headless bar: the window's bar is shorter.
-    for (v, label) in tick_labels(colormap.min, colormap.max)
-        .into_iter()
-        .step_by(2)
-    {
-        let y = bar.bottom() - (colormap.unit(v) as f32) * bar.height();
+    for (y, label) in layout.ticks(colormap) {
+        let y = rect.top() + y;
+        painter.line_segment(
+            [
+                egui::pos2(bar.right(), y),
+                egui::pos2(bar.right() + 5.0 * scale, y),
+            ],
+            egui::Stroke::new(1.0, muted),
+        );
         painter.text(
-            egui::pos2(bar.right() + 4.0, y),
+            egui::pos2(bar.right() + 9.0 * scale, y),
             egui::Align2::LEFT_CENTER,
             label,
-            egui::FontId::proportional(12.0),
-            Color32::from_gray(60),
+            label_font.clone(),
+            muted,
         );
     }
     if let Some((ici, _)) = info.coupling {
         // Legs whose marks would overlap share one label ("2 3 ▶"), in the first one's colour.
-        let y_of = |v: f64| bar.bottom() - (colormap.unit(v) as f32) * bar.height();
-        let mut order: Vec<usize> = (0..3).collect();
-        order.sort_by(|a, b| y_of(ici[*a]).total_cmp(&y_of(ici[*b])));
-        let mut groups: Vec<(f32, Vec<usize>)> = Vec::new();
-        for i in order {
-            let y = y_of(ici[i]);
-            match groups.last_mut() {
-                Some((y0, legs)) if (y - *y0).abs() < 11.0 => legs.push(i),
-                _ => groups.push((y, vec![i])),
-            }
-        }
-        for (y, legs) in groups {
+        for (y, legs) in layout.leg_groups(colormap, ici) {
+            let y = rect.top() + y;
             let mut job = egui::text::LayoutJob::default();
             for (k, &i) in legs.iter().enumerate() {
                 let sep = if k == 0 { "" } else { " " };
                 job.append(
                     &format!("{sep}{}", i + 1),
                     0.0,
-                    egui::TextFormat::simple(egui::FontId::proportional(12.0), leg_colour(i)),
+                    egui::TextFormat::simple(label_font.clone(), leg_colour(i)),
                 );
             }
             job.append(
                 " ▶",
                 0.0,
-                egui::TextFormat::simple(egui::FontId::proportional(12.0), leg_colour(legs[0])),
+                egui::TextFormat::simple(label_font.clone(), leg_colour(legs[0])),
             );
             let galley = painter.layout_job(job);
             let at = egui::pos2(

@@ -311,11 +311,27 @@ pub enum DesignField {
     RailMin,
     RailMax,
     PlatformMass,
-    PlatformInertia(usize),
+    PlatformInertia(Xyz),
     LinkMass,
-    LinkInertia(usize),
+    LinkInertia(Xyz),
     SliderMass,
-    Gravity(usize),
+    Gravity(Xyz),
+}
+
+/// One of the three axes: an inertia's diagonal entry or a gravity component, so that a field
+/// cannot name a fourth.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Xyz {
+    X,
+    Y,
+    Z,
+}
+
+impl Xyz {
+    /// 0, 1 or 2.
+    pub fn index(self) -> usize {
+        self as usize
+    }
 }
 
 /// Every field a design sweep can vary, by its TOML path (an inertia's diagonal entry as
@@ -332,17 +348,26 @@ pub const DESIGN_FIELDS: [(&str, DesignField); 19] = [
     ("geometry.rail_min_m", DesignField::RailMin),
     ("geometry.rail_max_m", DesignField::RailMax),
     ("platform.mass_kg", DesignField::PlatformMass),
-    ("platform.inertia_kgm2[0]", DesignField::PlatformInertia(0)),
-    ("platform.inertia_kgm2[1]", DesignField::PlatformInertia(1)),
-    ("platform.inertia_kgm2[2]", DesignField::PlatformInertia(2)),
+    (
+        "platform.inertia_kgm2[0]",
+        DesignField::PlatformInertia(Xyz::X),
+    ),
+    (
+        "platform.inertia_kgm2[1]",
+        DesignField::PlatformInertia(Xyz::Y),
+    ),
+    (
+        "platform.inertia_kgm2[2]",
+        DesignField::PlatformInertia(Xyz::Z),
+    ),
     ("link.mass_kg", DesignField::LinkMass),
-    ("link.inertia_kgm2[0]", DesignField::LinkInertia(0)),
-    ("link.inertia_kgm2[1]", DesignField::LinkInertia(1)),
-    ("link.inertia_kgm2[2]", DesignField::LinkInertia(2)),
+    ("link.inertia_kgm2[0]", DesignField::LinkInertia(Xyz::X)),
+    ("link.inertia_kgm2[1]", DesignField::LinkInertia(Xyz::Y)),
+    ("link.inertia_kgm2[2]", DesignField::LinkInertia(Xyz::Z)),
     ("slider.mass_kg", DesignField::SliderMass),
-    ("gravity_mps2[0]", DesignField::Gravity(0)),
-    ("gravity_mps2[1]", DesignField::Gravity(1)),
-    ("gravity_mps2[2]", DesignField::Gravity(2)),
+    ("gravity_mps2[0]", DesignField::Gravity(Xyz::X)),
+    ("gravity_mps2[1]", DesignField::Gravity(Xyz::Y)),
+    ("gravity_mps2[2]", DesignField::Gravity(Xyz::Z)),
 ];
 
 impl DesignField {
@@ -390,11 +415,11 @@ impl DesignField {
             DesignField::RailMin => g.rail_min_m?,
             DesignField::RailMax => g.rail_max_m?,
             DesignField::PlatformMass => m.platform.mass_kg,
-            DesignField::PlatformInertia(k) => m.platform.inertia_kgm2[(k, k)],
+            DesignField::PlatformInertia(k) => m.platform.inertia_kgm2[(k.index(), k.index())],
             DesignField::LinkMass => m.link.mass_kg,
-            DesignField::LinkInertia(k) => m.link.inertia_kgm2[(k, k)],
+            DesignField::LinkInertia(k) => m.link.inertia_kgm2[(k.index(), k.index())],
             DesignField::SliderMass => m.slider_mass_kg,
-            DesignField::Gravity(k) => m.gravity_mps2[k],
+            DesignField::Gravity(k) => m.gravity_mps2[k.index()],
         })
     }
 
@@ -409,11 +434,11 @@ impl DesignField {
             DesignField::RailMin => g.rail_min_m = Some(v),
             DesignField::RailMax => g.rail_max_m = Some(v),
             DesignField::PlatformMass => m.platform.mass_kg = v,
-            DesignField::PlatformInertia(k) => m.platform.inertia_kgm2[(k, k)] = v,
+            DesignField::PlatformInertia(k) => m.platform.inertia_kgm2[(k.index(), k.index())] = v,
             DesignField::LinkMass => m.link.mass_kg = v,
-            DesignField::LinkInertia(k) => m.link.inertia_kgm2[(k, k)] = v,
+            DesignField::LinkInertia(k) => m.link.inertia_kgm2[(k.index(), k.index())] = v,
             DesignField::SliderMass => m.slider_mass_kg = v,
-            DesignField::Gravity(k) => m.gravity_mps2[k] = v,
+            DesignField::Gravity(k) => m.gravity_mps2[k.index()] = v,
         }
     }
 }

@@ -141,6 +141,10 @@ impl Problem<'_> {
 
     /// The cost of a point of the unit box (outside it: the nearest point's, plus a penalty).
     fn cost_of(&self, unit: &[f64]) -> f64 {
+        // After a signal every evaluation is skipped: the optimiser then ends at once.
+        if crate::interrupt::requested() {
+            return FAILED;
+        }
         let outside: f64 = unit.iter().map(|u| (u - u.clamp(0.0, 1.0)).abs()).sum();
         let values = self.values(unit);
         let Some((_, g)) = self.judge(&values) else {
@@ -171,6 +175,8 @@ impl CostFunction for Polish<'_, '_> {
     type Output = f64;
 
     fn cost(&self, unit: &Self::Param) -> Result<f64, Error> {
+        // (An error here would panic inside argmin's Nelder–Mead: after a signal `cost_of` is
+        // cheap instead, and `optimise` stops before the next start.)
         let cost = self.problem.cost_of(unit);
         let mut log = self.log.lock().map_err(|_| Error::msg("log poisoned"))?;
         let best = log.last().map_or(cost, |r: &LogRow| r.best_cost.min(cost));
@@ -223,6 +229,9 @@ pub fn optimise(problem: &Problem<'_>, options: &OptimiseOptions) -> Result<Opti
     let mut best_unit = points[order[0]].clone();
     let mut best_cost = costs[order[0]];
     for (run, &start) in order.iter().take(options.starts.max(1)).enumerate() {
+        if crate::interrupt::requested() {
+            return Err("interrupted".into());
+        }
         let x0 = &points[start];
         let mut simplex = vec![x0.clone()];
         for axis in 0..d {
@@ -250,6 +259,9 @@ pub fn optimise(problem: &Problem<'_>, options: &OptimiseOptions) -> Result<Opti
             best_cost = state.best_cost;
             best_unit = p.clone();
         }
+    }
+    if crate::interrupt::requested() {
+        return Err("interrupted".into());
     }
     let values = problem.values(&best_unit);
     let (mechanism, indices) = problem

@@ -69,6 +69,16 @@ impl DesignTable {
             .iter()
             .map(str::to_owned)
             .collect();
+        for (c, h) in header.iter().enumerate() {
+            if let Some(first) = header[..c].iter().position(|g| g == h) {
+                anyhow::bail!(
+                    "{shown}:1: the column `{h}` appears twice (columns {} and {}): which one \
+                     is meant cannot be told",
+                    first + 1,
+                    c + 1
+                );
+            }
+        }
         let varied = header
             .iter()
             .enumerate()

@@ -126,6 +126,18 @@ impl PoseAnalysis {
                     Num(pose.z_m)
                 )
             })?;
+        if let Some(k) = stiffness {
+            for k in k {
+                crate::limits::within(
+                    "a stiffness",
+                    k,
+                    f64::MIN_POSITIVE,
+                    crate::limits::physical::MAX_STIFFNESS_N_PER_M,
+                    "N/m",
+                )
+                .map_err(anyhow::Error::msg)?;
+            }
+        }
         let stiffness = stiffness.or(mech.actuator_stiffness_n_per_m.map(|k| [k; 3]));
         let modes = stiffness
             .map(|k| {

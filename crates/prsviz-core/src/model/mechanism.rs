@@ -10,7 +10,10 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::human::Num;
-use crate::toml_source::{Source, SourceError};
+use crate::limits::physical::{
+    MAX_GRAVITY_MPS2, MAX_INERTIA_KGM2, MAX_LENGTH_M, MAX_MASS_KG, MAX_STIFFNESS_N_PER_M,
+};
+use crate::toml_source::{Exactly, Source, SourceError};
 
 /// Presets shipped in `assets/mechanisms/` and embedded in the binary: `(name, TOML text)`.
 /// The first one is the default.
@@ -29,7 +32,8 @@ pub const PRESETS: &[(&str, &str)] = &[
     ),
 ];
 
-/// Name of the default preset.
+/// Name of the default preset: the paper's mechanism ([`Mechanism::paper`]), which the window,
+/// the command line and Python load when no mechanism is named.
 pub const DEFAULT_PRESET: &str = "paper";
 
 /// Angle of leg `i` (0-based) from +Y, counter-clockwise: a_i = 2π i / 3.
@@ -293,7 +297,8 @@ impl Mechanism {
         Self::from_toml_str(text, &format!("preset `{name}`"))
     }
 
-    /// The default preset (`paper`).
+    /// The paper's mechanism, the `paper` preset ([`DEFAULT_PRESET`], what every front end
+    /// loads when none is named).
     pub fn paper() -> Self {
         // The embedded preset is validated by the tests; failing here would be a build defect.
         #[allow(clippy::expect_used)]
@@ -312,24 +317,36 @@ impl Mechanism {
             crate::toml_source::parse(text, origin).map_err(SourceError::from)?;
         let v = Validator(Source { text, origin });
         let geometry = Geometry {
-            base_radius_m: v.positive("geometry.base_radius_m", &raw.geometry.base_radius_m)?,
-            platform_radius_m: v.positive(
+            base_radius_m: v.positive_at_most(
+                "geometry.base_radius_m",
+                &raw.geometry.base_radius_m,
+                MAX_LENGTH_M,
+                "m",
+            )?,
+            platform_radius_m: v.positive_at_most(
                 "geometry.platform_radius_m",
                 &raw.geometry.platform_radius_m,
+                MAX_LENGTH_M,
+                "m",
             )?,
-            link_length_m: v.positive("geometry.link_length_m", &raw.geometry.link_length_m)?,
+            link_length_m: v.positive_at_most(
+                "geometry.link_length_m",
+                &raw.geometry.link_length_m,
+                MAX_LENGTH_M,
+                "m",
+            )?,
             home_z_m: 0.0,
             rail_min_m: raw
                 .geometry
                 .rail_min_m
                 .as_ref()
-                .map(|x| v.finite("geometry.rail_min_m", x))
+                .map(|x| v.finite_within("geometry.rail_min_m", x, MAX_LENGTH_M, "m"))
                 .transpose()?,
             rail_max_m: raw
                 .geometry
                 .rail_max_m
                 .as_ref()
-                .map(|x| v.finite("geometry.rail_max_m", x))
+                .map(|x| v.finite_within("geometry.rail_max_m", x, MAX_LENGTH_M, "m"))
                 .transpose()?,
             rail_inclination_deg: match &raw.geometry.rail_inclination_deg {
                 Some(x) => v.inclination(x)?,
@@ -358,21 +375,31 @@ impl Mechanism {
             &raw.platform.inertia_kgm2,
         )?;
         let link = v.body("link", &raw.link.mass_kg, &raw.link.inertia_kgm2)?;
-        let slider_mass_kg = v.positive("slider.mass_kg", &raw.slider.mass_kg)?;
+        let slider_mass_kg =
+            v.positive_at_most("slider.mass_kg", &raw.slider.mass_kg, MAX_MASS_KG, "kg")?;
         let actuator_stiffness_n_per_m = raw
             .slider
             .stiffness_n_per_m
             .as_ref()
-            .map(|k| v.positive("slider.stiffness_n_per_m", k))
+            .map(|k| {
+                v.positive_at_most("slider.stiffness_n_per_m", k, MAX_STIFFNESS_N_PER_M, "N/m")
+            })
             .transpose()?;
         let gravity_mps2 = match &raw.gravity_mps2 {
             Some(g) => {
-                let [x, y, z] = *g.get_ref();
+                let Exactly([x, y, z]) = *g.get_ref();
                 if ![x, y, z].iter().all(|c| c.is_finite()) {
                     return Err(v.invalid(
                         "gravity_mps2",
                         g.span(),
                         "every component must be finite".into(),
+                    ));
+                }
+                if ![x, y, z].iter().all(|c| c.abs() <= MAX_GRAVITY_MPS2) {
+                    return Err(v.invalid(
+                        "gravity_mps2",
+                        g.span(),
+                        format!("every component must be within ±{MAX_GRAVITY_MPS2} m/s²"),
                     ));
                 }
                 Vector3::new(x, y, z)
@@ -406,7 +433,7 @@ impl Mechanism {
             }
         })?;
         mechanism.geometry.home_z_m = match &raw.geometry.home_z_m {
-            Some(z) => v.finite("geometry.home_z_m", z)?,
+            Some(z) => v.finite_within("geometry.home_z_m", z, MAX_LENGTH_M, "m")?,
             None => mechanism.default_home_z(tilt),
         };
         let home = crate::model::Pose::new(tilt.0, tilt.1, mechanism.geometry.home_z_m);
@@ -553,7 +580,7 @@ pub enum MechanismError {
 struct RawMechanism {
     name: Option<String>,
     description: Option<String>,
-    gravity_mps2: Option<Spanned<[f64; 3]>>,
+    gravity_mps2: Option<Spanned<Exactly<f64, 3>>>,
     geometry: RawGeometry,
     platform: RawBody,
     link: RawBody,
@@ -589,8 +616,9 @@ struct RawSlider {
 #[derive(Deserialize)]
 #[serde(untagged)]
 enum RawInertia {
-    Diagonal([f64; 3]),
-    Full([[f64; 3]; 3]),
+    /// Its shape (three numbers, or three rows of three) is checked with the field's name.
+    Diagonal(Vec<f64>),
+    Full(Vec<Vec<f64>>),
 }
 
 struct Validator<'a>(Source<'a>);
@@ -631,6 +659,46 @@ impl Validator<'_> {
         }
     }
 
+    /// Positive and at most `max` (its unit `unit`): the field's physical range.
+    fn positive_at_most(
+        &self,
+        field: &str,
+        value: &Spanned<f64>,
+        max: f64,
+        unit: &str,
+    ) -> Result<f64, MechanismError> {
+        let x = self.positive(field, value)?;
+        if x <= max {
+            Ok(x)
+        } else {
+            Err(self.invalid(
+                field,
+                value.span(),
+                format!("must be at most {} {unit}, got {}", Num(max), Num(x)),
+            ))
+        }
+    }
+
+    /// Finite and within ±`max` (its unit `unit`).
+    fn finite_within(
+        &self,
+        field: &str,
+        value: &Spanned<f64>,
+        max: f64,
+        unit: &str,
+    ) -> Result<f64, MechanismError> {
+        let x = self.finite(field, value)?;
+        if x.abs() <= max {
+            Ok(x)
+        } else {
+            Err(self.invalid(
+                field,
+                value.span(),
+                format!("must be within ±{} {unit}, got {}", Num(max), Num(x)),
+            ))
+        }
+    }
+
     fn positive(&self, field: &str, value: &Spanned<f64>) -> Result<f64, MechanismError> {
         let x = self.finite(field, value)?;
         if x > 0.0 {
@@ -650,15 +718,40 @@ impl Validator<'_> {
         mass: &Spanned<f64>,
         inertia: &Spanned<RawInertia>,
     ) -> Result<Body, MechanismError> {
-        let mass_kg = self.positive(&format!("{section}.mass_kg"), mass)?;
+        let mass_kg =
+            self.positive_at_most(&format!("{section}.mass_kg"), mass, MAX_MASS_KG, "kg")?;
         let field = format!("{section}.inertia_kgm2");
-        let m = match inertia.get_ref() {
-            RawInertia::Diagonal([a, b, c]) => Matrix3::from_diagonal(&Vector3::new(*a, *b, *c)),
-            RawInertia::Full(rows) => Matrix3::from_fn(|i, j| rows[i][j]),
-        };
         let fail = |message: String| self.invalid(&field, inertia.span(), message);
+        let m = match inertia.get_ref() {
+            RawInertia::Diagonal(d) if d.len() == 3 => {
+                Matrix3::from_diagonal(&Vector3::new(d[0], d[1], d[2]))
+            }
+            RawInertia::Full(rows) if rows.len() == 3 && rows.iter().all(|r| r.len() == 3) => {
+                Matrix3::from_fn(|i, j| rows[i][j])
+            }
+            RawInertia::Diagonal(d) => {
+                return Err(fail(format!(
+                    "must be a diagonal [xx, yy, zz] (3 numbers) or a full 3x3 [[..], [..], \
+                     [..]], got {} numbers",
+                    d.len()
+                )));
+            }
+            RawInertia::Full(rows) => {
+                let shape: Vec<String> = rows.iter().map(|r| r.len().to_string()).collect();
+                return Err(fail(format!(
+                    "must be a full 3x3 [[..], [..], [..]] (3 rows of 3) or a diagonal \
+                     [xx, yy, zz], got rows of {}",
+                    shape.join(", ")
+                )));
+            }
+        };
         if !m.iter().all(|x| x.is_finite()) {
             return Err(fail("every entry must be finite".into()));
+        }
+        if !m.iter().all(|x| x.abs() <= MAX_INERTIA_KGM2) {
+            return Err(fail(format!(
+                "every entry must be within ±{MAX_INERTIA_KGM2:e} kg·m²"
+            )));
         }
         let scale = m.abs().max();
         if (m - m.transpose()).abs().max() > 1e-12 * scale {

@@ -96,6 +96,10 @@ pub enum SimulationError {
     Integrator { t_secs: f64, message: String },
     #[error("the initial state is not usable: {0}")]
     Initial(String),
+    /// A signal asked the command to stop ([`crate::interrupt`]); the integrator notices at its
+    /// next evaluation.
+    #[error("interrupted at t = {t_secs:.6} s")]
+    Interrupted { t_secs: f64 },
 }
 
 impl SimulationError {
@@ -105,7 +109,8 @@ impl SimulationError {
             Self::LeftWorkspace { t_secs, .. }
             | Self::Singular { t_secs, .. }
             | Self::Reference { t_secs, .. }
-            | Self::Integrator { t_secs, .. } => Some(*t_secs),
+            | Self::Integrator { t_secs, .. }
+            | Self::Interrupted { t_secs } => Some(*t_secs),
             Self::Initial(_) => None,
         }
     }
@@ -262,6 +267,14 @@ impl System<f64, Vector7> for Rhs<'_, '_> {
     fn system(&self, _stage_t: f64, y: &Vector7, dy: &mut Vector7) {
         let s = to_state(y);
         let t = y[6];
+        if crate::interrupt::requested() {
+            // NaN stops the integrator at once; the cause is the signal.
+            self.0
+                .failure
+                .set(Some(SimulationError::Interrupted { t_secs: t }));
+            *dy = Vector7::repeat(f64::NAN);
+            return;
+        }
         match self.0.evaluate(t, &s) {
             Ok(e) => {
                 *dy = Vector7::from([

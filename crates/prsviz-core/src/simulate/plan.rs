@@ -163,7 +163,9 @@ impl SimulationOutcome {
     }
 }
 
-fn check_gains(name: &str, gains: Option<[f64; 3]>) -> Result<()> {
+/// PD gains as given (`name` is the option or parameter, `--kp` or `--kd`): finite, not
+/// negative, at most `max` (the physical bound of [`limits::physical`]).
+pub fn check_gains(name: &str, gains: Option<[f64; 3]>, max: f64) -> Result<()> {
     if let Some(k) = gains
         && !k.iter().all(|k| k.is_finite() && *k >= 0.0)
     {
@@ -172,6 +174,17 @@ fn check_gains(name: &str, gains: Option<[f64; 3]>) -> Result<()> {
             Num(k[0]),
             Num(k[1]),
             Num(k[2])
+        );
+    }
+    if let Some(k) = gains
+        && !k.iter().all(|k| *k <= max)
+    {
+        bail!(
+            "{name} {}, {}, {}: every gain must be at most {}",
+            Num(k[0]),
+            Num(k[1]),
+            Num(k[2]),
+            Num(max)
         );
     }
     Ok(())
@@ -271,8 +284,8 @@ impl SimulationPlan {
         if !pd && (kp_n_per_m.is_some() || kd_ns_per_m.is_some() || !steps.is_empty()) {
             bail!("--kp, --kd and --step are for --control pd");
         }
-        check_gains("--kp", kp_n_per_m)?;
-        check_gains("--kd", kd_ns_per_m)?;
+        check_gains("--kp", kp_n_per_m, limits::physical::MAX_STIFFNESS_N_PER_M)?;
+        check_gains("--kd", kd_ns_per_m, limits::physical::MAX_DAMPING_NS_PER_M)?;
         for s in &steps {
             if s.leg > 2 || !s.delta_m.is_finite() || !(s.at_secs.is_finite() && s.at_secs >= 0.0) {
                 bail!(

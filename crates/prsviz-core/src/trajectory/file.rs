@@ -11,7 +11,7 @@ use super::keyframes::{Interpolation, Keyframes};
 use super::{Trajectory, TrajectorySample};
 use crate::human::Num;
 use crate::model::Pose;
-use crate::toml_source::{Source, SourceError};
+use crate::toml_source::{Exactly, Source, SourceError};
 
 /// One coordinate of a trajectory file.
 #[derive(Clone, Debug, PartialEq)]
@@ -98,7 +98,7 @@ struct RawFile {
 struct RawKeyframes {
     interpolation: Interpolation,
     /// `[[t, value], ...]` with t in seconds.
-    keyframes: Vec<[f64; 2]>,
+    keyframes: Vec<Exactly<f64, 2>>,
     /// `rad` (default) or `deg`: the unit of the values (α and β only).
     unit: Option<String>,
 }
@@ -180,8 +180,11 @@ impl TrajectoryFile {
                             return Err(fail(format!("unknown unit `{u}` (use `rad` or `deg`)")));
                         }
                     };
-                    let points: Vec<(f64, f64)> =
-                        k.keyframes.iter().map(|[t, v]| (*t, v * scale)).collect();
+                    let points: Vec<(f64, f64)> = k
+                        .keyframes
+                        .iter()
+                        .map(|Exactly([t, v])| (*t, v * scale))
+                        .collect();
                     Keyframes::new(&points, k.interpolation)
                         .map(Coordinate::Keyframes)
                         .map_err(|e| fail(e.to_string()))

@@ -34,6 +34,11 @@ impl TrajectorySample {
     }
 }
 
+/// How many samples a trajectory's export, plot or window rows take when neither the command
+/// nor the file says: 301, a sample every 1/300 of the run, so that a 10 s trajectory at the
+/// paper's speeds draws smooth curves (every built-in trajectory gives its own `samples`).
+pub const DEFAULT_SAMPLES: u64 = 301;
+
 /// A motion of the platform over [0, duration].
 pub trait Trajectory: Send + Sync {
     fn name(&self) -> &str;
@@ -44,6 +49,11 @@ pub trait Trajectory: Send + Sync {
     /// A suggested number of samples for export, if the trajectory has one.
     fn samples_hint(&self) -> Option<u64> {
         None
+    }
+
+    /// The file's `samples`, else [`DEFAULT_SAMPLES`].
+    fn samples_or_default(&self) -> u64 {
+        self.samples_hint().unwrap_or(DEFAULT_SAMPLES)
     }
 
     /// `count` sample times over [0, duration], both ends included.
@@ -85,17 +95,22 @@ pub const BUILTIN_FILES: &[(&str, &str)] = &[
     ),
 ];
 
-/// The built-in trajectories, parsed once.
-pub fn builtins() -> &'static [TrajectoryFile] {
-    static PARSED: OnceLock<Vec<TrajectoryFile>> = OnceLock::new();
-    PARSED.get_or_init(|| {
-        BUILTIN_FILES
-            .iter()
-            .filter_map(|(name, text)| {
-                TrajectoryFile::from_toml_str(text, &format!("built-in `{name}`")).ok()
-            })
-            .collect()
-    })
+/// The built-in trajectories, parsed once. One that does not parse (a defect of the build,
+/// which the tests catch) is an error that names it and says why, never silently left out.
+pub fn builtins() -> Result<&'static [TrajectoryFile], TrajectoryError> {
+    static PARSED: OnceLock<Result<Vec<TrajectoryFile>, String>> = OnceLock::new();
+    PARSED
+        .get_or_init(|| {
+            BUILTIN_FILES
+                .iter()
+                .map(|(name, text)| {
+                    TrajectoryFile::from_toml_str(text, &format!("built-in `{name}`"))
+                        .map_err(|e| e.to_string())
+                })
+                .collect()
+        })
+        .as_deref()
+        .map_err(|message| TrajectoryError::BrokenBuiltin(message.clone()))
 }
 
 /// Names of the built-in trajectories, comma-separated.
@@ -114,11 +129,14 @@ pub enum TrajectoryError {
     Unknown { name: String, known: String },
     #[error(transparent)]
     File(#[from] TrajectoryFileError),
+    /// A built-in trajectory that does not parse: the build is broken.
+    #[error("a built-in trajectory is broken (a defect of this build): {0}")]
+    BrokenBuiltin(String),
 }
 
 /// A built-in trajectory by name.
 pub fn builtin(name: &str) -> Result<&'static TrajectoryFile, TrajectoryError> {
-    builtins()
+    builtins()?
         .iter()
         .find(|b| b.name == name)
         .ok_or_else(|| TrajectoryError::Unknown {
@@ -130,8 +148,10 @@ pub fn builtin(name: &str) -> Result<&'static TrajectoryFile, TrajectoryError> {
 /// A trajectory by built-in name or file path: a name that is a built-in wins; anything that
 /// looks like a path (has a `/` or ends in `.toml`) or exists as a file is loaded.
 pub fn resolve(name_or_path: &str) -> Result<TrajectoryFile, TrajectoryError> {
-    if let Ok(b) = builtin(name_or_path) {
-        return Ok(b.clone());
+    match builtin(name_or_path) {
+        Ok(b) => return Ok(b.clone()),
+        Err(e @ TrajectoryError::BrokenBuiltin(_)) => return Err(e),
+        Err(_) => {}
     }
     let path = Path::new(name_or_path);
     if name_or_path.contains('/') || name_or_path.ends_with(".toml") || path.is_file() {
