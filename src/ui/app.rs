@@ -437,9 +437,9 @@ impl eframe::App for PrsvizApp {
         }
         // On a software rasteriser, while a trajectory plays, shapes are drawn without their
         // one-pixel anti-aliasing fringe: llvmpipe bins each of those long, thin triangles into
-        // every tile it crosses, and they cost a sixth of the frame (measured: 45–54 frames/s
-        // with the fringe, 55–70 without). Paused, everything is smooth again (as the 3D view
-        // is drawn whole again).
+        // every tile it crosses, a large share of the frame (the figures, with their date and
+        // machine: docs/visualiser.md, "Frame rate on a software rasteriser"). Paused,
+        // everything is smooth again (as the 3D view is drawn whole again).
         let feathering = !(self.view_3d.software_rasteriser() && self.session.is_moving());
         if self.applied_feathering != Some(feathering) {
             ctx.tessellation_options_mut(|o| o.feathering = feathering);

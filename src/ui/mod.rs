@@ -66,10 +66,9 @@ pub fn run(options: ViewOptions) -> Result<()> {
 /// (egui's meshes; on a software rasteriser, the rasteriser threads' bins and the image sent to
 /// the X server). With glibc's defaults (trim beyond 128 KiB, no padding) the threads' heaps
 /// shrink after each frame and fault their pages in again on the next (`perf`: page faults were
-/// the largest item of the main thread after the X socket). Measured under Xvfb on lavapipe,
-/// playing tilt-circle at 1280×800, three runs interleaved: median frame 19.1 to 19.4 ms with the
-/// defaults, 17.2 to 18.5 ms with this. The memory kept is bounded by the peak the window reached
-/// anyway, plus the padding.
+/// the largest item of the main thread after the X socket); what this saves is measured in
+/// docs/visualiser.md ("Frame rate on a software rasteriser"). The memory kept is bounded by the
+/// peak the window reached anyway, plus the padding.
 fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {

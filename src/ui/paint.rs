@@ -2,11 +2,11 @@
 //! inside egui's render pass with `shaders/window.wgsl` rather than as egui meshes.
 //!
 //! On a GPU either way is cheap. On Mesa's lavapipe, the software rasteriser this project's CI
-//! and headless machines use, each pixel egui fills is costly (about 53 ns on this 2-core
-//! machine with stock egui-wgpu, see `shaders/window.wgsl`; with the patched copy in `vendor/`
-//! still about four times what these pipelines pay). Drawing the view and the panel
-//! backgrounds here took the idle window from 11 to 36 frames/s before the patch; the view's copy
-//! costs about 2 ms a frame. egui still draws the text, widgets, plots and the map.
+//! and headless machines use, each pixel egui fills is costly (stock egui-wgpu's shader runs
+//! both sides of its texture-filtering branch, see `shaders/window.wgsl`; the patched copy in
+//! `vendor/` still pays several times what these pipelines do). What drawing the view and the
+//! panel backgrounds here saves is measured in docs/visualiser.md ("Frame rate on a software
+//! rasteriser"). egui still draws the text, widgets, plots and the map.
 //!
 //! The pipelines assume egui's pass is single-sampled with no depth buffer: eframe's defaults,
 //! which `ui::run` sets explicitly, and what egui_kittest renders into.

@@ -210,7 +210,7 @@ impl Session {
             // The readouts follow every sample, but the 3D view redraws (on a new generation)
             // only once the pose is a micrometre from what it drew: at rest a simulation moves
             // by rounding at every sample, and a full-quality redraw on a software rasteriser
-            // costs ~30 ms a frame.
+            // is the costliest frame there is (docs/visualiser.md, simulate mode).
             let visible = (pose.to_vector() - self.drawn_pose.to_vector()).amax() > 1e-6;
             self.refresh_view_as(visible);
         }

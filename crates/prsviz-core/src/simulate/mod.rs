@@ -57,8 +57,8 @@ use crate::model::{DynamicsError, Mechanism, Pose};
 pub struct SimulationOptions {
     /// DOP853's relative tolerance on every state component per step. Default 1e-10: the
     /// open-loop round trip over `paper-eq23`, interval by interval, stays within 1e-16 m of the
-    /// reference (the tests' bound is 1e-12), at 1.6 ms of computing per simulated second
-    /// sampled every 10 ms (docs/simulation.md, "Speed").
+    /// reference (the tests' bound is 1e-12), at a cost measured in docs/simulation.md
+    /// ("Speed").
     pub relative_tolerance: f64,
     /// The absolute tolerance (rad, m, rad/s, m/s alike). Default 1e-12.
     pub absolute_tolerance: f64,
