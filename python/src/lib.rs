@@ -225,15 +225,77 @@ impl PyMechanism {
         [g.x, g.y, g.z]
     }
 
+    /// Every field, by the attribute names above, each number as it round-trips.
     fn __repr__(&self) -> String {
+        let m = &self.inner;
+        let g = &m.geometry;
+        let opt = |v: Option<f64>| v.map_or_else(|| "None".to_owned(), |x| format!("{x:?}"));
+        let inertia = |i: &nalgebra::Matrix3<f64>| {
+            let d = i.diagonal();
+            if (i - nalgebra::Matrix3::from_diagonal(&d)).amax() == 0.0 {
+                format!("[{:?}, {:?}, {:?}]", d.x, d.y, d.z)
+            } else {
+                let rows = matrix(i).map(|r| format!("[{:?}, {:?}, {:?}]", r[0], r[1], r[2]));
+                format!("[{}]", rows.join(", "))
+            }
+        };
+        let gr = m.gravity_mps2;
         format!(
-            "Mechanism(name={:?}, R={} m, r={} m, l={} m, rails at {}°)",
-            self.inner.name,
-            self.inner.geometry.base_radius_m,
-            self.inner.geometry.platform_radius_m,
-            self.inner.geometry.link_length_m,
-            self.inner.geometry.rail_inclination_deg
+            "Mechanism(name={:?}, base_radius_m={:?}, platform_radius_m={:?}, \
+             link_length_m={:?}, rail_inclination_deg={:?}, home_z_m={:?}, rail_min_m={}, \
+             rail_max_m={}, platform_mass_kg={:?}, platform_inertia_kgm2={}, link_mass_kg={:?}, \
+             link_inertia_kgm2={}, slider_mass_kg={:?}, actuator_stiffness_n_per_m={}, \
+             gravity_mps2=[{:?}, {:?}, {:?}])",
+            m.name,
+            g.base_radius_m,
+            g.platform_radius_m,
+            g.link_length_m,
+            g.rail_inclination_deg,
+            g.home_z_m,
+            opt(g.rail_min_m),
+            opt(g.rail_max_m),
+            m.platform.mass_kg,
+            inertia(&m.platform.inertia_kgm2),
+            m.link.mass_kg,
+            inertia(&m.link.inertia_kgm2),
+            m.slider_mass_kg,
+            opt(m.actuator_stiffness_n_per_m),
+            gr.x,
+            gr.y,
+            gr.z
         )
+    }
+
+    /// Equal when every field is (name and description included), to the bit.
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyMechanism>()
+            .is_ok_and(|o| o.get().inner == self.inner)
+    }
+
+    /// The hash of the mechanism file it writes (equal mechanisms write equal files).
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        self.inner.to_toml().hash(&mut h);
+        h.finish()
+    }
+
+    /// Pickles as its mechanism file, which parses back to the same bits.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_str = slf.get_type().getattr("from_str")?;
+        Ok((from_str, (slf.get().inner.to_toml(),)))
+    }
+
+    /// It is immutable: a copy is itself.
+    fn __copy__(slf: Bound<'_, Self>) -> Bound<'_, Self> {
+        slf
+    }
+
+    fn __deepcopy__<'py>(slf: Bound<'py, Self>, _memo: &Bound<'py, PyAny>) -> Bound<'py, Self> {
+        slf
     }
 }
 

@@ -61,6 +61,34 @@ def test_mechanism_fields_and_round_trip():
     assert "paper-rails-75deg" in prsviz.Mechanism.presets()
 
 
+def test_mechanism_compares_by_value_pickles_and_copies():
+    import copy
+    import pickle
+
+    m = prsviz.Mechanism.preset("paper")
+    same = prsviz.Mechanism.from_str(m.to_toml())
+    other = m.with_fields({"geometry.rail_inclination_deg": 75.0})
+    assert m == same and hash(m) == hash(same) and m != other and m != "paper"
+    assert len({m, same, other}) == 2
+    for again in (pickle.loads(pickle.dumps(m)), copy.deepcopy(m), copy.copy(m)):
+        assert again == m and again.to_toml() == m.to_toml()
+    # Pickled designs keep every bit, and still compute the same numbers.
+    tilted = pickle.loads(pickle.dumps(other))
+    assert tilted == other
+    assert prsviz.pose(tilted, 0.1, 0.0)["ici"] == prsviz.pose(other, 0.1, 0.0)["ici"]
+    # The repr shows every field, by its attribute name and as it round-trips.
+    r = repr(other)
+    for name in [
+        "name", "base_radius_m", "platform_radius_m", "link_length_m", "rail_inclination_deg",
+        "home_z_m", "rail_min_m", "rail_max_m", "platform_mass_kg", "platform_inertia_kgm2",
+        "link_mass_kg", "link_inertia_kgm2", "slider_mass_kg", "actuator_stiffness_n_per_m",
+        "gravity_mps2",
+    ]:
+        assert f"{name}=" in r, (name, r)
+    assert "rail_inclination_deg=75.0" in r and f"home_z_m={other.home_z_m!r}" in r
+    assert "platform_inertia_kgm2=[2.838e-05, 2.838e-05, 5.314e-05]".replace("e-05", "e-5") in r
+
+
 def test_pose_is_the_cli_json():
     m = prsviz.Mechanism.preset("paper-rails-75deg")
     ours = prsviz.pose(m, 0.1, -0.05, 0.088, stiffness=2e5)

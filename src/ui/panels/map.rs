@@ -31,13 +31,12 @@ pub const SINGULAR: Color32 = super::srgb(palette::NEAR_SINGULAR);
 pub const BEYOND: Color32 = super::srgb(palette::BEYOND);
 pub const NOT_DOMINANT: Color32 = super::srgb(palette::NOT_DOMINANT);
 
-/// What one cell of the map is.
+/// What one cell of the map is: the model's class ([`PoseClass`]), with the largest ICI where
+/// it is meaningful.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CellClass {
-    Unreachable,
-    Beyond,
-    NearSingular,
-    NotDominant,
+    /// Why the ICI is not meaningful here (never [`PoseClass::Usable`]).
+    Invalid(PoseClass),
     /// The ICI is meaningful: the largest of the three.
     Valid(f64),
 }
@@ -54,23 +53,19 @@ pub fn classify(cell: &TiltCell, mech: &Mechanism) -> CellClass {
         }
     };
     match cell.class(mech, rails) {
-        PoseClass::Unreachable | PoseClass::OffRails => CellClass::Unreachable,
-        PoseClass::BeyondSingularity => CellClass::Beyond,
-        PoseClass::NearSingular => CellClass::NearSingular,
-        PoseClass::NotDominant => CellClass::NotDominant,
         PoseClass::Usable => {
             let ici = cell.result.ici;
             CellClass::Valid(ici[0].max(ici[1]).max(ici[2]))
         }
+        other => CellClass::Invalid(other),
     }
 }
 
 pub fn colour(class: CellClass, colormap: &IciColormap) -> Color32 {
     match class {
-        CellClass::Unreachable => UNREACHABLE,
-        CellClass::Beyond => BEYOND,
-        CellClass::NearSingular => SINGULAR,
-        CellClass::NotDominant => NOT_DOMINANT,
+        CellClass::Invalid(class) => {
+            super::srgb(palette::class_colour(class).unwrap_or(palette::UNREACHABLE))
+        }
         CellClass::Valid(ici) => {
             let [r, g, b] = colormap.srgb8(ici);
             Color32::from_rgb(r, g, b)
@@ -316,10 +311,17 @@ impl WorkspaceMap {
             )
         };
         match class {
-            CellClass::Unreachable => format!("{head}\na leg cannot reach"),
-            CellClass::Beyond => format!("{head}\nbeyond the singularity of J (det J < 0)"),
-            CellClass::NearSingular => format!("{head}\nJ near-singular\n{}", values()),
-            CellClass::NotDominant => {
+            CellClass::Invalid(PoseClass::Unreachable) => format!("{head}\na leg cannot reach"),
+            CellClass::Invalid(PoseClass::OffRails) => {
+                format!("{head}\na slider is beyond its rail's end")
+            }
+            CellClass::Invalid(PoseClass::BeyondSingularity) => {
+                format!("{head}\nbeyond the singularity of J (det J < 0)")
+            }
+            CellClass::Invalid(PoseClass::NearSingular) => {
+                format!("{head}\nJ near-singular\n{}", values())
+            }
+            CellClass::Invalid(_) => {
                 format!("{head}\nM_i ≤ 0: not diagonally dominant\n{}", values())
             }
             CellClass::Valid(_) => format!("{head}\n{}", values()),
