@@ -15,6 +15,9 @@ usable but passes near a singularity or where some M_i <= 0 gives a :class:`Traj
 (a ``UserWarning``) per problem, through :mod:`warnings`. The GIL is released while Rust computes.
 """
 
+import os as _os
+
+from . import _prsviz
 from ._prsviz import (
     Mechanism,
     PoseError,
@@ -44,3 +47,8 @@ __all__ = [
     "simulate",
     "sweep",
 ]
+
+# A forked child (multiprocessing's default start method on Linux) has none of the parent's
+# threads: the package then starts a thread pool of its own at the child's first call.
+if hasattr(_os, "register_at_fork"):
+    _os.register_at_fork(after_in_child=_prsviz._after_fork_in_child)

@@ -24,6 +24,79 @@ use prsviz_core::sweep::Axis;
 use prsviz_core::trajectory::check::UnusableTrajectory;
 use prsviz_core::trajectory::{self, Trajectory, TrajectoryFile};
 
+/// The thread pool every computation runs on: the module's own, not rayon's global one, so that
+/// a process forked after a call (`multiprocessing`'s default on Linux) can make a new one (a
+/// fork copies only the thread that forks; a pool's workers are gone in the child, and a call
+/// there would wait for them forever).
+static POOL: Mutex<Option<std::sync::Arc<rayon::ThreadPool>>> = Mutex::new(None);
+
+fn pool() -> Option<std::sync::Arc<rayon::ThreadPool>> {
+    let mut slot = POOL.lock().ok()?;
+    if let Some(p) = slot.as_ref() {
+        return Some(p.clone());
+    }
+    let p = std::sync::Arc::new(
+        rayon::ThreadPoolBuilder::new()
+            .thread_name(|k| format!("prsviz-{k}"))
+            .build()
+            .ok()?,
+    );
+    *slot = Some(p.clone());
+    Some(p)
+}
+
+/// Runs `f` without the GIL on the module's thread pool (on a thread of its own if no pool can
+/// be started), while this thread waits and looks for signals every 50 ms: a Ctrl-C (or a
+/// Jupyter interrupt) raises the library's stop flag, which its loops poll (sweeps by α row,
+/// the integrator at each evaluation, the optimiser, frames), waits for `f` to stop, and raises
+/// `KeyboardInterrupt`. The flag is process-wide: a stop stops every computation running.
+fn compute<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    let pool = pool();
+    let waiting = std::thread::current();
+    std::thread::scope(|scope| {
+        let job = scope.spawn(move || {
+            let out = match pool {
+                Some(pool) => pool.install(f),
+                None => f(),
+            };
+            waiting.unpark();
+            out
+        });
+        loop {
+            py.detach(|| {
+                if !job.is_finished() {
+                    std::thread::park_timeout(std::time::Duration::from_millis(50));
+                }
+            });
+            if job.is_finished() {
+                return job
+                    .join()
+                    .map_err(|_| PyRuntimeError::new_err("a computation panicked"));
+            }
+            if let Err(signal) = py.check_signals() {
+                prsviz_core::interrupt::request();
+                let _ = py.detach(|| job.join());
+                prsviz_core::interrupt::clear();
+                return Err(signal);
+            }
+        }
+    })
+}
+
+/// Called in a forked child (registered with `os.register_at_fork` by the package): the
+/// parent's pool has no threads here. It is left as it is (dropping it would wake threads that
+/// do not exist), and the next call starts a pool of the child's own.
+#[pyfunction]
+fn _after_fork_in_child() {
+    // A lock held by another thread of the parent at the fork stays held in the child: start
+    // from a fresh one.
+    let old = match POOL.try_lock() {
+        Ok(mut slot) => slot.take(),
+        Err(_) => None,
+    };
+    std::mem::forget(old);
+}
+
 pyo3::create_exception!(
     prsviz,
     TrajectoryWarning,
@@ -282,9 +355,7 @@ impl PyMechanism {
     }
 
     /// Pickles as its mechanism file, which parses back to the same bits.
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
         let from_str = slf.get_type().getattr("from_str")?;
         Ok((from_str, (slf.get().inner.to_toml(),)))
     }
@@ -332,6 +403,7 @@ fn pose<'py>(
         Some(k) => Some(per_leg(&k, "stiffness")?),
     };
     let m = &mech.inner;
+    // Microseconds of work: no thread to watch for signals (it would cost more than the pose).
     let text = py
         .detach(|| prsviz_core::export::pose::pose_json(m, p, stiffness))
         .map_err(pose_error)?;
@@ -395,12 +467,11 @@ fn export<'py>(
         return Err(PyValueError::new_err("samples must be at least 1"));
     }
     let m = &mech.inner;
-    let (warnings, rows): (Vec<String>, Vec<ExportRecord>) = py
-        .detach(|| {
-            let warnings = trajectory::check::validate(m, &traj, samples)?;
-            anyhow::Ok((warnings, prsviz_core::export::records(m, &traj, samples)?))
-        })
-        .map_err(pose_error)?;
+    let (warnings, rows): (Vec<String>, Vec<ExportRecord>) = compute(py, || {
+        let warnings = trajectory::check::validate(m, &traj, samples)?;
+        anyhow::Ok((warnings, prsviz_core::export::records(m, &traj, samples)?))
+    })?
+    .map_err(pose_error)?;
     warn_all(py, &warnings)?;
     columns(
         py,
@@ -519,7 +590,7 @@ fn simulate<'py>(
         }
     })?;
     warn_all(py, plan.warnings())?;
-    let outcome = py.detach(|| plan.run()).map_err(pose_error)?;
+    let outcome = compute(py, || plan.run())?.map_err(pose_error)?;
     let out = columns(
         py,
         prsviz_core::export::SIMULATION_COLUMNS,
@@ -630,7 +701,7 @@ fn sweep<'py>(
     )
     .map_err(value_error)?;
     let m = &mech.inner;
-    let cols = py.detach(|| {
+    let cols = compute(py, || {
         prsviz_core::sweep::sweep_columns(
             m,
             &alphas,
@@ -638,7 +709,7 @@ fn sweep<'py>(
             &zs,
             &prsviz_core::model::AnalysisOptions::default(),
         )
-    });
+    })?;
     let out = PyDict::new(py);
     for (name, v) in cols.floats {
         out.set_item(name, v.into_pyarray(py))?;
@@ -726,20 +797,19 @@ fn render<'py>(
         ..Default::default()
     };
     let m = &mech.inner;
-    let frame = py
-        .detach(|| -> anyhow::Result<prsviz_render::frames::Frame> {
-            let mut guard = HEADLESS
-                .lock()
-                .map_err(|_| anyhow::anyhow!("the renderer failed earlier"))?;
-            if guard.is_none() {
-                *guard = Some(prsviz_render::Headless::new()?);
-            }
-            let headless = guard
-                .as_mut()
-                .ok_or_else(|| anyhow::anyhow!("no renderer"))?;
-            prsviz_render::frames::render_pose(&mut headless.gpu(), m, pose, None, &style)
-        })
-        .map_err(|e| PyRuntimeError::new_err(message(&e)))?;
+    let frame = compute(py, || -> anyhow::Result<prsviz_render::frames::Frame> {
+        let mut guard = HEADLESS
+            .lock()
+            .map_err(|_| anyhow::anyhow!("the renderer failed earlier"))?;
+        if guard.is_none() {
+            *guard = Some(prsviz_render::Headless::new()?);
+        }
+        let headless = guard
+            .as_mut()
+            .ok_or_else(|| anyhow::anyhow!("no renderer"))?;
+        prsviz_render::frames::render_pose(&mut headless.gpu(), m, pose, None, &style)
+    })?
+    .map_err(|e| PyRuntimeError::new_err(message(&e)))?;
     let (w, h) = (frame.width as usize, frame.height as usize);
     let array = Array3::from_shape_vec((h, w, 4), frame.rgba)
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
@@ -803,7 +873,7 @@ fn design_indices<'py>(
     )
     .map_err(value_error)?;
     let m = &mech.inner;
-    let g = py.detach(|| prsviz_core::design::evaluate(m, &region));
+    let g = compute(py, || prsviz_core::design::evaluate(m, &region))?;
     let out = PyDict::new(py);
     out.set_item("ici_mean", g.ici_mean)?;
     out.set_item("ici_max", g.ici_max)?;
@@ -827,6 +897,7 @@ fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationStopped", m.py().get_type::<SimulationStopped>())?;
     m.add("TrajectoryWarning", m.py().get_type::<TrajectoryWarning>())?;
     m.add_function(wrap_pyfunction!(pose, m)?)?;
+    m.add_function(wrap_pyfunction!(_after_fork_in_child, m)?)?;
     m.add_function(wrap_pyfunction!(export, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;

@@ -89,6 +89,52 @@ def test_mechanism_compares_by_value_pickles_and_copies():
     assert "platform_inertia_kgm2=[2.838e-05, 2.838e-05, 5.314e-05]".replace("e-05", "e-5") in r
 
 
+def _sweep_in_child(_):
+    m = prsviz.Mechanism.preset("paper")
+    return prsviz.sweep(m, [0.0, 0.1], [0.0, 0.2])["ici1"].tolist()
+
+
+def test_fork_after_a_call_in_the_parent_works():
+    import multiprocessing
+
+    # The parent's pool is started (and its threads busy once); forked children must still
+    # compute, and get the parent's numbers.
+    m = prsviz.Mechanism.preset("paper")
+    expected = prsviz.sweep(m, [0.0, 0.1], [0.0, 0.2])["ici1"].tolist()
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(2) as pool:
+        result = pool.map_async(_sweep_in_child, range(4))
+        got = result.get(timeout=60)
+    assert got == [expected] * 4
+
+
+def test_ctrl_c_stops_a_long_call_with_keyboard_interrupt():
+    import signal
+
+    m = prsviz.Mechanism.preset("paper")
+    inclined = prsviz.Mechanism.preset("paper-rails-75deg")
+    tilts = np.linspace(-0.5, 0.5, 800)
+
+    def interrupt_soon():
+        time.sleep(0.5)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    # An hour of simulated time, and 2.6 million inclined-rail poses, each take many seconds
+    # here: the interrupt lands inside the call, which must end with KeyboardInterrupt (never a
+    # PanicException) long before it would have finished.
+    for call in [
+        lambda: prsviz.simulate(m, control="pd", kp=2000, kd=4, duration=3600, samples=2),
+        lambda: prsviz.sweep(inclined, tilts, tilts, [0.07, 0.075, 0.08, 0.085]),
+    ]:
+        threading.Thread(target=interrupt_soon).start()
+        started = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            call()
+        assert time.monotonic() - started < 20
+    # The package goes on working afterwards.
+    assert prsviz.simulate(m, control="pd", kp=2000, kd=4, duration=0.01)["t"][-1] == 0.01
+
+
 def test_pose_is_the_cli_json():
     m = prsviz.Mechanism.preset("paper-rails-75deg")
     ours = prsviz.pose(m, 0.1, -0.05, 0.088, stiffness=2e5)

@@ -49,6 +49,12 @@ pub fn request() -> bool {
     REQUESTED.swap(true, Ordering::SeqCst)
 }
 
+/// Withdraws a stop that has been dealt with, for a front end that goes on after it (Python,
+/// after raising `KeyboardInterrupt`). The command line never does: it exits.
+pub fn clear() {
+    REQUESTED.store(false, Ordering::SeqCst);
+}
+
 /// Whether a signal asked the command to stop.
 pub fn requested() -> bool {
     REQUESTED.load(Ordering::Relaxed)

@@ -276,6 +276,10 @@ pub fn sweep_columns(
         rows.into_par_iter()
             .enumerate()
             .for_each(|(ka, (mut f, mut b))| {
+                // After a signal the rows left are skipped (the caller discards the columns).
+                if crate::interrupt::requested() {
+                    return;
+                }
                 let analyses = if vertical { 1 } else { zs.len() };
                 let mut cells = vec![TiltCell::EMPTY; betas.len() * analyses];
                 for (kz, row) in cells.chunks_mut(betas.len()).enumerate() {
