@@ -23,7 +23,7 @@ def main(runs: int = 9) -> None:
         started = time.perf_counter()
         out = prsviz.sweep(mech, grid, grid)
         times.append(time.perf_counter() - started)
-    assert out["ici1"].shape == (1001 * 1001,)
+    assert out["ici1"].shape == (1001, 1001)
     print(
         f"prsviz.sweep 1001 x 1001: median {statistics.median(times) * 1e3:.1f} ms "
         f"(min {min(times) * 1e3:.1f}, max {max(times) * 1e3:.1f}; {runs} runs), "

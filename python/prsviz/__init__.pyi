@@ -93,8 +93,10 @@ def export(
 def sweep(
     mech: Mechanism, alpha: Floats, beta: Floats, z: Optional[Floats] = None
 ) -> dict[str, npt.NDArray[Any]]:
-    """The ``sweep`` columns over the grid alpha × beta × z (α outer, z inner); NaN where the
-    CSV is empty; ``reachable`` and ``beyond_singularity`` are bool arrays."""
+    """The ``sweep`` columns over the grid alpha × beta × z, each shaped as the grid: an axis
+    given as an array is a dimension (alpha, beta, z in that order, ``indexing="ij"``), one given
+    as a float (or z left out) none; ``ravel()`` is the CSV's row order. NaN where the CSV is
+    empty; ``reachable`` and ``beyond_singularity`` are bool arrays."""
 
 def render(
     mech: Mechanism,

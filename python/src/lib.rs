@@ -652,8 +652,11 @@ fn count(name: &str, v: Option<i64>) -> PyResult<Option<u64>> {
 }
 
 /// A float or a 1-D array of floats, as values.
-fn values(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+/// The values of a grid axis, and whether it was one number (whose axis the result drops).
+fn values(v: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
+    let mut scalar = false;
     let out = if let Ok(x) = v.extract::<f64>() {
+        scalar = true;
         vec![x]
     } else if let Ok(a) = v.extract::<PyReadonlyArray1<'_, f64>>() {
         a.as_slice()
@@ -671,13 +674,16 @@ fn values(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
             "{name} must be finite, got {bad}"
         )));
     }
-    Ok(out)
+    Ok((out, scalar))
 }
 
 /// The sweep of every pose in the grid alpha × beta × z (each a float or a 1-D array; z defaults
-/// to the home height), α outer, then β, then z: the columns of `prsviz sweep`, each an array
-/// (float64, NaN where the CSV field is empty; `reachable` and `beyond_singularity` bool).
-/// Computed in Rust in parallel.
+/// to the home height): the columns of `prsviz sweep`, each an array shaped as the grid (float64,
+/// NaN where the CSV field is empty; `reachable` and `beyond_singularity` bool). An axis given
+/// as an array is a dimension, in the order alpha, beta, z (`[i, j, k]` is alpha[i], beta[j],
+/// z[k], numpy's `indexing="ij"`); one given as a float, or z left out, has none: a sweep over
+/// two arrays at the home height is 2-D. `ravel()` gives the CSV's row order. Computed in Rust
+/// in parallel.
 #[pyfunction]
 #[pyo3(signature = (mech, alpha, beta, z=None))]
 fn sweep<'py>(
@@ -687,12 +693,21 @@ fn sweep<'py>(
     beta: Bound<'py, PyAny>,
     z: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let alphas = values(&alpha, "alpha")?;
-    let betas = values(&beta, "beta")?;
-    let zs = match z {
+    let (alphas, alpha_scalar) = values(&alpha, "alpha")?;
+    let (betas, beta_scalar) = values(&beta, "beta")?;
+    let (zs, z_scalar) = match z {
         Some(z) => values(&z, "z")?,
-        None => vec![mech.inner.geometry.home_z_m],
+        None => (vec![mech.inner.geometry.home_z_m], true),
     };
+    let shape: Vec<usize> = [
+        (alphas.len(), alpha_scalar),
+        (betas.len(), beta_scalar),
+        (zs.len(), z_scalar),
+    ]
+    .into_iter()
+    .filter(|(_, scalar)| !scalar)
+    .map(|(n, _)| n)
+    .collect();
     let poses = alphas.len() as u64 * betas.len() as u64 * zs.len() as u64;
     prsviz_core::limits::check(
         "the grid's poses held in memory (alpha × beta × z)",
@@ -710,12 +725,19 @@ fn sweep<'py>(
             &prsviz_core::model::AnalysisOptions::default(),
         )
     })?;
+    // The columns are α outer, β, then z inner: row-major in (α, β, z), so each reshapes as it is.
+    let grid = |v| {
+        numpy::ndarray::ArrayD::from_shape_vec(numpy::ndarray::IxDyn(&shape), v)
+            .map_err(|e| PyRuntimeError::new_err(format!("a sweep column: {e}")))
+    };
     let out = PyDict::new(py);
     for (name, v) in cols.floats {
-        out.set_item(name, v.into_pyarray(py))?;
+        out.set_item(name, grid(v)?.into_pyarray(py))?;
     }
     for (name, v) in cols.flags {
-        out.set_item(name, v.into_pyarray(py))?;
+        let a = numpy::ndarray::ArrayD::from_shape_vec(numpy::ndarray::IxDyn(&shape), v)
+            .map_err(|e| PyRuntimeError::new_err(format!("a sweep column: {e}")))?;
+        out.set_item(name, a.into_pyarray(py))?;
     }
     Ok(out)
 }

@@ -222,12 +222,15 @@ def test_sweep_is_the_cli_csv_to_the_bit(tmp_path, preset, z):
     ours = prsviz.sweep(m, np.array(alphas), np.array(betas), np.array(zs))
     assert list(ours) == header
     for k, name in enumerate(header):
+        # Shaped as the grid; raveled, in the CSV's row order.
+        assert ours[name].shape == (37, 31, 3), name
+        flat = ours[name].ravel()
         if name in ("reachable", "beyond_singularity"):
             theirs = np.array([r[k] == "true" for r in rows])
             assert ours[name].dtype == np.bool_
-            assert np.array_equal(ours[name], theirs), name
+            assert np.array_equal(flat, theirs), name
         else:
-            assert np.array_equal(bits(ours[name]), bits(column(rows, k))), name
+            assert np.array_equal(bits(flat), bits(column(rows, k))), name
     # Some poses are unreachable at ±45°: the empty fields are NaN.
     assert (~ours["reachable"]).any() and np.isnan(ours["ici1"][~ours["reachable"]]).all()
 
@@ -236,6 +239,19 @@ def test_sweep_takes_floats_and_lists():
     m = prsviz.Mechanism.preset("paper")
     one = prsviz.sweep(m, 0.1, [0.0, 0.05])
     assert one["ici1"].shape == (2,) and (one["z"] == m.home_z_m).all()
+    # An axis given as an array is a dimension (alpha, beta, z in that order, indexing "ij");
+    # one given as a float, or z left out, is none.
+    a, b, z = np.array([-0.1, 0.0, 0.1]), np.array([-0.2, 0.0, 0.1, 0.2]), np.array([0.08, 0.09])
+    assert prsviz.sweep(m, a, b)["ici1"].shape == (3, 4)
+    full = prsviz.sweep(m, a, b, z)
+    assert full["ici1"].shape == (3, 4, 2) and full["reachable"].shape == (3, 4, 2)
+    i, j, k = np.meshgrid(range(3), range(4), range(2), indexing="ij")
+    assert (full["alpha"] == a[i]).all() and (full["beta"] == b[j]).all()
+    assert (full["z"] == z[k]).all()
+    assert prsviz.sweep(m, 0.1, b, z)["ici1"].shape == (4, 2)
+    assert prsviz.sweep(m, 0.1, 0.0)["ici1"].shape == ()
+    # Each pose is the same wherever the grid puts it.
+    assert np.array_equal(full["ici2"][1, 2, 0], prsviz.sweep(m, 0.0, 0.1, 0.08)["ici2"])
 
 
 def test_design_indices_are_the_cli_evaluate():
