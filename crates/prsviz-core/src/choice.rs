@@ -17,13 +17,4 @@ pub trait Choice: Copy + Sized + 'static {
     fn from_name(name: &str) -> Option<Self> {
         Self::ALL.iter().copied().find(|c| c.name() == name)
     }
-
-    /// Every name, comma-separated, for a message that lists what may be given.
-    fn names() -> String {
-        Self::ALL
-            .iter()
-            .map(|c| c.name())
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
 }

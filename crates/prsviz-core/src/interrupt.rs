@@ -69,48 +69,55 @@ pub fn check(done: impl FnOnce() -> String) -> Result<(), Interrupted> {
     }
 }
 
-/// A temporary file to remove if the process is stopped before it is renamed into place;
-/// dropping the guard unregisters it.
-pub struct TemporaryFile(PathBuf);
+/// An entry of one of the lists a signal's backstop acts on, removed from it on drop.
+struct Registration<T: PartialEq + Clone + 'static> {
+    list: &'static Mutex<Vec<T>>,
+    item: T,
+}
 
-impl TemporaryFile {
-    pub fn register(path: &Path) -> Self {
-        if let Ok(mut list) = TEMPORARY.lock() {
-            list.push(path.to_owned());
+impl<T: PartialEq + Clone + 'static> Registration<T> {
+    fn new(list: &'static Mutex<Vec<T>>, item: T) -> Self {
+        if let Ok(mut l) = list.lock() {
+            l.push(item.clone());
         }
-        Self(path.to_owned())
+        Self { list, item }
     }
 }
 
-impl Drop for TemporaryFile {
+impl<T: PartialEq + Clone + 'static> Drop for Registration<T> {
     fn drop(&mut self) {
-        if let Ok(mut list) = TEMPORARY.lock()
-            && let Some(i) = list.iter().position(|p| *p == self.0)
+        if let Ok(mut l) = self.list.lock()
+            && let Some(i) = l.iter().position(|p| *p == self.item)
         {
-            list.swap_remove(i);
+            l.swap_remove(i);
+        }
+    }
+}
+
+/// A temporary file to remove if the process is stopped before it is renamed into place;
+/// dropping the guard unregisters it.
+pub struct TemporaryFile {
+    _registration: Registration<PathBuf>,
+}
+
+impl TemporaryFile {
+    pub fn register(path: &Path) -> Self {
+        Self {
+            _registration: Registration::new(&TEMPORARY, path.to_owned()),
         }
     }
 }
 
 /// A child process (ffmpeg) to end if the process is stopped before it has waited for it;
 /// dropping the guard unregisters it.
-pub struct ChildProcess(u32);
+pub struct ChildProcess {
+    _registration: Registration<u32>,
+}
 
 impl ChildProcess {
     pub fn register(pid: u32) -> Self {
-        if let Ok(mut list) = CHILDREN.lock() {
-            list.push(pid);
-        }
-        Self(pid)
-    }
-}
-
-impl Drop for ChildProcess {
-    fn drop(&mut self) {
-        if let Ok(mut list) = CHILDREN.lock()
-            && let Some(i) = list.iter().position(|p| *p == self.0)
-        {
-            list.swap_remove(i);
+        Self {
+            _registration: Registration::new(&CHILDREN, pid),
         }
     }
 }

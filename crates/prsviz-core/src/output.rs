@@ -128,18 +128,12 @@ fn write_output(
                 .with_context(|| format!("while writing {shown}"))?;
             Ok(())
         }
-        Target::Regular(target) => replace(&target, interruptible, write)
-            .with_context(|| format!("nothing was written to {shown}")),
+        Target::Regular(target) => {
+            let (tmp, _registered) = stage(&target, interruptible, write)
+                .with_context(|| format!("nothing was written to {shown}"))?;
+            persist(tmp, &target).with_context(|| format!("nothing was written to {shown}"))
+        }
     }
-}
-
-fn replace(
-    path: &Path,
-    interruptible: bool,
-    write: impl FnOnce(&mut dyn Write) -> Result<()>,
-) -> Result<()> {
-    let (tmp, _registered) = stage(path, interruptible, write)?;
-    persist(tmp, path)
 }
 
 /// Writes what will become `path` into a temporary file beside it (registered for removal on
@@ -189,8 +183,8 @@ fn persist(tmp: tempfile::NamedTempFile, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// What one output of a command writes.
-type Writer<'a> = Box<dyn FnOnce(&mut dyn Write) -> Result<()> + 'a>;
+/// What one output of a command writes: its bytes, into the writer given.
+pub type Writer<'a> = Box<dyn FnOnce(&mut dyn Write) -> Result<()> + 'a>;
 
 /// The outputs of a command that writes several files, written together whole or not at all:
 /// each is written in full first (a regular file to its temporary file beside it; standard

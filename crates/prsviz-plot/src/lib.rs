@@ -21,7 +21,7 @@ use rayon::prelude::*;
 use prsviz_core::choice::Choice;
 use prsviz_core::export::ExportRecord;
 use prsviz_core::model::{AnalysisOptions, Mechanism};
-use prsviz_core::output::Outputs;
+use prsviz_core::output::{Outputs, Writer};
 use prsviz_core::sweep::{self, Axis, SweepRecord};
 use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
 
@@ -293,7 +293,7 @@ pub fn data_path(plot: &Path) -> PathBuf {
 }
 
 /// What writes `rows` as CSV (the data beside a figure), owning them until it runs.
-fn csv_of<T: serde::Serialize + 'static>(rows: Vec<T>) -> Writer {
+fn csv_of<T: serde::Serialize + 'static>(rows: Vec<T>) -> Writer<'static> {
     Box::new(move |out: &mut dyn std::io::Write| {
         let mut w = csv::Writer::from_writer(out);
         for r in &rows {
@@ -303,9 +303,6 @@ fn csv_of<T: serde::Serialize + 'static>(rows: Vec<T>) -> Writer {
         Ok(())
     })
 }
-
-/// What writes one output.
-type Writer = Box<dyn FnOnce(&mut dyn std::io::Write) -> Result<()>>;
 
 /// Makes one plot: computes its data, writes the CSV beside `out`, draws the figure.
 pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
@@ -356,7 +353,7 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
         (figure, csv_of(rows))
     };
     let (width, height) = (spec.width, spec.height);
-    let picture: Writer = match format {
+    let picture: Writer<'static> = match format {
         Format::Png => {
             let rgb = draw::render_png(&figure, width, height)?;
             Box::new(move |w: &mut dyn std::io::Write| {

@@ -45,14 +45,12 @@ pub enum CellClass {
 /// at one z and a slider off its rail's ends makes it unreachable; with vertical rails the map
 /// holds for any z, so rail ends do not apply ([`RailEnds::Ignored`]).
 pub fn classify(cell: &TiltCell, mech: &Mechanism) -> CellClass {
-    let rails = if mech.geometry.rails_vertical() {
-        RailEnds::Ignored
+    let class = if mech.geometry.rails_vertical() {
+        cell.class(mech, RailEnds::Ignored)
     } else {
-        RailEnds::Checked {
-            on_rails: cell.on_rails(mech, cell.result.z_m),
-        }
+        cell.class_at(mech, cell.result.z_m)
     };
-    match cell.class(mech, rails) {
+    match class {
         PoseClass::Usable => {
             let ici = cell.result.ici;
             CellClass::Valid(ici[0].max(ici[1]).max(ici[2]))

@@ -87,11 +87,6 @@ impl PoseClass {
     pub fn is_usable(self) -> bool {
         self == Self::Usable
     }
-
-    /// Whether the mechanism can stand here at all (rail ends included), meaningful ICI or not.
-    pub fn reaches(self) -> bool {
-        !matches!(self, Self::Unreachable | Self::OffRails)
-    }
 }
 
 impl AnalysisOptions {
@@ -145,6 +140,5 @@ mod tests {
             PoseClass::of(&mech, &o, true, on, f64::NAN, ok),
             PoseClass::Unreachable
         );
-        assert!(!PoseClass::OffRails.reaches() && PoseClass::NotDominant.reaches());
     }
 }
