@@ -102,6 +102,32 @@ fn sweep_grid(c: &mut Criterion) {
             black_box(cols.floats.len())
         })
     });
+    // The same number of poses as one line of α, then of β (one task of poses after another,
+    // whatever the shape): as fast per pose as the grid.
+    let line: Vec<f64> = Axis {
+        count: 1001 * 1001,
+        ..axis
+    }
+    .values();
+    let home = [mech.geometry.home_z_m];
+    g.bench_function("columns_alpha_line", |b| {
+        b.iter(|| {
+            black_box(
+                sweep::sweep_columns(&mech, &line, &[0.01], &home, &opts)
+                    .floats
+                    .len(),
+            )
+        })
+    });
+    g.bench_function("columns_beta_line", |b| {
+        b.iter(|| {
+            black_box(
+                sweep::sweep_columns(&mech, &[0.01], &line, &home, &opts)
+                    .floats
+                    .len(),
+            )
+        })
+    });
     g.bench_function("analyse_and_write_csv", |b| {
         b.iter(|| {
             let mut sink = std::io::sink();

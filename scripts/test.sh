@@ -76,14 +76,19 @@ echo "== MuJoCo cross-check (pytest)"
 python3 -c 'import ensurepip, venv' >/dev/null 2>&1 || apt_install python3-venv
 VENV=target/venv
 [ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
-"$VENV/bin/python" -c 'import mujoco, numpy, pytest' >/dev/null 2>&1 \
-    || "$VENV/bin/pip" install -q "mujoco==4.0.1" numpy pytest
+"$VENV/bin/python" -c 'import mujoco, numpy, pytest, mypy, dask.distributed, matplotlib, maturin, ziglang' \
+    >/dev/null 2>&1 \
+    || "$VENV/bin/pip" install -q "mujoco==4.0.1" numpy pytest "mypy==2.4.1" \
+        "dask[distributed]==2026.11.0" "matplotlib==3.11.2" "maturin==1.16.0" "ziglang==0.17.1"
 PRSVIZ_BIN=target/debug/prsviz "$VENV/bin/python" -m pytest -q tests/mujoco
 
-# The Python package, built by maturin (pip fetches it) as `pip install ./python` does, but in
-# the dev profile and this target folder, so it reuses what `cargo test` compiled (about 30 s
-# instead of a release build's minutes), then its tests against the CLI.
-echo "== the Python package (pip install ./python, pytest)"
-MATURIN_PEP517_ARGS="--profile dev" CARGO_TARGET_DIR="$PWD/target" \
-    "$VENV/bin/pip" install -q --force-reinstall --no-deps ./python
+# The Python package as users install it: the manylinux2014 wheel (maturin, linked by zig), built
+# once in the dev profile (about 2 minutes: zig's target compiles the dependencies once more) and
+# installed; then its stubs against the installed module (mypy's stubtest, run outside python/
+# so that the installed package is the one imported) and its tests against the CLI, the docs'
+# examples and the Dask example included.
+echo "== the Python wheel (scripts/build-wheel.sh --dev), stubtest, pytest"
+WHEEL=$(bash scripts/build-wheel.sh --dev | tail -n 1)
+"$VENV/bin/pip" install -q --force-reinstall --no-deps "$WHEEL"
+(cd target && ./venv/bin/python -m mypy.stubtest prsviz)
 PRSVIZ_BIN=target/debug/prsviz "$VENV/bin/python" -m pytest -q python/tests

@@ -3,14 +3,17 @@ index, computed by the same Rust code as the ``prsviz`` command line, to the bit
 
 >>> import prsviz
 >>> mech = prsviz.Mechanism.preset("paper")
->>> round(prsviz.pose(mech, 0.0, 0.0)["ici"][0], 6)
+>>> round(prsviz.pose(mech, 0.0, 0.0)["ici1"], 6)
 0.31558
+>>> prsviz.sweep(mech, [0.0, 0.1], [0.0, 0.1, 0.2], matrices=True)["M_g"].shape
+(2, 3, 3, 3)
 
 Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`design_indices`,
-:func:`simulate`, :func:`mjcf`; designs: :meth:`Mechanism.with_fields`. Errors: ``ValueError``
-(bad input), ``FileNotFoundError`` (a missing file), :class:`PoseError` (a ``ValueError``: a pose
-the mechanism cannot take) and :class:`SimulationStopped` (a ``PoseError``: a simulation that
-stopped early, with the rows before it), with the command line's messages. A trajectory that is
+:func:`simulate`, :func:`mjcf`; designs: :meth:`Mechanism.with_fields`. Errors: ``TypeError``
+(a wrong type) and ``ValueError`` (a wrong value), each naming the parameter;
+``FileNotFoundError`` (a missing file); :class:`PoseError` (a ``ValueError``: a pose the
+mechanism cannot take) and :class:`SimulationStopped` (a ``PoseError``: a simulation that stopped
+early, with the rows before it). docs/python.md in the repository is the reference. A trajectory that is
 usable but passes near a singularity or where some M_i <= 0 gives a :class:`TrajectoryWarning`
 (a ``UserWarning``) per problem, through :mod:`warnings`. The GIL is released while Rust computes.
 """

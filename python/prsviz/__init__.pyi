@@ -1,15 +1,35 @@
-"""Type stubs of prsviz (the compiled module prsviz._prsviz)."""
+"""Type stubs of prsviz (the compiled module prsviz._prsviz). docs/python.md is the reference:
+every function's parameters, returns (shapes, dtypes, units) and exceptions."""
 
 from os import PathLike
-from typing import Any, Literal, Optional, Sequence, Tuple, Union
+from typing import Any, Literal, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "Mechanism",
+    "PoseError",
+    "SimulationStopped",
+    "TrajectoryWarning",
+    "__version__",
+    "design_indices",
+    "export",
+    "mjcf",
+    "pose",
+    "render",
+    "simulate",
+    "sweep",
+]
+
 __version__: str
 
-Floats = Union[float, Sequence[float], npt.NDArray[np.float64]]
-Axis = Union[float, Tuple[float, float, int]]
+# Private aliases (they exist only here, for the signatures).
+_Real = Union[float, int, np.floating[Any], np.integer[Any]]
+_Reals = Union[_Real, Sequence[_Real], npt.NDArray[np.floating[Any]], npt.NDArray[np.integer[Any]]]
+_Path = Union[str, "PathLike[str]"]
+_Axis = Union[_Real, Sequence[_Real]]
+_PerLeg = Union[_Real, Sequence[_Real], npt.NDArray[np.float64]]
 
 class PoseError(ValueError):
     """A pose (or a trajectory's pose) the mechanism cannot take: a leg cannot reach, a rail
@@ -26,23 +46,30 @@ class TrajectoryWarning(UserWarning):
     """A trajectory the mechanism can follow, but near a singularity or where some M_i <= 0
     (the ICI is not valid there); issued by :func:`export` and :func:`simulate`."""
 
+@final
 class Mechanism:
-    """A 3-PRS mechanism: a preset, a mechanism file, or mechanism TOML text. SI units."""
+    """A 3-PRS mechanism: a preset, a mechanism file, or mechanism TOML text. SI units.
+    Immutable; compares by value, hashes, pickles and copies."""
 
     @staticmethod
-    def preset(name: str) -> "Mechanism": ...
+    def preset(name: str) -> Mechanism: ...
     @staticmethod
     def presets() -> list[str]: ...
     @staticmethod
-    def from_toml(path: Union[str, "PathLike[str]"]) -> "Mechanism": ...
+    def from_toml(path: _Path) -> Mechanism: ...
     @staticmethod
-    def from_str(text: str) -> "Mechanism": ...
+    def from_str(text: str) -> Mechanism: ...
     @staticmethod
     def design_fields() -> list[str]: ...
-    def with_fields(self, fields: dict[str, float]) -> "Mechanism":
+    def with_fields(self, fields: dict[str, _Real]) -> Mechanism:
         """This design with fields changed by TOML path, validated; the home height follows
         changes of R, r, l or θ unless ``geometry.home_z_m`` is given."""
     def to_toml(self) -> str: ...
+    def __eq__(self, other: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+    def __copy__(self) -> Mechanism: ...
+    def __deepcopy__(self, memo: Any) -> Mechanism: ...
     @property
     def name(self) -> str: ...
     @property
@@ -64,86 +91,98 @@ class Mechanism:
     @property
     def platform_mass_kg(self) -> float: ...
     @property
-    def platform_inertia_kgm2(self) -> list[list[float]]: ...
+    def platform_inertia_kgm2(self) -> npt.NDArray[np.float64]: ...
     @property
     def link_mass_kg(self) -> float: ...
     @property
-    def link_inertia_kgm2(self) -> list[list[float]]: ...
+    def link_inertia_kgm2(self) -> npt.NDArray[np.float64]: ...
     @property
     def slider_mass_kg(self) -> float: ...
     @property
     def actuator_stiffness_n_per_m(self) -> Optional[float]: ...
     @property
-    def gravity_mps2(self) -> list[float]: ...
+    def gravity_mps2(self) -> npt.NDArray[np.float64]: ...
 
 def pose(
     mech: Mechanism,
-    alpha: float,
-    beta: float,
-    z: Optional[float] = None,
-    stiffness: Optional[Union[float, Sequence[float]]] = None,
+    alpha: _Reals,
+    beta: _Reals,
+    z: Optional[_Reals] = None,
+    stiffness: Optional[_PerLeg] = None,
 ) -> dict[str, Any]:
-    """Everything ``prsviz pose --json`` reports at one pose (radians, metres)."""
+    """Everything ``prsviz pose`` reports, named as ``sweep``'s columns (``ici1``, ``m1``,
+    ``detJ``; ``J``, ``M``, ``M_g`` as (3, 3) arrays); alpha, beta, z broadcast as numpy does."""
 
 def export(
-    mech: Mechanism, trajectory: str, samples: Optional[int] = None
+    mech: Mechanism, trajectory: _Path, samples: Optional[int] = None
 ) -> dict[str, npt.NDArray[np.float64]]:
-    """The ``export`` columns of a trajectory (a built-in name, a path, or TOML text)."""
+    """The ``export`` columns of a trajectory (a built-in name, a path, or TOML text with a
+    newline)."""
 
 def sweep(
-    mech: Mechanism, alpha: Floats, beta: Floats, z: Optional[Floats] = None
+    mech: Mechanism,
+    alpha: _Reals,
+    beta: _Reals,
+    z: Optional[_Reals] = None,
+    *,
+    matrices: bool = False,
 ) -> dict[str, npt.NDArray[Any]]:
     """The ``sweep`` columns over the grid alpha × beta × z, each shaped as the grid: an axis
     given as an array is a dimension (alpha, beta, z in that order, ``indexing="ij"``), one given
-    as a float (or z left out) none; ``ravel()`` is the CSV's row order. NaN where the CSV is
-    empty; ``reachable`` and ``beyond_singularity`` are bool arrays."""
+    as a number (or z left out) none; ``ravel()`` is the CSV's row order. NaN where the CSV is
+    empty; ``reachable`` and ``beyond_singularity`` are bool arrays. ``matrices=True`` adds
+    ``J``, ``M``, ``M_g`` of shape (*grid, 3, 3)."""
 
 def render(
     mech: Mechanism,
-    alpha: float,
-    beta: float,
-    z: Optional[float] = None,
-    size: Tuple[int, int] = (1280, 720),
-    azimuth: float = 75.0,
-    elevation: float = 24.0,
-    distance: Optional[float] = None,
-    target: Optional[Tuple[float, float, float]] = None,
+    alpha: _Real,
+    beta: _Real,
+    z: Optional[_Real] = None,
+    size: Sequence[int] = (1280, 720),
+    azimuth: _Real = 75.0,
+    elevation: _Real = 24.0,
+    distance: Optional[_Real] = None,
+    target: Optional[Sequence[_Real]] = None,
     orthographic: bool = False,
-    ici_range: Tuple[float, float] = (0.0, 0.6),
+    ici_range: Sequence[_Real] = (0.0, 0.6),
     text: bool = True,
 ) -> npt.NDArray[np.uint8]:
-    """A frame as ``prsviz render`` draws it: H × W × 4 uint8 (RGBA)."""
+    """A frame as ``prsviz render`` draws it: H × W × 4 uint8 (RGBA). Defaults: size
+    (1280, 720), azimuth 75°, elevation 24°, the mechanism framed, perspective, ici_range
+    (0, 0.6), text drawn."""
 
 def design_indices(
     mech: Mechanism,
-    alpha: Optional[Axis] = None,
-    beta: Optional[Axis] = None,
-    z: Optional[Axis] = None,
-) -> dict[str, Optional[float]]:
-    """The global coupling indices over a region (default ±10°, 21 × 21, home height)."""
+    alpha: Optional[_Axis] = None,
+    beta: Optional[_Axis] = None,
+    z: Optional[_Axis] = None,
+) -> dict[str, Union[None, float, int]]:
+    """The global coupling indices over a region (default ±10°, 21 × 21, home height); each
+    axis a number or (start, stop, count). ``cells`` is an int, the others floats or None."""
 
 def simulate(
     mech: Mechanism,
-    trajectory: Optional[str] = None,
+    trajectory: Optional[_Path] = None,
     *,
-    alpha: float = 0.0,
-    beta: float = 0.0,
-    z: Optional[float] = None,
+    alpha: _Real = 0.0,
+    beta: _Real = 0.0,
+    z: Optional[_Real] = None,
     control: Optional[Literal["open-loop", "pd", "none"]] = None,
-    kp: Optional[Union[float, Sequence[float]]] = None,
-    kd: Optional[Union[float, Sequence[float]]] = None,
+    kp: Optional[_PerLeg] = None,
+    kd: Optional[_PerLeg] = None,
     feedforward: Literal["reference", "gravity", "none"] = "reference",
-    steps: Optional[Sequence[Union[str, Tuple[int, float, float]]]] = None,
-    duration: Optional[float] = None,
+    steps: Optional[Sequence[Union[str, Sequence[_Real]]]] = None,
+    duration: Optional[_Real] = None,
     samples: Optional[int] = None,
-    wrench: Optional[Tuple[float, float, float, float, float, float]] = None,
+    wrench: Optional[Sequence[_Real]] = None,
 ) -> dict[str, npt.NDArray[np.float64]]:
     """The forward simulation, as ``prsviz simulate`` runs it: the ``simulate`` CSV's columns
     (``export``'s of the simulated motion, then href1..3, err1..3, energy_j). A trajectory is
     tracked open loop (default) or with ``control="pd"`` (``kp`` N/m, ``kd`` N·s/m, per slider
-    or one value); without one the pose alpha, beta, z is held. ``steps``: set-point steps,
-    ``"1=2mm@0.05"`` or ``(leg, delta_m, at_s)``. Raises :class:`SimulationStopped` when the
-    run stops early."""
+    or one value); without one the pose alpha, beta, z (default 0, 0, home) is held.
+    ``steps``: set-point steps, ``"1=2mm@0.05"`` or ``(leg, delta_m, at_s)``. Raises
+    :class:`SimulationStopped` when the run stops early."""
 
-def mjcf(mech: Mechanism, timestep: float = 1e-4) -> str:
-    """The mechanism as a MuJoCo model (MJCF text), as ``prsviz mjcf`` writes it."""
+def mjcf(mech: Mechanism, timestep: _Real = 0.0001) -> str:
+    """The mechanism as a MuJoCo model (MJCF text), as ``prsviz mjcf`` writes it (timestep
+    default 1e-4 s)."""

@@ -6,12 +6,14 @@
 //! the CLI's messages, and the library's warnings become Python warnings
 //! (`prsviz.TrajectoryWarning`). The GIL is released while Rust computes.
 
+mod args;
+
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use numpy::ndarray::Array3;
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
-use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
+use numpy::ndarray::{Array3, ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -19,7 +21,9 @@ use prsviz_core::choice::Choice;
 use prsviz_core::export::{ExportRecord, SimulationRecord};
 use prsviz_core::model::{AnalysisError, Kinematics, Mechanism, Pose, Wrench};
 use prsviz_core::simulate::SetpointStep;
-use prsviz_core::simulate::plan::{ControlKind, FeedforwardKind, SimulateRequest, SimulationPlan};
+use prsviz_core::simulate::plan::{
+    ControlKind, FeedforwardKind, SimulateRequest, SimulationPlan, Spelling,
+};
 use prsviz_core::sweep::Axis;
 use prsviz_core::trajectory::check::UnusableTrajectory;
 use prsviz_core::trajectory::{self, Trajectory, TrajectoryFile};
@@ -157,12 +161,20 @@ fn matrix(m: &nalgebra::Matrix3<f64>) -> [[f64; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
 }
 
+/// A 3 × 3 matrix as a (3, 3) float64 array.
+fn numpy_matrix<'py>(
+    py: Python<'py>,
+    m: &nalgebra::Matrix3<f64>,
+) -> Bound<'py, numpy::PyArray2<f64>> {
+    numpy::ndarray::Array2::from_shape_fn((3, 3), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
 #[pymethods]
 impl PyMechanism {
     /// A shipped preset by name (`presets()` lists them).
     #[staticmethod]
-    fn preset(name: &str) -> PyResult<Self> {
-        Mechanism::preset(name)
+    fn preset(name: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Mechanism::preset(&args::text("name", name)?)
             .map(|inner| Self { inner })
             .map_err(value_error)
     }
@@ -178,7 +190,8 @@ impl PyMechanism {
 
     /// Loads and validates a mechanism file.
     #[staticmethod]
-    fn from_toml(path: PathBuf) -> PyResult<Self> {
+    fn from_toml(path: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let path = args::path("path", path)?;
         Mechanism::from_file(&path)
             .map(|inner| Self { inner })
             .map_err(|e| file_error(&path, e))
@@ -187,8 +200,8 @@ impl PyMechanism {
     /// Parses and validates mechanism TOML text.
     #[staticmethod]
     #[pyo3(name = "from_str")]
-    fn from_text(text: &str) -> PyResult<Self> {
-        Mechanism::from_toml_str(text, "the mechanism text")
+    fn from_text(text: &Bound<'_, PyAny>) -> PyResult<Self> {
+        Mechanism::from_toml_str(&args::text("text", text)?, "the mechanism text")
             .map(|inner| Self { inner })
             .map_err(value_error)
     }
@@ -207,18 +220,17 @@ impl PyMechanism {
     /// validated as a mechanism file is. While R, r, l or θ change and `geometry.home_z_m` is
     /// not given, the home height follows so that the sliders keep their home travel, as in
     /// `design sweep` and the window's design panel.
-    fn with_fields(&self, fields: &Bound<'_, PyDict>) -> PyResult<Self> {
+    fn with_fields(&self, fields: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let fields = fields
+            .cast::<PyDict>()
+            .map_err(|_| PyTypeError::new_err("fields must be a dict of TOML paths to numbers"))?;
         let values = fields
             .iter()
             .map(|(k, v)| {
-                let path: String = k
-                    .extract()
-                    .map_err(|_| PyValueError::new_err("a field's name is its TOML path, a str"))?;
+                let path = args::text("fields: a field's name (its TOML path)", &k)?;
                 let field = prsviz_core::design::DesignField::parse(&path)
-                    .map_err(PyValueError::new_err)?;
-                let value: f64 = v.extract().map_err(|_| {
-                    PyValueError::new_err(format!("{path}: the value must be a number"))
-                })?;
+                    .map_err(|e| PyValueError::new_err(format!("fields: {e}")))?;
+                let value = args::real(&format!("fields[{path:?}]"), &v)?;
                 Ok((field, value))
             })
             .collect::<PyResult<Vec<_>>>()?;
@@ -273,16 +285,16 @@ impl PyMechanism {
         self.inner.platform.mass_kg
     }
     #[getter]
-    fn platform_inertia_kgm2(&self) -> [[f64; 3]; 3] {
-        matrix(&self.inner.platform.inertia_kgm2)
+    fn platform_inertia_kgm2<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        numpy_matrix(py, &self.inner.platform.inertia_kgm2)
     }
     #[getter]
     fn link_mass_kg(&self) -> f64 {
         self.inner.link.mass_kg
     }
     #[getter]
-    fn link_inertia_kgm2(&self) -> [[f64; 3]; 3] {
-        matrix(&self.inner.link.inertia_kgm2)
+    fn link_inertia_kgm2<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray2<f64>> {
+        numpy_matrix(py, &self.inner.link.inertia_kgm2)
     }
     #[getter]
     fn slider_mass_kg(&self) -> f64 {
@@ -293,9 +305,9 @@ impl PyMechanism {
         self.inner.actuator_stiffness_n_per_m
     }
     #[getter]
-    fn gravity_mps2(&self) -> [f64; 3] {
+    fn gravity_mps2<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let g = self.inner.gravity_mps2;
-        [g.x, g.y, g.z]
+        PyArray1::from_slice(py, &[g.x, g.y, g.z])
     }
 
     /// Every field, by the attribute names above, each number as it round-trips.
@@ -370,80 +382,291 @@ impl PyMechanism {
     }
 }
 
-fn finite(name: &str, v: f64) -> PyResult<f64> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(PyValueError::new_err(format!(
-            "{name} must be finite, got {v}"
-        )))
-    }
+/// The `mech` argument: a `Mechanism`, else a TypeError that names the parameter.
+fn mechanism<'a, 'py>(v: &'a Bound<'py, PyAny>) -> PyResult<&'a Bound<'py, PyMechanism>> {
+    v.cast::<PyMechanism>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "mech must be a prsviz.Mechanism, not {}",
+            v.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_else(|_| "?".into())
+        ))
+    })
 }
 
-/// Everything `prsviz pose --json` reports at one pose, as a dict; z defaults to the home height.
-/// With `stiffness` (N/m, one value or three) the natural frequencies are added.
+/// The pose (α, β, z) of three real numbers; z defaults to the home height.
+fn one_pose(
+    mech: &Mechanism,
+    alpha: &Bound<'_, PyAny>,
+    beta: &Bound<'_, PyAny>,
+    z: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Pose> {
+    Ok(Pose::new(
+        args::real("alpha", alpha)?,
+        args::real("beta", beta)?,
+        args::real_opt("z", z)?.unwrap_or(mech.geometry.home_z_m),
+    ))
+}
+
+/// The shape numpy broadcasts the named shapes to, or a ValueError naming them.
+fn broadcast(shapes: &[(&str, &[usize])]) -> PyResult<Vec<usize>> {
+    let ndim = shapes.iter().map(|(_, s)| s.len()).max().unwrap_or(0);
+    let mut out = vec![1; ndim];
+    for (name, shape) in shapes {
+        for (k, &n) in shape.iter().rev().enumerate() {
+            let o = &mut out[ndim - 1 - k];
+            if *o == 1 {
+                *o = n;
+            } else if n != 1 && n != *o {
+                let all: Vec<String> = shapes.iter().map(|(n, s)| format!("{n} {s:?}")).collect();
+                return Err(PyValueError::new_err(format!(
+                    "{name}: shapes do not broadcast together ({})",
+                    all.join(", ")
+                )));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// One task's stretch of each float buffer and each flag buffer.
+type TaskBuffers<'a> = (Vec<&'a mut [f64]>, Vec<&'a mut [bool]>);
+
+/// Poses one parallel task of `pose` analyses.
+const POSE_TASK: usize = 1024;
+
+/// Everything `prsviz pose` reports at a pose, as a dict named in the sweep CSV's vocabulary
+/// (`alpha`, `ici1`, `m1`, `detJ`, ...; docs/python.md lists every key, its shape and unit), the
+/// vectors and matrices as numpy arrays (`J`, `M`, `M_g` of shape (3, 3)). alpha, beta and z
+/// (default: the home height) may be arrays of any shapes that broadcast: each value is then an
+/// array of the broadcast shape S (a vector (*S, 3), a matrix (*S, 3, 3)), and a pose the
+/// mechanism cannot take is NaN there with `reachable` False, as in `sweep`; one pose it cannot
+/// take raises PoseError. With `stiffness` (N/m, one value or three) the natural modes are added.
 #[pyfunction]
 #[pyo3(signature = (mech, alpha, beta, z=None, stiffness=None))]
 fn pose<'py>(
     py: Python<'py>,
-    mech: &PyMechanism,
-    alpha: f64,
-    beta: f64,
-    z: Option<f64>,
-    stiffness: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let z = z.unwrap_or(mech.inner.geometry.home_z_m);
-    let p = Pose::new(
-        finite("alpha", alpha)?,
-        finite("beta", beta)?,
-        finite("z", z)?,
-    );
-    let stiffness = match stiffness {
-        None => None,
-        Some(k) => Some(per_leg(&k, "stiffness")?),
-    };
+    mech: &Bound<'py, PyAny>,
+    alpha: &Bound<'py, PyAny>,
+    beta: &Bound<'py, PyAny>,
+    z: Option<&Bound<'py, PyAny>>,
+    stiffness: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mech = mechanism(mech)?;
+    let mech = mech.get();
+    use prsviz_core::export::pose::{PoseAnalysis, PoseValue, unusable_fields};
     let m = &mech.inner;
-    // Microseconds of work: no thread to watch for signals (it would cost more than the pose).
-    let text = py
-        .detach(|| prsviz_core::export::pose::pose_json(m, p, stiffness))
-        .map_err(pose_error)?;
-    py.import("json")?.call_method1("loads", (text,))
-}
-
-/// One number for every slider, or three.
-fn three(v: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
-    if let Ok(x) = v.extract::<f64>() {
-        Ok([x; 3])
-    } else {
-        v.extract::<[f64; 3]>()
-            .map_err(|_| PyValueError::new_err(format!("{name} must be a number or three numbers")))
+    let stiffness = stiffness
+        .filter(|k| !k.is_none())
+        .map(|k| positive_per_leg("stiffness", k))
+        .transpose()?;
+    let with_modes = stiffness.is_some() || m.actuator_stiffness_n_per_m.is_some();
+    let a = args::real_array("alpha", alpha)?;
+    let b = args::real_array("beta", beta)?;
+    let zs = match z.filter(|z| !z.is_none()) {
+        Some(z) => args::real_array("z", z)?,
+        None => ArrayD::from_elem(IxDyn(&[]), m.geometry.home_z_m),
+    };
+    let shape = broadcast(&[("alpha", a.shape()), ("beta", b.shape()), ("z", zs.shape())])?;
+    if shape.is_empty() {
+        // One pose: a pose it cannot take is an error that says why.
+        let p = Pose::new(a[IxDyn(&[])], b[IxDyn(&[])], zs[IxDyn(&[])]);
+        let report = py
+            .detach(|| PoseAnalysis::at(m, p, stiffness).map(|r| r.report(m)))
+            .map_err(pose_error)?;
+        let out = PyDict::new(py);
+        for (name, value) in report.fields() {
+            match value {
+                PoseValue::Number(x) => out.set_item(name, x)?,
+                PoseValue::Flag(x) => out.set_item(name, x)?,
+                PoseValue::Vector(v) => out.set_item(name, PyArray1::from_slice(py, &v))?,
+                PoseValue::Flags(v) => out.set_item(name, PyArray1::from_slice(py, &v))?,
+                PoseValue::Matrix(v) => out.set_item(
+                    name,
+                    numpy::PyArray2::from_owned_array(
+                        py,
+                        numpy::ndarray::Array2::from_shape_fn((3, 3), |(i, j)| v[i][j]),
+                    ),
+                )?,
+            }
+        }
+        return Ok(out);
     }
+    let n: usize = shape.iter().product();
+    // Bytes a pose's results take: the fields' values, 8 bytes a float, 1 a flag.
+    let layout = unusable_fields(Pose::new(0.0, 0.0, 0.0), with_modes);
+    let bytes: u64 = layout
+        .iter()
+        .map(|(_, v)| match v {
+            PoseValue::Number(_) => 8,
+            PoseValue::Flag(_) => 1,
+            PoseValue::Vector(_) => 24,
+            PoseValue::Flags(_) => 3,
+            PoseValue::Matrix(_) => 72,
+        })
+        .sum();
+    prsviz_core::limits::in_memory("pose: the broadcast alpha, beta, z", n as u64, bytes)
+        .map_err(value_error)?;
+    let (a, b, zs) = (
+        a.broadcast(IxDyn(&shape))
+            .map(|v| v.iter().copied().collect::<Vec<f64>>()),
+        b.broadcast(IxDyn(&shape))
+            .map(|v| v.iter().copied().collect::<Vec<f64>>()),
+        zs.broadcast(IxDyn(&shape))
+            .map(|v| v.iter().copied().collect::<Vec<f64>>()),
+    );
+    let (Some(a), Some(b), Some(zs)) = (a, b, zs) else {
+        return Err(PyRuntimeError::new_err("pose: a shape failed to broadcast"));
+    };
+    // One buffer per field (floats or flags, `width` values a pose), split into tasks.
+    let widths: Vec<(usize, bool)> = layout
+        .iter()
+        .map(|(_, v)| match v {
+            PoseValue::Number(_) => (1, true),
+            PoseValue::Flag(_) => (1, false),
+            PoseValue::Vector(_) => (3, true),
+            PoseValue::Flags(_) => (3, false),
+            PoseValue::Matrix(_) => (9, true),
+        })
+        .collect();
+    let mut floats: Vec<Vec<f64>> = widths
+        .iter()
+        .map(|&(w, f)| if f { vec![0.0; n * w] } else { Vec::new() })
+        .collect();
+    let mut flags: Vec<Vec<bool>> = widths
+        .iter()
+        .map(|&(w, f)| if f { Vec::new() } else { vec![false; n * w] })
+        .collect();
+    compute(py, || {
+        let tasks = n.div_ceil(POSE_TASK);
+        let mut per_task: Vec<TaskBuffers<'_>> =
+            (0..tasks).map(|_| (Vec::new(), Vec::new())).collect();
+        for (&(w, _), (fl, bl)) in widths.iter().zip(floats.iter_mut().zip(flags.iter_mut())) {
+            if !fl.is_empty() {
+                for (t, c) in fl.chunks_mut(POSE_TASK * w).enumerate() {
+                    per_task[t].0.push(c);
+                }
+            }
+            if !bl.is_empty() {
+                for (t, c) in bl.chunks_mut(POSE_TASK * w).enumerate() {
+                    per_task[t].1.push(c);
+                }
+            }
+        }
+        use rayon::prelude::*;
+        per_task
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(t, (mut fs, mut bs))| {
+                if prsviz_core::interrupt::requested() {
+                    return;
+                }
+                for j in 0..(n - t * POSE_TASK).min(POSE_TASK) {
+                    let i = t * POSE_TASK + j;
+                    let p = Pose::new(a[i], b[i], zs[i]);
+                    let fields = match PoseAnalysis::at(m, p, stiffness) {
+                        Ok(r) => r.report(m).fields(),
+                        Err(_) => unusable_fields(p, with_modes),
+                    };
+                    let (mut kf, mut kb) = (0, 0);
+                    for (_, v) in fields {
+                        match v {
+                            PoseValue::Number(x) => {
+                                fs[kf][j] = x;
+                                kf += 1;
+                            }
+                            PoseValue::Vector(v) => {
+                                fs[kf][3 * j..3 * j + 3].copy_from_slice(&v);
+                                kf += 1;
+                            }
+                            PoseValue::Matrix(v) => {
+                                for (r, row) in v.iter().enumerate() {
+                                    fs[kf][9 * j + 3 * r..9 * j + 3 * r + 3].copy_from_slice(row);
+                                }
+                                kf += 1;
+                            }
+                            PoseValue::Flag(x) => {
+                                bs[kb][j] = x;
+                                kb += 1;
+                            }
+                            PoseValue::Flags(v) => {
+                                bs[kb][3 * j..3 * j + 3].copy_from_slice(&v);
+                                kb += 1;
+                            }
+                        }
+                    }
+                }
+            });
+    })?;
+    let out = PyDict::new(py);
+    for (((name, value), fl), bl) in layout.iter().zip(floats).zip(flags) {
+        let mut dims = shape.clone();
+        match value {
+            PoseValue::Vector(_) | PoseValue::Flags(_) => dims.push(3),
+            PoseValue::Matrix(_) => dims.extend([3, 3]),
+            _ => {}
+        }
+        let dims = IxDyn(&dims);
+        if matches!(value, PoseValue::Flag(_) | PoseValue::Flags(_)) {
+            out.set_item(name, shaped(dims, bl)?.into_pyarray(py))?;
+        } else {
+            out.set_item(name, shaped(dims, fl)?.into_pyarray(py))?;
+        }
+    }
+    Ok(out)
 }
 
-fn per_leg(v: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 3]> {
-    let k = three(v, name)?;
-    if k.iter().all(|x| x.is_finite() && *x > 0.0) {
+fn shaped<T>(dims: IxDyn, v: Vec<T>) -> PyResult<ArrayD<T>> {
+    ArrayD::from_shape_vec(dims, v).map_err(|e| PyRuntimeError::new_err(format!("a result: {e}")))
+}
+
+/// One positive, finite number for every leg, or three.
+fn positive_per_leg(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
+    let k = args::per_leg(name, v)?;
+    if k.iter().all(|x| *x > 0.0) {
         Ok(k)
     } else {
         Err(PyValueError::new_err(format!(
-            "{name}: every value must be positive and finite, got {k:?}"
+            "{name}: every value must be positive, got {k:?}"
         )))
     }
 }
 
-/// A trajectory by built-in name, path, or TOML text (anything with a newline or `=`).
-fn resolve_trajectory(spec: &str) -> PyResult<TrajectoryFile> {
-    if spec.contains('\n') || spec.contains('=') {
-        return TrajectoryFile::from_toml_str(spec, "the trajectory text").map_err(value_error);
+/// A trajectory: a `pathlib.Path` (or any `os.PathLike`) is a file; a `str` with a newline is
+/// TOML text; any other `str` is a built-in's name, else a file's path when a file of that name
+/// exists or it looks like one (a `/`, or `.toml` at its end), else an unknown name (ValueError).
+/// A path is never read as TOML text, whatever its name.
+fn resolve_trajectory(spec: &Bound<'_, PyAny>) -> PyResult<TrajectoryFile> {
+    let from_file =
+        |path: PathBuf| TrajectoryFile::from_file(&path).map_err(|e| file_error(&path, e));
+    if args::is_path_like(spec) {
+        return from_file(args::path("trajectory", spec)?);
     }
-    trajectory::resolve(spec).map_err(|e| {
-        let path = Path::new(spec);
-        if (spec.contains('/') || spec.ends_with(".toml")) && !path.exists() {
-            PyFileNotFoundError::new_err(message(&e.into()))
-        } else {
-            value_error(e)
-        }
-    })
+    let text = args::text("trajectory", spec).map_err(|_| {
+        PyTypeError::new_err(
+            "trajectory must be a built-in's name, a path (str or pathlib.Path) or TOML text",
+        )
+    })?;
+    if text.contains('\n') {
+        return TrajectoryFile::from_toml_str(&text, "the trajectory text").map_err(value_error);
+    }
+    if let Ok(b) = trajectory::builtin(&text) {
+        return Ok(b.clone());
+    }
+    let path = PathBuf::from(&text);
+    if path.exists() || text.contains('/') || text.ends_with(".toml") {
+        return from_file(path);
+    }
+    let hint = if text.contains('=') {
+        " (TOML text needs a newline: end it with \"\\n\")"
+    } else {
+        ""
+    };
+    Err(PyValueError::new_err(format!(
+        "trajectory {text:?}: no built-in of that name ({}) and no such file{hint}",
+        trajectory::builtin_names()
+    )))
 }
 
 /// The `export` columns of `samples` samples of a trajectory over [0, duration] (default: the
@@ -452,14 +675,16 @@ fn resolve_trajectory(spec: &str) -> PyResult<TrajectoryFile> {
 #[pyo3(signature = (mech, trajectory, samples=None))]
 fn export<'py>(
     py: Python<'py>,
-    mech: &PyMechanism,
-    trajectory: &str,
-    samples: Option<i64>,
+    mech: &Bound<'py, PyAny>,
+    trajectory: &Bound<'py, PyAny>,
+    samples: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let mech = mechanism(mech)?;
+    let mech = mech.get();
     let traj = resolve_trajectory(trajectory)?;
     let samples = prsviz_core::limits::check(
-        "export rows",
-        count("samples", samples)?.unwrap_or(traj.samples_or_default()),
+        "samples",
+        args::count_opt("samples", samples)?.unwrap_or(traj.samples_or_default()),
         prsviz_core::limits::MAX_EXPORT_ROWS,
     )
     .map_err(value_error)? as usize;
@@ -499,27 +724,32 @@ fn columns<'py, const N: usize>(
     Ok(out)
 }
 
-/// A set-point step: the command line's `LEG=DH@T` text (`"1=2mm@0.05"`), or a tuple
+/// A set-point step: the command line's `LEG=DH@T` text (`"1=2mm@0.05"`), or a sequence
 /// `(leg, delta_m, at_s)` with the leg 1, 2 or 3.
 fn setpoint_step(v: &Bound<'_, PyAny>) -> PyResult<SetpointStep> {
-    if let Ok(text) = v.extract::<String>() {
-        return text.parse().map_err(PyValueError::new_err);
+    if let Ok(text) = v.cast::<pyo3::types::PyString>() {
+        return text
+            .extract::<String>()?
+            .parse()
+            .map_err(|e: String| PyValueError::new_err(format!("steps: {e}")));
     }
-    let (leg, delta_m, at_secs) = v.extract::<(i64, f64, f64)>().map_err(|_| {
-        PyValueError::new_err(
-            "a step is `LEG=DH@T` text such as \"1=2mm@0.05\", or (leg, delta_m, at_s)",
-        )
-    })?;
+    let items = args::sequence("a step", v)?;
+    let [leg, delta, at] = items.as_slice() else {
+        return Err(PyValueError::new_err(
+            "steps: a step is `LEG=DH@T` text such as \"1=2mm@0.05\", or (leg, delta_m, at_s)",
+        ));
+    };
+    let leg = args::count("a step's leg", leg)?;
     if !(1..=3).contains(&leg) {
         return Err(PyValueError::new_err(format!(
-            "a step's leg must be 1, 2 or 3, got {leg}"
+            "steps: a step's leg must be 1, 2 or 3, got {leg}"
         )));
     }
-    // The remaining checks (finite, not negative, within the run) are the library's.
+    // The remaining checks (not negative, within the run) are the library's.
     Ok(SetpointStep {
         leg: (leg - 1) as usize,
-        delta_m,
-        at_secs,
+        delta_m: args::real("a step's delta_m", delta)?,
+        at_secs: args::real("a step's at_s", at)?,
     })
 }
 
@@ -528,59 +758,76 @@ fn setpoint_step(v: &Bound<'_, PyAny>) -> PyResult<SetpointStep> {
 /// `"none"`). Returns the `simulate` CSV's columns, each a float64 array; a run that stops early
 /// raises `SimulationStopped`, whose `columns` hold the rows before the stop.
 #[pyfunction]
-#[pyo3(signature = (mech, trajectory=None, *, alpha=0.0, beta=0.0, z=None, control=None,
-    kp=None, kd=None, feedforward="reference", steps=None, duration=None, samples=None,
-    wrench=None))]
+#[pyo3(signature = (mech, trajectory=None, *, alpha=None, beta=None, z=None, control=None,
+    kp=None, kd=None, feedforward=None, steps=None, duration=None, samples=None,
+    wrench=None),
+    text_signature = "(mech, trajectory=None, *, alpha=0.0, beta=0.0, z=None, control=None, \
+    kp=None, kd=None, feedforward='reference', steps=None, duration=None, samples=None, \
+    wrench=None)")]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
-    mech: &PyMechanism,
-    trajectory: Option<&str>,
-    alpha: f64,
-    beta: f64,
-    z: Option<f64>,
-    control: Option<&str>,
-    kp: Option<Bound<'py, PyAny>>,
-    kd: Option<Bound<'py, PyAny>>,
-    feedforward: &str,
-    steps: Option<Vec<Bound<'py, PyAny>>>,
-    duration: Option<f64>,
-    samples: Option<i64>,
-    wrench: Option<[f64; 6]>,
+    mech: &Bound<'py, PyAny>,
+    trajectory: Option<&Bound<'py, PyAny>>,
+    alpha: Option<&Bound<'py, PyAny>>,
+    beta: Option<&Bound<'py, PyAny>>,
+    z: Option<&Bound<'py, PyAny>>,
+    control: Option<&Bound<'py, PyAny>>,
+    kp: Option<&Bound<'py, PyAny>>,
+    kd: Option<&Bound<'py, PyAny>>,
+    feedforward: Option<&Bound<'py, PyAny>>,
+    steps: Option<&Bound<'py, PyAny>>,
+    duration: Option<&Bound<'py, PyAny>>,
+    samples: Option<&Bound<'py, PyAny>>,
+    wrench: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let mech = mechanism(mech)?;
+    let mech = mech.get();
+    let given = |v: Option<&Bound<'py, PyAny>>| v.filter(|v| !v.is_none()).cloned();
     let m = &mech.inner;
-    let trajectory = trajectory.map(resolve_trajectory).transpose()?;
-    let pose = Pose::new(
-        finite("alpha", alpha)?,
-        finite("beta", beta)?,
-        finite("z", z.unwrap_or(m.geometry.home_z_m))?,
-    );
-    let control = control
-        .map(|c| named::<ControlKind>("control", c))
+    let trajectory = given(trajectory)
+        .map(|t| resolve_trajectory(&t))
         .transpose()?;
-    let feedforward = named::<FeedforwardKind>("feedforward", feedforward)?;
+    let pose = Pose::new(
+        args::real_opt("alpha", alpha)?.unwrap_or(0.0),
+        args::real_opt("beta", beta)?.unwrap_or(0.0),
+        args::real_opt("z", z)?.unwrap_or(m.geometry.home_z_m),
+    );
+    let control = given(control)
+        .map(|c| named::<ControlKind>("control", &c))
+        .transpose()?;
+    let feedforward = given(feedforward)
+        .map(|f| named::<FeedforwardKind>("feedforward", &f))
+        .transpose()?
+        .unwrap_or(FeedforwardKind::Reference);
+    let steps = match given(steps) {
+        None => Vec::new(),
+        Some(s) => args::sequence("steps", &s)?
+            .iter()
+            .map(setpoint_step)
+            .collect::<PyResult<_>>()?,
+    };
     let request = SimulateRequest {
         trajectory,
         pose,
         control,
-        kp_n_per_m: kp.map(|k| three(&k, "kp")).transpose()?,
-        kd_ns_per_m: kd.map(|k| three(&k, "kd")).transpose()?,
+        kp_n_per_m: given(kp).map(|k| args::per_leg("kp", &k)).transpose()?,
+        kd_ns_per_m: given(kd).map(|k| args::per_leg("kd", &k)).transpose()?,
         feedforward,
-        steps: steps
-            .unwrap_or_default()
-            .iter()
-            .map(setpoint_step)
-            .collect::<PyResult<_>>()?,
-        duration_secs: duration,
-        samples: count("samples", samples)?,
-        wrench: wrench.map(|w| Wrench {
-            force_n: nalgebra::Vector3::new(w[0], w[1], w[2]),
-            moment_nm: nalgebra::Vector3::new(w[3], w[4], w[5]),
-        }),
+        steps,
+        duration_secs: args::real_opt("duration", duration)?,
+        samples: args::count_opt("samples", samples)?,
+        wrench: given(wrench)
+            .map(|w| args::reals::<6>("wrench", &w))
+            .transpose()?
+            .map(|w| Wrench {
+                force_n: nalgebra::Vector3::new(w[0], w[1], w[2]),
+                moment_nm: nalgebra::Vector3::new(w[3], w[4], w[5]),
+            }),
     };
     // A held pose the mechanism cannot take, or a trajectory it cannot follow, is a PoseError;
     // anything else a ValueError.
-    let plan = SimulationPlan::new(m.clone(), request).map_err(|e| {
+    let plan = SimulationPlan::new(m.clone(), request, Spelling::Parameters).map_err(|e| {
         if e.downcast_ref::<AnalysisError>().is_some()
             || e.downcast_ref::<UnusableTrajectory>().is_some()
         {
@@ -609,8 +856,11 @@ fn simulate<'py>(
 /// The mechanism as a MuJoCo model (MJCF text), as `prsviz mjcf` writes it: load it with
 /// `mujoco.MjModel.from_xml_string`. `timestep` is the model's integrator step (s).
 #[pyfunction]
-#[pyo3(signature = (mech, timestep=1e-4))]
-fn mjcf(mech: &PyMechanism, timestep: f64) -> PyResult<String> {
+#[pyo3(signature = (mech, timestep=None), text_signature = "(mech, timestep=0.0001)")]
+fn mjcf(mech: &Bound<'_, PyAny>, timestep: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
+    let mech = mechanism(mech)?;
+    let mech = mech.get();
+    let timestep = args::real_opt("timestep", timestep)?.unwrap_or(1e-4);
     let (lo, hi) = prsviz_core::limits::physical::TIMESTEP_RANGE_S;
     prsviz_core::limits::within("timestep", timestep, lo, hi, "s")
         .map_err(PyValueError::new_err)?;
@@ -618,8 +868,9 @@ fn mjcf(mech: &PyMechanism, timestep: f64) -> PyResult<String> {
 }
 
 /// One of a closed set of names (`control`, `feedforward`): a ValueError lists the names.
-fn named<T: Choice>(parameter: &str, name: &str) -> PyResult<T> {
-    T::from_name(name).ok_or_else(|| {
+fn named<T: Choice>(parameter: &str, name: &Bound<'_, PyAny>) -> PyResult<T> {
+    let name = args::text(parameter, name)?;
+    T::from_name(&name).ok_or_else(|| {
         let names: Vec<String> = T::ALL.iter().map(|c| format!("{:?}", c.name())).collect();
         PyValueError::new_err(format!(
             "{parameter} must be one of {}, got {name:?}",
@@ -641,64 +892,57 @@ fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
     Ok(())
 }
 
-/// A count given from Python (an int of any sign): a negative one is a ValueError that names
-/// it, not an OverflowError.
-fn count(name: &str, v: Option<i64>) -> PyResult<Option<u64>> {
-    v.map(|n| {
-        u64::try_from(n)
-            .map_err(|_| PyValueError::new_err(format!("{name} must not be negative, got {n}")))
-    })
-    .transpose()
+/// The values of a grid axis (a real number or a 1-D array), and whether it was one number
+/// (whose axis the result drops).
+fn values(v: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
+    let a = args::real_array(name, v)?;
+    match a.ndim() {
+        0 => Ok((a.iter().copied().collect(), true)),
+        1 => Ok((a.iter().copied().collect(), false)),
+        _ => Err(PyValueError::new_err(format!(
+            "{name} must be a number or a 1-D array, got shape {:?}",
+            a.shape()
+        ))),
+    }
 }
 
-/// A float or a 1-D array of floats, as values.
-/// The values of a grid axis, and whether it was one number (whose axis the result drops).
-fn values(v: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
-    let mut scalar = false;
-    let out = if let Ok(x) = v.extract::<f64>() {
-        scalar = true;
-        vec![x]
-    } else if let Ok(a) = v.extract::<PyReadonlyArray1<'_, f64>>() {
-        a.as_slice()
-            .map(<[f64]>::to_vec)
-            .unwrap_or_else(|_| a.as_array().to_vec())
-    } else if let Ok(list) = v.extract::<Vec<f64>>() {
-        list
-    } else {
-        return Err(PyValueError::new_err(format!(
-            "{name} must be a float or a 1-D array of floats"
-        )));
-    };
-    if let Some(bad) = out.iter().find(|x| !x.is_finite()) {
-        return Err(PyValueError::new_err(format!(
-            "{name} must be finite, got {bad}"
-        )));
-    }
-    Ok((out, scalar))
-}
+/// Bytes a sweep pose's plain columns take (13 float64, 2 bool), and with `matrices` the
+/// three 3 × 3 float64 matrices more.
+const SWEEP_POSE_BYTES: u64 = 13 * 8 + 2;
+const MATRICES_POSE_BYTES: u64 = 3 * 9 * 8;
 
 /// The sweep of every pose in the grid alpha × beta × z (each a float or a 1-D array; z defaults
 /// to the home height): the columns of `prsviz sweep`, each an array shaped as the grid (float64,
 /// NaN where the CSV field is empty; `reachable` and `beyond_singularity` bool). An axis given
 /// as an array is a dimension, in the order alpha, beta, z (`[i, j, k]` is alpha[i], beta[j],
 /// z[k], numpy's `indexing="ij"`); one given as a float, or z left out, has none: a sweep over
-/// two arrays at the home height is 2-D. `ravel()` gives the CSV's row order. Computed in Rust
-/// in parallel.
+/// two arrays at the home height is 2-D. `ravel()` gives the CSV's row order. With
+/// `matrices=True`, `J`, `M` and `M_g` too, shaped (*grid, 3, 3) (what `pose` gives, NaN where
+/// the pose is unreachable). Computed in Rust in parallel.
 #[pyfunction]
-#[pyo3(signature = (mech, alpha, beta, z=None))]
+#[pyo3(signature = (mech, alpha, beta, z=None, *, matrices=None),
+    text_signature = "(mech, alpha, beta, z=None, *, matrices=False)")]
 fn sweep<'py>(
     py: Python<'py>,
-    mech: &PyMechanism,
-    alpha: Bound<'py, PyAny>,
-    beta: Bound<'py, PyAny>,
-    z: Option<Bound<'py, PyAny>>,
+    mech: &Bound<'py, PyAny>,
+    alpha: &Bound<'py, PyAny>,
+    beta: &Bound<'py, PyAny>,
+    z: Option<&Bound<'py, PyAny>>,
+    matrices: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (alphas, alpha_scalar) = values(&alpha, "alpha")?;
-    let (betas, beta_scalar) = values(&beta, "beta")?;
-    let (zs, z_scalar) = match z {
-        Some(z) => values(&z, "z")?,
+    let mech = mechanism(mech)?;
+    let mech = mech.get();
+    let (alphas, alpha_scalar) = values(alpha, "alpha")?;
+    let (betas, beta_scalar) = values(beta, "beta")?;
+    let (zs, z_scalar) = match z.filter(|z| !z.is_none()) {
+        Some(z) => values(z, "z")?,
         None => (vec![mech.inner.geometry.home_z_m], true),
     };
+    let matrices = matrices
+        .filter(|v| !v.is_none())
+        .map(|v| args::flag("matrices", v))
+        .transpose()?
+        .unwrap_or(false);
     let shape: Vec<usize> = [
         (alphas.len(), alpha_scalar),
         (betas.len(), beta_scalar),
@@ -709,35 +953,38 @@ fn sweep<'py>(
     .map(|(n, _)| n)
     .collect();
     let poses = alphas.len() as u64 * betas.len() as u64 * zs.len() as u64;
-    prsviz_core::limits::check(
-        "the grid's poses held in memory (alpha × beta × z)",
+    prsviz_core::limits::in_memory(
+        "sweep: alpha × beta × z",
         poses,
-        prsviz_core::limits::MAX_IN_MEMORY_POSES,
+        SWEEP_POSE_BYTES + if matrices { MATRICES_POSE_BYTES } else { 0 },
     )
     .map_err(value_error)?;
     let m = &mech.inner;
-    let cols = compute(py, || {
-        prsviz_core::sweep::sweep_columns(
+    let (cols, mats) = compute(py, || {
+        let cols = prsviz_core::sweep::sweep_columns(
             m,
             &alphas,
             &betas,
             &zs,
             &prsviz_core::model::AnalysisOptions::default(),
-        )
+        );
+        let mats = matrices.then(|| prsviz_core::sweep::sweep_matrices(m, &alphas, &betas, &zs));
+        (cols, mats)
     })?;
     // The columns are α outer, β, then z inner: row-major in (α, β, z), so each reshapes as it is.
-    let grid = |v| {
-        numpy::ndarray::ArrayD::from_shape_vec(numpy::ndarray::IxDyn(&shape), v)
-            .map_err(|e| PyRuntimeError::new_err(format!("a sweep column: {e}")))
-    };
     let out = PyDict::new(py);
     for (name, v) in cols.floats {
-        out.set_item(name, grid(v)?.into_pyarray(py))?;
+        out.set_item(name, shaped(IxDyn(&shape), v)?.into_pyarray(py))?;
     }
     for (name, v) in cols.flags {
-        let a = numpy::ndarray::ArrayD::from_shape_vec(numpy::ndarray::IxDyn(&shape), v)
-            .map_err(|e| PyRuntimeError::new_err(format!("a sweep column: {e}")))?;
-        out.set_item(name, a.into_pyarray(py))?;
+        out.set_item(name, shaped(IxDyn(&shape), v)?.into_pyarray(py))?;
+    }
+    if let Some(mats) = mats {
+        let mut dims = shape.clone();
+        dims.extend([3, 3]);
+        for (name, v) in mats {
+            out.set_item(name, shaped(IxDyn(&dims), v)?.into_pyarray(py))?;
+        }
     }
     Ok(out)
 }
@@ -750,70 +997,110 @@ static HEADLESS: Mutex<Option<prsviz_render::Headless>> = Mutex::new(None);
 /// the mechanism), target (x, y, z) in m, orthographic; `ici_range` the colour map's range;
 /// `text` the overlay's text block.
 #[pyfunction]
-#[pyo3(signature = (mech, alpha, beta, z=None, size=(1280, 720), azimuth=75.0, elevation=24.0,
-    distance=None, target=None, orthographic=false, ici_range=(0.0, 0.6), text=true),
+#[pyo3(signature = (mech, alpha, beta, z=None, size=None, azimuth=None, elevation=None,
+    distance=None, target=None, orthographic=None, ici_range=None, text=None),
     text_signature = "(mech, alpha, beta, z=None, size=(1280, 720), azimuth=75.0, \
     elevation=24.0, distance=None, target=None, orthographic=False, ici_range=(0.0, 0.6), \
     text=True)")]
 #[allow(clippy::too_many_arguments)]
 fn render<'py>(
     py: Python<'py>,
-    mech: &PyMechanism,
-    alpha: f64,
-    beta: f64,
-    z: Option<f64>,
-    size: (u32, u32),
-    azimuth: f32,
-    elevation: f32,
-    distance: Option<f32>,
-    target: Option<[f32; 3]>,
-    orthographic: bool,
-    ici_range: (f64, f64),
-    text: bool,
+    mech: &Bound<'py, PyAny>,
+    alpha: &Bound<'py, PyAny>,
+    beta: &Bound<'py, PyAny>,
+    z: Option<&Bound<'py, PyAny>>,
+    size: Option<&Bound<'py, PyAny>>,
+    azimuth: Option<&Bound<'py, PyAny>>,
+    elevation: Option<&Bound<'py, PyAny>>,
+    distance: Option<&Bound<'py, PyAny>>,
+    target: Option<&Bound<'py, PyAny>>,
+    orthographic: Option<&Bound<'py, PyAny>>,
+    ici_range: Option<&Bound<'py, PyAny>>,
+    text: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
-    let z = z.unwrap_or(mech.inner.geometry.home_z_m);
-    let pose = Pose::new(
-        finite("alpha", alpha)?,
-        finite("beta", beta)?,
-        finite("z", z)?,
-    );
+    let mech = mechanism(mech)?;
+    let mech = mech.get();
+    let given = |v: Option<&Bound<'py, PyAny>>| v.filter(|v| !v.is_none()).cloned();
+    let pose = one_pose(&mech.inner, alpha, beta, z)?;
+    let (width, height) = match given(size) {
+        None => (1280, 720),
+        Some(s) => {
+            let items = args::sequence("size", &s)?;
+            let [w, h] = items.as_slice() else {
+                return Err(PyValueError::new_err(
+                    "size must be (width, height) in pixels",
+                ));
+            };
+            (
+                args::count("size's width", w)?,
+                args::count("size's height", h)?,
+            )
+        }
+    };
     let (lo, hi) = (
         prsviz_core::limits::MIN_IMAGE_SIDE,
         prsviz_core::limits::MAX_IMAGE_SIDE,
     );
-    if !(lo..=hi).contains(&size.0) || !(lo..=hi).contains(&size.1) {
+    if ![width, height]
+        .iter()
+        .all(|s| (lo as u64..=hi as u64).contains(s))
+    {
         return Err(PyValueError::new_err(format!(
-            "size {}x{}: each side must be {lo} to {hi} pixels",
-            size.0, size.1
+            "size {width}x{height}: each side must be {lo} to {hi} pixels"
         )));
     }
-    if !(-89.0..=89.0).contains(&elevation) || !azimuth.is_finite() {
-        return Err(PyValueError::new_err(
-            "the elevation must be between -89 and 89 degrees and the azimuth finite",
-        ));
+    let azimuth = args::real_opt("azimuth", azimuth)?.unwrap_or(75.0);
+    let elevation = args::real_opt("elevation", elevation)?.unwrap_or(24.0);
+    if !(-89.0..=89.0).contains(&elevation) {
+        return Err(PyValueError::new_err(format!(
+            "elevation must be between -89 and 89 degrees, got {elevation}"
+        )));
     }
+    let distance = args::real_opt("distance", distance)?;
     if distance.is_some_and(|d| !(d > 0.0 && d <= 1000.0)) {
+        return Err(PyValueError::new_err(format!(
+            "distance must be positive and at most 1000 m, got {}",
+            distance.unwrap_or_default()
+        )));
+    }
+    let target = given(target)
+        .map(|t| args::reals::<3>("target", &t))
+        .transpose()?;
+    if target.is_some_and(|t| t.iter().any(|x| x.abs() > 1000.0)) {
         return Err(PyValueError::new_err(
-            "the distance must be positive and at most 1000 m",
+            "target: each coordinate must be within 1000 m of the origin",
         ));
     }
+    let orthographic = given(orthographic)
+        .map(|o| args::flag("orthographic", &o))
+        .transpose()?
+        .unwrap_or(false);
+    let ici_range = given(ici_range)
+        .map(|r| args::reals::<2>("ici_range", &r))
+        .transpose()?
+        .unwrap_or([0.0, 0.6]);
+    let text = given(text)
+        .map(|t| args::flag("text", &t))
+        .transpose()?
+        .unwrap_or(true);
     Kinematics::at(&mech.inner, pose).map_err(|e| {
         PoseError::new_err(format!(
-            "pose α = {alpha} rad, β = {beta} rad, z = {z} m cannot be drawn: {e}"
+            "pose α = {} rad, β = {} rad, z = {} m cannot be drawn: {e}",
+            pose.alpha_rad, pose.beta_rad, pose.z_m
         ))
     })?;
     let style = prsviz_render::frames::FrameStyle {
-        width: size.0,
-        height: size.1,
+        width: width as u32,
+        height: height as u32,
         camera: prsviz_render::Camera {
-            azimuth_deg: azimuth,
-            elevation_deg: elevation,
-            distance_m: distance,
-            target_m: target.map(glam_vec),
+            azimuth_deg: azimuth as f32,
+            elevation_deg: elevation as f32,
+            distance_m: distance.map(|d| d as f32),
+            target_m: target.map(|t| glam::Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32)),
             orthographic,
             ..Default::default()
         },
-        colormap: prsviz_render::IciColormap::checked(ici_range.0, ici_range.1)
+        colormap: prsviz_render::IciColormap::checked(ici_range[0], ici_range[1])
             .map_err(|e| PyValueError::new_err(format!("ici_range: {e}")))?,
         text,
         ..Default::default()
@@ -838,31 +1125,30 @@ fn render<'py>(
     Ok(array.into_pyarray(py))
 }
 
-fn glam_vec(v: [f32; 3]) -> glam::Vec3 {
-    glam::Vec3::from(v)
-}
-
-/// An axis from a float (one value) or (start, stop, count).
+/// An axis from a real number (one value) or a sequence (start, stop, count).
 fn axis(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Axis> {
-    if let Ok(x) = v.extract::<f64>() {
-        return Ok(Axis::single(finite(name, x)?));
+    if !v.is_instance_of::<pyo3::types::PyString>()
+        && let Ok(items) = args::sequence(name, v)
+    {
+        let [start, stop, count] = items.as_slice() else {
+            return Err(PyValueError::new_err(format!(
+                "{name} must be a number or (start, stop, count), in radians (z in m)"
+            )));
+        };
+        let count = args::count(&format!("{name}'s count"), count)?;
+        if count == 0 || count > prsviz_core::limits::MAX_AXIS_COUNT {
+            return Err(PyValueError::new_err(format!(
+                "{name}: the count must be 1 to {}",
+                prsviz_core::limits::MAX_AXIS_COUNT
+            )));
+        }
+        return Ok(Axis {
+            start: args::real(&format!("{name}'s start"), start)?,
+            stop: args::real(&format!("{name}'s stop"), stop)?,
+            count: count as usize,
+        });
     }
-    let (start, stop, count) = v.extract::<(f64, f64, usize)>().map_err(|_| {
-        PyValueError::new_err(format!(
-            "{name} must be a float or (start, stop, count), in radians (z in m)"
-        ))
-    })?;
-    if count == 0 || count as u64 > prsviz_core::limits::MAX_AXIS_COUNT {
-        return Err(PyValueError::new_err(format!(
-            "{name}: the count must be 1 to {}",
-            prsviz_core::limits::MAX_AXIS_COUNT
-        )));
-    }
-    Ok(Axis {
-        start: finite(name, start)?,
-        stop: finite(name, stop)?,
-        count,
-    })
+    Ok(Axis::single(args::real(name, v)?))
 }
 
 /// The global coupling indices of a design over a region (docs/design-study.md): ici_mean,
@@ -873,20 +1159,22 @@ fn axis(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Axis> {
 #[pyo3(signature = (mech, alpha=None, beta=None, z=None))]
 fn design_indices<'py>(
     py: Python<'py>,
-    mech: &PyMechanism,
-    alpha: Option<Bound<'py, PyAny>>,
-    beta: Option<Bound<'py, PyAny>>,
-    z: Option<Bound<'py, PyAny>>,
+    mech: &Bound<'py, PyAny>,
+    alpha: Option<&Bound<'py, PyAny>>,
+    beta: Option<&Bound<'py, PyAny>>,
+    z: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let mech = mechanism(mech)?;
+    let mech = mech.get();
     let mut region = prsviz_core::design::Region::default();
-    if let Some(a) = alpha {
-        region.alpha = axis(&a, "alpha")?;
+    if let Some(a) = alpha.filter(|v| !v.is_none()) {
+        region.alpha = axis(a, "alpha")?;
     }
-    if let Some(b) = beta {
-        region.beta = axis(&b, "beta")?;
+    if let Some(b) = beta.filter(|v| !v.is_none()) {
+        region.beta = axis(b, "beta")?;
     }
-    if let Some(z) = z {
-        region.z = Some(axis(&z, "z")?);
+    if let Some(z) = z.filter(|v| !v.is_none()) {
+        region.z = Some(axis(z, "z")?);
     }
     prsviz_core::limits::check(
         "the region's cells",

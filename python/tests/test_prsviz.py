@@ -8,6 +8,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import threading
 import time
@@ -53,7 +54,8 @@ def test_mechanism_fields_and_round_trip():
     assert (m.rail_min_m, m.rail_max_m) == (0.012, 0.2)
     assert m.platform_mass_kg == 0.08500249 and m.slider_mass_kg == 0.0009738
     assert m.platform_inertia_kgm2[2][2] == 5.314e-5 and m.link_inertia_kgm2[0][0] == 1.145e-6
-    assert m.gravity_mps2 == [0.0, 0.0, -9.81] and m.actuator_stiffness_n_per_m is None
+    assert m.gravity_mps2.tolist() == [0.0, 0.0, -9.81] and m.actuator_stiffness_n_per_m is None
+    assert m.platform_inertia_kgm2.shape == (3, 3) and m.platform_inertia_kgm2.dtype == np.float64
     again = prsviz.Mechanism.from_str(m.to_toml())
     assert again.to_toml() == m.to_toml()
     path = ROOT / "assets" / "mechanisms" / "paper-rails-75deg.toml"
@@ -75,7 +77,7 @@ def test_mechanism_compares_by_value_pickles_and_copies():
     # Pickled designs keep every bit, and still compute the same numbers.
     tilted = pickle.loads(pickle.dumps(other))
     assert tilted == other
-    assert prsviz.pose(tilted, 0.1, 0.0)["ici"] == prsviz.pose(other, 0.1, 0.0)["ici"]
+    assert prsviz.pose(tilted, 0.1, 0.0)["ici1"] == prsviz.pose(other, 0.1, 0.0)["ici1"]
     # The repr shows every field, by its attribute name and as it round-trips.
     r = repr(other)
     for name in [
@@ -135,13 +137,88 @@ def test_ctrl_c_stops_a_long_call_with_keyboard_interrupt():
     assert prsviz.simulate(m, control="pd", kp=2000, kd=4, duration=0.01)["t"][-1] == 0.01
 
 
-def test_pose_is_the_cli_json():
+# Each key of `pose` and where the CLI's JSON has it: the same numbers, in the sweep's names.
+POSE_KEYS_IN_JSON = {
+    "alpha": "alpha_rad", "beta": "beta_rad", "z": "z_m", "x": "x_m", "y": "y_m",
+    "gamma": "gamma_rad", "ici1": ("ici", 0), "ici2": ("ici", 1), "ici3": ("ici", 2),
+    "m1": ("dominance_kg", 0), "m2": ("dominance_kg", 1), "m3": ("dominance_kg", 2),
+    "detJ": "det_j", "beyond_singularity": "beyond_singularity",
+    "near_singular": "near_singular", "ici_valid": "ici_valid",
+    "dominance_fails": "dominance_fails", "delta": "delta",
+    "slider_heights_m": "slider_heights_m", "link_angles_rad": "link_angles_rad",
+    "platform_points_m": "platform_points_m", "sliders_m": "sliders_m", "J": "jacobian",
+    "M": "mass_matrix", "M_g": "joint_mass_matrix", "G": "gravity",
+    "static_forces_n": "static_forces_n",
+    "stiffness_n_per_m": ("natural_modes", "stiffness_n_per_m"),
+    "frequencies_hz": ("natural_modes", "frequencies_hz"),
+    "omega_rad_s": ("natural_modes", "omega_rad_s"),
+    "mode_shapes": ("natural_modes", "mode_shapes"),
+}
+
+
+def json_value(theirs, where):
+    if isinstance(where, str):
+        return theirs[where]
+    outer, inner = where
+    return theirs[outer][inner]
+
+
+def test_pose_is_the_cli_json_in_the_sweeps_names():
     m = prsviz.Mechanism.preset("paper-rails-75deg")
     ours = prsviz.pose(m, 0.1, -0.05, 0.088, stiffness=2e5)
     theirs = json.loads(cli("pose", "--preset", "paper-rails-75deg", "--alpha", "0.1",
                             "--beta=-0.05", "--z", "0.088", "--stiffness", "2e5", "--json").stdout)
-    assert ours == theirs
-    assert len(ours["natural_modes"]["frequencies_hz"]) == 3
+    assert set(ours) == set(POSE_KEYS_IN_JSON) | {"reachable"}
+    assert ours["reachable"] is True
+    for key, where in POSE_KEYS_IN_JSON.items():
+        expected = np.array(json_value(theirs, where))
+        got = ours[key]
+        assert np.shape(got) == expected.shape, key
+        if expected.dtype == np.bool_:
+            assert np.array_equal(got, expected), key
+        else:
+            assert np.array_equal(bits(got), bits(expected)), key
+    assert ours["J"].shape == ours["M"].shape == ours["M_g"].shape == (3, 3)
+    assert isinstance(ours["detJ"], float) and isinstance(ours["near_singular"], bool)
+    # Without a stiffness (and none in the mechanism) there are no modes.
+    assert "frequencies_hz" not in prsviz.pose(m, 0.1, -0.05)
+    # M_g = J^-T M J^-1, from the returned matrices.
+    j_inv = np.linalg.inv(ours["J"])
+    assert np.allclose(j_inv.T @ ours["M"] @ j_inv, ours["M_g"], rtol=1e-12, atol=0)
+
+
+def test_pose_takes_arrays_that_broadcast():
+    m = prsviz.Mechanism.preset("paper")
+    a = np.linspace(-0.3, 0.3, 5)[:, None]
+    b = np.array([-0.2, 0.0, 0.1, 1.4])
+    out = prsviz.pose(m, a, b, stiffness=[2e4, 3e4, 4e4])
+    assert out["ici1"].shape == (5, 4) and out["reachable"].dtype == np.bool_
+    assert out["J"].shape == (5, 4, 3, 3) and out["slider_heights_m"].shape == (5, 4, 3)
+    assert out["mode_shapes"].shape == (5, 4, 3, 3) and out["dominance_fails"].shape == (5, 4, 3)
+    # Every pose is the one-pose call's, to the bit; one that cannot be taken is NaN there.
+    for i in range(5):
+        for j in range(4):
+            try:
+                one = prsviz.pose(m, a[i, 0], b[j], stiffness=[2e4, 3e4, 4e4])
+            except prsviz.PoseError:
+                assert not out["reachable"][i, j]
+                assert np.isnan(out["ici1"][i, j]) and np.isnan(out["M_g"][i, j]).all()
+                assert out["alpha"][i, j] == a[i, 0] and out["beta"][i, j] == b[j]
+                continue
+            for key, v in one.items():
+                assert np.array_equal(bits(out[key][i, j]) if out[key].dtype != np.bool_
+                                      else out[key][i, j],
+                                      bits(v) if out[key].dtype != np.bool_ else v), key
+    assert (~out["reachable"][:, 3]).all() and out["reachable"][:, :3].all()
+    # The sweep's numbers at the same poses: the kernel and the reference analysis agree.
+    s = prsviz.sweep(m, a[:, 0], b[:3], matrices=True)
+    assert np.allclose(s["ici1"], out["ici1"][:, :3], rtol=1e-11, atol=0)
+    for key in ["J", "M", "M_g"]:
+        assert np.array_equal(bits(s[key]), bits(out[key][:, :3])), key
+    with pytest.raises(ValueError, match="broadcast"):
+        prsviz.pose(m, np.zeros(3), np.zeros(4))
+    with pytest.raises(ValueError, match="poses held in memory"):
+        prsviz.pose(m, np.zeros(10**5)[:, None], np.zeros(10**3))
 
 
 def test_signatures_show_their_defaults():
@@ -288,7 +365,7 @@ def test_with_fields_is_the_design_sweep(tmp_path):
         base.with_fields({"geometry.radius": 0.05})
     with pytest.raises(ValueError, match="link_length_m"):
         base.with_fields({"geometry.link_length_m": -0.04})
-    with pytest.raises(ValueError, match="must be a number"):
+    with pytest.raises(TypeError, match="link.mass_kg"):
         base.with_fields({"link.mass_kg": "heavy"})
 
 
@@ -344,7 +421,7 @@ def test_errors_are_python_exceptions_with_the_cli_messages(tmp_path):
     for samples in [0, -5]:
         with pytest.raises(ValueError, match="samples"):
             prsviz.export(m, "paper-eq23", samples)
-    with pytest.raises(ValueError, match="export rows"):
+    with pytest.raises(ValueError, match="samples"):
         prsviz.export(m, "paper-eq23", 10**12)
     with pytest.raises(ValueError):
         prsviz.sweep(m, float("nan"), 0.0)
@@ -462,7 +539,13 @@ def test_simulate_errors_are_the_cli_messages(tmp_path):
     for kwargs, args in cases:
         with pytest.raises(ValueError) as e:
             prsviz.simulate(m, **kwargs)
-        assert str(e.value) == cli_error("simulate", *args, "--out", out), kwargs
+        # The same message, each naming the parameter as its caller spells it: `kp=K` and
+        # `control="pd"` from Python, `--kp K` and `--control pd` from the command line.
+        ours, theirs = str(e.value), cli_error("simulate", *args, "--out", out)
+        assert "--" not in ours, ours
+        spoken = re.sub(r'(\w+)="([\w-]+)"', r"\1 \2", ours)
+        spoken = re.sub(r"\b(kp|kd)=", r"\1 ", spoken).replace("steps", "step")
+        assert spoken == theirs.replace("--", ""), (ours, theirs)
     # A held pose out of reach is a PoseError, with the CLI's message.
     with pytest.raises(prsviz.PoseError) as e:
         prsviz.simulate(m, alpha=1.4, control="none")
@@ -482,3 +565,92 @@ def test_simulate_errors_are_the_cli_messages(tmp_path):
         assert not isinstance(e.value, prsviz.PoseError), kwargs
         assert str(e.value), kwargs
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_one_exception_vocabulary_naming_the_parameter(tmp_path):
+    m = prsviz.Mechanism.preset("paper")
+    wrong_types = [
+        (lambda: prsviz.pose("paper", 0.0, 0.0), "mech"),
+        (lambda: prsviz.sweep(None, 0.0, 0.0), "mech"),
+        (lambda: prsviz.pose(m, True, 0.0), "alpha"),
+        (lambda: prsviz.pose(m, 0.0, 1j), "beta"),
+        (lambda: prsviz.pose(m, 0.0, 0.0, "0.08"), "z"),
+        (lambda: prsviz.pose(m, np.array([True, False]), 0.0), "alpha"),
+        (lambda: prsviz.pose(m, np.ma.masked_array([0.0, 0.1], mask=[0, 1]), 0.0), "alpha"),
+        (lambda: prsviz.pose(m, 0.0, 0.0, stiffness=True), "stiffness"),
+        (lambda: prsviz.sweep(m, [0.0, 0.1], np.array([0j, 1j])), "beta"),
+        (lambda: prsviz.sweep(m, 0.0, 0.0, matrices=1), "matrices"),
+        (lambda: prsviz.export(m, "paper-eq23", samples=10.0), "samples"),
+        (lambda: prsviz.export(m, "paper-eq23", samples=True), "samples"),
+        (lambda: prsviz.export(m, 42), "trajectory"),
+        (lambda: prsviz.simulate(m, control="pd", kp="2000", kd=4), "kp"),
+        (lambda: prsviz.simulate(m, control=3), "control"),
+        (lambda: prsviz.simulate(m, control="none", duration=False), "duration"),
+        (lambda: prsviz.simulate(m, control="pd", kp=1.0, kd=1.0, steps="1=1mm@0.1"), "steps"),
+        (lambda: prsviz.render(m, 0.0, 0.0, orthographic="yes"), "orthographic"),
+        (lambda: prsviz.render(m, 0.0, 0.0, size=(320.0, 200)), "width"),
+        (lambda: prsviz.mjcf(m, timestep="1e-4"), "timestep"),
+        (lambda: prsviz.Mechanism.preset(3), "name"),
+        (lambda: prsviz.Mechanism.from_toml(3), "path"),
+        (lambda: prsviz.Mechanism.from_str(b"x"), "text"),
+        (lambda: m.with_fields([("link.mass_kg", 1.0)]), "fields"),
+        (lambda: prsviz.design_indices(m, alpha=(0.0, 0.1, 2.5)), "alpha's count"),
+    ]
+    for call, name in wrong_types:
+        with pytest.raises(TypeError) as e:
+            call()
+        assert name in str(e.value), (name, str(e.value))
+        assert "extract" not in str(e.value) and "PyString" not in str(e.value)
+    wrong_values = [
+        (lambda: prsviz.pose(m, float("nan"), 0.0), "alpha"),
+        (lambda: prsviz.pose(m, 0.0, 0.0, stiffness=[1.0, 2.0]), "stiffness"),
+        (lambda: prsviz.pose(m, 0.0, 0.0, stiffness=-1.0), "stiffness"),
+        (lambda: prsviz.pose(m, [[0.0, 0.1], [0.2]], 0.0), "alpha"),
+        (lambda: prsviz.sweep(m, np.zeros((2, 2)), 0.0), "alpha"),
+        (lambda: prsviz.export(m, "paper-eq23", samples=-1), "samples"),
+        (lambda: prsviz.export(m, "paper-eq23", samples=2**70), "samples"),
+        (lambda: prsviz.simulate(m, control="none", wrench=[0.0] * 5), "wrench"),
+        (lambda: prsviz.render(m, 0.0, 0.0, target=(0.0, float("nan"), 0.0)), "target"),
+        (lambda: prsviz.render(m, 0.0, 0.0, target=(0.0, 0.0)), "target"),
+        (lambda: prsviz.render(m, 0.0, 0.0, distance=float("inf")), "distance"),
+        (lambda: prsviz.render(m, 0.0, 0.0, distance=-1.0), "distance"),
+        (lambda: prsviz.render(m, 0.0, 0.0, ici_range=(0.6, 0.0)), "ici_range"),
+        (lambda: prsviz.render(m, 0.0, 0.0, ici_range=(0.0, float("nan"))), "ici_range"),
+        (lambda: prsviz.render(m, 0.0, 0.0, elevation=95.0), "elevation"),
+        (lambda: prsviz.design_indices(m, alpha=(0.0, 0.1)), "alpha"),
+    ]
+    for call, name in wrong_values:
+        with pytest.raises(ValueError) as e:
+            call()
+        assert name in str(e.value), (name, str(e.value))
+        assert "--" not in str(e.value), str(e.value)
+    # Lists, tuples and arrays alike; numpy scalars and ints as numbers.
+    k = prsviz.simulate(m, control="pd", kp=[2e4] * 3, kd=(50.0, 50, np.float32(50)),
+                        duration=np.float64(0.01), samples=np.int64(11))
+    assert np.array_equal(k["h1"], prsviz.simulate(m, control="pd", kp=np.full(3, 2e4), kd=50,
+                                                   duration=0.01, samples=11)["h1"])
+    assert prsviz.pose(m, np.float32(0.25), 0)["alpha"] == float(np.float32(0.25))
+    assert prsviz.design_indices(m, alpha=[-0.1, 0.1, 5]) == prsviz.design_indices(
+        m, alpha=(np.float64(-0.1), 0.1, np.int64(5)))
+
+
+def test_paths_are_paths_and_text_is_text(tmp_path, monkeypatch):
+    m = prsviz.Mechanism.preset("paper")
+    text = 'duration = 1.0\nalpha = "0.1*t"\nbeta = 0.0\nz = 0.084846\n'
+    # A file whose name looks like TOML is still a file, by str or by pathlib.Path.
+    monkeypatch.chdir(tmp_path)
+    named = tmp_path / "kp=2000.toml"
+    named.write_text(text)
+    by_text = prsviz.export(m, text, 11)
+    for spec in ["kp=2000.toml", named, str(named)]:
+        got = prsviz.export(m, spec, 11)
+        assert np.array_equal(got["alpha"], by_text["alpha"]), spec
+    assert np.array_equal(prsviz.simulate(m, named, duration=0.5, samples=3)["t"],
+                          prsviz.simulate(m, text, duration=0.5, samples=3)["t"])
+    with pytest.raises(ValueError, match="newline"):
+        prsviz.export(m, 'duration = 1.0')
+    with pytest.raises(FileNotFoundError):
+        prsviz.export(m, tmp_path / "paper-eq23")
+    mech_file = tmp_path / "m.toml"
+    mech_file.write_text(m.to_toml())
+    assert prsviz.Mechanism.from_toml(mech_file) == prsviz.Mechanism.from_toml(str(mech_file)) == m

@@ -8,7 +8,7 @@ use anyhow::{Result, bail};
 use super::args::SimulateArgs;
 use prsviz_core::human::Num;
 use prsviz_core::output::write_atomically;
-use prsviz_core::simulate::plan::{SimulateRequest, SimulationPlan};
+use prsviz_core::simulate::plan::{SimulateRequest, SimulationPlan, Spelling};
 use prsviz_core::trajectory;
 
 /// `simulate`, resolved: the plan, and where its rows go.
@@ -41,7 +41,7 @@ impl SimulateConfig {
             samples: args.samples,
             wrench: args.wrench,
         };
-        let plan = SimulationPlan::new(mech, request)?;
+        let plan = SimulationPlan::new(mech, request, Spelling::Options)?;
         super::print_warnings(plan.warnings());
         Ok(Self {
             plan,

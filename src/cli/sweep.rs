@@ -29,16 +29,11 @@ impl SweepConfig {
         let z = args
             .z
             .unwrap_or_else(|| Axis::single(mech.geometry.home_z_m));
-        // Each axis is at most 1e6 (its parser), so these products do not overflow.
-        let row = (args.beta.count * z.count) as u64;
-        limits::check(
-            "the poses of one α row (β count × z count)",
-            row,
-            limits::MAX_SWEEP_ROW,
-        )?;
+        // Each axis is at most 1e6 (its parser), so this product does not overflow. Memory does
+        // not grow with the grid's shape: it is computed and written a task of poses at a time.
         limits::check(
             "the grid's poses (α × β × z)",
-            row * args.alpha.count as u64,
+            (args.alpha.count * args.beta.count * z.count) as u64,
             limits::MAX_SWEEP_POSES,
         )?;
         Ok(Self {

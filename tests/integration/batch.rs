@@ -198,3 +198,97 @@ fn a_cancelled_sweep_stops_and_says_so() {
     assert!(cells.iter().filter(|c| c.result.reachable).count() > 1000);
     assert!(cells.iter().all(|c| c.result.z_m == z));
 }
+
+/// The columns of `sweep_columns` over alphas × betas × zs, one pose a row.
+fn columns(mech: &Mechanism, a: &[f64], b: &[f64], z: &[f64]) -> Vec<(Vec<u64>, [bool; 2])> {
+    let cols = prsviz_core::sweep::sweep_columns(mech, a, b, z, &AnalysisOptions::default());
+    let n = a.len() * b.len() * z.len();
+    (0..n)
+        .map(|i| {
+            let floats = cols.floats.iter().map(|(_, c)| c[i].to_bits()).collect();
+            (floats, [cols.flags[0].1[i], cols.flags[1].1[i]])
+        })
+        .collect()
+}
+
+/// A sweep splits its poses into tasks whatever the grid's shape: every pose of a line of α, a
+/// line of β, a column of z and a grid whose rows straddle tasks is, bit for bit, the same pose
+/// of one grid that holds them all; and that grid agrees with the reference analysis pose by
+/// pose (vertical rails, whose tilts are analysed once for every z, and inclined ones).
+#[test]
+fn sweeps_of_every_shape_agree_with_the_grid_and_the_reference() {
+    let line = |n: usize, lo: f64, hi: f64| -> Vec<f64> {
+        (0..n)
+            .map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64)
+            .collect()
+    };
+    // Rails that end 3 mm above the sliders' home height: the higher, tilted poses leave them.
+    let short_rails = |mut mech: Mechanism| {
+        let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+        let legs = prsviz_core::model::Kinematics::at(&mech, home)
+            .unwrap()
+            .legs;
+        let top = legs
+            .iter()
+            .map(|l| l.slider_height_m)
+            .fold(f64::MIN, f64::max);
+        mech.geometry.rail_max_m = Some(top + 0.003);
+        mech
+    };
+    let vertical = short_rails(Mechanism::paper());
+    let inclined = short_rails(Mechanism::preset("paper-rails-75deg").unwrap());
+    for mech in [&vertical, &inclined] {
+        let h = mech.geometry.home_z_m;
+        let (alphas, betas, zs) = (
+            line(9000, -0.6, 0.6),
+            line(9000, -0.6, 0.6),
+            line(9000, h - 0.01, h + 0.01),
+        );
+        let (a0, b0, z0) = (alphas[4321], betas[777], zs[5000]);
+        // Lines, each longer than two tasks, against the grid through their pose.
+        let a_line = columns(mech, &alphas, &[b0], &[z0]);
+        let b_line = columns(mech, &[a0], &betas, &[z0]);
+        let z_line = columns(mech, &[a0], &[b0], &zs);
+        let grid_a = columns(mech, &alphas[4000..4010], &[b0], &[z0]);
+        assert_eq!(&a_line[4000..4010], &grid_a[..]);
+        let grid_b = columns(mech, &[a0], &betas[700..710], &[z0]);
+        assert_eq!(&b_line[700..710], &grid_b[..]);
+        let grid_z = columns(mech, &[a0], &[b0], &zs[4990..5010]);
+        assert_eq!(&z_line[4990..5010], &grid_z[..]);
+        // A grid whose rows (61 × 7 poses) do not divide a task, against its own lines.
+        let (ga, gb, gz) = (
+            line(23, -0.5, 0.5),
+            line(61, -0.5, 0.5),
+            line(7, h - 0.008, h),
+        );
+        let grid = columns(mech, &ga, &gb, &gz);
+        assert_eq!(grid.len(), 23 * 61 * 7);
+        let mut reachable = 0;
+        for (ka, &a) in ga.iter().enumerate() {
+            let row = columns(mech, &[a], &gb, &gz);
+            assert_eq!(&grid[ka * 61 * 7..(ka + 1) * 61 * 7], &row[..]);
+            for (kb, &b) in gb.iter().enumerate().step_by(5) {
+                for (kz, &z) in gz.iter().enumerate() {
+                    let (floats, [ok, _]) = &grid[(ka * 61 + kb) * 7 + kz];
+                    let v = |c: usize| f64::from_bits(floats[c]);
+                    assert_eq!((v(0), v(1), v(2)), (a, b, z));
+                    let reference =
+                        StaticAnalysis::at(mech, Pose::new(a, b, z), &AnalysisOptions::default());
+                    assert_eq!(*ok, reference.is_ok(), "α {a} β {b} z {z}");
+                    if let Ok(r) = reference {
+                        reachable += 1;
+                        for i in 0..3 {
+                            assert!(close(v(6 + i), r.coupling.ici[i]), "ICI at α {a} β {b}");
+                        }
+                        assert!(close(v(12), r.kinematics.det_j()));
+                    }
+                }
+            }
+        }
+        let compared = 23 * 13 * 7;
+        assert!(
+            reachable > 200 && reachable < compared,
+            "{reachable} of {compared} poses reachable"
+        );
+    }
+}

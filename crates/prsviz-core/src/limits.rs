@@ -22,8 +22,6 @@ pub const MAX_IMAGE_SIDE: u32 = 8192;
 pub const MIN_IMAGE_SIDE: u32 = 16;
 /// Values on one sweep or plot axis.
 pub const MAX_AXIS_COUNT: u64 = 1_000_000;
-/// Poses of one α row of a sweep (β × z), the unit it is computed and formatted in.
-pub const MAX_SWEEP_ROW: u64 = 1_000_000;
 /// Poses of a whole sweep (its CSV is streamed: about 230 bytes a pose).
 pub const MAX_SWEEP_POSES: u64 = 1_000_000_000;
 /// Cells of a plotted map or line sweep (held in memory while the figure is drawn).
@@ -60,9 +58,22 @@ pub fn check(what: impl Into<String>, value: u64, limit: u64) -> Result<u64, Lim
 /// The longest simulated time `simulate` and `plot crosstalk` accept (s).
 pub const MAX_SIMULATED_SECS: f64 = 3600.0;
 
-/// Poses of a sweep held in memory at once (the Python package's `sweep`: 15 columns of 8 bytes
-/// or less per pose, 6 GB at this bound).
-pub const MAX_IN_MEMORY_POSES: u64 = 50_000_000;
+/// Bytes a call's results may hold in memory (the Python package's `sweep` and `pose`, whose
+/// arrays are allocated whole): 6 GB, a quarter of a 24 GB workstation, so that a call that
+/// passes cannot take the interpreter down with it. A sweep's plain columns take 106 bytes a
+/// pose (5.7·10⁷ poses at this bound), whatever the grid's shape.
+pub const MAX_IN_MEMORY_BYTES: u64 = 6_000_000_000;
+
+/// `poses` results of `bytes_per_pose` bytes each (`what` names the poses, e.g. "alpha × beta ×
+/// z"), within [`MAX_IN_MEMORY_BYTES`]: the limit it breaks is stated in poses, for this shape
+/// of result.
+pub fn in_memory(what: &str, poses: u64, bytes_per_pose: u64) -> Result<u64, LimitError> {
+    check(
+        format!("{what}: poses held in memory at {bytes_per_pose} bytes each"),
+        poses,
+        MAX_IN_MEMORY_BYTES / bytes_per_pose.max(1),
+    )
+}
 
 /// The physical range of every number a user gives: far wider than any 3-PRS on a bench (the
 /// paper's is 35 mm across, 0.3 kg, driven by forces under 1 N), and far narrower than the

@@ -11,7 +11,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::model::batch::{BatchConstants, LANES, TiltResult, analyse_block};
+use crate::model::batch::{
+    BatchConstants, LANES, PoseLanes, TiltResult, analyse_block, analyse_lanes,
+};
 use crate::model::{AnalysisOptions, Mechanism, PoseClass, RailEnds};
 
 /// One axis of a grid: `count` values from `start` to `stop`, both included.
@@ -231,17 +233,173 @@ pub struct SweepColumns {
     pub flags: Vec<(&'static str, Vec<bool>)>,
 }
 
-/// One α row's stretch of every float column and every flag column.
-type RowColumns<'a> = (Vec<&'a mut [f64]>, Vec<&'a mut [bool]>);
+/// One task's stretch of every float column and every flag column.
+type TaskColumns<'a> = (Vec<&'a mut [f64]>, Vec<&'a mut [bool]>);
 
 /// The float columns of [`SweepColumns`], in order.
 pub const SWEEP_FLOAT_COLUMNS: [&str; 13] = [
     "alpha", "beta", "z", "x", "y", "gamma", "ici1", "ici2", "ici3", "m1", "m2", "m3", "detJ",
 ];
 
+/// Poses one sweep task analyses and stores or formats at once. Tasks split the flat product
+/// (α outer, z inner) whatever its shape, so a line of 10⁷ α values runs on every core, as fast
+/// per pose as a square grid, and holds no more than its output; 4096 poses make a task's
+/// overhead (a few vectors, 800 kB of CSV) small against its work (about a millisecond).
+const TASK_POSES: usize = 4096;
+
+/// α or β values whose sines and cosines are tabulated once (16 bytes each) for a sweep; beyond
+/// this count (a long line) they are computed per pose, so that no table outgrows the output.
+const TABULATED_ANGLES: usize = 1 << 21;
+
+/// The sines and cosines of `angles`, when there are few enough to tabulate (in parallel: a
+/// line's million take 30 ms on one core).
+fn sin_cos_table(angles: &[f64]) -> Option<Vec<(f64, f64)>> {
+    (angles.len() <= TABULATED_ANGLES).then(|| angles.par_iter().map(|a| a.sin_cos()).collect())
+}
+
+/// The product α × β × z of three value lists, flat (α outer, then β, then z), and the analysis
+/// of any stretch of it, [`LANES`] poses at a time whatever the stretch's shape.
+struct Product<'a> {
+    k: BatchConstants,
+    alphas: &'a [f64],
+    betas: &'a [f64],
+    alpha_sin_cos: Option<Vec<(f64, f64)>>,
+    beta_sin_cos: Option<Vec<(f64, f64)>>,
+    zs: &'a [f64],
+}
+
+impl<'a> Product<'a> {
+    fn new(
+        mech: &Mechanism,
+        options: &AnalysisOptions,
+        alphas: &'a [f64],
+        betas: &'a [f64],
+        zs: &'a [f64],
+    ) -> Self {
+        Self {
+            k: BatchConstants::new(mech, options),
+            alphas,
+            betas,
+            alpha_sin_cos: sin_cos_table(alphas),
+            beta_sin_cos: sin_cos_table(betas),
+            zs,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.alphas.len() * self.betas.len() * self.zs.len()
+    }
+
+    fn alpha_sin_cos(&self, ka: usize) -> (f64, f64) {
+        match &self.alpha_sin_cos {
+            Some(table) => table[ka],
+            None => self.alphas[ka].sin_cos(),
+        }
+    }
+
+    fn beta_sin_cos(&self, kb: usize) -> (f64, f64) {
+        match &self.beta_sin_cos {
+            Some(table) => table[kb],
+            None => self.betas[kb].sin_cos(),
+        }
+    }
+
+    /// Analyses the poses `range` of the flat product and hands each, in order, to `visit` with
+    /// its height. Vertical rails: one analysis per (α, β) serves all its z (the cell is
+    /// analysed at z = 0); inclined: one per pose.
+    fn analyse(&self, range: std::ops::Range<usize>, mut visit: impl FnMut(&TiltCell, f64)) {
+        let (nb, nz) = (self.betas.len(), self.zs.len());
+        if range.is_empty() {
+            return;
+        }
+        let vertical = self.k.rails_vertical();
+        // Vertical rails analyse tilts t = ka·nb + kb; inclined rails poses i = t·nz + kz.
+        let units = if vertical {
+            range.start / nz..(range.end - 1) / nz + 1
+        } else {
+            range.clone()
+        };
+        let per_unit_z = if vertical { nz } else { 1 };
+        let mut lanes = PoseLanes::EMPTY;
+        let mut results = [TiltResult::EMPTY; LANES];
+        let mut alpha_at = (usize::MAX, (0.0, 1.0));
+        let mut start = units.start;
+        while start < units.end {
+            let end = (start + LANES).min(units.end);
+            for (l, u) in (start..end).enumerate() {
+                let (t, kz) = if vertical { (u, 0) } else { (u / nz, u % nz) };
+                let (ka, kb) = (t / nb, t % nb);
+                if alpha_at.0 != ka {
+                    alpha_at = (ka, self.alpha_sin_cos(ka));
+                }
+                let z_m = if vertical { 0.0 } else { self.zs[kz] };
+                lanes.set(l, alpha_at.1, self.beta_sin_cos(kb), z_m);
+            }
+            let out = &mut results[..end - start];
+            analyse_lanes(&self.k, &lanes, out);
+            for (u, result) in (start..end).zip(out.iter()) {
+                let t = if vertical { u } else { u / nz };
+                let cell = TiltCell {
+                    alpha_rad: self.alphas[t / nb],
+                    beta_rad: self.betas[t % nb],
+                    result: *result,
+                };
+                // The poses of this unit inside the range: every z of a tilt (vertical), or
+                // the one pose.
+                let first = (u * per_unit_z).max(range.start);
+                let last = ((u + 1) * per_unit_z).min(range.end);
+                for i in first..last {
+                    visit(&cell, self.zs[i % nz]);
+                }
+            }
+            start = end;
+        }
+    }
+
+    /// The product split into tasks of [`TASK_POSES`] poses: their flat ranges, in order.
+    fn tasks(&self) -> impl IndexedParallelIterator<Item = std::ops::Range<usize>> + '_ {
+        self.task_range(0..self.len().div_ceil(TASK_POSES))
+    }
+
+    /// The tasks numbered `numbers`: their flat ranges, in order.
+    fn task_range(
+        &self,
+        numbers: std::ops::Range<usize>,
+    ) -> impl IndexedParallelIterator<Item = std::ops::Range<usize>> + '_ {
+        let n = self.len();
+        numbers
+            .into_par_iter()
+            .map(move |t| t * TASK_POSES..((t + 1) * TASK_POSES).min(n))
+    }
+}
+
+/// The CSV row's float values of a record, NaN where a field is empty (the order of
+/// [`SWEEP_FLOAT_COLUMNS`]).
+fn float_values(r: &SweepRecord) -> [f64; 13] {
+    let nan = f64::NAN;
+    [
+        r.alpha,
+        r.beta,
+        r.z,
+        r.x.unwrap_or(nan),
+        r.y.unwrap_or(nan),
+        r.gamma.unwrap_or(nan),
+        r.ici1.unwrap_or(nan),
+        r.ici2.unwrap_or(nan),
+        r.ici3.unwrap_or(nan),
+        r.m1.unwrap_or(nan),
+        r.m2.unwrap_or(nan),
+        r.m3.unwrap_or(nan),
+        r.det_j.unwrap_or(nan),
+    ]
+}
+
 /// The sweep of every (α, β, z) in the product of the three value lists, computed exactly as
 /// `prsviz sweep` computes its rows (vertical rails: one analysis per (α, β) for every z;
-/// inclined: one per pose), α rows in parallel, into columns. The caller bounds the counts.
+/// inclined: one per pose), in parallel tasks of [`TASK_POSES`] poses whatever the shape, into
+/// columns: memory is the output's (15 columns, 106 bytes a pose) and a few task buffers. The
+/// caller bounds the counts. After an interrupt ([`crate::interrupt`]) the remaining tasks are
+/// skipped and the columns are incomplete: the caller discards them.
 pub fn sweep_columns(
     mech: &Mechanism,
     alphas: &[f64],
@@ -249,74 +407,43 @@ pub fn sweep_columns(
     zs: &[f64],
     options: &AnalysisOptions,
 ) -> SweepColumns {
-    let k = BatchConstants::new(mech, options);
-    let bs = Betas::from_values(betas.to_vec());
-    let vertical = k.rails_vertical();
-    let row_len = betas.len() * zs.len();
-    let n = alphas.len() * row_len;
+    let product = Product::new(mech, options, alphas, betas, zs);
+    let n = product.len();
     let mut floats: Vec<Vec<f64>> = (0..SWEEP_FLOAT_COLUMNS.len())
         .map(|_| vec![0.0; n])
         .collect();
     let mut flags: Vec<Vec<bool>> = (0..2).map(|_| vec![false; n]).collect();
-    if row_len > 0 {
-        // Each α row owns its stretch of every column.
-        let mut rows: Vec<RowColumns<'_>> = (0..alphas.len())
-            .map(|_| (Vec::with_capacity(13), Vec::with_capacity(2)))
-            .collect();
-        for col in floats.iter_mut() {
-            for (r, chunk) in col.chunks_mut(row_len).enumerate() {
-                rows[r].0.push(chunk);
-            }
+    let mut tasks: Vec<TaskColumns<'_>> = (0..n.div_ceil(TASK_POSES))
+        .map(|_| (Vec::with_capacity(13), Vec::with_capacity(2)))
+        .collect();
+    for col in floats.iter_mut() {
+        for (t, chunk) in col.chunks_mut(TASK_POSES).enumerate() {
+            tasks[t].0.push(chunk);
         }
-        for col in flags.iter_mut() {
-            for (r, chunk) in col.chunks_mut(row_len).enumerate() {
-                rows[r].1.push(chunk);
-            }
-        }
-        rows.into_par_iter()
-            .enumerate()
-            .for_each(|(ka, (mut f, mut b))| {
-                // After a signal the rows left are skipped (the caller discards the columns).
-                if crate::interrupt::requested() {
-                    return;
-                }
-                let analyses = if vertical { 1 } else { zs.len() };
-                let mut cells = vec![TiltCell::EMPTY; betas.len() * analyses];
-                for (kz, row) in cells.chunks_mut(betas.len()).enumerate() {
-                    let z_m = if vertical { 0.0 } else { zs[kz] };
-                    analyse_row(&k, alphas[ka], z_m, &bs, row);
-                }
-                let nan = f64::NAN;
-                let mut i = 0;
-                for kb in 0..betas.len() {
-                    for (kz, &z_m) in zs.iter().enumerate() {
-                        let at = if vertical { 0 } else { kz * betas.len() };
-                        let r = SweepRecord::new(mech, &cells[at + kb], z_m);
-                        let values = [
-                            r.alpha,
-                            r.beta,
-                            r.z,
-                            r.x.unwrap_or(nan),
-                            r.y.unwrap_or(nan),
-                            r.gamma.unwrap_or(nan),
-                            r.ici1.unwrap_or(nan),
-                            r.ici2.unwrap_or(nan),
-                            r.ici3.unwrap_or(nan),
-                            r.m1.unwrap_or(nan),
-                            r.m2.unwrap_or(nan),
-                            r.m3.unwrap_or(nan),
-                            r.det_j.unwrap_or(nan),
-                        ];
-                        for (col, v) in f.iter_mut().zip(values) {
-                            col[i] = v;
-                        }
-                        b[0][i] = r.reachable;
-                        b[1][i] = r.beyond_singularity.unwrap_or(false);
-                        i += 1;
-                    }
-                }
-            });
     }
+    for col in flags.iter_mut() {
+        for (t, chunk) in col.chunks_mut(TASK_POSES).enumerate() {
+            tasks[t].1.push(chunk);
+        }
+    }
+    product
+        .tasks()
+        .zip(tasks)
+        .for_each(|(range, (mut f, mut b))| {
+            if crate::interrupt::requested() {
+                return;
+            }
+            let mut i = 0;
+            product.analyse(range, |cell, z_m| {
+                let r = SweepRecord::new(mech, cell, z_m);
+                for (col, v) in f.iter_mut().zip(float_values(&r)) {
+                    col[i] = v;
+                }
+                b[0][i] = r.reachable;
+                b[1][i] = r.beyond_singularity.unwrap_or(false);
+                i += 1;
+            });
+        });
     SweepColumns {
         floats: SWEEP_FLOAT_COLUMNS.iter().copied().zip(floats).collect(),
         flags: vec![
@@ -417,9 +544,10 @@ pub struct SweepSummary {
     pub reachable: u64,
 }
 
-/// Runs a sweep and writes its CSV (header first) to `out`, α outer, then β, then z. Rows are
-/// analysed and formatted in parallel, a block of α rows at a time, so memory stays bounded.
-/// `progress` receives the number of poses finished so far.
+/// Runs a sweep and writes its CSV (header first) to `out`, α outer, then β, then z. Poses are
+/// analysed and formatted in parallel, a block of tasks of [`TASK_POSES`] poses at a time
+/// whatever the grid's shape, so memory stays bounded (a few MB). `progress` receives the
+/// number of poses finished so far.
 pub fn write_sweep(
     mech: &Mechanism,
     alpha: &Axis,
@@ -430,50 +558,88 @@ pub fn write_sweep(
     progress: &(dyn Fn(u64) + Sync),
 ) -> anyhow::Result<SweepSummary> {
     writeln!(out, "{SWEEP_COLUMNS}")?;
-    let k = BatchConstants::new(mech, options);
-    let betas = Betas::new(beta);
-    let zs = z.values();
-    let per_alpha = (beta.count * z.count) as u64;
-    let vertical = k.rails_vertical();
-    let block = (rayon::current_num_threads() * 8).max(1);
+    let (alphas, betas, zs) = (alpha.values(), beta.values(), z.values());
+    let product = Product::new(mech, options, &alphas, &betas, &zs);
+    let block = (rayon::current_num_threads() * 4).max(1);
+    let tasks = product.len().div_ceil(TASK_POSES);
     let mut summary = SweepSummary::default();
-    let mut ka = 0;
-    while ka < alpha.count {
-        let end = (ka + block).min(alpha.count);
-        let chunks: Vec<anyhow::Result<(Vec<u8>, u64)>> = (ka..end)
-            .into_par_iter()
-            .map(|ka| {
+    for first in (0..tasks).step_by(block) {
+        let chunks: Vec<anyhow::Result<(Vec<u8>, u64, u64)>> = product
+            .task_range(first..(first + block).min(tasks))
+            .map(|range| {
                 let mut w = csv::WriterBuilder::new()
                     .has_headers(false)
-                    .from_writer(Vec::with_capacity(beta.count * zs.len() * 200));
+                    .from_writer(Vec::with_capacity(range.len() * 200));
                 let mut reachable = 0;
-                // Vertical rails: one analysis of the row serves every z. Inclined: one per z,
-                // held as [z][β] and written β outer, z inner.
-                let analyses = if vertical { 1 } else { zs.len() };
-                let mut cells = vec![TiltCell::EMPTY; beta.count * analyses];
-                for (kz, row) in cells.chunks_mut(beta.count).enumerate() {
-                    let z_m = if vertical { 0.0 } else { zs[kz] };
-                    analyse_row(&k, alpha.value(ka), z_m, &betas, row);
-                }
-                for kb in 0..beta.count {
-                    for (kz, &z_m) in zs.iter().enumerate() {
-                        let at = if vertical { 0 } else { kz * beta.count };
-                        let rec = SweepRecord::new(mech, &cells[at + kb], z_m);
-                        reachable += u64::from(rec.reachable);
-                        w.serialize(rec)?;
+                let mut failed = Ok(());
+                let poses = range.len() as u64;
+                product.analyse(range, |cell, z_m| {
+                    let rec = SweepRecord::new(mech, cell, z_m);
+                    reachable += u64::from(rec.reachable);
+                    if failed.is_ok() {
+                        failed = w.serialize(rec);
                     }
-                }
-                Ok((w.into_inner().map_err(|e| e.into_error())?, reachable))
+                });
+                failed?;
+                Ok((
+                    w.into_inner().map_err(|e| e.into_error())?,
+                    reachable,
+                    poses,
+                ))
             })
             .collect();
         for chunk in chunks {
-            let (bytes, reachable) = chunk?;
+            let (bytes, reachable, poses) = chunk?;
             out.write_all(&bytes)?;
             summary.reachable += reachable;
-            summary.poses += per_alpha;
+            summary.poses += poses;
         }
         progress(summary.poses);
-        ka = end;
     }
     Ok(summary)
+}
+
+/// J, M and M_g at every pose of the product alphas × betas × zs (α outer, z inner), each
+/// flattened row-major (9 values a pose), from the reference analysis (what `pose` reports);
+/// NaN where the pose cannot be analysed (a leg cannot reach, a rail ends, J is singular). In
+/// parallel tasks of [`TASK_POSES`] poses; after an interrupt the rest is skipped.
+pub fn sweep_matrices(
+    mech: &Mechanism,
+    alphas: &[f64],
+    betas: &[f64],
+    zs: &[f64],
+) -> Vec<(&'static str, Vec<f64>)> {
+    let n = alphas.len() * betas.len() * zs.len();
+    let (nb, nz) = (betas.len(), zs.len());
+    let mut out: Vec<Vec<f64>> = (0..3).map(|_| vec![f64::NAN; 9 * n]).collect();
+    let mut tasks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(TASK_POSES)).map(|_| Vec::new()).collect();
+    for col in out.iter_mut() {
+        for (t, chunk) in col.chunks_mut(9 * TASK_POSES).enumerate() {
+            tasks[t].push(chunk);
+        }
+    }
+    let options = AnalysisOptions::default();
+    tasks.into_par_iter().enumerate().for_each(|(t, mut cols)| {
+        if crate::interrupt::requested() {
+            return;
+        }
+        for j in 0..cols[0].len() / 9 {
+            let i = t * TASK_POSES + j;
+            let pose =
+                crate::model::Pose::new(alphas[i / (nb * nz)], betas[(i / nz) % nb], zs[i % nz]);
+            if let Ok(a) = crate::model::StaticAnalysis::at(mech, pose, &options) {
+                for (col, m) in
+                    cols.iter_mut()
+                        .zip([&a.kinematics.jacobian, &a.mass_matrix, &a.joint_mass])
+                {
+                    for r in 0..3 {
+                        for c in 0..3 {
+                            col[9 * j + 3 * r + c] = m[(r, c)];
+                        }
+                    }
+                }
+            }
+        }
+    });
+    ["J", "M", "M_g"].into_iter().zip(out).collect()
 }

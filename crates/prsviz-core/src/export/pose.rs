@@ -161,3 +161,165 @@ pub fn pose_json(mech: &Mechanism, pose: Pose, stiffness: Option<[f64; 3]>) -> R
     let report = PoseAnalysis::at(mech, pose, stiffness)?.report(mech);
     Ok(serde_json::to_string_pretty(&report)? + "\n")
 }
+
+/// One of a pose's quantities as the Python package hands it out: a number, a flag, or per-leg
+/// (or per-row) arrays of three, or a 3 × 3 matrix.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PoseValue {
+    Number(f64),
+    Flag(bool),
+    Vector([f64; 3]),
+    Flags([bool; 3]),
+    Matrix([[f64; 3]; 3]),
+}
+
+/// The name of each of a pose's quantities, in the sweep CSV's vocabulary where the sweep has
+/// the quantity (`alpha`, `ici1`, `m1`, `detJ`; docs/file-formats.md) and with its unit in the
+/// name where it has not (`slider_heights_m`); the matrices by the paper's symbols (`J`, `M`,
+/// `M_g`, `G`). The last four exist only with a stiffness. docs/python.md tabulates them.
+pub const POSE_FIELDS: [&str; 32] = [
+    "alpha",
+    "beta",
+    "z",
+    "x",
+    "y",
+    "gamma",
+    "reachable",
+    "ici1",
+    "ici2",
+    "ici3",
+    "m1",
+    "m2",
+    "m3",
+    "detJ",
+    "beyond_singularity",
+    "near_singular",
+    "ici_valid",
+    "dominance_fails",
+    "delta",
+    "slider_heights_m",
+    "link_angles_rad",
+    "platform_points_m",
+    "sliders_m",
+    "J",
+    "M",
+    "M_g",
+    "G",
+    "static_forces_n",
+    "stiffness_n_per_m",
+    "frequencies_hz",
+    "omega_rad_s",
+    "mode_shapes",
+];
+
+impl PoseReport {
+    /// The report's quantities, named by [`POSE_FIELDS`] and in its order (its modes' four
+    /// only when it has modes).
+    pub fn fields(&self) -> Vec<(&'static str, PoseValue)> {
+        pose_fields(Some(self), self.pose(), self.natural_modes.is_some())
+    }
+
+    /// The pose this report is of.
+    pub fn pose(&self) -> Pose {
+        Pose::new(self.alpha_rad, self.beta_rad, self.z_m)
+    }
+}
+
+/// The quantities of a pose that cannot be analysed (a leg cannot reach, a rail ends, J is
+/// singular), with the names and shapes of [`PoseReport::fields`]: the pose itself, `reachable`
+/// false, NaN and false elsewhere, as a sweep leaves such a row's fields empty.
+pub fn unusable_fields(pose: Pose, with_modes: bool) -> Vec<(&'static str, PoseValue)> {
+    pose_fields(None, pose, with_modes)
+}
+
+fn pose_fields(
+    r: Option<&PoseReport>,
+    pose: Pose,
+    with_modes: bool,
+) -> Vec<(&'static str, PoseValue)> {
+    use PoseValue::{Flag, Flags, Matrix, Number, Vector};
+    let nan = f64::NAN;
+    let number = |f: fn(&PoseReport) -> f64| Number(r.map_or(nan, f));
+    let flag = |f: fn(&PoseReport) -> bool| Flag(r.is_some_and(f));
+    let vector = |f: fn(&PoseReport) -> [f64; 3]| Vector(r.map_or([nan; 3], f));
+    let matrix = |f: fn(&PoseReport) -> [[f64; 3]; 3]| Matrix(r.map_or([[nan; 3]; 3], f));
+    let leg = |i: usize, f: fn(&PoseReport) -> [f64; 3]| Number(r.map_or(nan, |r| f(r)[i]));
+    let mut out = vec![
+        ("alpha", Number(pose.alpha_rad)),
+        ("beta", Number(pose.beta_rad)),
+        ("z", Number(pose.z_m)),
+        ("x", number(|r| r.x_m)),
+        ("y", number(|r| r.y_m)),
+        ("gamma", number(|r| r.gamma_rad)),
+        ("reachable", Flag(r.is_some())),
+        ("ici1", leg(0, |r| r.ici)),
+        ("ici2", leg(1, |r| r.ici)),
+        ("ici3", leg(2, |r| r.ici)),
+        ("m1", leg(0, |r| r.dominance_kg)),
+        ("m2", leg(1, |r| r.dominance_kg)),
+        ("m3", leg(2, |r| r.dominance_kg)),
+        ("detJ", number(|r| r.det_j)),
+        ("beyond_singularity", flag(|r| r.beyond_singularity)),
+        ("near_singular", flag(|r| r.near_singular)),
+        ("ici_valid", flag(|r| r.ici_valid)),
+        (
+            "dominance_fails",
+            Flags(r.map_or([false; 3], |r| r.dominance_fails)),
+        ),
+        ("delta", vector(|r| r.delta)),
+        ("slider_heights_m", vector(|r| r.slider_heights_m)),
+        ("link_angles_rad", vector(|r| r.link_angles_rad)),
+        ("platform_points_m", matrix(|r| r.platform_points_m)),
+        ("sliders_m", matrix(|r| r.sliders_m)),
+        ("J", matrix(|r| r.jacobian)),
+        ("M", matrix(|r| r.mass_matrix)),
+        ("M_g", matrix(|r| r.joint_mass_matrix)),
+        ("G", vector(|r| r.gravity)),
+        ("static_forces_n", vector(|r| r.static_forces_n)),
+    ];
+    if with_modes {
+        let modes = r.and_then(|r| r.natural_modes.as_ref());
+        let mode = |f: fn(&ModesReport) -> [f64; 3]| Vector(modes.map_or([nan; 3], f));
+        out.extend([
+            ("stiffness_n_per_m", mode(|m| m.stiffness_n_per_m)),
+            ("frequencies_hz", mode(|m| m.frequencies_hz)),
+            ("omega_rad_s", mode(|m| m.omega_rad_s)),
+            (
+                "mode_shapes",
+                Matrix(modes.map_or([[nan; 3]; 3], |m| m.mode_shapes)),
+            ),
+        ]);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fields of a report, of an unusable pose, with and without modes, are named by
+    /// POSE_FIELDS in its order, and each has the same shape either way.
+    #[test]
+    fn fields_follow_the_one_list_of_names() {
+        let mech = Mechanism::paper();
+        let pose = Pose::new(0.05, -0.02, mech.geometry.home_z_m);
+        for stiffness in [None, Some([2e4; 3])] {
+            let report = PoseAnalysis::at(&mech, pose, stiffness)
+                .unwrap()
+                .report(&mech);
+            let fields = report.fields();
+            let unusable = unusable_fields(pose, stiffness.is_some());
+            let names: Vec<&str> = fields.iter().map(|(n, _)| *n).collect();
+            let count = if stiffness.is_some() { 32 } else { 28 };
+            assert_eq!(names, POSE_FIELDS[..count]);
+            for ((n, a), (m, b)) in fields.iter().zip(&unusable) {
+                assert_eq!(n, m);
+                assert_eq!(std::mem::discriminant(a), std::mem::discriminant(b), "{n}");
+            }
+            assert_eq!(fields[13], ("detJ", PoseValue::Number(report.det_j)));
+            assert_eq!(fields[7], ("ici1", PoseValue::Number(report.ici[0])));
+            assert_eq!(unusable[6], ("reachable", PoseValue::Flag(false)));
+            assert_eq!(unusable[0], ("alpha", PoseValue::Number(0.05)));
+        }
+    }
+}

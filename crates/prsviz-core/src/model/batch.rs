@@ -248,21 +248,22 @@ struct Lanes {
 #[inline(always)]
 fn lanes_body<const INCLINED: bool>(
     k: &BatchConstants,
-    z: f64,
-    sa: f64,
-    ca: f64,
+    z: &[f64; LANES],
+    sa: &[f64; LANES],
+    ca: &[f64; LANES],
     sb: &[f64; LANES],
     cb: &[f64; LANES],
 ) -> Lanes {
     let r = k.r;
     let (sb, cb) = (V(*sb), V(*cb));
+    let (sa, ca, z) = (V(*sa), V(*ca), V(*z));
     let n = sb * sa;
     let d = cb + ca;
     let q2 = n * n + d * d;
     let inv_q = 1.0 / q2.sqrt();
     let (sg, cg) = (n * inv_q, d * inv_q);
     let kk = (cb * ca + 1.0) / q2;
-    let (ga, gb) = (sb * kk, V::splat(sa) * kk);
+    let (ga, gb) = (sb * kk, sa * kk);
     // T = Rz(γ) Ry(β) Rx(α).
     let (t00, t01, t02) = (cb * cg, cg * sb * sa - sg * ca, sg * sa + cg * sb * ca);
     let (t10, t11, t12) = (cb * sg, cg * ca + sb * sg * sa, sb * sg * ca - cg * sa);
@@ -467,9 +468,9 @@ fn lanes_body<const INCLINED: bool>(
 #[target_feature(enable = "avx2,fma")]
 fn lanes_avx2<const INCLINED: bool>(
     k: &BatchConstants,
-    z: f64,
-    sa: f64,
-    ca: f64,
+    z: &[f64; LANES],
+    sa: &[f64; LANES],
+    ca: &[f64; LANES],
     sb: &[f64; LANES],
     cb: &[f64; LANES],
 ) -> Lanes {
@@ -478,9 +479,9 @@ fn lanes_avx2<const INCLINED: bool>(
 
 fn lanes_for<const INCLINED: bool>(
     k: &BatchConstants,
-    z: f64,
-    sa: f64,
-    ca: f64,
+    z: &[f64; LANES],
+    sa: &[f64; LANES],
+    ca: &[f64; LANES],
     sb: &[f64; LANES],
     cb: &[f64; LANES],
 ) -> Lanes {
@@ -497,9 +498,9 @@ fn lanes_for<const INCLINED: bool>(
 
 fn lanes(
     k: &BatchConstants,
-    z: f64,
-    sa: f64,
-    ca: f64,
+    z: &[f64; LANES],
+    sa: &[f64; LANES],
+    ca: &[f64; LANES],
     sb: &[f64; LANES],
     cb: &[f64; LANES],
 ) -> Lanes {
@@ -507,6 +508,42 @@ fn lanes(
         lanes_for::<false>(k, z, sa, ca, sb, cb)
     } else {
         lanes_for::<true>(k, z, sa, ca, sb, cb)
+    }
+}
+
+/// The sines and cosines of up to [`LANES`] poses' α and β, and their heights z (m): one
+/// lane per pose, any mix of poses (a row of β at one α and z, a line of α, a column of z).
+#[derive(Clone, Copy, Debug)]
+pub struct PoseLanes {
+    pub sin_alpha: [f64; LANES],
+    pub cos_alpha: [f64; LANES],
+    pub sin_beta: [f64; LANES],
+    pub cos_beta: [f64; LANES],
+    pub z_m: [f64; LANES],
+}
+
+impl PoseLanes {
+    pub const EMPTY: Self = Self {
+        sin_alpha: [0.0; LANES],
+        cos_alpha: [1.0; LANES],
+        sin_beta: [0.0; LANES],
+        cos_beta: [1.0; LANES],
+        z_m: [0.0; LANES],
+    };
+
+    /// Sets lane `l` to the pose (α, β, z) given by its angles' sines and cosines.
+    pub fn set(
+        &mut self,
+        l: usize,
+        (sin_alpha, cos_alpha): (f64, f64),
+        (sin_beta, cos_beta): (f64, f64),
+        z_m: f64,
+    ) {
+        self.sin_alpha[l] = sin_alpha;
+        self.cos_alpha[l] = cos_alpha;
+        self.sin_beta[l] = sin_beta;
+        self.cos_beta[l] = cos_beta;
+        self.z_m[l] = z_m;
     }
 }
 
@@ -525,10 +562,30 @@ pub fn analyse_block(
     if count == 0 {
         return;
     }
-    // Pad a short block with its last tilt; the extra lanes are not read.
-    let sb = std::array::from_fn(|l| sin_beta[l.min(count - 1)]);
-    let cb = std::array::from_fn(|l| cos_beta[l.min(count - 1)]);
-    let v = lanes(k, z_m, sin_alpha, cos_alpha, &sb, &cb);
+    let mut p = PoseLanes::EMPTY;
+    for l in 0..count {
+        p.set(l, (sin_alpha, cos_alpha), (sin_beta[l], cos_beta[l]), z_m);
+    }
+    analyse_lanes(k, &p, &mut out[..count]);
+}
+
+/// Analyses the first `out.len()` (at most [`LANES`]) poses of `p`, each lane its own pose.
+/// Rail ends are not checked (a sweep checks them per z).
+pub fn analyse_lanes(k: &BatchConstants, p: &PoseLanes, out: &mut [TiltResult]) {
+    let count = out.len().min(LANES);
+    if count == 0 {
+        return;
+    }
+    // Lanes past `count` keep whatever pose they hold (by default the home tilt); they are not
+    // read.
+    let v = lanes(
+        k,
+        &p.z_m,
+        &p.sin_alpha,
+        &p.cos_alpha,
+        &p.sin_beta,
+        &p.cos_beta,
+    );
     for (l, o) in out.iter_mut().enumerate().take(count) {
         let in_domain = v.d.0[l] > 0.0;
         let reachable = in_domain && (0..3).all(|i| v.reach[i][l]);
@@ -547,7 +604,7 @@ pub fn analyse_block(
             x_m: v.x.0[l],
             y_m: v.y.0[l],
             gamma_rad: v.n.0[l].atan2(v.d.0[l]),
-            z_m,
+            z_m: p.z_m[l],
             slider_heights_m: [v.heights[0].0[l], v.heights[1].0[l], v.heights[2].0[l]],
             det_j: det,
             ici,

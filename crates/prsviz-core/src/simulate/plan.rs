@@ -1,8 +1,8 @@
 //! A simulation as a front end asks for it: the command line's `simulate` and the Python
 //! package's `simulate` share everything but the parsing. Each makes a [`SimulateRequest`],
 //! [`SimulationPlan::new`] checks it against the mechanism (one set of checks for both, whose
-//! messages name the command line's options), and [`SimulationPlan::run`] gives the rows and,
-//! when the run stopped early, why.
+//! messages name each parameter as the front end spells it, [`Spelling`]), and
+//! [`SimulationPlan::run`] gives the rows and, when the run stopped early, why.
 
 use anyhow::{Context, Result, bail};
 
@@ -38,7 +38,7 @@ impl Choice for ControlKind {
     fn help(self) -> &'static str {
         match self {
             Self::OpenLoop => {
-                "τ(t) from the inverse dynamics of --trajectory, whatever the motion does"
+                "τ(t) from the inverse dynamics of the trajectory, whatever the motion does"
             }
             Self::Pd => {
                 "A PD controller on each slider's travel: τ = τ_ff + K_p (h_ref − h) + K_d (ḣ_ref − ḣ)"
@@ -74,6 +74,38 @@ impl Choice for FeedforwardKind {
             }
             Self::Gravity => "Gravity compensation G_g at the measured pose",
             Self::None => "None: gravity sags each slider by about G_g,i / K_p,i",
+        }
+    }
+}
+
+/// How a front end spells a request's parameters in the plan's messages: the command line's
+/// options (`--kp 2000`, `--control pd`) or the Python function's parameters (`kp=2000`,
+/// `control="pd"`). The library names no front end's flags itself.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Spelling {
+    Options,
+    Parameters,
+}
+
+impl Spelling {
+    /// The parameter `name` (`"kp"`, `"steps"`) as the front end writes it.
+    pub fn name(self, name: &str) -> String {
+        match self {
+            // The command line repeats `--step` for each step; Python takes a list, `steps`.
+            Self::Options => match name {
+                "steps" => "--step".to_string(),
+                _ => format!("--{}", name.replace('_', "-")),
+            },
+            Self::Parameters => name.to_string(),
+        }
+    }
+
+    /// The parameter `name` given `value` (a word or a placeholder such as `K`), as written.
+    pub fn given(self, name: &str, value: &str, quoted: bool) -> String {
+        match (self, quoted) {
+            (Self::Options, _) => format!("{} {value}", self.name(name)),
+            (Self::Parameters, true) => format!("{name}={value:?}"),
+            (Self::Parameters, false) => format!("{name}={value}"),
         }
     }
 }
@@ -191,7 +223,9 @@ pub fn check_gains(name: &str, gains: Option<[f64; 3]>, max: f64) -> Result<()> 
 }
 
 impl SimulationPlan {
-    pub fn new(mech: Mechanism, request: SimulateRequest) -> Result<Self> {
+    /// Checks `request` against `mech`; messages name its parameters as `spelling` says.
+    pub fn new(mech: Mechanism, request: SimulateRequest, spelling: Spelling) -> Result<Self> {
+        let name = |p: &str| spelling.name(p);
         let SimulateRequest {
             trajectory,
             pose,
@@ -208,14 +242,24 @@ impl SimulationPlan {
             (Some(c), _) => c,
             (None, Some(_)) => ControlKind::OpenLoop,
             (None, None) => bail!(
-                "simulate needs --trajectory (open loop or PD tracking), or --control pd/none to \
-                 hold the pose --alpha/--beta/--z"
+                "simulate needs {} (open loop or PD tracking), or {} or {} to hold the pose \
+                 {}/{}/{}",
+                name("trajectory"),
+                spelling.given("control", "pd", true),
+                spelling.given("control", "none", true),
+                name("alpha"),
+                name("beta"),
+                name("z")
             ),
         };
         let reference = match &trajectory {
             Some(t) => Reference::Trajectory(Box::new(t.clone())),
             None if control == ControlKind::OpenLoop => {
-                bail!("--control open-loop needs --trajectory: its forces come from a motion")
+                bail!(
+                    "{} needs {}: its forces come from a motion",
+                    spelling.given("control", "open-loop", true),
+                    name("trajectory")
+                )
             }
             None => {
                 StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).with_context(
@@ -235,14 +279,16 @@ impl SimulationPlan {
             && !(d.is_finite() && d > 0.0)
         {
             bail!(
-                "--duration {} s: must be a positive number of seconds",
+                "{} {} s: must be a positive number of seconds",
+                name("duration"),
                 Num(d)
             );
         }
         let whole = duration_secs;
         let duration_secs = match (duration_secs, &trajectory) {
             (Some(d), Some(t)) if d > t.duration_secs() * (1.0 + 1e-12) => bail!(
-                "--duration {} s is longer than trajectory `{}` ({} s)",
+                "{} {} s is longer than trajectory `{}` ({} s)",
+                name("duration"),
                 Num(d),
                 t.name(),
                 Num(t.duration_secs())
@@ -253,7 +299,8 @@ impl SimulationPlan {
         };
         if duration_secs > limits::MAX_SIMULATED_SECS {
             bail!(
-                "--duration {} s: at most {} s can be simulated",
+                "{} {} s: at most {} s can be simulated",
+                name("duration"),
                 Num(duration_secs),
                 Num(limits::MAX_SIMULATED_SECS)
             );
@@ -278,19 +325,34 @@ impl SimulationPlan {
         if let Some(w) = &wrench
             && !w.is_finite()
         {
-            bail!("--wrench: every component must be finite");
+            bail!("{}: every component must be finite", name("wrench"));
         }
         let pd = control == ControlKind::Pd;
         if !pd && (kp_n_per_m.is_some() || kd_ns_per_m.is_some() || !steps.is_empty()) {
-            bail!("--kp, --kd and --step are for --control pd");
+            bail!(
+                "{}, {} and {} are for {}",
+                name("kp"),
+                name("kd"),
+                name("steps"),
+                spelling.given("control", "pd", true)
+            );
         }
-        check_gains("--kp", kp_n_per_m, limits::physical::MAX_STIFFNESS_N_PER_M)?;
-        check_gains("--kd", kd_ns_per_m, limits::physical::MAX_DAMPING_NS_PER_M)?;
+        check_gains(
+            &name("kp"),
+            kp_n_per_m,
+            limits::physical::MAX_STIFFNESS_N_PER_M,
+        )?;
+        check_gains(
+            &name("kd"),
+            kd_ns_per_m,
+            limits::physical::MAX_DAMPING_NS_PER_M,
+        )?;
         for s in &steps {
             if s.leg > 2 || !s.delta_m.is_finite() || !(s.at_secs.is_finite() && s.at_secs >= 0.0) {
                 bail!(
-                    "--step {}={} m@{} s: the leg must be 1, 2 or 3, the step finite and the \
+                    "{} {}={} m@{} s: the leg must be 1, 2 or 3, the step finite and the \
                      time finite and not negative",
+                    name("steps"),
                     s.leg + 1,
                     Num(s.delta_m),
                     Num(s.at_secs)
@@ -298,7 +360,8 @@ impl SimulationPlan {
             }
             if s.at_secs > duration_secs {
                 bail!(
-                    "--step {}={} m@{} s comes after the end of the run ({} s)",
+                    "{} {}={} m@{} s comes after the end of the run ({} s)",
+                    name("steps"),
                     s.leg + 1,
                     Num(s.delta_m),
                     Num(s.at_secs),
@@ -311,7 +374,12 @@ impl SimulationPlan {
             ControlKind::None => Control::Zero,
             ControlKind::Pd => {
                 let (Some(kp), Some(kd)) = (kp_n_per_m, kd_ns_per_m) else {
-                    bail!("--control pd needs --kp K (N/m) and --kd D (N·s/m), one value or three");
+                    bail!(
+                        "{} needs {} (N/m) and {} (N·s/m), one value or three",
+                        spelling.given("control", "pd", true),
+                        spelling.given("kp", "K", false),
+                        spelling.given("kd", "D", false)
+                    );
                 };
                 Control::Pd {
                     gains: PdGains {

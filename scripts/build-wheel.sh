@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Builds the prsviz Python wheel into target/wheels/: manylinux2014 (glibc 2.17 and later, linked
+# with zig) and abi3 (CPython 3.9 and later), so one file installs in seconds on any x86-64 Linux.
+#
+#   scripts/build-wheel.sh          release build (what a user installs)
+#   scripts/build-wheel.sh --dev    the dev profile (the test script's: it reuses what the tests
+#                                   compiled; the code is slower)
+#
+# Needs a Rust toolchain and python3 with venv; maturin and ziglang are installed with pip into
+# target/venv (the test script's environment). Prints the wheel's path last.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VENV=target/venv
+[ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
+"$VENV/bin/python" -c 'import maturin, ziglang' >/dev/null 2>&1 \
+    || "$VENV/bin/pip" install -q "maturin>=1.7,<2.0" "ziglang==0.17.1"
+profile=release
+[ "${1:-}" = "--dev" ] && profile=dev
+rm -rf target/wheels
+PATH="$PWD/$VENV/bin:$PATH" "$VENV/bin/maturin" build --quiet --locked \
+    --manifest-path python/Cargo.toml --profile "$profile" \
+    --zig --compatibility manylinux2014 --out target/wheels >&2
+ls target/wheels/*.whl
