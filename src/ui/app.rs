@@ -15,12 +15,14 @@ use super::panels::design::DesignPanel;
 use super::panels::map::WorkspaceMap;
 use super::panels::mechanism::MechanismPanel;
 use super::panels::playback::PlaybackPanel;
+use super::panels::playback::{self, TIMELINE_HEIGHT};
 use super::panels::simulate::SimulatePanel;
 use super::panels::view::ViewAction;
 use super::panels::view_3d::View3d;
 use super::panels::{help, plots, pose, readouts, view};
 use super::session::Session;
 use super::state::{MechanismSource, State, Theme};
+use super::workbench::{self, Pane};
 
 /// The control panel's width: fixed, so nothing in it moves when values change.
 pub const PANEL_WIDTH: f32 = 344.0;
@@ -235,60 +237,70 @@ impl PrsvizApp {
         self.panel_with(ui, None);
     }
 
+    /// The inspector: the pose on top, always in view; below it, in a scrolling column, the
+    /// trajectory's source, simulate mode's controls, the readouts, the mechanism, the design
+    /// and the view. Play, pause and time are in the timeline at the bottom of the window.
     fn panel_with(&mut self, ui: &mut egui::Ui, frame: Option<&eframe::Frame>) {
         ui.horizontal(|ui| {
             ui.heading("prsviz");
-            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                if ui
-                    .button(" ? ")
-                    .on_hover_text("Help: shortcuts and terms (? or F1)")
-                    .clicked()
-                {
-                    self.help_open = !self.help_open;
-                }
-            });
-        });
-        ui.label("3-PRS inertia coupling (Ni & Tian 2021, corrected)");
-        section(ui, "Trajectory", true, |ui| {
-            self.playback.ui(ui, &mut self.session)
+            ui.label(egui::RichText::new("3-PRS inertia coupling").weak());
         });
         section(ui, "Pose", true, |ui| pose::ui(ui, &mut self.session));
-        section(ui, "Simulation", false, |ui| {
-            self.simulate.ui(ui, &mut self.session)
-        });
-        section(ui, "Readouts", true, |ui| readouts::ui(ui, &self.session));
-        section(ui, "M_g = J⁻ᵀ M J⁻¹ (kg)", false, |ui| {
-            readouts::joint_mass(ui, &self.session)
-        });
-        section(ui, "Mechanism", true, |ui| {
-            self.mechanism_panel.ui(ui, &mut self.session)
-        });
-        section(ui, "Design", false, |ui| {
-            self.design.ui(ui, &mut self.session)
-        });
+        ui.separator();
         let mut action = None;
-        section(ui, "View", true, |ui| {
-            action = view::ui(ui, &mut self.session)
-        });
+        egui::ScrollArea::vertical()
+            .auto_shrink([false, false])
+            .show(ui, |ui| {
+                section(ui, "Trajectory", true, |ui| {
+                    self.playback.ui(ui, &mut self.session)
+                });
+                section(ui, "Readouts", true, |ui| readouts::ui(ui, &self.session));
+                section(ui, "M_g = J⁻ᵀ M J⁻¹ (kg)", false, |ui| {
+                    readouts::joint_mass(ui, &self.session)
+                });
+                section(ui, "Simulation", false, |ui| {
+                    self.simulate.ui(ui, &mut self.session)
+                });
+                section(ui, "Mechanism", true, |ui| {
+                    self.mechanism_panel.ui(ui, &mut self.session)
+                });
+                section(ui, "Design", false, |ui| {
+                    self.design.ui(ui, &mut self.session)
+                });
+                section(ui, "View", true, |ui| {
+                    action = view::ui(ui, &mut self.session)
+                });
+            });
         match (action, frame) {
             (Some(ViewAction::WindowShot), _) => self.save_window(ui.ctx()),
             (Some(ViewAction::RenderStill), Some(frame)) => self.render_still(frame),
             (Some(ViewAction::RenderStill), None) => {
-                self.session.status = "render this view: no window".into();
+                self.session.warn("render this view: no window");
             }
             (None, _) => {}
         }
-        if !self.session.status.is_empty() {
-            ui.separator();
-            ui.add(egui::Label::new(&self.session.status).wrap());
-        }
+    }
+
+    /// The menu bar: the panes (open, close, reset the layout), the theme, and help.
+    fn menu_bar(&mut self, ui: &mut egui::Ui) {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("Panes", |ui| {
+                workbench::menu(ui, &mut self.session.state.layout)
+            });
+            ui.menu_button("Help", |ui| {
+                if ui.button("Shortcuts and terms (F1)").clicked() {
+                    self.help_open = true;
+                    ui.close();
+                }
+            });
+        });
     }
 
     /// Saves the whole window as it is on screen, on a worker thread.
     fn save_window(&mut self, ctx: &egui::Context) {
         let path = std::path::PathBuf::from(format!("prsviz-window-{}.png", stamp()));
         let tx = self.saved.0.clone();
-        self.session.status = format!("saving {}…", path.display());
+        self.session.notify(format!("saving {}…", path.display()));
         ctx.request_screenshot(move |image| {
             std::thread::spawn(move || {
                 let [w, h] = image.size;
@@ -333,7 +345,7 @@ impl PrsvizApp {
             .as_ref()
             .map_or(Ok(()), |file| write(file, self.session.mechanism()))
             .and_then(|()| ghost.as_ref().map_or(Ok(()), |(file, a)| write(file, a)));
-        self.session.status = match written.and_then(|()| {
+        let outcome = match written.and_then(|()| {
             self.view_3d
                 .screenshot(frame, &self.session, &self.colormap)
                 .and_then(|f| frames::write_png(&f, &path))
@@ -344,13 +356,17 @@ impl PrsvizApp {
                     command += &format!(" --ghost {}", shell_word(&file.display().to_string()));
                 }
                 println!("{command}");
-                format!(
+                Ok(format!(
                     "wrote {}; the same from the command line:\n{command}",
                     path.display()
-                )
+                ))
             }
-            Err(e) => format!("render this view failed: {e:#}"),
+            Err(e) => Err(format!("render this view failed: {e:#}")),
         };
+        match outcome {
+            Ok(text) => self.session.notify(text),
+            Err(text) => self.session.warn(text),
+        }
     }
 
     fn keys(&mut self, ctx: &egui::Context) {
@@ -447,7 +463,7 @@ impl eframe::App for PrsvizApp {
         }
         self.keys(&ctx);
         while let Ok(message) = self.saved.1.try_recv() {
-            self.session.status = message;
+            self.session.notify(message);
         }
         let dt = ctx.input(|i| i.stable_dt).min(0.1) as f64;
         if self.session.advance(dt) {
@@ -462,57 +478,63 @@ impl eframe::App for PrsvizApp {
         let panel_fill = ui.visuals().panel_fill;
         let frame_without_fill = egui::Frame::side_top_panel(ui.style()).fill(Color32::TRANSPARENT);
         let slot = ui.painter().add(egui::Shape::Noop);
+        let menu = egui::Panel::top("menu")
+            .frame(frame_without_fill)
+            .show(ui, |ui| self.menu_bar(ui));
+        ui.painter()
+            .set(slot, paint::fill(menu.response.rect, panel_fill));
+        let slot = ui.painter().add(egui::Shape::Noop);
+        let timeline = egui::Panel::bottom("timeline")
+            .exact_size(TIMELINE_HEIGHT)
+            .resizable(false)
+            .frame(frame_without_fill)
+            .show(ui, |ui| playback::timeline(ui, &mut self.session));
+        ui.painter()
+            .set(slot, paint::fill(timeline.response.rect, panel_fill));
+        let slot = ui.painter().add(egui::Shape::Noop);
         let controls = egui::Panel::left("controls")
             .exact_size(PANEL_WIDTH)
             .resizable(false)
             .frame(frame_without_fill)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.panel_with(ui, Some(frame)));
-            });
+            .show(ui, |ui| self.panel_with(ui, Some(frame)));
         ui.painter()
             .set(slot, paint::fill(controls.response.rect, panel_fill));
+        // The panes. The layout is taken out of the state while they draw (a pane's contents
+        // may read the state), and put back after.
+        let mut layout = std::mem::replace(
+            &mut self.session.state.layout,
+            workbench::Layout::placeholder(),
+        );
+        let Self {
+            view_3d,
+            map,
+            compare,
+            simulate,
+            session,
+            colormap,
+            ..
+        } = self;
         let slot = ui.painter().add(egui::Shape::Noop);
-        let plots = egui::Panel::bottom("plots")
-            .frame(frame_without_fill)
-            .default_size((0.32 * ui.available_height()).clamp(200.0, 300.0))
-            .min_size(180.0)
-            .resizable(true)
-            .show(ui, |ui| {
-                // The map takes a square at the left; the plots share the rest.
-                let h = ui.available_height();
-                ui.horizontal_top(|ui| {
-                    // The map's square, its axes and its legend; the plots get at least half.
-                    let map_w = (h + 130.0).min(0.5 * ui.available_width());
-                    ui.allocate_ui(egui::vec2(map_w, h), |ui| {
-                        ui.vertical(|ui| self.map.ui(ui, &mut self.session, &self.colormap));
-                    });
-                    ui.separator();
-                    let w = ui.available_width();
-                    ui.allocate_ui(egui::vec2(w, h), |ui| plots::ui(ui, &mut self.session));
-                });
+        let central = egui::CentralPanel::no_frame().show(ui, |ui| {
+            workbench::ui(&mut layout, ui, &mut |ui, pane| match pane {
+                Pane::View3d => {
+                    view_3d.ui(ui, frame, session, colormap);
+                    session.log.toast_ui(ui, ui.min_rect());
+                }
+                Pane::Map => map.ui(ui, session, colormap),
+                Pane::Plots => plots::ui(ui, session),
+                Pane::Compare => {
+                    egui::ScrollArea::vertical()
+                        .auto_shrink([false, false])
+                        .show(ui, |ui| compare.ui(ui, session));
+                }
+                Pane::Simulation => simulate.tracking_ui(ui),
+                Pane::Log => session.log.ui(ui),
             });
-        ui.painter()
-            .set(slot, paint::fill(plots.response.rect, panel_fill));
-        egui::CentralPanel::no_frame().show(ui, |ui| {
-            self.view_3d
-                .ui(ui, frame, &mut self.session, &self.colormap)
         });
-        let mut open = self.session.state.compare_open;
-        // Over the 3D view, right of the controls, never wider than the room there.
-        let room = ctx.content_rect();
-        egui::Window::new("Designs A and B")
-            .open(&mut open)
-            .default_pos(room.left_top() + egui::vec2(PANEL_WIDTH + 12.0, 12.0))
-            .default_size([
-                (room.width() - PANEL_WIDTH - 24.0).min(900.0),
-                (room.height() - 24.0).min(640.0),
-            ])
-            .max_width((room.width() - PANEL_WIDTH - 24.0).max(300.0))
-            .resizable(true)
-            .show(&ctx, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.compare.ui(ui, &mut self.session));
-            });
-        self.session.state.compare_open = open;
+        ui.painter()
+            .set(slot, paint::fill(central.response.rect, panel_fill));
+        self.session.state.layout = layout;
         help::ui(&ctx, &mut self.help_open);
     }
 

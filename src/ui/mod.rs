@@ -9,11 +9,13 @@
 mod app;
 mod fonts;
 mod frame_history;
+pub mod log;
 mod paint;
 pub mod panels;
 pub mod session;
 pub mod state;
 pub mod view_model;
+pub mod workbench;
 
 use anyhow::{Result, anyhow};
 

@@ -73,8 +73,8 @@ pub struct Session {
     /// Whether the last simulated pose moved visibly (the view keeps its full resolution while
     /// a simulation rests).
     driven_moving: bool,
-    /// The last message for the status line.
-    pub status: String,
+    /// The notifications of this run (shown over the view, kept in the Log pane).
+    pub log: crate::ui::log::Log,
     view: PoseView,
     /// The pose when the view's generation last changed (what the 3D view last drew).
     drawn_pose: Pose,
@@ -109,7 +109,7 @@ impl Session {
             playing: false,
             driven: false,
             driven_moving: false,
-            status: String::new(),
+            log: Default::default(),
             drawn_pose: view.pose,
             view,
             design_a,
@@ -251,7 +251,7 @@ impl Session {
             let source = self.state.trajectory.clone();
             if let Err(e) = self.set_trajectory(t.file, source) {
                 self.state.trajectory = None;
-                self.status = format!("the trajectory was dropped: {e}");
+                self.warn(format!("the trajectory was dropped: {e}"));
             }
         }
         self.refresh_view();
@@ -318,7 +318,11 @@ impl Session {
             .filter_map(|&t| ExportRecord::at(&self.mech, &traj, t).ok())
             .collect();
         let invalid_intervals = invalid_intervals(&self.mech, &rows);
-        self.status = format!("trajectory `{}`: {}", traj.name(), traj.description());
+        self.notify(format!(
+            "trajectory `{}`: {}",
+            traj.name(),
+            traj.description()
+        ));
         self.state.trajectory = source;
         self.t_secs = 0.0;
         self.traj = Some(LoadedTrajectory {
@@ -329,6 +333,16 @@ impl Session {
         self.playing = false;
         self.apply_time();
         Ok(warnings)
+    }
+
+    /// A result to tell the user (a notification over the view, kept in the log).
+    pub fn notify(&mut self, text: impl Into<String>) {
+        self.log.push(crate::ui::log::Level::Info, text);
+    }
+
+    /// A problem to tell the user, in the warning colour.
+    pub fn warn(&mut self, text: impl Into<String>) {
+        self.log.push(crate::ui::log::Level::Warning, text);
     }
 
     /// Drops the trajectory; the pose stays where it was.

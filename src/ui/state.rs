@@ -31,8 +31,8 @@ pub struct State {
     pub design_a: Option<String>,
     /// Whether the 3D view shows A as a translucent ghost beside B.
     pub ghost: bool,
-    /// Whether the A/B window (maps side by side, the difference, the Pareto plot) is open.
-    pub compare_open: bool,
+    /// The window's panes and their arrangement.
+    pub layout: super::workbench::Layout,
     /// The designs CSV last shown in the A/B window's Pareto plot.
     pub designs_csv: Option<String>,
     /// Simulate mode: the sliders' PD gains (N/m, N·s/m) and the set-point step (mm).
@@ -112,7 +112,7 @@ impl Default for State {
             plot_tab: 0,
             design_a: None,
             ghost: true,
-            compare_open: false,
+            layout: Default::default(),
             designs_csv: None,
             sim_kp_n_per_m: 2000.0,
             sim_kd_ns_per_m: 4.0,

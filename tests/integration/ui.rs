@@ -143,8 +143,9 @@ fn panels_and_view_are_painted_by_the_window_pipelines() {
             want
         );
     }
-    // The view's top band is the renderer's light background, well away from the panel colour.
-    let [r, g, b, a] = at(800, 20);
+    // The view's top band (below the menu and the pane's tab bar) is the renderer's light
+    // background, well away from the panel colour.
+    let [r, g, b, a] = at(800, 70);
     assert!(
         a == 255 && r > 200 && g > 200 && b > 200,
         "view background {r} {g} {b} {a}"
@@ -703,7 +704,7 @@ fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
         let mut panel = DesignPanel::default();
         panel.pin(s);
         panel.edit(s, Field::Inclination, 62.0);
-        s.state.compare_open = true;
+        s.state.layout.show(prsviz::ui::workbench::Pane::Compare);
     }
     assert!(
         step_until(&mut h, |app| app.compare().ready(app.session())),
@@ -806,7 +807,7 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     let mut h = app_harness_with(o, 1400.0, 1000.0);
     {
         let (panel, s) = h.state_mut().compare_mut();
-        s.state.compare_open = true;
+        s.state.layout.show(prsviz::ui::workbench::Pane::Compare);
         panel.load_csv(s, csv.to_str().unwrap());
     }
     h.run_steps(4);
@@ -861,7 +862,11 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
 fn simulate_harness() -> Harness<'static, PrsvizApp> {
     let mut h = app_harness(1280.0, 900.0);
     h.state_mut().session_mut().state.sim_speed = 1.0;
-    h.get_by_label("Simulation").click();
+    // The inspector's section (the Simulation pane's tab has the same name).
+    h.get_all_by_label("Simulation")
+        .min_by(|a, b| a.rect().left().total_cmp(&b.rect().left()))
+        .unwrap()
+        .click();
     h.run();
     h
 }
@@ -995,4 +1000,139 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
             .is_some_and(|s| s.t_secs > 0.005)),
         "slow motion does not advance"
     );
+}
+
+/// The panes' layout is remembered with the rest of the state, and "reset layout" brings the
+/// default back: a closed pane stays closed in the next run, a pane brought to the front stays
+/// in front, and the Panes menu's reset undoes both.
+#[test]
+fn the_layout_persists_and_resets() {
+    use prsviz::ui::workbench::{Layout, Pane};
+    if skip() {
+        return;
+    }
+    let mut h = app_harness(1280.0, 800.0);
+    assert!(h.state().session().state.layout == Layout::default());
+    for pane in Pane::ALL {
+        assert!(h.state().session().state.layout.contains(pane), "{pane:?}");
+    }
+    // Close the log and bring the A/B comparison to the front, as the menu and a tab do.
+    {
+        let layout = &mut h.state_mut().session_mut().state.layout;
+        layout.close(Pane::Log);
+        layout.show(Pane::Compare);
+    }
+    h.run_steps(3);
+    let layout = h.state().session().state.layout.clone();
+    assert!(!layout.contains(Pane::Log) && layout.is_shown(Pane::Compare));
+    assert!(
+        !layout.is_shown(Pane::View3d),
+        "the 3D view is the tab behind"
+    );
+    assert!(
+        h.query_by_label("Log").is_none(),
+        "a closed pane has no tab"
+    );
+    // Saved and loaded again: the same tree, tile for tile.
+    let mut memory = Memory::default();
+    eframe::App::save(h.state_mut(), &mut memory);
+    let again = PrsvizApp::detached_from(options(), &memory);
+    assert!(again.session().state.layout == layout);
+    // The menu opens the closed pane again, then resets everything.
+    h.get_by_label("Panes").click();
+    h.run_steps(2);
+    h.get_by_label("Log").click();
+    h.run_steps(2);
+    assert!(h.state().session().state.layout.is_shown(Pane::Log));
+    if h.query_by_label("reset layout").is_none() {
+        h.get_by_label("Panes").click();
+        h.run_steps(2);
+    }
+    h.get_by_label("reset layout").click();
+    h.run_steps(3);
+    assert!(h.state().session().state.layout == Layout::default());
+    // The default layout puts every pane in the window and nothing over the 3D view.
+    let view = h.state().session().state.layout.rect(Pane::View3d).unwrap();
+    let map = h.state().session().state.layout.rect(Pane::Map).unwrap();
+    assert!(view.width() > 800.0 && view.height() > 350.0, "{view:?}");
+    assert!(map.top() >= view.bottom() && !map.intersects(view.shrink(1.0)));
+}
+
+/// Notifications come where the user looks (over the 3D view) and stay in the Log pane, whole;
+/// no control of the inspector or the timeline moves when one comes or goes.
+#[test]
+fn notifications_go_to_the_view_and_the_log_and_move_nothing() {
+    use prsviz::ui::workbench::Pane;
+    if skip() {
+        return;
+    }
+    let mut h = app_harness_with(with_trajectory("edge-sweep"), 1024.0, 640.0);
+    let before = control_rects(&h);
+    let long = format!(
+        "wrote /tmp/{}/prsviz-still.png; the same from the command line:\nprsviz render \
+         --alpha=0.1 --out /tmp/x.png",
+        "a-long-folder-name".repeat(4)
+    );
+    h.state_mut().session_mut().notify(long.clone());
+    h.run_steps(3);
+    assert_eq!(control_rects(&h), before, "a notification moved a control");
+    let view = h.state().session().state.layout.rect(Pane::View3d).unwrap();
+    let toast = h.state().session().log.toast().map(|(e, _)| e.text.clone());
+    assert_eq!(toast.as_deref(), Some(long.as_str()));
+    // The Log pane lists it whole, with a copy button.
+    h.state_mut().session_mut().state.layout.show(Pane::Log);
+    h.run_steps(3);
+    assert!(
+        h.query_by_label(&long).is_some(),
+        "the log does not show it whole"
+    );
+    assert!(h.query_all_by_label("copy").count() >= 1);
+    assert_eq!(control_rects(&h), before, "the log pane moved a control");
+    assert!(view.width() > 500.0);
+    // A design edit that drops the trajectory says so in the warning colour, in the log too.
+    let entries_before = h.state().session().log.entries().count();
+    {
+        let s = h.state_mut().session_mut();
+        let mut m = s.mechanism().clone();
+        m.geometry.link_length_m *= 0.6;
+        s.set_design(m);
+    }
+    h.run_steps(3);
+    let log = &h.state().session().log;
+    if h.state().session().trajectory().is_none() {
+        assert!(log.entries().count() > entries_before);
+        let last = log.latest().unwrap();
+        assert_eq!(last.level, prsviz::ui::log::Level::Warning);
+        assert!(last.text.contains("dropped"), "{}", last.text);
+    }
+    assert_eq!(control_rects(&h), before, "a warning moved a control");
+}
+
+/// The timeline runs the width of the window below the panes, with play, loop and speed at its
+/// left, at the same place with and without a trajectory.
+#[test]
+fn the_timeline_is_full_width_at_the_bottom() {
+    if skip() {
+        return;
+    }
+    for (w, hgt) in [(1280.0, 800.0), (1024.0, 640.0)] {
+        let mut h = app_harness_with(with_trajectory("edge-sweep"), w, hgt);
+        let t = h
+            .get_all_by_label("t (s)")
+            .map(|n| n.rect())
+            .max_by(|a, b| a.width().total_cmp(&b.width()))
+            .unwrap();
+        let play = h.get_by_label("▶ play").rect();
+        assert!(
+            t.width() > 0.5 * w,
+            "the time slider is {} wide of {w}",
+            t.width()
+        );
+        assert!(t.bottom() <= hgt && t.top() > hgt - 40.0, "{t:?}");
+        assert!(play.left() < 20.0 && (play.center().y - t.center().y).abs() < 4.0);
+        // Without a trajectory the same controls stay where they were, disabled.
+        h.state_mut().session_mut().clear_trajectory();
+        h.run_steps(2);
+        assert_eq!(h.get_by_label("▶ play").rect(), play);
+    }
 }

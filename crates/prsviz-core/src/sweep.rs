@@ -245,7 +245,7 @@ pub const SWEEP_FLOAT_COLUMNS: [&str; 13] = [
 /// (α outer, z inner) whatever its shape, so a line of 10⁷ α values runs on every core, as fast
 /// per pose as a square grid, and holds no more than its output; 4096 poses make a task's
 /// overhead (a few vectors, 800 kB of CSV) small against its work (about a millisecond).
-const TASK_POSES: usize = 4096;
+pub const TASK_POSES: usize = 4096;
 
 /// α or β values whose sines and cosines are tabulated once (16 bytes each) for a sweep; beyond
 /// this count (a long line) they are computed per pose, so that no table outgrows the output.

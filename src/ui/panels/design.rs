@@ -354,11 +354,19 @@ impl DesignPanel {
             }
         });
         ui.horizontal(|ui| {
-            ui.toggle_value(&mut session.state.compare_open, "A/B maps and Pareto…")
+            if ui
+                .button("A/B maps and Pareto")
                 .on_hover_text(
-                    "A's and B's workspace maps side by side, their difference, and a designs \
-                     CSV as a Pareto plot whose points load as B",
-                );
+                    "Show the Designs A and B pane: A's and B's workspace maps side by side, \
+                     their difference, and a designs CSV as a Pareto plot whose points load as B",
+                )
+                .clicked()
+            {
+                session
+                    .state
+                    .layout
+                    .show(crate::ui::workbench::Pane::Compare);
+            }
             if session.design_a().is_some() {
                 ui.checkbox(&mut session.state.ghost, "ghost A in 3D")
                     .on_hover_text("Show A as a translucent ghost at B's pose in the 3D view");

@@ -1,6 +1,8 @@
-//! The trajectory: none, a built-in or a file (loaded by path, reloaded after an edit), with
-//! play, pause, loop, speed and the time slider. A load runs `check`: an unusable trajectory is
-//! refused with the reason beside the field, and a usable one's warnings are listed.
+//! The trajectory: none, a built-in or a file (loaded by path, reloaded after an edit), in the
+//! inspector; play, pause, loop, speed and time in the full-width [`timeline`] at the bottom of
+//! the window, with the intervals where the ICI means nothing marked on it. A load runs `check`:
+//! an unusable trajectory is refused with the reason beside the field, and a usable one's
+//! warnings are listed.
 
 use eframe::egui;
 
@@ -8,7 +10,7 @@ use super::{WARNING, file_field};
 use crate::ui::session::Session;
 use prsviz_core::trajectory::{self, Trajectory};
 
-/// The trajectory selector, its file field and the playback controls.
+/// The trajectory selector and its file field (the inspector's Trajectory section).
 #[derive(Default)]
 pub struct PlaybackPanel {
     input: String,
@@ -99,46 +101,6 @@ impl PlaybackPanel {
         if let Some(e) = &self.error {
             ui.colored_label(WARNING, e);
         }
-        let duration = session.trajectory().map(|t| t.file.duration_secs());
-        ui.add_enabled_ui(duration.is_some() && !session.is_driven(), |ui| {
-            ui.horizontal(|ui| {
-                let playing = session.is_playing();
-                if ui
-                    .add_sized(
-                        [72.0, 20.0],
-                        egui::Button::new(if playing { "‖ pause" } else { "▶ play" }),
-                    )
-                    .on_hover_text("Play or pause (space)")
-                    .clicked()
-                {
-                    session.set_playing(!playing);
-                }
-                ui.checkbox(&mut session.state.looping, "loop");
-                ui.spacing_mut().slider_width = 70.0;
-                ui.add(
-                    egui::Slider::new(&mut session.state.speed, 0.1..=4.0)
-                        .clamping(egui::SliderClamping::Edits)
-                        .text("speed")
-                        .logarithmic(true)
-                        .max_decimals(2),
-                );
-            });
-            let d = duration.unwrap_or(1.0);
-            ui.spacing_mut().slider_width = 200.0;
-            let mut t = session.time_secs();
-            if ui
-                .add(
-                    egui::Slider::new(&mut t, 0.0..=d)
-                        .clamping(egui::SliderClamping::Edits)
-                        .text("t (s)")
-                        .max_decimals(3),
-                )
-                .on_hover_text("Scrub (← and → step by a hundredth)")
-                .changed()
-            {
-                session.seek(t);
-            }
-        });
         // The check's warnings come last, one line each (the whole on hover).
         for (short, long) in &self.warnings {
             ui.add(
@@ -151,4 +113,77 @@ impl PlaybackPanel {
             ));
         }
     }
+}
+
+/// The timeline's height: fixed, so that the panes above never move as it changes.
+pub const TIMELINE_HEIGHT: f32 = 34.0;
+
+/// The full-width timeline (as Rerun's time panel): play/pause, loop, speed, and the time
+/// slider across the window's width, with the intervals where the ICI means nothing (M_i ≤ 0,
+/// J near-singular or beyond its singularity) marked under its track. Disabled, at the same
+/// place and size, without a trajectory or while a simulation drives the pose.
+pub fn timeline(ui: &mut egui::Ui, session: &mut Session) {
+    let duration = session.trajectory().map(|t| t.file.duration_secs());
+    let intervals: Vec<(f64, f64)> = session
+        .trajectory()
+        .map(|t| t.invalid_intervals.clone())
+        .unwrap_or_default();
+    ui.add_enabled_ui(duration.is_some() && !session.is_driven(), |ui| {
+        ui.horizontal_centered(|ui| {
+            let playing = session.is_playing();
+            if ui
+                .add_sized(
+                    [72.0, 22.0],
+                    egui::Button::new(if playing { "‖ pause" } else { "▶ play" }),
+                )
+                .on_hover_text("Play or pause (space)")
+                .clicked()
+            {
+                session.set_playing(!playing);
+            }
+            ui.checkbox(&mut session.state.looping, "loop");
+            ui.spacing_mut().slider_width = 70.0;
+            ui.add(
+                egui::Slider::new(&mut session.state.speed, 0.1..=4.0)
+                    .clamping(egui::SliderClamping::Edits)
+                    .text("speed")
+                    .logarithmic(true)
+                    .fixed_decimals(2),
+            );
+            ui.separator();
+            let d = duration.unwrap_or(1.0);
+            // The time's number field keeps a fixed width: the slider takes the rest.
+            ui.spacing_mut().slider_width = (ui.available_width() - 130.0).max(80.0);
+            let mut t = session.time_secs();
+            let slider = ui
+                .add(
+                    egui::Slider::new(&mut t, 0.0..=d)
+                        .clamping(egui::SliderClamping::Edits)
+                        .text("t (s)")
+                        .fixed_decimals(3),
+                )
+                .on_hover_text(
+                    "Scrub (← and → step by a hundredth). Marked in the warning colour: where \
+                     the ICI means nothing (M_i ≤ 0, or J near-singular or beyond its \
+                     singularity), as `prsviz check` warns",
+                );
+            if slider.changed() {
+                session.seek(t);
+            }
+            // The slider's track is its rectangle less the handle's radius at each end.
+            let rect = slider.rect;
+            let track_w = ui.spacing().slider_width;
+            let r = rect.height() / 2.5;
+            let (x0, x1) = (rect.left() + r, rect.left() + track_w - r);
+            for (a, b) in intervals {
+                let xa = x0 + (x1 - x0) * (a / d).clamp(0.0, 1.0) as f32;
+                let xb = x0 + (x1 - x0) * (b / d).clamp(0.0, 1.0) as f32;
+                let mark = egui::Rect::from_min_max(
+                    egui::pos2(xa, rect.bottom() - 3.0),
+                    egui::pos2(xb.max(xa + 2.0), rect.bottom()),
+                );
+                ui.painter().rect_filled(mark, 0.0, WARNING);
+            }
+        });
+    });
 }

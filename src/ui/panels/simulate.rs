@@ -450,6 +450,24 @@ impl SimulatePanel {
                 }
             });
         });
+        if let Some(why) = &self.ended {
+            ui.colored_label(WARNING, why);
+        }
+    }
+
+    /// The Simulation pane: each slider's tracking error now, and over the run, as a plot that
+    /// fills the pane.
+    pub fn tracking_ui(&mut self, ui: &mut egui::Ui) {
+        if self.latest.is_none() {
+            ui.label(match &self.ended {
+                Some(why) => why.as_str(),
+                None => {
+                    "Start a simulation in the inspector (Simulation): the sliders' \
+                         tracking error under PD control shows here."
+                }
+            });
+            return;
+        }
         if let Some(s) = &self.latest {
             let e = s.tracking_error_m();
             ui.horizontal(|ui| {
@@ -478,7 +496,7 @@ impl SimulatePanel {
                 );
             }
             Plot::new("simulate tracking error")
-                .height(150.0)
+                .height(ui.available_height().max(120.0))
                 .legend(Legend::default())
                 .y_axis_label("h − h_ref (µm)")
                 .x_axis_label("t (s)")
@@ -491,9 +509,6 @@ impl SimulatePanel {
                         plot.line(line);
                     }
                 });
-        }
-        if let Some(why) = &self.ended {
-            ui.colored_label(WARNING, why);
         }
     }
 }
