@@ -22,3 +22,10 @@ awk -v s="$spread" -v c="$colours" 'BEGIN { exit !(s > 0.05 && c > 200) }' || {
     echo "the window's screenshot looks blank"; exit 1; }
 cp "$out/screen.png" "${PRSVIZ_WINDOW_SHOT:-$out/screen.png}" 2>/dev/null || true
 rm -rf "$out"
+# An idle window draws (next to) nothing: no trajectory, nothing moving, 6 s; the map's arrival
+# and the view refined after it are all it may draw (it drew 33 frames in 9 s when the 3D view
+# asked for a frame every quarter second).
+idle="$("$bin" view --exit-after 6 2>&1 | tail -n 1)"
+echo "idle window: $idle"
+frames="${idle%% frames*}"
+[ "$frames" -le 4 ] 2>/dev/null || { echo "an idle window kept drawing: $idle"; exit 1; }

@@ -17,9 +17,9 @@ use super::panels::mechanism::MechanismPanel;
 use super::panels::playback::PlaybackPanel;
 use super::panels::playback::{self, TIMELINE_HEIGHT};
 use super::panels::simulate::SimulatePanel;
-use super::panels::view::ViewAction;
+use super::panels::view::{ViewAction, ViewPanel};
 use super::panels::view_3d::View3d;
-use super::panels::{help, plots, pose, readouts, view};
+use super::panels::{help, plots, pose, readouts};
 use super::session::Session;
 use super::state::{MechanismSource, State, Theme};
 use super::workbench::{self, Pane};
@@ -49,6 +49,7 @@ pub struct PrsvizApp {
     mechanism_panel: MechanismPanel,
     playback: PlaybackPanel,
     simulate: SimulatePanel,
+    view_panel: ViewPanel,
     view_3d: View3d,
     map: WorkspaceMap,
     exit_after_secs: Option<f64>,
@@ -149,6 +150,7 @@ impl PrsvizApp {
             compare: ComparePanel::default(),
             playback: PlaybackPanel::default(),
             simulate: SimulatePanel::default(),
+            view_panel: ViewPanel::default(),
             view_3d,
             map: WorkspaceMap::default(),
             exit_after_secs: options.exit_after_secs,
@@ -268,7 +270,7 @@ impl PrsvizApp {
                     self.design.ui(ui, &mut self.session)
                 });
                 section(ui, "View", true, |ui| {
-                    action = view::ui(ui, &mut self.session)
+                    action = self.view_panel.ui(ui, &mut self.session)
                 });
             });
         match (action, frame) {
@@ -298,7 +300,10 @@ impl PrsvizApp {
 
     /// Saves the whole window as it is on screen, on a worker thread.
     fn save_window(&mut self, ctx: &egui::Context) {
-        let path = std::path::PathBuf::from(format!("prsviz-window-{}.png", stamp()));
+        let path = self
+            .session
+            .output_dir()
+            .join(format!("prsviz-window-{}.png", stamp()));
         let tx = self.saved.0.clone();
         self.session.notify(format!("saving {}…", path.display()));
         ctx.request_screenshot(move |image| {
@@ -321,7 +326,10 @@ impl PrsvizApp {
     /// Writes the headless still of this view (rendered on the window's device) and prints the
     /// `prsviz render` command that makes it again.
     fn render_still(&mut self, frame: &eframe::Frame) {
-        let path = std::path::PathBuf::from(format!("prsviz-still-{}.png", stamp()));
+        let path = self
+            .session
+            .output_dir()
+            .join(format!("prsviz-still-{}.png", stamp()));
         // An edited design goes beside the still, so that the command can name it.
         let design = matches!(
             self.session.state.mechanism,
@@ -434,8 +442,12 @@ impl PrsvizApp {
             );
             self.exit_after_secs = None;
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            return;
         }
-        ctx.request_repaint();
+        // Wake up when the time is up, and not before: the frames counted are the window's own
+        // (an idle window draws none; a playing one as many as it can).
+        let left = limit - self.started.elapsed().as_secs_f64();
+        ctx.request_repaint_after(std::time::Duration::from_secs_f64(left.max(0.0)));
     }
 }
 
@@ -566,9 +578,14 @@ pub fn render_command(
 ) -> String {
     let pose = session.pose();
     let c = &session.state.camera;
+    // In the command line's units: angles in degrees (`deg`), as a user types them.
     let mut cmd = format!(
-        "prsviz render --alpha={} --beta={} --z={} --azimuth={} --elevation={}",
-        pose.alpha_rad, pose.beta_rad, pose.z_m, c.azimuth_deg, c.elevation_deg
+        "prsviz render --alpha={}deg --beta={}deg --z={} --azimuth={} --elevation={}",
+        short(pose.alpha_rad.to_degrees(), 9),
+        short(pose.beta_rad.to_degrees(), 9),
+        short(pose.z_m, 12),
+        short(f64::from(c.azimuth_deg), 4),
+        short(f64::from(c.elevation_deg), 4)
     );
     if let Some(d) = c.distance_m {
         cmd += &format!(" --distance={d}");
@@ -590,6 +607,18 @@ pub fn render_command(
         None => {}
     }
     cmd + &format!(" --out {}", shell_word(&out.display().to_string()))
+}
+
+/// `x` with at most `decimals` decimals, trailing zeros dropped, never `-0` (a typed 10° shows
+/// as `10`, not as the 10.000000000000002 its radians give back).
+fn short(x: f64, decimals: usize) -> String {
+    let s = format!("{x:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s
+    };
+    if s == "-0" { "0".to_owned() } else { s }
 }
 
 /// A word for a POSIX shell: as it is when it is safe, else in single quotes.

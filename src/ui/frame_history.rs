@@ -61,6 +61,10 @@ impl FrameTimes {
 
 impl std::fmt::Display for FrameTimes {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // Fewer than two frames have no interval between them to take a median of.
+        if self.frames < 2 {
+            return write!(f, "{} frames after the first second", self.frames);
+        }
         write!(
             f,
             "{} frames after the first second: {:.1} frames/s, median frame {:.1} ms \

@@ -19,7 +19,7 @@ pub mod workbench;
 
 use anyhow::{Result, anyhow};
 
-pub use app::{PrsvizApp, ViewOptions};
+pub use app::{PrsvizApp, ViewOptions, render_command};
 pub use fonts::install_fonts;
 pub use frame_history::FrameTimes;
 

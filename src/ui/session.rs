@@ -65,6 +65,13 @@ pub struct Session {
     /// Why the last move stopped where it did.
     limit: Option<String>,
     traj: Option<LoadedTrajectory>,
+    /// A trajectory a design edit made unusable: kept (not dropped) with its source and the
+    /// reason, and taken back as soon as a design allows it again.
+    suspended: Option<(TrajectoryFile, Option<String>, String)>,
+    /// The pose the user asked for last, kept across design edits: shown whenever the design
+    /// allows it (else the home pose is shown, and this stays). `None`: the home pose, whatever
+    /// the design's home is.
+    requested: Option<Pose>,
     t_secs: f64,
     playing: bool,
     /// Whether a simulation drives the pose (the simulate panel): the pose, playback and design
@@ -105,6 +112,8 @@ impl Session {
             pose,
             limit: None,
             traj: None,
+            suspended: None,
+            requested: None,
             t_secs: 0.0,
             playing: false,
             driven: false,
@@ -234,9 +243,15 @@ impl Session {
         }
     }
 
-    /// Takes a new mechanism at its home pose; the trajectory, if any, is checked again (and
-    /// dropped, with the reason in the status line, if it no longer fits).
+    /// Takes a new mechanism (a preset or a file) at its home pose; the trajectory, if any, is
+    /// checked again: if it no longer fits it is kept, marked unusable with the reason
+    /// ([`Session::suspended_trajectory`]), and taken back when a design allows it.
     pub fn set_mechanism(&mut self, mech: Mechanism, source: Option<MechanismSource>) {
+        self.requested = None;
+        self.take_mechanism(mech, source);
+    }
+
+    fn take_mechanism(&mut self, mech: Mechanism, source: Option<MechanismSource>) {
         self.pose = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
         self.mech = mech;
         self.mech_version += 1;
@@ -247,19 +262,52 @@ impl Session {
             self.state.mechanism_files.push(path.clone());
         }
         self.state.mechanism = source;
-        if let Some(t) = self.traj.take() {
-            let source = self.state.trajectory.clone();
-            if let Err(e) = self.set_trajectory(t.file, source) {
-                self.state.trajectory = None;
-                self.warn(format!("the trajectory was dropped: {e}"));
+        let pending = match (self.traj.take(), self.suspended.take()) {
+            (Some(t), _) => Some((t.file, self.state.trajectory.clone(), true)),
+            (None, Some((file, source, _))) => Some((file, source, false)),
+            (None, None) => None,
+        };
+        if let Some((file, source, was_usable)) = pending {
+            let name = file.name().to_owned();
+            let t = self.t_secs;
+            match self.check_trajectory(&file) {
+                Ok(_) => {
+                    self.install_trajectory(file, source);
+                    // Back where it was in time, paused.
+                    self.t_secs = t.min(self.traj.as_ref().map_or(0.0, |t| t.file.duration_secs()));
+                    self.apply_time();
+                    if !was_usable {
+                        self.notify(format!("trajectory `{name}` fits this design again"));
+                    }
+                }
+                Err(e) => {
+                    if was_usable {
+                        self.warn(format!(
+                            "trajectory `{name}` does not fit this design and is paused, kept \
+                             until a design fits it: {e}"
+                        ));
+                    }
+                    self.state.trajectory = source.clone();
+                    self.suspended = Some((file, source, e));
+                    self.t_secs = t;
+                    self.playing = false;
+                }
             }
         }
         self.refresh_view();
     }
 
-    /// Takes an edited design (already validated), keeping the pose where the new design can
-    /// still hold it (else going home), and the trajectory where it still fits. The source
-    /// becomes a design edited from the current preset or file.
+    /// The trajectory kept while the design does not fit it, and why.
+    pub fn suspended_trajectory(&self) -> Option<(&TrajectoryFile, &str)> {
+        self.suspended.as_ref().map(|(f, _, why)| (f, why.as_str()))
+    }
+
+    /// Takes an edited design (already validated). The pose the user asked for is shown where
+    /// the new design can hold it, else the design's home pose (and the asked pose comes back
+    /// when a later design holds it again); a pose at home stays at home as the home height
+    /// follows the design. The trajectory stays where it fits, else is kept paused and marked
+    /// (see [`Session::set_mechanism`]). A design equal to the preset or file it was edited
+    /// from is that preset or file again, not an edit.
     pub fn set_design(&mut self, mech: Mechanism) {
         let base = self
             .state
@@ -269,14 +317,33 @@ impl Session {
             .unwrap_or_else(|| {
                 MechanismSource::Preset(prsviz_core::model::mechanism::DEFAULT_PRESET.into())
             });
-        let source = MechanismSource::Design {
-            base: Box::new(base),
-            toml: mech.to_toml(),
+        // The base's numbers again (its name aside, and to the rounding of a home height
+        // recomputed along the way): the base itself, exactly.
+        let same = |b: &Mechanism| {
+            let mut m = mech.clone();
+            m.name.clone_from(&b.name);
+            m.description.clone_from(&b.description);
+            nearly_same_toml(&m.to_toml(), &b.to_toml())
         };
-        let keep = self.pose;
-        self.set_mechanism(mech, Some(source));
-        if self.traj.is_none() && self.obstacle(keep).is_none() {
-            self.pose = keep;
+        let (mech, source) = match base.load() {
+            Ok(b) if same(&b) => (b, base),
+            _ => {
+                let toml = mech.to_toml();
+                (
+                    mech,
+                    MechanismSource::Design {
+                        base: Box::new(base),
+                        toml,
+                    },
+                )
+            }
+        };
+        self.take_mechanism(mech, Some(source));
+        if self.traj.is_none()
+            && let Some(asked) = self.requested
+            && self.obstacle(asked).is_none()
+        {
+            self.pose = asked;
             self.refresh_view();
         }
     }
@@ -303,14 +370,31 @@ impl Session {
         traj: TrajectoryFile,
         source: Option<String>,
     ) -> Result<Vec<String>, String> {
-        let report = trajectory::check::check(&self.mech, &traj, &Default::default());
+        let warnings = self.check_trajectory(&traj)?;
+        self.suspended = None;
+        self.notify(format!(
+            "trajectory `{}`: {}",
+            traj.name(),
+            traj.description()
+        ));
+        self.install_trajectory(traj, source);
+        Ok(warnings)
+    }
+
+    /// The check of `traj` against the mechanism: its warnings, or why it cannot be used.
+    fn check_trajectory(&self, traj: &TrajectoryFile) -> Result<Vec<String>, String> {
+        let report = trajectory::check::check(&self.mech, traj, &Default::default());
         if !report.is_usable() {
             return Err(report.first_error().map_or_else(
                 || "trajectory not usable".into(),
                 |i| format!("`{}`: {i}", traj.name()),
             ));
         }
-        let warnings = report.warnings().map(|w| w.to_string()).collect();
+        Ok(report.warnings().map(|w| w.to_string()).collect())
+    }
+
+    /// Takes a checked trajectory, at its start, paused.
+    fn install_trajectory(&mut self, traj: TrajectoryFile, source: Option<String>) {
         let samples = traj.samples_or_default().clamp(2, 4001) as usize;
         let rows: Vec<ExportRecord> = traj
             .sample_times(samples)
@@ -318,11 +402,6 @@ impl Session {
             .filter_map(|&t| ExportRecord::at(&self.mech, &traj, t).ok())
             .collect();
         let invalid_intervals = invalid_intervals(&self.mech, &rows);
-        self.notify(format!(
-            "trajectory `{}`: {}",
-            traj.name(),
-            traj.description()
-        ));
         self.state.trajectory = source;
         self.t_secs = 0.0;
         self.traj = Some(LoadedTrajectory {
@@ -332,7 +411,15 @@ impl Session {
         });
         self.playing = false;
         self.apply_time();
-        Ok(warnings)
+    }
+
+    /// The folder pictures are written to, absolute: the one chosen in the View section, else
+    /// the folder prsviz was started in.
+    pub fn output_dir(&self) -> std::path::PathBuf {
+        match &self.state.output_dir {
+            Some(dir) => std::path::PathBuf::from(dir),
+            None => std::env::current_dir().unwrap_or_else(|_| std::path::PathBuf::from("/")),
+        }
     }
 
     /// A result to tell the user (a notification over the view, kept in the log).
@@ -348,6 +435,7 @@ impl Session {
     /// Drops the trajectory; the pose stays where it was.
     pub fn clear_trajectory(&mut self) {
         self.traj = None;
+        self.suspended = None;
         self.playing = false;
         self.state.trajectory = None;
         self.refresh_view();
@@ -463,6 +551,8 @@ impl Session {
                 }
             }
         }
+        // What the user asked for, to keep across design edits (home: whatever home becomes).
+        self.requested = (self.pose != self.home()).then_some(self.pose);
         self.refresh_view();
     }
 
@@ -470,6 +560,36 @@ impl Session {
     pub fn home(&self) -> Pose {
         Pose::new(0.0, 0.0, self.mech.geometry.home_z_m)
     }
+}
+
+/// Whether two mechanism files say the same, numbers equal to 1e-12 relative (what a field
+/// dragged away and back leaves of a derived value such as the home height).
+fn nearly_same_toml(a: &str, b: &str) -> bool {
+    let numbers = |v: &str| -> Option<Vec<f64>> {
+        v.trim()
+            .trim_start_matches('[')
+            .trim_end_matches(']')
+            .split(',')
+            .map(|x| x.trim().parse::<f64>().ok())
+            .collect()
+    };
+    let (a, b): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());
+    a.len() == b.len()
+        && a.iter().zip(&b).all(|(la, lb)| {
+            if la == lb {
+                return true;
+            }
+            let (Some((ka, va)), Some((kb, vb))) = (la.split_once('='), lb.split_once('=')) else {
+                return false;
+            };
+            match (numbers(va), numbers(vb)) {
+                (Some(x), Some(y)) if ka == kb && x.len() == y.len() => x
+                    .iter()
+                    .zip(&y)
+                    .all(|(x, y)| (x - y).abs() <= 1e-12 * x.abs().max(y.abs())),
+                _ => false,
+            }
+        })
 }
 
 #[cfg(test)]

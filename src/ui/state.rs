@@ -31,6 +31,9 @@ pub struct State {
     pub design_a: Option<String>,
     /// Whether the 3D view shows A as a translucent ghost beside B.
     pub ghost: bool,
+    /// Where `save window` (S) and `render this view` write their files: an absolute folder;
+    /// `None` is the folder prsviz was started in.
+    pub output_dir: Option<String>,
     /// The window's panes and their arrangement.
     pub layout: super::workbench::Layout,
     /// The designs CSV last shown in the A/B window's Pareto plot.
@@ -112,6 +115,7 @@ impl Default for State {
             plot_tab: 0,
             design_a: None,
             ghost: true,
+            output_dir: None,
             layout: Default::default(),
             designs_csv: None,
             sim_kp_n_per_m: 2000.0,

@@ -51,8 +51,11 @@ impl PoseView {
             ],
             (Ok(_), Some(a)) => a.coupling.warnings().map(|w| w.to_string()).collect(),
         };
+        // Only at the trajectory's own pose: a pose typed while it is loaded is not on it, and
+        // its forces would be another pose's.
         let dynamic_forces_n = trajectory.and_then(|(t, time)| {
             let s = t.sample(time);
+            (s.pose == pose).then_some(())?;
             inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, None)
                 .ok()
                 .map(|d| d.forces_n)

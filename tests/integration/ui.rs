@@ -74,7 +74,8 @@ fn panel_snapshot() {
     if skip() {
         return;
     }
-    let app = PrsvizApp::detached(options());
+    let mut app = PrsvizApp::detached(options());
+    app.session_mut().state.output_dir = Some("/tmp".into());
     let mut panel = Harness::builder()
         .with_size([380.0, 900.0])
         .wgpu()
@@ -228,6 +229,8 @@ fn app_harness_with(options: ViewOptions, width: f32, height: f32) -> Harness<'s
         .with_size([width, height])
         .wgpu()
         .build_eframe(move |cc| PrsvizApp::new(cc, options).expect("app"));
+    // Pictures go to a folder named the same on every machine (the snapshots show it).
+    h.state_mut().session_mut().state.output_dir = Some("/tmp".into());
     // The workspace map is computed on a worker thread: wait for it, so snapshots are stable.
     for _ in 0..600 {
         h.step();
@@ -1089,7 +1092,8 @@ fn notifications_go_to_the_view_and_the_log_and_move_nothing() {
     assert!(h.query_all_by_label("copy").count() >= 1);
     assert_eq!(control_rects(&h), before, "the log pane moved a control");
     assert!(view.width() > 500.0);
-    // A design edit that drops the trajectory says so in the warning colour, in the log too.
+    // A design edit that the trajectory does not fit says so in the warning colour, in the log
+    // too (the trajectory is kept, paused).
     let entries_before = h.state().session().log.entries().count();
     {
         let s = h.state_mut().session_mut();
@@ -1099,12 +1103,11 @@ fn notifications_go_to_the_view_and_the_log_and_move_nothing() {
     }
     h.run_steps(3);
     let log = &h.state().session().log;
-    if h.state().session().trajectory().is_none() {
-        assert!(log.entries().count() > entries_before);
-        let last = log.latest().unwrap();
-        assert_eq!(last.level, prsviz::ui::log::Level::Warning);
-        assert!(last.text.contains("dropped"), "{}", last.text);
-    }
+    assert!(h.state().session().suspended_trajectory().is_some());
+    assert!(log.entries().count() > entries_before);
+    let last = log.latest().unwrap();
+    assert_eq!(last.level, prsviz::ui::log::Level::Warning);
+    assert!(last.text.contains("paused, kept"), "{}", last.text);
     assert_eq!(control_rects(&h), before, "a warning moved a control");
 }
 
@@ -1135,4 +1138,187 @@ fn the_timeline_is_full_width_at_the_bottom() {
         h.run_steps(2);
         assert_eq!(h.get_by_label("▶ play").rect(), play);
     }
+}
+
+/// An idle window stops repainting: once the map has arrived and nothing moves, a frame asks
+/// for no other (egui_kittest's `try_run` settles), and it settles again after an edit. (A
+/// repaint requested later, e.g. when a notification is due to go, is a timed one.)
+#[test]
+fn an_idle_window_stops_repainting() {
+    if skip() {
+        return;
+    }
+    let mut h = app_harness(1280.0, 800.0);
+    let settled = h.try_run();
+    assert!(
+        settled.is_ok(),
+        "an idle window kept repainting: {settled:?}"
+    );
+    h.state_mut()
+        .session_mut()
+        .move_to(prsviz_core::model::Pose::new(0.1, 0.0, 0.084846));
+    let settled = h.try_run();
+    assert!(
+        settled.is_ok(),
+        "after a pose edit it kept repainting: {settled:?}"
+    );
+}
+
+/// The printed `prsviz render` command is in the command line's units (degrees with `deg`, as
+/// typed, not the 10.000000000000002 of a round trip through radians), and the command line
+/// reads it back to the same pose.
+#[test]
+fn the_render_command_is_in_degrees_and_reads_back() {
+    let mut app = PrsvizApp::detached(options());
+    let pose = prsviz_core::model::Pose::new(10f64.to_radians(), (-6f64).to_radians(), 0.08);
+    app.session_mut().move_to(pose);
+    let cmd = prsviz::ui::render_command(app.session(), std::path::Path::new("/tmp/s.png"), None);
+    assert!(
+        cmd.starts_with(
+            "prsviz render --alpha=10deg --beta=-6deg --z=0.08 --azimuth=75 --elevation=24"
+        ),
+        "{cmd}"
+    );
+    let (out, _scratch) = crate::binary::prsviz_in_scratch(&[
+        "pose",
+        "--alpha=10deg",
+        "--beta=-6deg",
+        "--z=0.08",
+        "--json",
+    ]);
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((json["alpha_rad"].as_f64().unwrap() - pose.alpha_rad).abs() < 1e-15);
+    assert!((json["beta_rad"].as_f64().unwrap() - pose.beta_rad).abs() < 1e-15);
+}
+
+/// Dragging a design field away and back returns to exactly the state before: θ of the paper's
+/// mechanism dragged 90° → 52° → 124° → 90° ends at the home pose (z = 84.846 mm, every slider
+/// at h₀ = 50 mm) and the mechanism is the `paper` preset again, not "(edited)"; a pose the user
+/// chose comes back once a design holds it again.
+#[test]
+fn a_design_dragged_away_and_back_is_the_state_before() {
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    use prsviz::ui::state::MechanismSource;
+    let mut app = PrsvizApp::detached(options());
+    let mut panel = DesignPanel::default();
+    let before_pose = app.pose();
+    let before_source = app.session().state.mechanism.clone();
+    for theta in [52.0, 110.0, 90.0] {
+        panel.edit(app.session_mut(), Field::Inclination, theta);
+        assert_eq!(panel.error(), None, "θ = {theta}°");
+        assert_eq!(
+            app.session().mechanism().geometry.rail_inclination_deg,
+            theta
+        );
+    }
+    assert_eq!(app.pose(), before_pose);
+    assert_eq!(app.session().mechanism(), &Mechanism::paper());
+    let h = app
+        .session()
+        .view()
+        .kinematics
+        .as_ref()
+        .unwrap()
+        .slider_heights_m();
+    for i in 0..3 {
+        assert!((h[i] - 0.05).abs() < 1e-6, "h{} = {}", i + 1, h[i]);
+    }
+    let source = app.session().state.mechanism.clone();
+    assert!(
+        source == before_source || source == Some(MechanismSource::Preset("paper".into())),
+        "{source:?}"
+    );
+    // A chosen pose that a design cannot hold shows home meanwhile, and comes back after.
+    let chosen = prsviz_core::model::Pose::new(0.3, -0.2, 0.084846);
+    app.session_mut().move_to(chosen);
+    assert_eq!(app.pose(), chosen);
+    panel.edit(app.session_mut(), Field::LinkLength, 0.03);
+    assert_eq!(panel.error(), None);
+    let shrunk = app.pose();
+    panel.edit(app.session_mut(), Field::LinkLength, 0.04);
+    assert_eq!(panel.error(), None);
+    assert_eq!(
+        app.pose(),
+        chosen,
+        "the chosen pose did not come back (it was {shrunk:?})"
+    );
+}
+
+/// A design edit that makes the loaded trajectory unusable keeps it, paused and marked with
+/// the reason; the edit undone, it plays again from where it was.
+#[test]
+fn a_trajectory_a_design_breaks_is_kept_and_comes_back() {
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    let mut app = PrsvizApp::detached(with_trajectory("edge-sweep"));
+    app.session_mut().seek(2.0);
+    let mut panel = DesignPanel::default();
+    panel.edit(app.session_mut(), Field::LinkLength, 0.03);
+    assert_eq!(panel.error(), None);
+    assert!(
+        app.session().trajectory().is_none(),
+        "the design should not fit edge-sweep"
+    );
+    let (file, why) = app.session().suspended_trajectory().expect("kept, marked");
+    assert_eq!(file.name, "edge-sweep");
+    assert!(!why.is_empty());
+    assert_eq!(
+        app.session().state.trajectory.as_deref(),
+        Some("edge-sweep")
+    );
+    let warned = app.session().log.latest().unwrap();
+    assert!(warned.text.contains("kept"), "{}", warned.text);
+    panel.edit(app.session_mut(), Field::LinkLength, 0.04);
+    assert_eq!(panel.error(), None);
+    let back = app.session().trajectory().unwrap_or_else(|| {
+        panic!(
+            "the trajectory did not come back: {:?}",
+            app.session().suspended_trajectory().map(|(_, w)| w)
+        )
+    });
+    assert_eq!(back.file.name, "edge-sweep");
+    assert_eq!(app.session().time_secs(), 2.0);
+    assert!(app.session().suspended_trajectory().is_none());
+}
+
+/// τ dynamic is the trajectory's at its own pose only: a pose moved off the trajectory (typed
+/// while it is loaded and paused) shows no dynamic forces.
+#[test]
+fn dynamic_forces_are_only_the_trajectorys_own_pose() {
+    let mut app = PrsvizApp::detached(with_trajectory("tilt-circle"));
+    app.session_mut().seek(1.0);
+    assert!(app.session().view().dynamic_forces_n.is_some());
+    let off = prsviz_core::model::Pose::new(0.05, 0.05, 0.084846);
+    app.session_mut().move_to(off);
+    assert_eq!(app.pose(), off);
+    assert!(app.session().view().dynamic_forces_n.is_none());
+}
+
+/// Pictures go to a folder the View section shows, absolute, and the user can change: a folder
+/// that does not exist is refused with the reason and the one in force stays; a relative one is
+/// taken from the folder in force, and kept absolute (remembered between runs).
+#[test]
+fn pictures_go_to_a_folder_the_user_sees_and_sets() {
+    use prsviz::ui::panels::view::ViewPanel;
+    let mut app = PrsvizApp::detached(options());
+    let shown = app.session().output_dir();
+    assert!(shown.is_absolute(), "{shown:?}");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("shots")).unwrap();
+    let mut panel = ViewPanel::default();
+    panel.set_folder(app.session_mut(), &dir.path().display().to_string());
+    assert_eq!(panel.error(), None);
+    assert_eq!(app.session().output_dir(), dir.path());
+    panel.set_folder(app.session_mut(), "shots");
+    assert_eq!(app.session().output_dir(), dir.path().join("shots"));
+    panel.set_folder(app.session_mut(), "/no/such/folder");
+    assert!(panel.error().unwrap().contains("/no/such/folder"));
+    assert_eq!(app.session().output_dir(), dir.path().join("shots"));
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    panel.set_folder(app.session_mut(), &file.display().to_string());
+    assert!(panel.error().unwrap().contains("not a folder"));
+    assert_eq!(
+        app.session().state.output_dir.as_deref(),
+        Some(dir.path().join("shots").display().to_string().as_str())
+    );
 }

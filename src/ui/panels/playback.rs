@@ -46,9 +46,11 @@ impl PlaybackPanel {
     }
 
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
-        let current = session
-            .trajectory()
-            .map_or("none".to_owned(), |t| t.file.name().to_owned());
+        let current = match (session.trajectory(), session.suspended_trajectory()) {
+            (Some(t), _) => t.file.name().to_owned(),
+            (None, Some((file, _))) => format!("{} (paused)", file.name()),
+            (None, None) => "none".to_owned(),
+        };
         let mut chosen: Option<Option<String>> = None;
         egui::ComboBox::from_label("trajectory")
             .selected_text(current.clone())
@@ -98,19 +100,52 @@ impl PlaybackPanel {
             }
             None => {}
         }
+        // Two lines always, whatever they hold, so that nothing below moves when a message
+        // comes or goes: why a load failed, or why the design does not fit the trajectory, or
+        // the check's warnings (each line cut to the width; the whole on hover, and in the log).
+        let mut lines: Vec<(String, String)> = Vec::new();
         if let Some(e) = &self.error {
-            ui.colored_label(WARNING, e);
+            lines.push((format!("⚠ {e}"), e.clone()));
         }
-        // The check's warnings come last, one line each (the whole on hover).
-        for (short, long) in &self.warnings {
-            ui.add(
-                egui::Label::new(egui::RichText::new(format!("⚠ {short}")).color(WARNING))
-                    .truncate(),
-            )
-            .on_hover_text(format!(
-                "{long}\n\nFrom `prsviz check`: the motion is usable, but the ICI means nothing \
-                 over this interval"
+        if let Some((file, why)) = session.suspended_trajectory() {
+            lines.push((
+                format!("⚠ paused: `{}` does not fit this design", file.name()),
+                format!(
+                    "{why}\n\nThe trajectory is kept: it plays again as soon as the design \
+                     fits it (undo the edit, or pick another design)."
+                ),
             ));
+        }
+        for (short, long) in &self.warnings {
+            lines.push((
+                format!("⚠ {short}"),
+                format!(
+                    "{long}\n\nFrom `prsviz check`: the motion is usable, but the ICI means \
+                     nothing over this interval"
+                ),
+            ));
+        }
+        let more = lines.len().saturating_sub(2);
+        for k in 0..2 {
+            match lines.get(k) {
+                Some((short, long)) => {
+                    let short = if k == 1 && more > 0 {
+                        format!("{short} (and {more} more: hover)")
+                    } else {
+                        short.clone()
+                    };
+                    let all: Vec<&str> = lines.iter().map(|(_, l)| l.as_str()).collect();
+                    ui.add(egui::Label::new(egui::RichText::new(short).color(WARNING)).truncate())
+                        .on_hover_text(if k == 1 && more > 0 {
+                            all[1..].join("\n\n")
+                        } else {
+                            long.clone()
+                        });
+                }
+                None => {
+                    ui.label(" ");
+                }
+            }
         }
     }
 }

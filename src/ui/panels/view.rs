@@ -25,7 +25,76 @@ pub enum ViewAction {
     RenderStill,
 }
 
-pub fn ui(ui: &mut egui::Ui, session: &mut Session) -> Option<ViewAction> {
+/// The View section's own state: the folder field as typed, and why the last one was refused.
+#[derive(Default)]
+pub struct ViewPanel {
+    folder: Option<String>,
+    error: Option<String>,
+}
+
+impl ViewPanel {
+    /// Sets the folder pictures go to, as the field does: it must be an existing folder; it is
+    /// kept absolute. On an error the folder in force stays and the error says why.
+    pub fn set_folder(&mut self, session: &mut Session, typed: &str) {
+        let path = std::path::Path::new(typed.trim());
+        let absolute = if path.is_absolute() {
+            path.to_path_buf()
+        } else {
+            session.output_dir().join(path)
+        };
+        match std::fs::metadata(&absolute) {
+            Ok(m) if m.is_dir() => {
+                let shown = absolute.display().to_string();
+                session.state.output_dir = Some(shown.clone());
+                self.folder = Some(shown);
+                self.error = None;
+            }
+            Ok(_) => self.error = Some(format!("{} is not a folder", absolute.display())),
+            Err(e) => self.error = Some(format!("{}: {e}", absolute.display())),
+        }
+    }
+
+    /// Why the last folder was refused.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) -> Option<ViewAction> {
+        let action = controls(ui, session);
+        // The folder the pictures go to, absolute, and a field to change it; the line under it
+        // is always there (the error, or what the folder is for), so nothing moves.
+        let mut typed = self
+            .folder
+            .clone()
+            .unwrap_or_else(|| session.output_dir().display().to_string());
+        ui.horizontal(|ui| {
+            ui.label("pictures to");
+            let edit = ui.add(
+                egui::TextEdit::singleline(&mut typed)
+                    .desired_width(ui.available_width() - 8.0)
+                    .hint_text("a folder"),
+            );
+            if edit.changed() {
+                self.folder = Some(typed.clone());
+            }
+            if edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+                self.set_folder(session, &typed);
+            }
+            edit.on_hover_text(
+                "The folder `save window` and `render this view` write to (Enter sets it)",
+            );
+        });
+        match &self.error {
+            Some(e) => ui.colored_label(super::WARNING, format!("{e}; the folder stays")),
+            None => {
+                ui.label(egui::RichText::new("files are named by the time they were made").weak())
+            }
+        };
+        action
+    }
+}
+
+fn controls(ui: &mut egui::Ui, session: &mut Session) -> Option<ViewAction> {
     ui.horizontal_wrapped(|ui| {
         for (name, az, el) in VIEWS {
             if ui.button(name).clicked() {
@@ -50,7 +119,7 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) -> Option<ViewAction> {
     ui.horizontal(|ui| {
         if ui
             .button("save window (S)")
-            .on_hover_text("A PNG of the whole window as it is on screen, in the current folder")
+            .on_hover_text("A PNG of the whole window as it is on screen, in the folder below")
             .clicked()
         {
             action = Some(ViewAction::WindowShot);

@@ -174,8 +174,13 @@ impl View3d {
         axis_triad(&painter, response.rect, &session.state.camera);
         colour_bar(&painter, response.rect, colormap, &shown.info);
         warnings(&painter, response.rect, &session.view().warnings);
-        ui.ctx()
-            .request_repaint_after(std::time::Duration::from_millis(250));
+        // A view drawn cheap while the pose moved is drawn again in full once it rests: one
+        // more frame a quarter second on, which finds it still (an idle window then draws no
+        // frame at all).
+        if matches!(antialiasing, Antialiasing::Off) {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(250));
+        }
     }
 
     /// The headless still of the current pose with the window's camera, rendered on the
