@@ -83,8 +83,11 @@ fn pose_table(mech: &Mechanism, r: &PoseReport, coupling: &Coupling) -> String {
         deg(r.gamma_rad)
     );
     let _ = writeln!(s, "\n{:<22}{:>16}{:>16}{:>16}", "leg", 1, 2, 3);
+    // Each value in 15 characters and a space: fixed to 9 decimals where that fits, else in
+    // exponent form (M_i ≈ −4.6e7 kg at the singular stop does not run into its neighbour).
     let row = |s: &mut String, name: &str, v: [f64; 3]| {
-        let _ = writeln!(s, "{name:<22}{:>16.9}{:>16.9}{:>16.9}", v[0], v[1], v[2]);
+        let f = |x| prsviz_core::human::fit(x, 9, 15);
+        let _ = writeln!(s, "{name:<22}{:>16}{:>16}{:>16}", f(v[0]), f(v[1]), f(v[2]));
     };
     let travel = if mech.geometry.rails_vertical() {
         "slider h (m)"

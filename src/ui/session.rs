@@ -545,6 +545,10 @@ impl Session {
                 }
                 let moved = (good - self.pose.to_vector()).amax() >= 1e-12;
                 self.pose = Pose::from_vector(&good);
+                // The reason is the edge's (what stops the pose just beyond where it stopped),
+                // not the target's: dragged to −60° or typed −39°, α stops at the singularity
+                // of J at −38.6° and says so either way.
+                let why = self.obstacle(Pose::from_vector(&bad)).unwrap_or(why);
                 // Pressing on at the edge keeps the message; moving to a new edge renews it.
                 if moved || self.limit.is_none() {
                     self.limit = Some(why);

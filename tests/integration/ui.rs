@@ -710,7 +710,9 @@ fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
         s.state.layout.show(prsviz::ui::workbench::Pane::Compare);
     }
     assert!(
-        step_until(&mut h, |app| app.compare().ready(app.session())),
+        // Both A/B maps, and the workspace map pane's of B (what the snapshot shows).
+        step_until(&mut h, |app| app.compare().ready(app.session())
+            && app.map_version() == Some(app.session().mechanism_version())),
         "the A/B maps never arrived"
     );
     h.run_steps(3);
@@ -735,15 +737,14 @@ fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
     };
     let (va, vb) = (largest(&a), largest(&b));
     let (scale, diff_max) = app.compare().scale().unwrap();
+    // The fixed scale of every other map, not one fitted to these two.
+    assert_eq!(scale, prsviz_render::IciColormap::default());
     let (mut both, mut b_less, mut beyond) = (0, 0, 0);
     for i in 0..MAP_CELLS {
         for j in 0..MAP_CELLS {
             let k = i * MAP_CELLS + j;
             let (x, y) = app.compare().values_at(i, j);
             assert_eq!((x, y), (va[k], vb[k]), "cell ({i}, {j})");
-            for v in [x, y].into_iter().flatten() {
-                assert!(scale.min <= v && v <= scale.max, "{v} off the shared scale");
-            }
             if let (Some(x), Some(y)) = (x, y) {
                 both += 1;
                 beyond += usize::from((y - x).abs() > diff_max);
@@ -853,7 +854,9 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     assert_eq!(g.ici_mean, table.value(rows[k], c).unwrap());
     // Loading B pinned A: wait for both maps (worker threads), so the snapshot is of one state.
     assert!(
-        step_until(&mut h, |app| app.compare().ready(app.session())),
+        // Both A/B maps, and the workspace map pane's of B (what the snapshot shows).
+        step_until(&mut h, |app| app.compare().ready(app.session())
+            && app.map_version() == Some(app.session().mechanism_version())),
         "the A/B maps never arrived"
     );
     h.run_steps(3);
@@ -1321,4 +1324,87 @@ fn pictures_go_to_a_folder_the_user_sees_and_sets() {
         app.session().state.output_dir.as_deref(),
         Some(dir.path().join("shots").display().to_string().as_str())
     );
+}
+
+/// A refused design value is explained right under the field that was typed into, the field
+/// shows the value in force, the refusal is in the log, and no control moves.
+#[test]
+fn a_refused_design_value_is_explained_under_its_field() {
+    if skip() {
+        return;
+    }
+    let mut o = options();
+    o.mechanism = Mechanism::preset("paper-rails-75deg").unwrap();
+    let mut h = app_harness_with(o, 1280.0, 1400.0);
+    h.get_by_label("Design").click();
+    h.run_steps(3);
+    let rects = |h: &Harness<'_, PrsvizApp>| {
+        ["R rails", "l links", "h₀ home", "save as…", "pin as A"]
+            .iter()
+            .flat_map(|l| h.get_all_by_label(l).map(|n| n.rect()).collect::<Vec<_>>())
+            .collect::<Vec<_>>()
+    };
+    let before = rects(&h);
+    let theta = h
+        .get_all_by_label("θ rails")
+        .min_by(|a, b| a.rect().width().total_cmp(&b.rect().width()))
+        .unwrap()
+        .rect();
+    h.get_all_by_label("θ rails")
+        .find(|n| n.rect().contains(theta.center()))
+        .unwrap()
+        .click();
+    h.run_steps(2);
+    h.get_all_by_role(eframe::egui::accesskit::Role::SpinButton)
+        .chain(h.get_all_by_role(eframe::egui::accesskit::Role::TextInput))
+        .find(|n| n.rect().contains(theta.center()))
+        .expect("θ's field")
+        .type_text("10");
+    h.key_press(eframe::egui::Key::Enter);
+    h.run_steps(3);
+    let s = h.state().session();
+    assert_eq!(s.mechanism().geometry.rail_inclination_deg, 75.0);
+    let note = h.get(egui_kittest::kittest::by().label_contains("θ rails = 10° refused"));
+    let r = note.rect();
+    assert!(
+        r.top() >= theta.bottom() - 1.0 && r.top() < theta.bottom() + 12.0,
+        "the note is at {r:?}, the field at {theta:?}"
+    );
+    assert!(
+        h.query(egui_kittest::kittest::by().label_contains("75° stays"))
+            .is_some()
+    );
+    let shown: Vec<String> = h
+        .get_all_by_role(eframe::egui::accesskit::Role::SpinButton)
+        .chain(h.get_all_by_role(eframe::egui::accesskit::Role::TextInput))
+        .filter(|n| n.rect().contains(theta.center()))
+        .filter_map(|n| {
+            use egui_kittest::kittest::NodeT;
+            n.accesskit_node().value().map(|v| v.to_string())
+        })
+        .collect();
+    assert!(
+        shown.iter().any(|v| v.trim_end_matches('°') == "75"),
+        "the field shows {shown:?}"
+    );
+    assert!(s.log.latest().unwrap().text.contains("refused"));
+    assert_eq!(rects(&h), before, "a control moved");
+}
+
+/// The reason a move stops is the edge's, whichever way the pose got there: typed α = −39° and
+/// dragged to −60° both stop at the singularity of J (α ≈ −38.6°) and say so.
+#[test]
+fn the_stop_reason_is_the_edges_however_the_pose_got_there() {
+    let mut reasons = Vec::new();
+    for target in [-39.0f64, -60.0, -89.0] {
+        let mut app = PrsvizApp::detached(options());
+        let z = app.pose().z_m;
+        app.session_mut()
+            .move_to(prsviz_core::model::Pose::new(target.to_radians(), 0.0, z));
+        let stopped = app.pose().alpha_rad.to_degrees();
+        assert!((stopped + 38.63).abs() < 0.05, "stopped at {stopped}°");
+        reasons.push(app.session().limit().unwrap().to_owned());
+    }
+    assert!(reasons[0].contains("singularity"), "{}", reasons[0]);
+    assert!(reasons.iter().all(|r| r == &reasons[0]), "{reasons:?}");
 }

@@ -47,6 +47,33 @@ pub fn apart(a: f64, b: f64) -> (String, String) {
     }
 }
 
+/// `x` for a table column of `width` characters: fixed with `decimals` decimals when that fits
+/// and shows at least two significant digits, else in exponent form with as many digits as fit
+/// (`1.5415e3`, `-4.6228e7`, `2.8e-17`); zero as `0` with its decimals, never `-0`. A column of
+/// these right-aligned to `width` never runs into the next, whatever the pose.
+pub fn fit(x: f64, decimals: usize, width: usize) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let x = x + 0.0;
+    let fixed = format!("{x:.decimals$}");
+    let fixed = match fixed.strip_prefix('-') {
+        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_owned(),
+        _ => fixed,
+    };
+    let shows = x == 0.0 || x.abs() >= 10f64.powi(1 - decimals as i32);
+    if fixed.len() <= width && shows {
+        return fixed;
+    }
+    for digits in (0..=decimals.min(16)).rev() {
+        let s = format!("{x:.digits$e}");
+        if s.len() <= width {
+            return s;
+        }
+    }
+    format!("{x:.0e}")
+}
+
 fn trim(s: &str) -> &str {
     if s.contains('.') {
         s.trim_end_matches('0').trim_end_matches('.')
@@ -57,7 +84,48 @@ fn trim(s: &str) -> &str {
 
 #[cfg(test)]
 mod tests {
-    use super::{Num, apart};
+    use super::{Num, apart, fit};
+
+    /// Every value fits its column, whatever its size; fixed where it shows two significant
+    /// digits; the number it prints reads back to within its last digit.
+    #[test]
+    fn fit_keeps_to_its_width() {
+        for &x in &[
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.3155802,
+            0.0144103,
+            15122.452449476,
+            -46228423.62798605,
+            1541.534398511,
+            1e26,
+            -3.7e-17,
+            6.8e-8,
+            123456789.0,
+            -0.00001,
+        ] {
+            for (decimals, width) in [(9, 15), (4, 8), (5, 10), (3, 8)] {
+                let s = fit(x, decimals, width);
+                assert!(s.len() <= width, "{x} as {s:?} in {width}");
+                let back: f64 = s.parse().unwrap();
+                let tolerance = if s.contains('e') {
+                    // The exponent form keeps at least one digit: within a tenth, relative.
+                    0.06 * x.abs()
+                } else {
+                    0.5 * 10f64.powi(-(decimals as i32))
+                };
+                assert!((back - x).abs() <= tolerance, "{x} as {s}");
+            }
+        }
+        assert_eq!(fit(0.3155802, 4, 8), "0.3156");
+        assert_eq!(fit(-0.0, 4, 8), "0.0000");
+        assert_eq!(fit(-46228423.62798605, 4, 8), "-4.623e7");
+        assert_eq!(fit(1e26, 5, 8), "1.000e26");
+        assert_eq!(fit(1541.534398511, 9, 15), "1541.534398511");
+        assert_eq!(fit(-3.7e-17, 9, 15), "-3.70000000e-17");
+    }
 
     #[test]
     fn compared_numbers_are_told_apart() {

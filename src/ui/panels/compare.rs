@@ -196,19 +196,9 @@ impl ComparePanel {
             .zip(cb)
             .map(|(x, y)| (valid(x), valid(y)))
             .collect();
-        let all = self.values.iter().flat_map(|(x, y)| [*x, *y]).flatten();
-        let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-            (l.min(v), h.max(v))
-        });
-        let colormap = if lo <= hi {
-            let pad = ((hi - lo) * 0.02).max(1e-3);
-            IciColormap {
-                min: (lo - pad).max(0.0),
-                max: hi + pad,
-            }
-        } else {
-            IciColormap::default()
-        };
+        // A's and B's maps on the fixed ICI scale of every other map (the workspace map's, the
+        // 3D view's colour bar), so that a colour means the same number in every pane.
+        let colormap = IciColormap::default();
         // The difference's scale: the 95th percentile of |B − A|, so that the few cells by a
         // singularity (where the ICI runs up) do not wash the rest out; beyond it, saturated.
         let mut diffs: Vec<f64> = self

@@ -147,7 +147,8 @@ impl Field {
 /// The design panel's own state: the last refusal, and the file field of "Save as…".
 #[derive(Default)]
 pub struct DesignPanel {
-    error: Option<String>,
+    /// The last refusal: of which field (none: a reset that failed), and why.
+    error: Option<(Option<Field>, String)>,
     save_path: String,
     saved: Option<String>,
     /// The global indices of the design pinned as A over the default region, and the version
@@ -163,7 +164,7 @@ pub type Comparison = (&'static str, Option<f64>, Option<f64>, Option<f64>);
 impl DesignPanel {
     /// The reason the last edit was refused, if it was.
     pub fn error(&self) -> Option<&str> {
-        self.error.as_deref()
+        self.error.as_ref().map(|(_, e)| e.as_str())
     }
 
     /// Applies `value` (SI) to `field`, or refuses it with the reason; the session keeps the
@@ -180,7 +181,13 @@ impl DesignPanel {
                 self.error = None;
             }
             Err(why) => {
-                self.error = Some(format!("{} = {shown} refused: {why}", label.trim()));
+                let kept = field.get(session.mechanism()).map_or_else(
+                    || "unbounded".to_owned(),
+                    |v| format!("{}{unit}", prsviz_core::human::Num(v * scale)),
+                );
+                let text = format!("{} = {shown} refused: {why}; {kept} stays", label.trim());
+                session.warn(text.clone());
+                self.error = Some((Some(field), text));
             }
         }
     }
@@ -259,10 +266,15 @@ impl DesignPanel {
         self.error = session
             .load_mechanism(source)
             .err()
-            .map(|e| format!("reset failed: {e}"));
+            .map(|e| (None, format!("reset failed: {e}")));
     }
 
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+        // A refusal's note goes at the next click (it covers the rows under its field); the
+        // log keeps it.
+        if ui.input(|i| i.pointer.any_pressed()) && matches!(self.error, Some((Some(_), _))) {
+            self.error = None;
+        }
         let locked = session.pose_locked();
         let mut edit = None;
         for field in Field::ALL {
@@ -289,6 +301,13 @@ impl DesignPanel {
             if response.changed() && (shown / scale - si).abs() > 1e-15 * si.abs() {
                 edit = Some((field, shown / scale));
             }
+            // A refusal is explained right under the field that was edited, over the rows
+            // below (nothing moves), until the next edit; the field shows the value in force.
+            if let Some((Some(f), why)) = &self.error
+                && *f == field
+            {
+                refusal(ui, &response, why);
+            }
         }
         if let Some((field, value)) = edit {
             self.edit(session, field, value);
@@ -296,7 +315,7 @@ impl DesignPanel {
         if locked {
             ui.weak("pause the trajectory to edit the design");
         }
-        if let Some(e) = &self.error {
+        if let Some((None, e)) = &self.error {
             ui.colored_label(WARNING, e);
         }
         ui.horizontal(|ui| {
@@ -397,4 +416,22 @@ impl DesignPanel {
                 }
             });
     }
+}
+
+/// Why an edit of the field at `field` was refused, in a frame painted just under it, over
+/// what is below (so that nothing moves), as wide as the inspector.
+fn refusal(ui: &egui::Ui, field: &egui::Response, why: &str) {
+    let width = ui.max_rect().width();
+    egui::Area::new(field.id.with("refused"))
+        .order(egui::Order::Foreground)
+        .fixed_pos(egui::pos2(ui.max_rect().left(), field.rect.bottom() + 2.0))
+        .interactable(false)
+        .show(ui.ctx(), |ui| {
+            egui::Frame::popup(ui.style()).show(ui, |ui| {
+                ui.set_max_width(width - 16.0);
+                ui.add(
+                    egui::Label::new(egui::RichText::new(format!("⚠ {why}")).color(WARNING)).wrap(),
+                );
+            });
+        });
 }

@@ -80,14 +80,14 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
             session.move_to(home);
         }
     });
-    // Three small lines are kept for the reason a move stopped, shown or not, so nothing below
-    // moves.
-    let height = 3.0 * ui.text_style_height(&egui::TextStyle::Small) + 6.0;
+    // Three lines of body text are kept for the reason a move stopped, shown or not, so nothing
+    // below moves (body size: legible, as every message).
+    let height = 3.0 * ui.text_style_height(&egui::TextStyle::Body) + 6.0;
     let width = ui.available_width();
     ui.allocate_ui(egui::vec2(width, height), |ui| {
         ui.set_min_size(egui::vec2(width, height));
         if let Some(l) = session.limit() {
-            ui.add(egui::Label::new(egui::RichText::new(l).small().color(super::WARNING)).wrap());
+            ui.add(egui::Label::new(egui::RichText::new(l).color(super::WARNING)).wrap());
         }
     });
 }

@@ -21,8 +21,11 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) {
     let view = session.view();
     let analysis = view.analysis.as_ref();
     let dash = || "—".to_owned();
+    // Each value in at most 8 characters (its column's width in the monospace font): fixed to
+    // the quantity's decimals, or in exponent form where it is too large or too small for them
+    // (M_i ≈ 1e26 kg at a singularity).
     let legs = |f: &dyn Fn(usize) -> Option<f64>, digits: usize| -> [String; 3] {
-        std::array::from_fn(|i| f(i).map_or_else(dash, |x| unsigned_zero(x, digits)))
+        std::array::from_fn(|i| f(i).map_or_else(dash, |x| prsviz_core::human::fit(x, digits, 8)))
     };
     // Four columns in the panel's fixed width: the names, and each leg's value right-aligned.
     let value_width = 64.0;
@@ -145,7 +148,14 @@ pub fn joint_mass(ui: &mut egui::Ui, session: &Session) {
     egui::Grid::new("mg").num_columns(3).show(ui, |ui| {
         for i in 0..3 {
             for j in 0..3 {
-                ui.monospace(signed(a.joint_mass[(i, j)], 5));
+                let x = a.joint_mass[(i, j)];
+                let text = prsviz_core::human::fit(x, 5, 10);
+                let text = if text.starts_with('-') {
+                    text
+                } else {
+                    format!("+{text}")
+                };
+                ui.monospace(format!("{text:>11}"));
             }
             ui.end_row();
         }
