@@ -331,6 +331,8 @@ fn a_ghost_is_the_other_design_at_the_same_pose_drawn_translucent() {
         "{:?}",
         info.warnings
     );
+    // No ghost drawn: no ghost label (the reason is among the warnings instead).
+    assert_eq!(info.ghost, None);
     // Translucent: over the parts and the floor the ghost's pixels lie between the frame without
     // it and the frame with its parts drawn opaque.
     let Some(mut gpu) = headless() else { return };

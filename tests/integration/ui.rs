@@ -835,8 +835,33 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
         .unwrap();
     assert!(app.compare().pareto_front()[k]);
     let at = app.compare().point_positions()[k];
+    // No point lies under the legend (top right): the plot leaves room above the data.
+    let positions = app.compare().point_positions().to_vec();
+    let top = positions.iter().map(|q| q.y).fold(f32::MAX, f32::min);
+    let plot_top = h
+        .get_by_label("Pareto plot of a designs CSV")
+        .rect()
+        .bottom();
+    assert!(
+        top > plot_top + 90.0,
+        "a point at y = {top}, the plot from {plot_top}"
+    );
+    // Hovering a point names its design: its line, the varied fields and both indices.
     h.hover_at(at);
-    h.step();
+    h.run_steps(2);
+    let line = table.rows[rows[k]].line;
+    for wanted in [
+        format!("line {line}\n"),
+        "geometry.rail_inclination_deg = ".to_owned(),
+        "\nmean ICI: ".to_owned(),
+        "\nsmallest |det J| (m²): ".to_owned(),
+    ] {
+        assert!(
+            h.query(egui_kittest::kittest::by().label_contains(&wanted))
+                .is_some(),
+            "the hover does not say {wanted:?}"
+        );
+    }
     h.drag_at(at);
     h.step();
     h.drop_at(at);

@@ -96,11 +96,14 @@ pub fn compose_analysed(
         Some(c) => c.warnings().map(|w| w.to_string()).collect(),
         None => vec!["J is singular: no coupling index".into()],
     };
+    // The ghost's label only when the ghost is drawn; where it cannot stand, the reason.
+    let mut ghost_drawn = None;
     if let Some(other) = &style.ghost {
         match Kinematics::at(other, pose) {
             Ok(k) => {
                 let ghost = build_scene(other, &k, None, &style.colormap, &style.palette, None);
                 super::scene::add_ghost(&mut scene, &ghost);
+                ghost_drawn = Some(other.name.clone());
             }
             Err(e) => warnings.push(format!("the ghost ({}) cannot stand here: {e}", other.name)),
         }
@@ -129,7 +132,7 @@ pub fn compose_analysed(
         warnings,
         leg_labels,
         show_text: style.text,
-        ghost: style.ghost.as_ref().map(|g| g.name.clone()),
+        ghost: ghost_drawn,
     };
     (scene, info)
 }

@@ -313,6 +313,35 @@ impl ComparePanel {
         }
     }
 
+    /// What a point of the Pareto plot is: its line of the CSV, the fields the sweep varied
+    /// there, and the two indices plotted (by their labels).
+    pub fn describe(&self, k: usize) -> String {
+        let Some(p) = &self.pareto else {
+            return String::new();
+        };
+        let (Some(&row), Some(q)) = (p.rows.get(k), p.points.get(k)) else {
+            return String::new();
+        };
+        let record = &p.table.rows[row];
+        let mut text = format!("line {}", record.line);
+        for (column, _) in &p.table.varied {
+            if let (Some(name), Some(value)) =
+                (p.table.header.get(*column), record.raw.get(*column))
+            {
+                text += &format!("\n{name} = {value}");
+            }
+        }
+        let label = |name: &'static str| design::index_label(name).unwrap_or(name);
+        text += &format!(
+            "\n{}: {}\n{}: {}\nclick: load it as B",
+            label(p.x),
+            prsviz_core::human::Num(q.0),
+            label(p.y),
+            prsviz_core::human::Num(q.1)
+        );
+        text
+    }
+
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         if session.design_a().is_none() {
             ui.label(
@@ -447,10 +476,15 @@ impl ComparePanel {
         ui.horizontal(|ui| {
             for (label, axis) in [("x", &mut axes.0), ("y", &mut axes.1)] {
                 egui::ComboBox::from_label(label)
-                    .selected_text(*axis)
+                    .selected_text(design::index_label(axis).unwrap_or(axis))
                     .show_ui(ui, |ui| {
                         for name in INDEX_NAMES {
-                            ui.selectable_value(axis, name, name);
+                            ui.selectable_value(
+                                axis,
+                                name,
+                                design::index_label(name).unwrap_or(name),
+                            )
+                            .on_hover_text(format!("`{name}` in the CSV"));
                         }
                     });
             }
@@ -472,16 +506,44 @@ impl ComparePanel {
         let accent = Color32::from_rgb(0xd6, 0x27, 0x28);
         let mut positions = Vec::with_capacity(p.points.len());
         let mut clicked = None;
+        let mut hovered = None;
+        let label = |name: &'static str| design::index_label(name).unwrap_or(name);
+        // The data's box, with room above it for the legend (top right), so that no point is
+        // ever under it.
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for q in &p.points {
+            (x0, x1, y0, y1) = (x0.min(q.0), x1.max(q.0), y0.min(q.1), y1.max(q.1));
+        }
+        let (dx, dy) = ((x1 - x0).max(1e-12), (y1 - y0).max(1e-12));
+        let bounds = egui_plot::PlotBounds::from_min_max(
+            [x0 - 0.05 * dx, y0 - 0.08 * dy],
+            [x1 + 0.05 * dx, y1 + 0.45 * dy],
+        );
+        // The axes' labels are short (a rotated one longer than the plot runs over what is
+        // above it); which way is better is said once, above the plot.
+        ui.label(
+            egui::RichText::new(format!(
+                "{}: {}; {}: {}. Hover a point for its design; click to load it as B.",
+                label(p.x),
+                better(p.x),
+                label(p.y),
+                better(p.y)
+            ))
+            .weak(),
+        );
         egui_plot::Plot::new("pareto")
             .height(ui.available_height().clamp(160.0, 320.0))
-            .x_axis_label(format!("{} ({})", p.x, better(p.x)))
-            .y_axis_label(format!("{} ({})", p.y, better(p.y)))
+            .x_axis_label(label(p.x))
+            .y_axis_label(label(p.y))
             .allow_drag(false)
             .allow_zoom(false)
             .allow_scroll(false)
             .allow_boxed_zoom(false)
-            .legend(egui_plot::Legend::default())
+            .show_x(false)
+            .show_y(false)
+            .legend(egui_plot::Legend::default().position(egui_plot::Corner::RightTop))
             .show(ui, |plot| {
+                plot.set_plot_bounds(bounds);
                 let of = |front: bool| -> Vec<[f64; 2]> {
                     p.points
                         .iter()
@@ -515,18 +577,37 @@ impl ComparePanel {
                     .iter()
                     .map(|q| plot.screen_from_plot(egui_plot::PlotPoint::new(q.0, q.1)))
                     .collect();
-                if plot.response().clicked()
-                    && let Some(at) = plot.response().interact_pointer_pos()
-                {
-                    clicked = positions
+                let nearest = |at: egui::Pos2| {
+                    positions
                         .iter()
                         .enumerate()
                         .map(|(k, q)| (k, q.distance(at)))
                         .filter(|(_, d)| *d <= 10.0)
                         .min_by(|x, y| x.1.total_cmp(&y.1))
-                        .map(|(k, _)| k);
+                        .map(|(k, _)| k)
+                };
+                if let Some(at) = plot.response().hover_pos() {
+                    hovered = nearest(at);
+                }
+                if plot.response().clicked()
+                    && let Some(at) = plot.response().interact_pointer_pos()
+                {
+                    clicked = nearest(at);
                 }
             });
+        // Hovering a point names its design: the line, the varied fields, both indices.
+        if let Some(k) = hovered {
+            let text = self.describe(k);
+            egui::Tooltip::always_open(
+                ui.ctx().clone(),
+                ui.layer_id(),
+                ui.scope_id().with("pareto point"),
+                egui::PopupAnchor::Pointer,
+            )
+            .show(|ui| {
+                ui.label(text);
+            });
+        }
         self.point_positions = positions;
         if let Some(k) = clicked {
             self.choose(session, k);

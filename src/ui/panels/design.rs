@@ -394,7 +394,8 @@ impl DesignPanel {
         let Some(rows) = self.comparison(session) else {
             return;
         };
-        let show = |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |x| format!("{x:.4}"));
+        let show =
+            |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |x| prsviz_core::human::fit(x, 4, 9));
         egui::Grid::new("a-b")
             .striped(true)
             .num_columns(4)
@@ -406,7 +407,8 @@ impl DesignPanel {
                 }
                 ui.end_row();
                 for (name, a, b, change) in rows {
-                    ui.label(name);
+                    ui.label(design::index_label(name).unwrap_or(name))
+                        .on_hover_text(format!("`{name}` in designs CSVs and JSON"));
                     ui.monospace(show(a));
                     ui.monospace(show(b));
                     ui.monospace(

@@ -87,6 +87,21 @@ pub const INDEX_NAMES: [&str; 7] = [
     "cond_mean",
 ];
 
+/// An index as a person reads it, with its unit: the window's tables and plot axes show these;
+/// files and programs use [`INDEX_NAMES`]. `None` for a name that is not an index.
+pub fn index_label(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "ici_mean" => "mean ICI",
+        "ici_max" => "largest ICI",
+        "dominance_min_kg" => "smallest M_i (kg)",
+        "detj_min_m2" => "smallest |det J| (m²)",
+        "usable_fraction" => "usable fraction of the region",
+        "rho_mean" => "mean inertia ratio ρ",
+        "cond_mean" => "mean condition number of M_g",
+        _ => return None,
+    })
+}
+
 impl GlobalIndices {
     /// An index by its name (as in [`INDEX_NAMES`]).
     pub fn get(&self, name: &str) -> Option<f64> {
