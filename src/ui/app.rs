@@ -482,9 +482,8 @@ impl eframe::App for PrsvizApp {
             ctx.request_repaint();
         }
         self.simulate.poll(&mut self.session);
-        if self.map.computing() || self.compare.computing() {
-            ctx.request_repaint_after(std::time::Duration::from_millis(100));
-        }
+        // A map that arrives wakes the window itself (its worker asks for the frame): nothing
+        // polls, so an idle window draws nothing.
         // The panels' backgrounds are painted by `paint::fill` (fast on a software rasteriser)
         // into slots taken before each panel draws, once its rectangle is known.
         let panel_fill = ui.visuals().panel_fill;

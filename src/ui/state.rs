@@ -25,8 +25,8 @@ pub struct State {
     /// Mechanism files loaded before: they stay in the selector.
     pub mechanism_files: Vec<String>,
     pub theme: Theme,
-    /// The live plot shown when there is room for one only (0 ICI, 1 τ, 2 h).
-    pub plot_tab: usize,
+    /// The live plot shown when there is room for one only.
+    pub plot_tab: super::panels::plots::PlotTab,
     /// The design pinned as A (its mechanism file's text), compared with the one shown (B).
     pub design_a: Option<String>,
     /// Whether the 3D view shows A as a translucent ghost beside B.
@@ -38,15 +38,8 @@ pub struct State {
     pub layout: super::workbench::Layout,
     /// The designs CSV last shown in the A/B window's Pareto plot.
     pub designs_csv: Option<String>,
-    /// Simulate mode: the sliders' PD gains (N/m, N·s/m) and the set-point step (mm).
-    pub sim_kp_n_per_m: f64,
-    pub sim_kd_ns_per_m: f64,
-    pub sim_step_mm: f64,
-    /// Simulated seconds per wall second (slow motion below 1).
-    pub sim_speed: f64,
-    /// A load on the platform's centre in simulate mode (N, downward), which the feedforward
-    /// does not know of.
-    pub sim_load_n: f64,
+    /// Simulate mode's settings (the panel's own, remembered here).
+    pub simulate: super::panels::simulate::SimulateSettings,
 }
 
 /// Where a mechanism comes from, so that it loads again by the same route.
@@ -112,17 +105,13 @@ impl Default for State {
             mechanism: None,
             mechanism_files: Vec::new(),
             theme: Theme::Dark,
-            plot_tab: 0,
+            plot_tab: Default::default(),
             design_a: None,
             ghost: true,
             output_dir: None,
             layout: Default::default(),
             designs_csv: None,
-            sim_kp_n_per_m: 2000.0,
-            sim_kd_ns_per_m: 4.0,
-            sim_step_mm: 1.0,
-            sim_speed: 0.05,
-            sim_load_n: 0.0,
+            simulate: Default::default(),
         }
     }
 }

@@ -892,7 +892,7 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
 /// The window with its Simulation section open, simulating at real time.
 fn simulate_harness() -> Harness<'static, PrsvizApp> {
     let mut h = app_harness(1280.0, 900.0);
-    h.state_mut().session_mut().state.sim_speed = 1.0;
+    h.state_mut().session_mut().state.simulate.speed = 1.0;
     // The inspector's section (the Simulation pane's tab has the same name).
     h.get_all_by_label("Simulation")
         .min_by(|a, b| a.rect().left().total_cmp(&b.rect().left()))
@@ -915,7 +915,7 @@ fn simulate_mode_load_sags_the_sliders_by_the_closed_form() {
     h.get_by_label("▶ simulate").click();
     h.step();
     assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
-    h.state_mut().session_mut().state.sim_load_n = 1.0;
+    h.state_mut().session_mut().state.simulate.load_n = 1.0;
     h.state_mut().simulate_mut().set_load(1.0);
     let loaded_at = h.state().simulate().latest().unwrap().t_secs;
     assert!(step_until(&mut h, |app| app
@@ -1021,7 +1021,7 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
     );
     // In slow motion (the default speed, 0.05) a turn of the worker covers less than one sample
     // interval: the simulation still advances.
-    h.state_mut().session_mut().state.sim_speed = 0.05;
+    h.state_mut().session_mut().state.simulate.speed = 0.05;
     h.get_by_label("▶ simulate").click();
     h.step();
     assert!(
@@ -1064,11 +1064,22 @@ fn the_layout_persists_and_resets() {
         h.query_by_label("Log").is_none(),
         "a closed pane has no tab"
     );
-    // Saved and loaded again: the same tree, tile for tile.
+    // The panels' own settings are remembered with it.
+    {
+        let state = &mut h.state_mut().session_mut().state;
+        state.simulate.kp_n_per_m = 3500.0;
+        state.plot_tab = prsviz::ui::panels::plots::PlotTab::Heights;
+    }
+    // Saved and loaded again: the same tree, tile for tile, and the same settings.
     let mut memory = Memory::default();
     eframe::App::save(h.state_mut(), &mut memory);
     let again = PrsvizApp::detached_from(options(), &memory);
     assert!(again.session().state.layout == layout);
+    assert_eq!(again.session().state.simulate.kp_n_per_m, 3500.0);
+    assert_eq!(
+        again.session().state.plot_tab,
+        prsviz::ui::panels::plots::PlotTab::Heights
+    );
     // The menu opens the closed pane again, then resets everything.
     h.get_by_label("Panes").click();
     h.run_steps(2);

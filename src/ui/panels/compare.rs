@@ -27,7 +27,7 @@ struct Side {
 impl Side {
     /// Starts the map of `mech` for `key` unless it is shown or on its way; a job for an older
     /// key is cancelled.
-    fn follow(&mut self, mech: &Mechanism, z_m: f64, key: SideKey) {
+    fn follow(&mut self, ctx: &egui::Context, mech: &Mechanism, z_m: f64, key: SideKey) {
         if self.shown.as_ref().is_some_and(|(k, _)| *k == key)
             || self.job.as_ref().is_some_and(|(k, _)| *k == key)
         {
@@ -36,7 +36,7 @@ impl Side {
         if let Some((_, old)) = self.job.take() {
             old.cancel();
         }
-        self.job = Some((key, map::start(mech.clone(), z_m, key.0)));
+        self.job = Some((key, map::start(mech.clone(), z_m, key.0, Some(ctx.clone()))));
     }
 
     fn poll(&mut self, mech: &Mechanism) -> bool {
@@ -178,8 +178,8 @@ impl ComparePanel {
             return;
         };
         let z = session.pose().z_m;
-        self.a.follow(a, z, keys.0);
-        self.b.follow(session.mechanism(), z, keys.1);
+        self.a.follow(ctx, a, z, keys.0);
+        self.b.follow(ctx, session.mechanism(), z, keys.1);
         let changed = self.a.poll(a) | self.b.poll(session.mechanism());
         let (Some((ka, ca)), Some((kb, cb))) = (&self.a.shown, &self.b.shown) else {
             return;

@@ -85,6 +85,8 @@ pub struct WorkspaceMap {
     shown_version: Option<u64>,
     /// Where the map's square was drawn last (for tests).
     square: Option<Rect>,
+    /// The window to wake when a map arrives (known from the first frame drawn).
+    ctx: Option<egui::Context>,
 }
 
 impl WorkspaceMap {
@@ -125,7 +127,12 @@ impl WorkspaceMap {
         if let Some(old) = self.job.take() {
             old.cancel.store(true, Ordering::Relaxed);
         }
-        self.job = Some(start(mech.clone(), session.pose().z_m, key.version));
+        self.job = Some(start(
+            mech.clone(),
+            session.pose().z_m,
+            key.version,
+            self.ctx.clone(),
+        ));
     }
 
     /// The mechanism version of the map on screen (for tests: it catches up with the session's).
@@ -188,6 +195,7 @@ impl WorkspaceMap {
     }
 
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session, colormap: &IciColormap) {
+        self.ctx = Some(ui.ctx().clone());
         self.follow(session);
         self.poll(ui.ctx(), session.mechanism(), colormap);
         let title = if session.mechanism().geometry.rails_vertical() {
@@ -520,8 +528,10 @@ impl Job {
     }
 }
 
-/// The sweep over ±60° at height `z_m` on a worker thread; it sends nothing if cancelled.
-pub(super) fn start(mech: Mechanism, z_m: f64, version: u64) -> Job {
+/// The sweep over ±60° at height `z_m` on a worker thread; it sends nothing if cancelled. When
+/// it is done it wakes the window (`ctx`), which otherwise would not draw again (an idle window
+/// draws no frames, and nothing polls).
+pub(super) fn start(mech: Mechanism, z_m: f64, version: u64, ctx: Option<egui::Context>) -> Job {
     let (tx, rx) = mpsc::channel();
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&cancel);
@@ -543,6 +553,9 @@ pub(super) fn start(mech: Mechanism, z_m: f64, version: u64) -> Job {
         );
         if done {
             let _ = tx.send(cells);
+            if let Some(ctx) = ctx {
+                ctx.request_repaint();
+            }
         }
     });
     Job {

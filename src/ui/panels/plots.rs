@@ -71,6 +71,28 @@ fn nearest(rows: &[ExportRecord], t: f64) -> Option<&ExportRecord> {
         .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
 }
 
+/// The plot shown when there is room for one only: a tab of the Plots pane.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum PlotTab {
+    #[default]
+    Ici,
+    Forces,
+    Heights,
+}
+
+impl PlotTab {
+    /// In the order the plots stand side by side.
+    pub const ALL: [PlotTab; 3] = [PlotTab::Ici, PlotTab::Forces, PlotTab::Heights];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            PlotTab::Ici => "ICI",
+            PlotTab::Forces => "τ",
+            PlotTab::Heights => "h",
+        }
+    }
+}
+
 pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
     ui.vertical(|ui| plots(ui, session));
 }
@@ -92,7 +114,7 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
     let now = session.time_secs();
     // Three plots side by side where each gets 190 points; else one at a time, by tab.
     let tabbed = ui.available_width() < 3.0 * 190.0;
-    let mut tab = session.state.plot_tab.min(2);
+    let mut tab = session.state.plot_tab;
     let width = if tabbed {
         ui.available_width() - 8.0
     } else {
@@ -104,8 +126,8 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
     // One legend for the three plots, above them.
     ui.horizontal(|ui| {
         if tabbed {
-            for (k, name) in ["ICI", "τ", "h"].into_iter().enumerate() {
-                ui.selectable_value(&mut tab, k, name);
+            for t in PlotTab::ALL {
+                ui.selectable_value(&mut tab, t, t.name());
             }
             ui.separator();
         }
@@ -127,7 +149,7 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
             ("h (mm)", "mm", |r| [r.h1 * 1e3, r.h2 * 1e3, r.h3 * 1e3], 3),
         ];
         for (k, (label, unit, f, digits)) in series.into_iter().enumerate() {
-            if tabbed && k != tab {
+            if tabbed && PlotTab::ALL[k] != tab {
                 continue;
             }
             let all = &traj.rows;

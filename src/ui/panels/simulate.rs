@@ -19,6 +19,33 @@ use prsviz_core::simulate::{
     Simulator,
 };
 
+/// Simulate mode's settings, remembered between runs: the sliders' PD gains (N/m, N·s/m), the
+/// set-point step (mm), the speed (simulated seconds per wall second, slow motion below 1), and
+/// a load on the platform's centre (N, downward) that the feedforward does not know of.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct SimulateSettings {
+    pub kp_n_per_m: f64,
+    pub kd_ns_per_m: f64,
+    pub step_mm: f64,
+    pub speed: f64,
+    pub load_n: f64,
+}
+
+impl Default for SimulateSettings {
+    /// Gains that hold the paper's mechanism well damped (a transient of tens of milliseconds,
+    /// hence the 0.05 slow motion), a 1 mm step, no load.
+    fn default() -> Self {
+        Self {
+            kp_n_per_m: 2000.0,
+            kd_ns_per_m: 4.0,
+            step_mm: 1.0,
+            speed: 0.05,
+            load_n: 0.0,
+        }
+    }
+}
+
 /// What the help overlay says of simulate mode.
 pub const SIMULATION_HELP: &str = "The Simulation section integrates the mechanism forward in \
 time under PD control of every slider (K_p, K_d), in slow motion by default. A leg's button \
@@ -237,8 +264,8 @@ impl SimulatePanel {
             None => Reference::Hold(session.pose()),
         };
         let gains = PdGains {
-            kp_n_per_m: [session.state.sim_kp_n_per_m; 3],
-            kd_ns_per_m: [session.state.sim_kd_ns_per_m; 3],
+            kp_n_per_m: [session.state.simulate.kp_n_per_m; 3],
+            kd_ns_per_m: [session.state.simulate.kd_ns_per_m; 3],
         };
         let actuation = Actuation {
             reference,
@@ -257,8 +284,8 @@ impl SimulatePanel {
         self.job = Some(start(
             session.mechanism().clone(),
             actuation,
-            session.state.sim_speed,
-            session.state.sim_load_n,
+            session.state.simulate.speed,
+            session.state.simulate.load_n,
             session.mechanism_version(),
             ctx.clone(),
         ));
@@ -311,7 +338,7 @@ impl SimulatePanel {
             }
         }
         if let Some(t) = self.latest.as_ref().map(|s| s.t_secs) {
-            let span = HISTORY_WALL_SECS * session.state.sim_speed;
+            let span = HISTORY_WALL_SECS * session.state.simulate.speed;
             while self.history.front().is_some_and(|(t0, _)| *t0 < t - span) {
                 self.history.pop_front();
             }
@@ -338,7 +365,7 @@ impl SimulatePanel {
             egui::Grid::new("pd gains").num_columns(2).show(ui, |ui| {
                 ui.label("K_p (N/m)");
                 ui.add(
-                    egui::DragValue::new(&mut session.state.sim_kp_n_per_m)
+                    egui::DragValue::new(&mut session.state.simulate.kp_n_per_m)
                         .range(1.0..=1e7)
                         .speed(10.0),
                 )
@@ -346,7 +373,7 @@ impl SimulatePanel {
                 ui.end_row();
                 ui.label("K_d (N·s/m)");
                 ui.add(
-                    egui::DragValue::new(&mut session.state.sim_kd_ns_per_m)
+                    egui::DragValue::new(&mut session.state.simulate.kd_ns_per_m)
                         .range(0.0..=1e5)
                         .speed(0.1),
                 )
@@ -358,7 +385,7 @@ impl SimulatePanel {
             ui.label("speed");
             let changed = ui
                 .add(
-                    egui::Slider::new(&mut session.state.sim_speed, 0.01..=1.0)
+                    egui::Slider::new(&mut session.state.simulate.speed, 0.01..=1.0)
                         .logarithmic(true)
                         .suffix(" × real time"),
                 )
@@ -368,14 +395,16 @@ impl SimulatePanel {
                 )
                 .changed();
             if changed && let Some(job) = &self.job {
-                let _ = job.commands.send(Command::Speed(session.state.sim_speed));
+                let _ = job
+                    .commands
+                    .send(Command::Speed(session.state.simulate.speed));
             }
         });
         ui.horizontal(|ui| {
             ui.label("load");
             let changed = ui
                 .add(
-                    egui::DragValue::new(&mut session.state.sim_load_n)
+                    egui::DragValue::new(&mut session.state.simulate.load_n)
                         .range(-50.0..=50.0)
                         .speed(0.01)
                         .suffix(" N"),
@@ -387,7 +416,7 @@ impl SimulatePanel {
                 )
                 .changed();
             if changed {
-                self.set_load(session.state.sim_load_n);
+                self.set_load(session.state.simulate.load_n);
             }
         });
         ui.horizontal(|ui| {
@@ -417,7 +446,7 @@ impl SimulatePanel {
             ui.horizontal(|ui| {
                 ui.label("step");
                 ui.add(
-                    egui::DragValue::new(&mut session.state.sim_step_mm)
+                    egui::DragValue::new(&mut session.state.simulate.step_mm)
                         .range(-20.0..=20.0)
                         .speed(0.05)
                         .suffix(" mm"),
@@ -433,7 +462,7 @@ impl SimulatePanel {
                         ))
                         .clicked()
                     {
-                        self.step(leg, session.state.sim_step_mm * 1e-3);
+                        self.step(leg, session.state.simulate.step_mm * 1e-3);
                     }
                 }
                 if ui
