@@ -854,7 +854,7 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
         format!("line {line}\n"),
         "geometry.rail_inclination_deg = ".to_owned(),
         "\nmean ICI: ".to_owned(),
-        "\nsmallest |det J| (m²): ".to_owned(),
+        "\nleast |det J| (m²): ".to_owned(),
     ] {
         assert!(
             h.query(egui_kittest::kittest::by().label_contains(&wanted))

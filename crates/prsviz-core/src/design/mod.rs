@@ -93,11 +93,11 @@ pub fn index_label(name: &str) -> Option<&'static str> {
     Some(match name {
         "ici_mean" => "mean ICI",
         "ici_max" => "largest ICI",
-        "dominance_min_kg" => "smallest M_i (kg)",
-        "detj_min_m2" => "smallest |det J| (m²)",
-        "usable_fraction" => "usable fraction of the region",
-        "rho_mean" => "mean inertia ratio ρ",
-        "cond_mean" => "mean condition number of M_g",
+        "dominance_min_kg" => "least M_i (kg)",
+        "detj_min_m2" => "least |det J| (m²)",
+        "usable_fraction" => "usable fraction",
+        "rho_mean" => "mean ρ",
+        "cond_mean" => "mean cond(M_g)",
         _ => return None,
     })
 }
