@@ -318,6 +318,15 @@ fn trajectory_files_load_by_path_reload_and_persist() {
         Some("mine".into())
     );
     assert_eq!(s.state.trajectory.as_deref(), path.to_str());
+    // The field shows what is loaded.
+    {
+        use egui_kittest::kittest::NodeT;
+        assert_eq!(
+            field(&h).accesskit_node().value().as_deref(),
+            path.to_str(),
+            "the field does not show the loaded file"
+        );
+    }
     // Edit the file and reload: the new duration is taken.
     std::fs::write(
         &path,

@@ -96,6 +96,16 @@ impl PlaybackPanel {
             }
             Some(Some(source)) => {
                 let outcome = session.load_trajectory(&source);
+                // The field shows what is loaded: the file's path, or nothing for a built-in
+                // (the selector names it). A load that failed leaves the typed text to fix.
+                if outcome.is_ok() {
+                    let builtin = trajectory::BUILTIN_FILES.iter().any(|(n, _)| *n == source);
+                    self.input = if builtin {
+                        String::new()
+                    } else {
+                        source.clone()
+                    };
+                }
                 self.record(outcome);
             }
             None => {}
