@@ -515,15 +515,19 @@ impl SimulatePanel {
             // A stepped slider swings by the whole step, tens of times what the others do: its
             // line then runs off the scale, which is set by the others' (the crosstalk).
             let (scale, off_scale) = self.plot_scale();
-            if let Some(leg) = off_scale {
-                ui.label(
-                    egui::RichText::new(format!(
-                        "leg {}'s own step runs off the scale, set by the other two",
-                        leg + 1
-                    ))
-                    .small(),
-                );
-            }
+            // A line always, empty or not, so that the plot never jumps.
+            ui.label(
+                egui::RichText::new(off_scale.map_or_else(
+                    || " ".to_owned(),
+                    |leg| {
+                        format!(
+                            "leg {}'s own step runs off the scale, set by the other two",
+                            leg + 1
+                        )
+                    },
+                ))
+                .weak(),
+            );
             Plot::new("simulate tracking error")
                 .height(ui.available_height().max(120.0))
                 .legend(Legend::default())
