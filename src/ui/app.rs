@@ -306,20 +306,9 @@ impl PrsvizApp {
             .join(format!("prsviz-window-{}.png", stamp()));
         let tx = self.saved.0.clone();
         self.session.notify(format!("saving {}…", path.display()));
+        let waker = ctx.clone();
         ctx.request_screenshot(move |image| {
-            std::thread::spawn(move || {
-                let [w, h] = image.size;
-                let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-                let frame = frames::Frame {
-                    width: w as u32,
-                    height: h as u32,
-                    rgba,
-                };
-                let _ = tx.send(match frames::write_png(&frame, &path) {
-                    Ok(()) => format!("window saved to {}", path.display()),
-                    Err(e) => format!("the window picture failed: {e:#}"),
-                });
-            });
+            super::workers::pictures::write_window(image, path, tx, waker);
         });
     }
 

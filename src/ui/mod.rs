@@ -16,6 +16,7 @@ pub mod session;
 pub mod state;
 pub mod view_model;
 pub mod workbench;
+pub mod workers;
 
 use anyhow::{Result, anyhow};
 

@@ -5,9 +5,10 @@
 
 use eframe::egui::{self, Color32, Rect, Sense, Vec2};
 
-use super::map::{self, CellClass, Job, MAP_CELLS, MAP_HALF_DEG};
+use super::map::{self, CellClass, MAP_CELLS, MAP_HALF_DEG};
 use super::{FileField, WARNING, file_field};
 use crate::ui::session::Session;
+use crate::ui::workers::map::Job;
 use prsviz_core::design::table::{DesignTable, lower_is_better, non_dominated};
 use prsviz_core::design::{self, INDEX_NAMES};
 use prsviz_core::model::Mechanism;
@@ -36,7 +37,10 @@ impl Side {
         if let Some((_, old)) = self.job.take() {
             old.cancel();
         }
-        self.job = Some((key, map::start(mech.clone(), z_m, key.0, Some(ctx.clone()))));
+        self.job = Some((
+            key,
+            crate::ui::workers::map::start(mech.clone(), z_m, key.0, Some(ctx.clone())),
+        ));
     }
 
     fn poll(&mut self, mech: &Mechanism) -> bool {

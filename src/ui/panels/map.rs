@@ -6,15 +6,13 @@
 //! own colours, the dominance and singular curves are drawn, the trajectory's path is on it, a
 //! hover reads a cell out, and a click or drag moves the platform there.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, mpsc};
-
 use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
 
 use super::readouts::unsigned_zero;
 use crate::ui::session::Session;
-use prsviz_core::model::{AnalysisOptions, Mechanism, Pose, PoseClass, RailEnds};
-use prsviz_core::sweep::{self, Axis, TiltCell};
+use crate::ui::workers::map::{Job, start};
+use prsviz_core::model::{Mechanism, Pose, PoseClass, RailEnds};
+use prsviz_core::sweep::TiltCell;
 use prsviz_render::overlay::tick_labels;
 use prsviz_render::{IciColormap, palette};
 
@@ -125,7 +123,7 @@ impl WorkspaceMap {
         }
         self.of_key = Some(key);
         if let Some(old) = self.job.take() {
-            old.cancel.store(true, Ordering::Relaxed);
+            old.cancel();
         }
         self.job = Some(start(
             mech.clone(),
@@ -148,7 +146,7 @@ impl WorkspaceMap {
 
     fn poll(&mut self, ctx: &egui::Context, mech: &Mechanism, colormap: &IciColormap) {
         let Some(job) = &self.job else { return };
-        let Ok(cells) = job.rx.try_recv() else { return };
+        let Some(cells) = job.try_take() else { return };
         self.shown_version = Some(job.version);
         self.job = None;
         self.classes = cells.iter().map(|c| classify(c, mech)).collect();
@@ -507,60 +505,4 @@ pub(super) fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap
 struct MapKey {
     version: u64,
     z_bits: Option<u64>,
-}
-
-/// A map being computed: its result, and the flag that cancels it.
-pub(super) struct Job {
-    rx: mpsc::Receiver<Vec<TiltCell>>,
-    cancel: Arc<AtomicBool>,
-    version: u64,
-}
-
-impl Job {
-    /// The cells, once the worker has sent them.
-    pub(super) fn try_take(&self) -> Option<Vec<TiltCell>> {
-        self.rx.try_recv().ok()
-    }
-
-    /// Stops the worker at its next row; it then sends nothing.
-    pub(super) fn cancel(&self) {
-        self.cancel.store(true, Ordering::Relaxed);
-    }
-}
-
-/// The sweep over ±60° at height `z_m` on a worker thread; it sends nothing if cancelled. When
-/// it is done it wakes the window (`ctx`), which otherwise would not draw again (an idle window
-/// draws no frames, and nothing polls).
-pub(super) fn start(mech: Mechanism, z_m: f64, version: u64, ctx: Option<egui::Context>) -> Job {
-    let (tx, rx) = mpsc::channel();
-    let cancel = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&cancel);
-    std::thread::spawn(move || {
-        let axis = Axis {
-            start: -MAP_HALF_DEG.to_radians(),
-            stop: MAP_HALF_DEG.to_radians(),
-            count: MAP_CELLS,
-        };
-        let mut cells = Vec::new();
-        let done = sweep::analyse_tilts_into(
-            &mech,
-            &axis,
-            &axis,
-            z_m,
-            &AnalysisOptions::default(),
-            &mut cells,
-            &flag,
-        );
-        if done {
-            let _ = tx.send(cells);
-            if let Some(ctx) = ctx {
-                ctx.request_repaint();
-            }
-        }
-    });
-    Job {
-        rx,
-        cancel,
-        version,
-    }
 }

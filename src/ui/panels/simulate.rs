@@ -5,18 +5,15 @@
 //! the other two legs react (the crosstalk of `plot crosstalk`, docs/simulation.md).
 
 use std::collections::VecDeque;
-use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
-use std::time::{Duration, Instant};
 
 use eframe::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints};
 
 use super::{WARNING, leg_colour};
 use crate::ui::session::Session;
-use prsviz_core::model::{Mechanism, Wrench};
+use crate::ui::workers::simulation::{Command, Job, Report, start};
 use prsviz_core::simulate::{
-    Actuation, Control, Feedforward, PdGains, Reference, SimulationOptions, SimulationSample,
-    Simulator,
+    Actuation, Control, Feedforward, PdGains, Reference, SimulationSample,
 };
 
 /// Simulate mode's settings, remembered between runs: the sliders' PD gains (N/m, N·s/m), the
@@ -52,146 +49,6 @@ time under PD control of every slider (K_p, K_d), in slow motion by default. A l
 steps its set-point: the other two legs move although theirs stay, by about their ICI (the \
 crosstalk). A load on the platform, set at any time, makes the sliders sag until the loops \
 hold it. The pose controls are locked while it runs.";
-
-/// What the window asks of a running simulation.
-enum Command {
-    Step {
-        leg: usize,
-        delta_m: f64,
-    },
-    /// Simulated seconds per wall second.
-    Speed(f64),
-    /// The load on the platform from now on (N, downward).
-    Load(f64),
-}
-
-/// A downward force of `load_n` on the platform's centre.
-fn load_wrench(load_n: f64) -> Option<Wrench> {
-    (load_n != 0.0).then(|| Wrench {
-        force_n: nalgebra::Vector3::new(0.0, 0.0, -load_n),
-        moment_nm: nalgebra::Vector3::zeros(),
-    })
-}
-
-/// What a running simulation reports.
-enum Report {
-    /// The samples of one turn, [`SAMPLE_SECS`] of simulated time apart.
-    Samples(Vec<SimulationSample>),
-    /// It ended: at the trajectory's end (`None`) or with the reason it stopped.
-    Ended(Option<String>),
-}
-
-/// The longest simulated time one turn of the worker integrates: if the machine falls behind
-/// real time, the simulation slows down instead of catching up in a burst.
-const MAX_TURN_SECS: f64 = 0.05;
-
-/// The simulated time between two samples reported, whatever the frame rate: the tracking-error
-/// plot resolves the crosstalk's transient (tens of milliseconds) even when frames are slow.
-const SAMPLE_SECS: f64 = 1e-3;
-
-/// A simulation on its thread. Dropping it stops the thread (its channels close).
-struct Job {
-    commands: Sender<Command>,
-    reports: Receiver<Report>,
-    /// The mechanism version it simulates.
-    version: u64,
-}
-
-fn start(
-    mech: Mechanism,
-    actuation: Actuation,
-    speed: f64,
-    load_n: f64,
-    version: u64,
-    ctx: egui::Context,
-) -> Job {
-    let (commands, command_rx) = mpsc::channel::<Command>();
-    let (report_tx, reports) = mpsc::channel::<Report>();
-    let duration = actuation.reference.duration_secs();
-    std::thread::spawn(move || {
-        let mut sim =
-            match Simulator::from_reference(mech, actuation, None, SimulationOptions::default()) {
-                Ok(s) => s,
-                Err(e) => {
-                    let _ = report_tx.send(Report::Ended(Some(e.to_string())));
-                    ctx.request_repaint();
-                    return;
-                }
-            };
-        sim.set_disturbance(load_wrench(load_n));
-        let mut last = Instant::now();
-        let mut speed = speed;
-        let t0 = sim.t_secs();
-        // The simulated time reached so far by the wall clock (the simulation itself stops at
-        // the last sample before it); the next sample is number `k`, at t0 + k·SAMPLE_SECS.
-        let mut clock = t0;
-        let mut k: u64 = 0;
-        loop {
-            loop {
-                match command_rx.try_recv() {
-                    Ok(Command::Step { leg, delta_m }) => sim.step_now(leg, delta_m),
-                    Ok(Command::Speed(s)) => speed = s,
-                    Ok(Command::Load(n)) => sim.set_disturbance(load_wrench(n)),
-                    Err(TryRecvError::Empty) => break,
-                    Err(TryRecvError::Disconnected) => return,
-                }
-            }
-            let now = Instant::now();
-            let wall = now.duration_since(last).as_secs_f64();
-            last = now;
-            clock += (wall * speed).min(MAX_TURN_SECS);
-            let end = duration.is_some_and(|d| clock >= d);
-            if let Some(d) = duration {
-                clock = clock.min(d);
-            }
-            // The samples due by the clock, and at the trajectory's end the end itself.
-            let mut due = Vec::new();
-            while t0 + k as f64 * SAMPLE_SECS <= clock {
-                due.push(t0 + k as f64 * SAMPLE_SECS);
-                k += 1;
-            }
-            if end && due.last() != Some(&clock) {
-                due.push(clock);
-            }
-            let mut batch = Vec::with_capacity(due.len());
-            let mut failed = None;
-            for t in due {
-                match sim.advance_to(t).and_then(|()| sim.sample()) {
-                    Ok(s) => batch.push(s),
-                    Err(e) => {
-                        failed = Some(e);
-                        break;
-                    }
-                }
-            }
-            let sent = if batch.is_empty() {
-                Ok(())
-            } else {
-                report_tx.send(Report::Samples(batch))
-            };
-            if let Some(e) = failed {
-                let _ = report_tx.send(Report::Ended(Some(e.to_string())));
-                ctx.request_repaint();
-                return;
-            }
-            ctx.request_repaint();
-            if sent.is_err() {
-                return;
-            }
-            if end {
-                let _ = report_tx.send(Report::Ended(None));
-                ctx.request_repaint();
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(4));
-        }
-    });
-    Job {
-        commands,
-        reports,
-        version,
-    }
-}
 
 /// The simulate section.
 #[derive(Default)]

@@ -1,0 +1,261 @@
+//! Every worker thread of the window, in one place: the workspace map's sweep (also the A/B
+//! maps'), the forward simulation of simulate mode, and the writing of window pictures. Each
+//! hands its result back through a channel and wakes the window when it is done (the window
+//! never polls, and never waits: a panel takes what has arrived at its next frame). A job is
+//! cancelled by its flag (maps) or by dropping it (a simulation's channels close).
+
+/// The sweep of a workspace map (±60° in α and β at one z), for the map pane and the A/B pane.
+pub mod map {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Arc, mpsc};
+
+    use eframe::egui;
+    use prsviz_core::model::{AnalysisOptions, Mechanism};
+    use prsviz_core::sweep::{self, Axis, TiltCell};
+
+    use crate::ui::panels::map::{MAP_CELLS, MAP_HALF_DEG};
+
+    /// A map being computed: its result, and the flag that cancels it.
+    pub struct Job {
+        rx: mpsc::Receiver<Vec<TiltCell>>,
+        cancel: Arc<AtomicBool>,
+        /// The mechanism version it is of.
+        pub version: u64,
+    }
+
+    impl Job {
+        /// The cells, once the worker has sent them.
+        pub fn try_take(&self) -> Option<Vec<TiltCell>> {
+            self.rx.try_recv().ok()
+        }
+
+        /// Stops the worker at its next row; it then sends nothing.
+        pub fn cancel(&self) {
+            self.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// The sweep over ±60° at height `z_m` on a worker thread; it sends nothing if cancelled. When
+    /// it is done it wakes the window (`ctx`), which otherwise would not draw again (an idle window
+    /// draws no frames, and nothing polls).
+    pub fn start(mech: Mechanism, z_m: f64, version: u64, ctx: Option<egui::Context>) -> Job {
+        let (tx, rx) = mpsc::channel();
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&cancel);
+        std::thread::spawn(move || {
+            let axis = Axis {
+                start: -MAP_HALF_DEG.to_radians(),
+                stop: MAP_HALF_DEG.to_radians(),
+                count: MAP_CELLS,
+            };
+            let mut cells = Vec::new();
+            let done = sweep::analyse_tilts_into(
+                &mech,
+                &axis,
+                &axis,
+                z_m,
+                &AnalysisOptions::default(),
+                &mut cells,
+                &flag,
+            );
+            if done {
+                let _ = tx.send(cells);
+                if let Some(ctx) = ctx {
+                    ctx.request_repaint();
+                }
+            }
+        });
+        Job {
+            rx,
+            cancel,
+            version,
+        }
+    }
+}
+
+/// Simulate mode's forward simulation, in real time (or slow motion) on its own thread.
+pub mod simulation {
+    use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
+    use std::time::{Duration, Instant};
+
+    use eframe::egui;
+    use prsviz_core::model::{Mechanism, Wrench};
+    use prsviz_core::simulate::{Actuation, SimulationOptions, SimulationSample, Simulator};
+
+    /// What the window asks of a running simulation.
+    pub enum Command {
+        Step {
+            leg: usize,
+            delta_m: f64,
+        },
+        /// Simulated seconds per wall second.
+        Speed(f64),
+        /// The load on the platform from now on (N, downward).
+        Load(f64),
+    }
+
+    /// A downward force of `load_n` on the platform's centre.
+    fn load_wrench(load_n: f64) -> Option<Wrench> {
+        (load_n != 0.0).then(|| Wrench {
+            force_n: nalgebra::Vector3::new(0.0, 0.0, -load_n),
+            moment_nm: nalgebra::Vector3::zeros(),
+        })
+    }
+
+    /// What a running simulation reports.
+    pub enum Report {
+        /// The samples of one turn, [`SAMPLE_SECS`] of simulated time apart.
+        Samples(Vec<SimulationSample>),
+        /// It ended: at the trajectory's end (`None`) or with the reason it stopped.
+        Ended(Option<String>),
+    }
+
+    /// The longest simulated time one turn of the worker integrates: if the machine falls behind
+    /// real time, the simulation slows down instead of catching up in a burst.
+    const MAX_TURN_SECS: f64 = 0.05;
+
+    /// The simulated time between two samples reported, whatever the frame rate: the tracking-error
+    /// plot resolves the crosstalk's transient (tens of milliseconds) even when frames are slow.
+    pub const SAMPLE_SECS: f64 = 1e-3;
+
+    /// A simulation on its thread. Dropping it stops the thread (its channels close).
+    pub struct Job {
+        pub commands: Sender<Command>,
+        pub reports: Receiver<Report>,
+        /// The mechanism version it simulates.
+        pub version: u64,
+    }
+
+    pub fn start(
+        mech: Mechanism,
+        actuation: Actuation,
+        speed: f64,
+        load_n: f64,
+        version: u64,
+        ctx: egui::Context,
+    ) -> Job {
+        let (commands, command_rx) = mpsc::channel::<Command>();
+        let (report_tx, reports) = mpsc::channel::<Report>();
+        let duration = actuation.reference.duration_secs();
+        std::thread::spawn(move || {
+            let mut sim = match Simulator::from_reference(
+                mech,
+                actuation,
+                None,
+                SimulationOptions::default(),
+            ) {
+                Ok(s) => s,
+                Err(e) => {
+                    let _ = report_tx.send(Report::Ended(Some(e.to_string())));
+                    ctx.request_repaint();
+                    return;
+                }
+            };
+            sim.set_disturbance(load_wrench(load_n));
+            let mut last = Instant::now();
+            let mut speed = speed;
+            let t0 = sim.t_secs();
+            // The simulated time reached so far by the wall clock (the simulation itself stops at
+            // the last sample before it); the next sample is number `k`, at t0 + k·SAMPLE_SECS.
+            let mut clock = t0;
+            let mut k: u64 = 0;
+            loop {
+                loop {
+                    match command_rx.try_recv() {
+                        Ok(Command::Step { leg, delta_m }) => sim.step_now(leg, delta_m),
+                        Ok(Command::Speed(s)) => speed = s,
+                        Ok(Command::Load(n)) => sim.set_disturbance(load_wrench(n)),
+                        Err(TryRecvError::Empty) => break,
+                        Err(TryRecvError::Disconnected) => return,
+                    }
+                }
+                let now = Instant::now();
+                let wall = now.duration_since(last).as_secs_f64();
+                last = now;
+                clock += (wall * speed).min(MAX_TURN_SECS);
+                let end = duration.is_some_and(|d| clock >= d);
+                if let Some(d) = duration {
+                    clock = clock.min(d);
+                }
+                // The samples due by the clock, and at the trajectory's end the end itself.
+                let mut due = Vec::new();
+                while t0 + k as f64 * SAMPLE_SECS <= clock {
+                    due.push(t0 + k as f64 * SAMPLE_SECS);
+                    k += 1;
+                }
+                if end && due.last() != Some(&clock) {
+                    due.push(clock);
+                }
+                let mut batch = Vec::with_capacity(due.len());
+                let mut failed = None;
+                for t in due {
+                    match sim.advance_to(t).and_then(|()| sim.sample()) {
+                        Ok(s) => batch.push(s),
+                        Err(e) => {
+                            failed = Some(e);
+                            break;
+                        }
+                    }
+                }
+                let sent = if batch.is_empty() {
+                    Ok(())
+                } else {
+                    report_tx.send(Report::Samples(batch))
+                };
+                if let Some(e) = failed {
+                    let _ = report_tx.send(Report::Ended(Some(e.to_string())));
+                    ctx.request_repaint();
+                    return;
+                }
+                ctx.request_repaint();
+                if sent.is_err() {
+                    return;
+                }
+                if end {
+                    let _ = report_tx.send(Report::Ended(None));
+                    ctx.request_repaint();
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(4));
+            }
+        });
+        Job {
+            commands,
+            reports,
+            version,
+        }
+    }
+}
+
+/// Window pictures (`S`), written off the UI thread.
+pub mod pictures {
+    use std::path::PathBuf;
+    use std::sync::mpsc::Sender;
+
+    use eframe::egui;
+    use prsviz_render::frames;
+
+    /// Writes `image` (a screenshot egui delivered) as a PNG at `path` on a thread of its own,
+    /// and sends the sentence to tell the user; wakes the window when it is sent.
+    pub fn write_window(
+        image: std::sync::Arc<egui::ColorImage>,
+        path: PathBuf,
+        tx: Sender<String>,
+        ctx: egui::Context,
+    ) {
+        std::thread::spawn(move || {
+            let [w, h] = image.size;
+            let rgba: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+            let frame = frames::Frame {
+                width: w as u32,
+                height: h as u32,
+                rgba,
+            };
+            let _ = tx.send(match frames::write_png(&frame, &path) {
+                Ok(()) => format!("window saved to {}", path.display()),
+                Err(e) => format!("the window picture failed: {e:#}"),
+            });
+            ctx.request_repaint();
+        });
+    }
+}
