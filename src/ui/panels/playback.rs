@@ -80,7 +80,12 @@ impl PlaybackPanel {
             });
         let field = file_field(ui, &mut self.input, "trajectory.toml", "trajectory file");
         if field.load {
-            chosen = Some(Some(self.input.clone()));
+            // The field names a file, always: a file called `tilt-circle` is that file, not the
+            // built-in of that name (which the selector offers). It is kept by its absolute
+            // path, which loads the same file again in the next run, from any folder.
+            let typed = self.input.trim();
+            let path = std::path::absolute(typed).unwrap_or_else(|_| typed.into());
+            chosen = Some(Some(path.display().to_string()));
         }
         if field.reload {
             match session.state.trajectory.clone() {
