@@ -67,7 +67,10 @@ impl MechanismPanel {
             });
         let field = file_field(ui, &mut self.path, "mechanism.toml", "mechanism file");
         if field.load {
-            chosen = Some(MechanismSource::File(self.path.trim().to_owned()));
+            // Kept by its absolute path: the next run loads the same file from any folder.
+            let typed = self.path.trim();
+            let path = std::path::absolute(typed).unwrap_or_else(|_| typed.into());
+            chosen = Some(MechanismSource::File(path.display().to_string()));
         }
         if field.reload {
             match &session.state.mechanism {
@@ -76,16 +79,38 @@ impl MechanismPanel {
             }
         }
         if let Some(source) = chosen {
-            if let MechanismSource::File(path) = &source {
-                self.path = path.clone();
-            }
+            let file = match &source {
+                MechanismSource::File(path) => Some(path.clone()),
+                _ => None,
+            };
             self.error = session
                 .load_mechanism(source)
                 .err()
                 .map(|e| format!("{e}; nothing was loaded"));
+            if let Some(e) = &self.error {
+                session.warn(e.clone());
+            }
+            // The field shows what is loaded: the file, or nothing for a preset (the selector
+            // names it). A file that failed to load stays in the field, to fix.
+            match (file, &self.error) {
+                (Some(path), _) => self.path = path,
+                (None, None) => self.path.clear(),
+                (None, Some(_)) => {}
+            }
         }
-        if let Some(e) = &self.error {
-            ui.colored_label(WARNING, e);
+        // One line always, so that nothing below moves when an error comes or goes (the whole
+        // on hover, and in the log).
+        match &self.error {
+            Some(e) => {
+                ui.add(
+                    egui::Label::new(egui::RichText::new(format!("⚠ {e}")).color(WARNING))
+                        .truncate(),
+                )
+                .on_hover_text(e.as_str());
+            }
+            None => {
+                ui.label(" ");
+            }
         }
     }
 }

@@ -17,6 +17,16 @@ pub fn field_number(x: f64, decimals: usize) -> String {
     if s == "-0" { "0".into() } else { s }
 }
 
+/// A number for a pose field: always `decimals` decimals (α, β and z all with three, so that
+/// no 11.61 stands beside a −9.498), and never `-0.000`.
+pub fn fixed_number(x: f64, decimals: usize) -> String {
+    let s = format!("{x:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_owned(),
+        _ => s,
+    }
+}
+
 /// The α/β/z sliders (degrees and millimetres on screen, radians and metres inside).
 pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
     let playing = session.pose_locked();
@@ -37,7 +47,7 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
                 .clamping(egui::SliderClamping::Edits)
                 .text(text)
                 .max_decimals(3)
-                .custom_formatter(|v, _| field_number(v, 3))
+                .custom_formatter(|v, _| fixed_number(v, 3))
         }
         let ra = ui
             .add(slider(&mut a, -60.0..=60.0, "α (°)"))
@@ -101,5 +111,9 @@ mod tests {
         assert_eq!(super::field_number(51.9650001, 3), "51.965");
         assert_eq!(super::field_number(-12.5, 3), "-12.5");
         assert_eq!(super::field_number(84.846, 3), "84.846");
+        assert_eq!(super::fixed_number(11.61, 3), "11.610");
+        assert_eq!(super::fixed_number(-9.498, 3), "-9.498");
+        assert_eq!(super::fixed_number(-0.0004, 3), "0.000");
+        assert_eq!(super::fixed_number(0.0, 3), "0.000");
     }
 }

@@ -359,7 +359,10 @@ impl SimulatePanel {
             ui.horizontal(|ui| {
                 ui.label("h − h_ref");
                 for leg in 0..3 {
-                    ui.colored_label(leg_colour(leg), format!("{:+.1} µm", e[leg] * 1e6));
+                    // One decimal, a sign, and never −0.0.
+                    let um = format!("{:+.1}", e[leg] * 1e6);
+                    let um = if um == "-0.0" { "+0.0".to_owned() } else { um };
+                    ui.colored_label(leg_colour(leg), format!("{um} µm"));
                 }
             });
             let lines: Vec<Line> = (0..3)
