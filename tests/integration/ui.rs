@@ -1453,3 +1453,62 @@ fn the_stop_reason_is_the_edges_however_the_pose_got_there() {
     assert!(reasons[0].contains("singularity"), "{}", reasons[0]);
     assert!(reasons.iter().all(|r| r == &reasons[0]), "{reasons:?}");
 }
+
+/// The mechanism's field shows what is loaded (the file, by its absolute path); a file that does
+/// not load leaves the design and the field's text, says why on a line that is always there
+/// (nothing below moves), and goes to the log.
+#[test]
+fn the_mechanism_field_shows_what_is_loaded() {
+    use egui_kittest::kittest::NodeT;
+    if skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("mine.toml");
+    std::fs::write(&file, prsviz_core::model::mechanism::PRESETS[1].1).unwrap();
+    let mut h = app_harness_with(options(), 1280.0, 800.0);
+    // The mechanism's file field: the second text field of the inspector.
+    fn field<'h>(h: &'h Harness<'_, PrsvizApp>) -> egui_kittest::Node<'h> {
+        h.get_all_by_role(eframe::egui::accesskit::Role::TextInput)
+            .nth(1)
+            .expect("the mechanism's field")
+    }
+    let below = |h: &Harness<'_, PrsvizApp>| h.get_by_label("Design").rect();
+    let before = below(&h);
+    field(&h).click();
+    h.run_steps(1);
+    field(&h).type_text(file.to_str().unwrap());
+    h.key_press(eframe::egui::Key::Enter);
+    h.run_steps(3);
+    assert_eq!(
+        h.state().session().mechanism().name,
+        "paper-swapped-inertia"
+    );
+    assert_eq!(field(&h).accesskit_node().value().as_deref(), file.to_str());
+    assert_eq!(below(&h), before);
+    // A file that does not load: the design stays, the text stays to fix, the reason shows.
+    field(&h).click();
+    h.run_steps(1);
+    h.key_press_modifiers(eframe::egui::Modifiers::COMMAND, eframe::egui::Key::A);
+    field(&h).type_text("/no/such/mechanism.toml");
+    h.key_press(eframe::egui::Key::Enter);
+    h.run_steps(3);
+    assert_eq!(
+        h.state().session().mechanism().name,
+        "paper-swapped-inertia"
+    );
+    assert!(
+        h.query(egui_kittest::kittest::by().label_contains("nothing was loaded"))
+            .is_some()
+    );
+    assert!(
+        h.state()
+            .session()
+            .log
+            .latest()
+            .unwrap()
+            .text
+            .contains("/no/such/mechanism.toml")
+    );
+    assert_eq!(below(&h), before, "the error moved what is below it");
+}
