@@ -387,10 +387,7 @@ fn mechanism<'a, 'py>(v: &'a Bound<'py, PyAny>) -> PyResult<&'a Bound<'py, PyMec
     v.cast::<PyMechanism>().map_err(|_| {
         PyTypeError::new_err(format!(
             "mech must be a prsviz.Mechanism, not {}",
-            v.get_type()
-                .name()
-                .map(|n| n.to_string())
-                .unwrap_or_else(|_| "?".into())
+            args::type_name(v)
         ))
     })
 }
@@ -494,17 +491,22 @@ fn pose<'py>(
         return Ok(out);
     }
     let n: usize = shape.iter().product();
-    // Bytes a pose's results take: the fields' values, 8 bytes a float, 1 a flag.
+    // Each field's values a pose, and whether they are floats (else flags).
     let layout = unusable_fields(Pose::new(0.0, 0.0, 0.0), with_modes);
-    let bytes: u64 = layout
+    let widths: Vec<(usize, bool)> = layout
         .iter()
         .map(|(_, v)| match v {
-            PoseValue::Number(_) => 8,
-            PoseValue::Flag(_) => 1,
-            PoseValue::Vector(_) => 24,
-            PoseValue::Flags(_) => 3,
-            PoseValue::Matrix(_) => 72,
+            PoseValue::Number(_) => (1, true),
+            PoseValue::Flag(_) => (1, false),
+            PoseValue::Vector(_) => (3, true),
+            PoseValue::Flags(_) => (3, false),
+            PoseValue::Matrix(_) => (9, true),
         })
+        .collect();
+    // Bytes a pose's results take: 8 a float, 1 a flag.
+    let bytes: u64 = widths
+        .iter()
+        .map(|&(w, float)| w as u64 * if float { 8 } else { 1 })
         .sum();
     prsviz_core::limits::in_memory("pose: the broadcast alpha, beta, z", n as u64, bytes)
         .map_err(value_error)?;
@@ -520,16 +522,6 @@ fn pose<'py>(
         return Err(PyRuntimeError::new_err("pose: a shape failed to broadcast"));
     };
     // One buffer per field (floats or flags, `width` values a pose), split into tasks.
-    let widths: Vec<(usize, bool)> = layout
-        .iter()
-        .map(|(_, v)| match v {
-            PoseValue::Number(_) => (1, true),
-            PoseValue::Flag(_) => (1, false),
-            PoseValue::Vector(_) => (3, true),
-            PoseValue::Flags(_) => (3, false),
-            PoseValue::Matrix(_) => (9, true),
-        })
-        .collect();
     let mut floats: Vec<Vec<f64>> = widths
         .iter()
         .map(|&(w, f)| if f { vec![0.0; n * w] } else { Vec::new() })

@@ -23,7 +23,7 @@ pub struct PlaybackPanel {
 impl PlaybackPanel {
     /// Shows `source` in the file field and records the outcome of loading it (at start-up).
     pub fn loaded(&mut self, source: &str, outcome: Result<Vec<String>, String>) {
-        if !trajectory::BUILTIN_FILES.iter().any(|(n, _)| *n == source) {
+        if !is_builtin(source) {
             self.input = source.to_owned();
         }
         self.record(outcome);
@@ -104,8 +104,7 @@ impl PlaybackPanel {
                 // The field shows what is loaded: the file's path, or nothing for a built-in
                 // (the selector names it). A load that failed leaves the typed text to fix.
                 if outcome.is_ok() {
-                    let builtin = trajectory::BUILTIN_FILES.iter().any(|(n, _)| *n == source);
-                    self.input = if builtin {
+                    self.input = if is_builtin(&source) {
                         String::new()
                     } else {
                         source.clone()
@@ -163,6 +162,11 @@ impl PlaybackPanel {
             }
         }
     }
+}
+
+/// Whether `source` names a built-in trajectory (the selector shows it; the file field not).
+fn is_builtin(source: &str) -> bool {
+    trajectory::BUILTIN_FILES.iter().any(|(n, _)| *n == source)
 }
 
 /// The timeline's height: fixed, so that the panes above never move as it changes.

@@ -6,6 +6,8 @@ use eframe::egui;
 use crate::ui::session::Session;
 use prsviz_core::model::Pose;
 
+use super::readouts::unsigned_zero;
+
 /// A number for a field: at most `decimals` decimals, no trailing zeros, and never `-0`.
 pub fn field_number(x: f64, decimals: usize) -> String {
     let s = format!("{x:.decimals$}");
@@ -15,16 +17,6 @@ pub fn field_number(x: f64, decimals: usize) -> String {
         s
     };
     if s == "-0" { "0".into() } else { s }
-}
-
-/// A number for a pose field: always `decimals` decimals (α, β and z all with three, so that
-/// no 11.61 stands beside a −9.498), and never `-0.000`.
-pub fn fixed_number(x: f64, decimals: usize) -> String {
-    let s = format!("{x:.decimals$}");
-    match s.strip_prefix('-') {
-        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_owned(),
-        _ => s,
-    }
 }
 
 /// The α/β/z sliders (degrees and millimetres on screen, radians and metres inside).
@@ -47,7 +39,7 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
                 .clamping(egui::SliderClamping::Edits)
                 .text(text)
                 .max_decimals(3)
-                .custom_formatter(|v, _| fixed_number(v, 3))
+                .custom_formatter(|v, _| unsigned_zero(v, 3))
         }
         let ra = ui
             .add(slider(&mut a, -60.0..=60.0, "α (°)"))
@@ -111,9 +103,11 @@ mod tests {
         assert_eq!(super::field_number(51.9650001, 3), "51.965");
         assert_eq!(super::field_number(-12.5, 3), "-12.5");
         assert_eq!(super::field_number(84.846, 3), "84.846");
-        assert_eq!(super::fixed_number(11.61, 3), "11.610");
-        assert_eq!(super::fixed_number(-9.498, 3), "-9.498");
-        assert_eq!(super::fixed_number(-0.0004, 3), "0.000");
-        assert_eq!(super::fixed_number(0.0, 3), "0.000");
+        // The fields always show three decimals (no 11.61 beside a −9.498), never −0.000.
+        use super::super::readouts::unsigned_zero;
+        assert_eq!(unsigned_zero(11.61, 3), "11.610");
+        assert_eq!(unsigned_zero(-9.498, 3), "-9.498");
+        assert_eq!(unsigned_zero(-0.0004, 3), "0.000");
+        assert_eq!(unsigned_zero(0.0, 3), "0.000");
     }
 }
