@@ -21,7 +21,7 @@ use super::panels::view::{ViewAction, ViewPanel};
 use super::panels::view_3d::View3d;
 use super::panels::{help, plots, pose, readouts};
 use super::session::Session;
-use super::state::{MechanismSource, State, Theme};
+use super::state::{InspectorTab, MechanismSource, State, Theme};
 use super::workbench::{self, Pane};
 
 /// The control panel's width: fixed, so nothing in it moves when values change.
@@ -137,9 +137,16 @@ impl PrsvizApp {
     }
 
     fn build(options: ViewOptions, view_3d: View3d, storage: Option<&dyn eframe::Storage>) -> Self {
-        let state: State = storage
-            .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
-            .unwrap_or_default();
+        // What the last run remembered; state that no longer parses is replaced by the
+        // defaults, and the log says so (the next save overwrites it).
+        let remembered_text = storage.and_then(|s| s.get_string(eframe::APP_KEY));
+        let restored = remembered_text.as_ref().map(|_| {
+            storage
+                .and_then(|s| eframe::get_value::<State>(s, eframe::APP_KEY))
+                .map(State::migrate)
+        });
+        let unreadable = matches!(restored, Some(None));
+        let state = restored.flatten().unwrap_or_default();
         let remembered = state.trajectory.clone();
         let remembered_mechanism = state.mechanism.clone();
         let mut app = Self {
@@ -161,6 +168,12 @@ impl PrsvizApp {
             applied_feathering: None,
             saved: std::sync::mpsc::channel(),
         };
+        if unreadable {
+            app.session.warn(
+                "the window's remembered settings could not be read (an older or damaged \
+                 file): the defaults are used, and the next save replaces them",
+            );
+        }
         // The command line's mechanism wins; else the one of the last run, by its path.
         match (options.mechanism_source, remembered_mechanism) {
             (Some(source), _) => {
@@ -243,35 +256,37 @@ impl PrsvizApp {
     /// trajectory's source, simulate mode's controls, the readouts, the mechanism, the design
     /// and the view. Play, pause and time are in the timeline at the bottom of the window.
     fn panel_with(&mut self, ui: &mut egui::Ui, frame: Option<&eframe::Frame>) {
-        ui.horizontal(|ui| {
-            ui.heading("prsviz");
-            ui.label(egui::RichText::new("3-PRS inertia coupling").weak());
-        });
+        // Always in view: the pose and what it gives (the playback is the timeline's). The
+        // rest is one tab at a time, so that at 1024×640 every control is a click away and
+        // never below the fold.
         section(ui, "Pose", true, |ui| pose::ui(ui, &mut self.session));
+        section(ui, "Readouts", true, |ui| readouts::ui(ui, &self.session));
+        section(ui, "M_g = J⁻ᵀ M J⁻¹ (kg)", false, |ui| {
+            readouts::joint_mass(ui, &self.session)
+        });
+        ui.separator();
+        let tab = &mut self.session.state.inspector_tab;
+        ui.horizontal(|ui| {
+            for t in InspectorTab::ALL {
+                ui.selectable_value(tab, t, t.name())
+                    .on_hover_text(t.help());
+            }
+        });
+        let tab = *tab;
         ui.separator();
         let mut action = None;
         egui::ScrollArea::vertical()
             .auto_shrink([false, false])
-            .show(ui, |ui| {
-                section(ui, "Trajectory", true, |ui| {
-                    self.playback.ui(ui, &mut self.session)
-                });
-                section(ui, "Readouts", true, |ui| readouts::ui(ui, &self.session));
-                section(ui, "M_g = J⁻ᵀ M J⁻¹ (kg)", false, |ui| {
-                    readouts::joint_mass(ui, &self.session)
-                });
-                section(ui, "Simulation", false, |ui| {
-                    self.simulate.ui(ui, &mut self.session)
-                });
-                section(ui, "Mechanism", true, |ui| {
-                    self.mechanism_panel.ui(ui, &mut self.session)
-                });
-                section(ui, "Design", false, |ui| {
-                    self.design.ui(ui, &mut self.session)
-                });
-                section(ui, "View", true, |ui| {
-                    action = self.view_panel.ui(ui, &mut self.session)
-                });
+            .show(ui, |ui| match tab {
+                InspectorTab::Trajectory => self.playback.ui(ui, &mut self.session),
+                InspectorTab::Design => {
+                    // The mechanism the design starts from, then the design's own fields.
+                    self.mechanism_panel.ui(ui, &mut self.session);
+                    ui.separator();
+                    self.design.ui(ui, &mut self.session);
+                }
+                InspectorTab::Simulate => self.simulate.ui(ui, &mut self.session),
+                InspectorTab::View => action = self.view_panel.ui(ui, &mut self.session),
             });
         match (action, frame) {
             (Some(ViewAction::WindowShot), _) => self.save_window(ui.ctx()),
@@ -286,6 +301,7 @@ impl PrsvizApp {
     /// The menu bar: the panes (open, close, reset the layout), the theme, and help.
     fn menu_bar(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
+            ui.strong("prsviz");
             ui.menu_button("Panes", |ui| {
                 workbench::menu(ui, &mut self.session.state.layout)
             });
@@ -295,6 +311,7 @@ impl PrsvizApp {
                     ui.close();
                 }
             });
+            ui.weak("3-PRS inertia coupling");
         });
     }
 

@@ -413,7 +413,7 @@ impl Session {
         self.apply_time();
     }
 
-    /// The folder pictures are written to, absolute: the one chosen in the View section, else
+    /// The folder pictures are written to, absolute: the one chosen in the View tab, else
     /// the folder prsviz was started in.
     pub fn output_dir(&self) -> std::path::PathBuf {
         match &self.state.output_dir {

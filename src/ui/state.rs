@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 use prsviz_core::model::{Mechanism, Pose};
 use prsviz_render::Camera;
 
-/// The remembered state. A missing or malformed field takes its default.
+/// The remembered state. A missing field takes its default; older windows' names are carried
+/// over by [`State::migrate`]; a state that does not parse at all gives way to the defaults,
+/// with a warning in the log.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct State {
@@ -38,8 +40,96 @@ pub struct State {
     pub layout: super::workbench::Layout,
     /// The designs CSV last shown in the A/B window's Pareto plot.
     pub designs_csv: Option<String>,
+    /// The inspector's tab below the pose and readouts.
+    pub inspector_tab: InspectorTab,
     /// Simulate mode's settings (the panel's own, remembered here).
     pub simulate: super::panels::simulate::SimulateSettings,
+    /// Simulate mode's settings as windows before [`Self::simulate`] saved them (K_p, K_d,
+    /// step, speed, load), read once by [`Self::migrate`] and never written. (Beside the
+    /// others, not a flattened struct: RON cannot read a flattened struct's enums.)
+    #[serde(
+        rename = "sim_kp_n_per_m",
+        skip_serializing,
+        deserialize_with = "plain"
+    )]
+    legacy_kp: Option<f64>,
+    #[serde(
+        rename = "sim_kd_ns_per_m",
+        skip_serializing,
+        deserialize_with = "plain"
+    )]
+    legacy_kd: Option<f64>,
+    #[serde(rename = "sim_step_mm", skip_serializing, deserialize_with = "plain")]
+    legacy_step: Option<f64>,
+    #[serde(rename = "sim_speed", skip_serializing, deserialize_with = "plain")]
+    legacy_speed: Option<f64>,
+    #[serde(rename = "sim_load_n", skip_serializing, deserialize_with = "plain")]
+    legacy_load: Option<f64>,
+}
+
+/// An older window's number, saved bare (not as `Some(…)`).
+fn plain<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    f64::deserialize(d).map(Some)
+}
+
+impl State {
+    /// Carries the settings older windows saved under other names into their fields now.
+    pub fn migrate(mut self) -> Self {
+        let sim = &mut self.simulate;
+        for (from, to) in [
+            (&mut self.legacy_kp, &mut sim.kp_n_per_m),
+            (&mut self.legacy_kd, &mut sim.kd_ns_per_m),
+            (&mut self.legacy_step, &mut sim.step_mm),
+            (&mut self.legacy_speed, &mut sim.speed),
+            (&mut self.legacy_load, &mut sim.load_n),
+        ] {
+            if let Some(v) = from.take() {
+                *to = v;
+            }
+        }
+        self
+    }
+}
+
+/// The inspector's tabs: the trajectory, the mechanism and its design, simulate mode, and the 3D
+/// view's camera and pictures.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InspectorTab {
+    #[default]
+    Trajectory,
+    Design,
+    Simulate,
+    View,
+}
+
+impl InspectorTab {
+    pub const ALL: [InspectorTab; 4] = [
+        InspectorTab::Trajectory,
+        InspectorTab::Design,
+        InspectorTab::Simulate,
+        InspectorTab::View,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            InspectorTab::Trajectory => "Trajectory",
+            InspectorTab::Design => "Design",
+            InspectorTab::Simulate => "Simulate",
+            InspectorTab::View => "View",
+        }
+    }
+
+    pub fn help(self) -> &'static str {
+        match self {
+            InspectorTab::Trajectory => "The trajectory shown: a built-in or a file",
+            InspectorTab::Design => {
+                "The mechanism (a preset or a file), and its design: geometry and masses to \
+                 edit, pin and compare"
+            }
+            InspectorTab::Simulate => "Simulate the sliders under PD control; step a leg",
+            InspectorTab::View => "The camera, the theme, and pictures of the window",
+        }
+    }
 }
 
 /// Where a mechanism comes from, so that it loads again by the same route.
@@ -112,6 +202,12 @@ impl Default for State {
             layout: Default::default(),
             designs_csv: None,
             simulate: Default::default(),
+            inspector_tab: InspectorTab::default(),
+            legacy_kp: None,
+            legacy_kd: None,
+            legacy_step: None,
+            legacy_speed: None,
+            legacy_load: None,
         }
     }
 }

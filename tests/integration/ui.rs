@@ -898,15 +898,12 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The window with its Simulation section open, simulating at real time.
+/// The window with its Simulate tab open, simulating at real time.
 fn simulate_harness() -> Harness<'static, PrsvizApp> {
     let mut h = app_harness(1280.0, 900.0);
     h.state_mut().session_mut().state.simulate.speed = 1.0;
-    // The inspector's section (the Simulation pane's tab has the same name).
-    h.get_all_by_label("Simulation")
-        .min_by(|a, b| a.rect().left().total_cmp(&b.rect().left()))
-        .unwrap()
-        .click();
+    // The inspector's tab.
+    h.get_by_label("Simulate").click();
     h.run();
     h
 }
@@ -1429,7 +1426,8 @@ fn a_refused_design_value_is_explained_under_its_field() {
         })
         .collect();
     assert!(
-        shown.iter().any(|v| v.trim_end_matches('°') == "75"),
+        // Three decimals, fixed for an angle (as the pose's).
+        shown.iter().any(|v| v.trim_end_matches('°') == "75.000"),
         "the field shows {shown:?}"
     );
     assert!(s.log.latest().unwrap().text.contains("refused"));
@@ -1467,13 +1465,20 @@ fn the_mechanism_field_shows_what_is_loaded() {
     let file = dir.path().join("mine.toml");
     std::fs::write(&file, prsviz_core::model::mechanism::PRESETS[1].1).unwrap();
     let mut h = app_harness_with(options(), 1280.0, 800.0);
-    // The mechanism's file field: the second text field of the inspector.
+    // The mechanism's file field: the first text field of the Design tab.
+    h.get_by_label("Design").click();
+    h.run_steps(2);
     fn field<'h>(h: &'h Harness<'_, PrsvizApp>) -> egui_kittest::Node<'h> {
         h.get_all_by_role(eframe::egui::accesskit::Role::TextInput)
-            .nth(1)
+            .next()
             .expect("the mechanism's field")
     }
-    let below = |h: &Harness<'_, PrsvizApp>| h.get_by_label("Design").rect();
+    // What stands beside and above the field (nothing is below it in its tab).
+    let below = |h: &Harness<'_, PrsvizApp>| {
+        h.get_all_by_label("reload")
+            .map(|n| n.rect())
+            .collect::<Vec<_>>()
+    };
     let before = below(&h);
     field(&h).click();
     h.run_steps(1);
@@ -1511,4 +1516,225 @@ fn the_mechanism_field_shows_what_is_loaded() {
             .contains("/no/such/mechanism.toml")
     );
     assert_eq!(below(&h), before, "the error moved what is below it");
+}
+
+#[test]
+fn a_preset_chosen_after_a_file_clears_the_mechanism_field() {
+    use egui_kittest::kittest::NodeT;
+    if skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("mine.toml");
+    std::fs::write(&file, prsviz_core::model::mechanism::PRESETS[1].1).unwrap();
+    let mut h = app_harness_with(options(), 1280.0, 800.0);
+    h.get_by_label("Design").click();
+    h.run_steps(2);
+    fn field<'h>(h: &'h Harness<'_, PrsvizApp>) -> egui_kittest::Node<'h> {
+        h.get_all_by_role(eframe::egui::accesskit::Role::TextInput)
+            .next()
+            .expect("the mechanism's field")
+    }
+    field(&h).click();
+    h.run_steps(1);
+    field(&h).type_text(file.to_str().unwrap());
+    h.key_press(eframe::egui::Key::Enter);
+    h.run_steps(3);
+    assert_eq!(field(&h).accesskit_node().value().as_deref(), file.to_str());
+    // Open the selector as a user does and pick the first preset from its list.
+    h.get_by_role_and_label(eframe::egui::accesskit::Role::ComboBox, "mechanism")
+        .click();
+    h.run_steps(2);
+    let preset = prsviz_core::model::mechanism::PRESETS[0].0;
+    h.get_all_by_label(preset)
+        .find(|n| n.accesskit_node().role() != eframe::egui::accesskit::Role::ComboBox)
+        .expect("the preset in the selector's list")
+        .click();
+    h.run_steps(3);
+    let s = h.state().session();
+    assert_eq!(s.mechanism().name, preset);
+    assert_eq!(
+        s.state.mechanism,
+        Some(prsviz::ui::state::MechanismSource::Preset(preset.into()))
+    );
+    // The field is empty (the selector names the preset), and the file stays in the list.
+    assert_eq!(field(&h).accesskit_node().value().as_deref(), Some(""));
+    assert!(
+        s.state
+            .mechanism_files
+            .contains(&file.display().to_string())
+    );
+}
+
+#[test]
+fn a_file_named_like_a_builtin_is_the_file() {
+    use egui_kittest::kittest::NodeT;
+    if skip() {
+        return;
+    }
+    // Typed by a relative name: resolved against the working folder (the crate's, under cargo
+    // test), never taken for the built-in of that name.
+    let folder = format!("target/ui-test-{}", std::process::id());
+    std::fs::create_dir_all(&folder).unwrap();
+    let relative = format!("{folder}/tilt-circle");
+    std::fs::write(
+        &relative,
+        "name = \"my-tilt\"\nduration = 3\nalpha = \"0.05*sin(t)\"\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let mut h = app_harness_with(options(), 1280.0, 800.0);
+    fn field<'h>(h: &'h Harness<'_, PrsvizApp>) -> egui_kittest::Node<'h> {
+        h.get_all_by_role(eframe::egui::accesskit::Role::TextInput)
+            .next()
+            .expect("the trajectory's field")
+    }
+    // The bare built-in name, with no such file here: a missing file, and nothing loaded.
+    field(&h).click();
+    h.run_steps(1);
+    field(&h).type_text("tilt-circle");
+    h.key_press(eframe::egui::Key::Enter);
+    h.run_steps(3);
+    assert!(h.state().session().trajectory().is_none());
+    assert!(h.query_by_label_contains("nothing was loaded").is_some());
+    // The file of that name, typed relative: the file loads, shown by its absolute path.
+    field(&h).click();
+    h.run_steps(1);
+    h.key_press_modifiers(eframe::egui::Modifiers::COMMAND, eframe::egui::Key::A);
+    field(&h).type_text(&relative);
+    h.key_press(eframe::egui::Key::Enter);
+    h.run_steps(3);
+    let absolute = std::path::absolute(&relative)
+        .unwrap()
+        .display()
+        .to_string();
+    let s = h.state().session();
+    assert_eq!(s.trajectory().unwrap().file.name, "my-tilt");
+    assert_eq!(s.state.trajectory.as_deref(), Some(absolute.as_str()));
+    assert_eq!(
+        field(&h).accesskit_node().value().as_deref(),
+        Some(absolute.as_str())
+    );
+    std::fs::remove_dir_all(&folder).unwrap();
+}
+
+/// A window saved by an older prsviz loads with its settings carried over: the plot tab saved
+/// as an index, simulate mode's settings under their old names beside the rest.
+#[test]
+fn an_older_windows_state_carries_over() {
+    use prsviz::ui::panels::plots::PlotTab;
+    let mut memory = Memory::default();
+    eframe::App::save(&mut PrsvizApp::detached(options()), &mut memory);
+    let new = eframe::Storage::get_string(&memory, eframe::APP_KEY).unwrap();
+    let simulate = new.find(",simulate:(").expect("the simulate settings");
+    let old = format!(
+        "{},sim_kp_n_per_m:3500.0,sim_kd_ns_per_m:6.0,sim_step_mm:0.5,sim_speed:0.2,\
+         sim_load_n:1.5)",
+        &new[..simulate]
+    )
+    .replacen("plot_tab:\"Ici\"", "plot_tab:2", 1)
+    .replacen("azimuth_deg:75.0", "azimuth_deg:33.0", 1);
+    let mut storage = Memory::default();
+    eframe::Storage::set_string(&mut storage, eframe::APP_KEY, old);
+    let state = PrsvizApp::detached_from(options(), &storage)
+        .session()
+        .state
+        .clone();
+    assert_eq!(state.plot_tab, PlotTab::Heights);
+    assert_eq!(state.camera.azimuth_deg, 33.0);
+    let sim = &state.simulate;
+    assert_eq!(
+        (
+            sim.kp_n_per_m,
+            sim.kd_ns_per_m,
+            sim.step_mm,
+            sim.speed,
+            sim.load_n
+        ),
+        (3500.0, 6.0, 0.5, 0.2, 1.5)
+    );
+    // Saved again, in today's names only; and a tab saved as a bare name (as windows of
+    // 2026-12-16 did) is the default tab, the rest kept.
+    let mut again = Memory::default();
+    eframe::App::save(
+        &mut PrsvizApp::detached_from(options(), &storage),
+        &mut again,
+    );
+    let text = eframe::Storage::get_string(&again, eframe::APP_KEY).unwrap();
+    assert!(
+        !text.contains("sim_kp") && text.contains("plot_tab:\"Heights\""),
+        "{text}"
+    );
+    assert!(text.contains("kp_n_per_m:3500.0"), "{text}");
+    let bare = text.replacen("plot_tab:\"Heights\"", "plot_tab:Forces", 1);
+    eframe::Storage::set_string(&mut storage, eframe::APP_KEY, bare);
+    let state = PrsvizApp::detached_from(options(), &storage)
+        .session()
+        .state
+        .clone();
+    assert_eq!(state.plot_tab, PlotTab::Ici);
+    assert_eq!(state.simulate.kp_n_per_m, 3500.0);
+    // A state that does not parse: the defaults, and the log says why.
+    eframe::Storage::set_string(&mut storage, eframe::APP_KEY, "(pose:".into());
+    let app = PrsvizApp::detached_from(options(), &storage);
+    assert_eq!(app.session().state, prsviz::ui::state::State::default());
+    assert!(
+        app.session()
+            .log
+            .latest()
+            .unwrap()
+            .text
+            .contains("could not be read")
+    );
+}
+
+/// At 1024×640 every primary control is on screen without scrolling: the pose, the timeline,
+/// the inspector's tabs and, in each tab, the controls it is opened for.
+#[test]
+fn every_primary_control_is_in_view_at_1024_by_640() {
+    if skip() {
+        return;
+    }
+    let mut h = app_harness_with(with_trajectory("tilt-circle"), 1024.0, 640.0);
+    h.run_steps(3);
+    let above_timeline = 640.0 - prsviz::ui::panels::playback::TIMELINE_HEIGHT;
+    let in_view = |h: &Harness<'_, PrsvizApp>, label: &str, bottom: f32| {
+        let r = h
+            .get_all_by_label(label)
+            .map(|n| n.rect())
+            .min_by(|a, b| a.left().total_cmp(&b.left()))
+            .unwrap_or_else(|| panic!("no `{label}`"));
+        assert!(
+            r.top() >= 0.0 && r.bottom() <= bottom && r.right() <= 1024.0,
+            "`{label}` at {r:?} is out of view"
+        );
+    };
+    for label in ["α (°)", "β (°)", "z (mm)", "home pose", "Readouts"] {
+        in_view(&h, label, above_timeline);
+    }
+    for label in ["▶ play", "loop", "t (s)"] {
+        in_view(&h, label, 640.0);
+    }
+    let tabs: [(&str, &[&str]); 4] = [
+        ("Trajectory", &["trajectory", "load", "reload"]),
+        (
+            "Design",
+            &[
+                "mechanism",
+                "save as…",
+                "reset",
+                "pin as A",
+                "A/B maps and Pareto",
+            ],
+        ),
+        ("Simulate", &["K_p (N/m)", "▶ simulate", "leg 3", "reset"]),
+        ("View", &["front", "render this view", "pictures to"]),
+    ];
+    for (tab, controls) in tabs {
+        h.get_by_label(tab).click();
+        h.run_steps(2);
+        in_view(&h, tab, above_timeline);
+        for label in controls {
+            in_view(&h, label, above_timeline);
+        }
+    }
 }

@@ -349,7 +349,7 @@ impl ComparePanel {
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         if session.design_a().is_none() {
             ui.label(
-                "Pin a design as A (the Design section), edit on, and A and B are compared \
+                "Pin a design as A (the Design tab), edit on, and A and B are compared \
                  here; or load a designs CSV below and click a design.",
             );
         } else {

@@ -9,6 +9,7 @@
 use eframe::egui::{self, SliderClamping};
 
 use super::WARNING;
+use super::readouts::unsigned_zero;
 use crate::ui::session::Session;
 pub use prsviz_core::design::home_travel;
 use prsviz_core::design::{self, DesignField, GlobalIndices, INDEX_NAMES, Region, Xyz};
@@ -69,6 +70,16 @@ impl Field {
             Field::LinkMass => ("m link", " g", 1e3, (0.01, 500.0), true),
             Field::LinkIxx => ("I link", " kg·mm²", 1e6, (1e-3, 1e3), true),
             Field::SliderMass => ("m slider", " g", 1e3, (0.01, 500.0), true),
+        }
+    }
+
+    /// The decimals the field shows, fixed per quantity (no 85.0025 beside 0.9738 and 2.705):
+    /// micrometres for lengths, a thousandth of a degree as the pose's angles, a tenth of a
+    /// milligram (the presets' masses to their printed digits), a thousandth of a kg·mm².
+    fn decimals(self) -> usize {
+        match self {
+            Field::PlatformMass | Field::LinkMass | Field::SliderMass => 4,
+            _ => 3,
         }
     }
 
@@ -204,10 +215,21 @@ impl DesignPanel {
             out.write_all(text.as_bytes())?;
             Ok(())
         });
-        self.saved = Some(match result {
-            Ok(()) => format!("saved to {path}"),
-            Err(e) => format!("save as… failed: {e:#}"),
-        });
+        // Named by its absolute path, here and in the log (a notification over the view).
+        let shown =
+            std::path::absolute(path).map_or_else(|_| path.to_owned(), |p| p.display().to_string());
+        match result {
+            Ok(()) => {
+                let text = format!("design saved to {shown}");
+                session.notify(text.clone());
+                self.saved = Some(text);
+            }
+            Err(e) => {
+                let text = format!("save as… failed: {e:#}");
+                session.warn(text.clone());
+                self.saved = Some(text);
+            }
+        }
     }
 
     /// Pins the session's design as A: later edits are B, compared with it (in this table,
@@ -275,6 +297,9 @@ impl DesignPanel {
         if ui.input(|i| i.pointer.any_pressed()) && matches!(self.error, Some((Some(_), _))) {
             self.error = None;
         }
+        // The actions first (in view at 1024×640), then the fields, then the A/B table.
+        self.actions_ui(ui, session);
+        ui.separator();
         let locked = session.pose_locked();
         let mut edit = None;
         for field in Field::ALL {
@@ -296,9 +321,13 @@ impl DesignPanel {
                 // A typed value applies when the field is left (Enter or focus), not at each
                 // keystroke: "120" must not be tried as 1 and 12 on the way.
                 .update_while_editing(false)
-                .max_decimals(4);
+                .max_decimals(field.decimals())
+                .custom_formatter(move |v, _| unsigned_zero(v, field.decimals()));
             let response = ui.add_enabled(!locked, slider).on_hover_text(field.help());
-            if response.changed() && (shown / scale - si).abs() > 1e-15 * si.abs() {
+            // A field hands back its shown (rounded) value when it loses focus: only a value
+            // that differs from what was shown is an edit, so rounding never changes the design.
+            let step = 10f64.powi(field.decimals() as i32);
+            if response.changed() && (shown * step).round() != (si * scale * step).round() {
                 edit = Some((field, shown / scale));
             }
             // A refusal is explained right under the field that was edited, over the rows
@@ -318,6 +347,11 @@ impl DesignPanel {
         if let Some((None, e)) = &self.error {
             ui.colored_label(WARNING, e);
         }
+        self.table_ui(ui, session);
+    }
+
+    /// Save as…, reset, pin as A, and the A/B pane.
+    fn actions_ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         ui.horizontal(|ui| {
             let edit = ui.add(
                 egui::TextEdit::singleline(&mut self.save_path)
@@ -345,14 +379,11 @@ impl DesignPanel {
                 self.reset(session);
             }
         });
-        if let Some(s) = &self.saved {
-            ui.label(s);
-        }
-        self.compare_ui(ui, session);
-    }
-
-    /// Pin as A, and A against the current design B, index by index.
-    fn compare_ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+        // One line always (nothing below moves when it fills): the last save's outcome, whole
+        // on hover and in the log.
+        let line = self.saved.as_deref().unwrap_or(" ");
+        ui.add(egui::Label::new(line).truncate())
+            .on_hover_text(line);
         ui.horizontal(|ui| {
             if ui
                 .button("pin as A")
@@ -364,15 +395,6 @@ impl DesignPanel {
             {
                 self.pin(session);
             }
-            if let Some(m) = session.design_a() {
-                let name = m.name.clone();
-                ui.label(format!("A: {name}"));
-                if ui.small_button("unpin").clicked() {
-                    self.unpin(session);
-                }
-            }
-        });
-        ui.horizontal(|ui| {
             if ui
                 .button("A/B maps and Pareto")
                 .on_hover_text(
@@ -386,11 +408,29 @@ impl DesignPanel {
                     .layout
                     .show(crate::ui::workbench::Pane::Compare);
             }
-            if session.design_a().is_some() {
+        });
+        // One row always, pinned or not, so that the fields below stay where they are.
+        ui.horizontal(|ui| match session.design_a().map(|m| m.name.clone()) {
+            Some(name) => {
+                if ui.small_button("unpin").clicked() {
+                    self.unpin(session);
+                }
                 ui.checkbox(&mut session.state.ghost, "ghost A in 3D")
                     .on_hover_text("Show A as a translucent ghost at B's pose in the 3D view");
+                // Last, cut to the room left (whole on hover).
+                let a = format!("A: {name}");
+                ui.add(egui::Label::new(&a).truncate()).on_hover_text(&a);
+            }
+            None => {
+                ui.weak("A: none pinned");
+                // The row's height, as when it holds its buttons.
+                ui.add_visible(false, egui::Button::new("unpin").small());
             }
         });
+    }
+
+    /// A against the current design B, index by index.
+    fn table_ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         let Some(rows) = self.comparison(session) else {
             return;
         };

@@ -72,7 +72,11 @@ fn nearest(rows: &[ExportRecord], t: f64) -> Option<&ExportRecord> {
 }
 
 /// The plot shown when there is room for one only: a tab of the Plots pane.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+///
+/// Remembered by its variant's name as a string ("Heights"). It loads from that, and from the
+/// index (0, 1, 2) that windows before the tabs were an enum saved; anything else is the
+/// default (the window's remembered state keeps its other fields whatever this one holds).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PlotTab {
     #[default]
     Ici,
@@ -84,12 +88,58 @@ impl PlotTab {
     /// In the order the plots stand side by side.
     pub const ALL: [PlotTab; 3] = [PlotTab::Ici, PlotTab::Forces, PlotTab::Heights];
 
+    /// The name it is remembered by.
+    fn key(self) -> &'static str {
+        match self {
+            PlotTab::Ici => "Ici",
+            PlotTab::Forces => "Forces",
+            PlotTab::Heights => "Heights",
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             PlotTab::Ici => "ICI",
             PlotTab::Forces => "τ",
             PlotTab::Heights => "h",
         }
+    }
+}
+
+impl serde::Serialize for PlotTab {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.key())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for PlotTab {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Tab;
+        impl serde::de::Visitor<'_> for Tab {
+            type Value = PlotTab;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a plot tab's name or index")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<PlotTab, E> {
+                Ok(PlotTab::ALL
+                    .into_iter()
+                    .find(|t| t.key() == v)
+                    .unwrap_or_default())
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<PlotTab, E> {
+                Ok(usize::try_from(v)
+                    .ok()
+                    .and_then(|i| PlotTab::ALL.get(i).copied())
+                    .unwrap_or_default())
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<PlotTab, E> {
+                self.visit_u64(u64::try_from(v).unwrap_or(u64::MAX))
+            }
+            fn visit_unit<E: serde::de::Error>(self) -> Result<PlotTab, E> {
+                Ok(PlotTab::default())
+            }
+        }
+        d.deserialize_any(Tab)
     }
 }
 

@@ -47,9 +47,20 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
         let rb = ui
             .add(slider(&mut b, -60.0..=60.0, "β (°)"))
             .on_hover_text("Tilt about Y");
-        let rz = ui
-            .add(slider(&mut z, (z0 - 40.0)..=(z0 + 40.0), "z (mm)"))
-            .on_hover_text("Platform height");
+        // The home button on z's row, at the panel's right edge: the rows keep their heights.
+        let (rz, home) = ui
+            .horizontal(|ui| {
+                let rz = ui
+                    .add(slider(&mut z, (z0 - 40.0)..=(z0 + 40.0), "z (mm)"))
+                    .on_hover_text("Platform height");
+                let home = ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    ui.button("home pose")
+                        .on_hover_text("α = β = 0 at the mechanism's home height")
+                        .clicked()
+                });
+                (rz, home.inner)
+            })
+            .inner;
         // A field hands back its shown value (three decimals) when it loses focus: only a value
         // that differs from what was shown moves the pose, so rounding never does (it would
         // also clear the edge message).
@@ -73,11 +84,7 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
             },
         );
         session.move_to(target);
-        if ui
-            .button("home pose")
-            .on_hover_text("α = β = 0 at the mechanism's home height")
-            .clicked()
-        {
+        if home {
             let home = session.home();
             session.move_to(home);
         }

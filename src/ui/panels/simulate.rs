@@ -44,7 +44,7 @@ impl Default for SimulateSettings {
 }
 
 /// What the help overlay says of simulate mode.
-pub const SIMULATION_HELP: &str = "The Simulation section integrates the mechanism forward in \
+pub const SIMULATION_HELP: &str = "The Simulate tab integrates the mechanism forward in \
 time under PD control of every slider (K_p, K_d), in slow motion by default. A leg's button \
 steps its set-point: the other two legs move although theirs stay, by about their ICI (the \
 crosstalk). A load on the platform, set at any time, makes the sliders sag until the loops \

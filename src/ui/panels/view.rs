@@ -25,7 +25,7 @@ pub enum ViewAction {
     RenderStill,
 }
 
-/// The View section's own state: the folder field as typed, and why the last one was refused.
+/// The View tab's own state: the folder field as typed, and why the last one was refused.
 #[derive(Default)]
 pub struct ViewPanel {
     folder: Option<String>,
