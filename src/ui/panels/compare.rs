@@ -625,15 +625,24 @@ fn difference_legend(painter: &egui::Painter, rect: Rect, max: f64, ink: Color32
     let bar = map::colour_bar(painter, rect, |u| {
         difference_colour(max * (2.0 * u - 1.0), max)
     });
-    for (d, y) in [
-        (max, bar.top()),
-        (0.0, bar.center().y),
-        (-max, bar.bottom()),
-    ] {
+    // Where A and B agree everywhere there is no scale to give (it read ±0.000): say so.
+    let same = max <= 0.0;
+    let ticks: &[(f64, f32)] = if same {
+        &[(0.0, bar.center().y)]
+    } else {
+        &[(max, bar.top()), (0.0, bar.center().y), (-max, bar.bottom())]
+    };
+    for &(d, y) in ticks {
+        // Significant digits, so that a small difference (1e-4) still reads as a number.
+        let text = match d {
+            0.0 => "0".to_owned(),
+            d if d > 0.0 => format!("+{}", prsviz_core::human::fit(d, 3, 8)),
+            d => prsviz_core::human::fit(d, 3, 8),
+        };
         painter.text(
             egui::pos2(bar.right() + 3.0, y),
             egui::Align2::LEFT_CENTER,
-            format!("{d:+.3}"),
+            text,
             font.clone(),
             ink,
         );
@@ -641,7 +650,11 @@ fn difference_legend(painter: &egui::Painter, rect: Rect, max: f64, ink: Color32
     painter.text(
         egui::pos2(bar.left(), bar.bottom() + 8.0),
         egui::Align2::LEFT_TOP,
-        "B − A\nblue: B less\ncoupled",
+        if same {
+            "B − A = 0:\nthe same ICI\neverywhere"
+        } else {
+            "B − A\nblue: B less\ncoupled"
+        },
         font,
         ink,
     );
