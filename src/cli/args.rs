@@ -64,6 +64,14 @@ pub enum Command {
     /// that leaves the workspace or meets a singular J stops there: the rows computed so far are
     /// written and the command exits 1 naming the time, the leg and the reason.
     Simulate(SimulateArgs),
+    /// The crosstalk matrix at a pose held by slider PD: step each leg's set-point in turn and
+    /// report every leg's peak, simulated and from the linearised closed loop.
+    ///
+    /// Row i is leg i stepped by --step at t = 0 from rest: X[i][j] (j ≠ i) is the peak of
+    /// |h_j − h_ref,j| over the transient, X[i][i] leg i's overshoot beyond its new set-point.
+    /// Beside them the indices that might predict it: ICI, δ and κ_ij = |M_g(i,j)| / M_g(j,j).
+    /// docs/crosstalk.md.
+    Crosstalk(CrosstalkArgs),
     /// Write the mechanism as a MuJoCo model (MJCF): the platform on a free joint, a slide and a
     /// hinge per leg, the spherical joints as `connect` equalities, force motors on the slides.
     ///
@@ -396,6 +404,27 @@ pub struct SimulateArgs {
     /// Output CSV file (`-` for standard output).
     #[arg(long)]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct CrosstalkArgs {
+    /// The held pose.
+    #[command(flatten)]
+    pub pose: PoseCoords,
+    /// PD proportional gain K_p (N/m): one value or K1,K2,K3.
+    #[arg(long, default_value = "2000", value_parser = parse::per_leg, allow_hyphen_values = true)]
+    pub kp: [f64; 3],
+    /// PD derivative gain K_d (N·s/m): one value or K1,K2,K3.
+    #[arg(long, default_value = "4", value_parser = parse::per_leg, allow_hyphen_values = true)]
+    pub kd: [f64; 3],
+    /// The set-point step S (m, or with `mm`), each leg in turn.
+    #[arg(long, default_value = "1mm", value_parser = parse::travel, allow_hyphen_values = true)]
+    pub step: f64,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }

@@ -5,6 +5,7 @@
 
 pub mod args;
 mod check;
+mod crosstalk;
 mod design;
 pub mod export;
 pub mod mjcf;
@@ -48,6 +49,7 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Some(Command::Check(a)) => check::CheckConfig::resolve(&a)?.run(),
         Some(Command::Simulate(a)) => simulate::SimulateConfig::resolve(&a)?.run(),
+        Some(Command::Crosstalk(a)) => crosstalk::CrosstalkConfig::resolve(&a)?.run(),
         Some(Command::Mjcf(a)) => mjcf::MjcfConfig::resolve(&a)?.run(),
         Some(Command::Design(args::DesignCommand::Evaluate(a))) => {
             design::EvaluateConfig::resolve(&a)?.run()

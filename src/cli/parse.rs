@@ -49,6 +49,26 @@ pub fn length(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+/// A slider travel in metres, or with `mm`; finite and not zero (a step).
+pub fn travel(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let v = match t.strip_suffix("mm") {
+        Some(mm) => mm.trim().parse::<f64>().map(|v| v * 1e-3),
+        None => t.strip_suffix('m').unwrap_or(t).trim().parse::<f64>(),
+    }
+    .map_err(|_| format!("`{s}` is not a travel (metres, or with `mm`)"))?;
+    if !v.is_finite() || v == 0.0 {
+        return Err(format!("`{s}`: the step must be finite and not zero"));
+    }
+    if v.abs() > physical::MAX_LENGTH_M {
+        return Err(format!(
+            "`{s}`: a length must be within ±{} m",
+            physical::MAX_LENGTH_M
+        ));
+    }
+    Ok(v)
+}
+
 fn finite_f32(s: &str, what: &str) -> Result<f32, String> {
     let v: f32 = s
         .trim()

@@ -12,6 +12,7 @@ mod common;
 
 mod batch;
 mod cli;
+mod crosstalk;
 mod design;
 mod hardening;
 mod inclined;

@@ -28,6 +28,7 @@
 )]
 
 pub mod choice;
+pub mod crosstalk;
 pub mod design;
 pub mod export;
 pub mod human;

@@ -630,7 +630,11 @@ fn difference_legend(painter: &egui::Painter, rect: Rect, max: f64, ink: Color32
     let ticks: &[(f64, f32)] = if same {
         &[(0.0, bar.center().y)]
     } else {
-        &[(max, bar.top()), (0.0, bar.center().y), (-max, bar.bottom())]
+        &[
+            (max, bar.top()),
+            (0.0, bar.center().y),
+            (-max, bar.bottom()),
+        ]
     };
     for &(d, y) in ticks {
         // Significant digits, so that a small difference (1e-4) still reads as a number.

@@ -303,6 +303,7 @@ impl System<f64, Vector7> for Rhs<'_, '_> {
 
 /// A simulation that advances in time: the command line runs it to the end, the window a
 /// frame's worth at a time.
+#[derive(Clone)]
 pub struct Simulator {
     mech: Mechanism,
     actuation: Actuation,

@@ -1,0 +1,203 @@
+use nalgebra::{Matrix3, Vector3};
+
+use super::*;
+use crate::model::dynamics;
+use crate::model::kinematics::Kinematics;
+
+fn gains() -> PdGains {
+    PdGains {
+        kp_n_per_m: [2000.0; 3],
+        kd_ns_per_m: [4.0; 3],
+    }
+}
+
+fn poses(mech: &Mechanism) -> Vec<Pose> {
+    let z0 = mech.geometry.home_z_m;
+    vec![
+        Pose::new(0.0, 0.0, z0),
+        Pose::new(0.157, -0.279, z0),
+        Pose::new(0.349, 0.349, z0 + 0.004),
+        Pose::new(-0.2, 0.1, z0 - 0.003),
+    ]
+}
+
+/// K_geo, analytic, against central differences of G(q) − J(q)ᵀ τ with τ held.
+#[test]
+fn geometric_stiffness_is_the_derivative_of_the_unbalanced_force() {
+    for mech in [
+        Mechanism::paper(),
+        Mechanism::preset("paper-rails-75deg").unwrap(),
+    ] {
+        for pose in poses(&mech) {
+            let kin = Kinematics::at(&mech, pose).unwrap();
+            let tau = Vector3::new(0.31, -0.12, 0.44);
+            let k = geometric_stiffness(&mech, &kin, &kin.second_order(&mech), &tau);
+            let unbalanced = |q: Vector3<f64>| {
+                let kin = Kinematics::at(&mech, Pose::from_vector(&q)).unwrap();
+                dynamics::gravity_vector(&mech, &kin) - kin.jacobian.tr_mul(&tau)
+            };
+            let q = pose.to_vector();
+            let h = 1e-5;
+            let fd = Matrix3::from_fn(|r, c| {
+                let mut dq = Vector3::zeros();
+                dq[c] = h;
+                (unbalanced(q + dq)[r] - unbalanced(q - dq)[r]) / (2.0 * h)
+            });
+            let scale = fd.amax();
+            assert!(
+                (k - fd).amax() <= 1e-7 * scale,
+                "{} at {pose:?}: analytic {k} finite differences {fd}",
+                mech.name
+            );
+        }
+    }
+}
+
+/// As S → 0 the simulated crosstalk tends to the linearised loop's, at first order in S: a
+/// step ten times smaller parts them ten times less. (Measured at this pose, leg 1 stepped:
+/// the smallest entry, leg 2's 8.4 µm linear, is 16.7 µm simulated at 1 mm, 1.089× at 0.1 mm,
+/// 1.0088× at 10 µm, 1.00088× at 1 µm; the larger entries part 0.8 % and 1.8 % at 1 mm.)
+#[test]
+fn the_simulated_crosstalk_tends_to_the_linear_one_as_the_step_shrinks() {
+    let mech = Mechanism::paper();
+    let settings = CrosstalkSettings::default();
+    let pose = Pose::new(0.157, -0.279, mech.geometry.home_z_m);
+    let lin = LinearLoop::at(&mech, pose, &gains()).unwrap();
+    let timing = lin.timing(&settings).unwrap();
+    let parting = |step: f64| -> [f64; 3] {
+        let nl = nonlinear_row(&mech, pose, &gains(), 0, step, timing).unwrap();
+        let li = lin.crosstalk_row(0, step, &settings).unwrap();
+        std::array::from_fn(|j| nl[j] / li[j] - 1.0)
+    };
+    let (coarse, fine, finest) = (parting(1e-4), parting(1e-5), parting(1e-6));
+    for j in 0..3 {
+        assert!(
+            finest[j].abs() < 1e-3,
+            "at 1 µm the routes part by {finest:?}"
+        );
+        for (a, b) in [(coarse[j], fine[j]), (fine[j], finest[j])] {
+            let order = a / b;
+            assert!(
+                (8.0..12.5).contains(&order),
+                "leg {j}: parting {coarse:?} at 0.1 mm, {fine:?} at 10 µm, {finest:?} at 1 µm: \
+                 not first order"
+            );
+        }
+    }
+}
+
+/// The linear response's peaks against its own closed form sampled every microsecond: the
+/// refined peak is at least every sample's value and within rounding of the densest.
+#[test]
+fn linear_peaks_are_the_continuous_maxima() {
+    let mech = Mechanism::paper();
+    let settings = CrosstalkSettings::default();
+    let pose = Pose::new(0.349, 0.349, mech.geometry.home_z_m);
+    let lin = LinearLoop::at(&mech, pose, &gains()).unwrap();
+    let step = 1e-3;
+    let row = lin.crosstalk_row(1, step, &settings).unwrap();
+    let (duration, _) = lin.timing(&settings).unwrap();
+    let mut u = Vector3::zeros();
+    u[1] = step;
+    let dq_inf = lin.stiffness.lu().solve(&(lin.input * u)).unwrap();
+    let mut x_inf = nalgebra::Vector6::zeros();
+    x_inf.fixed_rows_mut::<3>(0).copy_from(&dq_inf);
+    let mut dense = [0.0f64; 3];
+    let n = (duration * 1e6) as usize;
+    let phi = (lin.state_matrix * 1e-6).exp();
+    let mut d = -x_inf;
+    for _ in 0..=n {
+        let x = x_inf + d;
+        let e = lin.jacobian * x.fixed_rows::<3>(0).into_owned() - u;
+        dense[0] = dense[0].max(e[0].abs());
+        dense[2] = dense[2].max(e[2].abs());
+        dense[1] = dense[1].max(e[1] * step.signum());
+        d = phi * d;
+    }
+    // Samples 1 µs apart miss a peak by at most ½ ω² (0.5 µs)² of it (ω the fastest
+    // oscillation): the refined peak may exceed theirs by that, never fall below.
+    let resolution = 0.5 * (lin.fastest_oscillation_rad_s() * 0.5e-6).powi(2);
+    for j in 0..3 {
+        assert!(
+            row[j] >= dense[j] - 1e-15 && row[j] - dense[j] <= 2.0 * resolution * row[j].abs(),
+            "leg {j}: refined {} dense {}",
+            row[j],
+            dense[j]
+        );
+    }
+    assert!(row[0] > 1e-6 && row[2] > 1e-6, "{row:?}");
+}
+
+/// The simulated peaks are the integrator's continuous maxima: the same whether the run is
+/// sampled at the loop's spacing or eight times closer (each refined between its samples).
+#[test]
+fn simulated_peaks_are_found_between_samples() {
+    let mech = Mechanism::paper();
+    let settings = CrosstalkSettings::default();
+    let pose = Pose::new(0.157, -0.279, mech.geometry.home_z_m);
+    let lin = LinearLoop::at(&mech, pose, &gains()).unwrap();
+    let (duration, dt) = lin.timing(&settings).unwrap();
+    let row = nonlinear_row(&mech, pose, &gains(), 0, 1e-3, (duration, dt)).unwrap();
+    let fine = nonlinear_row(&mech, pose, &gains(), 0, 1e-3, (duration, dt / 8.0)).unwrap();
+    for j in 0..3 {
+        assert!(
+            (row[j] - fine[j]).abs() <= 1e-9 * row[j].abs().max(1e-9),
+            "leg {j}: {} against {}",
+            row[j],
+            fine[j]
+        );
+    }
+}
+
+/// At the paper's home the three-fold symmetry makes legs 2 and 3 equally disturbed by leg 1,
+/// and every row a rotation of the first.
+#[test]
+fn the_home_pose_is_symmetric() {
+    let mech = Mechanism::paper();
+    let report = CrosstalkReport::at(
+        &mech,
+        Pose::new(0.0, 0.0, mech.geometry.home_z_m),
+        &gains(),
+        1e-3,
+        &CrosstalkSettings::default(),
+    )
+    .unwrap();
+    for x in [report.linear_m, report.nonlinear_m] {
+        let off = x[0][1];
+        assert!(off > 1e-6, "{x:?}");
+        for (i, row) in x.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                let expected = if i == j { x[0][0] } else { off };
+                assert!((v - expected).abs() <= 1e-6 * off, "{x:?}");
+            }
+        }
+    }
+    for i in 0..3 {
+        assert!((report.kappa[i][i] - 1.0).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn bad_steps_and_unstable_loops_are_refused() {
+    let mech = Mechanism::paper();
+    let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let s = CrosstalkSettings::default();
+    for step in [0.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            CrosstalkReport::at(&mech, home, &gains(), step, &s),
+            Err(CrosstalkError::Step { .. })
+        ));
+    }
+    let undamped = PdGains {
+        kp_n_per_m: [2000.0; 3],
+        kd_ns_per_m: [0.0; 3],
+    };
+    let err = CrosstalkReport::at(&mech, home, &undamped, 1e-3, &s).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            CrosstalkError::Unstable { .. } | CrosstalkError::TooSlow { .. }
+        ),
+        "{err}"
+    );
+}
