@@ -67,8 +67,8 @@ pub enum Command {
     /// The crosstalk matrix at a pose held by slider PD: step each leg's set-point in turn and
     /// report every leg's peak, simulated and from the linearised closed loop.
     ///
-    /// Row i is leg i stepped by --step at t = 0 from rest: X[i][j] (j ≠ i) is the peak of
-    /// |h_j − h_ref,j| over the transient, X[i][i] leg i's overshoot beyond its new set-point.
+    /// Row i is leg i stepped by --step at t = 0 from rest: X_ij (j ≠ i) is the peak of
+    /// |h_j − h_ref,j| over the transient, X_ii leg i's overshoot beyond its new set-point.
     /// Beside them the indices that might predict it: ICI, δ and κ_ij = |M_g(i,j)| / M_g(j,j).
     /// docs/crosstalk.md.
     Crosstalk(CrosstalkArgs),

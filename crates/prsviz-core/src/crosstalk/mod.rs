@@ -2,9 +2,9 @@
 //!
 //! At a pose held at rest under PD control of every slider (with the static forces as
 //! feedforward, as `simulate --control pd` holds a pose), step one leg's set-point by S at t = 0
-//! and watch all three legs. Row i of the crosstalk matrix X is leg i stepped: X[i][j] (j ≠ i)
+//! and watch all three legs. Row i of the crosstalk matrix X is leg i stepped: `X[i][j]` (j ≠ i)
 //! is the peak of |h_j − h_ref,j| over the transient, the disturbance of a leg whose set-point
-//! never moved; X[i][i] is leg i's peak overshoot beyond its new set-point (0 when it never
+//! never moved; `X[i][i]` is leg i's peak overshoot beyond its new set-point (0 when it never
 //! passes it). Two routes give X:
 //!
 //! - [`nonlinear`]: the forward simulation (`simulate`'s model and integrator), each peak
