@@ -322,5 +322,71 @@ fn simulation(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, per_pose, sweep_grid, design_study, simulation);
+/// The crosstalk matrix: one pose by both routes, and the linearised 121 × 121 map (the
+/// issue's bound: at most 1 s on the 2-core machine).
+fn crosstalk(c: &mut Criterion) {
+    use prsviz_core::crosstalk::{CrosstalkSettings, LinearLoop, map};
+    use prsviz_core::simulate::PdGains;
+    let mech = Mechanism::paper();
+    let gains = PdGains {
+        kp_n_per_m: [2000.0; 3],
+        kd_ns_per_m: [4.0; 3],
+    };
+    let settings = CrosstalkSettings::default();
+    let pose = Pose::new(0.157, -0.279, mech.geometry.home_z_m);
+    let mut g = c.benchmark_group("crosstalk");
+    g.sample_size(10);
+    g.bench_function("linear_one_pose", |b| {
+        b.iter(|| {
+            let lin = LinearLoop::at(&mech, black_box(pose), &gains).unwrap();
+            black_box(lin.crosstalk(1e-3, &settings).unwrap())
+        })
+    });
+    g.bench_function("simulated_one_pose", |b| {
+        let lin = LinearLoop::at(&mech, pose, &gains).unwrap();
+        b.iter(|| {
+            black_box(
+                prsviz_core::crosstalk::nonlinear(
+                    &mech,
+                    &prsviz_core::crosstalk::Controller::Pd,
+                    pose,
+                    &lin,
+                    &gains,
+                    1e-3,
+                    &settings,
+                )
+                .unwrap(),
+            )
+        })
+    });
+    let tilts: Vec<f64> = (0..121)
+        .map(|k| (-45.0 + 0.75 * k as f64).to_radians())
+        .collect();
+    g.throughput(Throughput::Elements(121 * 121));
+    g.bench_function("linear_map_121x121", |b| {
+        b.iter(|| {
+            let cells = map::linear_map(
+                &mech,
+                &tilts,
+                &tilts,
+                mech.geometry.home_z_m,
+                &gains,
+                1e-3,
+                &settings,
+            )
+            .unwrap();
+            black_box(cells.len())
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    per_pose,
+    sweep_grid,
+    design_study,
+    simulation,
+    crosstalk
+);
 criterion_main!(benches);

@@ -311,6 +311,7 @@ pub fn reproduce(dir: &Path) -> Result<usize> {
     let (section, written) = optimum_section(dir)?;
     report += &section;
     files += written;
+    report += &crosstalk_section(&presets)?;
     write_atomically(&dir.join("REPORT.md"), |out| {
         Ok(out.write_all(report.as_bytes())?)
     })?;
@@ -701,4 +702,93 @@ fn optimum_section(dir: &Path) -> Result<(String, usize)> {
         best.log.len()
     );
     Ok((o, 3))
+}
+
+/// The study grid of "Does the ICI predict crosstalk?": α, β ∈ ±30°, 21 × 21, home height.
+const STUDY_TILTS: (f64, usize) = (30.0, 21);
+
+/// "Does the ICI predict crosstalk?": over the workspace of each preset, the Spearman rank
+/// correlation of each candidate index with the crosstalk X (linearised, slider PD at
+/// `prsviz crosstalk`'s default gains) it should predict (docs/crosstalk.md).
+fn crosstalk_section(presets: &[&str]) -> Result<String> {
+    use prsviz_core::crosstalk::{CrosstalkSettings, study};
+    let gains = prsviz_core::simulate::PdGains {
+        kp_n_per_m: [2000.0; 3],
+        kd_ns_per_m: [4.0; 3],
+    };
+    let (half, n) = STUDY_TILTS;
+    let tilts: Vec<f64> = (0..n)
+        .map(|k| (-half + 2.0 * half * k as f64 / (n - 1) as f64).to_radians())
+        .collect();
+    let mut results = Vec::new();
+    for preset in presets {
+        let mech = Mechanism::preset(preset)?;
+        let cells = study::linear_cells(&mech, &tilts, &gains, &CrosstalkSettings::default());
+        results.push((preset, study::correlate(&mech, &cells)));
+    }
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "\n## Does the ICI predict crosstalk?\n\n\
+         Under slider PD (K_p = 2000 N/m, K_d = 4 N·s/m, static feedforward), a 1 mm step of leg \
+         i's set-point disturbs leg j by X_ij (`prsviz crosstalk`, docs/crosstalk.md). Over α, β \
+         ∈ ±{half}° ({n} × {n}, home height, the poses where the ICI is meaningful), each \
+         candidate index's Spearman rank correlation with the crosstalk it should predict: \
+         X_ij itself, every ordered pair i ≠ j of every pose; and the total Σ_j X_ij that one \
+         leg's step causes. X here is the linearised loop's, which agrees with the simulation to \
+         about 2 % on large entries but can be half the simulated value on the smallest \
+         (docs/crosstalk.md, \"How the two routes agree\"); 1 is a perfect ranking, 0 none, \
+         negative the wrong way round. With the same gains on every leg the linearised X is \
+         symmetric (X_ij = X_ji: the loop's transfer matrix is), so an index of the disturbed \
+         leg and the same index of the stepped leg rank it alike; the simulated X is not quite \
+         symmetric.\n"
+    );
+    let header = |o: &mut String, what: &str| {
+        let _ = write!(o, "| {what} |");
+        for (p, c) in &results {
+            let _ = write!(o, " `{p}` ({} poses) |", c.poses);
+        }
+        let _ = writeln!(o);
+        let _ = writeln!(o, "|---|{}", "---|".repeat(results.len()));
+    };
+    let show = |r: Option<f64>| r.map_or_else(|| "—".to_owned(), |r| format!("{r:+.3}"));
+    header(&mut o, "predicts X_ij (leg j disturbed by leg i)");
+    // A `|` inside a table cell is escaped.
+    let cell = |name: &str| name.replace('|', "\\|");
+    for (k, name) in study::PAIR_CANDIDATES.iter().enumerate() {
+        let _ = write!(o, "| {} |", cell(name));
+        for (_, c) in &results {
+            let _ = write!(o, " {} |", show(c.pair[k].1));
+        }
+        let _ = writeln!(o);
+    }
+    let _ = writeln!(o);
+    header(&mut o, "predicts Σ_j X_ij (all that leg i's step disturbs)");
+    for (k, name) in study::ROW_CANDIDATES.iter().enumerate() {
+        let _ = write!(o, "| {} |", cell(name));
+        for (_, c) in &results {
+            let _ = write!(o, " {} |", show(c.row[k].1));
+        }
+        let _ = writeln!(o);
+    }
+    // Which predicts best, said plainly: the largest |ρ| of each table, for each preset.
+    let best = |list: &[(&'static str, Option<f64>)]| {
+        list.iter()
+            .filter_map(|(n, r)| Some((*n, (*r)?)))
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+    };
+    let _ = writeln!(o);
+    for (p, c) in &results {
+        let ici_j = c.pair[0].1;
+        if let (Some((name, r)), Some((row_name, row_r))) = (best(&c.pair), best(&c.row)) {
+            let _ = writeln!(
+                o,
+                "For `{p}`: the disturbance of one leg by another is best ranked by {name} \
+                 (ρ = {r:+.3}); the disturbed leg's own ICI ranks it at {}. All that a step \
+                 disturbs is best ranked by {row_name} (ρ = {row_r:+.3}).",
+                show(ici_j)
+            );
+        }
+    }
+    Ok(o)
 }

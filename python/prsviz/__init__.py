@@ -9,7 +9,7 @@ index, computed by the same Rust code as the ``prsviz`` command line, to the bit
 (2, 3, 3, 3)
 
 Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`design_indices`,
-:func:`simulate`, :func:`mjcf`; designs: :meth:`Mechanism.with_fields`. Errors: ``TypeError``
+:func:`simulate`, :func:`mjcf`, :func:`crosstalk`, :func:`crosstalk_map`; designs: :meth:`Mechanism.with_fields`. Errors: ``TypeError``
 (a wrong type) and ``ValueError`` (a wrong value), each naming the parameter;
 ``FileNotFoundError`` (a missing file); :class:`PoseError` (a ``ValueError``: a pose the
 mechanism cannot take) and :class:`SimulationStopped` (a ``PoseError``: a simulation that stopped
@@ -27,6 +27,8 @@ from ._prsviz import (
     SimulationStopped,
     TrajectoryWarning,
     __version__,
+    crosstalk,
+    crosstalk_map,
     design_indices,
     export,
     mjcf,
@@ -42,6 +44,8 @@ __all__ = [
     "SimulationStopped",
     "TrajectoryWarning",
     "__version__",
+    "crosstalk",
+    "crosstalk_map",
     "design_indices",
     "export",
     "mjcf",

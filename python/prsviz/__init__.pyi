@@ -13,6 +13,8 @@ __all__ = [
     "SimulationStopped",
     "TrajectoryWarning",
     "__version__",
+    "crosstalk",
+    "crosstalk_map",
     "design_indices",
     "export",
     "mjcf",
@@ -167,7 +169,7 @@ def simulate(
     alpha: _Real = 0.0,
     beta: _Real = 0.0,
     z: Optional[_Real] = None,
-    control: Optional[Literal["open-loop", "pd", "none"]] = None,
+    control: Optional[Literal["open-loop", "pd", "computed-torque", "none"]] = None,
     kp: Optional[_PerLeg] = None,
     kd: Optional[_PerLeg] = None,
     feedforward: Literal["reference", "gravity", "none"] = "reference",
@@ -175,6 +177,7 @@ def simulate(
     duration: Optional[_Real] = None,
     samples: Optional[int] = None,
     wrench: Optional[Sequence[_Real]] = None,
+    controller: Optional[Mechanism] = None,
 ) -> dict[str, npt.NDArray[np.float64]]:
     """The forward simulation, as ``prsviz simulate`` runs it: the ``simulate`` CSV's columns
     (``export``'s of the simulated motion, then href1..3, err1..3, energy_j). A trajectory is
@@ -182,6 +185,40 @@ def simulate(
     or one value); without one the pose alpha, beta, z (default 0, 0, home) is held.
     ``steps``: set-point steps, ``"1=2mm@0.05"`` or ``(leg, delta_m, at_s)``. Raises
     :class:`SimulationStopped` when the run stops early."""
+
+def crosstalk(
+    mech: Mechanism,
+    alpha: _Real = 0.0,
+    beta: _Real = 0.0,
+    z: Optional[_Real] = None,
+    *,
+    kp: _PerLeg = 2000.0,
+    kd: _PerLeg = 4.0,
+    step: _Real = 0.001,
+    control: Literal["pd", "computed-torque"] = "pd",
+    controller: Optional[Mechanism] = None,
+) -> dict[str, Any]:
+    """The crosstalk matrix at a pose held by slider PD, as ``prsviz crosstalk --json`` prints
+    it: ``nonlinear_m`` (simulated) and ``linear_m`` (linearised), (3, 3) float64 with row i the
+    leg stepped by ``step`` m; ``ici``, ``delta`` (3,), ``kappa`` (3, 3), ``poles_per_s`` (6, 2);
+    ``pose``, ``start_pose`` and ``gains`` dicts; ``step_m``, ``duration_secs``,
+    ``decay_fraction`` floats; ``control`` and ``controller_mechanism`` (computed torque's
+    model's name, else None)."""
+
+def crosstalk_map(
+    mech: Mechanism,
+    alpha: _Reals,
+    beta: _Reals,
+    z: Optional[_Real] = None,
+    *,
+    kp: _PerLeg = 2000.0,
+    kd: _PerLeg = 4.0,
+    step: _Real = 0.001,
+) -> dict[str, npt.NDArray[np.float64]]:
+    """The linearised crosstalk over alpha × beta at height z: ``crosstalk_max_m``,
+    ``crosstalk_mean_m``, ``kappa_max``, ``ici_max``, ``detJ`` shaped as the grid and
+    ``linear_m`` (*grid, 3, 3); NaN where the pose cannot be reached or the loop does not
+    settle."""
 
 def mjcf(mech: Mechanism, timestep: _Real = 0.0001) -> str:
     """The mechanism as a MuJoCo model (MJCF text), as ``prsviz mjcf`` writes it (timestep

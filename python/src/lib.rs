@@ -752,10 +752,10 @@ fn setpoint_step(v: &Bound<'_, PyAny>) -> PyResult<SetpointStep> {
 #[pyfunction]
 #[pyo3(signature = (mech, trajectory=None, *, alpha=None, beta=None, z=None, control=None,
     kp=None, kd=None, feedforward=None, steps=None, duration=None, samples=None,
-    wrench=None),
+    wrench=None, controller=None),
     text_signature = "(mech, trajectory=None, *, alpha=0.0, beta=0.0, z=None, control=None, \
     kp=None, kd=None, feedforward='reference', steps=None, duration=None, samples=None, \
-    wrench=None)")]
+    wrench=None, controller=None)")]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -772,6 +772,7 @@ fn simulate<'py>(
     duration: Option<&Bound<'py, PyAny>>,
     samples: Option<&Bound<'py, PyAny>>,
     wrench: Option<&Bound<'py, PyAny>>,
+    controller: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mech = mechanism(mech)?;
     let mech = mech.get();
@@ -816,6 +817,21 @@ fn simulate<'py>(
                 force_n: nalgebra::Vector3::new(w[0], w[1], w[2]),
                 moment_nm: nalgebra::Vector3::new(w[3], w[4], w[5]),
             }),
+        controller: match given(controller) {
+            Some(c) => Some(
+                c.cast::<PyMechanism>()
+                    .map_err(|_| {
+                        PyTypeError::new_err(format!(
+                            "controller must be a prsviz.Mechanism, not {}",
+                            args::type_name(&c)
+                        ))
+                    })?
+                    .get()
+                    .inner
+                    .clone(),
+            ),
+            None => None,
+        },
     };
     // A held pose the mechanism cannot take, or a trajectory it cannot follow, is a PoseError;
     // anything else a ValueError.
@@ -843,6 +859,267 @@ fn simulate<'py>(
             Err(err)
         }
     }
+}
+
+/// The gains and step of `crosstalk` and `crosstalk_map`: K_p and K_d per slider (default
+/// 2000 N/m and 4 N·s/m, `prsviz crosstalk`'s), the step in metres (default 1 mm).
+fn crosstalk_loop(
+    kp: Option<&Bound<'_, PyAny>>,
+    kd: Option<&Bound<'_, PyAny>>,
+    step: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(prsviz_core::simulate::PdGains, f64)> {
+    use prsviz_core::limits::physical;
+    fn given<'py>(v: Option<&Bound<'py, PyAny>>) -> Option<Bound<'py, PyAny>> {
+        v.filter(|v| !v.is_none()).cloned()
+    }
+    let kp = given(kp)
+        .map(|k| args::per_leg("kp", &k))
+        .transpose()?
+        .unwrap_or([2000.0; 3]);
+    let kd = given(kd)
+        .map(|k| args::per_leg("kd", &k))
+        .transpose()?
+        .unwrap_or([4.0; 3]);
+    prsviz_core::simulate::plan::check_gains("kp", Some(kp), physical::MAX_STIFFNESS_N_PER_M)
+        .map_err(value_error)?;
+    prsviz_core::simulate::plan::check_gains("kd", Some(kd), physical::MAX_DAMPING_NS_PER_M)
+        .map_err(value_error)?;
+    let step_m = args::real_opt("step", step)?.unwrap_or(1e-3);
+    if !(step_m.is_finite() && step_m != 0.0 && step_m.abs() <= physical::MAX_LENGTH_M) {
+        return Err(PyValueError::new_err(format!(
+            "step must be a finite travel, not zero, within ±{} m, got {step_m}",
+            physical::MAX_LENGTH_M
+        )));
+    }
+    Ok((
+        prsviz_core::simulate::PdGains {
+            kp_n_per_m: kp,
+            kd_ns_per_m: kd,
+        },
+        step_m,
+    ))
+}
+
+/// A crosstalk error as Python sees it: a pose the mechanism cannot take (or a run that leaves
+/// its workspace) is a PoseError; a loop that does not settle a ValueError naming kp and kd.
+fn crosstalk_error(e: prsviz_core::crosstalk::CrosstalkError) -> PyErr {
+    use prsviz_core::crosstalk::CrosstalkError as E;
+    match e {
+        E::Unstable { .. } | E::TooSlow { .. } => PyValueError::new_err(format!("kp, kd: {e}")),
+        E::Step { .. } => PyValueError::new_err(format!("step: {e}")),
+        other => pose_error(other),
+    }
+}
+
+/// (3, 3) float64.
+fn matrix_array<'py>(py: Python<'py>, m: &[[f64; 3]; 3]) -> PyResult<Bound<'py, PyAny>> {
+    let flat: Vec<f64> = m.iter().flatten().copied().collect();
+    Ok(shaped(IxDyn(&[3, 3]), flat)?.into_pyarray(py).into_any())
+}
+
+/// The crosstalk matrix at a pose held by slider PD, as `prsviz crosstalk --json` prints it
+/// (docs/crosstalk.md): each leg's set-point stepped by `step` (m) in turn; `nonlinear_m` from
+/// the simulation and `linear_m` from the linearised loop, (3, 3) with row i the stepped leg;
+/// `ici`, `delta` (3,), `kappa` (3, 3), `poles_per_s` (6, 2) arrays; `pose` and `gains` dicts;
+/// `step_m`, `duration_secs`, `decay_fraction` floats.
+#[pyfunction]
+#[pyo3(signature = (mech, alpha=None, beta=None, z=None, *, kp=None, kd=None, step=None,
+    control=None, controller=None),
+    text_signature = "(mech, alpha=0.0, beta=0.0, z=None, *, kp=2000.0, kd=4.0, step=0.001, \
+    control='pd', controller=None)")]
+#[allow(clippy::too_many_arguments)]
+fn crosstalk<'py>(
+    py: Python<'py>,
+    mech: &Bound<'py, PyAny>,
+    alpha: Option<&Bound<'py, PyAny>>,
+    beta: Option<&Bound<'py, PyAny>>,
+    z: Option<&Bound<'py, PyAny>>,
+    kp: Option<&Bound<'py, PyAny>>,
+    kd: Option<&Bound<'py, PyAny>>,
+    step: Option<&Bound<'py, PyAny>>,
+    control: Option<&Bound<'py, PyAny>>,
+    controller: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mech = mechanism(mech)?;
+    let mech = mech.get();
+    let m = &mech.inner;
+    let pose = Pose::new(
+        args::real_opt("alpha", alpha)?.unwrap_or(0.0),
+        args::real_opt("beta", beta)?.unwrap_or(0.0),
+        args::real_opt("z", z)?.unwrap_or(m.geometry.home_z_m),
+    );
+    let (gains, step_m) = crosstalk_loop(kp, kd, step)?;
+    let kind = control
+        .filter(|c| !c.is_none())
+        .map(|c| named::<ControlKind>("control", c))
+        .transpose()?
+        .unwrap_or(ControlKind::Pd);
+    let model = match controller.filter(|c| !c.is_none()) {
+        Some(c) => Some(
+            c.cast::<PyMechanism>()
+                .map_err(|_| {
+                    PyTypeError::new_err(format!(
+                        "controller must be a prsviz.Mechanism, not {}",
+                        args::type_name(c)
+                    ))
+                })?
+                .get()
+                .inner
+                .clone(),
+        ),
+        None => None,
+    };
+    let controller = match (kind, model) {
+        (ControlKind::Pd, None) => prsviz_core::crosstalk::Controller::Pd,
+        (ControlKind::Pd, Some(_)) => {
+            return Err(PyValueError::new_err(
+                "controller is for control=\"computed-torque\"",
+            ));
+        }
+        (ControlKind::ComputedTorque, model) => {
+            let model = model.unwrap_or_else(|| m.clone());
+            if !prsviz_core::simulate::same_kinematics(m, &model) {
+                return Err(PyValueError::new_err(format!(
+                    "controller `{}`: its geometry and gravity must be the plant's (`{}`); the \
+                     controller's model may differ in masses and inertias only",
+                    model.name, m.name
+                )));
+            }
+            prsviz_core::crosstalk::Controller::ComputedTorque {
+                model: Box::new(model),
+            }
+        }
+        (other, _) => {
+            return Err(PyValueError::new_err(format!(
+                "control must be \"pd\" or \"computed-torque\" for crosstalk, got {:?}",
+                other.name()
+            )));
+        }
+    };
+    let r = compute(py, || {
+        prsviz_core::crosstalk::CrosstalkReport::at(
+            m,
+            pose,
+            &controller,
+            &gains,
+            step_m,
+            &prsviz_core::crosstalk::CrosstalkSettings::default(),
+        )
+    })?
+    .map_err(crosstalk_error)?;
+    let out = PyDict::new(py);
+    out.set_item("nonlinear_m", matrix_array(py, &r.nonlinear_m)?)?;
+    out.set_item("linear_m", matrix_array(py, &r.linear_m)?)?;
+    out.set_item("kappa", matrix_array(py, &r.kappa)?)?;
+    out.set_item("ici", r.ici.to_vec().into_pyarray(py))?;
+    out.set_item("delta", r.delta.to_vec().into_pyarray(py))?;
+    let poles: Vec<f64> = r.poles_per_s.iter().flatten().copied().collect();
+    out.set_item(
+        "poles_per_s",
+        shaped(IxDyn(&[6, 2]), poles)?.into_pyarray(py),
+    )?;
+    let p = PyDict::new(py);
+    p.set_item("alpha_rad", r.pose.alpha_rad)?;
+    p.set_item("beta_rad", r.pose.beta_rad)?;
+    p.set_item("z_m", r.pose.z_m)?;
+    out.set_item("pose", p)?;
+    let g = PyDict::new(py);
+    g.set_item("kp_n_per_m", r.gains.kp_n_per_m.to_vec().into_pyarray(py))?;
+    g.set_item("kd_ns_per_m", r.gains.kd_ns_per_m.to_vec().into_pyarray(py))?;
+    out.set_item("gains", g)?;
+    out.set_item("step_m", r.step_m)?;
+    out.set_item("control", r.control)?;
+    out.set_item("controller_mechanism", r.controller_mechanism.clone())?;
+    let p = PyDict::new(py);
+    p.set_item("alpha_rad", r.start_pose.alpha_rad)?;
+    p.set_item("beta_rad", r.start_pose.beta_rad)?;
+    p.set_item("z_m", r.start_pose.z_m)?;
+    out.set_item("start_pose", p)?;
+    out.set_item("duration_secs", r.duration_secs)?;
+    out.set_item("decay_fraction", r.decay_fraction)?;
+    Ok(out)
+}
+
+/// Bytes a crosstalk map cell returns: five float64 columns and X (9 float64).
+const CROSSTALK_CELL_BYTES: u64 = (5 + 9) * 8;
+
+/// The linearised crosstalk over the grid alpha × beta at height z (each of alpha and beta a
+/// float or a 1-D array; z one float, default home): arrays shaped as the grid (as `sweep`'s),
+/// `crosstalk_max_m` (the largest off-diagonal X), `crosstalk_mean_m`, `kappa_max`, `ici_max`,
+/// `detJ`, and `linear_m` (*grid, 3, 3); NaN where the pose cannot be reached, J is singular or
+/// the loop does not settle. Computed in Rust in parallel.
+#[pyfunction]
+#[pyo3(signature = (mech, alpha, beta, z=None, *, kp=None, kd=None, step=None),
+    text_signature = "(mech, alpha, beta, z=None, *, kp=2000.0, kd=4.0, step=0.001)")]
+#[allow(clippy::too_many_arguments)]
+fn crosstalk_map<'py>(
+    py: Python<'py>,
+    mech: &Bound<'py, PyAny>,
+    alpha: &Bound<'py, PyAny>,
+    beta: &Bound<'py, PyAny>,
+    z: Option<&Bound<'py, PyAny>>,
+    kp: Option<&Bound<'py, PyAny>>,
+    kd: Option<&Bound<'py, PyAny>>,
+    step: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mech = mechanism(mech)?;
+    let mech = mech.get();
+    let m = &mech.inner;
+    let (alphas, alpha_scalar) = values(alpha, "alpha")?;
+    let (betas, beta_scalar) = values(beta, "beta")?;
+    let z_m = args::real_opt("z", z)?.unwrap_or(m.geometry.home_z_m);
+    let (gains, step_m) = crosstalk_loop(kp, kd, step)?;
+    prsviz_core::limits::in_memory(
+        "crosstalk_map: alpha × beta",
+        alphas.len() as u64 * betas.len() as u64,
+        CROSSTALK_CELL_BYTES,
+    )
+    .map_err(value_error)?;
+    let cells = compute(py, || {
+        prsviz_core::crosstalk::map::linear_map(
+            m,
+            &alphas,
+            &betas,
+            z_m,
+            &gains,
+            step_m,
+            &prsviz_core::crosstalk::CrosstalkSettings::default(),
+        )
+    })?
+    .map_err(crosstalk_error)?;
+    let shape: Vec<usize> = [(alphas.len(), alpha_scalar), (betas.len(), beta_scalar)]
+        .into_iter()
+        .filter(|(_, scalar)| !scalar)
+        .map(|(n, _)| n)
+        .collect();
+    let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let out = PyDict::new(py);
+    type Column<'a> = (
+        &'a str,
+        &'a dyn Fn(&prsviz_core::crosstalk::map::MapCell) -> f64,
+    );
+    let columns: [Column; 5] = [
+        ("crosstalk_max_m", &|c| nan(c.largest_m())),
+        ("crosstalk_mean_m", &|c| nan(c.mean_m())),
+        ("kappa_max", &|c| nan(c.kappa_max)),
+        ("ici_max", &|c| nan(c.ici_max)),
+        ("detJ", &|c| nan(c.det_j)),
+    ];
+    for (name, f) in columns {
+        let v: Vec<f64> = cells.iter().map(f).collect();
+        out.set_item(name, shaped(IxDyn(&shape), v)?.into_pyarray(py))?;
+    }
+    let x: Vec<f64> = cells
+        .iter()
+        .flat_map(|c| match c.linear_m {
+            Some(x) => std::array::from_fn::<f64, 9, _>(|k| x[(k / 3, k % 3)]),
+            None => [f64::NAN; 9],
+        })
+        .collect();
+    let mut dims = shape;
+    dims.extend([3, 3]);
+    out.set_item("linear_m", shaped(IxDyn(&dims), x)?.into_pyarray(py))?;
+    Ok(out)
 }
 
 /// The mechanism as a MuJoCo model (MJCF text), as `prsviz mjcf` writes it: load it with
@@ -1206,6 +1483,8 @@ fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design_indices, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(mjcf, m)?)?;
+    m.add_function(wrap_pyfunction!(crosstalk, m)?)?;
+    m.add_function(wrap_pyfunction!(crosstalk_map, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

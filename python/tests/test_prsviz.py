@@ -654,3 +654,69 @@ def test_paths_are_paths_and_text_is_text(tmp_path, monkeypatch):
     mech_file = tmp_path / "m.toml"
     mech_file.write_text(m.to_toml())
     assert prsviz.Mechanism.from_toml(mech_file) == prsviz.Mechanism.from_toml(str(mech_file)) == m
+
+
+def test_crosstalk_is_the_cli_json_as_arrays():
+    m = prsviz.Mechanism.preset("paper")
+    ours = prsviz.crosstalk(m, math.radians(9), math.radians(-16), kp=[2000, 2000, 2500],
+                            kd=4.0, step=5e-4)
+    theirs = json.loads(cli("crosstalk", "--json", "--alpha", "9deg", "--beta", "-16deg",
+                            "--kp", "2000,2000,2500", "--kd", "4", "--step", "0.5mm").stdout)
+    assert set(ours) == set(theirs)
+    for key in ("nonlinear_m", "linear_m", "kappa"):
+        assert ours[key].shape == (3, 3) and ours[key].dtype == np.float64
+        assert np.array_equal(bits(ours[key]), bits(np.array(theirs[key]))), key
+    for key in ("ici", "delta"):
+        assert np.array_equal(bits(ours[key]), bits(np.array(theirs[key]))), key
+    assert ours["poles_per_s"].shape == (6, 2)
+    assert np.array_equal(ours["gains"]["kp_n_per_m"], [2000, 2000, 2500])
+    assert ours["step_m"] == 5e-4 and ours["pose"]["z_m"] == theirs["pose"]["z_m"]
+
+
+def test_crosstalk_map_is_crosstalk_cell_by_cell():
+    m = prsviz.Mechanism.preset("paper")
+    tilts = np.radians([-40.0, 0.0, 9.0])
+    grid = prsviz.crosstalk_map(m, tilts, np.radians([-16.0, 20.0]))
+    assert grid["crosstalk_max_m"].shape == (3, 2) and grid["linear_m"].shape == (3, 2, 3, 3)
+    one = prsviz.crosstalk(m, tilts[2], math.radians(-16))
+    assert np.array_equal(grid["linear_m"][2, 0], one["linear_m"])
+    off = one["linear_m"][~np.eye(3, dtype=bool)]
+    assert grid["crosstalk_max_m"][2, 0] == off.max()
+    assert grid["crosstalk_mean_m"][2, 0] == pytest.approx(off.mean(), rel=1e-15)
+    # α = −40° lies beyond the singularity of J: no crosstalk there, NaN.
+    assert np.isnan(grid["crosstalk_max_m"][0, 0]) and not np.isnan(grid["ici_max"][1, 0])
+    one_row = prsviz.crosstalk_map(m, 0.0, tilts)
+    assert one_row["crosstalk_max_m"].shape == (3,)
+
+
+def test_crosstalk_errors_name_the_parameter():
+    m = prsviz.Mechanism.preset("paper")
+    with pytest.raises(ValueError, match="kp"):
+        prsviz.crosstalk(m, kp=-1.0)
+    with pytest.raises(ValueError, match="kp, kd"):
+        prsviz.crosstalk(m, kd=0.0)
+    with pytest.raises(ValueError, match="step"):
+        prsviz.crosstalk(m, step=0.0)
+    with pytest.raises(TypeError, match="step"):
+        prsviz.crosstalk(m, step="1mm")
+    with pytest.raises(prsviz.PoseError, match="cannot reach"):
+        prsviz.crosstalk(m, alpha=math.radians(80))
+    with pytest.raises(ValueError, match="alpha"):
+        prsviz.crosstalk_map(m, np.zeros((2, 2)), 0.0)
+
+
+def test_computed_torque_with_a_wrong_payload_is_the_cli():
+    m = prsviz.Mechanism.preset("paper")
+    heavy = m.with_fields({"platform.mass_kg": m.platform_mass_kg * 1.02})
+    ours = prsviz.crosstalk(m, math.radians(9), math.radians(-16), control="computed-torque",
+                            controller=heavy)
+    assert ours["control"] == "computed-torque"
+    off = ours["nonlinear_m"][~np.eye(3, dtype=bool)]
+    assert 1e-6 < off.max() < 1e-5          # PD: 155.7 µm; this model 2 % heavy: ~4 µm
+    with pytest.raises(ValueError, match="controller"):
+        prsviz.crosstalk(m, controller=heavy)
+    with pytest.raises(TypeError, match="controller"):
+        prsviz.crosstalk(m, control="computed-torque", controller="paper")
+    with pytest.raises(ValueError, match="geometry"):
+        prsviz.crosstalk(m, control="computed-torque",
+                         controller=prsviz.Mechanism.preset("paper-rails-75deg"))

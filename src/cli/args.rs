@@ -375,7 +375,7 @@ pub struct SimulateArgs {
     /// The held pose (without --trajectory).
     #[command(flatten)]
     pub pose: PoseCoords,
-    /// open-loop (the default with --trajectory), pd, or none.
+    /// open-loop (the default with --trajectory), pd, computed-torque, or none.
     #[arg(long, value_parser = parse::choice::<ControlKind>())]
     pub control: Option<ControlKind>,
     /// PD proportional gain K_p (N/m): one value or K1,K2,K3.
@@ -401,6 +401,10 @@ pub struct SimulateArgs {
     /// A constant wrench on the platform, FX,FY,FZ,MX,MY,MZ (N, N·m, base frame, at its centre).
     #[arg(long, value_parser = parse::wrench, allow_hyphen_values = true)]
     pub wrench: Option<prsviz_core::model::Wrench>,
+    /// With --control computed-torque: the controller's model of the mechanism (its masses and
+    /// inertias may differ from the plant's); default the plant's own.
+    #[arg(long, value_name = "FILE")]
+    pub controller_mechanism: Option<PathBuf>,
     /// Output CSV file (`-` for standard output).
     #[arg(long)]
     pub out: PathBuf,
@@ -422,6 +426,14 @@ pub struct CrosstalkArgs {
     /// The set-point step S (m, or with `mm`), each leg in turn.
     #[arg(long, default_value = "1mm", value_parser = parse::travel, allow_hyphen_values = true)]
     pub step: f64,
+    /// The controller: pd (static feedforward) or computed-torque (gains K_p / M_g,ii and
+    /// K_d / M_g,ii, with --controller-mechanism's model).
+    #[arg(long, default_value = "pd", value_parser = parse::choice::<ControlKind>())]
+    pub control: ControlKind,
+    /// With --control computed-torque: the controller's model of the mechanism (its masses and
+    /// inertias may differ from the plant's); default the plant's own.
+    #[arg(long, value_name = "FILE")]
+    pub controller_mechanism: Option<PathBuf>,
     /// Print JSON instead of tables.
     #[arg(long)]
     pub json: bool,

@@ -7,12 +7,12 @@ use std::io::Write as _;
 use anyhow::{Context, Result};
 
 use super::args::CrosstalkArgs;
-use prsviz_core::crosstalk::{CrosstalkReport, CrosstalkSettings};
+use prsviz_core::crosstalk::{Controller, CrosstalkReport, CrosstalkSettings};
 use prsviz_core::human::Num;
 use prsviz_core::limits::physical;
 use prsviz_core::model::{Mechanism, Pose};
 use prsviz_core::simulate::PdGains;
-use prsviz_core::simulate::plan::check_gains;
+use prsviz_core::simulate::plan::{ControlKind, check_gains};
 
 /// `crosstalk`, resolved: the mechanism, the pose, the loop and the step.
 pub struct CrosstalkConfig {
@@ -20,6 +20,7 @@ pub struct CrosstalkConfig {
     pose: Pose,
     gains: PdGains,
     step_m: f64,
+    controller: Controller,
     json: bool,
 }
 
@@ -28,7 +29,38 @@ impl CrosstalkConfig {
         let mech = args.mechanism.load()?;
         check_gains("--kp", Some(args.kp), physical::MAX_STIFFNESS_N_PER_M)?;
         check_gains("--kd", Some(args.kd), physical::MAX_DAMPING_NS_PER_M)?;
+        let model = args
+            .controller_mechanism
+            .as_deref()
+            .map(Mechanism::from_file)
+            .transpose()?;
+        let controller = match (args.control, model) {
+            (ControlKind::Pd, None) => Controller::Pd,
+            (ControlKind::Pd, Some(_)) => {
+                anyhow::bail!("--controller-mechanism is for --control computed-torque")
+            }
+            (ControlKind::ComputedTorque, model) => {
+                let model = model.unwrap_or_else(|| mech.clone());
+                if !prsviz_core::simulate::same_kinematics(&mech, &model) {
+                    anyhow::bail!(
+                        "--controller-mechanism `{}`: its geometry and gravity must be the \
+                         plant's (`{}`); the controller's model may differ in masses and \
+                         inertias only",
+                        model.name,
+                        mech.name
+                    );
+                }
+                Controller::ComputedTorque {
+                    model: Box::new(model),
+                }
+            }
+            (other, _) => anyhow::bail!(
+                "--control {}: crosstalk holds the pose with `pd` or `computed-torque`",
+                prsviz_core::choice::Choice::name(other)
+            ),
+        };
         Ok(Self {
+            controller,
             pose: args.pose.pose(&mech),
             mech,
             gains: PdGains {
@@ -45,6 +77,7 @@ impl CrosstalkConfig {
         let report = CrosstalkReport::at(
             &self.mech,
             p,
+            &self.controller,
             &self.gains,
             self.step_m,
             &CrosstalkSettings::default(),
@@ -91,10 +124,20 @@ fn tables(mech: &Mechanism, r: &CrosstalkReport) -> String {
         per_leg(&r.gains.kd_ns_per_m),
         Num(r.step_m * 1e3)
     );
+    if let Some(model) = &r.controller_mechanism {
+        let _ = writeln!(
+            s,
+            "computed torque with the model `{model}`; held from rest at α = {:.6}°, β = {:.6}°, \
+             z = {:.6} mm",
+            r.start_pose.alpha_rad.to_degrees(),
+            r.start_pose.beta_rad.to_degrees(),
+            r.start_pose.z_m * 1e3
+        );
+    }
     let _ = writeln!(
         s,
-        "row i: leg i's set-point stepped; the others' peak |h_j − h_ref,j|, and the stepped \
-         leg's overshoot [in brackets] (µm)"
+        "row i: leg i's set-point stepped; the others' peak departure from where they stood, \
+         and the stepped leg's overshoot [in brackets] (µm)"
     );
     let matrix = |s: &mut String, title: &str, m: &[[f64; 3]; 3], scale: f64, bracket: bool| {
         let _ = writeln!(

@@ -87,13 +87,40 @@ impl PlotConfig {
             || args.kp.is_some()
             || args.kd.is_some()
             || args.duration.is_some();
-        if crosstalk_args && args.kind != PlotKind::Crosstalk {
-            bail!("--step, --kp, --kd and --duration are for `plot crosstalk`");
+        if crosstalk_args && args.kind == PlotKind::CrosstalkMap {
+            if args.step.is_some() || args.duration.is_some() {
+                bail!(
+                    "plot crosstalk-map steps each leg by 1 mm (its X is proportional to the \
+                     step): --step and --duration are for `plot crosstalk`"
+                );
+            }
+        } else if crosstalk_args && args.kind != PlotKind::Crosstalk {
+            bail!(
+                "--step, --kp, --kd and --duration are for `plot crosstalk` (--kp and --kd \
+                 for `plot crosstalk-map` too)"
+            );
         }
         if args.stiffness.is_some() && args.kind != PlotKind::FrequencyMap {
             bail!("--stiffness is for `plot frequency-map`");
         }
-        let crosstalk = if args.kind == PlotKind::Crosstalk {
+        let crosstalk = if args.kind == PlotKind::CrosstalkMap {
+            if z.count != 1 {
+                bail!("plot crosstalk-map is at one height: give --z a single value");
+            }
+            use prsviz_core::limits::physical;
+            use prsviz_core::simulate::plan::check_gains;
+            check_gains("--kp", args.kp, physical::MAX_STIFFNESS_N_PER_M)?;
+            check_gains("--kd", args.kd, physical::MAX_DAMPING_NS_PER_M)?;
+            let home = prsviz_core::model::Pose::new(0.0, 0.0, z.start);
+            let mut c = prsviz_plot::crosstalk::CrosstalkSpec::default_at(home);
+            if let Some(kp) = args.kp {
+                c.gains.kp_n_per_m = kp;
+            }
+            if let Some(kd) = args.kd {
+                c.gains.kd_ns_per_m = kd;
+            }
+            Some(c)
+        } else if args.kind == PlotKind::Crosstalk {
             if alpha.count != 1 || beta.count != 1 || z.count != 1 {
                 bail!("plot crosstalk is at one pose: give --alpha, --beta and --z single values");
             }

@@ -40,6 +40,11 @@ impl SimulateConfig {
             duration_secs: args.duration,
             samples: args.samples,
             wrench: args.wrench,
+            controller: args
+                .controller_mechanism
+                .as_deref()
+                .map(prsviz_core::model::Mechanism::from_file)
+                .transpose()?,
         };
         let plan = SimulationPlan::new(mech, request, Spelling::Options)?;
         super::print_warnings(plan.warnings());

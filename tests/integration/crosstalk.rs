@@ -99,3 +99,142 @@ fn bad_arguments_are_named() {
         assert!(err.contains(names), "{args:?}: {err}");
     }
 }
+
+/// `plot crosstalk-map` on a small grid: its CSV, the simulated value at the nine marked cells,
+/// each cell what `crosstalk --json` gives there.
+#[test]
+fn the_crosstalk_map_is_crosstalk_cell_by_cell() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("xmap.png");
+    ok(&[
+        "plot",
+        "crosstalk-map",
+        "--alpha",
+        "-0.3:0.3:5",
+        "--beta",
+        "-0.3:0.3:5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(out.exists());
+    let mut csv = csv::Reader::from_path(out.with_extension("csv")).unwrap();
+    let header: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(
+        header,
+        [
+            "alpha",
+            "beta",
+            "z",
+            "crosstalk_max_m",
+            "crosstalk_mean_m",
+            "kappa_max",
+            "ici_max",
+            "detJ",
+            "simulated_max_m"
+        ]
+    );
+    let rows: Vec<Vec<String>> = csv
+        .records()
+        .map(|r| r.unwrap().iter().map(String::from).collect())
+        .collect();
+    assert_eq!(rows.len(), 25);
+    let marked: Vec<&Vec<String>> = rows.iter().filter(|r| !r[8].is_empty()).collect();
+    assert_eq!(marked.len(), 9, "a 3 × 3 lattice of simulated cells");
+    let row = marked[4];
+    let x = json(&["--alpha", &row[0], "--beta", &row[1]]);
+    let largest = |m: [[f64; 3]; 3]| {
+        (0..3)
+            .flat_map(|i| (0..3).filter(move |&j| j != i).map(move |j| m[i][j]))
+            .fold(0.0, f64::max)
+    };
+    let value = |s: &str| s.parse::<f64>().unwrap();
+    assert_eq!(value(&row[3]), largest(matrix(&x["linear_m"])));
+    assert_eq!(value(&row[8]), largest(matrix(&x["nonlinear_m"])));
+    let err = fails(&[
+        "plot",
+        "crosstalk-map",
+        "--step",
+        "1=1mm@0",
+        "--out",
+        "x.png",
+    ]);
+    assert!(err.contains("--step"), "{err}");
+}
+
+/// Computed torque from the command line: with the plant's own model no leg disturbs another
+/// (in `crosstalk` and in `simulate`'s CSV alike); a model of another geometry is refused.
+#[test]
+fn computed_torque_removes_the_crosstalk() {
+    let x = json(&[
+        "--alpha",
+        "9deg",
+        "--beta",
+        "-16deg",
+        "--control",
+        "computed-torque",
+    ]);
+    assert_eq!(x["control"], "computed-torque");
+    assert_eq!(x["controller_mechanism"], "paper");
+    let nl = matrix(&x["nonlinear_m"]);
+    for (i, row) in nl.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            assert!(i == j || v.abs() <= 1e-9, "{nl:?}");
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ct.csv");
+    ok(&[
+        "simulate",
+        "--control",
+        "computed-torque",
+        "--kp",
+        "2000",
+        "--kd",
+        "4",
+        "--step",
+        "1=1mm@0.01",
+        "--duration",
+        "0.1",
+        "--alpha",
+        "9deg",
+        "--beta",
+        "-16deg",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let mut csv = csv::Reader::from_path(&out).unwrap();
+    let header = csv.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (e1, e2, e3) = (col("err1"), col("err2"), col("err3"));
+    let mut stepped = 0.0f64;
+    for r in csv.records() {
+        let r = r.unwrap();
+        let v = |k: usize| r[k].parse::<f64>().unwrap();
+        stepped = stepped.max(v(e1).abs());
+        assert!(v(e2).abs() <= 1e-9 && v(e3).abs() <= 1e-9, "{r:?}");
+    }
+    assert!(stepped > 5e-4, "leg 1 was stepped by 1 mm: {stepped}");
+    let other = dir.path().join("other.toml");
+    std::fs::write(
+        &other,
+        prsviz_core::model::mechanism::PRESETS
+            .iter()
+            .find(|(n, _)| *n == "paper-rails-75deg")
+            .unwrap()
+            .1,
+    )
+    .unwrap();
+    let err = fails(&[
+        "crosstalk",
+        "--control",
+        "computed-torque",
+        "--controller-mechanism",
+        other.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("geometry") && err.contains("--controller-mechanism"),
+        "{err}"
+    );
+    let err = fails(&["crosstalk", "--control", "open-loop"]);
+    assert!(err.contains("`pd` or `computed-torque`"), "{err}");
+}

@@ -258,6 +258,9 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         "No inclination, with either inertia reading, gives Fig. 5",
         "## How far is the paper's design from the least coupled one?",
         "| `ici_mean` | 0.34623 |",
+        "## Does the ICI predict crosstalk?",
+        "| κ_ij = \\|M_g(i,j)\\| / M_g(j,j) | +0.832 | +0.893 |",
+        "best ranked by κ_ij",
     ] {
         assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
     }
@@ -343,7 +346,7 @@ fn the_fig5_search_reports_what_the_model_gives() {
 /// slider 2's ICI is small (α = 9°, β = −16°: ICI_2 = 0.004) than where it is large (α = β = 20°:
 /// ICI_2 = 0.60). The figures quoted there are these runs'.
 #[test]
-fn crosstalk_follows_the_ici_of_the_disturbed_leg() {
+fn crosstalk_at_two_poses_ranks_as_the_disturbed_legs_ici() {
     use prsviz_plot::crosstalk::{CrosstalkSpec, crosstalk};
     let mech = Mechanism::paper();
     let z = mech.geometry.home_z_m;

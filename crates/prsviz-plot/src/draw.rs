@@ -78,6 +78,8 @@ pub struct MapPanel {
     /// Cells where some M_i ≤ 0, drawn in their own colour (ICI maps only: the index means
     /// nothing there, and its value would otherwise read as strong coupling).
     pub not_dominant: Vec<bool>,
+    /// Points marked on the map, (α°, β°, label): the crosstalk map's simulated cells.
+    pub marks: Vec<(f64, f64, String)>,
 }
 
 /// The colour of cells where M_i ≤ 0 on ICI maps: the window's map uses the same.
@@ -270,6 +272,7 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                 zero_contour: zero,
                 fixed_range: None,
                 not_dominant: Vec::new(),
+                marks: Vec::new(),
             };
             let ici_map = |panel: MapPanel| {
                 let colormap = prsviz_render::IciColormap::default();
@@ -479,6 +482,7 @@ pub fn frequency_figure(
             zero_contour: false,
             fixed_range: None,
             not_dominant: Vec::new(),
+            marks: Vec::new(),
         })
         .collect();
     let k = if stiffness[0] == stiffness[1] && stiffness[1] == stiffness[2] {
@@ -500,6 +504,104 @@ pub fn frequency_figure(
         maps,
         note: "grey: a leg cannot reach or J is singular · red: J singular (det J = 0) or \
                near-singular · each map its own colour scale"
+            .into(),
+    }
+}
+
+/// `crosstalk-map`: the largest off-diagonal X of the linearised loop over (α, β), the
+/// simulated value at the marked cells, and the largest ICI beside it on the ICI maps' scale.
+pub fn crosstalk_map_figure(
+    spec: &PlotSpec,
+    cells: &[prsviz_core::crosstalk::map::MapCell],
+    simulated: &[(usize, f64)],
+    gains: &prsviz_core::simulate::PdGains,
+) -> Figure {
+    let deg = f64::to_degrees;
+    let x: Vec<f64> = spec.alpha.values().into_iter().map(deg).collect();
+    let y: Vec<f64> = spec.beta.values().into_iter().map(deg).collect();
+    let threshold = spec.singular_threshold_m2;
+    let det_positive: Vec<Option<bool>> = cells.iter().map(|c| c.det_j.map(|d| d > 0.0)).collect();
+    let outline: Vec<bool> = cells
+        .iter()
+        .map(|c| c.det_j.is_some_and(|d| d.abs() < threshold))
+        .collect();
+    let marks = simulated
+        .iter()
+        .map(|&(k, v)| {
+            let p = cells[k].pose;
+            (
+                deg(p.alpha_rad),
+                deg(p.beta_rad),
+                format!("sim. {:.1}", v * 1e6),
+            )
+        })
+        .collect();
+    let colormap = prsviz_render::IciColormap::default();
+    let panel = |title: &str, label: &str, values: Vec<Option<f64>>| MapPanel {
+        title: title.into(),
+        colorbar_label: label.into(),
+        x: x.clone(),
+        y: y.clone(),
+        values,
+        det_positive: det_positive.clone(),
+        outline: outline.clone(),
+        zero_contour: false,
+        fixed_range: None,
+        not_dominant: Vec::new(),
+        marks: Vec::new(),
+    };
+    // The scale ends at the 95th percentile: by the singular curve X runs up without bound
+    // (M_g diverges), which would wash the rest of the map out; beyond it the colour saturates.
+    let mut values: Vec<f64> = cells.iter().filter_map(|c| c.largest_m()).collect();
+    values.sort_by(f64::total_cmp);
+    let top = match values.len() {
+        0 => 1.0,
+        n => values[(n * 95).div_ceil(100) - 1] * 1e6,
+    };
+    let crosstalk = MapPanel {
+        marks,
+        fixed_range: Some((0.0, top)),
+        ..panel(
+            "largest crosstalk X_ij (i ≠ j), linearised",
+            "X (µm)",
+            cells
+                .iter()
+                .map(|c| c.largest_m().map(|v| v * 1e6))
+                .collect(),
+        )
+    };
+    let ici = MapPanel {
+        fixed_range: Some((colormap.min, colormap.max)),
+        ..panel(
+            "largest ICI of the three legs",
+            "max ICI",
+            cells.iter().map(|c| c.ici_max).collect(),
+        )
+    };
+    let per_leg = |k: &[f64; 3]| {
+        if k[0] == k[1] && k[1] == k[2] {
+            prsviz_core::human::Num(k[0]).to_string()
+        } else {
+            format!(
+                "{}/{}/{}",
+                prsviz_core::human::Num(k[0]),
+                prsviz_core::human::Num(k[1]),
+                prsviz_core::human::Num(k[2])
+            )
+        }
+    };
+    Figure::Maps {
+        title: format!(
+            "Crosstalk of a 1 mm set-point step, slider PD K_p = {} N/m, K_d = {} N·s/m, at z = {:.1} mm — {}",
+            per_leg(&gains.kp_n_per_m),
+            per_leg(&gains.kd_ns_per_m),
+            spec.z.start * 1e3,
+            spec.subtitle
+        ),
+        maps: vec![crosstalk, ici],
+        note: "marked: the simulated largest X at that cell (µm) · X's colours saturate above \
+               its 95th percentile · grey: out of reach, beyond det J = 0, or a loop that does \
+               not settle · red: J singular or near-singular"
             .into(),
     }
 }
@@ -841,6 +943,26 @@ where
     chart
         .draw_series(segs.into_iter().map(|p| PathElement::new(p, red)))
         .map_err(err)?;
+    // The marked points: a ringed dot, its label on a pale box beside it (pixel offsets from
+    // the point, which is in data coordinates).
+    let font = (FONT, px(13.0) as f64).into_font().color(&INK);
+    for (a, b, label) in &m.marks {
+        let (tw, th) = map_area.estimate_text_size(label, &font).map_err(err)?;
+        let (tw, th) = (tw as i32, th as i32);
+        let (dx, dy) = (px(8.0), -px(8.0) - th);
+        let mark = EmptyElement::at((*a, *b))
+            + Circle::new((0, 0), px(5.0), WHITE.filled())
+            + Circle::new((0, 0), px(5.0), INK.stroke_width(px(1.5).max(1) as u32))
+            + Rectangle::new(
+                [
+                    (dx - px(2.0), dy - px(1.0)),
+                    (dx + tw + px(2.0), dy + th + px(1.0)),
+                ],
+                WHITE.mix(0.85).filled(),
+            )
+            + Text::new(label.clone(), (dx, dy), font.clone());
+        chart.draw_series(std::iter::once(mark)).map_err(err)?;
+    }
     // The colour bar.
     let d = decimals(hi - lo);
     let mut bar = ChartBuilder::on(&bar_area)

@@ -41,6 +41,7 @@ pub enum PlotKind {
     Parasitic,
     Pareto,
     Crosstalk,
+    CrosstalkMap,
     FrequencyMap,
 }
 
@@ -54,6 +55,7 @@ impl PlotKind {
     pub fn default_size(self) -> (u32, u32) {
         match self {
             PlotKind::Parasitic | PlotKind::FrequencyMap => (1800, 640),
+            PlotKind::CrosstalkMap => (1440, 640),
             _ => (1280, 720),
         }
     }
@@ -72,6 +74,7 @@ impl Choice for PlotKind {
         PlotKind::Parasitic,
         PlotKind::Pareto,
         PlotKind::Crosstalk,
+        PlotKind::CrosstalkMap,
         PlotKind::FrequencyMap,
     ];
 
@@ -96,6 +99,9 @@ impl Choice for PlotKind {
             PlotKind::Crosstalk => {
                 "A set-point step on one slider under PD control (--step, --kp, --kd) at the pose --alpha/--beta/--z: its response and the other two sliders' disturbance, with the ICI"
             }
+            PlotKind::CrosstalkMap => {
+                "The largest crosstalk of a 1 mm set-point step under slider PD (--kp, --kd) over (α, β), linearised, with simulated values at marked cells, beside the largest ICI"
+            }
             PlotKind::FrequencyMap => {
                 "The three natural frequencies with actuator stiffness --stiffness over (α, β)"
             }
@@ -115,6 +121,7 @@ impl Choice for PlotKind {
             PlotKind::Parasitic => "parasitic",
             PlotKind::Pareto => "pareto",
             PlotKind::Crosstalk => "crosstalk",
+            PlotKind::CrosstalkMap => "crosstalk-map",
             PlotKind::FrequencyMap => "frequency-map",
         }
     }
@@ -218,6 +225,62 @@ pub fn frequency_rows(
             })
         })
         .collect()
+}
+
+/// The step of `crosstalk-map` (m): the linearised X is proportional to it, so the map reads as
+/// per millimetre; the marked cells are simulated at this step.
+pub const CROSSTALK_MAP_STEP_M: f64 = 1e-3;
+
+/// A crosstalk map's cells and its simulated marks, (cell index, largest simulated X).
+pub type CrosstalkCells = (Vec<prsviz_core::crosstalk::map::MapCell>, Vec<(usize, f64)>);
+
+/// The cells of `crosstalk-map` at the axis's first z, and the simulated largest X at up to
+/// nine marked cells (a 3 × 3 lattice at 1/6, 1/2 and 5/6 of each axis; those where the
+/// linearised loop exists), as (cell index, X).
+pub fn crosstalk_map(
+    mech: &Mechanism,
+    spec: &PlotSpec,
+    gains: &prsviz_core::simulate::PdGains,
+) -> Result<CrosstalkCells> {
+    use prsviz_core::crosstalk::{self, CrosstalkSettings, LinearLoop, map};
+    let settings = CrosstalkSettings::default();
+    let (alphas, betas) = (spec.alpha.values(), spec.beta.values());
+    let cells = map::linear_map(
+        mech,
+        &alphas,
+        &betas,
+        spec.z.start,
+        gains,
+        CROSSTALK_MAP_STEP_M,
+        &settings,
+    )?;
+    let at = |n: usize, f: usize| (n * f / 6).min(n.saturating_sub(1));
+    let mut marked: Vec<usize> = [1, 3, 5]
+        .iter()
+        .flat_map(|&fa| {
+            [1, 3, 5].map(|fb| at(alphas.len(), fa) * betas.len() + at(betas.len(), fb))
+        })
+        .filter(|&k| cells[k].linear_m.is_some())
+        .collect();
+    marked.dedup();
+    let simulated = marked
+        .par_iter()
+        .map(|&k| {
+            let pose = cells[k].pose;
+            let lin = LinearLoop::at(mech, pose, gains)?;
+            let x = crosstalk::nonlinear(
+                mech,
+                &crosstalk::Controller::Pd,
+                pose,
+                &lin,
+                gains,
+                CROSSTALK_MAP_STEP_M,
+                &settings,
+            )?;
+            Ok((k, map::off_diagonal(&x).fold(0.0, f64::max)))
+        })
+        .collect::<Result<Vec<_>, crosstalk::CrosstalkError>>()?;
+    Ok((cells, simulated))
 }
 
 /// The default sweep of each kind: the paper's ranges (±10°, ±24 mm about the home pose) for the
@@ -330,6 +393,23 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
             .map(|s| prsviz_core::export::SimulationRecord::of(mech, s))
             .collect::<Result<_>>()?;
         (draw::crosstalk_figure(&run, &spec.subtitle), csv_of(rows))
+    } else if spec.kind == PlotKind::CrosstalkMap {
+        let Some(c) = &spec.crosstalk else {
+            bail!("plot crosstalk-map needs its gains");
+        };
+        let (cells, simulated) = crosstalk_map(mech, spec, &c.gains)?;
+        let rows: Vec<prsviz_core::crosstalk::map::MapRecord> = cells
+            .iter()
+            .enumerate()
+            .map(|(k, cell)| {
+                let sim = simulated.iter().find(|(i, _)| *i == k).map(|(_, v)| *v);
+                prsviz_core::crosstalk::map::MapRecord::of(cell, sim)
+            })
+            .collect();
+        (
+            draw::crosstalk_map_figure(spec, &cells, &simulated, &c.gains),
+            csv_of(rows),
+        )
     } else if spec.kind == PlotKind::FrequencyMap {
         let Some(k) = spec.stiffness else {
             bail!(

@@ -19,9 +19,9 @@
 //! located between samples by root-finding on its rate with e^{Aτ} itself, so a peak is exact
 //! to rounding, not to the sample spacing.
 
-use nalgebra::{Complex, Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Complex, Matrix3, Matrix6, Matrix6x3, Vector3, Vector6};
 
-use super::{CrosstalkError, CrosstalkSettings, Trace};
+use super::{CrosstalkError, CrosstalkSettings, Reading, Trace};
 use crate::model::kinematics::{Kinematics, SecondOrder};
 use crate::model::{Mechanism, Pose, dynamics, invert_jacobian};
 use crate::simulate::PdGains;
@@ -66,38 +66,50 @@ pub fn geometric_stiffness(
     -gravity_work - forces_part
 }
 
-/// The closed loop linearised at a held pose (module docs): its matrices in q-coordinates, the
-/// 6 × 6 state matrix and its eigenvalues.
+/// The closed loop linearised at a held pose: ẋ = A x + B δh_ref for x = (δq, δq̇), its poles,
+/// and (for slider PD, built analytically by [`LinearLoop::at`]) the matrices it is made of.
 #[derive(Clone, Debug)]
 pub struct LinearLoop {
     pub pose: Pose,
-    /// M, J at the pose.
-    pub mass_matrix: Matrix3<f64>,
+    /// J at the pose.
     pub jacobian: Matrix3<f64>,
+    /// A.
+    pub state_matrix: Matrix6<f64>,
+    /// B: how the set-points drive the state.
+    pub input_matrix: Matrix6x3<f64>,
+    /// The eigenvalues of A (1/s): the closed loop's poles.
+    pub poles: [Complex<f64>; 6],
+    /// The parts of slider PD's loop (module docs); `None` for a loop linearised numerically.
+    pub parts: Option<PdParts>,
+}
+
+/// The matrices of slider PD's linearised loop, in q-coordinates.
+#[derive(Clone, Copy, Debug)]
+pub struct PdParts {
+    /// M at the pose.
+    pub mass_matrix: Matrix3<f64>,
     /// M_g = J⁻ᵀ M J⁻¹.
     pub joint_mass: Matrix3<f64>,
-    /// K_geo (N·m/rad and N mixed, q-coordinates).
+    /// K_geo.
     pub geometric_stiffness: Matrix3<f64>,
     /// Jᵀ K_p J + K_geo.
     pub stiffness: Matrix3<f64>,
     /// Jᵀ K_d J.
     pub damping: Matrix3<f64>,
-    /// Jᵀ K_p: the set-points' input.
-    pub input: Matrix3<f64>,
-    /// ẋ = A x + b for x = (δq, δq̇).
-    pub state_matrix: Matrix6<f64>,
-    /// The eigenvalues of A (1/s): the closed loop's poles.
-    pub poles: [Complex<f64>; 6],
 }
 
 impl LinearLoop {
-    /// Linearises the PD loop with static feedforward at `pose`.
+    /// Linearises the PD loop with static feedforward at `pose`, analytically (module docs).
     pub fn at(mech: &Mechanism, pose: Pose, gains: &PdGains) -> Result<Self, CrosstalkError> {
         let kin = Kinematics::at(mech, pose).map_err(CrosstalkError::Pose)?;
         let j = kin.jacobian;
-        let j_inv = invert_jacobian(&j).ok_or(CrosstalkError::Singular {
-            det_j: j.determinant(),
-        })?;
+        let det_j = j.determinant();
+        // Beyond the singularity (det J of the other sign from home) the mechanism is on
+        // another branch, which it cannot reach under control: no crosstalk there.
+        if crate::model::coupling::is_beyond_singularity(det_j, mech) {
+            return Err(CrosstalkError::Singular { det_j });
+        }
+        let j_inv = invert_jacobian(&j).ok_or(CrosstalkError::Singular { det_j })?;
         let m = dynamics::mass_matrix(mech, &kin);
         let g = dynamics::gravity_vector(mech, &kin);
         let tau = j_inv.tr_mul(&g);
@@ -117,20 +129,47 @@ impl LinearLoop {
             .copy_from(&(-m_inv * stiffness));
         a.fixed_view_mut::<3, 3>(3, 3)
             .copy_from(&(-m_inv * damping));
-        let eig = a.complex_eigenvalues();
-        let poles = std::array::from_fn(|k| eig[k]);
+        let mut b = Matrix6x3::zeros();
+        b.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(m_inv * j.transpose() * kp));
         Ok(Self {
-            pose,
-            mass_matrix: m,
-            jacobian: j,
-            joint_mass: j_inv.tr_mul(&(m * j_inv)),
-            geometric_stiffness: k_geo,
-            stiffness,
-            damping,
-            input: j.transpose() * kp,
-            state_matrix: a,
-            poles,
+            parts: Some(PdParts {
+                mass_matrix: m,
+                joint_mass: j_inv.tr_mul(&(m * j_inv)),
+                geometric_stiffness: k_geo,
+                stiffness,
+                damping,
+            }),
+            ..Self::from_state_space(pose, j, a, b)
         })
+    }
+
+    /// A loop given by its state-space matrices (`parts` none).
+    pub fn from_state_space(
+        pose: Pose,
+        jacobian: Matrix3<f64>,
+        state_matrix: Matrix6<f64>,
+        input_matrix: Matrix6x3<f64>,
+    ) -> Self {
+        let eig = state_matrix.complex_eigenvalues();
+        Self {
+            pose,
+            jacobian,
+            state_matrix,
+            input_matrix,
+            poles: std::array::from_fn(|k| eig[k]),
+            parts: None,
+        }
+    }
+
+    /// The new equilibria of unit set-point steps, column i for leg i: x_∞ = −A⁻¹ B.
+    pub fn equilibria(&self) -> Result<Matrix6x3<f64>, CrosstalkError> {
+        self.state_matrix
+            .lu()
+            .solve(&(-self.input_matrix))
+            .ok_or(CrosstalkError::Unstable {
+                slowest_decay_per_s: 0.0,
+            })
     }
 
     /// The slowest decay rate σ = min −Re λ over the poles (1/s); not positive when the loop
@@ -149,8 +188,9 @@ impl LinearLoop {
 
     /// How long a step response runs, and its sample spacing: until the slowest mode's
     /// envelope has decayed to `settings.decay_fraction` (bounded by
-    /// `settings.max_duration_secs`), sampled at least 24 times per fastest period and 64
-    /// times in all.
+    /// `settings.max_duration_secs`), sampled at least 24 times per fastest period, 64 times in
+    /// all, and at most 0.5/|λ| apart for the fastest pole (so that e^{Aτ} within one spacing is
+    /// a short Taylor series); never more than [`super::MAX_SAMPLES`] samples.
     pub fn timing(&self, settings: &CrosstalkSettings) -> Result<(f64, f64), CrosstalkError> {
         let sigma = self.slowest_decay_per_s();
         if !(sigma.is_finite() && sigma > 0.0) {
@@ -167,77 +207,91 @@ impl LinearLoop {
             });
         }
         let omega = self.fastest_oscillation_rad_s();
+        let fastest = self.poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
         let mut dt = duration / 64.0;
         if omega > 0.0 {
             dt = dt.min(std::f64::consts::TAU / omega / 24.0);
+        }
+        if fastest > 0.0 {
+            dt = dt.min(0.5 / fastest);
         }
         let dt = dt.max(duration / super::MAX_SAMPLES as f64);
         Ok((duration, dt))
     }
 
-    /// The new equilibrium after δh_ref = `step_m` e_leg: x_∞ = (K⁻¹ Jᵀ K_p δh_ref, 0).
-    fn equilibrium(&self, leg: usize, step_m: f64) -> Result<Vector6<f64>, CrosstalkError> {
-        let mut u = Vector3::zeros();
-        u[leg] = step_m;
-        let dq = self
-            .stiffness
-            .lu()
-            .solve(&(self.input * u))
-            .ok_or(CrosstalkError::Unstable {
-                slowest_decay_per_s: 0.0,
-            })?;
-        let mut x = Vector6::zeros();
-        x.fixed_rows_mut::<3>(0).copy_from(&dq);
-        Ok(x)
-    }
-
-    /// One row of the crosstalk matrix: leg `leg` stepped by `step_m` from rest.
-    pub fn crosstalk_row(
-        &self,
-        leg: usize,
-        step_m: f64,
-        settings: &CrosstalkSettings,
-    ) -> Result<[f64; 3], CrosstalkError> {
-        let (duration, dt) = self.timing(settings)?;
-        let x_inf = self.equilibrium(leg, step_m)?;
-        let a = self.state_matrix;
-        let j = self.jacobian;
-        let mut reference = Vector3::zeros();
-        reference[leg] = step_m;
-        // The output e = J δq − δh_ref and its rate J δq̇ at the state x.
-        let output = |x: &Vector6<f64>| {
-            let dq = x.fixed_rows::<3>(0).into_owned();
-            let dq_dot = x.fixed_rows::<3>(3).into_owned();
-            (j * dq - reference, j * dq_dot)
-        };
-        let phi = (a * dt).exp();
-        let steps = (duration / dt).ceil() as usize;
-        // x(t) = x_∞ + e^{At}(x(0) − x_∞), x(0) = 0: the deviation d = x − x_∞ evolves by e^{A Δt}.
-        let mut d = -x_inf;
-        let mut trace = Trace::with_capacity(steps + 1);
-        for k in 0..=steps {
-            let (e, rate) = output(&(x_inf + d));
-            trace.push(k as f64 * dt, e, rate);
-            d = phi * d;
-        }
-        let start = -x_inf;
-        let at = |t: f64| output(&(x_inf + (a * t).exp() * start));
-        Ok(trace.row(leg, step_m, &mut |t| at(t)))
-    }
-
-    /// The crosstalk matrix X (m): row i is leg i stepped by `step_m`.
+    /// The crosstalk matrix X (m): row i is leg i stepped by `step_m` from rest.
+    ///
+    /// The three responses share one matrix exponential: with d = x − x_∞ (x_∞ the new
+    /// equilibrium of each step, −A⁻¹ B S e_i), d(t + Δt) = e^{A Δt} d(t), marched for all
+    /// three legs at once; between samples d(t_k + τ) = e^{Aτ} d(t_k), summed as its Taylor
+    /// series (‖Aτ‖ ≤ about ½ by the spacing, so 20 terms reach rounding).
     pub fn crosstalk(
         &self,
         step_m: f64,
         settings: &CrosstalkSettings,
     ) -> Result<Matrix3<f64>, CrosstalkError> {
+        let (duration, dt) = self.timing(settings)?;
+        let a = self.state_matrix;
+        let j = self.jacobian;
+        let x_inf = self.equilibria()? * step_m;
+        let phi = (a * dt).exp();
+        let steps = (duration / dt).ceil() as usize;
+        let mut d = -x_inf;
+        let mut at_samples = Vec::with_capacity(steps + 1);
+        for _ in 0..=steps {
+            at_samples.push(d);
+            d = phi * d;
+        }
         let mut x = Matrix3::zeros();
         for leg in 0..3 {
-            let row = self.crosstalk_row(leg, step_m, settings)?;
+            let mut reference = Vector3::zeros();
+            reference[leg] = step_m;
+            let inf = x_inf.column(leg).into_owned();
+            // The error e = J δq − δh_ref and its rate J δq̇ for a deviation d.
+            let output = |d: &Vector6<f64>| {
+                let x = inf + d;
+                (
+                    j * x.fixed_rows::<3>(0) - reference,
+                    j * d.fixed_rows::<3>(3),
+                )
+            };
+            let mut trace = Trace::with_capacity(steps + 1);
+            for (k, d) in at_samples.iter().enumerate() {
+                let (e, rate) = output(&d.column(leg).into_owned());
+                trace.push(k as f64 * dt, e, rate);
+            }
+            // Between samples: d(t_k + τ) = e^{Aτ} d(t_k), and the acceleration J (A d)_q̇.
+            let mut at = |t: f64| {
+                let k = ((t / dt).floor() as usize).min(steps);
+                let tau = t - k as f64 * dt;
+                let d = exp_times(&a, tau, &at_samples[k].column(leg).into_owned());
+                let (error, rate) = output(&d);
+                Reading {
+                    error,
+                    rate,
+                    acceleration: Some(j * (a * d).fixed_rows::<3>(3)),
+                }
+            };
+            let row = trace.row(leg, step_m, &mut at);
             for (c, v) in row.iter().enumerate() {
                 x[(leg, c)] = *v;
             }
         }
         Ok(x)
     }
+}
+
+/// e^{Aτ} v by its Taylor series, for ‖Aτ‖ of order one or less: terms until one no longer
+/// changes the sum (at most 40).
+fn exp_times(a: &Matrix6<f64>, tau: f64, v: &Vector6<f64>) -> Vector6<f64> {
+    let mut term = *v;
+    let mut sum = *v;
+    for n in 1..=40 {
+        term = a * term * (tau / n as f64);
+        sum += term;
+        if term.amax() <= 1e-17 * sum.amax() {
+            break;
+        }
+    }
+    sum
 }

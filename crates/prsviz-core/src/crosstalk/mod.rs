@@ -19,6 +19,8 @@
 //! [`CrosstalkSettings::max_duration_secs`]); as S → 0 they agree (docs/crosstalk.md).
 
 pub mod linear;
+pub mod map;
+pub mod study;
 
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
@@ -63,7 +65,9 @@ impl Default for CrosstalkSettings {
 pub enum CrosstalkError {
     #[error("the pose is not reachable: {0}")]
     Pose(PoseError),
-    #[error("J is singular at the pose (det J = {det_j:.3e} m²)")]
+    #[error(
+        "J is singular at the pose, or the pose lies beyond its singularity (det J = {det_j:.3e} m²)"
+    )]
     Singular { det_j: f64 },
     #[error("the mass matrix M is not positive definite (a massless design?)")]
     MassNotDefinite,
@@ -83,8 +87,18 @@ pub enum CrosstalkError {
     },
     #[error("the step must be finite and not zero, got {step_m} m")]
     Step { step_m: f64 },
-    #[error("the simulation failed: {0}")]
+    #[error("the simulation failed")]
     Simulation(#[from] SimulationError),
+}
+
+/// The state of a step response at one time, as the peaks need it: the error e = h − h_ref of
+/// each leg, its rate, and its acceleration where the route has it cheaply (the linearised
+/// loop; the simulation's would cost a second-order kinematics per probe).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Reading {
+    pub error: Vector3<f64>,
+    pub rate: Vector3<f64>,
+    pub acceleration: Option<Vector3<f64>>,
 }
 
 /// A step response sampled: time, the error e = h − h_ref of each leg, and its rate.
@@ -109,13 +123,13 @@ impl Trace {
         self.rates.push(rate);
     }
 
-    /// The row of X for `leg` stepped by `step_m`; `at(t)` gives (e, ė) at any time of the
-    /// run, for the peaks between samples.
+    /// The row of X for `leg` stepped by `step_m`; `at(t)` reads the response at any time of
+    /// the run, for the peaks between samples.
     pub(crate) fn row(
         &self,
         leg: usize,
         step_m: f64,
-        at: &mut dyn FnMut(f64) -> (Vector3<f64>, Vector3<f64>),
+        at: &mut dyn FnMut(f64) -> Reading,
     ) -> [f64; 3] {
         std::array::from_fn(|j| {
             if j == leg {
@@ -129,12 +143,7 @@ impl Trace {
 
     /// The largest `sign · e_j(t)` over the run: the samples', and each local maximum between
     /// two samples where the rate turns from rising to falling, refined.
-    fn largest(
-        &self,
-        j: usize,
-        sign: f64,
-        at: &mut dyn FnMut(f64) -> (Vector3<f64>, Vector3<f64>),
-    ) -> f64 {
+    fn largest(&self, j: usize, sign: f64, at: &mut dyn FnMut(f64) -> Reading) -> f64 {
         let v = |k: usize| sign * self.errors[k][j];
         let r = |k: usize| sign * self.rates[k][j];
         let n = self.times.len();
@@ -147,14 +156,7 @@ impl Trace {
             if !(r0 > 0.0 && r1 <= 0.0) || v(k).max(v(k + 1)) < sampled - 0.1 * sampled.abs() {
                 continue;
             }
-            let t = refine(
-                self.times[k],
-                self.times[k + 1],
-                &mut |t| sign * at(t).1[j],
-                r0,
-                r1,
-            );
-            let value = sign * at(t).0[j];
+            let value = sign * peak(self.times[k], self.times[k + 1], r0, r1, j, sign, at).error[j];
             if value.is_finite() {
                 best = best.max(value);
             }
@@ -163,73 +165,261 @@ impl Trace {
     }
 }
 
-/// The root of `rate` in [lo, hi], where it falls from `rate_lo` > 0 to `rate_hi` ≤ 0: Illinois
-/// regula falsi (superlinear, and it never leaves the bracket), to rounding.
-fn refine(lo: f64, hi: f64, rate: &mut dyn FnMut(f64) -> f64, rate_lo: f64, rate_hi: f64) -> f64 {
+/// The reading where `sign · ė_j` falls through zero in [lo, hi] (from `rate_lo` > 0 to
+/// `rate_hi` ≤ 0), to rounding: Newton's method on the rate where the acceleration is known
+/// (two or three probes), Illinois regula falsi otherwise (superlinear); both keep the bracket.
+fn peak(
+    lo: f64,
+    hi: f64,
+    rate_lo: f64,
+    rate_hi: f64,
+    j: usize,
+    sign: f64,
+    at: &mut dyn FnMut(f64) -> Reading,
+) -> Reading {
     let (mut a, mut b, mut fa, mut fb) = (lo, hi, rate_lo, rate_hi);
-    if fb == 0.0 {
-        return b;
-    }
+    let mut t = if fb == 0.0 {
+        b
+    } else {
+        (a * fb - b * fa) / (fb - fa)
+    };
     let mut side = 0;
+    let mut reading = at(t);
     for _ in 0..80 {
-        let c = (a * fb - b * fa) / (fb - fa);
-        if !(c.is_finite() && c > a && c < b) {
+        let f = sign * reading.rate[j];
+        if !f.is_finite() || f == 0.0 {
             break;
         }
-        let fc = rate(c);
-        if !fc.is_finite() {
-            break;
-        }
-        if fc == 0.0 {
-            return c;
-        }
-        if fc > 0.0 {
-            a = c;
-            fa = fc;
-            if side == -1 {
-                fb *= 0.5;
-            }
-            side = -1;
+        if f > 0.0 {
+            a = t;
+            fa = f;
         } else {
-            b = c;
-            fb = fc;
-            if side == 1 {
-                fa *= 0.5;
-            }
-            side = 1;
+            b = t;
+            fb = f;
         }
-        if b - a <= 4.0 * f64::EPSILON * b.abs() {
+        let newton = reading
+            .acceleration
+            .map(|acc| t - f / (sign * acc[j]))
+            .filter(|n| n.is_finite() && *n > a && *n < b);
+        let next = match newton {
+            Some(n) => n,
+            None => {
+                // Illinois: halve the stale end's value when the same end moves twice.
+                if f > 0.0 {
+                    if side == -1 {
+                        fb *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    if side == 1 {
+                        fa *= 0.5;
+                    }
+                    side = 1;
+                }
+                (a * fb - b * fa) / (fb - fa)
+            }
+        };
+        if !(next.is_finite() && next > a && next < b)
+            || (next - t).abs() <= 4.0 * f64::EPSILON * t.abs().max(f64::MIN_POSITIVE)
+        {
             break;
         }
+        t = next;
+        reading = at(t);
     }
-    if fa.abs() < fb.abs() { a } else { b }
+    reading
 }
 
-/// One row of X from the forward simulation: `leg` stepped by `step_m` at t = 0 from rest at
-/// `pose`, run for `duration_secs` with samples every `dt_secs` (the linearised loop's
-/// [`LinearLoop::timing`]).
+/// Which controller holds the pose and follows the set-points.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Controller {
+    /// Slider PD with the static forces as feedforward (the plant's own).
+    Pd,
+    /// Computed torque ([`Control::ComputedTorque`]) with the controller's model, its outer
+    /// gains matched to PD's ([`crate::simulate::AccelerationGains::matching`], with the
+    /// model's M_g at the held pose).
+    ComputedTorque { model: Box<Mechanism> },
+}
+
+impl Controller {
+    /// The name the command line and the JSON give it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Controller::Pd => "pd",
+            Controller::ComputedTorque { .. } => "computed-torque",
+        }
+    }
+
+    /// The control that holds `held` with `gains`, with `steps`.
+    pub fn control(
+        &self,
+        held: Pose,
+        gains: &PdGains,
+        steps: Vec<SetpointStep>,
+    ) -> Result<Control, CrosstalkError> {
+        Ok(match self {
+            Controller::Pd => Control::Pd {
+                gains: *gains,
+                feedforward: Feedforward::Reference,
+                steps,
+            },
+            Controller::ComputedTorque { model } => {
+                let m_g = StaticAnalysis::at(model, held, &AnalysisOptions::default())
+                    .map_err(analysis_error)?
+                    .joint_mass;
+                Control::ComputedTorque {
+                    gains: crate::simulate::AccelerationGains::matching(gains, &m_g),
+                    steps,
+                    model: model.clone(),
+                }
+            }
+        })
+    }
+}
+
+fn analysis_error(e: crate::model::AnalysisError) -> CrosstalkError {
+    match e {
+        crate::model::AnalysisError::Pose(p) => CrosstalkError::Pose(p),
+        crate::model::AnalysisError::SingularJacobian { det_j } => {
+            CrosstalkError::Singular { det_j }
+        }
+    }
+}
+
+/// q̈ of the plant at (pose, q̇) under `actuation` with set-point offsets `offsets_m`.
+fn acceleration(
+    mech: &Mechanism,
+    actuation: &Actuation,
+    pose: Pose,
+    q_dot: Vector3<f64>,
+    offsets_m: Vector3<f64>,
+) -> Result<Vector3<f64>, CrosstalkError> {
+    let mut sim = Simulator::new(
+        mech.clone(),
+        actuation.clone(),
+        State { pose, q_dot },
+        None,
+        SimulationOptions::default(),
+    )?;
+    for (leg, d) in offsets_m.iter().enumerate() {
+        if *d != 0.0 {
+            sim.step_now(leg, *d);
+        }
+    }
+    Ok(sim.sample()?.q_ddot)
+}
+
+/// Where `actuation` holds the plant at rest, near `start`: Newton's method on q̈(q, 0) = 0
+/// (central differences for its Jacobian), to |q̈| ≤ 1e-11. Slider PD with the plant's own
+/// feedforward holds the pose itself; a controller with a wrong model of gravity holds another.
+pub fn equilibrium(
+    mech: &Mechanism,
+    actuation: &Actuation,
+    start: Pose,
+) -> Result<Pose, CrosstalkError> {
+    let mut q = start.to_vector();
+    let zero = Vector3::zeros();
+    for _ in 0..20 {
+        let f = acceleration(mech, actuation, Pose::from_vector(&q), zero, zero)?;
+        if f.amax() <= 1e-11 {
+            break;
+        }
+        let h = 1e-7;
+        let mut jac = Matrix3::zeros();
+        for c in 0..3 {
+            let mut dq = Vector3::zeros();
+            dq[c] = h;
+            let up = acceleration(mech, actuation, Pose::from_vector(&(q + dq)), zero, zero)?;
+            let down = acceleration(mech, actuation, Pose::from_vector(&(q - dq)), zero, zero)?;
+            jac.set_column(c, &((up - down) / (2.0 * h)));
+        }
+        let step = jac.lu().solve(&f).ok_or(CrosstalkError::Unstable {
+            slowest_decay_per_s: 0.0,
+        })?;
+        q -= step;
+    }
+    Ok(Pose::from_vector(&q))
+}
+
+/// The closed loop of `actuation` linearised numerically at the rest state `pose` (central
+/// differences of the forward dynamics in q, q̇ and the set-points): any controller's
+/// [`LinearLoop`], without its [`linear::PdParts`].
+pub fn linearise(
+    mech: &Mechanism,
+    actuation: &Actuation,
+    pose: Pose,
+) -> Result<LinearLoop, CrosstalkError> {
+    let q = pose.to_vector();
+    let zero = Vector3::zeros();
+    let mut a = nalgebra::Matrix6::zeros();
+    a.fixed_view_mut::<3, 3>(0, 3).fill_with_identity();
+    let mut b = nalgebra::Matrix6x3::zeros();
+    let unit = |c: usize, h: f64| {
+        let mut v = Vector3::zeros();
+        v[c] = h;
+        v
+    };
+    for c in 0..3 {
+        // Steps of 1e-7 (rad, m) and 1e-6 (rad/s, m/s): truncation ~1e-14, rounding ~1e-9 of
+        // entries of order K_p / M.
+        let (hq, hv, hu) = (1e-7, 1e-6, 1e-7);
+        let dq = (acceleration(
+            mech,
+            actuation,
+            Pose::from_vector(&(q + unit(c, hq))),
+            zero,
+            zero,
+        )? - acceleration(
+            mech,
+            actuation,
+            Pose::from_vector(&(q - unit(c, hq))),
+            zero,
+            zero,
+        )?) / (2.0 * hq);
+        let dv = (acceleration(mech, actuation, pose, unit(c, hv), zero)?
+            - acceleration(mech, actuation, pose, -unit(c, hv), zero)?)
+            / (2.0 * hv);
+        let du = (acceleration(mech, actuation, pose, zero, unit(c, hu))?
+            - acceleration(mech, actuation, pose, zero, -unit(c, hu))?)
+            / (2.0 * hu);
+        a.fixed_view_mut::<3, 1>(3, c).copy_from(&dq);
+        a.fixed_view_mut::<3, 1>(3, 3 + c).copy_from(&dv);
+        b.fixed_view_mut::<3, 1>(3, c).copy_from(&du);
+    }
+    let kin = crate::model::Kinematics::at(mech, pose).map_err(CrosstalkError::Pose)?;
+    Ok(LinearLoop::from_state_space(pose, kin.jacobian, a, b))
+}
+
+/// One row of X from the forward simulation: `leg` stepped by `step_m` at t = 0, from rest at
+/// `start` (where the controller holds the plant; the held pose itself for PD), with the pose
+/// `held` as the controller's reference; run for `duration_secs` with samples every `dt_secs`
+/// ([`LinearLoop::timing`]). Each leg's departure is measured from where it stood at t = 0.
+#[allow(clippy::too_many_arguments)]
 pub fn nonlinear_row(
     mech: &Mechanism,
-    pose: Pose,
+    controller: &Controller,
+    held: Pose,
+    start: Pose,
     gains: &PdGains,
     leg: usize,
     step_m: f64,
     (duration_secs, dt_secs): (f64, f64),
 ) -> Result<[f64; 3], CrosstalkError> {
+    let control = controller.control(
+        held,
+        gains,
+        vec![SetpointStep {
+            leg,
+            delta_m: step_m,
+            at_secs: 0.0,
+        }],
+    )?;
     let actuation = Actuation {
-        reference: Reference::Hold(pose),
-        control: Control::Pd {
-            gains: *gains,
-            feedforward: Feedforward::Reference,
-            steps: vec![SetpointStep {
-                leg,
-                delta_m: step_m,
-                at_secs: 0.0,
-            }],
-        },
+        reference: Reference::Hold(held),
+        control,
     };
     let rest = State {
-        pose,
+        pose: start,
         q_dot: Vector3::zeros(),
     };
     let mut sim = Simulator::new(
@@ -239,15 +429,14 @@ pub fn nonlinear_row(
         None,
         SimulationOptions::default(),
     )?;
+    let mut origin = sim.sample()?.heights_m;
+    origin[leg] += step_m;
     let steps = (duration_secs / dt_secs).ceil() as usize;
     let mut trace = Trace::with_capacity(steps + 1);
     // The simulation at every sample, to re-integrate from for the peaks between samples.
     let mut at_samples = Vec::with_capacity(steps + 1);
     let reading = |s: &crate::simulate::SimulationSample| {
-        (
-            s.heights_m - s.reference_heights_m,
-            s.rates_mps - s.reference_rates_mps,
-        )
+        (s.heights_m - origin, s.rates_mps - s.reference_rates_mps)
     };
     for k in 0..=steps {
         let t = k as f64 * dt_secs;
@@ -260,12 +449,17 @@ pub fn nonlinear_row(
     let mut at = |t: f64| {
         let k = ((t / dt_secs).floor() as usize).min(steps);
         let mut s = at_samples[k].clone();
-        match s.advance_to(t).and_then(|()| s.sample()) {
+        let (error, rate) = match s.advance_to(t).and_then(|()| s.sample()) {
             Ok(sample) => reading(&sample),
             Err(e) => {
                 failure.set(Some(e));
                 (Vector3::repeat(f64::NAN), Vector3::repeat(f64::NAN))
             }
+        };
+        Reading {
+            error,
+            rate,
+            acceleration: None,
         }
     };
     let row = trace.row(leg, step_m, &mut at);
@@ -275,9 +469,12 @@ pub fn nonlinear_row(
     }
 }
 
-/// X from the forward simulation (row i: leg i stepped by `step_m`).
+/// X from the forward simulation (row i: leg i stepped by `step_m`), from rest at `lin.pose`
+/// (the equilibrium) with `held` the controller's reference.
 pub fn nonlinear(
     mech: &Mechanism,
+    controller: &Controller,
+    held: Pose,
     lin: &LinearLoop,
     gains: &PdGains,
     step_m: f64,
@@ -286,7 +483,7 @@ pub fn nonlinear(
     let timing = lin.timing(settings)?;
     let mut x = Matrix3::zeros();
     for leg in 0..3 {
-        let row = nonlinear_row(mech, lin.pose, gains, leg, step_m, timing)?;
+        let row = nonlinear_row(mech, controller, held, lin.pose, gains, leg, step_m, timing)?;
         for (c, v) in row.iter().enumerate() {
             x[(leg, c)] = *v;
         }
@@ -304,7 +501,14 @@ pub fn kappa(joint_mass: &Matrix3<f64>) -> Matrix3<f64> {
 /// `prsviz crosstalk --json` prints (its keys are the JSON's).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct CrosstalkReport {
+    /// The pose held (the controller's reference).
     pub pose: PoseKeys,
+    /// `pd` or `computed-torque`, and the controller's model's name (computed torque).
+    pub control: &'static str,
+    pub controller_mechanism: Option<String>,
+    /// Where the controller holds the plant at rest before the step: `pose` itself, unless
+    /// the controller's model of gravity is wrong.
+    pub start_pose: PoseKeys,
     pub gains: GainKeys,
     pub step_m: f64,
     /// X from the forward simulation (m; row = the stepped leg).
@@ -341,10 +545,11 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
 }
 
 impl CrosstalkReport {
-    /// Both matrices at `pose` for `gains` and a step of `step_m`.
+    /// Both matrices at `pose` for `gains` and a step of `step_m`, under `controller`.
     pub fn at(
         mech: &Mechanism,
         pose: Pose,
+        controller: &Controller,
         gains: &PdGains,
         step_m: f64,
         settings: &CrosstalkSettings,
@@ -353,21 +558,37 @@ impl CrosstalkReport {
             return Err(CrosstalkError::Step { step_m });
         }
         let analysis =
-            StaticAnalysis::at(mech, pose, &AnalysisOptions::default()).map_err(|e| match e {
-                crate::model::AnalysisError::Pose(p) => CrosstalkError::Pose(p),
-                crate::model::AnalysisError::SingularJacobian { det_j } => {
-                    CrosstalkError::Singular { det_j }
-                }
-            })?;
-        let lin = LinearLoop::at(mech, pose, gains)?;
+            StaticAnalysis::at(mech, pose, &AnalysisOptions::default()).map_err(analysis_error)?;
+        let (lin, start) = match controller {
+            // Analytic, and the pose is its own equilibrium.
+            Controller::Pd => (LinearLoop::at(mech, pose, gains)?, pose),
+            _ => {
+                let actuation = Actuation {
+                    reference: Reference::Hold(pose),
+                    control: controller.control(pose, gains, Vec::new())?,
+                };
+                let start = equilibrium(mech, &actuation, pose)?;
+                (linearise(mech, &actuation, start)?, start)
+            }
+        };
         let (duration_secs, _) = lin.timing(settings)?;
         let linear = lin.crosstalk(step_m, settings)?;
-        let nonlinear = nonlinear(mech, &lin, gains, step_m, settings)?;
+        let nonlinear = nonlinear(mech, controller, pose, &lin, gains, step_m, settings)?;
         Ok(Self {
             pose: PoseKeys {
                 alpha_rad: pose.alpha_rad,
                 beta_rad: pose.beta_rad,
                 z_m: pose.z_m,
+            },
+            control: controller.name(),
+            controller_mechanism: match controller {
+                Controller::Pd => None,
+                Controller::ComputedTorque { model } => Some(model.name.clone()),
+            },
+            start_pose: PoseKeys {
+                alpha_rad: start.alpha_rad,
+                beta_rad: start.beta_rad,
+                z_m: start.z_m,
             },
             gains: GainKeys {
                 kp_n_per_m: gains.kp_n_per_m,

@@ -65,8 +65,19 @@ fn the_simulated_crosstalk_tends_to_the_linear_one_as_the_step_shrinks() {
     let lin = LinearLoop::at(&mech, pose, &gains()).unwrap();
     let timing = lin.timing(&settings).unwrap();
     let parting = |step: f64| -> [f64; 3] {
-        let nl = nonlinear_row(&mech, pose, &gains(), 0, step, timing).unwrap();
-        let li = lin.crosstalk_row(0, step, &settings).unwrap();
+        let nl = nonlinear_row(
+            &mech,
+            &Controller::Pd,
+            pose,
+            pose,
+            &gains(),
+            0,
+            step,
+            timing,
+        )
+        .unwrap();
+        let li = lin.crosstalk(step, &settings).unwrap();
+        let li = [li[(0, 0)], li[(0, 1)], li[(0, 2)]];
         std::array::from_fn(|j| nl[j] / li[j] - 1.0)
     };
     let (coarse, fine, finest) = (parting(1e-4), parting(1e-5), parting(1e-6));
@@ -95,11 +106,19 @@ fn linear_peaks_are_the_continuous_maxima() {
     let pose = Pose::new(0.349, 0.349, mech.geometry.home_z_m);
     let lin = LinearLoop::at(&mech, pose, &gains()).unwrap();
     let step = 1e-3;
-    let row = lin.crosstalk_row(1, step, &settings).unwrap();
+    let x = lin.crosstalk(step, &settings).unwrap();
+    let row = [x[(1, 0)], x[(1, 1)], x[(1, 2)]];
     let (duration, _) = lin.timing(&settings).unwrap();
     let mut u = Vector3::zeros();
     u[1] = step;
-    let dq_inf = lin.stiffness.lu().solve(&(lin.input * u)).unwrap();
+    // The new equilibrium from the parts: δq_∞ = (Jᵀ K_p J + K_geo)⁻¹ Jᵀ K_p δh_ref.
+    let parts = lin.parts.unwrap();
+    let kp = Matrix3::from_diagonal(&Vector3::from(gains().kp_n_per_m));
+    let dq_inf = parts
+        .stiffness
+        .lu()
+        .solve(&(lin.jacobian.transpose() * kp * u))
+        .unwrap();
     let mut x_inf = nalgebra::Vector6::zeros();
     x_inf.fixed_rows_mut::<3>(0).copy_from(&dq_inf);
     let mut dense = [0.0f64; 3];
@@ -137,8 +156,28 @@ fn simulated_peaks_are_found_between_samples() {
     let pose = Pose::new(0.157, -0.279, mech.geometry.home_z_m);
     let lin = LinearLoop::at(&mech, pose, &gains()).unwrap();
     let (duration, dt) = lin.timing(&settings).unwrap();
-    let row = nonlinear_row(&mech, pose, &gains(), 0, 1e-3, (duration, dt)).unwrap();
-    let fine = nonlinear_row(&mech, pose, &gains(), 0, 1e-3, (duration, dt / 8.0)).unwrap();
+    let row = nonlinear_row(
+        &mech,
+        &Controller::Pd,
+        pose,
+        pose,
+        &gains(),
+        0,
+        1e-3,
+        (duration, dt),
+    )
+    .unwrap();
+    let fine = nonlinear_row(
+        &mech,
+        &Controller::Pd,
+        pose,
+        pose,
+        &gains(),
+        0,
+        1e-3,
+        (duration, dt / 8.0),
+    )
+    .unwrap();
     for j in 0..3 {
         assert!(
             (row[j] - fine[j]).abs() <= 1e-9 * row[j].abs().max(1e-9),
@@ -157,6 +196,7 @@ fn the_home_pose_is_symmetric() {
     let report = CrosstalkReport::at(
         &mech,
         Pose::new(0.0, 0.0, mech.geometry.home_z_m),
+        &Controller::Pd,
         &gains(),
         1e-3,
         &CrosstalkSettings::default(),
@@ -184,7 +224,7 @@ fn bad_steps_and_unstable_loops_are_refused() {
     let s = CrosstalkSettings::default();
     for step in [0.0, f64::NAN, f64::INFINITY] {
         assert!(matches!(
-            CrosstalkReport::at(&mech, home, &gains(), step, &s),
+            CrosstalkReport::at(&mech, home, &Controller::Pd, &gains(), step, &s),
             Err(CrosstalkError::Step { .. })
         ));
     }
@@ -192,7 +232,7 @@ fn bad_steps_and_unstable_loops_are_refused() {
         kp_n_per_m: [2000.0; 3],
         kd_ns_per_m: [0.0; 3],
     };
-    let err = CrosstalkReport::at(&mech, home, &undamped, 1e-3, &s).unwrap_err();
+    let err = CrosstalkReport::at(&mech, home, &Controller::Pd, &undamped, 1e-3, &s).unwrap_err();
     assert!(
         matches!(
             err,
@@ -200,4 +240,118 @@ fn bad_steps_and_unstable_loops_are_refused() {
         ),
         "{err}"
     );
+}
+
+/// The mechanism with its platform (the payload, what a controller's model most often gets
+/// wrong) `factor` times as heavy, inertia included.
+fn payload_scaled(mech: &Mechanism, factor: f64) -> Mechanism {
+    let mut m = mech.clone();
+    m.name = format!("{} with the platform ×{factor}", mech.name);
+    m.platform.mass_kg *= factor;
+    m.platform.inertia_kgm2 *= factor;
+    m
+}
+
+/// The numerical linearisation of the PD loop (central differences of the forward dynamics)
+/// against the analytic one: A and B agree to 1e-6 of their largest entries.
+#[test]
+fn the_numerical_linearisation_is_the_analytic_one() {
+    let mech = Mechanism::preset("paper-rails-75deg").unwrap();
+    let pose = Pose::new(0.12, -0.2, mech.geometry.home_z_m + 0.002);
+    let analytic = LinearLoop::at(&mech, pose, &gains()).unwrap();
+    let actuation = Actuation {
+        reference: Reference::Hold(pose),
+        control: Controller::Pd.control(pose, &gains(), Vec::new()).unwrap(),
+    };
+    let numeric = linearise(&mech, &actuation, pose).unwrap();
+    let a = (numeric.state_matrix - analytic.state_matrix).amax();
+    let b = (numeric.input_matrix - analytic.input_matrix).amax();
+    assert!(a <= 1e-6 * analytic.state_matrix.amax(), "A parts by {a}");
+    assert!(b <= 1e-6 * analytic.input_matrix.amax(), "B parts by {b}");
+}
+
+/// Computed torque with the exact model: no crosstalk (the integrator's tolerance), and each
+/// stepped leg overshoots as a lone second-order loop, S·exp(−πζ/√(1−ζ²)) with
+/// ζ = K_d / (2 √(K_p M_g,ii)).
+#[test]
+fn computed_torque_with_the_exact_model_leaves_no_crosstalk() {
+    let mech = Mechanism::paper();
+    let pose = Pose::new(0.157, -0.279, mech.geometry.home_z_m);
+    let controller = Controller::ComputedTorque {
+        model: Box::new(mech.clone()),
+    };
+    let step = 1e-3;
+    let r = CrosstalkReport::at(
+        &mech,
+        pose,
+        &controller,
+        &gains(),
+        step,
+        &CrosstalkSettings::default(),
+    )
+    .unwrap();
+    let m_g = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default())
+        .unwrap()
+        .joint_mass;
+    for i in 0..3 {
+        let zeta = gains().kd_ns_per_m[i] / (2.0 * (gains().kp_n_per_m[i] * m_g[(i, i)]).sqrt());
+        let overshoot = step * (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
+        for (name, x) in [("simulated", r.nonlinear_m), ("linearised", r.linear_m)] {
+            // The linearised loop is differenced numerically (to about 1e-8 of its entries).
+            let tolerance = if name == "simulated" { 1e-9 } else { 1e-8 };
+            assert!(
+                (x[i][i] - overshoot).abs() <= tolerance * step,
+                "{name} leg {i}: overshoot {} against {overshoot}",
+                x[i][i]
+            );
+            for j in (0..3).filter(|&j| j != i) {
+                assert!(x[i][j].abs() <= 1e-9, "{name}: X[{i}][{j}] = {}", x[i][j]);
+            }
+        }
+    }
+}
+
+/// Computed torque with a model whose payload (the platform's mass and inertia) is off by ε:
+/// the crosstalk grows in proportion to ε (first-order perturbation: doubling ε doubles it),
+/// and the linearised loop follows the simulation. (Every mass off by the same factor would
+/// leave M̂_g ∝ M_g, which computed torque still decouples: only gravity's static error and
+/// second-order terms remain, 0.09 µm at 2 %.)
+#[test]
+fn computed_torque_crosstalk_grows_with_the_models_error_at_first_order() {
+    let mech = Mechanism::paper();
+    let pose = Pose::new(0.157, -0.279, mech.geometry.home_z_m);
+    let largest = |eps: f64| {
+        let controller = Controller::ComputedTorque {
+            model: Box::new(payload_scaled(&mech, 1.0 + eps)),
+        };
+        let r = CrosstalkReport::at(
+            &mech,
+            pose,
+            &controller,
+            &gains(),
+            1e-3,
+            &CrosstalkSettings::default(),
+        )
+        .unwrap();
+        let off = |x: [[f64; 3]; 3]| {
+            map::off_diagonal(&Matrix3::from_fn(|i, j| x[i][j])).fold(0.0, f64::max)
+        };
+        (off(r.nonlinear_m), off(r.linear_m))
+    };
+    let (small, small_lin) = largest(0.02);
+    let (large, large_lin) = largest(0.04);
+    let slope = large / small;
+    // Measured: 0.449 µm at 2 %, 0.884 µm at 4 % (PD: 155.7 µm at this pose); linearised
+    // 0.443 and 0.873 µm.
+    assert!(small > 1e-7, "2 % of model error left {small} m");
+    assert!(
+        (1.8..2.2).contains(&slope),
+        "X {small} at 2 %, {large} at 4 %"
+    );
+    for (nl, li) in [(small, small_lin), (large, large_lin)] {
+        assert!(
+            (nl / li - 1.0).abs() < 0.1,
+            "simulated {nl}, linearised {li}"
+        );
+    }
 }

@@ -131,6 +131,43 @@ pub enum Control {
     },
     /// τ = 0: the mechanism moves freely (under gravity, if the mechanism has it).
     Zero,
+    /// Computed torque in slider coordinates, with the controller's own model of the
+    /// mechanism: τ = M̂_g (ḧ_ref + K_d ė + K_p e) + Ĉ_g ḣ + Ĝ_g, e = h_ref − h (evaluated as the
+    /// model's inverse dynamics at the measured state for the demanded q̈). With an exact
+    /// model each leg's error obeys ë + K_d ė + K_p e = 0 alone: no crosstalk.
+    ComputedTorque {
+        gains: AccelerationGains,
+        steps: Vec<SetpointStep>,
+        /// The controller's model: the plant's geometry and gravity, its own masses and
+        /// inertias ([`same_kinematics`]).
+        model: Box<Mechanism>,
+    },
+}
+
+/// The gains of computed torque's outer loop, per slider: K_p (1/s²) and K_d (1/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AccelerationGains {
+    pub kp_per_s2: [f64; 3],
+    pub kd_per_s: [f64; 3],
+}
+
+impl AccelerationGains {
+    /// The acceleration gains that give each leg of computed torque the error dynamics slider
+    /// PD with `gains` (N/m, N·s/m) would give it on its own inertia M_g,ii alone:
+    /// K_p,i / M_g,ii and K_d,i / M_g,ii, with M_g from `joint_mass` (the model's at the
+    /// reference's start). So `--kp 2000 --kd 4` means the same bandwidth for either control.
+    pub fn matching(gains: &PdGains, joint_mass: &nalgebra::Matrix3<f64>) -> Self {
+        Self {
+            kp_per_s2: std::array::from_fn(|i| gains.kp_n_per_m[i] / joint_mass[(i, i)]),
+            kd_per_s: std::array::from_fn(|i| gains.kd_ns_per_m[i] / joint_mass[(i, i)]),
+        }
+    }
+}
+
+/// Whether `model` moves as `plant` does: the same geometry and gravity (a controller's model
+/// may differ in masses and inertias only; it reads the plant's sensors through its geometry).
+pub fn same_kinematics(plant: &Mechanism, model: &Mechanism) -> bool {
+    plant.geometry == model.geometry && plant.gravity_mps2 == model.gravity_mps2
 }
 
 /// A reference motion and the control that follows it.
@@ -155,7 +192,7 @@ impl Actuation {
     /// The set-point steps of a PD control (none otherwise).
     pub fn steps(&self) -> &[SetpointStep] {
         match &self.control {
-            Control::Pd { steps, .. } => steps,
+            Control::Pd { steps, .. } | Control::ComputedTorque { steps, .. } => steps,
             _ => &[],
         }
     }
@@ -179,7 +216,7 @@ impl Actuation {
         let feeds_forward = match &self.control {
             Control::OpenLoop => true,
             Control::Pd { feedforward, .. } => *feedforward == Feedforward::Reference,
-            Control::Zero => false,
+            Control::Zero | Control::ComputedTorque { .. } => false,
         };
         let (ref_kin, reference_forces) = if feeds_forward {
             let d = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, wrench)
@@ -195,6 +232,33 @@ impl Actuation {
         let forces_n = match &self.control {
             Control::OpenLoop => reference_forces,
             Control::Zero => Vector3::zeros(),
+            Control::ComputedTorque { gains, model, .. } => {
+                reference_heights_m += Vector3::from(*offsets_m);
+                // ḧ_ref = J q̈_ref + q̇_refᵀ H q̇_ref of the reference motion (zero when held).
+                let ref_second = ref_kin.second_order(mech);
+                let ref_biases = ref_kin.biases(&ref_second, &s.q_dot);
+                let reference_accel = ref_kin.jacobian * s.q_ddot
+                    + Vector3::from_fn(|i, _| ref_biases.legs[i].slider);
+                let h = kin.slider_heights_m();
+                let h_dot = kin.jacobian * q_dot;
+                let demanded = Vector3::from_fn(|i, _| {
+                    reference_accel[i]
+                        + gains.kd_per_s[i] * (reference_rates_mps[i] - h_dot[i])
+                        + gains.kp_per_s2[i] * (reference_heights_m[i] - h[i])
+                });
+                // q̈ for that ḧ at the measured state, then the model's forces for it.
+                let biases = kin.biases(&kin.second_order(mech), q_dot);
+                let bias = Vector3::from_fn(|i, _| biases.legs[i].slider);
+                let j_inv = invert_jacobian(&kin.jacobian).ok_or_else(|| {
+                    reference_error(crate::model::DynamicsError::SingularJacobian {
+                        det_j: kin.jacobian.determinant(),
+                    })
+                })?;
+                let q_ddot = j_inv * (demanded - bias);
+                inverse_dynamics(model, kin.pose, q_dot, &q_ddot, wrench)
+                    .map_err(reference_error)?
+                    .forces_n
+            }
             Control::Pd {
                 gains, feedforward, ..
             } => {

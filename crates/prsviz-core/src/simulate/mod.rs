@@ -45,7 +45,10 @@ use ode_solvers::{Dop853, OutputType, SVector, System};
 /// The integrator's state: q0, q̇0 and the time itself (see [`Rhs`]).
 type Vector7 = SVector<f64, 7>;
 
-pub use actuation::{Actuation, Control, Feedforward, PdGains, Reference, SetpointStep};
+pub use actuation::{
+    AccelerationGains, Actuation, Control, Feedforward, PdGains, Reference, SetpointStep,
+    same_kinematics,
+};
 
 use crate::model::coupling::is_beyond_singularity;
 use crate::model::dynamics::{self, Wrench};

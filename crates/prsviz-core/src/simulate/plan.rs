@@ -21,16 +21,18 @@ use crate::trajectory::{Trajectory, TrajectoryFile};
 pub enum ControlKind {
     OpenLoop,
     Pd,
+    ComputedTorque,
     None,
 }
 
 impl Choice for ControlKind {
-    const ALL: &'static [Self] = &[Self::OpenLoop, Self::Pd, Self::None];
+    const ALL: &'static [Self] = &[Self::OpenLoop, Self::Pd, Self::ComputedTorque, Self::None];
 
     fn name(self) -> &'static str {
         match self {
             Self::OpenLoop => "open-loop",
             Self::Pd => "pd",
+            Self::ComputedTorque => "computed-torque",
             Self::None => "none",
         }
     }
@@ -42,6 +44,9 @@ impl Choice for ControlKind {
             }
             Self::Pd => {
                 "A PD controller on each slider's travel: τ = τ_ff + K_p (h_ref − h) + K_d (ḣ_ref − ḣ)"
+            }
+            Self::ComputedTorque => {
+                "Computed torque with the controller's model: τ = M_g (ḧ_ref + K_d ė + K_p e) + C_g ḣ + G_g, its gains K_p / M_g,ii and K_d / M_g,ii"
             }
             Self::None => "τ = 0",
         }
@@ -130,6 +135,8 @@ pub struct SimulateRequest {
     /// whole trajectory is simulated), else one row per millisecond.
     pub samples: Option<u64>,
     pub wrench: Option<Wrench>,
+    /// Computed torque's model of the mechanism (default: the plant's own, exact).
+    pub controller: Option<Mechanism>,
 }
 
 /// A checked simulation: the mechanism, what drives it, for how long and how many rows.
@@ -237,6 +244,7 @@ impl SimulationPlan {
             duration_secs,
             samples,
             wrench,
+            controller,
         } = request;
         let control = match (control, &trajectory) {
             (Some(c), _) => c,
@@ -327,15 +335,34 @@ impl SimulationPlan {
         {
             bail!("{}: every component must be finite", name("wrench"));
         }
-        let pd = control == ControlKind::Pd;
-        if !pd && (kp_n_per_m.is_some() || kd_ns_per_m.is_some() || !steps.is_empty()) {
+        let feedback = matches!(control, ControlKind::Pd | ControlKind::ComputedTorque);
+        if !feedback && (kp_n_per_m.is_some() || kd_ns_per_m.is_some() || !steps.is_empty()) {
             bail!(
-                "{}, {} and {} are for {}",
+                "{}, {} and {} are for {} or {}",
                 name("kp"),
                 name("kd"),
                 name("steps"),
-                spelling.given("control", "pd", true)
+                spelling.given("control", "pd", true),
+                spelling.given("control", "computed-torque", true)
             );
+        }
+        if let Some(model) = &controller {
+            if control != ControlKind::ComputedTorque {
+                bail!(
+                    "{} is for {}",
+                    name("controller_mechanism"),
+                    spelling.given("control", "computed-torque", true)
+                );
+            }
+            if !super::same_kinematics(&mech, model) {
+                bail!(
+                    "{} `{}`: its geometry and gravity must be the plant's (`{}`); the \
+                     controller's model may differ in masses and inertias only",
+                    name("controller_mechanism"),
+                    model.name,
+                    mech.name
+                );
+            }
         }
         check_gains(
             &name("kp"),
@@ -372,6 +399,33 @@ impl SimulationPlan {
         let control = match control {
             ControlKind::OpenLoop => Control::OpenLoop,
             ControlKind::None => Control::Zero,
+            ControlKind::ComputedTorque => {
+                let (Some(kp), Some(kd)) = (kp_n_per_m, kd_ns_per_m) else {
+                    bail!(
+                        "{} needs {} (N/m) and {} (N·s/m), one value or three: its outer \
+                         loop's gains are these over each leg's M_g,ii",
+                        spelling.given("control", "computed-torque", true),
+                        spelling.given("kp", "K", false),
+                        spelling.given("kd", "D", false)
+                    );
+                };
+                let model = controller.unwrap_or_else(|| mech.clone());
+                let start = reference.sample(0.0).pose;
+                let m_g = StaticAnalysis::at(&model, start, &AnalysisOptions::default())
+                    .with_context(|| {
+                        format!("the controller's model `{}` at the start", model.name)
+                    })?
+                    .joint_mass;
+                let gains = PdGains {
+                    kp_n_per_m: kp,
+                    kd_ns_per_m: kd,
+                };
+                Control::ComputedTorque {
+                    gains: super::AccelerationGains::matching(&gains, &m_g),
+                    steps,
+                    model: Box::new(model),
+                }
+            }
             ControlKind::Pd => {
                 let (Some(kp), Some(kd)) = (kp_n_per_m, kd_ns_per_m) else {
                     bail!(
