@@ -177,6 +177,13 @@ pub struct Actuation {
     pub control: Control,
 }
 
+/// A held pose's kinematics and feedforward forces, made once per simulation.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct HeldReference {
+    kinematics: Kinematics,
+    forces_n: Vector3<f64>,
+}
+
 /// The forces of one evaluation with the references they were computed for.
 pub(super) struct Drive {
     pub forces_n: Vector3<f64>,
@@ -197,6 +204,51 @@ impl Actuation {
         }
     }
 
+    /// Whether the reference's inverse dynamics gives a force (its kinematics alone otherwise).
+    fn feeds_forward(&self) -> bool {
+        match &self.control {
+            Control::OpenLoop => true,
+            Control::Pd { feedforward, .. } => *feedforward == Feedforward::Reference,
+            Control::Zero | Control::ComputedTorque { .. } => false,
+        }
+    }
+
+    /// The reference's kinematics at the sample `s`, and its inverse-dynamics forces where a
+    /// force comes from them (zero otherwise).
+    fn reference_at(
+        &self,
+        mech: &Mechanism,
+        s: &TrajectorySample,
+        wrench: Option<&Wrench>,
+    ) -> Result<(Kinematics, Vector3<f64>), crate::model::DynamicsError> {
+        if self.feeds_forward() {
+            let d = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, wrench)?;
+            Ok((d.kinematics, d.forces_n))
+        } else {
+            Ok((Kinematics::at(mech, s.pose)?, Vector3::zeros()))
+        }
+    }
+
+    /// The reference made once when it is a held pose (the same at every time), for
+    /// [`Actuation::forces`]; `None` for a trajectory.
+    pub(super) fn held(
+        &self,
+        mech: &Mechanism,
+        wrench: Option<&Wrench>,
+    ) -> Result<Option<HeldReference>, crate::model::DynamicsError> {
+        match self.reference {
+            Reference::Hold(_) => {
+                let (kinematics, forces_n) =
+                    self.reference_at(mech, &self.reference.sample(0.0), wrench)?;
+                Ok(Some(HeldReference {
+                    kinematics,
+                    forces_n,
+                }))
+            }
+            Reference::Trajectory(_) => Ok(None),
+        }
+    }
+
     /// τ at time t and the measured state `kin`, q̇0; `gravity` is G(q0) there.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn forces(
@@ -208,24 +260,14 @@ impl Actuation {
         gravity: &Vector3<f64>,
         wrench: Option<&Wrench>,
         offsets_m: &[f64; 3],
+        held: Option<&HeldReference>,
     ) -> Result<Drive, SimulationError> {
         let s = self.reference.sample(t);
         let reference_error = |error| SimulationError::Reference { t_secs: t, error };
-        // The reference's inverse dynamics where a force comes from it (it has the reference's
-        // kinematics too); its kinematics alone otherwise.
-        let feeds_forward = match &self.control {
-            Control::OpenLoop => true,
-            Control::Pd { feedforward, .. } => *feedforward == Feedforward::Reference,
-            Control::Zero | Control::ComputedTorque { .. } => false,
-        };
-        let (ref_kin, reference_forces) = if feeds_forward {
-            let d = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, wrench)
-                .map_err(reference_error)?;
-            (d.kinematics, d.forces_n)
-        } else {
-            let k = Kinematics::at(mech, s.pose)
-                .map_err(|e| reference_error(crate::model::DynamicsError::Pose(e)))?;
-            (k, Vector3::zeros())
+        // A held reference is the same at every evaluation: made once, by the simulator.
+        let (ref_kin, reference_forces) = match held {
+            Some(h) => (h.kinematics, h.forces_n),
+            None => self.reference_at(mech, &s, wrench).map_err(reference_error)?,
         };
         let mut reference_heights_m = ref_kin.slider_heights_m();
         let reference_rates_mps = ref_kin.jacobian * s.q_dot;

@@ -171,6 +171,8 @@ struct Context<'a> {
     options: SimulationOptions,
     /// Set-point offsets in force now (PD steps already taken).
     offsets_m: [f64; 3],
+    /// A held reference, made once.
+    held: Option<actuation::HeldReference>,
     /// The last failure met by an evaluation of a finite state.
     failure: Cell<Option<SimulationError>>,
     /// The last accepted step's size, to start the next interval with.
@@ -213,6 +215,7 @@ impl Context<'_> {
             &g,
             self.wrench.as_ref(),
             &self.offsets_m,
+            self.held.as_ref(),
         )?;
         let rhs = kin.jacobian.tr_mul(&drive.forces_n) + q_e - c - g;
         // M is symmetric positive definite wherever the mechanism has mass.
@@ -324,6 +327,8 @@ pub struct Simulator {
     steps: u64,
     /// The sample of the current state, made by the last interval's end check.
     cached: Option<SimulationSample>,
+    /// A held reference's kinematics and forces (the same at every evaluation).
+    held: Option<actuation::HeldReference>,
 }
 
 impl Simulator {
@@ -338,7 +343,11 @@ impl Simulator {
     ) -> Result<Self, SimulationError> {
         let mut pending = actuation.steps().to_vec();
         pending.sort_by(|a, b| a.at_secs.total_cmp(&b.at_secs));
+        let held = actuation
+            .held(&mech, wrench.as_ref())
+            .map_err(|e| SimulationError::Initial(format!("the held pose: {e}")))?;
         let sim = Self {
+            held,
             mech,
             actuation,
             wrench,
@@ -435,6 +444,7 @@ impl Simulator {
             disturbance: self.disturbance,
             options: self.options,
             offsets_m: self.offsets_m,
+            held: self.held,
             failure: Cell::new(None),
             last_step: Cell::new(self.last_step),
             last_x: Cell::new(self.t_secs),
