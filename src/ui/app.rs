@@ -273,20 +273,21 @@ impl PrsvizApp {
             }
         });
         let tab = *tab;
-        ui.separator();
         let mut action = None;
         egui::ScrollArea::vertical()
             .auto_shrink([false, false])
-            .show(ui, |ui| match tab {
-                InspectorTab::Trajectory => self.playback.ui(ui, &mut self.session),
-                InspectorTab::Design => {
-                    // The mechanism the design starts from, then the design's own fields.
-                    self.mechanism_panel.ui(ui, &mut self.session);
-                    ui.separator();
-                    self.design.ui(ui, &mut self.session);
+            .show(ui, |ui| {
+                match tab {
+                    InspectorTab::Trajectory => self.playback.ui(ui, &mut self.session),
+                    InspectorTab::Design => {
+                        // The mechanism the design starts from, then the design's own fields.
+                        self.mechanism_panel.ui(ui, &mut self.session);
+                        ui.separator();
+                        self.design.ui(ui, &mut self.session);
+                    }
+                    InspectorTab::Simulate => self.simulate.ui(ui, &mut self.session),
+                    InspectorTab::View => action = self.view_panel.ui(ui, &mut self.session),
                 }
-                InspectorTab::Simulate => self.simulate.ui(ui, &mut self.session),
-                InspectorTab::View => action = self.view_panel.ui(ui, &mut self.session),
             });
         match (action, frame) {
             (Some(ViewAction::WindowShot), _) => self.save_window(ui.ctx()),

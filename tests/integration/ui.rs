@@ -1738,3 +1738,56 @@ fn every_primary_control_is_in_view_at_1024_by_640() {
         }
     }
 }
+
+/// Simulate mode's controllers: under PD a step of leg 1 at α = 9°, β = −16° moves leg 3 by
+/// over a hundred micrometres (the window's own X, shown in the Simulation pane); under
+/// computed torque with the exact model it moves no other leg; with a 5 % payload error in the
+/// model, a little.
+#[test]
+fn simulate_mode_chooses_the_controller_and_shows_the_crosstalk() {
+    use eframe::egui::accesskit::Role;
+    if skip() {
+        return;
+    }
+    let run = |controller: &str, payload_pct: f64| {
+        let mut h = simulate_harness();
+        h.state_mut()
+            .session_mut()
+            .move_to(prsviz_core::model::Pose::new(0.157, -0.279, 0.084846));
+        h.state_mut().session_mut().state.simulate.payload_error_pct = payload_pct;
+        h.get_by_label(controller).click();
+        h.run();
+        h.get_by_label("▶ simulate").click();
+        h.run();
+        assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
+        h.get_by_role_and_label(Role::Button, "leg 1").click();
+        h.run();
+        let stepped_at = h.state().simulate().latest().unwrap().t_secs;
+        assert!(step_until(&mut h, |app| app
+            .simulate()
+            .latest()
+            .is_some_and(|s| s.t_secs > stepped_at + 0.15)));
+        let w = *h.state().simulate().watch().expect("the step's crosstalk");
+        assert_eq!(w.leg, 0);
+        // The Simulation pane says it.
+        h.get_all_by_label("Simulation")
+            .max_by(|a, b| a.rect().left().total_cmp(&b.rect().left()))
+            .unwrap()
+            .click();
+        h.run();
+        assert!(h.query_by_label_contains("leg 1's step: peaks").is_some());
+        w.peaks_m
+    };
+    let pd = run("PD", 0.0);
+    assert!(pd[2] > 1.4e-4, "PD: {pd:?}");
+    let exact = run("computed torque", 0.0);
+    assert!(
+        exact[1] < 1e-9 && exact[2] < 1e-9,
+        "computed torque: {exact:?}"
+    );
+    let wrong = run("computed torque", 5.0);
+    assert!(
+        wrong[2] > 1e-7 && wrong[2] < 0.05 * pd[2],
+        "5 % payload error: {wrong:?}"
+    );
+}

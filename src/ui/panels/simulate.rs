@@ -27,6 +27,80 @@ pub struct SimulateSettings {
     pub step_mm: f64,
     pub speed: f64,
     pub load_n: f64,
+    /// Which controller drives the sliders.
+    pub controller: SimController,
+    /// Computed torque's model error: its platform (the payload) this many per cent heavier
+    /// than the plant's, mass and inertia (0: the exact model).
+    pub payload_error_pct: f64,
+}
+
+/// The controllers of simulate mode (docs/crosstalk.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum SimController {
+    /// Slider PD with the reference's inverse dynamics as feedforward.
+    #[default]
+    Pd,
+    /// Computed torque with the controller's model (the gains matched to PD's).
+    ComputedTorque,
+}
+
+impl SimController {
+    pub const ALL: [SimController; 2] = [SimController::Pd, SimController::ComputedTorque];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SimController::Pd => "PD",
+            SimController::ComputedTorque => "computed torque",
+        }
+    }
+}
+
+/// The mechanism with its platform `percent` % heavier, mass and inertia: computed torque's
+/// model with a payload error.
+pub fn payload_model(
+    mech: &prsviz_core::model::Mechanism,
+    percent: f64,
+) -> prsviz_core::model::Mechanism {
+    let mut m = mech.clone();
+    let factor = 1.0 + percent / 100.0;
+    m.platform.mass_kg *= factor;
+    m.platform.inertia_kgm2 *= factor;
+    m.name = format!("{} (payload {percent:+}%)", mech.name);
+    m
+}
+
+/// The peaks since a leg's step: each other leg's largest departure from where it stood at the
+/// step, and the stepped leg's overshoot beyond its new set-point (m). The window's own X, read
+/// off its 1 ms samples (`prsviz crosstalk` locates peaks between samples).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepWatch {
+    pub leg: usize,
+    pub delta_m: f64,
+    origin_m: [f64; 3],
+    pub peaks_m: [f64; 3],
+}
+
+impl StepWatch {
+    fn new(leg: usize, delta_m: f64, heights_m: [f64; 3]) -> Self {
+        Self {
+            leg,
+            delta_m,
+            origin_m: heights_m,
+            peaks_m: [0.0; 3],
+        }
+    }
+
+    fn add(&mut self, heights_m: [f64; 3]) {
+        for (j, (h, origin)) in heights_m.iter().zip(self.origin_m).enumerate() {
+            let d = h - origin;
+            let v = if j == self.leg {
+                (d - self.delta_m) * self.delta_m.signum()
+            } else {
+                d.abs()
+            };
+            self.peaks_m[j] = self.peaks_m[j].max(v);
+        }
+    }
 }
 
 impl Default for SimulateSettings {
@@ -39,16 +113,20 @@ impl Default for SimulateSettings {
             step_mm: 1.0,
             speed: 0.05,
             load_n: 0.0,
+            controller: SimController::Pd,
+            payload_error_pct: 0.0,
         }
     }
 }
 
 /// What the help overlay says of simulate mode.
 pub const SIMULATION_HELP: &str = "The Simulate tab integrates the mechanism forward in \
-time under PD control of every slider (K_p, K_d), in slow motion by default. A leg's button \
-steps its set-point: the other two legs move although theirs stay, by about their ICI (the \
-crosstalk). A load on the platform, set at any time, makes the sliders sag until the loops \
-hold it. The pose controls are locked while it runs.";
+time under PD control of every slider (K_p, K_d), or computed torque with the gains matched \
+and a model whose payload may be wrong, in slow motion by default. A leg's button steps its \
+set-point: under PD the other two legs move although theirs stay (the crosstalk, whose peaks \
+the Simulation pane shows); computed torque with the exact model moves no other leg. A load \
+on the platform, set at any time, makes the sliders sag until the loops hold it. The pose \
+controls are locked while it runs.";
 
 /// The simulate section.
 #[derive(Default)]
@@ -61,6 +139,8 @@ pub struct SimulatePanel {
     offsets_m: [f64; 3],
     /// Why the last run ended.
     ended: Option<String>,
+    /// The crosstalk of the last step, as it happens.
+    watch: Option<StepWatch>,
 }
 
 /// The rolling plot's span in wall-clock seconds (its simulated span is this times the speed).
@@ -124,20 +204,44 @@ impl SimulatePanel {
             kp_n_per_m: [session.state.simulate.kp_n_per_m; 3],
             kd_ns_per_m: [session.state.simulate.kd_ns_per_m; 3],
         };
-        let actuation = Actuation {
-            reference,
-            control: Control::Pd {
+        let control = match session.state.simulate.controller {
+            SimController::Pd => Control::Pd {
                 gains,
                 feedforward: Feedforward::Reference,
                 steps: Vec::new(),
             },
+            SimController::ComputedTorque => {
+                let model = payload_model(
+                    session.mechanism(),
+                    session.state.simulate.payload_error_pct,
+                );
+                let start = reference.sample(0.0).pose;
+                let Ok(a) = prsviz_core::model::StaticAnalysis::at(
+                    &model,
+                    start,
+                    &prsviz_core::model::AnalysisOptions::default(),
+                ) else {
+                    self.ended = Some("computed torque: the start pose has no M_g".into());
+                    return;
+                };
+                Control::ComputedTorque {
+                    gains: prsviz_core::simulate::AccelerationGains::matching(
+                        &gains,
+                        &a.joint_mass,
+                    ),
+                    steps: Vec::new(),
+                    model: Box::new(model),
+                }
+            }
         };
+        let actuation = Actuation { reference, control };
         session.set_playing(false);
         session.set_driven(true);
         self.history.clear();
         self.latest = None;
         self.offsets_m = [0.0; 3];
         self.ended = None;
+        self.watch = None;
         self.job = Some(start(
             session.mechanism().clone(),
             actuation,
@@ -167,7 +271,16 @@ impl SimulatePanel {
             && job.commands.send(Command::Step { leg, delta_m }).is_ok()
         {
             self.offsets_m[leg] += delta_m;
+            if let Some(s) = &self.latest {
+                let h = s.heights_m;
+                self.watch = Some(StepWatch::new(leg, delta_m, [h.x, h.y, h.z]));
+            }
         }
+    }
+
+    /// The crosstalk of the last step so far.
+    pub fn watch(&self) -> Option<&StepWatch> {
+        self.watch.as_ref()
     }
 
     /// Takes what the worker reported and shows its latest pose; call every frame.
@@ -183,6 +296,10 @@ impl SimulatePanel {
             match report {
                 Report::Samples(batch) => {
                     for s in batch {
+                        if let Some(w) = &mut self.watch {
+                            let h = s.heights_m;
+                            w.add([h.x, h.y, h.z]);
+                        }
                         let e = s.tracking_error_m();
                         self.history
                             .push_back((s.t_secs, [e.x * 1e6, e.y * 1e6, e.z * 1e6]));
@@ -211,15 +328,54 @@ impl SimulatePanel {
 
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         let running = self.running();
-        ui.label(match session.trajectory() {
+        let what = match session.trajectory() {
             Some(t) => format!(
-                "PD on every slider, following `{}` from its start.",
+                "Simulate the mechanism forward in time, every slider controlled, following \
+                 `{}` from its start (the pose controls are locked while it runs)",
                 t.file.name
             ),
-            None => "PD on every slider, holding the pose shown.".into(),
-        });
+            None => "Simulate the mechanism forward in time, every slider controlled, holding \
+                     the pose shown (the pose controls are locked while it runs)"
+                .into(),
+        };
         ui.add_enabled_ui(!running, |ui| {
-            egui::Grid::new("pd gains").num_columns(2).show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label("control");
+                for c in SimController::ALL {
+                    ui.selectable_value(&mut session.state.simulate.controller, c, c.name())
+                        .on_hover_text(match c {
+                            SimController::Pd => {
+                                "Slider PD with the reference's inverse dynamics as feedforward"
+                            }
+                            SimController::ComputedTorque => {
+                                "τ = M_g (ḧ_ref + K_d ė + K_p e) + C_g ḣ + G_g with the \
+                                 controller's model, its gains K_p / M_g,ii and K_d / M_g,ii: \
+                                 no crosstalk with the exact model"
+                            }
+                        });
+                }
+            });
+            // One row always (disabled for PD), so that nothing below moves.
+            ui.add_enabled_ui(
+                session.state.simulate.controller == SimController::ComputedTorque,
+                |ui| {
+                    ui.horizontal(|ui| {
+                        ui.label("model's payload error");
+                        ui.add(
+                            egui::DragValue::new(&mut session.state.simulate.payload_error_pct)
+                                .range(-50.0..=50.0)
+                                .speed(0.1)
+                                .suffix(" %"),
+                        )
+                        .on_hover_text(
+                            "Computed torque's model of the platform this much heavier than \
+                             the real one (mass and inertia): the crosstalk grows with it",
+                        );
+                    });
+                },
+            );
+            // Both gains on one row: at 1024 × 640 the tab's last row stays in view.
+            ui.horizontal(|ui| {
                 ui.label("K_p (N/m)");
                 ui.add(
                     egui::DragValue::new(&mut session.state.simulate.kp_n_per_m)
@@ -227,7 +383,6 @@ impl SimulatePanel {
                         .speed(10.0),
                 )
                 .on_hover_text("Proportional gain of each slider's position loop");
-                ui.end_row();
                 ui.label("K_d (N·s/m)");
                 ui.add(
                     egui::DragValue::new(&mut session.state.simulate.kd_ns_per_m)
@@ -235,7 +390,6 @@ impl SimulatePanel {
                         .speed(0.1),
                 )
                 .on_hover_text("Derivative gain: damping of each slider's loop");
-                ui.end_row();
             });
         });
         ui.horizontal(|ui| {
@@ -285,14 +439,7 @@ impl SimulatePanel {
                 {
                     self.stop(session);
                 }
-            } else if ui
-                .button("▶ simulate")
-                .on_hover_text(
-                    "Simulate the mechanism forward in time under PD control (the pose \
-                     controls are locked while it runs)",
-                )
-                .clicked()
-            {
+            } else if ui.button("▶ simulate").on_hover_text(what).clicked() {
                 self.start(session, ui.ctx());
             }
             if let Some(s) = &self.latest {
@@ -372,6 +519,28 @@ impl SimulatePanel {
                     Line::new(format!("leg {}", leg + 1), points).color(leg_colour(leg))
                 })
                 .collect();
+            // The crosstalk of the last step: one line always (nothing below moves).
+            ui.label(match &self.watch {
+                Some(w) => {
+                    let cell = |j: usize| {
+                        let v = prsviz_core::human::fit(w.peaks_m[j] * 1e6, 1, 7);
+                        if j == w.leg { format!("[{v}]") } else { v }
+                    };
+                    format!(
+                        "leg {}'s step: peaks {} · {} · {} µm (legs 1 · 2 · 3; [overshoot])",
+                        w.leg + 1,
+                        cell(0),
+                        cell(1),
+                        cell(2)
+                    )
+                }
+                None => "step a leg to see its crosstalk".to_owned(),
+            })
+            .on_hover_text(
+                "Since the last step: each other leg's largest departure from where it stood, \
+                 and the stepped leg's overshoot beyond its new set-point, read off the \
+                 simulation's 1 ms samples (prsviz crosstalk finds the peaks between samples)",
+            );
             // A stepped slider swings by the whole step, tens of times what the others do: its
             // line then runs off the scale, which is set by the others' (the crosstalk).
             let (scale, off_scale) = self.plot_scale();

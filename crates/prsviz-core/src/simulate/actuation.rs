@@ -267,7 +267,9 @@ impl Actuation {
         // A held reference is the same at every evaluation: made once, by the simulator.
         let (ref_kin, reference_forces) = match held {
             Some(h) => (h.kinematics, h.forces_n),
-            None => self.reference_at(mech, &s, wrench).map_err(reference_error)?,
+            None => self
+                .reference_at(mech, &s, wrench)
+                .map_err(reference_error)?,
         };
         let mut reference_heights_m = ref_kin.slider_heights_m();
         let reference_rates_mps = ref_kin.jacobian * s.q_dot;
