@@ -187,3 +187,45 @@ def test_open_loop_paper_eq23_tracks_prsviz(tmp_path):
     print(f"gap {gap:.3e} m; |dh| {diff[0.1]:.3e} m at 0.1 s, {diff[0.2]:.3e} at 0.2 s, "
           f"{diff[1.0]:.3e} at 1 s; growth {growth:.3f}/s")
     assert abs(growth - OPEN_LOOP_GROWTH_PER_S) <= 0.05 * OPEN_LOOP_GROWTH_PER_S, growth
+
+
+@pytest.mark.parametrize("alpha_deg,beta_deg", [(0, 0), (9, -16), (20, 20)])
+def test_pd_crosstalk_matches_mujoco(alpha_deg, beta_deg):
+    """`prsviz crosstalk`'s simulated X (leg 1 stepped by 1 mm) against MuJoCo running the same
+    PD as position actuators (kp = K_p, kv = K_d, evaluated in every RK4 stage) with the static
+    forces on the motors. MuJoCo holds the pose first (its soft constraints sag a little under
+    the forces, docs/simulation.md), then steps leg 1's set-point; each other leg's peak
+    departure is read off MuJoCo's 1e-4 s steps (which miss a peak by at most (ω Δt)²/8 of it,
+    1.4e-4 at ω = 330/s). Measured agreement: docs/crosstalk.md, "Checks"."""
+    gains = (2000.0, 4.0)
+    xml = prsviz("mjcf", "--preset", "paper", "--out", "-")
+    pd = "".join(f'    <position name="pd{i}" joint="slide{i}" kp="{gains[0]}" kv="{gains[1]}"/>\n'
+                 for i in (1, 2, 3))
+    m = mujoco.MjModel.from_xml_string(xml.replace("  </actuator>", pd + "  </actuator>"))
+    d = mujoco.MjData(m)
+    alpha, beta = math.radians(alpha_deg), math.radians(beta_deg)
+    x = json.loads(prsviz("crosstalk", "--json", "--alpha", repr(alpha), "--beta", repr(beta)))
+    p = pose("paper", alpha, beta)
+    home = pose("paper", 0.0, 0.0)
+    d.qpos[:] = qpos_of(m, p, home)
+    mujoco.mj_forward(m, d)
+    slides = [m.jnt_qposadr[m.joint(f"slide{i + 1}").id] for i in range(3)]
+    held = np.array(p["slider_heights_m"]) - np.array(home["slider_heights_m"])
+    d.ctrl[0:3] = p["static_forces_n"]
+    d.ctrl[3:6] = held
+    for _ in range(round(0.3 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    rest = d.qpos[slides].copy()
+    gap = violation(m, d)
+    d.ctrl[3] += 1e-3
+    peak = np.zeros(3)
+    for _ in range(round(x["duration_secs"] / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        peak = np.maximum(peak, np.abs(d.qpos[slides] - rest))
+    ours = np.array(x["nonlinear_m"][0])
+    rel = np.abs(peak[1:] - ours[1:]) / ours[1:]
+    print(f"α {alpha_deg}°, β {beta_deg}°: MuJoCo {peak[1:] * 1e6} µm, prsviz {ours[1:] * 1e6} µm, "
+          f"relative {rel}, gap {gap:.2e} m, rest {np.abs(rest - held).max():.2e} m from the pose")
+    assert gap < 1e-8
+    # The sampling's 1.4e-4 and the constraints' softness: measured 6e-6 to 1.1e-4.
+    assert (rel < 3e-4).all(), rel
