@@ -199,3 +199,43 @@ fn mechanisms_written_as_files_load_back_to_the_same() {
         assert_eq!(m.validated("again").unwrap(), m);
     }
 }
+
+/// Slider friction: read, written back by `to_toml` to the same mechanism, written into the
+/// MJCF as MuJoCo's damping and frictionloss, and refused out of range with file, line, field.
+#[test]
+fn slider_friction_reads_writes_and_is_checked() {
+    let with = |extra: &str| {
+        PRESETS[0].1.replace(
+            "mass_kg = 0.0009738",
+            &format!("mass_kg = 0.0009738\n{extra}"),
+        )
+    };
+    let text = with("friction_coulomb_n = 0.05\nfriction_viscous_n_s_per_m = 0.5");
+    let m = Mechanism::from_toml_str(&text, "f.toml").unwrap();
+    assert_eq!(m.slider_friction.coulomb_n, 0.05);
+    assert_eq!(m.slider_friction.viscous_n_s_per_m, 0.5);
+    assert_eq!(m.slider_friction.smoothing_mps, 1e-4);
+    let again = Mechanism::from_toml_str(&m.to_toml(), "again.toml").unwrap();
+    assert_eq!(again, m);
+    let xml = prsviz_core::mjcf::model_text(&m, 1e-4).unwrap();
+    assert!(
+        xml.contains("damping=\"0.5\" frictionloss=\"0.05\""),
+        "{xml}"
+    );
+    assert!(
+        !prsviz_core::mjcf::model_text(&Mechanism::paper(), 1e-4)
+            .unwrap()
+            .contains("frictionloss")
+    );
+    let bad = with("friction_coulomb_n = -0.1");
+    let e = load_err(&bad);
+    let line = line_of(&bad, "friction_coulomb_n");
+    assert!(
+        e.contains(&format!(
+            "test.toml:{line}: field `slider.friction_coulomb_n`: must be 0 to"
+        )),
+        "{e}"
+    );
+    let e = load_err(&with("friction_smoothing_mps = 0"));
+    assert!(e.contains("slider.friction_smoothing_mps"), "{e}");
+}

@@ -162,9 +162,20 @@ pub fn mjcf(mech: &Mechanism, timestep_secs: f64) -> Result<String, PoseError> {
             "    <body name=\"slider{n}\" pos=\"{}\">",
             v3(&leg.slider_m)
         );
+        // The sliders' friction as MuJoCo's own: viscous as the joint's damping, Coulomb as
+        // its frictionloss (a dry-friction constraint: MuJoCo's, not prsviz's tanh smoothing).
+        let f = &mech.slider_friction;
+        let friction = if f.is_none() {
+            String::new()
+        } else {
+            format!(
+                " damping=\"{:?}\" frictionloss=\"{:?}\"",
+                f.viscous_n_s_per_m, f.coulomb_n
+            )
+        };
         let _ = writeln!(
             s,
-            "      <joint name=\"slide{n}\" type=\"slide\" axis=\"{}\"/>",
+            "      <joint name=\"slide{n}\" type=\"slide\" axis=\"{}\"{friction}/>",
             v3(&leg.rail_direction)
         );
         let _ = writeln!(

@@ -116,7 +116,11 @@ impl LinearLoop {
         let second = kin.second_order(mech);
         let k_geo = geometric_stiffness(mech, &kin, &second, &tau);
         let kp = Matrix3::from_diagonal(&Vector3::from(gains.kp_n_per_m));
-        let kd = Matrix3::from_diagonal(&Vector3::from(gains.kd_ns_per_m));
+        // The sliders' viscous friction damps like K_d. Their Coulomb friction is left out:
+        // at rest its smoothed slope F_c / v_s would read as a damping thousands of times
+        // K_d, and a linearised dead band is no model of one.
+        let b = mech.slider_friction.viscous_n_s_per_m;
+        let kd = Matrix3::from_diagonal(&Vector3::from(gains.kd_ns_per_m.map(|k| k + b)));
         let stiffness = j.tr_mul(&(kp * j)) + k_geo;
         let damping = j.tr_mul(&(kd * j));
         let m_inv = m

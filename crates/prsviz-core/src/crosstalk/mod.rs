@@ -349,6 +349,11 @@ pub fn linearise(
     actuation: &Actuation,
     pose: Pose,
 ) -> Result<LinearLoop, CrosstalkError> {
+    // Coulomb friction is left out, as in [`LinearLoop::at`]: differenced at rest its smoothed
+    // slope would read as an enormous damping.
+    let mut smooth = mech.clone();
+    smooth.slider_friction.coulomb_n = 0.0;
+    let mech = &smooth;
     let q = pose.to_vector();
     let zero = Vector3::zeros();
     let mut a = nalgebra::Matrix6::zeros();

@@ -130,6 +130,49 @@ impl Geometry {
     }
 }
 
+/// Friction of a slider on its rail: Coulomb friction smoothed over a velocity width, and
+/// viscous friction. The force on slider i along its rail is
+/// f_i = −(F_c tanh(ḣ_i / v_s) + b ḣ_i).
+///
+/// Coulomb friction is smoothed (tanh, width v_s) rather than integrated as stick and slip
+/// events: the right-hand side stays smooth, so DOP853 keeps its order and its step-size
+/// control; the price is that a slider under a force below F_c creeps at about
+/// v_s atanh(F / F_c) instead of sticking. The default width, 1e-4 m/s (0.1 mm/s), is far
+/// below the speeds of a transient (tens of mm/s) and far above DOP853's rounding.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SliderFriction {
+    /// F_c (N), `slider.friction_coulomb_n`; default 0.
+    pub coulomb_n: f64,
+    /// b (N·s/m), `slider.friction_viscous_n_s_per_m`; default 0.
+    pub viscous_n_s_per_m: f64,
+    /// v_s (m/s), `slider.friction_smoothing_mps`; default 1e-4.
+    pub smoothing_mps: f64,
+}
+
+impl Default for SliderFriction {
+    fn default() -> Self {
+        Self {
+            coulomb_n: 0.0,
+            viscous_n_s_per_m: 0.0,
+            smoothing_mps: 1e-4,
+        }
+    }
+}
+
+impl SliderFriction {
+    /// Whether there is any.
+    pub fn is_none(&self) -> bool {
+        self.coulomb_n == 0.0 && self.viscous_n_s_per_m == 0.0
+    }
+
+    /// The friction force on each slider (N, along its rail) at slider rates `rates_mps`.
+    pub fn forces_n(&self, rates_mps: &Vector3<f64>) -> Vector3<f64> {
+        rates_mps.map(|v| {
+            -(self.coulomb_n * (v / self.smoothing_mps).tanh() + self.viscous_n_s_per_m * v)
+        })
+    }
+}
+
 /// A rigid body's mass and its inertia tensor about its centre of mass, in its own frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
@@ -154,6 +197,8 @@ pub struct Mechanism {
     /// The stiffness k of each actuator along its rail (N/m), when the file gives one
     /// (`slider.stiffness_n_per_m`): the natural frequencies use it (`model::vibration`).
     pub actuator_stiffness_n_per_m: Option<f64>,
+    /// Friction of each slider on its rail (`slider.friction_*`); none by default.
+    pub slider_friction: SliderFriction,
     pub gravity_mps2: Vector3<f64>,
     legs: [LegAxes; 3],
 }
@@ -177,6 +222,7 @@ impl Mechanism {
             link,
             slider_mass_kg,
             actuator_stiffness_n_per_m: None,
+            slider_friction: SliderFriction::default(),
             gravity_mps2,
             legs: [LegAxes::new(0), LegAxes::new(1), LegAxes::new(2)],
         }
@@ -274,6 +320,14 @@ impl Mechanism {
         let _ = writeln!(s, "mass_kg = {:?}", self.slider_mass_kg);
         if let Some(k) = self.actuator_stiffness_n_per_m {
             let _ = writeln!(s, "stiffness_n_per_m = {k:?}");
+        }
+        let f = &self.slider_friction;
+        if !f.is_none() {
+            let _ = writeln!(s, "friction_coulomb_n = {:?}", f.coulomb_n);
+            let _ = writeln!(s, "friction_viscous_n_s_per_m = {:?}", f.viscous_n_s_per_m);
+        }
+        if f.smoothing_mps != SliderFriction::default().smoothing_mps {
+            let _ = writeln!(s, "friction_smoothing_mps = {:?}", f.smoothing_mps);
         }
         s
     }
@@ -385,6 +439,30 @@ impl Mechanism {
                 v.positive_at_most("slider.stiffness_n_per_m", k, MAX_STIFFNESS_N_PER_M, "N/m")
             })
             .transpose()?;
+        let slider_friction = SliderFriction {
+            coulomb_n: match &raw.slider.friction_coulomb_n {
+                None => 0.0,
+                Some(f) => v.non_negative_at_most(
+                    "slider.friction_coulomb_n",
+                    f,
+                    crate::limits::physical::MAX_FORCE_N,
+                    "N",
+                )?,
+            },
+            viscous_n_s_per_m: match &raw.slider.friction_viscous_n_s_per_m {
+                None => 0.0,
+                Some(b) => v.non_negative_at_most(
+                    "slider.friction_viscous_n_s_per_m",
+                    b,
+                    crate::limits::physical::MAX_DAMPING_NS_PER_M,
+                    "N·s/m",
+                )?,
+            },
+            smoothing_mps: match &raw.slider.friction_smoothing_mps {
+                None => SliderFriction::default().smoothing_mps,
+                Some(w) => v.positive_at_most("slider.friction_smoothing_mps", w, 1.0, "m/s")?,
+            },
+        };
         let gravity_mps2 = match &raw.gravity_mps2 {
             Some(g) => {
                 let Exactly([x, y, z]) = *g.get_ref();
@@ -416,6 +494,7 @@ impl Mechanism {
         );
         mechanism.description = raw.description.unwrap_or_default();
         mechanism.actuator_stiffness_n_per_m = actuator_stiffness_n_per_m;
+        mechanism.slider_friction = slider_friction;
 
         // A geometry with no reachable tilt cannot be used at all.
         let tilt = mechanism.find_reachable_tilt().ok_or_else(|| {
@@ -611,6 +690,9 @@ struct RawBody {
 struct RawSlider {
     mass_kg: Spanned<f64>,
     stiffness_n_per_m: Option<Spanned<f64>>,
+    friction_coulomb_n: Option<Spanned<f64>>,
+    friction_viscous_n_s_per_m: Option<Spanned<f64>>,
+    friction_smoothing_mps: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -675,6 +757,26 @@ impl Validator<'_> {
                 field,
                 value.span(),
                 format!("must be at most {} {unit}, got {}", Num(max), Num(x)),
+            ))
+        }
+    }
+
+    /// Not negative and at most `max` (its unit `unit`).
+    fn non_negative_at_most(
+        &self,
+        field: &str,
+        value: &Spanned<f64>,
+        max: f64,
+        unit: &str,
+    ) -> Result<f64, MechanismError> {
+        let x = self.finite(field, value)?;
+        if (0.0..=max).contains(&x) {
+            Ok(x)
+        } else {
+            Err(self.invalid(
+                field,
+                value.span(),
+                format!("must be 0 to {} {unit}, got {}", Num(max), Num(x)),
             ))
         }
     }

@@ -19,7 +19,7 @@ pub use coupling::{
 pub use dynamics::{DynamicsError, InverseDynamics, Wrench, inverse_dynamics};
 pub use forward::{ForwardError, ForwardOptions, ForwardSolution, forward_kinematics};
 pub use kinematics::{Kinematics, LegLimit, Motion, Pose, PoseError, SecondOrder};
-pub use mechanism::{Mechanism, MechanismError};
+pub use mechanism::{Mechanism, MechanismError, SliderFriction};
 
 use nalgebra::Matrix3;
 

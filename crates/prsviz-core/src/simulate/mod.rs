@@ -6,10 +6,13 @@
 //! eq. 28 solved for q̈0:
 //!
 //! ```text
-//! M(q0) q̈0 = Jᵀ τ + Q_e − C(q0, q̇0) q̇0 − G(q0)
+//! M(q0) q̈0 = Jᵀ (τ + f) + Q_e − C(q0, q̇0) q̇0 − G(q0)
 //! ```
 //!
-//! integrated by `ode_solvers`' DOP853 (Hairer's explicit Runge–Kutta pair of order 8(5,3) with
+//! with f the sliders' friction on their rails ([`crate::model::mechanism::SliderFriction`]:
+//! smoothed Coulomb and viscous; none unless the mechanism file gives it).
+//!
+//! It is integrated by `ode_solvers`' DOP853 (Hairer's explicit Runge–Kutta pair of order 8(5,3) with
 //! step-size control): the right-hand side is smooth and non-stiff at the sizes of this
 //! mechanism, and tolerances near rounding (1e-10 relative) are met in few steps. The forces τ
 //! come from an [`Actuation`]: open loop from the inverse dynamics of a reference trajectory, a
@@ -217,7 +220,14 @@ impl Context<'_> {
             &self.offsets_m,
             self.held.as_ref(),
         )?;
-        let rhs = kin.jacobian.tr_mul(&drive.forces_n) + q_e - c - g;
+        // Each slider's friction on its rail acts where the actuator does.
+        let friction = &mech.slider_friction;
+        let on_rails = if friction.is_none() {
+            drive.forces_n
+        } else {
+            drive.forces_n + friction.forces_n(&(kin.jacobian * state.q_dot))
+        };
+        let rhs = kin.jacobian.tr_mul(&on_rails) + q_e - c - g;
         // M is symmetric positive definite wherever the mechanism has mass.
         let q_ddot = m
             .cholesky()

@@ -439,3 +439,158 @@ fn diagonal_joint_mass_gives_the_closed_form_frequencies() {
         );
     }
 }
+
+/// The paper's mechanism without gravity, its sliders with friction `f`, moving in pure heave
+/// at v0 from home under τ = 0: by symmetry it stays in heave, a mass M_zz under
+/// −3 (F_c tanh(ż / v_s) + b ż).
+fn heave_with_friction(f: crate::model::SliderFriction, v0: f64) -> (Mechanism, Simulator) {
+    let mut mech = paper();
+    mech.gravity_mps2 = Vector3::zeros();
+    mech.slider_friction = f;
+    let initial = State {
+        pose: home(&mech),
+        q_dot: Vector3::new(0.0, 0.0, v0),
+    };
+    let actuation = Actuation {
+        reference: Reference::Hold(home(&mech)),
+        control: Control::Zero,
+    };
+    let sim = Simulator::new(
+        mech.clone(),
+        actuation,
+        initial,
+        None,
+        SimulationOptions::default(),
+    )
+    .unwrap();
+    (mech, sim)
+}
+
+/// Viscous friction alone: ż = v0 e^(−3bt/M_zz), z − z0 = v0 M_zz (1 − e^(−3bt/M_zz)) / (3b),
+/// the closed form, to 1e-9 of the travel.
+#[test]
+fn viscous_slider_friction_decays_heave_as_the_closed_form() {
+    let f = crate::model::SliderFriction {
+        viscous_n_s_per_m: 0.8,
+        ..Default::default()
+    };
+    let v0 = 0.05;
+    let (mech, mut sim) = heave_with_friction(f, v0);
+    let m_zz =
+        crate::model::dynamics::mass_matrix(&mech, &Kinematics::at(&mech, home(&mech)).unwrap())
+            [(2, 2)];
+    let (samples, stop) = sim.run(0.2, 21);
+    assert!(stop.is_none(), "{stop:?}");
+    let z0 = mech.geometry.home_z_m;
+    let rate = 3.0 * 0.8 / m_zz;
+    for s in &samples {
+        let expected = v0 / rate * (1.0 - (-rate * s.t_secs).exp());
+        let travel = s.pose.z_m - z0;
+        assert!(
+            (travel - expected).abs() <= 1e-9 * v0 / rate,
+            "t = {}: {travel} against {expected}",
+            s.t_secs
+        );
+        assert!(s.pose.alpha_rad.abs() < 1e-12 && s.pose.beta_rad.abs() < 1e-12);
+    }
+}
+
+/// Coulomb friction alone (smoothed over 1e-6 m/s): the heave decelerates at 3 F_c / M_zz and
+/// stops after v0² M_zz / (6 F_c), to 1e-6 of it (sharp friction's closed form; the smoothing's
+/// share is of order M_zz v_s² / F_c).
+#[test]
+fn coulomb_slider_friction_stops_heave_as_the_closed_form() {
+    let f = crate::model::SliderFriction {
+        coulomb_n: 0.05,
+        smoothing_mps: 1e-6,
+        ..Default::default()
+    };
+    let v0 = 0.05;
+    let (mech, mut sim) = heave_with_friction(f, v0);
+    let m_zz =
+        crate::model::dynamics::mass_matrix(&mech, &Kinematics::at(&mech, home(&mech)).unwrap())
+            [(2, 2)];
+    let t_stop = m_zz * v0 / (3.0 * 0.05);
+    let travel = v0 * v0 * m_zz / (6.0 * 0.05);
+    let (samples, stop) = sim.run(2.0 * t_stop, 41);
+    assert!(stop.is_none(), "{stop:?}");
+    let z0 = mech.geometry.home_z_m;
+    // Halfway the speed is v0/2 exactly.
+    let mid = &samples[10];
+    assert!((mid.q_dot.z - (v0 - 3.0 * 0.05 / m_zz * mid.t_secs)).abs() <= 1e-6 * v0);
+    let end = samples.last().unwrap();
+    assert!(
+        ((end.pose.z_m - z0) - travel).abs() <= 1e-6 * travel,
+        "stopped after {} m, the closed form {travel}",
+        end.pose.z_m - z0
+    );
+    assert!(end.q_dot.z.abs() < 1e-6);
+}
+
+/// With friction the energy lost is the work friction did: T + V at the end less at the start
+/// equals ∫ ḣ·(τ + f) dt (actuator and friction power, Simpson's rule over 4001 samples of the
+/// 0.1 s transient with Richardson's extrapolation), to 1e-7 of the energy moved. (The smoothing is 5 mm/s here so that the friction force is smooth
+/// on the samples' scale.)
+#[test]
+fn friction_dissipates_the_energy_it_does_work_on() {
+    let mut mech = paper();
+    mech.slider_friction = crate::model::SliderFriction {
+        coulomb_n: 0.05,
+        viscous_n_s_per_m: 0.5,
+        smoothing_mps: 5e-3,
+    };
+    let f = mech.slider_friction;
+    let pose = Pose::new(0.157, -0.279, mech.geometry.home_z_m);
+    let actuation = Actuation {
+        reference: Reference::Hold(pose),
+        control: Control::Pd {
+            gains: PdGains {
+                kp_n_per_m: [2000.0; 3],
+                kd_ns_per_m: [4.0; 3],
+            },
+            feedforward: Feedforward::Reference,
+            steps: vec![SetpointStep {
+                leg: 0,
+                delta_m: 1e-3,
+                at_secs: 0.0,
+            }],
+        },
+    };
+    let rest = State {
+        pose,
+        q_dot: Vector3::zeros(),
+    };
+    let mut sim =
+        Simulator::new(mech, actuation, rest, None, SimulationOptions::default()).unwrap();
+    let n = 4001;
+    let (samples, stop) = sim.run(0.1, n);
+    assert!(stop.is_none(), "{stop:?}");
+    let power = |s: &SimulationSample| s.rates_mps.dot(&(s.forces_n + f.forces_n(&s.rates_mps)));
+    let dissipated = |s: &SimulationSample| s.rates_mps.dot(&f.forces_n(&s.rates_mps));
+    // Simpson's rule on every sample and on every other one, extrapolated (Richardson: its
+    // error is O(h⁴), so S_h + (S_h − S_2h) / 15 leaves O(h⁶)). Over 0.2 s, Simpson alone
+    // missed by 1.5e-5 at 2001 samples and 1.3e-6 at 4001: the rule's error, not the model's.
+    let simpson = |g: &dyn Fn(&SimulationSample) -> f64, stride: usize| {
+        let h = samples[stride].t_secs - samples[0].t_secs;
+        (0..n - 1)
+            .step_by(2 * stride)
+            .map(|k| {
+                h / 3.0
+                    * (g(&samples[k]) + 4.0 * g(&samples[k + stride]) + g(&samples[k + 2 * stride]))
+            })
+            .sum::<f64>()
+    };
+    let extrapolated = |g: &dyn Fn(&SimulationSample) -> f64| {
+        let (fine, coarse) = (simpson(g, 1), simpson(g, 2));
+        fine + (fine - coarse) / 15.0
+    };
+    let simpson = |g: &dyn Fn(&SimulationSample) -> f64| extrapolated(g);
+    let work = simpson(&power);
+    let lost = simpson(&dissipated);
+    let change = samples[n - 1].energy_j - samples[0].energy_j;
+    assert!(lost < -1e-6, "friction did {lost} J");
+    assert!(
+        (change - work).abs() <= 1e-7 * work.abs().max(lost.abs()),
+        "ΔE {change} J against the work {work} J (friction's {lost} J)"
+    );
+}
