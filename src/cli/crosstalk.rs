@@ -101,15 +101,6 @@ impl CrosstalkConfig {
     }
 }
 
-/// The gains as typed: one value when the legs share it.
-fn per_leg(k: &[f64; 3]) -> String {
-    if k[0] == k[1] && k[1] == k[2] {
-        Num(k[0]).to_string()
-    } else {
-        format!("{},{},{}", Num(k[0]), Num(k[1]), Num(k[2]))
-    }
-}
-
 fn tables(mech: &Mechanism, r: &CrosstalkReport) -> String {
     let mut s = String::new();
     let fit = |x: f64| prsviz_core::human::fit(x, 3, 9);
@@ -120,8 +111,8 @@ fn tables(mech: &Mechanism, r: &CrosstalkReport) -> String {
         r.pose.alpha_rad.to_degrees(),
         r.pose.beta_rad.to_degrees(),
         r.pose.z_m * 1e3,
-        per_leg(&r.gains.kp_n_per_m),
-        per_leg(&r.gains.kd_ns_per_m),
+        prsviz_core::human::per_leg(&r.gains.kp_n_per_m, ","),
+        prsviz_core::human::per_leg(&r.gains.kd_ns_per_m, ","),
         Num(r.step_m * 1e3)
     );
     if let Some(model) = &r.controller_mechanism {

@@ -51,6 +51,21 @@ pub fn apart(a: f64, b: f64) -> (String, String) {
 /// and shows at least two significant digits, else in exponent form with as many digits as fit
 /// (`1.5415e3`, `-4.6228e7`, `2.8e-17`); zero as `0` with its decimals, never `-0`. A column of
 /// these right-aligned to `width` never runs into the next, whatever the pose.
+/// A per-leg value as a person writes it: one number when the three legs share it, else the
+/// three joined by `separator` (`","` as the command line takes them, `" / "` in titles).
+pub fn per_leg(values: &[f64; 3], separator: &str) -> String {
+    if values[0] == values[1] && values[1] == values[2] {
+        Num(values[0]).to_string()
+    } else {
+        format!(
+            "{}{separator}{}{separator}{}",
+            Num(values[0]),
+            Num(values[1]),
+            Num(values[2])
+        )
+    }
+}
+
 pub fn fit(x: f64, decimals: usize, width: usize) -> String {
     if !x.is_finite() {
         return format!("{x}");

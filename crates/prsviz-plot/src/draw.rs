@@ -485,16 +485,7 @@ pub fn frequency_figure(
             marks: Vec::new(),
         })
         .collect();
-    let k = if stiffness[0] == stiffness[1] && stiffness[1] == stiffness[2] {
-        format!("k = {} N/m", prsviz_core::human::Num(stiffness[0]))
-    } else {
-        format!(
-            "k = {} / {} / {} N/m",
-            prsviz_core::human::Num(stiffness[0]),
-            prsviz_core::human::Num(stiffness[1]),
-            prsviz_core::human::Num(stiffness[2])
-        )
-    };
+    let k = format!("k = {} N/m", prsviz_core::human::per_leg(&stiffness, " / "));
     Figure::Maps {
         title: format!(
             "Natural frequencies, det(K − ω² M_g) = 0, {k}, over (α, β) at z = {:.1} mm — {}",
@@ -578,18 +569,7 @@ pub fn crosstalk_map_figure(
             cells.iter().map(|c| c.ici_max).collect(),
         )
     };
-    let per_leg = |k: &[f64; 3]| {
-        if k[0] == k[1] && k[1] == k[2] {
-            prsviz_core::human::Num(k[0]).to_string()
-        } else {
-            format!(
-                "{}/{}/{}",
-                prsviz_core::human::Num(k[0]),
-                prsviz_core::human::Num(k[1]),
-                prsviz_core::human::Num(k[2])
-            )
-        }
-    };
+    let per_leg = |k: &[f64; 3]| prsviz_core::human::per_leg(k, "/");
     Figure::Maps {
         title: format!(
             "Crosstalk of a 1 mm set-point step, slider PD K_p = {} N/m, K_d = {} N·s/m, at z = {:.1} mm — {}",

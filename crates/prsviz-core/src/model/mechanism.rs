@@ -439,25 +439,25 @@ impl Mechanism {
                 v.positive_at_most("slider.stiffness_n_per_m", k, MAX_STIFFNESS_N_PER_M, "N/m")
             })
             .transpose()?;
+        // Each friction field is optional; absent, none (the smoothing its default).
+        let optional = |field: &str, value: &Option<Spanned<f64>>, max: f64, unit: &str| {
+            value
+                .as_ref()
+                .map_or(Ok(0.0), |x| v.non_negative_at_most(field, x, max, unit))
+        };
         let slider_friction = SliderFriction {
-            coulomb_n: match &raw.slider.friction_coulomb_n {
-                None => 0.0,
-                Some(f) => v.non_negative_at_most(
-                    "slider.friction_coulomb_n",
-                    f,
-                    crate::limits::physical::MAX_FORCE_N,
-                    "N",
-                )?,
-            },
-            viscous_n_s_per_m: match &raw.slider.friction_viscous_n_s_per_m {
-                None => 0.0,
-                Some(b) => v.non_negative_at_most(
-                    "slider.friction_viscous_n_s_per_m",
-                    b,
-                    crate::limits::physical::MAX_DAMPING_NS_PER_M,
-                    "N·s/m",
-                )?,
-            },
+            coulomb_n: optional(
+                "slider.friction_coulomb_n",
+                &raw.slider.friction_coulomb_n,
+                crate::limits::physical::MAX_FORCE_N,
+                "N",
+            )?,
+            viscous_n_s_per_m: optional(
+                "slider.friction_viscous_n_s_per_m",
+                &raw.slider.friction_viscous_n_s_per_m,
+                crate::limits::physical::MAX_DAMPING_NS_PER_M,
+                "N·s/m",
+            )?,
             smoothing_mps: match &raw.slider.friction_smoothing_mps {
                 None => SliderFriction::default().smoothing_mps,
                 Some(w) => v.positive_at_most("slider.friction_smoothing_mps", w, 1.0, "m/s")?,
