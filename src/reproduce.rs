@@ -311,7 +311,9 @@ pub fn reproduce(dir: &Path) -> Result<usize> {
     let (section, written) = optimum_section(dir)?;
     report += &section;
     files += written;
-    report += &crosstalk_section(&presets)?;
+    let (section, written) = crosstalk_section(dir, &presets)?;
+    report += &section;
+    files += written;
     write_atomically(&dir.join("REPORT.md"), |out| {
         Ok(out.write_all(report.as_bytes())?)
     })?;
@@ -710,7 +712,7 @@ const STUDY_TILTS: (f64, usize) = (30.0, 21);
 /// "Does the ICI predict crosstalk?": over the workspace of each preset, the Spearman rank
 /// correlation of each candidate index with the crosstalk X (linearised, slider PD at
 /// `prsviz crosstalk`'s default gains) it should predict (docs/crosstalk.md).
-fn crosstalk_section(presets: &[&str]) -> Result<String> {
+fn crosstalk_section(dir: &Path, presets: &[&str]) -> Result<(String, usize)> {
     use prsviz_core::crosstalk::{CrosstalkSettings, study};
     let gains = prsviz_core::simulate::PdGains {
         kp_n_per_m: [2000.0; 3],
@@ -721,10 +723,49 @@ fn crosstalk_section(presets: &[&str]) -> Result<String> {
         .map(|k| (-half + 2.0 * half * k as f64 / (n - 1) as f64).to_radians())
         .collect();
     let mut results = Vec::new();
+    let mut pictures = Vec::new();
     for preset in presets {
         let mech = Mechanism::preset(preset)?;
         let cells = study::linear_cells(&mech, &tilts, &gains, &CrosstalkSettings::default());
-        results.push((preset, study::correlate(&mech, &cells)));
+        let c = study::correlate(&mech, &cells);
+        // The scatter of X_ij against the ICI of the disturbed leg and against κ_ij.
+        let samples = study::pair_samples(&mech, &cells);
+        let rho = |k: usize| {
+            c.pair[k]
+                .1
+                .map_or_else(|| "—".to_owned(), |r| format!("{r:+.3}"))
+        };
+        let panel = |k: usize, label: &str| prsviz_plot::study::ScatterPanel {
+            title: format!("{}: Spearman ρ = {}", study::PAIR_CANDIDATES[k], rho(k)),
+            x_label: label.to_owned(),
+            points: samples.iter().map(|(x, v)| (v[k], x * 1e6)).collect(),
+        };
+        let name = format!("crosstalk-study-{preset}.png");
+        prsviz_plot::study::scatter_png(
+            &dir.join(&name),
+            &format!(
+                "`{preset}`: crosstalk X_ij of a 1 mm step (linearised) against two indices, \
+                 {} pairs of {} poses",
+                samples.len(),
+                c.poses
+            ),
+            "X_ij (µm)",
+            &[panel(0, "ICI_j"), panel(4, "κ_ij")],
+            (1440, 600),
+            &[
+                ("x_ij_m", samples.iter().map(|(x, _)| *x).collect()),
+                ("ici_j", samples.iter().map(|(_, v)| v[0]).collect()),
+                ("ici_i", samples.iter().map(|(_, v)| v[1]).collect()),
+                ("delta_j", samples.iter().map(|(_, v)| v[2]).collect()),
+                ("delta_i", samples.iter().map(|(_, v)| v[3]).collect()),
+                ("kappa_ij", samples.iter().map(|(_, v)| v[4]).collect()),
+                ("m_j_kg", samples.iter().map(|(_, v)| v[5]).collect()),
+                ("rho_j", samples.iter().map(|(_, v)| v[6]).collect()),
+                ("cond_mg", samples.iter().map(|(_, v)| v[7]).collect()),
+            ],
+        )?;
+        pictures.push((*preset, name));
+        results.push((preset, c));
     }
     let mut o = String::new();
     let _ = writeln!(
@@ -771,6 +812,13 @@ fn crosstalk_section(presets: &[&str]) -> Result<String> {
         }
         let _ = writeln!(o);
     }
+    let _ = writeln!(o);
+    for (preset, name) in &pictures {
+        let _ = writeln!(
+            o,
+            "![`{preset}`: X_ij against the disturbed leg's ICI and against κ_ij]({name})\n"
+        );
+    }
     // Which predicts best, said plainly: the largest |ρ| of each table, for each preset.
     let best = |list: &[(&'static str, Option<f64>)]| {
         list.iter()
@@ -790,5 +838,6 @@ fn crosstalk_section(presets: &[&str]) -> Result<String> {
             );
         }
     }
-    Ok(o)
+    // Each picture and its CSV.
+    Ok((o, 2 * pictures.len()))
 }

@@ -261,6 +261,7 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         "## Does the ICI predict crosstalk?",
         "| κ_ij = \\|M_g(i,j)\\| / M_g(j,j) | +0.832 | +0.893 |",
         "best ranked by κ_ij",
+        "](crosstalk-study-paper.png)",
     ] {
         assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
     }
@@ -285,8 +286,9 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         .map(|l| l.trim_end_matches(')'))
         .collect();
     // Nine for `paper`, six for the swapped preset (the kinematic ones are shared), the
-    // closest case of the Fig. 5 search for each, and the optimum's map.
-    assert_eq!(figures.len(), 18, "{figures:?}");
+    // closest case of the Fig. 5 search for each, the optimum's map, and the crosstalk study's
+    // scatter of each preset.
+    assert_eq!(figures.len(), 20, "{figures:?}");
     for f in figures {
         assert!(dir.path().join(f).exists(), "{f}");
         assert!(

@@ -12,6 +12,7 @@
 pub mod crosstalk;
 mod draw;
 pub mod pareto;
+pub mod study;
 
 use std::path::{Path, PathBuf};
 

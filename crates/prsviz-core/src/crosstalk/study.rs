@@ -138,6 +138,23 @@ pub struct Correlations {
     pub row: Vec<(&'static str, Option<f64>)>,
 }
 
+/// Every ordered pair (i stepped, j disturbed) of every pose of `cells` where the ICI is
+/// meaningful: X_ij with the [`PAIR_CANDIDATES`]' values, for scatter plots.
+pub fn pair_samples(mech: &Mechanism, cells: &[(Pose, Matrix3<f64>)]) -> Vec<(f64, [f64; 8])> {
+    let mut out = Vec::new();
+    for (pose, x) in cells {
+        let Some(ix) = indices(mech, *pose) else {
+            continue;
+        };
+        for i in 0..3 {
+            for j in (0..3).filter(|&j| j != i) {
+                out.push((x[(i, j)], pair_values(&ix, i, j)));
+            }
+        }
+    }
+    out
+}
+
 /// The correlations over `cells` whose X is `x(cell)` (the linearised map's, or simulated).
 pub fn correlate(mech: &Mechanism, cells: &[(Pose, Matrix3<f64>)]) -> Correlations {
     let mut pair_x = Vec::new();
