@@ -452,21 +452,54 @@ pub fn crosstalk_figure(c: &super::crosstalk::Crosstalk, subtitle: &str) -> Figu
     }
 }
 
+/// A map's axes in degrees and its cells' det J marks: the sign (the singular curve between)
+/// and the near-singular outline, from each cell's det J (`None` where unreachable).
+struct MapGrid {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    det_positive: Vec<Option<bool>>,
+    outline: Vec<bool>,
+}
+
+impl MapGrid {
+    fn of(spec: &PlotSpec, det_j: impl Iterator<Item = Option<f64>> + Clone) -> Self {
+        let deg = f64::to_degrees;
+        let threshold = spec.singular_threshold_m2;
+        Self {
+            x: spec.alpha.values().into_iter().map(deg).collect(),
+            y: spec.beta.values().into_iter().map(deg).collect(),
+            det_positive: det_j.clone().map(|d| d.map(|d| d > 0.0)).collect(),
+            outline: det_j
+                .map(|d| d.is_some_and(|d| d.abs() < threshold))
+                .collect(),
+        }
+    }
+}
+
+/// Encodes 8-bit RGB pixels as PNG into `out`.
+pub fn write_png(out: &mut dyn std::io::Write, rgb: &[u8], width: u32, height: u32) -> Result<()> {
+    use image::ImageEncoder;
+    image::codecs::png::PngEncoder::new(out).write_image(
+        rgb,
+        width,
+        height,
+        image::ExtendedColorType::Rgb8,
+    )?;
+    Ok(())
+}
+
 /// The natural-frequency maps: one per mode, over (α, β).
 pub fn frequency_figure(
     spec: &PlotSpec,
     rows: &[super::FrequencyRecord],
     stiffness: [f64; 3],
 ) -> Figure {
-    let deg = f64::to_degrees;
-    let x: Vec<f64> = spec.alpha.values().into_iter().map(deg).collect();
-    let y: Vec<f64> = spec.beta.values().into_iter().map(deg).collect();
-    let threshold = spec.singular_threshold_m2;
-    let det_positive: Vec<Option<bool>> = rows.iter().map(|r| r.det_j.map(|d| d > 0.0)).collect();
-    let outline: Vec<bool> = rows
-        .iter()
-        .map(|r| r.det_j.is_some_and(|d| d.abs() < threshold))
-        .collect();
+    let MapGrid {
+        x,
+        y,
+        det_positive,
+        outline,
+    } = MapGrid::of(spec, rows.iter().map(|r| r.det_j));
     let maps = (0..3)
         .map(|k| MapPanel {
             title: format!("mode {} (f{})", k + 1, k + 1),
@@ -508,14 +541,12 @@ pub fn crosstalk_map_figure(
     gains: &prsviz_core::simulate::PdGains,
 ) -> Figure {
     let deg = f64::to_degrees;
-    let x: Vec<f64> = spec.alpha.values().into_iter().map(deg).collect();
-    let y: Vec<f64> = spec.beta.values().into_iter().map(deg).collect();
-    let threshold = spec.singular_threshold_m2;
-    let det_positive: Vec<Option<bool>> = cells.iter().map(|c| c.det_j.map(|d| d > 0.0)).collect();
-    let outline: Vec<bool> = cells
-        .iter()
-        .map(|c| c.det_j.is_some_and(|d| d.abs() < threshold))
-        .collect();
+    let MapGrid {
+        x,
+        y,
+        det_positive,
+        outline,
+    } = MapGrid::of(spec, cells.iter().map(|c| c.det_j));
     let marks = simulated
         .iter()
         .map(|&(k, v)| {

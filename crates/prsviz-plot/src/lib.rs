@@ -437,16 +437,7 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
     let picture: Writer<'static> = match format {
         Format::Png => {
             let rgb = draw::render_png(&figure, width, height)?;
-            Box::new(move |w: &mut dyn std::io::Write| {
-                use image::ImageEncoder;
-                image::codecs::png::PngEncoder::new(w).write_image(
-                    &rgb,
-                    width,
-                    height,
-                    image::ExtendedColorType::Rgb8,
-                )?;
-                Ok(())
-            })
+            Box::new(move |w: &mut dyn std::io::Write| draw::write_png(w, &rgb, width, height))
         }
         Format::Svg => {
             let svg = draw::render_svg(&figure, width, height)?;

@@ -36,16 +36,7 @@ pub fn pareto(
     }
     // The figure and its data are written together, or neither is.
     let mut outputs = Outputs::new();
-    outputs.add(out, |wr| {
-        use image::ImageEncoder;
-        image::codecs::png::PngEncoder::new(wr).write_image(
-            &rgb,
-            w,
-            h,
-            image::ExtendedColorType::Rgb8,
-        )?;
-        Ok(())
-    });
+    outputs.add(out, |wr| draw::write_png(wr, &rgb, w, h));
     outputs.add(&super::data_path(out), |wr| {
         let mut c = csv::Writer::from_writer(wr);
         let mut header = table.header.clone();

@@ -37,16 +37,7 @@ pub fn scatter_png(
         root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     }
     let mut outputs = Outputs::new();
-    outputs.add(out, |wr| {
-        use image::ImageEncoder;
-        image::codecs::png::PngEncoder::new(wr).write_image(
-            &rgb,
-            w,
-            h,
-            image::ExtendedColorType::Rgb8,
-        )?;
-        Ok(())
-    });
+    outputs.add(out, |wr| draw::write_png(wr, &rgb, w, h));
     outputs.add(&super::data_path(out), |wr| {
         let mut c = csv::Writer::from_writer(wr);
         c.write_record(data.iter().map(|(name, _)| *name))?;
