@@ -11,16 +11,7 @@ use prsviz_core::sweep::Axis;
 
 use crate::binary::{fails, ok};
 
-fn upper(m: &Matrix3<f64>) -> [f64; 6] {
-    [
-        m[(0, 0)],
-        m[(0, 1)],
-        m[(0, 2)],
-        m[(1, 1)],
-        m[(1, 2)],
-        m[(2, 2)],
-    ]
-}
+use prsviz_core::design::upper_triangle as upper;
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]

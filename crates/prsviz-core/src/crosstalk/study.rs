@@ -5,7 +5,7 @@ use nalgebra::Matrix3;
 
 use super::map::{MapCell, cell};
 use super::{CrosstalkSettings, kappa};
-use crate::design::inertia_ratios_and_condition;
+use crate::design::{inertia_ratios_and_condition, upper_triangle};
 use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
 use crate::simulate::PdGains;
 
@@ -63,14 +63,7 @@ fn indices(mech: &Mechanism, pose: Pose) -> Option<Indices> {
         return None;
     }
     let m = &a.joint_mass;
-    let (rho, cond) = inertia_ratios_and_condition(&[
-        m[(0, 0)],
-        m[(0, 1)],
-        m[(0, 2)],
-        m[(1, 1)],
-        m[(1, 2)],
-        m[(2, 2)],
-    ])?;
+    let (rho, cond) = inertia_ratios_and_condition(&upper_triangle(m))?;
     Some(Indices {
         ici: a.coupling.ici,
         delta: a.coupling.delta,

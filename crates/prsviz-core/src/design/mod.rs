@@ -118,6 +118,19 @@ impl GlobalIndices {
     }
 }
 
+/// A symmetric matrix's upper triangle, (0,0), (0,1), (0,2), (1,1), (1,2), (2,2): the form
+/// [`inertia_ratios_and_condition`] and the sweep kernel keep M_g in.
+pub fn upper_triangle(m: &nalgebra::Matrix3<f64>) -> [f64; 6] {
+    [
+        m[(0, 0)],
+        m[(0, 1)],
+        m[(0, 2)],
+        m[(1, 1)],
+        m[(1, 2)],
+        m[(2, 2)],
+    ]
+}
+
 /// ρ_i = M_g(i,i)·(M_g⁻¹)(i,i) for each leg, and the 2-norm condition number of M_g, from its
 /// upper triangle (00, 01, 02, 11, 12, 22). M_g is symmetric positive definite where J is
 /// regular, so its eigenvalues are real and positive: the condition number is λ_max / λ_min,
