@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 VENV=target/venv
 [ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
 "$VENV/bin/python" -c 'import maturin, ziglang' >/dev/null 2>&1 \
-    || "$VENV/bin/pip" install -q "maturin>=1.7,<2.0" "ziglang==0.17.1"
+    || bash scripts/pip-install.sh "$VENV" "maturin>=1.7,<2.0" "ziglang==0.17.1"
 profile=release
 [ "${1:-}" = "--dev" ] && profile=dev
 rm -rf target/wheels

@@ -78,7 +78,7 @@ VENV=target/venv
 [ -x "$VENV/bin/python" ] || python3 -m venv "$VENV"
 "$VENV/bin/python" -c 'import mujoco, numpy, pytest, mypy, dask.distributed, matplotlib, maturin, ziglang' \
     >/dev/null 2>&1 \
-    || "$VENV/bin/pip" install -q "mujoco==4.0.1" numpy pytest "mypy==2.4.1" \
+    || bash scripts/pip-install.sh "$VENV" "mujoco==4.0.1" numpy pytest "mypy==2.4.1" \
         "dask[distributed]==2026.11.0" "matplotlib==3.11.2" "maturin==1.16.0" "ziglang==0.17.1"
 PRSVIZ_BIN=target/debug/prsviz "$VENV/bin/python" -m pytest -q tests/mujoco
 
