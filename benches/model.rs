@@ -191,6 +191,7 @@ fn design_study(c: &mut Criterion) {
         alpha: fine,
         beta: fine,
         z: None,
+        crosstalk_gains: None,
     };
     let mut g = c.benchmark_group("design_evaluate_101x101");
     g.throughput(Throughput::Elements(101 * 101));
@@ -277,6 +278,7 @@ fn simulation(c: &mut Criterion) {
                         leg: 0,
                         delta_m: 1e-3,
                         at_secs: 0.01,
+                        rise_secs: 0.0,
                     }],
                 },
             },

@@ -637,8 +637,13 @@ fn optimum_section(dir: &Path) -> Result<(String, usize)> {
     let spec = figure_spec(PlotKind::IciMap, &optimum, None, subtitle);
     let map = "design-optimum-map-ici.png";
     plot::plot(&optimum, &spec, &dir.join(map))?;
-    let g_paper = evaluate(&paper, &region);
-    let g_best = best.indices;
+    // Both judged for their crosstalk as well (the optimiser itself was not asked to).
+    let judged = Region {
+        crosstalk_gains: Some(prsviz_core::design::CROSSTALK_GAINS),
+        ..region
+    };
+    let g_paper = evaluate(&paper, &judged);
+    let g_best = evaluate(&best.mechanism, &judged);
     let mut o = String::new();
     let _ = writeln!(
         o,

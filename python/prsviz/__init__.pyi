@@ -158,9 +158,16 @@ def design_indices(
     alpha: Optional[_Axis] = None,
     beta: Optional[_Axis] = None,
     z: Optional[_Axis] = None,
+    *,
+    crosstalk: bool = False,
+    kp: Optional[_PerLeg] = None,
+    kd: Optional[_PerLeg] = None,
 ) -> dict[str, Union[None, float, int]]:
     """The global coupling indices over a region (default ±10°, 21 × 21, home height); each
-    axis a number or (start, stop, count). ``cells`` is an int, the others floats or None."""
+    axis a number or (start, stop, count). ``cells`` is an int, the others floats or None.
+    ``crosstalk=True`` adds ``crosstalk_mean_m`` and ``crosstalk_max_m`` (the linearised
+    crosstalk of a 1 mm step under slider PD with ``kp``, ``kd``, default 2000 N/m and
+    4 N·s/m); without it they are None."""
 
 def simulate(
     mech: Mechanism,
@@ -169,7 +176,7 @@ def simulate(
     alpha: _Real = 0.0,
     beta: _Real = 0.0,
     z: Optional[_Real] = None,
-    control: Optional[Literal["open-loop", "pd", "computed-torque", "none"]] = None,
+    control: Optional[Literal["open-loop", "pd", "computed-torque", "decoupled", "none"]] = None,
     kp: Optional[_PerLeg] = None,
     kd: Optional[_PerLeg] = None,
     feedforward: Literal["reference", "gravity", "none"] = "reference",
@@ -183,7 +190,8 @@ def simulate(
     (``export``'s of the simulated motion, then href1..3, err1..3, energy_j). A trajectory is
     tracked open loop (default) or with ``control="pd"`` (``kp`` N/m, ``kd`` N·s/m, per slider
     or one value); without one the pose alpha, beta, z (default 0, 0, home) is held.
-    ``steps``: set-point steps, ``"1=2mm@0.05"`` or ``(leg, delta_m, at_s)``. Raises
+    ``steps``: set-point steps, ``"1=2mm@0.05"`` or ``(leg, delta_m, at_s)``, or moves,
+    ``"1=2mm@0.05~20ms"`` or ``(leg, delta_m, at_s, rise_s)``. Raises
     :class:`SimulationStopped` when the run stops early."""
 
 def crosstalk(
@@ -195,15 +203,17 @@ def crosstalk(
     kp: _PerLeg = 2000.0,
     kd: _PerLeg = 4.0,
     step: _Real = 0.001,
-    control: Literal["pd", "computed-torque"] = "pd",
+    rise_time: _Real = 0.0,
+    control: Literal["pd", "computed-torque", "decoupled"] = "pd",
     controller: Optional[Mechanism] = None,
 ) -> dict[str, Any]:
     """The crosstalk matrix at a pose held by slider PD, as ``prsviz crosstalk --json`` prints
     it: ``nonlinear_m`` (simulated) and ``linear_m`` (linearised), (3, 3) float64 with row i the
     leg stepped by ``step`` m; ``ici``, ``delta`` (3,), ``kappa`` (3, 3), ``poles_per_s`` (6, 2);
-    ``pose``, ``start_pose`` and ``gains`` dicts; ``step_m``, ``duration_secs``,
-    ``decay_fraction`` floats; ``control`` and ``controller_mechanism`` (computed torque's
-    model's name, else None)."""
+    ``pose``, ``start_pose`` and ``gains`` dicts; ``step_m``, ``rise_secs``, ``duration_secs``,
+    ``decay_fraction`` floats; ``control`` and ``controller_mechanism`` (computed torque's or
+    decoupled control's model's name, else None). ``rise_time`` (s) moves each set-point along
+    the minimum-jerk profile instead of stepping it."""
 
 def crosstalk_map(
     mech: Mechanism,

@@ -716,8 +716,8 @@ fn columns<'py, const N: usize>(
     Ok(out)
 }
 
-/// A set-point step: the command line's `LEG=DH@T` text (`"1=2mm@0.05"`), or a sequence
-/// `(leg, delta_m, at_s)` with the leg 1, 2 or 3.
+/// A set-point step: the command line's `LEG=DH@T[~RISE]` text (`"1=2mm@0.05"`), or a sequence
+/// `(leg, delta_m, at_s)` or `(leg, delta_m, at_s, rise_s)` with the leg 1, 2 or 3.
 fn setpoint_step(v: &Bound<'_, PyAny>) -> PyResult<SetpointStep> {
     if let Ok(text) = v.cast::<pyo3::types::PyString>() {
         return text
@@ -726,10 +726,15 @@ fn setpoint_step(v: &Bound<'_, PyAny>) -> PyResult<SetpointStep> {
             .map_err(|e: String| PyValueError::new_err(format!("steps: {e}")));
     }
     let items = args::sequence("a step", v)?;
-    let [leg, delta, at] = items.as_slice() else {
-        return Err(PyValueError::new_err(
-            "steps: a step is `LEG=DH@T` text such as \"1=2mm@0.05\", or (leg, delta_m, at_s)",
-        ));
+    let (leg, delta, at, rise) = match items.as_slice() {
+        [leg, delta, at] => (leg, delta, at, None),
+        [leg, delta, at, rise] => (leg, delta, at, Some(rise)),
+        _ => {
+            return Err(PyValueError::new_err(
+                "steps: a step is `LEG=DH@T[~RISE]` text such as \"1=2mm@0.05\", or \
+                 (leg, delta_m, at_s) or (leg, delta_m, at_s, rise_s)",
+            ));
+        }
     };
     let leg = args::count("a step's leg", leg)?;
     if !(1..=3).contains(&leg) {
@@ -742,6 +747,10 @@ fn setpoint_step(v: &Bound<'_, PyAny>) -> PyResult<SetpointStep> {
         leg: (leg - 1) as usize,
         delta_m: args::real("a step's delta_m", delta)?,
         at_secs: args::real("a step's at_s", at)?,
+        rise_secs: rise
+            .map(|r| args::real("a step's rise_s", r))
+            .transpose()?
+            .unwrap_or(0.0),
     })
 }
 
@@ -921,12 +930,13 @@ fn matrix_array<'py>(py: Python<'py>, m: &[[f64; 3]; 3]) -> PyResult<Bound<'py, 
 /// (docs/crosstalk.md): each leg's set-point stepped by `step` (m) in turn; `nonlinear_m` from
 /// the simulation and `linear_m` from the linearised loop, (3, 3) with row i the stepped leg;
 /// `ici`, `delta` (3,), `kappa` (3, 3), `poles_per_s` (6, 2) arrays; `pose` and `gains` dicts;
-/// `step_m`, `duration_secs`, `decay_fraction` floats.
+/// `step_m`, `rise_secs`, `duration_secs`, `decay_fraction` floats. `rise_time` (s) moves each
+/// set-point along the minimum-jerk profile instead of stepping it.
 #[pyfunction]
 #[pyo3(signature = (mech, alpha=None, beta=None, z=None, *, kp=None, kd=None, step=None,
-    control=None, controller=None),
+    rise_time=None, control=None, controller=None),
     text_signature = "(mech, alpha=0.0, beta=0.0, z=None, *, kp=2000.0, kd=4.0, step=0.001, \
-    control='pd', controller=None)")]
+    rise_time=0.0, control='pd', controller=None)")]
 #[allow(clippy::too_many_arguments)]
 fn crosstalk<'py>(
     py: Python<'py>,
@@ -937,6 +947,7 @@ fn crosstalk<'py>(
     kp: Option<&Bound<'py, PyAny>>,
     kd: Option<&Bound<'py, PyAny>>,
     step: Option<&Bound<'py, PyAny>>,
+    rise_time: Option<&Bound<'py, PyAny>>,
     control: Option<&Bound<'py, PyAny>>,
     controller: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -969,42 +980,20 @@ fn crosstalk<'py>(
         ),
         None => None,
     };
-    let controller = match (kind, model) {
-        (ControlKind::Pd, None) => prsviz_core::crosstalk::Controller::Pd,
-        (ControlKind::Pd, Some(_)) => {
-            return Err(PyValueError::new_err(
-                "controller is for control=\"computed-torque\"",
-            ));
-        }
-        (ControlKind::ComputedTorque, model) => {
-            let model = model.unwrap_or_else(|| m.clone());
-            if !prsviz_core::simulate::same_kinematics(m, &model) {
-                return Err(PyValueError::new_err(format!(
-                    "controller `{}`: its geometry and gravity must be the plant's (`{}`); the \
-                     controller's model may differ in masses and inertias only",
-                    model.name, m.name
-                )));
-            }
-            prsviz_core::crosstalk::Controller::ComputedTorque {
-                model: Box::new(model),
-            }
-        }
-        (other, _) => {
-            return Err(PyValueError::new_err(format!(
-                "control must be \"pd\" or \"computed-torque\" for crosstalk, got {:?}",
-                other.name()
-            )));
-        }
-    };
+    let controller =
+        prsviz_core::crosstalk::Controller::resolve(kind, m, model, Spelling::Parameters)
+            .map_err(value_error)?;
+    let settings = prsviz_core::crosstalk::CrosstalkSettings::default();
+    let rise_secs = args::real_opt("rise_time", rise_time)?.unwrap_or(0.0);
+    if !(rise_secs.is_finite() && (0.0..=settings.max_duration_secs).contains(&rise_secs)) {
+        return Err(PyValueError::new_err(format!(
+            "rise_time must be from 0 to {} s, got {rise_secs}",
+            settings.max_duration_secs
+        )));
+    }
+    let settings = settings.with_rise(rise_secs);
     let r = compute(py, || {
-        prsviz_core::crosstalk::CrosstalkReport::at(
-            m,
-            pose,
-            &controller,
-            &gains,
-            step_m,
-            &prsviz_core::crosstalk::CrosstalkSettings::default(),
-        )
+        prsviz_core::crosstalk::CrosstalkReport::at(m, pose, &controller, &gains, step_m, &settings)
     })?
     .map_err(crosstalk_error)?;
     let out = PyDict::new(py);
@@ -1028,6 +1017,7 @@ fn crosstalk<'py>(
     g.set_item("kd_ns_per_m", r.gains.kd_ns_per_m.to_vec().into_pyarray(py))?;
     out.set_item("gains", g)?;
     out.set_item("step_m", r.step_m)?;
+    out.set_item("rise_secs", r.rise_secs)?;
     out.set_item("control", r.control)?;
     out.set_item("controller_mechanism", r.controller_mechanism.clone())?;
     let p = PyDict::new(py);
@@ -1421,17 +1411,23 @@ fn axis(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Axis> {
 }
 
 /// The global coupling indices of a design over a region (docs/design-study.md): ici_mean,
-/// ici_max, dominance_min_kg, detj_min_m2, usable_fraction, rho_mean, cond_mean, cells. Each of
-/// alpha, beta, z is a float or (start, stop, count); the defaults are ±10° on 21 × 21 at the
-/// home height. An index with no usable cell is None.
+/// ici_max, dominance_min_kg, detj_min_m2, usable_fraction, rho_mean, cond_mean,
+/// crosstalk_mean_m, crosstalk_max_m, cells. Each of alpha, beta, z is a float or (start, stop,
+/// count); the defaults are ±10° on 21 × 21 at the home height. An index with no usable cell is
+/// None; the crosstalk indices are computed with `crosstalk=True` (slider PD with `kp`, `kd`,
+/// default 2000 N/m and 4 N·s/m), None otherwise.
 #[pyfunction]
-#[pyo3(signature = (mech, alpha=None, beta=None, z=None))]
+#[pyo3(signature = (mech, alpha=None, beta=None, z=None, *, crosstalk=false, kp=None, kd=None))]
+#[allow(clippy::too_many_arguments)]
 fn design_indices<'py>(
     py: Python<'py>,
     mech: &Bound<'py, PyAny>,
     alpha: Option<&Bound<'py, PyAny>>,
     beta: Option<&Bound<'py, PyAny>>,
     z: Option<&Bound<'py, PyAny>>,
+    crosstalk: bool,
+    kp: Option<&Bound<'py, PyAny>>,
+    kd: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mech = mechanism(mech)?;
     let mech = mech.get();
@@ -1444,6 +1440,16 @@ fn design_indices<'py>(
     }
     if let Some(z) = z.filter(|v| !v.is_none()) {
         region.z = Some(axis(z, "z")?);
+    }
+    let gains_given = [kp, kd].iter().any(|g| g.is_some_and(|g| !g.is_none()));
+    if gains_given && !crosstalk {
+        return Err(PyValueError::new_err(
+            "kp and kd are the crosstalk indices' gains: give crosstalk=True with them",
+        ));
+    }
+    if crosstalk {
+        let (gains, _) = crosstalk_loop(kp, kd, None)?;
+        region.crosstalk_gains = Some(gains);
     }
     prsviz_core::limits::check(
         "the region's cells",
@@ -1461,6 +1467,8 @@ fn design_indices<'py>(
     out.set_item("usable_fraction", g.usable_fraction)?;
     out.set_item("rho_mean", g.rho_mean)?;
     out.set_item("cond_mean", g.cond_mean)?;
+    out.set_item("crosstalk_mean_m", g.crosstalk_mean_m)?;
+    out.set_item("crosstalk_max_m", g.crosstalk_max_m)?;
     out.set_item("cells", g.cells)?;
     Ok(out)
 }

@@ -720,3 +720,27 @@ def test_computed_torque_with_a_wrong_payload_is_the_cli():
     with pytest.raises(ValueError, match="geometry"):
         prsviz.crosstalk(m, control="computed-torque",
                          controller=prsviz.Mechanism.preset("paper-rails-75deg"))
+
+
+def test_decoupled_control_and_moves_are_the_cli():
+    m = prsviz.Mechanism.preset("paper")
+    ours = prsviz.crosstalk(m, math.radians(9), math.radians(-16), control="decoupled",
+                            rise_time=0.02)
+    theirs = json.loads(cli("crosstalk", "--json", "--alpha", "9deg", "--beta", "-16deg",
+                            "--control", "decoupled", "--rise-time", "20ms").stdout)
+    assert ours["control"] == "decoupled" and ours["rise_secs"] == 0.02
+    for key in ("nonlinear_m", "linear_m"):
+        assert np.array_equal(bits(ours[key]), bits(np.array(theirs[key]))), key
+    pd = prsviz.crosstalk(m, math.radians(9), math.radians(-16), rise_time=0.02)
+    off = ~np.eye(3, dtype=bool)
+    assert ours["linear_m"][off].max() < 0.8 * pd["linear_m"][off].max()
+    # A move as a tuple and as text: the same run.
+    runs = [prsviz.simulate(m, control="decoupled", kp=2000, kd=4, steps=[s], duration=0.05)
+            for s in ["1=1mm@0.01~20ms", (1, 1e-3, 0.01, 0.02)]]
+    assert np.array_equal(runs[0]["err2"], runs[1]["err2"])
+    href = runs[0]["href1"]
+    assert href[20] - href[0] == pytest.approx(0.5e-3, abs=1e-12)
+    with pytest.raises(ValueError, match="rise_time"):
+        prsviz.crosstalk(m, rise_time=-1.0)
+    with pytest.raises(ValueError, match="rise time"):
+        prsviz.simulate(m, control="pd", kp=2000, kd=4, steps=[(1, 1e-3, 0.0, -0.01)])

@@ -157,6 +157,18 @@ pub struct RegionArgs {
     /// z (m): a value or START:STOP:COUNT; default each design's home height.
     #[arg(long, allow_hyphen_values = true, value_parser = parse::length_axis)]
     pub z: Option<Axis>,
+    /// Also judge the crosstalk: crosstalk_mean_m and crosstalk_max_m, the linearised
+    /// crosstalk of a 1 mm set-point step under slider PD (about 26 µs a cell, ten to twenty
+    /// times the other indices). Implied by --crosstalk-kp/--crosstalk-kd, and by an
+    /// optimiser's objective or requirement on them.
+    #[arg(long)]
+    pub crosstalk: bool,
+    /// The crosstalk's PD gain K_p (N/m), one value or K1,K2,K3 (default 2000).
+    #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
+    pub crosstalk_kp: Option<[f64; 3]>,
+    /// The crosstalk's PD gain K_d (N·s/m), one value or K1,K2,K3 (default 4).
+    #[arg(long, value_parser = parse::per_leg, allow_hyphen_values = true)]
+    pub crosstalk_kd: Option<[f64; 3]>,
 }
 
 #[derive(Args, Debug)]
@@ -426,12 +438,18 @@ pub struct CrosstalkArgs {
     /// The set-point step S (m, or with `mm`), each leg in turn.
     #[arg(long, default_value = "1mm", value_parser = parse::travel, allow_hyphen_values = true)]
     pub step: f64,
-    /// The controller: pd (static feedforward) or computed-torque (gains K_p / M_g,ii and
-    /// K_d / M_g,ii, with --controller-mechanism's model).
+    /// The set-point's rise time (s, or with `ms`): 0 steps it at once; otherwise it moves
+    /// along the minimum-jerk profile over this time (where feedforward of the set-points'
+    /// accelerations acts: decoupled, computed torque).
+    #[arg(long, default_value = "0", value_parser = parse::rise_time)]
+    pub rise_time: f64,
+    /// The controller: pd (static feedforward), computed-torque (gains K_p / M_g,ii and
+    /// K_d / M_g,ii) or decoupled (PD plus the off-diagonal inertia times the set-points'
+    /// accelerations), the last two with --controller-mechanism's model.
     #[arg(long, default_value = "pd", value_parser = parse::choice::<ControlKind>())]
     pub control: ControlKind,
-    /// With --control computed-torque: the controller's model of the mechanism (its masses and
-    /// inertias may differ from the plant's); default the plant's own.
+    /// With --control computed-torque or decoupled: the controller's model of the mechanism
+    /// (its masses and inertias may differ from the plant's); default the plant's own.
     #[arg(long, value_name = "FILE")]
     pub controller_mechanism: Option<PathBuf>,
     /// Print JSON instead of tables.

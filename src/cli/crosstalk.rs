@@ -12,7 +12,7 @@ use prsviz_core::human::Num;
 use prsviz_core::limits::physical;
 use prsviz_core::model::{Mechanism, Pose};
 use prsviz_core::simulate::PdGains;
-use prsviz_core::simulate::plan::{ControlKind, check_gains};
+use prsviz_core::simulate::plan::{Spelling, check_gains};
 
 /// `crosstalk`, resolved: the mechanism, the pose, the loop and the step.
 pub struct CrosstalkConfig {
@@ -20,6 +20,7 @@ pub struct CrosstalkConfig {
     pose: Pose,
     gains: PdGains,
     step_m: f64,
+    rise_secs: f64,
     controller: Controller,
     json: bool,
 }
@@ -34,31 +35,7 @@ impl CrosstalkConfig {
             .as_deref()
             .map(Mechanism::from_file)
             .transpose()?;
-        let controller = match (args.control, model) {
-            (ControlKind::Pd, None) => Controller::Pd,
-            (ControlKind::Pd, Some(_)) => {
-                anyhow::bail!("--controller-mechanism is for --control computed-torque")
-            }
-            (ControlKind::ComputedTorque, model) => {
-                let model = model.unwrap_or_else(|| mech.clone());
-                if !prsviz_core::simulate::same_kinematics(&mech, &model) {
-                    anyhow::bail!(
-                        "--controller-mechanism `{}`: its geometry and gravity must be the \
-                         plant's (`{}`); the controller's model may differ in masses and \
-                         inertias only",
-                        model.name,
-                        mech.name
-                    );
-                }
-                Controller::ComputedTorque {
-                    model: Box::new(model),
-                }
-            }
-            (other, _) => anyhow::bail!(
-                "--control {}: crosstalk holds the pose with `pd` or `computed-torque`",
-                prsviz_core::choice::Choice::name(other)
-            ),
-        };
+        let controller = Controller::resolve(args.control, &mech, model, Spelling::Options)?;
         Ok(Self {
             controller,
             pose: args.pose.pose(&mech),
@@ -68,6 +45,7 @@ impl CrosstalkConfig {
                 kd_ns_per_m: args.kd,
             },
             step_m: args.step,
+            rise_secs: args.rise_time,
             json: args.json,
         })
     }
@@ -80,7 +58,7 @@ impl CrosstalkConfig {
             &self.controller,
             &self.gains,
             self.step_m,
-            &CrosstalkSettings::default(),
+            &CrosstalkSettings::default().with_rise(self.rise_secs),
         )
         .with_context(|| {
             format!(
@@ -115,11 +93,22 @@ fn tables(mech: &Mechanism, r: &CrosstalkReport) -> String {
         prsviz_core::human::per_leg(&r.gains.kd_ns_per_m, ","),
         Num(r.step_m * 1e3)
     );
+    if r.rise_secs > 0.0 {
+        let _ = writeln!(
+            s,
+            "each set-point moves along the minimum-jerk profile over {} ms",
+            Num(r.rise_secs * 1e3)
+        );
+    }
     if let Some(model) = &r.controller_mechanism {
         let _ = writeln!(
             s,
-            "computed torque with the model `{model}`; held from rest at α = {:.6}°, β = {:.6}°, \
+            "{} with the model `{model}`; held from rest at α = {:.6}°, β = {:.6}°, \
              z = {:.6} mm",
+            match r.control {
+                "decoupled" => "decoupled PD",
+                _ => "computed torque",
+            },
             r.start_pose.alpha_rad.to_degrees(),
             r.start_pose.beta_rad.to_degrees(),
             r.start_pose.z_m * 1e3

@@ -15,10 +15,33 @@ use prsviz_core::output::{Outputs, write_atomically};
 impl RegionArgs {
     /// The region, its cell count bounded.
     fn resolve(&self) -> Result<Region> {
+        let crosstalk_gains =
+            if self.crosstalk || self.crosstalk_kp.is_some() || self.crosstalk_kd.is_some() {
+                let defaults = design::CROSSTALK_GAINS;
+                let gains = prsviz_core::simulate::PdGains {
+                    kp_n_per_m: self.crosstalk_kp.unwrap_or(defaults.kp_n_per_m),
+                    kd_ns_per_m: self.crosstalk_kd.unwrap_or(defaults.kd_ns_per_m),
+                };
+                use prsviz_core::limits::physical;
+                prsviz_core::simulate::plan::check_gains(
+                    "--crosstalk-kp",
+                    Some(gains.kp_n_per_m),
+                    physical::MAX_STIFFNESS_N_PER_M,
+                )?;
+                prsviz_core::simulate::plan::check_gains(
+                    "--crosstalk-kd",
+                    Some(gains.kd_ns_per_m),
+                    physical::MAX_DAMPING_NS_PER_M,
+                )?;
+                Some(gains)
+            } else {
+                None
+            };
         let region = Region {
             alpha: self.alpha,
             beta: self.beta,
             z: self.z,
+            crosstalk_gains,
         };
         limits::check(
             "the region's cells (α × β × z)",
@@ -98,6 +121,22 @@ fn table(mech: &Mechanism, region: &Region, g: &GlobalIndices) -> String {
     let _ = writeln!(s, "detj_min_m2       {}", v(g.detj_min_m2));
     let _ = writeln!(s, "rho_mean          {}", v(g.rho_mean));
     let _ = writeln!(s, "cond_mean         {}", v(g.cond_mean));
+    if let Some(gains) = region.crosstalk_gains {
+        let x = |x: Option<f64>| {
+            x.map_or_else(
+                || "— (no usable cell, or a loop that does not settle)".to_owned(),
+                |x| format!("{x:.6e}"),
+            )
+        };
+        let _ = writeln!(s, "crosstalk_mean_m  {}", x(g.crosstalk_mean_m));
+        let _ = writeln!(s, "crosstalk_max_m   {}", x(g.crosstalk_max_m));
+        let _ = writeln!(
+            s,
+            "                  (linearised, a 1 mm step under slider PD, K_p {} N/m, K_d {} N·s/m)",
+            prsviz_core::human::per_leg(&gains.kp_n_per_m, ","),
+            prsviz_core::human::per_leg(&gains.kd_ns_per_m, ",")
+        );
+    }
     s
 }
 

@@ -124,6 +124,14 @@ pub fn timestep(s: &str) -> Result<f64, String> {
     limits::within("the time step", v, lo, hi, "s").map_err(|e| format!("`{s}`: {e}"))
 }
 
+/// A set-point's rise time (s, or with `s` or `ms`): not negative, at most the crosstalk
+/// run's longest (10 s).
+pub fn rise_time(s: &str) -> Result<f64, String> {
+    let v = prsviz_core::simulate::time_secs(s)?;
+    let max = prsviz_core::crosstalk::CrosstalkSettings::default().max_duration_secs;
+    limits::within("the rise time", v, 0.0, max, "s").map_err(|e| format!("`{s}`: {e}"))
+}
+
 /// Seconds: positive and finite.
 pub fn seconds(s: &str) -> Result<f64, String> {
     let v: f64 = s

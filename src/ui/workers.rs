@@ -84,9 +84,11 @@ pub mod simulation {
 
     /// What the window asks of a running simulation.
     pub enum Command {
+        /// Moves a set-point over `rise_secs` (at once when 0).
         Step {
             leg: usize,
             delta_m: f64,
+            rise_secs: f64,
         },
         /// Simulated seconds per wall second.
         Speed(f64),
@@ -162,7 +164,11 @@ pub mod simulation {
             loop {
                 loop {
                     match command_rx.try_recv() {
-                        Ok(Command::Step { leg, delta_m }) => sim.step_now(leg, delta_m),
+                        Ok(Command::Step {
+                            leg,
+                            delta_m,
+                            rise_secs,
+                        }) => sim.move_now(leg, delta_m, rise_secs),
                         Ok(Command::Speed(s)) => speed = s,
                         Ok(Command::Load(n)) => sim.set_disturbance(load_wrench(n)),
                         Err(TryRecvError::Empty) => break,

@@ -236,5 +236,88 @@ fn computed_torque_removes_the_crosstalk() {
         "{err}"
     );
     let err = fails(&["crosstalk", "--control", "open-loop"]);
-    assert!(err.contains("`pd` or `computed-torque`"), "{err}");
+    assert!(
+        err.contains("`pd`, `computed-torque` or `decoupled`"),
+        "{err}"
+    );
+    let err = fails(&[
+        "crosstalk",
+        "--controller-mechanism",
+        other.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("--controller-mechanism") && err.contains("is for --control computed-torque"),
+        "{err}"
+    );
+    let err = fails(&["crosstalk", "--rise-time", "11s"]);
+    assert!(
+        err.contains("the rise time") && err.contains("10 s"),
+        "{err}"
+    );
+}
+
+/// Decoupled control from the command line: for a step (no acceleration to feed forward) its
+/// crosstalk is PD's; for a move over 20 ms it is lower, and `rise_secs` says the move. A
+/// simulated move (`LEG=DH@T~RISE`) follows the minimum-jerk profile: half way at its middle.
+#[test]
+fn decoupled_control_lowers_the_crosstalk_of_a_move() {
+    let largest = |x: &serde_json::Value| {
+        let m = matrix(&x["linear_m"]);
+        (0..3)
+            .flat_map(|i| (0..3).filter(move |j| *j != i).map(move |j| (i, j)))
+            .map(|(i, j)| m[i][j])
+            .fold(0.0, f64::max)
+    };
+    let pose = ["--alpha", "9deg", "--beta", "-16deg"];
+    let run = |extra: &[&str]| json(&[&pose[..], extra].concat());
+    let pd_step = run(&[]);
+    let dec_step = run(&["--control", "decoupled"]);
+    assert_eq!(dec_step["control"], "decoupled");
+    assert_eq!(dec_step["controller_mechanism"], "paper");
+    assert!((largest(&dec_step) / largest(&pd_step) - 1.0).abs() <= 1e-6);
+    let pd_move = run(&["--rise-time", "20ms"]);
+    let dec_move = run(&["--rise-time", "20ms", "--control", "decoupled"]);
+    assert_eq!(dec_move["rise_secs"], 0.02);
+    assert!(
+        largest(&dec_move) < 0.8 * largest(&pd_move),
+        "decoupled {} PD {}",
+        largest(&dec_move),
+        largest(&pd_move)
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("move.csv");
+    ok(&[
+        "simulate",
+        "--control",
+        "decoupled",
+        "--kp",
+        "2000",
+        "--kd",
+        "4",
+        "--step",
+        "1=1mm@0.01~20ms",
+        "--duration",
+        "0.05",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let mut csv = csv::Reader::from_path(&out).unwrap();
+    let header = csv.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (t, r1) = (col("t"), col("href1"));
+    let rows: Vec<csv::StringRecord> = csv.records().map(|r| r.unwrap()).collect();
+    let at = |secs: f64| {
+        rows.iter()
+            .find(|r| (r[t].parse::<f64>().unwrap() - secs).abs() < 1e-9)
+            .map(|r| r[r1].parse::<f64>().unwrap())
+            .unwrap()
+    };
+    let rise = at(0.02) - at(0.0);
+    assert!(
+        (rise - 0.5e-3).abs() <= 1e-12,
+        "half way at mid-move: {rise}"
+    );
+    assert!((at(0.05) - at(0.0) - 1e-3).abs() <= 1e-12);
+    let err = fails(&["simulate", "--control", "decoupled", "--step", "1=1mm@0~x"]);
+    assert!(err.contains("`x` is not a number"), "{err}");
 }

@@ -61,6 +61,8 @@ fn brute_force(mech: &Mechanism, region: &Region) -> GlobalIndices {
     let (mut n, mut cells, mut weight) = (0usize, 0usize, 0.0);
     let (mut ici, mut ici_max, mut dom, mut detj, mut rho, mut cond) =
         (0.0, f64::MIN, f64::MAX, f64::MAX, 0.0, 0.0);
+    // The crosstalk: the map's cell at every usable pose (none failing, in these regions).
+    let (mut xt, mut xt_max, mut xt_failed) = (0.0, f64::MIN, false);
     // The area weights, the trapezoidal rule's: half at either end of an axis of several values.
     let weights = |v: Vec<f64>| -> Vec<(f64, f64)> {
         let last = v.len() - 1;
@@ -100,10 +102,27 @@ fn brute_force(mech: &Mechanism, region: &Region) -> GlobalIndices {
                         .fold(f64::MIN, f64::max);
                 let sv = s.joint_mass.singular_values();
                 cond += w * sv.max() / sv.min();
+                if let Some(gains) = region.crosstalk_gains {
+                    let cell = prsviz_core::crosstalk::map::cell(
+                        mech,
+                        Pose::new(a, b, z),
+                        &gains,
+                        1e-3,
+                        &prsviz_core::crosstalk::CrosstalkSettings::default(),
+                    );
+                    match cell.largest_m() {
+                        Some(x) => {
+                            xt += w * x;
+                            xt_max = f64::max(xt_max, x);
+                        }
+                        None => xt_failed = true,
+                    }
+                }
             }
         }
     }
     let some = |x: f64| (n > 0).then_some(x);
+    let crosstalk = |x: f64| (region.crosstalk_gains.is_some() && !xt_failed && n > 0).then_some(x);
     GlobalIndices {
         ici_mean: some(ici / weight),
         ici_max: some(ici_max),
@@ -112,6 +131,8 @@ fn brute_force(mech: &Mechanism, region: &Region) -> GlobalIndices {
         usable_fraction: n as f64 / cells as f64,
         rho_mean: some(rho / weight),
         cond_mean: some(cond / weight),
+        crosstalk_mean_m: crosstalk(xt / weight),
+        crosstalk_max_m: crosstalk(xt_max),
         cells,
         usable_cells: n,
     }
@@ -158,6 +179,19 @@ fn indices_equal_the_per_pose_analysis() {
                     stop: z0 + 0.02,
                     count: 3,
                 }),
+                crosstalk_gains: None,
+            },
+            // The crosstalk too, over a coarser grid with two heights (computed once a tilt
+            // with vertical rails, once a cell with inclined ones).
+            Region {
+                alpha: Axis { count: 5, ..wide },
+                beta: Axis { count: 4, ..wide },
+                z: Some(Axis {
+                    start: z0 - 0.01,
+                    stop: z0 + 0.01,
+                    count: 2,
+                }),
+                crosstalk_gains: Some(design::CROSSTALK_GAINS),
             },
         ] {
             let fast = evaluate(&mech, &region);
@@ -185,10 +219,12 @@ fn the_paper_is_usable_over_the_default_region_and_a_region_out_of_reach_has_no_
         alpha: Axis::single(80f64.to_radians()),
         beta: Axis::single(0.0),
         z: None,
+        crosstalk_gains: Some(design::CROSSTALK_GAINS),
     };
     let g = evaluate(&mech, &far);
     assert_eq!(g.usable_fraction, 0.0);
     assert!(g.ici_mean.is_none() && g.rho_mean.is_none() && g.cond_mean.is_none());
+    assert!(g.crosstalk_mean_m.is_none() && g.crosstalk_max_m.is_none());
 }
 
 /// A design sweep's rows are the designs built field by field and evaluated alone; the home
@@ -255,7 +291,12 @@ fn design_commands_write_what_they_say() {
     let out = ok(&["design", "evaluate", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for key in design::INDEX_NAMES {
-        assert!(v.get(key).is_some_and(|x| x.is_number()), "{key} in {out}");
+        // The crosstalk is judged only when asked for (null otherwise).
+        let asked = !design::is_crosstalk_index(key);
+        assert!(
+            v.get(key).is_some_and(|x| x.is_number() == asked),
+            "{key} in {out}"
+        );
     }
     let g = evaluate(&Mechanism::paper(), &Region::default());
     assert_eq!(v["ici_mean"].as_f64(), g.ici_mean);
@@ -385,6 +426,7 @@ fn the_optimum_beats_a_dense_sweep_and_is_reproducible() {
             count: 81,
         },
         z: None,
+        crosstalk_gains: None,
     };
     let fine = evaluate(&best.mechanism, &finer);
     for name in [
@@ -564,4 +606,108 @@ fn every_design_field_path_parses_back() {
         assert_eq!(field.path(), path);
         assert_eq!(DesignField::parse(field.path()), Ok(field));
     }
+}
+
+/// The crosstalk indices: off unless asked for; with `--crosstalk` they are the map's
+/// largest off-diagonal X at each cell, averaged and maximised; `design optimise --minimise
+/// crosstalk_max` computes them by itself and finds a design no worse than any of a sweep's.
+#[test]
+fn design_evaluate_and_optimise_judge_the_crosstalk() {
+    let region = ["--alpha", "-5deg:5deg:3", "--beta", "-5deg:5deg:3"];
+    let plain: serde_json::Value =
+        serde_json::from_str(&ok(
+            &[&["design", "evaluate", "--json"], &region[..]].concat()
+        ))
+        .unwrap();
+    assert!(plain["crosstalk_max_m"].is_null(), "{plain}");
+    let with: serde_json::Value = serde_json::from_str(&ok(&[
+        &["design", "evaluate", "--json", "--crosstalk"],
+        &region[..],
+    ]
+    .concat()))
+    .unwrap();
+    let mech = Mechanism::paper();
+    let mut largest = 0.0f64;
+    for a in [-5.0f64, 0.0, 5.0] {
+        for b in [-5.0f64, 0.0, 5.0] {
+            let cell = prsviz_core::crosstalk::map::cell(
+                &mech,
+                Pose::new(a.to_radians(), b.to_radians(), mech.geometry.home_z_m),
+                &design::CROSSTALK_GAINS,
+                1e-3,
+                &prsviz_core::crosstalk::CrosstalkSettings::default(),
+            );
+            largest = largest.max(cell.largest_m().unwrap());
+        }
+    }
+    assert_eq!(with["crosstalk_max_m"].as_f64().unwrap(), largest);
+    assert!(with["crosstalk_mean_m"].as_f64().unwrap() < largest);
+    let table = ok(&[&["design", "evaluate", "--crosstalk-kd", "8"], &region[..]].concat());
+    assert!(
+        table.contains("crosstalk_max_m") && table.contains("K_d 8 N·s/m"),
+        "{table}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("quiet.toml");
+    ok(&[
+        &[
+            "design",
+            "optimise",
+            "--vary",
+            "platform.mass_kg=0.05:0.2",
+            "--minimise",
+            "crosstalk_max_m",
+            "--samples",
+            "6",
+            "--starts",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &region[..],
+    ]
+    .concat());
+    let best = Mechanism::from_file(&out).unwrap();
+    let judged: serde_json::Value = serde_json::from_str(&ok(&[
+        &[
+            "design",
+            "evaluate",
+            "--json",
+            "--crosstalk",
+            "--mechanism",
+            out.to_str().unwrap(),
+        ],
+        &region[..],
+    ]
+    .concat()))
+    .unwrap();
+    let found = judged["crosstalk_max_m"].as_f64().unwrap();
+    for mass in [0.05, 0.1, 0.15, 0.2] {
+        let mut m = mech.clone();
+        m.platform.mass_kg = mass;
+        let g = evaluate(
+            &m,
+            &Region {
+                alpha: Axis {
+                    start: -5f64.to_radians(),
+                    stop: 5f64.to_radians(),
+                    count: 3,
+                },
+                beta: Axis {
+                    start: -5f64.to_radians(),
+                    stop: 5f64.to_radians(),
+                    count: 3,
+                },
+                z: None,
+                crosstalk_gains: Some(design::CROSSTALK_GAINS),
+            },
+        );
+        // The optimum lies on the box's edge (the lightest platform), which Nelder–Mead
+        // approaches without needing to reach it: within 1e-4.
+        assert!(
+            found <= g.crosstalk_max_m.unwrap() * (1.0 + 1e-4),
+            "{mass} kg: {found} vs {g:?}"
+        );
+    }
+    assert!(best.platform.mass_kg >= 0.05 && best.platform.mass_kg <= 0.2);
 }

@@ -32,6 +32,7 @@ impl CrosstalkSpec {
                 leg: 0,
                 delta_m: 1e-3,
                 at_secs: 0.01,
+                rise_secs: 0.0,
             },
             gains: PdGains {
                 kp_n_per_m: [2000.0; 3],

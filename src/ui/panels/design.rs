@@ -262,9 +262,13 @@ impl DesignPanel {
             ));
         }
         let (_, b) = self.current?;
+        // The crosstalk indices are left out: at ten to twenty times the cost of the rest
+        // they would hold up every edit of B (the command line's `design evaluate
+        // --crosstalk` has them).
         Some(
             INDEX_NAMES
                 .iter()
+                .filter(|name| !design::is_crosstalk_index(name))
                 .map(|&name| {
                     let (x, y) = (a.get(name), b.get(name));
                     let change = match (x, y) {

@@ -25,6 +25,9 @@ pub struct SimulateSettings {
     pub kp_n_per_m: f64,
     pub kd_ns_per_m: f64,
     pub step_mm: f64,
+    /// The step's rise time (ms): 0 steps the set-point at once, more moves it along the
+    /// minimum-jerk profile (where decoupled control's feedforward acts).
+    pub rise_ms: f64,
     pub speed: f64,
     pub load_n: f64,
     /// Which controller drives the sliders.
@@ -42,16 +45,28 @@ pub enum SimController {
     Pd,
     /// Computed torque with the controller's model (the gains matched to PD's).
     ComputedTorque,
+    /// Slider PD with the controller's model's off-diagonal inertia fed forward.
+    Decoupled,
 }
 
 impl SimController {
-    pub const ALL: [SimController; 2] = [SimController::Pd, SimController::ComputedTorque];
+    pub const ALL: [SimController; 3] = [
+        SimController::Pd,
+        SimController::Decoupled,
+        SimController::ComputedTorque,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
             SimController::Pd => "PD",
             SimController::ComputedTorque => "computed torque",
+            SimController::Decoupled => "decoupled",
         }
+    }
+
+    /// Whether it has a model of its own (the payload error applies).
+    pub fn has_model(self) -> bool {
+        self != SimController::Pd
     }
 }
 
@@ -111,6 +126,7 @@ impl Default for SimulateSettings {
             kp_n_per_m: 2000.0,
             kd_ns_per_m: 4.0,
             step_mm: 1.0,
+            rise_ms: 0.0,
             speed: 0.05,
             load_n: 0.0,
             controller: SimController::Pd,
@@ -121,10 +137,12 @@ impl Default for SimulateSettings {
 
 /// What the help overlay says of simulate mode.
 pub const SIMULATION_HELP: &str = "The Simulate tab integrates the mechanism forward in \
-time under PD control of every slider (K_p, K_d), or computed torque with the gains matched \
-and a model whose payload may be wrong, in slow motion by default. A leg's button steps its \
-set-point: under PD the other two legs move although theirs stay (the crosstalk, whose peaks \
-the Simulation pane shows); computed torque with the exact model moves no other leg. A load \
+time under PD control of every slider (K_p, K_d), PD with the off-diagonal inertia fed \
+forward (decoupled), or computed torque with the gains matched, each model's payload \
+possibly wrong, in slow motion by default. A leg's button moves its set-point, at once or \
+over the rise time: under PD the other two legs move although theirs stay (the crosstalk, \
+whose peaks the Simulation pane shows); decoupled control lowers it for a move with a rise \
+time; computed torque with the exact model moves no other leg. A load \
 on the platform, set at any time, makes the sliders sag until the loops hold it. The pose \
 controls are locked while it runs.";
 
@@ -233,6 +251,14 @@ impl SimulatePanel {
                     model: Box::new(model),
                 }
             }
+            SimController::Decoupled => Control::Decoupled {
+                gains,
+                steps: Vec::new(),
+                model: Box::new(payload_model(
+                    session.mechanism(),
+                    session.state.simulate.payload_error_pct,
+                )),
+            },
         };
         let actuation = Actuation { reference, control };
         session.set_playing(false);
@@ -266,9 +292,16 @@ impl SimulatePanel {
         }
     }
 
-    pub fn step(&mut self, leg: usize, delta_m: f64) {
+    pub fn step(&mut self, leg: usize, delta_m: f64, rise_secs: f64) {
         if let Some(job) = &self.job
-            && job.commands.send(Command::Step { leg, delta_m }).is_ok()
+            && job
+                .commands
+                .send(Command::Step {
+                    leg,
+                    delta_m,
+                    rise_secs,
+                })
+                .is_ok()
         {
             self.offsets_m[leg] += delta_m;
             if let Some(s) = &self.latest {
@@ -352,28 +385,31 @@ impl SimulatePanel {
                                  controller's model, its gains K_p / M_g,ii and K_d / M_g,ii: \
                                  no crosstalk with the exact model"
                             }
+                            SimController::Decoupled => {
+                                "Slider PD plus the model's off-diagonal inertia times the \
+                                 other set-points' accelerations: it acts on a move with a \
+                                 rise time (a step has no acceleration to feed forward)"
+                            }
                         });
                 }
             });
             // One row always (disabled for PD), so that nothing below moves.
-            ui.add_enabled_ui(
-                session.state.simulate.controller == SimController::ComputedTorque,
-                |ui| {
-                    ui.horizontal(|ui| {
-                        ui.label("model's payload error");
-                        ui.add(
-                            egui::DragValue::new(&mut session.state.simulate.payload_error_pct)
-                                .range(-50.0..=50.0)
-                                .speed(0.1)
-                                .suffix(" %"),
-                        )
-                        .on_hover_text(
-                            "Computed torque's model of the platform this much heavier than \
-                             the real one (mass and inertia): the crosstalk grows with it",
-                        );
-                    });
-                },
-            );
+            ui.add_enabled_ui(session.state.simulate.controller.has_model(), |ui| {
+                ui.horizontal(|ui| {
+                    ui.label("model's payload error");
+                    ui.add(
+                        egui::DragValue::new(&mut session.state.simulate.payload_error_pct)
+                            .range(-50.0..=50.0)
+                            .speed(0.1)
+                            .suffix(" %"),
+                    )
+                    .on_hover_text(
+                        "The controller's model of the platform this much heavier than \
+                             the real one (mass and inertia): computed torque's crosstalk \
+                             grows with it",
+                    );
+                });
+            });
             // Both gains on one row: at 1024 × 640 the tab's last row stays in view.
             ui.horizontal(|ui| {
                 ui.label("K_p (N/m)");
@@ -429,6 +465,19 @@ impl SimulatePanel {
             if changed {
                 self.set_load(session.state.simulate.load_n);
             }
+            // The step's rise time lives on this row: at 1024 × 640 the step row is full.
+            ui.label("step rise");
+            ui.add(
+                egui::DragValue::new(&mut session.state.simulate.rise_ms)
+                    .range(0.0..=1000.0)
+                    .speed(0.5)
+                    .suffix(" ms"),
+            )
+            .on_hover_text(
+                "The rise time of each step below: 0 steps the set-point at once; more moves \
+                 it along the minimum-jerk profile, smooth at both ends (where decoupled \
+                 control's feedforward acts)",
+            );
         });
         ui.horizontal(|ui| {
             if running {
@@ -455,6 +504,7 @@ impl SimulatePanel {
                         .speed(0.05)
                         .suffix(" mm"),
                 );
+
                 for leg in 0..3 {
                     if ui
                         .add(egui::Button::new(
@@ -466,7 +516,11 @@ impl SimulatePanel {
                         ))
                         .clicked()
                     {
-                        self.step(leg, session.state.simulate.step_mm * 1e-3);
+                        self.step(
+                            leg,
+                            session.state.simulate.step_mm * 1e-3,
+                            session.state.simulate.rise_ms * 1e-3,
+                        );
                     }
                 }
                 if ui
@@ -477,7 +531,7 @@ impl SimulatePanel {
                     for leg in 0..3 {
                         let back = -self.offsets_m[leg];
                         if back != 0.0 {
-                            self.step(leg, back);
+                            self.step(leg, back, session.state.simulate.rise_ms * 1e-3);
                         }
                     }
                 }

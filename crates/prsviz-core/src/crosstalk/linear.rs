@@ -19,7 +19,7 @@
 //! located between samples by root-finding on its rate with e^{Aτ} itself, so a peak is exact
 //! to rounding, not to the sample spacing.
 
-use nalgebra::{Complex, Matrix3, Matrix6, Matrix6x3, Vector3, Vector6};
+use nalgebra::{Complex, Matrix3, Matrix6, Matrix6x3, SMatrix, SVector, Vector3, Vector6};
 
 use super::{CrosstalkError, CrosstalkSettings, Reading, Trace};
 use crate::model::kinematics::{Kinematics, SecondOrder};
@@ -66,8 +66,13 @@ pub fn geometric_stiffness(
     -gravity_work - forces_part
 }
 
-/// The closed loop linearised at a held pose: ẋ = A x + B δh_ref for x = (δq, δq̇), its poles,
-/// and (for slider PD, built analytically by [`LinearLoop::at`]) the matrices it is made of.
+/// B: the set-points' heights, rates and accelerations drive the state, columns 0–2, 3–5 and
+/// 6–8 (legs 1, 2, 3 each).
+pub type InputMatrix = SMatrix<f64, 6, 9>;
+
+/// The closed loop linearised at a held pose: ẋ = A x + B (δh_ref, δḣ_ref, δḧ_ref) for
+/// x = (δq, δq̇), its poles, and (for slider PD, built analytically by [`LinearLoop::at`]) the
+/// matrices it is made of.
 #[derive(Clone, Debug)]
 pub struct LinearLoop {
     pub pose: Pose,
@@ -75,8 +80,8 @@ pub struct LinearLoop {
     pub jacobian: Matrix3<f64>,
     /// A.
     pub state_matrix: Matrix6<f64>,
-    /// B: how the set-points drive the state.
-    pub input_matrix: Matrix6x3<f64>,
+    /// B: how the set-points drive the state ([`InputMatrix`]).
+    pub input_matrix: InputMatrix,
     /// The eigenvalues of A (1/s): the closed loop's poles.
     pub poles: [Complex<f64>; 6],
     /// The parts of slider PD's loop (module docs); `None` for a loop linearised numerically.
@@ -133,9 +138,14 @@ impl LinearLoop {
             .copy_from(&(-m_inv * stiffness));
         a.fixed_view_mut::<3, 3>(3, 3)
             .copy_from(&(-m_inv * damping));
-        let mut b = Matrix6x3::zeros();
+        // The set-points' heights through K_p, their rates through K_d (the controller's
+        // alone: friction acts on the slider's own rate); no acceleration is fed forward.
+        let mut b = InputMatrix::zeros();
         b.fixed_view_mut::<3, 3>(3, 0)
             .copy_from(&(m_inv * j.transpose() * kp));
+        let kd_controller = Matrix3::from_diagonal(&Vector3::from(gains.kd_ns_per_m));
+        b.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(m_inv * j.transpose() * kd_controller));
         Ok(Self {
             parts: Some(PdParts {
                 mass_matrix: m,
@@ -153,7 +163,7 @@ impl LinearLoop {
         pose: Pose,
         jacobian: Matrix3<f64>,
         state_matrix: Matrix6<f64>,
-        input_matrix: Matrix6x3<f64>,
+        input_matrix: InputMatrix,
     ) -> Self {
         let eig = state_matrix.complex_eigenvalues();
         Self {
@@ -166,11 +176,12 @@ impl LinearLoop {
         }
     }
 
-    /// The new equilibria of unit set-point steps, column i for leg i: x_∞ = −A⁻¹ B.
+    /// The new equilibria of unit set-point steps, column i for leg i: x_∞ = −A⁻¹ B_h.
     pub fn equilibria(&self) -> Result<Matrix6x3<f64>, CrosstalkError> {
+        let b_h: Matrix6x3<f64> = self.input_matrix.fixed_columns::<3>(0).into_owned();
         self.state_matrix
             .lu()
-            .solve(&(-self.input_matrix))
+            .solve(&(-b_h))
             .ok_or(CrosstalkError::Unstable {
                 slowest_decay_per_s: 0.0,
             })
@@ -223,57 +234,96 @@ impl LinearLoop {
         Ok((duration, dt))
     }
 
-    /// The crosstalk matrix X (m): row i is leg i stepped by `step_m` from rest.
+    /// The crosstalk matrix X (m): row i is leg i's set-point moved by `step_m` from rest, at
+    /// once or along the minimum-jerk profile over `settings.rise_secs`.
     ///
-    /// The three responses share one matrix exponential: with d = x − x_∞ (x_∞ the new
-    /// equilibrium of each step, −A⁻¹ B S e_i), d(t + Δt) = e^{A Δt} d(t), marched for all
-    /// three legs at once; between samples d(t_k + τ) = e^{Aτ} d(t_k), summed as its Taylor
-    /// series (‖Aτ‖ ≤ about ½ by the spacing, so 20 terms reach rounding).
+    /// After the move, with d = x − x_∞ (x_∞ the new equilibrium, −A⁻¹ B_h S e_i),
+    /// d(t + Δt) = e^{A Δt} d(t), marched for all three legs at once; between samples
+    /// d(t_k + τ) = e^{Aτ} d(t_k), summed as its Taylor series (‖Aτ‖ ≤ about ½ by the
+    /// spacing). During a move the profile is a polynomial in u = t/T, generated exactly by
+    /// the nilpotent system ẇ = N w on w = (1, u, …, u⁵), so the loop and its input together
+    /// are one autonomous linear system of twelve states, sampled and probed the same way.
     pub fn crosstalk(
         &self,
         step_m: f64,
         settings: &CrosstalkSettings,
     ) -> Result<Matrix3<f64>, CrosstalkError> {
         let (duration, dt) = self.timing(settings)?;
+        let rise_secs = settings.rise_secs;
         let a = self.state_matrix;
         let j = self.jacobian;
         let x_inf = self.equilibria()? * step_m;
         let phi = (a * dt).exp();
         let steps = (duration / dt).ceil() as usize;
-        let mut d = -x_inf;
-        let mut at_samples = Vec::with_capacity(steps + 1);
-        for _ in 0..=steps {
-            at_samples.push(d);
-            d = phi * d;
-        }
+        let moving = rise_secs > 0.0;
         let mut x = Matrix3::zeros();
         for leg in 0..3 {
             let mut reference = Vector3::zeros();
             reference[leg] = step_m;
-            let inf = x_inf.column(leg).into_owned();
-            // The error e = J δq − δh_ref and its rate J δq̇ for a deviation d.
-            let output = |d: &Vector6<f64>| {
-                let x = inf + d;
+            // The error e = J δq − δh_ref (the new set-point) and its rate J δq̇, of a state.
+            let output = |x: &Vector6<f64>| {
                 (
                     j * x.fixed_rows::<3>(0) - reference,
-                    j * d.fixed_rows::<3>(3),
+                    j * x.fixed_rows::<3>(3),
                 )
             };
             let mut trace = Trace::with_capacity(steps + 1);
-            for (k, d) in at_samples.iter().enumerate() {
-                let (e, rate) = output(&d.column(leg).into_owned());
-                trace.push(k as f64 * dt, e, rate);
+            // The move, when there is one: z = (x, w) from (0, e₀).
+            let during = if moving {
+                let f = self.moving(leg, step_m, rise_secs);
+                let n = ((rise_secs / dt).ceil() as usize).clamp(10, super::MAX_SAMPLES);
+                let dt1 = rise_secs / n as f64;
+                let phi1 = (f * dt1).exp();
+                let mut z = SVector::<f64, 12>::zeros();
+                z[6] = 1.0;
+                let mut at_samples = Vec::with_capacity(n + 1);
+                for k in 0..=n {
+                    if k < n {
+                        let (e, rate) = output(&z.fixed_rows::<6>(0).into_owned());
+                        trace.push(k as f64 * dt1, e, rate);
+                    }
+                    at_samples.push(z);
+                    z = phi1 * z;
+                }
+                Some((f, dt1, at_samples))
+            } else {
+                None
+            };
+            let t0 = if moving { rise_secs } else { 0.0 };
+            // After it: d from the state the move ends in.
+            let x_end = match &during {
+                Some((_, _, z)) => z[z.len() - 1].fixed_rows::<6>(0).into_owned(),
+                None => Vector6::zeros(),
+            };
+            let inf = x_inf.column(leg).into_owned();
+            let mut d = x_end - inf;
+            let mut after = Vec::with_capacity(steps + 1);
+            for k in 0..=steps {
+                let (e, rate) = output(&(inf + d));
+                trace.push(t0 + k as f64 * dt, e, rate);
+                after.push(d);
+                d = phi * d;
             }
-            // Between samples: d(t_k + τ) = e^{Aτ} d(t_k), and the acceleration J (A d)_q̇.
-            let mut at = |t: f64| {
-                let k = ((t / dt).floor() as usize).min(steps);
-                let tau = t - k as f64 * dt;
-                let d = exp_times(&a, tau, &at_samples[k].column(leg).into_owned());
-                let (error, rate) = output(&d);
-                Reading {
-                    error,
-                    rate,
-                    acceleration: Some(j * (a * d).fixed_rows::<3>(3)),
+            let mut at = |t: f64| match &during {
+                Some((f, dt1, z)) if t < t0 => {
+                    let k = ((t / dt1).floor() as usize).min(z.len() - 2);
+                    let zt = exp_times(f, t - k as f64 * dt1, &z[k]);
+                    let (error, rate) = output(&zt.fixed_rows::<6>(0).into_owned());
+                    Reading {
+                        error,
+                        rate,
+                        acceleration: Some(j * (f * zt).fixed_rows::<3>(3)),
+                    }
+                }
+                _ => {
+                    let k = (((t - t0) / dt).floor().max(0.0) as usize).min(steps);
+                    let d = exp_times(&a, t - t0 - k as f64 * dt, &after[k]);
+                    let (error, rate) = output(&(inf + d));
+                    Reading {
+                        error,
+                        rate,
+                        acceleration: Some(j * (a * d).fixed_rows::<3>(3)),
+                    }
                 }
             };
             let row = trace.row(leg, step_m, &mut at);
@@ -283,11 +333,41 @@ impl LinearLoop {
         }
         Ok(x)
     }
+
+    /// The loop and leg `leg`'s minimum-jerk move of `step_m` over `rise_secs` as one
+    /// autonomous system ż = F z, z = (x, w), w = (1, u, …, u⁵), u = t / T.
+    fn moving(&self, leg: usize, step_m: f64, rise_secs: f64) -> SMatrix<f64, 12, 12> {
+        let t = rise_secs;
+        // h = S (10u³ − 15u⁴ + 6u⁵), ḣ = S (30u² − 60u³ + 30u⁴) / T,
+        // ḧ = S (60u − 180u² + 120u³) / T², as coefficients of w.
+        let heights = [0.0, 0.0, 0.0, 10.0, -15.0, 6.0];
+        let rates = [0.0, 0.0, 30.0, -60.0, 30.0, 0.0].map(|c| c / t);
+        let accelerations = [0.0, 60.0, -180.0, 120.0, 0.0, 0.0].map(|c| c / (t * t));
+        let b = &self.input_matrix;
+        let mut f = SMatrix::<f64, 12, 12>::zeros();
+        f.fixed_view_mut::<6, 6>(0, 0).copy_from(&self.state_matrix);
+        for k in 0..6 {
+            let drive = b.column(leg) * heights[k]
+                + b.column(3 + leg) * rates[k]
+                + b.column(6 + leg) * accelerations[k];
+            f.fixed_view_mut::<6, 1>(0, 6 + k)
+                .copy_from(&(drive * step_m));
+            if k > 0 {
+                // d(u^k)/dt = k u^(k−1) / T.
+                f[(6 + k, 6 + k - 1)] = k as f64 / t;
+            }
+        }
+        f
+    }
 }
 
 /// e^{Aτ} v by its Taylor series, for ‖Aτ‖ of order one or less: terms until one no longer
 /// changes the sum (at most 40).
-fn exp_times(a: &Matrix6<f64>, tau: f64, v: &Vector6<f64>) -> Vector6<f64> {
+fn exp_times<const D: usize>(
+    a: &SMatrix<f64, D, D>,
+    tau: f64,
+    v: &SVector<f64, D>,
+) -> SVector<f64, D> {
     let mut term = *v;
     let mut sum = *v;
     for n in 1..=40 {

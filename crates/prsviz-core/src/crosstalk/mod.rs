@@ -27,8 +27,9 @@ use serde::Serialize;
 
 use crate::model::kinematics::PoseError;
 use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
+use crate::simulate::plan::{ControlKind, Spelling};
 use crate::simulate::{
-    Actuation, Control, Feedforward, PdGains, Reference, SetpointStep, SimulationError,
+    Actuation, Control, Feedforward, Offsets, PdGains, Reference, SetpointStep, SimulationError,
     SimulationOptions, Simulator, State,
 };
 
@@ -46,9 +47,15 @@ pub struct CrosstalkSettings {
     /// under the peaks X holds, and the paper's design at K_p = 2000 N/m, K_d = 4 N·s/m settles
     /// in about 50 ms.
     pub decay_fraction: f64,
-    /// The longest run (s). Default 10 s: a loop slower than that (K_d near 0) has no
-    /// transient worth the name, and is refused with its decay rate.
+    /// The longest run after the move (s). Default 10 s: a loop slower than that (K_d near 0)
+    /// has no transient worth the name, and is refused with its decay rate.
     pub max_duration_secs: f64,
+    /// How the set-point moves: at once (0, the default: a step, the disturbance at its
+    /// largest and the same for every controller that feeds no acceleration forward), or along
+    /// the minimum-jerk profile over this many seconds (at most
+    /// [`CrosstalkSettings::max_duration_secs`]), which is where feedforward of the reference
+    /// accelerations (decoupled control, computed torque) can act.
+    pub rise_secs: f64,
 }
 
 impl Default for CrosstalkSettings {
@@ -56,7 +63,15 @@ impl Default for CrosstalkSettings {
         Self {
             decay_fraction: 1e-3,
             max_duration_secs: 10.0,
+            rise_secs: 0.0,
         }
+    }
+}
+
+impl CrosstalkSettings {
+    /// The same settings with the set-point moved over `rise_secs`.
+    pub fn with_rise(self, rise_secs: f64) -> Self {
+        Self { rise_secs, ..self }
     }
 }
 
@@ -87,6 +102,10 @@ pub enum CrosstalkError {
     },
     #[error("the step must be finite and not zero, got {step_m} m")]
     Step { step_m: f64 },
+    #[error(
+        "the rise time must be finite, not negative and at most {max_secs} s, got {rise_secs} s"
+    )]
+    Rise { rise_secs: f64, max_secs: f64 },
     #[error("the simulation failed")]
     Simulation(#[from] SimulationError),
 }
@@ -239,6 +258,9 @@ pub enum Controller {
     /// gains matched to PD's ([`crate::simulate::AccelerationGains::matching`], with the
     /// model's M_g at the held pose).
     ComputedTorque { model: Box<Mechanism> },
+    /// Slider PD with the model's off-diagonal inertia fed forward
+    /// ([`Control::Decoupled`]), PD's gains.
+    Decoupled { model: Box<Mechanism> },
 }
 
 impl Controller {
@@ -247,6 +269,57 @@ impl Controller {
         match self {
             Controller::Pd => "pd",
             Controller::ComputedTorque { .. } => "computed-torque",
+            Controller::Decoupled { .. } => "decoupled",
+        }
+    }
+
+    /// The controller a front end asked for: `kind` with the model `model` (the plant's own
+    /// when none is given), checked against the plant `plant`; messages name the parameters
+    /// as `spelling` writes them.
+    pub fn resolve(
+        kind: ControlKind,
+        plant: &Mechanism,
+        model: Option<Mechanism>,
+        spelling: Spelling,
+    ) -> anyhow::Result<Self> {
+        if let Some(m) = &model
+            && !kind.has_model()
+        {
+            anyhow::bail!(
+                "{} `{}` is for {} or {}",
+                spelling.name("controller_mechanism"),
+                m.name,
+                spelling.given("control", "computed-torque", true),
+                spelling.given("control", "decoupled", true)
+            );
+        }
+        let model = model.unwrap_or_else(|| plant.clone());
+        if !crate::simulate::same_kinematics(plant, &model) {
+            anyhow::bail!(
+                "{} `{}`: its geometry and gravity must be the plant's (`{}`); the \
+                 controller's model may differ in masses and inertias only",
+                spelling.name("controller_mechanism"),
+                model.name,
+                plant.name
+            );
+        }
+        let model = Box::new(model);
+        Ok(match kind {
+            ControlKind::Pd => Controller::Pd,
+            ControlKind::ComputedTorque => Controller::ComputedTorque { model },
+            ControlKind::Decoupled => Controller::Decoupled { model },
+            other => anyhow::bail!(
+                "{}: crosstalk holds the pose with `pd`, `computed-torque` or `decoupled`",
+                spelling.given("control", crate::choice::Choice::name(other), true)
+            ),
+        })
+    }
+
+    /// The controller's model of the mechanism, where it has one of its own.
+    pub fn model(&self) -> Option<&Mechanism> {
+        match self {
+            Controller::Pd => None,
+            Controller::ComputedTorque { model } | Controller::Decoupled { model } => Some(model),
         }
     }
 
@@ -273,6 +346,11 @@ impl Controller {
                     model: model.clone(),
                 }
             }
+            Controller::Decoupled { model } => Control::Decoupled {
+                gains: *gains,
+                steps,
+                model: model.clone(),
+            },
         })
     }
 }
@@ -286,27 +364,22 @@ fn analysis_error(e: crate::model::AnalysisError) -> CrosstalkError {
     }
 }
 
-/// q̈ of the plant at (pose, q̇) under `actuation` with set-point offsets `offsets_m`.
+/// q̈ of the plant at (pose, q̇) under `actuation` with the set-points offset by `offsets`.
 fn acceleration(
     mech: &Mechanism,
     actuation: &Actuation,
     pose: Pose,
     q_dot: Vector3<f64>,
-    offsets_m: Vector3<f64>,
+    offsets: &Offsets,
 ) -> Result<Vector3<f64>, CrosstalkError> {
-    let mut sim = Simulator::new(
+    let sim = Simulator::new(
         mech.clone(),
         actuation.clone(),
         State { pose, q_dot },
         None,
         SimulationOptions::default(),
     )?;
-    for (leg, d) in offsets_m.iter().enumerate() {
-        if *d != 0.0 {
-            sim.step_now(leg, *d);
-        }
-    }
-    Ok(sim.sample()?.q_ddot)
+    Ok(sim.acceleration_with(offsets)?)
 }
 
 /// Where `actuation` holds the plant at rest, near `start`: Newton's method on q̈(q, 0) = 0
@@ -319,8 +392,9 @@ pub fn equilibrium(
 ) -> Result<Pose, CrosstalkError> {
     let mut q = start.to_vector();
     let zero = Vector3::zeros();
+    let none = Offsets::default();
     for _ in 0..20 {
-        let f = acceleration(mech, actuation, Pose::from_vector(&q), zero, zero)?;
+        let f = acceleration(mech, actuation, Pose::from_vector(&q), zero, &none)?;
         if f.amax() <= 1e-11 {
             break;
         }
@@ -329,8 +403,8 @@ pub fn equilibrium(
         for c in 0..3 {
             let mut dq = Vector3::zeros();
             dq[c] = h;
-            let up = acceleration(mech, actuation, Pose::from_vector(&(q + dq)), zero, zero)?;
-            let down = acceleration(mech, actuation, Pose::from_vector(&(q - dq)), zero, zero)?;
+            let up = acceleration(mech, actuation, Pose::from_vector(&(q + dq)), zero, &none)?;
+            let down = acceleration(mech, actuation, Pose::from_vector(&(q - dq)), zero, &none)?;
             jac.set_column(c, &((up - down) / (2.0 * h)));
         }
         let step = jac.lu().solve(&f).ok_or(CrosstalkError::Unstable {
@@ -342,8 +416,8 @@ pub fn equilibrium(
 }
 
 /// The closed loop of `actuation` linearised numerically at the rest state `pose` (central
-/// differences of the forward dynamics in q, q̇ and the set-points): any controller's
-/// [`LinearLoop`], without its [`linear::PdParts`].
+/// differences of the forward dynamics in q, q̇ and the set-points' heights, rates and
+/// accelerations): any controller's [`LinearLoop`], without its [`linear::PdParts`].
 pub fn linearise(
     mech: &Mechanism,
     actuation: &Actuation,
@@ -356,48 +430,64 @@ pub fn linearise(
     let mech = &smooth;
     let q = pose.to_vector();
     let zero = Vector3::zeros();
+    let none = Offsets::default();
     let mut a = nalgebra::Matrix6::zeros();
     a.fixed_view_mut::<3, 3>(0, 3).fill_with_identity();
-    let mut b = nalgebra::Matrix6x3::zeros();
+    let mut b = linear::InputMatrix::zeros();
     let unit = |c: usize, h: f64| {
         let mut v = Vector3::zeros();
         v[c] = h;
         v
     };
+    // The difference quotient of q̈ along a change made by `at(+h)` and `at(−h)`.
+    let central = |at: &dyn Fn(f64) -> Result<Vector3<f64>, CrosstalkError>, h: f64| {
+        Ok::<_, CrosstalkError>((at(h)? - at(-h)?) / (2.0 * h))
+    };
     for c in 0..3 {
-        // Steps of 1e-7 (rad, m) and 1e-6 (rad/s, m/s): truncation ~1e-14, rounding ~1e-9 of
-        // entries of order K_p / M.
+        // Steps of 1e-7 (rad, m, m/s²·s² scaled alike) and 1e-6 (rad/s, m/s): truncation
+        // ~1e-14, rounding ~1e-9 of entries of order K_p / M.
         let (hq, hv, hu) = (1e-7, 1e-6, 1e-7);
-        let dq = (acceleration(
-            mech,
-            actuation,
-            Pose::from_vector(&(q + unit(c, hq))),
-            zero,
-            zero,
-        )? - acceleration(
-            mech,
-            actuation,
-            Pose::from_vector(&(q - unit(c, hq))),
-            zero,
-            zero,
-        )?) / (2.0 * hq);
-        let dv = (acceleration(mech, actuation, pose, unit(c, hv), zero)?
-            - acceleration(mech, actuation, pose, -unit(c, hv), zero)?)
-            / (2.0 * hv);
-        let du = (acceleration(mech, actuation, pose, zero, unit(c, hu))?
-            - acceleration(mech, actuation, pose, zero, -unit(c, hu))?)
-            / (2.0 * hu);
+        let dq = central(
+            &|h| {
+                acceleration(
+                    mech,
+                    actuation,
+                    Pose::from_vector(&(q + unit(c, h))),
+                    zero,
+                    &none,
+                )
+            },
+            hq,
+        )?;
+        let dv = central(
+            &|h| acceleration(mech, actuation, pose, unit(c, h), &none),
+            hv,
+        )?;
+        let offset = |field: usize, h: f64| {
+            let mut o = Offsets::default();
+            match field {
+                0 => o.heights_m = unit(c, h),
+                1 => o.rates_mps = unit(c, h),
+                _ => o.accelerations_mps2 = unit(c, h),
+            }
+            acceleration(mech, actuation, pose, zero, &o)
+        };
         a.fixed_view_mut::<3, 1>(3, c).copy_from(&dq);
         a.fixed_view_mut::<3, 1>(3, 3 + c).copy_from(&dv);
-        b.fixed_view_mut::<3, 1>(3, c).copy_from(&du);
+        for field in 0..3 {
+            let h = [hu, hv, hu][field];
+            let du = central(&|h| offset(field, h), h)?;
+            b.fixed_view_mut::<3, 1>(3, 3 * field + c).copy_from(&du);
+        }
     }
     let kin = crate::model::Kinematics::at(mech, pose).map_err(CrosstalkError::Pose)?;
     Ok(LinearLoop::from_state_space(pose, kin.jacobian, a, b))
 }
 
-/// One row of X from the forward simulation: `leg` stepped by `step_m` at t = 0, from rest at
-/// `start` (where the controller holds the plant; the held pose itself for PD), with the pose
-/// `held` as the controller's reference; run for `duration_secs` with samples every `dt_secs`
+/// One row of X from the forward simulation: `leg`'s set-point moved by `step_m` at t = 0
+/// (over `rise_secs`, a step when 0), from rest at `start` (where the controller holds the
+/// plant; the held pose itself for PD), with the pose `held` as the controller's reference;
+/// run for `rise_secs` and then `duration_secs`, with samples every `dt_secs`
 /// ([`LinearLoop::timing`]). Each leg's departure is measured from where it stood at t = 0.
 #[allow(clippy::too_many_arguments)]
 pub fn nonlinear_row(
@@ -408,8 +498,10 @@ pub fn nonlinear_row(
     gains: &PdGains,
     leg: usize,
     step_m: f64,
+    rise_secs: f64,
     (duration_secs, dt_secs): (f64, f64),
 ) -> Result<[f64; 3], CrosstalkError> {
+    let duration_secs = rise_secs + duration_secs;
     let control = controller.control(
         held,
         gains,
@@ -417,6 +509,7 @@ pub fn nonlinear_row(
             leg,
             delta_m: step_m,
             at_secs: 0.0,
+            rise_secs,
         }],
     )?;
     let actuation = Actuation {
@@ -440,9 +533,8 @@ pub fn nonlinear_row(
     let mut trace = Trace::with_capacity(steps + 1);
     // The simulation at every sample, to re-integrate from for the peaks between samples.
     let mut at_samples = Vec::with_capacity(steps + 1);
-    let reading = |s: &crate::simulate::SimulationSample| {
-        (s.heights_m - origin, s.rates_mps - s.reference_rates_mps)
-    };
+    // The reference is held: the rate of each error is the slider's own.
+    let reading = |s: &crate::simulate::SimulationSample| (s.heights_m - origin, s.rates_mps);
     for k in 0..=steps {
         let t = k as f64 * dt_secs;
         sim.advance_to(t)?;
@@ -488,7 +580,17 @@ pub fn nonlinear(
     let timing = lin.timing(settings)?;
     let mut x = Matrix3::zeros();
     for leg in 0..3 {
-        let row = nonlinear_row(mech, controller, held, lin.pose, gains, leg, step_m, timing)?;
+        let row = nonlinear_row(
+            mech,
+            controller,
+            held,
+            lin.pose,
+            gains,
+            leg,
+            step_m,
+            settings.rise_secs,
+            timing,
+        )?;
         for (c, v) in row.iter().enumerate() {
             x[(leg, c)] = *v;
         }
@@ -516,6 +618,8 @@ pub struct CrosstalkReport {
     pub start_pose: PoseKeys,
     pub gains: GainKeys,
     pub step_m: f64,
+    /// The set-point's rise time (s): 0 for a step, else a minimum-jerk move over it.
+    pub rise_secs: f64,
     /// X from the forward simulation (m; row = the stepped leg).
     pub nonlinear_m: [[f64; 3]; 3],
     /// X from the linearised closed loop (m).
@@ -523,7 +627,8 @@ pub struct CrosstalkReport {
     pub ici: [f64; 3],
     pub delta: [f64; 3],
     pub kappa: [[f64; 3]; 3],
-    /// How long each step response ran (s), and the envelope fraction it ran to.
+    /// How long each step response ran after the move (s), and the envelope fraction it ran
+    /// to.
     pub duration_secs: f64,
     pub decay_fraction: f64,
     /// The linearised loop's poles (1/s), as [re, im].
@@ -562,6 +667,13 @@ impl CrosstalkReport {
         if !(step_m.is_finite() && step_m != 0.0) {
             return Err(CrosstalkError::Step { step_m });
         }
+        let rise_secs = settings.rise_secs;
+        if !(rise_secs.is_finite() && (0.0..=settings.max_duration_secs).contains(&rise_secs)) {
+            return Err(CrosstalkError::Rise {
+                rise_secs,
+                max_secs: settings.max_duration_secs,
+            });
+        }
         let analysis =
             StaticAnalysis::at(mech, pose, &AnalysisOptions::default()).map_err(analysis_error)?;
         let (lin, start) = match controller {
@@ -586,10 +698,7 @@ impl CrosstalkReport {
                 z_m: pose.z_m,
             },
             control: controller.name(),
-            controller_mechanism: match controller {
-                Controller::Pd => None,
-                Controller::ComputedTorque { model } => Some(model.name.clone()),
-            },
+            controller_mechanism: controller.model().map(|m| m.name.clone()),
             start_pose: PoseKeys {
                 alpha_rad: start.alpha_rad,
                 beta_rad: start.beta_rad,
@@ -600,6 +709,7 @@ impl CrosstalkReport {
                 kd_ns_per_m: gains.kd_ns_per_m,
             },
             step_m,
+            rise_secs,
             nonlinear_m: rows(&nonlinear),
             linear_m: rows(&linear),
             ici: analysis.coupling.ici,

@@ -73,6 +73,7 @@ fn the_simulated_crosstalk_tends_to_the_linear_one_as_the_step_shrinks() {
             &gains(),
             0,
             step,
+            0.0,
             timing,
         )
         .unwrap();
@@ -164,6 +165,7 @@ fn simulated_peaks_are_found_between_samples() {
         &gains(),
         0,
         1e-3,
+        0.0,
         (duration, dt),
     )
     .unwrap();
@@ -175,6 +177,7 @@ fn simulated_peaks_are_found_between_samples() {
         &gains(),
         0,
         1e-3,
+        0.0,
         (duration, dt / 8.0),
     )
     .unwrap();
@@ -354,4 +357,117 @@ fn computed_torque_crosstalk_grows_with_the_models_error_at_first_order() {
             "simulated {nl}, linearised {li}"
         );
     }
+}
+
+/// The minimum-jerk profile: its derivatives are the profile's (central differences), and it
+/// starts and ends at rest (s = 0, 1; s′ = s″ = 0).
+#[test]
+fn the_minimum_jerk_profile_has_its_derivatives_and_rests_at_both_ends() {
+    use crate::simulate::minimum_jerk;
+    let h = 1e-6;
+    for k in 1..20 {
+        let u = k as f64 / 20.0;
+        let [_, ds, dds] = minimum_jerk(u);
+        let fd1 = (minimum_jerk(u + h)[0] - minimum_jerk(u - h)[0]) / (2.0 * h);
+        let fd2 = (minimum_jerk(u + h)[1] - minimum_jerk(u - h)[1]) / (2.0 * h);
+        assert!((ds - fd1).abs() <= 1e-8, "s′({u}) {ds} against {fd1}");
+        assert!((dds - fd2).abs() <= 1e-7, "s″({u}) {dds} against {fd2}");
+    }
+    assert_eq!(minimum_jerk(0.0), [0.0, 0.0, 0.0]);
+    assert_eq!(minimum_jerk(1.0), [1.0, 0.0, 0.0]);
+    assert_eq!(minimum_jerk(0.5)[0], 0.5);
+}
+
+/// Decoupled control's loop, linearised numerically, against its law written out: the same A
+/// as slider PD's (its feedforward is constant at rest), and B's acceleration columns
+/// M⁻¹ Jᵀ O with O the off-diagonal of M_g (its height and rate columns PD's).
+#[test]
+fn decoupled_control_feeds_the_off_diagonal_inertia_forward() {
+    let mech = Mechanism::preset("paper-rails-75deg").unwrap();
+    let pose = Pose::new(0.12, -0.2, mech.geometry.home_z_m + 0.002);
+    let pd = LinearLoop::at(&mech, pose, &gains()).unwrap();
+    let controller = Controller::Decoupled {
+        model: Box::new(mech.clone()),
+    };
+    let actuation = Actuation {
+        reference: Reference::Hold(pose),
+        control: controller.control(pose, &gains(), Vec::new()).unwrap(),
+    };
+    let numeric = linearise(&mech, &actuation, pose).unwrap();
+    let parts = pd.parts.unwrap();
+    let mut o = parts.joint_mass;
+    o.fill_diagonal(0.0);
+    let m_inv = parts.mass_matrix.try_inverse().unwrap();
+    let b_a = m_inv * pd.jacobian.transpose() * o;
+    let mut expected = pd.input_matrix;
+    for r in 0..3 {
+        for c in 0..3 {
+            expected[(3 + r, 6 + c)] = b_a[(r, c)];
+        }
+    }
+    let a = (numeric.state_matrix - pd.state_matrix).amax();
+    let b = (numeric.input_matrix - expected).amax();
+    assert!(a <= 1e-6 * pd.state_matrix.amax(), "A parts by {a}");
+    assert!(b <= 1e-6 * expected.amax(), "B parts by {b}");
+    assert!(b_a.amax() > 1e-3, "the feedforward is there: {b_a}");
+}
+
+/// A move over a rise time: the linearised matrix tends to the step's as the rise time
+/// shrinks (the augmented exponential and the step's closed form, two routes; for a loop whose
+/// derivative acts on the measured rate alone, since PD's K_d ḣ_ref turns a vanishing rise
+/// into an impulse K_d S that a step does not have), and the simulation agrees with it at a
+/// small move (0.1 µm: measured, the entries of 10 nm and more part by at most 3e-6, the
+/// smallest, 0.7 nm, by 3.5e-4, first order in S as for steps) for slider PD and decoupled
+/// control. Decoupled control lowers the
+/// crosstalk of a move, and leaves a step's unchanged (a step has no acceleration to feed
+/// forward after t = 0).
+#[test]
+fn moves_over_a_rise_time_agree_by_both_routes() {
+    let mech = Mechanism::paper();
+    let pose = Pose::new(0.157, -0.279, mech.geometry.home_z_m);
+    let lin = LinearLoop::at(&mech, pose, &gains()).unwrap();
+    let mut b = lin.input_matrix;
+    b.fixed_columns_mut::<3>(3).fill(0.0);
+    let measured = LinearLoop::from_state_space(pose, lin.jacobian, lin.state_matrix, b);
+    let s = CrosstalkSettings::default();
+    let step = measured.crosstalk(1e-3, &s).unwrap();
+    let short = measured.crosstalk(1e-3, &s.with_rise(1e-6)).unwrap();
+    assert!(
+        (short - step).amax() <= 1e-4 * step.amax(),
+        "1 µs rise {short} against the step {step}"
+    );
+    let decoupled = Controller::Decoupled {
+        model: Box::new(mech.clone()),
+    };
+    let rise = s.with_rise(0.02);
+    let off = |c: &Controller, settings: &CrosstalkSettings| {
+        let r = CrosstalkReport::at(&mech, pose, c, &gains(), 1e-7, settings).unwrap();
+        for i in 0..3 {
+            for j in 0..3 {
+                let (nl, li) = (r.nonlinear_m[i][j], r.linear_m[i][j]);
+                if li > 1e-10 {
+                    assert!(
+                        (nl / li - 1.0).abs() <= 1e-3,
+                        "{} rise {} s X[{i}][{j}]: simulated {nl} linearised {li}",
+                        c.name(),
+                        settings.rise_secs
+                    );
+                }
+            }
+        }
+        (0..3)
+            .flat_map(|i| (0..3).filter(move |j| *j != i).map(move |j| (i, j)))
+            .map(|(i, j)| r.linear_m[i][j])
+            .fold(0.0, f64::max)
+    };
+    let (pd_move, dec_move) = (off(&Controller::Pd, &rise), off(&decoupled, &rise));
+    let (pd_step, dec_step) = (off(&Controller::Pd, &s), off(&decoupled, &s));
+    assert!(
+        dec_move < 0.8 * pd_move,
+        "decoupled {dec_move} PD {pd_move}"
+    );
+    assert!(
+        (dec_step / pd_step - 1.0).abs() <= 1e-6,
+        "a step: decoupled {dec_step} PD {pd_step}"
+    );
 }

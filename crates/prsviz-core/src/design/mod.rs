@@ -10,20 +10,38 @@ use std::fmt;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::model::{AnalysisOptions, Mechanism};
+use crate::model::{AnalysisOptions, Mechanism, Pose};
+use crate::simulate::PdGains;
 use crate::sweep::{self, Axis, TiltCell};
 
-/// The workspace a design is judged over: a grid of α, β and z.
+/// The workspace a design is judged over: a grid of α, β and z, and whether its crosstalk is
+/// judged too.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Region {
     pub alpha: Axis,
     pub beta: Axis,
     /// `None`: the design's own home height (one z).
     pub z: Option<Axis>,
+    /// The slider PD gains of the crosstalk indices ([`GlobalIndices::crosstalk_max_m`]);
+    /// `None` leaves them out. Off by default: the linearised crosstalk of a cell costs about
+    /// 26 µs, ten to twenty times all the other indices of that cell together.
+    pub crosstalk_gains: Option<PdGains>,
 }
 
+/// The crosstalk indices' default gains: `prsviz crosstalk`'s, K_p = 2000 N/m and
+/// K_d = 4 N·s/m on every slider (an underdamped drive whose coupling rings,
+/// docs/crosstalk.md).
+pub const CROSSTALK_GAINS: PdGains = PdGains {
+    kp_n_per_m: [2000.0; 3],
+    kd_ns_per_m: [4.0; 3],
+};
+
+/// The crosstalk indices' set-point step (m): 1 mm. The linearised X is proportional to the
+/// step, so they read per millimetre of step.
+pub const CROSSTALK_STEP_M: f64 = 1e-3;
+
 impl Default for Region {
-    /// α, β ∈ ±10° on a 21 × 21 grid at the home height.
+    /// α, β ∈ ±10° on a 21 × 21 grid at the home height, without the crosstalk.
     fn default() -> Self {
         let ten = 10f64.to_radians();
         let axis = Axis {
@@ -35,6 +53,7 @@ impl Default for Region {
             alpha: axis,
             beta: axis,
             z: None,
+            crosstalk_gains: None,
         }
     }
 }
@@ -72,12 +91,21 @@ pub struct GlobalIndices {
     pub rho_mean: Option<f64>,
     /// The mean over cells of the 2-norm condition number of M_g.
     pub cond_mean: Option<f64>,
+    /// The mean over cells of the largest off-diagonal entry of the linearised crosstalk
+    /// matrix X (m) of a [`CROSSTALK_STEP_M`] step under slider PD with
+    /// [`Region::crosstalk_gains`] (docs/crosstalk.md): the worst disturbance of one leg by
+    /// another's step. `None` when not asked for, with no usable cell, or where the loop does
+    /// not settle at some usable cell (a design that cannot be held there has no bounded
+    /// crosstalk).
+    pub crosstalk_mean_m: Option<f64>,
+    /// The max over cells of the same.
+    pub crosstalk_max_m: Option<f64>,
     pub cells: usize,
     pub usable_cells: usize,
 }
 
 /// The index names, in the order of the CSV columns and JSON keys.
-pub const INDEX_NAMES: [&str; 7] = [
+pub const INDEX_NAMES: [&str; 9] = [
     "ici_mean",
     "ici_max",
     "dominance_min_kg",
@@ -85,7 +113,14 @@ pub const INDEX_NAMES: [&str; 7] = [
     "usable_fraction",
     "rho_mean",
     "cond_mean",
+    "crosstalk_mean_m",
+    "crosstalk_max_m",
 ];
+
+/// Whether the index needs the crosstalk computed ([`Region::crosstalk_gains`]).
+pub fn is_crosstalk_index(name: &str) -> bool {
+    name.starts_with("crosstalk_")
+}
 
 /// An index as a person reads it, with its unit: the window's tables and plot axes show these;
 /// files and programs use [`INDEX_NAMES`]. `None` for a name that is not an index.
@@ -98,6 +133,8 @@ pub fn index_label(name: &str) -> Option<&'static str> {
         "usable_fraction" => "usable fraction",
         "rho_mean" => "mean ρ",
         "cond_mean" => "mean cond(M_g)",
+        "crosstalk_mean_m" => "mean crosstalk (m)",
+        "crosstalk_max_m" => "largest crosstalk (m)",
         _ => return None,
     })
 }
@@ -113,6 +150,8 @@ impl GlobalIndices {
             "usable_fraction" => Some(self.usable_fraction),
             "rho_mean" => self.rho_mean,
             "cond_mean" => self.cond_mean,
+            "crosstalk_mean_m" => self.crosstalk_mean_m,
+            "crosstalk_max_m" => self.crosstalk_max_m,
             _ => None,
         }
     }
@@ -210,6 +249,20 @@ struct Sums {
     detj_min: f64,
     rho: f64,
     cond: f64,
+    /// Σ w·(largest off-diagonal X) and its max, over the usable cells; whether some usable
+    /// cell's loop did not settle.
+    crosstalk: f64,
+    crosstalk_max: f64,
+    crosstalk_failed: bool,
+}
+
+/// A cell's crosstalk, as [`Sums::add`] takes it: not asked for, the largest off-diagonal X
+/// (m), or a loop that does not settle.
+#[derive(Clone, Copy, Debug)]
+enum CellCrosstalk {
+    NotAsked,
+    Largest(f64),
+    Failed,
 }
 
 impl Sums {
@@ -223,9 +276,21 @@ impl Sums {
         detj_min: f64::INFINITY,
         rho: 0.0,
         cond: 0.0,
+        crosstalk: 0.0,
+        crosstalk_max: f64::NEG_INFINITY,
+        crosstalk_failed: false,
     };
 
-    fn add(&mut self, mech: &Mechanism, cell: &TiltCell, z_m: f64, w: f64) {
+    /// Adds a cell at height `z_m` with weight `w`; `crosstalk(z_m)` gives its crosstalk
+    /// (asked only of a usable cell).
+    fn add(
+        &mut self,
+        mech: &Mechanism,
+        cell: &TiltCell,
+        z_m: f64,
+        w: f64,
+        crosstalk: &mut dyn FnMut(f64) -> CellCrosstalk,
+    ) {
         self.cells += 1;
         if !usable(mech, cell, z_m) {
             return;
@@ -234,6 +299,14 @@ impl Sums {
         let Some((rho, cond)) = inertia_ratios_and_condition(&r.joint_mass_kg) else {
             return;
         };
+        match crosstalk(z_m) {
+            CellCrosstalk::NotAsked => {}
+            CellCrosstalk::Largest(x) => {
+                self.crosstalk += w * x;
+                self.crosstalk_max = self.crosstalk_max.max(x);
+            }
+            CellCrosstalk::Failed => self.crosstalk_failed = true,
+        }
         self.usable += 1;
         self.weight += w;
         let ici = r.ici[0].max(r.ici[1]).max(r.ici[2]);
@@ -258,12 +331,16 @@ impl Sums {
             detj_min: a.detj_min.min(b.detj_min),
             rho: a.rho + b.rho,
             cond: a.cond + b.cond,
+            crosstalk: a.crosstalk + b.crosstalk,
+            crosstalk_max: a.crosstalk_max.max(b.crosstalk_max),
+            crosstalk_failed: a.crosstalk_failed || b.crosstalk_failed,
         }
     }
 
-    fn indices(&self) -> GlobalIndices {
+    fn indices(&self, crosstalk_asked: bool) -> GlobalIndices {
         let n = self.weight;
         let some = |x: f64| (self.usable > 0).then_some(x);
+        let crosstalk = |x: f64| (crosstalk_asked && !self.crosstalk_failed).then_some(x);
         GlobalIndices {
             ici_mean: some(self.ici / n),
             ici_max: some(self.ici_max),
@@ -276,6 +353,8 @@ impl Sums {
             },
             rho_mean: some(self.rho / n),
             cond_mean: some(self.cond / n),
+            crosstalk_mean_m: some(self.crosstalk / n).and_then(crosstalk),
+            crosstalk_max_m: some(self.crosstalk_max).and_then(crosstalk),
             cells: self.cells,
             usable_cells: self.usable,
         }
@@ -308,8 +387,21 @@ pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
                 let wa = trapezoid_weight(i, region.alpha.count);
                 for (j, cell) in row.iter().enumerate() {
                     let wab = wa * trapezoid_weight(j, region.beta.count);
+                    // With vertical rails X does not depend on z (M_g, J and K_geo do not):
+                    // computed once a tilt, at its first usable height.
+                    let mut once = None;
+                    let mut crosstalk = |z: f64| match region.crosstalk_gains {
+                        None => CellCrosstalk::NotAsked,
+                        Some(gains) => *once.get_or_insert_with(|| {
+                            cell_crosstalk(
+                                mech,
+                                Pose::new(cell.alpha_rad, cell.beta_rad, z),
+                                &gains,
+                            )
+                        }),
+                    };
                     for &(z, wz) in zs {
-                        s.add(mech, cell, z, wab * wz);
+                        s.add(mech, cell, z, wab * wz, &mut crosstalk);
                     }
                 }
                 s
@@ -325,7 +417,20 @@ pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
             .map(|&(z, w)| sum_at(z, &[(z, w)]))
             .fold(Sums::EMPTY, Sums::merge)
     };
-    sums.indices()
+    sums.indices(region.crosstalk_gains.is_some())
+}
+
+/// The largest off-diagonal linearised X at a usable pose, or a loop that does not settle.
+fn cell_crosstalk(mech: &Mechanism, pose: Pose, gains: &PdGains) -> CellCrosstalk {
+    let settings = crate::crosstalk::CrosstalkSettings::default();
+    match crate::crosstalk::LinearLoop::at(mech, pose, gains)
+        .and_then(|l| l.crosstalk(CROSSTALK_STEP_M, &settings))
+    {
+        Ok(x) => {
+            CellCrosstalk::Largest(crate::crosstalk::map::off_diagonal(&x).fold(0.0, f64::max))
+        }
+        Err(_) => CellCrosstalk::Failed,
+    }
 }
 
 /// A numeric field of a mechanism file, by its TOML path.

@@ -135,8 +135,24 @@ impl Problem<'_> {
             .map(|(b, v)| (b.field, *v))
             .collect();
         let m = design(self.base, &set).ok()?;
-        let g = evaluate(&m, self.region);
+        let g = evaluate(&m, &self.region());
         Some((m, g))
+    }
+
+    /// The region the designs are judged over: the problem's, with the crosstalk computed
+    /// (at [`super::CROSSTALK_GAINS`] unless the region has gains) when the objective or a
+    /// requirement is a crosstalk index.
+    pub fn region(&self) -> Region {
+        let needed = super::is_crosstalk_index(self.index)
+            || self
+                .requirements
+                .iter()
+                .any(|r| super::is_crosstalk_index(&r.index));
+        let mut region = *self.region;
+        if needed && region.crosstalk_gains.is_none() {
+            region.crosstalk_gains = Some(super::CROSSTALK_GAINS);
+        }
+        region
     }
 
     /// The cost of a point of the unit box (outside it: the nearest point's, plus a penalty).

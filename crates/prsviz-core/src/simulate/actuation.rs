@@ -61,26 +61,111 @@ pub enum Feedforward {
     None,
 }
 
-/// A step of one slider's set-point: from `at_secs` on, h_ref of `leg` is `delta_m` higher.
+/// A move of one slider's set-point: from `at_secs` on, h_ref of `leg` rises by `delta_m`,
+/// at once (`rise_secs` = 0, a step) or over `rise_secs` along the minimum-jerk profile
+/// ([`minimum_jerk`]), whose rate and acceleration are zero at both ends.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SetpointStep {
     /// 0-based.
     pub leg: usize,
     pub delta_m: f64,
     pub at_secs: f64,
+    /// 0 for a step.
+    pub rise_secs: f64,
 }
 
-/// `LEG=DH@T`: leg 1, 2 or 3; DH in metres (or with `mm`); T in seconds (or with `s`), not
-/// negative. The command line's `--step` and Python's steps given as text.
+/// The minimum-jerk profile s(u) = 10u³ − 15u⁴ + 6u⁵ on u ∈ [0, 1], with s′(u) and s″(u):
+/// from 0 to 1 with zero rate and acceleration at both ends (the smoothest move a drive
+/// is commonly given; its jerk is finite, so its force feedforward is continuous).
+pub fn minimum_jerk(u: f64) -> [f64; 3] {
+    let u = u.clamp(0.0, 1.0);
+    let (u2, u3) = (u * u, u * u * u);
+    [
+        u3 * (10.0 - 15.0 * u + 6.0 * u2),
+        30.0 * u2 * (1.0 - 2.0 * u + u2),
+        60.0 * u * (1.0 - 3.0 * u + 2.0 * u2),
+    ]
+}
+
+/// A set-point's offset at one time: height (m), rate (m/s) and acceleration (m/s²).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Offset {
+    pub height_m: f64,
+    pub rate_mps: f64,
+    pub acceleration_mps2: f64,
+}
+
+impl SetpointStep {
+    /// When the move is complete.
+    pub fn end_secs(&self) -> f64 {
+        self.at_secs + self.rise_secs
+    }
+
+    /// Its offset of the set-point at `t_secs` (none before it starts).
+    pub fn offset_at(&self, t_secs: f64) -> Offset {
+        if t_secs < self.at_secs {
+            return Offset::default();
+        }
+        if self.rise_secs <= 0.0 || t_secs >= self.end_secs() {
+            return Offset {
+                height_m: self.delta_m,
+                ..Offset::default()
+            };
+        }
+        let t = self.rise_secs;
+        let [s, ds, dds] = minimum_jerk((t_secs - self.at_secs) / t);
+        Offset {
+            height_m: self.delta_m * s,
+            rate_mps: self.delta_m * ds / t,
+            acceleration_mps2: self.delta_m * dds / (t * t),
+        }
+    }
+}
+
+/// The three set-points' offsets at one time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Offsets {
+    pub heights_m: Vector3<f64>,
+    pub rates_mps: Vector3<f64>,
+    pub accelerations_mps2: Vector3<f64>,
+}
+
+impl Offsets {
+    /// Steps already complete (`settled_m`) plus the moves under way at `t_secs`.
+    pub fn at(settled_m: &[f64; 3], moving: &[SetpointStep], t_secs: f64) -> Self {
+        let mut o = Self {
+            heights_m: Vector3::from(*settled_m),
+            ..Self::default()
+        };
+        for m in moving {
+            let v = m.offset_at(t_secs);
+            o.heights_m[m.leg] += v.height_m;
+            o.rates_mps[m.leg] += v.rate_mps;
+            o.accelerations_mps2[m.leg] += v.acceleration_mps2;
+        }
+        o
+    }
+}
+
+/// `LEG=DH@T` or `LEG=DH@T~R`: leg 1, 2 or 3; DH in metres (or with `mm`); T in seconds (or
+/// with `s` or `ms`), not negative; R the rise time, the same way (a step without it). The
+/// command line's `--step` and Python's steps given as text.
 impl std::str::FromStr for SetpointStep {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
         let usage = || {
-            format!("`{s}` is not a step: expected LEG=DH@T, e.g. `1=0.002@0.1` or `2=-1mm@0.05`")
+            format!(
+                "`{s}` is not a step: expected LEG=DH@T or LEG=DH@T~RISE, e.g. `1=0.002@0.1`, \
+                 `2=-1mm@0.05` or `1=1mm@0~20ms`"
+            )
         };
         let (leg, rest) = s.split_once('=').ok_or_else(usage)?;
         let (dh, t) = rest.split_once('@').ok_or_else(usage)?;
+        let (t, rise) = match t.split_once('~') {
+            Some((t, r)) => (t, Some(r)),
+            None => (t, None),
+        };
         let leg: usize = match leg.trim() {
             "1" => 0,
             "2" => 1,
@@ -97,24 +182,32 @@ impl std::str::FromStr for SetpointStep {
             return Err(format!("`{s}`: the step must be finite"));
         }
         let at_secs = time_secs(t)?;
+        let rise_secs = rise.map(time_secs).transpose()?.unwrap_or(0.0);
         Ok(SetpointStep {
             leg,
             delta_m,
             at_secs,
+            rise_secs,
         })
     }
 }
 
-fn time_secs(t: &str) -> Result<f64, String> {
-    let s = t.trim().strip_suffix('s').unwrap_or(t.trim());
+/// Seconds, or with `s` or `ms`, finite and not negative (a step's time, a rise time).
+pub fn time_secs(t: &str) -> Result<f64, String> {
+    let t = t.trim();
+    let (s, scale) = match t.strip_suffix("ms") {
+        Some(ms) => (ms, 1e-3),
+        None => (t.strip_suffix('s').unwrap_or(t), 1.0),
+    };
     let v: f64 = s
         .trim()
-        .parse()
-        .map_err(|_| format!("`{s}` is not a number (the time)"))?;
+        .parse::<f64>()
+        .map(|v| v * scale)
+        .map_err(|_| format!("`{t}` is not a number (a time, in s or ms)"))?;
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(format!("`{s}`: the time must be finite and not negative"))
+        Err(format!("`{t}`: the time must be finite and not negative"))
     }
 }
 
@@ -140,6 +233,18 @@ pub enum Control {
         steps: Vec<SetpointStep>,
         /// The controller's model: the plant's geometry and gravity, its own masses and
         /// inertias ([`same_kinematics`]).
+        model: Box<Mechanism>,
+    },
+    /// Slider PD with inertia decoupling, the cheap fix a drive engineer tries first:
+    /// τ_j = τ̂_s,j + K_p,j e_j + K_d,j ė_j + Σ_{k≠j} M̂_g(j,k) ḧ_ref,k, with τ̂_s the model's
+    /// static forces (gravity and the known wrench) and M̂_g its joint-space inertia, both at
+    /// the reference pose, and ḧ_ref the set-points' accelerations (the reference motion's and
+    /// the moves'). Only the off-diagonal inertia is fed forward: each leg's own stays with
+    /// its PD, as a drive tuned alone has it.
+    Decoupled {
+        gains: PdGains,
+        steps: Vec<SetpointStep>,
+        /// The controller's model, as computed torque's.
         model: Box<Mechanism>,
     },
 }
@@ -182,6 +287,40 @@ pub struct Actuation {
 pub(super) struct HeldReference {
     kinematics: Kinematics,
     forces_n: Vector3<f64>,
+    /// Decoupled control's model terms there.
+    decoupling: Option<Decoupling>,
+}
+
+/// What decoupled control takes from its model at the reference pose.
+#[derive(Clone, Copy, Debug)]
+struct Decoupling {
+    /// M̂_g with its diagonal zeroed.
+    off_diagonal: nalgebra::Matrix3<f64>,
+    /// τ̂_s: the model's static forces (gravity and the known wrench).
+    static_forces_n: Vector3<f64>,
+}
+
+impl Decoupling {
+    fn at(
+        model: &Mechanism,
+        kin: &Kinematics,
+        wrench: Option<&Wrench>,
+    ) -> Result<Self, crate::model::DynamicsError> {
+        let zero = Vector3::zeros();
+        let static_forces_n = inverse_dynamics(model, kin.pose, &zero, &zero, wrench)?.forces_n;
+        let j_inv = invert_jacobian(&kin.jacobian).ok_or(
+            crate::model::DynamicsError::SingularJacobian {
+                det_j: kin.jacobian.determinant(),
+            },
+        )?;
+        let m = crate::model::dynamics::mass_matrix(model, kin);
+        let mut off_diagonal = j_inv.tr_mul(&(m * j_inv));
+        off_diagonal.fill_diagonal(0.0);
+        Ok(Self {
+            off_diagonal,
+            static_forces_n,
+        })
+    }
 }
 
 /// The forces of one evaluation with the references they were computed for.
@@ -199,7 +338,9 @@ impl Actuation {
     /// The set-point steps of a PD control (none otherwise).
     pub fn steps(&self) -> &[SetpointStep] {
         match &self.control {
-            Control::Pd { steps, .. } | Control::ComputedTorque { steps, .. } => steps,
+            Control::Pd { steps, .. }
+            | Control::ComputedTorque { steps, .. }
+            | Control::Decoupled { steps, .. } => steps,
             _ => &[],
         }
     }
@@ -209,7 +350,7 @@ impl Actuation {
         match &self.control {
             Control::OpenLoop => true,
             Control::Pd { feedforward, .. } => *feedforward == Feedforward::Reference,
-            Control::Zero | Control::ComputedTorque { .. } => false,
+            Control::Zero | Control::ComputedTorque { .. } | Control::Decoupled { .. } => false,
         }
     }
 
@@ -240,9 +381,16 @@ impl Actuation {
             Reference::Hold(_) => {
                 let (kinematics, forces_n) =
                     self.reference_at(mech, &self.reference.sample(0.0), wrench)?;
+                let decoupling = match &self.control {
+                    Control::Decoupled { model, .. } => {
+                        Some(Decoupling::at(model, &kinematics, wrench)?)
+                    }
+                    _ => None,
+                };
                 Ok(Some(HeldReference {
                     kinematics,
                     forces_n,
+                    decoupling,
                 }))
             }
             Reference::Trajectory(_) => Ok(None),
@@ -259,7 +407,7 @@ impl Actuation {
         q_dot: &Vector3<f64>,
         gravity: &Vector3<f64>,
         wrench: Option<&Wrench>,
-        offsets_m: &[f64; 3],
+        offsets: &Offsets,
         held: Option<&HeldReference>,
     ) -> Result<Drive, SimulationError> {
         let s = self.reference.sample(t);
@@ -272,17 +420,26 @@ impl Actuation {
                 .map_err(reference_error)?,
         };
         let mut reference_heights_m = ref_kin.slider_heights_m();
-        let reference_rates_mps = ref_kin.jacobian * s.q_dot;
+        let mut reference_rates_mps = ref_kin.jacobian * s.q_dot;
+        // ḧ_ref = J q̈_ref + q̇_refᵀ H q̇_ref of the reference motion (zero when held), plus the
+        // set-point moves'.
+        let reference_accel = || {
+            let moves = offsets.accelerations_mps2;
+            if held.is_some() {
+                return moves;
+            }
+            let ref_biases = ref_kin.biases(&ref_kin.second_order(mech), &s.q_dot);
+            ref_kin.jacobian * s.q_ddot + Vector3::from_fn(|i, _| ref_biases.legs[i].slider) + moves
+        };
+        if !matches!(self.control, Control::OpenLoop | Control::Zero) {
+            reference_heights_m += offsets.heights_m;
+            reference_rates_mps += offsets.rates_mps;
+        }
         let forces_n = match &self.control {
             Control::OpenLoop => reference_forces,
             Control::Zero => Vector3::zeros(),
             Control::ComputedTorque { gains, model, .. } => {
-                reference_heights_m += Vector3::from(*offsets_m);
-                // ḧ_ref = J q̈_ref + q̇_refᵀ H q̇_ref of the reference motion (zero when held).
-                let ref_second = ref_kin.second_order(mech);
-                let ref_biases = ref_kin.biases(&ref_second, &s.q_dot);
-                let reference_accel = ref_kin.jacobian * s.q_ddot
-                    + Vector3::from_fn(|i, _| ref_biases.legs[i].slider);
+                let reference_accel = reference_accel();
                 let h = kin.slider_heights_m();
                 let h_dot = kin.jacobian * q_dot;
                 let demanded = Vector3::from_fn(|i, _| {
@@ -303,10 +460,23 @@ impl Actuation {
                     .map_err(reference_error)?
                     .forces_n
             }
+            Control::Decoupled { gains, model, .. } => {
+                let decoupling = match held.and_then(|h| h.decoupling) {
+                    Some(d) => d,
+                    None => Decoupling::at(model, &ref_kin, wrench).map_err(reference_error)?,
+                };
+                let feed = decoupling.static_forces_n + decoupling.off_diagonal * reference_accel();
+                let h = kin.slider_heights_m();
+                let h_dot = kin.jacobian * q_dot;
+                Vector3::from_fn(|i, _| {
+                    feed[i]
+                        + gains.kp_n_per_m[i] * (reference_heights_m[i] - h[i])
+                        + gains.kd_ns_per_m[i] * (reference_rates_mps[i] - h_dot[i])
+                })
+            }
             Control::Pd {
                 gains, feedforward, ..
             } => {
-                reference_heights_m += Vector3::from(*offsets_m);
                 let feed = match feedforward {
                     Feedforward::Reference => reference_forces,
                     Feedforward::Gravity => invert_jacobian(&kin.jacobian)

@@ -49,8 +49,8 @@ use ode_solvers::{Dop853, OutputType, SVector, System};
 type Vector7 = SVector<f64, 7>;
 
 pub use actuation::{
-    AccelerationGains, Actuation, Control, Feedforward, PdGains, Reference, SetpointStep,
-    same_kinematics,
+    AccelerationGains, Actuation, Control, Feedforward, Offset, Offsets, PdGains, Reference,
+    SetpointStep, minimum_jerk, same_kinematics, time_secs,
 };
 
 use crate::model::coupling::is_beyond_singularity;
@@ -172,8 +172,12 @@ struct Context<'a> {
     wrench: Option<Wrench>,
     disturbance: Option<Wrench>,
     options: SimulationOptions,
-    /// Set-point offsets in force now (PD steps already taken).
+    /// Set-point offsets in force now (steps and moves already complete).
     offsets_m: [f64; 3],
+    /// Set-point moves under way.
+    moving: &'a [SetpointStep],
+    /// Offsets that replace the steps' and moves' ([`Simulator::acceleration_with`]).
+    offsets_override: Option<actuation::Offsets>,
     /// A held reference, made once.
     held: Option<actuation::HeldReference>,
     /// The last failure met by an evaluation of a finite state.
@@ -217,7 +221,9 @@ impl Context<'_> {
             &state.q_dot,
             &g,
             self.wrench.as_ref(),
-            &self.offsets_m,
+            &self
+                .offsets_override
+                .unwrap_or_else(|| actuation::Offsets::at(&self.offsets_m, self.moving, t)),
             self.held.as_ref(),
         )?;
         // Each slider's friction on its rail acts where the actuator does.
@@ -246,6 +252,14 @@ impl Context<'_> {
             reference_rates_mps: drive.reference_rates_mps,
         })
     }
+}
+
+/// Whether the time `t_break` is reached at `t`: at or before it, or after it by no more than
+/// rounding (1e-12 s at times of order a second). A move that began at one sample time and
+/// ends at another ends a rounding error away from it (0.121 + 0.02 is 0.14100000000000001):
+/// integrating over that sliver would be a step-size underflow, not a simulation.
+fn reached(t_break: f64, t: f64) -> bool {
+    t_break <= t + 1e-12 * t.abs().max(1.0)
 }
 
 fn to_state(y: &Vector7) -> State {
@@ -332,6 +346,8 @@ pub struct Simulator {
     offsets_m: [f64; 3],
     /// Steps not yet reached, in time order.
     pending: Vec<SetpointStep>,
+    /// Moves begun and not yet complete.
+    moving: Vec<SetpointStep>,
     last_step: f64,
     evaluations: u64,
     steps: u64,
@@ -367,6 +383,7 @@ impl Simulator {
             state: initial,
             offsets_m: [0.0; 3],
             pending,
+            moving: Vec::new(),
             last_step: 0.0,
             evaluations: 0,
             steps: 0,
@@ -434,7 +451,30 @@ impl Simulator {
         }
     }
 
-    /// Applies every pending step due by now.
+    /// Moves one slider's set-point by `delta_m` from now on, over `rise_secs` along the
+    /// minimum-jerk profile (at once when it is 0: [`Simulator::step_now`]). A move that is
+    /// not finite, or of a leg that is not 0, 1 or 2, is ignored.
+    pub fn move_now(&mut self, leg: usize, delta_m: f64, rise_secs: f64) {
+        if !(rise_secs.is_finite() && rise_secs > 0.0) {
+            self.step_now(leg, delta_m);
+        } else if leg < 3 && delta_m.is_finite() {
+            // Its offset, rate and acceleration start at zero: the forces now are unchanged.
+            self.moving.push(SetpointStep {
+                leg,
+                delta_m,
+                at_secs: self.t_secs,
+                rise_secs,
+            });
+        }
+    }
+
+    /// Whether a set-point move is under way.
+    pub fn is_moving(&self) -> bool {
+        !self.moving.is_empty()
+    }
+
+    /// Applies every pending step due by now, and folds the moves complete by now into the
+    /// offsets.
     fn take_due_steps(&mut self) {
         while self
             .pending
@@ -442,7 +482,31 @@ impl Simulator {
             .is_some_and(|s| s.at_secs <= self.t_secs)
         {
             let s = self.pending.remove(0);
-            self.step_now(s.leg, s.delta_m);
+            self.move_now(s.leg, s.delta_m, s.rise_secs);
+        }
+        let t = self.t_secs;
+        let (done, going): (Vec<SetpointStep>, Vec<SetpointStep>) =
+            std::mem::take(&mut self.moving)
+                .into_iter()
+                .partition(|m| reached(m.end_secs(), t));
+        for m in &done {
+            // Complete: its offset is δh with zero rate and acceleration, as the profile ends.
+            self.offsets_m[m.leg] += m.delta_m;
+        }
+        self.moving = going;
+    }
+
+    /// The next time the forces change their law: a pending step or a move's end.
+    fn next_break_secs(&self) -> Option<f64> {
+        let step = self.pending.first().map(|s| s.at_secs);
+        let end = self
+            .moving
+            .iter()
+            .map(SetpointStep::end_secs)
+            .fold(None, |a: Option<f64>, e| Some(a.map_or(e, |a| a.min(e))));
+        match (step, end) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
         }
     }
 
@@ -454,6 +518,8 @@ impl Simulator {
             disturbance: self.disturbance,
             options: self.options,
             offsets_m: self.offsets_m,
+            moving: &self.moving,
+            offsets_override: None,
             held: self.held,
             failure: Cell::new(None),
             last_step: Cell::new(self.last_step),
@@ -469,6 +535,20 @@ impl Simulator {
             Some(s) => Ok(s),
             None => self.sample_of(self.t_secs, &self.state),
         }
+    }
+
+    /// q̈ now with the set-points offset by `offsets` (heights, rates and accelerations) in
+    /// place of the steps and moves: the closed loop's response to its inputs, for
+    /// linearising it ([`crate::crosstalk::linearise`]).
+    pub fn acceleration_with(
+        &self,
+        offsets: &actuation::Offsets,
+    ) -> Result<Vector3<f64>, SimulationError> {
+        let ctx = Context {
+            offsets_override: Some(*offsets),
+            ..self.context()
+        };
+        Ok(ctx.evaluate(self.t_secs, &self.state)?.q_ddot)
     }
 
     fn sample_of(&self, t_secs: f64, state: &State) -> Result<SimulationSample, SimulationError> {
@@ -490,13 +570,13 @@ impl Simulator {
     }
 
     /// Integrates to `t_end_secs`, stopping at every set-point step on the way (a force jump is
-    /// a new initial-value problem, not something to step across). On failure the state stays at
-    /// the last good time before it.
+    /// a new initial-value problem, not something to step across) and at every move's end (its
+    /// jerk jumps there). On failure the state stays at the last good time before it.
     pub fn advance_to(&mut self, t_end_secs: f64) -> Result<(), SimulationError> {
         while self.t_secs < t_end_secs {
             self.take_due_steps();
-            let target = match self.pending.first() {
-                Some(s) if s.at_secs < t_end_secs => s.at_secs,
+            let target = match self.next_break_secs() {
+                Some(b) if b < t_end_secs && !reached(b, self.t_secs) => b,
                 _ => t_end_secs,
             };
             self.integrate(target)?;
@@ -507,6 +587,13 @@ impl Simulator {
     }
 
     fn integrate(&mut self, target: f64) -> Result<(), SimulationError> {
+        if reached(target, self.t_secs) {
+            // A sliver of rounding (a break just before the sample asked for): the state
+            // does not move in it, and DOP853 cannot step it.
+            self.t_secs = target;
+            self.cached = None;
+            return Ok(());
+        }
         let span = target - self.t_secs;
         let y0 = from_state(&self.state, self.t_secs);
         let h0 = if self.last_step > 0.0 {

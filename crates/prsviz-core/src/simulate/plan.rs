@@ -22,17 +22,37 @@ pub enum ControlKind {
     OpenLoop,
     Pd,
     ComputedTorque,
+    Decoupled,
     None,
 }
 
+impl ControlKind {
+    /// Whether it feeds back the sliders' travel (PD gains and set-point steps apply).
+    pub fn is_feedback(self) -> bool {
+        matches!(self, Self::Pd | Self::ComputedTorque | Self::Decoupled)
+    }
+
+    /// Whether it has a model of the mechanism of its own (`controller_mechanism` applies).
+    pub fn has_model(self) -> bool {
+        matches!(self, Self::ComputedTorque | Self::Decoupled)
+    }
+}
+
 impl Choice for ControlKind {
-    const ALL: &'static [Self] = &[Self::OpenLoop, Self::Pd, Self::ComputedTorque, Self::None];
+    const ALL: &'static [Self] = &[
+        Self::OpenLoop,
+        Self::Pd,
+        Self::ComputedTorque,
+        Self::Decoupled,
+        Self::None,
+    ];
 
     fn name(self) -> &'static str {
         match self {
             Self::OpenLoop => "open-loop",
             Self::Pd => "pd",
             Self::ComputedTorque => "computed-torque",
+            Self::Decoupled => "decoupled",
             Self::None => "none",
         }
     }
@@ -47,6 +67,9 @@ impl Choice for ControlKind {
             }
             Self::ComputedTorque => {
                 "Computed torque with the controller's model: τ = M_g (ḧ_ref + K_d ė + K_p e) + C_g ḣ + G_g, its gains K_p / M_g,ii and K_d / M_g,ii"
+            }
+            Self::Decoupled => {
+                "PD on each slider plus the controller's model's off-diagonal inertia times the other set-points' accelerations, and its static forces"
             }
             Self::None => "τ = 0",
         }
@@ -335,23 +358,26 @@ impl SimulationPlan {
         {
             bail!("{}: every component must be finite", name("wrench"));
         }
-        let feedback = matches!(control, ControlKind::Pd | ControlKind::ComputedTorque);
-        if !feedback && (kp_n_per_m.is_some() || kd_ns_per_m.is_some() || !steps.is_empty()) {
+        if !control.is_feedback()
+            && (kp_n_per_m.is_some() || kd_ns_per_m.is_some() || !steps.is_empty())
+        {
             bail!(
-                "{}, {} and {} are for {} or {}",
+                "{}, {} and {} are for {}, {} or {}",
                 name("kp"),
                 name("kd"),
                 name("steps"),
                 spelling.given("control", "pd", true),
-                spelling.given("control", "computed-torque", true)
+                spelling.given("control", "computed-torque", true),
+                spelling.given("control", "decoupled", true)
             );
         }
         if let Some(model) = &controller {
-            if control != ControlKind::ComputedTorque {
+            if !control.has_model() {
                 bail!(
-                    "{} is for {}",
+                    "{} is for {} or {}",
                     name("controller_mechanism"),
-                    spelling.given("control", "computed-torque", true)
+                    spelling.given("control", "computed-torque", true),
+                    spelling.given("control", "decoupled", true)
                 );
             }
             if !super::same_kinematics(&mech, model) {
@@ -375,14 +401,21 @@ impl SimulationPlan {
             limits::physical::MAX_DAMPING_NS_PER_M,
         )?;
         for s in &steps {
-            if s.leg > 2 || !s.delta_m.is_finite() || !(s.at_secs.is_finite() && s.at_secs >= 0.0) {
+            let usable = s.leg <= 2
+                && s.delta_m.is_finite()
+                && s.at_secs.is_finite()
+                && s.at_secs >= 0.0
+                && s.rise_secs.is_finite()
+                && s.rise_secs >= 0.0;
+            if !usable {
                 bail!(
-                    "{} {}={} m@{} s: the leg must be 1, 2 or 3, the step finite and the \
-                     time finite and not negative",
+                    "{} {}={} m@{} s~{} s: the leg must be 1, 2 or 3, the step finite and the \
+                     time and rise time finite and not negative",
                     name("steps"),
                     s.leg + 1,
                     Num(s.delta_m),
-                    Num(s.at_secs)
+                    Num(s.at_secs),
+                    Num(s.rise_secs)
                 );
             }
             if s.at_secs > duration_secs {
@@ -424,6 +457,24 @@ impl SimulationPlan {
                     gains: super::AccelerationGains::matching(&gains, &m_g),
                     steps,
                     model: Box::new(model),
+                }
+            }
+            ControlKind::Decoupled => {
+                let (Some(kp), Some(kd)) = (kp_n_per_m, kd_ns_per_m) else {
+                    bail!(
+                        "{} needs {} (N/m) and {} (N·s/m), one value or three",
+                        spelling.given("control", "decoupled", true),
+                        spelling.given("kp", "K", false),
+                        spelling.given("kd", "D", false)
+                    );
+                };
+                Control::Decoupled {
+                    gains: PdGains {
+                        kp_n_per_m: kp,
+                        kd_ns_per_m: kd,
+                    },
+                    steps,
+                    model: Box::new(controller.unwrap_or_else(|| mech.clone())),
                 }
             }
             ControlKind::Pd => {

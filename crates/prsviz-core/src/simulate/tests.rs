@@ -298,6 +298,7 @@ fn setpoint_step_disturbs_the_other_legs_as_m_g_says() {
         leg: 0,
         delta_m: delta,
         at_secs: 0.01,
+        rise_secs: 0.0,
     };
     let mut sim = hold_pd(&mech, pose, 4.0e3, 0.0, Feedforward::Reference, vec![step]);
     let a = StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()).unwrap();
@@ -553,6 +554,7 @@ fn friction_dissipates_the_energy_it_does_work_on() {
                 leg: 0,
                 delta_m: 1e-3,
                 at_secs: 0.0,
+                rise_secs: 0.0,
             }],
         },
     };
@@ -593,4 +595,66 @@ fn friction_dissipates_the_energy_it_does_work_on() {
         (change - work).abs() <= 1e-7 * work.abs().max(lost.abs()),
         "ΔE {change} J against the work {work} J (friction's {lost} J)"
     );
+}
+
+/// A set-point move over a rise time: the reference follows the minimum-jerk profile (half
+/// way at half the rise time, its rate 15/8 S/T there), and the move is complete after it.
+#[test]
+fn a_set_point_move_follows_the_minimum_jerk_profile() {
+    let mech = Mechanism::paper();
+    let pose = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let (delta, at, rise) = (1e-3, 0.01, 0.02);
+    let actuation = Actuation {
+        reference: Reference::Hold(pose),
+        control: Control::Pd {
+            gains: PdGains {
+                kp_n_per_m: [2000.0; 3],
+                kd_ns_per_m: [4.0; 3],
+            },
+            feedforward: Feedforward::Reference,
+            steps: vec![SetpointStep {
+                leg: 1,
+                delta_m: delta,
+                at_secs: at,
+                rise_secs: rise,
+            }],
+        },
+    };
+    let mut sim =
+        Simulator::from_reference(mech.clone(), actuation, None, SimulationOptions::default())
+            .unwrap();
+    let h0 = sim.sample().unwrap().reference_heights_m;
+    sim.advance_to(at + rise / 2.0).unwrap();
+    let mid = sim.sample().unwrap();
+    assert!((mid.reference_heights_m[1] - h0[1] - delta / 2.0).abs() <= 1e-15);
+    assert!((mid.reference_rates_mps[1] - 15.0 / 8.0 * delta / rise).abs() <= 1e-12);
+    assert!(sim.is_moving());
+    sim.advance_to(at + rise + 1e-3).unwrap();
+    let after = sim.sample().unwrap();
+    assert!(!sim.is_moving());
+    assert!((after.reference_heights_m[1] - h0[1] - delta).abs() <= 1e-15);
+    assert_eq!(after.reference_rates_mps[1], 0.0);
+}
+
+/// A move begun at one sample time that ends a rounding error after another sample (as the
+/// window's 1 ms samples meet a 20 ms move begun at 0.068 s: 0.068 + 0.02 is a rounding error
+/// past 88 × 0.001), or before it (begun at 0.121 s: 0.141 is then reached as 0.121 + 0.02
+/// and the sample asked for lies 1e-17 s on), is complete there: no interval of 1e-17 s is
+/// integrated (that was a step-size underflow).
+#[test]
+fn a_move_ending_a_rounding_error_after_a_sample_is_complete_there() {
+    let mech = Mechanism::paper();
+    let pose = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let dt = 1e-3;
+    for start in [68, 121] {
+        let mut sim = hold_pd(&mech, pose, 2.0e3, 4.0, Feedforward::Reference, Vec::new());
+        for k in 0..=start {
+            sim.advance_to(k as f64 * dt).unwrap();
+        }
+        sim.move_now(0, 1e-3, 0.02);
+        for k in start + 1..=start + 40 {
+            sim.advance_to(k as f64 * dt).unwrap();
+        }
+        assert!(!sim.is_moving());
+    }
 }
