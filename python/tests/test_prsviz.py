@@ -339,6 +339,15 @@ def test_design_indices_are_the_cli_evaluate():
                  "rho_mean", "cond_mean"]:
         assert ours[name] == theirs[name], name
     assert ours["cells"] == theirs["cells"]
+    assert ours["crosstalk_max_m"] is None
+    region = ("--alpha", "-5deg:5deg:3", "--beta", "-5deg:5deg:3")
+    ours = prsviz.design_indices(m, (math.radians(-5), math.radians(5), 3),
+                                 (math.radians(-5), math.radians(5), 3), crosstalk=True, kd=8.0)
+    theirs = json.loads(cli("design", "evaluate", "--json", "--crosstalk-kd", "8", *region).stdout)
+    for name in ["crosstalk_mean_m", "crosstalk_max_m"]:
+        assert ours[name] == theirs[name] and ours[name] > 0, name
+    with pytest.raises(ValueError, match="crosstalk=True"):
+        prsviz.design_indices(m, kp=1000.0)
 
 
 def test_with_fields_is_the_design_sweep(tmp_path):
@@ -354,7 +363,8 @@ def test_with_fields_is_the_design_sweep(tmp_path):
         assert (m.rail_inclination_deg, m.link_mass_kg) == (float(r[0]), float(r[1]))
         ours = prsviz.design_indices(m)
         for k, name in enumerate(header[2:-1], start=2):
-            assert ours[name] == float(r[k]), name
+            # The crosstalk columns are empty unless the sweep asks for them, as ours are None.
+            assert ours[name] == (float(r[k]) if r[k] else None), name
     # The home height follows θ so the sliders keep their home travel: as the shipped preset.
     tilted = base.with_fields({"geometry.rail_inclination_deg": 75.0})
     assert tilted.home_z_m != base.home_z_m
