@@ -214,7 +214,7 @@ fn figure_spec(
 }
 
 /// Writes the figures, their CSVs and REPORT.md into `dir`; returns how many files it wrote.
-pub fn reproduce(dir: &Path) -> Result<usize> {
+pub fn reproduce(dir: &Path, study: &StudySize) -> Result<usize> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let presets = ["paper", "paper-swapped-inertia"];
     let mut files = 0;
@@ -311,7 +311,7 @@ pub fn reproduce(dir: &Path) -> Result<usize> {
     let (section, written) = optimum_section(dir)?;
     report += &section;
     files += written;
-    let (section, written) = crosstalk_section(dir, &presets)?;
+    let (section, written) = crosstalk_section(dir, &presets, study)?;
     report += &section;
     files += written;
     write_atomically(&dir.join("REPORT.md"), |out| {
@@ -713,20 +713,57 @@ fn optimum_section(dir: &Path) -> Result<(String, usize)> {
 
 /// The study grid of "Does the ICI predict crosstalk?": α, β ∈ ±30°, 21 × 21, home height.
 const STUDY_TILTS: (f64, usize) = (30.0, 21);
+/// The simulated part of the study, and its design sweep.
+#[derive(Clone, Copy, Debug)]
+pub struct StudySize {
+    /// α, β ∈ ±(this many degrees) on n × n for each preset.
+    pub simulated_tilts: (f64, usize),
+    /// The paper's design with its platform's mass and radius at these multiples of Table 1's
+    /// (0.085 kg, 35.36 mm): the mass the legs carry and the lever they act through.
+    pub design_masses: &'static [f64],
+    pub design_radii: &'static [f64],
+    /// Each design simulated over α, β ∈ ±(degrees) on n × n.
+    pub design_tilts: (f64, usize),
+}
+
+impl StudySize {
+    /// The report's: 11 × 11 over ±30° for each preset, nine designs over ±20° on 5 × 5 (about
+    /// 3 ms a pose in a release build, 1.5 s in all).
+    pub const REPORT: Self = Self {
+        simulated_tilts: (30.0, 11),
+        design_masses: &[0.5, 1.0, 2.0],
+        design_radii: &[0.85, 1.0, 1.15],
+        design_tilts: (20.0, 5),
+    };
+    /// `reproduce --quick`: 3 × 3 for each preset, two designs on 3 × 3 (the test suite's: its
+    /// debug build simulates a pose in about a second).
+    pub const QUICK: Self = Self {
+        simulated_tilts: (30.0, 3),
+        design_masses: &[0.5, 2.0],
+        design_radii: &[1.0],
+        design_tilts: (20.0, 3),
+    };
+}
+
+/// The tilts of a study grid: `n` values over ±`half_deg`, in radians.
+fn study_tilts((half_deg, n): (f64, usize)) -> Vec<f64> {
+    (0..n)
+        .map(|k| (-half_deg + 2.0 * half_deg * k as f64 / (n - 1) as f64).to_radians())
+        .collect()
+}
 
 /// "Does the ICI predict crosstalk?": over the workspace of each preset, the Spearman rank
 /// correlation of each candidate index with the crosstalk X (linearised, slider PD at
 /// `prsviz crosstalk`'s default gains) it should predict (docs/crosstalk.md).
-fn crosstalk_section(dir: &Path, presets: &[&str]) -> Result<(String, usize)> {
+fn crosstalk_section(dir: &Path, presets: &[&str], study: &StudySize) -> Result<(String, usize)> {
     use prsviz_core::crosstalk::{CrosstalkSettings, study};
     let gains = prsviz_core::simulate::PdGains {
         kp_n_per_m: [2000.0; 3],
         kd_ns_per_m: [4.0; 3],
     };
     let (half, n) = STUDY_TILTS;
-    let tilts: Vec<f64> = (0..n)
-        .map(|k| (-half + 2.0 * half * k as f64 / (n - 1) as f64).to_radians())
-        .collect();
+    let tilts = study_tilts(STUDY_TILTS);
+    let settings = CrosstalkSettings::default();
     let mut results = Vec::new();
     let mut pictures = Vec::new();
     for preset in presets {
@@ -770,8 +807,47 @@ fn crosstalk_section(dir: &Path, presets: &[&str]) -> Result<(String, usize)> {
             ],
         )?;
         pictures.push((*preset, name));
-        results.push((preset, c));
+        results.push((format!("`{preset}`, linearised"), c));
     }
+    // The same question with the simulated X: over the workspace of each preset, and over the
+    // designs of a design sweep.
+    let (sim_half, sim_n) = study.simulated_tilts;
+    for preset in presets {
+        let mech = Mechanism::preset(preset)?;
+        let poses = study::grid(&study_tilts(study.simulated_tilts), mech.geometry.home_z_m);
+        let cells = study::simulated_cells(&mech, &poses, &gains, &settings);
+        results.push((
+            format!("`{preset}`, simulated"),
+            study::correlate(&mech, &cells),
+        ));
+    }
+    let (masses, radii, design_tilts) =
+        (study.design_masses, study.design_radii, study.design_tilts);
+    let paper = Mechanism::preset("paper")?;
+    let mut designs = Vec::new();
+    let (mass0, radius0) = (paper.platform.mass_kg, paper.geometry.platform_radius_m);
+    for &mass in masses {
+        for &radius in radii {
+            use prsviz_core::design::DesignField;
+            let m = prsviz_core::design::design(
+                &paper,
+                &[
+                    (DesignField::PlatformMass, mass * mass0),
+                    (DesignField::PlatformRadius, radius * radius0),
+                ],
+            )
+            .map_err(|e| anyhow::anyhow!("the study's design sweep: {e}"))?;
+            let poses = study::grid(&study_tilts(design_tilts), m.geometry.home_z_m);
+            let cells = study::simulated_cells(&m, &poses, &gains, &settings);
+            designs.push((m, cells));
+        }
+    }
+    let sets: Vec<(&Mechanism, &[study::Cell])> =
+        designs.iter().map(|(m, c)| (m, c.as_slice())).collect();
+    results.push((
+        format!("{} designs, simulated", designs.len()),
+        study::correlate_designs(&sets),
+    ));
     let mut o = String::new();
     let _ = writeln!(
         o,
@@ -781,18 +857,23 @@ fn crosstalk_section(dir: &Path, presets: &[&str]) -> Result<(String, usize)> {
          ∈ ±{half}° ({n} × {n}, home height, the poses where the ICI is meaningful), each \
          candidate index's Spearman rank correlation with the crosstalk it should predict: \
          X_ij itself, every ordered pair i ≠ j of every pose; and the total Σ_j X_ij that one \
-         leg's step causes. X here is the linearised loop's, which agrees with the simulation to \
-         about 2 % on large entries but can be half the simulated value on the smallest \
-         (docs/crosstalk.md, \"How the two routes agree\"); 1 is a perfect ranking, 0 none, \
-         negative the wrong way round. With the same gains on every leg the linearised X is \
-         symmetric (X_ij = X_ji: the loop's transfer matrix is), so an index of the disturbed \
-         leg and the same index of the stepped leg rank it alike; the simulated X is not quite \
-         symmetric.\n"
+         leg's step causes. Two routes give X: the linearised loop's (fast, on the {n} × {n} \
+         grid), which agrees with the simulation to about 2 % on large entries but can be half \
+         the simulated value on the smallest (docs/crosstalk.md, \"How the two routes \
+         agree\"), and the simulation itself (on α, β ∈ ±{sim_half}°, {sim_n} × {sim_n}). \
+         The last column pools the designs of a design sweep, each simulated over α, β ∈ \
+         ±{}°, {} × {}: the paper's design with its platform's mass at {:?} times Table 1's \
+         and its radius at {:?} times, each design's poses judged by its own indices. 1 is a perfect ranking, 0 \
+         none, negative the wrong way round. With the same gains on every leg the linearised X \
+         is symmetric (X_ij = X_ji: the loop's transfer matrix is), so an index of the disturbed \
+         leg and the same index of the stepped leg rank it alike there; the simulated X is not \
+         quite symmetric.\n",
+        design_tilts.0, design_tilts.1, design_tilts.1, masses, radii
     );
     let header = |o: &mut String, what: &str| {
         let _ = write!(o, "| {what} |");
         for (p, c) in &results {
-            let _ = write!(o, " `{p}` ({} poses) |", c.poses);
+            let _ = write!(o, " {p} ({} poses) |", c.poses);
         }
         let _ = writeln!(o);
         let _ = writeln!(o, "|---|{}", "---|".repeat(results.len()));
@@ -836,9 +917,9 @@ fn crosstalk_section(dir: &Path, presets: &[&str]) -> Result<(String, usize)> {
         if let (Some((name, r)), Some((row_name, row_r))) = (best(&c.pair), best(&c.row)) {
             let _ = writeln!(
                 o,
-                "For `{p}`: the disturbance of one leg by another is best ranked by {name} \
+                "For {p}: the disturbance of one leg by another is best ranked by {name} \
                  (ρ = {r:+.3}); the disturbed leg's own ICI ranks it at {}. All that a step \
-                 disturbs is best ranked by {row_name} (ρ = {row_r:+.3}).",
+                 disturbs is best ranked by {row_name} (ρ = {row_r:+.3}).\n",
                 show(ici_j)
             );
         }

@@ -326,6 +326,10 @@ pub struct ReproduceArgs {
     /// The folder for the figures, their CSVs and REPORT.md.
     #[arg(long)]
     pub out: PathBuf,
+    /// Coarse grids for the crosstalk study's simulated part (3 × 3 poses a preset, two
+    /// designs): a quick check that everything runs, whose study figures are not the report's.
+    #[arg(long)]
+    pub quick: bool,
 }
 
 #[derive(Args, Debug, Default)]

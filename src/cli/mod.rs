@@ -63,7 +63,12 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Render(a)) => render::RenderConfig::resolve(&a)?.run(),
         Some(Command::Plot(a)) => plot::PlotConfig::resolve(&a)?.run(),
         Some(Command::Reproduce(a)) => {
-            let written = crate::reproduce::reproduce(&a.out)?;
+            let study = if a.quick {
+                crate::reproduce::StudySize::QUICK
+            } else {
+                crate::reproduce::StudySize::REPORT
+            };
+            let written = crate::reproduce::reproduce(&a.out, &study)?;
             eprintln!("wrote {} files to {}", written, a.out.display());
             Ok(())
         }

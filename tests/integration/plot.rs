@@ -245,7 +245,14 @@ fn bad_plot_arguments_get_clear_errors() {
 #[test]
 fn reproduce_writes_every_figure_and_an_honest_report() {
     let dir = tempfile::tempdir().unwrap();
-    ok(&["reproduce", "--out", dir.path().to_str().unwrap()]);
+    // `--quick`: the crosstalk study's simulated grids coarse (the report's take minutes in a
+    // debug build); everything else is the report's.
+    ok(&[
+        "reproduce",
+        "--quick",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
     let report = std::fs::read_to_string(dir.path().join("REPORT.md")).unwrap();
     for needle in [
         "| \\|J\\| at home | 0.00324 | 0.0032485 | 0.0032485 |",
@@ -260,6 +267,8 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         "| `ici_mean` | 0.34623 |",
         "## Does the ICI predict crosstalk?",
         "| κ_ij = \\|M_g(i,j)\\| / M_g(j,j) | +0.832 | +0.893 |",
+        "`paper`, simulated (",
+        "2 designs, simulated (",
         "best ranked by κ_ij",
         "](crosstalk-study-paper.png)",
     ] {

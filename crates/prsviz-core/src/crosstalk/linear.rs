@@ -326,7 +326,7 @@ impl LinearLoop {
                     }
                 }
             };
-            let row = trace.row(leg, step_m, &mut at);
+            let row = trace.row(leg, step_m, &mut at, &mut None);
             for (c, v) in row.iter().enumerate() {
                 x[(leg, c)] = *v;
             }

@@ -143,26 +143,35 @@ impl Trace {
     }
 
     /// The row of X for `leg` stepped by `step_m`; `at(t)` reads the response at any time of
-    /// the run, for the peaks between samples.
+    /// the run, for the peaks between samples; `exact(t)`, where given, reads the error at a
+    /// peak's time more exactly than `at` (which then only locates it).
     pub(crate) fn row(
         &self,
         leg: usize,
         step_m: f64,
         at: &mut dyn FnMut(f64) -> Reading,
+        exact: &mut Option<&mut dyn FnMut(f64) -> Vector3<f64>>,
     ) -> [f64; 3] {
         std::array::from_fn(|j| {
             if j == leg {
                 // Overshoot: how far past the new set-point, in the step's direction.
-                self.largest(j, step_m.signum(), at).max(0.0)
+                self.largest(j, step_m.signum(), at, exact).max(0.0)
             } else {
-                self.largest(j, 1.0, at).max(self.largest(j, -1.0, at))
+                self.largest(j, 1.0, at, exact)
+                    .max(self.largest(j, -1.0, at, exact))
             }
         })
     }
 
     /// The largest `sign · e_j(t)` over the run: the samples', and each local maximum between
     /// two samples where the rate turns from rising to falling, refined.
-    fn largest(&self, j: usize, sign: f64, at: &mut dyn FnMut(f64) -> Reading) -> f64 {
+    fn largest(
+        &self,
+        j: usize,
+        sign: f64,
+        at: &mut dyn FnMut(f64) -> Reading,
+        exact: &mut Option<&mut dyn FnMut(f64) -> Vector3<f64>>,
+    ) -> f64 {
         let v = |k: usize| sign * self.errors[k][j];
         let r = |k: usize| sign * self.rates[k][j];
         let n = self.times.len();
@@ -175,7 +184,12 @@ impl Trace {
             if !(r0 > 0.0 && r1 <= 0.0) || v(k).max(v(k + 1)) < sampled - 0.1 * sampled.abs() {
                 continue;
             }
-            let value = sign * peak(self.times[k], self.times[k + 1], r0, r1, j, sign, at).error[j];
+            let (t, reading) = peak(self.times[k], self.times[k + 1], r0, r1, j, sign, at);
+            let value = sign
+                * match exact {
+                    Some(f) => f(t)[j],
+                    None => reading.error[j],
+                };
             if value.is_finite() {
                 best = best.max(value);
             }
@@ -184,8 +198,8 @@ impl Trace {
     }
 }
 
-/// The reading where `sign · ė_j` falls through zero in [lo, hi] (from `rate_lo` > 0 to
-/// `rate_hi` ≤ 0), to rounding: Newton's method on the rate where the acceleration is known
+/// The time and reading where `sign · ė_j` falls through zero in [lo, hi] (from `rate_lo` > 0
+/// to `rate_hi` ≤ 0), to rounding: Newton's method on the rate where the acceleration is known
 /// (two or three probes), Illinois regula falsi otherwise (superlinear); both keep the bracket.
 fn peak(
     lo: f64,
@@ -195,7 +209,7 @@ fn peak(
     j: usize,
     sign: f64,
     at: &mut dyn FnMut(f64) -> Reading,
-) -> Reading {
+) -> (f64, Reading) {
     let (mut a, mut b, mut fa, mut fb) = (lo, hi, rate_lo, rate_hi);
     let mut t = if fb == 0.0 {
         b
@@ -246,7 +260,7 @@ fn peak(
         t = next;
         reading = at(t);
     }
-    reading
+    (t, reading)
 }
 
 /// Which controller holds the pose and follows the set-points.
@@ -527,43 +541,101 @@ pub fn nonlinear_row(
         None,
         SimulationOptions::default(),
     )?;
+    let pristine = sim.clone();
     let mut origin = sim.sample()?.heights_m;
     origin[leg] += step_m;
     let steps = (duration_secs / dt_secs).ceil() as usize;
-    let mut trace = Trace::with_capacity(steps + 1);
-    // The simulation at every sample, to re-integrate from for the peaks between samples.
-    let mut at_samples = Vec::with_capacity(steps + 1);
-    // The reference is held: the rate of each error is the slider's own.
-    let reading = |s: &crate::simulate::SimulationSample| (s.heights_m - origin, s.rates_mps);
-    for k in 0..=steps {
-        let t = k as f64 * dt_secs;
-        sim.advance_to(t)?;
-        let (e, rate) = reading(&sim.sample()?);
-        trace.push(t, e, rate);
-        at_samples.push(sim.clone());
+    let (samples, stop) = sim.run(steps as f64 * dt_secs, steps + 1);
+    if let Some(e) = stop {
+        return Err(e.into());
     }
-    let failure = std::cell::Cell::new(None);
+    // Each sample's error, its rate and its acceleration ḧ = J q̈ + q̇ᵀ H q̇ (the reference is
+    // held: the slider's own), for the quintic Hermite interpolant between samples.
+    let mut trace = Trace::with_capacity(steps + 1);
+    let mut ends = Vec::with_capacity(steps + 1);
+    for s in &samples {
+        let kin = crate::model::Kinematics::at(mech, s.pose).map_err(CrosstalkError::Pose)?;
+        let biases = kin.biases(&kin.second_order(mech), &s.q_dot);
+        let acceleration = kin.jacobian * s.q_ddot + Vector3::from_fn(|i, _| biases.legs[i].slider);
+        let e = s.heights_m - origin;
+        trace.push(s.t_secs, e, s.rates_mps);
+        ends.push([e, s.rates_mps, acceleration]);
+    }
+    // Between samples the peaks are located on the quintic Hermite interpolant of (e, ė, ë)
+    // at both ends (of order 6: at 24 samples a period its error is about 1e-8 of the
+    // swing), and each peak's value is read exactly by integrating from the sample before it.
+    let last = ends.len().saturating_sub(2);
     let mut at = |t: f64| {
-        let k = ((t / dt_secs).floor() as usize).min(steps);
-        let mut s = at_samples[k].clone();
-        let (error, rate) = match s.advance_to(t).and_then(|()| s.sample()) {
-            Ok(sample) => reading(&sample),
-            Err(e) => {
-                failure.set(Some(e));
-                (Vector3::repeat(f64::NAN), Vector3::repeat(f64::NAN))
-            }
-        };
+        let k = ((t / dt_secs).floor().max(0.0) as usize).min(last);
+        let (t0, t1) = (samples[k].t_secs, samples[k + 1].t_secs);
+        let [error, rate, acceleration] =
+            quintic_hermite(t1 - t0, &ends[k], &ends[k + 1], (t - t0) / (t1 - t0));
         Reading {
             error,
             rate,
-            acceleration: None,
+            acceleration: Some(acceleration),
         }
     };
-    let row = trace.row(leg, step_m, &mut at);
+    let failure = std::cell::Cell::new(None);
+    let mut read = |t: f64| {
+        let k = ((t / dt_secs).floor().max(0.0) as usize).min(last);
+        let s = &samples[k];
+        let mut again = pristine.resumed_at(
+            s.t_secs,
+            State {
+                pose: s.pose,
+                q_dot: s.q_dot,
+            },
+        );
+        match again.advance_to(t).and_then(|()| again.sample()) {
+            Ok(sample) => sample.heights_m - origin,
+            Err(e) => {
+                failure.set(Some(e));
+                Vector3::repeat(f64::NAN)
+            }
+        }
+    };
+    let exact: &mut dyn FnMut(f64) -> Vector3<f64> = &mut read;
+    let row = trace.row(leg, step_m, &mut at, &mut Some(exact));
     match failure.take() {
         Some(e) => Err(e.into()),
         None => Ok(row),
     }
+}
+
+/// The quintic Hermite interpolant on a span of `h` seconds between `a` and `b`, each
+/// (value, rate, acceleration), at u ∈ [0, 1] of the span: its value, rate and acceleration.
+fn quintic_hermite(
+    h: f64,
+    a: &[Vector3<f64>; 3],
+    b: &[Vector3<f64>; 3],
+    u: f64,
+) -> [Vector3<f64>; 3] {
+    let [p0, v0, a0] = a;
+    let [p1, v1, a1] = b;
+    let (d, hv0, hv1, h2a0, h2a1) = (p1 - p0, v0 * h, v1 * h, a0 * (h * h), a1 * (h * h));
+    // p(u) = Σ c_k u^k, matching value, rate and acceleration at u = 0 and u = 1.
+    let c = [
+        *p0,
+        hv0,
+        h2a0 * 0.5,
+        d * 10.0 - hv0 * 6.0 - hv1 * 4.0 - h2a0 * 1.5 + h2a1 * 0.5,
+        d * -15.0 + hv0 * 8.0 + hv1 * 7.0 + h2a0 * 1.5 - h2a1,
+        d * 6.0 - hv0 * 3.0 - hv1 * 3.0 - h2a0 * 0.5 + h2a1 * 0.5,
+    ];
+    let mut value = c[5];
+    let mut rate = c[5] * 5.0;
+    let mut acceleration = c[5] * 20.0;
+    for k in (0..5).rev() {
+        value = value * u + c[k];
+        if k >= 1 {
+            rate = rate * u + c[k] * k as f64;
+        }
+        if k >= 2 {
+            acceleration = acceleration * u + c[k] * (k * (k - 1)) as f64;
+        }
+    }
+    [value, rate / h, acceleration / (h * h)]
 }
 
 /// X from the forward simulation (row i: leg i stepped by `step_m`), from rest at `lin.pose`

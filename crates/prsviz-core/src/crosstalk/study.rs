@@ -148,14 +148,26 @@ pub fn pair_samples(mech: &Mechanism, cells: &[(Pose, Matrix3<f64>)]) -> Vec<(f6
     out
 }
 
-/// The correlations over `cells` whose X is `x(cell)` (the linearised map's, or simulated).
-pub fn correlate(mech: &Mechanism, cells: &[(Pose, Matrix3<f64>)]) -> Correlations {
+/// A pose and its crosstalk matrix X (m).
+pub type Cell = (Pose, Matrix3<f64>);
+
+/// The correlations over `cells` (a pose and its X, the linearised map's or simulated).
+pub fn correlate(mech: &Mechanism, cells: &[Cell]) -> Correlations {
+    correlate_designs(&[(mech, cells)])
+}
+
+/// The correlations over the cells of several designs pooled: each design's poses with its
+/// own indices (a design sweep's question: across designs, does the index rank the crosstalk?).
+pub fn correlate_designs(sets: &[(&Mechanism, &[Cell])]) -> Correlations {
     let mut pair_x = Vec::new();
     let mut pair_c: Vec<Vec<f64>> = vec![Vec::new(); PAIR_CANDIDATES.len()];
     let mut row_x = Vec::new();
     let mut row_c: Vec<Vec<f64>> = vec![Vec::new(); ROW_CANDIDATES.len()];
     let mut poses = 0;
-    for (pose, x) in cells {
+    for (mech, pose, x) in sets
+        .iter()
+        .flat_map(|(m, cells)| cells.iter().map(move |(p, x)| (*m, p, x)))
+    {
         let Some(ix) = indices(mech, *pose) else {
             continue;
         };
@@ -197,15 +209,51 @@ pub fn linear_cells(
     gains: &PdGains,
     settings: &CrosstalkSettings,
 ) -> Vec<(Pose, Matrix3<f64>)> {
-    let z = mech.geometry.home_z_m;
-    let cells: Vec<MapCell> = tilts
-        .iter()
-        .flat_map(|&a| tilts.iter().map(move |&b| Pose::new(a, b, z)))
+    let cells: Vec<MapCell> = grid(tilts, mech.geometry.home_z_m)
+        .into_iter()
         .map(|p| cell(mech, p, gains, 1e-3, settings))
         .collect();
     cells
         .into_iter()
         .filter_map(|c| Some((c.pose, c.linear_m?)))
+        .collect()
+}
+
+/// The simulated X (a 1 mm step of each leg under slider PD, `super::nonlinear`) at each pose
+/// where it can be computed, in parallel; the poses where the loop cannot hold or the
+/// simulation stops are left out.
+pub fn simulated_cells(
+    mech: &Mechanism,
+    poses: &[Pose],
+    gains: &PdGains,
+    settings: &CrosstalkSettings,
+) -> Vec<(Pose, Matrix3<f64>)> {
+    use rayon::prelude::*;
+    poses
+        .par_iter()
+        .filter_map(|&pose| {
+            StaticAnalysis::at(mech, pose, &AnalysisOptions::default()).ok()?;
+            let lin = super::LinearLoop::at(mech, pose, gains).ok()?;
+            let x = super::nonlinear(
+                mech,
+                &super::Controller::Pd,
+                pose,
+                &lin,
+                gains,
+                1e-3,
+                settings,
+            )
+            .ok()?;
+            Some((pose, x))
+        })
+        .collect()
+}
+
+/// The poses of a square grid of tilts, α outer, at height `z_m`.
+pub fn grid(tilts: &[f64], z_m: f64) -> Vec<Pose> {
+    tilts
+        .iter()
+        .flat_map(|&a| tilts.iter().map(move |&b| Pose::new(a, b, z_m)))
         .collect()
 }
 

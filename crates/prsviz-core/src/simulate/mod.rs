@@ -403,6 +403,18 @@ impl Simulator {
         self
     }
 
+    /// This simulation, not yet run, resumed at `t_secs` in `state`: the steps and moves due by
+    /// then taken as a run would have them (a move under way keeps its own start), the rest
+    /// pending. For re-integrating one stretch of a run from a sample of it.
+    pub fn resumed_at(&self, t_secs: f64, state: State) -> Self {
+        let mut sim = self.clone();
+        sim.t_secs = t_secs;
+        sim.state = state;
+        sim.cached = None;
+        sim.take_due_steps();
+        sim
+    }
+
     /// Starts where the actuation's reference starts, at its velocity.
     pub fn from_reference(
         mech: Mechanism,
@@ -482,7 +494,13 @@ impl Simulator {
             .is_some_and(|s| s.at_secs <= self.t_secs)
         {
             let s = self.pending.remove(0);
-            self.move_now(s.leg, s.delta_m, s.rise_secs);
+            if s.rise_secs > 0.0 && s.rise_secs.is_finite() {
+                // Its own start (the integration stops there, so it is now, unless a run
+                // resumed later: [`Simulator::resumed_at`]).
+                self.moving.push(s);
+            } else {
+                self.step_now(s.leg, s.delta_m);
+            }
         }
         let t = self.t_secs;
         let (done, going): (Vec<SetpointStep>, Vec<SetpointStep>) =
@@ -657,6 +675,14 @@ impl Simulator {
     /// Runs for `duration_secs` from where it stands (t = 0 unless [`Simulator::starting_at`]
     /// moved the start) and returns `samples` equally spaced samples, both ends included, with
     /// the error that stopped it early, if any (the samples then end before it).
+    ///
+    /// Between two breaks (set-point steps, moves' ends) the samples are read off DOP853's
+    /// dense output (its interpolant of order 7, which the integrator's error control keeps
+    /// as accurate as its steps) in one integration, not by stopping at each: at 1 ms samples
+    /// and steps of about 5 ms that is three times fewer evaluations (docs/simulation.md).
+    /// The samples are those of stopping at each to 1e-12 m (a test). Where the dense run
+    /// fails it is run again sample by sample, so that a failure is met and reported exactly
+    /// as by [`Simulator::advance_to`].
     pub fn run(
         &mut self,
         duration_secs: f64,
@@ -671,7 +697,9 @@ impl Simulator {
                 .map(|k| t0 + duration_secs * k as f64 / (n - 1) as f64)
                 .collect(),
         };
-        for t in times {
+        let mut k = 0;
+        while k < times.len() {
+            let t = times[k];
             if let Err(e) = self.advance_to(t) {
                 return (out, Some(e));
             }
@@ -679,8 +707,106 @@ impl Simulator {
                 Ok(s) => out.push(s),
                 Err(e) => return (out, Some(e)),
             }
+            // The samples after this one that come before the next break, densely (a sample
+            // at a break is read after the break, by `advance_to`).
+            // The reference's end counts as a break: the integrator is not to look past it.
+            let limit = self.next_break_secs().unwrap_or(f64::INFINITY).min(
+                self.actuation
+                    .reference()
+                    .duration_secs()
+                    .unwrap_or(f64::INFINITY),
+            );
+            let last = times[k..]
+                .iter()
+                .rposition(|&u| !reached(limit, u))
+                .map_or(k, |m| k + m);
+            if last > k + 1 {
+                let dx = times[k + 1] - times[k];
+                if let Some(states) = self.dense(times[last], dx, last - k, limit) {
+                    for (j, state) in states.into_iter().enumerate() {
+                        let tj = times[k + 1 + j];
+                        match self.sample_of(tj, &state) {
+                            Ok(s) => {
+                                out.push(s);
+                                self.state = state;
+                                self.t_secs = tj;
+                                self.cached = Some(s);
+                            }
+                            Err(e) => return (out, Some(e)),
+                        }
+                    }
+                    k = last + 1;
+                    continue;
+                }
+            }
+            k += 1;
         }
         (out, None)
+    }
+
+    /// The states at `count` times dx apart after now, the last at `t_last` (before the break
+    /// `limit`), by one integration with dense output; `None` (and nothing changed) where it
+    /// fails or its output is not that grid, for the caller to go sample by sample instead.
+    ///
+    /// The integration runs on past `t_last` by half a spacing (or half the way to the break):
+    /// ode_solvers 0.6.2 adds the end point x_end to a dense output by extrapolating the step
+    /// before the last one wherever a grid point falls within rounding of x_end (9e-6 m off at
+    /// the end of a tracking run, a test), so x_end is kept off the grid.
+    fn dense(&mut self, t_last: f64, dx: f64, count: usize, limit: f64) -> Option<Vec<State>> {
+        let past = (0.5 * dx).min(0.5 * (limit - t_last));
+        if !(dx > 0.0 && t_last > self.t_secs && past > 1e-9 * dx) {
+            return None;
+        }
+        let t_end = t_last + past;
+        let span = t_end - self.t_secs;
+        let y0 = from_state(&self.state, self.t_secs);
+        let h0 = if self.last_step > 0.0 {
+            self.last_step.min(span)
+        } else {
+            0.0
+        };
+        let ctx = self.context();
+        let mut solver = Dop853::from_param(
+            Rhs(&ctx),
+            self.t_secs,
+            t_end,
+            dx,
+            y0,
+            self.options.relative_tolerance,
+            self.options.absolute_tolerance,
+            0.9,
+            0.0,
+            0.333,
+            6.0,
+            span,
+            h0,
+            self.options.max_steps_per_sample,
+            1000,
+            OutputType::Dense,
+        );
+        let result = solver.integrate();
+        let evaluations = ctx.evaluations.get();
+        let last_step = ctx.last_step.get();
+        let (xs, ys) = (solver.x_out(), solver.y_out());
+        // The grid asked for: the start and `count` points dx apart, the last at t_last.
+        let near = |a: f64, b: f64| reached(a, b) && reached(b, a);
+        let on_grid = xs.len() == count + 1
+            && xs
+                .iter()
+                .enumerate()
+                .all(|(j, x)| near(*x, self.t_secs + j as f64 * dx))
+            && near(t_last, xs[count]);
+        let Ok(stats) = result else { return None };
+        if ctx.failure.take().is_some() || !on_grid {
+            return None;
+        }
+        let states = ys[1..].iter().map(to_state).collect();
+        self.evaluations += evaluations;
+        self.steps += u64::from(stats.accepted_steps);
+        if last_step > 0.0 {
+            self.last_step = last_step;
+        }
+        Some(states)
     }
 }
 

@@ -658,3 +658,76 @@ fn a_move_ending_a_rounding_error_after_a_sample_is_complete_there() {
         assert!(!sim.is_moving());
     }
 }
+
+/// A run read off the dense output against the same run stopped at every sample and against
+/// one a thousand times tighter (rtol 1e-13, atol 1e-15), for PD tracking a trajectory with a
+/// step and a held pose with a step and a move: the dense run's poses within 1e-12 (rad, m)
+/// of the tight run's and its rates within 1e-9 (rad/s, m/s), the end included (ode_solvers
+/// extrapolates a dense end point that falls on the grid: 9e-6 m off before the run was kept
+/// off it). Measured: 7e-14 and 2.3e-13 for the poses, 7.6e-11 and 2.2e-10 for the rates,
+/// twenty times the errors of stopping at each sample (its steps are then shorter), and far
+/// below anything the tools read.
+#[test]
+fn dense_samples_are_the_samples_of_stopping_at_each() {
+    let mech = paper();
+    let gains = PdGains {
+        kp_n_per_m: [2.0e3; 3],
+        kd_ns_per_m: [20.0; 3],
+    };
+    let traj = trajectory::resolve("tilt-circle").unwrap();
+    let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let runs = [
+        Actuation {
+            reference: Reference::Trajectory(Box::new(traj)),
+            control: Control::Pd {
+                gains,
+                feedforward: Feedforward::Reference,
+                steps: vec!["2=0.5mm@0.013".parse().unwrap()],
+            },
+        },
+        Actuation {
+            reference: Reference::Hold(home),
+            control: Control::Pd {
+                gains,
+                feedforward: Feedforward::Reference,
+                steps: vec![
+                    "1=1mm@0.01".parse().unwrap(),
+                    "3=-1mm@0.0205~17ms".parse().unwrap(),
+                ],
+            },
+        },
+    ];
+    for actuation in runs {
+        let sim =
+            Simulator::from_reference(mech.clone(), actuation, None, SimulationOptions::default())
+                .unwrap();
+        let (dense, stop) = sim.clone().run(0.1, 41);
+        assert!(stop.is_none(), "{stop:?}");
+        // Stopping at each sample, at the default tolerance and at a thousand times tighter.
+        let mut each = sim.clone();
+        let mut exact = sim.clone();
+        exact.options.relative_tolerance = 1e-13;
+        exact.options.absolute_tolerance = 1e-15;
+        let (mut worst_dense, mut worst_each) = ([0.0f64; 2], [0.0f64; 2]);
+        for s in &dense {
+            each.advance_to(s.t_secs).unwrap();
+            exact.advance_to(s.t_secs).unwrap();
+            let (e, x) = (each.sample().unwrap(), exact.sample().unwrap());
+            let off = |a: &SimulationSample| {
+                [
+                    (a.pose.to_vector() - x.pose.to_vector()).amax(),
+                    (a.q_dot - x.q_dot).amax(),
+                ]
+            };
+            for (w, v) in [(&mut worst_dense, off(s)), (&mut worst_each, off(&e))] {
+                w[0] = w[0].max(v[0]);
+                w[1] = w[1].max(v[1]);
+            }
+        }
+        assert!(
+            worst_dense[0] <= 1e-12 && worst_dense[1] <= 1e-9,
+            "dense {worst_dense:?}, stopping at each {worst_each:?}"
+        );
+        assert_eq!(dense.len(), 41);
+    }
+}
