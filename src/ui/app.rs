@@ -216,6 +216,11 @@ impl PrsvizApp {
         self.map.ready()
     }
 
+    /// Whether the workspace map's crosstalk of the session's mechanism and gains is held.
+    pub fn map_crosstalk_ready(&self) -> bool {
+        self.map.crosstalk_ready(&self.session)
+    }
+
     /// The colours (linear RGB) the links have in the 3D view now.
     pub fn link_colours(&self) -> Option<[[f32; 3]; 3]> {
         let view = self.session.view();

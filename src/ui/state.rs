@@ -42,6 +42,8 @@ pub struct State {
     pub designs_csv: Option<String>,
     /// The inspector's tab below the pose and readouts.
     pub inspector_tab: InspectorTab,
+    /// What the workspace map shows.
+    pub map_quantity: MapQuantity,
     /// Simulate mode's settings (the panel's own, remembered here).
     pub simulate: super::panels::simulate::SimulateSettings,
     /// Simulate mode's settings as windows before [`Self::simulate`] saved them (K_p, K_d,
@@ -88,6 +90,47 @@ impl State {
             }
         }
         self
+    }
+}
+
+/// What the workspace map colours each (α, β) by (docs/visualiser.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MapQuantity {
+    /// The largest ICI_i, on the 3D view's scale.
+    #[default]
+    Ici,
+    /// The largest off-diagonal entry of the linearised crosstalk matrix X of a 1 mm step under
+    /// the Simulate tab's slider PD gains.
+    Crosstalk,
+    /// The largest off-diagonal κ_ij = |M_g(i,j)| / M_g(j,j).
+    Kappa,
+}
+
+impl MapQuantity {
+    pub const ALL: [MapQuantity; 3] =
+        [MapQuantity::Ici, MapQuantity::Crosstalk, MapQuantity::Kappa];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            MapQuantity::Ici => "ICI",
+            MapQuantity::Crosstalk => "crosstalk",
+            MapQuantity::Kappa => "κ",
+        }
+    }
+
+    pub fn help(self) -> &'static str {
+        match self {
+            MapQuantity::Ici => "The largest ICI_i, the paper's index, on the 3D view's scale",
+            MapQuantity::Crosstalk => {
+                "The largest disturbance of one leg by a 1 mm step of another (linearised \
+                 crosstalk X_ij, µm) under slider PD with the Simulate tab's K_p and K_d; \
+                 computed on a 2° grid, colours saturating at the map's 95th percentile"
+            }
+            MapQuantity::Kappa => {
+                "The largest κ_ij = |M_g(i,j)| / M_g(j,j): the pairwise coupling that ranks \
+                 crosstalk best (docs/crosstalk.md)"
+            }
+        }
     }
 }
 
@@ -203,6 +246,7 @@ impl Default for State {
             designs_csv: None,
             simulate: Default::default(),
             inspector_tab: InspectorTab::default(),
+            map_quantity: MapQuantity::default(),
             legacy_kp: None,
             legacy_kd: None,
             legacy_step: None,

@@ -73,6 +73,70 @@ pub mod map {
     }
 }
 
+/// The workspace map's linearised crosstalk, on a worker thread (docs/crosstalk.md).
+pub mod crosstalk_map {
+    use std::sync::mpsc;
+
+    use eframe::egui;
+    use prsviz_core::crosstalk::{CrosstalkSettings, map};
+    use prsviz_core::model::Mechanism;
+    use prsviz_core::simulate::PdGains;
+
+    use crate::ui::panels::map::{CROSSTALK_CELLS, MAP_HALF_DEG};
+
+    /// A crosstalk map being computed, and what it is of.
+    pub struct Job {
+        rx: mpsc::Receiver<Vec<Option<f64>>>,
+        /// The mechanism version, z and gains it is of.
+        pub key: (u64, u64, [u64; 2]),
+    }
+
+    impl Job {
+        /// The largest off-diagonal X of each cell (m; α outer), once the worker has sent them.
+        pub fn try_take(&self) -> Option<Vec<Option<f64>>> {
+            self.rx.try_recv().ok()
+        }
+    }
+
+    /// The map over ±60° on [`CROSSTALK_CELLS`] × [`CROSSTALK_CELLS`] at height `z_m` (every
+    /// core through rayon, about 0.1 s in a release build); it wakes the window when done. A
+    /// job no longer wanted is dropped and its result goes nowhere.
+    pub fn start(
+        mech: Mechanism,
+        z_m: f64,
+        gains: PdGains,
+        key: (u64, u64, [u64; 2]),
+        ctx: Option<egui::Context>,
+    ) -> Job {
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let n = CROSSTALK_CELLS;
+            let tilts: Vec<f64> = (0..n)
+                .map(|k| {
+                    (-MAP_HALF_DEG + 2.0 * MAP_HALF_DEG * k as f64 / (n - 1) as f64).to_radians()
+                })
+                .collect();
+            let cells = map::linear_map(
+                &mech,
+                &tilts,
+                &tilts,
+                z_m,
+                &gains,
+                1e-3,
+                &CrosstalkSettings::default(),
+            )
+            .map(|cells| cells.iter().map(map::MapCell::largest_m).collect())
+            .unwrap_or_else(|_| vec![None; n * n]);
+            if tx.send(cells).is_ok()
+                && let Some(ctx) = ctx
+            {
+                ctx.request_repaint();
+            }
+        });
+        Job { rx, key }
+    }
+}
+
 /// Simulate mode's forward simulation, in real time (or slow motion) on its own thread.
 pub mod simulation {
     use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};

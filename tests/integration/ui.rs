@@ -1791,3 +1791,58 @@ fn simulate_mode_chooses_the_controller_and_shows_the_crosstalk() {
         "5 % payload error: {wrong:?}"
     );
 }
+
+/// The map's quantity: κ reads on [0, 1] at once (from the sweep's M_g); the crosstalk arrives
+/// from its worker for the Simulate tab's gains, is computed again when they change, and the
+/// hover then reads both; the choice is remembered.
+#[test]
+fn the_map_shows_ici_crosstalk_or_kappa() {
+    if skip() {
+        return;
+    }
+    use prsviz::ui::state::MapQuantity;
+    let mut h = app_harness_with(options(), 1280.0, 800.0);
+    h.get_by_label("κ").click();
+    h.run_steps(3);
+    assert_eq!(h.state().session().state.map_quantity, MapQuantity::Kappa);
+    assert!(h.query_by_label_contains("largest κ_ij").is_some());
+    h.get_by_label("crosstalk").click();
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("computing").is_some());
+    // About 0.1 s in a release build, tens of seconds in the tests' debug build.
+    let arrives = |h: &mut Harness<'_, PrsvizApp>| {
+        let start = std::time::Instant::now();
+        while !h.state().map_crosstalk_ready() && start.elapsed().as_secs() < 240 {
+            h.step();
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        h.state().map_crosstalk_ready()
+    };
+    assert!(arrives(&mut h), "the crosstalk map never arrived");
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("largest X_ij, µm").is_some());
+    // At home the linearised X is 105.7 µm for the default gains (docs/crosstalk.md).
+    let square = h.state().map_square().expect("the map is shown");
+    h.hover_at(square.center());
+    h.run_steps(60);
+    assert!(
+        h.query_all_by_label_contains("largest κ_ij 0.")
+            .next()
+            .is_some(),
+        "no κ in the readout"
+    );
+    assert!(
+        h.query_all_by_label_contains("largest crosstalk 10")
+            .next()
+            .is_some(),
+        "no crosstalk in the readout"
+    );
+    // Other gains: the map is of them, once computed again.
+    h.state_mut().session_mut().state.simulate.kd_ns_per_m = 8.0;
+    h.run_steps(2);
+    assert!(!h.state().map_crosstalk_ready());
+    assert!(
+        arrives(&mut h),
+        "the crosstalk map for K_d = 8 never arrived"
+    );
+}

@@ -10,6 +10,8 @@ use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
 
 use super::readouts::unsigned_zero;
 use crate::ui::session::Session;
+use crate::ui::state::MapQuantity;
+use crate::ui::workers::crosstalk_map;
 use crate::ui::workers::map::{Job, start};
 use prsviz_core::model::{Mechanism, Pose, PoseClass, RailEnds};
 use prsviz_core::sweep::TiltCell;
@@ -20,6 +22,9 @@ use prsviz_render::{IciColormap, palette};
 pub const MAP_HALF_DEG: f64 = 60.0;
 /// Cells on each side: one a degree.
 pub const MAP_CELLS: usize = 121;
+/// Cells on each side of the crosstalk map: one every 2° (its cell costs about 28 µs, the
+/// ICI's about 0.1 µs; at 2° the map takes about 0.1 s in a release build).
+pub const CROSSTALK_CELLS: usize = 61;
 /// Texels a cell in the map's texture (room for the curves on the cell edges).
 const TEXELS: usize = 3;
 
@@ -85,6 +90,40 @@ pub struct WorkspaceMap {
     square: Option<Rect>,
     /// The window to wake when a map arrives (known from the first frame drawn).
     ctx: Option<egui::Context>,
+    /// The crosstalk map being computed, and the last one with what it is of (largest
+    /// off-diagonal X of each [`CROSSTALK_CELLS`]² cell, m).
+    crosstalk_job: Option<crosstalk_map::Job>,
+    crosstalk: Option<(CrosstalkKey, Vec<Option<f64>>)>,
+    /// What the texture shows: the quantity, the cells' version, the crosstalk's key, the ICI
+    /// scale (as bits).
+    painted: Option<PaintKey>,
+    /// The colour scale of the texture's quantity.
+    scale: IciColormap,
+}
+
+/// What a crosstalk map is of: the mechanism version, z and the PD gains (as bits).
+type CrosstalkKey = (u64, u64, [u64; 2]);
+
+/// What the texture shows: the quantity, the cells' version, the crosstalk's key, the ICI
+/// scale (as bits).
+type PaintKey = (MapQuantity, Option<u64>, Option<CrosstalkKey>, [u64; 2]);
+
+/// The largest off-diagonal κ_ij = |M_g(i,j)| / M_g(j,j) of a cell's M_g (upper triangle).
+fn kappa_max(m: &[f64; 6]) -> f64 {
+    let full = nalgebra::Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]);
+    prsviz_core::crosstalk::map::off_diagonal(&prsviz_core::crosstalk::kappa(&full))
+        .fold(0.0, f64::max)
+}
+
+/// Whether a quantity other than the ICI has a value at a cell of this class: κ and the
+/// crosstalk need M_g and a controllable pose, not the ICI's dominance.
+fn has_coupling(class: CellClass) -> bool {
+    matches!(
+        class,
+        CellClass::Valid(_)
+            | CellClass::Invalid(PoseClass::NotDominant)
+            | CellClass::Invalid(PoseClass::NearSingular)
+    )
 }
 
 impl WorkspaceMap {
@@ -133,6 +172,53 @@ impl WorkspaceMap {
         ));
     }
 
+    /// Starts the crosstalk map for the session's mechanism, z and Simulate gains when it is
+    /// shown and not the one held (one job at a time; a newer key waits for it).
+    fn follow_crosstalk(&mut self, session: &Session) {
+        if session.state.map_quantity != MapQuantity::Crosstalk {
+            return;
+        }
+        let key = self.crosstalk_key(session);
+        if self.crosstalk.as_ref().is_some_and(|(k, _)| *k == key)
+            || self.crosstalk_job.as_ref().is_some()
+        {
+            return;
+        }
+        let s = &session.state.simulate;
+        let gains = prsviz_core::simulate::PdGains {
+            kp_n_per_m: [s.kp_n_per_m; 3],
+            kd_ns_per_m: [s.kd_ns_per_m; 3],
+        };
+        self.crosstalk_job = Some(crosstalk_map::start(
+            session.mechanism().clone(),
+            session.pose().z_m,
+            gains,
+            key,
+            self.ctx.clone(),
+        ));
+    }
+
+    fn crosstalk_key(&self, session: &Session) -> CrosstalkKey {
+        let mech = session.mechanism();
+        let z = if mech.geometry.rails_vertical() {
+            0
+        } else {
+            session.pose().z_m.to_bits()
+        };
+        let s = &session.state.simulate;
+        (
+            session.mechanism_version(),
+            z,
+            [s.kp_n_per_m.to_bits(), s.kd_ns_per_m.to_bits()],
+        )
+    }
+
+    /// Whether the crosstalk map of the session's mechanism, z and gains is held (for tests).
+    pub fn crosstalk_ready(&self, session: &Session) -> bool {
+        let key = self.crosstalk_key(session);
+        self.crosstalk.as_ref().is_some_and(|(k, _)| *k == key)
+    }
+
     /// The mechanism version of the map on screen (for tests: it catches up with the session's).
     pub fn shown_version(&self) -> Option<u64> {
         self.shown_version
@@ -144,14 +230,91 @@ impl WorkspaceMap {
         self.job.is_some() && self.texture.is_some()
     }
 
-    fn poll(&mut self, ctx: &egui::Context, mech: &Mechanism, colormap: &IciColormap) {
-        let Some(job) = &self.job else { return };
-        let Some(cells) = job.try_take() else { return };
-        self.shown_version = Some(job.version);
-        self.job = None;
-        self.classes = cells.iter().map(|c| classify(c, mech)).collect();
-        let edges = edges(&cells);
-        self.cells = cells;
+    fn poll(&mut self, ctx: &egui::Context, session: &Session, colormap: &IciColormap) {
+        let mech = session.mechanism();
+        if let Some(job) = &self.job
+            && let Some(cells) = job.try_take()
+        {
+            self.shown_version = Some(job.version);
+            self.job = None;
+            self.classes = cells.iter().map(|c| classify(c, mech)).collect();
+            self.cells = cells;
+        }
+        if let Some(job) = &self.crosstalk_job
+            && let Some(values) = job.try_take()
+        {
+            self.crosstalk = Some((job.key, values));
+            self.crosstalk_job = None;
+        }
+        if self.cells.len() != MAP_CELLS * MAP_CELLS {
+            return;
+        }
+        let quantity = session.state.map_quantity;
+        let crosstalk_key = self.crosstalk.as_ref().map(|(k, _)| *k);
+        let key = (
+            quantity,
+            self.shown_version,
+            crosstalk_key,
+            [colormap.min.to_bits(), colormap.max.to_bits()],
+        );
+        if self.painted == Some(key) && self.texture.is_some() {
+            return;
+        }
+        self.painted = Some(key);
+        // Each cell's value of the quantity (None: the class's colour, or grey while the
+        // crosstalk is computed), and the scale.
+        let wanted = self.crosstalk_key(session);
+        let crosstalk = self
+            .crosstalk
+            .as_ref()
+            .filter(|(k, _)| *k == wanted)
+            .map(|(_, v)| v);
+        let values: Vec<Option<f64>> = match quantity {
+            MapQuantity::Ici => self
+                .classes
+                .iter()
+                .map(|c| match c {
+                    CellClass::Valid(ici) => Some(*ici),
+                    _ => None,
+                })
+                .collect(),
+            MapQuantity::Kappa => self
+                .cells
+                .iter()
+                .zip(&self.classes)
+                .map(|(cell, c)| has_coupling(*c).then(|| kappa_max(&cell.result.joint_mass_kg)))
+                .collect(),
+            MapQuantity::Crosstalk => (0..MAP_CELLS * MAP_CELLS)
+                .map(|k| {
+                    let (i, j) = (k / MAP_CELLS, k % MAP_CELLS);
+                    let near = |v: usize| {
+                        (v as f64 * (CROSSTALK_CELLS - 1) as f64 / (MAP_CELLS - 1) as f64).round()
+                            as usize
+                    };
+                    let x = crosstalk?[near(i) * CROSSTALK_CELLS + near(j)]?;
+                    has_coupling(self.classes[k]).then_some(x * 1e6)
+                })
+                .collect(),
+        };
+        self.scale = match quantity {
+            MapQuantity::Ici => *colormap,
+            MapQuantity::Kappa => IciColormap { min: 0.0, max: 1.0 },
+            MapQuantity::Crosstalk => {
+                // Saturating at the 95th percentile of the cells where the ICI is meaningful
+                // (the workspace in use): X runs up without bound towards the singular curve,
+                // and the band where some M_i ≤ 0 would otherwise set the scale.
+                let mut v: Vec<f64> = values
+                    .iter()
+                    .zip(&self.classes)
+                    .filter(|(_, c)| matches!(c, CellClass::Valid(_)))
+                    .filter_map(|(v, _)| *v)
+                    .collect();
+                v.sort_by(f64::total_cmp);
+                let top = v.get(v.len() * 95 / 100).copied().unwrap_or(1.0).max(1e-9);
+                IciColormap { min: 0.0, max: top }
+            }
+        };
+        let edges = edges(&self.cells);
         // The cells and both curves go into one texture, TEXELS a cell: painting hundreds of
         // curve segments every frame cost a fifth of the window's frame on lavapipe.
         // Image rows run top to bottom: β from +60° down; columns α from −60°.
@@ -160,7 +323,19 @@ impl WorkspaceMap {
         for row in 0..MAP_CELLS {
             let j = MAP_CELLS - 1 - row;
             for i in 0..MAP_CELLS {
-                let c = colour(self.classes[i * MAP_CELLS + j], colormap);
+                let k = i * MAP_CELLS + j;
+                let c = match (values[k], self.classes[k]) {
+                    (Some(v), _) => {
+                        let [r, g, b] = self.scale.srgb8(v);
+                        Color32::from_rgb(r, g, b)
+                    }
+                    // A cell with coupling but no value (yet): the crosstalk is being computed,
+                    // or its loop does not settle there.
+                    (None, class) if quantity != MapQuantity::Ici && has_coupling(class) => {
+                        UNREACHABLE
+                    }
+                    (None, class) => colour(class, colormap),
+                };
                 for dy in 0..TEXELS {
                     let start = (row * TEXELS + dy) * side + i * TEXELS;
                     pixels[start..start + TEXELS].fill(c);
@@ -195,16 +370,46 @@ impl WorkspaceMap {
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session, colormap: &IciColormap) {
         self.ctx = Some(ui.ctx().clone());
         self.follow(session);
-        self.poll(ui.ctx(), session.mechanism(), colormap);
-        let title = if session.mechanism().geometry.rails_vertical() {
-            format!("largest ICI over α, β ∈ ±{MAP_HALF_DEG}° (any z)")
+        self.follow_crosstalk(session);
+        self.poll(ui.ctx(), session, colormap);
+        let quantity = session.state.map_quantity;
+        let at = if session.mechanism().geometry.rails_vertical() {
+            "any z".to_owned()
         } else {
-            format!(
-                "largest ICI over α, β ∈ ±{MAP_HALF_DEG}° at z = {:.1} mm",
-                session.pose().z_m * 1e3
-            )
+            format!("z = {:.1} mm", session.pose().z_m * 1e3)
         };
-        ui.label(title);
+        let s = &session.state.simulate;
+        let (what, detail) = match quantity {
+            MapQuantity::Ici => (
+                format!("largest ICI ({at})"),
+                format!("The largest ICI_i over α, β ∈ ±{MAP_HALF_DEG}°, on the 3D view's scale"),
+            ),
+            MapQuantity::Kappa => (
+                format!("largest κ_ij ({at})"),
+                "The largest κ_ij = |M_g(i,j)| / M_g(j,j) over i ≠ j, on [0, 1]".to_owned(),
+            ),
+            MapQuantity::Crosstalk => (
+                if self.crosstalk_ready(session) {
+                    format!("largest X_ij, µm ({at})")
+                } else {
+                    "largest X_ij: computing…".to_owned()
+                },
+                format!(
+                    "The largest disturbance X_ij of one leg by a 1 mm set-point step of another, \
+                     linearised, under slider PD with the Simulate tab's gains (K_p {:.0} N/m, \
+                     K_d {:.1} N·s/m), on a 2° grid; the colours saturate at the 95th percentile \
+                     of the cells where the ICI is meaningful",
+                    s.kp_n_per_m, s.kd_ns_per_m
+                ),
+            ),
+        };
+        ui.horizontal(|ui| {
+            for q in MapQuantity::ALL {
+                ui.selectable_value(&mut session.state.map_quantity, q, q.name())
+                    .on_hover_text(q.help());
+            }
+            ui.label(what).on_hover_text(detail);
+        });
         let Some(tex) = self.texture.clone() else {
             ui.label("computing…");
             return;
@@ -245,7 +450,7 @@ impl WorkspaceMap {
             )
         };
         axes(&painter, rect, ui.visuals().text_color());
-        legend(&painter, rect, colormap, ui.visuals().text_color());
+        legend(&painter, rect, &self.scale, ui.visuals().text_color());
         // The trajectory's path, and the current pose.
         if let Some(t) = session.trajectory() {
             let path: Vec<Pos2> = t
@@ -303,16 +508,28 @@ impl WorkspaceMap {
             return head;
         };
         let r = &cell.result;
+        // The crosstalk of the nearest cell of its coarser grid, where it has been computed.
+        let crosstalk = self.crosstalk.as_ref().and_then(|(_, v)| {
+            let near = |v: usize| {
+                (v as f64 * (CROSSTALK_CELLS - 1) as f64 / (MAP_CELLS - 1) as f64).round() as usize
+            };
+            v[near(i) * CROSSTALK_CELLS + near(j)]
+        });
         let values = || {
-            format!(
-                "ICI {:.3} / {:.3} / {:.3}\nM_i {:.4} / {:.4} / {:.4} kg",
+            let mut text = format!(
+                "ICI {:.3} / {:.3} / {:.3}\nM_i {:.4} / {:.4} / {:.4} kg\nlargest κ_ij {:.3}",
                 r.ici[0],
                 r.ici[1],
                 r.ici[2],
                 r.dominance_kg[0],
                 r.dominance_kg[1],
-                r.dominance_kg[2]
-            )
+                r.dominance_kg[2],
+                kappa_max(&r.joint_mass_kg)
+            );
+            if let Some(x) = crosstalk {
+                text += &format!("\nlargest crosstalk {:.1} µm (1 mm step)", x * 1e6);
+            }
+            text
         };
         match class {
             CellClass::Invalid(PoseClass::Unreachable) => format!("{head}\na leg cannot reach"),
