@@ -286,8 +286,8 @@ fn simulation(c: &mut Criterion) {
     ];
     let mut g = c.benchmark_group("simulation_1s");
     g.sample_size(10);
-    for (name, actuation) in runs {
-        g.bench_function(name, |b| {
+    for (name, actuation) in &runs {
+        g.bench_function(*name, |b| {
             b.iter(|| {
                 let mut sim = Simulator::from_reference(
                     mech.clone(),
@@ -302,6 +302,25 @@ fn simulation(c: &mut Criterion) {
             })
         });
     }
+    // The held step's second with only its two ends as rows: the integration alone (its
+    // 1001-row run adds one evaluation of the model a row).
+    let held_step = runs
+        .iter()
+        .find(|(name, _)| *name == "pd_step_at_home")
+        .map(|(_, a)| a.clone())
+        .expect("the held step");
+    g.bench_function("pd_step_at_home_2_samples", |b| {
+        b.iter(|| {
+            let mut sim = Simulator::from_reference(
+                mech.clone(),
+                held_step.clone(),
+                None,
+                SimulationOptions::default(),
+            )
+            .unwrap();
+            black_box(sim.run(1.0, 2).0.len())
+        })
+    });
     // The same open-loop second sampled every 10 ms: the integrator's own steps, not the
     // output grid, then set the cost.
     let traj = prsviz_core::trajectory::resolve("paper-eq23").unwrap();
