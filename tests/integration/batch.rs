@@ -17,6 +17,15 @@ fn compare(mech: &Mechanism, alpha: f64, betas: &[f64]) {
     compare_at(mech, alpha, betas, 0.0);
 }
 
+/// cond(J), the 2-norm condition number of the Jacobian at the analysed pose: M_g's rounding,
+/// relative to its largest entry, grows like ε·cond(J). (|det J| of home over |det J| was used
+/// for it until a pose beyond the singularity, at det J = −8.8e-6 m² and 2.7e-3 of home's,
+/// had cond(J) ≈ 3500 against that ratio's 367 and parted by 1.4e-12, just over the bound.)
+fn cond_j(a: &StaticAnalysis) -> f64 {
+    let sv = a.kinematics.jacobian.singular_values();
+    (sv.max() / sv.min()).max(1.0)
+}
+
 /// Compares the kernel with the reference at (α, β_k, z); returns how many poses were
 /// reachable (and so compared value by value).
 fn compare_at(mech: &Mechanism, alpha: f64, betas: &[f64], z: f64) -> usize {
@@ -58,10 +67,9 @@ fn compare_at(mech: &Mechanism, alpha: f64, betas: &[f64], z: f64) -> usize {
                     // ε·cond(J), and cond(J) ∝ 1/|det J| near the singular curve. Measured: at
                     // det J = 3e-5 of home (M_g ≈ 8e7 kg) the two orders of operations part by
                     // 3.2e-4 kg, 4e-12 relative, half of ε·cond. Bound: 1e-12 relative, or
-                    // 16 ε·cond where that is larger.
+                    // 16 ε·cond(J) where that is larger.
                     let scale = a.joint_mass.abs().max();
-                    let cond = (mech.home_det_j() / a.coupling.det_j.abs()).max(1.0);
-                    let relative = 1e-12f64.max(16.0 * f64::EPSILON * cond);
+                    let relative = 1e-12f64.max(16.0 * f64::EPSILON * cond_j(&a));
                     let diff = (r.dominance_kg[i] - a.coupling.dominance_kg[i]).abs();
                     assert!(
                         diff <= relative * scale,
@@ -74,8 +82,7 @@ fn compare_at(mech: &Mechanism, alpha: f64, betas: &[f64], z: f64) -> usize {
                 assert!(close(r.det_j, a.coupling.det_j));
                 // M_g itself, entry by entry (the design indices use it), to the bound above.
                 let scale = a.joint_mass.abs().max();
-                let cond = (mech.home_det_j().abs() / a.coupling.det_j.abs()).max(1.0);
-                let relative = 1e-12f64.max(16.0 * f64::EPSILON * cond);
+                let relative = 1e-12f64.max(16.0 * f64::EPSILON * cond_j(&a));
                 for (k, (i, j)) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
                     .into_iter()
                     .enumerate()
@@ -291,4 +298,17 @@ fn sweeps_of_every_shape_agree_with_the_grid_and_the_reference() {
             "{reachable} of {compared} poses reachable"
         );
     }
+}
+
+/// The case a CI run's proptest found (inclined rails at 89.7°, beyond the singularity): the
+/// kernel and the reference agree within the bound of cond(J) itself.
+#[test]
+fn a_pose_beyond_the_singularity_agrees_within_its_conditioning() {
+    let mut mech = Mechanism::preset("paper-rails-75deg").unwrap();
+    mech.geometry.rail_inclination_deg = 89.67771663441137;
+    let z = mech.geometry.home_z_m - 0.012124570815606367;
+    assert_eq!(
+        compare_at(&mech, -0.8363364397724605, &[0.5488772488573956], z),
+        1
+    );
 }

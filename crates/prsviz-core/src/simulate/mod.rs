@@ -186,6 +186,8 @@ struct Context<'a> {
     last_step: Cell<f64>,
     last_x: Cell<f64>,
     evaluations: Cell<u64>,
+    /// Accepted steps (counted by `solout`, which a failed run also calls).
+    accepted: Cell<u64>,
 }
 
 impl Context<'_> {
@@ -322,6 +324,7 @@ impl System<f64, Vector7> for Rhs<'_, '_> {
     }
 
     fn solout(&mut self, x: f64, _y: &Vector7, _dy: &Vector7) -> bool {
+        self.0.accepted.set(self.0.accepted.get() + 1);
         let step = x - self.0.last_x.get();
         if step > 0.0 {
             self.0.last_step.set(step);
@@ -543,6 +546,7 @@ impl Simulator {
             last_step: Cell::new(self.last_step),
             last_x: Cell::new(self.t_secs),
             evaluations: Cell::new(0),
+            accepted: Cell::new(0),
         }
     }
 
@@ -698,6 +702,8 @@ impl Simulator {
                 .collect(),
         };
         let mut k = 0;
+        // After a dense run that failed, the rest goes sample by sample (it would fail again).
+        let mut dense_ok = true;
         while k < times.len() {
             let t = times[k];
             if let Err(e) = self.advance_to(t) {
@@ -720,9 +726,10 @@ impl Simulator {
                 .iter()
                 .rposition(|&u| !reached(limit, u))
                 .map_or(k, |m| k + m);
-            if last > k + 1 {
+            if dense_ok && last > k + 1 {
                 let dx = times[k + 1] - times[k];
-                if let Some(states) = self.dense(times[last], dx, last - k, limit) {
+                if let Some((states, complete)) = self.dense(times[last], dx, last - k, limit) {
+                    let read = states.len();
                     for (j, state) in states.into_iter().enumerate() {
                         let tj = times[k + 1 + j];
                         match self.sample_of(tj, &state) {
@@ -735,7 +742,10 @@ impl Simulator {
                             Err(e) => return (out, Some(e)),
                         }
                     }
-                    k = last + 1;
+                    // A run that failed gave the samples before its failure; the next ones
+                    // are met one by one, and the failure where a stop at each meets it.
+                    dense_ok = complete;
+                    k += 1 + read;
                     continue;
                 }
             }
@@ -745,14 +755,21 @@ impl Simulator {
     }
 
     /// The states at `count` times dx apart after now, the last at `t_last` (before the break
-    /// `limit`), by one integration with dense output; `None` (and nothing changed) where it
-    /// fails or its output is not that grid, for the caller to go sample by sample instead.
+    /// `limit`), by one integration with dense output, and whether it reached them all: a run
+    /// that failed gives the states before the failure (each read in an accepted step), or its
+    /// output off the grid none. `None` (nothing tried) where the span is too short.
     ///
     /// The integration runs on past `t_last` by half a spacing (or half the way to the break):
     /// ode_solvers 0.6.2 adds the end point x_end to a dense output by extrapolating the step
     /// before the last one wherever a grid point falls within rounding of x_end (9e-6 m off at
     /// the end of a tracking run, a test), so x_end is kept off the grid.
-    fn dense(&mut self, t_last: f64, dx: f64, count: usize, limit: f64) -> Option<Vec<State>> {
+    fn dense(
+        &mut self,
+        t_last: f64,
+        dx: f64,
+        count: usize,
+        limit: f64,
+    ) -> Option<(Vec<State>, bool)> {
         let past = (0.5 * dx).min(0.5 * (limit - t_last));
         if !(dx > 0.0 && t_last > self.t_secs && past > 1e-9 * dx) {
             return None;
@@ -786,27 +803,26 @@ impl Simulator {
         );
         let result = solver.integrate();
         let evaluations = ctx.evaluations.get();
+        let accepted = ctx.accepted.get();
         let last_step = ctx.last_step.get();
         let (xs, ys) = (solver.x_out(), solver.y_out());
-        // The grid asked for: the start and `count` points dx apart, the last at t_last.
+        // The grid asked for: the start and `count` points dx apart, the last at t_last. The
+        // output's longest prefix on it is good; all of it when the run succeeded.
         let near = |a: f64, b: f64| reached(a, b) && reached(b, a);
-        let on_grid = xs.len() == count + 1
-            && xs
-                .iter()
-                .enumerate()
-                .all(|(j, x)| near(*x, self.t_secs + j as f64 * dx))
-            && near(t_last, xs[count]);
-        let Ok(stats) = result else { return None };
-        if ctx.failure.take().is_some() || !on_grid {
-            return None;
-        }
-        let states = ys[1..].iter().map(to_state).collect();
+        let good = xs
+            .iter()
+            .enumerate()
+            .take(count + 1)
+            .take_while(|(j, x)| near(**x, self.t_secs + *j as f64 * dx))
+            .count();
+        let complete = result.is_ok() && xs.len() == count + 1 && good == count + 1;
+        let states = ys.iter().take(good).skip(1).map(to_state).collect();
         self.evaluations += evaluations;
-        self.steps += u64::from(stats.accepted_steps);
+        self.steps += accepted;
         if last_step > 0.0 {
             self.last_step = last_step;
         }
-        Some(states)
+        Some((states, complete))
     }
 }
 
