@@ -48,6 +48,27 @@ pub struct PdGains {
     pub kd_ns_per_m: [f64; 3],
 }
 
+impl PdGains {
+    /// Slider PD's forces at the measured state `kin`, q̇: `feed` + K_p (h_ref − h) +
+    /// K_d (ḣ_ref − ḣ), leg by leg.
+    fn forces(
+        &self,
+        feed: &Vector3<f64>,
+        reference_heights_m: &Vector3<f64>,
+        reference_rates_mps: &Vector3<f64>,
+        kin: &Kinematics,
+        q_dot: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let h = kin.slider_heights_m();
+        let h_dot = kin.jacobian * q_dot;
+        Vector3::from_fn(|i, _| {
+            feed[i]
+                + self.kp_n_per_m[i] * (reference_heights_m[i] - h[i])
+                + self.kd_ns_per_m[i] * (reference_rates_mps[i] - h_dot[i])
+        })
+    }
+}
+
 /// The force a PD controller adds to its feedback.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Feedforward {
@@ -466,13 +487,13 @@ impl Actuation {
                     None => Decoupling::at(model, &ref_kin, wrench).map_err(reference_error)?,
                 };
                 let feed = decoupling.static_forces_n + decoupling.off_diagonal * reference_accel();
-                let h = kin.slider_heights_m();
-                let h_dot = kin.jacobian * q_dot;
-                Vector3::from_fn(|i, _| {
-                    feed[i]
-                        + gains.kp_n_per_m[i] * (reference_heights_m[i] - h[i])
-                        + gains.kd_ns_per_m[i] * (reference_rates_mps[i] - h_dot[i])
-                })
+                gains.forces(
+                    &feed,
+                    &reference_heights_m,
+                    &reference_rates_mps,
+                    kin,
+                    q_dot,
+                )
             }
             Control::Pd {
                 gains, feedforward, ..
@@ -484,13 +505,13 @@ impl Actuation {
                         .unwrap_or_else(Vector3::zeros),
                     Feedforward::None => Vector3::zeros(),
                 };
-                let h = kin.slider_heights_m();
-                let h_dot = kin.jacobian * q_dot;
-                Vector3::from_fn(|i, _| {
-                    feed[i]
-                        + gains.kp_n_per_m[i] * (reference_heights_m[i] - h[i])
-                        + gains.kd_ns_per_m[i] * (reference_rates_mps[i] - h_dot[i])
-                })
+                gains.forces(
+                    &feed,
+                    &reference_heights_m,
+                    &reference_rates_mps,
+                    kin,
+                    q_dot,
+                )
             }
         };
         Ok(Drive {

@@ -608,6 +608,41 @@ impl Simulator {
         Ok(())
     }
 
+    /// DOP853 from now to `t_end` (dense output every `dx` when asked for), with the options'
+    /// tolerances, starting with the last accepted step's size, on the right-hand side `ctx`.
+    fn solver<'c, 'a>(
+        &self,
+        ctx: &'c Context<'a>,
+        t_end: f64,
+        dx: f64,
+        output: OutputType,
+    ) -> Dop853<f64, Vector7, Rhs<'c, 'a>> {
+        let span = t_end - self.t_secs;
+        let h0 = if self.last_step > 0.0 {
+            self.last_step.min(span)
+        } else {
+            0.0
+        };
+        Dop853::from_param(
+            Rhs(ctx),
+            self.t_secs,
+            t_end,
+            dx,
+            from_state(&self.state, self.t_secs),
+            self.options.relative_tolerance,
+            self.options.absolute_tolerance,
+            0.9,
+            0.0,
+            0.333,
+            6.0,
+            span,
+            h0,
+            self.options.max_steps_per_sample,
+            1000,
+            output,
+        )
+    }
+
     fn integrate(&mut self, target: f64) -> Result<(), SimulationError> {
         if reached(target, self.t_secs) {
             // A sliver of rounding (a break just before the sample asked for): the state
@@ -618,31 +653,9 @@ impl Simulator {
         }
         let span = target - self.t_secs;
         let y0 = from_state(&self.state, self.t_secs);
-        let h0 = if self.last_step > 0.0 {
-            self.last_step.min(span)
-        } else {
-            0.0
-        };
         let (result, y_end, evaluations, failure, last_step, last_x) = {
             let ctx = self.context();
-            let mut solver = Dop853::from_param(
-                Rhs(&ctx),
-                self.t_secs,
-                target,
-                span,
-                y0,
-                self.options.relative_tolerance,
-                self.options.absolute_tolerance,
-                0.9,
-                0.0,
-                0.333,
-                6.0,
-                span,
-                h0,
-                self.options.max_steps_per_sample,
-                1000,
-                OutputType::Sparse,
-            );
+            let mut solver = self.solver(&ctx, target, span, OutputType::Sparse);
             let result = solver.integrate();
             let y_end = solver.y_out().last().copied().unwrap_or(y0);
             (
@@ -775,32 +788,8 @@ impl Simulator {
             return None;
         }
         let t_end = t_last + past;
-        let span = t_end - self.t_secs;
-        let y0 = from_state(&self.state, self.t_secs);
-        let h0 = if self.last_step > 0.0 {
-            self.last_step.min(span)
-        } else {
-            0.0
-        };
         let ctx = self.context();
-        let mut solver = Dop853::from_param(
-            Rhs(&ctx),
-            self.t_secs,
-            t_end,
-            dx,
-            y0,
-            self.options.relative_tolerance,
-            self.options.absolute_tolerance,
-            0.9,
-            0.0,
-            0.333,
-            6.0,
-            span,
-            h0,
-            self.options.max_steps_per_sample,
-            1000,
-            OutputType::Dense,
-        );
+        let mut solver = self.solver(&ctx, t_end, dx, OutputType::Dense);
         let result = solver.integrate();
         let evaluations = ctx.evaluations.get();
         let accepted = ctx.accepted.get();
