@@ -312,7 +312,7 @@ impl LinearLoop {
                     Reading {
                         error,
                         rate,
-                        acceleration: Some(j * (f * zt).fixed_rows::<3>(3)),
+                        acceleration: j * (f * zt).fixed_rows::<3>(3),
                     }
                 }
                 _ => {
@@ -322,7 +322,7 @@ impl LinearLoop {
                     Reading {
                         error,
                         rate,
-                        acceleration: Some(j * (a * d).fixed_rows::<3>(3)),
+                        acceleration: j * (a * d).fixed_rows::<3>(3),
                     }
                 }
             };

@@ -8,9 +8,9 @@
 //! passes it). Two routes give X:
 //!
 //! - [`nonlinear`]: the forward simulation (`simulate`'s model and integrator), each peak
-//!   located on the integrator's continuous solution: between the samples where its rate
-//!   changes sign, by root-finding on the rate with the simulation re-integrated from the
-//!   sample before (not read off the samples: 1 ms samples read 16.8 µm where the peak is 16.9);
+//!   located between the samples where its rate changes sign, by Newton's method on the quintic
+//!   Hermite interpolant of (e, ė, ë), and its value read by integrating from the sample before
+//!   to that time (not read off the samples: 1 ms samples read 16.8 µm where the peak is 16.9);
 //! - [`linear::LinearLoop`]: the closed loop linearised at the pose, in closed form through the
 //!   matrix exponential (fast enough for maps).
 //!
@@ -111,13 +111,13 @@ pub enum CrosstalkError {
 }
 
 /// The state of a step response at one time, as the peaks need it: the error e = h − h_ref of
-/// each leg, its rate, and its acceleration where the route has it cheaply (the linearised
-/// loop; the simulation's would cost a second-order kinematics per probe).
+/// each leg, its rate and its acceleration (the linearised loop's exactly; the simulation's
+/// from its interpolant between samples).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Reading {
     pub error: Vector3<f64>,
     pub rate: Vector3<f64>,
-    pub acceleration: Option<Vector3<f64>>,
+    pub acceleration: Vector3<f64>,
 }
 
 /// A step response sampled: time, the error e = h − h_ref of each leg, and its rate.
@@ -199,8 +199,8 @@ impl Trace {
 }
 
 /// The time and reading where `sign · ė_j` falls through zero in [lo, hi] (from `rate_lo` > 0
-/// to `rate_hi` ≤ 0), to rounding: Newton's method on the rate where the acceleration is known
-/// (two or three probes), Illinois regula falsi otherwise (superlinear); both keep the bracket.
+/// to `rate_hi` ≤ 0), to rounding: Newton's method on the rate (two or three probes), and
+/// Illinois regula falsi (superlinear) for a step Newton would take out of the bracket.
 fn peak(
     lo: f64,
     hi: f64,
@@ -230,9 +230,7 @@ fn peak(
             b = t;
             fb = f;
         }
-        let newton = reading
-            .acceleration
-            .map(|acc| t - f / (sign * acc[j]))
+        let newton = Some(t - f / (sign * reading.acceleration[j]))
             .filter(|n| n.is_finite() && *n > a && *n < b);
         let next = match newton {
             Some(n) => n,
@@ -573,7 +571,7 @@ pub fn nonlinear_row(
         Reading {
             error,
             rate,
-            acceleration: Some(acceleration),
+            acceleration,
         }
     };
     let failure = std::cell::Cell::new(None);
