@@ -898,7 +898,10 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The window with its Simulate tab open, simulating at real time.
+/// The window with its Simulate tab open, simulating at real time. While a simulation runs its
+/// worker asks for a frame with every batch of samples, so the window never settles: tests step
+/// it a fixed number of frames (`run_steps`, `step_until`), never `run` (which fails when the
+/// worker's next batch lands within its four frames: CI once saw it).
 fn simulate_harness() -> Harness<'static, PrsvizApp> {
     let mut h = app_harness(1280.0, 900.0);
     h.state_mut().session_mut().state.simulate.speed = 1.0;
@@ -968,12 +971,12 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
         .unwrap()
         .slider_heights_m();
     h.get_by_label("▶ simulate").click();
-    h.run();
+    h.run_steps(2);
     assert!(h.state().simulate().running());
     assert!(h.state().session().pose_locked());
     assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
     h.get_by_role_and_label(Role::Button, "leg 1").click();
-    h.run();
+    h.run_steps(2);
     assert_eq!(h.state().simulate().offsets_m(), [1e-3, 0.0, 0.0]);
     let stepped_at = h.state().simulate().latest().unwrap().t_secs;
     let mut peak = [0.0f64; 3];
@@ -1011,7 +1014,7 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
     // What the window shows is what the simulation computed.
     assert_eq!(h.state().session().pose(), s.pose);
     h.get_by_label("■ stop").click();
-    h.run();
+    h.run_steps(2);
     assert!(!h.state().simulate().running());
     assert!(!h.state().session().pose_locked());
     // Stopping leaves the pose where the last sample shown put it (samples may arrive in the
@@ -1758,10 +1761,10 @@ fn simulate_mode_chooses_the_controller_and_shows_the_crosstalk() {
         h.get_by_label(controller).click();
         h.run();
         h.get_by_label("▶ simulate").click();
-        h.run();
+        h.run_steps(2);
         assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
         h.get_by_role_and_label(Role::Button, "leg 1").click();
-        h.run();
+        h.run_steps(2);
         let stepped_at = h.state().simulate().latest().unwrap().t_secs;
         assert!(step_until(&mut h, |app| app
             .simulate()
@@ -1774,7 +1777,7 @@ fn simulate_mode_chooses_the_controller_and_shows_the_crosstalk() {
             .max_by(|a, b| a.rect().left().total_cmp(&b.rect().left()))
             .unwrap()
             .click();
-        h.run();
+        h.run_steps(2);
         assert!(h.query_by_label_contains("leg 1's step: peaks").is_some());
         w.peaks_m
     };
