@@ -102,6 +102,29 @@ proptest! {
         }
     }
 
+    /// The biases straight along q̇0 (the simulation's route) are the Hessians' contracted with
+    /// q̇0 twice, with the rails leaning (the z entries of W_i and H_i count).
+    #[test]
+    fn direct_biases_are_the_hessians_along_the_rates(
+        (theta, off) in case(),
+        rates in (-3.0..3.0f64, -3.0..3.0f64, -0.3..0.3f64),
+    ) {
+        let mech = inclined(theta);
+        let Some((_, k)) = around_home(&mech, &off) else { return Ok(()) };
+        let qd = Vector3::new(rates.0, rates.1, rates.2);
+        let (a, b) = (k.biases(&k.second_order(&mech), &qd), k.biases_direct(&mech, &qd));
+        let scale = |v: f64| 1e-13 * v.abs().max(1.0);
+        prop_assert!((a.platform_linear - b.platform_linear).amax() < scale(a.platform_linear.amax()));
+        prop_assert!((a.platform_angular - b.platform_angular).amax() < scale(a.platform_angular.amax()));
+        for i in 0..3 {
+            let (x, y) = (&a.legs[i], &b.legs[i]);
+            prop_assert!((x.point - y.point).amax() < scale(x.point.amax()));
+            prop_assert!((x.slider - y.slider).abs() < scale(x.slider), "θ {theta}: {} vs {}", x.slider, y.slider);
+            prop_assert!((x.link_angular - y.link_angular).amax() < scale(x.link_angular.amax()));
+            prop_assert!((x.link_com - y.link_com).amax() < scale(x.link_com.amax()));
+        }
+    }
+
     #[test]
     fn forward_kinematics_inverts_inverse_kinematics((theta, off) in case()) {
         let mech = inclined(theta);

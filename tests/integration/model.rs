@@ -542,9 +542,9 @@ fn geometry_without_reachable_pose_is_rejected() {
     assert!(e.to_string().contains("no reachable pose"), "{e}");
 }
 
-/// The two routes to the velocity-product accelerations agree: straight from the Hessians
-/// (what the dynamics uses) and through the J̇ matrices (what the Coriolis matrix uses), and
-/// C q̇0 matches the matrix C times q̇0.
+/// The three routes to the velocity-product accelerations agree: straight from the Hessians,
+/// through the J̇ matrices (what the Coriolis matrix uses) and directly along q̇0 without any
+/// Hessian (what the simulation uses), and C q̇0 matches the matrix C times q̇0.
 #[test]
 fn biases_and_coriolis_agree_between_routes() {
     let mech = paper();
@@ -559,6 +559,21 @@ fn biases_and_coriolis_agree_between_routes() {
             let (x, y) = (&b.legs[i], &via_rates.legs[i]);
             assert!((x.point - y.point).amax() < 1e-15);
             assert!((x.slider - y.slider).abs() < 1e-15);
+            assert!((x.link_angular - y.link_angular).amax() < 1e-12);
+            assert!((x.link_com - y.link_com).amax() < 1e-15);
+        }
+        let direct = d.kinematics.biases_direct(&mech, &qd);
+        assert!((b.platform_linear - direct.platform_linear).amax() < 1e-15);
+        assert!((b.platform_angular - direct.platform_angular).amax() < 1e-14);
+        for i in 0..3 {
+            let (x, y) = (&b.legs[i], &direct.legs[i]);
+            assert!((x.point - y.point).amax() < 1e-15);
+            assert!(
+                (x.slider - y.slider).abs() < 1e-15,
+                "{} vs {}",
+                x.slider,
+                y.slider
+            );
             assert!((x.link_angular - y.link_angular).amax() < 1e-12);
             assert!((x.link_com - y.link_com).amax() < 1e-15);
         }

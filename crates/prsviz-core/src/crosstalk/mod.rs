@@ -553,7 +553,7 @@ pub fn nonlinear_row(
     let mut ends = Vec::with_capacity(steps + 1);
     for s in &samples {
         let kin = crate::model::Kinematics::at(mech, s.pose).map_err(CrosstalkError::Pose)?;
-        let biases = kin.biases(&kin.second_order(mech), &s.q_dot);
+        let biases = kin.biases_direct(mech, &s.q_dot);
         let acceleration = kin.jacobian * s.q_ddot + Vector3::from_fn(|i, _| biases.legs[i].slider);
         let e = s.heights_m - origin;
         trace.push(s.t_secs, e, s.rates_mps);

@@ -687,6 +687,72 @@ impl Kinematics {
         }
     }
 
+    /// The velocity-product accelerations J̇ q̇0 of every body, straight along q̇0: the same
+    /// values as [`Kinematics::biases`] without forming any Hessian (the simulation's
+    /// right-hand side needs only these; a test checks the two routes agree).
+    ///
+    /// The platform's angular bias is ε = Σ_jk ∂Ω_j/∂q_k q̇_j q̇_k, which with Ω_α = T e_x +
+    /// γ_α e_z and Ω_β = Rz(γ) e_y + γ_β e_z is e_z γ̈_b + (e_z × T e_x) α̇ γ̇ + (Rz(γ) e_y × T e_x)
+    /// α̇ β̇ + (e_z × Rz(γ) e_y) β̇ γ̇, with γ̈_b = q̇ᵀ ∇²γ q̇; every body-fixed vector v then has
+    /// the bias ε × v + ω × (ω × v), and each slider ḧ_i = (l_i·a_Pi + l² |ω_li|²) / (l_i·e_i).
+    #[inline]
+    pub fn biases_direct(&self, mech: &Mechanism, q_dot: &Vector3<f64>) -> Biases {
+        let TiltTrig {
+            sin_alpha: sa,
+            cos_alpha: ca,
+            sin_beta: sb,
+            cos_beta: cb,
+        } = self.trig;
+        let (qa, qb) = (q_dot.x, q_dot.y);
+        // γ = atan2(N, D), N = sα sβ, D = cα + cβ, contracted with q̇ twice.
+        let (n, d) = (sa * sb, ca + cb);
+        let q2 = n * n + d * d;
+        let n_dot = ca * sb * qa + sa * cb * qb;
+        let d_dot = -sa * qa - sb * qb;
+        let n_ddot = -sa * sb * (qa * qa + qb * qb) + 2.0 * ca * cb * qa * qb;
+        let d_ddot = -ca * qa * qa - cb * qb * qb;
+        let gg = self.gamma_gradient;
+        let gamma_dot = gg[0] * qa + gg[1] * qb;
+        let gamma_bias = (d * n_ddot - n * d_ddot - 2.0 * gamma_dot * (n * n_dot + d * d_dot)) / q2;
+        let t = &self.platform.world_from_platform;
+        let c0 = t.column(0).into_owned();
+        let c1 = t.column(1).into_owned();
+        let om = self.omegas();
+        let e_g = Vector3::new(om[1].x, om[1].y, 0.0);
+        let ez = Vector3::z();
+        let platform_angular = ez * gamma_bias
+            + ez.cross(&c0) * (qa * gamma_dot)
+            + e_g.cross(&c0) * (qa * qb)
+            + ez.cross(&e_g) * (qb * gamma_dot);
+        let omega = self.platform_angular_jacobian * q_dot;
+        let bias_of = |v: &Vector3<f64>| platform_angular.cross(v) + omega.cross(&omega.cross(v));
+        let r = mech.geometry.platform_radius_m;
+        let (d0, d1) = (bias_of(&c0), bias_of(&c1));
+        // x = −r T[0,1], y = (r/2)(T[1,1] − T[0,0]), z free.
+        let platform_linear = Vector3::new(-r * d1.x, 0.5 * r * (d1.y - d0.x), 0.0);
+        let l2 = mech.geometry.link_length_m.powi(2);
+        let inv_l2 = l2.recip();
+        let legs = per_leg(|i| {
+            let leg = &self.legs[i];
+            let point = platform_linear + bias_of(&leg.platform_offset_m);
+            let link_rate = (leg.link_angular_jacobian * q_dot).norm_squared();
+            let e = &leg.rail_direction;
+            let slider = (leg.link_m.dot(&point) + l2 * link_rate) / leg.link_m.dot(e);
+            let link_accel = point - e * slider;
+            LegBiases {
+                point,
+                slider,
+                link_angular: leg.link_m.cross(&link_accel) * inv_l2,
+                link_com: (point + e * slider) * 0.5,
+            }
+        });
+        Biases {
+            platform_linear,
+            platform_angular,
+            legs,
+        }
+    }
+
     /// Velocities and accelerations of every body for rates q̇0 and accelerations q̈0.
     #[inline]
     pub fn motion(&self, biases: &Biases, q_dot: &Vector3<f64>, q_ddot: &Vector3<f64>) -> Motion {

@@ -434,11 +434,16 @@ impl Actuation {
         let s = self.reference.sample(t);
         let reference_error = |error| SimulationError::Reference { t_secs: t, error };
         // A held reference is the same at every evaluation: made once, by the simulator.
+        // Borrowed, not copied: Kinematics is a kilobyte, and this runs at every evaluation.
+        let computed;
         let (ref_kin, reference_forces) = match held {
-            Some(h) => (h.kinematics, h.forces_n),
-            None => self
-                .reference_at(mech, &s, wrench)
-                .map_err(reference_error)?,
+            Some(h) => (&h.kinematics, h.forces_n),
+            None => {
+                computed = self
+                    .reference_at(mech, &s, wrench)
+                    .map_err(reference_error)?;
+                (&computed.0, computed.1)
+            }
         };
         let mut reference_heights_m = ref_kin.slider_heights_m();
         let mut reference_rates_mps = ref_kin.jacobian * s.q_dot;
@@ -449,7 +454,7 @@ impl Actuation {
             if held.is_some() {
                 return moves;
             }
-            let ref_biases = ref_kin.biases(&ref_kin.second_order(mech), &s.q_dot);
+            let ref_biases = ref_kin.biases_direct(mech, &s.q_dot);
             ref_kin.jacobian * s.q_ddot + Vector3::from_fn(|i, _| ref_biases.legs[i].slider) + moves
         };
         if !matches!(self.control, Control::OpenLoop | Control::Zero) {
@@ -469,7 +474,7 @@ impl Actuation {
                         + gains.kp_per_s2[i] * (reference_heights_m[i] - h[i])
                 });
                 // q̈ for that ḧ at the measured state, then the model's forces for it.
-                let biases = kin.biases(&kin.second_order(mech), q_dot);
+                let biases = kin.biases_direct(mech, q_dot);
                 let bias = Vector3::from_fn(|i, _| biases.legs[i].slider);
                 let j_inv = invert_jacobian(&kin.jacobian).ok_or_else(|| {
                     reference_error(crate::model::DynamicsError::SingularJacobian {
@@ -484,7 +489,7 @@ impl Actuation {
             Control::Decoupled { gains, model, .. } => {
                 let decoupling = match held.and_then(|h| h.decoupling) {
                     Some(d) => d,
-                    None => Decoupling::at(model, &ref_kin, wrench).map_err(reference_error)?,
+                    None => Decoupling::at(model, ref_kin, wrench).map_err(reference_error)?,
                 };
                 let feed = decoupling.static_forces_n + decoupling.off_diagonal * reference_accel();
                 gains.forces(

@@ -42,7 +42,7 @@ pub mod plan;
 
 use std::cell::Cell;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use ode_solvers::{Dop853, OutputType, SVector, System};
 
 /// The integrator's state: q0, q̇0 and the time itself (see [`Rhs`]).
@@ -155,14 +155,17 @@ impl SimulationSample {
     }
 }
 
-/// Everything the right-hand side computes at one state.
+/// What the right-hand side computes at one state that a sample reports (small: it is
+/// returned at every evaluation, and the kinematics it comes from is a kilobyte).
 struct Evaluation {
     q_ddot: Vector3<f64>,
     forces_n: Vector3<f64>,
-    kinematics: Kinematics,
-    mass_matrix: Matrix3<f64>,
+    heights_m: Vector3<f64>,
+    rates_mps: Vector3<f64>,
     reference_heights_m: Vector3<f64>,
     reference_rates_mps: Vector3<f64>,
+    /// T + V, when asked for.
+    energy_j: Option<f64>,
 }
 
 /// What the integrator's callbacks share: the model and a record of the last failure.
@@ -191,11 +194,22 @@ struct Context<'a> {
 }
 
 impl Context<'_> {
-    fn evaluate(&self, t: f64, state: &State) -> Result<Evaluation, SimulationError> {
+    /// The model at `state`, with its energy when `energy` (a sample's; the integrator needs
+    /// only q̈).
+    fn evaluate(&self, t: f64, state: &State, energy: bool) -> Result<Evaluation, SimulationError> {
         self.evaluations.set(self.evaluations.get() + 1);
         let mech = self.mech;
-        let kin = Kinematics::at(mech, state.pose)
-            .map_err(|error| SimulationError::LeftWorkspace { t_secs: t, error })?;
+        // Borrowed out of the result, not moved out of it (a kilobyte copied per evaluation).
+        let at = Kinematics::at(mech, state.pose);
+        let kin = match &at {
+            Ok(kin) => kin,
+            Err(error) => {
+                return Err(SimulationError::LeftWorkspace {
+                    t_secs: t,
+                    error: *error,
+                });
+            }
+        };
         let det_j = kin.det_j();
         let home = mech.home_det_j();
         let ratio = (det_j / home).abs();
@@ -206,20 +220,19 @@ impl Context<'_> {
                 ratio,
             });
         }
-        let second = kin.second_order(mech);
-        let biases = kin.biases(&second, &state.q_dot);
-        let m = dynamics::mass_matrix(mech, &kin);
-        let c = dynamics::coriolis_force(mech, &kin, &biases, &state.q_dot);
-        let g = dynamics::gravity_vector(mech, &kin);
+        let biases = kin.biases_direct(mech, &state.q_dot);
+        let m = dynamics::mass_matrix(mech, kin);
+        let c = dynamics::coriolis_force(mech, kin, &biases, &state.q_dot);
+        let g = dynamics::gravity_vector(mech, kin);
         let q_e = [self.wrench, self.disturbance]
             .iter()
             .flatten()
-            .map(|w| dynamics::external_force(&kin, w))
+            .map(|w| dynamics::external_force(kin, w))
             .sum::<Vector3<f64>>();
         let drive = self.actuation.forces(
             mech,
             t,
-            &kin,
+            kin,
             &state.q_dot,
             &g,
             self.wrench.as_ref(),
@@ -248,10 +261,14 @@ impl Context<'_> {
         Ok(Evaluation {
             q_ddot,
             forces_n: drive.forces_n,
-            kinematics: kin,
-            mass_matrix: m,
+            heights_m: kin.slider_heights_m(),
+            rates_mps: kin.jacobian * state.q_dot,
             reference_heights_m: drive.reference_heights_m,
             reference_rates_mps: drive.reference_rates_mps,
+            energy_j: energy.then(|| {
+                dynamics::kinetic_energy_j(&m, &state.q_dot)
+                    + dynamics::potential_energy_j(mech, kin)
+            }),
         })
     }
 }
@@ -307,7 +324,7 @@ impl System<f64, Vector7> for Rhs<'_, '_> {
             *dy = Vector7::repeat(f64::NAN);
             return;
         }
-        match self.0.evaluate(t, &s) {
+        match self.0.evaluate(t, &s, false) {
             Ok(e) => {
                 *dy = Vector7::from([
                     s.q_dot.x, s.q_dot.y, s.q_dot.z, e.q_ddot.x, e.q_ddot.y, e.q_ddot.z, 1.0,
@@ -570,24 +587,23 @@ impl Simulator {
             offsets_override: Some(*offsets),
             ..self.context()
         };
-        Ok(ctx.evaluate(self.t_secs, &self.state)?.q_ddot)
+        Ok(ctx.evaluate(self.t_secs, &self.state, false)?.q_ddot)
     }
 
     fn sample_of(&self, t_secs: f64, state: &State) -> Result<SimulationSample, SimulationError> {
-        let e = self.context().evaluate(t_secs, state)?;
-        let k = &e.kinematics;
+        let e = self.context().evaluate(t_secs, state, true)?;
         Ok(SimulationSample {
             t_secs,
             pose: state.pose,
             q_dot: state.q_dot,
             q_ddot: e.q_ddot,
             forces_n: e.forces_n,
-            heights_m: k.slider_heights_m(),
-            rates_mps: k.jacobian * state.q_dot,
+            heights_m: e.heights_m,
+            rates_mps: e.rates_mps,
             reference_heights_m: e.reference_heights_m,
             reference_rates_mps: e.reference_rates_mps,
-            energy_j: dynamics::kinetic_energy_j(&e.mass_matrix, &state.q_dot)
-                + dynamics::potential_energy_j(&self.mech, k),
+            // Asked for above, so always there.
+            energy_j: e.energy_j.unwrap_or(f64::NAN),
         })
     }
 

@@ -115,7 +115,7 @@ fn open_loop_growth_rate(
             pose: Pose::new(y[0], y[1], y[2]),
             q_dot: Vector3::new(y[3], y[4], y[5]),
         };
-        let e = ctx.evaluate(t, &s).unwrap();
+        let e = ctx.evaluate(t, &s, false).unwrap();
         [y[3], y[4], y[5], e.q_ddot.x, e.q_ddot.y, e.q_ddot.z]
     };
     let y0 = [
