@@ -72,6 +72,19 @@ pub enum Command {
     /// Beside them the indices that might predict it: ICI, δ and κ_ij = |M_g(i,j)| / M_g(j,j).
     /// docs/crosstalk.md.
     Crosstalk(CrosstalkArgs),
+    /// Replay a measured run on the model: the platform's pose at every sample by forward
+    /// kinematics from the measured slider travels, rates and accelerations by a smoothing
+    /// differentiator, the model's forces along the motion, the residual against the measured
+    /// forces, and the ICI.
+    ///
+    /// The data is a CSV with a time column and the three travels (by default named t, h1..h3
+    /// in seconds and metres, as `export` and `simulate` write them), optionally the measured
+    /// forces tau1..tau3 and the commanded travels href1..href3. Other names and units come from
+    /// --columns or --column/--scale/--offset. The output has `export`'s columns of the measured
+    /// motion (τ the model's), hm1..hm3 the travels as measured, tau_meas1..3 and res1..3 =
+    /// τ_measured − τ_model where the run has forces, href1..3 and err1..3 = h − h_ref where it
+    /// has commanded travels. docs/measured-data.md.
+    Replay(ReplayArgs),
     /// Write the mechanism as a MuJoCo model (MJCF): the platform on a free joint, a slide and a
     /// hinge per leg, the spherical joints as `connect` equalities, force motors on the slides.
     ///
@@ -421,6 +434,38 @@ pub struct SimulateArgs {
     /// inertias may differ from the plant's); default the plant's own.
     #[arg(long, value_name = "FILE")]
     pub controller_mechanism: Option<PathBuf>,
+    /// Output CSV file (`-` for standard output).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    /// The measured run (CSV; `-` for standard input).
+    #[arg(long, value_name = "FILE")]
+    pub data: PathBuf,
+    /// A column map (TOML: `[columns]` names, `[scale]` and `[offset]`; docs/measured-data.md).
+    #[arg(long, value_name = "FILE")]
+    pub columns: Option<PathBuf>,
+    /// A channel's column, KEY=NAME (`t=time_s`, `h1=enc1`); repeat for more. Over --columns.
+    #[arg(long = "column", value_name = "KEY=NAME")]
+    pub column: Vec<String>,
+    /// A channel's scale to SI, KEY=FACTOR (`t=0.001` for milliseconds, `h=1e-6` for all three
+    /// travels in micrometres); repeat for more. Over --columns.
+    #[arg(long, value_name = "KEY=FACTOR", allow_hyphen_values = true)]
+    pub scale: Vec<String>,
+    /// A channel's offset in SI units after scaling, KEY=VALUE (`h2=0.0502`: encoder 2's zero
+    /// is 50.2 mm up its rail); repeat for more. Over --columns.
+    #[arg(long, value_name = "KEY=VALUE", allow_hyphen_values = true)]
+    pub offset: Vec<String>,
+    /// The smoothing window (s); default 20 median sample spacings.
+    #[arg(long, value_parser = parse::seconds)]
+    pub window: Option<f64>,
+    /// The smoothing polynomial's degree, 2 to 5.
+    #[arg(long, default_value_t = 3)]
+    pub degree: usize,
     /// Output CSV file (`-` for standard output).
     #[arg(long)]
     pub out: PathBuf,

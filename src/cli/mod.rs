@@ -13,6 +13,7 @@ pub mod parse;
 mod plot;
 pub mod pose;
 mod render;
+mod replay;
 pub mod simulate;
 mod sweep;
 
@@ -50,6 +51,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Check(a)) => check::CheckConfig::resolve(&a)?.run(),
         Some(Command::Simulate(a)) => simulate::SimulateConfig::resolve(&a)?.run(),
         Some(Command::Crosstalk(a)) => crosstalk::CrosstalkConfig::resolve(&a)?.run(),
+        Some(Command::Replay(a)) => replay::ReplayConfig::resolve(&a)?.run(),
         Some(Command::Mjcf(a)) => mjcf::MjcfConfig::resolve(&a)?.run(),
         Some(Command::Design(args::DesignCommand::Evaluate(a))) => {
             design::EvaluateConfig::resolve(&a)?.run()

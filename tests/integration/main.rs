@@ -20,5 +20,6 @@ mod mechanism;
 mod model;
 mod plot;
 mod render;
+mod replay;
 mod trajectory;
 mod ui;

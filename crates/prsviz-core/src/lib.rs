@@ -34,6 +34,7 @@ pub mod export;
 pub mod human;
 pub mod interrupt;
 pub mod limits;
+pub mod measured;
 pub mod mjcf;
 pub mod model;
 pub mod output;

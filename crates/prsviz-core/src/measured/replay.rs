@@ -1,0 +1,185 @@
+//! A measured run replayed on the model: at every sample the platform's pose by forward
+//! kinematics from the measured travels, its rates and accelerations from the smoothed travels'
+//! derivatives, the forces the model needs for that motion, the residual against the measured
+//! forces, and the coupling along the way. docs/measured-data.md.
+//!
+//! The pose is solved from the travels as measured (not smoothed): positions are what encoders
+//! measure best. The rates and accelerations come from [`smooth::LocalPolynomial`]'s fit of
+//! h(t): q̇0 = J⁻¹ ḣ and q̈0 = J⁻¹ (ḧ − b(q̇0)), with bᵢ = q̇0ᵀ Hᵢ q̇0 the sliders'
+//! velocity-product accelerations. The model's force is then `export`'s τ of that motion less
+//! the sliders' friction where the mechanism has it (the drive overcomes it: τ = τ_id − f(ḣ)).
+//! Each sample's forward kinematics starts from the previous sample's pose, so the solution
+//! stays on the branch the run started on (the first starts at zero tilt, on home's).
+
+use nalgebra::Vector3;
+
+use super::MeasuredRun;
+use super::smooth::{self, LocalPolynomial};
+use crate::export::ExportRecord;
+use crate::model::forward::{ForwardOptions, forward_kinematics};
+use crate::model::{Kinematics, Mechanism, invert_jacobian};
+
+/// How a run is replayed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReplayOptions {
+    pub smoothing: LocalPolynomial,
+    pub forward: ForwardOptions,
+}
+
+/// One replayed sample: `export`'s row of the measured motion (τ the model's), and beside it
+/// what the run measured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReplayRow {
+    pub motion: ExportRecord,
+    /// The travels as measured (the pose reproduces them to the forward kinematics'
+    /// tolerance; `motion`'s h1..h3 are the pose's).
+    pub measured_heights_m: Vector3<f64>,
+    /// τ_measured, where the run has forces.
+    pub measured_forces_n: Option<Vector3<f64>>,
+    /// h_ref, where the run has commanded travels.
+    pub commanded_m: Option<Vector3<f64>>,
+}
+
+impl ReplayRow {
+    /// τ_measured − τ_model.
+    pub fn residual_n(&self) -> Option<Vector3<f64>> {
+        self.measured_forces_n
+            .map(|f| f - Vector3::new(self.motion.tau1, self.motion.tau2, self.motion.tau3))
+    }
+}
+
+/// A replayed run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Replay {
+    pub rows: Vec<ReplayRow>,
+    /// The smoothing window used (s).
+    pub window_secs: f64,
+}
+
+impl Replay {
+    /// The RMS over the run of each leg's residual (N), where the run has forces.
+    pub fn residual_rms_n(&self) -> Option<Vector3<f64>> {
+        let n = self.rows.len() as f64;
+        let mut sum = Vector3::zeros();
+        for row in &self.rows {
+            sum += row.residual_n()?.map(|r| r * r);
+        }
+        Some((sum / n).map(f64::sqrt))
+    }
+
+    /// The CSV header: `export`'s columns, then hm1..hm3 (the measured travels), then
+    /// tau_meas1..3 and res1..3 where the run has forces, href1..3 and err1..3 = h − h_ref
+    /// where it has commanded travels.
+    pub fn header(&self) -> Vec<String> {
+        let mut names: Vec<String> = crate::export::EXPORT_COLUMNS
+            .split(',')
+            .map(str::to_owned)
+            .collect();
+        let legs = |prefix: &'static str| (1..=3).map(move |i| format!("{prefix}{i}"));
+        names.extend(legs("hm"));
+        let first = self.rows.first();
+        if first.is_some_and(|r| r.measured_forces_n.is_some()) {
+            names.extend(legs("tau_meas").chain(legs("res")));
+        }
+        if first.is_some_and(|r| r.commanded_m.is_some()) {
+            names.extend(legs("href").chain(legs("err")));
+        }
+        names
+    }
+
+    /// A row's values in the order of [`Replay::header`].
+    pub fn values(row: &ReplayRow) -> Vec<f64> {
+        let mut v = row.motion.values().to_vec();
+        v.extend(row.measured_heights_m.iter());
+        if let (Some(f), Some(r)) = (row.measured_forces_n, row.residual_n()) {
+            v.extend(f.iter().chain(r.iter()));
+        }
+        if let Some(c) = row.commanded_m {
+            let h = Vector3::new(row.motion.h1, row.motion.h2, row.motion.h3);
+            v.extend(c.iter().chain((h - c).iter()));
+        }
+        v
+    }
+}
+
+/// Why a run cannot be replayed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error(transparent)]
+    Smoothing(#[from] smooth::SmoothError),
+    #[error("{place} (t = {t_secs} s): no pose has these slider travels: {message}")]
+    Forward {
+        place: String,
+        t_secs: f64,
+        message: String,
+    },
+    #[error("{place} (t = {t_secs} s): {message}")]
+    Model {
+        place: String,
+        t_secs: f64,
+        message: String,
+    },
+}
+
+/// Replays `run` on `mech`.
+pub fn replay(
+    mech: &Mechanism,
+    run: &MeasuredRun,
+    options: &ReplayOptions,
+) -> Result<Replay, ReplayError> {
+    let fit = options
+        .smoothing
+        .derivatives(&run.times_s, &run.heights_m)?;
+    let mut rows = Vec::with_capacity(run.times_s.len());
+    let mut guess = None;
+    for (k, &t) in run.times_s.iter().enumerate() {
+        let model_error = |message: String| ReplayError::Model {
+            place: run.places[k].clone(),
+            t_secs: t,
+            message,
+        };
+        let h = run.heights_m[k];
+        let forward = ForwardOptions {
+            initial_guess: guess,
+            ..options.forward
+        };
+        let pose = forward_kinematics(mech, &h, &forward)
+            .map_err(|e| ReplayError::Forward {
+                place: run.places[k].clone(),
+                t_secs: t,
+                message: e.to_string(),
+            })?
+            .pose;
+        guess = Some(pose);
+        let kin = Kinematics::at(mech, pose).map_err(|e| model_error(e.to_string()))?;
+        let j_inv = invert_jacobian(&kin.jacobian).ok_or_else(|| {
+            model_error(format!(
+                "J is singular here (det J = {:e}): the rates are undetermined",
+                kin.det_j()
+            ))
+        })?;
+        let h_dot = fit.rate[k];
+        let q_dot = j_inv * h_dot;
+        let biases = kin.biases_direct(mech, &q_dot);
+        let bias = Vector3::from_fn(|i, _| biases.legs[i].slider);
+        let q_ddot = j_inv * (fit.acceleration[k] - bias);
+        let mut motion = ExportRecord::of_motion(mech, t, pose, &q_dot, &q_ddot)
+            .map_err(|e| model_error(format!("{e:#}")))?;
+        if !mech.slider_friction.is_none() {
+            let f = mech.slider_friction.forces_n(&h_dot);
+            motion.tau1 -= f.x;
+            motion.tau2 -= f.y;
+            motion.tau3 -= f.z;
+        }
+        rows.push(ReplayRow {
+            motion,
+            measured_heights_m: h,
+            measured_forces_n: run.forces_n.as_ref().map(|f| f[k]),
+            commanded_m: run.commanded_m.as_ref().map(|c| c[k]),
+        });
+    }
+    Ok(Replay {
+        rows,
+        window_secs: fit.window_secs,
+    })
+}

@@ -1,0 +1,145 @@
+//! `prsviz replay`: a measured run replayed on the model.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow};
+
+use super::args::ReplayArgs;
+use prsviz_core::measured::replay::{Replay, ReplayOptions, replay};
+use prsviz_core::measured::smooth::LocalPolynomial;
+use prsviz_core::measured::{ColumnMap, MeasuredRun};
+use prsviz_core::model::Mechanism;
+use prsviz_core::output::{describe, is_stdout, write_atomically};
+
+/// `replay`, resolved: the run read and checked, the settings valid.
+pub struct ReplayConfig {
+    mech: Mechanism,
+    run: MeasuredRun,
+    options: ReplayOptions,
+    data: PathBuf,
+    out: PathBuf,
+}
+
+/// KEY=VALUE of a repeatable flag, or an error naming it.
+fn pair<'a>(flag: &str, text: &'a str) -> Result<(&'a str, &'a str)> {
+    text.split_once('=')
+        .map(|(k, v)| (k.trim(), v.trim()))
+        .ok_or_else(|| anyhow!("{flag} `{text}`: expected KEY=VALUE"))
+}
+
+fn number(flag: &str, text: &str, value: &str) -> Result<f64> {
+    value
+        .parse()
+        .map_err(|_| anyhow!("{flag} `{text}`: `{value}` is not a number"))
+}
+
+impl ReplayConfig {
+    pub fn resolve(args: &ReplayArgs) -> Result<Self> {
+        let mut inputs = super::inputs(&args.mechanism, None);
+        if !is_stdout(&args.data) {
+            inputs.push(("--data", args.data.as_path()));
+        }
+        if let Some(c) = &args.columns {
+            inputs.push(("--columns", c.as_path()));
+        }
+        prsviz_core::output::check_distinct(&inputs, &[("--out", &args.out)])?;
+        let mech = args.mechanism.load()?;
+        let mut map = match &args.columns {
+            Some(path) => {
+                let text = prsviz_core::toml_source::read(path, "column map")?;
+                ColumnMap::from_toml_str(&text, &path.display().to_string())?
+            }
+            None => ColumnMap::default(),
+        };
+        for text in &args.column {
+            let (k, v) = pair("--column", text)?;
+            map.set_name(k, v, &format!("--column `{text}`"))?;
+        }
+        for text in &args.scale {
+            let (k, v) = pair("--scale", text)?;
+            map.set_scale(k, number("--scale", text, v)?, &format!("--scale `{text}`"))?;
+        }
+        for text in &args.offset {
+            let (k, v) = pair("--offset", text)?;
+            map.set_offset(
+                k,
+                number("--offset", text, v)?,
+                &format!("--offset `{text}`"),
+            )?;
+        }
+        let run = read_run(&args.data, &map, &mech)?;
+        let options = ReplayOptions {
+            smoothing: LocalPolynomial {
+                window_secs: args.window,
+                degree: args.degree,
+            },
+            ..Default::default()
+        };
+        options
+            .smoothing
+            .validate()
+            .map_err(|e| anyhow!("--degree/--window: {e}"))?;
+        Ok(Self {
+            mech,
+            run,
+            options,
+            data: args.data.clone(),
+            out: args.out.clone(),
+        })
+    }
+
+    pub fn run(self) -> Result<()> {
+        let Self {
+            mech,
+            run,
+            options,
+            data,
+            out,
+        } = self;
+        // Every row is computed before anything is written: a sample that fails leaves no file.
+        let replayed = replay(&mech, &run, &options)?;
+        write_atomically(&out, |w| {
+            let mut w = csv::Writer::from_writer(w);
+            w.write_record(replayed.header())?;
+            for row in &replayed.rows {
+                w.write_record(Replay::values(row).iter().map(|v| v.to_string()))?;
+            }
+            w.flush()?;
+            Ok(())
+        })?;
+        let mut summary = format!(
+            "replayed {} samples of {} (smoothing window {:.4} s, degree {})",
+            replayed.rows.len(),
+            describe(&data),
+            replayed.window_secs,
+            options.smoothing.degree
+        );
+        if let Some(rms) = replayed.residual_rms_n() {
+            summary += &format!(
+                "; residual τ_measured − τ_model RMS {:.4e}, {:.4e}, {:.4e} N",
+                rms.x, rms.y, rms.z
+            );
+        }
+        eprintln!("{summary}; wrote {}", describe(&out));
+        Ok(())
+    }
+}
+
+fn read_run(path: &Path, map: &ColumnMap, mech: &Mechanism) -> Result<MeasuredRun> {
+    if is_stdout(path) {
+        return Ok(MeasuredRun::read_csv(
+            std::io::stdin().lock(),
+            "<stdin>",
+            map,
+            mech,
+        )?);
+    }
+    let file = std::fs::File::open(path)
+        .with_context(|| format!("cannot read the run {}", path.display()))?;
+    Ok(MeasuredRun::read_csv(
+        std::io::BufReader::new(file),
+        &path.display().to_string(),
+        map,
+        mech,
+    )?)
+}

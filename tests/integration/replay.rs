@@ -1,0 +1,352 @@
+//! A measured run replayed on the model (`prsviz replay`, `prsviz_core::measured`): the motion
+//! and forces of a known run recovered, the smoothing's error of the order it should have, and
+//! every kind of bad data refused with its place.
+
+use nalgebra::Vector3;
+use prsviz_core::export::records;
+use prsviz_core::measured::MeasuredRun;
+use prsviz_core::measured::replay::{ReplayOptions, replay};
+use prsviz_core::measured::smooth::LocalPolynomial;
+use prsviz_core::model::Mechanism;
+
+use crate::binary::{fails, prsviz_in_scratch};
+
+/// `export`'s rows of tilt-circle at 1 kHz, as a "measured" run of travels and forces.
+fn tilt_circle_run(mech: &Mechanism) -> (Vec<prsviz_core::export::ExportRecord>, MeasuredRun) {
+    let traj = prsviz_core::trajectory::resolve("tilt-circle").unwrap();
+    let rows = records(mech, &traj, 8001).unwrap();
+    let run = MeasuredRun::from_arrays(
+        "export",
+        rows.iter().map(|r| r.t).collect(),
+        rows.iter()
+            .map(|r| Vector3::new(r.h1, r.h2, r.h3))
+            .collect(),
+        Some(
+            rows.iter()
+                .map(|r| Vector3::new(r.tau1, r.tau2, r.tau3))
+                .collect(),
+        ),
+        None,
+        mech,
+    )
+    .unwrap();
+    (rows, run)
+}
+
+/// Replaying `export`'s own rows: the pose is the trajectory's to the forward kinematics'
+/// tolerance, the ICI its, and the rates, accelerations and forces its within the smoothing's
+/// bias, which for a cubic fit on a symmetric window falls as w² in the acceleration (halving
+/// the window divides it by 4) and faster in the rate.
+#[test]
+fn replaying_an_export_recovers_its_motion_and_forces() {
+    let mech = Mechanism::paper();
+    let (rows, run) = tilt_circle_run(&mech);
+    let errors = |window: f64| {
+        let options = ReplayOptions {
+            smoothing: LocalPolynomial {
+                window_secs: Some(window),
+                degree: 3,
+            },
+            ..Default::default()
+        };
+        let replayed = replay(&mech, &run, &options).unwrap();
+        let mut worst = [0.0f64; 4];
+        // Away from the ends, where the window is whole.
+        let n = rows.len();
+        for (r, e) in replayed.rows[100..n - 100].iter().zip(&rows[100..n - 100]) {
+            let m = &r.motion;
+            assert!((m.alpha - e.alpha).abs() < 1e-10 && (m.beta - e.beta).abs() < 1e-10);
+            assert!((m.z - e.z).abs() < 1e-12);
+            assert!((m.ici1 - e.ici1).abs() < 1e-9, "{} vs {}", m.ici1, e.ici1);
+            let d =
+                |a: [f64; 3], b: [f64; 3]| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
+            worst[0] = worst[0].max(d([m.hd1, m.hd2, m.hd3], [e.hd1, e.hd2, e.hd3]));
+            worst[1] = worst[1].max(d([m.hdd1, m.hdd2, m.hdd3], [e.hdd1, e.hdd2, e.hdd3]));
+            worst[2] = worst[2].max(d([m.tau1, m.tau2, m.tau3], [e.tau1, e.tau2, e.tau3]));
+            worst[3] = worst[3].max(r.residual_n().unwrap().amax());
+        }
+        worst
+    };
+    let wide = errors(0.04);
+    let narrow = errors(0.02);
+    // tilt-circle's travels: about 3 mm at 0.25 Hz, ḣ ~ 5 mm/s, ḧ ~ 8 mm/s².
+    assert!(wide[0] < 1e-7 && wide[1] < 1e-4, "{wide:?}");
+    let ratio = wide[1] / narrow[1];
+    assert!(
+        (3.6..4.4).contains(&ratio),
+        "acceleration error ratio {ratio}: {wide:?} {narrow:?}"
+    );
+    assert!(
+        wide[0] / narrow[0] > 3.6,
+        "rate error ratio {}",
+        wide[0] / narrow[0]
+    );
+    // The residual is the force error of the model's motion, and small next to τ (~0.3 N).
+    assert_eq!(wide[2], wide[3]);
+    assert!(wide[2] < 1e-5, "{wide:?}");
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+/// `simulate`'s CSV loads as it is, and the same run in millimetres and milliseconds under
+/// other column names, with a column map, replays to the same numbers.
+#[test]
+fn replay_reads_prsviz_csvs_and_other_units_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = dir.path().join("sim.csv");
+    let (out, _s) = prsviz_in_scratch(&[
+        "simulate",
+        "--trajectory",
+        "tilt-circle",
+        "--control",
+        "pd",
+        "--kp",
+        "2000",
+        "--kd",
+        "4",
+        "--samples",
+        "2001",
+        "--out",
+        sim.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let replay_out = dir.path().join("replay.csv");
+    let (out, _s) = prsviz_in_scratch(&[
+        "replay",
+        "--data",
+        sim.to_str().unwrap(),
+        "--out",
+        replay_out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("replayed 2001 samples") && err.contains("residual"),
+        "{err}"
+    );
+    let table = |path: &std::path::Path| -> (Vec<String>, Vec<Vec<f64>>) {
+        let mut r = csv::Reader::from_path(path).unwrap();
+        let h = r.headers().unwrap().iter().map(str::to_owned).collect();
+        let rows = r
+            .records()
+            .map(|x| x.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+            .collect();
+        (h, rows)
+    };
+    let (header, rows) = table(&replay_out);
+    for name in [
+        "alpha",
+        "tau1",
+        "ici3",
+        "hm1",
+        "tau_meas1",
+        "res3",
+        "href1",
+        "err2",
+    ] {
+        assert!(header.iter().any(|h| h == name), "no {name} in {header:?}");
+    }
+    let (sim_header, sim_rows) = table(&sim);
+    let col = |h: &[String], name: &str| h.iter().position(|x| x == name).unwrap();
+    // The pose is the simulated one.
+    for (r, s) in rows.iter().zip(&sim_rows) {
+        for name in ["alpha", "beta", "z"] {
+            let (a, b) = (r[col(&header, name)], s[col(&sim_header, name)]);
+            assert!((a - b).abs() < 1e-10, "{name}: {a} vs {b}");
+        }
+    }
+    // The same run in mm and ms, its columns renamed, the travels offset by an encoder zero.
+    let mut text = String::from("time_ms,enc_a,enc_b,enc_c,f1,f2,f3\n");
+    for s in &sim_rows {
+        let v = |name: &str| s[col(&sim_header, name)];
+        text += &format!(
+            "{},{},{},{},{},{},{}\n",
+            v("t") * 1e3,
+            (v("h1") - 0.04) * 1e3,
+            v("h2") * 1e3,
+            v("h3") * 1e3,
+            v("tau1"),
+            v("tau2"),
+            v("tau3")
+        );
+    }
+    let data = write(dir.path(), "mm.csv", &text);
+    let map = write(
+        dir.path(),
+        "mm.toml",
+        "[columns]\nt = \"time_ms\"\nh1 = \"enc_a\"\nh2 = \"enc_b\"\nh3 = \"enc_c\"\n\
+         tau1 = \"f1\"\ntau2 = \"f2\"\ntau3 = \"f3\"\n[scale]\nt = 0.001\nh = 0.001\n\
+         [offset]\nh1 = 0.04\n",
+    );
+    let mm_out = dir.path().join("mm-replay.csv");
+    let (out, _s) = prsviz_in_scratch(&[
+        "replay",
+        "--data",
+        &data,
+        "--columns",
+        &map,
+        "--out",
+        mm_out.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (mm_header, mm_rows) = table(&mm_out);
+    assert!(
+        !mm_header.iter().any(|h| h == "href1"),
+        "no commanded travels were given"
+    );
+    for (a, b) in mm_rows.iter().zip(&rows) {
+        for name in ["alpha", "z", "hd1", "tau2", "res1"] {
+            let (x, y) = (a[col(&mm_header, name)], b[col(&header, name)]);
+            assert!(
+                (x - y).abs() < 1e-7 * y.abs().max(1.0),
+                "{name}: {x} vs {y}"
+            );
+        }
+    }
+    // Flags do what the file does.
+    let (out, _s) = prsviz_in_scratch(&[
+        "replay",
+        "--data",
+        &data,
+        "--column",
+        "t=time_ms",
+        "--column",
+        "h1=enc_a",
+        "--column",
+        "h2=enc_b",
+        "--column",
+        "h3=enc_c",
+        "--scale",
+        "t=1e-3",
+        "--scale",
+        "h=1e-3",
+        "--offset",
+        "h1=0.04",
+        "--out",
+        "-",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Bad data and bad settings: each refused with the file, line and column or the flag, and no
+/// output written.
+#[test]
+fn bad_runs_are_refused_with_their_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let good = "t,h1,h2,h3\n0,0.05,0.05,0.05\n0.001,0.05,0.05,0.05\n0.002,0.05,0.05,0.05\n\
+                0.003,0.05,0.05,0.05\n0.004,0.05,0.05,0.05\n0.005,0.05,0.05,0.05\n";
+    let ok = write(d, "good.csv", good);
+    let cases: Vec<(String, Vec<String>, &str)> = vec![
+        (
+            write(d, "a.csv", "time,h1,h2,h3\n0,0.05,0.05,0.05\n"),
+            vec![],
+            "no column `t` for t (time (s)); the header has: time, h1, h2, h3",
+        ),
+        (
+            write(d, "b.csv", &good.replace("0.002,0.05", "0.001,0.05")),
+            vec![],
+            "b.csv:4: time 0.001 s does not come after the previous sample's 0.001 s",
+        ),
+        (
+            write(
+                d,
+                "c.csv",
+                &good.replace("0.003,0.05,0.05", "0.003,0.05,NaN"),
+            ),
+            vec![],
+            "c.csv:5: column `h2` (measured slider travel (m)): `NaN` is not finite",
+        ),
+        (
+            write(d, "e.csv", &good.replace("0.003,0.05,0.05", "0.003,0.05,")),
+            vec![],
+            "e.csv:5: column `h2` (measured slider travel (m)): no value",
+        ),
+        (
+            write(d, "f.csv", "t,h1,h2,h1\n0,0.05,0.05,0.05\n"),
+            vec![],
+            "f.csv: the header names column `h1` twice (columns 2 and 4)",
+        ),
+        (
+            write(d, "g.csv", &good.replace("0.004,0.05", "0.004,0.5")),
+            vec![],
+            "g.csv:6: h1 = 0.5 m is off the rail (its upper end is at",
+        ),
+        (
+            write(d, "h.csv", "t,h1,h2,h3,tau1,tau2\n0,0.05,0.05,0.05,0,0\n"),
+            vec![],
+            "no column `tau3` for tau3",
+        ),
+        (
+            write(
+                d,
+                "i.csv",
+                &good.replace("0.004,0.05,0.05,0.05", "0.004,0.05,0.02,0.05"),
+            ),
+            vec![],
+            "i.csv:6 (t = 0.004 s): no pose has these slider travels",
+        ),
+        (
+            ok.clone(),
+            vec!["--column".into(), "h4=x".into()],
+            "--column `h4=x`: no channel `h4`",
+        ),
+        (
+            ok.clone(),
+            vec!["--scale".into(), "h=0".into()],
+            "--scale `h=0`: h's scale must be a finite number other than 0, got 0",
+        ),
+        (
+            ok.clone(),
+            vec!["--scale".into(), "h".into()],
+            "--scale `h`: expected KEY=VALUE",
+        ),
+        (
+            ok.clone(),
+            vec![
+                "--columns".into(),
+                write(d, "bad.toml", "[columns]\nt = \"a\"\n[units]\n"),
+            ],
+            "bad.toml:3:2: unknown field `units`",
+        ),
+        (
+            ok.clone(),
+            vec!["--degree".into(), "1".into()],
+            "degree must be 2 to 5",
+        ),
+        (
+            write(
+                d,
+                "j.csv",
+                "t,h1,h2,h3\n0,0.05,0.05,0.05\n0.001,0.05,0.05,0.05\n",
+            ),
+            vec![],
+            "a run of 2 samples is too short for a degree-3 fit: it needs 5",
+        ),
+    ];
+    for (data, extra, expected) in cases {
+        let mut args: Vec<&str> = vec!["replay", "--data", &data, "--out", "out.csv"];
+        args.extend(extra.iter().map(String::as_str));
+        let err = fails(&args);
+        assert!(
+            err.contains(expected),
+            "{args:?}:\n{err}\nexpected: {expected}"
+        );
+    }
+}
