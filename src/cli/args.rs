@@ -85,6 +85,17 @@ pub enum Command {
     /// τ_measured − τ_model where the run has forces, href1..3 and err1..3 = h − h_ref where it
     /// has commanded travels. docs/measured-data.md.
     Replay(ReplayArgs),
+    /// Identify the robot's masses, inertias and friction from a measured run with forces, and
+    /// write them as a mechanism file.
+    ///
+    /// The run is replayed on the prior (--preset/--mechanism: the robot's geometry, and the
+    /// masses to start from). The inverse dynamics is linear in the twelve parameters, τ = Y π;
+    /// QR with column pivoting of the stacked regressor finds which combinations the run
+    /// determines (the base parameters), weighted least squares estimates them with their
+    /// standard deviations, and a bounded fit regularised toward the prior gives a physically
+    /// consistent mechanism (masses positive, inertia positive definite, friction not
+    /// negative). docs/measured-data.md, "Identification".
+    Identify(IdentifyArgs),
     /// Write the mechanism as a MuJoCo model (MJCF): the platform on a free joint, a slide and a
     /// hinge per leg, the spherical joints as `connect` equalities, force motors on the slides.
     ///
@@ -441,8 +452,9 @@ pub struct SimulateArgs {
     pub mechanism: MechanismArgs,
 }
 
+/// A measured run and how to read it (`replay`, `identify`).
 #[derive(Args, Debug)]
-pub struct ReplayArgs {
+pub struct RunArgs {
     /// The measured run (CSV; `-` for standard input).
     #[arg(long, value_name = "FILE")]
     pub data: PathBuf,
@@ -466,9 +478,32 @@ pub struct ReplayArgs {
     /// The smoothing polynomial's degree, 2 to 5.
     #[arg(long, default_value_t = 3)]
     pub degree: usize,
+}
+
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Output CSV file (`-` for standard output).
     #[arg(long)]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct IdentifyArgs {
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// The identified mechanism file (TOML), which every command loads (`-` for standard
+    /// output).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The report as JSON on standard output instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// The prior: the mechanism whose geometry the run's robot has, and whose masses, inertias
+    /// and friction the identification starts from and keeps where the run cannot tell.
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }

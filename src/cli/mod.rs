@@ -8,6 +8,7 @@ mod check;
 mod crosstalk;
 mod design;
 pub mod export;
+mod identify;
 pub mod mjcf;
 pub mod parse;
 mod plot;
@@ -52,6 +53,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Simulate(a)) => simulate::SimulateConfig::resolve(&a)?.run(),
         Some(Command::Crosstalk(a)) => crosstalk::CrosstalkConfig::resolve(&a)?.run(),
         Some(Command::Replay(a)) => replay::ReplayConfig::resolve(&a)?.run(),
+        Some(Command::Identify(a)) => identify::IdentifyConfig::resolve(&a)?.run(),
         Some(Command::Mjcf(a)) => mjcf::MjcfConfig::resolve(&a)?.run(),
         Some(Command::Design(args::DesignCommand::Evaluate(a))) => {
             design::EvaluateConfig::resolve(&a)?.run()

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow};
 
-use super::args::ReplayArgs;
+use super::args::{ReplayArgs, RunArgs};
 use prsviz_core::measured::replay::{Replay, ReplayOptions, replay};
 use prsviz_core::measured::smooth::LocalPolynomial;
 use prsviz_core::measured::{ColumnMap, MeasuredRun};
@@ -33,17 +33,29 @@ fn number(flag: &str, text: &str, value: &str) -> Result<f64> {
         .map_err(|_| anyhow!("{flag} `{text}`: `{value}` is not a number"))
 }
 
-impl ReplayConfig {
-    pub fn resolve(args: &ReplayArgs) -> Result<Self> {
-        let mut inputs = super::inputs(&args.mechanism, None);
+/// A measured run read through its column map and checked, with its smoothing: what
+/// `replay` and `identify` both start from.
+pub(super) struct LoadedRun {
+    pub run: MeasuredRun,
+    pub options: ReplayOptions,
+}
+
+impl LoadedRun {
+    /// Reads `args`' run for `mech`; `output` is the command's output, which no input may be.
+    pub fn resolve(
+        args: &RunArgs,
+        mechanism: &super::args::MechanismArgs,
+        output: &Path,
+    ) -> Result<(Mechanism, Self)> {
+        let mut inputs = super::inputs(mechanism, None);
         if !is_stdout(&args.data) {
             inputs.push(("--data", args.data.as_path()));
         }
         if let Some(c) = &args.columns {
             inputs.push(("--columns", c.as_path()));
         }
-        prsviz_core::output::check_distinct(&inputs, &[("--out", &args.out)])?;
-        let mech = args.mechanism.load()?;
+        prsviz_core::output::check_distinct(&inputs, &[("--out", output)])?;
+        let mech = mechanism.load()?;
         let mut map = match &args.columns {
             Some(path) => {
                 let text = prsviz_core::toml_source::read(path, "column map")?;
@@ -67,7 +79,6 @@ impl ReplayConfig {
                 &format!("--offset `{text}`"),
             )?;
         }
-        let run = read_run(&args.data, &map, &mech)?;
         let options = ReplayOptions {
             smoothing: LocalPolynomial {
                 window_secs: args.window,
@@ -79,11 +90,19 @@ impl ReplayConfig {
             .smoothing
             .validate()
             .map_err(|e| anyhow!("--degree/--window: {e}"))?;
+        let run = read_run(&args.data, &map, &mech)?;
+        Ok((mech, Self { run, options }))
+    }
+}
+
+impl ReplayConfig {
+    pub fn resolve(args: &ReplayArgs) -> Result<Self> {
+        let (mech, loaded) = LoadedRun::resolve(&args.run, &args.mechanism, &args.out)?;
         Ok(Self {
             mech,
-            run,
-            options,
-            data: args.data.clone(),
+            run: loaded.run,
+            options: loaded.options,
+            data: args.run.data.clone(),
             out: args.out.clone(),
         })
     }

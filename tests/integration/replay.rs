@@ -350,3 +350,302 @@ fn bad_runs_are_refused_with_their_place() {
         );
     }
 }
+
+/// A mechanism that is not the paper's: heavier platform, lighter links, friction.
+fn true_mechanism() -> Mechanism {
+    use prsviz_core::measured::identify::{parameters, with_parameters};
+    let paper = Mechanism::paper();
+    let mut pi = parameters(&paper);
+    pi[0] *= 1.3; // platform mass
+    pi[1] *= 0.8;
+    pi[4] *= 0.8;
+    pi[6] *= 1.2;
+    pi[7] *= 0.7; // link mass
+    pi[8] *= 1.5; // link moment
+    pi[9] *= 1.2; // slider mass
+    pi[10] = 0.02; // Coulomb, N
+    pi[11] = 0.5; // viscous, N·s/m
+    with_parameters(&paper, &pi)
+        .validated("the true mechanism")
+        .unwrap()
+}
+
+/// Y π is the inverse dynamics' τ (less friction) at random states, with vertical and leaning
+/// rails: two routes to the forces, the regressor's from the bodies' accelerations, the
+/// dynamics' from M, C and G.
+#[test]
+fn the_regressor_times_the_parameters_is_the_inverse_dynamics() {
+    use prsviz_core::measured::identify::{parameters, regressor};
+    use prsviz_core::model::{Pose, inverse_dynamics};
+    let vertical = true_mechanism();
+    let text = vertical
+        .to_toml()
+        .replace("rail_inclination_deg = 90.0", "rail_inclination_deg = 75.0");
+    let inclined = Mechanism::from_toml_str(&text, "inclined").unwrap();
+    assert_eq!(inclined.geometry.rail_inclination_deg, 75.0);
+    for mech in [&vertical, &inclined] {
+        let pi = parameters(mech);
+        for k in 0..40 {
+            let t = 0.37 * k as f64;
+            let (q, qd, qdd) = crate::common::wobble(t, mech.geometry.home_z_m);
+            let pose = Pose::from_vector(&q);
+            let y = regressor(mech, pose, &(qd * 3.0), &(qdd * 5.0)).unwrap();
+            let d = inverse_dynamics(mech, pose, &(qd * 3.0), &(qdd * 5.0), None).unwrap();
+            let rates = d.kinematics.jacobian * (qd * 3.0);
+            let expected = d.forces_n - mech.slider_friction.forces_n(&rates);
+            let got = y * pi;
+            assert!(
+                (got - expected).amax() < 1e-12 * expected.amax().max(1.0),
+                "{}: {got} vs {expected}",
+                mech.geometry.rail_inclination_deg
+            );
+        }
+    }
+}
+
+/// The rig's controller: computed torque with the nominal (paper's) model, 20 Hz and ζ = 0.7
+/// error dynamics, tracking figure-eight; a plant that is not the model tracks it imperfectly.
+fn rig_actuation() -> prsviz_core::simulate::Actuation {
+    use prsviz_core::simulate::{AccelerationGains, Actuation, Control, Reference};
+    let w = std::f64::consts::TAU * 20.0;
+    Actuation {
+        reference: Reference::Trajectory(Box::new(
+            prsviz_core::trajectory::resolve("figure-eight").unwrap(),
+        )),
+        control: Control::ComputedTorque {
+            gains: AccelerationGains {
+                kp_per_s2: [w * w; 3],
+                kd_per_s: [1.4 * w; 3],
+            },
+            steps: Vec::new(),
+            model: Box::new(Mechanism::paper()),
+        },
+    }
+}
+
+/// `plant` under the rig's controller for figure-eight's 5 s, sampled at 1 kHz.
+fn rig_run(plant: &Mechanism) -> Vec<prsviz_core::simulate::SimulationSample> {
+    let mut sim = prsviz_core::simulate::Simulator::from_reference(
+        plant.clone(),
+        rig_actuation(),
+        None,
+        Default::default(),
+    )
+    .unwrap();
+    let (samples, stopped) = sim.run(5.0, 5001);
+    assert!(stopped.is_none(), "{stopped:?}");
+    samples
+}
+
+/// A "measured" run of `truth` on the rig, with encoder quantisation of `quantum_m` and force
+/// noise of standard deviation `force_noise_n`.
+fn measured_run(
+    truth: &Mechanism,
+    quantum_m: f64,
+    force_noise_n: f64,
+) -> (Vec<prsviz_core::simulate::SimulationSample>, MeasuredRun) {
+    let samples = rig_run(truth);
+    let mut seed = 0x5eed_u64;
+    let mut normal = move || {
+        let mut u = || {
+            seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = seed;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (a, b) = (u().max(1e-300), u());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    };
+    let quantise = |h: f64| (h / quantum_m).round() * quantum_m;
+    let heights = samples.iter().map(|s| s.heights_m.map(quantise)).collect();
+    let forces = samples
+        .iter()
+        .map(|s| s.forces_n + Vector3::new(normal(), normal(), normal()) * force_noise_n)
+        .collect();
+    let run = MeasuredRun::from_arrays(
+        "simulated",
+        samples.iter().map(|s| s.t_secs).collect(),
+        heights,
+        Some(forces),
+        None,
+        truth,
+    )
+    .unwrap();
+    (samples, run)
+}
+
+/// Identification from a rig run of a mechanism that is not the prior (0.1 µm encoders, 1 mN
+/// force noise): every base parameter's estimate within three standard deviations of the
+/// truth's value of that combination, the residual down to the noise, the identified
+/// mechanism valid, and under the rig's controller it moves like the truth, closer than the
+/// prior does.
+#[test]
+fn identification_finds_the_true_parameters_within_their_uncertainty() {
+    use prsviz_core::measured::identify::{IdentifyOptions, PARAMETERS, identify, parameters};
+    let truth = true_mechanism();
+    let (measured, run) = measured_run(&truth, 1e-7, 1e-3);
+    let prior = Mechanism::paper();
+    let replayed = replay(&prior, &run, &ReplayOptions::default()).unwrap();
+    let id = identify(&prior, &replayed, &IdentifyOptions::default()).unwrap();
+    let pi_true = parameters(&truth);
+    // Eleven combinations: the link's mass acts as half a point mass at each end of the link
+    // (1.5 m_l on the platform, its inertia r²-weighted, 0.5 m_l on each slider) and the rest
+    // as a moment l²/4 m_l about the revolute axis, so it is no parameter of its own.
+    assert_eq!(id.base.len(), 11);
+    assert_eq!(
+        id.unidentifiable
+            .iter()
+            .map(|&k| PARAMETERS[k].0)
+            .collect::<Vec<_>>(),
+        ["link.mass_kg"]
+    );
+    for b in &id.base {
+        let t = b.value(&pi_true);
+        assert!(
+            (b.estimate - t).abs() < 3.0 * b.std,
+            "{}: {:e} ± {:e}, truth {t:e}",
+            b.describe(),
+            b.estimate,
+            b.std
+        );
+    }
+    let slider = id
+        .base
+        .iter()
+        .find(|b| PARAMETERS[b.pivot].0 == "slider.mass_kg")
+        .unwrap();
+    assert_eq!(slider.combination.len(), 1);
+    assert!(
+        (slider.combination[0].1 - 0.5).abs() < 1e-9,
+        "{}",
+        slider.describe()
+    );
+    // The residual falls from the prior's to the noise (1 mN), the consistent fit as low as
+    // the unconstrained optimum; each leg's noise is found.
+    for leg in 0..3 {
+        assert!(
+            id.residual_rms_prior_n[leg] > 0.05,
+            "{:?}",
+            id.residual_rms_prior_n
+        );
+        assert!(
+            id.residual_rms_base_n[leg] < 1.1e-3,
+            "{:?}",
+            id.residual_rms_base_n
+        );
+        assert!(id.residual_rms_identified_n[leg] < 1.001 * id.residual_rms_base_n[leg]);
+        assert!(
+            (id.leg_sigma_n[leg] / 1e-3 - 1.0).abs() < 0.1,
+            "{:?}",
+            id.leg_sigma_n
+        );
+    }
+    assert!(id.at_floor.is_empty() && !id.inertia_raised);
+    // Under the rig's controller the identified mechanism moves as the truth does, a thousand
+    // times closer than the prior.
+    let rms = |plant: &Mechanism| {
+        let sim = rig_run(plant);
+        let sum: f64 = sim
+            .iter()
+            .zip(&measured)
+            .map(|(a, b)| (a.heights_m - b.heights_m).norm_squared())
+            .sum();
+        (sum / (3.0 * sim.len() as f64)).sqrt()
+    };
+    let (prior_rms, identified_rms) = (rms(&prior), rms(&id.mechanism));
+    assert!(
+        identified_rms < 1e-3 * prior_rms,
+        "prior {prior_rms:e} m, identified {identified_rms:e} m"
+    );
+}
+
+/// `identify` on `export`'s rows of figure-eight (the paper's exact forces) with a prior 30 %
+/// heavier: the report says what it found, the residual falls, the file it writes loads in
+/// every command, and a run without forces is refused before anything is written.
+#[test]
+fn identify_writes_a_mechanism_every_command_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let data = d.join("e.csv");
+    let (out, _s) = prsviz_in_scratch(&[
+        "export",
+        "--trajectory",
+        "figure-eight",
+        "--samples",
+        "2501",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let heavy = Mechanism::paper()
+        .to_toml()
+        .replace("mass_kg = 0.08500249", "mass_kg = 0.11");
+    let prior = write(d, "heavy.toml", &heavy);
+    let identified = d.join("id.toml");
+    let (out, _s) = prsviz_in_scratch(&[
+        "identify",
+        "--data",
+        data.to_str().unwrap(),
+        "--mechanism",
+        &prior,
+        "--window",
+        "0.006",
+        "--json",
+        "--out",
+        identified.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "samples",
+        "base",
+        "unidentifiable",
+        "condition_number",
+        "leg_sigma_n",
+        "residual_rms_prior_n",
+        "residual_rms_identified_n",
+        "identified",
+        "prior",
+    ] {
+        assert!(report.get(key).is_some(), "no {key} in {report}");
+    }
+    let mass = &report["base"][0];
+    assert_eq!(
+        mass["combination"],
+        "platform.mass_kg + 1.500000 link.mass_kg"
+    );
+    let paper = 0.08500249 + 1.5 * 0.002705;
+    let estimate = mass["estimate"].as_f64().unwrap();
+    assert!(
+        (estimate / paper - 1.0).abs() < 1e-3,
+        "{estimate} vs {paper}"
+    );
+    let before = report["residual_rms_prior_n"][0].as_f64().unwrap();
+    let after = report["residual_rms_identified_n"][0].as_f64().unwrap();
+    assert!(after < 0.01 * before, "{before} → {after}");
+    // The file loads.
+    let (out, _s) = prsviz_in_scratch(&["pose", "--mechanism", identified.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&identified).unwrap();
+    assert!(text.contains("name = \"paper (identified)\""), "{text}");
+    // No forces: refused, nothing written.
+    let bare = write(
+        d,
+        "bare.csv",
+        "t,h1,h2,h3\n0,0.05,0.05,0.05\n0.001,0.05,0.05,0.05\n0.002,0.05,0.05,0.05\n0.003,0.05,0.05,0.05\n0.004,0.05,0.05,0.05\n0.005,0.05,0.05,0.05\n",
+    );
+    let err = fails(&["identify", "--data", &bare, "--out", "id.toml"]);
+    assert!(
+        err.contains("the run has no measured forces (tau1..tau3)"),
+        "{err}"
+    );
+}

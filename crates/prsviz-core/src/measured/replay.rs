@@ -31,6 +31,9 @@ pub struct ReplayOptions {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReplayRow {
     pub motion: ExportRecord,
+    /// q̇0 and q̈0 of the measured motion (the identification's regressor takes them).
+    pub q_dot: Vector3<f64>,
+    pub q_ddot: Vector3<f64>,
     /// The travels as measured (the pose reproduces them to the forward kinematics'
     /// tolerance; `motion`'s h1..h3 are the pose's).
     pub measured_heights_m: Vector3<f64>,
@@ -173,6 +176,8 @@ pub fn replay(
         }
         rows.push(ReplayRow {
             motion,
+            q_dot,
+            q_ddot,
             measured_heights_m: h,
             measured_forces_n: run.forces_n.as_ref().map(|f| f[k]),
             commanded_m: run.commanded_m.as_ref().map(|c| c[k]),

@@ -1,0 +1,913 @@
+//! Identification of the dynamic parameters from a replayed run: the regressor Y(q0, q̇0, q̈0)
+//! with Y π = τ, its identifiable base parameters, their weighted least-squares estimates with
+//! standard deviations, and a physically consistent mechanism that fits the run.
+//! docs/measured-data.md, "Identification".
+//!
+//! π holds the twelve parameters the model has ([`PARAMETERS`]): the platform's mass and its
+//! inertia tensor about its centre (six entries, in its own frame), the link's mass and its
+//! moment about the revolute axis (the only one the model uses), the slider's mass, and the
+//! sliders' Coulomb and viscous friction. The model puts every centre of mass at a fixed point
+//! (the platform's centre, the link's midpoint), so there are no centre-of-mass offsets to
+//! identify.
+
+use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SVector, Vector3};
+
+use super::replay::{Replay, ReplayRow};
+use crate::model::{DynamicsError, Kinematics, Mechanism, MechanismError, Pose, invert_jacobian};
+
+/// How many parameters π has.
+pub const PARAMETER_COUNT: usize = 12;
+
+/// π's entries: their mechanism-file names and units.
+pub const PARAMETERS: [(&str, &str); PARAMETER_COUNT] = [
+    ("platform.mass_kg", "kg"),
+    ("platform.inertia_xx", "kg·m²"),
+    ("platform.inertia_xy", "kg·m²"),
+    ("platform.inertia_xz", "kg·m²"),
+    ("platform.inertia_yy", "kg·m²"),
+    ("platform.inertia_yz", "kg·m²"),
+    ("platform.inertia_zz", "kg·m²"),
+    ("link.mass_kg", "kg"),
+    ("link.inertia_axis", "kg·m²"),
+    ("slider.mass_kg", "kg"),
+    ("slider.friction_coulomb_n", "N"),
+    ("slider.friction_viscous_n_s_per_m", "N·s/m"),
+];
+
+/// The parameter vector π.
+pub type Parameters = SVector<f64, PARAMETER_COUNT>;
+
+/// Y: τ = Y π (rows the legs).
+pub type Regressor = SMatrix<f64, 3, PARAMETER_COUNT>;
+
+/// π of a mechanism.
+pub fn parameters(mech: &Mechanism) -> Parameters {
+    let i = &mech.platform.inertia_kgm2;
+    let f = &mech.slider_friction;
+    Parameters::from([
+        mech.platform.mass_kg,
+        i[(0, 0)],
+        i[(0, 1)],
+        i[(0, 2)],
+        i[(1, 1)],
+        i[(1, 2)],
+        i[(2, 2)],
+        mech.link.mass_kg,
+        mech.link_inertia_about_revolute_axis_kgm2(),
+        mech.slider_mass_kg,
+        f.coulomb_n,
+        f.viscous_n_s_per_m,
+    ])
+}
+
+/// `mech` with the parameters π (not validated).
+pub fn with_parameters(mech: &Mechanism, pi: &Parameters) -> Mechanism {
+    let mut m = mech.clone();
+    m.platform.mass_kg = pi[0];
+    m.platform.inertia_kgm2 = inertia_of(pi);
+    m.link.mass_kg = pi[7];
+    m.link.inertia_kgm2[(0, 0)] = pi[8];
+    m.slider_mass_kg = pi[9];
+    m.slider_friction.coulomb_n = pi[10];
+    m.slider_friction.viscous_n_s_per_m = pi[11];
+    m
+}
+
+/// I v as a linear map of I's entries (xx, xy, xz, yy, yz, zz).
+fn inertia_map(v: &Vector3<f64>) -> SMatrix<f64, 3, 6> {
+    #[rustfmt::skip]
+    let m = SMatrix::<f64, 3, 6>::new(
+        v.x, v.y, v.z, 0.0, 0.0, 0.0,
+        0.0, v.x, 0.0, v.y, v.z, 0.0,
+        0.0, 0.0, v.x, 0.0, v.y, v.z,
+    );
+    m
+}
+
+/// Y(q0, q̇0, q̈0): the actuator forces are Y π for every π (the friction smoothing and the
+/// geometry are `mech`'s).
+///
+/// Each body's generalised force is linear in its parameters: m J_vᵀ (a − g) for a mass (a the
+/// centre of mass's acceleration), J_ω,bᵀ (I ε_b + ω_b × I ω_b) for the platform's inertia in its
+/// own frame, i_l W_iᵀ ε_li for a link's moment about its revolute axis, m_s J_i (ḧ_i − g·e_i) for
+/// a slider; τ = J⁻ᵀ Σ of them, plus F_c tanh(ḣ_i / v_s) + b ḣ_i on each rail (the drive
+/// overcomes the friction). The accelerations are the kinematics' (`Motion`), not M, C or G:
+/// a test checks Y π against the inverse dynamics.
+pub fn regressor(
+    mech: &Mechanism,
+    pose: Pose,
+    q_dot: &Vector3<f64>,
+    q_ddot: &Vector3<f64>,
+) -> Result<Regressor, DynamicsError> {
+    let kin = Kinematics::at(mech, pose)?;
+    let j_inv = invert_jacobian(&kin.jacobian)
+        .ok_or(DynamicsError::SingularJacobian { det_j: kin.det_j() })?;
+    let biases = kin.biases_direct(mech, q_dot);
+    let motion = kin.motion(&biases, q_dot, q_ddot);
+    let g = mech.gravity_mps2;
+    let mut phi = SMatrix::<f64, 3, PARAMETER_COUNT>::zeros();
+    phi.set_column(
+        0,
+        &kin.platform_linear_jacobian
+            .tr_mul(&(motion.platform_acceleration_mps2 - g)),
+    );
+    let t = &kin.platform.world_from_platform;
+    let jw_body = t.tr_mul(&kin.platform_angular_jacobian);
+    let w = t.tr_mul(&motion.platform_angular_velocity_radps);
+    let e = t.tr_mul(&motion.platform_angular_acceleration_radps2);
+    let torque = inertia_map(&e) + w.cross_matrix() * inertia_map(&w);
+    phi.fixed_view_mut::<3, 6>(0, 1)
+        .copy_from(&(jw_body.transpose() * torque));
+    for (leg, m) in kin.legs.iter().zip(motion.legs.iter()) {
+        let link = leg
+            .link_com_jacobian()
+            .tr_mul(&(m.link_com_acceleration_mps2 - g));
+        let turn = leg
+            .link_angular_jacobian
+            .tr_mul(&m.link_angular_acceleration_radps2);
+        let slider =
+            leg.slider_jacobian * (m.slider_acceleration_mps2 - g.dot(&leg.rail_direction));
+        for (c, v) in [(7, link), (8, turn), (9, slider)] {
+            let sum = phi.column(c) + v;
+            phi.set_column(c, &sum);
+        }
+    }
+    let mut y = j_inv.transpose() * phi;
+    let h_dot = kin.jacobian * q_dot;
+    let v_s = mech.slider_friction.smoothing_mps;
+    for i in 0..3 {
+        y[(i, 10)] = (h_dot[i] / v_s).tanh();
+        y[(i, 11)] = h_dot[i];
+    }
+    Ok(y)
+}
+
+/// The identification's settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IdentifyOptions {
+    /// A direction of π is identifiable when its pivot in the column-scaled regressor's
+    /// pivoted QR is at least this fraction of the first (default 1e-6: a parameter that moves
+    /// the forces a millionth as much as the strongest is not told apart from the others).
+    pub rank_tolerance: f64,
+    /// The weight of the prior (the mechanism given) in the consistent fit, as the inverse
+    /// square of its relative standard deviation: 1 (the default) believes each parameter to
+    /// within its own size (100 %), so the run decides every combination it determines better
+    /// than that, and the prior what the run cannot (a parameter absorbed into another, or one
+    /// the run barely moves). The data's residuals are weighted by each leg's noise, so both
+    /// terms count in units of χ².
+    pub prior_weight: f64,
+}
+
+impl Default for IdentifyOptions {
+    fn default() -> Self {
+        Self {
+            rank_tolerance: 1e-6,
+            prior_weight: 1.0,
+        }
+    }
+}
+
+/// One identifiable combination of parameters: π[pivot] + Σ c π[k], and its estimate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BaseParameter {
+    pub pivot: usize,
+    /// (k, c) of the unidentifiable parameters it absorbs (|c| > 1e-12).
+    pub combination: Vec<(usize, f64)>,
+    /// The weighted least-squares estimate, and its standard deviation.
+    pub estimate: f64,
+    pub std: f64,
+}
+
+impl BaseParameter {
+    /// Its value for a full parameter vector π.
+    pub fn value(&self, pi: &Parameters) -> f64 {
+        pi[self.pivot]
+            + self
+                .combination
+                .iter()
+                .map(|&(k, c)| c * pi[k])
+                .sum::<f64>()
+    }
+
+    /// In words: "platform.mass_kg + 0.5 link.mass_kg".
+    pub fn describe(&self) -> String {
+        let mut s = PARAMETERS[self.pivot].0.to_owned();
+        for &(k, c) in &self.combination {
+            let sign = if c < 0.0 { '−' } else { '+' };
+            s += &format!(" {sign} {:.6} {}", c.abs(), PARAMETERS[k].0);
+        }
+        s
+    }
+}
+
+/// What an identification found.
+#[derive(Clone, Debug)]
+pub struct Identification {
+    /// The prior with the identified parameters: physically consistent, validated.
+    pub mechanism: Mechanism,
+    pub prior: Parameters,
+    pub identified: Parameters,
+    pub base: Vec<BaseParameter>,
+    /// Parameters that are no base parameter's pivot (each absorbed into one, or not seen).
+    pub unidentifiable: Vec<usize>,
+    /// Of the column-scaled base regressor (σ_max / σ_min).
+    pub condition_number: f64,
+    /// Samples used (those a half window from either end of the run).
+    pub samples: usize,
+    /// Each leg's residual standard deviation from the first, unweighted fit (its weight is the
+    /// inverse).
+    pub leg_sigma_n: Vector3<f64>,
+    /// The residual's RMS per leg with the prior, with the base estimates (the least-squares
+    /// optimum), and with the identified mechanism.
+    pub residual_rms_prior_n: Vector3<f64>,
+    pub residual_rms_base_n: Vector3<f64>,
+    pub residual_rms_identified_n: Vector3<f64>,
+    /// Whether the least-squares optimum (with the unidentifiable parameters at the prior's)
+    /// was already physically consistent; when not, the identified mechanism is the consistent
+    /// one nearest to it in the fit's metric.
+    pub optimum_consistent: bool,
+    /// Parameters the consistent fit left at (within twice) their floor, a thousandth of the
+    /// prior's: the run, through the combinations it determines, pulls them toward zero.
+    pub at_floor: Vec<usize>,
+    /// Whether the platform's inertia had to be made positive definite (its eigenvalues raised
+    /// to a thousandth of the prior's largest moment) after the bounded fit.
+    pub inertia_raised: bool,
+}
+
+/// The floor of each mass and of the link's moment in the consistent fit, as a fraction of the
+/// prior's.
+pub const FLOOR: f64 = 1e-3;
+
+/// Why a run cannot identify the parameters.
+#[derive(Debug, thiserror::Error)]
+pub enum IdentifyError {
+    #[error("the run has no measured forces (tau1..tau3): the parameters are identified from them")]
+    NoForces,
+    #[error(
+        "only {usable} samples are a half smoothing window ({half_window_secs} s) from the run's \
+         ends; the identification needs at least {needed}"
+    )]
+    TooFew {
+        usable: usize,
+        needed: usize,
+        half_window_secs: f64,
+    },
+    #[error("{place} (t = {t_secs} s): {error}")]
+    Regressor {
+        place: String,
+        t_secs: f64,
+        error: DynamicsError,
+    },
+    #[error("the measured forces do not move with any parameter: the regressor is zero")]
+    NothingSeen,
+    #[error("the identified mechanism is refused: {0}")]
+    Mechanism(#[from] MechanismError),
+}
+
+/// The rows a half window from either end.
+fn usable(replay: &Replay) -> &[ReplayRow] {
+    let rows = &replay.rows;
+    let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+        return rows;
+    };
+    let half = 0.5 * replay.window_secs;
+    let (t0, t1) = (first.motion.t + half, last.motion.t - half);
+    let a = rows.partition_point(|r| r.motion.t < t0);
+    let b = rows.partition_point(|r| r.motion.t <= t1);
+    &rows[a..b.max(a)]
+}
+
+/// The upper-triangular factor of [W | τ] (13 × 13), by blocks of rows (memory independent of
+/// the run's length).
+struct Triangular {
+    r: DMatrix<f64>,
+    block: Vec<f64>,
+    rows: usize,
+}
+
+const AUGMENTED: usize = PARAMETER_COUNT + 1;
+const BLOCK_ROWS: usize = 192;
+
+impl Triangular {
+    fn new() -> Self {
+        Self {
+            r: DMatrix::zeros(AUGMENTED, AUGMENTED),
+            block: Vec::with_capacity(BLOCK_ROWS * AUGMENTED),
+            rows: 0,
+        }
+    }
+
+    fn push(&mut self, y: &[f64; PARAMETER_COUNT], tau: f64) {
+        self.block.extend_from_slice(y);
+        self.block.push(tau);
+        self.rows += 1;
+        if self.block.len() == BLOCK_ROWS * AUGMENTED {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        let n = self.block.len() / AUGMENTED;
+        if n == 0 {
+            return;
+        }
+        let stacked = DMatrix::from_fn(AUGMENTED + n, AUGMENTED, |i, j| {
+            if i < AUGMENTED {
+                self.r[(i, j)]
+            } else {
+                self.block[(i - AUGMENTED) * AUGMENTED + j]
+            }
+        });
+        self.r = stacked.qr().r().rows(0, AUGMENTED).into_owned();
+        self.block.clear();
+    }
+
+    /// R (12 × 12), z = Qᵀ τ and the residual's square outside R's range.
+    fn finish(mut self) -> (DMatrix<f64>, DVector<f64>, f64) {
+        self.flush();
+        let p = PARAMETER_COUNT;
+        let r = self.r.view((0, 0), (p, p)).into_owned();
+        let z = self.r.view((0, p), (p, 1)).column(0).into_owned();
+        (r, z, self.r[(p, p)].powi(2))
+    }
+}
+
+/// Pivoted QR by largest remaining column norm (Businger–Golub), by modified Gram–Schmidt with
+/// reorthogonalisation: nalgebra's `ColPivQR` pivots on the largest single entry instead, which
+/// does not reveal the rank reliably. Returns the column order, the orthonormal columns and R.
+fn pivoted_qr(a: &DMatrix<f64>) -> (Vec<usize>, DMatrix<f64>, DMatrix<f64>) {
+    let (m, n) = a.shape();
+    let mut cols: Vec<DVector<f64>> = (0..n).map(|j| a.column(j).into_owned()).collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut q = DMatrix::zeros(m, n.min(m));
+    let mut r = DMatrix::zeros(n.min(m), n);
+    for k in 0..n.min(m) {
+        let best = (k..n)
+            .max_by(|&x, &y| cols[x].norm().total_cmp(&cols[y].norm()))
+            .unwrap_or(k);
+        cols.swap(k, best);
+        order.swap(k, best);
+        // R's columns follow the order too.
+        for i in 0..k {
+            let (a, b) = (r[(i, k)], r[(i, best)]);
+            r[(i, k)] = b;
+            r[(i, best)] = a;
+        }
+        let norm = cols[k].norm();
+        r[(k, k)] = norm;
+        if norm == 0.0 {
+            continue;
+        }
+        let qk = &cols[k] / norm;
+        for j in k + 1..n {
+            for _ in 0..2 {
+                let c = qk.dot(&cols[j]);
+                r[(k, j)] += c;
+                cols[j] -= &qk * c;
+            }
+        }
+        q.set_column(k, &qk);
+    }
+    (order, q, r)
+}
+
+/// Which parameter names a base parameter when several could: the first in this order that
+/// adds a direction the ones before it do not span. The link's mass comes last: it acts as half
+/// a point mass at each end of the link plus a moment about the revolute axis, so where it
+/// combines it is the one absorbed ("platform.mass_kg + 1.5 link.mass_kg").
+pub const NAMING_ORDER: [usize; PARAMETER_COUNT] = [0, 1, 2, 3, 4, 5, 6, 8, 9, 10, 11, 7];
+
+/// The base parameters in [`NAMING_ORDER`], then the others: Gram–Schmidt over the
+/// unit-norm columns of `a` in that order, keeping a column whose part outside the span of those
+/// kept is at least `tolerance`. `None` unless it keeps exactly `rank` (the pivoted QR's rank),
+/// so that naming never changes what is identifiable.
+fn named_order(a: &DMatrix<f64>, rank: usize, tolerance: f64) -> Option<Vec<usize>> {
+    let mut basis: Vec<DVector<f64>> = Vec::new();
+    let (mut kept, mut rest) = (Vec::new(), Vec::new());
+    for &k in &NAMING_ORDER {
+        let mut v = a.column(k).into_owned();
+        let norm = v.norm();
+        for _ in 0..2 {
+            for q in &basis {
+                let c = q.dot(&v);
+                v -= q * c;
+            }
+        }
+        if norm > 0.0 && v.norm() > tolerance * norm {
+            basis.push(&v / v.norm());
+            kept.push(k);
+        } else {
+            rest.push(k);
+        }
+    }
+    (kept.len() == rank).then(|| kept.into_iter().chain(rest).collect())
+}
+
+/// The weighted regressor rows of `rows`, and their forces, triangularised.
+fn accumulate(
+    mech: &Mechanism,
+    rows: &[ReplayRow],
+    weights: &Vector3<f64>,
+) -> Result<Triangular, IdentifyError> {
+    let mut acc = Triangular::new();
+    for row in rows {
+        let y = row_regressor(mech, row)?;
+        let tau = row.measured_forces_n.ok_or(IdentifyError::NoForces)?;
+        for i in 0..3 {
+            let w = weights[i];
+            let yi: [f64; PARAMETER_COUNT] = std::array::from_fn(|k| y[(i, k)] * w);
+            acc.push(&yi, tau[i] * w);
+        }
+    }
+    Ok(acc)
+}
+
+fn row_regressor(mech: &Mechanism, row: &ReplayRow) -> Result<Regressor, IdentifyError> {
+    let m = &row.motion;
+    regressor(
+        mech,
+        Pose::new(m.alpha, m.beta, m.z),
+        &row.q_dot,
+        &row.q_ddot,
+    )
+    .map_err(|error| IdentifyError::Regressor {
+        place: format!("sample at t = {}", m.t),
+        t_secs: m.t,
+        error,
+    })
+}
+
+/// The residual's RMS per leg for parameters π.
+fn residual_rms(
+    mech: &Mechanism,
+    rows: &[ReplayRow],
+    pi: &Parameters,
+) -> Result<Vector3<f64>, IdentifyError> {
+    let mut sum = Vector3::zeros();
+    for row in rows {
+        let y = row_regressor(mech, row)?;
+        let tau = row.measured_forces_n.ok_or(IdentifyError::NoForces)?;
+        sum += (tau - y * pi).map(|r| r * r);
+    }
+    Ok((sum / rows.len().max(1) as f64).map(f64::sqrt))
+}
+
+/// The platform's inertia tensor of π.
+fn inertia_of(pi: &Parameters) -> Matrix3<f64> {
+    #[rustfmt::skip]
+    let i = Matrix3::new(
+        pi[1], pi[2], pi[3],
+        pi[2], pi[4], pi[5],
+        pi[3], pi[5], pi[6],
+    );
+    i
+}
+
+/// Whether π is physically consistent: masses and the link's moment positive, the platform's
+/// inertia positive definite, friction not negative.
+pub fn is_consistent(pi: &Parameters) -> bool {
+    [0, 7, 8, 9].iter().all(|&k| pi[k] > 0.0)
+        && pi[10] >= 0.0
+        && pi[11] >= 0.0
+        && inertia_of(pi).cholesky().is_some()
+}
+
+/// The convex fit min ‖A π − c‖² subject to π ≥ `lower` (masses and the link's moment above
+/// their floors, friction not negative; `NEG_INFINITY` for the inertia's entries), by a primal
+/// active-set method (twelve unknowns, exact in finitely many steps). A stacks the weighted data
+/// (R, z) over the prior's rows √μ (π − π₀) / s; each subproblem is solved by QR of A's free
+/// columns, not by normal equations, whose condition is A's squared. `fixed` entries are held
+/// at `start`'s values.
+fn bounded_fit(
+    a: &DMatrix<f64>,
+    c: &DVector<f64>,
+    lower: &Parameters,
+    fixed: &[bool; PARAMETER_COUNT],
+    start: &Parameters,
+) -> Parameters {
+    let p = PARAMETER_COUNT;
+    // A feasible start.
+    let mut x = Parameters::from_fn(|k, _| start[k].max(lower[k]));
+    let mut active: Vec<bool> = (0..p).map(|k| !fixed[k] && x[k] <= lower[k]).collect();
+    for _ in 0..10 * p {
+        let free: Vec<usize> = (0..p).filter(|&k| !fixed[k] && !active[k]).collect();
+        // The minimiser over the free entries with the others held.
+        let mut y = x;
+        if !free.is_empty() {
+            let held = DVector::from_fn(c.len(), |i, _| {
+                (0..p)
+                    .filter(|k| !free.contains(k))
+                    .map(|k| a[(i, k)] * x[k])
+                    .sum::<f64>()
+            });
+            let af = DMatrix::from_fn(a.nrows(), free.len(), |i, j| a[(i, free[j])]);
+            let rhs = c - held;
+            let qr = af.qr();
+            let mut qtb = rhs.clone();
+            qr.q_tr_mul(&mut qtb);
+            let top = qtb.rows(0, free.len()).into_owned();
+            if let Some(sol) = qr.r().solve_upper_triangular(&top) {
+                for (i, &k) in free.iter().enumerate() {
+                    y[k] = sol[i];
+                }
+            }
+        }
+        // Step toward it as far as the bounds allow.
+        let mut alpha = 1.0;
+        let mut blocking = None;
+        for &k in &free {
+            if y[k] < lower[k] && y[k] < x[k] {
+                let t = (x[k] - lower[k]) / (x[k] - y[k]);
+                if t < alpha {
+                    alpha = t;
+                    blocking = Some(k);
+                }
+            }
+        }
+        x += (y - x) * alpha;
+        if let Some(k) = blocking {
+            x[k] = lower[k];
+            active[k] = true;
+            continue;
+        }
+        // At the free minimiser: release the bound whose multiplier is most negative.
+        let pv = DVector::from_column_slice(x.as_slice());
+        let gradient = a.tr_mul(&(a * &pv - c));
+        let release = (0..p)
+            .filter(|&k| active[k] && gradient[k] < 0.0)
+            .min_by(|&i, &j| gradient[i].total_cmp(&gradient[j]));
+        match release {
+            Some(k) => active[k] = false,
+            None => break,
+        }
+    }
+    x
+}
+
+/// Identifies π from a replayed run with measured forces, starting from (and regularised
+/// toward) `prior`'s parameters.
+pub fn identify(
+    prior: &Mechanism,
+    replay: &Replay,
+    options: &IdentifyOptions,
+) -> Result<Identification, IdentifyError> {
+    if replay
+        .rows
+        .first()
+        .is_none_or(|r| r.measured_forces_n.is_none())
+    {
+        return Err(IdentifyError::NoForces);
+    }
+    let rows = usable(replay);
+    let needed = PARAMETER_COUNT + 1;
+    if rows.len() < needed {
+        return Err(IdentifyError::TooFew {
+            usable: rows.len(),
+            needed,
+            half_window_secs: 0.5 * replay.window_secs,
+        });
+    }
+    let p = PARAMETER_COUNT;
+    let pi_prior = parameters(prior);
+
+    // 1. Unweighted: the base parameters and a first estimate, for each leg's noise.
+    let (r0, z0, _) = accumulate(prior, rows, &Vector3::repeat(1.0))?.finish();
+    let scales = Parameters::from_fn(|k, _| r0.column(k).norm());
+    if scales.amax() == 0.0 {
+        return Err(IdentifyError::NothingSeen);
+    }
+    let scaled = scale_columns(&r0, &scales);
+    let (pivoted, _, rp) = pivoted_qr(&scaled);
+    let rank = (0..p)
+        .take_while(|&k| rp[(k, k)] > options.rank_tolerance * rp[(0, 0)])
+        .count();
+    let order = named_order(&scaled, rank, options.rank_tolerance).unwrap_or(pivoted);
+    let base_of = |r: &DMatrix<f64>, z: &DVector<f64>| solve_base(r, z, &scales, &order, rank);
+    let first = base_of(&r0, &z0);
+    let with_base =
+        |beta: &DVector<f64>| full_parameters(beta, &pi_prior, &first.k, &order, rank, &scales);
+    let leg_sigma =
+        residual_rms(prior, rows, &with_base(&first.beta))?.map(|s| if s > 0.0 { s } else { 1.0 });
+
+    // 2. Weighted by each leg's noise: the estimates and their covariance.
+    let weights = leg_sigma.map(f64::recip);
+    let (rw, zw, outside) = accumulate(prior, rows, &weights)?.finish();
+    let fit = base_of(&rw, &zw);
+    let dof = (3 * rows.len()).saturating_sub(rank).max(1) as f64;
+    let sigma2 = (outside + fit.residual_in_range) / dof;
+    let base: Vec<BaseParameter> = (0..rank)
+        .map(|b| {
+            let pivot = order[b];
+            let combination = (rank..p)
+                .map(|d| {
+                    (
+                        order[d],
+                        fit.k[(b, d - rank)] * scales[order[d]] / scales[pivot],
+                    )
+                })
+                .filter(|&(_, c)| c.abs() > 1e-12)
+                .collect();
+            BaseParameter {
+                pivot,
+                combination,
+                estimate: fit.beta[b],
+                std: (sigma2 * fit.covariance[(b, b)]).sqrt(),
+            }
+        })
+        .collect();
+    let optimum = full_parameters(&fit.beta, &pi_prior, &fit.k, &order, rank, &scales);
+    let optimum_consistent = is_consistent(&optimum);
+
+    // 3. The consistent parameters nearest the optimum, the prior deciding what the run
+    // cannot: prior deviations are measured against the prior's own size, or where that is
+    // zero against a size of its kind.
+    let rms_tau = rows
+        .iter()
+        .filter_map(|r| r.measured_forces_n)
+        .map(|t| t.norm_squared() / 3.0)
+        .sum::<f64>()
+        .sqrt()
+        / (rows.len() as f64).sqrt();
+    let rms_rate = rows
+        .iter()
+        .map(|r| Vector3::new(r.motion.hd1, r.motion.hd2, r.motion.hd3).norm_squared() / 3.0)
+        .sum::<f64>()
+        .sqrt()
+        / (rows.len() as f64).sqrt();
+    let inertia_size = pi_prior[1].max(pi_prior[4]).max(pi_prior[6]);
+    let kind = Parameters::from([
+        pi_prior[0],
+        inertia_size,
+        inertia_size,
+        inertia_size,
+        inertia_size,
+        inertia_size,
+        inertia_size,
+        pi_prior[7],
+        pi_prior[8],
+        pi_prior[9],
+        rms_tau.max(1e-9),
+        (rms_tau / rms_rate.max(1e-9)).max(1e-9),
+    ]);
+    let prior_scales = Parameters::from_fn(|k, _| {
+        if pi_prior[k].abs() > 0.0 {
+            pi_prior[k].abs()
+        } else {
+            kind[k]
+        }
+    });
+    let mu = options.prior_weight;
+    let start = if optimum_consistent {
+        optimum
+    } else {
+        pi_prior
+    };
+    // Masses and the link's moment stay above a thousandth of the prior's (the file must have
+    // them positive, and a fit that ends there says so: `at_floor`), friction not negative.
+    let lower = Parameters::from_fn(|k, _| match k {
+        0 | 7 | 8 | 9 => FLOOR * pi_prior[k],
+        10 | 11 => 0.0,
+        _ => f64::NEG_INFINITY,
+    });
+    let rows_a = DMatrix::from_fn(2 * p, p, |i, j| {
+        if i < p {
+            rw[(i, j)]
+        } else if i - p == j {
+            mu.sqrt() / prior_scales[j]
+        } else {
+            0.0
+        }
+    });
+    let rows_c = DVector::from_fn(2 * p, |i, _| {
+        if i < p {
+            zw[i]
+        } else {
+            mu.sqrt() / prior_scales[i - p] * pi_prior[i - p]
+        }
+    });
+    let mut identified = bounded_fit(&rows_a, &rows_c, &lower, &[false; PARAMETER_COUNT], &start);
+    // The platform's inertia positive definite: where the bounded fit's is not, its eigenvalues
+    // are raised to a floor and the other parameters fitted again with it held.
+    let inertia_raised = inertia_of(&identified).cholesky().is_none();
+    if inertia_raised {
+        let floor = FLOOR * inertia_size;
+        let eig = inertia_of(&identified).symmetric_eigen();
+        let clipped = eig.eigenvectors
+            * Matrix3::from_diagonal(&eig.eigenvalues.map(|v| v.max(floor)))
+            * eig.eigenvectors.transpose();
+        for (k, (i, j)) in [
+            (1, (0, 0)),
+            (2, (0, 1)),
+            (3, (0, 2)),
+            (4, (1, 1)),
+            (5, (1, 2)),
+            (6, (2, 2)),
+        ] {
+            identified[k] = clipped[(i, j)];
+        }
+        let mut fixed = [false; PARAMETER_COUNT];
+        fixed[1..7].iter_mut().for_each(|f| *f = true);
+        identified = bounded_fit(&rows_a, &rows_c, &lower, &fixed, &identified);
+    }
+    let floors = lower;
+    let at_floor = (0..p)
+        .filter(|&k| floors[k] > 0.0 && identified[k] < 2.0 * floors[k])
+        .collect();
+    let mechanism = with_parameters(prior, &identified).validated("the identified mechanism")?;
+    Ok(Identification {
+        residual_rms_prior_n: residual_rms(prior, rows, &pi_prior)?,
+        residual_rms_base_n: residual_rms(prior, rows, &optimum)?,
+        residual_rms_identified_n: residual_rms(prior, rows, &identified)?,
+        mechanism,
+        prior: pi_prior,
+        identified,
+        unidentifiable: order[rank..].to_vec(),
+        condition_number: fit.condition_number,
+        samples: rows.len(),
+        leg_sigma_n: leg_sigma,
+        base,
+        optimum_consistent,
+        at_floor,
+        inertia_raised,
+    })
+}
+
+fn scale_columns(r: &DMatrix<f64>, scales: &Parameters) -> DMatrix<f64> {
+    DMatrix::from_fn(r.nrows(), r.ncols(), |i, j| {
+        if scales[j] > 0.0 {
+            r[(i, j)] / scales[j]
+        } else {
+            0.0
+        }
+    })
+}
+
+/// The base least-squares solution in physical units.
+struct BaseFit {
+    /// β (physical units, in pivot order).
+    beta: DVector<f64>,
+    /// K = R₁₁⁻¹ R₁₂ of the scaled problem (rank × (P − rank)).
+    k: DMatrix<f64>,
+    /// cov(β) / σ² in physical units.
+    covariance: DMatrix<f64>,
+    /// ‖z‖² − ‖Q_Bᵀ z‖²: the residual inside R's range.
+    residual_in_range: f64,
+    condition_number: f64,
+}
+
+fn solve_base(
+    r: &DMatrix<f64>,
+    z: &DVector<f64>,
+    scales: &Parameters,
+    order: &[usize],
+    rank: usize,
+) -> BaseFit {
+    let p = PARAMETER_COUNT;
+    let scaled = scale_columns(r, scales);
+    // The same order as the unweighted factorisation: refactor with the columns permuted.
+    let permuted = DMatrix::from_fn(p, p, |i, j| scaled[(i, order[j])]);
+    let qr = permuted.qr();
+    let (q, rr) = (qr.q(), qr.r());
+    let r11 = rr.view((0, 0), (rank, rank)).into_owned();
+    let r12 = rr.view((0, rank), (rank, p - rank)).into_owned();
+    let qz = q.columns(0, rank).tr_mul(z);
+    let inverse = r11
+        .clone()
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::zeros(rank, rank));
+    let beta_scaled = &inverse * &qz;
+    let k = &inverse * r12;
+    let cov_scaled = &inverse * inverse.transpose();
+    let beta = DVector::from_fn(rank, |b, _| beta_scaled[b] / scales[order[b]]);
+    let covariance = DMatrix::from_fn(rank, rank, |a, b| {
+        cov_scaled[(a, b)] / (scales[order[a]] * scales[order[b]])
+    });
+    let sv = r11.singular_values();
+    let condition_number = sv.max() / sv.min();
+    BaseFit {
+        beta,
+        k,
+        covariance,
+        residual_in_range: (z.norm_squared() - qz.norm_squared()).max(0.0),
+        condition_number,
+    }
+}
+
+/// π with its unidentifiable parameters at the prior's and its base ones making β.
+fn full_parameters(
+    beta: &DVector<f64>,
+    prior: &Parameters,
+    k: &DMatrix<f64>,
+    order: &[usize],
+    rank: usize,
+    scales: &Parameters,
+) -> Parameters {
+    let mut pi = *prior;
+    for b in 0..rank {
+        let pivot = order[b];
+        let absorbed: f64 = (rank..PARAMETER_COUNT)
+            .map(|d| k[(b, d - rank)] * scales[order[d]] / scales[pivot] * prior[order[d]])
+            .sum();
+        pi[pivot] = beta[b] - absorbed;
+    }
+    pi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pivoted QR reproduces its matrix, is orthonormal, and puts a dependent column last.
+    #[test]
+    fn pivoted_qr_reveals_a_dependent_column() {
+        let a = DMatrix::from_row_slice(
+            5,
+            4,
+            &[
+                1.0, 2.0, 3.0, 0.5, 0.0, 1.0, 1.0, 0.2, 2.0, 0.0, 2.0, 0.1, 1.0, 1.0, 2.0, 0.9,
+                3.0, 1.0, 4.0, 0.3,
+            ],
+        );
+        // Column 2 = column 0 + column 1.
+        let (order, q, r) = pivoted_qr(&a);
+        let permuted = DMatrix::from_fn(5, 4, |i, j| a[(i, order[j])]);
+        assert!((&q * &r - permuted).amax() < 1e-13);
+        // The columns of the rank are orthonormal (the fourth is rounding's direction).
+        let q3 = q.columns(0, 3);
+        assert!((q3.transpose() * q3 - DMatrix::identity(3, 3)).amax() < 1e-14);
+        assert!(r[(3, 3)].abs() < 1e-13 * r[(0, 0)], "{r}");
+        assert!(r[(2, 2)] > 1e-3);
+    }
+}
+
+/// A base parameter as reported (`identify --json`, Python's `identify`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct BaseReport {
+    /// "platform.mass_kg + 1.500000 link.mass_kg".
+    pub combination: String,
+    /// The parameter it is named by, and the (parameter, coefficient) pairs it absorbs.
+    pub pivot: &'static str,
+    pub absorbs: Vec<(&'static str, f64)>,
+    pub unit: &'static str,
+    pub estimate: f64,
+    pub std: f64,
+    /// Its value with the prior's parameters, and with the identified mechanism's.
+    pub prior: f64,
+    pub identified: f64,
+}
+
+/// What `identify` reports: the same content from the command line and from Python.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct IdentifyReport {
+    pub samples: usize,
+    pub base: Vec<BaseReport>,
+    pub unidentifiable: Vec<&'static str>,
+    pub condition_number: f64,
+    pub leg_sigma_n: [f64; 3],
+    pub residual_rms_prior_n: [f64; 3],
+    pub residual_rms_base_n: [f64; 3],
+    pub residual_rms_identified_n: [f64; 3],
+    pub optimum_consistent: bool,
+    pub at_floor: Vec<&'static str>,
+    pub inertia_raised: bool,
+    /// Every parameter by its name: the prior's value and the identified one.
+    pub prior: std::collections::BTreeMap<&'static str, f64>,
+    pub identified: std::collections::BTreeMap<&'static str, f64>,
+}
+
+impl Identification {
+    /// The report of this identification.
+    pub fn report(&self) -> IdentifyReport {
+        let name = |k: usize| PARAMETERS[k].0;
+        let by_name = |pi: &Parameters| (0..PARAMETER_COUNT).map(|k| (name(k), pi[k])).collect();
+        let arr = |v: &Vector3<f64>| [v.x, v.y, v.z];
+        IdentifyReport {
+            samples: self.samples,
+            base: self
+                .base
+                .iter()
+                .map(|b| BaseReport {
+                    combination: b.describe(),
+                    pivot: name(b.pivot),
+                    absorbs: b.combination.iter().map(|&(k, c)| (name(k), c)).collect(),
+                    unit: PARAMETERS[b.pivot].1,
+                    estimate: b.estimate,
+                    std: b.std,
+                    prior: b.value(&self.prior),
+                    identified: b.value(&self.identified),
+                })
+                .collect(),
+            unidentifiable: self.unidentifiable.iter().map(|&k| name(k)).collect(),
+            condition_number: self.condition_number,
+            leg_sigma_n: arr(&self.leg_sigma_n),
+            residual_rms_prior_n: arr(&self.residual_rms_prior_n),
+            residual_rms_base_n: arr(&self.residual_rms_base_n),
+            residual_rms_identified_n: arr(&self.residual_rms_identified_n),
+            optimum_consistent: self.optimum_consistent,
+            at_floor: self.at_floor.iter().map(|&k| name(k)).collect(),
+            inertia_raised: self.inertia_raised,
+            prior: by_name(&self.prior),
+            identified: by_name(&self.identified),
+        }
+    }
+}
