@@ -31,9 +31,11 @@ from ._prsviz import (
     crosstalk_map,
     design_indices,
     export,
+    identify,
     mjcf,
     pose,
     render,
+    replay,
     simulate,
     sweep,
 )
@@ -48,9 +50,11 @@ __all__ = [
     "crosstalk_map",
     "design_indices",
     "export",
+    "identify",
     "mjcf",
     "pose",
     "render",
+    "replay",
     "simulate",
     "sweep",
 ]

@@ -17,9 +17,11 @@ __all__ = [
     "crosstalk_map",
     "design_indices",
     "export",
+    "identify",
     "mjcf",
     "pose",
     "render",
+    "replay",
     "simulate",
     "sweep",
 ]
@@ -233,3 +235,41 @@ def crosstalk_map(
 def mjcf(mech: Mechanism, timestep: _Real = 0.0001) -> str:
     """The mechanism as a MuJoCo model (MJCF text), as ``prsviz mjcf`` writes it (timestep
     default 1e-4 s)."""
+
+def replay(
+    mech: Mechanism,
+    t: _Reals,
+    h: npt.ArrayLike,
+    *,
+    tau: Optional[npt.ArrayLike] = None,
+    href: Optional[npt.ArrayLike] = None,
+    window: Optional[_Real] = None,
+    degree: int = 3,
+) -> dict[str, npt.NDArray[np.float64]]:
+    """A measured run replayed on the model, as ``prsviz replay`` writes it: ``t`` (N,) s,
+    strictly increasing; ``h`` (N, 3) measured slider travels (m); ``tau`` (N, 3) measured
+    forces (N) and ``href`` (N, 3) commanded travels (m) where there are. Returns a dict of (N,)
+    float64 arrays named by the replay CSV's header: ``export``'s columns of the measured motion
+    (its pose by forward kinematics, rates and accelerations by the smoothing differentiator of
+    ``window`` s, default 20 median spacings, and ``degree``, the model's forces ``tau1..3``,
+    the ICI), ``hm1..3``, and ``tau_meas1..3``, ``res1..3`` (with ``tau``) and ``href1..3``,
+    ``err1..3`` (with ``href``). ValueError names the sample (``sample[k]``) or the
+    parameter."""
+
+def identify(
+    mech: Mechanism,
+    t: _Reals,
+    h: npt.ArrayLike,
+    tau: npt.ArrayLike,
+    *,
+    window: Optional[_Real] = None,
+    degree: int = 3,
+) -> Tuple[Mechanism, dict[str, Any]]:
+    """The robot's masses, inertias and friction identified from a run with forces, ``mech``
+    the prior (its geometry, and the parameters to start from). Returns the identified
+    Mechanism (named "<prior> (identified)") and the report ``prsviz identify --json`` prints:
+    ``base`` (list of dicts: ``combination``, ``pivot``, ``absorbs``, ``unit``, ``estimate``,
+    ``std``, ``prior``, ``identified``), ``unidentifiable``, ``condition_number``,
+    ``leg_sigma_n``, ``residual_rms_prior_n``, ``residual_rms_base_n``,
+    ``residual_rms_identified_n``, ``optimum_consistent``, ``at_floor``, ``inertia_raised``,
+    ``samples``, and ``prior`` and ``identified`` dicts of every parameter."""

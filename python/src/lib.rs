@@ -697,6 +697,146 @@ fn export<'py>(
     )
 }
 
+/// A measured run from arrays: `t` (N,), `h` (N, 3), and optionally `tau`, `href` (N, 3).
+fn measured_run(
+    mech: &Mechanism,
+    t: &Bound<'_, PyAny>,
+    h: &Bound<'_, PyAny>,
+    tau: Option<&Bound<'_, PyAny>>,
+    href: Option<&Bound<'_, PyAny>>,
+) -> PyResult<prsviz_core::measured::MeasuredRun> {
+    let times = args::real_array("t", t)?;
+    if times.ndim() != 1 {
+        return Err(PyValueError::new_err(format!(
+            "t must be one-dimensional (N,), got shape {:?}",
+            times.shape()
+        )));
+    }
+    let n = times.len();
+    prsviz_core::limits::check(
+        "t's samples",
+        n as u64,
+        prsviz_core::measured::MAX_RUN_SAMPLES,
+    )
+    .map_err(value_error)?;
+    let legs = |name: &str, v: &Bound<'_, PyAny>| -> PyResult<Vec<nalgebra::Vector3<f64>>> {
+        let a = args::real_array(name, v)?;
+        if a.shape() != [n, 3] {
+            return Err(PyValueError::new_err(format!(
+                "{name} must have shape ({n}, 3) (a row of three legs per time in t), got {:?}",
+                a.shape()
+            )));
+        }
+        Ok((0..n)
+            .map(|k| nalgebra::Vector3::new(a[[k, 0]], a[[k, 1]], a[[k, 2]]))
+            .collect())
+    };
+    let tau = tau.filter(|v| !v.is_none());
+    let href = href.filter(|v| !v.is_none());
+    prsviz_core::measured::MeasuredRun::from_arrays(
+        "sample",
+        times.iter().copied().collect(),
+        legs("h", h)?,
+        tau.map(|v| legs("tau", v)).transpose()?,
+        href.map(|v| legs("href", v)).transpose()?,
+        mech,
+    )
+    .map_err(value_error)
+}
+
+/// The smoothing of `window` (s) and `degree`.
+fn smoothing(
+    window: Option<&Bound<'_, PyAny>>,
+    degree: Option<&Bound<'_, PyAny>>,
+) -> PyResult<prsviz_core::measured::replay::ReplayOptions> {
+    let smoothing = prsviz_core::measured::smooth::LocalPolynomial {
+        window_secs: args::real_opt("window", window)?,
+        degree: args::count_opt("degree", degree)?.unwrap_or(3) as usize,
+    };
+    smoothing
+        .validate()
+        .map_err(|e| PyValueError::new_err(format!("window/degree: {e}")))?;
+    Ok(prsviz_core::measured::replay::ReplayOptions {
+        smoothing,
+        ..Default::default()
+    })
+}
+
+/// A measured run replayed on the model, as `prsviz replay` writes it: a dict of float64
+/// arrays named by its CSV header (docs/measured-data.md).
+#[pyfunction]
+#[pyo3(signature = (mech, t, h, *, tau=None, href=None, window=None, degree=None),
+    text_signature = "(mech, t, h, *, tau=None, href=None, window=None, degree=3)")]
+#[allow(clippy::too_many_arguments)]
+fn replay<'py>(
+    py: Python<'py>,
+    mech: &Bound<'py, PyAny>,
+    t: &Bound<'py, PyAny>,
+    h: &Bound<'py, PyAny>,
+    tau: Option<&Bound<'py, PyAny>>,
+    href: Option<&Bound<'py, PyAny>>,
+    window: Option<&Bound<'py, PyAny>>,
+    degree: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mech = mechanism(mech)?;
+    let m = &mech.get().inner;
+    let options = smoothing(window, degree)?;
+    let run = measured_run(m, t, h, tau, href)?;
+    let replayed = compute(py, || {
+        prsviz_core::measured::replay::replay(m, &run, &options)
+    })?
+    .map_err(value_error)?;
+    let header = replayed.header();
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(replayed.rows.len()); header.len()];
+    for row in &replayed.rows {
+        for (c, v) in cols
+            .iter_mut()
+            .zip(prsviz_core::measured::replay::Replay::values(row))
+        {
+            c.push(v);
+        }
+    }
+    let out = PyDict::new(py);
+    for (name, values) in header.iter().zip(cols) {
+        out.set_item(name, PyArray1::from_vec(py, values))?;
+    }
+    Ok(out)
+}
+
+/// The robot's masses, inertias and friction identified from a run with forces, starting
+/// from `mech`: the identified Mechanism and the report `prsviz identify --json` prints.
+#[pyfunction]
+#[pyo3(signature = (mech, t, h, tau, *, window=None, degree=None),
+    text_signature = "(mech, t, h, tau, *, window=None, degree=3)")]
+fn identify<'py>(
+    py: Python<'py>,
+    mech: &Bound<'py, PyAny>,
+    t: &Bound<'py, PyAny>,
+    h: &Bound<'py, PyAny>,
+    tau: &Bound<'py, PyAny>,
+    window: Option<&Bound<'py, PyAny>>,
+    degree: Option<&Bound<'py, PyAny>>,
+) -> PyResult<(PyMechanism, Bound<'py, PyAny>)> {
+    let mech = mechanism(mech)?;
+    let m = &mech.get().inner;
+    let options = smoothing(window, degree)?;
+    let run = measured_run(m, t, h, Some(tau), None)?;
+    let id = compute(py, || -> anyhow::Result<_> {
+        let replayed = prsviz_core::measured::replay::replay(m, &run, &options)?;
+        Ok(prsviz_core::measured::identify::identify(
+            m,
+            &replayed,
+            &Default::default(),
+        )?)
+    })?
+    .map_err(value_error)?;
+    let report = serde_json::to_string(&id.report()).map_err(value_error)?;
+    let report = py.import("json")?.call_method1("loads", (report,))?;
+    let mut inner = id.mechanism;
+    inner.name = format!("{} (identified)", m.name);
+    Ok((PyMechanism { inner }, report))
+}
+
 /// Rows of N values as a dict of N float64 arrays, named by the CSV header `names`.
 fn columns<'py, const N: usize>(
     py: Python<'py>,
@@ -1493,6 +1633,8 @@ fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mjcf, m)?)?;
     m.add_function(wrap_pyfunction!(crosstalk, m)?)?;
     m.add_function(wrap_pyfunction!(crosstalk_map, m)?)?;
+    m.add_function(wrap_pyfunction!(replay, m)?)?;
+    m.add_function(wrap_pyfunction!(identify, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

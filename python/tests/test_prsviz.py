@@ -754,3 +754,58 @@ def test_decoupled_control_and_moves_are_the_cli():
         prsviz.crosstalk(m, rise_time=-1.0)
     with pytest.raises(ValueError, match="rise time"):
         prsviz.simulate(m, control="pd", kp=2000, kd=4, steps=[(1, 1e-3, 0.0, -0.01)])
+
+
+def test_replay_and_identify_are_the_command_lines(tmp_path):
+    """prsviz.replay of export's arrays is `prsviz replay` of export's CSV to the bit, and
+    prsviz.identify reports what `prsviz identify --json` does."""
+    data = tmp_path / "e.csv"
+    cli("export", "--trajectory", "figure-eight", "--samples", "1501", "--out", str(data))
+    header, rows = read_csv(data)
+    col = {name: column(rows, k) for k, name in enumerate(header)}
+    t = col["t"]
+    h = np.stack([col["h1"], col["h2"], col["h3"]], axis=1)
+    tau = np.stack([col["tau1"], col["tau2"], col["tau3"]], axis=1)
+    mech = prsviz.Mechanism.preset("paper")
+    out = tmp_path / "r.csv"
+    cli("replay", "--data", str(data), "--out", str(out))
+    r_header, r_rows = read_csv(out)
+    got = prsviz.replay(mech, t, h, tau=tau)
+    assert list(got) == r_header
+    for k, name in enumerate(r_header):
+        assert got[name].dtype == np.float64 and got[name].shape == (1501,)
+        assert np.array_equal(bits(got[name]), bits(column(r_rows, k))), name
+    assert "href1" not in got and "res1" in got
+    ident = tmp_path / "id.toml"
+    report = json.loads(
+        cli("identify", "--data", str(data), "--window", "0.006", "--json", "--out", str(ident)).stdout
+    )
+    identified, py_report = prsviz.identify(mech, t, h, tau, window=0.006)
+    assert py_report == report
+    assert identified.name == "paper (identified)"
+    assert identified.platform_mass_kg == report["identified"]["platform.mass_kg"]
+    assert prsviz.Mechanism.from_toml(ident).platform_mass_kg == identified.platform_mass_kg
+
+
+def test_replay_refuses_bad_arrays_by_name():
+    mech = prsviz.Mechanism.preset("paper")
+    t = np.arange(10) * 1e-3
+    h = np.full((10, 3), 0.05)
+    with pytest.raises(ValueError, match=r"h must have shape \(10, 3\)"):
+        prsviz.replay(mech, t, h[:9])
+    with pytest.raises(ValueError, match=r"t must be one-dimensional"):
+        prsviz.replay(mech, h, h)
+    bad = t.copy()
+    bad[4] = bad[3]
+    with pytest.raises(ValueError, match=r"sample\[4\]: time 0.003 s does not come after"):
+        prsviz.replay(mech, bad, h)
+    off = h.copy()
+    off[6, 1] = 0.5
+    with pytest.raises(ValueError, match=r"sample\[6\]: h2 = 0.5 m is off the rail"):
+        prsviz.replay(mech, t, off)
+    with pytest.raises(TypeError, match="h must be a real number or an array of them, not bool"):
+        prsviz.replay(mech, t, h > 0)
+    with pytest.raises(ValueError, match="degree must be 2 to 5"):
+        prsviz.replay(mech, t, h, degree=1)
+    with pytest.raises(ValueError, match="the run has no measured forces|tau must have shape"):
+        prsviz.identify(mech, t, h, h[:3])
