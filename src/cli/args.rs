@@ -96,6 +96,14 @@ pub enum Command {
     /// consistent mechanism (masses positive, inertia positive definite, friction not
     /// negative). docs/measured-data.md, "Identification".
     Identify(IdentifyArgs),
+    /// Write an excitation trajectory for identification: a finite Fourier series in α, β and z
+    /// from home back to home at rest, within the workspace, clear of singularity and of the
+    /// rails' ends, chosen to minimise the condition number of the stacked regressor.
+    ///
+    /// Run it on the robot, log the travels and forces, and give the log to `identify`. The file
+    /// is a trajectory file every command loads; it is checked as `check` does before it is
+    /// written. docs/measured-data.md, "Excitation".
+    Excite(ExciteArgs),
     /// Write the mechanism as a MuJoCo model (MJCF): the platform on a free joint, a slide and a
     /// hinge per leg, the spherical joints as `connect` equalities, force motors on the slides.
     ///
@@ -504,6 +512,30 @@ pub struct IdentifyArgs {
     pub json: bool,
     /// The prior: the mechanism whose geometry the run's robot has, and whose masses, inertias
     /// and friction the identification starts from and keeps where the run cannot tell.
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct ExciteArgs {
+    /// The period and duration (s).
+    #[arg(long, default_value = "10", value_parser = parse::seconds)]
+    pub duration: f64,
+    /// Harmonics per coordinate, 1 to 12.
+    #[arg(long, default_value_t = 4)]
+    pub harmonics: usize,
+    /// The largest tilt |α|, |β| from home (rad, or with `deg`).
+    #[arg(long, default_value = "15deg", value_parser = parse::angle, allow_hyphen_values = true)]
+    pub max_tilt: f64,
+    /// The largest heave |z − z_home| (m).
+    #[arg(long, default_value = "0.01", value_parser = parse::length, allow_hyphen_values = true)]
+    pub max_heave: f64,
+    /// The seed of the search's random starts (the same seed, the same trajectory).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output trajectory file (TOML; `-` for standard output).
+    #[arg(long)]
+    pub out: PathBuf,
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }

@@ -7,6 +7,7 @@ pub mod args;
 mod check;
 mod crosstalk;
 mod design;
+mod excite;
 pub mod export;
 mod identify;
 pub mod mjcf;
@@ -54,6 +55,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Crosstalk(a)) => crosstalk::CrosstalkConfig::resolve(&a)?.run(),
         Some(Command::Replay(a)) => replay::ReplayConfig::resolve(&a)?.run(),
         Some(Command::Identify(a)) => identify::IdentifyConfig::resolve(&a)?.run(),
+        Some(Command::Excite(a)) => excite::ExciteConfig::resolve(&a)?.run(),
         Some(Command::Mjcf(a)) => mjcf::MjcfConfig::resolve(&a)?.run(),
         Some(Command::Design(args::DesignCommand::Evaluate(a))) => {
             design::EvaluateConfig::resolve(&a)?.run()

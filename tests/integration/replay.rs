@@ -649,3 +649,107 @@ fn identify_writes_a_mechanism_every_command_loads() {
         "{err}"
     );
 }
+
+/// `excite`'s trajectory starts and ends at home at rest, passes `check`, stays within its
+/// limits, and conditions the regressor better than figure-eight (the same measure over 100
+/// samples of each); its closed-form rates are the trajectory file's.
+#[test]
+fn the_excitation_conditions_the_regressor_and_passes_check() {
+    use prsviz_core::measured::excite::{ExciteSettings, condition_number, excite};
+    use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
+    let mech = Mechanism::paper();
+    // A short search (debug builds are slow); `prsviz excite`'s default searches longer.
+    let settings = ExciteSettings {
+        samples: 100,
+        starts: 40,
+        polishes: 1,
+        iterations: 300,
+        ..Default::default()
+    };
+    let found = excite(&mech, &settings).unwrap();
+    assert_eq!(found.base.len(), 11);
+    let traj = TrajectoryFile::from_toml_str(&found.to_toml("paper"), "excite").unwrap();
+    prsviz_core::trajectory::check::validate(&mech, &traj, 0).unwrap();
+    let sample = |t: f64| {
+        let s = traj.sample(t);
+        (s.pose, s.q_dot, s.q_ddot)
+    };
+    for t in [0.0, settings.duration_secs] {
+        let (pose, qd, _) = sample(t);
+        assert!((pose.z_m - mech.geometry.home_z_m).abs() < 1e-15 && pose.alpha_rad.abs() < 1e-15);
+        assert!(qd.amax() < 1e-12, "{qd}");
+    }
+    let mut tilt = 0.0f64;
+    for k in 0..=1000 {
+        let t = settings.duration_secs * k as f64 / 1000.0;
+        let (pose, qd, qdd) = found.motion(t);
+        let (p2, qd2, qdd2) = sample(t);
+        assert!((pose.to_vector() - p2.to_vector()).amax() < 1e-13);
+        assert!(
+            (qd - qd2).amax() < 1e-9 && (qdd - qdd2).amax() < 1e-6,
+            "{t}: {qdd} vs {qdd2}"
+        );
+        tilt = tilt.max(pose.alpha_rad.abs()).max(pose.beta_rad.abs());
+    }
+    assert!(
+        tilt <= settings.max_tilt_rad + 1e-12,
+        "{}",
+        tilt.to_degrees()
+    );
+    let over = |f: &dyn Fn(f64) -> (prsviz_core::model::Pose, Vector3<f64>, Vector3<f64>),
+                d: f64| {
+        let samples: Vec<_> = (0..200).map(|k| f(d * k as f64 / 200.0)).collect();
+        condition_number(&mech, &samples).unwrap()
+    };
+    let own = over(&|t| found.motion(t), settings.duration_secs);
+    assert!(
+        (own / found.condition_number - 1.0).abs() < 1e-9,
+        "{own} vs {}",
+        found.condition_number
+    );
+    let eight = prsviz_core::trajectory::resolve("figure-eight").unwrap();
+    let theirs = over(
+        &|t| {
+            let s = eight.sample(t);
+            (s.pose, s.q_dot, s.q_ddot)
+        },
+        5.0,
+    );
+    eprintln!("condition numbers: excitation {own}, figure-eight {theirs}");
+    assert!(
+        own < 0.8 * theirs,
+        "excitation {own}, figure-eight {theirs}"
+    );
+}
+
+/// `excite`'s settings are checked before the search, and a refused one writes nothing.
+#[test]
+fn excite_refuses_bad_settings() {
+    for (args, expected) in [
+        (
+            vec!["--harmonics", "0"],
+            "the harmonics must be 1 to 12, got 0",
+        ),
+        (
+            vec!["--harmonics", "13"],
+            "the harmonics must be 1 to 12, got 13",
+        ),
+        (
+            vec!["--max-tilt", "90deg"],
+            "the largest tilt must be 0 to 85°",
+        ),
+        (
+            vec!["--max-heave", "-0.01"],
+            "the largest heave must be 0 to 1 m",
+        ),
+        (
+            vec!["--duration", "0"],
+            "must be a positive number of seconds",
+        ),
+    ] {
+        let mut all = vec!["excite", "--out", "x.toml"];
+        all.extend(args);
+        let err = fails(&all);
+        assert!(err.contains(expected), "{all:?}: {err}");
+    }
+}

@@ -403,6 +403,21 @@ fn named_order(a: &DMatrix<f64>, rank: usize, tolerance: f64) -> Option<Vec<usiz
     (kept.len() == rank).then(|| kept.into_iter().chain(rest).collect())
 }
 
+/// The base parameters of a stacked regressor `w` (rows any number, columns π's), named as
+/// [`identify`] names them, at the default rank tolerance.
+pub(crate) fn named_base(w: &DMatrix<f64>) -> Vec<usize> {
+    let p = PARAMETER_COUNT;
+    let scales = Parameters::from_fn(|k, _| w.column(k).norm());
+    let scaled = scale_columns(w, &scales);
+    let (pivoted, _, rp) = pivoted_qr(&scaled);
+    let tolerance = IdentifyOptions::default().rank_tolerance;
+    let rank = (0..p.min(w.nrows()))
+        .take_while(|&k| rp[(k, k)] > tolerance * rp[(0, 0)])
+        .count();
+    let order = named_order(&scaled, rank, tolerance).unwrap_or(pivoted);
+    order[..rank].to_vec()
+}
+
 /// The weighted regressor rows of `rows`, and their forces, triangularised.
 fn accumulate(
     mech: &Mechanism,

@@ -7,6 +7,7 @@
 //! they are. A [`ColumnMap`] (a small TOML file, or `--column`, `--scale`, `--offset`) names
 //! other columns and converts their units: the SI value is raw × scale + offset.
 
+pub mod excite;
 pub mod identify;
 pub mod replay;
 pub mod smooth;
