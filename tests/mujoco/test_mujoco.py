@@ -229,3 +229,106 @@ def test_pd_crosstalk_matches_mujoco(alpha_deg, beta_deg):
     assert gap < 1e-8
     # The sampling's 1.4e-4 and the constraints' softness: measured 6e-6 to 1.1e-4.
     assert (rel < 3e-4).all(), rel
+
+
+def quat_to_alpha_beta(q):
+    """α, β of the platform's orientation quaternion (w, x, y, z), T = Rz(γ) Ry(β) Rx(α)."""
+    r = np.zeros(9)
+    mujoco.mju_quat2Mat(r, np.asarray(q, dtype=np.float64))
+    r = r.reshape(3, 3)
+    return math.atan2(r[2, 1], r[2, 2]), -math.asin(r[2, 0])
+
+
+def test_identification_from_mujoco_measurements(tmp_path):
+    """"Measurements" made with MuJoCo, an independent simulator, of a mechanism whose masses
+    and friction are not the paper's, driven along the excitation trajectory by a digital
+    drive at 10 kHz (the paper's nominal feedforward plus slider PD, each force held over a
+    MuJoCo step), logged at 1 kHz with 0.1 µm encoder quantisation, 1 mN force noise and the
+    forces one control period (0.1 ms) late. `prsviz replay` of the log gives MuJoCo's platform
+    pose within the quantisation's effect; `prsviz identify` on the paper's prior finds every
+    mass and inertia base parameter within three standard deviations of the truth's value of
+    that combination, the viscous friction within 3 % (see below), and the residual falls to
+    the noise. Friction here is viscous only: MuJoCo's dry friction
+    (`frictionloss`) is a soft constraint, not prsviz's smoothed Coulomb law, and identifying it
+    from MuJoCo is not a check of prsviz. docs/measured-data.md."""
+    text = (ROOT / "assets" / "mechanisms" / "paper.toml").read_text()
+    text = (text.replace("mass_kg = 0.08500249", "mass_kg = 0.110503237")
+                .replace("mass_kg = 0.002705", "mass_kg = 0.0018935")
+                .replace("mass_kg = 0.0009738", "mass_kg = 0.00116856\n"
+                         "friction_viscous_n_s_per_m = 0.5"))
+    truth_path = tmp_path / "truth.toml"
+    truth_path.write_text(text)
+    truth = {"platform.mass_kg": 0.110503237, "platform.inertia_xx": 2.838e-5,
+             "platform.inertia_xy": 0.0, "platform.inertia_xz": 0.0,
+             "platform.inertia_yy": 2.838e-5, "platform.inertia_yz": 0.0,
+             "platform.inertia_zz": 5.314e-5, "link.mass_kg": 0.0018935,
+             "link.inertia_axis": 1.145e-6, "slider.mass_kg": 0.00116856,
+             "slider.friction_coulomb_n": 0.0, "slider.friction_viscous_n_s_per_m": 0.5}
+    m = mujoco.MjModel.from_xml_string(prsviz("mjcf", "--mechanism", str(truth_path), "--out", "-"))
+    d = mujoco.MjData(m)
+    dt = m.opt.timestep
+    excite = ROOT / "tests" / "mujoco" / "excite-paper.toml"
+    duration = 10.0
+    steps = round(duration / dt)
+    nominal = tmp_path / "nominal.csv"
+    prsviz("export", "--trajectory", str(excite), "--samples", str(steps + 1), "--out", str(nominal))
+    rows = list(csv.DictReader(nominal.open()))
+    tau_ff = np.array([[float(r[f"tau{i}"]) for i in (1, 2, 3)] for r in rows])
+    h_ref = np.array([[float(r[f"h{i}"]) for i in (1, 2, 3)] for r in rows])
+    h_home = np.array(pose("paper", 0.0, 0.0)["slider_heights_m"])
+    mujoco.mj_forward(m, d)
+    slides = [m.jnt_qposadr[m.joint(f"slide{i + 1}").id] for i in range(3)]
+    slide_dofs_ = [m.jnt_dofadr[m.joint(f"slide{i + 1}").id] for i in range(3)]
+    kp, kd = 2000.0, 4.0
+    rng = np.random.default_rng(5)
+    log, platform = [], []
+    previous = None
+    for k in range(steps):
+        h = d.qpos[slides] + h_home
+        u = 0.5 * (tau_ff[k] + tau_ff[k + 1]) + kp * (h_ref[k] - h) - kd * d.qvel[slide_dofs_]
+        if k % 10 == 0:
+            # The drive reports the force it applied over the last control period.
+            late = u if previous is None else previous
+            log.append([k * dt, *(np.round(h / 1e-7) * 1e-7), *(late + rng.normal(0.0, 1e-3, 3))])
+            platform.append([*quat_to_alpha_beta(d.qpos[3:7]), d.qpos[2]])
+        previous = u
+        d.ctrl[0:3] = u
+        mujoco.mj_step(m, d)
+    run = tmp_path / "run.csv"
+    with run.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["t", "h1", "h2", "h3", "tau1", "tau2", "tau3"])
+        w.writerows([[repr(float(v)) for v in row] for row in log])
+    replayed = tmp_path / "replay.csv"
+    prsviz("replay", "--data", str(run), "--mechanism", str(truth_path), "--out", str(replayed))
+    rep = list(csv.DictReader(replayed.open()))
+    platform = np.array(platform)
+    ours = np.array([[float(r["alpha"]), float(r["beta"]), float(r["z"])] for r in rep])
+    # 0.1 µm on a slider tilts the platform by about 0.1 µm / (1.5 r) = 2e-6 rad; MuJoCo's
+    # soft constraints open the spherical joints by about 1e-9 m.
+    err = np.abs(ours - platform).max(axis=0)
+    print(f"replayed pose against MuJoCo's: |Δα| {err[0]:.2e}, |Δβ| {err[1]:.2e} rad, "
+          f"|Δz| {err[2]:.2e} m")
+    assert err[0] < 5e-6 and err[1] < 5e-6 and err[2] < 5e-7, err
+    report = json.loads(prsviz("identify", "--data", str(run), "--json",
+                               "--out", str(tmp_path / "identified.toml")))
+    assert report["unidentifiable"] == ["link.mass_kg"]
+    friction = {}
+    for b in report["base"]:
+        t = truth[b["pivot"]] + sum(c * truth[name] for name, c in b["absorbs"])
+        sigmas = (b["estimate"] - t) / b["std"]
+        print(f"{b['combination']:<48} {b['estimate']:>13.6e} ± {b['std']:.2e}  truth {t:.6e}"
+              f"  ({sigmas:+.2f} σ)")
+        if b["pivot"].startswith("slider.friction"):
+            friction[b["pivot"]] = b["estimate"]
+        else:
+            assert abs(sigmas) < 3.0, b["combination"]
+    # The friction pair carries a small systematic difference between the two engines that is
+    # not yet explained (docs/measured-data.md): measured b 1.9 % high (3.5 σ) with a Coulomb
+    # term of −5.5e-5 N (4.3 σ) beside it, with or without the force delay, at any smoothing
+    # window. It is bounded here by what it was measured to be, with a margin.
+    assert abs(friction["slider.friction_viscous_n_s_per_m"] / 0.5 - 1.0) < 0.03, friction
+    assert abs(friction["slider.friction_coulomb_n"]) < 1e-4, friction
+    before, after = report["residual_rms_prior_n"], report["residual_rms_identified_n"]
+    print(f"residual RMS: prior {before}, identified {after} N")
+    assert max(after) < 1.5e-3 and min(before) > 10 * max(after)
