@@ -495,6 +495,13 @@ pub struct ReplayArgs {
     /// Output CSV file (`-` for standard output).
     #[arg(long)]
     pub out: PathBuf,
+    /// Also a figure of the run (PNG or SVG): the tracking error (or the travels), the measured
+    /// forces beside the model's, the residual, the ICI.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// The figure's size in pixels, WxH.
+    #[arg(long, default_value = "1280x1100", value_parser = parse::size)]
+    pub size: (u32, u32),
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }

@@ -9,7 +9,7 @@ use prsviz_core::measured::replay::{Replay, ReplayOptions, replay};
 use prsviz_core::measured::smooth::LocalPolynomial;
 use prsviz_core::measured::{ColumnMap, MeasuredRun};
 use prsviz_core::model::Mechanism;
-use prsviz_core::output::{describe, is_stdout, write_atomically};
+use prsviz_core::output::{describe, is_stdout};
 
 /// `replay`, resolved: the run read and checked, the settings valid.
 pub struct ReplayConfig {
@@ -18,6 +18,7 @@ pub struct ReplayConfig {
     options: ReplayOptions,
     data: PathBuf,
     out: PathBuf,
+    plot: Option<(PathBuf, (u32, u32))>,
 }
 
 /// KEY=VALUE of a repeatable flag, or an error naming it.
@@ -97,6 +98,15 @@ impl LoadedRun {
 
 impl ReplayConfig {
     pub fn resolve(args: &ReplayArgs) -> Result<Self> {
+        if let Some(p) = &args.plot {
+            prsviz_plot::Format::of(p)?;
+            if p == &args.out {
+                return Err(anyhow!(
+                    "--plot and --out are the same file {}",
+                    p.display()
+                ));
+            }
+        }
         let (mech, loaded) = LoadedRun::resolve(&args.run, &args.mechanism, &args.out)?;
         Ok(Self {
             mech,
@@ -104,6 +114,7 @@ impl ReplayConfig {
             options: loaded.options,
             data: args.run.data.clone(),
             out: args.out.clone(),
+            plot: args.plot.clone().map(|p| (p, args.size)),
         })
     }
 
@@ -114,18 +125,37 @@ impl ReplayConfig {
             options,
             data,
             out,
+            plot,
         } = self;
-        // Every row is computed before anything is written: a sample that fails leaves no file.
+        // Every row is computed, and the figure drawn, before anything is written: a sample
+        // that fails leaves no file, and the CSV and the figure are written together.
         let replayed = replay(&mech, &run, &options)?;
-        write_atomically(&out, |w| {
-            let mut w = csv::Writer::from_writer(w);
-            w.write_record(replayed.header())?;
-            for row in &replayed.rows {
-                w.write_record(Replay::values(row).iter().map(|v| v.to_string()))?;
-            }
-            w.flush()?;
-            Ok(())
-        })?;
+        let header = replayed.header();
+        let rows: Vec<Vec<f64>> = replayed.rows.iter().map(Replay::values).collect();
+        let mut outputs = prsviz_core::output::Outputs::new();
+        outputs.add(
+            &out,
+            Box::new(move |w: &mut dyn std::io::Write| {
+                let mut w = csv::Writer::from_writer(w);
+                w.write_record(&header)?;
+                for row in &rows {
+                    w.write_record(row.iter().map(|v| v.to_string()))?;
+                }
+                w.flush()?;
+                Ok(())
+            }),
+        );
+        if let Some((path, (width, height))) = &plot {
+            let file = data
+                .file_name()
+                .map_or_else(|| describe(&data), |f| f.to_string_lossy().into_owned());
+            let subtitle = format!("`{}`, {file}", mech.name);
+            outputs.add(
+                path,
+                prsviz_plot::replay_picture(&replayed, &subtitle, *width, *height, path)?,
+            );
+        }
+        outputs.write()?;
         let mut summary = format!(
             "replayed {} samples of {} (smoothing window {:.4} s, degree {})",
             replayed.rows.len(),
@@ -139,7 +169,10 @@ impl ReplayConfig {
                 rms.x, rms.y, rms.z
             );
         }
-        eprintln!("{summary}; wrote {}", describe(&out));
+        let also = plot
+            .map(|(p, _)| format!(" and {}", describe(&p)))
+            .unwrap_or_default();
+        eprintln!("{summary}; wrote {}{also}", describe(&out));
         Ok(())
     }
 }

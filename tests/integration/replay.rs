@@ -119,15 +119,23 @@ fn replay_reads_prsviz_csvs_and_other_units_alike() {
         String::from_utf8_lossy(&out.stderr)
     );
     let replay_out = dir.path().join("replay.csv");
+    let figure = dir.path().join("replay.png");
     let (out, _s) = prsviz_in_scratch(&[
         "replay",
         "--data",
         sim.to_str().unwrap(),
         "--out",
         replay_out.to_str().unwrap(),
+        "--plot",
+        figure.to_str().unwrap(),
+        "--size",
+        "1024x900",
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
+    // The figure beside the CSV, of the size asked (its panels are looked at in the docs).
+    let png = image::open(&figure).unwrap();
+    assert_eq!((png.width(), png.height()), (1024, 900));
     assert!(
         err.contains("replayed 2001 samples") && err.contains("residual"),
         "{err}"
@@ -329,6 +337,11 @@ fn bad_runs_are_refused_with_their_place() {
             ok.clone(),
             vec!["--degree".into(), "1".into()],
             "degree must be 2 to 5",
+        ),
+        (
+            ok.clone(),
+            vec!["--plot".into(), "figure.jpg".into()],
+            "figure.jpg: the plot file must end in .png or .svg",
         ),
         (
             write(

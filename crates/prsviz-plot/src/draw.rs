@@ -1013,3 +1013,145 @@ where
     .map_err(err)?;
     Ok(())
 }
+
+/// At most `buckets` pairs of points: each bucket's lowest and highest, in time order, so that
+/// noise and peaks survive the thinning of a long run.
+fn envelope(points: Vec<(f64, f64)>, buckets: usize) -> Vec<(f64, f64)> {
+    if points.len() <= 2 * buckets {
+        return points;
+    }
+    let size = points.len().div_ceil(buckets);
+    points
+        .chunks(size)
+        .flat_map(|c| {
+            let lo = c.iter().copied().min_by(|a, b| a.1.total_cmp(&b.1));
+            let hi = c.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1));
+            let mut pair: Vec<(f64, f64)> = lo.into_iter().chain(hi).collect();
+            pair.sort_by(|a, b| a.0.total_cmp(&b.0));
+            pair
+        })
+        .collect()
+}
+
+/// A replayed run: the tracking error where it has commanded travels (else the travels), the
+/// measured forces beside the model's, the residual, and the ICI along it.
+pub fn replay_figure(replay: &prsviz_core::measured::replay::Replay, subtitle: &str) -> Figure {
+    let rows = &replay.rows;
+    let buckets = 1500;
+    let legs = |f: &dyn Fn(&prsviz_core::measured::replay::ReplayRow) -> Option<[f64; 3]>,
+                dashed: bool|
+     -> Vec<Series> {
+        (0..3)
+            .map(|i| Series {
+                colour: LEG_COLOURS[i],
+                dashed: dashed || i == 2,
+                points: envelope(
+                    rows.iter()
+                        .filter_map(|r| f(r).map(|v| (r.motion.t, v[i])))
+                        .collect(),
+                    buckets,
+                ),
+            })
+            .collect()
+    };
+    let panel = |title: String, y_label: &str, series| LinePanel {
+        title,
+        x_label: "t (s)".into(),
+        y_label: y_label.into(),
+        series,
+        zero_line: false,
+    };
+    let first = rows.first();
+    let has_forces = first.is_some_and(|r| r.measured_forces_n.is_some());
+    let has_commanded = first.is_some_and(|r| r.commanded_m.is_some());
+    let mut panels = Vec::new();
+    if has_commanded {
+        panels.push(panel(
+            "tracking error h − h_ref (measured travel against the commanded)".into(),
+            "h − h_ref (µm)",
+            legs(
+                &|r| {
+                    let c = r.commanded_m?;
+                    let h = r.measured_heights_m;
+                    Some([(h.x - c.x) * 1e6, (h.y - c.y) * 1e6, (h.z - c.z) * 1e6])
+                },
+                false,
+            ),
+        ));
+    } else {
+        let h0 = first.map(|r| r.measured_heights_m).unwrap_or_default();
+        panels.push(panel(
+            "measured travel from the first sample".into(),
+            "h − h(0) (mm)",
+            legs(
+                &|r| {
+                    let h = r.measured_heights_m - h0;
+                    Some([h.x * 1e3, h.y * 1e3, h.z * 1e3])
+                },
+                false,
+            ),
+        ));
+    }
+    let model = |r: &prsviz_core::measured::replay::ReplayRow| {
+        Some([r.motion.tau1, r.motion.tau2, r.motion.tau3])
+    };
+    if has_forces {
+        let mut series = legs(&|r| r.measured_forces_n.map(|f| [f.x, f.y, f.z]), false);
+        // The model's forces in grey over them, so both read.
+        for s in legs(&model, true) {
+            series.push(Series {
+                colour: RGBColor(0x30, 0x30, 0x30),
+                ..s
+            });
+        }
+        panels.push(panel(
+            "forces: measured (leg colours) and the model's for the measured motion (dark, dashed)"
+                .into(),
+            "τ (N)",
+            series,
+        ));
+        let rms = replay.residual_rms_n().unwrap_or_default();
+        panels.push(LinePanel {
+            zero_line: true,
+            ..panel(
+                format!(
+                    "residual τ_measured − τ_model: RMS {:.3}, {:.3}, {:.3} mN",
+                    rms.x * 1e3,
+                    rms.y * 1e3,
+                    rms.z * 1e3
+                ),
+                "residual (mN)",
+                legs(
+                    &|r| r.residual_n().map(|e| [e.x * 1e3, e.y * 1e3, e.z * 1e3]),
+                    false,
+                ),
+            )
+        });
+    } else {
+        panels.push(panel(
+            "the model's forces for the measured motion".into(),
+            "τ (N)",
+            legs(&model, false),
+        ));
+    }
+    panels.push(panel(
+        "inertia coupling index along the run".into(),
+        "ICI",
+        legs(
+            &|r| Some([r.motion.ici1, r.motion.ici2, r.motion.ici3]),
+            false,
+        ),
+    ));
+    if let Some(p) = panels.first_mut() {
+        p.title = format!(
+            "{} ({} samples; rates by a {:.1} ms smoothing window)",
+            p.title,
+            rows.len(),
+            replay.window_secs * 1e3
+        );
+    }
+    Figure::Lines {
+        title: format!("Measured run replayed on the model — {subtitle}"),
+        panels,
+    }
+}

@@ -433,19 +433,46 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
         let figure = draw::sweep_figure(spec, &rows)?;
         (figure, csv_of(rows))
     };
-    let (width, height) = (spec.width, spec.height);
-    let picture: Writer<'static> = match format {
-        Format::Png => {
-            let rgb = draw::render_png(&figure, width, height)?;
-            Box::new(move |w: &mut dyn std::io::Write| draw::write_png(w, &rgb, width, height))
-        }
-        Format::Svg => {
-            let svg = draw::render_svg(&figure, width, height)?;
-            Box::new(move |w: &mut dyn std::io::Write| Ok(w.write_all(svg.as_bytes())?))
-        }
-    };
+    let picture = picture(&figure, format, spec.width, spec.height)?;
     // The data and the figure are written together, or neither is.
     let mut outputs = Outputs::new();
     outputs.add(&data_path(out), csv).add(out, picture);
     outputs.write()
+}
+
+/// The figure of a replayed run (`replay --plot`), `width` × `height`, drawn now and written
+/// (PNG or SVG, by `out`'s extension) when the writer runs: the replay CSV is its data.
+pub fn replay_picture(
+    replay: &prsviz_core::measured::replay::Replay,
+    subtitle: &str,
+    width: u32,
+    height: u32,
+    out: &Path,
+) -> Result<Writer<'static>> {
+    register_fonts();
+    picture(
+        &draw::replay_figure(replay, subtitle),
+        Format::of(out)?,
+        width,
+        height,
+    )
+}
+
+/// `figure` drawn now, written when the writer runs.
+fn picture(
+    figure: &draw::Figure,
+    format: Format,
+    width: u32,
+    height: u32,
+) -> Result<Writer<'static>> {
+    Ok(match format {
+        Format::Png => {
+            let rgb = draw::render_png(figure, width, height)?;
+            Box::new(move |w: &mut dyn std::io::Write| draw::write_png(w, &rgb, width, height))
+        }
+        Format::Svg => {
+            let svg = draw::render_svg(figure, width, height)?;
+            Box::new(move |w: &mut dyn std::io::Write| Ok(w.write_all(svg.as_bytes())?))
+        }
+    })
 }
