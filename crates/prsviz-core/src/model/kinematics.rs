@@ -670,15 +670,7 @@ impl Kinematics {
             let point =
                 platform_linear + platform_angular.cross(rho) + omega.cross(&omega.cross(rho));
             let slider = q_dot.dot(&(second.slider_hessians[i] * q_dot));
-            let e = &leg.rail_direction;
-            let link_accel = point - e * slider;
-            LegBiases {
-                point,
-                slider,
-                // ε_li = l_i × l̈_i / l² (ω_li ⊥ l_i).
-                link_angular: leg.link_m.cross(&link_accel) * inv_l2,
-                link_com: (point + e * slider) * 0.5,
-            }
+            LegBiases::of(leg, point, slider, inv_l2)
         });
         Biases {
             platform_linear,
@@ -736,15 +728,9 @@ impl Kinematics {
             let leg = &self.legs[i];
             let point = platform_linear + bias_of(&leg.platform_offset_m);
             let link_rate = (leg.link_angular_jacobian * q_dot).norm_squared();
-            let e = &leg.rail_direction;
-            let slider = (leg.link_m.dot(&point) + l2 * link_rate) / leg.link_m.dot(e);
-            let link_accel = point - e * slider;
-            LegBiases {
-                point,
-                slider,
-                link_angular: leg.link_m.cross(&link_accel) * inv_l2,
-                link_com: (point + e * slider) * 0.5,
-            }
+            let slider =
+                (leg.link_m.dot(&point) + l2 * link_rate) / leg.link_m.dot(&leg.rail_direction);
+            LegBiases::of(leg, point, slider, inv_l2)
         });
         Biases {
             platform_linear,
@@ -822,6 +808,22 @@ pub struct LegBiases {
     pub slider: f64,
     pub link_angular: Vector3<f64>,
     pub link_com: Vector3<f64>,
+}
+
+impl LegBiases {
+    /// A leg's biases from its spherical joint's and its slider's: the link's centre moves
+    /// halfway between them, and ε_li = l_i × l̈_i / l² (ω_li ⊥ l_i).
+    #[inline]
+    fn of(leg: &Leg, point: Vector3<f64>, slider: f64, inv_l2: f64) -> Self {
+        let e = &leg.rail_direction;
+        let link_accel = point - e * slider;
+        Self {
+            point,
+            slider,
+            link_angular: leg.link_m.cross(&link_accel) * inv_l2,
+            link_com: (point + e * slider) * 0.5,
+        }
+    }
 }
 
 /// The velocity-product accelerations J̇ q̇0 of every body: a = J q̈0 + bias.
