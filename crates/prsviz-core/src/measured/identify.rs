@@ -167,7 +167,7 @@ impl Default for IdentifyOptions {
     }
 }
 
-/// One identifiable combination of parameters: π[pivot] + Σ c π[k], and its estimate.
+/// One identifiable combination of parameters: π_pivot + Σ c_k π_k, and its estimate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BaseParameter {
     pub pivot: usize,

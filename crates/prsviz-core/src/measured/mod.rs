@@ -35,7 +35,7 @@ pub enum Channel {
 }
 
 impl Channel {
-    /// Every channel, in the order of [`Channel::index`].
+    /// Every channel: time, the three travels, the three forces, the three commanded travels.
     pub const ALL: [Channel; 10] = [
         Channel::Time,
         Channel::Height(0),
