@@ -502,6 +502,10 @@ pub struct ReplayArgs {
     /// The figure's size in pixels, WxH.
     #[arg(long, default_value = "1280x1100", value_parser = parse::size)]
     pub size: (u32, u32),
+    /// Also the measured motion as a trajectory file (TOML: α, β, z as cubic keyframes of the
+    /// smoothed travels' pose), which `render`, `export`, `plot` and the window load.
+    #[arg(long, value_name = "FILE")]
+    pub trajectory_out: Option<PathBuf>,
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }

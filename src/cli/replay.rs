@@ -19,6 +19,7 @@ pub struct ReplayConfig {
     data: PathBuf,
     out: PathBuf,
     plot: Option<(PathBuf, (u32, u32))>,
+    trajectory_out: Option<PathBuf>,
 }
 
 /// KEY=VALUE of a repeatable flag, or an error naming it.
@@ -115,6 +116,7 @@ impl ReplayConfig {
             data: args.run.data.clone(),
             out: args.out.clone(),
             plot: args.plot.clone().map(|p| (p, args.size)),
+            trajectory_out: args.trajectory_out.clone(),
         })
     }
 
@@ -126,6 +128,7 @@ impl ReplayConfig {
             data,
             out,
             plot,
+            trajectory_out,
         } = self;
         // Every row is computed, and the figure drawn, before anything is written: a sample
         // that fails leaves no file, and the CSV and the figure are written together.
@@ -155,6 +158,19 @@ impl ReplayConfig {
                 prsviz_plot::replay_picture(&replayed, &subtitle, *width, *height, path)?,
             );
         }
+        if let Some(path) = &trajectory_out {
+            let name = data.file_stem().map_or_else(
+                || "measured".to_owned(),
+                |f| f.to_string_lossy().into_owned(),
+            );
+            let text = replayed.to_trajectory_toml(&mech, &name, &describe(&data))?;
+            // It must load as every command will load it.
+            prsviz_core::trajectory::TrajectoryFile::from_toml_str(&text, "the measured motion")?;
+            outputs.add(
+                path,
+                Box::new(move |w: &mut dyn std::io::Write| Ok(w.write_all(text.as_bytes())?)),
+            );
+        }
         outputs.write()?;
         let mut summary = format!(
             "replayed {} samples of {} (smoothing window {:.4} s, degree {})",
@@ -169,9 +185,12 @@ impl ReplayConfig {
                 rms.x, rms.y, rms.z
             );
         }
-        let also = plot
-            .map(|(p, _)| format!(" and {}", describe(&p)))
-            .unwrap_or_default();
+        let also: String = plot
+            .map(|(p, _)| p)
+            .into_iter()
+            .chain(trajectory_out)
+            .map(|p| format!(" and {}", describe(&p)))
+            .collect();
         eprintln!("{summary}; wrote {}{also}", describe(&out));
         Ok(())
     }

@@ -130,12 +130,20 @@ fn replay_reads_prsviz_csvs_and_other_units_alike() {
         figure.to_str().unwrap(),
         "--size",
         "1024x900",
+        "--trajectory-out",
+        dir.path().join("run.toml").to_str().unwrap(),
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     // The figure beside the CSV, of the size asked (its panels are looked at in the docs).
     let png = image::open(&figure).unwrap();
     assert_eq!((png.width(), png.height()), (1024, 900));
+    // The measured motion as a trajectory: it passes `check`, and its poses are the replay's
+    // away from the ends (the smoothing's edges and the controller's first transient).
+    use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
+    let traj = TrajectoryFile::from_file(&dir.path().join("run.toml")).unwrap();
+    prsviz_core::trajectory::check::validate(&Mechanism::paper(), &traj, 0).unwrap();
+    assert_eq!(traj.name(), "sim");
     assert!(
         err.contains("replayed 2001 samples") && err.contains("residual"),
         "{err}"
@@ -164,11 +172,21 @@ fn replay_reads_prsviz_csvs_and_other_units_alike() {
     }
     let (sim_header, sim_rows) = table(&sim);
     let col = |h: &[String], name: &str| h.iter().position(|x| x == name).unwrap();
-    // The pose is the simulated one.
+    // The pose is the simulated one, and the trajectory's away from the ends.
     for (r, s) in rows.iter().zip(&sim_rows) {
         for name in ["alpha", "beta", "z"] {
             let (a, b) = (r[col(&header, name)], s[col(&sim_header, name)]);
             assert!((a - b).abs() < 1e-10, "{name}: {a} vs {b}");
+        }
+        let t = r[col(&header, "t")];
+        if (0.2..7.8).contains(&t) {
+            let p = traj.sample(t).pose;
+            let a = r[col(&header, "alpha")];
+            assert!(
+                (p.alpha_rad - a).abs() < 1e-6,
+                "t = {t}: {} vs {a}",
+                p.alpha_rad
+            );
         }
     }
     // The same run in mm and ms, its columns renamed, the travels offset by an encoder zero.

@@ -41,6 +41,8 @@ pub struct ReplayRow {
     pub measured_forces_n: Option<Vector3<f64>>,
     /// h_ref, where the run has commanded travels.
     pub commanded_m: Option<Vector3<f64>>,
+    /// The smoothing fit's travels (its value at this time).
+    pub smoothed_heights_m: Vector3<f64>,
 }
 
 impl ReplayRow {
@@ -102,6 +104,92 @@ impl Replay {
             v.extend(c.iter().chain((h - c).iter()));
         }
         v
+    }
+}
+
+/// The most keyframes [`Replay::to_trajectory_toml`] writes per coordinate (a file of about
+/// 1.5 MB, within what a trajectory file may be).
+pub const MAX_KEYFRAMES: usize = 20_000;
+
+impl Replay {
+    /// The measured motion as a trajectory file (docs/file-formats.md) that every command and
+    /// the window load: α, β and z as cubic keyframes of the pose of the smoothed travels
+    /// (forward kinematics of the fit's values; the raw travels' noise would be the spline's
+    /// acceleration), a keyframe at least every quarter smoothing window and at most
+    /// [`MAX_KEYFRAMES`], times from the run's first sample.
+    pub fn to_trajectory_toml(
+        &self,
+        mech: &Mechanism,
+        name: &str,
+        origin: &str,
+    ) -> Result<String, ReplayError> {
+        use std::fmt::Write;
+        let rows = &self.rows;
+        let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+            return Err(ReplayError::Model {
+                place: origin.into(),
+                t_secs: 0.0,
+                message: "the run has no samples".into(),
+            });
+        };
+        let (t0, t1) = (first.motion.t, last.motion.t);
+        let spacing = (0.25 * self.window_secs).max((t1 - t0) / MAX_KEYFRAMES as f64);
+        let mut keys: Vec<(f64, [f64; 3])> = Vec::new();
+        let mut next = t0;
+        for (k, row) in rows.iter().enumerate() {
+            let t = row.motion.t;
+            if t < next && k + 1 != rows.len() {
+                continue;
+            }
+            next = t + spacing;
+            let guess = crate::model::Pose::new(row.motion.alpha, row.motion.beta, row.motion.z);
+            let pose = forward_kinematics(
+                mech,
+                &row.smoothed_heights_m,
+                &ForwardOptions {
+                    initial_guess: Some(guess),
+                    ..Default::default()
+                },
+            )
+            .map_err(|e| ReplayError::Forward {
+                place: format!("{origin}, smoothed at t = {t}"),
+                t_secs: t,
+                message: e.to_string(),
+            })?
+            .pose;
+            keys.push((t - t0, [pose.alpha_rad, pose.beta_rad, pose.z_m]));
+        }
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "# A measured run as a trajectory, written by prsviz replay from {origin}: the pose of\n\
+             # the smoothed travels (smoothing window {:.4} s) as cubic keyframes, t from the run's\n\
+             # first sample (t = {t0} s in the run).",
+            self.window_secs
+        );
+        let _ = writeln!(s, "name = {:?}", name);
+        let _ = writeln!(
+            s,
+            "description = {:?}",
+            format!(
+                "measured run {origin}: {} samples, {} keyframes",
+                rows.len(),
+                keys.len()
+            )
+        );
+        let _ = writeln!(s, "duration = {:?}", t1 - t0);
+        let _ = writeln!(s, "samples = {}", rows.len().min(100_000));
+        for (c, coordinate) in ["alpha", "beta", "z"].iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "\n[{coordinate}]\ninterpolation = \"cubic\"\nkeyframes = ["
+            );
+            for (t, v) in &keys {
+                let _ = writeln!(s, "  [{t:?}, {:?}],", v[c]);
+            }
+            let _ = writeln!(s, "]");
+        }
+        Ok(s)
     }
 }
 
@@ -181,6 +269,7 @@ pub fn replay(
             measured_heights_m: h,
             measured_forces_n: run.forces_n.as_ref().map(|f| f[k]),
             commanded_m: run.commanded_m.as_ref().map(|c| c[k]),
+            smoothed_heights_m: fit.value[k],
         });
     }
     Ok(Replay {
