@@ -134,15 +134,17 @@ impl ReplayConfig {
         // that fails leaves no file, and the CSV and the figure are written together.
         let replayed = replay(&mech, &run, &options)?;
         let header = replayed.header();
-        let rows: Vec<Vec<f64>> = replayed.rows.iter().map(Replay::values).collect();
+        // The rows are written from the replay itself, not from a copy of them (a long run's
+        // rows are gigabytes).
+        let rows = &replayed.rows;
         let mut outputs = prsviz_core::output::Outputs::new();
         outputs.add(
             &out,
             Box::new(move |w: &mut dyn std::io::Write| {
                 let mut w = csv::Writer::from_writer(w);
                 w.write_record(&header)?;
-                for row in &rows {
-                    w.write_record(row.iter().map(|v| v.to_string()))?;
+                for row in rows {
+                    w.write_record(Replay::values(row).iter().map(|v| v.to_string()))?;
                 }
                 w.flush()?;
                 Ok(())

@@ -452,19 +452,22 @@ fn row_regressor(mech: &Mechanism, row: &ReplayRow) -> Result<Regressor, Identif
     })
 }
 
-/// The residual's RMS per leg for parameters π.
-fn residual_rms(
+/// The residual's RMS per leg for each of the parameter vectors `pis`, in one pass over the
+/// run (one regressor a sample for all of them).
+fn residual_rms<const N: usize>(
     mech: &Mechanism,
     rows: &[ReplayRow],
-    pi: &Parameters,
-) -> Result<Vector3<f64>, IdentifyError> {
-    let mut sum = Vector3::zeros();
+    pis: [&Parameters; N],
+) -> Result<[Vector3<f64>; N], IdentifyError> {
+    let mut sums = [Vector3::zeros(); N];
     for row in rows {
         let y = row_regressor(mech, row)?;
         let tau = row.measured_forces_n.ok_or(IdentifyError::NoForces)?;
-        sum += (tau - y * pi).map(|r| r * r);
+        for (sum, pi) in sums.iter_mut().zip(pis) {
+            *sum += (tau - y * pi).map(|r| r * r);
+        }
     }
-    Ok((sum / rows.len().max(1) as f64).map(f64::sqrt))
+    Ok(sums.map(|sum| (sum / rows.len().max(1) as f64).map(f64::sqrt)))
 }
 
 /// The platform's inertia tensor of π.
@@ -601,8 +604,8 @@ pub fn identify(
     let first = base_of(&r0, &z0);
     let with_base =
         |beta: &DVector<f64>| full_parameters(beta, &pi_prior, &first.k, &order, rank, &scales);
-    let leg_sigma =
-        residual_rms(prior, rows, &with_base(&first.beta))?.map(|s| if s > 0.0 { s } else { 1.0 });
+    let leg_sigma = residual_rms(prior, rows, [&with_base(&first.beta)])?[0]
+        .map(|s| if s > 0.0 { s } else { 1.0 });
 
     // 2. Weighted by each leg's noise: the estimates and their covariance.
     let weights = leg_sigma.map(f64::recip);
@@ -729,10 +732,15 @@ pub fn identify(
         .filter(|&k| floors[k] > 0.0 && identified[k] < 2.0 * floors[k])
         .collect();
     let mechanism = with_parameters(prior, &identified).validated("the identified mechanism")?;
+    let [
+        residual_rms_prior_n,
+        residual_rms_base_n,
+        residual_rms_identified_n,
+    ] = residual_rms(prior, rows, [&pi_prior, &optimum, &identified])?;
     Ok(Identification {
-        residual_rms_prior_n: residual_rms(prior, rows, &pi_prior)?,
-        residual_rms_base_n: residual_rms(prior, rows, &optimum)?,
-        residual_rms_identified_n: residual_rms(prior, rows, &identified)?,
+        residual_rms_prior_n,
+        residual_rms_base_n,
+        residual_rms_identified_n,
         mechanism,
         prior: pi_prior,
         identified,
