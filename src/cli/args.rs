@@ -290,6 +290,11 @@ pub struct RenderArgs {
     /// window shows design A beside B.
     #[arg(long, value_name = "FILE")]
     pub ghost: Option<PathBuf>,
+    /// With --trajectory: the ghost moves along this second trajectory at the same times (a
+    /// built-in or a file; past its end it rests at its last pose), drawn with the --ghost
+    /// design or this one: a measured run with its commanded motion (`replay --commanded-out`).
+    #[arg(long, value_name = "NAME|FILE", requires = "trajectory")]
+    pub ghost_trajectory: Option<String>,
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }
@@ -369,6 +374,15 @@ pub struct ViewArgs {
     /// Start with this trajectory loaded (a built-in name or a file).
     #[arg(long, value_name = "NAME|FILE")]
     pub trajectory: Option<String>,
+    /// Start with this measured run loaded (CSV, as `replay --data`): its motion in the
+    /// timeline, its measured forces, commanded travels and residual in the plots beside the
+    /// model's.
+    #[arg(long, value_name = "FILE.csv", conflicts_with = "trajectory")]
+    pub replay: Option<PathBuf>,
+    /// The run's column map (TOML, as `replay --columns`); default the one beside it
+    /// (`run.columns.toml`), else prsviz's own names.
+    #[arg(long, value_name = "FILE", requires = "replay")]
+    pub columns: Option<PathBuf>,
     /// Start playing the trajectory at once.
     #[arg(long)]
     pub play: bool,
@@ -506,6 +520,11 @@ pub struct ReplayArgs {
     /// smoothed travels' pose), which `render`, `export`, `plot` and the window load.
     #[arg(long, value_name = "FILE")]
     pub trajectory_out: Option<PathBuf>,
+    /// Also the commanded motion as a trajectory file (the pose of href1..href3 as cubic
+    /// keyframes at the same times): `render --trajectory MEASURED --ghost-trajectory THIS`
+    /// draws it as the ghost of the measured motion.
+    #[arg(long, value_name = "FILE")]
+    pub commanded_out: Option<PathBuf>,
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }

@@ -22,7 +22,8 @@ pub struct IdentifyConfig {
 
 impl IdentifyConfig {
     pub fn resolve(args: &IdentifyArgs) -> Result<Self> {
-        let (prior, loaded) = LoadedRun::resolve(&args.run, &args.mechanism, &args.out)?;
+        let (prior, loaded) =
+            LoadedRun::resolve(&args.run, &args.mechanism, &[("--out", args.out.as_path())])?;
         Ok(Self {
             prior,
             loaded,

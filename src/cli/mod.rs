@@ -164,10 +164,24 @@ fn view(args: &args::ViewArgs) -> Result<()> {
         (Some(name), None) => Some(crate::ui::state::MechanismSource::Preset(name.clone())),
         (None, None) => None,
     };
+    // A run is replayed before the window opens: its errors are the command's.
+    let run = match &args.replay {
+        Some(data) => {
+            let loaded = crate::ui::measured::load(&mechanism, data, args.columns.as_deref())
+                .map_err(|e| anyhow::anyhow!("--replay: {e}"))?;
+            if let Some(map) = &loaded.column_map {
+                eprintln!("column map {map}");
+            }
+            let source = std::path::absolute(data).unwrap_or_else(|_| data.clone());
+            Some((loaded, source.display().to_string()))
+        }
+        None => None,
+    };
     crate::ui::run(crate::ui::ViewOptions {
         mechanism,
         mechanism_source,
         trajectory,
+        run,
         play: args.play,
         exit_after_secs: args.exit_after,
     })

@@ -42,6 +42,11 @@ impl RenderConfig {
         if let Some(g) = &args.ghost {
             inputs.push(("--ghost", g.as_path()));
         }
+        if let Some(g) = &args.ghost_trajectory
+            && prsviz_core::trajectory::builtin(g).is_err()
+        {
+            inputs.push(("--ghost-trajectory", Path::new(g)));
+        }
         let outputs: Vec<(&str, &std::path::Path)> = [
             ("--out", args.out.as_deref()),
             ("--gif", args.gif.as_deref()),
@@ -74,8 +79,17 @@ impl RenderConfig {
                 )),
                 None => None,
             },
+            ghost_trajectory: None,
             ..Default::default()
         };
+        let mut style = style;
+        if let Some(name) = &args.ghost_trajectory {
+            let motion = prsviz_core::trajectory::resolve(name).context("--ghost-trajectory")?;
+            let ghost_mech = style.ghost.as_deref().unwrap_or(&mech);
+            super::validate(ghost_mech, &motion, 0)
+                .with_context(|| format!("--ghost-trajectory `{name}` on `{}`", ghost_mech.name))?;
+            style.ghost_trajectory = Some(std::sync::Arc::new(motion));
+        }
         let job = match &args.trajectory {
             None => {
                 for (given, name) in [

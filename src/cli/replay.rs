@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow};
 
 use super::args::{ReplayArgs, RunArgs};
-use prsviz_core::measured::replay::{Replay, ReplayOptions, replay};
+use prsviz_core::measured::replay::{Motion, Replay, ReplayOptions, replay};
 use prsviz_core::measured::smooth::LocalPolynomial;
 use prsviz_core::measured::{ColumnMap, MeasuredRun};
 use prsviz_core::model::Mechanism;
@@ -20,6 +20,7 @@ pub struct ReplayConfig {
     out: PathBuf,
     plot: Option<(PathBuf, (u32, u32))>,
     trajectory_out: Option<PathBuf>,
+    commanded_out: Option<PathBuf>,
 }
 
 /// KEY=VALUE of a repeatable flag, or an error naming it.
@@ -43,22 +44,33 @@ pub(super) struct LoadedRun {
 }
 
 impl LoadedRun {
-    /// Reads `args`' run for `mech`; `output` is the command's output, which no input may be.
+    /// Reads `args`' run for `mech`; `outputs` are the command's outputs, which must be
+    /// distinct from the inputs and from each other.
     pub fn resolve(
         args: &RunArgs,
         mechanism: &super::args::MechanismArgs,
-        output: &Path,
+        outputs: &[(&str, &Path)],
     ) -> Result<(Mechanism, Self)> {
         let mut inputs = super::inputs(mechanism, None);
         if !is_stdout(&args.data) {
             inputs.push(("--data", args.data.as_path()));
         }
-        if let Some(c) = &args.columns {
-            inputs.push(("--columns", c.as_path()));
+        // Without --columns, the map beside the data (`run.columns.toml`) where there is one.
+        let beside = ColumnMap::beside(&args.data);
+        let columns = match &args.columns {
+            Some(c) => Some(c.as_path()),
+            None if !is_stdout(&args.data) && beside.is_file() => {
+                eprintln!("column map {} (beside the data)", beside.display());
+                Some(beside.as_path())
+            }
+            None => None,
+        };
+        if let Some(c) = columns {
+            inputs.push(("--columns", c));
         }
-        prsviz_core::output::check_distinct(&inputs, &[("--out", output)])?;
+        prsviz_core::output::check_distinct(&inputs, outputs)?;
         let mech = mechanism.load()?;
-        let mut map = match &args.columns {
+        let mut map = match columns {
             Some(path) => {
                 let text = prsviz_core::toml_source::read(path, "column map")?;
                 ColumnMap::from_toml_str(&text, &path.display().to_string())?
@@ -101,14 +113,17 @@ impl ReplayConfig {
     pub fn resolve(args: &ReplayArgs) -> Result<Self> {
         if let Some(p) = &args.plot {
             prsviz_plot::Format::of(p)?;
-            if p == &args.out {
-                return Err(anyhow!(
-                    "--plot and --out are the same file {}",
-                    p.display()
-                ));
-            }
         }
-        let (mech, loaded) = LoadedRun::resolve(&args.run, &args.mechanism, &args.out)?;
+        let outputs: Vec<(&str, &Path)> = [
+            ("--out", Some(args.out.as_path())),
+            ("--plot", args.plot.as_deref()),
+            ("--trajectory-out", args.trajectory_out.as_deref()),
+            ("--commanded-out", args.commanded_out.as_deref()),
+        ]
+        .into_iter()
+        .filter_map(|(what, p)| p.map(|p| (what, p)))
+        .collect();
+        let (mech, loaded) = LoadedRun::resolve(&args.run, &args.mechanism, &outputs)?;
         Ok(Self {
             mech,
             run: loaded.run,
@@ -117,6 +132,7 @@ impl ReplayConfig {
             out: args.out.clone(),
             plot: args.plot.clone().map(|p| (p, args.size)),
             trajectory_out: args.trajectory_out.clone(),
+            commanded_out: args.commanded_out.clone(),
         })
     }
 
@@ -129,6 +145,7 @@ impl ReplayConfig {
             out,
             plot,
             trajectory_out,
+            commanded_out,
         } = self;
         // Every row is computed, and the figure drawn, before anything is written: a sample
         // that fails leaves no file, and the CSV and the figure are written together.
@@ -160,12 +177,20 @@ impl ReplayConfig {
                 prsviz_plot::replay_picture(&replayed, &subtitle, *width, *height, path)?,
             );
         }
-        if let Some(path) = &trajectory_out {
-            let name = data.file_stem().map_or_else(
-                || "measured".to_owned(),
-                |f| f.to_string_lossy().into_owned(),
-            );
-            let text = replayed.to_trajectory_toml(&mech, &name, &describe(&data))?;
+        let stem = data.file_stem().map_or_else(
+            || "measured".to_owned(),
+            |f| f.to_string_lossy().into_owned(),
+        );
+        for (path, motion, name) in [
+            (&trajectory_out, Motion::Measured, stem.clone()),
+            (
+                &commanded_out,
+                Motion::Commanded,
+                format!("{stem} commanded"),
+            ),
+        ] {
+            let Some(path) = path else { continue };
+            let text = replayed.to_trajectory_toml(&mech, motion, &name, &describe(&data))?;
             // It must load as every command will load it.
             prsviz_core::trajectory::TrajectoryFile::from_toml_str(&text, "the measured motion")?;
             outputs.add(
@@ -191,6 +216,7 @@ impl ReplayConfig {
             .map(|(p, _)| p)
             .into_iter()
             .chain(trajectory_out)
+            .chain(commanded_out)
             .map(|p| format!(" and {}", describe(&p)))
             .collect();
         eprintln!("{summary}; wrote {}{also}", describe(&out));

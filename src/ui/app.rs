@@ -38,6 +38,8 @@ pub struct ViewOptions {
     pub play: bool,
     /// Close after this many seconds and print the frame rate (for measurements and tests).
     pub exit_after_secs: Option<f64>,
+    /// A measured run replayed before the window opens (`view --replay`), and its file.
+    pub run: Option<(crate::ui::measured::LoadedRun, String)>,
 }
 
 /// The interactive visualiser.
@@ -131,6 +133,16 @@ impl PrsvizApp {
         &mut self.simulate
     }
 
+    /// The trajectory panel and the live model, to act on as its field does (for tests).
+    pub fn playback_mut(&mut self) -> (&mut PlaybackPanel, &mut Session) {
+        (&mut self.playback, &mut self.session)
+    }
+
+    /// Whether a measured run is being replayed for the window (for tests).
+    pub fn playback_replaying(&self) -> bool {
+        self.playback.replaying()
+    }
+
     /// The live model, to act on (for tests).
     pub fn session_mut(&mut self) -> &mut Session {
         &mut self.session
@@ -194,17 +206,26 @@ impl PrsvizApp {
             }
             (None, None) => {}
         }
+        // A run on the command line replaces the remembered trajectory (as a trajectory does).
+        let remembered = remembered.filter(|_| options.run.is_none());
         match (options.trajectory, remembered) {
             (Some(t), _) => {
                 let name = t.name.clone();
                 let outcome = app.session.set_trajectory(t, Some(name.clone()));
                 app.playback.loaded(&name, outcome);
             }
+            (None, Some(source)) if crate::ui::measured::is_run(&source) => {
+                app.playback.load(&mut app.session, source);
+            }
             (None, Some(source)) => {
                 let outcome = app.session.load_trajectory(&source);
                 app.playback.loaded(&source, outcome);
             }
             (None, None) => {}
+        }
+        if let Some((run, source)) = options.run {
+            let outcome = app.session.set_run(run, source.clone());
+            app.playback.loaded(&source, outcome);
         }
         app.session.set_playing(options.play);
         app.map.follow(&app.session);
@@ -494,6 +515,7 @@ impl eframe::App for PrsvizApp {
             ctx.request_repaint();
         }
         self.simulate.poll(&mut self.session);
+        self.playback.poll(&mut self.session, Some(&ctx));
         // A map that arrives wakes the window itself (its worker asks for the frame): nothing
         // polls, so an idle window draws nothing.
         // The panels' backgrounds are painted by `paint::fill` (fast on a software rasteriser)

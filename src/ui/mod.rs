@@ -10,6 +10,7 @@ mod app;
 mod fonts;
 mod frame_history;
 pub mod log;
+pub mod measured;
 mod paint;
 pub mod panels;
 pub mod session;

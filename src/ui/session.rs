@@ -18,6 +18,10 @@ pub struct LoadedTrajectory {
     /// The runs of samples where the ICI is not meaningful (M_i ≤ 0, J near-singular or beyond
     /// its singularity), as [t_start, t_end] in seconds.
     pub invalid_intervals: Vec<(f64, f64)>,
+    /// A measured run's own values, when the trajectory is one's motion: then `rows` are at
+    /// the run's (thinned) sample times, one per sample of `measured`, and their τ is the
+    /// drives' (friction overcome, as `replay`'s τ_model).
+    pub measured: Option<std::sync::Arc<crate::ui::measured::MeasuredSeries>>,
 }
 
 /// The runs of `rows` where the ICI is not meaningful.
@@ -89,6 +93,9 @@ pub struct Session {
     /// Shared, so the 3D view hands it to each frame it composes without copying it.
     design_a: Option<std::sync::Arc<Mechanism>>,
     a_version: u64,
+    /// The measured run whose motion the trajectory is, kept across design edits (its rows are
+    /// computed again on each design).
+    measured: Option<std::sync::Arc<crate::ui::measured::MeasuredSeries>>,
 }
 
 impl Session {
@@ -123,6 +130,7 @@ impl Session {
             view,
             design_a,
             a_version: 0,
+            measured: None,
         }
     }
 
@@ -372,12 +380,37 @@ impl Session {
     ) -> Result<Vec<String>, String> {
         let warnings = self.check_trajectory(&traj)?;
         self.suspended = None;
+        self.measured = None;
         self.notify(format!(
             "trajectory `{}`: {}",
             traj.name(),
             traj.description()
         ));
         self.install_trajectory(traj, source);
+        Ok(warnings)
+    }
+
+    /// Takes a measured run (its motion checked as a trajectory is); `source` is its file,
+    /// remembered between runs. Returns the check's warnings, or the error that kept it out.
+    pub fn set_run(
+        &mut self,
+        run: crate::ui::measured::LoadedRun,
+        source: String,
+    ) -> Result<Vec<String>, String> {
+        let warnings = self.check_trajectory(&run.trajectory)?;
+        self.suspended = None;
+        self.notify(format!(
+            "measured run {}: {} samples over {:.3} s{}",
+            run.series.origin,
+            run.series.samples,
+            run.trajectory.duration_secs(),
+            run.column_map
+                .as_deref()
+                .map(|m| format!(", columns from {m}"))
+                .unwrap_or_default()
+        ));
+        self.measured = Some(run.series);
+        self.install_trajectory(run.trajectory, Some(source));
         Ok(warnings)
     }
 
@@ -395,12 +428,29 @@ impl Session {
 
     /// Takes a checked trajectory, at its start, paused.
     fn install_trajectory(&mut self, traj: TrajectoryFile, source: Option<String>) {
-        let samples = traj.samples_or_default().clamp(2, 4001) as usize;
-        let rows: Vec<ExportRecord> = traj
-            .sample_times(samples)
-            .iter()
-            .filter_map(|&t| ExportRecord::at(&self.mech, &traj, t).ok())
-            .collect();
+        let rows: Vec<ExportRecord> = match &self.measured {
+            // A run's rows at its own samples (one each: a sample the design cannot take is
+            // one its check refused already), τ the drives'.
+            Some(m) => m
+                .times_s
+                .iter()
+                .map(|&t| {
+                    ExportRecord::at(&self.mech, &traj, t).map(|mut r| {
+                        [r.tau1, r.tau2, r.tau3] =
+                            prsviz_core::measured::replay::model_forces_n(&self.mech, &r).into();
+                        r
+                    })
+                })
+                .collect::<Result<_, _>>()
+                .unwrap_or_default(),
+            None => {
+                let samples = traj.samples_or_default().clamp(2, 4001) as usize;
+                traj.sample_times(samples)
+                    .iter()
+                    .filter_map(|&t| ExportRecord::at(&self.mech, &traj, t).ok())
+                    .collect()
+            }
+        };
         let invalid_intervals = invalid_intervals(&self.mech, &rows);
         self.state.trajectory = source;
         self.t_secs = 0.0;
@@ -408,6 +458,7 @@ impl Session {
             file: traj,
             rows,
             invalid_intervals,
+            measured: self.measured.clone(),
         });
         self.playing = false;
         self.apply_time();
@@ -435,6 +486,7 @@ impl Session {
     /// Drops the trajectory; the pose stays where it was.
     pub fn clear_trajectory(&mut self) {
         self.traj = None;
+        self.measured = None;
         self.suspended = None;
         self.playing = false;
         self.state.trajectory = None;

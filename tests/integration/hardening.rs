@@ -667,7 +667,47 @@ fn render_ghost_names_a_bad_file_and_writes_nothing() {
     std::fs::write(&bad, "[geometry]\nbase_radius_m = \"wide\"\n").unwrap();
     let err = fails(&["render", "--ghost", bad.to_str().unwrap(), "--out", out_s]);
     assert!(err.contains("bad.toml"), "{err}");
-    assert!(!out.exists(), "no partial output");
+    // A ghost trajectory: only beside a trajectory, named when it does not load or fit.
+    let err = fails(&[
+        "render",
+        "--ghost-trajectory",
+        "tilt-circle",
+        "--out",
+        out_s,
+    ]);
+    assert!(err.contains("--trajectory"), "{err}");
+    let frames = dir.path().join("frames");
+    let frames_s = frames.to_str().unwrap();
+    let err = fails(&[
+        "render",
+        "--trajectory",
+        "tilt-circle",
+        "--ghost-trajectory",
+        "no-such-motion.toml",
+        "--out",
+        frames_s,
+    ]);
+    assert!(
+        err.contains("--ghost-trajectory") && err.contains("no-such-motion.toml"),
+        "{err}"
+    );
+    let far = dir.path().join("far.toml");
+    std::fs::write(
+        &far,
+        "duration = 1.0\nalpha = \"1.2\"\nbeta = \"0\"\nz = \"0.2\"\n",
+    )
+    .unwrap();
+    let err = fails(&[
+        "render",
+        "--trajectory",
+        "tilt-circle",
+        "--ghost-trajectory",
+        far.to_str().unwrap(),
+        "--out",
+        frames_s,
+    ]);
+    assert!(err.contains("--ghost-trajectory"), "{err}");
+    assert!(!out.exists() && !frames.exists(), "no partial output");
 }
 
 /// Every bad `simulate`, `mjcf`, crosstalk and `render --video` argument is refused before anything runs, naming

@@ -256,6 +256,73 @@ fn readback_rows_are_padded_to_256_bytes() {
     assert!(lum.iter().any(|&l| l < 200) && lum.iter().any(|&l| l > 600));
 }
 
+/// A ghost along its own trajectory (`render --ghost-trajectory`, a run's commanded motion):
+/// at each frame's time its parts are the frame's design at that trajectory's pose, not at the
+/// frame's; past the trajectory's end it rests at its last pose; its caption is the
+/// trajectory's name (and the design's, when the ghost is another design).
+#[test]
+fn a_ghost_trajectory_puts_the_ghost_at_its_own_pose_at_the_frames_time() {
+    use prsviz_render::scene::build_scene;
+    use std::sync::Arc;
+    let mech = Mechanism::paper();
+    let motion = trajectory::resolve("tilt-circle").unwrap();
+    let style = FrameStyle {
+        text: false,
+        ghost_trajectory: Some(Arc::new(motion.clone())),
+        ..small_style()
+    };
+    let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+    let end = motion.duration_secs();
+    for (t, at) in [(1.3, 1.3), (0.4 * end, 0.4 * end), (end + 5.0, end)] {
+        let (scene, info) = frames::compose(&mech, home, Some(t), &style).unwrap();
+        assert_eq!(info.ghost.as_deref(), Some("tilt-circle"));
+        let ghost_pose = motion.sample(at).pose;
+        assert_ne!(ghost_pose, home);
+        let own = build_scene(
+            &mech,
+            &prsviz_core::model::Kinematics::at(&mech, ghost_pose).unwrap(),
+            None,
+            &style.colormap,
+            &style.palette,
+            None,
+        );
+        let expected: Vec<_> = own
+            .parts
+            .iter()
+            .filter(|p| !matches!(p.role, Role::Floor | Role::Base))
+            .map(|p| p.world_from_part)
+            .collect();
+        let drawn: Vec<_> = scene
+            .parts
+            .iter()
+            .filter(|p| p.role == Role::Ghost)
+            .map(|p| p.world_from_part)
+            .collect();
+        assert_eq!(drawn, expected, "t = {t}");
+        // The frame's own parts stay at the frame's pose.
+        let (plain, _) = frames::compose(&mech, home, Some(t), &small_style()).unwrap();
+        let own_parts = |s: &prsviz_render::scene::Scene| -> Vec<_> {
+            s.parts
+                .iter()
+                .filter(|p| p.role != Role::Ghost)
+                .map(|p| p.world_from_part)
+                .collect()
+        };
+        assert_eq!(own_parts(&scene), own_parts(&plain));
+    }
+    // Another design along the trajectory: captioned with both names.
+    let other = Mechanism::preset("paper-rails-75deg").unwrap();
+    let both = FrameStyle {
+        ghost: Some(Arc::new(other.clone())),
+        ..style.clone()
+    };
+    let (_, info) = frames::compose(&mech, home, Some(0.0), &both).unwrap();
+    assert_eq!(
+        info.ghost.as_deref(),
+        Some(format!("tilt-circle ({})", other.name).as_str())
+    );
+}
+
 /// A ghost (the window's design A, `render --ghost`): its parts are A's own at B's pose, so it
 /// moves with B along a trajectory; it is drawn translucent (between the frame without it and
 /// the same parts drawn opaque) and casts no shadow; where A cannot stand, the frame says so.

@@ -132,9 +132,42 @@ fn replay_reads_prsviz_csvs_and_other_units_alike() {
         "1024x900",
         "--trajectory-out",
         dir.path().join("run.toml").to_str().unwrap(),
+        "--commanded-out",
+        dir.path().join("commanded.toml").to_str().unwrap(),
     ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
+    // The commanded motion: the simulation was told to follow tilt-circle, so the pose of its
+    // commanded travels is tilt-circle's (to the cubic keyframes' interpolation).
+    {
+        use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
+        let commanded = TrajectoryFile::from_file(&dir.path().join("commanded.toml")).unwrap();
+        let told = prsviz_core::trajectory::resolve("tilt-circle").unwrap();
+        assert_eq!(commanded.name(), "sim commanded");
+        // The keyframes are a natural spline (zero acceleration at its ends, as a run that
+        // starts and stops at rest has): tilt-circle starts and ends mid-turn with β̈ = 0.43
+        // rad/s², so near its ends the spline is off by the order of β̈·h²/12 = 1.4e-5 rad
+        // (h = 20 ms, a quarter of the smoothing window), an error that decays by a factor of
+        // about 3.7 a knot; a quarter second in, only the O(h⁴) interpolation is left.
+        let (mut inner, mut ends): (f64, f64) = (0.0, 0.0);
+        for k in 0..=800 {
+            let t = told.duration_secs() * k as f64 / 800.0;
+            let (a, b) = (commanded.sample(t).pose, told.sample(t).pose);
+            let off = (a.alpha_rad - b.alpha_rad)
+                .abs()
+                .max((a.beta_rad - b.beta_rad).abs())
+                .max((a.z_m - b.z_m).abs());
+            if (0.25..=told.duration_secs() - 0.25).contains(&t) {
+                inner = inner.max(off);
+            } else {
+                ends = ends.max(off);
+            }
+        }
+        assert!(
+            inner < 1e-8 && ends < 2e-5,
+            "commanded vs told: {inner:e}, ends {ends:e}"
+        );
+    }
     // The figure beside the CSV, of the size asked (its panels are looked at in the docs).
     let png = image::open(&figure).unwrap();
     assert_eq!((png.width(), png.height()), (1024, 900));
@@ -227,6 +260,52 @@ fn replay_reads_prsviz_csvs_and_other_units_alike() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // A run without commanded travels has no commanded motion to write: refused, nothing
+    // written; an output that is an input is refused too.
+    let commanded = dir.path().join("mm-commanded.toml");
+    let mm_out2 = dir.path().join("mm-replay2.csv");
+    let (out, _s) = prsviz_in_scratch(&[
+        "replay",
+        "--data",
+        &data,
+        "--columns",
+        &map,
+        "--out",
+        mm_out2.to_str().unwrap(),
+        "--commanded-out",
+        commanded.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("no commanded travels"),
+        "{err}"
+    );
+    assert!(
+        !commanded.exists() && !mm_out2.exists(),
+        "no partial output"
+    );
+    let before = std::fs::read(&data).unwrap();
+    let (out, _s) = prsviz_in_scratch(&[
+        "replay",
+        "--data",
+        &data,
+        "--columns",
+        &map,
+        "--out",
+        mm_out2.to_str().unwrap(),
+        "--trajectory-out",
+        &data,
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("--trajectory-out") && err.contains("--data"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&data).unwrap(),
+        before,
+        "the data is untouched"
+    );
     let (mm_header, mm_rows) = table(&mm_out);
     assert!(
         !mm_header.iter().any(|h| h == "href1"),
@@ -241,6 +320,26 @@ fn replay_reads_prsviz_csvs_and_other_units_alike() {
             );
         }
     }
+    // The map beside the data (`mm.columns.toml` for `mm.csv`) is read without --columns, and
+    // named on standard error.
+    std::fs::copy(&map, dir.path().join("mm.columns.toml")).unwrap();
+    let beside_out = dir.path().join("mm-beside.csv");
+    let (out, _s) = prsviz_in_scratch(&[
+        "replay",
+        "--data",
+        &data,
+        "--out",
+        beside_out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && err.contains("mm.columns.toml (beside the data)"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&beside_out).unwrap(),
+        std::fs::read(&mm_out).unwrap()
+    );
     // Flags do what the file does.
     let (out, _s) = prsviz_in_scratch(&[
         "replay",

@@ -18,6 +18,7 @@ fn options() -> ViewOptions {
         trajectory: None,
         play: false,
         exit_after_secs: None,
+        run: None,
     }
 }
 
@@ -1848,4 +1849,152 @@ fn the_map_shows_ici_crosstalk_or_kappa() {
         arrives(&mut h),
         "the crosstalk map for K_d = 8 never arrived"
     );
+}
+
+/// A simulated run under weak PD control without feedforward (the sliders sag millimetres
+/// below their set-points): its CSV, with the forces applied and the commanded travels, as a
+/// rig's log would have them.
+fn sagging_run(dir: &std::path::Path) -> std::path::PathBuf {
+    let data = dir.join("sag.csv");
+    crate::binary::ok(&[
+        "simulate",
+        "--trajectory",
+        "tilt-circle",
+        "--duration",
+        "4",
+        "--control",
+        "pd",
+        "--kp",
+        "60",
+        "--kd",
+        "1",
+        "--feedforward",
+        "none",
+        "--samples",
+        "801",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    data
+}
+
+/// A measured run in the window: `view --replay` loads its motion into the timeline, and its
+/// measured forces, commanded travels and residual go beside the model's, one value per row.
+/// The window's model forces (the smoothed motion's keyframes) and `prsviz replay`'s (its
+/// local polynomial) are one quantity by two differentiators: they agree to a small part of
+/// the forces' range. Loaded from the trajectory field, the run is replayed on a worker while
+/// the window stays live; a bad run is refused with its reason, the loaded one kept; a mass
+/// edit recomputes the model's side, the run kept.
+#[test]
+fn a_measured_run_loads_into_the_timeline_with_its_plots_beside_the_models() {
+    if skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let data = sagging_run(dir.path());
+    let replay_csv = dir.path().join("replay.csv");
+    crate::binary::ok(&[
+        "replay",
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        replay_csv.to_str().unwrap(),
+    ]);
+    let mech = Mechanism::paper();
+    let run = prsviz::ui::measured::load(&mech, &data, None).unwrap();
+    let source = data.display().to_string();
+    let mut h = app_harness_with(
+        ViewOptions {
+            run: Some((run, source.clone())),
+            ..options()
+        },
+        1280.0,
+        800.0,
+    );
+    h.run_steps(4);
+    let traj = h.state().session().trajectory().expect("the run's motion");
+    let m = traj.measured.as_ref().expect("its measured values");
+    assert_eq!(m.times_s.len(), traj.rows.len());
+    assert_eq!(m.samples, 801);
+    assert!(m.forces_n.is_some() && m.commanded_m.is_some());
+    assert_eq!(
+        h.state().session().state.trajectory.as_deref(),
+        Some(source.as_str())
+    );
+    h.get_by_label("thin: measured · dashed: commanded · hover: values · click: jump");
+    // The window's τ_model against replay's, sample by sample.
+    let mut r = csv::Reader::from_path(&replay_csv).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(str::to_owned).collect();
+    let col = |n: &str| header.iter().position(|x| x == n).unwrap();
+    let rows: Vec<Vec<f64>> = r
+        .records()
+        .map(|x| x.unwrap().iter().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let (mut worst, mut range, mut worst_h): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    for (k, row) in traj.rows.iter().enumerate() {
+        let cli = &rows[k];
+        assert!((row.t - cli[col("t")]).abs() < 1e-12);
+        // Away from the ends, where both smoothers are one-sided, and from the controller's
+        // first transient (a 5 Hz ring that the 80 ms smoothing window blurs, each smoother
+        // its own way).
+        if !(0.5..=3.8).contains(&row.t) {
+            continue;
+        }
+        for (w, c) in [(row.tau1, "tau1"), (row.tau2, "tau2"), (row.tau3, "tau3")] {
+            worst = worst.max((w - cli[col(c)]).abs());
+            range = range.max(cli[col(c)].abs());
+        }
+        worst_h = worst_h.max((row.h1 - cli[col("h1")]).abs());
+    }
+    // Measured here: 1.0e-7 m and 4.8e-5 N (1.4e-4 of the range).
+    assert!(worst_h < 1e-6, "h: {worst_h:e} m apart");
+    assert!(
+        worst < 1e-3 * range,
+        "τ_model: {worst:e} N apart, |τ| up to {range}"
+    );
+    // A design edit (a heavier platform) recomputes the model's forces; the run stays.
+    let before = h.state().session().trajectory().unwrap().rows[200].tau1;
+    let mut heavier = mech.clone();
+    heavier.platform.mass_kg *= 2.0;
+    h.state_mut().session_mut().set_design(heavier);
+    h.run_steps(2);
+    let traj = h.state().session().trajectory().unwrap();
+    assert!(traj.measured.is_some());
+    assert!((traj.rows[200].tau1 - before).abs() > 1e-3 * before.abs());
+    // From the field: a bad run is refused, the loaded one kept.
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "t,h1,h2,h3\n0,0.04,0.04,x\n").unwrap();
+    {
+        let (panel, session) = h.state_mut().playback_mut();
+        panel.load(session, bad.display().to_string());
+    }
+    assert!(step_until(&mut h, |app| !app.playback_replaying()));
+    h.run_steps(2);
+    let log: Vec<String> = h
+        .state()
+        .session()
+        .log
+        .entries()
+        .map(|e| e.text.clone())
+        .collect();
+    assert!(
+        log.iter()
+            .any(|l| l.contains("bad.csv:2") && l.contains("`h3`")),
+        "{log:?}"
+    );
+    assert!(h.state().session().trajectory().unwrap().measured.is_some());
+    // And a good one loads after its replay.
+    h.state_mut().session_mut().clear_trajectory();
+    {
+        let (panel, session) = h.state_mut().playback_mut();
+        panel.load(session, source.clone());
+    }
+    assert!(step_until(&mut h, |app| !app.playback_replaying()));
+    h.run_steps(2);
+    let traj = h
+        .state()
+        .session()
+        .trajectory()
+        .expect("loaded from the field");
+    assert!(traj.measured.is_some());
 }

@@ -14,7 +14,7 @@ use super::scene::{IciColormap, Palette, Role, Scene, build_scene};
 use prsviz_core::model::coupling::JointMass;
 use prsviz_core::model::{AnalysisOptions, Coupling, Kinematics, Mechanism, Pose};
 use prsviz_core::output::{write_atomically, write_whole};
-use prsviz_core::trajectory::Trajectory;
+use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
 
 /// How frames look.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,6 +34,10 @@ pub struct FrameStyle {
     /// A second design drawn as a translucent ghost at the same pose (the window's design A,
     /// `render --ghost`); where it cannot stand there, the frame says so.
     pub ghost: Option<std::sync::Arc<Mechanism>>,
+    /// The ghost moves along this trajectory, at the frame's time, instead of standing at the
+    /// frame's pose (`render --ghost-trajectory`: a measured run's commanded motion beside the
+    /// measured one). It is drawn with [`FrameStyle::ghost`]'s design, or the frame's own.
+    pub ghost_trajectory: Option<std::sync::Arc<TrajectoryFile>>,
 }
 
 impl Default for FrameStyle {
@@ -49,6 +53,7 @@ impl Default for FrameStyle {
             antialiasing: Antialiasing::Msaa4,
             highest_slider_m: None,
             ghost: None,
+            ghost_trajectory: None,
         }
     }
 }
@@ -98,14 +103,32 @@ pub fn compose_analysed(
     };
     // The ghost's label only when the ghost is drawn; where it cannot stand, the reason.
     let mut ghost_drawn = None;
-    if let Some(other) = &style.ghost {
-        match Kinematics::at(other, pose) {
+    let ghost_mech = match (&style.ghost, &style.ghost_trajectory) {
+        (Some(other), _) => Some(other.as_ref()),
+        (None, Some(_)) => Some(mech),
+        (None, None) => None,
+    };
+    if let Some(other) = ghost_mech {
+        let (ghost_pose, label) = match &style.ghost_trajectory {
+            Some(motion) => {
+                let label = if style.ghost.is_some() {
+                    format!("{} ({})", motion.name(), other.name)
+                } else {
+                    motion.name().to_owned()
+                };
+                // Past its end the ghost rests at its last pose.
+                let t = time_secs.unwrap_or(0.0).clamp(0.0, motion.duration_secs());
+                (motion.sample(t).pose, label)
+            }
+            None => (pose, other.name.clone()),
+        };
+        match Kinematics::at(other, ghost_pose) {
             Ok(k) => {
                 let ghost = build_scene(other, &k, None, &style.colormap, &style.palette, None);
                 super::scene::add_ghost(&mut scene, &ghost);
-                ghost_drawn = Some(other.name.clone());
+                ghost_drawn = Some(label);
             }
-            Err(e) => warnings.push(format!("the ghost ({}) cannot stand here: {e}", other.name)),
+            Err(e) => warnings.push(format!("the ghost ({label}) cannot stand here: {e}")),
         }
     }
     let size = (style.width, style.height);

@@ -18,6 +18,8 @@ pub struct PlaybackPanel {
     error: Option<String>,
     /// The loaded trajectory's warnings from `check`: a short form and the whole.
     warnings: Vec<(String, String)>,
+    /// A measured run being replayed (the field's `.csv`), taken when it is done.
+    pending: Option<crate::ui::measured::Pending>,
 }
 
 impl PlaybackPanel {
@@ -27,6 +29,60 @@ impl PlaybackPanel {
             self.input = source.to_owned();
         }
         self.record(outcome);
+    }
+
+    /// Loads a built-in, a trajectory file, or a measured run (a `.csv`: replayed on a
+    /// worker, taken by [`PlaybackPanel::poll`] when done; the trajectory loaded meanwhile
+    /// stays).
+    pub fn load(&mut self, session: &mut Session, source: String) {
+        if crate::ui::measured::is_run(&source) {
+            self.input = source.clone();
+            self.error = None;
+            self.pending = Some(crate::ui::measured::Pending::start(
+                session.mechanism().clone(),
+                session.mechanism_version(),
+                source,
+            ));
+            return;
+        }
+        self.pending = None;
+        let outcome = session.load_trajectory(&source);
+        // The field shows what is loaded: the file's path, or nothing for a built-in (the
+        // selector names it). A load that failed leaves the typed text to fix.
+        if outcome.is_ok() {
+            self.input = if is_builtin(&source) {
+                String::new()
+            } else {
+                source.clone()
+            };
+        }
+        self.record(outcome);
+    }
+
+    /// Takes a measured run whose replay is done (every frame: the inspector's tab need not be
+    /// shown). A design edit while it replays starts it again on the new design.
+    pub fn poll(&mut self, session: &mut Session, ctx: Option<&egui::Context>) {
+        let Some(pending) = &self.pending else { return };
+        if pending.mechanism_version != session.mechanism_version() {
+            let source = pending.source.clone();
+            self.load(session, source);
+            return;
+        }
+        let Some(outcome) = pending.try_take(ctx) else {
+            return;
+        };
+        let source = pending.source.clone();
+        self.pending = None;
+        let outcome = outcome.and_then(|run| session.set_run(run, source.clone()));
+        if let Err(e) = &outcome {
+            session.warn(format!("the run {source} was not loaded: {e}"));
+        }
+        self.record(outcome);
+    }
+
+    /// Whether a measured run is being replayed (for tests).
+    pub fn replaying(&self) -> bool {
+        self.pending.is_some()
     }
 
     fn record(&mut self, outcome: Result<Vec<String>, String>) {
@@ -78,7 +134,12 @@ impl PlaybackPanel {
                     }
                 }
             });
-        let field = file_field(ui, &mut self.input, "trajectory.toml", "trajectory file");
+        let field = file_field(
+            ui,
+            &mut self.input,
+            "trajectory.toml or run.csv",
+            "trajectory file or measured run",
+        );
         if field.load {
             // The field names a file, always: a file called `tilt-circle` is that file, not the
             // built-in of that name (which the selector offers). It is kept by its absolute
@@ -99,25 +160,21 @@ impl PlaybackPanel {
                 self.error = None;
                 self.warnings.clear();
             }
-            Some(Some(source)) => {
-                let outcome = session.load_trajectory(&source);
-                // The field shows what is loaded: the file's path, or nothing for a built-in
-                // (the selector names it). A load that failed leaves the typed text to fix.
-                if outcome.is_ok() {
-                    self.input = if is_builtin(&source) {
-                        String::new()
-                    } else {
-                        source.clone()
-                    };
-                }
-                self.record(outcome);
-            }
+            Some(Some(source)) => self.load(session, source),
             None => {}
         }
         // Two lines always, whatever they hold, so that nothing below moves when a message
         // comes or goes: why a load failed, or why the design does not fit the trajectory, or
         // the check's warnings (each line cut to the width; the whole on hover, and in the log).
         let mut lines: Vec<(String, String)> = Vec::new();
+        if let Some(p) = &self.pending {
+            lines.push((
+                format!("replaying {} …", p.source),
+                "The run is replayed on the model (forward kinematics, smoothing, the model's \
+                 forces) on a worker; the window stays live, and the run loads when it is done"
+                    .into(),
+            ));
+        }
         if let Some(e) = &self.error {
             lines.push((format!("⚠ {e}"), e.clone()));
         }

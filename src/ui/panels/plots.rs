@@ -4,14 +4,11 @@
 //! singularity). A click jumps to that time.
 
 use eframe::egui::{self, Color32};
-use egui_plot::{AxisHints, GridInput, GridMark, Line, Plot, PlotPoints, Span, VLine};
+use egui_plot::{AxisHints, GridInput, GridMark, Line, LineStyle, Plot, PlotPoints, Span, VLine};
 
 use super::{WARNING, leg_colour};
 use crate::ui::session::Session;
 use prsviz_core::export::ExportRecord;
-
-/// One value per leg from a trajectory row.
-type LegValues = fn(&ExportRecord) -> [f64; 3];
 
 /// The smallest step of 1, 2 or 5 × 10^k that is at least `x`.
 pub fn nice_step(x: f64) -> f64 {
@@ -62,13 +59,13 @@ pub fn tick_label(mark: GridMark, _range: &std::ops::RangeInclusive<f64>) -> Str
 }
 
 /// Index of the row nearest to `t` (rows are sorted by t).
-fn nearest(rows: &[ExportRecord], t: f64) -> Option<&ExportRecord> {
+fn nearest(rows: &[ExportRecord], t: f64) -> Option<usize> {
     let i = rows.partition_point(|r| r.t < t);
     [i.checked_sub(1), Some(i)]
         .into_iter()
         .flatten()
-        .filter_map(|i| rows.get(i))
-        .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+        .filter(|&i| i < rows.len())
+        .min_by(|&a, &b| (rows[a].t - t).abs().total_cmp(&(rows[b].t - t).abs()))
 }
 
 /// The plot shown when there is room for one only: a tab of the Plots pane.
@@ -82,11 +79,18 @@ pub enum PlotTab {
     Ici,
     Forces,
     Heights,
+    /// A measured run's τ_measured − τ_model (shown only for a run with forces).
+    Residual,
 }
 
 impl PlotTab {
     /// In the order the plots stand side by side.
-    pub const ALL: [PlotTab; 3] = [PlotTab::Ici, PlotTab::Forces, PlotTab::Heights];
+    pub const ALL: [PlotTab; 4] = [
+        PlotTab::Ici,
+        PlotTab::Forces,
+        PlotTab::Heights,
+        PlotTab::Residual,
+    ];
 
     /// The name it is remembered by.
     fn key(self) -> &'static str {
@@ -94,6 +98,7 @@ impl PlotTab {
             PlotTab::Ici => "Ici",
             PlotTab::Forces => "Forces",
             PlotTab::Heights => "Heights",
+            PlotTab::Residual => "Residual",
         }
     }
 
@@ -102,6 +107,7 @@ impl PlotTab {
             PlotTab::Ici => "ICI",
             PlotTab::Forces => "τ",
             PlotTab::Heights => "h",
+            PlotTab::Residual => "τ − τ_model",
         }
     }
 }
@@ -147,37 +153,115 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
     ui.vertical(|ui| plots(ui, session));
 }
 
+/// Each leg's value at row k.
+type LegValues<'a> = Box<dyn Fn(usize) -> [f64; 3] + 'a>;
+
+/// One plot: its axis label and unit, the model's value of each leg at row k, and a second
+/// set of lines (a measured run's values, at the same rows) drawn thin beside it.
+struct Series<'a> {
+    tab: PlotTab,
+    label: &'static str,
+    unit: &'static str,
+    digits: usize,
+    value: LegValues<'a>,
+    beside: Option<(&'static str, LineStyle, LegValues<'a>)>,
+}
+
 fn plots(ui: &mut egui::Ui, session: &mut Session) {
     let Some(traj) = session.trajectory() else {
-        ui.label("Pick a trajectory to see ICI, forces and slider heights over time.");
+        ui.label("Pick a trajectory (or a measured run's CSV) to see ICI, forces and slider heights over time.");
         return;
     };
+    let all = &traj.rows;
+    // A measured run's values, one per row.
+    let measured = traj
+        .measured
+        .as_deref()
+        .filter(|m| m.times_s.len() == all.len());
+    let forces = measured.and_then(|m| m.forces_n.as_deref());
+    let commanded = measured.and_then(|m| m.commanded_m.as_deref());
+    let model_tau = |k: usize| [all[k].tau1, all[k].tau2, all[k].tau3];
+    let mut series: Vec<Series<'_>> = vec![
+        Series {
+            tab: PlotTab::Ici,
+            label: "ICI",
+            unit: "",
+            digits: 4,
+            value: Box::new(|k| [all[k].ici1, all[k].ici2, all[k].ici3]),
+            beside: None,
+        },
+        Series {
+            tab: PlotTab::Forces,
+            label: "τ (N)",
+            unit: " N",
+            digits: 4,
+            value: Box::new(model_tau),
+            beside: forces.map(|f| {
+                (
+                    "measured",
+                    LineStyle::Solid,
+                    Box::new(move |k: usize| f[k]) as LegValues<'_>,
+                )
+            }),
+        },
+        Series {
+            tab: PlotTab::Heights,
+            label: "h (mm)",
+            unit: " mm",
+            digits: 3,
+            value: Box::new(|k| [all[k].h1 * 1e3, all[k].h2 * 1e3, all[k].h3 * 1e3]),
+            beside: commanded.map(|c| {
+                (
+                    "commanded",
+                    LineStyle::dashed_dense(),
+                    Box::new(move |k: usize| c[k].map(|h| h * 1e3)) as LegValues<'_>,
+                )
+            }),
+        },
+    ];
+    if let Some(f) = forces {
+        series.push(Series {
+            tab: PlotTab::Residual,
+            label: "τ − τ_model (N)",
+            unit: " N",
+            digits: 4,
+            value: Box::new(move |k| {
+                let m = model_tau(k);
+                std::array::from_fn(|i| f[k][i] - m[i])
+            }),
+            beside: None,
+        });
+    }
     // At most ~240 points a line: the curves are smooth, and every segment is triangles that
     // a software rasteriser (lavapipe) pays for each frame.
-    let stride = traj.rows.len().div_ceil(240).max(1);
-    let rows: Vec<&ExportRecord> = traj
-        .rows
-        .iter()
+    let stride = all.len().div_ceil(240).max(1);
+    let shown: Vec<usize> = (0..all.len())
         .step_by(stride)
-        .chain(traj.rows.last())
+        .chain(all.len().checked_sub(1))
         .collect();
     let now = session.time_secs();
-    // Three plots side by side where each gets 190 points; else one at a time, by tab.
-    let tabbed = ui.available_width() < 3.0 * 190.0;
+    // The plots side by side where each gets 190 points; else one at a time, by tab.
+    let tabbed = ui.available_width() < series.len() as f32 * 190.0;
+    // The remembered tab, or the first where this trajectory has no such plot (the remembered
+    // one stays for the next that has it).
     let mut tab = session.state.plot_tab;
+    if !series.iter().any(|s| s.tab == tab) {
+        tab = PlotTab::default();
+    }
+    let shown_tab = tab;
     let width = if tabbed {
         ui.available_width() - 8.0
     } else {
-        ui.available_width() / 3.0 - 8.0
+        ui.available_width() / series.len() as f32 - 8.0
     }
     .max(100.0);
     let mut jump = None;
     let shade = Color32::from_rgba_unmultiplied(WARNING.r(), WARNING.g(), WARNING.b(), 40);
-    // One legend for the three plots, above them.
+    // One legend for the plots, above them.
     ui.horizontal(|ui| {
         if tabbed {
-            for t in PlotTab::ALL {
-                ui.selectable_value(&mut tab, t, t.name());
+            for s in &series {
+                ui.selectable_value(&mut tab, s.tab, s.tab.name());
             }
             ui.separator();
         }
@@ -187,34 +271,52 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
         if !traj.invalid_intervals.is_empty() {
             ui.colored_label(WARNING, "▮ ICI not meaningful (M_i ≤ 0 or J near-singular)");
         }
-        ui.weak("· hover: values · click: jump");
+        // The rest of the legend in one line, cut to the width (whole on hover).
+        let (hint, whole) = if measured.is_some() {
+            (
+                "thin: measured · dashed: commanded · hover: values · click: jump",
+                "Thick lines: the model along the measured motion; thin: what the run measured; \
+                 dashed: its commanded travels.\nHover: the values at a time; click: jump there",
+            )
+        } else {
+            (
+                "· hover: values · click: jump",
+                "Hover: the values at a time; click: jump there",
+            )
+        };
+        ui.add(egui::Label::new(egui::RichText::new(hint).weak()).truncate())
+            .on_hover_text(whole);
     });
     // What is left below the legend, exactly: a panel sized by its content would otherwise
     // grow by the difference every frame.
     let height = (ui.available_height() - ui.spacing().item_spacing.y).max(60.0);
     ui.horizontal(|ui| {
-        let series: [(&str, &str, LegValues, usize); 3] = [
-            ("ICI", "ICI", |r| [r.ici1, r.ici2, r.ici3], 4),
-            ("τ (N)", "N", |r| [r.tau1, r.tau2, r.tau3], 4),
-            ("h (mm)", "mm", |r| [r.h1 * 1e3, r.h2 * 1e3, r.h3 * 1e3], 3),
-        ];
-        for (k, (label, unit, f, digits)) in series.into_iter().enumerate() {
-            if tabbed && PlotTab::ALL[k] != tab {
+        for s in &series {
+            if tabbed && s.tab != tab {
                 continue;
             }
-            let all = &traj.rows;
-            let readout = move |hover: &egui_plot::HoverPosition<'_>| {
+            let Series {
+                label,
+                unit,
+                digits,
+                ..
+            } = *s;
+            let readout = |hover: &egui_plot::HoverPosition<'_>| {
                 let x = match hover {
                     egui_plot::HoverPosition::NearDataPoint { position, .. }
                     | egui_plot::HoverPosition::Elsewhere { position } => position.x,
                 };
-                let r = nearest(all, x)?;
-                let v = f(r);
-                let unit = if unit == "ICI" { String::new() } else { format!(" {unit}") };
-                Some(format!(
-                    "t = {:.3} s\nleg 1: {:.digits$}{unit}\nleg 2: {:.digits$}{unit}\nleg 3: {:.digits$}{unit}",
-                    r.t, v[0], v[1], v[2]
-                ))
+                let k = nearest(all, x)?;
+                let v = (s.value)(k);
+                let mut text = format!("t = {:.3} s", all[k].t);
+                let beside = s.beside.as_ref().map(|(name, _, f)| (name, f(k)));
+                for i in 0..3 {
+                    text += &format!("\nleg {}: {:.digits$}{unit}", i + 1, v[i]);
+                    if let Some((name, w)) = &beside {
+                        text += &format!(" ({name} {:.digits$})", w[i]);
+                    }
+                }
+                Some(text)
             };
             let response = Plot::new(label)
                 .width(width)
@@ -241,12 +343,23 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
                         p.add(Span::new("", a..=b).fill(shade).border_width(0.0));
                     }
                     for i in 0..3 {
-                        let pts: PlotPoints<'_> = rows.iter().map(|r| [r.t, f(r)[i]]).collect();
+                        let pts: PlotPoints<'_> =
+                            shown.iter().map(|&k| [all[k].t, (s.value)(k)[i]]).collect();
                         p.line(
                             Line::new(format!("leg {}", i + 1), pts)
                                 .color(leg_colour(i))
                                 .width(2.0),
                         );
+                        if let Some((name, style, f)) = &s.beside {
+                            let pts: PlotPoints<'_> =
+                                shown.iter().map(|&k| [all[k].t, f(k)[i]]).collect();
+                            p.line(
+                                Line::new(format!("leg {} {name}", i + 1), pts)
+                                    .color(leg_colour(i).gamma_multiply(0.8))
+                                    .style(*style)
+                                    .width(1.0),
+                            );
+                        }
                     }
                     p.vline(VLine::new("", now).color(Color32::from_gray(150)));
                     p.pointer_coordinate()
@@ -258,7 +371,10 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
             }
         }
     });
-    session.state.plot_tab = tab;
+    drop(series);
+    if tab != shown_tab {
+        session.state.plot_tab = tab;
+    }
     if let Some(t) = jump {
         session.seek(t);
     }

@@ -135,6 +135,15 @@ struct ColumnFile {
 }
 
 impl ColumnMap {
+    /// The column map that goes with a run by its name: `run.columns.toml` beside `run.csv`.
+    /// `replay`, `identify` and the window read it when no map is given (and say so).
+    pub fn beside(data: &std::path::Path) -> std::path::PathBuf {
+        let stem = data
+            .file_stem()
+            .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned());
+        data.with_file_name(format!("{stem}.columns.toml"))
+    }
+
     /// Reads a column map's TOML `text`; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ColumnMapError> {
         let file: ColumnFile = crate::toml_source::parse(text, origin)?;

@@ -116,10 +116,13 @@ impl Replay {
     /// the window load: α, β and z as cubic keyframes of the pose of the smoothed travels
     /// (forward kinematics of the fit's values; the raw travels' noise would be the spline's
     /// acceleration), a keyframe at least every quarter smoothing window and at most
-    /// [`MAX_KEYFRAMES`], times from the run's first sample.
+    /// [`MAX_KEYFRAMES`], times from the run's first sample. With [`Motion::Commanded`], the
+    /// pose of the commanded travels at the same times instead (`render --ghost-trajectory`
+    /// draws it beside the measured motion).
     pub fn to_trajectory_toml(
         &self,
         mech: &Mechanism,
+        motion: Motion,
         name: &str,
         origin: &str,
     ) -> Result<String, ReplayError> {
@@ -132,6 +135,15 @@ impl Replay {
                 message: "the run has no samples".into(),
             });
         };
+        if motion == Motion::Commanded && first.commanded_m.is_none() {
+            return Err(ReplayError::Model {
+                place: origin.into(),
+                t_secs: first.motion.t,
+                message: "the run has no commanded travels (href1..href3): no commanded \
+                          motion to write"
+                    .into(),
+            });
+        }
         let (t0, t1) = (first.motion.t, last.motion.t);
         let spacing = (0.25 * self.window_secs).max((t1 - t0) / MAX_KEYFRAMES as f64);
         let mut keys: Vec<(f64, [f64; 3])> = Vec::new();
@@ -143,16 +155,26 @@ impl Replay {
             }
             next = t + spacing;
             let guess = crate::model::Pose::new(row.motion.alpha, row.motion.beta, row.motion.z);
+            let travels = match (motion, row.commanded_m) {
+                (Motion::Commanded, Some(c)) => c,
+                _ => row.smoothed_heights_m,
+            };
             let pose = forward_kinematics(
                 mech,
-                &row.smoothed_heights_m,
+                &travels,
                 &ForwardOptions {
                     initial_guess: Some(guess),
                     ..Default::default()
                 },
             )
             .map_err(|e| ReplayError::Forward {
-                place: format!("{origin}, smoothed at t = {t}"),
+                place: format!(
+                    "{origin}, {} at t = {t}",
+                    match motion {
+                        Motion::Measured => "smoothed",
+                        Motion::Commanded => "commanded",
+                    }
+                ),
                 t_secs: t,
                 message: e.to_string(),
             })?
@@ -160,19 +182,28 @@ impl Replay {
             keys.push((t - t0, [pose.alpha_rad, pose.beta_rad, pose.z_m]));
         }
         let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "# A measured run as a trajectory, written by prsviz replay from {origin}: the pose of\n\
-             # the smoothed travels (smoothing window {:.4} s) as cubic keyframes, t from the run's\n\
-             # first sample (t = {t0} s in the run).",
-            self.window_secs
-        );
+        let _ = match motion {
+            Motion::Measured => writeln!(
+                s,
+                "# A measured run as a trajectory, written by prsviz replay from {origin}: the pose of\n\
+                 # the smoothed travels (smoothing window {:.4} s) as cubic keyframes, t from the run's\n\
+                 # first sample (t = {t0} s in the run).",
+                self.window_secs
+            ),
+            Motion::Commanded => writeln!(
+                s,
+                "# A measured run's commanded motion as a trajectory, written by prsviz replay from\n\
+                 # {origin}: the pose of the commanded travels as cubic keyframes, t from the run's\n\
+                 # first sample (t = {t0} s in the run)."
+            ),
+        };
         let _ = writeln!(s, "name = {:?}", name);
         let _ = writeln!(
             s,
             "description = {:?}",
             format!(
-                "measured run {origin}: {} samples, {} keyframes",
+                "{} {origin}: {} samples, {} keyframes",
+                motion.what(),
                 rows.len(),
                 keys.len()
             )
@@ -193,6 +224,24 @@ impl Replay {
     }
 }
 
+/// Which motion of a run [`Replay::to_trajectory_toml`] writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    /// The measured travels, smoothed.
+    Measured,
+    /// The commanded travels (h_ref), as given.
+    Commanded,
+}
+
+impl Motion {
+    fn what(self) -> &'static str {
+        match self {
+            Motion::Measured => "measured run",
+            Motion::Commanded => "commanded motion of",
+        }
+    }
+}
+
 /// Why a run cannot be replayed.
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
@@ -210,6 +259,19 @@ pub enum ReplayError {
         t_secs: f64,
         message: String,
     },
+}
+
+/// The drives' forces the model needs for a motion (an `export` row of it): the row's τ less
+/// the sliders' friction at its rates, where the mechanism has friction (the drive overcomes
+/// it). The replay's τ_model, and the window's for a measured run.
+pub fn model_forces_n(mech: &Mechanism, motion: &ExportRecord) -> Vector3<f64> {
+    let tau = Vector3::new(motion.tau1, motion.tau2, motion.tau3);
+    if mech.slider_friction.is_none() {
+        return tau;
+    }
+    tau - mech
+        .slider_friction
+        .forces_n(&Vector3::new(motion.hd1, motion.hd2, motion.hd3))
 }
 
 /// Replays `run` on `mech`.
@@ -256,12 +318,7 @@ pub fn replay(
         let q_ddot = j_inv * (fit.acceleration[k] - bias);
         let mut motion = ExportRecord::of_motion(mech, t, pose, &q_dot, &q_ddot)
             .map_err(|e| model_error(format!("{e:#}")))?;
-        if !mech.slider_friction.is_none() {
-            let f = mech.slider_friction.forces_n(&h_dot);
-            motion.tau1 -= f.x;
-            motion.tau2 -= f.y;
-            motion.tau3 -= f.z;
-        }
+        [motion.tau1, motion.tau2, motion.tau3] = model_forces_n(mech, &motion).into();
         rows.push(ReplayRow {
             motion,
             q_dot,
