@@ -323,10 +323,10 @@ def test_identification_from_mujoco_measurements(tmp_path):
             friction[b["pivot"]] = b["estimate"]
         else:
             assert abs(sigmas) < 3.0, b["combination"]
-    # The friction pair carries a small systematic difference between the two engines that is
-    # not yet explained (docs/measured-data.md): measured b 1.9 % high (3.5 σ) with a Coulomb
-    # term of −5.5e-5 N (4.3 σ) beside it, with or without the force delay, at any smoothing
-    # window. It is bounded here by what it was measured to be, with a margin.
+    # The friction pair carries the smoothing's bias (0.76 % on a noiseless log at the default
+    # window, vanishing as the window shrinks) and this seed's noise (docs/measured-data.md,
+    # "The friction pair, explained"): b 1.9 % high (3.5 σ) with a Coulomb term of −5.5e-5 N
+    # (4.3 σ) beside it. It is bounded here by what it was measured to be, with a margin.
     assert abs(friction["slider.friction_viscous_n_s_per_m"] / 0.5 - 1.0) < 0.03, friction
     assert abs(friction["slider.friction_coulomb_n"]) < 1e-4, friction
     before, after = report["residual_rms_prior_n"], report["residual_rms_identified_n"]
