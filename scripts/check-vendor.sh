@@ -39,3 +39,10 @@ if ! diff -r "$release" vendor/egui-wgpu; then
     exit 1
 fi
 echo "vendor/egui-wgpu is egui-wgpu $VERSION + vendor/egui-wgpu.patch"
+
+# vendor/three: files of the npm package three 0.170.0 (tarball sha256 4a608a35…, vendor/README.md),
+# checked by their own sums here (no network needed); renew them with the steps in the README.
+(cd vendor/three && sha256sum --quiet -c SHA256SUMS) || {
+    echo "check-vendor: vendor/three differs from three 0.170.0's files (vendor/three/SHA256SUMS)" >&2
+    exit 1
+}

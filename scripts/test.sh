@@ -30,7 +30,9 @@ if ! cargo clippy --version >/dev/null 2>&1 && have rustup; then rustup componen
 # A real window under Xvfb (xwd takes its picture, ImageMagick measures it). `render --video`
 # streams to ffmpeg (its tests decode with ffmpeg and ffprobe).
 missing=()
-for pkg in mesa-vulkan-drivers libvulkan1 xvfb xauth x11-apps imagemagick ffmpeg; do
+# `prsviz html`'s page is tested in Debian's Chromium, driven by its chromedriver.
+for pkg in mesa-vulkan-drivers libvulkan1 xvfb xauth x11-apps imagemagick ffmpeg chromium \
+    chromium-driver; do
     dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 [ ${#missing[@]} -eq 0 ] || apt_install "${missing[@]}"
@@ -92,3 +94,8 @@ WHEEL=$(bash scripts/build-wheel.sh --dev | tail -n 1)
 "$VENV/bin/pip" install -q --force-reinstall --no-deps "$WHEEL"
 (cd target && ./venv/bin/python -m mypy.stubtest prsviz)
 PRSVIZ_BIN=target/debug/prsviz "$VENV/bin/python" -m pytest -q python/tests
+
+# The HTML page in a real browser (tests/browser): headless Chromium through chromedriver, WebGL
+# on SwiftShader, the network refused; the notebook's iframe through the wheel installed above.
+echo "== the HTML page in headless Chromium (pytest)"
+PRSVIZ_BIN=target/debug/prsviz "$VENV/bin/python" -m pytest -q tests/browser

@@ -8,7 +8,7 @@ index, computed by the same Rust code as the ``prsviz`` command line, to the bit
 >>> prsviz.sweep(mech, [0.0, 0.1], [0.0, 0.1, 0.2], matrices=True)["M_g"].shape
 (2, 3, 3, 3)
 
-Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`design_indices`,
+Functions: :func:`pose`, :func:`export`, :func:`sweep`, :func:`render`, :func:`html`, :func:`design_indices`,
 :func:`simulate`, :func:`mjcf`, :func:`crosstalk`, :func:`crosstalk_map`; designs: :meth:`Mechanism.with_fields`. Errors: ``TypeError``
 (a wrong type) and ``ValueError`` (a wrong value), each naming the parameter;
 ``FileNotFoundError`` (a missing file); :class:`PoseError` (a ``ValueError``: a pose the
@@ -23,6 +23,7 @@ import os as _os
 from . import _prsviz
 from ._prsviz import (
     Mechanism,
+    Page,
     PoseError,
     SimulationStopped,
     TrajectoryWarning,
@@ -31,6 +32,7 @@ from ._prsviz import (
     crosstalk_map,
     design_indices,
     export,
+    html,
     identify,
     mjcf,
     pose,
@@ -42,6 +44,7 @@ from ._prsviz import (
 
 __all__ = [
     "Mechanism",
+    "Page",
     "PoseError",
     "SimulationStopped",
     "TrajectoryWarning",
@@ -50,6 +53,7 @@ __all__ = [
     "crosstalk_map",
     "design_indices",
     "export",
+    "html",
     "identify",
     "mjcf",
     "pose",

@@ -9,6 +9,7 @@ import numpy.typing as npt
 
 __all__ = [
     "Mechanism",
+    "Page",
     "PoseError",
     "SimulationStopped",
     "TrajectoryWarning",
@@ -17,6 +18,7 @@ __all__ = [
     "crosstalk_map",
     "design_indices",
     "export",
+    "html",
     "identify",
     "mjcf",
     "pose",
@@ -106,6 +108,8 @@ class Mechanism:
     def actuator_stiffness_n_per_m(self) -> Optional[float]: ...
     @property
     def gravity_mps2(self) -> npt.NDArray[np.float64]: ...
+    def _repr_html_(self) -> str:
+        """The design in a notebook: the page of :func:`html` holding its home pose."""
 
 def pose(
     mech: Mechanism,
@@ -273,3 +277,26 @@ def identify(
     ``leg_sigma_n``, ``residual_rms_prior_n``, ``residual_rms_base_n``,
     ``residual_rms_identified_n``, ``optimum_consistent``, ``at_floor``, ``inertia_raised``,
     ``samples``, and ``prior`` and ``identified`` dicts of every parameter."""
+
+@final
+class Page:
+    """A self-contained HTML page, as ``prsviz html`` writes it: ``html`` its text, ``save``
+    writes it, a notebook shows it inline (``_repr_html_``, in an iframe)."""
+
+    @property
+    def html(self) -> str: ...
+    def save(self, path: _Path) -> None: ...
+    def __len__(self) -> int: ...
+    def _repr_html_(self) -> str: ...
+
+def html(
+    mech: Mechanism,
+    trajectory: _Path,
+    samples: Optional[int] = None,
+    ghost: Optional[Mechanism] = None,
+    size: Optional[Sequence[int]] = None,
+) -> Page:
+    """The page of ``trajectory`` on ``mech``, the same bytes as ``prsviz html``: the 3D
+    mechanism coloured by its live ICI, the workspace map, the plots, play/scrub; ``samples``
+    over [0, duration] (default the file's, else 301; 2 to 20001), a ``ghost`` design, the 3D
+    view's ``size`` (default (800, 500))."""

@@ -311,6 +311,25 @@ impl PyMechanism {
     }
 
     /// Every field, by the attribute names above, each number as it round-trips.
+    /// The design in a notebook: the page of `prsviz html` of it holding its home pose (the
+    /// 3D view and the workspace map), in an iframe.
+    fn _repr_html_(&self, py: Python<'_>) -> PyResult<String> {
+        let m = self.inner.clone();
+        let text = format!(
+            "name = \"home\"\ndescription = \"the home pose\"\nduration = 1.0\n\
+             alpha = \"0\"\nbeta = \"0\"\nz = {:?}\n",
+            m.geometry.home_z_m
+        );
+        let traj = TrajectoryFile::from_toml_str(&text, "the home pose").map_err(value_error)?;
+        let options = prsviz_render::html::PageOptions {
+            samples: 2,
+            ..Default::default()
+        };
+        let page =
+            compute(py, || prsviz_render::html::page(&m, &traj, &options))?.map_err(pose_error)?;
+        Ok(iframe(&page, &m.name))
+    }
+
     fn __repr__(&self) -> String {
         let m = &self.inner;
         let g = &m.geometry;
@@ -1252,6 +1271,131 @@ fn crosstalk_map<'py>(
     Ok(out)
 }
 
+/// A self-contained HTML page (`prsviz html`): its text, saved by `save`, shown inline in a
+/// notebook by `_repr_html_` (in an iframe, so its scripts are its own).
+#[pyclass(name = "Page", module = "prsviz", frozen, from_py_object)]
+#[derive(Clone)]
+pub struct PyPage {
+    text: String,
+    title: String,
+}
+
+#[pymethods]
+impl PyPage {
+    /// The page's HTML text.
+    #[getter]
+    fn html(&self) -> String {
+        self.text.clone()
+    }
+
+    /// Its size in bytes.
+    fn __len__(&self) -> usize {
+        self.text.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<prsviz.Page {:?}, {:.2} MB>",
+            self.title,
+            self.text.len() as f64 / 1e6
+        )
+    }
+
+    /// Writes the page to `path` (whole, or not at all).
+    fn save(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
+        let path = args::path("path", path)?;
+        prsviz_core::output::write_atomically(&path, |w| Ok(w.write_all(self.text.as_bytes())?))
+            .map_err(|e| file_error(&path, e))
+    }
+
+    /// The page in an iframe (`srcdoc`), for Jupyter and other notebooks.
+    fn _repr_html_(&self) -> String {
+        iframe(&self.text, &self.title)
+    }
+}
+
+/// The page in a sandboxed iframe: its scripts run in the frame, apart from the notebook's.
+fn iframe(page: &str, title: &str) -> String {
+    let escaped = page.replace('&', "&amp;").replace('"', "&quot;");
+    format!(
+        "<iframe title=\"{}\" sandbox=\"allow-scripts\" style=\"width: 100%; height: 980px; \
+         border: 0\" srcdoc=\"{escaped}\"></iframe>",
+        title
+            .replace('&', "&amp;")
+            .replace('"', "&quot;")
+            .replace('<', "&lt;")
+    )
+}
+
+/// The page of `trajectory` on `mech` (as `prsviz html`): `samples` over [0, duration]
+/// (default: the file's `samples`, else 301), a `ghost` design, the 3D view's `size`.
+#[pyfunction]
+#[pyo3(signature = (mech, trajectory, samples=None, ghost=None, size=None))]
+fn html(
+    py: Python<'_>,
+    mech: &Bound<'_, PyAny>,
+    trajectory: &Bound<'_, PyAny>,
+    samples: Option<&Bound<'_, PyAny>>,
+    ghost: Option<&Bound<'_, PyAny>>,
+    size: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyPage> {
+    let mech = mechanism(mech)?.get().inner.clone();
+    let traj = resolve_trajectory(trajectory)?;
+    let max = prsviz_render::html::MAX_PAGE_SAMPLES as u64;
+    let samples =
+        args::count_opt("samples", samples)?.unwrap_or(traj.samples_or_default().min(max));
+    if !(2..=max).contains(&samples) {
+        return Err(PyValueError::new_err(format!(
+            "samples must be 2 to {max}, got {samples}"
+        )));
+    }
+    let ghost = match ghost {
+        Some(g) if !g.is_none() => {
+            let g = g.cast::<PyMechanism>().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "ghost must be a prsviz.Mechanism or None, not {}",
+                    args::type_name(g)
+                ))
+            })?;
+            Some(std::sync::Arc::new(g.get().inner.clone()))
+        }
+        _ => None,
+    };
+    let [width, height] = match size {
+        Some(s) if !s.is_none() => {
+            let [w, h] = args::reals::<2>("size", s)?;
+            if !(w.fract() == 0.0
+                && h.fract() == 0.0
+                && (64.0..=4096.0).contains(&w)
+                && (64.0..=4096.0).contains(&h))
+            {
+                return Err(PyValueError::new_err(format!(
+                    "size ({w}, {h}): each side must be a whole number of pixels, 64 to 4096"
+                )));
+            }
+            [w as u32, h as u32]
+        }
+        _ => [800, 500],
+    };
+    let options = prsviz_render::html::PageOptions {
+        samples: samples as usize,
+        width,
+        height,
+        ghost,
+        ..Default::default()
+    };
+    let (warnings, text) = compute(py, || {
+        let warnings = trajectory::check::validate(&mech, &traj, samples as usize)?;
+        anyhow::Ok((warnings, prsviz_render::html::page(&mech, &traj, &options)?))
+    })?
+    .map_err(pose_error)?;
+    warn_all(py, &warnings)?;
+    Ok(PyPage {
+        text,
+        title: format!("{} on {}", traj.name(), mech.name),
+    })
+}
+
 /// The mechanism as a MuJoCo model (MJCF text), as `prsviz mjcf` writes it: load it with
 /// `mujoco.MjModel.from_xml_string`. `timestep` is the model's integrator step (s).
 #[pyfunction]
@@ -1635,6 +1779,8 @@ fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(crosstalk_map, m)?)?;
     m.add_function(wrap_pyfunction!(replay, m)?)?;
     m.add_function(wrap_pyfunction!(identify, m)?)?;
+    m.add_function(wrap_pyfunction!(html, m)?)?;
+    m.add_class::<PyPage>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -809,3 +809,35 @@ def test_replay_refuses_bad_arrays_by_name():
         prsviz.replay(mech, t, h, degree=1)
     with pytest.raises(ValueError, match="the run has no measured forces|tau must have shape"):
         prsviz.identify(mech, t, h, h[:3])
+
+
+def test_html_is_the_cli_page_and_shows_in_a_notebook(tmp_path):
+    """`prsviz.html` gives the bytes `prsviz html` writes; a notebook shows it (and a design)
+    in an iframe whose srcdoc is the page; bad arguments name the parameter."""
+    mech = prsviz.Mechanism.preset("paper")
+    page = prsviz.html(mech, "tilt-circle")
+    out = tmp_path / "cli.html"
+    cli("html", "--trajectory", "tilt-circle", "--out", str(out))
+    assert page.html == out.read_text()
+    assert len(page) == out.stat().st_size <= 2_000_000
+    saved = tmp_path / "saved.html"
+    page.save(saved)
+    assert saved.read_text() == page.html
+    frame = page._repr_html_()
+    assert frame.startswith("<iframe") and 'sandbox="allow-scripts"' in frame
+    srcdoc = frame.split('srcdoc="', 1)[1].rsplit('"></iframe>', 1)[0]
+    assert '"' not in srcdoc
+    assert srcdoc.replace("&quot;", '"').replace("&amp;", "&") == page.html
+    design = mech._repr_html_()
+    assert design.startswith("<iframe") and "home on paper" in design
+    rails = prsviz.Mechanism.preset("paper-rails-75deg")
+    ghost = prsviz.html(mech, "tilt-circle", samples=5, ghost=rails, size=(640, 400))
+    assert '"ghost":"paper-rails-75deg"' in ghost.html and '"size":[640,400]' in ghost.html
+    with pytest.raises(ValueError, match="samples"):
+        prsviz.html(mech, "tilt-circle", samples=1)
+    with pytest.raises(ValueError, match="size"):
+        prsviz.html(mech, "tilt-circle", size=(10, 10))
+    with pytest.raises(TypeError, match="ghost"):
+        prsviz.html(mech, "tilt-circle", ghost="paper")
+    with pytest.raises(ValueError, match="trajectory"):
+        prsviz.html(mech, "no-such-trajectory")

@@ -47,6 +47,11 @@ pub enum Command {
     /// the pose --alpha/--beta/--z to the file --out. Links and sliders are coloured by their
     /// leg's live ICI (viridis, with a colour bar). Needs a GPU or Mesa's lavapipe.
     Render(RenderArgs),
+    /// One self-contained HTML page of a trajectory, to share: the 3D mechanism (three.js)
+    /// coloured by the live ICI, the workspace map with the path, the plots of ICI, τ and h,
+    /// the readouts, and play/pause/scrub/loop/speed. It opens offline in any current browser
+    /// and requests nothing. docs/html.md.
+    Html(HtmlArgs),
     /// Plot the paper's figures and workspace maps to PNG or SVG, with the data beside as CSV.
     Plot(PlotArgs),
     /// Regenerate every figure of the paper with the corrected model, plus workspace maps, and
@@ -295,6 +300,44 @@ pub struct RenderArgs {
     /// design or this one: a measured run with its commanded motion (`replay --commanded-out`).
     #[arg(long, value_name = "NAME|FILE", requires = "trajectory")]
     pub ghost_trajectory: Option<String>,
+    /// The mechanism's silhouette only, black on white (no floor, shadows, ghost or text): to
+    /// compare with another renderer's (the HTML page's test does).
+    #[arg(long)]
+    pub silhouette: bool,
+    #[command(flatten)]
+    pub mechanism: MechanismArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct HtmlArgs {
+    /// A built-in trajectory or a file.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub trajectory: String,
+    /// Samples over [0, duration], both ends included (default: the file's `samples`, else
+    /// 301; at most 20001): the page shows these and nothing between them.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..=prsviz_render::html::MAX_PAGE_SAMPLES as u64))]
+    pub samples: Option<u64>,
+    /// A second design (mechanism file) drawn as a translucent ghost at the same pose.
+    #[arg(long, value_name = "FILE")]
+    pub ghost: Option<PathBuf>,
+    /// The 3D view's size in CSS pixels.
+    #[arg(long, default_value = "800x500", value_parser = parse::size)]
+    pub size: (u32, u32),
+    /// Camera azimuth about +Z from +X, degrees.
+    #[arg(long, default_value = "75", allow_hyphen_values = true, value_parser = parse::azimuth_deg)]
+    pub azimuth: f32,
+    /// Camera elevation above the base plane, degrees (−89 to 89).
+    #[arg(long, default_value = "24", allow_hyphen_values = true, value_parser = parse::elevation_deg)]
+    pub elevation: f32,
+    /// Camera distance from the target (m, positive); default frames the mechanism.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse::distance_m)]
+    pub distance: Option<f32>,
+    /// The ICI range of the colour map, `MIN:MAX`.
+    #[arg(long, default_value = "0:0.6", value_parser = parse::ici_range, allow_hyphen_values = true)]
+    pub ici_range: (f64, f64),
+    /// The page (`-` for standard output).
+    #[arg(long)]
+    pub out: PathBuf,
     #[command(flatten)]
     pub mechanism: MechanismArgs,
 }

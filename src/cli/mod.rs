@@ -9,6 +9,7 @@ mod crosstalk;
 mod design;
 mod excite;
 pub mod export;
+mod html;
 mod identify;
 pub mod mjcf;
 pub mod parse;
@@ -53,6 +54,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Check(a)) => check::CheckConfig::resolve(&a)?.run(),
         Some(Command::Simulate(a)) => simulate::SimulateConfig::resolve(&a)?.run(),
         Some(Command::Crosstalk(a)) => crosstalk::CrosstalkConfig::resolve(&a)?.run(),
+        Some(Command::Html(a)) => html::HtmlConfig::resolve(&a)?.run(),
         Some(Command::Replay(a)) => replay::ReplayConfig::resolve(&a)?.run(),
         Some(Command::Identify(a)) => identify::IdentifyConfig::resolve(&a)?.run(),
         Some(Command::Excite(a)) => excite::ExciteConfig::resolve(&a)?.run(),

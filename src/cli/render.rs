@@ -80,6 +80,7 @@ impl RenderConfig {
                 None => None,
             },
             ghost_trajectory: None,
+            silhouette: args.silhouette,
             ..Default::default()
         };
         let mut style = style;

@@ -15,6 +15,7 @@ mod cli;
 mod crosstalk;
 mod design;
 mod hardening;
+mod html;
 mod inclined;
 mod mechanism;
 mod model;

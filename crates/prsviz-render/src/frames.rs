@@ -38,6 +38,9 @@ pub struct FrameStyle {
     /// frame's pose (`render --ghost-trajectory`: a measured run's commanded motion beside the
     /// measured one). It is drawn with [`FrameStyle::ghost`]'s design, or the frame's own.
     pub ghost_trajectory: Option<std::sync::Arc<TrajectoryFile>>,
+    /// The mechanism's silhouette only: its parts black on white, no floor, ghost, text or
+    /// colour bar (`render --silhouette`: what the HTML page's test compares with the page's).
+    pub silhouette: bool,
 }
 
 impl Default for FrameStyle {
@@ -54,6 +57,7 @@ impl Default for FrameStyle {
             highest_slider_m: None,
             ghost: None,
             ghost_trajectory: None,
+            silhouette: false,
         }
     }
 }
@@ -131,6 +135,14 @@ pub fn compose_analysed(
             Err(e) => warnings.push(format!("the ghost ({label}) cannot stand here: {e}")),
         }
     }
+    if style.silhouette {
+        scene
+            .parts
+            .retain(|p| !matches!(p.role, Role::Floor | Role::Ghost));
+        for p in &mut scene.parts {
+            p.colour = glam::Vec3::ZERO;
+        }
+    }
     let size = (style.width, style.height);
     let leg_labels = std::array::from_fn(|i| {
         scene
@@ -179,15 +191,29 @@ pub fn render_composed(
     info: &OverlayInfo,
     style: &FrameStyle,
 ) -> Result<Frame, super::RenderError> {
+    let shading = if style.silhouette {
+        Shading::Albedo
+    } else {
+        style.shading
+    };
     let mut rgba = gpu.render_rgba(
         scene,
         &style.camera,
         style.width,
         style.height,
-        style.shading,
+        shading,
         style.antialiasing,
     )?;
-    if style.shading == Shading::Lit {
+    if style.silhouette {
+        // Black parts on the light background: a pixel is the mechanism's where it is darker
+        // than halfway (the antialiased edge decides by its coverage).
+        for px in rgba.chunks_exact_mut(4) {
+            let dark = (px[0] as u32 + px[1] as u32 + px[2] as u32) < 3 * 100;
+            let v = if dark { 0 } else { 255 };
+            px[..3].fill(v);
+            px[3] = 255;
+        }
+    } else if style.shading == Shading::Lit {
         let mut canvas = Canvas {
             pixels: &mut rgba,
             width: style.width,

@@ -11,6 +11,7 @@
 pub mod camera;
 pub mod frames;
 pub mod gpu;
+pub mod html;
 pub mod mesh;
 pub mod overlay;
 pub mod palette;

@@ -13,7 +13,7 @@ use crate::ui::session::Session;
 use crate::ui::state::MapQuantity;
 use crate::ui::workers::crosstalk_map;
 use crate::ui::workers::map::{Job, start};
-use prsviz_core::model::{Mechanism, Pose, PoseClass, RailEnds};
+use prsviz_core::model::{Pose, PoseClass};
 use prsviz_core::sweep::TiltCell;
 use prsviz_render::overlay::tick_labels;
 use prsviz_render::{IciColormap, palette};
@@ -34,44 +34,10 @@ pub const SINGULAR: Color32 = super::srgb(palette::NEAR_SINGULAR);
 pub const BEYOND: Color32 = super::srgb(palette::BEYOND);
 pub const NOT_DOMINANT: Color32 = super::srgb(palette::NOT_DOMINANT);
 
-/// What one cell of the map is: the model's class ([`PoseClass`]), with the largest ICI where
-/// it is meaningful.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum CellClass {
-    /// Why the ICI is not meaningful here (never [`PoseClass::Usable`]).
-    Invalid(PoseClass),
-    /// The ICI is meaningful: the largest of the three.
-    Valid(f64),
-}
-
-/// Classifies a cell by the model's one rule ([`PoseClass`]). With inclined rails the cell is
-/// at one z and a slider off its rail's ends makes it unreachable; with vertical rails the map
-/// holds for any z, so rail ends do not apply ([`RailEnds::Ignored`]).
-pub fn classify(cell: &TiltCell, mech: &Mechanism) -> CellClass {
-    let class = if mech.geometry.rails_vertical() {
-        cell.class(mech, RailEnds::Ignored)
-    } else {
-        cell.class_at(mech, cell.result.z_m)
-    };
-    match class {
-        PoseClass::Usable => {
-            let ici = cell.result.ici;
-            CellClass::Valid(ici[0].max(ici[1]).max(ici[2]))
-        }
-        other => CellClass::Invalid(other),
-    }
-}
+pub use prsviz_render::palette::{CellClass, classify};
 
 pub fn colour(class: CellClass, colormap: &IciColormap) -> Color32 {
-    match class {
-        CellClass::Invalid(class) => {
-            super::srgb(palette::class_colour(class).unwrap_or(palette::UNREACHABLE))
-        }
-        CellClass::Valid(ici) => {
-            let [r, g, b] = colormap.srgb8(ici);
-            Color32::from_rgb(r, g, b)
-        }
-    }
+    super::srgb(class.srgb8(colormap))
 }
 
 /// The map's cells and texture, and the job computing the next ones.
