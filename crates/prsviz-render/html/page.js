@@ -129,7 +129,7 @@ function light(dir, colour, intensity, shadow) {
   l.target.position.copy(target);
   if (shadow) {
     l.castShadow = true;
-    l.shadow.mapSize.set(4096, 4096);
+    l.shadow.mapSize.set(2048, 2048);
     const e = 2.5 * baseRadius + 0.5 * cam.half_height;
     Object.assign(l.shadow.camera, { left: -e, right: e, top: e, bottom: -e, near: 0.01, far: 8 * fadeDistance });
     l.shadow.bias = 0;
