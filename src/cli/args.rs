@@ -270,21 +270,8 @@ pub struct RenderArgs {
     /// Width of the GIF in pixels (its height follows the frame's aspect).
     #[arg(long, default_value = "640", value_parser = parse::width)]
     pub gif_width: u32,
-    /// Camera azimuth about +Z from +X, degrees.
-    #[arg(long, default_value = "75", allow_hyphen_values = true, value_parser = parse::azimuth_deg)]
-    pub azimuth: f32,
-    /// Camera elevation above the base plane, degrees (−89 to 89).
-    #[arg(long, default_value = "24", allow_hyphen_values = true, value_parser = parse::elevation_deg)]
-    pub elevation: f32,
-    /// Camera distance from the target (m, positive); default frames the mechanism.
-    #[arg(long, allow_hyphen_values = true, value_parser = parse::distance_m)]
-    pub distance: Option<f32>,
-    /// The point looked at, `X,Y,Z` in metres; default the mechanism's middle.
-    #[arg(long, value_parser = parse::point, allow_hyphen_values = true)]
-    pub target: Option<[f32; 3]>,
-    /// Orthographic projection instead of perspective.
-    #[arg(long)]
-    pub ortho: bool,
+    #[command(flatten)]
+    pub camera: CameraArgs,
     /// The ICI range of the colour map, `MIN:MAX`.
     #[arg(long, default_value = "0:0.6", value_parser = parse::ici_range, allow_hyphen_values = true)]
     pub ici_range: (f64, f64),
@@ -308,6 +295,39 @@ pub struct RenderArgs {
     pub mechanism: MechanismArgs,
 }
 
+/// Where the camera is: `render`'s and `html`'s.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct CameraArgs {
+    /// Camera azimuth about +Z from +X, degrees.
+    #[arg(long, default_value = "75", allow_hyphen_values = true, value_parser = parse::azimuth_deg)]
+    pub azimuth: f32,
+    /// Camera elevation above the base plane, degrees (−89 to 89).
+    #[arg(long, default_value = "24", allow_hyphen_values = true, value_parser = parse::elevation_deg)]
+    pub elevation: f32,
+    /// Camera distance from the target (m, positive); default frames the mechanism.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse::distance_m)]
+    pub distance: Option<f32>,
+    /// The point looked at, `X,Y,Z` in metres; default the mechanism's middle.
+    #[arg(long, value_parser = parse::point, allow_hyphen_values = true)]
+    pub target: Option<[f32; 3]>,
+    /// Orthographic projection instead of perspective.
+    #[arg(long)]
+    pub ortho: bool,
+}
+
+impl CameraArgs {
+    pub fn camera(&self) -> prsviz_render::Camera {
+        prsviz_render::Camera {
+            azimuth_deg: self.azimuth,
+            elevation_deg: self.elevation,
+            distance_m: self.distance,
+            target_m: self.target.map(glam::Vec3::from),
+            orthographic: self.ortho,
+            ..Default::default()
+        }
+    }
+}
+
 #[derive(Args, Debug)]
 pub struct HtmlArgs {
     /// A built-in trajectory or a file.
@@ -323,15 +343,8 @@ pub struct HtmlArgs {
     /// The 3D view's size in CSS pixels.
     #[arg(long, default_value = "800x500", value_parser = parse::size)]
     pub size: (u32, u32),
-    /// Camera azimuth about +Z from +X, degrees.
-    #[arg(long, default_value = "75", allow_hyphen_values = true, value_parser = parse::azimuth_deg)]
-    pub azimuth: f32,
-    /// Camera elevation above the base plane, degrees (−89 to 89).
-    #[arg(long, default_value = "24", allow_hyphen_values = true, value_parser = parse::elevation_deg)]
-    pub elevation: f32,
-    /// Camera distance from the target (m, positive); default frames the mechanism.
-    #[arg(long, allow_hyphen_values = true, value_parser = parse::distance_m)]
-    pub distance: Option<f32>,
+    #[command(flatten)]
+    pub camera: CameraArgs,
     /// The ICI range of the colour map, `MIN:MAX`.
     #[arg(long, default_value = "0:0.6", value_parser = parse::ici_range, allow_hyphen_values = true)]
     pub ici_range: (f64, f64),

@@ -43,12 +43,7 @@ impl HtmlConfig {
             samples,
             width: args.size.0,
             height: args.size.1,
-            camera: prsviz_render::Camera {
-                azimuth_deg: args.azimuth,
-                elevation_deg: args.elevation,
-                distance_m: args.distance,
-                ..Default::default()
-            },
+            camera: args.camera.camera(),
             colormap: prsviz_render::IciColormap {
                 min: args.ici_range.0,
                 max: args.ici_range.1,

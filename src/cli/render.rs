@@ -60,14 +60,7 @@ impl RenderConfig {
         let style = FrameStyle {
             width: args.size.0,
             height: args.size.1,
-            camera: prsviz_render::Camera {
-                azimuth_deg: args.azimuth,
-                elevation_deg: args.elevation,
-                distance_m: args.distance,
-                target_m: args.target.map(glam::Vec3::from),
-                orthographic: args.ortho,
-                ..Default::default()
-            },
+            camera: args.camera.camera(),
             colormap: prsviz_render::IciColormap {
                 min: args.ici_range.0,
                 max: args.ici_range.1,

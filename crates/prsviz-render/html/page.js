@@ -271,7 +271,8 @@ function frame(now) {
 play.addEventListener("click", () => setPlaying(!playing));
 scrub.addEventListener("input", () => { setPlaying(false); setTime(Number(scrub.value)); });
 document.addEventListener("keydown", (e) => {
-  if (e.target.tagName === "INPUT" && e.target.type !== "checkbox") return;
+  // A focused button or field takes its own keys (space on the play button clicks it once).
+  if (["BUTTON", "SELECT"].includes(e.target.tagName) || (e.target.tagName === "INPUT" && e.target.type !== "checkbox")) return;
   if (e.key === " ") { e.preventDefault(); setPlaying(!playing); }
   if (e.key === "ArrowRight") setTime(t + duration / 100);
   if (e.key === "ArrowLeft") setTime(t - duration / 100);

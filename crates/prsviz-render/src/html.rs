@@ -14,6 +14,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result, bail};
 use base64::Engine;
 use glam::Mat4;
+use image::ImageEncoder;
 use serde_json::{Value, json};
 
 use super::camera::Camera;
@@ -309,8 +310,6 @@ fn map_json(mech: &Mechanism, z_m: f64, colormap: &IciColormap) -> Result<Value>
         "ici": ici.iter().map(|v| if v.is_finite() { (v * 1e4).round() / 1e4 } else { -1.0 }).collect::<Vec<_>>(),
     }))
 }
-
-use image::ImageEncoder;
 
 /// Escapes text for HTML.
 fn html_text(s: &str) -> String {
