@@ -118,7 +118,8 @@ camera.lookAt(target);
 
 // The frames' lights (shaders/mechanism.wgsl `shade`): a hemisphere ambient, a key light that
 // casts the shadows, a fill and a rim. three.js's diffuse is albedo/π × irradiance, so each
-// intensity is the frames' × π.
+// intensity is the frames' × π. The parts are Lambertian: the frames' small specular is left
+// out (three's Blinn–Phong, with its Fresnel term, brightens surfaces seen at a grazing angle).
 const linear = (r, g, b) => new THREE.Color().setRGB(r, g, b, THREE.LinearSRGBColorSpace);
 scene.add(new THREE.HemisphereLight(linear(0.55, 0.60, 0.68), linear(0.30, 0.28, 0.26), 0.35 * Math.PI));
 const [floorZ, baseRadius, fadeDistance] = cam.floor;
@@ -173,9 +174,9 @@ function floorMaterial(colour) {
 }
 const meshes = data.parts.map((p) => {
   const material = p.material === "ghost"
-    ? new THREE.MeshPhongMaterial({ color: srgb(p.colour), specular: linear(0.012, 0.012, 0.012), shininess: 64, transparent: true, opacity: 0.5, depthWrite: false })
+    ? new THREE.MeshLambertMaterial({ color: srgb(p.colour), transparent: true, opacity: 0.5, depthWrite: false })
     : p.material === "floor" ? floorMaterial(p.colour)
-      : new THREE.MeshPhongMaterial({ color: srgb(p.colour), specular: linear(0.012, 0.012, 0.012), shininess: 64 });
+      : new THREE.MeshLambertMaterial({ color: srgb(p.colour) });
   const mesh = new THREE.Mesh(geometries[p.shape], material);
   mesh.matrixAutoUpdate = false;
   place(mesh, p.affine, 0);

@@ -33,7 +33,7 @@ const PAGE_JS: &str = include_str!("../html/page.js");
 const PAGE_CSS: &str = include_str!("../html/page.css");
 
 /// The most samples a page holds (each is about 1.2 KB of the page: 801 samples, the default of
-/// `tilt-circle`, make a page of 1.67 MB; 20 001 about 24 MB).
+/// `tilt-circle`, make a page of 1.68 MB; 20 001 about 24 MB).
 pub const MAX_PAGE_SAMPLES: usize = 20_001;
 
 /// The map's cells on each side (one every 2° over ±60°, as the window's crosstalk map).
