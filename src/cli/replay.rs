@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Result, anyhow};
 
 use super::args::{ReplayArgs, RunArgs};
 use prsviz_core::measured::replay::{Motion, Replay, ReplayOptions, replay};
@@ -56,27 +56,16 @@ impl LoadedRun {
             inputs.push(("--data", args.data.as_path()));
         }
         // Without --columns, the map beside the data (`run.columns.toml`) where there is one.
-        let beside = ColumnMap::beside(&args.data);
-        let columns = match &args.columns {
-            Some(c) => Some(c.as_path()),
-            None if !is_stdout(&args.data) && beside.is_file() => {
-                eprintln!("column map {} (beside the data)", beside.display());
-                Some(beside.as_path())
+        let data = (!is_stdout(&args.data)).then_some(args.data.as_path());
+        let (mut map, columns) = ColumnMap::for_run(data, args.columns.as_deref())?;
+        if let Some(c) = &columns {
+            if args.columns.is_none() {
+                eprintln!("column map {} (beside the data)", c.display());
             }
-            None => None,
-        };
-        if let Some(c) = columns {
-            inputs.push(("--columns", c));
+            inputs.push(("--columns", c.as_path()));
         }
         prsviz_core::output::check_distinct(&inputs, outputs)?;
         let mech = mechanism.load()?;
-        let mut map = match columns {
-            Some(path) => {
-                let text = prsviz_core::toml_source::read(path, "column map")?;
-                ColumnMap::from_toml_str(&text, &path.display().to_string())?
-            }
-            None => ColumnMap::default(),
-        };
         for text in &args.column {
             let (k, v) = pair("--column", text)?;
             map.set_name(k, v, &format!("--column `{text}`"))?;
@@ -233,12 +222,5 @@ fn read_run(path: &Path, map: &ColumnMap, mech: &Mechanism) -> Result<MeasuredRu
             mech,
         )?);
     }
-    let file = std::fs::File::open(path)
-        .with_context(|| format!("cannot read the run {}", path.display()))?;
-    Ok(MeasuredRun::read_csv(
-        std::io::BufReader::new(file),
-        &path.display().to_string(),
-        map,
-        mech,
-    )?)
+    Ok(MeasuredRun::read_file(path, map, mech)?)
 }

@@ -47,22 +47,9 @@ pub struct LoadedRun {
 /// the map beside it (`run.columns.toml`), else prsviz's own names. Every error names the file
 /// and, where it has one, the line and column.
 pub fn load(mech: &Mechanism, data: &Path, columns: Option<&Path>) -> Result<LoadedRun, String> {
-    let beside = ColumnMap::beside(data);
-    let columns = columns.or_else(|| beside.is_file().then_some(beside.as_path()));
-    let map = match columns {
-        Some(path) => {
-            let text =
-                prsviz_core::toml_source::read(path, "column map").map_err(|e| format!("{e:#}"))?;
-            ColumnMap::from_toml_str(&text, &path.display().to_string())
-                .map_err(|e| e.to_string())?
-        }
-        None => ColumnMap::default(),
-    };
+    let (map, columns) = ColumnMap::for_run(Some(data), columns).map_err(|e| e.to_string())?;
     let origin = data.display().to_string();
-    let file =
-        std::fs::File::open(data).map_err(|e| format!("cannot read the run {origin}: {e}"))?;
-    let run = MeasuredRun::read_csv(std::io::BufReader::new(file), &origin, &map, mech)
-        .map_err(|e| e.to_string())?;
+    let run = MeasuredRun::read_file(data, &map, mech).map_err(|e| e.to_string())?;
     let replayed = replay(mech, &run, &ReplayOptions::default()).map_err(|e| e.to_string())?;
     let name = data.file_stem().map_or_else(
         || "measured".to_owned(),

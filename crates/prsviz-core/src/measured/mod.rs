@@ -120,6 +120,9 @@ pub enum ColumnMapError {
     EmptyName { origin: String, key: String },
     #[error(transparent)]
     Toml(#[from] crate::toml_source::TomlError),
+    /// The file could not be read (its message names it).
+    #[error("{0}")]
+    Read(String),
 }
 
 /// A column map file: `[columns]` names, `[scale]` and `[offset]` factors (docs/measured-data.md).
@@ -142,6 +145,30 @@ impl ColumnMap {
             .file_stem()
             .map_or_else(|| "run".into(), |s| s.to_string_lossy().into_owned());
         data.with_file_name(format!("{stem}.columns.toml"))
+    }
+
+    /// The map a run is read with: the file `given`, else the one beside the run's file
+    /// `data` ([`ColumnMap::beside`]; `None` for a run with no file, such as standard input)
+    /// where there is one, else prsviz's own names; with the file it was read from. `replay`,
+    /// `identify` and the window all choose it so.
+    pub fn for_run(
+        data: Option<&std::path::Path>,
+        given: Option<&std::path::Path>,
+    ) -> Result<(Self, Option<std::path::PathBuf>), ColumnMapError> {
+        let path = match (given, data) {
+            (Some(p), _) => Some(p.to_path_buf()),
+            (None, Some(d)) => Some(Self::beside(d)).filter(|b| b.is_file()),
+            (None, None) => None,
+        };
+        let map = match &path {
+            Some(p) => Self::from_toml_str(
+                &crate::toml_source::read(p, "column map")
+                    .map_err(|e| ColumnMapError::Read(e.to_string()))?,
+                &p.display().to_string(),
+            )?,
+            None => Self::default(),
+        };
+        Ok((map, path))
     }
 
     /// Reads a column map's TOML `text`; `origin` names it in errors.
@@ -293,6 +320,20 @@ impl MeasuredRun {
         };
         run.check(mech)?;
         Ok(run)
+    }
+
+    /// Reads the CSV run in the file `path` (named by it in errors), as [`MeasuredRun::read_csv`].
+    pub fn read_file(
+        path: &std::path::Path,
+        map: &ColumnMap,
+        mech: &Mechanism,
+    ) -> Result<Self, RunError> {
+        let origin = path.display().to_string();
+        let file = std::fs::File::open(path).map_err(|e| RunError::Csv {
+            origin: origin.clone(),
+            message: format!("cannot read the run: {e}"),
+        })?;
+        Self::read_csv(std::io::BufReader::new(file), &origin, map, mech)
     }
 
     /// Reads a CSV run from `reader` (`origin` names it), with `map`'s columns and units, and
