@@ -47,6 +47,41 @@ fn per_pose(c: &mut Criterion) {
             }
         })
     });
+    // The parts of one evaluation of the simulation's right-hand side, 1024 poses each.
+    use prsviz_core::model::{Kinematics, dynamics};
+    let kins: Vec<(Kinematics, Vector3<f64>)> = set
+        .iter()
+        .map(|(pose, qd, _)| (Kinematics::at(&mech, *pose).unwrap(), *qd))
+        .collect();
+    g.bench_function("rhs_kinematics", |b| {
+        b.iter(|| {
+            for (pose, _, _) in &set {
+                black_box(
+                    Kinematics::at(&mech, black_box(*pose))
+                        .map(|k| k.jacobian)
+                        .ok(),
+                );
+            }
+        })
+    });
+    g.bench_function("rhs_mass_matrix", |b| {
+        b.iter(|| {
+            for (kin, _) in &kins {
+                black_box(dynamics::mass_matrix(&mech, black_box(kin)));
+            }
+        })
+    });
+    g.bench_function("rhs_velocity_and_gravity_force", |b| {
+        b.iter(|| {
+            for (kin, qd) in &kins {
+                black_box(dynamics::velocity_and_gravity_force(
+                    &mech,
+                    black_box(kin),
+                    qd,
+                ));
+            }
+        })
+    });
     // 8192 samples spread over every core, as `export` runs a long trajectory (a batch of 1024
     // spends a visible share of its time in rayon's fork and join).
     let big = poses(&mech, 8192);

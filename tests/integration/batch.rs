@@ -51,7 +51,7 @@ fn compare_at(mech: &Mechanism, alpha: f64, betas: &[f64], z: f64) -> usize {
                 assert!(r.reachable && r.in_domain && r.regular, "α {alpha} β {b}");
                 let p = &a.kinematics.platform;
                 assert!(close(r.x_m, p.x_m) && close(r.y_m, p.y_m));
-                assert!(close(r.gamma_rad, p.gamma_rad));
+                assert!(close(r.gamma_rad, p.gamma_rad()));
                 for i in 0..3 {
                     assert!(close(
                         r.slider_heights_m[i],

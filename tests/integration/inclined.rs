@@ -6,6 +6,7 @@ use crate::common::{self, fd_jacobian, heights};
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
+use prsviz_core::model::dynamics;
 use prsviz_core::model::{
     AnalysisOptions, ForwardOptions, Kinematics, Mechanism, Pose, StaticAnalysis,
     forward_kinematics, inverse_dynamics,
@@ -123,6 +124,10 @@ proptest! {
             prop_assert!((x.link_angular - y.link_angular).amax() < scale(x.link_angular.amax()));
             prop_assert!((x.link_com - y.link_com).amax() < scale(x.link_com.amax()));
         }
+        // C q̇0 + G in one pass (gravity as the base's acceleration) against the two apart.
+        let both = dynamics::velocity_and_gravity_force(&mech, &k, &qd);
+        let sum = dynamics::coriolis_force(&mech, &k, &a, &qd) + dynamics::gravity_vector(&mech, &k);
+        prop_assert!((both - sum).amax() < 1e-13 * sum.amax(), "θ {theta}: {both} vs {sum}");
     }
 
     #[test]

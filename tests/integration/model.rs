@@ -133,7 +133,7 @@ fn parasitic_motion_matches_newton_on_the_loop_closure() {
         let ind = common::bodies(&mech, &Vector3::new(a, b, z0()));
         assert!((k.platform.x_m - ind.platform_position.x).abs() < 1e-15);
         assert!((k.platform.y_m - ind.platform_position.y).abs() < 1e-15);
-        assert!((k.platform.gamma_rad - ind.gamma).abs() < 1e-14);
+        assert!((k.platform.gamma_rad() - ind.gamma).abs() < 1e-14);
         assert!((k.platform.world_from_platform - ind.platform_rotation).amax() < 1e-14);
         for i in 0..3 {
             assert!((k.legs[i].slider_height_m - ind.slider_heights[i]).abs() < 1e-15);
@@ -583,5 +583,9 @@ fn biases_and_coriolis_agree_between_routes() {
             "{cq} vs {}",
             d.coriolis_force
         );
+        // The simulation's one pass: gravity as the base's acceleration −g.
+        let both = dynamics::velocity_and_gravity_force(&mech, &d.kinematics, &qd);
+        let sum = d.coriolis_force + d.gravity;
+        assert!((both - sum).amax() < 1e-14 * sum.amax(), "{both} vs {sum}");
     }
 }

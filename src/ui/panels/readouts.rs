@@ -95,7 +95,7 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) {
                 "x={} mm  y={} mm  γ={}°\ndet J = {:.6e} m²",
                 signed(p.x_m * 1e3, 3),
                 signed(p.y_m * 1e3, 3),
-                signed(p.gamma_rad.to_degrees(), 3),
+                signed(p.gamma_rad().to_degrees(), 3),
                 a.coupling.det_j
             )
         }

@@ -98,7 +98,7 @@ impl ExportRecord {
             // `+ 0.0` turns a −0 into 0.
             x: k.platform.x_m + 0.0,
             y: k.platform.y_m + 0.0,
-            gamma: k.platform.gamma_rad + 0.0,
+            gamma: k.platform.gamma_rad() + 0.0,
             h1: h.x,
             h2: h.y,
             h3: h.z,

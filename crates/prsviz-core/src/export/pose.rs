@@ -77,7 +77,7 @@ impl PoseReport {
             // `+ 0.0` turns the −0 of the home pose into 0.
             x_m: k.platform.x_m + 0.0,
             y_m: k.platform.y_m + 0.0,
-            gamma_rad: k.platform.gamma_rad + 0.0,
+            gamma_rad: k.platform.gamma_rad() + 0.0,
             slider_heights_m: arr(&k.slider_heights_m()),
             link_angles_rad: std::array::from_fn(|i| k.legs[i].link_angle_rad(&mech.legs()[i])),
             platform_points_m: k.legs.map(|l| arr(&l.platform_point_m)),

@@ -123,7 +123,7 @@ pub fn regressor(
             .link_com_jacobian()
             .tr_mul(&(m.link_com_acceleration_mps2 - g));
         let turn = leg
-            .link_angular_jacobian
+            .link_angular_jacobian()
             .tr_mul(&m.link_angular_acceleration_radps2);
         let slider =
             leg.slider_jacobian * (m.slider_acceleration_mps2 - g.dot(&leg.rail_direction));

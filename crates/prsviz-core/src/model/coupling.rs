@@ -167,7 +167,13 @@ impl std::fmt::Display for Warning {
 /// docs/corrections.md; in closed form for inclined ones, docs/inclined-rails.md).
 #[inline]
 pub fn is_beyond_singularity(det_j: f64, mech: &Mechanism) -> bool {
-    det_j * mech.home_det_j() < 0.0
+    is_beyond(det_j, mech.home_det_j())
+}
+
+/// [`is_beyond_singularity`] with det J at home given (made once by a caller that checks often).
+#[inline]
+pub fn is_beyond(det_j: f64, home_det_j: f64) -> bool {
+    det_j * home_det_j < 0.0
 }
 
 /// Why a pose cannot be analysed.

@@ -31,17 +31,53 @@ impl Wrench {
     }
 }
 
-/// JᵀJ for a body that moves with ż one to one: J = [a, b, e_z] (its z column is e_z).
-#[inline]
-fn translating_gram(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
-    let ab = a.dot(b);
-    #[rustfmt::skip]
-    let m = Matrix3::new(
-        a.norm_squared(), ab,               a.z,
-        ab,               b.norm_squared(), b.z,
-        a.z,              b.z,              1.0,
-    );
-    m
+/// The six entries of a symmetric 3 × 3 matrix, summed body by body (M is one; forming each
+/// body's full 3 × 3 term would multiply out every entry twice).
+#[derive(Clone, Copy, Default)]
+struct Symmetric3 {
+    xx: f64,
+    xy: f64,
+    xz: f64,
+    yy: f64,
+    yz: f64,
+    zz: f64,
+}
+
+impl Symmetric3 {
+    /// += s v vᵀ.
+    #[inline(always)]
+    fn add_outer(&mut self, v: &Vector3<f64>, s: f64) {
+        let sv = v * s;
+        self.xx += sv.x * v.x;
+        self.xy += sv.x * v.y;
+        self.xz += sv.x * v.z;
+        self.yy += sv.y * v.y;
+        self.yz += sv.y * v.z;
+        self.zz += sv.z * v.z;
+    }
+
+    /// += s JᵀJ for a body that moves with ż one to one: J = [a, b, e_z] (its z column is e_z).
+    #[inline(always)]
+    fn add_translating(&mut self, a: &Vector3<f64>, b: &Vector3<f64>, s: f64) {
+        let (sa, sb) = (a * s, b * s);
+        self.xx += sa.dot(a);
+        self.xy += sa.dot(b);
+        self.xz += sa.z;
+        self.yy += sb.dot(b);
+        self.yz += sb.z;
+        self.zz += s;
+    }
+
+    #[inline(always)]
+    fn matrix(&self) -> Matrix3<f64> {
+        #[rustfmt::skip]
+        let m = Matrix3::new(
+            self.xx, self.xy, self.xz,
+            self.xy, self.yy, self.yz,
+            self.xz, self.yz, self.zz,
+        );
+        m
+    }
 }
 
 /// The mass matrix M(q0) of eq. 28: Σ over bodies of m J_vᵀ J_v + J_ωᵀ I J_ω.
@@ -58,33 +94,32 @@ pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
     let wa = t.tr_mul(&col(&kin.platform_angular_jacobian, 0));
     let wb = t.tr_mul(&col(&kin.platform_angular_jacobian, 1));
     let (iwa, iwb) = (ip * wa, ip * wb);
-    let wab = wa.dot(&iwb);
-    #[rustfmt::skip]
-    let rotation = Matrix3::new(
-        wa.dot(&iwa), wab,          0.0,
-        wab,          wb.dot(&iwb), 0.0,
-        0.0,          0.0,          0.0,
-    );
-    let mut m = translating_gram(&col(jv, 0), &col(jv, 1)) * mech.platform.mass_kg + rotation;
+    let mut m = Symmetric3::default();
+    m.add_translating(&col(jv, 0), &col(jv, 1), mech.platform.mass_kg);
+    m.xx += wa.dot(&iwa);
+    m.xy += wa.dot(&iwb);
+    m.yy += wb.dot(&iwb);
     let (ml, il, mb) = (
         mech.link.mass_kg,
         mech.link_inertia_about_revolute_axis_kgm2(),
         mech.slider_mass_kg,
     );
     let vertical = mech.geometry.rails_vertical();
-    for (leg, axes) in kin.legs.iter().zip(mech.legs()) {
+    for leg in &kin.legs {
         let jc = leg.link_com_jacobian();
-        // Every column of W_i is parallel to t_i, so W_iᵀ W_i = w wᵀ with w = W_iᵀ t_i.
-        let w = leg.link_angular_jacobian.tr_mul(&axes.tangential);
-        let j = &leg.slider_jacobian;
-        let link_gram = if vertical {
-            translating_gram(&col(&jc, 0), &col(&jc, 1))
+        if vertical {
+            m.add_translating(&col(&jc, 0), &col(&jc, 1), ml);
         } else {
-            jc.tr_mul(&jc)
-        };
-        m += link_gram * ml + (w * w.transpose()) * il + (j * j.transpose()) * mb;
+            // JᵀJ is the sum of its rows' outer products.
+            for r in 0..3 {
+                m.add_outer(&jc.row(r).transpose(), ml);
+            }
+        }
+        // W_i = t_i wᵀ, so W_iᵀ W_i = w wᵀ.
+        m.add_outer(&leg.link_turn_row, il);
+        m.add_outer(&leg.slider_jacobian, mb);
     }
-    m
+    m.matrix()
 }
 
 /// The gravity term G(q0) of eq. 28 (generalised force of −m g on every body; a slider at
@@ -94,9 +129,9 @@ pub fn gravity_vector(mech: &Mechanism, kin: &Kinematics) -> Vector3<f64> {
     let g = &mech.gravity_mps2;
     let mut link_com_sum = Vector3::zeros();
     let mut slider_sum = Vector3::zeros();
-    for (i, leg) in kin.legs.iter().enumerate() {
-        link_com_sum += leg.link_com_jacobian().tr_mul(g);
-        slider_sum += kin.jacobian.row(i).transpose() * g.dot(&leg.rail_direction);
+    for leg in &kin.legs {
+        link_com_sum += leg.link_com_generalised(g);
+        slider_sum += leg.slider_jacobian * g.dot(&leg.rail_direction);
     }
     -(kin.platform_linear_jacobian.tr_mul(g) * mech.platform.mass_kg
         + link_com_sum * mech.link.mass_kg
@@ -126,7 +161,7 @@ pub fn coriolis_matrix(
     for (i, (leg, r)) in kin.legs.iter().zip(rates.legs.iter()).enumerate() {
         let j_row = kin.jacobian.row(i).transpose();
         c += leg.link_com_jacobian().tr_mul(&r.link_com) * ml
-            + leg.link_angular_jacobian.tr_mul(&r.link_angular) * il
+            + leg.link_angular_jacobian().tr_mul(&r.link_angular) * il
             + j_row * r.slider.transpose() * mb;
     }
     c
@@ -144,24 +179,46 @@ pub fn coriolis_force(
 ) -> Vector3<f64> {
     let t = &kin.platform.world_from_platform;
     let ip = &mech.platform.inertia_kgm2;
-    let jw_body = t.tr_mul(&kin.platform_angular_jacobian);
-    let omega_body = jw_body * q_dot;
+    // I ε + ω × I ω in the platform's frame, then back in the base's.
+    let jw = &kin.platform_angular_jacobian;
+    let omega_body = t.tr_mul(&(jw * q_dot));
     let torque_body =
         ip * t.tr_mul(&biases.platform_angular) + omega_body.cross(&(ip * omega_body));
     let mut c = kin.platform_linear_jacobian.tr_mul(&biases.platform_linear)
         * mech.platform.mass_kg
-        + jw_body.tr_mul(&torque_body);
+        + jw.tr_mul(&(t * torque_body));
     let (ml, il, mb) = (
         mech.link.mass_kg,
         mech.link_inertia_about_revolute_axis_kgm2(),
         mech.slider_mass_kg,
     );
-    for (leg, b) in kin.legs.iter().zip(biases.legs.iter()) {
-        c += leg.link_com_jacobian().tr_mul(&b.link_com) * ml
-            + leg.link_angular_jacobian.tr_mul(&b.link_angular) * il
+    for ((leg, b), axes) in kin.legs.iter().zip(biases.legs.iter()).zip(mech.legs()) {
+        // W_iᵀ ε = w (t_i·ε).
+        c += leg.link_com_generalised(&b.link_com) * ml
+            + leg.link_turn_row * (axes.tangential.dot(&b.link_angular) * il)
             + leg.slider_jacobian * (b.slider * mb);
     }
     c
+}
+
+/// C(q0, q̇0) q̇0 + G(q0) in one pass over the bodies: gravity enters as an acceleration −g of
+/// the base, added to the velocity-product acceleration of every body that translates
+/// (G = −Σ m J_vᵀ g; a slider's is −g·e_i along its rail). Equal to `coriolis_force(..) +
+/// gravity_vector(..)` (a test); the simulation's right-hand side needs only the sum.
+#[inline]
+pub fn velocity_and_gravity_force(
+    mech: &Mechanism,
+    kin: &Kinematics,
+    q_dot: &Vector3<f64>,
+) -> Vector3<f64> {
+    let g = &mech.gravity_mps2;
+    let mut b = kin.biases_direct(mech, q_dot);
+    b.platform_linear -= g;
+    for (leg, lb) in kin.legs.iter().zip(b.legs.iter_mut()) {
+        lb.link_com -= g;
+        lb.slider -= g.dot(&leg.rail_direction);
+    }
+    coriolis_force(mech, kin, &b, q_dot)
 }
 
 /// The generalised force Q_e = J_vᵀ f_e + J_ωᵀ n_e of an external wrench on the platform.

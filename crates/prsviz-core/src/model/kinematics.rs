@@ -69,11 +69,21 @@ impl TiltTrig {
 pub struct Platform {
     pub x_m: f64,
     pub y_m: f64,
-    pub gamma_rad: f64,
+    /// γ = atan2(N, D) as (N, D) = (sα sβ, cα + cβ), its angle made on request
+    /// ([`Platform::gamma_rad`]: the model itself needs only its sine and cosine, in T).
+    gamma_atan2: (f64, f64),
     /// p = (x, y, z), the platform centre (and centre of mass) in the base frame.
     pub position_m: Vector3<f64>,
     /// T = Rz(γ)·Ry(β)·Rx(α).
     pub world_from_platform: Matrix3<f64>,
+}
+
+impl Platform {
+    /// γ, the parasitic rotation about z (eq. 3).
+    pub fn gamma_rad(&self) -> f64 {
+        let (n, d) = self.gamma_atan2;
+        n.atan2(d)
+    }
 }
 
 /// Why one leg cannot reach a pose.
@@ -203,17 +213,37 @@ pub struct Leg {
     pub link_m: Vector3<f64>,
     /// ∂P_i/∂q0.
     pub point_jacobian: Matrix3<f64>,
-    /// ω_li = W_i q̇0 (eq. 19); every column is parallel to the revolute axis t_i.
-    pub link_angular_jacobian: Matrix3<f64>,
+    /// t_i, the revolute joint's axis (the leg plane's normal), about which the link turns.
+    pub revolute_axis: Vector3<f64>,
+    /// w_i, the link's rate of turn about its revolute axis per unit q̇0: ω_li = t_i (w_i·q̇0)
+    /// (eq. 19; [`Leg::link_angular_jacobian`]).
+    pub link_turn_row: Vector3<f64>,
     /// Row i of J as a column: ḣ_i = J_i · q̇0.
     pub slider_jacobian: Vector3<f64>,
+    /// 1 / (l_i·e_i): a slider's rate is the spherical joint's along the link over this
+    /// projection (eqs. 7, 13).
+    pub inverse_link_along_rail: f64,
 }
 
 impl Leg {
+    /// W_i with ω_li = W_i q̇0 (eq. 19): every column is parallel to the revolute axis,
+    /// W_i = t_i w_iᵀ.
+    #[inline]
+    pub fn link_angular_jacobian(&self) -> Matrix3<f64> {
+        self.revolute_axis * self.link_turn_row.transpose()
+    }
+
     /// Velocity of the link's centre of mass per unit q̇0: (∂P_i/∂q0 + e_i J_i) / 2 (eq. 20).
     #[inline]
     pub fn link_com_jacobian(&self) -> Matrix3<f64> {
         (self.point_jacobian + self.rail_direction * self.slider_jacobian.transpose()) * 0.5
+    }
+
+    /// The link centre's generalised force of a force `f` on it, (∂c_i/∂q0)ᵀ f, without forming
+    /// the Jacobian: ((∂P_i/∂q0)ᵀ f + J_i (e_i·f)) / 2.
+    #[inline]
+    pub fn link_com_generalised(&self, f: &Vector3<f64>) -> Vector3<f64> {
+        (self.point_jacobian.tr_mul(f) + self.slider_jacobian * self.rail_direction.dot(f)) * 0.5
     }
 
     /// ∂l_i/∂q0 = ∂P_i/∂q0 − e_i J_i, the link vector's Jacobian.
@@ -246,15 +276,19 @@ pub struct Kinematics {
     pub platform_angular_jacobian: Matrix3<f64>,
     trig: TiltTrig,
     gamma_gradient: [f64; 2],
+    /// 1 / Q² of γ's closed form, Q² = (sα sβ)² + (cα + cβ)².
+    gamma_inverse_q2: f64,
 }
 
 /// The orientation and parasitic translation at a tilt, shared by every kinematic path.
 struct Tilt {
     t: Matrix3<f64>,
-    gamma: f64,
+    gamma_atan2: (f64, f64),
     sin_gamma: f64,
     cos_gamma: f64,
     gamma_gradient: [f64; 2],
+    /// 1 / Q² = 1 / (N² + D²).
+    inverse_q2: f64,
     x: f64,
     y: f64,
 }
@@ -275,10 +309,11 @@ fn tilt(trig: &TiltTrig, alpha_rad: f64, beta_rad: f64, r: f64) -> Result<Tilt, 
         });
     }
     let q2 = n * n + d * d;
-    let q = q2.sqrt();
-    let (sg, cg) = (n / q, d / q);
+    let inv_q = q2.sqrt().recip();
+    let inv_q2 = inv_q * inv_q;
+    let (sg, cg) = (n * inv_q, d * inv_q);
     // γ = atan(sα sβ / (cα + cβ)); ∂γ/∂α = sβ (1 + cα cβ) / Q², ∂γ/∂β = sα (1 + cα cβ) / Q².
-    let k = (1.0 + ca * cb) / q2;
+    let k = (1.0 + ca * cb) * inv_q2;
     #[rustfmt::skip]
     let t = Matrix3::new(
         cb * cg, cg * sb * sa - ca * sg, sa * sg + ca * cg * sb,
@@ -288,10 +323,11 @@ fn tilt(trig: &TiltTrig, alpha_rad: f64, beta_rad: f64, r: f64) -> Result<Tilt, 
     Ok(Tilt {
         x: -r * t[(0, 1)],
         y: 0.5 * r * (t[(1, 1)] - t[(0, 0)]),
-        gamma: n.atan2(d),
+        gamma_atan2: (n, d),
         sin_gamma: sg,
         cos_gamma: cg,
         gamma_gradient: [sb * k, sa * k],
+        inverse_q2: inv_q2,
         t,
     })
 }
@@ -443,38 +479,44 @@ impl Kinematics {
             }
         };
         let heights = [h0, h1, h2];
-        let legs = per_leg(|i| {
-            let axes = &mech.legs()[i];
-            let rho = offsets[i];
-            let point = position + rho;
-            let h = heights[i];
-            let rail = Geometry::rail_direction(axes, cos_sin);
-            let slider = axes.radial * g.base_radius_m + rail * h;
-            let link = point - slider;
-            let dpoint =
-                Matrix3::from_columns(&[dp_a + om_a.cross(&rho), dp_b + om_b.cross(&rho), ez]);
-            // Eq. 7 (corrected): J_bi = [l_iᵀ, (ρ_i × l_i)ᵀ] / (l_iᵀ e_i), then J_i = J_bi J_u.
-            let j_row = (jv.tr_mul(&link) + jw.tr_mul(&rho.cross(&link))) * link.dot(&rail).recip();
-            // Eq. 19: ω_li = l_i × (v_Pi − ḣ_i e_i) / l², column by column. With vertical rails
-            // the z column vanishes (J_iz = 1 exactly); inclined, it does not.
-            let dlink = dpoint - rail * j_row.transpose();
-            let link_angular_jacobian = Matrix3::from_columns(&[
-                link.cross(&dlink.column(0)),
-                link.cross(&dlink.column(1)),
-                link.cross(&dlink.column(2)),
-            ]) * inv_l2;
-            Leg {
-                slider_height_m: h,
-                rail_direction: rail,
-                slider_m: slider,
-                platform_point_m: point,
-                platform_offset_m: rho,
-                link_m: link,
-                point_jacobian: dpoint,
-                link_angular_jacobian,
-                slider_jacobian: j_row,
-            }
-        });
+        let legs = per_leg(
+            #[inline(always)]
+            |i| {
+                let axes = &mech.legs()[i];
+                let rho = offsets[i];
+                let point = position + rho;
+                let h = heights[i];
+                let rail = Geometry::rail_direction(axes, cos_sin);
+                let slider = axes.radial * g.base_radius_m + rail * h;
+                let link = point - slider;
+                let dpoint =
+                    Matrix3::from_columns(&[dp_a + om_a.cross(&rho), dp_b + om_b.cross(&rho), ez]);
+                // Eq. 7 (corrected): J_bi = [l_iᵀ, (ρ_i × l_i)ᵀ] / (l_iᵀ e_i), then J_i = J_bi J_u,
+                // which is l_iᵀ ∂P_i/∂q0 / (l_iᵀ e_i): Ω_j·(ρ_i × l_i) = l_i·(Ω_j × ρ_i).
+                let inverse_link_along_rail = link.dot(&rail).recip();
+                let j_row = dpoint.tr_mul(&link) * inverse_link_along_rail;
+                // Eq. 19: ω_li = l_i × (v_Pi − ḣ_i e_i) / l², column by column. The link and its
+                // rates lie in the leg's plane, normal to t_i, so each column is t_i times
+                // t_i·(l_i × ∂l_i/∂q_c) / l² = ∂l_i/∂q_c · n_i with n_i = t_i × l_i / l²; and
+                // ∂l_i/∂q0 = ∂P_i/∂q0 − e_i J_i. With vertical rails the z entry vanishes
+                // (J_iz = 1, to rounding); inclined, it does not.
+                let n = axes.tangential.cross(&link) * inv_l2;
+                let turn = dpoint.tr_mul(&n) - j_row * rail.dot(&n);
+                Leg {
+                    slider_height_m: h,
+                    rail_direction: rail,
+                    slider_m: slider,
+                    platform_point_m: point,
+                    platform_offset_m: rho,
+                    link_m: link,
+                    point_jacobian: dpoint,
+                    revolute_axis: axes.tangential,
+                    link_turn_row: turn,
+                    slider_jacobian: j_row,
+                    inverse_link_along_rail,
+                }
+            },
+        );
         let jacobian = Matrix3::from_rows(&[
             legs[0].slider_jacobian.transpose(),
             legs[1].slider_jacobian.transpose(),
@@ -485,7 +527,7 @@ impl Kinematics {
             platform: Platform {
                 x_m: tilt.x,
                 y_m: tilt.y,
-                gamma_rad: tilt.gamma,
+                gamma_atan2: tilt.gamma_atan2,
                 position_m: position,
                 world_from_platform: tilt.t,
             },
@@ -495,6 +537,7 @@ impl Kinematics {
             platform_angular_jacobian: jw,
             trig: *trig,
             gamma_gradient: tilt.gamma_gradient,
+            gamma_inverse_q2: tilt.inverse_q2,
         })
     }
 
@@ -570,7 +613,7 @@ impl Kinematics {
             // Eq. 13 with ω_li ⊥ l_i: ḧ_i = (l_i·a_Pi + l² |ω_li|²) / (l_i·e_i); ω_li = t_i (wᵀ q̇)
             // with w = W_iᵀ t_i, so |ω_li|² = q̇ᵀ w wᵀ q̇. P_i is linear in z, so only the
             // (α, β) block of its Hessian is non-zero; w has a z entry when the rails lean.
-            let w = leg.link_angular_jacobian.tr_mul(&mech.legs()[i].tangential);
+            let w = &leg.link_turn_row;
             let mut h = w * w.transpose() * l2;
             for (j, k) in PAIRS {
                 let ddp = platform_hessian[j][k] + second(&leg.platform_offset_m, j, k);
@@ -698,14 +741,14 @@ impl Kinematics {
         let (qa, qb) = (q_dot.x, q_dot.y);
         // γ = atan2(N, D), N = sα sβ, D = cα + cβ, contracted with q̇ twice.
         let (n, d) = (sa * sb, ca + cb);
-        let q2 = n * n + d * d;
         let n_dot = ca * sb * qa + sa * cb * qb;
         let d_dot = -sa * qa - sb * qb;
         let n_ddot = -sa * sb * (qa * qa + qb * qb) + 2.0 * ca * cb * qa * qb;
         let d_ddot = -ca * qa * qa - cb * qb * qb;
         let gg = self.gamma_gradient;
         let gamma_dot = gg[0] * qa + gg[1] * qb;
-        let gamma_bias = (d * n_ddot - n * d_ddot - 2.0 * gamma_dot * (n * n_dot + d * d_dot)) / q2;
+        let gamma_bias = (d * n_ddot - n * d_ddot - 2.0 * gamma_dot * (n * n_dot + d * d_dot))
+            * self.gamma_inverse_q2;
         let t = &self.platform.world_from_platform;
         let c0 = t.column(0).into_owned();
         let c1 = t.column(1).into_owned();
@@ -717,21 +760,29 @@ impl Kinematics {
             + e_g.cross(&c0) * (qa * qb)
             + ez.cross(&e_g) * (qb * gamma_dot);
         let omega = self.platform_angular_jacobian * q_dot;
-        let bias_of = |v: &Vector3<f64>| platform_angular.cross(v) + omega.cross(&omega.cross(v));
+        // ω × (ω × v) = ω (ω·v) − |ω|² v.
+        let omega2 = omega.norm_squared();
+        let bias_of =
+            |v: &Vector3<f64>| platform_angular.cross(v) + omega * omega.dot(v) - v * omega2;
         let r = mech.geometry.platform_radius_m;
         let (d0, d1) = (bias_of(&c0), bias_of(&c1));
         // x = −r T[0,1], y = (r/2)(T[1,1] − T[0,0]), z free.
         let platform_linear = Vector3::new(-r * d1.x, 0.5 * r * (d1.y - d0.x), 0.0);
         let l2 = mech.geometry.link_length_m.powi(2);
         let inv_l2 = l2.recip();
-        let legs = per_leg(|i| {
-            let leg = &self.legs[i];
-            let point = platform_linear + bias_of(&leg.platform_offset_m);
-            let link_rate = (leg.link_angular_jacobian * q_dot).norm_squared();
-            let slider =
-                (leg.link_m.dot(&point) + l2 * link_rate) / leg.link_m.dot(&leg.rail_direction);
-            LegBiases::of(leg, point, slider, inv_l2)
-        });
+        let legs = per_leg(
+            #[inline(always)]
+            |i| {
+                let leg = &self.legs[i];
+                // The bias is linear in v, and ρ_i = r (u_x T e_x + u_y T e_y).
+                let u = &mech.legs()[i].radial;
+                let point = platform_linear + (d0 * u.x + d1 * u.y) * r;
+                let link_rate = leg.link_turn_row.dot(q_dot).powi(2);
+                let slider =
+                    (leg.link_m.dot(&point) + l2 * link_rate) * leg.inverse_link_along_rail;
+                LegBiases::of(leg, point, slider, inv_l2)
+            },
+        );
         Biases {
             platform_linear,
             platform_angular,
@@ -751,8 +802,8 @@ impl Kinematics {
                 slider_acceleration_mps2: j_row.dot(q_ddot) + b.slider,
                 platform_point_velocity_mps: leg.point_jacobian * q_dot,
                 platform_point_acceleration_mps2: leg.point_jacobian * q_ddot + b.point,
-                link_angular_velocity_radps: leg.link_angular_jacobian * q_dot,
-                link_angular_acceleration_radps2: leg.link_angular_jacobian * q_ddot
+                link_angular_velocity_radps: leg.revolute_axis * leg.link_turn_row.dot(q_dot),
+                link_angular_acceleration_radps2: leg.revolute_axis * leg.link_turn_row.dot(q_ddot)
                     + b.link_angular,
                 link_com_velocity_mps: leg.link_com_jacobian() * q_dot,
                 link_com_acceleration_mps2: leg.link_com_jacobian() * q_ddot + b.link_com,

@@ -153,6 +153,7 @@ pub struct Offsets {
 
 impl Offsets {
     /// Steps already complete (`settled_m`) plus the moves under way at `t_secs`.
+    #[inline]
     pub fn at(settled_m: &[f64; 3], moving: &[SetpointStep], t_secs: f64) -> Self {
         let mut o = Self {
             heights_m: Vector3::from(*settled_m),
@@ -418,7 +419,7 @@ impl Actuation {
         }
     }
 
-    /// τ at time t and the measured state `kin`, q̇0; `gravity` is G(q0) there.
+    /// τ at time t and the measured state `kin`, q̇0.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn forces(
         &self,
@@ -426,7 +427,6 @@ impl Actuation {
         t: f64,
         kin: &Kinematics,
         q_dot: &Vector3<f64>,
-        gravity: &Vector3<f64>,
         wrench: Option<&Wrench>,
         offsets: &Offsets,
         held: Option<&HeldReference>,
@@ -506,7 +506,9 @@ impl Actuation {
                 let feed = match feedforward {
                     Feedforward::Reference => reference_forces,
                     Feedforward::Gravity => invert_jacobian(&kin.jacobian)
-                        .map(|j_inv| j_inv.tr_mul(gravity))
+                        .map(|j_inv| {
+                            j_inv.tr_mul(&crate::model::dynamics::gravity_vector(mech, kin))
+                        })
                         .unwrap_or_else(Vector3::zeros),
                     Feedforward::None => Vector3::zeros(),
                 };

@@ -53,7 +53,7 @@ pub use actuation::{
     SetpointStep, minimum_jerk, same_kinematics, time_secs,
 };
 
-use crate::model::coupling::is_beyond_singularity;
+use crate::model::coupling;
 use crate::model::dynamics::{self, Wrench};
 use crate::model::kinematics::{Kinematics, PoseError};
 use crate::model::{DynamicsError, Mechanism, Pose};
@@ -181,8 +181,11 @@ struct Context<'a> {
     moving: &'a [SetpointStep],
     /// Offsets that replace the steps' and moves' ([`Simulator::acceleration_with`]).
     offsets_override: Option<actuation::Offsets>,
-    /// A held reference, made once.
-    held: Option<actuation::HeldReference>,
+    /// A held reference, made once (borrowed: its kinematics is a kilobyte, and a context is
+    /// made for every sample).
+    held: Option<&'a actuation::HeldReference>,
+    /// det J at home ([`Mechanism::home_det_j`]), the scale of the singularity check, made once.
+    home_det_j: f64,
     /// The last failure met by an evaluation of a finite state.
     failure: Cell<Option<SimulationError>>,
     /// The last accepted step's size, to start the next interval with.
@@ -211,19 +214,18 @@ impl Context<'_> {
             }
         };
         let det_j = kin.det_j();
-        let home = mech.home_det_j();
+        let home = self.home_det_j;
         let ratio = (det_j / home).abs();
-        if is_beyond_singularity(det_j, mech) || ratio < self.options.singular_det_ratio {
+        if coupling::is_beyond(det_j, home) || ratio < self.options.singular_det_ratio {
             return Err(SimulationError::Singular {
                 t_secs: t,
                 det_j,
                 ratio,
             });
         }
-        let biases = kin.biases_direct(mech, &state.q_dot);
         let m = dynamics::mass_matrix(mech, kin);
-        let c = dynamics::coriolis_force(mech, kin, &biases, &state.q_dot);
-        let g = dynamics::gravity_vector(mech, kin);
+        // C q̇0 + G in one pass over the bodies.
+        let c_and_g = dynamics::velocity_and_gravity_force(mech, kin, &state.q_dot);
         let q_e = [self.wrench, self.disturbance]
             .iter()
             .flatten()
@@ -234,12 +236,11 @@ impl Context<'_> {
             t,
             kin,
             &state.q_dot,
-            &g,
             self.wrench.as_ref(),
             &self
                 .offsets_override
                 .unwrap_or_else(|| actuation::Offsets::at(&self.offsets_m, self.moving, t)),
-            self.held.as_ref(),
+            self.held,
         )?;
         // Each slider's friction on its rail acts where the actuator does.
         let friction = &mech.slider_friction;
@@ -248,12 +249,14 @@ impl Context<'_> {
         } else {
             drive.forces_n + friction.forces_n(&(kin.jacobian * state.q_dot))
         };
-        let rhs = kin.jacobian.tr_mul(&on_rails) + q_e - c - g;
-        // M is symmetric positive definite wherever the mechanism has mass.
+        let rhs = kin.jacobian.tr_mul(&on_rails) + q_e - c_and_g;
+        // M is symmetric positive definite wherever the mechanism has mass, and 3 × 3: its
+        // closed-form inverse (cofactors over det M, nine independent divisions) is cheaper
+        // than a Cholesky factor and its solve (three square roots, and divisions each waiting
+        // on the one before).
         let q_ddot = m
-            .cholesky()
-            .map(|ch| ch.solve(&rhs))
-            .or_else(|| m.lu().solve(&rhs))
+            .try_inverse()
+            .map(|inverse| inverse * rhs)
             .ok_or_else(|| SimulationError::Integrator {
                 t_secs: t,
                 message: "the mass matrix M is singular (a massless design?)".into(),
@@ -558,7 +561,8 @@ impl Simulator {
             offsets_m: self.offsets_m,
             moving: &self.moving,
             offsets_override: None,
-            held: self.held,
+            held: self.held.as_ref(),
+            home_det_j: self.mech.home_det_j(),
             failure: Cell::new(None),
             last_step: Cell::new(self.last_step),
             last_x: Cell::new(self.t_secs),
