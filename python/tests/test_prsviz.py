@@ -513,7 +513,8 @@ def test_simulate_is_the_cli_csv_to_the_bit(tmp_path, kwargs, args):
 
 
 def test_a_stopped_simulation_raises_with_the_rows_before_it(tmp_path):
-    # Open loop over the whole of paper-eq23 departs and reaches a singular J (docs/simulation.md).
+    # Open loop over the whole of paper-eq23 departs and reaches a singular or an unbounded J
+    # (which of the two depends on rounding, which the instability amplifies: docs/simulation.md).
     m = prsviz.Mechanism.preset("paper")
     with pytest.raises(prsviz.SimulationStopped) as e:
         prsviz.simulate(m, "paper-eq23", samples=301)
@@ -523,7 +524,9 @@ def test_a_stopped_simulation_raises_with_the_rows_before_it(tmp_path):
                        "--out", str(out)).splitlines()[-1].removeprefix("error: ")
     # The same cause (time, leg, reason), then each says where the rows are.
     assert str(e.value).split("; ")[0] == theirs.split("; ")[0]
-    assert "singular" in str(e.value) and "columns" in str(e.value)
+    cause = str(e.value).split("; ")[0]
+    assert ("J becomes singular" in cause or "J becomes unbounded" in cause), cause
+    assert "columns" in str(e.value)
     header, rows = read_csv(out)
     columns = e.value.columns
     assert list(columns) == header and 100 < len(rows) < 301

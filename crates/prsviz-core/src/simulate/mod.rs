@@ -71,6 +71,12 @@ pub struct SimulationOptions {
     /// The run stops when |det J| falls below this fraction of |det J at home| (or changes sign):
     /// the actuators lose control of a direction there and M_g = J⁻ᵀ M J⁻¹ diverges. Default 1e-6.
     pub singular_det_ratio: f64,
+    /// The run stops when a leg's link comes within this of perpendicular to its rail, as the
+    /// cosine of the angle between them, |l_i·e_i| / l: J_i ∝ 1 / (l_i·e_i) is unbounded there
+    /// (the edge of the leg's reach), the slider would have to move ever faster, and the
+    /// integrator's steps shrink towards it without end. Default 1e-3 (within 0.06° of
+    /// perpendicular; J_i a thousand times its size with the link along the rail).
+    pub reach_edge_cos: f64,
     /// Steps allowed between two output samples before the run gives up. Default 100 000.
     pub max_steps_per_sample: u32,
 }
@@ -81,6 +87,7 @@ impl Default for SimulationOptions {
             relative_tolerance: 1e-10,
             absolute_tolerance: 1e-12,
             singular_det_ratio: 1e-6,
+            reach_edge_cos: 1e-3,
             max_steps_per_sample: 100_000,
         }
     }
@@ -96,6 +103,17 @@ pub enum SimulationError {
          value): the actuators lose control of the platform there"
     )]
     Singular { t_secs: f64, det_j: f64, ratio: f64 },
+    #[error(
+        "at t = {t_secs:.6} s J becomes unbounded: leg {leg}'s link is {angle_deg:.3}° from its \
+         rail, nearly perpendicular to it (the edge of its reach), and the slider would have to \
+         move ever faster"
+    )]
+    ReachEdge {
+        t_secs: f64,
+        /// 1-based.
+        leg: usize,
+        angle_deg: f64,
+    },
     #[error("at t = {t_secs:.6} s the reference motion has no actuator forces: {error}")]
     Reference { t_secs: f64, error: DynamicsError },
     #[error("at t = {t_secs:.6} s the integrator gave up: {message}")]
@@ -114,6 +132,7 @@ impl SimulationError {
         match self {
             Self::LeftWorkspace { t_secs, .. }
             | Self::Singular { t_secs, .. }
+            | Self::ReachEdge { t_secs, .. }
             | Self::Reference { t_secs, .. }
             | Self::Integrator { t_secs, .. }
             | Self::Interrupted { t_secs } => Some(*t_secs),
@@ -222,6 +241,18 @@ impl Context<'_> {
                 det_j,
                 ratio,
             });
+        }
+        let l = mech.geometry.link_length_m;
+        for (i, leg) in kin.legs.iter().enumerate() {
+            // 1 / (l_i·e_i) is stored; |l_i·e_i| / l is the cosine between link and rail.
+            let cos = (leg.inverse_link_along_rail * l).recip().abs();
+            if cos < self.options.reach_edge_cos {
+                return Err(SimulationError::ReachEdge {
+                    t_secs: t,
+                    leg: i + 1,
+                    angle_deg: cos.acos().to_degrees(),
+                });
+            }
         }
         let m = dynamics::mass_matrix(mech, kin);
         // C q̇0 + G in one pass over the bodies.

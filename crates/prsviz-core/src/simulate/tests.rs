@@ -156,9 +156,19 @@ fn open_loop_from_the_start_departs_at_the_linearised_rate() {
         Simulator::from_reference(mech.clone(), open_loop(&traj), None, Default::default())
             .unwrap();
     let (samples, stop) = sim.run(3.0, 301);
-    // It ends at a singularity (or leaves the workspace) well before 3 s, keeping what came before.
+    // It ends at a singularity well before 3 s, keeping what came before: J singular or
+    // unbounded (which, depends on rounding), met in a bounded number of steps (the edge of a
+    // leg's reach once took 1.9 million evaluations to end in a step-size underflow).
     let stop = stop.expect("the open-loop motion must leave the trajectory");
     assert!(stop.t_secs().unwrap() > 1.8, "{stop}");
+    assert!(
+        matches!(
+            stop,
+            SimulationError::Singular { .. } | SimulationError::ReachEdge { .. }
+        ),
+        "{stop}"
+    );
+    assert!(sim.work().0 < 100_000, "{:?}", sim.work());
     let error_at = |t: f64| {
         samples
             .iter()
@@ -730,4 +740,52 @@ fn dense_samples_are_the_samples_of_stopping_at_each() {
         );
         assert_eq!(dense.len(), 41);
     }
+}
+
+/// A free tilt that carries a leg to the edge of its reach (its link turning perpendicular to
+/// its rail, where J is unbounded) stops there with that reason, at once, not after the
+/// integrator's steps have shrunk to nothing; the link is then within the option's 0.06°.
+#[test]
+fn the_edge_of_a_legs_reach_stops_the_run() {
+    let mut mech = paper();
+    mech.gravity_mps2 = Vector3::zeros();
+    let start = State {
+        pose: home(&mech),
+        q_dot: Vector3::new(3.0, 0.0, 0.0),
+    };
+    let actuation = Actuation {
+        reference: Reference::Hold(home(&mech)),
+        control: Control::Zero,
+    };
+    let mut sim = Simulator::new(
+        mech.clone(),
+        actuation,
+        start,
+        None,
+        SimulationOptions::default(),
+    )
+    .unwrap();
+    let (samples, stop) = sim.run(1.0, 101);
+    let stop = stop.expect("the tilt must reach a leg's edge");
+    eprintln!("{stop}; {:?}", sim.work());
+    let SimulationError::ReachEdge {
+        t_secs,
+        leg,
+        angle_deg,
+    } = stop
+    else {
+        panic!("{stop}")
+    };
+    assert!((89.9..90.0).contains(&angle_deg), "{angle_deg}");
+    assert!(samples.last().unwrap().t_secs < t_secs);
+    // Where it stopped, the link is within the option of perpendicular, and it was not at the
+    // last sample.
+    let cos = |pose: Pose| {
+        let kin = Kinematics::at(&mech, pose).unwrap();
+        (kin.legs[leg - 1].inverse_link_along_rail * mech.geometry.link_length_m)
+            .recip()
+            .abs()
+    };
+    assert!(cos(samples.last().unwrap().pose) > 1e-3);
+    assert!(sim.work().0 < 20_000, "{:?}", sim.work());
 }
