@@ -122,8 +122,9 @@ pyo3::create_exception!(
     SimulationStopped,
     PoseError,
     "A simulation that stopped before its end: a leg left its reach or a rail, or J became \
-     singular. The message names the time, the leg and the reason, as the command line's; \
-     the rows computed before it are the exception's `columns` (a dict like `simulate`'s)."
+     singular or unbounded. The message names the time, the leg and the reason, as the command \
+     line's; the rows computed before it are the exception's `columns` (a dict like \
+     `simulate`'s)."
 );
 
 /// Formats an error with its causes, as `prsviz` prints it.
