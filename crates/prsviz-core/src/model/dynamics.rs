@@ -31,53 +31,17 @@ impl Wrench {
     }
 }
 
-/// The six entries of a symmetric 3 × 3 matrix, summed body by body (M is one; forming each
-/// body's full 3 × 3 term would multiply out every entry twice).
-#[derive(Clone, Copy, Default)]
-struct Symmetric3 {
-    xx: f64,
-    xy: f64,
-    xz: f64,
-    yy: f64,
-    yz: f64,
-    zz: f64,
-}
-
-impl Symmetric3 {
-    /// += s v vᵀ.
-    #[inline(always)]
-    fn add_outer(&mut self, v: &Vector3<f64>, s: f64) {
-        let sv = v * s;
-        self.xx += sv.x * v.x;
-        self.xy += sv.x * v.y;
-        self.xz += sv.x * v.z;
-        self.yy += sv.y * v.y;
-        self.yz += sv.y * v.z;
-        self.zz += sv.z * v.z;
-    }
-
-    /// += s JᵀJ for a body that moves with ż one to one: J = [a, b, e_z] (its z column is e_z).
-    #[inline(always)]
-    fn add_translating(&mut self, a: &Vector3<f64>, b: &Vector3<f64>, s: f64) {
-        let (sa, sb) = (a * s, b * s);
-        self.xx += sa.dot(a);
-        self.xy += sa.dot(b);
-        self.xz += sa.z;
-        self.yy += sb.dot(b);
-        self.yz += sb.z;
-        self.zz += s;
-    }
-
-    #[inline(always)]
-    fn matrix(&self) -> Matrix3<f64> {
-        #[rustfmt::skip]
-        let m = Matrix3::new(
-            self.xx, self.xy, self.xz,
-            self.xy, self.yy, self.yz,
-            self.xz, self.yz, self.zz,
-        );
-        m
-    }
+/// JᵀJ for a body that moves with ż one to one: J = [a, b, e_z] (its z column is e_z).
+#[inline]
+fn translating_gram(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
+    let ab = a.dot(b);
+    #[rustfmt::skip]
+    let m = Matrix3::new(
+        a.norm_squared(), ab,               a.z,
+        ab,               b.norm_squared(), b.z,
+        a.z,              b.z,              1.0,
+    );
+    m
 }
 
 /// The mass matrix M(q0) of eq. 28: Σ over bodies of m J_vᵀ J_v + J_ωᵀ I J_ω.
@@ -94,11 +58,14 @@ pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
     let wa = t.tr_mul(&col(&kin.platform_angular_jacobian, 0));
     let wb = t.tr_mul(&col(&kin.platform_angular_jacobian, 1));
     let (iwa, iwb) = (ip * wa, ip * wb);
-    let mut m = Symmetric3::default();
-    m.add_translating(&col(jv, 0), &col(jv, 1), mech.platform.mass_kg);
-    m.xx += wa.dot(&iwa);
-    m.xy += wa.dot(&iwb);
-    m.yy += wb.dot(&iwb);
+    let wab = wa.dot(&iwb);
+    #[rustfmt::skip]
+    let rotation = Matrix3::new(
+        wa.dot(&iwa), wab,          0.0,
+        wab,          wb.dot(&iwb), 0.0,
+        0.0,          0.0,          0.0,
+    );
+    let mut m = translating_gram(&col(jv, 0), &col(jv, 1)) * mech.platform.mass_kg + rotation;
     let (ml, il, mb) = (
         mech.link.mass_kg,
         mech.link_inertia_about_revolute_axis_kgm2(),
@@ -107,19 +74,17 @@ pub fn mass_matrix(mech: &Mechanism, kin: &Kinematics) -> Matrix3<f64> {
     let vertical = mech.geometry.rails_vertical();
     for leg in &kin.legs {
         let jc = leg.link_com_jacobian();
-        if vertical {
-            m.add_translating(&col(&jc, 0), &col(&jc, 1), ml);
-        } else {
-            // JᵀJ is the sum of its rows' outer products.
-            for r in 0..3 {
-                m.add_outer(&jc.row(r).transpose(), ml);
-            }
-        }
         // W_i = t_i wᵀ, so W_iᵀ W_i = w wᵀ.
-        m.add_outer(&leg.link_turn_row, il);
-        m.add_outer(&leg.slider_jacobian, mb);
+        let w = &leg.link_turn_row;
+        let j = &leg.slider_jacobian;
+        let link_gram = if vertical {
+            translating_gram(&col(&jc, 0), &col(&jc, 1))
+        } else {
+            jc.tr_mul(&jc)
+        };
+        m += link_gram * ml + (w * w.transpose()) * il + (j * j.transpose()) * mb;
     }
-    m.matrix()
+    m
 }
 
 /// The gravity term G(q0) of eq. 28 (generalised force of −m g on every body; a slider at
@@ -192,10 +157,10 @@ pub fn coriolis_force(
         mech.link_inertia_about_revolute_axis_kgm2(),
         mech.slider_mass_kg,
     );
-    for ((leg, b), axes) in kin.legs.iter().zip(biases.legs.iter()).zip(mech.legs()) {
+    for (leg, b) in kin.legs.iter().zip(biases.legs.iter()) {
         // W_iᵀ ε = w (t_i·ε).
         c += leg.link_com_generalised(&b.link_com) * ml
-            + leg.link_turn_row * (axes.tangential.dot(&b.link_angular) * il)
+            + leg.link_turn_row * (leg.revolute_axis.dot(&b.link_angular) * il)
             + leg.slider_jacobian * (b.slider * mb);
     }
     c

@@ -205,6 +205,8 @@ struct Context<'a> {
     held: Option<&'a actuation::HeldReference>,
     /// det J at home ([`Mechanism::home_det_j`]), the scale of the singularity check, made once.
     home_det_j: f64,
+    /// 1 / (reach_edge_cos · l): the bound on 1 / |l_i·e_i| of the reach-edge check, made once.
+    reach_edge_per_m: f64,
     /// The last failure met by an evaluation of a finite state.
     failure: Cell<Option<SimulationError>>,
     /// The last accepted step's size, to start the next interval with.
@@ -242,17 +244,20 @@ impl Context<'_> {
                 ratio,
             });
         }
-        let l = mech.geometry.link_length_m;
-        for (i, leg) in kin.legs.iter().enumerate() {
-            // 1 / (l_i·e_i) is stored; |l_i·e_i| / l is the cosine between link and rail.
-            let cos = (leg.inverse_link_along_rail * l).recip().abs();
-            if cos < self.options.reach_edge_cos {
-                return Err(SimulationError::ReachEdge {
-                    t_secs: t,
-                    leg: i + 1,
-                    angle_deg: cos.acos().to_degrees(),
-                });
-            }
+        // |l_i·e_i| / l < reach_edge_cos, as 1 / |l_i·e_i| (stored) against a bound made once.
+        if let Some(i) = kin
+            .legs
+            .iter()
+            .position(|leg| leg.inverse_link_along_rail.abs() > self.reach_edge_per_m)
+        {
+            let cos = (kin.legs[i].inverse_link_along_rail * mech.geometry.link_length_m)
+                .recip()
+                .abs();
+            return Err(SimulationError::ReachEdge {
+                t_secs: t,
+                leg: i + 1,
+                angle_deg: cos.acos().to_degrees(),
+            });
         }
         let m = dynamics::mass_matrix(mech, kin);
         // C q̇0 + G in one pass over the bodies.
@@ -594,6 +599,8 @@ impl Simulator {
             offsets_override: None,
             held: self.held.as_ref(),
             home_det_j: self.mech.home_det_j(),
+            reach_edge_per_m: (self.options.reach_edge_cos * self.mech.geometry.link_length_m)
+                .recip(),
             failure: Cell::new(None),
             last_step: Cell::new(self.last_step),
             last_x: Cell::new(self.t_secs),
