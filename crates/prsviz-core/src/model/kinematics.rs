@@ -623,7 +623,7 @@ impl Kinematics {
                     h[(k, j)] += v;
                 }
             }
-            h * leg.link_m.dot(&leg.rail_direction).recip()
+            h * leg.inverse_link_along_rail
         });
         SecondOrder {
             slider_hessians,
