@@ -5,21 +5,32 @@
 set -euo pipefail
 bin="$1"
 out="$(mktemp -d)"
-"$bin" view --trajectory tilt-circle --play --exit-after 14 >"$out/log" 2>&1 &
+# A home of its own: the window remembers its settings (trajectory, design, layout) in the
+# user's data folder, and a check that read yours, or wrote over them, would not be the same
+# check on every machine.
+home="$(mktemp -d)"
+export HOME="$home" XDG_DATA_HOME="$home/.local/share" XDG_CONFIG_HOME="$home/.config"
+"$bin" view --trajectory tilt-circle --play --exit-after 20 >"$out/log" 2>&1 &
 pid=$!
-sleep 10
-if ! kill -0 "$pid" 2>/dev/null; then
-    echo "the window exited early:"; cat "$out/log"; exit 1
-fi
-xwd -root -silent >"$out/screen.xwd"
-convert "xwd:$out/screen.xwd" "$out/screen.png"
+# Not blank: the picture varies (standard deviation of grey) and has many colours. Pictures are
+# taken until one is not blank (the window has drawn) or the window has gone: no fixed wait, so
+# a slow start on a loaded machine is waited for, and the window's own clock ends it.
+shot() {
+    xwd -root -silent >"$out/screen.xwd" && convert "xwd:$out/screen.xwd" "$out/screen.png" \
+        && spread="$(convert "$out/screen.png" -colorspace gray -format '%[fx:standard_deviation]' info:)" \
+        && colours="$(convert "$out/screen.png" -format '%k' info:)" \
+        && awk -v s="$spread" -v c="$colours" 'BEGIN { exit !(s > 0.05 && c > 200) }'
+}
+drawn=""
+while kill -0 "$pid" 2>/dev/null; do
+    if shot; then drawn=1; break; fi
+    sleep 0.5
+done
 wait "$pid" || { echo "the window failed:"; cat "$out/log"; exit 1; }
-# Not blank: the picture varies (standard deviation of grey) and has many colours.
-spread="$(convert "$out/screen.png" -colorspace gray -format '%[fx:standard_deviation]' info:)"
-colours="$(convert "$out/screen.png" -format '%k' info:)"
+[ -n "$drawn" ] || {
+    echo "the window closed before its screenshot showed anything (grey spread ${spread:-none}," \
+        "${colours:-no} colours):"; cat "$out/log"; exit 1; }
 echo "window: $(tail -n 1 "$out/log"); screenshot grey spread $spread, $colours colours"
-awk -v s="$spread" -v c="$colours" 'BEGIN { exit !(s > 0.05 && c > 200) }' || {
-    echo "the window's screenshot looks blank"; exit 1; }
 cp "$out/screen.png" "${PRSVIZ_WINDOW_SHOT:-$out/screen.png}" 2>/dev/null || true
 rm -rf "$out"
 # An idle window draws (next to) nothing: no trajectory, nothing moving, 6 s; the map's arrival
@@ -29,3 +40,4 @@ idle="$("$bin" view --exit-after 6 2>&1 | tail -n 1)"
 echo "idle window: $idle"
 frames="${idle%% frames*}"
 [ "$frames" -le 4 ] 2>/dev/null || { echo "an idle window kept drawing: $idle"; exit 1; }
+rm -rf "$home"

@@ -460,23 +460,27 @@ def test_render_returns_an_image_that_is_not_blank():
 def test_the_gil_is_released_while_rust_sweeps():
     m = prsviz.Mechanism.preset("paper-rails-75deg")
     grid = np.linspace(-0.6, 0.6, 301)
+    in_call = threading.Event()
     done = threading.Event()
-    ticks = 0
 
     def work():
-        prsviz.sweep(m, grid, grid, np.linspace(0.08, 0.09, 4))
+        in_call.set()
+        prsviz.sweep(m, grid, grid, np.linspace(0.08, 0.09, 8))
+        in_call.clear()
         done.set()
 
     t = threading.Thread(target=work)
-    started = time.perf_counter()
     t.start()
+    # Ticks of the main thread while the sweep is in Rust. With the GIL held there, the main
+    # thread could run at most around the call's entry and exit (a tick or two, whatever the
+    # machine's speed); released, it ticks all along (hundreds in the 0.7 M-pose sweep).
+    ticks_in_call = 0
     while not done.is_set():
-        ticks += 1
+        if in_call.is_set():
+            ticks_in_call += 1
         time.sleep(0.001)
     t.join()
-    elapsed = time.perf_counter() - started
-    # The main thread ran throughout: roughly one tick per millisecond of the sweep.
-    assert elapsed > 0.05 and ticks > 0.3 * elapsed / 0.001, (ticks, elapsed)
+    assert ticks_in_call >= 20, ticks_in_call
 
 
 SIMULATIONS = [

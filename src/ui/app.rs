@@ -63,6 +63,8 @@ pub struct PrsvizApp {
     applied_theme: Option<Theme>,
     /// Whether shapes are drawn with their anti-aliasing fringe (set only when it changes).
     applied_feathering: Option<bool>,
+    /// Wakes the window when a worker has sent something (every worker has a clone).
+    waker: super::workers::Waker,
     /// Messages from the threads that write window pictures.
     saved: (
         std::sync::mpsc::Sender<String>,
@@ -74,18 +76,24 @@ impl PrsvizApp {
     pub fn new(cc: &eframe::CreationContext<'_>, options: ViewOptions) -> anyhow::Result<Self> {
         super::fonts::install_fonts(&cc.egui_ctx);
         let view_3d = View3d::new(cc.wgpu_render_state.as_ref());
-        Ok(Self::build(options, view_3d, cc.storage))
+        let waker = super::workers::Waker::new(Some(cc.egui_ctx.clone()));
+        Ok(Self::build(options, view_3d, cc.storage, waker))
     }
 
     /// The app without a window or renderer: its panel and state, for tests.
     pub fn detached(options: ViewOptions) -> Self {
-        Self::build(options, View3d::new(None), None)
+        Self::build(options, View3d::new(None), None, Default::default())
     }
 
     /// As [`PrsvizApp::detached`], starting from what `storage` remembers (tests of
     /// persistence).
     pub fn detached_from(options: ViewOptions, storage: &dyn eframe::Storage) -> Self {
-        Self::build(options, View3d::new(None), Some(storage))
+        Self::build(
+            options,
+            View3d::new(None),
+            Some(storage),
+            Default::default(),
+        )
     }
 
     /// Where the workspace map's square is on screen (for tests).
@@ -148,7 +156,12 @@ impl PrsvizApp {
         &mut self.session
     }
 
-    fn build(options: ViewOptions, view_3d: View3d, storage: Option<&dyn eframe::Storage>) -> Self {
+    fn build(
+        options: ViewOptions,
+        view_3d: View3d,
+        storage: Option<&dyn eframe::Storage>,
+        waker: super::workers::Waker,
+    ) -> Self {
         // What the last run remembered; state that no longer parses is replaced by the
         // defaults, and the log says so (the next save overwrites it).
         let remembered_text = storage.and_then(|s| s.get_string(eframe::APP_KEY));
@@ -166,12 +179,12 @@ impl PrsvizApp {
             colormap: IciColormap::default(),
             mechanism_panel: MechanismPanel::default(),
             design: DesignPanel::default(),
-            compare: ComparePanel::default(),
-            playback: PlaybackPanel::default(),
-            simulate: SimulatePanel::default(),
+            compare: ComparePanel::new(waker.clone()),
+            playback: PlaybackPanel::new(waker.clone()),
+            simulate: SimulatePanel::new(waker.clone()),
             view_panel: ViewPanel::default(),
             view_3d,
-            map: WorkspaceMap::default(),
+            map: WorkspaceMap::new(waker.clone()),
             exit_after_secs: options.exit_after_secs,
             started: std::time::Instant::now(),
             frame_starts: Vec::new(),
@@ -179,6 +192,7 @@ impl PrsvizApp {
             applied_theme: None,
             applied_feathering: None,
             saved: std::sync::mpsc::channel(),
+            waker,
         };
         if unreadable {
             app.session.warn(
@@ -230,6 +244,29 @@ impl PrsvizApp {
         app.session.set_playing(options.play);
         app.map.follow(&app.session);
         app
+    }
+
+    /// What wakes the window when a worker has sent something: tests block on it between
+    /// frames ([`super::workers::Waker::wait_past`]) instead of counting frames.
+    pub fn waker(&self) -> &super::workers::Waker {
+        &self.waker
+    }
+
+    /// The computations in flight on worker threads, by name (for tests, and what a test
+    /// that waited too long says).
+    pub fn computing(&self) -> Vec<&'static str> {
+        let [a, b] = self.compare.computing();
+        [
+            (self.map.computing(), "the workspace map"),
+            (self.map.computing_crosstalk(), "the crosstalk map"),
+            (a, "design A's map"),
+            (b, "design B's map"),
+            (self.playback.replaying(), "the replay of a measured run"),
+            (self.simulate.running(), "the simulation"),
+        ]
+        .into_iter()
+        .filter_map(|(busy, name)| busy.then_some(name))
+        .collect()
     }
 
     /// Whether the workspace map has been computed.
@@ -350,7 +387,7 @@ impl PrsvizApp {
             .join(format!("prsviz-window-{}.png", stamp()));
         let tx = self.saved.0.clone();
         self.session.notify(format!("saving {}…", path.display()));
-        let waker = ctx.clone();
+        let waker = self.waker.clone();
         ctx.request_screenshot(move |image| {
             super::workers::pictures::write_window(image, path, tx, waker);
         });
@@ -515,7 +552,7 @@ impl eframe::App for PrsvizApp {
             ctx.request_repaint();
         }
         self.simulate.poll(&mut self.session);
-        self.playback.poll(&mut self.session, Some(&ctx));
+        self.playback.poll(&mut self.session);
         // A map that arrives wakes the window itself (its worker asks for the frame): nothing
         // polls, so an idle window draws nothing.
         // The panels' backgrounds are painted by `paint::fill` (fast on a software rasteriser)

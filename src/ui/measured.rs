@@ -111,42 +111,33 @@ pub struct Pending {
     /// The design it is replayed on (a design edit meanwhile starts it again).
     pub mechanism_version: u64,
     rx: std::sync::mpsc::Receiver<Result<LoadedRun, String>>,
-    /// The window to wake when it is done (known from the first frame that polls it).
-    ctx: Arc<std::sync::Mutex<Option<eframe::egui::Context>>>,
 }
 
 impl Pending {
-    /// Starts replaying `source` for `mech`.
-    pub fn start(mech: Mechanism, mechanism_version: u64, source: String) -> Self {
+    /// Starts replaying `source` for `mech`; the window is woken when it is done.
+    pub fn start(
+        mech: Mechanism,
+        mechanism_version: u64,
+        source: String,
+        waker: crate::ui::workers::Waker,
+    ) -> Self {
         let (tx, rx) = std::sync::mpsc::channel();
-        let ctx: Arc<std::sync::Mutex<Option<eframe::egui::Context>>> = Default::default();
-        let wake = ctx.clone();
         let path = source.clone();
-        std::thread::spawn(move || {
+        crate::ui::workers::spawn_computation("replay", move || {
             let outcome = load(&mech, Path::new(&path), None);
-            let _ = tx.send(outcome);
-            if let Ok(guard) = wake.lock()
-                && let Some(ctx) = guard.as_ref()
-            {
-                ctx.request_repaint();
+            if tx.send(outcome).is_ok() {
+                waker.wake();
             }
         });
         Self {
             source,
             mechanism_version,
             rx,
-            ctx,
         }
     }
 
-    /// The outcome, once the worker is done; `ctx` is woken when it is, if it is not yet.
-    pub fn try_take(
-        &self,
-        ctx: Option<&eframe::egui::Context>,
-    ) -> Option<Result<LoadedRun, String>> {
-        if let (Some(ctx), Ok(mut guard)) = (ctx, self.ctx.lock()) {
-            guard.get_or_insert_with(|| ctx.clone());
-        }
+    /// The outcome, once the worker is done.
+    pub fn try_take(&self) -> Option<Result<LoadedRun, String>> {
         match self.rx.try_recv() {
             Ok(outcome) => Some(outcome),
             Err(std::sync::mpsc::TryRecvError::Empty) => None,

@@ -1,18 +1,103 @@
 //! Every worker thread of the window, in one place: the workspace map's sweep (also the A/B
-//! maps'), the forward simulation of simulate mode, and the writing of window pictures. Each
-//! hands its result back through a channel and wakes the window when it is done (the window
-//! never polls, and never waits: a panel takes what has arrived at its next frame). A job is
-//! cancelled by its flag (maps) or by dropping it (a simulation's channels close).
+//! maps'), its crosstalk map, the forward simulation of simulate mode, the replay of a measured
+//! run, and the writing of window pictures. Each hands its result back through a channel and
+//! wakes the window when it is done ([`Waker`]: the window never polls, and never waits: a panel
+//! takes what has arrived at its next frame). A job is cancelled by its flag (maps) or by
+//! dropping it (a simulation's channels close).
+//!
+//! Each computation runs in a rayon pool of its own ([`spawn_computation`]), never in the
+//! global one: rayon runs a pool's queued work first come first served, so a job in the global
+//! pool waited behind every task of another job already there. A crosstalk map (0.1 s in a
+//! release build, 24 s in the tests' debug build) held the ICI map of a design edit back for
+//! its whole length, and two windows in one process (the tests) held each other's maps. With a
+//! pool each, the operating system time-slices the jobs: a map computed beside another takes at
+//! most as long as the two together, and never waits for the other to end.
+
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Instant;
+
+use eframe::egui;
+
+/// How a worker tells the window it has sent something: it asks egui for a frame (an idle
+/// window draws none otherwise, and nothing polls) and rings a doorbell that a test can block
+/// on ([`Waker::wait_past`]), so tests wait for results, never for a count of frames or a
+/// sleep. One per window, cloned into every job.
+#[derive(Clone, Default)]
+pub struct Waker {
+    /// The window's context; `None` for a window without one (the app detached, in tests).
+    ctx: Option<egui::Context>,
+    /// How many times a worker has woken the window, and the condition a waiter sleeps on.
+    rings: Arc<(Mutex<u64>, Condvar)>,
+}
+
+impl Waker {
+    pub fn new(ctx: Option<egui::Context>) -> Self {
+        Self {
+            ctx,
+            rings: Arc::default(),
+        }
+    }
+
+    /// A worker has sent something: ask for a frame, ring the doorbell.
+    pub fn wake(&self) {
+        let (count, bell) = &*self.rings;
+        // A poisoned lock only means a waiter panicked: the count is still a count.
+        *count.lock().unwrap_or_else(|p| p.into_inner()) += 1;
+        bell.notify_all();
+        if let Some(ctx) = &self.ctx {
+            ctx.request_repaint();
+        }
+    }
+
+    /// How many times workers have woken the window so far.
+    pub fn rings(&self) -> u64 {
+        *self.rings.0.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Blocks until the window has been woken more than `seen` times, or `deadline` passes;
+    /// whether it was woken.
+    pub fn wait_past(&self, seen: u64, deadline: Instant) -> bool {
+        let (count, bell) = &*self.rings;
+        let mut n = count.lock().unwrap_or_else(|p| p.into_inner());
+        while *n <= seen {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return false;
+            }
+            n = bell
+                .wait_timeout(n, left)
+                .unwrap_or_else(|p| p.into_inner())
+                .0;
+        }
+        true
+    }
+}
+
+/// Runs `work` on a thread of its own, inside a rayon pool of its own with a thread per core
+/// (the module's doc says why not the global pool). Should the pool not start (no thread could
+/// be made), `work` runs on the global one, slower to share but still right.
+pub fn spawn_computation(name: &str, work: impl FnOnce() + Send + 'static) {
+    let name = name.to_owned();
+    std::thread::spawn(move || {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .thread_name(move |k| format!("{name} {k}"))
+            .build();
+        match pool {
+            Ok(pool) => pool.install(work),
+            Err(_) => work(),
+        }
+    });
+}
 
 /// The sweep of a workspace map (±60° in α and β at one z), for the map pane and the A/B pane.
 pub mod map {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::{Arc, mpsc};
 
-    use eframe::egui;
     use prsviz_core::model::{AnalysisOptions, Mechanism};
     use prsviz_core::sweep::{self, Axis, TiltCell};
 
+    use super::{Waker, spawn_computation};
     use crate::ui::panels::map::{MAP_CELLS, MAP_HALF_DEG};
 
     /// A map being computed: its result, and the flag that cancels it.
@@ -36,13 +121,13 @@ pub mod map {
     }
 
     /// The sweep over ±60° at height `z_m` on a worker thread; it sends nothing if cancelled. When
-    /// it is done it wakes the window (`ctx`), which otherwise would not draw again (an idle window
+    /// it is done it wakes the window, which otherwise would not draw again (an idle window
     /// draws no frames, and nothing polls).
-    pub fn start(mech: Mechanism, z_m: f64, version: u64, ctx: Option<egui::Context>) -> Job {
+    pub fn start(mech: Mechanism, z_m: f64, version: u64, waker: Waker) -> Job {
         let (tx, rx) = mpsc::channel();
         let cancel = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&cancel);
-        std::thread::spawn(move || {
+        spawn_computation("workspace map", move || {
             let axis = Axis {
                 start: -MAP_HALF_DEG.to_radians(),
                 stop: MAP_HALF_DEG.to_radians(),
@@ -58,11 +143,8 @@ pub mod map {
                 &mut cells,
                 &flag,
             );
-            if done {
-                let _ = tx.send(cells);
-                if let Some(ctx) = ctx {
-                    ctx.request_repaint();
-                }
+            if done && tx.send(cells).is_ok() {
+                waker.wake();
             }
         });
         Job {
@@ -75,18 +157,20 @@ pub mod map {
 
 /// The workspace map's linearised crosstalk, on a worker thread (docs/crosstalk.md).
 pub mod crosstalk_map {
-    use std::sync::mpsc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Arc, mpsc};
 
-    use eframe::egui;
     use prsviz_core::crosstalk::{CrosstalkSettings, map};
     use prsviz_core::model::Mechanism;
     use prsviz_core::simulate::PdGains;
 
+    use super::{Waker, spawn_computation};
     use crate::ui::panels::map::{CROSSTALK_CELLS, MAP_HALF_DEG};
 
     /// A crosstalk map being computed, and what it is of.
     pub struct Job {
         rx: mpsc::Receiver<Vec<Option<f64>>>,
+        cancel: Arc<AtomicBool>,
         /// The mechanism version, z and gains it is of.
         pub key: (u64, u64, [u64; 2]),
     }
@@ -96,27 +180,41 @@ pub mod crosstalk_map {
         pub fn try_take(&self) -> Option<Vec<Option<f64>>> {
             self.rx.try_recv().ok()
         }
+
+        /// Stops the worker before its next row; it then sends nothing.
+        pub fn cancel(&self) {
+            self.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+
+    impl Drop for Job {
+        /// A map no longer wanted stops computing: it would hold cores the next one needs.
+        fn drop(&mut self) {
+            self.cancel();
+        }
     }
 
     /// The map over ±60° on [`CROSSTALK_CELLS`] × [`CROSSTALK_CELLS`] at height `z_m` (every
-    /// core through rayon, about 0.1 s in a release build); it wakes the window when done. A
-    /// job no longer wanted is dropped and its result goes nowhere.
+    /// core, about 0.1 s in a release build); it wakes the window when done. A job cancelled or
+    /// dropped stops at its next row and sends nothing.
     pub fn start(
         mech: Mechanism,
         z_m: f64,
         gains: PdGains,
         key: (u64, u64, [u64; 2]),
-        ctx: Option<egui::Context>,
+        waker: Waker,
     ) -> Job {
         let (tx, rx) = mpsc::channel();
-        std::thread::spawn(move || {
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&cancel);
+        spawn_computation("crosstalk map", move || {
             let n = CROSSTALK_CELLS;
             let tilts: Vec<f64> = (0..n)
                 .map(|k| {
                     (-MAP_HALF_DEG + 2.0 * MAP_HALF_DEG * k as f64 / (n - 1) as f64).to_radians()
                 })
                 .collect();
-            let cells = map::linear_map(
+            let cells = match map::linear_map_cancellable(
                 &mech,
                 &tilts,
                 &tilts,
@@ -124,16 +222,18 @@ pub mod crosstalk_map {
                 &gains,
                 1e-3,
                 &CrosstalkSettings::default(),
-            )
-            .map(|cells| cells.iter().map(map::MapCell::largest_m).collect())
-            .unwrap_or_else(|_| vec![None; n * n]);
-            if tx.send(cells).is_ok()
-                && let Some(ctx) = ctx
-            {
-                ctx.request_repaint();
+                &flag,
+            ) {
+                Ok(Some(cells)) => cells.iter().map(map::MapCell::largest_m).collect(),
+                Ok(None) => return,
+                // The step is the constant above, never refused: no cell has a value.
+                Err(_) => vec![None; n * n],
+            };
+            if tx.send(cells).is_ok() {
+                waker.wake();
             }
         });
-        Job { rx, key }
+        Job { rx, cancel, key }
     }
 }
 
@@ -142,9 +242,10 @@ pub mod simulation {
     use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
     use std::time::{Duration, Instant};
 
-    use eframe::egui;
     use prsviz_core::model::{Mechanism, Wrench};
     use prsviz_core::simulate::{Actuation, SimulationOptions, SimulationSample, Simulator};
+
+    use super::Waker;
 
     /// What the window asks of a running simulation.
     pub enum Command {
@@ -198,7 +299,7 @@ pub mod simulation {
         speed: f64,
         load_n: f64,
         version: u64,
-        ctx: egui::Context,
+        waker: Waker,
     ) -> Job {
         let (commands, command_rx) = mpsc::channel::<Command>();
         let (report_tx, reports) = mpsc::channel::<Report>();
@@ -213,7 +314,7 @@ pub mod simulation {
                 Ok(s) => s,
                 Err(e) => {
                     let _ = report_tx.send(Report::Ended(Some(e.to_string())));
-                    ctx.request_repaint();
+                    waker.wake();
                     return;
                 }
             };
@@ -274,16 +375,16 @@ pub mod simulation {
                 };
                 if let Some(e) = failed {
                     let _ = report_tx.send(Report::Ended(Some(e.to_string())));
-                    ctx.request_repaint();
+                    waker.wake();
                     return;
                 }
-                ctx.request_repaint();
+                waker.wake();
                 if sent.is_err() {
                     return;
                 }
                 if end {
                     let _ = report_tx.send(Report::Ended(None));
-                    ctx.request_repaint();
+                    waker.wake();
                     return;
                 }
                 std::thread::sleep(Duration::from_millis(4));
@@ -305,13 +406,15 @@ pub mod pictures {
     use eframe::egui;
     use prsviz_render::frames;
 
+    use super::Waker;
+
     /// Writes `image` (a screenshot egui delivered) as a PNG at `path` on a thread of its own,
     /// and sends the sentence to tell the user; wakes the window when it is sent.
     pub fn write_window(
         image: std::sync::Arc<egui::ColorImage>,
         path: PathBuf,
         tx: Sender<String>,
-        ctx: egui::Context,
+        waker: Waker,
     ) {
         std::thread::spawn(move || {
             let [w, h] = image.size;
@@ -325,7 +428,7 @@ pub mod pictures {
                 Ok(()) => format!("window saved to {}", path.display()),
                 Err(e) => format!("the window picture failed: {e:#}"),
             });
-            ctx.request_repaint();
+            waker.wake();
         });
     }
 }

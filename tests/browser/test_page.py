@@ -28,6 +28,21 @@ CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 ELEMENT = "element-6066-11e4-a52e-4f735466cecf"
 
 
+# How long a test waits for the browser to reach a state before calling it a hang: a page is
+# ready in a few seconds on an idle 2-core machine; only a hang reaches five minutes.
+HANG_SECS = 300
+
+
+def wait_for(what, done, detail=lambda: ""):
+    """Looks at `done()` every 50 ms until it holds; fails after HANG_SECS naming `what` (and
+    `detail()`). The browser has no event to block on from here: its state is looked at."""
+    deadline = time.monotonic() + HANG_SECS
+    while not done():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"waited {HANG_SECS} s for {what} {detail()}")
+        time.sleep(0.05)
+
+
 def prsviz(*args):
     return subprocess.run([BIN, *args], check=True, capture_output=True, text=True)
 
@@ -43,12 +58,7 @@ class Browser:
             self.port = s.getsockname()[1]
         self.driver = subprocess.Popen([DRIVER, f"--port={self.port}"],
                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        for _ in range(100):
-            try:
-                self.call("GET", "/status")
-                break
-            except OSError:
-                time.sleep(0.1)
+        wait_for("chromedriver to listen", lambda: self._listening())
         args = ["--headless=new", "--no-sandbox", "--disable-gpu-sandbox",
                 "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
                 f"--window-size={width},{height}", "--force-device-scale-factor=1",
@@ -60,6 +70,13 @@ class Browser:
             "goog:chromeOptions": {"binary": CHROMIUM, "args": args},
             "goog:loggingPrefs": {"browser": "ALL"}}}}
         self.session = self.call("POST", "/session", caps)["sessionId"]
+
+    def _listening(self):
+        try:
+            self.call("GET", "/status")
+            return True
+        except OSError:
+            return False
 
     def call(self, method, path, body=None):
         data = None if body is None else json.dumps(body).encode()
@@ -115,12 +132,8 @@ def browser():
 
 def load(browser, page):
     browser.open(page.as_uri())
-    for _ in range(600):
-        if browser.js("return !!(window.prsviz && window.prsviz.ready)"):
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"the page never got ready: {browser.js('return window.prsviz && window.prsviz.errors')}"
-                         f" {browser.console()}")
+    wait_for("the page to be ready", lambda: browser.js("return !!(window.prsviz && window.prsviz.ready)"),
+             lambda: f"{browser.js('return window.prsviz && window.prsviz.errors')} {browser.console()}")
 
 
 def test_page_loads_offline_and_gives_exports_rows(tmp_path, browser):
@@ -193,7 +206,9 @@ def test_play_scrub_and_map_move_the_pose(tmp_path, browser):
     load(browser, page)
     assert browser.js("return window.prsviz.time()") == 0.0
     browser.click("#play")
-    time.sleep(1.0)
+    assert browser.js("return window.prsviz.isPlaying()")
+    # Until the page's own clock has moved on (however slowly frames come), then pause.
+    wait_for("playback to advance", lambda: browser.js("return window.prsviz.time()") > 0.2)
     browser.click("#play")
     played = browser.js("return window.prsviz.time()")
     assert 0.2 < played < 8.0, played
@@ -224,10 +239,8 @@ def test_a_notebook_shows_the_page_in_its_iframe(tmp_path, browser):
         host.write_text(f"<!DOCTYPE html><html><body><h1>a notebook</h1>{cell}</body></html>")
         browser.open(host.as_uri())
         browser.s("POST", "/frame", {"id": {ELEMENT: browser.element("iframe")}})
-        for _ in range(600):
-            if browser.js("return !!(window.prsviz && window.prsviz.ready)"):
-                break
-            time.sleep(0.05)
+        wait_for(f"the {name} in its iframe to be ready",
+                 lambda: browser.js("return !!(window.prsviz && window.prsviz.ready)"))
         assert browser.js("return window.prsviz.ready"), name
         assert browser.js("return window.prsviz.errors") == [], name
         assert browser.js("return window.prsviz.renders") >= 1, name

@@ -462,15 +462,46 @@ fn numbers_in_messages_are_printed_for_people() {
 
 // 8. Interrupted runs.
 
-fn wait_for(mut done: impl FnMut() -> bool, secs: f64) -> bool {
+/// How long a test waits for a child process to reach a state before calling it a hang: the
+/// debug binary starts in well under a second on an idle machine; only a hang reaches this.
+const HANG: std::time::Duration = std::time::Duration::from_secs(300);
+
+/// Waits until `done` holds (looked at every 20 ms), failing with `what` after [`HANG`]. What is
+/// waited for is a state of another process (a file, a signal handler, a blocked write): there
+/// is no channel to block on, so it is looked at, with a deadline only a hang reaches.
+#[track_caller]
+fn wait_for(what: &str, mut done: impl FnMut() -> bool) {
     let start = std::time::Instant::now();
-    while start.elapsed().as_secs_f64() < secs {
-        if done() {
-            return true;
-        }
+    while !done() {
+        assert!(start.elapsed() < HANG, "waited {HANG:?} for {what}");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    false
+}
+
+/// Whether process `pid` catches SIGINT and SIGTERM (its handler is installed): from the
+/// caught-signals mask in /proc (bit n − 1 for signal n).
+fn catches_int_and_term(pid: u32) -> bool {
+    let Ok(status) = std::fs::read_to_string(format!("/proc/{pid}/status")) else {
+        return false;
+    };
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("SigCgt:"))
+        .and_then(|mask| u64::from_str_radix(mask.trim(), 16).ok())
+        .is_some_and(|mask| {
+            let bit = |signal: u32| 1u64 << (signal - 1);
+            mask & bit(2) != 0 && mask & bit(15) != 0
+        })
+}
+
+/// Whether a thread of process `pid` sleeps in a write to a pipe (its kernel wait channel).
+fn blocked_writing_a_pipe(pid: u32) -> bool {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return false;
+    };
+    tasks.flatten().any(|t| {
+        std::fs::read_to_string(t.path().join("wchan")).is_ok_and(|w| w.contains("pipe_write"))
+    })
 }
 
 fn signal(child: &std::process::Child, name: &str) {
@@ -504,10 +535,9 @@ fn a_signal_during_render_leaves_whole_frames_and_exit_130() {
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        assert!(
-            wait_for(|| frames.join("frame_00002.png").exists(), 60.0),
-            "no frames appeared"
-        );
+        wait_for("the third frame", || {
+            frames.join("frame_00002.png").exists()
+        });
         signal(&child, name);
         let o = child.wait_with_output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
@@ -550,9 +580,11 @@ fn a_signal_during_a_sweep_leaves_no_file() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    // Wait until the temporary file is being written.
-    assert!(wait_for(|| !files_in(dir.path()).is_empty(), 30.0));
-    std::thread::sleep(std::time::Duration::from_millis(200));
+    // Wait until the temporary file is being written (the handler is installed before it is
+    // made; the 10⁸ poses take minutes, so the signal comes mid-sweep).
+    wait_for("the sweep's temporary file", || {
+        !files_in(dir.path()).is_empty()
+    });
     signal(&child, "TERM");
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
@@ -1452,9 +1484,11 @@ fn ffmpeg_ends_with_prsviz_when_it_is_stopped() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    assert!(wait_for(|| pid_file.exists(), 60.0), "ffmpeg never started");
-    // Let the pipe fill, so that prsviz is blocked in a write.
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    wait_for("ffmpeg to start", || pid_file.exists());
+    // Until the pipe is full and prsviz is blocked in a write to it.
+    wait_for("prsviz blocked writing to ffmpeg", || {
+        blocked_writing_a_pipe(child.id())
+    });
     signal(&child, "TERM");
     let o = child.wait_with_output().unwrap();
     assert_eq!(
@@ -1465,9 +1499,9 @@ fn ffmpeg_ends_with_prsviz_when_it_is_stopped() {
     );
     let pid = std::fs::read_to_string(&pid_file).unwrap();
     let alive = || Path::new(&format!("/proc/{}", pid.trim())).exists();
-    assert!(
-        wait_for(|| !alive(), 5.0),
-        "ffmpeg (pid {pid}) outlived prsviz"
+    wait_for(
+        &format!("ffmpeg (pid {}) to end with prsviz", pid.trim()),
+        || !alive(),
     );
     assert_eq!(
         files_in(dir.path()),
@@ -1529,7 +1563,8 @@ fn a_signal_stops_simulate_and_design_optimise_at_their_next_step() {
                 .stderr(std::process::Stdio::piped())
                 .spawn()
                 .unwrap();
-            std::thread::sleep(std::time::Duration::from_millis(700));
+            // Once its handler is installed: a signal before it would kill it outright.
+            wait_for("the signal handler", || catches_int_and_term(child.id()));
             signal(&child, name);
             let o = child.wait_with_output().unwrap();
             let err = String::from_utf8_lossy(&o.stderr);

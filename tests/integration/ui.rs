@@ -233,16 +233,66 @@ fn app_harness_with(options: ViewOptions, width: f32, height: f32) -> Harness<'s
     // Pictures go to a folder named the same on every machine (the snapshots show it).
     h.state_mut().session_mut().state.output_dir = Some("/tmp".into());
     // The workspace map is computed on a worker thread: wait for it, so snapshots are stable.
-    for _ in 0..600 {
-        h.step();
-        if h.state().map_ready() {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
-    assert!(h.state().map_ready(), "the workspace map never arrived");
+    step_until(&mut h, "the workspace map", PrsvizApp::map_ready);
     h.run_steps(3);
     h
+}
+
+/// How long a test waits for a worker's result before calling it a hang. The slowest, the
+/// crosstalk map, takes about 24 s in the tests' debug build on an idle 2-core machine, a few
+/// times that with every core busy; only a real hang reaches five minutes.
+const HANG: std::time::Duration = std::time::Duration::from_secs(300);
+
+/// Steps the window until `done` holds: a frame whenever the window asks for one, and between
+/// frames it blocks until a worker sends something (never a sleep, never a count of frames). It
+/// fails after [`HANG`], or at once when nothing is computing and the window asks for no frame
+/// (nothing could then make `done` true), saying what it waited for and the window's state.
+#[track_caller]
+fn step_until(h: &mut Harness<'_, PrsvizApp>, what: &str, done: impl Fn(&PrsvizApp) -> bool) {
+    let deadline = std::time::Instant::now() + HANG;
+    loop {
+        let seen = h.state().waker().rings();
+        h.step();
+        if done(h.state()) {
+            return;
+        }
+        let wants_frame = h
+            .output()
+            .viewport_output
+            .get(&eframe::egui::ViewportId::ROOT)
+            .is_some_and(|v| v.repaint_delay.is_zero());
+        let computing = h.state().computing();
+        assert!(
+            wants_frame || !computing.is_empty(),
+            "waiting for {what}: nothing is computing and the window asks for no frame; {}",
+            window_state(h.state())
+        );
+        let woken = wants_frame || h.state().waker().wait_past(seen, deadline);
+        assert!(
+            woken && std::time::Instant::now() < deadline,
+            "waiting for {what}: nothing arrived in {HANG:?}; {}",
+            window_state(h.state())
+        );
+    }
+}
+
+/// What a test that waited in vain says of the window.
+fn window_state(app: &PrsvizApp) -> String {
+    let s = app.session();
+    format!(
+        "computing {:?}; the map ready {}, of version {:?} (the session's {}); the crosstalk \
+         map ready {}; A/B ready {}; replaying {}; simulation at {:?} s, ended {:?}; pose {:?}",
+        app.computing(),
+        app.map_ready(),
+        app.map_version(),
+        s.mechanism_version(),
+        app.map_crosstalk_ready(),
+        app.compare().ready(s),
+        app.playback_replaying(),
+        app.simulate().latest().map(|l| l.t_secs),
+        app.simulate().ended(),
+        s.pose(),
+    )
 }
 
 /// The rectangles of the controls a user clicks while a trajectory plays.
@@ -559,14 +609,9 @@ fn dragging_a_design_slider_recomputes_the_map() {
     let mut h = app_harness_with(o, 1280.0, 1400.0);
     h.get_by_label("Design").click();
     h.run_steps(3);
-    for _ in 0..200 {
-        if h.state().map_status() == (false, true) {
-            break;
-        }
-        h.step();
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    assert_eq!(h.state().map_status(), (false, true), "the first map");
+    step_until(&mut h, "the first map", |app| {
+        app.map_status() == (false, true)
+    });
     let first_map = h.state().map_version();
     let slider = h
         .get_all_by_label("θ rails")
@@ -592,18 +637,9 @@ fn dragging_a_design_slider_recomputes_the_map() {
     );
     // A map is up all the while: the last one stays until the next arrives.
     assert!(h.state().map_status().1, "the last map stays up");
-    for _ in 0..400 {
-        if h.state().map_version() == Some(version) {
-            break;
-        }
-        h.step();
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    assert_eq!(
-        h.state().map_version(),
-        Some(version),
-        "the new map arrived"
-    );
+    step_until(&mut h, "the map of the edited design", |app| {
+        app.map_version() == Some(version)
+    });
     assert_eq!(h.state().map_status(), (false, true));
 }
 
@@ -684,18 +720,6 @@ fn a_pinned_design_is_compared_with_the_edited_one() {
     assert!(panel.comparison(&s).is_none());
 }
 
-/// Waits (stepping the harness) until `done` holds, or gives up after about four seconds.
-fn step_until(h: &mut Harness<'_, PrsvizApp>, done: impl Fn(&PrsvizApp) -> bool) -> bool {
-    for _ in 0..800 {
-        if done(h.state()) {
-            return true;
-        }
-        h.step();
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    done(h.state())
-}
-
 /// The A/B window: A pinned, B edited, both maps arrive on one colour scale that holds every
 /// valid cell of both, each cell is the largest ICI of an independent sweep of that design at
 /// the same z, and the difference map's colours say which design couples less.
@@ -719,12 +743,11 @@ fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
         panel.edit(s, Field::Inclination, 62.0);
         s.state.layout.show(prsviz::ui::workbench::Pane::Compare);
     }
-    assert!(
-        // Both A/B maps, and the workspace map pane's of B (what the snapshot shows).
-        step_until(&mut h, |app| app.compare().ready(app.session())
-            && app.map_version() == Some(app.session().mechanism_version())),
-        "the A/B maps never arrived"
-    );
+    // Both A/B maps, and the workspace map pane's of B (what the snapshot shows).
+    step_until(&mut h, "the A/B maps and B's workspace map", |app| {
+        app.compare().ready(app.session())
+            && app.map_version() == Some(app.session().mechanism_version())
+    });
     h.run_steps(3);
     let app = h.state();
     let s = app.session();
@@ -888,12 +911,11 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     let c = table.column("ici_mean").unwrap();
     assert_eq!(g.ici_mean, table.value(rows[k], c).unwrap());
     // Loading B pinned A: wait for both maps (worker threads), so the snapshot is of one state.
-    assert!(
-        // Both A/B maps, and the workspace map pane's of B (what the snapshot shows).
-        step_until(&mut h, |app| app.compare().ready(app.session())
-            && app.map_version() == Some(app.session().mechanism_version())),
-        "the A/B maps never arrived"
-    );
+    // Both A/B maps, and the workspace map pane's of B (what the snapshot shows).
+    step_until(&mut h, "the A/B maps and B's workspace map", |app| {
+        app.compare().ready(app.session())
+            && app.map_version() == Some(app.session().mechanism_version())
+    });
     h.run_steps(3);
     h.snapshot_options("ab-pareto", &tolerant());
     let _ = std::fs::remove_dir_all(&dir);
@@ -901,8 +923,9 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
 
 /// The window with its Simulate tab open, simulating at real time. While a simulation runs its
 /// worker asks for a frame with every batch of samples, so the window never settles: tests step
-/// it a fixed number of frames (`run_steps`, `step_until`), never `run` (which fails when the
-/// worker's next batch lands within its four frames: CI once saw it).
+/// it until what they wait for has arrived (`step_until`), or a few frames for the window's own
+/// response to a click (`run_steps`), never `run` (which fails when the worker's next batch
+/// lands within its four frames: CI once saw it).
 fn simulate_harness() -> Harness<'static, PrsvizApp> {
     let mut h = app_harness(1280.0, 900.0);
     h.state_mut().session_mut().state.simulate.speed = 1.0;
@@ -924,14 +947,17 @@ fn simulate_mode_load_sags_the_sliders_by_the_closed_form() {
     let mut h = simulate_harness();
     h.get_by_label("▶ simulate").click();
     h.step();
-    assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
+    step_until(&mut h, "the first sample", |app| {
+        app.simulate().latest().is_some()
+    });
     h.state_mut().session_mut().state.simulate.load_n = 1.0;
     h.state_mut().simulate_mut().set_load(1.0);
     let loaded_at = h.state().simulate().latest().unwrap().t_secs;
-    assert!(step_until(&mut h, |app| app
-        .simulate()
-        .latest()
-        .is_some_and(|s| s.t_secs > loaded_at + 0.3)));
+    step_until(&mut h, "0.3 s under the load", |app| {
+        app.simulate()
+            .latest()
+            .is_some_and(|s| s.t_secs > loaded_at + 0.3)
+    });
     let sag = 1.0 / (3.0 * 2000.0);
     let e = h.state().simulate().latest().unwrap().tracking_error_m();
     for leg in 0..3 {
@@ -943,10 +969,9 @@ fn simulate_mode_load_sags_the_sliders_by_the_closed_form() {
     h.run();
     h.get_by_label("▶ simulate").click();
     h.step();
-    assert!(step_until(&mut h, |app| app
-        .simulate()
-        .latest()
-        .is_some_and(|s| s.t_secs > 0.3)));
+    step_until(&mut h, "0.3 s of the new run", |app| {
+        app.simulate().latest().is_some_and(|s| s.t_secs > 0.3)
+    });
     let e = h.state().simulate().latest().unwrap().tracking_error_m();
     assert!((e[0] + sag).abs() < 1e-7, "{} m", e[0]);
     h.get_by_label("■ stop").click();
@@ -975,18 +1000,19 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
     h.run_steps(2);
     assert!(h.state().simulate().running());
     assert!(h.state().session().pose_locked());
-    assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
+    step_until(&mut h, "the first sample", |app| {
+        app.simulate().latest().is_some()
+    });
     h.get_by_role_and_label(Role::Button, "leg 1").click();
     h.run_steps(2);
     assert_eq!(h.state().simulate().offsets_m(), [1e-3, 0.0, 0.0]);
     let stepped_at = h.state().simulate().latest().unwrap().t_secs;
     let mut peak = [0.0f64; 3];
-    let done = step_until(&mut h, |app| {
+    step_until(&mut h, "0.25 s after the step", |app| {
         app.simulate()
             .latest()
             .is_some_and(|s| s.t_secs > stepped_at + 0.25)
     });
-    assert!(done, "the simulation did not advance");
     for (_, e) in h.state().simulate().history() {
         for leg in 0..3 {
             peak[leg] = peak[leg].max(e[leg].abs());
@@ -1022,7 +1048,12 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
     // frame that takes the click), and nothing moves it afterwards.
     let last = h.state().simulate().latest().unwrap().pose;
     assert_eq!(h.state().session().pose(), last);
-    std::thread::sleep(std::time::Duration::from_millis(50));
+    // Stopping dropped the job and its channels: nothing computes, and no sample can come.
+    assert!(
+        h.state().computing().is_empty(),
+        "{:?}",
+        h.state().computing()
+    );
     h.run();
     assert_eq!(
         h.state().session().pose(),
@@ -1034,13 +1065,9 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
     h.state_mut().session_mut().state.simulate.speed = 0.05;
     h.get_by_label("▶ simulate").click();
     h.step();
-    assert!(
-        step_until(&mut h, |app| app
-            .simulate()
-            .latest()
-            .is_some_and(|s| s.t_secs > 0.005)),
-        "slow motion does not advance"
-    );
+    step_until(&mut h, "5 ms of slow motion", |app| {
+        app.simulate().latest().is_some_and(|s| s.t_secs > 0.005)
+    });
 }
 
 /// The panes' layout is remembered with the rest of the state, and "reset layout" brings the
@@ -1763,14 +1790,17 @@ fn simulate_mode_chooses_the_controller_and_shows_the_crosstalk() {
         h.run();
         h.get_by_label("▶ simulate").click();
         h.run_steps(2);
-        assert!(step_until(&mut h, |app| app.simulate().latest().is_some()));
+        step_until(&mut h, "the first sample", |app| {
+            app.simulate().latest().is_some()
+        });
         h.get_by_role_and_label(Role::Button, "leg 1").click();
         h.run_steps(2);
         let stepped_at = h.state().simulate().latest().unwrap().t_secs;
-        assert!(step_until(&mut h, |app| app
-            .simulate()
-            .latest()
-            .is_some_and(|s| s.t_secs > stepped_at + 0.15)));
+        step_until(&mut h, "0.15 s after the step", |app| {
+            app.simulate()
+                .latest()
+                .is_some_and(|s| s.t_secs > stepped_at + 0.15)
+        });
         let w = *h.state().simulate().watch().expect("the step's crosstalk");
         assert_eq!(w.leg, 0);
         // The Simulation pane says it.
@@ -1814,15 +1844,7 @@ fn the_map_shows_ici_crosstalk_or_kappa() {
     h.run_steps(2);
     assert!(h.query_by_label_contains("computing").is_some());
     // About 0.1 s in a release build, tens of seconds in the tests' debug build.
-    let arrives = |h: &mut Harness<'_, PrsvizApp>| {
-        let start = std::time::Instant::now();
-        while !h.state().map_crosstalk_ready() && start.elapsed().as_secs() < 240 {
-            h.step();
-            std::thread::sleep(std::time::Duration::from_millis(50));
-        }
-        h.state().map_crosstalk_ready()
-    };
-    assert!(arrives(&mut h), "the crosstalk map never arrived");
+    step_until(&mut h, "the crosstalk map", PrsvizApp::map_crosstalk_ready);
     h.run_steps(3);
     assert!(h.query_by_label_contains("largest X_ij, µm").is_some());
     // At home the linearised X is 105.7 µm for the default gains (docs/crosstalk.md).
@@ -1845,10 +1867,61 @@ fn the_map_shows_ici_crosstalk_or_kappa() {
     h.state_mut().session_mut().state.simulate.kd_ns_per_m = 8.0;
     h.run_steps(2);
     assert!(!h.state().map_crosstalk_ready());
-    assert!(
-        arrives(&mut h),
-        "the crosstalk map for K_d = 8 never arrived"
+    step_until(
+        &mut h,
+        "the crosstalk map for K_d = 8",
+        PrsvizApp::map_crosstalk_ready,
     );
+}
+
+/// A crosstalk map takes tens of seconds in this debug build (0.1 s in release): while it
+/// computes, a design edit's workspace map and the A/B maps still arrive, not queued behind it
+/// (each job has a pool of its own; in rayon's one global pool they waited for its end, and a
+/// window beside it in another test lost its map: docs/visualiser.md, "Worker threads").
+#[test]
+fn a_crosstalk_map_in_progress_holds_back_no_other_map() {
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    if skip() {
+        return;
+    }
+    let mut h = app_harness_with(options(), 1280.0, 800.0);
+    h.get_by_label("crosstalk").click();
+    h.run_steps(2);
+    assert!(h.state().computing().contains(&"the crosstalk map"));
+    let version = h.state().session().mechanism_version();
+    // Pinning the design as A starts the A/B maps (A and B the same design as yet) and leaves
+    // the crosstalk map's job as it is: they arrive while it still computes.
+    {
+        let (_, s) = h.state_mut().compare_mut();
+        DesignPanel::default().pin(s);
+        s.state.layout.show(prsviz::ui::workbench::Pane::Compare);
+    }
+    step_until(&mut h, "the A/B maps", |app| {
+        app.compare().ready(app.session())
+    });
+    assert_eq!(h.state().session().mechanism_version(), version);
+    assert!(
+        h.state().computing().contains(&"the crosstalk map") && !h.state().map_crosstalk_ready(),
+        "{}",
+        window_state(h.state())
+    );
+    // A design edit: its workspace map and B's arrive while the crosstalk map (now of the
+    // edited design: the edit cancelled the old one) is computed.
+    {
+        let (_, s) = h.state_mut().compare_mut();
+        DesignPanel::default().edit(s, Field::Inclination, 80.0);
+        assert_eq!(s.mechanism().geometry.rail_inclination_deg, 80.0);
+    }
+    step_until(&mut h, "the edited design's maps", |app| {
+        app.compare().ready(app.session())
+            && app.map_version() == Some(app.session().mechanism_version())
+    });
+    assert!(
+        h.state().computing().contains(&"the crosstalk map"),
+        "{}",
+        window_state(h.state())
+    );
+    assert!(!h.state().map_crosstalk_ready());
 }
 
 /// A simulated run under weak PD control without feedforward (the sliders sag millimetres
@@ -1968,7 +2041,7 @@ fn a_measured_run_loads_into_the_timeline_with_its_plots_beside_the_models() {
         let (panel, session) = h.state_mut().playback_mut();
         panel.load(session, bad.display().to_string());
     }
-    assert!(step_until(&mut h, |app| !app.playback_replaying()));
+    step_until(&mut h, "the replay", |app| !app.playback_replaying());
     h.run_steps(2);
     let log: Vec<String> = h
         .state()
@@ -1989,7 +2062,7 @@ fn a_measured_run_loads_into_the_timeline_with_its_plots_beside_the_models() {
         let (panel, session) = h.state_mut().playback_mut();
         panel.load(session, source.clone());
     }
-    assert!(step_until(&mut h, |app| !app.playback_replaying()));
+    step_until(&mut h, "the replay", |app| !app.playback_replaying());
     h.run_steps(2);
     let traj = h
         .state()

@@ -8,6 +8,7 @@ use eframe::egui::{self, Color32, Rect, Sense, Vec2};
 use super::map::{self, CellClass, MAP_CELLS, MAP_HALF_DEG};
 use super::{FileField, WARNING, file_field};
 use crate::ui::session::Session;
+use crate::ui::workers::Waker;
 use crate::ui::workers::map::Job;
 use prsviz_core::design::table::{DesignTable, lower_is_better, non_dominated};
 use prsviz_core::design::{self, INDEX_NAMES};
@@ -28,7 +29,7 @@ struct Side {
 impl Side {
     /// Starts the map of `mech` for `key` unless it is shown or on its way; a job for an older
     /// key is cancelled.
-    fn follow(&mut self, ctx: &egui::Context, mech: &Mechanism, z_m: f64, key: SideKey) {
+    fn follow(&mut self, waker: &Waker, mech: &Mechanism, z_m: f64, key: SideKey) {
         if self.shown.as_ref().is_some_and(|(k, _)| *k == key)
             || self.job.as_ref().is_some_and(|(k, _)| *k == key)
         {
@@ -39,7 +40,7 @@ impl Side {
         }
         self.job = Some((
             key,
-            crate::ui::workers::map::start(mech.clone(), z_m, key.0, Some(ctx.clone())),
+            crate::ui::workers::map::start(mech.clone(), z_m, key.0, waker.clone()),
         ));
     }
 
@@ -101,6 +102,8 @@ pub struct ComparePanel {
     point_positions: Vec<egui::Pos2>,
     /// Whether the designs CSV remembered from the last run has been loaded again.
     reopened: bool,
+    /// Wakes the window when a map arrives.
+    waker: Waker,
 }
 
 /// The difference map's colour: blue where B couples less than A, red where more, white where
@@ -116,6 +119,18 @@ pub fn difference_colour(d: f64, max: f64) -> Color32 {
 }
 
 impl ComparePanel {
+    pub fn new(waker: Waker) -> Self {
+        Self {
+            waker,
+            ..Self::default()
+        }
+    }
+
+    /// Which of the two maps are being computed: A's, B's.
+    pub fn computing(&self) -> [bool; 2] {
+        [self.a.job.is_some(), self.b.job.is_some()]
+    }
+
     /// Whether both maps and their difference are on screen, and of the designs now shown.
     pub fn ready(&self, session: &Session) -> bool {
         let keys = self.keys(session);
@@ -182,8 +197,8 @@ impl ComparePanel {
             return;
         };
         let z = session.pose().z_m;
-        self.a.follow(ctx, a, z, keys.0);
-        self.b.follow(ctx, session.mechanism(), z, keys.1);
+        self.a.follow(&self.waker, a, z, keys.0);
+        self.b.follow(&self.waker, session.mechanism(), z, keys.1);
         let changed = self.a.poll(a) | self.b.poll(session.mechanism());
         let (Some((ka, ca)), Some((kb, cb))) = (&self.a.shown, &self.b.shown) else {
             return;
@@ -241,11 +256,6 @@ impl ComparePanel {
         ));
         self.scale = Some((colormap, diff_max));
         self.z_m = keys.0.1.map(f64::from_bits);
-    }
-
-    /// Whether a map is being computed (the window keeps repainting to pick it up).
-    pub fn computing(&self) -> bool {
-        self.a.job.is_some() || self.b.job.is_some()
     }
 
     /// Reads a designs CSV for the Pareto plot (the mean ICI against the least |det J|, the

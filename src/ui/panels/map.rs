@@ -11,8 +11,8 @@ use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
 use super::readouts::unsigned_zero;
 use crate::ui::session::Session;
 use crate::ui::state::MapQuantity;
-use crate::ui::workers::crosstalk_map;
 use crate::ui::workers::map::{Job, start};
+use crate::ui::workers::{Waker, crosstalk_map};
 use prsviz_core::model::{Pose, PoseClass};
 use prsviz_core::sweep::TiltCell;
 use prsviz_render::overlay::tick_labels;
@@ -54,8 +54,8 @@ pub struct WorkspaceMap {
     shown_version: Option<u64>,
     /// Where the map's square was drawn last (for tests).
     square: Option<Rect>,
-    /// The window to wake when a map arrives (known from the first frame drawn).
-    ctx: Option<egui::Context>,
+    /// Wakes the window when a map arrives.
+    waker: Waker,
     /// The crosstalk map being computed, and the last one with what it is of (largest
     /// off-diagonal X of each [`CROSSTALK_CELLS`]² cell, m).
     crosstalk_job: Option<crosstalk_map::Job>,
@@ -93,6 +93,13 @@ fn has_coupling(class: CellClass) -> bool {
 }
 
 impl WorkspaceMap {
+    pub fn new(waker: Waker) -> Self {
+        Self {
+            waker,
+            ..Self::default()
+        }
+    }
+
     /// Whether the map has been computed.
     pub fn ready(&self) -> bool {
         self.texture.is_some()
@@ -103,9 +110,14 @@ impl WorkspaceMap {
         self.square
     }
 
-    /// Whether a worker is computing it (the window keeps repainting to pick it up).
+    /// Whether a worker is computing it (its worker wakes the window when it is done).
     pub fn computing(&self) -> bool {
         self.job.is_some()
+    }
+
+    /// Whether a worker is computing the crosstalk map.
+    pub fn computing_crosstalk(&self) -> bool {
+        self.crosstalk_job.is_some()
     }
 
     /// Starts the computation for the session's mechanism (and, with inclined rails, its z), if
@@ -134,19 +146,20 @@ impl WorkspaceMap {
             mech.clone(),
             session.pose().z_m,
             key.version,
-            self.ctx.clone(),
+            self.waker.clone(),
         ));
     }
 
     /// Starts the crosstalk map for the session's mechanism, z and Simulate gains when it is
-    /// shown and not the one held (one job at a time; a newer key waits for it).
+    /// shown and not the one held. A job for another key is cancelled (dropped): a stale map
+    /// would hold the cores for tens of seconds in a debug build.
     fn follow_crosstalk(&mut self, session: &Session) {
         if session.state.map_quantity != MapQuantity::Crosstalk {
             return;
         }
         let key = self.crosstalk_key(session);
         if self.crosstalk.as_ref().is_some_and(|(k, _)| *k == key)
-            || self.crosstalk_job.as_ref().is_some()
+            || self.crosstalk_job.as_ref().is_some_and(|j| j.key == key)
         {
             return;
         }
@@ -160,7 +173,7 @@ impl WorkspaceMap {
             session.pose().z_m,
             gains,
             key,
-            self.ctx.clone(),
+            self.waker.clone(),
         ));
     }
 
@@ -334,7 +347,6 @@ impl WorkspaceMap {
     }
 
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session, colormap: &IciColormap) {
-        self.ctx = Some(ui.ctx().clone());
         self.follow(session);
         self.follow_crosstalk(session);
         self.poll(ui.ctx(), session, colormap);

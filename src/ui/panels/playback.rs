@@ -20,9 +20,18 @@ pub struct PlaybackPanel {
     warnings: Vec<(String, String)>,
     /// A measured run being replayed (the field's `.csv`), taken when it is done.
     pending: Option<crate::ui::measured::Pending>,
+    /// Wakes the window when a replay is done.
+    waker: crate::ui::workers::Waker,
 }
 
 impl PlaybackPanel {
+    pub fn new(waker: crate::ui::workers::Waker) -> Self {
+        Self {
+            waker,
+            ..Self::default()
+        }
+    }
+
     /// Shows `source` in the file field and records the outcome of loading it (at start-up).
     pub fn loaded(&mut self, source: &str, outcome: Result<Vec<String>, String>) {
         if !is_builtin(source) {
@@ -42,6 +51,7 @@ impl PlaybackPanel {
                 session.mechanism().clone(),
                 session.mechanism_version(),
                 source,
+                self.waker.clone(),
             ));
             return;
         }
@@ -61,14 +71,14 @@ impl PlaybackPanel {
 
     /// Takes a measured run whose replay is done (every frame: the inspector's tab need not be
     /// shown). A design edit while it replays starts it again on the new design.
-    pub fn poll(&mut self, session: &mut Session, ctx: Option<&egui::Context>) {
+    pub fn poll(&mut self, session: &mut Session) {
         let Some(pending) = &self.pending else { return };
         if pending.mechanism_version != session.mechanism_version() {
             let source = pending.source.clone();
             self.load(session, source);
             return;
         }
-        let Some(outcome) = pending.try_take(ctx) else {
+        let Some(outcome) = pending.try_take() else {
             return;
         };
         let source = pending.source.clone();

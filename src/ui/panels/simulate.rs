@@ -159,12 +159,21 @@ pub struct SimulatePanel {
     ended: Option<String>,
     /// The crosstalk of the last step, as it happens.
     watch: Option<StepWatch>,
+    /// Wakes the window with each batch of samples.
+    waker: crate::ui::workers::Waker,
 }
 
 /// The rolling plot's span in wall-clock seconds (its simulated span is this times the speed).
 const HISTORY_WALL_SECS: f64 = 4.0;
 
 impl SimulatePanel {
+    pub fn new(waker: crate::ui::workers::Waker) -> Self {
+        Self {
+            waker,
+            ..Self::default()
+        }
+    }
+
     /// Whether a simulation is running.
     pub fn running(&self) -> bool {
         self.job.is_some()
@@ -213,7 +222,7 @@ impl SimulatePanel {
     }
 
     /// Starts a run at what the session shows: the pose held, or its trajectory from the start.
-    pub fn start(&mut self, session: &mut Session, ctx: &egui::Context) {
+    pub fn start(&mut self, session: &mut Session) {
         let reference = match session.trajectory() {
             Some(t) => Reference::Trajectory(Box::new(t.file.clone())),
             None => Reference::Hold(session.pose()),
@@ -274,7 +283,7 @@ impl SimulatePanel {
             session.state.simulate.speed,
             session.state.simulate.load_n,
             session.mechanism_version(),
-            ctx.clone(),
+            self.waker.clone(),
         ));
     }
 
@@ -489,7 +498,7 @@ impl SimulatePanel {
                     self.stop(session);
                 }
             } else if ui.button("▶ simulate").on_hover_text(what).clicked() {
-                self.start(session, ui.ctx());
+                self.start(session);
             }
             if let Some(s) = &self.latest {
                 ui.label(format!("t = {:.2} s", s.t_secs));

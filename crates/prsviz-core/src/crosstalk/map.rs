@@ -1,6 +1,8 @@
 //! The linearised crosstalk over a grid of tilts: what `plot crosstalk-map`, the window's map
 //! and Python's `crosstalk_map` show.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -75,17 +77,64 @@ pub fn linear_map(
     step_m: f64,
     settings: &CrosstalkSettings,
 ) -> Result<Vec<MapCell>, CrosstalkError> {
-    if !(step_m.is_finite() && step_m != 0.0) {
-        return Err(CrosstalkError::Step { step_m });
-    }
+    check_step(step_m)?;
     Ok(alphas
         .par_iter()
-        .flat_map_iter(|&a| {
-            betas
-                .iter()
-                .map(move |&b| cell(mech, Pose::new(a, b, z_m), gains, step_m, settings))
-        })
+        .flat_map_iter(|&a| row(mech, a, betas, z_m, gains, step_m, settings))
         .collect())
+}
+
+/// A map's step must be a finite non-zero length.
+fn check_step(step_m: f64) -> Result<(), CrosstalkError> {
+    if step_m.is_finite() && step_m != 0.0 {
+        Ok(())
+    } else {
+        Err(CrosstalkError::Step { step_m })
+    }
+}
+
+/// The cells of one α row, β in order.
+fn row(
+    mech: &Mechanism,
+    alpha: f64,
+    betas: &[f64],
+    z_m: f64,
+    gains: &PdGains,
+    step_m: f64,
+    settings: &CrosstalkSettings,
+) -> Vec<MapCell> {
+    betas
+        .iter()
+        .map(|&b| cell(mech, Pose::new(alpha, b, z_m), gains, step_m, settings))
+        .collect()
+}
+
+/// As [`linear_map`], for a caller that may no longer want it (the window, after a design or
+/// gain edit): once `cancel` is true the rows not yet begun are skipped and `Ok(None)` is
+/// returned. A cell costs about 28 µs in a release build (a map of the window's 61 × 61 about
+/// 0.1 s; 24 s in the tests' debug build), so a stale map must not run to its end.
+#[allow(clippy::too_many_arguments)]
+pub fn linear_map_cancellable(
+    mech: &Mechanism,
+    alphas: &[f64],
+    betas: &[f64],
+    z_m: f64,
+    gains: &PdGains,
+    step_m: f64,
+    settings: &CrosstalkSettings,
+    cancel: &AtomicBool,
+) -> Result<Option<Vec<MapCell>>, CrosstalkError> {
+    check_step(step_m)?;
+    let rows: Option<Vec<Vec<MapCell>>> = alphas
+        .par_iter()
+        .map(|&a| {
+            (!cancel.load(Ordering::Relaxed))
+                .then(|| row(mech, a, betas, z_m, gains, step_m, settings))
+        })
+        .collect();
+    Ok(rows
+        .filter(|_| !cancel.load(Ordering::Relaxed))
+        .map(|rows| rows.into_iter().flatten().collect()))
 }
 
 /// A map cell as CSV (SI units): the largest and mean off-diagonal X, the indices, and the
@@ -117,5 +166,47 @@ impl MapRecord {
             det_j: c.det_j,
             simulated_max_m,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gains() -> PdGains {
+        PdGains {
+            kp_n_per_m: [2000.0; 3],
+            kd_ns_per_m: [4.0; 3],
+        }
+    }
+
+    /// The map is its cells, α outer, each the one [`cell`] gives at that pose; a cancelled map
+    /// returns nothing, not a part of itself.
+    #[test]
+    fn a_map_is_its_cells_and_a_cancelled_one_is_nothing() {
+        let mech = Mechanism::paper();
+        let (alphas, betas) = ([-0.1, 0.0, 0.2], [0.05, -0.15]);
+        let settings = CrosstalkSettings::default();
+        let z = 0.084846;
+        let cells = linear_map(&mech, &alphas, &betas, z, &gains(), 1e-3, &settings).unwrap();
+        assert_eq!(cells.len(), 6);
+        for (k, c) in cells.iter().enumerate() {
+            let pose = Pose::new(alphas[k / 2], betas[k % 2], z);
+            assert_eq!(*c, cell(&mech, pose, &gains(), 1e-3, &settings));
+            assert!(c.largest_m().is_some_and(|x| x > 0.0), "{c:?}");
+        }
+        let cancelled = linear_map_cancellable(
+            &mech,
+            &alphas,
+            &betas,
+            z,
+            &gains(),
+            1e-3,
+            &settings,
+            &AtomicBool::new(true),
+        );
+        assert_eq!(cancelled.unwrap(), None);
+        // A step of zero is refused whether or not the map is wanted.
+        assert!(linear_map(&mech, &alphas, &betas, z, &gains(), 0.0, &settings).is_err());
     }
 }
