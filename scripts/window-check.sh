@@ -33,11 +33,14 @@ wait "$pid" || { echo "the window failed:"; cat "$out/log"; exit 1; }
 echo "window: $(tail -n 1 "$out/log"); screenshot grey spread $spread, $colours colours"
 cp "$out/screen.png" "${PRSVIZ_WINDOW_SHOT:-$out/screen.png}" 2>/dev/null || true
 rm -rf "$out"
-# An idle window draws (next to) nothing: no trajectory, nothing moving, 6 s; the map's arrival
-# and the view refined after it are all it may draw (it drew 33 frames in 9 s when the 3D view
-# asked for a frame every quarter second).
-idle="$("$bin" view --exit-after 6 2>&1 | tail -n 1)"
+# An idle window draws nothing once it has started: no trajectory, nothing moving, 15 s, and no
+# frame in its last 5 s but the one that reports (it drew 33 frames in 9 s when the 3D view asked
+# for a frame every quarter second). Its start-up frames (the map's arrival, the window's first
+# events) take a second here, several on a loaded machine: counting from the end leaves them out
+# however long they take, short of a hang.
+idle="$("$bin" view --exit-after 15 2>&1 | tail -n 1)"
 echo "idle window: $idle"
-frames="${idle%% frames*}"
-[ "$frames" -le 4 ] 2>/dev/null || { echo "an idle window kept drawing: $idle"; exit 1; }
+tail_frames="${idle##*; }"
+tail_frames="${tail_frames%% frames in the last*}"
+[ "$tail_frames" = 0 ] || { echo "an idle window kept drawing: $idle"; exit 1; }
 rm -rf "$home"

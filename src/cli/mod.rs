@@ -160,10 +160,10 @@ fn view(args: &args::ViewArgs) -> Result<()> {
         .map(trajectory::resolve)
         .transpose()?;
     let mechanism_source = match (&args.mechanism.preset, &args.mechanism.mechanism) {
-        (_, Some(path)) => Some(crate::ui::state::MechanismSource::File(
+        (_, Some(path)) => Some(crate::ui::session::MechanismSource::File(
             path.display().to_string(),
         )),
-        (Some(name), None) => Some(crate::ui::state::MechanismSource::Preset(name.clone())),
+        (Some(name), None) => Some(crate::ui::session::MechanismSource::Preset(name.clone())),
         (None, None) => None,
     };
     // A run is replayed before the window opens: its errors are the command's.

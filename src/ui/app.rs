@@ -1,5 +1,6 @@
 //! The eframe application: the [`Session`] the panels share, the panels, the layout, the keys,
-//! and persistence of the one [`State`].
+//! and persistence of the one [`State`]: the app owns the window's [`Settings`], the session
+//! its facts, and each panel that has settings its own; `save` joins them.
 
 use eframe::egui::{self, Color32, Key};
 
@@ -8,6 +9,7 @@ use prsviz_core::trajectory::TrajectoryFile;
 use prsviz_render::IciColormap;
 use prsviz_render::frames::{self, FrameStyle};
 
+use super::format::field_number;
 use super::frame_history::FrameTimes;
 use super::paint;
 use super::panels::compare::ComparePanel;
@@ -20,8 +22,9 @@ use super::panels::simulate::SimulatePanel;
 use super::panels::view::{ViewAction, ViewPanel};
 use super::panels::view_3d::View3d;
 use super::panels::{help, plots, pose, readouts};
+use super::session::MechanismSource;
 use super::session::Session;
-use super::state::{InspectorTab, MechanismSource, State, Theme};
+use super::state::{InspectorTab, PanelMemory, Settings, State, Theme};
 use super::workbench::{self, Pane};
 
 /// The control panel's width: fixed, so nothing in it moves when values change.
@@ -41,6 +44,10 @@ pub struct ViewOptions {
     /// A measured run replayed before the window opens (`view --replay`), and its file.
     pub run: Option<(crate::ui::measured::LoadedRun, String)>,
 }
+
+/// The span at the end of a `--exit-after` run whose frames are counted apart (the report's
+/// last figure): an idle window draws none there once its start-up is over.
+const QUIET_SECS: f64 = 5.0;
 
 /// The interactive visualiser.
 pub struct PrsvizApp {
@@ -65,6 +72,8 @@ pub struct PrsvizApp {
     applied_feathering: Option<bool>,
     /// Wakes the window when a worker has sent something (every worker has a clone).
     waker: super::workers::Waker,
+    /// How the window shows the model: camera, theme, layout, the inspector's tab, … .
+    settings: Settings,
     /// Messages from the threads that write window pictures.
     saved: (
         std::sync::mpsc::Sender<String>,
@@ -156,6 +165,34 @@ impl PrsvizApp {
         &mut self.session
     }
 
+    /// What the workspace map colours its cells by.
+    pub fn map_quantity(&self) -> super::state::MapQuantity {
+        self.map.quantity()
+    }
+
+    /// How the window shows the model (camera, theme, layout, …).
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The window's settings, to change as its controls do (for tests).
+    pub fn settings_mut(&mut self) -> &mut Settings {
+        &mut self.settings
+    }
+
+    /// What the window would remember if it saved now (for tests of persistence).
+    pub fn remembered(&self) -> State {
+        State::join(
+            self.session.memory(),
+            self.settings.clone(),
+            PanelMemory {
+                simulate: self.simulate.settings().clone(),
+                map_quantity: self.map.quantity(),
+                designs_csv: self.compare.designs_csv().map(str::to_owned),
+            },
+        )
+    }
+
     fn build(
         options: ViewOptions,
         view_3d: View3d,
@@ -165,26 +202,24 @@ impl PrsvizApp {
         // What the last run remembered; state that no longer parses is replaced by the
         // defaults, and the log says so (the next save overwrites it).
         let remembered_text = storage.and_then(|s| s.get_string(eframe::APP_KEY));
-        let restored = remembered_text.as_ref().map(|_| {
-            storage
-                .and_then(|s| eframe::get_value::<State>(s, eframe::APP_KEY))
-                .map(State::migrate)
-        });
+        let restored = remembered_text
+            .as_ref()
+            .map(|_| storage.and_then(|s| eframe::get_value::<State>(s, eframe::APP_KEY)));
         let unreadable = matches!(restored, Some(None));
-        let state = restored.flatten().unwrap_or_default();
-        let remembered = state.trajectory.clone();
-        let remembered_mechanism = state.mechanism.clone();
+        let (memory, settings, panels) = restored.flatten().unwrap_or_default().split();
+        let remembered = memory.trajectory.clone();
+        let remembered_mechanism = memory.mechanism.clone();
         let mut app = Self {
-            session: Session::new(options.mechanism, state),
+            session: Session::new(options.mechanism, memory),
             colormap: IciColormap::default(),
             mechanism_panel: MechanismPanel::default(),
             design: DesignPanel::default(),
-            compare: ComparePanel::new(waker.clone()),
+            compare: ComparePanel::new(waker.clone(), panels.designs_csv),
             playback: PlaybackPanel::new(waker.clone()),
-            simulate: SimulatePanel::new(waker.clone()),
+            simulate: SimulatePanel::new(waker.clone(), panels.simulate),
             view_panel: ViewPanel::default(),
             view_3d,
-            map: WorkspaceMap::new(waker.clone()),
+            map: WorkspaceMap::new(waker.clone(), panels.map_quantity),
             exit_after_secs: options.exit_after_secs,
             started: std::time::Instant::now(),
             frame_starts: Vec::new(),
@@ -193,6 +228,7 @@ impl PrsvizApp {
             applied_feathering: None,
             saved: std::sync::mpsc::channel(),
             waker,
+            settings,
         };
         if unreadable {
             app.session.warn(
@@ -276,7 +312,8 @@ impl PrsvizApp {
 
     /// Whether the workspace map's crosstalk of the session's mechanism and gains is held.
     pub fn map_crosstalk_ready(&self) -> bool {
-        self.map.crosstalk_ready(&self.session)
+        self.map
+            .crosstalk_ready(&self.session, &self.simulate.gains())
     }
 
     /// The colours (linear RGB) the links have in the 3D view now.
@@ -328,7 +365,7 @@ impl PrsvizApp {
             readouts::joint_mass(ui, &self.session)
         });
         ui.separator();
-        let tab = &mut self.session.state.inspector_tab;
+        let tab = &mut self.settings.inspector_tab;
         ui.horizontal(|ui| {
             for t in InspectorTab::ALL {
                 ui.selectable_value(tab, t, t.name())
@@ -346,10 +383,10 @@ impl PrsvizApp {
                         // The mechanism the design starts from, then the design's own fields.
                         self.mechanism_panel.ui(ui, &mut self.session);
                         ui.separator();
-                        self.design.ui(ui, &mut self.session);
+                        self.design.ui(ui, &mut self.session, &mut self.settings);
                     }
                     InspectorTab::Simulate => self.simulate.ui(ui, &mut self.session),
-                    InspectorTab::View => action = self.view_panel.ui(ui, &mut self.session),
+                    InspectorTab::View => action = self.view_panel.ui(ui, &mut self.settings),
                 }
             });
         match (action, frame) {
@@ -366,9 +403,7 @@ impl PrsvizApp {
     fn menu_bar(&mut self, ui: &mut egui::Ui) {
         egui::MenuBar::new().ui(ui, |ui| {
             ui.strong("prsviz");
-            ui.menu_button("Panes", |ui| {
-                workbench::menu(ui, &mut self.session.state.layout)
-            });
+            ui.menu_button("Panes", |ui| workbench::menu(ui, &mut self.settings.layout));
             ui.menu_button("Help", |ui| {
                 if ui.button("Shortcuts and terms (F1)").clicked() {
                     self.help_open = true;
@@ -382,7 +417,7 @@ impl PrsvizApp {
     /// Saves the whole window as it is on screen, on a worker thread.
     fn save_window(&mut self, ctx: &egui::Context) {
         let path = self
-            .session
+            .settings
             .output_dir()
             .join(format!("prsviz-window-{}.png", stamp()));
         let tx = self.saved.0.clone();
@@ -397,17 +432,17 @@ impl PrsvizApp {
     /// `prsviz render` command that makes it again.
     fn render_still(&mut self, frame: &eframe::Frame) {
         let path = self
-            .session
+            .settings
             .output_dir()
             .join(format!("prsviz-still-{}.png", stamp()));
         // An edited design goes beside the still, so that the command can name it.
         let design = matches!(
-            self.session.state.mechanism,
+            self.session.mechanism_source(),
             Some(MechanismSource::Design { .. })
         )
         .then(|| path.with_extension("toml"));
         // So does the ghost's design (A), as `--ghost`.
-        let ghost = super::panels::view_3d::ghost(&self.session).map(|a| {
+        let ghost = super::panels::view_3d::ghost(&self.session, self.settings.ghost).map(|a| {
             let stem = path
                 .file_stem()
                 .map_or_else(Default::default, |s| s.to_string_lossy());
@@ -425,11 +460,16 @@ impl PrsvizApp {
             .and_then(|()| ghost.as_ref().map_or(Ok(()), |(file, a)| write(file, a)));
         let outcome = match written.and_then(|()| {
             self.view_3d
-                .screenshot(frame, &self.session, &self.colormap)
+                .screenshot(frame, &self.session, &self.colormap, &self.settings)
                 .and_then(|f| frames::write_png(&f, &path))
         }) {
             Ok(()) => {
-                let mut command = render_command(&self.session, &path, design.as_deref());
+                let mut command = render_command(
+                    &self.session,
+                    &self.settings.camera,
+                    &path,
+                    design.as_deref(),
+                );
                 if let Some((file, _)) = &ghost {
                     command += &format!(" --ghost {}", shell_word(&file.display().to_string()));
                 }
@@ -468,14 +508,14 @@ impl PrsvizApp {
                 .step(if pressed(Key::ArrowRight) { 1.0 } else { -1.0 });
         }
         if pressed(Key::R) {
-            let orthographic = self.session.state.camera.orthographic;
-            self.session.state.camera = prsviz_render::Camera {
+            let orthographic = self.settings.camera.orthographic;
+            self.settings.camera = prsviz_render::Camera {
                 orthographic,
                 ..Default::default()
             };
         }
         if pressed(Key::O) {
-            let camera = &mut self.session.state.camera;
+            let camera = &mut self.settings.camera;
             camera.orthographic = !camera.orthographic;
         }
         if pressed(Key::S) {
@@ -502,13 +542,14 @@ impl PrsvizApp {
         self.frame_starts.push(std::time::Instant::now());
         if self.started.elapsed().as_secs_f64() >= limit {
             eprintln!(
-                "{} ({})",
+                "{} ({}); {} frames in the last {QUIET_SECS} s",
                 FrameTimes::of(&self.frame_starts),
                 if self.session.is_playing() {
                     "playing"
                 } else {
                     "idle"
-                }
+                },
+                super::frame_history::frames_before_last(&self.frame_starts, QUIET_SECS),
             );
             self.exit_after_secs = None;
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
@@ -526,12 +567,12 @@ impl eframe::App for PrsvizApp {
         let ctx = ui.ctx().clone();
         self.measure(&ctx);
         // Only when the theme changes: setting the style invalidates egui's caches.
-        if self.applied_theme != Some(self.session.state.theme) {
-            ctx.set_visuals(match self.session.state.theme {
+        if self.applied_theme != Some(self.settings.theme) {
+            ctx.set_visuals(match self.settings.theme {
                 Theme::Dark => egui::Visuals::dark(),
                 Theme::Light => egui::Visuals::light(),
             });
-            self.applied_theme = Some(self.session.state.theme);
+            self.applied_theme = Some(self.settings.theme);
         }
         // On a software rasteriser, while a trajectory plays, shapes are drawn without their
         // one-pixel anti-aliasing fringe: llvmpipe bins each of those long, thin triangles into
@@ -583,10 +624,8 @@ impl eframe::App for PrsvizApp {
             .set(slot, paint::fill(controls.response.rect, panel_fill));
         // The panes. The layout is taken out of the state while they draw (a pane's contents
         // may read the state), and put back after.
-        let mut layout = std::mem::replace(
-            &mut self.session.state.layout,
-            workbench::Layout::placeholder(),
-        );
+        let mut layout =
+            std::mem::replace(&mut self.settings.layout, workbench::Layout::placeholder());
         let Self {
             view_3d,
             map,
@@ -594,17 +633,19 @@ impl eframe::App for PrsvizApp {
             simulate,
             session,
             colormap,
+            settings,
             ..
         } = self;
+        let gains = simulate.gains();
         let slot = ui.painter().add(egui::Shape::Noop);
         let central = egui::CentralPanel::no_frame().show(ui, |ui| {
             workbench::ui(&mut layout, ui, &mut |ui, pane| match pane {
                 Pane::View3d => {
-                    view_3d.ui(ui, frame, session, colormap);
+                    view_3d.ui(ui, frame, session, colormap, settings);
                     session.log.toast_ui(ui, ui.min_rect());
                 }
-                Pane::Map => map.ui(ui, session, colormap),
-                Pane::Plots => plots::ui(ui, session),
+                Pane::Map => map.ui(ui, session, colormap, &gains),
+                Pane::Plots => plots::ui(ui, session, &mut settings.plot_tab),
                 Pane::Compare => {
                     egui::ScrollArea::vertical()
                         .auto_shrink([false, false])
@@ -616,12 +657,12 @@ impl eframe::App for PrsvizApp {
         });
         ui.painter()
             .set(slot, paint::fill(central.response.rect, panel_fill));
-        self.session.state.layout = layout;
+        self.settings.layout = layout;
         help::ui(&ctx, &mut self.help_open);
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        eframe::set_value(storage, eframe::APP_KEY, &self.session.state);
+        eframe::set_value(storage, eframe::APP_KEY, &self.remembered());
     }
 }
 
@@ -643,19 +684,20 @@ fn stamp() -> u128 {
 /// is named by `design_file`, where the caller has written it.
 pub fn render_command(
     session: &Session,
+    camera: &prsviz_render::Camera,
     out: &std::path::Path,
     design_file: Option<&std::path::Path>,
 ) -> String {
     let pose = session.pose();
-    let c = &session.state.camera;
+    let c = camera;
     // In the command line's units: angles in degrees (`deg`), as a user types them.
     let mut cmd = format!(
         "prsviz render --alpha={}deg --beta={}deg --z={} --azimuth={} --elevation={}",
-        short(pose.alpha_rad.to_degrees(), 9),
-        short(pose.beta_rad.to_degrees(), 9),
-        short(pose.z_m, 12),
-        short(f64::from(c.azimuth_deg), 4),
-        short(f64::from(c.elevation_deg), 4)
+        field_number(pose.alpha_rad.to_degrees(), 9),
+        field_number(pose.beta_rad.to_degrees(), 9),
+        field_number(pose.z_m, 12),
+        field_number(f64::from(c.azimuth_deg), 4),
+        field_number(f64::from(c.elevation_deg), 4)
     );
     if let Some(d) = c.distance_m {
         cmd += &format!(" --distance={d}");
@@ -666,7 +708,7 @@ pub fn render_command(
     if c.orthographic {
         cmd += " --ortho";
     }
-    match &session.state.mechanism {
+    match session.mechanism_source() {
         Some(MechanismSource::File(path)) => cmd += &format!(" --mechanism {}", shell_word(path)),
         Some(MechanismSource::Preset(name)) => cmd += &format!(" --preset {name}"),
         Some(MechanismSource::Design { .. }) => {
@@ -677,18 +719,6 @@ pub fn render_command(
         None => {}
     }
     cmd + &format!(" --out {}", shell_word(&out.display().to_string()))
-}
-
-/// `x` with at most `decimals` decimals, trailing zeros dropped, never `-0` (a typed 10° shows
-/// as `10`, not as the 10.000000000000002 its radians give back).
-fn short(x: f64, decimals: usize) -> String {
-    let s = format!("{x:.decimals$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_owned()
-    } else {
-        s
-    };
-    if s == "-0" { "0".to_owned() } else { s }
 }
 
 /// A word for a POSIX shell: as it is when it is safe, else in single quotes.

@@ -59,6 +59,19 @@ impl FrameTimes {
     }
 }
 
+/// How many frames began in the `secs` before the last one (the last left out: it is the frame
+/// that reports). An idle window that has settled draws none there, however long its start-up
+/// took on a loaded machine (scripts/window-check.sh runs it long enough to have settled).
+pub fn frames_before_last(starts: &[std::time::Instant], secs: f64) -> usize {
+    let Some((last, earlier)) = starts.split_last() else {
+        return 0;
+    };
+    earlier
+        .iter()
+        .filter(|t| last.duration_since(**t).as_secs_f64() <= secs)
+        .count()
+}
+
 impl std::fmt::Display for FrameTimes {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         // Fewer than two frames have no interval between them to take a median of.

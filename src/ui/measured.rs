@@ -55,12 +55,9 @@ pub fn load(mech: &Mechanism, data: &Path, columns: Option<&Path>) -> Result<Loa
         || "measured".to_owned(),
         |f| f.to_string_lossy().into_owned(),
     );
-    let text = replayed
-        .to_trajectory_toml(mech, Motion::Measured, &name, &origin)
+    let trajectory = replayed
+        .to_trajectory(mech, Motion::Measured, &name, &origin)
         .map_err(|e| e.to_string())?;
-    let trajectory =
-        TrajectoryFile::from_toml_str(&text, &format!("the measured motion of {origin}"))
-            .map_err(|e| e.to_string())?;
     let rows = &replayed.rows;
     let t0 = rows.first().map_or(0.0, |r| r.motion.t);
     let stride = rows.len().div_ceil(MAX_PLOTTED_SAMPLES).max(1);

@@ -1,20 +1,25 @@
 //! The interactive visualiser: an eframe window with the live 3D view (the same wgpu renderer as
 //! the headless frames), the α/β/z panel, trajectory playback, live plots and a workspace map.
-
 //!
-//! Layout (after egui's demo app): [`state`] is the one value remembered between runs;
-//! [`session`] the live model the panels share, with the per-pose [`view_model`]; one file per
-//! panel under [`panels`]; `app` lays them out and handles keys; `frame_history` measures.
+//! Layout (after egui's demo app and Rerun's viewer): [`session`] is the live model the panels
+//! share, with the per-pose [`view_model`]; [`state`] the window's settings and the one value
+//! remembered between runs (joined from the session, the settings and the panels' own when the
+//! app saves); one file per panel under [`panels`], which share [`format`](mod@format), [`map_grid`],
+//! [`terms`] and [`workers`], not each other; `app` lays them out and handles keys;
+//! `frame_history` measures. ARCHITECTURE.md says how a change flows.
 
 mod app;
 mod fonts;
+pub mod format;
 mod frame_history;
 pub mod log;
+pub mod map_grid;
 pub mod measured;
 mod paint;
 pub mod panels;
 pub mod session;
 pub mod state;
+pub mod terms;
 pub mod view_model;
 pub mod workbench;
 pub mod workers;
@@ -23,7 +28,7 @@ use anyhow::{Result, anyhow};
 
 pub use app::{PrsvizApp, ViewOptions, render_command};
 pub use fonts::install_fonts;
-pub use frame_history::FrameTimes;
+pub use frame_history::{FrameTimes, frames_before_last};
 
 /// Opens the window. Without a display, or without a graphics adapter, says so and points to
 /// the headless commands instead of failing obscurely.

@@ -1,13 +1,13 @@
-//! The live model every panel works on: the mechanism, the pose, the trajectory and its playback,
-//! with the remembered [`State`] and the per-pose [`PoseView`]. Every change goes through a
-//! method here, which keeps the view model in step with the pose.
+//! The live model every panel works on: the mechanism and its source, the pose, the trajectory
+//! and its playback, design A, the log, and the per-pose [`PoseView`]. Every change goes through
+//! a method here, which keeps the view model in step with the pose; each fact is held here
+//! once (what of it the next run remembers is [`Memory`]).
 
 use prsviz_core::export::ExportRecord;
 use prsviz_core::model::coupling::is_beyond_singularity;
 use prsviz_core::model::{AnalysisOptions, Kinematics, Mechanism, Pose, PoseClass, RailEnds};
 use prsviz_core::trajectory::{self, Trajectory, TrajectoryFile};
 
-use super::state::{MechanismSource, State};
 use super::view_model::PoseView;
 
 /// A trajectory in the window, with its rows for the live plots.
@@ -59,16 +59,103 @@ fn invalid_intervals(mech: &Mechanism, rows: &[ExportRecord]) -> Vec<(f64, f64)>
     runs
 }
 
+/// Where a mechanism comes from, so that it loads again by the same route.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum MechanismSource {
+    Preset(String),
+    File(String),
+    /// A design edited in the window: its mechanism file's text, and what it was edited from
+    /// (a preset or a file, what "reset" goes back to).
+    Design {
+        base: Box<MechanismSource>,
+        toml: String,
+    },
+}
+
+impl MechanismSource {
+    /// Loads it; the error says why, in one line.
+    pub fn load(&self) -> Result<Mechanism, String> {
+        match self {
+            MechanismSource::Preset(name) => Mechanism::preset(name),
+            MechanismSource::File(path) => Mechanism::from_file(std::path::Path::new(path)),
+            MechanismSource::Design { toml, .. } => Mechanism::from_toml_str(toml, "the design"),
+        }
+        .map_err(|e| e.to_string())
+    }
+
+    /// How the selector names it.
+    pub fn label(&self) -> String {
+        match self {
+            MechanismSource::Preset(name) => name.clone(),
+            MechanismSource::File(path) => std::path::Path::new(path)
+                .file_name()
+                .map_or_else(|| path.clone(), |f| f.to_string_lossy().into_owned()),
+            MechanismSource::Design { base, .. } => format!("design from {}", base.label()),
+        }
+    }
+
+    /// The preset or file this one is (or was edited from).
+    pub fn base(&self) -> &MechanismSource {
+        match self {
+            MechanismSource::Design { base, .. } => base.base(),
+            other => other,
+        }
+    }
+}
+
+/// What the session remembers between runs (a part of [`super::state::State`]): read once
+/// when the window opens, made from the live session when it saves. Each fact is the session's
+/// own field while the window runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Memory {
+    /// The pose the user asked for last; `None` is the mechanism's home pose.
+    pub pose: Option<Pose>,
+    /// Playback speed, a multiple of real time (0.1 to 4).
+    pub speed: f64,
+    /// Whether playback starts again at the end.
+    pub looping: bool,
+    /// The trajectory shown: a built-in name or a file's path.
+    pub trajectory: Option<String>,
+    /// The mechanism shown; `None` is the default preset.
+    pub mechanism: Option<MechanismSource>,
+    /// Mechanism files loaded before: they stay in the selector.
+    pub mechanism_files: Vec<String>,
+    /// The design pinned as A (its mechanism file's text).
+    pub design_a: Option<String>,
+}
+
+impl Default for Memory {
+    fn default() -> Self {
+        Self {
+            pose: None,
+            speed: 1.0,
+            looping: true,
+            trajectory: None,
+            mechanism: None,
+            mechanism_files: Vec::new(),
+            design_a: None,
+        }
+    }
+}
+
 /// The window's live model.
 pub struct Session {
-    pub state: State,
     mech: Mechanism,
+    /// Where the mechanism came from (what loads it again); `None`: the default preset.
+    mech_source: Option<MechanismSource>,
+    /// Mechanism files loaded this run and before: they stay in the selector.
+    mechanism_files: Vec<String>,
     /// Counts mechanism changes.
     mech_version: u64,
     pose: Pose,
     /// Why the last move stopped where it did.
     limit: Option<String>,
     traj: Option<LoadedTrajectory>,
+    /// What loads the trajectory (or the one suspended) again: a built-in's name or a path.
+    traj_source: Option<String>,
+    /// Playback speed, a multiple of real time (0.1 to 4), and whether it starts again at the end.
+    speed: f64,
+    looping: bool,
     /// A trajectory a design edit made unusable: kept (not dropped) with its source and the
     /// reason, and taken back as soon as a design allows it again.
     suspended: Option<(TrajectoryFile, Option<String>, String)>,
@@ -99,28 +186,35 @@ pub struct Session {
 }
 
 impl Session {
-    pub fn new(mech: Mechanism, state: State) -> Self {
+    /// The live model of `mech`, with what the last run remembered (`memory`): its pose where
+    /// `mech` reaches it, its playback settings, its design A, its mechanism files. The
+    /// remembered mechanism and trajectory are the app's to load (they may fail, and say so).
+    pub fn new(mech: Mechanism, memory: Memory) -> Self {
         let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
-        let pose = state
+        let pose = memory
             .pose
             .filter(|p| Kinematics::at(&mech, *p).is_ok())
             .unwrap_or(home);
         let view = PoseView::of(&mech, pose, None, 0);
         // A remembered A that no longer loads is forgotten, not an error.
-        let design_a = state
+        let design_a = memory
             .design_a
             .as_deref()
             .and_then(|t| Mechanism::from_toml_str(t, "the design pinned as A").ok())
             .map(std::sync::Arc::new);
         Self {
-            state,
             mech,
+            mech_source: None,
+            mechanism_files: memory.mechanism_files,
             mech_version: 0,
             pose,
             limit: None,
             traj: None,
+            traj_source: None,
+            speed: memory.speed,
+            looping: memory.looping,
             suspended: None,
-            requested: None,
+            requested: (pose != home).then_some(pose),
             t_secs: 0.0,
             playing: false,
             driven: false,
@@ -151,9 +245,58 @@ impl Session {
 
     /// Pins `mech` as A (remembered between runs), or forgets A with `None`.
     pub fn set_design_a(&mut self, mech: Option<Mechanism>) {
-        self.state.design_a = mech.as_ref().map(Mechanism::to_toml);
         self.design_a = mech.map(std::sync::Arc::new);
         self.a_version += 1;
+    }
+
+    /// What the session remembers for the next run ([`Memory`]).
+    pub fn memory(&self) -> Memory {
+        Memory {
+            pose: self.requested,
+            speed: self.speed,
+            looping: self.looping,
+            trajectory: self.traj_source.clone(),
+            mechanism: self.mech_source.clone(),
+            mechanism_files: self.mechanism_files.clone(),
+            design_a: self.design_a.as_deref().map(Mechanism::to_toml),
+        }
+    }
+
+    /// Where the mechanism came from (what loads it again); `None`: the default preset.
+    pub fn mechanism_source(&self) -> Option<&MechanismSource> {
+        self.mech_source.as_ref()
+    }
+
+    /// The mechanism files loaded this run and before (the selector lists them).
+    pub fn mechanism_files(&self) -> &[String] {
+        &self.mechanism_files
+    }
+
+    /// What loads the trajectory shown (or the one a design suspended) again: a built-in's
+    /// name or a file's path.
+    pub fn trajectory_source(&self) -> Option<&str> {
+        self.traj_source.as_deref()
+    }
+
+    /// Playback speed, a multiple of real time.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// Sets the playback speed, within 0.1 to 4 times real time.
+    pub fn set_speed(&mut self, speed: f64) {
+        if speed.is_finite() {
+            self.speed = speed.clamp(0.1, 4.0);
+        }
+    }
+
+    /// Whether playback starts again at the end.
+    pub fn looping(&self) -> bool {
+        self.looping
+    }
+
+    pub fn set_looping(&mut self, looping: bool) {
+        self.looping = looping;
     }
 
     pub fn mechanism(&self) -> &Mechanism {
@@ -246,9 +389,6 @@ impl Session {
         }
         let traj = self.traj.as_ref().map(|t| (&t.file, self.t_secs));
         self.view = PoseView::of(&self.mech, self.pose, traj, generation);
-        if self.traj.is_none() {
-            self.state.pose = Some(self.pose);
-        }
     }
 
     /// Takes a new mechanism (a preset or a file) at its home pose; the trajectory, if any, is
@@ -265,22 +405,22 @@ impl Session {
         self.mech_version += 1;
         self.limit = None;
         if let Some(MechanismSource::File(path)) = &source
-            && !self.state.mechanism_files.contains(path)
+            && !self.mechanism_files.contains(path)
         {
-            self.state.mechanism_files.push(path.clone());
+            self.mechanism_files.push(path.clone());
         }
-        self.state.mechanism = source;
+        self.mech_source = source;
         let pending = match (self.traj.take(), self.suspended.take()) {
-            (Some(t), _) => Some((t.file, self.state.trajectory.clone(), true)),
+            (Some(t), _) => Some((t.file, self.traj_source.clone(), true)),
             (None, Some((file, source, _))) => Some((file, source, false)),
             (None, None) => None,
         };
         if let Some((file, source, was_usable)) = pending {
             let name = file.name().to_owned();
             let t = self.t_secs;
-            match self.check_trajectory(&file) {
-                Ok(_) => {
-                    self.install_trajectory(file, source);
+            match self.check_trajectory(&file, self.measured.as_deref()) {
+                Ok((_, rows)) => {
+                    self.install_trajectory(file, rows, source);
                     // Back where it was in time, paused.
                     self.t_secs = t.min(self.traj.as_ref().map_or(0.0, |t| t.file.duration_secs()));
                     self.apply_time();
@@ -295,7 +435,7 @@ impl Session {
                              until a design fits it: {e}"
                         ));
                     }
-                    self.state.trajectory = source.clone();
+                    self.traj_source = source.clone();
                     self.suspended = Some((file, source, e));
                     self.t_secs = t;
                     self.playing = false;
@@ -318,8 +458,7 @@ impl Session {
     /// from is that preset or file again, not an edit.
     pub fn set_design(&mut self, mech: Mechanism) {
         let base = self
-            .state
-            .mechanism
+            .mech_source
             .as_ref()
             .map(|s| s.base().clone())
             .unwrap_or_else(|| {
@@ -327,14 +466,8 @@ impl Session {
             });
         // The base's numbers again (its name aside, and to the rounding of a home height
         // recomputed along the way): the base itself, exactly.
-        let same = |b: &Mechanism| {
-            let mut m = mech.clone();
-            m.name.clone_from(&b.name);
-            m.description.clone_from(&b.description);
-            nearly_same_toml(&m.to_toml(), &b.to_toml())
-        };
         let (mech, source) = match base.load() {
-            Ok(b) if same(&b) => (b, base),
+            Ok(b) if mech.same_design(&b, 1e-12) => (b, base),
             _ => {
                 let toml = mech.to_toml();
                 (
@@ -378,7 +511,7 @@ impl Session {
         traj: TrajectoryFile,
         source: Option<String>,
     ) -> Result<Vec<String>, String> {
-        let warnings = self.check_trajectory(&traj)?;
+        let (warnings, rows) = self.check_trajectory(&traj, None)?;
         self.suspended = None;
         self.measured = None;
         self.notify(format!(
@@ -386,7 +519,7 @@ impl Session {
             traj.name(),
             traj.description()
         ));
-        self.install_trajectory(traj, source);
+        self.install_trajectory(traj, rows, source);
         Ok(warnings)
     }
 
@@ -397,7 +530,7 @@ impl Session {
         run: crate::ui::measured::LoadedRun,
         source: String,
     ) -> Result<Vec<String>, String> {
-        let warnings = self.check_trajectory(&run.trajectory)?;
+        let (warnings, rows) = self.check_trajectory(&run.trajectory, Some(&run.series))?;
         self.suspended = None;
         self.notify(format!(
             "measured run {}: {} samples over {:.3} s{}",
@@ -410,12 +543,31 @@ impl Session {
                 .unwrap_or_default()
         ));
         self.measured = Some(run.series);
-        self.install_trajectory(run.trajectory, Some(source));
+        self.install_trajectory(run.trajectory, rows, Some(source));
         Ok(warnings)
     }
 
-    /// The check of `traj` against the mechanism: its warnings, or why it cannot be used.
-    fn check_trajectory(&self, traj: &TrajectoryFile) -> Result<Vec<String>, String> {
+    /// The check of `traj` against the mechanism, and its rows for the plots: its warnings and
+    /// rows, or why it cannot be used. The rows of a measured run's motion (`series`) are at the
+    /// run's (thinned) samples, τ the drives' (friction overcome, as `replay`'s τ_model).
+    fn check_trajectory(
+        &self,
+        traj: &TrajectoryFile,
+        series: Option<&crate::ui::measured::MeasuredSeries>,
+    ) -> Result<(Vec<String>, Vec<ExportRecord>), String> {
+        let warnings = self.check_usable(traj)?;
+        let rows = match series {
+            Some(series) => self.rows_at(traj, &series.times_s, true)?,
+            None => {
+                let samples = traj.samples_or_default().clamp(2, 4001) as usize;
+                self.rows_at(traj, &traj.sample_times(samples), false)?
+            }
+        };
+        Ok((warnings, rows))
+    }
+
+    /// The check's warnings, or why `traj` cannot be used.
+    fn check_usable(&self, traj: &TrajectoryFile) -> Result<Vec<String>, String> {
         let report = trajectory::check::check(&self.mech, traj, &Default::default());
         if !report.is_usable() {
             return Err(report.first_error().map_or_else(
@@ -426,33 +578,38 @@ impl Session {
         Ok(report.warnings().map(|w| w.to_string()).collect())
     }
 
-    /// Takes a checked trajectory, at its start, paused.
-    fn install_trajectory(&mut self, traj: TrajectoryFile, source: Option<String>) {
-        let rows: Vec<ExportRecord> = match &self.measured {
-            // A run's rows at its own samples (one each: a sample the design cannot take is
-            // one its check refused already), τ the drives'.
-            Some(m) => m
-                .times_s
-                .iter()
-                .map(|&t| {
-                    ExportRecord::at(&self.mech, &traj, t).map(|mut r| {
-                        [r.tau1, r.tau2, r.tau3] =
-                            prsviz_core::measured::replay::model_forces_n(&self.mech, &r).into();
-                        r
-                    })
-                })
-                .collect::<Result<_, _>>()
-                .unwrap_or_default(),
-            None => {
-                let samples = traj.samples_or_default().clamp(2, 4001) as usize;
-                traj.sample_times(samples)
-                    .iter()
-                    .filter_map(|&t| ExportRecord::at(&self.mech, &traj, t).ok())
-                    .collect()
-            }
-        };
+    /// The rows of `traj` at `times_s`, each pose analysed; with `drives`, τ is the drives'.
+    /// A sample the model cannot take (one the check let through) refuses the whole load with
+    /// its time and reason: a plot with silent gaps would misstate the motion.
+    fn rows_at(
+        &self,
+        traj: &TrajectoryFile,
+        times_s: &[f64],
+        drives: bool,
+    ) -> Result<Vec<ExportRecord>, String> {
+        times_s
+            .iter()
+            .map(|&t| {
+                let mut r = ExportRecord::at(&self.mech, traj, t)
+                    .map_err(|e| format!("`{}` at t = {t} s: {e}", traj.name()))?;
+                if drives {
+                    [r.tau1, r.tau2, r.tau3] =
+                        prsviz_core::measured::replay::model_forces_n(&self.mech, &r).into();
+                }
+                Ok(r)
+            })
+            .collect()
+    }
+
+    /// Takes a checked trajectory and its rows, at its start, paused.
+    fn install_trajectory(
+        &mut self,
+        traj: TrajectoryFile,
+        rows: Vec<ExportRecord>,
+        source: Option<String>,
+    ) {
         let invalid_intervals = invalid_intervals(&self.mech, &rows);
-        self.state.trajectory = source;
+        self.traj_source = source;
         self.t_secs = 0.0;
         self.traj = Some(LoadedTrajectory {
             file: traj,
@@ -462,15 +619,6 @@ impl Session {
         });
         self.playing = false;
         self.apply_time();
-    }
-
-    /// The folder pictures are written to, absolute: the one chosen in the View tab, else
-    /// the folder prsviz was started in.
-    pub fn output_dir(&self) -> std::path::PathBuf {
-        match &self.state.output_dir {
-            Some(dir) => std::path::PathBuf::from(dir),
-            None => std::env::current_dir().unwrap_or_else(|_| std::path::PathBuf::from("/")),
-        }
     }
 
     /// A result to tell the user (a notification over the view, kept in the log).
@@ -489,7 +637,7 @@ impl Session {
         self.measured = None;
         self.suspended = None;
         self.playing = false;
-        self.state.trajectory = None;
+        self.traj_source = None;
         self.refresh_view();
     }
 
@@ -542,9 +690,9 @@ impl Session {
         }
         let Some(t) = &self.traj else { return false };
         let d = t.file.duration_secs();
-        self.t_secs += dt_secs * self.state.speed;
+        self.t_secs += dt_secs * self.speed;
         if self.t_secs > d {
-            if self.state.looping {
+            if self.looping {
                 self.t_secs %= d;
             } else {
                 self.t_secs = d;
@@ -618,36 +766,6 @@ impl Session {
     }
 }
 
-/// Whether two mechanism files say the same, numbers equal to 1e-12 relative (what a field
-/// dragged away and back leaves of a derived value such as the home height).
-fn nearly_same_toml(a: &str, b: &str) -> bool {
-    let numbers = |v: &str| -> Option<Vec<f64>> {
-        v.trim()
-            .trim_start_matches('[')
-            .trim_end_matches(']')
-            .split(',')
-            .map(|x| x.trim().parse::<f64>().ok())
-            .collect()
-    };
-    let (a, b): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());
-    a.len() == b.len()
-        && a.iter().zip(&b).all(|(la, lb)| {
-            if la == lb {
-                return true;
-            }
-            let (Some((ka, va)), Some((kb, vb))) = (la.split_once('='), lb.split_once('=')) else {
-                return false;
-            };
-            match (numbers(va), numbers(vb)) {
-                (Some(x), Some(y)) if ka == kb && x.len() == y.len() => x
-                    .iter()
-                    .zip(&y)
-                    .all(|(x, y)| (x - y).abs() <= 1e-12 * x.abs().max(y.abs())),
-                _ => false,
-            }
-        })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -657,7 +775,7 @@ mod tests {
     /// was drawn: drifts of rounding at rest do not redraw.
     #[test]
     fn a_driven_pose_redraws_only_when_it_moves_visibly() {
-        let mut s = Session::new(Mechanism::paper(), State::default());
+        let mut s = Session::new(Mechanism::paper(), Memory::default());
         s.set_driven(true);
         let home = s.pose();
         let g = s.view().generation;

@@ -1,19 +1,23 @@
-//! What the window remembers between runs: one serde value, persisted in one line by
-//! [`super::PrsvizApp`]'s `save` (eframe's storage). The live window reads and writes these very
-//! fields, so nothing is copied into or out of a second struct.
+//! What the window remembers between runs: one serde value ([`State`]), persisted in one line
+//! by [`super::PrsvizApp`]'s `save` (eframe's storage). While the window runs nothing holds a
+//! `State`: the session's facts are the session's ([`Memory`]), the panes' settings the app's
+//! ([`Settings`]); `save` joins them ([`State::join`]) and the start splits them
+//! ([`State::split`]), so each fact is held once.
 
 use serde::{Deserialize, Serialize};
 
-use prsviz_core::model::{Mechanism, Pose};
+use super::session::{MechanismSource, Memory};
+use prsviz_core::model::Pose;
 use prsviz_render::Camera;
 
 /// The remembered state. A missing field takes its default; older windows' names are carried
-/// over by [`State::migrate`]; a state that does not parse at all gives way to the defaults,
-/// with a warning in the log.
+/// over when it is split; a state that does not parse at all gives way to the defaults,
+/// with a warning in the log. (One flat value, as windows before it saved it: RON cannot read
+/// a flattened struct's enums.)
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct State {
-    /// The pose shown (when no trajectory drives it); `None` means the mechanism's home pose.
+    /// The pose the user asked for last; `None` means the mechanism's home pose.
     pub pose: Option<Pose>,
     pub camera: Camera,
     /// Playback speed, a multiple of real time (0.1 to 4).
@@ -69,6 +73,132 @@ pub struct State {
     legacy_load: Option<f64>,
 }
 
+/// The panes' and the inspector's settings, which are not the model's: how the window shows
+/// it. The app owns them and hands each panel what it shows; they are remembered in [`State`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    pub camera: Camera,
+    pub theme: Theme,
+    /// The live plot shown when there is room for one only.
+    pub plot_tab: super::panels::plots::PlotTab,
+    /// Whether the 3D view shows A as a translucent ghost beside B.
+    pub ghost: bool,
+    /// Where `save window` (S) and `render this view` write their files: an absolute folder;
+    /// `None` is the folder prsviz was started in.
+    pub output_dir: Option<String>,
+    /// The window's panes and their arrangement.
+    pub layout: super::workbench::Layout,
+    /// The inspector's tab below the pose and readouts.
+    pub inspector_tab: InspectorTab,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        State::default().split().1
+    }
+}
+
+/// What the panels that keep their own settings remember (each holds its part while the window
+/// runs: the simulate panel its settings, the map its quantity, the A/B pane its CSV).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PanelMemory {
+    pub simulate: super::panels::simulate::SimulateSettings,
+    pub map_quantity: MapQuantity,
+    pub designs_csv: Option<String>,
+}
+
+impl Settings {
+    /// The folder pictures are written to, absolute: the one chosen in the View tab, else the
+    /// folder prsviz was started in.
+    pub fn output_dir(&self) -> std::path::PathBuf {
+        match &self.output_dir {
+            Some(dir) => std::path::PathBuf::from(dir),
+            None => std::env::current_dir().unwrap_or_else(|_| std::path::PathBuf::from("/")),
+        }
+    }
+}
+
+impl State {
+    /// The session's facts, the window's settings and the panels' own, as one value to
+    /// remember.
+    pub fn join(memory: Memory, settings: Settings, panels: PanelMemory) -> Self {
+        let Memory {
+            pose,
+            speed,
+            looping,
+            trajectory,
+            mechanism,
+            mechanism_files,
+            design_a,
+        } = memory;
+        let Settings {
+            camera,
+            theme,
+            plot_tab,
+            ghost,
+            output_dir,
+            layout,
+            inspector_tab,
+        } = settings;
+        let PanelMemory {
+            simulate,
+            map_quantity,
+            designs_csv,
+        } = panels;
+        Self {
+            pose,
+            camera,
+            speed,
+            looping,
+            trajectory,
+            mechanism,
+            mechanism_files,
+            theme,
+            plot_tab,
+            design_a,
+            ghost,
+            output_dir,
+            layout,
+            designs_csv,
+            inspector_tab,
+            map_quantity,
+            simulate,
+            ..Self::default()
+        }
+    }
+
+    /// The value remembered, as the session's facts, the window's settings and the panels' own
+    /// (older windows' names carried over first).
+    pub fn split(self) -> (Memory, Settings, PanelMemory) {
+        let s = self.migrate();
+        (
+            Memory {
+                pose: s.pose,
+                speed: s.speed,
+                looping: s.looping,
+                trajectory: s.trajectory,
+                mechanism: s.mechanism,
+                mechanism_files: s.mechanism_files,
+                design_a: s.design_a,
+            },
+            Settings {
+                camera: s.camera,
+                theme: s.theme,
+                plot_tab: s.plot_tab,
+                ghost: s.ghost,
+                output_dir: s.output_dir,
+                layout: s.layout,
+                inspector_tab: s.inspector_tab,
+            },
+            PanelMemory {
+                simulate: s.simulate,
+                map_quantity: s.map_quantity,
+                designs_csv: s.designs_csv,
+            },
+        )
+    }
+}
+
 /// An older window's number, saved bare (not as `Some(…)`).
 fn plain<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     f64::deserialize(d).map(Some)
@@ -76,7 +206,7 @@ fn plain<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error
 
 impl State {
     /// Carries the settings older windows saved under other names into their fields now.
-    pub fn migrate(mut self) -> Self {
+    fn migrate(mut self) -> Self {
         let sim = &mut self.simulate;
         for (from, to) in [
             (&mut self.legacy_kp, &mut sim.kp_n_per_m),
@@ -171,50 +301,6 @@ impl InspectorTab {
             }
             InspectorTab::Simulate => "Simulate the sliders under PD control; step a leg",
             InspectorTab::View => "The camera, the theme, and pictures of the window",
-        }
-    }
-}
-
-/// Where a mechanism comes from, so that it loads again by the same route.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum MechanismSource {
-    Preset(String),
-    File(String),
-    /// A design edited in the window: its mechanism file's text, and what it was edited from
-    /// (a preset or a file, what "reset" goes back to).
-    Design {
-        base: Box<MechanismSource>,
-        toml: String,
-    },
-}
-
-impl MechanismSource {
-    /// Loads it; the error says why, in one line.
-    pub fn load(&self) -> Result<Mechanism, String> {
-        match self {
-            MechanismSource::Preset(name) => Mechanism::preset(name),
-            MechanismSource::File(path) => Mechanism::from_file(std::path::Path::new(path)),
-            MechanismSource::Design { toml, .. } => Mechanism::from_toml_str(toml, "the design"),
-        }
-        .map_err(|e| e.to_string())
-    }
-
-    /// How the selector names it.
-    pub fn label(&self) -> String {
-        match self {
-            MechanismSource::Preset(name) => name.clone(),
-            MechanismSource::File(path) => std::path::Path::new(path)
-                .file_name()
-                .map_or_else(|| path.clone(), |f| f.to_string_lossy().into_owned()),
-            MechanismSource::Design { base, .. } => format!("design from {}", base.label()),
-        }
-    }
-
-    /// The preset or file this one is (or was edited from).
-    pub fn base(&self) -> &MechanismSource {
-        match self {
-            MechanismSource::Design { base, .. } => base.base(),
-            other => other,
         }
     }
 }

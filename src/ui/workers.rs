@@ -98,7 +98,7 @@ pub mod map {
     use prsviz_core::sweep::{self, Axis, TiltCell};
 
     use super::{Waker, spawn_computation};
-    use crate::ui::panels::map::{MAP_CELLS, MAP_HALF_DEG};
+    use crate::ui::map_grid::{MAP_CELLS, MAP_HALF_DEG};
 
     /// A map being computed: its result, and the flag that cancels it.
     pub struct Job {
@@ -165,7 +165,7 @@ pub mod crosstalk_map {
     use prsviz_core::simulate::PdGains;
 
     use super::{Waker, spawn_computation};
-    use crate::ui::panels::map::{CROSSTALK_CELLS, MAP_HALF_DEG};
+    use crate::ui::map_grid::{CROSSTALK_CELLS, MAP_HALF_DEG};
 
     /// A crosstalk map being computed, and what it is of.
     pub struct Job {

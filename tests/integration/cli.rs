@@ -663,7 +663,7 @@ fn simulate_open_loop_csv_follows_the_trajectory() {
 }
 
 /// τ = 0 with gravity off, from a trajectory's initial velocity: the energy column is conserved
-/// to 1e-8 over 10 s, and it is the kinetic energy of the independent model in tests/integration/common
+/// to 1e-8 over 10 s, and it is the kinetic energy of the independent model in crates/prsviz-core/tests/formulas/common
 /// (body velocities by differences of positions) to 1e-7.
 #[test]
 fn simulate_free_motion_conserves_the_independent_energy() {

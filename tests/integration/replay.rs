@@ -86,6 +86,52 @@ fn replaying_an_export_recovers_its_motion_and_forces() {
     assert!(wide[2] < 1e-5, "{wide:?}");
 }
 
+/// The measured motion as a typed trajectory (what the window plays) is the trajectory its
+/// file (`replay --trajectory-out`) loads as: the same keyframes, name, description, duration
+/// and samples, so the same pose at every time; and it is the run's motion.
+#[test]
+fn the_measured_motion_is_the_trajectory_its_file_loads_as() {
+    use prsviz_core::measured::replay::Motion;
+    use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
+    let mech = Mechanism::paper();
+    let (rows, run) = tilt_circle_run(&mech);
+    let replayed = replay(&mech, &run, &ReplayOptions::default()).unwrap();
+    let typed = replayed
+        .to_trajectory(&mech, Motion::Measured, "run", "run.csv")
+        .unwrap();
+    let text = replayed
+        .to_trajectory_toml(&mech, Motion::Measured, "run", "run.csv")
+        .unwrap();
+    let loaded = TrajectoryFile::from_toml_str(&text, "the file").unwrap();
+    assert_eq!(typed, loaded);
+    assert_eq!(typed.samples, Some(8001));
+    assert!(
+        typed.description.contains("8001 samples"),
+        "{}",
+        typed.description
+    );
+    // The run's motion, to the smoothing's and the spline's error (tilt-circle tilts 10°).
+    for r in rows.iter().step_by(400) {
+        let p = typed.sample(r.t).pose;
+        assert!(
+            (p.alpha_rad - r.alpha).abs() < 1e-6 && (p.beta_rad - r.beta).abs() < 1e-6,
+            "t = {}: {p:?}",
+            r.t
+        );
+    }
+    // A run without commanded travels has no commanded motion, by either route.
+    for e in [
+        replayed
+            .to_trajectory(&mech, Motion::Commanded, "run", "run.csv")
+            .map(|_| ()),
+        replayed
+            .to_trajectory_toml(&mech, Motion::Commanded, "run", "run.csv")
+            .map(|_| ()),
+    ] {
+        assert!(e.unwrap_err().to_string().contains("no commanded travels"));
+    }
+}
+
 fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();

@@ -76,7 +76,7 @@ fn panel_snapshot() {
         return;
     }
     let mut app = PrsvizApp::detached(options());
-    app.session_mut().state.output_dir = Some("/tmp".into());
+    app.settings_mut().output_dir = Some("/tmp".into());
     let mut panel = Harness::builder()
         .with_size([380.0, 900.0])
         .wgpu()
@@ -199,6 +199,18 @@ fn frame_times_leave_out_the_first_second() {
     assert!((slow.p90_ms - 40.0).abs() < 1e-6, "{slow:?}");
     let none = FrameTimes::of(&[]);
     assert_eq!(none.frames, 0);
+    // The frames in the last 5 s before the last one: four start-up frames 0.1 s apart, then
+    // nothing until the frame at 15 s that reports: none; with one at 11 s, one.
+    use prsviz::ui::frames_before_last;
+    let mut idle: Vec<Instant> = (0..4)
+        .map(|k| start + Duration::from_millis(100 * k))
+        .collect();
+    idle.push(start + Duration::from_secs(15));
+    assert_eq!(frames_before_last(&idle, 5.0), 0);
+    idle.insert(4, start + Duration::from_secs(11));
+    assert_eq!(frames_before_last(&idle, 5.0), 1);
+    assert_eq!(frames_before_last(&idle, 20.0), 5);
+    assert_eq!(frames_before_last(&[], 5.0), 0);
 }
 
 /// An in-memory eframe storage, for tests of what the window remembers.
@@ -231,7 +243,7 @@ fn app_harness_with(options: ViewOptions, width: f32, height: f32) -> Harness<'s
         .wgpu()
         .build_eframe(move |cc| PrsvizApp::new(cc, options).expect("app"));
     // Pictures go to a folder named the same on every machine (the snapshots show it).
-    h.state_mut().session_mut().state.output_dir = Some("/tmp".into());
+    h.state_mut().settings_mut().output_dir = Some("/tmp".into());
     // The workspace map is computed on a worker thread: wait for it, so snapshots are stable.
     step_until(&mut h, "the workspace map", PrsvizApp::map_ready);
     h.run_steps(3);
@@ -368,7 +380,7 @@ fn trajectory_files_load_by_path_reload_and_persist() {
         s.trajectory().map(|t| t.file.name.clone()),
         Some("mine".into())
     );
-    assert_eq!(s.state.trajectory.as_deref(), path.to_str());
+    assert_eq!(s.trajectory_source(), path.to_str());
     // The field shows what is loaded.
     {
         use egui_kittest::kittest::NodeT;
@@ -402,7 +414,7 @@ fn trajectory_files_load_by_path_reload_and_persist() {
     // What the window remembers loads the file again by its path, with the mechanism file.
     let mech = dir.path().join("mech.toml");
     std::fs::write(&mech, prsviz_core::model::mechanism::PRESETS[1].1).unwrap();
-    let source = prsviz::ui::state::MechanismSource::File(mech.to_str().unwrap().into());
+    let source = prsviz::ui::session::MechanismSource::File(mech.to_str().unwrap().into());
     h.state_mut()
         .session_mut()
         .load_mechanism(source.clone())
@@ -421,10 +433,9 @@ fn trajectory_files_load_by_path_reload_and_persist() {
         Some("mine".into())
     );
     assert_eq!(s.mechanism().name, "paper-swapped-inertia");
-    assert_eq!(s.state.mechanism, Some(source));
+    assert_eq!(s.mechanism_source().cloned(), Some(source));
     assert!(
-        s.state
-            .mechanism_files
+        s.mechanism_files()
             .contains(&mech.to_str().unwrap().to_owned())
     );
 }
@@ -540,7 +551,7 @@ fn the_map_reads_out_on_hover_and_moves_the_pose_on_drag() {
 #[test]
 fn design_edits_apply_refuse_save_and_reset() {
     use prsviz::ui::panels::design::{DesignPanel, Field, home_travel};
-    use prsviz::ui::state::MechanismSource;
+    use prsviz::ui::session::MechanismSource;
     let mut s = prsviz::ui::session::Session::new(
         Mechanism::preset("paper-rails-75deg").unwrap(),
         Default::default(),
@@ -586,7 +597,7 @@ fn design_edits_apply_refuse_save_and_reset() {
     let loaded = Mechanism::from_file(&path).unwrap();
     assert_eq!(&loaded, s.mechanism());
     // The design persists as the window's state, and loads again by that route.
-    let source = s.state.mechanism.clone().unwrap();
+    let source = s.mechanism_source().cloned().unwrap();
     assert!(matches!(source, MechanismSource::Design { .. }));
     assert_eq!(&source.load().unwrap(), s.mechanism());
     // Reset: the preset it was edited from.
@@ -725,9 +736,10 @@ fn a_pinned_design_is_compared_with_the_edited_one() {
 /// the same z, and the difference map's colours say which design couples less.
 #[test]
 fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
+    use prsviz::ui::map_grid::{MAP_CELLS, MAP_HALF_DEG};
     use prsviz::ui::panels::compare::difference_colour;
     use prsviz::ui::panels::design::{DesignPanel, Field};
-    use prsviz::ui::panels::map::{CellClass, MAP_CELLS, MAP_HALF_DEG, classify};
+    use prsviz_core::map::CellClass;
     use prsviz_core::model::AnalysisOptions;
     use prsviz_core::sweep::{Axis, analyse_tilts};
     if skip() {
@@ -741,8 +753,11 @@ fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
         let mut panel = DesignPanel::default();
         panel.pin(s);
         panel.edit(s, Field::Inclination, 62.0);
-        s.state.layout.show(prsviz::ui::workbench::Pane::Compare);
     }
+    h.state_mut()
+        .settings_mut()
+        .layout
+        .show(prsviz::ui::workbench::Pane::Compare);
     // Both A/B maps, and the workspace map pane's of B (what the snapshot shows).
     step_until(&mut h, "the A/B maps and B's workspace map", |app| {
         app.compare().ready(app.session())
@@ -762,10 +777,7 @@ fn the_ab_window_shows_both_maps_on_one_scale_and_their_difference() {
     let largest = |m: &Mechanism| -> Vec<Option<f64>> {
         analyse_tilts(m, &axis, &axis, z, &AnalysisOptions::default())
             .iter()
-            .map(|c| match classify(c, m) {
-                CellClass::Valid(v) => Some(v),
-                _ => None,
-            })
+            .map(|c| CellClass::of(c, m).ici())
             .collect()
     };
     let (va, vb) = (largest(&a), largest(&b));
@@ -843,10 +855,13 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     let base = o.mechanism.clone();
     let mut h = app_harness_with(o, 1400.0, 1000.0);
     {
-        let (panel, s) = h.state_mut().compare_mut();
-        s.state.layout.show(prsviz::ui::workbench::Pane::Compare);
-        panel.load_csv(s, csv.to_str().unwrap());
+        let (panel, _) = h.state_mut().compare_mut();
+        panel.load_csv(csv.to_str().unwrap());
     }
+    h.state_mut()
+        .settings_mut()
+        .layout
+        .show(prsviz::ui::workbench::Pane::Compare);
     h.run_steps(4);
     let table = DesignTable::read(&csv).unwrap();
     let (rows, points) = table.points("ici_mean", "detj_min_m2").unwrap();
@@ -928,7 +943,7 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
 /// lands within its four frames: CI once saw it).
 fn simulate_harness() -> Harness<'static, PrsvizApp> {
     let mut h = app_harness(1280.0, 900.0);
-    h.state_mut().session_mut().state.simulate.speed = 1.0;
+    h.state_mut().simulate_mut().settings_mut().speed = 1.0;
     // The inspector's tab.
     h.get_by_label("Simulate").click();
     h.run();
@@ -950,7 +965,7 @@ fn simulate_mode_load_sags_the_sliders_by_the_closed_form() {
     step_until(&mut h, "the first sample", |app| {
         app.simulate().latest().is_some()
     });
-    h.state_mut().session_mut().state.simulate.load_n = 1.0;
+    h.state_mut().simulate_mut().settings_mut().load_n = 1.0;
     h.state_mut().simulate_mut().set_load(1.0);
     let loaded_at = h.state().simulate().latest().unwrap().t_secs;
     step_until(&mut h, "0.3 s under the load", |app| {
@@ -1062,7 +1077,7 @@ fn simulate_mode_steps_a_leg_and_the_others_react() {
     );
     // In slow motion (the default speed, 0.05) a turn of the worker covers less than one sample
     // interval: the simulation still advances.
-    h.state_mut().session_mut().state.simulate.speed = 0.05;
+    h.state_mut().simulate_mut().settings_mut().speed = 0.05;
     h.get_by_label("▶ simulate").click();
     h.step();
     step_until(&mut h, "5 ms of slow motion", |app| {
@@ -1080,18 +1095,18 @@ fn the_layout_persists_and_resets() {
         return;
     }
     let mut h = app_harness(1280.0, 800.0);
-    assert!(h.state().session().state.layout == Layout::default());
+    assert!(h.state().settings().layout == Layout::default());
     for pane in Pane::ALL {
-        assert!(h.state().session().state.layout.contains(pane), "{pane:?}");
+        assert!(h.state().settings().layout.contains(pane), "{pane:?}");
     }
     // Close the log and bring the A/B comparison to the front, as the menu and a tab do.
     {
-        let layout = &mut h.state_mut().session_mut().state.layout;
+        let layout = &mut h.state_mut().settings_mut().layout;
         layout.close(Pane::Log);
         layout.show(Pane::Compare);
     }
     h.run_steps(3);
-    let layout = h.state().session().state.layout.clone();
+    let layout = h.state().settings().layout.clone();
     assert!(!layout.contains(Pane::Log) && layout.is_shown(Pane::Compare));
     assert!(
         !layout.is_shown(Pane::View3d),
@@ -1102,19 +1117,16 @@ fn the_layout_persists_and_resets() {
         "a closed pane has no tab"
     );
     // The panels' own settings are remembered with it.
-    {
-        let state = &mut h.state_mut().session_mut().state;
-        state.simulate.kp_n_per_m = 3500.0;
-        state.plot_tab = prsviz::ui::panels::plots::PlotTab::Heights;
-    }
+    h.state_mut().simulate_mut().settings_mut().kp_n_per_m = 3500.0;
+    h.state_mut().settings_mut().plot_tab = prsviz::ui::panels::plots::PlotTab::Heights;
     // Saved and loaded again: the same tree, tile for tile, and the same settings.
     let mut memory = Memory::default();
     eframe::App::save(h.state_mut(), &mut memory);
     let again = PrsvizApp::detached_from(options(), &memory);
-    assert!(again.session().state.layout == layout);
-    assert_eq!(again.session().state.simulate.kp_n_per_m, 3500.0);
+    assert!(again.settings().layout == layout);
+    assert_eq!(again.simulate().settings().kp_n_per_m, 3500.0);
     assert_eq!(
-        again.session().state.plot_tab,
+        again.settings().plot_tab,
         prsviz::ui::panels::plots::PlotTab::Heights
     );
     // The menu opens the closed pane again, then resets everything.
@@ -1122,17 +1134,17 @@ fn the_layout_persists_and_resets() {
     h.run_steps(2);
     h.get_by_label("Log").click();
     h.run_steps(2);
-    assert!(h.state().session().state.layout.is_shown(Pane::Log));
+    assert!(h.state().settings().layout.is_shown(Pane::Log));
     if h.query_by_label("reset layout").is_none() {
         h.get_by_label("Panes").click();
         h.run_steps(2);
     }
     h.get_by_label("reset layout").click();
     h.run_steps(3);
-    assert!(h.state().session().state.layout == Layout::default());
+    assert!(h.state().settings().layout == Layout::default());
     // The default layout puts every pane in the window and nothing over the 3D view.
-    let view = h.state().session().state.layout.rect(Pane::View3d).unwrap();
-    let map = h.state().session().state.layout.rect(Pane::Map).unwrap();
+    let view = h.state().settings().layout.rect(Pane::View3d).unwrap();
+    let map = h.state().settings().layout.rect(Pane::Map).unwrap();
     assert!(view.width() > 800.0 && view.height() > 350.0, "{view:?}");
     assert!(map.top() >= view.bottom() && !map.intersects(view.shrink(1.0)));
 }
@@ -1155,11 +1167,11 @@ fn notifications_go_to_the_view_and_the_log_and_move_nothing() {
     h.state_mut().session_mut().notify(long.clone());
     h.run_steps(3);
     assert_eq!(control_rects(&h), before, "a notification moved a control");
-    let view = h.state().session().state.layout.rect(Pane::View3d).unwrap();
+    let view = h.state().settings().layout.rect(Pane::View3d).unwrap();
     let toast = h.state().session().log.toast().map(|(e, _)| e.text.clone());
     assert_eq!(toast.as_deref(), Some(long.as_str()));
     // The Log pane lists it whole, with a copy button.
-    h.state_mut().session_mut().state.layout.show(Pane::Log);
+    h.state_mut().settings_mut().layout.show(Pane::Log);
     h.run_steps(3);
     assert!(
         h.query_by_label(&long).is_some(),
@@ -1248,7 +1260,12 @@ fn the_render_command_is_in_degrees_and_reads_back() {
     let mut app = PrsvizApp::detached(options());
     let pose = prsviz_core::model::Pose::new(10f64.to_radians(), (-6f64).to_radians(), 0.08);
     app.session_mut().move_to(pose);
-    let cmd = prsviz::ui::render_command(app.session(), std::path::Path::new("/tmp/s.png"), None);
+    let cmd = prsviz::ui::render_command(
+        app.session(),
+        &app.settings().camera,
+        std::path::Path::new("/tmp/s.png"),
+        None,
+    );
     assert!(
         cmd.starts_with(
             "prsviz render --alpha=10deg --beta=-6deg --z=0.08 --azimuth=75 --elevation=24"
@@ -1274,11 +1291,11 @@ fn the_render_command_is_in_degrees_and_reads_back() {
 #[test]
 fn a_design_dragged_away_and_back_is_the_state_before() {
     use prsviz::ui::panels::design::{DesignPanel, Field};
-    use prsviz::ui::state::MechanismSource;
+    use prsviz::ui::session::MechanismSource;
     let mut app = PrsvizApp::detached(options());
     let mut panel = DesignPanel::default();
     let before_pose = app.pose();
-    let before_source = app.session().state.mechanism.clone();
+    let before_source = app.session().mechanism_source().cloned();
     for theta in [52.0, 110.0, 90.0] {
         panel.edit(app.session_mut(), Field::Inclination, theta);
         assert_eq!(panel.error(), None, "θ = {theta}°");
@@ -1299,7 +1316,7 @@ fn a_design_dragged_away_and_back_is_the_state_before() {
     for i in 0..3 {
         assert!((h[i] - 0.05).abs() < 1e-6, "h{} = {}", i + 1, h[i]);
     }
-    let source = app.session().state.mechanism.clone();
+    let source = app.session().mechanism_source().cloned();
     assert!(
         source == before_source || source == Some(MechanismSource::Preset("paper".into())),
         "{source:?}"
@@ -1337,10 +1354,7 @@ fn a_trajectory_a_design_breaks_is_kept_and_comes_back() {
     let (file, why) = app.session().suspended_trajectory().expect("kept, marked");
     assert_eq!(file.name, "edge-sweep");
     assert!(!why.is_empty());
-    assert_eq!(
-        app.session().state.trajectory.as_deref(),
-        Some("edge-sweep")
-    );
+    assert_eq!(app.session().trajectory_source(), Some("edge-sweep"));
     let warned = app.session().log.latest().unwrap();
     assert!(warned.text.contains("kept"), "{}", warned.text);
     panel.edit(app.session_mut(), Field::LinkLength, 0.04);
@@ -1376,25 +1390,25 @@ fn dynamic_forces_are_only_the_trajectorys_own_pose() {
 fn pictures_go_to_a_folder_the_user_sees_and_sets() {
     use prsviz::ui::panels::view::ViewPanel;
     let mut app = PrsvizApp::detached(options());
-    let shown = app.session().output_dir();
+    let shown = app.settings().output_dir();
     assert!(shown.is_absolute(), "{shown:?}");
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("shots")).unwrap();
     let mut panel = ViewPanel::default();
-    panel.set_folder(app.session_mut(), &dir.path().display().to_string());
+    panel.set_folder(app.settings_mut(), &dir.path().display().to_string());
     assert_eq!(panel.error(), None);
-    assert_eq!(app.session().output_dir(), dir.path());
-    panel.set_folder(app.session_mut(), "shots");
-    assert_eq!(app.session().output_dir(), dir.path().join("shots"));
-    panel.set_folder(app.session_mut(), "/no/such/folder");
+    assert_eq!(app.settings().output_dir(), dir.path());
+    panel.set_folder(app.settings_mut(), "shots");
+    assert_eq!(app.settings().output_dir(), dir.path().join("shots"));
+    panel.set_folder(app.settings_mut(), "/no/such/folder");
     assert!(panel.error().unwrap().contains("/no/such/folder"));
-    assert_eq!(app.session().output_dir(), dir.path().join("shots"));
+    assert_eq!(app.settings().output_dir(), dir.path().join("shots"));
     let file = dir.path().join("a-file");
     std::fs::write(&file, "x").unwrap();
-    panel.set_folder(app.session_mut(), &file.display().to_string());
+    panel.set_folder(app.settings_mut(), &file.display().to_string());
     assert!(panel.error().unwrap().contains("not a folder"));
     assert_eq!(
-        app.session().state.output_dir.as_deref(),
+        app.settings().output_dir.as_deref(),
         Some(dir.path().join("shots").display().to_string().as_str())
     );
 }
@@ -1585,16 +1599,12 @@ fn a_preset_chosen_after_a_file_clears_the_mechanism_field() {
     let s = h.state().session();
     assert_eq!(s.mechanism().name, preset);
     assert_eq!(
-        s.state.mechanism,
-        Some(prsviz::ui::state::MechanismSource::Preset(preset.into()))
+        s.mechanism_source().cloned(),
+        Some(prsviz::ui::session::MechanismSource::Preset(preset.into()))
     );
     // The field is empty (the selector names the preset), and the file stays in the list.
     assert_eq!(field(&h).accesskit_node().value().as_deref(), Some(""));
-    assert!(
-        s.state
-            .mechanism_files
-            .contains(&file.display().to_string())
-    );
+    assert!(s.mechanism_files().contains(&file.display().to_string()));
 }
 
 #[test]
@@ -1640,12 +1650,29 @@ fn a_file_named_like_a_builtin_is_the_file() {
         .to_string();
     let s = h.state().session();
     assert_eq!(s.trajectory().unwrap().file.name, "my-tilt");
-    assert_eq!(s.state.trajectory.as_deref(), Some(absolute.as_str()));
+    assert_eq!(s.trajectory_source(), Some(absolute.as_str()));
     assert_eq!(
         field(&h).accesskit_node().value().as_deref(),
         Some(absolute.as_str())
     );
     std::fs::remove_dir_all(&folder).unwrap();
+}
+
+/// The pose the user asked for is what the next run opens at (the session holds it once; the
+/// saved state is made from it), and at home the state says home, whatever home then is.
+#[test]
+fn the_asked_pose_is_what_the_next_run_opens_at() {
+    let mut app = PrsvizApp::detached(options());
+    let pose = prsviz_core::model::Pose::new(0.2, -0.1, 0.084846);
+    app.session_mut().move_to(pose);
+    let mut memory = Memory::default();
+    eframe::App::save(&mut app, &mut memory);
+    let again = PrsvizApp::detached_from(options(), &memory);
+    assert_eq!(again.session().pose(), pose);
+    assert_eq!(again.remembered(), app.remembered());
+    let home = app.session().home();
+    app.session_mut().move_to(home);
+    assert_eq!(app.remembered().pose, None);
 }
 
 /// A window saved by an older prsviz loads with its settings carried over: the plot tab saved
@@ -1666,10 +1693,7 @@ fn an_older_windows_state_carries_over() {
     .replacen("azimuth_deg:75.0", "azimuth_deg:33.0", 1);
     let mut storage = Memory::default();
     eframe::Storage::set_string(&mut storage, eframe::APP_KEY, old);
-    let state = PrsvizApp::detached_from(options(), &storage)
-        .session()
-        .state
-        .clone();
+    let state = PrsvizApp::detached_from(options(), &storage).remembered();
     assert_eq!(state.plot_tab, PlotTab::Heights);
     assert_eq!(state.camera.azimuth_deg, 33.0);
     let sim = &state.simulate;
@@ -1698,16 +1722,13 @@ fn an_older_windows_state_carries_over() {
     assert!(text.contains("kp_n_per_m:3500.0"), "{text}");
     let bare = text.replacen("plot_tab:\"Heights\"", "plot_tab:Forces", 1);
     eframe::Storage::set_string(&mut storage, eframe::APP_KEY, bare);
-    let state = PrsvizApp::detached_from(options(), &storage)
-        .session()
-        .state
-        .clone();
+    let state = PrsvizApp::detached_from(options(), &storage).remembered();
     assert_eq!(state.plot_tab, PlotTab::Ici);
     assert_eq!(state.simulate.kp_n_per_m, 3500.0);
     // A state that does not parse: the defaults, and the log says why.
     eframe::Storage::set_string(&mut storage, eframe::APP_KEY, "(pose:".into());
     let app = PrsvizApp::detached_from(options(), &storage);
-    assert_eq!(app.session().state, prsviz::ui::state::State::default());
+    assert_eq!(app.remembered(), prsviz::ui::state::State::default());
     assert!(
         app.session()
             .log
@@ -1785,7 +1806,10 @@ fn simulate_mode_chooses_the_controller_and_shows_the_crosstalk() {
         h.state_mut()
             .session_mut()
             .move_to(prsviz_core::model::Pose::new(0.157, -0.279, 0.084846));
-        h.state_mut().session_mut().state.simulate.payload_error_pct = payload_pct;
+        h.state_mut()
+            .simulate_mut()
+            .settings_mut()
+            .payload_error_pct = payload_pct;
         h.get_by_label(controller).click();
         h.run();
         h.get_by_label("▶ simulate").click();
@@ -1838,7 +1862,7 @@ fn the_map_shows_ici_crosstalk_or_kappa() {
     let mut h = app_harness_with(options(), 1280.0, 800.0);
     h.get_by_label("κ").click();
     h.run_steps(3);
-    assert_eq!(h.state().session().state.map_quantity, MapQuantity::Kappa);
+    assert_eq!(h.state().map_quantity(), MapQuantity::Kappa);
     assert!(h.query_by_label_contains("largest κ_ij").is_some());
     h.get_by_label("crosstalk").click();
     h.run_steps(2);
@@ -1864,7 +1888,7 @@ fn the_map_shows_ici_crosstalk_or_kappa() {
         "no crosstalk in the readout"
     );
     // Other gains: the map is of them, once computed again.
-    h.state_mut().session_mut().state.simulate.kd_ns_per_m = 8.0;
+    h.state_mut().simulate_mut().settings_mut().kd_ns_per_m = 8.0;
     h.run_steps(2);
     assert!(!h.state().map_crosstalk_ready());
     step_until(
@@ -1894,8 +1918,11 @@ fn a_crosstalk_map_in_progress_holds_back_no_other_map() {
     {
         let (_, s) = h.state_mut().compare_mut();
         DesignPanel::default().pin(s);
-        s.state.layout.show(prsviz::ui::workbench::Pane::Compare);
     }
+    h.state_mut()
+        .settings_mut()
+        .layout
+        .show(prsviz::ui::workbench::Pane::Compare);
     step_until(&mut h, "the A/B maps", |app| {
         app.compare().ready(app.session())
     });
@@ -1991,7 +2018,7 @@ fn a_measured_run_loads_into_the_timeline_with_its_plots_beside_the_models() {
     assert_eq!(m.samples, 801);
     assert!(m.forces_n.is_some() && m.commanded_m.is_some());
     assert_eq!(
-        h.state().session().state.trajectory.as_deref(),
+        h.state().session().trajectory_source(),
         Some(source.as_str())
     );
     h.get_by_label("thin: measured · dashed: commanded · hover: values · click: jump");

@@ -3,7 +3,7 @@
 //! from them.
 //!
 //! The layers point one way (ARCHITECTURE.md): [`model`] is the pure mathematics; [`trajectory`],
-//! [`sweep`], [`design`] and [`simulate`] drive it; [`export`] and [`mjcf`] write what they give.
+//! [`sweep`] (with [`map`], what a map shows of each cell), [`design`] and [`simulate`] drive it; [`export`] and [`mjcf`] write what they give.
 //! [`output`], [`limits`], [`human`], [`interrupt`] and [`toml_source`] serve them all. No GPU,
 //! GUI or command-line crate is a dependency (the test script checks), and nothing here prints:
 //! warnings and errors are returned to the front end, which shows them.
@@ -34,6 +34,7 @@ pub mod export;
 pub mod human;
 pub mod interrupt;
 pub mod limits;
+pub mod map;
 pub mod measured;
 pub mod mjcf;
 pub mod model;

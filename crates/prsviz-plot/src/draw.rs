@@ -574,12 +574,8 @@ pub fn crosstalk_map_figure(
     };
     // The scale ends at the 95th percentile: by the singular curve X runs up without bound
     // (M_g diverges), which would wash the rest of the map out; beyond it the colour saturates.
-    let mut values: Vec<f64> = cells.iter().filter_map(|c| c.largest_m()).collect();
-    values.sort_by(f64::total_cmp);
-    let top = match values.len() {
-        0 => 1.0,
-        n => values[(n * 95).div_ceil(100) - 1] * 1e6,
-    };
+    let top = prsviz_core::map::percentile(cells.iter().filter_map(|c| c.largest_m()), 0.95)
+        .map_or(1.0, |x| x * 1e6);
     let crosstalk = MapPanel {
         marks,
         fixed_range: Some((0.0, top)),

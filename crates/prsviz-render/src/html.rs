@@ -288,9 +288,10 @@ fn map_json(mech: &Mechanism, z_m: f64, colormap: &IciColormap) -> Result<Value>
     for (i, cell) in cells.iter().enumerate() {
         let (a, b) = (i / MAP_CELLS, i % MAP_CELLS);
         let (row, col) = (MAP_CELLS - 1 - b, a);
-        let class = palette::classify(cell, mech);
-        rgb[(row * MAP_CELLS + col) * 3..][..3].copy_from_slice(&class.srgb8(colormap));
-        if let palette::CellClass::Valid(v) = class {
+        let class = prsviz_core::map::CellClass::of(cell, mech);
+        rgb[(row * MAP_CELLS + col) * 3..][..3]
+            .copy_from_slice(&palette::cell_srgb8(class, colormap));
+        if let Some(v) = class.ici() {
             ici[row * MAP_CELLS + col] = v;
         }
     }

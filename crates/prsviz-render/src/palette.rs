@@ -3,8 +3,8 @@
 //! figures (prsviz-plot) and the window all take them from here, so a colour means one thing
 //! everywhere.
 
-use prsviz_core::model::{Mechanism, PoseClass, RailEnds};
-use prsviz_core::sweep::TiltCell;
+use prsviz_core::map::CellClass;
+use prsviz_core::model::PoseClass;
 
 /// An sRGB colour, one byte a channel.
 pub type Srgb8 = [u8; 3];
@@ -47,40 +47,10 @@ pub fn class_colour(class: PoseClass) -> Option<Srgb8> {
     }
 }
 
-/// What one cell of the map is: the model's class ([`PoseClass`]), with the largest ICI where
-/// it is meaningful.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum CellClass {
-    /// Why the ICI is not meaningful here (never [`PoseClass::Usable`]).
-    Invalid(PoseClass),
-    /// The ICI is meaningful: the largest of the three.
-    Valid(f64),
-}
-
-/// Classifies a cell by the model's one rule ([`PoseClass`]). With inclined rails the cell is
-/// at one z and a slider off its rail's ends makes it unreachable; with vertical rails the map
-/// holds for any z, so rail ends do not apply ([`RailEnds::Ignored`]).
-pub fn classify(cell: &TiltCell, mech: &Mechanism) -> CellClass {
-    let class = if mech.geometry.rails_vertical() {
-        cell.class(mech, RailEnds::Ignored)
-    } else {
-        cell.class_at(mech, cell.result.z_m)
-    };
+/// A map cell's colour: its class's, or its ICI's on `colormap`.
+pub fn cell_srgb8(class: CellClass, colormap: &crate::IciColormap) -> Srgb8 {
     match class {
-        PoseClass::Usable => {
-            let ici = cell.result.ici;
-            CellClass::Valid(ici[0].max(ici[1]).max(ici[2]))
-        }
-        other => CellClass::Invalid(other),
-    }
-}
-
-impl CellClass {
-    /// Its colour: the class's, or the ICI's on `colormap`.
-    pub fn srgb8(self, colormap: &crate::IciColormap) -> Srgb8 {
-        match self {
-            CellClass::Invalid(class) => class_colour(class).unwrap_or(UNREACHABLE),
-            CellClass::Valid(ici) => colormap.srgb8(ici),
-        }
+        CellClass::Invalid(class) => class_colour(class).unwrap_or(UNREACHABLE),
+        CellClass::Valid(ici) => colormap.srgb8(ici),
     }
 }

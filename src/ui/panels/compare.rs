@@ -5,13 +5,14 @@
 
 use eframe::egui::{self, Color32, Rect, Sense, Vec2};
 
-use super::map::{self, CellClass, MAP_CELLS, MAP_HALF_DEG};
 use super::{FileField, WARNING, file_field};
+use crate::ui::map_grid::{self, MAP_CELLS, MAP_HALF_DEG};
 use crate::ui::session::Session;
 use crate::ui::workers::Waker;
 use crate::ui::workers::map::Job;
 use prsviz_core::design::table::{DesignTable, lower_is_better, non_dominated};
 use prsviz_core::design::{self, INDEX_NAMES};
+use prsviz_core::map::{CellClass, percentile};
 use prsviz_core::model::Mechanism;
 use prsviz_render::IciColormap;
 
@@ -51,7 +52,7 @@ impl Side {
         let Some(cells) = job.try_take() else {
             return false;
         };
-        let classes = cells.iter().map(|c| map::classify(c, mech)).collect();
+        let classes = cells.iter().map(|c| CellClass::of(c, mech)).collect();
         self.shown = Some((*key, classes));
         self.job = None;
         true
@@ -104,6 +105,8 @@ pub struct ComparePanel {
     reopened: bool,
     /// Wakes the window when a map arrives.
     waker: Waker,
+    /// The designs CSV last shown in the Pareto plot (remembered between runs).
+    designs_csv: Option<String>,
 }
 
 /// The difference map's colour: blue where B couples less than A, red where more, white where
@@ -119,11 +122,17 @@ pub fn difference_colour(d: f64, max: f64) -> Color32 {
 }
 
 impl ComparePanel {
-    pub fn new(waker: Waker) -> Self {
+    pub fn new(waker: Waker, designs_csv: Option<String>) -> Self {
         Self {
             waker,
+            designs_csv,
             ..Self::default()
         }
+    }
+
+    /// The designs CSV last shown in the Pareto plot.
+    pub fn designs_csv(&self) -> Option<&str> {
+        self.designs_csv.as_deref()
     }
 
     /// Which of the two maps are being computed: A's, B's.
@@ -206,30 +215,17 @@ impl ComparePanel {
         if !(changed || self.textures.is_none()) || (*ka, *kb) != keys {
             return;
         }
-        let valid = |c: &CellClass| match c {
-            CellClass::Valid(v) => Some(*v),
-            _ => None,
-        };
-        self.values = ca
-            .iter()
-            .zip(cb)
-            .map(|(x, y)| (valid(x), valid(y)))
-            .collect();
+        self.values = ca.iter().zip(cb).map(|(x, y)| (x.ici(), y.ici())).collect();
         // A's and B's maps on the fixed ICI scale of every other map (the workspace map's, the
         // 3D view's colour bar), so that a colour means the same number in every pane.
         let colormap = IciColormap::default();
         // The difference's scale: the 95th percentile of |B − A|, so that the few cells by a
         // singularity (where the ICI runs up) do not wash the rest out; beyond it, saturated.
-        let mut diffs: Vec<f64> = self
+        let diffs = self
             .values
             .iter()
-            .filter_map(|(x, y)| Some((y.as_ref()? - x.as_ref()?).abs()))
-            .collect();
-        diffs.sort_by(f64::total_cmp);
-        let diff_max = match diffs.len() {
-            0 => 0.0,
-            n => diffs[(n * 95).div_ceil(100) - 1],
-        };
+            .filter_map(|(x, y)| Some((y.as_ref()? - x.as_ref()?).abs()));
+        let diff_max = percentile(diffs, 0.95).unwrap_or(0.0);
         let image = |colour: &dyn Fn(usize) -> Color32| {
             // Rows top to bottom: β from +60° down; columns α from −60°.
             let pixels = (0..MAP_CELLS)
@@ -239,12 +235,12 @@ impl ComparePanel {
             egui::ColorImage::new([MAP_CELLS, MAP_CELLS], pixels)
         };
         let tex = |name: &str, img| ctx.load_texture(name, img, egui::TextureOptions::NEAREST);
-        let a_img = image(&|k| map::colour(ca[k], &colormap));
-        let b_img = image(&|k| map::colour(cb[k], &colormap));
+        let a_img = image(&|k| map_grid::colour(ca[k], &colormap));
+        let b_img = image(&|k| map_grid::colour(cb[k], &colormap));
         let values = &self.values;
         let d_img = image(&|k| match values[k] {
             (Some(x), Some(y)) => difference_colour(y - x, diff_max),
-            _ => map::UNREACHABLE,
+            _ => map_grid::UNREACHABLE,
         });
         self.textures = Some((
             [
@@ -260,7 +256,7 @@ impl ComparePanel {
 
     /// Reads a designs CSV for the Pareto plot (the mean ICI against the least |det J|, the
     /// coupling against the distance from singularity, until other axes are chosen).
-    pub fn load_csv(&mut self, session: &mut Session, path: &str) {
+    pub fn load_csv(&mut self, path: &str) {
         let path = path.trim();
         let read = DesignTable::read(std::path::Path::new(path)).and_then(|table| {
             if table.varied.is_empty() {
@@ -290,7 +286,7 @@ impl ComparePanel {
                 ));
                 self.pareto = Some(p);
                 self.csv_path = path.to_owned();
-                session.state.designs_csv = Some(path.to_owned());
+                self.designs_csv = Some(path.to_owned());
             }
             Err(e) => self.message = Some(format!("{e:#}")),
         }
@@ -425,9 +421,9 @@ impl ComparePanel {
                     Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
                     Color32::WHITE,
                 );
-                map::axes(&painter, rect, ink);
+                map_grid::axes(&painter, rect, ink);
                 match k {
-                    1 => map::legend(&painter, rect, &colormap, ink),
+                    1 => map_grid::legend(&painter, rect, &colormap, ink),
                     2 => difference_legend(&painter, rect, diff_max, ink),
                     _ => {}
                 }
@@ -436,9 +432,6 @@ impl ComparePanel {
                     let v = ((rect.bottom() - p.y) / rect.height()).clamp(0.0, 1.0);
                     let i = (u * (MAP_CELLS - 1) as f32).round() as usize;
                     let j = (v * (MAP_CELLS - 1) as f32).round() as usize;
-                    let deg = |c: usize| {
-                        -MAP_HALF_DEG + c as f64 * 2.0 * MAP_HALF_DEG / (MAP_CELLS - 1) as f64
-                    };
                     let (a, b) = self.values_at(i, j);
                     let show =
                         |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |x| format!("{x:.4}"));
@@ -448,8 +441,8 @@ impl ComparePanel {
                     };
                     response.on_hover_text_at_pointer(format!(
                         "α = {:.0}°, β = {:.0}°\nA {}   B {}   B − A {diff}",
-                        deg(i),
-                        deg(j),
+                        map_grid::cell_deg(i),
+                        map_grid::cell_deg(j),
                         show(a),
                         show(b)
                     ));
@@ -462,18 +455,18 @@ impl ComparePanel {
         // The CSV of the last run opens again (once; a file gone since says so).
         if !self.reopened {
             self.reopened = true;
-            if let Some(p) = session.state.designs_csv.clone()
+            if let Some(p) = self.designs_csv.clone()
                 && self.pareto.is_none()
             {
                 self.csv_path = p.clone();
-                self.load_csv(session, &p);
+                self.load_csv(&p);
             }
         }
         let FileField { load, reload } =
             file_field(ui, &mut self.csv_path, "designs.csv", "designs CSV");
         if load || reload {
             let path = self.csv_path.clone();
-            self.load_csv(session, &path);
+            self.load_csv(&path);
         }
         if let Some(m) = &self.message {
             let colour = if self.pareto.is_some() && !m.contains("did not load") {
@@ -632,7 +625,7 @@ impl ComparePanel {
 /// The difference map's scale, right of it: blue (B couples less) to red (B couples more).
 fn difference_legend(painter: &egui::Painter, rect: Rect, max: f64, ink: Color32) {
     let font = egui::FontId::proportional(11.0);
-    let bar = map::colour_bar(painter, rect, |u| {
+    let bar = map_grid::colour_bar(painter, rect, |u| {
         difference_colour(max * (2.0 * u - 1.0), max)
     });
     // Where A and B agree everywhere there is no scale to give (it read ±0.000): say so.

@@ -9,8 +9,9 @@
 use eframe::egui::{self, SliderClamping};
 
 use super::WARNING;
-use super::readouts::unsigned_zero;
+use crate::ui::format::unsigned_zero;
 use crate::ui::session::Session;
+use crate::ui::state::Settings;
 pub use prsviz_core::design::home_travel;
 use prsviz_core::design::{self, DesignField, GlobalIndices, INDEX_NAMES, Region, Xyz};
 use prsviz_core::model::Mechanism;
@@ -283,7 +284,7 @@ impl DesignPanel {
 
     /// Back to the preset or file the design was edited from.
     pub fn reset(&mut self, session: &mut Session) {
-        let Some(source) = session.state.mechanism.as_ref().map(|s| s.base().clone()) else {
+        let Some(source) = session.mechanism_source().map(|s| s.base().clone()) else {
             let mech = Mechanism::paper();
             session.set_mechanism(mech, None);
             self.error = None;
@@ -295,14 +296,16 @@ impl DesignPanel {
             .map(|e| (None, format!("reset failed: {e}")));
     }
 
-    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+    /// The design's fields and actions; of the window's `settings` it sets whether the 3D view
+    /// draws A as a ghost, and opens the A/B pane.
+    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session, settings: &mut Settings) {
         // A refusal's note goes at the next click (it covers the rows under its field); the
         // log keeps it.
         if ui.input(|i| i.pointer.any_pressed()) && matches!(self.error, Some((Some(_), _))) {
             self.error = None;
         }
         // The actions first (in view at 1024×640), then the fields, then the A/B table.
-        self.actions_ui(ui, session);
+        self.actions_ui(ui, session, settings);
         ui.separator();
         let locked = session.pose_locked();
         let mut edit = None;
@@ -355,7 +358,7 @@ impl DesignPanel {
     }
 
     /// Save as…, reset, pin as A, and the A/B pane.
-    fn actions_ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+    fn actions_ui(&mut self, ui: &mut egui::Ui, session: &mut Session, settings: &mut Settings) {
         ui.horizontal(|ui| {
             let edit = ui.add(
                 egui::TextEdit::singleline(&mut self.save_path)
@@ -371,7 +374,7 @@ impl DesignPanel {
                 let path = self.save_path.clone();
                 self.save(session, &path);
             }
-            let base = session.state.mechanism.as_ref().map_or_else(
+            let base = session.mechanism_source().map_or_else(
                 || prsviz_core::model::mechanism::DEFAULT_PRESET.to_owned(),
                 |s| s.base().label(),
             );
@@ -407,10 +410,7 @@ impl DesignPanel {
                 )
                 .clicked()
             {
-                session
-                    .state
-                    .layout
-                    .show(crate::ui::workbench::Pane::Compare);
+                settings.layout.show(crate::ui::workbench::Pane::Compare);
             }
         });
         // One row always, pinned or not, so that the fields below stay where they are.
@@ -419,7 +419,7 @@ impl DesignPanel {
                 if ui.small_button("unpin").clicked() {
                     self.unpin(session);
                 }
-                ui.checkbox(&mut session.state.ghost, "ghost A in 3D")
+                ui.checkbox(&mut settings.ghost, "ghost A in 3D")
                     .on_hover_text("Show A as a translucent ghost at B's pose in the 3D view");
                 // Last, cut to the room left (whole on hover).
                 let a = format!("A: {name}");

@@ -2,8 +2,7 @@
 
 use eframe::egui;
 
-use super::readouts::{DET_J_HELP, DOMINANCE_HELP, ICI_HELP, WARNING_HELP};
-use super::simulate::SIMULATION_HELP;
+use crate::ui::terms::{DET_J_HELP, DOMINANCE_HELP, ICI_HELP, SIMULATION_HELP, WARNING_HELP};
 
 /// Every shortcut, as the overlay lists it (docs/visualiser.md lists the same).
 pub const SHORTCUTS: &[(&str, &str)] = &[

@@ -8,37 +8,22 @@
 
 use eframe::egui::{self, Color32, Pos2, Rect, Sense, Stroke, Vec2};
 
-use super::readouts::unsigned_zero;
+use crate::ui::format::unsigned_zero;
+use crate::ui::map_grid::{
+    self, CROSSTALK_CELLS, MAP_CELLS, MAP_HALF_DEG, SINGULAR, UNREACHABLE, colour,
+};
 use crate::ui::session::Session;
 use crate::ui::state::MapQuantity;
 use crate::ui::workers::map::{Job, start};
 use crate::ui::workers::{Waker, crosstalk_map};
+use prsviz_core::map::{CellClass, largest_kappa, nearest_index, percentile};
 use prsviz_core::model::{Pose, PoseClass};
+use prsviz_core::simulate::PdGains;
 use prsviz_core::sweep::TiltCell;
-use prsviz_render::overlay::tick_labels;
-use prsviz_render::{IciColormap, palette};
+use prsviz_render::IciColormap;
 
-/// The map's range: ±60° in α and β, the range of the pose sliders.
-pub const MAP_HALF_DEG: f64 = 60.0;
-/// Cells on each side: one a degree.
-pub const MAP_CELLS: usize = 121;
-/// Cells on each side of the crosstalk map: one every 2° (its cell costs about 28 µs, the
-/// ICI's about 0.1 µs; at 2° the map takes about 0.1 s in a release build).
-pub const CROSSTALK_CELLS: usize = 61;
 /// Texels a cell in the map's texture (room for the curves on the cell edges).
 const TEXELS: usize = 3;
-
-/// The classes' colours (the palette's, as the figures draw them).
-pub const UNREACHABLE: Color32 = super::srgb(palette::UNREACHABLE);
-pub const SINGULAR: Color32 = super::srgb(palette::NEAR_SINGULAR);
-pub const BEYOND: Color32 = super::srgb(palette::BEYOND);
-pub const NOT_DOMINANT: Color32 = super::srgb(palette::NOT_DOMINANT);
-
-pub use prsviz_render::palette::{CellClass, classify};
-
-pub fn colour(class: CellClass, colormap: &IciColormap) -> Color32 {
-    super::srgb(class.srgb8(colormap))
-}
 
 /// The map's cells and texture, and the job computing the next ones.
 #[derive(Default)]
@@ -56,6 +41,8 @@ pub struct WorkspaceMap {
     square: Option<Rect>,
     /// Wakes the window when a map arrives.
     waker: Waker,
+    /// What the map colours each cell by (remembered between runs).
+    quantity: MapQuantity,
     /// The crosstalk map being computed, and the last one with what it is of (largest
     /// off-diagonal X of each [`CROSSTALK_CELLS`]² cell, m).
     crosstalk_job: Option<crosstalk_map::Job>,
@@ -74,30 +61,18 @@ type CrosstalkKey = (u64, u64, [u64; 2]);
 /// scale (as bits).
 type PaintKey = (MapQuantity, Option<u64>, Option<CrosstalkKey>, [u64; 2]);
 
-/// The largest off-diagonal κ_ij = |M_g(i,j)| / M_g(j,j) of a cell's M_g (upper triangle).
-fn kappa_max(m: &[f64; 6]) -> f64 {
-    let full = nalgebra::Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]);
-    prsviz_core::crosstalk::map::off_diagonal(&prsviz_core::crosstalk::kappa(&full))
-        .fold(0.0, f64::max)
-}
-
-/// Whether a quantity other than the ICI has a value at a cell of this class: κ and the
-/// crosstalk need M_g and a controllable pose, not the ICI's dominance.
-fn has_coupling(class: CellClass) -> bool {
-    matches!(
-        class,
-        CellClass::Valid(_)
-            | CellClass::Invalid(PoseClass::NotDominant)
-            | CellClass::Invalid(PoseClass::NearSingular)
-    )
-}
-
 impl WorkspaceMap {
-    pub fn new(waker: Waker) -> Self {
+    pub fn new(waker: Waker, quantity: MapQuantity) -> Self {
         Self {
             waker,
+            quantity,
             ..Self::default()
         }
+    }
+
+    /// What the map colours each cell by.
+    pub fn quantity(&self) -> MapQuantity {
+        self.quantity
     }
 
     /// Whether the map has been computed.
@@ -153,48 +128,45 @@ impl WorkspaceMap {
     /// Starts the crosstalk map for the session's mechanism, z and Simulate gains when it is
     /// shown and not the one held. A job for another key is cancelled (dropped): a stale map
     /// would hold the cores for tens of seconds in a debug build.
-    fn follow_crosstalk(&mut self, session: &Session) {
-        if session.state.map_quantity != MapQuantity::Crosstalk {
+    fn follow_crosstalk(&mut self, session: &Session, gains: &PdGains) {
+        if self.quantity != MapQuantity::Crosstalk {
             return;
         }
-        let key = self.crosstalk_key(session);
+        let key = self.crosstalk_key(session, gains);
         if self.crosstalk.as_ref().is_some_and(|(k, _)| *k == key)
             || self.crosstalk_job.as_ref().is_some_and(|j| j.key == key)
         {
             return;
         }
-        let s = &session.state.simulate;
-        let gains = prsviz_core::simulate::PdGains {
-            kp_n_per_m: [s.kp_n_per_m; 3],
-            kd_ns_per_m: [s.kd_ns_per_m; 3],
-        };
         self.crosstalk_job = Some(crosstalk_map::start(
             session.mechanism().clone(),
             session.pose().z_m,
-            gains,
+            *gains,
             key,
             self.waker.clone(),
         ));
     }
 
-    fn crosstalk_key(&self, session: &Session) -> CrosstalkKey {
+    fn crosstalk_key(&self, session: &Session, gains: &PdGains) -> CrosstalkKey {
         let mech = session.mechanism();
         let z = if mech.geometry.rails_vertical() {
             0
         } else {
             session.pose().z_m.to_bits()
         };
-        let s = &session.state.simulate;
         (
             session.mechanism_version(),
             z,
-            [s.kp_n_per_m.to_bits(), s.kd_ns_per_m.to_bits()],
+            [
+                gains.kp_n_per_m[0].to_bits(),
+                gains.kd_ns_per_m[0].to_bits(),
+            ],
         )
     }
 
-    /// Whether the crosstalk map of the session's mechanism, z and gains is held (for tests).
-    pub fn crosstalk_ready(&self, session: &Session) -> bool {
-        let key = self.crosstalk_key(session);
+    /// Whether the crosstalk map of the session's mechanism, z and `gains` is held (for tests).
+    pub fn crosstalk_ready(&self, session: &Session, gains: &PdGains) -> bool {
+        let key = self.crosstalk_key(session, gains);
         self.crosstalk.as_ref().is_some_and(|(k, _)| *k == key)
     }
 
@@ -209,14 +181,20 @@ impl WorkspaceMap {
         self.job.is_some() && self.texture.is_some()
     }
 
-    fn poll(&mut self, ctx: &egui::Context, session: &Session, colormap: &IciColormap) {
+    fn poll(
+        &mut self,
+        ctx: &egui::Context,
+        session: &Session,
+        colormap: &IciColormap,
+        gains: &PdGains,
+    ) {
         let mech = session.mechanism();
         if let Some(job) = &self.job
             && let Some(cells) = job.try_take()
         {
             self.shown_version = Some(job.version);
             self.job = None;
-            self.classes = cells.iter().map(|c| classify(c, mech)).collect();
+            self.classes = cells.iter().map(|c| CellClass::of(c, mech)).collect();
             self.cells = cells;
         }
         if let Some(job) = &self.crosstalk_job
@@ -228,7 +206,7 @@ impl WorkspaceMap {
         if self.cells.len() != MAP_CELLS * MAP_CELLS {
             return;
         }
-        let quantity = session.state.map_quantity;
+        let quantity = self.quantity;
         let crosstalk_key = self.crosstalk.as_ref().map(|(k, _)| *k);
         let key = (
             quantity,
@@ -242,36 +220,27 @@ impl WorkspaceMap {
         self.painted = Some(key);
         // Each cell's value of the quantity (None: the class's colour, or grey while the
         // crosstalk is computed), and the scale.
-        let wanted = self.crosstalk_key(session);
+        let wanted = self.crosstalk_key(session, gains);
         let crosstalk = self
             .crosstalk
             .as_ref()
             .filter(|(k, _)| *k == wanted)
             .map(|(_, v)| v);
         let values: Vec<Option<f64>> = match quantity {
-            MapQuantity::Ici => self
-                .classes
-                .iter()
-                .map(|c| match c {
-                    CellClass::Valid(ici) => Some(*ici),
-                    _ => None,
-                })
-                .collect(),
+            MapQuantity::Ici => self.classes.iter().map(|c| c.ici()).collect(),
             MapQuantity::Kappa => self
                 .cells
                 .iter()
                 .zip(&self.classes)
-                .map(|(cell, c)| has_coupling(*c).then(|| kappa_max(&cell.result.joint_mass_kg)))
+                .map(|(cell, c)| {
+                    c.has_coupling()
+                        .then(|| largest_kappa(&cell.result.joint_mass_kg))
+                })
                 .collect(),
             MapQuantity::Crosstalk => (0..MAP_CELLS * MAP_CELLS)
                 .map(|k| {
-                    let (i, j) = (k / MAP_CELLS, k % MAP_CELLS);
-                    let near = |v: usize| {
-                        (v as f64 * (CROSSTALK_CELLS - 1) as f64 / (MAP_CELLS - 1) as f64).round()
-                            as usize
-                    };
-                    let x = crosstalk?[near(i) * CROSSTALK_CELLS + near(j)]?;
-                    has_coupling(self.classes[k]).then_some(x * 1e6)
+                    let x = crosstalk_at(crosstalk?, k / MAP_CELLS, k % MAP_CELLS)?;
+                    self.classes[k].has_coupling().then_some(x * 1e6)
                 })
                 .collect(),
         };
@@ -282,14 +251,12 @@ impl WorkspaceMap {
                 // Saturating at the 95th percentile of the cells where the ICI is meaningful
                 // (the workspace in use): X runs up without bound towards the singular curve,
                 // and the band where some M_i ≤ 0 would otherwise set the scale.
-                let mut v: Vec<f64> = values
+                let valid = values
                     .iter()
                     .zip(&self.classes)
-                    .filter(|(_, c)| matches!(c, CellClass::Valid(_)))
-                    .filter_map(|(v, _)| *v)
-                    .collect();
-                v.sort_by(f64::total_cmp);
-                let top = v.get(v.len() * 95 / 100).copied().unwrap_or(1.0).max(1e-9);
+                    .filter(|(_, c)| c.ici().is_some())
+                    .filter_map(|(v, _)| *v);
+                let top = percentile(valid, 0.95).unwrap_or(1.0).max(1e-9);
                 IciColormap { min: 0.0, max: top }
             }
         };
@@ -310,7 +277,7 @@ impl WorkspaceMap {
                     }
                     // A cell with coupling but no value (yet): the crosstalk is being computed,
                     // or its loop does not settle there.
-                    (None, class) if quantity != MapQuantity::Ici && has_coupling(class) => {
+                    (None, class) if quantity != MapQuantity::Ici && class.has_coupling() => {
                         UNREACHABLE
                     }
                     (None, class) => colour(class, colormap),
@@ -346,17 +313,24 @@ impl WorkspaceMap {
         self.texture = Some(ctx.load_texture("workspace-map", image, egui::TextureOptions::LINEAR));
     }
 
-    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session, colormap: &IciColormap) {
+    /// The pane: the map of the session's mechanism, its crosstalk under `gains` (the Simulate
+    /// tab's) when that is the quantity shown.
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        session: &mut Session,
+        colormap: &IciColormap,
+        gains: &PdGains,
+    ) {
         self.follow(session);
-        self.follow_crosstalk(session);
-        self.poll(ui.ctx(), session, colormap);
-        let quantity = session.state.map_quantity;
+        self.follow_crosstalk(session, gains);
+        self.poll(ui.ctx(), session, colormap, gains);
+        let quantity = self.quantity;
         let at = if session.mechanism().geometry.rails_vertical() {
             "any z".to_owned()
         } else {
             format!("z = {:.1} mm", session.pose().z_m * 1e3)
         };
-        let s = &session.state.simulate;
         let (what, detail) = match quantity {
             MapQuantity::Ici => (
                 format!("largest ICI ({at})"),
@@ -367,7 +341,7 @@ impl WorkspaceMap {
                 "The largest κ_ij = |M_g(i,j)| / M_g(j,j) over i ≠ j, on [0, 1]".to_owned(),
             ),
             MapQuantity::Crosstalk => (
-                if self.crosstalk_ready(session) {
+                if self.crosstalk_ready(session, gains) {
                     format!("largest X_ij, µm ({at})")
                 } else {
                     "largest X_ij: computing…".to_owned()
@@ -377,13 +351,13 @@ impl WorkspaceMap {
                      linearised, under slider PD with the Simulate tab's gains (K_p {:.0} N/m, \
                      K_d {:.1} N·s/m), on a 2° grid; the colours saturate at the 95th percentile \
                      of the cells where the ICI is meaningful",
-                    s.kp_n_per_m, s.kd_ns_per_m
+                    gains.kp_n_per_m[0], gains.kd_ns_per_m[0]
                 ),
             ),
         };
         ui.horizontal(|ui| {
             for q in MapQuantity::ALL {
-                ui.selectable_value(&mut session.state.map_quantity, q, q.name())
+                ui.selectable_value(&mut self.quantity, q, q.name())
                     .on_hover_text(q.help());
             }
             ui.label(what).on_hover_text(detail);
@@ -427,8 +401,8 @@ impl WorkspaceMap {
                     + (rect.bottom() - p.y) as f64 / rect.height() as f64 * 2.0 * MAP_HALF_DEG,
             )
         };
-        axes(&painter, rect, ui.visuals().text_color());
-        legend(&painter, rect, &self.scale, ui.visuals().text_color());
+        map_grid::axes(&painter, rect, ui.visuals().text_color());
+        map_grid::legend(&painter, rect, &self.scale, ui.visuals().text_color());
         // The trajectory's path, and the current pose.
         if let Some(t) = session.trajectory() {
             let path: Vec<Pos2> = t
@@ -487,12 +461,10 @@ impl WorkspaceMap {
         };
         let r = &cell.result;
         // The crosstalk of the nearest cell of its coarser grid, where it has been computed.
-        let crosstalk = self.crosstalk.as_ref().and_then(|(_, v)| {
-            let near = |v: usize| {
-                (v as f64 * (CROSSTALK_CELLS - 1) as f64 / (MAP_CELLS - 1) as f64).round() as usize
-            };
-            v[near(i) * CROSSTALK_CELLS + near(j)]
-        });
+        let crosstalk = self
+            .crosstalk
+            .as_ref()
+            .and_then(|(_, v)| crosstalk_at(v, i, j));
         let values = || {
             let mut text = format!(
                 "ICI {:.3} / {:.3} / {:.3}\nM_i {:.4} / {:.4} / {:.4} kg\nlargest κ_ij {:.3}",
@@ -502,7 +474,7 @@ impl WorkspaceMap {
                 r.dominance_kg[0],
                 r.dominance_kg[1],
                 r.dominance_kg[2],
-                kappa_max(&r.joint_mass_kg)
+                largest_kappa(&r.joint_mass_kg)
             );
             if let Some(x) = crosstalk {
                 text += &format!("\nlargest crosstalk {:.1} µm (1 mm step)", x * 1e6);
@@ -576,123 +548,10 @@ fn edges(cells: &[TiltCell]) -> Vec<Edge> {
     out
 }
 
-/// α ticks below the map, β ticks to its left, every 30°.
-pub(super) fn axes(painter: &egui::Painter, rect: Rect, ink: Color32) {
-    let font = egui::FontId::proportional(11.0);
-    for v in [-60, -30, 0, 30, 60] {
-        let u = (v as f64 + MAP_HALF_DEG) / (2.0 * MAP_HALF_DEG);
-        let x = rect.left() + u as f32 * rect.width();
-        painter.line_segment(
-            [
-                egui::pos2(x, rect.bottom()),
-                egui::pos2(x, rect.bottom() + 3.0),
-            ],
-            Stroke::new(1.0, ink),
-        );
-        painter.text(
-            egui::pos2(x, rect.bottom() + 4.0),
-            egui::Align2::CENTER_TOP,
-            v.to_string(),
-            font.clone(),
-            ink,
-        );
-        let y = rect.bottom() - u as f32 * rect.height();
-        painter.line_segment(
-            [egui::pos2(rect.left() - 3.0, y), egui::pos2(rect.left(), y)],
-            Stroke::new(1.0, ink),
-        );
-        painter.text(
-            egui::pos2(rect.left() - 5.0, y),
-            egui::Align2::RIGHT_CENTER,
-            v.to_string(),
-            font.clone(),
-            ink,
-        );
-    }
-    painter.text(
-        egui::pos2(rect.right() + 14.0, rect.bottom() + 4.0),
-        egui::Align2::LEFT_TOP,
-        "α (°)",
-        font.clone(),
-        ink,
-    );
-    painter.text(
-        egui::pos2(rect.left() - 5.0, rect.top() + 0.125 * rect.height()),
-        egui::Align2::RIGHT_CENTER,
-        "β (°)",
-        font,
-        ink,
-    );
-}
-
-/// A colour bar right of a map's square, `colour(u)` from u = 1 at its top to 0 at its bottom;
-/// returns where it is.
-pub(super) fn colour_bar(
-    painter: &egui::Painter,
-    rect: Rect,
-    colour: impl Fn(f64) -> Color32,
-) -> Rect {
-    let bar = Rect::from_min_size(
-        rect.right_top() + egui::vec2(14.0, 0.0),
-        egui::vec2(10.0, 0.55 * rect.height()),
-    );
-    let steps = 48;
-    for k in 0..steps {
-        let u = 1.0 - k as f64 / (steps - 1) as f64;
-        let y0 = bar.top() + bar.height() * k as f32 / steps as f32;
-        painter.rect_filled(
-            Rect::from_min_max(
-                egui::pos2(bar.left(), y0),
-                egui::pos2(bar.right(), y0 + bar.height() / steps as f32 + 0.5),
-            ),
-            0.0,
-            colour(u),
-        );
-    }
-    bar
-}
-
-/// The colour scale (the 3D view's) and the failure colours, right of the map.
-pub(super) fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap, ink: Color32) {
-    let font = egui::FontId::proportional(11.0);
-    let bar = colour_bar(painter, rect, |u| {
-        let [r, g, b] = colormap.srgb8(colormap.min + u * (colormap.max - colormap.min));
-        Color32::from_rgb(r, g, b)
-    });
-    for (v, label) in tick_labels(colormap.min, colormap.max)
-        .into_iter()
-        .step_by(2)
-    {
-        let y = bar.bottom() - colormap.unit(v) as f32 * bar.height();
-        painter.text(
-            egui::pos2(bar.right() + 3.0, y),
-            egui::Align2::LEFT_CENTER,
-            label,
-            font.clone(),
-            ink,
-        );
-    }
-    let mut y = bar.bottom() + 8.0;
-    for (c, text) in [
-        (NOT_DOMINANT, "M_i ≤ 0"),
-        (SINGULAR, "J near-singular"),
-        (BEYOND, "beyond det J = 0"),
-        (UNREACHABLE, "unreachable"),
-    ] {
-        painter.rect_filled(
-            Rect::from_min_size(egui::pos2(bar.left(), y), egui::vec2(10.0, 9.0)),
-            1.0,
-            c,
-        );
-        painter.text(
-            egui::pos2(bar.right() + 3.0, y + 4.5),
-            egui::Align2::LEFT_CENTER,
-            text,
-            font.clone(),
-            ink,
-        );
-        y += 13.0;
-    }
+/// The crosstalk (m) of the cell of the coarser crosstalk grid nearest to the map's cell (i, j).
+fn crosstalk_at(values: &[Option<f64>], i: usize, j: usize) -> Option<f64> {
+    let near = |k| nearest_index(k, MAP_CELLS, CROSSTALK_CELLS);
+    *values.get(near(i) * CROSSTALK_CELLS + near(j))?
 }
 
 /// What a map is of: the mechanism's version and, with inclined rails, the z (as bits).

@@ -4,8 +4,7 @@
 use eframe::egui;
 
 use super::{WARNING, file_field};
-use crate::ui::session::Session;
-use crate::ui::state::MechanismSource;
+use crate::ui::session::{MechanismSource, Session};
 use prsviz_core::model::mechanism::PRESETS;
 
 /// The mechanism selector and file field, with the last load's error beside them.
@@ -28,9 +27,8 @@ impl MechanismPanel {
 
     pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         let current = session
-            .state
-            .mechanism
-            .clone()
+            .mechanism_source()
+            .cloned()
             .unwrap_or_else(|| MechanismSource::Preset(PRESETS[0].0.into()));
         let mut chosen = None;
         egui::ComboBox::from_label("mechanism")
@@ -54,7 +52,7 @@ impl MechanismPanel {
                         chosen = Some(source);
                     }
                 }
-                for path in &session.state.mechanism_files {
+                for path in session.mechanism_files() {
                     let source = MechanismSource::File(path.clone());
                     if ui
                         .selectable_label(current == source, source.label())
@@ -73,7 +71,7 @@ impl MechanismPanel {
             chosen = Some(MechanismSource::File(path.display().to_string()));
         }
         if field.reload {
-            match &session.state.mechanism {
+            match session.mechanism_source() {
                 Some(source @ MechanismSource::File(_)) => chosen = Some(source.clone()),
                 _ => self.error = Some("no mechanism file is loaded: nothing to reload".into()),
             }

@@ -159,7 +159,7 @@ impl PlaybackPanel {
             chosen = Some(Some(path.display().to_string()));
         }
         if field.reload {
-            match session.state.trajectory.clone() {
+            match session.trajectory_source().map(str::to_owned) {
                 Some(source) => chosen = Some(Some(source)),
                 None => self.error = Some("no trajectory is loaded: nothing to reload".into()),
             }
@@ -262,15 +262,24 @@ pub fn timeline(ui: &mut egui::Ui, session: &mut Session) {
             {
                 session.set_playing(!playing);
             }
-            ui.checkbox(&mut session.state.looping, "loop");
+            let mut looping = session.looping();
+            if ui.checkbox(&mut looping, "loop").changed() {
+                session.set_looping(looping);
+            }
             ui.spacing_mut().slider_width = 70.0;
-            ui.add(
-                egui::Slider::new(&mut session.state.speed, 0.1..=4.0)
-                    .clamping(egui::SliderClamping::Edits)
-                    .text("speed")
-                    .logarithmic(true)
-                    .fixed_decimals(2),
-            );
+            let mut speed = session.speed();
+            if ui
+                .add(
+                    egui::Slider::new(&mut speed, 0.1..=4.0)
+                        .clamping(egui::SliderClamping::Edits)
+                        .text("speed")
+                        .logarithmic(true)
+                        .fixed_decimals(2),
+                )
+                .changed()
+            {
+                session.set_speed(speed);
+            }
             ui.separator();
             let d = duration.unwrap_or(1.0);
             // The time's number field keeps a fixed width: the slider takes the rest.

@@ -55,7 +55,7 @@ pub fn nice_marks(input: GridInput, labelled: f64) -> Vec<GridMark> {
 /// decimals), and never `-0`.
 pub fn tick_label(mark: GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
     let decimals = (-mark.step_size.log10()).ceil().max(0.0) as usize;
-    super::pose::field_number(mark.value, decimals)
+    crate::ui::format::field_number(mark.value, decimals)
 }
 
 /// Index of the row nearest to `t` (rows are sorted by t).
@@ -149,8 +149,9 @@ impl<'de> serde::Deserialize<'de> for PlotTab {
     }
 }
 
-pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
-    ui.vertical(|ui| plots(ui, session));
+/// The plots pane; `tab` is the plot shown when there is room for one only (remembered).
+pub fn ui(ui: &mut egui::Ui, session: &mut Session, tab: &mut PlotTab) {
+    ui.vertical(|ui| plots(ui, session, tab));
 }
 
 /// Each leg's value at row k.
@@ -167,7 +168,7 @@ struct Series<'a> {
     beside: Option<(&'static str, LineStyle, LegValues<'a>)>,
 }
 
-fn plots(ui: &mut egui::Ui, session: &mut Session) {
+fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: &mut PlotTab) {
     let Some(traj) = session.trajectory() else {
         ui.label("Pick a trajectory (or a measured run's CSV) to see ICI, forces and slider heights over time.");
         return;
@@ -244,7 +245,7 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
     let tabbed = ui.available_width() < series.len() as f32 * 190.0;
     // The remembered tab, or the first where this trajectory has no such plot (the remembered
     // one stays for the next that has it).
-    let mut tab = session.state.plot_tab;
+    let mut tab = *remembered;
     if !series.iter().any(|s| s.tab == tab) {
         tab = PlotTab::default();
     }
@@ -373,7 +374,7 @@ fn plots(ui: &mut egui::Ui, session: &mut Session) {
     });
     drop(series);
     if tab != shown_tab {
-        session.state.plot_tab = tab;
+        *remembered = tab;
     }
     if let Some(t) = jump {
         session.seek(t);

@@ -6,18 +6,7 @@ use eframe::egui;
 use crate::ui::session::Session;
 use prsviz_core::model::Pose;
 
-use super::readouts::unsigned_zero;
-
-/// A number for a field: at most `decimals` decimals, no trailing zeros, and never `-0`.
-pub fn field_number(x: f64, decimals: usize) -> String {
-    let s = format!("{x:.decimals$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_owned()
-    } else {
-        s
-    };
-    if s == "-0" { "0".into() } else { s }
-}
+use crate::ui::format::unsigned_zero;
 
 /// The α/β/z sliders (degrees and millimetres on screen, radians and metres inside).
 pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
@@ -99,22 +88,4 @@ pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
             ui.add(egui::Label::new(egui::RichText::new(l).color(super::WARNING)).wrap());
         }
     });
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn fields_never_show_minus_zero() {
-        assert_eq!(super::field_number(-1e-17, 3), "0");
-        assert_eq!(super::field_number(-0.0004, 3), "0");
-        assert_eq!(super::field_number(51.9650001, 3), "51.965");
-        assert_eq!(super::field_number(-12.5, 3), "-12.5");
-        assert_eq!(super::field_number(84.846, 3), "84.846");
-        // The fields always show three decimals (no 11.61 beside a −9.498), never −0.000.
-        use super::super::readouts::unsigned_zero;
-        assert_eq!(unsigned_zero(11.61, 3), "11.610");
-        assert_eq!(unsigned_zero(-9.498, 3), "-9.498");
-        assert_eq!(unsigned_zero(-0.0004, 3), "0.000");
-        assert_eq!(unsigned_zero(0.0, 3), "0.000");
-    }
 }

@@ -5,17 +5,9 @@
 use eframe::egui::{self, RichText};
 
 use super::{WARNING, leg_colour};
+use crate::ui::format::signed;
 use crate::ui::session::Session;
-
-/// One sentence on each quantity, for the tooltips.
-pub const ICI_HELP: &str = "Inertia coupling index, 1 − exp(−δ): how much of the leg's \
-    joint-space inertia couples to the other legs (0 none, towards 1 strong).";
-pub const DOMINANCE_HELP: &str = "Diagonal dominance M_i = |M_g(i,i)| − Σ|M_g(i,j)|: the ICI is \
-    meaningful only where it is positive.";
-pub const DET_J_HELP: &str = "Determinant of the Jacobian J = ∂h/∂(α, β, z): zero at a \
-    singularity, where the platform can move with the actuators locked.";
-pub const WARNING_HELP: &str = "The ICI is not meaningful where J is near-singular, beyond its \
-    singularity (det J of the other sign from home), or where M_i ≤ 0.";
+use crate::ui::terms::{DET_J_HELP, DOMINANCE_HELP, ICI_HELP, WARNING_HELP};
 
 pub fn ui(ui: &mut egui::Ui, session: &Session) {
     let view = session.view();
@@ -118,25 +110,6 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) {
             )
             .on_hover_text(format!("{}\n\n{WARNING_HELP}", view.warnings.join("\n"))),
     };
-}
-
-/// `x` with `digits` decimals; a value that rounds to zero shows as `0.000…`, never `-0.000…`.
-pub fn unsigned_zero(x: f64, digits: usize) -> String {
-    let s = format!("{x:.digits$}");
-    match s.strip_prefix('-') {
-        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_owned(),
-        _ => s,
-    }
-}
-
-/// As [`unsigned_zero`] with a sign: `+0.0000` for every zero.
-fn signed(x: f64, digits: usize) -> String {
-    let s = unsigned_zero(x, digits);
-    if s.starts_with('-') {
-        s
-    } else {
-        format!("+{s}")
-    }
 }
 
 /// M_g = J⁻ᵀ M J⁻¹, in its own (collapsible) section.

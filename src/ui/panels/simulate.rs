@@ -135,17 +135,6 @@ impl Default for SimulateSettings {
     }
 }
 
-/// What the help overlay says of simulate mode.
-pub const SIMULATION_HELP: &str = "The Simulate tab integrates the mechanism forward in \
-time under PD control of every slider (K_p, K_d), PD with the off-diagonal inertia fed \
-forward (decoupled), or computed torque with the gains matched, each model's payload \
-possibly wrong, in slow motion by default. A leg's button moves its set-point, at once or \
-over the rise time: under PD the other two legs move although theirs stay (the crosstalk, \
-whose peaks the Simulation pane shows); decoupled control lowers it for a move with a rise \
-time; computed torque with the exact model moves no other leg. A load \
-on the platform, set at any time, makes the sliders sag until the loops hold it. The pose \
-controls are locked while it runs.";
-
 /// The simulate section.
 #[derive(Default)]
 pub struct SimulatePanel {
@@ -161,16 +150,37 @@ pub struct SimulatePanel {
     watch: Option<StepWatch>,
     /// Wakes the window with each batch of samples.
     waker: crate::ui::workers::Waker,
+    /// The panel's settings (gains, controller, speed, load, step), remembered between runs.
+    settings: SimulateSettings,
 }
 
 /// The rolling plot's span in wall-clock seconds (its simulated span is this times the speed).
 const HISTORY_WALL_SECS: f64 = 4.0;
 
 impl SimulatePanel {
-    pub fn new(waker: crate::ui::workers::Waker) -> Self {
+    pub fn new(waker: crate::ui::workers::Waker, settings: SimulateSettings) -> Self {
         Self {
             waker,
+            settings,
             ..Self::default()
+        }
+    }
+
+    /// The panel's settings (what the window remembers of it).
+    pub fn settings(&self) -> &SimulateSettings {
+        &self.settings
+    }
+
+    /// The panel's settings, to change as its controls do (for tests).
+    pub fn settings_mut(&mut self) -> &mut SimulateSettings {
+        &mut self.settings
+    }
+
+    /// The slider PD gains the panel's settings give every leg (the crosstalk map's too).
+    pub fn gains(&self) -> PdGains {
+        PdGains {
+            kp_n_per_m: [self.settings.kp_n_per_m; 3],
+            kd_ns_per_m: [self.settings.kd_ns_per_m; 3],
         }
     }
 
@@ -227,21 +237,15 @@ impl SimulatePanel {
             Some(t) => Reference::Trajectory(Box::new(t.file.clone())),
             None => Reference::Hold(session.pose()),
         };
-        let gains = PdGains {
-            kp_n_per_m: [session.state.simulate.kp_n_per_m; 3],
-            kd_ns_per_m: [session.state.simulate.kd_ns_per_m; 3],
-        };
-        let control = match session.state.simulate.controller {
+        let gains = self.gains();
+        let control = match self.settings.controller {
             SimController::Pd => Control::Pd {
                 gains,
                 feedforward: Feedforward::Reference,
                 steps: Vec::new(),
             },
             SimController::ComputedTorque => {
-                let model = payload_model(
-                    session.mechanism(),
-                    session.state.simulate.payload_error_pct,
-                );
+                let model = payload_model(session.mechanism(), self.settings.payload_error_pct);
                 let start = reference.sample(0.0).pose;
                 let Ok(a) = prsviz_core::model::StaticAnalysis::at(
                     &model,
@@ -265,7 +269,7 @@ impl SimulatePanel {
                 steps: Vec::new(),
                 model: Box::new(payload_model(
                     session.mechanism(),
-                    session.state.simulate.payload_error_pct,
+                    self.settings.payload_error_pct,
                 )),
             },
         };
@@ -280,8 +284,8 @@ impl SimulatePanel {
         self.job = Some(start(
             session.mechanism().clone(),
             actuation,
-            session.state.simulate.speed,
-            session.state.simulate.load_n,
+            self.settings.speed,
+            self.settings.load_n,
             session.mechanism_version(),
             self.waker.clone(),
         ));
@@ -354,7 +358,7 @@ impl SimulatePanel {
             }
         }
         if let Some(t) = self.latest.as_ref().map(|s| s.t_secs) {
-            let span = HISTORY_WALL_SECS * session.state.simulate.speed;
+            let span = HISTORY_WALL_SECS * self.settings.speed;
             while self.history.front().is_some_and(|(t0, _)| *t0 < t - span) {
                 self.history.pop_front();
             }
@@ -384,7 +388,7 @@ impl SimulatePanel {
             ui.horizontal(|ui| {
                 ui.label("control");
                 for c in SimController::ALL {
-                    ui.selectable_value(&mut session.state.simulate.controller, c, c.name())
+                    ui.selectable_value(&mut self.settings.controller, c, c.name())
                         .on_hover_text(match c {
                             SimController::Pd => {
                                 "Slider PD with the reference's inverse dynamics as feedforward"
@@ -403,11 +407,11 @@ impl SimulatePanel {
                 }
             });
             // One row always (disabled for PD), so that nothing below moves.
-            ui.add_enabled_ui(session.state.simulate.controller.has_model(), |ui| {
+            ui.add_enabled_ui(self.settings.controller.has_model(), |ui| {
                 ui.horizontal(|ui| {
                     ui.label("model's payload error");
                     ui.add(
-                        egui::DragValue::new(&mut session.state.simulate.payload_error_pct)
+                        egui::DragValue::new(&mut self.settings.payload_error_pct)
                             .range(-50.0..=50.0)
                             .speed(0.1)
                             .suffix(" %"),
@@ -423,14 +427,14 @@ impl SimulatePanel {
             ui.horizontal(|ui| {
                 ui.label("K_p (N/m)");
                 ui.add(
-                    egui::DragValue::new(&mut session.state.simulate.kp_n_per_m)
+                    egui::DragValue::new(&mut self.settings.kp_n_per_m)
                         .range(1.0..=1e7)
                         .speed(10.0),
                 )
                 .on_hover_text("Proportional gain of each slider's position loop");
                 ui.label("K_d (N·s/m)");
                 ui.add(
-                    egui::DragValue::new(&mut session.state.simulate.kd_ns_per_m)
+                    egui::DragValue::new(&mut self.settings.kd_ns_per_m)
                         .range(0.0..=1e5)
                         .speed(0.1),
                 )
@@ -441,7 +445,7 @@ impl SimulatePanel {
             ui.label("speed");
             let changed = ui
                 .add(
-                    egui::Slider::new(&mut session.state.simulate.speed, 0.01..=1.0)
+                    egui::Slider::new(&mut self.settings.speed, 0.01..=1.0)
                         .logarithmic(true)
                         .suffix(" × real time"),
                 )
@@ -451,16 +455,14 @@ impl SimulatePanel {
                 )
                 .changed();
             if changed && let Some(job) = &self.job {
-                let _ = job
-                    .commands
-                    .send(Command::Speed(session.state.simulate.speed));
+                let _ = job.commands.send(Command::Speed(self.settings.speed));
             }
         });
         ui.horizontal(|ui| {
             ui.label("load");
             let changed = ui
                 .add(
-                    egui::DragValue::new(&mut session.state.simulate.load_n)
+                    egui::DragValue::new(&mut self.settings.load_n)
                         .range(-50.0..=50.0)
                         .speed(0.01)
                         .suffix(" N"),
@@ -472,12 +474,12 @@ impl SimulatePanel {
                 )
                 .changed();
             if changed {
-                self.set_load(session.state.simulate.load_n);
+                self.set_load(self.settings.load_n);
             }
             // The step's rise time lives on this row: at 1024 × 640 the step row is full.
             ui.label("step rise");
             ui.add(
-                egui::DragValue::new(&mut session.state.simulate.rise_ms)
+                egui::DragValue::new(&mut self.settings.rise_ms)
                     .range(0.0..=1000.0)
                     .speed(0.5)
                     .suffix(" ms"),
@@ -508,7 +510,7 @@ impl SimulatePanel {
             ui.horizontal(|ui| {
                 ui.label("step");
                 ui.add(
-                    egui::DragValue::new(&mut session.state.simulate.step_mm)
+                    egui::DragValue::new(&mut self.settings.step_mm)
                         .range(-20.0..=20.0)
                         .speed(0.05)
                         .suffix(" mm"),
@@ -527,8 +529,8 @@ impl SimulatePanel {
                     {
                         self.step(
                             leg,
-                            session.state.simulate.step_mm * 1e-3,
-                            session.state.simulate.rise_ms * 1e-3,
+                            self.settings.step_mm * 1e-3,
+                            self.settings.rise_ms * 1e-3,
                         );
                     }
                 }
@@ -540,7 +542,7 @@ impl SimulatePanel {
                     for leg in 0..3 {
                         let back = -self.offsets_m[leg];
                         if back != 0.0 {
-                            self.step(leg, back, session.state.simulate.rise_ms * 1e-3);
+                            self.step(leg, back, self.settings.rise_ms * 1e-3);
                         }
                     }
                 }

@@ -3,7 +3,7 @@
 
 use eframe::egui;
 
-use crate::ui::session::Session;
+use crate::ui::state::Settings;
 use crate::ui::state::Theme;
 use prsviz_render::Camera;
 
@@ -35,17 +35,17 @@ pub struct ViewPanel {
 impl ViewPanel {
     /// Sets the folder pictures go to, as the field does: it must be an existing folder; it is
     /// kept absolute. On an error the folder in force stays and the error says why.
-    pub fn set_folder(&mut self, session: &mut Session, typed: &str) {
+    pub fn set_folder(&mut self, settings: &mut Settings, typed: &str) {
         let path = std::path::Path::new(typed.trim());
         let absolute = if path.is_absolute() {
             path.to_path_buf()
         } else {
-            session.output_dir().join(path)
+            settings.output_dir().join(path)
         };
         match std::fs::metadata(&absolute) {
             Ok(m) if m.is_dir() => {
                 let shown = absolute.display().to_string();
-                session.state.output_dir = Some(shown.clone());
+                settings.output_dir = Some(shown.clone());
                 self.folder = Some(shown);
                 self.error = None;
             }
@@ -59,14 +59,14 @@ impl ViewPanel {
         self.error.as_deref()
     }
 
-    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) -> Option<ViewAction> {
-        let action = controls(ui, session);
+    pub fn ui(&mut self, ui: &mut egui::Ui, settings: &mut Settings) -> Option<ViewAction> {
+        let action = controls(ui, settings);
         // The folder the pictures go to, absolute, and a field to change it; the line under it
         // is always there (the error, or what the folder is for), so nothing moves.
         let mut typed = self
             .folder
             .clone()
-            .unwrap_or_else(|| session.output_dir().display().to_string());
+            .unwrap_or_else(|| settings.output_dir().display().to_string());
         ui.horizontal(|ui| {
             ui.label("pictures to");
             let edit = ui.add(
@@ -78,7 +78,7 @@ impl ViewPanel {
                 self.folder = Some(typed.clone());
             }
             if edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
-                self.set_folder(session, &typed);
+                self.set_folder(settings, &typed);
             }
             edit.on_hover_text(
                 "The folder `save window` and `render this view` write to (Enter sets it)",
@@ -94,12 +94,12 @@ impl ViewPanel {
     }
 }
 
-fn controls(ui: &mut egui::Ui, session: &mut Session) -> Option<ViewAction> {
+fn controls(ui: &mut egui::Ui, settings: &mut Settings) -> Option<ViewAction> {
     ui.horizontal_wrapped(|ui| {
         for (name, az, el) in VIEWS {
             if ui.button(name).clicked() {
-                let orthographic = session.state.camera.orthographic;
-                session.state.camera = Camera {
+                let orthographic = settings.camera.orthographic;
+                settings.camera = Camera {
                     azimuth_deg: az,
                     elevation_deg: el,
                     orthographic,
@@ -109,11 +109,11 @@ fn controls(ui: &mut egui::Ui, session: &mut Session) -> Option<ViewAction> {
         }
     });
     ui.horizontal(|ui| {
-        ui.checkbox(&mut session.state.camera.orthographic, "orthographic (O)")
+        ui.checkbox(&mut settings.camera.orthographic, "orthographic (O)")
             .on_hover_text("Parallel projection: sizes do not shrink with distance");
         ui.separator();
-        ui.selectable_value(&mut session.state.theme, Theme::Dark, "dark");
-        ui.selectable_value(&mut session.state.theme, Theme::Light, "light");
+        ui.selectable_value(&mut settings.theme, Theme::Dark, "dark");
+        ui.selectable_value(&mut settings.theme, Theme::Light, "light");
     });
     let mut action = None;
     ui.horizontal(|ui| {

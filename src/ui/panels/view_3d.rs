@@ -8,6 +8,7 @@ use eframe::egui_wgpu::{self, wgpu};
 use super::leg_colour;
 use crate::ui::paint::{self, WindowPipelines};
 use crate::ui::session::Session;
+use crate::ui::state::Settings;
 use prsviz_render::frames::{self, Frame, FrameStyle};
 use prsviz_render::overlay::{ColourBarLayout, OverlayInfo};
 use prsviz_render::scene::Scene;
@@ -91,6 +92,7 @@ impl View3d {
         frame: &eframe::Frame,
         session: &mut Session,
         colormap: &IciColormap,
+        settings: &mut Settings,
     ) {
         let (mut px, antialiasing) = self.resolution(ui, session.is_moving());
         // A layout that breathes by a pixel (a panel edge rounding one way, then the other)
@@ -112,8 +114,8 @@ impl View3d {
         let shows = Shows {
             generation: session.view().generation,
             mechanism: session.mechanism_version(),
-            ghost: ghost(session).map(|_| session.design_a_version()),
-            camera: session.state.camera,
+            ghost: ghost(session, settings.ghost).map(|_| session.design_a_version()),
+            camera: settings.camera,
             size: px,
             antialiasing,
         };
@@ -122,7 +124,7 @@ impl View3d {
             height: px.1,
             camera: shows.camera,
             colormap: *colormap,
-            ghost: ghost(session),
+            ghost: ghost(session, settings.ghost),
             ..Default::default()
         };
         let compose = || {
@@ -168,10 +170,10 @@ impl View3d {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
         ui.painter()
             .add(paint::show_view(rect, shown.bind_group.clone()));
-        steer(ui, &response, &mut session.state.camera, &shown.scene);
+        steer(ui, &response, &mut settings.camera, &shown.scene);
         let painter = ui.painter_at(response.rect);
         leg_numbers(&painter, response.rect, px, &shown.info);
-        axis_triad(&painter, response.rect, &session.state.camera);
+        axis_triad(&painter, response.rect, &settings.camera);
         colour_bar(&painter, response.rect, colormap, &shown.info);
         warnings(&painter, response.rect, &session.view().warnings);
         // A view drawn cheap while the pose moved is drawn again in full once it rests: one
@@ -190,14 +192,15 @@ impl View3d {
         frame: &eframe::Frame,
         session: &Session,
         colormap: &IciColormap,
+        settings: &Settings,
     ) -> anyhow::Result<Frame> {
         let (Some(rs), Some(renderer)) = (frame.wgpu_render_state(), self.renderer.as_mut()) else {
             anyhow::bail!("the window has no wgpu renderer");
         };
         let style = FrameStyle {
-            camera: session.state.camera,
+            camera: settings.camera,
             colormap: *colormap,
-            ghost: ghost(session),
+            ghost: ghost(session, settings.ghost),
             ..Default::default()
         };
         let view = session.view();
@@ -218,9 +221,12 @@ impl View3d {
     }
 }
 
-/// The design drawn as a ghost: A, when one is pinned and the ghost is on.
-pub fn ghost(session: &Session) -> Option<std::sync::Arc<prsviz_core::model::Mechanism>> {
-    session.design_a_shared().filter(|_| session.state.ghost)
+/// The design drawn as a ghost: A, when one is pinned and the ghost is on (`shown`).
+pub fn ghost(
+    session: &Session,
+    shown: bool,
+) -> Option<std::sync::Arc<prsviz_core::model::Mechanism>> {
+    session.design_a_shared().filter(|_| shown)
 }
 
 /// Orbit with the left button; pan with the middle button or shift + left; zoom with the wheel

@@ -18,6 +18,9 @@ use super::smooth::{self, LocalPolynomial};
 use crate::export::ExportRecord;
 use crate::model::forward::{ForwardOptions, forward_kinematics};
 use crate::model::{Kinematics, Mechanism, invert_jacobian};
+use crate::trajectory::TrajectoryFile;
+use crate::trajectory::file::Coordinate;
+use crate::trajectory::keyframes::{Interpolation, Keyframes};
 
 /// How a run is replayed.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -127,6 +130,93 @@ impl Replay {
         origin: &str,
     ) -> Result<String, ReplayError> {
         use std::fmt::Write;
+        let MotionKeys {
+            t0,
+            duration_secs,
+            keys,
+        } = self.motion_keys(mech, motion, origin)?;
+        let rows = &self.rows;
+        let mut s = String::new();
+        let _ = match motion {
+            Motion::Measured => writeln!(
+                s,
+                "# A measured run as a trajectory, written by prsviz replay from {origin}: the pose of\n\
+                 # the smoothed travels (smoothing window {:.4} s) as cubic keyframes, t from the run's\n\
+                 # first sample (t = {t0} s in the run).",
+                self.window_secs
+            ),
+            Motion::Commanded => writeln!(
+                s,
+                "# A measured run's commanded motion as a trajectory, written by prsviz replay from\n\
+                 # {origin}: the pose of the commanded travels as cubic keyframes, t from the run's\n\
+                 # first sample (t = {t0} s in the run)."
+            ),
+        };
+        let _ = writeln!(s, "name = {:?}", name);
+        let _ = writeln!(
+            s,
+            "description = {:?}",
+            motion.description(origin, rows.len(), keys.len())
+        );
+        let _ = writeln!(s, "duration = {:?}", duration_secs);
+        let _ = writeln!(s, "samples = {}", rows.len().min(100_000));
+        for (c, coordinate) in ["alpha", "beta", "z"].iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "\n[{coordinate}]\ninterpolation = \"cubic\"\nkeyframes = ["
+            );
+            for (t, v) in &keys {
+                let _ = writeln!(s, "  [{t:?}, {:?}],", v[c]);
+            }
+            let _ = writeln!(s, "]");
+        }
+        Ok(s)
+    }
+
+    /// The same motion as [`Replay::to_trajectory_toml`] writes, as the trajectory that file
+    /// loads as (the same keyframes, the same name, description, duration and samples), without
+    /// a text in between: what the window plays.
+    pub fn to_trajectory(
+        &self,
+        mech: &Mechanism,
+        motion: Motion,
+        name: &str,
+        origin: &str,
+    ) -> Result<TrajectoryFile, ReplayError> {
+        let MotionKeys {
+            duration_secs,
+            keys,
+            ..
+        } = self.motion_keys(mech, motion, origin)?;
+        let coordinate = |c: usize| {
+            let points: Vec<(f64, f64)> = keys.iter().map(|(t, v)| (*t, v[c])).collect();
+            Keyframes::new(&points, Interpolation::Cubic)
+                .map(Coordinate::Keyframes)
+                .map_err(|e| ReplayError::Model {
+                    place: origin.into(),
+                    t_secs: 0.0,
+                    message: format!("the keyframes of the measured motion: {e}"),
+                })
+        };
+        Ok(TrajectoryFile {
+            name: name.to_owned(),
+            description: motion.description(origin, self.rows.len(), keys.len()),
+            duration_secs,
+            samples: Some(self.rows.len().min(100_000) as u64),
+            fps: None,
+            alpha: coordinate(0)?,
+            beta: coordinate(1)?,
+            z: coordinate(2)?,
+        })
+    }
+
+    /// The keyframes of a motion: (t from the run's first sample, [α, β, z]).
+    fn motion_keys(
+        &self,
+        mech: &Mechanism,
+        motion: Motion,
+        origin: &str,
+    ) -> Result<MotionKeys, ReplayError> {
         let rows = &self.rows;
         let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
             return Err(ReplayError::Model {
@@ -181,47 +271,20 @@ impl Replay {
             .pose;
             keys.push((t - t0, [pose.alpha_rad, pose.beta_rad, pose.z_m]));
         }
-        let mut s = String::new();
-        let _ = match motion {
-            Motion::Measured => writeln!(
-                s,
-                "# A measured run as a trajectory, written by prsviz replay from {origin}: the pose of\n\
-                 # the smoothed travels (smoothing window {:.4} s) as cubic keyframes, t from the run's\n\
-                 # first sample (t = {t0} s in the run).",
-                self.window_secs
-            ),
-            Motion::Commanded => writeln!(
-                s,
-                "# A measured run's commanded motion as a trajectory, written by prsviz replay from\n\
-                 # {origin}: the pose of the commanded travels as cubic keyframes, t from the run's\n\
-                 # first sample (t = {t0} s in the run)."
-            ),
-        };
-        let _ = writeln!(s, "name = {:?}", name);
-        let _ = writeln!(
-            s,
-            "description = {:?}",
-            format!(
-                "{} {origin}: {} samples, {} keyframes",
-                motion.what(),
-                rows.len(),
-                keys.len()
-            )
-        );
-        let _ = writeln!(s, "duration = {:?}", t1 - t0);
-        let _ = writeln!(s, "samples = {}", rows.len().min(100_000));
-        for (c, coordinate) in ["alpha", "beta", "z"].iter().enumerate() {
-            let _ = writeln!(
-                s,
-                "\n[{coordinate}]\ninterpolation = \"cubic\"\nkeyframes = ["
-            );
-            for (t, v) in &keys {
-                let _ = writeln!(s, "  [{t:?}, {:?}],", v[c]);
-            }
-            let _ = writeln!(s, "]");
-        }
-        Ok(s)
+        Ok(MotionKeys {
+            t0,
+            duration_secs: t1 - t0,
+            keys,
+        })
     }
+}
+
+/// The keyframes of a run's motion, and its span.
+struct MotionKeys {
+    /// The run's first sample time (s), from which the keyframes' times count.
+    t0: f64,
+    duration_secs: f64,
+    keys: Vec<(f64, [f64; 3])>,
 }
 
 /// Which motion of a run [`Replay::to_trajectory_toml`] writes.
@@ -239,6 +302,14 @@ impl Motion {
             Motion::Measured => "measured run",
             Motion::Commanded => "commanded motion of",
         }
+    }
+
+    /// The trajectory's description: what it is of, its samples and keyframes.
+    fn description(self, origin: &str, samples: usize, keyframes: usize) -> String {
+        format!(
+            "{} {origin}: {samples} samples, {keyframes} keyframes",
+            self.what()
+        )
     }
 }
 

@@ -8,7 +8,7 @@
 //! is known (ż lifts every body rigidly), so only the α and β columns are formed, and nothing but
 //! h depends on z; with inclined rails the z column is formed too (a second compilation of the
 //! same pass, chosen per mechanism).
-//! `tests/integration/batch.rs` checks it against `StaticAnalysis` at random tilts to 1e-12 relative.
+//! `crates/prsviz-core/tests/formulas/batch.rs` checks it against `StaticAnalysis` at random tilts to 1e-12 relative.
 //!
 //! Every lane operation is a plain loop over [`LANES`] values, which the compiler turns into
 //! vector instructions; `atan2` and `exp_m1` run after it, lane by lane. On x86-64 with AVX2 and FMA the loop is compiled a second time for them and

@@ -234,6 +234,72 @@ impl Mechanism {
         &self.legs
     }
 
+    /// Whether `other` is the same design: every number a mechanism file holds (geometry, rail
+    /// ends, masses, inertias, stiffness, friction, gravity) equal to within `relative` of the
+    /// larger, the name and description aside. The window uses it to tell a design dragged away
+    /// and back (1e-12: what the rounding of a derived home height leaves) from an edit.
+    pub fn same_design(&self, other: &Mechanism, relative: f64) -> bool {
+        let (a, b) = (self.design_numbers(), other.design_numbers());
+        a.len() == b.len()
+            && a.iter().zip(&b).all(|(x, y)| match (x, y) {
+                (Some(x), Some(y)) => x == y || (x - y).abs() <= relative * x.abs().max(y.abs()),
+                (None, None) => true,
+                _ => false,
+            })
+    }
+
+    /// Every number of the design, in a fixed order (`None`: an optional field not given).
+    fn design_numbers(&self) -> Vec<Option<f64>> {
+        // Named field by field (no `..`): a field added to the mechanism must be added here.
+        let Mechanism {
+            name: _,
+            description: _,
+            geometry,
+            platform,
+            link,
+            slider_mass_kg,
+            actuator_stiffness_n_per_m,
+            slider_friction,
+            gravity_mps2,
+            legs: _,
+        } = self;
+        let Geometry {
+            base_radius_m,
+            platform_radius_m,
+            link_length_m,
+            home_z_m,
+            rail_min_m,
+            rail_max_m,
+            rail_inclination_deg,
+        } = geometry;
+        let SliderFriction {
+            coulomb_n,
+            viscous_n_s_per_m,
+            smoothing_mps,
+        } = slider_friction;
+        let mut v: Vec<Option<f64>> = [
+            *base_radius_m,
+            *platform_radius_m,
+            *link_length_m,
+            *home_z_m,
+            *rail_inclination_deg,
+            platform.mass_kg,
+            link.mass_kg,
+            *slider_mass_kg,
+            *coulomb_n,
+            *viscous_n_s_per_m,
+            *smoothing_mps,
+        ]
+        .into_iter()
+        .map(Some)
+        .collect();
+        v.extend([*rail_min_m, *rail_max_m, *actuator_stiffness_n_per_m]);
+        v.extend(platform.inertia_kgm2.iter().map(|x| Some(*x)));
+        v.extend(link.inertia_kgm2.iter().map(|x| Some(*x)));
+        v.extend(gravity_mps2.iter().map(|x| Some(*x)));
+        v
+    }
+
     /// Total moving mass m_p + 3 m_l + 3 m_b.
     pub fn total_mass_kg(&self) -> f64 {
         self.platform.mass_kg + 3.0 * (self.link.mass_kg + self.slider_mass_kg)
@@ -883,5 +949,47 @@ impl fmt::Display for Inertia<'_> {
             write!(f, "{sep}[{}, {}, {}]", m[(i, 0)], m[(i, 1)], m[(i, 2)])?;
         }
         write!(f, "]")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The same design through its file, and to the rounding of a derived value; a different
+    /// one for any number moved beyond it, an optional field given or not, the name aside.
+    #[test]
+    fn same_design_compares_every_number_and_nothing_else() {
+        let paper = Mechanism::paper();
+        let again = Mechanism::from_toml_str(&paper.to_toml(), "again").unwrap();
+        assert!(paper.same_design(&again, 0.0));
+        let mut renamed = paper.clone();
+        renamed.name = "another".into();
+        renamed.description = "words".into();
+        assert!(paper.same_design(&renamed, 0.0));
+        let nudge = |f: &dyn Fn(&mut Mechanism)| {
+            let mut m = paper.clone();
+            f(&mut m);
+            m
+        };
+        let rounded = nudge(&|m| m.geometry.home_z_m *= 1.0 + 4e-16);
+        assert!(paper.same_design(&rounded, 1e-12) && !paper.same_design(&rounded, 0.0));
+        for (what, other) in [
+            ("home z", nudge(&|m| m.geometry.home_z_m *= 1.0 + 1e-9)),
+            ("θ", nudge(&|m| m.geometry.rail_inclination_deg = 89.0)),
+            ("rail end", nudge(&|m| m.geometry.rail_max_m = Some(0.07))),
+            ("I_p", nudge(&|m| m.platform.inertia_kgm2[(1, 1)] *= 2.0)),
+            ("I_l", nudge(&|m| m.link.inertia_kgm2[(0, 0)] *= 2.0)),
+            ("slider", nudge(&|m| m.slider_mass_kg *= 2.0)),
+            ("friction", nudge(&|m| m.slider_friction.coulomb_n = 0.1)),
+            (
+                "stiffness",
+                nudge(&|m| m.actuator_stiffness_n_per_m = Some(1e5)),
+            ),
+            ("gravity", nudge(&|m| m.gravity_mps2.z = -9.80665)),
+        ] {
+            assert!(!paper.same_design(&other, 1e-12), "{what}");
+            assert!(!other.same_design(&paper, 1e-12), "{what}");
+        }
     }
 }

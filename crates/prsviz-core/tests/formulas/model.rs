@@ -14,7 +14,7 @@ use prsviz_core::model::{
 
 /// The paper's mechanism without its rail ends: these checks range over poses beyond them
 /// (±25° tilt, ±50 mm heave), where the mathematics holds all the same. The rail ends have their
-/// own tests (`tests/integration/mechanism.rs`, `tests/integration/cli.rs`).
+/// own tests (`crates/prsviz-core/tests/formulas/mechanism.rs`, `tests/integration/cli.rs`).
 fn paper() -> Mechanism {
     let mut m = Mechanism::paper();
     m.geometry.rail_min_m = None;

@@ -1,4 +1,4 @@
-//! Inclined rails (docs/inclined-rails.md): every check of `tests/integration/model.rs` that the vertical
+//! Inclined rails (docs/inclined-rails.md): every check of `crates/prsviz-core/tests/formulas/model.rs` that the vertical
 //! model passes, at rails leaning by θ ≠ 90°, each computing the same thing two ways; and θ = 90°
 //! against the vertical model.
 
@@ -142,11 +142,11 @@ proptest! {
 }
 
 // The dynamics checks (virtual work against Lagrange, M against the kinetic energy, the power
-// balance) run over vertical and inclined rails alike in tests/integration/model.rs.
+// balance) run over vertical and inclined rails alike in crates/prsviz-core/tests/formulas/model.rs.
 
 /// Link and slider velocities and accelerations against differences of positions: with rails
 /// leaning, the links turn as z changes (the z column of W_i), which the vertical check cannot
-/// see. Bounds as in tests/integration/model.rs.
+/// see. Bounds as in crates/prsviz-core/tests/formulas/model.rs.
 #[test]
 fn body_motion_matches_differences_of_positions() {
     let mech = inclined(70.0);

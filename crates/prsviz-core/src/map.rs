@@ -1,0 +1,170 @@
+//! What a workspace map shows of each (α, β) cell of a sweep ([`crate::sweep::analyse_tilts`]):
+//! the cell's class with the largest ICI where it is meaningful, the largest κ_ij, the index of
+//! a coarser grid's cell under a finer one's, and the percentile a map's colour scale saturates
+//! at. The window's map and A/B panes, the plots and the HTML page draw from these; the colours
+//! are the renderer's (`prsviz_render::palette`).
+
+use crate::model::{Mechanism, PoseClass, RailEnds};
+use crate::sweep::TiltCell;
+
+/// What one cell of a map is: the model's class ([`PoseClass`]), with the largest ICI where it
+/// is meaningful.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CellClass {
+    /// Why the ICI is not meaningful here (never [`PoseClass::Usable`]).
+    Invalid(PoseClass),
+    /// The ICI is meaningful: the largest of the three.
+    Valid(f64),
+}
+
+impl CellClass {
+    /// Classifies a cell by the model's one rule ([`PoseClass`]). With inclined rails the cell
+    /// is at one z and a slider off its rail's ends makes it unreachable; with vertical rails
+    /// the map holds for any z, so rail ends do not apply ([`RailEnds::Ignored`]).
+    pub fn of(cell: &TiltCell, mech: &Mechanism) -> Self {
+        let class = if mech.geometry.rails_vertical() {
+            cell.class(mech, RailEnds::Ignored)
+        } else {
+            cell.class_at(mech, cell.result.z_m)
+        };
+        match class {
+            PoseClass::Usable => {
+                let ici = cell.result.ici;
+                CellClass::Valid(ici[0].max(ici[1]).max(ici[2]))
+            }
+            other => CellClass::Invalid(other),
+        }
+    }
+
+    /// The largest ICI, where it is meaningful.
+    pub fn ici(self) -> Option<f64> {
+        match self {
+            CellClass::Valid(ici) => Some(ici),
+            CellClass::Invalid(_) => None,
+        }
+    }
+
+    /// Whether the cell has a joint-space inertia M_g and a controllable pose: where κ and the
+    /// crosstalk have values. They need no diagonal dominance (the ICI does), so a cell where
+    /// some M_i ≤ 0, or J is near-singular, has them too.
+    pub fn has_coupling(self) -> bool {
+        matches!(
+            self,
+            CellClass::Valid(_)
+                | CellClass::Invalid(PoseClass::NotDominant)
+                | CellClass::Invalid(PoseClass::NearSingular)
+        )
+    }
+}
+
+/// The largest off-diagonal κ_ij = |M_g(i,j)| / M_g(j,j) of a cell's M_g, given as its upper
+/// triangle `[m11, m12, m13, m22, m23, m33]` (as [`crate::model::batch::TiltResult`] holds it).
+pub fn largest_kappa(joint_mass_kg: &[f64; 6]) -> f64 {
+    let m = joint_mass_kg;
+    let full = nalgebra::Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]);
+    crate::crosstalk::map::off_diagonal(&crate::crosstalk::kappa(&full)).fold(0.0, f64::max)
+}
+
+/// The index, on an axis of `coarse` points, nearest to index `fine` of an axis of `fine_count`
+/// points over the same span (both axes include both ends): how a finer map reads a coarser
+/// one's cell (the window's 2° crosstalk map under its 1° ICI map).
+pub fn nearest_index(fine: usize, fine_count: usize, coarse: usize) -> usize {
+    if fine_count < 2 || coarse < 2 {
+        return 0;
+    }
+    let at = fine as f64 * (coarse - 1) as f64 / (fine_count - 1) as f64;
+    (at.round() as usize).min(coarse - 1)
+}
+
+/// The `fraction` percentile of `values` by the nearest rank (the smallest value that at least
+/// that fraction of the values do not exceed); `None` when there are none. NaNs are left out.
+/// A map's colours saturate at its 95th percentile, so that the few cells by a singularity
+/// (where the ICI, the crosstalk and the A/B difference run up without bound) do not wash the
+/// rest out.
+pub fn percentile(values: impl IntoIterator<Item = f64>, fraction: f64) -> Option<f64> {
+    let mut v: Vec<f64> = values.into_iter().filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let rank = (fraction.clamp(0.0, 1.0) * v.len() as f64).ceil() as usize;
+    Some(v[rank.clamp(1, v.len()) - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{AnalysisOptions, Pose, StaticAnalysis};
+    use crate::sweep::{Axis, analyse_tilts};
+
+    /// A sweep's cell class is the pose's own analysis: usable cells carry the largest ICI of
+    /// `StaticAnalysis` at that pose, and κ is that of its M_g.
+    #[test]
+    fn a_cell_is_classified_as_its_pose_is_analysed() {
+        let mech = Mechanism::paper();
+        let axis = Axis {
+            start: -0.9,
+            stop: 0.9,
+            count: 13,
+        };
+        let z = mech.geometry.home_z_m;
+        let cells = analyse_tilts(&mech, &axis, &axis, z, &AnalysisOptions::default());
+        let mut classes = [0usize; 2];
+        for cell in &cells {
+            let pose = Pose::new(cell.alpha_rad, cell.beta_rad, z);
+            let class = CellClass::of(cell, &mech);
+            match StaticAnalysis::at(&mech, pose, &AnalysisOptions::default()) {
+                Ok(a)
+                    if PoseClass::of(
+                        &mech,
+                        &AnalysisOptions::default(),
+                        true,
+                        RailEnds::Ignored,
+                        a.coupling.det_j,
+                        a.coupling.dominance_kg,
+                    )
+                    .is_usable() =>
+                {
+                    let ici = a.coupling.ici.iter().copied().fold(0.0, f64::max);
+                    let got = class.ici().expect("a usable cell");
+                    assert!((got - ici).abs() < 1e-12, "{pose:?}: {got} vs {ici}");
+                    let k = largest_kappa(&cell.result.joint_mass_kg);
+                    let want = crate::crosstalk::map::off_diagonal(&crate::crosstalk::kappa(
+                        &a.joint_mass,
+                    ))
+                    .fold(0.0, f64::max);
+                    assert!((k - want).abs() < 1e-12, "{pose:?}: κ {k} vs {want}");
+                    assert!(class.has_coupling());
+                    classes[0] += 1;
+                }
+                _ => {
+                    assert!(class.ici().is_none(), "{pose:?}: {class:?}");
+                    classes[1] += 1;
+                }
+            }
+        }
+        // Both kinds occur over ±52°.
+        assert!(classes[0] > 0 && classes[1] > 0, "{classes:?}");
+    }
+
+    #[test]
+    fn nearest_index_maps_ends_to_ends_and_rounds_between() {
+        // 121 one-degree cells over a 61-cell, two-degree grid.
+        assert_eq!(nearest_index(0, 121, 61), 0);
+        assert_eq!(nearest_index(120, 121, 61), 60);
+        assert_eq!(nearest_index(60, 121, 61), 30);
+        assert_eq!(nearest_index(3, 121, 61), 2); // 1.5 rounds away from zero
+        assert_eq!(nearest_index(5, 1, 61), 0);
+    }
+
+    #[test]
+    fn percentile_is_the_nearest_rank() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(percentile(v.iter().copied(), 0.95), Some(95.0));
+        assert_eq!(percentile(v.iter().copied(), 1.0), Some(100.0));
+        assert_eq!(percentile(v.iter().copied(), 0.0), Some(1.0));
+        assert_eq!(percentile([3.0, f64::NAN, 1.0, 2.0], 0.5), Some(2.0));
+        assert_eq!(percentile([], 0.95), None);
+        assert_eq!(percentile([7.0], 0.95), Some(7.0));
+    }
+}
