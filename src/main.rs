@@ -9,12 +9,15 @@ use prsviz_core::interrupt;
 /// SIGINT and SIGTERM raise the library's stop flag, which the work loops poll; a command that
 /// has not stopped [`interrupt::GRACE`] later (one that does not poll, or is blocked writing to
 /// ffmpeg) has its child processes killed and its temporary files removed, and exits 130 here.
+/// `PRSVIZ_SIGNAL_GRACE_SECS` sets another grace: the tests give minutes, so that a loaded
+/// machine's slow step is not taken for a command that does not stop.
 fn install_signal_handler() -> Result<(), ctrlc::Error> {
-    ctrlc::set_handler(|| {
+    let grace = signal_grace();
+    ctrlc::set_handler(move || {
         if interrupt::request() {
             return;
         }
-        std::thread::sleep(interrupt::GRACE);
+        std::thread::sleep(grace);
         for pid in interrupt::child_processes() {
             if let Ok(pid) = libc::pid_t::try_from(pid) {
                 // SAFETY: kill(2) with a process id and a signal number has no memory effects.
@@ -25,6 +28,26 @@ fn install_signal_handler() -> Result<(), ctrlc::Error> {
         eprintln!("error: interrupted; no partial file was left behind");
         std::process::exit(i32::from(interrupt::EXIT_CODE));
     })
+}
+
+/// The grace a command has to stop after a signal: `PRSVIZ_SIGNAL_GRACE_SECS` if it is set to a
+/// number of seconds (0 to a day), else [`interrupt::GRACE`]; another value is named in a
+/// warning and the default kept.
+fn signal_grace() -> std::time::Duration {
+    let Some(text) = std::env::var_os("PRSVIZ_SIGNAL_GRACE_SECS") else {
+        return interrupt::GRACE;
+    };
+    match text.to_str().and_then(|t| t.trim().parse::<f64>().ok()) {
+        Some(secs) if (0.0..=86_400.0).contains(&secs) => std::time::Duration::from_secs_f64(secs),
+        _ => {
+            eprintln!(
+                "warning: PRSVIZ_SIGNAL_GRACE_SECS = {text:?} is not a number of seconds from 0 \
+                 to 86400; the grace after a signal stays {} s",
+                interrupt::GRACE.as_secs_f64()
+            );
+            interrupt::GRACE
+        }
+    }
 }
 
 fn main() -> ExitCode {

@@ -9,19 +9,23 @@ use prsviz_core::trajectory::TrajectoryFile;
 use prsviz_render::IciColormap;
 use prsviz_render::frames::{self, FrameStyle};
 
+use super::context::{Action, Panel, PanelContext};
 use super::format::field_number;
 use super::frame_history::FrameTimes;
 use super::paint;
 use super::panels::compare::ComparePanel;
 use super::panels::design::DesignPanel;
+use super::panels::help;
 use super::panels::map::WorkspaceMap;
 use super::panels::mechanism::MechanismPanel;
 use super::panels::playback::PlaybackPanel;
-use super::panels::playback::{self, TIMELINE_HEIGHT};
+use super::panels::playback::{TIMELINE_HEIGHT, TimelinePanel};
+use super::panels::plots::PlotsPanel;
+use super::panels::pose::PosePanel;
+use super::panels::readouts::{JointMassPanel, ReadoutsPanel};
 use super::panels::simulate::SimulatePanel;
-use super::panels::view::{ViewAction, ViewPanel};
+use super::panels::view::ViewPanel;
 use super::panels::view_3d::View3d;
-use super::panels::{help, plots, pose, readouts};
 use super::session::MechanismSource;
 use super::session::Session;
 use super::state::{InspectorTab, PanelMemory, Settings, State, Theme};
@@ -74,6 +78,8 @@ pub struct PrsvizApp {
     waker: super::workers::Waker,
     /// How the window shows the model: camera, theme, layout, the inspector's tab, … .
     settings: Settings,
+    /// What the panels asked this frame, applied after it.
+    actions: Vec<Action>,
     /// Messages from the threads that write window pictures.
     saved: (
         std::sync::mpsc::Sender<String>,
@@ -229,6 +235,7 @@ impl PrsvizApp {
             saved: std::sync::mpsc::channel(),
             waker,
             settings,
+            actions: Vec::new(),
         };
         if unreadable {
             app.session.warn(
@@ -347,56 +354,87 @@ impl PrsvizApp {
         self.session.pose()
     }
 
-    /// The control panel (public so tests can show it alone).
+    /// The control panel (public so tests can show it alone), and what it asked.
     pub fn panel(&mut self, ui: &mut egui::Ui) {
         self.panel_with(ui, None);
+        self.apply_actions(ui.ctx(), None);
     }
 
     /// The inspector: the pose on top, always in view; below it, in a scrolling column, the
     /// trajectory's source, simulate mode's controls, the readouts, the mechanism, the design
     /// and the view. Play, pause and time are in the timeline at the bottom of the window.
     fn panel_with(&mut self, ui: &mut egui::Ui, frame: Option<&eframe::Frame>) {
+        let gains = self.simulate.gains();
+        let Self {
+            session,
+            settings,
+            colormap,
+            actions,
+            playback,
+            mechanism_panel,
+            design,
+            simulate,
+            view_panel,
+            ..
+        } = self;
+        let mut cx = PanelContext::new(session, settings, colormap, gains, frame, actions);
         // Always in view: the pose and what it gives (the playback is the timeline's). The
         // rest is one tab at a time, so that at 1024×640 every control is a click away and
         // never below the fold.
-        section(ui, "Pose", true, |ui| pose::ui(ui, &mut self.session));
-        section(ui, "Readouts", true, |ui| readouts::ui(ui, &self.session));
+        section(ui, "Pose", true, |ui| PosePanel.ui(ui, &mut cx));
+        section(ui, "Readouts", true, |ui| ReadoutsPanel.ui(ui, &mut cx));
         section(ui, "M_g = J⁻ᵀ M J⁻¹ (kg)", false, |ui| {
-            readouts::joint_mass(ui, &self.session)
+            JointMassPanel.ui(ui, &mut cx)
         });
         ui.separator();
-        let tab = &mut self.settings.inspector_tab;
+        // The tab clicked shows at once; the app remembers it after the frame.
+        let mut tab = cx.settings.inspector_tab;
         ui.horizontal(|ui| {
             for t in InspectorTab::ALL {
-                ui.selectable_value(tab, t, t.name())
+                ui.selectable_value(&mut tab, t, t.name())
                     .on_hover_text(t.help());
             }
         });
-        let tab = *tab;
-        let mut action = None;
+        if tab != cx.settings.inspector_tab {
+            cx.act(Action::SetInspectorTab(tab));
+        }
         egui::ScrollArea::vertical()
             .auto_shrink([false, false])
-            .show(ui, |ui| {
-                match tab {
-                    InspectorTab::Trajectory => self.playback.ui(ui, &mut self.session),
-                    InspectorTab::Design => {
-                        // The mechanism the design starts from, then the design's own fields.
-                        self.mechanism_panel.ui(ui, &mut self.session);
-                        ui.separator();
-                        self.design.ui(ui, &mut self.session, &mut self.settings);
-                    }
-                    InspectorTab::Simulate => self.simulate.ui(ui, &mut self.session),
-                    InspectorTab::View => action = self.view_panel.ui(ui, &mut self.settings),
+            .show(ui, |ui| match tab {
+                InspectorTab::Trajectory => playback.ui(ui, &mut cx),
+                InspectorTab::Design => {
+                    // The mechanism the design starts from, then the design's own fields.
+                    mechanism_panel.ui(ui, &mut cx);
+                    ui.separator();
+                    design.ui(ui, &mut cx);
                 }
+                InspectorTab::Simulate => simulate.ui(ui, &mut cx),
+                InspectorTab::View => view_panel.ui(ui, &mut cx),
             });
-        match (action, frame) {
-            (Some(ViewAction::WindowShot), _) => self.save_window(ui.ctx()),
-            (Some(ViewAction::RenderStill), Some(frame)) => self.render_still(frame),
-            (Some(ViewAction::RenderStill), None) => {
-                self.session.warn("render this view: no window");
-            }
-            (None, _) => {}
+    }
+
+    /// Applies what the panels asked this frame, in order; a frame follows to show it.
+    fn apply_actions(&mut self, ctx: &egui::Context, frame: Option<&eframe::Frame>) {
+        if self.actions.is_empty() {
+            return;
         }
+        for action in std::mem::take(&mut self.actions) {
+            match action {
+                Action::SetCamera(camera) => self.settings.camera = camera,
+                Action::SetTheme(theme) => self.settings.theme = theme,
+                Action::SetGhost(ghost) => self.settings.ghost = ghost,
+                Action::SetOutputDir(dir) => self.settings.output_dir = Some(dir),
+                Action::SetPlotTab(tab) => self.settings.plot_tab = tab,
+                Action::SetInspectorTab(tab) => self.settings.inspector_tab = tab,
+                Action::ShowPane(pane) => self.settings.layout.show(pane),
+                Action::WindowShot => self.save_window(ctx),
+                Action::RenderStill => match frame {
+                    Some(frame) => self.render_still(frame),
+                    None => self.session.warn("render this view: no window"),
+                },
+            }
+        }
+        ctx.request_repaint();
     }
 
     /// The menu bar: the panes (open, close, reset the layout), the theme, and help.
@@ -611,7 +649,18 @@ impl eframe::App for PrsvizApp {
             .exact_size(TIMELINE_HEIGHT)
             .resizable(false)
             .frame(frame_without_fill)
-            .show(ui, |ui| playback::timeline(ui, &mut self.session));
+            .show(ui, |ui| {
+                let gains = self.simulate.gains();
+                let mut cx = PanelContext::new(
+                    &mut self.session,
+                    &self.settings,
+                    &self.colormap,
+                    gains,
+                    Some(frame),
+                    &mut self.actions,
+                );
+                TimelinePanel.ui(ui, &mut cx)
+            });
         ui.painter()
             .set(slot, paint::fill(timeline.response.rect, panel_fill));
         let slot = ui.painter().add(egui::Shape::Noop);
@@ -626,6 +675,7 @@ impl eframe::App for PrsvizApp {
         // may read the state), and put back after.
         let mut layout =
             std::mem::replace(&mut self.settings.layout, workbench::Layout::placeholder());
+        let gains = self.simulate.gains();
         let Self {
             view_3d,
             map,
@@ -634,31 +684,33 @@ impl eframe::App for PrsvizApp {
             session,
             colormap,
             settings,
+            actions,
             ..
         } = self;
-        let gains = simulate.gains();
+        let mut cx = PanelContext::new(session, settings, colormap, gains, Some(frame), actions);
         let slot = ui.painter().add(egui::Shape::Noop);
         let central = egui::CentralPanel::no_frame().show(ui, |ui| {
             workbench::ui(&mut layout, ui, &mut |ui, pane| match pane {
                 Pane::View3d => {
-                    view_3d.ui(ui, frame, session, colormap, settings);
-                    session.log.toast_ui(ui, ui.min_rect());
+                    view_3d.ui(ui, &mut cx);
+                    cx.session.log.toast_ui(ui, ui.min_rect());
                 }
-                Pane::Map => map.ui(ui, session, colormap, &gains),
-                Pane::Plots => plots::ui(ui, session, &mut settings.plot_tab),
+                Pane::Map => map.ui(ui, &mut cx),
+                Pane::Plots => PlotsPanel.ui(ui, &mut cx),
                 Pane::Compare => {
                     egui::ScrollArea::vertical()
                         .auto_shrink([false, false])
-                        .show(ui, |ui| compare.ui(ui, session));
+                        .show(ui, |ui| compare.ui(ui, &mut cx));
                 }
                 Pane::Simulation => simulate.tracking_ui(ui),
-                Pane::Log => session.log.ui(ui),
+                Pane::Log => cx.session.log.ui(ui),
             });
         });
         ui.painter()
             .set(slot, paint::fill(central.response.rect, panel_fill));
         self.settings.layout = layout;
         help::ui(&ctx, &mut self.help_open);
+        self.apply_actions(&ctx, Some(frame));
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {

@@ -9,6 +9,7 @@
 //! `frame_history` measures. ARCHITECTURE.md says how a change flows.
 
 mod app;
+pub mod context;
 mod fonts;
 pub mod format;
 mod frame_history;

@@ -1557,8 +1557,11 @@ fn a_signal_stops_simulate_and_design_optimise_at_their_next_step() {
         (long_optimisation, "interrupted: nothing was written"),
     ] {
         for name in ["INT", "TERM"] {
+            // The backstop's grace is minutes here: the command must stop at its next step by
+            // itself, however slow a step is on a loaded machine (its 2 s default is for users).
             let child = Command::new(env!("CARGO_BIN_EXE_prsviz"))
                 .args(&args)
+                .env("PRSVIZ_SIGNAL_GRACE_SECS", HANG.as_secs().to_string())
                 .current_dir(dir.path())
                 .stderr(std::process::Stdio::piped())
                 .spawn()
@@ -1581,6 +1584,23 @@ fn a_signal_stops_simulate_and_design_optimise_at_their_next_step() {
             );
         }
     }
+}
+
+/// A grace that is not a number of seconds is named in a warning; the command runs.
+#[test]
+fn a_bad_signal_grace_is_named_and_the_default_kept() {
+    let o = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args(["pose"])
+        .env("PRSVIZ_SIGNAL_GRACE_SECS", "soon")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("PRSVIZ_SIGNAL_GRACE_SECS = \"soon\" is not a number of seconds")
+            && err.contains("stays 2 s"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -1395,17 +1395,23 @@ fn pictures_go_to_a_folder_the_user_sees_and_sets() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir(dir.path().join("shots")).unwrap();
     let mut panel = ViewPanel::default();
-    panel.set_folder(app.settings_mut(), &dir.path().display().to_string());
+    // The panel checks the folder; the app sets what it gives (its action, after the frame).
+    let set = |panel: &mut ViewPanel, app: &mut PrsvizApp, typed: &str| {
+        if let Some(folder) = panel.set_folder(app.settings(), typed) {
+            app.settings_mut().output_dir = Some(folder);
+        }
+    };
+    set(&mut panel, &mut app, &dir.path().display().to_string());
     assert_eq!(panel.error(), None);
     assert_eq!(app.settings().output_dir(), dir.path());
-    panel.set_folder(app.settings_mut(), "shots");
+    set(&mut panel, &mut app, "shots");
     assert_eq!(app.settings().output_dir(), dir.path().join("shots"));
-    panel.set_folder(app.settings_mut(), "/no/such/folder");
+    set(&mut panel, &mut app, "/no/such/folder");
     assert!(panel.error().unwrap().contains("/no/such/folder"));
     assert_eq!(app.settings().output_dir(), dir.path().join("shots"));
     let file = dir.path().join("a-file");
     std::fs::write(&file, "x").unwrap();
-    panel.set_folder(app.settings_mut(), &file.display().to_string());
+    set(&mut panel, &mut app, &file.display().to_string());
     assert!(panel.error().unwrap().contains("not a folder"));
     assert_eq!(
         app.settings().output_dir.as_deref(),

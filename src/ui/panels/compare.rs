@@ -352,7 +352,7 @@ impl ComparePanel {
         text
     }
 
-    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+    fn draw(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         if session.design_a().is_none() {
             ui.label(
                 "Pin a design as A (the Design tab), edit on, and A and B are compared \
@@ -665,4 +665,10 @@ fn difference_legend(painter: &egui::Painter, rect: Rect, max: f64, ink: Color32
         font,
         ink,
     );
+}
+
+impl crate::ui::context::Panel for ComparePanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut crate::ui::context::PanelContext<'_>) {
+        self.draw(ui, cx.session);
+    }
 }

@@ -9,9 +9,9 @@
 use eframe::egui::{self, SliderClamping};
 
 use super::WARNING;
+use crate::ui::context::{Action, Panel, PanelContext};
 use crate::ui::format::unsigned_zero;
 use crate::ui::session::Session;
-use crate::ui::state::Settings;
 pub use prsviz_core::design::home_travel;
 use prsviz_core::design::{self, DesignField, GlobalIndices, INDEX_NAMES, Region, Xyz};
 use prsviz_core::model::Mechanism;
@@ -296,16 +296,17 @@ impl DesignPanel {
             .map(|e| (None, format!("reset failed: {e}")));
     }
 
-    /// The design's fields and actions; of the window's `settings` it sets whether the 3D view
-    /// draws A as a ghost, and opens the A/B pane.
-    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session, settings: &mut Settings) {
+    /// The design's fields and actions; it asks the app to draw A as a ghost, or not, and to
+    /// open the A/B pane.
+    fn draw(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
         // A refusal's note goes at the next click (it covers the rows under its field); the
         // log keeps it.
         if ui.input(|i| i.pointer.any_pressed()) && matches!(self.error, Some((Some(_), _))) {
             self.error = None;
         }
         // The actions first (in view at 1024×640), then the fields, then the A/B table.
-        self.actions_ui(ui, session, settings);
+        self.actions_ui(ui, cx);
+        let session = &mut *cx.session;
         ui.separator();
         let locked = session.pose_locked();
         let mut edit = None;
@@ -358,7 +359,8 @@ impl DesignPanel {
     }
 
     /// Save as…, reset, pin as A, and the A/B pane.
-    fn actions_ui(&mut self, ui: &mut egui::Ui, session: &mut Session, settings: &mut Settings) {
+    fn actions_ui(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
+        let (session, actions) = (&mut *cx.session, &mut *cx.actions);
         ui.horizontal(|ui| {
             let edit = ui.add(
                 egui::TextEdit::singleline(&mut self.save_path)
@@ -410,7 +412,7 @@ impl DesignPanel {
                 )
                 .clicked()
             {
-                settings.layout.show(crate::ui::workbench::Pane::Compare);
+                actions.push(Action::ShowPane(crate::ui::workbench::Pane::Compare));
             }
         });
         // One row always, pinned or not, so that the fields below stay where they are.
@@ -419,8 +421,14 @@ impl DesignPanel {
                 if ui.small_button("unpin").clicked() {
                     self.unpin(session);
                 }
-                ui.checkbox(&mut settings.ghost, "ghost A in 3D")
-                    .on_hover_text("Show A as a translucent ghost at B's pose in the 3D view");
+                let mut ghost = cx.settings.ghost;
+                if ui
+                    .checkbox(&mut ghost, "ghost A in 3D")
+                    .on_hover_text("Show A as a translucent ghost at B's pose in the 3D view")
+                    .changed()
+                {
+                    actions.push(Action::SetGhost(ghost));
+                }
                 // Last, cut to the room left (whole on hover).
                 let a = format!("A: {name}");
                 ui.add(egui::Label::new(&a).truncate()).on_hover_text(&a);
@@ -480,4 +488,10 @@ fn refusal(ui: &egui::Ui, field: &egui::Response, why: &str) {
                 );
             });
         });
+}
+
+impl Panel for DesignPanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
+        self.draw(ui, cx);
+    }
 }

@@ -315,7 +315,7 @@ impl WorkspaceMap {
 
     /// The pane: the map of the session's mechanism, its crosstalk under `gains` (the Simulate
     /// tab's) when that is the quantity shown.
-    pub fn ui(
+    fn draw(
         &mut self,
         ui: &mut egui::Ui,
         session: &mut Session,
@@ -559,4 +559,11 @@ fn crosstalk_at(values: &[Option<f64>], i: usize, j: usize) -> Option<f64> {
 struct MapKey {
     version: u64,
     z_bits: Option<u64>,
+}
+
+impl crate::ui::context::Panel for WorkspaceMap {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut crate::ui::context::PanelContext<'_>) {
+        let gains = cx.gains;
+        self.draw(ui, cx.session, cx.colormap, &gains);
+    }
 }

@@ -25,7 +25,7 @@ impl MechanismPanel {
         self.error = outcome.err();
     }
 
-    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+    fn draw(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         let current = session
             .mechanism_source()
             .cloned()
@@ -120,5 +120,11 @@ fn short(text: &str) -> String {
         text.to_owned()
     } else {
         text.chars().take(MOST - 1).chain(['…']).collect()
+    }
+}
+
+impl crate::ui::context::Panel for MechanismPanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut crate::ui::context::PanelContext<'_>) {
+        self.draw(ui, cx.session);
     }
 }

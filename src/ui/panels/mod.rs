@@ -1,5 +1,9 @@
-//! One type (or function) per panel, each with its own `ui` and file, all working on the
-//! shared [`super::session::Session`].
+//! One type per panel, each in its own file with its own state, drawn through the one
+//! [`super::context::Panel`] signature: it reads the session and the window's settings from its
+//! [`super::context::PanelContext`], changes the model through the session's methods, and asks
+//! for the rest (a setting, a pane, a picture) by an action the app applies after the frame.
+//! Panels share the modules beside them (`format`, `map_grid`, `terms`, `workers`), not each
+//! other.
 
 pub mod compare;
 pub mod design;

@@ -1,5 +1,5 @@
 //! The trajectory: none, a built-in or a file (loaded by path, reloaded after an edit), in the
-//! inspector; play, pause, loop, speed and time in the full-width [`timeline`] at the bottom of
+//! inspector; play, pause, loop, speed and time in the full-width [`TimelinePanel`] at the bottom of
 //! the window, with the intervals where the ICI means nothing marked on it. A load runs `check`:
 //! an unusable trajectory is refused with the reason beside the field, and a usable one's
 //! warnings are listed.
@@ -111,7 +111,7 @@ impl PlaybackPanel {
         }
     }
 
-    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+    fn draw(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         let current = match (session.trajectory(), session.suspended_trajectory()) {
             (Some(t), _) => t.file.name().to_owned(),
             (None, Some((file, _))) => format!("{} (paused)", file.name()),
@@ -243,7 +243,15 @@ pub const TIMELINE_HEIGHT: f32 = 34.0;
 /// slider across the window's width, with the intervals where the ICI means nothing (M_i ≤ 0,
 /// J near-singular or beyond its singularity) marked under its track. Disabled, at the same
 /// place and size, without a trajectory or while a simulation drives the pose.
-pub fn timeline(ui: &mut egui::Ui, session: &mut Session) {
+pub struct TimelinePanel;
+
+impl crate::ui::context::Panel for TimelinePanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut crate::ui::context::PanelContext<'_>) {
+        timeline(ui, cx.session);
+    }
+}
+
+fn timeline(ui: &mut egui::Ui, session: &mut Session) {
     let duration = session.trajectory().map(|t| t.file.duration_secs());
     let intervals: Vec<(f64, f64)> = session
         .trajectory()
@@ -316,4 +324,10 @@ pub fn timeline(ui: &mut egui::Ui, session: &mut Session) {
             }
         });
     });
+}
+
+impl crate::ui::context::Panel for PlaybackPanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut crate::ui::context::PanelContext<'_>) {
+        self.draw(ui, cx.session);
+    }
 }

@@ -149,9 +149,17 @@ impl<'de> serde::Deserialize<'de> for PlotTab {
     }
 }
 
-/// The plots pane; `tab` is the plot shown when there is room for one only (remembered).
-pub fn ui(ui: &mut egui::Ui, session: &mut Session, tab: &mut PlotTab) {
-    ui.vertical(|ui| plots(ui, session, tab));
+/// The plots pane; the settings' plot tab is the plot shown when there is room for one only.
+pub struct PlotsPanel;
+
+impl crate::ui::context::Panel for PlotsPanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut crate::ui::context::PanelContext<'_>) {
+        let remembered = cx.settings.plot_tab;
+        let tab = ui.vertical(|ui| plots(ui, cx.session, remembered)).inner;
+        if tab != remembered {
+            cx.act(crate::ui::context::Action::SetPlotTab(tab));
+        }
+    }
 }
 
 /// Each leg's value at row k.
@@ -168,10 +176,11 @@ struct Series<'a> {
     beside: Option<(&'static str, LineStyle, LegValues<'a>)>,
 }
 
-fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: &mut PlotTab) {
+/// Draws the plots; returns the tab to remember (the one clicked, else `remembered`).
+fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: PlotTab) -> PlotTab {
     let Some(traj) = session.trajectory() else {
         ui.label("Pick a trajectory (or a measured run's CSV) to see ICI, forces and slider heights over time.");
-        return;
+        return remembered;
     };
     let all = &traj.rows;
     // A measured run's values, one per row.
@@ -245,7 +254,7 @@ fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: &mut PlotTab) {
     let tabbed = ui.available_width() < series.len() as f32 * 190.0;
     // The remembered tab, or the first where this trajectory has no such plot (the remembered
     // one stays for the next that has it).
-    let mut tab = *remembered;
+    let mut tab = remembered;
     if !series.iter().any(|s| s.tab == tab) {
         tab = PlotTab::default();
     }
@@ -373,12 +382,11 @@ fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: &mut PlotTab) {
         }
     });
     drop(series);
-    if tab != shown_tab {
-        *remembered = tab;
-    }
+    let asked = if tab != shown_tab { tab } else { remembered };
     if let Some(t) = jump {
         session.seek(t);
     }
+    asked
 }
 
 #[cfg(test)]

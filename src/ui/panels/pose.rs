@@ -3,13 +3,22 @@
 
 use eframe::egui;
 
+use crate::ui::context::{Panel, PanelContext};
 use crate::ui::session::Session;
 use prsviz_core::model::Pose;
 
 use crate::ui::format::unsigned_zero;
 
 /// The α/β/z sliders (degrees and millimetres on screen, radians and metres inside).
-pub fn ui(ui: &mut egui::Ui, session: &mut Session) {
+pub struct PosePanel;
+
+impl Panel for PosePanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
+        sliders(ui, cx.session);
+    }
+}
+
+fn sliders(ui: &mut egui::Ui, session: &mut Session) {
     let playing = session.pose_locked();
     ui.add_enabled_ui(!playing, |ui| {
         let pose = session.pose();

@@ -5,11 +5,30 @@
 use eframe::egui::{self, RichText};
 
 use super::{WARNING, leg_colour};
+use crate::ui::context::{Panel, PanelContext};
 use crate::ui::format::signed;
 use crate::ui::session::Session;
 use crate::ui::terms::{DET_J_HELP, DOMINANCE_HELP, ICI_HELP, WARNING_HELP};
 
-pub fn ui(ui: &mut egui::Ui, session: &Session) {
+/// Every number about the current pose (the inspector's Readouts).
+pub struct ReadoutsPanel;
+
+impl Panel for ReadoutsPanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
+        readouts(ui, cx.session);
+    }
+}
+
+/// M_g = J⁻ᵀ M J⁻¹, in its own (collapsible) section.
+pub struct JointMassPanel;
+
+impl Panel for JointMassPanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
+        joint_mass(ui, cx.session);
+    }
+}
+
+fn readouts(ui: &mut egui::Ui, session: &Session) {
     let view = session.view();
     let analysis = view.analysis.as_ref();
     let dash = || "—".to_owned();
@@ -112,8 +131,7 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) {
     };
 }
 
-/// M_g = J⁻ᵀ M J⁻¹, in its own (collapsible) section.
-pub fn joint_mass(ui: &mut egui::Ui, session: &Session) {
+fn joint_mass(ui: &mut egui::Ui, session: &Session) {
     let Some(a) = &session.view().analysis else {
         ui.label("—");
         return;

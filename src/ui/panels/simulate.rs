@@ -372,7 +372,7 @@ impl SimulatePanel {
         }
     }
 
-    pub fn ui(&mut self, ui: &mut egui::Ui, session: &mut Session) {
+    fn draw(&mut self, ui: &mut egui::Ui, session: &mut Session) {
         let running = self.running();
         let what = match session.trajectory() {
             Some(t) => format!(
@@ -637,5 +637,11 @@ impl SimulatePanel {
                     }
                 });
         }
+    }
+}
+
+impl crate::ui::context::Panel for SimulatePanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut crate::ui::context::PanelContext<'_>) {
+        self.draw(ui, cx.session);
     }
 }

@@ -3,8 +3,8 @@
 
 use eframe::egui;
 
-use crate::ui::state::Settings;
-use crate::ui::state::Theme;
+use crate::ui::context::{Action, Panel, PanelContext};
+use crate::ui::state::{Settings, Theme};
 use prsviz_render::Camera;
 
 /// (label, azimuth, elevation): the default three-quarter view, leg 1 in front, from the side,
@@ -16,15 +16,6 @@ pub const VIEWS: [(&str, f32, f32); 4] = [
     ("top", 90.0, 89.0),
 ];
 
-/// What the view panel asks the window to do.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ViewAction {
-    /// Save the whole window as it is on screen (`S`).
-    WindowShot,
-    /// Write the headless still of this view, with the window's camera.
-    RenderStill,
-}
-
 /// The View tab's own state: the folder field as typed, and why the last one was refused.
 #[derive(Default)]
 pub struct ViewPanel {
@@ -33,9 +24,10 @@ pub struct ViewPanel {
 }
 
 impl ViewPanel {
-    /// Sets the folder pictures go to, as the field does: it must be an existing folder; it is
-    /// kept absolute. On an error the folder in force stays and the error says why.
-    pub fn set_folder(&mut self, settings: &mut Settings, typed: &str) {
+    /// Checks the folder pictures are to go to, as the field does: it must be an existing
+    /// folder; a relative one is taken from the folder in force (`settings`'). Returns it,
+    /// absolute, for the app to set; on an error `None`, and the error says why.
+    pub fn set_folder(&mut self, settings: &Settings, typed: &str) -> Option<String> {
         let path = std::path::Path::new(typed.trim());
         let absolute = if path.is_absolute() {
             path.to_path_buf()
@@ -45,28 +37,31 @@ impl ViewPanel {
         match std::fs::metadata(&absolute) {
             Ok(m) if m.is_dir() => {
                 let shown = absolute.display().to_string();
-                settings.output_dir = Some(shown.clone());
-                self.folder = Some(shown);
+                self.folder = Some(shown.clone());
                 self.error = None;
+                return Some(shown);
             }
             Ok(_) => self.error = Some(format!("{} is not a folder", absolute.display())),
             Err(e) => self.error = Some(format!("{}: {e}", absolute.display())),
         }
+        None
     }
 
     /// Why the last folder was refused.
     pub fn error(&self) -> Option<&str> {
         self.error.as_deref()
     }
+}
 
-    pub fn ui(&mut self, ui: &mut egui::Ui, settings: &mut Settings) -> Option<ViewAction> {
-        let action = controls(ui, settings);
+impl Panel for ViewPanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
+        controls(ui, cx);
         // The folder the pictures go to, absolute, and a field to change it; the line under it
         // is always there (the error, or what the folder is for), so nothing moves.
         let mut typed = self
             .folder
             .clone()
-            .unwrap_or_else(|| settings.output_dir().display().to_string());
+            .unwrap_or_else(|| cx.settings.output_dir().display().to_string());
         ui.horizontal(|ui| {
             ui.label("pictures to");
             let edit = ui.add(
@@ -77,8 +72,11 @@ impl ViewPanel {
             if edit.changed() {
                 self.folder = Some(typed.clone());
             }
-            if edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
-                self.set_folder(settings, &typed);
+            if edit.lost_focus()
+                && ui.input(|i| i.key_pressed(egui::Key::Enter))
+                && let Some(folder) = self.set_folder(cx.settings, &typed)
+            {
+                cx.act(Action::SetOutputDir(folder));
             }
             edit.on_hover_text(
                 "The folder `save window` and `render this view` write to (Enter sets it)",
@@ -90,39 +88,50 @@ impl ViewPanel {
                 ui.label(egui::RichText::new("files are named by the time they were made").weak())
             }
         };
-        action
     }
 }
 
-fn controls(ui: &mut egui::Ui, settings: &mut Settings) -> Option<ViewAction> {
+fn controls(ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
+    let camera = cx.settings.camera;
     ui.horizontal_wrapped(|ui| {
         for (name, az, el) in VIEWS {
             if ui.button(name).clicked() {
-                let orthographic = settings.camera.orthographic;
-                settings.camera = Camera {
+                cx.act(Action::SetCamera(Camera {
                     azimuth_deg: az,
                     elevation_deg: el,
-                    orthographic,
+                    orthographic: camera.orthographic,
                     ..Camera::default()
-                };
+                }));
             }
         }
     });
     ui.horizontal(|ui| {
-        ui.checkbox(&mut settings.camera.orthographic, "orthographic (O)")
-            .on_hover_text("Parallel projection: sizes do not shrink with distance");
+        let mut orthographic = camera.orthographic;
+        if ui
+            .checkbox(&mut orthographic, "orthographic (O)")
+            .on_hover_text("Parallel projection: sizes do not shrink with distance")
+            .changed()
+        {
+            cx.act(Action::SetCamera(Camera {
+                orthographic,
+                ..camera
+            }));
+        }
         ui.separator();
-        ui.selectable_value(&mut settings.theme, Theme::Dark, "dark");
-        ui.selectable_value(&mut settings.theme, Theme::Light, "light");
+        let mut theme = cx.settings.theme;
+        let dark = ui.selectable_value(&mut theme, Theme::Dark, "dark");
+        let light = ui.selectable_value(&mut theme, Theme::Light, "light");
+        if dark.changed() || light.changed() {
+            cx.act(Action::SetTheme(theme));
+        }
     });
-    let mut action = None;
     ui.horizontal(|ui| {
         if ui
             .button("save window (S)")
             .on_hover_text("A PNG of the whole window as it is on screen, in the folder below")
             .clicked()
         {
-            action = Some(ViewAction::WindowShot);
+            cx.act(Action::WindowShot);
         }
         if ui
             .button("render this view")
@@ -132,8 +141,7 @@ fn controls(ui: &mut egui::Ui, settings: &mut Settings) -> Option<ViewAction> {
             )
             .clicked()
         {
-            action = Some(ViewAction::RenderStill);
+            cx.act(Action::RenderStill);
         }
     });
-    action
 }

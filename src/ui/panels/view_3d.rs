@@ -86,14 +86,14 @@ impl View3d {
         (px, antialiasing)
     }
 
-    pub fn ui(
+    fn draw(
         &mut self,
         ui: &mut egui::Ui,
         frame: &eframe::Frame,
-        session: &mut Session,
+        session: &Session,
         colormap: &IciColormap,
-        settings: &mut Settings,
-    ) {
+        settings: &Settings,
+    ) -> Option<Camera> {
         let (mut px, antialiasing) = self.resolution(ui, session.is_moving());
         // A layout that breathes by a pixel (a panel edge rounding one way, then the other)
         // keeps the target it has: re-making it would redraw the view every frame.
@@ -105,11 +105,11 @@ impl View3d {
         }
         let (Some(rs), Some(renderer)) = (frame.wgpu_render_state(), self.renderer.as_mut()) else {
             ui.label("No wgpu render state: the 3D view needs the wgpu renderer.");
-            return;
+            return None;
         };
         let Ok(kin) = &session.view().kinematics else {
             ui.label("the pose is unreachable");
-            return;
+            return None;
         };
         let shows = Shows {
             generation: session.view().generation,
@@ -134,14 +134,14 @@ impl View3d {
         if self.shown.as_ref().is_none_or(|s| s.target.size() != px) {
             let Ok(target) = ViewTarget::new(&rs.device, px.0, px.1) else {
                 ui.label("The view is larger than the GPU allows.");
-                return;
+                return None;
             };
             let bind_group = {
                 let egui_renderer = rs.renderer.read();
                 let Some(pipelines) = egui_renderer.callback_resources.get::<WindowPipelines>()
                 else {
                     ui.label("The window's pipelines are missing.");
-                    return;
+                    return None;
                 };
                 pipelines.bind_view(&rs.device, target.view())
             };
@@ -154,7 +154,9 @@ impl View3d {
                 info,
             });
         }
-        let Some(shown) = &mut self.shown else { return };
+        let Some(shown) = &mut self.shown else {
+            return None;
+        };
         if shown.shows != Some(shows) {
             (shown.scene, shown.info) = compose();
             renderer.render(
@@ -170,10 +172,11 @@ impl View3d {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
         ui.painter()
             .add(paint::show_view(rect, shown.bind_group.clone()));
-        steer(ui, &response, &mut settings.camera, &shown.scene);
+        let mut camera = settings.camera;
+        steer(ui, &response, &mut camera, &shown.scene);
         let painter = ui.painter_at(response.rect);
         leg_numbers(&painter, response.rect, px, &shown.info);
-        axis_triad(&painter, response.rect, &settings.camera);
+        axis_triad(&painter, response.rect, &camera);
         colour_bar(&painter, response.rect, colormap, &shown.info);
         warnings(&painter, response.rect, &session.view().warnings);
         // A view drawn cheap while the pose moved is drawn again in full once it rests: one
@@ -183,6 +186,7 @@ impl View3d {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(250));
         }
+        (camera != settings.camera).then_some(camera)
     }
 
     /// The headless still of the current pose with the window's camera, rendered on the
@@ -444,5 +448,18 @@ fn warnings(painter: &egui::Painter, rect: egui::Rect, warnings: &[String]) {
             super::WARNING,
         );
         y -= 20.0;
+    }
+}
+
+impl crate::ui::context::Panel for View3d {
+    /// The 3D view; an orbit, pan or zoom asks the app for the new camera.
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut crate::ui::context::PanelContext<'_>) {
+        let Some(frame) = cx.frame else {
+            ui.label("No window frame: the 3D view needs the window's renderer.");
+            return;
+        };
+        if let Some(camera) = self.draw(ui, frame, cx.session, cx.colormap, cx.settings) {
+            cx.act(crate::ui::context::Action::SetCamera(camera));
+        }
     }
 }
