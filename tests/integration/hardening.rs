@@ -1100,7 +1100,7 @@ fn mechanism_fields_outside_their_physical_range_are_refused_with_the_line() {
         (
             "gravity_mps2 = ",
             "gravity_mps2 = [0.0, 0.0, -9.81, 5.0] #",
-            "12",
+            "gravity_mps2",
             "invalid length 4, expected an array of 3 numbers",
         ),
         (

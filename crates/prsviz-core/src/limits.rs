@@ -96,6 +96,10 @@ pub mod physical {
     pub const MAX_DAMPING_NS_PER_M: f64 = 1.0e9;
     /// A force (N) or a moment (N·m) on the platform.
     pub const MAX_FORCE_N: f64 = 1.0e6;
+    /// A drive's top speed (m/s): a rifle bullet's.
+    pub const MAX_SPEED_MPS: f64 = 1000.0;
+    /// A drive's top acceleration (m/s²): ten thousand g.
+    pub const MAX_ACCELERATION_MPS2: f64 = 1.0e5;
     /// The integrator time step of an MJCF model (s): MuJoCo's own default is 2e-3.
     pub const TIMESTEP_RANGE_S: (f64, f64) = (1.0e-7, 0.1);
     /// A duration the window runs for before it closes (`view --exit-after`, s).

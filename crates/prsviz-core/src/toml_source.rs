@@ -45,12 +45,45 @@ pub fn parse<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, TomlErr
             .span()
             .map(|s| line_column(text, s.start))
             .unwrap_or((0, 0));
+        let message = e.message().trim();
         TomlError {
             origin: origin.to_owned(),
             line,
             column,
-            message: e.message().trim().to_owned(),
+            // A value of the wrong shape names its field, as a value out of range does.
+            message: match e.span().and_then(|s| field_at(text, s.start)) {
+                Some(field) => format!("field `{field}`: {message}"),
+                None => message.to_owned(),
+            },
         }
+    })
+}
+
+/// The dotted name of the field whose `key = value` line holds byte `offset` of `text`: the
+/// nearest `[table]` header above it and the key (`joints.spherical_axis`); `None` on a line
+/// that is no `key = value` (a header, or the inside of a value spanning lines).
+fn field_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next().unwrap_or("");
+    let key = line.split_once('=')?.0.trim().trim_matches('"');
+    if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
+        return None;
+    }
+    let table = text[..start].lines().rev().find_map(|l| {
+        let l = l.trim();
+        (l.starts_with('[') && !l.starts_with("[[")).then(|| {
+            l.trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_owned()
+        })
+    });
+    Some(match table {
+        Some(t) if !t.is_empty() => format!("{t}.{key}"),
+        _ => key.to_owned(),
     })
 }
 
@@ -128,5 +161,40 @@ impl Source<'_> {
             field: field.to_owned(),
             message,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    struct File {
+        name: String,
+        joints: Joints,
+    }
+
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Joints {
+        axis: crate::toml_source::Exactly<f64, 3>,
+    }
+
+    /// A value of the wrong shape is refused at its line and column, naming its field with its
+    /// table (`joints.axis`); one at the top level by its key alone.
+    #[test]
+    fn a_schema_error_names_its_field() {
+        let e = parse::<File>("name = \"x\"\n\n[joints]\naxis = [0, 1]\n", "f.toml").unwrap_err();
+        assert_eq!((e.line, e.column), (4, 8));
+        assert!(
+            e.to_string()
+                .starts_with("f.toml:4:8: field `joints.axis`: "),
+            "{e}"
+        );
+        let e = parse::<File>("name = 3\n[joints]\naxis = [0, 1, 2]\n", "f.toml").unwrap_err();
+        assert!(e.to_string().contains("field `name`: "), "{e}");
+        assert_eq!(field_at("[joints]\n", 2), None);
+        assert_eq!(field_at("a = [\n  1,\n]\n", 8), None);
     }
 }

@@ -173,6 +173,27 @@ impl SliderFriction {
     }
 }
 
+/// What each slider's drive can give (`[drives]` of a mechanism file, docs/real-machine.md);
+/// `None` where the file sets no limit: then any force at any speed, as an ideal drive.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DriveLimits {
+    /// The largest force along the rail (N), either way.
+    pub force_max_n: Option<f64>,
+    /// The largest slider speed along the rail (m/s), either way.
+    pub speed_max_mps: Option<f64>,
+    /// The largest slider acceleration along the rail (m/s²), either way.
+    pub acceleration_max_mps2: Option<f64>,
+}
+
+impl DriveLimits {
+    /// Whether the file sets any.
+    pub fn is_none(&self) -> bool {
+        self.force_max_n.is_none()
+            && self.speed_max_mps.is_none()
+            && self.acceleration_max_mps2.is_none()
+    }
+}
+
 /// A rigid body's mass and its inertia tensor about its centre of mass, in its own frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
@@ -200,6 +221,10 @@ pub struct Mechanism {
     /// Friction of each slider on its rail (`slider.friction_*`); none by default.
     pub slider_friction: SliderFriction,
     pub gravity_mps2: Vector3<f64>,
+    /// The passive joints' ranges (`[joints]`); none by default (joints that turn freely).
+    pub joints: super::joints::JointLimits,
+    /// The drives' force, speed and acceleration limits (`[drives]`); none by default.
+    pub drives: DriveLimits,
     legs: [LegAxes; 3],
 }
 
@@ -224,6 +249,8 @@ impl Mechanism {
             actuator_stiffness_n_per_m: None,
             slider_friction: SliderFriction::default(),
             gravity_mps2,
+            joints: Default::default(),
+            drives: DriveLimits::default(),
             legs: [LegAxes::new(0), LegAxes::new(1), LegAxes::new(2)],
         }
     }
@@ -261,6 +288,8 @@ impl Mechanism {
             actuator_stiffness_n_per_m,
             slider_friction,
             gravity_mps2,
+            joints,
+            drives,
             legs: _,
         } = self;
         let Geometry {
@@ -297,6 +326,20 @@ impl Mechanism {
         v.extend(platform.inertia_kgm2.iter().map(|x| Some(*x)));
         v.extend(link.inertia_kgm2.iter().map(|x| Some(*x)));
         v.extend(gravity_mps2.iter().map(|x| Some(*x)));
+        let super::joints::JointLimits {
+            spherical_max_deg,
+            spherical_axis,
+            revolute_min_deg,
+            revolute_max_deg,
+        } = joints;
+        v.extend([*spherical_max_deg, *revolute_min_deg, *revolute_max_deg]);
+        v.extend((0..3).map(|k| spherical_axis.map(|a| a[k])));
+        let DriveLimits {
+            force_max_n,
+            speed_max_mps,
+            acceleration_max_mps2,
+        } = drives;
+        v.extend([*force_max_n, *speed_max_mps, *acceleration_max_mps2]);
         v
     }
 
@@ -394,6 +437,37 @@ impl Mechanism {
         }
         if f.smoothing_mps != SliderFriction::default().smoothing_mps {
             let _ = writeln!(s, "friction_smoothing_mps = {:?}", f.smoothing_mps);
+        }
+        // The sections of a built machine, only where something is set: a file without them
+        // is written as before, byte for byte.
+        let j = &self.joints;
+        if !j.is_none() || j.spherical_axis.is_some() {
+            let _ = writeln!(s, "\n[joints]");
+            if let Some(x) = j.spherical_max_deg {
+                let _ = writeln!(s, "spherical_max_deg = {x:?}");
+            }
+            if let Some(a) = j.spherical_axis {
+                let _ = writeln!(s, "spherical_axis = [{:?}, {:?}, {:?}]", a.x, a.y, a.z);
+            }
+            if let Some(x) = j.revolute_min_deg {
+                let _ = writeln!(s, "revolute_min_deg = {x:?}");
+            }
+            if let Some(x) = j.revolute_max_deg {
+                let _ = writeln!(s, "revolute_max_deg = {x:?}");
+            }
+        }
+        let d = &self.drives;
+        if !d.is_none() {
+            let _ = writeln!(s, "\n[drives]");
+            for (key, value) in [
+                ("force_max_n", d.force_max_n),
+                ("speed_max_mps", d.speed_max_mps),
+                ("acceleration_max_mps2", d.acceleration_max_mps2),
+            ] {
+                if let Some(x) = value {
+                    let _ = writeln!(s, "{key} = {x:?}");
+                }
+            }
         }
         s
     }
@@ -561,6 +635,12 @@ impl Mechanism {
         mechanism.description = raw.description.unwrap_or_default();
         mechanism.actuator_stiffness_n_per_m = actuator_stiffness_n_per_m;
         mechanism.slider_friction = slider_friction;
+        if let Some(j) = &raw.joints {
+            mechanism.joints = v.joints(j)?;
+        }
+        if let Some(d) = &raw.drives {
+            mechanism.drives = v.drives(d)?;
+        }
 
         // A geometry with no reachable tilt cannot be used at all.
         let tilt = mechanism.find_reachable_tilt().ok_or_else(|| {
@@ -730,6 +810,25 @@ struct RawMechanism {
     platform: RawBody,
     link: RawBody,
     slider: RawSlider,
+    joints: Option<RawJoints>,
+    drives: Option<RawDrives>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoints {
+    spherical_max_deg: Option<Spanned<f64>>,
+    spherical_axis: Option<Spanned<Exactly<f64, 3>>>,
+    revolute_min_deg: Option<Spanned<f64>>,
+    revolute_max_deg: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDrives {
+    force_max_n: Option<Spanned<f64>>,
+    speed_max_mps: Option<Spanned<f64>>,
+    acceleration_max_mps2: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -772,6 +871,114 @@ enum RawInertia {
 struct Validator<'a>(Source<'a>);
 
 impl Validator<'_> {
+    /// `[joints]`: a cone above 0° and below 180°, an axis of three finite numbers not all
+    /// zero (made a unit vector), a revolute range within ±180° with its minimum below its
+    /// maximum.
+    fn joints(&self, raw: &RawJoints) -> Result<super::joints::JointLimits, MechanismError> {
+        let spherical_max_deg = raw
+            .spherical_max_deg
+            .as_ref()
+            .map(|x| {
+                let field = "joints.spherical_max_deg";
+                let deg = self.finite(field, x)?;
+                if deg > 0.0 && deg < 180.0 {
+                    Ok(deg)
+                } else {
+                    Err(self.invalid(
+                        field,
+                        x.span(),
+                        format!(
+                            "must be above 0 and below 180 degrees (a ball joint's cone \
+                             half-angle), got {}",
+                            Num(deg)
+                        ),
+                    ))
+                }
+            })
+            .transpose()?;
+        let spherical_axis = raw
+            .spherical_axis
+            .as_ref()
+            .map(|a| {
+                let field = "joints.spherical_axis";
+                let Exactly([x, y, z]) = *a.get_ref();
+                let axis = Vector3::new(x, y, z);
+                if !axis.iter().all(|c| c.is_finite()) {
+                    return Err(self.invalid(
+                        field,
+                        a.span(),
+                        "every component must be finite".into(),
+                    ));
+                }
+                let n = axis.norm();
+                if !(n > 1e-12 && n.is_finite()) {
+                    return Err(self.invalid(
+                        field,
+                        a.span(),
+                        "must have a length (it is the housing's axis; [0, 0, 1] is the \
+                         platform's normal)"
+                            .into(),
+                    ));
+                }
+                Ok(axis / n)
+            })
+            .transpose()?;
+        let angle = |field: &str, x: &Option<Spanned<f64>>| {
+            x.as_ref()
+                .map(|x| self.finite_within(field, x, 180.0, "degrees"))
+                .transpose()
+        };
+        let revolute_min_deg = angle("joints.revolute_min_deg", &raw.revolute_min_deg)?;
+        let revolute_max_deg = angle("joints.revolute_max_deg", &raw.revolute_max_deg)?;
+        if let (Some(lo), Some(hi), Some(span)) = (
+            revolute_min_deg,
+            revolute_max_deg,
+            raw.revolute_max_deg.as_ref(),
+        ) && hi <= lo
+        {
+            return Err(self.invalid(
+                "joints.revolute_max_deg",
+                span.span(),
+                format!(
+                    "must be above joints.revolute_min_deg = {}, got {}",
+                    Num(lo),
+                    Num(hi)
+                ),
+            ));
+        }
+        Ok(super::joints::JointLimits {
+            spherical_max_deg,
+            spherical_axis,
+            revolute_min_deg,
+            revolute_max_deg,
+        })
+    }
+
+    /// `[drives]`: each limit positive and within its physical range.
+    fn drives(&self, raw: &RawDrives) -> Result<DriveLimits, MechanismError> {
+        use crate::limits::physical::{MAX_ACCELERATION_MPS2, MAX_FORCE_N, MAX_SPEED_MPS};
+        let limit = |field: &str, x: &Option<Spanned<f64>>, max: f64, unit: &str| {
+            x.as_ref()
+                .map(|x| self.positive_at_most(field, x, max, unit))
+                .transpose()
+        };
+        Ok(DriveLimits {
+            force_max_n: limit("drives.force_max_n", &raw.force_max_n, MAX_FORCE_N, "N")?,
+            speed_max_mps: limit(
+                "drives.speed_max_mps",
+                &raw.speed_max_mps,
+                MAX_SPEED_MPS,
+                "m/s",
+            )?,
+            acceleration_max_mps2: limit(
+                "drives.acceleration_max_mps2",
+                &raw.acceleration_max_mps2,
+                MAX_ACCELERATION_MPS2,
+                "m/s²",
+            )?,
+        })
+    }
+
     fn invalid(&self, field: &str, span: Range<usize>, message: String) -> MechanismError {
         self.0.invalid(field, span, message).into()
     }

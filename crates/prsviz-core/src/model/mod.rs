@@ -8,6 +8,7 @@ pub mod class;
 pub mod coupling;
 pub mod dynamics;
 pub mod forward;
+pub mod joints;
 pub mod kinematics;
 pub mod mechanism;
 pub mod vibration;
@@ -18,8 +19,9 @@ pub use coupling::{
 };
 pub use dynamics::{DynamicsError, InverseDynamics, Wrench, inverse_dynamics};
 pub use forward::{ForwardError, ForwardOptions, ForwardSolution, forward_kinematics};
+pub use joints::{Housings, JointAngles, JointLimits, JointViolation};
 pub use kinematics::{Kinematics, LegLimit, Motion, Pose, PoseError, SecondOrder};
-pub use mechanism::{Mechanism, MechanismError, SliderFriction};
+pub use mechanism::{DriveLimits, Mechanism, MechanismError, SliderFriction};
 
 use nalgebra::Matrix3;
 

@@ -9,6 +9,7 @@ mod common;
 
 mod batch;
 mod inclined;
+mod joints;
 mod mechanism;
 mod model;
 mod trajectory;

@@ -1,0 +1,297 @@
+//! The passive joints of a built machine (docs/real-machine.md): each leg's revolute and
+//! spherical angle against the independent model of `common` (its own Euler angles, Newton on
+//! the loop closure, its own rails), closed forms at home, the issue's ball-joint figures for
+//! the paper's dimensions, and the limits of a mechanism file, refused where they are bad.
+
+use nalgebra::Vector3;
+use prsviz_core::model::{Housings, JointAngles, JointViolation, Kinematics, Mechanism, Pose};
+
+use crate::common;
+
+/// The joints' angles by the independent model: the revolute angle as the signed angle from the
+/// rail e_i = (B_i − A_i)/h_i to the link about t_i (a cross product, not the model's in-plane
+/// normal), the spherical one as the angle between the link and the housing axis carried by the
+/// platform's rotation from its direction at home.
+fn independent(mech: &Mechanism, q: &Vector3<f64>, axis: Option<Vector3<f64>>) -> [[f64; 2]; 3] {
+    let home = common::bodies(mech, &Vector3::new(0.0, 0.0, mech.geometry.home_z_m));
+    let b = common::bodies(mech, q);
+    std::array::from_fn(|i| {
+        let a = 2.0 * std::f64::consts::PI * i as f64 / 3.0;
+        let (u, t) = (
+            Vector3::new(-a.sin(), a.cos(), 0.0),
+            Vector3::new(a.cos(), a.sin(), 0.0),
+        );
+        let foot = u * mech.geometry.base_radius_m;
+        let e = (b.sliders[i] - foot) / b.slider_heights[i];
+        let l = b.platform_points[i] - b.sliders[i];
+        let revolute = e.cross(&l).dot(&t).atan2(e.dot(&l)).to_degrees();
+        // The housing in platform coordinates: given in the leg's frame (u, t, normal), or the
+        // link's direction at home taken into the platform's frame.
+        let housing = match axis {
+            Some(h) => u * h.x + t * h.y + Vector3::z() * h.z,
+            None => {
+                let l0 = home.platform_points[i] - home.sliders[i];
+                home.platform_rotation.transpose() * l0.normalize()
+            }
+        };
+        let world = b.platform_rotation * housing;
+        let spherical = l
+            .normalize()
+            .dot(&world)
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
+        [spherical, revolute]
+    })
+}
+
+fn model(mech: &Mechanism, q: &Vector3<f64>) -> JointAngles {
+    let k = Kinematics::at(mech, Pose::from_vector(q)).expect("a reachable pose");
+    JointAngles::at(mech, &k, &Housings::of(mech))
+}
+
+/// At home each link leans asin((R − r)/l) = 29.4° inward from its vertical rail, and sits in
+/// the middle of its ball joint's cone (0°); measured from the platform's normal instead, the
+/// ball joint is turned by the same 29.4°.
+#[test]
+fn at_home_the_angles_have_their_closed_forms() {
+    let paper = Mechanism::paper();
+    let g = &paper.geometry;
+    let lean = ((g.base_radius_m - g.platform_radius_m) / g.link_length_m)
+        .asin()
+        .to_degrees();
+    assert!((lean - 29.4).abs() < 0.05, "{lean}");
+    let home = Vector3::new(0.0, 0.0, g.home_z_m);
+    let a = model(&paper, &home);
+    for leg in 0..3 {
+        assert!((a.revolute_deg[leg] - lean).abs() < 1e-9, "{a:?}");
+        assert!(a.spherical_deg[leg].abs() < 1e-6, "{a:?}");
+    }
+    let mut normal = paper.clone();
+    normal.joints.spherical_axis = Some(Vector3::z());
+    let a = model(&normal, &home);
+    for leg in 0..3 {
+        assert!((a.spherical_deg[leg] - lean).abs() < 1e-9, "{a:?}");
+    }
+}
+
+/// At random reachable poses, vertical rails and rails at 75°, the housing at home or given:
+/// the model's angles are the independent model's to 1e-7 degrees.
+#[test]
+fn the_angles_agree_with_the_independent_model() {
+    let inclined = Mechanism::preset("paper-rails-75deg").unwrap();
+    let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut compared = 0;
+    for (mech, axis) in [
+        (Mechanism::paper(), None),
+        (inclined.clone(), None),
+        (
+            Mechanism::paper(),
+            Some(Vector3::new(-0.3, 0.1, 0.9).normalize()),
+        ),
+        (inclined, Some(Vector3::z())),
+    ] {
+        let mut mech = mech;
+        mech.joints.spherical_axis = axis;
+        let z0 = mech.geometry.home_z_m;
+        for _ in 0..60 {
+            let q = Vector3::new(
+                (next() - 0.5) * 0.8,
+                (next() - 0.5) * 0.8,
+                z0 + (next() - 0.5) * 0.01,
+            );
+            if Kinematics::at(&mech, Pose::from_vector(&q)).is_err() {
+                continue;
+            }
+            let a = model(&mech, &q);
+            let b = independent(&mech, &q, axis);
+            for leg in 0..3 {
+                assert!(
+                    (a.spherical_deg[leg] - b[leg][0]).abs() < 1e-7
+                        && (a.revolute_deg[leg] - b[leg][1]).abs() < 1e-7,
+                    "{} at {q:?}, leg {}: {a:?} vs {b:?}",
+                    mech.name,
+                    leg + 1
+                );
+            }
+            compared += 1;
+        }
+    }
+    assert!(compared > 150, "{compared} poses compared");
+}
+
+/// The issue's figures for the paper's dimensions (computed there independently of prsviz):
+/// over α, β ∈ ±30° the ball joints, centred at home, must turn through up to 65°, and a cone of
+/// 30° allows 60 % of the poses the map calls reachable (25°: 44 %, 35°: 75 %). Here on the
+/// map's own grid (1°), the reachable poses being those every leg reaches, by the independent
+/// model's angles.
+#[test]
+fn a_thirty_degree_ball_joint_allows_sixty_percent_of_the_map() {
+    let paper = Mechanism::paper();
+    let z0 = paper.geometry.home_z_m;
+    let mut worst = Vec::new();
+    for i in -30..=30 {
+        for j in -30..=30 {
+            let q = Vector3::new(f64::from(i).to_radians(), f64::from(j).to_radians(), z0);
+            if Kinematics::at(&paper, Pose::from_vector(&q)).is_err() {
+                continue;
+            }
+            let b = independent(&paper, &q, None);
+            worst.push(b.iter().map(|a| a[0]).fold(0.0, f64::max));
+        }
+    }
+    let largest = worst.iter().copied().fold(0.0, f64::max);
+    assert!((largest - 65.0).abs() < 1.0, "largest {largest}°");
+    let share =
+        |cone: f64| worst.iter().filter(|w| **w <= cone).count() as f64 / worst.len() as f64;
+    let shares = [share(25.0), share(30.0), share(35.0)];
+    for (got, want) in shares.iter().zip([0.44, 0.60, 0.75]) {
+        assert!((got - want).abs() < 0.01, "{shares:?}");
+    }
+}
+
+/// A limit is reported for the leg and joint that break it, with the angle and the limit.
+#[test]
+fn violations_name_the_leg_the_joint_and_the_limit() {
+    let mut mech = Mechanism::paper();
+    mech.joints.spherical_max_deg = Some(30.0);
+    mech.joints.revolute_min_deg = Some(0.0);
+    mech.joints.revolute_max_deg = Some(40.0);
+    let z0 = mech.geometry.home_z_m;
+    let home = model(&mech, &Vector3::new(0.0, 0.0, z0));
+    assert!(home.violations(&mech.joints).is_empty());
+    // α = −20°, β = 25°: the ball joints turn well past 30°.
+    let a = model(
+        &mech,
+        &Vector3::new((-20f64).to_radians(), 25f64.to_radians(), z0),
+    );
+    let v = a.violations(&mech.joints);
+    assert!(!v.is_empty(), "{a:?}");
+    for violation in &v {
+        match *violation {
+            JointViolation::Spherical {
+                leg,
+                angle_deg,
+                limit_deg,
+            } => {
+                assert_eq!(limit_deg, 30.0);
+                assert!(angle_deg > 30.0 && angle_deg == a.spherical_deg[leg]);
+            }
+            JointViolation::Revolute {
+                leg,
+                angle_deg,
+                limit_deg,
+            } => {
+                assert!(limit_deg == 0.0 || limit_deg == 40.0);
+                assert!(!(0.0..=40.0).contains(&angle_deg) && angle_deg == a.revolute_deg[leg]);
+            }
+        }
+        let text = violation.to_string();
+        assert!(
+            text.starts_with("leg ") && text.contains("joint at"),
+            "{text}"
+        );
+    }
+    // Without limits nothing is ever a violation.
+    assert!(a.violations(&Mechanism::paper().joints).is_empty());
+}
+
+/// `[joints]` and `[drives]` in a mechanism file: read, written back to the same mechanism,
+/// compared as design numbers; bad values refused naming the field and the line; a file without
+/// them written byte for byte as before.
+#[test]
+fn joint_and_drive_limits_load_write_back_and_are_checked() {
+    let paper_text = Mechanism::paper().to_toml();
+    assert!(!paper_text.contains("[joints]") && !paper_text.contains("[drives]"));
+    let text = format!(
+        "{paper_text}\n[joints]\nspherical_max_deg = 30.0\nspherical_axis = [0, 0, 2]\n\
+         revolute_min_deg = -10.0\nrevolute_max_deg = 60.0\n\n[drives]\nforce_max_n = 5.0\n\
+         speed_max_mps = 0.5\n"
+    );
+    let m = Mechanism::from_toml_str(&text, "built.toml").unwrap();
+    assert_eq!(m.joints.spherical_max_deg, Some(30.0));
+    assert_eq!(m.joints.spherical_axis, Some(Vector3::z()));
+    assert_eq!(
+        (m.joints.revolute_min_deg, m.joints.revolute_max_deg),
+        (Some(-10.0), Some(60.0))
+    );
+    assert_eq!(m.drives.force_max_n, Some(5.0));
+    assert_eq!(m.drives.speed_max_mps, Some(0.5));
+    assert_eq!(m.drives.acceleration_max_mps2, None);
+    let again = Mechanism::from_toml_str(&m.to_toml(), "again").unwrap();
+    assert_eq!(again, m);
+    assert!(!m.same_design(&Mechanism::paper(), 1e-12));
+    for (line, field, want) in [
+        (
+            "spherical_max_deg = 180.0",
+            "joints.spherical_max_deg",
+            "below 180",
+        ),
+        (
+            "spherical_max_deg = 0.0",
+            "joints.spherical_max_deg",
+            "above 0",
+        ),
+        (
+            "spherical_max_deg = nan",
+            "joints.spherical_max_deg",
+            "finite",
+        ),
+        (
+            "spherical_axis = [0, 0, 0]",
+            "joints.spherical_axis",
+            "length",
+        ),
+        ("spherical_axis = [0, 1]", "joints.spherical_axis", "3"),
+        (
+            "revolute_max_deg = 200.0",
+            "joints.revolute_max_deg",
+            "±180",
+        ),
+    ] {
+        let bad = format!("{paper_text}\n[joints]\n{line}\n");
+        let e = Mechanism::from_toml_str(&bad, "bad.toml")
+            .unwrap_err()
+            .to_string();
+        let at = bad.lines().count();
+        assert!(
+            e.contains("bad.toml") && e.contains(field) && e.contains(want),
+            "{line}: {e}"
+        );
+        assert!(e.contains(&format!(":{at}")), "{line}: no line {at} in {e}");
+    }
+    let crossed =
+        format!("{paper_text}\n[joints]\nrevolute_min_deg = 20.0\nrevolute_max_deg = 10.0\n");
+    let e = Mechanism::from_toml_str(&crossed, "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("joints.revolute_max_deg") && e.contains("above"),
+        "{e}"
+    );
+    for line in [
+        "force_max_n = -1.0",
+        "speed_max_mps = 0.0",
+        "acceleration_max_mps2 = inf",
+    ] {
+        let bad = format!("{paper_text}\n[drives]\n{line}\n");
+        let e = Mechanism::from_toml_str(&bad, "bad.toml")
+            .unwrap_err()
+            .to_string();
+        let field = format!("drives.{}", line.split(' ').next().unwrap());
+        assert!(e.contains(&field), "{line}: {e}");
+    }
+    let unknown = format!("{paper_text}\n[drives]\ntorque_max = 1.0\n");
+    assert!(
+        Mechanism::from_toml_str(&unknown, "bad.toml")
+            .unwrap_err()
+            .to_string()
+            .contains("torque_max")
+    );
+}
