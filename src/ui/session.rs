@@ -211,7 +211,12 @@ impl Session {
             limit: None,
             traj: None,
             traj_source: None,
-            speed: memory.speed,
+            // A remembered speed outside the slider's range (a damaged file) is brought into it.
+            speed: if memory.speed.is_finite() {
+                memory.speed.clamp(0.1, 4.0)
+            } else {
+                1.0
+            },
             looping: memory.looping,
             suspended: None,
             requested: (pose != home).then_some(pose),

@@ -1679,6 +1679,19 @@ fn the_asked_pose_is_what_the_next_run_opens_at() {
     let home = app.session().home();
     app.session_mut().move_to(home);
     assert_eq!(app.remembered().pose, None);
+    // A speed outside the slider's range, from a damaged file, comes back within it.
+    let text = eframe::Storage::get_string(&memory, eframe::APP_KEY).unwrap();
+    assert!(text.contains("speed:1.0"), "{text}");
+    for (saved, shown) in [("speed:1e9", 4.0), ("speed:-3.0", 0.1), ("speed:NaN", 1.0)] {
+        let mut damaged = Memory::default();
+        eframe::Storage::set_string(
+            &mut damaged,
+            eframe::APP_KEY,
+            text.replacen("speed:1.0", saved, 1),
+        );
+        let app = PrsvizApp::detached_from(options(), &damaged);
+        assert_eq!(app.session().speed(), shown, "{saved}");
+    }
 }
 
 /// A window saved by an older prsviz loads with its settings carried over: the plot tab saved
