@@ -179,10 +179,20 @@ fn view(args: &args::ViewArgs) -> Result<()> {
         }
         None => None,
     };
+    // A built-in by its name (which `resolve` takes first); a file by its absolute path (the
+    // window reloads it from any folder).
+    let trajectory_source = args.trajectory.as_deref().map(|t| {
+        if trajectory::BUILTIN_FILES.iter().any(|(n, _)| *n == t) {
+            t.to_owned()
+        } else {
+            std::path::absolute(t).map_or_else(|_| t.to_owned(), |p| p.display().to_string())
+        }
+    });
     crate::ui::run(crate::ui::ViewOptions {
         mechanism,
         mechanism_source,
         trajectory,
+        trajectory_source,
         run,
         play: args.play,
         exit_after_secs: args.exit_after,

@@ -41,6 +41,9 @@ pub struct ViewOptions {
     /// `--mechanism`); `None` opens the one remembered from the last run, or the default.
     pub mechanism_source: Option<MechanismSource>,
     pub trajectory: Option<TrajectoryFile>,
+    /// What `trajectory` was loaded from (a built-in's name or a file's absolute path), to
+    /// load it again; `None`: its name.
+    pub trajectory_source: Option<String>,
     /// Start playing the trajectory.
     pub play: bool,
     /// Close after this many seconds and print the frame rate (for measurements and tests).
@@ -52,6 +55,10 @@ pub struct ViewOptions {
 /// The span at the end of a `--exit-after` run whose frames are counted apart (the report's
 /// last figure): an idle window draws none there once its start-up is over.
 const QUIET_SECS: f64 = 5.0;
+
+/// What a picture's writer tells: the notification, or the refusal.
+type Told = Result<String, String>;
+type Sender<T> = std::sync::mpsc::Sender<T>;
 
 /// The interactive visualiser.
 pub struct PrsvizApp {
@@ -80,11 +87,14 @@ pub struct PrsvizApp {
     settings: Settings,
     /// What the panels asked this frame, applied after it.
     actions: Vec<Action>,
+    /// Whether the window has been fitted to its screen (once, on the first frame that knows
+    /// the screen's size).
+    fitted: bool,
+    /// Whether M_g's section has been opened for a tall inspector (once: after that it is the
+    /// user's to open and close).
+    tall_opened: bool,
     /// Messages from the threads that write window pictures.
-    saved: (
-        std::sync::mpsc::Sender<String>,
-        std::sync::mpsc::Receiver<String>,
-    ),
+    saved: (Sender<Told>, std::sync::mpsc::Receiver<Told>),
 }
 
 impl PrsvizApp {
@@ -109,6 +119,13 @@ impl PrsvizApp {
             Some(storage),
             Default::default(),
         )
+    }
+
+    /// Where the 3D view's warnings begin and where the notification over the view ends, as
+    /// last drawn (for tests).
+    pub fn overlay(&self) -> (Option<f32>, f32) {
+        let top = self.view_3d.warnings_top();
+        (top, top.map_or(f32::NAN, |t| t - 8.0))
     }
 
     /// Where the workspace map's square is on screen (for tests).
@@ -236,6 +253,8 @@ impl PrsvizApp {
             waker,
             settings,
             actions: Vec::new(),
+            fitted: false,
+            tall_opened: false,
         };
         if unreadable {
             app.session.warn(
@@ -258,6 +277,7 @@ impl PrsvizApp {
                 }
                 let outcome = app.session.load_mechanism(source);
                 app.mechanism_panel.loaded(
+                    &mut app.session,
                     outcome.map_err(|e| format!("the mechanism of the last run did not load: {e}")),
                 );
             }
@@ -267,22 +287,22 @@ impl PrsvizApp {
         let remembered = remembered.filter(|_| options.run.is_none());
         match (options.trajectory, remembered) {
             (Some(t), _) => {
-                let name = t.name.clone();
-                let outcome = app.session.set_trajectory(t, Some(name.clone()));
-                app.playback.loaded(&name, outcome);
+                let source = options.trajectory_source.unwrap_or_else(|| t.name.clone());
+                let outcome = app.session.set_trajectory(t, Some(source.clone()));
+                app.playback.loaded(&mut app.session, &source, outcome);
             }
             (None, Some(source)) if crate::ui::measured::is_run(&source) => {
                 app.playback.load(&mut app.session, source);
             }
             (None, Some(source)) => {
                 let outcome = app.session.load_trajectory(&source);
-                app.playback.loaded(&source, outcome);
+                app.playback.loaded(&mut app.session, &source, outcome);
             }
             (None, None) => {}
         }
         if let Some((run, source)) = options.run {
             let outcome = app.session.set_run(run, source.clone());
-            app.playback.loaded(&source, outcome);
+            app.playback.loaded(&mut app.session, &source, outcome);
         }
         app.session.set_playing(options.play);
         app.map.follow(&app.session);
@@ -375,6 +395,7 @@ impl PrsvizApp {
             design,
             simulate,
             view_panel,
+            tall_opened,
             ..
         } = self;
         let mut cx = PanelContext::new(session, settings, colormap, gains, frame, actions);
@@ -383,9 +404,13 @@ impl PrsvizApp {
         // never below the fold.
         section(ui, "Pose", true, |ui| PosePanel.ui(ui, &mut cx));
         section(ui, "Readouts", true, |ui| ReadoutsPanel.ui(ui, &mut cx));
-        section(ui, "M_g = J⁻ᵀ M J⁻¹ (kg)", false, |ui| {
-            JointMassPanel.ui(ui, &mut cx)
-        });
+        // A tall inspector (a 1080-pixel screen) has room for M_g as well: it opens once there.
+        let tall = ui.available_height() >= 450.0 && !*tall_opened;
+        *tall_opened |= tall;
+        egui::CollapsingHeader::new(egui::RichText::new("M_g = J⁻ᵀ M J⁻¹ (kg)").strong())
+            .default_open(false)
+            .open(tall.then_some(true))
+            .show(ui, |ui| JointMassPanel.ui(ui, &mut cx));
         ui.separator();
         // The tab clicked shows at once; the app remembers it after the frame.
         let mut tab = cx.settings.inspector_tab;
@@ -405,7 +430,6 @@ impl PrsvizApp {
                 InspectorTab::Design => {
                     // The mechanism the design starts from, then the design's own fields.
                     mechanism_panel.ui(ui, &mut cx);
-                    ui.separator();
                     design.ui(ui, &mut cx);
                 }
                 InspectorTab::Simulate => simulate.ui(ui, &mut cx),
@@ -458,8 +482,8 @@ impl PrsvizApp {
             .settings
             .output_dir()
             .join(format!("prsviz-window-{}.png", stamp()));
+        // Told once, when it is written (or failed).
         let tx = self.saved.0.clone();
-        self.session.notify(format!("saving {}…", path.display()));
         let waker = self.waker.clone();
         ctx.request_screenshot(move |image| {
             super::workers::pictures::write_window(image, path, tx, waker);
@@ -572,6 +596,28 @@ impl PrsvizApp {
         }
     }
 
+    /// Fits the window to a screen larger than the size it opened at (1280×800, the default,
+    /// not one remembered): nine tenths of the screen, centred. Once, when the screen's size is
+    /// first known; a window the user sized stays as it is.
+    fn fit_to_screen(&mut self, ctx: &egui::Context) {
+        if self.fitted {
+            return;
+        }
+        let (monitor, inner) = ctx.input(|i| (i.viewport().monitor_size, i.viewport().inner_rect));
+        let (Some(monitor), Some(inner)) = (monitor, inner) else {
+            return;
+        };
+        self.fitted = true;
+        let default = egui::vec2(1280.0, 800.0);
+        let wanted = (monitor * 0.9).max(default);
+        if (inner.size() - default).length() < 2.0 && wanted.x > default.x + 64.0 {
+            ctx.send_viewport_cmd(egui::ViewportCommand::InnerSize(wanted));
+            ctx.send_viewport_cmd(egui::ViewportCommand::OuterPosition(
+                ((monitor - wanted) * 0.5).to_pos2(),
+            ));
+        }
+    }
+
     /// The `--exit-after` measurement: closes the window when the time is up.
     fn measure(&mut self, ctx: &egui::Context) {
         let Some(limit) = self.exit_after_secs else {
@@ -604,6 +650,7 @@ impl eframe::App for PrsvizApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
         self.measure(&ctx);
+        self.fit_to_screen(&ctx);
         // Only when the theme changes: setting the style invalidates egui's caches.
         if self.applied_theme != Some(self.settings.theme) {
             ctx.set_visuals(match self.settings.theme {
@@ -624,7 +671,10 @@ impl eframe::App for PrsvizApp {
         }
         self.keys(&ctx);
         while let Ok(message) = self.saved.1.try_recv() {
-            self.session.notify(message);
+            match message {
+                Ok(text) => self.session.notify(text),
+                Err(text) => self.session.refuse("window picture", text),
+            }
         }
         let dt = ctx.input(|i| i.stable_dt).min(0.1) as f64;
         if self.session.advance(dt) {
@@ -692,8 +742,13 @@ impl eframe::App for PrsvizApp {
         let central = egui::CentralPanel::no_frame().show(ui, |ui| {
             workbench::ui(&mut layout, ui, &mut |ui, pane| match pane {
                 Pane::View3d => {
+                    view_3d.overlay_cleared();
                     view_3d.ui(ui, &mut cx);
-                    cx.session.log.toast_ui(ui, ui.min_rect());
+                    let rect = ui.min_rect();
+                    let changes = cx.session.changes();
+                    cx.session
+                        .log
+                        .toast_ui(ui, rect, view_3d.toast_bottom(rect), changes);
                 }
                 Pane::Map => map.ui(ui, &mut cx),
                 Pane::Plots => PlotsPanel.ui(ui, &mut cx),
@@ -725,11 +780,12 @@ fn section(ui: &mut egui::Ui, title: &str, open: bool, body: impl FnOnce(&mut eg
         .show(ui, body);
 }
 
-/// Milliseconds since the epoch, for file names that do not collide.
-fn stamp() -> u128 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis())
+/// The time now, UTC to the millisecond, for file names a user reads and that do not collide:
+/// `2026-12-22T04-55-15.123Z` (RFC 3339 with `-` for `:`, which some file systems refuse).
+pub fn stamp() -> String {
+    humantime::format_rfc3339_millis(std::time::SystemTime::now())
+        .to_string()
+        .replace(':', "-")
 }
 
 /// The `prsviz render` command that draws the session's pose with its camera. An edited design

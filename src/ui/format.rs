@@ -31,6 +31,16 @@ pub fn signed(x: f64, digits: usize) -> String {
     }
 }
 
+/// A selector's text cut to what its width holds (30 characters), with "…".
+pub fn short(text: &str) -> String {
+    const MOST: usize = 30;
+    if text.chars().count() <= MOST {
+        text.to_owned()
+    } else {
+        text.chars().take(MOST - 1).chain(['…']).collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -29,6 +29,25 @@ pub struct Entry {
     pub at: Instant,
     /// The wall-clock time it came, `HH:MM:SS` UTC, as the log shows it.
     pub clock: String,
+    /// How many times it came in a row (a drag refused at every frame is one entry).
+    pub repeats: u32,
+    /// What it is one of: the next entry of the same kind, right after it, replaces it
+    /// (counted in `repeats`) rather than adding a line. `None`: only the same text does.
+    pub kind: Option<String>,
+    /// The state of the model it is about (a refusal says what stays): its notification over
+    /// the view goes as soon as the model changes from it. `None`: it never goes stale.
+    pub about: Option<u64>,
+}
+
+impl Entry {
+    /// Its text, with how many times it came when more than once.
+    pub fn shown(&self) -> String {
+        if self.repeats > 1 {
+            format!("{} (×{})", self.text, self.repeats)
+        } else {
+            self.text.clone()
+        }
+    }
 }
 
 /// The notifications of this run, newest last.
@@ -37,24 +56,50 @@ pub struct Log {
     entries: VecDeque<Entry>,
 }
 
+/// The time of day now, `HH:MM:SS` UTC (the file names' stamps are UTC too).
 fn clock_now() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let day = secs % 86_400;
-    format!("{:02}:{:02}:{:02}", day / 3600, day / 60 % 60, day % 60)
+    let now = humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string();
+    // `2026-12-22T04:55:15Z`: the part between `T` and `Z`.
+    now.get(11..19).unwrap_or("00:00:00").to_owned()
 }
 
 impl Log {
+    /// Adds a notification; one with the text and level of the latest entry is that entry
+    /// again (counted, and shown anew).
     pub fn push(&mut self, level: Level, text: impl Into<String>) {
+        self.push_entry(level, text.into(), None, None);
+    }
+
+    /// Adds a notification of a `kind` about the model's state `about` (see [`Entry`]): the
+    /// latest entry, when of the same kind, is replaced by it and counted.
+    pub fn push_about(&mut self, level: Level, kind: &str, about: u64, text: impl Into<String>) {
+        self.push_entry(level, text.into(), Some(kind.to_owned()), Some(about));
+    }
+
+    fn push_entry(&mut self, level: Level, text: String, kind: Option<String>, about: Option<u64>) {
+        if let Some(last) = self.entries.back_mut()
+            && last.level == level
+            && (last.text == text || (kind.is_some() && last.kind == kind))
+        {
+            last.text = text;
+            last.kind = kind;
+            last.about = about;
+            last.repeats += 1;
+            last.at = Instant::now();
+            last.clock = clock_now();
+            return;
+        }
         if self.entries.len() == MAX_ENTRIES {
             self.entries.pop_front();
         }
         self.entries.push_back(Entry {
             level,
-            text: text.into(),
+            text,
             at: Instant::now(),
             clock: clock_now(),
+            repeats: 1,
+            kind,
+            about,
         });
     }
 
@@ -66,17 +111,19 @@ impl Log {
         self.entries.iter()
     }
 
-    /// The notification to show over the view now, and how long until it goes.
-    pub fn toast(&self) -> Option<(&Entry, Duration)> {
+    /// The notification to show over the view now, with the model in state `now` (see
+    /// [`Entry::about`]), and how long until it goes.
+    pub fn toast(&self, now: u64) -> Option<(&Entry, Duration)> {
         let e = self.latest()?;
         let left = TOAST_SECS - e.at.elapsed().as_secs_f64();
-        (left > 0.0).then(|| (e, Duration::from_secs_f64(left)))
+        (left > 0.0 && e.about.is_none_or(|a| a == now)).then(|| (e, Duration::from_secs_f64(left)))
     }
 
-    /// Paints the current notification over the bottom of `rect` (the 3D view), wrapped to its
-    /// width; asks for a repaint when it is due to go.
-    pub fn toast_ui(&self, ui: &egui::Ui, rect: egui::Rect) {
-        let Some((entry, left)) = self.toast() else {
+    /// Paints the current notification (with the model in state `now`) over `rect` (the 3D
+    /// view), wrapped to its width, its bottom at `bottom` (above the view's own warnings);
+    /// asks for a repaint when it is due to go.
+    pub fn toast_ui(&self, ui: &egui::Ui, rect: egui::Rect, bottom: f32, now: u64) {
+        let Some((entry, left)) = self.toast(now) else {
             return;
         };
         ui.ctx().request_repaint_after(left);
@@ -84,15 +131,16 @@ impl Log {
             Level::Info => ui.visuals().strong_text_color(),
             Level::Warning => super::panels::WARNING,
         };
-        let width = (rect.width() - 96.0).max(80.0);
+        // Left of the colour bar and its labels (the right 120 points), as the warnings.
+        let width = (rect.width() - 72.0 - 120.0).max(80.0);
         let galley = ui.painter().layout(
-            entry.text.clone(),
+            entry.shown(),
             egui::FontId::proportional(14.0),
             colour,
             width - 16.0,
         );
         let size = galley.size() + egui::vec2(16.0, 12.0);
-        let at = egui::pos2(rect.left() + 72.0, rect.bottom() - 12.0 - size.y);
+        let at = egui::pos2(rect.left() + 72.0, (bottom - size.y).max(rect.top() + 4.0));
         let frame = egui::Rect::from_min_size(at, size);
         let painter = ui.painter_at(rect);
         painter.rect_filled(
@@ -137,7 +185,7 @@ impl Log {
                         {
                             ui.ctx().copy_text(e.text.clone());
                         }
-                        let text = egui::RichText::new(&e.text);
+                        let text = egui::RichText::new(e.shown());
                         let text = match e.level {
                             Level::Info => text,
                             Level::Warning => text.color(super::panels::WARNING),

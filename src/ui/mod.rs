@@ -5,7 +5,7 @@
 //! share, with the per-pose [`view_model`]; [`state`] the window's settings and the one value
 //! remembered between runs (joined from the session, the settings and the panels' own when the
 //! app saves); one file per panel under [`panels`], which share [`format`](mod@format), [`map_grid`],
-//! [`terms`] and [`workers`], not each other; `app` lays them out and handles keys;
+//! [`plot_axes`], [`terms`] and [`workers`], not each other; `app` lays them out and handles keys;
 //! `frame_history` measures. ARCHITECTURE.md says how a change flows.
 
 mod app;
@@ -18,6 +18,7 @@ pub mod map_grid;
 pub mod measured;
 mod paint;
 pub mod panels;
+pub mod plot_axes;
 pub mod session;
 pub mod state;
 pub mod terms;
@@ -27,7 +28,7 @@ pub mod workers;
 
 use anyhow::{Result, anyhow};
 
-pub use app::{PrsvizApp, ViewOptions, render_command};
+pub use app::{PrsvizApp, ViewOptions, render_command, stamp};
 pub use fonts::install_fonts;
 pub use frame_history::{FrameTimes, frames_before_last};
 

@@ -120,6 +120,8 @@ pub struct Memory {
     pub mechanism: Option<MechanismSource>,
     /// Mechanism files loaded before: they stay in the selector.
     pub mechanism_files: Vec<String>,
+    /// Trajectory files (and measured runs) loaded before: they stay in the selector.
+    pub trajectory_files: Vec<String>,
     /// The design pinned as A (its mechanism file's text).
     pub design_a: Option<String>,
 }
@@ -133,6 +135,7 @@ impl Default for Memory {
             trajectory: None,
             mechanism: None,
             mechanism_files: Vec::new(),
+            trajectory_files: Vec::new(),
             design_a: None,
         }
     }
@@ -145,8 +148,13 @@ pub struct Session {
     mech_source: Option<MechanismSource>,
     /// Mechanism files loaded this run and before: they stay in the selector.
     mechanism_files: Vec<String>,
+    /// Trajectory files and measured runs loaded this run and before (the selector's).
+    trajectory_files: Vec<String>,
     /// Counts mechanism changes.
     mech_version: u64,
+    /// Counts changes of the model a refusal is about (the mechanism, the trajectory): a
+    /// refusal's notification goes when it changes ([`crate::ui::log::Entry::about`]).
+    changes: u64,
     pose: Pose,
     /// Why the last move stopped where it did.
     limit: Option<String>,
@@ -156,9 +164,14 @@ pub struct Session {
     /// Playback speed, a multiple of real time (0.1 to 4), and whether it starts again at the end.
     speed: f64,
     looping: bool,
-    /// A trajectory a design edit made unusable: kept (not dropped) with its source and the
-    /// reason, and taken back as soon as a design allows it again.
-    suspended: Option<(TrajectoryFile, Option<String>, String)>,
+    /// A trajectory a design edit made unusable: kept (not dropped) with its rows of the last
+    /// design that fitted it (the plots show them, greyed) and the reason, and taken back as
+    /// soon as a design allows it again. Its source stays `traj_source`.
+    suspended: Option<(LoadedTrajectory, String)>,
+    /// Whether the user moved the pose by hand while a trajectory is loaded (or suspended):
+    /// then the pose is the user's, not the trajectory's, and a design edit keeps it; a seek,
+    /// a step or playback makes it the trajectory's again.
+    by_hand: bool,
     /// The pose the user asked for last, kept across design edits: shown whenever the design
     /// allows it (else the home pose is shown, and this stays). `None`: the home pose, whatever
     /// the design's home is.
@@ -206,7 +219,9 @@ impl Session {
             mech,
             mech_source: None,
             mechanism_files: memory.mechanism_files,
+            trajectory_files: memory.trajectory_files,
             mech_version: 0,
+            changes: 0,
             pose,
             limit: None,
             traj: None,
@@ -219,6 +234,7 @@ impl Session {
             },
             looping: memory.looping,
             suspended: None,
+            by_hand: false,
             requested: (pose != home).then_some(pose),
             t_secs: 0.0,
             playing: false,
@@ -263,6 +279,7 @@ impl Session {
             trajectory: self.traj_source.clone(),
             mechanism: self.mech_source.clone(),
             mechanism_files: self.mechanism_files.clone(),
+            trajectory_files: self.trajectory_files.clone(),
             design_a: self.design_a.as_deref().map(Mechanism::to_toml),
         }
     }
@@ -275,6 +292,12 @@ impl Session {
     /// The mechanism files loaded this run and before (the selector lists them).
     pub fn mechanism_files(&self) -> &[String] {
         &self.mechanism_files
+    }
+
+    /// The trajectory files and measured runs loaded this run and before (the selector lists
+    /// them).
+    pub fn trajectory_files(&self) -> &[String] {
+        &self.trajectory_files
     }
 
     /// What loads the trajectory shown (or the one a design suspended) again: a built-in's
@@ -405,9 +428,13 @@ impl Session {
     }
 
     fn take_mechanism(&mut self, mech: Mechanism, source: Option<MechanismSource>) {
+        // The pose the user set by hand stays the user's across the change (where the new
+        // design reaches it), whether or not a trajectory is loaded.
+        let by_hand = self.by_hand || (self.traj.is_none() && self.suspended.is_none());
         self.pose = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
         self.mech = mech;
         self.mech_version += 1;
+        self.changes += 1;
         self.limit = None;
         if let Some(MechanismSource::File(path)) = &source
             && !self.mechanism_files.contains(path)
@@ -416,16 +443,17 @@ impl Session {
         }
         self.mech_source = source;
         let pending = match (self.traj.take(), self.suspended.take()) {
-            (Some(t), _) => Some((t.file, self.traj_source.clone(), true)),
-            (None, Some((file, source, _))) => Some((file, source, false)),
+            (Some(t), _) => Some((t, true)),
+            (None, Some((t, _))) => Some((t, false)),
             (None, None) => None,
         };
-        if let Some((file, source, was_usable)) = pending {
-            let name = file.name().to_owned();
+        if let Some((loaded, was_usable)) = pending {
+            let name = loaded.file.name().to_owned();
             let t = self.t_secs;
-            match self.check_trajectory(&file, self.measured.as_deref()) {
+            let source = self.traj_source.clone();
+            match self.check_trajectory(&loaded.file, self.measured.as_deref()) {
                 Ok((_, rows)) => {
-                    self.install_trajectory(file, rows, source);
+                    self.install_trajectory(loaded.file, rows, source);
                     // Back where it was in time, paused.
                     self.t_secs = t.min(self.traj.as_ref().map_or(0.0, |t| t.file.duration_secs()));
                     self.apply_time();
@@ -440,19 +468,44 @@ impl Session {
                              until a design fits it: {e}"
                         ));
                     }
-                    self.traj_source = source.clone();
-                    self.suspended = Some((file, source, e));
+                    self.suspended = Some((loaded, e));
                     self.t_secs = t;
                     self.playing = false;
                 }
             }
+        }
+        if by_hand {
+            let home = self.home();
+            self.pose = self
+                .requested
+                .filter(|asked| self.obstacle(*asked).is_none())
+                .unwrap_or(home);
+            self.by_hand = self.traj.is_some() || self.suspended.is_some();
         }
         self.refresh_view();
     }
 
     /// The trajectory kept while the design does not fit it, and why.
     pub fn suspended_trajectory(&self) -> Option<(&TrajectoryFile, &str)> {
-        self.suspended.as_ref().map(|(f, _, why)| (f, why.as_str()))
+        self.suspended
+            .as_ref()
+            .map(|(t, why)| (&t.file, why.as_str()))
+    }
+
+    /// The trajectory the timeline and the plots show: the one loaded, or the one a design
+    /// suspended with its rows of the last design that fitted it and why it is paused.
+    pub fn shown_trajectory(&self) -> Option<(&LoadedTrajectory, Option<&str>)> {
+        match (&self.traj, &self.suspended) {
+            (Some(t), _) => Some((t, None)),
+            (None, Some((t, why))) => Some((t, Some(why.as_str()))),
+            (None, None) => None,
+        }
+    }
+
+    /// Whether the pose was set by hand while a trajectory is loaded (it is not the
+    /// trajectory's at its time, and a design edit keeps it).
+    pub fn pose_by_hand(&self) -> bool {
+        self.by_hand
     }
 
     /// Takes an edited design (already validated). The pose the user asked for is shown where
@@ -485,19 +538,17 @@ impl Session {
             }
         };
         self.take_mechanism(mech, Some(source));
-        if self.traj.is_none()
-            && let Some(asked) = self.requested
-            && self.obstacle(asked).is_none()
-        {
-            self.pose = asked;
-            self.refresh_view();
-        }
     }
 
     /// Loads a mechanism by its source; on an error nothing changes.
     pub fn load_mechanism(&mut self, source: MechanismSource) -> Result<(), String> {
         let mech = source.load()?;
+        let told = match &source {
+            MechanismSource::File(path) => format!("mechanism `{}` from {path}", mech.name),
+            other => format!("mechanism `{}` ({})", mech.name, other.label()),
+        };
         self.set_mechanism(mech, Some(source));
+        self.notify(told);
         Ok(())
     }
 
@@ -614,7 +665,15 @@ impl Session {
         source: Option<String>,
     ) {
         let invalid_intervals = invalid_intervals(&self.mech, &rows);
+        if let Some(path) = &source
+            && !trajectory::BUILTIN_FILES.iter().any(|(n, _)| n == path)
+            && !self.trajectory_files.contains(path)
+        {
+            self.trajectory_files.push(path.clone());
+        }
         self.traj_source = source;
+        self.by_hand = false;
+        self.changes += 1;
         self.t_secs = 0.0;
         self.traj = Some(LoadedTrajectory {
             file: traj,
@@ -636,6 +695,20 @@ impl Session {
         self.log.push(crate::ui::log::Level::Warning, text);
     }
 
+    /// A refusal (an input that changed nothing), told the one way every refusal is: in the
+    /// warning colour over the view and whole in the Log. `kind` names what was refused (a
+    /// design field, the trajectory): refusals of one kind in a row (a drag beyond the range,
+    /// at every frame) are one entry, counted; its notification goes once the model changes.
+    pub fn refuse(&mut self, kind: &str, text: impl Into<String>) {
+        self.log
+            .push_about(crate::ui::log::Level::Warning, kind, self.changes, text);
+    }
+
+    /// Counts the changes of the model that make a refusal's notification stale.
+    pub fn changes(&self) -> u64 {
+        self.changes
+    }
+
     /// Drops the trajectory; the pose stays where it was.
     pub fn clear_trajectory(&mut self) {
         self.traj = None;
@@ -643,6 +716,8 @@ impl Session {
         self.suspended = None;
         self.playing = false;
         self.traj_source = None;
+        self.by_hand = false;
+        self.changes += 1;
         self.refresh_view();
     }
 
@@ -650,6 +725,7 @@ impl Session {
         if let Some(t) = &self.traj {
             self.pose = t.file.sample(self.t_secs).pose;
             self.limit = None;
+            self.by_hand = false;
         }
         self.refresh_view();
     }
@@ -762,6 +838,7 @@ impl Session {
         }
         // What the user asked for, to keep across design edits (home: whatever home becomes).
         self.requested = (self.pose != self.home()).then_some(self.pose);
+        self.by_hand = self.traj.is_some() || self.suspended.is_some();
         self.refresh_view();
     }
 

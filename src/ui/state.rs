@@ -30,6 +30,8 @@ pub struct State {
     pub mechanism: Option<MechanismSource>,
     /// Mechanism files loaded before: they stay in the selector.
     pub mechanism_files: Vec<String>,
+    /// Trajectory files and measured runs loaded before: they stay in the selector.
+    pub trajectory_files: Vec<String>,
     pub theme: Theme,
     /// The live plot shown when there is room for one only.
     pub plot_tab: super::panels::plots::PlotTab,
@@ -129,6 +131,7 @@ impl State {
             trajectory,
             mechanism,
             mechanism_files,
+            trajectory_files,
             design_a,
         } = memory;
         let Settings {
@@ -153,6 +156,7 @@ impl State {
             trajectory,
             mechanism,
             mechanism_files,
+            trajectory_files,
             theme,
             plot_tab,
             design_a,
@@ -179,6 +183,7 @@ impl State {
                 trajectory: s.trajectory,
                 mechanism: s.mechanism,
                 mechanism_files: s.mechanism_files,
+                trajectory_files: s.trajectory_files,
                 design_a: s.design_a,
             },
             Settings {
@@ -323,6 +328,7 @@ impl Default for State {
             trajectory: None,
             mechanism: None,
             mechanism_files: Vec::new(),
+            trajectory_files: Vec::new(),
             theme: Theme::Dark,
             plot_tab: Default::default(),
             design_a: None,

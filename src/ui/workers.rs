@@ -413,7 +413,7 @@ pub mod pictures {
     pub fn write_window(
         image: std::sync::Arc<egui::ColorImage>,
         path: PathBuf,
-        tx: Sender<String>,
+        tx: Sender<Result<String, String>>,
         waker: Waker,
     ) {
         std::thread::spawn(move || {
@@ -425,8 +425,8 @@ pub mod pictures {
                 rgba,
             };
             let _ = tx.send(match frames::write_png(&frame, &path) {
-                Ok(()) => format!("window saved to {}", path.display()),
-                Err(e) => format!("the window picture failed: {e:#}"),
+                Ok(()) => Ok(format!("window saved to {}", path.display())),
+                Err(e) => Err(format!("the window picture failed: {e:#}")),
             });
             waker.wake();
         });

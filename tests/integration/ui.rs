@@ -16,6 +16,7 @@ fn options() -> ViewOptions {
         mechanism: Mechanism::paper(),
         mechanism_source: None,
         trajectory: None,
+        trajectory_source: None,
         play: false,
         exit_after_secs: None,
         run: None,
@@ -900,7 +901,8 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     let line = table.rows[rows[k]].line;
     for wanted in [
         format!("line {line}\n"),
-        "geometry.rail_inclination_deg = ".to_owned(),
+        // The varied field as the design fields name it, in their unit (not its TOML key).
+        "θ rails = ".to_owned(),
         "\nmean ICI: ".to_owned(),
         "\nleast |det J| (m²): ".to_owned(),
     ] {
@@ -910,6 +912,11 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
             "the hover does not say {wanted:?}"
         );
     }
+    assert!(
+        h.query(egui_kittest::kittest::by().label_contains("geometry."))
+            .is_none(),
+        "the hover names a field by its TOML key"
+    );
     h.drag_at(at);
     h.step();
     h.drop_at(at);
@@ -933,6 +940,32 @@ fn a_designs_csv_is_a_pareto_plot_whose_points_load_as_b() {
     });
     h.run_steps(3);
     h.snapshot_options("ab-pareto", &tolerant());
+    // On the light theme B's marker is dark on the light plot (it was white on white): the
+    // ring's four corners, 7 points from B's centre, have dark pixels.
+    h.state_mut().settings_mut().theme = prsviz::ui::state::Theme::Light;
+    h.run_steps(4);
+    let chosen = h.state().compare().chosen().expect("B is chosen");
+    let b = h.state().compare().point_positions()[chosen];
+    let image = h.render().expect("a frame");
+    let ppp = h.ctx.pixels_per_point();
+    let darkest = |x: f32, y: f32| {
+        let mut least = 255u8;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let (px, py) = ((x * ppp) as i32 + dx, (y * ppp) as i32 + dy);
+                let p = image.get_pixel(px as u32, py as u32);
+                least = least.min(p[0].max(p[1]).max(p[2]));
+            }
+        }
+        least
+    };
+    for (dx, dy) in [(-7.0, 0.0), (7.0, 0.0), (0.0, -7.0), (0.0, 7.0)] {
+        let v = darkest(b.x + dx, b.y + dy);
+        assert!(
+            v < 120,
+            "B's marker at {b:?} + ({dx}, {dy}) reads {v} of 255: not dark"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -1168,7 +1201,12 @@ fn notifications_go_to_the_view_and_the_log_and_move_nothing() {
     h.run_steps(3);
     assert_eq!(control_rects(&h), before, "a notification moved a control");
     let view = h.state().settings().layout.rect(Pane::View3d).unwrap();
-    let toast = h.state().session().log.toast().map(|(e, _)| e.text.clone());
+    let toast = h
+        .state()
+        .session()
+        .log
+        .toast(h.state().session().changes())
+        .map(|(e, _)| e.text.clone());
     assert_eq!(toast.as_deref(), Some(long.as_str()));
     // The Log pane lists it whole, with a copy button.
     h.state_mut().settings_mut().layout.show(Pane::Log);
@@ -1789,13 +1827,7 @@ fn every_primary_control_is_in_view_at_1024_by_640() {
         ("Trajectory", &["trajectory", "load", "reload"]),
         (
             "Design",
-            &[
-                "mechanism",
-                "save as…",
-                "reset",
-                "pin as A",
-                "A/B maps and Pareto",
-            ],
+            &["mechanism", "save as…", "reset", "pin as A", "A/B maps"],
         ),
         ("Simulate", &["K_p (N/m)", "▶ simulate", "leg 3", "reset"]),
         ("View", &["front", "render this view", "pictures to"]),
@@ -2116,4 +2148,369 @@ fn a_measured_run_loads_into_the_timeline_with_its_plots_beside_the_models() {
         .trajectory()
         .expect("loaded from the field");
     assert!(traj.measured.is_some());
+}
+
+/// The walk's bug 1: a pose the user set by hand while a trajectory is loaded (edge-sweep at
+/// t = 2 s, then "home pose") stays through a design edit the trajectory does not fit (θ =
+/// 105°) and its undoing (θ = 90°): it does not jump to the trajectory's pose at t, and τ
+/// dynamic (the trajectory's own) does not come back. A seek makes the pose the trajectory's.
+#[test]
+fn a_pose_set_by_hand_stays_through_a_design_edit_and_back() {
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    let mut app = PrsvizApp::detached(with_trajectory("edge-sweep"));
+    app.session_mut().seek(2.0);
+    let on_track = app.pose();
+    assert!(app.session().view().dynamic_forces_n.is_some());
+    let home = app.session().home();
+    assert_ne!(on_track, home, "edge-sweep is off home at t = 2 s");
+    app.session_mut().move_to(home);
+    assert!(app.session().pose_by_hand());
+    let mut panel = DesignPanel::default();
+    panel.edit(app.session_mut(), Field::Inclination, 105.0);
+    assert_eq!(panel.error(), None);
+    assert!(
+        app.session().suspended_trajectory().is_some(),
+        "θ = 105° pauses edge-sweep"
+    );
+    panel.edit(app.session_mut(), Field::Inclination, 90.0);
+    assert!(
+        app.session().trajectory().is_some(),
+        "θ = 90° takes it back"
+    );
+    assert_eq!(app.session().time_secs(), 2.0);
+    assert_eq!(
+        app.pose(),
+        app.session().home(),
+        "the pose the user set stays"
+    );
+    assert!(app.session().view().dynamic_forces_n.is_none());
+    // A pose off home, through an edit the trajectory fits: it stays too.
+    let off = prsviz_core::model::Pose::new(0.05, -0.03, app.session().home().z_m);
+    app.session_mut().move_to(off);
+    panel.edit(app.session_mut(), Field::PlatformMass, 0.09);
+    assert!(app.session().trajectory().is_some());
+    assert_eq!(app.pose(), off);
+    // A seek is the trajectory's again.
+    app.session_mut().seek(2.0);
+    assert!(!app.session().pose_by_hand());
+    assert!(app.session().view().dynamic_forces_n.is_some());
+    panel.edit(app.session_mut(), Field::PlatformMass, 0.085);
+    assert!(
+        app.session().view().dynamic_forces_n.is_some(),
+        "on the trajectory it stays on it"
+    );
+}
+
+/// The walk's bug 2: every refused trajectory load (a file no leg can follow, a built-in the
+/// design does not fit, a reload with nothing loaded) is told as a refused mechanism is: in the
+/// warning colour over the view and whole in the Log, beside the line under the field.
+#[test]
+fn every_refused_trajectory_load_is_in_the_log_whole() {
+    use prsviz::ui::log::Level;
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("far.toml");
+    std::fs::write(
+        &file,
+        "name = \"far\"\nduration = 2\nalpha = 1.2\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let mut app = PrsvizApp::detached(options());
+    let refused = |app: &PrsvizApp, what: &str| {
+        let s = app.session();
+        let last = s.log.latest().expect("a log entry");
+        assert_eq!(last.level, Level::Warning, "{}", last.text);
+        assert!(last.text.contains(what), "{what:?} not in {:?}", last.text);
+        assert!(last.text.contains("nothing was loaded"), "{}", last.text);
+        let (toast, _) = s.log.toast(s.changes()).expect("told over the view");
+        assert_eq!(toast.text, last.text);
+    };
+    {
+        let (panel, session) = app.playback_mut();
+        panel.load(session, file.display().to_string());
+    }
+    assert!(app.session().trajectory().is_none());
+    // The whole reason: the leg, and why it cannot reach.
+    refused(&app, "cannot reach");
+    DesignPanel::default().edit(app.session_mut(), Field::LinkLength, 0.03);
+    {
+        let (panel, session) = app.playback_mut();
+        panel.load(session, "edge-sweep".into());
+    }
+    assert!(app.session().trajectory().is_none());
+    refused(&app, "`edge-sweep`");
+}
+
+/// The walk's bug 3: a drag of θ beyond what the design allows is refused at every frame, but
+/// it is one Log entry, counted (it was about 30 identical ones).
+#[test]
+fn a_drag_into_a_refused_range_is_one_log_entry() {
+    if skip() {
+        return;
+    }
+    let mut h = app_harness(1280.0, 800.0);
+    h.get_by_label("Design").click();
+    h.run_steps(2);
+    let slider = h
+        .get_all_by_label("θ rails")
+        .map(|n| n.rect())
+        .max_by(|a, b| a.width().total_cmp(&b.width()))
+        .unwrap();
+    let before = h.state().session().log.entries().count();
+    drag(
+        &mut h,
+        slider.center(),
+        slider.center() + eframe::egui::vec2(400.0, 0.0),
+        30,
+    );
+    h.run_steps(3);
+    let log = &h.state().session().log;
+    let refusals: Vec<_> = log
+        .entries()
+        .skip(before)
+        .filter(|e| e.text.contains("refused"))
+        .collect();
+    assert_eq!(
+        refusals.len(),
+        1,
+        "{:?}",
+        refusals.iter().map(|e| &e.text).collect::<Vec<_>>()
+    );
+    assert!(
+        refusals[0].repeats > 1,
+        "the drag was refused once only: {}",
+        refusals[0].repeats
+    );
+    assert!(
+        refusals[0]
+            .shown()
+            .ends_with(&format!("(×{})", refusals[0].repeats))
+    );
+    // Its note under the field stands alone: the field's tooltip waits while it is shown.
+    h.hover_at(slider.center());
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("the rails' angle from the base plane")
+            .is_none()
+    );
+}
+
+/// The walk's bug 4: the selector names what is loaded as the mechanism's does: a file by its
+/// file name (even when its trajectory has a built-in's name, which is not then selected), and
+/// after a refused built-in the field shows what is still loaded, not an old path.
+#[test]
+fn the_trajectory_selector_and_field_say_what_is_loaded() {
+    use egui_kittest::kittest::NodeT;
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    if skip() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("mine.toml");
+    std::fs::write(
+        &file,
+        "name = \"tilt-circle\"\nduration = 3\nalpha = \"0.05*sin(t)\"\nbeta = 0\nz = 0.084846\n",
+    )
+    .unwrap();
+    let path = file.display().to_string();
+    let mut h = app_harness(1280.0, 800.0);
+    {
+        let (panel, session) = h.state_mut().playback_mut();
+        panel.load(session, path.clone());
+    }
+    h.run_steps(3);
+    // The selectors' shown values (the trajectory's is the one in the Trajectory tab).
+    fn selectors(h: &Harness<'_, PrsvizApp>) -> Vec<String> {
+        h.get_all_by_role(eframe::egui::accesskit::Role::ComboBox)
+            .filter_map(|n| n.accesskit_node().value())
+            .collect()
+    }
+    assert_eq!(
+        selectors(&h),
+        ["mine.toml — tilt-circle"],
+        "the selector names the file"
+    );
+    assert!(h.state().session().trajectory_files().contains(&path));
+    fn field_text(h: &Harness<'_, PrsvizApp>) -> Option<String> {
+        h.get_all_by_role(eframe::egui::accesskit::Role::TextInput)
+            .next()
+            .and_then(|n| n.accesskit_node().value())
+    }
+    assert_eq!(field_text(&h).as_deref(), Some(path.as_str()));
+    // "none" chosen in the selector, a typed file that fails (kept in the field to fix), then
+    // a built-in the design refuses: the field shows what is loaded (nothing), as the selector.
+    h.get_all_by_role(eframe::egui::accesskit::Role::ComboBox)
+        .next()
+        .unwrap()
+        .click();
+    h.run_steps(2);
+    h.get_by_label("none").click();
+    h.run_steps(2);
+    assert!(h.state().session().trajectory().is_none());
+    assert_eq!(field_text(&h).unwrap_or_default(), "");
+    DesignPanel::default().edit(h.state_mut().session_mut(), Field::LinkLength, 0.03);
+    h.get_all_by_role(eframe::egui::accesskit::Role::TextInput)
+        .next()
+        .unwrap()
+        .click();
+    h.run_steps(1);
+    h.get_all_by_role(eframe::egui::accesskit::Role::TextInput)
+        .next()
+        .unwrap()
+        .type_text("/no/such/trajectory.toml");
+    h.key_press(eframe::egui::Key::Enter);
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("nothing was loaded").is_some());
+    assert_eq!(field_text(&h).as_deref(), Some("/no/such/trajectory.toml"));
+    {
+        let (panel, session) = h.state_mut().playback_mut();
+        panel.load(session, "edge-sweep".into());
+    }
+    h.run_steps(2);
+    assert!(h.state().session().trajectory().is_none());
+    assert_eq!(field_text(&h).unwrap_or_default(), "");
+    assert_eq!(selectors(&h), ["none"], "the selector says what is loaded");
+}
+
+/// The walk's bug 5: a refusal's notification goes as soon as the model changes (it said "90°
+/// stays" after another edit had changed the design), and notifications stand above the 3D
+/// view's warnings, never over them.
+#[test]
+fn notifications_go_stale_and_stand_above_the_views_warnings() {
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    if skip() {
+        return;
+    }
+    let mut h = app_harness_with(with_trajectory("edge-sweep"), 1280.0, 800.0);
+    // At t = 4 s edge-sweep has two legs with M_i ≤ 0: two warnings in the view.
+    h.state_mut().session_mut().seek(4.0);
+    let mut panel = DesignPanel::default();
+    panel.edit(h.state_mut().session_mut(), Field::Inclination, 180.0);
+    assert!(panel.error().is_some(), "θ = 180° is refused");
+    h.run_steps(3);
+    let s = h.state().session();
+    assert!(s.log.toast(s.changes()).is_some());
+    assert!(s.view().warnings.len() >= 2, "{:?}", s.view().warnings);
+    let view = h
+        .state()
+        .settings()
+        .layout
+        .rect(prsviz::ui::workbench::Pane::View3d)
+        .unwrap();
+    let (top, toast_bottom) = h.state().overlay();
+    let top = top.expect("the view drew its warnings");
+    // Two wrapped lines of 15-point text at least, above the view's bottom margin.
+    assert!(
+        top < view.bottom() - 12.0 - 2.0 * 15.0,
+        "warnings from {top}, view {view:?}"
+    );
+    assert!(
+        toast_bottom < top,
+        "the notification ends at {toast_bottom}, over the warnings from {top}"
+    );
+    // Another edit changes the design: the refusal no longer applies, and goes (the Log keeps it).
+    panel.edit(h.state_mut().session_mut(), Field::PlatformMass, 0.09);
+    let s = h.state().session();
+    assert!(
+        s.log.toast(s.changes()).is_none(),
+        "a stale refusal is still shown"
+    );
+    assert!(
+        s.log
+            .entries()
+            .any(|e| e.text.contains("θ rails = 180° refused"))
+    );
+}
+
+/// The walk's bug 6: a trajectory the design paused keeps its plots (greyed, with the reason)
+/// and its place on the timeline: the thumb stays at t, on the trajectory's own length.
+#[test]
+fn a_paused_trajectory_keeps_its_plots_and_its_place() {
+    use egui_kittest::kittest::NodeT;
+    use prsviz::ui::panels::design::{DesignPanel, Field};
+    if skip() {
+        return;
+    }
+    let mut h = app_harness_with(with_trajectory("edge-sweep"), 1280.0, 800.0);
+    h.state_mut().session_mut().seek(4.984);
+    DesignPanel::default().edit(h.state_mut().session_mut(), Field::LinkLength, 0.03);
+    assert!(h.state().session().suspended_trajectory().is_some());
+    h.run_steps(3);
+    assert!(h.query_by_label_contains("Pick a trajectory").is_none());
+    assert!(
+        h.query_by_label_contains("the plots are of the last design that fitted it")
+            .is_some()
+    );
+    let t = h
+        .get_all_by_label("t (s)")
+        .find_map(|n| {
+            let node = n.accesskit_node();
+            node.numeric_value().map(|v| (v, node.max_numeric_value()))
+        })
+        .expect("the time slider");
+    assert_eq!(
+        t,
+        (4.984, Some(8.0)),
+        "the thumb is where t is, on edge-sweep's 8 s"
+    );
+}
+
+/// The walk's bug 7: the Simulate tab says what a run does (holds the pose, or follows the
+/// loaded trajectory), beside its button.
+#[test]
+fn the_simulate_tab_says_what_a_run_follows() {
+    if skip() {
+        return;
+    }
+    let mut h = app_harness(1024.0, 640.0);
+    h.get_by_label("Simulate").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("holds the pose").is_some());
+    let outcome = h.state_mut().session_mut().load_trajectory("tilt-circle");
+    assert!(outcome.is_ok());
+    h.run_steps(2);
+    assert!(h.query_by_label("follows `tilt-circle`").is_some());
+}
+
+/// The walk's bug 10, the smaller ones: a mechanism that loads is logged; picture names are a
+/// readable UTC time; M_i in a warning reads as in the table.
+#[test]
+fn loads_are_logged_and_names_and_numbers_read_as_elsewhere() {
+    let mut app = PrsvizApp::detached(options());
+    app.session_mut()
+        .load_mechanism(prsviz::ui::session::MechanismSource::Preset(
+            "paper-rails-75deg".into(),
+        ))
+        .unwrap();
+    let last = app.session().log.latest().unwrap();
+    assert!(
+        last.text.contains("mechanism") && last.text.contains("paper-rails-75deg"),
+        "{}",
+        last.text
+    );
+    // 2026-12-22T04-55-15.123Z
+    let stamp = prsviz::ui::stamp();
+    let b = stamp.as_bytes();
+    assert_eq!(stamp.len(), 24, "{stamp}");
+    for (k, c) in [
+        (4, b'-'),
+        (7, b'-'),
+        (10, b'T'),
+        (13, b'-'),
+        (16, b'-'),
+        (19, b'.'),
+        (23, b'Z'),
+    ] {
+        assert_eq!(b[k], c, "{stamp}");
+    }
+    let w = prsviz_core::model::coupling::Warning::DominanceFails {
+        leg: 1,
+        dominance_kg: -0.190612,
+    };
+    assert!(w.to_string().contains("M_1 = -0.19061 kg"), "{w}");
+    assert_eq!(
+        prsviz_core::human::fit(-0.190612, 5, 8),
+        "-0.19061",
+        "the table's"
+    );
 }

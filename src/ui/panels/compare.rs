@@ -183,6 +183,11 @@ impl ComparePanel {
         &self.point_positions
     }
 
+    /// Which of [`ComparePanel::pareto_points`] was loaded as B.
+    pub fn chosen(&self) -> Option<usize> {
+        self.pareto.as_ref().and_then(|p| p.chosen)
+    }
+
     /// The last error or what was loaded.
     pub fn message(&self) -> Option<&str> {
         self.message.as_deref()
@@ -334,12 +339,17 @@ impl ComparePanel {
         };
         let record = &p.table.rows[row];
         let mut text = format!("line {}", record.line);
-        for (column, _) in &p.table.varied {
-            if let (Some(name), Some(value)) =
-                (p.table.header.get(*column), record.raw.get(*column))
-            {
-                text += &format!("\n{name} = {value}");
-            }
+        // Each varied field as the design fields name it, in their units (the CSV's own
+        // column name and text on the table's rows, `prsviz design`'s).
+        for (column, field) in &p.table.varied {
+            let Some(raw) = record.raw.get(*column) else {
+                continue;
+            };
+            let (label, unit, scale) = field.label();
+            text += &match raw.trim().parse::<f64>() {
+                Ok(v) => format!("\n{label} = {}{unit}", prsviz_core::human::Num(v * scale)),
+                Err(_) => format!("\n{label} = {raw}"),
+            };
         }
         let label = |name: &'static str| design::index_label(name).unwrap_or(name);
         text += &format!(
@@ -511,6 +521,7 @@ impl ComparePanel {
         };
         let grey = Color32::from_gray(150);
         let accent = Color32::from_rgb(0xd6, 0x27, 0x28);
+        let ink = ui.visuals().strong_text_color();
         let mut positions = Vec::with_capacity(p.points.len());
         let mut clicked = None;
         let mut hovered = None;
@@ -573,7 +584,8 @@ impl ComparePanel {
                     let q = p.points[k];
                     plot.points(
                         egui_plot::Points::new("B", vec![[q.0, q.1]])
-                            .color(Color32::WHITE)
+                            // The text's colour: dark on the light theme, light on the dark.
+                            .color(ink)
                             .shape(egui_plot::MarkerShape::Diamond)
                             .filled(false)
                             .radius(7.0),

@@ -162,7 +162,6 @@ pub struct DesignPanel {
     /// The last refusal: of which field (none: a reset that failed), and why.
     error: Option<(Option<Field>, String)>,
     save_path: String,
-    saved: Option<String>,
     /// The global indices of the design pinned as A over the default region, and the version
     /// of A they are of.
     pinned: Option<(u64, GlobalIndices)>,
@@ -198,7 +197,7 @@ impl DesignPanel {
                     |v| format!("{}{unit}", prsviz_core::human::Num(v * scale)),
                 );
                 let text = format!("{} = {shown} refused: {why}; {kept} stays", label.trim());
-                session.warn(text.clone());
+                session.refuse(&format!("design {}", label.trim()), text.clone());
                 self.error = Some((Some(field), text));
             }
         }
@@ -208,7 +207,7 @@ impl DesignPanel {
     pub fn save(&mut self, session: &mut Session, path: &str) {
         let path = path.trim();
         if path.is_empty() {
-            self.saved = Some("save as…: give a file name".into());
+            session.refuse("save as", "save as…: give a file name");
             return;
         }
         let text = session.mechanism().to_toml();
@@ -221,14 +220,10 @@ impl DesignPanel {
             std::path::absolute(path).map_or_else(|_| path.to_owned(), |p| p.display().to_string());
         match result {
             Ok(()) => {
-                let text = format!("design saved to {shown}");
-                session.notify(text.clone());
-                self.saved = Some(text);
+                session.notify(format!("design saved to {shown}"));
             }
             Err(e) => {
-                let text = format!("save as… failed: {e:#}");
-                session.warn(text.clone());
-                self.saved = Some(text);
+                session.refuse("save as", format!("save as… failed: {e:#}"));
             }
         }
     }
@@ -294,6 +289,9 @@ impl DesignPanel {
             .load_mechanism(source)
             .err()
             .map(|e| (None, format!("reset failed: {e}")));
+        if let Some((_, e)) = &self.error {
+            session.refuse("mechanism", e.clone());
+        }
     }
 
     /// The design's fields and actions; it asks the app to draw A as a ghost, or not, and to
@@ -331,7 +329,15 @@ impl DesignPanel {
                 .update_while_editing(false)
                 .max_decimals(field.decimals())
                 .custom_formatter(move |v, _| unsigned_zero(v, field.decimals()));
-            let response = ui.add_enabled(!locked, slider).on_hover_text(field.help());
+            // While a refusal of this field is explained under it, its tooltip (which would
+            // cover the note) waits.
+            let refused = matches!(&self.error, Some((Some(f), _)) if *f == field);
+            let response = ui.add_enabled(!locked, slider);
+            let response = if refused {
+                response
+            } else {
+                response.on_hover_text(field.help())
+            };
             // A field hands back its shown (rounded) value when it loses focus: only a value
             // that differs from what was shown is an edit, so rounding never changes the design.
             let step = 10f64.powi(field.decimals() as i32);
@@ -388,11 +394,9 @@ impl DesignPanel {
                 self.reset(session);
             }
         });
-        // One line always (nothing below moves when it fills): the last save's outcome, whole
-        // on hover and in the log.
-        let line = self.saved.as_deref().unwrap_or(" ");
-        ui.add(egui::Label::new(line).truncate())
-            .on_hover_text(line);
+        // One row: pin, unpin, the ghost, the A/B pane (A's name is on unpin's hover and
+        // above the A/B table, below the fields): at 1024×640 the fields start in view.
+        let a_name = session.design_a().map(|m| m.name.clone());
         ui.horizontal(|ui| {
             if ui
                 .button("pin as A")
@@ -405,7 +409,25 @@ impl DesignPanel {
                 self.pin(session);
             }
             if ui
-                .button("A/B maps and Pareto")
+                .add_enabled(a_name.is_some(), egui::Button::new("unpin"))
+                .on_hover_text(a_name.as_deref().map_or_else(
+                    || "No design is pinned as A".to_owned(),
+                    |name| format!("Forget A ({name})"),
+                ))
+                .clicked()
+            {
+                self.unpin(session);
+            }
+            let mut ghost = cx.settings.ghost;
+            if ui
+                .add_enabled(a_name.is_some(), egui::Checkbox::new(&mut ghost, "ghost A"))
+                .on_hover_text("Show A as a translucent ghost at B's pose in the 3D view")
+                .changed()
+            {
+                actions.push(Action::SetGhost(ghost));
+            }
+            if ui
+                .button("A/B maps")
                 .on_hover_text(
                     "Show the Designs A and B pane: A's and B's workspace maps side by side, \
                      their difference, and a designs CSV as a Pareto plot whose points load as B",
@@ -413,30 +435,6 @@ impl DesignPanel {
                 .clicked()
             {
                 actions.push(Action::ShowPane(crate::ui::workbench::Pane::Compare));
-            }
-        });
-        // One row always, pinned or not, so that the fields below stay where they are.
-        ui.horizontal(|ui| match session.design_a().map(|m| m.name.clone()) {
-            Some(name) => {
-                if ui.small_button("unpin").clicked() {
-                    self.unpin(session);
-                }
-                let mut ghost = cx.settings.ghost;
-                if ui
-                    .checkbox(&mut ghost, "ghost A in 3D")
-                    .on_hover_text("Show A as a translucent ghost at B's pose in the 3D view")
-                    .changed()
-                {
-                    actions.push(Action::SetGhost(ghost));
-                }
-                // Last, cut to the room left (whole on hover).
-                let a = format!("A: {name}");
-                ui.add(egui::Label::new(&a).truncate()).on_hover_text(&a);
-            }
-            None => {
-                ui.weak("A: none pinned");
-                // The row's height, as when it holds its buttons.
-                ui.add_visible(false, egui::Button::new("unpin").small());
             }
         });
     }
@@ -448,6 +446,15 @@ impl DesignPanel {
         };
         let show =
             |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |x| prsviz_core::human::fit(x, 4, 9));
+        if let Some(a) = session.design_a() {
+            let text = format!("A: {}", a.name);
+            ui.add(
+                egui::Label::new(egui::RichText::new(&text).strong())
+                    .truncate()
+                    .show_tooltip_when_elided(false),
+            )
+            .on_hover_text(text);
+        }
         egui::Grid::new("a-b")
             .striped(true)
             .num_columns(4)

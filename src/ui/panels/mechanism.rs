@@ -3,6 +3,8 @@
 
 use eframe::egui;
 
+use crate::ui::format::short;
+
 use super::{WARNING, file_field};
 use crate::ui::session::{MechanismSource, Session};
 use prsviz_core::model::mechanism::PRESETS;
@@ -20,9 +22,19 @@ impl MechanismPanel {
         self.path = path.to_owned();
     }
 
-    /// Records the outcome of a load the window made (at start-up).
-    pub fn loaded(&mut self, outcome: Result<(), String>) {
-        self.error = outcome.err();
+    /// Records the outcome of a load the window made (at start-up): a refusal is told as
+    /// every refusal is (beside the field, over the view and in the Log).
+    pub fn loaded(&mut self, session: &mut Session, outcome: Result<(), String>) {
+        self.error = None;
+        if let Err(e) = outcome {
+            self.refuse(session, e);
+        }
+    }
+
+    /// A load refused: the reason beside the field, and in the Log whole.
+    fn refuse(&mut self, session: &mut Session, why: String) {
+        session.refuse("mechanism", why.clone());
+        self.error = Some(why);
     }
 
     fn draw(&mut self, ui: &mut egui::Ui, session: &mut Session) {
@@ -73,7 +85,10 @@ impl MechanismPanel {
         if field.reload {
             match session.mechanism_source() {
                 Some(source @ MechanismSource::File(_)) => chosen = Some(source.clone()),
-                _ => self.error = Some("no mechanism file is loaded: nothing to reload".into()),
+                _ => self.refuse(
+                    session,
+                    "no mechanism file is loaded: nothing to reload".into(),
+                ),
             }
         }
         if let Some(source) = chosen {
@@ -81,12 +96,9 @@ impl MechanismPanel {
                 MechanismSource::File(path) => Some(path.clone()),
                 _ => None,
             };
-            self.error = session
-                .load_mechanism(source)
-                .err()
-                .map(|e| format!("{e}; nothing was loaded"));
-            if let Some(e) = &self.error {
-                session.warn(e.clone());
+            self.error = None;
+            if let Err(e) = session.load_mechanism(source) {
+                self.refuse(session, format!("{e}; nothing was loaded"));
             }
             // The field shows what is loaded: the file, or nothing for a preset (the selector
             // names it). A file that failed to load stays in the field, to fix.
@@ -102,7 +114,8 @@ impl MechanismPanel {
             Some(e) => {
                 ui.add(
                     egui::Label::new(egui::RichText::new(format!("⚠ {e}")).color(WARNING))
-                        .truncate(),
+                        .truncate()
+                        .show_tooltip_when_elided(false),
                 )
                 .on_hover_text(e.as_str());
             }
@@ -110,16 +123,6 @@ impl MechanismPanel {
                 ui.label(" ");
             }
         }
-    }
-}
-
-/// A selector's text cut to what its width holds, with "…".
-fn short(text: &str) -> String {
-    const MOST: usize = 30;
-    if text.chars().count() <= MOST {
-        text.to_owned()
-    } else {
-        text.chars().take(MOST - 1).chain(['…']).collect()
     }
 }
 

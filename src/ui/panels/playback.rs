@@ -6,6 +6,8 @@
 
 use eframe::egui;
 
+use crate::ui::format::short;
+
 use super::{WARNING, file_field};
 use crate::ui::session::Session;
 use prsviz_core::trajectory::{self, Trajectory};
@@ -33,11 +35,26 @@ impl PlaybackPanel {
     }
 
     /// Shows `source` in the file field and records the outcome of loading it (at start-up).
-    pub fn loaded(&mut self, source: &str, outcome: Result<Vec<String>, String>) {
+    pub fn loaded(
+        &mut self,
+        session: &mut Session,
+        source: &str,
+        outcome: Result<Vec<String>, String>,
+    ) {
         if !is_builtin(source) {
             self.input = source.to_owned();
         }
-        self.record(outcome);
+        self.record(session, outcome);
+    }
+
+    /// What the file field shows: the file loaded (or suspended), or nothing for a built-in
+    /// or none (the selector names it).
+    fn loaded_path(session: &Session) -> String {
+        session
+            .trajectory_source()
+            .filter(|s| !is_builtin(s))
+            .unwrap_or_default()
+            .to_owned()
     }
 
     /// Loads a built-in, a trajectory file, or a measured run (a `.csv`: replayed on a
@@ -58,15 +75,12 @@ impl PlaybackPanel {
         self.pending = None;
         let outcome = session.load_trajectory(&source);
         // The field shows what is loaded: the file's path, or nothing for a built-in (the
-        // selector names it). A load that failed leaves the typed text to fix.
-        if outcome.is_ok() {
-            self.input = if is_builtin(&source) {
-                String::new()
-            } else {
-                source.clone()
-            };
+        // selector names it). A file that failed to load stays in the field, to fix; a
+        // built-in that was refused leaves the field showing what is still loaded.
+        if outcome.is_ok() || is_builtin(&source) {
+            self.input = Self::loaded_path(session);
         }
-        self.record(outcome);
+        self.record(session, outcome);
     }
 
     /// Takes a measured run whose replay is done (every frame: the inspector's tab need not be
@@ -83,11 +97,10 @@ impl PlaybackPanel {
         };
         let source = pending.source.clone();
         self.pending = None;
-        let outcome = outcome.and_then(|run| session.set_run(run, source.clone()));
-        if let Err(e) = &outcome {
-            session.warn(format!("the run {source} was not loaded: {e}"));
-        }
-        self.record(outcome);
+        let outcome = outcome
+            .and_then(|run| session.set_run(run, source.clone()))
+            .map_err(|e| format!("the run {source} was not loaded: {e}"));
+        self.record(session, outcome);
     }
 
     /// Whether a measured run is being replayed (for tests).
@@ -95,7 +108,9 @@ impl PlaybackPanel {
         self.pending.is_some()
     }
 
-    fn record(&mut self, outcome: Result<Vec<String>, String>) {
+    /// Records a load's outcome: its warnings, or the refusal, told as every refusal is
+    /// (beside the field, over the view, and whole in the Log).
+    fn record(&mut self, session: &mut Session, outcome: Result<Vec<String>, String>) {
         match outcome {
             Ok(w) => {
                 self.error = None;
@@ -107,23 +122,40 @@ impl PlaybackPanel {
                     })
                     .collect();
             }
-            Err(e) => self.error = Some(format!("{e}; nothing was loaded")),
+            Err(e) => self.refuse(session, format!("{e}; nothing was loaded")),
         }
     }
 
+    fn refuse(&mut self, session: &mut Session, why: String) {
+        session.refuse("trajectory", why.clone());
+        self.error = Some(why);
+    }
+
     fn draw(&mut self, ui: &mut egui::Ui, session: &mut Session) {
-        let current = match (session.trajectory(), session.suspended_trajectory()) {
-            (Some(t), _) => t.file.name().to_owned(),
-            (None, Some((file, _))) => format!("{} (paused)", file.name()),
-            (None, None) => "none".to_owned(),
+        // Named by what loads it, as the mechanism's selector does: a built-in by its name, a
+        // file by its file name and the trajectory's (a file's trajectory may share a
+        // built-in's name; it is still the file).
+        let source = session.trajectory_source().map(str::to_owned);
+        let shown = session.shown_trajectory();
+        let current = match (&source, shown) {
+            (_, None) => "none".to_owned(),
+            (Some(s), Some(_)) if is_builtin(s) => s.clone(),
+            (Some(path), Some((t, _))) => {
+                short(&format!("{} — {}", file_name(path), t.file.name()))
+            }
+            (None, Some((t, _))) => t.file.name().to_owned(),
+        } + if matches!(shown, Some((_, Some(_)))) {
+            " (paused)"
+        } else {
+            ""
         };
         let mut chosen: Option<Option<String>> = None;
         egui::ComboBox::from_label("trajectory")
-            .selected_text(current.clone())
+            .selected_text(current)
             .width(ui.available_width() - 86.0)
             .show_ui(ui, |ui| {
                 if ui
-                    .selectable_label(session.trajectory().is_none(), "none")
+                    .selectable_label(shown.is_none(), "none")
                     .on_hover_text("No trajectory: the pose is set by hand")
                     .clicked()
                 {
@@ -136,11 +168,21 @@ impl PlaybackPanel {
                 });
                 for b in builtins {
                     if ui
-                        .selectable_label(current == b.name, &b.name)
+                        .selectable_label(source.as_deref() == Some(&b.name), &b.name)
                         .on_hover_text(&b.description)
                         .clicked()
                     {
                         chosen = Some(Some(b.name.clone()));
+                    }
+                }
+                // The files loaded this run and before, by file name (the path on hover).
+                for path in session.trajectory_files() {
+                    if ui
+                        .selectable_label(source.as_deref() == Some(path), file_name(path))
+                        .on_hover_text(path)
+                        .clicked()
+                    {
+                        chosen = Some(Some(path.clone()));
                     }
                 }
             });
@@ -161,12 +203,14 @@ impl PlaybackPanel {
         if field.reload {
             match session.trajectory_source().map(str::to_owned) {
                 Some(source) => chosen = Some(Some(source)),
-                None => self.error = Some("no trajectory is loaded: nothing to reload".into()),
+                None => self.refuse(session, "no trajectory is loaded: nothing to reload".into()),
             }
         }
         match chosen {
             Some(None) => {
                 session.clear_trajectory();
+                self.pending = None;
+                self.input.clear();
                 self.error = None;
                 self.warnings.clear();
             }
@@ -216,12 +260,16 @@ impl PlaybackPanel {
                         short.clone()
                     };
                     let all: Vec<&str> = lines.iter().map(|(_, l)| l.as_str()).collect();
-                    ui.add(egui::Label::new(egui::RichText::new(short).color(WARNING)).truncate())
-                        .on_hover_text(if k == 1 && more > 0 {
-                            all[1..].join("\n\n")
-                        } else {
-                            long.clone()
-                        });
+                    ui.add(
+                        egui::Label::new(egui::RichText::new(short).color(WARNING))
+                            .truncate()
+                            .show_tooltip_when_elided(false),
+                    )
+                    .on_hover_text(if k == 1 && more > 0 {
+                        all[1..].join("\n\n")
+                    } else {
+                        long.clone()
+                    });
                 }
                 None => {
                     ui.label(" ");
@@ -229,6 +277,13 @@ impl PlaybackPanel {
             }
         }
     }
+}
+
+/// A path's file name (the whole path when it has none).
+fn file_name(path: &str) -> String {
+    std::path::Path::new(path)
+        .file_name()
+        .map_or_else(|| path.to_owned(), |f| f.to_string_lossy().into_owned())
 }
 
 /// Whether `source` names a built-in trajectory (the selector shows it; the file field not).
@@ -252,12 +307,14 @@ impl crate::ui::context::Panel for TimelinePanel {
 }
 
 fn timeline(ui: &mut egui::Ui, session: &mut Session) {
-    let duration = session.trajectory().map(|t| t.file.duration_secs());
-    let intervals: Vec<(f64, f64)> = session
-        .trajectory()
-        .map(|t| t.invalid_intervals.clone())
+    // A trajectory a design paused keeps its place, length and marks, greyed.
+    let shown = session.shown_trajectory();
+    let duration = shown.map(|(t, _)| t.file.duration_secs());
+    let intervals: Vec<(f64, f64)> = shown
+        .map(|(t, _)| t.invalid_intervals.clone())
         .unwrap_or_default();
-    ui.add_enabled_ui(duration.is_some() && !session.is_driven(), |ui| {
+    let usable = session.trajectory().is_some() && !session.is_driven();
+    ui.add_enabled_ui(usable, |ui| {
         ui.horizontal_centered(|ui| {
             let playing = session.is_playing();
             if ui
@@ -320,7 +377,12 @@ fn timeline(ui: &mut egui::Ui, session: &mut Session) {
                     egui::pos2(xa, rect.bottom() - 3.0),
                     egui::pos2(xb.max(xa + 2.0), rect.bottom()),
                 );
-                ui.painter().rect_filled(mark, 0.0, WARNING);
+                let colour = if usable {
+                    WARNING
+                } else {
+                    WARNING.gamma_multiply(0.45)
+                };
+                ui.painter().rect_filled(mark, 0.0, colour);
             }
         });
     });

@@ -4,59 +4,12 @@
 //! singularity). A click jumps to that time.
 
 use eframe::egui::{self, Color32};
-use egui_plot::{AxisHints, GridInput, GridMark, Line, LineStyle, Plot, PlotPoints, Span, VLine};
+use egui_plot::{AxisHints, Line, LineStyle, Plot, PlotPoints, Span, VLine};
 
 use super::{WARNING, leg_colour};
+use crate::ui::plot_axes::{nice_marks, tick_label};
 use crate::ui::session::Session;
 use prsviz_core::export::ExportRecord;
-
-/// The smallest step of 1, 2 or 5 × 10^k that is at least `x`.
-pub fn nice_step(x: f64) -> f64 {
-    if !(x.is_finite() && x > 0.0) {
-        return 1.0;
-    }
-    let mag = 10f64.powf(x.log10().floor());
-    [1.0, 2.0, 5.0, 10.0]
-        .into_iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= x * (1.0 - 1e-9))
-        .unwrap_or(10.0 * mag)
-}
-
-/// Grid marks in steps of 1, 2 or 5 × 10^k: a labelled step at least `labelled` of egui_plot's
-/// smallest grid steps (8 points) apart, where the axis shows labels (x from 36 points here, y
-/// from 20), and a finer unlabelled one. egui_plot's default steps by powers of ten, which on a
-/// short axis (t over 0 to 8 s in 200 points) leaves only the label `0`.
-pub fn nice_marks(input: GridInput, labelled: f64) -> Vec<GridMark> {
-    let major = nice_step(labelled * input.base_step_size);
-    let minor = nice_step(input.base_step_size).min(major / 2.0);
-    let (lo, hi) = input.bounds;
-    let mut marks = Vec::new();
-    for step in [minor, major] {
-        if step.is_nan() || step <= 0.0 || (hi - lo) / step > 10_000.0 {
-            continue;
-        }
-        let mut k = (lo / step).ceil();
-        while k * step <= hi {
-            let value = k * step;
-            // The major marks replace the minor ones at the same place.
-            marks.retain(|m: &GridMark| (m.value - value).abs() > 0.1 * minor);
-            marks.push(GridMark {
-                value,
-                step_size: step,
-            });
-            k += 1.0;
-        }
-    }
-    marks
-}
-
-/// A tick's label with the decimals its step needs (egui_plot's own rounds 0.5 steps to no
-/// decimals), and never `-0`.
-pub fn tick_label(mark: GridMark, _range: &std::ops::RangeInclusive<f64>) -> String {
-    let decimals = (-mark.step_size.log10()).ceil().max(0.0) as usize;
-    crate::ui::format::field_number(mark.value, decimals)
-}
 
 /// Index of the row nearest to `t` (rows are sorted by t).
 fn nearest(rows: &[ExportRecord], t: f64) -> Option<usize> {
@@ -178,10 +131,34 @@ struct Series<'a> {
 
 /// Draws the plots; returns the tab to remember (the one clicked, else `remembered`).
 fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: PlotTab) -> PlotTab {
-    let Some(traj) = session.trajectory() else {
+    let Some((traj, paused)) = session.shown_trajectory() else {
         ui.label("Pick a trajectory (or a measured run's CSV) to see ICI, forces and slider heights over time.");
         return remembered;
     };
+    // A trajectory the design paused keeps its plots (of the last design that fitted it),
+    // greyed, with the reason above them.
+    let grey = |c: Color32| {
+        if paused.is_some() {
+            c.gamma_multiply(0.35)
+        } else {
+            c
+        }
+    };
+    if let Some(why) = paused {
+        ui.add(
+            egui::Label::new(
+                egui::RichText::new(format!(
+                    "⚠ paused: `{}` does not fit this design; the plots are of the last \
+                     design that fitted it (hover: why)",
+                    traj.file.name
+                ))
+                .color(WARNING),
+            )
+            .truncate()
+            .show_tooltip_when_elided(false),
+        )
+        .on_hover_text(why);
+    }
     let all = &traj.rows;
     // A measured run's values, one per row.
     let measured = traj
@@ -267,8 +244,8 @@ fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: PlotTab) -> PlotT
     .max(100.0);
     let mut jump = None;
     let shade = Color32::from_rgba_unmultiplied(WARNING.r(), WARNING.g(), WARNING.b(), 40);
-    // One legend for the plots, above them.
-    ui.horizontal(|ui| {
+    // One legend for the plots, above them, wrapped to the pane's width (never cut).
+    ui.horizontal_wrapped(|ui| {
         if tabbed {
             for s in &series {
                 ui.selectable_value(&mut tab, s.tab, s.tab.name());
@@ -279,9 +256,13 @@ fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: PlotTab) -> PlotT
             ui.colored_label(leg_colour(i), format!("━ leg {}", i + 1));
         }
         if !traj.invalid_intervals.is_empty() {
-            ui.colored_label(WARNING, "▮ ICI not meaningful (M_i ≤ 0 or J near-singular)");
+            ui.colored_label(WARNING, "▮ ICI not meaningful")
+                .on_hover_text(
+                    "Shaded: where M_i ≤ 0 (M_g not diagonally dominant) or J is near-singular or \
+                 beyond its singularity, as `prsviz check` warns",
+                );
         }
-        // The rest of the legend in one line, cut to the width (whole on hover).
+        // The rest of the legend (whole on hover).
         let (hint, whole) = if measured.is_some() {
             (
                 "thin: measured · dashed: commanded · hover: values · click: jump",
@@ -294,7 +275,7 @@ fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: PlotTab) -> PlotT
                 "Hover: the values at a time; click: jump there",
             )
         };
-        ui.add(egui::Label::new(egui::RichText::new(hint).weak()).truncate())
+        ui.add(egui::Label::new(egui::RichText::new(hint).weak()))
             .on_hover_text(whole);
     });
     // What is left below the legend, exactly: a panel sized by its content would otherwise
@@ -357,7 +338,7 @@ fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: PlotTab) -> PlotT
                             shown.iter().map(|&k| [all[k].t, (s.value)(k)[i]]).collect();
                         p.line(
                             Line::new(format!("leg {}", i + 1), pts)
-                                .color(leg_colour(i))
+                                .color(grey(leg_colour(i)))
                                 .width(2.0),
                         );
                         if let Some((name, style, f)) = &s.beside {
@@ -365,7 +346,7 @@ fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: PlotTab) -> PlotT
                                 shown.iter().map(|&k| [all[k].t, f(k)[i]]).collect();
                             p.line(
                                 Line::new(format!("leg {} {name}", i + 1), pts)
-                                    .color(leg_colour(i).gamma_multiply(0.8))
+                                    .color(grey(leg_colour(i).gamma_multiply(0.8)))
                                     .style(*style)
                                     .width(1.0),
                             );
@@ -383,41 +364,10 @@ fn plots(ui: &mut egui::Ui, session: &mut Session, remembered: PlotTab) -> PlotT
     });
     drop(series);
     let asked = if tab != shown_tab { tab } else { remembered };
-    if let Some(t) = jump {
+    if let Some(t) = jump
+        && paused.is_none()
+    {
         session.seek(t);
     }
     asked
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn steps_are_one_two_five() {
-        assert_eq!(nice_step(0.3), 0.5);
-        assert_eq!(nice_step(1.0), 1.0);
-        assert_eq!(nice_step(1.2), 2.0);
-        assert_eq!(nice_step(7.0), 10.0);
-        assert_eq!(nice_step(0.0012), 0.002);
-    }
-
-    #[test]
-    fn an_eight_second_axis_gets_labelled_marks() {
-        // 8 s over 200 points: egui_plot's smallest step, 8 points, is 0.32 s.
-        let marks = nice_marks(
-            GridInput {
-                bounds: (0.0, 8.0),
-                base_step_size: 0.32,
-            },
-            5.5,
-        );
-        let labelled: Vec<f64> = marks
-            .iter()
-            .filter(|m| m.step_size == 2.0)
-            .map(|m| m.value)
-            .collect();
-        assert_eq!(labelled, [0.0, 2.0, 4.0, 6.0, 8.0]);
-        assert!(marks.iter().any(|m| m.step_size == 0.5));
-    }
 }

@@ -118,14 +118,19 @@ fn readouts(ui: &mut egui::Ui, session: &Session) {
     match view.warnings.as_slice() {
         [] => ui.label("✔ ICI valid: J regular and M_i > 0 for every leg"),
         [only] => ui
-            .add(egui::Label::new(RichText::new(format!("⚠ {only}")).color(WARNING)).truncate())
+            .add(
+                egui::Label::new(RichText::new(format!("⚠ {only}")).color(WARNING))
+                    .truncate()
+                    .show_tooltip_when_elided(false),
+            )
             .on_hover_text(format!("{only}\n\n{WARNING_HELP}")),
         [first, rest @ ..] => ui
             .add(
                 egui::Label::new(
                     RichText::new(format!("⚠ {} (+{} more)", first, rest.len())).color(WARNING),
                 )
-                .truncate(),
+                .truncate()
+                .show_tooltip_when_elided(false),
             )
             .on_hover_text(format!("{}\n\n{WARNING_HELP}", view.warnings.join("\n"))),
     };

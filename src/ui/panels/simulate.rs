@@ -7,9 +7,10 @@
 use std::collections::VecDeque;
 
 use eframe::egui;
-use egui_plot::{Legend, Line, Plot, PlotPoints};
+use egui_plot::{AxisHints, Legend, Line, Plot, PlotPoints};
 
 use super::{WARNING, leg_colour};
+use crate::ui::plot_axes::{nice_marks, tick_label};
 use crate::ui::session::Session;
 use crate::ui::workers::simulation::{Command, Job, Report, start};
 use prsviz_core::simulate::{
@@ -499,12 +500,28 @@ impl SimulatePanel {
                 {
                     self.stop(session);
                 }
-            } else if ui.button("▶ simulate").on_hover_text(what).clicked() {
+            } else if ui
+                .button("▶ simulate")
+                .on_hover_text(what.as_str())
+                .clicked()
+            {
                 self.start(session);
             }
             if let Some(s) = &self.latest {
                 ui.label(format!("t = {:.2} s", s.t_secs));
             }
+            // What the run holds or follows, in view beside the button: the loaded
+            // trajectory from its start, else the pose shown (whole on hover).
+            let reference = match session.trajectory() {
+                Some(t) => format!("follows `{}`", t.file.name),
+                None => "holds the pose".to_owned(),
+            };
+            ui.add(
+                egui::Label::new(egui::RichText::new(reference).weak())
+                    .truncate()
+                    .show_tooltip_when_elided(false),
+            )
+            .on_hover_text(what.as_str());
         });
         ui.add_enabled_ui(running, |ui| {
             ui.horizontal(|ui| {
@@ -622,11 +639,24 @@ impl SimulatePanel {
                 ))
                 .weak(),
             );
+            // The trajectory plots' axes: steps of 1, 2 or 5 × 10^k, labelled with the decimals
+            // they need (egui_plot's own left ±0.5 µm with the one label `0`).
             Plot::new("simulate tracking error")
                 .height(ui.available_height().max(120.0))
                 .legend(Legend::default())
-                .y_axis_label("h − h_ref (µm)")
-                .x_axis_label("t (s)")
+                .custom_x_axes(vec![
+                    AxisHints::new_x()
+                        .label("t (s)")
+                        .formatter(tick_label)
+                        .label_spacing(36.0..=44.0),
+                ])
+                .custom_y_axes(vec![
+                    AxisHints::new_y()
+                        .label("h − h_ref (µm)")
+                        .formatter(tick_label),
+                ])
+                .x_grid_spacer(|i| nice_marks(i, 5.5))
+                .y_grid_spacer(|i| nice_marks(i, 3.75))
                 .allow_drag(false)
                 .allow_zoom(false)
                 .allow_scroll(false)

@@ -72,11 +72,15 @@ impl Panel for ViewPanel {
             if edit.changed() {
                 self.folder = Some(typed.clone());
             }
-            if edit.lost_focus()
-                && ui.input(|i| i.key_pressed(egui::Key::Enter))
-                && let Some(folder) = self.set_folder(cx.settings, &typed)
-            {
-                cx.act(Action::SetOutputDir(folder));
+            if edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter)) {
+                match self.set_folder(cx.settings, &typed) {
+                    Some(folder) => cx.act(Action::SetOutputDir(folder)),
+                    None => {
+                        let why = self.error.clone().unwrap_or_default();
+                        cx.session
+                            .refuse("pictures folder", format!("{why}; the folder stays"));
+                    }
+                }
             }
             edit.on_hover_text(
                 "The folder `save window` and `render this view` write to (Enter sets it)",

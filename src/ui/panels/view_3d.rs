@@ -45,6 +45,8 @@ pub struct View3d {
     shown: Option<Shown>,
     /// The readback target of screenshots.
     screenshot_target: Option<ViewTarget>,
+    /// Where the view's warnings begin, from the top, as last drawn: notifications go above.
+    overlay_top: Option<f32>,
 }
 
 impl View3d {
@@ -59,6 +61,7 @@ impl View3d {
                 .is_some_and(|rs| rs.adapter.get_info().device_type == wgpu::DeviceType::Cpu),
             shown: None,
             screenshot_target: None,
+            overlay_top: None,
         }
     }
 
@@ -178,7 +181,7 @@ impl View3d {
         leg_numbers(&painter, response.rect, px, &shown.info);
         axis_triad(&painter, response.rect, &camera);
         colour_bar(&painter, response.rect, colormap, &shown.info);
-        warnings(&painter, response.rect, &session.view().warnings);
+        self.overlay_top = Some(warnings(&painter, response.rect, &session.view().warnings));
         // A view drawn cheap while the pose moved is drawn again in full once it rests: one
         // more frame a quarter second on, which finds it still (an idle window then draws no
         // frame at all).
@@ -436,18 +439,43 @@ fn axis_triad(painter: &egui::Painter, rect: egui::Rect, camera: &Camera) {
     }
 }
 
-/// The warnings at the view's bottom left, the newest lowest.
-fn warnings(painter: &egui::Painter, rect: egui::Rect, warnings: &[String]) {
+/// The warnings at the view's bottom left, the newest lowest, each wrapped to the room left of
+/// the colour bar (never cut at the view's edge); returns the top of the topmost (the
+/// notification over the view goes above it).
+fn warnings(painter: &egui::Painter, rect: egui::Rect, warnings: &[String]) -> f32 {
+    let left = rect.left() + 96.0;
+    // The colour bar and its labels take the right 120 points.
+    let width = (rect.right() - 120.0 - left).max(120.0);
     let mut y = rect.bottom() - 12.0;
     for w in warnings.iter().rev() {
-        painter.text(
-            egui::pos2(rect.left() + 96.0, y),
-            egui::Align2::LEFT_BOTTOM,
+        let galley = painter.layout(
             format!("⚠ {w}"),
             egui::FontId::proportional(15.0),
             super::WARNING,
+            width,
         );
-        y -= 20.0;
+        y -= galley.size().y;
+        painter.galley(egui::pos2(left, y), galley, super::WARNING);
+        y -= 4.0;
+    }
+    y
+}
+
+impl View3d {
+    /// Forgets where the warnings were (called before each draw: a view not drawn has none).
+    pub fn overlay_cleared(&mut self) {
+        self.overlay_top = None;
+    }
+
+    /// Where the view's warnings begin, from the top, as last drawn (for tests).
+    pub fn warnings_top(&self) -> Option<f32> {
+        self.overlay_top
+    }
+
+    /// Where the notification over the view ends, at the bottom: above the view's warnings
+    /// (12 points above the bottom when there are none, or no view was drawn).
+    pub fn toast_bottom(&self, rect: egui::Rect) -> f32 {
+        self.overlay_top.unwrap_or(rect.bottom() - 12.0) - 8.0
     }
 }
 

@@ -524,6 +524,34 @@ impl DesignField {
             .map_or("", |(name, _)| name)
     }
 
+    /// How a person reads it, as the window's design fields name it: its label, its unit, and
+    /// the factor from SI to that unit (`l links`, ` mm`, 1000).
+    pub fn label(self) -> (&'static str, &'static str, f64) {
+        match self {
+            DesignField::BaseRadius => ("R rails", " mm", 1e3),
+            DesignField::PlatformRadius => ("r joints", " mm", 1e3),
+            DesignField::LinkLength => ("l links", " mm", 1e3),
+            DesignField::RailInclination => ("θ rails", "°", 1.0),
+            DesignField::HomeZ => ("z₀ home height", " mm", 1e3),
+            DesignField::RailMin => ("rail low end", " mm", 1e3),
+            DesignField::RailMax => ("rail high end", " mm", 1e3),
+            DesignField::PlatformMass => ("m platform", " g", 1e3),
+            DesignField::PlatformInertia(a) => (
+                ["I_xx platform", "I_yy platform", "I_zz platform"][a.index()],
+                " kg·mm²",
+                1e6,
+            ),
+            DesignField::LinkMass => ("m link", " g", 1e3),
+            DesignField::LinkInertia(a) => (
+                ["I_xx link", "I_yy link", "I_zz link"][a.index()],
+                " kg·mm²",
+                1e6,
+            ),
+            DesignField::SliderMass => ("m slider", " g", 1e3),
+            DesignField::Gravity(a) => (["g_x", "g_y", "g_z"][a.index()], " m/s²", 1.0),
+        }
+    }
+
     /// Whether changing it moves the geometry the home pose stands on (the home height then
     /// follows, keeping the sliders' home travel).
     fn moves_home(self) -> bool {

@@ -127,15 +127,16 @@ pub enum Warning {
 }
 
 impl Warning {
-    /// The value behind the warning alone (`M_2 = -1.7988e-4 kg`), for reports that name the
-    /// condition already.
+    /// The value behind the warning alone (`M_1 = -0.19061 kg`, `M_2 = -0.00018 kg`: M_i as
+    /// the window's table writes it, [`crate::human::fit`] with 5 decimals in 8 characters),
+    /// for reports that name the condition already.
     pub fn detail(&self) -> String {
         match *self {
             Warning::NearSingular { det_j } | Warning::BeyondSingularity { det_j } => {
                 format!("det J = {det_j:.3e} m²")
             }
             Warning::DominanceFails { leg, dominance_kg } => {
-                format!("M_{leg} = {dominance_kg:.4e} kg")
+                format!("M_{leg} = {} kg", crate::human::fit(dominance_kg, 5, 8))
             }
         }
     }
@@ -155,8 +156,9 @@ impl std::fmt::Display for Warning {
             ),
             Warning::DominanceFails { leg, dominance_kg } => write!(
                 f,
-                "leg {leg}: M_{leg} = {dominance_kg:.4e} kg ≤ 0, M_g is not diagonally dominant: \
-                 ICI_{leg} is not meaningful"
+                "leg {leg}: M_{leg} = {} kg ≤ 0, M_g is not diagonally dominant: ICI_{leg} is \
+                 not meaningful",
+                crate::human::fit(dominance_kg, 5, 8)
             ),
         }
     }
