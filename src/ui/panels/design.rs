@@ -418,7 +418,8 @@ impl DesignPanel {
             {
                 self.unpin(session);
             }
-            let mut ghost = cx.settings.ghost;
+            // Unticked while nothing is pinned (there is no ghost to show); the setting stays.
+            let mut ghost = cx.settings.ghost && a_name.is_some();
             if ui
                 .add_enabled(a_name.is_some(), egui::Checkbox::new(&mut ghost, "ghost A"))
                 .on_hover_text("Show A as a translucent ghost at B's pose in the 3D view")
