@@ -212,6 +212,60 @@ fn sweep_grid(c: &mut Criterion) {
     g.finish();
 }
 
+/// A built machine's limits (docs/real-machine.md): the window's map (121 × 121 tilts at home,
+/// analysed and classified) and a 201 × 201 sweep CSV, of the paper's mechanism (no limits) and
+/// of paper-built (30° ball joints, a clevis's range, 5 N drives), side by side: the cost of the
+/// limits is the ratio.
+fn real_limits(c: &mut Criterion) {
+    use prsviz_core::map::CellClass;
+    use prsviz_core::model::RealLimits;
+    let opts = AnalysisOptions::default();
+    let paper = Mechanism::paper();
+    let built = Mechanism::preset("paper-built").expect("preset");
+    let axis = |count| Axis {
+        start: -60f64.to_radians(),
+        stop: 60f64.to_radians(),
+        count,
+    };
+    let mut g = c.benchmark_group("map_121x121_classes");
+    g.sample_size(20);
+    g.throughput(Throughput::Elements(121 * 121));
+    for (name, m) in [("paper", &paper), ("paper_built", &built)] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let z = m.geometry.home_z_m;
+                let cells = sweep::analyse_tilts(m, &axis(121), &axis(121), z, &opts);
+                let real = RealLimits::of(m);
+                let classes: Vec<CellClass> = {
+                    use rayon::prelude::*;
+                    cells
+                        .par_iter()
+                        .map(|c| CellClass::of_real(c, m, real.as_ref()))
+                        .collect()
+                };
+                black_box(classes)
+            })
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("sweep_201x201_csv_limits");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(201 * 201));
+    for (name, m) in [("paper", &paper), ("paper_built", &built)] {
+        let z = Axis::single(m.geometry.home_z_m);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut sink = std::io::sink();
+                black_box(
+                    sweep::write_sweep(m, &axis(201), &axis(201), &z, &opts, &mut sink, &|_| {})
+                        .ok(),
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
 /// One design's global indices on a 101 × 101 grid, vertical and inclined; and a sweep of
 /// 10 000 designs on the default 21 × 21 grid.
 fn design_study(c: &mut Criterion) {
@@ -441,6 +495,7 @@ criterion_group!(
     benches,
     per_pose,
     sweep_grid,
+    real_limits,
     design_study,
     simulation,
     crosstalk

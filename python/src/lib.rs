@@ -448,7 +448,19 @@ fn broadcast(shapes: &[(&str, &[usize])]) -> PyResult<Vec<usize>> {
 }
 
 /// One task's stretch of each float buffer and each flag buffer.
-type TaskBuffers<'a> = (Vec<&'a mut [f64]>, Vec<&'a mut [bool]>);
+type TaskBuffers<'a> = (
+    Vec<&'a mut [f64]>,
+    Vec<&'a mut [bool]>,
+    Vec<&'a mut [&'static str]>,
+);
+
+/// How a pose field is kept: floats, flags, or names (`limited_by`).
+#[derive(Clone, Copy, PartialEq)]
+enum Kept {
+    Float,
+    Flag,
+    Name,
+}
 
 /// Poses one parallel task of `pose` analyses.
 const POSE_TASK: usize = 1024;
@@ -479,6 +491,7 @@ fn pose<'py>(
         .map(|k| positive_per_leg("stiffness", k))
         .transpose()?;
     let with_modes = stiffness.is_some() || m.actuator_stiffness_n_per_m.is_some();
+    let with_limits = prsviz_core::model::RealLimits::of(m).is_some();
     let a = args::real_array("alpha", alpha)?;
     let b = args::real_array("beta", beta)?;
     let zs = match z.filter(|z| !z.is_none()) {
@@ -497,6 +510,7 @@ fn pose<'py>(
             match value {
                 PoseValue::Number(x) => out.set_item(name, x)?,
                 PoseValue::Flag(x) => out.set_item(name, x)?,
+                PoseValue::Name(x) => out.set_item(name, x)?,
                 PoseValue::Vector(v) => out.set_item(name, PyArray1::from_slice(py, &v))?,
                 PoseValue::Flags(v) => out.set_item(name, PyArray1::from_slice(py, &v))?,
                 PoseValue::Matrix(v) => out.set_item(
@@ -512,21 +526,30 @@ fn pose<'py>(
     }
     let n: usize = shape.iter().product();
     // Each field's values a pose, and whether they are floats (else flags).
-    let layout = unusable_fields(Pose::new(0.0, 0.0, 0.0), with_modes);
-    let widths: Vec<(usize, bool)> = layout
+    let layout = unusable_fields(Pose::new(0.0, 0.0, 0.0), with_modes, with_limits);
+    let widths: Vec<(usize, Kept)> = layout
         .iter()
         .map(|(_, v)| match v {
-            PoseValue::Number(_) => (1, true),
-            PoseValue::Flag(_) => (1, false),
-            PoseValue::Vector(_) => (3, true),
-            PoseValue::Flags(_) => (3, false),
-            PoseValue::Matrix(_) => (9, true),
+            PoseValue::Number(_) => (1, Kept::Float),
+            PoseValue::Flag(_) => (1, Kept::Flag),
+            PoseValue::Name(_) => (1, Kept::Name),
+            PoseValue::Vector(_) => (3, Kept::Float),
+            PoseValue::Flags(_) => (3, Kept::Flag),
+            PoseValue::Matrix(_) => (9, Kept::Float),
         })
         .collect();
-    // Bytes a pose's results take: 8 a float, 1 a flag.
+    // Bytes a pose's results take: 8 a float, 1 a flag, a name's reference and, in Python, its
+    // string (at most 12 characters: 64 bytes bounds it).
     let bytes: u64 = widths
         .iter()
-        .map(|&(w, float)| w as u64 * if float { 8 } else { 1 })
+        .map(|&(w, kept)| {
+            w as u64
+                * match kept {
+                    Kept::Float => 8,
+                    Kept::Flag => 1,
+                    Kept::Name => 64,
+                }
+        })
         .sum();
     prsviz_core::limits::in_memory("pose: the broadcast alpha, beta, z", n as u64, bytes)
         .map_err(value_error)?;
@@ -542,19 +565,30 @@ fn pose<'py>(
         return Err(PyRuntimeError::new_err("pose: a shape failed to broadcast"));
     };
     // One buffer per field (floats or flags, `width` values a pose), split into tasks.
+    let sized = |w: usize, kept: Kept, wanted: Kept| if kept == wanted { n * w } else { 0 };
     let mut floats: Vec<Vec<f64>> = widths
         .iter()
-        .map(|&(w, f)| if f { vec![0.0; n * w] } else { Vec::new() })
+        .map(|&(w, k)| vec![0.0; sized(w, k, Kept::Float)])
         .collect();
     let mut flags: Vec<Vec<bool>> = widths
         .iter()
-        .map(|&(w, f)| if f { Vec::new() } else { vec![false; n * w] })
+        .map(|&(w, k)| vec![false; sized(w, k, Kept::Flag)])
+        .collect();
+    let mut names: Vec<Vec<&'static str>> = widths
+        .iter()
+        .map(|&(w, k)| vec![""; sized(w, k, Kept::Name)])
         .collect();
     compute(py, || {
         let tasks = n.div_ceil(POSE_TASK);
-        let mut per_task: Vec<TaskBuffers<'_>> =
-            (0..tasks).map(|_| (Vec::new(), Vec::new())).collect();
-        for (&(w, _), (fl, bl)) in widths.iter().zip(floats.iter_mut().zip(flags.iter_mut())) {
+        let mut per_task: Vec<TaskBuffers<'_>> = (0..tasks)
+            .map(|_| (Vec::new(), Vec::new(), Vec::new()))
+            .collect();
+        for (&(w, _), ((fl, bl), nl)) in widths.iter().zip(
+            floats
+                .iter_mut()
+                .zip(flags.iter_mut())
+                .zip(names.iter_mut()),
+        ) {
             if !fl.is_empty() {
                 for (t, c) in fl.chunks_mut(POSE_TASK * w).enumerate() {
                     per_task[t].0.push(c);
@@ -565,12 +599,17 @@ fn pose<'py>(
                     per_task[t].1.push(c);
                 }
             }
+            if !nl.is_empty() {
+                for (t, c) in nl.chunks_mut(POSE_TASK * w).enumerate() {
+                    per_task[t].2.push(c);
+                }
+            }
         }
         use rayon::prelude::*;
         per_task
             .into_par_iter()
             .enumerate()
-            .for_each(|(t, (mut fs, mut bs))| {
+            .for_each(|(t, (mut fs, mut bs, mut ns))| {
                 if prsviz_core::interrupt::requested() {
                     return;
                 }
@@ -579,9 +618,9 @@ fn pose<'py>(
                     let p = Pose::new(a[i], b[i], zs[i]);
                     let fields = match PoseAnalysis::at(m, p, stiffness) {
                         Ok(r) => r.report(m).fields(),
-                        Err(_) => unusable_fields(p, with_modes),
+                        Err(_) => unusable_fields(p, with_modes, with_limits),
                     };
-                    let (mut kf, mut kb) = (0, 0);
+                    let (mut kf, mut kb, mut kn) = (0, 0, 0);
                     for (_, v) in fields {
                         match v {
                             PoseValue::Number(x) => {
@@ -602,6 +641,10 @@ fn pose<'py>(
                                 bs[kb][j] = x;
                                 kb += 1;
                             }
+                            PoseValue::Name(x) => {
+                                ns[kn][j] = x;
+                                kn += 1;
+                            }
                             PoseValue::Flags(v) => {
                                 bs[kb][3 * j..3 * j + 3].copy_from_slice(&v);
                                 kb += 1;
@@ -612,12 +655,22 @@ fn pose<'py>(
             });
     })?;
     let out = PyDict::new(py);
-    for (((name, value), fl), bl) in layout.iter().zip(floats).zip(flags) {
+    for ((((name, value), fl), bl), nl) in layout.iter().zip(floats).zip(flags).zip(names) {
         let mut dims = shape.clone();
         match value {
             PoseValue::Vector(_) | PoseValue::Flags(_) => dims.push(3),
             PoseValue::Matrix(_) => dims.extend([3, 3]),
             _ => {}
+        }
+        if matches!(value, PoseValue::Name(_)) {
+            // A NumPy array of str, shaped like the grid.
+            let list = pyo3::types::PyList::new(py, nl)?;
+            let array = py.import("numpy")?.call_method1("array", (list,))?;
+            out.set_item(
+                name,
+                array.call_method1("reshape", (pyo3::types::PyTuple::new(py, &dims)?,))?,
+            )?;
+            continue;
         }
         let dims = IxDyn(&dims);
         if matches!(value, PoseValue::Flag(_) | PoseValue::Flags(_)) {
@@ -1454,6 +1507,9 @@ fn values(v: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
 /// three 3 × 3 float64 matrices more.
 const SWEEP_POSE_BYTES: u64 = 13 * 8 + 2;
 const MATRICES_POSE_BYTES: u64 = 3 * 9 * 8;
+/// With a built machine's limits: six float64 angles and `limited_by` (a reference, and in
+/// NumPy a str of at most 10 characters: 64 bytes bounds both).
+const LIMITS_POSE_BYTES: u64 = 6 * 8 + 64;
 
 /// The sweep of every pose in the grid alpha × beta × z (each a float or a 1-D array; z defaults
 /// to the home height): the columns of `prsviz sweep`, each an array shaped as the grid (float64,
@@ -1500,7 +1556,13 @@ fn sweep<'py>(
     prsviz_core::limits::in_memory(
         "sweep: alpha × beta × z",
         poses,
-        SWEEP_POSE_BYTES + if matrices { MATRICES_POSE_BYTES } else { 0 },
+        SWEEP_POSE_BYTES
+            + if matrices { MATRICES_POSE_BYTES } else { 0 }
+            + if prsviz_core::model::RealLimits::of(&mech.inner).is_some() {
+                LIMITS_POSE_BYTES
+            } else {
+                0
+            },
     )
     .map_err(value_error)?;
     let m = &mech.inner;
@@ -1522,6 +1584,15 @@ fn sweep<'py>(
     }
     for (name, v) in cols.flags {
         out.set_item(name, shaped(IxDyn(&shape), v)?.into_pyarray(py))?;
+    }
+    // `limited_by` (with a built machine's limits): a NumPy array of str shaped like the grid.
+    for (name, v) in cols.names {
+        let list = pyo3::types::PyList::new(py, v)?;
+        let array = py.import("numpy")?.call_method1("array", (list,))?;
+        out.set_item(
+            name,
+            array.call_method1("reshape", (pyo3::types::PyTuple::new(py, &shape)?,))?,
+        )?;
     }
     if let Some(mats) = mats {
         let mut dims = shape.clone();

@@ -221,6 +221,42 @@ def test_pose_takes_arrays_that_broadcast():
         prsviz.pose(m, np.zeros(10**5)[:, None], np.zeros(10**3))
 
 
+def test_pose_reports_a_built_machines_limits():
+    """paper-built sets joint ranges and a drive force (docs/real-machine.md): pose gives each
+    joint's angle and the limit that binds under the CLI JSON's keys; `reachable` is false
+    where a joint is beyond its range; over a grid, `limited_by` is an array of str."""
+    m = prsviz.Mechanism.preset("paper-built")
+    ours = prsviz.pose(m, 0.61, 0.0)
+    theirs = json.loads(cli("pose", "--preset", "paper-built", "--alpha", "0.61",
+                            "--json").stdout)
+    keys = [f"{j}{i}_deg" for j in ("spherical", "revolute") for i in (1, 2, 3)]
+    for key in keys:
+        assert np.array_equal(bits(ours[key]), bits(np.array(theirs[key]))), key
+    assert ours["limited_by"] == theirs["limited_by"] == "spherical2"
+    assert ours["reachable"] is False and theirs["reachable"] is False
+    assert ours["spherical2_deg"] > 30.0
+    # The paper's mechanism sets no limits: no such keys.
+    assert "limited_by" not in prsviz.pose(prsviz.Mechanism.preset("paper"), 0.61, 0.0)
+    grid = prsviz.pose(m, np.linspace(-0.6, 0.6, 5)[:, None], np.zeros(3))
+    assert grid["limited_by"].shape == (5, 3) and grid["limited_by"].dtype.kind == "U"
+    assert grid["limited_by"][2, 0] == "" and grid["reachable"][2, 0]
+    assert set(grid["limited_by"].ravel()) <= {"", "spherical1", "spherical2", "spherical3",
+                                               "revolute1", "revolute2", "revolute3",
+                                               "force1", "force2", "force3"}
+    # The sweep over the same grid: the same angles and names, as arrays shaped like it.
+    sw = prsviz.sweep(m, np.linspace(-0.6, 0.6, 5), np.zeros(3))
+    assert sw["limited_by"].shape == (5, 3)
+    assert (sw["limited_by"] == grid["limited_by"]).all()
+    assert np.array_equal(sw["reachable"], grid["reachable"])
+    reached = grid["reachable"]
+    for key in keys:
+        assert np.array_equal(bits(sw[key][reached]), bits(grid[key][reached])), key
+    assert "limited_by" not in prsviz.sweep(prsviz.Mechanism.preset("paper"), 0.1, 0.0)
+    # A joint that binds makes the pose unreachable; a free pose of this grid is reachable.
+    for reachable, limit in zip(grid["reachable"].ravel(), grid["limited_by"].ravel()):
+        assert reachable == (not limit.startswith(("spherical", "revolute"))), limit
+
+
 def test_signatures_show_their_defaults():
     import inspect
     for f in [prsviz.pose, prsviz.export, prsviz.sweep, prsviz.render, prsviz.design_indices,

@@ -100,6 +100,41 @@ fn pose_table(mech: &Mechanism, r: &PoseReport, coupling: &Coupling) -> String {
     row(&mut s, "δ", r.delta);
     row(&mut s, "ICI", r.ici);
     row(&mut s, "M_i (kg)", r.dominance_kg);
+    // With limits in the mechanism file (docs/real-machine.md): the joints' angles, and what
+    // the pose breaks (nothing is printed without them: the table is as it was).
+    if let Some(l) = &r.limits {
+        row(
+            &mut s,
+            "spherical angle (°)",
+            [l.spherical1_deg, l.spherical2_deg, l.spherical3_deg],
+        );
+        row(
+            &mut s,
+            "revolute angle (°)",
+            [l.revolute1_deg, l.revolute2_deg, l.revolute3_deg],
+        );
+        let j = &mech.joints;
+        let range = |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |v| Num(v).to_string());
+        let _ = writeln!(
+            s,
+            "limits     spherical ≤ {}°, revolute {}° to {}°, force ≤ {} N",
+            range(j.spherical_max_deg),
+            range(j.revolute_min_deg),
+            range(j.revolute_max_deg),
+            range(mech.drives.force_max_n)
+        );
+        if l.limits_broken.is_empty() {
+            let _ = writeln!(
+                s,
+                "limited by nothing: every joint and drive within its limit"
+            );
+        } else {
+            let _ = writeln!(s, "limited by {}", l.limited_by);
+            for broken in &l.limits_broken {
+                let _ = writeln!(s, "  {broken}");
+            }
+        }
+    }
     s.push('\n');
     matrix_lines(&mut s, "J = ∂h/∂(α, β, z)  (m/rad, m/rad, 1)", &r.jacobian);
     let home = if mech.geometry.rails_vertical() {

@@ -23,6 +23,8 @@ pub const UNREACHABLE: Color32 = srgb(palette::UNREACHABLE);
 pub const SINGULAR: Color32 = srgb(palette::NEAR_SINGULAR);
 pub const BEYOND: Color32 = srgb(palette::BEYOND);
 pub const NOT_DOMINANT: Color32 = srgb(palette::NOT_DOMINANT);
+pub const JOINT_LIMIT: Color32 = srgb(palette::JOINT_LIMIT);
+pub const DRIVE_FORCE: Color32 = srgb(palette::DRIVE_FORCE);
 
 /// A cell's colour: its class's, or its ICI's on `colormap`.
 pub fn colour(class: CellClass, colormap: &IciColormap) -> Color32 {
@@ -106,8 +108,15 @@ pub fn colour_bar(painter: &egui::Painter, rect: Rect, colour: impl Fn(f64) -> C
     bar
 }
 
-/// The colour scale (the 3D view's) and the failure colours, right of the map.
-pub fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap, ink: Color32) {
+/// The colour scale (the 3D view's) and the failure colours, right of the map; with `limits`
+/// (a mechanism whose file sets a built machine's limits) theirs too.
+pub fn legend(
+    painter: &egui::Painter,
+    rect: Rect,
+    colormap: &IciColormap,
+    ink: Color32,
+    limits: bool,
+) {
     let font = egui::FontId::proportional(11.0);
     let bar = colour_bar(painter, rect, |u| {
         let [r, g, b] = colormap.srgb8(colormap.min + u * (colormap.max - colormap.min));
@@ -127,12 +136,20 @@ pub fn legend(painter: &egui::Painter, rect: Rect, colormap: &IciColormap, ink: 
         );
     }
     let mut y = bar.bottom() + 8.0;
-    for (c, text) in [
+    let real: &[(Color32, &str)] = if limits {
+        &[(JOINT_LIMIT, "joint limit"), (DRIVE_FORCE, "drive force")]
+    } else {
+        &[]
+    };
+    for &(c, text) in [
         (NOT_DOMINANT, "M_i ≤ 0"),
         (SINGULAR, "J near-singular"),
         (BEYOND, "beyond det J = 0"),
-        (UNREACHABLE, "unreachable"),
-    ] {
+    ]
+    .iter()
+    .chain(real)
+    .chain(&[(UNREACHABLE, "unreachable")])
+    {
         painter.rect_filled(
             Rect::from_min_size(egui::pos2(bar.left(), y), egui::vec2(10.0, 9.0)),
             1.0,

@@ -5,7 +5,9 @@
 
 use prsviz_core::export::ExportRecord;
 use prsviz_core::model::coupling::is_beyond_singularity;
-use prsviz_core::model::{AnalysisOptions, Kinematics, Mechanism, Pose, PoseClass, RailEnds};
+use prsviz_core::model::{
+    AnalysisOptions, Kinematics, Mechanism, Pose, PoseClass, RailEnds, RealLimits, StaticAnalysis,
+};
 use prsviz_core::trajectory::{self, Trajectory, TrajectoryFile};
 
 use super::view_model::PoseView;
@@ -152,6 +154,9 @@ pub struct Session {
     trajectory_files: Vec<String>,
     /// Counts mechanism changes.
     mech_version: u64,
+    /// The mechanism's limits (its joints' ranges, its drives' force), made once per
+    /// mechanism; `None` where its file sets none.
+    real: Option<RealLimits>,
     /// Counts changes of the model a refusal is about (the mechanism, the trajectory): a
     /// refusal's notification goes when it changes ([`crate::ui::log::Entry::about`]).
     changes: u64,
@@ -209,6 +214,7 @@ impl Session {
             .filter(|p| Kinematics::at(&mech, *p).is_ok())
             .unwrap_or(home);
         let view = PoseView::of(&mech, pose, None, 0);
+        let real = RealLimits::of(&mech);
         // A remembered A that no longer loads is forgotten, not an error.
         let design_a = memory
             .design_a
@@ -221,6 +227,7 @@ impl Session {
             mechanism_files: memory.mechanism_files,
             trajectory_files: memory.trajectory_files,
             mech_version: 0,
+            real,
             changes: 0,
             pose,
             limit: None,
@@ -432,6 +439,7 @@ impl Session {
         // design reaches it), whether or not a trajectory is loaded.
         let by_hand = self.by_hand || (self.traj.is_none() && self.suspended.is_none());
         self.pose = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
+        self.real = RealLimits::of(&mech);
         self.mech = mech;
         self.mech_version += 1;
         self.changes += 1;
@@ -797,7 +805,18 @@ impl Session {
                  the platform would move with the actuators locked"
                     .into(),
             ),
-            Ok(_) => None,
+            // A built machine's limits (docs/real-machine.md): its joints' ranges and its
+            // drives' force at rest; the one that binds names the stop.
+            Ok(k) => {
+                let real = self.real.as_ref()?;
+                let forces = StaticAnalysis::from_kinematics(&self.mech, k, &Default::default())
+                    .ok()
+                    .map(|a| a.joint_gravity);
+                let limits = real.at(&self.mech, &k, forces.as_ref());
+                limits
+                    .binding()
+                    .map(|l| format!("stopped at a limit of the machine: {}", l.stop()))
+            }
         }
     }
 

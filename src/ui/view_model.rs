@@ -5,8 +5,8 @@
 use nalgebra::Vector3;
 
 use prsviz_core::model::{
-    AnalysisError, AnalysisOptions, Kinematics, Mechanism, Pose, PoseError, StaticAnalysis,
-    inverse_dynamics,
+    AnalysisError, AnalysisOptions, Kinematics, Mechanism, Pose, PoseError, PoseLimits, RealLimits,
+    StaticAnalysis, inverse_dynamics,
 };
 use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
 
@@ -19,8 +19,12 @@ pub struct PoseView {
     pub analysis: Option<StaticAnalysis>,
     /// The forces along the trajectory at this time (its q̇0, q̈0), when one drives the pose.
     pub dynamic_forces_n: Option<Vector3<f64>>,
-    /// Why the ICI is not meaningful here, phrased once for every reader.
+    /// Why the ICI is not meaningful here, and every limit of the built machine the pose
+    /// breaks, phrased once for every reader.
     pub warnings: Vec<String>,
+    /// The joints' angles and the limits broken, where the mechanism's file sets limits
+    /// (docs/real-machine.md).
+    pub limits: Option<PoseLimits>,
     /// The trajectory's time, when one drives the pose.
     pub time_secs: Option<f64>,
     /// Counts recomputations: a reader that caches (the 3D view) redraws when it changes.
@@ -41,7 +45,7 @@ impl PoseView {
             .as_ref()
             .ok()
             .and_then(|k| StaticAnalysis::from_kinematics(mech, *k, &options).ok());
-        let warnings = match (&kinematics, &analysis) {
+        let mut warnings = match (&kinematics, &analysis) {
             (Err(e), _) => vec![format!("the pose is unreachable: {e}")],
             (Ok(_), None) => vec![
                 AnalysisError::SingularJacobian {
@@ -51,6 +55,13 @@ impl PoseView {
             ],
             (Ok(_), Some(a)) => a.coupling.warnings().map(|w| w.to_string()).collect(),
         };
+        let limits = RealLimits::of(mech).and_then(|real| {
+            let k = kinematics.as_ref().ok()?;
+            Some(real.at(mech, k, analysis.as_ref().map(|a| &a.joint_gravity)))
+        });
+        if let Some(l) = &limits {
+            warnings.extend(l.violations.iter().map(|v| v.to_string()));
+        }
         // Only at the trajectory's own pose: a pose typed while it is loaded is not on it, and
         // its forces would be another pose's.
         let dynamic_forces_n = trajectory.and_then(|(t, time)| {
@@ -66,6 +77,7 @@ impl PoseView {
             analysis,
             dynamic_forces_n,
             warnings,
+            limits,
             time_secs: trajectory.map(|(_, t)| t),
             generation,
         }

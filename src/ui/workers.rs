@@ -94,23 +94,28 @@ pub mod map {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::{Arc, mpsc};
 
-    use prsviz_core::model::{AnalysisOptions, Mechanism};
+    use prsviz_core::map::CellClass;
+    use prsviz_core::model::{AnalysisOptions, Mechanism, RealLimits};
     use prsviz_core::sweep::{self, Axis, TiltCell};
 
     use super::{Waker, spawn_computation};
     use crate::ui::map_grid::{MAP_CELLS, MAP_HALF_DEG};
 
+    /// A map's cells and what each shows (its class by the model's rule, a built machine's
+    /// limits included).
+    pub type Cells = (Vec<TiltCell>, Vec<CellClass>);
+
     /// A map being computed: its result, and the flag that cancels it.
     pub struct Job {
-        rx: mpsc::Receiver<Vec<TiltCell>>,
+        rx: mpsc::Receiver<Cells>,
         cancel: Arc<AtomicBool>,
         /// The mechanism version it is of.
         pub version: u64,
     }
 
     impl Job {
-        /// The cells, once the worker has sent them.
-        pub fn try_take(&self) -> Option<Vec<TiltCell>> {
+        /// The cells and their classes, once the worker has sent them.
+        pub fn try_take(&self) -> Option<Cells> {
             self.rx.try_recv().ok()
         }
 
@@ -143,7 +148,18 @@ pub mod map {
                 &mut cells,
                 &flag,
             );
-            if done && tx.send(cells).is_ok() {
+            if !done {
+                return;
+            }
+            // The classes here too, not on the window's thread: with a built machine's limits
+            // each cell's joints and forces are computed (docs/real-machine.md).
+            let real = RealLimits::of(&mech);
+            use rayon::prelude::*;
+            let classes = cells
+                .par_iter()
+                .map(|c| CellClass::of_real(c, &mech, real.as_ref()))
+                .collect();
+            if !flag.load(Ordering::Relaxed) && tx.send((cells, classes)).is_ok() {
                 waker.wake();
             }
         });

@@ -280,6 +280,60 @@ fn sweep_writes_the_grid_with_reachability() {
     assert_eq!(unreachable, 5 * 2);
 }
 
+/// A built machine's limits (paper-built) on the command line: `sweep` adds the joints' angles
+/// and `limited_by`, with `reachable` false where a ball joint is beyond its cone; `pose` prints
+/// them and names what binds; `presets` lists the preset.
+#[test]
+fn sweep_and_pose_report_a_built_machines_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("built.csv");
+    ok(&[
+        "sweep",
+        "--preset",
+        "paper-built",
+        "--alpha=0:40deg:5",
+        "--beta",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (header, rows) = read_csv(&out);
+    let built = Mechanism::preset("paper-built").unwrap();
+    assert_eq!(header.join(","), prsviz_core::sweep::header(&built));
+    assert!(
+        header
+            .join(",")
+            .ends_with(prsviz_core::sweep::SWEEP_LIMIT_COLUMNS)
+    );
+    let col = |n: &str| header.iter().position(|c| c == n).unwrap();
+    // α = 0 to 30° are free; at 40° the ball joints of legs 2 and 3 are past their 30° cone
+    // (they reach it at α = 33.2°, where the window's slider stops).
+    let limited: Vec<&str> = rows.iter().map(|r| r[col("limited_by")].as_str()).collect();
+    assert_eq!(limited, ["", "", "", "", "spherical2"]);
+    let reachable: Vec<&str> = rows.iter().map(|r| r[col("reachable")].as_str()).collect();
+    assert_eq!(reachable, ["true", "true", "true", "true", "false"]);
+    for r in &rows[4..] {
+        assert_eq!(
+            r[col("ici1")],
+            "",
+            "a pose the machine cannot take has no ICI"
+        );
+        assert!(r[col("spherical2_deg")].parse::<f64>().unwrap() > 30.0);
+    }
+    let table = ok(&["pose", "--preset", "paper-built", "--alpha", "35deg"]);
+    assert!(table.contains("spherical angle (°)"), "{table}");
+    assert!(table.contains("limited by spherical2"), "{table}");
+    assert!(
+        table.contains("leg 2's spherical joint at 31.6°, beyond its 30° cone"),
+        "{table}"
+    );
+    let free = ok(&["pose", "--preset", "paper-built"]);
+    assert!(free.contains("limited by nothing"), "{free}");
+    // The paper's table has no such rows.
+    assert!(!ok(&["pose"]).contains("spherical angle"));
+    assert!(ok(&["presets"]).contains("paper-built"));
+}
+
 #[test]
 fn sweep_specs_are_validated() {
     let err = fails(&["sweep", "--alpha", "0:1", "--out", "x.csv"]);

@@ -31,11 +31,60 @@ fn kinds() -> Vec<(&'static str, Vec<&'static str>)> {
             vec!["--alpha", "5deg", "--duration", "0.05", "--samples", "101"],
         ),
         ("frequency-map", {
-            let mut m = map;
+            let mut m = map.clone();
             m.extend(["--stiffness", "2e5"]);
             m
         }),
+        ("limit-map", {
+            let mut m = map;
+            m.extend(["--preset", "paper-built"]);
+            m
+        }),
     ]
+}
+
+/// `plot limit-map`: each cell's binding limit in the CSV beside the figure (`sweep`'s columns
+/// with the limits' after them: leg 1's ball joint binds at α = −40°, the home pose is free,
+/// and every leg's ball joint binds somewhere); the paper's CSV is the plain sweep's. (The
+/// figure itself is checked to render, PNG and SVG, with the other kinds.)
+#[test]
+fn the_limit_map_shows_the_binding_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("built.png");
+    ok(&[
+        "plot",
+        "limit-map",
+        "--preset",
+        "paper-built",
+        "--alpha=-40deg:40deg:9",
+        "--beta=-40deg:40deg:9",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    let (header, rows) = read_csv(&dir.path().join("built.csv"));
+    let built = prsviz_core::model::Mechanism::preset("paper-built").unwrap();
+    assert_eq!(header.join(","), prsviz_core::sweep::header(&built));
+    let col = |n: &str| header.iter().position(|c| c == n).unwrap();
+    let at = |a: f64, b: f64| {
+        rows.iter()
+            .find(|r| {
+                (r[col("alpha")].parse::<f64>().unwrap() - a.to_radians()).abs() < 1e-9
+                    && (r[col("beta")].parse::<f64>().unwrap() - b.to_radians()).abs() < 1e-9
+            })
+            .unwrap()
+    };
+    assert_eq!(&at(-40.0, 0.0)[col("limited_by")], "spherical1");
+    assert_eq!(&at(0.0, 0.0)[col("limited_by")], "");
+    assert_eq!(&at(0.0, 0.0)[col("reachable")], "true");
+    let named: std::collections::HashSet<&str> =
+        rows.iter().map(|r| &r[col("limited_by")]).collect();
+    for name in ["", "spherical1", "spherical2", "spherical3"] {
+        assert!(named.contains(name), "{name} missing: {named:?}");
+    }
+    let paper = dir.path().join("paper.png");
+    ok(&["plot", "limit-map", "--out", paper.to_str().unwrap()]);
+    let (header, _) = read_csv(&dir.path().join("paper.csv"));
+    assert_eq!(header.join(","), prsviz_core::sweep::SWEEP_COLUMNS);
 }
 
 #[test]

@@ -2514,3 +2514,37 @@ fn loads_are_logged_and_names_and_numbers_read_as_elsewhere() {
         "the table's"
     );
 }
+
+/// A built machine's limits in the window (paper-built: 30° ball joints): α dragged or typed
+/// past where a ball joint reaches its cone stops there and names it, as the rails' ends and
+/// the singularity do; the readouts give each joint's angle, and the 3D view's warnings a
+/// pose beyond (set by the session's edge, never past it).
+#[test]
+fn the_pose_stops_at_a_joint_limit_and_names_it() {
+    use prsviz::ui::session::MechanismSource;
+    let mut app = PrsvizApp::detached(options());
+    app.session_mut()
+        .load_mechanism(MechanismSource::Preset("paper-built".into()))
+        .unwrap();
+    let z0 = app.session().home().z_m;
+    app.session_mut()
+        .move_to(prsviz_core::model::Pose::new(50f64.to_radians(), 0.0, z0));
+    let s = app.session();
+    let limit = s.limit().expect("the move stopped");
+    assert_eq!(
+        limit,
+        "stopped at a limit of the machine: leg 2's spherical joint at its 30° cone"
+    );
+    let angles = s.view().limits.as_ref().expect("the joints' angles").angles;
+    // At the edge: ball joint 2 at its cone, to the bisection's resolution.
+    assert!((angles.spherical_deg[1] - 30.0).abs() < 1e-6, "{angles:?}");
+    assert!(s.pose().alpha_rad > 20f64.to_radians() && s.pose().alpha_rad < 50f64.to_radians());
+    assert!(s.view().warnings.is_empty(), "{:?}", s.view().warnings);
+    // The paper's mechanism has no limits: the same move goes on to its singularity or edge.
+    let mut paper = PrsvizApp::detached(options());
+    paper
+        .session_mut()
+        .move_to(prsviz_core::model::Pose::new(30f64.to_radians(), 0.0, z0));
+    assert_eq!(paper.pose().alpha_rad, 30f64.to_radians());
+    assert!(paper.session().view().limits.is_none());
+}

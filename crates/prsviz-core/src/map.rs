@@ -4,7 +4,7 @@
 //! at. The window's map and A/B panes, the plots and the HTML page draw from these; the colours
 //! are the renderer's (`prsviz_render::palette`).
 
-use crate::model::{Mechanism, PoseClass, RailEnds};
+use crate::model::{Kinematics, Mechanism, Pose, PoseClass, RailEnds, RealLimits, StaticAnalysis};
 use crate::sweep::TiltCell;
 
 /// What one cell of a map is: the model's class ([`PoseClass`]), with the largest ICI where it
@@ -22,11 +22,36 @@ impl CellClass {
     /// is at one z and a slider off its rail's ends makes it unreachable; with vertical rails
     /// the map holds for any z, so rail ends do not apply ([`RailEnds::Ignored`]).
     pub fn of(cell: &TiltCell, mech: &Mechanism) -> Self {
-        let class = if mech.geometry.rails_vertical() {
+        Self::of_real(cell, mech, None)
+    }
+
+    /// As [`CellClass::of`], with a built machine's limits (`real`, made once for the map from
+    /// the mechanism: [`RealLimits::of`]): a cell whose joints are beyond their ranges, or
+    /// whose drives hold more than their force, is of those classes by [`PoseClass`]'s order.
+    /// With vertical rails the joints' angles and the static forces do not depend on z, so the
+    /// map still holds for any z.
+    pub fn of_real(cell: &TiltCell, mech: &Mechanism, real: Option<&RealLimits>) -> Self {
+        let mut class = if mech.geometry.rails_vertical() {
             cell.class(mech, RailEnds::Ignored)
         } else {
             cell.class_at(mech, cell.result.z_m)
         };
+        if let Some(real) = real
+            && !matches!(class, PoseClass::Unreachable | PoseClass::OffRails)
+        {
+            let pose = Pose::new(cell.alpha_rad, cell.beta_rad, cell.result.z_m);
+            if let Ok(k) = Kinematics::at(mech, pose) {
+                // The static forces only where a drive's force is limited (they cost an
+                // analysis of the pose).
+                let forces = real
+                    .force_max_n()
+                    .and_then(|_| {
+                        StaticAnalysis::from_kinematics(mech, k, &Default::default()).ok()
+                    })
+                    .map(|a| a.joint_gravity);
+                class = class.with_limits(&real.at(mech, &k, forces.as_ref()));
+            }
+        }
         match class {
             PoseClass::Usable => {
                 let ici = cell.result.ici;

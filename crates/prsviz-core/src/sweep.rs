@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::model::batch::{
     BatchConstants, LANES, PoseLanes, TiltResult, analyse_block, analyse_lanes,
 };
-use crate::model::{AnalysisOptions, Mechanism, PoseClass, RailEnds};
+use crate::model::{AnalysisOptions, Mechanism, PoseClass, RailEnds, RealLimits};
 
 /// One axis of a grid: `count` values from `start` to `stop`, both included.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -231,10 +231,28 @@ pub struct SweepColumns {
     pub floats: Vec<(&'static str, Vec<f64>)>,
     /// `reachable, beyond_singularity`.
     pub flags: Vec<(&'static str, Vec<bool>)>,
+    /// `limited_by`, with a built machine's limits (its angles are among `floats`, last);
+    /// empty without limits.
+    pub names: Vec<(&'static str, Vec<&'static str>)>,
 }
 
-/// One task's stretch of every float column and every flag column.
-type TaskColumns<'a> = (Vec<&'a mut [f64]>, Vec<&'a mut [bool]>);
+/// The float columns a mechanism with limits adds to [`SweepColumns`] (NaN where a leg cannot
+/// reach), after [`SWEEP_FLOAT_COLUMNS`].
+pub const SWEEP_LIMIT_FLOAT_COLUMNS: [&str; 6] = [
+    "spherical1_deg",
+    "spherical2_deg",
+    "spherical3_deg",
+    "revolute1_deg",
+    "revolute2_deg",
+    "revolute3_deg",
+];
+
+/// One task's stretch of every float column, every flag column and the names' column.
+type TaskColumns<'a> = (
+    Vec<&'a mut [f64]>,
+    Vec<&'a mut [bool]>,
+    Option<&'a mut [&'static str]>,
+);
 
 /// The float columns of [`SweepColumns`], in order.
 pub const SWEEP_FLOAT_COLUMNS: [&str; 13] = [
@@ -409,12 +427,27 @@ pub fn sweep_columns(
 ) -> SweepColumns {
     let product = Product::new(mech, options, alphas, betas, zs);
     let n = product.len();
-    let mut floats: Vec<Vec<f64>> = (0..SWEEP_FLOAT_COLUMNS.len())
-        .map(|_| vec![0.0; n])
+    // A built machine's limits add six angles and `limited_by` (docs/real-machine.md).
+    let real = RealLimits::of(mech);
+    let float_names: Vec<&'static str> = SWEEP_FLOAT_COLUMNS
+        .iter()
+        .chain(
+            real.as_ref()
+                .map_or(&[][..], |_| &SWEEP_LIMIT_FLOAT_COLUMNS[..]),
+        )
+        .copied()
         .collect();
+    let mut floats: Vec<Vec<f64>> = float_names.iter().map(|_| vec![0.0; n]).collect();
     let mut flags: Vec<Vec<bool>> = (0..2).map(|_| vec![false; n]).collect();
+    let mut names: Vec<&'static str> = vec![""; if real.is_some() { n } else { 0 }];
     let mut tasks: Vec<TaskColumns<'_>> = (0..n.div_ceil(TASK_POSES))
-        .map(|_| (Vec::with_capacity(13), Vec::with_capacity(2)))
+        .map(|_| {
+            (
+                Vec::with_capacity(float_names.len()),
+                Vec::with_capacity(2),
+                None,
+            )
+        })
         .collect();
     for col in floats.iter_mut() {
         for (t, chunk) in col.chunks_mut(TASK_POSES).enumerate() {
@@ -426,18 +459,30 @@ pub fn sweep_columns(
             tasks[t].1.push(chunk);
         }
     }
+    for (t, chunk) in names.chunks_mut(TASK_POSES).enumerate() {
+        tasks[t].2 = Some(chunk);
+    }
     product
         .tasks()
         .zip(tasks)
-        .for_each(|(range, (mut f, mut b))| {
+        .for_each(|(range, (mut f, mut b, mut l))| {
             if crate::interrupt::requested() {
                 return;
             }
             let mut i = 0;
             product.analyse(range, |cell, z_m| {
-                let r = SweepRecord::new(mech, cell, z_m);
+                let r = SweepRecord::with_limits(mech, cell, z_m, real.as_ref());
                 for (col, v) in f.iter_mut().zip(float_values(&r)) {
                     col[i] = v;
+                }
+                if let (Some(limits), Some(l)) = (&r.limits, l.as_mut()) {
+                    for (col, v) in f[SWEEP_FLOAT_COLUMNS.len()..]
+                        .iter_mut()
+                        .zip(limits.angles())
+                    {
+                        col[i] = v.unwrap_or(f64::NAN);
+                    }
+                    l[i] = limits.limited_by;
                 }
                 b[0][i] = r.reachable;
                 b[1][i] = r.beyond_singularity.unwrap_or(false);
@@ -445,11 +490,16 @@ pub fn sweep_columns(
             });
         });
     SweepColumns {
-        floats: SWEEP_FLOAT_COLUMNS.iter().copied().zip(floats).collect(),
+        floats: float_names.into_iter().zip(floats).collect(),
         flags: vec![
             ("reachable", flags.remove(0)),
             ("beyond_singularity", flags.remove(0)),
         ],
+        names: if real.is_some() {
+            vec![("limited_by", names)]
+        } else {
+            Vec::new()
+        },
     }
 }
 
@@ -470,24 +520,129 @@ pub struct SweepRecord {
     pub m3: Option<f64>,
     #[serde(rename = "detJ")]
     pub det_j: Option<f64>,
+    /// Every leg reaches within its rails and, with a built machine's limits, no joint is
+    /// beyond its range.
     pub reachable: bool,
     /// det J has the opposite sign to home's (empty where unreachable).
     pub beyond_singularity: Option<bool>,
+    /// With a built machine's limits (docs/real-machine.md): the joints' angles and what binds,
+    /// the CSV's last columns ([`SWEEP_LIMIT_COLUMNS`]); `None` without limits (the CSV is as
+    /// it was).
+    #[serde(skip)]
+    pub limits: Option<SweepLimits>,
 }
 
 /// The sweep CSV's column names.
 pub const SWEEP_COLUMNS: &str =
     "alpha,beta,z,x,y,gamma,ici1,ici2,ici3,m1,m2,m3,detJ,reachable,beyond_singularity";
 
+/// The sweep CSV's header line of `mech` (without its line end): [`SWEEP_COLUMNS`], and with a
+/// built machine's limits [`SWEEP_LIMIT_COLUMNS`] after them.
+pub fn header(mech: &Mechanism) -> String {
+    match RealLimits::of(mech) {
+        Some(_) => format!("{SWEEP_COLUMNS},{SWEEP_LIMIT_COLUMNS}"),
+        None => SWEEP_COLUMNS.to_owned(),
+    }
+}
+
+/// The columns a mechanism with limits adds after [`SWEEP_COLUMNS`].
+pub const SWEEP_LIMIT_COLUMNS: &str = "spherical1_deg,spherical2_deg,spherical3_deg,\
+revolute1_deg,revolute2_deg,revolute3_deg,limited_by";
+
+/// A sweep row's limits: each joint's angle (empty where a leg cannot reach) and the binding
+/// limit (empty where the pose is free). A joint beyond its range makes the row unreachable
+/// (its coupling fields empty, as any pose the machine cannot take); a drive beyond its force
+/// leaves it reachable (the machine gets there; its drive cannot hold it at rest) and is named.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SweepLimits {
+    pub spherical1_deg: Option<f64>,
+    pub spherical2_deg: Option<f64>,
+    pub spherical3_deg: Option<f64>,
+    pub revolute1_deg: Option<f64>,
+    pub revolute2_deg: Option<f64>,
+    pub revolute3_deg: Option<f64>,
+    pub limited_by: &'static str,
+    /// Whether a joint is beyond its range (what made the row unreachable).
+    #[serde(skip)]
+    pub joint_broken: bool,
+}
+
+impl SweepLimits {
+    const NONE: Self = Self {
+        spherical1_deg: None,
+        spherical2_deg: None,
+        spherical3_deg: None,
+        revolute1_deg: None,
+        revolute2_deg: None,
+        revolute3_deg: None,
+        limited_by: "",
+        joint_broken: false,
+    };
+
+    /// Its angles, spherical then revolute, in the columns' order.
+    pub fn angles(&self) -> [Option<f64>; 6] {
+        [
+            self.spherical1_deg,
+            self.spherical2_deg,
+            self.spherical3_deg,
+            self.revolute1_deg,
+            self.revolute2_deg,
+            self.revolute3_deg,
+        ]
+    }
+}
+
 impl SweepRecord {
     /// The record of `cell` at height `z_m`; unreachable cells keep x, y, γ where defined and
     /// leave the coupling fields empty. With vertical rails a cell analysed at any z serves
     /// (h shifts with z); with inclined rails `z_m` must be the z the cell was analysed at.
     pub fn new(mech: &Mechanism, cell: &TiltCell, z_m: f64) -> Self {
+        Self::with_limits(mech, cell, z_m, None)
+    }
+
+    /// As [`SweepRecord::new`], with a built machine's limits (`real`, made once for the sweep
+    /// by [`RealLimits::of`]): the joints' angles and what binds, and `reachable` false where a
+    /// joint is beyond its range.
+    pub fn with_limits(
+        mech: &Mechanism,
+        cell: &TiltCell,
+        z_m: f64,
+        real: Option<&RealLimits>,
+    ) -> Self {
         let g = &mech.geometry;
         debug_assert!(g.rails_vertical() || cell.result.z_m == z_m);
         let r = &cell.result;
-        let reachable = r.reachable && cell.on_rails(mech, z_m);
+        let mut reachable = r.reachable && cell.on_rails(mech, z_m);
+        let limits = real.map(|real| {
+            let pose = crate::model::Pose::new(cell.alpha_rad, cell.beta_rad, z_m);
+            let Some(k) = r
+                .reachable
+                .then(|| crate::model::Kinematics::at(mech, pose).ok())
+                .flatten()
+            else {
+                return SweepLimits::NONE;
+            };
+            let forces = real
+                .force_max_n()
+                .and_then(|_| {
+                    crate::model::StaticAnalysis::from_kinematics(mech, k, &Default::default()).ok()
+                })
+                .map(|a| a.joint_gravity);
+            let l = real.at(mech, &k, forces.as_ref());
+            let [s1, s2, s3] = l.angles.spherical_deg;
+            let [r1, r2, r3] = l.angles.revolute_deg;
+            SweepLimits {
+                spherical1_deg: Some(s1),
+                spherical2_deg: Some(s2),
+                spherical3_deg: Some(s3),
+                revolute1_deg: Some(r1),
+                revolute2_deg: Some(r2),
+                revolute3_deg: Some(r3),
+                limited_by: l.limited_by(),
+                joint_broken: l.joint_broken(),
+            }
+        });
+        reachable &= !limits.is_some_and(|l| l.joint_broken);
         let c = Some(r).filter(|r| reachable && r.regular);
         let (x, y, gamma) = if r.in_domain {
             (
@@ -515,6 +670,7 @@ impl SweepRecord {
             reachable,
             beyond_singularity: c
                 .map(|c| crate::model::coupling::is_beyond_singularity(c.det_j, mech)),
+            limits,
         }
     }
 }
@@ -523,7 +679,10 @@ impl SweepRecord {
     /// The row's class by the one rule ([`PoseClass`]); `reachable` already holds the rail
     /// ends, and a row without det J (unreachable, or J not invertible) is unreachable.
     pub fn class(&self, mech: &Mechanism) -> PoseClass {
-        match (self.reachable, self.det_j, self.m1, self.m2, self.m3) {
+        if self.limits.is_some_and(|l| l.joint_broken) {
+            return PoseClass::JointLimit;
+        }
+        let class = match (self.reachable, self.det_j, self.m1, self.m2, self.m3) {
             (true, Some(det_j), Some(m1), Some(m2), Some(m3)) => PoseClass::of(
                 mech,
                 &AnalysisOptions::default(),
@@ -533,6 +692,14 @@ impl SweepRecord {
                 [m1, m2, m3],
             ),
             _ => PoseClass::Unreachable,
+        };
+        // A drive beyond its force: after the singularity's classes (PoseClass's order).
+        let force = self
+            .limits
+            .is_some_and(|l| l.limited_by.starts_with("force"));
+        match class {
+            PoseClass::NotDominant | PoseClass::Usable if force => PoseClass::DriveForce,
+            other => other,
         }
     }
 }
@@ -557,7 +724,10 @@ pub fn write_sweep(
     out: &mut dyn Write,
     progress: &(dyn Fn(u64) + Sync),
 ) -> anyhow::Result<SweepSummary> {
-    writeln!(out, "{SWEEP_COLUMNS}")?;
+    // A built machine's limits add their columns (docs/real-machine.md); without, the CSV is as
+    // it was, byte for byte.
+    let real = crate::model::RealLimits::of(mech);
+    writeln!(out, "{}", header(mech))?;
     let (alphas, betas, zs) = (alpha.values(), beta.values(), z.values());
     let product = Product::new(mech, options, &alphas, &betas, &zs);
     let block = (rayon::current_num_threads() * 4).max(1);
@@ -574,10 +744,13 @@ pub fn write_sweep(
                 let mut failed = Ok(());
                 let poses = range.len() as u64;
                 product.analyse(range, |cell, z_m| {
-                    let rec = SweepRecord::new(mech, cell, z_m);
+                    let rec = SweepRecord::with_limits(mech, cell, z_m, real.as_ref());
                     reachable += u64::from(rec.reachable);
                     if failed.is_ok() {
-                        failed = w.serialize(rec);
+                        failed = match rec.limits {
+                            Some(l) => w.serialize((&rec, l)),
+                            None => w.serialize(&rec),
+                        };
                     }
                 });
                 failed?;

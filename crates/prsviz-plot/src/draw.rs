@@ -80,6 +80,68 @@ pub struct MapPanel {
     pub not_dominant: Vec<bool>,
     /// Points marked on the map, (α°, β°, label): the crosstalk map's simulated cells.
     pub marks: Vec<(f64, f64, String)>,
+    /// A categorical map (the limit map): each cell's colour, row-major as `values`; with a
+    /// `legend` of its categories drawn instead of the colour bar. Empty: a map of `values`.
+    pub classes: Vec<RGBColor>,
+    pub legend: Vec<(RGBColor, String)>,
+}
+
+/// The limit map's categories: where the pose is free, and each leg's spherical joint,
+/// revolute joint and drive force (the leg's colour: full, light, dark); beyond the
+/// singularity of J (what the machine cannot reach under control) as the window's map draws it;
+/// where a leg cannot reach (or a slider is off its rail) grey.
+fn limit_map(panel: MapPanel, rows: &[&SweepRecord]) -> MapPanel {
+    let leg = |i: usize| rgb(palette::LEGS[i]);
+    let light = |c: RGBColor| {
+        RGBColor(
+            ((c.0 as u16 + 2 * 255) / 3) as u8,
+            ((c.1 as u16 + 2 * 255) / 3) as u8,
+            ((c.2 as u16 + 2 * 255) / 3) as u8,
+        )
+    };
+    let dark = |c: RGBColor| RGBColor(c.0 / 2, c.1 / 2, c.2 / 2);
+    let free = RGBColor(0xee, 0xee, 0xe4);
+    let colour_of = |name: &str| -> Option<RGBColor> {
+        let (kind, n) = name.split_at(name.len().checked_sub(1)?);
+        let i = n.parse::<usize>().ok()?.checked_sub(1).filter(|i| *i < 3)?;
+        match kind {
+            "spherical" => Some(leg(i)),
+            "revolute" => Some(light(leg(i))),
+            "force" => Some(dark(leg(i))),
+            _ => None,
+        }
+    };
+    let classes = rows
+        .iter()
+        .map(|r| {
+            let limit = r.limits.map_or("", |l| l.limited_by);
+            match colour_of(limit) {
+                Some(c) => c,
+                None if r.beyond_singularity == Some(true) => rgb(palette::BEYOND),
+                None if r.reachable => free,
+                None => MASK,
+            }
+        })
+        .collect();
+    let mut legend = vec![(free, "free".to_owned())];
+    for (kind, name) in [
+        ("spherical", "spherical"),
+        ("revolute", "revolute"),
+        ("force", "drive force"),
+    ] {
+        for i in 0..3 {
+            if let Some(c) = colour_of(&format!("{kind}{}", i + 1)) {
+                legend.push((c, format!("{name} {}", i + 1)));
+            }
+        }
+    }
+    legend.push((rgb(palette::BEYOND), "beyond det J = 0".to_owned()));
+    legend.push((MASK, "unreachable".to_owned()));
+    MapPanel {
+        classes,
+        legend,
+        ..panel
+    }
 }
 
 /// The colour of cells where M_i ≤ 0 on ICI maps: the window's map uses the same.
@@ -273,6 +335,8 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                 fixed_range: None,
                 not_dominant: Vec::new(),
                 marks: Vec::new(),
+                classes: Vec::new(),
+                legend: Vec::new(),
             };
             let ici_map = |panel: MapPanel| {
                 let colormap = prsviz_render::IciColormap::default();
@@ -290,6 +354,15 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                 }
             };
             let maps = match spec.kind {
+                PlotKind::LimitMap => vec![limit_map(
+                    map(
+                        "the limit that binds".into(),
+                        "limited by",
+                        &|_| None,
+                        false,
+                    ),
+                    &at_z,
+                )],
                 PlotKind::IciMap => vec![ici_map(match spec.leg {
                     Some(i) => map(
                         format!("ICI of leg {}", i + 1),
@@ -344,13 +417,25 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                         PlotKind::IciMap => "Inertia coupling",
                         PlotKind::DetjMap => "det J",
                         PlotKind::DominanceMap => "Diagonal dominance",
+                        PlotKind::LimitMap => "A built machine's limits",
                         _ => "Parasitic motion",
                     },
                     spec.z.start * 1e3,
                     spec.subtitle
                 ),
                 maps,
-                note: if spec.kind == PlotKind::IciMap {
+                note: if spec.kind == PlotKind::LimitMap {
+                    if rows.first().is_some_and(|r| r.limits.is_some()) {
+                        "each cell: the limit that binds (joints before drives, then the largest \
+                         excess) · grey: a leg cannot reach · red: J singular or near-singular"
+                            .into()
+                    } else {
+                        "this mechanism's file sets no joint or drive limits: every pose the legs \
+                         reach on home's side of det J = 0 is free · grey: a leg cannot reach · \
+                         red: J singular or near-singular"
+                            .into()
+                    }
+                } else if spec.kind == PlotKind::IciMap {
                     "grey: a leg cannot reach · lavender: M_i ≤ 0 (ICI not meaningful) · red: J \
                      singular (det J = 0) or near-singular · the 3D view's colour scale"
                         .into()
@@ -516,6 +601,8 @@ pub fn frequency_figure(
             fixed_range: None,
             not_dominant: Vec::new(),
             marks: Vec::new(),
+            classes: Vec::new(),
+            legend: Vec::new(),
         })
         .collect();
     let k = format!("k = {} N/m", prsviz_core::human::per_leg(&stiffness, " / "));
@@ -571,6 +658,8 @@ pub fn crosstalk_map_figure(
         fixed_range: None,
         not_dominant: Vec::new(),
         marks: Vec::new(),
+        classes: Vec::new(),
+        legend: Vec::new(),
     };
     // The scale ends at the 95th percentile: by the singular curve X runs up without bound
     // (M_g diverges), which would wash the rest of the map out; beyond it the colour saturates.
@@ -884,6 +973,7 @@ where
                 .flat_map(|i| (0..ny).map(move |j| (i, j)))
                 .map(|(i, j)| {
                     let colour = match cell(i, j) {
+                        _ if !m.classes.is_empty() => m.classes[i * ny + j],
                         Some(_) if not_dominant(i, j) => NOT_DOMINANT,
                         Some(v) if v.is_finite() => viridis(((v - lo) / (hi - lo)).clamp(0.0, 1.0)),
                         _ => MASK,
@@ -969,6 +1059,36 @@ where
             )
             + Text::new(label.clone(), (dx, dy), font.clone());
         chart.draw_series(std::iter::once(mark)).map_err(err)?;
+    }
+    // A categorical map's legend instead of the colour bar: a swatch and a name a line.
+    if !m.legend.is_empty() {
+        bar_area
+            .draw(&Text::new(
+                m.colorbar_label.clone(),
+                (px(8.0), px(44.0)),
+                (FONT, px(14.0) as f64).into_font().color(&INK),
+            ))
+            .map_err(err)?;
+        let font = (FONT, px(13.0) as f64).into_font().color(&INK);
+        for (k, (colour, name)) in m.legend.iter().enumerate() {
+            let y = px(66.0) + k as i32 * px(19.0);
+            bar_area
+                .draw(&Rectangle::new(
+                    [(px(8.0), y), (px(22.0), y + px(13.0))],
+                    colour.filled(),
+                ))
+                .map_err(err)?;
+            bar_area
+                .draw(&Rectangle::new(
+                    [(px(8.0), y), (px(22.0), y + px(13.0))],
+                    INK.mix(0.4).stroke_width(1),
+                ))
+                .map_err(err)?;
+            bar_area
+                .draw(&Text::new(name.clone(), (px(27.0), y), font.clone()))
+                .map_err(err)?;
+        }
+        return Ok(());
     }
     // The colour bar.
     let d = decimals(hi - lo);

@@ -44,6 +44,7 @@ pub enum PlotKind {
     Crosstalk,
     CrosstalkMap,
     FrequencyMap,
+    LimitMap,
 }
 
 impl PlotKind {
@@ -77,6 +78,7 @@ impl Choice for PlotKind {
         PlotKind::Crosstalk,
         PlotKind::CrosstalkMap,
         PlotKind::FrequencyMap,
+        PlotKind::LimitMap,
     ];
 
     fn help(self) -> &'static str {
@@ -106,6 +108,9 @@ impl Choice for PlotKind {
             PlotKind::FrequencyMap => {
                 "The three natural frequencies with actuator stiffness --stiffness over (α, β)"
             }
+            PlotKind::LimitMap => {
+                "Which limit of a built machine binds over (α, β): each leg's spherical or revolute joint, or drive force (the mechanism file's [joints] and [drives]; docs/real-machine.md)"
+            }
         }
     }
 
@@ -124,6 +129,7 @@ impl Choice for PlotKind {
             PlotKind::Crosstalk => "crosstalk",
             PlotKind::CrosstalkMap => "crosstalk-map",
             PlotKind::FrequencyMap => "frequency-map",
+            PlotKind::LimitMap => "limit-map",
         }
     }
 }
@@ -329,11 +335,17 @@ pub fn trajectory_rows(
 pub fn sweep_rows(mech: &Mechanism, alpha: &Axis, beta: &Axis, z: &Axis) -> Vec<SweepRecord> {
     let options = AnalysisOptions::default();
     let zs = z.values();
+    // A built machine's limits, made once (docs/real-machine.md); `None` without.
+    let real = prsviz_core::model::RealLimits::of(mech);
+    let real = real.as_ref();
     if mech.geometry.rails_vertical() {
         let cells = sweep::analyse_tilts(mech, alpha, beta, 0.0, &options);
         return cells
-            .iter()
-            .flat_map(|c| zs.iter().map(move |&z| SweepRecord::new(mech, c, z)))
+            .par_iter()
+            .flat_map_iter(|c| {
+                zs.iter()
+                    .map(move |&z| SweepRecord::with_limits(mech, c, z, real))
+            })
             .collect();
     }
     let per_z: Vec<Vec<sweep::TiltCell>> = zs
@@ -346,9 +358,29 @@ pub fn sweep_rows(mech: &Mechanism, alpha: &Axis, beta: &Axis, z: &Axis) -> Vec<
             let per_z = &per_z;
             zs.iter()
                 .enumerate()
-                .map(move |(kz, &z)| SweepRecord::new(mech, &per_z[kz][c], z))
+                .map(move |(kz, &z)| SweepRecord::with_limits(mech, &per_z[kz][c], z, real))
         })
         .collect()
+}
+
+/// What writes a sweep's rows as the CSV `prsviz sweep` writes (its header, and with limits
+/// their columns after it).
+fn sweep_csv(mech: &Mechanism, rows: Vec<SweepRecord>) -> Writer<'static> {
+    let header = sweep::header(mech);
+    Box::new(move |out: &mut dyn std::io::Write| {
+        let mut w = csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(out);
+        w.write_record(header.split(','))?;
+        for r in &rows {
+            match r.limits {
+                Some(l) => w.serialize((r, l))?,
+                None => w.serialize(r)?,
+            }
+        }
+        w.flush()?;
+        Ok(())
+    })
 }
 
 /// The CSV written beside `plot`: same folder and stem, `.csv`.
@@ -431,7 +463,7 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
     } else {
         let rows = sweep_rows(mech, &spec.alpha, &spec.beta, &spec.z);
         let figure = draw::sweep_figure(spec, &rows)?;
-        (figure, csv_of(rows))
+        (figure, sweep_csv(mech, rows))
     };
     let picture = picture(&figure, format, spec.width, spec.height)?;
     // The data and the figure are written together, or neither is.

@@ -285,10 +285,12 @@ fn map_json(mech: &Mechanism, z_m: f64, colormap: &IciColormap) -> Result<Value>
     // Image rows top to bottom are β from +60° down; columns α from −60°.
     let mut rgb = vec![0u8; MAP_CELLS * MAP_CELLS * 3];
     let mut ici = vec![f64::NAN; MAP_CELLS * MAP_CELLS];
+    // A built machine's limits, made once for the map (docs/real-machine.md).
+    let real = prsviz_core::model::RealLimits::of(mech);
     for (i, cell) in cells.iter().enumerate() {
         let (a, b) = (i / MAP_CELLS, i % MAP_CELLS);
         let (row, col) = (MAP_CELLS - 1 - b, a);
-        let class = prsviz_core::map::CellClass::of(cell, mech);
+        let class = prsviz_core::map::CellClass::of_real(cell, mech, real.as_ref());
         rgb[(row * MAP_CELLS + col) * 3..][..3]
             .copy_from_slice(&palette::cell_srgb8(class, colormap));
         if let Some(v) = class.ici() {
@@ -302,14 +304,19 @@ fn map_json(mech: &Mechanism, z_m: f64, colormap: &IciColormap) -> Result<Value>
         MAP_CELLS as u32,
         image::ExtendedColorType::Rgb8,
     )?;
-    Ok(json!({
+    let mut map = json!({
         "png": b64(&png),
         "cells": MAP_CELLS,
         "half_deg": MAP_HALF_DEG,
         "z": z_m,
         "any_z": mech.geometry.rails_vertical(),
         "ici": ici.iter().map(|v| if v.is_finite() { (v * 1e4).round() / 1e4 } else { -1.0 }).collect::<Vec<_>>(),
-    }))
+    });
+    // Only with limits (a page of a mechanism without them is as it was).
+    if real.is_some() {
+        map["limits"] = json!(true);
+    }
+    Ok(map)
 }
 
 /// Escapes text for HTML.

@@ -31,6 +31,12 @@ pub const BEYOND: Srgb8 = [0x6b, 0x2a, 0x2a];
 /// viridis, so it never reads as a coupling value).
 pub const NOT_DOMINANT: Srgb8 = [0xc9, 0xb3, 0xe6];
 
+/// A passive joint beyond its range (a built machine's limit, docs/real-machine.md): tan,
+/// outside viridis and the other classes' colours.
+pub const JOINT_LIMIT: Srgb8 = [0x9c, 0x7a, 0x4b];
+/// A drive beyond its force at rest: salmon, apart from the singularity's reds.
+pub const DRIVE_FORCE: Srgb8 = [0xf2, 0xb0, 0x9a];
+
 /// The ghost (design A drawn over B) as it shows, half over white: orange, outside viridis and
 /// the scene's greys.
 pub const GHOST: Srgb8 = [0xf2, 0x8a, 0x30];
@@ -42,6 +48,8 @@ pub fn class_colour(class: PoseClass) -> Option<Srgb8> {
         PoseClass::Unreachable | PoseClass::OffRails => Some(UNREACHABLE),
         PoseClass::BeyondSingularity => Some(BEYOND),
         PoseClass::NearSingular => Some(NEAR_SINGULAR),
+        PoseClass::JointLimit => Some(JOINT_LIMIT),
+        PoseClass::DriveForce => Some(DRIVE_FORCE),
         PoseClass::NotDominant => Some(NOT_DOMINANT),
         PoseClass::Usable => None,
     }

@@ -45,14 +45,13 @@ impl Side {
         ));
     }
 
-    fn poll(&mut self, mech: &Mechanism) -> bool {
+    fn poll(&mut self) -> bool {
         let Some((key, job)) = &self.job else {
             return false;
         };
-        let Some(cells) = job.try_take() else {
+        let Some((_, classes)) = job.try_take() else {
             return false;
         };
-        let classes = cells.iter().map(|c| CellClass::of(c, mech)).collect();
         self.shown = Some((*key, classes));
         self.job = None;
         true
@@ -213,7 +212,7 @@ impl ComparePanel {
         let z = session.pose().z_m;
         self.a.follow(&self.waker, a, z, keys.0);
         self.b.follow(&self.waker, session.mechanism(), z, keys.1);
-        let changed = self.a.poll(a) | self.b.poll(session.mechanism());
+        let changed = self.a.poll() | self.b.poll();
         let (Some((ka, ca)), Some((kb, cb))) = (&self.a.shown, &self.b.shown) else {
             return;
         };
@@ -379,6 +378,11 @@ impl ComparePanel {
 
     fn maps_ui(&mut self, ui: &mut egui::Ui, session: &Session) {
         let ink = ui.visuals().text_color();
+        // The limits' classes in the legend where either design sets limits.
+        let limits = [session.design_a(), Some(session.mechanism())]
+            .into_iter()
+            .flatten()
+            .any(|m| prsviz_core::model::RealLimits::of(m).is_some());
         let Some(([ta, tb, td], _)) = self.textures.clone() else {
             ui.label("computing the maps of A and B…");
             return;
@@ -433,7 +437,7 @@ impl ComparePanel {
                 );
                 map_grid::axes(&painter, rect, ink);
                 match k {
-                    1 => map_grid::legend(&painter, rect, &colormap, ink),
+                    1 => map_grid::legend(&painter, rect, &colormap, ink, limits),
                     2 => difference_legend(&painter, rect, diff_max, ink),
                     _ => {}
                 }

@@ -188,13 +188,12 @@ impl WorkspaceMap {
         colormap: &IciColormap,
         gains: &PdGains,
     ) {
-        let mech = session.mechanism();
         if let Some(job) = &self.job
-            && let Some(cells) = job.try_take()
+            && let Some((cells, classes)) = job.try_take()
         {
             self.shown_version = Some(job.version);
             self.job = None;
-            self.classes = cells.iter().map(|c| CellClass::of(c, mech)).collect();
+            self.classes = classes;
             self.cells = cells;
         }
         if let Some(job) = &self.crosstalk_job
@@ -402,7 +401,14 @@ impl WorkspaceMap {
             )
         };
         map_grid::axes(&painter, rect, ui.visuals().text_color());
-        map_grid::legend(&painter, rect, &self.scale, ui.visuals().text_color());
+        let limits = prsviz_core::model::RealLimits::of(session.mechanism()).is_some();
+        map_grid::legend(
+            &painter,
+            rect,
+            &self.scale,
+            ui.visuals().text_color(),
+            limits,
+        );
         // The trajectory's path, and the current pose.
         if let Some(t) = session.trajectory() {
             let path: Vec<Pos2> = t
@@ -491,6 +497,15 @@ impl WorkspaceMap {
             }
             CellClass::Invalid(PoseClass::NearSingular) => {
                 format!("{head}\nJ near-singular\n{}", values())
+            }
+            CellClass::Invalid(PoseClass::JointLimit) => {
+                format!("{head}\na joint beyond its range (the pose's readouts say which)")
+            }
+            CellClass::Invalid(PoseClass::DriveForce) => {
+                format!(
+                    "{head}\na drive holds more than its force here\n{}",
+                    values()
+                )
             }
             CellClass::Invalid(_) => {
                 format!("{head}\nM_i ≤ 0: not diagonally dominant\n{}", values())

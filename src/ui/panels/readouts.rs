@@ -98,6 +98,58 @@ fn readouts(ui: &mut egui::Ui, session: &Session) {
                 "The force each actuator exerts along the trajectory at this instant",
                 legs(&|i| view.dynamic_forces_n.map(|d| d[i]), 4),
             );
+            // A built machine's joints (only where the mechanism's file sets limits, so these
+            // rows come with the mechanism, never while it moves): each angle, in the warning
+            // colour beyond its limit.
+            if let Some(l) = &view.limits {
+                let j = &session.mechanism().joints;
+                let beyond = |name: &str, leg: usize| {
+                    l.violations
+                        .iter()
+                        .any(|v| v.name() == format!("{name}{}", leg + 1))
+                };
+                let marked = |ui: &mut egui::Ui, name: &str, help: String, v: [f64; 3], kind| {
+                    ui.label(name).on_hover_text(help);
+                    for (i, x) in v.into_iter().enumerate() {
+                        let text = RichText::new(prsviz_core::human::fit(x, 2, 8)).monospace();
+                        let text = if beyond(kind, i) {
+                            text.color(WARNING)
+                        } else {
+                            text
+                        };
+                        ui.allocate_ui_with_layout(
+                            egui::vec2(value_width, 16.0),
+                            egui::Layout::right_to_left(egui::Align::Center),
+                            |ui| ui.label(text),
+                        );
+                    }
+                    ui.end_row();
+                };
+                let limit =
+                    |x: Option<f64>| x.map_or_else(|| "none".to_owned(), |v| format!("{v}°"));
+                marked(
+                    ui,
+                    "spherical (°)",
+                    format!(
+                        "Each ball joint's angle from its housing axis; its cone: {}",
+                        limit(j.spherical_max_deg)
+                    ),
+                    l.angles.spherical_deg,
+                    "spherical",
+                );
+                marked(
+                    ui,
+                    "revolute (°)",
+                    format!(
+                        "Each link's angle from its rail, positive leaning inward; its range: {} \
+                         to {}",
+                        limit(j.revolute_min_deg),
+                        limit(j.revolute_max_deg)
+                    ),
+                    l.angles.revolute_deg,
+                    "revolute",
+                );
+            }
         });
     let text = match analysis {
         Some(a) => {

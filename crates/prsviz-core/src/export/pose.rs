@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::human::Num;
 use crate::model::vibration::{NaturalModes, natural_modes};
-use crate::model::{AnalysisOptions, Mechanism, Pose, StaticAnalysis};
+use crate::model::{AnalysisOptions, Mechanism, Pose, PoseLimits, RealLimits, StaticAnalysis};
 
 fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
@@ -47,6 +47,45 @@ pub struct PoseReport {
     /// With an actuator stiffness: det(K − ω² M_g) = 0.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub natural_modes: Option<ModesReport>,
+    /// With limits in the mechanism file (docs/real-machine.md): the joints' angles and what
+    /// binds; without, these keys are absent (the report is as it was).
+    #[serde(flatten)]
+    pub limits: Option<LimitsReport>,
+}
+
+/// A built machine's limits at the pose, for JSON (the sweep's column names).
+#[derive(Serialize)]
+pub struct LimitsReport {
+    pub spherical1_deg: f64,
+    pub spherical2_deg: f64,
+    pub spherical3_deg: f64,
+    pub revolute1_deg: f64,
+    pub revolute2_deg: f64,
+    pub revolute3_deg: f64,
+    /// False where a joint is beyond its range: the machine cannot stand here.
+    pub reachable: bool,
+    /// The binding limit (`spherical2`, `force3`), empty where the pose is free.
+    pub limited_by: &'static str,
+    /// Every limit broken, in words.
+    pub limits_broken: Vec<String>,
+}
+
+impl LimitsReport {
+    fn of(limits: &PoseLimits) -> Self {
+        let [s1, s2, s3] = limits.angles.spherical_deg;
+        let [r1, r2, r3] = limits.angles.revolute_deg;
+        Self {
+            spherical1_deg: s1,
+            spherical2_deg: s2,
+            spherical3_deg: s3,
+            revolute1_deg: r1,
+            revolute2_deg: r2,
+            revolute3_deg: r3,
+            reachable: !limits.joint_broken(),
+            limited_by: limits.limited_by(),
+            limits_broken: limits.violations.iter().map(|l| l.to_string()).collect(),
+        }
+    }
 }
 
 /// The natural frequencies and mode shapes, for JSON.
@@ -101,6 +140,8 @@ impl PoseReport {
                 omega_rad_s: m.omega_rad_s,
                 mode_shapes: std::array::from_fn(|j| m.shape(j)),
             }),
+            limits: RealLimits::of(mech)
+                .map(|l| LimitsReport::of(&l.at(mech, k, Some(&a.joint_gravity)))),
         }
     }
 }
@@ -168,6 +209,8 @@ pub fn pose_json(mech: &Mechanism, pose: Pose, stiffness: Option<[f64; 3]>) -> R
 pub enum PoseValue {
     Number(f64),
     Flag(bool),
+    /// A name from a fixed set (`limited_by`: empty, or one of `model::limits::LIMIT_NAMES`).
+    Name(&'static str),
     Vector([f64; 3]),
     Flags([bool; 3]),
     Matrix([[f64; 3]; 3]),
@@ -176,8 +219,9 @@ pub enum PoseValue {
 /// The name of each of a pose's quantities, in the sweep CSV's vocabulary where the sweep has
 /// the quantity (`alpha`, `ici1`, `m1`, `detJ`; docs/file-formats.md) and with its unit in the
 /// name where it has not (`slider_heights_m`); the matrices by the paper's symbols (`J`, `M`,
-/// `M_g`, `G`). The last four exist only with a stiffness. docs/python.md tabulates them.
-pub const POSE_FIELDS: [&str; 32] = [
+/// `M_g`, `G`). The modes' four exist only with a stiffness, the limits' eight only with limits
+/// in the mechanism file. docs/python.md tabulates them.
+pub const POSE_FIELDS: [&str; 39] = [
     "alpha",
     "beta",
     "z",
@@ -210,13 +254,25 @@ pub const POSE_FIELDS: [&str; 32] = [
     "frequencies_hz",
     "omega_rad_s",
     "mode_shapes",
+    "spherical1_deg",
+    "spherical2_deg",
+    "spherical3_deg",
+    "revolute1_deg",
+    "revolute2_deg",
+    "revolute3_deg",
+    "limited_by",
 ];
 
 impl PoseReport {
     /// The report's quantities, named by [`POSE_FIELDS`] and in its order (its modes' four
     /// only when it has modes).
     pub fn fields(&self) -> Vec<(&'static str, PoseValue)> {
-        pose_fields(Some(self), self.pose(), self.natural_modes.is_some())
+        pose_fields(
+            Some(self),
+            self.pose(),
+            self.natural_modes.is_some(),
+            self.limits.is_some(),
+        )
     }
 
     /// The pose this report is of.
@@ -226,16 +282,22 @@ impl PoseReport {
 }
 
 /// The quantities of a pose that cannot be analysed (a leg cannot reach, a rail ends, J is
-/// singular), with the names and shapes of [`PoseReport::fields`]: the pose itself, `reachable`
-/// false, NaN and false elsewhere, as a sweep leaves such a row's fields empty.
-pub fn unusable_fields(pose: Pose, with_modes: bool) -> Vec<(&'static str, PoseValue)> {
-    pose_fields(None, pose, with_modes)
+/// singular), with the names and shapes of [`PoseReport::fields`] (`with_limits`: of a
+/// mechanism whose file sets limits): the pose itself, `reachable` false, NaN, false and an
+/// empty `limited_by` elsewhere, as a sweep leaves such a row's fields empty.
+pub fn unusable_fields(
+    pose: Pose,
+    with_modes: bool,
+    with_limits: bool,
+) -> Vec<(&'static str, PoseValue)> {
+    pose_fields(None, pose, with_modes, with_limits)
 }
 
 fn pose_fields(
     r: Option<&PoseReport>,
     pose: Pose,
     with_modes: bool,
+    with_limits: bool,
 ) -> Vec<(&'static str, PoseValue)> {
     use PoseValue::{Flag, Flags, Matrix, Number, Vector};
     let nan = f64::NAN;
@@ -251,7 +313,11 @@ fn pose_fields(
         ("x", number(|r| r.x_m)),
         ("y", number(|r| r.y_m)),
         ("gamma", number(|r| r.gamma_rad)),
-        ("reachable", Flag(r.is_some())),
+        // A joint beyond its range: the machine cannot stand here.
+        (
+            "reachable",
+            Flag(r.is_some_and(|r| r.limits.as_ref().is_none_or(|l| l.reachable))),
+        ),
         ("ici1", leg(0, |r| r.ici)),
         ("ici2", leg(1, |r| r.ici)),
         ("ici3", leg(2, |r| r.ici)),
@@ -290,6 +356,22 @@ fn pose_fields(
             ),
         ]);
     }
+    if with_limits {
+        let limits = r.and_then(|r| r.limits.as_ref());
+        let angle = |f: fn(&LimitsReport) -> f64| Number(limits.map_or(nan, f));
+        out.extend([
+            ("spherical1_deg", angle(|l| l.spherical1_deg)),
+            ("spherical2_deg", angle(|l| l.spherical2_deg)),
+            ("spherical3_deg", angle(|l| l.spherical3_deg)),
+            ("revolute1_deg", angle(|l| l.revolute1_deg)),
+            ("revolute2_deg", angle(|l| l.revolute2_deg)),
+            ("revolute3_deg", angle(|l| l.revolute3_deg)),
+            (
+                "limited_by",
+                PoseValue::Name(limits.map_or("", |l| l.limited_by)),
+            ),
+        ]);
+    }
     out
 }
 
@@ -308,7 +390,7 @@ mod tests {
                 .unwrap()
                 .report(&mech);
             let fields = report.fields();
-            let unusable = unusable_fields(pose, stiffness.is_some());
+            let unusable = unusable_fields(pose, stiffness.is_some(), false);
             let names: Vec<&str> = fields.iter().map(|(n, _)| *n).collect();
             let count = if stiffness.is_some() { 32 } else { 28 };
             assert_eq!(names, POSE_FIELDS[..count]);

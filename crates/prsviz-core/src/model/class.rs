@@ -7,9 +7,13 @@ use super::coupling::{AnalysisOptions, is_beyond_singularity};
 use super::mechanism::Mechanism;
 
 /// What a pose is, its first failure in the order they matter (a pose that fails twice is
-/// classed by the first): a leg that cannot reach, a slider off its rail, J beyond its
-/// singularity, J near-singular, some M_i ≤ 0. Only [`PoseClass::Usable`] poses have a
-/// meaningful ICI (the paper's eq. 35 and docs/corrections.md, "Quantities").
+/// classed by the first): a leg that cannot reach, a slider off its rail, a passive joint
+/// beyond its range, J beyond its singularity, J near-singular, a drive beyond its force, some
+/// M_i ≤ 0. So what the parts cannot take comes first, then what cannot be reached under
+/// control, then what the drives cannot hold, then where the ICI means nothing. (The joint and
+/// drive classes come only from a mechanism whose file sets limits: [`PoseClass::with_limits`];
+/// every limit broken is in [`super::limits::PoseLimits`].) Only [`PoseClass::Usable`] poses
+/// have a meaningful ICI (the paper's eq. 35 and docs/corrections.md, "Quantities").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum PoseClass {
     /// Some leg cannot reach the platform, or J is not invertible: nothing beyond the
@@ -17,11 +21,15 @@ pub enum PoseClass {
     Unreachable,
     /// Every leg reaches, but a slider lies beyond an end of its rail.
     OffRails,
+    /// A spherical or revolute joint beyond the range its mechanism file sets.
+    JointLimit,
     /// det J has the opposite sign to its value at home: a singularity of J lies between, which
     /// the mechanism cannot cross under control.
     BeyondSingularity,
     /// |det J| below the mechanism's threshold ([`AnalysisOptions::singular_threshold_m2`]).
     NearSingular,
+    /// A drive holds more force at rest here than its `force_max_n`.
+    DriveForce,
     /// Some M_i ≤ 0: M_g is not diagonally dominant.
     NotDominant,
     /// Reachable, on the rails, J regular on home's side of its singularity, every M_i > 0.
@@ -86,6 +94,25 @@ impl PoseClass {
     /// Whether the ICI is meaningful here.
     pub fn is_usable(self) -> bool {
         self == Self::Usable
+    }
+
+    /// The class once the mechanism's limits are known (`limits`, at this pose), by the
+    /// order above: a joint beyond its range outranks the singularity's classes, a drive
+    /// beyond its force only the dominance's and usable.
+    pub fn with_limits(self, limits: &super::limits::PoseLimits) -> Self {
+        match self {
+            Self::Unreachable | Self::OffRails => self,
+            _ if limits.joint_broken() => Self::JointLimit,
+            Self::BeyondSingularity | Self::NearSingular => self,
+            _ if limits.force_broken() => Self::DriveForce,
+            _ => self,
+        }
+    }
+
+    /// Whether a built machine can stand here: every leg reaches on its rails and no joint is
+    /// beyond its range (the sweep's `reachable`).
+    pub fn is_reachable(self) -> bool {
+        !matches!(self, Self::Unreachable | Self::OffRails | Self::JointLimit)
     }
 }
 

@@ -30,6 +30,10 @@ pub const PRESETS: &[(&str, &str)] = &[
         "paper-rails-75deg",
         include_str!("../../../../assets/mechanisms/paper-rails-75deg.toml"),
     ),
+    (
+        "paper-built",
+        include_str!("../../../../assets/mechanisms/paper-built.toml"),
+    ),
 ];
 
 /// Name of the default preset: the paper's mechanism ([`Mechanism::paper`]), which the window,

@@ -10,6 +10,7 @@ pub mod dynamics;
 pub mod forward;
 pub mod joints;
 pub mod kinematics;
+pub mod limits;
 pub mod mechanism;
 pub mod vibration;
 
@@ -21,6 +22,7 @@ pub use dynamics::{DynamicsError, InverseDynamics, Wrench, inverse_dynamics};
 pub use forward::{ForwardError, ForwardOptions, ForwardSolution, forward_kinematics};
 pub use joints::{Housings, JointAngles, JointLimits, JointViolation};
 pub use kinematics::{Kinematics, LegLimit, Motion, Pose, PoseError, SecondOrder};
+pub use limits::{Limit, PoseLimits, RealLimits};
 pub use mechanism::{DriveLimits, Mechanism, MechanismError, SliderFriction};
 
 use nalgebra::Matrix3;

@@ -295,3 +295,220 @@ fn joint_and_drive_limits_load_write_back_and_are_checked() {
             .contains("torque_max")
     );
 }
+
+/// The slider forces that hold the platform at rest by the independent route: virtual work,
+/// τ = J⁻ᵀ ∂V/∂q, with V the independent potential energy differentiated by central differences
+/// and J the independent model's (finite differences of its slider heights).
+fn independent_static_forces(mech: &Mechanism, q: &Vector3<f64>) -> Vector3<f64> {
+    let dv = Vector3::from_fn(|k, _| {
+        let step = 1e-6;
+        let mut up = *q;
+        let mut down = *q;
+        up[k] += step;
+        down[k] -= step;
+        (common::potential_energy(mech, &up) - common::potential_energy(mech, &down)) / (2.0 * step)
+    });
+    common::jacobian(mech, q)
+        .try_inverse()
+        .expect("J regular")
+        .tr_mul(&dv)
+}
+
+/// A reachable pose's class without limits, rail ends aside (the maps' rule at home height).
+fn class_of(
+    mech: &Mechanism,
+    s: &prsviz_core::model::StaticAnalysis,
+) -> prsviz_core::model::PoseClass {
+    prsviz_core::model::PoseClass::of(
+        mech,
+        &prsviz_core::model::AnalysisOptions::default(),
+        true,
+        prsviz_core::model::RailEnds::Ignored,
+        s.coupling.det_j,
+        s.coupling.dominance_kg,
+    )
+}
+
+/// Over the paper-built preset's map at home height (±39°, 3° steps), with a drive limit low
+/// enough to bind (0.35 N), the limits broken at each pose are the ones the independent angles
+/// and forces break, leg by leg (poses within 1e-6 of a limit skipped), and the class follows
+/// the documented order: a joint beyond its range outranks the singularity's classes, a drive
+/// only dominance and usable.
+#[test]
+fn the_limits_broken_are_the_independent_models() {
+    use prsviz_core::model::{AnalysisOptions, PoseClass, RealLimits, StaticAnalysis};
+    let mut mech = Mechanism::preset("paper-built").unwrap();
+    mech.drives.force_max_n = Some(0.35);
+    let real = RealLimits::of(&mech).expect("paper-built has limits");
+    let j = mech.joints;
+    let (cone, lo, hi) = (
+        j.spherical_max_deg.unwrap(),
+        j.revolute_min_deg.unwrap(),
+        j.revolute_max_deg.unwrap(),
+    );
+    let z0 = mech.geometry.home_z_m;
+    let options = AnalysisOptions::default();
+    let (mut checked, mut joints, mut forces) = (0, 0, 0);
+    for a in (-13..=13).map(|k| f64::from(3 * k).to_radians()) {
+        for b in (-13..=13).map(|k| f64::from(3 * k).to_radians()) {
+            let q = Vector3::new(a, b, z0);
+            let Ok(k) = Kinematics::at(&mech, Pose::from_vector(&q)) else {
+                continue;
+            };
+            let Ok(s) = StaticAnalysis::from_kinematics(&mech, k, &options) else {
+                continue;
+            };
+            let got = real.at(&mech, &k, Some(&s.joint_gravity));
+            let angles = independent(&mech, &q, None);
+            let tau = independent_static_forces(&mech, &q);
+            let near = (0..3).any(|i| {
+                (angles[i][0] - cone).abs() < 1e-6
+                    || (angles[i][1] - lo).abs() < 1e-6
+                    || (angles[i][1] - hi).abs() < 1e-6
+                    || (tau[i].abs() - 0.35).abs() < 1e-6
+            });
+            if near {
+                continue;
+            }
+            let mut want: Vec<String> = Vec::new();
+            for (i, [spherical, _]) in angles.iter().enumerate() {
+                if *spherical > cone {
+                    want.push(format!("spherical{}", i + 1));
+                }
+            }
+            for (i, [_, revolute]) in angles.iter().enumerate() {
+                if *revolute < lo || *revolute > hi {
+                    want.push(format!("revolute{}", i + 1));
+                }
+            }
+            for i in 0..3 {
+                if tau[i].abs() > 0.35 {
+                    want.push(format!("force{}", i + 1));
+                }
+            }
+            let names: Vec<&str> = got.violations.iter().map(|v| v.name()).collect();
+            assert_eq!(names, want, "at α = {a}, β = {b}: {:?}", got.violations);
+            checked += 1;
+            joints += usize::from(got.joint_broken());
+            forces += usize::from(got.force_broken());
+            // The class: a joint first (past the singularity's classes), a drive after them.
+            let class = class_of(&mech, &s);
+            let real_class = class.with_limits(&got);
+            let expected = if got.joint_broken() {
+                PoseClass::JointLimit
+            } else if matches!(
+                class,
+                PoseClass::BeyondSingularity | PoseClass::NearSingular
+            ) {
+                class
+            } else if got.force_broken() {
+                PoseClass::DriveForce
+            } else {
+                class
+            };
+            assert_eq!(real_class, expected);
+            assert_eq!(real_class.is_reachable(), !got.joint_broken());
+        }
+    }
+    // The grid has free poses, joint-limited ones and drive-limited ones.
+    assert!(checked > 400, "{checked}");
+    assert!(joints > 60 && joints < checked, "{joints} of {checked}");
+    assert!(forces > 10, "{forces} of {checked}");
+}
+
+/// The sweep's limits are the per-pose classification's: over paper-built (±45°, 5° steps, a
+/// drive limit of 0.35 N so that forces bind too) every CSV row's angles, `limited_by` and
+/// `reachable` are those of `RealLimits::at` at its pose, its class is the per-pose class with
+/// the limits, and the header has the limits' columns; the paper's CSV has none.
+#[test]
+fn the_sweep_classifies_as_each_pose_does() {
+    use prsviz_core::model::{AnalysisOptions, PoseClass, RealLimits, StaticAnalysis};
+    use prsviz_core::sweep::{Axis, SWEEP_COLUMNS, SWEEP_LIMIT_COLUMNS, write_sweep};
+    let mut mech = Mechanism::preset("paper-built").unwrap();
+    mech.drives.force_max_n = Some(0.35);
+    let axis = Axis {
+        start: -45f64.to_radians(),
+        stop: 45f64.to_radians(),
+        count: 19,
+    };
+    let z = Axis::single(mech.geometry.home_z_m);
+    let options = AnalysisOptions::default();
+    let mut out = Vec::new();
+    write_sweep(&mech, &axis, &axis, &z, &options, &mut out, &|_| {}).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert_eq!(header, format!("{SWEEP_COLUMNS},{SWEEP_LIMIT_COLUMNS}"));
+    let names: Vec<&str> = header.split(',').collect();
+    let col = |n: &str| names.iter().position(|c| *c == n).unwrap();
+    let real = RealLimits::of(&mech).unwrap();
+    let (mut joint, mut force, mut free) = (0, 0, 0);
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), names.len(), "{line}");
+        let num = |n: &str| f[col(n)].parse::<f64>().unwrap();
+        let pose = Pose::new(num("alpha"), num("beta"), num("z"));
+        let Ok(k) = Kinematics::at(&mech, pose) else {
+            assert_eq!(f[col("reachable")], "false");
+            assert_eq!(f[col("limited_by")], "");
+            assert_eq!(f[col("spherical1_deg")], "");
+            continue;
+        };
+        let s = StaticAnalysis::from_kinematics(&mech, k, &options).ok();
+        let l = real.at(&mech, &k, s.as_ref().map(|s| &s.joint_gravity));
+        assert_eq!(f[col("limited_by")], l.limited_by(), "{line}");
+        for (i, want) in l
+            .angles
+            .spherical_deg
+            .iter()
+            .chain(&l.angles.revolute_deg)
+            .enumerate()
+        {
+            let name = SWEEP_LIMIT_COLUMNS.split(',').nth(i).unwrap();
+            assert_eq!(num(name), *want, "{name} in {line}");
+        }
+        assert_eq!(f[col("reachable")] == "true", !l.joint_broken(), "{line}");
+        // The row's class is the pose's, limits included.
+        let record = prsviz_core::sweep::SweepRecord::with_limits(
+            &mech,
+            &prsviz_core::sweep::analyse_tilts(
+                &mech,
+                &Axis::single(pose.alpha_rad),
+                &Axis::single(pose.beta_rad),
+                pose.z_m,
+                &options,
+            )[0],
+            pose.z_m,
+            Some(&real),
+        );
+        let per_pose = s.as_ref().map_or(PoseClass::Unreachable, |s| {
+            class_of(&mech, s).with_limits(&l)
+        });
+        assert_eq!(record.class(&mech), per_pose, "{line}");
+        match l.binding() {
+            Some(b) if b.is_joint() => joint += 1,
+            Some(_) => force += 1,
+            None => free += 1,
+        }
+    }
+    assert!(
+        joint > 20 && force > 5 && free > 20,
+        "{joint} {force} {free}"
+    );
+    // Without limits the header is as it was.
+    let mut out = Vec::new();
+    write_sweep(
+        &Mechanism::paper(),
+        &axis,
+        &axis,
+        &z,
+        &options,
+        &mut out,
+        &|_| {},
+    )
+    .unwrap();
+    assert_eq!(
+        String::from_utf8(out).unwrap().lines().next(),
+        Some(SWEEP_COLUMNS)
+    );
+}

@@ -41,10 +41,28 @@ fn presets_load_with_table_1_values() {
     assert_eq!(s.platform.inertia_kgm2[(1, 1)], 5.314e-5);
     assert_eq!(s.platform.mass_kg, p.platform.mass_kg);
     assert_eq!(Mechanism::paper(), p);
-    assert_eq!(PRESETS.len(), 3);
+    assert_eq!(PRESETS.len(), 4);
     let i = Mechanism::preset("paper-rails-75deg").unwrap();
     assert_eq!(i.geometry.rail_inclination_deg, 75.0);
     assert_eq!(p.geometry.rail_inclination_deg, 90.0);
+    // paper-built: the paper's design numbers with a built machine's limits, the only preset
+    // that has any (docs/real-machine.md).
+    let b = Mechanism::preset("paper-built").unwrap();
+    let mut unlimited = b.clone();
+    unlimited.joints = Default::default();
+    unlimited.drives = Default::default();
+    assert!(unlimited.same_design(&p, 0.0));
+    assert!(!b.same_design(&p, 0.0));
+    assert_eq!(b.joints.spherical_max_deg, Some(30.0));
+    assert_eq!(
+        (b.joints.revolute_min_deg, b.joints.revolute_max_deg),
+        (Some(-10.0), Some(60.0))
+    );
+    assert_eq!(b.drives.force_max_n, Some(5.0));
+    for (name, _) in PRESETS.iter().filter(|(n, _)| *n != "paper-built") {
+        let m = Mechanism::preset(name).unwrap();
+        assert!(m.joints.is_none() && m.drives.is_none(), "{name}");
+    }
 }
 
 #[test]

@@ -1,0 +1,311 @@
+//! What limits a built machine at a pose beyond the legs' reach, the rails' ends and the
+//! singularity of J (docs/real-machine.md): the ranges of its passive joints (a mechanism file's
+//! `[joints]`) and the force of its drives (`[drives] force_max_n`, against the static force
+//! each slider holds there, G_g = J⁻ᵀ G). A mechanism without such fields has no limits: nothing
+//! is checked and nothing changes (the paper's figures stay as they are).
+//!
+//! Every limit a pose breaks is reported, not only the first; the one that binds (the
+//! `limited_by` of the sweep's and `pose`'s output) is the first by kind, joints before drives
+//! (a pose the parts cannot take before one the drives cannot hold), and within a kind the one
+//! beyond its limit by the most (degrees for joints, a multiple of the limit for forces).
+
+use nalgebra::Vector3;
+
+use super::joints::{Housings, JointAngles, JointLimits, JointViolation};
+use super::kinematics::Kinematics;
+use super::mechanism::Mechanism;
+
+/// One limit a pose breaks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Limit {
+    /// A passive joint beyond its range.
+    Joint(JointViolation),
+    /// Leg `leg`'s (0-based) drive holds `force_n` at rest here, beyond its `limit_n`.
+    Force {
+        leg: usize,
+        force_n: f64,
+        limit_n: f64,
+    },
+}
+
+/// Every name a `limited_by` column can hold but the empty one (a free pose).
+pub const LIMIT_NAMES: [&str; 9] = [
+    "spherical1",
+    "spherical2",
+    "spherical3",
+    "revolute1",
+    "revolute2",
+    "revolute3",
+    "force1",
+    "force2",
+    "force3",
+];
+
+impl Limit {
+    /// Its name in `limited_by` columns: `spherical2`, `revolute1`, `force3` (one of
+    /// [`LIMIT_NAMES`]).
+    pub fn name(&self) -> &'static str {
+        let (kind, leg) = match *self {
+            Limit::Joint(JointViolation::Spherical { leg, .. }) => (0, leg),
+            Limit::Joint(JointViolation::Revolute { leg, .. }) => (1, leg),
+            Limit::Force { leg, .. } => (2, leg),
+        };
+        LIMIT_NAMES[3 * kind + leg.min(2)]
+    }
+
+    /// Whether it is a joint's (the parts cannot take the pose) rather than a drive's.
+    pub fn is_joint(&self) -> bool {
+        matches!(self, Limit::Joint(_))
+    }
+
+    /// How far beyond its limit it is, in its own measure: degrees for a joint, the force over
+    /// the limit for a drive (compared only within a kind).
+    fn excess(&self) -> f64 {
+        match *self {
+            Limit::Joint(
+                JointViolation::Spherical {
+                    angle_deg,
+                    limit_deg,
+                    ..
+                }
+                | JointViolation::Revolute {
+                    angle_deg,
+                    limit_deg,
+                    ..
+                },
+            ) => (angle_deg - limit_deg).abs(),
+            Limit::Force {
+                force_n, limit_n, ..
+            } => force_n.abs() / limit_n,
+        }
+    }
+}
+
+impl Limit {
+    /// Where a move stopped, when this is what lies just beyond: "leg 2's spherical joint at
+    /// its 30° cone".
+    pub fn stop(&self) -> String {
+        let n = |x: f64| crate::human::Num(x);
+        match *self {
+            Limit::Joint(JointViolation::Spherical { leg, limit_deg, .. }) => format!(
+                "leg {}'s spherical joint at its {}° cone",
+                leg + 1,
+                n(limit_deg)
+            ),
+            Limit::Joint(JointViolation::Revolute { leg, limit_deg, .. }) => format!(
+                "leg {}'s revolute joint at its end at {}°",
+                leg + 1,
+                n(limit_deg)
+            ),
+            Limit::Force { leg, limit_n, .. } => {
+                format!("leg {}'s drive at its {} N", leg + 1, n(limit_n))
+            }
+        }
+    }
+}
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Limit::Joint(j) => j.fmt(f),
+            Limit::Force {
+                leg,
+                force_n,
+                limit_n,
+            } => write!(
+                f,
+                "leg {}'s drive holds {} N here, beyond its {} N",
+                leg + 1,
+                crate::human::Num(force_n.abs()),
+                crate::human::Num(*limit_n)
+            ),
+        }
+    }
+}
+
+/// A mechanism's limits, made once for a sweep, a map or a run (the housings' axes are
+/// computed at the home pose).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RealLimits {
+    joints: JointLimits,
+    force_max_n: Option<f64>,
+    housings: Housings,
+}
+
+/// The joints' angles at a pose and every limit it breaks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseLimits {
+    pub angles: JointAngles,
+    /// Every limit broken: joints (leg by leg, spherical before revolute), then drives.
+    pub violations: Vec<Limit>,
+}
+
+impl RealLimits {
+    /// The limits `mech`'s file sets; `None` when it sets none (a `[joints]` with only an axis
+    /// limits nothing; speed and acceleration limits bound motions, not poses: `check` and the
+    /// simulation take them).
+    pub fn of(mech: &Mechanism) -> Option<Self> {
+        let force_max_n = mech.drives.force_max_n;
+        if mech.joints.is_none() && force_max_n.is_none() {
+            return None;
+        }
+        Some(Self {
+            joints: mech.joints,
+            force_max_n,
+            housings: Housings::of(mech),
+        })
+    }
+
+    /// The angles at the pose `kin` is of, and what it breaks; `static_forces_n` (G_g, the
+    /// force each drive holds at rest) where the pose has them (J regular).
+    pub fn at(
+        &self,
+        mech: &Mechanism,
+        kin: &Kinematics,
+        static_forces_n: Option<&Vector3<f64>>,
+    ) -> PoseLimits {
+        let angles = JointAngles::at(mech, kin, &self.housings);
+        let mut violations: Vec<Limit> = angles
+            .violations(&self.joints)
+            .into_iter()
+            .map(Limit::Joint)
+            .collect();
+        if let (Some(limit_n), Some(f)) = (self.force_max_n, static_forces_n) {
+            for leg in 0..3 {
+                if f[leg].abs() > limit_n {
+                    violations.push(Limit::Force {
+                        leg,
+                        force_n: f[leg],
+                        limit_n,
+                    });
+                }
+            }
+        }
+        PoseLimits { angles, violations }
+    }
+
+    /// The passive joints' ranges.
+    pub fn joints(&self) -> &JointLimits {
+        &self.joints
+    }
+
+    /// The drives' force limit (N).
+    pub fn force_max_n(&self) -> Option<f64> {
+        self.force_max_n
+    }
+}
+
+impl PoseLimits {
+    /// The limit that binds: the first kind broken (joints, then drives), and within it the
+    /// one beyond its limit by the most (the first in leg order among those within rounding,
+    /// 1e-9, of each other: a symmetric pose names its lower leg); `None` where the pose is
+    /// free.
+    pub fn binding(&self) -> Option<&Limit> {
+        let joint = self.violations.iter().any(Limit::is_joint);
+        let mut best: Option<&Limit> = None;
+        for l in self.violations.iter().filter(|l| l.is_joint() == joint) {
+            if best.is_none_or(|b| l.excess() > b.excess() + 1e-9) {
+                best = Some(l);
+            }
+        }
+        best
+    }
+
+    /// The binding limit's name, empty where the pose is free (the `limited_by` column).
+    pub fn limited_by(&self) -> &'static str {
+        self.binding().map_or("", Limit::name)
+    }
+
+    /// Whether some joint is beyond its range.
+    pub fn joint_broken(&self) -> bool {
+        self.violations.iter().any(Limit::is_joint)
+    }
+
+    /// Whether some drive is beyond its force.
+    pub fn force_broken(&self) -> bool {
+        self.violations.iter().any(|l| !l.is_joint())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn force(leg: usize, force_n: f64) -> Limit {
+        Limit::Force {
+            leg,
+            force_n,
+            limit_n: 5.0,
+        }
+    }
+
+    fn spherical(leg: usize, angle_deg: f64) -> Limit {
+        Limit::Joint(JointViolation::Spherical {
+            leg,
+            angle_deg,
+            limit_deg: 30.0,
+        })
+    }
+
+    fn limits(violations: Vec<Limit>) -> PoseLimits {
+        PoseLimits {
+            angles: JointAngles {
+                spherical_deg: [0.0; 3],
+                revolute_deg: [0.0; 3],
+            },
+            violations,
+        }
+    }
+
+    /// Joints bind before drives whatever the excess; within a kind the largest excess binds.
+    #[test]
+    fn the_binding_limit_is_the_first_kind_and_the_largest_excess() {
+        assert_eq!(limits(vec![]).limited_by(), "");
+        let l = limits(vec![
+            spherical(0, 31.0),
+            spherical(2, 34.0),
+            force(1, -50.0),
+        ]);
+        assert_eq!(l.limited_by(), "spherical3");
+        assert!(l.joint_broken() && l.force_broken());
+        let l = limits(vec![force(0, 6.0), force(2, -7.5)]);
+        assert_eq!(l.limited_by(), "force3");
+        assert!(!l.joint_broken());
+        let revolute = Limit::Joint(JointViolation::Revolute {
+            leg: 1,
+            angle_deg: -14.0,
+            limit_deg: -10.0,
+        });
+        assert_eq!(
+            limits(vec![spherical(0, 31.0), revolute]).limited_by(),
+            "revolute2"
+        );
+        // Equal to rounding: the lower leg.
+        let tie = limits(vec![
+            spherical(1, 31.586398594272),
+            spherical(2, 31.586398594272058),
+        ]);
+        assert_eq!(tie.limited_by(), "spherical2");
+        assert_eq!(
+            force(2, -7.5).to_string(),
+            "leg 3's drive holds 7.5 N here, beyond its 5 N"
+        );
+    }
+
+    /// The names are the joints' own (`JointViolation::name`), leg by leg.
+    #[test]
+    fn names_follow_the_legs() {
+        for leg in 0..3 {
+            let s = spherical(leg, 40.0);
+            let Limit::Joint(j) = s else { unreachable!() };
+            assert_eq!(s.name(), j.name());
+            assert_eq!(force(leg, 9.0).name(), format!("force{}", leg + 1));
+        }
+    }
+
+    /// The paper's mechanism sets no limit: nothing is checked.
+    #[test]
+    fn the_paper_has_no_limits() {
+        assert!(RealLimits::of(&Mechanism::paper()).is_none());
+    }
+}
