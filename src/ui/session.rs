@@ -6,7 +6,7 @@
 use prsviz_core::export::ExportRecord;
 use prsviz_core::model::coupling::is_beyond_singularity;
 use prsviz_core::model::{
-    AnalysisOptions, Kinematics, Mechanism, Pose, PoseClass, RailEnds, RealLimits, StaticAnalysis,
+    AnalysisOptions, Kinematics, Mechanism, Pose, PoseClass, RailEnds, RealLimits,
 };
 use prsviz_core::trajectory::{self, Trajectory, TrajectoryFile};
 
@@ -809,11 +809,7 @@ impl Session {
             // drives' force at rest; the one that binds names the stop.
             Ok(k) => {
                 let real = self.real.as_ref()?;
-                let forces = StaticAnalysis::from_kinematics(&self.mech, k, &Default::default())
-                    .ok()
-                    .map(|a| a.joint_gravity);
-                let limits = real.at(&self.mech, &k, forces.as_ref());
-                limits
+                real.at_pose(&self.mech, &k)
                     .binding()
                     .map(|l| format!("stopped at a limit of the machine: {}", l.stop()))
             }

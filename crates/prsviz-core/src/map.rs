@@ -4,7 +4,7 @@
 //! at. The window's map and A/B panes, the plots and the HTML page draw from these; the colours
 //! are the renderer's (`prsviz_render::palette`).
 
-use crate::model::{Kinematics, Mechanism, Pose, PoseClass, RailEnds, RealLimits, StaticAnalysis};
+use crate::model::{Kinematics, Mechanism, Pose, PoseClass, RailEnds, RealLimits};
 use crate::sweep::TiltCell;
 
 /// What one cell of a map is: the model's class ([`PoseClass`]), with the largest ICI where it
@@ -41,15 +41,7 @@ impl CellClass {
         {
             let pose = Pose::new(cell.alpha_rad, cell.beta_rad, cell.result.z_m);
             if let Ok(k) = Kinematics::at(mech, pose) {
-                // The static forces only where a drive's force is limited (they cost an
-                // analysis of the pose).
-                let forces = real
-                    .force_max_n()
-                    .and_then(|_| {
-                        StaticAnalysis::from_kinematics(mech, k, &Default::default()).ok()
-                    })
-                    .map(|a| a.joint_gravity);
-                class = class.with_limits(&real.at(mech, &k, forces.as_ref()));
+                class = real.class(mech, &k, class);
             }
         }
         match class {

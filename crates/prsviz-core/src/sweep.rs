@@ -622,13 +622,7 @@ impl SweepRecord {
             else {
                 return SweepLimits::NONE;
             };
-            let forces = real
-                .force_max_n()
-                .and_then(|_| {
-                    crate::model::StaticAnalysis::from_kinematics(mech, k, &Default::default()).ok()
-                })
-                .map(|a| a.joint_gravity);
-            let l = real.at(mech, &k, forces.as_ref());
+            let l = real.at_pose(mech, &k);
             let [s1, s2, s3] = l.angles.spherical_deg;
             let [r1, r2, r3] = l.angles.revolute_deg;
             SweepLimits {

@@ -184,6 +184,43 @@ impl RealLimits {
         PoseLimits { angles, violations }
     }
 
+    /// The angles and the limits broken at the pose `kin` is of, the static forces computed
+    /// here where a drive's force is limited ([`static_forces_n`]; a sweep or a map calls this).
+    pub fn at_pose(&self, mech: &Mechanism, kin: &Kinematics) -> PoseLimits {
+        let forces = self.force_max_n.and_then(|_| static_forces_n(mech, kin));
+        self.at(mech, kin, forces.as_ref())
+    }
+
+    /// `class` (the pose's class without limits) with the limits, as
+    /// [`super::PoseClass::with_limits`] gives it from [`RealLimits::at_pose`], computing only
+    /// what decides it: the static forces are left out where a joint already binds or the pose
+    /// is near or beyond the singularity (a map classifies every cell this way).
+    pub fn class(
+        &self,
+        mech: &Mechanism,
+        kin: &Kinematics,
+        class: super::PoseClass,
+    ) -> super::PoseClass {
+        use super::PoseClass;
+        if matches!(class, PoseClass::Unreachable | PoseClass::OffRails) {
+            return class;
+        }
+        let angles = JointAngles::at(mech, kin, &self.housings);
+        if !angles.violations(&self.joints).is_empty() {
+            return PoseClass::JointLimit;
+        }
+        if matches!(
+            class,
+            PoseClass::BeyondSingularity | PoseClass::NearSingular
+        ) {
+            return class;
+        }
+        let force = self.force_max_n.is_some_and(|limit| {
+            static_forces_n(mech, kin).is_some_and(|f| f.iter().any(|x| x.abs() > limit))
+        });
+        if force { PoseClass::DriveForce } else { class }
+    }
+
     /// The passive joints' ranges.
     pub fn joints(&self) -> &JointLimits {
         &self.joints
@@ -193,6 +230,14 @@ impl RealLimits {
     pub fn force_max_n(&self) -> Option<f64> {
         self.force_max_n
     }
+}
+
+/// The force each drive holds at rest at the pose `kin` is of, G_g = J⁻ᵀ G (N), without the
+/// mass matrix a [`super::StaticAnalysis`] also computes (the same numbers as its
+/// `joint_gravity`, to the bit); `None` where J is singular.
+pub fn static_forces_n(mech: &Mechanism, kin: &Kinematics) -> Option<Vector3<f64>> {
+    super::invert_jacobian(&kin.jacobian)
+        .map(|inv| inv.tr_mul(&super::dynamics::gravity_vector(mech, kin)))
 }
 
 impl PoseLimits {
@@ -300,6 +345,23 @@ mod tests {
             let Limit::Joint(j) = s else { unreachable!() };
             assert_eq!(s.name(), j.name());
             assert_eq!(force(leg, 9.0).name(), format!("force{}", leg + 1));
+        }
+    }
+
+    /// The static forces without the mass matrix are the static analysis's, to the bit.
+    #[test]
+    fn static_forces_are_the_analysis_joint_gravity() {
+        use crate::model::{Pose, StaticAnalysis};
+        for mech in [
+            Mechanism::paper(),
+            Mechanism::preset("paper-rails-75deg").unwrap(),
+        ] {
+            for (a, b) in [(0.0, 0.0), (0.2, -0.1), (-0.3, 0.25)] {
+                let pose = Pose::new(a, b, mech.geometry.home_z_m);
+                let s = StaticAnalysis::at(&mech, pose, &Default::default()).unwrap();
+                let f = static_forces_n(&mech, &s.kinematics).unwrap();
+                assert_eq!(f, s.joint_gravity, "{} at {pose:?}", mech.name);
+            }
         }
     }
 

@@ -1,6 +1,9 @@
 //! Validation of a trajectory before use: sample it densely and report every interval of t where
 //! it is not finite, leaves the workspace, makes J singular or near-singular, crosses to the far
-//! side of a singularity of J, or breaks diagonal dominance (M_i ≤ 0).
+//! side of a singularity of J, or breaks diagonal dominance (M_i ≤ 0); and, for a mechanism
+//! whose file sets a built machine's limits (docs/real-machine.md), where a joint is beyond its
+//! range or a drive needs more force (the inverse dynamics along the motion), speed (ḣ) or
+//! acceleration (ḧ) than it has, each with its worst value.
 
 use std::fmt;
 
@@ -9,7 +12,10 @@ use rayon::prelude::*;
 use super::Trajectory;
 use crate::human::Num;
 use crate::model::coupling::JointMass;
-use crate::model::{AnalysisError, AnalysisOptions, Kinematics, Mechanism, PoseError, Warning};
+use crate::model::{
+    AnalysisError, AnalysisOptions, JointViolation, Kinematics, Limit, Mechanism, PoseError,
+    RealLimits, Warning, inverse_dynamics,
+};
 
 /// Settings of [`check`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,6 +51,16 @@ pub enum ProblemKind {
     NearSingular,
     /// M_i ≤ 0 for leg i (1-based).
     DominanceFails { leg: usize },
+    /// Leg i's (1-based) ball joint beyond its cone.
+    SphericalLimit { leg: usize },
+    /// Leg i's revolute joint beyond its range.
+    RevoluteLimit { leg: usize },
+    /// Leg i's drive needs more force than `force_max_n` (the inverse dynamics' τ_i).
+    DriveForce { leg: usize },
+    /// Leg i's slider moves faster than `speed_max_mps` (|ḣ_i|).
+    DriveSpeed { leg: usize },
+    /// Leg i's slider accelerates more than `acceleration_max_mps2` (|ḧ_i|).
+    DriveAcceleration { leg: usize },
 }
 
 impl ProblemKind {
@@ -69,6 +85,17 @@ impl fmt::Display for ProblemKind {
             ProblemKind::DominanceFails { leg } => {
                 write!(f, "M_{leg} ≤ 0 (not diagonally dominant)")
             }
+            ProblemKind::SphericalLimit { leg } => {
+                write!(f, "leg {leg}'s spherical joint beyond its cone")
+            }
+            ProblemKind::RevoluteLimit { leg } => {
+                write!(f, "leg {leg}'s revolute joint beyond its range")
+            }
+            ProblemKind::DriveForce { leg } => write!(f, "leg {leg}'s drive beyond its force"),
+            ProblemKind::DriveSpeed { leg } => write!(f, "leg {leg}'s slider beyond its speed"),
+            ProblemKind::DriveAcceleration { leg } => {
+                write!(f, "leg {leg}'s slider beyond its acceleration")
+            }
         }
     }
 }
@@ -82,6 +109,12 @@ pub struct Interval {
     pub samples: usize,
     /// The detailed message at the first sample of the run.
     pub first: String,
+    /// For a limit of the built machine: the sample beyond its limit by the most, its time and
+    /// message (the worst value). `None` for the other kinds.
+    pub worst: Option<(f64, String)>,
+    /// How far beyond its limit the worst sample is, in the limit's own measure (for the
+    /// comparison; NaN for the kinds without a limit).
+    pub worst_excess: f64,
 }
 
 impl fmt::Display for Interval {
@@ -96,7 +129,11 @@ impl fmt::Display for Interval {
             if self.samples == 1 { "" } else { "s" },
             Num(self.t_start_secs),
             self.first
-        )
+        )?;
+        if let Some((t, message)) = &self.worst {
+            write!(f, "; worst at t = {} s: {message}", Num(*t))?;
+        }
+        Ok(())
     }
 }
 
@@ -155,12 +192,21 @@ impl fmt::Display for CheckReport {
     }
 }
 
+/// A problem at one sample: its kind, its message, and for a built machine's limit how far
+/// beyond it the sample is (NaN otherwise).
+type Problem = (ProblemKind, String, f64);
+
+/// The problems of the sample at `t`; `real`: the mechanism's joint limits, `drives`: whether
+/// its drives are limited (both `None`/false: the ideal machine's checks only).
 fn problems_at(
     mech: &Mechanism,
     traj: &dyn Trajectory,
     t: f64,
     options: &AnalysisOptions,
-) -> Vec<(ProblemKind, String)> {
+    real: Option<&RealLimits>,
+    drives: bool,
+) -> Vec<Problem> {
+    let nan = f64::NAN;
     let s = traj.sample(t);
     if !s.is_finite() {
         let q = s.pose.to_vector();
@@ -177,7 +223,7 @@ fn problems_at(
                 )
             })
             .collect();
-        return vec![(ProblemKind::NonFinite, bad.join("; "))];
+        return vec![(ProblemKind::NonFinite, bad.join("; "), nan)];
     }
     let kin = match Kinematics::at(mech, s.pose) {
         Ok(k) => k,
@@ -190,23 +236,24 @@ fn problems_at(
                         (
                             ProblemKind::Unreachable { leg: i + 1 },
                             format!("leg {} cannot reach: {l}", i + 1),
+                            nan,
                         )
                     })
                 })
                 .collect();
         }
         Err(e @ PoseError::OutsideTiltDomain { .. }) => {
-            return vec![(ProblemKind::OutsideTiltDomain, e.to_string())];
+            return vec![(ProblemKind::OutsideTiltDomain, e.to_string(), nan)];
         }
         Err(e @ PoseError::NonFinite { .. }) => {
-            return vec![(ProblemKind::NonFinite, e.to_string())];
+            return vec![(ProblemKind::NonFinite, e.to_string(), nan)];
         }
     };
-    match JointMass::of(mech, &kin, options) {
+    let mut out: Vec<Problem> = match JointMass::of(mech, &kin, options) {
         Err(e @ AnalysisError::SingularJacobian { .. }) => {
-            vec![(ProblemKind::SingularJacobian, e.to_string())]
+            return vec![(ProblemKind::SingularJacobian, e.to_string(), nan)];
         }
-        Err(e) => vec![(ProblemKind::NonFinite, e.to_string())],
+        Err(e) => return vec![(ProblemKind::NonFinite, e.to_string(), nan)],
         Ok(jm) => jm
             .coupling
             .warnings()
@@ -216,18 +263,114 @@ fn problems_at(
                     Warning::NearSingular { .. } => ProblemKind::NearSingular,
                     Warning::DominanceFails { leg, .. } => ProblemKind::DominanceFails { leg },
                 };
-                (kind, w.detail())
+                (kind, w.detail(), nan)
             })
             .collect(),
+    };
+    if real.is_some() || drives {
+        out.extend(limit_problems(mech, real, &kin, &s));
     }
+    out
+}
+
+/// The built machine's limits a sample breaks (`kin` its pose's, J regular): each joint beyond
+/// its range, and each drive beyond its force (the inverse dynamics' τ along the motion), speed
+/// (ḣ) or acceleration (ḧ), with how far beyond.
+fn limit_problems(
+    mech: &Mechanism,
+    real: Option<&RealLimits>,
+    kin: &Kinematics,
+    s: &super::TrajectorySample,
+) -> Vec<Problem> {
+    let mut out = Vec::new();
+    let joints = real.map_or_else(Vec::new, |r| r.at(mech, kin, None).violations);
+    for v in joints {
+        let (kind, excess) = match v {
+            Limit::Joint(JointViolation::Spherical {
+                leg,
+                angle_deg,
+                limit_deg,
+            }) => (
+                ProblemKind::SphericalLimit { leg: leg + 1 },
+                angle_deg - limit_deg,
+            ),
+            Limit::Joint(JointViolation::Revolute {
+                leg,
+                angle_deg,
+                limit_deg,
+            }) => (
+                ProblemKind::RevoluteLimit { leg: leg + 1 },
+                (angle_deg - limit_deg).abs(),
+            ),
+            Limit::Force { .. } => continue,
+        };
+        out.push((kind, v.to_string(), excess));
+    }
+    let d = &mech.drives;
+    if d.is_none() {
+        return out;
+    }
+    let Ok(dynamics) = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, None) else {
+        return out;
+    };
+    let rates = [
+        (
+            d.force_max_n,
+            dynamics.forces_n,
+            "N",
+            "needs",
+            ProblemKind::DriveForce { leg: 0 },
+        ),
+        (
+            d.speed_max_mps,
+            dynamics.motion.slider_velocities_mps(),
+            "m/s",
+            "moves at",
+            ProblemKind::DriveSpeed { leg: 0 },
+        ),
+        (
+            d.acceleration_max_mps2,
+            dynamics.motion.slider_accelerations_mps2(),
+            "m/s²",
+            "accelerates at",
+            ProblemKind::DriveAcceleration { leg: 0 },
+        ),
+    ];
+    for (limit, values, unit, verb, kind) in rates {
+        let Some(limit) = limit else { continue };
+        for leg in 0..3 {
+            let v = values[leg].abs();
+            if v > limit {
+                let kind = match kind {
+                    ProblemKind::DriveForce { .. } => ProblemKind::DriveForce { leg: leg + 1 },
+                    ProblemKind::DriveSpeed { .. } => ProblemKind::DriveSpeed { leg: leg + 1 },
+                    _ => ProblemKind::DriveAcceleration { leg: leg + 1 },
+                };
+                out.push((
+                    kind,
+                    format!(
+                        "leg {}'s drive {verb} {} {unit}, beyond its {} {unit}",
+                        leg + 1,
+                        Num(v),
+                        Num(limit)
+                    ),
+                    v / limit,
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// Samples `traj` at `options.samples` times and reports every problem interval.
 pub fn check(mech: &Mechanism, traj: &dyn Trajectory, options: &CheckOptions) -> CheckReport {
     let times = traj.sample_times(options.samples);
-    let per_sample: Vec<Vec<(ProblemKind, String)>> = times
+    // A built machine's limits, made once (none: nothing more is checked).
+    let real = RealLimits::of(mech);
+    let drives = !mech.drives.is_none();
+    let per_sample: Vec<Vec<Problem>> = times
         .par_iter()
-        .map(|&t| problems_at(mech, traj, t, &options.analysis))
+        .map(|&t| problems_at(mech, traj, t, &options.analysis, real.as_ref(), drives))
         .collect();
     let mut open: std::collections::BTreeMap<ProblemKind, Interval> = Default::default();
     let mut intervals = Vec::new();
@@ -244,16 +387,23 @@ pub fn check(mech: &Mechanism, traj: &dyn Trajectory, options: &CheckOptions) ->
                 intervals.push(iv);
             }
         }
-        for (kind, message) in problems {
+        for (kind, message, excess) in problems {
             let iv = open.entry(kind).or_insert_with(|| Interval {
                 kind,
                 t_start_secs: t,
                 t_end_secs: t,
                 samples: 0,
-                first: message,
+                first: message.clone(),
+                worst: None,
+                worst_excess: f64::NAN,
             });
             iv.t_end_secs = t;
             iv.samples += 1;
+            // The worst sample of a limit's run (a NaN excess: a kind without a limit).
+            if excess.is_finite() && (iv.worst_excess.is_nan() || excess > iv.worst_excess) {
+                iv.worst = Some((t, message));
+                iv.worst_excess = excess;
+            }
         }
     }
     intervals.extend(open.into_values());

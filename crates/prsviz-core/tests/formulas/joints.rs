@@ -394,6 +394,8 @@ fn the_limits_broken_are_the_independent_models() {
             // The class: a joint first (past the singularity's classes), a drive after them.
             let class = class_of(&mech, &s);
             let real_class = class.with_limits(&got);
+            // The lazy route a map takes gives the same class.
+            assert_eq!(real.class(&mech, &k, class), real_class);
             let expected = if got.joint_broken() {
                 PoseClass::JointLimit
             } else if matches!(

@@ -324,3 +324,66 @@ fn builtins_load_and_are_usable() {
     let eq23 = trajectory::builtin("paper-eq23").unwrap();
     assert!((eq23.sample(1.5).pose.alpha_rad - std::f64::consts::PI * 1.5 / 90.0).abs() < 1e-16);
 }
+
+/// `check` with a built machine's limits (paper-built: 30° ball joints, 0.5 m/s, 5 m/s²): a heave
+/// z = z0 + 0.02 sin(40 t) at zero tilt moves every slider as z does (vertical rails), so its
+/// worst speed is 0.02·40 = 0.8 m/s and its worst acceleration 0.02·40² = 32 m/s², both beyond
+/// the drives' and reported per leg with their worst values; the ball joints stay centred, and
+/// the forces (about a third of the moving mass times g + 32 m/s², 1.4 N) within 5 N. edge-sweep
+/// (α to −36°) takes leg 1's ball joint past its cone: an error with the worst angle. The paper's
+/// mechanism, with no limits, reports none of these.
+#[test]
+fn check_reports_a_built_machines_limits_with_their_worst_values() {
+    let built = Mechanism::preset("paper-built").unwrap();
+    let options = CheckOptions::default();
+    let heave = TrajectoryFile::from_toml_str(
+        "name = \"fast-heave\"\nduration = 1\nalpha = 0\nbeta = 0\nz = \"0.084846 + 0.02*sin(40*t)\"\n",
+        "heave.toml",
+    )
+    .unwrap();
+    let r = check(&built, &heave, &options);
+    assert!(!r.is_usable(), "{r}");
+    for leg in 1..=3 {
+        for (kind, worst) in [
+            (ProblemKind::DriveSpeed { leg }, 0.8),
+            (ProblemKind::DriveAcceleration { leg }, 32.0),
+        ] {
+            let runs: Vec<_> = r.errors().filter(|i| i.kind == kind).collect();
+            assert!(!runs.is_empty(), "no {kind}: {r}");
+            // The largest over every run, from the worst sample's message and its excess.
+            let largest = runs.iter().map(|i| i.worst_excess).fold(0.0, f64::max);
+            let limit = if worst == 0.8 { 0.5 } else { 5.0 };
+            assert!(
+                (largest * limit - worst).abs() < 1e-3 * worst,
+                "{kind}: worst {} against {worst}",
+                largest * limit
+            );
+            assert!(
+                runs[0].worst.as_ref().unwrap().1.contains("beyond its"),
+                "{r}"
+            );
+        }
+        assert!(
+            !r.intervals.iter().any(|i| matches!(
+                i.kind,
+                ProblemKind::DriveForce { .. } | ProblemKind::SphericalLimit { .. }
+            )),
+            "{r}"
+        );
+    }
+    assert!(r.to_string().contains("; worst at t = "), "{r}");
+    let sweep = trajectory::resolve("edge-sweep").unwrap();
+    let r = check(&built, &sweep, &options);
+    let cone = r
+        .errors()
+        .find(|i| i.kind == ProblemKind::SphericalLimit { leg: 1 })
+        .unwrap_or_else(|| panic!("{r}"));
+    let (_, worst) = cone.worst.as_ref().unwrap();
+    assert!(worst.starts_with("leg 1's spherical joint at "), "{worst}");
+    assert!(cone.worst_excess > 0.0);
+    // The paper: none of the limits' kinds.
+    for traj in [&heave, &sweep] {
+        let r = check(&Mechanism::paper(), traj, &options);
+        assert!(r.intervals.iter().all(|i| i.worst.is_none()), "{r}");
+    }
+}
