@@ -88,9 +88,19 @@ pub fn axes(painter: &egui::Painter, rect: Rect, ink: Color32) {
 /// A colour bar right of a map's square, `colour(u)` from u = 1 at its top to 0 at its bottom;
 /// returns where it is.
 pub fn colour_bar(painter: &egui::Painter, rect: Rect, colour: impl Fn(f64) -> Color32) -> Rect {
+    colour_bar_of(painter, rect, 0.55 * rect.height(), colour)
+}
+
+/// [`colour_bar`] of a given height (points).
+fn colour_bar_of(
+    painter: &egui::Painter,
+    rect: Rect,
+    height: f32,
+    colour: impl Fn(f64) -> Color32,
+) -> Rect {
     let bar = Rect::from_min_size(
         rect.right_top() + egui::vec2(14.0, 0.0),
-        egui::vec2(10.0, 0.55 * rect.height()),
+        egui::vec2(10.0, height),
     );
     let steps = 48;
     for k in 0..steps {
@@ -118,13 +128,35 @@ pub fn legend(
     limits: bool,
 ) {
     let font = egui::FontId::proportional(11.0);
-    let bar = colour_bar(painter, rect, |u| {
+    let real: &[(Color32, &str)] = if limits {
+        &[(JOINT_LIMIT, "joint limit"), (DRIVE_FORCE, "drive force")]
+    } else {
+        &[]
+    };
+    let entries: Vec<(Color32, &str)> = [
+        (NOT_DOMINANT, "M_i ≤ 0"),
+        (SINGULAR, "J near-singular"),
+        (BEYOND, "beyond det J = 0"),
+    ]
+    .iter()
+    .chain(real)
+    .chain(&[(UNREACHABLE, "unreachable")])
+    .copied()
+    .collect();
+    // The bar gives way to the entries below it, so that they end with the map (a small map at
+    // 1024×640 has room for both only so), but keeps a third of the map's height.
+    let step = 13.0;
+    let below = 8.0 + step * entries.len() as f32;
+    let height = (rect.height() - below).clamp(0.33 * rect.height(), 0.55 * rect.height());
+    let bar = colour_bar_of(painter, rect, height, |u| {
         let [r, g, b] = colormap.srgb8(colormap.min + u * (colormap.max - colormap.min));
         Color32::from_rgb(r, g, b)
     });
+    // Labels 16 points apart at least: every second one, or every third on a short bar.
+    let every = if bar.height() < 64.0 { 3 } else { 2 };
     for (v, label) in tick_labels(colormap.min, colormap.max)
         .into_iter()
-        .step_by(2)
+        .step_by(every)
     {
         let y = bar.bottom() - colormap.unit(v) as f32 * bar.height();
         painter.text(
@@ -136,20 +168,7 @@ pub fn legend(
         );
     }
     let mut y = bar.bottom() + 8.0;
-    let real: &[(Color32, &str)] = if limits {
-        &[(JOINT_LIMIT, "joint limit"), (DRIVE_FORCE, "drive force")]
-    } else {
-        &[]
-    };
-    for &(c, text) in [
-        (NOT_DOMINANT, "M_i ≤ 0"),
-        (SINGULAR, "J near-singular"),
-        (BEYOND, "beyond det J = 0"),
-    ]
-    .iter()
-    .chain(real)
-    .chain(&[(UNREACHABLE, "unreachable")])
-    {
+    for (c, text) in entries {
         painter.rect_filled(
             Rect::from_min_size(egui::pos2(bar.left(), y), egui::vec2(10.0, 9.0)),
             1.0,
@@ -162,6 +181,6 @@ pub fn legend(
             font.clone(),
             ink,
         );
-        y += 13.0;
+        y += step;
     }
 }

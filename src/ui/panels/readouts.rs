@@ -111,7 +111,9 @@ fn readouts(ui: &mut egui::Ui, session: &Session) {
                 let marked = |ui: &mut egui::Ui, name: &str, help: String, v: [f64; 3], kind| {
                     ui.label(name).on_hover_text(help);
                     for (i, x) in v.into_iter().enumerate() {
-                        let text = RichText::new(prsviz_core::human::fit(x, 2, 8)).monospace();
+                        // Two decimals always (an angle fits; rounding's 3e-15° reads 0.00).
+                        let text =
+                            RichText::new(crate::ui::format::unsigned_zero(x, 2)).monospace();
                         let text = if beyond(kind, i) {
                             text.color(WARNING)
                         } else {
