@@ -22,7 +22,7 @@ use super::panels::playback::PlaybackPanel;
 use super::panels::playback::{TIMELINE_HEIGHT, TimelinePanel};
 use super::panels::plots::PlotsPanel;
 use super::panels::pose::PosePanel;
-use super::panels::readouts::{JointMassPanel, ReadoutsPanel};
+use super::panels::readouts::{JointMassPanel, JointsPanel, ReadoutsPanel};
 use super::panels::simulate::SimulatePanel;
 use super::panels::view::ViewPanel;
 use super::panels::view_3d::View3d;
@@ -404,8 +404,16 @@ impl PrsvizApp {
         // never below the fold.
         section(ui, "Pose", true, |ui| PosePanel.ui(ui, &mut cx));
         section(ui, "Readouts", true, |ui| ReadoutsPanel.ui(ui, &mut cx));
-        // A tall inspector (a 1080-pixel screen) has room for M_g as well: it opens once there.
+        // A built machine's joints, in their own fold (only with limits): closed, so that at
+        // 1024×640 the tabs stay where they are; opened once on a tall inspector, as M_g.
         let tall = ui.available_height() >= 450.0 && !*tall_opened;
+        if cx.session.view().limits.is_some() {
+            egui::CollapsingHeader::new(egui::RichText::new("Joints (°)").strong())
+                .default_open(false)
+                .open(tall.then_some(true))
+                .show(ui, |ui| JointsPanel.ui(ui, &mut cx));
+        }
+        // A tall inspector (a 1080-pixel screen) has room for M_g as well: it opens once there.
         *tall_opened |= tall;
         egui::CollapsingHeader::new(egui::RichText::new("M_g = J⁻ᵀ M J⁻¹ (kg)").strong())
             .default_open(false)

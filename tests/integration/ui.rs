@@ -2548,3 +2548,38 @@ fn the_pose_stops_at_a_joint_limit_and_names_it() {
     assert_eq!(paper.pose().alpha_rad, 30f64.to_radians());
     assert!(paper.session().view().limits.is_none());
 }
+
+/// With a built machine's limits the joints' angles are in a fold of their own under the
+/// readouts, closed at first, so that at 1024×640 the Design tab's first field stays in view
+/// (in the readouts' table they pushed it below the fold); opened, it lists both joints.
+#[test]
+fn a_built_machines_joints_fold_keeps_the_tabs_in_view() {
+    if skip() {
+        return;
+    }
+    let o = ViewOptions {
+        mechanism: Mechanism::preset("paper-built").unwrap(),
+        mechanism_source: Some(prsviz::ui::session::MechanismSource::Preset(
+            "paper-built".into(),
+        )),
+        ..options()
+    };
+    let mut h = app_harness_with(o, 1024.0, 640.0);
+    assert!(
+        h.query_by_label("spherical (°)").is_none(),
+        "the fold starts closed"
+    );
+    h.get_by_label("Design").click();
+    h.run_steps(2);
+    let above_timeline = 640.0 - prsviz::ui::panels::playback::TIMELINE_HEIGHT;
+    let field = h
+        .get_all_by_label("R rails")
+        .map(|n| n.rect())
+        .min_by(|a, b| a.top().total_cmp(&b.top()))
+        .expect("R rails");
+    assert!(field.bottom() <= above_timeline, "R rails at {field:?}");
+    h.get_by_label("Joints (°)").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("spherical (°)").is_some());
+    assert!(h.query_by_label("revolute (°)").is_some());
+}

@@ -98,60 +98,6 @@ fn readouts(ui: &mut egui::Ui, session: &Session) {
                 "The force each actuator exerts along the trajectory at this instant",
                 legs(&|i| view.dynamic_forces_n.map(|d| d[i]), 4),
             );
-            // A built machine's joints (only where the mechanism's file sets limits, so these
-            // rows come with the mechanism, never while it moves): each angle, in the warning
-            // colour beyond its limit.
-            if let Some(l) = &view.limits {
-                let j = &session.mechanism().joints;
-                let beyond = |name: &str, leg: usize| {
-                    l.violations
-                        .iter()
-                        .any(|v| v.name() == format!("{name}{}", leg + 1))
-                };
-                let marked = |ui: &mut egui::Ui, name: &str, help: String, v: [f64; 3], kind| {
-                    ui.label(name).on_hover_text(help);
-                    for (i, x) in v.into_iter().enumerate() {
-                        // Two decimals always (an angle fits; rounding's 3e-15° reads 0.00).
-                        let text =
-                            RichText::new(crate::ui::format::unsigned_zero(x, 2)).monospace();
-                        let text = if beyond(kind, i) {
-                            text.color(WARNING)
-                        } else {
-                            text
-                        };
-                        ui.allocate_ui_with_layout(
-                            egui::vec2(value_width, 16.0),
-                            egui::Layout::right_to_left(egui::Align::Center),
-                            |ui| ui.label(text),
-                        );
-                    }
-                    ui.end_row();
-                };
-                let limit =
-                    |x: Option<f64>| x.map_or_else(|| "none".to_owned(), |v| format!("{v}°"));
-                marked(
-                    ui,
-                    "spherical (°)",
-                    format!(
-                        "Each ball joint's angle from its housing axis; its cone: {}",
-                        limit(j.spherical_max_deg)
-                    ),
-                    l.angles.spherical_deg,
-                    "spherical",
-                );
-                marked(
-                    ui,
-                    "revolute (°)",
-                    format!(
-                        "Each link's angle from its rail, positive leaning inward; its range: {} \
-                         to {}",
-                        limit(j.revolute_min_deg),
-                        limit(j.revolute_max_deg)
-                    ),
-                    l.angles.revolute_deg,
-                    "revolute",
-                );
-            }
         });
     let text = match analysis {
         Some(a) => {
@@ -188,6 +134,81 @@ fn readouts(ui: &mut egui::Ui, session: &Session) {
             )
             .on_hover_text(format!("{}\n\n{WARNING_HELP}", view.warnings.join("\n"))),
     };
+}
+
+/// A built machine's joints (docs/real-machine.md), in a fold of their own under the readouts
+/// (shown only where the mechanism's file sets limits, so it comes with the mechanism, never
+/// while it moves): each joint's angle, in the warning colour beyond its limit, the limit on
+/// hover.
+pub struct JointsPanel;
+
+impl Panel for JointsPanel {
+    fn ui(&mut self, ui: &mut egui::Ui, cx: &mut PanelContext<'_>) {
+        joints(ui, cx.session);
+    }
+}
+
+fn joints(ui: &mut egui::Ui, session: &Session) {
+    let view = session.view();
+    let Some(l) = &view.limits else {
+        return;
+    };
+    let value_width = 64.0;
+    egui::Grid::new("joints")
+        .striped(true)
+        .num_columns(4)
+        .spacing([6.0, 3.0])
+        .min_col_width(value_width)
+        .max_col_width(104.0)
+        .show(ui, |ui| {
+            let j = &session.mechanism().joints;
+            let beyond = |name: &str, leg: usize| {
+                l.violations
+                    .iter()
+                    .any(|v| v.name() == format!("{name}{}", leg + 1))
+            };
+            let marked = |ui: &mut egui::Ui, name: &str, help: String, v: [f64; 3], kind| {
+                ui.label(name).on_hover_text(help);
+                for (i, x) in v.into_iter().enumerate() {
+                    // Two decimals always (an angle fits; rounding's 3e-15° reads 0.00).
+                    let text = RichText::new(crate::ui::format::unsigned_zero(x, 2)).monospace();
+                    let text = if beyond(kind, i) {
+                        text.color(WARNING)
+                    } else {
+                        text
+                    };
+                    ui.allocate_ui_with_layout(
+                        egui::vec2(value_width, 16.0),
+                        egui::Layout::right_to_left(egui::Align::Center),
+                        |ui| ui.label(text),
+                    );
+                }
+                ui.end_row();
+            };
+            let limit = |x: Option<f64>| x.map_or_else(|| "none".to_owned(), |v| format!("{v}°"));
+            marked(
+                ui,
+                "spherical (°)",
+                format!(
+                    "Each ball joint's angle from its housing axis; its cone: {}",
+                    limit(j.spherical_max_deg)
+                ),
+                l.angles.spherical_deg,
+                "spherical",
+            );
+            marked(
+                ui,
+                "revolute (°)",
+                format!(
+                    "Each link's angle from its rail, positive leaning inward; its range: {} \
+                 to {}",
+                    limit(j.revolute_min_deg),
+                    limit(j.revolute_max_deg)
+                ),
+                l.angles.revolute_deg,
+                "revolute",
+            );
+        });
 }
 
 fn joint_mass(ui: &mut egui::Ui, session: &Session) {
