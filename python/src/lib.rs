@@ -491,7 +491,8 @@ fn pose<'py>(
         .map(|k| positive_per_leg("stiffness", k))
         .transpose()?;
     let with_modes = stiffness.is_some() || m.actuator_stiffness_n_per_m.is_some();
-    let with_limits = prsviz_core::model::RealLimits::of(m).is_some();
+    let real = prsviz_core::model::RealLimits::of(m);
+    let with_limits = real.is_some();
     let a = args::real_array("alpha", alpha)?;
     let b = args::real_array("beta", beta)?;
     let zs = match z.filter(|z| !z.is_none()) {
@@ -617,7 +618,7 @@ fn pose<'py>(
                     let i = t * POSE_TASK + j;
                     let p = Pose::new(a[i], b[i], zs[i]);
                     let fields = match PoseAnalysis::at(m, p, stiffness) {
-                        Ok(r) => r.report(m).fields(),
+                        Ok(r) => r.report_with(m, real.as_ref()).fields(),
                         Err(_) => unusable_fields(p, with_modes, with_limits),
                     };
                     let (mut kf, mut kb, mut kn) = (0, 0, 0);
@@ -1558,7 +1559,7 @@ fn sweep<'py>(
         poses,
         SWEEP_POSE_BYTES
             + if matrices { MATRICES_POSE_BYTES } else { 0 }
-            + if prsviz_core::model::RealLimits::of(&mech.inner).is_some() {
+            + if prsviz_core::model::RealLimits::apply_to(&mech.inner) {
                 LIMITS_POSE_BYTES
             } else {
                 0

@@ -182,7 +182,7 @@ fn view(args: &args::ViewArgs) -> Result<()> {
     // A built-in by its name (which `resolve` takes first); a file by its absolute path (the
     // window reloads it from any folder).
     let trajectory_source = args.trajectory.as_deref().map(|t| {
-        if trajectory::BUILTIN_FILES.iter().any(|(n, _)| *n == t) {
+        if trajectory::is_builtin(t) {
             t.to_owned()
         } else {
             std::path::absolute(t).map_or_else(|_| t.to_owned(), |p| p.display().to_string())

@@ -41,6 +41,13 @@ pub fn short(text: &str) -> String {
     }
 }
 
+/// A path's file name, as a selector names a file (the whole path when it has none).
+pub fn file_name(path: &str) -> String {
+    std::path::Path::new(path)
+        .file_name()
+        .map_or_else(|| path.to_owned(), |f| f.to_string_lossy().into_owned())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -89,9 +89,7 @@ impl MechanismSource {
     pub fn label(&self) -> String {
         match self {
             MechanismSource::Preset(name) => name.clone(),
-            MechanismSource::File(path) => std::path::Path::new(path)
-                .file_name()
-                .map_or_else(|| path.clone(), |f| f.to_string_lossy().into_owned()),
+            MechanismSource::File(path) => crate::ui::format::file_name(path),
             MechanismSource::Design { base, .. } => format!("design from {}", base.label()),
         }
     }
@@ -213,8 +211,8 @@ impl Session {
             .pose
             .filter(|p| Kinematics::at(&mech, *p).is_ok())
             .unwrap_or(home);
-        let view = PoseView::of(&mech, pose, None, 0);
         let real = RealLimits::of(&mech);
+        let view = PoseView::of(&mech, real.as_ref(), pose, None, 0);
         // A remembered A that no longer loads is forgotten, not an error.
         let design_a = memory
             .design_a
@@ -423,7 +421,7 @@ impl Session {
             self.drawn_pose = self.pose;
         }
         let traj = self.traj.as_ref().map(|t| (&t.file, self.t_secs));
-        self.view = PoseView::of(&self.mech, self.pose, traj, generation);
+        self.view = PoseView::of(&self.mech, self.real.as_ref(), self.pose, traj, generation);
     }
 
     /// Takes a new mechanism (a preset or a file) at its home pose; the trajectory, if any, is
@@ -674,7 +672,7 @@ impl Session {
     ) {
         let invalid_intervals = invalid_intervals(&self.mech, &rows);
         if let Some(path) = &source
-            && !trajectory::BUILTIN_FILES.iter().any(|(n, _)| n == path)
+            && !trajectory::is_builtin(path)
             && !self.trajectory_files.contains(path)
         {
             self.trajectory_files.push(path.clone());

@@ -32,9 +32,11 @@ pub struct PoseView {
 }
 
 impl PoseView {
-    /// Analyses `pose`; with a trajectory and its time, also the dynamic forces there.
+    /// Analyses `pose`; with a trajectory and its time, also the dynamic forces there; with
+    /// the mechanism's limits (`real`, made once per mechanism by the session), the joints.
     pub fn of(
         mech: &Mechanism,
+        real: Option<&RealLimits>,
         pose: Pose,
         trajectory: Option<(&TrajectoryFile, f64)>,
         generation: u64,
@@ -55,7 +57,7 @@ impl PoseView {
             ],
             (Ok(_), Some(a)) => a.coupling.warnings().map(|w| w.to_string()).collect(),
         };
-        let limits = RealLimits::of(mech).and_then(|real| {
+        let limits = real.and_then(|real| {
             let k = kinematics.as_ref().ok()?;
             Some(real.at(mech, k, analysis.as_ref().map(|a| &a.joint_gravity)))
         });

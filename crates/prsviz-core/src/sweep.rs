@@ -539,9 +539,10 @@ pub const SWEEP_COLUMNS: &str =
 /// The sweep CSV's header line of `mech` (without its line end): [`SWEEP_COLUMNS`], and with a
 /// built machine's limits [`SWEEP_LIMIT_COLUMNS`] after them.
 pub fn header(mech: &Mechanism) -> String {
-    match RealLimits::of(mech) {
-        Some(_) => format!("{SWEEP_COLUMNS},{SWEEP_LIMIT_COLUMNS}"),
-        None => SWEEP_COLUMNS.to_owned(),
+    if RealLimits::apply_to(mech) {
+        format!("{SWEEP_COLUMNS},{SWEEP_LIMIT_COLUMNS}")
+    } else {
+        SWEEP_COLUMNS.to_owned()
     }
 }
 
@@ -670,6 +671,14 @@ impl SweepRecord {
 }
 
 impl SweepRecord {
+    /// Writes the row as the sweep CSV has it (with its limits' columns where it has them).
+    pub fn write_to<W: Write>(&self, w: &mut csv::Writer<W>) -> csv::Result<()> {
+        match self.limits {
+            Some(l) => w.serialize((self, l)),
+            None => w.serialize(self),
+        }
+    }
+
     /// The row's class by the one rule ([`PoseClass`]); `reachable` already holds the rail
     /// ends, and a row without det J (unreachable, or J not invertible) is unreachable.
     pub fn class(&self, mech: &Mechanism) -> PoseClass {
@@ -741,10 +750,7 @@ pub fn write_sweep(
                     let rec = SweepRecord::with_limits(mech, cell, z_m, real.as_ref());
                     reachable += u64::from(rec.reachable);
                     if failed.is_ok() {
-                        failed = match rec.limits {
-                            Some(l) => w.serialize((&rec, l)),
-                            None => w.serialize(&rec),
-                        };
+                        failed = rec.write_to(&mut w);
                     }
                 });
                 failed?;

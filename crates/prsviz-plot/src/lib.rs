@@ -373,10 +373,7 @@ fn sweep_csv(mech: &Mechanism, rows: Vec<SweepRecord>) -> Writer<'static> {
             .from_writer(out);
         w.write_record(header.split(','))?;
         for r in &rows {
-            match r.limits {
-                Some(l) => w.serialize((r, l))?,
-                None => w.serialize(r)?,
-            }
+            r.write_to(&mut w)?;
         }
         w.flush()?;
         Ok(())

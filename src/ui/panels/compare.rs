@@ -382,7 +382,7 @@ impl ComparePanel {
         let limits = [session.design_a(), Some(session.mechanism())]
             .into_iter()
             .flatten()
-            .any(|m| prsviz_core::model::RealLimits::of(m).is_some());
+            .any(prsviz_core::model::RealLimits::apply_to);
         let Some(([ta, tb, td], _)) = self.textures.clone() else {
             ui.label("computing the maps of A and B…");
             return;

@@ -401,7 +401,7 @@ impl WorkspaceMap {
             )
         };
         map_grid::axes(&painter, rect, ui.visuals().text_color());
-        let limits = prsviz_core::model::RealLimits::of(session.mechanism()).is_some();
+        let limits = prsviz_core::model::RealLimits::apply_to(session.mechanism());
         map_grid::legend(
             &painter,
             rect,

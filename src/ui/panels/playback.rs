@@ -6,7 +6,7 @@
 
 use eframe::egui;
 
-use crate::ui::format::short;
+use crate::ui::format::{file_name, short};
 
 use super::{WARNING, file_field};
 use crate::ui::session::Session;
@@ -41,7 +41,7 @@ impl PlaybackPanel {
         source: &str,
         outcome: Result<Vec<String>, String>,
     ) {
-        if !is_builtin(source) {
+        if !trajectory::is_builtin(source) {
             self.input = source.to_owned();
         }
         self.record(session, outcome);
@@ -52,7 +52,7 @@ impl PlaybackPanel {
     fn loaded_path(session: &Session) -> String {
         session
             .trajectory_source()
-            .filter(|s| !is_builtin(s))
+            .filter(|s| !trajectory::is_builtin(s))
             .unwrap_or_default()
             .to_owned()
     }
@@ -77,7 +77,7 @@ impl PlaybackPanel {
         // The field shows what is loaded: the file's path, or nothing for a built-in (the
         // selector names it). A file that failed to load stays in the field, to fix; a
         // built-in that was refused leaves the field showing what is still loaded.
-        if outcome.is_ok() || is_builtin(&source) {
+        if outcome.is_ok() || trajectory::is_builtin(&source) {
             self.input = Self::loaded_path(session);
         }
         self.record(session, outcome);
@@ -139,7 +139,7 @@ impl PlaybackPanel {
         let shown = session.shown_trajectory();
         let current = match (&source, shown) {
             (_, None) => "none".to_owned(),
-            (Some(s), Some(_)) if is_builtin(s) => s.clone(),
+            (Some(s), Some(_)) if trajectory::is_builtin(s) => s.clone(),
             (Some(path), Some((t, _))) => {
                 short(&format!("{} — {}", file_name(path), t.file.name()))
             }
@@ -277,18 +277,6 @@ impl PlaybackPanel {
             }
         }
     }
-}
-
-/// A path's file name (the whole path when it has none).
-fn file_name(path: &str) -> String {
-    std::path::Path::new(path)
-        .file_name()
-        .map_or_else(|| path.to_owned(), |f| f.to_string_lossy().into_owned())
-}
-
-/// Whether `source` names a built-in trajectory (the selector shows it; the file field not).
-fn is_builtin(source: &str) -> bool {
-    trajectory::BUILTIN_FILES.iter().any(|(n, _)| *n == source)
 }
 
 /// The timeline's height: fixed, so that the panes above never move as it changes.

@@ -38,67 +38,54 @@ fn readouts(ui: &mut egui::Ui, session: &Session) {
     let legs = |f: &dyn Fn(usize) -> Option<f64>, digits: usize| -> [String; 3] {
         std::array::from_fn(|i| f(i).map_or_else(dash, |x| prsviz_core::human::fit(x, digits, 8)))
     };
-    // Four columns in the panel's fixed width: the names, and each leg's value right-aligned.
-    let value_width = 64.0;
-    egui::Grid::new("legs")
-        .striped(true)
-        .num_columns(4)
-        .spacing([6.0, 3.0])
-        .min_col_width(value_width)
-        .max_col_width(104.0)
-        .show(ui, |ui| {
-            ui.label("");
-            for i in 0..3 {
-                ui.allocate_ui_with_layout(
-                    egui::vec2(value_width, 16.0),
-                    egui::Layout::right_to_left(egui::Align::Center),
-                    |ui| ui.colored_label(leg_colour(i), format!("leg {}", i + 1)),
-                );
+    legs_grid(ui, "legs", |ui| {
+        ui.label("");
+        for i in 0..3 {
+            value_cell(
+                ui,
+                RichText::new(format!("leg {}", i + 1)).color(leg_colour(i)),
+            );
+        }
+        ui.end_row();
+        let row = |ui: &mut egui::Ui, name: &str, help: &str, v: [String; 3]| {
+            ui.label(name).on_hover_text(help);
+            for x in v {
+                value_cell(ui, RichText::new(x).monospace());
             }
             ui.end_row();
-            let row = |ui: &mut egui::Ui, name: &str, help: &str, v: [String; 3]| {
-                ui.label(name).on_hover_text(help);
-                for x in v {
-                    ui.allocate_ui_with_layout(
-                        egui::vec2(value_width, 16.0),
-                        egui::Layout::right_to_left(egui::Align::Center),
-                        |ui| ui.monospace(x),
-                    );
-                }
-                ui.end_row();
-            };
-            let k = view.kinematics.as_ref().ok();
-            row(
-                ui,
-                "h (mm)",
-                "Slider height on its rail",
-                legs(&|i| k.map(|k| k.legs[i].slider_height_m * 1e3), 3),
-            );
-            row(
-                ui,
-                "ICI",
-                ICI_HELP,
-                legs(&|i| analysis.map(|a| a.coupling.ici[i]), 4),
-            );
-            row(
-                ui,
-                "M_i (kg)",
-                DOMINANCE_HELP,
-                legs(&|i| analysis.map(|a| a.coupling.dominance_kg[i]), 5),
-            );
-            row(
-                ui,
-                "τ static (N)",
-                "The force each actuator holds at rest here (gravity alone)",
-                legs(&|i| analysis.map(|a| a.joint_gravity[i]), 4),
-            );
-            row(
-                ui,
-                "τ dynamic (N)",
-                "The force each actuator exerts along the trajectory at this instant",
-                legs(&|i| view.dynamic_forces_n.map(|d| d[i]), 4),
-            );
-        });
+        };
+        let k = view.kinematics.as_ref().ok();
+        row(
+            ui,
+            "h (mm)",
+            "Slider height on its rail",
+            legs(&|i| k.map(|k| k.legs[i].slider_height_m * 1e3), 3),
+        );
+        row(
+            ui,
+            "ICI",
+            ICI_HELP,
+            legs(&|i| analysis.map(|a| a.coupling.ici[i]), 4),
+        );
+        row(
+            ui,
+            "M_i (kg)",
+            DOMINANCE_HELP,
+            legs(&|i| analysis.map(|a| a.coupling.dominance_kg[i]), 5),
+        );
+        row(
+            ui,
+            "τ static (N)",
+            "The force each actuator holds at rest here (gravity alone)",
+            legs(&|i| analysis.map(|a| a.joint_gravity[i]), 4),
+        );
+        row(
+            ui,
+            "τ dynamic (N)",
+            "The force each actuator exerts along the trajectory at this instant",
+            legs(&|i| view.dynamic_forces_n.map(|d| d[i]), 4),
+        );
+    });
     let text = match analysis {
         Some(a) => {
             let p = &a.kinematics.platform;
@@ -153,62 +140,75 @@ fn joints(ui: &mut egui::Ui, session: &Session) {
     let Some(l) = &view.limits else {
         return;
     };
-    let value_width = 64.0;
-    egui::Grid::new("joints")
+    legs_grid(ui, "joints", |ui| {
+        let j = &session.mechanism().joints;
+        let beyond = |name: &str, leg: usize| {
+            l.violations
+                .iter()
+                .any(|v| v.name() == format!("{name}{}", leg + 1))
+        };
+        let marked = |ui: &mut egui::Ui, name: &str, help: String, v: [f64; 3], kind| {
+            ui.label(name).on_hover_text(help);
+            for (i, x) in v.into_iter().enumerate() {
+                // Two decimals always (an angle fits; rounding's 3e-15° reads 0.00).
+                let text = RichText::new(crate::ui::format::unsigned_zero(x, 2)).monospace();
+                let text = if beyond(kind, i) {
+                    text.color(WARNING)
+                } else {
+                    text
+                };
+                value_cell(ui, text);
+            }
+            ui.end_row();
+        };
+        let limit = |x: Option<f64>| x.map_or_else(|| "none".to_owned(), |v| format!("{v}°"));
+        marked(
+            ui,
+            "spherical (°)",
+            format!(
+                "Each ball joint's angle from its housing axis; its cone: {}",
+                limit(j.spherical_max_deg)
+            ),
+            l.angles.spherical_deg,
+            "spherical",
+        );
+        marked(
+            ui,
+            "revolute (°)",
+            format!(
+                "Each link's angle from its rail, positive leaning inward; its range: {} \
+                 to {}",
+                limit(j.revolute_min_deg),
+                limit(j.revolute_max_deg)
+            ),
+            l.angles.revolute_deg,
+            "revolute",
+        );
+    });
+}
+
+/// The width of a leg's value column.
+const VALUE_WIDTH: f32 = 64.0;
+
+/// A table of four columns in the panel's fixed width: the names, and each leg's value
+/// right-aligned (the readouts' and the joints').
+fn legs_grid(ui: &mut egui::Ui, id: &str, rows: impl FnOnce(&mut egui::Ui)) {
+    egui::Grid::new(id)
         .striped(true)
         .num_columns(4)
         .spacing([6.0, 3.0])
-        .min_col_width(value_width)
+        .min_col_width(VALUE_WIDTH)
         .max_col_width(104.0)
-        .show(ui, |ui| {
-            let j = &session.mechanism().joints;
-            let beyond = |name: &str, leg: usize| {
-                l.violations
-                    .iter()
-                    .any(|v| v.name() == format!("{name}{}", leg + 1))
-            };
-            let marked = |ui: &mut egui::Ui, name: &str, help: String, v: [f64; 3], kind| {
-                ui.label(name).on_hover_text(help);
-                for (i, x) in v.into_iter().enumerate() {
-                    // Two decimals always (an angle fits; rounding's 3e-15° reads 0.00).
-                    let text = RichText::new(crate::ui::format::unsigned_zero(x, 2)).monospace();
-                    let text = if beyond(kind, i) {
-                        text.color(WARNING)
-                    } else {
-                        text
-                    };
-                    ui.allocate_ui_with_layout(
-                        egui::vec2(value_width, 16.0),
-                        egui::Layout::right_to_left(egui::Align::Center),
-                        |ui| ui.label(text),
-                    );
-                }
-                ui.end_row();
-            };
-            let limit = |x: Option<f64>| x.map_or_else(|| "none".to_owned(), |v| format!("{v}°"));
-            marked(
-                ui,
-                "spherical (°)",
-                format!(
-                    "Each ball joint's angle from its housing axis; its cone: {}",
-                    limit(j.spherical_max_deg)
-                ),
-                l.angles.spherical_deg,
-                "spherical",
-            );
-            marked(
-                ui,
-                "revolute (°)",
-                format!(
-                    "Each link's angle from its rail, positive leaning inward; its range: {} \
-                 to {}",
-                    limit(j.revolute_min_deg),
-                    limit(j.revolute_max_deg)
-                ),
-                l.angles.revolute_deg,
-                "revolute",
-            );
-        });
+        .show(ui, rows);
+}
+
+/// One leg's value, right-aligned in its column.
+fn value_cell(ui: &mut egui::Ui, text: RichText) {
+    ui.allocate_ui_with_layout(
+        egui::vec2(VALUE_WIDTH, 16.0),
+        egui::Layout::right_to_left(egui::Align::Center),
+        |ui| ui.label(text),
+    );
 }
 
 fn joint_mass(ui: &mut egui::Ui, session: &Session) {

@@ -106,6 +106,17 @@ impl PoseReport {
         a: &StaticAnalysis,
         modes: Option<([f64; 3], NaturalModes)>,
     ) -> Self {
+        Self::with_limits(mech, a, modes, RealLimits::of(mech).as_ref())
+    }
+
+    /// As [`PoseReport::new`] with the mechanism's limits already made (`real`: what
+    /// [`RealLimits::of`] gives; a caller reporting many poses makes them once).
+    pub fn with_limits(
+        mech: &Mechanism,
+        a: &StaticAnalysis,
+        modes: Option<([f64; 3], NaturalModes)>,
+        real: Option<&RealLimits>,
+    ) -> Self {
         let k = &a.kinematics;
         let c = &a.coupling;
         Self {
@@ -140,8 +151,7 @@ impl PoseReport {
                 omega_rad_s: m.omega_rad_s,
                 mode_shapes: std::array::from_fn(|j| m.shape(j)),
             }),
-            limits: RealLimits::of(mech)
-                .map(|l| LimitsReport::of(&l.at(mech, k, Some(&a.joint_gravity)))),
+            limits: real.map(|l| LimitsReport::of(&l.at(mech, k, Some(&a.joint_gravity)))),
         }
     }
 }
@@ -193,6 +203,11 @@ impl PoseAnalysis {
     /// The report of this analysis.
     pub fn report(&self, mech: &Mechanism) -> PoseReport {
         PoseReport::new(mech, &self.analysis, self.modes)
+    }
+
+    /// The report with the mechanism's limits already made (see [`PoseReport::with_limits`]).
+    pub fn report_with(&self, mech: &Mechanism, real: Option<&RealLimits>) -> PoseReport {
+        PoseReport::with_limits(mech, &self.analysis, self.modes, real)
     }
 }
 

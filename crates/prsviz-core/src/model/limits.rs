@@ -60,7 +60,7 @@ impl Limit {
 
     /// How far beyond its limit it is, in its own measure: degrees for a joint, the force over
     /// the limit for a drive (compared only within a kind).
-    fn excess(&self) -> f64 {
+    pub fn excess(&self) -> f64 {
         match *self {
             Limit::Joint(
                 JointViolation::Spherical {
@@ -145,15 +145,17 @@ impl RealLimits {
     /// limits nothing; speed and acceleration limits bound motions, not poses: `check` and the
     /// simulation take them).
     pub fn of(mech: &Mechanism) -> Option<Self> {
-        let force_max_n = mech.drives.force_max_n;
-        if mech.joints.is_none() && force_max_n.is_none() {
-            return None;
-        }
-        Some(Self {
+        Self::apply_to(mech).then(|| Self {
             joints: mech.joints,
-            force_max_n,
+            force_max_n: mech.drives.force_max_n,
             housings: Housings::of(mech),
         })
+    }
+
+    /// Whether `mech` has limits that bound a pose ([`RealLimits::of`] is `Some`), without
+    /// making them (no housing axes computed): for the front ends' "are there limits" checks.
+    pub fn apply_to(mech: &Mechanism) -> bool {
+        !mech.joints.is_none() || mech.drives.force_max_n.is_some()
     }
 
     /// The angles at the pose `kin` is of, and what it breaks; `static_forces_n` (G_g, the

@@ -12,6 +12,8 @@ use rayon::prelude::*;
 use super::Trajectory;
 use crate::human::Num;
 use crate::model::coupling::JointMass;
+use nalgebra::Vector3;
+
 use crate::model::{
     AnalysisError, AnalysisOptions, JointViolation, Kinematics, Limit, Mechanism, PoseError,
     RealLimits, Warning, inverse_dynamics,
@@ -285,26 +287,16 @@ fn limit_problems(
     let mut out = Vec::new();
     let joints = real.map_or_else(Vec::new, |r| r.at(mech, kin, None).violations);
     for v in joints {
-        let (kind, excess) = match v {
-            Limit::Joint(JointViolation::Spherical {
-                leg,
-                angle_deg,
-                limit_deg,
-            }) => (
-                ProblemKind::SphericalLimit { leg: leg + 1 },
-                angle_deg - limit_deg,
-            ),
-            Limit::Joint(JointViolation::Revolute {
-                leg,
-                angle_deg,
-                limit_deg,
-            }) => (
-                ProblemKind::RevoluteLimit { leg: leg + 1 },
-                (angle_deg - limit_deg).abs(),
-            ),
+        let kind = match v {
+            Limit::Joint(JointViolation::Spherical { leg, .. }) => {
+                ProblemKind::SphericalLimit { leg: leg + 1 }
+            }
+            Limit::Joint(JointViolation::Revolute { leg, .. }) => {
+                ProblemKind::RevoluteLimit { leg: leg + 1 }
+            }
             Limit::Force { .. } => continue,
         };
-        out.push((kind, v.to_string(), excess));
+        out.push((kind, v.to_string(), v.excess()));
     }
     let d = &mech.drives;
     if d.is_none() {
@@ -313,27 +305,31 @@ fn limit_problems(
     let Ok(dynamics) = inverse_dynamics(mech, s.pose, &s.q_dot, &s.q_ddot, None) else {
         return out;
     };
-    let rates = [
-        (
-            d.force_max_n,
-            dynamics.forces_n,
-            "N",
-            "needs",
-            ProblemKind::DriveForce { leg: 0 },
-        ),
+    // Each drive limit: its value, the sliders' values, unit, verb, and the kind for a leg.
+    type Rate = (
+        Option<f64>,
+        Vector3<f64>,
+        &'static str,
+        &'static str,
+        fn(usize) -> ProblemKind,
+    );
+    let rates: [Rate; 3] = [
+        (d.force_max_n, dynamics.forces_n, "N", "needs", |leg| {
+            ProblemKind::DriveForce { leg }
+        }),
         (
             d.speed_max_mps,
             dynamics.motion.slider_velocities_mps(),
             "m/s",
             "moves at",
-            ProblemKind::DriveSpeed { leg: 0 },
+            |leg| ProblemKind::DriveSpeed { leg },
         ),
         (
             d.acceleration_max_mps2,
             dynamics.motion.slider_accelerations_mps2(),
             "m/s²",
             "accelerates at",
-            ProblemKind::DriveAcceleration { leg: 0 },
+            |leg| ProblemKind::DriveAcceleration { leg },
         ),
     ];
     for (limit, values, unit, verb, kind) in rates {
@@ -341,13 +337,8 @@ fn limit_problems(
         for leg in 0..3 {
             let v = values[leg].abs();
             if v > limit {
-                let kind = match kind {
-                    ProblemKind::DriveForce { .. } => ProblemKind::DriveForce { leg: leg + 1 },
-                    ProblemKind::DriveSpeed { .. } => ProblemKind::DriveSpeed { leg: leg + 1 },
-                    _ => ProblemKind::DriveAcceleration { leg: leg + 1 },
-                };
                 out.push((
-                    kind,
+                    kind(leg + 1),
                     format!(
                         "leg {}'s drive {verb} {} {unit}, beyond its {} {unit}",
                         leg + 1,

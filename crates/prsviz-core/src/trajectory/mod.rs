@@ -95,6 +95,11 @@ pub const BUILTIN_FILES: &[(&str, &str)] = &[
     ),
 ];
 
+/// Whether `name` is a built-in trajectory's name (which [`resolve`] takes before any file).
+pub fn is_builtin(name: &str) -> bool {
+    BUILTIN_FILES.iter().any(|(n, _)| *n == name)
+}
+
 /// The built-in trajectories, parsed once. One that does not parse (a defect of the build,
 /// which the tests catch) is an error that names it and says why, never silently left out.
 pub fn builtins() -> Result<&'static [TrajectoryFile], TrajectoryError> {
