@@ -222,6 +222,9 @@ fn real_limits(c: &mut Criterion) {
     let opts = AnalysisOptions::default();
     let paper = Mechanism::paper();
     let built = Mechanism::preset("paper-built").expect("preset");
+    // Its joints and drives alone, no parts checked: what interference adds.
+    let mut joints_only = built.clone();
+    joints_only.shapes = None;
     let axis = |count| Axis {
         start: -60f64.to_radians(),
         stop: 60f64.to_radians(),
@@ -230,7 +233,11 @@ fn real_limits(c: &mut Criterion) {
     let mut g = c.benchmark_group("map_121x121_classes");
     g.sample_size(20);
     g.throughput(Throughput::Elements(121 * 121));
-    for (name, m) in [("paper", &paper), ("paper_built", &built)] {
+    for (name, m) in [
+        ("paper", &paper),
+        ("paper_built_no_shapes", &joints_only),
+        ("paper_built", &built),
+    ] {
         g.bench_function(name, |b| {
             b.iter(|| {
                 let z = m.geometry.home_z_m;
@@ -251,7 +258,11 @@ fn real_limits(c: &mut Criterion) {
     let mut g = c.benchmark_group("sweep_201x201_csv_limits");
     g.sample_size(10);
     g.throughput(Throughput::Elements(201 * 201));
-    for (name, m) in [("paper", &paper), ("paper_built", &built)] {
+    for (name, m) in [
+        ("paper", &paper),
+        ("paper_built_no_shapes", &joints_only),
+        ("paper_built", &built),
+    ] {
         let z = Axis::single(m.geometry.home_z_m);
         g.bench_function(name, |b| {
             b.iter(|| {

@@ -23,8 +23,26 @@ deny() {
     done
 }
 
+# deny_direct PACKAGE CRATE...: none of CRATE may be a direct dependency of PACKAGE.
+deny_direct() {
+    local package="$1"
+    shift
+    local direct
+    direct="$(cargo tree --locked -p "$package" -e normal,build --depth 1 --prefix none \
+        --format '{p}' | sed 's/ (.*//' | sort -u)"
+    for crate in "$@"; do
+        if grep -qx "$crate v[0-9.]*.*" <<<"$direct"; then
+            echo "error: $package depends on $crate directly, which its layer must not" >&2
+            status=1
+        fi
+    done
+}
+
 gui=(eframe egui egui-wgpu egui-winit egui_plot egui_tiles winit)
-deny prsviz-core "${gui[@]}" wgpu image ab_glyph glam clap indicatif plotters ctrlc
+deny prsviz-core "${gui[@]}" wgpu image ab_glyph clap indicatif plotters ctrlc
+# glam only inside parry3d-f64 (the interference check's geometry, docs/real-machine.md): the
+# core's own types are nalgebra's.
+deny_direct prsviz-core glam
 deny prsviz-render "${gui[@]}" clap indicatif plotters ctrlc prsviz-plot prsviz
 deny prsviz-plot "${gui[@]}" clap indicatif ctrlc prsviz
 deny prsviz-python "${gui[@]}" clap indicatif plotters ctrlc prsviz-plot prsviz

@@ -208,6 +208,7 @@ fn figure_spec(
         leg: None,
         subtitle,
         singular_threshold_m2: AnalysisOptions::default().singular_threshold_m2(mech),
+        clearance_allowed_m: prsviz_core::model::shapes::Shapes::of(mech).clearance_m,
         crosstalk: None,
         stiffness: None,
     }

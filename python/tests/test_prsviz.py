@@ -235,6 +235,10 @@ def test_pose_reports_a_built_machines_limits():
     assert ours["limited_by"] == theirs["limited_by"] == "spherical2"
     assert ours["reachable"] is False and theirs["reachable"] is False
     assert ours["spherical2_deg"] > 30.0
+    # Its [shapes]: the smallest clearance between parts and the pair that leaves it.
+    assert np.array_equal(bits(ours["clearance_m"]), bits(theirs["clearance_m"]))
+    assert ours["closest_pair"] == theirs["closest_pair"] != ""
+    assert 0.0 < ours["clearance_m"] < 0.004
     # The paper's mechanism sets no limits: no such keys.
     assert "limited_by" not in prsviz.pose(prsviz.Mechanism.preset("paper"), 0.61, 0.0)
     grid = prsviz.pose(m, np.linspace(-0.6, 0.6, 5)[:, None], np.zeros(3))
@@ -249,7 +253,7 @@ def test_pose_reports_a_built_machines_limits():
     assert (sw["limited_by"] == grid["limited_by"]).all()
     assert np.array_equal(sw["reachable"], grid["reachable"])
     reached = grid["reachable"]
-    for key in keys:
+    for key in keys + ["clearance_m"]:
         assert np.array_equal(bits(sw[key][reached]), bits(grid[key][reached])), key
     assert "limited_by" not in prsviz.sweep(prsviz.Mechanism.preset("paper"), 0.1, 0.0)
     # A joint that binds makes the pose unreachable; a free pose of this grid is reachable.

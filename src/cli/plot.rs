@@ -179,6 +179,7 @@ impl PlotConfig {
             leg: args.leg.map(|l| l as usize - 1),
             subtitle: format!("mechanism `{}`", mech.name),
             singular_threshold_m2: AnalysisOptions::default().singular_threshold_m2(&mech),
+            clearance_allowed_m: prsviz_core::model::shapes::Shapes::of(&mech).clearance_m,
         };
         Ok(Self {
             mech,

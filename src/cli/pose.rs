@@ -123,10 +123,19 @@ fn pose_table(mech: &Mechanism, r: &PoseReport, coupling: &Coupling) -> String {
             range(j.revolute_max_deg),
             range(mech.drives.force_max_n)
         );
+        if let Some(c) = l.clearance_m {
+            let _ = writeln!(
+                s,
+                "clearance  {} mm between {} ({} mm allowed)",
+                Num(1e3 * c),
+                l.closest_pair,
+                Num(1e3 * mech.shapes.and_then(|f| f.clearance_m).unwrap_or(0.0))
+            );
+        }
         if l.limits_broken.is_empty() {
             let _ = writeln!(
                 s,
-                "limited by nothing: every joint and drive within its limit"
+                "limited by nothing: every joint, part and drive within its limit"
             );
         } else {
             let _ = writeln!(s, "limited by {}", l.limited_by);

@@ -407,8 +407,14 @@ impl PrsvizApp {
         // A built machine's joints, in their own fold (only with limits): closed, so that at
         // 1024×640 the tabs stay where they are; opened once on a tall inspector, as M_g.
         let tall = ui.available_height() >= 450.0 && !*tall_opened;
-        if cx.session.view().limits.is_some() {
-            egui::CollapsingHeader::new(egui::RichText::new("Joints (°)").strong())
+        if let Some(limits) = &cx.session.view().limits {
+            let title = if limits.clearance.is_some() {
+                "Joints (°) and clearance"
+            } else {
+                "Joints (°)"
+            };
+            egui::CollapsingHeader::new(egui::RichText::new(title).strong())
+                .id_salt("joints")
                 .default_open(false)
                 .open(tall.then_some(true))
                 .show(ui, |ui| JointsPanel.ui(ui, &mut cx));

@@ -7,6 +7,7 @@ use eframe::egui::{self, Color32, Rect, Stroke};
 
 use super::panels::srgb;
 use prsviz_core::map::CellClass;
+use prsviz_core::model::Mechanism;
 use prsviz_render::overlay::tick_labels;
 use prsviz_render::{IciColormap, palette};
 
@@ -24,6 +25,7 @@ pub const SINGULAR: Color32 = srgb(palette::NEAR_SINGULAR);
 pub const BEYOND: Color32 = srgb(palette::BEYOND);
 pub const NOT_DOMINANT: Color32 = srgb(palette::NOT_DOMINANT);
 pub const JOINT_LIMIT: Color32 = srgb(palette::JOINT_LIMIT);
+pub const INTERFERENCE: Color32 = srgb(palette::INTERFERENCE);
 pub const DRIVE_FORCE: Color32 = srgb(palette::DRIVE_FORCE);
 
 /// A cell's colour: its class's, or its ICI's on `colormap`.
@@ -118,28 +120,47 @@ fn colour_bar_of(
     bar
 }
 
-/// The colour scale (the 3D view's) and the failure colours, right of the map; with `limits`
-/// (a mechanism whose file sets a built machine's limits) theirs too.
+/// The classes a built machine's limits add to a map of `mechs` (docs/real-machine.md): those
+/// that some of them set, in [`PoseClass`]'s order.
+///
+/// [`PoseClass`]: prsviz_core::model::PoseClass
+pub fn limit_entries<'a>(
+    mechs: impl IntoIterator<Item = &'a Mechanism>,
+) -> Vec<(Color32, &'static str)> {
+    let (mut joints, mut parts, mut force) = (false, false, false);
+    for m in mechs {
+        joints |= !m.joints.is_none();
+        parts |= m.shapes.is_some();
+        force |= m.drives.force_max_n.is_some();
+    }
+    [
+        (joints, JOINT_LIMIT, "joint limit"),
+        (parts, INTERFERENCE, "parts meet"),
+        (force, DRIVE_FORCE, "drive force"),
+    ]
+    .into_iter()
+    .filter(|e| e.0)
+    .map(|(_, c, n)| (c, n))
+    .collect()
+}
+
+/// The colour scale (the 3D view's) and the failure colours, right of the map, with `real`'s
+/// (the classes of a built machine's limits: [`limit_entries`]).
 pub fn legend(
     painter: &egui::Painter,
     rect: Rect,
     colormap: &IciColormap,
     ink: Color32,
-    limits: bool,
+    real: &[(Color32, &'static str)],
 ) {
     let font = egui::FontId::proportional(11.0);
-    let real: &[(Color32, &str)] = if limits {
-        &[(JOINT_LIMIT, "joint limit"), (DRIVE_FORCE, "drive force")]
-    } else {
-        &[]
-    };
     let entries: Vec<(Color32, &str)> = [
         (NOT_DOMINANT, "M_i ≤ 0"),
         (SINGULAR, "J near-singular"),
         (BEYOND, "beyond det J = 0"),
     ]
     .iter()
-    .chain(real)
+    .chain(real.iter())
     .chain(&[(UNREACHABLE, "unreachable")])
     .copied()
     .collect();

@@ -291,11 +291,12 @@ fn poses_beyond_the_rail_ends_are_unreachable() {
             m.geometry.rail_max_m.unwrap(),
         );
         let p = prsviz_render::scene::Proportions::of(&m, Some(10.0));
-        let half = p.slider_half_m.z;
-        assert_eq!(p.rail_top_m, hi as f32 + half, "{name}");
+        // The core's sizes (the interference check's), in f64, drawn in f32.
+        let half = prsviz_core::model::shapes::Shapes::of(&m).slider_half_m.z;
+        assert_eq!(p.rail_top_m, (hi + half) as f32, "{name}");
         assert_eq!(
             p.rail_stops_m,
-            [Some(lo as f32 - half), Some(hi as f32 + half)]
+            [Some((lo - half) as f32), Some((hi + half) as f32)]
         );
         // The lower stop stands on the base plate (z = 0), not below it.
         assert!(p.rail_stops_m[0].unwrap() >= 0.0);

@@ -2551,7 +2551,8 @@ fn the_pose_stops_at_a_joint_limit_and_names_it() {
 
 /// With a built machine's limits the joints' angles are in a fold of their own under the
 /// readouts, closed at first, so that at 1024×640 the Design tab's first field stays in view
-/// (in the readouts' table they pushed it below the fold); opened, it lists both joints.
+/// (in the readouts' table they pushed it below the fold); opened, it lists both joints and,
+/// with `[shapes]`, the two parts that come closest.
 #[test]
 fn a_built_machines_joints_fold_keeps_the_tabs_in_view() {
     if skip() {
@@ -2578,8 +2579,13 @@ fn a_built_machines_joints_fold_keeps_the_tabs_in_view() {
         .min_by(|a, b| a.top().total_cmp(&b.top()))
         .expect("R rails");
     assert!(field.bottom() <= above_timeline, "R rails at {field:?}");
-    h.get_by_label("Joints (°)").click();
+    // paper-built has [shapes] too: the fold says so, and shows the closest parts.
+    h.get_by_label("Joints (°) and clearance").click();
     h.run_steps(2);
     assert!(h.query_by_label("spherical (°)").is_some());
     assert!(h.query_by_label("revolute (°)").is_some());
+    assert!(
+        h.query_by_label("clearance 3.90 mm, link 1 to the platform")
+            .is_some()
+    );
 }

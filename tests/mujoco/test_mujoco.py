@@ -332,3 +332,112 @@ def test_identification_from_mujoco_measurements(tmp_path):
     before, after = report["residual_rms_prior_n"], report["residual_rms_identified_n"]
     print(f"residual RMS: prior {before}, identified {after} N")
     assert max(after) < 1.5e-3 and min(before) > 10 * max(after)
+
+
+def built(tmp_path, link_radius_m, clearance_m):
+    """paper-built with its links `link_radius_m` thick and `clearance_m` allowed: a mechanism
+    file where parts meet inside the map (docs/real-machine.md)."""
+    text = (ROOT / "assets" / "mechanisms" / "paper-built.toml").read_text()
+    lines = []
+    for line in text.splitlines():
+        if line.startswith("link_radius_m"):
+            line = f"link_radius_m = {link_radius_m!r}"
+        elif line.startswith("clearance_m"):
+            line = f"clearance_m = {clearance_m!r}"
+        lines.append(line)
+    path = tmp_path / "thick.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def part_of(geom):
+    """The prsviz part a geom of the MJCF belongs to (crates/prsviz-core/src/mjcf.rs)."""
+    if geom.startswith("link"):
+        return geom[:5]
+    if geom.startswith("pin"):
+        return "slider" + geom[3]
+    if geom == "plate" or geom.startswith("ball"):
+        return "platform"
+    return geom
+
+
+def pair_name(g1, g2):
+    """prsviz's name of the pair two geoms' parts make: links first (the lower first), then the
+    platform."""
+    a, b = part_of(g1), part_of(g2)
+    rank = lambda p: (0 if p.startswith("link") else 1 if p == "platform" else 2, p)
+    a, b = sorted([a, b], key=rank)
+    return f"{a}-{b}"
+
+
+def test_mujoco_finds_the_interference_prsviz_reports(tmp_path):
+    """The MJCF of a mechanism with [shapes] carries every part's solid and a contact pair for
+    every two that are not joined: at poses over ±50° MuJoCo's smallest contact distance (every
+    pair's margin opened to 5 cm) is prsviz's clearance, between the same two parts, to 1e-6 m
+    (MuJoCo's convex collision tolerance); with the margins as written (the clearance allowed),
+    MuJoCo reports a contact closer than the clearance exactly at the poses where prsviz reports
+    interference, between the pairs it names. The hinges carry the
+    revolute range less the home angle, the motors the drives' force."""
+    mech = built(tmp_path, 0.004, 0.001)
+    xml = tmp_path / "thick.xml"
+    prsviz("mjcf", "--mechanism", str(mech), "--out", str(xml))
+    m = mujoco.MjModel.from_xml_path(str(xml))
+    d = mujoco.MjData(m)
+
+    def at(alpha, beta, z=None):
+        args = ["pose", "--json", "--mechanism", str(mech), "--alpha", repr(alpha),
+                "--beta", repr(beta)]
+        if z is not None:
+            args += ["--z", repr(z)]
+        return json.loads(prsviz(*args))
+
+    home = at(0.0, 0.0)
+    assert np.allclose(m.actuator_forcerange, [[-5.0, 5.0]] * 3)
+    hinge_home = math.radians(home["revolute1_deg"])
+    for i in range(3):
+        lo, hi = m.jnt_range[m.joint(f"hinge{i + 1}").id]
+        assert abs(lo - (math.radians(-10.0) - hinge_home)) < 1e-12
+        assert abs(hi - (math.radians(60.0) - hinge_home)) < 1e-12
+    margin = m.pair_margin.copy()
+    assert np.all(margin == 0.001) and np.all(m.pair_gap == 0.001)
+    rng = np.random.default_rng(11)
+    met, free, checked = 0, 0, 0
+    for _ in range(60):
+        alpha, beta = (float(x) for x in rng.uniform(-0.87, 0.87, size=2))
+        z = home["z_m"] + float(rng.uniform(-0.01, 0.01))
+        try:
+            p = at(alpha, beta, z)
+        except subprocess.CalledProcessError:
+            continue  # a leg cannot reach
+        d.qpos[:] = qpos_of(m, p, home)
+        # The hinge is the revolute angle less its home value.
+        for i in range(3):
+            q = d.qpos[m.jnt_qposadr[m.joint(f"hinge{i + 1}").id]]
+            assert abs(q + hinge_home - math.radians(p[f"revolute{i + 1}_deg"])) < 1e-9
+        m.pair_margin[:] = 0.05
+        m.pair_gap[:] = 0.05
+        mujoco.mj_forward(m, d)
+        assert violation(m, d) < 1e-12
+        contacts = [(d.contact[k].dist, pair_name(m.geom(d.contact[k].geom1).name,
+                                                  m.geom(d.contact[k].geom2).name))
+                    for k in range(d.ncon)]
+        dist, pair = min(contacts)
+        assert abs(dist - p["clearance_m"]) < 1e-6, (dist, p["clearance_m"], alpha, beta)
+        if abs(sorted(contacts)[1][0] - dist) > 1e-6 if len(contacts) > 1 else True:
+            assert pair == p["closest_pair"], (pair, p["closest_pair"])
+        m.pair_margin[:] = margin
+        m.pair_gap[:] = margin
+        mujoco.mj_forward(m, d)
+        # MuJoCo may list a contact a little beyond the margin (its narrow phase keeps what its
+        # bounding test let through); the distance it gives decides.
+        theirs = {pair_name(m.geom(d.contact[k].geom1).name, m.geom(d.contact[k].geom2).name)
+                  for k in range(d.ncon) if d.contact[k].dist < 0.001}
+        ours = set(p["interfering"])
+        # Away from the clearance itself (where rounding decides), the same pairs meet.
+        if all(abs(c - 0.001) > 1e-6 for c, _ in contacts):
+            assert theirs == ours, (alpha, beta, theirs, ours)
+            checked += 1
+            met += bool(ours)
+            free += not ours
+    print(f"interference: {checked} poses compared, {met} where parts meet, {free} free")
+    assert checked >= 40 and met >= 10 and free >= 10, (checked, met, free)

@@ -237,14 +237,16 @@ pub struct SweepColumns {
 }
 
 /// The float columns a mechanism with limits adds to [`SweepColumns`] (NaN where a leg cannot
-/// reach), after [`SWEEP_FLOAT_COLUMNS`].
-pub const SWEEP_LIMIT_FLOAT_COLUMNS: [&str; 6] = [
+/// reach, and `clearance_m` NaN where the file has no `[shapes]`), after
+/// [`SWEEP_FLOAT_COLUMNS`].
+pub const SWEEP_LIMIT_FLOAT_COLUMNS: [&str; 7] = [
     "spherical1_deg",
     "spherical2_deg",
     "spherical3_deg",
     "revolute1_deg",
     "revolute2_deg",
     "revolute3_deg",
+    "clearance_m",
 ];
 
 /// One task's stretch of every float column, every flag column and the names' column.
@@ -478,7 +480,7 @@ pub fn sweep_columns(
                 if let (Some(limits), Some(l)) = (&r.limits, l.as_mut()) {
                     for (col, v) in f[SWEEP_FLOAT_COLUMNS.len()..]
                         .iter_mut()
-                        .zip(limits.angles())
+                        .zip(limits.floats())
                     {
                         col[i] = v.unwrap_or(f64::NAN);
                     }
@@ -548,12 +550,14 @@ pub fn header(mech: &Mechanism) -> String {
 
 /// The columns a mechanism with limits adds after [`SWEEP_COLUMNS`].
 pub const SWEEP_LIMIT_COLUMNS: &str = "spherical1_deg,spherical2_deg,spherical3_deg,\
-revolute1_deg,revolute2_deg,revolute3_deg,limited_by";
+revolute1_deg,revolute2_deg,revolute3_deg,clearance_m,limited_by";
 
-/// A sweep row's limits: each joint's angle (empty where a leg cannot reach) and the binding
-/// limit (empty where the pose is free). A joint beyond its range makes the row unreachable
-/// (its coupling fields empty, as any pose the machine cannot take); a drive beyond its force
-/// leaves it reachable (the machine gets there; its drive cannot hold it at rest) and is named.
+/// A sweep row's limits: each joint's angle (empty where a leg cannot reach), the smallest
+/// clearance between parts (empty where the file has no `[shapes]`) and the binding limit
+/// (empty where the pose is free). A joint beyond its range or parts that meet make the row
+/// unreachable (its coupling fields empty, as any pose the machine cannot take); a drive beyond
+/// its force leaves it reachable (the machine gets there; its drive cannot hold it at rest) and
+/// is named.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SweepLimits {
     pub spherical1_deg: Option<f64>,
@@ -562,10 +566,11 @@ pub struct SweepLimits {
     pub revolute1_deg: Option<f64>,
     pub revolute2_deg: Option<f64>,
     pub revolute3_deg: Option<f64>,
+    pub clearance_m: Option<f64>,
     pub limited_by: &'static str,
-    /// Whether a joint is beyond its range (what made the row unreachable).
+    /// Whether a joint is beyond its range or parts meet (what made the row unreachable).
     #[serde(skip)]
-    pub joint_broken: bool,
+    pub blocked: bool,
 }
 
 impl SweepLimits {
@@ -576,12 +581,14 @@ impl SweepLimits {
         revolute1_deg: None,
         revolute2_deg: None,
         revolute3_deg: None,
+        clearance_m: None,
         limited_by: "",
-        joint_broken: false,
+        blocked: false,
     };
 
-    /// Its angles, spherical then revolute, in the columns' order.
-    pub fn angles(&self) -> [Option<f64>; 6] {
+    /// Its numbers in the columns' order ([`SWEEP_LIMIT_FLOAT_COLUMNS`]): the angles,
+    /// spherical then revolute, and the clearance.
+    pub fn floats(&self) -> [Option<f64>; 7] {
         [
             self.spherical1_deg,
             self.spherical2_deg,
@@ -589,6 +596,7 @@ impl SweepLimits {
             self.revolute1_deg,
             self.revolute2_deg,
             self.revolute3_deg,
+            self.clearance_m,
         ]
     }
 }
@@ -633,11 +641,12 @@ impl SweepRecord {
                 revolute1_deg: Some(r1),
                 revolute2_deg: Some(r2),
                 revolute3_deg: Some(r3),
+                clearance_m: l.clearance.map(|c| c.distance_m),
                 limited_by: l.limited_by(),
-                joint_broken: l.joint_broken(),
+                blocked: l.blocked(),
             }
         });
-        reachable &= !limits.is_some_and(|l| l.joint_broken);
+        reachable &= !limits.is_some_and(|l| l.blocked);
         let c = Some(r).filter(|r| reachable && r.regular);
         let (x, y, gamma) = if r.in_domain {
             (
@@ -682,8 +691,13 @@ impl SweepRecord {
     /// The row's class by the one rule ([`PoseClass`]); `reachable` already holds the rail
     /// ends, and a row without det J (unreachable, or J not invertible) is unreachable.
     pub fn class(&self, mech: &Mechanism) -> PoseClass {
-        if self.limits.is_some_and(|l| l.joint_broken) {
-            return PoseClass::JointLimit;
+        if let Some(l) = self.limits.filter(|l| l.blocked) {
+            // Joints bind before parts that meet (PoseClass's order, and `limited_by`'s).
+            return if l.limited_by.starts_with("interference:") {
+                PoseClass::Interference
+            } else {
+                PoseClass::JointLimit
+            };
         }
         let class = match (self.reachable, self.det_j, self.m1, self.m2, self.m3) {
             (true, Some(det_j), Some(m1), Some(m2), Some(m3)) => PoseClass::of(

@@ -87,7 +87,9 @@ pub struct MapPanel {
 }
 
 /// The limit map's categories: where the pose is free, and each leg's spherical joint,
-/// revolute joint and drive force (the leg's colour: full, light, dark); beyond the
+/// revolute joint and drive force (the leg's colour: full, light, dark); two parts that meet,
+/// whichever the pair, in the palette's interference colour (listed only where some cell has
+/// it; `pose` at a cell names the pair); beyond the
 /// singularity of J (what the machine cannot reach under control) as the window's map draws it;
 /// where a leg cannot reach (or a slider is off its rail) grey.
 fn limit_map(panel: MapPanel, rows: &[&SweepRecord]) -> MapPanel {
@@ -102,6 +104,9 @@ fn limit_map(panel: MapPanel, rows: &[&SweepRecord]) -> MapPanel {
     let dark = |c: RGBColor| RGBColor(c.0 / 2, c.1 / 2, c.2 / 2);
     let free = RGBColor(0xee, 0xee, 0xe4);
     let colour_of = |name: &str| -> Option<RGBColor> {
+        if name.starts_with("interference:") {
+            return Some(rgb(palette::INTERFERENCE));
+        }
         let (kind, n) = name.split_at(name.len().checked_sub(1)?);
         let i = n.parse::<usize>().ok()?.checked_sub(1).filter(|i| *i < 3)?;
         match kind {
@@ -123,6 +128,14 @@ fn limit_map(panel: MapPanel, rows: &[&SweepRecord]) -> MapPanel {
             }
         })
         .collect();
+    // The categories some cell has (a file without drive limits lists no drive).
+    let present = |name: &str| {
+        rows.iter().any(|r| {
+            r.limits.is_some_and(|l| {
+                l.limited_by == name || (name == "interference:" && l.limited_by.starts_with(name))
+            })
+        })
+    };
     let mut legend = vec![(free, "free".to_owned())];
     for (kind, name) in [
         ("spherical", "spherical"),
@@ -130,10 +143,14 @@ fn limit_map(panel: MapPanel, rows: &[&SweepRecord]) -> MapPanel {
         ("force", "drive force"),
     ] {
         for i in 0..3 {
-            if let Some(c) = colour_of(&format!("{kind}{}", i + 1)) {
+            let limit = format!("{kind}{}", i + 1);
+            if let Some(c) = colour_of(&limit).filter(|_| present(&limit)) {
                 legend.push((c, format!("{name} {}", i + 1)));
             }
         }
+    }
+    if present("interference:") {
+        legend.push((rgb(palette::INTERFERENCE), "parts meet".to_owned()));
     }
     legend.push((rgb(palette::BEYOND), "beyond det J = 0".to_owned()));
     legend.push((MASK, "unreachable".to_owned()));
@@ -363,6 +380,24 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                     ),
                     &at_z,
                 )],
+                PlotKind::ClearanceMap => {
+                    // The contour is drawn at zero: the map is of the margin over the
+                    // clearance allowed, so that the contour is where parts come too close.
+                    let allowed_mm = 1e3 * spec.clearance_allowed_m;
+                    vec![map(
+                        format!(
+                            "smallest clearance between parts, less the {} mm allowed",
+                            prsviz_core::human::Num(allowed_mm)
+                        ),
+                        "margin (mm)",
+                        &|r| {
+                            r.limits
+                                .and_then(|l| l.clearance_m)
+                                .map(|c| 1e3 * c - allowed_mm)
+                        },
+                        true,
+                    )]
+                }
                 PlotKind::IciMap => vec![ici_map(match spec.leg {
                     Some(i) => map(
                         format!("ICI of leg {}", i + 1),
@@ -418,6 +453,7 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                         PlotKind::DetjMap => "det J",
                         PlotKind::DominanceMap => "Diagonal dominance",
                         PlotKind::LimitMap => "A built machine's limits",
+                        PlotKind::ClearanceMap => "Clearance",
                         _ => "Parasitic motion",
                     },
                     spec.z.start * 1e3,
@@ -426,15 +462,20 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                 maps,
                 note: if spec.kind == PlotKind::LimitMap {
                     if rows.first().is_some_and(|r| r.limits.is_some()) {
-                        "each cell: the limit that binds (joints before drives, then the largest \
-                         excess) · grey: a leg cannot reach · red: J singular or near-singular"
+                        "each cell: the limit that binds (joints, then parts, then drives; the \
+                         largest excess) · grey: a leg cannot reach · red: J near-singular"
                             .into()
                     } else {
-                        "this mechanism's file sets no joint or drive limits: every pose the legs \
+                        "this mechanism's file sets no joint, part or drive limits: every pose the legs \
                          reach on home's side of det J = 0 is free · grey: a leg cannot reach · \
                          red: J singular or near-singular"
                             .into()
                     }
+                } else if spec.kind == PlotKind::ClearanceMap {
+                    "the smallest gap between parts not joined, less the clearance allowed \
+                     (white: zero; below it too close) · grey: a leg cannot reach · red: J \
+                     near-singular"
+                        .into()
                 } else if spec.kind == PlotKind::IciMap {
                     "grey: a leg cannot reach · lavender: M_i ≤ 0 (ICI not meaningful) · red: J \
                      singular (det J = 0) or near-singular · the 3D view's colour scale"
@@ -985,37 +1026,41 @@ where
                 }),
         )
         .map_err(err)?;
-    // Boundaries: between cells whose flag differs, a segment on their shared edge.
-    let mut edges = |flag: &dyn Fn(usize, usize) -> bool, style: ShapeStyle| -> Result<()> {
-        let mut segs = Vec::new();
-        for i in 0..nx {
-            for j in 0..ny {
-                if i + 1 < nx && flag(i, j) != flag(i + 1, j) {
-                    let x = m.x[i] + hx;
-                    segs.push([(x, m.y[j] - hy), (x, m.y[j] + hy)]);
-                }
-                if j + 1 < ny && flag(i, j) != flag(i, j + 1) {
-                    let y = m.y[j] + hy;
-                    segs.push([(m.x[i] - hx, y), (m.x[i] + hx, y)]);
+    // Boundaries: between two cells whose flags differ (a cell without one, `None`, has no
+    // boundary: a zero contour is not drawn along the edge of the reachable region), a segment
+    // on their shared edge.
+    let mut edges =
+        |flag: &dyn Fn(usize, usize) -> Option<bool>, style: ShapeStyle| -> Result<()> {
+            let differ = |a: Option<bool>, b: Option<bool>| a.zip(b).is_some_and(|(a, b)| a != b);
+            let mut segs = Vec::new();
+            for i in 0..nx {
+                for j in 0..ny {
+                    if i + 1 < nx && differ(flag(i, j), flag(i + 1, j)) {
+                        let x = m.x[i] + hx;
+                        segs.push([(x, m.y[j] - hy), (x, m.y[j] + hy)]);
+                    }
+                    if j + 1 < ny && differ(flag(i, j), flag(i, j + 1)) {
+                        let y = m.y[j] + hy;
+                        segs.push([(m.x[i] - hx, y), (m.x[i] + hx, y)]);
+                    }
                 }
             }
-        }
-        chart
-            .draw_series(
-                segs.into_iter()
-                    .map(|p| PathElement::new(p.to_vec(), style)),
-            )
-            .map_err(err)?;
-        Ok(())
-    };
+            chart
+                .draw_series(
+                    segs.into_iter()
+                        .map(|p| PathElement::new(p.to_vec(), style)),
+                )
+                .map_err(err)?;
+            Ok(())
+        };
     if m.zero_contour {
         edges(
-            &|i, j| cell(i, j).is_some_and(|v| v > 0.0),
+            &|i, j| cell(i, j).filter(|v| v.is_finite()).map(|v| v > 0.0),
             WHITE.stroke_width(px(2.0).max(1) as u32),
         )?;
     }
     let red = OUTLINE.stroke_width(px(2.0).max(1) as u32);
-    edges(&|i, j| m.outline[i * ny + j], red)?;
+    edges(&|i, j| Some(m.outline[i * ny + j]), red)?;
     // det J changes sign across the singular curve; only between two reachable cells.
     let sign = |i: usize, j: usize| m.det_positive[i * ny + j];
     let mut segs = Vec::new();

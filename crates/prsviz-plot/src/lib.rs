@@ -45,6 +45,7 @@ pub enum PlotKind {
     CrosstalkMap,
     FrequencyMap,
     LimitMap,
+    ClearanceMap,
 }
 
 impl PlotKind {
@@ -79,6 +80,7 @@ impl Choice for PlotKind {
         PlotKind::CrosstalkMap,
         PlotKind::FrequencyMap,
         PlotKind::LimitMap,
+        PlotKind::ClearanceMap,
     ];
 
     fn help(self) -> &'static str {
@@ -109,7 +111,10 @@ impl Choice for PlotKind {
                 "The three natural frequencies with actuator stiffness --stiffness over (α, β)"
             }
             PlotKind::LimitMap => {
-                "Which limit of a built machine binds over (α, β): each leg's spherical or revolute joint, or drive force (the mechanism file's [joints] and [drives]; docs/real-machine.md)"
+                "Which limit of a built machine binds over (α, β): each leg's spherical or revolute joint, parts that meet, or drive force (the mechanism file's [joints], [shapes] and [drives]; docs/real-machine.md)"
+            }
+            PlotKind::ClearanceMap => {
+                "The smallest clearance between two parts that are not joined over (α, β) at z, the allowed clearance's contour drawn (needs the mechanism file's [shapes]; docs/real-machine.md)"
             }
         }
     }
@@ -130,6 +135,7 @@ impl Choice for PlotKind {
             PlotKind::CrosstalkMap => "crosstalk-map",
             PlotKind::FrequencyMap => "frequency-map",
             PlotKind::LimitMap => "limit-map",
+            PlotKind::ClearanceMap => "clearance-map",
         }
     }
 }
@@ -181,6 +187,8 @@ pub struct PlotSpec {
     pub crosstalk: Option<crosstalk::CrosstalkSpec>,
     /// For `frequency-map`: k_i (N/m).
     pub stiffness: Option<[f64; 3]>,
+    /// For `clearance-map`: the clearance the mechanism allows (m, `shapes.clearance_m`).
+    pub clearance_allowed_m: f64,
 }
 
 /// A cell of `frequency-map`'s CSV: the natural frequencies at a pose, empty where the pose
@@ -449,6 +457,13 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
         let rows = frequency_rows(mech, &spec.alpha, &spec.beta, spec.z.start, k);
         let figure = draw::frequency_figure(spec, &rows, k);
         (figure, csv_of(rows))
+    } else if spec.kind == PlotKind::ClearanceMap && mech.shapes.is_none() {
+        bail!(
+            "plot clearance-map: mechanism `{}` has no [shapes] section, so no part is checked \
+             for interference; add one (docs/real-machine.md; every field may be left to its \
+             default) or use --preset paper-built",
+            mech.name
+        );
     } else if spec.kind.needs_trajectory() {
         let Some(traj) = &spec.trajectory else {
             bail!("plot `{}` needs --trajectory", spec.kind.name());

@@ -87,6 +87,7 @@ mapNote.textContent = `Largest ICI over α and β ∈ ±${data.map.half_deg}° `
   (data.map.any_z ? "(vertical rails: any z)" : `at z = ${(data.map.z * 1e3).toFixed(1)} mm`) +
   ". Lavender: M_i ≤ 0; red: J near-singular; dark red: beyond det J = 0; grey: unreachable. " +
   (data.map.limits ? "Tan: a joint beyond its range; salmon: a drive beyond its force. " : "") +
+  (data.map.parts ? "Raspberry: two parts meet. " : "") +
   "The line is the trajectory, the ring the pose; a click moves to the trajectory's pose nearest it.";
 
 // ---- 3D ------------------------------------------------------------------------------------

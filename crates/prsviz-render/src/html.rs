@@ -309,12 +309,15 @@ fn map_json(mech: &Mechanism, z_m: f64, colormap: &IciColormap) -> Result<Value>
         "cells": MAP_CELLS,
         "half_deg": MAP_HALF_DEG,
         "z": z_m,
-        "any_z": mech.geometry.rails_vertical(),
+        "any_z": mech.maps_hold_for_any_z(),
         "ici": ici.iter().map(|v| if v.is_finite() { (v * 1e4).round() / 1e4 } else { -1.0 }).collect::<Vec<_>>(),
     });
     // Only with limits (a page of a mechanism without them is as it was).
     if real.is_some() {
         map["limits"] = json!(true);
+    }
+    if mech.shapes.is_some() {
+        map["parts"] = json!(true);
     }
     Ok(map)
 }

@@ -34,6 +34,9 @@ pub const NOT_DOMINANT: Srgb8 = [0xc9, 0xb3, 0xe6];
 /// A passive joint beyond its range (a built machine's limit, docs/real-machine.md): tan,
 /// outside viridis and the other classes' colours.
 pub const JOINT_LIMIT: Srgb8 = [0x9c, 0x7a, 0x4b];
+/// Two parts that meet (closer than the clearance allowed): raspberry, outside viridis, more
+/// saturated and redder than the lavender of a non-dominant cell.
+pub const INTERFERENCE: Srgb8 = [0xd4, 0x5f, 0x9e];
 /// A drive beyond its force at rest: salmon, apart from the singularity's reds.
 pub const DRIVE_FORCE: Srgb8 = [0xf2, 0xb0, 0x9a];
 
@@ -49,6 +52,7 @@ pub fn class_colour(class: PoseClass) -> Option<Srgb8> {
         PoseClass::BeyondSingularity => Some(BEYOND),
         PoseClass::NearSingular => Some(NEAR_SINGULAR),
         PoseClass::JointLimit => Some(JOINT_LIMIT),
+        PoseClass::Interference => Some(INTERFERENCE),
         PoseClass::DriveForce => Some(DRIVE_FORCE),
         PoseClass::NotDominant => Some(NOT_DOMINANT),
         PoseClass::Usable => None,

@@ -195,7 +195,7 @@ impl ComparePanel {
     fn keys(&self, session: &Session) -> Option<(SideKey, SideKey)> {
         let a = session.design_a()?;
         let b = session.mechanism();
-        let z = (!(a.geometry.rails_vertical() && b.geometry.rails_vertical()))
+        let z = (!(a.maps_hold_for_any_z() && b.maps_hold_for_any_z()))
             .then(|| session.pose().z_m.to_bits());
         Some((
             (session.design_a_version(), z),
@@ -379,10 +379,11 @@ impl ComparePanel {
     fn maps_ui(&mut self, ui: &mut egui::Ui, session: &Session) {
         let ink = ui.visuals().text_color();
         // The limits' classes in the legend where either design sets limits.
-        let limits = [session.design_a(), Some(session.mechanism())]
-            .into_iter()
-            .flatten()
-            .any(prsviz_core::model::RealLimits::apply_to);
+        let limits = map_grid::limit_entries(
+            [session.design_a(), Some(session.mechanism())]
+                .into_iter()
+                .flatten(),
+        );
         let Some(([ta, tb, td], _)) = self.textures.clone() else {
             ui.label("computing the maps of A and B…");
             return;
@@ -437,7 +438,7 @@ impl ComparePanel {
                 );
                 map_grid::axes(&painter, rect, ink);
                 match k {
-                    1 => map_grid::legend(&painter, rect, &colormap, ink, limits),
+                    1 => map_grid::legend(&painter, rect, &colormap, ink, &limits),
                     2 => difference_legend(&painter, rect, diff_max, ink),
                     _ => {}
                 }

@@ -102,7 +102,7 @@ impl WorkspaceMap {
         let mech = session.mechanism();
         let key = MapKey {
             version: session.mechanism_version(),
-            z_bits: (!mech.geometry.rails_vertical()).then(|| session.pose().z_m.to_bits()),
+            z_bits: (!mech.maps_hold_for_any_z()).then(|| session.pose().z_m.to_bits()),
         };
         if self.of_key == Some(key) {
             return;
@@ -325,7 +325,7 @@ impl WorkspaceMap {
         self.follow_crosstalk(session, gains);
         self.poll(ui.ctx(), session, colormap, gains);
         let quantity = self.quantity;
-        let at = if session.mechanism().geometry.rails_vertical() {
+        let at = if session.mechanism().maps_hold_for_any_z() {
             "any z".to_owned()
         } else {
             format!("z = {:.1} mm", session.pose().z_m * 1e3)
@@ -401,13 +401,13 @@ impl WorkspaceMap {
             )
         };
         map_grid::axes(&painter, rect, ui.visuals().text_color());
-        let limits = prsviz_core::model::RealLimits::apply_to(session.mechanism());
+        let limits = map_grid::limit_entries([session.mechanism()]);
         map_grid::legend(
             &painter,
             rect,
             &self.scale,
             ui.visuals().text_color(),
-            limits,
+            &limits,
         );
         // The trajectory's path, and the current pose.
         if let Some(t) = session.trajectory() {
@@ -500,6 +500,9 @@ impl WorkspaceMap {
             }
             CellClass::Invalid(PoseClass::JointLimit) => {
                 format!("{head}\na joint beyond its range (the pose's readouts say which)")
+            }
+            CellClass::Invalid(PoseClass::Interference) => {
+                format!("{head}\ntwo parts meet (the pose's readouts say which)")
             }
             CellClass::Invalid(PoseClass::DriveForce) => {
                 format!(

@@ -185,6 +185,30 @@ fn joints(ui: &mut egui::Ui, session: &Session) {
             "revolute",
         );
     });
+    // With `[shapes]`: the two parts that come closest, and how close.
+    if let Some(c) = l.clearance {
+        let (a, b) = c.pair.parts();
+        let allowed_mm = 1e3
+            * session
+                .mechanism()
+                .shapes
+                .and_then(|f| f.clearance_m)
+                .unwrap_or(0.0);
+        let text = RichText::new(format!(
+            "clearance {} mm, {a} to {b}",
+            crate::ui::format::unsigned_zero(1e3 * c.distance_m, 2)
+        ));
+        let text = if l.interference() {
+            text.color(WARNING)
+        } else {
+            text
+        };
+        ui.label(text).on_hover_text(format!(
+            "The smallest gap between two parts that are not joined (negative: they overlap \
+             by so much); the mechanism's [shapes] allows {} mm at least",
+            prsviz_core::human::Num(allowed_mm)
+        ));
+    }
 }
 
 /// The width of a leg's value column.

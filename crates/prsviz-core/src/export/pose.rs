@@ -62,7 +62,15 @@ pub struct LimitsReport {
     pub revolute1_deg: f64,
     pub revolute2_deg: f64,
     pub revolute3_deg: f64,
-    /// False where a joint is beyond its range: the machine cannot stand here.
+    /// The smallest clearance between two parts not joined (m; negative by their overlap),
+    /// `null` where the file has no `[shapes]` (nothing checked).
+    pub clearance_m: Option<f64>,
+    /// The two parts that leave it (`link1-platform`), empty where nothing is checked.
+    pub closest_pair: &'static str,
+    /// Every pair closer than the clearance allowed (JSON only).
+    pub interfering: Vec<&'static str>,
+    /// False where a joint is beyond its range or two parts meet: the machine cannot stand
+    /// here.
     pub reachable: bool,
     /// The binding limit (`spherical2`, `force3`), empty where the pose is free.
     pub limited_by: &'static str,
@@ -81,7 +89,17 @@ impl LimitsReport {
             revolute1_deg: r1,
             revolute2_deg: r2,
             revolute3_deg: r3,
-            reachable: !limits.joint_broken(),
+            clearance_m: limits.clearance.map(|c| c.distance_m),
+            closest_pair: limits.clearance.map_or("", |c| c.pair.name()),
+            interfering: limits
+                .violations
+                .iter()
+                .filter_map(|l| match l {
+                    crate::model::Limit::Interference { pair, .. } => Some(pair.name()),
+                    _ => None,
+                })
+                .collect(),
+            reachable: !limits.blocked(),
             limited_by: limits.limited_by(),
             limits_broken: limits.violations.iter().map(|l| l.to_string()).collect(),
         }
@@ -224,7 +242,8 @@ pub fn pose_json(mech: &Mechanism, pose: Pose, stiffness: Option<[f64; 3]>) -> R
 pub enum PoseValue {
     Number(f64),
     Flag(bool),
-    /// A name from a fixed set (`limited_by`: empty, or one of `model::limits::LIMIT_NAMES`).
+    /// A name from a fixed set (`limited_by`: empty, or one of `model::limits::LIMIT_NAMES`
+    /// or `model::interference::PAIR_NAMES`; `closest_pair`: a pair's name).
     Name(&'static str),
     Vector([f64; 3]),
     Flags([bool; 3]),
@@ -234,9 +253,9 @@ pub enum PoseValue {
 /// The name of each of a pose's quantities, in the sweep CSV's vocabulary where the sweep has
 /// the quantity (`alpha`, `ici1`, `m1`, `detJ`; docs/file-formats.md) and with its unit in the
 /// name where it has not (`slider_heights_m`); the matrices by the paper's symbols (`J`, `M`,
-/// `M_g`, `G`). The modes' four exist only with a stiffness, the limits' eight only with limits
+/// `M_g`, `G`). The modes' four exist only with a stiffness, the limits' ten only with limits
 /// in the mechanism file. docs/python.md tabulates them.
-pub const POSE_FIELDS: [&str; 39] = [
+pub const POSE_FIELDS: [&str; 41] = [
     "alpha",
     "beta",
     "z",
@@ -275,6 +294,8 @@ pub const POSE_FIELDS: [&str; 39] = [
     "revolute1_deg",
     "revolute2_deg",
     "revolute3_deg",
+    "clearance_m",
+    "closest_pair",
     "limited_by",
 ];
 
@@ -381,6 +402,14 @@ fn pose_fields(
             ("revolute1_deg", angle(|l| l.revolute1_deg)),
             ("revolute2_deg", angle(|l| l.revolute2_deg)),
             ("revolute3_deg", angle(|l| l.revolute3_deg)),
+            (
+                "clearance_m",
+                Number(limits.and_then(|l| l.clearance_m).unwrap_or(nan)),
+            ),
+            (
+                "closest_pair",
+                PoseValue::Name(limits.map_or("", |l| l.closest_pair)),
+            ),
             (
                 "limited_by",
                 PoseValue::Name(limits.map_or("", |l| l.limited_by)),

@@ -8,10 +8,10 @@ use super::mechanism::Mechanism;
 
 /// What a pose is, its first failure in the order they matter (a pose that fails twice is
 /// classed by the first): a leg that cannot reach, a slider off its rail, a passive joint
-/// beyond its range, J beyond its singularity, J near-singular, a drive beyond its force, some
+/// beyond its range, two parts that meet, J beyond its singularity, J near-singular, a drive beyond its force, some
 /// M_i ≤ 0. So what the parts cannot take comes first, then what cannot be reached under
-/// control, then what the drives cannot hold, then where the ICI means nothing. (The joint and
-/// drive classes come only from a mechanism whose file sets limits: [`PoseClass::with_limits`];
+/// control, then what the drives cannot hold, then where the ICI means nothing. (The joint,
+/// interference and drive classes come only from a mechanism whose file sets limits: [`PoseClass::with_limits`];
 /// every limit broken is in [`super::limits::PoseLimits`].) Only [`PoseClass::Usable`] poses
 /// have a meaningful ICI (the paper's eq. 35 and docs/corrections.md, "Quantities").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -23,6 +23,8 @@ pub enum PoseClass {
     OffRails,
     /// A spherical or revolute joint beyond the range its mechanism file sets.
     JointLimit,
+    /// Two parts that are not joined closer than the clearance the file's `[shapes]` allows.
+    Interference,
     /// det J has the opposite sign to its value at home: a singularity of J lies between, which
     /// the mechanism cannot cross under control.
     BeyondSingularity,
@@ -103,16 +105,20 @@ impl PoseClass {
         match self {
             Self::Unreachable | Self::OffRails => self,
             _ if limits.joint_broken() => Self::JointLimit,
+            _ if limits.interference() => Self::Interference,
             Self::BeyondSingularity | Self::NearSingular => self,
             _ if limits.force_broken() => Self::DriveForce,
             _ => self,
         }
     }
 
-    /// Whether a built machine can stand here: every leg reaches on its rails and no joint is
-    /// beyond its range (the sweep's `reachable`).
+    /// Whether a built machine can stand here: every leg reaches on its rails, no joint is
+    /// beyond its range and no two parts meet (the sweep's `reachable`).
     pub fn is_reachable(self) -> bool {
-        !matches!(self, Self::Unreachable | Self::OffRails | Self::JointLimit)
+        !matches!(
+            self,
+            Self::Unreachable | Self::OffRails | Self::JointLimit | Self::Interference
+        )
     }
 }
 

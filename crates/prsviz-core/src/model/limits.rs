@@ -1,25 +1,36 @@
 //! What limits a built machine at a pose beyond the legs' reach, the rails' ends and the
 //! singularity of J (docs/real-machine.md): the ranges of its passive joints (a mechanism file's
-//! `[joints]`) and the force of its drives (`[drives] force_max_n`, against the static force
-//! each slider holds there, G_g = J⁻ᵀ G). A mechanism without such fields has no limits: nothing
-//! is checked and nothing changes (the paper's figures stay as they are).
+//! `[joints]`), its parts that meet (`[shapes]`: [`super::interference`]) and the force of its
+//! drives (`[drives] force_max_n`, against the static force each slider holds there,
+//! G_g = J⁻ᵀ G). A mechanism without such fields has no limits: nothing is checked and nothing
+//! changes (the paper's figures stay as they are).
 //!
 //! Every limit a pose breaks is reported, not only the first; the one that binds (the
-//! `limited_by` of the sweep's and `pose`'s output) is the first by kind, joints before drives
-//! (a pose the parts cannot take before one the drives cannot hold), and within a kind the one
-//! beyond its limit by the most (degrees for joints, a multiple of the limit for forces).
+//! `limited_by` of the sweep's and `pose`'s output) is the first by kind, joints, then parts
+//! that meet, then drives (a pose the parts cannot take before one the drives cannot hold), and
+//! within a kind the one beyond its limit by the most (degrees for joints, metres for
+//! clearances, a multiple of the limit for forces).
 
 use nalgebra::Vector3;
 
+use super::interference::{Clearance, Pair, Solids};
 use super::joints::{Housings, JointAngles, JointLimits, JointViolation};
 use super::kinematics::Kinematics;
 use super::mechanism::Mechanism;
+use super::shapes::Shapes;
 
 /// One limit a pose breaks.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Limit {
     /// A passive joint beyond its range.
     Joint(JointViolation),
+    /// Two parts closer than the clearance allowed (`allowed_m`, the file's
+    /// `shapes.clearance_m`): `distance_m` apart, negative by their depth where they overlap.
+    Interference {
+        pair: Pair,
+        distance_m: f64,
+        allowed_m: f64,
+    },
     /// Leg `leg`'s (0-based) drive holds `force_n` at rest here, beyond its `limit_n`.
     Force {
         leg: usize,
@@ -28,7 +39,8 @@ pub enum Limit {
     },
 }
 
-/// Every name a `limited_by` column can hold but the empty one (a free pose).
+/// Every name a `limited_by` column can hold for a joint or a drive (the others are the
+/// interfering pairs' names, [`super::interference::PAIR_NAMES`]).
 pub const LIMIT_NAMES: [&str; 9] = [
     "spherical1",
     "spherical2",
@@ -43,12 +55,14 @@ pub const LIMIT_NAMES: [&str; 9] = [
 
 impl Limit {
     /// Its name in `limited_by` columns: `spherical2`, `revolute1`, `force3` (one of
-    /// [`LIMIT_NAMES`]).
+    /// [`LIMIT_NAMES`]), `interference:link1-platform` (one of
+    /// [`super::interference::PAIR_NAMES`]).
     pub fn name(&self) -> &'static str {
         let (kind, leg) = match *self {
             Limit::Joint(JointViolation::Spherical { leg, .. }) => (0, leg),
             Limit::Joint(JointViolation::Revolute { leg, .. }) => (1, leg),
             Limit::Force { leg, .. } => (2, leg),
+            Limit::Interference { pair, .. } => return pair.limit_name(),
         };
         LIMIT_NAMES[3 * kind + leg.min(2)]
     }
@@ -58,10 +72,29 @@ impl Limit {
         matches!(self, Limit::Joint(_))
     }
 
-    /// How far beyond its limit it is, in its own measure: degrees for a joint, the force over
-    /// the limit for a drive (compared only within a kind).
+    /// Whether it is two parts that meet.
+    pub fn is_interference(&self) -> bool {
+        matches!(self, Limit::Interference { .. })
+    }
+
+    /// Its kind's rank in the order limits bind: joints, parts that meet, drives.
+    fn rank(&self) -> u8 {
+        match self {
+            Limit::Joint(_) => 0,
+            Limit::Interference { .. } => 1,
+            Limit::Force { .. } => 2,
+        }
+    }
+
+    /// How far beyond its limit it is, in its own measure: degrees for a joint, metres for a
+    /// clearance, the force over the limit for a drive (compared only within a kind).
     pub fn excess(&self) -> f64 {
         match *self {
+            Limit::Interference {
+                distance_m,
+                allowed_m,
+                ..
+            } => allowed_m - distance_m,
             Limit::Joint(
                 JointViolation::Spherical {
                     angle_deg,
@@ -83,7 +116,7 @@ impl Limit {
 
 impl Limit {
     /// Where a move stopped, when this is what lies just beyond: "leg 2's spherical joint at
-    /// its 30° cone".
+    /// its 30° cone", "link 1 meets the platform".
     pub fn stop(&self) -> String {
         let n = |x: f64| crate::human::Num(x);
         match *self {
@@ -100,6 +133,10 @@ impl Limit {
             Limit::Force { leg, limit_n, .. } => {
                 format!("leg {}'s drive at its {} N", leg + 1, n(limit_n))
             }
+            Limit::Interference { pair, .. } => {
+                let (a, b) = pair.parts();
+                format!("{a} meets {b}")
+            }
         }
     }
 }
@@ -108,6 +145,24 @@ impl std::fmt::Display for Limit {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Limit::Joint(j) => j.fmt(f),
+            Limit::Interference {
+                pair,
+                distance_m,
+                allowed_m,
+            } => {
+                let (a, b) = pair.parts();
+                let mm = |x: f64| crate::human::Num(1e3 * x);
+                if *distance_m < 0.0 {
+                    write!(f, "{a} and {b} overlap by {} mm", mm(-distance_m))
+                } else {
+                    write!(
+                        f,
+                        "{a} and {b} are {} mm apart, closer than the {} mm allowed",
+                        mm(*distance_m),
+                        mm(*allowed_m)
+                    )
+                }
+            }
             Limit::Force {
                 leg,
                 force_n,
@@ -130,13 +185,18 @@ pub struct RealLimits {
     joints: JointLimits,
     force_max_n: Option<f64>,
     housings: Housings,
+    /// The parts' sizes where the file has `[shapes]` (then parts that meet are checked).
+    shapes: Option<Shapes>,
 }
 
-/// The joints' angles at a pose and every limit it breaks.
+/// The joints' angles at a pose, its smallest clearance and every limit it breaks.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PoseLimits {
     pub angles: JointAngles,
-    /// Every limit broken: joints (leg by leg, spherical before revolute), then drives.
+    /// The smallest clearance between parts not joined, where the file has `[shapes]`.
+    pub clearance: Option<Clearance>,
+    /// Every limit broken: joints (leg by leg, spherical before revolute), then parts that
+    /// meet (in pair order), then drives.
     pub violations: Vec<Limit>,
 }
 
@@ -149,13 +209,14 @@ impl RealLimits {
             joints: mech.joints,
             force_max_n: mech.drives.force_max_n,
             housings: Housings::of(mech),
+            shapes: mech.shapes.map(|_| Shapes::of(mech)),
         })
     }
 
     /// Whether `mech` has limits that bound a pose ([`RealLimits::of`] is `Some`), without
     /// making them (no housing axes computed): for the front ends' "are there limits" checks.
     pub fn apply_to(mech: &Mechanism) -> bool {
-        !mech.joints.is_none() || mech.drives.force_max_n.is_some()
+        !mech.joints.is_none() || mech.drives.force_max_n.is_some() || mech.shapes.is_some()
     }
 
     /// The angles at the pose `kin` is of, and what it breaks; `static_forces_n` (G_g, the
@@ -172,6 +233,15 @@ impl RealLimits {
             .into_iter()
             .map(Limit::Joint)
             .collect();
+        let clearance = self.shapes.map(|shapes| {
+            let found = Solids::at(mech, &shapes, kin).check();
+            violations.extend(found.violations.iter().map(|c| Limit::Interference {
+                pair: c.pair,
+                distance_m: c.distance_m,
+                allowed_m: shapes.clearance_m,
+            }));
+            found.smallest
+        });
         if let (Some(limit_n), Some(f)) = (self.force_max_n, static_forces_n) {
             for leg in 0..3 {
                 if f[leg].abs() > limit_n {
@@ -183,7 +253,11 @@ impl RealLimits {
                 }
             }
         }
-        PoseLimits { angles, violations }
+        PoseLimits {
+            angles,
+            clearance,
+            violations,
+        }
     }
 
     /// The angles and the limits broken at the pose `kin` is of, the static forces computed
@@ -211,6 +285,12 @@ impl RealLimits {
         if !angles.violations(&self.joints).is_empty() {
             return PoseClass::JointLimit;
         }
+        if self
+            .shapes
+            .is_some_and(|shapes| Solids::at(mech, &shapes, kin).interferes())
+        {
+            return PoseClass::Interference;
+        }
         if matches!(
             class,
             PoseClass::BeyondSingularity | PoseClass::NearSingular
@@ -232,6 +312,11 @@ impl RealLimits {
     pub fn force_max_n(&self) -> Option<f64> {
         self.force_max_n
     }
+
+    /// The parts' sizes, where parts that meet are checked (the file has `[shapes]`).
+    pub fn shapes(&self) -> Option<&Shapes> {
+        self.shapes.as_ref()
+    }
 }
 
 /// The force each drive holds at rest at the pose `kin` is of, G_g = J⁻ᵀ G (N), without the
@@ -243,14 +328,14 @@ pub fn static_forces_n(mech: &Mechanism, kin: &Kinematics) -> Option<Vector3<f64
 }
 
 impl PoseLimits {
-    /// The limit that binds: the first kind broken (joints, then drives), and within it the
-    /// one beyond its limit by the most (the first in leg order among those within rounding,
-    /// 1e-9, of each other: a symmetric pose names its lower leg); `None` where the pose is
-    /// free.
+    /// The limit that binds: the first kind broken (joints, then parts that meet, then
+    /// drives), and within it the one beyond its limit by the most (the first in leg or pair
+    /// order among those within rounding, 1e-9, of each other: a symmetric pose names its lower
+    /// leg); `None` where the pose is free.
     pub fn binding(&self) -> Option<&Limit> {
-        let joint = self.violations.iter().any(Limit::is_joint);
+        let rank = self.violations.iter().map(Limit::rank).min()?;
         let mut best: Option<&Limit> = None;
-        for l in self.violations.iter().filter(|l| l.is_joint() == joint) {
+        for l in self.violations.iter().filter(|l| l.rank() == rank) {
             if best.is_none_or(|b| l.excess() > b.excess() + 1e-9) {
                 best = Some(l);
             }
@@ -268,9 +353,22 @@ impl PoseLimits {
         self.violations.iter().any(Limit::is_joint)
     }
 
+    /// Whether two parts meet.
+    pub fn interference(&self) -> bool {
+        self.violations.iter().any(Limit::is_interference)
+    }
+
+    /// Whether the machine cannot take the pose: a joint beyond its range or parts that meet
+    /// (a drive beyond its force leaves the pose one the machine can take).
+    pub fn blocked(&self) -> bool {
+        self.joint_broken() || self.interference()
+    }
+
     /// Whether some drive is beyond its force.
     pub fn force_broken(&self) -> bool {
-        self.violations.iter().any(|l| !l.is_joint())
+        self.violations
+            .iter()
+            .any(|l| matches!(l, Limit::Force { .. }))
     }
 }
 
@@ -300,6 +398,7 @@ mod tests {
                 spherical_deg: [0.0; 3],
                 revolute_deg: [0.0; 3],
             },
+            clearance: None,
             violations,
         }
     }

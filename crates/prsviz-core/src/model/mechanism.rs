@@ -229,6 +229,10 @@ pub struct Mechanism {
     pub joints: super::joints::JointLimits,
     /// The drives' force, speed and acceleration limits (`[drives]`); none by default.
     pub drives: DriveLimits,
+    /// The parts' sizes (`[shapes]`); `None` where the file has no such section: then no pose
+    /// is checked for interference and the parts are drawn at their default sizes
+    /// ([`super::shapes::Shapes`]).
+    pub shapes: Option<super::shapes::ShapeFields>,
     legs: [LegAxes; 3],
 }
 
@@ -255,6 +259,7 @@ impl Mechanism {
             gravity_mps2,
             joints: Default::default(),
             drives: DriveLimits::default(),
+            shapes: None,
             legs: [LegAxes::new(0), LegAxes::new(1), LegAxes::new(2)],
         }
     }
@@ -294,6 +299,7 @@ impl Mechanism {
             gravity_mps2,
             joints,
             drives,
+            shapes,
             legs: _,
         } = self;
         let Geometry {
@@ -344,7 +350,36 @@ impl Mechanism {
             acceleration_max_mps2,
         } = drives;
         v.extend([*force_max_n, *speed_max_mps, *acceleration_max_mps2]);
+        // `[shapes]`: whether the section is there (1) or not (None), then its fields.
+        let f = shapes.unwrap_or_default();
+        let super::shapes::ShapeFields {
+            link_radius_m,
+            joint_radius_m,
+            slider_size_m,
+            rail_radius_m,
+            platform_thickness_m,
+            base_thickness_m,
+            clearance_m,
+        } = f;
+        v.push(shapes.map(|_| 1.0));
+        v.extend([
+            link_radius_m,
+            joint_radius_m,
+            rail_radius_m,
+            platform_thickness_m,
+            base_thickness_m,
+            clearance_m,
+        ]);
+        v.extend((0..3).map(|k| slider_size_m.map(|a| a[k])));
         v
+    }
+
+    /// Whether a map of tilt holds for every z: with vertical rails every quantity but the
+    /// sliders' travel is independent of z, unless parts may meet (`[shapes]`: the platform
+    /// and the links come nearer the base and the rails' tops as z changes), when a map is of
+    /// one z as with inclined rails.
+    pub fn maps_hold_for_any_z(&self) -> bool {
+        self.geometry.rails_vertical() && self.shapes.is_none()
     }
 
     /// Total moving mass m_p + 3 m_l + 3 m_b.
@@ -471,6 +506,24 @@ impl Mechanism {
                 if let Some(x) = value {
                     let _ = writeln!(s, "{key} = {x:?}");
                 }
+            }
+        }
+        if let Some(f) = &self.shapes {
+            let _ = writeln!(s, "\n[shapes]");
+            for (key, value) in [
+                ("link_radius_m", f.link_radius_m),
+                ("joint_radius_m", f.joint_radius_m),
+                ("rail_radius_m", f.rail_radius_m),
+                ("platform_thickness_m", f.platform_thickness_m),
+                ("base_thickness_m", f.base_thickness_m),
+                ("clearance_m", f.clearance_m),
+            ] {
+                if let Some(x) = value {
+                    let _ = writeln!(s, "{key} = {x:?}");
+                }
+            }
+            if let Some([a, b, c]) = f.slider_size_m {
+                let _ = writeln!(s, "slider_size_m = [{a:?}, {b:?}, {c:?}]");
             }
         }
         s
@@ -645,6 +698,9 @@ impl Mechanism {
         if let Some(d) = &raw.drives {
             mechanism.drives = v.drives(d)?;
         }
+        if let Some(f) = &raw.shapes {
+            mechanism.shapes = Some(v.shapes(f)?);
+        }
 
         // A geometry with no reachable tilt cannot be used at all.
         let tilt = mechanism.find_reachable_tilt().ok_or_else(|| {
@@ -816,6 +872,19 @@ struct RawMechanism {
     slider: RawSlider,
     joints: Option<RawJoints>,
     drives: Option<RawDrives>,
+    shapes: Option<RawShapes>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawShapes {
+    link_radius_m: Option<Spanned<f64>>,
+    joint_radius_m: Option<Spanned<f64>>,
+    slider_size_m: Option<Spanned<Exactly<f64, 3>>>,
+    rail_radius_m: Option<Spanned<f64>>,
+    platform_thickness_m: Option<Spanned<f64>>,
+    base_thickness_m: Option<Spanned<f64>>,
+    clearance_m: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -980,6 +1049,55 @@ impl Validator<'_> {
                 MAX_ACCELERATION_MPS2,
                 "m/s²",
             )?,
+        })
+    }
+
+    /// `[shapes]`: every size positive and at most [`MAX_LENGTH_M`], the clearance zero or
+    /// more.
+    fn shapes(&self, raw: &RawShapes) -> Result<super::shapes::ShapeFields, MechanismError> {
+        let size = |field: &str, x: &Option<Spanned<f64>>| {
+            x.as_ref()
+                .map(|x| self.positive_at_most(field, x, MAX_LENGTH_M, "m"))
+                .transpose()
+        };
+        let slider_size_m = raw
+            .slider_size_m
+            .as_ref()
+            .map(|a| {
+                let field = "shapes.slider_size_m";
+                let Exactly(sizes) = *a.get_ref();
+                if sizes
+                    .iter()
+                    .all(|x| x.is_finite() && *x > 0.0 && *x <= MAX_LENGTH_M)
+                {
+                    Ok(sizes)
+                } else {
+                    Err(self.invalid(
+                        field,
+                        a.span(),
+                        format!(
+                            "every size (across, deep, along the rail) must be above 0 and at \
+                             most {MAX_LENGTH_M} m, got [{}, {}, {}]",
+                            Num(sizes[0]),
+                            Num(sizes[1]),
+                            Num(sizes[2])
+                        ),
+                    ))
+                }
+            })
+            .transpose()?;
+        Ok(super::shapes::ShapeFields {
+            link_radius_m: size("shapes.link_radius_m", &raw.link_radius_m)?,
+            joint_radius_m: size("shapes.joint_radius_m", &raw.joint_radius_m)?,
+            slider_size_m,
+            rail_radius_m: size("shapes.rail_radius_m", &raw.rail_radius_m)?,
+            platform_thickness_m: size("shapes.platform_thickness_m", &raw.platform_thickness_m)?,
+            base_thickness_m: size("shapes.base_thickness_m", &raw.base_thickness_m)?,
+            clearance_m: raw
+                .clearance_m
+                .as_ref()
+                .map(|x| self.non_negative_at_most("shapes.clearance_m", x, MAX_LENGTH_M, "m"))
+                .transpose()?,
         })
     }
 

@@ -8,10 +8,12 @@ pub mod class;
 pub mod coupling;
 pub mod dynamics;
 pub mod forward;
+pub mod interference;
 pub mod joints;
 pub mod kinematics;
 pub mod limits;
 pub mod mechanism;
+pub mod shapes;
 pub mod vibration;
 
 pub use class::{PoseClass, RailEnds};

@@ -57,6 +57,10 @@ pub enum ProblemKind {
     SphericalLimit { leg: usize },
     /// Leg i's revolute joint beyond its range.
     RevoluteLimit { leg: usize },
+    /// Two parts closer than `shapes.clearance_m` allows (docs/real-machine.md).
+    Interference {
+        pair: crate::model::interference::Pair,
+    },
     /// Leg i's drive needs more force than `force_max_n` (the inverse dynamics' τ_i).
     DriveForce { leg: usize },
     /// Leg i's slider moves faster than `speed_max_mps` (|ḣ_i|).
@@ -92,6 +96,10 @@ impl fmt::Display for ProblemKind {
             }
             ProblemKind::RevoluteLimit { leg } => {
                 write!(f, "leg {leg}'s revolute joint beyond its range")
+            }
+            ProblemKind::Interference { pair } => {
+                let (a, b) = pair.parts();
+                write!(f, "{a} meets {b}")
             }
             ProblemKind::DriveForce { leg } => write!(f, "leg {leg}'s drive beyond its force"),
             ProblemKind::DriveSpeed { leg } => write!(f, "leg {leg}'s slider beyond its speed"),
@@ -276,7 +284,7 @@ fn problems_at(
 }
 
 /// The built machine's limits a sample breaks (`kin` its pose's, J regular): each joint beyond
-/// its range, and each drive beyond its force (the inverse dynamics' τ along the motion), speed
+/// its range, each pair of parts that meet (by how far closer than allowed, m), and each drive beyond its force (the inverse dynamics' τ along the motion), speed
 /// (ḣ) or acceleration (ḧ), with how far beyond.
 fn limit_problems(
     mech: &Mechanism,
@@ -294,6 +302,7 @@ fn limit_problems(
             Limit::Joint(JointViolation::Revolute { leg, .. }) => {
                 ProblemKind::RevoluteLimit { leg: leg + 1 }
             }
+            Limit::Interference { pair, .. } => ProblemKind::Interference { pair },
             Limit::Force { .. } => continue,
         };
         out.push((kind, v.to_string(), v.excess()));

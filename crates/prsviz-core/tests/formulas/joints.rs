@@ -339,6 +339,8 @@ fn the_limits_broken_are_the_independent_models() {
     use prsviz_core::model::{AnalysisOptions, PoseClass, RealLimits, StaticAnalysis};
     let mut mech = Mechanism::preset("paper-built").unwrap();
     mech.drives.force_max_n = Some(0.35);
+    // Joints and drives alone (parts that meet: tests/formulas/interference.rs).
+    mech.shapes = None;
     let real = RealLimits::of(&mech).expect("paper-built has limits");
     let j = mech.joints;
     let (cone, lo, hi) = (
@@ -419,15 +421,17 @@ fn the_limits_broken_are_the_independent_models() {
 }
 
 /// The sweep's limits are the per-pose classification's: over paper-built (±45°, 5° steps, a
-/// drive limit of 0.35 N so that forces bind too) every CSV row's angles, `limited_by` and
-/// `reachable` are those of `RealLimits::at` at its pose, its class is the per-pose class with
-/// the limits, and the header has the limits' columns; the paper's CSV has none.
+/// drive limit of 0.35 N so that forces bind too, a clearance of 3.4 mm so that parts meet)
+/// every CSV row's angles, clearance, `limited_by` and `reachable` are those of
+/// `RealLimits::at` at its pose, its class is the per-pose class with the limits, and the
+/// header has the limits' columns; the paper's CSV has none.
 #[test]
 fn the_sweep_classifies_as_each_pose_does() {
     use prsviz_core::model::{AnalysisOptions, PoseClass, RealLimits, StaticAnalysis};
     use prsviz_core::sweep::{Axis, SWEEP_COLUMNS, SWEEP_LIMIT_COLUMNS, write_sweep};
     let mut mech = Mechanism::preset("paper-built").unwrap();
     mech.drives.force_max_n = Some(0.35);
+    mech.shapes.as_mut().unwrap().clearance_m = Some(0.0034);
     let axis = Axis {
         start: -45f64.to_radians(),
         stop: 45f64.to_radians(),
@@ -444,7 +448,7 @@ fn the_sweep_classifies_as_each_pose_does() {
     let names: Vec<&str> = header.split(',').collect();
     let col = |n: &str| names.iter().position(|c| *c == n).unwrap();
     let real = RealLimits::of(&mech).unwrap();
-    let (mut joint, mut force, mut free) = (0, 0, 0);
+    let (mut joint, mut parts, mut force, mut free) = (0, 0, 0, 0);
     for line in lines {
         let f: Vec<&str> = line.split(',').collect();
         assert_eq!(f.len(), names.len(), "{line}");
@@ -469,7 +473,12 @@ fn the_sweep_classifies_as_each_pose_does() {
             let name = SWEEP_LIMIT_COLUMNS.split(',').nth(i).unwrap();
             assert_eq!(num(name), *want, "{name} in {line}");
         }
-        assert_eq!(f[col("reachable")] == "true", !l.joint_broken(), "{line}");
+        assert_eq!(
+            num("clearance_m"),
+            l.clearance.unwrap().distance_m,
+            "{line}"
+        );
+        assert_eq!(f[col("reachable")] == "true", !l.blocked(), "{line}");
         // The row's class is the pose's, limits included.
         let record = prsviz_core::sweep::SweepRecord::with_limits(
             &mech,
@@ -489,13 +498,17 @@ fn the_sweep_classifies_as_each_pose_does() {
         assert_eq!(record.class(&mech), per_pose, "{line}");
         match l.binding() {
             Some(b) if b.is_joint() => joint += 1,
+            Some(b) if b.is_interference() => {
+                assert_eq!(per_pose, PoseClass::Interference, "{line}");
+                parts += 1
+            }
             Some(_) => force += 1,
             None => free += 1,
         }
     }
     assert!(
-        joint > 20 && force > 5 && free > 20,
-        "{joint} {force} {free}"
+        joint > 20 && parts > 5 && force > 5 && free > 20,
+        "{joint} {parts} {force} {free}"
     );
     // Without limits the header is as it was.
     let mut out = Vec::new();

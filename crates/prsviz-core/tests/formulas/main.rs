@@ -9,6 +9,7 @@ mod common;
 
 mod batch;
 mod inclined;
+mod interference;
 mod joints;
 mod mechanism;
 mod model;

@@ -51,6 +51,7 @@ fn presets_load_with_table_1_values() {
     let mut unlimited = b.clone();
     unlimited.joints = Default::default();
     unlimited.drives = Default::default();
+    unlimited.shapes = None;
     assert!(unlimited.same_design(&p, 0.0));
     assert!(!b.same_design(&p, 0.0));
     assert_eq!(b.joints.spherical_max_deg, Some(30.0));
@@ -59,9 +60,15 @@ fn presets_load_with_table_1_values() {
         (Some(-10.0), Some(60.0))
     );
     assert_eq!(b.drives.force_max_n, Some(5.0));
+    let shapes = b.shapes.unwrap();
+    assert_eq!(shapes.link_radius_m, Some(0.003));
+    assert_eq!(shapes.clearance_m, Some(0.001));
     for (name, _) in PRESETS.iter().filter(|(n, _)| *n != "paper-built") {
         let m = Mechanism::preset(name).unwrap();
-        assert!(m.joints.is_none() && m.drives.is_none(), "{name}");
+        assert!(
+            m.joints.is_none() && m.drives.is_none() && m.shapes.is_none(),
+            "{name}"
+        );
     }
 }
 

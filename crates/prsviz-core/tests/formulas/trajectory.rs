@@ -330,8 +330,8 @@ fn builtins_load_and_are_usable() {
 /// worst speed is 0.02·40 = 0.8 m/s and its worst acceleration 0.02·40² = 32 m/s², both beyond
 /// the drives' and reported per leg with their worst values; the ball joints stay centred, and
 /// the forces (about a third of the moving mass times g + 32 m/s², 1.4 N) within 5 N. edge-sweep
-/// (α to −36°) takes leg 1's ball joint past its cone: an error with the worst angle. The paper's
-/// mechanism, with no limits, reports none of these.
+/// (α to −36°) takes leg 1's ball joint past its cone: an error with the worst angle; with thick
+/// links, link 1 into the platform. The paper's mechanism, with no limits, reports none of these.
 #[test]
 fn check_reports_a_built_machines_limits_with_their_worst_values() {
     let built = Mechanism::preset("paper-built").unwrap();
@@ -381,6 +381,33 @@ fn check_reports_a_built_machines_limits_with_their_worst_values() {
     let (_, worst) = cone.worst.as_ref().unwrap();
     assert!(worst.starts_with("leg 1's spherical joint at "), "{worst}");
     assert!(cone.worst_excess > 0.0);
+    // With links 9 mm across (the joints' and drives' limits left out), edge-sweep takes link
+    // 1 into the platform: an interference error, its worst the deepest, as the pose reports.
+    let mut thick = built.clone();
+    thick.joints = Default::default();
+    thick.drives = Default::default();
+    thick.shapes.as_mut().unwrap().link_radius_m = Some(0.0045);
+    let r = check(&thick, &sweep, &options);
+    let meets = r
+        .errors()
+        .find(|i| matches!(i.kind, ProblemKind::Interference { .. }))
+        .unwrap_or_else(|| panic!("{r}"));
+    let ProblemKind::Interference { pair } = meets.kind else {
+        unreachable!()
+    };
+    assert_eq!(pair.name(), "link1-platform", "{r}");
+    assert_eq!(meets.kind.to_string(), "link 1 meets the platform");
+    let (t, worst) = meets.worst.as_ref().unwrap();
+    let real = prsviz_core::model::RealLimits::of(&thick).unwrap();
+    let k = prsviz_core::model::Kinematics::at(&thick, sweep.sample(*t).pose).unwrap();
+    let at_worst = real.at(&thick, &k, None);
+    let c = at_worst.clearance.unwrap();
+    assert_eq!(c.pair, pair);
+    assert!(
+        (meets.worst_excess - (0.001 - c.distance_m)).abs() < 1e-15,
+        "{r}"
+    );
+    assert!(worst.contains("link 1 and the platform"), "{worst}");
     // The paper: none of the limits' kinds.
     for traj in [&heave, &sweep] {
         let r = check(&Mechanism::paper(), traj, &options);
