@@ -764,11 +764,32 @@ fn export<'py>(
     })?
     .map_err(pose_error)?;
     warn_all(py, &warnings)?;
-    columns(
+    let out = columns(
         py,
         prsviz_core::export::EXPORT_COLUMNS,
         rows.iter().map(ExportRecord::values),
-    )
+    )?;
+    // A built machine's limits (docs/real-machine.md): the sweep's limits' columns, the angles
+    // and clearance float64 (NaN where not checked), `limited_by` an array of str.
+    if rows.first().is_some_and(|r| r.limits.is_some()) {
+        let limits: Vec<_> = rows.iter().filter_map(|r| r.limits).collect();
+        for (k, name) in prsviz_core::sweep::SWEEP_LIMIT_FLOAT_COLUMNS
+            .iter()
+            .enumerate()
+        {
+            let v: Vec<f64> = limits
+                .iter()
+                .map(|l| l.floats()[k].unwrap_or(f64::NAN))
+                .collect();
+            out.set_item(*name, PyArray1::from_vec(py, v))?;
+        }
+        let names = pyo3::types::PyList::new(py, limits.iter().map(|l| l.limited_by))?;
+        out.set_item(
+            "limited_by",
+            py.import("numpy")?.call_method1("array", (names,))?,
+        )?;
+    }
+    Ok(out)
 }
 
 /// A measured run from arrays: `t` (N,), `h` (N, 3), and optionally `tau`, `href` (N, 3).
@@ -1074,6 +1095,20 @@ fn simulate<'py>(
         prsviz_core::export::SIMULATION_COLUMNS,
         outcome.records.iter().map(SimulationRecord::values),
     )?;
+    // A drive force limit (docs/real-machine.md): whether each drive was saturated, bool.
+    if mech.inner.drives.force_max_n.is_some() {
+        for (k, name) in prsviz_core::export::SATURATION_COLUMNS
+            .split(',')
+            .enumerate()
+        {
+            let v: Vec<bool> = outcome
+                .records
+                .iter()
+                .map(|r| r.saturation.is_some_and(|s| s.flags()[k]))
+                .collect();
+            out.set_item(name, PyArray1::from_vec(py, v))?;
+        }
+    }
     match outcome.stop_message("are this exception's `columns`") {
         None => Ok(out),
         Some(text) => {
@@ -1826,6 +1861,11 @@ fn design_indices<'py>(
     out.set_item("cond_mean", g.cond_mean)?;
     out.set_item("crosstalk_mean_m", g.crosstalk_mean_m)?;
     out.set_item("crosstalk_max_m", g.crosstalk_max_m)?;
+    // A built machine's limits (docs/real-machine.md): the keys `design evaluate --json` adds.
+    if prsviz_core::model::RealLimits::apply_to(m) {
+        out.set_item("real_fraction", g.real_fraction)?;
+        out.set_item("limit_removing_most", g.limit_removing_most)?;
+    }
     out.set_item("cells", g.cells)?;
     Ok(out)
 }

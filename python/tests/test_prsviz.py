@@ -281,6 +281,25 @@ def test_export_is_the_cli_csv_to_the_bit(tmp_path, trajectory):
         assert np.array_equal(bits(ours[name]), bits(column(rows, k))), name
 
 
+def test_export_of_a_built_machine_has_its_limits_columns(tmp_path):
+    """paper-built's export goes on with the sweep's limits' columns (docs/real-machine.md):
+    the same names and values as the CLI's CSV, to the bit, `limited_by` an array of str."""
+    m = prsviz.Mechanism.preset("paper-built")
+    ours = prsviz.export(m, "paper-eq23", 31)
+    out = tmp_path / "e.csv"
+    cli("export", "--preset", "paper-built", "--trajectory", "paper-eq23", "--samples", "31",
+        "--out", str(out))
+    with open(out, newline="") as f:
+        table = list(csv.reader(f))
+    header, rows = table[0], table[1:]
+    assert list(ours) == header and header[-2:] == ["clearance_m", "limited_by"]
+    for k, name in enumerate(header[:-1]):
+        assert np.array_equal(bits(ours[name]), bits(np.array([float(r[k]) for r in rows]))), name
+    assert ours["limited_by"].dtype.kind == "U"
+    assert list(ours["limited_by"]) == [r[-1] for r in rows] == [""] * 31
+    assert (ours["clearance_m"] > 0.001).all()
+
+
 def test_trajectory_warnings_are_python_warnings_with_the_cli_text():
     # edge-sweep passes where M_2 and M_3 <= 0: the CLI prints two `warning:` lines, Python
     # issues the same two texts as TrajectoryWarning (a UserWarning), and the result comes back.
@@ -554,6 +573,46 @@ def test_simulate_is_the_cli_csv_to_the_bit(tmp_path, kwargs, args):
     for k, name in enumerate(header):
         assert np.array_equal(bits(ours[name]), bits(column(rows, k))), name
     assert ours["t"][-1] == kwargs["duration"]
+
+
+def test_design_indices_of_a_built_machine_have_its_real_fraction():
+    """paper-built's indices are over the region its limits allow; `real_fraction` and the
+    limit removing most as `design evaluate --json` gives them; the paper has neither."""
+    m = prsviz.Mechanism.preset("paper-built")
+    a = (math.radians(-30.0), math.radians(30.0), 13)
+    ours = prsviz.design_indices(m, a, a)
+    theirs = json.loads(cli("design", "evaluate", "--preset", "paper-built",
+                            "--alpha=-30deg:30deg:13", "--beta=-30deg:30deg:13", "--json").stdout)
+    assert ours["real_fraction"] == theirs["real_fraction"] and 0.5 < ours["real_fraction"] < 1
+    assert ours["limit_removing_most"] == theirs["limit_removing_most"] == "spherical"
+    assert "real_fraction" not in prsviz.design_indices(prsviz.Mechanism.preset("paper"))
+
+
+def test_a_built_machines_drives_saturate(tmp_path):
+    """paper-built's 5 N drives (docs/real-machine.md): a PD step that asks for more gets
+    5 N, `saturated1..3` bool arrays say where, the same as the CLI's CSV."""
+    m = prsviz.Mechanism.preset("paper-built")
+    ours = prsviz.simulate(m, control="pd", kp=2000, kd=40, steps=["1=5mm@0.05"],
+                           duration=0.1, samples=101)
+    out = tmp_path / "s.csv"
+    cli("simulate", "--preset", "paper-built", "--control", "pd", "--kp", "2000", "--kd", "40",
+        "--step", "1=5mm@0.05", "--duration", "0.1", "--samples", "101", "--out", str(out))
+    with open(out, newline="") as f:
+        table = list(csv.reader(f))
+    header, rows = table[0], table[1:]
+    assert list(ours) == header
+    assert header[-3:] == ["saturated1", "saturated2", "saturated3"]
+    for k, name in enumerate(header):
+        theirs = [r[k] for r in rows]
+        if name.startswith("saturated"):
+            assert ours[name].dtype == bool
+            assert list(ours[name]) == [v == "true" for v in theirs], name
+        else:
+            assert np.array_equal(bits(ours[name]), bits(np.array([float(v) for v in theirs]))), name
+    assert ours["saturated1"].any() and (np.abs(ours["tau1"]) <= 5.0).all()
+    paper = prsviz.simulate(prsviz.Mechanism.preset("paper"), control="pd", kp=2000, kd=4,
+                            duration=0.01)
+    assert "saturated1" not in paper
 
 
 def test_a_stopped_simulation_raises_with_the_rows_before_it(tmp_path):

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use super::args::{DesignEvaluateArgs, DesignOptimiseArgs, DesignSweepArgs, RegionArgs};
-use prsviz_core::design::{self, GlobalIndices, INDEX_NAMES, Region, Vary};
+use prsviz_core::design::{self, GlobalIndices, Region, Vary};
 use prsviz_core::limits;
 use prsviz_core::model::Mechanism;
 use prsviz_core::output::{Outputs, write_atomically};
@@ -109,8 +109,14 @@ fn table(mech: &Mechanism, region: &Region, g: &GlobalIndices) -> String {
     );
     let _ = writeln!(
         s,
-        "usable cells      {} of {} (reachable, J regular, every M_i > 0)",
-        g.usable_cells, g.cells
+        "usable cells      {} of {} (reachable, J regular, every M_i > 0{})",
+        g.usable_cells,
+        g.cells,
+        if prsviz_core::model::RealLimits::apply_to(mech) {
+            ", within every limit"
+        } else {
+            ""
+        }
     );
     let v =
         |x: Option<f64>| x.map_or_else(|| "— (no usable cell)".to_owned(), |x| format!("{x:.6e}"));
@@ -121,6 +127,22 @@ fn table(mech: &Mechanism, region: &Region, g: &GlobalIndices) -> String {
     let _ = writeln!(s, "detj_min_m2       {}", v(g.detj_min_m2));
     let _ = writeln!(s, "rho_mean          {}", v(g.rho_mean));
     let _ = writeln!(s, "cond_mean         {}", v(g.cond_mean));
+    // A built machine's limits (docs/real-machine.md): the region they allow, over the ideal's.
+    if prsviz_core::model::RealLimits::apply_to(mech) {
+        let _ = writeln!(
+            s,
+            "real_fraction     {}",
+            g.real_fraction.map_or_else(
+                || "— (the ideal machine has no usable cell)".to_owned(),
+                |x| format!("{x:.6}")
+            )
+        );
+        let _ = writeln!(
+            s,
+            "                  (the area every limit allows; removed most by: {})",
+            g.limit_removing_most.unwrap_or("none")
+        );
+    }
     if let Some(gains) = region.crosstalk_gains {
         let x = |x: Option<f64>| {
             x.map_or_else(
@@ -207,21 +229,22 @@ impl SweepConfig {
         let valid = rows.iter().filter(|r| r.result.is_ok()).count();
         write_atomically(&self.out, |out| {
             let mut w = csv::Writer::from_writer(out);
+            let names = design::index_names(&self.mech);
             let mut header: Vec<&str> = self.vary.iter().map(|v| v.path.as_str()).collect();
-            header.extend(INDEX_NAMES);
+            header.extend(&names);
             header.push("error");
             w.write_record(&header)?;
             for row in &rows {
                 let mut record: Vec<String> = row.values.iter().map(|v| v.to_string()).collect();
                 match &row.result {
                     Ok(g) => {
-                        for name in INDEX_NAMES {
+                        for name in &names {
                             record.push(g.get(name).map_or_else(String::new, |x| x.to_string()));
                         }
                         record.push(String::new());
                     }
                     Err(e) => {
-                        record.extend(INDEX_NAMES.iter().map(|_| String::new()));
+                        record.extend(names.iter().map(|_| String::new()));
                         record.push(e.to_string());
                     }
                 }
@@ -279,8 +302,23 @@ impl OptimiseConfig {
             &super::inputs(&args.mechanism, None),
             &[("--out", &args.out), ("--log", &log)],
         )?;
+        let mech = args.mechanism.load()?;
+        // real_fraction is an index only of a mechanism with limits.
+        let limits = prsviz_core::model::RealLimits::apply_to(&mech);
+        for (what, name) in std::iter::once(("the objective", index.as_str()))
+            .chain(args.require.iter().map(|r| ("--require", r.index.as_str())))
+        {
+            if name == design::REAL_FRACTION && !limits {
+                anyhow::bail!(
+                    "{what} {name}: mechanism `{}` sets no joint, part or drive limits, so every \
+                     pose it reaches is allowed and real_fraction does not apply \
+                     (docs/real-machine.md)",
+                    mech.name
+                );
+            }
+        }
         Ok(Self {
-            mech: args.mechanism.load()?,
+            mech,
             bounds: args.vary.clone(),
             index,
             maximise,
@@ -363,7 +401,7 @@ impl OptimiseConfig {
         for (b, v) in self.bounds.iter().zip(&best.values) {
             let _ = writeln!(s, "  {} = {}", b.path, prsviz_core::human::Num(*v));
         }
-        for name in INDEX_NAMES {
+        for name in design::index_names(&self.mech) {
             let v = best.indices.get(name);
             let _ = writeln!(
                 s,

@@ -51,9 +51,10 @@ impl ExportConfig {
         // Every sample is computed before anything is written, so a bad one leaves no file.
         let good = records(&mech, &traj, samples)?;
         write_atomically(&out, |w| {
-            let mut w = csv::Writer::from_writer(w);
+            let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(w);
+            w.write_record(prsviz_core::export::header(&mech).split(','))?;
             for r in &good {
-                w.serialize(r)?;
+                r.write_to(&mut w)?;
             }
             w.flush()?;
             Ok(())

@@ -166,9 +166,14 @@ pub fn legend(
     .collect();
     // The bar gives way to the entries below it, so that they end with the map (a small map at
     // 1024×640 has room for both only so), but keeps a third of the map's height.
-    let step = 13.0;
-    let below = 8.0 + step * entries.len() as f32;
-    let height = (rect.height() - below).clamp(0.33 * rect.height(), 0.55 * rect.height());
+    // The entries close up (13 points apart, down to 10 in a smaller font) before the bar
+    // shrinks below a quarter of the map: a built machine's three more fit a small map too.
+    let n = entries.len() as f32;
+    let least_bar = 0.25 * rect.height();
+    let step = ((rect.height() - 8.0 - least_bar) / n).clamp(10.0, 13.0);
+    let entry_font = egui::FontId::proportional(if step < 12.0 { 10.0 } else { 11.0 });
+    let below = 8.0 + step * n;
+    let height = (rect.height() - below).clamp(least_bar, 0.55 * rect.height());
     let bar = colour_bar_of(painter, rect, height, |u| {
         let [r, g, b] = colormap.srgb8(colormap.min + u * (colormap.max - colormap.min));
         Color32::from_rgb(r, g, b)
@@ -199,7 +204,7 @@ pub fn legend(
             egui::pos2(bar.right() + 3.0, y + 4.5),
             egui::Align2::LEFT_CENTER,
             text,
-            font.clone(),
+            entry_font.clone(),
             ink,
         );
         y += step;

@@ -329,6 +329,62 @@ fn sweep_and_pose_report_a_built_machines_limits() {
     );
     let free = ok(&["pose", "--preset", "paper-built"]);
     assert!(free.contains("limited by nothing"), "{free}");
+    // Its [shapes]: the clearance, in the table and in the sweep's column, the pose's own.
+    assert!(
+        free.contains("clearance  3.90444 mm between link1-platform (1 mm allowed)"),
+        "{free}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&ok(&["pose", "--preset", "paper-built", "--json"])).unwrap();
+    assert_eq!(json["closest_pair"], "link1-platform");
+    assert_eq!(json["interfering"], serde_json::json!([]));
+    assert_eq!(
+        rows[0][col("clearance_m")].parse::<f64>().unwrap(),
+        json["clearance_m"].as_f64().unwrap()
+    );
+    // export goes on with the same columns, its rows the poses' (a drive's force the row's τ).
+    let exported = dir.path().join("export.csv");
+    ok(&[
+        "export",
+        "--preset",
+        "paper-built",
+        "--trajectory",
+        "paper-eq23",
+        "--samples",
+        "7",
+        "--out",
+        exported.to_str().unwrap(),
+    ]);
+    let (eheader, erows) = read_csv(&exported);
+    assert_eq!(eheader.join(","), prsviz_core::export::header(&built));
+    assert_eq!(
+        eheader.join(","),
+        format!(
+            "{},{}",
+            prsviz_core::export::EXPORT_COLUMNS,
+            prsviz_core::sweep::SWEEP_LIMIT_COLUMNS
+        )
+    );
+    let ecol = |n: &str| eheader.iter().position(|c| c == n).unwrap();
+    let home = &erows[0];
+    assert_eq!(home[ecol("clearance_m")], rows[0][col("clearance_m")]);
+    assert_eq!(home[ecol("revolute1_deg")], rows[0][col("revolute1_deg")]);
+    assert!(erows.iter().all(|r| r[ecol("limited_by")].is_empty()));
+    // The paper's export and sweep have none of these columns.
+    let paper = dir.path().join("paper.csv");
+    ok(&[
+        "export",
+        "--trajectory",
+        "paper-eq23",
+        "--samples",
+        "3",
+        "--out",
+        paper.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        read_csv(&paper).0.join(","),
+        prsviz_core::export::EXPORT_COLUMNS
+    );
     // The paper's table has no such rows.
     assert!(!ok(&["pose"]).contains("spherical angle"));
     assert!(ok(&["presets"]).contains("paper-built"));
@@ -1094,4 +1150,148 @@ fn simulate_a_load_sags_the_sliders_by_the_closed_form() {
         let sag: f64 = last[col(e)].parse().unwrap();
         assert!((sag + 0.5 / 3.0 / 2000.0).abs() < 1e-9, "{e}: {sag}");
     }
+}
+
+/// A built machine's drives saturate and its joints stop a run (docs/real-machine.md). A PD
+/// step of 5 mm at 2000 N/m on paper-built (5 N drives) asks slider 1 for about 10 N: the run
+/// and the same run on the machine without a force limit agree up to the step; at the step the
+/// unlimited run's force is the one asked for, above 5 N, and the limited run applies 5 N and
+/// marks `saturated1`; no force is ever beyond 5 N, and a drive is marked exactly where it gives
+/// its limit. The applied forces are the ones the dynamics used: the energy the drives put in
+/// after the step, ∫ τ·ḣ dt, is the change of T + V to 1e-4 of the work. A 50 mm step tilts the platform until
+/// leg 3's ball joint reaches its cone: the run stops there, naming it, its rows within range.
+#[test]
+fn simulate_saturates_the_drives_and_stops_at_a_joint_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let built = Mechanism::preset("paper-built").unwrap();
+    let mut free = built.clone();
+    free.drives = Default::default();
+    let free_path = dir.path().join("unlimited.toml");
+    std::fs::write(&free_path, free.to_toml()).unwrap();
+    let run = |mech: &[&str], step: &str, out: &Path| {
+        let mut args = vec!["simulate"];
+        args.extend_from_slice(mech);
+        args.extend_from_slice(&[
+            "--control",
+            "pd",
+            "--kp",
+            "2000",
+            "--kd",
+            "40",
+            "--step",
+            step,
+            "--duration",
+            "0.2",
+            "--samples",
+            "8001",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        prsviz(&args)
+    };
+    let limited = dir.path().join("limited.csv");
+    let unlimited = dir.path().join("unlimited.csv");
+    assert!(
+        run(&["--preset", "paper-built"], "1=5mm@0.05", &limited)
+            .status
+            .success()
+    );
+    let o = run(
+        &["--mechanism", free_path.to_str().unwrap()],
+        "1=5mm@0.05",
+        &unlimited,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = read_csv(&limited);
+    let (free_header, free_rows) = read_csv(&unlimited);
+    assert!(
+        header
+            .join(",")
+            .ends_with(",saturated1,saturated2,saturated3")
+    );
+    assert!(!free_header.iter().any(|h| h.starts_with("saturated")));
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let f = |r: &Vec<String>, name: &str| r[col(name)].parse::<f64>().unwrap();
+    let step = rows.iter().position(|r| f(r, "t") >= 0.05 - 1e-12).unwrap();
+    for k in 0..step {
+        assert_eq!(rows[k][..33], free_rows[k][..33], "row {k}");
+    }
+    let asked = free_rows[step][col("tau1")].parse::<f64>().unwrap();
+    assert!(asked > 9.0, "the step asks for {asked} N");
+    assert_eq!(f(&rows[step], "tau1"), 5.0);
+    assert_eq!(rows[step][col("saturated1")], "true");
+    let mut saturated = 0;
+    for r in &rows {
+        for leg in 1..=3 {
+            let tau = f(r, &format!("tau{leg}"));
+            assert!(tau.abs() <= 5.0, "t = {}: {tau}", r[0]);
+            let marked = r[col(&format!("saturated{leg}"))] == "true";
+            assert_eq!(marked, tau.abs() == 5.0, "t = {}", r[0]);
+            saturated += usize::from(marked);
+        }
+    }
+    assert!(saturated >= 1);
+    // The energy balance with the forces applied: Simpson's rule over each pair of sample
+    // intervals after the step (25 µs apart: the PD transient's time constant, m/k_d ≈ 0.6 ms,
+    // is 24 samples; the force jumps at the step itself, where ḣ = 0, and its slope where the
+    // drive leaves saturation, which leaves 4e-5 of the work at this spacing and 4e-7 without a
+    // limit).
+    let power = |r: &Vec<String>| {
+        (1..=3)
+            .map(|i| f(r, &format!("tau{i}")) * f(r, &format!("hd{i}")))
+            .sum::<f64>()
+    };
+    let (mut work, mut scale) = (0.0, 0.0);
+    let mut k = step;
+    while k + 2 < rows.len() {
+        let dt = f(&rows[k + 1], "t") - f(&rows[k], "t");
+        let (a, b, c) = (power(&rows[k]), power(&rows[k + 1]), power(&rows[k + 2]));
+        work += dt / 3.0 * (a + 4.0 * b + c);
+        scale += dt / 3.0 * (a.abs() + 4.0 * b.abs() + c.abs());
+        k += 2;
+    }
+    let de = f(&rows[k], "energy_j") - f(&rows[step], "energy_j");
+    // Had the dynamics applied the force asked for, the excess over 5 N while saturated (0.6
+    // ms; about 2.5 N · 0.06 m/s · 0.6 ms = 1e-4 J, 6 % of the work) would be missing here.
+    assert!(
+        (de - work).abs() <= 1e-4 * scale,
+        "ΔE {de} vs work {work} of {scale}"
+    );
+    // A step that tilts the platform past a ball joint's cone stops the run there.
+    let far = dir.path().join("far.csv");
+    let o = prsviz(&[
+        "simulate",
+        "--preset",
+        "paper-built",
+        "--control",
+        "pd",
+        "--kp",
+        "200",
+        "--kd",
+        "4",
+        "--step",
+        "1=50mm@0.05",
+        "--duration",
+        "1",
+        "--samples",
+        "101",
+        "--out",
+        far.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(
+            "the mechanism reaches a limit of the machine: leg 3's spherical joint at its 30° cone"
+        ),
+        "{err}"
+    );
+    let (_, far_rows) = read_csv(&far);
+    let real = prsviz_core::model::RealLimits::of(&built).unwrap();
+    let last = far_rows.last().unwrap();
+    let q = |n: &str| last[col(n)].parse::<f64>().unwrap();
+    let k = prsviz_core::model::Kinematics::at(&built, Pose::new(q("alpha"), q("beta"), q("z")))
+        .unwrap();
+    assert!(!real.at(&built, &k, None).joint_broken());
+    assert!(far_rows.len() < 101);
 }

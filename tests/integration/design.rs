@@ -73,6 +73,10 @@ fn brute_force(mech: &Mechanism, region: &Region) -> GlobalIndices {
             .collect()
     };
     let zs = weights(zs);
+    // A built machine's limits: the ideal machine's usable area, and what each kind of limit
+    // removes from it (the binding limit of each cell, with the static forces of the analysis).
+    let real = prsviz_core::model::RealLimits::of(mech);
+    let (mut ideal, mut removed) = (0.0, [0.0; 4]);
     for (a, wa) in weights(region.alpha.values()) {
         for (b, wb) in weights(region.beta.values()) {
             for &(z, wz) in &zs {
@@ -87,6 +91,18 @@ fn brute_force(mech: &Mechanism, region: &Region) -> GlobalIndices {
                     || c.dominance_kg.iter().any(|m| *m <= 0.0)
                 {
                     continue;
+                }
+                ideal += w;
+                if let Some(real) = &real {
+                    let l = real.at(mech, &s.kinematics, Some(&s.joint_gravity));
+                    if let Some(b) = l.binding() {
+                        let kind = ["spherical", "revolute", "interference", "force"]
+                            .iter()
+                            .position(|k| b.name().starts_with(k))
+                            .unwrap();
+                        removed[kind] += w;
+                        continue;
+                    }
                 }
                 n += 1;
                 weight += w;
@@ -133,6 +149,12 @@ fn brute_force(mech: &Mechanism, region: &Region) -> GlobalIndices {
         cond_mean: some(cond / weight),
         crosstalk_mean_m: crosstalk(xt / weight),
         crosstalk_max_m: crosstalk(xt_max),
+        real_fraction: (real.is_some() && ideal > 0.0).then(|| weight / ideal),
+        limit_removing_most: real.and_then(|_| {
+            let most = removed.iter().copied().fold(0.0, f64::max);
+            let k = removed.iter().position(|x| *x == most)?;
+            (most > 0.0).then_some(design::LIMIT_KINDS[k])
+        }),
         cells,
         usable_cells: n,
     }
@@ -144,7 +166,8 @@ fn assert_close(a: &GlobalIndices, b: &GlobalIndices) {
         (b.cells, b.usable_cells),
         "{a:?} vs {b:?}"
     );
-    for name in design::INDEX_NAMES {
+    assert_eq!(a.limit_removing_most, b.limit_removing_most);
+    for name in design::INDEX_NAMES.iter().chain(&[design::REAL_FRACTION]) {
         let (x, y) = (a.get(name), b.get(name));
         match (x, y) {
             (Some(x), Some(y)) => assert!(
@@ -158,7 +181,9 @@ fn assert_close(a: &GlobalIndices, b: &GlobalIndices) {
 }
 
 /// Over regions that reach the edge of the workspace (so that some cells fail), vertical and
-/// inclined, with a z axis, the kernel's indices equal the brute-force ones.
+/// inclined, with a z axis, the kernel's indices equal the brute-force ones; for paper-built
+/// (its joints, parts and drives) over the region its limits allow, with the same real
+/// fraction and the same limit removing most (its ball joints).
 #[test]
 fn indices_equal_the_per_pose_analysis() {
     let wide = Axis {
@@ -166,7 +191,12 @@ fn indices_equal_the_per_pose_analysis() {
         stop: 30f64.to_radians(),
         count: 15,
     };
-    for preset in ["paper", "paper-swapped-inertia", "paper-rails-75deg"] {
+    for preset in [
+        "paper",
+        "paper-swapped-inertia",
+        "paper-rails-75deg",
+        "paper-built",
+    ] {
         let mech = Mechanism::preset(preset).unwrap();
         let z0 = mech.geometry.home_z_m;
         for region in [
@@ -198,6 +228,13 @@ fn indices_equal_the_per_pose_analysis() {
             let slow = brute_force(&mech, &region);
             assert_close(&fast, &slow);
             assert!(fast.rho_mean.unwrap() >= 1.0);
+            if preset == "paper-built" && region.alpha.count == 15 {
+                let f = fast.real_fraction.unwrap();
+                assert!(f > 0.3 && f < 0.9, "{f}");
+                assert_eq!(fast.limit_removing_most, Some("spherical"));
+            } else if preset != "paper-built" {
+                assert_eq!(fast.real_fraction, None);
+            }
         }
     }
 }
@@ -710,4 +747,102 @@ fn design_evaluate_and_optimise_judge_the_crosstalk() {
         );
     }
     assert!(best.platform.mass_kg >= 0.05 && best.platform.mass_kg <= 0.2);
+}
+
+/// A built machine's design study (docs/real-machine.md): `design evaluate` reports
+/// `real_fraction` and the limit that removes most, `design sweep` has a `real_fraction`
+/// column, and the optimiser meets a required minimum of it: the design it writes, evaluated on
+/// its own, has that much of the region its limits allow. A mechanism without limits has none
+/// of these, and a requirement on `real_fraction` of it is refused naming the index.
+#[test]
+fn the_design_study_judges_a_built_machine_over_its_real_workspace() {
+    let dir = tempfile::tempdir().unwrap();
+    let region = ["--alpha=-30deg:30deg:13", "--beta=-30deg:30deg:13"];
+    let json: serde_json::Value = serde_json::from_str(&ok(&[
+        "design",
+        "evaluate",
+        "--preset",
+        "paper-built",
+        region[0],
+        region[1],
+        "--json",
+    ]))
+    .unwrap();
+    let f = json["real_fraction"].as_f64().unwrap();
+    assert!(f > 0.5 && f < 0.95, "{f}");
+    assert_eq!(json["limit_removing_most"], "spherical");
+    let paper = ok(&["design", "evaluate", region[0], region[1], "--json"]);
+    assert!(!paper.contains("real_fraction"), "{paper}");
+    // The sweep's column.
+    let sweep = dir.path().join("designs.csv");
+    ok(&[
+        "design",
+        "sweep",
+        "--preset",
+        "paper-built",
+        "--vary",
+        "geometry.platform_radius_m=0.03:0.04:3",
+        region[0],
+        region[1],
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&sweep).unwrap();
+    assert!(
+        text.lines()
+            .next()
+            .unwrap()
+            .ends_with(",real_fraction,error"),
+        "{text}"
+    );
+    // The optimiser, required to keep 90 % of the ideal region (paper-built's r = 35.4 mm keeps
+    // 75 %; a smaller platform keeps more: 98 % at 30 mm).
+    let out = dir.path().join("best.toml");
+    ok(&[
+        "design",
+        "optimise",
+        "--preset",
+        "paper-built",
+        "--vary",
+        "geometry.platform_radius_m=0.026:0.04",
+        "--minimise",
+        "ici_mean",
+        "--require",
+        "real_fraction>=0.9",
+        "--samples",
+        "12",
+        "--starts",
+        "1",
+        region[0],
+        region[1],
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let best: serde_json::Value = serde_json::from_str(&ok(&[
+        "design",
+        "evaluate",
+        "--mechanism",
+        out.to_str().unwrap(),
+        region[0],
+        region[1],
+        "--json",
+    ]))
+    .unwrap();
+    assert!(best["real_fraction"].as_f64().unwrap() >= 0.9, "{best}");
+    let e = fails(&[
+        "design",
+        "optimise",
+        "--vary",
+        "platform.mass_kg=0.05:0.1",
+        "--minimise",
+        "ici_mean",
+        "--require",
+        "real_fraction>=0.9",
+        "--out",
+        dir.path().join("x.toml").to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("real_fraction") && e.contains("sets no joint, part or drive limits"),
+        "{e}"
+    );
 }

@@ -898,6 +898,58 @@ fn the_excitation_conditions_the_regressor_and_passes_check() {
     );
 }
 
+/// `excite` keeps within a built machine's drives (docs/real-machine.md): over 0.5 s, an
+/// excitation of the ideal machine (the same search, paper-built without its drive limits)
+/// needs more than paper-built's 5 m/s² of slider acceleration, which `check` refuses; the
+/// search with the limits finds one `check` passes, with every slider's acceleration, speed
+/// and force within 98 % of its limit by the inverse dynamics at 2001 samples.
+#[test]
+fn the_excitation_keeps_within_the_drives() {
+    use prsviz_core::measured::excite::{ExciteSettings, excite};
+    use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
+    let built = Mechanism::preset("paper-built").unwrap();
+    let mut ideal = built.clone();
+    ideal.drives = Default::default();
+    let settings = ExciteSettings {
+        duration_secs: 0.5,
+        samples: 100,
+        starts: 30,
+        polishes: 1,
+        iterations: 200,
+        ..Default::default()
+    };
+    let free = excite(&ideal, &settings).unwrap();
+    let free_traj = TrajectoryFile::from_toml_str(&free.to_toml("ideal"), "free").unwrap();
+    let e = prsviz_core::trajectory::check::validate(&built, &free_traj, 0).unwrap_err();
+    assert!(e.to_string().contains("beyond its 5 m/s²"), "{e}");
+    let found = excite(&built, &settings).unwrap();
+    let traj = TrajectoryFile::from_toml_str(&found.to_toml("paper-built"), "excite").unwrap();
+    prsviz_core::trajectory::check::validate(&built, &traj, 0).unwrap();
+    let d = &built.drives;
+    for k in 0..=2000 {
+        let s = traj.sample(0.5 * k as f64 / 2000.0);
+        let dynamics =
+            prsviz_core::model::inverse_dynamics(&built, s.pose, &s.q_dot, &s.q_ddot, None)
+                .unwrap();
+        for (values, limit) in [
+            (dynamics.forces_n, d.force_max_n.unwrap()),
+            (
+                dynamics.motion.slider_velocities_mps(),
+                d.speed_max_mps.unwrap(),
+            ),
+            (
+                dynamics.motion.slider_accelerations_mps2(),
+                d.acceleration_max_mps2.unwrap(),
+            ),
+        ] {
+            assert!(
+                values.amax() <= 0.98 * limit * (1.0 + 1e-3),
+                "{values} of {limit}"
+            );
+        }
+    }
+}
+
 /// `excite`'s settings are checked before the search, and a refused one writes nothing.
 #[test]
 fn excite_refuses_bad_settings() {

@@ -552,7 +552,8 @@ pub fn header(mech: &Mechanism) -> String {
 pub const SWEEP_LIMIT_COLUMNS: &str = "spherical1_deg,spherical2_deg,spherical3_deg,\
 revolute1_deg,revolute2_deg,revolute3_deg,clearance_m,limited_by";
 
-/// A sweep row's limits: each joint's angle (empty where a leg cannot reach), the smallest
+/// A sweep row's limits (and an `export` row's: the same columns after its own): each joint's
+/// angle (empty where a leg cannot reach), the smallest
 /// clearance between parts (empty where the file has no `[shapes]`) and the binding limit
 /// (empty where the pose is free). A joint beyond its range or parts that meet make the row
 /// unreachable (its coupling fields empty, as any pose the machine cannot take); a drive beyond
@@ -585,6 +586,23 @@ impl SweepLimits {
         limited_by: "",
         blocked: false,
     };
+
+    /// The columns of a pose's limits (`l`, [`RealLimits::at`]'s).
+    pub fn of(l: &crate::model::PoseLimits) -> Self {
+        let [s1, s2, s3] = l.angles.spherical_deg;
+        let [r1, r2, r3] = l.angles.revolute_deg;
+        Self {
+            spherical1_deg: Some(s1),
+            spherical2_deg: Some(s2),
+            spherical3_deg: Some(s3),
+            revolute1_deg: Some(r1),
+            revolute2_deg: Some(r2),
+            revolute3_deg: Some(r3),
+            clearance_m: l.clearance.map(|c| c.distance_m),
+            limited_by: l.limited_by(),
+            blocked: l.blocked(),
+        }
+    }
 
     /// Its numbers in the columns' order ([`SWEEP_LIMIT_FLOAT_COLUMNS`]): the angles,
     /// spherical then revolute, and the clearance.
@@ -631,20 +649,7 @@ impl SweepRecord {
             else {
                 return SweepLimits::NONE;
             };
-            let l = real.at_pose(mech, &k);
-            let [s1, s2, s3] = l.angles.spherical_deg;
-            let [r1, r2, r3] = l.angles.revolute_deg;
-            SweepLimits {
-                spherical1_deg: Some(s1),
-                spherical2_deg: Some(s2),
-                spherical3_deg: Some(s3),
-                revolute1_deg: Some(r1),
-                revolute2_deg: Some(r2),
-                revolute3_deg: Some(r3),
-                clearance_m: l.clearance.map(|c| c.distance_m),
-                limited_by: l.limited_by(),
-                blocked: l.blocked(),
-            }
+            SweepLimits::of(&real.at_pose(mech, &k))
         });
         reachable &= !limits.is_some_and(|l| l.blocked);
         let c = Some(r).filter(|r| reachable && r.regular);

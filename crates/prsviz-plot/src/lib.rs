@@ -332,10 +332,28 @@ pub fn trajectory_rows(
     traj: &TrajectoryFile,
     samples: usize,
 ) -> Result<Vec<ExportRecord>> {
+    let real = prsviz_core::model::RealLimits::of(mech);
     traj.sample_times(samples)
         .par_iter()
-        .map(|&t| ExportRecord::at(mech, traj, t))
+        .map(|&t| ExportRecord::with_limits(mech, traj, t, real.as_ref()))
         .collect()
+}
+
+/// What writes a trajectory's rows as the CSV `prsviz export` writes (its header, and with
+/// limits their columns after it).
+fn export_csv(mech: &Mechanism, rows: Vec<ExportRecord>) -> Writer<'static> {
+    let header = prsviz_core::export::header(mech);
+    Box::new(move |out: &mut dyn std::io::Write| {
+        let mut w = csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(out);
+        w.write_record(header.split(','))?;
+        for r in &rows {
+            r.write_to(&mut w)?;
+        }
+        w.flush()?;
+        Ok(())
+    })
 }
 
 /// The sweep rows of a plot, α outer, then β, then z: with vertical rails the (α, β) cells are
@@ -471,7 +489,7 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
         let rows = trajectory_rows(mech, traj, spec.samples)
             .with_context(|| format!("trajectory `{}` leaves the workspace", traj.name()))?;
         let figure = draw::trajectory_figure(spec, traj, &rows);
-        (figure, csv_of(rows))
+        (figure, export_csv(mech, rows))
     } else {
         let rows = sweep_rows(mech, &spec.alpha, &spec.beta, &spec.z);
         let figure = draw::sweep_figure(spec, &rows)?;

@@ -158,6 +158,9 @@ pub fn compose_analysed(
                 )
             })
     });
+    let marks = limit_marks(mech, kin, &|world| {
+        project(&scene, &style.camera, size, world)
+    });
     let info = OverlayInfo {
         time_secs,
         alpha_rad: pose.alpha_rad,
@@ -168,8 +171,78 @@ pub fn compose_analysed(
         leg_labels,
         show_text: style.text,
         ghost: ghost_drawn,
+        marks,
     };
     (scene, info)
+}
+
+/// How near its limit a joint is marked (degrees).
+pub const NEAR_LIMIT_DEG: f64 = 3.0;
+
+/// A built machine's marks at the pose `kin` is of (docs/real-machine.md): each joint within
+/// [`NEAR_LIMIT_DEG`] of its limit or beyond it, at the joint, with its angle; and with
+/// `[shapes]` the two parts that come closest, a line between their closest points with the
+/// clearance. None for a mechanism without limits.
+pub fn limit_marks(
+    mech: &Mechanism,
+    kin: &Kinematics,
+    project: &dyn Fn(glam::Vec3) -> Option<(f32, f32)>,
+) -> Vec<crate::overlay::Mark> {
+    use crate::overlay::Mark;
+    let Some(real) = prsviz_core::model::RealLimits::of(mech) else {
+        return Vec::new();
+    };
+    let v = |p: &nalgebra::Vector3<f64>| glam::Vec3::new(p.x as f32, p.y as f32, p.z as f32);
+    let l = real.at(mech, kin, None);
+    let j = &mech.joints;
+    let mut marks = Vec::new();
+    for i in 0..3 {
+        let leg = &kin.legs[i];
+        let spherical = l.angles.spherical_deg[i];
+        if let Some(cone) = j.spherical_max_deg
+            && spherical >= cone - NEAR_LIMIT_DEG
+            && let Some(at) = project(v(&leg.platform_point_m))
+        {
+            marks.push(Mark {
+                at,
+                to: None,
+                text: format!("{spherical:.1}°"),
+                broken: spherical > cone,
+            });
+        }
+        let revolute = l.angles.revolute_deg[i];
+        let ends = [j.revolute_min_deg, j.revolute_max_deg];
+        let beyond =
+            ends[0].is_some_and(|lo| revolute < lo) || ends[1].is_some_and(|hi| revolute > hi);
+        let near = ends
+            .iter()
+            .flatten()
+            .any(|end| (revolute - end).abs() <= NEAR_LIMIT_DEG);
+        if (near || beyond)
+            && let Some(at) = project(v(&leg.slider_m))
+        {
+            marks.push(Mark {
+                at,
+                to: None,
+                text: format!("{revolute:.1}°"),
+                broken: beyond,
+            });
+        }
+    }
+    if let (Some(shapes), Some(c)) = (real.shapes(), l.clearance) {
+        let solids = prsviz_core::model::interference::Solids::at(mech, shapes, kin);
+        if let Some((p, q)) = solids.witness(c.pair)
+            && let (Some(at), Some(to)) = (project(v(&p)), project(v(&q)))
+        {
+            marks.push(Mark {
+                at,
+                to: Some(to),
+                text: format!("{:.2} mm", 1e3 * c.distance_m),
+                broken: c.distance_m < shapes.clearance_m,
+            });
+        }
+    }
+    marks
 }
 
 /// Renders one pose, on the headless device or the window's.
@@ -416,5 +489,37 @@ impl GifWriter {
             enc.encode_frames(self.frames)?;
             Ok(())
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The marks of paper-built (projected by x, y alone): at home only the clearance, between
+    /// link 1 and the platform's rim; at the stop α = 33.2° the ball joints of legs 2 and 3 at
+    /// their 30° cone, near (not beyond); past the cone, beyond; the paper, without limits,
+    /// none.
+    #[test]
+    fn marks_show_the_joints_near_their_limits_and_the_closest_parts() {
+        let built = Mechanism::preset("paper-built").unwrap();
+        let flat = |p: glam::Vec3| Some((p.x, p.y));
+        let at = |a_deg: f64| {
+            let pose = Pose::new(a_deg.to_radians(), 0.0, built.geometry.home_z_m);
+            limit_marks(&built, &Kinematics::at(&built, pose).unwrap(), &flat)
+        };
+        let home = at(0.0);
+        assert_eq!(home.len(), 1, "{home:?}");
+        assert!(home[0].to.is_some() && home[0].text == "3.90 mm" && !home[0].broken);
+        let stop = at(33.2);
+        let rings: Vec<_> = stop.iter().filter(|m| m.to.is_none()).collect();
+        assert_eq!(rings.len(), 2, "{stop:?}");
+        assert!(rings.iter().all(|m| m.text.starts_with("30.0") || m.text.starts_with("29.9")));
+        assert!(rings.iter().all(|m| !m.broken));
+        let past = at(36.0);
+        assert!(past.iter().filter(|m| m.to.is_none()).all(|m| m.broken), "{past:?}");
+        let paper = Mechanism::paper();
+        let k = Kinematics::at(&paper, Pose::new(0.6, 0.0, paper.geometry.home_z_m)).unwrap();
+        assert!(limit_marks(&paper, &k, &flat).is_empty());
     }
 }

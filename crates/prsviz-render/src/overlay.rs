@@ -107,6 +107,19 @@ pub struct OverlayInfo {
     pub show_text: bool,
     /// The name of the design drawn as a ghost, if one is (captioned under the colour bar).
     pub ghost: Option<String>,
+    /// A built machine's marks (docs/real-machine.md): each joint at or near its limit, and the
+    /// two parts that come closest; the window's 3D view draws them.
+    pub marks: Vec<Mark>,
+}
+
+/// A mark on the 3D view: at a projected point (pixels), with a line to a second point where it
+/// joins two (the closest points of two parts), its text, and whether the limit is broken.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mark {
+    pub at: (f32, f32),
+    pub to: Option<(f32, f32)>,
+    pub text: String,
+    pub broken: bool,
 }
 
 use crate::palette::{GHOST, INK, MUTED, WARNING};

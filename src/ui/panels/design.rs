@@ -13,7 +13,7 @@ use crate::ui::context::{Action, Panel, PanelContext};
 use crate::ui::format::unsigned_zero;
 use crate::ui::session::Session;
 pub use prsviz_core::design::home_travel;
-use prsviz_core::design::{self, DesignField, GlobalIndices, INDEX_NAMES, Region, Xyz};
+use prsviz_core::design::{self, DesignField, GlobalIndices, Region, Xyz};
 use prsviz_core::model::Mechanism;
 
 /// One editable number of the design.
@@ -261,8 +261,15 @@ impl DesignPanel {
         // The crosstalk indices are left out: at ten to twenty times the cost of the rest
         // they would hold up every edit of B (the command line's `design evaluate
         // --crosstalk` has them).
+        // With a built machine's limits on either side, its real fraction too.
+        let mut names = design::index_names(session.mechanism());
+        for name in design::index_names(a_mech) {
+            if !names.contains(&name) {
+                names.push(name);
+            }
+        }
         Some(
-            INDEX_NAMES
+            names
                 .iter()
                 .filter(|name| !design::is_crosstalk_index(name))
                 .map(|&name| {

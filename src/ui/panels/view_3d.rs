@@ -179,6 +179,7 @@ impl View3d {
         steer(ui, &response, &mut camera, &shown.scene);
         let painter = ui.painter_at(response.rect);
         leg_numbers(&painter, response.rect, px, &shown.info);
+        limit_marks(&painter, response.rect, px, &shown.info);
         axis_triad(&painter, response.rect, &camera);
         colour_bar(&painter, response.rect, colormap, &shown.info);
         self.overlay_top = Some(warnings(&painter, response.rect, &session.view().warnings));
@@ -409,6 +410,88 @@ fn leg_numbers(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: 
             font,
             Color32::from_gray(30),
         );
+    }
+}
+
+/// Text with a white halo (readable over the scene's light floor and dark parts alike), its
+/// top left at `p`.
+fn halo_text(
+    painter: &egui::Painter,
+    p: egui::Pos2,
+    text: &str,
+    font: &egui::FontId,
+    colour: Color32,
+) {
+    for d in [
+        egui::vec2(1.0, 1.0),
+        egui::vec2(-1.0, -1.0),
+        egui::vec2(1.0, -1.0),
+        egui::vec2(-1.0, 1.0),
+    ] {
+        painter.text(
+            p + d,
+            egui::Align2::LEFT_TOP,
+            text,
+            font.clone(),
+            Color32::WHITE,
+        );
+    }
+    painter.text(p, egui::Align2::LEFT_TOP, text, font.clone(), colour);
+}
+
+/// A built machine's marks (docs/real-machine.md), where the renderer projected them: a ring
+/// on each joint at or near its limit with its angle, and a line between the two parts that
+/// come closest with the clearance; amber near a limit, the warning colour beyond it. Each
+/// label takes the first of four places beside its mark that no earlier label covers.
+fn limit_marks(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: &OverlayInfo) {
+    let to_view = |(x, y): (f32, f32)| {
+        rect.min
+            + egui::vec2(
+                x / px.0 as f32 * rect.width(),
+                y / px.1 as f32 * rect.height(),
+            )
+    };
+    let amber = Color32::from_rgb(0xd0, 0x7a, 0x00);
+    let font = egui::FontId::proportional(14.0);
+    let mut taken: Vec<egui::Rect> = Vec::new();
+    for m in &info.marks {
+        let colour = if m.broken { super::WARNING } else { amber };
+        let at = to_view(m.at);
+        let anchor = match m.to {
+            Some(to) => {
+                let to = to_view(to);
+                painter.line_segment([at, to], egui::Stroke::new(2.0, colour));
+                for p in [at, to] {
+                    painter.circle_filled(p, 3.0, colour);
+                }
+                taken.push(egui::Rect::from_two_pos(at, to).expand(4.0));
+                egui::pos2(0.5 * (at.x + to.x), 0.5 * (at.y + to.y))
+            }
+            None => {
+                painter.circle_stroke(at, 9.0, egui::Stroke::new(2.0, colour));
+                taken.push(egui::Rect::from_center_size(at, egui::vec2(22.0, 22.0)));
+                at
+            }
+        };
+        let size = painter
+            .layout_no_wrap(m.text.clone(), font.clone(), colour)
+            .size();
+        let places = [
+            anchor + egui::vec2(12.0, -size.y - 6.0),
+            anchor + egui::vec2(12.0, 6.0),
+            anchor + egui::vec2(-12.0 - size.x, -size.y - 6.0),
+            anchor + egui::vec2(-12.0 - size.x, 6.0),
+        ];
+        let place = places
+            .iter()
+            .copied()
+            .find(|p| {
+                let r = egui::Rect::from_min_size(*p, size);
+                !taken.iter().any(|t| t.intersects(r))
+            })
+            .unwrap_or(places[0]);
+        taken.push(egui::Rect::from_min_size(place, size));
+        halo_text(painter, place, &m.text, &font, colour);
     }
 }
 

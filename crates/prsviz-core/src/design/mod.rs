@@ -72,7 +72,8 @@ impl Region {
 
 /// A design's global coupling indices over a region. Over the *usable* cells (every leg
 /// reaches, rail ends included; J is regular: not near-singular and on home's side of the
-/// singularity; every M_i > 0); `None` where no cell is usable.
+/// singularity; every M_i > 0; with a built machine's limits, no limit broken); `None` where
+/// no cell is usable.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct GlobalIndices {
     /// The mean over cells of max_i ICI_i.
@@ -100,8 +101,35 @@ pub struct GlobalIndices {
     pub crosstalk_mean_m: Option<f64>,
     /// The max over cells of the same.
     pub crosstalk_max_m: Option<f64>,
+    /// With a built machine's limits (docs/real-machine.md): the area of the region every limit
+    /// allows over the area the ideal machine could use there (its usable cells, weighted as
+    /// the means are); the other indices are over the first. `None` without limits (the key is
+    /// absent) or where the ideal machine has no usable cell.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub real_fraction: Option<f64>,
+    /// With limits: the kind of limit that removes the most of that area (`spherical`,
+    /// `revolute`, `interference`, `force`), absent where none removes any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub limit_removing_most: Option<&'static str>,
     pub cells: usize,
     pub usable_cells: usize,
+}
+
+/// The kinds of limit, as [`GlobalIndices::limit_removing_most`] names them.
+pub const LIMIT_KINDS: [&str; 4] = ["spherical", "revolute", "interference", "force"];
+
+/// The index a mechanism with a built machine's limits adds to [`INDEX_NAMES`].
+pub const REAL_FRACTION: &str = "real_fraction";
+
+/// The indices of `mech`'s designs, in the order of the CSV columns and JSON keys:
+/// [`INDEX_NAMES`], and [`REAL_FRACTION`] where its file sets limits (so a design study of a
+/// mechanism without them is as it was).
+pub fn index_names(mech: &Mechanism) -> Vec<&'static str> {
+    let mut names = INDEX_NAMES.to_vec();
+    if crate::model::RealLimits::apply_to(mech) {
+        names.push(REAL_FRACTION);
+    }
+    names
 }
 
 /// The index names, in the order of the CSV columns and JSON keys.
@@ -135,6 +163,7 @@ pub fn index_label(name: &str) -> Option<&'static str> {
         "cond_mean" => "mean cond(M_g)",
         "crosstalk_mean_m" => "mean crosstalk (m)",
         "crosstalk_max_m" => "largest crosstalk (m)",
+        "real_fraction" => "real fraction",
         _ => return None,
     })
 }
@@ -152,6 +181,7 @@ impl GlobalIndices {
             "cond_mean" => self.cond_mean,
             "crosstalk_mean_m" => self.crosstalk_mean_m,
             "crosstalk_max_m" => self.crosstalk_max_m,
+            "real_fraction" => self.real_fraction,
             _ => None,
         }
     }
@@ -254,6 +284,10 @@ struct Sums {
     crosstalk: f64,
     crosstalk_max: f64,
     crosstalk_failed: bool,
+    /// The weight of the cells the ideal machine could use (usable without the limits), and of
+    /// those each kind of limit removes ([`LIMIT_KINDS`]' order).
+    ideal_weight: f64,
+    removed: [f64; 4],
 }
 
 /// A cell's crosstalk, as [`Sums::add`] takes it: not asked for, the largest off-diagonal X
@@ -279,6 +313,8 @@ impl Sums {
         crosstalk: 0.0,
         crosstalk_max: f64::NEG_INFINITY,
         crosstalk_failed: false,
+        ideal_weight: 0.0,
+        removed: [0.0; 4],
     };
 
     /// Adds a cell at height `z_m` with weight `w`; `crosstalk(z_m)` gives its crosstalk
@@ -286,6 +322,7 @@ impl Sums {
     fn add(
         &mut self,
         mech: &Mechanism,
+        real: Option<&crate::model::RealLimits>,
         cell: &TiltCell,
         z_m: f64,
         w: f64,
@@ -294,6 +331,26 @@ impl Sums {
         self.cells += 1;
         if !usable(mech, cell, z_m) {
             return;
+        }
+        self.ideal_weight += w;
+        // A built machine's limits take the cell out of the region where one binds (the
+        // cell is usable by the ideal machine, so every limit it breaks is what removes it).
+        if let Some(real) = real {
+            let pose = Pose::new(cell.alpha_rad, cell.beta_rad, z_m);
+            if let Ok(k) = crate::model::Kinematics::at(mech, pose)
+                && let Some(limit) = real.at_pose(mech, &k).binding()
+            {
+                let kind = match limit {
+                    crate::model::Limit::Joint(crate::model::JointViolation::Spherical {
+                        ..
+                    }) => 0,
+                    crate::model::Limit::Joint(_) => 1,
+                    crate::model::Limit::Interference { .. } => 2,
+                    crate::model::Limit::Force { .. } => 3,
+                };
+                self.removed[kind] += w;
+                return;
+            }
         }
         let r = &cell.result;
         let Some((rho, cond)) = inertia_ratios_and_condition(&r.joint_mass_kg) else {
@@ -334,10 +391,12 @@ impl Sums {
             crosstalk: a.crosstalk + b.crosstalk,
             crosstalk_max: a.crosstalk_max.max(b.crosstalk_max),
             crosstalk_failed: a.crosstalk_failed || b.crosstalk_failed,
+            ideal_weight: a.ideal_weight + b.ideal_weight,
+            removed: std::array::from_fn(|k| a.removed[k] + b.removed[k]),
         }
     }
 
-    fn indices(&self, crosstalk_asked: bool) -> GlobalIndices {
+    fn indices(&self, crosstalk_asked: bool, limits: bool) -> GlobalIndices {
         let n = self.weight;
         let some = |x: f64| (self.usable > 0).then_some(x);
         let crosstalk = |x: f64| (crosstalk_asked && !self.crosstalk_failed).then_some(x);
@@ -355,6 +414,18 @@ impl Sums {
             cond_mean: some(self.cond / n),
             crosstalk_mean_m: some(self.crosstalk / n).and_then(crosstalk),
             crosstalk_max_m: some(self.crosstalk_max).and_then(crosstalk),
+            real_fraction: (limits && self.ideal_weight > 0.0)
+                .then(|| self.weight / self.ideal_weight),
+            limit_removing_most: limits
+                .then(|| {
+                    let (k, most) = self
+                        .removed
+                        .iter()
+                        .enumerate()
+                        .fold((0, 0.0), |b, (k, &x)| if x > b.1 { (k, x) } else { b });
+                    (most > 0.0).then_some(LIMIT_KINDS[k])
+                })
+                .flatten(),
             cells: self.cells,
             usable_cells: self.usable,
         }
@@ -365,6 +436,10 @@ impl Sums {
 /// for every z; with inclined rails once per z. Rows are analysed and summed in parallel.
 pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
     let options = AnalysisOptions::default();
+    // A built machine's limits, made once (docs/real-machine.md): the indices are over the
+    // region they allow.
+    let real = crate::model::RealLimits::of(mech);
+    let real = real.as_ref();
     let z_axis = region.z_axis(mech);
     let zs: Vec<(f64, f64)> = z_axis
         .values()
@@ -401,7 +476,7 @@ pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
                         }),
                     };
                     for &(z, wz) in zs {
-                        s.add(mech, cell, z, wab * wz, &mut crosstalk);
+                        s.add(mech, real, cell, z, wab * wz, &mut crosstalk);
                     }
                 }
                 s
@@ -417,7 +492,7 @@ pub fn evaluate(mech: &Mechanism, region: &Region) -> GlobalIndices {
             .map(|&(z, w)| sum_at(z, &[(z, w)]))
             .fold(Sums::EMPTY, Sums::merge)
     };
-    sums.indices(region.crosstalk_gains.is_some())
+    sums.indices(region.crosstalk_gains.is_some(), real.is_some())
 }
 
 /// The largest off-diagonal linearised X at a usable pose, or a loop that does not settle.

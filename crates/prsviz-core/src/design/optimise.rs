@@ -43,12 +43,13 @@ impl Requirement {
 
 /// An index name, or an error listing the known ones.
 pub fn index_name(name: &str) -> Result<String, String> {
-    if INDEX_NAMES.contains(&name) {
+    if INDEX_NAMES.contains(&name) || name == super::REAL_FRACTION {
         Ok(name.to_owned())
     } else {
         Err(format!(
-            "unknown index `{name}`; known: {}",
-            INDEX_NAMES.join(", ")
+            "unknown index `{name}`; known: {}, and with a built machine's limits {}",
+            INDEX_NAMES.join(", "),
+            super::REAL_FRACTION
         ))
     }
 }

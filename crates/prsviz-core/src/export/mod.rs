@@ -43,6 +43,22 @@ pub struct ExportRecord {
     pub m3: f64,
     #[serde(rename = "detJ")]
     pub det_j: f64,
+    /// With a built machine's limits (docs/real-machine.md): the joints' angles, the smallest
+    /// clearance and what binds, the sweep's limits' columns after these
+    /// ([`crate::sweep::SWEEP_LIMIT_COLUMNS`]; a drive's force here is the motion's τ, as
+    /// `check` takes it); `None` without limits, and in a simulation's rows.
+    #[serde(skip)]
+    pub limits: Option<crate::sweep::SweepLimits>,
+}
+
+/// The export CSV's header line of `mech` (without its line end): [`EXPORT_COLUMNS`], and with a
+/// built machine's limits [`crate::sweep::SWEEP_LIMIT_COLUMNS`] after them.
+pub fn header(mech: &Mechanism) -> String {
+    if crate::model::RealLimits::apply_to(mech) {
+        format!("{EXPORT_COLUMNS},{}", crate::sweep::SWEEP_LIMIT_COLUMNS)
+    } else {
+        EXPORT_COLUMNS.to_owned()
+    }
 }
 
 /// The export CSV's first columns, exactly as documented.
@@ -65,6 +81,37 @@ impl ExportRecord {
     pub fn at(mech: &Mechanism, traj: &TrajectoryFile, t: f64) -> Result<ExportRecord> {
         let s = traj.sample(t);
         Self::of_motion(mech, t, s.pose, &s.q_dot, &s.q_ddot)
+    }
+
+    /// As [`ExportRecord::at`], with a built machine's limits (`real`, made once for the
+    /// export by [`crate::model::RealLimits::of`]): their columns, a drive's force the row's τ.
+    pub fn with_limits(
+        mech: &Mechanism,
+        traj: &TrajectoryFile,
+        t: f64,
+        real: Option<&crate::model::RealLimits>,
+    ) -> Result<ExportRecord> {
+        let mut r = Self::at(mech, traj, t)?;
+        if let Some(real) = real {
+            let k = crate::model::Kinematics::at(mech, traj.sample(t).pose)
+                .map_err(|e| anyhow!("t = {t} s: {e}"))?;
+            let tau = Vector3::new(r.tau1, r.tau2, r.tau3);
+            r.limits = Some(crate::sweep::SweepLimits::of(&real.at(
+                mech,
+                &k,
+                Some(&tau),
+            )));
+        }
+        Ok(r)
+    }
+
+    /// Writes the row as the export CSV has it (with its limits' columns where it has them;
+    /// the writer's header is [`header`]'s).
+    pub fn write_to<W: std::io::Write>(&self, w: &mut csv::Writer<W>) -> csv::Result<()> {
+        match self.limits {
+            Some(l) => w.serialize((self, l)),
+            None => w.serialize(self),
+        }
     }
 
     /// The row of any motion (q0, q̇0, q̈0) at time t: a trajectory's, or a simulated one.
@@ -118,6 +165,7 @@ impl ExportRecord {
             m2: c.dominance_kg[1],
             m3: c.dominance_kg[2],
             det_j: c.det_j,
+            limits: None,
         })
     }
 }
@@ -130,7 +178,29 @@ impl ExportRecord {
 pub struct SimulationRecord {
     pub motion: ExportRecord,
     pub tracking: TrackingRecord,
+    /// With a drive force limit (`[drives] force_max_n`, docs/real-machine.md): whether each
+    /// drive was saturated, the CSV's last columns `saturated1..3`; `None` without (the CSV is
+    /// as it was).
+    pub saturation: Option<SaturationRecord>,
 }
+
+/// The columns a drive force limit adds to `simulate`'s: whether each drive gave its
+/// `force_max_n` instead of the larger force the actuation asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SaturationRecord {
+    pub saturated1: bool,
+    pub saturated2: bool,
+    pub saturated3: bool,
+}
+
+impl SaturationRecord {
+    pub fn flags(&self) -> [bool; 3] {
+        [self.saturated1, self.saturated2, self.saturated3]
+    }
+}
+
+/// The columns a drive force limit adds after [`SIMULATION_COLUMNS`].
+pub const SATURATION_COLUMNS: &str = "saturated1,saturated2,saturated3";
 
 /// The columns `simulate` adds to `export`'s.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -146,7 +216,10 @@ pub struct TrackingRecord {
 
 impl Serialize for SimulationRecord {
     fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        (&self.motion, &self.tracking).serialize(s)
+        match &self.saturation {
+            None => (&self.motion, &self.tracking).serialize(s),
+            Some(sat) => (&self.motion, &self.tracking, sat).serialize(s),
+        }
     }
 }
 
@@ -174,7 +247,13 @@ impl SimulationRecord {
         (motion.tau1, motion.tau2, motion.tau3) = (s.forces_n.x, s.forces_n.y, s.forces_n.z);
         let r = &s.reference_heights_m;
         let e = s.tracking_error_m();
+        let saturation = mech.drives.force_max_n.map(|_| SaturationRecord {
+            saturated1: s.saturated[0],
+            saturated2: s.saturated[1],
+            saturated3: s.saturated[2],
+        });
         Ok(Self {
+            saturation,
             motion,
             tracking: TrackingRecord {
                 href1: r.x,
@@ -190,16 +269,18 @@ impl SimulationRecord {
 }
 
 /// The rows of `export`: `samples` samples of a validated trajectory, computed in parallel
-/// (the command line's `export` and the Python package's).
+/// (the command line's `export` and the Python package's), with a built machine's limits where
+/// the mechanism has them.
 pub fn records(
     mech: &Mechanism,
     traj: &TrajectoryFile,
     samples: usize,
 ) -> Result<Vec<ExportRecord>> {
     let times = traj.sample_times(samples);
+    let real = crate::model::RealLimits::of(mech);
     let records: Vec<Result<ExportRecord>> = times
         .par_iter()
-        .map(|&t| ExportRecord::at(mech, traj, t))
+        .map(|&t| ExportRecord::with_limits(mech, traj, t, real.as_ref()))
         .collect();
     let mut good = Vec::with_capacity(records.len());
     for r in records {
@@ -263,10 +344,29 @@ mod tests {
         let r = SimulationRecord {
             motion: motion(),
             tracking,
+            saturation: None,
         };
         assert_eq!(
             written(&r),
             (SIMULATION_COLUMNS.to_owned(), r.values().to_vec())
         );
+        // With a drive force limit, the three flags after them.
+        let saturated = SimulationRecord {
+            saturation: Some(SaturationRecord {
+                saturated1: true,
+                saturated2: false,
+                saturated3: false,
+            }),
+            ..r
+        };
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.serialize(&saturated).unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(
+            lines.next().unwrap(),
+            format!("{SIMULATION_COLUMNS},{SATURATION_COLUMNS}")
+        );
+        assert!(lines.next().unwrap().ends_with(",true,false,false"));
     }
 }

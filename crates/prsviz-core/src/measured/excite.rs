@@ -1,6 +1,7 @@
 //! An excitation trajectory for identification: a finite Fourier series in α, β and z that
-//! keeps within the workspace, clear of singularity and of the rails' ends, chosen to minimise
-//! the condition number of the stacked regressor over it. docs/measured-data.md, "Excitation".
+//! keeps within the workspace, clear of singularity and of the rails' ends, and within a built
+//! machine's joint ranges, parts and drives where its file sets them, chosen to minimise the
+//! condition number of the stacked regressor over it. docs/measured-data.md, "Excitation".
 //!
 //! Each coordinate is q(t) = q_home + Σₖ aₖ (1 − cos(k ω t)), k = 1..H, ω = 2π/T: it starts and
 //! ends at home at rest (q(0) = q(T) = q_home, q̇(0) = q̇(T) = 0), so the robot can run it
@@ -89,7 +90,8 @@ pub enum ExciteError {
     #[error(
         "no start of the search stays within the workspace and the limits (tilt {max_tilt_deg}°, \
          heave {max_heave_m} m, det J ≥ {min_det_ratio} of home, {rail_margin_m} m from the rail \
-         ends): loosen them"
+         ends, and the mechanism file's joint, part and drive limits): loosen them, or give \
+         the excitation longer (--duration)"
     )]
     NoFeasibleStart {
         max_tilt_deg: f64,
@@ -171,6 +173,10 @@ fn motion(
 struct Search<'a> {
     mech: &'a Mechanism,
     settings: &'a ExciteSettings,
+    /// A built machine's joint ranges and parts, made once (`None` without).
+    real: Option<crate::model::RealLimits>,
+    /// The mechanism's own parameters π, for its drives' forces τ = Y π.
+    parameters: super::identify::Parameters,
     home: Pose,
     /// The base parameters judged (their indices), once known.
     base: Vec<usize>,
@@ -178,6 +184,10 @@ struct Search<'a> {
 
 /// A cost far above any condition number: a trajectory that breaks a limit, plus by how much.
 const INFEASIBLE: f64 = 1e12;
+
+/// The share of each drive limit the search allows itself (the rest is the margin for the
+/// dense check between its samples).
+const DRIVE_SHARE: f64 = 0.98;
 
 impl Search<'_> {
     /// Unit coefficients (each coordinate's sum of |aₖ| at most 1 keeps it within its limit
@@ -229,6 +239,18 @@ impl Search<'_> {
                     broken += (hgt - (hi - m)).max(0.0) / m;
                 }
             }
+            // A built machine's limits (docs/real-machine.md): its joints' ranges and parts,
+            // and its drives' force (the inverse dynamics' τ), speed (ḣ) and acceleration (ḧ)
+            // within 98 % of each limit, so that the dense check of the result (ten times as
+            // many samples as the search's) finds them within the limits too.
+            if let Some(real) = &self.real {
+                broken += real
+                    .at(self.mech, &kin, None)
+                    .violations
+                    .iter()
+                    .map(|l| 1.0 + l.excess())
+                    .sum::<f64>();
+            }
             if broken > 0.0 {
                 continue;
             }
@@ -236,6 +258,34 @@ impl Search<'_> {
                 broken += 1.0;
                 continue;
             };
+            // The drives: τ = Y π (the regressor is the inverse dynamics, linear in the
+            // parameters), ḣ = J q̇ and ḧ = J q̈ + J̇ q̇.
+            let d = &self.mech.drives;
+            if !d.is_none() {
+                let accelerations = || {
+                    kin.motion(&kin.biases_direct(self.mech, &qd), &qd, &qdd)
+                        .slider_accelerations_mps2()
+                };
+                for (limit, values) in [
+                    (d.force_max_n, y * self.parameters),
+                    (d.speed_max_mps, kin.jacobian * qd),
+                    (
+                        d.acceleration_max_mps2,
+                        d.acceleration_max_mps2
+                            .map_or_else(Vector3::zeros, |_| accelerations()),
+                    ),
+                ] {
+                    if let Some(limit) = limit {
+                        broken += values
+                            .iter()
+                            .map(|v| (v.abs() / (DRIVE_SHARE * limit) - 1.0).max(0.0))
+                            .sum::<f64>();
+                    }
+                }
+                if broken > 0.0 {
+                    continue;
+                }
+            }
             w.view_mut((3 * s, 0), (3, PARAMETER_COUNT)).copy_from(&y);
         }
         if broken > 0.0 { Err(broken) } else { Ok(w) }
@@ -341,6 +391,10 @@ pub fn excite(mech: &Mechanism, settings: &ExciteSettings) -> Result<Excitation,
     let mut search = Search {
         mech,
         settings: s,
+        // The drives' force is judged along the motion below, not at rest.
+        real: crate::model::RealLimits::of(mech)
+            .filter(|_| !mech.joints.is_none() || mech.shapes.is_some()),
+        parameters: super::identify::parameters(mech),
         home,
         base: Vec::new(),
     };
@@ -357,6 +411,18 @@ pub fn excite(mech: &Mechanism, settings: &ExciteSettings) -> Result<Excitation,
             chunk.iter_mut().for_each(|u| *u *= target / sum.max(1e-12));
         }
         points.push(p);
+    }
+    // A built machine's drives may allow none of these over a short period (their speeds and
+    // accelerations grow as 1/T and 1/T²): then the starts are halved, up to six times (a
+    // sixty-fourth of the limits), before the search gives up. Without drive limits the starts
+    // are as they always were.
+    if !mech.drives.is_none() {
+        for _ in 0..6 {
+            if points.iter().any(|p| search.stacked(p).is_ok()) {
+                break;
+            }
+            points.iter_mut().flatten().for_each(|u| *u *= 0.5);
+        }
     }
     // Which parameters are base ones: judged on the first feasible start (the structure of the
     // mechanism, not of the motion, decides which combine).

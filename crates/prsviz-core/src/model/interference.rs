@@ -389,45 +389,78 @@ impl Solids {
     /// The pair's exact signed distance (m), from parry: the smallest over the parts' solids
     /// (a slider's block and pin; the platform's plate and the balls it may meet).
     pub fn distance(&self, pair: Pair) -> f64 {
-        let s = &self.shapes;
-        let link = |h: &Hull| capsule(h);
-        match pair.parts() {
-            (Part::Link(i), Part::Link(j)) => {
-                let (a, b) = (link(&self.links[i]), link(&self.links[j]));
-                signed(&a, &b)
-            }
-            (Part::Link(i), Part::Rail(j)) => signed(&link(&self.links[i]), &self.rail(j)),
-            (Part::Link(i), Part::Slider(j)) => {
-                let l = link(&self.links[i]);
-                let [block, pin] = self.slider(j);
-                signed(&l, &block).min(signed(&l, &pin))
-            }
-            (Part::Link(i), Part::Platform) => {
-                let l = link(&self.link_tops[i]);
-                let mut d = signed(&l, &cylinder(&self.plate));
-                for j in others(i) {
-                    d = d.min(signed(&l, &ball(self.balls[j], s.joint_radius_m)));
-                }
-                d
-            }
-            (Part::Link(i), Part::Base) => signed(&link(&self.links[i]), &cylinder(&self.base)),
-            (Part::Platform, Part::Rail(j)) => self.platform_with(&self.rail(j)),
-            (Part::Platform, Part::Slider(j)) => {
-                let [block, pin] = self.slider(j);
-                self.platform_with(&block).min(self.platform_with(&pin))
-            }
-            (Part::Platform, Part::Base) => self.platform_with(&cylinder(&self.base)),
-            _ => unreachable!("Pair::parts gives only these"),
-        }
+        self.solids(pair)
+            .iter()
+            .map(|(a, b)| signed(a, b))
+            .fold(f64::INFINITY, f64::min)
     }
 
-    /// The platform's (its plate's and its three balls') signed distance to `other`.
-    fn platform_with(&self, other: &Solid) -> f64 {
-        let r = self.shapes.joint_radius_m;
-        self.balls
+    /// The two points, one on each part's surface, where the pair comes closest (where they
+    /// overlap, the deepest points of the two), from parry: to mark them in the 3D view.
+    pub fn witness(&self, pair: Pair) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let solids = self.solids(pair);
+        let (a, b) = solids
             .iter()
-            .map(|&b| signed(&ball(b, r), other))
-            .fold(signed(&cylinder(&self.plate), other), f64::min)
+            .min_by(|x, y| signed(&x.0, &x.1).total_cmp(&signed(&y.0, &y.1)))?;
+        let w = |p: PVec| Vector3::new(p.x, p.y, p.z);
+        let (p, q) =
+            match query::closest_points(&a.pose, &*a.shape, &b.pose, &*b.shape, f64::MAX).ok()? {
+                query::ClosestPoints::WithinMargin(p, q) => (w(p), w(q)),
+                // Overlapping cores: their contact's points.
+                _ => {
+                    let c = query::contact(&a.pose, &*a.shape, &b.pose, &*b.shape, 0.0).ok()??;
+                    (w(c.point1), w(c.point2))
+                }
+            };
+        // A swept solid's surface lies its radius further along the line between the cores.
+        let dir = (q - p).try_normalize(1e-15).unwrap_or_else(Vector3::zeros);
+        Some((p + dir * a.swept_m, q - dir * b.swept_m))
+    }
+
+    /// The solids of the pair's two parts, two by two.
+    fn solids(&self, pair: Pair) -> Vec<(Solid, Solid)> {
+        let s = &self.shapes;
+        let link = |h: &Hull| capsule(h);
+        // The platform's plate and balls, each against the solid `other` makes.
+        let platform = |other: &dyn Fn() -> Solid| -> Vec<(Solid, Solid)> {
+            std::iter::once(cylinder(&self.plate))
+                .chain(self.balls.iter().map(|&b| ball(b, s.joint_radius_m)))
+                .map(|p| (p, other()))
+                .collect()
+        };
+        match pair.parts() {
+            (Part::Link(i), Part::Link(j)) => vec![(link(&self.links[i]), link(&self.links[j]))],
+            (Part::Link(i), Part::Rail(j)) => vec![(link(&self.links[i]), self.rail(j))],
+            (Part::Link(i), Part::Slider(j)) => {
+                let [block, pin] = self.slider(j);
+                vec![(link(&self.links[i]), block), (link(&self.links[i]), pin)]
+            }
+            (Part::Link(i), Part::Platform) => {
+                let mut v = vec![(link(&self.link_tops[i]), cylinder(&self.plate))];
+                for j in others(i) {
+                    v.push((
+                        link(&self.link_tops[i]),
+                        ball(self.balls[j], s.joint_radius_m),
+                    ));
+                }
+                v
+            }
+            (Part::Link(i), Part::Base) => vec![(link(&self.links[i]), cylinder(&self.base))],
+            (Part::Platform, Part::Rail(j)) => platform(&|| self.rail(j)),
+            (Part::Platform, Part::Slider(j)) => {
+                let mut v = platform(&|| {
+                    let [block, _] = self.slider(j);
+                    block
+                });
+                v.extend(platform(&|| {
+                    let [_, pin] = self.slider(j);
+                    pin
+                }));
+                v
+            }
+            (Part::Platform, Part::Base) => platform(&|| cylinder(&self.base)),
+            _ => unreachable!("Pair::parts gives only these"),
+        }
     }
 
     fn rail(&self, j: usize) -> Solid {
@@ -516,9 +549,17 @@ fn cylinder(p: &Plate) -> Solid {
 fn signed(a: &Solid, b: &Solid) -> f64 {
     let swept = a.swept_m + b.swept_m;
     let segment = |x: &Solid| x.shape.as_shape::<Segment>().copied();
+    let ball = |x: &Solid| x.shape.as_shape::<Ball>().is_some();
     let core = match (segment(a), segment(b)) {
+        // Two segments, or a segment and a ball: parry's closed forms.
         (Some(_), Some(_)) => {
             query::distance(&a.pose, &*a.shape, &b.pose, &*b.shape).map_or(f64::NAN, |d| d.distance)
+        }
+        (Some(_), None) | (None, Some(_)) if ball(a) || ball(b) => {
+            query::contact(&a.pose, &*a.shape, &b.pose, &*b.shape, f64::MAX)
+                .ok()
+                .flatten()
+                .map_or(f64::NAN, |c| c.dist)
         }
         (Some(s), None) => along(&s, b),
         (None, Some(s)) => along(&s, a),
@@ -540,18 +581,24 @@ fn signed(a: &Solid, b: &Solid) -> f64 {
 
 /// The smallest signed distance from a point of `segment` (in world coordinates) to `solid`.
 fn along(segment: &Segment, solid: &Solid) -> f64 {
+    // In the solid's own frame, once: each step is then parry's local projection alone.
+    let (a, b) = (
+        solid.pose.inverse_transform_point(segment.a),
+        solid.pose.inverse_transform_point(segment.b),
+    );
     let at = |t: f64| {
-        let p = segment.a + (segment.b - segment.a) * t;
-        let proj = solid.shape.project_point(&solid.pose, p, false);
+        let p = a + (b - a) * t;
+        let proj = solid.shape.project_local_point(p, false);
         let d = (proj.point - p).length();
         if proj.is_inside { -d } else { d }
     };
-    // Golden-section search: 80 steps narrow [0, 1] to 2e-17, past rounding.
+    // Golden-section search: 64 steps narrow [0, 1] to 4e-14, which on a 40 mm link is 2e-15 m
+    // even where the distance has a kink (its minimum at a corner of the solid).
     let ratio = 0.5 * (5f64.sqrt() - 1.0);
     let (mut lo, mut hi) = (0.0, 1.0);
     let (mut x1, mut x2) = (hi - ratio * (hi - lo), lo + ratio * (hi - lo));
     let (mut f1, mut f2) = (at(x1), at(x2));
-    for _ in 0..80 {
+    for _ in 0..64 {
         if f1 <= f2 {
             hi = x2;
             (x2, f2) = (x1, f1);

@@ -18,8 +18,11 @@
 //! come from an [`Actuation`]: open loop from the inverse dynamics of a reference trajectory, a
 //! PD controller on the slider travels (with steps on its set-points), or none.
 //!
-//! A state where a leg cannot reach, or where J is singular, stops the run with a
-//! [`SimulationError`] that names the time and the reason; what was computed before is kept.
+//! A state where a leg cannot reach, or where J is singular, or (for a built machine whose file
+//! sets them, docs/real-machine.md) a joint is beyond its range or parts meet, stops the run
+//! with a [`SimulationError`] that names the time and the reason; what was computed before is
+//! kept. A drive with a `force_max_n` gives at most that force: the actuation's is clamped, and
+//! each sample says which drives are saturated.
 //!
 //! ```
 //! use prsviz_core::model::Mechanism;
@@ -114,6 +117,13 @@ pub enum SimulationError {
         leg: usize,
         angle_deg: f64,
     },
+    #[error("at t = {t_secs:.6} s the mechanism reaches a limit of the machine: {limit}")]
+    MachineLimit {
+        t_secs: f64,
+        /// Where it stopped: "leg 2's spherical joint at its 30° cone", "link 1 meets the
+        /// platform" ([`crate::model::Limit::stop`]).
+        limit: String,
+    },
     #[error("at t = {t_secs:.6} s the reference motion has no actuator forces: {error}")]
     Reference { t_secs: f64, error: DynamicsError },
     #[error("at t = {t_secs:.6} s the integrator gave up: {message}")]
@@ -133,6 +143,7 @@ impl SimulationError {
             Self::LeftWorkspace { t_secs, .. }
             | Self::Singular { t_secs, .. }
             | Self::ReachEdge { t_secs, .. }
+            | Self::MachineLimit { t_secs, .. }
             | Self::Reference { t_secs, .. }
             | Self::Integrator { t_secs, .. }
             | Self::Interrupted { t_secs } => Some(*t_secs),
@@ -155,8 +166,12 @@ pub struct SimulationSample {
     pub pose: Pose,
     pub q_dot: Vector3<f64>,
     pub q_ddot: Vector3<f64>,
-    /// The actuator forces applied (N along each rail).
+    /// The actuator forces applied (N along each rail): the actuation's, clamped to the drives'
+    /// `force_max_n` where the mechanism file sets one.
     pub forces_n: Vector3<f64>,
+    /// Whether each drive is saturated: the actuation asked for more than `force_max_n`, and
+    /// got that limit (never, without one).
+    pub saturated: [bool; 3],
     /// Slider travel h and its rate.
     pub heights_m: Vector3<f64>,
     pub rates_mps: Vector3<f64>,
@@ -179,6 +194,7 @@ impl SimulationSample {
 struct Evaluation {
     q_ddot: Vector3<f64>,
     forces_n: Vector3<f64>,
+    saturated: [bool; 3],
     heights_m: Vector3<f64>,
     rates_mps: Vector3<f64>,
     reference_heights_m: Vector3<f64>,
@@ -207,6 +223,9 @@ struct Context<'a> {
     home_det_j: f64,
     /// 1 / (reach_edge_cos · l): the bound on 1 / |l_i·e_i| of the reach-edge check, made once.
     reach_edge_per_m: f64,
+    /// A built machine's joint ranges and parts, where its file sets them: a state beyond them
+    /// stops the run (docs/real-machine.md). Made once.
+    real: Option<&'a crate::model::RealLimits>,
     /// The last failure met by an evaluation of a finite state.
     failure: Cell<Option<SimulationError>>,
     /// The last accepted step's size, to start the next interval with.
@@ -259,6 +278,17 @@ impl Context<'_> {
                 angle_deg: cos.acos().to_degrees(),
             });
         }
+        // A joint beyond its range, or parts that meet: the machine stops there, as at the
+        // edge of a leg's reach (the drives' force is clamped below, not a stop).
+        if let Some(real) = self.real {
+            let limits = real.at(mech, kin, None);
+            if let Some(l) = limits.binding() {
+                return Err(SimulationError::MachineLimit {
+                    t_secs: t,
+                    limit: l.stop(),
+                });
+            }
+        }
         let m = dynamics::mass_matrix(mech, kin);
         // C q̇0 + G in one pass over the bodies.
         let c_and_g = dynamics::velocity_and_gravity_force(mech, kin, &state.q_dot);
@@ -278,12 +308,20 @@ impl Context<'_> {
                 .unwrap_or_else(|| actuation::Offsets::at(&self.offsets_m, self.moving, t)),
             self.held,
         )?;
+        // A drive gives at most its force: what the actuation asks beyond it is clamped.
+        let (applied, saturated) = match mech.drives.force_max_n {
+            Some(limit) => (
+                drive.forces_n.map(|f| f.clamp(-limit, limit)),
+                std::array::from_fn(|i| drive.forces_n[i].abs() > limit),
+            ),
+            None => (drive.forces_n, [false; 3]),
+        };
         // Each slider's friction on its rail acts where the actuator does.
         let friction = &mech.slider_friction;
         let on_rails = if friction.is_none() {
-            drive.forces_n
+            applied
         } else {
-            drive.forces_n + friction.forces_n(&(kin.jacobian * state.q_dot))
+            applied + friction.forces_n(&(kin.jacobian * state.q_dot))
         };
         let rhs = kin.jacobian.tr_mul(&on_rails) + q_e - c_and_g;
         // M is symmetric positive definite wherever the mechanism has mass, and 3 × 3: its
@@ -299,7 +337,8 @@ impl Context<'_> {
             })?;
         Ok(Evaluation {
             q_ddot,
-            forces_n: drive.forces_n,
+            forces_n: applied,
+            saturated,
             heights_m: kin.slider_heights_m(),
             rates_mps: kin.jacobian * state.q_dot,
             reference_heights_m: drive.reference_heights_m,
@@ -414,6 +453,8 @@ pub struct Simulator {
     cached: Option<SimulationSample>,
     /// A held reference's kinematics and forces (the same at every evaluation).
     held: Option<actuation::HeldReference>,
+    /// The joint ranges and parts of a built machine, where its file sets them.
+    real: Option<crate::model::RealLimits>,
 }
 
 impl Simulator {
@@ -431,8 +472,12 @@ impl Simulator {
         let held = actuation
             .held(&mech, wrench.as_ref())
             .map_err(|e| SimulationError::Initial(format!("the held pose: {e}")))?;
+        // Only what stops a run: a drive's force limit clamps instead.
+        let real = crate::model::RealLimits::of(&mech)
+            .filter(|_| !mech.joints.is_none() || mech.shapes.is_some());
         let sim = Self {
             held,
+            real,
             mech,
             actuation,
             wrench,
@@ -601,6 +646,7 @@ impl Simulator {
             home_det_j: self.mech.home_det_j(),
             reach_edge_per_m: (self.options.reach_edge_cos * self.mech.geometry.link_length_m)
                 .recip(),
+            real: self.real.as_ref(),
             failure: Cell::new(None),
             last_step: Cell::new(self.last_step),
             last_x: Cell::new(self.t_secs),
@@ -640,6 +686,7 @@ impl Simulator {
             q_dot: state.q_dot,
             q_ddot: e.q_ddot,
             forces_n: e.forces_n,
+            saturated: e.saturated,
             heights_m: e.heights_m,
             rates_mps: e.rates_mps,
             reference_heights_m: e.reference_heights_m,
