@@ -87,6 +87,66 @@ fn the_limit_map_shows_the_binding_limit() {
     assert_eq!(header.join(","), prsviz_core::sweep::SWEEP_COLUMNS);
 }
 
+/// Every map of a built machine draws its limited cells in their class's colour, as the
+/// window's map does (docs/real-machine.md): paper-built's ICI and det J maps have the joint
+/// limit's tan, and its parasitic maps of a file with thick links the raspberry of parts that
+/// meet; the paper's maps have neither colour.
+#[test]
+fn maps_draw_a_built_machines_limited_cells_in_their_colours() {
+    let dir = tempfile::tempdir().unwrap();
+    let count = |png: &std::path::Path, colour: [u8; 3]| {
+        image::open(png)
+            .unwrap()
+            .to_rgb8()
+            .pixels()
+            .filter(|p| p.0 == colour)
+            .count()
+    };
+    let tan = prsviz_render::palette::JOINT_LIMIT;
+    let raspberry = prsviz_render::palette::INTERFERENCE;
+    let mut thick = Mechanism::preset("paper-built").unwrap();
+    thick.joints = Default::default();
+    thick.drives = Default::default();
+    thick.shapes.as_mut().unwrap().link_radius_m = Some(0.004);
+    let thick_path = dir.path().join("thick.toml");
+    std::fs::write(&thick_path, thick.to_toml()).unwrap();
+    for (kind, mech, colour) in [
+        ("ici-map", vec!["--preset", "paper-built"], tan),
+        ("detj-map", vec!["--preset", "paper-built"], tan),
+        (
+            "parasitic",
+            vec!["--mechanism", thick_path.to_str().unwrap()],
+            raspberry,
+        ),
+    ] {
+        let png = dir.path().join(format!("{kind}.png"));
+        let mut args = vec![
+            "plot",
+            kind,
+            "--alpha=-45deg:45deg:31",
+            "--beta=-45deg:45deg:31",
+        ];
+        args.extend(&mech);
+        args.extend(["--out", png.to_str().unwrap()]);
+        ok(&args);
+        assert!(
+            count(&png, colour) > 1000,
+            "{kind}: {}",
+            count(&png, colour)
+        );
+        let paper = dir.path().join(format!("{kind}-paper.png"));
+        ok(&[
+            "plot",
+            kind,
+            "--alpha=-45deg:45deg:31",
+            "--beta=-45deg:45deg:31",
+            "--out",
+            paper.to_str().unwrap(),
+        ]);
+        assert_eq!(count(&paper, tan) + count(&paper, raspberry), 0, "{kind}");
+    }
+}
+
 #[test]
 fn every_kind_renders_png_of_the_size_and_svg_that_parses() {
     let dir = tempfile::tempdir().unwrap();

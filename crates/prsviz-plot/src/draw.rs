@@ -84,6 +84,25 @@ pub struct MapPanel {
     /// `legend` of its categories drawn instead of the colour bar. Empty: a map of `values`.
     pub classes: Vec<RGBColor>,
     pub legend: Vec<(RGBColor, String)>,
+    /// A built machine's limited cells (row-major as `values`): drawn in their class's colour
+    /// (a joint beyond its range, parts that meet, a drive beyond its force) over any value, as
+    /// the window's map draws them. Empty: none.
+    pub limited: Vec<Option<RGBColor>>,
+}
+
+/// The colour of a sweep row's binding limit on a map (the palette's, as the window's map
+/// and the HTML page have them), `None` where the pose is free or the mechanism sets none.
+fn limited_colour(r: &SweepRecord) -> Option<RGBColor> {
+    let name = r.limits.map_or("", |l| l.limited_by);
+    if name.starts_with("interference:") {
+        Some(rgb(palette::INTERFERENCE))
+    } else if name.starts_with("spherical") || name.starts_with("revolute") {
+        Some(rgb(palette::JOINT_LIMIT))
+    } else if name.starts_with("force") {
+        Some(rgb(palette::DRIVE_FORCE))
+    } else {
+        None
+    }
 }
 
 /// The limit map's categories: where the pose is free, and each leg's spherical joint,
@@ -354,7 +373,24 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                 marks: Vec::new(),
                 classes: Vec::new(),
                 legend: Vec::new(),
+                // Every map but the limit map (its own classes) and the clearance map (the
+                // clearance is its value wherever the legs reach).
+                limited: if matches!(spec.kind, PlotKind::LimitMap | PlotKind::ClearanceMap) {
+                    Vec::new()
+                } else {
+                    at_z.iter().map(|r| limited_colour(r)).collect()
+                },
             };
+            // The limits' colours some cell has, named in the note.
+            let limited_note: String = [
+                (palette::JOINT_LIMIT, " · tan: a joint beyond its range"),
+                (palette::INTERFERENCE, " · raspberry: parts meet"),
+                (palette::DRIVE_FORCE, " · salmon: a drive beyond its force"),
+            ]
+            .iter()
+            .filter(|(c, _)| at_z.iter().any(|r| limited_colour(r) == Some(rgb(*c))))
+            .map(|(_, text)| *text)
+            .collect();
             let ici_map = |panel: MapPanel| {
                 let colormap = prsviz_render::IciColormap::default();
                 MapPanel {
@@ -477,13 +513,15 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                      near-singular"
                         .into()
                 } else if spec.kind == PlotKind::IciMap {
-                    "grey: a leg cannot reach · lavender: M_i ≤ 0 (ICI not meaningful) · red: J \
-                     singular (det J = 0) or near-singular · the 3D view's colour scale"
-                        .into()
+                    format!(
+                        "grey: a leg cannot reach · lavender: M_i ≤ 0 · red: J near-singular · \
+                         the 3D view's colour scale{limited_note}"
+                    )
                 } else {
-                    "grey: a leg cannot reach · red: J singular (det J = 0) or near-singular · \
-                       values beyond the colour bar saturate"
-                        .into()
+                    format!(
+                        "grey: a leg cannot reach · red: J near-singular · values beyond the \
+                         colour bar saturate{limited_note}"
+                    )
                 },
             })
         }
@@ -644,6 +682,7 @@ pub fn frequency_figure(
             marks: Vec::new(),
             classes: Vec::new(),
             legend: Vec::new(),
+            limited: Vec::new(),
         })
         .collect();
     let k = format!("k = {} N/m", prsviz_core::human::per_leg(&stiffness, " / "));
@@ -701,6 +740,7 @@ pub fn crosstalk_map_figure(
         marks: Vec::new(),
         classes: Vec::new(),
         legend: Vec::new(),
+        limited: Vec::new(),
     };
     // The scale ends at the 95th percentile: by the singular curve X runs up without bound
     // (M_g diverges), which would wash the rest of the map out; beyond it the colour saturates.
@@ -1013,8 +1053,10 @@ where
             (0..nx)
                 .flat_map(|i| (0..ny).map(move |j| (i, j)))
                 .map(|(i, j)| {
+                    let limited = m.limited.get(i * ny + j).copied().flatten();
                     let colour = match cell(i, j) {
                         _ if !m.classes.is_empty() => m.classes[i * ny + j],
+                        _ if limited.is_some() => limited.unwrap_or(MASK),
                         Some(_) if not_dominant(i, j) => NOT_DOMINANT,
                         Some(v) if v.is_finite() => viridis(((v - lo) / (hi - lo)).clamp(0.0, 1.0)),
                         _ => MASK,

@@ -514,10 +514,17 @@ mod tests {
         let stop = at(33.2);
         let rings: Vec<_> = stop.iter().filter(|m| m.to.is_none()).collect();
         assert_eq!(rings.len(), 2, "{stop:?}");
-        assert!(rings.iter().all(|m| m.text.starts_with("30.0") || m.text.starts_with("29.9")));
+        assert!(
+            rings
+                .iter()
+                .all(|m| m.text.starts_with("30.0") || m.text.starts_with("29.9"))
+        );
         assert!(rings.iter().all(|m| !m.broken));
         let past = at(36.0);
-        assert!(past.iter().filter(|m| m.to.is_none()).all(|m| m.broken), "{past:?}");
+        assert!(
+            past.iter().filter(|m| m.to.is_none()).all(|m| m.broken),
+            "{past:?}"
+        );
         let paper = Mechanism::paper();
         let k = Kinematics::at(&paper, Pose::new(0.6, 0.0, paper.geometry.home_z_m)).unwrap();
         assert!(limit_marks(&paper, &k, &flat).is_empty());
