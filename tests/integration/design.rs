@@ -795,8 +795,8 @@ fn the_design_study_judges_a_built_machine_over_its_real_workspace() {
             .ends_with(",real_fraction,error"),
         "{text}"
     );
-    // The optimiser, required to keep 90 % of the ideal region (paper-built's r = 35.4 mm keeps
-    // 75 %; a smaller platform keeps more: 98 % at 30 mm).
+    // The optimiser, required to keep 90 % of the ideal region (paper-built's r = 35.36 mm
+    // keeps 72.6 %; a smaller platform keeps more: 98 % at 30 mm).
     let out = dir.path().join("best.toml");
     ok(&[
         "design",

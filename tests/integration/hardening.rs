@@ -291,13 +291,35 @@ fn poses_beyond_the_rail_ends_are_unreachable() {
             m.geometry.rail_max_m.unwrap(),
         );
         let p = prsviz_render::scene::Proportions::of(&m, Some(10.0));
-        // The core's sizes (the interference check's), in f64, drawn in f32.
-        let half = prsviz_core::model::shapes::Shapes::of(&m).slider_half_m.z;
-        assert_eq!(p.rail_top_m, (hi + half) as f32, "{name}");
+        let half = p.slider_half_m.z;
+        assert_eq!(p.rail_top_m, hi as f32 + half, "{name}");
         assert_eq!(
             p.rail_stops_m,
-            [Some((lo - half) as f32), Some((hi + half) as f32)]
+            [Some(lo as f32 - half), Some(hi as f32 + half)]
         );
+        // The drawn sizes are the interference check's (the core's, in f64) to f32 rounding.
+        let s = prsviz_core::model::shapes::Shapes::of(&m);
+        for (drawn, checked) in [
+            (p.link_radius_m, s.link_radius_m),
+            (p.joint_radius_m, s.joint_radius_m),
+            (p.rail_radius_m, s.rail_radius_m),
+            (p.slider_half_m.x, s.slider_half_m.x),
+            (p.slider_half_m.y, s.slider_half_m.y),
+            (p.slider_half_m.z, s.slider_half_m.z),
+            (p.revolute_radius_m, s.revolute_radius_m),
+            (p.revolute_half_length_m, s.revolute_half_length_m),
+            (p.platform_radius_m, s.platform_radius_m),
+            (p.platform_thickness_m, s.platform_thickness_m),
+            (p.platform_offset_m, s.platform_offset_m),
+            (p.base_radius_m, s.base_radius_m),
+            (p.base_thickness_m, s.base_thickness_m),
+            (p.rail_top_m, s.rail_top_m(&m.geometry, Some(10.0))),
+        ] {
+            assert!(
+                (f64::from(drawn) - checked).abs() <= 1e-6 * checked,
+                "{name}: drawn {drawn} against {checked}"
+            );
+        }
         // The lower stop stands on the base plate (z = 0), not below it.
         assert!(p.rail_stops_m[0].unwrap() >= 0.0);
     }

@@ -36,6 +36,11 @@ fn kinds() -> Vec<(&'static str, Vec<&'static str>)> {
             m
         }),
         ("limit-map", {
+            let mut m = map.clone();
+            m.extend(["--preset", "paper-built"]);
+            m
+        }),
+        ("clearance-map", {
             let mut m = map;
             m.extend(["--preset", "paper-built"]);
             m
@@ -145,6 +150,15 @@ fn maps_draw_a_built_machines_limited_cells_in_their_colours() {
         ]);
         assert_eq!(count(&paper, tan) + count(&paper, raspberry), 0, "{kind}");
     }
+    // The clearance map needs [shapes]: without, refused naming the section, nothing written.
+    let e = fails(&[
+        "plot",
+        "clearance-map",
+        "--out",
+        dir.path().join("c.png").to_str().unwrap(),
+    ]);
+    assert!(e.contains("has no [shapes] section"), "{e}");
+    assert!(!dir.path().join("c.png").exists());
 }
 
 #[test]

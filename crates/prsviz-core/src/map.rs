@@ -29,9 +29,10 @@ impl CellClass {
     /// the mechanism: [`RealLimits::of`]): a cell whose joints are beyond their ranges, or
     /// whose drives hold more than their force, is of those classes by [`PoseClass`]'s order.
     /// With vertical rails the joints' angles and the static forces do not depend on z, so the
-    /// map still holds for any z.
+    /// map still holds for any z, unless parts may meet (`[shapes]`): then, as with inclined
+    /// rails, the cell is of its own z, rail ends checked ([`Mechanism::maps_hold_for_any_z`]).
     pub fn of_real(cell: &TiltCell, mech: &Mechanism, real: Option<&RealLimits>) -> Self {
-        let mut class = if mech.geometry.rails_vertical() {
+        let mut class = if mech.maps_hold_for_any_z() {
             cell.class(mech, RailEnds::Ignored)
         } else {
             cell.class_at(mech, cell.result.z_m)

@@ -322,7 +322,8 @@ pub fn mjcf(mech: &Mechanism, timestep_secs: f64) -> Result<String, PoseError> {
                  group=\"3\"/>\n        <geom name=\"link{n}_upper\" type=\"capsule\" \
                  fromto=\"0 0 0 0 0 {:?}\" size=\"{:?}\" group=\"3\"/>",
                 sh.link_radius_m,
-                (l - sh.joint_radius_m).max(0.0),
+                // (A default ball as long as the link, in an odd geometry, keeps a sliver.)
+                (l - sh.joint_radius_m).max(1e-6 * l),
                 sh.link_radius_m
             );
         }

@@ -639,7 +639,8 @@ impl SweepRecord {
         let g = &mech.geometry;
         debug_assert!(g.rails_vertical() || cell.result.z_m == z_m);
         let r = &cell.result;
-        let mut reachable = r.reachable && cell.on_rails(mech, z_m);
+        let on_rails = cell.on_rails(mech, z_m);
+        let mut reachable = r.reachable && on_rails;
         let limits = real.map(|real| {
             let pose = crate::model::Pose::new(cell.alpha_rad, cell.beta_rad, z_m);
             let Some(k) = r
@@ -649,7 +650,14 @@ impl SweepRecord {
             else {
                 return SweepLimits::NONE;
             };
-            SweepLimits::of(&real.at_pose(mech, &k))
+            let mut l = SweepLimits::of(&real.at_pose(mech, &k));
+            // Off its rails a slider's pose is of that class first (PoseClass's order): its
+            // angles and clearance are given, no limit binds.
+            if !on_rails {
+                l.limited_by = "";
+                l.blocked = false;
+            }
+            l
         });
         reachable &= !limits.is_some_and(|l| l.blocked);
         let c = Some(r).filter(|r| reachable && r.regular);

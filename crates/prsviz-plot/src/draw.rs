@@ -513,10 +513,21 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                      near-singular"
                         .into()
                 } else if spec.kind == PlotKind::IciMap {
-                    format!(
-                        "grey: a leg cannot reach · lavender: M_i ≤ 0 · red: J near-singular · \
-                         the 3D view's colour scale{limited_note}"
-                    )
+                    if limited_note.is_empty() {
+                        "grey: a leg cannot reach · lavender: M_i ≤ 0 (ICI not meaningful) · red: J \
+                         singular (det J = 0) or near-singular · the 3D view's colour scale"
+                            .into()
+                    } else {
+                        // Shorter, to leave room for the limits' colours.
+                        format!(
+                            "grey: a leg cannot reach · lavender: M_i ≤ 0 · red: J near-singular \
+                             · the 3D view's colour scale{limited_note}"
+                        )
+                    }
+                } else if limited_note.is_empty() {
+                    "grey: a leg cannot reach · red: J singular (det J = 0) or near-singular · \
+                       values beyond the colour bar saturate"
+                        .into()
                 } else {
                     format!(
                         "grey: a leg cannot reach · red: J near-singular · values beyond the \

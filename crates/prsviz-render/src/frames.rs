@@ -521,8 +521,9 @@ mod tests {
         );
         assert!(rings.iter().all(|m| !m.broken));
         let past = at(36.0);
+        let rings: Vec<_> = past.iter().filter(|m| m.to.is_none()).collect();
         assert!(
-            past.iter().filter(|m| m.to.is_none()).all(|m| m.broken),
+            rings.len() >= 2 && rings.iter().all(|m| m.broken),
             "{past:?}"
         );
         let paper = Mechanism::paper();

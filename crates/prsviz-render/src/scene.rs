@@ -8,7 +8,6 @@
 use glam::{Mat3, Mat4, Quat, Vec3};
 
 use prsviz_core::model::mechanism::Mechanism;
-use prsviz_core::model::shapes::Shapes;
 use prsviz_core::model::{Coupling, Kinematics};
 
 /// The unit meshes parts are made of.
@@ -194,31 +193,50 @@ pub struct Proportions {
 
 impl Proportions {
     /// `highest_slider_m`: the highest slider of the motion being shown, so the rails reach it.
-    /// The sizes are the core's ([`Shapes::of`]: the mechanism file's `[shapes]`, else the
-    /// defaults), so what is drawn is what the interference check tests.
+    /// The sizes are the core's (`prsviz_core::model::shapes::Shapes`: the mechanism file's `[shapes]`, else the
+    /// defaults), so what is drawn is what the interference check tests; the defaults are
+    /// worked in f32 as they have always been drawn (the same as the core's in f64 to
+    /// rounding, tested), so a mechanism without `[shapes]` draws to the same bits as before.
     pub fn of(mech: &Mechanism, highest_slider_m: Option<f64>) -> Self {
         let g = &mech.geometry;
-        let s = Shapes::of(mech);
-        let f = |x: f64| x as f32;
-        let half = s.slider_half_m;
-        let slider_half_m = Vec3::new(f(half.x), f(half.y), f(half.z));
+        let f = mech.shapes.unwrap_or_default();
+        let big_r = g.base_radius_m as f32;
+        let r = g.platform_radius_m as f32;
+        let l = g.link_length_m as f32;
+        let or = |given: Option<f64>, default: f32| given.map_or(default, |x| x as f32);
+        let slider_half_m = f.slider_size_m.map_or(
+            Vec3::new(0.13 * big_r, 0.1 * big_r, 0.2 * big_r),
+            |[a, b, c]| Vec3::new(a as f32, b as f32, c as f32) / 2.0,
+        );
+        let joint_radius_m = or(f.joint_radius_m, 0.1 * big_r);
+        // With an upper rail end the rail is drawn exactly to it: the block at h = rail_max
+        // touches its stop at the rail's top. Unbounded rails reach a little above the highest
+        // slider shown (`Shapes::rail_top_m`).
+        let rail_top = match g.rail_max_m {
+            Some(hi) => hi as f32 + slider_half_m.z,
+            None => {
+                let slider_top =
+                    highest_slider_m.map_or(0.0, |h| h as f32 + 0.2 * big_r + 0.15 * l);
+                ((g.home_z_m as f32) + 0.35 * l).max(slider_top)
+            }
+        };
         Self {
-            base_thickness_m: f(s.base_thickness_m),
-            base_radius_m: f(s.base_radius_m),
-            rail_radius_m: f(s.rail_radius_m),
-            rail_top_m: f(s.rail_top_m(g, highest_slider_m)),
+            base_thickness_m: or(f.base_thickness_m, 0.09 * big_r),
+            base_radius_m: 1.3 * big_r,
+            rail_radius_m: or(f.rail_radius_m, 0.055 * big_r),
+            rail_top_m: rail_top,
             rail_stops_m: [
-                g.rail_min_m.map(|lo| f(lo - half.z)),
-                g.rail_max_m.map(|hi| f(hi + half.z)),
+                g.rail_min_m.map(|lo| lo as f32 - slider_half_m.z),
+                g.rail_max_m.map(|hi| hi as f32 + slider_half_m.z),
             ],
             slider_half_m,
-            link_radius_m: f(s.link_radius_m),
-            joint_radius_m: f(s.joint_radius_m),
-            revolute_radius_m: f(s.revolute_radius_m),
-            revolute_half_length_m: f(s.revolute_half_length_m),
-            platform_radius_m: f(s.platform_radius_m),
-            platform_thickness_m: f(s.platform_thickness_m),
-            platform_offset_m: f(s.platform_offset_m),
+            link_radius_m: or(f.link_radius_m, 0.055 * big_r),
+            joint_radius_m,
+            revolute_radius_m: 0.8 * joint_radius_m,
+            revolute_half_length_m: 0.19 * big_r,
+            platform_radius_m: r + 0.2 * 0.1 * big_r,
+            platform_thickness_m: or(f.platform_thickness_m, 0.14 * r),
+            platform_offset_m: 0.35 * joint_radius_m,
         }
     }
 }
@@ -329,7 +347,7 @@ pub fn build_scene(
             world_from_part: cylinder_between(
                 b - tangential * p.revolute_half_length_m,
                 b + tangential * p.revolute_half_length_m,
-                p.revolute_radius_m,
+                0.8 * p.joint_radius_m,
             ),
             colour: palette.joint,
         });
@@ -372,7 +390,7 @@ pub fn build_scene(
                 p.platform_thickness_m,
             )))
             // The plate sits on the spherical joints: its underside a little above their centres.
-            .with_translation(centre + normal * p.platform_offset_m),
+            .with_translation(centre + normal * 0.35 * p.joint_radius_m),
         colour: palette.platform,
     });
     let top = p.rail_top_m.max(centre.z + p.platform_thickness_m);

@@ -403,18 +403,21 @@ impl Solids {
             .iter()
             .min_by(|x, y| signed(&x.0, &x.1).total_cmp(&signed(&y.0, &y.1)))?;
         let w = |p: PVec| Vector3::new(p.x, p.y, p.z);
-        let (p, q) =
-            match query::closest_points(&a.pose, &*a.shape, &b.pose, &*b.shape, f64::MAX).ok()? {
-                query::ClosestPoints::WithinMargin(p, q) => (w(p), w(q)),
-                // Overlapping cores: their contact's points.
-                _ => {
-                    let c = query::contact(&a.pose, &*a.shape, &b.pose, &*b.shape, 0.0).ok()??;
-                    (w(c.point1), w(c.point2))
-                }
-            };
-        // A swept solid's surface lies its radius further along the line between the cores.
-        let dir = (q - p).try_normalize(1e-15).unwrap_or_else(Vector3::zeros);
-        Some((p + dir * a.swept_m, q - dir * b.swept_m))
+        match query::closest_points(&a.pose, &*a.shape, &b.pose, &*b.shape, f64::MAX).ok()? {
+            query::ClosestPoints::WithinMargin(p, q) => {
+                let (p, q) = (w(p), w(q));
+                // A swept solid's surface lies its radius further along the line between the
+                // cores (towards the other part).
+                let dir = (q - p).try_normalize(1e-15).unwrap_or_else(Vector3::zeros);
+                Some((p + dir * a.swept_m, q - dir * b.swept_m))
+            }
+            // Overlapping cores: their contact's points as they are (the mark joins the two
+            // cores' deepest points).
+            _ => {
+                let c = query::contact(&a.pose, &*a.shape, &b.pose, &*b.shape, 0.0).ok()??;
+                Some((w(c.point1), w(c.point2)))
+            }
+        }
     }
 
     /// The solids of the pair's two parts, two by two.

@@ -699,7 +699,22 @@ impl Mechanism {
             mechanism.drives = v.drives(d)?;
         }
         if let Some(f) = &raw.shapes {
-            mechanism.shapes = Some(v.shapes(f)?);
+            let fields = v.shapes(f)?;
+            // A ball joint larger than its link leaves no link to check (nor to draw).
+            if let (Some(r), Some(span)) = (fields.joint_radius_m, &f.joint_radius_m)
+                && r >= mechanism.geometry.link_length_m
+            {
+                return Err(v.invalid(
+                    "shapes.joint_radius_m",
+                    span.span(),
+                    format!(
+                        "must be below the link's length geometry.link_length_m = {} m, got {} m",
+                        Num(mechanism.geometry.link_length_m),
+                        Num(r)
+                    ),
+                ));
+            }
+            mechanism.shapes = Some(fields);
         }
 
         // A geometry with no reachable tilt cannot be used at all.

@@ -59,7 +59,8 @@ fn with_shapes(mut mech: Mechanism, fields: ShapeFields) -> Mechanism {
 
 /// Link–link distances are capsule distances: the segments' distance less two radii, from the
 /// closed form; with links thick enough to overlap (35 mm against joints 61 mm apart), the
-/// depth of overlap too (parry's contact, negative).
+/// depth of overlap too (negative: for two capsules whose cores stay apart, as here, the cores'
+/// distance less both radii is the depth exactly).
 #[test]
 fn link_capsules_agree_with_the_closed_form_segment_distance() {
     for radius in [0.003, 0.035] {
@@ -255,6 +256,11 @@ fn shapes_load_write_back_and_are_checked() {
             "base_thickness_m = inf",
             "shapes.base_thickness_m",
             "finite",
+        ),
+        (
+            "joint_radius_m = 0.05",
+            "shapes.joint_radius_m",
+            "below the link's length",
         ),
     ] {
         let bad = format!("{paper_text}\n[shapes]\n{line}\n");

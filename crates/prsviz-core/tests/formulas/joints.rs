@@ -462,7 +462,14 @@ fn the_sweep_classifies_as_each_pose_does() {
         };
         let s = StaticAnalysis::from_kinematics(&mech, k, &options).ok();
         let l = real.at(&mech, &k, s.as_ref().map(|s| &s.joint_gravity));
-        assert_eq!(f[col("limited_by")], l.limited_by(), "{line}");
+        // Off its rails a pose is of that class first: no limit binds there.
+        let g = &mech.geometry;
+        let on_rails = k.legs.iter().all(|leg| {
+            g.rail_min_m.is_none_or(|lo| leg.slider_height_m >= lo)
+                && g.rail_max_m.is_none_or(|hi| leg.slider_height_m <= hi)
+        });
+        let limited_by = if on_rails { l.limited_by() } else { "" };
+        assert_eq!(f[col("limited_by")], limited_by, "{line}");
         for (i, want) in l
             .angles
             .spherical_deg
@@ -478,7 +485,14 @@ fn the_sweep_classifies_as_each_pose_does() {
             l.clearance.unwrap().distance_m,
             "{line}"
         );
-        assert_eq!(f[col("reachable")] == "true", !l.blocked(), "{line}");
+        assert_eq!(
+            f[col("reachable")] == "true",
+            on_rails && !l.blocked(),
+            "{line}"
+        );
+        if !on_rails {
+            continue;
+        }
         // The row's class is the pose's, limits included.
         let record = prsviz_core::sweep::SweepRecord::with_limits(
             &mech,
