@@ -229,6 +229,11 @@ pub struct DesignSweepArgs {
     /// gravity_mps2[0..2].
     #[arg(long, required = true, value_parser = parse::vary)]
     pub vary: Vec<prsviz_core::design::Vary>,
+    /// Keep only the designs that meet a requirement, INDEX>=VALUE or INDEX<=VALUE
+    /// (`real_fraction>=0.6`), as `design optimise` takes it; repeat for more. The rows left out
+    /// (and the invalid designs) are counted on standard error.
+    #[arg(long, value_parser = parse::requirement)]
+    pub require: Vec<prsviz_core::design::optimise::Requirement>,
     #[command(flatten)]
     pub region: RegionArgs,
     /// Output CSV file (`-` for standard output); written whole or not at all.

@@ -166,8 +166,32 @@ fn table(mech: &Mechanism, region: &Region, g: &GlobalIndices) -> String {
 pub struct SweepConfig {
     mech: Mechanism,
     vary: Vec<Vary>,
+    /// Only the designs that meet every one are written (`--require`).
+    requirements: Vec<design::optimise::Requirement>,
     region: Region,
     out: PathBuf,
+}
+
+/// Refuses `real_fraction` (`what`: where it was named) for a mechanism without limits: every
+/// pose it reaches is allowed, so the index does not apply.
+fn real_fraction_applies<'a>(
+    mech: &Mechanism,
+    names: impl IntoIterator<Item = (&'a str, &'a str)>,
+) -> Result<()> {
+    if prsviz_core::model::RealLimits::apply_to(mech) {
+        return Ok(());
+    }
+    for (what, name) in names {
+        if name == design::REAL_FRACTION {
+            anyhow::bail!(
+                "{what} {name}: mechanism `{}` sets no joint, part or drive limits, so every \
+                 pose it reaches is allowed and real_fraction does not apply \
+                 (docs/real-machine.md)",
+                mech.name
+            );
+        }
+    }
+    Ok(())
 }
 
 impl SweepConfig {
@@ -196,9 +220,15 @@ impl SweepConfig {
                 anyhow::bail!("--vary {}: the field is varied twice", v.path);
             }
         }
+        let mech = args.mechanism.load()?;
+        real_fraction_applies(
+            &mech,
+            args.require.iter().map(|r| ("--require", r.index.as_str())),
+        )?;
         Ok(Self {
-            mech: args.mechanism.load()?,
+            mech,
             vary: args.vary.clone(),
+            requirements: args.require.clone(),
             region,
             out: args.out.clone(),
         })
@@ -227,6 +257,15 @@ impl SweepConfig {
             )
         })?;
         let valid = rows.iter().filter(|r| r.result.is_ok()).count();
+        // With --require, a design is written where it is valid and meets every requirement.
+        let kept = |row: &&design::DesignRow| {
+            self.requirements.is_empty()
+                || row
+                    .result
+                    .as_ref()
+                    .is_ok_and(|g| self.requirements.iter().all(|r| r.met(g)))
+        };
+        let written: Vec<&design::DesignRow> = rows.iter().filter(kept).collect();
         write_atomically(&self.out, |out| {
             let mut w = csv::Writer::from_writer(out);
             let names = design::index_names(&self.mech);
@@ -234,7 +273,7 @@ impl SweepConfig {
             header.extend(&names);
             header.push("error");
             w.write_record(&header)?;
-            for row in &rows {
+            for row in &written {
                 let mut record: Vec<String> = row.values.iter().map(|v| v.to_string()).collect();
                 match &row.result {
                     Ok(g) => {
@@ -253,9 +292,18 @@ impl SweepConfig {
             w.flush()?;
             Ok(())
         })?;
+        let left_out = if self.requirements.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; {} of the {valid} valid met every --require, {} designs left out",
+                written.len(),
+                rows.len() - written.len()
+            )
+        };
         eprintln!(
-            "wrote {} designs ({} valid) to {} in {:.2} s",
-            rows.len(),
+            "wrote {} designs ({} valid{left_out}) to {} in {:.2} s",
+            written.len(),
             valid,
             prsviz_core::output::describe(&self.out),
             started.elapsed().as_secs_f64()
@@ -304,19 +352,11 @@ impl OptimiseConfig {
         )?;
         let mech = args.mechanism.load()?;
         // real_fraction is an index only of a mechanism with limits.
-        let limits = prsviz_core::model::RealLimits::apply_to(&mech);
-        for (what, name) in std::iter::once(("the objective", index.as_str()))
-            .chain(args.require.iter().map(|r| ("--require", r.index.as_str())))
-        {
-            if name == design::REAL_FRACTION && !limits {
-                anyhow::bail!(
-                    "{what} {name}: mechanism `{}` sets no joint, part or drive limits, so every \
-                     pose it reaches is allowed and real_fraction does not apply \
-                     (docs/real-machine.md)",
-                    mech.name
-                );
-            }
-        }
+        real_fraction_applies(
+            &mech,
+            std::iter::once(("the objective", index.as_str()))
+                .chain(args.require.iter().map(|r| ("--require", r.index.as_str()))),
+        )?;
         Ok(Self {
             mech,
             bounds: args.vary.clone(),

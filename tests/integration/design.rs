@@ -795,6 +795,50 @@ fn the_design_study_judges_a_built_machine_over_its_real_workspace() {
             .ends_with(",real_fraction,error"),
         "{text}"
     );
+    // `--require` keeps exactly the rows that meet it, in their order, to the byte.
+    let fractions: Vec<f64> = csv::Reader::from_path(&sweep)
+        .unwrap()
+        .deserialize::<std::collections::HashMap<String, String>>()
+        .map(|r| r.unwrap()["real_fraction"].parse().unwrap())
+        .collect();
+    assert_eq!(fractions.len(), 3);
+    let cut = 0.5 * (fractions[0] + fractions[2]);
+    let kept = dir.path().join("kept.csv");
+    let out = crate::binary::prsviz(&[
+        "design",
+        "sweep",
+        "--preset",
+        "paper-built",
+        "--vary",
+        "geometry.platform_radius_m=0.03:0.04:3",
+        "--require",
+        &format!("real_fraction>={cut}"),
+        region[0],
+        region[1],
+        "--out",
+        kept.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let mut lines = text.lines();
+    let expected: Vec<&str> = std::iter::once(lines.next().unwrap())
+        .chain(
+            lines
+                .zip(&fractions)
+                .filter(|(_, f)| **f >= cut)
+                .map(|(l, _)| l),
+        )
+        .collect();
+    assert!(expected.len() > 1 && expected.len() < 4, "{fractions:?}");
+    let kept_text = std::fs::read_to_string(&kept).unwrap();
+    assert_eq!(kept_text.lines().collect::<Vec<_>>(), expected);
+    assert!(
+        stderr.contains(&format!(
+            "{} of the 3 valid met every --require",
+            expected.len() - 1
+        )),
+        "{stderr}"
+    );
     // The optimiser, required to keep 90 % of the ideal region (paper-built's r = 35.36 mm
     // keeps 72.6 %; a smaller platform keeps more: 98 % at 30 mm).
     let out = dir.path().join("best.toml");
@@ -845,4 +889,20 @@ fn the_design_study_judges_a_built_machine_over_its_real_workspace() {
         e.contains("real_fraction") && e.contains("sets no joint, part or drive limits"),
         "{e}"
     );
+    let none = dir.path().join("none.csv");
+    let e = fails(&[
+        "design",
+        "sweep",
+        "--vary",
+        "platform.mass_kg=0.05:0.1:2",
+        "--require",
+        "real_fraction>=0.9",
+        "--out",
+        none.to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("--require real_fraction") && e.contains("sets no joint, part or drive limits"),
+        "{e}"
+    );
+    assert!(!none.exists());
 }

@@ -93,9 +93,9 @@ fn the_limit_map_shows_the_binding_limit() {
 }
 
 /// Every map of a built machine draws its limited cells in their class's colour, as the
-/// window's map does (docs/real-machine.md): paper-built's ICI and det J maps have the joint
-/// limit's tan, and its parasitic maps of a file with thick links the raspberry of parts that
-/// meet; the paper's maps have neither colour.
+/// window's map does (docs/real-machine.md): paper-built's ICI, det J, frequency and crosstalk
+/// maps have the joint limit's tan, and its parasitic maps of a file with thick links the
+/// raspberry of parts that meet; the paper's maps have neither colour.
 #[test]
 fn maps_draw_a_built_machines_limited_cells_in_their_colours() {
     let dir = tempfile::tempdir().unwrap();
@@ -115,39 +115,46 @@ fn maps_draw_a_built_machines_limited_cells_in_their_colours() {
     thick.shapes.as_mut().unwrap().link_radius_m = Some(0.004);
     let thick_path = dir.path().join("thick.toml");
     std::fs::write(&thick_path, thick.to_toml()).unwrap();
-    for (kind, mech, colour) in [
-        ("ici-map", vec!["--preset", "paper-built"], tan),
-        ("detj-map", vec!["--preset", "paper-built"], tan),
+    let built = vec!["--preset", "paper-built"];
+    for (kind, mech, extra, colour) in [
+        ("ici-map", built.clone(), vec![], tan),
+        ("detj-map", built.clone(), vec![], tan),
         (
             "parasitic",
             vec!["--mechanism", thick_path.to_str().unwrap()],
+            vec![],
             raspberry,
         ),
+        // Their rows carry no limits: the cells' limits are found pose by pose.
+        (
+            "frequency-map",
+            built.clone(),
+            vec!["--stiffness", "2e5"],
+            tan,
+        ),
+        ("crosstalk-map", built.clone(), vec![], tan),
     ] {
+        let plot = |mech: &[&str], png: &std::path::Path| {
+            let mut args = vec![
+                "plot",
+                kind,
+                "--alpha=-45deg:45deg:31",
+                "--beta=-45deg:45deg:31",
+            ];
+            args.extend(mech);
+            args.extend(&extra);
+            args.extend(["--out", png.to_str().unwrap()]);
+            ok(&args);
+        };
         let png = dir.path().join(format!("{kind}.png"));
-        let mut args = vec![
-            "plot",
-            kind,
-            "--alpha=-45deg:45deg:31",
-            "--beta=-45deg:45deg:31",
-        ];
-        args.extend(&mech);
-        args.extend(["--out", png.to_str().unwrap()]);
-        ok(&args);
+        plot(&mech, &png);
         assert!(
             count(&png, colour) > 1000,
             "{kind}: {}",
             count(&png, colour)
         );
         let paper = dir.path().join(format!("{kind}-paper.png"));
-        ok(&[
-            "plot",
-            kind,
-            "--alpha=-45deg:45deg:31",
-            "--beta=-45deg:45deg:31",
-            "--out",
-            paper.to_str().unwrap(),
-        ]);
+        plot(&[], &paper);
         assert_eq!(count(&paper, tan) + count(&paper, raspberry), 0, "{kind}");
     }
     // The clearance map needs [shapes]: without, refused naming the section, nothing written.

@@ -4,7 +4,7 @@
 //! at. The window's map and A/B panes, the plots and the HTML page draw from these; the colours
 //! are the renderer's (`prsviz_render::palette`).
 
-use crate::model::{Kinematics, Mechanism, Pose, PoseClass, RailEnds, RealLimits};
+use crate::model::{Kinematics, Mechanism, Placement, Pose, PoseClass, RailEnds, RealLimits};
 use crate::sweep::TiltCell;
 
 /// What one cell of a map is: the model's class ([`PoseClass`]), with the largest ICI where it
@@ -41,8 +41,8 @@ impl CellClass {
             && !matches!(class, PoseClass::Unreachable | PoseClass::OffRails)
         {
             let pose = Pose::new(cell.alpha_rad, cell.beta_rad, cell.result.z_m);
-            if let Ok(k) = Kinematics::at(mech, pose) {
-                class = real.class(mech, &k, class);
+            if let Ok(placed) = Placement::at(mech, pose) {
+                class = real.class(mech, &placed, class, || Kinematics::at(mech, pose).ok());
             }
         }
         match class {
@@ -112,7 +112,7 @@ pub fn percentile(values: impl IntoIterator<Item = f64>, fraction: f64) -> Optio
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{AnalysisOptions, Pose, StaticAnalysis};
+    use crate::model::{AnalysisOptions, LegLimit, Pose, PoseError, StaticAnalysis};
     use crate::sweep::{Axis, analyse_tilts};
 
     /// A sweep's cell class is the pose's own analysis: usable cells carry the largest ICI of
@@ -163,6 +163,71 @@ mod tests {
         }
         // Both kinds occur over ±52°.
         assert!(classes[0] > 0 && classes[1] > 0, "{classes:?}");
+    }
+
+    /// A built machine's map classes (the lazy route, from the cell's parts' places) are the
+    /// full route's: each pose's kinematics and static analysis, every limit it breaks
+    /// ([`RealLimits::at`]) and [`PoseClass::with_limits`]; with joints, parts and a drive
+    /// force small enough to bind, every class occurs.
+    #[test]
+    fn a_built_machines_cells_are_classified_as_their_poses_limits() {
+        let mut weak = Mechanism::preset("paper-built").unwrap();
+        weak.drives.force_max_n = Some(0.4);
+        // Thick links and no joint limits: parts meet before a joint binds.
+        let mut thick = Mechanism::preset("paper-built").unwrap();
+        thick.joints = Default::default();
+        thick.shapes.as_mut().unwrap().link_radius_m = Some(0.004);
+        let options = AnalysisOptions::default();
+        let axis = Axis {
+            start: -0.9,
+            stop: 0.9,
+            count: 37,
+        };
+        let mut seen = std::collections::BTreeSet::new();
+        for mech in [weak, thick] {
+            let real = RealLimits::of(&mech).unwrap();
+            let z = mech.geometry.home_z_m;
+            let cells = analyse_tilts(&mech, &axis, &axis, z, &options);
+            for cell in &cells {
+                let pose = Pose::new(cell.alpha_rad, cell.beta_rad, z);
+                let got = CellClass::of_real(cell, &mech, Some(&real));
+                let want = match StaticAnalysis::at(&mech, pose, &options) {
+                    Ok(a) => {
+                        // With [shapes] a cell is of its own z, its rail ends checked (a pose
+                        // the kinematics solve is on its rails).
+                        let rails = RailEnds::Checked { on_rails: true };
+                        let class = PoseClass::of(
+                            &mech,
+                            &options,
+                            true,
+                            rails,
+                            a.coupling.det_j,
+                            a.coupling.dominance_kg,
+                        );
+                        let limits = real.at(&mech, &a.kinematics, Some(&a.joint_gravity));
+                        class.with_limits(&limits)
+                    }
+                    // Every leg reaches but a slider is beyond its rail's end: off the rails.
+                    Err(crate::model::AnalysisError::Pose(PoseError::Unreachable { legs }))
+                        if legs
+                            .iter()
+                            .flatten()
+                            .all(|l| !matches!(l, LegLimit::OutOfReach { .. })) =>
+                    {
+                        PoseClass::OffRails
+                    }
+                    Err(_) => PoseClass::Unreachable,
+                };
+                match got {
+                    CellClass::Valid(_) => assert_eq!(want, PoseClass::Usable, "{pose:?}"),
+                    CellClass::Invalid(c) => assert_eq!(c, want, "{pose:?}"),
+                }
+                seen.insert(format!("{want:?}"));
+            }
+        }
+        for class in ["Usable", "JointLimit", "Interference", "DriveForce"] {
+            assert!(seen.contains(class), "{class} never occurs: {seen:?}");
+        }
     }
 
     #[test]

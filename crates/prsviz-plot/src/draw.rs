@@ -93,7 +93,11 @@ pub struct MapPanel {
 /// The colour of a sweep row's binding limit on a map (the palette's, as the window's map
 /// and the HTML page have them), `None` where the pose is free or the mechanism sets none.
 fn limited_colour(r: &SweepRecord) -> Option<RGBColor> {
-    let name = r.limits.map_or("", |l| l.limited_by);
+    limit_colour(r.limits.map_or("", |l| l.limited_by))
+}
+
+/// The colour of a binding limit by its name (`limited_by`): `None` for "" (free).
+fn limit_colour(name: &str) -> Option<RGBColor> {
     if name.starts_with("interference:") {
         Some(rgb(palette::INTERFERENCE))
     } else if name.starts_with("spherical") || name.starts_with("revolute") {
@@ -103,6 +107,40 @@ fn limited_colour(r: &SweepRecord) -> Option<RGBColor> {
     } else {
         None
     }
+}
+
+/// The colour of the limit that binds at each pose ([`limit_colour`]), for the maps whose rows
+/// carry no limits of their own (`frequency-map`, `crosstalk-map`): empty where the mechanism
+/// sets none; `None` at a pose that is free or that the legs cannot reach. In parallel.
+pub fn limited_at_poses(
+    mech: &prsviz_core::model::Mechanism,
+    poses: &[prsviz_core::model::Pose],
+) -> Vec<Option<RGBColor>> {
+    use rayon::prelude::*;
+    let Some(real) = prsviz_core::model::RealLimits::of(mech) else {
+        return Vec::new();
+    };
+    poses
+        .par_iter()
+        .map(|&pose| {
+            let k = prsviz_core::model::Kinematics::at(mech, pose).ok()?;
+            limit_colour(real.at_pose(mech, &k).limited_by())
+        })
+        .collect()
+}
+
+/// The note's words for the limits' colours some cell has (" · tan: a joint beyond its range"
+/// …), empty where none has.
+fn limited_note(limited: &[Option<RGBColor>]) -> String {
+    [
+        (palette::JOINT_LIMIT, " · tan: a joint beyond its range"),
+        (palette::INTERFERENCE, " · raspberry: parts meet"),
+        (palette::DRIVE_FORCE, " · salmon: a drive beyond its force"),
+    ]
+    .iter()
+    .filter(|(c, _)| limited.contains(&Some(rgb(*c))))
+    .map(|(_, text)| *text)
+    .collect()
 }
 
 /// The limit map's categories: where the pose is free, and each leg's spherical joint,
@@ -382,15 +420,8 @@ pub fn sweep_figure(spec: &PlotSpec, rows: &[SweepRecord]) -> Result<Figure> {
                 },
             };
             // The limits' colours some cell has, named in the note.
-            let limited_note: String = [
-                (palette::JOINT_LIMIT, " · tan: a joint beyond its range"),
-                (palette::INTERFERENCE, " · raspberry: parts meet"),
-                (palette::DRIVE_FORCE, " · salmon: a drive beyond its force"),
-            ]
-            .iter()
-            .filter(|(c, _)| at_z.iter().any(|r| limited_colour(r) == Some(rgb(*c))))
-            .map(|(_, text)| *text)
-            .collect();
+            let limited_note =
+                limited_note(&at_z.iter().map(|r| limited_colour(r)).collect::<Vec<_>>());
             let ici_map = |panel: MapPanel| {
                 let colormap = prsviz_render::IciColormap::default();
                 MapPanel {
@@ -664,10 +695,14 @@ pub fn write_png(out: &mut dyn std::io::Write, rgb: &[u8], width: u32, height: u
 }
 
 /// The natural-frequency maps: one per mode, over (α, β).
+///
+/// `limited`: each row's binding limit's colour ([`limited_at_poses`]; empty: none), drawn over
+/// the frequencies as the other maps draw it.
 pub fn frequency_figure(
     spec: &PlotSpec,
     rows: &[super::FrequencyRecord],
     stiffness: [f64; 3],
+    limited: &[Option<RGBColor>],
 ) -> Figure {
     let MapGrid {
         x,
@@ -693,7 +728,7 @@ pub fn frequency_figure(
             marks: Vec::new(),
             classes: Vec::new(),
             legend: Vec::new(),
-            limited: Vec::new(),
+            limited: limited.to_vec(),
         })
         .collect();
     let k = format!("k = {} N/m", prsviz_core::human::per_leg(&stiffness, " / "));
@@ -704,19 +739,25 @@ pub fn frequency_figure(
             spec.subtitle
         ),
         maps,
-        note: "grey: a leg cannot reach or J is singular · red: J singular (det J = 0) or \
-               near-singular · each map its own colour scale"
-            .into(),
+        note: format!(
+            "grey: a leg cannot reach or J is singular · red: J singular (det J = 0) or \
+             near-singular · each map its own colour scale{}",
+            limited_note(limited)
+        ),
     }
 }
 
 /// `crosstalk-map`: the largest off-diagonal X of the linearised loop over (α, β), the
 /// simulated value at the marked cells, and the largest ICI beside it on the ICI maps' scale.
+///
+/// `limited`: each cell's binding limit's colour ([`limited_at_poses`]; empty: none), drawn
+/// over both maps as the other maps draw it.
 pub fn crosstalk_map_figure(
     spec: &PlotSpec,
     cells: &[prsviz_core::crosstalk::map::MapCell],
     simulated: &[(usize, f64)],
     gains: &prsviz_core::simulate::PdGains,
+    limited: &[Option<RGBColor>],
 ) -> Figure {
     let deg = f64::to_degrees;
     let MapGrid {
@@ -751,12 +792,21 @@ pub fn crosstalk_map_figure(
         marks: Vec::new(),
         classes: Vec::new(),
         legend: Vec::new(),
-        limited: Vec::new(),
+        limited: limited.to_vec(),
     };
     // The scale ends at the 95th percentile: by the singular curve X runs up without bound
     // (M_g diverges), which would wash the rest of the map out; beyond it the colour saturates.
-    let top = prsviz_core::map::percentile(cells.iter().filter_map(|c| c.largest_m()), 0.95)
-        .map_or(1.0, |x| x * 1e6);
+    // Of the cells the machine may reach (a limited cell shows its limit).
+    let free = |k: usize| limited.get(k).copied().flatten().is_none();
+    let top = prsviz_core::map::percentile(
+        cells
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| free(*k))
+            .filter_map(|(_, c)| c.largest_m()),
+        0.95,
+    )
+    .map_or(1.0, |x| x * 1e6);
     let crosstalk = MapPanel {
         marks,
         fixed_range: Some((0.0, top)),
@@ -787,10 +837,12 @@ pub fn crosstalk_map_figure(
             spec.subtitle
         ),
         maps: vec![crosstalk, ici],
-        note: "marked: the simulated largest X at that cell (µm) · X's colours saturate above \
-               its 95th percentile · grey: out of reach, beyond det J = 0, or a loop that does \
-               not settle · red: J singular or near-singular"
-            .into(),
+        note: format!(
+            "marked: the simulated largest X at that cell (µm) · X's colours saturate above \
+             its 95th percentile · grey: out of reach, beyond det J = 0, or a loop that does \
+             not settle · red: J singular or near-singular{}",
+            limited_note(limited)
+        ),
     }
 }
 
@@ -1053,9 +1105,16 @@ where
         .axis_desc_style((FONT, px(15.0) as f64).into_font().color(&INK))
         .draw()
         .map_err(err)?;
-    let (lo, hi) = m
-        .fixed_range
-        .unwrap_or_else(|| map_range(&m.values, m.zero_contour));
+    // The colour scale spans what the machine may reach: a limited cell shows its limit.
+    let (lo, hi) = m.fixed_range.unwrap_or_else(|| {
+        let shown: Vec<Option<f64>> = m
+            .values
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v.filter(|_| m.limited.get(k).copied().flatten().is_none()))
+            .collect();
+        map_range(&shown, m.zero_contour)
+    });
     let cell = |i: usize, j: usize| m.values[i * ny + j];
     let not_dominant =
         |i: usize, j: usize| m.not_dominant.get(i * ny + j).copied().unwrap_or(false);

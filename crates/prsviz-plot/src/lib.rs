@@ -246,12 +246,19 @@ pub fn frequency_rows(
 /// per millimetre; the marked cells are simulated at this step.
 pub const CROSSTALK_MAP_STEP_M: f64 = 1e-3;
 
-/// A crosstalk map's cells and its simulated marks, (cell index, largest simulated X).
-pub type CrosstalkCells = (Vec<prsviz_core::crosstalk::map::MapCell>, Vec<(usize, f64)>);
+/// A crosstalk map's cells, its simulated marks, (cell index, largest simulated X), and each
+/// cell's binding limit's colour (empty without limits: [`draw::limited_at_poses`]).
+pub type CrosstalkCells = (
+    Vec<prsviz_core::crosstalk::map::MapCell>,
+    Vec<(usize, f64)>,
+    Vec<Option<plotters::style::RGBColor>>,
+);
 
 /// The cells of `crosstalk-map` at the axis's first z, and the simulated largest X at up to
 /// nine marked cells (a 3 × 3 lattice at 1/6, 1/2 and 5/6 of each axis; those where the
-/// linearised loop exists), as (cell index, X).
+/// linearised loop exists and, on a built machine, no limit binds), as (cell index, X). A
+/// marked cell whose simulated step reaches a limit of the machine on its way has no simulated
+/// value (its linearised one stands).
 pub fn crosstalk_map(
     mech: &Mechanism,
     spec: &PlotSpec,
@@ -269,6 +276,8 @@ pub fn crosstalk_map(
         CROSSTALK_MAP_STEP_M,
         &settings,
     )?;
+    let poses: Vec<_> = cells.iter().map(|c| c.pose).collect();
+    let limited = draw::limited_at_poses(mech, &poses);
     let at = |n: usize, f: usize| (n * f / 6).min(n.saturating_sub(1));
     let mut marked: Vec<usize> = [1, 3, 5]
         .iter()
@@ -276,26 +285,34 @@ pub fn crosstalk_map(
             [1, 3, 5].map(|fb| at(alphas.len(), fa) * betas.len() + at(betas.len(), fb))
         })
         .filter(|&k| cells[k].linear_m.is_some())
+        .filter(|&k| limited.get(k).is_none_or(Option::is_none))
         .collect();
     marked.dedup();
     let simulated = marked
         .par_iter()
-        .map(|&k| {
+        .filter_map(|&k| {
             let pose = cells[k].pose;
-            let lin = LinearLoop::at(mech, pose, gains)?;
-            let x = crosstalk::nonlinear(
-                mech,
-                &crosstalk::Controller::Pd,
-                pose,
-                &lin,
-                gains,
-                CROSSTALK_MAP_STEP_M,
-                &settings,
-            )?;
-            Ok((k, map::off_diagonal(&x).fold(0.0, f64::max)))
+            let x = LinearLoop::at(mech, pose, gains).and_then(|lin| {
+                crosstalk::nonlinear(
+                    mech,
+                    &crosstalk::Controller::Pd,
+                    pose,
+                    &lin,
+                    gains,
+                    CROSSTALK_MAP_STEP_M,
+                    &settings,
+                )
+            });
+            match x {
+                Ok(x) => Some(Ok((k, map::off_diagonal(&x).fold(0.0, f64::max)))),
+                Err(crosstalk::CrosstalkError::Simulation(
+                    prsviz_core::simulate::SimulationError::MachineLimit { .. },
+                )) => None,
+                Err(e) => Some(Err(e)),
+            }
         })
         .collect::<Result<Vec<_>, crosstalk::CrosstalkError>>()?;
-    Ok((cells, simulated))
+    Ok((cells, simulated, limited))
 }
 
 /// The default sweep of each kind: the paper's ranges (±10°, ±24 mm about the home pose) for the
@@ -453,7 +470,7 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
         let Some(c) = &spec.crosstalk else {
             bail!("plot crosstalk-map needs its gains");
         };
-        let (cells, simulated) = crosstalk_map(mech, spec, &c.gains)?;
+        let (cells, simulated, limited) = crosstalk_map(mech, spec, &c.gains)?;
         let rows: Vec<prsviz_core::crosstalk::map::MapRecord> = cells
             .iter()
             .enumerate()
@@ -463,7 +480,7 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
             })
             .collect();
         (
-            draw::crosstalk_map_figure(spec, &cells, &simulated, &c.gains),
+            draw::crosstalk_map_figure(spec, &cells, &simulated, &c.gains, &limited),
             csv_of(rows),
         )
     } else if spec.kind == PlotKind::FrequencyMap {
@@ -473,7 +490,12 @@ pub fn plot(mech: &Mechanism, spec: &PlotSpec, out: &Path) -> Result<()> {
             );
         };
         let rows = frequency_rows(mech, &spec.alpha, &spec.beta, spec.z.start, k);
-        let figure = draw::frequency_figure(spec, &rows, k);
+        let poses: Vec<_> = rows
+            .iter()
+            .map(|r| prsviz_core::model::Pose::new(r.alpha, r.beta, r.z))
+            .collect();
+        let limited = draw::limited_at_poses(mech, &poses);
+        let figure = draw::frequency_figure(spec, &rows, k, &limited);
         (figure, csv_of(rows))
     } else if spec.kind == PlotKind::ClearanceMap && mech.shapes.is_none() {
         bail!(

@@ -52,6 +52,76 @@ impl Canvas<'_> {
         w
     }
 
+    /// An antialiased segment from `a` to `b`, `width_px` wide (pixels, y down); only the
+    /// pixels inside the canvas are visited, wherever the ends lie.
+    pub fn line(&mut self, a: (f32, f32), b: (f32, f32), width_px: f32, rgb: [u8; 3]) {
+        let half = 0.5 * width_px;
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len2 = dx * dx + dy * dy;
+        self.shade(
+            (a.0.min(b.0) - half, a.1.min(b.1) - half),
+            (a.0.max(b.0) + half, a.1.max(b.1) + half),
+            rgb,
+            |x, y| {
+                let t = if len2 > 0.0 {
+                    (((x - a.0) * dx + (y - a.1) * dy) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let (ex, ey) = (x - a.0 - t * dx, y - a.1 - t * dy);
+                half + 0.5 - (ex * ex + ey * ey).sqrt()
+            },
+        );
+    }
+
+    /// A filled, antialiased disc of `radius_px` about `centre`.
+    pub fn disc(&mut self, centre: (f32, f32), radius_px: f32, rgb: [u8; 3]) {
+        let r = radius_px;
+        self.shade(
+            (centre.0 - r, centre.1 - r),
+            (centre.0 + r, centre.1 + r),
+            rgb,
+            |x, y| r + 0.5 - ((x - centre.0).powi(2) + (y - centre.1).powi(2)).sqrt(),
+        );
+    }
+
+    /// An antialiased ring of `radius_px` about `centre`, its stroke `width_px` wide.
+    pub fn ring(&mut self, centre: (f32, f32), radius_px: f32, width_px: f32, rgb: [u8; 3]) {
+        let (r, half) = (radius_px, 0.5 * width_px);
+        self.shade(
+            (centre.0 - r - half, centre.1 - r - half),
+            (centre.0 + r + half, centre.1 + r + half),
+            rgb,
+            |x, y| {
+                let d = ((x - centre.0).powi(2) + (y - centre.1).powi(2)).sqrt();
+                half + 0.5 - (d - r).abs()
+            },
+        );
+    }
+
+    /// Blends `rgb` over the pixels of the box `min`..`max` (clipped to the canvas), each by the
+    /// coverage `coverage(x, y)` gives at its centre (clamped to 0..1).
+    fn shade(
+        &mut self,
+        min: (f32, f32),
+        max: (f32, f32),
+        rgb: [u8; 3],
+        coverage: impl Fn(f32, f32) -> f32,
+    ) {
+        let clip = |v: f32, n: u32| (v.floor().max(-1.0).min(n as f32)) as i32;
+        let (x0, x1) = (clip(min.0 - 1.0, self.width), clip(max.0 + 1.0, self.width));
+        let (y0, y1) = (
+            clip(min.1 - 1.0, self.height),
+            clip(max.1 + 1.0, self.height),
+        );
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let a = coverage(x as f32 + 0.5, y as f32 + 0.5).clamp(0.0, 1.0);
+                self.blend(x, y, rgb, a);
+            }
+        }
+    }
+
     /// Draws `text` with its baseline at y, starting at x; returns the end x.
     pub fn text(
         &mut self,
@@ -108,7 +178,7 @@ pub struct OverlayInfo {
     /// The name of the design drawn as a ghost, if one is (captioned under the colour bar).
     pub ghost: Option<String>,
     /// A built machine's marks (docs/real-machine.md): each joint at or near its limit, and the
-    /// two parts that come closest; the window's 3D view draws them.
+    /// two parts that come closest; drawn on headless frames and in the window's 3D view.
     pub marks: Vec<Mark>,
 }
 
@@ -122,7 +192,7 @@ pub struct Mark {
     pub broken: bool,
 }
 
-use crate::palette::{GHOST, INK, MUTED, WARNING};
+use crate::palette::{GHOST, INK, MUTED, NEAR_LIMIT, WARNING};
 
 /// Nice tick values over [min, max]: steps of 1, 2 or 5 × 10^k, about five of them.
 pub fn ticks(min: f64, max: f64) -> Vec<f64> {
@@ -312,6 +382,7 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
             );
         }
     }
+    draw_marks(canvas, &font, &info.marks, s);
     if info.show_text {
         let x = 24.0 * s;
         let mut y = 36.0 * s;
@@ -379,6 +450,97 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
     }
 }
 
+/// A built machine's marks (docs/real-machine.md), as the window's 3D view draws them: a ring
+/// on each joint at or near its limit with its angle, a line between the two parts that come
+/// closest with the clearance; amber near a limit, the warning colour beyond it. Each label
+/// takes the first of four places beside its mark that no earlier mark or label covers, on a
+/// pale backing so that it reads over any part. `s` is the frame's scale (height / 720).
+fn draw_marks(canvas: &mut Canvas<'_>, font: &FontRef<'_>, marks: &[Mark], s: f32) {
+    let size = 16.0 * s;
+    let mut taken: Vec<[f32; 4]> = Vec::new();
+    // A point projected from near the camera's plane can land far off the frame: such a mark
+    // is not drawn (and no box of its sizes the loops).
+    let near = |p: (f32, f32)| p.0.abs() < 1e5 && p.1.abs() < 1e5;
+    for m in marks.iter().filter(|m| near(m.at) && m.to.is_none_or(near)) {
+        let colour = if m.broken { WARNING } else { NEAR_LIMIT };
+        let (ax, ay) = match m.to {
+            Some(to) => {
+                canvas.line(m.at, to, 2.0 * s, colour);
+                for p in [m.at, to] {
+                    canvas.disc(p, 3.0 * s, colour);
+                }
+                let pad = 4.0 * s;
+                taken.push([
+                    m.at.0.min(to.0) - pad,
+                    m.at.1.min(to.1) - pad,
+                    m.at.0.max(to.0) + pad,
+                    m.at.1.max(to.1) + pad,
+                ]);
+                (0.5 * (m.at.0 + to.0), 0.5 * (m.at.1 + to.1))
+            }
+            None => {
+                canvas.ring(m.at, 9.0 * s, 2.0 * s, colour);
+                let r = 11.0 * s;
+                taken.push([m.at.0 - r, m.at.1 - r, m.at.0 + r, m.at.1 + r]);
+                m.at
+            }
+        };
+        let (w, h) = (canvas.text_width(font, &m.text, size), size);
+        let pad = (3.0 * s, 2.0 * s);
+        let place = label_place((ax, ay), (w, h), pad, (15.0 * s, 6.0 * s), &taken);
+        let b = [
+            place.0 - pad.0,
+            place.1 - pad.1,
+            place.0 + w + pad.0,
+            place.1 + h + pad.1,
+        ];
+        canvas.fill_rect(
+            b[0] as i32,
+            b[1] as i32,
+            (b[2] - b[0]) as i32,
+            (b[3] - b[1]) as i32,
+            [0xff, 0xff, 0xff],
+            0.75,
+        );
+        canvas.text(font, &m.text, place.0, place.1 + 0.8 * h, size, colour);
+        taken.push(b);
+    }
+}
+
+/// Where a mark's label of `size` (w, h) goes beside its `anchor`: the first of four places
+/// (above right, below right, above left, below left, `offset` (dx, dy) away) whose box, `pad`
+/// (x, y) around the text, meets none of `taken` (boxes x0, y0, x1, y1); where all four meet
+/// one, the same four a line further out, up to four lines; else the first. The headless
+/// frames and the window's 3D view place their labels so.
+pub fn label_place(
+    anchor: (f32, f32),
+    size: (f32, f32),
+    pad: (f32, f32),
+    offset: (f32, f32),
+    taken: &[[f32; 4]],
+) -> (f32, f32) {
+    let ((ax, ay), (w, h), (dx, dy)) = (anchor, size, offset);
+    let overlaps =
+        |a: &[f32; 4], b: &[f32; 4]| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3];
+    let free = |(x, y): (f32, f32)| {
+        let b = [x - pad.0, y - pad.1, x + w + pad.0, y + h + pad.1];
+        !taken.iter().any(|t| overlaps(t, &b))
+    };
+    let first = (ax + dx, ay - h - dy);
+    (0..4)
+        .flat_map(|k| {
+            let dy = dy + k as f32 * (h + 2.0 * pad.1);
+            [
+                (ax + dx, ay - h - dy),
+                (ax + dx, ay + dy),
+                (ax - dx - w, ay - h - dy),
+                (ax - dx - w, ay + dy),
+            ]
+        })
+        .find(|p| free(*p))
+        .unwrap_or(first)
+}
+
 /// An angle in degrees as the overlay shows it, to 0.01°: rounded first, then `+ 0.0` turns
 /// −0.0 into +0.0, so a tilt of −1e−15 rad reads "+0.00°", not "-0.00°".
 fn shown_degrees(rad: f64) -> f64 {
@@ -388,6 +550,95 @@ fn shown_degrees(rad: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The headless marks as the window draws them: a hollow ring in amber at a joint near its
+    /// limit, a line in the warning colour between two parts closer than allowed, each with its
+    /// label; a mark projected far off the frame is left out; no marks, no amber.
+    #[test]
+    fn marks_are_drawn_ring_and_line_with_labels() {
+        let (w, h) = (1280u32, 720u32);
+        let draw_with = |marks: Vec<Mark>| {
+            let mut pixels = vec![255u8; (w * h * 4) as usize];
+            let mut canvas = Canvas {
+                pixels: &mut pixels,
+                width: w,
+                height: h,
+            };
+            let info = OverlayInfo {
+                marks,
+                ..Default::default()
+            };
+            draw(&mut canvas, &IciColormap::default(), &info);
+            pixels
+        };
+        let at = |px: &[u8], x: u32, y: u32| {
+            let i = ((y * w + x) * 4) as usize;
+            [px[i], px[i + 1], px[i + 2]]
+        };
+        let count_in = |px: &[u8], colour: [u8; 3], x0: u32, y0: u32, x1: u32, y1: u32| {
+            (y0..y1)
+                .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+                .filter(|&(x, y)| at(px, x, y) == colour)
+                .count()
+        };
+        let px = draw_with(vec![
+            Mark {
+                at: (100.0, 200.0),
+                to: None,
+                text: "29.1°".into(),
+                broken: false,
+            },
+            Mark {
+                at: (300.0, 100.0),
+                to: Some((400.0, 150.0)),
+                text: "0.42 mm".into(),
+                broken: true,
+            },
+            Mark {
+                at: (1e9, 100.0),
+                to: None,
+                text: "far".into(),
+                broken: true,
+            },
+        ]);
+        // At 720 pixels high the scale is 1: the ring's radius is 9 pixels.
+        let r = 9;
+        // The ring: amber on its circle, white at its centre.
+        assert_eq!(at(&px, 100 + r - 1, 200), NEAR_LIMIT);
+        assert_eq!(at(&px, 100, 200 - r), NEAR_LIMIT);
+        assert_eq!(at(&px, 100, 200), [255, 255, 255]);
+        // The line, and its ends' dots.
+        assert_eq!(at(&px, 350, 125), WARNING);
+        assert_eq!(at(&px, 300, 100), WARNING);
+        assert_eq!(at(&px, 400, 150), WARNING);
+        // The labels: text of the mark's colour beside it, outside the ring and the line
+        // (antialiased: inked pixels, a few of them the full colour).
+        let inked = |x0: u32, y0: u32, x1: u32, y1: u32| {
+            (y0..y1)
+                .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+                .filter(|&(x, y)| at(&px, x, y) != [255, 255, 255])
+                .count()
+        };
+        assert!(count_in(&px, NEAR_LIMIT, 100 + r + 2, 150, 260, 200) > 3);
+        assert!(
+            inked(100 + r + 2, 150, 260, 200) > 60,
+            "{}",
+            inked(111, 150, 260, 200)
+        );
+        assert!(count_in(&px, WARNING, 360, 60, 480, 120) > 3);
+        assert!(
+            inked(360, 60, 480, 120) > 60,
+            "{}",
+            inked(360, 60, 480, 120)
+        );
+        // Nothing drawn outside these (the far mark left out): every amber pixel near the ring.
+        assert_eq!(
+            count_in(&px, NEAR_LIMIT, 0, 0, w, h),
+            count_in(&px, NEAR_LIMIT, 80, 150, 260, 220)
+        );
+        let none = draw_with(Vec::new());
+        assert_eq!(count_in(&none, NEAR_LIMIT, 0, 0, w, h), 0);
+    }
 
     #[test]
     fn ticks_are_round_and_inside() {

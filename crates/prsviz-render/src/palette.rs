@@ -17,8 +17,11 @@ pub const LEGS: [Srgb8; 3] = [[0x00, 0x72, 0xb2], [0xe6, 0x9f, 0x00], [0x00, 0x9
 pub const INK: Srgb8 = [0x22, 0x26, 0x2c];
 /// Secondary text, ticks and frames.
 pub const MUTED: Srgb8 = [0x5a, 0x61, 0x6b];
-/// Warnings and errors in text.
+/// Warnings and errors in text; the 3D view's mark of a limit broken.
 pub const WARNING: Srgb8 = [0xc0, 0x2b, 0x1e];
+/// The 3D view's mark of a joint near its limit, or of the closest parts within it: amber,
+/// between the ink and the warning.
+pub const NEAR_LIMIT: Srgb8 = [0xd0, 0x7a, 0x00];
 
 /// A pose no leg configuration reaches, or off a rail: a mid grey, which reads as "nothing
 /// here" on the white of a figure and on the window's dark panels alike.

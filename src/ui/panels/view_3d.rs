@@ -442,7 +442,8 @@ fn halo_text(
 /// A built machine's marks (docs/real-machine.md), where the renderer projected them: a ring
 /// on each joint at or near its limit with its angle, and a line between the two parts that
 /// come closest with the clearance; amber near a limit, the warning colour beyond it. Each
-/// label takes the first of four places beside its mark that no earlier label covers.
+/// label takes the first place beside its mark that no earlier mark or label covers
+/// ([`prsviz_render::overlay::label_place`], as the headless frames place theirs).
 fn limit_marks(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: &OverlayInfo) {
     let to_view = |(x, y): (f32, f32)| {
         rect.min
@@ -451,7 +452,7 @@ fn limit_marks(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: 
                 y / px.1 as f32 * rect.height(),
             )
     };
-    let amber = Color32::from_rgb(0xd0, 0x7a, 0x00);
+    let amber = super::srgb(prsviz_render::palette::NEAR_LIMIT);
     let font = egui::FontId::proportional(14.0);
     let mut taken: Vec<egui::Rect> = Vec::new();
     for m in &info.marks {
@@ -476,20 +477,18 @@ fn limit_marks(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: 
         let size = painter
             .layout_no_wrap(m.text.clone(), font.clone(), colour)
             .size();
-        let places = [
-            anchor + egui::vec2(12.0, -size.y - 6.0),
-            anchor + egui::vec2(12.0, 6.0),
-            anchor + egui::vec2(-12.0 - size.x, -size.y - 6.0),
-            anchor + egui::vec2(-12.0 - size.x, 6.0),
-        ];
-        let place = places
+        let boxes: Vec<[f32; 4]> = taken
             .iter()
-            .copied()
-            .find(|p| {
-                let r = egui::Rect::from_min_size(*p, size);
-                !taken.iter().any(|t| t.intersects(r))
-            })
-            .unwrap_or(places[0]);
+            .map(|r| [r.min.x, r.min.y, r.max.x, r.max.y])
+            .collect();
+        let (x, y) = prsviz_render::overlay::label_place(
+            (anchor.x, anchor.y),
+            (size.x, size.y),
+            (0.0, 0.0),
+            (12.0, 6.0),
+            &boxes,
+        );
+        let place = egui::pos2(x, y);
         taken.push(egui::Rect::from_min_size(place, size));
         halo_text(painter, place, &m.text, &font, colour);
     }

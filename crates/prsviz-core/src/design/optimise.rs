@@ -31,6 +31,11 @@ pub struct Requirement {
 }
 
 impl Requirement {
+    /// Whether `g` meets it (its index present and on the required side of the value).
+    pub fn met(&self, g: &GlobalIndices) -> bool {
+        self.violation(g) == 0.0 && g.get(&self.index).is_some()
+    }
+
     /// How far `g` misses it (0 when met; 1 when the index is absent, no usable cell).
     fn violation(&self, g: &GlobalIndices) -> f64 {
         match g.get(&self.index) {

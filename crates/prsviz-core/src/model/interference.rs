@@ -24,7 +24,7 @@ use parry3d_f64::math::{Pose as ParryPose, Rot3, Vector as PVec};
 use parry3d_f64::query;
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape};
 
-use super::kinematics::Kinematics;
+use super::kinematics::{Kinematics, Placement};
 use super::mechanism::Mechanism;
 use super::shapes::Shapes;
 
@@ -153,7 +153,7 @@ pub struct Interference {
 
 /// A capsule (a segment swept by a ball): what every part is bounded by in the closed-form
 /// bounds.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Hull {
     a: Vector3<f64>,
     b: Vector3<f64>,
@@ -161,7 +161,7 @@ struct Hull {
 }
 
 /// A flat cylinder (a plate): centre, unit axis, half its thickness, radius.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Plate {
     centre: Vector3<f64>,
     axis: Vector3<f64>,
@@ -191,14 +191,91 @@ pub struct Solids {
     base: Plate,
 }
 
+/// What does not move with the pose: the parts' sizes, the rails, the base, each slider
+/// block's frame (its rail's direction and revolute axis are fixed), and the radii about a
+/// slider's and the platform's centre that hold their solids. Made once for a map, a sweep or
+/// a run ([`Solids::placed_in`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FixedSolids {
+    shapes: Shapes,
+    rails: [Hull; 3],
+    /// Each slider block's frame (columns t_i, e_i × t_i, e_i).
+    frames: [Matrix3<f64>; 3],
+    slider_reach_m: f64,
+    platform_reach_m: f64,
+    base: Plate,
+}
+
+impl FixedSolids {
+    /// `mech`'s fixed solids with the sizes `shapes` ([`Shapes::of`]).
+    pub fn of(mech: &Mechanism, shapes: &Shapes) -> Self {
+        let g = &mech.geometry;
+        let cos_sin = g.rail_cos_sin();
+        let rail_direction =
+            |i: usize| super::mechanism::Geometry::rail_direction(&mech.legs()[i], cos_sin);
+        // A rail without an upper end is taken to end 0.35 l above the home height (the
+        // renderer draws it on to hold the sliders of the motion shown).
+        let top = shapes.rail_top_m(g, None);
+        let rails = std::array::from_fn(|i| {
+            let foot = mech.legs()[i].radial * g.base_radius_m;
+            Hull {
+                a: foot,
+                b: foot + rail_direction(i) * top,
+                radius: shapes.rail_radius_m,
+            }
+        });
+        let frames = std::array::from_fn(|i| {
+            let t = mech.legs()[i].tangential;
+            let e = rail_direction(i);
+            Matrix3::from_columns(&[t, e.cross(&t), e])
+        });
+        let slider_reach_m = shapes
+            .slider_half_m
+            .norm()
+            .max((shapes.revolute_half_length_m.powi(2) + shapes.revolute_radius_m.powi(2)).sqrt());
+        let platform_reach_m = (g.platform_radius_m + shapes.joint_radius_m).max(
+            (shapes.platform_radius_m.powi(2)
+                + (shapes.platform_offset_m + shapes.platform_thickness_m).powi(2))
+            .sqrt(),
+        );
+        Self {
+            shapes: *shapes,
+            rails,
+            frames,
+            slider_reach_m,
+            platform_reach_m,
+            base: Plate {
+                centre: Vector3::new(0.0, 0.0, -0.5 * shapes.base_thickness_m),
+                axis: Vector3::z(),
+                half_m: 0.5 * shapes.base_thickness_m,
+                radius_m: shapes.base_radius_m,
+            },
+        }
+    }
+
+    /// The parts' sizes.
+    pub fn shapes(&self) -> &Shapes {
+        &self.shapes
+    }
+}
+
 impl Solids {
     /// The solids of `mech` at the pose `kin` is of, with the sizes `shapes`
     /// ([`Shapes::of`]).
     pub fn at(mech: &Mechanism, shapes: &Shapes, kin: &Kinematics) -> Self {
-        let g = &mech.geometry;
-        // A rail without an upper end is taken to end 0.35 l above the home height (the
-        // renderer draws it on to hold the sliders of the motion shown).
-        let top = shapes.rail_top_m(g, None);
+        Self::placed(mech, shapes, &Placement::of(kin))
+    }
+
+    /// The solids with the parts where `placed` has them (a map's cell: [`Placement::at`]).
+    pub fn placed(mech: &Mechanism, shapes: &Shapes, placed: &Placement) -> Self {
+        Self::placed_in(&FixedSolids::of(mech, shapes), placed)
+    }
+
+    /// The solids with the fixed ones made beforehand (`fixed`) and the moving parts where
+    /// `placed` has them.
+    pub fn placed_in(fixed: &FixedSolids, placed: &Placement) -> Self {
+        let shapes = &fixed.shapes;
+        let kin = placed;
         let links = std::array::from_fn(|i| Hull {
             a: kin.legs[i].slider_m,
             b: kin.legs[i].platform_point_m,
@@ -214,56 +291,27 @@ impl Solids {
                 radius: shapes.link_radius_m,
             }
         });
-        let rails = std::array::from_fn(|i| {
-            let foot = mech.legs()[i].radial * g.base_radius_m;
-            Hull {
-                a: foot,
-                b: foot + kin.legs[i].rail_direction * top,
-                radius: shapes.rail_radius_m,
-            }
-        });
-        let sliders = std::array::from_fn(|i| {
-            let t = kin.legs[i].revolute_axis;
-            let e = kin.legs[i].rail_direction;
-            (
-                kin.legs[i].slider_m,
-                Matrix3::from_columns(&[t, e.cross(&t), e]),
-            )
-        });
-        let slider_reach_m = shapes
-            .slider_half_m
-            .norm()
-            .max((shapes.revolute_half_length_m.powi(2) + shapes.revolute_radius_m.powi(2)).sqrt());
-        let normal = kin.platform.world_from_platform.column(2).into_owned();
-        let p = kin.platform.position_m;
+        let sliders = std::array::from_fn(|i| (kin.legs[i].slider_m, fixed.frames[i]));
+        let normal = kin.world_from_platform.column(2).into_owned();
+        let p = kin.position_m;
         let plate = Plate {
             centre: p + normal * (shapes.platform_offset_m + 0.5 * shapes.platform_thickness_m),
             axis: normal,
             half_m: 0.5 * shapes.platform_thickness_m,
             radius_m: shapes.platform_radius_m,
         };
-        let platform_reach_m = (g.platform_radius_m + shapes.joint_radius_m).max(
-            (shapes.platform_radius_m.powi(2)
-                + (shapes.platform_offset_m + shapes.platform_thickness_m).powi(2))
-            .sqrt(),
-        );
         Self {
             shapes: *shapes,
             links,
             link_tops,
-            rails,
+            rails: fixed.rails,
             sliders,
-            slider_reach_m,
+            slider_reach_m: fixed.slider_reach_m,
             balls: std::array::from_fn(|i| kin.legs[i].platform_point_m),
             plate,
             platform_centre: p,
-            platform_reach_m,
-            base: Plate {
-                centre: Vector3::new(0.0, 0.0, -0.5 * shapes.base_thickness_m),
-                axis: Vector3::z(),
-                half_m: 0.5 * shapes.base_thickness_m,
-                radius_m: shapes.base_radius_m,
-            },
+            platform_reach_m: fixed.platform_reach_m,
+            base: fixed.base,
         }
     }
 

@@ -7,7 +7,7 @@
 use nalgebra::Vector3;
 
 use super::Pose;
-use super::kinematics::Kinematics;
+use super::kinematics::{Kinematics, Placement};
 use super::mechanism::Mechanism;
 
 /// The ranges of the passive joints (`[joints]` of a mechanism file); `None` where the file sets
@@ -82,22 +82,88 @@ pub struct JointAngles {
 impl JointAngles {
     /// The angles at the pose `kin` is of.
     pub fn at(mech: &Mechanism, kin: &Kinematics, housings: &Housings) -> Self {
-        let t = &kin.platform.world_from_platform;
+        Self::placed(mech, &Placement::of(kin), housings)
+    }
+
+    /// The angles with the parts where `placed` has them (a map's cell: [`Placement::at`]).
+    pub fn placed(mech: &Mechanism, placed: &Placement, housings: &Housings) -> Self {
+        let t = &placed.world_from_platform;
         let spherical_deg = std::array::from_fn(|i| {
             let axes = &mech.legs()[i];
             let h = housings.0[i];
             let local = axes.radial * h.x + axes.tangential * h.y + Vector3::z() * h.z;
             let axis = t * local;
-            let l = &kin.legs[i].link_m;
+            let l = &placed.legs[i].link_m;
             // atan2 of the cross and dot products: accurate near 0 and 180°, where acos is not.
             l.cross(&axis).norm().atan2(l.dot(&axis)).to_degrees()
         });
         let revolute_deg =
-            std::array::from_fn(|i| -kin.legs[i].link_angle_rad(&mech.legs()[i]).to_degrees());
+            std::array::from_fn(|i| -placed.legs[i].link_angle_rad(&mech.legs()[i]).to_degrees());
         Self {
             spherical_deg,
             revolute_deg,
         }
+    }
+
+    /// Whether some joint is beyond its range at `placed`: the verdict of
+    /// [`JointAngles::placed`]'s [`JointAngles::violations`] being non-empty, without the
+    /// angles where the cosines decide it beyond rounding (`cosines`, made once from `limits`;
+    /// a map's cell asks only this). Where a cosine lies within 1e-9 of a limit's, the angle
+    /// decides, as it does for the full route.
+    pub fn any_broken(
+        mech: &Mechanism,
+        placed: &Placement,
+        housings: &Housings,
+        limits: &JointLimits,
+        cosines: &LimitCosines,
+    ) -> bool {
+        const BAND: f64 = 1e-9;
+        let t = &placed.world_from_platform;
+        let exact = || {
+            !Self::placed(mech, placed, housings)
+                .violations(limits)
+                .is_empty()
+        };
+        if limits.spherical_max_deg.is_some() && cosines.cone_cos.is_none() {
+            return exact();
+        }
+        for i in 0..3 {
+            let axes = &mech.legs()[i];
+            let leg = &placed.legs[i];
+            let l = &leg.link_m;
+            if let Some(cone) = cosines.cone_cos {
+                let h = housings.0[i];
+                let axis = t * (axes.radial * h.x + axes.tangential * h.y + Vector3::z() * h.z);
+                let c = l.dot(&axis) / (l.norm() * axis.norm());
+                if c < cone - BAND {
+                    return true;
+                }
+                if c.is_nan() || c <= cone + BAND {
+                    return exact();
+                }
+            }
+            if let Some([lo, hi]) = cosines.wedge {
+                // The link's direction in the leg's plane, (cos, sin) of its angle: along the
+                // rail and towards the axis (the revolute angle's sense).
+                let e = &leg.rail_direction;
+                let normal = axes.radial * e.z - Vector3::z() * axes.radial.dot(e);
+                let len = l.norm();
+                let (x, y) = (e.dot(l) / len, -normal.dot(l) / len);
+                // Within the wedge (under 180°) from lo counter-clockwise to hi: left of lo's
+                // direction and right of hi's.
+                let after_lo = lo.0 * y - lo.1 * x;
+                let before_hi = x * hi.1 - y * hi.0;
+                if after_lo < -BAND || before_hi < -BAND {
+                    return true;
+                }
+                if after_lo.is_nan() || after_lo <= BAND || before_hi <= BAND {
+                    return exact();
+                }
+            } else if limits.revolute_min_deg.is_some() || limits.revolute_max_deg.is_some() {
+                return exact();
+            }
+        }
+        false
     }
 
     /// Every limit these angles break, leg by leg (spherical before revolute).
@@ -127,6 +193,36 @@ impl JointAngles {
             }
         }
         out
+    }
+}
+
+/// The joints' limits as the cosines [`JointAngles::any_broken`] compares with.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LimitCosines {
+    /// cos of the ball joints' cone half-angle.
+    cone_cos: Option<f64>,
+    /// (cos, sin) of the revolute range's ends, where both are set, −180° < min < max < 180°
+    /// and the range is under 180° (else the angles decide).
+    wedge: Option<[(f64, f64); 2]>,
+}
+
+impl LimitCosines {
+    pub fn of(limits: &JointLimits) -> Self {
+        let cone_cos = limits
+            .spherical_max_deg
+            .filter(|c| *c > 0.0 && *c < 180.0)
+            .map(|c| c.to_radians().cos());
+        let wedge = match (limits.revolute_min_deg, limits.revolute_max_deg) {
+            (Some(lo), Some(hi)) if -180.0 < lo && lo < hi && hi < 180.0 && hi - lo < 180.0 => {
+                let at = |deg: f64| {
+                    let (s, c) = deg.to_radians().sin_cos();
+                    (c, s)
+                };
+                Some([at(lo), at(hi)])
+            }
+            _ => None,
+        };
+        Self { cone_cos, wedge }
     }
 }
 

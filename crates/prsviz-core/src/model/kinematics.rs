@@ -255,10 +255,137 @@ impl Leg {
     /// Angle between the rail and the link, positive when P_i lies outward of its rail
     /// (the paper's θ_i, signed).
     pub fn link_angle_rad(&self, axes: &super::mechanism::LegAxes) -> f64 {
-        let e = &self.rail_direction;
-        // The rail's in-plane normal, outward: e⊥ = sin θ u_i + cos θ e_z.
-        let normal = axes.radial * e.z - Vector3::z() * axes.radial.dot(e);
-        normal.dot(&self.link_m).atan2(e.dot(&self.link_m))
+        link_angle_rad(axes, &self.rail_direction, &self.link_m)
+    }
+}
+
+/// The angle from the rail `e` to the link `l` in the leg's plane, positive outward.
+fn link_angle_rad(axes: &super::mechanism::LegAxes, e: &Vector3<f64>, l: &Vector3<f64>) -> f64 {
+    // The rail's in-plane normal, outward: e⊥ = sin θ u_i + cos θ e_z.
+    let normal = axes.radial * e.z - Vector3::z() * axes.radial.dot(e);
+    normal.dot(l).atan2(e.dot(l))
+}
+
+/// Where the parts are at a pose, without any rate: the platform's rotation and centre, and
+/// each leg's rail, slider, spherical joint and link. What a built machine's limits need (the
+/// joints' angles, the parts' solids): a map classifies its cells from this, which costs a
+/// fraction of a [`Kinematics`]. Equal to the [`Kinematics`] of the pose in every field, to
+/// the bit ([`Placement::of`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    /// T, platform to world.
+    pub world_from_platform: Matrix3<f64>,
+    /// p, the platform's centre (the joints' plane).
+    pub position_m: Vector3<f64>,
+    pub legs: [LegPlacement; 3],
+}
+
+/// One leg's parts at a pose (the fields of [`Leg`] of the same names).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegPlacement {
+    /// e_i, the rail's unit direction.
+    pub rail_direction: Vector3<f64>,
+    /// B_i, the revolute joint on the slider.
+    pub slider_m: Vector3<f64>,
+    /// P_i, the spherical joint.
+    pub platform_point_m: Vector3<f64>,
+    /// l_i = P_i − B_i.
+    pub link_m: Vector3<f64>,
+    /// t_i, the revolute joint's axis.
+    pub revolute_axis: Vector3<f64>,
+}
+
+impl LegPlacement {
+    /// As [`Leg::link_angle_rad`].
+    pub fn link_angle_rad(&self, axes: &super::mechanism::LegAxes) -> f64 {
+        link_angle_rad(axes, &self.rail_direction, &self.link_m)
+    }
+}
+
+impl Placement {
+    /// The parts at `pose`, or why a leg cannot reach it (as [`Kinematics::at`]).
+    pub fn at(mech: &Mechanism, pose: Pose) -> Result<Self, PoseError> {
+        if !(pose.alpha_rad.is_finite() && pose.beta_rad.is_finite() && pose.z_m.is_finite()) {
+            return Err(PoseError::NonFinite {
+                alpha_rad: pose.alpha_rad,
+                beta_rad: pose.beta_rad,
+                z_m: pose.z_m,
+            });
+        }
+        let trig = TiltTrig::new(pose.alpha_rad, pose.beta_rad);
+        let reach = Reach::at(mech, pose, &trig)?;
+        let g = &mech.geometry;
+        Ok(Self {
+            world_from_platform: reach.tilt.t,
+            position_m: reach.position,
+            legs: per_leg(|i| {
+                let axes = &mech.legs()[i];
+                let rail = Geometry::rail_direction(axes, reach.cos_sin);
+                let slider = axes.radial * g.base_radius_m + rail * reach.heights[i];
+                let point = reach.position + reach.offsets[i];
+                LegPlacement {
+                    rail_direction: rail,
+                    slider_m: slider,
+                    platform_point_m: point,
+                    link_m: point - slider,
+                    revolute_axis: axes.tangential,
+                }
+            }),
+        })
+    }
+
+    /// The parts where `kin` has them.
+    pub fn of(kin: &Kinematics) -> Self {
+        Self {
+            world_from_platform: kin.platform.world_from_platform,
+            position_m: kin.platform.position_m,
+            legs: kin.legs.map(|l| LegPlacement {
+                rail_direction: l.rail_direction,
+                slider_m: l.slider_m,
+                platform_point_m: l.platform_point_m,
+                link_m: l.link_m,
+                revolute_axis: l.revolute_axis,
+            }),
+        }
+    }
+}
+
+/// The first steps of every pose's kinematics: the tilt, the platform's centre, its joints'
+/// offsets and the sliders' heights, or why a leg cannot reach.
+struct Reach {
+    tilt: Tilt,
+    position: Vector3<f64>,
+    offsets: [Vector3<f64>; 3],
+    heights: [f64; 3],
+    cos_sin: (f64, f64),
+}
+
+impl Reach {
+    #[inline(always)]
+    fn at(mech: &Mechanism, pose: Pose, trig: &TiltTrig) -> Result<Self, PoseError> {
+        let g = &mech.geometry;
+        let r = g.platform_radius_m;
+        let tilt = tilt(trig, pose.alpha_rad, pose.beta_rad, r)?;
+        let position = Vector3::new(tilt.x, tilt.y, pose.z_m);
+        let cos_sin = g.rail_cos_sin();
+        // The offsets, points and heights are small; only then build the legs.
+        let offsets = per_leg(|i| offset(&tilt.t, &mech.legs()[i].radial, r));
+        let solved = per_leg(|i| solve_leg(mech, i, &(position + offsets[i]), cos_sin));
+        let heights = match solved {
+            [Ok(a), Ok(b), Ok(c)] => [a, b, c],
+            _ => {
+                return Err(PoseError::Unreachable {
+                    legs: solved.map(Result::err),
+                });
+            }
+        };
+        Ok(Self {
+            tilt,
+            position,
+            offsets,
+            heights,
+            cos_sin,
+        })
     }
 }
 
@@ -449,7 +576,14 @@ impl Kinematics {
     fn with_trig(mech: &Mechanism, pose: Pose, trig: &TiltTrig) -> Result<Self, PoseError> {
         let g = &mech.geometry;
         let r = g.platform_radius_m;
-        let tilt = tilt(trig, pose.alpha_rad, pose.beta_rad, r)?;
+        // Reach first: the offsets, points and heights are small; only then build the legs.
+        let Reach {
+            tilt,
+            position,
+            offsets,
+            heights,
+            cos_sin,
+        } = Reach::at(mech, pose, trig)?;
         let t = &tilt.t;
         let [om_a, om_b] = tilt.omegas();
         let (c0, c1) = (t.column(0).into_owned(), t.column(1).into_owned());
@@ -461,24 +595,9 @@ impl Kinematics {
         };
         let (dp_a, dp_b) = (dp(&om_a), dp(&om_b));
         let ez = Vector3::z();
-        let position = Vector3::new(tilt.x, tilt.y, pose.z_m);
         let jv = Matrix3::from_columns(&[dp_a, dp_b, ez]);
         let jw = Matrix3::from_columns(&[om_a, om_b, Vector3::zeros()]);
         let inv_l2 = (g.link_length_m * g.link_length_m).recip();
-        let cos_sin = g.rail_cos_sin();
-
-        // Reach first: the offsets, points and heights are small; only then build the legs.
-        let offsets = per_leg(|i| offset(t, &mech.legs()[i].radial, r));
-        let solved = per_leg(|i| solve_leg(mech, i, &(position + offsets[i]), cos_sin));
-        let (h0, h1, h2) = match solved {
-            [Ok(a), Ok(b), Ok(c)] => (a, b, c),
-            _ => {
-                return Err(PoseError::Unreachable {
-                    legs: solved.map(Result::err),
-                });
-            }
-        };
-        let heights = [h0, h1, h2];
         let legs = per_leg(
             #[inline(always)]
             |i| {

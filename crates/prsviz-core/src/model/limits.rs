@@ -13,9 +13,9 @@
 
 use nalgebra::Vector3;
 
-use super::interference::{Clearance, Pair, Solids};
-use super::joints::{Housings, JointAngles, JointLimits, JointViolation};
-use super::kinematics::Kinematics;
+use super::interference::{Clearance, FixedSolids, Pair, Solids};
+use super::joints::{Housings, JointAngles, JointLimits, JointViolation, LimitCosines};
+use super::kinematics::{Kinematics, Placement};
 use super::mechanism::Mechanism;
 use super::shapes::Shapes;
 
@@ -183,10 +183,13 @@ impl std::fmt::Display for Limit {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RealLimits {
     joints: JointLimits,
+    /// The joints' limits as a map's fast check compares with them.
+    cosines: LimitCosines,
     force_max_n: Option<f64>,
     housings: Housings,
-    /// The parts' sizes where the file has `[shapes]` (then parts that meet are checked).
-    shapes: Option<Shapes>,
+    /// The parts' sizes and fixed solids where the file has `[shapes]` (then parts that meet
+    /// are checked).
+    solids: Option<FixedSolids>,
 }
 
 /// The joints' angles at a pose, its smallest clearance and every limit it breaks.
@@ -207,9 +210,12 @@ impl RealLimits {
     pub fn of(mech: &Mechanism) -> Option<Self> {
         Self::apply_to(mech).then(|| Self {
             joints: mech.joints,
+            cosines: LimitCosines::of(&mech.joints),
             force_max_n: mech.drives.force_max_n,
             housings: Housings::of(mech),
-            shapes: mech.shapes.map(|_| Shapes::of(mech)),
+            solids: mech
+                .shapes
+                .map(|_| FixedSolids::of(mech, &Shapes::of(mech))),
         })
     }
 
@@ -233,8 +239,9 @@ impl RealLimits {
             .into_iter()
             .map(Limit::Joint)
             .collect();
-        let clearance = self.shapes.map(|shapes| {
-            let found = Solids::at(mech, &shapes, kin).check();
+        let clearance = self.solids.as_ref().map(|fixed| {
+            let shapes = fixed.shapes();
+            let found = Solids::placed_in(fixed, &Placement::of(kin)).check();
             violations.extend(found.violations.iter().map(|c| Limit::Interference {
                 pair: c.pair,
                 distance_m: c.distance_m,
@@ -269,25 +276,28 @@ impl RealLimits {
 
     /// `class` (the pose's class without limits) with the limits, as
     /// [`super::PoseClass::with_limits`] gives it from [`RealLimits::at_pose`], computing only
-    /// what decides it: the static forces are left out where a joint already binds or the pose
-    /// is near or beyond the singularity (a map classifies every cell this way).
+    /// what decides it, from the parts' places (`placed`, [`Placement::at`]): the pose's
+    /// kinematics (`kinematics`, called at most once) only where a drive's force may decide,
+    /// for the static forces; they are left out where a joint already binds, parts meet or the
+    /// pose is near or beyond the singularity. A map classifies every cell this way.
     pub fn class(
         &self,
         mech: &Mechanism,
-        kin: &Kinematics,
+        placed: &Placement,
         class: super::PoseClass,
+        kinematics: impl FnOnce() -> Option<Kinematics>,
     ) -> super::PoseClass {
         use super::PoseClass;
         if matches!(class, PoseClass::Unreachable | PoseClass::OffRails) {
             return class;
         }
-        let angles = JointAngles::at(mech, kin, &self.housings);
-        if !angles.violations(&self.joints).is_empty() {
+        if JointAngles::any_broken(mech, placed, &self.housings, &self.joints, &self.cosines) {
             return PoseClass::JointLimit;
         }
         if self
-            .shapes
-            .is_some_and(|shapes| Solids::at(mech, &shapes, kin).interferes())
+            .solids
+            .as_ref()
+            .is_some_and(|fixed| Solids::placed_in(fixed, placed).interferes())
         {
             return PoseClass::Interference;
         }
@@ -298,7 +308,9 @@ impl RealLimits {
             return class;
         }
         let force = self.force_max_n.is_some_and(|limit| {
-            static_forces_n(mech, kin).is_some_and(|f| f.iter().any(|x| x.abs() > limit))
+            kinematics()
+                .and_then(|kin| static_forces_n(mech, &kin))
+                .is_some_and(|f| f.iter().any(|x| x.abs() > limit))
         });
         if force { PoseClass::DriveForce } else { class }
     }
@@ -315,7 +327,7 @@ impl RealLimits {
 
     /// The parts' sizes, where parts that meet are checked (the file has `[shapes]`).
     pub fn shapes(&self) -> Option<&Shapes> {
-        self.shapes.as_ref()
+        self.solids.as_ref().map(FixedSolids::shapes)
     }
 }
 

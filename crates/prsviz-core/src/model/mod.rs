@@ -22,8 +22,10 @@ pub use coupling::{
 };
 pub use dynamics::{DynamicsError, InverseDynamics, Wrench, inverse_dynamics};
 pub use forward::{ForwardError, ForwardOptions, ForwardSolution, forward_kinematics};
-pub use joints::{Housings, JointAngles, JointLimits, JointViolation};
-pub use kinematics::{Kinematics, LegLimit, Motion, Pose, PoseError, SecondOrder};
+pub use joints::{Housings, JointAngles, JointLimits, JointViolation, LimitCosines};
+pub use kinematics::{
+    Kinematics, LegLimit, LegPlacement, Motion, Placement, Pose, PoseError, SecondOrder,
+};
 pub use limits::{Limit, PoseLimits, RealLimits};
 pub use mechanism::{DriveLimits, Mechanism, MechanismError, SliderFriction};
 

@@ -58,6 +58,26 @@ fn around_home(mech: &Mechanism, offset: &Vector3<f64>) -> Option<(Vector3<f64>,
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(150))]
 
+    /// The parts' places a map's cell takes (`Placement::at`) are the kinematics' to the bit,
+    /// and a pose out of reach is out of reach for both with the same reason (a wider range
+    /// than `case`'s, so that some poses are).
+    #[test]
+    fn placements_are_the_kinematics_positions(
+        theta in 50.0..110.0f64,
+        a in -1.2..1.2f64,
+        b in -1.2..1.2f64,
+        dz in -0.06..0.06f64,
+    ) {
+        use prsviz_core::model::Placement;
+        let mech = inclined(theta);
+        let pose = Pose::new(a, b, mech.geometry.home_z_m + dz);
+        match (Kinematics::at(&mech, pose), Placement::at(&mech, pose)) {
+            (Ok(k), Ok(p)) => prop_assert_eq!(p, Placement::of(&k)),
+            (Err(e), Err(f)) => prop_assert_eq!(e, f),
+            (k, p) => prop_assert!(false, "{:?} against {:?}", k.is_ok(), p.is_ok()),
+        }
+    }
+
     #[test]
     fn sliders_stay_on_their_rails_and_links_keep_their_length((theta, off) in case()) {
         let mech = inclined(theta);

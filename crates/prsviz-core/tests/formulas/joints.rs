@@ -4,7 +4,9 @@
 //! the paper's dimensions, and the limits of a mechanism file, refused where they are bad.
 
 use nalgebra::Vector3;
-use prsviz_core::model::{Housings, JointAngles, JointViolation, Kinematics, Mechanism, Pose};
+use prsviz_core::model::{
+    Housings, JointAngles, JointViolation, Kinematics, Mechanism, Placement, Pose,
+};
 
 use crate::common;
 
@@ -396,8 +398,11 @@ fn the_limits_broken_are_the_independent_models() {
             // The class: a joint first (past the singularity's classes), a drive after them.
             let class = class_of(&mech, &s);
             let real_class = class.with_limits(&got);
-            // The lazy route a map takes gives the same class.
-            assert_eq!(real.class(&mech, &k, class), real_class);
+            // The lazy route a map takes gives the same class, from the parts' places alone
+            // (equal to the kinematics' in every field, to the bit).
+            let placed = Placement::at(&mech, k.pose).unwrap();
+            assert_eq!(placed, Placement::of(&k));
+            assert_eq!(real.class(&mech, &placed, class, || Some(k)), real_class);
             let expected = if got.joint_broken() {
                 PoseClass::JointLimit
             } else if matches!(
@@ -540,4 +545,76 @@ fn the_sweep_classifies_as_each_pose_does() {
         String::from_utf8(out).unwrap().lines().next(),
         Some(SWEEP_COLUMNS)
     );
+}
+
+/// A map's fast verdict on the joints (`JointAngles::any_broken`, cosines against the limits')
+/// is the angles' own (`violations` non-empty) at every pose, with limits set at each pose's
+/// own angles and a hair either side of them (where the cosines cannot decide and the angles
+/// must), on vertical and inclined rails, and with limits the cosines do not cover (one
+/// revolute end, a range of 180° or more).
+#[test]
+fn the_fast_joint_verdict_is_the_angles() {
+    use prsviz_core::model::{JointLimits, LimitCosines};
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = |lo: f64, hi: f64| {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        lo + (hi - lo) * (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut counts = [0usize; 2];
+    for preset in ["paper-built", "paper-rails-75deg"] {
+        let mech = Mechanism::preset(preset).unwrap();
+        let housings = Housings::of(&mech);
+        for _ in 0..400 {
+            let pose = Pose::new(
+                uniform(-0.8, 0.8),
+                uniform(-0.8, 0.8),
+                mech.geometry.home_z_m + uniform(-0.01, 0.01),
+            );
+            let Ok(placed) = Placement::at(&mech, pose) else {
+                continue;
+            };
+            let angles = JointAngles::placed(&mech, &placed, &housings);
+            let leg = (uniform(0.0, 3.0) as usize).min(2);
+            let (s, r) = (angles.spherical_deg[leg], angles.revolute_deg[leg]);
+            for hair in [0.0, 1e-12, -1e-12, 1e-7, -1e-7, 3.0, -3.0] {
+                let candidates = [
+                    JointLimits {
+                        spherical_max_deg: Some(s + hair),
+                        ..Default::default()
+                    },
+                    JointLimits {
+                        revolute_min_deg: Some(r + hair),
+                        revolute_max_deg: Some(r + 40.0),
+                        ..Default::default()
+                    },
+                    JointLimits {
+                        revolute_min_deg: Some(r - 40.0),
+                        revolute_max_deg: Some(r + hair),
+                        ..Default::default()
+                    },
+                    JointLimits {
+                        spherical_max_deg: Some(s + 10.0),
+                        revolute_min_deg: Some(r + hair),
+                        ..Default::default()
+                    },
+                    JointLimits {
+                        revolute_min_deg: Some(r + hair - 100.0),
+                        revolute_max_deg: Some(r + hair + 100.0),
+                        ..Default::default()
+                    },
+                ];
+                for limits in candidates {
+                    let cosines = LimitCosines::of(&limits);
+                    let fast =
+                        JointAngles::any_broken(&mech, &placed, &housings, &limits, &cosines);
+                    let want = !angles.violations(&limits).is_empty();
+                    assert_eq!(fast, want, "{preset} {pose:?} {limits:?}");
+                    counts[usize::from(want)] += 1;
+                }
+            }
+        }
+    }
+    assert!(counts[0] > 1000 && counts[1] > 1000, "{counts:?}");
 }
