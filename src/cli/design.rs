@@ -225,6 +225,16 @@ impl SweepConfig {
             &mech,
             args.require.iter().map(|r| ("--require", r.index.as_str())),
         )?;
+        // A requirement on the crosstalk computes it, as the optimiser does.
+        let mut region = region;
+        if region.crosstalk_gains.is_none()
+            && args
+                .require
+                .iter()
+                .any(|r| design::is_crosstalk_index(&r.index))
+        {
+            region.crosstalk_gains = Some(design::CROSSTALK_GAINS);
+        }
         Ok(Self {
             mech,
             vary: args.vary.clone(),
@@ -296,14 +306,14 @@ impl SweepConfig {
             String::new()
         } else {
             format!(
-                "; {} of the {valid} valid met every --require, {} designs left out",
+                "; {} of the {valid} valid met every --require, the others left out",
                 written.len(),
-                rows.len() - written.len()
             )
         };
         eprintln!(
-            "wrote {} designs ({} valid{left_out}) to {} in {:.2} s",
+            "wrote {} of {} designs ({} valid{left_out}) to {} in {:.2} s",
             written.len(),
+            rows.len(),
             valid,
             prsviz_core::output::describe(&self.out),
             started.elapsed().as_secs_f64()

@@ -247,7 +247,7 @@ pub fn frequency_rows(
 pub const CROSSTALK_MAP_STEP_M: f64 = 1e-3;
 
 /// A crosstalk map's cells, its simulated marks, (cell index, largest simulated X), and each
-/// cell's binding limit's colour (empty without limits: [`draw::limited_at_poses`]).
+/// cell's binding limit's colour (empty without limits; the figure's `limited`).
 pub type CrosstalkCells = (
     Vec<prsviz_core::crosstalk::map::MapCell>,
     Vec<(usize, f64)>,
@@ -287,6 +287,8 @@ pub fn crosstalk_map(
         .filter(|&k| cells[k].linear_m.is_some())
         .filter(|&k| limited.get(k).is_none_or(Option::is_none))
         .collect();
+    // On a small grid two lattice points can be one cell: simulate each cell once.
+    marked.sort_unstable();
     marked.dedup();
     let simulated = marked
         .par_iter()

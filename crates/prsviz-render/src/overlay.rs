@@ -17,7 +17,9 @@ pub struct Canvas<'a> {
 
 impl Canvas<'_> {
     fn blend(&mut self, x: i32, y: i32, rgb: [u8; 3], alpha: f32) {
-        if x < 0 || y < 0 || x >= self.width as i32 || y >= self.height as i32 || alpha <= 0.0 {
+        // A NaN coverage is no coverage.
+        let none = alpha.is_nan() || alpha <= 0.0;
+        if x < 0 || y < 0 || x >= self.width as i32 || y >= self.height as i32 || none {
             return;
         }
         let i = ((y as u32 * self.width + x as u32) * 4) as usize;
@@ -458,6 +460,7 @@ pub fn draw(canvas: &mut Canvas<'_>, colormap: &IciColormap, info: &OverlayInfo)
 fn draw_marks(canvas: &mut Canvas<'_>, font: &FontRef<'_>, marks: &[Mark], s: f32) {
     let size = 16.0 * s;
     let mut taken: Vec<[f32; 4]> = Vec::new();
+    let mut lines: Vec<[f32; 4]> = Vec::new();
     // A point projected from near the camera's plane can land far off the frame: such a mark
     // is not drawn (and no box of its sizes the loops).
     let near = |p: (f32, f32)| p.0.abs() < 1e5 && p.1.abs() < 1e5;
@@ -469,13 +472,7 @@ fn draw_marks(canvas: &mut Canvas<'_>, font: &FontRef<'_>, marks: &[Mark], s: f3
                 for p in [m.at, to] {
                     canvas.disc(p, 3.0 * s, colour);
                 }
-                let pad = 4.0 * s;
-                taken.push([
-                    m.at.0.min(to.0) - pad,
-                    m.at.1.min(to.1) - pad,
-                    m.at.0.max(to.0) + pad,
-                    m.at.1.max(to.1) + pad,
-                ]);
+                lines.push([m.at.0, m.at.1, to.0, to.1]);
                 (0.5 * (m.at.0 + to.0), 0.5 * (m.at.1 + to.1))
             }
             None => {
@@ -487,7 +484,15 @@ fn draw_marks(canvas: &mut Canvas<'_>, font: &FontRef<'_>, marks: &[Mark], s: f3
         };
         let (w, h) = (canvas.text_width(font, &m.text, size), size);
         let pad = (3.0 * s, 2.0 * s);
-        let place = label_place((ax, ay), (w, h), pad, (15.0 * s, 6.0 * s), &taken);
+        let place = label_place(
+            (ax, ay),
+            (w, h),
+            pad,
+            (15.0 * s, 6.0 * s),
+            &taken,
+            &lines,
+            4.0 * s,
+        );
         let b = [
             place.0 - pad.0,
             place.1 - pad.1,
@@ -509,22 +514,28 @@ fn draw_marks(canvas: &mut Canvas<'_>, font: &FontRef<'_>, marks: &[Mark], s: f3
 
 /// Where a mark's label of `size` (w, h) goes beside its `anchor`: the first of four places
 /// (above right, below right, above left, below left, `offset` (dx, dy) away) whose box, `pad`
-/// (x, y) around the text, meets none of `taken` (boxes x0, y0, x1, y1); where all four meet
-/// one, the same four a line further out, up to four lines; else the first. The headless
-/// frames and the window's 3D view place their labels so.
+/// (x, y) around the text, meets none of `taken` (boxes x0, y0, x1, y1) and comes no nearer
+/// than `clear` to any of `lines` (segments x0, y0, x1, y1: a line mark's own line, which a
+/// box about it would wall its label off from); where all four are taken, the same four a
+/// line further out, up to four lines; else the first. The headless frames and the window's 3D
+/// view place their labels so.
 pub fn label_place(
     anchor: (f32, f32),
     size: (f32, f32),
     pad: (f32, f32),
     offset: (f32, f32),
     taken: &[[f32; 4]],
+    lines: &[[f32; 4]],
+    clear: f32,
 ) -> (f32, f32) {
     let ((ax, ay), (w, h), (dx, dy)) = (anchor, size, offset);
     let overlaps =
         |a: &[f32; 4], b: &[f32; 4]| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3];
     let free = |(x, y): (f32, f32)| {
         let b = [x - pad.0, y - pad.1, x + w + pad.0, y + h + pad.1];
+        let grown = [b[0] - clear, b[1] - clear, b[2] + clear, b[3] + clear];
         !taken.iter().any(|t| overlaps(t, &b))
+            && !lines.iter().any(|l| segment_meets_box(l, &grown))
     };
     let first = (ax + dx, ay - h - dy);
     (0..4)
@@ -539,6 +550,33 @@ pub fn label_place(
         })
         .find(|p| free(*p))
         .unwrap_or(first)
+}
+
+/// Whether the segment `l` (x0, y0, x1, y1) meets the box `b` (x0, y0, x1, y1): clipped to
+/// the box's slabs (Liang–Barsky), something of it is left.
+fn segment_meets_box(l: &[f32; 4], b: &[f32; 4]) -> bool {
+    let (dx, dy) = (l[2] - l[0], l[3] - l[1]);
+    let (mut t0, mut t1) = (0.0f32, 1.0f32);
+    for (p, q) in [
+        (-dx, l[0] - b[0]),
+        (dx, b[2] - l[0]),
+        (-dy, l[1] - b[1]),
+        (dy, b[3] - l[1]),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return false;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    t0 <= t1
 }
 
 /// An angle in degrees as the overlay shows it, to 0.01°: rounded first, then `+ 0.0` turns
@@ -596,8 +634,14 @@ mod tests {
             },
             Mark {
                 at: (1e9, 100.0),
-                to: None,
+                to: Some((600.0, 500.0)),
                 text: "far".into(),
+                broken: true,
+            },
+            Mark {
+                at: (f32::NAN, 100.0),
+                to: Some((600.0, 500.0)),
+                text: "nan".into(),
                 broken: true,
             },
         ]);
@@ -635,6 +679,13 @@ mod tests {
         assert_eq!(
             count_in(&px, NEAR_LIMIT, 0, 0, w, h),
             count_in(&px, NEAR_LIMIT, 80, 150, 260, 220)
+        );
+        // The line's label sits beside it, next to its midpoint, not walled off above it.
+        assert!(count_in(&px, WARNING, 355, 95, 440, 125) > 3);
+        assert_eq!(
+            count_in(&px, WARNING, 0, 0, w, h),
+            count_in(&px, WARNING, 290, 60, 480, 160),
+            "the far and the NaN marks are left out"
         );
         let none = draw_with(Vec::new());
         assert_eq!(count_in(&none, NEAR_LIMIT, 0, 0, w, h), 0);

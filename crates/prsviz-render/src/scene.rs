@@ -347,7 +347,7 @@ pub fn build_scene(
             world_from_part: cylinder_between(
                 b - tangential * p.revolute_half_length_m,
                 b + tangential * p.revolute_half_length_m,
-                0.8 * p.joint_radius_m,
+                p.revolute_radius_m,
             ),
             colour: palette.joint,
         });
@@ -389,7 +389,8 @@ pub fn build_scene(
                 p.platform_radius_m,
                 p.platform_thickness_m,
             )))
-            // The plate sits on the spherical joints: its underside a little above their centres.
+            // The plate sits on the spherical joints: its underside a little above their centres
+            // (`platform_offset_m`, worked as (n · 0.35) · r_j, the bits it has always had).
             .with_translation(centre + normal * 0.35 * p.joint_radius_m),
         colour: palette.platform,
     });

@@ -455,6 +455,7 @@ fn limit_marks(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: 
     let amber = super::srgb(prsviz_render::palette::NEAR_LIMIT);
     let font = egui::FontId::proportional(14.0);
     let mut taken: Vec<egui::Rect> = Vec::new();
+    let mut lines: Vec<[f32; 4]> = Vec::new();
     for m in &info.marks {
         let colour = if m.broken { super::WARNING } else { amber };
         let at = to_view(m.at);
@@ -465,7 +466,7 @@ fn limit_marks(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: 
                 for p in [at, to] {
                     painter.circle_filled(p, 3.0, colour);
                 }
-                taken.push(egui::Rect::from_two_pos(at, to).expand(4.0));
+                lines.push([at.x, at.y, to.x, to.y]);
                 egui::pos2(0.5 * (at.x + to.x), 0.5 * (at.y + to.y))
             }
             None => {
@@ -487,6 +488,8 @@ fn limit_marks(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: 
             (0.0, 0.0),
             (12.0, 6.0),
             &boxes,
+            &lines,
+            4.0,
         );
         let place = egui::pos2(x, y);
         taken.push(egui::Rect::from_min_size(place, size));
