@@ -901,8 +901,9 @@ fn replay<'py>(
 /// The robot's masses, inertias and friction identified from a run with forces, starting
 /// from `mech`: the identified Mechanism and the report `prsviz identify --json` prints.
 #[pyfunction]
-#[pyo3(signature = (mech, t, h, tau, *, window=None, degree=None),
-    text_signature = "(mech, t, h, tau, *, window=None, degree=3)")]
+#[pyo3(signature = (mech, t, h, tau, *, window=None, degree=None, t_from=None, t_to=None),
+    text_signature = "(mech, t, h, tau, *, window=None, degree=3, t_from=None, t_to=None)")]
+#[allow(clippy::too_many_arguments)]
 fn identify<'py>(
     py: Python<'py>,
     mech: &Bound<'py, PyAny>,
@@ -911,17 +912,48 @@ fn identify<'py>(
     tau: &Bound<'py, PyAny>,
     window: Option<&Bound<'py, PyAny>>,
     degree: Option<&Bound<'py, PyAny>>,
+    t_from: Option<&Bound<'py, PyAny>>,
+    t_to: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(PyMechanism, Bound<'py, PyAny>)> {
     let mech = mechanism(mech)?;
     let m = &mech.get().inner;
     let options = smoothing(window, degree)?;
+    let time = |name: &str, v: Option<&Bound<'py, PyAny>>| -> PyResult<Option<f64>> {
+        let Some(v) = v.filter(|v| !v.is_none()) else {
+            return Ok(None);
+        };
+        let x: f64 = v.extract().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "identify(): {name} must be a number of seconds"
+            ))
+        })?;
+        if !x.is_finite() {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "identify(): {name} must be finite, got {x}"
+            )));
+        }
+        Ok(Some(x))
+    };
+    let (from_secs, to_secs) = (time("t_from", t_from)?, time("t_to", t_to)?);
+    if let (Some(f), Some(t)) = (from_secs, to_secs)
+        && f >= t
+    {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "identify(): t_from = {f} must be before t_to = {t}"
+        )));
+    }
+    let id_options = prsviz_core::measured::identify::IdentifyOptions {
+        from_secs,
+        to_secs,
+        ..Default::default()
+    };
     let run = measured_run(m, t, h, Some(tau), None)?;
     let id = compute(py, || -> anyhow::Result<_> {
         let replayed = prsviz_core::measured::replay::replay(m, &run, &options)?;
         Ok(prsviz_core::measured::identify::identify(
             m,
             &replayed,
-            &Default::default(),
+            &id_options,
         )?)
     })?
     .map_err(value_error)?;

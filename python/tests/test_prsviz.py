@@ -891,6 +891,23 @@ def test_replay_and_identify_are_the_command_lines(tmp_path):
     assert identified.name == "paper (identified)"
     assert identified.platform_mass_kg == report["identified"]["platform.mass_kg"]
     assert prsviz.Mechanism.from_toml(ident).platform_mass_kg == identified.platform_mass_kg
+    # A span of the run: t_from/t_to are --from/--to.
+    report = json.loads(
+        cli("identify", "--data", str(data), "--window", "0.006", "--from", "0.5", "--to", "2",
+            "--json", "--out", str(ident)).stdout
+    )
+    _, py_report = prsviz.identify(mech, t, h, tau, window=0.006, t_from=0.5, t_to=2)
+    assert py_report == report
+    assert abs(report["span_secs"][0] - 0.5) < 1e-9 and abs(report["span_secs"][1] - 2) < 1e-9
+    assert report["transient_until_secs"] is None and report["window_secs"] == 0.006
+    with pytest.raises(TypeError, match="t_from must be a number of seconds"):
+        prsviz.identify(mech, t, h, tau, t_from="soon")
+    with pytest.raises(ValueError, match="t_from = 2.0 must be before t_to = 1.0"):
+        prsviz.identify(mech, t, h, tau, t_from=2.0, t_to=1.0)
+    with pytest.raises(ValueError, match="t_to must be finite"):
+        prsviz.identify(mech, t, h, tau, t_to=float("inf"))
+    with pytest.raises(ValueError, match="holds no sample"):
+        prsviz.identify(mech, t, h, tau, t_from=100.0)
 
 
 def test_replay_refuses_bad_arrays_by_name():

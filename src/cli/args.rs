@@ -594,6 +594,14 @@ pub struct ReplayArgs {
 pub struct IdentifyArgs {
     #[command(flatten)]
     pub run: RunArgs,
+    /// Fit only the samples at or after T (s, the run's clock). Without it, the run's start
+    /// less a start-up transient the residual shows (docs/measured-data.md).
+    #[arg(long = "from", value_name = "T", value_parser = parse::time, allow_hyphen_values = true)]
+    pub from_secs: Option<f64>,
+    /// Fit only the samples at or before T (s). Without it, the run's end less a closing
+    /// transient the residual shows.
+    #[arg(long = "to", value_name = "T", value_parser = parse::time, allow_hyphen_values = true)]
+    pub to_secs: Option<f64>,
     /// The identified mechanism file (TOML), which every command loads (`-` for standard
     /// output).
     #[arg(long)]

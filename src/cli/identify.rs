@@ -18,10 +18,18 @@ pub struct IdentifyConfig {
     data: PathBuf,
     out: PathBuf,
     json: bool,
+    options: IdentifyOptions,
+    /// The window as the user gave it (`--window`), to print as given.
+    window_given: Option<f64>,
 }
 
 impl IdentifyConfig {
     pub fn resolve(args: &IdentifyArgs) -> Result<Self> {
+        if let (Some(from), Some(to)) = (args.from_secs, args.to_secs)
+            && from >= to
+        {
+            anyhow::bail!("--from {from} --to {to}: the span ends before it starts");
+        }
         let (prior, loaded) =
             LoadedRun::resolve(&args.run, &args.mechanism, &[("--out", args.out.as_path())])?;
         Ok(Self {
@@ -30,6 +38,12 @@ impl IdentifyConfig {
             data: args.run.data.clone(),
             out: args.out.clone(),
             json: args.json,
+            options: IdentifyOptions {
+                from_secs: args.from_secs,
+                to_secs: args.to_secs,
+                ..Default::default()
+            },
+            window_given: args.run.window,
         })
     }
 
@@ -40,9 +54,11 @@ impl IdentifyConfig {
             data,
             out,
             json,
+            options,
+            window_given,
         } = self;
         let replayed = replay(&prior, &loaded.run, &loaded.options)?;
-        let id = identify(&prior, &replayed, &IdentifyOptions::default())?;
+        let id = identify(&prior, &replayed, &options)?;
         let mut mech = id.mechanism.clone();
         mech.name = format!("{} (identified)", prior.name);
         mech.description = format!(
@@ -50,30 +66,89 @@ impl IdentifyConfig {
             prior.name,
             describe(&data)
         );
-        let text = mech.to_toml();
-        write_atomically(&out, |w| Ok(w.write_all(text.as_bytes())?))?;
         let report = id.report();
+        let warnings = warnings(&report);
+        let mut text: String = warnings.iter().map(|w| format!("# {w}\n")).collect();
+        text += &mech.to_toml();
+        write_atomically(&out, |w| Ok(w.write_all(text.as_bytes())?))?;
         if json {
             println!("{}", serde_json::to_string_pretty(&report)?);
         } else {
-            print!("{}", table(&report, replayed.window_secs));
+            print!("{}", table(&report, window_given));
+        }
+        for w in &warnings {
+            eprintln!("warning: {w}");
         }
         eprintln!("wrote the identified mechanism to {}", describe(&out));
         Ok(())
     }
 }
 
-/// The report as text.
-fn table(r: &IdentifyReport, window_secs: f64) -> String {
+/// A number of seconds as a person wrote it: the shortest text that reads back as the value,
+/// of the value rounded to 12 significant digits (a window of 20 spacings of 1 ms, computed
+/// as 0.019999999999999997, reads 0.02).
+fn seconds(x: f64) -> String {
+    let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
+    format!("{rounded}")
+}
+
+/// What the written mechanism must be read with: the base parameters the run does not
+/// determine (written as the prior's) and the parameters written far from the prior. Each is
+/// a comment at the top of the file written and a warning on standard error.
+fn warnings(r: &IdentifyReport) -> Vec<String> {
+    let mut out = Vec::new();
+    if !r.not_identified.is_empty() {
+        out.push(format!(
+            "not identified by this run (relative standard deviation above 30 %), written as \
+             the prior's: {}",
+            r.not_identified.join(", ")
+        ));
+    }
+    for f in &r.far_from_prior {
+        out.push(format!(
+            "{} written {:.3e}, {:.2}× the prior's {:.3e} (more than 3× or under a third of it): \
+             check that the prior's geometry is the robot's (docs/measured-data.md)",
+            f.parameter, f.written, f.ratio, f.prior
+        ));
+    }
+    out
+}
+
+/// The report as text; `window_given`, the window as `--window` gave it.
+fn table(r: &IdentifyReport, window_given: Option<f64>) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let legs = |v: &[f64; 3]| format!("{:.4e}, {:.4e}, {:.4e}", v[0], v[1], v[2]);
+    let window = match window_given {
+        Some(w) => format!("smoothing window {} s, as given", seconds(w)),
+        None => format!(
+            "smoothing window {} s, 20 median sample spacings",
+            seconds(r.window_secs)
+        ),
+    };
     let _ = writeln!(
         s,
-        "{} samples (a half smoothing window, {:.4} s, from either end left out)",
+        "{} samples, t = {} to {} s ({window}; a half window from either end left out)",
         r.samples,
-        0.5 * window_secs
+        seconds(r.span_secs[0]),
+        seconds(r.span_secs[1]),
     );
+    if let Some(t) = r.transient_until_secs {
+        let _ = writeln!(
+            s,
+            "a start-up transient: the samples before t = {} s left out (residual above 10× its \
+             median; --from T to choose)",
+            seconds(t)
+        );
+    }
+    if let Some(t) = r.transient_from_secs {
+        let _ = writeln!(
+            s,
+            "a closing transient: the samples after t = {} s left out (residual above 10× its \
+             median; --to T to choose)",
+            seconds(t)
+        );
+    }
     let _ = writeln!(
         s,
         "each leg's noise (first, unweighted fit): {} N",
@@ -93,24 +168,51 @@ fn table(r: &IdentifyReport, window_secs: f64) -> String {
         .unwrap_or(0);
     for b in &r.base {
         let pad = width - b.combination.chars().count();
+        let verdict = if b.identified_by_run {
+            String::new()
+        } else {
+            " — not identified by this run, written as the prior's".to_owned()
+        };
+        // Relative to the estimate, or (a product of inertia, a friction coefficient, whose
+        // value may be zero) to a size of its kind, named.
+        let of = if b.size == b.estimate.abs() {
+            String::new()
+        } else {
+            format!(" of {:.1e} {}", b.size, b.unit)
+        };
         let _ = writeln!(
             s,
-            "  {}{}  {:>13.6e} ± {:.2e} {}  (prior {:.6e}, identified {:.6e})",
+            "  {}{}  {:>13.6e} ± {:.2e} {} ({:.1} %{of})  (prior {:.6e}, written {:.6e}){verdict}",
             b.combination,
             " ".repeat(pad),
             b.estimate,
             b.std,
             b.unit,
+            100.0 * b.relative_std,
             b.prior,
             b.identified
         );
     }
     if !r.unidentifiable.is_empty() {
+        let said: Vec<String> = r
+            .unidentifiable
+            .iter()
+            .map(|&name| {
+                let (prior, written) = (r.prior[name], r.identified[name]);
+                if prior == 0.0 {
+                    format!("{name} written {written:.3e} (prior 0)")
+                } else if ((written / prior) - 1.0).abs() <= 0.01 {
+                    format!("{name} written at the prior's value (within 1 %)")
+                } else {
+                    format!("{name} written {:.2}× the prior's", written / prior)
+                }
+            })
+            .collect();
         let _ = writeln!(
             s,
-            "not identifiable on their own (absorbed above, or not moved by the run; kept near \
-             the prior): {}",
-            r.unidentifiable.join(", ")
+            "not identifiable on their own (absorbed into the combinations above, or not moved \
+             by the run; the prior decides them with what the combinations need): {}",
+            said.join("; ")
         );
     }
     let _ = writeln!(

@@ -145,6 +145,19 @@ pub fn seconds(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A time on a run's clock (s): any finite number, zero and negative included.
+pub fn time(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("`{s}`: must be a finite number of seconds"))
+    }
+}
+
 fn side(s: &str, text: &str) -> Result<u32, String> {
     let v: u32 = text
         .trim()

@@ -601,13 +601,23 @@ fn rig_actuation() -> prsviz_core::simulate::Actuation {
 
 /// `plant` under the rig's controller for figure-eight's 5 s, sampled at 1 kHz.
 fn rig_run(plant: &Mechanism) -> Vec<prsviz_core::simulate::SimulationSample> {
-    let mut sim = prsviz_core::simulate::Simulator::from_reference(
-        plant.clone(),
-        rig_actuation(),
-        None,
-        Default::default(),
-    )
-    .unwrap();
+    rig_run_from(plant, 0.0)
+}
+
+/// As [`rig_run`], the platform started `offset_m` above the reference's first pose: the
+/// controller pulls it back in a start-up transient of some 0.1 s (20 Hz, ζ = 0.7).
+fn rig_run_from(plant: &Mechanism, offset_m: f64) -> Vec<prsviz_core::simulate::SimulationSample> {
+    use prsviz_core::simulate::{Simulator, State};
+    let actuation = rig_actuation();
+    let s = actuation.reference().sample(0.0);
+    let mut pose = s.pose;
+    pose.z_m += offset_m;
+    let initial = State {
+        pose,
+        q_dot: s.q_dot,
+    };
+    let mut sim =
+        Simulator::new(plant.clone(), actuation, initial, None, Default::default()).unwrap();
     let (samples, stopped) = sim.run(5.0, 5001);
     assert!(stopped.is_none(), "{stopped:?}");
     samples
@@ -620,7 +630,17 @@ fn measured_run(
     quantum_m: f64,
     force_noise_n: f64,
 ) -> (Vec<prsviz_core::simulate::SimulationSample>, MeasuredRun) {
-    let samples = rig_run(truth);
+    measure(truth, rig_run(truth), quantum_m, force_noise_n)
+}
+
+/// `samples` of `truth` as measured: encoders quantised to `quantum_m`, forces with noise of
+/// standard deviation `force_noise_n` (a fixed seed).
+fn measure(
+    truth: &Mechanism,
+    samples: Vec<prsviz_core::simulate::SimulationSample>,
+    quantum_m: f64,
+    force_noise_n: f64,
+) -> (Vec<prsviz_core::simulate::SimulationSample>, MeasuredRun) {
     let mut seed = 0x5eed_u64;
     let mut normal = move || {
         let mut u = || {
@@ -736,6 +756,187 @@ fn identification_finds_the_true_parameters_within_their_uncertainty() {
     );
 }
 
+/// Which samples are fitted does not depend on rounding: `--window 0.02` and the default
+/// window (20 spacings of 1 ms, computed from the times) fit the same samples to the same
+/// estimates, the sample a half window from either end included.
+#[test]
+fn the_samples_fitted_do_not_depend_on_rounding() {
+    use prsviz_core::measured::identify::{IdentifyOptions, identify};
+    let truth = true_mechanism();
+    let (_, run) = measured_run(&truth, 1e-7, 1e-3);
+    let prior = Mechanism::paper();
+    let fit = |window: Option<f64>| {
+        let options = ReplayOptions {
+            smoothing: LocalPolynomial {
+                window_secs: window,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let replayed = replay(&prior, &run, &options).unwrap();
+        (
+            replayed.window_secs,
+            identify(&prior, &replayed, &IdentifyOptions::default()).unwrap(),
+        )
+    };
+    let ((w_default, a), (w_given, b)) = (fit(None), fit(Some(0.02)));
+    assert!((w_default - 0.02).abs() < 1e-12 && w_default != w_given);
+    assert_eq!(a.samples, b.samples);
+    // 5001 samples less a half window (10 samples) at either end, the 10th included.
+    assert_eq!(a.samples, 5001 - 2 * 10);
+    assert_eq!(a.span_secs, b.span_secs);
+    for (x, y) in a.base.iter().zip(&b.base) {
+        assert!(
+            (x.estimate - y.estimate).abs() < 1e-3 * x.std,
+            "{}: {} vs {}",
+            x.describe(),
+            x.estimate,
+            y.estimate
+        );
+    }
+}
+
+/// A run that starts off its reference: the controller's start-up transient is faster than
+/// the smoothing follows, and biases a fit that keeps it. The rule (a residual above 10× its
+/// median in the run's first tenth) leaves it out, and every base parameter is then within
+/// three standard deviations of the truth; fitted from t = 0 on (`from_secs`, the user's
+/// choice, no trimming), some parameter is not. `to_secs` fits only the span asked for.
+#[test]
+fn a_start_up_transient_is_left_out_of_the_fit() {
+    use prsviz_core::measured::identify::{IdentifyOptions, identify, parameters};
+    let truth = true_mechanism();
+    let (_, run) = measure(&truth, rig_run_from(&truth, 1e-3), 1e-7, 1e-3);
+    let prior = Mechanism::paper();
+    let replayed = replay(&prior, &run, &ReplayOptions::default()).unwrap();
+    let pi_true = parameters(&truth);
+    let worst = |id: &prsviz_core::measured::identify::Identification| {
+        id.base
+            .iter()
+            .map(|b| (b.estimate - b.value(&pi_true)).abs() / b.std)
+            .fold(0.0, f64::max)
+    };
+    let trimmed = identify(&prior, &replayed, &IdentifyOptions::default()).unwrap();
+    let until = trimmed.transient_until_secs.expect("a start-up transient");
+    assert!(until > 0.02 && until < 0.5, "{until}");
+    assert!(trimmed.transient_from_secs.is_none());
+    assert!(worst(&trimmed) < 3.0, "{}", worst(&trimmed));
+    let kept = identify(
+        &prior,
+        &replayed,
+        &IdentifyOptions {
+            from_secs: Some(0.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(kept.transient_until_secs.is_none());
+    assert!(kept.samples > trimmed.samples);
+    assert!(worst(&kept) > 5.0, "{}", worst(&kept));
+    let span = identify(
+        &prior,
+        &replayed,
+        &IdentifyOptions {
+            from_secs: Some(1.0),
+            to_secs: Some(3.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!((span.span_secs.0 - 1.0).abs() < 1e-9);
+    assert!((span.span_secs.1 - 3.0).abs() < 1e-9);
+    assert_eq!(span.samples, 2001);
+    let e = identify(
+        &prior,
+        &replayed,
+        &IdentifyOptions {
+            from_secs: Some(7.0),
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("t = 7 s to") && e.contains("holds no sample"),
+        "{e}"
+    );
+}
+
+/// A run too noisy (50 mN) to determine every base parameter: each one whose relative
+/// standard deviation is above 30 % is reported as not identified and its pivot written as the
+/// prior's, the others are not; `identify` on the same run's CSV says so in the table, on
+/// standard error and in the file it writes; a written parameter far from the prior is
+/// warned of.
+#[test]
+fn what_the_run_does_not_determine_is_said_and_written_as_the_prior() {
+    use prsviz_core::measured::identify::{IdentifyOptions, identify, parameters};
+    let truth = true_mechanism();
+    let (_, run) = measured_run(&truth, 1e-7, 0.05);
+    let prior = Mechanism::paper();
+    let pi_prior = parameters(&prior);
+    let replayed = replay(&prior, &run, &ReplayOptions::default()).unwrap();
+    let id = identify(&prior, &replayed, &IdentifyOptions::default()).unwrap();
+    assert!(!id.not_identified.is_empty());
+    assert!(id.not_identified.len() < id.base.len());
+    for (i, b) in id.base.iter().enumerate() {
+        let not = id.not_identified.contains(&i);
+        assert_eq!(not, b.relative_std() > 0.3, "{}", b.describe());
+        if not {
+            assert_eq!(
+                id.identified[b.pivot],
+                pi_prior[b.pivot],
+                "{}",
+                b.describe()
+            );
+        }
+    }
+    for &(k, ratio) in &id.far_from_prior {
+        assert!(!(1.0 / 3.0..=3.0).contains(&ratio), "{k}: {ratio}");
+    }
+    // The command line, on the run's CSV.
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = String::from("t,h1,h2,h3,tau1,tau2,tau3\n");
+    let forces = run.forces_n.as_ref().unwrap();
+    for ((t, h), f) in run.times_s.iter().zip(&run.heights_m).zip(forces) {
+        csv += &format!("{t},{},{},{},{},{},{}\n", h.x, h.y, h.z, f.x, f.y, f.z);
+    }
+    let data = write(dir.path(), "noisy.csv", &csv);
+    let out_path = dir.path().join("id.toml");
+    let (out, _s) = prsviz_in_scratch(&[
+        "identify",
+        "--data",
+        &data,
+        "--out",
+        out_path.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let text = std::fs::read_to_string(&out_path).unwrap();
+    let report = id.report();
+    let said = format!(
+        "not identified by this run (relative standard deviation above 30 %), written as the \
+         prior's: {}",
+        report.not_identified.join(", ")
+    );
+    assert!(stderr.contains(&format!("warning: {said}")), "{stderr}");
+    assert!(text.starts_with(&format!("# {said}\n")), "{text}");
+    assert!(
+        stdout.contains("not identified by this run, written as the prior's"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("smoothing window 0.02 s, 20 median sample spacings"),
+        "{stdout}"
+    );
+    for f in &report.far_from_prior {
+        assert!(
+            stderr.contains(&format!("warning: {} written", f.parameter)),
+            "{stderr}"
+        );
+    }
+    assert!(!stdout.contains("kept near the prior"), "{stdout}");
+}
+
 /// `identify` on `export`'s rows of figure-eight (the paper's exact forces) with a prior 30 %
 /// heavier: the report says what it found, the residual falls, the file it writes loads in
 /// every command, and a run without forces is refused before anything is written.
@@ -813,6 +1014,24 @@ fn identify_writes_a_mechanism_every_command_loads() {
     );
     let text = std::fs::read_to_string(&identified).unwrap();
     assert!(text.contains("name = \"paper (identified)\""), "{text}");
+    // A span that is none, or holds no sample: refused naming it, nothing written.
+    let data = data.to_str().unwrap();
+    let err = fails(&[
+        "identify", "--data", data, "--from", "2", "--to", "1", "--out", "x.toml",
+    ]);
+    assert!(
+        err.contains("--from 2 --to 1: the span ends before it starts"),
+        "{err}"
+    );
+    let err = fails(&[
+        "identify", "--data", data, "--from", "99", "--out", "x.toml",
+    ]);
+    assert!(
+        err.contains("t = 99 s to 5 s") && err.contains("holds no sample"),
+        "{err}"
+    );
+    let err = fails(&["identify", "--data", data, "--to", "nan", "--out", "x.toml"]);
+    assert!(err.contains("--to") && err.contains("finite"), "{err}");
     // No forces: refused, nothing written.
     let bare = write(
         d,

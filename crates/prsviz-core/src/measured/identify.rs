@@ -156,6 +156,15 @@ pub struct IdentifyOptions {
     /// the run barely moves). The data's residuals are weighted by each leg's noise, so both
     /// terms count in units of χ².
     pub prior_weight: f64,
+    /// Only the samples at or after this time (s) are fitted; `None`: from the run's start,
+    /// less a start-up transient the residual shows ([`TRANSIENT_FACTOR`]).
+    pub from_secs: Option<f64>,
+    /// Only the samples at or before this time (s); `None`: to the run's end, less a closing
+    /// transient the residual shows.
+    pub to_secs: Option<f64>,
+    /// A base parameter whose standard deviation is above this fraction of its estimate is
+    /// not identified by the run (default 0.3): its pivot is written as the prior's.
+    pub identified_rsd: f64,
 }
 
 impl Default for IdentifyOptions {
@@ -163,9 +172,23 @@ impl Default for IdentifyOptions {
         Self {
             rank_tolerance: 1e-6,
             prior_weight: 1.0,
+            from_secs: None,
+            to_secs: None,
+            identified_rsd: 0.3,
         }
     }
 }
+
+/// A sample in the first or last tenth of the samples whose residual (RMS over the legs, from
+/// a first fit) is above this many times the run's median residual belongs to a transient:
+/// it, every sample before it (after it, at the end), and a half smoothing window beyond it
+/// (samples whose window reaches into it) are left out, and the fit is made again.
+pub const TRANSIENT_FACTOR: f64 = 10.0;
+
+/// A written parameter more than this many times its prior, or less than its prior over it,
+/// is reported as far from the prior (a parameter whose prior is zero is not judged): the
+/// prior's geometry may not be the robot's.
+pub const FAR_FROM_PRIOR: f64 = 3.0;
 
 /// One identifiable combination of parameters: π_pivot + Σ c_k π_k, and its estimate.
 #[derive(Clone, Debug, PartialEq)]
@@ -176,9 +199,20 @@ pub struct BaseParameter {
     /// The weighted least-squares estimate, and its standard deviation.
     pub estimate: f64,
     pub std: f64,
+    /// What its standard deviation is relative to: the estimate's magnitude; for a product of
+    /// inertia or a friction coefficient (whose value may well be zero), at least a tenth of
+    /// the size of its kind: the prior's largest moment, the run's RMS force, that over its
+    /// RMS rate.
+    pub size: f64,
 }
 
 impl BaseParameter {
+    /// Its standard deviation over its size ([`BaseParameter::size`]; infinite for a size of
+    /// zero).
+    pub fn relative_std(&self) -> f64 {
+        self.std / self.size
+    }
+
     /// Its value for a full parameter vector π.
     pub fn value(&self, pi: &Parameters) -> f64 {
         pi[self.pivot]
@@ -212,8 +246,22 @@ pub struct Identification {
     pub unidentifiable: Vec<usize>,
     /// Of the column-scaled base regressor (σ_max / σ_min).
     pub condition_number: f64,
-    /// Samples used (those a half window from either end of the run).
+    /// Samples used (those a half window from either end of the run, within the span asked
+    /// for, transients left out).
     pub samples: usize,
+    /// The times of the first and last sample used (s).
+    pub span_secs: (f64, f64),
+    /// The smoothing window (s) of the replay identified from.
+    pub window_secs: f64,
+    /// Where a start-up transient was found: the samples before this time (s) are left out.
+    pub transient_until_secs: Option<f64>,
+    /// Where a closing transient was found: the samples after this time (s) are left out.
+    pub transient_from_secs: Option<f64>,
+    /// The base parameters (by index into `base`) whose relative standard deviation is above
+    /// the options' `identified_rsd`: their pivots are written as the prior's.
+    pub not_identified: Vec<usize>,
+    /// Parameters written far from the prior ([`FAR_FROM_PRIOR`]), with written / prior.
+    pub far_from_prior: Vec<(usize, f64)>,
     /// Each leg's residual standard deviation from the first, unweighted fit (its weight is the
     /// inverse).
     pub leg_sigma_n: Vector3<f64>,
@@ -262,19 +310,106 @@ pub enum IdentifyError {
     NothingSeen,
     #[error("the identified mechanism is refused: {0}")]
     Mechanism(#[from] MechanismError),
+    #[error(
+        "the span asked for, t = {from_secs} s to {to_secs} s, {why} (the run's samples are at \
+         t = {first_secs} s to {last_secs} s)"
+    )]
+    Span {
+        from_secs: f64,
+        to_secs: f64,
+        first_secs: f64,
+        last_secs: f64,
+        why: &'static str,
+    },
 }
 
-/// The rows a half window from either end.
-fn usable(replay: &Replay) -> &[ReplayRow] {
+/// The rows whose smoothing window is whole (at least a half window from either end of the
+/// run), within `from`..=`to` where given. "A half window" is taken to 1e-9 of the window, as
+/// the smoother takes its window's ends: on an even grid the sample a half window from an end
+/// is in whether the window was given or computed from the spacing (rounding does not choose);
+/// so is a sample at `from` or `to`.
+fn usable(
+    replay: &Replay,
+    from: Option<f64>,
+    to: Option<f64>,
+) -> Result<&[ReplayRow], IdentifyError> {
     let rows = &replay.rows;
     let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
-        return rows;
+        return Ok(rows);
     };
-    let half = 0.5 * replay.window_secs;
-    let (t0, t1) = (first.motion.t + half, last.motion.t - half);
+    let (first_t, last_t) = (first.motion.t, last.motion.t);
+    let span = |why| IdentifyError::Span {
+        from_secs: from.unwrap_or(first_t),
+        to_secs: to.unwrap_or(last_t),
+        first_secs: first_t,
+        last_secs: last_t,
+        why,
+    };
+    if from.is_some_and(|f| !f.is_finite()) || to.is_some_and(|t| !t.is_finite()) {
+        return Err(span("is not finite"));
+    }
+    if let (Some(f), Some(t)) = (from, to)
+        && f >= t
+    {
+        return Err(span("ends before it starts"));
+    }
+    let half = 0.5 * replay.window_secs * (1.0 - 1e-9);
+    // A sample at `from` or `to` to rounding (1e-9 of the window) is in.
+    let slack = 1e-9 * replay.window_secs;
+    let t0 = (first_t + half).max(from.map_or(f64::NEG_INFINITY, |f| f - slack));
+    let t1 = (last_t - half).min(to.map_or(f64::INFINITY, |t| t + slack));
     let a = rows.partition_point(|r| r.motion.t < t0);
     let b = rows.partition_point(|r| r.motion.t <= t1);
-    &rows[a..b.max(a)]
+    if (from.is_some() || to.is_some()) && b <= a {
+        return Err(span(
+            "holds no sample a half smoothing window from the run's ends",
+        ));
+    }
+    Ok(&rows[a..b.max(a)])
+}
+
+/// The samples to keep of `rows` (as a range of indices) once the start-up and closing
+/// transients are left out ([`TRANSIENT_FACTOR`]); `residual` is each row's, from a first fit.
+/// `trim` says at which ends to look (not at an end the user fixed).
+fn without_transients(
+    rows: &[ReplayRow],
+    residual: &[f64],
+    half_window_secs: f64,
+    trim: (bool, bool),
+) -> std::ops::Range<usize> {
+    let n = rows.len();
+    let mut sorted: Vec<f64> = residual.iter().copied().filter(|r| r.is_finite()).collect();
+    if sorted.is_empty() {
+        return 0..n;
+    }
+    let mid = sorted.len() / 2;
+    let (_, median, _) = sorted.select_nth_unstable_by(mid, f64::total_cmp);
+    let limit = TRANSIENT_FACTOR * *median;
+    if limit <= 0.0 {
+        return 0..n;
+    }
+    let tenth = n / 10;
+    let t = |k: usize| rows[k].motion.t;
+    let start = if trim.0 {
+        (0..tenth)
+            .rev()
+            .find(|&k| residual[k] > limit)
+            .map_or(0, |k| {
+                rows.partition_point(|r| r.motion.t < t(k) + half_window_secs)
+            })
+    } else {
+        0
+    };
+    let end = if trim.1 {
+        (n - tenth..n)
+            .find(|&k| residual[k] > limit)
+            .map_or(n, |k| {
+                rows.partition_point(|r| r.motion.t <= t(k) - half_window_secs)
+            })
+    } else {
+        n
+    };
+    start..end.max(start)
 }
 
 /// The upper-triangular factor of [W | τ] (13 × 13), by blocks of rows (memory independent of
@@ -452,6 +587,21 @@ fn row_regressor(mech: &Mechanism, row: &ReplayRow) -> Result<Regressor, Identif
     })
 }
 
+/// Each row's residual with the parameters `pi`, the RMS over its legs.
+fn row_residuals(
+    mech: &Mechanism,
+    rows: &[ReplayRow],
+    pi: &Parameters,
+) -> Result<Vec<f64>, IdentifyError> {
+    rows.iter()
+        .map(|row| {
+            let y = row_regressor(mech, row)?;
+            let tau = row.measured_forces_n.ok_or(IdentifyError::NoForces)?;
+            Ok(((tau - y * pi).norm_squared() / 3.0).sqrt())
+        })
+        .collect()
+}
+
 /// The residual's RMS per leg for each of the parameter vectors `pis`, in one pass over the
 /// run (one regressor a sample for all of them).
 fn residual_rms<const N: usize>(
@@ -576,36 +726,67 @@ pub fn identify(
     {
         return Err(IdentifyError::NoForces);
     }
-    let rows = usable(replay);
+    let mut rows = usable(replay, options.from_secs, options.to_secs)?;
     let needed = PARAMETER_COUNT + 1;
-    if rows.len() < needed {
-        return Err(IdentifyError::TooFew {
+    let too_few = |rows: &[ReplayRow]| {
+        (rows.len() < needed).then_some(IdentifyError::TooFew {
             usable: rows.len(),
             needed,
             half_window_secs: 0.5 * replay.window_secs,
-        });
+        })
+    };
+    if let Some(e) = too_few(rows) {
+        return Err(e);
     }
     let p = PARAMETER_COUNT;
     let pi_prior = parameters(prior);
 
-    // 1. Unweighted: the base parameters and a first estimate, for each leg's noise.
-    let (r0, z0, _) = accumulate(prior, rows, &Vector3::repeat(1.0))?.finish();
-    let scales = Parameters::from_fn(|k, _| r0.column(k).norm());
-    if scales.amax() == 0.0 {
-        return Err(IdentifyError::NothingSeen);
+    // 1. Unweighted: the base parameters and a first estimate, for each leg's noise; then
+    // again without the transients its residual shows, at the ends the user left open.
+    let first_fit = |rows: &[ReplayRow]| -> Result<_, IdentifyError> {
+        let (r0, z0, _) = accumulate(prior, rows, &Vector3::repeat(1.0))?.finish();
+        let scales = Parameters::from_fn(|k, _| r0.column(k).norm());
+        if scales.amax() == 0.0 {
+            return Err(IdentifyError::NothingSeen);
+        }
+        let scaled = scale_columns(&r0, &scales);
+        let (pivoted, _, rp) = pivoted_qr(&scaled);
+        let rank = (0..p)
+            .take_while(|&k| rp[(k, k)] > options.rank_tolerance * rp[(0, 0)])
+            .count();
+        let order = named_order(&scaled, rank, options.rank_tolerance).unwrap_or(pivoted);
+        let first = solve_base(&r0, &z0, &scales, &order, rank);
+        let estimate = full_parameters(&first.beta, &pi_prior, &first.k, &order, rank, &scales);
+        Ok((scales, rank, order, estimate))
+    };
+    let (mut transient_until_secs, mut transient_from_secs) = (None, None);
+    let trim = (options.from_secs.is_none(), options.to_secs.is_none());
+    let mut fitted = first_fit(rows)?;
+    for _ in 0..2 {
+        if !(trim.0 || trim.1) {
+            break;
+        }
+        let residual = row_residuals(prior, rows, &fitted.3)?;
+        let keep = without_transients(rows, &residual, 0.5 * replay.window_secs, trim);
+        if keep.len() == rows.len() {
+            break;
+        }
+        if keep.start > 0 {
+            transient_until_secs = Some(rows[keep.start].motion.t);
+        }
+        if keep.end < rows.len() {
+            transient_from_secs = Some(rows[keep.end - 1].motion.t);
+        }
+        rows = &rows[keep];
+        if let Some(e) = too_few(rows) {
+            return Err(e);
+        }
+        fitted = first_fit(rows)?;
     }
-    let scaled = scale_columns(&r0, &scales);
-    let (pivoted, _, rp) = pivoted_qr(&scaled);
-    let rank = (0..p)
-        .take_while(|&k| rp[(k, k)] > options.rank_tolerance * rp[(0, 0)])
-        .count();
-    let order = named_order(&scaled, rank, options.rank_tolerance).unwrap_or(pivoted);
+    let (scales, rank, order, first_estimate) = fitted;
     let base_of = |r: &DMatrix<f64>, z: &DVector<f64>| solve_base(r, z, &scales, &order, rank);
-    let first = base_of(&r0, &z0);
-    let with_base =
-        |beta: &DVector<f64>| full_parameters(beta, &pi_prior, &first.k, &order, rank, &scales);
-    let leg_sigma = residual_rms(prior, rows, [&with_base(&first.beta)])?[0]
-        .map(|s| if s > 0.0 { s } else { 1.0 });
+    let leg_sigma =
+        residual_rms(prior, rows, [&first_estimate])?[0].map(|s| if s > 0.0 { s } else { 1.0 });
 
     // 2. Weighted by each leg's noise: the estimates and their covariance.
     let weights = leg_sigma.map(f64::recip);
@@ -613,32 +794,7 @@ pub fn identify(
     let fit = base_of(&rw, &zw);
     let dof = (3 * rows.len()).saturating_sub(rank).max(1) as f64;
     let sigma2 = (outside + fit.residual_in_range) / dof;
-    let base: Vec<BaseParameter> = (0..rank)
-        .map(|b| {
-            let pivot = order[b];
-            let combination = (rank..p)
-                .map(|d| {
-                    (
-                        order[d],
-                        fit.k[(b, d - rank)] * scales[order[d]] / scales[pivot],
-                    )
-                })
-                .filter(|&(_, c)| c.abs() > 1e-12)
-                .collect();
-            BaseParameter {
-                pivot,
-                combination,
-                estimate: fit.beta[b],
-                std: (sigma2 * fit.covariance[(b, b)]).sqrt(),
-            }
-        })
-        .collect();
-    let optimum = full_parameters(&fit.beta, &pi_prior, &fit.k, &order, rank, &scales);
-    let optimum_consistent = is_consistent(&optimum);
-
-    // 3. The consistent parameters nearest the optimum, the prior deciding what the run
-    // cannot: prior deviations are measured against the prior's own size, or where that is
-    // zero against a size of its kind.
+    // Each kind's size, from the prior and the run.
     let rms_tau = rows
         .iter()
         .filter_map(|r| r.measured_forces_n)
@@ -667,6 +823,36 @@ pub fn identify(
         rms_tau.max(1e-9),
         (rms_tau / rms_rate.max(1e-9)).max(1e-9),
     ]);
+    let base: Vec<BaseParameter> = (0..rank)
+        .map(|b| {
+            let pivot = order[b];
+            let combination = (rank..p)
+                .map(|d| {
+                    (
+                        order[d],
+                        fit.k[(b, d - rank)] * scales[order[d]] / scales[pivot],
+                    )
+                })
+                .filter(|&(_, c)| c.abs() > 1e-12)
+                .collect();
+            BaseParameter {
+                pivot,
+                combination,
+                estimate: fit.beta[b],
+                std: (sigma2 * fit.covariance[(b, b)]).sqrt(),
+                size: match pivot {
+                    2 | 3 | 5 | 10 | 11 => fit.beta[b].abs().max(0.1 * kind[pivot]),
+                    _ => fit.beta[b].abs(),
+                },
+            }
+        })
+        .collect();
+    let optimum = full_parameters(&fit.beta, &pi_prior, &fit.k, &order, rank, &scales);
+    let optimum_consistent = is_consistent(&optimum);
+
+    // 3. The consistent parameters nearest the optimum, the prior deciding what the run
+    // cannot: prior deviations are measured against the prior's own size, or where that is
+    // zero against a size of its kind.
     let prior_scales = Parameters::from_fn(|k, _| {
         if pi_prior[k].abs() > 0.0 {
             pi_prior[k].abs()
@@ -703,7 +889,24 @@ pub fn identify(
             mu.sqrt() / prior_scales[i - p] * pi_prior[i - p]
         }
     });
-    let mut identified = bounded_fit(&rows_a, &rows_c, &lower, &[false; PARAMETER_COUNT], &start);
+    // A base parameter the run does not determine (its relative standard deviation above
+    // the options' limit) is written as the prior's: its pivot is held there.
+    let not_identified: Vec<usize> = (0..base.len())
+        .filter(|&b| {
+            // A NaN relative standard deviation is not a determined one.
+            base[b]
+                .relative_std()
+                .partial_cmp(&options.identified_rsd)
+                .is_none_or(|o| o == std::cmp::Ordering::Greater)
+        })
+        .collect();
+    let mut held = [false; PARAMETER_COUNT];
+    let mut start = start;
+    for &b in &not_identified {
+        held[base[b].pivot] = true;
+        start[base[b].pivot] = pi_prior[base[b].pivot];
+    }
+    let mut identified = bounded_fit(&rows_a, &rows_c, &lower, &held, &start);
     // The platform's inertia positive definite: where the bounded fit's is not, its eigenvalues
     // are raised to a floor and the other parameters fitted again with it held.
     let inertia_raised = inertia_of(&identified).cholesky().is_none();
@@ -723,10 +926,15 @@ pub fn identify(
         ] {
             identified[k] = clipped[(i, j)];
         }
-        let mut fixed = [false; PARAMETER_COUNT];
+        let mut fixed = held;
         fixed[1..7].iter_mut().for_each(|f| *f = true);
         identified = bounded_fit(&rows_a, &rows_c, &lower, &fixed, &identified);
     }
+    let far_from_prior = (0..p)
+        .filter(|&k| pi_prior[k] != 0.0)
+        .map(|k| (k, identified[k] / pi_prior[k]))
+        .filter(|&(_, ratio)| !(1.0 / FAR_FROM_PRIOR..=FAR_FROM_PRIOR).contains(&ratio))
+        .collect();
     let floors = lower;
     let at_floor = (0..p)
         .filter(|&k| floors[k] > 0.0 && identified[k] < 2.0 * floors[k])
@@ -747,6 +955,15 @@ pub fn identify(
         unidentifiable: order[rank..].to_vec(),
         condition_number: fit.condition_number,
         samples: rows.len(),
+        span_secs: (
+            rows.first().map_or(0.0, |r| r.motion.t),
+            rows.last().map_or(0.0, |r| r.motion.t),
+        ),
+        transient_until_secs,
+        transient_from_secs,
+        window_secs: replay.window_secs,
+        not_identified,
+        far_from_prior,
         leg_sigma_n: leg_sigma,
         base,
         optimum_consistent,
@@ -874,15 +1091,44 @@ pub struct BaseReport {
     pub unit: &'static str,
     pub estimate: f64,
     pub std: f64,
+    /// std / size: the estimate's magnitude, or for a product of inertia or a friction
+    /// coefficient at least a tenth of the size of its kind (`size`).
+    pub relative_std: f64,
+    /// What `relative_std` is relative to.
+    pub size: f64,
+    /// Whether the run determines it (`relative_std` at most the options' `identified_rsd`);
+    /// where not, its pivot is written as the prior's.
+    pub identified_by_run: bool,
     /// Its value with the prior's parameters, and with the identified mechanism's.
     pub prior: f64,
     pub identified: f64,
+}
+
+/// A parameter written far from its prior ([`FAR_FROM_PRIOR`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FarReport {
+    pub parameter: &'static str,
+    pub prior: f64,
+    pub written: f64,
+    /// written / prior.
+    pub ratio: f64,
 }
 
 /// What `identify` reports: the same content from the command line and from Python.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct IdentifyReport {
     pub samples: usize,
+    /// The first and last sample's time (s).
+    pub span_secs: [f64; 2],
+    /// Where the samples before a start-up transient's end were left out (s), or null.
+    pub transient_until_secs: Option<f64>,
+    /// Where the samples after a closing transient's start were left out (s), or null.
+    pub transient_from_secs: Option<f64>,
+    /// The smoothing window (s).
+    pub window_secs: f64,
+    /// The pivots of the base parameters the run does not determine, written as the prior's.
+    pub not_identified: Vec<&'static str>,
+    pub far_from_prior: Vec<FarReport>,
     pub base: Vec<BaseReport>,
     pub unidentifiable: Vec<&'static str>,
     pub condition_number: f64,
@@ -906,16 +1152,39 @@ impl Identification {
         let arr = |v: &Vector3<f64>| [v.x, v.y, v.z];
         IdentifyReport {
             samples: self.samples,
+            span_secs: [self.span_secs.0, self.span_secs.1],
+            transient_until_secs: self.transient_until_secs,
+            transient_from_secs: self.transient_from_secs,
+            window_secs: self.window_secs,
+            not_identified: self
+                .not_identified
+                .iter()
+                .map(|&b| name(self.base[b].pivot))
+                .collect(),
+            far_from_prior: self
+                .far_from_prior
+                .iter()
+                .map(|&(k, ratio)| FarReport {
+                    parameter: name(k),
+                    prior: self.prior[k],
+                    written: self.identified[k],
+                    ratio,
+                })
+                .collect(),
             base: self
                 .base
                 .iter()
-                .map(|b| BaseReport {
+                .enumerate()
+                .map(|(i, b)| BaseReport {
                     combination: b.describe(),
                     pivot: name(b.pivot),
                     absorbs: b.combination.iter().map(|&(k, c)| (name(k), c)).collect(),
                     unit: PARAMETERS[b.pivot].1,
                     estimate: b.estimate,
                     std: b.std,
+                    relative_std: b.relative_std(),
+                    size: b.size,
+                    identified_by_run: !self.not_identified.contains(&i),
                     prior: b.value(&self.prior),
                     identified: b.value(&self.identified),
                 })
