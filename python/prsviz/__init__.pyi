@@ -268,15 +268,23 @@ def identify(
     *,
     window: Optional[_Real] = None,
     degree: int = 3,
+    t_from: Optional[_Real] = None,
+    t_to: Optional[_Real] = None,
 ) -> Tuple[Mechanism, dict[str, Any]]:
     """The robot's masses, inertias and friction identified from a run with forces, ``mech``
     the prior (its geometry, and the parameters to start from). Returns the identified
     Mechanism (named "<prior> (identified)") and the report ``prsviz identify --json`` prints:
     ``base`` (list of dicts: ``combination``, ``pivot``, ``absorbs``, ``unit``, ``estimate``,
-    ``std``, ``prior``, ``identified``), ``unidentifiable``, ``condition_number``,
+    ``std``, ``relative_std``, ``size``, ``identified_by_run``, ``prior``, ``identified``),
+    ``unidentifiable``, ``not_identified``, ``far_from_prior``, ``condition_number``,
     ``leg_sigma_n``, ``residual_rms_prior_n``, ``residual_rms_base_n``,
     ``residual_rms_identified_n``, ``optimum_consistent``, ``at_floor``, ``inertia_raised``,
-    ``samples``, and ``prior`` and ``identified`` dicts of every parameter."""
+    ``samples``, ``span_secs``, ``window_secs``, ``transient_until_secs``,
+    ``transient_from_secs``, and ``prior`` and ``identified`` dicts of every parameter.
+    ``t_from``/``t_to`` (s) fit only the samples at or after, at or before them (as
+    ``--from``/``--to``); without them a start-up or closing transient the residual shows is
+    left out. TypeError for a ``t_from``/``t_to`` that is not a number; ValueError for one not
+    finite, ``t_from`` not before ``t_to``, or a span with no sample."""
 
 @final
 class Page:

@@ -114,19 +114,20 @@ def test_ctrl_c_stops_a_long_call_with_keyboard_interrupt():
     import signal
 
     m = prsviz.Mechanism.preset("paper")
-    inclined = prsviz.Mechanism.preset("paper-rails-75deg")
+    # A built machine's sweep computes every pose's exact clearance (about 2 µs a pose).
+    built = prsviz.Mechanism.preset("paper-built")
     tilts = np.linspace(-0.5, 0.5, 800)
 
     def interrupt_soon():
         time.sleep(0.5)
         os.kill(os.getpid(), signal.SIGINT)
 
-    # An hour of simulated time, and 2.6 million inclined-rail poses, each take many seconds
-    # here: the interrupt lands inside the call, which must end with KeyboardInterrupt (never a
-    # PanicException) long before it would have finished.
+    # An hour of simulated time, and 2.6 million poses of a built machine, each take seconds
+    # here even with the core optimised: the interrupt lands inside the call, which must end
+    # with KeyboardInterrupt (never a PanicException) long before it would have finished.
     for call in [
         lambda: prsviz.simulate(m, control="pd", kp=2000, kd=4, duration=3600, samples=2),
-        lambda: prsviz.sweep(inclined, tilts, tilts, [0.07, 0.075, 0.08, 0.085]),
+        lambda: prsviz.sweep(built, tilts, tilts, [0.08, 0.0825, 0.085, 0.0875]),
     ]:
         threading.Thread(target=interrupt_soon).start()
         started = time.monotonic()
@@ -902,7 +903,7 @@ def test_replay_and_identify_are_the_command_lines(tmp_path):
     assert report["transient_until_secs"] is None and report["window_secs"] == 0.006
     with pytest.raises(TypeError, match="t_from must be a number of seconds"):
         prsviz.identify(mech, t, h, tau, t_from="soon")
-    with pytest.raises(ValueError, match="t_from = 2.0 must be before t_to = 1.0"):
+    with pytest.raises(ValueError, match="t_from = 2 must be before t_to = 1"):
         prsviz.identify(mech, t, h, tau, t_from=2.0, t_to=1.0)
     with pytest.raises(ValueError, match="t_to must be finite"):
         prsviz.identify(mech, t, h, tau, t_to=float("inf"))

@@ -245,6 +245,12 @@ def test_a_notebook_shows_the_page_in_its_iframe(tmp_path, browser):
         assert browser.js("return window.prsviz.errors") == [], name
         assert browser.js("return window.prsviz.renders") >= 1, name
         assert (browser.screenshot("#view").std(axis=(0, 1)) > 5).all(), name
+        if name == "design":
+            # One pose: each plot's series is constant (to rounding), padded to ±5 % of its
+            # size, not rounding stretched to the plot's height.
+            for lo, hi in browser.js("return window.prsviz.plotRanges"):
+                size = max(abs(lo), abs(hi))
+                assert hi - lo > 0.05 * size, (lo, hi)
         browser.s("POST", "/frame", {"id": None})
     logs = [m for m in browser.console() if m["level"] == "SEVERE"]
     assert logs == [], logs

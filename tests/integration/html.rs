@@ -39,6 +39,17 @@ fn the_page_holds_exports_rows_and_the_frames_scenes() {
     assert!(page.len() <= 2_000_000, "{} bytes", page.len());
     assert!(page.contains("Content-Security-Policy\" content=\"default-src 'none';"));
     let data = page_data(&page);
+    // The colour bar's ticks are round, every tenth from 0.0 to 0.6 labelled so (0.3 among
+    // them), as the overlay's are.
+    let ticks = data["colormap"]["ticks"].as_array().unwrap();
+    let labels: Vec<&str> = ticks.iter().map(|t| t[1].as_str().unwrap()).collect();
+    assert_eq!(labels, ["0.0", "0.1", "0.2", "0.3", "0.4", "0.5", "0.6"]);
+    for (k, t) in ticks.iter().enumerate() {
+        assert!(
+            (t[0].as_f64().unwrap() - 0.1 * k as f64).abs() < 1e-12,
+            "{t}"
+        );
+    }
     let mech = Mechanism::paper();
     let traj = trajectory::resolve("tilt-circle").unwrap();
     let times = traj.sample_times(801);

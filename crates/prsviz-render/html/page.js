@@ -309,10 +309,11 @@ function drawBar(k) {
   g.fillStyle = "#22262c";
   g.font = "12px sans-serif";
   g.fillText("ICI", x, top - 10);
-  for (let v = 0; v <= 1.0001; v += 0.2) {
-    const y = bottom - v * (bottom - top);
+  // Round ticks with their labels, computed as the overlay's (data.colormap.ticks).
+  for (const [value, label] of data.colormap.ticks) {
+    const y = Math.round(bottom - ((value - min) / (max - min)) * (bottom - top));
     g.fillRect(x + w, y, 4, 1);
-    g.fillText((min + v * (max - min)).toFixed(1), x + w + 7, y + 4);
+    g.fillText(label, x + w + 7, y + 4);
   }
   if (data.ghost) {
     g.fillStyle = "rgb(242,138,48)";
@@ -393,9 +394,18 @@ for (const s of series) {
     const v = s.values(i, k);
     if (Number.isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
   }
-  if (!(hi > lo)) { lo -= 1; hi += 1; }
+  // A constant series (to rounding: a span under a millionth of its size, as a design at one
+  // pose gives) is padded to ±5 % of its size, so that rounding is not stretched to the plot's
+  // height with ticks of sixteen digits.
+  if (!Number.isFinite(lo)) { lo = 0; hi = 0; }
+  const size = Math.max(Math.abs(lo), Math.abs(hi));
+  if (!(hi - lo > 1e-6 * size)) {
+    const mid = 0.5 * (lo + hi), half = size > 0 ? 0.05 * size : 1;
+    lo = mid - half; hi = mid + half;
+  }
   const margin = 0.06 * (hi - lo);
   s.lo = lo - margin; s.hi = hi + margin;
+  (api.plotRanges ??= []).push([s.lo, s.hi]);
   const c = s.canvas;
   s.x = (time) => pad.l + ((c.width - pad.l - pad.r) * time) / duration;
   s.y = (v) => c.height - pad.b - ((c.height - pad.t - pad.b) * (v - s.lo)) / (s.hi - s.lo);

@@ -264,7 +264,14 @@ pub fn page(mech: &Mechanism, traj: &TrajectoryFile, options: &PageOptions) -> R
         "colours": b64(&colour_bytes),
         "samples": samples,
         "warnings": warnings,
-        "colormap": {"min": options.colormap.min, "max": options.colormap.max, "lut": b64(&lut)},
+        // The colour bar's ticks and labels are the overlay's (round steps, as the window and
+        // the headless frames label theirs).
+        "colormap": {
+            "min": options.colormap.min,
+            "max": options.colormap.max,
+            "lut": b64(&lut),
+            "ticks": crate::overlay::tick_labels(options.colormap.min, options.colormap.max),
+        },
         "legs": palette::LEGS,
         "map": map,
         "version": env!("CARGO_PKG_VERSION"),
