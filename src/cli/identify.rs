@@ -92,6 +92,15 @@ fn seconds(x: f64) -> String {
     format!("{rounded}")
 }
 
+/// A ratio as "9.60" or, below a hundredth, "1.0e-3" (never "0.00").
+fn times(ratio: f64) -> String {
+    if ratio.abs() >= 0.01 {
+        format!("{ratio:.2}")
+    } else {
+        format!("{ratio:.1e}")
+    }
+}
+
 /// What the written mechanism must be read with: the base parameters the run does not
 /// determine (written as the prior's) and the parameters written far from the prior. Each is
 /// a comment at the top of the file written and a warning on standard error.
@@ -106,9 +115,12 @@ fn warnings(r: &IdentifyReport) -> Vec<String> {
     }
     for f in &r.far_from_prior {
         out.push(format!(
-            "{} written {:.3e}, {:.2}× the prior's {:.3e} (more than 3× or under a third of it): \
+            "{} written {:.3e}, {}× the prior's {:.3e} (more than 3× or under a third of it): \
              check that the prior's geometry is the robot's (docs/measured-data.md)",
-            f.parameter, f.written, f.ratio, f.prior
+            f.parameter,
+            f.written,
+            times(f.ratio),
+            f.prior
         ));
     }
     out
@@ -204,7 +216,7 @@ fn table(r: &IdentifyReport, window_given: Option<f64>) -> String {
                 } else if ((written / prior) - 1.0).abs() <= 0.01 {
                     format!("{name} written at the prior's value (within 1 %)")
                 } else {
-                    format!("{name} written {:.2}× the prior's", written / prior)
+                    format!("{name} written {}× the prior's", times(written / prior))
                 }
             })
             .collect();

@@ -937,6 +937,54 @@ fn what_the_run_does_not_determine_is_said_and_written_as_the_prior() {
     assert!(!stdout.contains("kept near the prior"), "{stdout}");
 }
 
+/// A prior whose geometry is not the robot's (vertical rails for a run on 75° rails, the
+/// issue's case) fits the forces with masses that are physically wrong: each parameter
+/// written more than 3× or under a third of the prior's is warned of, on standard error and
+/// in the file's first lines, the ratio never printed as "0.00".
+#[test]
+fn a_prior_of_another_geometry_is_warned_of() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("e75.csv");
+    let out = dir.path().join("id.toml");
+    let (o, _s) = prsviz_in_scratch(&[
+        "export",
+        "--preset",
+        "paper-rails-75deg",
+        "--trajectory",
+        "figure-eight",
+        "--samples",
+        "2001",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let (o, _s) = prsviz_in_scratch(&[
+        "identify",
+        "--data",
+        data.to_str().unwrap(),
+        "--preset",
+        "paper",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let far = report["far_from_prior"].as_array().unwrap();
+    assert!(far.len() >= 2, "{report}");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let text = std::fs::read_to_string(&out).unwrap();
+    for f in far {
+        let ratio = f["ratio"].as_f64().unwrap();
+        assert!(!(1.0 / 3.0..=3.0).contains(&ratio), "{f}");
+        let said = format!("{} written", f["parameter"].as_str().unwrap());
+        assert!(stderr.contains(&format!("warning: {said}")), "{stderr}");
+        assert!(text.contains(&format!("# {said}")), "{text}");
+    }
+    assert!(stderr.contains("check that the prior's geometry is the robot's"));
+    assert!(!stderr.contains(" 0.00×"), "{stderr}");
+}
+
 /// `identify` on `export`'s rows of figure-eight (the paper's exact forces) with a prior 30 %
 /// heavier: the report says what it found, the residual falls, the file it writes loads in
 /// every command, and a run without forces is refused before anything is written.
