@@ -361,14 +361,24 @@ pub fn trajectory_rows(
 /// What writes a trajectory's rows as the CSV `prsviz export` writes (its header, and with
 /// limits their columns after it).
 fn export_csv(mech: &Mechanism, rows: Vec<ExportRecord>) -> Writer<'static> {
-    let header = prsviz_core::export::header(mech);
+    rows_csv(prsviz_core::export::header(mech), rows, |r, w| {
+        r.write_to(w)
+    })
+}
+
+/// What writes `rows` under `header` (comma-separated), each row by `write`.
+fn rows_csv<R: 'static>(
+    header: String,
+    rows: Vec<R>,
+    write: fn(&R, &mut csv::Writer<&mut dyn std::io::Write>) -> csv::Result<()>,
+) -> Writer<'static> {
     Box::new(move |out: &mut dyn std::io::Write| {
         let mut w = csv::WriterBuilder::new()
             .has_headers(false)
             .from_writer(out);
         w.write_record(header.split(','))?;
         for r in &rows {
-            r.write_to(&mut w)?;
+            write(r, &mut w)?;
         }
         w.flush()?;
         Ok(())
@@ -411,18 +421,7 @@ pub fn sweep_rows(mech: &Mechanism, alpha: &Axis, beta: &Axis, z: &Axis) -> Vec<
 /// What writes a sweep's rows as the CSV `prsviz sweep` writes (its header, and with limits
 /// their columns after it).
 fn sweep_csv(mech: &Mechanism, rows: Vec<SweepRecord>) -> Writer<'static> {
-    let header = sweep::header(mech);
-    Box::new(move |out: &mut dyn std::io::Write| {
-        let mut w = csv::WriterBuilder::new()
-            .has_headers(false)
-            .from_writer(out);
-        w.write_record(header.split(','))?;
-        for r in &rows {
-            r.write_to(&mut w)?;
-        }
-        w.flush()?;
-        Ok(())
-    })
+    rows_csv(sweep::header(mech), rows, |r, w| r.write_to(w))
 }
 
 /// The CSV written beside `plot`: same folder and stem, `.csv`.

@@ -387,37 +387,24 @@ fn leg_numbers(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: 
                 y / px.1 as f32 * rect.height(),
             )
             + egui::vec2(14.0, 0.0);
-        let text = (i + 1).to_string();
         let font = egui::FontId::proportional(16.0);
-        for d in [
-            egui::vec2(1.0, 1.0),
-            egui::vec2(-1.0, -1.0),
-            egui::vec2(1.0, -1.0),
-            egui::vec2(-1.0, 1.0),
-        ] {
-            painter.text(
-                p + d,
-                egui::Align2::LEFT_CENTER,
-                &text,
-                font.clone(),
-                Color32::WHITE,
-            );
-        }
-        painter.text(
+        halo_text(
+            painter,
             p,
             egui::Align2::LEFT_CENTER,
-            &text,
-            font,
+            &(i + 1).to_string(),
+            &font,
             Color32::from_gray(30),
         );
     }
 }
 
-/// Text with a white halo (readable over the scene's light floor and dark parts alike), its
-/// top left at `p`.
+/// Text with a white halo (readable over the scene's light floor and dark parts alike),
+/// anchored at `p` by `align`.
 fn halo_text(
     painter: &egui::Painter,
     p: egui::Pos2,
+    align: egui::Align2,
     text: &str,
     font: &egui::FontId,
     colour: Color32,
@@ -428,15 +415,9 @@ fn halo_text(
         egui::vec2(1.0, -1.0),
         egui::vec2(-1.0, 1.0),
     ] {
-        painter.text(
-            p + d,
-            egui::Align2::LEFT_TOP,
-            text,
-            font.clone(),
-            Color32::WHITE,
-        );
+        painter.text(p + d, align, text, font.clone(), Color32::WHITE);
     }
-    painter.text(p, egui::Align2::LEFT_TOP, text, font.clone(), colour);
+    painter.text(p, align, text, font.clone(), colour);
 }
 
 /// A built machine's marks (docs/real-machine.md), where the renderer projected them: a ring
@@ -493,7 +474,14 @@ fn limit_marks(painter: &egui::Painter, rect: egui::Rect, px: (u32, u32), info: 
         );
         let place = egui::pos2(x, y);
         taken.push(egui::Rect::from_min_size(place, size));
-        halo_text(painter, place, &m.text, &font, colour);
+        halo_text(
+            painter,
+            place,
+            egui::Align2::LEFT_TOP,
+            &m.text,
+            &font,
+            colour,
+        );
     }
 }
 

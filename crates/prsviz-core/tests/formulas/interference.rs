@@ -17,7 +17,12 @@ fn segment_distance(a0: Vector3<f64>, a1: Vector3<f64>, b0: Vector3<f64>, b1: Ve
         let t = ((p - b0).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
         (b0 + d * t - p).norm()
     };
-    let at = |s: f64| to_b(a0 + (a1 - a0) * s);
+    convex_search(|s| to_b(a0 + (a1 - a0) * s)).1
+}
+
+/// A function convex on [0, 1] searched by thirds (to rounding after 200 steps): where the
+/// search ends, and the least value, the ends included.
+fn convex_search(at: impl Fn(f64) -> f64) -> (f64, f64) {
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     for _ in 0..200 {
         let (m1, m2) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
@@ -27,7 +32,8 @@ fn segment_distance(a0: Vector3<f64>, a1: Vector3<f64>, b0: Vector3<f64>, b1: Ve
             lo = m1;
         }
     }
-    at(0.5 * (lo + hi)).min(at(0.0)).min(at(1.0))
+    let t = 0.5 * (lo + hi);
+    (t, at(t).min(at(0.0)).min(at(1.0)))
 }
 
 /// A small generator of poses over ±40° (deterministic).
@@ -318,16 +324,8 @@ fn link_to_platform_clearances_are_the_closed_forms() {
                     s.platform_radius_m,
                 )
             };
-            let (mut lo, mut hi) = (0.0f64, 1.0f64);
-            for _ in 0..200 {
-                let (m1, m2) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
-                if at(m1) <= at(m2) {
-                    hi = m2;
-                } else {
-                    lo = m1;
-                }
-            }
-            let plate = at(0.5 * (lo + hi)).min(at(0.0)).min(at(1.0)) - s.link_radius_m;
+            let (t, least) = convex_search(at);
+            let plate = least - s.link_radius_m;
             let balls = (0..3)
                 .filter(|&j| j != i)
                 .map(|j| {
@@ -353,7 +351,6 @@ fn link_to_platform_clearances_are_the_closed_forms() {
                 k.pose
             );
             // The closest point on the rim, not the flat underside.
-            let t = 0.5 * (lo + hi);
             let p = leg.slider_m + (top - leg.slider_m) * t - centre;
             rims += usize::from((p - n * p.dot(&n)).norm() > s.platform_radius_m);
         }
