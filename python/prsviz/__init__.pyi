@@ -275,7 +275,9 @@ def identify(
     the prior (its geometry, and the parameters to start from). Returns the identified
     Mechanism (named "<prior> (identified)") and the report ``prsviz identify --json`` prints:
     ``base`` (list of dicts: ``combination``, ``pivot``, ``absorbs``, ``unit``, ``estimate``,
-    ``std``, ``relative_std``, ``size``, ``identified_by_run``, ``prior``, ``identified``),
+    ``std``, ``std_independent``, ``relative_std``, ``size``, ``identified_by_run``, ``prior``,
+    ``identified``), ``uncertainty`` (``method`` "blocks" or "independent", ``blocks``,
+    ``block_secs``), ``slow_left_out``,
     ``unidentifiable``, ``not_identified``, ``far_from_prior``, ``condition_number``,
     ``leg_sigma_n``, ``residual_rms_prior_n``, ``residual_rms_base_n``,
     ``residual_rms_identified_n``, ``optimum_consistent``, ``at_floor``, ``inertia_raised``,

@@ -632,6 +632,21 @@ pub struct ExciteArgs {
     /// The seed of the search's random starts (the same seed, the same trajectory).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// What the search minimises: `rsd`, the geometric mean of the base parameters' predicted
+    /// relative standard deviations; `condition`, the column-scaled base regressor's
+    /// condition number (as before 2026-12-22).
+    #[arg(long, default_value = "rsd", value_parser = ["rsd", "condition"])]
+    pub objective: String,
+    /// The force noise (N, standard deviation on each leg) the predicted standard deviations
+    /// are for.
+    #[arg(long, default_value_t = 0.01)]
+    pub force_noise_n: f64,
+    /// The sample rate (Hz) of the run the predicted standard deviations are for.
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate_hz: f64,
+    /// The report (condition number, predicted standard deviations) as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
     /// Output trajectory file (TOML; `-` for standard output).
     #[arg(long)]
     pub out: PathBuf,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Result, anyhow};
 
 use super::args::ExciteArgs;
-use prsviz_core::measured::excite::{ExciteSettings, excite};
+use prsviz_core::measured::excite::{ExciteSettings, Objective, excite};
 use prsviz_core::measured::identify::PARAMETERS;
 use prsviz_core::model::Mechanism;
 use prsviz_core::output::{describe, write_atomically};
@@ -16,6 +16,30 @@ pub struct ExciteConfig {
     mech: Mechanism,
     settings: ExciteSettings,
     out: PathBuf,
+    json: bool,
+}
+
+/// One base parameter's prediction, as `--json` reports it.
+#[derive(serde::Serialize)]
+struct PredictedReport {
+    combination: String,
+    pivot: &'static str,
+    unit: &'static str,
+    value: f64,
+    size: f64,
+    std: f64,
+    relative_std: f64,
+}
+
+/// `excite --json`'s report.
+#[derive(serde::Serialize)]
+struct ExciteReport {
+    condition_number: f64,
+    objective: &'static str,
+    force_noise_n: f64,
+    rate_hz: f64,
+    duration_secs: f64,
+    predicted: Vec<PredictedReport>,
 }
 
 impl ExciteConfig {
@@ -24,6 +48,12 @@ impl ExciteConfig {
             &super::inputs(&args.mechanism, None),
             &[("--out", &args.out)],
         )?;
+        if args.json && args.out.as_os_str() == "-" {
+            anyhow::bail!(
+                "--json and --out - would both write to standard output: write the excitation \
+                 to a file"
+            );
+        }
         let mech = args.mechanism.load()?;
         let settings = ExciteSettings {
             duration_secs: args.duration,
@@ -31,12 +61,20 @@ impl ExciteConfig {
             max_tilt_rad: args.max_tilt,
             max_heave_m: args.max_heave,
             seed: args.seed,
+            objective: if args.objective == "condition" {
+                Objective::Condition
+            } else {
+                Objective::Identifiability
+            },
+            force_noise_n: args.force_noise_n,
+            rate_hz: args.rate_hz,
             ..Default::default()
         };
         Ok(Self {
             mech,
             settings,
             out: args.out.clone(),
+            json: args.json,
         })
     }
 
@@ -45,6 +83,7 @@ impl ExciteConfig {
             mech,
             settings,
             out,
+            json,
         } = self;
         let found = excite(&mech, &settings)?;
         let text = found.to_toml(&mech.name);
@@ -53,8 +92,47 @@ impl ExciteConfig {
         let warnings = prsviz_core::trajectory::check::validate(&mech, &traj, 0)
             .map_err(|e| anyhow!("the excitation found is not usable: {e}"))?;
         write_atomically(&out, |w| Ok(w.write_all(text.as_bytes())?))?;
+        if json {
+            let report = ExciteReport {
+                condition_number: found.condition_number,
+                objective: match settings.objective {
+                    Objective::Identifiability => "rsd",
+                    Objective::Condition => "condition",
+                },
+                force_noise_n: settings.force_noise_n,
+                rate_hz: settings.rate_hz,
+                duration_secs: settings.duration_secs,
+                predicted: found
+                    .predicted
+                    .iter()
+                    .map(|b| PredictedReport {
+                        combination: b.describe(),
+                        pivot: PARAMETERS[b.pivot].0,
+                        unit: PARAMETERS[b.pivot].1,
+                        value: b.value,
+                        size: b.size,
+                        std: b.std,
+                        relative_std: b.relative_std(),
+                    })
+                    .collect(),
+            };
+            println!("{}", serde_json::to_string_pretty(&report)?);
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
+            eprintln!("wrote the excitation to {}", describe(&out));
+            return Ok(());
+        }
+        // The report on standard error when the file goes to standard output.
+        let report = |line: String| {
+            if out.as_os_str() == "-" {
+                eprintln!("{line}");
+            } else {
+                println!("{line}");
+            }
+        };
         let names: Vec<&str> = found.base.iter().map(|&k| PARAMETERS[k].0).collect();
-        println!(
+        report(format!(
             "condition number {:.3} of the column-scaled base regressor over {} samples of {} s \
              ({} base parameters: {})",
             found.condition_number,
@@ -62,7 +140,35 @@ impl ExciteConfig {
             settings.duration_secs,
             names.len(),
             names.join(", ")
-        );
+        ));
+        report(format!(
+            "predicted standard deviations for a run of it at {} Hz with {} N of force noise \
+             on each leg (force noise only; identify leaves out slow samples, so a little \
+             optimistic):",
+            settings.rate_hz, settings.force_noise_n
+        ));
+        let width = found
+            .predicted
+            .iter()
+            .map(|b| b.describe().chars().count())
+            .max()
+            .unwrap_or(0);
+        for b in &found.predicted {
+            let name = b.describe();
+            let unit = PARAMETERS[b.pivot].1;
+            let of = if b.size == b.value.abs() {
+                String::new()
+            } else {
+                format!(" of {:.1e} {unit}", b.size)
+            };
+            report(format!(
+                "  {name}{}  {:>13.6e} ± {:.2e} {unit} ({:.2} %{of})",
+                " ".repeat(width - name.chars().count()),
+                b.value,
+                b.std,
+                100.0 * b.relative_std()
+            ));
+        }
         for w in warnings {
             eprintln!("warning: {w}");
         }

@@ -161,11 +161,35 @@ fn table(r: &IdentifyReport, window_given: Option<f64>) -> String {
             seconds(t)
         );
     }
+    if r.slow_left_out > 0 {
+        let _ = writeln!(
+            s,
+            "{} samples where a slider moved slower than 5 × the friction's smoothing speed left \
+             out (Coulomb's term turns with the speed there)",
+            r.slow_left_out
+        );
+    }
     let _ = writeln!(
         s,
         "each leg's noise (first, unweighted fit): {} N",
         legs(&r.leg_sigma_n)
     );
+    let _ = match r.uncertainty.block_secs {
+        Some(secs) => writeln!(
+            s,
+            "standard deviations from {} blocks of {} s (CR2; they hold for residuals \
+             correlated within a block)",
+            r.uncertainty.blocks,
+            seconds(secs)
+        ),
+        None => writeln!(
+            s,
+            "standard deviations as for independent residuals: the run's {} blocks of 4 \
+             windows are too few (under twice the base parameters), or one alone determines a \
+             combination",
+            r.uncertainty.blocks
+        ),
+    };
     let _ = writeln!(
         s,
         "{} base parameters (condition number {:.1} of the column-scaled regressor):",

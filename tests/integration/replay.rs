@@ -756,6 +756,136 @@ fn identification_finds_the_true_parameters_within_their_uncertainty() {
     );
 }
 
+/// `samples` of `truth` as measured with seed `seed`: each encoder with white noise of
+/// standard deviation `encoder_noise_m`, each force with `force_noise_n`.
+fn noisy_run(
+    truth: &Mechanism,
+    samples: &[prsviz_core::simulate::SimulationSample],
+    seed: u64,
+    encoder_noise_m: f64,
+    force_noise_n: f64,
+) -> MeasuredRun {
+    let times: Vec<f64> = samples.iter().map(|s| s.t_secs).collect();
+    let heights: Vec<Vector3<f64>> = samples.iter().map(|s| s.heights_m).collect();
+    let forces: Vec<Vector3<f64>> = samples.iter().map(|s| s.forces_n).collect();
+    noisy(
+        truth,
+        &times,
+        &heights,
+        &forces,
+        seed,
+        encoder_noise_m,
+        force_noise_n,
+    )
+}
+
+/// Travels and forces at `times` as measured with seed `seed` ([`noisy_run`]).
+fn noisy(
+    truth: &Mechanism,
+    times: &[f64],
+    heights: &[Vector3<f64>],
+    forces: &[Vector3<f64>],
+    seed: u64,
+    encoder_noise_m: f64,
+    force_noise_n: f64,
+) -> MeasuredRun {
+    let mut state = seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ 0x5eed;
+    let mut normal = move || {
+        let mut u = || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (a, b) = (u().max(1e-300), u());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    };
+    let mut noise = |sigma: f64| Vector3::new(normal(), normal(), normal()) * sigma;
+    let heights = heights.iter().map(|h| h + noise(encoder_noise_m)).collect();
+    let forces = forces.iter().map(|f| f + noise(force_noise_n)).collect();
+    MeasuredRun::from_arrays(
+        "simulated",
+        times.to_vec(),
+        heights,
+        Some(forces),
+        None,
+        truth,
+    )
+    .unwrap()
+}
+
+/// The standard deviations are what they say (issue 37 §2), a Monte Carlo on prsviz's own
+/// rig: one noiseless run of a mechanism that is not the prior, then 100 noise seeds, each
+/// measured with 0.3 µm white encoder noise (a 1 µm encoder's quantisation, which the
+/// smoothing turns into residuals correlated over its window) and 10 mN force noise, replayed
+/// and identified with the defaults. Over the base parameters the runs determine (median
+/// relative standard deviation at most 30 %), the z-scores (estimate less the truth's value of
+/// its combination, over the reported standard deviation) pooled have a standard deviation
+/// within 0.9–1.1, and each parameter's scatter over the seeds is 0.8–1.25 times its mean
+/// reported standard deviation (with 100 seeds a standard deviation is good to about 7 %).
+#[test]
+fn the_standard_deviations_hold_over_noise_seeds() {
+    use prsviz_core::measured::identify::{IdentifyOptions, Uncertainty, identify, parameters};
+    use rayon::prelude::*;
+    let truth = true_mechanism();
+    let samples = rig_run(&truth);
+    let prior = Mechanism::paper();
+    let pi_true = parameters(&truth);
+    let seeds = 100u64;
+    // (estimate − truth, std, relative std) of every base parameter, by seed.
+    let runs: Vec<Vec<[f64; 3]>> = (0..seeds)
+        .into_par_iter()
+        .map(|seed| {
+            let run = noisy_run(&truth, &samples, seed, 3e-7, 1e-2);
+            let replayed = replay(&prior, &run, &ReplayOptions::default()).unwrap();
+            let id = identify(&prior, &replayed, &IdentifyOptions::default()).unwrap();
+            assert!(
+                matches!(id.uncertainty, Uncertainty::Blocks { blocks, .. } if blocks > 50),
+                "{:?}",
+                id.uncertainty
+            );
+            id.base
+                .iter()
+                .map(|b| [b.estimate - b.value(&pi_true), b.std, b.relative_std()])
+                .collect()
+        })
+        .collect();
+    let count = runs[0].len();
+    assert!(runs.iter().all(|r| r.len() == count));
+    let sd = |v: &[f64]| {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    };
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let mut pooled = Vec::new();
+    let mut checked = 0;
+    for b in 0..count {
+        if median(runs.iter().map(|r| r[b][2]).collect()) > 0.3 {
+            continue;
+        }
+        checked += 1;
+        let errors: Vec<f64> = runs.iter().map(|r| r[b][0]).collect();
+        let mean_std = runs.iter().map(|r| r[b][1]).sum::<f64>() / seeds as f64;
+        let ratio = sd(&errors) / mean_std;
+        assert!(
+            (0.8..=1.25).contains(&ratio),
+            "base parameter {b}: scatter {:e} over reported {mean_std:e} = {ratio}",
+            sd(&errors)
+        );
+        pooled.extend(runs.iter().map(|r| r[b][0] / r[b][1]));
+    }
+    assert!(checked >= 4, "only {checked} base parameters determined");
+    let z = sd(&pooled);
+    assert!(
+        (0.9..=1.1).contains(&z),
+        "pooled z-scores' standard deviation {z}"
+    );
+}
+
 /// Which samples are fitted does not depend on rounding: `--window 0.02` and the default
 /// window (20 spacings of 1 ms, computed from the times) fit the same samples to the same
 /// estimates, the sample a half window from either end included.
@@ -781,9 +911,11 @@ fn the_samples_fitted_do_not_depend_on_rounding() {
     };
     let ((w_default, a), (w_given, b)) = (fit(None), fit(Some(0.02)));
     assert!((w_default - 0.02).abs() < 1e-12 && w_default != w_given);
-    assert_eq!(a.samples, b.samples);
-    // 5001 samples less a half window (10 samples) at either end, the 10th included.
-    assert_eq!(a.samples, 5001 - 2 * 10);
+    assert_eq!((a.samples, a.slow_left_out), (b.samples, b.slow_left_out));
+    // 5001 samples less a half window (10 samples) at either end, the 10th included; of
+    // them, those where a slider moves slower than 5 v_s are left out (and counted).
+    assert_eq!(a.samples + a.slow_left_out, 5001 - 2 * 10);
+    assert!(a.slow_left_out > 0 && a.slow_left_out < a.samples / 4);
     assert_eq!(a.span_secs, b.span_secs);
     for (x, y) in a.base.iter().zip(&b.base) {
         assert!(
@@ -809,13 +941,16 @@ fn a_start_up_transient_is_left_out_of_the_fit() {
     let prior = Mechanism::paper();
     let replayed = replay(&prior, &run, &ReplayOptions::default()).unwrap();
     let pi_true = parameters(&truth);
+    let trimmed = identify(&prior, &replayed, &IdentifyOptions::default()).unwrap();
+    // The error in the trimmed fit's standard deviations (the run's precision without the
+    // transient; a fit that keeps it reports larger ones, its residuals there being large).
     let worst = |id: &prsviz_core::measured::identify::Identification| {
         id.base
             .iter()
-            .map(|b| (b.estimate - b.value(&pi_true)).abs() / b.std)
+            .zip(&trimmed.base)
+            .map(|(b, t)| (b.estimate - b.value(&pi_true)).abs() / t.std)
             .fold(0.0, f64::max)
     };
-    let trimmed = identify(&prior, &replayed, &IdentifyOptions::default()).unwrap();
     let until = trimmed.transient_until_secs.expect("a start-up transient");
     assert!(until > 0.02 && until < 0.5, "{until}");
     assert!(trimmed.transient_from_secs.is_none());
@@ -844,7 +979,7 @@ fn a_start_up_transient_is_left_out_of_the_fit() {
     .unwrap();
     assert!((span.span_secs.0 - 1.0).abs() < 1e-9);
     assert!((span.span_secs.1 - 3.0).abs() < 1e-9);
-    assert_eq!(span.samples, 2001);
+    assert_eq!(span.samples + span.slow_left_out, 2001);
     let e = identify(
         &prior,
         &replayed,
@@ -1098,7 +1233,9 @@ fn identify_writes_a_mechanism_every_command_loads() {
 /// samples of each); its closed-form rates are the trajectory file's.
 #[test]
 fn the_excitation_conditions_the_regressor_and_passes_check() {
-    use prsviz_core::measured::excite::{ExciteSettings, condition_number, excite};
+    use prsviz_core::measured::excite::{
+        ExciteSettings, Objective, condition_number, excite, predicted_for,
+    };
     use prsviz_core::trajectory::{Trajectory, TrajectoryFile};
     let mech = Mechanism::paper();
     // A short search (debug builds are slow); `prsviz excite`'s default searches longer.
@@ -1159,10 +1296,117 @@ fn the_excitation_conditions_the_regressor_and_passes_check() {
         5.0,
     );
     eprintln!("condition numbers: excitation {own}, figure-eight {theirs}");
+    // The condition number is what the search minimised before (`Objective::Condition`): that
+    // search finds one well below figure-eight's.
+    let conditioned = excite(
+        &mech,
+        &ExciteSettings {
+            objective: Objective::Condition,
+            ..settings
+        },
+    )
+    .unwrap();
     assert!(
-        own < 0.8 * theirs,
-        "excitation {own}, figure-eight {theirs}"
+        conditioned.condition_number < 0.8 * theirs,
+        "excitation {}, figure-eight {theirs}",
+        conditioned.condition_number
     );
+    // The default minimises the predicted relative standard deviations' geometric mean:
+    // well below the conditioned excitation's and below figure-eight's (over its 5 s, at the same
+    // 10 000 samples), each prediction made again from the trajectory file's samples.
+    let geometric = |p: &[prsviz_core::measured::identify::PredictedBase]| {
+        (p.iter().map(|b| b.relative_std().ln()).sum::<f64>() / p.len() as f64).exp()
+    };
+    let predicted = |f: &dyn Fn(f64) -> (prsviz_core::model::Pose, Vector3<f64>, Vector3<f64>),
+                     d: f64| {
+        let samples: Vec<_> = (0..100).map(|k| f(d * k as f64 / 100.0)).collect();
+        predicted_for(&mech, &samples, 1e4, 0.01).unwrap()
+    };
+    let mine = predicted(&|t| found.motion(t), settings.duration_secs);
+    assert_eq!(mine.len(), 11);
+    for (a, b) in mine.iter().zip(&found.predicted) {
+        assert_eq!(a.pivot, b.pivot);
+        assert!((a.std / b.std - 1.0).abs() < 1e-9, "{} vs {}", a.std, b.std);
+    }
+    let of_conditioned = predicted(&|t| conditioned.motion(t), settings.duration_secs);
+    let of_eight = predicted(
+        &|t| {
+            let s = eight.sample(t);
+            (s.pose, s.q_dot, s.q_ddot)
+        },
+        5.0,
+    );
+    let (g, gc, ge) = (
+        geometric(&mine),
+        geometric(&of_conditioned),
+        geometric(&of_eight),
+    );
+    eprintln!("geometric mean relative std: {g}, conditioned {gc}, figure-eight {ge}");
+    assert!(g < 0.8 * gc && g < ge, "{g}, {gc}, {ge}");
+}
+
+/// The predicted standard deviations are what `identify` reports of such a run: `export`'s
+/// exact forces of an excitation over 10 s at 1 kHz, with 10 mN of force noise, replayed and
+/// identified. For every base parameter predicted within 30 %, the reported standard deviation
+/// (for independent residuals; the blocks' agrees) is within 0.8–1.25 of the prediction (which
+/// counts the samples `identify` leaves out, slow or at the ends, so it is a little smaller),
+/// and the estimate is within four of them of the truth.
+#[test]
+fn the_predicted_standard_deviations_are_what_identify_reports() {
+    use prsviz_core::measured::excite::{ExciteSettings, excite};
+    use prsviz_core::measured::identify::{IdentifyOptions, identify, parameters};
+    use prsviz_core::trajectory::TrajectoryFile;
+    let mech = Mechanism::paper();
+    let settings = ExciteSettings {
+        samples: 100,
+        starts: 40,
+        polishes: 1,
+        iterations: 300,
+        harmonics: 12,
+        ..Default::default()
+    };
+    let found = excite(&mech, &settings).unwrap();
+    let traj = TrajectoryFile::from_toml_str(&found.to_toml("paper"), "excite").unwrap();
+    let rows = records(&mech, &traj, 10_001).unwrap();
+    let run = noisy(
+        &mech,
+        &rows.iter().map(|r| r.t).collect::<Vec<_>>(),
+        &rows
+            .iter()
+            .map(|r| Vector3::new(r.h1, r.h2, r.h3))
+            .collect::<Vec<_>>(),
+        &rows
+            .iter()
+            .map(|r| Vector3::new(r.tau1, r.tau2, r.tau3))
+            .collect::<Vec<_>>(),
+        7,
+        0.0,
+        1e-2,
+    );
+    let replayed = replay(&mech, &run, &ReplayOptions::default()).unwrap();
+    let id = identify(&mech, &replayed, &IdentifyOptions::default()).unwrap();
+    let pi = parameters(&mech);
+    let mut compared = 0;
+    for p in found.predicted.iter().filter(|p| p.relative_std() < 0.3) {
+        let b = id.base.iter().find(|b| b.pivot == p.pivot).unwrap();
+        let ratio = b.std_independent / p.std;
+        eprintln!(
+            "{}: predicted {:e}, reported {:e}",
+            p.describe(),
+            p.std,
+            b.std_independent
+        );
+        assert!((0.8..=1.25).contains(&ratio), "{}: {ratio}", p.describe());
+        assert!(
+            (b.estimate - b.value(&pi)).abs() < 4.0 * b.std,
+            "{}: {} vs {}",
+            p.describe(),
+            b.estimate,
+            b.value(&pi)
+        );
+        compared += 1;
+    }
+    assert!(compared >= 5, "{compared}");
 }
 
 /// `excite` keeps within a built machine's drives (docs/real-machine.md): over 0.5 s, an
@@ -1240,6 +1484,18 @@ fn excite_refuses_bad_settings() {
         (
             vec!["--duration", "0"],
             "must be a positive number of seconds",
+        ),
+        (
+            vec!["--force-noise-n", "0"],
+            "the force noise must be above 0 and at most 1e6 N, got 0",
+        ),
+        (
+            vec!["--rate-hz", "nan"],
+            "the sample rate must be above 0 and at most 1e7 Hz, got NaN",
+        ),
+        (
+            vec!["--objective", "fast"],
+            "invalid value 'fast' for '--objective",
         ),
     ] {
         let mut all = vec!["excite", "--out", "x.toml"];

@@ -1949,10 +1949,14 @@ fn the_map_shows_ici_crosstalk_or_kappa() {
     );
 }
 
-/// A crosstalk map takes tens of seconds in this debug build (0.1 s in release): while it
-/// computes, a design edit's workspace map and the A/B maps still arrive, not queued behind it
-/// (each job has a pool of its own; in rayon's one global pool they waited for its end, and a
-/// window beside it in another test lost its map: docs/visualiser.md, "Worker threads").
+/// While a crosstalk map computes, a design edit's workspace map and the A/B maps still
+/// arrive, not queued behind it (each job has a pool of its own; in rayon's one global pool
+/// they waited for its end, and a window beside it in another test lost its map:
+/// docs/visualiser.md, "Worker threads"). The map is made slow on purpose: with the core
+/// optimised in dev builds it takes about 0.1 s at the default gains, which a busy machine's
+/// A/B maps could outlast; at K_p = 2e6 N/m (thirty times the step response's frequency, so
+/// many more integration steps) it takes some 2 s beyond the A/B maps (measured: 0.13 s at the
+/// default gains, 0.9 s at 2e5).
 #[test]
 fn a_crosstalk_map_in_progress_holds_back_no_other_map() {
     use prsviz::ui::panels::design::{DesignPanel, Field};
@@ -1960,6 +1964,8 @@ fn a_crosstalk_map_in_progress_holds_back_no_other_map() {
         return;
     }
     let mut h = app_harness_with(options(), 1280.0, 800.0);
+    h.state_mut().simulate_mut().settings_mut().kp_n_per_m = 2e6;
+    h.run_steps(2);
     h.get_by_label("crosstalk").click();
     h.run_steps(2);
     assert!(h.state().computing().contains(&"the crosstalk map"));

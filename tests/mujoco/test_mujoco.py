@@ -239,18 +239,53 @@ def quat_to_alpha_beta(q):
     return math.atan2(r[2, 1], r[2, 2]), -math.asin(r[2, 0])
 
 
-def test_identification_from_mujoco_measurements(tmp_path):
-    """"Measurements" made with MuJoCo, an independent simulator, of a mechanism whose masses
-    and friction are not the paper's, driven along the excitation trajectory by a digital
-    drive at 10 kHz (the paper's nominal feedforward plus slider PD, each force held over a
-    MuJoCo step), logged at 1 kHz with 0.1 µm encoder quantisation, 1 mN force noise and the
-    forces one control period (0.1 ms) late. `prsviz replay` of the log gives MuJoCo's platform
-    pose within the quantisation's effect; `prsviz identify` on the paper's prior finds every
-    mass and inertia base parameter within three standard deviations of the truth's value of
-    that combination, the viscous friction within 3 % (see below), and the residual falls to
-    the noise. Friction here is viscous only: MuJoCo's dry friction
-    (`frictionloss`) is a soft constraint, not prsviz's smoothed Coulomb law, and identifying it
-    from MuJoCo is not a check of prsviz. docs/measured-data.md."""
+def mujoco_log(tmp_path, truth_path, excite, quantum_m, force_noise_n, seed):
+    """MuJoCo's run of the mechanism `truth_path` along the trajectory `excite` (10 s) by a
+    digital drive at 10 kHz (the paper's nominal feedforward plus slider PD, each force held
+    over a MuJoCo step), logged at 1 kHz with encoders quantised to `quantum_m`, force noise of
+    `force_noise_n` and the forces one control period late: the CSV written, and MuJoCo's
+    platform (α, β, z) at each logged sample."""
+    m = mujoco.MjModel.from_xml_string(prsviz("mjcf", "--mechanism", str(truth_path), "--out", "-"))
+    d = mujoco.MjData(m)
+    dt = m.opt.timestep
+    duration = 10.0
+    steps = round(duration / dt)
+    nominal = tmp_path / "nominal.csv"
+    prsviz("export", "--trajectory", str(excite), "--samples", str(steps + 1), "--out", str(nominal))
+    rows = list(csv.DictReader(nominal.open()))
+    tau_ff = np.array([[float(r[f"tau{i}"]) for i in (1, 2, 3)] for r in rows])
+    h_ref = np.array([[float(r[f"h{i}"]) for i in (1, 2, 3)] for r in rows])
+    h_home = np.array(pose("paper", 0.0, 0.0)["slider_heights_m"])
+    mujoco.mj_forward(m, d)
+    slides = [m.jnt_qposadr[m.joint(f"slide{i + 1}").id] for i in range(3)]
+    slide_dofs_ = [m.jnt_dofadr[m.joint(f"slide{i + 1}").id] for i in range(3)]
+    kp, kd = 2000.0, 4.0
+    rng = np.random.default_rng(seed)
+    log, platform = [], []
+    previous = None
+    for k in range(steps):
+        h = d.qpos[slides] + h_home
+        u = 0.5 * (tau_ff[k] + tau_ff[k + 1]) + kp * (h_ref[k] - h) - kd * d.qvel[slide_dofs_]
+        if k % 10 == 0:
+            # The drive reports the force it applied over the last control period.
+            late = u if previous is None else previous
+            log.append([k * dt, *(np.round(h / quantum_m) * quantum_m),
+                        *(late + rng.normal(0.0, force_noise_n, 3))])
+            platform.append([*quat_to_alpha_beta(d.qpos[3:7]), d.qpos[2]])
+        previous = u
+        d.ctrl[0:3] = u
+        mujoco.mj_step(m, d)
+    run = tmp_path / "run.csv"
+    with run.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["t", "h1", "h2", "h3", "tau1", "tau2", "tau3"])
+        w.writerows([[repr(float(v)) for v in row] for row in log])
+    return run, np.array(platform)
+
+
+def truth_mechanism(tmp_path):
+    """The paper's mechanism with the platform 30 % heavier, the link 30 % lighter, the slider
+    20 % heavier and viscous friction 0.5 N·s/m: its file, and its parameters by name."""
     text = (ROOT / "assets" / "mechanisms" / "paper.toml").read_text()
     text = (text.replace("mass_kg = 0.08500249", "mass_kg = 0.110503237")
                 .replace("mass_kg = 0.002705", "mass_kg = 0.0018935")
@@ -264,45 +299,27 @@ def test_identification_from_mujoco_measurements(tmp_path):
              "platform.inertia_zz": 5.314e-5, "link.mass_kg": 0.0018935,
              "link.inertia_axis": 1.145e-6, "slider.mass_kg": 0.00116856,
              "slider.friction_coulomb_n": 0.0, "slider.friction_viscous_n_s_per_m": 0.5}
-    m = mujoco.MjModel.from_xml_string(prsviz("mjcf", "--mechanism", str(truth_path), "--out", "-"))
-    d = mujoco.MjData(m)
-    dt = m.opt.timestep
+    return truth_path, truth
+
+
+def test_identification_from_mujoco_measurements(tmp_path):
+    """"Measurements" made with MuJoCo, an independent simulator, of a mechanism whose masses
+    and friction are not the paper's, driven along the excitation trajectory by a digital
+    drive at 10 kHz (the paper's nominal feedforward plus slider PD, each force held over a
+    MuJoCo step), logged at 1 kHz with 0.1 µm encoder quantisation, 1 mN force noise and the
+    forces one control period (0.1 ms) late. `prsviz replay` of the log gives MuJoCo's platform
+    pose within the quantisation's effect; `prsviz identify` on the paper's prior finds every
+    mass and inertia base parameter within three standard deviations of the truth's value of
+    that combination, the viscous friction within 3 % (see below), and the residual falls to
+    the noise. Friction here is viscous only: MuJoCo's dry friction
+    (`frictionloss`) is a soft constraint, not prsviz's smoothed Coulomb law, and identifying it
+    from MuJoCo is not a check of prsviz. docs/measured-data.md."""
+    truth_path, truth = truth_mechanism(tmp_path)
     excite = ROOT / "tests" / "mujoco" / "excite-paper.toml"
-    duration = 10.0
-    steps = round(duration / dt)
-    nominal = tmp_path / "nominal.csv"
-    prsviz("export", "--trajectory", str(excite), "--samples", str(steps + 1), "--out", str(nominal))
-    rows = list(csv.DictReader(nominal.open()))
-    tau_ff = np.array([[float(r[f"tau{i}"]) for i in (1, 2, 3)] for r in rows])
-    h_ref = np.array([[float(r[f"h{i}"]) for i in (1, 2, 3)] for r in rows])
-    h_home = np.array(pose("paper", 0.0, 0.0)["slider_heights_m"])
-    mujoco.mj_forward(m, d)
-    slides = [m.jnt_qposadr[m.joint(f"slide{i + 1}").id] for i in range(3)]
-    slide_dofs_ = [m.jnt_dofadr[m.joint(f"slide{i + 1}").id] for i in range(3)]
-    kp, kd = 2000.0, 4.0
-    rng = np.random.default_rng(5)
-    log, platform = [], []
-    previous = None
-    for k in range(steps):
-        h = d.qpos[slides] + h_home
-        u = 0.5 * (tau_ff[k] + tau_ff[k + 1]) + kp * (h_ref[k] - h) - kd * d.qvel[slide_dofs_]
-        if k % 10 == 0:
-            # The drive reports the force it applied over the last control period.
-            late = u if previous is None else previous
-            log.append([k * dt, *(np.round(h / 1e-7) * 1e-7), *(late + rng.normal(0.0, 1e-3, 3))])
-            platform.append([*quat_to_alpha_beta(d.qpos[3:7]), d.qpos[2]])
-        previous = u
-        d.ctrl[0:3] = u
-        mujoco.mj_step(m, d)
-    run = tmp_path / "run.csv"
-    with run.open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["t", "h1", "h2", "h3", "tau1", "tau2", "tau3"])
-        w.writerows([[repr(float(v)) for v in row] for row in log])
+    run, platform = mujoco_log(tmp_path, truth_path, excite, 1e-7, 1e-3, 5)
     replayed = tmp_path / "replay.csv"
     prsviz("replay", "--data", str(run), "--mechanism", str(truth_path), "--out", str(replayed))
     rep = list(csv.DictReader(replayed.open()))
-    platform = np.array(platform)
     ours = np.array([[float(r["alpha"]), float(r["beta"]), float(r["z"])] for r in rep])
     # 0.1 µm on a slider tilts the platform by about 0.1 µm / (1.5 r) = 2e-6 rad; MuJoCo's
     # soft constraints open the spherical joints by about 1e-9 m.
@@ -332,6 +349,46 @@ def test_identification_from_mujoco_measurements(tmp_path):
     before, after = report["residual_rms_prior_n"], report["residual_rms_identified_n"]
     print(f"residual RMS: prior {before}, identified {after} N")
     assert max(after) < 1.5e-3 and min(before) > 10 * max(after)
+
+
+def test_an_excitation_for_identifiability_identifies_what_it_predicts(tmp_path):
+    """issue 37 §4 on an independent simulator: `prsviz excite --harmonics 12` for the paper's
+    mechanism (the predicted relative standard deviations' geometric mean minimised), run in
+    MuJoCo on the test's truth (masses 20–30 % off the prior's, viscous friction) over 10 s,
+    logged at 1 kHz with 1 µm encoders and 10 mN force noise as issue 37 has it, identified on
+    the paper's prior. Every base parameter the excitation predicts within 10 % (the masses,
+    the friction and the platform's I_xx: docs/measured-data.md, "What the paper's mechanism
+    allows") is found within 10 %, with a standard deviation within 0.67–1.5 of the
+    prediction's (made on the prior, not the truth, and for force noise only), and each mass
+    and inertia estimate within three standard deviations of the truth."""
+    truth_path, truth = truth_mechanism(tmp_path)
+    excite = tmp_path / "excite.toml"
+    plan = json.loads(prsviz("excite", "--preset", "paper", "--harmonics", "12",
+                             "--force-noise-n", "0.01", "--rate-hz", "1000", "--json",
+                             "--out", str(excite)))
+    assert plan["objective"] == "rsd" and plan["duration_secs"] == 10.0
+    predicted = {p["pivot"]: p for p in plan["predicted"]}
+    run, _ = mujoco_log(tmp_path, truth_path, excite, 1e-6, 1e-2, 9)
+    report = json.loads(prsviz("identify", "--data", str(run), "--json",
+                               "--out", str(tmp_path / "identified.toml")))
+    assert report["uncertainty"]["method"] == "blocks"
+    checked = 0
+    for b in report["base"]:
+        p = predicted[b["pivot"]]
+        t = truth[b["pivot"]] + sum(c * truth[name] for name, c in b["absorbs"])
+        sigmas = (b["estimate"] - t) / b["std"]
+        print(f"{b['combination']:<48} predicted {100 * p['relative_std']:8.2f} %, found "
+              f"{100 * b['relative_std']:8.2f} %  ({sigmas:+.2f} σ from the truth)")
+        if p["relative_std"] > 0.1:
+            continue
+        checked += 1
+        assert b["relative_std"] <= 0.1, b["combination"]
+        assert 0.67 <= b["std"] / p["std"] <= 1.5, (b["combination"], b["std"], p["std"])
+        if not b["pivot"].startswith("slider.friction"):
+            assert abs(sigmas) < 3.0, b["combination"]
+    assert checked >= 5
+    assert "platform.inertia_xx" in [
+        p["pivot"] for p in plan["predicted"] if p["relative_std"] <= 0.1]
 
 
 def built(tmp_path, link_radius_m, clearance_m):

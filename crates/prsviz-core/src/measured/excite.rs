@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, Vector3};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 
-use super::identify::{PARAMETER_COUNT, named_base, regressor};
+use super::identify::{PARAMETER_COUNT, PredictedBase, named_base, predict, regressor};
 use crate::model::{Kinematics, Mechanism, Pose};
 
 /// What the excitation may do.
@@ -41,6 +41,25 @@ pub struct ExciteSettings {
     /// Nelder–Mead iterations per polish. Default 1500.
     pub iterations: u64,
     pub seed: u64,
+    /// What the search minimises. Default [`Objective::Identifiability`].
+    pub objective: Objective,
+    /// The force noise (N, each leg) and sample rate (Hz) of the run the predicted standard
+    /// deviations are for ([`Excitation::predicted`]). Defaults 0.01 N and 1 kHz.
+    pub force_noise_n: f64,
+    pub rate_hz: f64,
+}
+
+/// What the excitation's search minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Objective {
+    /// The geometric mean of the base parameters' predicted relative standard deviations (at
+    /// any noise: they scale together), so that every one is determined as well as the
+    /// limits allow: a D-optimal design of the regressor scaled by the parameters' sizes,
+    /// but on the diagonal of the covariance, as the report gives it.
+    Identifiability,
+    /// The condition number of the column-scaled base regressor: every direction seen, but a
+    /// small parameter (an inertia beside the masses) may still be lost in the noise.
+    Condition,
 }
 
 impl Default for ExciteSettings {
@@ -57,6 +76,9 @@ impl Default for ExciteSettings {
             polishes: 3,
             iterations: 1500,
             seed: 1,
+            objective: Objective::Identifiability,
+            force_noise_n: 0.01,
+            rate_hz: 1000.0,
         }
     }
 }
@@ -76,6 +98,9 @@ pub struct Excitation {
     pub condition_number: f64,
     /// The base parameters it was judged on (their indices in π).
     pub base: Vec<usize>,
+    /// Each base parameter's standard deviation predicted for a run of this motion with the
+    /// settings' force noise and sample rate ([`super::identify::predict`]).
+    pub predicted: Vec<PredictedBase>,
 }
 
 /// Why no excitation was found.
@@ -204,7 +229,7 @@ impl Search<'_> {
 
     /// The column-scaled regressor over the period's samples, or how far the trajectory breaks
     /// a limit.
-    fn stacked(&self, unit: &[f64]) -> Result<DMatrix<f64>, f64> {
+    fn stacked(&self, unit: &[f64]) -> Result<(DMatrix<f64>, Vec<Vector3<f64>>), f64> {
         let h = self.settings.harmonics;
         let mut excess = 0.0;
         for c in 0..3 {
@@ -219,6 +244,7 @@ impl Search<'_> {
         let g = &self.mech.geometry;
         let home_det = self.mech.home_det_j();
         let mut w = DMatrix::zeros(3 * n, PARAMETER_COUNT);
+        let mut rates = Vec::with_capacity(n);
         let mut broken = 0.0;
         for s in 0..n {
             let t = self.settings.duration_secs * s as f64 / n as f64;
@@ -287,17 +313,45 @@ impl Search<'_> {
                 }
             }
             w.view_mut((3 * s, 0), (3, PARAMETER_COUNT)).copy_from(&y);
+            rates.push(kin.jacobian * qd);
         }
-        if broken > 0.0 { Err(broken) } else { Ok(w) }
+        if broken > 0.0 {
+            Err(broken)
+        } else {
+            Ok((w, rates))
+        }
+    }
+
+    /// The base parameters' standard deviations predicted for a run of `run_samples` with
+    /// `force_noise_n`.
+    fn predicted(&self, unit: &[f64], run_samples: f64, force_noise_n: f64) -> Vec<PredictedBase> {
+        self.stacked(unit)
+            .map(|(w, rates)| predict(self.mech, &w, &rates, run_samples, force_noise_n))
+            .unwrap_or_default()
     }
 
     fn cost(&self, unit: &[f64]) -> f64 {
         if crate::interrupt::requested() {
             return INFEASIBLE;
         }
-        match self.stacked(unit) {
-            Err(broken) => INFEASIBLE * (1.0 + broken),
-            Ok(w) => condition(&w, &self.base),
+        match (self.stacked(unit), self.settings.objective) {
+            (Err(broken), _) => INFEASIBLE * (1.0 + broken),
+            (Ok((w, _)), Objective::Condition) => condition(&w, &self.base),
+            (Ok((w, rates)), Objective::Identifiability) => {
+                let n = (w.nrows() / 3) as f64;
+                let found = predict(self.mech, &w, &rates, n, 1.0);
+                // A motion that loses a base parameter the mechanism has is not a candidate.
+                if found.len() < self.base.len() {
+                    return INFEASIBLE;
+                }
+                // Their geometric mean: each parameter's relative standard deviation halved
+                // counts the same, whichever it is (a largest one would chase the parameter the
+                // limits can least help, the link's tiny moment, and lose the rest).
+                let mean = (found.iter().map(|b| b.relative_std().ln()).sum::<f64>()
+                    / found.len() as f64)
+                    .exp();
+                if mean.is_finite() { mean } else { INFEASIBLE }
+            }
         }
     }
 }
@@ -386,6 +440,20 @@ pub fn excite(mech: &Mechanism, settings: &ExciteSettings) -> Result<Excitation,
             format!("{} and {}", s.starts, s.polishes),
         ));
     }
+    if !(s.force_noise_n.is_finite() && s.force_noise_n > 0.0 && s.force_noise_n <= 1e6) {
+        return Err(bad(
+            "the force noise",
+            "above 0 and at most 1e6 N",
+            s.force_noise_n.to_string(),
+        ));
+    }
+    if !(s.rate_hz.is_finite() && s.rate_hz > 0.0 && s.rate_hz <= 1e7) {
+        return Err(bad(
+            "the sample rate",
+            "above 0 and at most 1e7 Hz",
+            s.rate_hz.to_string(),
+        ));
+    }
     let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);
     let d = 3 * s.harmonics;
     let mut search = Search {
@@ -426,16 +494,15 @@ pub fn excite(mech: &Mechanism, settings: &ExciteSettings) -> Result<Excitation,
     }
     // Which parameters are base ones: judged on the first feasible start (the structure of the
     // mechanism, not of the motion, decides which combine).
-    let first =
-        points
-            .iter()
-            .find_map(|p| search.stacked(p).ok())
-            .ok_or(ExciteError::NoFeasibleStart {
-                max_tilt_deg: s.max_tilt_rad.to_degrees(),
-                max_heave_m: s.max_heave_m,
-                min_det_ratio: s.min_det_ratio,
-                rail_margin_m: s.rail_margin_m,
-            })?;
+    let first = points
+        .iter()
+        .find_map(|p| search.stacked(p).ok().map(|(w, _)| w))
+        .ok_or(ExciteError::NoFeasibleStart {
+            max_tilt_deg: s.max_tilt_rad.to_degrees(),
+            max_heave_m: s.max_heave_m,
+            min_det_ratio: s.min_det_ratio,
+            rail_margin_m: s.rail_margin_m,
+        })?;
     search.base = named_base(&first);
     let costs: Vec<f64> = points.iter().map(|p| search.cost(p)).collect();
     if crate::interrupt::requested() {
@@ -471,12 +538,16 @@ pub fn excite(mech: &Mechanism, settings: &ExciteSettings) -> Result<Excitation,
             }
         }
     }
+    let (w, _) = search
+        .stacked(&best)
+        .map_err(|_| ExciteError::Interrupted)?;
     Ok(Excitation {
         settings: *s,
         home,
         coefficients: search.coefficients(&best),
-        condition_number: best_cost,
+        condition_number: condition(&w, &search.base),
         base: search.base.clone(),
+        predicted: search.predicted(&best, s.rate_hz * s.duration_secs, s.force_noise_n),
     })
 }
 
@@ -493,4 +564,24 @@ pub fn condition_number(
         w.view_mut((3 * s, 0), (3, PARAMETER_COUNT)).copy_from(&y);
     }
     Some(condition(&w, &named_base(&w)))
+}
+
+/// The base parameters' standard deviations predicted for a run of `run_samples` samples of
+/// the motions `samples` (equally spaced over it; (q0, q̇0, q̈0) each) with force noise
+/// `force_noise_n`, as [`Excitation::predicted`] gives them, for any motion (a trajectory's,
+/// to compare); `None` where a sample cannot be evaluated.
+pub fn predicted_for(
+    mech: &Mechanism,
+    samples: &[(Pose, Vector3<f64>, Vector3<f64>)],
+    run_samples: f64,
+    force_noise_n: f64,
+) -> Option<Vec<PredictedBase>> {
+    let mut w = DMatrix::zeros(3 * samples.len(), PARAMETER_COUNT);
+    let mut rates = Vec::with_capacity(samples.len());
+    for (s, (pose, qd, qdd)) in samples.iter().enumerate() {
+        let y = regressor(mech, *pose, qd, qdd).ok()?;
+        w.view_mut((3 * s, 0), (3, PARAMETER_COUNT)).copy_from(&y);
+        rates.push(Kinematics::at(mech, *pose).ok()?.jacobian * qd);
+    }
+    Some(predict(mech, &w, &rates, run_samples, force_noise_n))
 }

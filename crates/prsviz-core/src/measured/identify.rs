@@ -185,6 +185,25 @@ impl Default for IdentifyOptions {
 /// (samples whose window reaches into it) are left out, and the fit is made again.
 pub const TRANSIENT_FACTOR: f64 = 10.0;
 
+/// A sample is fitted only where every slider moves at least this many times the friction's
+/// smoothing speed v_s (the prior's `slider.friction_smoothing_mps`; 5 v_s = 0.5 mm/s by
+/// default). Slower, Coulomb's term tanh(ḣ/v_s) turns with the speed, so the speed's error
+/// (the smoothing's, from the encoders' noise) moves the regressor: an error in the variables
+/// that biases the Coulomb force and the slider's mass (by half their standard deviation in
+/// the Monte Carlo of docs/measured-data.md); and a real slider near a reversal sticks and
+/// creeps as no Coulomb model says. Beyond 5 v_s, tanh is 1 to 1e-4.
+pub const MOVING_SMOOTHINGS: f64 = 5.0;
+
+/// The standard deviations are from blocks of this many smoothing windows in time (at least:
+/// blocks are made longer to be at most [`MAX_BLOCKS`]): residuals a window apart are
+/// independent (the smoothing makes a sample's rates from its window), so blocks of four
+/// windows hold all but an eighth of a sample's correlated neighbours, on average, and a
+/// 10 s run at 1 kHz still has 125 blocks.
+pub const BLOCK_WINDOWS: f64 = 4.0;
+
+/// The most blocks the standard deviations are made from (memory: 1.4 kB a block).
+pub const MAX_BLOCKS: usize = 4096;
+
 /// A written parameter more than this many times its prior, or less than its prior over it,
 /// is reported as far from the prior (a parameter whose prior is zero is not judged): the
 /// prior's geometry may not be the robot's.
@@ -196,9 +215,12 @@ pub struct BaseParameter {
     pub pivot: usize,
     /// (k, c) of the unidentifiable parameters it absorbs (|c| > 1e-12).
     pub combination: Vec<(usize, f64)>,
-    /// The weighted least-squares estimate, and its standard deviation.
+    /// The weighted least-squares estimate, and its standard deviation ([`Uncertainty`]: from
+    /// blocks of the run in time, holding for residuals correlated within a few windows).
     pub estimate: f64,
     pub std: f64,
+    /// The standard deviation were the residuals independent (σ² (XᵀX)⁻¹), for comparison.
+    pub std_independent: f64,
     /// What its standard deviation is relative to: the estimate's magnitude; for a product of
     /// inertia or a friction coefficient (whose value may well be zero), at least a tenth of
     /// the size of its kind: the prior's largest moment, the run's RMS force, that over its
@@ -234,6 +256,21 @@ impl BaseParameter {
     }
 }
 
+/// How the base parameters' standard deviations were made.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Uncertainty {
+    /// From `blocks` blocks of the run, each `block_secs` long (the last one shorter), by the
+    /// block-robust sandwich with Bell and McCaffrey's bias-reduced adjustment (CR2): the
+    /// scores of each block, adjusted for its leverage, summed as independent. It holds for
+    /// residuals correlated within a block (the smoothing's, from the encoders' noise) and of
+    /// unequal size between blocks, and is unbiased for independent ones (where the plain
+    /// sandwich understates by about the share of the fit each block takes).
+    Blocks { blocks: usize, block_secs: f64 },
+    /// Were the residuals independent, σ² (XᵀX)⁻¹: where the run makes too few blocks (fewer
+    /// than twice the base parameters), or a block alone determines a combination.
+    Independent { blocks: usize },
+}
+
 /// What an identification found.
 #[derive(Clone, Debug)]
 pub struct Identification {
@@ -253,6 +290,11 @@ pub struct Identification {
     pub span_secs: (f64, f64),
     /// The smoothing window (s) of the replay identified from.
     pub window_secs: f64,
+    /// Samples within the span left out because a slider moved slower than
+    /// [`MOVING_SMOOTHINGS`] × v_s.
+    pub slow_left_out: usize,
+    /// How the standard deviations were made.
+    pub uncertainty: Uncertainty,
     /// Where a start-up transient was found: the samples before this time (s) are left out.
     pub transient_until_secs: Option<f64>,
     /// Where a closing transient was found: the samples after this time (s) are left out.
@@ -305,6 +347,18 @@ pub enum IdentifyError {
         place: String,
         t_secs: f64,
         error: DynamicsError,
+    },
+    #[error(
+        "only {moving} of the {samples} samples have every slider moving at {slowest_mps} m/s \
+         or faster (5 × the prior's slider.friction_smoothing_mps; slower, Coulomb's friction \
+         turns with the speed): the run does not excite the dynamics; the identification \
+         needs at least {needed}"
+    )]
+    TooSlow {
+        moving: usize,
+        samples: usize,
+        slowest_mps: f64,
+        needed: usize,
     },
     #[error("the measured forces do not move with any parameter: the regressor is zero")]
     NothingSeen,
@@ -372,7 +426,7 @@ fn usable(
 /// transients are left out ([`TRANSIENT_FACTOR`]); `residual` is each row's, from a first fit.
 /// `trim` says at which ends to look (not at an end the user fixed).
 fn without_transients(
-    rows: &[ReplayRow],
+    rows: &[&ReplayRow],
     residual: &[f64],
     half_window_secs: f64,
     trim: (bool, bool),
@@ -556,7 +610,7 @@ pub(crate) fn named_base(w: &DMatrix<f64>) -> Vec<usize> {
 /// The weighted regressor rows of `rows`, and their forces, triangularised.
 fn accumulate(
     mech: &Mechanism,
-    rows: &[ReplayRow],
+    rows: &[&ReplayRow],
     weights: &Vector3<f64>,
 ) -> Result<Triangular, IdentifyError> {
     let mut acc = Triangular::new();
@@ -590,7 +644,7 @@ fn row_regressor(mech: &Mechanism, row: &ReplayRow) -> Result<Regressor, Identif
 /// Each row's residual with the parameters `pi`, the RMS over its legs.
 fn row_residuals(
     mech: &Mechanism,
-    rows: &[ReplayRow],
+    rows: &[&ReplayRow],
     pi: &Parameters,
 ) -> Result<Vec<f64>, IdentifyError> {
     rows.iter()
@@ -606,7 +660,7 @@ fn row_residuals(
 /// run (one regressor a sample for all of them).
 fn residual_rms<const N: usize>(
     mech: &Mechanism,
-    rows: &[ReplayRow],
+    rows: &[&ReplayRow],
     pis: [&Parameters; N],
 ) -> Result<[Vector3<f64>; N], IdentifyError> {
     let mut sums = [Vector3::zeros(); N];
@@ -726,9 +780,29 @@ pub fn identify(
     {
         return Err(IdentifyError::NoForces);
     }
-    let mut rows = usable(replay, options.from_secs, options.to_secs)?;
+    let within = usable(replay, options.from_secs, options.to_secs)?;
     let needed = PARAMETER_COUNT + 1;
-    let too_few = |rows: &[ReplayRow]| {
+    // Only where every slider moves: near a reversal Coulomb's term turns with the speed.
+    let slowest_mps = MOVING_SMOOTHINGS * prior.slider_friction.smoothing_mps;
+    let moving: Vec<&ReplayRow> = within
+        .iter()
+        .filter(|r| {
+            [r.motion.hd1, r.motion.hd2, r.motion.hd3]
+                .iter()
+                .all(|v| v.abs() >= slowest_mps)
+        })
+        .collect();
+    let slow_left_out = within.len() - moving.len();
+    if moving.len() < needed && within.len() >= needed {
+        return Err(IdentifyError::TooSlow {
+            moving: moving.len(),
+            samples: within.len(),
+            slowest_mps,
+            needed,
+        });
+    }
+    let mut rows: &[&ReplayRow] = &moving;
+    let too_few = |rows: &[&ReplayRow]| {
         (rows.len() < needed).then_some(IdentifyError::TooFew {
             usable: rows.len(),
             needed,
@@ -743,7 +817,7 @@ pub fn identify(
 
     // 1. Unweighted: the base parameters and a first estimate, for each leg's noise; then
     // again without the transients its residual shows, at the ends the user left open.
-    let first_fit = |rows: &[ReplayRow]| -> Result<_, IdentifyError> {
+    let first_fit = |rows: &[&ReplayRow]| -> Result<_, IdentifyError> {
         let (r0, z0, _) = accumulate(prior, rows, &Vector3::repeat(1.0))?.finish();
         let scales = Parameters::from_fn(|k, _| r0.column(k).norm());
         if scales.amax() == 0.0 {
@@ -794,6 +868,13 @@ pub fn identify(
     let fit = base_of(&rw, &zw);
     let dof = (3 * rows.len()).saturating_sub(rank).max(1) as f64;
     let sigma2 = (outside + fit.residual_in_range) / dof;
+    let span = rows.last().map_or(0.0, |r| r.motion.t) - rows.first().map_or(0.0, |r| r.motion.t);
+    let block_secs = (BLOCK_WINDOWS * replay.window_secs).max(span / MAX_BLOCKS as f64);
+    let (uncertainty, blocked) =
+        match block_covariance(prior, rows, &weights, &order[..rank], &scales, block_secs)? {
+            (blocks, Some(v)) => (Uncertainty::Blocks { blocks, block_secs }, Some(v)),
+            (blocks, None) => (Uncertainty::Independent { blocks }, None),
+        };
     // Each kind's size, from the prior and the run.
     let rms_tau = rows
         .iter()
@@ -809,20 +890,7 @@ pub fn identify(
         .sqrt()
         / (rows.len() as f64).sqrt();
     let inertia_size = pi_prior[1].max(pi_prior[4]).max(pi_prior[6]);
-    let kind = Parameters::from([
-        pi_prior[0],
-        inertia_size,
-        inertia_size,
-        inertia_size,
-        inertia_size,
-        inertia_size,
-        inertia_size,
-        pi_prior[7],
-        pi_prior[8],
-        pi_prior[9],
-        rms_tau.max(1e-9),
-        (rms_tau / rms_rate.max(1e-9)).max(1e-9),
-    ]);
+    let kind = kind_sizes(&pi_prior, rms_tau, rms_rate);
     let base: Vec<BaseParameter> = (0..rank)
         .map(|b| {
             let pivot = order[b];
@@ -839,11 +907,12 @@ pub fn identify(
                 pivot,
                 combination,
                 estimate: fit.beta[b],
-                std: (sigma2 * fit.covariance[(b, b)]).sqrt(),
-                size: match pivot {
-                    2 | 3 | 5 | 10 | 11 => fit.beta[b].abs().max(0.1 * kind[pivot]),
-                    _ => fit.beta[b].abs(),
-                },
+                std: blocked.as_ref().map_or_else(
+                    || (sigma2 * fit.covariance[(b, b)]).sqrt(),
+                    |v| v[(b, b)].sqrt(),
+                ),
+                std_independent: (sigma2 * fit.covariance[(b, b)]).sqrt(),
+                size: base_size(pivot, fit.beta[b], &kind),
             }
         })
         .collect();
@@ -962,6 +1031,8 @@ pub fn identify(
         transient_until_secs,
         transient_from_secs,
         window_secs: replay.window_secs,
+        slow_left_out,
+        uncertainty,
         not_identified,
         far_from_prior,
         leg_sigma_n: leg_sigma,
@@ -970,6 +1041,248 @@ pub fn identify(
         at_floor,
         inertia_raised,
     })
+}
+
+/// Each parameter's size of its kind: a mass's or moment's prior, the prior's largest moment
+/// for the inertia's entries, the run's RMS force for Coulomb's, that over its RMS rate for
+/// the viscous coefficient.
+fn kind_sizes(pi_prior: &Parameters, rms_tau_n: f64, rms_rate_mps: f64) -> Parameters {
+    let inertia_size = pi_prior[1].max(pi_prior[4]).max(pi_prior[6]);
+    Parameters::from([
+        pi_prior[0],
+        inertia_size,
+        inertia_size,
+        inertia_size,
+        inertia_size,
+        inertia_size,
+        inertia_size,
+        pi_prior[7],
+        pi_prior[8],
+        pi_prior[9],
+        rms_tau_n.max(1e-9),
+        (rms_tau_n / rms_rate_mps.max(1e-9)).max(1e-9),
+    ])
+}
+
+/// What a base parameter's relative standard deviation is relative to
+/// ([`BaseParameter::size`]).
+fn base_size(pivot: usize, value: f64, kind: &Parameters) -> f64 {
+    match pivot {
+        2 | 3 | 5 | 10 | 11 => value.abs().max(0.1 * kind[pivot]),
+        _ => value.abs(),
+    }
+}
+
+/// A base parameter as a run of a planned motion would determine it ([`predict`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PredictedBase {
+    pub pivot: usize,
+    /// (k, c) of the parameters it absorbs, as [`BaseParameter::combination`].
+    pub combination: Vec<(usize, f64)>,
+    /// Its value with the mechanism's parameters, the size its relative standard deviation is
+    /// of, and its predicted standard deviation.
+    pub value: f64,
+    pub size: f64,
+    pub std: f64,
+}
+
+impl PredictedBase {
+    pub fn relative_std(&self) -> f64 {
+        self.std / self.size
+    }
+
+    /// In words, as [`BaseParameter::describe`].
+    pub fn describe(&self) -> String {
+        BaseParameter {
+            pivot: self.pivot,
+            combination: self.combination.clone(),
+            estimate: self.value,
+            std: self.std,
+            std_independent: self.std,
+            size: self.size,
+        }
+        .describe()
+    }
+}
+
+/// The base parameters a run would identify, and their standard deviations, predicted from the
+/// regressor `w` of a planned motion (3 rows a sample, `samples` equally spaced samples of
+/// it; `rates` the sliders' rates at them) for a run of `run_samples` samples with force noise
+/// of standard deviation `force_noise_n` on each leg, independent: σ² (XᵀX)⁻¹ of the base
+/// columns, scaled from the plan's samples to the run's (n / N). What `identify` would report
+/// of a noiseless motion measured so; it leaves out the slow samples and the run's ends, so
+/// the prediction is a little optimistic, and it counts no encoder noise.
+pub fn predict(
+    mech: &Mechanism,
+    w: &DMatrix<f64>,
+    rates_mps: &[Vector3<f64>],
+    run_samples: f64,
+    force_noise_n: f64,
+) -> Vec<PredictedBase> {
+    let p = PARAMETER_COUNT;
+    let pi = parameters(mech);
+    let scales = Parameters::from_fn(|k, _| w.column(k).norm());
+    if scales.amax() == 0.0 || w.nrows() < p {
+        return Vec::new();
+    }
+    let scaled = scale_columns(w, &scales);
+    let (pivoted, _, rp) = pivoted_qr(&scaled);
+    let tolerance = IdentifyOptions::default().rank_tolerance;
+    let rank = (0..p)
+        .take_while(|&k| rp[(k, k)] > tolerance * rp[(0, 0)])
+        .count();
+    let order = named_order(&scaled, rank, tolerance).unwrap_or(pivoted);
+    let tau = w * pi;
+    let (r, _, _) = {
+        let mut acc = Triangular::new();
+        for i in 0..w.nrows() {
+            let row: [f64; PARAMETER_COUNT] = std::array::from_fn(|k| w[(i, k)]);
+            acc.push(&row, tau[i]);
+        }
+        acc.finish()
+    };
+    let fit = solve_base(&r, &DVector::zeros(p), &scales, &order, rank);
+    let n = (w.nrows() / 3) as f64;
+    let rms_tau = (tau.norm_squared() / w.nrows() as f64).sqrt();
+    let rms_rate = (rates_mps.iter().map(|v| v.norm_squared()).sum::<f64>()
+        / (3 * rates_mps.len().max(1)) as f64)
+        .sqrt();
+    let kind = kind_sizes(&pi, rms_tau, rms_rate);
+    let variance_scale = force_noise_n * force_noise_n * n / run_samples;
+    (0..rank)
+        .map(|b| {
+            let pivot = order[b];
+            let combination: Vec<(usize, f64)> = (rank..p)
+                .map(|d| {
+                    (
+                        order[d],
+                        fit.k[(b, d - rank)] * scales[order[d]] / scales[pivot],
+                    )
+                })
+                .filter(|&(_, c)| c.abs() > 1e-12)
+                .collect();
+            let value = pi[pivot] + combination.iter().map(|&(k, c)| c * pi[k]).sum::<f64>();
+            PredictedBase {
+                pivot,
+                combination,
+                value,
+                size: base_size(pivot, value, &kind),
+                std: (variance_scale * fit.covariance[(b, b)]).sqrt(),
+            }
+        })
+        .collect()
+}
+
+/// The base estimates' covariance (physical units) from blocks of `block_secs` in time (with
+/// the count of blocks), or `None` where it cannot be made ([`Uncertainty::Independent`]).
+///
+/// Each block's weighted rows [X_g | τ_g] are kept as their triangular factor [F_g | f_g]
+/// (so F_gᵀF_g = X_gᵀX_g and F_gᵀf_g = X_gᵀτ_g, 13 × 13 whatever the block's length); the
+/// stacked factors give R and β. With Z_g = F_g R⁻¹ (the block's share of the fit: M_g =
+/// Z_gᵀZ_g, whose eigenvalues are below 1 unless the block alone determines a combination),
+/// the block's score in R's frame is Z_gᵀ (f_g − F_g β) and CR2 adjusts it by
+/// (I − M_g)^(−1/2): with u_g so adjusted, cov(β) = R⁻¹ (Σ_g u_g u_gᵀ) R⁻ᵀ. The columns are
+/// scaled by `scales` (the regressor's column norms) throughout, for conditioning.
+fn block_covariance(
+    mech: &Mechanism,
+    rows: &[&ReplayRow],
+    weights: &Vector3<f64>,
+    base: &[usize],
+    scales: &Parameters,
+    block_secs: f64,
+) -> Result<(usize, Option<DMatrix<f64>>), IdentifyError> {
+    let k = base.len();
+    let p = PARAMETER_COUNT;
+    let Some(first) = rows.first() else {
+        return Ok((0, None));
+    };
+    // [F_g | f_g] of each block, base columns scaled.
+    let mut blocks: Vec<DMatrix<f64>> = Vec::new();
+    let close = |acc: Triangular, blocks: &mut Vec<DMatrix<f64>>| {
+        if acc.rows == 0 {
+            return;
+        }
+        let (r, z, _) = acc.finish();
+        blocks.push(DMatrix::from_fn(p, k + 1, |i, j| {
+            if j < k {
+                r[(i, base[j])] / scales[base[j]]
+            } else {
+                z[i]
+            }
+        }));
+    };
+    let mut acc = Triangular::new();
+    let mut index = 0u64;
+    for row in rows {
+        let j = ((row.motion.t - first.motion.t) / block_secs).floor() as u64;
+        if j != index {
+            close(std::mem::replace(&mut acc, Triangular::new()), &mut blocks);
+            index = j;
+        }
+        let y = row_regressor(mech, row)?;
+        let tau = row.measured_forces_n.ok_or(IdentifyError::NoForces)?;
+        for i in 0..3 {
+            let w = weights[i];
+            let yi: [f64; PARAMETER_COUNT] = std::array::from_fn(|c| y[(i, c)] * w);
+            acc.push(&yi, tau[i] * w);
+        }
+    }
+    close(acc, &mut blocks);
+    let count = blocks.len();
+    let scaled = cr2_covariance(&blocks, k);
+    Ok((
+        count,
+        scaled.map(|v| {
+            DMatrix::from_fn(k, k, |i, j| v[(i, j)] / (scales[base[i]] * scales[base[j]]))
+        }),
+    ))
+}
+
+/// CR2's covariance of the least-squares β of blocks [F_g | f_g] (k columns of F, then f):
+/// see [`block_covariance`]. `None` with fewer than 2k blocks, a rank-deficient whole, or a
+/// block that alone determines a combination.
+fn cr2_covariance(blocks: &[DMatrix<f64>], k: usize) -> Option<DMatrix<f64>> {
+    let count = blocks.len();
+    if count < 2 * k || k == 0 {
+        return None;
+    }
+    let rows: usize = blocks.iter().map(|b| b.nrows()).sum();
+    let mut stacked = DMatrix::zeros(rows, k + 1);
+    let mut at = 0;
+    for b in blocks {
+        stacked.rows_mut(at, b.nrows()).copy_from(b);
+        at += b.nrows();
+    }
+    let whole = stacked.qr().r();
+    let r = whole.view((0, 0), (k, k)).into_owned();
+    let r_inv = r.try_inverse()?;
+    let beta = &r_inv * whole.view((0, k), (k, 1));
+    let mut omega = DMatrix::zeros(k, k);
+    for block in blocks {
+        let f = block.columns(0, k);
+        let residual = block.column(k) - f * &beta;
+        let z = f * &r_inv;
+        let score = z.tr_mul(&residual);
+        let share = (z.transpose() * &z).symmetric_eigen();
+        // A NaN share, or one at 1, is a block that alone determines a combination.
+        if share
+            .eigenvalues
+            .iter()
+            .any(|&l| l.is_nan() || l >= 1.0 - 1e-9)
+        {
+            return None;
+        }
+        let adjust = &share.eigenvectors
+            * DMatrix::from_diagonal(
+                &share
+                    .eigenvalues
+                    .map(|l: f64| (1.0 - l.max(0.0)).sqrt().recip()),
+            )
+            * share.eigenvectors.transpose();
+        let u = adjust * score;
+        omega += &u * u.transpose();
+    }
+    Some(&r_inv * omega * r_inv.transpose())
 }
 
 fn scale_columns(r: &DMatrix<f64>, scales: &Parameters) -> DMatrix<f64> {
@@ -1057,6 +1370,97 @@ fn full_parameters(
 mod tests {
     use super::*;
 
+    /// CR2 two ways: from the blocks' triangular factors in the parameters' space (as
+    /// identify computes it) and from its definition in the samples' space, with the dense
+    /// hat matrix: cov = (XᵀX)⁻¹ Σ_g X_gᵀ (I − H_gg)^(−1/2) e_g e_gᵀ (I − H_gg)^(−1/2) X_g
+    /// (XᵀX)⁻¹, H = X (XᵀX)⁻¹ Xᵀ, e the least-squares residual. And under independent noise
+    /// it matches σ² (XᵀX)⁻¹ on average (its bias-reduction), where the plain block sandwich
+    /// falls short by about the blocks' share k / G.
+    #[test]
+    fn cr2_from_factors_is_cr2_by_its_definition() {
+        let (k, per, count) = (3usize, 7usize, 12usize);
+        let mut state = 0x1234_5678_u64;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let n = per * count;
+        let x = DMatrix::from_fn(n, k, |i, j| {
+            let t = i as f64 / n as f64;
+            [1.0, (7.0 * t).sin(), (3.0 * t).cos() * t][j] + 0.3 * uniform()
+        });
+        let tau = DVector::from_fn(n, |i, _| x[(i, 0)] * 2.0 - x[(i, 1)] + uniform());
+        // Blocks as their triangular factors (a QR of each), as identify keeps them.
+        let blocks: Vec<DMatrix<f64>> = (0..count)
+            .map(|g| {
+                let mut raw = DMatrix::zeros(per, k + 1);
+                raw.columns_mut(0, k).copy_from(&x.rows(g * per, per));
+                raw.column_mut(k).copy_from(&tau.rows(g * per, per));
+                raw.qr().r()
+            })
+            .collect();
+        let got = cr2_covariance(&blocks, k).unwrap();
+        // By the definition.
+        let xtx_inv = (x.transpose() * &x).try_inverse().unwrap();
+        let beta = &xtx_inv * x.transpose() * &tau;
+        let e = &tau - &x * &beta;
+        let mut meat = DMatrix::zeros(k, k);
+        for g in 0..count {
+            let xg = x.rows(g * per, per);
+            let h = xg * &xtx_inv * xg.transpose();
+            let eig = (DMatrix::identity(per, per) - h).symmetric_eigen();
+            let root = &eig.eigenvectors
+                * DMatrix::from_diagonal(&eig.eigenvalues.map(|l| l.sqrt().recip()))
+                * eig.eigenvectors.transpose();
+            let s = xg.transpose() * root * e.rows(g * per, per);
+            meat += &s * s.transpose();
+        }
+        let expected = &xtx_inv * meat * &xtx_inv;
+        assert!(
+            (&got - &expected).amax() < 1e-12 * expected.amax(),
+            "{got} vs {expected}"
+        );
+        // Too few blocks: none.
+        assert!(cr2_covariance(&blocks[..2 * k - 1], k).is_none());
+        // Independent noise of σ = 0.5: over 4000 draws CR2's mean is σ² (XᵀX)⁻¹ within 3 %
+        // on the diagonal (its standard error here is about 1 %); the plain block sandwich's
+        // is short by about k / G = 25 %.
+        let draws = 4000;
+        let (mut cr2_mean, mut plain_mean) = (DMatrix::zeros(k, k), DMatrix::zeros(k, k));
+        for _ in 0..draws {
+            let noise = DVector::from_fn(n, |_, _| {
+                // A sum of 12 uniforms less 6: close to a standard normal.
+                0.5 * ((0..12).map(|_| uniform() + 0.5).sum::<f64>() - 6.0)
+            });
+            let tau = &x * DVector::from_column_slice(&[2.0, -1.0, 0.5]) + noise;
+            let blocks: Vec<DMatrix<f64>> = (0..count)
+                .map(|g| {
+                    let mut raw = DMatrix::zeros(per, k + 1);
+                    raw.columns_mut(0, k).copy_from(&x.rows(g * per, per));
+                    raw.column_mut(k).copy_from(&tau.rows(g * per, per));
+                    raw.qr().r()
+                })
+                .collect();
+            cr2_mean += cr2_covariance(&blocks, k).unwrap() / draws as f64;
+            let beta = &xtx_inv * x.transpose() * &tau;
+            let e = &tau - &x * &beta;
+            let mut meat = DMatrix::zeros(k, k);
+            for g in 0..count {
+                let s = x.rows(g * per, per).transpose() * e.rows(g * per, per);
+                meat += &s * s.transpose();
+            }
+            plain_mean += &xtx_inv * meat * &xtx_inv / draws as f64;
+        }
+        for j in 0..k {
+            let truth = 0.25 * xtx_inv[(j, j)];
+            let (cr2, plain) = (cr2_mean[(j, j)] / truth, plain_mean[(j, j)] / truth);
+            assert!((cr2 - 1.0).abs() < 0.03, "column {j}: CR2 / truth {cr2}");
+            assert!(plain < 0.9, "column {j}: plain / truth {plain}");
+        }
+    }
+
     /// The pivoted QR reproduces its matrix, is orthonormal, and puts a dependent column last.
     #[test]
     fn pivoted_qr_reveals_a_dependent_column() {
@@ -1090,7 +1494,10 @@ pub struct BaseReport {
     pub absorbs: Vec<(&'static str, f64)>,
     pub unit: &'static str,
     pub estimate: f64,
+    /// Its standard deviation (`IdentifyReport::uncertainty` says how it was made), and what it
+    /// would be were the residuals independent.
     pub std: f64,
+    pub std_independent: f64,
     /// std / size: the estimate's magnitude, or for a product of inertia or a friction
     /// coefficient at least a tenth of the size of its kind (`size`).
     pub relative_std: f64,
@@ -1102,6 +1509,15 @@ pub struct BaseReport {
     /// Its value with the prior's parameters, and with the identified mechanism's.
     pub prior: f64,
     pub identified: f64,
+}
+
+/// How the standard deviations were made, as reported: `method` "blocks" (CR2 over `blocks`
+/// blocks of `block_secs`) or "independent" (too few blocks: `blocks` of them).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct UncertaintyReport {
+    pub method: &'static str,
+    pub blocks: usize,
+    pub block_secs: Option<f64>,
 }
 
 /// A parameter written far from its prior ([`FAR_FROM_PRIOR`]).
@@ -1126,6 +1542,10 @@ pub struct IdentifyReport {
     pub transient_from_secs: Option<f64>,
     /// The smoothing window (s).
     pub window_secs: f64,
+    /// Samples left out because a slider moved slower than 5 v_s ([`MOVING_SMOOTHINGS`]).
+    pub slow_left_out: usize,
+    /// How the standard deviations were made.
+    pub uncertainty: UncertaintyReport,
     /// The pivots of the base parameters the run does not determine, written as the prior's.
     pub not_identified: Vec<&'static str>,
     pub far_from_prior: Vec<FarReport>,
@@ -1156,6 +1576,19 @@ impl Identification {
             transient_until_secs: self.transient_until_secs,
             transient_from_secs: self.transient_from_secs,
             window_secs: self.window_secs,
+            slow_left_out: self.slow_left_out,
+            uncertainty: match self.uncertainty {
+                Uncertainty::Blocks { blocks, block_secs } => UncertaintyReport {
+                    method: "blocks",
+                    blocks,
+                    block_secs: Some(block_secs),
+                },
+                Uncertainty::Independent { blocks } => UncertaintyReport {
+                    method: "independent",
+                    blocks,
+                    block_secs: None,
+                },
+            },
             not_identified: self
                 .not_identified
                 .iter()
@@ -1182,6 +1615,7 @@ impl Identification {
                     unit: PARAMETERS[b.pivot].1,
                     estimate: b.estimate,
                     std: b.std,
+                    std_independent: b.std_independent,
                     relative_std: b.relative_std(),
                     size: b.size,
                     identified_by_run: !self.not_identified.contains(&i),
