@@ -725,6 +725,12 @@ pub struct StudySize {
     pub design_radii: &'static [f64],
     /// Each design simulated over α, β ∈ ±(degrees) on n × n.
     pub design_tilts: (f64, usize),
+    /// The regions of "By region" (α, β ∈ ±each, degrees), and the grids within each: the
+    /// linearised X on n × n, the simulated on m × m (`paper` only); and the bootstrap's
+    /// resamples.
+    pub regions_deg: &'static [f64],
+    pub region_grids: (usize, usize),
+    pub resamples: usize,
 }
 
 impl StudySize {
@@ -735,6 +741,9 @@ impl StudySize {
         design_masses: &[0.5, 1.0, 2.0],
         design_radii: &[0.85, 1.0, 1.15],
         design_tilts: (20.0, 5),
+        regions_deg: &[10.0, 20.0, 30.0],
+        region_grids: (21, 11),
+        resamples: 1000,
     };
     /// `reproduce --quick`: 3 × 3 for each preset, two designs on 3 × 3 (the test suite's: its
     /// debug build simulates a pose in about a second).
@@ -743,6 +752,9 @@ impl StudySize {
         design_masses: &[0.5, 2.0],
         design_radii: &[1.0],
         design_tilts: (20.0, 3),
+        regions_deg: &[10.0, 30.0],
+        region_grids: (5, 3),
+        resamples: 200,
     };
 }
 
@@ -925,6 +937,92 @@ fn crosstalk_section(dir: &Path, presets: &[&str], study: &StudySize) -> Result<
             );
         }
     }
+    region_section(&mut o, study, &gains, &settings)?;
     // Each picture and its CSV.
     Ok((o, 2 * pictures.len()))
+}
+
+/// "By region": the key candidates' rank correlations for `paper` within α, β ∈ ±w for each
+/// region, by both routes, each with its 95 % bootstrap interval over poses.
+fn region_section(
+    o: &mut String,
+    study: &StudySize,
+    gains: &prsviz_core::simulate::PdGains,
+    settings: &prsviz_core::crosstalk::CrosstalkSettings,
+) -> Result<()> {
+    use prsviz_core::crosstalk::study;
+    let mech = Mechanism::preset("paper")?;
+    let (linear_n, simulated_n) = study.region_grids;
+    let _ = writeln!(
+        o,
+        "### By region\n\n\
+         Which index ranks crosstalk depends on where in the workspace one looks. For `paper`, \
+         within α, β ∈ ±w of home for each w: the linearised X on a {linear_n} × {linear_n} \
+         grid over the region and the simulated X on {simulated_n} × {simulated_n}, each \
+         candidate's Spearman ρ with its 95 % bootstrap interval ({} resamples of the poses \
+         with replacement, seeded: the six pairs and three totals of one pose are not \
+         independent, so poses are what is resampled).\n",
+        study.resamples
+    );
+    let mut rows: Vec<(f64, &str, study::RankedCorrelations)> = Vec::new();
+    for &w in study.regions_deg {
+        let linear = study::linear_cells(&mech, &study_tilts((w, linear_n)), gains, settings);
+        rows.push((
+            w,
+            "linearised",
+            study::correlate_with_intervals(&mech, &linear, study.resamples, 37),
+        ));
+        let poses = study::grid(&study_tilts((w, simulated_n)), mech.geometry.home_z_m);
+        let simulated = study::simulated_cells(&mech, &poses, gains, settings);
+        rows.push((
+            w,
+            "simulated",
+            study::correlate_with_intervals(&mech, &simulated, study.resamples, 37),
+        ));
+    }
+    let show = |r: &study::Ranked| match (r.rho, r.interval) {
+        (Some(rho), Some((lo, hi))) => format!("{rho:+.2} [{lo:+.2}, {hi:+.2}]"),
+        (Some(rho), None) => format!("{rho:+.2}"),
+        _ => "—".to_owned(),
+    };
+    let cell = |name: &str| name.replace('|', "\\|");
+    // (which table, candidate index) of the key candidates.
+    let pair_keys = [4usize, 0, 1];
+    let row_keys = [0usize, 2, 4];
+    let _ = write!(o, "| region | route | poses |");
+    for &k in &pair_keys {
+        let _ = write!(o, " X_ij by {} |", cell(study::PAIR_CANDIDATES[k]));
+    }
+    for &k in &row_keys {
+        let _ = write!(o, " Σ_j X_ij by {} |", cell(study::ROW_CANDIDATES[k]));
+    }
+    let _ = writeln!(o);
+    let _ = writeln!(
+        o,
+        "|---|---|---|{}",
+        "---|".repeat(pair_keys.len() + row_keys.len())
+    );
+    for (w, route, c) in &rows {
+        let _ = write!(o, "| ±{w}° | {route} | {} |", c.poses);
+        for &k in &pair_keys {
+            let _ = write!(o, " {} |", show(&c.pair[k].1));
+        }
+        for &k in &row_keys {
+            let _ = write!(o, " {} |", show(&c.row[k].1));
+        }
+        let _ = writeln!(o);
+    }
+    let _ = writeln!(o);
+    // What the numbers say, region by region, for the paper's ICI against the total.
+    for (w, route, c) in rows.iter().filter(|(_, r, _)| *r == "simulated") {
+        let (ici, kappa) = (&c.row[0].1, &c.pair[4].1);
+        let _ = writeln!(
+            o,
+            "Within ±{w}° ({route}): the stepped leg's ICI ranks all that its step disturbs at \
+             {}; κ_ij ranks which leg is disturbed at {}.\n",
+            show(ici),
+            show(kappa)
+        );
+    }
+    Ok(())
 }

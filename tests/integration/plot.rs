@@ -401,6 +401,10 @@ fn reproduce_writes_every_figure_and_an_honest_report() {
         "2 designs, simulated (",
         "best ranked by κ_ij",
         "](crosstalk-study-paper.png)",
+        "### By region",
+        "| ±10° | simulated | 9 |",
+        "| ±30° | linearised |",
+        "95 % bootstrap interval (200 resamples",
     ] {
         assert!(report.contains(needle), "REPORT.md lacks {needle:?}");
     }

@@ -156,50 +156,197 @@ pub fn correlate(mech: &Mechanism, cells: &[Cell]) -> Correlations {
     correlate_designs(&[(mech, cells)])
 }
 
+/// One pose's entries: X_ij with the pair candidates' values for each ordered pair, and the
+/// row total Σ_j X_ij with the row candidates' for each stepped leg.
+struct PoseEntries {
+    pair: [(f64, [f64; 8]); 6],
+    row: [(f64, [f64; 6]); 3],
+}
+
+fn entries(mech: &Mechanism, pose: Pose, x: &Matrix3<f64>) -> Option<PoseEntries> {
+    let ix = indices(mech, pose)?;
+    let mut pair = [(0.0, [0.0; 8]); 6];
+    let mut row = [(0.0, [0.0; 6]); 3];
+    let mut k = 0;
+    for i in 0..3 {
+        let mut total = 0.0;
+        for j in (0..3).filter(|&j| j != i) {
+            pair[k] = (x[(i, j)], pair_values(&ix, i, j));
+            total += x[(i, j)];
+            k += 1;
+        }
+        row[i] = (total, row_values(&ix, i));
+    }
+    Some(PoseEntries { pair, row })
+}
+
+/// Each candidate's Spearman ρ over the poses `of` (pair candidates, then row candidates).
+fn rank_correlations<'a>(
+    of: impl Iterator<Item = &'a PoseEntries> + Clone,
+) -> (Vec<Option<f64>>, Vec<Option<f64>>) {
+    let pair_x: Vec<f64> = of.clone().flat_map(|e| e.pair.map(|p| p.0)).collect();
+    let row_x: Vec<f64> = of.clone().flat_map(|e| e.row.map(|r| r.0)).collect();
+    let pair = (0..PAIR_CANDIDATES.len())
+        .map(|k| {
+            let c: Vec<f64> = of.clone().flat_map(|e| e.pair.map(|p| p.1[k])).collect();
+            spearman(&c, &pair_x)
+        })
+        .collect();
+    let row = (0..ROW_CANDIDATES.len())
+        .map(|k| {
+            let c: Vec<f64> = of.clone().flat_map(|e| e.row.map(|r| r.1[k])).collect();
+            spearman(&c, &row_x)
+        })
+        .collect();
+    (pair, row)
+}
+
 /// The correlations over the cells of several designs pooled: each design's poses with its
 /// own indices (a design sweep's question: across designs, does the index rank the crosstalk?).
 pub fn correlate_designs(sets: &[(&Mechanism, &[Cell])]) -> Correlations {
-    let mut pair_x = Vec::new();
-    let mut pair_c: Vec<Vec<f64>> = vec![Vec::new(); PAIR_CANDIDATES.len()];
-    let mut row_x = Vec::new();
-    let mut row_c: Vec<Vec<f64>> = vec![Vec::new(); ROW_CANDIDATES.len()];
-    let mut poses = 0;
-    for (mech, pose, x) in sets
+    let all: Vec<PoseEntries> = sets
         .iter()
         .flat_map(|(m, cells)| cells.iter().map(move |(p, x)| (*m, p, x)))
-    {
-        let Some(ix) = indices(mech, *pose) else {
-            continue;
-        };
-        poses += 1;
-        for i in 0..3 {
-            let mut total = 0.0;
-            for j in (0..3).filter(|&j| j != i) {
-                pair_x.push(x[(i, j)]);
-                total += x[(i, j)];
-                for (k, v) in pair_values(&ix, i, j).into_iter().enumerate() {
-                    pair_c[k].push(v);
-                }
-            }
-            row_x.push(total);
-            for (k, v) in row_values(&ix, i).into_iter().enumerate() {
-                row_c[k].push(v);
+        .filter_map(|(mech, pose, x)| entries(mech, *pose, x))
+        .collect();
+    let (pair, row) = rank_correlations(all.iter());
+    Correlations {
+        poses: all.len(),
+        pair: PAIR_CANDIDATES.iter().copied().zip(pair).collect(),
+        row: ROW_CANDIDATES.iter().copied().zip(row).collect(),
+    }
+}
+
+/// A rank correlation with its bootstrap interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ranked {
+    pub rho: Option<f64>,
+    /// The 2.5th and 97.5th percentiles of ρ over the resamples (`None` where a resample's ρ
+    /// is undefined, or there are fewer than two poses).
+    pub interval: Option<(f64, f64)>,
+}
+
+/// The correlations with their intervals, over one set of poses.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RankedCorrelations {
+    pub poses: usize,
+    pub resamples: usize,
+    pub pair: Vec<(&'static str, Ranked)>,
+    pub row: Vec<(&'static str, Ranked)>,
+}
+
+/// The most resamples offered (each costs a ranking of every candidate).
+pub const MAX_RESAMPLES: usize = 100_000;
+
+/// The correlations over `cells` with 95 % bootstrap intervals: `resamples` sets of the poses
+/// drawn with replacement (seeded by `seed`: the same seed, the same intervals), each
+/// candidate's ρ computed on each, the interval its 2.5th to 97.5th percentile. Poses, not
+/// pairs, are resampled: the six pairs and three totals of one pose share its mass matrix and
+/// are not independent draws. The interval is the percentile one (its coverage is tested).
+pub fn correlate_with_intervals(
+    mech: &Mechanism,
+    cells: &[Cell],
+    resamples: usize,
+    seed: u64,
+) -> RankedCorrelations {
+    let all: Vec<PoseEntries> = cells
+        .iter()
+        .filter_map(|(pose, x)| entries(mech, *pose, x))
+        .collect();
+    let (pair, row) = rank_correlations(all.iter());
+    let resamples = resamples.min(MAX_RESAMPLES);
+    let split = pair.len();
+    let intervals = bootstrap(all.len(), resamples, seed, |picks| {
+        let (p, r) = rank_correlations(picks.iter().map(|&k| &all[k]));
+        p.into_iter().chain(r).collect()
+    });
+    let ranked = |names: &[&'static str], rhos: Vec<Option<f64>>, ints: &[Option<(f64, f64)>]| {
+        names
+            .iter()
+            .zip(rhos)
+            .zip(ints)
+            .map(|((name, rho), interval)| {
+                (
+                    *name,
+                    Ranked {
+                        rho,
+                        interval: *interval,
+                    },
+                )
+            })
+            .collect()
+    };
+    RankedCorrelations {
+        poses: all.len(),
+        resamples,
+        pair: ranked(
+            &PAIR_CANDIDATES,
+            pair,
+            &intervals[..split.min(intervals.len())],
+        ),
+        row: ranked(&ROW_CANDIDATES, row, intervals.get(split..).unwrap_or(&[])),
+    }
+}
+
+/// Percentile bootstrap: `resamples` draws of `n` units with replacement (seeded), `statistic`
+/// of each draw's units (a vector of values, `None` where undefined), and each value's 2.5th
+/// and 97.5th percentile over the draws (`None` where a draw left it undefined, or with fewer
+/// than two units). An empty vector when there is nothing to draw.
+fn bootstrap(
+    n: usize,
+    resamples: usize,
+    seed: u64,
+    statistic: impl Fn(&[usize]) -> Vec<Option<f64>>,
+) -> Vec<Option<(f64, f64)>> {
+    use rand_xoshiro::Xoshiro256PlusPlus;
+    use rand_xoshiro::rand_core::{RngCore, SeedableRng};
+    if n < 2 || resamples < 2 {
+        return Vec::new();
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut draws: Vec<Vec<f64>> = Vec::new();
+    let mut undefined: Vec<bool> = Vec::new();
+    let mut picks = vec![0usize; n];
+    for _ in 0..resamples {
+        // The modulo's bias is below n / 2⁶⁴.
+        picks
+            .iter_mut()
+            .for_each(|p| *p = (rng.next_u64() % n as u64) as usize);
+        let values = statistic(&picks);
+        if draws.is_empty() {
+            draws = vec![Vec::with_capacity(resamples); values.len()];
+            undefined = vec![false; values.len()];
+        }
+        for (k, v) in values.into_iter().enumerate().take(draws.len()) {
+            match v {
+                Some(v) => draws[k].push(v),
+                None => undefined[k] = true,
             }
         }
     }
-    Correlations {
-        poses,
-        pair: PAIR_CANDIDATES
-            .iter()
-            .zip(&pair_c)
-            .map(|(n, c)| (*n, spearman(c, &pair_x)))
-            .collect(),
-        row: ROW_CANDIDATES
-            .iter()
-            .zip(&row_c)
-            .map(|(n, c)| (*n, spearman(c, &row_x)))
-            .collect(),
-    }
+    draws
+        .iter_mut()
+        .zip(undefined)
+        .map(|(d, undefined)| {
+            if undefined {
+                return None;
+            }
+            d.sort_by(f64::total_cmp);
+            let at = |q: f64| d[(q * (d.len() - 1) as f64).round() as usize];
+            Some((at(0.025), at(0.975)))
+        })
+        .collect()
+}
+
+/// The cells of `cells` within ±`half_rad` in both α and β (to 1e-9 rad).
+pub fn within(cells: &[Cell], half_rad: f64) -> Vec<Cell> {
+    cells
+        .iter()
+        .filter(|(p, _)| {
+            p.alpha_rad.abs() <= half_rad + 1e-9 && p.beta_rad.abs() <= half_rad + 1e-9
+        })
+        .copied()
+        .collect()
 }
 
 /// The linearised X over α × β at the home height, for the study.
@@ -260,6 +407,82 @@ pub fn grid(tilts: &[f64], z_m: f64) -> Vec<Pose> {
 #[cfg(test)]
 mod tests {
     use super::spearman;
+
+    /// The intervals' ρ is `correlate`'s (one route to the point estimate for both), they are
+    /// the same for the same seed and not for another, and `within` keeps the region's cells.
+    #[test]
+    fn intervals_are_seeded_around_correlates_rho() {
+        use super::*;
+        let mech = Mechanism::paper();
+        let gains = PdGains {
+            kp_n_per_m: [2000.0; 3],
+            kd_ns_per_m: [4.0; 3],
+        };
+        let tilts: Vec<f64> = (0..5)
+            .map(|k| (-10.0 + 5.0 * k as f64).to_radians())
+            .collect();
+        let cells = linear_cells(&mech, &tilts, &gains, &CrosstalkSettings::default());
+        assert_eq!(cells.len(), 25);
+        let plain = correlate(&mech, &cells);
+        let a = correlate_with_intervals(&mech, &cells, 100, 3);
+        assert_eq!(a, correlate_with_intervals(&mech, &cells, 100, 3));
+        assert_ne!(a, correlate_with_intervals(&mech, &cells, 100, 4));
+        assert_eq!(a.poses, plain.poses);
+        for (x, y) in a
+            .pair
+            .iter()
+            .zip(&plain.pair)
+            .chain(a.row.iter().zip(&plain.row))
+        {
+            assert_eq!((x.0, x.1.rho), *y);
+        }
+        assert!(a.pair[4].1.interval.is_some());
+        assert_eq!(within(&cells, 5f64.to_radians()).len(), 9);
+    }
+
+    /// The percentile bootstrap of Spearman's ρ covers the truth about 95 % of the time: 100
+    /// samples of 150 bivariate normal pairs with correlation 0.6, whose Spearman ρ is
+    /// (6/π) asin(0.3) (a closed form), each with 400 resamples.
+    #[test]
+    fn the_bootstrap_interval_covers_the_truth() {
+        let r: f64 = 0.6;
+        let truth = 6.0 / std::f64::consts::PI * (r / 2.0).asin();
+        let mut state = 0x9e37_79b9_u64;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let (trials, n) = (100, 150);
+        let mut covered = 0;
+        for trial in 0..trials {
+            let mut x = Vec::with_capacity(n);
+            let mut y = Vec::with_capacity(n);
+            for _ in 0..n {
+                let (u, v) = (uniform(), uniform());
+                let a = (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+                let b = (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).sin();
+                x.push(a);
+                y.push(r * a + (1.0 - r * r).sqrt() * b);
+            }
+            let interval = super::bootstrap(n, 400, trial, |picks| {
+                let xs: Vec<f64> = picks.iter().map(|&k| x[k]).collect();
+                let ys: Vec<f64> = picks.iter().map(|&k| y[k]).collect();
+                vec![spearman(&xs, &ys)]
+            });
+            let (lo, hi) = interval[0].unwrap();
+            assert!(lo < hi);
+            if (lo..=hi).contains(&truth) {
+                covered += 1;
+            }
+        }
+        // 95 % nominal; with 100 trials its standard error is 2.2 %.
+        assert!(
+            (88..=100).contains(&covered),
+            "covered {covered} of {trials}"
+        );
+    }
 
     #[test]
     fn spearman_is_rank_correlation() {
