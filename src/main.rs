@@ -65,7 +65,10 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if prsviz_core::output::is_interrupted(&e) {
+            // Stopped by a signal: the error says so, or a stop was asked and the work failed
+            // on it where the error lost its type (an encoder's I/O error keeps only the
+            // message).
+            if prsviz_core::output::is_interrupted(&e) || interrupt::requested() {
                 ExitCode::from(interrupt::EXIT_CODE)
             } else {
                 ExitCode::FAILURE

@@ -71,10 +71,16 @@ impl IdentifyConfig {
         let mut text: String = warnings.iter().map(|w| format!("# {w}\n")).collect();
         text += &mech.to_toml();
         write_atomically(&out, |w| Ok(w.write_all(text.as_bytes())?))?;
-        if json {
-            println!("{}", serde_json::to_string_pretty(&report)?);
+        let text = if json {
+            serde_json::to_string_pretty(&report)? + "\n"
         } else {
-            print!("{}", table(&report, window_given));
+            table(&report, window_given)
+        };
+        // The report on standard error when the mechanism goes to standard output.
+        if prsviz_core::output::is_stdout(&out) {
+            eprint!("{text}");
+        } else {
+            print!("{text}");
         }
         for w in &warnings {
             eprintln!("warning: {w}");

@@ -19,10 +19,11 @@ pub struct SimulateConfig {
 
 impl SimulateConfig {
     pub fn resolve(args: &SimulateArgs) -> Result<Self> {
-        prsviz_core::output::check_distinct(
-            &super::inputs(&args.mechanism, args.trajectory.as_deref()),
-            &[("--out", &args.out)],
-        )?;
+        let mut inputs = super::inputs(&args.mechanism, args.trajectory.as_deref());
+        if let Some(c) = &args.controller_mechanism {
+            inputs.push(("--controller-mechanism", c.as_path()));
+        }
+        prsviz_core::output::check_distinct(&inputs, &[("--out", &args.out)])?;
         let mech = args.mechanism.load()?;
         let trajectory = args
             .trajectory

@@ -1358,6 +1358,44 @@ fn an_output_that_is_an_input_or_another_output_is_refused() {
             .collect(),
             "--log",
         ),
+        // The controller's mechanism is an input too.
+        (
+            vec![
+                "simulate",
+                "--trajectory",
+                "paper-eq23",
+                "--control",
+                "computed-torque",
+                "--kp",
+                "100",
+                "--kd",
+                "1",
+                "--controller-mechanism",
+                &p("m.toml"),
+                "--out",
+                &p("m.toml"),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "is the same file as --controller-mechanism",
+        ),
+        // Two outputs to standard output.
+        (
+            vec![
+                "render",
+                "--trajectory",
+                "paper-eq23",
+                "--gif",
+                "-",
+                "--video",
+                "-",
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "--gif - and --video - would both write to standard output",
+        ),
     ];
     for (args, needle) in &cases {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -1699,4 +1737,280 @@ fn names_are_escaped_for_the_formats_they_are_written_into() {
         let expected = name.replace('\u{7}', "\u{fffd}");
         assert_eq!(model, expected, "the model's name");
     }
+}
+
+/// No input may make a reader allocate without bound (issue 38): a file with no line ends
+/// (`/dev/zero`, a 2 MB line of digits) is refused at its first long line, naming the file and
+/// the line, by the run reader (`replay`, `identify`) and the designs reader (`plot pareto`,
+/// `design optimise --start`-style reads), with no panic and nothing written.
+#[test]
+fn a_line_without_end_is_refused_not_read_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = dir.path().join("long.csv");
+    std::fs::write(
+        &long,
+        "t,h1,h2,h3\n0,".to_owned() + &"1".repeat(2 << 20) + ",0,0\n",
+    )
+    .unwrap();
+    let long = long.to_str().unwrap();
+    for (args, line) in [
+        (
+            vec!["replay", "--data", "/dev/zero", "--out", "r.csv"],
+            "line 1",
+        ),
+        (
+            vec!["identify", "--data", "/dev/zero", "--out", "i.toml"],
+            "line 1",
+        ),
+        (vec!["replay", "--data", long, "--out", "r.csv"], "line 2"),
+        (
+            vec![
+                "plot",
+                "pareto",
+                "--designs",
+                "/dev/zero",
+                "--x",
+                "ici_mean",
+                "--y",
+                "detj_min_m2",
+                "--out",
+                "p.png",
+            ],
+            "line 1",
+        ),
+        (
+            vec![
+                "plot",
+                "pareto",
+                "--designs",
+                long,
+                "--x",
+                "ici_mean",
+                "--y",
+                "detj_min_m2",
+                "--out",
+                "p.png",
+            ],
+            "line 2",
+        ),
+    ] {
+        let err = fails(&args);
+        assert!(
+            err.contains(line) && err.contains("longer than 1048576 bytes"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+/// A column is one channel's (issue 38): a column map or `--column` that names one column for
+/// two channels is refused, naming both, whether by flag, by a map file, or by a flag that
+/// lands on another channel's default name.
+#[test]
+fn one_column_for_two_channels_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let data = d.join("run.csv");
+    ok(&[
+        "export",
+        "--trajectory",
+        "tilt-circle",
+        "--samples",
+        "201",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    let map = d.join("map.toml");
+    std::fs::write(&map, "[columns]\ntau1 = \"tau2\"\n").unwrap();
+    let data = data.to_str().unwrap();
+    for (extra, needle) in [
+        (
+            vec!["--column", "h1=h2"],
+            "h1 and h2 both name column `h2` (column 9)",
+        ),
+        (
+            vec!["--columns", map.to_str().unwrap()],
+            "tau1 and tau2 both name column `tau2`",
+        ),
+        (vec!["--column", "t=h3"], "t and h3 both name column `h3`"),
+    ] {
+        let mut args = vec!["replay", "--data", data, "--out", "r.csv"];
+        args.extend(extra);
+        let err = fails(&args);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+/// Line numbers are the file's whatever its line ends (issue 38): a bad value and a short row
+/// on line 7 are reported at line 7 in an LF file and in a CRLF one alike.
+#[test]
+fn a_crlf_files_lines_are_counted_as_its_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: Vec<String> = (0..8)
+        .map(|k| format!("{},0.05,0.05,0.05", k as f64 * 0.01))
+        .collect();
+    let mut bad = rows.clone();
+    bad[5] = "0.05,abc,0.05,0.05".into();
+    let mut short = rows.clone();
+    short[5] = "0.05,0.05".into();
+    for (name, body, needle) in [
+        ("bad", &bad, ":7: column `h1`"),
+        (
+            "short",
+            &short,
+            ":7: the row has 2 fields where the header has 4",
+        ),
+    ] {
+        for (end, suffix) in [("\n", "lf"), ("\r\n", "crlf")] {
+            let path = dir.path().join(format!("{name}-{suffix}.csv"));
+            let text: String = std::iter::once("t,h1,h2,h3")
+                .chain(body.iter().map(String::as_str))
+                .map(|l| format!("{l}{end}"))
+                .collect();
+            std::fs::write(&path, text).unwrap();
+            let err = fails(&["replay", "--data", path.to_str().unwrap(), "--out", "r.csv"]);
+            assert!(err.contains(needle), "{name} {suffix}: {err}");
+        }
+    }
+}
+
+/// SIGTERM stops every long command with exit 130 and no file (issue 38): `excite` in its
+/// search, `plot crosstalk-map` in its map or its simulated marks, `crosstalk` in its
+/// simulations (at a pose the signal finds, the time named). Each signal comes once the
+/// handler is installed and some work is under way.
+#[test]
+fn a_signal_in_excite_or_a_crosstalk_map_exits_130() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        vec!["excite", "--harmonics", "12", "--out", "e.toml"],
+        vec![
+            "plot",
+            "crosstalk-map",
+            "--alpha=-0.7:0.7:400",
+            "--beta=-0.7:0.7:400",
+            "--out",
+            "m.png",
+        ],
+    ] {
+        let child = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+            .args(&args)
+            .current_dir(dir.path())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        wait_for("the signal handler", || catches_int_and_term(child.id()));
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        signal(&child, "TERM");
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(130), "{args:?}: {err}");
+        assert!(err.contains("interrupted") && !err.contains("NaN"), "{err}");
+        assert!(
+            files_in(dir.path()).is_empty(),
+            "{:?}",
+            files_in(dir.path())
+        );
+    }
+}
+
+/// Measured channels are range-checked as SI values (issue 38): a scale of t that makes the
+/// samples closer than 1 ns, or its times beyond ±1e9 s, forces beyond ±1e6 N and travels
+/// beyond ±1000 m are refused naming the line, the channel and the range; none gives NaN or
+/// inf as a result with exit 0, and the numbers are printed to six significant digits.
+#[test]
+fn measured_channels_out_of_their_physical_range_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("run.csv");
+    ok(&[
+        "export",
+        "--trajectory",
+        "tilt-circle",
+        "--samples",
+        "201",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    let data = data.to_str().unwrap();
+    for (command, flag, value, needle) in [
+        (
+            "replay",
+            "--scale",
+            "t=1e-300",
+            "run.csv:3: time 4e-302 s is 4e-302 s after the previous sample: samples closer \
+             than 1e-9 s",
+        ),
+        ("replay", "--scale", "t=1e10", "s is beyond ±1e9 s"),
+        ("identify", "--scale", "tau=1e300", "N is beyond ±1e6 N"),
+        ("replay", "--scale", "tau=-1e300", "N is beyond ±1e6 N"),
+        (
+            "replay",
+            "--offset",
+            "href=1e6",
+            "href1 = 1e6 m is beyond ±1000 m",
+        ),
+        // A window given wider than the run (every fit the whole run).
+        (
+            "replay",
+            "--window",
+            "1000",
+            "the smoothing window 1000 s is wider than the run",
+        ),
+        (
+            "identify",
+            "--window",
+            "1e300",
+            "the smoothing window 1e300 s is wider than the run",
+        ),
+    ] {
+        let out_name = if command == "identify" {
+            "i.toml"
+        } else {
+            "r.csv"
+        };
+        let mut args = vec![command, "--data", data, flag, value, "--out", out_name];
+        if flag == "--offset" && value.starts_with("href") {
+            args.extend([
+                "--column",
+                "href1=x",
+                "--column",
+                "href2=y",
+                "--column",
+                "href3=gamma",
+            ]);
+        }
+        let err = fails(&args);
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(err.len() < 400, "{err}");
+    }
+}
+
+/// A run that does not excite the dynamics is said to (issue 38): a robot standing still for
+/// 2 s (its static forces measured) is refused by `identify`, naming the samples that move
+/// and why, and nothing is written, where it used to write masses a thousandth of the prior's.
+#[test]
+fn a_robot_standing_still_identifies_nothing_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let still = dir.path().join("still.toml");
+    std::fs::write(&still, "duration = 2\nalpha = 0\nbeta = 0\nz = 0.084846\n").unwrap();
+    let data = dir.path().join("still.csv");
+    ok(&[
+        "export",
+        "--trajectory",
+        still.to_str().unwrap(),
+        "--samples",
+        "2001",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    let err = fails(&[
+        "identify",
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        "i.toml",
+    ]);
+    assert!(
+        err.contains("only 0 of the 1981 samples have every slider moving")
+            && err.contains("the run does not excite the dynamics"),
+        "{err}"
+    );
 }

@@ -1475,11 +1475,11 @@ fn excite_refuses_bad_settings() {
         ),
         (
             vec!["--max-tilt", "90deg"],
-            "the largest tilt must be 0 to 85°",
+            "the largest tilt must be above 0° and below 85.9° (1.5 rad), got 90°",
         ),
         (
             vec!["--max-heave", "-0.01"],
-            "the largest heave must be 0 to 1 m",
+            "the largest heave must be 0 or more and below 1 m, got -0.01 m",
         ),
         (
             vec!["--duration", "0"],
@@ -1487,15 +1487,29 @@ fn excite_refuses_bad_settings() {
         ),
         (
             vec!["--force-noise-n", "0"],
-            "the force noise must be above 0 and at most 1e6 N, got 0",
+            "the force noise must be above 0 and at most 1e6 N, got 0 N",
         ),
         (
             vec!["--rate-hz", "nan"],
-            "the sample rate must be above 0 and at most 1e7 Hz, got NaN",
+            "the sample rate must be above 0 and at most 1e7 Hz, got NaN Hz",
         ),
         (
             vec!["--objective", "fast"],
             "invalid value 'fast' for '--objective",
+        ),
+        // Six significant digits, not 310 characters; each interval as open or closed as it
+        // is.
+        (
+            vec!["--force-noise-n", "1e308"],
+            "the force noise must be above 0 and at most 1e6 N, got 1e308 N",
+        ),
+        (
+            vec!["--max-tilt", "0"],
+            "must be above 0° and below 85.9° (1.5 rad), got 0°",
+        ),
+        (
+            vec!["--max-heave", "1"],
+            "must be 0 or more and below 1 m, got 1 m",
         ),
     ] {
         let mut all = vec!["excite", "--out", "x.toml"];
@@ -1503,4 +1517,80 @@ fn excite_refuses_bad_settings() {
         let err = fails(&all);
         assert!(err.contains(expected), "{all:?}: {err}");
     }
+}
+
+/// A file written to standard output carries nothing else (issue 38): `identify --out -`
+/// (table or `--json`) and `excite --out -` put their reports on standard error, and what
+/// standard output holds loads as a mechanism or a trajectory; `replay --out - --trajectory-out
+/// -` is refused (two outputs in one stream), writing nothing.
+#[test]
+fn a_file_on_standard_output_carries_no_report() {
+    use prsviz_core::trajectory::TrajectoryFile;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let data = d.join("e.csv");
+    crate::binary::ok(&[
+        "export",
+        "--trajectory",
+        "figure-eight",
+        "--samples",
+        "2501",
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    let data = data.to_str().unwrap();
+    for json in [false, true] {
+        let mut args = vec!["identify", "--data", data, "--out", "-"];
+        if json {
+            args.push("--json");
+        }
+        let out = crate::binary::prsviz(&args);
+        let (stdout, stderr) = (
+            String::from_utf8(out.stdout).unwrap(),
+            String::from_utf8(out.stderr).unwrap(),
+        );
+        assert!(out.status.success(), "{stderr}");
+        let mech = Mechanism::from_toml_str(&stdout, "standard output").unwrap();
+        assert!(mech.name.ends_with("(identified)"), "{}", mech.name);
+        if json {
+            // The JSON report, then the lines about the file written.
+            let start = stderr.find('{').unwrap();
+            let end = stderr.rfind('}').unwrap();
+            let v: serde_json::Value = serde_json::from_str(&stderr[start..=end]).unwrap();
+            assert!(v["base"].is_array(), "{stderr}");
+        } else {
+            assert!(stderr.contains("base parameters"), "{stderr}");
+        }
+    }
+    let out = crate::binary::prsviz(&[
+        "excite",
+        "--harmonics",
+        "1",
+        "--duration",
+        "4",
+        "--out",
+        "-",
+    ]);
+    let (stdout, stderr) = (
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    );
+    assert!(out.status.success(), "{stderr}");
+    TrajectoryFile::from_toml_str(&stdout, "standard output").unwrap();
+    assert!(stderr.contains("predicted standard deviations"), "{stderr}");
+    let err = fails(&[
+        "replay",
+        "--data",
+        data,
+        "--out",
+        "-",
+        "--trajectory-out",
+        "-",
+    ]);
+    assert!(
+        err.contains("--out - and --trajectory-out - would both write to standard output"),
+        "{err}"
+    );
+    let err = fails(&["excite", "--json", "--out", "-"]);
+    assert!(err.contains("--json and --out -"), "{err}");
 }

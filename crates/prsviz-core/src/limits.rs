@@ -6,6 +6,157 @@
 
 /// Bytes of a mechanism or trajectory file.
 pub const MAX_SOURCE_BYTES: u64 = 16 << 20;
+/// Bytes of one line of a CSV that is read (a run's, a designs table's): a row of numbers is a
+/// few hundred bytes, a designs table's a few kB; a file with no line ends (`/dev/zero`) is one
+/// line, refused at this length instead of read whole.
+pub const MAX_LINE_BYTES: u64 = 1 << 20;
+/// Bytes of a designs CSV, which is read whole (a million designs of 30 columns are about
+/// 300 MB).
+pub const MAX_TABLE_BYTES: u64 = 1 << 30;
+
+/// A reader that fails (an `InvalidData` error naming the line) once a line is longer than
+/// `max_line` bytes, or the whole longer than `max_total`: what every CSV reader reads through,
+/// so that no input can make it allocate without bound. It also reads a CRLF line end as LF
+/// (the `\r` dropped), so that the CSV reader's line numbers are the file's whichever line
+/// ends it has (the csv crate counts a CRLF file's lines one short).
+pub struct Bounded<R> {
+    inner: R,
+    max_line: u64,
+    max_total: u64,
+    line: u64,
+    in_line: u64,
+    total: u64,
+    /// Read ahead from `inner`: `buffer[pos..len]` is still to be handed out.
+    buffer: Box<[u8]>,
+    pos: usize,
+    len: usize,
+}
+
+impl<R> Bounded<R> {
+    pub fn new(inner: R, max_line: u64, max_total: u64) -> Self {
+        Self {
+            inner,
+            max_line,
+            max_total,
+            line: 1,
+            in_line: 0,
+            total: 0,
+            buffer: vec![0; 8192].into_boxed_slice(),
+            pos: 0,
+            len: 0,
+        }
+    }
+
+    fn too_long(&self, message: String) -> std::io::Error {
+        std::io::Error::new(std::io::ErrorKind::InvalidData, message)
+    }
+}
+
+impl<R: std::io::Read> std::io::Read for Bounded<R> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        let mut k = 0;
+        while k < out.len() {
+            if self.pos == self.len {
+                if k > 0 {
+                    break;
+                }
+                self.pos = 0;
+                self.len = self.inner.read(&mut self.buffer)?;
+                if self.len == 0 {
+                    break;
+                }
+            }
+            if self.buffer[self.pos] == b'\r' && self.pos + 1 == self.len {
+                // A `\r` last in the buffer: read on after it to see whether `\n` follows.
+                self.buffer[0] = b'\r';
+                self.pos = 0;
+                self.len = 1 + self.inner.read(&mut self.buffer[1..])?;
+            }
+            let b = self.buffer[self.pos];
+            self.pos += 1;
+            if b == b'\r' && self.pos < self.len && self.buffer[self.pos] == b'\n' {
+                continue;
+            }
+            out[k] = b;
+            k += 1;
+            self.total += 1;
+            if b == b'\n' {
+                self.line += 1;
+                self.in_line = 0;
+            } else {
+                self.in_line += 1;
+                if self.in_line > self.max_line {
+                    return Err(self.too_long(format!(
+                        "line {} is longer than {} bytes (not a CSV of numbers)",
+                        self.line, self.max_line
+                    )));
+                }
+            }
+            if self.total > self.max_total {
+                return Err(
+                    self.too_long(format!("the file is larger than {} bytes", self.max_total))
+                );
+            }
+        }
+        Ok(k)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Bounded;
+    use std::io::Read;
+
+    /// A reader handing out at most `chunk` bytes a read, so that a CRLF can straddle reads.
+    struct Chunked<'a>(&'a [u8], usize);
+
+    impl Read for Chunked<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            let n = self.1.min(buf.len()).min(self.0.len());
+            buf[..n].copy_from_slice(&self.0[..n]);
+            self.0 = &self.0[n..];
+            Ok(n)
+        }
+    }
+
+    /// CRLF reads as LF whatever the reads' sizes (a CRLF split across two reads included); a
+    /// lone `\r` is kept, a trailing one too; a line or a whole too long is refused naming its
+    /// line.
+    #[test]
+    fn crlf_reads_as_lf_and_lines_are_bounded() {
+        let text = b"a,b\r\n1,2\r\n3\r4\r\n\r";
+        for chunk in 1..=text.len() {
+            for buf_len in [1usize, 2, 3, 7, 64] {
+                let mut r = Bounded::new(Chunked(text, chunk), 100, 1000);
+                let mut out = Vec::new();
+                let mut buf = vec![0u8; buf_len];
+                loop {
+                    let n = r.read(&mut buf).unwrap();
+                    if n == 0 {
+                        break;
+                    }
+                    out.extend_from_slice(&buf[..n]);
+                }
+                assert_eq!(
+                    out, b"a,b\n1,2\n3\r4\n\r",
+                    "chunk {chunk}, buffer {buf_len}"
+                );
+            }
+        }
+        let mut out = String::new();
+        let err = Bounded::new(&b"ab\ncdef\n"[..], 3, 100)
+            .read_to_string(&mut out)
+            .unwrap_err();
+        assert!(
+            err.to_string().contains("line 2 is longer than 3 bytes"),
+            "{err}"
+        );
+        let err = Bounded::new(&b"ab\ncd\nef\n"[..], 3, 5)
+            .read_to_string(&mut out)
+            .unwrap_err();
+        assert!(err.to_string().contains("larger than 5 bytes"), "{err}");
+    }
+}
 /// Rows of `export` (each row is held in memory before the file is written: about 1 KB).
 pub const MAX_EXPORT_ROWS: u64 = 1_000_000;
 /// Samples of a trajectory check (`check --samples`, and the validation before every use).

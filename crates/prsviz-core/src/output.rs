@@ -248,12 +248,19 @@ impl<'a> Outputs<'a> {
 
 /// Refuses a command whose outputs alias: an output that is the same file as one of its
 /// inputs, or as another of its outputs, compared by the file's identity (links followed, hard
-/// links seen through), not by the path's spelling. Each pair is `(what, path)`, `what` the
-/// option that names it (`--out`, `--log`, `the trajectory`); standard output (`-`) aliases
-/// nothing. Called before anything is written.
+/// links seen through), not by the path's spelling; or two outputs to standard output (`-`),
+/// which would interleave. Each pair is `(what, path)`, `what` the option that names it
+/// (`--out`, `--log`, `the trajectory`); an input `-` (standard input) aliases nothing.
+/// Called before anything is written.
 pub fn check_distinct(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
     for (k, (what, out)) in outputs.iter().enumerate() {
         if is_stdout(out) {
+            if let Some((other_what, _)) = outputs[..k].iter().find(|(_, o)| is_stdout(o)) {
+                anyhow::bail!(
+                    "{other_what} - and {what} - would both write to standard output: name a \
+                     file for one of them; nothing was written"
+                );
+            }
             continue;
         }
         for (other_what, other) in inputs.iter().chain(&outputs[..k]) {
@@ -322,5 +329,15 @@ pub fn is_interrupted(error: &anyhow::Error) -> bool {
             || e.downcast_ref::<std::io::Error>()
                 .and_then(|io| io.get_ref())
                 .is_some_and(|inner| inner.is::<interrupt::Interrupted>())
+            // The libraries' own stops: an excitation's search, a simulation (and so a
+            // crosstalk step or map, whose errors carry it as their source).
+            || matches!(
+                e.downcast_ref::<crate::measured::excite::ExciteError>(),
+                Some(crate::measured::excite::ExciteError::Interrupted)
+            )
+            || matches!(
+                e.downcast_ref::<crate::simulate::SimulationError>(),
+                Some(crate::simulate::SimulationError::Interrupted { .. })
+            )
     })
 }

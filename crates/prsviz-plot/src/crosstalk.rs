@@ -77,6 +77,9 @@ pub fn crosstalk(mech: &Mechanism, spec: &CrosstalkSpec) -> Result<Crosstalk> {
             steps: vec![spec.step],
         },
     };
+    // A loop too stiff to simulate is refused before it is (its fastest pole over the run).
+    prsviz_core::crosstalk::LinearLoop::at(mech, spec.pose, &spec.gains)?
+        .simulable(spec.duration_secs)?;
     let mut sim =
         Simulator::from_reference(mech.clone(), actuation, None, SimulationOptions::default())?;
     let (samples, stop) = sim.run(spec.duration_secs, spec.samples);

@@ -24,6 +24,28 @@ pub fn pareto(
 ) -> Result<(usize, usize)> {
     let table = DesignTable::read(designs)?;
     let (kept, points) = table.points(x, y)?;
+    // An axis must span a finite range with its margins (±1e308 would overflow them, and
+    // the ticks between would never end).
+    for (name, values) in [
+        (x, points.iter().map(|p| p.0).collect::<Vec<_>>()),
+        (y, points.iter().map(|p| p.1).collect()),
+    ] {
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if !(lo.is_finite()
+            && hi.is_finite()
+            && (2.2 * (hi - lo)).is_finite()
+            && (2.2 * hi.abs().max(lo.abs())).is_finite())
+        {
+            anyhow::bail!(
+                "{}: the column `{name}` spans {} to {}, more than a plot's axis can hold: \
+                 no design index is that large; is the column a design index?",
+                designs.display(),
+                prsviz_core::human::Num(lo),
+                prsviz_core::human::Num(hi)
+            );
+        }
+    }
     let (x_low, y_low) = (lower_is_better(x), lower_is_better(y));
     let front = non_dominated(&points, x_low, y_low);
     draw::register_fonts();
@@ -104,6 +126,9 @@ where
         .axis_desc_style((FONT, 18).into_font().color(&INK))
         .light_line_style(RGBColor(0xf0, 0xf1, 0xf3))
         .bold_line_style(RGBColor(0xe0, 0xe2, 0xe6))
+        // Six significant digits, whatever the magnitude (never a 300-digit label).
+        .x_label_formatter(&|v| prsviz_core::human::Num(*v).to_string())
+        .y_label_formatter(&|v| prsviz_core::human::Num(*v).to_string())
         .draw()
         .map_err(e)?;
     let grey = RGBColor(0xa0, 0xa4, 0xab);

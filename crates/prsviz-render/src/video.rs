@@ -65,7 +65,10 @@ impl VideoWriter {
     /// Starts ffmpeg for `width` × `height` frames at `fps` frames per second into `out`.
     pub fn start(out: &Path, width: u32, height: u32, fps: f64) -> Result<Self> {
         if !(fps.is_finite() && fps > 0.0) {
-            bail!("the video's frame rate must be positive, got {fps}");
+            bail!(
+                "the video's frame rate must be positive, got {}",
+                prsviz_core::human::Num(fps)
+            );
         }
         if let Some(why) = ffmpeg_missing() {
             bail!(why);

@@ -201,6 +201,19 @@ impl LinearLoop {
         self.poles.iter().map(|p| p.im.abs()).fold(0.0, f64::max)
     }
 
+    /// Whether a simulation of this loop over `duration_secs` is within
+    /// [`super::MAX_STIFFNESS_RADIANS`] of its fastest pole.
+    pub fn simulable(&self, duration_secs: f64) -> Result<(), CrosstalkError> {
+        let fastest = self.poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
+        if fastest * duration_secs > super::MAX_STIFFNESS_RADIANS {
+            return Err(CrosstalkError::TooStiff {
+                fastest_per_s: fastest,
+                duration_secs,
+            });
+        }
+        Ok(())
+    }
+
     /// How long a step response runs, and its sample spacing: until the slowest mode's
     /// envelope has decayed to `settings.decay_fraction` (bounded by
     /// `settings.max_duration_secs`), sampled at least 24 times per fastest period, 64 times in

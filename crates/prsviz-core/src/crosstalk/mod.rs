@@ -39,6 +39,13 @@ pub use linear::{LinearLoop, geometric_stiffness};
 /// against its fastest period is refused by [`LinearLoop::timing`]'s spacing floor instead).
 pub const MAX_SAMPLES: usize = 20_000;
 
+/// The most radians of the loop's fastest pole a simulated step response may span (|λ|max ×
+/// its duration): the integrator's steps grow with it (about one per radian at its
+/// tolerances). The paper's loop at home spans about 30 at the default gains and about 4e4 at
+/// K_p = 1e10 N/m (its `crosstalk` about a second in a release build); beyond 5e4 a
+/// simulation takes ever longer (minutes at K_p = 1e12, the range's end), and is refused.
+pub const MAX_STIFFNESS_RADIANS: f64 = 5.0e4;
+
 /// How long a step response runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CrosstalkSettings {
@@ -100,10 +107,26 @@ pub enum CrosstalkError {
         max_secs: f64,
         slowest_decay_per_s: f64,
     },
-    #[error("the step must be finite and not zero, got {step_m} m")]
+    #[error(
+        "the loop is too stiff to simulate: its fastest pole is at {} /s (a time scale of {} s) \
+         over a {} s response, about {} radians for the integrator to follow (at most {}); \
+         lower K_p, or use the linearised X",
+        crate::human::Num(*.fastest_per_s),
+        crate::human::Num(1.0 / *.fastest_per_s),
+        crate::human::Num(*.duration_secs),
+        crate::human::Num(*.fastest_per_s * *.duration_secs),
+        crate::human::Num(MAX_STIFFNESS_RADIANS)
+    )]
+    TooStiff {
+        fastest_per_s: f64,
+        duration_secs: f64,
+    },
+    #[error("the step must be finite and not zero, got {} m", crate::human::Num(*.step_m))]
     Step { step_m: f64 },
     #[error(
-        "the rise time must be finite, not negative and at most {max_secs} s, got {rise_secs} s"
+        "the rise time must be finite, not negative and at most {} s, got {} s",
+        crate::human::Num(*.max_secs),
+        crate::human::Num(*.rise_secs)
     )]
     Rise { rise_secs: f64, max_secs: f64 },
     #[error("the simulation failed")]
@@ -648,6 +671,7 @@ pub fn nonlinear(
     settings: &CrosstalkSettings,
 ) -> Result<Matrix3<f64>, CrosstalkError> {
     let timing = lin.timing(settings)?;
+    lin.simulable(timing.0 + settings.rise_secs)?;
     let mut x = Matrix3::zeros();
     for leg in 0..3 {
         let row = nonlinear_row(

@@ -61,11 +61,17 @@ impl DesignTable {
     /// Reads `path`; names the file and line of anything that is not a CSV row.
     pub fn read(path: &Path) -> Result<Self> {
         let shown = path.display().to_string();
-        let mut r = csv::Reader::from_path(path)
+        let file = std::fs::File::open(path)
             .with_context(|| format!("cannot read the designs CSV {shown}"))?;
+        // Read whole: every line and the file bounded.
+        let mut r = csv::Reader::from_reader(limits::Bounded::new(
+            std::io::BufReader::new(file),
+            limits::MAX_LINE_BYTES,
+            limits::MAX_TABLE_BYTES,
+        ));
         let header: Vec<String> = r
             .headers()
-            .with_context(|| format!("{shown}: no header"))?
+            .with_context(|| format!("{shown}: no readable header"))?
             .iter()
             .map(str::to_owned)
             .collect();

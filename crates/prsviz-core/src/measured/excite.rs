@@ -16,6 +16,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 
 use super::identify::{PARAMETER_COUNT, PredictedBase, named_base, predict, regressor};
+use crate::human::Num;
 use crate::model::{Kinematics, Mechanism, Pose};
 
 /// What the excitation may do.
@@ -395,8 +396,8 @@ pub fn excite(mech: &Mechanism, settings: &ExciteSettings) -> Result<Excitation,
     if !(s.duration_secs.is_finite() && s.duration_secs > 0.0 && s.duration_secs <= 3600.0) {
         return Err(bad(
             "the duration",
-            "0 to 3600 s",
-            s.duration_secs.to_string(),
+            "above 0 and at most 3600 s",
+            Num(s.duration_secs).to_string(),
         ));
     }
     if !(1..=MAX_HARMONICS).contains(&s.harmonics) {
@@ -405,29 +406,29 @@ pub fn excite(mech: &Mechanism, settings: &ExciteSettings) -> Result<Excitation,
     if !(s.max_tilt_rad.is_finite() && s.max_tilt_rad > 0.0 && s.max_tilt_rad < 1.5) {
         return Err(bad(
             "the largest tilt",
-            "0 to 85°",
-            s.max_tilt_rad.to_degrees().to_string(),
+            "above 0° and below 85.9° (1.5 rad)",
+            format!("{}°", Num(s.max_tilt_rad.to_degrees())),
         ));
     }
     if !(s.max_heave_m.is_finite() && s.max_heave_m >= 0.0 && s.max_heave_m < 1.0) {
         return Err(bad(
             "the largest heave",
-            "0 to 1 m",
-            s.max_heave_m.to_string(),
+            "0 or more and below 1 m",
+            format!("{} m", Num(s.max_heave_m)),
         ));
     }
     if !(s.min_det_ratio.is_finite() && (0.0..1.0).contains(&s.min_det_ratio)) {
         return Err(bad(
             "the det J ratio",
-            "0 to 1",
-            s.min_det_ratio.to_string(),
+            "0 or more and below 1",
+            Num(s.min_det_ratio).to_string(),
         ));
     }
     if !(s.rail_margin_m.is_finite() && s.rail_margin_m > 0.0) {
         return Err(bad(
             "the rail margin",
-            "positive",
-            s.rail_margin_m.to_string(),
+            "above 0 m",
+            format!("{} m", Num(s.rail_margin_m)),
         ));
     }
     if !(3 * PARAMETER_COUNT..=MAX_SAMPLES).contains(&s.samples) {
@@ -444,14 +445,14 @@ pub fn excite(mech: &Mechanism, settings: &ExciteSettings) -> Result<Excitation,
         return Err(bad(
             "the force noise",
             "above 0 and at most 1e6 N",
-            s.force_noise_n.to_string(),
+            format!("{} N", Num(s.force_noise_n)),
         ));
     }
     if !(s.rate_hz.is_finite() && s.rate_hz > 0.0 && s.rate_hz <= 1e7) {
         return Err(bad(
             "the sample rate",
             "above 0 and at most 1e7 Hz",
-            s.rate_hz.to_string(),
+            format!("{} Hz", Num(s.rate_hz)),
         ));
     }
     let home = Pose::new(0.0, 0.0, mech.geometry.home_z_m);

@@ -365,8 +365,12 @@ pub enum IdentifyError {
     #[error("the identified mechanism is refused: {0}")]
     Mechanism(#[from] MechanismError),
     #[error(
-        "the span asked for, t = {from_secs} s to {to_secs} s, {why} (the run's samples are at \
-         t = {first_secs} s to {last_secs} s)"
+        "the span asked for, t = {} s to {} s, {why} (the run's samples are at t = {} s to {} \
+         s)",
+        crate::human::Num(*.from_secs),
+        crate::human::Num(*.to_secs),
+        crate::human::Num(*.first_secs),
+        crate::human::Num(*.last_secs)
     )]
     Span {
         from_secs: f64,

@@ -24,6 +24,11 @@ use crate::model::Mechanism;
 /// The most samples a run may have (each is held in memory with its replayed row, about
 /// 400 bytes: 2 GB at this bound; 83 minutes at 1 kHz).
 pub const MAX_RUN_SAMPLES: u64 = 5_000_000;
+/// A run's times (s) lie within ± this (about 32 years): beyond it a time is not seconds.
+pub const MAX_RUN_TIME_S: f64 = 1.0e9;
+/// The closest two samples may be (s): a rate of 1 GHz. Closer, the rates and accelerations
+/// the smoothing makes overflow, or come from a scale of t that is not seconds.
+pub const MIN_RUN_SPACING_S: f64 = 1.0e-9;
 
 /// A channel of a run: time, or one leg's measured travel, force or commanded travel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -108,7 +113,10 @@ pub enum ColumnMapError {
          scale and offset also h, tau and href for all three legs)"
     )]
     Key { origin: String, key: String },
-    #[error("{origin}: {key}'s {what} must be a finite number{extra}, got {value}")]
+    #[error(
+        "{origin}: {key}'s {what} must be a finite number{extra}, got {}",
+        crate::human::Num(*.value)
+    )]
     Value {
         origin: String,
         key: String,
@@ -348,9 +356,16 @@ impl MeasuredRun {
             origin: origin.into(),
             message,
         };
-        let mut r = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_reader(reader);
+        // Lines bounded (a run's rows are bounded by MAX_RUN_SAMPLES, and each keeps only its
+        // numbers, so the whole need not be).
+        let mut r =
+            csv::ReaderBuilder::new()
+                .trim(csv::Trim::All)
+                .from_reader(limits::Bounded::new(
+                    reader,
+                    limits::MAX_LINE_BYTES,
+                    u64::MAX,
+                ));
         let header = r
             .headers()
             .map_err(|e| csv_error(format!("unreadable header: {e}")))?
@@ -369,6 +384,24 @@ impl MeasuredRun {
         let mut index = [None; 10];
         for c in Channel::ALL {
             index[c.index()] = find(c);
+        }
+        // One column is one channel's: two channels named to one column (`--column h1=h2`)
+        // would read one leg's travel as another's.
+        for (a, ca) in Channel::ALL.iter().enumerate() {
+            for cb in &Channel::ALL[a + 1..] {
+                if let (Some(i), Some(j)) = (index[ca.index()], index[cb.index()])
+                    && i == j
+                {
+                    return Err(csv_error(format!(
+                        "{} and {} both name column `{}` (column {}): a column can be one \
+                         channel's only",
+                        ca.key(),
+                        cb.key(),
+                        map.name(*ca),
+                        i + 1
+                    )));
+                }
+            }
         }
         let missing = |c: Channel| {
             csv_error(format!(
@@ -409,7 +442,20 @@ impl MeasuredRun {
             places: Vec::new(),
         };
         for record in r.records() {
-            let record = record.map_err(|e| csv_error(e.to_string()))?;
+            let record = record.map_err(|e| match e.kind() {
+                // A short or long row: its line, as the other refusals give it.
+                csv::ErrorKind::UnequalLengths {
+                    pos: Some(pos),
+                    expected_len,
+                    len,
+                } => RunError::Value {
+                    place: format!("{origin}:{}", pos.line()),
+                    message: format!(
+                        "the row has {len} fields where the header has {expected_len}"
+                    ),
+                },
+                _ => csv_error(e.to_string()),
+            })?;
             let line = record.position().map_or(0, |p| p.line());
             let place = format!("{origin}:{line}");
             limits::check("samples", run.times_s.len() as u64 + 1, MAX_RUN_SAMPLES).map_err(
@@ -488,31 +534,80 @@ impl MeasuredRun {
             }
         }
         let g = &mech.geometry;
+        use crate::human::{Num, apart};
+        use limits::physical::{MAX_FORCE_N, MAX_LENGTH_M};
         for k in 0..n {
             let t = self.times_s[k];
             if !t.is_finite() {
-                return Err(bad(k, format!("time {t} is not finite")));
+                return Err(bad(k, format!("time {} is not finite", Num(t))));
             }
-            if k > 0 && t <= self.times_s[k - 1] {
+            if t.abs() > MAX_RUN_TIME_S {
                 return Err(bad(
                     k,
                     format!(
-                        "time {t} s does not come after the previous sample's {} s (times must \
-                         increase strictly)",
-                        self.times_s[k - 1]
+                        "time {} s is beyond ±{} s (a scale of t that is not seconds?)",
+                        Num(t),
+                        Num(MAX_RUN_TIME_S)
+                    ),
+                ));
+            }
+            if k > 0 && t <= self.times_s[k - 1] {
+                let (now, before) = apart(t, self.times_s[k - 1]);
+                return Err(bad(
+                    k,
+                    format!(
+                        "time {now} s does not come after the previous sample's {before} s \
+                         (times must increase strictly)"
+                    ),
+                ));
+            }
+            if k > 0 && t - self.times_s[k - 1] < MIN_RUN_SPACING_S {
+                return Err(bad(
+                    k,
+                    format!(
+                        "time {} s is {} s after the previous sample: samples closer than {} s \
+                         (a rate above 1 GHz) cannot be differentiated (a scale of t that is \
+                         not seconds?)",
+                        Num(t),
+                        Num(t - self.times_s[k - 1]),
+                        Num(MIN_RUN_SPACING_S)
                     ),
                 ));
             }
             let vectors = [
-                ("h", Some(&self.heights_m[k])),
-                ("tau", self.forces_n.as_ref().map(|f| &f[k])),
-                ("href", self.commanded_m.as_ref().map(|c| &c[k])),
+                ("h", Some(&self.heights_m[k]), MAX_LENGTH_M, "m"),
+                (
+                    "tau",
+                    self.forces_n.as_ref().map(|f| &f[k]),
+                    MAX_FORCE_N,
+                    "N",
+                ),
+                (
+                    "href",
+                    self.commanded_m.as_ref().map(|c| &c[k]),
+                    MAX_LENGTH_M,
+                    "m",
+                ),
             ];
-            for (name, v) in vectors {
+            for (name, v, max, unit) in vectors {
                 if let Some(v) = v
                     && let Some(i) = (0..3).find(|&i| !v[i].is_finite())
                 {
                     return Err(bad(k, format!("{name}{} is not finite", i + 1)));
+                }
+                if let Some(v) = v
+                    && let Some(i) = (0..3).find(|&i| v[i].abs() > max)
+                {
+                    return Err(bad(
+                        k,
+                        format!(
+                            "{name}{} = {} {unit} is beyond ±{} {unit} (the physical range; a \
+                             scale that is not SI?)",
+                            i + 1,
+                            Num(v[i]),
+                            Num(max)
+                        ),
+                    ));
                 }
             }
             for i in 0..3 {

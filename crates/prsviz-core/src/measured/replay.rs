@@ -390,6 +390,26 @@ pub fn replay(
         let mut motion = ExportRecord::of_motion(mech, t, pose, &q_dot, &q_ddot)
             .map_err(|e| model_error(format!("{e:#}")))?;
         [motion.tau1, motion.tau2, motion.tau3] = model_forces_n(mech, &motion).into();
+        // A result that is not finite is refused with the channel that made it so, never
+        // written as a number.
+        let made = [
+            ("the smoothed rate ḣ", fit.rate[k]),
+            ("the smoothed acceleration ḧ", fit.acceleration[k]),
+            (
+                "the model's force τ",
+                Vector3::new(motion.tau1, motion.tau2, motion.tau3),
+            ),
+        ];
+        if let Some((what, i)) = made
+            .iter()
+            .find_map(|(what, v)| (0..3).find(|&i| !v[i].is_finite()).map(|i| (what, i)))
+        {
+            return Err(model_error(format!(
+                "{what} of leg {} is not finite (from h{} and its neighbours' times)",
+                i + 1,
+                i + 1
+            )));
+        }
         rows.push(ReplayRow {
             motion,
             q_dot,

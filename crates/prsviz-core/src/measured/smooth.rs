@@ -47,8 +47,18 @@ pub enum SmoothError {
         "the smoothing degree must be 2 to {MAX_DEGREE} (a second derivative needs 2), got {0}"
     )]
     Degree(usize),
-    #[error("the smoothing window must be a positive number of seconds, got {0}")]
+    #[error(
+        "the smoothing window must be a positive number of seconds, got {}",
+        crate::human::Num(*.0)
+    )]
     Window(f64),
+    #[error(
+        "the smoothing window {} s is wider than the run ({} s from its first sample to its \
+         last): every fit would span the whole run; give a window of a few sample spacings",
+        crate::human::Num(*.window_secs),
+        crate::human::Num(*.span_secs)
+    )]
+    WiderThanRun { window_secs: f64, span_secs: f64 },
     #[error("a run of {samples} samples is too short for a degree-{degree} fit: it needs {needed}")]
     TooShort {
         samples: usize,
@@ -112,6 +122,17 @@ impl LocalPolynomial {
             });
         }
         let window = self.window_for(times)?;
+        // A window given wider than the run: every sample's fit would take every sample,
+        // work that grows as the square of the run, for a fit that smooths nothing away. (The
+        // default, 20 spacings, is wider only for a run of under 21 samples, whose fits are
+        // cheap: each takes the samples it has.)
+        let span = times[n - 1] - times[0];
+        if self.window_secs.is_some() && window > span {
+            return Err(SmoothError::WiderThanRun {
+                window_secs: window,
+                span_secs: span,
+            });
+        }
         // Within w/2 to rounding: on an even grid the window's end falls on a sample, which
         // rounding would otherwise keep or drop at random (a 20- or 21-point window).
         let half = 0.5 * window * (1.0 + 1e-9);

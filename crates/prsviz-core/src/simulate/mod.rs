@@ -96,6 +96,10 @@ impl Default for SimulationOptions {
     }
 }
 
+/// The longest span integrated in one go ([`SimulationOptions::max_steps_per_sample`] applies
+/// to each): a second.
+pub const CHUNK_SECS: f64 = 1.0;
+
 /// Why a simulation stopped early.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SimulationError {
@@ -395,10 +399,12 @@ impl System<f64, Vector7> for Rhs<'_, '_> {
         let s = to_state(y);
         let t = y[6];
         if crate::interrupt::requested() {
-            // NaN stops the integrator at once; the cause is the signal.
+            // NaN stops the integrator at once; the cause is the signal, at the time it was
+            // first seen (the stages after see the NaN state, and its NaN time).
+            let first = self.0.failure.take();
             self.0
                 .failure
-                .set(Some(SimulationError::Interrupted { t_secs: t }));
+                .set(first.or(Some(SimulationError::Interrupted { t_secs: t })));
             *dy = Vector7::repeat(f64::NAN);
             return;
         }
@@ -748,7 +754,26 @@ impl Simulator {
         )
     }
 
+    /// Integrates to `target`. A span longer than [`CHUNK_SECS`] is integrated in chunks that
+    /// end on whole multiples of it on the run's clock, so that the steps allowed grow with the
+    /// span: how many rows a user asks for does not decide whether a run succeeds
+    /// (`samples = 2` over an hour took the hour in one segment of at most 100 000 steps), and
+    /// rows that fall on chunk ends do not change the path. Spans up to a chunk, every run with
+    /// rows closer than a second, integrate as before.
     fn integrate(&mut self, target: f64) -> Result<(), SimulationError> {
+        if target - self.t_secs <= CHUNK_SECS {
+            return self.integrate_span(target);
+        }
+        loop {
+            let next = ((self.t_secs / CHUNK_SECS).floor() + 1.0) * CHUNK_SECS;
+            if next >= target || reached(target, next) {
+                return self.integrate_span(target);
+            }
+            self.integrate_span(next)?;
+        }
+    }
+
+    fn integrate_span(&mut self, target: f64) -> Result<(), SimulationError> {
         if reached(target, self.t_secs) {
             // A sliver of rounding (a break just before the sample asked for): the state
             // does not move in it, and DOP853 cannot step it.
@@ -789,7 +814,24 @@ impl Simulator {
             }
             Err(e) => Err(failure.unwrap_or(SimulationError::Integrator {
                 t_secs: last_x,
-                message: e.to_string(),
+                // In the model's words, not the solver's ("Stopped at x = …").
+                message: match e {
+                    ode_solvers::dop_shared::IntegrationError::MaxNumStepReached {
+                        n_step, ..
+                    } => format!(
+                        "it took more than {n_step} steps without reaching t = {} s: the motion \
+                         is too fast or too stiff there for the tolerances (a gain too high, or \
+                         a pose near a singularity)",
+                        crate::human::Num(target)
+                    ),
+                    ode_solvers::dop_shared::IntegrationError::StepSizeUnderflow { .. } => {
+                        "its step became too small for the time to resolve".to_owned()
+                    }
+                    ode_solvers::dop_shared::IntegrationError::StiffnessDetected { .. } => {
+                        "the motion became stiff (a time scale far below the rows' spacing)"
+                            .to_owned()
+                    }
+                },
             })),
         }
     }

@@ -789,3 +789,53 @@ fn the_edge_of_a_legs_reach_stops_the_run() {
     assert!(cos(samples.last().unwrap().pose) > 1e-3);
     assert!(sim.work().0 < 20_000, "{:?}", sim.work());
 }
+
+/// How many rows are asked for does not decide whether a run succeeds (issue 38): a held pose
+/// under PD whose steps are about 9 ms, over 60 s with at most 2000 steps between rows, fails
+/// in one span (6700 steps) but not in chunks of a second; 2 rows and 13 rows end in the same
+/// state (to the integrator's tolerance), and a run that cannot keep within its steps names
+/// the time it could not reach, not the solver's "x".
+#[test]
+fn the_rows_asked_for_do_not_decide_success() {
+    let mech = paper();
+    let pose = Pose::new(0.05, 0.0, mech.geometry.home_z_m);
+    let run = |rows: usize, max_steps: u32| {
+        let actuation = Actuation {
+            reference: Reference::Hold(pose),
+            control: Control::Pd {
+                gains: PdGains {
+                    kp_n_per_m: [2000.0; 3],
+                    kd_ns_per_m: [4.0; 3],
+                },
+                feedforward: Feedforward::Reference,
+                steps: Vec::new(),
+            },
+        };
+        let options = SimulationOptions {
+            max_steps_per_sample: max_steps,
+            ..Default::default()
+        };
+        let mut sim = Simulator::from_reference(mech.clone(), actuation, None, options).unwrap();
+        sim.run(60.0, rows)
+    };
+    let (two, stopped) = run(2, 2000);
+    assert!(stopped.is_none(), "{stopped:?}");
+    let (thirteen, stopped) = run(13, 2000);
+    assert!(stopped.is_none(), "{stopped:?}");
+    let (a, b) = (two.last().unwrap(), thirteen.last().unwrap());
+    assert_eq!((a.t_secs, b.t_secs), (60.0, 60.0));
+    assert!(
+        (a.heights_m - b.heights_m).amax() < 1e-12,
+        "{} vs {}",
+        a.heights_m,
+        b.heights_m
+    );
+    // Too few steps for even a second: refused in the model's words.
+    let (_, stopped) = run(2, 20);
+    let message = stopped.unwrap().to_string();
+    assert!(
+        message.contains("it took more than 20 steps without reaching t = 1 s")
+            && !message.contains("x ="),
+        "{message}"
+    );
+}
