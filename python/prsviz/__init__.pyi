@@ -34,7 +34,8 @@ __version__: str
 _Real = Union[float, int, np.floating[Any], np.integer[Any]]
 _Reals = Union[_Real, Sequence[_Real], npt.NDArray[np.floating[Any]], npt.NDArray[np.integer[Any]]]
 _Path = Union[str, "PathLike[str]"]
-_Axis = Union[_Real, Sequence[_Real]]
+# A range: a number, or a tuple (start, stop, count); a list would be values, and is refused.
+_Axis = Union[_Real, Tuple[_Real, _Real, _Real]]
 _PerLeg = Union[_Real, Sequence[_Real], npt.NDArray[np.float64]]
 
 class PoseError(ValueError):
@@ -170,7 +171,7 @@ def design_indices(
     kd: Optional[_PerLeg] = None,
 ) -> dict[str, Union[None, float, int]]:
     """The global coupling indices over a region (default ±10°, 21 × 21, home height); each
-    axis a number or (start, stop, count). ``cells`` is an int, the others floats or None.
+    axis a number or a tuple (start, stop, count) (a list is values, refused). ``cells`` is an int, the others floats or None.
     ``crosstalk=True`` adds ``crosstalk_mean_m`` and ``crosstalk_max_m`` (the linearised
     crosstalk of a 1 mm step under slider PD with ``kp``, ``kd``, default 2000 N/m and
     4 N·s/m); without it they are None."""

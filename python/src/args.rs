@@ -159,8 +159,13 @@ pub fn count(name: &str, v: &Bound<'_, PyAny>) -> PyResult<u64> {
     let n: i128 = index
         .extract()
         .map_err(|_| PyValueError::new_err(format!("{name}: {v} is out of range")))?;
-    u64::try_from(n)
-        .map_err(|_| PyValueError::new_err(format!("{name} must not be negative, got {n}")))
+    u64::try_from(n).map_err(|_| {
+        PyValueError::new_err(if n < 0 {
+            format!("{name} must not be negative, got {n}")
+        } else {
+            format!("{name} = {n} is beyond any count (at most 2**64 - 1)")
+        })
+    })
 }
 
 /// An optional count.
@@ -193,6 +198,14 @@ pub fn text(name: &str, v: &Bound<'_, PyAny>) -> PyResult<String> {
     v.cast::<PyString>()
         .map_err(|_| PyTypeError::new_err(format!("{name} must be a str, not {}", type_name(v))))?
         .extract::<String>()
+        // A str Python holds but UTF-8 cannot (a lone surrogate): a ValueError that names it,
+        // as the UnicodeEncodeError would not.
+        .map_err(|e| {
+            PyValueError::new_err(format!(
+                "{name} is not valid Unicode text (it holds a lone surrogate, which no file can): \
+                 {e}"
+            ))
+        })
 }
 
 /// A path: a `str` or an `os.PathLike` (`pathlib.Path`).

@@ -150,6 +150,54 @@ fn file_error(path: &Path, e: impl Into<anyhow::Error>) -> PyErr {
     }
 }
 
+/// A failed write of `path` as Python's OSError of its errno (PermissionError for a read-only
+/// folder, OSError with errno ENOSPC for a full disk, …), the message prsviz gives; a failure
+/// without an errno is an OSError too.
+fn write_error(path: &Path, e: anyhow::Error) -> PyErr {
+    let text = message(&e);
+    // The errno of the first I/O error down the chain, looking inside the I/O errors that
+    // wrap others (tempfile's, which keep the path and the OS error as their source).
+    fn errno_of(error: &(dyn std::error::Error + 'static)) -> Option<i32> {
+        let mut next = Some(error);
+        while let Some(e) = next {
+            if let Some(io) = e.downcast_ref::<std::io::Error>() {
+                if let Some(n) = io.raw_os_error() {
+                    return Some(n);
+                }
+                if let Some(n) = io.get_ref().and_then(|inner| errno_of(inner)) {
+                    return Some(n);
+                }
+                // A wrapped OS error whose number was not kept (tempfile's keeps the path and
+                // the kind): the kind's errno.
+                use std::io::ErrorKind as K;
+                let by_kind = match io.kind() {
+                    K::NotFound => Some(libc::ENOENT),
+                    K::PermissionDenied => Some(libc::EACCES),
+                    K::AlreadyExists => Some(libc::EEXIST),
+                    K::StorageFull => Some(libc::ENOSPC),
+                    K::ReadOnlyFilesystem => Some(libc::EROFS),
+                    K::NotADirectory => Some(libc::ENOTDIR),
+                    K::IsADirectory => Some(libc::EISDIR),
+                    K::QuotaExceeded => Some(libc::EDQUOT),
+                    _ => None,
+                };
+                if by_kind.is_some() {
+                    return by_kind;
+                }
+            }
+            next = e.source();
+        }
+        None
+    }
+    let errno = e.chain().find_map(errno_of);
+    match errno {
+        Some(errno) => {
+            pyo3::exceptions::PyOSError::new_err((errno, text, path.display().to_string()))
+        }
+        None => pyo3::exceptions::PyOSError::new_err(text),
+    }
+}
+
 /// A 3-PRS mechanism: a preset, a mechanism file, or mechanism TOML text (format:
 /// docs/file-formats.md). Its fields are read-only attributes, in SI units.
 #[pyclass(name = "Mechanism", module = "prsviz", frozen, from_py_object)]
@@ -346,11 +394,11 @@ impl PyMechanism {
         };
         let gr = m.gravity_mps2;
         format!(
-            "Mechanism(name={:?}, base_radius_m={:?}, platform_radius_m={:?}, \
+            "<prsviz.Mechanism name={:?}, base_radius_m={:?}, platform_radius_m={:?}, \
              link_length_m={:?}, rail_inclination_deg={:?}, home_z_m={:?}, rail_min_m={}, \
              rail_max_m={}, platform_mass_kg={:?}, platform_inertia_kgm2={}, link_mass_kg={:?}, \
              link_inertia_kgm2={}, slider_mass_kg={:?}, actuator_stiffness_n_per_m={}, \
-             gravity_mps2=[{:?}, {:?}, {:?}])",
+             gravity_mps2=[{:?}, {:?}, {:?}]>",
             m.name,
             g.base_radius_m,
             g.platform_radius_m,
@@ -1177,8 +1225,9 @@ fn crosstalk_loop(
     let step_m = args::real_opt("step", step)?.unwrap_or(1e-3);
     if !(step_m.is_finite() && step_m != 0.0 && step_m.abs() <= physical::MAX_LENGTH_M) {
         return Err(PyValueError::new_err(format!(
-            "step must be a finite travel, not zero, within ±{} m, got {step_m}",
-            physical::MAX_LENGTH_M
+            "step must be a finite travel, not zero, within ±{} m, got {}",
+            prsviz_core::human::Num(physical::MAX_LENGTH_M),
+            prsviz_core::human::Num(step_m)
         )));
     }
     Ok((
@@ -1268,8 +1317,9 @@ fn crosstalk<'py>(
     let rise_secs = args::real_opt("rise_time", rise_time)?.unwrap_or(0.0);
     if !(rise_secs.is_finite() && (0.0..=settings.max_duration_secs).contains(&rise_secs)) {
         return Err(PyValueError::new_err(format!(
-            "rise_time must be from 0 to {} s, got {rise_secs}",
-            settings.max_duration_secs
+            "rise_time must be from 0 to {} s, got {}",
+            prsviz_core::human::Num(settings.max_duration_secs),
+            prsviz_core::human::Num(rise_secs)
         )));
     }
     let settings = settings.with_rise(rise_secs);
@@ -1427,7 +1477,7 @@ impl PyPage {
     fn save(&self, path: &Bound<'_, PyAny>) -> PyResult<()> {
         let path = args::path("path", path)?;
         prsviz_core::output::write_atomically(&path, |w| Ok(w.write_all(self.text.as_bytes())?))
-            .map_err(|e| file_error(&path, e))
+            .map_err(|e| write_error(&path, e))
     }
 
     /// The page in an iframe (`srcdoc`), for Jupyter and other notebooks.
@@ -1486,13 +1536,20 @@ fn html(
     let [width, height] = match size {
         Some(s) if !s.is_none() => {
             let [w, h] = args::reals::<2>("size", s)?;
+            // The command line's range (`html --size`): one range for both.
+            let (lo, hi) = (
+                f64::from(prsviz_core::limits::MIN_IMAGE_SIDE),
+                f64::from(prsviz_core::limits::MAX_IMAGE_SIDE),
+            );
             if !(w.fract() == 0.0
                 && h.fract() == 0.0
-                && (64.0..=4096.0).contains(&w)
-                && (64.0..=4096.0).contains(&h))
+                && (lo..=hi).contains(&w)
+                && (lo..=hi).contains(&h))
             {
                 return Err(PyValueError::new_err(format!(
-                    "size ({w}, {h}): each side must be a whole number of pixels, 64 to 4096"
+                    "size ({}, {}): each side must be a whole number of pixels, {lo} to {hi}",
+                    prsviz_core::human::Num(w),
+                    prsviz_core::human::Num(h)
                 )));
             }
             [w as u32, h as u32]
@@ -1560,6 +1617,15 @@ fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
 /// The values of a grid axis (a real number or a 1-D array), and whether it was one number
 /// (whose axis the result drops).
 fn values(v: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
+    // A tuple is a range (start, stop, count) where a parameter takes one (design_indices):
+    // here, where values are taken, it would read as three values, so it is refused.
+    if v.is_instance_of::<pyo3::types::PyTuple>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name} takes values, as a number, a list or an array: a tuple reads as (start, \
+             stop, count) in design_indices; for a range here give \
+             numpy.linspace(start, stop, count)"
+        )));
+    }
     let a = args::real_array(name, v)?;
     match a.ndim() {
         0 => Ok((a.iter().copied().collect(), true)),
@@ -1808,9 +1874,21 @@ fn render<'py>(
     Ok(array.into_pyarray(py))
 }
 
-/// An axis from a real number (one value) or a sequence (start, stop, count).
+/// An axis from a real number (one value) or a tuple (start, stop, count). One convention
+/// across the package: a tuple is a range where a parameter takes one (here), a list or an
+/// array is values (`sweep`, `pose`); each refuses the other with how to write it.
 fn axis(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Axis> {
-    if !v.is_instance_of::<pyo3::types::PyString>()
+    if !v.is_instance_of::<pyo3::types::PyTuple>()
+        && !v.is_instance_of::<pyo3::types::PyString>()
+        && args::sequence(name, v).is_ok()
+    {
+        return Err(PyTypeError::new_err(format!(
+            "{name} is a range here: a tuple (start, stop, count), in radians (z in m), or a \
+             number; a {} is values, as sweep takes them",
+            args::type_name(v)
+        )));
+    }
+    if v.is_instance_of::<pyo3::types::PyTuple>()
         && let Ok(items) = args::sequence(name, v)
     {
         let [start, stop, count] = items.as_slice() else {
@@ -1841,7 +1919,8 @@ fn axis(v: &Bound<'_, PyAny>, name: &str) -> PyResult<Axis> {
 /// None; the crosstalk indices are computed with `crosstalk=True` (slider PD with `kp`, `kd`,
 /// default 2000 N/m and 4 N·s/m), None otherwise.
 #[pyfunction]
-#[pyo3(signature = (mech, alpha=None, beta=None, z=None, *, crosstalk=false, kp=None, kd=None))]
+#[pyo3(signature = (mech, alpha=None, beta=None, z=None, *, crosstalk=None, kp=None, kd=None),
+    text_signature = "(mech, alpha=None, beta=None, z=None, *, crosstalk=False, kp=None, kd=None)")]
 #[allow(clippy::too_many_arguments)]
 fn design_indices<'py>(
     py: Python<'py>,
@@ -1849,10 +1928,15 @@ fn design_indices<'py>(
     alpha: Option<&Bound<'py, PyAny>>,
     beta: Option<&Bound<'py, PyAny>>,
     z: Option<&Bound<'py, PyAny>>,
-    crosstalk: bool,
+    crosstalk: Option<&Bound<'py, PyAny>>,
     kp: Option<&Bound<'py, PyAny>>,
     kd: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    // A bool, named in the TypeError when it is not one.
+    let crosstalk = match crosstalk.filter(|v| !v.is_none()) {
+        Some(v) => args::flag("crosstalk", v)?,
+        None => false,
+    };
     let mech = mechanism(mech)?;
     let mech = mech.get();
     let mut region = prsviz_core::design::Region::default();

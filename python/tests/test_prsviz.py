@@ -78,8 +78,11 @@ def test_mechanism_compares_by_value_pickles_and_copies():
     tilted = pickle.loads(pickle.dumps(other))
     assert tilted == other
     assert prsviz.pose(tilted, 0.1, 0.0)["ici1"] == prsviz.pose(other, 0.1, 0.0)["ici1"]
-    # The repr shows every field, by its attribute name and as it round-trips.
+    # The repr shows every field, by its attribute name and as it round-trips; it is not a
+    # call (Mechanism(...) is no constructor), but <prsviz.Mechanism ...> as Python writes an
+    # object that is made another way (from_str, preset, with_fields).
     r = repr(other)
+    assert r.startswith("<prsviz.Mechanism name=") and r.endswith(">"), r
     for name in [
         "name", "base_radius_m", "platform_radius_m", "link_length_m", "rail_inclination_deg",
         "home_z_m", "rail_min_m", "rail_max_m", "platform_mass_kg", "platform_inertia_kgm2",
@@ -747,8 +750,15 @@ def test_one_exception_vocabulary_naming_the_parameter(tmp_path):
     assert np.array_equal(k["h1"], prsviz.simulate(m, control="pd", kp=np.full(3, 2e4), kd=50,
                                                    duration=0.01, samples=11)["h1"])
     assert prsviz.pose(m, np.float32(0.25), 0)["alpha"] == float(np.float32(0.25))
-    assert prsviz.design_indices(m, alpha=[-0.1, 0.1, 5]) == prsviz.design_indices(
+    assert prsviz.design_indices(m, alpha=(-0.1, 0.1, 5)) == prsviz.design_indices(
         m, alpha=(np.float64(-0.1), 0.1, np.int64(5)))
+    # One convention (issue 38): a tuple is a range where one is taken, a list or an array is
+    # values; each place refuses the other, saying how to write it.
+    with pytest.raises(TypeError, match=r"alpha is a range here: a tuple \(start, stop, count\)"):
+        prsviz.design_indices(m, alpha=[-0.1, 0.1, 5])
+    with pytest.raises(TypeError, match="alpha takes values.*numpy.linspace"):
+        prsviz.sweep(m, (-0.2, 0.2, 5), 0.0)
+    assert prsviz.sweep(m, [-0.2, 0.2, 5], 0.0)["ici1"].shape == (3,)
 
 
 def test_paths_are_paths_and_text_is_text(tmp_path, monkeypatch):
@@ -965,3 +975,34 @@ def test_html_is_the_cli_page_and_shows_in_a_notebook(tmp_path):
         prsviz.html(mech, "tilt-circle", ghost="paper")
     with pytest.raises(ValueError, match="trajectory"):
         prsviz.html(mech, "no-such-trajectory")
+
+
+def test_the_fourth_collection_of_wrong_calls_is_refused_by_name(tmp_path):
+    """issue 38's Python cases, each with the right exception naming its parameter: a count
+    beyond any (not "negative"), a save that fails as OSError of its errno (a full disk, a
+    missing folder), a flag that is not a bool, text with a lone surrogate, and html's size
+    range the command line's (16 to 8192)."""
+    import errno
+
+    mech = prsviz.Mechanism.preset("paper")
+    t = np.linspace(0.0, 1.0, 101)
+    h = np.tile(np.asarray(prsviz.pose(mech, 0.0, 0.0)["slider_heights_m"]), (101, 1))
+    with pytest.raises(ValueError, match="degree = 1180591620717411303424 is beyond any count"):
+        prsviz.replay(mech, t, h, degree=2**70)
+    with pytest.raises(ValueError, match="degree must not be negative"):
+        prsviz.replay(mech, t, h, degree=-1)
+    page = prsviz.html(mech, "tilt-circle", samples=5)
+    with pytest.raises(OSError) as full:
+        page.save("/dev/full")
+    assert full.value.errno == errno.ENOSPC and "/dev/full" in str(full.value)
+    with pytest.raises(FileNotFoundError) as missing:
+        page.save(tmp_path / "no" / "such" / "page.html")
+    assert missing.value.errno == errno.ENOENT
+    with pytest.raises(TypeError, match="crosstalk must be True or False, not int"):
+        prsviz.design_indices(mech, crosstalk=1)
+    with pytest.raises(ValueError, match="text is not valid Unicode"):
+        prsviz.Mechanism.from_str("name = 'x\ud800'")
+    small = prsviz.html(mech, "tilt-circle", samples=5, size=(16, 16))
+    assert '"size":[16,16]' in small.html
+    with pytest.raises(ValueError, match="16 to 8192"):
+        prsviz.html(mech, "tilt-circle", samples=5, size=(8193, 100))
