@@ -1992,6 +1992,11 @@ fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // import, which is when a Python program is most likely single-threaded: changing the
     // environment later, with threads reading it, would not be sound.
     prsviz_render::runtime_dir::ensure();
+    // numpy's C API is loaded on its first use, by importing numpy's module and its capsule:
+    // a first use after a long call was interrupted met the pending KeyboardInterrupt there
+    // and panicked ("Failed to access NumPy array API capsule"). Loaded here, at import, the
+    // calls never load it.
+    let _ = numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add_class::<PyMechanism>()?;
     m.add("PoseError", m.py().get_type::<PoseError>())?;
     m.add("SimulationStopped", m.py().get_type::<SimulationStopped>())?;

@@ -10,6 +10,7 @@ import math
 import os
 import re
 import subprocess
+import sys
 import threading
 import time
 import warnings
@@ -1006,3 +1007,31 @@ def test_the_fourth_collection_of_wrong_calls_is_refused_by_name(tmp_path):
     assert '"size":[16,16]' in small.html
     with pytest.raises(ValueError, match="16 to 8192"):
         prsviz.html(mech, "tilt-circle", samples=5, size=(8193, 100))
+
+
+def test_a_first_call_interrupted_early_raises_keyboard_interrupt(tmp_path):
+    """issue 38: in a fresh process, a first long call (`export` of 400 000 samples) interrupted
+    at once raised PanicException ("Failed to access NumPy array API capsule") in 7 of 34
+    trials; numpy's API is now loaded at import, so each of eight trials, the signal 20 ms to
+    0.8 s into the call, raises KeyboardInterrupt (past 0.2 s the call may have finished)."""
+    script = tmp_path / "first.py"
+    script.write_text(
+        "import os, signal, sys, threading, time\n"
+        "import prsviz\n"
+        "m = prsviz.Mechanism.preset('paper')\n"
+        "delay = float(sys.argv[1])\n"
+        "threading.Thread(target=lambda: (time.sleep(delay), "
+        "os.kill(os.getpid(), signal.SIGINT)), daemon=True).start()\n"
+        "try:\n"
+        "    prsviz.export(m, 'tilt-circle', samples=400000)\n"
+        "    print('finished')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted')\n"
+    )
+    for delay in [0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.5, 0.8]:
+        out = subprocess.run([sys.executable, str(script), repr(delay)], capture_output=True,
+                             text=True, timeout=120)
+        assert "PanicException" not in out.stderr, (delay, out.stderr)
+        assert out.stdout.strip() in ("interrupted", "finished"), (delay, out.stdout, out.stderr)
+        if delay <= 0.2:
+            assert out.stdout.strip() == "interrupted", (delay, out.stdout, out.stderr)
