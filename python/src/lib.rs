@@ -1244,7 +1244,9 @@ fn crosstalk_loop(
 fn crosstalk_error(e: prsviz_core::crosstalk::CrosstalkError) -> PyErr {
     use prsviz_core::crosstalk::CrosstalkError as E;
     match e {
-        E::Unstable { .. } | E::TooSlow { .. } => PyValueError::new_err(format!("kp, kd: {e}")),
+        E::Unstable { .. } | E::TooSlow { .. } | E::TooStiff { .. } => {
+            PyValueError::new_err(format!("kp, kd: {e}"))
+        }
         E::Step { .. } => PyValueError::new_err(format!("step: {e}")),
         other => pose_error(other),
     }

@@ -1035,3 +1035,31 @@ def test_a_first_call_interrupted_early_raises_keyboard_interrupt(tmp_path):
         assert out.stdout.strip() in ("interrupted", "finished"), (delay, out.stdout, out.stderr)
         if delay <= 0.2:
             assert out.stdout.strip() == "interrupted", (delay, out.stdout, out.stderr)
+
+
+def test_ctrl_c_stops_design_indices_and_crosstalk_maps_within_a_fifth_of_a_second():
+    """issue 38 §2: the calls whose loops did not look at the stop flag (design_indices with
+    crosstalk on a large region, 156 s late; crosstalk_map) stop within 0.2 s of Ctrl-C (0.4 s
+    allowed here for a loaded test machine's thread wake-ups), with KeyboardInterrupt."""
+    import signal
+
+    m = prsviz.Mechanism.preset("paper")
+    wide = (-0.5, 0.5, 400)
+    tilts = np.linspace(-0.5, 0.5, 400)
+    for name, call in [
+        ("design_indices", lambda: prsviz.design_indices(m, wide, wide, crosstalk=True)),
+        ("crosstalk_map", lambda: prsviz.crosstalk_map(m, tilts, tilts)),
+    ]:
+        signalled = []
+
+        def interrupt_soon():
+            time.sleep(0.5)
+            signalled.append(time.monotonic())
+            os.kill(os.getpid(), signal.SIGINT)
+
+        threading.Thread(target=interrupt_soon).start()
+        with pytest.raises(KeyboardInterrupt):
+            call()
+        late = time.monotonic() - signalled[0]
+        assert late < 0.4, (name, late)
+    assert prsviz.design_indices(m)["cells"] == 441

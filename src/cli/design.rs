@@ -70,6 +70,8 @@ impl EvaluateConfig {
 
     pub fn run(self) -> Result<()> {
         let g = design::evaluate(&self.mech, &self.region);
+        // Stopped by a signal, the indices are of the rows done: not printed.
+        prsviz_core::interrupt::check(|| "nothing was printed".to_owned())?;
         if self.json {
             #[derive(serde::Serialize)]
             struct Report<'a> {

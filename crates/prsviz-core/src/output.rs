@@ -339,5 +339,9 @@ pub fn is_interrupted(error: &anyhow::Error) -> bool {
                 e.downcast_ref::<crate::simulate::SimulationError>(),
                 Some(crate::simulate::SimulationError::Interrupted { .. })
             )
+            || matches!(
+                e.downcast_ref::<crate::crosstalk::CrosstalkError>(),
+                Some(crate::crosstalk::CrosstalkError::Interrupted)
+            )
     })
 }

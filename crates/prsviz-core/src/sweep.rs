@@ -216,6 +216,12 @@ pub fn map_tilt_rows<T: Send>(
         .map_init(
             || vec![TiltCell::EMPTY; beta.count],
             |row, ka| {
+                // After a signal the rows not begun are skipped (each given no cells): the
+                // result is incomplete and the caller, which checks the stop flag, discards it.
+                // A row takes at most tens of milliseconds, crosstalk and all.
+                if crate::interrupt::requested() {
+                    return per_row(ka, &[]);
+                }
                 analyse_row(&k, alpha.value(ka), z_m, &betas, row);
                 per_row(ka, row)
             },

@@ -78,10 +78,16 @@ pub fn linear_map(
     settings: &CrosstalkSettings,
 ) -> Result<Vec<MapCell>, CrosstalkError> {
     check_step(step_m)?;
-    Ok(alphas
+    let cells: Vec<MapCell> = alphas
         .par_iter()
         .flat_map_iter(|&a| row(mech, a, betas, z_m, gains, step_m, settings))
-        .collect())
+        .collect();
+    // A signal stops every row at its next cell (a row of a million cells would take half a
+    // minute); the map is then incomplete, and refused.
+    if crate::interrupt::requested() {
+        return Err(CrosstalkError::Interrupted);
+    }
+    Ok(cells)
 }
 
 /// A map's step must be a finite non-zero length.
@@ -105,6 +111,7 @@ fn row(
 ) -> Vec<MapCell> {
     betas
         .iter()
+        .take_while(|_| !crate::interrupt::requested())
         .map(|&b| cell(mech, Pose::new(alpha, b, z_m), gains, step_m, settings))
         .collect()
 }

@@ -131,6 +131,9 @@ pub enum CrosstalkError {
     Rise { rise_secs: f64, max_secs: f64 },
     #[error("the simulation failed")]
     Simulation(#[from] SimulationError),
+    /// A signal asked the work to stop ([`crate::interrupt`]).
+    #[error("interrupted")]
+    Interrupted,
 }
 
 /// The state of a step response at one time, as the peaks need it: the error e = h − h_ref of
