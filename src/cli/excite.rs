@@ -35,6 +35,9 @@ struct PredictedReport {
 #[derive(serde::Serialize)]
 struct ExciteReport {
     condition_number: f64,
+    /// The geometric mean of the predicted relative standard deviations (what `rsd`
+    /// minimises).
+    geometric_mean_relative_std: f64,
     objective: &'static str,
     force_noise_n: f64,
     rate_hz: f64,
@@ -92,9 +95,17 @@ impl ExciteConfig {
         let warnings = prsviz_core::trajectory::check::validate(&mech, &traj, 0)
             .map_err(|e| anyhow!("the excitation found is not usable: {e}"))?;
         write_atomically(&out, |w| Ok(w.write_all(text.as_bytes())?))?;
+        let geometric = (found
+            .predicted
+            .iter()
+            .map(|b| b.relative_std().ln())
+            .sum::<f64>()
+            / found.predicted.len().max(1) as f64)
+            .exp();
         if json {
             let report = ExciteReport {
                 condition_number: found.condition_number,
+                geometric_mean_relative_std: geometric,
                 objective: match settings.objective {
                     Objective::Identifiability => "rsd",
                     Objective::Condition => "condition",
@@ -140,6 +151,11 @@ impl ExciteConfig {
             settings.duration_secs,
             names.len(),
             names.join(", ")
+        ));
+        report(format!(
+            "geometric mean {:.3} % of the base parameters' predicted relative standard \
+             deviations (what --objective rsd minimises)",
+            100.0 * geometric
         ));
         report(format!(
             "predicted standard deviations for a run of it at {} Hz with {} N of force noise \

@@ -33,6 +33,7 @@ pub struct Bounded<R> {
 }
 
 impl<R> Bounded<R> {
+    /// `inner` read through the bounds: lines of at most `max_line` bytes, `max_total` in all.
     pub fn new(inner: R, max_line: u64, max_total: u64) -> Self {
         Self {
             inner,
@@ -67,10 +68,18 @@ impl<R: std::io::Read> std::io::Read for Bounded<R> {
                 }
             }
             if self.buffer[self.pos] == b'\r' && self.pos + 1 == self.len {
-                // A `\r` last in the buffer: read on after it to see whether `\n` follows.
+                // A `\r` last in the buffer: hand out what is ready first; then read on after
+                // it to see whether `\n` follows (the buffer changed only once that read is
+                // done, so a failed read can be retried).
+                if k > 0 {
+                    break;
+                }
+                let mut ahead = [0u8; 1024];
+                let n = self.inner.read(&mut ahead)?;
                 self.buffer[0] = b'\r';
+                self.buffer[1..=n].copy_from_slice(&ahead[..n]);
                 self.pos = 0;
-                self.len = 1 + self.inner.read(&mut self.buffer[1..])?;
+                self.len = 1 + n;
             }
             let b = self.buffer[self.pos];
             self.pos += 1;

@@ -41,9 +41,10 @@ pub const MAX_SAMPLES: usize = 20_000;
 
 /// The most radians of the loop's fastest pole a simulated step response may span (|λ|max ×
 /// its duration): the integrator's steps grow with it (about one per radian at its
-/// tolerances). The paper's loop at home spans about 30 at the default gains and about 4e4 at
-/// K_p = 1e10 N/m (its `crosstalk` about a second in a release build); beyond 5e4 a
-/// simulation takes ever longer (minutes at K_p = 1e12, the range's end), and is refused.
+/// tolerances). The paper's loop at home spans about 30 radians at the default gains and 2.5e4
+/// at K_p = 1e9 N/m (its `crosstalk` 6 s in the debug build on a loaded machine); beyond 5e4
+/// (K_p about 4e9: 1e10 spans 8.1e4, 1e12, the range's end, 8.1e5 and took minutes) a
+/// simulation is refused.
 pub const MAX_STIFFNESS_RADIANS: f64 = 5.0e4;
 
 /// How long a step response runs.

@@ -220,6 +220,7 @@ pub fn correlate_designs(sets: &[(&Mechanism, &[Cell])]) -> Correlations {
 /// A rank correlation with its bootstrap interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ranked {
+    /// Spearman's ρ over every pose (`None` where undefined: a constant sample).
     pub rho: Option<f64>,
     /// The 2.5th and 97.5th percentiles of ρ over the resamples (`None` where a resample's ρ
     /// is undefined, or there are fewer than two poses).
@@ -229,8 +230,12 @@ pub struct Ranked {
 /// The correlations with their intervals, over one set of poses.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RankedCorrelations {
+    /// Poses where the ICI is meaningful and X exists.
     pub poses: usize,
+    /// Bootstrap resamples drawn.
     pub resamples: usize,
+    /// Each [`PAIR_CANDIDATES`]' correlation with X_ij, then each [`ROW_CANDIDATES`]' with
+    /// Σ_j X_ij.
     pub pair: Vec<(&'static str, Ranked)>,
     pub row: Vec<(&'static str, Ranked)>,
 }
@@ -260,17 +265,19 @@ pub fn correlate_with_intervals(
         let (p, r) = rank_correlations(picks.iter().map(|&k| &all[k]));
         p.into_iter().chain(r).collect()
     });
-    let ranked = |names: &[&'static str], rhos: Vec<Option<f64>>, ints: &[Option<(f64, f64)>]| {
+    // Every candidate keeps its ρ; its interval is `None` where the bootstrap gave none (fewer
+    // than two poses: then it gives no intervals at all).
+    let ranked = |names: &[&'static str], rhos: Vec<Option<f64>>, offset: usize| {
         names
             .iter()
             .zip(rhos)
-            .zip(ints)
-            .map(|((name, rho), interval)| {
+            .enumerate()
+            .map(|(i, (name, rho))| {
                 (
                     *name,
                     Ranked {
                         rho,
-                        interval: *interval,
+                        interval: intervals.get(offset + i).copied().flatten(),
                     },
                 )
             })
@@ -279,12 +286,8 @@ pub fn correlate_with_intervals(
     RankedCorrelations {
         poses: all.len(),
         resamples,
-        pair: ranked(
-            &PAIR_CANDIDATES,
-            pair,
-            &intervals[..split.min(intervals.len())],
-        ),
-        row: ranked(&ROW_CANDIDATES, row, intervals.get(split..).unwrap_or(&[])),
+        pair: ranked(&PAIR_CANDIDATES, pair, 0),
+        row: ranked(&ROW_CANDIDATES, row, split),
     }
 }
 
@@ -438,6 +441,19 @@ mod tests {
         }
         assert!(a.pair[4].1.interval.is_some());
         assert_eq!(within(&cells, 5f64.to_radians()).len(), 9);
+        // One pose: every candidate still named, none with an interval (no panic downstream).
+        let one = correlate_with_intervals(&mech, &cells[12..13], 100, 3);
+        assert_eq!(one.poses, 1);
+        assert_eq!(
+            (one.pair.len(), one.row.len()),
+            (PAIR_CANDIDATES.len(), ROW_CANDIDATES.len())
+        );
+        assert!(
+            one.pair
+                .iter()
+                .chain(&one.row)
+                .all(|(_, r)| r.interval.is_none())
+        );
     }
 
     /// The percentile bootstrap of Spearman's ρ covers the truth about 95 % of the time: 100

@@ -208,7 +208,8 @@ struct Search<'a> {
     base: Vec<usize>,
 }
 
-/// A cost far above any condition number: a trajectory that breaks a limit, plus by how much.
+/// A cost far above any condition number or relative standard deviation a usable motion has: a
+/// trajectory that breaks a limit (plus by how much), or one that loses a base parameter.
 const INFEASIBLE: f64 = 1e12;
 
 /// The share of each drive limit the search allows itself (the rest is the margin for the
@@ -539,9 +540,18 @@ pub fn excite(mech: &Mechanism, settings: &ExciteSettings) -> Result<Excitation,
             }
         }
     }
-    let (w, _) = search
-        .stacked(&best)
-        .map_err(|_| ExciteError::Interrupted)?;
+    // The best must be feasible and see every base parameter (a cost below INFEASIBLE);
+    // else nothing the search tried is usable, and that is said as such, not as a stop.
+    let no_motion = || ExciteError::NoFeasibleStart {
+        max_tilt_deg: s.max_tilt_rad.to_degrees(),
+        max_heave_m: s.max_heave_m,
+        min_det_ratio: s.min_det_ratio,
+        rail_margin_m: s.rail_margin_m,
+    };
+    if best_cost.is_nan() || best_cost >= INFEASIBLE {
+        return Err(no_motion());
+    }
+    let (w, _) = search.stacked(&best).map_err(|_| no_motion())?;
     Ok(Excitation {
         settings: *s,
         home,

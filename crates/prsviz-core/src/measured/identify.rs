@@ -201,7 +201,7 @@ pub const MOVING_SMOOTHINGS: f64 = 5.0;
 /// 10 s run at 1 kHz still has 125 blocks.
 pub const BLOCK_WINDOWS: f64 = 4.0;
 
-/// The most blocks the standard deviations are made from (memory: 1.4 kB a block).
+/// The most blocks the standard deviations are made from (memory: about 1.3 kB a block, its 12 × 13 factor).
 pub const MAX_BLOCKS: usize = 4096;
 
 /// A written parameter more than this many times its prior, or less than its prior over it,
@@ -1091,6 +1091,7 @@ pub struct PredictedBase {
 }
 
 impl PredictedBase {
+    /// Its predicted standard deviation over its size.
     pub fn relative_std(&self) -> f64 {
         self.std / self.size
     }
@@ -1110,10 +1111,11 @@ impl PredictedBase {
 }
 
 /// The base parameters a run would identify, and their standard deviations, predicted from the
-/// regressor `w` of a planned motion (3 rows a sample, `samples` equally spaced samples of
-/// it; `rates` the sliders' rates at them) for a run of `run_samples` samples with force noise
-/// of standard deviation `force_noise_n` on each leg, independent: σ² (XᵀX)⁻¹ of the base
-/// columns, scaled from the plan's samples to the run's (n / N). What `identify` would report
+/// regressor `w` of a planned motion (3 rows a sample, n equally spaced samples of it;
+/// `rates_mps` the sliders' rates at them) for a run of `run_samples` (N) samples of the same
+/// motion with force noise of standard deviation `force_noise_n` on each leg, independent:
+/// σ² (XᵀX)⁻¹ of the base columns times n / N (the run's Gram matrix is N / n times the
+/// plan's). What `identify` would report
 /// of a noiseless motion measured so; it leaves out the slow samples and the run's ends, so
 /// the prediction is a little optimistic, and it counts no encoder noise.
 pub fn predict(
@@ -1181,7 +1183,7 @@ pub fn predict(
 /// the count of blocks), or `None` where it cannot be made ([`Uncertainty::Independent`]).
 ///
 /// Each block's weighted rows [X_g | τ_g] are kept as their triangular factor [F_g | f_g]
-/// (so F_gᵀF_g = X_gᵀX_g and F_gᵀf_g = X_gᵀτ_g, 13 × 13 whatever the block's length); the
+/// (so F_gᵀF_g = X_gᵀX_g and F_gᵀf_g = X_gᵀτ_g, 12 × (k + 1) whatever the block's length); the
 /// stacked factors give R and β. With Z_g = F_g R⁻¹ (the block's share of the fit: M_g =
 /// Z_gᵀZ_g, whose eigenvalues are below 1 unless the block alone determines a combination),
 /// the block's score in R's frame is Z_gᵀ (f_g − F_g β) and CR2 adjusts it by
@@ -1218,7 +1220,10 @@ fn block_covariance(
     let mut acc = Triangular::new();
     let mut index = 0u64;
     for row in rows {
-        let j = ((row.motion.t - first.motion.t) / block_secs).floor() as u64;
+        // At most MAX_BLOCKS (the last sample, at span / block_secs = MAX_BLOCKS exactly, is
+        // the last block's).
+        let j = (((row.motion.t - first.motion.t) / block_secs).floor() as u64)
+            .min(MAX_BLOCKS as u64 - 1);
         if j != index {
             close(std::mem::replace(&mut acc, Triangular::new()), &mut blocks);
             index = j;

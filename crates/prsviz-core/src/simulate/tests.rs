@@ -791,8 +791,9 @@ fn the_edge_of_a_legs_reach_stops_the_run() {
 }
 
 /// How many rows are asked for does not decide whether a run succeeds (issue 38): a held pose
-/// under PD whose steps are about 9 ms, over 60 s with at most 2000 steps between rows, fails
-/// in one span (6700 steps) but not in chunks of a second; 2 rows and 13 rows end in the same
+/// under PD whose steps are about 9 ms, over 60 s with at most 2000 steps between rows, would
+/// need some 6700 in one span (before the chunks of a second, 2 rows failed so); 2 rows and 13
+/// rows both succeed and end in the same
 /// state (to the integrator's tolerance), and a run that cannot keep within its steps names
 /// the time it could not reach, not the solver's "x".
 #[test]
