@@ -89,7 +89,9 @@ impl<R: std::io::Read> std::io::Read for Bounded<R> {
             out[k] = b;
             k += 1;
             self.total += 1;
-            if b == b'\n' {
+            // A lone `\r` ends a line too (old Mac files; the CSV reader splits records
+            // there), for the length bound.
+            if b == b'\n' || b == b'\r' {
                 self.line += 1;
                 self.in_line = 0;
             } else {
@@ -129,8 +131,8 @@ mod tests {
     }
 
     /// CRLF reads as LF whatever the reads' sizes (a CRLF split across two reads included); a
-    /// lone `\r` is kept, a trailing one too; a line or a whole too long is refused naming its
-    /// line.
+    /// lone `\r` is kept, a trailing one too, and ends a line for the bound; a line or a whole
+    /// too long is refused naming its line.
     #[test]
     fn crlf_reads_as_lf_and_lines_are_bounded() {
         let text = b"a,b\r\n1,2\r\n3\r4\r\n\r";
@@ -160,6 +162,12 @@ mod tests {
             err.to_string().contains("line 2 is longer than 3 bytes"),
             "{err}"
         );
+        // Lines that end in CR alone are lines too.
+        let mut cr_only = String::new();
+        Bounded::new(&b"abc\rdef\rghi\r"[..], 3, 100)
+            .read_to_string(&mut cr_only)
+            .unwrap();
+        assert_eq!(cr_only, "abc\rdef\rghi\r");
         let err = Bounded::new(&b"ab\ncd\nef\n"[..], 3, 5)
             .read_to_string(&mut out)
             .unwrap_err();
