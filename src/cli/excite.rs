@@ -6,7 +6,7 @@ use anyhow::{Result, anyhow};
 
 use super::args::ExciteArgs;
 use prsviz_core::measured::excite::{ExciteSettings, Objective, excite};
-use prsviz_core::measured::identify::PARAMETERS;
+use prsviz_core::measured::identify::{PARAMETERS, geometric_mean_relative_std};
 use prsviz_core::model::Mechanism;
 use prsviz_core::output::{describe, write_atomically};
 use prsviz_core::trajectory::TrajectoryFile;
@@ -95,13 +95,7 @@ impl ExciteConfig {
         let warnings = prsviz_core::trajectory::check::validate(&mech, &traj, 0)
             .map_err(|e| anyhow!("the excitation found is not usable: {e}"))?;
         write_atomically(&out, |w| Ok(w.write_all(text.as_bytes())?))?;
-        let geometric = (found
-            .predicted
-            .iter()
-            .map(|b| b.relative_std().ln())
-            .sum::<f64>()
-            / found.predicted.len().max(1) as f64)
-            .exp();
+        let geometric = geometric_mean_relative_std(&found.predicted);
         if json {
             let report = ExciteReport {
                 condition_number: found.condition_number,

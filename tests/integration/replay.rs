@@ -1314,9 +1314,7 @@ fn the_excitation_conditions_the_regressor_and_passes_check() {
     // The default minimises the predicted relative standard deviations' geometric mean:
     // well below the conditioned excitation's and below figure-eight's (over its 5 s, at the same
     // 10 000 samples), each prediction made again from the trajectory file's samples.
-    let geometric = |p: &[prsviz_core::measured::identify::PredictedBase]| {
-        (p.iter().map(|b| b.relative_std().ln()).sum::<f64>() / p.len() as f64).exp()
-    };
+    let geometric = prsviz_core::measured::identify::geometric_mean_relative_std;
     let predicted = |f: &dyn Fn(f64) -> (prsviz_core::model::Pose, Vector3<f64>, Vector3<f64>),
                      d: f64| {
         let samples: Vec<_> = (0..100).map(|k| f(d * k as f64 / 100.0)).collect();

@@ -15,7 +15,9 @@ use nalgebra::{DMatrix, Vector3};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{RngCore, SeedableRng};
 
-use super::identify::{PARAMETER_COUNT, PredictedBase, named_base, predict, regressor};
+use super::identify::{
+    PARAMETER_COUNT, PredictedBase, geometric_mean_relative_std, named_base, predict, regressor,
+};
 use crate::human::Num;
 use crate::model::{Kinematics, Mechanism, Pose};
 
@@ -349,9 +351,7 @@ impl Search<'_> {
                 // Their geometric mean: each parameter's relative standard deviation halved
                 // counts the same, whichever it is (a largest one would chase the parameter the
                 // limits can least help, the link's tiny moment, and lose the rest).
-                let mean = (found.iter().map(|b| b.relative_std().ln()).sum::<f64>()
-                    / found.len() as f64)
-                    .exp();
+                let mean = geometric_mean_relative_std(&found);
                 if mean.is_finite() { mean } else { INFEASIBLE }
             }
         }

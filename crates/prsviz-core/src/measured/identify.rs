@@ -1090,6 +1090,13 @@ pub struct PredictedBase {
     pub std: f64,
 }
 
+/// The geometric mean of predictions' relative standard deviations: what `excite`'s `rsd`
+/// objective minimises (1 for none).
+pub fn geometric_mean_relative_std(predicted: &[PredictedBase]) -> f64 {
+    (predicted.iter().map(|b| b.relative_std().ln()).sum::<f64>() / predicted.len().max(1) as f64)
+        .exp()
+}
+
 impl PredictedBase {
     /// Its predicted standard deviation over its size.
     pub fn relative_std(&self) -> f64 {
@@ -1202,41 +1209,25 @@ fn block_covariance(
     let Some(first) = rows.first() else {
         return Ok((0, None));
     };
-    // [F_g | f_g] of each block, base columns scaled.
-    let mut blocks: Vec<DMatrix<f64>> = Vec::new();
-    let close = |acc: Triangular, blocks: &mut Vec<DMatrix<f64>>| {
-        if acc.rows == 0 {
-            return;
-        }
-        let (r, z, _) = acc.finish();
-        blocks.push(DMatrix::from_fn(p, k + 1, |i, j| {
-            if j < k {
-                r[(i, base[j])] / scales[base[j]]
-            } else {
-                z[i]
-            }
-        }));
+    // The block of a row: at most MAX_BLOCKS (the last sample, at span / block_secs =
+    // MAX_BLOCKS exactly, is the last block's).
+    let block_of = |row: &ReplayRow| {
+        (((row.motion.t - first.motion.t) / block_secs).floor() as u64).min(MAX_BLOCKS as u64 - 1)
     };
-    let mut acc = Triangular::new();
-    let mut index = 0u64;
-    for row in rows {
-        // At most MAX_BLOCKS (the last sample, at span / block_secs = MAX_BLOCKS exactly, is
-        // the last block's).
-        let j = (((row.motion.t - first.motion.t) / block_secs).floor() as u64)
-            .min(MAX_BLOCKS as u64 - 1);
-        if j != index {
-            close(std::mem::replace(&mut acc, Triangular::new()), &mut blocks);
-            index = j;
-        }
-        let y = row_regressor(mech, row)?;
-        let tau = row.measured_forces_n.ok_or(IdentifyError::NoForces)?;
-        for i in 0..3 {
-            let w = weights[i];
-            let yi: [f64; PARAMETER_COUNT] = std::array::from_fn(|c| y[(i, c)] * w);
-            acc.push(&yi, tau[i] * w);
-        }
-    }
-    close(acc, &mut blocks);
+    // [F_g | f_g] of each block (its rows triangularised as the fit's are), base columns scaled.
+    let blocks = rows
+        .chunk_by(|a, b| block_of(a) == block_of(b))
+        .map(|block| {
+            let (r, z, _) = accumulate(mech, block, weights)?.finish();
+            Ok(DMatrix::from_fn(p, k + 1, |i, j| {
+                if j < k {
+                    r[(i, base[j])] / scales[base[j]]
+                } else {
+                    z[i]
+                }
+            }))
+        })
+        .collect::<Result<Vec<DMatrix<f64>>, IdentifyError>>()?;
     let count = blocks.len();
     let scaled = cr2_covariance(&blocks, k);
     Ok((
@@ -1402,14 +1393,17 @@ mod tests {
         });
         let tau = DVector::from_fn(n, |i, _| x[(i, 0)] * 2.0 - x[(i, 1)] + uniform());
         // Blocks as their triangular factors (a QR of each), as identify keeps them.
-        let blocks: Vec<DMatrix<f64>> = (0..count)
-            .map(|g| {
-                let mut raw = DMatrix::zeros(per, k + 1);
-                raw.columns_mut(0, k).copy_from(&x.rows(g * per, per));
-                raw.column_mut(k).copy_from(&tau.rows(g * per, per));
-                raw.qr().r()
-            })
-            .collect();
+        let factors = |tau: &DVector<f64>| -> Vec<DMatrix<f64>> {
+            (0..count)
+                .map(|g| {
+                    let mut raw = DMatrix::zeros(per, k + 1);
+                    raw.columns_mut(0, k).copy_from(&x.rows(g * per, per));
+                    raw.column_mut(k).copy_from(&tau.rows(g * per, per));
+                    raw.qr().r()
+                })
+                .collect()
+        };
+        let blocks = factors(&tau);
         let got = cr2_covariance(&blocks, k).unwrap();
         // By the definition.
         let xtx_inv = (x.transpose() * &x).try_inverse().unwrap();
@@ -1444,15 +1438,7 @@ mod tests {
                 0.5 * ((0..12).map(|_| uniform() + 0.5).sum::<f64>() - 6.0)
             });
             let tau = &x * DVector::from_column_slice(&[2.0, -1.0, 0.5]) + noise;
-            let blocks: Vec<DMatrix<f64>> = (0..count)
-                .map(|g| {
-                    let mut raw = DMatrix::zeros(per, k + 1);
-                    raw.columns_mut(0, k).copy_from(&x.rows(g * per, per));
-                    raw.column_mut(k).copy_from(&tau.rows(g * per, per));
-                    raw.qr().r()
-                })
-                .collect();
-            cr2_mean += cr2_covariance(&blocks, k).unwrap() / draws as f64;
+            cr2_mean += cr2_covariance(&factors(&tau), k).unwrap() / draws as f64;
             let beta = &xtx_inv * x.transpose() * &tau;
             let e = &tau - &x * &beta;
             let mut meat = DMatrix::zeros(k, k);
