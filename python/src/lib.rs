@@ -1804,14 +1804,15 @@ fn render<'py>(
     let elevation = args::real_opt("elevation", elevation)?.unwrap_or(24.0);
     if !(-89.0..=89.0).contains(&elevation) {
         return Err(PyValueError::new_err(format!(
-            "elevation must be between -89 and 89 degrees, got {elevation}"
+            "elevation must be between -89 and 89 degrees, got {}",
+            prsviz_core::human::Num(elevation)
         )));
     }
     let distance = args::real_opt("distance", distance)?;
     if distance.is_some_and(|d| !(d > 0.0 && d <= 1000.0)) {
         return Err(PyValueError::new_err(format!(
             "distance must be positive and at most 1000 m, got {}",
-            distance.unwrap_or_default()
+            prsviz_core::human::Num(distance.unwrap_or_default())
         )));
     }
     let target = given(target)

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Result, anyhow};
 
 use super::args::ExciteArgs;
+use prsviz_core::human::Num;
 use prsviz_core::measured::excite::{ExciteSettings, Objective, excite};
 use prsviz_core::measured::identify::{PARAMETERS, geometric_mean_relative_std};
 use prsviz_core::model::Mechanism;
@@ -138,24 +139,25 @@ impl ExciteConfig {
         };
         let names: Vec<&str> = found.base.iter().map(|&k| PARAMETERS[k].0).collect();
         report(format!(
-            "condition number {:.3} of the column-scaled base regressor over {} samples of {} s \
+            "condition number {} of the column-scaled base regressor over {} samples of {} s \
              ({} base parameters: {})",
-            found.condition_number,
+            Num(found.condition_number),
             settings.samples,
-            settings.duration_secs,
+            Num(settings.duration_secs),
             names.len(),
             names.join(", ")
         ));
         report(format!(
-            "geometric mean {:.3} % of the base parameters' predicted relative standard \
+            "geometric mean {} % of the base parameters' predicted relative standard \
              deviations (what --objective rsd minimises)",
-            100.0 * geometric
+            Num(100.0 * geometric)
         ));
         report(format!(
             "predicted standard deviations for a run of it at {} Hz with {} N of force noise \
              on each leg (force noise only; identify leaves out slow samples, so a little \
              optimistic):",
-            settings.rate_hz, settings.force_noise_n
+            Num(settings.rate_hz),
+            Num(settings.force_noise_n)
         ));
         let width = found
             .predicted
@@ -172,11 +174,11 @@ impl ExciteConfig {
                 format!(" of {:.1e} {unit}", b.size)
             };
             report(format!(
-                "  {name}{}  {:>13.6e} ± {:.2e} {unit} ({:.2} %{of})",
+                "  {name}{}  {:>13.6e} ± {:.2e} {unit} ({} %{of})",
                 " ".repeat(width - name.chars().count()),
                 b.value,
                 b.std,
-                100.0 * b.relative_std()
+                percent(100.0 * b.relative_std())
             ));
         }
         for w in warnings {
@@ -184,5 +186,15 @@ impl ExciteConfig {
         }
         eprintln!("wrote the excitation to {}", describe(&out));
         Ok(())
+    }
+}
+
+/// A percentage to two decimals, or in exponent form past 10 000 % (a run at 1e-300 Hz
+/// predicts standard deviations of 1e150 %, not 150 digits).
+fn percent(x: f64) -> String {
+    if x.abs() < 1e4 {
+        format!("{x:.2}")
+    } else {
+        format!("{x:.2e}")
     }
 }

@@ -95,7 +95,13 @@ impl IdentifyConfig {
 /// as 0.019999999999999997, reads 0.02).
 fn seconds(x: f64) -> String {
     let rounded: f64 = format!("{x:.11e}").parse().unwrap_or(x);
-    format!("{rounded}")
+    let plain = format!("{rounded}");
+    // 1e-300 s is not written as three hundred zeros.
+    if plain.len() > 20 {
+        format!("{rounded:e}")
+    } else {
+        plain
+    }
 }
 
 /// A ratio as "9.60" or, below a hundredth, "1.0e-3" (never "0.00").

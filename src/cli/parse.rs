@@ -302,7 +302,8 @@ pub fn axis(spec: &str, value: fn(&str) -> Result<f64, String>) -> Result<Axis, 
     let parts: Vec<&str> = spec.split(':').collect();
     let bad = |why: String| format!("`{spec}`: {why}");
     match parts.as_slice() {
-        [v] => Ok(Axis::single(value(v).map_err(bad)?)),
+        // A single value's own message quotes it already.
+        [v] => Ok(Axis::single(value(v)?)),
         [a, b, n] => {
             let count: u64 = n
                 .trim()

@@ -189,10 +189,10 @@ impl ReplayConfig {
         }
         outputs.write()?;
         let mut summary = format!(
-            "replayed {} samples of {} (smoothing window {:.4} s, degree {})",
+            "replayed {} samples of {} (smoothing window {} s, degree {})",
             replayed.rows.len(),
             describe(&data),
-            replayed.window_secs,
+            prsviz_core::human::Num(replayed.window_secs),
             options.smoothing.degree
         );
         if let Some(rms) = replayed.residual_rms_n() {

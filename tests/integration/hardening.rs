@@ -2014,3 +2014,145 @@ fn a_robot_standing_still_identifies_nothing_and_says_so() {
         "{err}"
     );
 }
+
+/// The subcommands of `prsviz` (and of `prsviz plot` and `prsviz design`) as `--help` lists
+/// them, each with the arguments it needs to start, `help` and the window left out.
+fn every_command(run: &Path) -> Vec<(String, Vec<String>)> {
+    let listed = |prefix: &[&str]| -> Vec<String> {
+        let mut args = prefix.to_vec();
+        args.push("--help");
+        let help = ok(&args);
+        help.lines()
+            .skip_while(|l| !l.starts_with("Commands:"))
+            .skip(1)
+            .take_while(|l| l.starts_with("  "))
+            .filter_map(|l| l.split_whitespace().next())
+            .filter(|c| *c != "help")
+            .map(str::to_owned)
+            .collect()
+    };
+    let data = run.to_str().unwrap();
+    let mut commands = Vec::new();
+    for c in listed(&[]) {
+        let base: &[&str] = match c.as_str() {
+            "view" | "plot" | "design" | "presets" | "trajectories" => continue,
+            "export" => &["--trajectory", "figure-eight", "--out", "o.csv"],
+            "html" => &["--trajectory", "figure-eight", "--out", "o.html"],
+            "render" => &["--out", "o.png"],
+            "reproduce" => &["--out", "od"],
+            "simulate" => &["--control", "none", "--duration", "0.1", "--out", "o.csv"],
+            "replay" => &["--data", data, "--out", "o.csv"],
+            "identify" => &["--data", data, "--out", "o.toml"],
+            "excite" => &["--out", "o.toml"],
+            "check" => &["figure-eight"],
+            "pose" | "crosstalk" => &[],
+            _ => &["--out", "o.csv"],
+        };
+        commands.push((c, base.iter().map(|s| s.to_string()).collect()));
+    }
+    for (group, out) in [("plot", "o.png"), ("design", "o.csv")] {
+        for c in listed(&[group]) {
+            commands.push((format!("{group} {c}"), vec!["--out".into(), out.into()]));
+        }
+    }
+    commands
+}
+
+/// Every option of every command that takes a value, given a number too large, too large and
+/// negative, and too small to print in full (1e308, −1e308, 1e-308): whatever each does with it
+/// (most refuse it, some accept it), no message or report prints a number in full (three
+/// hundred digits) and none panics. The options are read from `--help`, so a new one is tested
+/// as soon as it is added.
+#[test]
+fn no_number_is_printed_in_full_whatever_its_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run.csv");
+    ok(&[
+        "export",
+        "--trajectory",
+        "figure-eight",
+        "--samples",
+        "4001",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    let mut cases = Vec::new();
+    for (command, base) in every_command(&run) {
+        let mut help_args: Vec<&str> = command.split(' ').collect();
+        help_args.push("--help");
+        let help = ok(&help_args);
+        for line in help.lines() {
+            // `      --alpha <ALPHA>` or `  -o, --out <OUT>`.
+            let option = line.trim_start();
+            let option = option
+                .get(4..)
+                .filter(|_| option.starts_with("-") && option.get(2..4) == Some(", "))
+                .unwrap_or(option);
+            let Some(rest) = option.strip_prefix("--") else {
+                continue;
+            };
+            let Some((flag, _)) = rest.split_once(" <") else {
+                continue;
+            };
+            if base.iter().any(|b| *b == format!("--{flag}")) {
+                continue;
+            }
+            for value in ["1e308", "-1e308", "1e-308"] {
+                let mut args: Vec<String> = command.split(' ').map(str::to_owned).collect();
+                args.extend(base.iter().cloned());
+                args.push(format!("--{flag}={value}"));
+                cases.push(args);
+            }
+        }
+    }
+    assert!(cases.len() > 300, "only {} cases", cases.len());
+    let bin = env!("CARGO_BIN_EXE_prsviz");
+    let failures: Vec<String> = std::thread::scope(|s| {
+        let chunks: Vec<_> = cases.chunks(cases.len().div_ceil(2)).collect();
+        let handles: Vec<_> = chunks
+            .into_iter()
+            .map(|chunk| {
+                s.spawn(move || {
+                    let mut failures = Vec::new();
+                    for args in chunk {
+                        let scratch = tempfile::tempdir().unwrap();
+                        // `timeout` bounds a value that is accepted and then runs long.
+                        let out = Command::new("timeout")
+                            .arg("120")
+                            .arg(bin)
+                            .args(args)
+                            .current_dir(scratch.path())
+                            .output()
+                            .unwrap();
+                        let text = format!(
+                            "{}{}",
+                            String::from_utf8_lossy(&out.stdout),
+                            String::from_utf8_lossy(&out.stderr)
+                        );
+                        let code = out.status.code();
+                        if longest_digit_run(&text) >= 20
+                            || text.contains("panicked")
+                            || !matches!(code, Some(0..=2 | 130))
+                        {
+                            failures.push(format!("{args:?} ({code:?}): {text}"));
+                        }
+                    }
+                    failures
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+}
+
+/// The length of the longest run of decimal digits in `text`.
+fn longest_digit_run(text: &str) -> usize {
+    text.split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0)
+}

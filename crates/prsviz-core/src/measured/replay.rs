@@ -141,15 +141,15 @@ impl Replay {
             Motion::Measured => writeln!(
                 s,
                 "# A measured run as a trajectory, written by prsviz replay from {origin}: the pose of\n\
-                 # the smoothed travels (smoothing window {:.4} s) as cubic keyframes, t from the run's\n\
-                 # first sample (t = {t0} s in the run).",
-                self.window_secs
+                 # the smoothed travels (smoothing window {} s) as cubic keyframes, t from the run's\n\
+                 # first sample (t = {t0:?} s in the run).",
+                crate::human::Num(self.window_secs)
             ),
             Motion::Commanded => writeln!(
                 s,
                 "# A measured run's commanded motion as a trajectory, written by prsviz replay from\n\
                  # {origin}: the pose of the commanded travels as cubic keyframes, t from the run's\n\
-                 # first sample (t = {t0} s in the run)."
+                 # first sample (t = {t0:?} s in the run)."
             ),
         };
         let _ = writeln!(s, "name = {:?}", name);
