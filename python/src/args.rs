@@ -68,10 +68,15 @@ pub fn real_array(name: &str, v: &Bound<'_, PyAny>) -> PyResult<ArrayD<f64>> {
             )));
         }
     }
-    let array = array.call_method1("astype", ("float64",))?;
+    // No copy when it is float64 already; then one copy, and the check over a slice (the
+    // iterator of an n-dimensional array is slow in the dev profile: 0.1 s a million).
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("copy", false)?;
+    let array = array.call_method("astype", ("float64",), Some(&kwargs))?;
     let array = array.cast::<PyArrayDyn<f64>>()?.readonly();
-    let out = array.as_array().to_owned();
-    if let Some(bad) = out.iter().find(|x| !x.is_finite()) {
+    let out = array.as_array().as_standard_layout().into_owned();
+    let values = out.as_slice().unwrap_or_default();
+    if let Some(bad) = values.iter().find(|x| !x.is_finite()) {
         return Err(PyValueError::new_err(format!(
             "{name} must be finite, got {bad}"
         )));

@@ -25,7 +25,7 @@ use prsviz_core::simulate::plan::{
     ControlKind, FeedforwardKind, SimulateRequest, SimulationPlan, Spelling,
 };
 use prsviz_core::sweep::Axis;
-use prsviz_core::trajectory::check::UnusableTrajectory;
+use prsviz_core::trajectory::check::ValidateError;
 use prsviz_core::trajectory::{self, Trajectory, TrajectoryFile};
 
 /// The thread pool every computation runs on: the module's own, not rayon's global one, so that
@@ -840,14 +840,22 @@ fn export<'py>(
     Ok(out)
 }
 
-/// A measured run from arrays: `t` (N,), `h` (N, 3), and optionally `tau`, `href` (N, 3).
-fn measured_run(
-    mech: &Mechanism,
+/// A measured run's arrays, copied out of numpy and their shapes checked: `t` (N,), `h` (N, 3),
+/// and optionally `tau`, `href` (N, 3). [`RunArrays::into_run`] makes the run of them without
+/// the GIL, inside the interruptible computation (400 000 samples take a second here).
+struct RunArrays {
+    times: ArrayD<f64>,
+    h: ArrayD<f64>,
+    tau: Option<ArrayD<f64>>,
+    href: Option<ArrayD<f64>>,
+}
+
+fn measured_arrays(
     t: &Bound<'_, PyAny>,
     h: &Bound<'_, PyAny>,
     tau: Option<&Bound<'_, PyAny>>,
     href: Option<&Bound<'_, PyAny>>,
-) -> PyResult<prsviz_core::measured::MeasuredRun> {
+) -> PyResult<RunArrays> {
     let times = args::real_array("t", t)?;
     if times.ndim() != 1 {
         return Err(PyValueError::new_err(format!(
@@ -862,7 +870,7 @@ fn measured_run(
         prsviz_core::measured::MAX_RUN_SAMPLES,
     )
     .map_err(value_error)?;
-    let legs = |name: &str, v: &Bound<'_, PyAny>| -> PyResult<Vec<nalgebra::Vector3<f64>>> {
+    let legs = |name: &str, v: &Bound<'_, PyAny>| -> PyResult<ArrayD<f64>> {
         let a = args::real_array(name, v)?;
         if a.shape() != [n, 3] {
             return Err(PyValueError::new_err(format!(
@@ -870,21 +878,41 @@ fn measured_run(
                 a.shape()
             )));
         }
-        Ok((0..n)
-            .map(|k| nalgebra::Vector3::new(a[[k, 0]], a[[k, 1]], a[[k, 2]]))
-            .collect())
+        Ok(a)
     };
     let tau = tau.filter(|v| !v.is_none());
     let href = href.filter(|v| !v.is_none());
-    prsviz_core::measured::MeasuredRun::from_arrays(
-        "sample",
-        times.iter().copied().collect(),
-        legs("h", h)?,
-        tau.map(|v| legs("tau", v)).transpose()?,
-        href.map(|v| legs("href", v)).transpose()?,
-        mech,
-    )
-    .map_err(value_error)
+    Ok(RunArrays {
+        times,
+        h: legs("h", h)?,
+        tau: tau.map(|v| legs("tau", v)).transpose()?,
+        href: href.map(|v| legs("href", v)).transpose()?,
+    })
+}
+
+impl RunArrays {
+    fn into_run(
+        self,
+        mech: &Mechanism,
+    ) -> Result<prsviz_core::measured::MeasuredRun, prsviz_core::measured::RunError> {
+        // Row-major (N, 3) as one slice: a copy at memory speed, even in the dev profile.
+        let legs = |a: &ArrayD<f64>| -> Vec<nalgebra::Vector3<f64>> {
+            let a = a.as_standard_layout();
+            a.as_slice()
+                .unwrap_or_default()
+                .chunks_exact(3)
+                .map(nalgebra::Vector3::from_column_slice)
+                .collect()
+        };
+        prsviz_core::measured::MeasuredRun::from_arrays(
+            "sample",
+            self.times.iter().copied().collect(),
+            legs(&self.h),
+            self.tau.as_ref().map(legs),
+            self.href.as_ref().map(legs),
+            mech,
+        )
+    }
 }
 
 /// The smoothing of `window` (s) and `degree`.
@@ -924,9 +952,10 @@ fn replay<'py>(
     let mech = mechanism(mech)?;
     let m = &mech.get().inner;
     let options = smoothing(window, degree)?;
-    let run = measured_run(m, t, h, tau, href)?;
-    let replayed = compute(py, || {
-        prsviz_core::measured::replay::replay(m, &run, &options)
+    let arrays = measured_arrays(t, h, tau, href)?;
+    let replayed = compute(py, || -> anyhow::Result<_> {
+        let run = arrays.into_run(m)?;
+        Ok(prsviz_core::measured::replay::replay(m, &run, &options)?)
     })?
     .map_err(value_error)?;
     let header = replayed.header();
@@ -987,7 +1016,9 @@ fn identify<'py>(
         && f >= t
     {
         return Err(pyo3::exceptions::PyValueError::new_err(format!(
-            "identify(): t_from = {f} must be before t_to = {t}"
+            "identify(): t_from = {} must be before t_to = {}",
+            prsviz_core::human::Num(f),
+            prsviz_core::human::Num(t)
         )));
     }
     let id_options = prsviz_core::measured::identify::IdentifyOptions {
@@ -995,8 +1026,9 @@ fn identify<'py>(
         to_secs,
         ..Default::default()
     };
-    let run = measured_run(m, t, h, Some(tau), None)?;
+    let arrays = measured_arrays(t, h, Some(tau), None)?;
     let id = compute(py, || -> anyhow::Result<_> {
+        let run = arrays.into_run(m)?;
         let replayed = prsviz_core::measured::replay::replay(m, &run, &options)?;
         Ok(prsviz_core::measured::identify::identify(
             m,
@@ -1161,7 +1193,10 @@ fn simulate<'py>(
     // anything else a ValueError.
     let plan = SimulationPlan::new(m.clone(), request, Spelling::Parameters).map_err(|e| {
         if e.downcast_ref::<AnalysisError>().is_some()
-            || e.downcast_ref::<UnusableTrajectory>().is_some()
+            || matches!(
+                e.downcast_ref::<ValidateError>(),
+                Some(ValidateError::Unusable(_))
+            )
         {
             pose_error(e)
         } else {

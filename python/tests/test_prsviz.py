@@ -1037,29 +1037,87 @@ def test_a_first_call_interrupted_early_raises_keyboard_interrupt(tmp_path):
             assert out.stdout.strip() == "interrupted", (delay, out.stdout, out.stderr)
 
 
-def test_ctrl_c_stops_design_indices_and_crosstalk_maps_within_a_fifth_of_a_second():
-    """issue 38 §2: the calls whose loops did not look at the stop flag (design_indices with
-    crosstalk on a large region, 156 s late; crosstalk_map) stop within 0.2 s of Ctrl-C (0.4 s
-    allowed here for a loaded test machine's thread wake-ups), with KeyboardInterrupt."""
+@pytest.fixture(scope="module")
+def long_run():
+    """400 001 samples of figure-eight as a measured run (t, h, tau): replay and identify of it
+    take 6 and 10 s here."""
+    m = prsviz.Mechanism.preset("paper")
+    ex = prsviz.export(m, "figure-eight", samples=400001)
+    legs = lambda k: np.stack([ex[f"{k}1"], ex[f"{k}2"], ex[f"{k}3"]], axis=1)
+    return ex["t"], legs("h"), legs("tau")
+
+
+# Every call that can run for seconds, each sized to run past 1.5 s here (what each takes here
+# whole, measured 2026-12-22): Ctrl-C half a second in must stop it within 0.2 s.
+_TILTS = np.linspace(-0.5, 0.5, 400)
+_WIDE = (-0.5, 0.5, 400)
+LONG_CALLS = {
+    # 3 000² poses with their matrices (1.9 GB), 7.6 s: the NaN fill was serial, 6 s late.
+    "sweep(matrices=True)": lambda m, run: prsviz.sweep(
+        m, np.linspace(-0.5, 0.5, 3000), np.linspace(-0.5, 0.5, 3000), matrices=True),
+    # A built machine's exact clearances, 4 million poses, 14 s.
+    "sweep of a built machine": lambda m, run: prsviz.sweep(
+        prsviz.Mechanism.preset("paper-built"), np.linspace(-0.5, 0.5, 2000),
+        np.linspace(-0.5, 0.5, 2000)),
+    "pose of a grid": lambda m, run: prsviz.pose(
+        m, np.linspace(-0.4, 0.4, 1500)[:, None], np.linspace(-0.4, 0.4, 1500)[None, :]),
+    # 1.6 s, 0.8 s late (1.5 s under load) before its samples were computed in blocks.
+    "export": lambda m, run: prsviz.export(m, "figure-eight", samples=800000),
+    # 8192² is 6 s of lavapipe's time in one submission: now bands of a megapixel.
+    "render 8192²": lambda m, run: prsviz.render(m, 0.0, 0.0, size=(8192, 8192)),
+    "design_indices(crosstalk=True)": lambda m, run: prsviz.design_indices(
+        m, _WIDE, _WIDE, crosstalk=True),
+    "crosstalk_map": lambda m, run: prsviz.crosstalk_map(m, _TILTS, _TILTS),
+    "simulate an hour": lambda m, run: prsviz.simulate(
+        m, control="pd", kp=2000, kd=4, duration=3600, samples=2),
+    "crosstalk at a stiff gain": lambda m, run: prsviz.crosstalk(m, kp=1e9, kd=4),
+    # 6, 10 and 4 s; 3.9, 6.2 and 2.9 s late before they looked at the stop flag.
+    "replay": lambda m, run: prsviz.replay(m, run[0], run[1], tau=run[2]),
+    "identify": lambda m, run: prsviz.identify(m, *run),
+    "html of 20001 samples": lambda m, run: prsviz.html(m, "figure-eight", samples=20001),
+}
+
+
+def _stops_within(call, bound_secs):
+    """Sends SIGINT 0.5 s into `call`, which must raise KeyboardInterrupt within `bound_secs`
+    of the signal; returns how late it was."""
     import signal
 
+    signalled = []
+
+    def interrupt_soon():
+        time.sleep(0.5)
+        signalled.append(time.monotonic())
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=interrupt_soon).start()
+    with pytest.raises(KeyboardInterrupt):
+        call()
+    return time.monotonic() - signalled[0]
+
+
+@pytest.mark.parametrize("name", list(LONG_CALLS))
+def test_ctrl_c_stops_every_long_call_within_a_fifth_of_a_second(name, long_run):
+    """issue 38 §2: every call that can run longer than 0.2 s stops within 0.2 s of Ctrl-C
+    (0.4 s allowed here for a loaded test machine's thread wake-ups; measured 0.002 to 0.05 s),
+    with KeyboardInterrupt, and the package works afterwards."""
     m = prsviz.Mechanism.preset("paper")
-    wide = (-0.5, 0.5, 400)
-    tilts = np.linspace(-0.5, 0.5, 400)
-    for name, call in [
-        ("design_indices", lambda: prsviz.design_indices(m, wide, wide, crosstalk=True)),
-        ("crosstalk_map", lambda: prsviz.crosstalk_map(m, tilts, tilts)),
-    ]:
-        signalled = []
-
-        def interrupt_soon():
-            time.sleep(0.5)
-            signalled.append(time.monotonic())
-            os.kill(os.getpid(), signal.SIGINT)
-
-        threading.Thread(target=interrupt_soon).start()
-        with pytest.raises(KeyboardInterrupt):
-            call()
-        late = time.monotonic() - signalled[0]
-        assert late < 0.4, (name, late)
+    late = _stops_within(lambda: LONG_CALLS[name](m, long_run), 0.4)
+    assert late < 0.4, (name, late)
     assert prsviz.design_indices(m)["cells"] == 441
+
+
+def test_ctrl_c_stops_long_calls_under_load_too(long_run):
+    """With every core kept busy by other processes (export was 1.5 s late so), export and a
+    large render still stop within 0.4 s."""
+    burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+               for _ in range(os.cpu_count() or 2)]
+    try:
+        m = prsviz.Mechanism.preset("paper")
+        for name in ["export", "render 8192²", "replay"]:
+            late = _stops_within(lambda: LONG_CALLS[name](m, long_run), 0.4)
+            assert late < 0.4, (name, late)
+    finally:
+        for b in burners:
+            b.kill()
+            b.wait()

@@ -33,6 +33,9 @@ impl CheckConfig {
                 ..CheckOptions::default()
             },
         );
+        if report.interrupted {
+            return Err(prsviz_core::interrupt::Interrupted::new("").into());
+        }
         print!("{report}");
         if report.is_usable() {
             Ok(())

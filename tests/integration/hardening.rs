@@ -586,6 +586,41 @@ fn a_signal_during_render_leaves_whole_frames_and_exit_130() {
     }
 }
 
+/// One large frame (8192², six seconds of lavapipe's time here) is drawn in bands, and a
+/// signal stops it at the next band: exit 130 within a second of the signal (the backstop's
+/// grace set far beyond, so that it is the renderer that stops), and no file.
+#[test]
+fn a_signal_stops_one_large_frame_between_its_bands() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("big.png");
+    let child = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+        .args(["render", "--size", "8192x8192", "--out"])
+        .arg(&out)
+        .env("PRSVIZ_SIGNAL_GRACE_SECS", "60")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    signal(&child, "INT");
+    let signalled = std::time::Instant::now();
+    let o = child.wait_with_output().unwrap();
+    let late = signalled.elapsed();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        late.as_secs_f64() < 1.0,
+        "stopped {late:?} after the signal: {err}"
+    );
+    assert!(
+        files_in(dir.path()).is_empty(),
+        "{:?}",
+        files_in(dir.path())
+    );
+}
+
 #[test]
 fn a_signal_during_a_sweep_leaves_no_file() {
     let dir = tempfile::tempdir().unwrap();

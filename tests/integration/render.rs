@@ -230,6 +230,64 @@ fn single_sampled_frames_differ_only_at_edges() {
     assert!(share < 0.04, "{:.2} % of the pixels differ", 100.0 * share);
 }
 
+/// A frame drawn in bands of rows (as a frame over [`prsviz_render::gpu::BAND_PIXELS`] is, so
+/// that a stop is seen between bands) is the frame drawn whole: each band's projection puts its
+/// pixels where the frame's are. Bands of 37 rows (not dividing 270, so the last is short) and
+/// of one row; with shadows, lit and 4× multisampled. Measured here (lavapipe): 6 and 7 of the
+/// 129 600 pixels differ by more than 2 levels, 3 and 4 by more than 8 (at most 40: an edge's
+/// sample moved across by the float rounding of the band's scale). Bound: 0.1 % of pixels
+/// (130) past 8 levels, 30 times what is seen, while a band misplaced by one row moves every
+/// edge of the frame (thousands of pixels).
+#[test]
+fn a_frame_drawn_in_bands_is_the_frame_drawn_whole() {
+    let Some(mut gpu) = headless() else { return };
+    let mech = Mechanism::paper();
+    let tilted = Pose::new(12f64.to_radians(), -8f64.to_radians(), 0.095);
+    let style = FrameStyle {
+        text: false,
+        ..small_style()
+    };
+    let (scene, _) = frames::compose(&mech, tilted, None, &style).unwrap();
+    let size = (style.width, style.height);
+    let mut draw = |band_pixels| {
+        gpu.gpu()
+            .render_rgba_in_bands(
+                &scene,
+                &style.camera,
+                size,
+                Shading::Lit,
+                Antialiasing::Msaa4,
+                band_pixels,
+            )
+            .unwrap()
+    };
+    let whole = draw(u32::MAX);
+    for rows in [37, 1] {
+        let banded = draw(rows * size.0);
+        assert_eq!(banded.len(), whole.len());
+        let diffs: Vec<u8> = whole
+            .iter()
+            .zip(&banded)
+            .map(|(a, b)| a.abs_diff(*b))
+            .collect();
+        let worst = diffs.iter().copied().max().unwrap_or(0);
+        let far = diffs.chunks(4).filter(|p| p.iter().any(|&d| d > 8)).count();
+        let share = far as f64 / (diffs.len() / 4) as f64;
+        let past2 = diffs.chunks(4).filter(|p| p.iter().any(|&d| d > 2)).count();
+        eprintln!(
+            "bands of {rows} rows: worst {worst} levels, {far} pixels past 8, {past2} past 2"
+        );
+        assert!(
+            share < 0.001,
+            "bands of {rows} rows: {:.2} % past 8 levels",
+            100.0 * share
+        );
+    }
+    // The interrupt between bands is tested where a signal can be sent without stopping
+    // the other tests of this process: python/tests (render) and the command line.
+    assert_eq!(draw(u32::MAX), whole);
+}
+
 #[test]
 fn readback_rows_are_padded_to_256_bytes() {
     use prsviz_render::gpu::padded_bytes_per_row;

@@ -24,7 +24,7 @@ static TEMPORARY: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 static CHILDREN: Mutex<Vec<u32>> = Mutex::new(Vec::new());
 
 /// The error a command returns when it stopped on a signal; `main` turns it into exit 130.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("interrupted{detail}")]
 pub struct Interrupted {
     /// What was done before it stopped, beginning with `: ` (or empty).

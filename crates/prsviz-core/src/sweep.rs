@@ -817,7 +817,10 @@ pub fn sweep_matrices(
 ) -> Vec<(&'static str, Vec<f64>)> {
     let n = alphas.len() * betas.len() * zs.len();
     let (nb, nz) = (betas.len(), zs.len());
-    let mut out: Vec<Vec<f64>> = (0..3).map(|_| vec![f64::NAN; 9 * n]).collect();
+    // Zeroed memory comes from the system untouched (no serial fill of gigabytes that no
+    // interrupt could stop); each task writes every one of its values, NaN where the pose
+    // is not reachable.
+    let mut out: Vec<Vec<f64>> = (0..3).map(|_| vec![0.0; 9 * n]).collect();
     let mut tasks: Vec<Vec<&mut [f64]>> = (0..n.div_ceil(TASK_POSES)).map(|_| Vec::new()).collect();
     for col in out.iter_mut() {
         for (t, chunk) in col.chunks_mut(9 * TASK_POSES).enumerate() {
@@ -833,15 +836,22 @@ pub fn sweep_matrices(
             let i = t * TASK_POSES + j;
             let pose =
                 crate::model::Pose::new(alphas[i / (nb * nz)], betas[(i / nz) % nb], zs[i % nz]);
-            if let Ok(a) = crate::model::StaticAnalysis::at(mech, pose, &options) {
-                for (col, m) in
-                    cols.iter_mut()
-                        .zip([&a.kinematics.jacobian, &a.mass_matrix, &a.joint_mass])
-                {
-                    for r in 0..3 {
-                        for c in 0..3 {
-                            col[9 * j + 3 * r + c] = m[(r, c)];
+            match crate::model::StaticAnalysis::at(mech, pose, &options) {
+                Ok(a) => {
+                    for (col, m) in
+                        cols.iter_mut()
+                            .zip([&a.kinematics.jacobian, &a.mass_matrix, &a.joint_mass])
+                    {
+                        for r in 0..3 {
+                            for c in 0..3 {
+                                col[9 * j + 3 * r + c] = m[(r, c)];
+                            }
                         }
+                    }
+                }
+                Err(_) => {
+                    for col in cols.iter_mut() {
+                        col[9 * j..9 * j + 9].fill(f64::NAN);
                     }
                 }
             }

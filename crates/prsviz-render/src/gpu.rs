@@ -3,7 +3,7 @@
 //! offscreen and reads the pixels back (rows padded to 256 bytes).
 
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat3, Vec3};
+use glam::{Mat3, Mat4, Vec3};
 use wgpu::util::DeviceExt;
 
 use super::camera::Camera;
@@ -124,7 +124,41 @@ pub struct FrameTarget<'a> {
     pub width: u32,
     pub height: u32,
     pub antialiasing: Antialiasing,
+    /// The rows of a taller frame this target holds, when it holds a band of one
+    /// ([`Gpu::render_rgba`] draws a large frame band by band); none for a whole frame.
+    pub band: Option<Band>,
 }
+
+/// Rows `first..first + target height` of a frame `frame_height` rows tall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Band {
+    pub first: u32,
+    pub frame_height: u32,
+}
+
+impl Band {
+    /// The clip-space map that takes the frame's rows of this band onto the whole of a target
+    /// `rows` tall: y' = s·y + o·w with s = H / rows, the band's top edge (y_ndc = 1 − 2·first/H)
+    /// going to 1. x, z and w are the frame's, so every pixel of the band samples the frame's
+    /// scene at the frame's pixel position.
+    fn clip_map(&self, rows: u32) -> Mat4 {
+        let h = self.frame_height as f32;
+        let s = h / rows as f32;
+        let top = 1.0 - 2.0 * self.first as f32 / h;
+        let o = 1.0 - s * top;
+        Mat4::from_cols(
+            glam::Vec4::X,
+            glam::Vec4::new(0.0, s, 0.0, 0.0),
+            glam::Vec4::Z,
+            glam::Vec4::new(0.0, o, 0.0, 1.0),
+        )
+    }
+}
+
+/// The most pixels drawn in one submission: a larger frame is drawn in bands of rows this
+/// many pixels at most, so that a stop is seen between bands (about 0.1 s of lavapipe's time
+/// each here) and the multisampled targets stay small. 1280×720 (0.9 Mpx) is one band.
+pub const BAND_PIXELS: u32 = 1 << 20;
 
 /// Draws scenes. Holds the pipelines, the meshes and per-size multisample targets.
 pub struct Renderer {
@@ -503,8 +537,13 @@ impl Renderer {
         shading: Shading,
     ) {
         let size = (target.width, target.height);
-        let aspect = size.0 as f32 / size.1.max(1) as f32;
+        let frame_height = target.band.map_or(size.1, |b| b.frame_height);
+        let aspect = size.0 as f32 / frame_height.max(1) as f32;
         let (clip_from_world, eye) = camera.clip_from_world(scene, aspect);
+        let clip_from_world = match target.band {
+            Some(band) => band.clip_map(size.1) * clip_from_world,
+            None => clip_from_world,
+        };
         let (light, texel_m) = light_from_world(scene);
         let uniform = FrameUniform {
             clip_from_world: clip_from_world.to_cols_array_2d(),
@@ -664,6 +703,9 @@ pub enum RenderError {
     Readback(String),
     #[error("the frame size {width}×{height} is not supported (1 to {max} pixels a side)")]
     BadSize { width: u32, height: u32, max: u32 },
+    /// A stop was asked while a large frame was drawn band by band.
+    #[error("interrupted")]
+    Interrupted,
 }
 
 /// A texture a frame is drawn into, with its view: `Rgba8Unorm`, one sample a pixel, and a
@@ -733,6 +775,15 @@ impl ViewTarget {
             width: self.width,
             height: self.height,
             antialiasing,
+            band: None,
+        }
+    }
+
+    /// Where [`Renderer::render`] draws the band of a taller frame that begins at `first`.
+    pub fn band(&self, antialiasing: Antialiasing, band: Band) -> FrameTarget<'_> {
+        FrameTarget {
+            band: Some(band),
+            ..self.frame(antialiasing)
         }
     }
 
@@ -742,7 +793,20 @@ impl ViewTarget {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
     ) -> Result<Vec<u8>, RenderError> {
-        let (width, height) = (self.width, self.height);
+        let mut pixels = Vec::with_capacity((self.width * self.height * 4) as usize);
+        self.read_rows_into(device, queue, self.height, &mut pixels)?;
+        Ok(pixels)
+    }
+
+    /// Appends the first `rows` rows of pixels to `pixels` (waits for the GPU).
+    fn read_rows_into(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        rows: u32,
+        pixels: &mut Vec<u8>,
+    ) -> Result<(), RenderError> {
+        let (width, height) = (self.width, rows.min(self.height));
         let padded = padded_bytes_per_row(width);
         let mut encoder = device.create_command_encoder(&Default::default());
         encoder.copy_texture_to_buffer(
@@ -781,7 +845,6 @@ impl ViewTarget {
         rx.recv()
             .map_err(|e| RenderError::Readback(e.to_string()))?
             .map_err(|e| RenderError::Readback(e.to_string()))?;
-        let mut pixels = Vec::with_capacity((width * height * 4) as usize);
         {
             let data = slice
                 .get_mapped_range()
@@ -791,7 +854,7 @@ impl ViewTarget {
             }
         }
         self.readback.unmap();
-        Ok(pixels)
+        Ok(())
     }
 }
 
@@ -815,21 +878,76 @@ impl Gpu<'_> {
         shading: Shading,
         antialiasing: Antialiasing,
     ) -> Result<Vec<u8>, RenderError> {
-        // The target of the last frame serves again at the same size.
-        let target = match self.target.take() {
-            Some(t) if t.size() == (width, height) => t,
-            _ => ViewTarget::new(self.device, width, height)?,
-        };
-        let target = &*self.target.insert(target);
-        self.renderer.render(
-            self.device,
-            self.queue,
-            &target.frame(antialiasing),
+        self.render_rgba_in_bands(
             scene,
             camera,
+            (width, height),
             shading,
-        );
-        target.read_rgba(self.device, self.queue)
+            antialiasing,
+            BAND_PIXELS,
+        )
+    }
+
+    /// [`Self::render_rgba`], drawing bands of at most `band_pixels` pixels (at least a row):
+    /// one submission when the frame fits, else band after band, each read back before the
+    /// next, and a stop asked between two bands ([`prsviz_core::interrupt`]) ends it with
+    /// [`RenderError::Interrupted`].
+    pub fn render_rgba_in_bands(
+        &mut self,
+        scene: &Scene,
+        camera: &Camera,
+        (width, height): (u32, u32),
+        shading: Shading,
+        antialiasing: Antialiasing,
+        band_pixels: u32,
+    ) -> Result<Vec<u8>, RenderError> {
+        let max = self.device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::BadSize { width, height, max });
+        }
+        let rows = (band_pixels / width).clamp(1, height);
+        // The target of the last frame serves again at the same size.
+        let target = match self.target.take() {
+            Some(t) if t.size() == (width, rows) => t,
+            _ => ViewTarget::new(self.device, width, rows)?,
+        };
+        let target = &*self.target.insert(target);
+        if rows == height {
+            self.renderer.render(
+                self.device,
+                self.queue,
+                &target.frame(antialiasing),
+                scene,
+                camera,
+                shading,
+            );
+            return target.read_rgba(self.device, self.queue);
+        }
+        let mut pixels = Vec::with_capacity(width as usize * height as usize * 4);
+        for first in (0..height).step_by(rows as usize) {
+            if prsviz_core::interrupt::requested() {
+                return Err(RenderError::Interrupted);
+            }
+            let band = Band {
+                first,
+                frame_height: height,
+            };
+            self.renderer.render(
+                self.device,
+                self.queue,
+                &target.band(antialiasing, band),
+                scene,
+                camera,
+                shading,
+            );
+            target.read_rows_into(
+                self.device,
+                self.queue,
+                rows.min(height - first),
+                &mut pixels,
+            )?;
+        }
+        Ok(pixels)
     }
 }
 

@@ -112,9 +112,14 @@ pub fn page(mech: &Mechanism, traj: &TrajectoryFile, options: &PageOptions) -> R
         bail!("a page holds 2 to {MAX_PAGE_SAMPLES} samples, not {n}");
     }
     let times = traj.sample_times(n);
+    // A stop ([`prsviz_core::interrupt`]) is seen at every sample of each pass.
+    let stop = || prsviz_core::interrupt::check(|| "while making the page".into());
     let rows: Vec<ExportRecord> = times
         .iter()
-        .map(|&t| ExportRecord::at(mech, traj, t))
+        .map(|&t| {
+            stop()?;
+            ExportRecord::at(mech, traj, t)
+        })
         .collect::<Result<_>>()
         .with_context(|| format!("trajectory `{}` on `{}`", traj.name(), mech.name))?;
     // The rails as long in every sample as the highest slider needs (as a frame sequence).
@@ -134,6 +139,7 @@ pub fn page(mech: &Mechanism, traj: &TrajectoryFile, options: &PageOptions) -> R
     let mut scenes = Vec::with_capacity(n);
     let mut warnings: Vec<Vec<String>> = Vec::with_capacity(n);
     for r in &rows {
+        stop()?;
         let pose = prsviz_core::model::Pose::new(r.alpha, r.beta, r.z);
         let (scene, info) = compose(mech, pose, Some(r.t), &style)?;
         scenes.push(scene);
@@ -177,6 +183,7 @@ pub fn page(mech: &Mechanism, traj: &TrajectoryFile, options: &PageOptions) -> R
     let mut colour_bytes: Vec<u8> = Vec::new();
     let (mut moving, mut coloured) = (Vec::new(), Vec::new());
     for (k, p) in template.iter().enumerate() {
+        stop()?;
         let at: Vec<Option<Part>> = scenes.iter().map(|s| part_at(s, k)).collect();
         let fixed_place = at
             .iter()
@@ -199,6 +206,7 @@ pub fn page(mech: &Mechanism, traj: &TrajectoryFile, options: &PageOptions) -> R
         }
     }
     for s in &scenes {
+        stop()?;
         for &k in &moving {
             // A part that is not there at this sample: a zero transform (nothing is drawn).
             let m = part_at(s, k).map_or([0.0; 12], |q| affine(&q.world_from_part));

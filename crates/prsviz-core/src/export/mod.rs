@@ -268,6 +268,9 @@ impl SimulationRecord {
     }
 }
 
+/// Samples computed together between looks at the stop flag: a millisecond or two of work.
+const EXPORT_BLOCK: usize = 256;
+
 /// The rows of `export`: `samples` samples of a validated trajectory, computed in parallel
 /// (the command line's `export` and the Python package's), with a built machine's limits where
 /// the mechanism has them.
@@ -278,18 +281,36 @@ pub fn records(
 ) -> Result<Vec<ExportRecord>> {
     let times = traj.sample_times(samples);
     let real = crate::model::RealLimits::of(mech);
-    let records: Vec<Result<ExportRecord>> = times
-        .par_iter()
-        .map(|&t| ExportRecord::with_limits(mech, traj, t, real.as_ref()))
+    // Blocks of samples, so that a signal stops the rest within a block's time (~10 ms).
+    let blocks: Vec<Option<Vec<Result<ExportRecord>>>> = times
+        .par_chunks(EXPORT_BLOCK)
+        .map(|block| {
+            (!crate::interrupt::requested()).then(|| {
+                block
+                    .iter()
+                    .map(|&t| ExportRecord::with_limits(mech, traj, t, real.as_ref()))
+                    .collect()
+            })
+        })
         .collect();
-    let mut good = Vec::with_capacity(records.len());
-    for r in records {
-        good.push(r.with_context(|| {
-            format!(
-                "trajectory `{}` leaves the workspace; nothing was written",
-                traj.name()
-            )
-        })?);
+    let mut good = Vec::with_capacity(times.len());
+    for block in blocks {
+        let Some(block) = block else {
+            return Err(crate::interrupt::Interrupted::new(format!(
+                "{} of {} samples computed",
+                good.len(),
+                times.len()
+            ))
+            .into());
+        };
+        for r in block {
+            good.push(r.with_context(|| {
+                format!(
+                    "trajectory `{}` leaves the workspace; nothing was written",
+                    traj.name()
+                )
+            })?);
+        }
     }
     Ok(good)
 }

@@ -333,6 +333,10 @@ pub const FLOOR: f64 = 1e-3;
 pub enum IdentifyError {
     #[error("the run has no measured forces (tau1..tau3): the parameters are identified from them")]
     NoForces,
+    /// A signal asked the work to stop ([`crate::interrupt`]): every pass over the run's
+    /// samples looks at the flag at each sample's regressor.
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
     #[error(
         "only {usable} samples are a half smoothing window ({half_window_secs} s) from the run's \
          ends; the identification needs at least {needed}"
@@ -631,6 +635,7 @@ fn accumulate(
 }
 
 fn row_regressor(mech: &Mechanism, row: &ReplayRow) -> Result<Regressor, IdentifyError> {
+    crate::interrupt::check(String::new)?;
     let m = &row.motion;
     regressor(
         mech,

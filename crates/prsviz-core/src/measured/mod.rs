@@ -615,6 +615,7 @@ impl MeasuredRun {
                 let below = g.rail_min_m.filter(|&lo| h < lo);
                 let above = g.rail_max_m.filter(|&hi| h > hi);
                 if let Some(end) = below.or(above) {
+                    let (h, end) = apart(h, end);
                     return Err(bad(
                         k,
                         format!(

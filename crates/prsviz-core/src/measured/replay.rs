@@ -330,6 +330,9 @@ pub enum ReplayError {
         t_secs: f64,
         message: String,
     },
+    /// A signal asked the work to stop ([`crate::interrupt`]).
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
 }
 
 /// The drives' forces the model needs for a motion (an `export` row of it): the row's τ less
@@ -357,6 +360,8 @@ pub fn replay(
     let mut rows = Vec::with_capacity(run.times_s.len());
     let mut guess = None;
     for (k, &t) in run.times_s.iter().enumerate() {
+        // A stop is seen within a sample's forward kinematics (a few µs).
+        crate::interrupt::check(|| format!("replay, at sample {k} of {}", run.times_s.len()))?;
         let model_error = |message: String| ReplayError::Model {
             place: run.places[k].clone(),
             t_secs: t,

@@ -65,6 +65,9 @@ pub enum SmoothError {
         degree: usize,
         needed: usize,
     },
+    /// A signal asked the work to stop ([`crate::interrupt`]).
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
 }
 
 /// Value, rate and acceleration of each of three channels at every sample.
@@ -144,6 +147,8 @@ impl LocalPolynomial {
         };
         let (mut lo, mut hi) = (0usize, 0usize);
         for (i, &ti) in times.iter().enumerate() {
+            // A stop is seen within a sample's fit (a few µs).
+            crate::interrupt::check(|| format!("smoothing, at sample {i} of {n}"))?;
             // The samples within w/2: [lo, hi).
             while times[lo] < ti - half {
                 lo += 1;

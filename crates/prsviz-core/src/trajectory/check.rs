@@ -155,6 +155,9 @@ pub struct CheckReport {
     pub duration_secs: f64,
     /// Sorted by kind, then time.
     pub intervals: Vec<Interval>,
+    /// A signal stopped the check ([`crate::interrupt`]): the samples after it were not
+    /// looked at, so the report is not usable, whatever its intervals say.
+    pub interrupted: bool,
 }
 
 impl CheckReport {
@@ -167,7 +170,7 @@ impl CheckReport {
     }
 
     pub fn is_usable(&self) -> bool {
-        self.errors().next().is_none()
+        !self.interrupted && self.errors().next().is_none()
     }
 
     /// The earliest error, for one-line messages.
@@ -186,6 +189,9 @@ impl fmt::Display for CheckReport {
             self.samples,
             Num(self.duration_secs)
         )?;
+        if self.interrupted {
+            return writeln!(f, "interrupted: not every sample was checked");
+        }
         if self.intervals.is_empty() {
             return writeln!(
                 f,
@@ -370,8 +376,17 @@ pub fn check(mech: &Mechanism, traj: &dyn Trajectory, options: &CheckOptions) ->
     let drives = !mech.drives.is_none();
     let per_sample: Vec<Vec<Problem>> = times
         .par_iter()
-        .map(|&t| problems_at(mech, traj, t, &options.analysis, real.as_ref(), drives))
+        // After a signal the rest is skipped (within a sample's time, ~10 µs) and the report
+        // says it was interrupted.
+        .map(|&t| {
+            if crate::interrupt::requested() {
+                Vec::new()
+            } else {
+                problems_at(mech, traj, t, &options.analysis, real.as_ref(), drives)
+            }
+        })
         .collect();
+    let interrupted = crate::interrupt::requested();
     let mut open: std::collections::BTreeMap<ProblemKind, Interval> = Default::default();
     let mut intervals = Vec::new();
     for (&t, problems) in times.iter().zip(per_sample) {
@@ -417,6 +432,7 @@ pub fn check(mech: &Mechanism, traj: &dyn Trajectory, options: &CheckOptions) ->
         samples: times.len(),
         duration_secs: traj.duration_secs(),
         intervals,
+        interrupted,
     }
 }
 
@@ -426,6 +442,15 @@ pub fn check(mech: &Mechanism, traj: &dyn Trajectory, options: &CheckOptions) ->
 #[error("{0}")]
 pub struct UnusableTrajectory(String);
 
+/// Why [`validate`] refused a trajectory: it cannot be used, or a signal stopped the check.
+#[derive(Debug, thiserror::Error)]
+pub enum ValidateError {
+    #[error(transparent)]
+    Unusable(#[from] UnusableTrajectory),
+    #[error(transparent)]
+    Interrupted(#[from] crate::interrupt::Interrupted),
+}
+
 /// Validates a trajectory for `mech` before use, densely (at least [`CheckOptions`]' default
 /// samples, or every one that will be used): an error lists every bad interval; a usable
 /// trajectory gives back its warnings (near-singular, M_i ≤ 0), each line naming the
@@ -434,12 +459,15 @@ pub fn validate(
     mech: &Mechanism,
     traj: &dyn Trajectory,
     samples: usize,
-) -> Result<Vec<String>, UnusableTrajectory> {
+) -> Result<Vec<String>, ValidateError> {
     let options = CheckOptions {
         samples: samples.max(CheckOptions::default().samples),
         ..CheckOptions::default()
     };
     let report = check(mech, traj, &options);
+    if report.interrupted {
+        return Err(crate::interrupt::Interrupted::new("while checking the trajectory").into());
+    }
     if !report.is_usable() {
         let mut msg = format!(
             "trajectory `{}` cannot be used with mechanism `{}`; nothing was written",
@@ -449,7 +477,7 @@ pub fn validate(
         for i in report.errors() {
             msg.push_str(&format!("\n  {i}"));
         }
-        return Err(UnusableTrajectory(msg));
+        return Err(UnusableTrajectory(msg).into());
     }
     Ok(report
         .warnings()
