@@ -7,6 +7,7 @@
 //! (`prsviz.TrajectoryWarning`). The GIL is released while Rust computes.
 
 mod args;
+mod quiet;
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -1898,7 +1899,9 @@ fn render<'py>(
             .lock()
             .map_err(|_| anyhow::anyhow!("the renderer failed earlier"))?;
         if guard.is_none() {
-            *guard = Some(prsviz_render::Headless::new()?);
+            *guard = Some(quiet::without_runtime_dir_complaint(
+                prsviz_render::Headless::new,
+            )?);
         }
         let headless = guard
             .as_mut()
@@ -2026,10 +2029,8 @@ fn design_indices<'py>(
 
 #[pymodule]
 fn _prsviz(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    // Mesa wants a runtime folder (it prints an error on every GPU start without one). Set at
-    // import, which is when a Python program is most likely single-threaded: changing the
-    // environment later, with threads reading it, would not be sound.
-    prsviz_render::runtime_dir::ensure();
+    // The environment is left as it is: Mesa's complaint without XDG_RUNTIME_DIR is kept off
+    // standard error where the renderer starts (`quiet`).
     // numpy's C API is loaded on its first use, by importing numpy's module and its capsule:
     // a first use after a long call was interrupted met the pending KeyboardInterrupt there
     // and panicked ("Failed to access NumPy array API capsule"). Loaded here, at import, the

@@ -1121,3 +1121,33 @@ def test_ctrl_c_stops_long_calls_under_load_too(long_run):
         for b in burners:
             b.kill()
             b.wait()
+
+
+def test_the_environment_is_left_as_it_is_and_mesa_kept_quiet(tmp_path):
+    """issue 38 §2: importing the package set XDG_RUNTIME_DIR (and made a folder) for the whole
+    process, unsound once threads read the environment. Now neither import nor render changes
+    the environment (a subprocess sees it unset), and Mesa's complaint about the missing
+    folder is kept off standard error while the renderer starts, while what Python writes to
+    standard error still arrives, in order."""
+    script = tmp_path / "quiet.py"
+    script.write_text(
+        "import os, subprocess, sys\n"
+        "import prsviz\n"
+        "assert 'XDG_RUNTIME_DIR' not in os.environ, 'import set it'\n"
+        "sys.stderr.write('before\\n'); sys.stderr.flush()\n"
+        "m = prsviz.Mechanism.preset('paper')\n"
+        "frame = prsviz.render(m, 0.0, 0.0, size=(64, 48))\n"
+        "assert frame.shape == (48, 64, 4)\n"
+        "sys.stderr.write('after\\n'); sys.stderr.flush()\n"
+        "assert 'XDG_RUNTIME_DIR' not in os.environ, 'render set it'\n"
+        "child = subprocess.run(['env'], capture_output=True, text=True).stdout\n"
+        "assert 'XDG_RUNTIME_DIR' not in child, 'a child saw it'\n"
+        "print('ok')\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "XDG_RUNTIME_DIR"}
+    env["WGPU_BACKEND"] = "vulkan"
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         env=env, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", (out.stdout, out.stderr)
+    assert "XDG_RUNTIME_DIR" not in out.stderr, out.stderr
+    assert out.stderr.splitlines()[:2] == ["before", "after"], out.stderr

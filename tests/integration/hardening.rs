@@ -2191,3 +2191,31 @@ fn longest_digit_run(text: &str) -> usize {
         .max()
         .unwrap_or(0)
 }
+
+/// wgpu ignores a backend name it does not know, and an empty list asks for none: a typo in
+/// `WGPU_BACKEND` read as "no graphics adapter found". It is named, with the names known.
+#[test]
+fn a_backend_that_wgpu_does_not_know_is_named() {
+    for (value, unknown) in [
+        ("vulcan", "\"vulcan\""),
+        ("", "\"\""),
+        ("vulkan, gll", "\"gll\""),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_prsviz"))
+            .args(["render", "--size", "32x32", "--out", "x.png"])
+            .current_dir(dir.path())
+            .env("WGPU_BACKEND", value)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{value:?}: {err}");
+        assert!(
+            err.contains(&format!(
+                "WGPU_BACKEND = {value:?}: {unknown} is not a backend"
+            )) && err.contains("vulkan, gl"),
+            "{value:?}: {err}"
+        );
+        assert!(files_in(dir.path()).is_empty());
+    }
+}

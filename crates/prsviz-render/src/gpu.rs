@@ -703,6 +703,11 @@ pub enum RenderError {
     Readback(String),
     #[error("the frame size {width}×{height} is not supported (1 to {max} pixels a side)")]
     BadSize { width: u32, height: u32, max: u32 },
+    #[error(
+        "WGPU_BACKEND = {value:?}: {unknown:?} is not a backend wgpu knows (vulkan, gl, dx12, \
+         metal, webgpu, noop; a comma-separated list); unset it to let wgpu choose"
+    )]
+    UnknownBackend { value: String, unknown: String },
     /// A stop was asked while a large frame was drawn band by band.
     #[error("interrupted")]
     Interrupted,
@@ -970,6 +975,22 @@ pub fn padded_bytes_per_row(width: u32) -> u32 {
 impl Headless {
     /// Finds an adapter (honouring `WGPU_BACKEND` and `WGPU_ADAPTER_NAME`) and opens a device.
     pub fn new() -> Result<Self, RenderError> {
+        // wgpu ignores the names it does not know, and an empty list asks for no backend at all:
+        // a typo in WGPU_BACKEND would read as "no graphics adapter found".
+        if let Some(names) = std::env::var_os("WGPU_BACKEND") {
+            let names = names.to_string_lossy().into_owned();
+            let unknown: Vec<&str> = names
+                .split(',')
+                .map(str::trim)
+                .filter(|n| wgpu::Backends::from_comma_list(n).is_empty())
+                .collect();
+            if !unknown.is_empty() {
+                return Err(RenderError::UnknownBackend {
+                    unknown: unknown.join(", "),
+                    value: names.clone(),
+                });
+            }
+        }
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(wgpu::util::initialize_adapter_from_env_or_default(
