@@ -21,6 +21,23 @@ usable but passes near a singularity or where some M_i <= 0 gives a :class:`Traj
 import os as _os
 
 from . import _prsviz
+from ._types import (  # the returned dictionaries' types, for annotations
+    Crosstalk,
+    CrosstalkGains,
+    CrosstalkMap,
+    CrosstalkPose,
+    DesignIndices,
+    ExportColumns,
+    IdentifiedBase,
+    IdentifyReport,
+    IdentifyUncertainty,
+    Parameters,
+    Pose,
+    PoseArrays,
+    ReplayColumns,
+    SimulateColumns,
+    SweepColumns,
+)
 from ._prsviz import (
     Mechanism,
     Page,
@@ -43,6 +60,21 @@ from ._prsviz import (
 )
 
 __all__ = [
+    "Crosstalk",
+    "CrosstalkGains",
+    "CrosstalkMap",
+    "CrosstalkPose",
+    "DesignIndices",
+    "ExportColumns",
+    "IdentifiedBase",
+    "IdentifyReport",
+    "IdentifyUncertainty",
+    "Parameters",
+    "Pose",
+    "PoseArrays",
+    "ReplayColumns",
+    "SimulateColumns",
+    "SweepColumns",
     "Mechanism",
     "Page",
     "PoseError",

@@ -2,12 +2,46 @@
 every function's parameters, returns (shapes, dtypes, units) and exceptions."""
 
 from os import PathLike
-from typing import Any, Literal, Optional, Sequence, Tuple, Union, final
+from typing import Any, Literal, Optional, Sequence, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
 
+# The returned dictionaries, typed key by key (each checked against its function in python/tests).
+from ._types import (
+    Crosstalk as Crosstalk,
+    CrosstalkGains as CrosstalkGains,
+    CrosstalkMap as CrosstalkMap,
+    CrosstalkPose as CrosstalkPose,
+    DesignIndices as DesignIndices,
+    ExportColumns as ExportColumns,
+    IdentifiedBase as IdentifiedBase,
+    IdentifyReport as IdentifyReport,
+    IdentifyUncertainty as IdentifyUncertainty,
+    Parameters as Parameters,
+    Pose as Pose,
+    PoseArrays as PoseArrays,
+    ReplayColumns as ReplayColumns,
+    SimulateColumns as SimulateColumns,
+    SweepColumns as SweepColumns,
+)
+
 __all__ = [
+    "Crosstalk",
+    "CrosstalkGains",
+    "CrosstalkMap",
+    "CrosstalkPose",
+    "DesignIndices",
+    "ExportColumns",
+    "IdentifiedBase",
+    "IdentifyReport",
+    "IdentifyUncertainty",
+    "Parameters",
+    "Pose",
+    "PoseArrays",
+    "ReplayColumns",
+    "SimulateColumns",
+    "SweepColumns",
     "Mechanism",
     "Page",
     "PoseError",
@@ -112,19 +146,28 @@ class Mechanism:
     def _repr_html_(self) -> str:
         """The design in a notebook: the page of :func:`html` holding its home pose."""
 
+@overload
+def pose(  # type: ignore[overload-overlap]
+    mech: Mechanism,
+    alpha: _Real,
+    beta: _Real,
+    z: Optional[_Real] = None,
+    stiffness: Optional[_PerLeg] = None,
+) -> Pose: ...
+@overload
 def pose(
     mech: Mechanism,
     alpha: _Reals,
     beta: _Reals,
     z: Optional[_Reals] = None,
     stiffness: Optional[_PerLeg] = None,
-) -> dict[str, Any]:
+) -> PoseArrays:
     """Everything ``prsviz pose`` reports, named as ``sweep``'s columns (``ici1``, ``m1``,
     ``detJ``; ``J``, ``M``, ``M_g`` as (3, 3) arrays); alpha, beta, z broadcast as numpy does."""
 
 def export(
     mech: Mechanism, trajectory: _Path, samples: Optional[int] = None
-) -> dict[str, npt.NDArray[np.float64]]:
+) -> ExportColumns:
     """The ``export`` columns of a trajectory (a built-in name, a path, or TOML text with a
     newline)."""
 
@@ -135,7 +178,7 @@ def sweep(
     z: Optional[_Reals] = None,
     *,
     matrices: bool = False,
-) -> dict[str, npt.NDArray[Any]]:
+) -> SweepColumns:
     """The ``sweep`` columns over the grid alpha × beta × z, each shaped as the grid: an axis
     given as an array is a dimension (alpha, beta, z in that order, ``indexing="ij"``), one given
     as a number (or z left out) none; ``ravel()`` is the CSV's row order. NaN where the CSV is
@@ -169,7 +212,7 @@ def design_indices(
     crosstalk: bool = False,
     kp: Optional[_PerLeg] = None,
     kd: Optional[_PerLeg] = None,
-) -> dict[str, Union[None, float, int]]:
+) -> DesignIndices:
     """The global coupling indices over a region (default ±10°, 21 × 21, home height); each
     axis a number or a tuple (start, stop, count) (a list is values, refused). ``cells`` is an int, the others floats or None.
     ``crosstalk=True`` adds ``crosstalk_mean_m`` and ``crosstalk_max_m`` (the linearised
@@ -192,7 +235,7 @@ def simulate(
     samples: Optional[int] = None,
     wrench: Optional[Sequence[_Real]] = None,
     controller: Optional[Mechanism] = None,
-) -> dict[str, npt.NDArray[np.float64]]:
+) -> SimulateColumns:
     """The forward simulation, as ``prsviz simulate`` runs it: the ``simulate`` CSV's columns
     (``export``'s of the simulated motion, then href1..3, err1..3, energy_j). A trajectory is
     tracked open loop (default) or with ``control="pd"`` (``kp`` N/m, ``kd`` N·s/m, per slider
@@ -213,7 +256,7 @@ def crosstalk(
     rise_time: _Real = 0.0,
     control: Literal["pd", "computed-torque", "decoupled"] = "pd",
     controller: Optional[Mechanism] = None,
-) -> dict[str, Any]:
+) -> Crosstalk:
     """The crosstalk matrix at a pose held by slider PD, as ``prsviz crosstalk --json`` prints
     it: ``nonlinear_m`` (simulated) and ``linear_m`` (linearised), (3, 3) float64 with row i the
     leg stepped by ``step`` m; ``ici``, ``delta`` (3,), ``kappa`` (3, 3), ``poles_per_s`` (6, 2);
@@ -231,7 +274,7 @@ def crosstalk_map(
     kp: _PerLeg = 2000.0,
     kd: _PerLeg = 4.0,
     step: _Real = 0.001,
-) -> dict[str, npt.NDArray[np.float64]]:
+) -> CrosstalkMap:
     """The linearised crosstalk over alpha × beta at height z: ``crosstalk_max_m``,
     ``crosstalk_mean_m``, ``kappa_max``, ``ici_max``, ``detJ`` shaped as the grid and
     ``linear_m`` (*grid, 3, 3); NaN where the pose cannot be reached or the loop does not
@@ -250,7 +293,7 @@ def replay(
     href: Optional[npt.ArrayLike] = None,
     window: Optional[_Real] = None,
     degree: int = 3,
-) -> dict[str, npt.NDArray[np.float64]]:
+) -> ReplayColumns:
     """A measured run replayed on the model, as ``prsviz replay`` writes it: ``t`` (N,) s,
     strictly increasing; ``h`` (N, 3) measured slider travels (m); ``tau`` (N, 3) measured
     forces (N) and ``href`` (N, 3) commanded travels (m) where there are. Returns a dict of (N,)
@@ -271,7 +314,7 @@ def identify(
     degree: int = 3,
     t_from: Optional[_Real] = None,
     t_to: Optional[_Real] = None,
-) -> Tuple[Mechanism, dict[str, Any]]:
+) -> Tuple[Mechanism, IdentifyReport]:
     """The robot's masses, inertias and friction identified from a run with forces, ``mech``
     the prior (its geometry, and the parameters to start from). Returns the identified
     Mechanism (named "<prior> (identified)") and the report ``prsviz identify --json`` prints:

@@ -1151,3 +1151,129 @@ def test_the_environment_is_left_as_it_is_and_mesa_kept_quiet(tmp_path):
     assert out.returncode == 0 and out.stdout.strip() == "ok", (out.stdout, out.stderr)
     assert "XDG_RUNTIME_DIR" not in out.stderr, out.stderr
     assert out.stderr.splitlines()[:2] == ["before", "after"], out.stderr
+
+
+def _conforms(value, hint, where):
+    """Asserts that `value` is of the type `hint` names (the TypedDicts' vocabulary: float, int,
+    bool, str, Optional, List, NDArray of a dtype, Any, a nested TypedDict)."""
+    import typing
+
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if hint is typing.Any:
+        return
+    if typing.is_typeddict(hint):
+        _check_typed_dict(value, hint, where)
+    elif origin is typing.Union:
+        if value is None:
+            assert type(None) in args, where
+        else:
+            _conforms(value, next(a for a in args if a is not type(None)), where)
+    elif origin is list:
+        assert isinstance(value, list), (where, type(value))
+        for k, v in enumerate(value):
+            _conforms(v, args[0], f"{where}[{k}]")
+    elif origin is np.ndarray:
+        assert isinstance(value, np.ndarray), (where, type(value))
+        dtype = typing.get_args(args[1])[0]
+        assert np.issubdtype(value.dtype, dtype), (where, value.dtype, dtype)
+    elif hint is float:
+        assert type(value) is float, (where, type(value))
+    elif hint is int:
+        assert type(value) is int, (where, type(value))
+    else:
+        assert type(value) is hint, (where, type(value), hint)
+
+
+def _check_typed_dict(d, td, where):
+    import typing
+
+    assert isinstance(d, dict), (where, type(d))
+    keys = set(d)
+    assert td.__required_keys__ <= keys, (where, "missing", td.__required_keys__ - keys)
+    extra = keys - td.__required_keys__ - td.__optional_keys__
+    assert not extra, (where, "not in the TypedDict", extra)
+    hints = typing.get_type_hints(td)
+    for k, v in d.items():
+        _conforms(v, hints[k], f"{where}[{k!r}]")
+
+
+def test_every_returned_dictionary_is_its_typed_dict(long_run):
+    """issue 38 §2: the stubs' TypedDicts (prsviz._types) against what each function returns,
+    for the mechanisms and arguments that give each optional key: every required key there,
+    no key the TypedDict lacks, each value of its type; and every optional key seen in some
+    case, so that no TypedDict promises a key no call gives."""
+    paper = prsviz.Mechanism.preset("paper")
+    built = prsviz.Mechanism.preset("paper-built")
+    ex = prsviz.export(paper, "figure-eight", samples=2001)
+    t = ex["t"]
+    h = np.stack([ex["h1"], ex["h2"], ex["h3"]], axis=1)
+    tau = np.stack([ex["tau1"], ex["tau2"], ex["tau3"]], axis=1)
+    grid = np.linspace(-0.1, 0.1, 3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", prsviz.TrajectoryWarning)
+        cases = [
+            (prsviz.Pose, prsviz.pose(paper, 0.0, 0.0)),
+            (prsviz.Pose, prsviz.pose(built, 0.05, 0.0, stiffness=1e5)),
+            (prsviz.PoseArrays, prsviz.pose(paper, grid, 0.0)),
+            (prsviz.PoseArrays, prsviz.pose(built, grid[:, None], grid[None, :], stiffness=1e5)),
+            (prsviz.DesignIndices, prsviz.design_indices(paper)),
+            (prsviz.DesignIndices, prsviz.design_indices(built, crosstalk=True)),
+            (prsviz.Crosstalk, prsviz.crosstalk(paper)),
+            (prsviz.CrosstalkMap, prsviz.crosstalk_map(paper, grid, grid)),
+            (prsviz.IdentifyReport, prsviz.identify(paper, t, h, tau)[1]),
+            (prsviz.ExportColumns, ex),
+            (prsviz.ExportColumns, prsviz.export(built, "figure-eight", samples=11)),
+            (prsviz.SimulateColumns,
+             prsviz.simulate(paper, control="pd", kp=2000, kd=4, duration=0.01)),
+            (prsviz.SimulateColumns,
+             prsviz.simulate(built, control="pd", kp=2000, kd=4, duration=0.01)),
+            (prsviz.ReplayColumns, prsviz.replay(paper, t, h)),
+            (prsviz.ReplayColumns, prsviz.replay(paper, t, h, tau=tau, href=h)),
+            (prsviz.SweepColumns, prsviz.sweep(paper, grid, grid)),
+            (prsviz.SweepColumns, prsviz.sweep(built, grid, grid, matrices=True)),
+        ]
+    seen = {}
+    for k, (td, d) in enumerate(cases):
+        _check_typed_dict(d, td, f"case {k} ({td.__name__})")
+        seen.setdefault(td, set()).update(d)
+    for td, keys in seen.items():
+        assert td.__optional_keys__ <= keys, (td.__name__, "never given",
+                                              td.__optional_keys__ - keys)
+
+
+def test_mypy_strict_checks_the_keys_and_types_read(tmp_path):
+    """A program that reads a key the dictionary does not have, or uses a float as an array,
+    fails `mypy --strict` against the installed stubs; the same program written right passes."""
+    right = tmp_path / "right.py"
+    right.write_text(
+        "import prsviz\n"
+        "m = prsviz.Mechanism.preset('paper')\n"
+        "p = prsviz.pose(m, 0.0, 0.0)\n"
+        "ici: float = p['ici1']\n"
+        "j = p['J'] @ p['J']\n"
+        "d = prsviz.design_indices(m)\n"
+        "cells: int = d['cells']\n"
+        "mech, report = prsviz.identify(m, [0.0, 1.0], [[0.0] * 3] * 2, [[0.0] * 3] * 2)\n"
+        "mass: float = report['identified']['platform.mass_kg']\n"
+        "sigma: float = report['base'][0]['std']\n"
+        "col = prsviz.export(m, 'tilt-circle')['tau1'].mean()\n"
+    )
+    wrong = tmp_path / "wrong.py"
+    wrong.write_text(
+        "import prsviz\n"
+        "m = prsviz.Mechanism.preset('paper')\n"
+        "p = prsviz.pose(m, 0.0, 0.0)\n"
+        "ici = p['icl1']\n"
+        "x: str = prsviz.design_indices(m)['cells']\n"
+        "k = prsviz.identify(m, [0.0], [[0.0] * 3], [[0.0] * 3])[1]['prior']['platform.mass']\n"
+    )
+    run = lambda f: subprocess.run([sys.executable, "-m", "mypy", "--strict", "--no-incremental",
+                                    str(f)], capture_output=True, text=True, cwd=tmp_path,
+                                   timeout=300)
+    ok = run(right)
+    assert ok.returncode == 0, ok.stdout + ok.stderr
+    bad = run(wrong)
+    assert bad.returncode == 1, bad.stdout
+    assert '"Pose" has no key "icl1"' in bad.stdout, bad.stdout
+    assert 'Incompatible types in assignment (expression has type "int"' in bad.stdout, bad.stdout
+    assert '"Parameters" has no key "platform.mass"' in bad.stdout, bad.stdout
