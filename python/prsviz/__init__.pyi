@@ -143,8 +143,11 @@ class Mechanism:
     def actuator_stiffness_n_per_m(self) -> Optional[float]: ...
     @property
     def gravity_mps2(self) -> npt.NDArray[np.float64]: ...
+    def page(self) -> Page:
+        """The full interactive page of :func:`html` holding the design's home pose."""
     def _repr_html_(self) -> str:
-        """The design in a notebook: the page of :func:`html` holding its home pose."""
+        """The design in a notebook, lightly: a still of its home pose and its key numbers
+        (about 65 kB); :meth:`page` is the full page (0.75 MB)."""
 
 @overload
 def pose(  # type: ignore[overload-overlap]

@@ -360,10 +360,9 @@ impl PyMechanism {
         PyArray1::from_slice(py, &[g.x, g.y, g.z])
     }
 
-    /// Every field, by the attribute names above, each number as it round-trips.
-    /// The design in a notebook: the page of `prsviz html` of it holding its home pose (the
-    /// 3D view and the workspace map), in an iframe.
-    fn _repr_html_(&self, py: Python<'_>) -> PyResult<String> {
+    /// The page of `prsviz html` of the design holding its home pose (the 3D view, the
+    /// workspace map), for a notebook to show in full (about 0.8 MB).
+    fn page(&self, py: Python<'_>) -> PyResult<PyPage> {
         let m = self.inner.clone();
         let text = format!(
             "name = \"home\"\ndescription = \"the home pose\"\nduration = 1.0\n\
@@ -377,7 +376,31 @@ impl PyMechanism {
         };
         let page =
             compute(py, || prsviz_render::html::page(&m, &traj, &options))?.map_err(pose_error)?;
-        Ok(iframe(&page, &m.name))
+        let title = format!("home on {}", m.name);
+        Ok(PyPage { text: page, title })
+    }
+
+    /// The design in a notebook, lightly: a still of its home pose (PNG, 480 × 300) and its
+    /// key numbers, about 65 kB in all; `page()` is the full interactive page. Without a graphics
+    /// adapter the numbers alone, and the reason.
+    fn _repr_html_(&self, py: Python<'_>) -> PyResult<String> {
+        let m = self.inner.clone();
+        let home = Pose::new(0.0, 0.0, m.geometry.home_z_m);
+        let still = compute(py, || -> anyhow::Result<Vec<u8>> {
+            let style = prsviz_render::frames::FrameStyle {
+                width: 480,
+                height: 300,
+                text: false,
+                ..Default::default()
+            };
+            let frame = with_headless(|gpu| {
+                prsviz_render::frames::render_pose(gpu, &m, home, None, &style)
+            })?;
+            let mut png = Vec::new();
+            prsviz_render::frames::encode_png_compact(&frame, &mut png)?;
+            Ok(png)
+        })?;
+        Ok(light_display(&m, home, still))
     }
 
     fn __repr__(&self) -> String {
@@ -1779,6 +1802,124 @@ fn sweep<'py>(
 /// The renderer, made once (asking for a GPU takes a while) and shared.
 static HEADLESS: Mutex<Option<prsviz_render::Headless>> = Mutex::new(None);
 
+/// Runs `f` on the shared renderer, made at the first call.
+fn with_headless<T>(
+    f: impl FnOnce(&mut prsviz_render::Gpu<'_>) -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
+    let mut guard = HEADLESS
+        .lock()
+        .map_err(|_| anyhow::anyhow!("the renderer failed earlier"))?;
+    if guard.is_none() {
+        *guard = Some(quiet::without_runtime_dir_complaint(
+            prsviz_render::Headless::new,
+        )?);
+    }
+    let headless = guard
+        .as_mut()
+        .ok_or_else(|| anyhow::anyhow!("no renderer"))?;
+    f(&mut headless.gpu())
+}
+
+/// A design's light display in a notebook: the still (or why there is none) beside a table
+/// of its geometry, masses and home pose's coupling.
+fn light_display(m: &Mechanism, home: Pose, still: anyhow::Result<Vec<u8>>) -> String {
+    use base64::Engine;
+    use prsviz_core::human::Num;
+    let esc = |t: &str| {
+        t.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+            .replace('"', "&quot;")
+    };
+    let g = &m.geometry;
+    let mut rows: Vec<(String, String)> = vec![
+        (
+            "base radius R".into(),
+            format!("{} m", Num(g.base_radius_m)),
+        ),
+        (
+            "platform radius r".into(),
+            format!("{} m", Num(g.platform_radius_m)),
+        ),
+        (
+            "link length l".into(),
+            format!("{} m", Num(g.link_length_m)),
+        ),
+        (
+            "rails".into(),
+            format!(
+                "{}{}",
+                if g.rail_inclination_deg == 90.0 {
+                    "vertical".to_owned()
+                } else {
+                    format!("inclined {}° from the base", Num(g.rail_inclination_deg))
+                },
+                match (g.rail_min_m, g.rail_max_m) {
+                    (Some(lo), Some(hi)) => format!(", h from {} to {} m", Num(lo), Num(hi)),
+                    _ => String::new(),
+                }
+            ),
+        ),
+        ("home height z".into(), format!("{} m", Num(g.home_z_m))),
+        (
+            "platform mass".into(),
+            format!("{} kg", Num(m.platform.mass_kg)),
+        ),
+        ("link mass".into(), format!("{} kg", Num(m.link.mass_kg))),
+        (
+            "slider mass".into(),
+            format!("{} kg", Num(m.slider_mass_kg)),
+        ),
+    ];
+    match prsviz_core::model::StaticAnalysis::at(
+        m,
+        home,
+        &prsviz_core::model::AnalysisOptions::default(),
+    ) {
+        Ok(a) => {
+            let c = &a.coupling;
+            rows.push((
+                "ICI at home".into(),
+                prsviz_core::human::per_leg(&c.ici, " / "),
+            ));
+            rows.push((
+                "M_i at home".into(),
+                format!("{} kg", prsviz_core::human::per_leg(&c.dominance_kg, " / ")),
+            ));
+            rows.push(("det J at home".into(), format!("{} m²", Num(c.det_j))));
+        }
+        Err(e) => rows.push(("home pose".into(), e.to_string())),
+    }
+    let table: String = rows
+        .iter()
+        .map(|(k, v)| {
+            format!(
+                "<tr><th style=\"text-align:left;padding-right:1em;white-space:nowrap\">{}</th>\
+                 <td>{}</td></tr>",
+                esc(k),
+                esc(v)
+            )
+        })
+        .collect();
+    let picture = match still {
+        Ok(png) => format!(
+            "<img alt=\"{} at its home pose\" width=\"480\" height=\"300\" \
+             src=\"data:image/png;base64,{}\">",
+            esc(&m.name),
+            base64::engine::general_purpose::STANDARD.encode(png)
+        ),
+        Err(e) => format!("<p>(no picture: {})</p>", esc(&format!("{e:#}"))),
+    };
+    format!(
+        "<div class=\"prsviz-mechanism\" style=\"display:flex;gap:1em;align-items:flex-start;\
+         flex-wrap:wrap\">{picture}<div style=\"flex:1 1 320px;max-width:560px\"><b>{}</b><br>\
+         <i>{}</i><table>{table}</table>\
+         <small>.page() for the interactive page</small></div></div>",
+        esc(&m.name),
+        esc(&m.description)
+    )
+}
+
 /// A frame of the mechanism at one pose, as the CLI's `render` draws it: an H × W × 4 uint8
 /// array (RGBA, sRGB). Camera: azimuth and elevation in degrees, distance in m (default frames
 /// the mechanism), target (x, y, z) in m, orthographic; `ici_range` the colour map's range;
@@ -1894,19 +2035,8 @@ fn render<'py>(
         ..Default::default()
     };
     let m = &mech.inner;
-    let frame = compute(py, || -> anyhow::Result<prsviz_render::frames::Frame> {
-        let mut guard = HEADLESS
-            .lock()
-            .map_err(|_| anyhow::anyhow!("the renderer failed earlier"))?;
-        if guard.is_none() {
-            *guard = Some(quiet::without_runtime_dir_complaint(
-                prsviz_render::Headless::new,
-            )?);
-        }
-        let headless = guard
-            .as_mut()
-            .ok_or_else(|| anyhow::anyhow!("no renderer"))?;
-        prsviz_render::frames::render_pose(&mut headless.gpu(), m, pose, None, &style)
+    let frame = compute(py, || {
+        with_headless(|gpu| prsviz_render::frames::render_pose(gpu, m, pose, None, &style))
     })?
     .map_err(|e| PyRuntimeError::new_err(message(&e)))?;
     let (w, h) = (frame.width as usize, frame.height as usize);

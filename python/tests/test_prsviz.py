@@ -963,7 +963,7 @@ def test_html_is_the_cli_page_and_shows_in_a_notebook(tmp_path):
     srcdoc = frame.split('srcdoc="', 1)[1].rsplit('"></iframe>', 1)[0]
     assert '"' not in srcdoc
     assert srcdoc.replace("&quot;", '"').replace("&amp;", "&") == page.html
-    design = mech._repr_html_()
+    design = mech.page()._repr_html_()
     assert design.startswith("<iframe") and "home on paper" in design
     rails = prsviz.Mechanism.preset("paper-rails-75deg")
     ghost = prsviz.html(mech, "tilt-circle", samples=5, ghost=rails, size=(640, 400))
@@ -1277,3 +1277,33 @@ def test_mypy_strict_checks_the_keys_and_types_read(tmp_path):
     assert '"Pose" has no key "icl1"' in bad.stdout, bad.stdout
     assert 'Incompatible types in assignment (expression has type "int"' in bad.stdout, bad.stdout
     assert '"Parameters" has no key "platform.mass"' in bad.stdout, bad.stdout
+
+
+def test_a_notebook_shows_a_mechanism_lightly(tmp_path):
+    """issue 38 §2: a cell showing a Mechanism stored the whole page (0.8 MB). Now a still of
+    its home pose (a 480 × 300 PNG that is the frame `render` draws there) and its key numbers
+    (those `pose` computes at home), under 100 kB; the page on request (`page()`)."""
+    import base64
+    import html as html_module
+    import io
+
+    mech = prsviz.Mechanism.preset("paper")
+    cell = mech._repr_html_()
+    assert len(cell) < 100_000, len(cell)
+    assert "<iframe" not in cell and ".page()" in cell
+    png = base64.b64decode(cell.split('src="data:image/png;base64,', 1)[1].split('"', 1)[0])
+    assert png.startswith(b"\x89PNG")
+    # The still is render's frame of the home pose without its text, pixel for pixel.
+    from PIL import Image
+
+    still = np.asarray(Image.open(io.BytesIO(png)).convert("RGBA"))
+    frame = prsviz.render(mech, 0.0, 0.0, size=(480, 300), text=False)
+    assert still.shape == frame.shape == (300, 480, 4)
+    assert np.array_equal(still, frame) and frame.std() > 5
+    text = html_module.unescape(cell)
+    home = prsviz.pose(mech, 0.0, 0.0)
+    assert f"ICI at home</th><td>{home['ici1']:.6g}" in text, text[-1500:]
+    assert "paper" in text and "0.055 m" in text and "det J at home" in text
+    # The full page on request, a Page as prsviz.html gives.
+    page = mech.page()
+    assert isinstance(page, prsviz.Page) and len(page) > 10 * len(cell)

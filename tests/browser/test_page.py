@@ -234,7 +234,7 @@ def test_a_notebook_shows_the_page_in_its_iframe(tmp_path, browser):
     import prsviz
     mech = prsviz.Mechanism.preset("paper")
     for name, cell in [("page", prsviz.html(mech, "tilt-circle", samples=101)._repr_html_()),
-                       ("design", mech._repr_html_())]:
+                       ("design", mech.page()._repr_html_())]:
         host = tmp_path / f"{name}.html"
         host.write_text(f"<!DOCTYPE html><html><body><h1>a notebook</h1>{cell}</body></html>")
         browser.open(host.as_uri())

@@ -318,6 +318,30 @@ pub fn encode_png(frame: &Frame, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
+/// PNG bytes of a frame for where size counts more than time (a notebook stores it): the
+/// colour alone (every pixel is opaque) at the best compression, two thirds of
+/// [`encode_png`]'s bytes (48 kB for a 480×300 still) in a few times its time.
+pub fn encode_png_compact(frame: &Frame, out: &mut dyn Write) -> Result<()> {
+    use image::ImageEncoder;
+    let rgb: Vec<u8> = frame
+        .rgba
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let encoder = image::codecs::png::PngEncoder::new_with_quality(
+        out,
+        image::codecs::png::CompressionType::Best,
+        image::codecs::png::FilterType::Adaptive,
+    );
+    encoder.write_image(
+        &rgb,
+        frame.width,
+        frame.height,
+        image::ExtendedColorType::Rgb8,
+    )?;
+    Ok(())
+}
+
 /// Writes one frame as a PNG, atomically (a signal lets it finish: frames are small).
 pub fn write_png(frame: &Frame, path: &Path) -> Result<()> {
     write_whole(path, |out| encode_png(frame, out))
