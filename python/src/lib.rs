@@ -2015,7 +2015,9 @@ fn render<'py>(
     Kinematics::at(&mech.inner, pose).map_err(|e| {
         PoseError::new_err(format!(
             "pose α = {} rad, β = {} rad, z = {} m cannot be drawn: {e}",
-            pose.alpha_rad, pose.beta_rad, pose.z_m
+            prsviz_core::human::Num(pose.alpha_rad),
+            prsviz_core::human::Num(pose.beta_rad),
+            prsviz_core::human::Num(pose.z_m)
         ))
     })?;
     let style = prsviz_render::frames::FrameStyle {

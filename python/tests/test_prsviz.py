@@ -1307,3 +1307,68 @@ def test_a_notebook_shows_a_mechanism_lightly(tmp_path):
     # The full page on request, a Page as prsviz.html gives.
     page = mech.page()
     assert isinstance(page, prsviz.Page) and len(page) > 10 * len(cell)
+
+
+def test_no_number_is_printed_in_full_whatever_its_size():
+    """issue 38 §1 (huge numbers), in Python as on the command line: every parameter of every
+    function, given 1e308, -1e308 and 1e-308 alone and as each sequence length a parameter
+    may take, either works or raises a ValueError or TypeError (a PoseError is a ValueError)
+    whose message prints no run of 20 digits; nothing else escapes. The parameters are read
+    from each function's signature, so a new one is tried as soon as it is added."""
+    import inspect
+
+    m = prsviz.Mechanism.preset("paper")
+    ex = prsviz.export(m, "tilt-circle", samples=401)
+    t = ex["t"]
+    h = np.stack([ex["h1"], ex["h2"], ex["h3"]], axis=1)
+    tau = np.stack([ex["tau1"], ex["tau2"], ex["tau3"]], axis=1)
+    base = {
+        prsviz.pose: ((m, 0.0, 0.0), {}),
+        prsviz.export: ((m, "tilt-circle"), {"samples": 11}),
+        prsviz.sweep: ((m, [0.0], [0.0]), {}),
+        prsviz.render: ((m, 0.0, 0.0), {"size": (32, 32)}),
+        prsviz.design_indices: ((m,), {"alpha": 0.0, "beta": 0.0}),
+        prsviz.simulate: ((m,), {"control": "pd", "kp": 2000, "kd": 4, "duration": 0.01}),
+        prsviz.crosstalk: ((m,), {}),
+        prsviz.crosstalk_map: ((m, [0.0], [0.0]), {}),
+        prsviz.mjcf: ((m,), {}),
+        prsviz.replay: ((m, t, h), {}),
+        prsviz.identify: ((m, t, h, tau), {}),
+        prsviz.html: ((m, "tilt-circle"), {"samples": 5, "size": (16, 16)}),
+    }
+    # Parameters that take a name, a flag or an object, not a number.
+    not_numbers = {"mech", "trajectory", "control", "feedforward", "steps", "controller",
+                   "ghost", "matrices", "crosstalk", "text", "orthographic"}
+    failures, tried = [], 0
+
+    def attempt(call, what):
+        nonlocal tried
+        tried += 1
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                call()
+        except (ValueError, TypeError) as e:
+            if re.search(r"\d{20}", str(e)):
+                failures.append(f"{what}: {type(e).__name__}: {str(e)[:300]}")
+        except Exception as e:  # anything else is a defect
+            failures.append(f"{what}: {type(e).__name__}: {str(e)[:300]}")
+
+    for f, (args, kwargs) in base.items():
+        positional = [p.name for p in inspect.signature(f).parameters.values()][:len(args)]
+        for name in inspect.signature(f).parameters:
+            if name in not_numbers:
+                continue
+            for v in (1e308, -1e308, 1e-308):
+                for form in (v, (v, v), (v, v, v), (v,) * 6, [v, v, v]):
+                    a, k = list(args), dict(kwargs)
+                    if name in positional:
+                        a[positional.index(name)] = form
+                    else:
+                        k[name] = form
+                    attempt(lambda: f(*a, **k), f"{f.__name__}({name}={form!r})")
+    for field in prsviz.Mechanism.design_fields():
+        for v in (1e308, -1e308, 1e-308):
+            attempt(lambda: m.with_fields({field: v}), f"with_fields({field}={v!r})")
+    assert tried > 500, tried
+    assert not failures, "\n".join(failures)

@@ -6,6 +6,7 @@
 //! links run exactly from B_i to P_i. The interference check tests these same solids.
 
 use glam::{Mat3, Mat4, Quat, Vec3};
+use prsviz_core::human::Num;
 
 use prsviz_core::model::mechanism::Mechanism;
 use prsviz_core::model::{Coupling, Kinematics};
@@ -128,12 +129,16 @@ impl IciColormap {
     pub fn checked(min: f64, max: f64) -> Result<Self, String> {
         if !(min.is_finite() && max.is_finite() && min < max) {
             return Err(format!(
-                "the ICI range {min}:{max} needs finite MIN below MAX"
+                "the ICI range {}:{} needs finite MIN below MAX",
+                Num(min),
+                Num(max)
             ));
         }
         if min < 0.0 || max > 1.0 {
             return Err(format!(
-                "the ICI range {min}:{max}: the ICI lies in 0 to 1, so must MIN and MAX"
+                "the ICI range {}:{}: the ICI lies in 0 to 1, so must MIN and MAX",
+                Num(min),
+                Num(max)
             ));
         }
         Ok(Self { min, max })

@@ -5,6 +5,7 @@
 pub mod optimise;
 pub mod table;
 
+use crate::human::Num;
 use std::fmt;
 
 use rayon::prelude::*;
@@ -709,13 +710,13 @@ pub fn set_home_travel(m: &mut Mechanism, h0_m: f64) -> Result<(), Invalid> {
     let g = &mut m.geometry;
     g.home_z_m = g.home_z_for_travel(h0_m).ok_or_else(|| {
         Invalid(format!(
-            "no platform height puts the sliders at h₀ = {:.2} mm with R = {:.2} mm, \
-             r = {:.2} mm, l = {:.2} mm and θ = {}°: the links cannot reach",
-            h0_m * 1e3,
-            g.base_radius_m * 1e3,
-            g.platform_radius_m * 1e3,
-            g.link_length_m * 1e3,
-            g.rail_inclination_deg
+            "no platform height puts the sliders at h₀ = {} mm with R = {} mm, \
+             r = {} mm, l = {} mm and θ = {}°: the links cannot reach",
+            Num(h0_m * 1e3),
+            Num(g.base_radius_m * 1e3),
+            Num(g.platform_radius_m * 1e3),
+            Num(g.link_length_m * 1e3),
+            Num(g.rail_inclination_deg)
         ))
     })?;
     Ok(())
