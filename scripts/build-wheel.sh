@@ -3,8 +3,8 @@
 # with zig) and abi3 (CPython 3.9 and later), so one file installs in seconds on any x86-64 Linux.
 #
 #   scripts/build-wheel.sh          release build (what a user installs)
-#   scripts/build-wheel.sh --dev    the dev profile (the test script's: it reuses what the tests
-#                                   compiled; the code is slower)
+#   scripts/build-wheel.sh --dev    the dev profile (the test script's: quicker to build, the
+#                                   code slower)
 #
 # Needs a Rust toolchain and python3 with venv; maturin and ziglang are installed with pip into
 # target/venv (the test script's environment). Prints the wheel's path last.

@@ -11,6 +11,16 @@ use prsviz_core::interrupt;
 /// ffmpeg) has its child processes killed and its temporary files removed, and exits 130 here.
 /// `PRSVIZ_SIGNAL_GRACE_SECS` sets another grace: the tests give minutes, so that a loaded
 /// machine's slow step is not taken for a command that does not stop.
+/// Whether the process's exit has been claimed, by `main` returning or by the signal's backstop:
+/// two threads in `exit` at once run its handlers (the Vulkan driver's among them) together,
+/// which killed the process by a signal instead of exiting 130 (seen under load: a test).
+static EXIT_CLAIMED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Claims the exit; false when the other side has claimed it already.
+fn claim_exit() -> bool {
+    !EXIT_CLAIMED.swap(true, std::sync::atomic::Ordering::SeqCst)
+}
+
 fn install_signal_handler() -> Result<(), ctrlc::Error> {
     let grace = signal_grace();
     ctrlc::set_handler(move || {
@@ -18,6 +28,10 @@ fn install_signal_handler() -> Result<(), ctrlc::Error> {
             return;
         }
         std::thread::sleep(grace);
+        // `main` is exiting already: it says how the command ended.
+        if !claim_exit() {
+            return;
+        }
         for pid in interrupt::child_processes() {
             if let Ok(pid) = libc::pid_t::try_from(pid) {
                 // SAFETY: kill(2) with a process id and a signal number has no memory effects.
@@ -26,7 +40,12 @@ fn install_signal_handler() -> Result<(), ctrlc::Error> {
         }
         interrupt::remove_temporary_files();
         eprintln!("error: interrupted; no partial file was left behind");
-        std::process::exit(i32::from(interrupt::EXIT_CODE));
+        // At once, without the exit handlers: the command's threads (the renderer's, a
+        // writer's) are still running, and the Vulkan driver's handlers tearing it down under
+        // them killed the process by a signal now and then (a test, under load). Nothing is
+        // left to flush: the message above is unbuffered, and a partial output is not wanted.
+        // SAFETY: _exit(2) ends the process; it touches no memory of ours.
+        unsafe { libc::_exit(i32::from(interrupt::EXIT_CODE)) };
     })
 }
 
@@ -61,7 +80,7 @@ fn main() -> ExitCode {
     if !is_window && let Err(e) = install_signal_handler() {
         eprintln!("warning: cannot handle SIGINT and SIGTERM: {e}");
     }
-    match prsviz::cli::run(cli) {
+    let code = match prsviz::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -74,5 +93,12 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         }
+    };
+    // The backstop is exiting (130, its temporary files removed): it alone exits.
+    if !claim_exit() {
+        loop {
+            std::thread::park();
+        }
     }
+    code
 }

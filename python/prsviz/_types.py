@@ -10,7 +10,7 @@ measured forces and commanded travels. Keys that are not Python identifiers (the
 names, ``platform.mass_kg``) use the functional form.
 """
 
-from typing import Any, List, Optional, TypedDict
+from typing import List, Optional, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -139,7 +139,7 @@ class DesignIndices(_DesignIndicesRequired, total=False):
     """``design_indices``: None where no cell of the region has the index (or, for the
     crosstalk, without ``crosstalk=True``)."""
 
-    real_fraction: float
+    real_fraction: Optional[float]
     limit_removing_most: Optional[str]
 
 
@@ -179,7 +179,7 @@ class IdentifiedBase(TypedDict):
 
     combination: str
     pivot: str
-    absorbs: List[Any]
+    absorbs: List[List[Union[str, float]]]  # [parameter, coefficient] pairs
     unit: str
     estimate: float
     std: float
@@ -189,6 +189,15 @@ class IdentifiedBase(TypedDict):
     identified_by_run: bool
     prior: float
     identified: float
+
+
+class FarFromPrior(TypedDict):
+    """A parameter written more than 3 times or less than a third of its prior."""
+
+    parameter: str
+    prior: float
+    written: float
+    ratio: float
 
 
 class IdentifyUncertainty(TypedDict):
@@ -228,7 +237,7 @@ class IdentifyReport(TypedDict):
     slow_left_out: int
     uncertainty: IdentifyUncertainty
     not_identified: List[str]
-    far_from_prior: List[str]
+    far_from_prior: List[FarFromPrior]
     base: List[IdentifiedBase]
     unidentifiable: List[str]
     condition_number: float

@@ -56,6 +56,7 @@ fn pool() -> Option<std::sync::Arc<rayon::ThreadPool>> {
 /// the integrator at each evaluation, the optimiser, frames), waits for `f` to stop, and raises
 /// `KeyboardInterrupt`. The flag is process-wide: a stop stops every computation running.
 fn compute<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    let stops_before = prsviz_core::interrupt::stops();
     let pool = pool();
     let waiting = std::thread::current();
     std::thread::scope(|scope| {
@@ -74,9 +75,19 @@ fn compute<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T>
                 }
             });
             if job.is_finished() {
-                return job
+                let out = job
                     .join()
-                    .map_err(|_| PyRuntimeError::new_err("a computation panicked"));
+                    .map_err(|_| PyRuntimeError::new_err("a computation panicked"))?;
+                // A stop asked meanwhile (a Ctrl-C seen by a call in another thread: only the
+                // main thread sees signals) may have made this one skip work, even if it was
+                // withdrawn since: its result is not complete.
+                if prsviz_core::interrupt::stops() != stops_before {
+                    return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(
+                        "stopped by an interrupt that came while it ran (the stop is \
+                         process-wide: it ends the calls of every thread)",
+                    ));
+                }
+                return Ok(out);
             }
             if let Err(signal) = py.check_signals() {
                 prsviz_core::interrupt::request();
@@ -1213,9 +1224,14 @@ fn simulate<'py>(
             None => None,
         },
     };
-    // A held pose the mechanism cannot take, or a trajectory it cannot follow, is a PoseError;
-    // anything else a ValueError.
-    let plan = SimulationPlan::new(m.clone(), request, Spelling::Parameters).map_err(|e| {
+    // The plan checks the trajectory densely (up to 10⁷ samples): inside the computation, so
+    // that Ctrl-C stops it too. A held pose the mechanism cannot take, or a trajectory it
+    // cannot follow, is a PoseError; anything else a ValueError.
+    let planned = compute(py, || {
+        SimulationPlan::new(m.clone(), request, Spelling::Parameters)
+            .map(|plan| (plan.warnings().to_vec(), plan.run()))
+    })?;
+    let (warnings, outcome) = planned.map_err(|e| {
         if e.downcast_ref::<AnalysisError>().is_some()
             || matches!(
                 e.downcast_ref::<ValidateError>(),
@@ -1227,8 +1243,8 @@ fn simulate<'py>(
             value_error(e)
         }
     })?;
-    warn_all(py, plan.warnings())?;
-    let outcome = compute(py, || plan.run())?.map_err(pose_error)?;
+    warn_all(py, &warnings)?;
+    let outcome = outcome.map_err(pose_error)?;
     let out = columns(
         py,
         prsviz_core::export::SIMULATION_COLUMNS,

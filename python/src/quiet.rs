@@ -8,9 +8,11 @@
 //! among them) that may read the environment at any moment, so changing it there is not sound.
 //! Instead, while the renderer starts (once a process, about 0.3 s), standard error's
 //! descriptor is pointed at a pipe, and what arrives is written back when it ends, less those
-//! lines. Writes of other threads in that time arrive late, not lost (a child process another
-//! thread starts in that time keeps the pipe as its standard error: what it writes after the
-//! start is lost); nothing changes when the variable names a folder.
+//! lines. Writes of other threads in that time arrive late, not lost (a writer that fills the
+//! pipe waits for its drainer). A child process another thread starts in that time inherits
+//! the pipe as its standard error: what it writes until 0.1 s after the start arrives too, and
+//! its writes after that fail (EPIPE, or SIGPIPE where the child does not ignore it: a window of
+//! 0.3 s once a process). Nothing changes when the variable names a folder.
 
 use std::io::{Read, Write};
 use std::sync::Arc;
@@ -52,12 +54,19 @@ struct Capture {
 impl Capture {
     fn start() -> Option<Self> {
         let mut fds = [0 as libc::c_int; 2];
-        // SAFETY: plain descriptor calls on descriptors this function owns; `pipe2` with
-        // O_CLOEXEC so that a child started meanwhile does not keep the pipe open.
-        if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC | libc::O_NONBLOCK) } != 0 {
+        // SAFETY: plain descriptor calls on descriptors this function owns. O_CLOEXEC keeps
+        // both ends out of children (descriptor 2 itself, made by `dup2`, is inherited, as a
+        // standard error must be). Only the read end is non-blocking: a writer that fills the
+        // pipe waits for the drainer, and loses nothing.
+        if unsafe { libc::pipe2(fds.as_mut_ptr(), libc::O_CLOEXEC) } != 0 {
             return None;
         }
         let (read_fd, write_fd) = (fds[0], fds[1]);
+        // SAFETY: as above, on the read end this function owns.
+        unsafe {
+            let flags = libc::fcntl(read_fd, libc::F_GETFL);
+            libc::fcntl(read_fd, libc::F_SETFL, flags | libc::O_NONBLOCK);
+        }
         // SAFETY: as above.
         let saved_stderr = unsafe { libc::fcntl(2, libc::F_DUPFD_CLOEXEC, 3) };
         if saved_stderr < 0 {
@@ -79,8 +88,18 @@ impl Capture {
                 .spawn(move || {
                     let mut captured = Vec::new();
                     let mut buf = [0u8; 4096];
+                    let mut finished_at = None;
                     loop {
                         let finished = done.load(Ordering::SeqCst);
+                        if finished && finished_at.is_none() {
+                            finished_at = Some(std::time::Instant::now());
+                        }
+                        // After the end, a child that another thread started meanwhile may
+                        // still hold the pipe and write on: what it wrote is read for at most
+                        // 0.1 s more, then the pipe is closed (its further writes fail).
+                        if finished_at.is_some_and(|t| t.elapsed().as_millis() > 100) {
+                            break;
+                        }
                         match pipe.read(&mut buf) {
                             Ok(0) => break,
                             Ok(n) => captured.extend_from_slice(&buf[..n]),

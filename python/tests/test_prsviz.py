@@ -1078,31 +1078,42 @@ LONG_CALLS = {
 }
 
 
-def _stops_within(call, bound_secs):
-    """Sends SIGINT 0.5 s into `call`, which must raise KeyboardInterrupt within `bound_secs`
-    of the signal; returns how late it was."""
+def _stops_within(call):
+    """Sends SIGINT 0.5 s into `call`, which must raise KeyboardInterrupt; returns how late it
+    was after the signal. A call that ends before the signal fails the test, and the signal is
+    then not sent (it would stop the rest of the session)."""
     import signal
 
-    signalled = []
+    signalled, ended = [], threading.Event()
 
     def interrupt_soon():
-        time.sleep(0.5)
-        signalled.append(time.monotonic())
-        os.kill(os.getpid(), signal.SIGINT)
+        if not ended.wait(0.5):
+            signalled.append(time.monotonic())
+            os.kill(os.getpid(), signal.SIGINT)
 
-    threading.Thread(target=interrupt_soon).start()
-    with pytest.raises(KeyboardInterrupt):
-        call()
+    sender = threading.Thread(target=interrupt_soon)
+    sender.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            call()
+    finally:
+        ended.set()
+        sender.join()
     return time.monotonic() - signalled[0]
 
 
-@pytest.mark.parametrize("name", list(LONG_CALLS))
+_NO_GPU = os.environ.get("PRSVIZ_SKIP_GPU_TESTS") == "1"
+_needs_gpu = pytest.mark.skipif(_NO_GPU, reason="no GPU adapter")
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=_needs_gpu) if n.startswith("render") else n for n in LONG_CALLS])
 def test_ctrl_c_stops_every_long_call_within_a_fifth_of_a_second(name, long_run):
     """issue 38 §2: every call that can run longer than 0.2 s stops within 0.2 s of Ctrl-C
     (0.4 s allowed here for a loaded test machine's thread wake-ups; measured 0.002 to 0.05 s),
     with KeyboardInterrupt, and the package works afterwards."""
     m = prsviz.Mechanism.preset("paper")
-    late = _stops_within(lambda: LONG_CALLS[name](m, long_run), 0.4)
+    late = _stops_within(lambda: LONG_CALLS[name](m, long_run))
     assert late < 0.4, (name, late)
     assert prsviz.design_indices(m)["cells"] == 441
 
@@ -1114,8 +1125,8 @@ def test_ctrl_c_stops_long_calls_under_load_too(long_run):
                for _ in range(os.cpu_count() or 2)]
     try:
         m = prsviz.Mechanism.preset("paper")
-        for name in ["export", "render 8192²", "replay"]:
-            late = _stops_within(lambda: LONG_CALLS[name](m, long_run), 0.4)
+        for name in ["export", "replay"] + ([] if _NO_GPU else ["render 8192²"]):
+            late = _stops_within(lambda: LONG_CALLS[name](m, long_run))
             assert late < 0.4, (name, late)
     finally:
         for b in burners:
@@ -1123,6 +1134,7 @@ def test_ctrl_c_stops_long_calls_under_load_too(long_run):
             b.wait()
 
 
+@_needs_gpu
 def test_the_environment_is_left_as_it_is_and_mesa_kept_quiet(tmp_path):
     """issue 38 §2: importing the package set XDG_RUNTIME_DIR (and made a folder) for the whole
     process, unsound once threads read the environment. Now neither import nor render changes
@@ -1144,6 +1156,10 @@ def test_the_environment_is_left_as_it_is_and_mesa_kept_quiet(tmp_path):
         "assert 'XDG_RUNTIME_DIR' not in child, 'a child saw it'\n"
         "print('ok')\n"
     )
+    # The premise: Mesa's device-selection layer, which complains, is installed (it comes with
+    # mesa-vulkan-drivers, which the tests install). Without it the test would prove nothing.
+    layer = "/usr/share/vulkan/implicit_layer.d/VkLayer_MESA_device_select.json"
+    assert os.path.exists(layer), f"{layer} is missing: the test would check nothing"
     env = {k: v for k, v in os.environ.items() if k != "XDG_RUNTIME_DIR"}
     env["WGPU_BACKEND"] = "vulkan"
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
@@ -1164,10 +1180,14 @@ def _conforms(value, hint, where):
     if typing.is_typeddict(hint):
         _check_typed_dict(value, hint, where)
     elif origin is typing.Union:
-        if value is None:
-            assert type(None) in args, where
-        else:
-            _conforms(value, next(a for a in args if a is not type(None)), where)
+        errors = []
+        for a in args:
+            try:
+                _conforms(value, a, where)
+                return
+            except AssertionError as e:
+                errors.append(e)
+        raise AssertionError((where, type(value), "none of", args))
     elif origin is list:
         assert isinstance(value, list), (where, type(value))
         for k, v in enumerate(value):
@@ -1180,6 +1200,8 @@ def _conforms(value, hint, where):
         assert type(value) is float, (where, type(value))
     elif hint is int:
         assert type(value) is int, (where, type(value))
+    elif hint is type(None):
+        assert value is None, (where, type(value))
     else:
         assert type(value) is hint, (where, type(value), hint)
 
@@ -1221,6 +1243,9 @@ def test_every_returned_dictionary_is_its_typed_dict(long_run):
             (prsviz.Crosstalk, prsviz.crosstalk(paper)),
             (prsviz.CrosstalkMap, prsviz.crosstalk_map(paper, grid, grid)),
             (prsviz.IdentifyReport, prsviz.identify(paper, t, h, tau)[1]),
+            # A prior a tenth of the platform's mass: far_from_prior lists it.
+            (prsviz.IdentifyReport, prsviz.identify(
+                paper.with_fields({"platform.mass_kg": 0.0085}), t, h, tau)[1]),
             (prsviz.ExportColumns, ex),
             (prsviz.ExportColumns, prsviz.export(built, "figure-eight", samples=11)),
             (prsviz.SimulateColumns,
@@ -1232,6 +1257,7 @@ def test_every_returned_dictionary_is_its_typed_dict(long_run):
             (prsviz.SweepColumns, prsviz.sweep(paper, grid, grid)),
             (prsviz.SweepColumns, prsviz.sweep(built, grid, grid, matrices=True)),
         ]
+    assert cases[9][1]["far_from_prior"], "the far prior's case lists nothing"
     seen = {}
     for k, (td, d) in enumerate(cases):
         _check_typed_dict(d, td, f"case {k} ({td.__name__})")
@@ -1279,6 +1305,7 @@ def test_mypy_strict_checks_the_keys_and_types_read(tmp_path):
     assert '"Parameters" has no key "platform.mass"' in bad.stdout, bad.stdout
 
 
+@_needs_gpu
 def test_a_notebook_shows_a_mechanism_lightly(tmp_path):
     """issue 38 §2: a cell showing a Mechanism stored the whole page (0.8 MB). Now a still of
     its home pose (a 480 × 300 PNG that is the frame `render` draws there) and its key numbers
@@ -1326,7 +1353,7 @@ def test_no_number_is_printed_in_full_whatever_its_size():
         prsviz.pose: ((m, 0.0, 0.0), {}),
         prsviz.export: ((m, "tilt-circle"), {"samples": 11}),
         prsviz.sweep: ((m, [0.0], [0.0]), {}),
-        prsviz.render: ((m, 0.0, 0.0), {"size": (32, 32)}),
+        **({} if _NO_GPU else {prsviz.render: ((m, 0.0, 0.0), {"size": (32, 32)})}),
         prsviz.design_indices: ((m,), {"alpha": 0.0, "beta": 0.0}),
         prsviz.simulate: ((m,), {"control": "pd", "kp": 2000, "kd": 4, "duration": 0.01}),
         prsviz.crosstalk: ((m,), {}),
@@ -1372,3 +1399,29 @@ def test_no_number_is_printed_in_full_whatever_its_size():
             attempt(lambda: m.with_fields({field: v}), f"with_fields({field}={v!r})")
     assert tried > 500, tried
     assert not failures, "\n".join(failures)
+
+
+def test_a_stop_ends_the_calls_of_other_threads_without_partial_results():
+    """Only the main thread sees Ctrl-C, and the stop is process-wide: a call running in
+    another thread skips its work too. It must raise KeyboardInterrupt, never return what it
+    skipped as a result (a matrix sweep's skipped poses were zero, a check's skipped samples
+    unexamined, once the main thread had withdrawn the stop)."""
+    m = prsviz.Mechanism.preset("paper")
+    grid = np.linspace(-0.5, 0.5, 3000)
+    outcome = {}
+
+    def in_a_thread():
+        try:
+            d = prsviz.sweep(m, grid, grid, matrices=True)
+            outcome["returned"] = int(np.count_nonzero(d["J"][d["reachable"]] == 0.0))
+        except KeyboardInterrupt:
+            outcome["raised"] = True
+
+    worker = threading.Thread(target=in_a_thread)
+    worker.start()
+    time.sleep(0.2)
+    _stops_within(lambda: LONG_CALLS["crosstalk_map"](m, None))
+    worker.join(timeout=120)
+    assert outcome == {"raised": True}, outcome
+    # Both work afterwards.
+    assert prsviz.sweep(m, 0.0, 0.0, matrices=True)["J"].shape == (3, 3)

@@ -10,7 +10,7 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 
 /// How long a command has to stop by itself after a signal.
@@ -20,6 +20,9 @@ pub const GRACE: Duration = Duration::from_secs(2);
 pub const EXIT_CODE: u8 = 130;
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
+/// How many stops have been asked: a call that saw it change while it ran may have skipped
+/// work even after the stop was withdrawn ([`clear`]) by another caller.
+static STOPS: AtomicU64 = AtomicU64::new(0);
 static TEMPORARY: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 static CHILDREN: Mutex<Vec<u32>> = Mutex::new(Vec::new());
 
@@ -46,7 +49,17 @@ impl Interrupted {
 
 /// Asks every polling loop to stop; returns whether a stop had been asked already.
 pub fn request() -> bool {
+    STOPS.fetch_add(1, Ordering::SeqCst);
     REQUESTED.swap(true, Ordering::SeqCst)
+}
+
+/// The number of stops asked so far. A front end that runs several computations at once
+/// (Python's threads) reads it before and after each: where it changed, the computation may
+/// have skipped work after a stop that another caller then withdrew, so its result is not to
+/// be used ([`crate::sweep::sweep_matrices`] leaves skipped poses zero, a check skipped
+/// samples unexamined).
+pub fn stops() -> u64 {
+    STOPS.load(Ordering::SeqCst)
 }
 
 /// Withdraws a stop that has been dealt with, for a front end that goes on after it (Python,

@@ -439,15 +439,36 @@ pub fn render_sequence(
             }
             let s = traj.sample(t);
             let t0 = std::time::Instant::now();
-            let frame = render_pose(&mut headless.gpu(), mech, s.pose, Some(t), style)
-                .with_context(|| format!("frame {k} (t = {t} s)"))?;
+            let frame = match render_pose(&mut headless.gpu(), mech, s.pose, Some(t), style) {
+                Ok(frame) => frame,
+                // A frame over a megapixel stopped between its bands: the frames before it
+                // are whole, as for a stop between frames.
+                Err(e)
+                    if matches!(
+                        e.downcast_ref::<super::RenderError>(),
+                        Some(super::RenderError::Interrupted)
+                    ) =>
+                {
+                    interrupted = true;
+                    break;
+                }
+                Err(e) => {
+                    return Err(
+                        e.context(format!("frame {k} (t = {} s)", prsviz_core::human::Num(t)))
+                    );
+                }
+            };
             render_secs += t0.elapsed().as_secs_f64();
             if let Some(g) = gif.as_deref_mut() {
                 g.push(&frame)?;
             }
             if let Some(v) = video.as_deref_mut() {
-                v.push(&frame)
-                    .with_context(|| format!("frame {k} (t = {t} s) into the video"))?;
+                v.push(&frame).with_context(|| {
+                    format!(
+                        "frame {k} (t = {} s) into the video",
+                        prsviz_core::human::Num(t)
+                    )
+                })?;
             }
             if tx.send((k, frame)).is_err() {
                 break;
