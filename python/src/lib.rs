@@ -1569,10 +1569,7 @@ fn iframe(page: &str, title: &str) -> String {
     format!(
         "<iframe title=\"{}\" sandbox=\"allow-scripts\" style=\"width: 100%; height: 980px; \
          border: 0\" srcdoc=\"{escaped}\"></iframe>",
-        title
-            .replace('&', "&amp;")
-            .replace('"', "&quot;")
-            .replace('<', "&lt;")
+        prsviz_render::html::html_text(title)
     )
 }
 
@@ -1841,12 +1838,7 @@ fn with_headless<T>(
 fn light_display(m: &Mechanism, home: Pose, still: anyhow::Result<Vec<u8>>) -> String {
     use base64::Engine;
     use prsviz_core::human::Num;
-    let esc = |t: &str| {
-        t.replace('&', "&amp;")
-            .replace('<', "&lt;")
-            .replace('>', "&gt;")
-            .replace('"', "&quot;")
-    };
+    use prsviz_render::html::html_text as esc;
     let g = &m.geometry;
     let mut rows: Vec<(String, String)> = vec![
         (

@@ -33,18 +33,14 @@ pub fn without_runtime_dir_complaint<T>(f: impl FnOnce() -> T) -> T {
     if runtime_dir_is_set() {
         return f();
     }
-    match Capture::start() {
-        Some(capture) => {
-            let out = f();
-            capture.finish();
-            out
-        }
-        None => f(),
-    }
+    // Standard error is pointed back when the capture drops, after `f` (or its panic).
+    let _capture = Capture::start();
+    f()
 }
 
 /// Standard error pointed at a pipe, drained by a thread of its own (so that no writer ever
-/// blocks on a full pipe), until [`Capture::finish`] or drop points it back.
+/// blocks on a full pipe), until the capture drops: then it is pointed back and what came is
+/// written, less Mesa's complaint.
 struct Capture {
     saved_stderr: libc::c_int,
     done: Arc<AtomicBool>,
@@ -138,13 +134,11 @@ impl Capture {
             drainer: Some(drainer),
         })
     }
+}
 
+impl Drop for Capture {
     /// Points standard error back and writes what came meanwhile, less Mesa's complaint.
-    fn finish(mut self) {
-        self.restore();
-    }
-
-    fn restore(&mut self) {
+    fn drop(&mut self) {
         let Some(drainer) = self.drainer.take() else {
             return;
         };
@@ -163,12 +157,5 @@ impl Capture {
         if !kept.is_empty() {
             let _ = std::io::stderr().write_all(kept.as_bytes());
         }
-    }
-}
-
-impl Drop for Capture {
-    /// A panic in the renderer's start still points standard error back.
-    fn drop(&mut self) {
-        self.restore();
     }
 }

@@ -337,8 +337,8 @@ fn map_json(mech: &Mechanism, z_m: f64, colormap: &IciColormap) -> Result<Value>
     Ok(map)
 }
 
-/// Escapes text for HTML.
-fn html_text(s: &str) -> String {
+/// Escapes text for HTML (element text and attribute values alike).
+pub fn html_text(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

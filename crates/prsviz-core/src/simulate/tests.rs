@@ -18,15 +18,15 @@ fn home(mech: &Mechanism) -> Pose {
     Pose::new(0.0, 0.0, mech.geometry.home_z_m)
 }
 
-fn hold_pd(
-    mech: &Mechanism,
+/// Slider PD holding `pose`, the same gains on every leg.
+fn hold_pd_actuation(
     pose: Pose,
     kp: f64,
     kd: f64,
     ff: Feedforward,
     steps: Vec<SetpointStep>,
-) -> Simulator {
-    let actuation = Actuation {
+) -> Actuation {
+    Actuation {
         reference: Reference::Hold(pose),
         control: Control::Pd {
             gains: PdGains {
@@ -36,7 +36,18 @@ fn hold_pd(
             feedforward: ff,
             steps,
         },
-    };
+    }
+}
+
+fn hold_pd(
+    mech: &Mechanism,
+    pose: Pose,
+    kp: f64,
+    kd: f64,
+    ff: Feedforward,
+    steps: Vec<SetpointStep>,
+) -> Simulator {
+    let actuation = hold_pd_actuation(pose, kp, kd, ff, steps);
     Simulator::from_reference(mech.clone(), actuation, None, SimulationOptions::default()).unwrap()
 }
 
@@ -552,22 +563,13 @@ fn friction_dissipates_the_energy_it_does_work_on() {
     };
     let f = mech.slider_friction;
     let pose = Pose::new(0.157, -0.279, mech.geometry.home_z_m);
-    let actuation = Actuation {
-        reference: Reference::Hold(pose),
-        control: Control::Pd {
-            gains: PdGains {
-                kp_n_per_m: [2000.0; 3],
-                kd_ns_per_m: [4.0; 3],
-            },
-            feedforward: Feedforward::Reference,
-            steps: vec![SetpointStep {
-                leg: 0,
-                delta_m: 1e-3,
-                at_secs: 0.0,
-                rise_secs: 0.0,
-            }],
-        },
+    let step = SetpointStep {
+        leg: 0,
+        delta_m: 1e-3,
+        at_secs: 0.0,
+        rise_secs: 0.0,
     };
+    let actuation = hold_pd_actuation(pose, 2000.0, 4.0, Feedforward::Reference, vec![step]);
     let rest = State {
         pose,
         q_dot: Vector3::zeros(),
@@ -801,17 +803,7 @@ fn the_rows_asked_for_do_not_decide_success() {
     let mech = paper();
     let pose = Pose::new(0.05, 0.0, mech.geometry.home_z_m);
     let run = |rows: usize, max_steps: u32| {
-        let actuation = Actuation {
-            reference: Reference::Hold(pose),
-            control: Control::Pd {
-                gains: PdGains {
-                    kp_n_per_m: [2000.0; 3],
-                    kd_ns_per_m: [4.0; 3],
-                },
-                feedforward: Feedforward::Reference,
-                steps: Vec::new(),
-            },
-        };
+        let actuation = hold_pd_actuation(pose, 2000.0, 4.0, Feedforward::Reference, Vec::new());
         let options = SimulationOptions {
             max_steps_per_sample: max_steps,
             ..Default::default()
